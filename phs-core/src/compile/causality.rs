@@ -1,0 +1,248 @@
+//! Causality assignment (the sequential causality assignment procedure, SCAP).
+//!
+//! Every bond gets a causal stroke: the end that *sets the effort* (the other end sets the flow).
+//! Order, as in Karnopp–Margolis–Rosenberg:
+//!
+//! 1. fixed causality (sources, open ports, direct-PHS ports), propagated through junctions and
+//!    two-ports;
+//! 2. integral causality for each storage; a storage whose causality is already fixed the other
+//!    way, or whose choice contradicts an earlier one, is in derivative causality → error naming
+//!    it and the element that fixed it;
+//! 3. each resistor whose causality is still free gets resistance form (`e = φ(f)`), or
+//!    conductance form if that contradicts; resistors chosen this way may form algebraic loops,
+//!    which the compiled system solves at evaluation time;
+//! 4. any bond still free lies on a loop of junctions: it gets an arbitrary stroke, and the
+//!    equation builder reports a zero-order loop if one results.
+//!
+//! Trials are undone with an undo log, so the cost stays linear in the number of bonds for the
+//! usual sparse networks.
+
+use crate::element::{JunctionKind, StorageKind, Variable};
+use crate::error::{PhsError, Result};
+use crate::graph::{FlatKind, FlatModel};
+
+/// The assignment: for each bond, the node that sets its effort.
+#[derive(Debug, Clone)]
+pub(crate) struct Causality {
+    pub setter: Vec<usize>,
+    pub notes: Vec<String>,
+}
+
+struct Conflict {
+    at: usize,
+    first: usize,
+    second: usize,
+    variable: Variable,
+}
+
+struct Scap<'a> {
+    m: &'a FlatModel,
+    setter: Vec<Option<usize>>,
+    origin: Vec<usize>,
+    log: Vec<usize>,
+    queue: Vec<usize>,
+}
+
+impl<'a> Scap<'a> {
+    fn set(&mut self, b: usize, node: usize, origin: usize, at: usize) -> Result<(), Conflict> {
+        match self.setter[b] {
+            None => {
+                self.setter[b] = Some(node);
+                self.origin[b] = origin;
+                self.log.push(b);
+                self.queue.push(self.m.bonds[b].from);
+                self.queue.push(self.m.bonds[b].to);
+                Ok(())
+            }
+            Some(s) if s == node => Ok(()),
+            Some(_) => Err(Conflict {
+                at,
+                first: self.origin[b],
+                second: origin,
+                variable: if node == at { Variable::Flow } else { Variable::Effort },
+            }),
+        }
+    }
+
+    fn propagate(&mut self, origin: usize) -> Result<(), Conflict> {
+        while let Some(n) = self.queue.pop() {
+            self.rule(n, origin)?;
+        }
+        Ok(())
+    }
+
+    fn rule(&mut self, n: usize, origin: usize) -> Result<(), Conflict> {
+        let node = &self.m.nodes[n];
+        match &node.kind {
+            FlatKind::Junction(kind) => {
+                // 0-junction: exactly one bond where it does NOT set the effort;
+                // 1-junction: exactly one bond where it DOES set the effort.
+                let special_is_set = *kind == JunctionKind::One;
+                let mut special = Vec::new();
+                let mut free = Vec::new();
+                for &(b, _) in &node.bonds {
+                    match self.setter[b] {
+                        None => free.push(b),
+                        Some(s) => {
+                            if (s == n) == special_is_set {
+                                special.push(b);
+                            }
+                        }
+                    }
+                }
+                if special.len() > 1 {
+                    return Err(Conflict {
+                        at: n,
+                        first: self.origin[special[0]],
+                        second: self.origin[special[1]],
+                        variable: if special_is_set { Variable::Flow } else { Variable::Effort },
+                    });
+                }
+                if special.len() == 1 {
+                    for b in free {
+                        let who = if special_is_set { self.m.other(b, n) } else { n };
+                        self.set(b, who, origin, n)?;
+                    }
+                } else if free.len() == 1 {
+                    let b = free[0];
+                    let who = if special_is_set { n } else { self.m.other(b, n) };
+                    self.set(b, who, origin, n)?;
+                }
+            }
+            FlatKind::Transformer(_) | FlatKind::Gyrator(_) if node.bonds.len() == 2 => {
+                let gy = matches!(node.kind, FlatKind::Gyrator(_));
+                let (b1, b2) = (node.bonds[0].0, node.bonds[1].0);
+                for (a, c) in [(b1, b2), (b2, b1)] {
+                    if let Some(s) = self.setter[a] {
+                        let sets_a = s == n;
+                        // TF sets the effort on exactly one port; GY on both or neither.
+                        let sets_c = if gy { sets_a } else { !sets_a };
+                        let who = if sets_c { n } else { self.m.other(c, n) };
+                        let first = self.origin[a];
+                        self.set(c, who, origin, n).map_err(|mut e| {
+                            e.first = first;
+                            e
+                        })?;
+                    }
+                }
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+
+    fn undo(&mut self, mark: usize) {
+        while self.log.len() > mark {
+            let b = self.log.pop().expect("len > mark");
+            self.setter[b] = None;
+        }
+        self.queue.clear();
+    }
+
+    /// Sets bond `b` so that `node` sets (or not) its effort, then propagates; undone on conflict.
+    fn trial(&mut self, b: usize, setter: usize, origin: usize) -> Result<(), Conflict> {
+        let mark = self.log.len();
+        let r = self.set(b, setter, origin, origin).and_then(|_| self.propagate(origin));
+        if r.is_err() {
+            self.undo(mark);
+        }
+        r
+    }
+
+    fn name(&self, n: usize) -> String {
+        self.m.nodes[n].name.clone()
+    }
+
+    fn conflict_error(&self, c: Conflict) -> PhsError {
+        PhsError::CausalConflict {
+            at: self.name(c.at),
+            first: self.name(c.first),
+            second: self.name(c.second),
+            variable: c.variable.to_string(),
+        }
+    }
+}
+
+/// Assigns causality to every bond of a flat model whose ports are all connected.
+pub(crate) fn assign(m: &FlatModel) -> Result<Causality> {
+    let nb = m.bonds.len();
+    let mut s = Scap { m, setter: vec![None; nb], origin: vec![usize::MAX; nb], log: Vec::new(), queue: Vec::new() };
+    let mut notes = Vec::new();
+
+    // 1. fixed causality
+    for (n, node) in m.nodes.iter().enumerate() {
+        let fixed: Vec<(usize, bool)> = match &node.kind {
+            FlatKind::Source(src) => vec![(node.bonds[0].0, src.kind == Variable::Effort)],
+            FlatKind::External(v) => vec![(node.bonds[0].0, *v == Variable::Effort)],
+            FlatKind::Direct(d) => node.bonds.iter().map(|&(b, p)| (b, d.ports()[p].input == Variable::Flow)).collect(),
+            _ => continue,
+        };
+        for (b, sets_effort) in fixed {
+            let who = if sets_effort { n } else { m.other(b, n) };
+            if let Err(c) = s.trial(b, who, n) {
+                return Err(s.conflict_error(c));
+            }
+        }
+    }
+
+    // 2. integral causality for storages
+    for (n, node) in m.nodes.iter().enumerate() {
+        let FlatKind::Storage(st) = &node.kind else { continue };
+        let b = node.bonds[0].0;
+        let who = if st.kind == StorageKind::C { n } else { m.other(b, n) };
+        if let Err(c) = s.trial(b, who, n) {
+            let forced_by = if c.first == n { c.second } else { c.first };
+            let at = if c.at == n { m.other(b, n) } else { c.at };
+            let via = if at != n && at != forced_by { format!(" through '{}'", s.name(at)) } else { String::new() };
+            return Err(PhsError::DerivativeCausality {
+                element: node.name.clone(),
+                forced_by: s.name(forced_by),
+                variable: match st.kind {
+                    StorageKind::C => "effort".into(),
+                    StorageKind::I => "flow".into(),
+                },
+                via,
+            });
+        }
+    }
+
+    // 3. resistors still free
+    for (n, node) in m.nodes.iter().enumerate() {
+        let FlatKind::Resistor(_) = &node.kind else { continue };
+        let b = node.bonds[0].0;
+        if s.setter[b].is_some() {
+            continue;
+        }
+        notes.push(format!(
+            "resistor '{}' has free causality (not fixed by storages or sources); chosen here",
+            node.name
+        ));
+        if s.trial(b, n, n).is_ok() {
+            continue;
+        }
+        if let Err(c) = s.trial(b, m.other(b, n), n) {
+            return Err(s.conflict_error(c));
+        }
+    }
+
+    // 4. bonds left free lie on junction loops
+    for b in 0..nb {
+        if s.setter[b].is_some() {
+            continue;
+        }
+        let (from, to) = (m.bonds[b].from, m.bonds[b].to);
+        notes.push(format!(
+            "bond '{}' → '{}' had free causality (junction loop); chosen arbitrarily",
+            m.nodes[from].name, m.nodes[to].name
+        ));
+        if s.trial(b, from, from).is_ok() {
+            continue;
+        }
+        if let Err(c) = s.trial(b, to, from) {
+            return Err(s.conflict_error(c));
+        }
+    }
+
+    let setter = s.setter.into_iter().map(|x| x.expect("every bond was assigned")).collect();
+    Ok(Causality { setter, notes })
+}

@@ -1,0 +1,281 @@
+//! The equation builder: every bond effort and flow as a linear combination of the knowns.
+//!
+//! With causality fixed, each bond variable is computed by exactly one end: the effort by the
+//! node that sets it, the flow by the other. The rules, with `σ = +1` for a bond pointing into
+//! the node and `−1` otherwise (an element's port flow is `σ f_b`, so power into it is `e f`):
+//!
+//! * C: `e = z`; I: `f = σ z`; resistor `e = ζ` (resistance form) or `f = σ ζ` (conductance);
+//!   effort source / port `e = u`, flow source / port `f = −σ u` (sources count power *out*).
+//! * 0-junction with strong bond s: `e_b = e_s`, `f_s = −σ_s Σ_{b≠s} σ_b f_b`;
+//!   1-junction dually.
+//! * TF (`e₁ = n e₂`, `f₂ᵉˡ = −n f₁ᵉˡ`) and GY (`e₁ = −r f₂ᵉˡ`, `e₂ = r f₁ᵉˡ`), either causality.
+//! * direct PHS: `y = Gᵀ z` on its ports.
+//!
+//! The builder evaluates what is asked (state rates, resistor inputs, outputs, measurements)
+//! with an explicit stack, so chains of 10⁵ elements do not recurse; a cycle is a zero-order
+//! algebraic loop in the junction structure and is reported with the elements on it.
+
+use super::expr::{Factors, Known, LinComb, Scale};
+use super::layout::{Coef, Layout};
+use crate::element::{JunctionKind, Ratio, StorageKind, Variable};
+use crate::error::{PhsError, Result};
+use crate::graph::{FlatKind, FlatModel};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Var {
+    E(usize),
+    F(usize),
+}
+
+pub(crate) struct Equations<'a> {
+    m: &'a FlatModel,
+    setter: &'a [usize],
+    layout: &'a Layout,
+    e: Vec<Option<LinComb>>,
+    f: Vec<Option<LinComb>>,
+}
+
+impl<'a> Equations<'a> {
+    pub fn new(m: &'a FlatModel, setter: &'a [usize], layout: &'a Layout) -> Self {
+        let nb = m.bonds.len();
+        Self { m, setter, layout, e: vec![None; nb], f: vec![None; nb] }
+    }
+
+    fn producer(&self, v: Var) -> usize {
+        match v {
+            Var::E(b) => self.setter[b],
+            Var::F(b) => self.m.other(b, self.setter[b]),
+        }
+    }
+
+    fn get(&self, v: Var) -> Option<&LinComb> {
+        match v {
+            Var::E(b) => self.e[b].as_ref(),
+            Var::F(b) => self.f[b].as_ref(),
+        }
+    }
+
+    /// The expression of `v`, computing what it depends on first.
+    pub fn expr(&mut self, v: Var) -> Result<LinComb> {
+        if let Some(x) = self.get(v) {
+            return Ok(x.clone());
+        }
+        let mut stack: Vec<(Var, bool)> = vec![(v, false)];
+        let mut on_stack: Vec<Var> = Vec::new();
+        while let Some(&(cur, expanded)) = stack.last() {
+            if self.get(cur).is_some() {
+                stack.pop();
+                continue;
+            }
+            if !expanded {
+                if on_stack.contains(&cur) {
+                    let mut names: Vec<String> =
+                        on_stack.iter().map(|&x| self.m.nodes[self.producer(x)].name.clone()).collect();
+                    names.dedup();
+                    return Err(PhsError::JunctionLoop { elements: names });
+                }
+                stack.last_mut().expect("nonempty").1 = true;
+                on_stack.push(cur);
+                let deps = self.deps(cur);
+                for d in deps {
+                    if self.get(d).is_none() {
+                        if on_stack.contains(&d) {
+                            let start = on_stack.iter().position(|&x| x == d).unwrap_or(0);
+                            let mut names: Vec<String> = on_stack[start..]
+                                .iter()
+                                .map(|&x| self.m.nodes[self.producer(x)].name.clone())
+                                .collect();
+                            names.dedup();
+                            return Err(PhsError::JunctionLoop { elements: names });
+                        }
+                        stack.push((d, false));
+                    }
+                }
+            } else {
+                let val = self.build(cur);
+                match cur {
+                    Var::E(b) => self.e[b] = Some(val),
+                    Var::F(b) => self.f[b] = Some(val),
+                }
+                stack.pop();
+                on_stack.retain(|&x| x != cur);
+            }
+        }
+        Ok(self.get(v).expect("computed").clone())
+    }
+
+    fn sigma(&self, b: usize, n: usize) -> f64 {
+        self.m.sigma(b, n)
+    }
+
+    /// Which variables the producer of `v` reads.
+    fn deps(&self, v: Var) -> Vec<Var> {
+        let n = self.producer(v);
+        let node = &self.m.nodes[n];
+        let bonds: Vec<usize> = node.bonds.iter().map(|&(b, _)| b).collect();
+        match (&node.kind, v) {
+            (FlatKind::Junction(JunctionKind::Zero), Var::E(_)) => vec![Var::E(self.strong(n))],
+            (FlatKind::Junction(JunctionKind::Zero), Var::F(s)) => {
+                bonds.iter().filter(|&&b| b != s).map(|&b| Var::F(b)).collect()
+            }
+            (FlatKind::Junction(JunctionKind::One), Var::F(_)) => vec![Var::F(self.strong(n))],
+            (FlatKind::Junction(JunctionKind::One), Var::E(s)) => {
+                bonds.iter().filter(|&&b| b != s).map(|&b| Var::E(b)).collect()
+            }
+            (FlatKind::Transformer(_), Var::E(b)) => vec![Var::E(other_of(&bonds, b))],
+            (FlatKind::Transformer(_), Var::F(b)) => vec![Var::F(other_of(&bonds, b))],
+            (FlatKind::Gyrator(_), Var::E(b)) => vec![Var::F(other_of(&bonds, b))],
+            (FlatKind::Gyrator(_), Var::F(b)) => vec![Var::E(other_of(&bonds, b))],
+            _ => vec![],
+        }
+    }
+
+    /// The strong bond of a junction: where it receives the common variable.
+    fn strong(&self, n: usize) -> usize {
+        let node = &self.m.nodes[n];
+        let one = matches!(node.kind, FlatKind::Junction(JunctionKind::One));
+        node.bonds
+            .iter()
+            .map(|&(b, _)| b)
+            .find(|&b| (self.setter[b] == n) == one)
+            .expect("causality leaves exactly one strong bond per junction")
+    }
+
+    fn ratio(&self, n: usize, inverse: bool) -> Scale {
+        let k = if inverse { -1 } else { 1 };
+        match (&self.m.nodes[n].kind, self.layout.ratio_atom[n]) {
+            (FlatKind::Transformer(Ratio::Constant(r)) | FlatKind::Gyrator(Ratio::Constant(r)), _) => {
+                Scale::constant(if inverse { 1.0 / r } else { *r })
+            }
+            (_, Some(atom)) => Scale { c: 1.0, atom: Some((atom as u32, k)) },
+            _ => unreachable!("modulated two-ports have a ratio atom (checked by the layout)"),
+        }
+    }
+
+    fn dep(&self, v: Var) -> &LinComb {
+        self.get(v).expect("dependencies are computed first")
+    }
+
+    fn build(&self, v: Var) -> LinComb {
+        let n = self.producer(v);
+        let node = &self.m.nodes[n];
+        let l = self.layout;
+        match (&node.kind, v) {
+            (FlatKind::Storage(s), _) => {
+                let z = LinComb::known(Known::Z(l.state_start[n] as u32));
+                match (s.kind, v) {
+                    (StorageKind::C, Var::E(_)) => z,
+                    (StorageKind::I, Var::F(b)) => z.scaled(Scale::constant(self.sigma(b, n))),
+                    _ => unreachable!("integral causality"),
+                }
+            }
+            (FlatKind::Resistor(_), Var::E(_)) => LinComb::known(Known::Zeta(l.zeta[n] as u32)),
+            (FlatKind::Resistor(_), Var::F(b)) => {
+                LinComb::known(Known::Zeta(l.zeta[n] as u32)).scaled(Scale::constant(self.sigma(b, n)))
+            }
+            (FlatKind::Source(_) | FlatKind::External(_), Var::E(_)) => LinComb::known(Known::U(l.input[n] as u32)),
+            (FlatKind::Source(_) | FlatKind::External(_), Var::F(b)) => {
+                LinComb::known(Known::U(l.input[n] as u32)).scaled(Scale::constant(-self.sigma(b, n)))
+            }
+            (FlatKind::Junction(JunctionKind::Zero), Var::E(_)) => self.dep(Var::E(self.strong(n))).clone(),
+            (FlatKind::Junction(JunctionKind::One), Var::F(_)) => self.dep(Var::F(self.strong(n))).clone(),
+            (FlatKind::Junction(j), Var::F(s) | Var::E(s)) => {
+                let ss = self.sigma(s, n);
+                let parts = node.bonds.iter().filter(|&&(b, _)| b != s).map(|&(b, _)| {
+                    let x = match j {
+                        JunctionKind::Zero => self.dep(Var::F(b)),
+                        JunctionKind::One => self.dep(Var::E(b)),
+                    };
+                    (x.clone(), -ss * self.sigma(b, n))
+                });
+                LinComb::sum(parts)
+            }
+            (FlatKind::Transformer(_), _) => {
+                let (b1, b2) = (node.bonds[0].0, node.bonds[1].0);
+                let (s1, s2) = (self.sigma(b1, n), self.sigma(b2, n));
+                let sets_e1 = self.setter[b1] == n;
+                match v {
+                    // e1 = n e2 ; e2 = e1 / n
+                    Var::E(b) if b == b1 => self.dep(Var::E(b2)).scaled(self.ratio(n, false)),
+                    Var::E(_) => self.dep(Var::E(b1)).scaled(self.ratio(n, true)),
+                    // f2 = −σ2 n σ1 f1 ; f1 = −σ1 σ2 f2 / n
+                    Var::F(b) if b == b2 && sets_e1 => {
+                        let mut r = self.ratio(n, false);
+                        r.c *= -s1 * s2;
+                        self.dep(Var::F(b1)).scaled(r)
+                    }
+                    Var::F(_) => {
+                        let mut r = self.ratio(n, true);
+                        r.c *= -s1 * s2;
+                        self.dep(Var::F(b2)).scaled(r)
+                    }
+                }
+            }
+            (FlatKind::Gyrator(_), _) => {
+                let (b1, b2) = (node.bonds[0].0, node.bonds[1].0);
+                let (s1, s2) = (self.sigma(b1, n), self.sigma(b2, n));
+                let mut r = self.ratio(n, matches!(v, Var::F(_)));
+                match v {
+                    // e1 = −r σ2 f2 ; e2 = r σ1 f1
+                    Var::E(b) if b == b1 => {
+                        r.c *= -s2;
+                        self.dep(Var::F(b2)).scaled(r)
+                    }
+                    Var::E(_) => {
+                        r.c *= s1;
+                        self.dep(Var::F(b1)).scaled(r)
+                    }
+                    // f2 = −σ2 e1 / r ; f1 = σ1 e2 / r
+                    Var::F(b) if b == b2 => {
+                        r.c *= -s2;
+                        self.dep(Var::E(b1)).scaled(r)
+                    }
+                    Var::F(_) => {
+                        r.c *= s1;
+                        self.dep(Var::E(b2)).scaled(r)
+                    }
+                }
+            }
+            (FlatKind::Direct(d), _) => {
+                // y_j = Σ_k G_kj z_k on port j; flow on an effort port carries σ
+                let b = match v {
+                    Var::E(b) | Var::F(b) => b,
+                };
+                let port = node.bonds.iter().find(|&&(bb, _)| bb == b).map(|&(_, p)| p).expect("bond of node");
+                let mut y = LinComb::default();
+                for (i, jcol, coef) in l.direct_entries(n, DirectMatrix::G) {
+                    if jcol == port {
+                        add_coef(&mut y, Known::Z((l.state_start[n] + i) as u32), coef);
+                    }
+                }
+                y.normalize();
+                match d.ports()[port].input {
+                    Variable::Effort => y.scaled(Scale::constant(self.sigma(b, n))),
+                    Variable::Flow => y,
+                }
+            }
+            (FlatKind::Block(_), _) => unreachable!("blocks have no bonds"),
+        }
+    }
+}
+
+/// Which matrix of a direct PHS.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum DirectMatrix {
+    J,
+    R,
+    G,
+}
+
+/// `lc += coef · var`.
+pub(crate) fn add_coef(lc: &mut LinComb, var: Known, coef: Coef) {
+    let (c, factors): (f64, Factors) = match coef {
+        Coef::Const(c) => (c, Vec::new()),
+        Coef::Atom(a) => (1.0, vec![(a as u32, 1)]),
+    };
+    lc.add_scaled_factors(&LinComb::known(var), c, &factors);
+}
+
+fn other_of(bonds: &[usize], b: usize) -> usize {
+    if bonds[0] == b { bonds[1] } else { bonds[0] }
+}

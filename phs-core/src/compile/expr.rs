@@ -1,0 +1,119 @@
+//! Sparse linear combinations with monomial coefficients, the algebra of the equation builder.
+//!
+//! Every bond variable of a causal bond graph is a linear combination of the *known* quantities
+//! of one evaluation, the co-energies `z = ∇H(x)`, the resistor outputs `ζ` and the inputs `u`,
+//! with coefficients that are monomials `c · Π aᵢ^kᵢ` in the *atoms*: modulation signals (MTF and
+//! MGY ratios) and entries of directly written matrices. Keeping the coefficients symbolic lets
+//! the compiled system re-evaluate `J(x, m)` without recompiling, and lets `phs check` print it.
+
+/// A quantity known at evaluation time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub(crate) enum Known {
+    /// Co-energy `zᵢ = ∂H/∂xᵢ`.
+    Z(u32),
+    /// Output of resistive port k.
+    Zeta(u32),
+    /// Input j.
+    U(u32),
+}
+
+/// Product of atoms with integer exponents, sorted by atom.
+pub(crate) type Factors = Vec<(u32, i32)>;
+
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Term {
+    pub var: Known,
+    pub coef: f64,
+    pub factors: Factors,
+}
+
+/// Σ coef · Π atoms · var, terms sorted by (var, factors), merged, no zero coefficients.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub(crate) struct LinComb {
+    pub terms: Vec<Term>,
+}
+
+/// A multiplier: a constant times an optional atom power.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Scale {
+    pub c: f64,
+    pub atom: Option<(u32, i32)>,
+}
+
+impl Scale {
+    pub fn constant(c: f64) -> Self {
+        Self { c, atom: None }
+    }
+}
+
+pub(crate) fn mul_factors(a: &Factors, atom: Option<(u32, i32)>) -> Factors {
+    let mut out = a.clone();
+    if let Some((id, k)) = atom {
+        match out.binary_search_by_key(&id, |f| f.0) {
+            Ok(pos) => {
+                out[pos].1 += k;
+                if out[pos].1 == 0 {
+                    out.remove(pos);
+                }
+            }
+            Err(pos) => out.insert(pos, (id, k)),
+        }
+    }
+    out
+}
+
+pub(crate) fn mul_factor_lists(a: &Factors, b: &Factors) -> Factors {
+    b.iter().fold(a.clone(), |acc, &f| mul_factors(&acc, Some(f)))
+}
+
+impl LinComb {
+    pub fn known(var: Known) -> Self {
+        Self { terms: vec![Term { var, coef: 1.0, factors: Vec::new() }] }
+    }
+
+    pub fn scaled(&self, s: Scale) -> Self {
+        let mut out = Self::default();
+        out.add_scaled(self, s);
+        out.normalize();
+        out
+    }
+
+    /// `self += s · other` (call [`normalize`](Self::normalize) afterwards).
+    pub fn add_scaled(&mut self, other: &LinComb, s: Scale) {
+        for t in &other.terms {
+            self.terms.push(Term { var: t.var, coef: t.coef * s.c, factors: mul_factors(&t.factors, s.atom) });
+        }
+    }
+
+    /// `self += (c · Π factors) · other`.
+    pub fn add_scaled_factors(&mut self, other: &LinComb, c: f64, factors: &Factors) {
+        for t in &other.terms {
+            self.terms.push(Term { var: t.var, coef: t.coef * c, factors: mul_factor_lists(&t.factors, factors) });
+        }
+    }
+
+    /// Sorts, merges equal (var, factors) terms and drops exact zeros.
+    pub fn normalize(&mut self) {
+        if self.terms.len() > 1 {
+            self.terms.sort_by(|a, b| a.var.cmp(&b.var).then_with(|| a.factors.cmp(&b.factors)));
+            let mut merged: Vec<Term> = Vec::with_capacity(self.terms.len());
+            for t in self.terms.drain(..) {
+                match merged.last_mut() {
+                    Some(last) if last.var == t.var && last.factors == t.factors => last.coef += t.coef,
+                    _ => merged.push(t),
+                }
+            }
+            self.terms = merged;
+        }
+        self.terms.retain(|t| t.coef != 0.0);
+    }
+
+    pub fn sum(parts: impl IntoIterator<Item = (LinComb, f64)>) -> Self {
+        let mut out = Self::default();
+        for (p, c) in parts {
+            out.add_scaled(&p, Scale::constant(c));
+        }
+        out.normalize();
+        out
+    }
+}

@@ -1,0 +1,466 @@
+//! Compilation: bond graph → port-Hamiltonian system.
+//!
+//! ```text
+//! BondGraph ──flatten──► FlatModel ──validate──► causality ──equations──► Phs
+//! ```
+//!
+//! Each stage is a plain function, testable alone. The cost is linear in the size of the graph
+//! for sparse networks (a chain of 10⁵ masses and springs compiles in a fraction of a second in
+//! release; see `benches/compile.rs`).
+
+mod causality;
+mod equations;
+pub(crate) mod expr;
+mod layout;
+mod validate;
+
+use std::collections::HashMap;
+
+use equations::{DirectMatrix, Equations, Var, add_coef};
+use expr::{Known, LinComb, Scale};
+use layout::{Coef, Layout};
+
+use crate::element::{Drive, Ratio, StorageKind, Variable};
+use crate::error::{PhsError, Result};
+use crate::graph::{BondGraph, FlatKind, FlatModel, FlatQuantity, flatten};
+use crate::system::program::SparseProgram;
+use crate::system::{
+    BlockSlot, BlockSource, DirectSlot, EnergyBlock, EnergyLaw, InputDrive, InputPort, Phs, ResistiveForm,
+    ResistivePort, StateInfo,
+};
+
+/// Compiles a bond graph (with its subsystems, direct PHS elements and signal blocks) into a
+/// port-Hamiltonian system.
+pub fn compile(graph: &BondGraph) -> Result<Phs> {
+    let flat = flatten(graph)?;
+    validate::validate(&flat)?;
+    let caus = causality::assign(&flat)?;
+    check_divisions(&flat, &caus.setter)?;
+    let layout = Layout::new(&flat)?;
+    assemble(&flat, &caus.setter, &layout, caus.notes)
+}
+
+/// A two-port whose causality divides by its ratio needs a nonzero constant ratio.
+fn check_divisions(m: &FlatModel, setter: &[usize]) -> Result<()> {
+    for (n, node) in m.nodes.iter().enumerate() {
+        let (ratio, divides) = match node.kind {
+            FlatKind::Transformer(r) => (r, setter[node.bonds[1].0] == n),
+            FlatKind::Gyrator(r) => (r, setter[node.bonds[0].0] != n),
+            _ => continue,
+        };
+        if divides && ratio == Ratio::Constant(0.0) {
+            return Err(PhsError::NonPhysicalParameter {
+                element: node.name.clone(),
+                parameter: "ratio".into(),
+                value: 0.0,
+                requirement: "must be nonzero: in this causality the element divides by its ratio".into(),
+            });
+        }
+    }
+    Ok(())
+}
+
+fn col_of(n: usize, nr: usize) -> impl Fn(Known) -> usize {
+    move |k| match k {
+        Known::Z(i) => i as usize,
+        Known::Zeta(k) => n + k as usize,
+        Known::U(j) => n + nr + j as usize,
+    }
+}
+
+fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>) -> Result<Phs> {
+    let (n, nr, ni) = (l.n_states, l.n_zeta, l.n_inputs);
+    let mut eq = Equations::new(m, setter, l);
+    let mut xrows = vec![LinComb::default(); n];
+    let mut wrows = vec![LinComb::default(); nr];
+    let mut yrows = vec![LinComb::default(); ni];
+    let mut rd_rows = vec![LinComb::default(); n];
+
+    let mut states = vec![StateInfo { name: String::new(), element: String::new() }; n];
+    let mut energy = Vec::new();
+    let mut initial = vec![0.0; n];
+    let mut resistors = Vec::with_capacity(nr);
+    let mut inputs = Vec::with_capacity(ni);
+    let mut directs = Vec::new();
+
+    for (idx, node) in m.nodes.iter().enumerate() {
+        let sigma = |b: usize| m.sigma(b, idx);
+        match &node.kind {
+            FlatKind::Storage(s) => {
+                let i = l.state_start[idx];
+                let b = node.bonds[0].0;
+                xrows[i] = match s.kind {
+                    StorageKind::C => eq.expr(Var::F(b))?.scaled(Scale::constant(sigma(b))),
+                    StorageKind::I => eq.expr(Var::E(b))?,
+                };
+                states[i] = StateInfo { name: format!("{}.{}", node.name, s.state), element: node.name.clone() };
+                initial[i] = s.initial;
+                energy.push(EnergyBlock {
+                    element: node.name.clone(),
+                    start: i,
+                    len: 1,
+                    law: EnergyLaw::Scalar(s.law.clone()),
+                });
+            }
+            FlatKind::Resistor(r) => {
+                let k = l.zeta[idx];
+                let b = node.bonds[0].0;
+                let form = if setter[b] == idx { ResistiveForm::Resistance } else { ResistiveForm::Conductance };
+                wrows[k] = match form {
+                    ResistiveForm::Resistance => eq.expr(Var::F(b))?.scaled(Scale::constant(sigma(b))),
+                    ResistiveForm::Conductance => eq.expr(Var::E(b))?,
+                };
+                if form == ResistiveForm::Conductance {
+                    if r.law.linear() == Some(0.0) {
+                        return Err(PhsError::NonPhysicalParameter {
+                            element: node.name.clone(),
+                            parameter: "resistance".into(),
+                            value: 0.0,
+                            requirement: "must be > 0: in this causality the element computes f = e/r".into(),
+                        });
+                    }
+                    notes.push(format!("resistor '{}' in conductance form (f = φ⁻¹(e))", node.name));
+                }
+                resistors.push(ResistivePort {
+                    element: node.name.clone(),
+                    law: r.law.clone(),
+                    form,
+                    signals: l.resistor_signals[idx].clone(),
+                });
+            }
+            FlatKind::Source(_) | FlatKind::External(_) => {
+                let j = l.input[idx];
+                let b = node.bonds[0].0;
+                let (variable, drive) = match &node.kind {
+                    FlatKind::Source(s) => (
+                        s.kind,
+                        match &s.drive {
+                            Drive::Time(f) => InputDrive::Time(f.clone()),
+                            Drive::Signal => {
+                                InputDrive::Signal(l.source_signal[idx].expect("linked (checked by layout)"))
+                            }
+                            Drive::External => InputDrive::External,
+                        },
+                    ),
+                    FlatKind::External(v) => (*v, InputDrive::External),
+                    _ => unreachable!(),
+                };
+                yrows[j] = match variable {
+                    Variable::Effort => eq.expr(Var::F(b))?.scaled(Scale::constant(-sigma(b))),
+                    Variable::Flow => eq.expr(Var::E(b))?,
+                };
+                inputs.push(InputPort {
+                    element: node.name.clone(),
+                    name: format!("{}.{}", node.name, variable.letter()),
+                    output: format!("{}.{}", node.name, variable.conjugate().letter()),
+                    variable,
+                    drive,
+                });
+            }
+            FlatKind::Direct(d) => {
+                let off = l.state_start[idx];
+                let nd = d.states().len();
+                // port inputs u_j as expressions of the neighbours
+                let mut u = Vec::new();
+                for (p, port) in d.ports().iter().enumerate() {
+                    let b = m.bond_at(idx, p).expect("validated");
+                    u.push(match port.input {
+                        Variable::Effort => eq.expr(Var::E(b))?,
+                        Variable::Flow => eq.expr(Var::F(b))?.scaled(Scale::constant(sigma(b))),
+                    });
+                }
+                for (i, k, c) in l.direct_entries(idx, DirectMatrix::J) {
+                    add_coef(&mut xrows[off + i], Known::Z((off + k) as u32), c);
+                }
+                for (i, k, c) in l.direct_entries(idx, DirectMatrix::R) {
+                    add_coef(&mut rd_rows[off + i], Known::Z((off + k) as u32), c);
+                }
+                for (i, j, c) in l.direct_entries(idx, DirectMatrix::G) {
+                    let (cc, f) = match c {
+                        Coef::Const(v) => (v, Vec::new()),
+                        Coef::Atom(a) => (1.0, vec![(a as u32, 1)]),
+                    };
+                    xrows[off + i].add_scaled_factors(&u[j], cc, &f);
+                }
+                for i in 0..nd {
+                    xrows[off + i].normalize();
+                    rd_rows[off + i].normalize();
+                    states[off + i] =
+                        StateInfo { name: format!("{}.{}", node.name, d.states()[i]), element: node.name.clone() };
+                    initial[off + i] = d.initial()[i];
+                }
+                energy.push(EnergyBlock {
+                    element: node.name.clone(),
+                    start: off,
+                    len: nd,
+                    law: EnergyLaw::Vector(d.hamiltonian().clone()),
+                });
+                let mut fills = Vec::new();
+                for (k, mat) in [d.interconnection(), d.dissipation(), d.input_matrix()].into_iter().enumerate() {
+                    if mat.fill_len() > 0 {
+                        fills.push((l.direct_fill[idx][k], mat.clone()));
+                    }
+                }
+                directs.push(DirectSlot {
+                    element: node.name.clone(),
+                    states: off..off + nd,
+                    signals: l.direct_signals[idx].clone(),
+                    fills,
+                });
+            }
+            _ => {}
+        }
+    }
+
+    // signal names and atom names
+    let mut signal_names = Vec::with_capacity(l.n_signals);
+    let mut signal_owner = Vec::with_capacity(l.n_signals);
+    let mut block_nodes = Vec::new();
+    for (idx, node) in m.nodes.iter().enumerate() {
+        if let FlatKind::Block(b) = &node.kind {
+            for o in b.outputs() {
+                signal_names.push(format!("{}.{o}", node.name));
+                signal_owner.push(block_nodes.len());
+            }
+            block_nodes.push(idx);
+        }
+    }
+    let mut atom_names = signal_names.clone();
+    atom_names.resize(l.n_atoms, String::new());
+    let mut modulated_fill = vec![false; l.n_atoms];
+    for (idx, node) in m.nodes.iter().enumerate() {
+        if let FlatKind::Direct(d) = &node.kind {
+            for (k, mat) in [d.interconnection(), d.dissipation(), d.input_matrix()].into_iter().enumerate() {
+                if let crate::direct::Matrix::Function { pattern, .. } = mat {
+                    let base = l.direct_fill[idx][k];
+                    for (p, &(i, j)) in pattern.iter().enumerate() {
+                        atom_names[base + p] = format!("{}.{}[{i},{j}]", node.name, ["J", "R", "G"][k]);
+                        modulated_fill[base + p] = !d.modulation_names().is_empty();
+                    }
+                }
+            }
+        }
+    }
+
+    // measurements for block inputs
+    let mut meas_rows = Vec::new();
+    let mut blocks = Vec::new();
+    let mut state_len = 0;
+    for &idx in &block_nodes {
+        let FlatKind::Block(block) = &m.nodes[idx].kind else { unreachable!() };
+        let in_names = block.inputs();
+        let mut srcs = Vec::new();
+        for (k, r) in l.block_inputs[idx].iter().enumerate() {
+            let unmeasurable = |reason: String| PhsError::UnmeasurableSignal {
+                block: m.nodes[idx].name.clone(),
+                input: in_names[k].clone(),
+                reason,
+            };
+            let from = &m.nodes[r.from];
+            let src = match (r.quantity, &from.kind) {
+                (FlatQuantity::Output(o), FlatKind::Block(_)) => BlockSource::Signal(l.signal_start[r.from] + o),
+                (FlatQuantity::State(0), FlatKind::Storage(_)) => BlockSource::State(l.state_start[r.from]),
+                (FlatQuantity::State(s), FlatKind::Direct(d)) if s < d.states().len() => {
+                    BlockSource::State(l.state_start[r.from] + s)
+                }
+                (FlatQuantity::State(_), _) => {
+                    return Err(unmeasurable(format!("'{}' has no such state", from.name)));
+                }
+                (FlatQuantity::Effort(p) | FlatQuantity::Flow(p), _) => {
+                    let is_effort = matches!(r.quantity, FlatQuantity::Effort(_));
+                    let lc = measure(m, &mut eq, r.from, p, is_effort).map_err(|e| match e {
+                        PhsError::UnmeasurableSignal { reason, .. } => unmeasurable(reason),
+                        other => other,
+                    })?;
+                    if let Some(t) = lc.terms.iter().find(|t| matches!(t.var, Known::Zeta(_))) {
+                        let Known::Zeta(z) = t.var else { unreachable!() };
+                        return Err(unmeasurable(format!(
+                            "it depends on the resistive element '{}'; measure a storage or source bond instead",
+                            resistors[z as usize].element
+                        )));
+                    }
+                    if lc.terms.iter().flat_map(|t| t.factors.iter()).any(|&(a, _)| modulated_fill[a as usize]) {
+                        return Err(unmeasurable("it depends on a modulated matrix of a direct PHS".into()));
+                    }
+                    meas_rows.push(lc);
+                    BlockSource::Measure(meas_rows.len() - 1)
+                }
+                (FlatQuantity::Output(_), _) => return Err(unmeasurable(format!("'{}' is not a block", from.name))),
+            };
+            srcs.push(src);
+        }
+        let outputs = l.signal_start[idx]..l.signal_start[idx] + block.outputs().len();
+        let sl = block.state_len();
+        let drives = inputs
+            .iter()
+            .enumerate()
+            .filter(|(_, i)| matches!(i.drive, InputDrive::Signal(s) if outputs.contains(&s)))
+            .map(|(j, _)| j)
+            .collect();
+        blocks.push(BlockSlot {
+            name: m.nodes[idx].name.clone(),
+            block: block.clone(),
+            outputs,
+            inputs: srcs,
+            state: state_len..state_len + sl,
+            drives,
+        });
+        state_len += sl;
+    }
+    let meas = SparseProgram::from_rows(&meas_rows, col_of(n, nr));
+    let block_order = order_blocks(&blocks, &meas, &inputs, &signal_owner, n, nr)?;
+
+    let mut rows = xrows;
+    rows.extend(wrows);
+    rows.extend(yrows);
+    let s = SparseProgram::from_rows(&rows, col_of(n, nr));
+    let r_direct = SparseProgram::from_rows(&rd_rows, col_of(n, nr));
+
+    // resistive algebraic loops: resistors whose input reads another resistor's output
+    let mut in_loop = vec![false; nr];
+    for k in 0..nr {
+        let row = n + k;
+        for e in s.row_start[row]..s.row_start[row + 1] {
+            let c = s.col[e];
+            if c >= n && c < n + nr {
+                in_loop[k] = true;
+                in_loop[c - n] = true;
+            }
+        }
+    }
+    let loop_set: Vec<usize> = (0..nr).filter(|&k| in_loop[k]).collect();
+    if !loop_set.is_empty() {
+        let names: Vec<&str> = loop_set.iter().map(|&k| resistors[k].element.as_str()).collect();
+        notes.push(format!("resistive algebraic loop among {names:?}, solved by Newton at each evaluation"));
+    }
+    for (idx, node) in m.nodes.iter().enumerate() {
+        if let FlatKind::Transformer(Ratio::Signal) | FlatKind::Gyrator(Ratio::Signal) = node.kind {
+            let divides = match node.kind {
+                FlatKind::Transformer(_) => setter[node.bonds[1].0] == idx,
+                _ => setter[node.bonds[0].0] != idx,
+            };
+            if divides {
+                notes.push(format!(
+                    "'{}' divides by its modulated ratio in this causality; a zero ratio would be singular (swap its ports to avoid it)",
+                    node.name
+                ));
+            }
+        }
+    }
+
+    Ok(Phs {
+        states,
+        energy,
+        initial,
+        resistors,
+        inputs,
+        signal_names,
+        blocks,
+        block_order,
+        block_state_len: state_len,
+        directs,
+        n_atoms: l.n_atoms,
+        atom_names,
+        s,
+        r_direct,
+        meas,
+        loop_set,
+        notes,
+    })
+}
+
+/// The expression of an effort or flow measured at a node.
+fn measure(m: &FlatModel, eq: &mut Equations<'_>, node: usize, port: Option<usize>, effort: bool) -> Result<LinComb> {
+    let nd = &m.nodes[node];
+    let bad = |reason: String| PhsError::UnmeasurableSignal { block: String::new(), input: String::new(), reason };
+    let b = match port {
+        Some(p) => m.bond_at(node, p).ok_or_else(|| bad(format!("'{}' has no bonded port {p}", nd.name)))?,
+        None => match &nd.kind {
+            FlatKind::Junction(j) => {
+                let ok = matches!(
+                    (j, effort),
+                    (crate::element::JunctionKind::Zero, true) | (crate::element::JunctionKind::One, false)
+                );
+                if !ok {
+                    return Err(bad(format!(
+                        "a {}-junction has no common {}; measure at one of its ports",
+                        if effort { 1 } else { 0 },
+                        if effort { "effort" } else { "flow" }
+                    )));
+                }
+                // the common variable, as carried by the bond (not port-signed)
+                let b = nd.bonds.first().map(|x| x.0).ok_or_else(|| bad("junction without bonds".into()))?;
+                return if effort { eq.expr(Var::E(b)) } else { eq.expr(Var::F(b)) };
+            }
+            _ if nd.bonds.len() == 1 => nd.bonds[0].0,
+            _ => return Err(bad(format!("'{}' has several ports; name one", nd.name))),
+        },
+    };
+    if effort { eq.expr(Var::E(b)) } else { Ok(eq.expr(Var::F(b))?.scaled(Scale::constant(m.sigma(b, node)))) }
+}
+
+/// Orders the blocks so that each runs after the blocks it reads (directly, through a
+/// measurement whose coefficients are signals, or through a signal-driven input).
+fn order_blocks(
+    blocks: &[BlockSlot],
+    meas: &SparseProgram,
+    inputs: &[InputPort],
+    signal_owner: &[usize],
+    n: usize,
+    nr: usize,
+) -> Result<Vec<usize>> {
+    let nb = blocks.len();
+    let mut deps: Vec<Vec<usize>> = vec![Vec::new(); nb];
+    for (bi, b) in blocks.iter().enumerate() {
+        for src in &b.inputs {
+            match *src {
+                BlockSource::Signal(s) => deps[bi].push(signal_owner[s]),
+                BlockSource::Measure(r) => {
+                    for a in meas.row_atoms(r) {
+                        if a < signal_owner.len() {
+                            deps[bi].push(signal_owner[a]);
+                        }
+                    }
+                    for e in meas.row_start[r]..meas.row_start[r + 1] {
+                        let c = meas.col[e];
+                        if c >= n + nr {
+                            if let InputDrive::Signal(s) = inputs[c - n - nr].drive {
+                                deps[bi].push(signal_owner[s]);
+                            }
+                        }
+                    }
+                }
+                BlockSource::State(_) => {}
+            }
+        }
+    }
+    // Kahn's algorithm, stable in insertion order
+    let mut indeg = vec![0usize; nb];
+    let mut users: HashMap<usize, Vec<usize>> = HashMap::new();
+    for (bi, d) in deps.iter_mut().enumerate() {
+        d.sort_unstable();
+        d.dedup();
+        indeg[bi] = d.len();
+        for &x in d.iter() {
+            users.entry(x).or_default().push(bi);
+        }
+    }
+    let mut ready: Vec<usize> = (0..nb).rev().filter(|&b| indeg[b] == 0).collect();
+    let mut order = Vec::with_capacity(nb);
+    while let Some(b) = ready.pop() {
+        order.push(b);
+        if let Some(us) = users.get(&b) {
+            for &u in us {
+                indeg[u] -= 1;
+                if indeg[u] == 0 {
+                    ready.push(u);
+                }
+            }
+        }
+    }
+    if order.len() < nb {
+        let blocks = (0..nb).filter(|b| !order.contains(b)).map(|b| blocks[b].name.clone()).collect();
+        return Err(PhsError::SignalLoop { blocks });
+    }
+    Ok(order)
+}

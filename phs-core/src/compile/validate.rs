@@ -1,0 +1,110 @@
+//! Checks on a flat model before causality: every power port bonded once, parameters physical,
+//! resistive laws passive.
+
+use crate::element::{Drive, Ratio};
+use crate::error::{PhsError, Result};
+use crate::graph::{FlatKind, FlatModel};
+use crate::laws::ParameterViolation;
+
+fn non_physical(element: &str, v: ParameterViolation) -> PhsError {
+    PhsError::NonPhysicalParameter {
+        element: element.to_owned(),
+        parameter: v.parameter,
+        value: v.value,
+        requirement: v.requirement,
+    }
+}
+
+/// Connectivity and parameter checks.
+pub(crate) fn validate(m: &FlatModel) -> Result<()> {
+    for (n, node) in m.nodes.iter().enumerate() {
+        let dangling = |port: String| PhsError::DanglingPort { element: node.name.clone(), port };
+        match &node.kind {
+            FlatKind::Storage(_) | FlatKind::Resistor(_) | FlatKind::Source(_) | FlatKind::External(_) => {
+                if node.bonds.is_empty() {
+                    return Err(dangling("0".into()));
+                }
+            }
+            FlatKind::Transformer(_) | FlatKind::Gyrator(_) => {
+                for p in 0..2 {
+                    if m.bond_at(n, p).is_none() {
+                        return Err(dangling(p.to_string()));
+                    }
+                }
+            }
+            FlatKind::Direct(d) => {
+                for (p, port) in d.ports().iter().enumerate() {
+                    if m.bond_at(n, p).is_none() {
+                        return Err(dangling(port.name.clone()));
+                    }
+                }
+            }
+            FlatKind::Junction(_) => {
+                if let Some((inst, port)) = &node.port_of {
+                    if node.bonds.len() < 2 {
+                        let outer = node.bonds.iter().any(|&(_, p)| p == 1);
+                        return Err(if outer {
+                            PhsError::DanglingPort { element: node.name.clone(), port: "inside the subsystem".into() }
+                        } else {
+                            PhsError::DanglingPort { element: inst.clone(), port: port.clone() }
+                        });
+                    }
+                } else if node.bonds.is_empty() {
+                    return Err(PhsError::DanglingPort {
+                        element: node.name.clone(),
+                        port: "(a junction needs at least one bond)".into(),
+                    });
+                }
+            }
+            FlatKind::Block(_) => {}
+        }
+        match &node.kind {
+            FlatKind::Storage(s) => {
+                s.law.validate().map_err(|v| non_physical(&node.name, v))?;
+                ParameterViolation::finite(&format!("initial {}", s.state), s.initial)
+                    .map_err(|v| non_physical(&node.name, v))?;
+            }
+            FlatKind::Resistor(r) => {
+                r.law.validate().map_err(|v| non_physical(&node.name, v))?;
+                check_passive(&node.name, r.law.as_ref())?;
+            }
+            FlatKind::Source(s) => {
+                if let Drive::Time(f) = &s.drive {
+                    f.validate().map_err(|v| non_physical(&node.name, v))?;
+                }
+            }
+            FlatKind::Transformer(Ratio::Constant(r)) => {
+                ParameterViolation::finite("ratio n", *r).map_err(|v| non_physical(&node.name, v))?;
+            }
+            FlatKind::Gyrator(Ratio::Constant(r)) => {
+                ParameterViolation::finite("ratio r", *r).map_err(|v| non_physical(&node.name, v))?;
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+/// Samples `φ(f)·f ≥ 0` over flows from 1e-6 to 1e6 of both signs (modulation inputs at 1).
+fn check_passive(name: &str, law: &dyn crate::laws::ResistiveLaw) -> Result<()> {
+    if let Some(r) = law.linear() {
+        return ParameterViolation::non_negative("resistance", r).map_err(|v| non_physical(name, v));
+    }
+    let m = vec![1.0; law.modulation_inputs()];
+    for k in -6..=6 {
+        for s in [1.0, -1.0, 0.5, -2.0] {
+            let f = s * 10f64.powi(k);
+            let (e, _) = law.effort(f, &m);
+            if !e.is_finite() {
+                return Err(PhsError::NonFinite {
+                    element: name.to_owned(),
+                    what: format!("resistive law at flow {f:e}"),
+                });
+            }
+            if e * f < 0.0 {
+                return Err(PhsError::NotPassive { element: name.to_owned(), flow: f, effort: e });
+            }
+        }
+    }
+    Ok(())
+}

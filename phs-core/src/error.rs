@@ -1,0 +1,250 @@
+//! The one error type of `phs-core`.
+//!
+//! Every variant carries the data a person needs to find the culprit: the (hierarchical) name of
+//! the element, the port, the parameter and its value. Messages name the element first so that a
+//! long model still points at the right line of its description.
+
+use thiserror::Error;
+
+/// Result alias used throughout `phs-core`.
+pub type Result<T, E = PhsError> = std::result::Result<T, E>;
+
+/// What can go wrong while building a model, compiling it, or evaluating the compiled system.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum PhsError {
+    /// Two elements of one graph share a name.
+    #[error("duplicate element name '{name}': names must be unique within a graph")]
+    DuplicateName {
+        /// The name used twice.
+        name: String,
+    },
+    /// A name is empty or contains the hierarchy separator `.`.
+    #[error("invalid element name '{name}': {reason}")]
+    InvalidName {
+        /// The rejected name.
+        name: String,
+        /// Why it was rejected.
+        reason: String,
+    },
+    /// A name or id that does not refer to an element of the graph.
+    #[error("unknown element '{name}'")]
+    UnknownElement {
+        /// The name (or a printed id) that was looked up.
+        name: String,
+    },
+    /// A port index or port name that the element does not have.
+    #[error("element '{element}' has no port {port} (its ports: {available})")]
+    NoSuchPort {
+        /// The element.
+        element: String,
+        /// The requested port (index or name).
+        port: String,
+        /// The ports it does have.
+        available: String,
+    },
+    /// A port that is already taken by another bond.
+    #[error("port {port} of '{element}' is connected twice (already bonded to '{other}')")]
+    PortConnectedTwice {
+        /// The element.
+        element: String,
+        /// The port index.
+        port: usize,
+        /// The element at the other end of the existing bond.
+        other: String,
+    },
+    /// A power port that no bond attaches to.
+    #[error("port {port} of '{element}' is not connected: every power port needs exactly one bond")]
+    DanglingPort {
+        /// The element.
+        element: String,
+        /// The port (index or name).
+        port: String,
+    },
+    /// A bond or link whose kind does not fit the port (power vs signal, or no such input).
+    #[error("wrong port kind at '{element}': {reason}")]
+    WrongPortKind {
+        /// The element.
+        element: String,
+        /// What was expected and what was found.
+        reason: String,
+    },
+    /// A parameter outside its physical range.
+    #[error("element '{element}': parameter {parameter} = {value} is not physical ({requirement})")]
+    NonPhysicalParameter {
+        /// The element.
+        element: String,
+        /// The parameter's name (with its unit).
+        parameter: String,
+        /// The rejected value.
+        value: f64,
+        /// The range it must lie in.
+        requirement: String,
+    },
+    /// A modulation input (MTF ratio, MSe value, modulated damping, ...) without a signal link.
+    #[error("modulation input '{input}' of '{element}' has no signal link (connect a signal block output to it)")]
+    UnconnectedModulation {
+        /// The modulated element.
+        element: String,
+        /// The input's name.
+        input: String,
+    },
+    /// A modulation or block input fed by two links.
+    #[error("input '{input}' of '{element}' is fed by two signal links")]
+    InputLinkedTwice {
+        /// The element or block.
+        element: String,
+        /// The input's name.
+        input: String,
+    },
+    /// A storage element whose state is not independent (derivative causality).
+    #[error(
+        "storage '{element}' is in derivative causality: its {variable} is already fixed by '{forced_by}'{via}. \
+         Hint: its state depends on another storage (e.g. two masses rigidly joined by a 1-junction); \
+         merge the two into one element or put a compliance (spring) or resistance between them"
+    )]
+    DerivativeCausality {
+        /// The dependent storage.
+        element: String,
+        /// The element whose causality fixed it.
+        forced_by: String,
+        /// "effort" or "flow".
+        variable: String,
+        /// " through junction 'j'" or empty.
+        via: String,
+    },
+    /// Two elements impose the same variable on one junction or two-port.
+    #[error(
+        "causal conflict at '{at}': '{first}' and '{second}' both impose the {variable}. \
+         Hint: two effort sources on one 0-junction (or two flow sources on one 1-junction) \
+         contradict each other; put a resistance or storage between them"
+    )]
+    CausalConflict {
+        /// The junction or two-port where the two meet.
+        at: String,
+        /// The first element.
+        first: String,
+        /// The second element.
+        second: String,
+        /// "effort" or "flow".
+        variable: String,
+    },
+    /// A loop of junctions and two-ports with no element to break it.
+    #[error(
+        "algebraic loop in the junction structure through {elements:?}. \
+         Hint: a closed loop of bonds between junctions with no storage or resistance on it has no \
+         unique solution; remove a redundant bond or add an element on the loop"
+    )]
+    JunctionLoop {
+        /// The junctions and two-ports on the loop.
+        elements: Vec<String>,
+    },
+    /// A loop among signal blocks (an algebraic loop in the controller).
+    #[error("signal blocks form a loop: {blocks:?} (a block may not depend on its own output in the same instant)")]
+    SignalLoop {
+        /// The blocks on the loop.
+        blocks: Vec<String>,
+    },
+    /// A user-supplied interconnection matrix that is not skew-symmetric.
+    #[error("element '{element}': J is not skew-symmetric, J[{row},{col}] + J[{col},{row}] = {defect:e}")]
+    NotSkewSymmetric {
+        /// The element.
+        element: String,
+        /// Row.
+        row: usize,
+        /// Column.
+        col: usize,
+        /// The defect `J[i,j] + J[j,i]`.
+        defect: f64,
+    },
+    /// A user-supplied dissipation matrix that is not symmetric.
+    #[error("element '{element}': R is not symmetric, R[{row},{col}] - R[{col},{row}] = {defect:e}")]
+    NotSymmetric {
+        /// The element.
+        element: String,
+        /// Row.
+        row: usize,
+        /// Column.
+        col: usize,
+        /// The defect.
+        defect: f64,
+    },
+    /// A dissipation matrix with a negative eigenvalue (it would create energy).
+    #[error("element '{element}': R is not positive semi-definite (eigenvalue {eigenvalue:e}); it would create energy")]
+    NotPositiveSemidefinite {
+        /// The element.
+        element: String,
+        /// The most negative eigenvalue.
+        eigenvalue: f64,
+    },
+    /// A resistive law that delivers power (e·f < 0) somewhere.
+    #[error(
+        "resistive element '{element}' is not passive: at flow {flow:e} its law gives effort {effort:e} (e·f < 0 creates energy)"
+    )]
+    NotPassive {
+        /// The element.
+        element: String,
+        /// The flow where it fails.
+        flow: f64,
+        /// The effort it returned.
+        effort: f64,
+    },
+    /// A vector or matrix of the wrong size.
+    #[error("{what}: expected length {expected}, got {found}")]
+    DimensionMismatch {
+        /// What was passed.
+        what: String,
+        /// Expected size.
+        expected: usize,
+        /// Actual size.
+        found: usize,
+    },
+    /// A port of a compiled system that does not exist (interconnection).
+    #[error("system '{system}' has no port '{port}' (its ports: {available})")]
+    UnknownSystemPort {
+        /// The system.
+        system: String,
+        /// The requested port.
+        port: String,
+        /// The ports it has.
+        available: String,
+    },
+    /// A measurement the compiler cannot provide to a signal block.
+    #[error("signal input '{input}' of block '{block}' cannot be measured: {reason}")]
+    UnmeasurableSignal {
+        /// The block.
+        block: String,
+        /// The input's name.
+        input: String,
+        /// Why.
+        reason: String,
+    },
+    /// A value that became NaN or infinite while evaluating the system.
+    #[error("evaluation produced a non-finite value in '{element}' ({what})")]
+    NonFinite {
+        /// The element where it appeared.
+        element: String,
+        /// Which quantity.
+        what: String,
+    },
+    /// The algebraic equations of resistive loops could not be solved.
+    #[error(
+        "resistive loop through {elements:?} did not converge: residual {residual:e} after {iterations} iterations"
+    )]
+    ResistiveLoopDiverged {
+        /// The resistive elements on the loop.
+        elements: Vec<String>,
+        /// The final residual.
+        residual: f64,
+        /// Iterations taken.
+        iterations: usize,
+    },
+    /// A signal block reported an error.
+    #[error("signal block '{block}' failed: {message}")]
+    SignalBlock {
+        /// The block.
+        block: String,
+        /// Its message.
+        message: String,
+    },
+}

@@ -1,0 +1,183 @@
+//! Flattening: subsystems are expanded in place, names become hierarchical.
+//!
+//! Each exposed port of an embedded subsystem becomes a two-bond 0-junction (`sub.port`), so the
+//! orientation of the inner and the outer bond can be chosen freely: the junction's sign rules
+//! take care of it. At the top level a port stays an open input of the compiled system.
+
+use std::sync::Arc;
+
+use petgraph::stable_graph::NodeIndex;
+use petgraph::visit::{EdgeRef, IntoEdgeReferences, NodeIndexable};
+
+use super::{BondGraph, Edge, LinkQuantity};
+use crate::direct::DirectPhs;
+use crate::element::{ElementKind, JunctionKind, Ratio, Resistor, Source, Storage, Variable};
+use crate::error::{PhsError, Result};
+use crate::signal::SignalBlock;
+
+#[derive(Debug, Clone)]
+pub(crate) enum FlatKind {
+    Storage(Storage),
+    Resistor(Resistor),
+    Source(Source),
+    Transformer(Ratio),
+    Gyrator(Ratio),
+    Junction(JunctionKind),
+    External(Variable),
+    Block(Arc<dyn SignalBlock>),
+    Direct(Arc<DirectPhs>),
+}
+
+pub(crate) type FlatQuantity = LinkQuantity;
+
+#[derive(Debug, Clone)]
+pub(crate) struct FlatNode {
+    pub name: String,
+    pub kind: FlatKind,
+    /// Incident bonds as (bond index, port index), sorted by port.
+    pub bonds: Vec<(usize, usize)>,
+    /// For a port junction of a subsystem: (instance name, port name) for messages.
+    pub port_of: Option<(String, String)>,
+}
+
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct FlatBond {
+    pub from: usize,
+    pub from_port: usize,
+    pub to: usize,
+    pub to_port: usize,
+}
+
+#[derive(Debug, Clone)]
+pub(crate) struct FlatLink {
+    pub from: usize,
+    pub quantity: FlatQuantity,
+    pub to: usize,
+    pub input: usize,
+}
+
+#[derive(Debug, Clone, Default)]
+pub(crate) struct FlatModel {
+    pub nodes: Vec<FlatNode>,
+    pub bonds: Vec<FlatBond>,
+    pub links: Vec<FlatLink>,
+}
+
+impl FlatModel {
+    /// The bond at `port` of node `n`.
+    pub fn bond_at(&self, n: usize, port: usize) -> Option<usize> {
+        self.nodes[n].bonds.iter().find(|(_, p)| *p == port).map(|(b, _)| *b)
+    }
+    /// The other end of bond `b` seen from node `n`.
+    pub fn other(&self, b: usize, n: usize) -> usize {
+        let bond = &self.bonds[b];
+        if bond.from == n { bond.to } else { bond.from }
+    }
+    /// +1 if bond `b` points into node `n`, −1 if it leaves it.
+    pub fn sigma(&self, b: usize, n: usize) -> f64 {
+        if self.bonds[b].to == n { 1.0 } else { -1.0 }
+    }
+}
+
+/// Expands `graph` (and its subsystems, recursively) into a flat model.
+pub(crate) fn flatten(graph: &BondGraph) -> Result<FlatModel> {
+    let mut out = FlatModel::default();
+    flatten_into(graph, "", true, &mut out)?;
+    let mut per_node: Vec<Vec<(usize, usize)>> = vec![Vec::new(); out.nodes.len()];
+    for (b, bond) in out.bonds.iter().enumerate() {
+        per_node[bond.from].push((b, bond.from_port));
+        per_node[bond.to].push((b, bond.to_port));
+    }
+    for (node, mut list) in out.nodes.iter_mut().zip(per_node) {
+        list.sort_by_key(|&(b, p)| (p, b));
+        node.bonds = list;
+    }
+    Ok(out)
+}
+
+/// Returns, for each node of `graph`, how to address its ports in the flat model: for a
+/// subsystem the flat port junctions (one per port), otherwise the node itself.
+fn flatten_into(graph: &BondGraph, prefix: &str, top: bool, out: &mut FlatModel) -> Result<Vec<usize>> {
+    let g = graph.raw();
+    let mut map: Vec<Option<Target>> = vec![None; g.node_bound()];
+    let mut own_ports = Vec::new();
+    for idx in g.node_indices() {
+        let node = &g[idx];
+        let name = format!("{prefix}{}", node.name);
+        let push = |out: &mut FlatModel, kind: FlatKind, port_of: Option<(String, String)>| {
+            out.nodes.push(FlatNode { name: name.clone(), kind, bonds: Vec::new(), port_of });
+            out.nodes.len() - 1
+        };
+        let target = match &node.element.kind {
+            ElementKind::Subsystem(sub) => {
+                let ports = flatten_into(sub, &format!("{name}."), false, out)?;
+                Target::Ports(ports)
+            }
+            ElementKind::Port(v) => {
+                let i = if top {
+                    push(out, FlatKind::External(*v), None)
+                } else {
+                    let inst = prefix.trim_end_matches('.').to_owned();
+                    push(out, FlatKind::Junction(JunctionKind::Zero), Some((inst, node.name.clone())))
+                };
+                own_ports.push(i);
+                Target::Node(i)
+            }
+            ElementKind::Storage(s) => Target::Node(push(out, FlatKind::Storage(s.clone()), None)),
+            ElementKind::Resistor(r) => Target::Node(push(out, FlatKind::Resistor(r.clone()), None)),
+            ElementKind::Source(s) => Target::Node(push(out, FlatKind::Source(s.clone()), None)),
+            ElementKind::Transformer(r) => Target::Node(push(out, FlatKind::Transformer(*r), None)),
+            ElementKind::Gyrator(r) => Target::Node(push(out, FlatKind::Gyrator(*r), None)),
+            ElementKind::Junction(j) => Target::Node(push(out, FlatKind::Junction(*j), None)),
+            ElementKind::Block(b) => Target::Node(push(out, FlatKind::Block(b.clone()), None)),
+            ElementKind::Direct(d) => Target::Node(push(out, FlatKind::Direct(d.clone()), None)),
+        };
+        map[idx.index()] = Some(target);
+    }
+    let resolve = |n: NodeIndex, port: usize| -> (usize, usize) {
+        match map[n.index()].as_ref().expect("every node was mapped") {
+            // the port junction: its inner bond sits on port 0, the outer one on port 1
+            Target::Ports(ps) => (ps[port], 1),
+            Target::Node(i) => (*i, port),
+        }
+    };
+    let mut edges: Vec<_> = g.edge_references().collect();
+    edges.sort_by_key(|e| match e.weight() {
+        Edge::Bond { order, .. } | Edge::Signal { order, .. } => *order,
+    });
+    for e in edges {
+        match e.weight() {
+            Edge::Bond { from_port, to_port, .. } => {
+                let (from, fp) = resolve(e.source(), *from_port);
+                let (to, tp) = resolve(e.target(), *to_port);
+                out.bonds.push(FlatBond { from, from_port: fp, to, to_port: tp });
+            }
+            Edge::Signal { quantity, input, .. } => {
+                let from = match map[e.source().index()].as_ref().expect("mapped") {
+                    Target::Node(i) => *i,
+                    Target::Ports(_) => {
+                        return Err(PhsError::UnmeasurableSignal {
+                            block: format!("{prefix}{}", g[e.target()].name),
+                            input: format!("#{input}"),
+                            reason: format!(
+                                "'{prefix}{}' is a subsystem; measure an element inside it",
+                                g[e.source()].name
+                            ),
+                        });
+                    }
+                };
+                let Target::Node(to) = *map[e.target().index()].as_ref().expect("mapped") else {
+                    unreachable!("subsystems have no signal inputs, so link() refused this")
+                };
+                out.links.push(FlatLink { from, quantity: *quantity, to, input: *input });
+            }
+        }
+    }
+    Ok(own_ports)
+}
+
+#[derive(Debug, Clone)]
+enum Target {
+    Node(usize),
+    Ports(Vec<usize>),
+}

@@ -1,0 +1,449 @@
+//! The model graph: elements and junctions joined by power bonds and signal links.
+//!
+//! [`BondGraph`] is a builder over a petgraph `StableDiGraph`, hidden behind the id newtypes
+//! [`ElementId`], [`BondId`] and [`PortRef`]. A bond's direction is the direction of positive
+//! power (the half arrow); a signal link carries a measured quantity into a block input or a
+//! block output into a modulation input. Every `add_*`, [`bond`](BondGraph::bond) and
+//! [`link`](BondGraph::link) call checks what it can (unique names, port counts and kinds) and
+//! returns a `Result`; what needs the whole graph (dangling ports, causality) is checked by the
+//! compiler.
+//!
+//! A graph with [`add_port`](BondGraph::add_port) nodes can be placed in another graph as one
+//! element ([`add_subsystem`](BondGraph::add_subsystem)), to any depth; names inside it become
+//! hierarchical (`controller.tank`).
+
+mod flatten;
+
+pub(crate) use flatten::{FlatKind, FlatModel, FlatQuantity, flatten};
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use petgraph::Direction;
+use petgraph::stable_graph::{EdgeIndex, NodeIndex, StableDiGraph};
+use petgraph::visit::{EdgeRef, IntoEdgeReferences};
+
+use crate::direct::DirectPhs;
+use crate::element::{Element, ElementKind, IntoElement, JunctionKind, PortCount, Variable};
+use crate::error::{PhsError, Result};
+use crate::signal::SignalBlock;
+
+/// Handle of an element (or junction, port, subsystem, block) in one [`BondGraph`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct ElementId(NodeIndex);
+
+/// Handle of a power bond in one [`BondGraph`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct BondId(EdgeIndex);
+
+/// A power port of an element: the element and the port index (`None`: the only port, or the
+/// next free port of a junction).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct PortRef {
+    /// The element.
+    pub element: ElementId,
+    /// The port index, if the element has several.
+    pub port: Option<usize>,
+}
+
+impl ElementId {
+    /// Port `k` of this element (0-based; a TF's input is 0, its output 1).
+    pub fn port(self, k: usize) -> PortRef {
+        PortRef { element: self, port: Some(k) }
+    }
+}
+
+impl From<ElementId> for PortRef {
+    fn from(element: ElementId) -> Self {
+        PortRef { element, port: None }
+    }
+}
+
+/// A measurable quantity of an element, the source of a signal link.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Measure {
+    /// The element measured (or the block whose output is read).
+    pub element: ElementId,
+    /// What is measured.
+    pub quantity: Quantity,
+}
+
+/// What a [`Measure`] reads.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Quantity {
+    /// The `k`-th state of a storage (0 for a one-port) or of a direct PHS.
+    State(usize),
+    /// The effort at a port (`None`: the only port, or a 0-junction's common effort).
+    Effort(Option<usize>),
+    /// The flow into the element at a port (`None`: the only port, or a 1-junction's common flow).
+    Flow(Option<usize>),
+    /// A block's output, by name.
+    Output(String),
+}
+
+impl Measure {
+    /// The state of a storage element.
+    pub fn state(element: ElementId) -> Self {
+        Self { element, quantity: Quantity::State(0) }
+    }
+    /// The `k`-th state of a direct PHS element.
+    pub fn state_k(element: ElementId, k: usize) -> Self {
+        Self { element, quantity: Quantity::State(k) }
+    }
+    /// The effort of a one-port, or a 0-junction's common effort.
+    pub fn effort(element: ElementId) -> Self {
+        Self { element, quantity: Quantity::Effort(None) }
+    }
+    /// The flow into a one-port, or a 1-junction's common flow (a velocity sensor).
+    pub fn flow(element: ElementId) -> Self {
+        Self { element, quantity: Quantity::Flow(None) }
+    }
+    /// The effort at port `k`.
+    pub fn effort_at(element: ElementId, k: usize) -> Self {
+        Self { element, quantity: Quantity::Effort(Some(k)) }
+    }
+    /// The flow into the element at port `k`.
+    pub fn flow_at(element: ElementId, k: usize) -> Self {
+        Self { element, quantity: Quantity::Flow(Some(k)) }
+    }
+    /// The output `name` of a signal block.
+    pub fn output(block: ElementId, name: &str) -> Self {
+        Self { element: block, quantity: Quantity::Output(name.to_owned()) }
+    }
+}
+
+#[derive(Debug, Clone)]
+pub(crate) struct Node {
+    pub name: String,
+    pub element: Element,
+}
+
+#[derive(Debug, Clone)]
+pub(crate) enum Edge {
+    Bond { from_port: usize, to_port: usize, order: usize },
+    Signal { quantity: LinkQuantity, input: usize, order: usize },
+}
+
+/// A resolved signal-link source.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum LinkQuantity {
+    State(usize),
+    Effort(Option<usize>),
+    Flow(Option<usize>),
+    Output(usize),
+}
+
+/// A bond as seen from outside: its ends and ports.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BondInfo {
+    /// The bond.
+    pub id: BondId,
+    /// Element at the tail (power leaves it).
+    pub from: ElementId,
+    /// Port at the tail.
+    pub from_port: usize,
+    /// Element at the head (power enters it).
+    pub to: ElementId,
+    /// Port at the head.
+    pub to_port: usize,
+}
+
+/// A bond graph under construction. Cheap to clone (elements are shared `Arc`s).
+#[derive(Debug, Clone, Default)]
+pub struct BondGraph {
+    graph: StableDiGraph<Node, Edge>,
+    names: HashMap<String, NodeIndex>,
+    order: usize,
+}
+
+impl BondGraph {
+    /// An empty graph.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Adds an element under a unique name (no `.`, which separates hierarchy levels).
+    pub fn add(&mut self, name: &str, element: impl IntoElement) -> Result<ElementId> {
+        check_name(name)?;
+        if self.names.contains_key(name) {
+            return Err(PhsError::DuplicateName { name: name.to_owned() });
+        }
+        let element = element.into_element();
+        let idx = self.graph.add_node(Node { name: name.to_owned(), element });
+        self.names.insert(name.to_owned(), idx);
+        Ok(ElementId(idx))
+    }
+
+    /// Adds a 0-junction (common effort; the flows sum to zero).
+    pub fn add_zero(&mut self, name: &str) -> Result<ElementId> {
+        self.add(name, Element::new(ElementKind::Junction(JunctionKind::Zero), "0"))
+    }
+
+    /// Adds a 1-junction (common flow; the efforts sum to zero).
+    pub fn add_one(&mut self, name: &str) -> Result<ElementId> {
+        self.add(name, Element::new(ElementKind::Junction(JunctionKind::One), "1"))
+    }
+
+    /// Adds an exposed port. Inside a subsystem it is where an outer bond attaches; when this
+    /// graph is compiled alone it becomes an open input taking `input` (effort or flow) with the
+    /// conjugate variable as output. Bond it so that power flows from the port into the graph.
+    pub fn add_port(&mut self, name: &str, input: Variable) -> Result<ElementId> {
+        self.add(name, Element::new(ElementKind::Port(input), "port"))
+    }
+
+    /// Places `graph` here as one element; its ports (in the order they were added) are this
+    /// element's ports, also reachable by name with [`port_named`](Self::port_named).
+    pub fn add_subsystem(&mut self, name: &str, graph: BondGraph) -> Result<ElementId> {
+        self.add(name, Element::new(ElementKind::Subsystem(Arc::new(graph)), "subsystem"))
+    }
+
+    /// Adds a signal block (computational unit).
+    pub fn add_block(&mut self, name: &str, block: impl SignalBlock + 'static) -> Result<ElementId> {
+        self.add(name, Element::new(ElementKind::Block(Arc::new(block)), "block"))
+    }
+
+    /// Adds a PHS written directly as a multi-port element.
+    pub fn add_direct(&mut self, name: &str, phs: DirectPhs) -> Result<ElementId> {
+        self.add(name, Element::new(ElementKind::Direct(Arc::new(phs)), "phs"))
+    }
+
+    /// Connects two power ports with a bond; positive power flows from `from` to `to`.
+    pub fn bond(&mut self, from: impl Into<PortRef>, to: impl Into<PortRef>) -> Result<BondId> {
+        let (from, to) = (from.into(), to.into());
+        let fp = self.resolve_port(from)?;
+        let tp = self.resolve_port(to)?;
+        if from.element == to.element {
+            return Err(PhsError::WrongPortKind {
+                element: self.graph[from.element.0].name.clone(),
+                reason: "a bond must join two different elements".into(),
+            });
+        }
+        self.order += 1;
+        let e = self.graph.add_edge(
+            from.element.0,
+            to.element.0,
+            Edge::Bond { from_port: fp, to_port: tp, order: self.order },
+        );
+        Ok(BondId(e))
+    }
+
+    /// Port `name` of a subsystem or direct-PHS element.
+    pub fn port_named(&self, element: ElementId, name: &str) -> Result<PortRef> {
+        let node = self.node(element)?;
+        let names = node.element.port_names();
+        match names.iter().position(|n| n == name) {
+            Some(k) => Ok(element.port(k)),
+            None => Err(PhsError::NoSuchPort {
+                element: node.name.clone(),
+                port: name.to_owned(),
+                available: names.join(", "),
+            }),
+        }
+    }
+
+    /// Links a measured quantity (or a block output) to the input `input` of a block or a
+    /// modulated element (`"ratio"` of an MTF, `"value"` of an MSe, ...).
+    pub fn link(&mut self, from: Measure, to: ElementId, input: &str) -> Result<()> {
+        let src = self.node(from.element)?;
+        let quantity = match &from.quantity {
+            Quantity::Output(name) => {
+                let outs = src.element.signal_outputs();
+                match outs.iter().position(|o| o == name) {
+                    Some(k) => LinkQuantity::Output(k),
+                    None => {
+                        return Err(PhsError::NoSuchPort {
+                            element: src.name.clone(),
+                            port: format!("output '{name}'"),
+                            available: outs.join(", "),
+                        });
+                    }
+                }
+            }
+            Quantity::State(k) => LinkQuantity::State(*k),
+            Quantity::Effort(p) => LinkQuantity::Effort(*p),
+            Quantity::Flow(p) => LinkQuantity::Flow(*p),
+        };
+        let dst = self.node(to)?;
+        let inputs = dst.element.signal_inputs();
+        let Some(slot) = inputs.iter().position(|i| i == input) else {
+            return Err(PhsError::WrongPortKind {
+                element: dst.name.clone(),
+                reason: if inputs.is_empty() {
+                    format!("it takes no signal input (asked for '{input}')")
+                } else {
+                    format!("no signal input '{input}' (its inputs: {})", inputs.join(", "))
+                },
+            });
+        };
+        let taken = self
+            .graph
+            .edges_directed(to.0, Direction::Incoming)
+            .any(|e| matches!(e.weight(), Edge::Signal { input, .. } if *input == slot));
+        if taken {
+            return Err(PhsError::InputLinkedTwice { element: dst.name.clone(), input: input.into() });
+        }
+        self.order += 1;
+        self.graph.add_edge(from.element.0, to.0, Edge::Signal { quantity, input: slot, order: self.order });
+        Ok(())
+    }
+
+    /// The id of the element called `name`.
+    pub fn id(&self, name: &str) -> Option<ElementId> {
+        self.names.get(name).map(|&i| ElementId(i))
+    }
+
+    /// Like [`id`](Self::id), with an error naming the missing element.
+    pub fn expect_id(&self, name: &str) -> Result<ElementId> {
+        self.id(name).ok_or_else(|| PhsError::UnknownElement { name: name.to_owned() })
+    }
+
+    /// The name of an element.
+    pub fn name(&self, id: ElementId) -> Option<&str> {
+        self.graph.node_weight(id.0).map(|n| n.name.as_str())
+    }
+
+    /// The element behind an id.
+    pub fn element(&self, id: ElementId) -> Option<&Element> {
+        self.graph.node_weight(id.0).map(|n| &n.element)
+    }
+
+    /// All elements with their names, in insertion order.
+    pub fn elements(&self) -> impl Iterator<Item = (ElementId, &str, &Element)> {
+        self.graph.node_indices().map(|i| (ElementId(i), self.graph[i].name.as_str(), &self.graph[i].element))
+    }
+
+    /// All bonds, in the order they were made.
+    pub fn bonds(&self) -> Vec<BondInfo> {
+        let mut v: Vec<(usize, BondInfo)> = self
+            .graph
+            .edge_references()
+            .filter_map(|e| match e.weight() {
+                Edge::Bond { from_port, to_port, order } => Some((
+                    *order,
+                    BondInfo {
+                        id: BondId(e.id()),
+                        from: ElementId(e.source()),
+                        from_port: *from_port,
+                        to: ElementId(e.target()),
+                        to_port: *to_port,
+                    },
+                )),
+                Edge::Signal { .. } => None,
+            })
+            .collect();
+        v.sort_by_key(|(o, _)| *o);
+        v.into_iter().map(|(_, b)| b).collect()
+    }
+
+    /// The exposed ports (name, input variable) in insertion order.
+    pub fn ports(&self) -> Vec<(String, Variable)> {
+        self.graph
+            .node_indices()
+            .filter_map(|i| match self.graph[i].element.kind {
+                ElementKind::Port(v) => Some((self.graph[i].name.clone(), v)),
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// Number of elements (junctions included).
+    pub fn len(&self) -> usize {
+        self.graph.node_count()
+    }
+
+    /// True when the graph has no elements.
+    pub fn is_empty(&self) -> bool {
+        self.graph.node_count() == 0
+    }
+
+    pub(crate) fn raw(&self) -> &StableDiGraph<Node, Edge> {
+        &self.graph
+    }
+
+    fn node(&self, id: ElementId) -> Result<&Node> {
+        self.graph.node_weight(id.0).ok_or_else(|| PhsError::UnknownElement { name: format!("#{}", id.0.index()) })
+    }
+
+    /// Checks the port against the element's port count and that it is still free; returns
+    /// the port index to record on the bond.
+    fn resolve_port(&self, p: PortRef) -> Result<usize> {
+        let node = self.node(p.element)?;
+        let used: Vec<usize> = self
+            .graph
+            .edges_directed(p.element.0, Direction::Outgoing)
+            .filter_map(|e| match e.weight() {
+                Edge::Bond { from_port, .. } => Some(*from_port),
+                _ => None,
+            })
+            .chain(self.graph.edges_directed(p.element.0, Direction::Incoming).filter_map(|e| match e.weight() {
+                Edge::Bond { to_port, .. } => Some(*to_port),
+                _ => None,
+            }))
+            .collect();
+        match node.element.power_ports() {
+            PortCount::Any => Ok(p.port.unwrap_or(used.iter().map(|u| u + 1).max().unwrap_or(0)))
+                .and_then(|k| if used.contains(&k) { Err(self.connected_twice(p.element, k)) } else { Ok(k) }),
+            PortCount::Fixed(0) => Err(PhsError::WrongPortKind {
+                element: node.name.clone(),
+                reason: format!("a {} has no power ports; connect it with signal links", node.element.type_name),
+            }),
+            PortCount::Fixed(n) => {
+                let k = match p.port {
+                    Some(k) => k,
+                    None if n == 1 => 0,
+                    None => {
+                        return Err(PhsError::WrongPortKind {
+                            element: node.name.clone(),
+                            reason: format!(
+                                "it has {n} power ports ({}); say which one with .port(k)",
+                                node.element.port_names().join(", ")
+                            ),
+                        });
+                    }
+                };
+                if k >= n {
+                    return Err(PhsError::NoSuchPort {
+                        element: node.name.clone(),
+                        port: k.to_string(),
+                        available: node.element.port_names().join(", "),
+                    });
+                }
+                if used.contains(&k) {
+                    return Err(self.connected_twice(p.element, k));
+                }
+                Ok(k)
+            }
+        }
+    }
+
+    fn connected_twice(&self, id: ElementId, port: usize) -> PhsError {
+        let other = self
+            .graph
+            .edges_directed(id.0, Direction::Outgoing)
+            .filter(|e| matches!(e.weight(), Edge::Bond { from_port, .. } if *from_port == port))
+            .map(|e| e.target())
+            .chain(
+                self.graph
+                    .edges_directed(id.0, Direction::Incoming)
+                    .filter(|e| matches!(e.weight(), Edge::Bond { to_port, .. } if *to_port == port))
+                    .map(|e| e.source()),
+            )
+            .next()
+            .map(|n| self.graph[n].name.clone())
+            .unwrap_or_default();
+        PhsError::PortConnectedTwice { element: self.graph[id.0].name.clone(), port, other }
+    }
+}
+
+fn check_name(name: &str) -> Result<()> {
+    let reason = if name.is_empty() {
+        "names must not be empty"
+    } else if name.contains('.') {
+        "'.' separates hierarchy levels and cannot appear in a name"
+    } else if name.chars().any(char::is_whitespace) {
+        "names must not contain white space"
+    } else {
+        return Ok(());
+    };
+    Err(PhsError::InvalidName { name: name.to_owned(), reason: reason.into() })
+}

@@ -1,0 +1,68 @@
+//! Signal blocks: computational units that read measured quantities and write modulation signals.
+//!
+//! A block does no power work. It reads measurements (states, port efforts and flows, outputs of
+//! other blocks, time) and writes signals that set the ratio of an MTF/MGY, the value of a
+//! modulated source, or a parameter of a modulated resistor. Power only moves through bonds, so
+//! the closed loop stays a port-Hamiltonian system with a skew `J` however the signals vary.
+//!
+//! A block may keep a small discrete state (a gate with hysteresis, a switch counter). The
+//! solvers evaluate [`SignalBlock::evaluate`] as often as they like (inside Newton iterations,
+//! at stage points) with the state read-only, and call [`SignalBlock::commit`] exactly once per
+//! accepted step or sample. That is what makes the same block usable in continuous mode (law
+//! evaluated inside the implicit step) and in sampled mode (zero-order hold at a controller rate).
+
+use std::fmt::Debug;
+
+/// The error a block reports from [`SignalBlock::evaluate`]; the solver adds time and step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SignalError {
+    /// What went wrong, in the block's words.
+    pub message: String,
+}
+
+impl SignalError {
+    /// A new error with a message.
+    pub fn new(message: impl Into<String>) -> Self {
+        Self { message: message.into() }
+    }
+}
+
+impl std::fmt::Display for SignalError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+/// What a block sees when it is evaluated.
+#[derive(Debug, Clone, Copy)]
+pub struct SignalContext<'a> {
+    /// Time (s) of the evaluation point.
+    pub time: f64,
+    /// The block's inputs, in the order of [`SignalBlock::inputs`].
+    pub inputs: &'a [f64],
+    /// The block's discrete state (read-only during evaluation).
+    pub state: &'a [f64],
+}
+
+/// A computational unit. Object safe; graphs hold blocks as `Arc<dyn SignalBlock>`.
+pub trait SignalBlock: Send + Sync + Debug {
+    /// Names of the inputs (measured quantities), in order.
+    fn inputs(&self) -> Vec<String>;
+    /// Names of the outputs (signals), in order. They become trace columns `block.output`.
+    fn outputs(&self) -> Vec<String>;
+    /// Computes the outputs from the inputs; must not allocate in a hot loop.
+    fn evaluate(&self, ctx: &SignalContext<'_>, outputs: &mut [f64]) -> Result<(), SignalError>;
+    /// Length of the block's discrete state (default 0).
+    fn state_len(&self) -> usize {
+        0
+    }
+    /// Initial discrete state (default: zeros).
+    fn init_state(&self, state: &mut [f64]) {
+        state.fill(0.0);
+    }
+    /// Updates the discrete state once per accepted step (or sample), with the inputs of the
+    /// evaluation point that the step used.
+    fn commit(&self, time: f64, inputs: &[f64], state: &mut [f64]) {
+        let _ = (time, inputs, state);
+    }
+}

@@ -1,0 +1,82 @@
+//! A readable account of a compiled system: states and their energies, resistive ports,
+//! inputs and outputs, signals, and the structure equations with symbolic coefficients.
+
+use std::fmt::Write;
+
+use super::{EnergyLaw, Phs, ResistiveForm};
+
+impl Phs {
+    /// A multi-line description (what `phs check` prints): states with their energy laws,
+    /// resistive ports with their causal form, inputs, signals, the equations
+    /// `ẋ = S_x·[z; ζ; u]`, `w = S_w·[…]`, `y = S_y·[…]` with coefficients written in terms of
+    /// the signals where they depend on them, and the compiler's notes.
+    pub fn describe(&self) -> String {
+        let n = self.n_states();
+        let nr = self.resistors.len();
+        let mut out = String::new();
+        let _ = writeln!(out, "states ({n}):");
+        for b in &self.energy {
+            for k in 0..b.len {
+                let law = match &b.law {
+                    EnergyLaw::Scalar(l) => l.describe(),
+                    EnergyLaw::Vector(h) => format!("{h:?}"),
+                };
+                let _ = writeln!(out, "  {:<24} H: {law}", self.states[b.start + k].name);
+            }
+        }
+        let _ = writeln!(out, "resistive ports ({nr}):");
+        for r in &self.resistors {
+            let form = match r.form {
+                ResistiveForm::Resistance => "resistance form, e = φ(f)",
+                ResistiveForm::Conductance => "conductance form, f = φ⁻¹(e)",
+            };
+            let _ = writeln!(out, "  {:<24} {} ({form})", r.element, r.law.describe());
+        }
+        let _ = writeln!(out, "inputs ({}):", self.inputs.len());
+        for i in &self.inputs {
+            let _ = writeln!(out, "  {:<24} output {}", i.name, i.output);
+        }
+        if !self.signal_names.is_empty() {
+            let _ = writeln!(out, "signals: {}", self.signal_names.join(", "));
+        }
+        let col_name = |c: usize| -> String {
+            if c < n {
+                format!("∂H/∂{}", self.states[c].name)
+            } else if c < n + nr {
+                format!("ζ({})", self.resistors[c - n].element)
+            } else {
+                self.inputs[c - n - nr].name.clone()
+            }
+        };
+        let atom = |a: usize| self.atom_names[a].clone();
+        let _ = writeln!(out, "equations:");
+        for row in 0..self.s.nrows {
+            let lhs = if row < n {
+                format!("d{}/dt", self.states[row].name)
+            } else if row < n + nr {
+                format!("w({})", self.resistors[row - n].element)
+            } else {
+                self.inputs[row - n - nr].output.clone()
+            };
+            let mut terms = Vec::new();
+            for e in self.s.row_start[row]..self.s.row_start[row + 1] {
+                terms.push(format!("({})·{}", self.s.describe_entry(e, &atom), col_name(self.s.col[e])));
+            }
+            if row < n {
+                for e in self.r_direct.row_start[row]..self.r_direct.row_start[row + 1] {
+                    terms.push(format!(
+                        "-({})·{}",
+                        self.r_direct.describe_entry(e, &atom),
+                        col_name(self.r_direct.col[e])
+                    ));
+                }
+            }
+            let rhs = if terms.is_empty() { "0".to_owned() } else { terms.join(" + ") };
+            let _ = writeln!(out, "  {lhs} = {rhs}");
+        }
+        for note in &self.notes {
+            let _ = writeln!(out, "note: {note}");
+        }
+        out
+    }
+}

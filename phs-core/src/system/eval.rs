@@ -1,0 +1,394 @@
+//! Allocation-free evaluation of a compiled system.
+//!
+//! One evaluation has two halves, which the integrators call separately:
+//!
+//! 1. [`Phs::update`] at an evaluation point `(t, x)`: `z = ∇H(x)`, the signal blocks in
+//!    dependency order, the runtime-filled matrix entries, the inputs `u`, and the values of the
+//!    structure `S(m)`;
+//! 2. [`Phs::flow_inplace`] for a co-energy vector `z` (by default `∇H(x)` from step 1, or e.g.
+//!    a discrete gradient): the resistive ports (with their algebraic loops, by Newton) and the
+//!    state rates `ẋ`.
+//!
+//! [`Phs::rhs`] does both. All buffers live in the [`Workspace`].
+
+use super::{BlockSource, InputDrive, Phs, ResistiveForm};
+use crate::error::{PhsError, Result};
+use crate::signal::SignalContext;
+
+/// Scratch space of one compiled system; create with [`Phs::workspace`] and reuse.
+#[derive(Debug, Clone)]
+pub struct Workspace {
+    /// [z | ζ | u]
+    pub(crate) v: Vec<f64>,
+    pub(crate) w: Vec<f64>,
+    pub(crate) slope: Vec<f64>,
+    pub(crate) atoms: Vec<f64>,
+    pub(crate) s_vals: Vec<f64>,
+    pub(crate) r_vals: Vec<f64>,
+    pub(crate) external: Vec<f64>,
+    pub(crate) y: Vec<f64>,
+    block_in: Vec<f64>,
+    mbuf: Vec<f64>,
+    loop_jac: Vec<f64>,
+    loop_rhs: Vec<f64>,
+    n: usize,
+    nr: usize,
+    n_signals: usize,
+    time: f64,
+}
+
+impl Workspace {
+    /// The co-energies `z` used by the last [`Phs::flow_inplace`].
+    pub fn co_energy(&self) -> &[f64] {
+        &self.v[..self.n]
+    }
+    /// Resistor outputs `ζ` (efforts in resistance form, flows in conductance form).
+    pub fn resistor_outputs(&self) -> &[f64] {
+        &self.v[self.n..self.n + self.nr]
+    }
+    /// Resistor inputs `w`; the power dissipated by resistor k is `ζₖ wₖ`.
+    pub fn resistor_inputs(&self) -> &[f64] {
+        &self.w
+    }
+    /// The inputs `u` at the last update.
+    pub fn inputs(&self) -> &[f64] {
+        &self.v[self.n + self.nr..]
+    }
+    /// The outputs `y` from the last [`Phs::outputs_inplace`].
+    pub fn outputs(&self) -> &[f64] {
+        &self.y
+    }
+    /// The signals (block outputs) at the last update.
+    pub fn signals(&self) -> &[f64] {
+        &self.atoms[..self.n_signals]
+    }
+    /// Sets an externally driven input (an open port of the compiled system).
+    pub fn set_external(&mut self, input: usize, value: f64) {
+        self.external[input] = value;
+    }
+    /// Time of the last update.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+}
+
+/// Power terms of one evaluation: `stored = zᵀẋ`, `dissipated = ζᵀw + zᵀR_d z`, `supplied = uᵀy`;
+/// `stored + dissipated − supplied` is zero up to round-off.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PowerBalance {
+    /// Power into storage.
+    pub stored: f64,
+    /// Power into resistive elements.
+    pub dissipated: f64,
+    /// Power supplied through the inputs.
+    pub supplied: f64,
+}
+
+impl PowerBalance {
+    /// `stored + dissipated − supplied`.
+    pub fn residual(&self) -> f64 {
+        self.stored + self.dissipated - self.supplied
+    }
+}
+
+impl Phs {
+    /// A workspace for this system.
+    pub fn workspace(&self) -> Workspace {
+        let n = self.n_states();
+        let nr = self.resistors.len();
+        let ni = self.inputs.len();
+        let max_in = self.blocks.iter().map(|b| b.inputs.len()).max().unwrap_or(0);
+        let max_m = self
+            .resistors
+            .iter()
+            .map(|r| r.signals.len())
+            .chain(self.directs.iter().map(|d| d.signals.len()))
+            .max()
+            .unwrap_or(0);
+        let nk = self.loop_set.len();
+        let mut ws = Workspace {
+            v: vec![0.0; n + nr + ni],
+            w: vec![0.0; nr],
+            slope: vec![0.0; nr],
+            atoms: vec![0.0; self.n_atoms],
+            s_vals: vec![0.0; self.s.nnz()],
+            r_vals: vec![0.0; self.r_direct.nnz()],
+            external: vec![0.0; ni],
+            y: vec![0.0; ni],
+            block_in: vec![0.0; max_in],
+            mbuf: vec![0.0; max_m],
+            loop_jac: vec![0.0; nk * nk],
+            loop_rhs: vec![0.0; nk],
+            n,
+            nr,
+            time: 0.0,
+            n_signals: self.signal_names.len(),
+        };
+        if self.s.constant {
+            self.s.eval(&ws.atoms, &mut ws.s_vals);
+        }
+        if self.r_direct.constant {
+            self.r_direct.eval(&ws.atoms, &mut ws.r_vals);
+        }
+        ws
+    }
+
+    /// Prepares an evaluation at `(t, x)`: `z = ∇H(x)`, signals, inputs and the structure.
+    /// `block_state` is the blocks' discrete state ([`Phs::initial_block_state`]).
+    pub fn update(&self, t: f64, x: &[f64], block_state: &[f64], ws: &mut Workspace) -> Result<()> {
+        let n = self.n_states();
+        let nr = self.resistors.len();
+        debug_assert_eq!(x.len(), n);
+        ws.time = t;
+        self.gradient_inplace(x, &mut ws.v[..n]);
+        let uoff = n + nr;
+        for (j, inp) in self.inputs.iter().enumerate() {
+            ws.v[uoff + j] = match &inp.drive {
+                InputDrive::Time(f) => f.value(t),
+                InputDrive::External => ws.external[j],
+                InputDrive::Signal(_) => 0.0,
+            };
+        }
+        self.fill_direct(x, ws, false)?;
+        for &bi in &self.block_order {
+            let b = &self.blocks[bi];
+            for (k, src) in b.inputs.iter().enumerate() {
+                ws.block_in[k] = match *src {
+                    BlockSource::State(i) => x[i],
+                    BlockSource::Signal(s) => ws.atoms[s],
+                    BlockSource::Measure(r) => self.meas.row_dot_atoms(r, &ws.atoms, &ws.v),
+                };
+            }
+            let ctx =
+                SignalContext { time: t, inputs: &ws.block_in[..b.inputs.len()], state: &block_state[b.state.clone()] };
+            let (start, end) = (b.outputs.start, b.outputs.end);
+            b.block
+                .evaluate(&ctx, &mut ws.atoms[start..end])
+                .map_err(|e| PhsError::SignalBlock { block: b.name.clone(), message: e.message })?;
+            if let Some(k) = ws.atoms[start..end].iter().position(|v| !v.is_finite()) {
+                return Err(PhsError::NonFinite {
+                    element: b.name.clone(),
+                    what: format!("output '{}'", self.signal_names[start + k]),
+                });
+            }
+            for &j in &b.drives {
+                if let InputDrive::Signal(s) = self.inputs[j].drive {
+                    ws.v[uoff + j] = ws.atoms[s];
+                }
+            }
+        }
+        self.fill_direct(x, ws, true)?;
+        if !self.s.constant {
+            self.s.eval(&ws.atoms, &mut ws.s_vals);
+        }
+        if !self.r_direct.constant {
+            self.r_direct.eval(&ws.atoms, &mut ws.r_vals);
+        }
+        Ok(())
+    }
+
+    fn fill_direct(&self, x: &[f64], ws: &mut Workspace, modulated: bool) -> Result<()> {
+        for d in &self.directs {
+            if d.signals.is_empty() == modulated {
+                continue;
+            }
+            for (k, &s) in d.signals.iter().enumerate() {
+                ws.mbuf[k] = ws.atoms[s];
+            }
+            for (base, mat) in &d.fills {
+                if let crate::direct::Matrix::Function { pattern, fill, .. } = mat {
+                    let vals = &mut ws.atoms[*base..*base + pattern.len()];
+                    fill(&x[d.states.clone()], &ws.mbuf[..d.signals.len()], vals);
+                    if let Some(k) = vals.iter().position(|v| !v.is_finite()) {
+                        let (i, j) = pattern[k];
+                        return Err(PhsError::NonFinite {
+                            element: d.element.clone(),
+                            what: format!("matrix entry ({i},{j})"),
+                        });
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// State rates `ẋ` for the co-energies `z` (or, with `None`, for `∇H(x)` of the last
+    /// [`update`](Self::update)), solving the resistive ports on the way.
+    pub fn flow_inplace(&self, z: Option<&[f64]>, ws: &mut Workspace, xdot: &mut [f64]) -> Result<()> {
+        let n = self.n_states();
+        if let Some(z) = z {
+            ws.v[..n].copy_from_slice(z);
+        }
+        self.solve_resistive(ws)?;
+        for (i, xd) in xdot.iter_mut().enumerate().take(n) {
+            *xd = self.s.row_dot(i, &ws.s_vals, &ws.v) - self.r_direct.row_dot(i, &ws.r_vals, &ws.v[..n]);
+        }
+        Ok(())
+    }
+
+    /// The outputs `y` for the last [`flow_inplace`](Self::flow_inplace), into the workspace.
+    pub fn outputs_inplace(&self, ws: &mut Workspace) {
+        let off = self.n_states() + self.resistors.len();
+        for j in 0..self.inputs.len() {
+            ws.y[j] = self.s.row_dot(off + j, &ws.s_vals, &ws.v);
+        }
+    }
+
+    /// `ẋ = f(t, x)`: [`update`](Self::update) then [`flow_inplace`](Self::flow_inplace).
+    pub fn rhs(&self, t: f64, x: &[f64], block_state: &[f64], ws: &mut Workspace, xdot: &mut [f64]) -> Result<()> {
+        self.update(t, x, block_state, ws)?;
+        self.flow_inplace(None, ws, xdot)
+    }
+
+    /// Power terms of the last evaluation (`xdot` from [`flow_inplace`](Self::flow_inplace)).
+    pub fn power_balance(&self, ws: &mut Workspace, xdot: &[f64]) -> PowerBalance {
+        let n = self.n_states();
+        self.outputs_inplace(ws);
+        let z = &ws.v[..n];
+        let stored = z.iter().zip(xdot).map(|(a, b)| a * b).sum();
+        let mut dissipated: f64 = ws.resistor_outputs().iter().zip(&ws.w).map(|(a, b)| a * b).sum();
+        for i in 0..n {
+            dissipated += z[i] * self.r_direct.row_dot(i, &ws.r_vals, z);
+        }
+        let supplied = ws.inputs().iter().zip(&ws.y).map(|(a, b)| a * b).sum();
+        PowerBalance { stored, dissipated, supplied }
+    }
+
+    fn law_eval(&self, k: usize, w: f64, ws: &mut Workspace) -> (f64, f64) {
+        let r = &self.resistors[k];
+        for (i, &s) in r.signals.iter().enumerate() {
+            ws.mbuf[i] = ws.atoms[s];
+        }
+        let m = &ws.mbuf[..r.signals.len()];
+        match r.form {
+            ResistiveForm::Resistance => r.law.effort(w, m),
+            ResistiveForm::Conductance => r.law.flow(w, m),
+        }
+    }
+
+    fn solve_resistive(&self, ws: &mut Workspace) -> Result<()> {
+        let n = self.n_states();
+        let nr = self.resistors.len();
+        for k in 0..nr {
+            if self.loop_pos_of(k).is_some() {
+                continue;
+            }
+            let w = self.s.row_dot(n + k, &ws.s_vals, &ws.v);
+            let (zeta, d) = self.law_eval(k, w, ws);
+            if !zeta.is_finite() {
+                return Err(PhsError::NonFinite {
+                    element: self.resistors[k].element.clone(),
+                    what: format!("law at input {w:e}"),
+                });
+            }
+            ws.w[k] = w;
+            ws.v[n + k] = zeta;
+            ws.slope[k] = d;
+        }
+        if self.loop_set.is_empty() {
+            return Ok(());
+        }
+        self.solve_loops(ws)
+    }
+
+    fn loop_pos_of(&self, k: usize) -> Option<usize> {
+        self.loop_set.binary_search(&k).ok()
+    }
+
+    /// Newton on the loop equations `w_K = c_K + S_wζ φ(w_K)` with a dense LU of size |K|.
+    fn solve_loops(&self, ws: &mut Workspace) -> Result<()> {
+        let n = self.n_states();
+        let nk = self.loop_set.len();
+        let mut residual = f64::INFINITY;
+        for iter in 0..60 {
+            for a in 0..nk {
+                let k = self.loop_set[a];
+                let (zeta, d) = self.law_eval(k, ws.w[k], ws);
+                ws.v[n + k] = zeta;
+                ws.slope[k] = d;
+            }
+            let mut scale = 0.0f64;
+            residual = 0.0;
+            ws.loop_jac.fill(0.0);
+            for a in 0..nk {
+                let k = self.loop_set[a];
+                let row = n + k;
+                let target = self.s.row_dot(row, &ws.s_vals, &ws.v);
+                let r = ws.w[k] - target;
+                ws.loop_rhs[a] = r;
+                residual = residual.max(r.abs());
+                scale = scale.max(ws.w[k].abs()).max(target.abs());
+                ws.loop_jac[a + a * nk] += 1.0;
+                for e in self.s.row_start[row]..self.s.row_start[row + 1] {
+                    let c = self.s.col[e];
+                    if c >= n && c < n + self.resistors.len() {
+                        if let Some(bp) = self.loop_pos_of(c - n) {
+                            ws.loop_jac[a + bp * nk] -= ws.s_vals[e] * ws.slope[c - n];
+                        }
+                    }
+                }
+            }
+            if !residual.is_finite() {
+                break;
+            }
+            if residual <= 1e-14 * scale.max(f64::MIN_POSITIVE) || (iter > 0 && residual == 0.0) {
+                return Ok(());
+            }
+            if !dense_solve(&mut ws.loop_jac, &mut ws.loop_rhs, nk) {
+                break;
+            }
+            for a in 0..nk {
+                ws.w[self.loop_set[a]] -= ws.loop_rhs[a];
+            }
+        }
+        // the last iterate may be at round-off level without meeting the relative test
+        if residual.is_finite() && residual <= 1e-10 * ws.w.iter().fold(1.0f64, |m, v| m.max(v.abs())) {
+            return Ok(());
+        }
+        Err(PhsError::ResistiveLoopDiverged {
+            elements: self.loop_set.iter().map(|&k| self.resistors[k].element.clone()).collect(),
+            residual,
+            iterations: 60,
+        })
+    }
+}
+
+/// Solves `A x = b` in place (A column-major n×n, overwritten; b becomes x) by Gaussian
+/// elimination with partial pivoting. Returns false if A is singular.
+pub(crate) fn dense_solve(a: &mut [f64], b: &mut [f64], n: usize) -> bool {
+    for col in 0..n {
+        let mut p = col;
+        for r in col + 1..n {
+            if a[r + col * n].abs() > a[p + col * n].abs() {
+                p = r;
+            }
+        }
+        if a[p + col * n] == 0.0 || !a[p + col * n].is_finite() {
+            return false;
+        }
+        if p != col {
+            for c in 0..n {
+                a.swap(col + c * n, p + c * n);
+            }
+            b.swap(col, p);
+        }
+        let piv = a[col + col * n];
+        for r in col + 1..n {
+            let f = a[r + col * n] / piv;
+            if f != 0.0 {
+                for c in col..n {
+                    a[r + c * n] -= f * a[col + c * n];
+                }
+                b[r] -= f * b[col];
+            }
+        }
+    }
+    for col in (0..n).rev() {
+        let mut s = b[col];
+        for c in col + 1..n {
+            s -= a[col + c * n] * b[c];
+        }
+        b[col] = s / a[col + col * n];
+    }
+    true
+}

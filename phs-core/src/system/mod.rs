@@ -1,0 +1,331 @@
+//! The compiled port-Hamiltonian system.
+//!
+//! ```text
+//! ẋ = (J(x,m) − R(x,m)) ∇H(x) + G(x,m) u,        y = G(x,m)ᵀ ∇H(x)
+//! ```
+//!
+//! Internally [`Phs`] keeps the *junction structure* `S`, a sparse skew-symmetric map from the
+//! co-energies `z = ∇H(x)`, the resistor outputs `ζ` and the inputs `u` to the state rates, the
+//! resistor inputs `w` and the outputs:
+//!
+//! ```text
+//! [ ẋ ; w ; −y ] = S(m) [ z ; ζ ; u ],    S = −Sᵀ,    ζ = φ(w)  with ζ·w ≥ 0
+//! ```
+//!
+//! plus, for PHS written directly, their `R` term `ẋ −= R_d z`. Skew `S` is what makes every
+//! evaluation satisfy the power balance `zᵀẋ = −ζᵀw − zᵀR_d z + uᵀy` to round-off, for any
+//! modulation and any (even non-physical) `z`, which is exactly what a discrete-gradient
+//! integrator needs. The familiar `J`, `R`, `G` are derived from `S` and the resistive laws at a
+//! point by [`Phs::matrices`]; for linear resistors they are exact and constant.
+//!
+//! Evaluation uses a [`Workspace`] created once per system; after that nothing allocates.
+
+mod describe;
+mod eval;
+mod matrices;
+pub(crate) mod program;
+mod sparse;
+
+pub use eval::{PowerBalance, Workspace};
+pub use matrices::PhsMatrices;
+pub use sparse::SparseMatrix;
+
+use std::sync::Arc;
+
+use crate::direct::Matrix;
+use crate::element::Variable;
+use crate::laws::{Hamiltonian, ResistiveLaw, StorageLaw, TimeFunction};
+use crate::signal::SignalBlock;
+use program::SparseProgram;
+
+/// A state of the compiled system.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StateInfo {
+    /// Hierarchical name (`mass.p`, `controller.tank.s`).
+    pub name: String,
+    /// The element that owns it.
+    pub element: String,
+}
+
+/// The energy law of a group of states.
+#[derive(Debug, Clone)]
+pub enum EnergyLaw {
+    /// One state of a one-port storage.
+    Scalar(Arc<dyn StorageLaw>),
+    /// Several states of a direct PHS.
+    Vector(Arc<dyn Hamiltonian>),
+}
+
+/// A storage element of the compiled system and the states it covers.
+#[derive(Debug, Clone)]
+pub struct EnergyBlock {
+    /// Element name.
+    pub element: String,
+    /// First state index.
+    pub start: usize,
+    /// Number of states.
+    pub len: usize,
+    /// The law.
+    pub law: EnergyLaw,
+}
+
+impl EnergyBlock {
+    /// Energy of this block for the full state vector `x`.
+    pub fn energy(&self, x: &[f64]) -> f64 {
+        let xs = &x[self.start..self.start + self.len];
+        match &self.law {
+            EnergyLaw::Scalar(l) => l.energy(xs[0]),
+            EnergyLaw::Vector(h) => h.energy(xs),
+        }
+    }
+    /// True when the block's energy is quadratic.
+    pub fn is_quadratic(&self) -> bool {
+        match &self.law {
+            EnergyLaw::Scalar(l) => l.quadratic().is_some(),
+            EnergyLaw::Vector(h) => h.quadratic().is_some(),
+        }
+    }
+}
+
+/// Which form a resistive port takes in the chosen causality.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ResistiveForm {
+    /// `e = φ(f)`: the flow is the input `w`, the effort the output `ζ`.
+    Resistance,
+    /// `f = φ⁻¹(e)`: the effort is the input, the flow the output.
+    Conductance,
+}
+
+/// A resistive element of the compiled system.
+#[derive(Debug, Clone)]
+pub struct ResistivePort {
+    /// Element name.
+    pub element: String,
+    /// The law.
+    pub law: Arc<dyn ResistiveLaw>,
+    /// Its causal form.
+    pub form: ResistiveForm,
+    pub(crate) signals: Vec<usize>,
+}
+
+/// Where an input's value comes from.
+#[derive(Debug, Clone)]
+pub enum InputDrive {
+    /// A source's time function.
+    Time(Arc<dyn TimeFunction>),
+    /// A signal (modulated source), by signal index.
+    Signal(usize),
+    /// Set by the caller ([`Workspace::set_external`]).
+    External,
+}
+
+/// An input `uⱼ` with its conjugate output `yⱼ`.
+#[derive(Debug, Clone)]
+pub struct InputPort {
+    /// The source or port element.
+    pub element: String,
+    /// Name of the input (`force.e`).
+    pub name: String,
+    /// Name of the conjugate output (`force.f`).
+    pub output: String,
+    /// Which variable `u` is.
+    pub variable: Variable,
+    /// Where `u` comes from.
+    pub drive: InputDrive,
+}
+
+/// Where a block input's value comes from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum BlockSource {
+    State(usize),
+    Signal(usize),
+    Measure(usize),
+}
+
+#[derive(Debug, Clone)]
+pub(crate) struct BlockSlot {
+    pub name: String,
+    pub block: Arc<dyn SignalBlock>,
+    pub outputs: std::ops::Range<usize>,
+    pub inputs: Vec<BlockSource>,
+    pub state: std::ops::Range<usize>,
+    /// Inputs (uⱼ) driven by this block's outputs.
+    pub drives: Vec<usize>,
+}
+
+#[derive(Debug, Clone)]
+pub(crate) struct DirectSlot {
+    pub element: String,
+    pub states: std::ops::Range<usize>,
+    pub signals: Vec<usize>,
+    /// (first atom, matrix) for each runtime-filled matrix.
+    pub fills: Vec<(usize, Matrix)>,
+}
+
+/// A compiled port-Hamiltonian system. Create it with [`compile`](crate::compile) (from a
+/// bond graph) or [`DirectPhs`](crate::DirectPhs) + [`compile`](crate::compile).
+#[derive(Debug, Clone)]
+pub struct Phs {
+    pub(crate) states: Vec<StateInfo>,
+    pub(crate) energy: Vec<EnergyBlock>,
+    pub(crate) initial: Vec<f64>,
+    pub(crate) resistors: Vec<ResistivePort>,
+    pub(crate) inputs: Vec<InputPort>,
+    pub(crate) signal_names: Vec<String>,
+    pub(crate) blocks: Vec<BlockSlot>,
+    pub(crate) block_order: Vec<usize>,
+    pub(crate) block_state_len: usize,
+    pub(crate) directs: Vec<DirectSlot>,
+    pub(crate) n_atoms: usize,
+    pub(crate) atom_names: Vec<String>,
+    /// rows [ẋ (n) | w (nr) | y (ni)], columns [z (n) | ζ (nr) | u (ni)]
+    pub(crate) s: SparseProgram,
+    /// n × n over z
+    pub(crate) r_direct: SparseProgram,
+    pub(crate) meas: SparseProgram,
+    /// resistive ports whose input depends on other resistors' outputs (algebraic loops)
+    pub(crate) loop_set: Vec<usize>,
+    pub(crate) notes: Vec<String>,
+}
+
+impl Phs {
+    /// Number of states.
+    pub fn n_states(&self) -> usize {
+        self.states.len()
+    }
+    /// Number of inputs (= outputs).
+    pub fn n_inputs(&self) -> usize {
+        self.inputs.len()
+    }
+    /// Number of signals (block outputs).
+    pub fn n_signals(&self) -> usize {
+        self.signal_names.len()
+    }
+    /// The states, in order.
+    pub fn states(&self) -> &[StateInfo] {
+        &self.states
+    }
+    /// State names, in order.
+    pub fn state_names(&self) -> Vec<String> {
+        self.states.iter().map(|s| s.name.clone()).collect()
+    }
+    /// Index of the state called `name`.
+    pub fn state_index(&self, name: &str) -> Option<usize> {
+        self.states.iter().position(|s| s.name == name)
+    }
+    /// The storage elements and their laws.
+    pub fn energy_blocks(&self) -> &[EnergyBlock] {
+        &self.energy
+    }
+    /// The resistive elements.
+    pub fn resistive_ports(&self) -> &[ResistivePort] {
+        &self.resistors
+    }
+    /// The inputs and their conjugate outputs.
+    pub fn inputs(&self) -> &[InputPort] {
+        &self.inputs
+    }
+    /// Index of the input called `name` (`force.e`) or of its element (`force`).
+    pub fn input_index(&self, name: &str) -> Option<usize> {
+        self.inputs.iter().position(|i| i.name == name || i.element == name)
+    }
+    /// Signal names (`block.output`), in order.
+    pub fn signal_names(&self) -> &[String] {
+        &self.signal_names
+    }
+    /// Index of a signal.
+    pub fn signal_index(&self, name: &str) -> Option<usize> {
+        self.signal_names.iter().position(|s| s == name)
+    }
+    /// The initial state declared by the elements.
+    pub fn initial_state(&self) -> Vec<f64> {
+        self.initial.clone()
+    }
+    /// Length of the signal blocks' discrete state.
+    pub fn block_state_len(&self) -> usize {
+        self.block_state_len
+    }
+    /// The blocks' initial discrete state.
+    pub fn initial_block_state(&self) -> Vec<f64> {
+        let mut s = vec![0.0; self.block_state_len];
+        for b in &self.blocks {
+            b.block.init_state(&mut s[b.state.clone()]);
+        }
+        s
+    }
+    /// Decisions the compiler took (causality of free resistors, loops solved, ...).
+    pub fn notes(&self) -> &[String] {
+        &self.notes
+    }
+    /// True when nothing in the structure depends on signals or states (a linear
+    /// time-invariant structure; resistive laws may still be nonlinear).
+    pub fn has_constant_structure(&self) -> bool {
+        self.s.constant && self.r_direct.constant
+    }
+    /// True when every resistive law is linear and the structure is constant.
+    pub fn is_linear(&self) -> bool {
+        self.has_constant_structure()
+            && self.resistors.iter().all(|r| r.law.linear().is_some())
+            && self.energy.iter().all(EnergyBlock::is_quadratic)
+    }
+    /// True when `H` is a sum of one-state terms.
+    pub fn is_separable(&self) -> bool {
+        self.energy.iter().all(|b| b.len == 1)
+    }
+    /// Total stored energy `H(x)`.
+    pub fn hamiltonian(&self, x: &[f64]) -> f64 {
+        self.energy.iter().map(|b| b.energy(x)).sum()
+    }
+    /// `∇H(x)` into `out`.
+    pub fn gradient_inplace(&self, x: &[f64], out: &mut [f64]) {
+        for b in &self.energy {
+            let r = b.start..b.start + b.len;
+            match &b.law {
+                EnergyLaw::Scalar(l) => out[b.start] = l.gradient(x[b.start]),
+                EnergyLaw::Vector(h) => h.gradient(&x[r.clone()], &mut out[r]),
+            }
+        }
+    }
+    /// `∇H(x)`.
+    pub fn gradient(&self, x: &[f64]) -> Vec<f64> {
+        let mut g = vec![0.0; x.len()];
+        self.gradient_inplace(x, &mut g);
+        g
+    }
+    /// The Hessian `∇²H(x)` (block diagonal, one block per storage element).
+    pub fn hessian(&self, x: &[f64]) -> SparseMatrix {
+        let mut trip = Vec::new();
+        let mut buf = Vec::new();
+        for b in &self.energy {
+            match &b.law {
+                EnergyLaw::Scalar(l) => trip.push((b.start, b.start, l.hessian(x[b.start]))),
+                EnergyLaw::Vector(h) => {
+                    buf.resize(b.len * b.len, 0.0);
+                    h.hessian(&x[b.start..b.start + b.len], &mut buf);
+                    for j in 0..b.len {
+                        for i in 0..b.len {
+                            trip.push((b.start + i, b.start + j, buf[i + j * b.len]));
+                        }
+                    }
+                }
+            }
+        }
+        let n = self.n_states();
+        SparseMatrix::from_triplets(n, n, trip)
+    }
+    /// Writes the diagonal blocks of the Hessian into `out` without allocating: for a
+    /// separable `H`, `out[i] = H''ᵢ(xᵢ)`. Returns false if `H` is not separable.
+    pub fn hessian_diagonal_inplace(&self, x: &[f64], out: &mut [f64]) -> bool {
+        for b in &self.energy {
+            match &b.law {
+                EnergyLaw::Scalar(l) => out[b.start] = l.hessian(x[b.start]),
+                EnergyLaw::Vector(_) => return false,
+            }
+        }
+        true
+    }
+    /// Energy of each storage element at `x`, as (element, H).
+    pub fn energies(&self, x: &[f64]) -> Vec<(String, f64)> {
+        self.energy.iter().map(|b| (b.element.clone(), b.energy(x))).collect()
+    }
+}

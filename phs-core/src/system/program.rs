@@ -1,0 +1,133 @@
+//! Sparse matrices whose entries are sums of monomials in the atoms, evaluated without
+//! allocating: `value = Σ c · Π atomₖ^pₖ`.
+
+use crate::compile::expr::{Known, LinComb};
+
+/// A sparse matrix with symbolic entries on a fixed pattern (CSR, flat arrays).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct SparseProgram {
+    pub nrows: usize,
+    pub row_start: Vec<usize>,
+    pub col: Vec<usize>,
+    mono_start: Vec<usize>,
+    coef: Vec<f64>,
+    fac_start: Vec<usize>,
+    factors: Vec<(u32, i32)>,
+    /// No entry depends on an atom: values can be computed once.
+    pub constant: bool,
+}
+
+impl SparseProgram {
+    /// One row per linear combination; `col_of` maps a known to its column (monotone in the
+    /// order of [`Known`], so rows come out sorted by column).
+    pub fn from_rows(rows: &[LinComb], col_of: impl Fn(Known) -> usize) -> Self {
+        let mut p = SparseProgram { nrows: rows.len(), constant: true, ..Default::default() };
+        p.row_start.push(0);
+        p.mono_start.push(0);
+        p.fac_start.push(0);
+        for row in rows {
+            let mut last: Option<Known> = None;
+            for t in &row.terms {
+                if last != Some(t.var) {
+                    if last.is_some() {
+                        p.mono_start.push(p.coef.len());
+                    }
+                    p.col.push(col_of(t.var));
+                    last = Some(t.var);
+                }
+                p.coef.push(t.coef);
+                p.factors.extend_from_slice(&t.factors);
+                p.fac_start.push(p.factors.len());
+                if !t.factors.is_empty() {
+                    p.constant = false;
+                }
+            }
+            if last.is_some() {
+                p.mono_start.push(p.coef.len());
+            }
+            p.row_start.push(p.col.len());
+        }
+        p
+    }
+
+    /// Number of stored entries.
+    pub fn nnz(&self) -> usize {
+        self.col.len()
+    }
+
+    /// Evaluates every entry into `vals` (length `nnz`).
+    pub fn eval(&self, atoms: &[f64], vals: &mut [f64]) {
+        for (e, v) in vals.iter_mut().enumerate().take(self.col.len()) {
+            *v = self.entry(e, atoms);
+        }
+    }
+
+    /// Value of entry `e`.
+    #[inline]
+    pub fn entry(&self, e: usize, atoms: &[f64]) -> f64 {
+        let mut sum = 0.0;
+        for m in self.mono_start[e]..self.mono_start[e + 1] {
+            let mut v = self.coef[m];
+            for &(a, k) in &self.factors[self.fac_start[m]..self.fac_start[m + 1]] {
+                v *= atoms[a as usize].powi(k);
+            }
+            sum += v;
+        }
+        sum
+    }
+
+    /// `Σ_e vals[e] x[col[e]]` over row `r`.
+    #[inline]
+    pub fn row_dot(&self, r: usize, vals: &[f64], x: &[f64]) -> f64 {
+        let mut s = 0.0;
+        for e in self.row_start[r]..self.row_start[r + 1] {
+            s += vals[e] * x[self.col[e]];
+        }
+        s
+    }
+
+    /// Like [`row_dot`](Self::row_dot) but evaluating the entries on the fly from `atoms`.
+    pub fn row_dot_atoms(&self, r: usize, atoms: &[f64], x: &[f64]) -> f64 {
+        let mut s = 0.0;
+        for e in self.row_start[r]..self.row_start[r + 1] {
+            s += self.entry(e, atoms) * x[self.col[e]];
+        }
+        s
+    }
+
+    /// Atoms used by row `r`.
+    pub fn row_atoms(&self, r: usize) -> impl Iterator<Item = usize> + '_ {
+        (self.row_start[r]..self.row_start[r + 1]).flat_map(move |e| {
+            (self.mono_start[e]..self.mono_start[e + 1]).flat_map(move |m| {
+                self.factors[self.fac_start[m]..self.fac_start[m + 1]].iter().map(|&(a, _)| a as usize)
+            })
+        })
+    }
+
+    /// A readable formula of entry `e` (e.g. `-2·tf.ratio + 1`).
+    pub fn describe_entry(&self, e: usize, atom_name: &dyn Fn(usize) -> String) -> String {
+        let mut parts = Vec::new();
+        for m in self.mono_start[e]..self.mono_start[e + 1] {
+            let facs = &self.factors[self.fac_start[m]..self.fac_start[m + 1]];
+            let c = self.coef[m];
+            let mut s = if facs.is_empty() || (c != 1.0 && c != -1.0) {
+                format!("{c}")
+            } else if c == -1.0 {
+                "-".into()
+            } else {
+                String::new()
+            };
+            for (i, &(a, k)) in facs.iter().enumerate() {
+                if !(s.is_empty() || s == "-") || i > 0 {
+                    s.push('·');
+                }
+                s.push_str(&atom_name(a as usize));
+                if k != 1 {
+                    s.push_str(&format!("^{k}"));
+                }
+            }
+            parts.push(s);
+        }
+        parts.join(" + ").replace("+ -", "- ")
+    }
+}

@@ -1,0 +1,163 @@
+//! Dissipative elements.
+//!
+//! | element | law | parameter |
+//! |---|---|---|
+//! | [`Damper`] | `F = b v` | damping `b ≥ 0` (N·s/m) |
+//! | [`RotationalDamper`] | `τ = b ω` | damping `b ≥ 0` (N·m·s/rad) |
+//! | [`Resistor`] | `V = R I` | resistance `R ≥ 0` (Ω) |
+//! | [`NonlinearResistor`] | `e = φ(f)` from a closure with its derivative | `φ(f)·f ≥ 0`, checked |
+//! | [`QuadraticDrag`] | `F = c v |v|` | `c ≥ 0` (N·s²/m²) |
+//!
+//! Every law takes power (`e·f ≥ 0`). The compiler picks resistance or conductance form as the
+//! graph's causality requires; linear laws invert exactly, nonlinear ones by a bracketed Newton
+//! iteration unless they provide their inverse.
+
+use std::fmt;
+use std::sync::Arc;
+
+use phs_core::{Element, ElementKind, IntoElement, ParameterViolation, ResistiveLaw, Resistor as CoreResistor};
+
+/// `e = r f`, the law behind every linear resistive element.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinearLaw {
+    r: f64,
+    param: &'static str,
+}
+
+impl ResistiveLaw for LinearLaw {
+    fn effort(&self, flow: f64, _m: &[f64]) -> (f64, f64) {
+        (self.r * flow, self.r)
+    }
+    fn flow(&self, effort: f64, _m: &[f64]) -> (f64, f64) {
+        (effort / self.r, 1.0 / self.r)
+    }
+    fn linear(&self) -> Option<f64> {
+        Some(self.r)
+    }
+    fn validate(&self) -> Result<(), ParameterViolation> {
+        ParameterViolation::non_negative(self.param, self.r)
+    }
+    fn describe(&self) -> String {
+        format!("e = {}·f", self.r)
+    }
+}
+
+fn resistor(law: impl ResistiveLaw + 'static, type_name: &str) -> Element {
+    Element::new(ElementKind::Resistor(CoreResistor { law: Arc::new(law) }), type_name)
+}
+
+macro_rules! linear_resistor {
+    ($(#[$doc:meta])* $name:ident, $field:ident, $param:literal, $type:literal) => {
+        $(#[$doc])*
+        #[derive(Debug, Clone, Copy, PartialEq)]
+        pub struct $name {
+            /// The coefficient.
+            pub $field: f64,
+        }
+        impl $name {
+            /// A new element.
+            pub fn new($field: f64) -> Self {
+                Self { $field }
+            }
+        }
+        impl IntoElement for $name {
+            fn into_element(self) -> Element {
+                resistor(LinearLaw { r: self.$field, param: $param }, $type)
+            }
+        }
+    };
+}
+
+linear_resistor!(
+    /// Viscous damper, `F = b v`.
+    Damper, damping, "damping b [N·s/m]", "damper"
+);
+linear_resistor!(
+    /// Rotational viscous damper, `τ = b ω`.
+    RotationalDamper, damping, "damping b [N·m·s/rad]", "rotational_damper"
+);
+linear_resistor!(
+    /// Electrical resistor, `V = R I`.
+    Resistor, resistance, "resistance R [Ω]", "resistor"
+);
+
+/// Quadratic (aerodynamic) drag, `F = c v |v|`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct QuadraticDrag {
+    /// Drag coefficient (N·s²/m²).
+    pub coefficient: f64,
+}
+
+impl QuadraticDrag {
+    /// A new drag element.
+    pub fn new(coefficient: f64) -> Self {
+        Self { coefficient }
+    }
+}
+
+impl ResistiveLaw for QuadraticDrag {
+    fn effort(&self, v: f64, _m: &[f64]) -> (f64, f64) {
+        (self.coefficient * v * v.abs(), 2.0 * self.coefficient * v.abs())
+    }
+    fn flow(&self, e: f64, _m: &[f64]) -> (f64, f64) {
+        let c = self.coefficient;
+        let v = e.signum() * (e.abs() / c).sqrt();
+        let d = if v == 0.0 { f64::INFINITY } else { 1.0 / (2.0 * c * v.abs()) };
+        (v, d)
+    }
+    fn validate(&self) -> Result<(), ParameterViolation> {
+        ParameterViolation::positive("drag coefficient c [N·s²/m²]", self.coefficient)
+    }
+    fn describe(&self) -> String {
+        format!("e = {}·f·|f|", self.coefficient)
+    }
+}
+
+impl IntoElement for QuadraticDrag {
+    fn into_element(self) -> Element {
+        resistor(self, "quadratic_drag")
+    }
+}
+
+type LawFn = Arc<dyn Fn(f64) -> (f64, f64) + Send + Sync>;
+
+/// A resistive element with a user law `f ↦ (φ(f), φ'(f))`; the compiler rejects it if
+/// `φ(f)·f < 0` anywhere on its sample grid.
+#[derive(Clone)]
+pub struct NonlinearResistor {
+    law: LawFn,
+    description: String,
+}
+
+impl fmt::Debug for NonlinearResistor {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "NonlinearResistor({})", self.description)
+    }
+}
+
+impl NonlinearResistor {
+    /// From a law returning the effort and its derivative for a flow.
+    pub fn new(law: impl Fn(f64) -> (f64, f64) + Send + Sync + 'static) -> Self {
+        Self { law: Arc::new(law), description: "user law".into() }
+    }
+    /// Sets the formula shown by `describe`.
+    pub fn with_description(mut self, text: &str) -> Self {
+        self.description = text.to_owned();
+        self
+    }
+}
+
+impl ResistiveLaw for NonlinearResistor {
+    fn effort(&self, flow: f64, _m: &[f64]) -> (f64, f64) {
+        (self.law)(flow)
+    }
+    fn describe(&self) -> String {
+        self.description.clone()
+    }
+}
+
+impl IntoElement for NonlinearResistor {
+    fn into_element(self) -> Element {
+        resistor(self, "nonlinear_resistor")
+    }
+}

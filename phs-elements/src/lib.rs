@@ -1,0 +1,56 @@
+//! # phs-elements: the element library
+//!
+//! Physical elements for [`phs_core::BondGraph`], each with its constitutive law, energy,
+//! units and sign convention in its docs:
+//!
+//! * [`storage`]: [`Spring`], [`Mass`], [`TorsionSpring`], [`Inertia`], [`Capacitor`],
+//!   [`Inductor`], [`EnergyTank`], [`Displacement`], [`HardeningSpring`], [`NonlinearStorage`];
+//! * [`dissipation`]: [`Damper`], [`RotationalDamper`], [`Resistor`], [`QuadraticDrag`],
+//!   [`NonlinearResistor`];
+//! * [`two_ports`]: [`Transformer`], [`Gyrator`], [`ModulatedTransformer`], [`ModulatedGyrator`];
+//! * [`sources`]: [`EffortSource`], [`FlowSource`], [`ModulatedEffortSource`],
+//!   [`ModulatedFlowSource`], [`ExternalSource`], driven by a [`Profile`];
+//! * [`blocks`]: signal blocks [`Constant`], [`Gain`], [`TimeSignal`], [`FnBlock`].
+//!
+//! ## Quick start: a mass–spring–damper against a wall, pushed by a force
+//!
+//! ```
+//! use phs_core::{BondGraph, compile};
+//! use phs_elements::{Damper, EffortSource, Mass, Profile, Spring};
+//! let mut g = BondGraph::new();
+//! let v = g.add_one("v")?;                       // common velocity
+//! let force = g.add("force", EffortSource::new(Profile::step(0.0, 1.0)))?;
+//! let mass = g.add("mass", Mass::new(1.0))?;
+//! let spring = g.add("spring", Spring::new(100.0))?;
+//! let damper = g.add("damper", Damper::new(20.0))?;
+//! g.bond(force, v)?;
+//! for e in [mass, spring, damper] {
+//!     g.bond(v, e)?;
+//! }
+//! let sys = compile(&g)?;
+//! let m = sys.matrices_at_initial()?;
+//! assert_eq!(sys.state_names(), ["mass.p", "spring.q"]);
+//! // ẋ = (J − R) ∇H + G u with ∇H = (p/m, k q)
+//! assert_eq!(m.interconnection.to_rows(), vec![vec![0.0, -1.0], vec![1.0, 0.0]]);
+//! assert_eq!(m.dissipation.to_rows(), vec![vec![20.0, 0.0], vec![0.0, 0.0]]);
+//! assert_eq!(m.input.to_rows(), vec![vec![1.0], vec![0.0]]);
+//! # Ok::<(), phs_core::PhsError>(())
+//! ```
+#![warn(missing_docs)]
+
+pub mod blocks;
+pub mod dissipation;
+pub mod profile;
+pub mod sources;
+pub mod storage;
+pub mod two_ports;
+
+pub use blocks::{Constant, FnBlock, Gain, TimeSignal};
+pub use dissipation::{Damper, LinearLaw, NonlinearResistor, QuadraticDrag, Resistor, RotationalDamper};
+pub use profile::Profile;
+pub use sources::{EffortSource, ExternalSource, FlowSource, ModulatedEffortSource, ModulatedFlowSource};
+pub use storage::{
+    Capacitor, Displacement, EnergyTank, HardeningSpring, Inductor, Inertia, Mass, NonlinearStorage, QuadraticLaw,
+    Spring, TorsionSpring,
+};
+pub use two_ports::{Gyrator, ModulatedGyrator, ModulatedTransformer, Transformer};

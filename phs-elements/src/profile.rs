@@ -1,0 +1,185 @@
+//! Time functions for sources and references: constant, step, ramp, sine, minimum-jerk move,
+//! piecewise-linear table.
+
+use phs_core::{ParameterViolation, TimeFunction};
+
+/// A source profile `u(t)`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Profile {
+    /// `u = value`.
+    Constant {
+        /// The value.
+        value: f64,
+    },
+    /// `u = before` for `t < time`, `after` from then on.
+    Step {
+        /// Switching time (s).
+        time: f64,
+        /// Value before.
+        before: f64,
+        /// Value after.
+        after: f64,
+    },
+    /// `u = initial` until `start`, then growing with `slope` per second.
+    Ramp {
+        /// Start time (s).
+        start: f64,
+        /// Slope (units/s).
+        slope: f64,
+        /// Value before the start.
+        initial: f64,
+    },
+    /// `u = offset + amplitude · sin(2π frequency t + phase)`.
+    Sine {
+        /// Amplitude.
+        amplitude: f64,
+        /// Frequency (Hz).
+        frequency: f64,
+        /// Phase (rad).
+        phase: f64,
+        /// Offset.
+        offset: f64,
+    },
+    /// Minimum-jerk move from `from` to `to` between `start` and `start + duration`:
+    /// `from + (to − from)(10τ³ − 15τ⁴ + 6τ⁵)`, `τ = (t − start)/duration`, held after.
+    MinimumJerk {
+        /// Start time (s).
+        start: f64,
+        /// Duration (s), > 0.
+        duration: f64,
+        /// Start value.
+        from: f64,
+        /// End value.
+        to: f64,
+    },
+    /// Linear interpolation through `(t, u)` points sorted by time, held constant outside.
+    PiecewiseLinear {
+        /// The table.
+        points: Vec<(f64, f64)>,
+    },
+}
+
+impl Profile {
+    /// A constant.
+    pub fn constant(value: f64) -> Self {
+        Profile::Constant { value }
+    }
+    /// A step from 0 to `after` at `time`.
+    pub fn step(time: f64, after: f64) -> Self {
+        Profile::Step { time, before: 0.0, after }
+    }
+    /// A sine `amplitude · sin(2π f t)`.
+    pub fn sine(amplitude: f64, frequency: f64) -> Self {
+        Profile::Sine { amplitude, frequency, phase: 0.0, offset: 0.0 }
+    }
+    /// A minimum-jerk move from `from` to `to` over `[0, duration]`.
+    pub fn minimum_jerk(from: f64, to: f64, duration: f64) -> Self {
+        Profile::MinimumJerk { start: 0.0, duration, from, to }
+    }
+    /// First and second time derivatives `(u̇, ü)` where they exist (0 at steps and kinks).
+    pub fn derivatives(&self, t: f64) -> (f64, f64) {
+        match *self {
+            Profile::Constant { .. } | Profile::Step { .. } => (0.0, 0.0),
+            Profile::Ramp { start, slope, .. } => (if t >= start { slope } else { 0.0 }, 0.0),
+            Profile::Sine { amplitude, frequency, phase, .. } => {
+                let w = 2.0 * std::f64::consts::PI * frequency;
+                (amplitude * w * (w * t + phase).cos(), -amplitude * w * w * (w * t + phase).sin())
+            }
+            Profile::MinimumJerk { start, duration, from, to } => {
+                let tau = (t - start) / duration;
+                if !(0.0..=1.0).contains(&tau) {
+                    return (0.0, 0.0);
+                }
+                let d = to - from;
+                let v = d * (30.0 * tau.powi(2) - 60.0 * tau.powi(3) + 30.0 * tau.powi(4)) / duration;
+                let a = d * (60.0 * tau - 180.0 * tau.powi(2) + 120.0 * tau.powi(3)) / (duration * duration);
+                (v, a)
+            }
+            Profile::PiecewiseLinear { ref points } => {
+                let k = points.windows(2).position(|w| t >= w[0].0 && t < w[1].0);
+                match k {
+                    Some(k) => {
+                        let (a, b) = (points[k], points[k + 1]);
+                        ((b.1 - a.1) / (b.0 - a.0), 0.0)
+                    }
+                    None => (0.0, 0.0),
+                }
+            }
+        }
+    }
+}
+
+impl TimeFunction for Profile {
+    fn value(&self, t: f64) -> f64 {
+        match *self {
+            Profile::Constant { value } => value,
+            Profile::Step { time, before, after } => {
+                if t < time {
+                    before
+                } else {
+                    after
+                }
+            }
+            Profile::Ramp { start, slope, initial } => initial + slope * (t - start).max(0.0),
+            Profile::Sine { amplitude, frequency, phase, offset } => {
+                offset + amplitude * (2.0 * std::f64::consts::PI * frequency * t + phase).sin()
+            }
+            Profile::MinimumJerk { start, duration, from, to } => {
+                let tau = ((t - start) / duration).clamp(0.0, 1.0);
+                from + (to - from) * tau.powi(3) * (10.0 - 15.0 * tau + 6.0 * tau * tau)
+            }
+            Profile::PiecewiseLinear { ref points } => {
+                let Some(first) = points.first() else { return 0.0 };
+                if t <= first.0 {
+                    return first.1;
+                }
+                for w in points.windows(2) {
+                    if t < w[1].0 {
+                        let s = (t - w[0].0) / (w[1].0 - w[0].0);
+                        return w[0].1 + s * (w[1].1 - w[0].1);
+                    }
+                }
+                points[points.len() - 1].1
+            }
+        }
+    }
+
+    fn validate(&self) -> Result<(), ParameterViolation> {
+        let f = ParameterViolation::finite;
+        match *self {
+            Profile::Constant { value } => f("value", value),
+            Profile::Step { time, before, after } => {
+                f("time [s]", time).and(f("before", before)).and(f("after", after))
+            }
+            Profile::Ramp { start, slope, initial } => {
+                f("start [s]", start).and(f("slope", slope)).and(f("initial", initial))
+            }
+            Profile::Sine { amplitude, frequency, phase, offset } => f("amplitude", amplitude)
+                .and(f("frequency [Hz]", frequency))
+                .and(f("phase [rad]", phase))
+                .and(f("offset", offset)),
+            Profile::MinimumJerk { start, duration, from, to } => f("start [s]", start)
+                .and(ParameterViolation::positive("duration [s]", duration))
+                .and(f("from", from))
+                .and(f("to", to)),
+            Profile::PiecewiseLinear { ref points } => {
+                if points.is_empty() {
+                    return Err(ParameterViolation::new("points", 0.0, "the table needs at least one point"));
+                }
+                for (k, &(t, u)) in points.iter().enumerate() {
+                    f(&format!("points[{k}].t"), t)?;
+                    f(&format!("points[{k}].u"), u)?;
+                    if k > 0 && t <= points[k - 1].0 {
+                        return Err(ParameterViolation::new(
+                            &format!("points[{k}].t"),
+                            t,
+                            "times must be strictly increasing",
+                        ));
+                    }
+                }
+                Ok(())
+            }
+        }
+    }
+}

@@ -1,0 +1,324 @@
+//! Storage elements: springs, masses, capacitors, inductors, their rotational twins, the energy
+//! tank, and nonlinear storage from closures.
+//!
+//! | element | kind | state | energy | parameter |
+//! |---|---|---|---|---|
+//! | [`Spring`] | C | `q` displacement (m) | `k q²/2` | stiffness `k ≥ 0` (N/m) |
+//! | [`Mass`] | I | `p` momentum (kg·m/s) | `p²/2m` | mass `m > 0` (kg) |
+//! | [`TorsionSpring`] | C | `q` angle (rad) | `k q²/2` | stiffness `k ≥ 0` (N·m/rad) |
+//! | [`Inertia`] | I | `p` angular momentum (kg·m²/s) | `p²/2J` | inertia `J > 0` (kg·m²) |
+//! | [`Capacitor`] | C | `q` charge (C) | `q²/2C` | capacitance `C > 0` (F) |
+//! | [`Inductor`] | I | `p` flux linkage (Wb) | `p²/2L` | inductance `L > 0` (H) |
+//! | [`EnergyTank`] | C | `s` (√J) | `s²/2` | initial energy `≥ 0` (J) |
+//! | [`Displacement`] | C | `q` (m or rad) | `0` | none: a position sensor |
+//! | [`HardeningSpring`] | C | `q` (m) | `k q²/2 + a q⁴/4` | `k ≥ 0`, `a ≥ 0` |
+//! | [`NonlinearStorage`] | C or I | any | a closure | checked by the user's `validate` |
+//!
+//! A C element sets the effort `e = H'(q)` on its bond and integrates the flow; an I element
+//! sets the flow `f = H'(p)` and integrates the effort. Bond towards the element (power in).
+
+use std::fmt;
+use std::sync::Arc;
+
+use phs_core::{Element, ElementKind, IntoElement, ParameterViolation, Storage, StorageKind, StorageLaw};
+
+/// `H = k x²/2`: the law behind every linear storage; `k` is a stiffness or an inverse
+/// mass/inertia/capacitance/inductance, and `param` the physical parameter it came from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct QuadraticLaw {
+    k: f64,
+    param: &'static str,
+    value: f64,
+    allow_zero: bool,
+}
+
+impl QuadraticLaw {
+    fn stiffness(param: &'static str, value: f64) -> Self {
+        Self { k: value, param, value, allow_zero: true }
+    }
+    fn inverse(param: &'static str, value: f64) -> Self {
+        Self { k: 1.0 / value, param, value, allow_zero: false }
+    }
+}
+
+impl StorageLaw for QuadraticLaw {
+    fn energy(&self, x: f64) -> f64 {
+        0.5 * self.k * x * x
+    }
+    fn gradient(&self, x: f64) -> f64 {
+        self.k * x
+    }
+    fn hessian(&self, _x: f64) -> f64 {
+        self.k
+    }
+    fn quadratic(&self) -> Option<f64> {
+        Some(self.k)
+    }
+    fn validate(&self) -> Result<(), ParameterViolation> {
+        if self.allow_zero {
+            ParameterViolation::non_negative(self.param, self.value)
+        } else {
+            ParameterViolation::positive(self.param, self.value)
+        }
+    }
+    fn describe(&self) -> String {
+        format!("{}·x²/2 ({} = {})", self.k, self.param, self.value)
+    }
+}
+
+fn storage(kind: StorageKind, law: impl StorageLaw + 'static, state: &str, initial: f64, type_name: &str) -> Element {
+    Element::new(
+        ElementKind::Storage(Storage { kind, law: Arc::new(law), state: state.to_owned(), initial }),
+        type_name,
+    )
+}
+
+macro_rules! linear_storage {
+    ($(#[$doc:meta])* $name:ident, $field:ident, $kind:ident, $state:literal, $ctor:ident, $param:literal, $type:literal) => {
+        $(#[$doc])*
+        #[derive(Debug, Clone, Copy, PartialEq)]
+        pub struct $name {
+            /// The physical parameter.
+            pub $field: f64,
+            /// Initial value of the state.
+            pub initial: f64,
+        }
+        impl $name {
+            /// With the state initially at zero.
+            pub fn new($field: f64) -> Self {
+                Self { $field, initial: 0.0 }
+            }
+            /// Sets the initial state.
+            pub fn with_initial(mut self, x0: f64) -> Self {
+                self.initial = x0;
+                self
+            }
+        }
+        impl IntoElement for $name {
+            fn into_element(self) -> Element {
+                storage(StorageKind::$kind, QuadraticLaw::$ctor($param, self.$field), $state, self.initial, $type)
+            }
+        }
+    };
+}
+
+linear_storage!(
+    /// Linear spring, `H = k q²/2`; state `q` = displacement (m), stiffness in N/m.
+    Spring, stiffness, C, "q", stiffness, "stiffness k [N/m]", "spring"
+);
+linear_storage!(
+    /// Point mass, `H = p²/2m`; state `p` = momentum (kg·m/s), mass in kg.
+    Mass, mass, I, "p", inverse, "mass m [kg]", "mass"
+);
+linear_storage!(
+    /// Torsion spring, `H = k q²/2`; state `q` = angle (rad), stiffness in N·m/rad.
+    TorsionSpring, stiffness, C, "q", stiffness, "stiffness k [N·m/rad]", "torsion_spring"
+);
+linear_storage!(
+    /// Rotational inertia, `H = p²/2J`; state `p` = angular momentum (kg·m²/s), inertia in kg·m².
+    Inertia, inertia, I, "p", inverse, "inertia J [kg·m²]", "inertia"
+);
+linear_storage!(
+    /// Capacitor, `H = q²/2C`; state `q` = charge (C), capacitance in F.
+    Capacitor, capacitance, C, "q", inverse, "capacitance C [F]", "capacitor"
+);
+linear_storage!(
+    /// Inductor, `H = p²/2L`; state `p` = flux linkage (Wb), inductance in H.
+    Inductor, inductance, I, "p", inverse, "inductance L [H]", "inductor"
+);
+
+/// An energy tank, `H = s²/2`: a unit spring whose state `s` (√J) is the tank level, with
+/// `s(0) = √(2 H₀)`. Its effort is `s`; a modulated transformer draws power from it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EnergyTank {
+    /// Initial stored energy (J).
+    pub initial_energy: f64,
+}
+
+impl EnergyTank {
+    /// A tank holding `initial_energy` joules.
+    pub fn new(initial_energy: f64) -> Self {
+        Self { initial_energy }
+    }
+}
+
+impl IntoElement for EnergyTank {
+    fn into_element(self) -> Element {
+        let e = self.initial_energy;
+        let law = TankLaw { initial_energy: e };
+        storage(StorageKind::C, law, "s", (2.0 * e.max(0.0)).sqrt(), "tank")
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct TankLaw {
+    initial_energy: f64,
+}
+
+impl StorageLaw for TankLaw {
+    fn energy(&self, s: f64) -> f64 {
+        0.5 * s * s
+    }
+    fn gradient(&self, s: f64) -> f64 {
+        s
+    }
+    fn hessian(&self, _s: f64) -> f64 {
+        1.0
+    }
+    fn quadratic(&self) -> Option<f64> {
+        Some(1.0)
+    }
+    fn validate(&self) -> Result<(), ParameterViolation> {
+        ParameterViolation::non_negative("initial energy [J]", self.initial_energy)
+    }
+    fn describe(&self) -> String {
+        "s²/2".into()
+    }
+}
+
+/// A zero-energy C element: its state integrates the flow of the junction it sits on, so it
+/// measures a displacement (position, angle, charge) without exerting any effort.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Displacement {
+    /// Initial displacement.
+    pub initial: f64,
+}
+
+impl Displacement {
+    /// Starting at `x0`.
+    pub fn new(x0: f64) -> Self {
+        Self { initial: x0 }
+    }
+}
+
+impl IntoElement for Displacement {
+    fn into_element(self) -> Element {
+        storage(StorageKind::C, QuadraticLaw::stiffness("stiffness", 0.0), "q", self.initial, "displacement")
+    }
+}
+
+/// Hardening (Duffing) spring, `H = k q²/2 + a q⁴/4`, effort `k q + a q³`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HardeningSpring {
+    /// Linear stiffness (N/m).
+    pub stiffness: f64,
+    /// Cubic coefficient (N/m³).
+    pub hardening: f64,
+    /// Initial displacement (m).
+    pub initial: f64,
+}
+
+impl HardeningSpring {
+    /// A spring at rest.
+    pub fn new(stiffness: f64, hardening: f64) -> Self {
+        Self { stiffness, hardening, initial: 0.0 }
+    }
+    /// Sets the initial displacement.
+    pub fn with_initial(mut self, q0: f64) -> Self {
+        self.initial = q0;
+        self
+    }
+}
+
+impl StorageLaw for HardeningSpring {
+    fn energy(&self, q: f64) -> f64 {
+        0.5 * self.stiffness * q * q + 0.25 * self.hardening * q.powi(4)
+    }
+    fn gradient(&self, q: f64) -> f64 {
+        self.stiffness * q + self.hardening * q.powi(3)
+    }
+    fn hessian(&self, q: f64) -> f64 {
+        self.stiffness + 3.0 * self.hardening * q * q
+    }
+    fn validate(&self) -> Result<(), ParameterViolation> {
+        ParameterViolation::non_negative("stiffness k [N/m]", self.stiffness)?;
+        ParameterViolation::non_negative("hardening a [N/m³]", self.hardening)
+    }
+    fn describe(&self) -> String {
+        format!("{}·q²/2 + {}·q⁴/4", self.stiffness, self.hardening)
+    }
+}
+
+impl IntoElement for HardeningSpring {
+    fn into_element(self) -> Element {
+        let x0 = self.initial;
+        storage(StorageKind::C, self, "q", x0, "hardening_spring")
+    }
+}
+
+type ScalarFn = Arc<dyn Fn(f64) -> f64 + Send + Sync>;
+
+/// Storage with a user-supplied law: `H`, `H'` and `H''` as closures.
+#[derive(Clone)]
+pub struct NonlinearStorage {
+    kind: StorageKind,
+    state: String,
+    initial: f64,
+    energy: ScalarFn,
+    gradient: ScalarFn,
+    hessian: ScalarFn,
+    description: String,
+}
+
+impl fmt::Debug for NonlinearStorage {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "NonlinearStorage({:?}, {})", self.kind, self.description)
+    }
+}
+
+impl NonlinearStorage {
+    /// A C-type (state `q`, effort `H'(q)`) or I-type (state `p`, flow `H'(p)`) storage from closures.
+    pub fn new(
+        kind: StorageKind,
+        energy: impl Fn(f64) -> f64 + Send + Sync + 'static,
+        gradient: impl Fn(f64) -> f64 + Send + Sync + 'static,
+        hessian: impl Fn(f64) -> f64 + Send + Sync + 'static,
+    ) -> Self {
+        Self {
+            kind,
+            state: if kind == StorageKind::C { "q".into() } else { "p".into() },
+            initial: 0.0,
+            energy: Arc::new(energy),
+            gradient: Arc::new(gradient),
+            hessian: Arc::new(hessian),
+            description: "user law".into(),
+        }
+    }
+    /// Sets the initial state.
+    pub fn with_initial(mut self, x0: f64) -> Self {
+        self.initial = x0;
+        self
+    }
+    /// Sets the state's short name.
+    pub fn with_state_name(mut self, name: &str) -> Self {
+        self.state = name.to_owned();
+        self
+    }
+    /// Sets the formula shown by `describe`.
+    pub fn with_description(mut self, text: &str) -> Self {
+        self.description = text.to_owned();
+        self
+    }
+}
+
+impl StorageLaw for NonlinearStorage {
+    fn energy(&self, x: f64) -> f64 {
+        (self.energy)(x)
+    }
+    fn gradient(&self, x: f64) -> f64 {
+        (self.gradient)(x)
+    }
+    fn hessian(&self, x: f64) -> f64 {
+        (self.hessian)(x)
+    }
+    fn describe(&self) -> String {
+        self.description.clone()
+    }
+}
+
+impl IntoElement for NonlinearStorage {
+    fn into_element(self) -> Element {
+        let (kind, state, x0) = (self.kind, self.state.clone(), self.initial);
+        storage(kind, self, &state, x0, "nonlinear_storage")
+    }
+}

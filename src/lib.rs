@@ -1,0 +1,38 @@
+//! # phs: port-Hamiltonian systems in Rust
+//!
+//! Compose physical systems and controllers from energy-storing, energy-dissipating and
+//! energy-routing parts as a bond graph (or write a PHS directly), compile them into
+//! `ẋ = (J − R)∇H + G u, y = Gᵀ∇H` with `J` skew and `R ⪰ 0`, and simulate them with integrators
+//! that keep the energy balance exact.
+//!
+//! This crate re-exports the workspace: [`core`] (graph, compiler, compiled system),
+//! [`elements`] (the element library) and [`solvers`] (integrators, simulation, energy ledger).
+//! `use phs::prelude::*;` brings the everyday names into scope.
+//!
+//! ```
+//! use phs::prelude::*;
+//! let mut g = BondGraph::new();
+//! let v = g.add_one("v")?;
+//! let mass = g.add("mass", Mass::new(2.0).with_initial(1.0))?;
+//! let spring = g.add("spring", Spring::new(8.0))?;
+//! g.bond(v, mass)?;
+//! g.bond(v, spring)?;
+//! let sys = compile(&g)?;
+//! let x0 = sys.initial_state();
+//! assert_eq!(sys.hamiltonian(&x0), 0.25); // p²/2m = 1/4 J
+//! # Ok::<(), PhsError>(())
+//! ```
+#![warn(missing_docs)]
+
+pub use phs_core as core;
+pub use phs_elements as elements;
+pub use phs_solvers as solvers;
+
+/// The everyday names.
+pub mod prelude {
+    pub use phs_core::{
+        BondGraph, DirectPhs, ElementId, Interconnection, Matrix, Measure, Phs, PhsError, PhsMatrices, QuadraticEnergy,
+        SignalBlock, SignalContext, SignalError, SparseMatrix, Variable, compile,
+    };
+    pub use phs_elements::*;
+}
