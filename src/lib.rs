@@ -28,6 +28,8 @@ pub use phs_core as core;
 pub use phs_elements as elements;
 pub use phs_solvers as solvers;
 
+pub mod reference;
+
 /// The everyday names.
 pub mod prelude {
     pub use phs_core::{

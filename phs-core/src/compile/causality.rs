@@ -41,6 +41,8 @@ struct Scap<'a> {
     origin: Vec<usize>,
     log: Vec<usize>,
     queue: Vec<usize>,
+    /// Set when a conflict is a junction whose common variable nothing determines.
+    undetermined: Option<usize>,
 }
 
 impl<'a> Scap<'a> {
@@ -98,6 +100,17 @@ impl<'a> Scap<'a> {
                         variable: if special_is_set { Variable::Flow } else { Variable::Effort },
                     });
                 }
+                if special.is_empty() && free.is_empty() {
+                    // every bond decided and none gives the common variable: it is undetermined
+                    self.undetermined = Some(n);
+                    let b = node.bonds[0].0;
+                    return Err(Conflict {
+                        at: n,
+                        first: self.origin[b],
+                        second: origin,
+                        variable: if special_is_set { Variable::Flow } else { Variable::Effort },
+                    });
+                }
                 if special.len() == 1 {
                     for b in free {
                         let who = if special_is_set { self.m.other(b, n) } else { n };
@@ -142,6 +155,7 @@ impl<'a> Scap<'a> {
     /// Sets bond `b` so that `node` sets (or not) its effort, then propagates; undone on conflict.
     fn trial(&mut self, b: usize, setter: usize, origin: usize) -> Result<(), Conflict> {
         let mark = self.log.len();
+        self.undetermined = None;
         let r = self.set(b, setter, origin, origin).and_then(|_| self.propagate(origin));
         if r.is_err() {
             self.undo(mark);
@@ -154,6 +168,13 @@ impl<'a> Scap<'a> {
     }
 
     fn conflict_error(&self, c: Conflict) -> PhsError {
+        if self.undetermined == Some(c.at) {
+            let node = &self.m.nodes[c.at];
+            let mut elements = vec![node.name.clone()];
+            elements.extend(node.bonds.iter().map(|&(b, _)| self.name(self.m.other(b, c.at))));
+            elements.dedup();
+            return PhsError::JunctionLoop { elements };
+        }
         PhsError::CausalConflict {
             at: self.name(c.at),
             first: self.name(c.first),
@@ -166,7 +187,14 @@ impl<'a> Scap<'a> {
 /// Assigns causality to every bond of a flat model whose ports are all connected.
 pub(crate) fn assign(m: &FlatModel) -> Result<Causality> {
     let nb = m.bonds.len();
-    let mut s = Scap { m, setter: vec![None; nb], origin: vec![usize::MAX; nb], log: Vec::new(), queue: Vec::new() };
+    let mut s = Scap {
+        m,
+        setter: vec![None; nb],
+        origin: vec![usize::MAX; nb],
+        log: Vec::new(),
+        queue: Vec::new(),
+        undetermined: None,
+    };
     let mut notes = Vec::new();
 
     // 1. fixed causality
@@ -191,6 +219,9 @@ pub(crate) fn assign(m: &FlatModel) -> Result<Causality> {
         let b = node.bonds[0].0;
         let who = if st.kind == StorageKind::C { n } else { m.other(b, n) };
         if let Err(c) = s.trial(b, who, n) {
+            if s.undetermined.is_some() {
+                return Err(s.conflict_error(c));
+            }
             let forced_by = if c.first == n { c.second } else { c.first };
             let at = if c.at == n { m.other(b, n) } else { c.at };
             let via = if at != n && at != forced_by { format!(" through '{}'", s.name(at)) } else { String::new() };

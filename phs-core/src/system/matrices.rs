@@ -142,3 +142,22 @@ impl Phs {
         diag.mul(&SparseMatrix::from_triplets(nr, nr, trip))
     }
 }
+
+impl Phs {
+    /// The junction structure `S` at the last [`update`](Self::update), in the convention
+    /// `[ẋ; w; −y] = S [z; ζ; u]`. It is skew-symmetric for every modulation: this is the
+    /// structural reason why the compiled system is power-conserving apart from its resistors.
+    pub fn junction_structure(&self, ws: &Workspace) -> SparseMatrix {
+        let n = self.n_states();
+        let nr = self.resistors.len();
+        let dim = n + nr + self.inputs.len();
+        let mut trip = Vec::with_capacity(self.s.nnz());
+        for row in 0..self.s.nrows {
+            let sign = if row >= n + nr { -1.0 } else { 1.0 };
+            for e in self.s.row_start[row]..self.s.row_start[row + 1] {
+                trip.push((row, self.s.col[e], sign * ws.s_vals[e]));
+            }
+        }
+        SparseMatrix::from_triplets(dim, dim, trip)
+    }
+}
