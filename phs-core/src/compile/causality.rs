@@ -58,10 +58,12 @@ impl<'a> Scap<'a> {
             }
             Some(s) if s == node => Ok(()),
             Some(_) => Err(Conflict {
-                at,
+                // a seed conflicts where its bond meets the rest of the graph
+                at: if at == origin { self.m.other(b, origin) } else { at },
                 first: self.origin[b],
                 second: origin,
-                variable: if node == at { Variable::Flow } else { Variable::Effort },
+                // `node` setting the effort means `at` insists on imposing it, or the flow
+                variable: if node == at { Variable::Effort } else { Variable::Flow },
             }),
         }
     }
