@@ -79,8 +79,8 @@ pub use graph::{BondGraph, BondId, BondInfo, ElementId, Measure, PortRef, Quanti
 pub use interconnect::{Interconnection, Part};
 pub use laws::{Hamiltonian, ParameterViolation, ResistiveLaw, StorageLaw, TimeFunction, invert_monotone};
 pub use signal::{SignalBlock, SignalContext, SignalError};
-pub use system::PowerBalance;
 pub use system::{
     EnergyBlock, EnergyLaw, InputDrive, InputPort, Phs, PhsMatrices, ResistiveForm, ResistivePort, SparseMatrix,
     StateInfo, Workspace,
 };
+pub use system::{FlowJacobian, PowerBalance};

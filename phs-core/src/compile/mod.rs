@@ -310,6 +310,30 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
     let meas = SparseProgram::from_rows(&meas_rows, col_of(n, nr));
     let block_order = order_blocks(&blocks, &meas, &inputs, &signal_owner, n, nr)?;
 
+    // power probes on the ports of modulated two-ports (energy routed by modulation)
+    let mut probe_rows = Vec::new();
+    let mut modulated = Vec::new();
+    for (idx, node) in m.nodes.iter().enumerate() {
+        if let FlatKind::Transformer(Ratio::Signal) | FlatKind::Gyrator(Ratio::Signal) = node.kind {
+            for &(b, _) in &node.bonds[..2] {
+                probe_rows.push(eq.expr(Var::E(b))?);
+                probe_rows.push(eq.expr(Var::F(b))?.scaled(Scale::constant(m.sigma(b, idx))));
+            }
+            modulated.push(node.name.clone());
+        }
+    }
+    // and on the outer bond of every subsystem port: power into the subsystem
+    let mut boundary = Vec::new();
+    for (idx, node) in m.nodes.iter().enumerate() {
+        if let Some((inst, port)) = &node.port_of {
+            let b = m.bond_at(idx, 1).expect("validated: port junctions have their outer bond");
+            probe_rows.push(eq.expr(Var::E(b))?);
+            probe_rows.push(eq.expr(Var::F(b))?.scaled(Scale::constant(m.sigma(b, idx))));
+            boundary.push((inst.clone(), port.clone()));
+        }
+    }
+    let probe = SparseProgram::from_rows(&probe_rows, col_of(n, nr));
+
     let mut rows = xrows;
     rows.extend(wrows);
     rows.extend(yrows);
@@ -364,6 +388,9 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
         s,
         r_direct,
         meas,
+        probe,
+        modulated,
+        boundary,
         loop_set,
         notes,
     })

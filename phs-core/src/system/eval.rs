@@ -136,6 +136,16 @@ impl Phs {
     /// Prepares an evaluation at `(t, x)`: `z = ∇H(x)`, signals, inputs and the structure.
     /// `block_state` is the blocks' discrete state ([`Phs::initial_block_state`]).
     pub fn update(&self, t: f64, x: &[f64], block_state: &[f64], ws: &mut Workspace) -> Result<()> {
+        self.update_inner(t, x, Some(block_state), ws)
+    }
+
+    /// Like [`update`](Self::update) but keeps the signals of the last update (zero-order hold,
+    /// for sampled controllers): blocks are not evaluated, everything else is.
+    pub fn update_held(&self, t: f64, x: &[f64], ws: &mut Workspace) -> Result<()> {
+        self.update_inner(t, x, None, ws)
+    }
+
+    fn update_inner(&self, t: f64, x: &[f64], block_state: Option<&[f64]>, ws: &mut Workspace) -> Result<()> {
         let n = self.n_states();
         let nr = self.resistors.len();
         debug_assert_eq!(x.len(), n);
@@ -146,37 +156,80 @@ impl Phs {
             ws.v[uoff + j] = match &inp.drive {
                 InputDrive::Time(f) => f.value(t),
                 InputDrive::External => ws.external[j],
-                InputDrive::Signal(_) => 0.0,
+                InputDrive::Signal(s) => ws.atoms[*s],
             };
         }
         self.fill_direct(x, ws, false)?;
+        let Some(block_state) = block_state else {
+            return self.finish_update(x, ws);
+        };
+        self.run_blocks(t, x, block_state, ws)?;
+        self.finish_update(x, ws)
+    }
+
+    /// Evaluates the blocks in dependency order at `(t, x)` (z and u already in `ws`).
+    fn run_blocks(&self, t: f64, x: &[f64], block_state: &[f64], ws: &mut Workspace) -> Result<()> {
         for &bi in &self.block_order {
-            let b = &self.blocks[bi];
-            for (k, src) in b.inputs.iter().enumerate() {
-                ws.block_in[k] = match *src {
-                    BlockSource::State(i) => x[i],
-                    BlockSource::Signal(s) => ws.atoms[s],
-                    BlockSource::Measure(r) => self.meas.row_dot_atoms(r, &ws.atoms, &ws.v),
-                };
-            }
-            let ctx =
-                SignalContext { time: t, inputs: &ws.block_in[..b.inputs.len()], state: &block_state[b.state.clone()] };
-            let (start, end) = (b.outputs.start, b.outputs.end);
-            b.block
-                .evaluate(&ctx, &mut ws.atoms[start..end])
-                .map_err(|e| PhsError::SignalBlock { block: b.name.clone(), message: e.message })?;
-            if let Some(k) = ws.atoms[start..end].iter().position(|v| !v.is_finite()) {
-                return Err(PhsError::NonFinite {
-                    element: b.name.clone(),
-                    what: format!("output '{}'", self.signal_names[start + k]),
-                });
-            }
-            for &j in &b.drives {
-                if let InputDrive::Signal(s) = self.inputs[j].drive {
-                    ws.v[uoff + j] = ws.atoms[s];
-                }
+            self.eval_block(bi, t, x, block_state, ws)?;
+        }
+        Ok(())
+    }
+
+    fn eval_block(&self, bi: usize, t: f64, x: &[f64], block_state: &[f64], ws: &mut Workspace) -> Result<()> {
+        let b = &self.blocks[bi];
+        let uoff = self.n_states() + self.resistors.len();
+        for (k, src) in b.inputs.iter().enumerate() {
+            ws.block_in[k] = match *src {
+                BlockSource::State(i) => x[i],
+                BlockSource::Signal(s) => ws.atoms[s],
+                BlockSource::Measure(r) => self.meas.row_dot_atoms(r, &ws.atoms, &ws.v),
+            };
+        }
+        let ctx =
+            SignalContext { time: t, inputs: &ws.block_in[..b.inputs.len()], state: &block_state[b.state.clone()] };
+        let (start, end) = (b.outputs.start, b.outputs.end);
+        b.block
+            .evaluate(&ctx, &mut ws.atoms[start..end])
+            .map_err(|e| PhsError::SignalBlock { block: b.name.clone(), message: e.message })?;
+        if let Some(k) = ws.atoms[start..end].iter().position(|v| !v.is_finite()) {
+            return Err(PhsError::NonFinite {
+                element: b.name.clone(),
+                what: format!("output '{}'", self.signal_names[start + k]),
+            });
+        }
+        for &j in &b.drives {
+            if let InputDrive::Signal(s) = self.inputs[j].drive {
+                ws.v[uoff + j] = ws.atoms[s];
             }
         }
+        Ok(())
+    }
+
+    /// Commits the blocks' discrete state once per accepted step or sample: each block, in
+    /// dependency order, sees its inputs at `(t, x)` (with the outputs of the blocks before it
+    /// computed from their state before the commit) and updates its state.
+    pub fn commit_blocks(&self, t: f64, x: &[f64], block_state: &mut [f64], ws: &mut Workspace) -> Result<()> {
+        if self.blocks.is_empty() {
+            return Ok(());
+        }
+        let n = self.n_states();
+        self.gradient_inplace(x, &mut ws.v[..n]);
+        let uoff = n + self.resistors.len();
+        for (j, inp) in self.inputs.iter().enumerate() {
+            if let InputDrive::Time(f) = &inp.drive {
+                ws.v[uoff + j] = f.value(t);
+            }
+        }
+        self.fill_direct(x, ws, false)?;
+        for &bi in &self.block_order {
+            self.eval_block(bi, t, x, block_state, ws)?;
+            let b = &self.blocks[bi];
+            b.block.commit(t, &ws.block_in[..b.inputs.len()], &mut block_state[b.state.clone()]);
+        }
+        Ok(())
+    }
+
+    fn finish_update(&self, x: &[f64], ws: &mut Workspace) -> Result<()> {
         self.fill_direct(x, ws, true)?;
         if !self.s.constant {
             self.s.eval(&ws.atoms, &mut ws.s_vals);
@@ -252,6 +305,30 @@ impl Phs {
         }
         let supplied = ws.inputs().iter().zip(&ws.y).map(|(a, b)| a * b).sum();
         PowerBalance { stored, dissipated, supplied }
+    }
+
+    /// Power into each modulated two-port (MTF, MGY) through its port 0 and port 1 for the last
+    /// [`flow_inplace`](Self::flow_inplace): `out[2k]`, `out[2k+1]` for element k of
+    /// [`modulated_elements`](Self::modulated_elements). The two sum to zero (a modulated
+    /// element routes power, it never stores or makes it); `out[2k]` is the power it carries.
+    pub fn modulated_powers_inplace(&self, ws: &Workspace, out: &mut [f64]) {
+        for k in 0..self.modulated.len() {
+            let r = 4 * k;
+            let v = |row| self.probe.row_dot_atoms(row, &ws.atoms, &ws.v);
+            out[2 * k] = v(r) * v(r + 1);
+            out[2 * k + 1] = v(r + 2) * v(r + 3);
+        }
+    }
+
+    /// Power into each embedded subsystem through each of its ports (in the order of
+    /// [`subsystem_ports`](Self::subsystem_ports)) for the last
+    /// [`flow_inplace`](Self::flow_inplace).
+    pub fn boundary_powers_inplace(&self, ws: &Workspace, out: &mut [f64]) {
+        let off = 4 * self.modulated.len();
+        for k in 0..self.boundary.len() {
+            let r = off + 2 * k;
+            out[k] = self.probe.row_dot_atoms(r, &ws.atoms, &ws.v) * self.probe.row_dot_atoms(r + 1, &ws.atoms, &ws.v);
+        }
     }
 
     fn law_eval(&self, k: usize, w: f64, ws: &mut Workspace) -> (f64, f64) {

@@ -22,11 +22,13 @@
 
 mod describe;
 mod eval;
+mod jacobian;
 mod matrices;
 pub(crate) mod program;
 mod sparse;
 
 pub use eval::{PowerBalance, Workspace};
+pub use jacobian::FlowJacobian;
 pub use matrices::PhsMatrices;
 pub use sparse::SparseMatrix;
 
@@ -183,6 +185,11 @@ pub struct Phs {
     /// n × n over z
     pub(crate) r_direct: SparseProgram,
     pub(crate) meas: SparseProgram,
+    /// per modulated two-port: rows e₀, f₀ᵉˡ, e₁, f₁ᵉˡ
+    pub(crate) probe: SparseProgram,
+    pub(crate) modulated: Vec<String>,
+    /// subsystem ports (instance, port), probed after the modulated elements
+    pub(crate) boundary: Vec<(String, String)>,
     /// resistive ports whose input depends on other resistors' outputs (algebraic loops)
     pub(crate) loop_set: Vec<usize>,
     pub(crate) notes: Vec<String>,
@@ -252,6 +259,16 @@ impl Phs {
             b.block.init_state(&mut s[b.state.clone()]);
         }
         s
+    }
+    /// The modulated two-ports (MTF, MGY), in the order of
+    /// [`modulated_powers_inplace`](Self::modulated_powers_inplace).
+    pub fn modulated_elements(&self) -> &[String] {
+        &self.modulated
+    }
+    /// The ports of embedded subsystems as (instance, port), in the order of
+    /// [`boundary_powers_inplace`](Self::boundary_powers_inplace).
+    pub fn subsystem_ports(&self) -> &[(String, String)] {
+        &self.boundary
     }
     /// Decisions the compiler took (causality of free resistors, loops solved, ...).
     pub fn notes(&self) -> &[String] {
