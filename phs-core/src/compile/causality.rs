@@ -76,33 +76,36 @@ impl<'a> Scap<'a> {
     }
 
     fn rule(&mut self, n: usize, origin: usize) -> Result<(), Conflict> {
-        let node = &self.m.nodes[n];
+        let m = self.m;
+        let node = &m.nodes[n];
         match &node.kind {
             FlatKind::Junction(kind) => {
                 // 0-junction: exactly one bond where it does NOT set the effort;
                 // 1-junction: exactly one bond where it DOES set the effort.
                 let special_is_set = *kind == JunctionKind::One;
-                let mut special = Vec::new();
-                let mut free = Vec::new();
+                let (mut n_special, mut first_special, mut n_free, mut one_free) = (0, usize::MAX, 0, usize::MAX);
                 for &(b, _) in &node.bonds {
                     match self.setter[b] {
-                        None => free.push(b),
-                        Some(s) => {
-                            if (s == n) == special_is_set {
-                                special.push(b);
-                            }
+                        None => {
+                            n_free += 1;
+                            one_free = b;
                         }
+                        Some(s) if (s == n) == special_is_set => {
+                            if n_special == 1 {
+                                return Err(Conflict {
+                                    at: n,
+                                    first: self.origin[first_special],
+                                    second: self.origin[b],
+                                    variable: if special_is_set { Variable::Flow } else { Variable::Effort },
+                                });
+                            }
+                            n_special += 1;
+                            first_special = b;
+                        }
+                        Some(_) => {}
                     }
                 }
-                if special.len() > 1 {
-                    return Err(Conflict {
-                        at: n,
-                        first: self.origin[special[0]],
-                        second: self.origin[special[1]],
-                        variable: if special_is_set { Variable::Flow } else { Variable::Effort },
-                    });
-                }
-                if special.is_empty() && free.is_empty() {
+                if n_special == 0 && n_free == 0 {
                     // every bond decided and none gives the common variable: it is undetermined
                     self.undetermined = Some(n);
                     let b = node.bonds[0].0;
@@ -113,13 +116,16 @@ impl<'a> Scap<'a> {
                         variable: if special_is_set { Variable::Flow } else { Variable::Effort },
                     });
                 }
-                if special.len() == 1 {
-                    for b in free {
-                        let who = if special_is_set { self.m.other(b, n) } else { n };
-                        self.set(b, who, origin, n)?;
+                if n_special == 1 && n_free > 0 {
+                    for k in 0..node.bonds.len() {
+                        let b = self.m.nodes[n].bonds[k].0;
+                        if self.setter[b].is_none() {
+                            let who = if special_is_set { self.m.other(b, n) } else { n };
+                            self.set(b, who, origin, n)?;
+                        }
                     }
-                } else if free.len() == 1 {
-                    let b = free[0];
+                } else if n_special == 0 && n_free == 1 {
+                    let b = one_free;
                     let who = if special_is_set { n } else { self.m.other(b, n) };
                     self.set(b, who, origin, n)?;
                 }

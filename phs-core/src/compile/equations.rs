@@ -33,12 +33,13 @@ pub(crate) struct Equations<'a> {
     layout: &'a Layout,
     e: Vec<Option<LinComb>>,
     f: Vec<Option<LinComb>>,
+    expanding: Vec<bool>,
 }
 
 impl<'a> Equations<'a> {
     pub fn new(m: &'a FlatModel, setter: &'a [usize], layout: &'a Layout) -> Self {
         let nb = m.bonds.len();
-        Self { m, setter, layout, e: vec![None; nb], f: vec![None; nb] }
+        Self { m, setter, layout, e: vec![None; nb], f: vec![None; nb], expanding: vec![false; 2 * nb] }
     }
 
     fn producer(&self, v: Var) -> usize {
@@ -56,78 +57,98 @@ impl<'a> Equations<'a> {
     }
 
     /// The expression of `v`, computing what it depends on first.
-    pub fn expr(&mut self, v: Var) -> Result<LinComb> {
-        if let Some(x) = self.get(v) {
-            return Ok(x.clone());
+    pub fn expr(&mut self, v: Var) -> Result<&LinComb> {
+        if self.get(v).is_none() {
+            self.compute(v)?;
         }
+        Ok(self.get(v).expect("computed"))
+    }
+
+    /// The expression of `v`, moved out of the cache (it is rebuilt if asked for again). The
+    /// rows of the compiled system take their expressions this way, which keeps the builder's
+    /// memory near the size of the graph.
+    pub fn take(&mut self, v: Var) -> Result<LinComb> {
+        self.expr(v)?;
+        Ok(match v {
+            Var::E(b) => self.e[b].take(),
+            Var::F(b) => self.f[b].take(),
+        }
+        .expect("computed"))
+    }
+
+    fn slot(v: Var) -> usize {
+        match v {
+            Var::E(b) => 2 * b,
+            Var::F(b) => 2 * b + 1,
+        }
+    }
+
+    /// Depth-first evaluation with an explicit stack; `expanding` marks the variables whose
+    /// dependencies are being computed, so meeting one again is a zero-order loop.
+    fn compute(&mut self, v: Var) -> Result<()> {
         let mut stack: Vec<(Var, bool)> = vec![(v, false)];
-        let mut on_stack: Vec<Var> = Vec::new();
+        let mut deps = Vec::new();
         while let Some(&(cur, expanded)) = stack.last() {
             if self.get(cur).is_some() {
                 stack.pop();
                 continue;
             }
-            if !expanded {
-                if on_stack.contains(&cur) {
-                    let mut names: Vec<String> =
-                        on_stack.iter().map(|&x| self.m.nodes[self.producer(x)].name.clone()).collect();
-                    names.dedup();
-                    return Err(PhsError::JunctionLoop { elements: names });
-                }
-                stack.last_mut().expect("nonempty").1 = true;
-                on_stack.push(cur);
-                let deps = self.deps(cur);
-                for d in deps {
-                    if self.get(d).is_none() {
-                        if on_stack.contains(&d) {
-                            let start = on_stack.iter().position(|&x| x == d).unwrap_or(0);
-                            let mut names: Vec<String> = on_stack[start..]
-                                .iter()
-                                .map(|&x| self.m.nodes[self.producer(x)].name.clone())
-                                .collect();
-                            names.dedup();
-                            return Err(PhsError::JunctionLoop { elements: names });
-                        }
-                        stack.push((d, false));
-                    }
-                }
-            } else {
+            if expanded {
                 let val = self.build(cur);
                 match cur {
                     Var::E(b) => self.e[b] = Some(val),
                     Var::F(b) => self.f[b] = Some(val),
                 }
+                self.expanding[Self::slot(cur)] = false;
                 stack.pop();
-                on_stack.retain(|&x| x != cur);
+                continue;
+            }
+            stack.last_mut().expect("nonempty").1 = true;
+            self.expanding[Self::slot(cur)] = true;
+            deps.clear();
+            self.deps(cur, &mut deps);
+            for &d in &deps {
+                if self.get(d).is_some() {
+                    continue;
+                }
+                if self.expanding[Self::slot(d)] {
+                    let start = stack.iter().position(|&(x, _)| x == d).unwrap_or(0);
+                    let mut names: Vec<String> =
+                        stack[start..].iter().map(|&(x, _)| self.m.nodes[self.producer(x)].name.clone()).collect();
+                    names.dedup();
+                    return Err(PhsError::JunctionLoop { elements: names });
+                }
+                stack.push((d, false));
             }
         }
-        Ok(self.get(v).expect("computed").clone())
+        Ok(())
     }
 
     fn sigma(&self, b: usize, n: usize) -> f64 {
         self.m.sigma(b, n)
     }
 
-    /// Which variables the producer of `v` reads.
-    fn deps(&self, v: Var) -> Vec<Var> {
+    /// Which variables the producer of `v` reads, appended to `out`.
+    fn deps(&self, v: Var, out: &mut Vec<Var>) {
         let n = self.producer(v);
         let node = &self.m.nodes[n];
-        let bonds: Vec<usize> = node.bonds.iter().map(|&(b, _)| b).collect();
+        let others = |s: usize| node.bonds.iter().map(|&(b, _)| b).filter(move |&b| b != s);
         match (&node.kind, v) {
-            (FlatKind::Junction(JunctionKind::Zero), Var::E(_)) => vec![Var::E(self.strong(n))],
-            (FlatKind::Junction(JunctionKind::Zero), Var::F(s)) => {
-                bonds.iter().filter(|&&b| b != s).map(|&b| Var::F(b)).collect()
-            }
-            (FlatKind::Junction(JunctionKind::One), Var::F(_)) => vec![Var::F(self.strong(n))],
-            (FlatKind::Junction(JunctionKind::One), Var::E(s)) => {
-                bonds.iter().filter(|&&b| b != s).map(|&b| Var::E(b)).collect()
-            }
-            (FlatKind::Transformer(_), Var::E(b)) => vec![Var::E(other_of(&bonds, b))],
-            (FlatKind::Transformer(_), Var::F(b)) => vec![Var::F(other_of(&bonds, b))],
-            (FlatKind::Gyrator(_), Var::E(b)) => vec![Var::F(other_of(&bonds, b))],
-            (FlatKind::Gyrator(_), Var::F(b)) => vec![Var::E(other_of(&bonds, b))],
-            _ => vec![],
+            (FlatKind::Junction(JunctionKind::Zero), Var::E(_)) => out.push(Var::E(self.strong(n))),
+            (FlatKind::Junction(JunctionKind::Zero), Var::F(s)) => out.extend(others(s).map(Var::F)),
+            (FlatKind::Junction(JunctionKind::One), Var::F(_)) => out.push(Var::F(self.strong(n))),
+            (FlatKind::Junction(JunctionKind::One), Var::E(s)) => out.extend(others(s).map(Var::E)),
+            (FlatKind::Transformer(_), Var::E(b)) => out.push(Var::E(self.other_bond(n, b))),
+            (FlatKind::Transformer(_), Var::F(b)) => out.push(Var::F(self.other_bond(n, b))),
+            (FlatKind::Gyrator(_), Var::E(b)) => out.push(Var::F(self.other_bond(n, b))),
+            (FlatKind::Gyrator(_), Var::F(b)) => out.push(Var::E(self.other_bond(n, b))),
+            _ => {}
         }
+    }
+
+    fn other_bond(&self, n: usize, b: usize) -> usize {
+        let bonds = &self.m.nodes[n].bonds;
+        if bonds[0].0 == b { bonds[1].0 } else { bonds[0].0 }
     }
 
     /// The strong bond of a junction: where it receives the common variable.
@@ -274,8 +295,4 @@ pub(crate) fn add_coef(lc: &mut LinComb, var: Known, coef: Coef) {
         Coef::Atom(a) => (1.0, vec![(a as u32, 1)]),
     };
     lc.add_scaled_factors(&LinComb::known(var), c, &factors);
-}
-
-fn other_of(bonds: &[usize], b: usize) -> usize {
-    if bonds[0] == b { bonds[1] } else { bonds[0] }
 }

@@ -131,8 +131,18 @@ impl Layout {
                 _ => vec![],
             }
         };
+        let count = |n: usize| -> usize {
+            match &m.nodes[n].kind {
+                FlatKind::Transformer(Ratio::Signal) | FlatKind::Gyrator(Ratio::Signal) => 1,
+                FlatKind::Source(s) if matches!(s.drive, Drive::Signal) => 1,
+                FlatKind::Resistor(r) => r.law.modulation_inputs(),
+                FlatKind::Direct(d) => d.modulation_names().len(),
+                FlatKind::Block(b) => b.inputs().len(),
+                _ => 0,
+            }
+        };
         let mut filled: Vec<Vec<Option<(usize, FlatQuantity)>>> =
-            (0..m.nodes.len()).map(|n| vec![None; inputs_of(n).len()]).collect();
+            (0..m.nodes.len()).map(|n| vec![None; count(n)]).collect();
         for link in &m.links {
             let slot = filled[link.to].get_mut(link.input).ok_or_else(|| PhsError::WrongPortKind {
                 element: m.nodes[link.to].name.clone(),
@@ -147,6 +157,9 @@ impl Layout {
             *slot = Some((link.from, link.quantity));
         }
         for (n, slots) in filled.into_iter().enumerate() {
+            if slots.is_empty() {
+                continue;
+            }
             let names = inputs_of(n);
             let is_block = matches!(m.nodes[n].kind, FlatKind::Block(_));
             let mut signals = Vec::new();

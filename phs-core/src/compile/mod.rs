@@ -91,7 +91,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                 let b = node.bonds[0].0;
                 xrows[i] = match s.kind {
                     StorageKind::C => eq.expr(Var::F(b))?.scaled(Scale::constant(sigma(b))),
-                    StorageKind::I => eq.expr(Var::E(b))?,
+                    StorageKind::I => eq.take(Var::E(b))?,
                 };
                 states[i] = StateInfo { name: format!("{}.{}", node.name, s.state), element: node.name.clone() };
                 initial[i] = s.initial;
@@ -108,7 +108,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                 let form = if setter[b] == idx { ResistiveForm::Resistance } else { ResistiveForm::Conductance };
                 wrows[k] = match form {
                     ResistiveForm::Resistance => eq.expr(Var::F(b))?.scaled(Scale::constant(sigma(b))),
-                    ResistiveForm::Conductance => eq.expr(Var::E(b))?,
+                    ResistiveForm::Conductance => eq.take(Var::E(b))?,
                 };
                 if form == ResistiveForm::Conductance {
                     if r.law.linear() == Some(0.0) {
@@ -147,7 +147,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                 };
                 yrows[j] = match variable {
                     Variable::Effort => eq.expr(Var::F(b))?.scaled(Scale::constant(-sigma(b))),
-                    Variable::Flow => eq.expr(Var::E(b))?,
+                    Variable::Flow => eq.take(Var::E(b))?,
                 };
                 inputs.push(InputPort {
                     element: node.name.clone(),
@@ -165,7 +165,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                 for (p, port) in d.ports().iter().enumerate() {
                     let b = m.bond_at(idx, p).expect("validated");
                     u.push(match port.input {
-                        Variable::Effort => eq.expr(Var::E(b))?,
+                        Variable::Effort => eq.take(Var::E(b))?,
                         Variable::Flow => eq.expr(Var::F(b))?.scaled(Scale::constant(sigma(b))),
                     });
                 }
@@ -316,7 +316,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
     for (idx, node) in m.nodes.iter().enumerate() {
         if let FlatKind::Transformer(Ratio::Signal) | FlatKind::Gyrator(Ratio::Signal) = node.kind {
             for &(b, _) in &node.bonds[..2] {
-                probe_rows.push(eq.expr(Var::E(b))?);
+                probe_rows.push(eq.take(Var::E(b))?);
                 probe_rows.push(eq.expr(Var::F(b))?.scaled(Scale::constant(m.sigma(b, idx))));
             }
             modulated.push(node.name.clone());
@@ -327,7 +327,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
     for (idx, node) in m.nodes.iter().enumerate() {
         if let Some((inst, port)) = &node.port_of {
             let b = m.bond_at(idx, 1).expect("validated: port junctions have their outer bond");
-            probe_rows.push(eq.expr(Var::E(b))?);
+            probe_rows.push(eq.take(Var::E(b))?);
             probe_rows.push(eq.expr(Var::F(b))?.scaled(Scale::constant(m.sigma(b, idx))));
             boundary.push((inst.clone(), port.clone()));
         }
@@ -417,13 +417,13 @@ fn measure(m: &FlatModel, eq: &mut Equations<'_>, node: usize, port: Option<usiz
                 }
                 // the common variable, as carried by the bond (not port-signed)
                 let b = nd.bonds.first().map(|x| x.0).ok_or_else(|| bad("junction without bonds".into()))?;
-                return if effort { eq.expr(Var::E(b)) } else { eq.expr(Var::F(b)) };
+                return if effort { eq.expr(Var::E(b)).cloned() } else { eq.expr(Var::F(b)).cloned() };
             }
             _ if nd.bonds.len() == 1 => nd.bonds[0].0,
             _ => return Err(bad(format!("'{}' has several ports; name one", nd.name))),
         },
     };
-    if effort { eq.expr(Var::E(b)) } else { Ok(eq.expr(Var::F(b))?.scaled(Scale::constant(m.sigma(b, node)))) }
+    if effort { eq.expr(Var::E(b)).cloned() } else { Ok(eq.expr(Var::F(b))?.scaled(Scale::constant(m.sigma(b, node)))) }
 }
 
 /// Orders the blocks so that each runs after the blocks it reads (directly, through a

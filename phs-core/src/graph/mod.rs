@@ -368,25 +368,26 @@ impl BondGraph {
     /// the port index to record on the bond.
     fn resolve_port(&self, p: PortRef) -> Result<usize> {
         let node = self.node(p.element)?;
-        let used: Vec<usize> = self
-            .graph
-            .edges_directed(p.element.0, Direction::Outgoing)
-            .filter_map(|e| match e.weight() {
-                Edge::Bond { from_port, .. } => Some(*from_port),
-                _ => None,
-            })
-            .chain(self.graph.edges_directed(p.element.0, Direction::Incoming).filter_map(|e| match e.weight() {
-                Edge::Bond { to_port, .. } => Some(*to_port),
-                _ => None,
-            }))
-            .collect();
-        match node.element.power_ports() {
-            PortCount::Any => Ok(p.port.unwrap_or(used.iter().map(|u| u + 1).max().unwrap_or(0)))
-                .and_then(|k| if used.contains(&k) { Err(self.connected_twice(p.element, k)) } else { Ok(k) }),
-            PortCount::Fixed(0) => Err(PhsError::WrongPortKind {
-                element: node.name.clone(),
-                reason: format!("a {} has no power ports; connect it with signal links", node.element.type_name),
-            }),
+        let used = || {
+            self.graph
+                .edges_directed(p.element.0, Direction::Outgoing)
+                .filter_map(|e| match e.weight() {
+                    Edge::Bond { from_port, .. } => Some(*from_port),
+                    _ => None,
+                })
+                .chain(self.graph.edges_directed(p.element.0, Direction::Incoming).filter_map(|e| match e.weight() {
+                    Edge::Bond { to_port, .. } => Some(*to_port),
+                    _ => None,
+                }))
+        };
+        let k = match node.element.power_ports() {
+            PortCount::Any => p.port.unwrap_or_else(|| used().map(|u| u + 1).max().unwrap_or(0)),
+            PortCount::Fixed(0) => {
+                return Err(PhsError::WrongPortKind {
+                    element: node.name.clone(),
+                    reason: format!("a {} has no power ports; connect it with signal links", node.element.type_name),
+                });
+            }
             PortCount::Fixed(n) => {
                 let k = match p.port {
                     Some(k) => k,
@@ -408,12 +409,13 @@ impl BondGraph {
                         available: node.element.port_names().join(", "),
                     });
                 }
-                if used.contains(&k) {
-                    return Err(self.connected_twice(p.element, k));
-                }
-                Ok(k)
+                k
             }
+        };
+        if used().any(|u| u == k) {
+            return Err(self.connected_twice(p.element, k));
         }
+        Ok(k)
     }
 
     fn connected_twice(&self, id: ElementId, port: usize) -> PhsError {
