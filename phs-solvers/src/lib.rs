@@ -1,6 +1,61 @@
-//! # phs-solvers: integrators, simulation loop and energy ledger
+//! # phs-solvers: structure-preserving integrators, simulation loop and energy ledger
 //!
-//! Structure-preserving integrators for compiled port-Hamiltonian systems are the subject of
-//! the next milestone; this crate currently re-exports nothing but its name so that the
-//! workspace layout is final.
+//! Integrates a compiled [`phs_core::Phs`] with integrators that keep its energy balance:
+//!
+//! | [`Method`] | scheme | order | per-step balance |
+//! |---|---|---|---|
+//! | `discrete-gradient` | `x' = x + h F(∇̄H(x, x'))`, `F` at the midpoint | 2 | exact (round-off) for any `H` |
+//! | `midpoint` | implicit midpoint | 2 | exact for quadratic `H` |
+//! | `gauss2`, `gauss3` | Gauss–Legendre collocation | 4, 6 | quadrature balance exact; `ΔH` exact for quadratic `H` |
+//! | `rk4`, `euler` | explicit references | 4, 1 | none (drift; Euler creates energy) |
+//!
+//! A [`Simulation`] produces a [`Trace`] (time, states, discrete inputs and outputs, signals,
+//! energies; CSV export) and a [`Ledger`] (energy stored, dissipated, supplied and routed per
+//! element and subsystem, the per-step residual `ΔH + D − S`, an [`Audit`] with a passivity
+//! verdict). [`assert_power_balance`] and [`assert_passive`] turn the audit into test
+//! assertions. A failed run returns a [`SimulationFailure`] with the error (time, step,
+//! residual, iterations) and the partial trace.
+//!
+//! Signal blocks are evaluated in [`SignalMode::Continuous`] (inside every evaluation of the
+//! scheme) or [`SignalMode::Sampled`] (zero-order hold at a rate). Because the junction
+//! structure is skew for *any* signal values, the discrete balance stays exact in both modes:
+//! a held MTF ratio moves exactly the work done over the sample.
+//!
+//! ```
+//! use phs_core::BondGraph;
+//! use phs_elements::{Mass, Spring};
+//! use phs_solvers::{Method, SimulationOptions, simulate};
+//! let mut g = BondGraph::new();
+//! let v = g.add_one("v")?;
+//! let m = g.add("mass", Mass::new(1.0).with_initial(1.0))?;
+//! let k = g.add("spring", Spring::new(1.0))?;
+//! g.bond(v, m)?;
+//! g.bond(v, k)?;
+//! let sys = phs_core::compile(&g)?;
+//! let run = simulate(&sys, &sys.initial_state(), SimulationOptions::new(Method::DiscreteGradient, 0.1, 10.0)).unwrap();
+//! let h = run.trace.column("H").unwrap();
+//! assert!((h[h.len() - 1] - h[0]).abs() < 1e-14); // a lossless oscillator keeps its energy
+//! # Ok::<(), phs_core::PhsError>(())
+//! ```
 #![warn(missing_docs)]
+
+mod audit;
+mod error;
+mod gradient;
+mod ledger;
+mod linear;
+mod method;
+mod newton;
+mod simulation;
+mod stepper;
+mod trace;
+
+pub use audit::{assert_passive, assert_power_balance};
+pub use error::SolverError;
+pub use gradient::QUOTIENT_THRESHOLD;
+pub use ledger::{Audit, FlowEntry, Ledger, RoutedEntry, StepTotals, StorageEntry, SubsystemEntry};
+pub use linear::DENSE_LIMIT;
+pub use method::{GradientKind, Method};
+pub use simulation::{SignalMode, Simulation, SimulationFailure, SimulationOptions, SimulationResult, simulate};
+pub use stepper::Statistics;
+pub use trace::Trace;

@@ -331,6 +331,24 @@ impl Phs {
         }
     }
 
+    /// Power dissipated by each dissipator ([`dissipator_names`](Self::dissipator_names)) for
+    /// the last [`flow_inplace`](Self::flow_inplace): `ζₖ wₖ` for each resistive port, then
+    /// `z_bᵀ (R z)_b` for each direct PHS with a dissipation matrix.
+    pub fn dissipation_inplace(&self, ws: &Workspace, out: &mut [f64]) {
+        let n = self.n_states();
+        let nr = self.resistors.len();
+        for k in 0..nr {
+            out[k] = ws.v[n + k] * ws.w[k];
+        }
+        for (d, slot) in self.directs.iter().enumerate() {
+            let mut p = 0.0;
+            for i in slot.states.clone() {
+                p += ws.v[i] * self.r_direct.row_dot(i, &ws.r_vals, &ws.v[..n]);
+            }
+            out[nr + d] = p;
+        }
+    }
+
     fn law_eval(&self, k: usize, w: f64, ws: &mut Workspace) -> (f64, f64) {
         let r = &self.resistors[k];
         for (i, &s) in r.signals.iter().enumerate() {

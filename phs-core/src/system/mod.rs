@@ -260,6 +260,12 @@ impl Phs {
         }
         s
     }
+    /// Names of the dissipators, in the order of
+    /// [`dissipation_inplace`](Self::dissipation_inplace): the resistive elements, then every
+    /// direct PHS (its `R` term; zero if it has none).
+    pub fn dissipator_names(&self) -> Vec<String> {
+        self.resistors.iter().map(|r| r.element.clone()).chain(self.directs.iter().map(|d| d.element.clone())).collect()
+    }
     /// The modulated two-ports (MTF, MGY), in the order of
     /// [`modulated_powers_inplace`](Self::modulated_powers_inplace).
     pub fn modulated_elements(&self) -> &[String] {

@@ -1,0 +1,83 @@
+//! Discrete gradients `∇̄H(x, x')`: `H(x') − H(x) = ∇̄H·(x' − x)` and `∇̄H(x, x) = ∇H(x)`.
+//!
+//! * quadratic `H = k x²/2` (or `xᵀQx/2`): `∇̄H = ∇H(x̄)` exactly;
+//! * one-state storage: the quotient `(H(x') − H(x))/(x' − x)`, replaced by `H'(x̄)` when
+//!   `|x' − x|` is below `∛ε · max(1, |x|, |x'|)` (where the quotient would be mostly
+//!   cancellation noise; the fallback errs by `O(Δ³ H''')`, far below round-off);
+//! * several states: Gonzalez, `∇H(x̄) + [ΔH − ∇H(x̄)·Δ] Δ / |Δ|²`, with the same fallback.
+
+use phs_core::{EnergyLaw, Phs};
+
+use crate::method::GradientKind;
+
+/// `∛ε`: relative increment below which quotients fall back to the midpoint gradient.
+pub const QUOTIENT_THRESHOLD: f64 = 6.055454452393343e-6;
+
+/// Scratch for vector blocks.
+#[derive(Debug, Clone)]
+pub(crate) struct GradientScratch {
+    xbar: Vec<f64>,
+}
+
+impl GradientScratch {
+    pub fn new(sys: &Phs) -> Self {
+        let m = sys.energy_blocks().iter().map(|b| b.len).max().unwrap_or(0);
+        Self { xbar: vec![0.0; m] }
+    }
+}
+
+/// `out = ∇̄H(x, x1)`; with `midpoint = true`, `∇H((x + x1)/2)` instead (implicit midpoint).
+pub(crate) fn discrete_gradient(
+    sys: &Phs,
+    kind: GradientKind,
+    midpoint: bool,
+    x: &[f64],
+    x1: &[f64],
+    out: &mut [f64],
+    scr: &mut GradientScratch,
+) {
+    for b in sys.energy_blocks() {
+        let r = b.start..b.start + b.len;
+        match &b.law {
+            EnergyLaw::Scalar(law) => {
+                let (a, c) = (x[b.start], x1[b.start]);
+                let mid = 0.5 * (a + c);
+                let d = c - a;
+                out[b.start] = if midpoint || law.quadratic().is_some() {
+                    law.gradient(mid)
+                } else if d.abs() > QUOTIENT_THRESHOLD * a.abs().max(c.abs()).max(1.0) {
+                    (law.energy(c) - law.energy(a)) / d
+                } else {
+                    law.gradient(mid)
+                };
+            }
+            EnergyLaw::Vector(h) => {
+                let len = b.len;
+                let xbar = &mut scr.xbar[..len];
+                for k in 0..len {
+                    xbar[k] = 0.5 * (x[b.start + k] + x1[b.start + k]);
+                }
+                h.gradient(xbar, &mut out[r.clone()]);
+                if midpoint || h.quadratic().is_some() {
+                    continue;
+                }
+                let _ = kind; // Auto and Gonzalez coincide on vector blocks
+                let (mut dd, mut gd, mut scale) = (0.0, 0.0, 1.0f64);
+                for k in 0..len {
+                    let d = x1[b.start + k] - x[b.start + k];
+                    dd += d * d;
+                    gd += out[b.start + k] * d;
+                    scale = scale.max(x[b.start + k].abs()).max(x1[b.start + k].abs());
+                }
+                if dd.sqrt() <= QUOTIENT_THRESHOLD * scale {
+                    continue;
+                }
+                let dh = h.energy(&x1[r.clone()]) - h.energy(&x[r.clone()]);
+                let c = (dh - gd) / dd;
+                for k in 0..len {
+                    out[b.start + k] += c * (x1[b.start + k] - x[b.start + k]);
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,191 @@
+//! Linear solves for Newton: dense LU for small systems, faer's sparse LU for large ones with
+//! the symbolic analysis done once and the numeric factorization refreshed in place.
+//!
+//! Both work on a fixed list of (row, column) positions whose values the caller refreshes;
+//! after setup neither allocates (the sparse path reuses faer's numeric storage and a
+//! preallocated scratch stack).
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::lu::{LuRef, NumericLu, SymbolicLu, factorize_symbolic_lu};
+use faer::sparse::{Pair, SparseColMat, SymbolicSparseColMat};
+use faer::{Conj, MatMut, Par};
+
+/// Systems up to this size use the dense LU.
+pub const DENSE_LIMIT: usize = 160;
+
+/// A square linear system on a fixed pattern.
+#[derive(Debug)]
+pub(crate) enum LinearSolver {
+    Dense(DenseLu),
+    Sparse(Box<SparseLu>),
+}
+
+impl LinearSolver {
+    /// Prepares for an `n × n` matrix with nonzeros at `pattern` (duplicates are summed).
+    pub fn new(n: usize, pattern: &[(usize, usize)]) -> Self {
+        if n <= DENSE_LIMIT {
+            LinearSolver::Dense(DenseLu::new(n, pattern))
+        } else {
+            LinearSolver::Sparse(Box::new(SparseLu::new(n, pattern)))
+        }
+    }
+
+    /// Factors the matrix with `values` (in pattern order). False if singular.
+    pub fn factor(&mut self, values: &[f64]) -> bool {
+        match self {
+            LinearSolver::Dense(d) => d.factor(values),
+            LinearSolver::Sparse(s) => s.factor(values),
+        }
+    }
+
+    /// Solves in place with the last factorization.
+    pub fn solve(&mut self, rhs: &mut [f64]) {
+        match self {
+            LinearSolver::Dense(d) => d.solve(rhs),
+            LinearSolver::Sparse(s) => s.solve(rhs),
+        }
+    }
+}
+
+/// Dense LU with partial pivoting, in place, column-major.
+#[derive(Debug)]
+pub(crate) struct DenseLu {
+    n: usize,
+    pos: Vec<usize>,
+    a: Vec<f64>,
+    piv: Vec<usize>,
+}
+
+impl DenseLu {
+    fn new(n: usize, pattern: &[(usize, usize)]) -> Self {
+        Self { n, pos: pattern.iter().map(|&(i, j)| i + j * n).collect(), a: vec![0.0; n * n], piv: vec![0; n] }
+    }
+
+    fn factor(&mut self, values: &[f64]) -> bool {
+        let n = self.n;
+        self.a.fill(0.0);
+        for (&p, &v) in self.pos.iter().zip(values) {
+            self.a[p] += v;
+        }
+        let a = &mut self.a;
+        for col in 0..n {
+            let mut p = col;
+            for r in col + 1..n {
+                if a[r + col * n].abs() > a[p + col * n].abs() {
+                    p = r;
+                }
+            }
+            self.piv[col] = p;
+            let pv = a[p + col * n];
+            if pv == 0.0 || !pv.is_finite() {
+                return false;
+            }
+            if p != col {
+                for c in 0..n {
+                    a.swap(col + c * n, p + c * n);
+                }
+            }
+            for r in col + 1..n {
+                a[r + col * n] /= pv;
+            }
+            for c in col + 1..n {
+                let f = a[col + c * n];
+                if f != 0.0 {
+                    for r in col + 1..n {
+                        a[r + c * n] -= a[r + col * n] * f;
+                    }
+                }
+            }
+        }
+        true
+    }
+
+    fn solve(&mut self, b: &mut [f64]) {
+        let n = self.n;
+        let a = &self.a;
+        for col in 0..n {
+            b.swap(col, self.piv[col]);
+            let bc = b[col];
+            if bc != 0.0 {
+                for r in col + 1..n {
+                    b[r] -= a[r + col * n] * bc;
+                }
+            }
+        }
+        for col in (0..n).rev() {
+            b[col] /= a[col + col * n];
+            let bc = b[col];
+            if bc != 0.0 {
+                for r in 0..col {
+                    b[r] -= a[r + col * n] * bc;
+                }
+            }
+        }
+    }
+}
+
+/// faer sparse LU with a reused symbolic factorization.
+pub(crate) struct SparseLu {
+    n: usize,
+    mat: SparseColMat<usize, f64>,
+    /// CSC position of each pattern entry.
+    pos: Vec<usize>,
+    symbolic: SymbolicLu<usize>,
+    numeric: NumericLu<usize, f64>,
+    stack: MemBuffer,
+}
+
+impl std::fmt::Debug for SparseLu {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "SparseLu(n = {}, nnz = {})", self.n, self.pos.len())
+    }
+}
+
+impl SparseLu {
+    fn new(n: usize, pattern: &[(usize, usize)]) -> Self {
+        let pairs: Vec<Pair<usize, usize>> = pattern.iter().map(|&(i, j)| Pair::new(i, j)).collect();
+        let (sym, _) = SymbolicSparseColMat::try_new_from_indices(n, n, &pairs).expect("pattern indices are in range");
+        let col_ptr = sym.col_ptr().to_vec();
+        let row_idx = sym.row_idx().to_vec();
+        let pos = pattern
+            .iter()
+            .map(|&(i, j)| {
+                col_ptr[j] + row_idx[col_ptr[j]..col_ptr[j + 1]].binary_search(&i).expect("entry in pattern")
+            })
+            .collect();
+        let nnz = row_idx.len();
+        let symbolic =
+            factorize_symbolic_lu(sym.as_ref(), Default::default()).expect("symbolic LU of a square pattern");
+        let mat = SparseColMat::new(sym, vec![0.0; nnz]);
+        let req = symbolic
+            .factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default())
+            .or(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq));
+        Self { n, mat, pos, symbolic, numeric: NumericLu::new(), stack: MemBuffer::new(req) }
+    }
+
+    fn factor(&mut self, values: &[f64]) -> bool {
+        let vals = self.mat.val_mut();
+        vals.fill(0.0);
+        for (&p, &v) in self.pos.iter().zip(values) {
+            vals[p] += v;
+        }
+        if vals.iter().any(|v| !v.is_finite()) {
+            return false;
+        }
+        self.symbolic
+            .factorize_numeric_lu(
+                &mut self.numeric,
+                self.mat.as_ref(),
+                Par::Seq,
+                MemStack::new(&mut self.stack),
+                Default::default(),
+            )
+            .is_ok()
+    }
+
+    fn solve(&mut self, rhs: &mut [f64]) {
+        let lu = LuRef::new_unchecked(&self.symbolic, &self.numeric);
+        let m = MatMut::from_column_major_slice_mut(rhs, self.n, 1);
+        lu.solve_in_place_with_conj(Conj::No, m, Par::Seq, MemStack::new(&mut self.stack));
+    }
+}

@@ -1,0 +1,120 @@
+//! Newton matrices `M = I − h (C ⊗ A H)` on a fixed pattern.
+//!
+//! `A = ∂ẋ/∂z` is the flow Jacobian of the compiled system and `H` the block-diagonal Hessian
+//! of the energy. One stage (discrete gradient, midpoint) has `C = [½]` (the unknown is `x'`,
+//! and `x̄ = (x + x')/2`); `s`-stage Gauss–Legendre has `C = (aᵢⱼ)`, its Butcher matrix. The
+//! pattern and the recipe to fill it are built once; refreshing the values and refactoring
+//! allocates nothing.
+
+use phs_core::{FlowJacobian, Phs, Workspace};
+
+use crate::linear::LinearSolver;
+
+#[derive(Debug)]
+pub(crate) struct NewtonMatrix {
+    n: usize,
+    s: usize,
+    coef: Vec<f64>,
+    jac: FlowJacobian,
+    a_vals: Vec<f64>,
+    h_vals: Vec<f64>,
+    /// entries of P = A·H: (p index, a index, h index)
+    contrib: Vec<(usize, usize, usize)>,
+    p_vals: Vec<f64>,
+    /// stage pairs (si, sj) with nonzero coefficient
+    pairs: Vec<(usize, usize)>,
+    m_vals: Vec<f64>,
+    lin: LinearSolver,
+    pub factorizations: usize,
+}
+
+impl NewtonMatrix {
+    /// `coef` is `s × s`, row-major.
+    pub fn new(sys: &Phs, s: usize, coef: &[f64]) -> Self {
+        let n = sys.n_states();
+        let jac = sys.flow_jacobian();
+        let blocks = sys.energy_blocks();
+        let mut hess_off = Vec::with_capacity(blocks.len());
+        let mut off = 0;
+        for b in blocks {
+            hess_off.push(off);
+            off += b.len * b.len;
+        }
+        let state_blocks = sys.state_blocks();
+        // pattern of P = A·H, row by row
+        let mut p_pos: Vec<(usize, usize)> = Vec::new();
+        let mut contrib = Vec::new();
+        let mut row_map: std::collections::BTreeMap<usize, usize> = std::collections::BTreeMap::new();
+        for i in 0..n {
+            row_map.clear();
+            for (e, k) in jac.row(i) {
+                let (b, kk) = state_blocks[k];
+                let blk = &blocks[b];
+                for l in 0..blk.len {
+                    let col = blk.start + l;
+                    let len = p_pos.len();
+                    let p = *row_map.entry(col).or_insert_with(|| {
+                        p_pos.push((i, col));
+                        len
+                    });
+                    contrib.push((p, e, hess_off[b] + kk + l * blk.len));
+                }
+            }
+        }
+        let mut pairs = Vec::new();
+        for si in 0..s {
+            for sj in 0..s {
+                if coef[si * s + sj] != 0.0 {
+                    pairs.push((si, sj));
+                }
+            }
+        }
+        let mut pattern = Vec::with_capacity(pairs.len() * p_pos.len() + s * n);
+        for &(si, sj) in &pairs {
+            pattern.extend(p_pos.iter().map(|&(i, l)| (si * n + i, sj * n + l)));
+        }
+        pattern.extend((0..s * n).map(|i| (i, i)));
+        let np = p_pos.len();
+        Self {
+            n,
+            s,
+            coef: coef.to_vec(),
+            a_vals: vec![0.0; jac.nnz()],
+            jac,
+            h_vals: vec![0.0; off],
+            contrib,
+            p_vals: vec![0.0; np],
+            m_vals: vec![0.0; pattern.len()],
+            lin: LinearSolver::new(s * n, &pattern),
+            pairs,
+            factorizations: 0,
+        }
+    }
+
+    /// Refreshes `M` from the flow Jacobian in `ws` and the Hessian at `x`, and factors it.
+    /// Returns false if `M` is singular.
+    pub fn refresh(&mut self, sys: &Phs, ws: &Workspace, x: &[f64], h: f64) -> bool {
+        self.jac.fill(ws, &mut self.a_vals);
+        sys.hessian_blocks_inplace(x, &mut self.h_vals);
+        self.p_vals.fill(0.0);
+        for &(p, a, hh) in &self.contrib {
+            self.p_vals[p] += self.a_vals[a] * self.h_vals[hh];
+        }
+        let np = self.p_vals.len();
+        for (q, &(si, sj)) in self.pairs.iter().enumerate() {
+            let c = -h * self.coef[si * self.s + sj];
+            for k in 0..np {
+                self.m_vals[q * np + k] = c * self.p_vals[k];
+            }
+        }
+        let base = self.pairs.len() * np;
+        self.m_vals[base..base + self.s * self.n].fill(1.0);
+        self.factorizations += 1;
+        self.lin.factor(&self.m_vals)
+    }
+
+    /// Solves `M δ = r` in place.
+    pub fn solve(&mut self, r: &mut [f64]) {
+        self.lin.solve(r);
+    }
+}
