@@ -3,9 +3,10 @@
 //! Each function builds a bond graph with the element names the docs and tests use; the
 //! hand-derived matrices of each are pinned in `tests/matrices.rs`.
 
-use phs_core::{BondGraph, Result};
+use phs_core::{BondGraph, Result, StorageKind};
 use phs_elements::{
-    Capacitor, Damper, EffortSource, Gyrator, Inductor, Inertia, Mass, Profile, Resistor, RotationalDamper, Spring,
+    Capacitor, Damper, EffortSource, Gyrator, HardeningSpring, Inductor, Inertia, Mass, NonlinearStorage, Profile,
+    Resistor, RotationalDamper, Spring,
 };
 
 /// Mass–spring–damper against a wall, pushed by `force`:
@@ -111,5 +112,111 @@ pub fn chain(n: usize, m: f64, k: f64, b: f64, p0: &[f64]) -> Result<BondGraph> 
         }
         prev = Some(v);
     }
+    Ok(g)
+}
+
+/// Lossless oscillator: `mass` and `spring` on one 1-junction `v`, no damping, no input.
+pub fn lossless_oscillator(m: f64, k: f64, q0: f64, p0: f64) -> Result<BondGraph> {
+    let mut g = BondGraph::new();
+    let v = g.add_one("v")?;
+    let mass = g.add("mass", Mass::new(m).with_initial(p0))?;
+    let spring = g.add("spring", Spring::new(k).with_initial(q0))?;
+    g.bond(v, mass)?;
+    g.bond(v, spring)?;
+    Ok(g)
+}
+
+/// Hardening (Duffing) oscillator: `mass`, `spring` (`H = k q²/2 + a q⁴/4`) and `damper`
+/// (`b`, may be 0) on one 1-junction, released from `q0`.
+pub fn hardening_oscillator(m: f64, k: f64, a: f64, b: f64, q0: f64) -> Result<BondGraph> {
+    let mut g = BondGraph::new();
+    let v = g.add_one("v")?;
+    let mass = g.add("mass", Mass::new(m))?;
+    let spring = g.add("spring", HardeningSpring::new(k, a).with_initial(q0))?;
+    let damper = g.add("damper", Damper::new(b))?;
+    g.bond(v, mass)?;
+    g.bond(v, spring)?;
+    g.bond(v, damper)?;
+    Ok(g)
+}
+
+/// Pendulum, `H = p²/(2 m l²) − m g l cos q`: an `arm` inertia `m l²` and a `gravity`
+/// potential (a nonlinear C element with `H'(q) = m g l sin q`) on one 1-junction, released
+/// from the angle `q0` (rad).
+pub fn pendulum(m: f64, l: f64, gravity: f64, q0: f64) -> Result<BondGraph> {
+    let mgl = m * gravity * l;
+    let mut g = BondGraph::new();
+    let w = g.add_one("w")?;
+    let arm = g.add("arm", Inertia::new(m * l * l))?;
+    let pot = NonlinearStorage::new(
+        StorageKind::C,
+        move |q: f64| mgl * (1.0 - q.cos()),
+        move |q: f64| mgl * q.sin(),
+        move |q: f64| mgl * q.cos(),
+    )
+    .with_initial(q0)
+    .with_description(&format!("{mgl}·(1 − cos q)"));
+    let gravity = g.add("gravity", pot)?;
+    g.bond(w, arm)?;
+    g.bond(w, gravity)?;
+    Ok(g)
+}
+
+/// The analytic free response `(q(t), p(t))` of the mass–spring–damper `m q̈ + b q̇ + k q = 0`
+/// from `(q0, p0)` (any damping: under-, critically or over-damped).
+pub fn mass_spring_damper_solution(m: f64, k: f64, b: f64, q0: f64, p0: f64, t: f64) -> (f64, f64) {
+    let v0 = p0 / m;
+    let alpha = b / (2.0 * m);
+    let w0sq = k / m;
+    let disc = w0sq - alpha * alpha;
+    let e = (-alpha * t).exp();
+    let (q, v) = if disc > 1e-14 * w0sq {
+        let wd = disc.sqrt();
+        let (c1, c2) = (q0, (v0 + alpha * q0) / wd);
+        let (s, c) = (wd * t).sin_cos();
+        let q = e * (c1 * c + c2 * s);
+        let dq = e * (-alpha * (c1 * c + c2 * s) + (-c1 * wd * s + c2 * wd * c));
+        (q, dq)
+    } else if disc < -1e-14 * w0sq {
+        let r = (-disc).sqrt();
+        let (l1, l2) = (-alpha + r, -alpha - r);
+        let c2 = (v0 - l1 * q0) / (l2 - l1);
+        let c1 = q0 - c2;
+        (c1 * (l1 * t).exp() + c2 * (l2 * t).exp(), c1 * l1 * (l1 * t).exp() + c2 * l2 * (l2 * t).exp())
+    } else {
+        let c2 = v0 + alpha * q0;
+        (e * (q0 + c2 * t), e * (c2 - alpha * (q0 + c2 * t)))
+    };
+    (q, m * v)
+}
+
+/// A lever whose ratio varies: a `force` (sine, 1 N at 0.5 Hz) drives `mass` and `damper` on
+/// the 1-junction `a`; the MTF `lever` (port 0 on `a`) drives `spring`. Its ratio, set by the
+/// block `law`, is `1 + 0.5 sin(3t) + 0.2 q` with `q` the spring's state: it changes every
+/// step and depends on the state, so an implicit step sees it change inside Newton.
+pub fn modulated_lever() -> Result<BondGraph> {
+    use phs_core::Measure;
+    use phs_elements::{FnBlock, ModulatedTransformer};
+    let mut g = BondGraph::new();
+    let a = g.add_one("a")?;
+    let force = g.add("force", EffortSource::new(Profile::sine(1.0, 0.5)))?;
+    let mass = g.add("mass", Mass::new(1.0).with_initial(0.3))?;
+    let damper = g.add("damper", Damper::new(0.2))?;
+    let lever = g.add("lever", ModulatedTransformer)?;
+    let spring = g.add("spring", Spring::new(9.0).with_initial(0.1))?;
+    let law = g.add_block(
+        "law",
+        FnBlock::new(&["q"], &["ratio"], |t, u, out| {
+            out[0] = 1.0 + 0.5 * (3.0 * t).sin() + 0.2 * u[0];
+            Ok(())
+        }),
+    )?;
+    g.bond(force, a)?;
+    g.bond(a, mass)?;
+    g.bond(a, damper)?;
+    g.bond(a, lever.port(0))?;
+    g.bond(lever.port(1), spring)?;
+    g.link(Measure::state(spring), law, "q")?;
+    g.link(Measure::output(law, "ratio"), lever, "ratio")?;
     Ok(g)
 }
