@@ -69,7 +69,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             Ok(((x[0] - p).powi(2) + (x[1] - q).powi(2)).sqrt())
         };
         let (e1, e2) = (err(h)?, err(h / 2.0)?);
-        println!("  {:<18} h = {h:<6} error {e1:.3e} → {e2:.3e}, order {:.3} (nominal {})", m.name(), (e1 / e2).log2(), m.order());
+        println!(
+            "  {:<18} h = {h:<6} error {e1:.3e} → {e2:.3e}, order {:.3} (nominal {})",
+            m.name(),
+            (e1 / e2).log2(),
+            m.order()
+        );
     }
     Ok(())
 }

@@ -63,7 +63,8 @@ fn steps_do_not_allocate() {
     let chain = compile(&reference::chain(masses, 1.0, 100.0, 0.5, &[0.1, -0.2, 0.3]).unwrap()).unwrap();
     assert!(chain.n_states() > DENSE_LIMIT);
     for method in [Method::DiscreteGradient, Method::Gauss2] {
-        let mut sim = Simulation::new(&chain, &chain.initial_state(), SimulationOptions::new(method, 1e-3, 1.0)).unwrap();
+        let mut sim =
+            Simulation::new(&chain, &chain.initial_state(), SimulationOptions::new(method, 1e-3, 1.0)).unwrap();
         sim.step().unwrap(); // the first step factors
         let n = allocations_during(100, &mut sim);
         assert_eq!(n, 0, "{method} on a {}-state chain: {n} allocations in 100 steps", chain.n_states());
@@ -94,7 +95,9 @@ fn steps_do_not_allocate() {
     }
     let hard = compile(&g).unwrap();
     assert!(!hard.is_linear());
-    let mut sim = Simulation::new(&hard, &hard.initial_state(), SimulationOptions::new(Method::DiscreteGradient, 1e-3, 1.0)).unwrap();
+    let mut sim =
+        Simulation::new(&hard, &hard.initial_state(), SimulationOptions::new(Method::DiscreteGradient, 1e-3, 1.0))
+            .unwrap();
     sim.step().unwrap();
     let n = allocations_during(50, &mut sim);
     assert_eq!(n, 0, "nonlinear {}-state chain: {n} allocations in 50 steps", hard.n_states());

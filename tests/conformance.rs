@@ -103,7 +103,10 @@ fn observed_order_of_convergence_matches_the_nominal_order() {
         let (e1, e2) = (msd_error(method, h), msd_error(method, h / 2.0));
         let order = (e1 / e2).log2();
         let nominal = method.order() as f64;
-        assert!((order - nominal).abs() < 0.2, "{method}: observed order {order:.3} (errors {e1:e}, {e2:e}), nominal {nominal}");
+        assert!(
+            (order - nominal).abs() < 0.2,
+            "{method}: observed order {order:.3} (errors {e1:e}, {e2:e}), nominal {nominal}"
+        );
     }
 }
 
@@ -115,9 +118,11 @@ fn discrete_gradient_is_second_order_on_nonlinear_energies() {
     ] {
         let sys = compile(&g).unwrap();
         let x0 = sys.initial_state();
-        let reference = simulate(&sys, &x0, SimulationOptions::new(Method::Gauss3, h / 16.0, t_end)).unwrap().final_state;
+        let reference =
+            simulate(&sys, &x0, SimulationOptions::new(Method::Gauss3, h / 16.0, t_end)).unwrap().final_state;
         let err = |h: f64| {
-            let x = simulate(&sys, &x0, SimulationOptions::new(Method::DiscreteGradient, h, t_end)).unwrap().final_state;
+            let x =
+                simulate(&sys, &x0, SimulationOptions::new(Method::DiscreteGradient, h, t_end)).unwrap().final_state;
             x.iter().zip(&reference).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt()
         };
         let order = (err(h) / err(h / 2.0)).log2();
@@ -152,7 +157,8 @@ fn explicit_euler_creates_energy_rk4_drifts_discrete_gradient_does_not() {
 fn discrete_gradient_does_not_drift_over_a_million_steps() {
     let sys = compile(&reference::hardening_oscillator(1.0, 4.0, 10.0, 0.0, 1.0).unwrap()).unwrap();
     let x0 = sys.initial_state();
-    let opts = SimulationOptions { decimation: 100_000, ..SimulationOptions::new(Method::DiscreteGradient, 1e-3, 1000.0) };
+    let opts =
+        SimulationOptions { decimation: 100_000, ..SimulationOptions::new(Method::DiscreteGradient, 1e-3, 1000.0) };
     let run = simulate(&sys, &x0, opts).unwrap();
     assert_eq!(run.stats.steps, 1_000_000);
     let h0 = sys.hamiltonian(&x0);
@@ -205,10 +211,7 @@ fn trace_csv_and_summary_json() {
     assert_eq!(run.trace.len(), 11);
     let csv = run.trace.to_csv_string();
     let mut lines = csv.lines();
-    assert_eq!(
-        lines.next().unwrap(),
-        "t,mass.p,spring.q,force.e,force.f,H,dissipated,supplied,residual"
-    );
+    assert_eq!(lines.next().unwrap(), "t,mass.p,spring.q,force.e,force.f,H,dissipated,supplied,residual");
     let last: Vec<f64> = lines.last().unwrap().split(',').map(|v| v.parse().unwrap()).collect();
     assert_eq!(last, run.trace.last().unwrap());
     assert!((last[0] - 0.1).abs() < 1e-12);

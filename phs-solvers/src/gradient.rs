@@ -36,14 +36,24 @@ pub(crate) fn discrete_gradient(
     out: &mut [f64],
     scr: &mut GradientScratch,
 ) {
+    if let Some(k) = sys.quadratic_diagonal() {
+        for i in 0..k.len() {
+            out[i] = k[i] * 0.5 * (x[i] + x1[i]);
+        }
+        return;
+    }
     for b in sys.energy_blocks() {
         let r = b.start..b.start + b.len;
         match &b.law {
             EnergyLaw::Scalar(law) => {
                 let (a, c) = (x[b.start], x1[b.start]);
                 let mid = 0.5 * (a + c);
+                if let Some(k) = b.quadratic {
+                    out[b.start] = k * mid;
+                    continue;
+                }
                 let d = c - a;
-                out[b.start] = if midpoint || law.quadratic().is_some() {
+                out[b.start] = if midpoint {
                     law.gradient(mid)
                 } else if d.abs() > QUOTIENT_THRESHOLD * a.abs().max(c.abs()).max(1.0) {
                     (law.energy(c) - law.energy(a)) / d

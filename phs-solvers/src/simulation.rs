@@ -388,10 +388,19 @@ impl<'a> Simulation<'a> {
         }
         // the ledger of the step
         let mut stored = 0.0;
-        for (b, blk) in sys.energy_blocks().iter().enumerate() {
-            let hb = blk.energy(&self.x_new);
-            stored += hb - self.block_h[b];
-            self.block_h[b] = hb;
+        if let Some(k) = sys.quadratic_diagonal() {
+            // one block per state, in state order
+            for (i, hb_old) in self.block_h.iter_mut().enumerate() {
+                let hb = 0.5 * k[i] * self.x_new[i] * self.x_new[i];
+                stored += hb - *hb_old;
+                *hb_old = hb;
+            }
+        } else {
+            for (b, blk) in sys.energy_blocks().iter().enumerate() {
+                let hb = blk.energy(&self.x_new);
+                stored += hb - self.block_h[b];
+                self.block_h[b] = hb;
+            }
         }
         let lg = &self.stepper.ledger;
         let (d, s) = (lg.total_dissipated(), lg.total_supplied());

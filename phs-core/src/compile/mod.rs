@@ -95,12 +95,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                 };
                 states[i] = StateInfo { name: format!("{}.{}", node.name, s.state), element: node.name.clone() };
                 initial[i] = s.initial;
-                energy.push(EnergyBlock {
-                    element: node.name.clone(),
-                    start: i,
-                    len: 1,
-                    law: EnergyLaw::Scalar(s.law.clone()),
-                });
+                energy.push(EnergyBlock::new(node.name.clone(), i, 1, EnergyLaw::Scalar(s.law.clone())));
             }
             FlatKind::Resistor(r) => {
                 let k = l.zeta[idx];
@@ -121,11 +116,13 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                     }
                     notes.push(format!("resistor '{}' in conductance form (f = φ⁻¹(e))", node.name));
                 }
+                let linear = r.law.linear().map(|c| if form == ResistiveForm::Resistance { c } else { 1.0 / c });
                 resistors.push(ResistivePort {
                     element: node.name.clone(),
                     law: r.law.clone(),
                     form,
                     signals: l.resistor_signals[idx].clone(),
+                    linear,
                 });
             }
             FlatKind::Source(_) | FlatKind::External(_) => {
@@ -189,12 +186,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                         StateInfo { name: format!("{}.{}", node.name, d.states()[i]), element: node.name.clone() };
                     initial[off + i] = d.initial()[i];
                 }
-                energy.push(EnergyBlock {
-                    element: node.name.clone(),
-                    start: off,
-                    len: nd,
-                    law: EnergyLaw::Vector(d.hamiltonian().clone()),
-                });
+                energy.push(EnergyBlock::new(node.name.clone(), off, nd, EnergyLaw::Vector(d.hamiltonian().clone())));
                 let mut fills = Vec::new();
                 for (k, mat) in [d.interconnection(), d.dissipation(), d.input_matrix()].into_iter().enumerate() {
                     if mat.fill_len() > 0 {
@@ -372,7 +364,10 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
         }
     }
 
+    let diag_k = (energy.len() == n && energy.iter().all(|b| b.quadratic.is_some()))
+        .then(|| energy.iter().map(|b| b.quadratic.expect("checked")).collect());
     Ok(Phs {
+        diag_k,
         states,
         energy,
         initial,

@@ -351,6 +351,9 @@ impl Phs {
 
     fn law_eval(&self, k: usize, w: f64, ws: &mut Workspace) -> (f64, f64) {
         let r = &self.resistors[k];
+        if let Some(c) = r.linear {
+            return (c * w, c);
+        }
         for (i, &s) in r.signals.iter().enumerate() {
             ws.mbuf[i] = ws.atoms[s];
         }

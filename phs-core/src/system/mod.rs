@@ -69,11 +69,23 @@ pub struct EnergyBlock {
     pub len: usize,
     /// The law.
     pub law: EnergyLaw,
+    /// `Some(k)` for a one-state block with `H = k x²/2` (evaluated without calling the law).
+    pub quadratic: Option<f64>,
 }
 
 impl EnergyBlock {
+    pub(crate) fn new(element: String, start: usize, len: usize, law: EnergyLaw) -> Self {
+        let quadratic = match &law {
+            EnergyLaw::Scalar(l) => l.quadratic(),
+            EnergyLaw::Vector(_) => None,
+        };
+        Self { element, start, len, law, quadratic }
+    }
     /// Energy of this block for the full state vector `x`.
     pub fn energy(&self, x: &[f64]) -> f64 {
+        if let Some(k) = self.quadratic {
+            return 0.5 * k * x[self.start] * x[self.start];
+        }
         let xs = &x[self.start..self.start + self.len];
         match &self.law {
             EnergyLaw::Scalar(l) => l.energy(xs[0]),
@@ -83,7 +95,7 @@ impl EnergyBlock {
     /// True when the block's energy is quadratic.
     pub fn is_quadratic(&self) -> bool {
         match &self.law {
-            EnergyLaw::Scalar(l) => l.quadratic().is_some(),
+            EnergyLaw::Scalar(_) => self.quadratic.is_some(),
             EnergyLaw::Vector(h) => h.quadratic().is_some(),
         }
     }
@@ -108,6 +120,8 @@ pub struct ResistivePort {
     /// Its causal form.
     pub form: ResistiveForm,
     pub(crate) signals: Vec<usize>,
+    /// `ζ = c·w` for linear laws (`c = r` or `1/r` by form), evaluated without calling the law.
+    pub(crate) linear: Option<f64>,
 }
 
 /// Where an input's value comes from.
@@ -193,6 +207,9 @@ pub struct Phs {
     /// resistive ports whose input depends on other resistors' outputs (algebraic loops)
     pub(crate) loop_set: Vec<usize>,
     pub(crate) notes: Vec<String>,
+    /// `Some(k)` when `H = ½ Σ kᵢ xᵢ²` (every storage a linear one-port): hot loops then work
+    /// on this dense vector instead of the blocks.
+    pub(crate) diag_k: Option<Vec<f64>>,
 }
 
 impl Phs {
@@ -299,9 +316,23 @@ impl Phs {
     pub fn hamiltonian(&self, x: &[f64]) -> f64 {
         self.energy.iter().map(|b| b.energy(x)).sum()
     }
+    /// `Some(k)` when `H = ½ Σ kᵢ xᵢ²` exactly (every storage element a linear one-port).
+    pub fn quadratic_diagonal(&self) -> Option<&[f64]> {
+        self.diag_k.as_deref()
+    }
     /// `∇H(x)` into `out`.
     pub fn gradient_inplace(&self, x: &[f64], out: &mut [f64]) {
+        if let Some(k) = &self.diag_k {
+            for ((o, &k), &x) in out.iter_mut().zip(k).zip(x) {
+                *o = k * x;
+            }
+            return;
+        }
         for b in &self.energy {
+            if let Some(k) = b.quadratic {
+                out[b.start] = k * x[b.start];
+                continue;
+            }
             let r = b.start..b.start + b.len;
             match &b.law {
                 EnergyLaw::Scalar(l) => out[b.start] = l.gradient(x[b.start]),
