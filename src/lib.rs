@@ -23,6 +23,9 @@
 //! # Ok::<(), PhsError>(())
 //! ```
 #![warn(missing_docs)]
+// Numerical kernels index several arrays by the same loop variable; iterator chains would
+// obscure the formulas they implement.
+#![allow(clippy::needless_range_loop)]
 
 pub use phs_core as core;
 pub use phs_elements as elements;

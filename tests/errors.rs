@@ -299,7 +299,8 @@ fn unmeasurable_signal() {
 
 #[test]
 fn non_finite_and_failing_blocks_at_evaluation() {
-    let build = |f: fn(f64, &[f64], &mut [f64]) -> Result<(), SignalError>| {
+    type Law = fn(f64, &[f64], &mut [f64]) -> Result<(), SignalError>;
+    let build = |f: Law| {
         let mut g = BondGraph::new();
         let v = g.add_one("v").unwrap();
         let m = g.add("mass", Mass::new(1.0)).unwrap();

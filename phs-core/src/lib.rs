@@ -57,6 +57,9 @@
 //! | [`PhsMatrices`], [`SparseMatrix`] | `J`, `R`, `G` at a point |
 //! | [`PhsError`] | every error, with the culprit's name |
 #![warn(missing_docs)]
+// Numerical kernels index several arrays by the same loop variable; iterator chains would
+// obscure the formulas they implement.
+#![allow(clippy::needless_range_loop)]
 
 mod compile;
 mod direct;

@@ -149,13 +149,11 @@ impl Ledger {
         let tol = rel_tol * scale;
         let mut violations = Vec::new();
         let worst = self.worst_step();
-        if let Some((k, s)) = worst {
-            if s.residual.abs() > tol {
-                violations.push(format!(
-                    "power balance: step {k} (t = {} s) has residual {:e} J > {tol:e} J",
-                    s.t, s.residual
-                ));
-            }
+        if let Some((k, s)) = worst
+            && s.residual.abs() > tol
+        {
+            violations
+                .push(format!("power balance: step {k} (t = {} s) has residual {:e} J > {tol:e} J", s.t, s.residual));
         }
         if self.max_created > tol {
             let k = self.created_step.unwrap_or(0);

@@ -38,6 +38,9 @@
 //! # Ok::<(), phs_core::PhsError>(())
 //! ```
 #![warn(missing_docs)]
+// Numerical kernels index several arrays by the same loop variable; iterator chains would
+// obscure the formulas they implement.
+#![allow(clippy::needless_range_loop)]
 
 mod audit;
 mod error;

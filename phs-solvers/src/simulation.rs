@@ -193,7 +193,7 @@ impl<'a> Simulation<'a> {
         if opts.decimation == 0 {
             return Err(invalid("decimation", 0, "must be ≥ 1"));
         }
-        if !(opts.newton_tolerance > 0.0) {
+        if opts.newton_tolerance.is_nan() || opts.newton_tolerance <= 0.0 {
             return Err(invalid("newton_tolerance", opts.newton_tolerance, "must be > 0"));
         }
         let samples_every = match opts.mode {
@@ -374,7 +374,7 @@ impl<'a> Simulation<'a> {
         let sys = self.sys;
         let t = self.t;
         let h = if self.k + 1 == self.n_steps { self.opts.t_end - t } else { self.opts.dt };
-        if self.samples_every > 0 && self.k % self.samples_every == 0 {
+        if self.samples_every > 0 && self.k.is_multiple_of(self.samples_every) {
             // a controller sample: evaluate the blocks at (t, x), hold their outputs
             sys.update(t, &self.x, &self.block_state, &mut self.stepper.ws)
                 .and_then(|_| sys.commit_blocks(t, &self.x, &mut self.block_state, &mut self.stepper.ws))
@@ -443,7 +443,7 @@ impl<'a> Simulation<'a> {
         std::mem::swap(&mut self.x, &mut self.x_new);
         self.t = t + h;
         self.k += 1;
-        if self.k % self.opts.decimation == 0 || self.is_finished() {
+        if self.k.is_multiple_of(self.opts.decimation) || self.is_finished() {
             let (u, y) = (std::mem::take(&mut self.stepper.ledger.u), std::mem::take(&mut self.stepper.ledger.y));
             self.record(&u, &y, residual);
             self.stepper.ledger.u = u;

@@ -23,6 +23,9 @@ pub(crate) struct BlockInputRef {
 
 pub(crate) const NONE: usize = usize::MAX;
 
+/// The (J, R, G) entries of a direct PHS with their coefficients.
+pub(crate) type DirectEntries = [Vec<(usize, usize, Coef)>; 3];
+
 #[derive(Debug, Clone)]
 pub(crate) struct Layout {
     pub state_start: Vec<usize>,
@@ -39,7 +42,7 @@ pub(crate) struct Layout {
     pub direct_signals: Vec<Vec<usize>>,
     pub block_inputs: Vec<Vec<BlockInputRef>>,
     /// Per direct node: (J, R, G) entries with their coefficients.
-    pub direct: Vec<Option<[Vec<(usize, usize, Coef)>; 3]>>,
+    pub direct: Vec<Option<DirectEntries>>,
     /// Per direct node: first fill atom of (J, R, G).
     pub direct_fill: Vec<[usize; 3]>,
     pub n_atoms: usize,
@@ -96,7 +99,7 @@ impl Layout {
         for (n, node) in m.nodes.iter().enumerate() {
             if let FlatKind::Direct(d) = &node.kind {
                 let mats = [d.interconnection(), d.dissipation(), d.input_matrix()];
-                let mut lists: [Vec<(usize, usize, Coef)>; 3] = Default::default();
+                let mut lists: DirectEntries = Default::default();
                 for (k, mat) in mats.iter().enumerate() {
                     l.direct_fill[n][k] = l.n_atoms;
                     match mat {

@@ -445,10 +445,10 @@ fn order_blocks(
                     }
                     for e in meas.row_start[r]..meas.row_start[r + 1] {
                         let c = meas.col[e];
-                        if c >= n + nr {
-                            if let InputDrive::Signal(s) = inputs[c - n - nr].drive {
-                                deps[bi].push(signal_owner[s]);
-                            }
+                        if c >= n + nr
+                            && let InputDrive::Signal(s) = inputs[c - n - nr].drive
+                        {
+                            deps[bi].push(signal_owner[s]);
                         }
                     }
                 }

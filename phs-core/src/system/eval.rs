@@ -419,10 +419,11 @@ impl Phs {
                 ws.loop_jac[a + a * nk] += 1.0;
                 for e in self.s.row_start[row]..self.s.row_start[row + 1] {
                     let c = self.s.col[e];
-                    if c >= n && c < n + self.resistors.len() {
-                        if let Some(bp) = self.loop_pos_of(c - n) {
-                            ws.loop_jac[a + bp * nk] -= ws.s_vals[e] * ws.slope[c - n];
-                        }
+                    if c >= n
+                        && c < n + self.resistors.len()
+                        && let Some(bp) = self.loop_pos_of(c - n)
+                    {
+                        ws.loop_jac[a + bp * nk] -= ws.s_vals[e] * ws.slope[c - n];
                     }
                 }
             }
