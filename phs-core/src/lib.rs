@@ -83,7 +83,7 @@ pub use interconnect::{Interconnection, Part};
 pub use laws::{Hamiltonian, ParameterViolation, ResistiveLaw, StorageLaw, TimeFunction, invert_monotone};
 pub use signal::{SignalBlock, SignalContext, SignalError};
 pub use system::{
-    EnergyBlock, EnergyLaw, InputDrive, InputPort, Phs, PhsMatrices, ResistiveForm, ResistivePort, SparseMatrix,
-    StateInfo, Workspace,
+    BlockSelection, EnergyBlock, EnergyLaw, InputDrive, InputPort, Phs, PhsMatrices, ResistiveForm, ResistivePort,
+    SparseMatrix, StateInfo, Workspace,
 };
 pub use system::{FlowJacobian, PowerBalance};

@@ -10,6 +10,8 @@
 //! at stage points) with the state read-only, and call [`SignalBlock::commit`] exactly once per
 //! accepted step or sample. That is what makes the same block usable in continuous mode (law
 //! evaluated inside the implicit step) and in sampled mode (zero-order hold at a controller rate).
+//! A block that declares itself [`continuous`](SignalBlock::continuous) is evaluated (and
+//! committed) at every step in both modes.
 
 use std::fmt::Debug;
 
@@ -52,6 +54,13 @@ pub trait SignalBlock: Send + Sync + Debug {
     fn outputs(&self) -> Vec<String>;
     /// Computes the outputs from the inputs; must not allocate in a hot loop.
     fn evaluate(&self, ctx: &SignalContext<'_>, outputs: &mut [f64]) -> Result<(), SignalError>;
+    /// True for a block that models a physical transducer or interface rather than a digital
+    /// controller (e.g. the conversion of a held force command into an MTF ratio): it is
+    /// evaluated at every evaluation point even in sampled mode, where only the other blocks
+    /// are held. Default false.
+    fn continuous(&self) -> bool {
+        false
+    }
     /// Length of the block's discrete state (default 0).
     fn state_len(&self) -> usize {
         0

@@ -161,3 +161,33 @@ impl IntoElement for NonlinearResistor {
         resistor(self, "nonlinear_resistor")
     }
 }
+
+/// A damper whose damping is a signal: `F = b(t) v`, with `b` linked to its input `damping`.
+/// It takes power only while `b ≥ 0`; a negative signal would create energy, which the energy
+/// audit reports (the law does not clip it).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ModulatedDamper;
+
+impl ResistiveLaw for ModulatedDamper {
+    fn effort(&self, flow: f64, m: &[f64]) -> (f64, f64) {
+        (m[0] * flow, m[0])
+    }
+    fn flow(&self, effort: f64, m: &[f64]) -> (f64, f64) {
+        (effort / m[0], 1.0 / m[0])
+    }
+    fn modulation_inputs(&self) -> usize {
+        1
+    }
+    fn modulation_name(&self, _k: usize) -> String {
+        "damping".into()
+    }
+    fn describe(&self) -> String {
+        "e = damping·f".into()
+    }
+}
+
+impl IntoElement for ModulatedDamper {
+    fn into_element(self) -> Element {
+        resistor(self, "modulated_damper")
+    }
+}

@@ -10,7 +10,9 @@
 //! * [`two_ports`]: [`Transformer`], [`Gyrator`], [`ModulatedTransformer`], [`ModulatedGyrator`];
 //! * [`sources`]: [`EffortSource`], [`FlowSource`], [`ModulatedEffortSource`],
 //!   [`ModulatedFlowSource`], [`ExternalSource`], driven by a [`Profile`];
-//! * [`blocks`]: signal blocks [`Constant`], [`Gain`], [`TimeSignal`], [`FnBlock`].
+//! * [`blocks`]: signal blocks [`Constant`], [`Gain`], [`TimeSignal`], [`FnBlock`];
+//! * [`controllers`]: the [`EnergyTankController`] of Tadele et al. (2014) and the constant
+//!   [`ImpedanceController`] it is compared with.
 //!
 //! ## Quick start: a mass–spring–damper against a wall, pushed by a force
 //!
@@ -42,6 +44,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod blocks;
+pub mod controllers;
 pub mod dissipation;
 pub mod profile;
 pub mod sources;
@@ -49,7 +52,10 @@ pub mod storage;
 pub mod two_ports;
 
 pub use blocks::{Constant, FnBlock, Gain, TimeSignal};
-pub use dissipation::{Damper, LinearLaw, NonlinearResistor, QuadraticDrag, Resistor, RotationalDamper};
+pub use controllers::{DamperEnergy, EnergyTankController, ImpedanceController, TankParams};
+pub use dissipation::{
+    Damper, LinearLaw, ModulatedDamper, NonlinearResistor, QuadraticDrag, Resistor, RotationalDamper,
+};
 pub use profile::Profile;
 pub use sources::{EffortSource, ExternalSource, FlowSource, ModulatedEffortSource, ModulatedFlowSource};
 pub use storage::{

@@ -5,7 +5,7 @@
 //! factorization, the trace and the ledger for the whole run. [`Simulation::step`] then
 //! allocates nothing (a test counts allocations around a few hundred steps).
 
-use phs_core::Phs;
+use phs_core::{BlockSelection, Phs};
 use serde::Serialize;
 
 use crate::error::SolverError;
@@ -377,7 +377,9 @@ impl<'a> Simulation<'a> {
         if self.samples_every > 0 && self.k.is_multiple_of(self.samples_every) {
             // a controller sample: evaluate the blocks at (t, x), hold their outputs
             sys.update(t, &self.x, &self.block_state, &mut self.stepper.ws)
-                .and_then(|_| sys.commit_blocks(t, &self.x, &mut self.block_state, &mut self.stepper.ws))
+                .and_then(|_| {
+                    sys.commit_blocks(t, &self.x, &mut self.block_state, BlockSelection::Sampled, &mut self.stepper.ws)
+                })
                 .map_err(|source| SolverError::Model { time: t, step: self.k, source })?;
             self.stepper.held = true;
         }
@@ -436,10 +438,9 @@ impl<'a> Simulation<'a> {
             self.ledger.created_step = Some(self.k);
         }
         self.ledger.steps.push(StepTotals { t: t + h, stored, dissipated: d, supplied: s, residual });
-        if self.samples_every == 0 {
-            sys.commit_blocks(t + h, &self.x_new, &mut self.block_state, &mut self.stepper.ws)
-                .map_err(|source| SolverError::Model { time: t + h, step: self.k, source })?;
-        }
+        let which = if self.samples_every == 0 { BlockSelection::All } else { BlockSelection::Continuous };
+        sys.commit_blocks(t + h, &self.x_new, &mut self.block_state, which, &mut self.stepper.ws)
+            .map_err(|source| SolverError::Model { time: t + h, step: self.k, source })?;
         std::mem::swap(&mut self.x, &mut self.x_new);
         self.t = t + h;
         self.k += 1;

@@ -242,7 +242,7 @@ impl Stepper {
     ) -> Result<(), PhsError> {
         self.stats.evaluations += 1;
         if self.held {
-            sys.update_held(t, x, &mut self.ws)?;
+            sys.update_held(t, x, bs, &mut self.ws)?;
         } else {
             sys.update(t, x, bs, &mut self.ws)?;
         }

@@ -5,7 +5,9 @@ use std::io::{self, Write};
 /// Recorded values, row-major, with the model's names as column names.
 ///
 /// Columns, in order: `t`, every state, every input `ū` (the scheme's discrete input over the
-/// step ending at `t`), every output `ȳ`, every signal, then `H` (total stored energy),
+/// step ending at `t`), every output `ȳ`, every signal (in continuous mode evaluated at the
+/// row's `(t, x)`, in sampled mode the values held since the last sample; continuous blocks
+/// always at `(t, x)`), then `H` (total stored energy),
 /// `dissipated` and `supplied` (cumulative energies since the start) and `residual` (the
 /// power-balance residual `ΔH + D − S` of the step ending at `t`, 0 on the first row).
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -15,6 +17,21 @@ pub struct Trace {
 }
 
 impl Trace {
+    /// An empty trace with these column names.
+    pub fn new(names: Vec<String>) -> Self {
+        Self { names, data: Vec::new() }
+    }
+
+    /// Appends a row; returns false (and appends nothing) if its length is not the number of
+    /// columns.
+    pub fn push(&mut self, row: &[f64]) -> bool {
+        if row.len() != self.names.len() {
+            return false;
+        }
+        self.data.extend_from_slice(row);
+        true
+    }
+
     pub(crate) fn with_capacity(names: Vec<String>, rows: usize) -> Self {
         let data = Vec::with_capacity(rows * names.len());
         Self { names, data }

@@ -296,6 +296,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
             inputs: srcs,
             state: state_len..state_len + sl,
             drives,
+            continuous: block.continuous(),
         });
         state_len += sl;
     }

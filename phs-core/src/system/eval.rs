@@ -11,7 +11,7 @@
 //!
 //! [`Phs::rhs`] does both. All buffers live in the [`Workspace`].
 
-use super::{BlockSource, InputDrive, Phs, ResistiveForm};
+use super::{BlockSelection, BlockSource, InputDrive, Phs, ResistiveForm};
 use crate::error::{PhsError, Result};
 use crate::signal::SignalContext;
 
@@ -136,16 +136,24 @@ impl Phs {
     /// Prepares an evaluation at `(t, x)`: `z = ∇H(x)`, signals, inputs and the structure.
     /// `block_state` is the blocks' discrete state ([`Phs::initial_block_state`]).
     pub fn update(&self, t: f64, x: &[f64], block_state: &[f64], ws: &mut Workspace) -> Result<()> {
-        self.update_inner(t, x, Some(block_state), ws)
+        self.update_inner(t, x, block_state, BlockSelection::All, ws)
     }
 
-    /// Like [`update`](Self::update) but keeps the signals of the last update (zero-order hold,
-    /// for sampled controllers): blocks are not evaluated, everything else is.
-    pub fn update_held(&self, t: f64, x: &[f64], ws: &mut Workspace) -> Result<()> {
-        self.update_inner(t, x, None, ws)
+    /// Like [`update`](Self::update) but keeps the outputs of the sampled blocks from the last
+    /// update (zero-order hold, for digital controllers); only the
+    /// [`continuous`](crate::SignalBlock::continuous) blocks are evaluated.
+    pub fn update_held(&self, t: f64, x: &[f64], block_state: &[f64], ws: &mut Workspace) -> Result<()> {
+        self.update_inner(t, x, block_state, BlockSelection::Continuous, ws)
     }
 
-    fn update_inner(&self, t: f64, x: &[f64], block_state: Option<&[f64]>, ws: &mut Workspace) -> Result<()> {
+    fn update_inner(
+        &self,
+        t: f64,
+        x: &[f64],
+        block_state: &[f64],
+        which: BlockSelection,
+        ws: &mut Workspace,
+    ) -> Result<()> {
         let n = self.n_states();
         let nr = self.resistors.len();
         debug_assert_eq!(x.len(), n);
@@ -160,19 +168,12 @@ impl Phs {
             };
         }
         self.fill_direct(x, ws, false)?;
-        let Some(block_state) = block_state else {
-            return self.finish_update(x, ws);
-        };
-        self.run_blocks(t, x, block_state, ws)?;
-        self.finish_update(x, ws)
-    }
-
-    /// Evaluates the blocks in dependency order at `(t, x)` (z and u already in `ws`).
-    fn run_blocks(&self, t: f64, x: &[f64], block_state: &[f64], ws: &mut Workspace) -> Result<()> {
         for &bi in &self.block_order {
-            self.eval_block(bi, t, x, block_state, ws)?;
+            if which.includes(self.blocks[bi].continuous) {
+                self.eval_block(bi, t, x, block_state, ws)?;
+            }
         }
-        Ok(())
+        self.finish_update(x, ws)
     }
 
     fn eval_block(&self, bi: usize, t: f64, x: &[f64], block_state: &[f64], ws: &mut Workspace) -> Result<()> {
@@ -205,11 +206,19 @@ impl Phs {
         Ok(())
     }
 
-    /// Commits the blocks' discrete state once per accepted step or sample: each block, in
-    /// dependency order, sees its inputs at `(t, x)` (with the outputs of the blocks before it
-    /// computed from their state before the commit) and updates its state.
-    pub fn commit_blocks(&self, t: f64, x: &[f64], block_state: &mut [f64], ws: &mut Workspace) -> Result<()> {
-        if self.blocks.is_empty() {
+    /// Commits the blocks' discrete state once per accepted step or sample: each selected
+    /// block, in dependency order, sees its inputs at `(t, x)` (with the outputs of the blocks
+    /// before it computed from their state before the commit; unselected blocks keep their
+    /// last outputs) and updates its state.
+    pub fn commit_blocks(
+        &self,
+        t: f64,
+        x: &[f64],
+        block_state: &mut [f64],
+        which: BlockSelection,
+        ws: &mut Workspace,
+    ) -> Result<()> {
+        if !self.blocks.iter().any(|b| which.includes(b.continuous)) {
             return Ok(());
         }
         let n = self.n_states();
@@ -222,8 +231,11 @@ impl Phs {
         }
         self.fill_direct(x, ws, false)?;
         for &bi in &self.block_order {
-            self.eval_block(bi, t, x, block_state, ws)?;
             let b = &self.blocks[bi];
+            if !which.includes(b.continuous) {
+                continue;
+            }
+            self.eval_block(bi, t, x, block_state, ws)?;
             b.block.commit(t, &ws.block_in[..b.inputs.len()], &mut block_state[b.state.clone()]);
         }
         Ok(())

@@ -167,6 +167,29 @@ pub(crate) struct BlockSlot {
     pub state: std::ops::Range<usize>,
     /// Inputs (uⱼ) driven by this block's outputs.
     pub drives: Vec<usize>,
+    /// Evaluated at every evaluation point even when the others are held.
+    pub continuous: bool,
+}
+
+/// Which blocks a commit applies to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BlockSelection {
+    /// Every block.
+    All,
+    /// Only the blocks that are held in sampled mode (not [`continuous`](crate::SignalBlock::continuous)).
+    Sampled,
+    /// Only the continuous blocks.
+    Continuous,
+}
+
+impl BlockSelection {
+    pub(crate) fn includes(self, continuous: bool) -> bool {
+        match self {
+            BlockSelection::All => true,
+            BlockSelection::Sampled => !continuous,
+            BlockSelection::Continuous => continuous,
+        }
+    }
 }
 
 #[derive(Debug, Clone)]

@@ -1,0 +1,348 @@
+//! The energy-tank impedance controller (Tadele et al. 2014, eqs. (7)–(14)).
+//!
+//! ```text
+//!            ┌──────────── law (sampled or continuous) ────────────┐
+//!  x, ẋ ────►│ (8) k_c for E_tot ≤ E_max, (10) b for P_c ≤ P_cmax, │──F──► driver ──u──┐
+//!            │ (11) F_c = k_c x_e − b ẋ                            │   (continuous)    │
+//!            └─────────────────────────────────────────────────────┘                   ▼
+//!  plant ──► port ─► 1 (ẋ) ──► MTF (ratio u) ──► tank  H = s²/2        u = −F/s, or 0 when
+//!                    │                                                   the tank is empty (14)
+//!                    └─► position (zero-energy C: x = ∫ẋ)
+//! ```
+//!
+//! The MTF is oriented plant side on port 0, tank side on port 1, so that its causality
+//! multiplies by the ratio: `ṡ = u ẋ` and the force on the plant is `−u s = F`; a zero ratio
+//! (the gate) is harmless. The closed loop is lossless (`H_tank + H_plant` constant) however `u`
+//! varies, because the MTF is power-conserving; the tank is debited exactly the work done on
+//! the plant, in continuous and in sampled mode.
+//!
+//! Decisions the paper leaves open (numbers refer to `notes/paper.md`):
+//! 1. (8) is tested as `k_co x_e² > 2 E_max − m ẋ²` (no 0/0 at `x_e = 0`);
+//! 2. `k_c` is clamped to `[0, k_co]`; the output `k_clamped` says when stiffness alone cannot
+//!    enforce the limit (kinetic energy already above `E_max`);
+//! 3. (10) only raises `b` and only limits positive power (braking power refills the tank);
+//! 4. evaluation order (8) → (10) with the new `k_c` → (11) → (13)/(14);
+//! 5. `u = −F/s`; positive `P_c` discharges the tank;
+//! 6. `u = 0` when `s = 0` (an empty tank can move no power either way);
+//! 7. with [`DamperEnergy::Lost`] the damping force comes from a real (modulated) damper and
+//!    its energy leaves the loop; the tank pays only the spring part;
+//! 9. the gate (14) may use hysteresis (once closed it opens again when `H_tank` exceeds
+//!    `ε + hysteresis` or the power turns negative) or be smooth (a ramp of width `δ` above `ε`,
+//!    which keeps the discrete tank above `ε`; see [`TankParams::gate_width`]);
+//! 8. an optional upper bound on the tank blocks power *into* a full tank.
+
+use phs_core::{BondGraph, Measure, PhsError, SignalBlock, SignalContext, SignalError, TimeFunction, Variable};
+
+use crate::dissipation::ModulatedDamper;
+use crate::profile::Profile;
+use crate::storage::{Displacement, EnergyTank};
+use crate::two_ports::ModulatedTransformer;
+
+/// What happens to the energy of the controller's damping.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DamperEnergy {
+    /// The whole force, damping included, goes through the tank: braking refills it (the
+    /// paper's eq. (12), lossless).
+    #[default]
+    ReturnedToTank,
+    /// The damping is a real damper whose energy is lost; the tank pays the spring part.
+    Lost,
+}
+
+/// Parameters of the [`EnergyTankController`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct TankParams {
+    /// Nominal stiffness `k_co` (N/m or N·m/rad).
+    pub stiffness: f64,
+    /// Nominal damping `b_o` (N·s/m or N·m·s/rad).
+    pub damping: f64,
+    /// Energy limit `E_max` on `E_tot = ½ k_c x_e² + ½ m ẋ²` (J).
+    pub energy_limit: f64,
+    /// Power limit `P_cmax` on `P_c = F_c ẋ` (W).
+    pub power_limit: f64,
+    /// Empty-tank threshold `ε` (J).
+    pub epsilon: f64,
+    /// Initial tank energy (J), must exceed `ε`.
+    pub initial_tank_energy: f64,
+    /// Optional upper bound of the tank (J): no power flows into a tank holding this much.
+    pub tank_upper_bound: Option<f64>,
+    /// Damping energy returned to the tank or lost.
+    pub damper: DamperEnergy,
+    /// Hysteresis of the empty-tank gate (J, ≥ 0).
+    pub gate_hysteresis: f64,
+    /// Width of a smooth gate (J, ≥ 0): with `δ > 0` the power towards the plant is scaled by
+    /// `clamp((H_tank − ε)/δ, 0, 1)` instead of switched off at `ε`. In the discrete-gradient
+    /// scheme the tank then never falls below `ε` as long as `δ ≥ dt·P/2` (with `P ≤ P_cmax`
+    /// while the power limit acts); `0` is the paper's hard gate (14), which may undershoot `ε`
+    /// by up to about `dt·P/2` within a step.
+    pub gate_width: f64,
+    /// The plant's mass or inertia `m` used in `E_tot` (kg or kg·m²).
+    pub plant_inertia: f64,
+    /// The plant's initial position `x(0)` (m or rad).
+    pub initial_position: f64,
+    /// The desired trajectory `x_d(t)`.
+    pub reference: Profile,
+}
+
+impl Default for TankParams {
+    /// The paper's simulation parameters with scenario A of `notes/paper.md`.
+    fn default() -> Self {
+        Self {
+            stiffness: 100.0,
+            damping: 20.0,
+            energy_limit: 6.0,
+            power_limit: 4.0,
+            epsilon: 0.01,
+            initial_tank_energy: 6.0,
+            tank_upper_bound: None,
+            damper: DamperEnergy::ReturnedToTank,
+            gate_hysteresis: 0.0,
+            gate_width: 0.0,
+            plant_inertia: 1.0,
+            initial_position: 0.0,
+            reference: Profile::minimum_jerk(0.0, 1.0, 0.5),
+        }
+    }
+}
+
+fn bad(element: &str, parameter: &str, value: f64, requirement: &str) -> PhsError {
+    PhsError::NonPhysicalParameter {
+        element: element.to_owned(),
+        parameter: parameter.to_owned(),
+        value,
+        requirement: requirement.to_owned(),
+    }
+}
+
+impl TankParams {
+    /// Checks the parameters; errors name the parameter.
+    pub fn validate(&self, name: &str) -> Result<(), PhsError> {
+        let pos = |p: &str, v: f64| {
+            if v > 0.0 && v.is_finite() { Ok(()) } else { Err(bad(name, p, v, "must be finite and > 0")) }
+        };
+        let nonneg = |p: &str, v: f64| {
+            if v >= 0.0 && v.is_finite() { Ok(()) } else { Err(bad(name, p, v, "must be finite and >= 0")) }
+        };
+        nonneg("stiffness k_co", self.stiffness)?;
+        nonneg("damping b_o", self.damping)?;
+        if !(self.energy_limit > 0.0) {
+            return Err(bad(name, "energy limit E_max", self.energy_limit, "must be > 0 (may be infinite)"));
+        }
+        if !(self.power_limit > 0.0) {
+            return Err(bad(name, "power limit P_cmax", self.power_limit, "must be > 0 (may be infinite)"));
+        }
+        pos("epsilon", self.epsilon)?;
+        nonneg("gate hysteresis", self.gate_hysteresis)?;
+        nonneg("gate width", self.gate_width)?;
+        pos("plant inertia m", self.plant_inertia)?;
+        if !self.initial_position.is_finite() {
+            return Err(bad(name, "initial position", self.initial_position, "must be finite"));
+        }
+        if !(self.initial_tank_energy > self.epsilon) || !self.initial_tank_energy.is_finite() {
+            return Err(bad(name, "initial tank energy", self.initial_tank_energy, "must be finite and > epsilon"));
+        }
+        if let Some(ub) = self.tank_upper_bound
+            && !(ub > self.initial_tank_energy)
+        {
+            return Err(bad(name, "tank upper bound", ub, "must exceed the initial tank energy"));
+        }
+        self.reference.validate().map_err(|v| bad(name, &format!("reference {}", v.parameter), v.value, &v.requirement))
+    }
+}
+
+/// The computational unit: eqs. (7)–(11).
+///
+/// Inputs `x` (plant position), `v` (plant velocity); outputs `F_tank` (the force the tank
+/// must deliver: `F_c`, or its spring part when the damping is lost), `F_c`, `x_d`, `x_e`,
+/// `E_tot`, `P_c`, `k_c`, `b`, `energy_limited`, `power_limited`, `k_clamped` (flags 0/1).
+#[derive(Debug, Clone)]
+pub struct TankLaw {
+    /// Parameters.
+    pub params: TankParams,
+}
+
+/// Outputs of [`TankLaw`], in order.
+pub const LAW_OUTPUTS: [&str; 11] =
+    ["F_tank", "F_c", "x_d", "x_e", "E_tot", "P_c", "k_c", "b", "energy_limited", "power_limited", "k_clamped"];
+
+impl TankLaw {
+    /// Evaluates the law at `(t, x, ẋ)`, writing the [`LAW_OUTPUTS`].
+    pub fn law(&self, t: f64, x: f64, v: f64, out: &mut [f64]) {
+        let p = &self.params;
+        let m = p.plant_inertia;
+        let xd = p.reference.value(t);
+        let xe = xd - x;
+        let kinetic2 = m * v * v; // 2 × kinetic energy
+        // (8): k_co x_e² > 2 E_max − m ẋ² ⇔ E_tot(k_co) > E_max
+        let (mut kc, energy_limited) = if p.stiffness * xe * xe > 2.0 * p.energy_limit - kinetic2 {
+            ((2.0 * p.energy_limit - kinetic2) / (xe * xe), 1.0)
+        } else {
+            (p.stiffness, 0.0)
+        };
+        let mut clamped = 0.0;
+        if !(kc >= 0.0) {
+            kc = 0.0;
+            clamped = 1.0;
+        } else if kc > p.stiffness {
+            kc = p.stiffness;
+        }
+        // (10) with the new k_c: only positive power above P_cmax raises b
+        let p0 = (kc * xe - p.damping * v) * v;
+        let (b, power_limited) =
+            if p0 > p.power_limit { ((kc * xe * v - p.power_limit) / (v * v), 1.0) } else { (p.damping, 0.0) };
+        // (11)
+        let fc = kc * xe - b * v;
+        let f_tank = match p.damper {
+            DamperEnergy::ReturnedToTank => fc,
+            DamperEnergy::Lost => kc * xe,
+        };
+        let values = [
+            f_tank,
+            fc,
+            xd,
+            xe,
+            0.5 * kc * xe * xe + 0.5 * kinetic2,
+            fc * v,
+            kc,
+            b,
+            energy_limited,
+            power_limited,
+            clamped,
+        ];
+        out[..values.len()].copy_from_slice(&values);
+    }
+}
+
+impl SignalBlock for TankLaw {
+    fn inputs(&self) -> Vec<String> {
+        vec!["x".into(), "v".into()]
+    }
+    fn outputs(&self) -> Vec<String> {
+        LAW_OUTPUTS.iter().map(|s| (*s).to_owned()).collect()
+    }
+    fn evaluate(&self, ctx: &SignalContext<'_>, out: &mut [f64]) -> Result<(), SignalError> {
+        self.law(ctx.time, ctx.inputs[0], ctx.inputs[1], out);
+        Ok(())
+    }
+}
+
+/// The tank interface, eqs. (13)–(14): `u = −F/s`, or `u = 0` when the tank is empty
+/// (`H_tank < ε`) and the power would flow towards the plant, or when a bounded tank is full
+/// and the power would flow into it. A continuous block: in sampled mode it converts the held
+/// force into a ratio at every evaluation, so the plant sees a zero-order-hold *force*.
+///
+/// Inputs `F`, `v`, `s`; outputs `u`, `tank_gated` (1 while the gate reduces or stops the
+/// power), `tank_full`; state: the gate latch (for the hysteresis).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TankDriver {
+    /// `ε` (J).
+    pub epsilon: f64,
+    /// Gate hysteresis (J), for the hard gate.
+    pub hysteresis: f64,
+    /// Smooth-gate width (J); 0 for the hard gate.
+    pub width: f64,
+    /// Optional tank upper bound (J).
+    pub upper_bound: Option<f64>,
+}
+
+impl TankDriver {
+    /// The factor applied to the force (0 = gate closed, 1 = open) and the full flag.
+    fn gate(&self, f: f64, v: f64, s: f64, latched: bool) -> (f64, bool) {
+        let h = 0.5 * s * s;
+        let towards_plant = f * v > 0.0;
+        let beta = if !towards_plant {
+            1.0
+        } else if self.width > 0.0 {
+            ((h - self.epsilon) / self.width).clamp(0.0, 1.0)
+        } else {
+            let threshold = if latched { self.epsilon + self.hysteresis } else { self.epsilon };
+            if h < threshold { 0.0 } else { 1.0 }
+        };
+        let full = self.upper_bound.is_some_and(|ub| h >= ub && f * v < 0.0);
+        (beta, full)
+    }
+}
+
+impl SignalBlock for TankDriver {
+    fn inputs(&self) -> Vec<String> {
+        vec!["F".into(), "v".into(), "s".into()]
+    }
+    fn outputs(&self) -> Vec<String> {
+        vec!["u".into(), "tank_gated".into(), "tank_full".into()]
+    }
+    fn continuous(&self) -> bool {
+        true
+    }
+    fn state_len(&self) -> usize {
+        1
+    }
+    fn evaluate(&self, ctx: &SignalContext<'_>, out: &mut [f64]) -> Result<(), SignalError> {
+        let (f, v, s) = (ctx.inputs[0], ctx.inputs[1], ctx.inputs[2]);
+        let (beta, full) = self.gate(f, v, s, ctx.state[0] > 0.5);
+        out[0] = if full || s == 0.0 { 0.0 } else { -beta * f / s };
+        out[1] = f64::from(u8::from(beta < 1.0));
+        out[2] = f64::from(u8::from(full));
+        Ok(())
+    }
+    fn commit(&self, _time: f64, inputs: &[f64], state: &mut [f64]) {
+        let (beta, _) = self.gate(inputs[0], inputs[1], inputs[2], state[0] > 0.5);
+        state[0] = f64::from(u8::from(beta < 1.0));
+    }
+}
+
+/// The energy-tank controller as one part: a subsystem with the port `plant`.
+///
+/// Inside: `v` (1-junction, the plant velocity), `position` (its integral), `mtf`, `tank`,
+/// the blocks `law` ([`TankLaw`]) and `driver` ([`TankDriver`]), and with
+/// [`DamperEnergy::Lost`] a modulated `damper`. Signals appear as `ctrl.law.E_tot`, …
+#[derive(Debug, Clone)]
+pub struct EnergyTankController {
+    /// Parameters.
+    pub params: TankParams,
+}
+
+impl EnergyTankController {
+    /// A controller with these parameters.
+    pub fn new(params: TankParams) -> Self {
+        Self { params }
+    }
+
+    /// The subsystem graph (checks the parameters first).
+    pub fn graph(&self) -> Result<BondGraph, PhsError> {
+        let p = &self.params;
+        p.validate("energy tank controller")?;
+        let mut g = BondGraph::new();
+        let port = g.add_port("plant", Variable::Flow)?;
+        let v = g.add_one("v")?;
+        let position = g.add("position", Displacement::new(p.initial_position))?;
+        let mtf = g.add("mtf", ModulatedTransformer)?;
+        let tank = g.add("tank", EnergyTank::new(p.initial_tank_energy))?;
+        g.bond(port, v)?;
+        g.bond(v, position)?;
+        g.bond(v, mtf.port(0))?;
+        g.bond(mtf.port(1), tank)?;
+        let law = g.add_block("law", TankLaw { params: p.clone() })?;
+        let driver = g.add_block(
+            "driver",
+            TankDriver {
+                epsilon: p.epsilon,
+                hysteresis: p.gate_hysteresis,
+                width: p.gate_width,
+                upper_bound: p.tank_upper_bound,
+            },
+        )?;
+        g.link(Measure::state(position), law, "x")?;
+        g.link(Measure::flow(v), law, "v")?;
+        g.link(Measure::output(law, "F_tank"), driver, "F")?;
+        g.link(Measure::flow(v), driver, "v")?;
+        g.link(Measure::state(tank), driver, "s")?;
+        g.link(Measure::output(driver, "u"), mtf, "ratio")?;
+        if p.damper == DamperEnergy::Lost {
+            let damper = g.add("damper", ModulatedDamper)?;
+            g.bond(v, damper)?;
+            g.link(Measure::output(law, "b"), damper, "damping")?;
+        }
+        Ok(g)
+    }
+}

@@ -1,0 +1,66 @@
+//! The constant-parameter impedance controller `F = k (x_d − x) − b ẋ`, applied by a force
+//! source: no tank and no limits. Its energy comes from outside (the ledger books it as
+//! supplied through `actuator.e`); it is the baseline of the paper's Fig. 8.
+
+use phs_core::{BondGraph, Measure, PhsError, SignalBlock, SignalContext, SignalError, TimeFunction, Variable};
+
+use crate::profile::Profile;
+use crate::sources::ModulatedEffortSource;
+use crate::storage::Displacement;
+
+/// `F = k (x_d(t) − x) − b v`; inputs `x`, `v`; outputs `F`, `x_d`, `x_e`.
+#[derive(Debug, Clone)]
+pub struct ImpedanceLaw {
+    /// Stiffness.
+    pub stiffness: f64,
+    /// Damping.
+    pub damping: f64,
+    /// `x_d(t)`.
+    pub reference: Profile,
+}
+
+impl SignalBlock for ImpedanceLaw {
+    fn inputs(&self) -> Vec<String> {
+        vec!["x".into(), "v".into()]
+    }
+    fn outputs(&self) -> Vec<String> {
+        vec!["F".into(), "x_d".into(), "x_e".into()]
+    }
+    fn evaluate(&self, ctx: &SignalContext<'_>, out: &mut [f64]) -> Result<(), SignalError> {
+        let xd = self.reference.value(ctx.time);
+        let xe = xd - ctx.inputs[0];
+        out[0] = self.stiffness * xe - self.damping * ctx.inputs[1];
+        out[1] = xd;
+        out[2] = xe;
+        Ok(())
+    }
+}
+
+/// The impedance controller as a subsystem with the port `plant`: `v` (1-junction),
+/// `position`, an `actuator` (MSe) and the block `law`.
+#[derive(Debug, Clone)]
+pub struct ImpedanceController {
+    /// The law.
+    pub law: ImpedanceLaw,
+    /// The plant's initial position.
+    pub initial_position: f64,
+}
+
+impl ImpedanceController {
+    /// The subsystem graph.
+    pub fn graph(&self) -> Result<BondGraph, PhsError> {
+        let mut g = BondGraph::new();
+        let port = g.add_port("plant", Variable::Flow)?;
+        let v = g.add_one("v")?;
+        let position = g.add("position", Displacement::new(self.initial_position))?;
+        let actuator = g.add("actuator", ModulatedEffortSource)?;
+        g.bond(port, v)?;
+        g.bond(v, position)?;
+        g.bond(actuator, v)?;
+        let law = g.add_block("law", self.law.clone())?;
+        g.link(Measure::state(position), law, "x")?;
+        g.link(Measure::flow(v), law, "v")?;
+        g.link(Measure::output(law, "F"), actuator, "value")?;
+        Ok(g)
+    }
+}

@@ -1,0 +1,18 @@
+//! Controller parts: subsystems with a port for a 1-DOF plant.
+//!
+//! * [`EnergyTankController`]: the energy- and power-limited impedance controller of Tadele,
+//!   de Vries and Stramigioli (2014), eq. (12): an energy tank, a modulated transformer and a
+//!   computational unit enforcing an energy limit (variable stiffness) and a power limit
+//!   (variable damping), with the empty-tank gate.
+//! * [`ImpedanceController`]: the constant-parameter impedance controller it is compared with
+//!   (a force source; no tank, no limits).
+//!
+//! Both are [`BondGraph`](phs_core::BondGraph)s with one port, `plant`, to bond *from* the
+//! plant's velocity junction (power flows from the plant into the controller's port), and work
+//! for translational (m, N, m/s) and rotational (rad, N·m, rad/s) plants alike.
+
+mod energy_tank;
+mod impedance;
+
+pub use energy_tank::{DamperEnergy, EnergyTankController, LAW_OUTPUTS, TankDriver, TankLaw, TankParams};
+pub use impedance::{ImpedanceController, ImpedanceLaw};

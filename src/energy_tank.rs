@@ -1,0 +1,429 @@
+//! The paper's reference scenarios for the energy-tank controller (Tadele, de Vries and
+//! Stramigioli 2014), shared by `examples/energy_tank.rs`, the tests and the book.
+//!
+//! A 1 kg mass (`mass`, on the junction `v`) driven by a controller part (`ctrl`): the
+//! [`EnergyTankController`] or, for comparison, the constant [`ImpedanceController`].
+//! Scenario A of `notes/paper.md`: `k_co = 100 N/m`, `b_o = 20 N·s/m`, `E_max = 6 J`,
+//! `P_cmax = 4 W`, a minimum-jerk move 0 → 1 m in 0.5 s, `H_tank(0) = 6 J`, `ε = 0.01 J`, 3 s.
+
+use std::fmt;
+use std::str::FromStr;
+
+use phs_core::{BondGraph, Phs, PhsError, compile};
+use phs_elements::controllers::{ImpedanceLaw, LAW_OUTPUTS};
+use phs_elements::{DamperEnergy, EnergyTankController, ImpedanceController, Mass, Profile, TankParams};
+use phs_solvers::{Method, SignalMode, SimulationFailure, SimulationOptions, SimulationResult, Trace, simulate};
+use serde::Serialize;
+
+/// Smooth-gate width (J) of the scenarios in which the tank runs low: at least `dt·P_cmax/2`
+/// for `dt` up to 5 ms, so that the tank never falls below `ε` (the paper's hard gate would
+/// undershoot by up to `dt·P/2`).
+pub const SMOOTH_GATE: f64 = 0.01;
+
+/// The shipped scenarios.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Scenario {
+    /// Scenario A: minimum-jerk move, the power limit binds first, then the energy limit.
+    #[default]
+    A,
+    /// A 1 m step in `x_d`: the energy limit binds from `t = 0`.
+    Step,
+    /// A small tank (`H_tank(0) = 0.3 J`, `ε = 0.05 J`): the empty-tank gate engages
+    /// (smooth, width [`SMOOTH_GATE`]).
+    SmallTank,
+    /// The damping energy is lost instead of returned to the tank: the tank runs dry
+    /// (smooth gate, width [`SMOOTH_GATE`]).
+    DamperLost,
+}
+
+impl Scenario {
+    /// Every scenario.
+    pub const ALL: [Scenario; 4] = [Scenario::A, Scenario::Step, Scenario::SmallTank, Scenario::DamperLost];
+
+    /// The command-line name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Scenario::A => "a",
+            Scenario::Step => "step",
+            Scenario::SmallTank => "small-tank",
+            Scenario::DamperLost => "damper-lost",
+        }
+    }
+
+    /// The controller parameters of the scenario.
+    pub fn params(self) -> TankParams {
+        let base = TankParams::default();
+        match self {
+            Scenario::A => base,
+            Scenario::Step => TankParams { reference: Profile::step(0.0, 1.0), ..base },
+            Scenario::SmallTank => {
+                TankParams { initial_tank_energy: 0.3, epsilon: 0.05, gate_width: SMOOTH_GATE, ..base }
+            }
+            Scenario::DamperLost => TankParams { damper: DamperEnergy::Lost, gate_width: SMOOTH_GATE, ..base },
+        }
+    }
+}
+
+impl fmt::Display for Scenario {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Scenario {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Scenario::ALL
+            .into_iter()
+            .find(|x| x.name() == s)
+            .ok_or_else(|| format!("unknown scenario '{s}'; expected one of: a, step, small-tank, damper-lost"))
+    }
+}
+
+/// Which controller drives the plant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Controller {
+    /// The energy- and power-limited tank controller.
+    #[default]
+    Tank,
+    /// The constant-parameter impedance controller (no tank, no limits).
+    Constant,
+}
+
+impl FromStr for Controller {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "tank" => Ok(Controller::Tank),
+            "constant" => Ok(Controller::Constant),
+            _ => Err(format!("unknown controller '{s}'; expected tank or constant")),
+        }
+    }
+}
+
+/// What to run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunOptions {
+    /// Scenario.
+    pub scenario: Scenario,
+    /// Controller parameters (by default those of the scenario).
+    pub params: TankParams,
+    /// Controller.
+    pub controller: Controller,
+    /// Integrator.
+    pub method: Method,
+    /// Continuous or sampled (with its rate).
+    pub mode: SignalMode,
+    /// Step (s).
+    pub dt: f64,
+    /// End time (s).
+    pub t_end: f64,
+}
+
+impl RunOptions {
+    /// The scenario with its parameters, the discrete gradient at 1 ms, continuous mode, 3 s.
+    pub fn new(scenario: Scenario) -> Self {
+        Self {
+            scenario,
+            params: scenario.params(),
+            controller: Controller::Tank,
+            method: Method::DiscreteGradient,
+            mode: SignalMode::Continuous,
+            dt: 1e-3,
+            t_end: 3.0,
+        }
+    }
+}
+
+/// The closed loop: the plant mass and the controller part.
+pub fn closed_loop(opts: &RunOptions) -> Result<BondGraph, PhsError> {
+    let p = &opts.params;
+    let mut g = BondGraph::new();
+    let v = g.add_one("v")?;
+    let mass = g.add("mass", Mass::new(p.plant_inertia))?;
+    g.bond(v, mass)?;
+    let ctrl = match opts.controller {
+        Controller::Tank => EnergyTankController::new(p.clone()).graph()?,
+        Controller::Constant => ImpedanceController {
+            law: ImpedanceLaw { stiffness: p.stiffness, damping: p.damping, reference: p.reference.clone() },
+            initial_position: p.initial_position,
+        }
+        .graph()?,
+    };
+    let c = g.add_subsystem("ctrl", ctrl)?;
+    g.bond(v, g.port_named(c, "plant")?)?;
+    Ok(g)
+}
+
+/// The columns of the paper trace, in order.
+pub const COLUMNS: [&str; 19] = [
+    "t",
+    "x",
+    "v",
+    "x_d",
+    "x_e",
+    "E_tot",
+    "P_c",
+    "k_c",
+    "b",
+    "F_c",
+    "u",
+    "s",
+    "H_tank",
+    "H_plant",
+    "H_total",
+    "residual",
+    "energy_limited",
+    "power_limited",
+    "tank_gated",
+];
+
+/// The summary of a run (what `summary.json` holds).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    /// Scenario.
+    pub scenario: Scenario,
+    /// Controller.
+    pub controller: Controller,
+    /// Integrator name.
+    pub integrator: String,
+    /// `continuous` or `sampled`.
+    pub mode: String,
+    /// Controller rate (Hz) in sampled mode.
+    pub rate: Option<f64>,
+    /// Step (s).
+    pub dt: f64,
+    /// First time the power limit binds (s).
+    pub t_power_limit_first: Option<f64>,
+    /// First time the energy limit binds (s).
+    pub t_energy_limit_first: Option<f64>,
+    /// Largest `E_tot` (J).
+    pub max_e_tot: f64,
+    /// Largest commanded `P_c` (W).
+    pub max_p_c: f64,
+    /// Largest step-averaged power actually delivered to the plant, `ΔH_plant / dt` (W).
+    pub max_delivered_power: f64,
+    /// Smallest `k_c`.
+    pub min_k_c: f64,
+    /// Largest `b`.
+    pub max_b: f64,
+    /// `x(t_end) − x_d(t_end)` (m).
+    pub final_position_error: f64,
+    /// Largest `|H_total(t) − H_total(0)|` (J).
+    pub max_h_total_drift: f64,
+    /// Largest per-step `|ΔH + D − S|` (J).
+    pub max_step_residual: f64,
+    /// Recorded steps with the empty-tank gate closed.
+    pub gated_steps: usize,
+    /// Lowest tank energy (J).
+    pub min_h_tank: f64,
+    /// Energy dissipated by the controller's damper (J; the damper-lost variant).
+    pub dissipated: f64,
+    /// Energy supplied from outside (J; the constant controller's actuator).
+    pub supplied: f64,
+}
+
+impl Summary {
+    /// The JSON object of `summary.json`.
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "scenario": self.scenario,
+            "controller": self.controller,
+            "integrator": self.integrator,
+            "mode": self.mode,
+            "rate": self.rate,
+            "dt": self.dt,
+            "t_power_limit_first": self.t_power_limit_first,
+            "t_energy_limit_first": self.t_energy_limit_first,
+            "max_E_tot": self.max_e_tot,
+            "max_P_c": self.max_p_c,
+            "max_delivered_power": self.max_delivered_power,
+            "min_k_c": self.min_k_c,
+            "max_b": self.max_b,
+            "final_position_error": self.final_position_error,
+            "max_H_total_drift": self.max_h_total_drift,
+            "max_step_residual": self.max_step_residual,
+            "gated_steps": self.gated_steps,
+            "min_H_tank": self.min_h_tank,
+            "dissipated": self.dissipated,
+            "supplied": self.supplied,
+        })
+    }
+}
+
+/// A finished run.
+#[derive(Debug, Clone)]
+pub struct TankRun {
+    /// The compiled closed loop.
+    pub system: Phs,
+    /// The full simulation result (trace with every model column, ledger).
+    pub result: SimulationResult,
+    /// The paper trace with [`COLUMNS`].
+    pub trace: Trace,
+    /// The summary.
+    pub summary: Summary,
+}
+
+/// What can go wrong.
+#[derive(Debug)]
+pub enum RunError {
+    /// The model did not build or compile.
+    Model(PhsError),
+    /// The simulation failed (with the partial result).
+    Simulation(Box<SimulationFailure>),
+}
+
+impl fmt::Display for RunError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            RunError::Model(e) => write!(f, "model: {e}"),
+            RunError::Simulation(e) => write!(f, "simulation: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for RunError {}
+
+impl From<PhsError> for RunError {
+    fn from(e: PhsError) -> Self {
+        RunError::Model(e)
+    }
+}
+
+/// Builds, compiles and simulates a scenario, and derives the paper trace and summary.
+pub fn run(opts: &RunOptions) -> Result<TankRun, RunError> {
+    let system = compile(&closed_loop(opts)?)?;
+    let x0 = system.initial_state();
+    let sim = SimulationOptions { mode: opts.mode, ..SimulationOptions::new(opts.method, opts.dt, opts.t_end) };
+    let result = simulate(&system, &x0, sim).map_err(RunError::Simulation)?;
+    let (trace, summary) = paper_trace(opts, &system, &result);
+    Ok(TankRun { system, result, trace, summary })
+}
+
+/// The paper's columns from a simulation trace.
+pub fn paper_trace(opts: &RunOptions, system: &Phs, result: &SimulationResult) -> (Trace, Summary) {
+    let p = &opts.params;
+    let tr = &result.trace;
+    let col = |name: &str| tr.column(name);
+    let t = col("t").unwrap_or_default();
+    let nrows = t.len();
+    let zeros = vec![0.0; nrows];
+    let mom = col("mass.p").unwrap_or_else(|| zeros.clone());
+    let x = col("ctrl.position.q").unwrap_or_else(|| zeros.clone());
+    let v: Vec<f64> = mom.iter().map(|p0| p0 / p.plant_inertia).collect();
+    let tank = opts.controller == Controller::Tank;
+    let s = if tank { col("ctrl.tank.s").unwrap_or_else(|| zeros.clone()) } else { zeros.clone() };
+    // the law's outputs as the controller computed them (held between samples in sampled mode)
+    let mut law_rows = Vec::with_capacity(nrows);
+    let law_cols: Vec<Vec<f64>> =
+        LAW_OUTPUTS.iter().map(|o| col(&format!("ctrl.law.{o}")).unwrap_or_else(|| zeros.clone())).collect();
+    for i in 0..nrows {
+        let mut out = [0.0; 11];
+        if tank {
+            for (k, c) in law_cols.iter().enumerate() {
+                out[k] = c[i];
+            }
+        } else {
+            let xd = phs_core::TimeFunction::value(&p.reference, t[i]);
+            let xe = xd - x[i];
+            let f = p.stiffness * xe - p.damping * v[i];
+            let e_tot = 0.5 * p.stiffness * xe * xe + 0.5 * p.plant_inertia * v[i] * v[i];
+            out = [f, f, xd, xe, e_tot, f * v[i], p.stiffness, p.damping, 0.0, 0.0, 0.0];
+        }
+        law_rows.push(out);
+    }
+    let u = if tank { col("ctrl.driver.u").unwrap_or_else(|| zeros.clone()) } else { zeros.clone() };
+    let gated = if tank { col("ctrl.driver.tank_gated").unwrap_or_else(|| zeros.clone()) } else { zeros.clone() };
+    let residual = col("residual").unwrap_or_else(|| zeros.clone());
+    let mut out = Trace::new(COLUMNS.iter().map(|c| (*c).to_owned()).collect());
+    let mut summary = Summary {
+        scenario: opts.scenario,
+        controller: opts.controller,
+        integrator: opts.method.name().to_owned(),
+        mode: match opts.mode {
+            SignalMode::Continuous => "continuous".into(),
+            SignalMode::Sampled { .. } => "sampled".into(),
+        },
+        rate: match opts.mode {
+            SignalMode::Sampled { rate } => Some(rate),
+            SignalMode::Continuous => None,
+        },
+        dt: opts.dt,
+        t_power_limit_first: None,
+        t_energy_limit_first: None,
+        max_e_tot: f64::NEG_INFINITY,
+        max_p_c: f64::NEG_INFINITY,
+        max_delivered_power: f64::NEG_INFINITY,
+        min_k_c: f64::INFINITY,
+        max_b: f64::NEG_INFINITY,
+        final_position_error: 0.0,
+        max_h_total_drift: 0.0,
+        max_step_residual: result.ledger.max_abs_residual(),
+        gated_steps: 0,
+        min_h_tank: f64::INFINITY,
+        dissipated: result.ledger.total_dissipated(),
+        supplied: result.ledger.total_supplied(),
+    };
+    let mut h_total0 = 0.0;
+    let mut h_plant_prev = 0.0;
+    for i in 0..nrows {
+        let l = &law_rows[i];
+        let h_tank = 0.5 * s[i] * s[i];
+        let h_plant = 0.5 * mom[i] * mom[i] / p.plant_inertia;
+        let h_total = h_tank + h_plant;
+        if i == 0 {
+            h_total0 = h_total;
+        } else {
+            let dt = t[i] - t[i - 1];
+            summary.max_delivered_power = summary.max_delivered_power.max((h_plant - h_plant_prev) / dt);
+        }
+        h_plant_prev = h_plant;
+        let row = [
+            t[i],
+            x[i],
+            v[i],
+            l[2],
+            l[3],
+            l[4],
+            l[5],
+            l[6],
+            l[7],
+            l[1],
+            u[i],
+            s[i],
+            h_tank,
+            h_plant,
+            h_total,
+            residual[i],
+            l[8],
+            l[9],
+            gated[i],
+        ];
+        out.push(&row);
+        if l[9] > 0.5 && summary.t_power_limit_first.is_none() {
+            summary.t_power_limit_first = Some(t[i]);
+        }
+        if l[8] > 0.5 && summary.t_energy_limit_first.is_none() {
+            summary.t_energy_limit_first = Some(t[i]);
+        }
+        summary.max_e_tot = summary.max_e_tot.max(l[4]);
+        summary.max_p_c = summary.max_p_c.max(l[5]);
+        summary.min_k_c = summary.min_k_c.min(l[6]);
+        summary.max_b = summary.max_b.max(l[7]);
+        summary.max_h_total_drift = summary.max_h_total_drift.max((h_total - h_total0).abs());
+        summary.gated_steps += usize::from(gated[i] > 0.5);
+        if tank {
+            summary.min_h_tank = summary.min_h_tank.min(h_tank);
+        }
+        if i + 1 == nrows {
+            summary.final_position_error = x[i] - l[2];
+        }
+    }
+    if !tank {
+        summary.min_h_tank = 0.0;
+    }
+    let _ = system;
+    (out, summary)
+}
