@@ -427,3 +427,53 @@ pub fn paper_trace(opts: &RunOptions, system: &Phs, result: &SimulationResult) -
     let _ = system;
     (out, summary)
 }
+
+impl TankRun {
+    /// Writes `trace.csv`, `summary.json`, `fig3_tracking.svg` and `fig4_safety.svg` into
+    /// `dir` (created if missing).
+    pub fn write_outputs(&self, dir: &std::path::Path, params: &TankParams) -> Result<(), Box<dyn std::error::Error>> {
+        use crate::plot::{Panel, Series, write_svg};
+        std::fs::create_dir_all(dir)?;
+        self.trace.write_csv(std::io::BufWriter::new(std::fs::File::create(dir.join("trace.csv"))?))?;
+        std::fs::write(dir.join("summary.json"), serde_json::to_string_pretty(&self.summary.to_json())?)?;
+        let c = |name: &str| self.trace.column(name).unwrap_or_default();
+        let t = c("t");
+        let (xd, x, xe) = (c("x_d"), c("x"), c("x_e"));
+        let s = |name, values| Series { name, values };
+        write_svg(
+            &dir.join("fig3_tracking.svg"),
+            (800, 480),
+            (1, 1),
+            &t,
+            &[Panel {
+                title: "Fig. 3 — tracking: desired x_d, actual x, error x_e",
+                y_label: "position [m]",
+                series: vec![s("x_d", &xd), s("x", &x), s("x_e", &xe)],
+                limits: vec![],
+            }],
+        )?;
+        let cols: Vec<Vec<f64>> =
+            ["E_tot", "P_c", "k_c", "b", "F_c", "H_tank", "H_plant", "H_total"].iter().map(|n| c(n)).collect();
+        let panel = |title, y_label, series, limits| Panel { title, y_label, series, limits };
+        write_svg(
+            &dir.join("fig4_safety.svg"),
+            (1000, 900),
+            (3, 2),
+            &t,
+            &[
+                panel("E_tot (eq. 7)", "energy [J]", vec![s("E_tot", &cols[0])], vec![("E_max", params.energy_limit)]),
+                panel("P_c (eq. 9)", "power [W]", vec![s("P_c", &cols[1])], vec![("P_cmax", params.power_limit)]),
+                panel("stiffness k_c (eq. 8)", "k_c [N/m]", vec![s("k_c", &cols[2])], vec![]),
+                panel("damping b (eq. 10)", "b [N·s/m]", vec![s("b", &cols[3])], vec![]),
+                panel("force F_c (eq. 11)", "F_c [N]", vec![s("F_c", &cols[4])], vec![]),
+                panel(
+                    "energies",
+                    "energy [J]",
+                    vec![s("H_tank", &cols[5]), s("H_plant", &cols[6]), s("H_total", &cols[7])],
+                    vec![],
+                ),
+            ],
+        )?;
+        Ok(())
+    }
+}

@@ -126,10 +126,10 @@ impl TankParams {
         };
         nonneg("stiffness k_co", self.stiffness)?;
         nonneg("damping b_o", self.damping)?;
-        if !(self.energy_limit > 0.0) {
+        if self.energy_limit.is_nan() || self.energy_limit <= 0.0 {
             return Err(bad(name, "energy limit E_max", self.energy_limit, "must be > 0 (may be infinite)"));
         }
-        if !(self.power_limit > 0.0) {
+        if self.power_limit.is_nan() || self.power_limit <= 0.0 {
             return Err(bad(name, "power limit P_cmax", self.power_limit, "must be > 0 (may be infinite)"));
         }
         pos("epsilon", self.epsilon)?;
@@ -139,11 +139,11 @@ impl TankParams {
         if !self.initial_position.is_finite() {
             return Err(bad(name, "initial position", self.initial_position, "must be finite"));
         }
-        if !(self.initial_tank_energy > self.epsilon) || !self.initial_tank_energy.is_finite() {
+        if !self.initial_tank_energy.is_finite() || self.initial_tank_energy <= self.epsilon {
             return Err(bad(name, "initial tank energy", self.initial_tank_energy, "must be finite and > epsilon"));
         }
         if let Some(ub) = self.tank_upper_bound
-            && !(ub > self.initial_tank_energy)
+            && (ub.is_nan() || ub <= self.initial_tank_energy)
         {
             return Err(bad(name, "tank upper bound", ub, "must exceed the initial tank energy"));
         }
@@ -181,7 +181,7 @@ impl TankLaw {
             (p.stiffness, 0.0)
         };
         let mut clamped = 0.0;
-        if !(kc >= 0.0) {
+        if kc.is_nan() || kc < 0.0 {
             kc = 0.0;
             clamped = 1.0;
         } else if kc > p.stiffness {

@@ -1,0 +1,106 @@
+//! SVG figures of time series: panels of named curves with optional limit lines, laid out in a
+//! grid. Used by the examples (the paper's Figs. 3 and 4) and the book.
+
+use std::path::Path;
+
+use plotters::prelude::*;
+
+/// A curve.
+#[derive(Debug, Clone, Copy)]
+pub struct Series<'a> {
+    /// Legend entry.
+    pub name: &'a str,
+    /// Values, one per time point.
+    pub values: &'a [f64],
+}
+
+/// One panel: a title, a y-axis label, curves, and dashed horizontal limits.
+#[derive(Debug, Clone)]
+pub struct Panel<'a> {
+    /// Title.
+    pub title: &'a str,
+    /// y-axis label with its unit.
+    pub y_label: &'a str,
+    /// Curves.
+    pub series: Vec<Series<'a>>,
+    /// Horizontal limit lines (name, value).
+    pub limits: Vec<(&'a str, f64)>,
+}
+
+/// A plotting failure (file, drawing).
+#[derive(Debug)]
+pub struct PlotError(pub String);
+
+impl std::fmt::Display for PlotError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "plot: {}", self.0)
+    }
+}
+
+impl std::error::Error for PlotError {}
+
+fn err<E: std::fmt::Display>(e: E) -> PlotError {
+    PlotError(e.to_string())
+}
+
+const COLORS: [RGBColor; 5] = [BLUE, BLACK, MAGENTA, GREEN, CYAN];
+
+fn range<'a>(values: impl Iterator<Item = &'a f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for &v in values {
+        if v.is_finite() {
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+    }
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    let pad = 0.05 * (hi - lo).max(1e-9 * hi.abs().max(1.0));
+    (lo - pad, hi + pad)
+}
+
+/// Writes `panels` (against the common time axis `t`, in seconds) into an SVG file of
+/// `size` pixels, in a grid of `rows × cols`.
+pub fn write_svg(
+    path: &Path,
+    size: (u32, u32),
+    grid: (usize, usize),
+    t: &[f64],
+    panels: &[Panel<'_>],
+) -> Result<(), PlotError> {
+    let root = SVGBackend::new(path, size).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let areas = root.split_evenly(grid);
+    let t_end = t.last().copied().unwrap_or(1.0).max(f64::MIN_POSITIVE);
+    for (area, panel) in areas.iter().zip(panels) {
+        let limits = panel.limits.iter().map(|l| &l.1);
+        let (lo, hi) = range(panel.series.iter().flat_map(|s| s.values.iter()).chain(limits));
+        let mut chart = ChartBuilder::on(area)
+            .caption(panel.title, ("sans-serif", 16))
+            .margin(8)
+            .x_label_area_size(32)
+            .y_label_area_size(56)
+            .build_cartesian_2d(0.0..t_end, lo..hi)
+            .map_err(err)?;
+        chart.configure_mesh().x_desc("t [s]").y_desc(panel.y_label).draw().map_err(err)?;
+        for (k, s) in panel.series.iter().enumerate() {
+            let c = COLORS[k % COLORS.len()];
+            chart
+                .draw_series(LineSeries::new(t.iter().copied().zip(s.values.iter().copied()), c.stroke_width(2)))
+                .map_err(err)?
+                .label(s.name)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+        }
+        for &(name, v) in &panel.limits {
+            let pts: Vec<(f64, f64)> = (0..=40).map(|k| (t_end * k as f64 / 40.0, v)).collect();
+            chart
+                .draw_series(pts.chunks(2).map(|w| PathElement::new(w.to_vec(), RED.stroke_width(1))))
+                .map_err(err)?
+                .label(name)
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 6, y), (x + 12, y)], RED.stroke_width(1)));
+        }
+        chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw().map_err(err)?;
+    }
+    root.present().map_err(err)
+}
