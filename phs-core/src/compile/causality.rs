@@ -84,7 +84,7 @@ impl<'a> Scap<'a> {
                 // 1-junction: exactly one bond where it DOES set the effort.
                 let special_is_set = *kind == JunctionKind::One;
                 let (mut n_special, mut first_special, mut n_free, mut one_free) = (0, usize::MAX, 0, usize::MAX);
-                for &(b, _) in &node.bonds {
+                for &(b, _) in node.bonds.iter() {
                     match self.setter[b] {
                         None => {
                             n_free += 1;

@@ -31,15 +31,23 @@ pub(crate) struct Equations<'a> {
     m: &'a FlatModel,
     setter: &'a [usize],
     layout: &'a Layout,
-    e: Vec<Option<LinComb>>,
-    f: Vec<Option<LinComb>>,
+    /// One slot per bond variable (`2b` effort, `2b + 1` flow). A junction passes its common
+    /// variable on to every bond, so most slots only point at another one.
+    slots: Vec<Slot>,
     expanding: Vec<bool>,
+}
+
+#[derive(Debug, Clone)]
+enum Slot {
+    Empty,
+    Own(LinComb),
+    Same(Var),
 }
 
 impl<'a> Equations<'a> {
     pub fn new(m: &'a FlatModel, setter: &'a [usize], layout: &'a Layout) -> Self {
         let nb = m.bonds.len();
-        Self { m, setter, layout, e: vec![None; nb], f: vec![None; nb], expanding: vec![false; 2 * nb] }
+        Self { m, setter, layout, slots: vec![Slot::Empty; 2 * nb], expanding: vec![false; 2 * nb] }
     }
 
     fn producer(&self, v: Var) -> usize {
@@ -49,10 +57,13 @@ impl<'a> Equations<'a> {
         }
     }
 
-    fn get(&self, v: Var) -> Option<&LinComb> {
-        match v {
-            Var::E(b) => self.e[b].as_ref(),
-            Var::F(b) => self.f[b].as_ref(),
+    fn get(&self, mut v: Var) -> Option<&LinComb> {
+        loop {
+            match &self.slots[Self::slot(v)] {
+                Slot::Own(l) => return Some(l),
+                Slot::Same(w) => v = *w,
+                Slot::Empty => return None,
+            }
         }
     }
 
@@ -69,11 +80,12 @@ impl<'a> Equations<'a> {
     /// memory near the size of the graph.
     pub fn take(&mut self, v: Var) -> Result<LinComb> {
         self.expr(v)?;
-        Ok(match v {
-            Var::E(b) => self.e[b].take(),
-            Var::F(b) => self.f[b].take(),
+        let k = Self::slot(v);
+        if let Slot::Own(_) = self.slots[k] {
+            let Slot::Own(l) = std::mem::replace(&mut self.slots[k], Slot::Empty) else { unreachable!() };
+            return Ok(l);
         }
-        .expect("computed"))
+        Ok(self.get(v).expect("computed").clone())
     }
 
     fn slot(v: Var) -> usize {
@@ -94,11 +106,11 @@ impl<'a> Equations<'a> {
                 continue;
             }
             if expanded {
-                let val = self.build(cur);
-                match cur {
-                    Var::E(b) => self.e[b] = Some(val),
-                    Var::F(b) => self.f[b] = Some(val),
-                }
+                let val = match self.shared(cur) {
+                    Some(w) => Slot::Same(w),
+                    None => Slot::Own(self.build(cur)),
+                };
+                self.slots[Self::slot(cur)] = val;
                 self.expanding[Self::slot(cur)] = false;
                 stack.pop();
                 continue;
@@ -170,6 +182,17 @@ impl<'a> Equations<'a> {
             }
             (_, Some(atom)) => Scale { c: 1.0, atom: Some((atom as u32, k)) },
             _ => unreachable!("modulated two-ports have a ratio atom (checked by the layout)"),
+        }
+    }
+
+    /// For the variables that are a copy of another (a junction's common variable), the
+    /// shared expression.
+    fn shared(&self, v: Var) -> Option<Var> {
+        let n = self.producer(v);
+        match (&self.m.nodes[n].kind, v) {
+            (FlatKind::Junction(JunctionKind::Zero), Var::E(_)) => Some(Var::E(self.strong(n))),
+            (FlatKind::Junction(JunctionKind::One), Var::F(_)) => Some(Var::F(self.strong(n))),
+            _ => None,
         }
     }
 

@@ -318,7 +318,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
     // and on the outer bond of every subsystem port: power into the subsystem
     let mut boundary = Vec::new();
     for (idx, node) in m.nodes.iter().enumerate() {
-        if let Some((inst, port)) = &node.port_of {
+        if let Some((inst, port)) = node.port_of.as_deref() {
             let b = m.bond_at(idx, 1).expect("validated: port junctions have their outer bond");
             probe_rows.push(eq.take(Var::E(b))?);
             probe_rows.push(eq.expr(Var::F(b))?.scaled(Scale::constant(m.sigma(b, idx))));

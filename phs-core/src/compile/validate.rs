@@ -40,7 +40,7 @@ pub(crate) fn validate(m: &FlatModel) -> Result<()> {
                 }
             }
             FlatKind::Junction(_) => {
-                if let Some((inst, port)) = &node.port_of {
+                if let Some((inst, port)) = node.port_of.as_deref() {
                     if node.bonds.len() < 2 {
                         let outer = node.bonds.iter().any(|&(_, p)| p == 1);
                         return Err(if outer {

@@ -35,9 +35,45 @@ pub(crate) struct FlatNode {
     pub name: String,
     pub kind: FlatKind,
     /// Incident bonds as (bond index, port index), sorted by port.
-    pub bonds: Vec<(usize, usize)>,
+    pub bonds: Bonds,
     /// For a port junction of a subsystem: (instance name, port name) for messages.
-    pub port_of: Option<(String, String)>,
+    pub port_of: Option<Box<(String, String)>>,
+}
+
+/// The bonds of a node: inline up to four (almost every node), on the heap beyond. Saves one
+/// allocation per node when flattening large networks.
+#[derive(Debug, Clone)]
+pub(crate) enum Bonds {
+    Inline([(usize, usize); 4], u8),
+    Heap(Vec<(usize, usize)>),
+}
+
+impl Default for Bonds {
+    fn default() -> Self {
+        Bonds::Inline([(0, 0); 4], 0)
+    }
+}
+
+impl Bonds {
+    fn from_sorted(list: &[(usize, usize)]) -> Self {
+        if list.len() <= 4 {
+            let mut a = [(0, 0); 4];
+            a[..list.len()].copy_from_slice(list);
+            Bonds::Inline(a, list.len() as u8)
+        } else {
+            Bonds::Heap(list.to_vec())
+        }
+    }
+}
+
+impl std::ops::Deref for Bonds {
+    type Target = [(usize, usize)];
+    fn deref(&self) -> &Self::Target {
+        match self {
+            Bonds::Inline(a, n) => &a[..*n as usize],
+            Bonds::Heap(v) => v,
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -83,14 +119,28 @@ impl FlatModel {
 pub(crate) fn flatten(graph: &BondGraph) -> Result<FlatModel> {
     let mut out = FlatModel::default();
     flatten_into(graph, "", true, &mut out)?;
-    let mut per_node: Vec<Vec<(usize, usize)>> = vec![Vec::new(); out.nodes.len()];
-    for (b, bond) in out.bonds.iter().enumerate() {
-        per_node[bond.from].push((b, bond.from_port));
-        per_node[bond.to].push((b, bond.to_port));
+    // incident bonds per node, by counting sort (no allocation per node)
+    let nn = out.nodes.len();
+    let mut start = vec![0usize; nn + 1];
+    for bond in &out.bonds {
+        start[bond.from + 1] += 1;
+        start[bond.to + 1] += 1;
     }
-    for (node, mut list) in out.nodes.iter_mut().zip(per_node) {
-        list.sort_by_key(|&(b, p)| (p, b));
-        node.bonds = list;
+    for i in 0..nn {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut flat = vec![(0usize, 0usize); start[nn]];
+    for (b, bond) in out.bonds.iter().enumerate() {
+        flat[fill[bond.from]] = (b, bond.from_port);
+        fill[bond.from] += 1;
+        flat[fill[bond.to]] = (b, bond.to_port);
+        fill[bond.to] += 1;
+    }
+    for (n, node) in out.nodes.iter_mut().enumerate() {
+        let list = &mut flat[start[n]..start[n + 1]];
+        list.sort_unstable_by_key(|&(b, p)| (p, b));
+        node.bonds = Bonds::from_sorted(list);
     }
     Ok(out)
 }
@@ -99,13 +149,15 @@ pub(crate) fn flatten(graph: &BondGraph) -> Result<FlatModel> {
 /// subsystem the flat port junctions (one per port), otherwise the node itself.
 fn flatten_into(graph: &BondGraph, prefix: &str, top: bool, out: &mut FlatModel) -> Result<Vec<usize>> {
     let g = graph.raw();
+    out.nodes.reserve(g.node_count());
+    out.bonds.reserve(g.edge_count());
     let mut map: Vec<Option<Target>> = vec![None; g.node_bound()];
     let mut own_ports = Vec::new();
     for idx in g.node_indices() {
         let node = &g[idx];
         let name = format!("{prefix}{}", node.name);
-        let push = |out: &mut FlatModel, kind: FlatKind, port_of: Option<(String, String)>| {
-            out.nodes.push(FlatNode { name: name.clone(), kind, bonds: Vec::new(), port_of });
+        let push = |out: &mut FlatModel, kind: FlatKind, port_of: Option<Box<(String, String)>>| {
+            out.nodes.push(FlatNode { name: name.clone(), kind, bonds: Bonds::default(), port_of });
             out.nodes.len() - 1
         };
         let target = match &node.element.kind {
@@ -118,7 +170,7 @@ fn flatten_into(graph: &BondGraph, prefix: &str, top: bool, out: &mut FlatModel)
                     push(out, FlatKind::External(*v), None)
                 } else {
                     let inst = prefix.trim_end_matches('.').to_owned();
-                    push(out, FlatKind::Junction(JunctionKind::Zero), Some((inst, node.name.clone())))
+                    push(out, FlatKind::Junction(JunctionKind::Zero), Some(Box::new((inst, node.name.clone()))))
                 };
                 own_ports.push(i);
                 Target::Node(i)
