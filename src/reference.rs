@@ -85,7 +85,8 @@ pub fn dc_motor(p: DcMotor, voltage: Profile) -> Result<BondGraph> {
 }
 
 /// A chain of `n` masses: spring `spring0` from the wall to `mass0`, spring `spring{i}` between
-/// `mass{i-1}` and `mass{i}`, a damper `damper{i}` on every mass. Junctions `v{i}` (velocities)
+/// `mass{i-1}` and `mass{i}`, a damper `damper{i}` on every mass (none when `b = 0`: a chain of
+/// masses and springs only). Junctions `v{i}` (velocities)
 /// and `c{i}` (spring forces). States, in order: `mass0.p, spring0.q, mass1.p, spring1.q, …`.
 /// Mass `i` starts with momentum `p0[i % p0.len()]` (empty: at rest).
 pub fn chain(n: usize, m: f64, k: f64, b: f64, p0: &[f64]) -> Result<BondGraph> {
@@ -95,10 +96,12 @@ pub fn chain(n: usize, m: f64, k: f64, b: f64, p0: &[f64]) -> Result<BondGraph> 
         let v = g.add_one(&format!("v{i}"))?;
         let init = if p0.is_empty() { 0.0 } else { p0[i % p0.len()] };
         let mass = g.add(&format!("mass{i}"), Mass::new(m).with_initial(init))?;
-        let damper = g.add(&format!("damper{i}"), Damper::new(b))?;
+        if b > 0.0 {
+            let damper = g.add(&format!("damper{i}"), Damper::new(b))?;
+            g.bond(v, damper)?;
+        }
         let spring = g.add(&format!("spring{i}"), Spring::new(k))?;
         g.bond(v, mass)?;
-        g.bond(v, damper)?;
         match prev {
             None => {
                 g.bond(v, spring)?;

@@ -300,3 +300,47 @@ fn resistive_loop_is_solved() {
     let r = mm.dissipation.get(1, 1);
     assert!((r - expected).abs() < 1e-12, "R = {r}, expected {expected}");
 }
+
+#[test]
+fn subsystems_nest_to_any_depth() {
+    // a pair of cells is itself a subsystem; two pairs in series make four masses
+    let mut pair = BondGraph::new();
+    let l = pair.add_port("left", Variable::Effort).unwrap();
+    let r = pair.add_port("right", Variable::Effort).unwrap();
+    let a = pair.add_subsystem("a", cell(1.0, 0.5)).unwrap();
+    let b = pair.add_subsystem("b", cell(2.0, 0.5)).unwrap();
+    let c = pair.add_zero("c").unwrap();
+    let s = pair.add("spring", Spring::new(10.0)).unwrap();
+    pair.bond(l, pair.port_named(a, "left").unwrap()).unwrap();
+    pair.bond(pair.port_named(a, "right").unwrap(), c).unwrap();
+    pair.bond(c, s).unwrap();
+    pair.bond(c, pair.port_named(b, "left").unwrap()).unwrap();
+    pair.bond(pair.port_named(b, "right").unwrap(), r).unwrap();
+    let mut g = BondGraph::new();
+    let force = g.add("force", EffortSource::new(1.0)).unwrap();
+    let p1 = g.add_subsystem("p1", pair.clone()).unwrap();
+    let j = g.add_zero("j").unwrap();
+    let k = g.add("link", Spring::new(20.0)).unwrap();
+    let p2 = g.add_subsystem("p2", pair).unwrap();
+    let wall = g.add("wall", Spring::new(30.0)).unwrap();
+    g.bond(force, g.port_named(p1, "left").unwrap()).unwrap();
+    g.bond(g.port_named(p1, "right").unwrap(), j).unwrap();
+    g.bond(j, k).unwrap();
+    g.bond(j, g.port_named(p2, "left").unwrap()).unwrap();
+    g.bond(g.port_named(p2, "right").unwrap(), wall).unwrap();
+    let sys = compile(&g).unwrap();
+    assert_eq!(
+        sys.state_names(),
+        ["p1.a.mass.p", "p1.b.mass.p", "p1.spring.q", "link.q", "p2.a.mass.p", "p2.b.mass.p", "p2.spring.q", "wall.q"]
+    );
+    let mm = mats(&sys);
+    // a chain of four masses: the spring between masses i and i+1 has q̇ = v_i − v_{i+1}
+    let j_rows = mm.interconnection.to_rows();
+    for (q, (left, right)) in [(2, (0, 1)), (3, (1, 4)), (6, (4, 5))] {
+        assert_eq!(j_rows[q][left], 1.0, "spring {q}");
+        assert_eq!(j_rows[q][right], -1.0, "spring {q}");
+    }
+    assert_eq!(j_rows[7][5], 1.0);
+    assert_eq!(sys.subsystem_ports().len(), 12, "{:?}", sys.subsystem_ports());
+    assert!(sys.subsystem_ports().contains(&("p2.b".to_string(), "right".to_string())));
+}
