@@ -233,3 +233,41 @@ fn method_names_round_trip() {
     let e = "rk45".parse::<Method>().unwrap_err();
     assert!(e.to_string().contains("rk45") && e.to_string().contains("discrete-gradient"));
 }
+
+#[test]
+fn expression_laws_equal_the_library_laws() {
+    use phs::core::StorageKind;
+    use std::collections::BTreeMap;
+    let params: BTreeMap<String, f64> = [("k".to_owned(), 4.0), ("a".to_owned(), 50.0), ("c".to_owned(), 0.3)].into();
+    let build = |expr: bool| {
+        let mut g = BondGraph::new();
+        let v = g.add_one("v").unwrap();
+        let mass = g.add("mass", Mass::new(1.0)).unwrap();
+        let spring = if expr {
+            g.add(
+                "spring",
+                ExprStorage::new(StorageKind::C, "q", "0.5*k*q^2 + 0.25*a*q^4", &params).unwrap().with_initial(0.8),
+            )
+        } else {
+            g.add("spring", HardeningSpring::new(4.0, 50.0).with_initial(0.8))
+        }
+        .unwrap();
+        let drag = if expr {
+            g.add("drag", ExprResistor::new("c*f*abs(f)", &params).unwrap())
+        } else {
+            g.add("drag", QuadraticDrag::new(0.3))
+        }
+        .unwrap();
+        for e in [mass, spring, drag] {
+            g.bond(v, e).unwrap();
+        }
+        compile(&g).unwrap()
+    };
+    let (a, b) = (build(true), build(false));
+    let opts = SimulationOptions::new(Method::DiscreteGradient, 5e-3, 2.0);
+    let (ra, rb) = (simulate(&a, &a.initial_state(), opts).unwrap(), simulate(&b, &b.initial_state(), opts).unwrap());
+    let d = ra.final_state.iter().zip(&rb.final_state).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    assert!(d < 1e-12, "expression and library laws differ by {d:e}");
+    assert_power_balance(&ra, 1e-12);
+    assert!(a.describe().contains("0.5*k*q^2 + 0.25*a*q^4"));
+}

@@ -11,6 +11,8 @@
 //! * [`sources`]: [`EffortSource`], [`FlowSource`], [`ModulatedEffortSource`],
 //!   [`ModulatedFlowSource`], [`ExternalSource`], driven by a [`Profile`];
 //! * [`blocks`]: signal blocks [`Constant`], [`Gain`], [`TimeSignal`], [`FnBlock`];
+//! * [`expression`]: storage and dissipation laws written as expressions
+//!   ([`ExprStorage`], [`ExprResistor`]), differentiated automatically;
 //! * [`controllers`]: the [`EnergyTankController`] of Tadele et al. (2014) and the constant
 //!   [`ImpedanceController`] it is compared with.
 //!
@@ -46,6 +48,7 @@
 pub mod blocks;
 pub mod controllers;
 pub mod dissipation;
+pub mod expression;
 pub mod profile;
 pub mod sources;
 pub mod storage;
@@ -56,6 +59,7 @@ pub use controllers::{DamperEnergy, EnergyTankController, ImpedanceController, T
 pub use dissipation::{
     Damper, LinearLaw, ModulatedDamper, NonlinearResistor, QuadraticDrag, Resistor, RotationalDamper,
 };
+pub use expression::{ExprError, ExprResistor, ExprStorage, Expression};
 pub use profile::Profile;
 pub use sources::{EffortSource, ExternalSource, FlowSource, ModulatedEffortSource, ModulatedFlowSource};
 pub use storage::{
