@@ -1,0 +1,573 @@
+//! [`Model`] → [`BondGraph`], with every failure located in the file.
+
+use std::cell::RefCell;
+use std::collections::{BTreeMap, BTreeSet};
+
+use phs_core::{BondGraph, ElementId, Measure, PhsError, PortRef, StorageKind, Variable};
+use phs_elements::*;
+use phs_solvers::{Method, SignalMode, SimulationOptions};
+
+use super::diag::{Diagnostic, nearest};
+use super::{ElementDef, Model, Value};
+
+/// Every element type a model file knows, with its fields (`?` marks optional ones).
+pub const ELEMENT_TYPES: &[(&str, &[&str])] = &[
+    ("0", &[]),
+    ("1", &[]),
+    ("port", &["variable"]),
+    ("mass", &["mass", "initial?"]),
+    ("spring", &["stiffness", "initial?"]),
+    ("inertia", &["inertia", "initial?"]),
+    ("torsion_spring", &["stiffness", "initial?"]),
+    ("capacitor", &["capacitance", "initial?"]),
+    ("inductor", &["inductance", "initial?"]),
+    ("tank", &["energy"]),
+    ("displacement", &["initial?"]),
+    ("hardening_spring", &["stiffness", "hardening", "initial?"]),
+    ("storage", &["kind", "H", "state?", "initial?"]),
+    ("damper", &["damping"]),
+    ("rotational_damper", &["damping"]),
+    ("resistor", &["resistance"]),
+    ("quadratic_drag", &["coefficient"]),
+    ("modulated_damper", &[]),
+    ("dissipator", &["e"]),
+    ("tf", &["ratio"]),
+    ("gy", &["ratio"]),
+    ("mtf", &[]),
+    ("mgy", &[]),
+    ("se", &["value"]),
+    ("sf", &["value"]),
+    ("mse", &[]),
+    ("msf", &[]),
+    ("constant", &["value"]),
+    ("gain", &["gain"]),
+    ("time_signal", &["value"]),
+    (
+        "energy_tank_controller",
+        &[
+            "stiffness",
+            "damping",
+            "energy_limit",
+            "power_limit",
+            "epsilon",
+            "initial_tank_energy",
+            "tank_upper_bound?",
+            "damper?",
+            "gate_hysteresis?",
+            "gate_width?",
+            "plant_inertia",
+            "initial_position?",
+            "reference",
+        ],
+    ),
+    ("impedance_controller", &["stiffness", "damping", "reference", "initial_position?"]),
+    ("subsystem", &["of"]),
+];
+
+struct Fields<'a> {
+    model: &'a Model,
+    el: &'a ElementDef,
+    params: &'a BTreeMap<String, f64>,
+    used: RefCell<BTreeSet<String>>,
+}
+
+impl Fields<'_> {
+    fn span(&self, key: &str) -> std::ops::Range<usize> {
+        self.el.spans.fields.get(key).cloned().unwrap_or(self.el.spans.name.clone())
+    }
+
+    fn get(&self, key: &str) -> Option<&Value> {
+        self.used.borrow_mut().insert(key.to_owned());
+        self.el.fields.get(key)
+    }
+
+    fn missing(&self, key: &str) -> Diagnostic {
+        self.model
+            .diag(&self.el.spans.name, format!("element '{}' of type {} needs `{key}`", self.el.name, self.el.kind))
+            .help(format!("add {key} = … to the element"))
+    }
+
+    fn number_of(&self, key: &str, v: &Value) -> Result<f64, Diagnostic> {
+        match v {
+            Value::Number(x) => Ok(*x),
+            Value::Text(p) => self.params.get(p).copied().ok_or_else(|| {
+                let d = self
+                    .model
+                    .diag(&self.span(key), format!("unknown parameter '{p}' in `{key}` of '{}'", self.el.name));
+                match nearest(p, self.params.keys().map(String::as_str)) {
+                    Some(n) => d.help(format!("did you mean '{n}'? (parameters: {})", self.param_list())),
+                    None => d.help(format!("define it under [parameters] (parameters: {})", self.param_list())),
+                }
+            }),
+            _ => Err(self
+                .model
+                .diag(&self.span(key), format!("`{key}` of '{}' must be a number or a parameter name", self.el.name))),
+        }
+    }
+
+    fn param_list(&self) -> String {
+        if self.params.is_empty() { "none".into() } else { self.params.keys().cloned().collect::<Vec<_>>().join(", ") }
+    }
+
+    fn num(&self, key: &str) -> Result<f64, Diagnostic> {
+        let v = self.get(key).ok_or_else(|| self.missing(key))?;
+        self.number_of(key, v)
+    }
+
+    fn num_or(&self, key: &str, default: f64) -> Result<f64, Diagnostic> {
+        match self.get(key) {
+            Some(v) => self.number_of(key, v),
+            None => Ok(default),
+        }
+    }
+
+    fn text(&self, key: &str) -> Result<Option<String>, Diagnostic> {
+        match self.get(key) {
+            None => Ok(None),
+            Some(Value::Text(s)) => Ok(Some(s.clone())),
+            Some(_) => Err(self.model.diag(&self.span(key), format!("`{key}` of '{}' must be a string", self.el.name))),
+        }
+    }
+
+    fn profile(&self, key: &str) -> Result<Profile, Diagnostic> {
+        let v = self.get(key).ok_or_else(|| self.missing(key))?;
+        let t = match v {
+            Value::Number(_) | Value::Text(_) => return Ok(Profile::constant(self.number_of(key, v)?)),
+            Value::Table(t) => t,
+            _ => {
+                return Err(self
+                    .model
+                    .diag(&self.span(key), format!("`{key}` must be a number, a parameter or a profile table")));
+            }
+        };
+        let kinds = ["constant", "step", "ramp", "sine", "minimum_jerk", "piecewise_linear"];
+        let kind = match t.get("kind") {
+            Some(Value::Text(k)) => k.as_str(),
+            _ => {
+                return Err(self
+                    .model
+                    .diag(&self.span(key), format!("profile `{key}` of '{}' needs kind = \"…\"", self.el.name))
+                    .help(format!("kinds: {}", kinds.join(", "))));
+            }
+        };
+        let n = |f: &str, default: Option<f64>| -> Result<f64, Diagnostic> {
+            match t.get(f) {
+                Some(v) => self.number_of(key, v),
+                None => default.ok_or_else(|| {
+                    self.model
+                        .diag(&self.span(key), format!("profile `{key}` ({kind}) of '{}' needs `{f}`", self.el.name))
+                }),
+            }
+        };
+        let allowed: &[&str] = match kind {
+            "constant" => &["value"],
+            "step" => &["time", "before", "after"],
+            "ramp" => &["start", "slope", "initial"],
+            "sine" => &["amplitude", "frequency", "phase", "offset"],
+            "minimum_jerk" => &["start", "duration", "from", "to"],
+            "piecewise_linear" => &["points"],
+            other => {
+                let d = self.model.diag(&self.span(key), format!("unknown profile kind '{other}'"));
+                return Err(match nearest(other, kinds) {
+                    Some(k) => d.help(format!("did you mean '{k}'? (kinds: {})", kinds.join(", "))),
+                    None => d.help(format!("kinds: {}", kinds.join(", "))),
+                });
+            }
+        };
+        if let Some(extra) = t.keys().find(|k| *k != "kind" && !allowed.contains(&k.as_str())) {
+            return Err(self
+                .model
+                .diag(&self.span(key), format!("unknown field `{extra}` in the {kind} profile of '{}'", self.el.name))
+                .help(format!("allowed: kind, {}", allowed.join(", "))));
+        }
+        Ok(match kind {
+            "constant" => Profile::Constant { value: n("value", None)? },
+            "step" => {
+                Profile::Step { time: n("time", Some(0.0))?, before: n("before", Some(0.0))?, after: n("after", None)? }
+            }
+            "ramp" => Profile::Ramp {
+                start: n("start", Some(0.0))?,
+                slope: n("slope", None)?,
+                initial: n("initial", Some(0.0))?,
+            },
+            "sine" => Profile::Sine {
+                amplitude: n("amplitude", None)?,
+                frequency: n("frequency", None)?,
+                phase: n("phase", Some(0.0))?,
+                offset: n("offset", Some(0.0))?,
+            },
+            "minimum_jerk" => Profile::MinimumJerk {
+                start: n("start", Some(0.0))?,
+                duration: n("duration", None)?,
+                from: n("from", Some(0.0))?,
+                to: n("to", None)?,
+            },
+            _ => {
+                let Some(Value::Array(pts)) = t.get("points") else {
+                    return Err(self
+                        .model
+                        .diag(&self.span(key), "a piecewise_linear profile needs points = [[t, u], …]"));
+                };
+                let mut points = Vec::new();
+                for p in pts {
+                    match p {
+                        Value::Array(xy) if xy.len() == 2 => {
+                            points.push((self.number_of(key, &xy[0])?, self.number_of(key, &xy[1])?))
+                        }
+                        _ => return Err(self.model.diag(&self.span(key), "each point is [t, u]")),
+                    }
+                }
+                Profile::PiecewiseLinear { points }
+            }
+        })
+    }
+
+    /// Fails on fields the type does not have.
+    fn finish(&self, allowed: &[&str]) -> Result<(), Diagnostic> {
+        let used = self.used.borrow();
+        for k in self.el.fields.keys() {
+            if !used.contains(k) {
+                let names: Vec<&str> = allowed.iter().map(|a| a.trim_end_matches('?')).collect();
+                let d = self
+                    .model
+                    .diag(&self.span(k), format!("unknown field `{k}` for an element of type {}", self.el.kind));
+                return Err(match nearest(k, names.iter().copied()) {
+                    Some(n) => {
+                        d.help(format!("did you mean `{n}`? (fields of {}: {})", self.el.kind, names.join(", ")))
+                    }
+                    None if names.is_empty() => d.help(format!("elements of type {} take no fields", self.el.kind)),
+                    None => d.help(format!("fields of {}: {}", self.el.kind, names.join(", "))),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+fn located(model: &Model, span: &std::ops::Range<usize>, e: PhsError) -> Diagnostic {
+    model.diag(span, e.to_string())
+}
+
+/// Builds the graph; `inherited` parameters come from the enclosing model.
+pub(crate) fn graph(model: &Model, inherited: &BTreeMap<String, f64>) -> Result<BondGraph, Diagnostic> {
+    let mut params = inherited.clone();
+    params.extend(model.parameters.iter().map(|(k, v)| (k.clone(), *v)));
+    let mut g = BondGraph::new();
+    let mut ids: BTreeMap<&str, (ElementId, &ElementDef)> = BTreeMap::new();
+    for el in &model.elements {
+        let f = Fields { model, el, params: &params, used: RefCell::new(BTreeSet::new()) };
+        let Some(&(_, allowed)) = ELEMENT_TYPES.iter().find(|(t, _)| *t == el.kind) else {
+            let d = model.diag(&el.spans.kind, format!("unknown element type '{}'", el.kind));
+            return Err(match nearest(&el.kind, ELEMENT_TYPES.iter().map(|(t, _)| *t)) {
+                Some(n) => d.help(format!("did you mean '{n}'?")),
+                None => d.help(format!(
+                    "known types: {}",
+                    ELEMENT_TYPES.iter().map(|(t, _)| *t).collect::<Vec<_>>().join(", ")
+                )),
+            });
+        };
+        let name = el.name.as_str();
+        let at = |e: PhsError| located(model, &el.spans.name, e);
+        let id = match el.kind.as_str() {
+            "0" => g.add_zero(name),
+            "1" => g.add_one(name),
+            "port" => {
+                let v = match f.text("variable")?.as_deref() {
+                    Some("effort") | None => Variable::Effort,
+                    Some("flow") => Variable::Flow,
+                    Some(o) => {
+                        return Err(model
+                            .diag(&f.span("variable"), format!("variable must be \"effort\" or \"flow\", not '{o}'")));
+                    }
+                };
+                g.add_port(name, v)
+            }
+            "mass" => g.add(name, Mass::new(f.num("mass")?).with_initial(f.num_or("initial", 0.0)?)),
+            "spring" => g.add(name, Spring::new(f.num("stiffness")?).with_initial(f.num_or("initial", 0.0)?)),
+            "inertia" => g.add(name, Inertia::new(f.num("inertia")?).with_initial(f.num_or("initial", 0.0)?)),
+            "torsion_spring" => {
+                g.add(name, TorsionSpring::new(f.num("stiffness")?).with_initial(f.num_or("initial", 0.0)?))
+            }
+            "capacitor" => g.add(name, Capacitor::new(f.num("capacitance")?).with_initial(f.num_or("initial", 0.0)?)),
+            "inductor" => g.add(name, Inductor::new(f.num("inductance")?).with_initial(f.num_or("initial", 0.0)?)),
+            "tank" => g.add(name, EnergyTank::new(f.num("energy")?)),
+            "displacement" => g.add(name, Displacement::new(f.num_or("initial", 0.0)?)),
+            "hardening_spring" => g.add(
+                name,
+                HardeningSpring::new(f.num("stiffness")?, f.num("hardening")?).with_initial(f.num_or("initial", 0.0)?),
+            ),
+            "storage" => {
+                let kind = match f.text("kind")?.as_deref() {
+                    Some("c") | Some("C") => StorageKind::C,
+                    Some("i") | Some("I") => StorageKind::I,
+                    Some(o) => {
+                        return Err(model.diag(&f.span("kind"), format!("kind must be \"c\" or \"i\", not '{o}'")));
+                    }
+                    None => return Err(f.missing("kind")),
+                };
+                let state =
+                    f.text("state")?.unwrap_or_else(|| if kind == StorageKind::C { "q".into() } else { "p".into() });
+                let h = f.text("H")?.ok_or_else(|| f.missing("H"))?;
+                let law =
+                    ExprStorage::new(kind, &state, &h, &params).map_err(|e| expr_diag(model, &f.span("H"), &h, &e))?;
+                g.add(name, law.with_initial(f.num_or("initial", 0.0)?))
+            }
+            "damper" => g.add(name, Damper::new(f.num("damping")?)),
+            "rotational_damper" => g.add(name, RotationalDamper::new(f.num("damping")?)),
+            "resistor" => g.add(name, phs_elements::Resistor::new(f.num("resistance")?)),
+            "quadratic_drag" => g.add(name, QuadraticDrag::new(f.num("coefficient")?)),
+            "modulated_damper" => g.add(name, ModulatedDamper),
+            "dissipator" => {
+                let e = f.text("e")?.ok_or_else(|| f.missing("e"))?;
+                let law = ExprResistor::new(&e, &params).map_err(|x| expr_diag(model, &f.span("e"), &e, &x))?;
+                g.add(name, law)
+            }
+            "tf" => g.add(name, Transformer::new(f.num("ratio")?)),
+            "gy" => g.add(name, Gyrator::new(f.num("ratio")?)),
+            "mtf" => g.add(name, ModulatedTransformer),
+            "mgy" => g.add(name, ModulatedGyrator),
+            "se" => g.add(name, EffortSource::new(f.profile("value")?)),
+            "sf" => g.add(name, FlowSource::new(f.profile("value")?)),
+            "mse" => g.add(name, ModulatedEffortSource),
+            "msf" => g.add(name, ModulatedFlowSource),
+            "constant" => g.add_block(name, Constant(f.num("value")?)),
+            "gain" => g.add_block(name, Gain(f.num("gain")?)),
+            "time_signal" => g.add_block(name, TimeSignal::new(f.profile("value")?)),
+            "energy_tank_controller" => {
+                let damper = match f.text("damper")?.as_deref() {
+                    None | Some("returned") => DamperEnergy::ReturnedToTank,
+                    Some("lost") => DamperEnergy::Lost,
+                    Some(o) => {
+                        return Err(model
+                            .diag(&f.span("damper"), format!("damper must be \"returned\" or \"lost\", not '{o}'")));
+                    }
+                };
+                let p = TankParams {
+                    stiffness: f.num("stiffness")?,
+                    damping: f.num("damping")?,
+                    energy_limit: f.num("energy_limit")?,
+                    power_limit: f.num("power_limit")?,
+                    epsilon: f.num("epsilon")?,
+                    initial_tank_energy: f.num("initial_tank_energy")?,
+                    tank_upper_bound: match f.get("tank_upper_bound") {
+                        Some(v) => Some(f.number_of("tank_upper_bound", v)?),
+                        None => None,
+                    },
+                    damper,
+                    gate_hysteresis: f.num_or("gate_hysteresis", 0.0)?,
+                    gate_width: f.num_or("gate_width", 0.0)?,
+                    plant_inertia: f.num("plant_inertia")?,
+                    initial_position: f.num_or("initial_position", 0.0)?,
+                    reference: f.profile("reference")?,
+                };
+                let sub = EnergyTankController::new(p).graph().map_err(at)?;
+                g.add_subsystem(name, sub)
+            }
+            "impedance_controller" => {
+                let c = ImpedanceController {
+                    law: phs_elements::controllers::ImpedanceLaw {
+                        stiffness: f.num("stiffness")?,
+                        damping: f.num("damping")?,
+                        reference: f.profile("reference")?,
+                    },
+                    initial_position: f.num_or("initial_position", 0.0)?,
+                };
+                g.add_subsystem(name, c.graph().map_err(at)?)
+            }
+            "subsystem" => {
+                let of = f.text("of")?.ok_or_else(|| f.missing("of"))?;
+                let Some((_, def)) = model.subsystems.iter().find(|(n, _)| *n == of) else {
+                    let d = model.diag(&f.span("of"), format!("no subsystem definition called '{of}'"));
+                    return Err(match nearest(&of, model.subsystems.iter().map(|(n, _)| n.as_str())) {
+                        Some(n) => d.help(format!("did you mean '{n}'?")),
+                        None => d.help("define it with [[subsystem]] name = \"…\" (inline or file = \"…\")"),
+                    });
+                };
+                g.add_subsystem(name, graph(def, &params)?)
+            }
+            _ => unreachable!("every listed type is handled"),
+        }
+        .map_err(at)?;
+        f.finish(allowed)?;
+        ids.insert(name, (id, el));
+    }
+    for b in &model.bonds {
+        let from = port_ref(model, &g, &ids, &b.from, &b.from_span)?;
+        let to = port_ref(model, &g, &ids, &b.to, &b.to_span)?;
+        g.bond(from, to).map_err(|e| model.diag(&(b.from_span.start..b.to_span.end), e.to_string()))?;
+    }
+    for l in &model.links {
+        let (src, q) = l.from.split_once('.').ok_or_else(|| {
+            model.diag(&l.from_span, format!("link source '{}' needs a quantity", l.from)).help(
+                "write \"element.state\", \"element.effort\", \"element.flow\" (\".k\" for port k) or \"block.output\"",
+            )
+        })?;
+        let (sid, sdef) = lookup(model, &ids, src, &l.from_span)?;
+        let (quantity, port) = match q.split_once('.') {
+            Some((a, p)) => (a, Some(p)),
+            None => (q, None),
+        };
+        let port_idx = match port {
+            None => None,
+            Some(p) => {
+                Some(p.parse::<usize>().map_err(|_| model.diag(&l.from_span, format!("'{p}' is not a port number")))?)
+            }
+        };
+        let m = if g.element(sid).map(|e| !e.signal_outputs().is_empty()).unwrap_or(false) {
+            Measure::output(sid, q)
+        } else {
+            match (quantity, port_idx) {
+                ("state", None) => Measure::state(sid),
+                ("state", Some(k)) => Measure::state_k(sid, k),
+                ("effort", None) => Measure::effort(sid),
+                ("effort", Some(k)) => Measure::effort_at(sid, k),
+                ("flow", None) => Measure::flow(sid),
+                ("flow", Some(k)) => Measure::flow_at(sid, k),
+                (other, _) => {
+                    let d =
+                        model.diag(&l.from_span, format!("'{other}' is not a quantity of '{}' ({})", src, sdef.kind));
+                    return Err(match nearest(other, ["state", "effort", "flow"]) {
+                        Some(n) => d.help(format!("did you mean '{n}'? (state, effort, flow)")),
+                        None => d.help("quantities: state, effort, flow; blocks: their outputs"),
+                    });
+                }
+            }
+        };
+        let (dst, input) = l.to.split_once('.').ok_or_else(|| {
+            model
+                .diag(&l.to_span, format!("link target '{}' needs an input", l.to))
+                .help("write \"element.input\" (e.g. \"mtf.ratio\")")
+        })?;
+        let (did, _) = lookup(model, &ids, dst, &l.to_span)?;
+        g.link(m, did, input).map_err(|e| {
+            let span = match e {
+                PhsError::NoSuchPort { .. } => &l.from_span,
+                _ => &l.to_span,
+            };
+            model.diag(span, e.to_string())
+        })?;
+    }
+    Ok(g)
+}
+
+fn expr_diag(model: &Model, span: &std::ops::Range<usize>, text: &str, e: &ExprError) -> Diagnostic {
+    // point inside the quoted expression when it is on one line of the file
+    let src = &model.src;
+    let inner = src.get(span.clone()).and_then(|s| s.find(text).map(|i| span.start + i));
+    match inner {
+        Some(start) => {
+            let col = text.char_indices().nth(e.column - 1).map_or(text.len(), |(i, _)| i);
+            model.diag(&(start + col..start + col + 1), format!("in expression: {}", e.message))
+        }
+        None => model.diag(span, format!("in expression `{text}`: {} (column {})", e.message, e.column)),
+    }
+}
+
+fn lookup<'a>(
+    model: &Model,
+    ids: &BTreeMap<&str, (ElementId, &'a ElementDef)>,
+    name: &str,
+    span: &std::ops::Range<usize>,
+) -> Result<(ElementId, &'a ElementDef), Diagnostic> {
+    ids.get(name).copied().ok_or_else(|| {
+        let d = model.diag(span, format!("no element called '{name}'"));
+        match nearest(name, ids.keys().copied()) {
+            Some(n) => d.help(format!("did you mean '{n}'?")),
+            None => d.help("declare it with [[element]] name = \"…\""),
+        }
+    })
+}
+
+fn port_ref(
+    model: &Model,
+    g: &BondGraph,
+    ids: &BTreeMap<&str, (ElementId, &ElementDef)>,
+    text: &str,
+    span: &std::ops::Range<usize>,
+) -> Result<PortRef, Diagnostic> {
+    let (name, port) = match text.split_once('.') {
+        Some((n, p)) => (n, Some(p)),
+        None => (text, None),
+    };
+    let (id, _) = lookup(model, ids, name, span)?;
+    match port {
+        None => Ok(id.into()),
+        Some(p) => match p.parse::<usize>() {
+            Ok(k) => Ok(id.port(k)),
+            Err(_) => g.port_named(id, p).map_err(|e| model.diag(span, e.to_string())),
+        },
+    }
+}
+
+/// Points a compiler error at the element it names.
+pub(crate) fn locate(model: &Model, e: &PhsError) -> Diagnostic {
+    let name = match e {
+        PhsError::NonPhysicalParameter { element, .. }
+        | PhsError::DanglingPort { element, .. }
+        | PhsError::UnconnectedModulation { element, .. }
+        | PhsError::InputLinkedTwice { element, .. }
+        | PhsError::DerivativeCausality { element, .. }
+        | PhsError::NotPassive { element, .. }
+        | PhsError::NotSkewSymmetric { element, .. }
+        | PhsError::NotSymmetric { element, .. }
+        | PhsError::NotPositiveSemidefinite { element, .. }
+        | PhsError::WrongPortKind { element, .. }
+        | PhsError::NonFinite { element, .. } => Some(element.clone()),
+        PhsError::CausalConflict { first, .. } => Some(first.clone()),
+        PhsError::JunctionLoop { elements } => elements.first().cloned(),
+        PhsError::SignalLoop { blocks } => blocks.first().cloned(),
+        PhsError::UnmeasurableSignal { block, .. } => Some(block.clone()),
+        _ => None,
+    };
+    let top = name.as_deref().map(|n| n.split('.').next().unwrap_or(n));
+    let el = top.and_then(|t| model.elements.iter().find(|el| el.name == t));
+    let span = el.map_or(0..0, |el| el.spans.name.clone());
+    let d = model.diag(&span, e.to_string());
+    match e {
+        PhsError::DerivativeCausality { .. } | PhsError::CausalConflict { .. } | PhsError::JunctionLoop { .. } => {
+            d.help("see the hint above; `phs graph` draws the bond graph")
+        }
+        _ => d,
+    }
+}
+
+/// `[simulation]` → options.
+pub(crate) fn simulation_options(model: &Model) -> Result<SimulationOptions, Diagnostic> {
+    let mut o = SimulationOptions::default();
+    let Some(s) = &model.simulation else { return Ok(o) };
+    let span = |k: &str| s.spans.get(k).cloned().unwrap_or(0..0);
+    if let Some(name) = &s.integrator {
+        o.method = name.parse::<Method>().map_err(|e| {
+            let d = model.diag(&span("integrator"), e.to_string());
+            match nearest(name, Method::ALL.iter().map(|m| m.name())) {
+                Some(n) => d.help(format!("did you mean '{n}'?")),
+                None => d,
+            }
+        })?;
+    }
+    if let Some(dt) = s.dt {
+        if !(dt > 0.0 && dt.is_finite()) {
+            return Err(model.diag(&span("dt"), format!("dt = {dt} must be finite and > 0")));
+        }
+        o.dt = dt;
+    }
+    if let Some(t) = s.t_end {
+        if !(t > 0.0 && t.is_finite()) {
+            return Err(model.diag(&span("t_end"), format!("t_end = {t} must be finite and > 0")));
+        }
+        o.t_end = t;
+    }
+    if let Some(d) = s.decimation {
+        o.decimation = d;
+    }
+    o.mode = match s.mode.as_deref() {
+        None | Some("continuous") => SignalMode::Continuous,
+        Some("sampled") => SignalMode::Sampled { rate: s.rate.unwrap_or(1000.0) },
+        Some(other) => {
+            return Err(model
+                .diag(&span("mode"), format!("unknown mode '{other}'"))
+                .help("mode is \"continuous\" or \"sampled\" (with rate = HZ)"));
+        }
+    };
+    Ok(o)
+}

@@ -1,0 +1,251 @@
+//! Declarative models: TOML files that describe what the Rust builder can build.
+//!
+//! ```toml
+//! name = "mass-spring-damper"
+//!
+//! [parameters]            # named values, usable wherever a number is expected
+//! m = 1.0
+//! k = 100.0
+//!
+//! [[element]]             # elements, junctions, ports, blocks, subsystem instances
+//! name = "v"
+//! type = "1"
+//!
+//! [[element]]
+//! name = "force"
+//! type = "se"
+//! value = { kind = "step", time = 0.0, after = 1.0 }   # a number, a parameter or a profile
+//!
+//! [[element]]
+//! name = "mass"
+//! type = "mass"
+//! mass = "m"
+//!
+//! [[element]]
+//! name = "spring"
+//! type = "storage"        # nonlinear storage as an expression, differentiated automatically
+//! kind = "c"
+//! H = "0.5*k*q^2"
+//!
+//! [[bond]]                # power flows from `from` to `to`; "tf.1", "sub.port" name ports
+//! from = "force"
+//! to = "v"
+//!
+//! [[link]]                # signal links: "elem.state|effort|flow[.port]" or "block.output" → "elem.input"
+//! from = "v.flow"
+//! to = "law.v"
+//!
+//! [[subsystem]]           # definitions, inline or `file = "cell.toml"`, used by type = "subsystem", of = "cell"
+//! name = "cell"
+//!
+//! [simulation]
+//! integrator = "discrete-gradient"
+//! dt = 1e-3
+//! t_end = 3.0
+//! ```
+//!
+//! Every mistake is reported as a [`Diagnostic`] with the file, line and column, the line itself
+//! and what to do. The element types and their fields are listed by [`ELEMENT_TYPES`].
+
+mod build;
+mod diag;
+mod parse;
+mod write;
+
+use std::collections::BTreeMap;
+use std::ops::Range;
+use std::path::Path;
+
+pub use build::ELEMENT_TYPES;
+pub use diag::{Diagnostic, nearest};
+
+/// A field value.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Value {
+    /// A number.
+    Number(f64),
+    /// A string: a parameter name, an expression, a name.
+    Text(String),
+    /// A boolean.
+    Bool(bool),
+    /// An inline table (a profile).
+    Table(BTreeMap<String, Value>),
+    /// An array (a table of points).
+    Array(Vec<Value>),
+}
+
+impl From<f64> for Value {
+    fn from(v: f64) -> Self {
+        Value::Number(v)
+    }
+}
+
+impl From<&str> for Value {
+    fn from(v: &str) -> Self {
+        Value::Text(v.to_owned())
+    }
+}
+
+/// Where something stands in its file (byte range); empty for models built in Rust.
+pub type Span = Range<usize>;
+
+/// An `[[element]]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ElementDef {
+    /// Name.
+    pub name: String,
+    /// Type (`mass`, `1`, `mtf`, `energy_tank_controller`, …).
+    pub kind: String,
+    /// The other fields.
+    pub fields: BTreeMap<String, Value>,
+    pub(crate) spans: Spans,
+}
+
+/// Spans of an item's parts.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub(crate) struct Spans {
+    pub whole: Span,
+    pub name: Span,
+    pub kind: Span,
+    pub fields: BTreeMap<String, Span>,
+}
+
+/// A `[[bond]]` or `[[link]]`: from → to.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Connection {
+    /// Source (`element` or `element.port`; for links `element.quantity` or `block.output`).
+    pub from: String,
+    /// Destination (`element` or `element.port`; for links `element.input`).
+    pub to: String,
+    pub(crate) from_span: Span,
+    pub(crate) to_span: Span,
+}
+
+/// Simulation settings of a model file.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct SimulationDef {
+    /// Integrator name.
+    pub integrator: Option<String>,
+    /// Step (s).
+    pub dt: Option<f64>,
+    /// End time (s).
+    pub t_end: Option<f64>,
+    /// `continuous` or `sampled`.
+    pub mode: Option<String>,
+    /// Controller rate (Hz) in sampled mode.
+    pub rate: Option<f64>,
+    /// Record every n-th step.
+    pub decimation: Option<usize>,
+    pub(crate) spans: BTreeMap<String, Span>,
+}
+
+/// A model: the description a file holds (or a Rust program builds), with where it came from.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Model {
+    /// Name.
+    pub name: Option<String>,
+    /// Named values.
+    pub parameters: BTreeMap<String, f64>,
+    /// Elements, in order.
+    pub elements: Vec<ElementDef>,
+    /// Power bonds.
+    pub bonds: Vec<Connection>,
+    /// Signal links.
+    pub links: Vec<Connection>,
+    /// Subsystem definitions.
+    pub subsystems: Vec<(String, Model)>,
+    /// Simulation settings.
+    pub simulation: Option<SimulationDef>,
+    pub(crate) file: String,
+    pub(crate) src: String,
+}
+
+impl Model {
+    /// An empty model (for building in Rust).
+    pub fn new(name: &str) -> Self {
+        Self { name: Some(name.to_owned()), file: "<rust>".into(), ..Self::default() }
+    }
+    /// Adds a parameter.
+    pub fn parameter(mut self, name: &str, value: f64) -> Self {
+        self.parameters.insert(name.to_owned(), value);
+        self
+    }
+    /// Adds an element with its fields.
+    pub fn element(mut self, name: &str, kind: &str, fields: &[(&str, Value)]) -> Self {
+        self.elements.push(ElementDef {
+            name: name.to_owned(),
+            kind: kind.to_owned(),
+            fields: fields.iter().map(|(k, v)| ((*k).to_owned(), v.clone())).collect(),
+            spans: Spans::default(),
+        });
+        self
+    }
+    /// Adds a bond.
+    pub fn bond(mut self, from: &str, to: &str) -> Self {
+        self.bonds.push(Connection { from: from.into(), to: to.into(), from_span: 0..0, to_span: 0..0 });
+        self
+    }
+    /// Adds a signal link.
+    pub fn link(mut self, from: &str, to: &str) -> Self {
+        self.links.push(Connection { from: from.into(), to: to.into(), from_span: 0..0, to_span: 0..0 });
+        self
+    }
+    /// Adds a subsystem definition.
+    pub fn subsystem(mut self, name: &str, model: Model) -> Self {
+        self.subsystems.push((name.to_owned(), model));
+        self
+    }
+    /// Sets the simulation settings.
+    pub fn simulation(mut self, sim: SimulationDef) -> Self {
+        self.simulation = Some(sim);
+        self
+    }
+
+    /// Parses a model from TOML text; `file` names it in diagnostics and anchors relative
+    /// `file = "…"` subsystem paths (its directory).
+    pub fn from_toml(src: &str, file: &str) -> Result<Self, Box<Diagnostic>> {
+        parse::parse(src, file, 0).map_err(Box::new)
+    }
+
+    /// Reads and parses a model file.
+    pub fn from_file(path: &Path) -> Result<Self, Box<Diagnostic>> {
+        let file = path.display().to_string();
+        let src = std::fs::read_to_string(path).map_err(|e| {
+            Box::new(Diagnostic {
+                file: file.clone(),
+                line: 1,
+                column: 1,
+                message: format!("cannot read the file: {e}"),
+                help: None,
+                source_line: String::new(),
+                width: 1,
+            })
+        })?;
+        Self::from_toml(&src, &file)
+    }
+
+    /// The bond graph it describes.
+    pub fn graph(&self) -> Result<phs_core::BondGraph, Box<Diagnostic>> {
+        build::graph(self, &BTreeMap::new()).map_err(Box::new)
+    }
+
+    /// Compiles it; compiler errors point at the element they name.
+    pub fn compile(&self) -> Result<phs_core::Phs, Box<Diagnostic>> {
+        let g = self.graph()?;
+        phs_core::compile(&g).map_err(|e| Box::new(build::locate(self, &e)))
+    }
+
+    /// The model as TOML text (reads back to an equal model).
+    pub fn to_toml(&self) -> String {
+        write::to_toml(self)
+    }
+
+    /// The simulation options from `[simulation]` (defaults where absent).
+    pub fn simulation_options(&self) -> Result<phs_solvers::SimulationOptions, Box<Diagnostic>> {
+        build::simulation_options(self).map_err(Box::new)
+    }
+
+    pub(crate) fn diag(&self, span: &Span, message: impl Into<String>) -> Diagnostic {
+        Diagnostic::at(&self.file, &self.src, span.clone(), message)
+    }
+}

@@ -1,0 +1,269 @@
+//! TOML → [`Model`], keeping the position of every key and value for diagnostics.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use toml::Spanned;
+use toml::de::{DeTable, DeValue};
+
+use super::diag::{Diagnostic, nearest};
+use super::{Connection, ElementDef, Model, SimulationDef, Span, Spans, Value};
+
+/// Subsystem files may include others, up to this depth (a file including itself stops here).
+const MAX_INCLUDE_DEPTH: usize = 16;
+
+struct Ctx<'a> {
+    file: &'a str,
+    src: &'a str,
+}
+
+impl Ctx<'_> {
+    fn diag(&self, span: Span, msg: impl Into<String>) -> Diagnostic {
+        Diagnostic::at(self.file, self.src, span, msg)
+    }
+
+    fn unknown_key(&self, key: &Spanned<std::borrow::Cow<'_, str>>, what: &str, allowed: &[&str]) -> Diagnostic {
+        let k = key.get_ref().as_ref();
+        let d = self.diag(key.span(), format!("unknown field `{k}` in {what}"));
+        match nearest(k, allowed.iter().copied()) {
+            Some(n) => d.help(format!("did you mean `{n}`? (allowed: {})", allowed.join(", "))),
+            None => d.help(format!("allowed: {}", allowed.join(", "))),
+        }
+    }
+
+    fn value(&self, v: &Spanned<DeValue<'_>>) -> Result<Value, Diagnostic> {
+        Ok(match v.get_ref() {
+            DeValue::String(s) => Value::Text(s.to_string()),
+            DeValue::Integer(i) => match i64::from_str_radix(i.as_str(), i.radix()) {
+                Ok(x) => Value::Number(x as f64),
+                Err(_) => return Err(self.diag(v.span(), "integer out of range")),
+            },
+            DeValue::Float(f) => match f.as_str().parse::<f64>() {
+                Ok(x) => Value::Number(x),
+                Err(_) => return Err(self.diag(v.span(), "not a number")),
+            },
+            DeValue::Boolean(b) => Value::Bool(*b),
+            DeValue::Datetime(_) => return Err(self.diag(v.span(), "dates are not model values")),
+            DeValue::Array(a) => Value::Array(a.iter().map(|x| self.value(x)).collect::<Result<_, _>>()?),
+            DeValue::Table(t) => {
+                let mut m = BTreeMap::new();
+                for (k, x) in t.iter() {
+                    m.insert(k.get_ref().to_string(), self.value(x)?);
+                }
+                Value::Table(m)
+            }
+        })
+    }
+
+    fn string(&self, v: &Spanned<DeValue<'_>>, what: &str) -> Result<String, Diagnostic> {
+        match v.get_ref() {
+            DeValue::String(s) => Ok(s.to_string()),
+            _ => Err(self.diag(v.span(), format!("{what} must be a string"))),
+        }
+    }
+
+    fn number(&self, v: &Spanned<DeValue<'_>>, what: &str) -> Result<f64, Diagnostic> {
+        match self.value(v)? {
+            Value::Number(x) => Ok(x),
+            _ => Err(self.diag(v.span(), format!("{what} must be a number"))),
+        }
+    }
+
+    fn tables<'b, 'i>(
+        &self,
+        v: &'b Spanned<DeValue<'i>>,
+        what: &str,
+    ) -> Result<Vec<&'b Spanned<DeValue<'i>>>, Diagnostic> {
+        match v.get_ref() {
+            DeValue::Array(a) => {
+                for item in a.iter() {
+                    if !matches!(item.get_ref(), DeValue::Table(_)) {
+                        return Err(self.diag(item.span(), format!("each {what} must be a table ([[{what}]])")));
+                    }
+                }
+                Ok(a.iter().collect())
+            }
+            _ => Err(self.diag(v.span(), format!("`{what}` must be an array of tables: write [[{what}]]"))),
+        }
+    }
+}
+
+fn table<'b, 'i>(v: &'b Spanned<DeValue<'i>>) -> &'b DeTable<'i> {
+    match v.get_ref() {
+        DeValue::Table(t) => t,
+        _ => unreachable!("checked by Ctx::tables"),
+    }
+}
+
+/// Parses a model file (`depth`: how deep in subsystem includes).
+pub(crate) fn parse(src: &str, file: &str, depth: usize) -> Result<Model, Diagnostic> {
+    let ctx = Ctx { file, src };
+    let doc = DeTable::parse(src).map_err(|e| {
+        let span = e.span().unwrap_or(0..0);
+        ctx.diag(span, format!("TOML syntax: {}", e.message().trim()))
+            .help("see https://toml.io for the syntax; strings need quotes, tables [[element]] need a name")
+    })?;
+    let mut model = body(&ctx, doc.get_ref(), depth)?;
+    model.file = file.to_owned();
+    model.src = src.to_owned();
+    Ok(model)
+}
+
+const TOP: [&str; 7] = ["name", "parameters", "element", "bond", "link", "subsystem", "simulation"];
+
+fn body(ctx: &Ctx<'_>, t: &DeTable<'_>, depth: usize) -> Result<Model, Diagnostic> {
+    let mut m = Model::default();
+    for (k, v) in t.iter() {
+        match k.get_ref().as_ref() {
+            "name" => m.name = Some(ctx.string(v, "name")?),
+            "parameters" => {
+                let DeValue::Table(p) = v.get_ref() else {
+                    return Err(ctx.diag(v.span(), "[parameters] must be a table of numbers"));
+                };
+                for (pk, pv) in p.iter() {
+                    let x = ctx.number(pv, &format!("parameter `{}`", pk.get_ref()))?;
+                    if !x.is_finite() {
+                        return Err(ctx.diag(pv.span(), format!("parameter `{}` is not finite", pk.get_ref())));
+                    }
+                    m.parameters.insert(pk.get_ref().to_string(), x);
+                }
+            }
+            "element" => {
+                for e in ctx.tables(v, "element")? {
+                    m.elements.push(element(ctx, e)?);
+                }
+            }
+            "bond" => {
+                for b in ctx.tables(v, "bond")? {
+                    m.bonds.push(connection(ctx, b, "bond")?);
+                }
+            }
+            "link" => {
+                for b in ctx.tables(v, "link")? {
+                    m.links.push(connection(ctx, b, "link")?);
+                }
+            }
+            "subsystem" => {
+                for s in ctx.tables(v, "subsystem")? {
+                    m.subsystems.push(subsystem(ctx, s, depth)?);
+                }
+            }
+            "simulation" => m.simulation = Some(simulation(ctx, v)?),
+            _ => return Err(ctx.unknown_key(k, "the model", &TOP)),
+        }
+    }
+    Ok(m)
+}
+
+fn element(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>) -> Result<ElementDef, Diagnostic> {
+    let t = table(v);
+    let mut spans = Spans { whole: v.span(), ..Spans::default() };
+    let (mut name, mut kind) = (None, None);
+    let mut fields = BTreeMap::new();
+    for (k, x) in t.iter() {
+        match k.get_ref().as_ref() {
+            "name" => {
+                name = Some(ctx.string(x, "name")?);
+                spans.name = x.span();
+            }
+            "type" => {
+                kind = Some(ctx.string(x, "type")?);
+                spans.kind = x.span();
+            }
+            other => {
+                fields.insert(other.to_owned(), ctx.value(x)?);
+                spans.fields.insert(other.to_owned(), k.span().start..x.span().end);
+            }
+        }
+    }
+    let head = v.span().start..v.span().start + 1;
+    let name = name.ok_or_else(|| ctx.diag(head.clone(), "element without `name`").help("add name = \"…\""))?;
+    let kind = kind.ok_or_else(|| {
+        ctx.diag(spans.name.clone(), format!("element '{name}' has no `type`"))
+            .help("add type = \"mass\", \"1\", \"mtf\", …")
+    })?;
+    Ok(ElementDef { name, kind, fields, spans })
+}
+
+fn connection(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>, what: &str) -> Result<Connection, Diagnostic> {
+    let t = table(v);
+    let (mut from, mut to) = (None, None);
+    for (k, x) in t.iter() {
+        match k.get_ref().as_ref() {
+            "from" => from = Some((ctx.string(x, "from")?, x.span())),
+            "to" => to = Some((ctx.string(x, "to")?, x.span())),
+            _ => return Err(ctx.unknown_key(k, &format!("a {what}"), &["from", "to"])),
+        }
+    }
+    let head = v.span().start..v.span().start + 1;
+    let (from, from_span) = from.ok_or_else(|| ctx.diag(head.clone(), format!("{what} without `from`")))?;
+    let (to, to_span) = to.ok_or_else(|| ctx.diag(head, format!("{what} without `to`")))?;
+    Ok(Connection { from, to, from_span, to_span })
+}
+
+fn subsystem(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>, depth: usize) -> Result<(String, Model), Diagnostic> {
+    let t = table(v);
+    let name = t
+        .get("name")
+        .map(|x| ctx.string(x, "name"))
+        .transpose()?
+        .ok_or_else(|| ctx.diag(v.span().start..v.span().start + 1, "subsystem without `name`"))?;
+    if let Some(f) = t.get("file") {
+        if t.len() > 2 {
+            return Err(ctx.diag(v.span(), format!("subsystem '{name}' has a `file` and inline content: choose one")));
+        }
+        let rel = ctx.string(f, "file")?;
+        if depth >= MAX_INCLUDE_DEPTH {
+            return Err(ctx.diag(
+                f.span(),
+                format!("subsystem files nest deeper than {MAX_INCLUDE_DEPTH} (does '{rel}' include itself?)"),
+            ));
+        }
+        let base = Path::new(ctx.file).parent().unwrap_or(Path::new("."));
+        let path = base.join(&rel);
+        let src = std::fs::read_to_string(&path)
+            .map_err(|e| ctx.diag(f.span(), format!("cannot read subsystem file '{}': {e}", path.display())))?;
+        let inner = parse(&src, &path.display().to_string(), depth + 1)?;
+        return Ok((name, inner));
+    }
+    // inline: the same keys as a model file (element, bond, link, subsystem, parameters)
+    let mut inner_table = DeTable::new();
+    for (k, x) in t.iter() {
+        if k.get_ref() != "name" {
+            inner_table.insert(k.clone(), x.clone());
+        }
+    }
+    let mut inner = body(ctx, &inner_table, depth + 1)?;
+    inner.file = ctx.file.to_owned();
+    inner.src = ctx.src.to_owned();
+    Ok((name, inner))
+}
+
+const SIM_KEYS: [&str; 6] = ["integrator", "dt", "t_end", "mode", "rate", "decimation"];
+
+fn simulation(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>) -> Result<SimulationDef, Diagnostic> {
+    let DeValue::Table(t) = v.get_ref() else {
+        return Err(ctx.diag(v.span(), "[simulation] must be a table"));
+    };
+    let mut s = SimulationDef::default();
+    for (k, x) in t.iter() {
+        let key = k.get_ref().as_ref();
+        s.spans.insert(key.to_owned(), x.span());
+        match key {
+            "integrator" => s.integrator = Some(ctx.string(x, "integrator")?),
+            "mode" => s.mode = Some(ctx.string(x, "mode")?),
+            "dt" => s.dt = Some(ctx.number(x, "dt")?),
+            "t_end" => s.t_end = Some(ctx.number(x, "t_end")?),
+            "rate" => s.rate = Some(ctx.number(x, "rate")?),
+            "decimation" => {
+                let d = ctx.number(x, "decimation")?;
+                if d < 1.0 || d.fract() != 0.0 {
+                    return Err(ctx.diag(x.span(), "decimation must be a whole number ≥ 1"));
+                }
+                s.decimation = Some(d as usize);
+            }
+            _ => return Err(ctx.unknown_key(k, "[simulation]", &SIM_KEYS)),
+        }
+    }
+    Ok(s)
+}

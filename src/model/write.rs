@@ -1,0 +1,107 @@
+//! [`Model`] → TOML text that reads back to an equal model.
+
+use std::fmt::Write;
+
+use super::{Model, Value};
+
+fn key(k: &str) -> String {
+    if !k.is_empty() && k.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') {
+        k.to_owned()
+    } else {
+        quote(k)
+    }
+}
+
+fn quote(s: &str) -> String {
+    let mut out = String::from("\"");
+    for c in s.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            '\n' => out.push_str("\\n"),
+            '\t' => out.push_str("\\t"),
+            c if (c as u32) < 0x20 => out.push_str(&format!("\\u{:04X}", c as u32)),
+            c => out.push(c),
+        }
+    }
+    out.push('"');
+    out
+}
+
+fn number(x: f64) -> String {
+    if x.is_nan() {
+        "nan".into()
+    } else if x.is_infinite() {
+        if x > 0.0 { "inf".into() } else { "-inf".into() }
+    } else {
+        // `{:?}` is the shortest form that parses back to the same f64, with a '.' or an 'e'
+        format!("{x:?}")
+    }
+}
+
+fn value(v: &Value) -> String {
+    match v {
+        Value::Number(x) => number(*x),
+        Value::Text(s) => quote(s),
+        Value::Bool(b) => b.to_string(),
+        Value::Array(a) => format!("[{}]", a.iter().map(value).collect::<Vec<_>>().join(", ")),
+        Value::Table(t) => {
+            format!(
+                "{{ {} }}",
+                t.iter().map(|(k, v)| format!("{} = {}", key(k), value(v))).collect::<Vec<_>>().join(", ")
+            )
+        }
+    }
+}
+
+pub(crate) fn to_toml(m: &Model) -> String {
+    let mut out = String::new();
+    if let Some(n) = &m.name {
+        let _ = writeln!(out, "name = {}", quote(n));
+    }
+    write_body(m, "", &mut out);
+    if let Some(s) = &m.simulation {
+        let _ = writeln!(out, "\n[simulation]");
+        if let Some(v) = &s.integrator {
+            let _ = writeln!(out, "integrator = {}", quote(v));
+        }
+        for (k, v) in [("dt", s.dt), ("t_end", s.t_end), ("rate", s.rate)] {
+            if let Some(v) = v {
+                let _ = writeln!(out, "{k} = {}", number(v));
+            }
+        }
+        if let Some(v) = &s.mode {
+            let _ = writeln!(out, "mode = {}", quote(v));
+        }
+        if let Some(d) = s.decimation {
+            let _ = writeln!(out, "decimation = {d}");
+        }
+    }
+    out
+}
+
+/// Writes parameters, elements, bonds, links and subsystems under the table path `prefix`
+/// (`""` at the top, `"subsystem."` inside the last `[[subsystem]]`, …).
+fn write_body(m: &Model, prefix: &str, out: &mut String) {
+    if !m.parameters.is_empty() {
+        let _ = writeln!(out, "\n[{prefix}parameters]");
+        for (k, v) in &m.parameters {
+            let _ = writeln!(out, "{} = {}", key(k), number(*v));
+        }
+    }
+    for e in &m.elements {
+        let _ = writeln!(out, "\n[[{prefix}element]]\nname = {}\ntype = {}", quote(&e.name), quote(&e.kind));
+        for (k, v) in &e.fields {
+            let _ = writeln!(out, "{} = {}", key(k), value(v));
+        }
+    }
+    for (table, list) in [("bond", &m.bonds), ("link", &m.links)] {
+        for c in list {
+            let _ = writeln!(out, "\n[[{prefix}{table}]]\nfrom = {}\nto = {}", quote(&c.from), quote(&c.to));
+        }
+    }
+    for (name, sub) in &m.subsystems {
+        let _ = writeln!(out, "\n[[{prefix}subsystem]]\nname = {}", quote(name));
+        write_body(sub, &format!("{prefix}subsystem."), out);
+    }
+}

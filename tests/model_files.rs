@@ -1,0 +1,118 @@
+//! Model files: the shipped examples compile to the systems the Rust builder makes, the
+//! paper's scenario simulated from its file equals the Rust example, and a model built in
+//! Rust survives a round trip through TOML.
+
+use std::path::PathBuf;
+
+use phs::energy_tank::{RunOptions, Scenario, run};
+use phs::model::{Model, Value};
+use phs::prelude::*;
+use phs::reference::{self, DcMotor};
+use phs::solvers::simulate;
+
+fn file(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/models").join(name)
+}
+
+fn mats(sys: &Phs) -> PhsMatrices {
+    sys.matrices_at_initial().unwrap()
+}
+
+#[test]
+fn shipped_models_match_the_rust_reference_systems() {
+    let cases: Vec<(&str, BondGraph)> = vec![
+        ("mass_spring_damper.toml", reference::mass_spring_damper(1.0, 100.0, 2.0, Profile::step(0.0, 1.0)).unwrap()),
+        ("series_rlc.toml", reference::series_rlc(2.0, 0.1, 0.01, Profile::sine(5.0, 5.0)).unwrap()),
+        ("dc_motor.toml", reference::dc_motor(DcMotor::default(), Profile::step(0.0, 12.0)).unwrap()),
+    ];
+    for (name, g) in cases {
+        let model = Model::from_file(&file(name)).unwrap_or_else(|d| panic!("{d}"));
+        let from_file = model.compile().unwrap_or_else(|d| panic!("{d}"));
+        let from_rust = compile(&g).unwrap();
+        assert_eq!(from_file.state_names(), from_rust.state_names(), "{name}");
+        assert_eq!(mats(&from_file), mats(&from_rust), "{name}");
+        let opts = model.simulation_options().unwrap();
+        let a = simulate(&from_file, &from_file.initial_state(), opts).unwrap();
+        let b = simulate(&from_rust, &from_rust.initial_state(), opts).unwrap();
+        assert_eq!(a.final_state, b.final_state, "{name}");
+    }
+}
+
+#[test]
+fn hardening_spring_model_uses_the_expression_law() {
+    let model = Model::from_file(&file("hardening_spring.toml")).unwrap();
+    let sys = model.compile().unwrap();
+    let x = [0.3, 0.8];
+    // H = p²/2 + k q²/2 + a q⁴/4 with k = 4, a = 50
+    assert!((sys.hamiltonian(&x) - (0.045 + 2.0 * 0.64 + 12.5 * 0.8f64.powi(4))).abs() < 1e-12);
+    assert_eq!(sys.gradient(&x)[1], 4.0 * 0.8 + 50.0 * 0.8f64.powi(3));
+    let run = simulate(&sys, &sys.initial_state(), model.simulation_options().unwrap()).unwrap();
+    phs::solvers::assert_power_balance(&run, 1e-12);
+}
+
+#[test]
+fn energy_tank_model_file_gives_the_rust_example_trace() {
+    let model = Model::from_file(&file("energy_tank_a.toml")).unwrap();
+    let sys = model.compile().unwrap();
+    let from_file = simulate(&sys, &sys.initial_state(), model.simulation_options().unwrap()).unwrap();
+    let rust = run(&RunOptions::new(Scenario::A)).unwrap();
+    for col in ["mass.p", "ctrl.position.q", "ctrl.tank.s", "ctrl.law.E_tot", "ctrl.law.P_c", "ctrl.driver.u"] {
+        assert_eq!(from_file.trace.column(col), rust.result.trace.column(col), "{col}");
+    }
+}
+
+#[test]
+fn a_model_built_in_rust_round_trips_through_toml() {
+    let cell = Model::new("cell")
+        .element("left", "port", &[("variable", "effort".into())])
+        .element("right", "port", &[("variable", "effort".into())])
+        .element("v", "1", &[])
+        .element("mass", "mass", &[("mass", "m".into()), ("initial", 0.25.into())])
+        .element("damper", "damper", &[("damping", 0.5.into())])
+        .bond("left", "v")
+        .bond("v", "mass")
+        .bond("v", "damper")
+        .bond("v", "right");
+    let model = Model::new("two cells")
+        .parameter("m", 1.5)
+        .subsystem("cell", cell)
+        .element(
+            "force",
+            "se",
+            &[(
+                "value",
+                Value::Table(
+                    [
+                        ("kind".to_owned(), "sine".into()),
+                        ("amplitude".to_owned(), 2.0.into()),
+                        ("frequency".to_owned(), 1.0.into()),
+                    ]
+                    .into(),
+                ),
+            )],
+        )
+        .element("a", "subsystem", &[("of", "cell".into())])
+        .element("c", "0", &[])
+        .element("spring", "storage", &[("kind", "c".into()), ("H", "0.5*10*q^2 + q^4".into())])
+        .element("b", "subsystem", &[("of", "cell".into())])
+        .element("wall", "spring", &[("stiffness", 20.0.into())])
+        .bond("force", "a.left")
+        .bond("a.right", "c")
+        .bond("c", "spring")
+        .bond("c", "b.left")
+        .bond("b.right", "wall");
+    let direct = model.compile().unwrap();
+    let text = model.to_toml();
+    let back = Model::from_toml(&text, "roundtrip.toml").unwrap_or_else(|d| panic!("{d}\n{text}"));
+    assert_eq!(back.to_toml(), text, "writing is stable");
+    let reread = back.compile().unwrap();
+    assert_eq!(direct.state_names(), reread.state_names());
+    assert_eq!(direct.state_names(), ["a.mass.p", "spring.q", "b.mass.p", "wall.q"]);
+    let x = [0.1, 0.2, 0.3, 0.4];
+    assert_eq!(direct.hamiltonian(&x), reread.hamiltonian(&x));
+    let (mut wa, mut wb) = (direct.workspace(), reread.workspace());
+    let (mut fa, mut fb) = ([0.0; 4], [0.0; 4]);
+    direct.rhs(0.3, &x, &[], &mut wa, &mut fa).unwrap();
+    reread.rhs(0.3, &x, &[], &mut wb, &mut fb).unwrap();
+    assert_eq!(fa, fb);
+}
