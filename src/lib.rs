@@ -31,6 +31,7 @@ pub use phs_core as core;
 pub use phs_elements as elements;
 pub use phs_solvers as solvers;
 
+pub mod cli;
 pub mod energy_tank;
 pub mod model;
 pub mod plot;

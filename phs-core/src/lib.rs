@@ -78,7 +78,7 @@ pub use element::{
     Variable,
 };
 pub use error::{PhsError, Result};
-pub use graph::{BondGraph, BondId, BondInfo, ElementId, Measure, PortRef, Quantity};
+pub use graph::{BondGraph, BondId, BondInfo, ElementId, LinkInfo, Measure, PortRef, Quantity};
 pub use interconnect::{Interconnection, Part};
 pub use laws::{Hamiltonian, ParameterViolation, ResistiveLaw, StorageLaw, TimeFunction, invert_monotone};
 pub use signal::{SignalBlock, SignalContext, SignalError};

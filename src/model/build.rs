@@ -1,7 +1,6 @@
 //! [`Model`] → [`BondGraph`], with every failure located in the file.
 
-use std::cell::RefCell;
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::BTreeMap;
 
 use phs_core::{BondGraph, ElementId, Measure, PhsError, PortRef, StorageKind, Variable};
 use phs_elements::*;
@@ -68,7 +67,6 @@ struct Fields<'a> {
     model: &'a Model,
     el: &'a ElementDef,
     params: &'a BTreeMap<String, f64>,
-    used: RefCell<BTreeSet<String>>,
 }
 
 impl Fields<'_> {
@@ -77,7 +75,6 @@ impl Fields<'_> {
     }
 
     fn get(&self, key: &str) -> Option<&Value> {
-        self.used.borrow_mut().insert(key.to_owned());
         self.el.fields.get(key)
     }
 
@@ -222,11 +219,11 @@ impl Fields<'_> {
         })
     }
 
-    /// Fails on fields the type does not have.
-    fn finish(&self, allowed: &[&str]) -> Result<(), Diagnostic> {
-        let used = self.used.borrow();
+    /// Fails on fields the type does not have (before anything is built, so that a
+    /// misspelled field is reported as such rather than as a missing one).
+    fn check_fields(&self, allowed: &[&str]) -> Result<(), Diagnostic> {
         for k in self.el.fields.keys() {
-            if !used.contains(k) {
+            if !allowed.iter().any(|a| a.trim_end_matches('?') == k) {
                 let names: Vec<&str> = allowed.iter().map(|a| a.trim_end_matches('?')).collect();
                 let d = self
                     .model
@@ -255,7 +252,7 @@ pub(crate) fn graph(model: &Model, inherited: &BTreeMap<String, f64>) -> Result<
     let mut g = BondGraph::new();
     let mut ids: BTreeMap<&str, (ElementId, &ElementDef)> = BTreeMap::new();
     for el in &model.elements {
-        let f = Fields { model, el, params: &params, used: RefCell::new(BTreeSet::new()) };
+        let f = Fields { model, el, params: &params };
         let Some(&(_, allowed)) = ELEMENT_TYPES.iter().find(|(t, _)| *t == el.kind) else {
             let d = model.diag(&el.spans.kind, format!("unknown element type '{}'", el.kind));
             return Err(match nearest(&el.kind, ELEMENT_TYPES.iter().map(|(t, _)| *t)) {
@@ -266,6 +263,7 @@ pub(crate) fn graph(model: &Model, inherited: &BTreeMap<String, f64>) -> Result<
                 )),
             });
         };
+        f.check_fields(allowed)?;
         let name = el.name.as_str();
         let at = |e: PhsError| located(model, &el.spans.name, e);
         let id = match el.kind.as_str() {
@@ -388,13 +386,22 @@ pub(crate) fn graph(model: &Model, inherited: &BTreeMap<String, f64>) -> Result<
             _ => unreachable!("every listed type is handled"),
         }
         .map_err(at)?;
-        f.finish(allowed)?;
         ids.insert(name, (id, el));
     }
     for b in &model.bonds {
         let from = port_ref(model, &g, &ids, &b.from, &b.from_span)?;
         let to = port_ref(model, &g, &ids, &b.to, &b.to_span)?;
-        g.bond(from, to).map_err(|e| model.diag(&(b.from_span.start..b.to_span.end), e.to_string()))?;
+        g.bond(from, to).map_err(|e| {
+            let culprit = match &e {
+                PhsError::NoSuchPort { element, .. }
+                | PhsError::PortConnectedTwice { element, .. }
+                | PhsError::WrongPortKind { element, .. } => Some(element.as_str()),
+                _ => None,
+            };
+            let from_name = b.from.split('.').next().unwrap_or(&b.from);
+            let span = if culprit == Some(from_name) && b.from != b.to { &b.from_span } else { &b.to_span };
+            model.diag(span, e.to_string())
+        })?;
     }
     for l in &model.links {
         let (src, q) = l.from.split_once('.').ok_or_else(|| {
@@ -521,7 +528,13 @@ pub(crate) fn locate(model: &Model, e: &PhsError) -> Diagnostic {
     };
     let top = name.as_deref().map(|n| n.split('.').next().unwrap_or(n));
     let el = top.and_then(|t| model.elements.iter().find(|el| el.name == t));
-    let span = el.map_or(0..0, |el| el.spans.name.clone());
+    let mut span = el.map_or(0..0, |el| el.spans.name.clone());
+    if let (PhsError::NonPhysicalParameter { element, parameter, .. }, Some(el)) = (e, el)
+        && *element == el.name
+        && let Some((_, s)) = el.spans.fields.iter().find(|(k, _)| parameter.starts_with(k.as_str()))
+    {
+        span = s.clone();
+    }
     let d = model.diag(&span, e.to_string());
     match e {
         PhsError::DerivativeCausality { .. } | PhsError::CausalConflict { .. } | PhsError::JunctionLoop { .. } => {

@@ -148,6 +148,19 @@ pub struct BondInfo {
     pub to_port: usize,
 }
 
+/// A signal link as seen from outside.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinkInfo {
+    /// The measured element or the block.
+    pub from: ElementId,
+    /// What is measured (`state 0`, `flow`, or the block output's name).
+    pub quantity: String,
+    /// The element or block fed.
+    pub to: ElementId,
+    /// The input's name.
+    pub input: String,
+}
+
 /// A bond graph under construction. Cheap to clone (elements are shared `Arc`s).
 #[derive(Debug, Clone, Default)]
 pub struct BondGraph {
@@ -333,6 +346,38 @@ impl BondGraph {
             .collect();
         v.sort_by_key(|(o, _)| *o);
         v.into_iter().map(|(_, b)| b).collect()
+    }
+
+    /// All signal links, in the order they were made.
+    pub fn links(&self) -> Vec<LinkInfo> {
+        let mut v: Vec<(usize, LinkInfo)> = self
+            .graph
+            .edge_references()
+            .filter_map(|e| match e.weight() {
+                Edge::Signal { quantity, input, order } => {
+                    let src = &self.graph[e.source()].element;
+                    let what = match quantity {
+                        LinkQuantity::State(k) => format!("state {k}"),
+                        LinkQuantity::Effort(p) => p.map_or("effort".into(), |p| format!("effort {p}")),
+                        LinkQuantity::Flow(p) => p.map_or("flow".into(), |p| format!("flow {p}")),
+                        LinkQuantity::Output(k) => src.signal_outputs().get(*k).cloned().unwrap_or_default(),
+                    };
+                    let dst = &self.graph[e.target()].element;
+                    Some((
+                        *order,
+                        LinkInfo {
+                            from: ElementId(e.source()),
+                            quantity: what,
+                            to: ElementId(e.target()),
+                            input: dst.signal_inputs().get(*input).cloned().unwrap_or_default(),
+                        },
+                    ))
+                }
+                Edge::Bond { .. } => None,
+            })
+            .collect();
+        v.sort_by_key(|(o, _)| *o);
+        v.into_iter().map(|(_, l)| l).collect()
     }
 
     /// The exposed ports (name, input variable) in insertion order.

@@ -1,0 +1,190 @@
+//! The `phs` command, run as a user would (the real binary), and in-process.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn models() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/models")
+}
+
+fn phs(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_phs")).args(args).output().expect("the phs binary runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
+}
+
+fn tmp(name: &str, text: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("phs-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn check_prints_the_compiled_system() {
+    let m = models().join("mass_spring_damper.toml");
+    let (code, out, err) = phs(&["check", m.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    for needle in ["2 states", "mass.p", "spring.q", "dmass.p/dt", "force.e", "J at x0", "-1.0000", "R at x0", "ok"] {
+        assert!(out.contains(needle), "check output lacks '{needle}':\n{out}");
+    }
+}
+
+#[test]
+fn check_shows_symbolic_coefficients_of_modulated_elements() {
+    let m = models().join("energy_tank_a.toml");
+    let (code, out, _) = phs(&["check", m.to_str().unwrap()]);
+    assert_eq!(code, 0);
+    assert!(out.contains("ctrl.driver.u"), "the MTF ratio appears as a signal:\n{out}");
+}
+
+#[test]
+fn simulate_writes_the_trace_and_a_plot() {
+    let m = models().join("dc_motor.toml");
+    let csv = std::env::temp_dir().join(format!("phs-cli-trace-{}.csv", std::process::id()));
+    let svg = csv.with_extension("svg");
+    let (code, _, err) = phs(&[
+        "simulate",
+        m.to_str().unwrap(),
+        "--t-end",
+        "0.5",
+        "--integrator",
+        "gauss2",
+        "--out",
+        csv.to_str().unwrap(),
+        "--plot",
+        svg.to_str().unwrap(),
+        "--columns",
+        "rotor.p,H,supplied",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(text.lines().next().unwrap(), "t,rotor.p,H,supplied");
+    assert_eq!(text.lines().count(), 502);
+    assert!(std::fs::read_to_string(&svg).unwrap().contains("rotor.p"));
+    // the trace goes to stdout without --out
+    let (code, out, _) = phs(&["simulate", m.to_str().unwrap(), "--t-end", "0.01", "--columns", "H"]);
+    assert_eq!(code, 0);
+    assert!(out.starts_with("t,H\n0.0,0.0\n"), "{out}");
+}
+
+#[test]
+fn audit_passes_for_the_discrete_gradient_and_fails_for_euler() {
+    let m = models().join("energy_tank_a.toml");
+    let (code, out, err) = phs(&["audit", m.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("verdict: balanced and passive") && out.contains("ctrl.mtf"), "{out}");
+    let osc = models().join("hardening_spring.toml");
+    let (code, out, err) = phs(&["audit", osc.to_str().unwrap(), "--integrator", "euler", "--t-end", "2"]);
+    assert_eq!(code, 1, "a failed audit exits with 1:\n{out}\n{err}");
+    assert!(out.contains("NOT") && err.contains("the audit failed"), "{out}\n{err}");
+}
+
+#[test]
+fn graph_writes_dot_with_bonds_junctions_and_dashed_links() {
+    let model = tmp(
+        "lever.toml",
+        r#"
+[[element]]
+name = "a"
+type = "1"
+
+[[element]]
+name = "mass"
+type = "mass"
+mass = 1.0
+
+[[element]]
+name = "lever"
+type = "mtf"
+
+[[element]]
+name = "spring"
+type = "spring"
+stiffness = 10.0
+
+[[element]]
+name = "arm"
+type = "constant"
+value = 0.5
+
+[[bond]]
+from = "a"
+to = "mass"
+
+[[bond]]
+from = "a"
+to = "lever.0"
+
+[[bond]]
+from = "lever.1"
+to = "spring"
+
+[[link]]
+from = "arm.value"
+to = "lever.ratio"
+"#,
+    );
+    let (code, out, err) = phs(&["graph", model.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.starts_with("digraph"), "{out}");
+    assert!(out.contains("\"a\" [shape=circle, label=\"1\"]"), "{out}");
+    assert!(out.contains("\"a\" -> \"mass\" [arrowhead=lnormal"), "{out}");
+    assert!(out.contains("\"arm\" -> \"lever\" [style=dashed, label=\"value → ratio\"]"), "{out}");
+    // and it compiles: the lever is a valid model
+    let (code, _, err) = phs(&["check", model.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+}
+
+#[test]
+fn invalid_models_and_bad_usage_exit_with_2_and_say_where() {
+    let bad = tmp("bad.toml", "[[element]]\nname = \"s\"\ntype = \"sprng\"\n");
+    let (code, _, err) = phs(&["check", bad.to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(err.contains("bad.toml:3:8") && err.contains("did you mean 'spring'?"), "{err}");
+    let m = models().join("dc_motor.toml");
+    let (code, _, err) = phs(&["simulate", m.to_str().unwrap(), "--columns", "rotr.p"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("no column 'rotr.p'") && err.contains("did you mean 'rotor.p'"), "{err}");
+    let (code, _, err) = phs(&["simulate", m.to_str().unwrap(), "--integrator", "rk45"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("unknown integrator 'rk45'"), "{err}");
+    let (code, _, err) = phs(&["frobnicate"]);
+    assert_eq!(code, 2, "{err}");
+    let (code, _, err) = phs(&["check", "/nonexistent/model.toml"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("cannot read the file"), "{err}");
+}
+
+#[test]
+fn help_is_complete() {
+    let (code, out, _) = phs(&["--help"]);
+    assert_eq!(code, 0);
+    for needle in ["check", "simulate", "audit", "graph", "Exit codes: 0 success; 1", "2 bad usage"] {
+        assert!(out.contains(needle), "--help lacks '{needle}':\n{out}");
+    }
+    for sub in ["check", "simulate", "audit", "graph"] {
+        let (code, out, _) = phs(&[sub, "--help"]);
+        assert_eq!(code, 0);
+        assert!(out.contains("<MODEL>"), "{sub} --help:\n{out}");
+    }
+    let (_, out, _) = phs(&["simulate", "--help"]);
+    for flag in ["--t-end", "--dt", "--integrator", "--mode", "--rate", "--out", "--plot", "--columns"] {
+        assert!(out.contains(flag), "simulate --help lacks {flag}");
+    }
+}
+
+#[test]
+fn in_process_run_reports_the_same() {
+    let m = models().join("series_rlc.toml");
+    let mut out = Vec::new();
+    phs::cli::run(["phs".to_owned(), "check".to_owned(), m.display().to_string()], &mut out).unwrap();
+    assert!(String::from_utf8(out).unwrap().contains("inductor.p"));
+    let e = phs::cli::run(["phs".to_owned(), "check".to_owned(), "/nonexistent.toml".to_owned()], &mut Vec::new())
+        .unwrap_err();
+    assert_eq!(e.code(), phs::cli::EXIT_INVALID);
+}
