@@ -116,3 +116,161 @@ fn a_model_built_in_rust_round_trips_through_toml() {
     reread.rhs(0.3, &x, &[], &mut wb, &mut fb).unwrap();
     assert_eq!(fa, fb);
 }
+
+#[test]
+fn subsystems_come_from_other_files_and_are_instantiated_twice() {
+    let dir = std::env::temp_dir().join(format!("phs-include-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("cell.toml"),
+        r#"
+[parameters]
+b = 0.5
+
+[[element]]
+name = "left"
+type = "port"
+variable = "effort"
+
+[[element]]
+name = "right"
+type = "port"
+variable = "effort"
+
+[[element]]
+name = "v"
+type = "1"
+
+[[element]]
+name = "mass"
+type = "mass"
+mass = "m"          # from the including model
+
+[[element]]
+name = "damper"
+type = "damper"
+damping = "b"
+
+[[bond]]
+from = "left"
+to = "v"
+
+[[bond]]
+from = "v"
+to = "mass"
+
+[[bond]]
+from = "v"
+to = "damper"
+
+[[bond]]
+from = "v"
+to = "right"
+"#,
+    )
+    .unwrap();
+    let main = r#"
+[parameters]
+m = 1.0
+
+[[subsystem]]
+name = "cell"
+file = "cell.toml"
+
+[[element]]
+name = "force"
+type = "se"
+value = 1.0
+
+[[element]]
+name = "a"
+type = "subsystem"
+of = "cell"
+
+[[element]]
+name = "c"
+type = "0"
+
+[[element]]
+name = "spring"
+type = "spring"
+stiffness = 10.0
+
+[[element]]
+name = "b"
+type = "subsystem"
+of = "cell"
+
+[[element]]
+name = "wall_spring"
+type = "spring"
+stiffness = 20.0
+
+[[bond]]
+from = "force"
+to = "a.left"
+
+[[bond]]
+from = "a.right"
+to = "c"
+
+[[bond]]
+from = "c"
+to = "spring"
+
+[[bond]]
+from = "c"
+to = "b.left"
+
+[[bond]]
+from = "b.right"
+to = "wall_spring"
+"#;
+    std::fs::write(dir.join("main.toml"), main).unwrap();
+    let model = Model::from_file(&dir.join("main.toml")).unwrap_or_else(|d| panic!("{d}"));
+    let sys = model.compile().unwrap();
+    assert_eq!(sys.state_names(), ["a.mass.p", "spring.q", "b.mass.p", "wall_spring.q"]);
+    let m = sys.matrices_at_initial().unwrap();
+    assert_eq!(m.dissipation.get(0, 0), 0.5);
+    assert_eq!(m.dissipation.get(2, 2), 0.5);
+    // an error inside the included file points into that file
+    std::fs::write(dir.join("cell.toml"), "[[element]]\nname = \"v\"\ntype = \"one\"\n").unwrap();
+    let d = Model::from_file(&dir.join("main.toml")).unwrap().compile().unwrap_err();
+    assert!(d.file.ends_with("cell.toml") && d.line == 3, "{d}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_phs_written_as_matrices_in_a_file_joins_a_bond_graph() {
+    // the direct mass–spring–damper of tests/matrices.rs, driven by a force source in the file
+    let text = r#"
+[[element]]
+name = "msd"
+type = "phs"
+states = ["p", "q"]
+Q = [[0.5, 0.0], [0.0, 50.0]]
+J = [[0.0, -1.0], [1.0, 0.0]]
+R = [[3.0, 0.0], [0.0, 0.0]]
+ports = [{ name = "force", variable = "effort", g = [1.0, 0.0] }]
+initial = [0.0, 0.1]
+
+[[element]]
+name = "push"
+type = "se"
+value = 2.0
+
+[[bond]]
+from = "push"
+to = "msd.force"
+"#;
+    let model = Model::from_toml(text, "direct.toml").unwrap_or_else(|d| panic!("{d}"));
+    let sys = model.compile().unwrap_or_else(|d| panic!("{d}"));
+    assert_eq!(sys.state_names(), ["msd.p", "msd.q"]);
+    let rust = compile(&reference::mass_spring_damper(2.0, 50.0, 3.0, Profile::constant(2.0)).unwrap()).unwrap();
+    assert_eq!(mats(&sys), mats(&rust));
+    assert_eq!(sys.initial_state(), vec![0.0, 0.1]);
+    // a non-skew J is caught and located
+    let bad = text.replace("J = [[0.0, -1.0], [1.0, 0.0]]", "J = [[0.0, 1.0], [1.0, 0.0]]");
+    let d = Model::from_toml(&bad, "direct.toml").unwrap().compile().unwrap_err();
+    assert!(d.message.contains("not skew-symmetric") && d.line == 3, "{d}");
+}
