@@ -52,17 +52,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         (Method::Rk4, 5e-2),
         (Method::Gauss3, 2e-1),
     ] {
-        let sys = {
-            let mut g = BondGraph::new();
-            let v = g.add_one("v")?;
-            let mass = g.add("mass", Mass::new(1.0))?;
-            let spring = g.add("spring", Spring::new(4.0).with_initial(1.0))?;
-            let damper = g.add("damper", Damper::new(0.4))?;
-            for e in [mass, spring, damper] {
-                g.bond(v, e)?;
-            }
-            compile(&g)?
-        };
+        let sys = compile(&reference::damped_oscillator(1.0, 4.0, 0.4, 1.0, 0.0)?)?;
         let (q, p) = reference::mass_spring_damper_solution(1.0, 4.0, 0.4, 1.0, 0.0, 2.0);
         let err = |h: f64| -> Result<f64, Box<dyn std::error::Error>> {
             let x = simulate(&sys, &sys.initial_state(), SimulationOptions::new(m, h, 2.0))?.final_state;

@@ -129,6 +129,20 @@ pub fn lossless_oscillator(m: f64, k: f64, q0: f64, p0: f64) -> Result<BondGraph
     Ok(g)
 }
 
+/// Free mass–spring–damper (no input), released from `(q0, p0)`: `mass`, `spring`, `damper`
+/// on one 1-junction `v`. Its exact response is [`mass_spring_damper_solution`].
+pub fn damped_oscillator(m: f64, k: f64, b: f64, q0: f64, p0: f64) -> Result<BondGraph> {
+    let mut g = BondGraph::new();
+    let v = g.add_one("v")?;
+    let mass = g.add("mass", Mass::new(m).with_initial(p0))?;
+    let spring = g.add("spring", Spring::new(k).with_initial(q0))?;
+    let damper = g.add("damper", Damper::new(b))?;
+    for e in [mass, spring, damper] {
+        g.bond(v, e)?;
+    }
+    Ok(g)
+}
+
 /// Hardening (Duffing) oscillator: `mass`, `spring` (`H = k q²/2 + a q⁴/4`) and `damper`
 /// (`b`, may be 0) on one 1-junction, released from `q0`.
 pub fn hardening_oscillator(m: f64, k: f64, a: f64, b: f64, q0: f64) -> Result<BondGraph> {

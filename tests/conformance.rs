@@ -73,17 +73,7 @@ fn modulated_elements_route_energy_without_keeping_any() {
 
 fn msd_error(method: Method, h: f64) -> f64 {
     let (m, k, b, q0, p0, t_end) = (1.0, 4.0, 0.4, 1.0, 0.0, 2.0);
-    let g = reference::lossless_oscillator(m, k, q0, p0).unwrap();
-    let _ = g;
-    let mut g = BondGraph::new();
-    let v = g.add_one("v").unwrap();
-    let mass = g.add("mass", Mass::new(m).with_initial(p0)).unwrap();
-    let spring = g.add("spring", Spring::new(k).with_initial(q0)).unwrap();
-    let damper = g.add("damper", Damper::new(b)).unwrap();
-    for e in [mass, spring, damper] {
-        g.bond(v, e).unwrap();
-    }
-    let sys = compile(&g).unwrap();
+    let sys = compile(&reference::damped_oscillator(m, k, b, q0, p0).unwrap()).unwrap();
     let run = simulate(&sys, &sys.initial_state(), SimulationOptions::new(method, h, t_end)).unwrap();
     let (q, p) = reference::mass_spring_damper_solution(m, k, b, q0, p0, t_end);
     let x = &run.final_state;

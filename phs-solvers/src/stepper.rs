@@ -352,26 +352,28 @@ impl Stepper {
         Ok((iters, norm))
     }
 
+    /// Evaluates stage `i` at `Xᵢ = x + Zᵢ` (time `t + cᵢ h`) into `self.f`.
+    fn eval_stage(&mut self, sys: &Phs, t: f64, h: f64, x: &[f64], i: usize, bs: &[f64]) -> Result<(), PhsError> {
+        let n = x.len();
+        let mut xs = std::mem::take(&mut self.xt);
+        let mut f = std::mem::take(&mut self.f);
+        for k in 0..n {
+            xs[k] = x[k] + self.zs[i * n + k];
+        }
+        let r = self.eval(sys, t + self.tab.c[i] * h, &xs, None, bs, &mut f);
+        self.xt = xs;
+        self.f = f;
+        r
+    }
+
     /// Stage residuals `Rᵢ = Zᵢ − h Σⱼ aᵢⱼ Fⱼ` at the stage increments in `zs`.
     fn residual_gauss(&mut self, sys: &Phs, t: f64, h: f64, x: &[f64], bs: &[f64]) -> Result<f64, PhsError> {
         let n = x.len();
         let s = self.tab.s;
-        let mut xs = std::mem::take(&mut self.xt);
-        let mut f = std::mem::take(&mut self.f);
         for i in 0..s {
-            for k in 0..n {
-                xs[k] = x[k] + self.zs[i * n + k];
-            }
-            let r = self.eval(sys, t + self.tab.c[i] * h, &xs, None, bs, &mut f);
-            if let Err(e) = r {
-                self.xt = xs;
-                self.f = f;
-                return Err(e);
-            }
-            self.fs[i * n..(i + 1) * n].copy_from_slice(&f);
+            self.eval_stage(sys, t, h, x, i, bs)?;
+            self.fs[i * n..(i + 1) * n].copy_from_slice(&self.f);
         }
-        self.xt = xs;
-        self.f = f;
         let mut scale = max_abs(x);
         for i in 0..s {
             for k in 0..n {
@@ -441,26 +443,14 @@ impl Stepper {
         self.stats.newton_iterations += iters;
         // the update and the quadrature ledger from the converged stages
         out.copy_from_slice(x);
-        let mut xs = std::mem::take(&mut self.xt);
-        let mut f = std::mem::take(&mut self.f);
         for i in 0..s {
-            for k in 0..n {
-                xs[k] = x[k] + self.zs[i * n + k];
-            }
-            let r = self.eval(sys, t + self.tab.c[i] * h, &xs, None, bs, &mut f);
-            if let Err(e) = r {
-                self.xt = xs;
-                self.f = f;
-                return Err(e.into());
-            }
+            self.eval_stage(sys, t, h, x, i, bs)?;
             let b = self.tab.b[i];
             for k in 0..n {
-                out[k] += h * b * f[k];
+                out[k] += h * b * self.f[k];
             }
             self.ledger.add(sys, &mut self.ws, h, b);
         }
-        self.xt = xs;
-        self.f = f;
         Ok((iters, norm))
     }
 

@@ -292,7 +292,9 @@ impl Fields<'_> {
                     c.iter().map(|v| self.number_of("ports", v)).collect::<Result<_, _>>()?
                 }
                 _ => {
-                    return Err(self.model.diag(&self.span("ports"), format!("port '{pname}' needs g = [{n} numbers]")));
+                    return Err(self
+                        .model
+                        .diag(&self.span("ports"), format!("port '{pname}' needs g = [{n} numbers]")));
                 }
             };
             b = b.port(&pname, var, &g);
