@@ -318,6 +318,8 @@ fn simulate_cmd(
     let (model, sys) = load(path)?;
     let opts = options(&model, a)?;
     let run = run_sim(&sys, opts)?;
+    let from_file: Vec<String> = model.simulation.as_ref().and_then(|s| s.columns.clone()).unwrap_or_default();
+    let columns = if columns.is_empty() { &from_file[..] } else { columns };
     let trace = select(&run.trace, columns)?;
     match csv {
         Some(p) => trace.write_csv(std::io::BufWriter::new(std::fs::File::create(&p).map_err(io)?)).map_err(io)?,

@@ -188,3 +188,13 @@ fn in_process_run_reports_the_same() {
         .unwrap_err();
     assert_eq!(e.code(), phs::cli::EXIT_INVALID);
 }
+
+#[test]
+fn simulate_uses_the_columns_of_the_model_file() {
+    let text = std::fs::read_to_string(models().join("mass_spring_damper.toml")).unwrap();
+    let text = text.replace("t_end = 2.0", "t_end = 0.01\ncolumns = [\"spring.q\", \"H\"]");
+    let m = tmp("cols.toml", &text);
+    let (code, out, err) = phs(&["simulate", m.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.starts_with("t,spring.q,H\n"), "{out}");
+}

@@ -274,3 +274,94 @@ to = "msd.force"
     let d = Model::from_toml(&bad, "direct.toml").unwrap().compile().unwrap_err();
     assert!(d.message.contains("not skew-symmetric") && d.line == 3, "{d}");
 }
+
+#[test]
+fn a_control_law_written_in_the_file_equals_the_rust_impedance_controller() {
+    let text = r#"
+name = "impedance controller as an expression block"
+
+[parameters]
+k = 100.0
+b = 20.0
+
+[[element]]
+name = "v"
+type = "1"
+
+[[element]]
+name = "mass"
+type = "mass"
+mass = 1.0
+
+[[element]]
+name = "position"
+type = "displacement"
+
+[[element]]
+name = "actuator"
+type = "mse"
+
+[[element]]
+name = "reference"
+type = "time_signal"
+value = { kind = "minimum_jerk", duration = 0.5, to = 1.0 }
+
+[[element]]
+name = "law"
+type = "expression_block"
+inputs = ["x", "v", "xd"]
+outputs = { F = "k*(xd - x) - b*v" }
+
+[[bond]]
+from = "v"
+to = "mass"
+
+[[bond]]
+from = "v"
+to = "position"
+
+[[bond]]
+from = "actuator"
+to = "v"
+
+[[link]]
+from = "position.state"
+to = "law.x"
+
+[[link]]
+from = "v.flow"
+to = "law.v"
+
+[[link]]
+from = "reference.value"
+to = "law.xd"
+
+[[link]]
+from = "law.F"
+to = "actuator.value"
+
+[simulation]
+dt = 1e-3
+t_end = 3.0
+columns = ["position.q", "law.F"]
+"#;
+    let model = Model::from_toml(text, "law.toml").unwrap_or_else(|d| panic!("{d}"));
+    let sys = model.compile().unwrap_or_else(|d| panic!("{d}"));
+    let from_file = simulate(&sys, &sys.initial_state(), model.simulation_options().unwrap()).unwrap();
+    let rust = run(&RunOptions { controller: phs::energy_tank::Controller::Constant, ..RunOptions::new(Scenario::A) })
+        .unwrap();
+    let (a, b) = (from_file.trace.column("position.q").unwrap(), rust.result.trace.column("ctrl.position.q").unwrap());
+    let worst = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    assert!(worst < 1e-12, "file and Rust controllers differ by {worst:e}");
+    assert_eq!(
+        model.simulation.as_ref().unwrap().columns.as_deref(),
+        Some(&["position.q".to_owned(), "law.F".to_owned()][..])
+    );
+    // and the round trip keeps the block and the columns
+    let back = Model::from_toml(&model.to_toml(), "law2.toml").unwrap();
+    assert_eq!(back.to_toml(), model.to_toml());
+    // an expression error inside the outputs table points into it
+    let bad = text.replace("k*(xd - x) - b*v", "k*(xd - x) - c*v");
+    let d = Model::from_toml(&bad, "law.toml").unwrap().compile().unwrap_err();
+    assert!(d.message.contains("unknown variable 'c'") && d.source_line.contains("outputs"), "{d}");
+}

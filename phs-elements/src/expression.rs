@@ -129,7 +129,7 @@ impl Func {
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Node {
     Const(f64),
-    Var,
+    Var(usize),
     Add(usize, usize),
     Sub(usize, usize),
     Mul(usize, usize),
@@ -163,14 +163,20 @@ impl Dual2 {
 pub struct Expression {
     nodes: Vec<Node>,
     source: String,
-    variable: String,
+    variables: Vec<String>,
 }
 
 impl Expression {
     /// Parses `source` as a function of `variable` with the named `params` bound.
     pub fn parse(source: &str, variable: &str, params: &BTreeMap<String, f64>) -> Result<Self, ExprError> {
+        Self::parse_multi(source, &[variable], params)
+    }
+
+    /// Parses `source` as a function of several `variables` (evaluate with
+    /// [`eval_values`](Self::eval_values)).
+    pub fn parse_multi(source: &str, variables: &[&str], params: &BTreeMap<String, f64>) -> Result<Self, ExprError> {
         let chars: Vec<char> = source.chars().collect();
-        let mut p = Parser { chars: &chars, pos: 0, nodes: Vec::new(), variable, params, source, depth: 0 };
+        let mut p = Parser { chars: &chars, pos: 0, nodes: Vec::new(), variables, params, source, depth: 0 };
         let root = p.expr()?;
         p.skip_ws();
         if p.pos < chars.len() {
@@ -201,7 +207,7 @@ impl Expression {
                 source: source.to_owned(),
             });
         }
-        Ok(Self { nodes, source: source.to_owned(), variable: variable.to_owned() })
+        Ok(Self { nodes, source: source.to_owned(), variables: variables.iter().map(|v| (*v).to_owned()).collect() })
     }
 
     /// The text it was parsed from.
@@ -209,13 +215,39 @@ impl Expression {
         &self.source
     }
 
-    /// `(value, d/dx, d²/dx²)` at `x`, without allocating.
+    /// The variables, in the order [`eval_values`](Self::eval_values) takes them.
+    pub fn variables(&self) -> &[String] {
+        &self.variables
+    }
+
+    /// The value at `values` (one per variable), without derivatives and without allocating.
+    pub fn eval_values(&self, values: &[f64]) -> f64 {
+        let mut buf = [0.0f64; MAX_OPERATIONS];
+        for (i, n) in self.nodes.iter().enumerate() {
+            buf[i] = match *n {
+                Node::Const(c) => c,
+                Node::Var(k) => values[k],
+                Node::Add(a, b) => buf[a] + buf[b],
+                Node::Sub(a, b) => buf[a] - buf[b],
+                Node::Neg(a) => -buf[a],
+                Node::Mul(a, b) => buf[a] * buf[b],
+                Node::Div(a, b) => buf[a] / buf[b],
+                Node::PowInt(a, k) => buf[a].powi(k),
+                Node::PowConst(a, c) => buf[a].powf(c),
+                Node::Pow(a, b) => buf[a].powf(buf[b]),
+                Node::Call(f, a) => f.eval(buf[a]).0,
+            };
+        }
+        buf[self.nodes.len() - 1]
+    }
+
+    /// `(value, d/dx, d²/dx²)` at `x` (one-variable expressions), without allocating.
     pub fn eval(&self, x: f64) -> (f64, f64, f64) {
         let mut buf = [Dual2::default(); MAX_OPERATIONS];
         for (i, n) in self.nodes.iter().enumerate() {
             buf[i] = match *n {
                 Node::Const(c) => Dual2 { v: c, d: 0.0, dd: 0.0 },
-                Node::Var => Dual2 { v: x, d: 1.0, dd: 0.0 },
+                Node::Var(_) => Dual2 { v: x, d: 1.0, dd: 0.0 },
                 Node::Add(a, b) => Dual2 { v: buf[a].v + buf[b].v, d: buf[a].d + buf[b].d, dd: buf[a].dd + buf[b].dd },
                 Node::Sub(a, b) => Dual2 { v: buf[a].v - buf[b].v, d: buf[a].d - buf[b].d, dd: buf[a].dd - buf[b].dd },
                 Node::Neg(a) => Dual2 { v: -buf[a].v, d: -buf[a].d, dd: -buf[a].dd },
@@ -256,7 +288,7 @@ impl Expression {
 
 fn children(n: Node) -> Vec<usize> {
     match n {
-        Node::Const(_) | Node::Var => vec![],
+        Node::Const(_) | Node::Var(_) => vec![],
         Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) | Node::Div(a, b) | Node::Pow(a, b) => vec![a, b],
         Node::Neg(a) | Node::PowInt(a, _) | Node::PowConst(a, _) | Node::Call(_, a) => vec![a],
     }
@@ -264,7 +296,7 @@ fn children(n: Node) -> Vec<usize> {
 
 fn remap(n: Node, m: &[usize]) -> Node {
     match n {
-        Node::Const(_) | Node::Var => n,
+        Node::Const(_) | Node::Var(_) => n,
         Node::Add(a, b) => Node::Add(m[a], m[b]),
         Node::Sub(a, b) => Node::Sub(m[a], m[b]),
         Node::Mul(a, b) => Node::Mul(m[a], m[b]),
@@ -281,7 +313,7 @@ struct Parser<'a> {
     chars: &'a [char],
     pos: usize,
     nodes: Vec<Node>,
-    variable: &'a str,
+    variables: &'a [&'a str],
     params: &'a BTreeMap<String, f64>,
     source: &'a str,
     depth: usize,
@@ -450,14 +482,14 @@ impl Parser<'_> {
                     self.pos += 1;
                     return Ok(self.push(Node::Call(f, arg)));
                 }
-                if name == self.variable {
-                    Ok(self.push(Node::Var))
+                if let Some(k) = self.variables.iter().position(|v| *v == name) {
+                    Ok(self.push(Node::Var(k)))
                 } else if let Some(&v) = self.params.get(&name) {
                     Ok(self.push(Node::Const(v)))
                 } else if name == "pi" {
                     Ok(self.push(Node::Const(std::f64::consts::PI)))
                 } else {
-                    let mut known = vec![self.variable.to_owned()];
+                    let mut known: Vec<String> = self.variables.iter().map(|v| (*v).to_owned()).collect();
                     known.extend(self.params.keys().cloned());
                     Err(self.error(&format!("unknown variable '{name}' (known: {})", known.join(", ")), start))
                 }
@@ -555,6 +587,52 @@ impl IntoElement for ExprResistor {
     }
 }
 
+/// A signal block whose outputs are expressions of its inputs and of the time `t`:
+/// a control law written as text (e.g. `F = "k*(x_d - x) - b*v"`).
+#[derive(Debug, Clone)]
+pub struct ExprBlock {
+    inputs: Vec<String>,
+    outputs: Vec<(String, Expression)>,
+}
+
+impl ExprBlock {
+    /// Inputs by name, outputs as (name, expression of the inputs, `t` and `params`).
+    pub fn new(inputs: &[&str], outputs: &[(&str, &str)], params: &BTreeMap<String, f64>) -> Result<Self, ExprError> {
+        let mut vars: Vec<&str> = inputs.to_vec();
+        vars.push("t");
+        let outputs = outputs
+            .iter()
+            .map(|(n, e)| Ok(((*n).to_owned(), Expression::parse_multi(e, &vars, params)?)))
+            .collect::<Result<_, ExprError>>()?;
+        Ok(Self { inputs: inputs.iter().map(|s| (*s).to_owned()).collect(), outputs })
+    }
+}
+
+impl phs_core::SignalBlock for ExprBlock {
+    fn inputs(&self) -> Vec<String> {
+        self.inputs.clone()
+    }
+    fn outputs(&self) -> Vec<String> {
+        self.outputs.iter().map(|(n, _)| n.clone()).collect()
+    }
+    fn evaluate(&self, ctx: &phs_core::SignalContext<'_>, out: &mut [f64]) -> Result<(), phs_core::SignalError> {
+        let mut vals = [0.0f64; 64];
+        let n = ctx.inputs.len();
+        if n >= vals.len() {
+            return Err(phs_core::SignalError::new(format!(
+                "an expression block takes at most {} inputs",
+                vals.len() - 1
+            )));
+        }
+        vals[..n].copy_from_slice(ctx.inputs);
+        vals[n] = ctx.time;
+        for (o, (_, e)) in out.iter_mut().zip(&self.outputs) {
+            *o = e.eval_values(&vals[..=n]);
+        }
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -644,6 +722,18 @@ mod tests {
         assert!(e.message.contains("unexpected '$'") && e.column == 3, "{e}");
         let e = Expression::parse("1.2.3", "q", &params()).unwrap_err();
         assert!(e.message.contains("not a number"), "{e}");
+    }
+
+    #[test]
+    fn expression_blocks_evaluate_their_outputs() {
+        use phs_core::{SignalBlock, SignalContext};
+        let b = ExprBlock::new(&["x", "v"], &[("F", "k*(1 - x) - a*v"), ("t2", "2*t")], &params()).unwrap();
+        assert_eq!(b.outputs(), ["F", "t2"]);
+        let mut out = [0.0; 2];
+        b.evaluate(&SignalContext { time: 0.5, inputs: &[0.2, 0.4], state: &[] }, &mut out).unwrap();
+        assert_eq!(out, [3.0 * 0.8 - 0.5 * 0.4, 1.0]);
+        let e = ExprBlock::new(&["x"], &[("F", "x + y")], &params()).unwrap_err();
+        assert!(e.message.contains("unknown variable 'y'") && e.message.contains("known: x, t, a, k"), "{e}");
     }
 
     #[test]

@@ -59,7 +59,7 @@ pub use controllers::{DamperEnergy, EnergyTankController, ImpedanceController, T
 pub use dissipation::{
     Damper, LinearLaw, ModulatedDamper, NonlinearResistor, QuadraticDrag, Resistor, RotationalDamper,
 };
-pub use expression::{ExprError, ExprResistor, ExprStorage, Expression};
+pub use expression::{ExprBlock, ExprError, ExprResistor, ExprStorage, Expression};
 pub use profile::Profile;
 pub use sources::{EffortSource, ExternalSource, FlowSource, ModulatedEffortSource, ModulatedFlowSource};
 pub use storage::{

@@ -45,6 +45,7 @@ pub const ELEMENT_TYPES: &[(&str, &[&str])] = &[
     ("constant", &["value"]),
     ("gain", &["gain"]),
     ("time_signal", &["value"]),
+    ("expression_block", &["inputs", "outputs"]),
     (
         "energy_tank_controller",
         &[
@@ -418,6 +419,46 @@ pub(crate) fn graph(model: &Model, inherited: &BTreeMap<String, f64>) -> Result<
             "constant" => g.add_block(name, Constant(f.num("value")?)),
             "gain" => g.add_block(name, Gain(f.num("gain")?)),
             "time_signal" => g.add_block(name, TimeSignal::new(f.profile("value")?)),
+            "expression_block" => {
+                let inputs: Vec<String> = match f.get("inputs") {
+                    Some(Value::Array(a)) => a
+                        .iter()
+                        .map(|v| match v {
+                            Value::Text(s) => Ok(s.clone()),
+                            _ => Err(model.diag(&f.span("inputs"), "inputs are names: inputs = [\"x\", \"v\"]")),
+                        })
+                        .collect::<Result<_, _>>()?,
+                    None => Vec::new(),
+                    Some(_) => return Err(model.diag(&f.span("inputs"), "inputs are names: inputs = [\"x\", \"v\"]")),
+                };
+                let Some(Value::Table(outs)) = f.get("outputs") else {
+                    return Err(model
+                        .diag(&f.span("outputs"), format!("'{name}' needs outputs = {{ name = \"expression\", … }}"))
+                        .help(
+                            "e.g. outputs = { F = \"k*(x_d - x) - b*v\" }; the inputs, t and the parameters are known",
+                        ));
+                };
+                let mut pairs = Vec::new();
+                for (o, v) in outs {
+                    match v {
+                        Value::Text(e) => pairs.push((o.as_str(), e.as_str())),
+                        _ => {
+                            return Err(
+                                model.diag(&f.span("outputs"), format!("output '{o}' must be an expression string"))
+                            );
+                        }
+                    }
+                }
+                let ins: Vec<&str> = inputs.iter().map(String::as_str).collect();
+                let block = ExprBlock::new(&ins, &pairs, &params).map_err(|e| {
+                    let text = pairs
+                        .iter()
+                        .find(|(_, x)| x.contains(e.source.as_str()))
+                        .map_or(e.source.clone(), |p| p.1.to_owned());
+                    expr_diag(model, &f.span("outputs"), &text, &e)
+                })?;
+                g.add_block(name, block)
+            }
             "energy_tank_controller" => {
                 let damper = match f.text("damper")?.as_deref() {
                     None | Some("returned") => DamperEnergy::ReturnedToTank,
@@ -664,6 +705,7 @@ pub(crate) fn simulation_options(model: &Model) -> Result<SimulationOptions, Dia
     if let Some(d) = s.decimation {
         o.decimation = d;
     }
+    // `columns` is read by the `phs` command (trace selection), not by the solver
     o.mode = match s.mode.as_deref() {
         None | Some("continuous") => SignalMode::Continuous,
         Some("sampled") => SignalMode::Sampled { rate: s.rate.unwrap_or(1000.0) },

@@ -136,6 +136,8 @@ pub struct SimulationDef {
     pub rate: Option<f64>,
     /// Record every n-th step.
     pub decimation: Option<usize>,
+    /// The trace columns `phs simulate` writes by default (all when absent).
+    pub columns: Option<Vec<String>>,
     pub(crate) spans: BTreeMap<String, Span>,
 }
 

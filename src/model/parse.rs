@@ -239,7 +239,7 @@ fn subsystem(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>, depth: usize) -> Result<(S
     Ok((name, inner))
 }
 
-const SIM_KEYS: [&str; 6] = ["integrator", "dt", "t_end", "mode", "rate", "decimation"];
+const SIM_KEYS: [&str; 7] = ["integrator", "dt", "t_end", "mode", "rate", "decimation", "columns"];
 
 fn simulation(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>) -> Result<SimulationDef, Diagnostic> {
     let DeValue::Table(t) = v.get_ref() else {
@@ -261,6 +261,19 @@ fn simulation(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>) -> Result<SimulationDef, 
                     return Err(ctx.diag(x.span(), "decimation must be a whole number ≥ 1"));
                 }
                 s.decimation = Some(d as usize);
+            }
+            "columns" => {
+                let Value::Array(a) = ctx.value(x)? else {
+                    return Err(ctx.diag(x.span(), "columns = [\"t\", \"mass.p\", …] (an array of names)"));
+                };
+                let mut cols = Vec::new();
+                for c in a {
+                    match c {
+                        Value::Text(s) => cols.push(s),
+                        _ => return Err(ctx.diag(x.span(), "column names are strings")),
+                    }
+                }
+                s.columns = Some(cols);
             }
             _ => return Err(ctx.unknown_key(k, "[simulation]", &SIM_KEYS)),
         }

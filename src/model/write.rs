@@ -76,6 +76,9 @@ pub(crate) fn to_toml(m: &Model) -> String {
         if let Some(d) = s.decimation {
             let _ = writeln!(out, "decimation = {d}");
         }
+        if let Some(c) = &s.columns {
+            let _ = writeln!(out, "columns = [{}]", c.iter().map(|x| quote(x)).collect::<Vec<_>>().join(", "));
+        }
     }
     out
 }
