@@ -35,6 +35,8 @@ pub(crate) struct Equations<'a> {
     /// variable on to every bond, so most slots only point at another one.
     slots: Vec<Slot>,
     expanding: Vec<bool>,
+    stack: Vec<(Var, bool)>,
+    deps: Vec<Var>,
 }
 
 #[derive(Debug, Clone)]
@@ -47,7 +49,15 @@ enum Slot {
 impl<'a> Equations<'a> {
     pub fn new(m: &'a FlatModel, setter: &'a [usize], layout: &'a Layout) -> Self {
         let nb = m.bonds.len();
-        Self { m, setter, layout, slots: vec![Slot::Empty; 2 * nb], expanding: vec![false; 2 * nb] }
+        Self {
+            m,
+            setter,
+            layout,
+            slots: vec![Slot::Empty; 2 * nb],
+            expanding: vec![false; 2 * nb],
+            stack: Vec::new(),
+            deps: Vec::new(),
+        }
     }
 
     fn producer(&self, v: Var) -> usize {
@@ -98,8 +108,17 @@ impl<'a> Equations<'a> {
     /// Depth-first evaluation with an explicit stack; `expanding` marks the variables whose
     /// dependencies are being computed, so meeting one again is a zero-order loop.
     fn compute(&mut self, v: Var) -> Result<()> {
-        let mut stack: Vec<(Var, bool)> = vec![(v, false)];
-        let mut deps = Vec::new();
+        let mut stack = std::mem::take(&mut self.stack);
+        let mut deps = std::mem::take(&mut self.deps);
+        stack.clear();
+        stack.push((v, false));
+        let r = self.compute_with(&mut stack, &mut deps);
+        self.stack = stack;
+        self.deps = deps;
+        r
+    }
+
+    fn compute_with(&mut self, stack: &mut Vec<(Var, bool)>, deps: &mut Vec<Var>) -> Result<()> {
         while let Some(&(cur, expanded)) = stack.last() {
             if self.get(cur).is_some() {
                 stack.pop();
@@ -118,8 +137,8 @@ impl<'a> Equations<'a> {
             stack.last_mut().expect("nonempty").1 = true;
             self.expanding[Self::slot(cur)] = true;
             deps.clear();
-            self.deps(cur, &mut deps);
-            for &d in &deps {
+            self.deps(cur, deps);
+            for &d in deps.iter() {
                 if self.get(d).is_some() {
                     continue;
                 }
@@ -206,20 +225,18 @@ impl<'a> Equations<'a> {
         let l = self.layout;
         match (&node.kind, v) {
             (FlatKind::Storage(s), _) => {
-                let z = LinComb::known(Known::Z(l.state_start[n] as u32));
+                let z = Known::Z(l.state_start[n] as u32);
                 match (s.kind, v) {
-                    (StorageKind::C, Var::E(_)) => z,
-                    (StorageKind::I, Var::F(b)) => z.scaled(Scale::constant(self.sigma(b, n))),
+                    (StorageKind::C, Var::E(_)) => LinComb::known(z),
+                    (StorageKind::I, Var::F(b)) => LinComb::term(z, self.sigma(b, n)),
                     _ => unreachable!("integral causality"),
                 }
             }
             (FlatKind::Resistor(_), Var::E(_)) => LinComb::known(Known::Zeta(l.zeta[n] as u32)),
-            (FlatKind::Resistor(_), Var::F(b)) => {
-                LinComb::known(Known::Zeta(l.zeta[n] as u32)).scaled(Scale::constant(self.sigma(b, n)))
-            }
+            (FlatKind::Resistor(_), Var::F(b)) => LinComb::term(Known::Zeta(l.zeta[n] as u32), self.sigma(b, n)),
             (FlatKind::Source(_) | FlatKind::External(_), Var::E(_)) => LinComb::known(Known::U(l.input[n] as u32)),
             (FlatKind::Source(_) | FlatKind::External(_), Var::F(b)) => {
-                LinComb::known(Known::U(l.input[n] as u32)).scaled(Scale::constant(-self.sigma(b, n)))
+                LinComb::term(Known::U(l.input[n] as u32), -self.sigma(b, n))
             }
             (FlatKind::Junction(JunctionKind::Zero), Var::E(_)) => self.dep(Var::E(self.strong(n))).clone(),
             (FlatKind::Junction(JunctionKind::One), Var::F(_)) => self.dep(Var::F(self.strong(n))).clone(),
@@ -230,7 +247,7 @@ impl<'a> Equations<'a> {
                         JunctionKind::Zero => self.dep(Var::F(b)),
                         JunctionKind::One => self.dep(Var::E(b)),
                     };
-                    (x.clone(), -ss * self.sigma(b, n))
+                    (x, -ss * self.sigma(b, n))
                 });
                 LinComb::sum(parts)
             }

@@ -68,13 +68,23 @@ pub(crate) fn mul_factor_lists(a: &Factors, b: &Factors) -> Factors {
 
 impl LinComb {
     pub fn known(var: Known) -> Self {
-        Self { terms: vec![Term { var, coef: 1.0, factors: Vec::new() }] }
+        Self::term(var, 1.0)
+    }
+
+    /// `c · var`.
+    pub fn term(var: Known, c: f64) -> Self {
+        Self { terms: vec![Term { var, coef: c, factors: Vec::new() }] }
     }
 
     pub fn scaled(&self, s: Scale) -> Self {
-        let mut out = Self::default();
+        // scaling keeps the order, and merges nothing unless an atom power cancels
+        let mut out = Self { terms: Vec::with_capacity(self.terms.len()) };
         out.add_scaled(self, s);
-        out.normalize();
+        if s.atom.is_some() {
+            out.normalize();
+        } else {
+            out.terms.retain(|t| t.coef != 0.0);
+        }
         out
     }
 
@@ -92,26 +102,29 @@ impl LinComb {
         }
     }
 
-    /// Sorts, merges equal (var, factors) terms and drops exact zeros.
+    /// Sorts, merges equal (var, factors) terms and drops exact zeros, in place.
     pub fn normalize(&mut self) {
         if self.terms.len() > 1 {
             self.terms.sort_by(|a, b| a.var.cmp(&b.var).then_with(|| a.factors.cmp(&b.factors)));
-            let mut merged: Vec<Term> = Vec::with_capacity(self.terms.len());
-            for t in self.terms.drain(..) {
-                match merged.last_mut() {
-                    Some(last) if last.var == t.var && last.factors == t.factors => last.coef += t.coef,
-                    _ => merged.push(t),
+            let mut w = 0;
+            for r in 1..self.terms.len() {
+                if self.terms[r].var == self.terms[w].var && self.terms[r].factors == self.terms[w].factors {
+                    self.terms[w].coef += self.terms[r].coef;
+                } else {
+                    w += 1;
+                    self.terms.swap(w, r);
                 }
             }
-            self.terms = merged;
+            self.terms.truncate(w + 1);
         }
         self.terms.retain(|t| t.coef != 0.0);
     }
 
-    pub fn sum(parts: impl IntoIterator<Item = (LinComb, f64)>) -> Self {
+    /// `Σ cᵢ · partᵢ`.
+    pub fn sum<'a>(parts: impl IntoIterator<Item = (&'a LinComb, f64)>) -> Self {
         let mut out = Self::default();
         for (p, c) in parts {
-            out.add_scaled(&p, Scale::constant(c));
+            out.add_scaled(p, Scale::constant(c));
         }
         out.normalize();
         out
