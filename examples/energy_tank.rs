@@ -88,7 +88,7 @@ fn go(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     let r = run(&args.opts)?;
     r.write_outputs(&args.out, &args.opts.params)?;
     print_summary(&r);
-    println!("wrote {}/{{trace.csv, summary.json, fig3_tracking.svg, fig4_safety.svg}}", args.out.display());
+    println!("wrote trace.csv, summary.json, fig3_tracking.svg and fig4_safety.svg in {}", args.out.display());
     Ok(())
 }
 
