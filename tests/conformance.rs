@@ -261,3 +261,37 @@ fn expression_laws_equal_the_library_laws() {
     assert_power_balance(&ra, 1e-12);
     assert!(a.describe().contains("0.5*k*q^2 + 0.25*a*q^4"));
 }
+
+#[test]
+fn diffsol_bridge_matches_the_analytic_solution_and_the_discrete_gradient() {
+    use phs::solvers::{AdaptiveMethod, AdaptiveOptions, simulate_adaptive};
+    let (m, k, b, q0, p0) = (1.0, 4.0, 0.4, 1.0, 0.0);
+    let sys = compile(&reference::damped_oscillator(m, k, b, q0, p0).unwrap()).unwrap();
+    let times: Vec<f64> = (0..=8).map(|i| 0.25 * i as f64).collect();
+    for method in [AdaptiveMethod::Bdf, AdaptiveMethod::Esdirk34, AdaptiveMethod::TrBdf2] {
+        let opts = AdaptiveOptions { method, rtol: 1e-10, atol: 1e-12, ..AdaptiveOptions::default() };
+        let r = simulate_adaptive(&sys, &sys.initial_state(), &times, opts).unwrap();
+        let worst = times
+            .iter()
+            .zip(&r.states)
+            .map(|(&t, x)| {
+                let (q, p) = reference::mass_spring_damper_solution(m, k, b, q0, p0, t);
+                (x[0] - p).abs().max((x[1] - q).abs())
+            })
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-6, "{method:?}: error {worst:e} after {} steps", r.steps);
+        assert!(r.steps > 10);
+    }
+    // a nonlinear energy: BDF agrees with the discrete gradient at a small step
+    let pend = compile(&reference::pendulum(0.5, 0.8, 9.81, 2.5).unwrap()).unwrap();
+    let x0 = pend.initial_state();
+    let r =
+        simulate_adaptive(&pend, &x0, &[0.0, 1.0], AdaptiveOptions { rtol: 1e-10, atol: 1e-12, ..Default::default() })
+            .unwrap();
+    let dg = simulate(&pend, &x0, SimulationOptions::new(Method::Gauss3, 1e-3, 1.0)).unwrap().final_state;
+    let d = r.states[1].iter().zip(&dg).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    assert!(d < 1e-6, "BDF vs Gauss 3: {d:e}");
+    // bad input is an error, not a panic
+    assert!(simulate_adaptive(&pend, &[0.0], &[0.0, 1.0], AdaptiveOptions::default()).is_err());
+    assert!(simulate_adaptive(&pend, &x0, &[1.0, 0.5], AdaptiveOptions::default()).is_err());
+}

@@ -16,6 +16,9 @@
 //! assertions. A failed run returns a [`SimulationFailure`] with the error (time, step,
 //! residual, iterations) and the partial trace.
 //!
+//! [`simulate_adaptive`] bridges to diffsol (BDF, ESDIRK34, TR-BDF2 with error control), for
+//! reference solutions and stiff models.
+//!
 //! Signal blocks are evaluated in [`SignalMode::Continuous`] (inside every evaluation of the
 //! scheme) or [`SignalMode::Sampled`] (zero-order hold at a rate). Because the junction
 //! structure is skew for *any* signal values, the discrete balance stays exact in both modes:
@@ -42,6 +45,7 @@
 // obscure the formulas they implement.
 #![allow(clippy::needless_range_loop)]
 
+mod adaptive;
 mod audit;
 mod error;
 mod gradient;
@@ -53,6 +57,7 @@ mod simulation;
 mod stepper;
 mod trace;
 
+pub use adaptive::{AdaptiveMethod, AdaptiveOptions, AdaptiveResult, simulate_adaptive};
 pub use audit::{assert_passive, assert_power_balance};
 pub use error::SolverError;
 pub use gradient::QUOTIENT_THRESHOLD;
