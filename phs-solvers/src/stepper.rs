@@ -268,6 +268,18 @@ impl Stepper {
         }
     }
 
+    /// Refreshes the Newton matrix from the evaluation in `ws` and the Hessian at `at`, and
+    /// factors it for the step `h`.
+    fn refactor(&mut self, sys: &Phs, at: &[f64], h: f64) -> Result<(), StepFailure> {
+        let nm = self.newton.as_mut().expect("implicit method");
+        if !nm.refresh(sys, &self.ws, at, h) {
+            return Err(StepFailure::Singular);
+        }
+        self.stats.factorizations += 1;
+        self.factored_h = h;
+        Ok(())
+    }
+
     /// Residual of the one-stage equation at the candidate `x1`; fills `f`, `r`.
     fn residual_dg(&mut self, sys: &Phs, t: f64, h: f64, x: &[f64], cand: &[f64], bs: &[f64]) -> Result<f64, PhsError> {
         let n = x.len();
@@ -312,12 +324,10 @@ impl Stepper {
                 }
                 let reuse = self.lti && self.factored_h == h;
                 if !reuse && (!fresh || norm > 0.25 * prev) {
-                    let nm = self.newton.as_mut().expect("implicit method");
-                    if !nm.refresh(sys, &self.ws, &self.xbar, h) {
-                        return Err(StepFailure::Singular);
-                    }
-                    self.stats.factorizations += 1;
-                    self.factored_h = h;
+                    let at = std::mem::take(&mut self.xbar);
+                    let r = self.refactor(sys, &at, h);
+                    self.xbar = at;
+                    r?;
                     fresh = true;
                 }
                 self.d.copy_from_slice(&self.r);
@@ -407,12 +417,7 @@ impl Stepper {
             let r = self.eval(sys, t, x, None, bs, &mut f);
             self.f = f;
             r?;
-            let nm = self.newton.as_mut().expect("implicit method");
-            if !nm.refresh(sys, &self.ws, x, h) {
-                return Err(StepFailure::Singular);
-            }
-            self.stats.factorizations += 1;
-            self.factored_h = h;
+            self.refactor(sys, x, h)?;
         }
         let mut norm = self.residual_gauss(sys, t, h, x, bs)?;
         let (mut iters, mut prev) = (0usize, f64::INFINITY);
@@ -422,14 +427,13 @@ impl Stepper {
             }
             if !self.lti && norm > 0.5 * prev {
                 // slow: refresh at the current last stage point
+                let mut at = std::mem::take(&mut self.xbar);
                 for k in 0..n {
-                    self.xbar[k] = x[k] + self.zs[(s - 1) * n + k];
+                    at[k] = x[k] + self.zs[(s - 1) * n + k];
                 }
-                let nm = self.newton.as_mut().expect("implicit method");
-                if !nm.refresh(sys, &self.ws, &self.xbar, h) {
-                    return Err(StepFailure::Singular);
-                }
-                self.stats.factorizations += 1;
+                let r = self.refactor(sys, &at, h);
+                self.xbar = at;
+                r?;
             }
             self.ds.copy_from_slice(&self.rs);
             self.newton.as_mut().expect("implicit method").solve(&mut self.ds);

@@ -40,14 +40,21 @@ pub fn compile(graph: &BondGraph) -> Result<Phs> {
     assemble(&flat, &caus.setter, &layout, caus.notes)
 }
 
+/// The ratio of two-port `n` and whether its causality divides by it (a TF that sets the
+/// effort of port 1, a GY that sets no effort); `None` for other nodes.
+fn division(m: &FlatModel, setter: &[usize], n: usize) -> Option<(Ratio, bool)> {
+    let node = &m.nodes[n];
+    match node.kind {
+        FlatKind::Transformer(r) => Some((r, setter[node.bonds[1].0] == n)),
+        FlatKind::Gyrator(r) => Some((r, setter[node.bonds[0].0] != n)),
+        _ => None,
+    }
+}
+
 /// A two-port whose causality divides by its ratio needs a nonzero constant ratio.
 fn check_divisions(m: &FlatModel, setter: &[usize]) -> Result<()> {
     for (n, node) in m.nodes.iter().enumerate() {
-        let (ratio, divides) = match node.kind {
-            FlatKind::Transformer(r) => (r, setter[node.bonds[1].0] == n),
-            FlatKind::Gyrator(r) => (r, setter[node.bonds[0].0] != n),
-            _ => continue,
-        };
+        let Some((ratio, divides)) = division(m, setter, n) else { continue };
         if divides && ratio == Ratio::Constant(0.0) {
             return Err(PhsError::NonPhysicalParameter {
                 element: node.name.clone(),
@@ -351,17 +358,11 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
         notes.push(format!("resistive algebraic loop among {names:?}, solved by Newton at each evaluation"));
     }
     for (idx, node) in m.nodes.iter().enumerate() {
-        if let FlatKind::Transformer(Ratio::Signal) | FlatKind::Gyrator(Ratio::Signal) = node.kind {
-            let divides = match node.kind {
-                FlatKind::Transformer(_) => setter[node.bonds[1].0] == idx,
-                _ => setter[node.bonds[0].0] != idx,
-            };
-            if divides {
-                notes.push(format!(
-                    "'{}' divides by its modulated ratio in this causality; a zero ratio would be singular (swap its ports to avoid it)",
-                    node.name
-                ));
-            }
+        if let Some((Ratio::Signal, true)) = division(m, setter, idx) {
+            notes.push(format!(
+                "'{}' divides by its modulated ratio in this causality; a zero ratio would be singular (swap its ports to avoid it)",
+                node.name
+            ));
         }
     }
 
