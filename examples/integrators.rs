@@ -44,14 +44,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
 
     println!("\nobserved order on the damped oscillator (m = 1, k = 4, b = 0.4, t = 2, analytic reference):");
-    for (m, h) in [
-        (Method::Euler, 1e-3),
-        (Method::DiscreteGradient, 2e-2),
-        (Method::Midpoint, 2e-2),
-        (Method::Gauss2, 1e-1),
-        (Method::Rk4, 5e-2),
-        (Method::Gauss3, 2e-1),
-    ] {
+    for (m, h) in reference::ORDER_TEST_STEPS {
         let sys = compile(&reference::damped_oscillator(1.0, 4.0, 0.4, 1.0, 0.0)?)?;
         let (q, p) = reference::mass_spring_damper_solution(1.0, 4.0, 0.4, 1.0, 0.0, 2.0);
         let err = |h: f64| -> Result<f64, Box<dyn std::error::Error>> {

@@ -232,19 +232,16 @@ fn options(model: &Model, a: &SimArgs) -> Result<SimulationOptions, CliError> {
     if let Some(name) = &a.integrator {
         o.method = name.parse::<Method>().map_err(|e| CliError::Usage(e.to_string()))?;
     }
-    let rate = a.rate.or(match o.mode {
-        SignalMode::Sampled { rate } => Some(rate),
-        SignalMode::Continuous => None,
-    });
     match a.mode.as_deref() {
-        None => {
-            if let (Some(r), SignalMode::Sampled { .. }) = (a.rate, o.mode) {
-                o.mode = SignalMode::Sampled { rate: r };
-            }
-        }
+        None => {}
         Some("continuous") => o.mode = SignalMode::Continuous,
-        Some("sampled") => o.mode = SignalMode::Sampled { rate: rate.unwrap_or(1000.0) },
+        // the file's rate, or 1 kHz, unless --rate says otherwise (below)
+        Some("sampled") if o.mode == SignalMode::Continuous => o.mode = SignalMode::Sampled { rate: 1000.0 },
+        Some("sampled") => {}
         Some(m) => return Err(CliError::Usage(format!("unknown mode '{m}': expected continuous or sampled"))),
+    }
+    if let (Some(rate), SignalMode::Sampled { .. }) = (a.rate, o.mode) {
+        o.mode = SignalMode::Sampled { rate };
     }
     Ok(o)
 }

@@ -298,12 +298,12 @@ pub fn run(opts: &RunOptions) -> Result<TankRun, RunError> {
     let x0 = system.initial_state();
     let sim = SimulationOptions { mode: opts.mode, ..SimulationOptions::new(opts.method, opts.dt, opts.t_end) };
     let result = simulate(&system, &x0, sim).map_err(RunError::Simulation)?;
-    let (trace, summary) = paper_trace(opts, &system, &result);
+    let (trace, summary) = paper_trace(opts, &result);
     Ok(TankRun { system, result, trace, summary })
 }
 
 /// The paper's columns from a simulation trace.
-pub fn paper_trace(opts: &RunOptions, system: &Phs, result: &SimulationResult) -> (Trace, Summary) {
+pub fn paper_trace(opts: &RunOptions, result: &SimulationResult) -> (Trace, Summary) {
     let p = &opts.params;
     let tr = &result.trace;
     let col = |name: &str| tr.column(name);
@@ -424,7 +424,6 @@ pub fn paper_trace(opts: &RunOptions, system: &Phs, result: &SimulationResult) -
     if !tank {
         summary.min_h_tank = 0.0;
     }
-    let _ = system;
     (out, summary)
 }
 

@@ -82,14 +82,7 @@ fn msd_error(method: Method, h: f64) -> f64 {
 
 #[test]
 fn observed_order_of_convergence_matches_the_nominal_order() {
-    for (method, h) in [
-        (Method::Euler, 1e-3),
-        (Method::DiscreteGradient, 2e-2),
-        (Method::Midpoint, 2e-2),
-        (Method::Gauss2, 1e-1),
-        (Method::Rk4, 5e-2),
-        (Method::Gauss3, 2e-1),
-    ] {
+    for (method, h) in reference::ORDER_TEST_STEPS {
         let (e1, e2) = (msd_error(method, h), msd_error(method, h / 2.0));
         let order = (e1 / e2).log2();
         let nominal = method.order() as f64;

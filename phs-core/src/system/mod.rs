@@ -390,17 +390,6 @@ impl Phs {
         let n = self.n_states();
         SparseMatrix::from_triplets(n, n, trip)
     }
-    /// Writes the diagonal blocks of the Hessian into `out` without allocating: for a
-    /// separable `H`, `out[i] = H''ᵢ(xᵢ)`. Returns false if `H` is not separable.
-    pub fn hessian_diagonal_inplace(&self, x: &[f64], out: &mut [f64]) -> bool {
-        for b in &self.energy {
-            match &b.law {
-                EnergyLaw::Scalar(l) => out[b.start] = l.hessian(x[b.start]),
-                EnergyLaw::Vector(_) => return false,
-            }
-        }
-        true
-    }
     /// Energy of each storage element at `x`, as (element, H).
     pub fn energies(&self, x: &[f64]) -> Vec<(String, f64)> {
         self.energy.iter().map(|b| (b.element.clone(), b.energy(x))).collect()
