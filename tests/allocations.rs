@@ -2,9 +2,15 @@
 //! hundred steps of every integrator, on a model with a modulated transformer driven by a
 //! state-dependent signal block (and in sampled mode), and on a large linear chain that takes
 //! the sparse LU path.
+//!
+//! Only the allocations of the thread that steps are counted: the test harness has threads of
+//! its own (its output capture, other test binaries' work is in other processes) and they may
+//! allocate at any moment, which once made this test fail one run in three on a loaded
+//! machine. The step itself uses no other thread: every faer call in the solvers passes
+//! `Par::Seq`, and the test checks that the runs start no thread.
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::cell::Cell;
 
 use phs::core::compile;
 use phs::reference;
@@ -12,23 +18,31 @@ use phs::solvers::{DENSE_LIMIT, Method, SignalMode, Simulation, SimulationOption
 
 struct Counting;
 
-static COUNTING: AtomicBool = AtomicBool::new(false);
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    // `const` thread locals without destructors never allocate when first touched
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count() {
+    // `try_with`: a thread being torn down has no locals left; it is not the stepping thread
+    let _ = COUNTING.try_with(|on| {
+        if on.get() {
+            let _ = ALLOCS.try_with(|n| n.set(n.get() + 1));
+        }
+    });
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
-            ALLOCS.fetch_add(1, Ordering::Relaxed);
-        }
+        count();
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
-            ALLOCS.fetch_add(1, Ordering::Relaxed);
-        }
+        count();
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -37,18 +51,26 @@ unsafe impl GlobalAlloc for Counting {
 static GLOBAL: Counting = Counting;
 
 fn allocations_during(steps: usize, sim: &mut Simulation<'_>) -> usize {
-    ALLOCS.store(0, Ordering::SeqCst);
-    COUNTING.store(true, Ordering::SeqCst);
+    ALLOCS.with(|n| n.set(0));
+    COUNTING.with(|on| on.set(true));
     for _ in 0..steps {
         sim.step().expect("step");
     }
-    COUNTING.store(false, Ordering::SeqCst);
-    ALLOCS.load(Ordering::SeqCst)
+    COUNTING.with(|on| on.set(false));
+    ALLOCS.with(Cell::get)
 }
 
-// one test function: the counter is global, so the cases must not run in parallel
+/// The threads of this process, from /proc (Linux); `None` elsewhere.
+fn thread_count() -> Option<usize> {
+    std::fs::read_dir("/proc/self/task").ok().map(|d| d.count())
+}
+
+// The counter is per thread, so the harness's other threads cannot disturb it. This is the
+// binary's only test, so the process's thread count is stable and shows that no step hands
+// work to a thread pool (a pool starts its threads on first use).
 #[test]
 fn steps_do_not_allocate() {
+    let threads_before = thread_count();
     let lever = compile(&reference::modulated_lever().unwrap()).unwrap();
     for method in Method::ALL {
         for mode in [SignalMode::Continuous, SignalMode::Sampled { rate: 50.0 }] {
@@ -101,4 +123,7 @@ fn steps_do_not_allocate() {
     sim.step().unwrap();
     let n = allocations_during(50, &mut sim);
     assert_eq!(n, 0, "nonlinear {}-state chain: {n} allocations in 50 steps", hard.n_states());
+    if let (Some(before), Some(after)) = (threads_before, thread_count()) {
+        assert_eq!(after, before, "the runs started {} thread(s)", after.saturating_sub(before));
+    }
 }
