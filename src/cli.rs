@@ -5,10 +5,14 @@
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
-use clap::{Args, Parser, Subcommand};
+use clap::{Args, Parser, Subcommand, ValueEnum};
 use phs_core::{ElementKind, JunctionKind, Phs};
-use phs_solvers::{Method, SignalMode, Simulation, SimulationOptions, SimulationResult, Trace};
+use phs_solvers::{
+    AUDIT_TOLERANCE, Columns, CsvSink, Discard, JsonLinesSink, Method, Schedule, SignalMode, Simulation,
+    SimulationFailure, SimulationOptions, SimulationResult, Sink, SolverError, Tee, Thinned,
+};
 
+use crate::files::OutputFile;
 use crate::model::{Diagnostic, Model, nearest};
 
 /// Exit code: success.
@@ -41,21 +45,29 @@ pub struct Cli {
 pub enum Command {
     /// Validate a model and print the compiled system: states and energies, inputs and
     /// outputs, the equations with their (symbolic) coefficients, J, R, G at the initial state,
-    /// and the compiler's decisions.
+    /// the compiler's decisions, the planned steps, and warnings (a storage whose energy is not
+    /// bounded below).
     Check {
         /// The model file (TOML).
         model: PathBuf,
+        #[allow(missing_docs)]
+        #[command(flatten)]
+        sim: SimArgs,
     },
-    /// Simulate a model and write its trace as CSV (stdout by default).
+    /// Simulate a model and stream its trace (CSV, or JSON lines) to stdout or a file. A run
+    /// that fails keeps the rows computed until then (exit 1).
     Simulate {
         /// The model file (TOML).
         model: PathBuf,
         #[allow(missing_docs)]
         #[command(flatten)]
         sim: SimArgs,
-        /// Write the trace here instead of stdout.
+        /// Write the trace here instead of stdout (through a temporary file renamed into place).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// The trace's format (default: jsonl for an --out ending in .jsonl, else csv).
+        #[arg(long, value_enum)]
+        format: Option<Format>,
         /// Also draw the selected columns (or the states) against time into this SVG file.
         #[arg(long)]
         plot: Option<PathBuf>,
@@ -71,9 +83,16 @@ pub enum Command {
         #[allow(missing_docs)]
         #[command(flatten)]
         sim: SimArgs,
-        /// Relative tolerance of the per-step balance residual.
-        #[arg(long, default_value_t = 1e-12)]
+        /// Relative tolerance of the checks (of the run's energy scale).
+        #[arg(long, default_value_t = AUDIT_TOLERANCE)]
         tolerance: f64,
+        /// Passivity with respect to these inputs only (comma separated): energy supplied by
+        /// any other input counts as created.
+        #[arg(long, value_delimiter = ',', conflicts_with = "closed")]
+        ports: Vec<String>,
+        /// Closed-loop check: nothing may be supplied from outside (passivity w.r.t. no port).
+        #[arg(long)]
+        closed: bool,
     },
     /// Write the bond graph in Graphviz DOT (stdout by default): bonds with their direction,
     /// junction kinds, signal links dashed.
@@ -86,8 +105,26 @@ pub enum Command {
     },
 }
 
+/// Trace formats.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Format {
+    /// Comma-separated values with a header row.
+    Csv,
+    /// One JSON object per row.
+    Jsonl,
+}
+
+/// Signal-block evaluation modes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ModeArg {
+    /// Inside every evaluation of the scheme.
+    Continuous,
+    /// At a rate (--rate, default the file's or 1 kHz) with zero-order hold.
+    Sampled,
+}
+
 /// Overrides of the model's `[simulation]` settings.
-#[derive(Debug, Args, Clone)]
+#[derive(Debug, Args, Clone, Default)]
 pub struct SimArgs {
     /// End time (s).
     #[arg(long)]
@@ -99,9 +136,9 @@ pub struct SimArgs {
     #[arg(long)]
     pub integrator: Option<String>,
     /// Signal blocks: continuous or sampled.
-    #[arg(long)]
-    pub mode: Option<String>,
-    /// Controller rate in sampled mode (Hz).
+    #[arg(long, value_enum)]
+    pub mode: Option<ModeArg>,
+    /// Controller rate in sampled mode (Hz); implies --mode sampled.
     #[arg(long)]
     pub rate: Option<f64>,
 }
@@ -115,6 +152,8 @@ pub enum CliError {
     Failed(String),
     /// Bad usage (unknown column, bad option value) or I/O.
     Usage(String),
+    /// The reader of stdout went away (`phs simulate m.toml | head`): stop quietly.
+    BrokenPipe,
 }
 
 impl CliError {
@@ -123,6 +162,7 @@ impl CliError {
         match self {
             CliError::Failed(_) => EXIT_FAILED,
             CliError::Model(_) | CliError::Usage(_) => EXIT_INVALID,
+            CliError::BrokenPipe => EXIT_OK,
         }
     }
 }
@@ -132,6 +172,7 @@ impl std::fmt::Display for CliError {
         match self {
             CliError::Model(d) => write!(f, "{d}"),
             CliError::Failed(m) | CliError::Usage(m) => write!(f, "error: {m}"),
+            CliError::BrokenPipe => Ok(()),
         }
     }
 }
@@ -142,8 +183,23 @@ impl From<Box<Diagnostic>> for CliError {
     }
 }
 
-fn io(e: impl std::fmt::Display) -> CliError {
-    CliError::Usage(e.to_string())
+/// An error writing to `out` (stdout): a closed pipe ends quietly.
+fn io(e: std::io::Error) -> CliError {
+    if e.kind() == std::io::ErrorKind::BrokenPipe {
+        CliError::BrokenPipe
+    } else {
+        CliError::Usage(format!("writing the output: {e}"))
+    }
+}
+
+/// An error of an output path given by `option`.
+fn path_error(option: &str, path: &Path, e: &std::io::Error) -> CliError {
+    let why = match e.kind() {
+        std::io::ErrorKind::PermissionDenied => "permission denied".to_owned(),
+        std::io::ErrorKind::NotFound => "its directory does not exist".to_owned(),
+        _ => e.to_string(),
+    };
+    CliError::Usage(format!("{option} {}: {why}", path.display()))
 }
 
 /// Runs the CLI with `args` (including the program name), writing results to `out`.
@@ -160,22 +216,40 @@ pub fn run(args: impl IntoIterator<Item = String>, out: &mut dyn Write) -> Resul
         }
     };
     match cli.command {
-        Command::Check { model } => check(&model, out),
-        Command::Simulate { model, sim, out: path, plot, columns } => {
-            simulate_cmd(&model, &sim, path, plot, &columns, out)
+        Command::Check { model, sim } => check(&model, &sim, out),
+        Command::Simulate { model, sim, out: path, format, plot, columns } => {
+            simulate_cmd(&model, &sim, Outputs { csv: path, format, plot }, &columns, out)
         }
-        Command::Audit { model, sim, tolerance } => audit(&model, &sim, tolerance, out),
+        Command::Audit { model, sim, tolerance, ports, closed } => {
+            audit(&model, &sim, tolerance, Passivity::from_args(ports, closed), out)
+        }
         Command::Graph { model, out: path } => graph(&model, path, out),
     }
 }
 
 /// The `phs` binary's entry point.
 pub fn main() -> std::process::ExitCode {
+    // a bug must not dump a model file (or anything long) into the terminal
+    std::panic::set_hook(Box::new(|info| {
+        let msg = info
+            .payload()
+            .downcast_ref::<&str>()
+            .map(|s| (*s).to_owned())
+            .or_else(|| info.payload().downcast_ref::<String>().cloned())
+            .unwrap_or_default();
+        let short: String = msg.chars().take(300).collect();
+        let more = if short.len() < msg.len() { "…" } else { "" };
+        let at = info.location().map_or(String::new(), |l| format!(" at {}:{}", l.file(), l.line()));
+        eprintln!("internal error (a bug in phs; please report it with the input): {short}{more}{at}");
+    }));
     let mut stdout = std::io::stdout().lock();
-    match run(std::env::args(), &mut stdout) {
+    let r = run(std::env::args(), &mut stdout).and_then(|()| stdout.flush().map_err(io));
+    match r {
         Ok(()) => std::process::ExitCode::from(EXIT_OK),
         Err(e) => {
-            eprintln!("{e}");
+            if !matches!(e, CliError::BrokenPipe) {
+                eprintln!("{e}");
+            }
             std::process::ExitCode::from(e.code())
         }
     }
@@ -187,8 +261,15 @@ fn load(path: &Path) -> Result<(Model, Phs), CliError> {
     Ok((model, sys))
 }
 
-fn check(path: &Path, out: &mut dyn Write) -> Result<(), CliError> {
+/// The files a model was read from (itself first).
+fn inputs_of(_model: &Model, path: &Path) -> Vec<PathBuf> {
+    vec![path.to_path_buf()]
+}
+
+fn check(path: &Path, a: &SimArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let (model, sys) = load(path)?;
+    let opts = options(&model, a)?;
+    let plan = opts.schedule().map_err(|e| CliError::Usage(e.to_string()))?;
     let name = model.name.clone().unwrap_or_else(|| path.display().to_string());
     writeln!(out, "model '{name}': {} states, {} inputs, {} signals", sys.n_states(), sys.n_inputs(), sys.n_signals())
         .map_err(io)?;
@@ -217,10 +298,36 @@ fn check(path: &Path, out: &mut dyn Write) -> Result<(), CliError> {
         )
         .map_err(io)?;
     }
+    writeln!(out, "simulation: {} with {} steps of dt = {} s to t = {} s", opts.method, plan.steps, plan.dt, plan.end())
+        .map_err(io)?;
+    if plan.has_short_last_step() {
+        writeln!(out, "note: {}", short_step_note(&plan)).map_err(io)?;
+    }
+    for u in sys.unbounded_storages() {
+        writeln!(
+            out,
+            "warning: storage '{}' has an energy that is not bounded below ({}); `phs audit` will not call this \
+             system passive",
+            u.element, u.reason
+        )
+        .map_err(io)?;
+    }
     writeln!(out, "ok").map_err(io)?;
     Ok(())
 }
 
+fn short_step_note(plan: &Schedule) -> String {
+    format!(
+        "t_end − t_start = {} s is not a whole number of steps of dt = {} s: the last step is {} s (ends at t_end)",
+        plan.t_end - plan.t_start,
+        plan.dt,
+        plan.last_step
+    )
+}
+
+/// The model's `[simulation]` with the command line's overrides, checked by the one
+/// validation the library uses ([`SimulationOptions::schedule`]); a bad value names the flag
+/// that set it, or its place in the file.
 fn options(model: &Model, a: &SimArgs) -> Result<SimulationOptions, CliError> {
     let mut o = model.simulation_options()?;
     if let Some(t) = a.t_end {
@@ -230,32 +337,59 @@ fn options(model: &Model, a: &SimArgs) -> Result<SimulationOptions, CliError> {
         o.dt = dt;
     }
     if let Some(name) = &a.integrator {
-        o.method = name.parse::<Method>().map_err(|e| CliError::Usage(e.to_string()))?;
+        o.method = name.parse::<Method>().map_err(|e| {
+            let hint = nearest(name, Method::ALL.iter().map(|m| m.name()))
+                .map_or(String::new(), |n| format!(" (did you mean '{n}'?)"));
+            CliError::Usage(format!("--integrator {name}: {e}{hint}"))
+        })?;
     }
-    match a.mode.as_deref() {
-        None => {}
-        Some("continuous") => o.mode = SignalMode::Continuous,
-        // the file's rate, or 1 kHz, unless --rate says otherwise (below)
-        Some("sampled") if o.mode == SignalMode::Continuous => o.mode = SignalMode::Sampled { rate: 1000.0 },
-        Some("sampled") => {}
-        Some(m) => return Err(CliError::Usage(format!("unknown mode '{m}': expected continuous or sampled"))),
+    match (a.mode, a.rate) {
+        (Some(ModeArg::Continuous), Some(r)) => {
+            return Err(CliError::Usage(format!("--rate {r}: applies to --mode sampled, not continuous")));
+        }
+        (Some(ModeArg::Continuous), None) => o.mode = SignalMode::Continuous,
+        (_, Some(rate)) => o.mode = SignalMode::Sampled { rate },
+        // the file's rate, or 1 kHz
+        (Some(ModeArg::Sampled), None) if o.mode == SignalMode::Continuous => {
+            o.mode = SignalMode::Sampled { rate: 1000.0 }
+        }
+        _ => {}
     }
-    if let (Some(rate), SignalMode::Sampled { .. }) = (a.rate, o.mode) {
-        o.mode = SignalMode::Sampled { rate };
+    if let Err(e) = o.schedule() {
+        let SolverError::InvalidOption { option, value, reason } = &e else {
+            return Err(CliError::Usage(e.to_string()));
+        };
+        let flag = match option.as_str() {
+            "dt" if a.dt.is_some() => Some("--dt"),
+            "t_end" if a.t_end.is_some() => Some("--t-end"),
+            "rate" if a.rate.is_some() || a.mode.is_some() => Some("--rate"),
+            _ => None,
+        };
+        // a value from the file is shown at its place; a combination (the file's dt with
+        // --t-end, say) names the flag that was given
+        let flag = flag.or(a.t_end.map(|_| "--t-end")).or(a.dt.map(|_| "--dt"));
+        return Err(match flag {
+            Some(f) => CliError::Usage(format!("{f} {value}: {reason}")),
+            None => match model.simulation_diag(option, &format!("{option} = {value}: {reason}")) {
+                Some(d) => CliError::Model(Box::new(d)),
+                None => CliError::Usage(format!("{option} = {value}: {reason}")),
+            },
+        });
     }
     Ok(o)
 }
 
-/// Runs a simulation, with a progress bar on stderr when it is a terminal.
-fn run_sim(sys: &Phs, opts: SimulationOptions) -> Result<SimulationResult, CliError> {
-    let mut sim = Simulation::new(sys, &sys.initial_state(), opts).map_err(|e| CliError::Failed(e.to_string()))?;
-    let total = ((opts.t_end - opts.t_start) / opts.dt).ceil().max(1.0) as usize;
+/// Runs `sim` to the end, with a progress bar on stderr when it is a terminal.
+fn drive<S: Sink>(mut sim: Simulation<'_, S>) -> Result<SimulationResult<S>, Box<SimulationFailure<S>>> {
+    let total = sim.schedule().steps.max(1);
     let show = std::io::stderr().is_terminal() && total >= 20_000;
     let mut last = 0;
     while !sim.is_finished() {
-        if let Err(e) = sim.step() {
-            let partial = sim.finish();
-            return Err(CliError::Failed(format!("{e} ({} rows computed)", partial.trace.len())));
+        if let Err(error) = sim.step() {
+            if show {
+                eprintln!();
+            }
+            return Err(Box::new(SimulationFailure { error, partial: sim.finish() }));
         }
         if show {
             let pct = 100 * sim.steps_taken() / total;
@@ -268,68 +402,114 @@ fn run_sim(sys: &Phs, opts: SimulationOptions) -> Result<SimulationResult, CliEr
     if show {
         eprintln!();
     }
-    Ok(sim.finish())
+    sim.try_finish()
 }
 
-fn select(trace: &Trace, columns: &[String]) -> Result<Trace, CliError> {
-    if columns.is_empty() {
-        return Ok(trace.clone());
-    }
-    let mut names = vec!["t".to_owned()];
-    let mut idx = vec![0usize];
-    for c in columns {
-        if c == "t" {
-            continue;
-        }
-        let Some(i) = trace.column_index(c) else {
-            let hint = nearest(c, trace.names().iter().map(String::as_str))
+/// A set-up error: bad columns are the user's (exit 2), the rest a failed run.
+fn setup_error(model: &Model, from_file: bool, e: SolverError) -> CliError {
+    match &e {
+        SolverError::UnknownColumn { name, columns } => {
+            let hint = nearest(name, columns.iter().map(String::as_str))
                 .map_or(String::new(), |n| format!(" (did you mean '{n}'?)"));
-            return Err(CliError::Usage(format!(
-                "no column '{c}' in the trace{hint}; columns: {}",
-                trace.names().join(", ")
-            )));
-        };
-        names.push(c.clone());
-        idx.push(i);
-    }
-    let mut t = Trace::new(names);
-    let mut row = vec![0.0; idx.len()];
-    for r in 0..trace.len() {
-        let src = trace.row(r);
-        for (k, &i) in idx.iter().enumerate() {
-            row[k] = src[i];
+            let msg = format!("no column '{name}' in the trace{hint}; columns: {}", columns.join(", "));
+            match from_file.then(|| model.simulation_diag("columns", &msg)).flatten() {
+                Some(d) => CliError::Model(Box::new(d)),
+                None => CliError::Usage(format!("--columns: {msg}")),
+            }
         }
-        t.push(&row);
+        SolverError::UnknownInput { name, inputs } => {
+            let hint = nearest(name, inputs.iter().map(String::as_str))
+                .map_or(String::new(), |n| format!(" (did you mean '{n}'?)"));
+            CliError::Usage(format!("--ports: {e}{hint}"))
+        }
+        SolverError::InvalidOption { .. } | SolverError::TraceTooLarge { .. } => CliError::Usage(e.to_string()),
+        _ => CliError::Failed(e.to_string()),
     }
-    Ok(t)
+}
+
+/// Where `phs simulate` writes.
+struct Outputs {
+    csv: Option<PathBuf>,
+    format: Option<Format>,
+    plot: Option<PathBuf>,
 }
 
 fn simulate_cmd(
     path: &Path,
     a: &SimArgs,
-    csv: Option<PathBuf>,
-    plot: Option<PathBuf>,
+    outputs: Outputs,
     columns: &[String],
     out: &mut dyn Write,
 ) -> Result<(), CliError> {
     let (model, sys) = load(path)?;
     let opts = options(&model, a)?;
-    let run = run_sim(&sys, opts)?;
     let from_file: Vec<String> = model.simulation.as_ref().and_then(|s| s.columns.clone()).unwrap_or_default();
-    let columns = if columns.is_empty() { &from_file[..] } else { columns };
-    let trace = select(&run.trace, columns)?;
-    match csv {
-        Some(p) => trace.write_csv(std::io::BufWriter::new(std::fs::File::create(&p).map_err(io)?)).map_err(io)?,
-        None => trace.write_csv(&mut *out).map_err(io)?,
+    let file_columns = columns.is_empty() && !from_file.is_empty();
+    let columns = if columns.is_empty() { from_file } else { columns.to_vec() };
+    let selection = if columns.is_empty() { Columns::All } else { Columns::Only(columns.clone()) };
+    // every output path is checked before the run
+    let mut named: Vec<(&str, &Path)> = Vec::new();
+    if let Some(p) = &outputs.csv {
+        named.push(("--out", p));
     }
-    if let Some(p) = plot {
+    if let Some(p) = &outputs.plot {
+        named.push(("--plot", p));
+    }
+    crate::files::check_outputs(&named, &inputs_of(&model, path)).map_err(CliError::Usage)?;
+    let csv_file =
+        outputs.csv.as_deref().map(|p| OutputFile::create(p).map_err(|e| path_error("--out", p, &e))).transpose()?;
+    let plot_file =
+        outputs.plot.as_deref().map(|p| OutputFile::create(p).map_err(|e| path_error("--plot", p, &e))).transpose()?;
+    let format = outputs.format.unwrap_or(match &outputs.csv {
+        Some(p) if p.extension().is_some_and(|e| e == "jsonl") => Format::Jsonl,
+        _ => Format::Csv,
+    });
+    let writer: Box<dyn Write + '_> = match &csv_file {
+        Some(f) => Box::new(f.writer().map_err(|e| path_error("--out", f.path(), &e))?),
+        None => Box::new(&mut *out),
+    };
+    let rows: Box<dyn Sink + '_> = match format {
+        Format::Csv => Box::new(CsvSink::new(writer)),
+        Format::Jsonl => Box::new(JsonLinesSink::new(writer)),
+    };
+    let plotted: Vec<String> =
+        if columns.is_empty() { sys.state_names() } else { columns.iter().filter(|c| *c != "t").cloned().collect() };
+    let plotted: Vec<String> = plotted.into_iter().take(8).collect();
+    let sink = Tee(rows, Thinned::new(plotted.clone(), 4000));
+    let sim = Simulation::with_sink(&sys, &sys.initial_state(), opts, &selection, sink)
+        .map_err(|(e, _)| setup_error(&model, file_columns, e))?;
+    if sim.schedule().has_short_last_step() {
+        eprintln!("note: {}", short_step_note(sim.schedule()));
+    }
+    let (result, failure) = match drive(sim) {
+        Ok(r) => (r, None),
+        Err(f) => {
+            let f = *f;
+            (f.partial, Some(f.error))
+        }
+    };
+    let Tee(rows, thinned) = result.trace;
+    let n_rows = rows.rows();
+    drop(rows);
+    if let Some(SolverError::Output { kind: std::io::ErrorKind::BrokenPipe, .. }) = &failure
+        && csv_file.is_none()
+    {
+        return Err(CliError::BrokenPipe);
+    }
+    let written_to = match &outputs.csv {
+        Some(p) => p.display().to_string(),
+        None => "stdout".to_owned(),
+    };
+    if let Some(f) = csv_file {
+        f.commit().map_err(|e| path_error("--out", outputs.csv.as_deref().unwrap_or(path), &e))?;
+    }
+    if let Some(f) = plot_file {
+        let trace = thinned.into_trace();
         let t = trace.column("t").unwrap_or_default();
-        let names: Vec<String> = if columns.is_empty() { sys.state_names() } else { trace.names()[1..].to_vec() };
-        let data: Vec<Vec<f64>> = names.iter().map(|n| run.trace.column(n).unwrap_or_default()).collect();
-        let panels: Vec<crate::plot::Panel<'_>> = names
+        let data: Vec<(String, Vec<f64>)> =
+            trace.names().iter().skip(1).map(|n| (n.clone(), trace.column(n).unwrap_or_default())).collect();
+        let panels: Vec<crate::plot::Panel<'_>> = data
             .iter()
-            .zip(&data)
-            .take(8)
             .map(|(n, d)| crate::plot::Panel {
                 title: n,
                 y_label: n,
@@ -337,72 +517,168 @@ fn simulate_cmd(
                 limits: vec![],
             })
             .collect();
-        let rows = panels.len().div_ceil(2).max(1);
-        crate::plot::write_svg(&p, (1000, 300 * rows as u32), (rows, 2), &t, &panels).map_err(io)?;
+        let grid_rows = panels.len().div_ceil(2).max(1);
+        let svg = crate::plot::render_svg((1000, 300 * grid_rows as u32), (grid_rows, 2), &t, &panels)
+            .map_err(|e| CliError::Failed(e.to_string()))?;
+        let plot_path = f.path().to_owned();
+        f.writer()
+            .and_then(|mut w| w.write_all(svg.as_bytes()).and_then(|()| w.flush()))
+            .and_then(|()| f.commit())
+            .map_err(|e| path_error("--plot", &plot_path, &e))?;
     }
-    Ok(())
+    match failure {
+        None => Ok(()),
+        Some(e) => Err(CliError::Failed(format!(
+            "{e}\nthe run stopped at t = {} s after {} steps; {n_rows} rows up to there were written to {written_to} \
+             (partial)",
+            result.final_time, result.stats.steps
+        ))),
+    }
 }
 
-fn audit(path: &Path, a: &SimArgs, tolerance: f64, out: &mut dyn Write) -> Result<(), CliError> {
+/// Which inputs `phs audit` counts as ports.
+enum Passivity {
+    All,
+    Closed,
+    Ports(Vec<String>),
+}
+
+impl Passivity {
+    fn from_args(ports: Vec<String>, closed: bool) -> Self {
+        if closed {
+            Passivity::Closed
+        } else if ports.is_empty() {
+            Passivity::All
+        } else {
+            Passivity::Ports(ports)
+        }
+    }
+}
+
+fn audit(path: &Path, a: &SimArgs, tolerance: f64, wrt: Passivity, out: &mut dyn Write) -> Result<(), CliError> {
+    if !(tolerance > 0.0 && tolerance < 1.0) {
+        return Err(CliError::Usage(format!("--tolerance {tolerance}: must be a number in (0, 1)")));
+    }
     let (model, sys) = load(path)?;
     let opts = options(&model, a)?;
-    let run = run_sim(&sys, opts)?;
-    let report = run.ledger.audit(tolerance);
-    writeln!(out, "{} steps of {} (dt = {} s)", run.stats.steps, opts.method, opts.dt).map_err(io)?;
+    let mut sim = Simulation::with_sink(&sys, &sys.initial_state(), opts, &Columns::only::<&str>(&[]), Discard::default())
+        .map_err(|(e, _)| setup_error(&model, false, e))?;
+    if let Passivity::Ports(p) = &wrt {
+        let names: Vec<&str> = p.iter().map(String::as_str).collect();
+        sim.watch_ports(&names).map_err(|e| setup_error(&model, false, e))?;
+    }
+    let (run, failure) = match drive(sim) {
+        Ok(r) => (r, None),
+        Err(f) => (f.partial, Some(f.error)),
+    };
+    let inputs: Vec<&str> = run.ledger.inputs.iter().map(|i| i.name.as_str()).collect();
+    let (report, wrt_text) = match &wrt {
+        Passivity::All => (
+            run.ledger.audit(tolerance),
+            if inputs.is_empty() { "all inputs (none)".to_owned() } else { format!("all inputs ({})", inputs.join(", ")) },
+        ),
+        Passivity::Closed => (
+            run.ledger.audit_wrt(tolerance, &[]).unwrap_or_else(|| run.ledger.audit(tolerance)),
+            "no port: closed loop, nothing may be supplied from outside".to_owned(),
+        ),
+        Passivity::Ports(p) => {
+            let names: Vec<&str> = p.iter().map(String::as_str).collect();
+            (run.ledger.audit_wrt(tolerance, &names).unwrap_or_else(|| run.ledger.audit(tolerance)), p.join(", "))
+        }
+    };
+    writeln!(out, "{} steps of {} (dt = {} s); passivity with respect to {wrt_text}", run.stats.steps, opts.method, opts.dt)
+        .map_err(io)?;
     write!(out, "{report}").map_err(io)?;
+    if let Some(e) = failure {
+        return Err(CliError::Failed(format!(
+            "the run failed: {e}\nthe ledger above covers the {} steps computed before it stopped",
+            run.stats.steps
+        )));
+    }
     if report.ok() {
         Ok(())
     } else {
-        Err(CliError::Failed(format!("the audit failed: {}", report.violations.join("; "))))
+        let findings: Vec<String> = report.findings.iter().map(ToString::to_string).collect();
+        Err(CliError::Failed(format!("the audit failed: {}", findings.join("; "))))
     }
 }
 
-fn dot_id(s: &str) -> String {
-    format!("\"{}\"", s.replace('\\', "\\\\").replace('"', "\\\""))
+/// A DOT string literal: quotes and backslashes escaped, line breaks as `\n` (any name is
+/// valid DOT this way).
+fn dot_str(s: &str) -> String {
+    let mut q = String::with_capacity(s.len() + 2);
+    q.push('"');
+    for c in s.chars() {
+        match c {
+            '"' => q.push_str("\\\""),
+            '\\' => q.push_str("\\\\"),
+            '\n' => q.push_str("\\n"),
+            '\r' => {}
+            c if c.is_control() => q.push(' '),
+            c => q.push(c),
+        }
+    }
+    q.push('"');
+    q
+}
+
+/// A DOT label of lines, each escaped ([`dot_str`]) and joined by DOT's `\n`.
+fn dot_label(lines: &[&str]) -> String {
+    let parts: Vec<String> = lines.iter().map(|l| dot_str(l)).map(|q| q[1..q.len() - 1].to_owned()).collect();
+    format!("\"{}\"", parts.join("\\n"))
 }
 
 fn graph(path: &Path, file: Option<PathBuf>, out: &mut dyn Write) -> Result<(), CliError> {
     let model = Model::from_file(path)?;
+    if let Some(p) = &file {
+        crate::files::check_outputs(&[("--out", p)], &inputs_of(&model, path)).map_err(CliError::Usage)?;
+    }
+    let target = file.as_deref().map(|p| OutputFile::create(p).map_err(|e| path_error("--out", p, &e))).transpose()?;
     let g = model.graph()?;
     let mut s = String::new();
     s.push_str(&format!(
         "digraph {} {{\n  rankdir=LR;\n  node [fontname=\"Helvetica\"];\n",
-        dot_id(model.name.as_deref().unwrap_or("model"))
+        dot_str(model.name.as_deref().unwrap_or("model"))
     ));
     for (_, name, el) in g.elements() {
         let (shape, label) = match &el.kind {
-            ElementKind::Junction(JunctionKind::Zero) => ("circle", "0".to_owned()),
-            ElementKind::Junction(JunctionKind::One) => ("circle", "1".to_owned()),
-            ElementKind::Block(_) => ("box", format!("{name}\\n(block)")),
-            ElementKind::Subsystem(_) => ("box3d", format!("{name}\\n({})", el.type_name)),
-            ElementKind::Port(_) => ("cds", format!("{name}\\n(port)")),
-            _ => ("plaintext", format!("{name}\\n{}", el.type_name)),
+            ElementKind::Junction(JunctionKind::Zero) => ("circle", dot_label(&["0"])),
+            ElementKind::Junction(JunctionKind::One) => ("circle", dot_label(&["1"])),
+            ElementKind::Block(_) => ("box", dot_label(&[name, "(block)"])),
+            ElementKind::Subsystem(_) => ("box3d", dot_label(&[name, &format!("({})", el.type_name)])),
+            ElementKind::Port(_) => ("cds", dot_label(&[name, "(port)"])),
+            _ => ("plaintext", dot_label(&[name, &el.type_name])),
         };
-        s.push_str(&format!("  {} [shape={shape}, label=\"{label}\"];\n", dot_id(name)));
+        s.push_str(&format!("  {} [shape={shape}, label={label}];\n", dot_str(name)));
     }
     for b in g.bonds() {
         let (from, to) = (g.name(b.from).unwrap_or("?"), g.name(b.to).unwrap_or("?"));
         s.push_str(&format!(
-            "  {} -> {} [arrowhead=lnormal, taillabel=\"{}\", headlabel=\"{}\"];\n",
-            dot_id(from),
-            dot_id(to),
-            b.from_port,
-            b.to_port
+            "  {} -> {} [arrowhead=lnormal, taillabel={}, headlabel={}];\n",
+            dot_str(from),
+            dot_str(to),
+            dot_str(&b.from_port.to_string()),
+            dot_str(&b.to_port.to_string())
         ));
     }
     for l in g.links() {
         let (from, to) = (g.name(l.from).unwrap_or("?"), g.name(l.to).unwrap_or("?"));
         s.push_str(&format!(
-            "  {} -> {} [style=dashed, label=\"{} → {}\"];\n",
-            dot_id(from),
-            dot_id(to),
-            l.quantity,
-            l.input
+            "  {} -> {} [style=dashed, label={}];\n",
+            dot_str(from),
+            dot_str(to),
+            dot_str(&format!("{} → {}", l.quantity, l.input))
         ));
     }
     s.push_str("}\n");
-    match file {
-        Some(p) => std::fs::write(p, s).map_err(io)?,
+    match target {
+        Some(f) => {
+            let p = f.path().to_owned();
+            f.writer()
+                .and_then(|mut w| w.write_all(s.as_bytes()).and_then(|()| w.flush()))
+                .and_then(|()| f.commit())
+                .map_err(|e| path_error("--out", &p, &e))?
+        }
         None => out.write_all(s.as_bytes()).map_err(io)?,
     }
     Ok(())

@@ -33,6 +33,7 @@ pub use phs_solvers as solvers;
 
 pub mod cli;
 pub mod energy_tank;
+pub mod files;
 pub mod model;
 pub mod plot;
 pub mod reference;

@@ -61,7 +61,8 @@ fn range<'a>(values: impl Iterator<Item = &'a f64>) -> (f64, f64) {
 }
 
 /// Writes `panels` (against the common time axis `t`, in seconds) into an SVG file of
-/// `size` pixels, in a grid of `rows × cols`.
+/// `size` pixels, in a grid of `rows × cols`. The file is written whole or not at all
+/// ([`crate::files::write_atomic`]).
 pub fn write_svg(
     path: &Path,
     size: (u32, u32),
@@ -69,10 +70,27 @@ pub fn write_svg(
     t: &[f64],
     panels: &[Panel<'_>],
 ) -> Result<(), PlotError> {
-    let root = SVGBackend::new(path, size).into_drawing_area();
+    let svg = render_svg(size, grid, t, panels)?;
+    crate::files::write_atomic(path, svg.as_bytes()).map_err(|e| PlotError(format!("{}: {e}", path.display())))
+}
+
+/// The SVG text of [`write_svg`].
+pub fn render_svg(size: (u32, u32), grid: (usize, usize), t: &[f64], panels: &[Panel<'_>]) -> Result<String, PlotError> {
+    let mut svg = String::new();
+    draw(SVGBackend::with_string(&mut svg, size).into_drawing_area(), grid, t, panels)?;
+    Ok(svg)
+}
+
+fn draw(
+    root: DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+    grid: (usize, usize),
+    t: &[f64],
+    panels: &[Panel<'_>],
+) -> Result<(), PlotError> {
     root.fill(&WHITE).map_err(err)?;
     let areas = root.split_evenly(grid);
-    let t_end = t.last().copied().unwrap_or(1.0).max(f64::MIN_POSITIVE);
+    let t0 = t.first().copied().filter(|v| v.is_finite()).unwrap_or(0.0);
+    let t_end = t.last().copied().filter(|v| v.is_finite() && *v > t0).unwrap_or(t0 + 1.0);
     for (area, panel) in areas.iter().zip(panels) {
         let limits = panel.limits.iter().map(|l| &l.1);
         let (lo, hi) = range(panel.series.iter().flat_map(|s| s.values.iter()).chain(limits));
@@ -81,7 +99,7 @@ pub fn write_svg(
             .margin(8)
             .x_label_area_size(32)
             .y_label_area_size(56)
-            .build_cartesian_2d(0.0..t_end, lo..hi)
+            .build_cartesian_2d(t0..t_end, lo..hi)
             .map_err(err)?;
         chart.configure_mesh().x_desc("t [s]").y_desc(panel.y_label).draw().map_err(err)?;
         for (k, s) in panel.series.iter().enumerate() {
@@ -93,7 +111,7 @@ pub fn write_svg(
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
         }
         for &(name, v) in &panel.limits {
-            let pts: Vec<(f64, f64)> = (0..=40).map(|k| (t_end * k as f64 / 40.0, v)).collect();
+            let pts: Vec<(f64, f64)> = (0..=40).map(|k| (t0 + (t_end - t0) * k as f64 / 40.0, v)).collect();
             chart
                 .draw_series(pts.chunks(2).map(|w| PathElement::new(w.to_vec(), RED.stroke_width(1))))
                 .map_err(err)?

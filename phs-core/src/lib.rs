@@ -86,4 +86,4 @@ pub use system::{
     BlockSelection, EnergyBlock, EnergyLaw, InputDrive, InputPort, Phs, PhsMatrices, ResistiveForm, ResistivePort,
     SparseMatrix, StateInfo, Workspace,
 };
-pub use system::{FlowJacobian, PowerBalance};
+pub use system::{FlowJacobian, PowerBalance, UnboundedEnergy};

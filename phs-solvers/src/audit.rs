@@ -1,4 +1,4 @@
-//! Helpers for energy-audit tests.
+//! The energy audit (a verdict with typed findings) and helpers for energy-audit tests.
 //!
 //! ```
 //! use phs_core::compile;
@@ -20,13 +20,314 @@
 //! assert_passive(&run);              // no element or subsystem created energy
 //! # Ok::<(), phs_core::PhsError>(())
 //! ```
+//!
+//! # Tolerance
+//!
+//! Every check is relative to the run's energy scale ([`Ledger::energy_scale`]): the largest
+//! stored energy, or the energy supplied or dissipated, whichever is larger. One default,
+//! [`AUDIT_TOLERANCE`], serves `phs audit`, [`assert_passive`], [`assert_passive_wrt`],
+//! [`assert_no_external_supply`] and the JSON summary, so that they never disagree on the same
+//! run; [`assert_power_balance`] takes its tolerance explicitly (the structure-preserving
+//! methods reach 1e-13 per step, so tests usually ask for 1e-12).
 
+use std::fmt;
+
+use serde::Serialize;
+
+use crate::ledger::Ledger;
+use crate::method::Method;
+use crate::output::Sink;
 use crate::simulation::SimulationResult;
+
+/// The default relative tolerance of an audit: `phs audit` and the passivity assertions.
+/// Cumulative checks (energy created over a whole run) add round-off over many steps, which a
+/// per-step tolerance of 1e-12 would not allow on long runs; 1e-10 of the energy scale is still
+/// far below any physical effect.
+pub const AUDIT_TOLERANCE: f64 = 1e-10;
+
+/// Which inputs an audit counts as ports through which energy may be supplied.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Ports {
+    /// All inputs.
+    All,
+    /// None: the system is closed, nothing may come from outside.
+    Closed,
+    /// A watched port set (index into `Ledger::port_sets`).
+    Watched(usize),
+}
+
+/// What an audit found wrong.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum Finding {
+    /// A step's residual `ΔH + D − S` exceeds the tolerance.
+    Unbalanced {
+        /// Step index.
+        step: usize,
+        /// Time at the end of the step (s).
+        time: f64,
+        /// The residual (J).
+        residual: f64,
+        /// The tolerance (J).
+        tolerance: f64,
+        /// The integrator.
+        #[serde(serialize_with = "crate::method::serialize_name")]
+        integrator: Method,
+        /// False when the integrator does not keep the balance on this system (an explicit
+        /// method, or midpoint/Gauss on a non-quadratic energy): then the integrator, not the
+        /// model, is to blame.
+        consistent: bool,
+    },
+    /// The system released more energy than the counted ports supplied.
+    Created {
+        /// The counted ports (empty: a closed system; `None`: all inputs).
+        ports: Option<Vec<String>>,
+        /// Step index.
+        step: usize,
+        /// Time (s).
+        time: f64,
+        /// Energy released beyond what was supplied (J).
+        energy: f64,
+    },
+    /// An input not counted as a port supplied energy (closed-loop and port-set audits).
+    Supplied {
+        /// The input.
+        input: String,
+        /// The most it had supplied by some instant (J).
+        energy: f64,
+    },
+    /// A dissipator gave energy back in a step.
+    DissipatorReturned {
+        /// Element name.
+        element: String,
+        /// The (negative) energy of that step (J).
+        energy: f64,
+    },
+    /// A modulated transformer or gyrator kept (or released) energy in a step.
+    ModulatedKept {
+        /// Element name.
+        element: String,
+        /// The largest |net| of a step (J).
+        energy: f64,
+    },
+    /// An embedded subsystem released more than its ports supplied.
+    SubsystemCreated {
+        /// Instance name.
+        instance: String,
+        /// Energy released beyond what its ports supplied (J).
+        energy: f64,
+    },
+    /// A storage's energy is not bounded below, so no passivity claim can rest on it.
+    NotBoundedBelow {
+        /// Element name.
+        element: String,
+        /// Why, with a witness.
+        reason: String,
+    },
+}
+
+impl Finding {
+    /// True when the finding contradicts passivity (every finding but [`Finding::Unbalanced`]).
+    pub fn breaks_passivity(&self) -> bool {
+        !matches!(self, Finding::Unbalanced { .. })
+    }
+}
+
+fn consistent_hint(integrator: Method) -> &'static str {
+    match integrator {
+        Method::Midpoint | Method::Gauss2 | Method::Gauss3 => {
+            "it keeps the balance only for quadratic energies; use discrete-gradient, which is exact for any H"
+        }
+        _ => "use discrete-gradient (exact for any H), or midpoint / gauss2 / gauss3 for quadratic energies",
+    }
+}
+
+impl fmt::Display for Finding {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Finding::Unbalanced { step, time, residual, tolerance, integrator, consistent } => {
+                write!(f, "power balance: step {step} (t = {time} s) has residual {residual:e} J > {tolerance:e} J")?;
+                if !consistent {
+                    write!(
+                        f,
+                        "; the integrator {integrator} is not energy-consistent on this system, so this is not a \
+                         fault of the model: {}",
+                        consistent_hint(*integrator)
+                    )?;
+                }
+                Ok(())
+            }
+            Finding::Created { ports, step, time, energy } => match ports {
+                None => write!(
+                    f,
+                    "passivity: by step {step} (t = {time} s) the system released {energy:e} J more than its inputs supplied"
+                ),
+                Some(p) if p.is_empty() => write!(
+                    f,
+                    "closed-loop passivity: by step {step} (t = {time} s) the stored energy rose {energy:e} J above \
+                     its start with no port counted"
+                ),
+                Some(p) => write!(
+                    f,
+                    "passivity w.r.t. {}: by step {step} (t = {time} s) the system released {energy:e} J more than \
+                     these ports supplied",
+                    p.join(", ")
+                ),
+            },
+            Finding::Supplied { input, energy } => write!(
+                f,
+                "input '{input}' supplied {energy:e} J from outside the counted ports (an active source inside the loop)"
+            ),
+            Finding::DissipatorReturned { element, energy } => {
+                write!(f, "dissipator '{element}' gave energy back: {energy:e} J in one step")
+            }
+            Finding::ModulatedKept { element, energy } => {
+                write!(f, "modulated element '{element}' kept {energy:e} J in one step")
+            }
+            Finding::SubsystemCreated { instance, energy } => {
+                write!(f, "subsystem '{instance}' released {energy:e} J more than its ports supplied")
+            }
+            Finding::NotBoundedBelow { element, reason } => write!(
+                f,
+                "storage '{element}' has an energy that is not bounded below ({reason}): passivity cannot be certified"
+            ),
+        }
+    }
+}
+
+/// The verdict of an energy audit.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Audit {
+    /// Largest |ΔH + D − S| of a step (J).
+    pub max_abs_residual: f64,
+    /// The same relative to the energy scale.
+    pub max_rel_residual: f64,
+    /// (step, time) of the worst residual.
+    pub worst_step: Option<(usize, f64)>,
+    /// The energy scale used (J).
+    pub energy_scale: f64,
+    /// The relative tolerance used.
+    pub tolerance: f64,
+    /// True when the step residuals are within the tolerance.
+    pub balanced: bool,
+    /// True when neither the system nor any element or subsystem created energy, and every
+    /// storage is bounded below.
+    pub passive: bool,
+    /// What failed.
+    pub findings: Vec<Finding>,
+    /// The per-element ledger table.
+    #[serde(skip)]
+    pub table: String,
+}
+
+impl Audit {
+    /// Balanced and passive.
+    pub fn ok(&self) -> bool {
+        self.balanced && self.passive
+    }
+}
+
+impl fmt::Display for Audit {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.table)?;
+        writeln!(
+            f,
+            "max |residual| = {:e} J ({:e} of the energy scale {:e} J; tolerance {:e}){}",
+            self.max_abs_residual,
+            self.max_rel_residual,
+            self.energy_scale,
+            self.tolerance,
+            self.worst_step.map_or(String::new(), |(k, t)| format!(", worst at step {k} (t = {t} s)"))
+        )?;
+        writeln!(
+            f,
+            "verdict: {}",
+            match (self.balanced, self.passive) {
+                (true, true) => "balanced and passive",
+                (false, true) => "passive, but the power balance does not hold to the tolerance",
+                (true, false) => "balanced, but NOT passive",
+                (false, false) => "NOT balanced and NOT passive",
+            }
+        )?;
+        for v in &self.findings {
+            writeln!(f, "  - {v}")?;
+        }
+        Ok(())
+    }
+}
+
+pub(crate) fn audit(l: &Ledger, rel_tol: f64, ports: Ports) -> Audit {
+    let scale = l.energy_scale();
+    let tol = rel_tol * scale;
+    let mut findings = Vec::new();
+    for u in &l.unbounded {
+        findings.push(Finding::NotBoundedBelow { element: u.element.clone(), reason: u.reason.clone() });
+    }
+    if let Some((step, s)) = l.worst
+        && s.residual.abs() > tol
+    {
+        findings.push(Finding::Unbalanced {
+            step,
+            time: s.t,
+            residual: s.residual,
+            tolerance: tol,
+            integrator: l.integrator,
+            consistent: l.integrator.keeps_balance(l.all_quadratic),
+        });
+    }
+    let created = match ports {
+        Ports::All => (None, l.max_created, l.created_at),
+        Ports::Closed => (Some(Vec::new()), l.max_rise, l.rise_at),
+        Ports::Watched(k) => {
+            let s = &l.port_sets[k];
+            (Some(s.ports.clone()), s.max_created, s.created_at)
+        }
+    };
+    if created.1 > tol {
+        let (step, time) = created.2.unwrap_or((0, 0.0));
+        findings.push(Finding::Created { ports: created.0.clone(), step, time, energy: created.1 });
+    }
+    if let Some(counted) = &created.0 {
+        for i in &l.inputs {
+            if !counted.contains(&i.name) && i.max_cumulative > tol {
+                findings.push(Finding::Supplied { input: i.name.clone(), energy: i.max_cumulative });
+            }
+        }
+    }
+    for d in &l.dissipators {
+        if d.min_step < -tol {
+            findings.push(Finding::DissipatorReturned { element: d.name.clone(), energy: d.min_step });
+        }
+    }
+    for m in &l.modulated {
+        if m.max_step_net > tol {
+            findings.push(Finding::ModulatedKept { element: m.element.clone(), energy: m.max_step_net });
+        }
+    }
+    for s in &l.subsystems {
+        if s.max_created > tol {
+            findings.push(Finding::SubsystemCreated { instance: s.instance.clone(), energy: s.max_created });
+        }
+    }
+    let worst = l.worst;
+    Audit {
+        max_abs_residual: l.max_abs_residual(),
+        max_rel_residual: l.max_abs_residual() / scale,
+        worst_step: worst.map(|(k, s)| (k, s.t)),
+        energy_scale: scale,
+        tolerance: rel_tol,
+        passive: !findings.iter().any(Finding::breaks_passivity),
+        balanced: worst.is_none_or(|(_, s)| s.residual.abs() <= tol),
+        findings,
+        table: l.table(),
+    }
+}
 
 /// Panics unless every step's residual `|ΔH + D − S|` is at most `rel_tol` times the energy
 /// scale of the run; the message names the worst step.
 #[track_caller]
-pub fn assert_power_balance(result: &SimulationResult, rel_tol: f64) {
+pub fn assert_power_balance<S: Sink>(result: &SimulationResult<S>, rel_tol: f64) {
     let audit = result.ledger.audit(rel_tol);
     if !audit.balanced {
         panic!("power balance violated ({}):\n{audit}", result.options.method);
@@ -34,11 +335,38 @@ pub fn assert_power_balance(result: &SimulationResult, rel_tol: f64) {
 }
 
 /// Panics if the system, any dissipator, modulated element or subsystem created energy beyond
-/// round-off (relative tolerance 1e-9 of the energy scale); the message says which and when.
+/// [`AUDIT_TOLERANCE`] of the energy scale, or a storage is not bounded below; the message says
+/// which and when. Energy supplied through any input counts as supplied from outside.
 #[track_caller]
-pub fn assert_passive(result: &SimulationResult) {
-    let audit = result.ledger.audit(1e-9);
+pub fn assert_passive<S: Sink>(result: &SimulationResult<S>) {
+    let audit = result.ledger.audit(AUDIT_TOLERANCE);
     if !audit.passive {
         panic!("passivity violated ({}):\n{audit}", result.options.method);
     }
+}
+
+/// Panics unless the run is passive with respect to `ports` alone: the stored energy never
+/// exceeds its start plus what these inputs supplied, so energy injected by any other input
+/// (an active source inside the loop) is a violation. `ports` must be empty (a closed
+/// system), all inputs, or a set watched with
+/// [`Simulation::watch_ports`](crate::Simulation::watch_ports) before the run.
+#[track_caller]
+pub fn assert_passive_wrt<S: Sink>(result: &SimulationResult<S>, ports: &[&str]) {
+    let Some(audit) = result.ledger.audit_wrt(AUDIT_TOLERANCE, ports) else {
+        panic!(
+            "passivity w.r.t. {ports:?} was not tracked: call Simulation::watch_ports(&{ports:?}) before the run \
+             (the empty set and the set of all inputs are always tracked)"
+        );
+    };
+    if !audit.passive {
+        panic!("passivity w.r.t. {ports:?} violated ({}):\n{audit}", result.options.method);
+    }
+}
+
+/// Panics if anything was supplied from outside: the closed-loop check, passivity with respect
+/// to no port at all. The stored energy may never rise above its start (beyond
+/// [`AUDIT_TOLERANCE`]) and no input may have supplied net energy at any instant.
+#[track_caller]
+pub fn assert_no_external_supply<S: Sink>(result: &SimulationResult<S>) {
+    assert_passive_wrt(result, &[]);
 }

@@ -62,10 +62,68 @@ pub enum SolverError {
         /// What it must satisfy.
         reason: String,
     },
+    /// The output sink failed (a closed pipe, a full disk): the rows written until then stay.
+    #[error("writing the output at t = {time} s (step {step}) failed: {message}")]
+    Output {
+        /// Time of the row (s).
+        time: f64,
+        /// Step index.
+        step: usize,
+        /// The I/O error's kind (`BrokenPipe` for a closed pipe).
+        kind: std::io::ErrorKind,
+        /// The I/O error, printed.
+        message: String,
+    },
+    /// A trace column that the system does not have.
+    #[error("no column '{name}' in the trace; columns: {}", columns.join(", "))]
+    UnknownColumn {
+        /// The name asked for.
+        name: String,
+        /// The columns there are.
+        columns: Vec<String>,
+    },
+    /// An input name that the system does not have.
+    #[error("no input '{name}'; inputs: {}", if inputs.is_empty() { "none".to_owned() } else { inputs.join(", ") })]
+    UnknownInput {
+        /// The name asked for.
+        name: String,
+        /// The inputs there are.
+        inputs: Vec<String>,
+    },
+    /// An in-memory trace that would not fit in the allowed memory.
+    #[error(
+        "the trace would keep {rows} rows × {columns} columns = {:.1} GB in memory (limit {:.1} GB) for dt = {dt} s \
+         and t_end = {t_end} s: record every {decimation}-th step (decimation = {decimation}), select fewer \
+         columns, or stream the rows to a file",
+        bytes / 1e9,
+        *limit as f64 / 1e9
+    )]
+    TraceTooLarge {
+        /// Bytes it would take.
+        bytes: f64,
+        /// The limit (bytes).
+        limit: usize,
+        /// Rows.
+        rows: usize,
+        /// Columns.
+        columns: usize,
+        /// The step (s).
+        dt: f64,
+        /// The end time (s).
+        t_end: f64,
+        /// A decimation that fits.
+        decimation: u64,
+    },
     /// An integrator name that is not known.
     #[error("unknown integrator '{name}'; expected one of: discrete-gradient, midpoint, gauss2, gauss3, rk4, euler")]
     UnknownIntegrator {
         /// The name given.
         name: String,
     },
+}
+
+impl SolverError {
+    pub(crate) fn output(time: f64, step: usize, e: &std::io::Error) -> Self {
+        SolverError::Output { time, step, kind: e.kind(), message: e.to_string() }
+    }
 }

@@ -10,9 +10,10 @@
 //! * the energy supplied to every embedded subsystem through its ports;
 //! * the residual `ΔH + D − S`, which the structure-preserving schemes keep at round-off.
 
-use std::fmt;
-
 use serde::Serialize;
+
+use crate::audit::Audit;
+use crate::method::Method;
 
 /// A storage element's energy at the start and at the end.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -25,15 +26,18 @@ pub struct StorageEntry {
     pub last: f64,
 }
 
-/// An energy flow booked against an element (J), with its most negative step.
+/// An energy flow booked against an element or an input (J), with its extremes.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FlowEntry {
     /// Element or port name.
     pub name: String,
-    /// Cumulated energy (J).
+    /// Cumulated energy (J). For an input, positive means it supplied energy to the system.
     pub energy: f64,
     /// Smallest energy of a single step (J).
     pub min_step: f64,
+    /// Largest cumulated energy reached at any time (J): for an input, the most it had
+    /// supplied by some instant.
+    pub max_cumulative: f64,
 }
 
 /// Energy routed by a modulated element.
@@ -87,31 +91,80 @@ pub struct StepTotals {
     pub residual: f64,
 }
 
+/// Passivity with respect to a chosen set of inputs, tracked during a run
+/// ([`Simulation::watch_ports`](crate::Simulation::watch_ports)).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PortSetEntry {
+    /// The inputs of the set (names).
+    pub ports: Vec<String>,
+    /// Energy supplied through them, cumulated (J).
+    pub supplied: f64,
+    /// Largest `H(t) − H(0) − S_set(t)` over the run (J): positive beyond round-off means the
+    /// system released more than these ports supplied (the other inputs count as inside).
+    pub max_created: f64,
+    /// (step, time) where `max_created` was reached.
+    pub created_at: Option<(usize, f64)>,
+    #[serde(skip)]
+    pub(crate) inputs: Vec<usize>,
+}
+
+/// A storage whose energy is not bounded below: passivity cannot be certified with it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct UnboundedStorage {
+    /// Element name.
+    pub element: String,
+    /// Why, with a witness (`H = −1e16 J at spring.q = 1e8`).
+    pub reason: String,
+}
+
 /// The energy ledger of a run.
+///
+/// It aggregates as the run goes (sums, extremes, the worst step), so its size does not grow
+/// with the number of steps; per-step records are kept only when
+/// [`SimulationOptions::ledger_steps`](crate::SimulationOptions::ledger_steps) asks for them.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Ledger {
+    /// The integrator of the run.
+    #[serde(serialize_with = "crate::method::serialize_name")]
+    pub integrator: Method,
     /// Storage elements.
     pub storage: Vec<StorageEntry>,
     /// Dissipators.
     pub dissipators: Vec<FlowEntry>,
-    /// Inputs.
+    /// Inputs (sources and external ports), with the energy each supplied (+ into the system).
     pub inputs: Vec<FlowEntry>,
     /// Modulated elements.
     pub modulated: Vec<RoutedEntry>,
     /// Embedded subsystems.
     pub subsystems: Vec<SubsystemEntry>,
-    /// Every step's totals (not part of the JSON summary).
+    /// Watched port sets.
+    pub port_sets: Vec<PortSetEntry>,
+    /// Storages whose energy is not bounded below.
+    pub unbounded: Vec<UnboundedStorage>,
+    /// True when every storage's energy is quadratic (midpoint and Gauss keep the balance).
+    pub all_quadratic: bool,
+    /// Steps booked.
+    pub n_steps: usize,
+    /// The step with the largest |residual|: (index, its totals).
+    #[serde(skip)]
+    pub worst: Option<(usize, StepTotals)>,
+    /// Every step's totals, only when asked for (not part of the JSON summary).
     #[serde(skip)]
     pub steps: Vec<StepTotals>,
     /// Total stored energy at the start (J).
     pub initial_energy: f64,
     /// Largest total stored energy seen (J).
     pub max_energy: f64,
-    /// Largest `H(t) − H(0) − S(t)` (J): energy the system released beyond what its ports
+    /// Largest `H(t) − H(0) − S(t)` (J): energy the system released beyond what all its inputs
     /// supplied. Positive beyond round-off means it created energy.
     pub max_created: f64,
-    /// Step where `max_created` was reached.
-    pub created_step: Option<usize>,
+    /// (step, time) where `max_created` was reached.
+    pub created_at: Option<(usize, f64)>,
+    /// Largest `H(t) − H(0)` (J): how far the stored energy ever rose above its start. For a
+    /// closed system (nothing supplied from outside) this must stay at round-off.
+    pub max_rise: f64,
+    /// (step, time) where `max_rise` was reached.
+    pub rise_at: Option<(usize, f64)>,
 }
 
 impl Ledger {
@@ -135,62 +188,41 @@ impl Ledger {
     }
     /// The step with the largest |residual| and that residual.
     pub fn worst_step(&self) -> Option<(usize, StepTotals)> {
-        self.steps.iter().copied().enumerate().max_by(|a, b| a.1.residual.abs().total_cmp(&b.1.residual.abs()))
+        self.worst
     }
     /// Largest |residual| of a step (J).
     pub fn max_abs_residual(&self) -> f64 {
-        self.worst_step().map_or(0.0, |(_, s)| s.residual.abs())
+        self.worst.map_or(0.0, |(_, s)| s.residual.abs())
     }
 
     /// Checks the balance and passivity with a relative tolerance `rel_tol` (relative to
-    /// [`energy_scale`](Self::energy_scale)).
+    /// [`energy_scale`](Self::energy_scale)); passivity with respect to all inputs.
     pub fn audit(&self, rel_tol: f64) -> Audit {
-        let scale = self.energy_scale();
-        let tol = rel_tol * scale;
-        let mut violations = Vec::new();
-        let worst = self.worst_step();
-        if let Some((k, s)) = worst
-            && s.residual.abs() > tol
-        {
-            violations
-                .push(format!("power balance: step {k} (t = {} s) has residual {:e} J > {tol:e} J", s.t, s.residual));
+        crate::audit::audit(self, rel_tol, crate::audit::Ports::All)
+    }
+
+    /// [`audit`](Self::audit) with passivity with respect to `ports` only: the other inputs
+    /// count as part of the system, so energy they supply is energy the system created. An
+    /// empty set is the closed-loop check (nothing may come from outside). `None` when the set
+    /// is neither empty, nor all inputs, nor watched during the run.
+    pub fn audit_wrt(&self, rel_tol: f64, ports: &[&str]) -> Option<Audit> {
+        if ports.is_empty() {
+            return Some(crate::audit::audit(self, rel_tol, crate::audit::Ports::Closed));
         }
-        if self.max_created > tol {
-            let k = self.created_step.unwrap_or(0);
-            violations.push(format!(
-                "passivity: by step {k} (t = {} s) the system released {:e} J more than its ports supplied",
-                self.steps.get(k).map_or(0.0, |s| s.t),
-                self.max_created
-            ));
+        let mut want: Vec<&str> = ports.to_vec();
+        want.sort_unstable();
+        want.dedup();
+        let mut all: Vec<&str> = self.inputs.iter().map(|i| i.name.as_str()).collect();
+        all.sort_unstable();
+        if want == all {
+            return Some(self.audit(rel_tol));
         }
-        for d in &self.dissipators {
-            if d.min_step < -tol {
-                violations.push(format!("dissipator '{}' gave energy back: {:e} J in one step", d.name, d.min_step));
-            }
-        }
-        for m in &self.modulated {
-            if m.max_step_net > tol {
-                violations.push(format!("modulated element '{}' kept {:e} J in one step", m.element, m.max_step_net));
-            }
-        }
-        for s in &self.subsystems {
-            if s.max_created > tol {
-                violations.push(format!(
-                    "subsystem '{}' released {:e} J more than its ports supplied",
-                    s.instance, s.max_created
-                ));
-            }
-        }
-        Audit {
-            max_abs_residual: worst.map_or(0.0, |(_, s)| s.residual.abs()),
-            max_rel_residual: worst.map_or(0.0, |(_, s)| s.residual.abs()) / scale,
-            worst_step: worst.map(|(k, s)| (k, s.t)),
-            energy_scale: scale,
-            passive: !violations.iter().any(|v| !v.starts_with("power balance")),
-            balanced: worst.is_none_or(|(_, s)| s.residual.abs() <= tol),
-            violations,
-            table: self.table(),
-        }
+        let k = self.port_sets.iter().position(|s| {
+            let mut have: Vec<&str> = s.ports.iter().map(String::as_str).collect();
+            have.sort_unstable();
+            have == want
+        })?;
+        Some(crate::audit::audit(self, rel_tol, crate::audit::Ports::Watched(k)))
     }
 
     /// The per-element table of the ledger.
@@ -205,9 +237,9 @@ impl Ledger {
         for d in &self.dissipators {
             let _ = writeln!(t, "{:<32} {:>16.9e} {:>16.3e}", d.name, d.energy, d.min_step);
         }
-        let _ = writeln!(t, "{:<32} {:>16} {:>16}", "input", "supplied [J]", "min step [J]");
+        let _ = writeln!(t, "{:<32} {:>16} {:>16}", "input (+ = into the system)", "supplied [J]", "max by then [J]");
         for d in &self.inputs {
-            let _ = writeln!(t, "{:<32} {:>16.9e} {:>16.3e}", d.name, d.energy, d.min_step);
+            let _ = writeln!(t, "{:<32} {:>+16.9e} {:>+16.3e}", d.name, d.energy, d.max_cumulative);
         }
         if !self.modulated.is_empty() {
             let _ = writeln!(t, "{:<32} {:>16} {:>16}", "modulated", "routed [J]", "net [J]");
@@ -226,58 +258,3 @@ impl Ledger {
     }
 }
 
-/// The verdict of an energy audit.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Audit {
-    /// Largest |ΔH + D − S| of a step (J).
-    pub max_abs_residual: f64,
-    /// The same relative to the energy scale.
-    pub max_rel_residual: f64,
-    /// (step, time) of the worst residual.
-    pub worst_step: Option<(usize, f64)>,
-    /// The energy scale used (J).
-    pub energy_scale: f64,
-    /// True when the step residuals are within the tolerance.
-    pub balanced: bool,
-    /// True when neither the system nor any element or subsystem created energy.
-    pub passive: bool,
-    /// What failed, in words.
-    pub violations: Vec<String>,
-    /// The per-element ledger table.
-    pub table: String,
-}
-
-impl Audit {
-    /// Balanced and passive.
-    pub fn ok(&self) -> bool {
-        self.balanced && self.passive
-    }
-}
-
-impl fmt::Display for Audit {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}", self.table)?;
-        writeln!(
-            f,
-            "max |residual| = {:e} J ({:e} of the energy scale {:e} J){}",
-            self.max_abs_residual,
-            self.max_rel_residual,
-            self.energy_scale,
-            self.worst_step.map_or(String::new(), |(k, t)| format!(", worst at step {k} (t = {t} s)"))
-        )?;
-        writeln!(
-            f,
-            "verdict: {}",
-            match (self.balanced, self.passive) {
-                (true, true) => "balanced and passive",
-                (false, true) => "passive, but the power balance does not hold to the tolerance",
-                (true, false) => "balanced, but NOT passive",
-                (false, false) => "NOT balanced and NOT passive",
-            }
-        )?;
-        for v in &self.violations {
-            writeln!(f, "  - {v}")?;
-        }
-        Ok(())
-    }
-}

@@ -53,17 +53,27 @@ mod ledger;
 mod linear;
 mod method;
 mod newton;
+mod output;
 mod simulation;
 mod stepper;
 mod trace;
 
 pub use adaptive::{AdaptiveMethod, AdaptiveOptions, AdaptiveResult, simulate_adaptive};
-pub use audit::{assert_passive, assert_power_balance};
+pub use audit::{
+    AUDIT_TOLERANCE, Audit, Finding, assert_no_external_supply, assert_passive, assert_passive_wrt,
+    assert_power_balance,
+};
 pub use error::SolverError;
 pub use gradient::QUOTIENT_THRESHOLD;
-pub use ledger::{Audit, FlowEntry, Ledger, RoutedEntry, StepTotals, StorageEntry, SubsystemEntry};
+pub use ledger::{
+    FlowEntry, Ledger, PortSetEntry, RoutedEntry, StepTotals, StorageEntry, SubsystemEntry, UnboundedStorage,
+};
 pub use linear::DENSE_LIMIT;
 pub use method::{GradientKind, Method};
-pub use simulation::{SignalMode, Simulation, SimulationFailure, SimulationOptions, SimulationResult, simulate};
+pub use output::{Columns, CsvSink, Discard, JsonLinesSink, Sink, Tee, Thinned};
+pub use simulation::{
+    DEFAULT_MAX_TRACE_BYTES, MAX_STEPS, Schedule, SignalMode, Simulation, SimulationFailure, SimulationOptions,
+    SimulationResult, TRACE_RESERVE_BYTES, simulate, simulate_into, trace_columns, unsigned_zeros,
+};
 pub use stepper::Statistics;
 pub use trace::Trace;

@@ -63,6 +63,20 @@ impl Method {
     pub fn is_implicit(self) -> bool {
         !matches!(self, Method::Rk4 | Method::Euler)
     }
+
+    /// True when the method keeps the per-step energy balance `ΔH + D − S = 0` exactly (to
+    /// round-off) for a system whose energies are all quadratic (`quadratic = true`) or not.
+    pub fn keeps_balance(self, quadratic: bool) -> bool {
+        match self {
+            Method::DiscreteGradient => true,
+            Method::Midpoint | Method::Gauss2 | Method::Gauss3 => quadratic,
+            Method::Rk4 | Method::Euler => false,
+        }
+    }
+}
+
+pub(crate) fn serialize_name<S: serde::Serializer>(m: &Method, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_str(m.name())
 }
 
 impl fmt::Display for Method {

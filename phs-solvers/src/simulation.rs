@@ -1,18 +1,39 @@
 //! The simulation loop: a compiled system, an initial state, an integrator, a step, an end
-//! time → a [`Trace`] and a [`Ledger`].
+//! time → recorded rows (into a [`Sink`]) and a [`Ledger`].
 //!
-//! Set-up ([`Simulation::new`]) allocates everything: workspaces, the Newton matrix and its
-//! factorization, the trace and the ledger for the whole run. [`Simulation::step`] then
-//! allocates nothing (a test counts allocations around a few hundred steps).
+//! Set-up ([`Simulation::new`], [`Simulation::with_sink`]) allocates the workspaces, the Newton
+//! matrix and its factorization and the ledger; [`Simulation::step`] then allocates nothing (a
+//! test counts allocations around a few hundred steps), except what a sink keeps: an in-memory
+//! [`Trace`] reserves up to [`TRACE_RESERVE_BYTES`] up front and grows past that.
+//!
+//! Memory is O(states + what the sink keeps), never O(steps): the ledger aggregates as it goes
+//! (unless [`SimulationOptions::ledger_steps`] asks for per-step records), and streaming sinks
+//! ([`CsvSink`](crate::CsvSink), [`JsonLinesSink`](crate::JsonLinesSink)) keep one row.
+//!
+//! # Time grid
+//!
+//! Step `k` ends at `t_start + k·dt`, computed (not accumulated). When `t_end − t_start` is a
+//! whole number of steps (to a relative 1e-9) the run takes exactly that many steps of `dt`
+//! and ends at `t_start + n·dt`; otherwise it takes `⌊(t_end − t_start)/dt⌋` steps of `dt` and
+//! one shorter last step that lands on `t_end`, which [`Schedule::last_step`] reports (and
+//! `phs simulate` prints as a note).
 
 use phs_core::{BlockSelection, Phs};
 use serde::Serialize;
 
 use crate::error::SolverError;
-use crate::ledger::{FlowEntry, Ledger, RoutedEntry, StepTotals, StorageEntry, SubsystemEntry};
+use crate::ledger::{FlowEntry, Ledger, PortSetEntry, RoutedEntry, StepTotals, StorageEntry, SubsystemEntry, UnboundedStorage};
 use crate::method::{GradientKind, Method};
+use crate::output::{Columns, Sink};
 use crate::stepper::{Statistics, StepFailure, Stepper};
 use crate::trace::Trace;
+
+/// The most steps a run may take: 2⁵³, the largest count for which `t_start + k·dt` has an
+/// exactly representable `k`.
+pub const MAX_STEPS: f64 = 9_007_199_254_740_992.0;
+
+/// An in-memory [`Trace`] reserves at most this much up front (it grows past it as needed).
+pub const TRACE_RESERVE_BYTES: usize = 64 << 20;
 
 /// When the signal blocks (controllers) are evaluated.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
@@ -33,7 +54,7 @@ pub enum SignalMode {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct SimulationOptions {
     /// The integrator.
-    #[serde(serialize_with = "ser_method")]
+    #[serde(serialize_with = "crate::method::serialize_name")]
     pub method: Method,
     /// The discrete gradient (for [`Method::DiscreteGradient`]).
     #[serde(skip)]
@@ -52,11 +73,14 @@ pub struct SimulationOptions {
     pub newton_tolerance: f64,
     /// Newton iteration limit per step.
     pub max_iterations: usize,
+    /// Keep every step's totals in [`Ledger::steps`] (memory O(steps); off by default, the
+    /// ledger aggregates).
+    pub ledger_steps: bool,
+    /// The largest in-memory trace [`Simulation::new`] accepts (bytes); larger runs are refused
+    /// before they start with the decimation that would fit. Streaming sinks are not limited.
+    pub max_trace_bytes: usize,
 }
 
-fn ser_method<S: serde::Serializer>(m: &Method, s: S) -> Result<S::Ok, S::Error> {
-    s.serialize_str(m.name())
-}
 
 impl Default for SimulationOptions {
     fn default() -> Self {
@@ -70,22 +94,137 @@ impl Default for SimulationOptions {
             mode: SignalMode::Continuous,
             newton_tolerance: 1e-12,
             max_iterations: 50,
+            ledger_steps: false,
+            max_trace_bytes: DEFAULT_MAX_TRACE_BYTES,
         }
     }
 }
+
+/// The default of [`SimulationOptions::max_trace_bytes`]: 4 GiB.
+pub const DEFAULT_MAX_TRACE_BYTES: usize = 4 << 30;
 
 impl SimulationOptions {
     /// Defaults with this method, step and end time.
     pub fn new(method: Method, dt: f64, t_end: f64) -> Self {
         Self { method, dt, t_end, ..Self::default() }
     }
+
+    /// Checks every option and plans the steps; the one validation shared by the library, model
+    /// files and the `phs` command. Errors are [`SolverError::InvalidOption`] naming the option.
+    pub fn schedule(&self) -> Result<Schedule, SolverError> {
+        let o = self;
+        if !(o.dt > 0.0 && o.dt.is_finite()) {
+            return Err(invalid("dt", o.dt, "must be finite and > 0"));
+        }
+        if !o.t_start.is_finite() {
+            return Err(invalid("t_start", o.t_start, "must be finite"));
+        }
+        if !(o.t_end.is_finite() && o.t_end > o.t_start) {
+            return Err(invalid("t_end", o.t_end, &format!("must be finite and > t_start = {}", o.t_start)));
+        }
+        if o.decimation == 0 {
+            return Err(invalid("decimation", 0, "must be a whole number ≥ 1"));
+        }
+        if !(o.newton_tolerance > 0.0 && o.newton_tolerance.is_finite()) {
+            return Err(invalid("newton_tolerance", o.newton_tolerance, "must be finite and > 0"));
+        }
+        if o.max_iterations == 0 {
+            return Err(invalid("max_iterations", 0, "must be ≥ 1"));
+        }
+        let span = o.t_end - o.t_start;
+        let ratio = span / o.dt;
+        if !(ratio <= MAX_STEPS) {
+            return Err(invalid(
+                "dt",
+                o.dt,
+                &format!(
+                    "t_end − t_start = {span} s in steps of {} s is {ratio:e} steps, more than 2^53 ({MAX_STEPS:e}) that \
+                     can be counted exactly: increase dt or shorten t_end",
+                    o.dt
+                ),
+            ));
+        }
+        let whole = ratio.round();
+        let (steps, last_step) = if whole >= 1.0 && (ratio - whole).abs() <= 1e-9 * whole {
+            (whole as usize, o.dt)
+        } else {
+            let full = ratio.floor();
+            let last = o.t_end - (o.t_start + full * o.dt);
+            if last <= 1e-9 * o.dt {
+                (full as usize, o.dt)
+            } else {
+                (full as usize + 1, last)
+            }
+        };
+        let samples_every = match o.mode {
+            SignalMode::Continuous => 0,
+            SignalMode::Sampled { rate } => {
+                if !(rate > 0.0 && rate.is_finite()) {
+                    return Err(invalid("rate", rate, "must be finite and > 0"));
+                }
+                let per = 1.0 / (rate * o.dt);
+                let k = per.round();
+                if !(k >= 1.0 && (per - k).abs() <= 1e-6 * k) {
+                    return Err(invalid(
+                        "rate",
+                        rate,
+                        &format!(
+                            "the sample period 1/rate = {} s must be a whole number (≥ 1) of steps dt = {} s",
+                            1.0 / rate,
+                            o.dt
+                        ),
+                    ));
+                }
+                k as usize
+            }
+        };
+        Ok(Schedule { steps, dt: o.dt, last_step, t_start: o.t_start, t_end: o.t_end, samples_every })
+    }
+}
+
+/// The steps a run takes ([`SimulationOptions::schedule`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Schedule {
+    /// Number of steps.
+    pub steps: usize,
+    /// The step (s).
+    pub dt: f64,
+    /// The last step (s): `dt`, or shorter when `t_end − t_start` is not a whole number of steps.
+    pub last_step: f64,
+    /// Start time (s).
+    pub t_start: f64,
+    /// Requested end time (s).
+    pub t_end: f64,
+    /// Steps per controller sample in sampled mode (0 in continuous mode).
+    pub samples_every: usize,
+}
+
+impl Schedule {
+    /// True when the last step is shorter than `dt`.
+    pub fn has_short_last_step(&self) -> bool {
+        self.last_step != self.dt
+    }
+    /// The time at the end of step `k` (`k = 0`: the start): `t_start + k·dt`, or `t_end` after
+    /// a short last step.
+    pub fn time(&self, k: usize) -> f64 {
+        if k == self.steps && self.has_short_last_step() { self.t_end } else { self.t_start + k as f64 * self.dt }
+    }
+    /// The length of step `k` (0-based).
+    pub fn step_length(&self, k: usize) -> f64 {
+        if k + 1 == self.steps { self.last_step } else { self.dt }
+    }
+    /// The time the run ends at.
+    pub fn end(&self) -> f64 {
+        self.time(self.steps)
+    }
 }
 
 /// What a finished (or failed) run produced.
 #[derive(Debug, Clone, PartialEq)]
-pub struct SimulationResult {
-    /// The recorded rows.
-    pub trace: Trace,
+pub struct SimulationResult<S = Trace> {
+    /// Where the recorded rows went: an in-memory [`Trace`] by default, or the sink given to
+    /// [`Simulation::with_sink`].
+    pub trace: S,
     /// The energy ledger.
     pub ledger: Ledger,
     /// The last state reached.
@@ -96,77 +235,109 @@ pub struct SimulationResult {
     pub stats: Statistics,
     /// The options used.
     pub options: SimulationOptions,
+    /// The steps planned.
+    pub schedule: Option<Schedule>,
 }
 
 /// A failed run: the error and everything computed before it.
 #[derive(Debug, Clone, PartialEq)]
-pub struct SimulationFailure {
+pub struct SimulationFailure<S = Trace> {
     /// What went wrong, with time and step.
     pub error: SolverError,
-    /// The trace and ledger up to the failure.
-    pub partial: SimulationResult,
+    /// The rows and ledger up to the failure.
+    pub partial: SimulationResult<S>,
 }
 
-impl std::fmt::Display for SimulationFailure {
+impl<S: Sink> std::fmt::Display for SimulationFailure<S> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{} ({} rows computed)", self.error, self.partial.trace.len())
+        write!(f, "{} ({} rows recorded)", self.error, self.partial.trace.rows())
     }
 }
 
-impl std::error::Error for SimulationFailure {}
+impl<S: Sink + std::fmt::Debug> std::error::Error for SimulationFailure<S> {}
 
 /// A running simulation, advanced step by step or to the end.
-pub struct Simulation<'a> {
+pub struct Simulation<'a, S: Sink = Trace> {
     sys: &'a Phs,
     opts: SimulationOptions,
+    schedule: Schedule,
     stepper: Stepper,
     x: Vec<f64>,
     x_new: Vec<f64>,
     t: f64,
     k: usize,
-    n_steps: usize,
     block_state: Vec<f64>,
-    trace: Trace,
+    sink: S,
+    /// Selected columns (indices into the full row), `None` for all.
+    select: Option<Vec<usize>>,
+    /// The full row being recorded, and the selected values.
+    row: Vec<f64>,
+    picked: Vec<f64>,
     ledger: Ledger,
     block_h: Vec<f64>,
-    h_total: f64,
+    h_now: f64,
+    last_residual: f64,
     cum_dissipated: f64,
     cum_supplied: f64,
-    samples_every: usize,
     recorded_k: usize,
 }
 
-/// Runs a simulation to the end.
+/// Runs a simulation to the end, keeping every column in memory.
 pub fn simulate(sys: &Phs, x0: &[f64], opts: SimulationOptions) -> Result<SimulationResult, Box<SimulationFailure>> {
     match Simulation::new(sys, x0, opts) {
         Ok(sim) => sim.run(),
-        Err(error) => Err(Box::new(SimulationFailure {
-            error,
-            partial: SimulationResult {
-                trace: Trace::default(),
-                ledger: empty_ledger(sys, x0),
-                final_state: x0.to_vec(),
-                final_time: opts.t_start,
-                stats: Statistics::default(),
-                options: opts,
-            },
-        })),
+        Err(error) => Err(Box::new(SimulationFailure { error, partial: empty_result(sys, x0, opts, Trace::default()) })),
     }
 }
 
-fn empty_ledger(sys: &Phs, x0: &[f64]) -> Ledger {
+/// Runs a simulation to the end, handing the selected columns to `sink` as they are computed.
+pub fn simulate_into<S: Sink>(
+    sys: &Phs,
+    x0: &[f64],
+    opts: SimulationOptions,
+    columns: &Columns,
+    sink: S,
+) -> Result<SimulationResult<S>, Box<SimulationFailure<S>>> {
+    // the sink is moved into the simulation; a set-up failure hands back a fresh one only if
+    // we keep it, so set-up is checked before the move
+    if let Err(error) = check_setup(sys, x0, &opts, columns) {
+        return Err(Box::new(SimulationFailure { error, partial: empty_result(sys, x0, opts, sink) }));
+    }
+    match Simulation::with_sink(sys, x0, opts, columns, sink) {
+        Ok(sim) => sim.run(),
+        Err((error, sink)) => Err(Box::new(SimulationFailure { error, partial: empty_result(sys, x0, opts, sink) })),
+    }
+}
+
+fn empty_result<S>(sys: &Phs, x0: &[f64], opts: SimulationOptions, sink: S) -> SimulationResult<S> {
     let h0 = if x0.len() == sys.n_states() { sys.hamiltonian(x0) } else { f64::NAN };
-    Ledger {
-        storage: Vec::new(),
-        dissipators: Vec::new(),
-        inputs: Vec::new(),
-        modulated: Vec::new(),
-        subsystems: Vec::new(),
-        steps: Vec::new(),
-        initial_energy: h0,
-        max_energy: h0,
-        max_created: 0.0,
-        created_step: None,
+    SimulationResult {
+        trace: sink,
+        ledger: Ledger {
+            integrator: opts.method,
+            storage: Vec::new(),
+            dissipators: Vec::new(),
+            inputs: Vec::new(),
+            modulated: Vec::new(),
+            subsystems: Vec::new(),
+            port_sets: Vec::new(),
+            unbounded: Vec::new(),
+            all_quadratic: true,
+            n_steps: 0,
+            worst: None,
+            steps: Vec::new(),
+            initial_energy: h0,
+            max_energy: h0,
+            max_created: 0.0,
+            created_at: None,
+            max_rise: 0.0,
+            rise_at: None,
+        },
+        final_state: x0.to_vec(),
+        final_time: opts.t_start,
+        stats: Statistics::default(),
+        options: opts,
+        schedule: None,
     }
 }
 
@@ -174,145 +345,174 @@ fn invalid(option: &str, value: impl std::fmt::Display, reason: &str) -> SolverE
     SolverError::InvalidOption { option: option.into(), value: value.to_string(), reason: reason.into() }
 }
 
-impl<'a> Simulation<'a> {
-    /// Sets a run up; checks the options and the initial state.
+/// The names of every trace column of `sys`, in order (see [`Trace`]).
+pub fn trace_columns(sys: &Phs) -> Vec<String> {
+    let mut names = vec!["t".to_owned()];
+    names.extend(sys.state_names());
+    names.extend(sys.inputs().iter().map(|i| i.name.clone()));
+    names.extend(sys.inputs().iter().map(|i| i.output.clone()));
+    names.extend(sys.signal_names().iter().cloned());
+    names.extend(["H", "dissipated", "supplied", "residual"].map(String::from));
+    names
+}
+
+/// Resolves a column selection into indices of the full row (`t` first).
+fn resolve(all: &[String], columns: &Columns) -> Result<Option<Vec<usize>>, SolverError> {
+    let Columns::Only(names) = columns else { return Ok(None) };
+    let mut idx = vec![0];
+    for c in names {
+        if c == "t" {
+            continue;
+        }
+        let i = all
+            .iter()
+            .position(|n| n == c)
+            .ok_or_else(|| SolverError::UnknownColumn { name: c.clone(), columns: all.to_vec() })?;
+        idx.push(i);
+    }
+    Ok(Some(idx))
+}
+
+fn check_setup(sys: &Phs, x0: &[f64], opts: &SimulationOptions, columns: &Columns) -> Result<Schedule, SolverError> {
+    let n = sys.n_states();
+    if x0.len() != n {
+        return Err(invalid("initial state length", x0.len(), &format!("the system has {n} states")));
+    }
+    if let Some(i) = x0.iter().position(|v| !v.is_finite()) {
+        return Err(SolverError::NonFinite { time: opts.t_start, step: 0, state: sys.states()[i].name.clone() });
+    }
+    resolve(&trace_columns(sys), columns)?;
+    opts.schedule()
+}
+
+impl<'a> Simulation<'a, Trace> {
+    /// Sets a run up that keeps every column in memory; checks the options, the initial state
+    /// and that the trace fits in [`SimulationOptions::max_trace_bytes`].
     pub fn new(sys: &'a Phs, x0: &[f64], opts: SimulationOptions) -> Result<Self, SolverError> {
-        let n = sys.n_states();
-        if x0.len() != n {
-            return Err(invalid("initial state length", x0.len(), &format!("the system has {n} states")));
-        }
-        if let Some(i) = x0.iter().position(|v| !v.is_finite()) {
-            return Err(SolverError::NonFinite { time: opts.t_start, step: 0, state: sys.states()[i].name.clone() });
-        }
-        if !(opts.dt > 0.0 && opts.dt.is_finite()) {
-            return Err(invalid("dt", opts.dt, "must be finite and > 0"));
-        }
-        if !(opts.t_end >= opts.t_start && opts.t_end.is_finite()) {
-            return Err(invalid("t_end", opts.t_end, "must be finite and ≥ t_start"));
-        }
-        if opts.decimation == 0 {
-            return Err(invalid("decimation", 0, "must be ≥ 1"));
-        }
-        if opts.newton_tolerance.is_nan() || opts.newton_tolerance <= 0.0 {
-            return Err(invalid("newton_tolerance", opts.newton_tolerance, "must be > 0"));
-        }
-        let samples_every = match opts.mode {
-            SignalMode::Continuous => 0,
-            SignalMode::Sampled { rate } => {
-                if !(rate > 0.0 && rate.is_finite()) {
-                    return Err(invalid("rate", rate, "must be finite and > 0"));
-                }
-                let steps = 1.0 / (rate * opts.dt);
-                let k = steps.round();
-                if k < 1.0 || (steps - k).abs() > 1e-6 * k {
-                    return Err(invalid(
-                        "rate",
-                        rate,
-                        &format!("the sample period 1/rate must be a whole number of steps dt = {}", opts.dt),
-                    ));
-                }
-                k as usize
-            }
+        Self::with_columns(sys, x0, opts, &Columns::All)
+    }
+
+    /// [`new`](Self::new) keeping only some columns.
+    pub fn with_columns(sys: &'a Phs, x0: &[f64], opts: SimulationOptions, columns: &Columns) -> Result<Self, SolverError> {
+        let schedule = check_setup(sys, x0, &opts, columns)?;
+        let width = match resolve(&trace_columns(sys), columns)? {
+            Some(idx) => idx.len(),
+            None => trace_columns(sys).len(),
         };
-        let span = opts.t_end - opts.t_start;
-        let n_steps = ((span / opts.dt) - 1e-9).ceil().max(0.0) as usize;
-        let stepper = Stepper::new(sys, opts.method, opts.gradient, opts.newton_tolerance, opts.max_iterations);
-        let mut names = vec!["t".to_owned()];
-        names.extend(sys.state_names());
-        names.extend(sys.inputs().iter().map(|i| i.name.clone()));
-        names.extend(sys.inputs().iter().map(|i| i.output.clone()));
-        names.extend(sys.signal_names().iter().cloned());
-        names.extend(["H", "dissipated", "supplied", "residual"].map(String::from));
-        let rows = n_steps / opts.decimation + 2;
-        let trace = Trace::with_capacity(names, rows);
-        let block_h: Vec<f64> = sys.energy_blocks().iter().map(|b| b.energy(x0)).collect();
-        let h0: f64 = block_h.iter().sum();
-        let dissipators = sys.dissipator_names();
-        let inputs = sys.inputs();
-        let mut subsystems: Vec<SubsystemEntry> = Vec::new();
-        for (p, (inst, _)) in sys.subsystem_ports().iter().enumerate() {
-            if let Some(s) = subsystems.iter_mut().find(|s| &s.instance == inst) {
-                s.ports.push(p);
-                continue;
-            }
-            let prefix = format!("{inst}.");
-            let blocks: Vec<usize> = sys
-                .energy_blocks()
-                .iter()
-                .enumerate()
-                .filter(|(_, b)| b.element.starts_with(&prefix))
-                .map(|(i, _)| i)
-                .collect();
-            let h0s = blocks.iter().map(|&b| block_h[b]).sum();
-            subsystems.push(SubsystemEntry {
-                instance: inst.clone(),
-                supplied: 0.0,
-                stored_change: 0.0,
-                dissipated: 0.0,
-                max_created: 0.0,
-                dissipators: dissipators
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, d)| d.starts_with(&prefix))
-                    .map(|(i, _)| i)
-                    .collect(),
-                blocks,
-                ports: vec![p],
-                h0: h0s,
+        let rows = schedule.steps / opts.decimation + 2;
+        let bytes = (rows as f64) * (width as f64) * 8.0;
+        if bytes > opts.max_trace_bytes as f64 {
+            let fit = (opts.max_trace_bytes as f64 / (width as f64 * 8.0)).max(1.0);
+            let decimation = (schedule.steps as f64 / fit).ceil().max(1.0);
+            return Err(SolverError::TraceTooLarge {
+                bytes,
+                limit: opts.max_trace_bytes,
+                rows,
+                columns: width,
+                dt: opts.dt,
+                t_end: opts.t_end,
+                decimation: decimation as u64,
             });
         }
-        let ledger = Ledger {
-            storage: sys
-                .energy_blocks()
-                .iter()
-                .zip(&block_h)
-                .map(|(b, &h)| StorageEntry { element: b.element.clone(), initial: h, last: h })
-                .collect(),
-            dissipators: dissipators.into_iter().map(|name| FlowEntry { name, energy: 0.0, min_step: 0.0 }).collect(),
-            inputs: inputs.iter().map(|i| FlowEntry { name: i.name.clone(), energy: 0.0, min_step: 0.0 }).collect(),
-            modulated: sys
-                .modulated_elements()
-                .iter()
-                .map(|m| RoutedEntry { element: m.clone(), routed: 0.0, net: 0.0, max_step_net: 0.0 })
-                .collect(),
-            subsystems,
-            steps: Vec::with_capacity(n_steps),
-            initial_energy: h0,
-            max_energy: h0,
-            max_created: 0.0,
-            created_step: None,
+        let mut sim = Self::with_sink(sys, x0, opts, columns, Trace::default()).map_err(|(e, _)| e)?;
+        let reserve = rows.min(TRACE_RESERVE_BYTES / (8 * width.max(1)));
+        sim.sink.reserve_rows(reserve);
+        Ok(sim)
+    }
+}
+
+impl<'a, S: Sink> Simulation<'a, S> {
+    /// Sets a run up that hands the selected `columns` of every recorded row to `sink`. On
+    /// failure the sink comes back with the error.
+    pub fn with_sink(
+        sys: &'a Phs,
+        x0: &[f64],
+        opts: SimulationOptions,
+        columns: &Columns,
+        mut sink: S,
+    ) -> Result<Self, (SolverError, S)> {
+        let schedule = match check_setup(sys, x0, &opts, columns) {
+            Ok(s) => s,
+            Err(e) => return Err((e, sink)),
         };
+        let all = trace_columns(sys);
+        let select = match resolve(&all, columns) {
+            Ok(s) => s,
+            Err(e) => return Err((e, sink)),
+        };
+        let names: Vec<String> = match &select {
+            None => all.clone(),
+            Some(idx) => idx.iter().map(|&i| all[i].clone()).collect(),
+        };
+        if let Err(e) = sink.begin(&names) {
+            return Err((SolverError::output(opts.t_start, 0, &e), sink));
+        }
+        let n = sys.n_states();
+        let stepper = Stepper::new(sys, opts.method, opts.gradient, opts.newton_tolerance, opts.max_iterations);
+        let block_h: Vec<f64> = sys.energy_blocks().iter().map(|b| b.energy(x0)).collect();
+        let h0: f64 = block_h.iter().sum();
+        let ledger = initial_ledger(sys, &opts, &block_h, h0);
         let mut sim = Self {
             sys,
             opts,
+            schedule,
             stepper,
             x: x0.to_vec(),
             x_new: vec![0.0; n],
             t: opts.t_start,
             k: 0,
-            n_steps,
             block_state: sys.initial_block_state(),
-            trace,
+            picked: vec![0.0; select.as_ref().map_or(0, Vec::len)],
+            select,
+            row: vec![0.0; all.len()],
+            sink,
             ledger,
             block_h,
-            h_total: h0,
+            h_now: h0,
+            last_residual: 0.0,
             cum_dissipated: 0.0,
             cum_supplied: 0.0,
-            samples_every,
             recorded_k: usize::MAX,
         };
         // the first row: an evaluation at the initial point
         let (t, x) = (sim.t, sim.x.clone());
         let mut f = vec![0.0; n];
-        sys.rhs(t, &x, &sim.block_state, &mut sim.stepper.ws, &mut f).map_err(|source| SolverError::Model {
-            time: t,
-            step: 0,
-            source,
-        })?;
+        if let Err(source) = sys.rhs(t, &x, &sim.block_state, &mut sim.stepper.ws, &mut f) {
+            return Err((SolverError::Model { time: t, step: 0, source }, sim.sink));
+        }
         sys.outputs_inplace(&mut sim.stepper.ws);
         let (u, y) = (sim.stepper.ws.inputs().to_vec(), sim.stepper.ws.outputs().to_vec());
-        sim.record(&u, &y, 0.0);
+        if let Err(e) = sim.record(&u, &y, 0.0) {
+            return Err((e, sim.sink));
+        }
         Ok(sim)
+    }
+
+    /// Watches passivity with respect to these inputs only (by name): the ledger then tracks
+    /// `max H(t) − H(0) − S_ports(t)`, which [`Ledger::audit_wrt`] and
+    /// [`assert_passive_wrt`](crate::assert_passive_wrt) check. Call before the first step.
+    pub fn watch_ports(&mut self, ports: &[&str]) -> Result<(), SolverError> {
+        if self.k > 0 {
+            return Err(invalid("watch_ports", format!("{ports:?}"), "must be called before the first step"));
+        }
+        let mut inputs = Vec::new();
+        for p in ports {
+            let i = self.sys.input_index(p).ok_or_else(|| SolverError::UnknownInput {
+                name: (*p).to_owned(),
+                inputs: self.sys.inputs().iter().map(|i| i.name.clone()).collect(),
+            })?;
+            if !inputs.contains(&i) {
+                inputs.push(i);
+            }
+        }
+        self.ledger.port_sets.push(PortSetEntry {
+            ports: inputs.iter().map(|&i| self.sys.inputs()[i].name.clone()).collect(),
+            supplied: 0.0,
+            max_created: 0.0,
+            created_at: None,
+            inputs,
+        });
+        Ok(())
     }
 
     /// Current time (s).
@@ -327,15 +527,23 @@ impl<'a> Simulation<'a> {
     pub fn steps_taken(&self) -> usize {
         self.k
     }
+    /// The steps planned.
+    pub fn schedule(&self) -> &Schedule {
+        &self.schedule
+    }
     /// True when the end time is reached.
     pub fn is_finished(&self) -> bool {
-        self.k >= self.n_steps
+        self.k >= self.schedule.steps
+    }
+    /// The sink (rows so far).
+    pub fn sink(&self) -> &S {
+        &self.sink
     }
 
-    fn record(&mut self, u: &[f64], y: &[f64], residual: f64) {
+    fn record(&mut self, u: &[f64], y: &[f64], residual: f64) -> Result<(), SolverError> {
         let sys = self.sys;
         let ws = &self.stepper.ws;
-        let row = self.trace.push_row();
+        let row = &mut self.row;
         let mut c = 0;
         row[c] = self.t;
         c += 1;
@@ -348,11 +556,21 @@ impl<'a> Simulation<'a> {
         let ns = sys.n_signals();
         row[c..c + ns].copy_from_slice(ws.signals());
         c += ns;
-        row[c] = self.h_total;
+        row[c] = self.h_now;
         row[c + 1] = self.cum_dissipated;
         row[c + 2] = self.cum_supplied;
         row[c + 3] = residual;
         self.recorded_k = self.k;
+        let written = match &self.select {
+            None => self.sink.row(&self.row),
+            Some(idx) => {
+                for (p, &i) in self.picked.iter_mut().zip(idx) {
+                    *p = self.row[i];
+                }
+                self.sink.row(&self.picked)
+            }
+        };
+        written.map_err(|e| SolverError::output(self.t, self.k, &e))
     }
 
     fn fail(&self, f: StepFailure) -> SolverError {
@@ -373,8 +591,10 @@ impl<'a> Simulation<'a> {
         }
         let sys = self.sys;
         let t = self.t;
-        let h = if self.k + 1 == self.n_steps { self.opts.t_end - t } else { self.opts.dt };
-        if self.samples_every > 0 && self.k.is_multiple_of(self.samples_every) {
+        let h = self.schedule.step_length(self.k);
+        let t_next = self.schedule.time(self.k + 1);
+        let samples_every = self.schedule.samples_every;
+        if samples_every > 0 && self.k.is_multiple_of(samples_every) {
             // a controller sample: evaluate the blocks at (t, x), hold their outputs
             sys.update(t, &self.x, &self.block_state, &mut self.stepper.ws)
                 .and_then(|_| {
@@ -386,41 +606,47 @@ impl<'a> Simulation<'a> {
         let res = self.stepper.step(sys, t, h, &self.x, &self.block_state, &mut self.x_new);
         res.map_err(|f| self.fail(f))?;
         if let Some(i) = self.x_new.iter().position(|v| !v.is_finite()) {
-            return Err(SolverError::NonFinite { time: t + h, step: self.k, state: sys.states()[i].name.clone() });
+            return Err(SolverError::NonFinite { time: t_next, step: self.k, state: sys.states()[i].name.clone() });
         }
         // the ledger of the step
-        let mut stored = 0.0;
+        let (mut stored, mut h_new) = (0.0, 0.0);
         if let Some(k) = sys.quadratic_diagonal() {
             // one block per state, in state order
             for (i, hb_old) in self.block_h.iter_mut().enumerate() {
                 let hb = 0.5 * k[i] * self.x_new[i] * self.x_new[i];
                 stored += hb - *hb_old;
+                h_new += hb;
                 *hb_old = hb;
             }
         } else {
             for (b, blk) in sys.energy_blocks().iter().enumerate() {
                 let hb = blk.energy(&self.x_new);
                 stored += hb - self.block_h[b];
+                h_new += hb;
                 self.block_h[b] = hb;
             }
         }
         let lg = &self.stepper.ledger;
         let (d, s) = (lg.total_dissipated(), lg.total_supplied());
         let residual = stored + d - s;
-        for (e, &v) in self.ledger.dissipators.iter_mut().zip(&lg.dissipated) {
+        self.last_residual = residual;
+        let l = &mut self.ledger;
+        for (e, &v) in l.dissipators.iter_mut().zip(&lg.dissipated) {
             e.energy += v;
             e.min_step = e.min_step.min(v);
+            e.max_cumulative = e.max_cumulative.max(e.energy);
         }
-        for (e, &v) in self.ledger.inputs.iter_mut().zip(&lg.supplied) {
+        for (e, &v) in l.inputs.iter_mut().zip(&lg.supplied) {
             e.energy += v;
             e.min_step = e.min_step.min(v);
+            e.max_cumulative = e.max_cumulative.max(e.energy);
         }
-        for (k, e) in self.ledger.modulated.iter_mut().enumerate() {
+        for (k, e) in l.modulated.iter_mut().enumerate() {
             e.routed += lg.routed[k];
             e.net += lg.routed_net[k];
             e.max_step_net = e.max_step_net.max(lg.routed_net[k].abs());
         }
-        for sub in self.ledger.subsystems.iter_mut() {
+        for sub in l.subsystems.iter_mut() {
             let supplied: f64 = sub.ports.iter().map(|&p| lg.boundary[p]).sum();
             sub.supplied += supplied;
             sub.dissipated += sub.dissipators.iter().map(|&i| lg.dissipated[i]).sum::<f64>();
@@ -428,69 +654,182 @@ impl<'a> Simulation<'a> {
             sub.stored_change = hs - sub.h0;
             sub.max_created = sub.max_created.max(sub.stored_change - sub.supplied);
         }
-        self.h_total += stored;
+        self.h_now = h_new;
         self.cum_dissipated += d;
         self.cum_supplied += s;
-        self.ledger.max_energy = self.ledger.max_energy.max(self.h_total);
-        let created = self.h_total - self.ledger.initial_energy - self.cum_supplied;
-        if created > self.ledger.max_created {
-            self.ledger.max_created = created;
-            self.ledger.created_step = Some(self.k);
+        let at = Some((self.k, t_next));
+        let rise = h_new - l.initial_energy;
+        l.max_energy = l.max_energy.max(h_new);
+        if rise > l.max_rise {
+            l.max_rise = rise;
+            l.rise_at = at;
         }
-        self.ledger.steps.push(StepTotals { t: t + h, stored, dissipated: d, supplied: s, residual });
-        let which = if self.samples_every == 0 { BlockSelection::All } else { BlockSelection::Continuous };
-        sys.commit_blocks(t + h, &self.x_new, &mut self.block_state, which, &mut self.stepper.ws)
-            .map_err(|source| SolverError::Model { time: t + h, step: self.k, source })?;
+        let created = rise - self.cum_supplied;
+        if created > l.max_created {
+            l.max_created = created;
+            l.created_at = at;
+        }
+        for set in l.port_sets.iter_mut() {
+            set.supplied += set.inputs.iter().map(|&i| lg.supplied[i]).sum::<f64>();
+            let c = rise - set.supplied;
+            if c > set.max_created {
+                set.max_created = c;
+                set.created_at = at;
+            }
+        }
+        let totals = StepTotals { t: t_next, stored, dissipated: d, supplied: s, residual };
+        if l.worst.is_none_or(|(_, w)| residual.abs() > w.residual.abs()) {
+            l.worst = Some((self.k, totals));
+        }
+        l.n_steps += 1;
+        if self.opts.ledger_steps {
+            l.steps.push(totals);
+        }
+        let which = if samples_every == 0 { BlockSelection::All } else { BlockSelection::Continuous };
+        sys.commit_blocks(t_next, &self.x_new, &mut self.block_state, which, &mut self.stepper.ws)
+            .map_err(|source| SolverError::Model { time: t_next, step: self.k, source })?;
         std::mem::swap(&mut self.x, &mut self.x_new);
-        self.t = t + h;
+        self.t = t_next;
         self.k += 1;
         if self.k.is_multiple_of(self.opts.decimation) || self.is_finished() {
             let (u, y) = (std::mem::take(&mut self.stepper.ledger.u), std::mem::take(&mut self.stepper.ledger.y));
-            self.record(&u, &y, residual);
+            let r = self.record(&u, &y, residual);
             self.stepper.ledger.u = u;
             self.stepper.ledger.y = y;
+            r?;
         }
         Ok(!self.is_finished())
     }
 
     /// Runs to the end; on failure returns the error with everything computed before it.
-    pub fn run(mut self) -> Result<SimulationResult, Box<SimulationFailure>> {
+    pub fn run(mut self) -> Result<SimulationResult<S>, Box<SimulationFailure<S>>> {
         while !self.is_finished() {
             if let Err(error) = self.step() {
                 return Err(Box::new(SimulationFailure { error, partial: self.finish() }));
             }
         }
-        Ok(self.finish())
+        self.try_finish()
     }
 
-    /// Stops here and returns what was computed.
-    pub fn finish(mut self) -> SimulationResult {
+    /// Stops here: records the last state if it was not (decimation, failure), flushes the
+    /// sink, and returns what was computed, or the sink's error with it.
+    pub fn try_finish(mut self) -> Result<SimulationResult<S>, Box<SimulationFailure<S>>> {
+        let mut error = None;
+        if self.recorded_k != self.k {
+            let (u, y) = (self.stepper.ledger.u.clone(), self.stepper.ledger.y.clone());
+            let r = self.last_residual;
+            error = self.record(&u, &y, r).err();
+        }
+        if let Err(e) = self.sink.finish() {
+            error.get_or_insert(SolverError::output(self.t, self.k, &e));
+        }
         for (e, &h) in self.ledger.storage.iter_mut().zip(&self.block_h) {
             e.last = h;
         }
-        if self.recorded_k != self.k {
-            let (u, y) = (self.stepper.ledger.u.clone(), self.stepper.ledger.y.clone());
-            let r = self.ledger.steps.last().map_or(0.0, |s| s.residual);
-            self.record(&u, &y, r);
-        }
-        SimulationResult {
-            trace: self.trace,
+        let result = SimulationResult {
+            trace: self.sink,
             ledger: self.ledger,
             final_state: self.x,
             final_time: self.t,
             stats: self.stepper.stats,
             options: self.opts,
+            schedule: Some(self.schedule),
+        };
+        match error {
+            None => Ok(result),
+            Some(error) => Err(Box::new(SimulationFailure { error, partial: result })),
+        }
+    }
+
+    /// [`try_finish`](Self::try_finish), keeping what was computed even when the sink failed.
+    pub fn finish(self) -> SimulationResult<S> {
+        match self.try_finish() {
+            Ok(r) => r,
+            Err(f) => f.partial,
         }
     }
 }
 
-impl SimulationResult {
-    /// A JSON summary: options, statistics, energies, the audit at `rel_tol = 1e-12`.
+/// The ledger before the first step.
+fn initial_ledger(sys: &Phs, opts: &SimulationOptions, block_h: &[f64], h0: f64) -> Ledger {
+    let dissipators = sys.dissipator_names();
+    let mut subsystems: Vec<SubsystemEntry> = Vec::new();
+    for (p, (inst, _)) in sys.subsystem_ports().iter().enumerate() {
+        if let Some(s) = subsystems.iter_mut().find(|s| &s.instance == inst) {
+            s.ports.push(p);
+            continue;
+        }
+        let prefix = format!("{inst}.");
+        let blocks: Vec<usize> = sys
+            .energy_blocks()
+            .iter()
+            .enumerate()
+            .filter(|(_, b)| b.element.starts_with(&prefix))
+            .map(|(i, _)| i)
+            .collect();
+        let h0s = blocks.iter().map(|&b| block_h[b]).sum();
+        subsystems.push(SubsystemEntry {
+            instance: inst.clone(),
+            supplied: 0.0,
+            stored_change: 0.0,
+            dissipated: 0.0,
+            max_created: 0.0,
+            dissipators: dissipators
+                .iter()
+                .enumerate()
+                .filter(|(_, d)| d.starts_with(&prefix))
+                .map(|(i, _)| i)
+                .collect(),
+            blocks,
+            ports: vec![p],
+            h0: h0s,
+        });
+    }
+    let flow = |name: String| FlowEntry { name, energy: 0.0, min_step: 0.0, max_cumulative: 0.0 };
+    Ledger {
+        integrator: opts.method,
+        storage: sys
+            .energy_blocks()
+            .iter()
+            .zip(block_h)
+            .map(|(b, &h)| StorageEntry { element: b.element.clone(), initial: h, last: h })
+            .collect(),
+        dissipators: dissipators.into_iter().map(flow).collect(),
+        inputs: sys.inputs().iter().map(|i| flow(i.name.clone())).collect(),
+        modulated: sys
+            .modulated_elements()
+            .iter()
+            .map(|m| RoutedEntry { element: m.clone(), routed: 0.0, net: 0.0, max_step_net: 0.0 })
+            .collect(),
+        subsystems,
+        port_sets: Vec::new(),
+        unbounded: sys
+            .unbounded_storages()
+            .into_iter()
+            .map(|u| UnboundedStorage { element: u.element, reason: u.reason })
+            .collect(),
+        all_quadratic: sys.energy_blocks().iter().all(|b| b.is_quadratic()),
+        n_steps: 0,
+        worst: None,
+        steps: Vec::new(),
+        initial_energy: h0,
+        max_energy: h0,
+        max_created: 0.0,
+        created_at: None,
+        max_rise: 0.0,
+        rise_at: None,
+    }
+}
+
+impl<S> SimulationResult<S> {
+    /// A JSON summary: options, schedule, statistics, energies, the audit at
+    /// [`AUDIT_TOLERANCE`](crate::AUDIT_TOLERANCE). Zeros are written without a sign.
     pub fn summary_json(&self) -> serde_json::Value {
-        let audit = self.ledger.audit(1e-12);
-        serde_json::json!({
+        let audit = self.ledger.audit(crate::AUDIT_TOLERANCE);
+        let mut v = serde_json::json!({
             "integrator": self.options.method.name(),
             "options": self.options,
+            "schedule": self.schedule,
             "final_time": self.final_time,
             "stats": self.stats,
             "initial_energy": self.ledger.initial_energy,
@@ -499,9 +838,25 @@ impl SimulationResult {
             "dissipated": self.ledger.total_dissipated(),
             "max_abs_residual": audit.max_abs_residual,
             "max_rel_residual": audit.max_rel_residual,
+            "tolerance": audit.tolerance,
             "balanced": audit.balanced,
             "passive": audit.passive,
+            "findings": audit.findings,
             "ledger": self.ledger,
-        })
+        });
+        unsigned_zeros(&mut v);
+        v
+    }
+}
+
+/// Replaces every `-0.0` in a JSON value by `0.0`: a sign on zero means nothing to a reader.
+pub fn unsigned_zeros(v: &mut serde_json::Value) {
+    match v {
+        serde_json::Value::Number(n) if n.as_f64().is_some_and(|x| x == 0.0 && x.is_sign_negative()) => {
+            *v = serde_json::Value::from(0.0);
+        }
+        serde_json::Value::Array(a) => a.iter_mut().for_each(unsigned_zeros),
+        serde_json::Value::Object(o) => o.values_mut().for_each(unsigned_zeros),
+        _ => {}
     }
 }

@@ -2,14 +2,34 @@
 
 use std::io::{self, Write};
 
+use crate::output::{CsvSink, Sink};
+
 /// Recorded values, row-major, with the model's names as column names.
 ///
-/// Columns, in order: `t`, every state, every input `ū` (the scheme's discrete input over the
-/// step ending at `t`), every output `ȳ`, every signal (in continuous mode evaluated at the
-/// row's `(t, x)`, in sampled mode the values held since the last sample; continuous blocks
-/// always at `(t, x)`), then `H` (total stored energy),
-/// `dissipated` and `supplied` (cumulative energies since the start) and `residual` (the
-/// power-balance residual `ΔH + D − S` of the step ending at `t`, 0 on the first row).
+/// # Columns
+///
+/// In this order (a run may select a subset; `t` always comes first):
+///
+/// | column | kind | definition |
+/// |---|---|---|
+/// | `t` | point | time of the row: exactly `t_start + k·dt` for the `k`-th step (computed, not accumulated); only a last step shortened to land on `t_end` ends elsewhere, at `t_end` |
+/// | a state (`mass.p`, `tank.s`) | point | the state at `t` |
+/// | an input (`force.e`, `source.f`) | step average | `ū`, the scheme's discrete input over the step ending at `t` (the quadrature of the method: the midpoint value for the discrete gradient and the midpoint rule); on the first row the input at `t_start` |
+/// | its output (`force.f`, `source.e`) | step average | `ȳ`, the conjugate output over the same step, so that `dt·ū·ȳ` is the energy the input supplied in it |
+/// | a signal (`law.k_c`) | point | in continuous mode the block's output at the row's `(t, x)`; in sampled mode the value held since the last sample; blocks marked continuous always at `(t, x)` |
+/// | `H` | point | the total stored energy `H(x(t))`, evaluated at the recorded state |
+/// | `dissipated` | cumulative | energy dissipated since `t_start` (J, ≥ 0 for passive resistors) |
+/// | `supplied` | cumulative | energy supplied through the inputs since `t_start` (J; positive into the system) |
+/// | `residual` | per step | `ΔH + D − S` of the step ending at `t` (J, absolute); the structure-preserving methods keep it at round-off of the energy scale; 0 on the first row |
+///
+/// With these definitions an outside reader rebuilds the balance from the CSV alone:
+/// `H(t_k) − H(t_{k−1}) + (dissipated_k − dissipated_{k−1}) − (supplied_k − supplied_{k−1}) =
+/// residual_k`, and, for the one-stage methods (discrete gradient, midpoint, Euler), the
+/// supplied energy of a step is `dt_k Σ ū·ȳ` (the multi-stage methods book `dt Σᵢ bᵢ uᵢ·yᵢ`
+/// over their stages, which the averages alone do not give). `tests/trace_columns.rs` rebuilds
+/// the balance this way.
+///
+/// Signs: power flows in a bond's direction; an input's `ū·ȳ > 0` means it supplies energy.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Trace {
     names: Vec<String>,
@@ -32,16 +52,29 @@ impl Trace {
         true
     }
 
-    pub(crate) fn with_capacity(names: Vec<String>, rows: usize) -> Self {
-        let data = Vec::with_capacity(rows * names.len());
-        Self { names, data }
+    /// Sets the column names of an empty trace (a [`Sink`]'s `begin`).
+    pub(crate) fn set_names(&mut self, names: &[String]) {
+        if self.data.is_empty() {
+            self.names = names.to_vec();
+        }
     }
 
-    pub(crate) fn push_row(&mut self) -> &mut [f64] {
+    /// Drops rows 1, 3, 5, … (keeps 0, 2, 4, …).
+    pub(crate) fn keep_every_other_row(&mut self) {
         let n = self.names.len();
-        let start = self.data.len();
-        self.data.resize(start + n, 0.0);
-        &mut self.data[start..]
+        if n == 0 {
+            return;
+        }
+        let rows = self.len();
+        for (dst, src) in (0..rows).step_by(2).enumerate() {
+            self.data.copy_within(src * n..(src + 1) * n, dst * n);
+        }
+        self.data.truncate(rows.div_ceil(2) * n);
+    }
+
+    /// Reserves room for `rows` more rows.
+    pub(crate) fn reserve_rows(&mut self, rows: usize) {
+        self.data.reserve(rows.saturating_mul(self.names.len().max(1)));
     }
 
     /// Column names.
@@ -86,21 +119,19 @@ impl Trace {
         (!self.is_empty()).then(|| self.row(self.len() - 1))
     }
 
-    /// Writes CSV: one header row of names, then the rows (shortest exact decimal form).
-    pub fn write_csv(&self, mut w: impl Write) -> io::Result<()> {
-        writeln!(w, "{}", self.names.join(","))?;
-        let mut line = String::new();
+    /// Writes CSV: one header row of names, then the rows (shortest exact decimal form; see
+    /// [`CsvSink`]).
+    pub fn write_csv(&self, w: impl Write) -> io::Result<()> {
+        self.write_to(&mut CsvSink::new(w))
+    }
+
+    /// Replays the rows into another sink.
+    pub fn write_to(&self, sink: &mut dyn Sink) -> io::Result<()> {
+        sink.begin(&self.names)?;
         for i in 0..self.len() {
-            line.clear();
-            for (k, v) in self.row(i).iter().enumerate() {
-                if k > 0 {
-                    line.push(',');
-                }
-                line.push_str(&format!("{v:?}"));
-            }
-            writeln!(w, "{line}")?;
+            sink.row(self.row(i))?;
         }
-        Ok(())
+        sink.finish()
     }
 
     /// The CSV as a string.

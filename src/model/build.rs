@@ -715,5 +715,11 @@ pub(crate) fn simulation_options(model: &Model) -> Result<SimulationOptions, Dia
                 .help("mode is \"continuous\" or \"sampled\" (with rate = HZ)"));
         }
     };
+    // the one validation the library and the command use, located at the key it names
+    if let Err(phs_solvers::SolverError::InvalidOption { option, value, reason }) = o.schedule() {
+        let key = if s.spans.contains_key(option.as_str()) { option.as_str() } else { "dt" };
+        let at = s.spans.get(key).cloned().unwrap_or(0..0);
+        return Err(model.diag(&at, format!("{option} = {value}: {reason}")));
+    }
     Ok(o)
 }

@@ -247,6 +247,13 @@ impl Model {
         build::simulation_options(self).map_err(Box::new)
     }
 
+    /// A diagnostic at the value of `key` in `[simulation]` (`None` when the file has no such
+    /// key, e.g. for a model built in Rust).
+    pub fn simulation_diag(&self, key: &str, message: &str) -> Option<Diagnostic> {
+        let span = self.simulation.as_ref()?.spans.get(key)?;
+        Some(self.diag(span, message))
+    }
+
     pub(crate) fn diag(&self, span: &Span, message: impl Into<String>) -> Diagnostic {
         Diagnostic::at(&self.file, &self.src, span.clone(), message)
     }

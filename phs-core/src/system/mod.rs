@@ -20,6 +20,7 @@
 //!
 //! Evaluation uses a [`Workspace`] created once per system; after that nothing allocates.
 
+mod bounds;
 mod describe;
 mod eval;
 mod jacobian;
@@ -27,6 +28,7 @@ mod matrices;
 pub(crate) mod program;
 mod sparse;
 
+pub use bounds::UnboundedEnergy;
 pub use eval::{PowerBalance, Workspace};
 pub use jacobian::FlowJacobian;
 pub use matrices::PhsMatrices;
