@@ -84,7 +84,7 @@ pub enum Command {
         #[command(flatten)]
         sim: SimArgs,
         /// Relative tolerance of the checks (of the run's energy scale).
-        #[arg(long, default_value_t = AUDIT_TOLERANCE)]
+        #[arg(long, default_value_t = AUDIT_TOLERANCE, allow_negative_numbers = true)]
         tolerance: f64,
         /// Passivity with respect to these inputs only (comma separated): energy supplied by
         /// any other input counts as created.
@@ -127,10 +127,10 @@ pub enum ModeArg {
 #[derive(Debug, Args, Clone, Default)]
 pub struct SimArgs {
     /// End time (s).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub t_end: Option<f64>,
     /// Step (s).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub dt: Option<f64>,
     /// Integrator: discrete-gradient, midpoint, gauss2, gauss3, rk4, euler.
     #[arg(long)]
@@ -139,7 +139,7 @@ pub struct SimArgs {
     #[arg(long, value_enum)]
     pub mode: Option<ModeArg>,
     /// Controller rate in sampled mode (Hz); implies --mode sampled.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub rate: Option<f64>,
 }
 
@@ -298,8 +298,15 @@ fn check(path: &Path, a: &SimArgs, out: &mut dyn Write) -> Result<(), CliError> 
         )
         .map_err(io)?;
     }
-    writeln!(out, "simulation: {} with {} steps of dt = {} s to t = {} s", opts.method, plan.steps, plan.dt, plan.end())
-        .map_err(io)?;
+    writeln!(
+        out,
+        "simulation: {} with {} steps of dt = {} s to t = {} s",
+        opts.method,
+        plan.steps,
+        plan.dt,
+        plan.end()
+    )
+    .map_err(io)?;
     if plan.has_short_last_step() {
         writeln!(out, "note: {}", short_step_note(&plan)).map_err(io)?;
     }
@@ -345,7 +352,7 @@ fn options(model: &Model, a: &SimArgs) -> Result<SimulationOptions, CliError> {
     }
     match (a.mode, a.rate) {
         (Some(ModeArg::Continuous), Some(r)) => {
-            return Err(CliError::Usage(format!("--rate {r}: applies to --mode sampled, not continuous")));
+            return Err(CliError::Usage(format!("--rate {r:?}: applies to --mode sampled, not continuous")));
         }
         (Some(ModeArg::Continuous), None) => o.mode = SignalMode::Continuous,
         (_, Some(rate)) => o.mode = SignalMode::Sampled { rate },
@@ -557,12 +564,13 @@ impl Passivity {
 
 fn audit(path: &Path, a: &SimArgs, tolerance: f64, wrt: Passivity, out: &mut dyn Write) -> Result<(), CliError> {
     if !(tolerance > 0.0 && tolerance < 1.0) {
-        return Err(CliError::Usage(format!("--tolerance {tolerance}: must be a number in (0, 1)")));
+        return Err(CliError::Usage(format!("--tolerance {tolerance:?}: must be a number in (0, 1)")));
     }
     let (model, sys) = load(path)?;
     let opts = options(&model, a)?;
-    let mut sim = Simulation::with_sink(&sys, &sys.initial_state(), opts, &Columns::only::<&str>(&[]), Discard::default())
-        .map_err(|(e, _)| setup_error(&model, false, e))?;
+    let mut sim =
+        Simulation::with_sink(&sys, &sys.initial_state(), opts, &Columns::only::<&str>(&[]), Discard::default())
+            .map_err(|(e, _)| setup_error(&model, false, e))?;
     if let Passivity::Ports(p) = &wrt {
         let names: Vec<&str> = p.iter().map(String::as_str).collect();
         sim.watch_ports(&names).map_err(|e| setup_error(&model, false, e))?;
@@ -575,7 +583,11 @@ fn audit(path: &Path, a: &SimArgs, tolerance: f64, wrt: Passivity, out: &mut dyn
     let (report, wrt_text) = match &wrt {
         Passivity::All => (
             run.ledger.audit(tolerance),
-            if inputs.is_empty() { "all inputs (none)".to_owned() } else { format!("all inputs ({})", inputs.join(", ")) },
+            if inputs.is_empty() {
+                "all inputs (none)".to_owned()
+            } else {
+                format!("all inputs ({})", inputs.join(", "))
+            },
         ),
         Passivity::Closed => (
             run.ledger.audit_wrt(tolerance, &[]).unwrap_or_else(|| run.ledger.audit(tolerance)),
@@ -586,8 +598,12 @@ fn audit(path: &Path, a: &SimArgs, tolerance: f64, wrt: Passivity, out: &mut dyn
             (run.ledger.audit_wrt(tolerance, &names).unwrap_or_else(|| run.ledger.audit(tolerance)), p.join(", "))
         }
     };
-    writeln!(out, "{} steps of {} (dt = {} s); passivity with respect to {wrt_text}", run.stats.steps, opts.method, opts.dt)
-        .map_err(io)?;
+    writeln!(
+        out,
+        "{} steps of {} (dt = {} s); passivity with respect to {wrt_text}",
+        run.stats.steps, opts.method, opts.dt
+    )
+    .map_err(io)?;
     write!(out, "{report}").map_err(io)?;
     if let Some(e) = failure {
         return Err(CliError::Failed(format!(

@@ -75,7 +75,12 @@ pub fn write_svg(
 }
 
 /// The SVG text of [`write_svg`].
-pub fn render_svg(size: (u32, u32), grid: (usize, usize), t: &[f64], panels: &[Panel<'_>]) -> Result<String, PlotError> {
+pub fn render_svg(
+    size: (u32, u32),
+    grid: (usize, usize),
+    t: &[f64],
+    panels: &[Panel<'_>],
+) -> Result<String, PlotError> {
     let mut svg = String::new();
     draw(SVGBackend::with_string(&mut svg, size).into_drawing_area(), grid, t, panels)?;
     Ok(svg)

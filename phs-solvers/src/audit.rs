@@ -147,7 +147,10 @@ impl fmt::Display for Finding {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Finding::Unbalanced { step, time, residual, tolerance, integrator, consistent } => {
-                write!(f, "power balance: step {step} (t = {time} s) has residual {residual:e} J > {tolerance:e} J")?;
+                write!(
+                    f,
+                    "power balance: step {step} (t = {time} s) has residual {residual:.3e} J > {tolerance:.3e} J"
+                )?;
                 if !consistent {
                     write!(
                         f,
@@ -161,32 +164,32 @@ impl fmt::Display for Finding {
             Finding::Created { ports, step, time, energy } => match ports {
                 None => write!(
                     f,
-                    "passivity: by step {step} (t = {time} s) the system released {energy:e} J more than its inputs supplied"
+                    "passivity: by step {step} (t = {time} s) the system released {energy:.3e} J more than its inputs supplied"
                 ),
                 Some(p) if p.is_empty() => write!(
                     f,
-                    "closed-loop passivity: by step {step} (t = {time} s) the stored energy rose {energy:e} J above \
+                    "closed-loop passivity: by step {step} (t = {time} s) the stored energy rose {energy:.3e} J above \
                      its start with no port counted"
                 ),
                 Some(p) => write!(
                     f,
-                    "passivity w.r.t. {}: by step {step} (t = {time} s) the system released {energy:e} J more than \
+                    "passivity w.r.t. {}: by step {step} (t = {time} s) the system released {energy:.3e} J more than \
                      these ports supplied",
                     p.join(", ")
                 ),
             },
             Finding::Supplied { input, energy } => write!(
                 f,
-                "input '{input}' supplied {energy:e} J from outside the counted ports (an active source inside the loop)"
+                "input '{input}' supplied {energy:.3e} J from outside the counted ports (an active source inside the loop)"
             ),
             Finding::DissipatorReturned { element, energy } => {
-                write!(f, "dissipator '{element}' gave energy back: {energy:e} J in one step")
+                write!(f, "dissipator '{element}' gave energy back: {energy:.3e} J in one step")
             }
             Finding::ModulatedKept { element, energy } => {
-                write!(f, "modulated element '{element}' kept {energy:e} J in one step")
+                write!(f, "modulated element '{element}' kept {energy:.3e} J in one step")
             }
             Finding::SubsystemCreated { instance, energy } => {
-                write!(f, "subsystem '{instance}' released {energy:e} J more than its ports supplied")
+                write!(f, "subsystem '{instance}' released {energy:.3e} J more than its ports supplied")
             }
             Finding::NotBoundedBelow { element, reason } => write!(
                 f,
@@ -233,7 +236,7 @@ impl fmt::Display for Audit {
         write!(f, "{}", self.table)?;
         writeln!(
             f,
-            "max |residual| = {:e} J ({:e} of the energy scale {:e} J; tolerance {:e}){}",
+            "max |residual| = {:.3e} J ({:.3e} of the energy scale {:.6e} J; tolerance {:e}){}",
             self.max_abs_residual,
             self.max_rel_residual,
             self.energy_scale,

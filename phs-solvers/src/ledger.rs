@@ -257,4 +257,3 @@ impl Ledger {
         t
     }
 }
-

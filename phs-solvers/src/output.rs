@@ -309,9 +309,8 @@ impl Thinned {
 impl Sink for Thinned {
     fn begin(&mut self, names: &[String]) -> io::Result<()> {
         let t = names.iter().position(|n| n == "t").unwrap_or(0);
-        self.idx = std::iter::once(t)
-            .chain(self.wanted.iter().filter_map(|w| names.iter().position(|n| n == w)))
-            .collect();
+        self.idx =
+            std::iter::once(t).chain(self.wanted.iter().filter_map(|w| names.iter().position(|n| n == w))).collect();
         let kept: Vec<String> = self.idx.iter().filter_map(|&i| names.get(i).cloned()).collect();
         self.kept = Trace::new(kept);
         self.last = vec![0.0; self.idx.len()];

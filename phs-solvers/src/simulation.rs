@@ -22,7 +22,9 @@ use phs_core::{BlockSelection, Phs};
 use serde::Serialize;
 
 use crate::error::SolverError;
-use crate::ledger::{FlowEntry, Ledger, PortSetEntry, RoutedEntry, StepTotals, StorageEntry, SubsystemEntry, UnboundedStorage};
+use crate::ledger::{
+    FlowEntry, Ledger, PortSetEntry, RoutedEntry, StepTotals, StorageEntry, SubsystemEntry, UnboundedStorage,
+};
 use crate::method::{GradientKind, Method};
 use crate::output::{Columns, Sink};
 use crate::stepper::{Statistics, StepFailure, Stepper};
@@ -81,7 +83,6 @@ pub struct SimulationOptions {
     pub max_trace_bytes: usize,
 }
 
-
 impl Default for SimulationOptions {
     fn default() -> Self {
         Self {
@@ -120,7 +121,7 @@ impl SimulationOptions {
             return Err(invalid("t_start", o.t_start, "must be finite"));
         }
         if !(o.t_end.is_finite() && o.t_end > o.t_start) {
-            return Err(invalid("t_end", o.t_end, &format!("must be finite and > t_start = {}", o.t_start)));
+            return Err(invalid("t_end", o.t_end, &format!("must be finite and > t_start = {:?}", o.t_start)));
         }
         if o.decimation == 0 {
             return Err(invalid("decimation", 0, "must be a whole number ≥ 1"));
@@ -133,13 +134,13 @@ impl SimulationOptions {
         }
         let span = o.t_end - o.t_start;
         let ratio = span / o.dt;
-        if !(ratio <= MAX_STEPS) {
+        if ratio.is_nan() || ratio > MAX_STEPS {
             return Err(invalid(
                 "dt",
                 o.dt,
                 &format!(
-                    "t_end − t_start = {span} s in steps of {} s is {ratio:e} steps, more than 2^53 ({MAX_STEPS:e}) that \
-                     can be counted exactly: increase dt or shorten t_end",
+                    "t_end − t_start = {span:?} s in steps of {:?} s is {ratio:.3e} steps, more than 2^53 ({MAX_STEPS:.3e}) \
+                     that can be counted exactly: increase dt or shorten t_end",
                     o.dt
                 ),
             ));
@@ -150,11 +151,7 @@ impl SimulationOptions {
         } else {
             let full = ratio.floor();
             let last = o.t_end - (o.t_start + full * o.dt);
-            if last <= 1e-9 * o.dt {
-                (full as usize, o.dt)
-            } else {
-                (full as usize + 1, last)
-            }
+            if last <= 1e-9 * o.dt { (full as usize, o.dt) } else { (full as usize + 1, last) }
         };
         let samples_every = match o.mode {
             SignalMode::Continuous => 0,
@@ -169,7 +166,7 @@ impl SimulationOptions {
                         "rate",
                         rate,
                         &format!(
-                            "the sample period 1/rate = {} s must be a whole number (≥ 1) of steps dt = {} s",
+                            "the sample period 1/rate = {:?} s must be a whole number (≥ 1) of steps dt = {:?} s",
                             1.0 / rate,
                             o.dt
                         ),
@@ -286,7 +283,9 @@ pub struct Simulation<'a, S: Sink = Trace> {
 pub fn simulate(sys: &Phs, x0: &[f64], opts: SimulationOptions) -> Result<SimulationResult, Box<SimulationFailure>> {
     match Simulation::new(sys, x0, opts) {
         Ok(sim) => sim.run(),
-        Err(error) => Err(Box::new(SimulationFailure { error, partial: empty_result(sys, x0, opts, Trace::default()) })),
+        Err(error) => {
+            Err(Box::new(SimulationFailure { error, partial: empty_result(sys, x0, opts, Trace::default()) }))
+        }
     }
 }
 
@@ -341,8 +340,9 @@ fn empty_result<S>(sys: &Phs, x0: &[f64], opts: SimulationOptions, sink: S) -> S
     }
 }
 
-fn invalid(option: &str, value: impl std::fmt::Display, reason: &str) -> SolverError {
-    SolverError::InvalidOption { option: option.into(), value: value.to_string(), reason: reason.into() }
+fn invalid(option: &str, value: impl std::fmt::Debug, reason: &str) -> SolverError {
+    // `{:?}` prints numbers short and exact (1e308, 0.001), never as 300 digits
+    SolverError::InvalidOption { option: option.into(), value: format!("{value:?}"), reason: reason.into() }
 }
 
 /// The names of every trace column of `sys`, in order (see [`Trace`]).
@@ -393,7 +393,12 @@ impl<'a> Simulation<'a, Trace> {
     }
 
     /// [`new`](Self::new) keeping only some columns.
-    pub fn with_columns(sys: &'a Phs, x0: &[f64], opts: SimulationOptions, columns: &Columns) -> Result<Self, SolverError> {
+    pub fn with_columns(
+        sys: &'a Phs,
+        x0: &[f64],
+        opts: SimulationOptions,
+        columns: &Columns,
+    ) -> Result<Self, SolverError> {
         let schedule = check_setup(sys, x0, &opts, columns)?;
         let width = match resolve(&trace_columns(sys), columns)? {
             Some(idx) => idx.len(),
@@ -493,7 +498,7 @@ impl<'a, S: Sink> Simulation<'a, S> {
     /// [`assert_passive_wrt`](crate::assert_passive_wrt) check. Call before the first step.
     pub fn watch_ports(&mut self, ports: &[&str]) -> Result<(), SolverError> {
         if self.k > 0 {
-            return Err(invalid("watch_ports", format!("{ports:?}"), "must be called before the first step"));
+            return Err(invalid("watch_ports", ports, "must be called before the first step"));
         }
         let mut inputs = Vec::new();
         for p in ports {

@@ -120,7 +120,7 @@ mod tests {
         assert!(falls_without_bound(|q| 0.5 * q * q).is_none());
         assert!(falls_without_bound(|q| q.powi(4) - q * q).is_none());
         assert!(falls_without_bound(|q| -q / (1.0 + q.abs())).is_none());
-        assert!(falls_without_bound(|q| (-q * q).exp() * -1.0).is_none());
+        assert!(falls_without_bound(|q| -(-q * q).exp()).is_none());
         assert!(falls_without_bound(|q| q.cosh().ln()).is_none());
     }
 
