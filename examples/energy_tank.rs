@@ -13,68 +13,59 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+use clap::Parser;
 use phs::energy_tank::{Controller, RunOptions, Scenario, TankRun, run};
 use phs::solvers::{Method, SignalMode};
 
-const USAGE: &str = "usage: energy_tank --out DIR [--scenario a|step|small-tank|damper-lost] \
-[--controller tank|constant] [--mode continuous|sampled] [--rate HZ] [--dt S] [--t-end S] \
-[--integrator discrete-gradient|midpoint|gauss2|gauss3|rk4|euler]";
-
+/// The energy-tank impedance controller of Tadele, de Vries and Stramigioli (2014): runs a
+/// scenario and writes trace.csv, summary.json, fig3_tracking.svg and fig4_safety.svg.
+#[derive(Debug, Parser)]
+#[command(name = "energy_tank")]
 struct Args {
+    /// Output directory (created if missing).
+    #[arg(long)]
     out: PathBuf,
-    opts: RunOptions,
+    /// Scenario: a, step, small-tank, damper-lost.
+    #[arg(long, default_value = "a")]
+    scenario: Scenario,
+    /// Controller: tank or constant.
+    #[arg(long, default_value = "tank")]
+    controller: Controller,
+    /// Signal blocks: continuous or sampled.
+    #[arg(long, value_enum, default_value = "continuous")]
+    mode: phs::cli::ModeArg,
+    /// Controller rate in sampled mode (Hz).
+    #[arg(long, default_value_t = 1000.0)]
+    rate: f64,
+    /// Step (s).
+    #[arg(long, default_value_t = 1e-3)]
+    dt: f64,
+    /// End time (s).
+    #[arg(long, default_value_t = 3.0)]
+    t_end: f64,
+    /// Integrator: discrete-gradient, midpoint, gauss2, gauss3, rk4, euler.
+    #[arg(long, default_value = "discrete-gradient")]
+    integrator: Method,
 }
 
-fn parse() -> Result<Args, String> {
-    let mut it = std::env::args().skip(1);
-    let mut out = None;
-    let mut scenario = Scenario::A;
-    let mut controller = Controller::Tank;
-    let mut sampled = false;
-    let mut rate = 1000.0;
-    let mut dt = 1e-3;
-    let mut t_end = 3.0;
-    let mut method = Method::DiscreteGradient;
-    while let Some(a) = it.next() {
-        let mut val = || it.next().ok_or_else(|| format!("{a} needs a value\n{USAGE}"));
-        let num = |v: String, what: &str| v.parse::<f64>().map_err(|_| format!("{what}: '{v}' is not a number"));
-        match a.as_str() {
-            "--out" => out = Some(PathBuf::from(val()?)),
-            "--scenario" => scenario = val()?.parse()?,
-            "--controller" => controller = val()?.parse()?,
-            "--mode" => {
-                sampled = match val()?.as_str() {
-                    "continuous" => false,
-                    "sampled" => true,
-                    other => return Err(format!("unknown mode '{other}'; expected continuous or sampled")),
-                }
-            }
-            "--rate" => rate = num(val()?, "--rate")?,
-            "--dt" => dt = num(val()?, "--dt")?,
-            "--t-end" => t_end = num(val()?, "--t-end")?,
-            "--integrator" => method = val()?.parse().map_err(|e: phs::solvers::SolverError| e.to_string())?,
-            "-h" | "--help" => return Err(USAGE.to_owned()),
-            other => return Err(format!("unknown option '{other}'\n{USAGE}")),
-        }
+impl Args {
+    fn options(&self) -> RunOptions {
+        let mut opts = RunOptions::new(self.scenario);
+        opts.controller = self.controller;
+        opts.method = self.integrator;
+        opts.dt = self.dt;
+        opts.t_end = self.t_end;
+        opts.mode = match self.mode {
+            phs::cli::ModeArg::Continuous => SignalMode::Continuous,
+            phs::cli::ModeArg::Sampled => SignalMode::Sampled { rate: self.rate },
+        };
+        opts
     }
-    let out = out.ok_or_else(|| format!("--out DIR is required\n{USAGE}"))?;
-    let mut opts = RunOptions::new(scenario);
-    opts.controller = controller;
-    opts.method = method;
-    opts.dt = dt;
-    opts.t_end = t_end;
-    opts.mode = if sampled { SignalMode::Sampled { rate } } else { SignalMode::Continuous };
-    Ok(Args { out, opts })
 }
 
 fn main() -> ExitCode {
-    let args = match parse() {
-        Ok(a) => a,
-        Err(e) => {
-            eprintln!("{e}");
-            return ExitCode::from(2);
-        }
-    };
+    // --help and --version print and exit 0; bad usage prints the options and exits 2
+    let args = Args::parse();
     match go(&args) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -85,8 +76,9 @@ fn main() -> ExitCode {
 }
 
 fn go(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
-    let r = run(&args.opts)?;
-    r.write_outputs(&args.out, &args.opts.params)?;
+    let opts = args.options();
+    let r = run(&opts)?;
+    r.write_outputs(&args.out, &opts.params)?;
     print_summary(&r);
     println!("wrote trace.csv, summary.json, fig3_tracking.svg and fig4_safety.svg in {}", args.out.display());
     Ok(())
@@ -94,7 +86,10 @@ fn go(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
 
 fn print_summary(r: &TankRun) {
     let s = &r.summary;
-    let t = |x: Option<f64>| x.map_or("never".to_owned(), |v| format!("{v:.3} s"));
+    let when = |limit: &str, x: Option<f64>| match x {
+        Some(v) => format!("{limit} binds first at {v:.3} s"),
+        None => format!("{limit} never binds"),
+    };
     println!(
         "scenario {} · controller {:?} · {} · {}{} · dt = {} s",
         s.scenario,
@@ -104,11 +99,7 @@ fn print_summary(r: &TankRun) {
         s.rate.map_or(String::new(), |r| format!(" at {r} Hz")),
         s.dt
     );
-    println!(
-        "  power limit binds first at {}, energy limit at {}",
-        t(s.t_power_limit_first),
-        t(s.t_energy_limit_first)
-    );
+    println!("  {}, {}", when("power limit", s.t_power_limit_first), when("energy limit", s.t_energy_limit_first));
     println!(
         "  max E_tot = {:.6} J, max P_c = {:.6} W, max delivered power = {:.6} W",
         s.max_e_tot, s.max_p_c, s.max_delivered_power

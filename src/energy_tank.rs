@@ -433,8 +433,12 @@ impl TankRun {
     pub fn write_outputs(&self, dir: &std::path::Path, params: &TankParams) -> Result<(), Box<dyn std::error::Error>> {
         use crate::plot::{Panel, Series, write_svg};
         std::fs::create_dir_all(dir)?;
-        self.trace.write_csv(std::io::BufWriter::new(std::fs::File::create(dir.join("trace.csv"))?))?;
-        std::fs::write(dir.join("summary.json"), serde_json::to_string_pretty(&self.summary.to_json())?)?;
+        let mut csv = Vec::new();
+        self.trace.write_csv(&mut csv)?;
+        crate::files::write_atomic(&dir.join("trace.csv"), &csv)?;
+        let mut summary = self.summary.to_json();
+        phs_solvers::unsigned_zeros(&mut summary);
+        crate::files::write_atomic(&dir.join("summary.json"), serde_json::to_string_pretty(&summary)?.as_bytes())?;
         let c = |name: &str| self.trace.column(name).unwrap_or_default();
         let t = c("t");
         let (xd, x, xe) = (c("x_d"), c("x"), c("x_e"));
