@@ -1,6 +1,6 @@
 //! [`Model`] → [`BondGraph`], with every failure located in the file.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 
 use phs_core::{BondGraph, ElementId, Measure, PhsError, PortRef, StorageKind, Variable};
 use phs_elements::*;
@@ -213,12 +213,13 @@ impl Fields<'_> {
                 };
                 let mut points = Vec::new();
                 for p in pts {
-                    match p {
-                        Value::Array(xy) if xy.len() == 2 => {
-                            points.push((self.number_of(key, &xy[0])?, self.number_of(key, &xy[1])?))
-                        }
-                        _ => return Err(self.model.diag(&self.span(key), "each point is [t, u]")),
-                    }
+                    let Value::Array(xy) = p else {
+                        return Err(self.model.diag(&self.span(key), "each point is [t, u]"));
+                    };
+                    let [t, u] = xy.as_slice() else {
+                        return Err(self.model.diag(&self.span(key), "each point is [t, u]"));
+                    };
+                    points.push((self.number_of(key, t)?, self.number_of(key, u)?));
                 }
                 Profile::PiecewiseLinear { points }
             }
@@ -339,6 +340,7 @@ pub(crate) fn graph(model: &Model, inherited: &BTreeMap<String, f64>) -> Result<
     params.extend(model.parameters.iter().map(|(k, v)| (k.clone(), *v)));
     let mut g = BondGraph::new();
     let mut ids: BTreeMap<&str, (ElementId, &ElementDef)> = BTreeMap::new();
+    let definitions = definitions(model);
     for el in &model.elements {
         let f = Fields { model, el, params: &params };
         let Some(&(_, allowed)) = ELEMENT_TYPES.iter().find(|(t, _)| *t == el.kind) else {
@@ -502,20 +504,27 @@ pub(crate) fn graph(model: &Model, inherited: &BTreeMap<String, f64>) -> Result<
             }
             "subsystem" => {
                 let of = f.text("of")?.ok_or_else(|| f.missing("of"))?;
-                let Some((_, def)) = model.subsystems.iter().find(|(n, _)| *n == of) else {
+                let Some(def) = definitions.get(of.as_str()) else {
                     let d = model.diag(&f.span("of"), format!("no subsystem definition called '{of}'"));
                     return Err(match nearest(&of, model.subsystems.iter().map(|(n, _)| n.as_str())) {
                         Some(n) => d.help(format!("did you mean '{n}'?")),
                         None => d.help("define it with [[subsystem]] name = \"…\" (inline or file = \"…\")"),
                     });
                 };
+                if def.elements.is_empty() {
+                    return Err(model
+                        .diag(&f.span("of"), format!("subsystem '{of}' has no elements"))
+                        .help("give the definition [[subsystem.element]] tables, or remove the instance"));
+                }
                 g.add_subsystem(name, graph(def, &params)?)
             }
             "phs" => {
                 let d = f.direct()?;
                 g.add_direct(name, d)
             }
-            _ => unreachable!("every listed type is handled"),
+            other => {
+                return Err(model.diag(&el.spans.kind, format!("element type '{other}' is listed but not built")));
+            }
         }
         .map_err(at)?;
         ids.insert(name, (id, el));
@@ -591,12 +600,16 @@ pub(crate) fn graph(model: &Model, inherited: &BTreeMap<String, f64>) -> Result<
 
 fn expr_diag(model: &Model, span: &std::ops::Range<usize>, text: &str, e: &ExprError) -> Diagnostic {
     // point inside the quoted expression when it is on one line of the file
-    let src = &model.src;
-    let inner = src.get(span.clone()).and_then(|s| s.find(text).map(|i| span.start + i));
+    // (inside its quotes: the key may read like the expression; with an escape in the string the
+    // text is not found and the field is shown as a whole)
+    let field = model.src.get(span.clone()).unwrap_or_default();
+    let inner = ['"', '\''].iter().find_map(|q| field.find(&format!("{q}{text}{q}")).map(|i| span.start + i + 1));
     match inner {
         Some(start) => {
-            let col = text.char_indices().nth(e.column - 1).map_or(text.len(), |(i, _)| i);
-            model.diag(&(start + col..start + col + 1), format!("in expression: {}", e.message))
+            // the column counts characters: the caret goes under the whole character
+            let col = text.char_indices().nth(e.column.saturating_sub(1)).map_or(text.len(), |(i, _)| i);
+            let len = text.get(col..).and_then(|s| s.chars().next()).map_or(1, char::len_utf8);
+            model.diag(&(start + col..start + col + len), format!("in expression: {}", e.message))
         }
         None => model.diag(span, format!("in expression `{text}`: {} (column {})", e.message, e.column)),
     }
@@ -716,4 +729,109 @@ pub(crate) fn simulation_options(model: &Model) -> Result<SimulationOptions, Dia
         }
     };
     Ok(o)
+}
+
+/// The most elements a model may instantiate, subsystem instances expanded (2 million).
+/// A model past it is refused by [`Model::graph`](super::Model::graph) before anything is built,
+/// so that a few small files instancing each other cannot take minutes and gigabytes.
+pub const MAX_ELEMENTS: usize = 2_000_000;
+
+/// The subsystem definitions of a model by name (the first of a name counts).
+fn definitions(model: &Model) -> HashMap<&str, &Model> {
+    let mut defs = HashMap::new();
+    for (n, d) in &model.subsystems {
+        defs.entry(n.as_str()).or_insert(&**d);
+    }
+    defs
+}
+
+/// Counts, per definition, the elements an instance brings (itself and, for a subsystem, its
+/// definition's), once per definition (definitions are shared and may be instanced millions of
+/// times over), with saturating arithmetic.
+#[derive(Default)]
+struct Counter<'a> {
+    counts: HashMap<*const Model, usize>,
+    defs: HashMap<*const Model, HashMap<&'a str, &'a Model>>,
+}
+
+impl<'a> Counter<'a> {
+    /// The definition an element instances, if it is a subsystem whose definition exists.
+    fn def_of(&mut self, model: &'a Model, el: &ElementDef) -> Option<&'a Model> {
+        let Some(Value::Text(of)) = el.fields.get("of") else { return None };
+        if el.kind != "subsystem" {
+            return None;
+        }
+        self.defs.entry(model as *const Model).or_insert_with(|| definitions(model)).get(of.as_str()).copied()
+    }
+
+    /// Elements an instance of `el` (in `model`) brings.
+    fn instance(&mut self, model: &'a Model, el: &ElementDef) -> usize {
+        match self.def_of(model, el) {
+            Some(def) => self.count(def).saturating_add(1),
+            None => 1,
+        }
+    }
+
+    fn count(&mut self, model: &'a Model) -> usize {
+        if let Some(&n) = self.counts.get(&(model as *const Model)) {
+            return n;
+        }
+        let n = model.elements.iter().fold(0usize, |n, el| n.saturating_add(self.instance(model, el)));
+        self.counts.insert(model as *const Model, n);
+        n
+    }
+}
+
+/// Refuses a model without elements, and one that would instantiate more than
+/// [`MAX_ELEMENTS`], naming the instance that takes it past the cap.
+pub(crate) fn check_size(model: &Model) -> Result<(), Diagnostic> {
+    if model.elements.is_empty() {
+        return Err(model
+            .diag(&(0..0), "the model has no elements")
+            .help("add elements: [[element]] with name = \"…\" and type = \"…\" (mass, spring, 1, se, …)"));
+    }
+    let mut c = Counter::default();
+    let total = c.count(model);
+    if total <= MAX_ELEMENTS {
+        return Ok(());
+    }
+    let shown = if total == usize::MAX { format!("more than {}", usize::MAX - 1) } else { total.to_string() };
+    // descend into the definition that is too big by itself, down to the one where instances
+    // that each fit add up past the cap
+    let mut m = model;
+    let mut via: Vec<String> = Vec::new();
+    'descend: loop {
+        let mut sum = 0usize;
+        for el in &m.elements {
+            let n = c.instance(m, el);
+            if n > MAX_ELEMENTS
+                && let Some(def) = c.def_of(m, el)
+            {
+                via.push(format!("'{}' ({})", el.name, m.file));
+                m = def;
+                continue 'descend;
+            }
+            sum = sum.saturating_add(n);
+            if sum > MAX_ELEMENTS {
+                let what = match c.def_of(m, el) {
+                    Some(_) => format!("instance '{}' ({n} elements)", el.name),
+                    None => format!("element '{}'", el.name),
+                };
+                let d = m.diag(
+                    &el.spans.name,
+                    format!(
+                        "{what} takes the model past {MAX_ELEMENTS} elements (phs::model::MAX_ELEMENTS): \
+                         it would instantiate {shown}"
+                    ),
+                );
+                return Err(if via.is_empty() {
+                    d.help("split the model, or instance fewer or smaller subsystems")
+                } else {
+                    d.help(format!("instanced through {}", via.join(" → ")))
+                });
+            }
+        }
+        // not reached: a model over the cap has an instance over it or adds up past it
+        return Err(m.diag(&(0..0), format!("the model would instantiate {shown} elements, more than {MAX_ELEMENTS}")));
+    }
 }

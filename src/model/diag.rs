@@ -1,8 +1,19 @@
 //! Diagnostics for model files: file, line, column, the offending line with a caret, and what
 //! to do about it.
+//!
+//! Positions come in as byte spans (what the TOML parser reports) and are made safe here:
+//! a span that starts or ends inside a multi-byte character is widened to whole characters,
+//! a span past the end is clamped, `\n`, `\r\n` and a lone `\r` all end a line, and the
+//! column counts characters. When the message is shown, tabs are expanded and wide characters
+//! counted by their display width so that the caret stands under the culprit.
+//!
+//! (annotate-snippets would render this too; its output format differs from the one the
+//! golden tests pin and the project needs one line and one caret, so the renderer stays small.)
 
 use std::fmt;
 use std::ops::Range;
+
+use unicode_width::UnicodeWidthChar;
 
 /// A message about a place in a model file.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -17,31 +28,67 @@ pub struct Diagnostic {
     pub message: String,
     /// What to do, if we know.
     pub help: Option<String>,
-    /// The source line.
+    /// The source line (without its line end).
     pub source_line: String,
     /// Length of the underline (characters, ≥ 1).
     pub width: usize,
 }
 
+/// The largest char boundary of `s` at or before `i` (clamped to `s.len()`).
+pub(crate) fn floor_boundary(s: &str, i: usize) -> usize {
+    let mut i = i.min(s.len());
+    while !s.is_char_boundary(i) {
+        i -= 1;
+    }
+    i
+}
+
+/// The smallest char boundary of `s` at or after `i` (clamped to `s.len()`).
+pub(crate) fn ceil_boundary(s: &str, i: usize) -> usize {
+    let mut i = i.min(s.len());
+    while !s.is_char_boundary(i) {
+        i += 1;
+    }
+    i
+}
+
+fn is_line_end(c: char) -> bool {
+    c == '\n' || c == '\r'
+}
+
 impl Diagnostic {
-    /// A diagnostic at byte span `span` of `src`.
+    /// A diagnostic at byte span `span` of `src` (any span: it is clamped to `src` and widened
+    /// to whole characters).
     pub fn at(file: &str, src: &str, span: Range<usize>, message: impl Into<String>) -> Self {
-        let start = span.start.min(src.len());
-        let line_start = src[..start].rfind('\n').map_or(0, |i| i + 1);
-        let line_end = src[start..].find('\n').map_or(src.len(), |i| start + i);
-        let line = src[..start].matches('\n').count() + 1;
-        let column = src[line_start..start].chars().count() + 1;
-        let end = span.end.clamp(start, line_end);
-        let width = src[start..end].chars().count().max(1);
+        let bytes = src.as_bytes();
+        let mut start = floor_boundary(src, span.start);
+        // the '\n' of a "\r\n" belongs to the line that the pair ends
+        if start > 0 && bytes.get(start) == Some(&b'\n') && bytes.get(start - 1) == Some(&b'\r') {
+            start -= 1;
+        }
+        let before = src.get(..start).unwrap_or_default();
+        let line_start = before.rfind(is_line_end).map_or(0, |i| i + 1);
+        let lone_cr = before.match_indices('\r').filter(|(i, _)| bytes.get(i + 1) != Some(&b'\n')).count();
+        let line = before.matches('\n').count() + lone_cr + 1;
+        let rest = src.get(start..).unwrap_or_default();
+        let line_end = rest.find(is_line_end).map_or(src.len(), |i| start + i);
+        let column = src.get(line_start..start).unwrap_or_default().chars().count() + 1;
+        let end = ceil_boundary(src, span.end.max(start)).min(line_end).max(start);
+        let width = src.get(start..end).unwrap_or_default().chars().count().max(1);
         Self {
             file: file.to_owned(),
             line,
             column,
             message: message.into(),
             help: None,
-            source_line: src[line_start..line_end].trim_end_matches('\r').to_owned(),
+            source_line: src.get(line_start..line_end).unwrap_or_default().to_owned(),
             width,
         }
+    }
+
+    /// A diagnostic about a file as a whole (it could not be read): line 1, column 1, no line.
+    pub(crate) fn whole_file(file: &str, message: impl Into<String>) -> Self {
+        Self::at(file, "", 0..0, message)
     }
 
     /// Adds a help line.
@@ -51,17 +98,74 @@ impl Diagnostic {
     }
 }
 
+/// Display width of a character as the source line shows it (tabs expand to [`TAB`] spaces,
+/// control characters show as one replacement character).
+fn shown(c: char) -> (char, usize) {
+    if c == '\t' {
+        (' ', TAB)
+    } else if c.is_control() {
+        ('\u{FFFD}', 1)
+    } else {
+        (c, c.width().unwrap_or(0))
+    }
+}
+
+/// Spaces a tab expands to in a shown line.
+const TAB: usize = 4;
+/// Longest stretch of a line that a diagnostic shows (display columns); longer lines are cut
+/// around the caret and marked with `…`.
+const SHOWN_WIDTH: usize = 160;
+/// How much of a long line is kept before the caret.
+const SHOWN_BEFORE: usize = 60;
+
 impl fmt::Display for Diagnostic {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let chars: Vec<char> = self.source_line.chars().collect();
+        let col0 = self.column.saturating_sub(1).min(chars.len());
+        let end = col0.saturating_add(self.width.max(1)).min(chars.len());
+        let width_of = |r: Range<usize>| chars.get(r).unwrap_or_default().iter().map(|&c| shown(c).1).sum::<usize>();
+        // the window of the line to show
+        let total = width_of(0..chars.len());
+        let (mut lo, mut hi) = (0, chars.len());
+        if total > SHOWN_WIDTH {
+            while width_of(lo..col0) > SHOWN_BEFORE {
+                lo += 1;
+            }
+            hi = lo;
+            let mut w = 0;
+            while let Some(&c) = chars.get(hi) {
+                w += shown(c).1;
+                if w > SHOWN_WIDTH {
+                    break;
+                }
+                hi += 1;
+            }
+        }
+        let mut line = String::new();
+        if lo > 0 {
+            line.push('…');
+        }
+        for &c in chars.get(lo..hi).unwrap_or_default() {
+            match shown(c) {
+                (' ', n) if c == '\t' => line.push_str(&" ".repeat(n)),
+                (s, _) => line.push(s),
+            }
+        }
+        if hi < chars.len() {
+            line.push('…');
+        }
+        let pad = usize::from(lo > 0) + width_of(lo..col0);
+        let carets = width_of(col0..end.min(hi).max(col0)).max(1);
+
         let num = self.line.to_string();
-        let pad = " ".repeat(num.len());
+        let gutter = " ".repeat(num.len());
         writeln!(f, "error: {}", self.message)?;
-        writeln!(f, "{pad}--> {}:{}:{}", self.file, self.line, self.column)?;
-        writeln!(f, "{pad} |")?;
-        writeln!(f, "{num} | {}", self.source_line)?;
-        write!(f, "{pad} | {}{}", " ".repeat(self.column - 1), "^".repeat(self.width))?;
+        writeln!(f, "{gutter}--> {}:{}:{}", self.file, self.line, self.column)?;
+        writeln!(f, "{gutter} |")?;
+        writeln!(f, "{num} | {line}")?;
+        write!(f, "{gutter} | {}{}", " ".repeat(pad), "^".repeat(carets))?;
         if let Some(h) = &self.help {
-            write!(f, "\n{pad} = help: {h}")?;
+            write!(f, "\n{gutter} = help: {h}")?;
         }
         Ok(())
     }
@@ -69,29 +173,63 @@ impl fmt::Display for Diagnostic {
 
 impl std::error::Error for Diagnostic {}
 
-/// The closest of `candidates` to `word` (edit distance ≤ 2, or a prefix), for "did you mean".
+/// Words longer than this (characters) get no "did you mean": no name is that long by
+/// mistake, and the edit distance would cost time for nothing.
+pub const MAX_SUGGESTED_LEN: usize = 64;
+
+/// The closest of `candidates` to `word` (edit distance ≤ max(2, len/4), or a prefix), for
+/// "did you mean". Bounded in cost: no suggestion for a word longer than
+/// [`MAX_SUGGESTED_LEN`] characters, and candidates whose length differs by more than the
+/// allowed distance are skipped before any distance is computed.
 pub fn nearest<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    let n = word.chars().take(MAX_SUGGESTED_LEN + 1).count();
+    if n == 0 || n > MAX_SUGGESTED_LEN {
+        return None;
+    }
+    let limit = 2.max(n / 4);
     let mut best: Option<(usize, &str)> = None;
     for c in candidates {
-        let d = levenshtein(word, c);
-        let ok = d <= 2.max(word.len() / 4) || c.starts_with(word) || word.starts_with(c);
-        if ok && best.is_none_or(|(bd, _)| d < bd) {
+        if c.is_empty() {
+            continue;
+        }
+        // counted up to a bound: a 100k-character candidate costs no more than a short one
+        let m = c.chars().take(2 * MAX_SUGGESTED_LEN + 1).count();
+        let d = if c.starts_with(word) || word.starts_with(c) {
+            m.abs_diff(n)
+        } else if m.abs_diff(n) > limit {
+            continue;
+        } else {
+            let d = strsim::levenshtein(word, c);
+            if d > limit {
+                continue;
+            }
+            d
+        };
+        if best.is_none_or(|(bd, _)| d < bd) {
             best = Some((d, c));
         }
     }
     best.map(|(_, c)| c)
 }
 
-fn levenshtein(a: &str, b: &str) -> usize {
-    let (a, b): (Vec<char>, Vec<char>) = (a.chars().collect(), b.chars().collect());
-    let mut prev: Vec<usize> = (0..=b.len()).collect();
-    for i in 1..=a.len() {
-        let mut cur = vec![i; b.len() + 1];
-        for j in 1..=b.len() {
-            let cost = usize::from(a[i - 1] != b[j - 1]);
-            cur[j] = (prev[j] + 1).min(cur[j - 1] + 1).min(prev[j - 1] + cost);
-        }
-        prev = cur;
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::indexing_slicing)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn boundaries_round_to_whole_characters() {
+        let s = "aθb";
+        assert_eq!((floor_boundary(s, 2), ceil_boundary(s, 2)), (1, 3));
+        assert_eq!((floor_boundary(s, 99), ceil_boundary(s, 99)), (4, 4));
     }
-    prev[b.len()]
+
+    #[test]
+    fn line_ends_of_every_kind_count() {
+        let src = "a\rb\r\nc\nd";
+        for (at, line, col, text) in [(0, 1, 1, "a"), (2, 2, 1, "b"), (4, 2, 2, "b"), (5, 3, 1, "c"), (7, 4, 1, "d")] {
+            let d = Diagnostic::at("f", src, at..at + 1, "x");
+            assert_eq!((d.line, d.column, d.source_line.as_str()), (line, col, text), "at {at}");
+        }
+    }
 }

@@ -46,18 +46,36 @@
 //!
 //! Every mistake is reported as a [`Diagnostic`] with the file, line and column, the line itself
 //! and what to do. The element types and their fields are listed by [`ELEMENT_TYPES`].
+//!
+//! No input makes this layer panic, hang or exhaust memory: files are regular files of at most
+//! [`MAX_MODEL_BYTES`], each subsystem file is read and parsed once per load and shared,
+//! include cycles are reported, a model that would instantiate more than [`MAX_ELEMENTS`]
+//! elements is refused before anything is built, and every position is computed on character
+//! boundaries (the lints below keep unchecked indexing and `unwrap` out of this module).
+
+#![deny(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    clippy::string_slice,
+    clippy::panic,
+    clippy::unreachable
+)]
 
 mod build;
 mod diag;
 mod parse;
+mod source;
 mod write;
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashSet};
 use std::ops::Range;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
-pub use build::ELEMENT_TYPES;
-pub use diag::{Diagnostic, nearest};
+pub use build::{ELEMENT_TYPES, MAX_ELEMENTS};
+pub use diag::{Diagnostic, MAX_SUGGESTED_LEN, nearest};
+pub use source::MAX_MODEL_BYTES;
 
 /// A field value.
 #[derive(Debug, Clone, PartialEq)]
@@ -154,12 +172,15 @@ pub struct Model {
     pub bonds: Vec<Connection>,
     /// Signal links.
     pub links: Vec<Connection>,
-    /// Subsystem definitions.
-    pub subsystems: Vec<(String, Model)>,
+    /// Subsystem definitions (shared: a file included many times is one definition).
+    pub subsystems: Vec<(String, Arc<Model>)>,
     /// Simulation settings.
     pub simulation: Option<SimulationDef>,
     pub(crate) file: String,
-    pub(crate) src: String,
+    /// The text of the file it came from, shared with its inline subsystems.
+    pub(crate) src: Arc<str>,
+    /// The file it was read from (canonical), if it was read from one.
+    pub(crate) path: Option<PathBuf>,
 }
 
 impl Model {
@@ -194,7 +215,7 @@ impl Model {
     }
     /// Adds a subsystem definition.
     pub fn subsystem(mut self, name: &str, model: Model) -> Self {
-        self.subsystems.push((name.to_owned(), model));
+        self.subsystems.push((name.to_owned(), Arc::new(model)));
         self
     }
     /// Sets the simulation settings.
@@ -206,28 +227,50 @@ impl Model {
     /// Parses a model from TOML text; `file` names it in diagnostics and anchors relative
     /// `file = "…"` subsystem paths (its directory).
     pub fn from_toml(src: &str, file: &str) -> Result<Self, Box<Diagnostic>> {
-        parse::parse(src, file, 0).map_err(Box::new)
+        parse::parse(src, file).map_err(Box::new)
     }
 
-    /// Reads and parses a model file.
+    /// Reads and parses a model file and the subsystem files it includes.
+    ///
+    /// Refuses what is not a regular file (a directory, a device, a FIFO), files larger than
+    /// [`MAX_MODEL_BYTES`] and text that is not UTF-8; the messages name the path.
     pub fn from_file(path: &Path) -> Result<Self, Box<Diagnostic>> {
-        let file = path.display().to_string();
-        let src = std::fs::read_to_string(path).map_err(|e| {
-            Box::new(Diagnostic {
-                file: file.clone(),
-                line: 1,
-                column: 1,
-                message: format!("cannot read the file: {e}"),
-                help: None,
-                source_line: String::new(),
-                width: 1,
-            })
-        })?;
-        Self::from_toml(&src, &file)
+        parse::load(path).map_err(Box::new)
+    }
+
+    /// Every file the model was read from: its own (when it came from
+    /// [`from_file`](Self::from_file)) and every subsystem file it includes, directly or not,
+    /// each once, as canonical paths, in the order they were first included. Empty for a model
+    /// built in Rust or parsed from text that includes no file.
+    pub fn sources(&self) -> Vec<PathBuf> {
+        fn walk<'a>(
+            m: &'a Model,
+            seen: &mut HashSet<*const Model>,
+            paths: &mut HashSet<&'a Path>,
+            out: &mut Vec<PathBuf>,
+        ) {
+            if let Some(p) = &m.path
+                && paths.insert(p.as_path())
+            {
+                out.push(p.clone());
+            }
+            for (_, s) in &m.subsystems {
+                if seen.insert(Arc::as_ptr(s)) {
+                    walk(s, seen, paths, out);
+                }
+            }
+        }
+        let mut out = Vec::new();
+        walk(self, &mut HashSet::new(), &mut HashSet::new(), &mut out);
+        out
     }
 
     /// The bond graph it describes.
+    ///
+    /// Fails (with a located diagnostic) on a model without elements and on one that would
+    /// instantiate more than [`MAX_ELEMENTS`] elements, counted before anything is built.
     pub fn graph(&self) -> Result<phs_core::BondGraph, Box<Diagnostic>> {
+        build::check_size(self).map_err(Box::new)?;
         build::graph(self, &BTreeMap::new()).map_err(Box::new)
     }
 

@@ -1,20 +1,33 @@
 //! TOML → [`Model`], keeping the position of every key and value for diagnostics.
 
-use std::collections::BTreeMap;
-use std::path::Path;
+use std::collections::{BTreeMap, HashMap};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use toml::Spanned;
 use toml::de::{DeTable, DeValue};
 
 use super::diag::{Diagnostic, nearest};
+use super::source::{self, ReadError};
 use super::{Connection, ElementDef, Model, SimulationDef, Span, Spans, Value};
 
-/// Subsystem files may include others, up to this depth (a file including itself stops here).
+/// Subsystem files may include others, up to this depth.
 const MAX_INCLUDE_DEPTH: usize = 16;
+/// Inline subsystems (and files) nest up to this depth.
+const MAX_NESTING: usize = 64;
+
+/// What one load shares: every subsystem file read so far (by canonical path), so that each
+/// is read and parsed once however often it is included, and the chain of files being read,
+/// to report an include cycle as one.
+#[derive(Default)]
+struct Loader {
+    files: HashMap<PathBuf, Arc<Model>>,
+    chain: Vec<PathBuf>,
+}
 
 struct Ctx<'a> {
     file: &'a str,
-    src: &'a str,
+    src: &'a Arc<str>,
 }
 
 impl Ctx<'_> {
@@ -88,30 +101,48 @@ impl Ctx<'_> {
     }
 }
 
-fn table<'b, 'i>(v: &'b Spanned<DeValue<'i>>) -> &'b DeTable<'i> {
-    match v.get_ref() {
-        DeValue::Table(t) => t,
-        _ => unreachable!("checked by Ctx::tables"),
+impl Ctx<'_> {
+    fn table<'b, 'i>(&self, v: &'b Spanned<DeValue<'i>>, what: &str) -> Result<&'b DeTable<'i>, Diagnostic> {
+        match v.get_ref() {
+            DeValue::Table(t) => Ok(t),
+            _ => Err(self.diag(v.span(), format!("each {what} must be a table ([[{what}]])"))),
+        }
     }
 }
 
+/// Parses model text; `file` names it and anchors relative subsystem paths.
+pub(crate) fn parse(src: &str, file: &str) -> Result<Model, Diagnostic> {
+    parse_in(&mut Loader::default(), Arc::from(src), file, 0)
+}
+
+/// Reads and parses the model file at `path` with the files it includes.
+pub(crate) fn load(path: &Path) -> Result<Model, Diagnostic> {
+    let shown = path.display().to_string();
+    let src = source::read(path).map_err(|e| e.into_diag(&shown))?;
+    let canonical = std::fs::canonicalize(path).ok();
+    let mut loader = Loader { files: HashMap::new(), chain: canonical.iter().cloned().collect() };
+    let mut model = parse_in(&mut loader, Arc::from(src), &shown, 0)?;
+    model.path = canonical;
+    Ok(model)
+}
+
 /// Parses a model file (`depth`: how deep in subsystem includes).
-pub(crate) fn parse(src: &str, file: &str, depth: usize) -> Result<Model, Diagnostic> {
-    let ctx = Ctx { file, src };
-    let doc = DeTable::parse(src).map_err(|e| {
+fn parse_in(loader: &mut Loader, src: Arc<str>, file: &str, depth: usize) -> Result<Model, Diagnostic> {
+    let ctx = Ctx { file, src: &src };
+    let doc = DeTable::parse(&src).map_err(|e| {
         let span = e.span().unwrap_or(0..0);
         ctx.diag(span, format!("TOML syntax: {}", e.message().trim()))
             .help("see https://toml.io for the syntax; strings need quotes, tables [[element]] need a name")
     })?;
-    let mut model = body(&ctx, doc.get_ref(), depth)?;
+    let mut model = body(&ctx, loader, doc.get_ref(), depth)?;
     model.file = file.to_owned();
-    model.src = src.to_owned();
+    model.src = Arc::clone(&src);
     Ok(model)
 }
 
 const TOP: [&str; 7] = ["name", "parameters", "element", "bond", "link", "subsystem", "simulation"];
 
-fn body(ctx: &Ctx<'_>, t: &DeTable<'_>, depth: usize) -> Result<Model, Diagnostic> {
+fn body(ctx: &Ctx<'_>, loader: &mut Loader, t: &DeTable<'_>, depth: usize) -> Result<Model, Diagnostic> {
     let mut m = Model::default();
     for (k, v) in t.iter() {
         match k.get_ref().as_ref() {
@@ -145,7 +176,7 @@ fn body(ctx: &Ctx<'_>, t: &DeTable<'_>, depth: usize) -> Result<Model, Diagnosti
             }
             "subsystem" => {
                 for s in ctx.tables(v, "subsystem")? {
-                    m.subsystems.push(subsystem(ctx, s, depth)?);
+                    m.subsystems.push(subsystem(ctx, loader, s, depth)?);
                 }
             }
             "simulation" => m.simulation = Some(simulation(ctx, v)?),
@@ -156,7 +187,7 @@ fn body(ctx: &Ctx<'_>, t: &DeTable<'_>, depth: usize) -> Result<Model, Diagnosti
 }
 
 fn element(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>) -> Result<ElementDef, Diagnostic> {
-    let t = table(v);
+    let t = ctx.table(v, "element")?;
     let mut spans = Spans { whole: v.span(), ..Spans::default() };
     let (mut name, mut kind) = (None, None);
     let mut fields = BTreeMap::new();
@@ -186,7 +217,7 @@ fn element(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>) -> Result<ElementDef, Diagno
 }
 
 fn connection(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>, what: &str) -> Result<Connection, Diagnostic> {
-    let t = table(v);
+    let t = ctx.table(v, what)?;
     let (mut from, mut to) = (None, None);
     for (k, x) in t.iter() {
         match k.get_ref().as_ref() {
@@ -201,8 +232,13 @@ fn connection(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>, what: &str) -> Result<Con
     Ok(Connection { from, to, from_span, to_span })
 }
 
-fn subsystem(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>, depth: usize) -> Result<(String, Model), Diagnostic> {
-    let t = table(v);
+fn subsystem(
+    ctx: &Ctx<'_>,
+    loader: &mut Loader,
+    v: &Spanned<DeValue<'_>>,
+    depth: usize,
+) -> Result<(String, Arc<Model>), Diagnostic> {
+    let t = ctx.table(v, "subsystem")?;
     let name = t
         .get("name")
         .map(|x| ctx.string(x, "name"))
@@ -214,17 +250,43 @@ fn subsystem(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>, depth: usize) -> Result<(S
         }
         let rel = ctx.string(f, "file")?;
         if depth >= MAX_INCLUDE_DEPTH {
-            return Err(ctx.diag(
-                f.span(),
-                format!("subsystem files nest deeper than {MAX_INCLUDE_DEPTH} (does '{rel}' include itself?)"),
-            ));
+            return Err(
+                ctx.diag(f.span(), format!("subsystem files nest deeper than {MAX_INCLUDE_DEPTH} (at '{rel}')"))
+            );
         }
         let base = Path::new(ctx.file).parent().unwrap_or(Path::new("."));
         let path = base.join(&rel);
-        let src = std::fs::read_to_string(&path)
-            .map_err(|e| ctx.diag(f.span(), format!("cannot read subsystem file '{}': {e}", path.display())))?;
-        let inner = parse(&src, &path.display().to_string(), depth + 1)?;
+        let shown = path.display().to_string();
+        let canonical = std::fs::canonicalize(&path)
+            .map_err(|e| ctx.diag(f.span(), format!("cannot read subsystem file '{shown}': {e}")))?;
+        if let Some(i) = loader.chain.iter().position(|p| *p == canonical) {
+            let cycle: Vec<String> =
+                loader.chain.iter().skip(i).chain([&canonical]).map(|p| p.display().to_string()).collect();
+            return Err(ctx
+                .diag(f.span(), format!("subsystem file '{rel}' includes itself: {}", cycle.join(" → ")))
+                .help("a subsystem file cannot include, directly or not, the file that includes it"));
+        }
+        if let Some(m) = loader.files.get(&canonical) {
+            return Ok((name, Arc::clone(m)));
+        }
+        let src = source::read(&path).map_err(|e| match e {
+            ReadError::Io(m) => ctx.diag(f.span(), format!("subsystem '{name}': {m}")),
+            ReadError::Located(d) => *d,
+        })?;
+        loader.chain.push(canonical.clone());
+        let inner = parse_in(loader, Arc::from(src), &shown, depth + 1);
+        loader.chain.pop();
+        let mut inner = inner?;
+        inner.path = Some(canonical.clone());
+        let inner = Arc::new(inner);
+        loader.files.insert(canonical, Arc::clone(&inner));
         return Ok((name, inner));
+    }
+    if depth >= MAX_NESTING {
+        return Err(ctx.diag(
+            v.span().start..v.span().start + 1,
+            format!("subsystem '{name}': subsystems nest deeper than {MAX_NESTING}"),
+        ));
     }
     // inline: the same keys as a model file (element, bond, link, subsystem, parameters)
     let mut inner_table = DeTable::new();
@@ -233,10 +295,10 @@ fn subsystem(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>, depth: usize) -> Result<(S
             inner_table.insert(k.clone(), x.clone());
         }
     }
-    let mut inner = body(ctx, &inner_table, depth + 1)?;
+    let mut inner = body(ctx, loader, &inner_table, depth + 1)?;
     inner.file = ctx.file.to_owned();
-    inner.src = ctx.src.to_owned();
-    Ok((name, inner))
+    inner.src = Arc::clone(ctx.src);
+    Ok((name, Arc::new(inner)))
 }
 
 const SIM_KEYS: [&str; 7] = ["integrator", "dt", "t_end", "mode", "rate", "decimation", "columns"];

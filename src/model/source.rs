@@ -1,0 +1,100 @@
+//! Reading model files from disk: regular files only, at most [`MAX_MODEL_BYTES`], UTF-8.
+//!
+//! A model path may name anything: a directory, `/dev/zero`, `/dev/urandom`, a FIFO that
+//! blocks until someone writes, a file that grows while it is read, or one whose size the
+//! file system reports wrongly (`/proc`). The kind is checked before the file is opened (so a
+//! FIFO is never opened) and again on the open handle, and at most `MAX_MODEL_BYTES + 1`
+//! bytes are read whatever the reported size.
+
+use std::fs::File;
+use std::io::Read;
+use std::path::Path;
+
+use super::diag::Diagnostic;
+
+/// The largest model file (and subsystem file) read, in bytes: 64 MiB. A model that large is
+/// a few million elements; anything bigger is refused before it is parsed.
+pub const MAX_MODEL_BYTES: u64 = 64 * 1024 * 1024;
+
+/// Why a file could not be read.
+pub(crate) enum ReadError {
+    /// Not readable as a model file; the message names the path.
+    Io(String),
+    /// Read, but not UTF-8: located at the first bad byte in that file.
+    Located(Box<Diagnostic>),
+}
+
+fn kind(meta: &std::fs::Metadata) -> &'static str {
+    let t = meta.file_type();
+    if t.is_dir() {
+        return "a directory";
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return "a FIFO";
+        }
+        if t.is_char_device() {
+            return "a character device";
+        }
+        if t.is_block_device() {
+            return "a block device";
+        }
+        if t.is_socket() {
+            return "a socket";
+        }
+    }
+    "not a regular file"
+}
+
+fn too_big(shown: &str, bytes: &str) -> ReadError {
+    ReadError::Io(format!(
+        "'{shown}' is {bytes}; model files are at most {MAX_MODEL_BYTES} bytes (phs::model::MAX_MODEL_BYTES)"
+    ))
+}
+
+/// Reads the model file at `path` (see the module docs for what is refused).
+pub(crate) fn read(path: &Path) -> Result<String, ReadError> {
+    let shown = path.display().to_string();
+    let io = |e: std::io::Error| ReadError::Io(format!("cannot read '{shown}': {e}"));
+    let not_regular =
+        |m: &std::fs::Metadata| ReadError::Io(format!("'{shown}' is {}: a model file must be a regular file", kind(m)));
+    let meta = std::fs::metadata(path).map_err(io)?;
+    if !meta.is_file() {
+        return Err(not_regular(&meta));
+    }
+    if meta.len() > MAX_MODEL_BYTES {
+        return Err(too_big(&shown, &format!("{} bytes", meta.len())));
+    }
+    let file = File::open(path).map_err(io)?;
+    // the path may name something else by now
+    let meta = file.metadata().map_err(io)?;
+    if !meta.is_file() {
+        return Err(not_regular(&meta));
+    }
+    let mut bytes = Vec::new();
+    file.take(MAX_MODEL_BYTES + 1).read_to_end(&mut bytes).map_err(io)?;
+    if bytes.len() as u64 > MAX_MODEL_BYTES {
+        return Err(too_big(&shown, &format!("more than {MAX_MODEL_BYTES} bytes")));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let byte = e.as_bytes().get(at).copied().unwrap_or_default();
+        let text = String::from_utf8_lossy(e.as_bytes());
+        // the lossy text equals the file up to `at`, where a replacement character stands
+        let d = Diagnostic::at(&shown, &text, at..at + 1, format!("not UTF-8 text: byte 0x{byte:02X} at offset {at}"))
+            .help("model files are UTF-8; save the file as UTF-8");
+        ReadError::Located(Box::new(d))
+    })
+}
+
+impl ReadError {
+    /// The error as a diagnostic about the file `shown` as a whole (or where it is located).
+    pub(crate) fn into_diag(self, shown: &str) -> Diagnostic {
+        match self {
+            ReadError::Io(m) => Diagnostic::whole_file(shown, m),
+            ReadError::Located(d) => *d,
+        }
+    }
+}
