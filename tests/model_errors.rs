@@ -26,6 +26,7 @@ fn cases() -> Vec<(&'static str, String)> {
         ("expression_syntax", format!("{BASE}{}", "\n[[element]]\nname = \"s\"\ntype = \"storage\"\nkind = \"c\"\nH = \"0.5*q^^2\"\n")),
         ("expression_unknown_variable", format!("{}{BASE}{}", "[parameters]\nk = 2.0\n\n", "\n[[element]]\nname = \"s\"\ntype = \"storage\"\nkind = \"c\"\nH = \"0.5*k*x^2\"\n")),
         ("integrator_name", format!("{BASE}{}", "\n[simulation]\nintegrator = \"gaus2\"\n")),
+        ("lone_cr_line_end", BASE.replace('\n', "\r")),
         ("link_quantity", format!("{BASE}{}", "\n[[element]]\nname = \"g\"\ntype = \"gain\"\ngain = 2.0\n\n[[link]]\nfrom = \"mass.flw\"\nto = \"g.input\"\n")),
         ("mass_not_positive", "[[element]]\nname = \"v\"\ntype = \"1\"\n\n[[element]]\nname = \"mass\"\ntype = \"mass\"\nmass = -2.0\n\n[[bond]]\nfrom = \"v\"\nto = \"mass\"\n".to_owned()),
         ("missing_name", "[[element]]\ntype = \"1\"\n".to_owned()),
@@ -34,8 +35,12 @@ fn cases() -> Vec<(&'static str, String)> {
         ("port_twice", format!("{BASE}{}", "\n[[element]]\nname = \"w\"\ntype = \"1\"\n\n[[bond]]\nfrom = \"w\"\nto = \"mass\"\n")),
         ("port_unconnected", format!("{BASE}{}", "\n[[element]]\nname = \"spring\"\ntype = \"spring\"\nstiffness = 1.0\n")),
         ("profile_kind", format!("{BASE}{}", "\n[[element]]\nname = \"f\"\ntype = \"se\"\nvalue = { kind = \"setp\", after = 1.0 }\n\n[[bond]]\nfrom = \"f\"\nto = \"v\"\n")),
+        ("tab_indented_expression", format!("{BASE}{}", "\n[[element]]\n\tname = \"s\"\n\ttype = \"storage\"\n\tkind = \"c\"\n\tH = \"0.5*q^^2\"\n")),
         ("toml_syntax", "name = \"x\n".to_owned()),
         ("two_sources", "[[element]]\nname = \"n\"\ntype = \"0\"\n\n[[element]]\nname = \"a\"\ntype = \"se\"\nvalue = 1.0\n\n[[element]]\nname = \"b\"\ntype = \"se\"\nvalue = 2.0\n\n[[element]]\nname = \"r\"\ntype = \"resistor\"\nresistance = 1.0\n\n[[bond]]\nfrom = \"a\"\nto = \"n\"\n\n[[bond]]\nfrom = \"b\"\nto = \"n\"\n\n[[bond]]\nfrom = \"n\"\nto = \"r\"\n".to_owned()),
+        ("unicode_minus_in_expression", format!("{BASE}{}", "\n[[element]]\nname = \"s\"\ntype = \"storage\"\nkind = \"c\"\nH = \"0.5*q^2 − θ·q\"\n")),
+        ("unicode_minus_in_number", "[[element]]\nname = \"mass\"\ntype = \"mass\"\nmass = −2.0\n".to_owned()),
+        ("unicode_name", format!("{BASE}{}", "\n[[bond]]\nfrom = \"v\"\nto = \"θmass\"\n")),
         ("unknown_field", format!("{BASE}{}", "\n[[element]]\nname = \"s\"\ntype = \"spring\"\nstifness = 1.0\n")),
         ("unknown_parameter", "[parameters]\nmass = 1.0\n\n[[element]]\nname = \"m\"\ntype = \"mass\"\nmass = \"mas\"\n".to_owned()),
         ("unknown_top_key", "elements = []\n".to_owned()),
@@ -84,7 +89,8 @@ fn every_diagnostic_names_file_line_and_column() {
             .unwrap_err();
         assert_eq!(d.file, "model.toml", "{name}");
         assert!(d.line >= 1 && d.column >= 1, "{name}");
-        let line = src.lines().nth(d.line - 1).unwrap_or_default();
+        // lines end with \n, \r\n or a lone \r (str::lines knows only the first two)
+        let line = src.split("\r\n").flat_map(|l| l.split(['\r', '\n'])).nth(d.line - 1).unwrap_or_default();
         assert_eq!(line, d.source_line, "{name}: the quoted line is the file's line {}", d.line);
     }
 }

@@ -19,7 +19,9 @@ use phs_core::{Element, ElementKind, IntoElement, ResistiveLaw, Resistor, Storag
 /// Longest expression (operations after constant folding) that evaluates on the stack.
 pub const MAX_OPERATIONS: usize = 256;
 
-/// A parse or binding error with its position.
+/// A parse or binding error with its position. Any text gives a `Result`, never a panic; the
+/// column counts characters (not bytes), so `"q−1"` (a Unicode minus) is "unexpected '−'" at
+/// column 2.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ExprError {
     /// What is wrong.
@@ -34,7 +36,15 @@ impl fmt::Display for ExprError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(f, "{} at column {}", self.message, self.column)?;
         writeln!(f, "  {}", self.source)?;
-        write!(f, "  {}^", " ".repeat(self.column.saturating_sub(1)))
+        // the caret under the culprit's character: tabs in the expression are repeated so that
+        // it stays aligned
+        let pad: String = self
+            .source
+            .chars()
+            .take(self.column.saturating_sub(1))
+            .map(|c| if c == '\t' { '\t' } else { ' ' })
+            .collect();
+        write!(f, "  {pad}^")
     }
 }
 
@@ -180,7 +190,7 @@ impl Expression {
         let root = p.expr()?;
         p.skip_ws();
         if p.pos < chars.len() {
-            return Err(p.error(&format!("unexpected '{}'", chars[p.pos]), p.pos));
+            return Err(p.error(&unexpected(chars[p.pos]), p.pos));
         }
         // keep only what the root needs, in evaluation order (constant folding left dead nodes)
         let mut used = vec![false; p.nodes.len()];
@@ -221,12 +231,13 @@ impl Expression {
     }
 
     /// The value at `values` (one per variable), without derivatives and without allocating.
+    /// A variable without a value (`values` too short) reads as NaN.
     pub fn eval_values(&self, values: &[f64]) -> f64 {
         let mut buf = [0.0f64; MAX_OPERATIONS];
         for (i, n) in self.nodes.iter().enumerate() {
             buf[i] = match *n {
                 Node::Const(c) => c,
-                Node::Var(k) => values[k],
+                Node::Var(k) => values.get(k).copied().unwrap_or(f64::NAN),
                 Node::Add(a, b) => buf[a] + buf[b],
                 Node::Sub(a, b) => buf[a] - buf[b],
                 Node::Neg(a) => -buf[a],
@@ -306,6 +317,28 @@ fn remap(n: Node, m: &[usize]) -> Node {
         Node::PowInt(a, k) => Node::PowInt(m[a], k),
         Node::PowConst(a, c) => Node::PowConst(m[a], c),
         Node::Call(f, a) => Node::Call(f, m[a]),
+    }
+}
+
+/// The ASCII operator a typographic character stands for (`−` for `-`, `·` for `*`, …).
+pub fn ascii_lookalike(c: char) -> Option<char> {
+    Some(match c {
+        '\u{2212}' | '\u{2013}' | '\u{2014}' | '\u{2010}' | '\u{2011}' | '\u{FE63}' | '\u{FF0D}' => '-',
+        '\u{00B7}' | '\u{22C5}' | '\u{00D7}' | '\u{2219}' | '\u{2217}' | '\u{FF0A}' => '*',
+        '\u{00F7}' | '\u{2215}' | '\u{2044}' | '\u{FF0F}' => '/',
+        '\u{FF0B}' | '\u{FE62}' => '+',
+        '\u{FF08}' => '(',
+        '\u{FF09}' => ')',
+        _ => return None,
+    })
+}
+
+/// "unexpected 'c'", with the ASCII operator a typographic character stands for.
+fn unexpected(c: char) -> String {
+    match ascii_lookalike(c) {
+        Some(a) => format!("unexpected '{c}' (U+{:04X}); write '{a}'", u32::from(c)),
+        None if !c.is_ascii() => format!("unexpected '{c}' (U+{:04X})", u32::from(c)),
+        None => format!("unexpected '{c}'"),
     }
 }
 
@@ -489,12 +522,15 @@ impl Parser<'_> {
                 } else if name == "pi" {
                     Ok(self.push(Node::Const(std::f64::consts::PI)))
                 } else {
-                    let mut known: Vec<String> = self.variables.iter().map(|v| (*v).to_owned()).collect();
-                    known.extend(self.params.keys().cloned());
-                    Err(self.error(&format!("unknown variable '{name}' (known: {})", known.join(", ")), start))
+                    // (at most 20 names: a model may have thousands of parameters)
+                    let names = self.variables.iter().copied().chain(self.params.keys().map(String::as_str));
+                    let known: Vec<&str> = names.clone().take(20).collect();
+                    let more = names.count().saturating_sub(known.len());
+                    let more = if more > 0 { format!(", … ({more} more)") } else { String::new() };
+                    Err(self.error(&format!("unknown variable '{name}' (known: {}{more})", known.join(", ")), start))
                 }
             }
-            Some(c) => Err(self.error(&format!("unexpected '{c}'"), start)),
+            Some(c) => Err(self.error(&unexpected(c), start)),
         }
     }
 }
@@ -722,6 +758,63 @@ mod tests {
         assert!(e.message.contains("unexpected '$'") && e.column == 3, "{e}");
         let e = Expression::parse("1.2.3", "q", &params()).unwrap_err();
         assert!(e.message.contains("not a number"), "{e}");
+    }
+
+    #[test]
+    fn unicode_is_an_error_at_its_character_column() {
+        let p = params();
+        for (src, column, culprit) in [
+            ("0.5*k*q−1", 8, "unexpected '−'"),
+            ("θ^2", 1, "unknown variable 'θ'"),
+            ("2·q", 2, "unexpected '·'"),
+            ("q + θ·2", 5, "unknown variable 'θ'"),
+            ("sin(q)−", 7, "unexpected '−'"),
+            ("q\u{0301}", 2, "unexpected '\u{0301}'"),
+            ("٣", 1, "unexpected '٣'"),
+        ] {
+            let e = Expression::parse(src, "q", &p).unwrap_err();
+            assert_eq!(e.column, column, "{src}: {e}");
+            assert!(e.message.contains(culprit), "{src}: {e}");
+        }
+        let e = Expression::parse("0.5*k*q−1", "q", &p).unwrap_err();
+        assert_eq!(e.message, "unexpected '−' (U+2212); write '-'");
+        let e = Expression::parse("2·q", "q", &p).unwrap_err();
+        assert_eq!(e.message, "unexpected '·' (U+00B7); write '*'");
+        // after multi-byte characters the column still counts characters
+        let e = Expression::parse("θθ*2 + 1·", "θθ", &p).unwrap_err();
+        assert_eq!((e.column, e.message.as_str()), (9, "unexpected '·' (U+00B7); write '*'"));
+        // tabs before the culprit are repeated in the caret line
+        let e = Expression::parse("q\t+\t$", "q", &p).unwrap_err();
+        assert_eq!(e.to_string().lines().last(), Some("   \t \t^"));
+    }
+
+    #[test]
+    fn a_short_value_list_reads_nan_instead_of_panicking() {
+        let e = Expression::parse_multi("x + y", &["x", "y"], &BTreeMap::new()).unwrap();
+        assert_eq!(e.eval_values(&[1.0, 2.0]), 3.0);
+        assert!(e.eval_values(&[1.0]).is_nan());
+    }
+
+    #[test]
+    fn parser_never_panics_on_unicode_garbage() {
+        let alphabet: Vec<char> = "q+-*/^() .e1_sin$θ−·é\u{0301}\t٣😀\r\n".chars().collect();
+        let mut state = 0x2545_F491_4F6C_DD1Du64;
+        for _ in 0..5000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let len = (state % 10) as usize;
+            let s: String = (0..len).map(|i| alphabet[((state >> (i * 5)) % alphabet.len() as u64) as usize]).collect();
+            match Expression::parse(&s, "q", &params()) {
+                Ok(e) => {
+                    let _ = e.eval(0.5);
+                }
+                Err(e) => {
+                    assert!(e.column >= 1 && e.column <= s.chars().count() + 1, "{s:?}: {e}");
+                    let _ = e.to_string();
+                }
+            }
+        }
     }
 
     #[test]

@@ -6,7 +6,7 @@ use phs_core::{BondGraph, ElementId, Measure, PhsError, PortRef, StorageKind, Va
 use phs_elements::*;
 use phs_solvers::{Method, SignalMode, SimulationOptions};
 
-use super::diag::{Diagnostic, nearest};
+use super::diag::{Diagnostic, nearest, short, short_list};
 use super::{ElementDef, Model, Value};
 
 fn as_rows(m: &[Vec<f64>]) -> Vec<&[f64]> {
@@ -94,9 +94,10 @@ impl Fields<'_> {
         match v {
             Value::Number(x) => Ok(*x),
             Value::Text(p) => self.params.get(p).copied().ok_or_else(|| {
-                let d = self
-                    .model
-                    .diag(&self.span(key), format!("unknown parameter '{p}' in `{key}` of '{}'", self.el.name));
+                let d = self.model.diag(
+                    &self.span(key),
+                    format!("unknown parameter '{}' in `{key}` of '{}'", short(p), self.el.name),
+                );
                 match nearest(p, self.params.keys().map(String::as_str)) {
                     Some(n) => d.help(format!("did you mean '{n}'? (parameters: {})", self.param_list())),
                     None => d.help(format!("define it under [parameters] (parameters: {})", self.param_list())),
@@ -109,7 +110,7 @@ impl Fields<'_> {
     }
 
     fn param_list(&self) -> String {
-        if self.params.is_empty() { "none".into() } else { self.params.keys().cloned().collect::<Vec<_>>().join(", ") }
+        if self.params.is_empty() { "none".into() } else { short_list(self.params.keys().map(String::as_str), 20) }
     }
 
     fn num(&self, key: &str) -> Result<f64, Diagnostic> {
@@ -314,9 +315,10 @@ impl Fields<'_> {
         for k in self.el.fields.keys() {
             if !allowed.iter().any(|a| a.trim_end_matches('?') == k) {
                 let names: Vec<&str> = allowed.iter().map(|a| a.trim_end_matches('?')).collect();
-                let d = self
-                    .model
-                    .diag(&self.span(k), format!("unknown field `{k}` for an element of type {}", self.el.kind));
+                let d = self.model.diag(
+                    &self.span(k),
+                    format!("unknown field `{}` for an element of type {}", short(k), self.el.kind),
+                );
                 return Err(match nearest(k, names.iter().copied()) {
                     Some(n) => {
                         d.help(format!("did you mean `{n}`? (fields of {}: {})", self.el.kind, names.join(", ")))
@@ -336,15 +338,22 @@ fn located(model: &Model, span: &std::ops::Range<usize>, e: PhsError) -> Diagnos
 
 /// Builds the graph; `inherited` parameters come from the enclosing model.
 pub(crate) fn graph(model: &Model, inherited: &BTreeMap<String, f64>) -> Result<BondGraph, Diagnostic> {
-    let mut params = inherited.clone();
-    params.extend(model.parameters.iter().map(|(k, v)| (k.clone(), *v)));
+    // copied only where a definition adds parameters of its own
+    let scope = if model.parameters.is_empty() {
+        std::borrow::Cow::Borrowed(inherited)
+    } else {
+        let mut p = inherited.clone();
+        p.extend(model.parameters.iter().map(|(k, v)| (k.clone(), *v)));
+        std::borrow::Cow::Owned(p)
+    };
+    let params: &BTreeMap<String, f64> = &scope;
     let mut g = BondGraph::new();
     let mut ids: BTreeMap<&str, (ElementId, &ElementDef)> = BTreeMap::new();
     let definitions = definitions(model);
     for el in &model.elements {
-        let f = Fields { model, el, params: &params };
+        let f = Fields { model, el, params };
         let Some(&(_, allowed)) = ELEMENT_TYPES.iter().find(|(t, _)| *t == el.kind) else {
-            let d = model.diag(&el.spans.kind, format!("unknown element type '{}'", el.kind));
+            let d = model.diag(&el.spans.kind, format!("unknown element type '{}'", short(&el.kind)));
             return Err(match nearest(&el.kind, ELEMENT_TYPES.iter().map(|(t, _)| *t)) {
                 Some(n) => d.help(format!("did you mean '{n}'?")),
                 None => d.help(format!(
@@ -397,7 +406,7 @@ pub(crate) fn graph(model: &Model, inherited: &BTreeMap<String, f64>) -> Result<
                     f.text("state")?.unwrap_or_else(|| if kind == StorageKind::C { "q".into() } else { "p".into() });
                 let h = f.text("H")?.ok_or_else(|| f.missing("H"))?;
                 let law =
-                    ExprStorage::new(kind, &state, &h, &params).map_err(|e| expr_diag(model, &f.span("H"), &h, &e))?;
+                    ExprStorage::new(kind, &state, &h, params).map_err(|e| expr_diag(model, &f.span("H"), &h, &e))?;
                 g.add(name, law.with_initial(f.num_or("initial", 0.0)?))
             }
             "damper" => g.add(name, Damper::new(f.num("damping")?)),
@@ -407,7 +416,7 @@ pub(crate) fn graph(model: &Model, inherited: &BTreeMap<String, f64>) -> Result<
             "modulated_damper" => g.add(name, ModulatedDamper),
             "dissipator" => {
                 let e = f.text("e")?.ok_or_else(|| f.missing("e"))?;
-                let law = ExprResistor::new(&e, &params).map_err(|x| expr_diag(model, &f.span("e"), &e, &x))?;
+                let law = ExprResistor::new(&e, params).map_err(|x| expr_diag(model, &f.span("e"), &e, &x))?;
                 g.add(name, law)
             }
             "tf" => g.add(name, Transformer::new(f.num("ratio")?)),
@@ -452,7 +461,7 @@ pub(crate) fn graph(model: &Model, inherited: &BTreeMap<String, f64>) -> Result<
                     }
                 }
                 let ins: Vec<&str> = inputs.iter().map(String::as_str).collect();
-                let block = ExprBlock::new(&ins, &pairs, &params).map_err(|e| {
+                let block = ExprBlock::new(&ins, &pairs, params).map_err(|e| {
                     let text = pairs
                         .iter()
                         .find(|(_, x)| x.contains(e.source.as_str()))
@@ -505,7 +514,7 @@ pub(crate) fn graph(model: &Model, inherited: &BTreeMap<String, f64>) -> Result<
             "subsystem" => {
                 let of = f.text("of")?.ok_or_else(|| f.missing("of"))?;
                 let Some(def) = definitions.get(of.as_str()) else {
-                    let d = model.diag(&f.span("of"), format!("no subsystem definition called '{of}'"));
+                    let d = model.diag(&f.span("of"), format!("no subsystem definition called '{}'", short(&of)));
                     return Err(match nearest(&of, model.subsystems.iter().map(|(n, _)| n.as_str())) {
                         Some(n) => d.help(format!("did you mean '{n}'?")),
                         None => d.help("define it with [[subsystem]] name = \"…\" (inline or file = \"…\")"),
@@ -516,7 +525,7 @@ pub(crate) fn graph(model: &Model, inherited: &BTreeMap<String, f64>) -> Result<
                         .diag(&f.span("of"), format!("subsystem '{of}' has no elements"))
                         .help("give the definition [[subsystem.element]] tables, or remove the instance"));
                 }
-                g.add_subsystem(name, graph(def, &params)?)
+                g.add_subsystem(name, graph(def, params)?)
             }
             "phs" => {
                 let d = f.direct()?;
@@ -622,7 +631,7 @@ fn lookup<'a>(
     span: &std::ops::Range<usize>,
 ) -> Result<(ElementId, &'a ElementDef), Diagnostic> {
     ids.get(name).copied().ok_or_else(|| {
-        let d = model.diag(span, format!("no element called '{name}'"));
+        let d = model.diag(span, format!("no element called '{}'", short(name)));
         match nearest(name, ids.keys().copied()) {
             Some(n) => d.help(format!("did you mean '{n}'?")),
             None => d.help("declare it with [[element]] name = \"…\""),
@@ -731,7 +740,8 @@ pub(crate) fn simulation_options(model: &Model) -> Result<SimulationOptions, Dia
     Ok(o)
 }
 
-/// The most elements a model may instantiate, subsystem instances expanded (2 million).
+/// The most elements a model may instantiate, subsystem instances expanded, each bond and
+/// link counting as one too (2 million).
 /// A model past it is refused by [`Model::graph`](super::Model::graph) before anything is built,
 /// so that a few small files instancing each other cannot take minutes and gigabytes.
 pub const MAX_ELEMENTS: usize = 2_000_000;
@@ -777,6 +787,7 @@ impl<'a> Counter<'a> {
             return n;
         }
         let n = model.elements.iter().fold(0usize, |n, el| n.saturating_add(self.instance(model, el)));
+        let n = n.saturating_add(model.bonds.len()).saturating_add(model.links.len());
         self.counts.insert(model as *const Model, n);
         n
     }

@@ -177,10 +177,15 @@ impl std::error::Error for Diagnostic {}
 /// mistake, and the edit distance would cost time for nothing.
 pub const MAX_SUGGESTED_LEN: usize = 64;
 
+/// How many candidates "did you mean" looks at (the first ones): a model with millions of
+/// names gets its suggestion in bounded time.
+pub const MAX_CANDIDATES: usize = 10_000;
+
 /// The closest of `candidates` to `word` (edit distance ≤ max(2, len/4), or a prefix), for
 /// "did you mean". Bounded in cost: no suggestion for a word longer than
-/// [`MAX_SUGGESTED_LEN`] characters, and candidates whose length differs by more than the
-/// allowed distance are skipped before any distance is computed.
+/// [`MAX_SUGGESTED_LEN`] characters, candidates whose length differs by more than the
+/// allowed distance are skipped before any distance is computed, and only the first
+/// [`MAX_CANDIDATES`] are looked at.
 pub fn nearest<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
     let n = word.chars().take(MAX_SUGGESTED_LEN + 1).count();
     if n == 0 || n > MAX_SUGGESTED_LEN {
@@ -188,7 +193,7 @@ pub fn nearest<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) ->
     }
     let limit = 2.max(n / 4);
     let mut best: Option<(usize, &str)> = None;
-    for c in candidates {
+    for c in candidates.into_iter().take(MAX_CANDIDATES) {
         if c.is_empty() {
             continue;
         }
@@ -210,6 +215,34 @@ pub fn nearest<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) ->
         }
     }
     best.map(|(_, c)| c)
+}
+
+/// A name as a message quotes it: names longer than [`MAX_SUGGESTED_LEN`] characters are cut
+/// there and marked with `…` (a 100k-character name makes a message of a line, not of 100 kB).
+pub(crate) fn short(name: &str) -> std::borrow::Cow<'_, str> {
+    match name.char_indices().nth(MAX_SUGGESTED_LEN) {
+        None => std::borrow::Cow::Borrowed(name),
+        Some((i, _)) => std::borrow::Cow::Owned(format!("{}…", name.get(..i).unwrap_or_default())),
+    }
+}
+
+/// Names joined with ", ", at most `max` of them, then how many more (help lines stay short
+/// when a model has thousands of parameters).
+pub(crate) fn short_list<'a>(names: impl IntoIterator<Item = &'a str>, max: usize) -> String {
+    let mut shown = Vec::new();
+    let mut more = 0usize;
+    for n in names {
+        if shown.len() < max {
+            shown.push(n);
+        } else {
+            more += 1;
+        }
+    }
+    let mut s = shown.join(", ");
+    if more > 0 {
+        s.push_str(&format!(", … ({more} more)"));
+    }
+    s
 }
 
 #[cfg(test)]

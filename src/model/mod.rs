@@ -74,7 +74,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 pub use build::{ELEMENT_TYPES, MAX_ELEMENTS};
-pub use diag::{Diagnostic, MAX_SUGGESTED_LEN, nearest};
+pub use diag::{Diagnostic, MAX_CANDIDATES, MAX_SUGGESTED_LEN, nearest};
 pub use source::MAX_MODEL_BYTES;
 
 /// A field value.

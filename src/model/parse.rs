@@ -7,7 +7,7 @@ use std::sync::Arc;
 use toml::Spanned;
 use toml::de::{DeTable, DeValue};
 
-use super::diag::{Diagnostic, nearest};
+use super::diag::{Diagnostic, nearest, short};
 use super::source::{self, ReadError};
 use super::{Connection, ElementDef, Model, SimulationDef, Span, Spans, Value};
 
@@ -37,7 +37,7 @@ impl Ctx<'_> {
 
     fn unknown_key(&self, key: &Spanned<std::borrow::Cow<'_, str>>, what: &str, allowed: &[&str]) -> Diagnostic {
         let k = key.get_ref().as_ref();
-        let d = self.diag(key.span(), format!("unknown field `{k}` in {what}"));
+        let d = self.diag(key.span(), format!("unknown field `{}` in {what}", short(k)));
         match nearest(k, allowed.iter().copied()) {
             Some(n) => d.help(format!("did you mean `{n}`? (allowed: {})", allowed.join(", "))),
             None => d.help(format!("allowed: {}", allowed.join(", "))),
@@ -129,10 +129,20 @@ pub(crate) fn load(path: &Path) -> Result<Model, Diagnostic> {
 /// Parses a model file (`depth`: how deep in subsystem includes).
 fn parse_in(loader: &mut Loader, src: Arc<str>, file: &str, depth: usize) -> Result<Model, Diagnostic> {
     let ctx = Ctx { file, src: &src };
+    // TOML lines end with \n or \r\n; its own message for a lone \r points at the next line
+    if let Some((i, _)) = src.match_indices('\r').find(|(i, _)| src.as_bytes().get(i + 1) != Some(&b'\n')) {
+        return Err(ctx
+            .diag(i..i + 1, "TOML syntax: a carriage return (\\r) must be followed by a newline (\\n)")
+            .help("save the file with \\n or \\r\\n line ends"));
+    }
     let doc = DeTable::parse(&src).map_err(|e| {
         let span = e.span().unwrap_or(0..0);
-        ctx.diag(span, format!("TOML syntax: {}", e.message().trim()))
-            .help("see https://toml.io for the syntax; strings need quotes, tables [[element]] need a name")
+        let at = src.get(super::diag::floor_boundary(&src, span.start)..).and_then(|s| s.chars().next());
+        let d = ctx.diag(span, format!("TOML syntax: {}", e.message().trim()));
+        match at.and_then(|c| phs_elements::expression::ascii_lookalike(c).map(|a| (c, a))) {
+            Some((c, a)) => d.help(format!("'{c}' (U+{:04X}) is not '{a}': write the ASCII '{a}'", u32::from(c))),
+            None => d.help("see https://toml.io for the syntax; strings need quotes, tables [[element]] need a name"),
+        }
     })?;
     let mut model = body(&ctx, loader, doc.get_ref(), depth)?;
     model.file = file.to_owned();

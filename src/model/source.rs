@@ -57,7 +57,7 @@ fn too_big(shown: &str, bytes: &str) -> ReadError {
 /// Reads the model file at `path` (see the module docs for what is refused).
 pub(crate) fn read(path: &Path) -> Result<String, ReadError> {
     let shown = path.display().to_string();
-    let io = |e: std::io::Error| ReadError::Io(format!("cannot read '{shown}': {e}"));
+    let io = |e: std::io::Error| ReadError::Io(format!("cannot read the file '{shown}': {e}"));
     let not_regular =
         |m: &std::fs::Metadata| ReadError::Io(format!("'{shown}' is {}: a model file must be a regular file", kind(m)));
     let meta = std::fs::metadata(path).map_err(io)?;
