@@ -248,6 +248,29 @@ fn lone_cr_and_crlf_end_lines() {
     assert_eq!((d.line, d.column, d.source_line.as_str()), (16, 12, "# a comment"), "{d}");
 }
 
+#[test]
+fn very_long_lines_are_shown_around_the_caret() {
+    for pad in ["a", "θ", "😀", "\t"] {
+        let src = format!("{BASE}name = \"{}\" junk\n", pad.repeat(200_000));
+        let d = outcome(&src).unwrap_err();
+        assert_eq!((d.line, d.column), (16, 200_011), "{}", d.message);
+        let shown = d.to_string();
+        assert!(shown.len() < 2000, "{}", shown.len());
+        let text: Vec<&str> = shown.lines().collect();
+        // the caret (after "16 | ") under the 'j' of junk
+        let caret = text[4].find('^').unwrap() - 5;
+        let line: String = text[3].chars().skip(5).collect();
+        let mut w = 0;
+        let under = line.chars().find(|c| {
+            let here = w;
+            w += c.width().unwrap_or(1);
+            here >= caret
+        });
+        assert_eq!(under, Some('j'), "{shown}");
+        assert!(text[3].contains('…'), "{shown}");
+    }
+}
+
 // ---- 2. Size and kind of input files ------------------------------------------------------
 
 fn temp_dir(tag: &str) -> PathBuf {

@@ -19,6 +19,10 @@ use phs_core::{Element, ElementKind, IntoElement, ResistiveLaw, Resistor, Storag
 /// Longest expression (operations after constant folding) that evaluates on the stack.
 pub const MAX_OPERATIONS: usize = 256;
 
+/// Longest expression text (bytes) that is parsed at all: an expression has at most
+/// [`MAX_OPERATIONS`] operations, and a file's 64 MiB string is not worth copying into characters.
+pub const MAX_SOURCE_LEN: usize = 64 * 1024;
+
 /// A parse or binding error with its position. Any text gives a `Result`, never a panic; the
 /// column counts characters (not bytes), so `"q−1"` (a Unicode minus) is "unexpected '−'" at
 /// column 2.
@@ -185,6 +189,13 @@ impl Expression {
     /// Parses `source` as a function of several `variables` (evaluate with
     /// [`eval_values`](Self::eval_values)).
     pub fn parse_multi(source: &str, variables: &[&str], params: &BTreeMap<String, f64>) -> Result<Self, ExprError> {
+        if source.len() > MAX_SOURCE_LEN {
+            return Err(ExprError {
+                message: format!("expression too long ({} bytes; at most {MAX_SOURCE_LEN})", source.len()),
+                column: 1,
+                source: source.chars().take(80).collect(),
+            });
+        }
         let chars: Vec<char> = source.chars().collect();
         let mut p = Parser { chars: &chars, pos: 0, nodes: Vec::new(), variables, params, source, depth: 0 };
         let root = p.expr()?;
@@ -786,6 +797,12 @@ mod tests {
         // tabs before the culprit are repeated in the caret line
         let e = Expression::parse("q\t+\t$", "q", &p).unwrap_err();
         assert_eq!(e.to_string().lines().last(), Some("   \t \t^"));
+    }
+
+    #[test]
+    fn a_huge_expression_is_refused_before_it_is_parsed() {
+        let e = Expression::parse(&"q+".repeat(MAX_SOURCE_LEN), "q", &params()).unwrap_err();
+        assert!(e.message.contains("too long") && e.column == 1 && e.source.len() == 80, "{e}");
     }
 
     #[test]

@@ -123,23 +123,21 @@ impl fmt::Display for Diagnostic {
         let chars: Vec<char> = self.source_line.chars().collect();
         let col0 = self.column.saturating_sub(1).min(chars.len());
         let end = col0.saturating_add(self.width.max(1)).min(chars.len());
-        let width_of = |r: Range<usize>| chars.get(r).unwrap_or_default().iter().map(|&c| shown(c).1).sum::<usize>();
+        // display columns before each character (one pass: lines may be megabytes long)
+        let mut before = Vec::with_capacity(chars.len() + 1);
+        let mut w = 0usize;
+        before.push(0);
+        for &c in &chars {
+            w += shown(c).1;
+            before.push(w);
+        }
+        let at = |i: usize| before.get(i).copied().unwrap_or(w);
+        let width_of = |r: Range<usize>| at(r.end).saturating_sub(at(r.start));
         // the window of the line to show
-        let total = width_of(0..chars.len());
         let (mut lo, mut hi) = (0, chars.len());
-        if total > SHOWN_WIDTH {
-            while width_of(lo..col0) > SHOWN_BEFORE {
-                lo += 1;
-            }
-            hi = lo;
-            let mut w = 0;
-            while let Some(&c) = chars.get(hi) {
-                w += shown(c).1;
-                if w > SHOWN_WIDTH {
-                    break;
-                }
-                hi += 1;
-            }
+        if w > SHOWN_WIDTH {
+            lo = before.partition_point(|&x| x + SHOWN_BEFORE < at(col0)).min(col0);
+            hi = before.partition_point(|&x| x <= at(lo) + SHOWN_WIDTH).saturating_sub(1).max(lo);
         }
         let mut line = String::new();
         if lo > 0 {

@@ -281,6 +281,9 @@ impl Model {
     }
 
     /// The model as TOML text (reads back to an equal model).
+    ///
+    /// Subsystem definitions are written inline, so a definition shared under several names
+    /// (one file included as two subsystems) is written once per name, at every level.
     pub fn to_toml(&self) -> String {
         write::to_toml(self)
     }
