@@ -409,6 +409,9 @@ fn include_cycles_are_named() {
     assert!(d.file.ends_with("b.toml") && (d.line, d.column) == (3, 8), "{d}");
     let d = Model::from_file(&dir.join("self.toml")).unwrap_err();
     assert!(d.message.contains("'self.toml' includes itself"), "{d}");
+    // a long chain of distinct files stops at the include depth
+    let d = Model::from_file(&chain(&dir, 18, 1)).unwrap_err();
+    assert!(d.message.contains("subsystem files nest deeper than 16") && d.file.ends_with("f16.toml"), "{d}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
