@@ -261,9 +261,11 @@ fn load(path: &Path) -> Result<(Model, Phs), CliError> {
     Ok((model, sys))
 }
 
-/// The files a model was read from (itself first).
-fn inputs_of(_model: &Model, path: &Path) -> Vec<PathBuf> {
-    vec![path.to_path_buf()]
+/// The files a model was read from (itself first, then every file it includes).
+fn inputs_of(model: &Model, path: &Path) -> Vec<PathBuf> {
+    let mut v = vec![path.to_path_buf()];
+    v.extend(model.sources());
+    v
 }
 
 fn check(path: &Path, a: &SimArgs, out: &mut dyn Write) -> Result<(), CliError> {
