@@ -9,7 +9,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use phs_core::{ElementKind, JunctionKind, Phs};
 use phs_solvers::{
     AUDIT_TOLERANCE, Columns, CsvSink, Discard, JsonLinesSink, Method, Schedule, SignalMode, Simulation,
-    SimulationFailure, SimulationOptions, SimulationResult, Sink, SolverError, Tee, Thinned,
+    SimulationOptions, SimulationResult, Sink, SolverError, Tee, Thinned,
 };
 
 use crate::files::OutputFile;
@@ -227,8 +227,17 @@ pub fn run(args: impl IntoIterator<Item = String>, out: &mut dyn Write) -> Resul
     }
 }
 
+/// Set by the first Ctrl-C (or SIGTERM/SIGHUP): the run in progress stops at the next step and
+/// keeps what it computed. A second one ends the process at once.
+static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
 /// The `phs` binary's entry point.
 pub fn main() -> std::process::ExitCode {
+    let _ = ctrlc::set_handler(|| {
+        if INTERRUPTED.swap(true, std::sync::atomic::Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+    });
     // a bug must not dump a model file (or anything long) into the terminal
     std::panic::set_hook(Box::new(|info| {
         let msg = info
@@ -312,6 +321,16 @@ fn check(path: &Path, a: &SimArgs, out: &mut dyn Write) -> Result<(), CliError> 
     if plan.has_short_last_step() {
         writeln!(out, "note: {}", short_step_note(&plan)).map_err(io)?;
     }
+    writeln!(out, "trace columns (`phs simulate`; exact definitions in the docs of phs_solvers::Trace):")
+        .map_err(io)?;
+    let defs = phs_solvers::trace_column_definitions(&sys);
+    let width = defs.iter().map(|(n, _)| n.chars().count()).max().unwrap_or(1).min(32);
+    for (name, def) in defs.iter().take(64) {
+        writeln!(out, "  {name:<width$}  {def}").map_err(io)?;
+    }
+    if defs.len() > 64 {
+        writeln!(out, "  … and {} more", defs.len() - 64).map_err(io)?;
+    }
     for u in sys.unbounded_storages() {
         writeln!(
             out,
@@ -388,17 +407,40 @@ fn options(model: &Model, a: &SimArgs) -> Result<SimulationOptions, CliError> {
     Ok(o)
 }
 
-/// Runs `sim` to the end, with a progress bar on stderr when it is a terminal.
-fn drive<S: Sink>(mut sim: Simulation<'_, S>) -> Result<SimulationResult<S>, Box<SimulationFailure<S>>> {
+/// Why a run stopped before its end.
+enum Stop {
+    /// A step (or the output) failed.
+    Failed(SolverError),
+    /// Ctrl-C or a termination signal.
+    Interrupted,
+}
+
+impl std::fmt::Display for Stop {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Stop::Failed(e) => write!(f, "{e}"),
+            Stop::Interrupted => f.write_str("interrupted"),
+        }
+    }
+}
+
+/// Runs `sim` to the end (or to an interrupt), with a progress bar on stderr when it is a
+/// terminal; returns what was computed and why it stopped early, if it did.
+fn drive<S: Sink>(mut sim: Simulation<'_, S>) -> (SimulationResult<S>, Option<Stop>) {
     let total = sim.schedule().steps.max(1);
     let show = std::io::stderr().is_terminal() && total >= 20_000;
     let mut last = 0;
     while !sim.is_finished() {
-        if let Err(error) = sim.step() {
+        let stop = if INTERRUPTED.load(std::sync::atomic::Ordering::Relaxed) {
+            Some(Stop::Interrupted)
+        } else {
+            sim.step().err().map(Stop::Failed)
+        };
+        if let Some(stop) = stop {
             if show {
                 eprintln!();
             }
-            return Err(Box::new(SimulationFailure { error, partial: sim.finish() }));
+            return (sim.finish(), Some(stop));
         }
         if show {
             let pct = 100 * sim.steps_taken() / total;
@@ -411,7 +453,10 @@ fn drive<S: Sink>(mut sim: Simulation<'_, S>) -> Result<SimulationResult<S>, Box
     if show {
         eprintln!();
     }
-    sim.try_finish()
+    match sim.try_finish() {
+        Ok(r) => (r, None),
+        Err(f) => (f.partial, Some(Stop::Failed(f.error))),
+    }
 }
 
 /// A set-up error: bad columns are the user's (exit 2), the rest a failed run.
@@ -490,17 +535,11 @@ fn simulate_cmd(
     if sim.schedule().has_short_last_step() {
         eprintln!("note: {}", short_step_note(sim.schedule()));
     }
-    let (result, failure) = match drive(sim) {
-        Ok(r) => (r, None),
-        Err(f) => {
-            let f = *f;
-            (f.partial, Some(f.error))
-        }
-    };
+    let (result, failure) = drive(sim);
     let Tee(rows, thinned) = result.trace;
     let n_rows = rows.rows();
     drop(rows);
-    if let Some(SolverError::Output { kind: std::io::ErrorKind::BrokenPipe, .. }) = &failure
+    if let Some(Stop::Failed(SolverError::Output { kind: std::io::ErrorKind::BrokenPipe, .. })) = &failure
         && csv_file.is_none()
     {
         return Err(CliError::BrokenPipe);
@@ -577,10 +616,7 @@ fn audit(path: &Path, a: &SimArgs, tolerance: f64, wrt: Passivity, out: &mut dyn
         let names: Vec<&str> = p.iter().map(String::as_str).collect();
         sim.watch_ports(&names).map_err(|e| setup_error(&model, false, e))?;
     }
-    let (run, failure) = match drive(sim) {
-        Ok(r) => (r, None),
-        Err(f) => (f.partial, Some(f.error)),
-    };
+    let (run, failure) = drive(sim);
     let inputs: Vec<&str> = run.ledger.inputs.iter().map(|i| i.name.as_str()).collect();
     let (report, wrt_text) = match &wrt {
         Passivity::All => (

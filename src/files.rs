@@ -32,7 +32,18 @@ impl OutputFile {
         if path.is_dir() {
             return Err(io::Error::new(io::ErrorKind::IsADirectory, "is a directory"));
         }
-        let tmp = tempfile::Builder::new().prefix(".phs-").suffix(".part").tempfile_in(dir_of(path))?;
+        let mut b = tempfile::Builder::new();
+        b.prefix(".phs-").suffix(".part");
+        // the file ends up where the user asked for it: readable as an ordinary output file
+        // (a temporary file is created private), or with the permissions of the file it replaces
+        #[cfg(unix)]
+        let perms = {
+            use std::os::unix::fs::PermissionsExt;
+            std::fs::metadata(path).map(|m| m.permissions()).unwrap_or_else(|_| std::fs::Permissions::from_mode(0o644))
+        };
+        #[cfg(unix)]
+        b.permissions(perms);
+        let tmp = b.tempfile_in(dir_of(path))?;
         Ok(Self { path: path.to_owned(), tmp })
     }
 

@@ -73,7 +73,8 @@ pub use method::{GradientKind, Method};
 pub use output::{Columns, CsvSink, Discard, JsonLinesSink, Sink, Tee, Thinned};
 pub use simulation::{
     DEFAULT_MAX_TRACE_BYTES, MAX_STEPS, Schedule, SignalMode, Simulation, SimulationFailure, SimulationOptions,
-    SimulationResult, TRACE_RESERVE_BYTES, simulate, simulate_into, trace_columns, unsigned_zeros,
+    SimulationResult, TRACE_RESERVE_BYTES, simulate, simulate_into, trace_column_definitions, trace_columns,
+    unsigned_zeros,
 };
 pub use stepper::Statistics;
 pub use trace::Trace;

@@ -356,6 +356,35 @@ pub fn trace_columns(sys: &Phs) -> Vec<String> {
     names
 }
 
+/// Every trace column of `sys` with a one-line definition (the table in [`Trace`]'s docs,
+/// per column), for `phs check` and documentation.
+pub fn trace_column_definitions(sys: &Phs) -> Vec<(String, String)> {
+    let mut v = vec![("t".to_owned(), "time (s): t_start + k·dt exactly; a short last step ends at t_end".to_owned())];
+    for st in sys.states() {
+        v.push((st.name.clone(), format!("state of '{}' at t", st.element)));
+    }
+    for i in sys.inputs() {
+        v.push((i.name.clone(), "input ū: step average over the step ending at t (the scheme's quadrature)".into()));
+    }
+    for i in sys.inputs() {
+        v.push((
+            i.output.clone(),
+            format!("output ȳ conjugate to {}: step average; dt·ū·ȳ is the step's supply", i.name),
+        ));
+    }
+    for n in sys.signal_names() {
+        v.push((n.clone(), "signal: block output at (t, x), or the value held since the last sample".into()));
+    }
+    v.push(("H".into(), "total stored energy H(x(t)) (J), evaluated at the recorded state".into()));
+    v.push(("dissipated".into(), "energy dissipated since t_start (J), cumulative".into()));
+    v.push((
+        "supplied".into(),
+        "energy supplied through the inputs since t_start (J, + into the system), cumulative".into(),
+    ));
+    v.push(("residual".into(), "ΔH + D − S of the step ending at t (J, absolute), 0 on the first row".into()));
+    v
+}
+
 /// Resolves a column selection into indices of the full row (`t` first).
 fn resolve(all: &[String], columns: &Columns) -> Result<Option<Vec<usize>>, SolverError> {
     let Columns::Only(names) = columns else { return Ok(None) };
