@@ -65,7 +65,7 @@ pub const ELEMENT_TYPES: &[(&str, &[&str])] = &[
         ],
     ),
     ("impedance_controller", &["stiffness", "damping", "reference", "initial_position?"]),
-    ("subsystem", &["of"]),
+    ("subsystem", &["of", "params?"]),
     ("phs", &["states", "Q", "J", "R?", "ports", "initial?"]),
 ];
 
@@ -336,17 +336,20 @@ fn located(model: &Model, span: &std::ops::Range<usize>, e: PhsError) -> Diagnos
     model.diag(span, e.to_string())
 }
 
-/// Builds the graph; `inherited` parameters come from the enclosing model.
-pub(crate) fn graph(model: &Model, inherited: &BTreeMap<String, f64>) -> Result<BondGraph, Diagnostic> {
-    // copied only where a definition adds parameters of its own
-    let scope = if model.parameters.is_empty() {
-        std::borrow::Cow::Borrowed(inherited)
-    } else {
-        let mut p = inherited.clone();
-        p.extend(model.parameters.iter().map(|(k, v)| (k.clone(), *v)));
-        std::borrow::Cow::Owned(p)
-    };
-    let params: &BTreeMap<String, f64> = &scope;
+/// Builds the top-level graph.
+pub(crate) fn graph(model: &Model) -> Result<BondGraph, Diagnostic> {
+    graph_in(model, &model.parameters, "", &model.overrides)
+}
+
+/// Builds the graph of `model` with the parameter scope `params` (the enclosing scope and the
+/// model's own parameters, resolved); `path` is the instance path (`""` at the top, `"ctrl."`
+/// inside `ctrl`), under which `overrides` (from [`Model::set`]) are looked up.
+fn graph_in(
+    model: &Model,
+    params: &BTreeMap<String, f64>,
+    path: &str,
+    overrides: &BTreeMap<String, BTreeMap<String, f64>>,
+) -> Result<BondGraph, Diagnostic> {
     let mut g = BondGraph::new();
     let mut ids: BTreeMap<&str, (ElementId, &ElementDef)> = BTreeMap::new();
     let definitions = definitions(model);
@@ -525,7 +528,43 @@ pub(crate) fn graph(model: &Model, inherited: &BTreeMap<String, f64>) -> Result<
                         .diag(&f.span("of"), format!("subsystem '{of}' has no elements"))
                         .help("give the definition [[subsystem.element]] tables, or remove the instance"));
                 }
-                g.add_subsystem(name, graph(def, params)?)
+                // the part's scope: the enclosing parameters, then its own (declared with their
+                // defaults), then the instance's `params`, then values set from outside
+                let mut scope = params.clone();
+                scope.extend(def.parameters.iter().map(|(k, v)| (k.clone(), *v)));
+                match f.get("params") {
+                    None => {}
+                    Some(Value::Table(t)) => {
+                        for (k, v) in t {
+                            if !def.parameters.contains_key(k) {
+                                let known: Vec<&str> = def.parameters.keys().map(String::as_str).collect();
+                                let d = model.diag(
+                                    &f.span("params"),
+                                    format!("part '{of}' has no parameter '{}' (set by instance '{name}')", short(k)),
+                                );
+                                return Err(match nearest(k, known.iter().copied()) {
+                                    Some(n) => d.help(format!("did you mean '{n}'? (its parameters: {})", known.join(", "))),
+                                    None if known.is_empty() => {
+                                        d.help(format!("'{of}' declares no parameters: add them under its [parameters]"))
+                                    }
+                                    None => d.help(format!("its parameters: {}", short_list(known.iter().copied(), 20))),
+                                });
+                            }
+                            // a number, or a parameter of the enclosing scope by name
+                            scope.insert(k.clone(), f.number_of("params", v)?);
+                        }
+                    }
+                    Some(_) => {
+                        return Err(model
+                            .diag(&f.span("params"), format!("`params` of '{name}' must be a table"))
+                            .help("write params = { k = 3.5, E_max = \"E_lim\" } (numbers or parameter names)"));
+                    }
+                }
+                let inner = format!("{path}{name}");
+                if let Some(set) = overrides.get(&inner) {
+                    scope.extend(set.iter().map(|(k, v)| (k.clone(), *v)));
+                }
+                g.add_subsystem(name, graph_in(def, &scope, &format!("{inner}."), overrides)?)
             }
             "phs" => {
                 let d = f.direct()?;

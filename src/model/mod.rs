@@ -164,8 +164,12 @@ pub struct SimulationDef {
 pub struct Model {
     /// Name.
     pub name: Option<String>,
-    /// Named values.
+    /// Named values. In a subsystem definition these are the part's parameters with their
+    /// defaults: an instance sets any of them with `params = { name = value }`.
     pub parameters: BTreeMap<String, f64>,
+    /// Unit and description of parameters that declare them (`k = { default = 1.0, unit =
+    /// "N/m", doc = "…" }`).
+    pub parameter_info: BTreeMap<String, ParameterInfo>,
     /// Elements, in order.
     pub elements: Vec<ElementDef>,
     /// Power bonds.
@@ -181,6 +185,50 @@ pub struct Model {
     pub(crate) src: Arc<str>,
     /// The file it was read from (canonical), if it was read from one.
     pub(crate) path: Option<PathBuf>,
+    /// Parameter values set from outside ([`Model::set`]) for instances, by instance path
+    /// (`ctrl`, `ctrl.inner`).
+    pub(crate) overrides: BTreeMap<String, BTreeMap<String, f64>>,
+}
+
+/// What a parameter declares besides its default.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ParameterInfo {
+    /// Unit (free text: `N/m`, `J`).
+    pub unit: Option<String>,
+    /// What it is.
+    pub doc: Option<String>,
+}
+
+/// Why [`Model::simulate`] did not finish.
+#[derive(Debug)]
+pub enum ModelRunError {
+    /// The model is invalid.
+    Model(Box<Diagnostic>),
+    /// The run could not start (options, columns).
+    Run(Box<phs_solvers::SolverError>),
+    /// The run failed; what it computed is inside.
+    Failed(Box<phs_solvers::SimulationFailure>),
+}
+
+impl std::fmt::Display for ModelRunError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ModelRunError::Model(d) => write!(f, "{d}"),
+            ModelRunError::Run(e) => write!(f, "{e}"),
+            ModelRunError::Failed(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+impl std::error::Error for ModelRunError {}
+
+fn unknown_parameter<'a>(name: &str, owner: &str, known: impl Iterator<Item = &'a String> + Clone) -> String {
+    let hint = nearest(name, known.clone().map(String::as_str)).map_or(String::new(), |n| format!(" (did you mean '{n}'?)"));
+    let list: Vec<&str> = known.map(String::as_str).collect();
+    format!(
+        "{owner} has no parameter '{name}'{hint}; its parameters: {}",
+        if list.is_empty() { "none".to_owned() } else { list.join(", ") }
+    )
 }
 
 impl Model {
@@ -271,7 +319,7 @@ impl Model {
     /// instantiate more than [`MAX_ELEMENTS`] elements, counted before anything is built.
     pub fn graph(&self) -> Result<phs_core::BondGraph, Box<Diagnostic>> {
         build::check_size(self).map_err(Box::new)?;
-        build::graph(self, &BTreeMap::new()).map_err(Box::new)
+        build::graph(self).map_err(Box::new)
     }
 
     /// Compiles it; compiler errors point at the element they name.
@@ -291,6 +339,71 @@ impl Model {
     /// The simulation options from `[simulation]` (defaults where absent).
     pub fn simulation_options(&self) -> Result<phs_solvers::SimulationOptions, Box<Diagnostic>> {
         build::simulation_options(self).map_err(Box::new)
+    }
+
+    /// Sets a parameter from outside (`phs … --set NAME=VALUE`): `NAME` is a parameter of the
+    /// model, `part.NAME` one of the instance `part` (any depth: `outer.inner.NAME`). The value
+    /// wins over the file's, and over the instance's `params`. An unknown name is an error that
+    /// lists the parameters there are.
+    pub fn set(&mut self, name: &str, value: f64) -> Result<(), String> {
+        if !value.is_finite() {
+            return Err(format!("{name} = {value}: not a finite number"));
+        }
+        let (path, param) = match name.rsplit_once('.') {
+            Some((p, n)) => (Some(p), n),
+            None => (None, name),
+        };
+        let Some(path) = path else {
+            return match self.parameters.get_mut(param) {
+                Some(v) => {
+                    *v = value;
+                    Ok(())
+                }
+                None => Err(unknown_parameter(param, "the model", self.parameters.keys())),
+            };
+        };
+        // walk the instance path through the definitions
+        let mut def: &Model = self;
+        for inst in path.split('.') {
+            let el = def.elements.iter().find(|e| e.name == inst && e.kind == "subsystem").ok_or_else(|| {
+                let parts: Vec<&str> =
+                    def.elements.iter().filter(|e| e.kind == "subsystem").map(|e| e.name.as_str()).collect();
+                let hint = nearest(inst, parts.iter().copied()).map_or(String::new(), |n| format!(" (did you mean '{n}'?)"));
+                format!(
+                    "--set {name}: no part instance '{inst}'{hint}; parts: {}",
+                    if parts.is_empty() { "none".to_owned() } else { parts.join(", ") }
+                )
+            })?;
+            let of = match el.fields.get("of") {
+                Some(Value::Text(of)) => of.as_str(),
+                _ => return Err(format!("--set {name}: instance '{inst}' names no definition (`of`)")),
+            };
+            def = def
+                .subsystems
+                .iter()
+                .find(|(n, _)| n == of)
+                .map(|(_, d)| d.as_ref())
+                .ok_or_else(|| format!("--set {name}: no subsystem definition '{of}'"))?;
+        }
+        if !def.parameters.contains_key(param) {
+            return Err(unknown_parameter(param, &format!("part '{path}'"), def.parameters.keys()));
+        }
+        self.overrides.entry(path.to_owned()).or_default().insert(param.to_owned(), value);
+        Ok(())
+    }
+
+    /// Runs the model with its own `[simulation]` settings (for tests and scripts): builds,
+    /// compiles and simulates, keeping every column in memory.
+    pub fn simulate(&self) -> Result<phs_solvers::SimulationResult, ModelRunError> {
+        let sys = self.compile().map_err(ModelRunError::Model)?;
+        let opts = self.simulation_options().map_err(ModelRunError::Model)?;
+        let columns = match self.simulation.as_ref().and_then(|s| s.columns.as_ref()) {
+            Some(c) => phs_solvers::Columns::Only(c.clone()),
+            None => phs_solvers::Columns::All,
+        };
+        let sim = phs_solvers::Simulation::with_columns(&sys, &sys.initial_state(), opts, &columns)
+            .map_err(|e| ModelRunError::Run(Box::new(e)))?;
+        sim.run().map_err(ModelRunError::Failed)
     }
 
     /// A diagnostic at the value of `key` in `[simulation]` (`None` when the file has no such

@@ -162,11 +162,38 @@ fn body(ctx: &Ctx<'_>, loader: &mut Loader, t: &DeTable<'_>, depth: usize) -> Re
                     return Err(ctx.diag(v.span(), "[parameters] must be a table of numbers"));
                 };
                 for (pk, pv) in p.iter() {
-                    let x = ctx.number(pv, &format!("parameter `{}`", pk.get_ref()))?;
+                    let name = pk.get_ref().to_string();
+                    // `k = 1.0`, or `k = { default = 1.0, unit = "N/m", doc = "…" }`
+                    let x = match pv.get_ref() {
+                        DeValue::Table(t) => {
+                            let mut info = super::ParameterInfo::default();
+                            let mut default = None;
+                            for (fk, fv) in t.iter() {
+                                match fk.get_ref().as_ref() {
+                                    "default" => default = Some(ctx.number(fv, &format!("the default of `{name}`"))?),
+                                    "unit" => info.unit = Some(ctx.string(fv, "unit")?),
+                                    "doc" => info.doc = Some(ctx.string(fv, "doc")?),
+                                    _ => {
+                                        return Err(ctx.unknown_key(
+                                            fk,
+                                            &format!("parameter `{name}`"),
+                                            &["default", "unit", "doc"],
+                                        ));
+                                    }
+                                }
+                            }
+                            m.parameter_info.insert(name.clone(), info);
+                            default.ok_or_else(|| {
+                                ctx.diag(pv.span(), format!("parameter `{name}` needs a default"))
+                                    .help(format!("write {name} = {{ default = 1.0, unit = \"…\" }}"))
+                            })?
+                        }
+                        _ => ctx.number(pv, &format!("parameter `{name}`"))?,
+                    };
                     if !x.is_finite() {
-                        return Err(ctx.diag(pv.span(), format!("parameter `{}` is not finite", pk.get_ref())));
+                        return Err(ctx.diag(pv.span(), format!("parameter `{name}` is not finite")));
                     }
-                    m.parameters.insert(pk.get_ref().to_string(), x);
+                    m.parameters.insert(name, x);
                 }
             }
             "element" => {

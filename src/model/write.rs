@@ -89,7 +89,21 @@ fn write_body(m: &Model, prefix: &str, out: &mut String) {
     if !m.parameters.is_empty() {
         let _ = writeln!(out, "\n[{prefix}parameters]");
         for (k, v) in &m.parameters {
-            let _ = writeln!(out, "{} = {}", key(k), number(*v));
+            match m.parameter_info.get(k) {
+                None => {
+                    let _ = writeln!(out, "{} = {}", key(k), number(*v));
+                }
+                Some(info) => {
+                    let mut parts = vec![format!("default = {}", number(*v))];
+                    if let Some(u) = &info.unit {
+                        parts.push(format!("unit = {}", quote(u)));
+                    }
+                    if let Some(d) = &info.doc {
+                        parts.push(format!("doc = {}", quote(d)));
+                    }
+                    let _ = writeln!(out, "{} = {{ {} }}", key(k), parts.join(", "));
+                }
+            }
         }
     }
     for e in &m.elements {
