@@ -497,14 +497,43 @@ pub(crate) fn graph(model: &Model, inherited: &BTreeMap<String, f64>) -> Result<
                     initial_position: f.num_or("initial_position", 0.0)?,
                     reference: f.profile("reference")?,
                 };
-                let sub = EnergyTankController::new(p).graph().map_err(at)?;
+                let sub = EnergyTankController::new(p).graph().map_err(|e| match &e {
+                    // the controller names itself: point at the field the parameter came from
+                    PhsError::NonPhysicalParameter { parameter, value, requirement, .. } => {
+                        let e = PhsError::NonPhysicalParameter {
+                            element: name.to_owned(),
+                            parameter: parameter.clone(),
+                            value: *value,
+                            requirement: requirement.clone(),
+                        };
+                        match parameter_span(el, parameter) {
+                            Some(s) => model.diag(&s, e.to_string()),
+                            None => at(e),
+                        }
+                    }
+                    _ => at(e),
+                })?;
                 g.add_subsystem(name, sub)
             }
             "impedance_controller" => {
+                // the controller itself takes any gains; an active law is not a model value
+                let gain = |key: &str, what: &str| -> Result<f64, Diagnostic> {
+                    let v = f.num(key)?;
+                    if v >= 0.0 && v.is_finite() {
+                        return Ok(v);
+                    }
+                    let e = PhsError::NonPhysicalParameter {
+                        element: name.to_owned(),
+                        parameter: what.to_owned(),
+                        value: v,
+                        requirement: "must be finite and >= 0".into(),
+                    };
+                    Err(model.diag(&f.span(key), e.to_string()))
+                };
                 let c = ImpedanceController {
                     law: phs_elements::controllers::ImpedanceLaw {
-                        stiffness: f.num("stiffness")?,
-                        damping: f.num("damping")?,
+                        stiffness: gain("stiffness", "stiffness k [N/m]")?,
+                        damping: gain("damping", "damping b [N·s/m]")?,
                         reference: f.profile("reference")?,
                     },
                     initial_position: f.num_or("initial_position", 0.0)?,
@@ -685,9 +714,9 @@ pub(crate) fn locate(model: &Model, e: &PhsError) -> Diagnostic {
     let mut span = el.map_or(0..0, |el| el.spans.name.clone());
     if let (PhsError::NonPhysicalParameter { element, parameter, .. }, Some(el)) = (e, el)
         && *element == el.name
-        && let Some((_, s)) = el.spans.fields.iter().find(|(k, _)| parameter.starts_with(k.as_str()))
+        && let Some(s) = parameter_span(el, parameter)
     {
-        span = s.clone();
+        span = s;
     }
     let d = model.diag(&span, e.to_string());
     match e {
@@ -696,6 +725,27 @@ pub(crate) fn locate(model: &Model, e: &PhsError) -> Diagnostic {
         }
         _ => d,
     }
+}
+
+/// The field an element's parameter (as the element names it: "mass m [kg]", "initial energy
+/// [J]", "frequency [Hz]") comes from: the field it starts with, else the field named by one of
+/// its words, else the element's only profile.
+fn parameter_span(el: &ElementDef, parameter: &str) -> Option<std::ops::Range<usize>> {
+    let fields = &el.spans.fields;
+    let joined = parameter.replace(' ', "_");
+    let starts = fields.iter().find(|(k, _)| parameter.starts_with(k.as_str()) || joined.starts_with(k.as_str()));
+    let words = || {
+        let mut w = parameter.split(|c: char| !(c.is_alphanumeric() || c == '_'));
+        w.find_map(|w| fields.iter().find(|(k, _)| k.as_str() == w))
+    };
+    let profiles = || {
+        let mut p = fields.iter().filter(|(k, _)| matches!(el.fields.get(k.as_str()), Some(Value::Table(_))));
+        match (p.next(), p.next()) {
+            (Some(only), None) => Some(only),
+            _ => None,
+        }
+    };
+    starts.or_else(words).or_else(profiles).map(|(_, s)| s.clone())
 }
 
 /// `[simulation]` → options.
@@ -727,6 +777,12 @@ pub(crate) fn simulation_options(model: &Model) -> Result<SimulationOptions, Dia
     if let Some(d) = s.decimation {
         o.decimation = d;
     }
+    // a rate is checked even where the mode does not use it: `rate = nan` is never a setting
+    if let Some(rate) = s.rate
+        && !(rate > 0.0 && rate.is_finite())
+    {
+        return Err(model.diag(&span("rate"), format!("rate = {rate:?}: must be finite and > 0")));
+    }
     // `columns` is read by the `phs` command (trace selection), not by the solver
     o.mode = match s.mode.as_deref() {
         None | Some("continuous") => SignalMode::Continuous,
@@ -739,6 +795,14 @@ pub(crate) fn simulation_options(model: &Model) -> Result<SimulationOptions, Dia
     };
     // the one validation the library and the command use, located at the key it names
     if let Err(phs_solvers::SolverError::InvalidOption { option, value, reason }) = o.schedule() {
+        // too many steps is reported as dt's; when the file's t_end is the value out of
+        // proportion (t_end = 1e308 with dt = 0.01), it is shown at t_end
+        if option == "dt" && o.dt > 0.0 && o.dt.is_finite() && s.t_end.is_some() {
+            let d = SimulationOptions::default();
+            if s.dt.is_none() || o.t_end / d.t_end > d.dt / o.dt {
+                return Err(model.diag(&span("t_end"), format!("t_end = {:?}: {reason}", o.t_end)));
+            }
+        }
         let key = if s.spans.contains_key(option.as_str()) { option.as_str() } else { "dt" };
         let at = s.spans.get(key).cloned().unwrap_or(0..0);
         return Err(model.diag(&at, format!("{option} = {value}: {reason}")));
