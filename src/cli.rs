@@ -84,7 +84,7 @@ pub enum Command {
         #[command(flatten)]
         sim: SimArgs,
         /// Relative tolerance of the checks (of the run's energy scale).
-        #[arg(long, default_value_t = AUDIT_TOLERANCE, allow_negative_numbers = true)]
+        #[arg(long, default_value_t = AUDIT_TOLERANCE, allow_hyphen_values = true)]
         tolerance: f64,
         /// Passivity with respect to these inputs only (comma separated): energy supplied by
         /// any other input counts as created.
@@ -127,10 +127,10 @@ pub enum ModeArg {
 #[derive(Debug, Args, Clone, Default)]
 pub struct SimArgs {
     /// End time (s).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub t_end: Option<f64>,
     /// Step (s).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub dt: Option<f64>,
     /// Integrator: discrete-gradient, midpoint, gauss2, gauss3, rk4, euler.
     #[arg(long)]
@@ -139,7 +139,7 @@ pub struct SimArgs {
     #[arg(long, value_enum)]
     pub mode: Option<ModeArg>,
     /// Controller rate in sampled mode (Hz); implies --mode sampled.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub rate: Option<f64>,
 }
 
@@ -387,17 +387,22 @@ fn options(model: &Model, a: &SimArgs) -> Result<SimulationOptions, CliError> {
         let SolverError::InvalidOption { option, value, reason } = &e else {
             return Err(CliError::Usage(e.to_string()));
         };
+        // the flag that set the value, with that value; a combination (the file's dt with
+        // --t-end, say) names the flag that was given; a value from the file is shown at its place
+        let given = |f: &'static str, v: Option<f64>| v.map(|v| (f, format!("{v:?}")));
         let flag = match option.as_str() {
-            "dt" if a.dt.is_some() => Some("--dt"),
-            "t_end" if a.t_end.is_some() => Some("--t-end"),
-            "rate" if a.rate.is_some() || a.mode.is_some() => Some("--rate"),
+            "dt" => given("--dt", a.dt),
+            "t_end" => given("--t-end", a.t_end),
+            "rate" => given("--rate", a.rate).or(a.mode.map(|_| ("--mode", "sampled".to_owned()))),
             _ => None,
-        };
-        // a value from the file is shown at its place; a combination (the file's dt with
-        // --t-end, say) names the flag that was given
-        let flag = flag.or(a.t_end.map(|_| "--t-end")).or(a.dt.map(|_| "--dt"));
+        }
+        .or_else(|| given("--t-end", a.t_end))
+        .or_else(|| given("--dt", a.dt));
         return Err(match flag {
-            Some(f) => CliError::Usage(format!("{f} {value}: {reason}")),
+            Some((f, v)) if v == *value || !matches!(f, "--dt" | "--t-end") => {
+                CliError::Usage(format!("{f} {v}: {reason}"))
+            }
+            Some((f, v)) => CliError::Usage(format!("{f} {v}: with {option} = {value}, {reason}")),
             None => match model.simulation_diag(option, &format!("{option} = {value}: {reason}")) {
                 Some(d) => CliError::Model(Box::new(d)),
                 None => CliError::Usage(format!("{option} = {value}: {reason}")),
@@ -477,6 +482,8 @@ fn setup_error(model: &Model, from_file: bool, e: SolverError) -> CliError {
             CliError::Usage(format!("--ports: {e}{hint}"))
         }
         SolverError::InvalidOption { .. } | SolverError::TraceTooLarge { .. } => CliError::Usage(e.to_string()),
+        // the first rows go out at set-up: a reader that is already gone ends the run quietly
+        SolverError::Output { kind: std::io::ErrorKind::BrokenPipe, .. } => CliError::BrokenPipe,
         _ => CliError::Failed(e.to_string()),
     }
 }
@@ -604,8 +611,12 @@ impl Passivity {
 }
 
 fn audit(path: &Path, a: &SimArgs, tolerance: f64, wrt: Passivity, out: &mut dyn Write) -> Result<(), CliError> {
-    if !(tolerance > 0.0 && tolerance < 1.0) {
-        return Err(CliError::Usage(format!("--tolerance {tolerance:?}: must be a number in (0, 1)")));
+    // below 1e-16 of the energy scale no floating-point run can be judged: f64 resolution
+    if !(1e-16..1.0).contains(&tolerance) {
+        return Err(CliError::Usage(format!(
+            "--tolerance {tolerance:?}: must be a number in [1e-16, 1) (relative to the run's energy scale; \
+             f64 resolves about 1e-16)"
+        )));
     }
     let (model, sys) = load(path)?;
     let opts = options(&model, a)?;

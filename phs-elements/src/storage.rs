@@ -56,10 +56,15 @@ impl StorageLaw for QuadraticLaw {
     }
     fn validate(&self) -> Result<(), ParameterViolation> {
         if self.allow_zero {
-            ParameterViolation::non_negative(self.param, self.value)
+            ParameterViolation::non_negative(self.param, self.value)?;
         } else {
-            ParameterViolation::positive(self.param, self.value)
+            ParameterViolation::positive(self.param, self.value)?;
         }
+        if !self.k.is_finite() {
+            // a subnormal mass or capacitance: its inverse overflows
+            return Err(ParameterViolation::new(self.param, self.value, "is so small that its inverse overflows"));
+        }
+        Ok(())
     }
     fn describe(&self) -> String {
         format!("{}·x²/2 ({} = {})", self.k, self.param, self.value)

@@ -145,6 +145,13 @@ impl SimulationOptions {
                 ),
             ));
         }
+        if o.dt > span {
+            return Err(invalid(
+                "dt",
+                o.dt,
+                &format!("is longer than the run (t_end − t_start = {span:?} s): nothing to step"),
+            ));
+        }
         let whole = ratio.round();
         let (steps, last_step) = if whole >= 1.0 && (ratio - whole).abs() <= 1e-9 * whole {
             (whole as usize, o.dt)
@@ -160,6 +167,16 @@ impl SimulationOptions {
                     return Err(invalid("rate", rate, "must be finite and > 0"));
                 }
                 let per = 1.0 / (rate * o.dt);
+                if !(per <= MAX_STEPS) {
+                    return Err(invalid(
+                        "rate",
+                        rate,
+                        &format!(
+                            "its sample period 1/rate = {:?} s is more steps of dt than can be counted",
+                            1.0 / rate
+                        ),
+                    ));
+                }
                 let k = per.round();
                 if !(k >= 1.0 && (per - k).abs() <= 1e-6 * k) {
                     return Err(invalid(

@@ -572,11 +572,15 @@ fn graph_in(
                                     format!("part '{of}' has no parameter '{}' (set by instance '{name}')", short(k)),
                                 );
                                 return Err(match nearest(k, known.iter().copied()) {
-                                    Some(n) => d.help(format!("did you mean '{n}'? (its parameters: {})", known.join(", "))),
-                                    None if known.is_empty() => {
-                                        d.help(format!("'{of}' declares no parameters: add them under its [parameters]"))
+                                    Some(n) => {
+                                        d.help(format!("did you mean '{n}'? (its parameters: {})", known.join(", ")))
                                     }
-                                    None => d.help(format!("its parameters: {}", short_list(known.iter().copied(), 20))),
+                                    None if known.is_empty() => d.help(format!(
+                                        "'{of}' declares no parameters: add them under its [parameters]"
+                                    )),
+                                    None => {
+                                        d.help(format!("its parameters: {}", short_list(known.iter().copied(), 20)))
+                                    }
                                 });
                             }
                             // a number, or a parameter of the enclosing scope by name
@@ -834,11 +838,13 @@ pub(crate) fn simulation_options(model: &Model) -> Result<SimulationOptions, Dia
     };
     // the one validation the library and the command use, located at the key it names
     if let Err(phs_solvers::SolverError::InvalidOption { option, value, reason }) = o.schedule() {
-        // too many steps is reported as dt's; when the file's t_end is the value out of
-        // proportion (t_end = 1e308 with dt = 0.01), it is shown at t_end
-        if option == "dt" && o.dt > 0.0 && o.dt.is_finite() && s.t_end.is_some() {
+        // a step count out of range (too many steps, or a dt longer than the run) is reported
+        // as dt's; when the file's t_end is the value further out of proportion (in orders of
+        // magnitude from the defaults: t_end = 1e308 or 1e-300 with dt = 0.01), it is shown there
+        if option == "dt" && o.dt > 0.0 && o.dt.is_finite() && o.t_end > 0.0 && s.t_end.is_some() {
             let d = SimulationOptions::default();
-            if s.dt.is_none() || o.t_end / d.t_end > d.dt / o.dt {
+            let off = |v: f64, default: f64| (v / default).log10().abs();
+            if s.dt.is_none() || off(o.t_end, d.t_end) > off(o.dt, d.dt) {
                 return Err(model.diag(&span("t_end"), format!("t_end = {:?}: {reason}", o.t_end)));
             }
         }

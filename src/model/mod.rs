@@ -223,7 +223,8 @@ impl std::fmt::Display for ModelRunError {
 impl std::error::Error for ModelRunError {}
 
 fn unknown_parameter<'a>(name: &str, owner: &str, known: impl Iterator<Item = &'a String> + Clone) -> String {
-    let hint = nearest(name, known.clone().map(String::as_str)).map_or(String::new(), |n| format!(" (did you mean '{n}'?)"));
+    let hint =
+        nearest(name, known.clone().map(String::as_str)).map_or(String::new(), |n| format!(" (did you mean '{n}'?)"));
     let list: Vec<&str> = known.map(String::as_str).collect();
     format!(
         "{owner} has no parameter '{name}'{hint}; its parameters: {}",
@@ -368,7 +369,8 @@ impl Model {
             let el = def.elements.iter().find(|e| e.name == inst && e.kind == "subsystem").ok_or_else(|| {
                 let parts: Vec<&str> =
                     def.elements.iter().filter(|e| e.kind == "subsystem").map(|e| e.name.as_str()).collect();
-                let hint = nearest(inst, parts.iter().copied()).map_or(String::new(), |n| format!(" (did you mean '{n}'?)"));
+                let hint =
+                    nearest(inst, parts.iter().copied()).map_or(String::new(), |n| format!(" (did you mean '{n}'?)"));
                 format!(
                     "--set {name}: no part instance '{inst}'{hint}; parts: {}",
                     if parts.is_empty() { "none".to_owned() } else { parts.join(", ") }
