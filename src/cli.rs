@@ -6,7 +6,7 @@ use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use phs_core::{ElementKind, JunctionKind, Phs};
+use phs_core::{ElementKind, Phs};
 use phs_solvers::{
     AUDIT_TOLERANCE, Columns, CsvSink, Discard, JsonLinesSink, Method, Schedule, SignalMode, Simulation,
     SimulationFailure, SimulationOptions, SimulationResult, Sink, SolverError, Tee, Thinned,
@@ -94,15 +94,39 @@ pub enum Command {
         #[arg(long)]
         closed: bool,
     },
-    /// Write the bond graph in Graphviz DOT (stdout by default): bonds with their direction,
-    /// junction kinds, signal links dashed.
+    /// Draw the bond graph as the textbooks do (`I: mass`, `0`/`1` junctions, half arrows in
+    /// the power direction, causal strokes from the compiler's causality assignment, parts as
+    /// boxes): Graphviz DOT to stdout by default, SVG rendered without Graphviz with --format svg
+    /// or an --out ending in .svg. A model whose causality fails is still drawn, the culprit
+    /// in red.
     Graph {
         /// The model file (TOML).
         model: PathBuf,
         /// Write here instead of stdout.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// The drawing's format (default: svg for an --out ending in .svg, else dot).
+        #[arg(long, value_enum)]
+        format: Option<GraphFormat>,
+        /// Number the bonds.
+        #[arg(long)]
+        numbers: bool,
+        /// Name the junctions.
+        #[arg(long)]
+        names: bool,
+        /// Annotate the bonds with their effort and flow names (e₁, f₁, …).
+        #[arg(long)]
+        annotate: bool,
     },
+}
+
+/// Drawing formats of `phs graph`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum GraphFormat {
+    /// Graphviz DOT.
+    Dot,
+    /// SVG, laid out and rendered by phs.
+    Svg,
 }
 
 /// Trace formats.
@@ -223,7 +247,10 @@ pub fn run(args: impl IntoIterator<Item = String>, out: &mut dyn Write) -> Resul
         Command::Audit { model, sim, tolerance, ports, closed } => {
             audit(&model, &sim, tolerance, Passivity::from_args(ports, closed), out)
         }
-        Command::Graph { model, out: path } => graph(&model, path, out),
+        Command::Graph { model, out: path, format, numbers, names, annotate } => {
+            let opts = crate::draw::DrawOptions { numbers, names, annotate, ..Default::default() };
+            graph(&model, path, format, opts, out)
+        }
     }
 }
 
@@ -621,74 +648,49 @@ fn audit(path: &Path, a: &SimArgs, tolerance: f64, wrt: Passivity, out: &mut dyn
     }
 }
 
-/// A DOT string literal: quotes and backslashes escaped, line breaks as `\n` (any name is
-/// valid DOT this way).
-fn dot_str(s: &str) -> String {
-    let mut q = String::with_capacity(s.len() + 2);
-    q.push('"');
-    for c in s.chars() {
-        match c {
-            '"' => q.push_str("\\\""),
-            '\\' => q.push_str("\\\\"),
-            '\n' => q.push_str("\\n"),
-            '\r' => {}
-            c if c.is_control() => q.push(' '),
-            c => q.push(c),
-        }
-    }
-    q.push('"');
-    q
-}
-
-/// A DOT label of lines, each escaped ([`dot_str`]) and joined by DOT's `\n`.
-fn dot_label(lines: &[&str]) -> String {
-    let parts: Vec<String> = lines.iter().map(|l| dot_str(l)).map(|q| q[1..q.len() - 1].to_owned()).collect();
-    format!("\"{}\"", parts.join("\\n"))
-}
-
-fn graph(path: &Path, file: Option<PathBuf>, out: &mut dyn Write) -> Result<(), CliError> {
+fn graph(
+    path: &Path,
+    file: Option<PathBuf>,
+    format: Option<GraphFormat>,
+    mut opts: crate::draw::DrawOptions,
+    out: &mut dyn Write,
+) -> Result<(), CliError> {
     let model = Model::from_file(path)?;
     if let Some(p) = &file {
         crate::files::check_outputs(&[("--out", p)], &inputs_of(&model, path)).map_err(CliError::Usage)?;
     }
     let target = file.as_deref().map(|p| OutputFile::create(p).map_err(|e| path_error("--out", p, &e))).transpose()?;
     let g = model.graph()?;
-    let mut s = String::new();
-    s.push_str(&format!(
-        "digraph {} {{\n  rankdir=LR;\n  node [fontname=\"Helvetica\"];\n",
-        dot_str(model.name.as_deref().unwrap_or("model"))
-    ));
+    // boxes show the model file's type (`energy_tank_controller`, `gain`)
     for (_, name, el) in g.elements() {
-        let (shape, label) = match &el.kind {
-            ElementKind::Junction(JunctionKind::Zero) => ("circle", dot_label(&["0"])),
-            ElementKind::Junction(JunctionKind::One) => ("circle", dot_label(&["1"])),
-            ElementKind::Block(_) => ("box", dot_label(&[name, "(block)"])),
-            ElementKind::Subsystem(_) => ("box3d", dot_label(&[name, &format!("({})", el.type_name)])),
-            ElementKind::Port(_) => ("cds", dot_label(&[name, "(port)"])),
-            _ => ("plaintext", dot_label(&[name, &el.type_name])),
-        };
-        s.push_str(&format!("  {} [shape={shape}, label={label}];\n", dot_str(name)));
+        if matches!(el.kind, ElementKind::Subsystem(_) | ElementKind::Block(_))
+            && let Some(def) = model.elements.iter().find(|d| d.name == name)
+        {
+            opts.types.insert(name.to_owned(), def.kind.clone());
+        }
     }
-    for b in g.bonds() {
-        let (from, to) = (g.name(b.from).unwrap_or("?"), g.name(b.to).unwrap_or("?"));
-        s.push_str(&format!(
-            "  {} -> {} [arrowhead=lnormal, taillabel={}, headlabel={}];\n",
-            dot_str(from),
-            dot_str(to),
-            dot_str(&b.from_port.to_string()),
-            dot_str(&b.to_port.to_string())
-        ));
-    }
-    for l in g.links() {
-        let (from, to) = (g.name(l.from).unwrap_or("?"), g.name(l.to).unwrap_or("?"));
-        s.push_str(&format!(
-            "  {} -> {} [style=dashed, label={}];\n",
-            dot_str(from),
-            dot_str(to),
-            dot_str(&format!("{} → {}", l.quantity, l.input))
-        ));
-    }
-    s.push_str("}\n");
+    let causality = match phs_core::causality(&g) {
+        Ok(c) => {
+            for p in &c.problems {
+                eprintln!("warning: {} (drawn in red)", p.error);
+            }
+            Some(c)
+        }
+        Err(e) => {
+            eprintln!("warning: no causal strokes: {e}");
+            None
+        }
+    };
+    let svg = match format {
+        Some(f) => f == GraphFormat::Svg,
+        None => file.as_ref().is_some_and(|p| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("svg"))),
+    };
+    let title = model.name.as_deref().unwrap_or("model");
+    let s = if svg {
+        crate::draw::svg(title, &g, causality.as_ref(), &opts)
+    } else {
+        crate::draw::dot(title, &g, causality.as_ref(), &opts)
+    };
     match target {
         Some(f) => {
             let p = f.path().to_owned();

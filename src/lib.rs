@@ -32,6 +32,7 @@ pub use phs_elements as elements;
 pub use phs_solvers as solvers;
 
 pub mod cli;
+pub mod draw;
 pub mod energy_tank;
 pub mod files;
 pub mod model;

@@ -53,6 +53,7 @@
 //! | [`DirectPhs`], [`Matrix`] | a PHS written as matrices |
 //! | [`Interconnection`] | joins systems through their ports |
 //! | [`compile`] | graph → [`Phs`] |
+//! | [`causality`], [`CausalityReport`] | the causal stroke of every bond and the causal problems (for drawings) |
 //! | [`Phs`], [`Workspace`] | the compiled system and its allocation-free evaluation |
 //! | [`PhsMatrices`], [`SparseMatrix`] | `J`, `R`, `G` at a point |
 //! | [`PhsError`] | every error, with the culprit's name |
@@ -71,7 +72,7 @@ mod laws;
 mod signal;
 mod system;
 
-pub use compile::compile;
+pub use compile::{BondCausality, BondEnd, CausalityProblem, CausalityReport, causality, compile};
 pub use direct::{DirectPhs, DirectPhsBuilder, DirectPort, FillFn, Matrix, QuadraticEnergy};
 pub use element::{
     Drive, Element, ElementKind, IntoElement, JunctionKind, PortCount, Ratio, Resistor, Source, Storage, StorageKind,

@@ -192,8 +192,52 @@ impl<'a> Scap<'a> {
     }
 }
 
-/// Assigns causality to every bond of a flat model whose ports are all connected.
+/// A causal problem found by [`analyse`]: the error the compiler reports, and the names of the
+/// nodes it concerns (the culprit first).
+#[derive(Debug, Clone)]
+pub(crate) struct Problem {
+    pub error: PhsError,
+    pub culprit: usize,
+    pub involved: Vec<usize>,
+}
+
+/// The assignment as far as it goes: bonds that no rule could decide stay `None`, and every
+/// problem is recorded instead of stopping at the first (a drawing shows them all).
+#[derive(Debug, Clone)]
+pub(crate) struct Analysis {
+    pub setter: Vec<Option<usize>>,
+    pub notes: Vec<String>,
+    pub problems: Vec<Problem>,
+}
+
+/// Assigns causality to every bond of a flat model whose ports are all connected; the first
+/// problem is the error.
 pub(crate) fn assign(m: &FlatModel) -> Result<Causality> {
+    let a = analyse(m);
+    if let Some(p) = a.problems.into_iter().next() {
+        return Err(p.error);
+    }
+    let setter = a.setter.into_iter().map(|x| x.expect("no problem, so every bond was assigned")).collect();
+    Ok(Causality { setter, notes: a.notes })
+}
+
+impl Scap<'_> {
+    fn problem(&self, c: Conflict) -> Problem {
+        let involved = if self.undetermined == Some(c.at) {
+            self.m.nodes[c.at].bonds.iter().map(|&(b, _)| self.m.other(b, c.at)).collect()
+        } else {
+            vec![c.first, c.second]
+        };
+        let culprit = c.at;
+        Problem { error: self.conflict_error(c), culprit, involved }
+    }
+}
+
+/// Runs the SCAP over a flat model whose ports are all connected. The state at the first
+/// problem is exactly where [`assign`] stops, so its error is the compiler's; after it the
+/// procedure goes on as the textbooks do (a storage that cannot have integral causality gets
+/// derivative causality, a bond that fits no rule stays undecided).
+pub(crate) fn analyse(m: &FlatModel) -> Analysis {
     let nb = m.bonds.len();
     let mut s = Scap {
         m,
@@ -204,6 +248,7 @@ pub(crate) fn assign(m: &FlatModel) -> Result<Causality> {
         undetermined: None,
     };
     let mut notes = Vec::new();
+    let mut problems = Vec::new();
 
     // 1. fixed causality
     for (n, node) in m.nodes.iter().enumerate() {
@@ -216,7 +261,7 @@ pub(crate) fn assign(m: &FlatModel) -> Result<Causality> {
         for (b, sets_effort) in fixed {
             let who = if sets_effort { n } else { m.other(b, n) };
             if let Err(c) = s.trial(b, who, n) {
-                return Err(s.conflict_error(c));
+                problems.push(s.problem(c));
             }
         }
     }
@@ -228,20 +273,24 @@ pub(crate) fn assign(m: &FlatModel) -> Result<Causality> {
         let who = if st.kind == StorageKind::C { n } else { m.other(b, n) };
         if let Err(c) = s.trial(b, who, n) {
             if s.undetermined.is_some() {
-                return Err(s.conflict_error(c));
+                problems.push(s.problem(c));
+            } else {
+                let forced_by = if c.first == n { c.second } else { c.first };
+                let at = if c.at == n { m.other(b, n) } else { c.at };
+                let via = if at != n && at != forced_by { format!(" through '{}'", s.name(at)) } else { String::new() };
+                let error = PhsError::DerivativeCausality {
+                    element: node.name.clone(),
+                    forced_by: s.name(forced_by),
+                    variable: match st.kind {
+                        StorageKind::C => "effort".into(),
+                        StorageKind::I => "flow".into(),
+                    },
+                    via,
+                };
+                problems.push(Problem { error, culprit: n, involved: vec![forced_by, at] });
             }
-            let forced_by = if c.first == n { c.second } else { c.first };
-            let at = if c.at == n { m.other(b, n) } else { c.at };
-            let via = if at != n && at != forced_by { format!(" through '{}'", s.name(at)) } else { String::new() };
-            return Err(PhsError::DerivativeCausality {
-                element: node.name.clone(),
-                forced_by: s.name(forced_by),
-                variable: match st.kind {
-                    StorageKind::C => "effort".into(),
-                    StorageKind::I => "flow".into(),
-                },
-                via,
-            });
+            // derivative causality, as far as the rest allows
+            let _ = s.trial(b, m.other(b, who), n);
         }
     }
 
@@ -260,7 +309,7 @@ pub(crate) fn assign(m: &FlatModel) -> Result<Causality> {
             continue;
         }
         if let Err(c) = s.trial(b, m.other(b, n), n) {
-            return Err(s.conflict_error(c));
+            problems.push(s.problem(c));
         }
     }
 
@@ -278,10 +327,9 @@ pub(crate) fn assign(m: &FlatModel) -> Result<Causality> {
             continue;
         }
         if let Err(c) = s.trial(b, to, from) {
-            return Err(s.conflict_error(c));
+            problems.push(s.problem(c));
         }
     }
 
-    let setter = s.setter.into_iter().map(|x| x.expect("every bond was assigned")).collect();
-    Ok(Causality { setter, notes })
+    Analysis { setter: s.setter, notes, problems }
 }

@@ -12,9 +12,12 @@ mod causality;
 mod equations;
 pub(crate) mod expr;
 mod layout;
+mod strokes;
 mod validate;
 
 use std::collections::HashMap;
+
+pub use strokes::{BondCausality, BondEnd, CausalityProblem, CausalityReport, causality};
 
 use equations::{DirectMatrix, Equations, Var, add_coef};
 use expr::{Known, LinComb, Scale};

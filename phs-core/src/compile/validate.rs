@@ -18,46 +18,7 @@ fn non_physical(element: &str, v: ParameterViolation) -> PhsError {
 /// Connectivity and parameter checks.
 pub(crate) fn validate(m: &FlatModel) -> Result<()> {
     for (n, node) in m.nodes.iter().enumerate() {
-        let dangling = |port: String| PhsError::DanglingPort { element: node.name.clone(), port };
-        match &node.kind {
-            FlatKind::Storage(_) | FlatKind::Resistor(_) | FlatKind::Source(_) | FlatKind::External(_) => {
-                if node.bonds.is_empty() {
-                    return Err(dangling("0".into()));
-                }
-            }
-            FlatKind::Transformer(_) | FlatKind::Gyrator(_) => {
-                for p in 0..2 {
-                    if m.bond_at(n, p).is_none() {
-                        return Err(dangling(p.to_string()));
-                    }
-                }
-            }
-            FlatKind::Direct(d) => {
-                for (p, port) in d.ports().iter().enumerate() {
-                    if m.bond_at(n, p).is_none() {
-                        return Err(dangling(port.name.clone()));
-                    }
-                }
-            }
-            FlatKind::Junction(_) => {
-                if let Some((inst, port)) = node.port_of.as_deref() {
-                    if node.bonds.len() < 2 {
-                        let outer = node.bonds.iter().any(|&(_, p)| p == 1);
-                        return Err(if outer {
-                            PhsError::DanglingPort { element: node.name.clone(), port: "inside the subsystem".into() }
-                        } else {
-                            PhsError::DanglingPort { element: inst.clone(), port: port.clone() }
-                        });
-                    }
-                } else if node.bonds.is_empty() {
-                    return Err(PhsError::DanglingPort {
-                        element: node.name.clone(),
-                        port: "(a junction needs at least one bond)".into(),
-                    });
-                }
-            }
-            FlatKind::Block(_) => {}
-        }
+        connected(m, n)?;
         match &node.kind {
             FlatKind::Storage(s) => {
                 s.law.validate().map_err(|v| non_physical(&node.name, v))?;
@@ -83,6 +44,57 @@ pub(crate) fn validate(m: &FlatModel) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// Every power port of node `n` is bonded (what causality assignment needs).
+fn connected(m: &FlatModel, n: usize) -> Result<()> {
+    let node = &m.nodes[n];
+    let dangling = |port: String| PhsError::DanglingPort { element: node.name.clone(), port };
+    match &node.kind {
+        FlatKind::Storage(_) | FlatKind::Resistor(_) | FlatKind::Source(_) | FlatKind::External(_) => {
+            if node.bonds.is_empty() {
+                return Err(dangling("0".into()));
+            }
+        }
+        FlatKind::Transformer(_) | FlatKind::Gyrator(_) => {
+            for p in 0..2 {
+                if m.bond_at(n, p).is_none() {
+                    return Err(dangling(p.to_string()));
+                }
+            }
+        }
+        FlatKind::Direct(d) => {
+            for (p, port) in d.ports().iter().enumerate() {
+                if m.bond_at(n, p).is_none() {
+                    return Err(dangling(port.name.clone()));
+                }
+            }
+        }
+        FlatKind::Junction(_) => {
+            if let Some((inst, port)) = node.port_of.as_deref() {
+                if node.bonds.len() < 2 {
+                    let outer = node.bonds.iter().any(|&(_, p)| p == 1);
+                    return Err(if outer {
+                        PhsError::DanglingPort { element: node.name.clone(), port: "inside the subsystem".into() }
+                    } else {
+                        PhsError::DanglingPort { element: inst.clone(), port: port.clone() }
+                    });
+                }
+            } else if node.bonds.is_empty() {
+                return Err(PhsError::DanglingPort {
+                    element: node.name.clone(),
+                    port: "(a junction needs at least one bond)".into(),
+                });
+            }
+        }
+        FlatKind::Block(_) => {}
+    }
+    Ok(())
+}
+
+/// Every power port of every node is bonded: the part of [`validate`] that causality needs.
+pub(crate) fn connections(m: &FlatModel) -> Result<()> {
+    (0..m.nodes.len()).try_for_each(|n| connected(m, n))
 }
 
 /// Samples `φ(f)·f ≥ 0` over flows from 1e-6 to 1e6 of both signs (modulation inputs at 1).

@@ -97,6 +97,9 @@ pub(crate) struct FlatModel {
     pub nodes: Vec<FlatNode>,
     pub bonds: Vec<FlatBond>,
     pub links: Vec<FlatLink>,
+    /// The top-level graph's bonds are `bonds[top_bonds..]`, in the order they were made
+    /// (subsystems are flattened first).
+    pub top_bonds: usize,
 }
 
 impl FlatModel {
@@ -193,6 +196,9 @@ fn flatten_into(graph: &BondGraph, prefix: &str, top: bool, out: &mut FlatModel)
             Target::Node(i) => (*i, port),
         }
     };
+    if top {
+        out.top_bonds = out.bonds.len();
+    }
     let mut edges: Vec<_> = g.edge_references().collect();
     edges.sort_by_key(|e| match e.weight() {
         Edge::Bond { order, .. } | Edge::Signal { order, .. } => *order,

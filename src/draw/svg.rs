@@ -1,0 +1,236 @@
+//! SVG of a laid-out [`Diagram`]: no Graphviz, no fonts needed to write it.
+//!
+//! Bonds are straight lines with a half arrow (the barb on the left of the power direction)
+//! and the causal stroke across the end that receives the effort. Every part carries a
+//! `class` (`node`, `bond`, `half-arrow`, `causal-stroke`, `signal`, …) and the element's
+//! name in `data-name`, so tests and style sheets can find them; all text is XML-escaped.
+
+use std::fmt::Write as _;
+
+use phs_core::BondEnd;
+
+use super::layout::{FONT, Layout, Rect, SMALL, text_width};
+use super::notation::{Diagram, Glyph};
+
+const RED: &str = "#c00000";
+const INK: &str = "#000000";
+const GREY: &str = "#555555";
+
+/// Text and attribute values as XML: the five special characters escaped, characters that
+/// XML 1.0 forbids (control characters) replaced by U+FFFD.
+pub fn xml(s: &str) -> String {
+    let mut o = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => o.push_str("&amp;"),
+            '<' => o.push_str("&lt;"),
+            '>' => o.push_str("&gt;"),
+            '"' => o.push_str("&quot;"),
+            '\'' => o.push_str("&apos;"),
+            '\t' | '\n' | '\r' => o.push(' '),
+            c if c.is_control() || c == '\u{FFFE}' || c == '\u{FFFF}' => o.push('\u{FFFD}'),
+            c => o.push(c),
+        }
+    }
+    o
+}
+
+type P = (f64, f64);
+
+fn add(a: P, b: P) -> P {
+    (a.0 + b.0, a.1 + b.1)
+}
+fn mul(a: P, k: f64) -> P {
+    (a.0 * k, a.1 * k)
+}
+
+/// Where the segment from `r`'s centre towards `to` leaves `r` (grown by `pad`).
+fn clip(r: &Rect, to: P, pad: f64) -> P {
+    let d = (to.0 - r.x, to.1 - r.y);
+    let (hx, hy) = (r.w / 2.0 + pad, r.h / 2.0 + pad);
+    let tx = if d.0.abs() > 1e-9 { hx / d.0.abs() } else { f64::INFINITY };
+    let ty = if d.1.abs() > 1e-9 { hy / d.1.abs() } else { f64::INFINITY };
+    let t = tx.min(ty).min(1.0);
+    (r.x + d.0 * t, r.y + d.1 * t)
+}
+
+/// The centre of a label of size (w, h) placed `gap` beside point `at` in direction `n`.
+fn beside(at: P, n: P, w: f64, h: f64, gap: f64) -> P {
+    add(at, mul(n, gap + n.0.abs() * w / 2.0 + n.1.abs() * h / 2.0))
+}
+
+fn text(o: &mut String, class: &str, at: P, size: f64, color: &str, s: &str) {
+    // baseline a third of the size below the centre: vertically centred without relying on
+    // dominant-baseline, which not every renderer implements
+    let _ = writeln!(
+        o,
+        r#"<text class="{class}" x="{:.1}" y="{:.1}" font-size="{size}" fill="{color}" text-anchor="middle">{}</text>"#,
+        at.0,
+        at.1 + size * 0.35,
+        xml(s)
+    );
+}
+
+fn line(o: &mut String, class: &str, a: P, b: P, color: &str, extra: &str) {
+    let _ = writeln!(
+        o,
+        r#"<line class="{class}" x1="{:.1}" y1="{:.1}" x2="{:.1}" y2="{:.1}" stroke="{color}" stroke-width="1.5"{extra}/>"#,
+        a.0, a.1, b.0, b.1
+    );
+}
+
+/// `s` cut into lines of at most `width` columns at spaces (a word longer than that stays whole).
+fn wrap(s: &str, width: usize) -> Vec<String> {
+    let mut lines = vec![String::new()];
+    for word in s.split(' ') {
+        let last = lines.last_mut().expect("lines is never empty");
+        if !last.is_empty() && last.chars().count() + 1 + word.chars().count() > width {
+            lines.push(word.to_owned());
+        } else {
+            if !last.is_empty() {
+                last.push(' ');
+            }
+            last.push_str(word);
+        }
+    }
+    lines
+}
+
+/// The SVG document.
+pub fn render(d: &Diagram, l: &Layout) -> String {
+    // the caption: each problem wrapped to the drawing's width (at least 60 columns)
+    let cols = ((l.width - 48.0) / (SMALL * 0.6)).max(60.0) as usize;
+    let caption: Vec<String> = d.problems.iter().flat_map(|p| wrap(&format!("causality: {p}"), cols)).collect();
+    let caption_h = caption.len() as f64 * (SMALL + 6.0);
+    let caption_w = caption.iter().map(|p| text_width(p, SMALL)).fold(0.0, f64::max) + 48.0;
+    let (w, h) = (l.width.max(caption_w).ceil(), (l.height + caption_h).ceil());
+    let mut o = String::new();
+    let _ = writeln!(o, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
+    let _ = writeln!(
+        o,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="Helvetica, Arial, sans-serif">"#
+    );
+    let _ = writeln!(o, "<title>{}</title>", xml(&d.title));
+    let _ = writeln!(
+        o,
+        r#"<defs><marker id="signal-arrow" viewBox="0 0 10 10" refX="10" refY="5" markerWidth="8" markerHeight="8" orient="auto-start-reverse"><path d="M0,0 L10,5 L0,10 z" fill="{GREY}"/></marker></defs>"#
+    );
+    let _ = writeln!(o, r#"<rect class="background" width="{w}" height="{h}" fill="white"/>"#);
+    for b in &d.bonds {
+        let (ra, rb) = (&l.boxes[b.from], &l.boxes[b.to]);
+        let (p1, p2) = (clip(ra, (rb.x, rb.y), 3.0), clip(rb, (ra.x, ra.y), 3.0));
+        let len = ((p2.0 - p1.0).powi(2) + (p2.1 - p1.1).powi(2)).sqrt().max(1e-9);
+        let u = ((p2.0 - p1.0) / len, (p2.1 - p1.1) / len);
+        // the barb's side: left of the power direction (above a bond drawn left to right)
+        let nl = (u.1, -u.0);
+        let nr = mul(nl, -1.0);
+        let color = if b.culprit { RED } else { INK };
+        let _ = writeln!(
+            o,
+            r#"<g class="bond" data-number="{}" data-from="{}" data-to="{}">"#,
+            b.number,
+            xml(&d.nodes[b.from].name),
+            xml(&d.nodes[b.to].name)
+        );
+        line(&mut o, "bond-line", p1, p2, color, "");
+        let barb = add(add(p2, mul(u, -11.0)), mul(nl, 7.0));
+        let _ = writeln!(
+            o,
+            r#"<polyline class="half-arrow" points="{:.1},{:.1} {:.1},{:.1}" fill="none" stroke="{color}" stroke-width="1.5"/>"#,
+            p2.0, p2.1, barb.0, barb.1
+        );
+        if let Some(end) = b.stroke {
+            let (at, name) = match end {
+                BondEnd::Head => (p2, "head"),
+                BondEnd::Tail => (p1, "tail"),
+            };
+            line(
+                &mut o,
+                "causal-stroke",
+                add(at, mul(nl, 8.0)),
+                add(at, mul(nr, 8.0)),
+                color,
+                &format!(r#" data-end="{name}""#),
+            );
+        }
+        let mid = mul(add(p1, p2), 0.5);
+        match &b.annotation {
+            Some((e, f)) => {
+                // as in Karnopp–Margolis–Rosenberg: effort above (or left of) the bond, flow below
+                let up = if nl.1 < -1e-6 || (nl.1.abs() <= 1e-6 && nl.0 < 0.0) { nl } else { nr };
+                let down = mul(up, -1.0);
+                text(&mut o, "effort", beside(mid, up, text_width(e, SMALL), SMALL, 5.0), SMALL, color, e);
+                text(&mut o, "flow", beside(mid, down, text_width(f, SMALL), SMALL, 5.0), SMALL, color, f);
+            }
+            None if d.numbers => {
+                let s = b.number.to_string();
+                text(&mut o, "bond-number", beside(mid, nr, text_width(&s, SMALL), SMALL, 5.0), SMALL, color, &s);
+            }
+            None => {}
+        }
+        for (port, at, toward) in [(&b.tail_port, p1, u), (&b.head_port, p2, mul(u, -1.0))] {
+            if let Some(p) = port {
+                let pw = text_width(p, SMALL);
+                let along = 4.0 + toward.0.abs() * pw / 2.0 + toward.1.abs() * SMALL / 2.0;
+                let c = beside(add(at, mul(toward, along)), nr, pw, SMALL, 4.0);
+                text(&mut o, "port", c, SMALL, GREY, p);
+            }
+        }
+        let _ = writeln!(o, "</g>");
+    }
+    for s in &d.signals {
+        let (ra, rb) = (&l.boxes[s.from], &l.boxes[s.to]);
+        let (p1, p2) = (clip(ra, (rb.x, rb.y), 3.0), clip(rb, (ra.x, ra.y), 3.0));
+        let _ = writeln!(
+            o,
+            r#"<g class="signal" data-from="{}" data-to="{}">"#,
+            xml(&d.nodes[s.from].name),
+            xml(&d.nodes[s.to].name)
+        );
+        line(&mut o, "signal-line", p1, p2, GREY, r#" stroke-dasharray="5,3" marker-end="url(#signal-arrow)""#);
+        let len = ((p2.0 - p1.0).powi(2) + (p2.1 - p1.1).powi(2)).sqrt().max(1e-9);
+        let n = ((p2.1 - p1.1) / len, -(p2.0 - p1.0) / len);
+        let mid = mul(add(p1, p2), 0.5);
+        text(&mut o, "signal-label", beside(mid, n, text_width(&s.label, SMALL), SMALL, 4.0), SMALL, GREY, &s.label);
+        let _ = writeln!(o, "</g>");
+    }
+    for (node, r) in d.nodes.iter().zip(&l.boxes) {
+        let kind = match node.glyph {
+            Glyph::Symbol => "element",
+            Glyph::Junction => "junction",
+            Glyph::Box => "part",
+        };
+        let culprit = if node.culprit { " culprit" } else { "" };
+        let color = if node.culprit { RED } else { INK };
+        let _ = writeln!(o, r#"<g class="node {kind}{culprit}" data-name="{}">"#, xml(&node.name));
+        if node.glyph == Glyph::Box || node.culprit {
+            let dash = if node.glyph == Glyph::Box { "" } else { r#" stroke-dasharray="3,2""# };
+            let _ = writeln!(
+                o,
+                r#"<rect x="{:.1}" y="{:.1}" width="{:.1}" height="{:.1}" rx="3" fill="none" stroke="{color}" stroke-width="1.2"{dash}/>"#,
+                r.x - r.w / 2.0,
+                r.y - r.h / 2.0,
+                r.w,
+                r.h
+            );
+        }
+        let extra = node.lines.len().saturating_sub(1) as f64 * (SMALL + 4.0);
+        let mut y = r.y - extra / 2.0;
+        for (k, s) in node.lines.iter().enumerate() {
+            if k == 0 {
+                text(&mut o, "label", (r.x, y), FONT, color, s);
+                y += FONT / 2.0 + 4.0 + SMALL / 2.0;
+            } else {
+                text(&mut o, "sublabel", (r.x, y), SMALL, if node.culprit { RED } else { GREY }, s);
+                y += SMALL + 4.0;
+            }
+        }
+        let _ = writeln!(o, "</g>");
+    }
+    for (k, p) in caption.iter().enumerate() {
+        let at = (w / 2.0, l.height + k as f64 * (SMALL + 6.0));
+        text(&mut o, "problem", at, SMALL, RED, p);
+    }
+    let _ = writeln!(o, "</svg>");
+    o
+}
