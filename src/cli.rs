@@ -6,7 +6,7 @@ use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use phs_core::{ElementKind, Phs};
+use phs_core::Phs;
 use phs_solvers::{
     AUDIT_TOLERANCE, Columns, CsvSink, Discard, JsonLinesSink, Method, Schedule, SignalMode, Simulation,
     SimulationFailure, SimulationOptions, SimulationResult, Sink, SolverError, Tee, Thinned,
@@ -652,7 +652,7 @@ fn graph(
     path: &Path,
     file: Option<PathBuf>,
     format: Option<GraphFormat>,
-    mut opts: crate::draw::DrawOptions,
+    opts: crate::draw::DrawOptions,
     out: &mut dyn Write,
 ) -> Result<(), CliError> {
     let model = Model::from_file(path)?;
@@ -662,13 +662,7 @@ fn graph(
     let target = file.as_deref().map(|p| OutputFile::create(p).map_err(|e| path_error("--out", p, &e))).transpose()?;
     let g = model.graph()?;
     // boxes show the model file's type (`energy_tank_controller`, `gain`)
-    for (_, name, el) in g.elements() {
-        if matches!(el.kind, ElementKind::Subsystem(_) | ElementKind::Block(_))
-            && let Some(def) = model.elements.iter().find(|d| d.name == name)
-        {
-            opts.types.insert(name.to_owned(), def.kind.clone());
-        }
-    }
+    let opts = opts.with_types_of(&model, &g);
     let causality = match phs_core::causality(&g) {
         Ok(c) => {
             for p in &c.problems {

@@ -132,9 +132,20 @@ to = "lever.ratio"
     let (code, out, err) = phs(&["graph", model.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
     assert!(out.starts_with("digraph"), "{out}");
-    assert!(out.contains("\"a\" [shape=circle, label=\"1\"]"), "{out}");
-    assert!(out.contains("\"a\" -> \"mass\" [arrowhead=lnormal"), "{out}");
-    assert!(out.contains("\"arm\" -> \"lever\" [style=dashed, label=\"value → ratio\"]"), "{out}");
+    assert!(out.contains("\"a\" [label=\"1\"]"), "{out}");
+    assert!(out.contains("\"lever\" [label=\"MTF: lever\"]"), "{out}");
+    // the mass is in integral causality: the stroke at its end, with the half arrow
+    assert!(out.contains("\"a\" -> \"mass\" [dir=both, arrowhead=teelvee, arrowtail=none]"), "{out}");
+    assert!(out.contains("\"arm\" -> \"lever\" [style=dashed, arrowhead=normal, label=\"value → ratio\"]"), "{out}");
+    // an --out ending in .svg is drawn as SVG, without Graphviz
+    let svg = model.with_extension("svg");
+    let (code, _, err) = phs(&["graph", model.to_str().unwrap(), "--out", svg.to_str().unwrap(), "--numbers"]);
+    assert_eq!(code, 0, "{err}");
+    let svg = std::fs::read_to_string(&svg).unwrap();
+    assert!(svg.starts_with("<?xml") && svg.contains(">MTF: lever</text>") && svg.contains("class=\"causal-stroke\""));
+    let (code, out, err) = phs(&["graph", model.to_str().unwrap(), "--format", "svg"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("<svg") && out.contains(r#"class="signal""#), "{out}");
     // and it compiles: the lever is a valid model
     let (code, _, err) = phs(&["check", model.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");

@@ -42,7 +42,9 @@ pub mod svg;
 
 use std::collections::BTreeMap;
 
-use phs_core::{BondGraph, CausalityReport};
+use phs_core::{BondGraph, CausalityReport, ElementKind};
+
+use crate::model::Model;
 
 pub use notation::Diagram;
 
@@ -58,6 +60,21 @@ pub struct DrawOptions {
     /// Type names shown under the names of boxes (parts, blocks), by element name; the
     /// `phs` command fills it from the model file (`energy_tank_controller`).
     pub types: BTreeMap<String, String>,
+}
+
+impl DrawOptions {
+    /// Fills [`types`](Self::types) with the model file's type of each part and block of
+    /// `graph` (built from `model`).
+    pub fn with_types_of(mut self, model: &Model, graph: &BondGraph) -> Self {
+        for (_, name, el) in graph.elements() {
+            if matches!(el.kind, ElementKind::Subsystem(_) | ElementKind::Block(_))
+                && let Some(def) = model.elements.iter().find(|d| d.name == name)
+            {
+                self.types.insert(name.to_owned(), def.kind.clone());
+            }
+        }
+        self
+    }
 }
 
 /// The SVG drawing of `graph` with the causal strokes of `causality` (none if `None`).

@@ -132,6 +132,15 @@ impl Diagram {
     pub fn new(title: &str, graph: &BondGraph, causality: Option<&CausalityReport>, opts: &DrawOptions) -> Self {
         let culprits: Vec<&str> =
             causality.map(|c| c.problems.iter().map(|p| top_level(&p.culprit)).collect()).unwrap_or_default();
+        // (culprit, involved) pairs: the bonds between them are part of the problem
+        let pairs: Vec<(&str, &str)> = causality
+            .map(|c| {
+                c.problems
+                    .iter()
+                    .flat_map(|p| p.involved.iter().map(move |i| (top_level(&p.culprit), top_level(i))))
+                    .collect()
+            })
+            .unwrap_or_default();
         let ids: Vec<ElementId> = graph.elements().map(|(id, _, _)| id).collect();
         let index = |id: ElementId| ids.iter().position(|&i| i == id).unwrap_or(0);
         let nodes: Vec<Node> = graph
@@ -196,7 +205,13 @@ impl Diagram {
                     annotation: opts
                         .annotate
                         .then(|| (format!("e{}", subscript(k + 1)), format!("f{}", subscript(k + 1)))),
-                    culprit: undecided || on_culprit(from) || on_culprit(to),
+                    culprit: undecided
+                        || on_culprit(from)
+                        || on_culprit(to)
+                        || pairs.iter().any(|&(c, i)| {
+                            let (a, b) = (nodes[from].name.as_str(), nodes[to].name.as_str());
+                            (a, b) == (c, i) || (b, a) == (c, i)
+                        }),
                 }
             })
             .collect();

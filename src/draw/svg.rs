@@ -127,7 +127,8 @@ pub fn render(d: &Diagram, l: &Layout) -> String {
         let color = if b.culprit { RED } else { INK };
         let _ = writeln!(
             o,
-            r#"<g class="bond" data-number="{}" data-from="{}" data-to="{}">"#,
+            r#"<g class="bond{}" data-number="{}" data-from="{}" data-to="{}">"#,
+            if b.culprit { " culprit" } else { "" },
             b.number,
             xml(&d.nodes[b.from].name),
             xml(&d.nodes[b.to].name)

@@ -249,6 +249,8 @@ pub(crate) fn analyse(m: &FlatModel) -> Analysis {
     };
     let mut notes = Vec::new();
     let mut problems = Vec::new();
+    // bonds whose own rule failed: no arbitrary stroke for them in step 4
+    let mut failed = vec![false; nb];
 
     // 1. fixed causality
     for (n, node) in m.nodes.iter().enumerate() {
@@ -262,6 +264,7 @@ pub(crate) fn analyse(m: &FlatModel) -> Analysis {
             let who = if sets_effort { n } else { m.other(b, n) };
             if let Err(c) = s.trial(b, who, n) {
                 problems.push(s.problem(c));
+                failed[b] = true;
             }
         }
     }
@@ -290,7 +293,7 @@ pub(crate) fn analyse(m: &FlatModel) -> Analysis {
                 problems.push(Problem { error, culprit: n, involved: vec![forced_by, at] });
             }
             // derivative causality, as far as the rest allows
-            let _ = s.trial(b, m.other(b, who), n);
+            failed[b] = s.trial(b, m.other(b, who), n).is_err();
         }
     }
 
@@ -310,12 +313,13 @@ pub(crate) fn analyse(m: &FlatModel) -> Analysis {
         }
         if let Err(c) = s.trial(b, m.other(b, n), n) {
             problems.push(s.problem(c));
+            failed[b] = true;
         }
     }
 
     // 4. bonds left free lie on junction loops
     for b in 0..nb {
-        if s.setter[b].is_some() {
+        if s.setter[b].is_some() || failed[b] {
             continue;
         }
         let (from, to) = (m.bonds[b].from, m.bonds[b].to);

@@ -1,0 +1,284 @@
+//! Golden tests of the bond-graph drawings of the shipped example models (and of one model
+//! whose causality fails): the DOT text is pinned whole, the SVG by its structure (every node
+//! with its labels, every bond with its half arrow, causal stroke and texts, signals, the
+//! caption), read back with an XML parser so that it is also checked to be well-formed.
+//! `PHS_BLESS=1 cargo test --test drawings` rewrites `tests/golden/drawings.txt`.
+
+use std::path::{Path, PathBuf};
+
+use phs::core::{BondGraph, causality};
+use phs::draw::layout::layout;
+use phs::draw::{Diagram, DrawOptions};
+use phs::model::Model;
+use phs::prelude::*;
+use quick_xml::events::Event;
+
+const CLASH: &str = r#"name = "rigid masses"
+
+[[element]]
+name = "v"
+type = "1"
+
+[[element]]
+name = "push"
+type = "se"
+value = 1.0
+
+[[element]]
+name = "m1"
+type = "mass"
+mass = 1.0
+
+[[element]]
+name = "m2"
+type = "mass"
+mass = 2.0
+
+[[bond]]
+from = "push"
+to = "v"
+
+[[bond]]
+from = "v"
+to = "m1"
+
+[[bond]]
+from = "v"
+to = "m2"
+"#;
+
+fn examples() -> Vec<PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/models");
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    v.sort();
+    v
+}
+
+/// (case name, title, graph, options of the model's boxes)
+fn models() -> Vec<(String, String, BondGraph, DrawOptions)> {
+    let mut v: Vec<Model> = examples().iter().map(|p| Model::from_file(p).unwrap()).collect();
+    v.push(Model::from_toml(CLASH, "clash.toml").unwrap());
+    v.into_iter()
+        .map(|m| {
+            let g = m.graph().unwrap();
+            let opts = DrawOptions::default().with_types_of(&m, &g);
+            let name = m.name.clone().unwrap();
+            (name.clone(), name, g, opts)
+        })
+        .collect()
+}
+
+fn all(mut o: DrawOptions) -> DrawOptions {
+    o.numbers = true;
+    o.names = true;
+    o.annotate = true;
+    o
+}
+
+/// The structure of an SVG document, one line per drawn thing; panics if it is not
+/// well-formed XML.
+fn structure(svg: &str) -> String {
+    let mut r = quick_xml::Reader::from_str(svg);
+    r.config_mut().trim_text(false);
+    let mut lines: Vec<String> = Vec::new();
+    // (class, texts, parts) of the open <g>
+    let mut group: Option<(String, Vec<String>, Vec<String>)> = None;
+    let mut in_text = false;
+    let mut text = String::new();
+    let mut depth = 0usize;
+    let mut root = None;
+    loop {
+        match r.read_event().unwrap_or_else(|e| panic!("not well-formed XML: {e}\n{svg}")) {
+            Event::Start(e) => {
+                depth += 1;
+                let name = e.name().as_ref().to_owned();
+                root.get_or_insert(name.clone());
+                let attr = |k: &str| {
+                    e.attributes()
+                        .map(|a| a.unwrap())
+                        .find(|a| a.key.as_ref() == k)
+                        .map(|a| a.normalized_value(quick_xml::XmlVersion::Explicit1_0).unwrap().into_owned())
+                };
+                if name == "g" {
+                    let class = attr("class").unwrap_or_default();
+                    let what = match (attr("data-name"), attr("data-number"), attr("data-from"), attr("data-to")) {
+                        (Some(n), ..) => format!("{class} '{n}'"),
+                        (None, Some(k), Some(f), Some(t)) => format!("{class} {k} '{f}' -> '{t}'"),
+                        (None, None, Some(f), Some(t)) => format!("{class} '{f}' -> '{t}'"),
+                        _ => class,
+                    };
+                    group = Some((what, Vec::new(), Vec::new()));
+                } else if name == "text" {
+                    in_text = true;
+                    text.clear();
+                    let class = attr("class").unwrap_or_default();
+                    text.push_str(&format!("{class}="));
+                }
+            }
+            Event::Empty(e) => {
+                let attr = |k: &str| {
+                    e.attributes()
+                        .map(|a| a.unwrap())
+                        .find(|a| a.key.as_ref() == k)
+                        .map(|a| a.normalized_value(quick_xml::XmlVersion::Explicit1_0).unwrap().into_owned())
+                };
+                if let (Some((_, _, parts)), Some(class)) = (group.as_mut(), attr("class")) {
+                    let end = attr("data-end").map_or(String::new(), |e| format!(" at {e}"));
+                    let head = if attr("marker-end").is_some() { " with arrowhead" } else { "" };
+                    parts.push(format!("{class}{end}{head}"));
+                }
+            }
+            Event::Text(t) if in_text => text.push_str(&t.xml10_content()),
+            Event::GeneralRef(g) if in_text => {
+                let name = g.xml10_content();
+                text.push_str(quick_xml::escape::resolve_predefined_entity(&name).expect("a predefined entity"));
+            }
+            Event::End(e) => {
+                depth -= 1;
+                match e.name().as_ref() {
+                    "text" => {
+                        in_text = false;
+                        match group.as_mut() {
+                            Some((_, texts, _)) => texts.push(text.clone()),
+                            None => lines.push(format!("text {text}")),
+                        }
+                    }
+                    "g" => {
+                        if let Some((what, texts, parts)) = group.take() {
+                            let mut l = what;
+                            if !parts.is_empty() {
+                                l.push_str(&format!(" [{}]", parts.join(", ")));
+                            }
+                            if !texts.is_empty() {
+                                l.push_str(&format!(" {{{}}}", texts.join("; ")));
+                            }
+                            lines.push(l);
+                        }
+                    }
+                    _ => {}
+                }
+            }
+            Event::Eof => break,
+            _ => {}
+        }
+    }
+    assert_eq!(depth, 0, "every element closed");
+    assert_eq!(root.as_deref(), Some("svg"));
+    lines.join("\n")
+}
+
+fn render() -> String {
+    let mut out = String::new();
+    for (name, title, g, opts) in models() {
+        let c = causality(&g).unwrap();
+        out.push_str(&format!("=== {name}: dot\n{}", phs::draw::dot(&title, &g, Some(&c), &opts)));
+        out.push_str(&format!(
+            "=== {name}: dot --numbers --names --annotate\n{}",
+            phs::draw::dot(&title, &g, Some(&c), &all(opts.clone()))
+        ));
+        out.push_str(&format!("=== {name}: svg\n{}\n", structure(&phs::draw::svg(&title, &g, Some(&c), &opts))));
+        out.push_str(&format!(
+            "=== {name}: svg --numbers --names --annotate\n{}\n",
+            structure(&phs::draw::svg(&title, &g, Some(&c), &all(opts)))
+        ));
+    }
+    out
+}
+
+#[test]
+fn drawings_of_the_example_models_are_pinned() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/drawings.txt");
+    let actual = render();
+    if std::env::var_os("PHS_BLESS").is_some() {
+        std::fs::write(&path, &actual).unwrap();
+    }
+    let expected = std::fs::read_to_string(&path).expect("golden file (run with PHS_BLESS=1 to create it)");
+    for (a, e) in actual.split("\n=== ").zip(expected.split("\n=== ")) {
+        assert_eq!(a, e, "a drawing changed; rerun with PHS_BLESS=1 if the change is intended");
+    }
+    assert_eq!(actual, expected);
+}
+
+#[test]
+fn every_example_draws_every_bond_with_a_half_arrow_and_a_causal_stroke() {
+    for (name, title, g, opts) in models() {
+        let c = causality(&g).unwrap();
+        let s = structure(&phs::draw::svg(&title, &g, Some(&c), &opts));
+        let bonds: Vec<&str> = s.lines().filter(|l| l.starts_with("bond")).collect();
+        assert_eq!(bonds.len(), g.bonds().len(), "{name}");
+        for b in bonds {
+            assert!(b.contains("half-arrow") && b.contains("causal-stroke at "), "{name}: {b}");
+        }
+        // the drawing of a model that compiles has no caption; the one that does not names it
+        assert_eq!(s.contains("problem=causality:"), compile(&g).is_err(), "{name}");
+    }
+}
+
+#[test]
+fn labels_of_the_examples_do_not_overlap_and_bonds_have_room() {
+    for (name, title, g, opts) in models() {
+        let c = causality(&g).unwrap();
+        let d = Diagram::new(&title, &g, Some(&c), &all(opts));
+        let l = layout(&d);
+        for i in 0..l.boxes.len() {
+            for j in i + 1..l.boxes.len() {
+                assert!(!l.boxes[i].overlaps(&l.boxes[j]), "{name}: {} and {}", d.nodes[i].name, d.nodes[j].name);
+            }
+        }
+        for b in &d.bonds {
+            let (p, q) = (l.boxes[b.from], l.boxes[b.to]);
+            // the gap between the two labels along the bond: room for stroke and half arrow
+            let gap = ((p.x - q.x).abs() - (p.w + q.w) / 2.0).max((p.y - q.y).abs() - (p.h + q.h) / 2.0);
+            assert!(gap >= 40.0, "{name}: bond {} is {gap} px", b.number);
+        }
+    }
+}
+
+#[test]
+fn a_part_is_a_box_with_its_port_named_at_the_bond() {
+    let m =
+        Model::from_file(&Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/models/energy_tank_a.toml")).unwrap();
+    let g = m.graph().unwrap();
+    let c = causality(&g).unwrap();
+    let s = structure(&phs::draw::svg("tank", &g, Some(&c), &DrawOptions::default()));
+    assert!(s.lines().any(|l| l == "node part 'ctrl' {label=ctrl; sublabel=part}"), "{s}");
+    assert!(s.lines().any(|l| l.starts_with("bond 2 'v' -> 'ctrl'") && l.contains("port=plant")), "{s}");
+}
+
+#[test]
+fn any_name_gives_valid_dot_and_svg() {
+    // names cannot hold white space, but quotes, backslashes, markup, Unicode and control
+    // characters they can
+    let odd = "q\"uo\\te<&>'ü→∂\u{1}x";
+    let mut g = BondGraph::new();
+    let v = g.add_one(odd).unwrap();
+    let m = g.add("mass<", Mass::new(1.0)).unwrap();
+    let s = g.add("\"", Spring::new(1.0)).unwrap();
+    g.bond(v, m).unwrap();
+    g.bond(v, s).unwrap();
+    let c = causality(&g).unwrap();
+    let opts = DrawOptions { names: true, ..DrawOptions::default() };
+    let svg = structure(&phs::draw::svg("a \"title\" & <more>", &g, Some(&c), &opts));
+    assert!(svg.contains("sublabel=q\"uo\\te<&>'ü→∂\u{FFFD}x"), "{svg}");
+    assert!(svg.contains("label=C: \""), "{svg}");
+    let dot = phs::draw::dot("a \"title\"", &g, Some(&c), &opts);
+    // every line's string literals are closed: unescaped quotes come in pairs
+    for line in dot.lines() {
+        let mut quotes = 0;
+        let mut escaped = false;
+        for ch in line.chars() {
+            match (escaped, ch) {
+                (false, '\\') => escaped = true,
+                (false, '"') => quotes += 1,
+                _ => escaped = false,
+            }
+            assert!(!ch.is_control(), "{line:?}");
+        }
+        assert_eq!(quotes % 2, 0, "{line}");
+    }
+    assert!(dot.contains(r#"xlabel="q\"uo\\te<&>'ü→∂ x""#), "{dot}");
+}
