@@ -167,7 +167,7 @@ impl SimulationOptions {
                     return Err(invalid("rate", rate, "must be finite and > 0"));
                 }
                 let per = 1.0 / (rate * o.dt);
-                if !(per <= MAX_STEPS) {
+                if per.is_nan() || per > MAX_STEPS {
                     return Err(invalid(
                         "rate",
                         rate,
