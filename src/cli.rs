@@ -165,6 +165,10 @@ pub struct SimArgs {
     /// Controller rate in sampled mode (Hz); implies --mode sampled.
     #[arg(long, allow_hyphen_values = true)]
     pub rate: Option<f64>,
+    /// Set a parameter without editing the file: NAME=VALUE for the model's own, PART.NAME=VALUE
+    /// for an instance's (any depth: outer.inner.NAME). Repeatable.
+    #[arg(long = "set", value_name = "NAME=VALUE", allow_hyphen_values = true)]
+    pub set: Vec<String>,
 }
 
 /// A failure of a command, printed to stderr.
@@ -291,8 +295,20 @@ pub fn main() -> std::process::ExitCode {
     }
 }
 
-fn load(path: &Path) -> Result<(Model, Phs), CliError> {
-    let model = Model::from_file(path)?;
+fn load(path: &Path, a: &SimArgs) -> Result<(Model, Phs), CliError> {
+    let mut model = Model::from_file(path)?;
+    for s in &a.set {
+        let Some((name, value)) = s.split_once('=') else {
+            return Err(CliError::Usage(format!(
+                "--set {s}: write NAME=VALUE (e.g. --set k=100, --set ctrl.E_max=0.05)"
+            )));
+        };
+        let v: f64 = value
+            .trim()
+            .parse()
+            .map_err(|_| CliError::Usage(format!("--set {s}: '{}' is not a number", value.trim())))?;
+        model.set(name.trim(), v).map_err(|e| CliError::Usage(format!("--set {s}: {e}")))?;
+    }
     let sys = model.compile()?;
     Ok((model, sys))
 }
@@ -305,7 +321,7 @@ fn inputs_of(model: &Model, path: &Path) -> Vec<PathBuf> {
 }
 
 fn check(path: &Path, a: &SimArgs, out: &mut dyn Write) -> Result<(), CliError> {
-    let (model, sys) = load(path)?;
+    let (model, sys) = load(path, a)?;
     let opts = options(&model, a)?;
     let plan = opts.schedule().map_err(|e| CliError::Usage(e.to_string()))?;
     let name = model.name.clone().unwrap_or_else(|| path.display().to_string());
@@ -529,7 +545,7 @@ fn simulate_cmd(
     columns: &[String],
     out: &mut dyn Write,
 ) -> Result<(), CliError> {
-    let (model, sys) = load(path)?;
+    let (model, sys) = load(path, a)?;
     let opts = options(&model, a)?;
     let from_file: Vec<String> = model.simulation.as_ref().and_then(|s| s.columns.clone()).unwrap_or_default();
     let file_columns = columns.is_empty() && !from_file.is_empty();
@@ -645,7 +661,7 @@ fn audit(path: &Path, a: &SimArgs, tolerance: f64, wrt: Passivity, out: &mut dyn
              f64 resolves about 1e-16)"
         )));
     }
-    let (model, sys) = load(path)?;
+    let (model, sys) = load(path, a)?;
     let opts = options(&model, a)?;
     let mut sim =
         Simulation::with_sink(&sys, &sys.initial_state(), opts, &Columns::only::<&str>(&[]), Discard::default())

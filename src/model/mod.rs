@@ -372,20 +372,20 @@ impl Model {
                 let hint =
                     nearest(inst, parts.iter().copied()).map_or(String::new(), |n| format!(" (did you mean '{n}'?)"));
                 format!(
-                    "--set {name}: no part instance '{inst}'{hint}; parts: {}",
+                    "no part instance '{inst}'{hint}; parts: {}",
                     if parts.is_empty() { "none".to_owned() } else { parts.join(", ") }
                 )
             })?;
             let of = match el.fields.get("of") {
                 Some(Value::Text(of)) => of.as_str(),
-                _ => return Err(format!("--set {name}: instance '{inst}' names no definition (`of`)")),
+                _ => return Err(format!("instance '{inst}' names no definition (`of`)")),
             };
             def = def
                 .subsystems
                 .iter()
                 .find(|(n, _)| n == of)
                 .map(|(_, d)| d.as_ref())
-                .ok_or_else(|| format!("--set {name}: no subsystem definition '{of}'"))?;
+                .ok_or_else(|| format!("no subsystem definition '{of}'"))?;
         }
         if !def.parameters.contains_key(param) {
             return Err(unknown_parameter(param, &format!("part '{path}'"), def.parameters.keys()));
