@@ -1,0 +1,96 @@
+//! Storage and dissipation laws given as expressions: [`ExprStorage`], [`ExprResistor`].
+
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+use phs_core::{Element, ElementKind, IntoElement, ResistiveLaw, Resistor, Storage, StorageKind, StorageLaw};
+
+use super::{ExprError, Expression};
+
+/// A storage element with `H` given as an expression of its state.
+#[derive(Debug, Clone)]
+pub struct ExprStorage {
+    kind: StorageKind,
+    state: String,
+    initial: f64,
+    h: Expression,
+}
+
+impl ExprStorage {
+    /// A C-type (`StorageKind::C`, effort `H'(x)`) or I-type storage with energy `h` in the
+    /// state `state` (`"q"`, `"p"`, …), parameters bound from `params`.
+    pub fn new(kind: StorageKind, state: &str, h: &str, params: &BTreeMap<String, f64>) -> Result<Self, ExprError> {
+        Ok(Self { kind, state: state.to_owned(), initial: 0.0, h: Expression::parse(h, state, params)? })
+    }
+    /// Sets the initial state.
+    pub fn with_initial(mut self, x0: f64) -> Self {
+        self.initial = x0;
+        self
+    }
+}
+
+impl StorageLaw for ExprStorage {
+    fn energy(&self, x: f64) -> f64 {
+        self.h.eval(x).0
+    }
+    fn gradient(&self, x: f64) -> f64 {
+        self.h.eval(x).1
+    }
+    fn hessian(&self, x: f64) -> f64 {
+        self.h.eval(x).2
+    }
+    fn validate(&self) -> Result<(), phs_core::ParameterViolation> {
+        let (h, g, hh) = self.h.eval(self.initial);
+        if h.is_finite() && g.is_finite() && hh.is_finite() {
+            Ok(())
+        } else {
+            Err(phs_core::ParameterViolation::new(
+                &format!("H = {}", self.h.source()),
+                h,
+                &format!(
+                    "must be finite (with its derivatives) at the initial state {} = {}",
+                    self.state, self.initial
+                ),
+            ))
+        }
+    }
+    fn describe(&self) -> String {
+        self.h.source().to_owned()
+    }
+}
+
+impl IntoElement for ExprStorage {
+    fn into_element(self) -> Element {
+        let (kind, state, initial) = (self.kind, self.state.clone(), self.initial);
+        Element::new(ElementKind::Storage(Storage { kind, law: Arc::new(self), state, initial }), "expression_storage")
+    }
+}
+
+/// A resistive element with `e = φ(f)` given as an expression of the flow `f`.
+#[derive(Debug, Clone)]
+pub struct ExprResistor {
+    e: Expression,
+}
+
+impl ExprResistor {
+    /// From an expression of `f`, parameters bound from `params`.
+    pub fn new(e: &str, params: &BTreeMap<String, f64>) -> Result<Self, ExprError> {
+        Ok(Self { e: Expression::parse(e, "f", params)? })
+    }
+}
+
+impl ResistiveLaw for ExprResistor {
+    fn effort(&self, flow: f64, _m: &[f64]) -> (f64, f64) {
+        let (v, d, _) = self.e.eval(flow);
+        (v, d)
+    }
+    fn describe(&self) -> String {
+        format!("e = {}", self.e.source())
+    }
+}
+
+impl IntoElement for ExprResistor {
+    fn into_element(self) -> Element {
+        Element::new(ElementKind::Resistor(Resistor { law: Arc::new(self) }), "expression_resistor")
+    }
+}

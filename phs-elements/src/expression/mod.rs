@@ -1,0 +1,237 @@
+//! Constitutive laws and control laws written as expressions, with exact derivatives.
+//!
+//! `H = "0.5*k*q^2 + 0.25*a*q^4"` becomes a [`StorageLaw`](phs_core::StorageLaw)
+//! ([`ExprStorage`]) whose gradient and Hessian come from forward-mode automatic differentiation
+//! of second order (no finite differences, no derivative written by hand); `e = "c*f*abs(f)"`
+//! becomes a [`ResistiveLaw`](phs_core::ResistiveLaw) ([`ExprResistor`]); an [`ExprBlock`] is a
+//! signal block whose outputs (and local definitions) are expressions of its inputs, evaluated
+//! in order, so that a whole control law is one block.
+//!
+//! # Grammar
+//!
+//! Operands: numbers (`2`, `0.5`, `1e-3`), variables (the law's variable, a block's inputs,
+//! `t`, its earlier definitions), parameters (bound to numbers when the expression is parsed,
+//! so they cost nothing at run time), the constant `pi`, parentheses and function calls.
+//! Operators, from the loosest to the tightest binding:
+//!
+//! | level | operators                     | associativity                        | example                    |
+//! |-------|-------------------------------|--------------------------------------|----------------------------|
+//! | 1     | `or`                          | left                                 | `a < 0 or a > 1`           |
+//! | 2     | `and`                         | left                                 | `a > 0 and b > 0`          |
+//! | 3     | `not` (prefix)                | right                                | `not a < b` = `not (a < b)`|
+//! | 4     | `<` `<=` `>` `>=` `==` `!=`   | none: `a < b < c` is an error        | `x*x > 2*E`                |
+//! | 5     | `+` `-`                       | left                                 | `1 - 2 - 3` = `-4`         |
+//! | 6     | `*` `/`                       | left                                 | `8 / 2 / 2` = `2`          |
+//! | 7     | unary `-` `+`                 | right                                | `-x*y` = `(-x)*y`          |
+//! | 8     | `^`                           | right, and tighter than unary minus  | `-q^2` = `-(q^2)`, `2^3^2` = `2^9` |
+//!
+//! Truth values are numbers: comparisons, `and`, `or` and `not` give 1 (true) or 0 (false),
+//! and a condition is true when it is neither 0 nor NaN. Comparisons follow IEEE: every
+//! comparison with NaN is false except `!=`.
+//!
+//! Functions (`log` is the natural logarithm, like `ln`):
+//!
+//! | function                                    | meaning                                                  |
+//! |---------------------------------------------|----------------------------------------------------------|
+//! | `sin cos tan sinh cosh tanh atan exp ln log sqrt abs sign` | one argument                              |
+//! | `atan2(y, x)`                               | the angle of `(x, y)`, in (−π, π]                        |
+//! | `pow(a, b)`                                 | `a^b`                                                    |
+//! | `if(c, a, b)`                               | `a` when `c` is true, else `b`                           |
+//! | `min(a, b, …)`, `max(a, b, …)`              | two or more arguments, folded from the left              |
+//! | `clamp(x, lo, hi)`                          | `min(max(x, lo), hi)` (`hi` when `lo > hi`; `lo` for NaN `x`) |
+//!
+//! Both branches of an `if` are evaluated (no short circuit); the other one's value, even
+//! NaN or infinite, is discarded. `min` and `max` return the value of `f64::min`/`f64::max`.
+//!
+//! # Derivatives through the piecewise functions
+//!
+//! Storage and dissipation laws are differentiated through `if`, `min`, `max` and `clamp`:
+//! the derivatives are those of the *branch taken* at the point (the argument that `min`/`max`
+//! returns). Comparisons, `and`, `or`, `not` and `sign` are piecewise constant, with zero
+//! derivatives. At a kink, where the branches meet, this is the one-sided derivative of the
+//! branch taken:
+//!
+//! * `if(c, a, b)` takes `a` exactly when `c` holds, so `if(x > 0, a, b)` at `x = 0` has the
+//!   derivatives of `b` and `if(x >= 0, a, b)` those of `a`;
+//! * `max(a, b)` and `min(a, b)` take their *first* argument at equality: `max(x, 0)` at
+//!   `x = 0` has derivative 1, `max(0, x)` derivative 0;
+//! * `clamp(x, lo, hi)` at `x = lo` or `x = hi` takes `x` (the inside): derivative 1;
+//! * `abs(x)` at 0 has derivative 0.
+//!
+//! A law with a kink has no second derivative there; implicit integrators see the Hessian of
+//! the branch taken, which is what a Newton iteration needs on either side.
+//!
+//! # Errors
+//!
+//! Any text gives a `Result`, never a panic. An [`ExprError`] names the unexpected token and
+//! its column (in characters, not bytes), and displays the expression with a caret under the
+//! culprit: `"x > > 2"` is "unexpected '>': comparisons need a left and a right operand" at
+//! column 5, `"maxx(a, b)"` is "unknown function 'maxx' (did you mean 'max'?)", `"if(c, a)"`
+//! is "if takes 3 arguments, got 2", `"q−1"` (a Unicode minus) is "unexpected '−' (U+2212);
+//! write '-'". Expressions are at most [`MAX_SOURCE_LEN`] bytes and [`MAX_OPERATIONS`]
+//! operations after constant folding, so evaluation runs on the stack without allocating.
+
+use std::collections::BTreeMap;
+use std::fmt;
+
+mod block;
+mod eval;
+mod laws;
+mod node;
+mod parse;
+#[cfg(test)]
+mod tests;
+
+pub use block::{ExprBlock, MAX_BLOCK_VALUES};
+pub use laws::{ExprResistor, ExprStorage};
+
+use node::Node;
+use parse::{Parser, Scope};
+
+/// Longest expression (operations after constant folding) that evaluates on the stack.
+pub const MAX_OPERATIONS: usize = 256;
+
+/// Longest expression text (bytes) that is parsed at all: an expression has at most
+/// [`MAX_OPERATIONS`] operations, and a file's 64 MiB string is not worth copying into characters.
+pub const MAX_SOURCE_LEN: usize = 64 * 1024;
+
+/// A parse or binding error with its position. Any text gives a `Result`, never a panic; the
+/// column counts characters (not bytes), so `"q−1"` (a Unicode minus) is "unexpected '−'" at
+/// column 2.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ExprError {
+    /// What is wrong.
+    pub message: String,
+    /// 1-based column (in characters) in the expression.
+    pub column: usize,
+    /// The expression.
+    pub source: String,
+    /// In an [`ExprBlock`]: the name of the output or local whose expression (or name) this is.
+    pub definition: Option<String>,
+}
+
+impl fmt::Display for ExprError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if let Some(d) = &self.definition {
+            write!(f, "in '{d}': ")?;
+        }
+        writeln!(f, "{} at column {}", self.message, self.column)?;
+        writeln!(f, "  {}", self.source)?;
+        // the caret under the culprit's character: tabs in the expression are repeated so that
+        // it stays aligned
+        let pad: String = self
+            .source
+            .chars()
+            .take(self.column.saturating_sub(1))
+            .map(|c| if c == '\t' { '\t' } else { ' ' })
+            .collect();
+        write!(f, "  {pad}^")
+    }
+}
+
+impl std::error::Error for ExprError {}
+
+/// A parsed expression, parameters bound.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Expression {
+    nodes: Vec<Node>,
+    source: String,
+    variables: Vec<String>,
+}
+
+impl Expression {
+    /// Parses `source` as a function of `variable` with the named `params` bound.
+    pub fn parse(source: &str, variable: &str, params: &BTreeMap<String, f64>) -> Result<Self, ExprError> {
+        Self::parse_multi(source, &[variable], params)
+    }
+
+    /// Parses `source` as a function of several `variables` (evaluate with
+    /// [`eval_values`](Self::eval_values)).
+    pub fn parse_multi(source: &str, variables: &[&str], params: &BTreeMap<String, f64>) -> Result<Self, ExprError> {
+        Self::parse_in(source, &Scope { variables, params, this: None, later: &[] })
+    }
+
+    fn parse_in(source: &str, scope: &Scope<'_>) -> Result<Self, ExprError> {
+        if source.len() > MAX_SOURCE_LEN {
+            return Err(ExprError {
+                message: format!("expression too long ({} bytes; at most {MAX_SOURCE_LEN})", source.len()),
+                column: 1,
+                source: source.chars().take(80).collect(),
+                definition: None,
+            });
+        }
+        let chars: Vec<char> = source.chars().collect();
+        let mut p = Parser::new(&chars, scope, source);
+        let root = p.parse()?;
+        // keep only what the root needs, in evaluation order (constant folding left dead nodes)
+        let all = p.nodes;
+        let mut used = vec![false; all.len()];
+        used[root] = true;
+        for i in (0..=root).rev() {
+            if used[i] {
+                let (ops, k) = all[i].operands();
+                for &c in &ops[..k] {
+                    used[c] = true;
+                }
+            }
+        }
+        let mut map = vec![usize::MAX; all.len()];
+        let mut nodes = Vec::new();
+        for (i, n) in all.iter().enumerate().take(root + 1) {
+            if used[i] {
+                map[i] = nodes.len();
+                nodes.push(n.remap(&map));
+            }
+        }
+        if nodes.len() > MAX_OPERATIONS {
+            return Err(ExprError {
+                message: format!("expression too long ({} operations; at most {MAX_OPERATIONS})", nodes.len()),
+                column: 1,
+                source: source.to_owned(),
+                definition: None,
+            });
+        }
+        Ok(Self {
+            nodes,
+            source: source.to_owned(),
+            variables: scope.variables.iter().map(|v| (*v).to_owned()).collect(),
+        })
+    }
+
+    /// The text it was parsed from.
+    pub fn source(&self) -> &str {
+        &self.source
+    }
+
+    /// The variables, in the order [`eval_values`](Self::eval_values) takes them.
+    pub fn variables(&self) -> &[String] {
+        &self.variables
+    }
+
+    /// The value at `values` (one per variable), without derivatives and without allocating.
+    /// A variable without a value (`values` too short) reads as NaN.
+    pub fn eval_values(&self, values: &[f64]) -> f64 {
+        eval::values(&self.nodes, values)
+    }
+
+    /// `(value, d/dx, d²/dx²)` at `x` (one-variable expressions), without allocating. Through
+    /// `if`, `min`, `max` and `clamp` these are the derivatives of the branch taken (see the
+    /// [module docs](self#derivatives-through-the-piecewise-functions)).
+    pub fn eval(&self, x: f64) -> (f64, f64, f64) {
+        let r = eval::dual(&self.nodes, x);
+        (r.v, r.d, r.dd)
+    }
+}
+
+/// The ASCII operator a typographic character stands for (`−` for `-`, `·` for `*`, …).
+pub fn ascii_lookalike(c: char) -> Option<char> {
+    Some(match c {
+        '\u{2212}' | '\u{2013}' | '\u{2014}' | '\u{2010}' | '\u{2011}' | '\u{FE63}' | '\u{FF0D}' => '-',
+        '\u{00B7}' | '\u{22C5}' | '\u{00D7}' | '\u{2219}' | '\u{2217}' | '\u{FF0A}' => '*',
+        '\u{00F7}' | '\u{2215}' | '\u{2044}' | '\u{FF0F}' => '/',
+        '\u{FF0B}' | '\u{FE62}' => '+',
+        '\u{FF08}' => '(',
+        '\u{FF09}' => ')',
+        _ => return None,
+    })
+}
