@@ -20,10 +20,13 @@ to = "mass"
 
 fn cases() -> Vec<(&'static str, String)> {
     vec![
+        ("block_definition_used_before_it_is_defined", "[parameters]\nk = 2.0\n\n[[element]]\nname = \"law\"\ntype = \"expression_block\"\ninputs = [\"x\", \"v\"]\nlocals = { e = \"1 - x\" }\noutputs = { F = \"k*e - P/v\", P = \"F*v\" }\n".to_owned()),
         ("bond_unknown_element", format!("{BASE}{}", "\n[[bond]]\nfrom = \"v\"\nto = \"masss\"\n")),
         ("bond_unknown_port", format!("{BASE}{}", "\n[[element]]\nname = \"lever\"\ntype = \"tf\"\nratio = 2.0\n\n[[bond]]\nfrom = \"v\"\nto = \"lever.2\"\n")),
         ("causal_conflict", "[[element]]\nname = \"v\"\ntype = \"1\"\n\n[[element]]\nname = \"m1\"\ntype = \"mass\"\nmass = 1.0\n\n[[element]]\nname = \"m2\"\ntype = \"mass\"\nmass = 2.0\n\n[[bond]]\nfrom = \"v\"\nto = \"m1\"\n\n[[bond]]\nfrom = \"v\"\nto = \"m2\"\n".to_owned()),
+        ("expression_chained_comparison", format!("{BASE}{}", "\n[[element]]\nname = \"s\"\ntype = \"storage\"\nkind = \"c\"\nH = \"if(0 < q < 1, q^2, q)\"\n")),
         ("expression_syntax", format!("{BASE}{}", "\n[[element]]\nname = \"s\"\ntype = \"storage\"\nkind = \"c\"\nH = \"0.5*q^^2\"\n")),
+        ("expression_unknown_function", format!("{BASE}{}", "\n[[element]]\nname = \"d\"\ntype = \"dissipator\"\ne = \"2*maxx(f, 0)\"\n")),
         ("expression_unknown_variable", format!("{}{BASE}{}", "[parameters]\nk = 2.0\n\n", "\n[[element]]\nname = \"s\"\ntype = \"storage\"\nkind = \"c\"\nH = \"0.5*k*x^2\"\n")),
         ("integrator_name", format!("{BASE}{}", "\n[simulation]\nintegrator = \"gaus2\"\n")),
         ("lone_cr_line_end", BASE.replace('\n', "\r")),

@@ -365,3 +365,97 @@ columns = ["position.q", "law.F"]
     let d = Model::from_toml(&bad, "law.toml").unwrap().compile().unwrap_err();
     assert!(d.message.contains("unknown variable 'c'") && d.source_line.contains("outputs"), "{d}");
 }
+
+/// The paper's computational unit, eqs. (7)–(11), as ONE `expression_block`: locals and
+/// outputs in the file's order (deliberately not alphabetical, so a lost order would fail).
+const TANK_LAW: &str = r#"
+[parameters]
+m = 1.3
+k_co = 100.0
+b_o = 20.0
+E_max = 6.0
+P_cmax = 4.0
+
+[[element]]
+name = "law"
+type = "expression_block"
+inputs = ["x", "v", "x_d"]
+# (7) E_tot = ½ k_c x_e² + ½ m ẋ²; (8) k_c keeps E_tot ≤ E_max; (10) b keeps P_c ≤ P_cmax; (11) F_c
+locals = { x_e = "x_d - x", kin2 = "m*v*v", e_room = "2*E_max - kin2" }
+outputs = { k_c = "clamp(if(k_co*x_e*x_e > e_room, e_room/(x_e*x_e), k_co), 0, k_co)", b = "if((k_c*x_e - b_o*v)*v > P_cmax, (k_c*x_e*v - P_cmax)/(v*v), b_o)", F_c = "k_c*x_e - b*v", E_tot = "0.5*k_c*x_e*x_e + 0.5*kin2", P_c = "F_c*v" }
+"#;
+
+fn law_block(model: &Model) -> std::sync::Arc<dyn phs::core::SignalBlock> {
+    let g = model.graph().unwrap_or_else(|d| panic!("{d}"));
+    let (_, _, el) = g.elements().find(|(_, n, _)| *n == "law").expect("the block");
+    match &el.kind {
+        phs::core::ElementKind::Block(b) => b.clone(),
+        _ => panic!("law is not a block"),
+    }
+}
+
+#[test]
+fn the_energy_tank_law_is_one_expression_block_in_a_file() {
+    use phs::elements::controllers::{LAW_OUTPUTS, TankLaw, TankParams};
+    let model = Model::from_toml(TANK_LAW, "tank_law.toml").unwrap_or_else(|d| panic!("{d}"));
+    // written back, the order survives (and the written file builds the same block)
+    let back = Model::from_toml(&model.to_toml(), "tank_law2.toml").unwrap();
+    assert_eq!(back.to_toml(), model.to_toml());
+    for m in [&model, &back] {
+        let block = law_block(m);
+        assert_eq!(block.outputs(), ["k_c", "b", "F_c", "E_tot", "P_c"]);
+        assert_eq!(block.inputs(), ["x", "v", "x_d"]);
+        let index = |n: &str| LAW_OUTPUTS.iter().position(|o| *o == n).unwrap();
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut uniform = |lo: f64, hi: f64| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            lo + (hi - lo) * (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut energy_limited, mut power_limited) = (0, 0);
+        for _ in 0..3000 {
+            let (t, x, v, xd) = (uniform(0.0, 2.0), uniform(-0.6, 0.9), uniform(-3.0, 3.0), uniform(-0.6, 0.9));
+            let law = TankLaw {
+                params: TankParams { plant_inertia: 1.3, reference: Profile::constant(xd), ..TankParams::default() },
+            };
+            let mut want = [0.0; LAW_OUTPUTS.len()];
+            law.law(t, x, v, &mut want);
+            let mut got = [0.0; 5];
+            block.evaluate(&phs::core::SignalContext { time: t, inputs: &[x, v, xd], state: &[] }, &mut got).unwrap();
+            for (g, name) in got.iter().zip(["k_c", "b", "F_c", "E_tot", "P_c"]) {
+                let w = want[index(name)];
+                assert!((g - w).abs() <= 1e-12 * w.abs().max(1.0), "{name} at x={x}, v={v}, x_d={xd}: {g} vs {w}");
+            }
+            energy_limited += want[index("energy_limited")] as usize;
+            power_limited += want[index("power_limited")] as usize;
+        }
+        // both limits bind at some of the points, and not at all of them
+        assert!(
+            energy_limited > 300 && energy_limited < 2700 && power_limited > 75,
+            "{energy_limited} {power_limited}"
+        );
+    }
+}
+
+#[test]
+fn block_definitions_are_evaluated_in_the_order_written() {
+    // F uses P, written after it: a located error naming both
+    let bad = TANK_LAW.replace("P_c = \"F_c*v\"", "P_c = \"F_c*v + late\", late = \"1\"");
+    let d = Model::from_toml(&bad, "tank_law.toml").unwrap().graph().unwrap_err();
+    assert!(d.message.starts_with("in the expression of 'P_c': 'late' is defined later"), "{d}");
+    assert_eq!(d.source_line, bad.lines().find(|l| l.starts_with("outputs")).unwrap());
+    let col = bad.lines().find(|l| l.starts_with("outputs")).unwrap().find("late\"").unwrap();
+    assert_eq!(d.column, bad.lines().find(|l| l.starts_with("outputs")).unwrap()[..col].chars().count() + 1);
+    // a model built in Rust has sorted tables: E_tot before k_c, so the same law is refused
+    let outputs = Value::Table(
+        [("k_c", "k_co"), ("E_tot", "0.5*k_c")].into_iter().map(|(k, v)| (k.to_owned(), Value::from(v))).collect(),
+    );
+    let rust = Model::new("law").parameter("k_co", 1.0).element(
+        "law",
+        "expression_block",
+        &[("inputs", Value::Array(vec![Value::from("x")])), ("outputs", outputs)],
+    );
+    let d = rust.graph().unwrap_err();
+    assert!(d.message.contains("'k_c' is defined later"), "{d}");
+}

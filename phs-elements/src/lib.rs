@@ -12,7 +12,8 @@
 //!   [`ModulatedFlowSource`], [`ExternalSource`], driven by a [`Profile`];
 //! * [`blocks`]: signal blocks [`Constant`], [`Gain`], [`TimeSignal`], [`FnBlock`];
 //! * [`expression`]: storage and dissipation laws written as expressions
-//!   ([`ExprStorage`], [`ExprResistor`]), differentiated automatically;
+//!   ([`ExprStorage`], [`ExprResistor`]), differentiated automatically (through `if`, `min`,
+//!   `max`, `clamp` too), and control laws as [`ExprBlock`]s (locals and outputs in order);
 //! * [`controllers`]: the [`EnergyTankController`] of Tadele et al. (2014) and the constant
 //!   [`ImpedanceController`] it is compared with.
 //!

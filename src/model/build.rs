@@ -45,7 +45,7 @@ pub const ELEMENT_TYPES: &[(&str, &[&str])] = &[
     ("constant", &["value"]),
     ("gain", &["gain"]),
     ("time_signal", &["value"]),
-    ("expression_block", &["inputs", "outputs"]),
+    ("expression_block", &["inputs", "outputs", "locals?"]),
     (
         "energy_tank_controller",
         &[
@@ -123,6 +123,38 @@ impl Fields<'_> {
             Some(v) => self.number_of(key, v),
             None => Ok(default),
         }
+    }
+
+    /// An inline table of expressions (`outputs = { F = "…" }`) as (name, text, span of the
+    /// text), in the file's order (for a model built in Rust: the table's, sorted, order).
+    fn definitions(&self, key: &str) -> Result<Vec<(String, String, std::ops::Range<usize>)>, Diagnostic> {
+        let Some(Value::Table(t)) = self.get(key) else {
+            return Err(self.model.diag(
+                &self.span(key),
+                format!("`{key}` of '{}' must be a table: {key} = {{ name = \"expression\", … }}", self.el.name),
+            ));
+        };
+        let order: Vec<(String, std::ops::Range<usize>)> = match self.el.spans.tables.get(key) {
+            Some(o) if o.len() == t.len() => o.clone(),
+            _ => t.keys().map(|k| (k.clone(), self.span(key))).collect(),
+        };
+        let mut defs = Vec::with_capacity(order.len());
+        for (name, span) in order {
+            match t.get(&name) {
+                Some(Value::Text(e)) => defs.push((name, e.clone(), span)),
+                _ => {
+                    return Err(self.model.diag(
+                        &span,
+                        format!(
+                            "{} '{name}' of '{}' must be an expression string",
+                            key.trim_end_matches('s'),
+                            self.el.name
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(defs)
     }
 
     fn text(&self, key: &str) -> Result<Option<String>, Diagnostic> {
@@ -442,31 +474,31 @@ pub(crate) fn graph(model: &Model, inherited: &BTreeMap<String, f64>) -> Result<
                     None => Vec::new(),
                     Some(_) => return Err(model.diag(&f.span("inputs"), "inputs are names: inputs = [\"x\", \"v\"]")),
                 };
-                let Some(Value::Table(outs)) = f.get("outputs") else {
+                if f.get("outputs").is_none() {
                     return Err(model
                         .diag(&f.span("outputs"), format!("'{name}' needs outputs = {{ name = \"expression\", … }}"))
                         .help(
                             "e.g. outputs = { F = \"k*(x_d - x) - b*v\" }; the inputs, t and the parameters are known",
                         ));
-                };
-                let mut pairs = Vec::new();
-                for (o, v) in outs {
-                    match v {
-                        Value::Text(e) => pairs.push((o.as_str(), e.as_str())),
-                        _ => {
-                            return Err(
-                                model.diag(&f.span("outputs"), format!("output '{o}' must be an expression string"))
-                            );
-                        }
-                    }
                 }
+                let outputs = f.definitions("outputs")?;
+                let locals = if f.get("locals").is_some() { f.definitions("locals")? } else { Vec::new() };
+                let locs: Vec<(&str, &str)> = locals.iter().map(|(n, e, _)| (n.as_str(), e.as_str())).collect();
+                let outs: Vec<(&str, &str)> = outputs.iter().map(|(n, e, _)| (n.as_str(), e.as_str())).collect();
                 let ins: Vec<&str> = inputs.iter().map(String::as_str).collect();
-                let block = ExprBlock::new(&ins, &pairs, params).map_err(|e| {
-                    let text = pairs
-                        .iter()
-                        .find(|(_, x)| x.contains(e.source.as_str()))
-                        .map_or(e.source.clone(), |p| p.1.to_owned());
-                    expr_diag(model, &f.span("outputs"), &text, &e)
+                let block = ExprBlock::with_locals(&ins, &locs, &outs, params).map_err(|e| {
+                    // the definition the error is in: its own expression, located in the file
+                    let def = e.definition.as_deref().and_then(|d| locals.iter().chain(&outputs).find(|x| x.0 == d));
+                    match def {
+                        Some((d, text, span)) if *text == e.source => {
+                            let mut diag = expr_diag(model, span, text, &e);
+                            diag.message =
+                                diag.message.replacen("in expression", &format!("in the expression of '{d}'"), 1);
+                            diag
+                        }
+                        Some((_, _, span)) => model.diag(span, e.message.clone()),
+                        None => model.diag(&f.span("inputs"), e.message.clone()),
+                    }
                 })?;
                 g.add_block(name, block)
             }

@@ -44,6 +44,14 @@
 //! t_end = 3.0
 //! ```
 //!
+//! An `expression_block` is a control law written as expressions (grammar:
+//! [`phs_elements::expression`]): `inputs = ["x", "v"]`, optional `locals = { x_e = "x_d - x" }`
+//! and `outputs = { F = "k*x_e - b*v", P = "F*v" }`. Locals, then outputs, are evaluated in the
+//! order they are written in the file, and each may use the inputs, `t`, the parameters and the
+//! definitions before it (`toml` sorts table keys; the order is recovered from their positions
+//! and kept when the model is written back). In a model built in Rust, a [`Value::Table`] is a
+//! sorted map, so its definitions are evaluated in sorted order.
+//!
 //! Every mistake is reported as a [`Diagnostic`] with the file, line and column, the line itself
 //! and what to do. The element types and their fields are listed by [`ELEMENT_TYPES`].
 //!
@@ -126,6 +134,10 @@ pub(crate) struct Spans {
     pub name: Span,
     pub kind: Span,
     pub fields: BTreeMap<String, Span>,
+    /// For each inline-table field (`outputs = { … }`): its keys in the file's order, each with
+    /// the span of its value. `toml`'s tables are sorted maps, so the order is recovered from
+    /// the keys' positions; blocks evaluate their definitions in this order.
+    pub tables: BTreeMap<String, Vec<(String, Span)>>,
 }
 
 /// A `[[bond]]` or `[[link]]`: from → to.

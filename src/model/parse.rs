@@ -212,6 +212,12 @@ fn element(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>) -> Result<ElementDef, Diagno
                 spans.kind = x.span();
             }
             other => {
+                if let DeValue::Table(inner) = x.get_ref() {
+                    let mut keys: Vec<(String, Span)> =
+                        inner.iter().map(|(ik, iv)| (ik.get_ref().to_string(), iv.span())).collect();
+                    keys.sort_by_key(|(_, span)| span.start);
+                    spans.tables.insert(other.to_owned(), keys);
+                }
                 fields.insert(other.to_owned(), ctx.value(x)?);
                 spans.fields.insert(other.to_owned(), k.span().start..x.span().end);
             }

@@ -54,6 +54,19 @@ fn value(v: &Value) -> String {
     }
 }
 
+/// A field's value; an inline table keeps the file's key order (an expression block's
+/// definitions are evaluated in it), other values are written as [`value`] writes them.
+fn field(v: &Value, order: Option<&Vec<(String, super::Span)>>) -> String {
+    match (v, order) {
+        (Value::Table(t), Some(order)) if order.len() == t.len() && order.iter().all(|(k, _)| t.contains_key(k)) => {
+            let entries: Vec<String> =
+                order.iter().filter_map(|(k, _)| t.get(k).map(|x| format!("{} = {}", key(k), value(x)))).collect();
+            format!("{{ {} }}", entries.join(", "))
+        }
+        _ => value(v),
+    }
+}
+
 pub(crate) fn to_toml(m: &Model) -> String {
     let mut out = String::new();
     if let Some(n) = &m.name {
@@ -95,7 +108,7 @@ fn write_body(m: &Model, prefix: &str, out: &mut String) {
     for e in &m.elements {
         let _ = writeln!(out, "\n[[{prefix}element]]\nname = {}\ntype = {}", quote(&e.name), quote(&e.kind));
         for (k, v) in &e.fields {
-            let _ = writeln!(out, "{} = {}", key(k), value(v));
+            let _ = writeln!(out, "{} = {}", key(k), field(v, e.spans.tables.get(k)));
         }
     }
     for (table, list) in [("bond", &m.bonds), ("link", &m.links)] {

@@ -379,9 +379,6 @@ impl<'a> Parser<'a> {
             Some('!') => Err(self.error("unexpected '!': write 'not' to negate", start)),
             Some(')') => Err(self.error("unexpected ')': expected an operand", start)),
             Some(',') => Err(self.error("unexpected ',': expected an operand", start)),
-            Some(c @ ('*' | '/' | '^')) => {
-                Err(self.error(&format!("unexpected '{c}': it needs a left and a right operand"), start))
-            }
             Some(c) => Err(self.error(&unexpected(c), start)),
         }
     }

@@ -323,7 +323,7 @@ fn errors_name_the_unexpected_token_and_its_column() {
         ("x, y", 2, "unexpected ',': arguments are separated by commas only inside f(…)"),
         ("max + 1", 1, "'max' is a function: write max(…)"),
         ("(x + 1 y", 8, "unexpected 'y': expected ')'"),
-        ("θ < 1 + * 2", 9, "unexpected '*': it needs a left and a right operand"),
+        ("θ < 1 + * 2", 9, "unexpected '*'"),
     ] {
         let e = if src.starts_with('θ') {
             Expression::parse_multi(src, &["θ"], &BTreeMap::new()).unwrap_err()
