@@ -23,6 +23,8 @@
 use std::fmt;
 use std::sync::Arc;
 
+use crate::signal::SignalDirection;
+
 use crate::direct::DirectPhs;
 use crate::graph::BondGraph;
 use crate::laws::{ResistiveLaw, StorageLaw, TimeFunction};
@@ -155,6 +157,8 @@ pub enum ElementKind {
     Block(Arc<dyn SignalBlock>),
     /// A PHS written directly.
     Direct(Arc<DirectPhs>),
+    /// A signal port of a part (its default is read when an input port is left open).
+    SignalPort(crate::signal::SignalDirection, f64),
 }
 
 /// A node of the graph: its kind and the library type name used in messages (`"spring"`).
@@ -190,7 +194,7 @@ impl Element {
             ElementKind::Transformer(_) | ElementKind::Gyrator(_) => PortCount::Fixed(2),
             ElementKind::Junction(_) => PortCount::Any,
             ElementKind::Subsystem(g) => PortCount::Fixed(g.ports().len()),
-            ElementKind::Block(_) => PortCount::Fixed(0),
+            ElementKind::Block(_) | ElementKind::SignalPort(..) => PortCount::Fixed(0),
             ElementKind::Direct(d) => PortCount::Fixed(d.ports().len()),
         }
     }
@@ -219,14 +223,20 @@ impl Element {
             ElementKind::Resistor(r) => (0..r.law.modulation_inputs()).map(|k| r.law.modulation_name(k)).collect(),
             ElementKind::Block(b) => b.inputs(),
             ElementKind::Direct(d) => d.modulation_names().to_vec(),
+            // inside the part, an output port is fed by an inner link; an input port is fed
+            // from outside the part
+            ElementKind::SignalPort(SignalDirection::Output, _) => vec!["value".into()],
+            ElementKind::Subsystem(g) => g.signal_ports(SignalDirection::Input),
             _ => vec![],
         }
     }
 
-    /// Names of the signals a block writes (empty for other kinds).
+    /// Names of the signals a block writes, or a part exposes (empty for other kinds).
     pub fn signal_outputs(&self) -> Vec<String> {
         match &self.kind {
             ElementKind::Block(b) => b.outputs(),
+            ElementKind::SignalPort(..) => vec!["value".into()],
+            ElementKind::Subsystem(g) => g.signal_ports(SignalDirection::Output),
             _ => vec![],
         }
     }

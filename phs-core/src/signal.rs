@@ -74,4 +74,53 @@ pub trait SignalBlock: Send + Sync + Debug {
     fn commit(&self, time: f64, inputs: &[f64], state: &mut [f64]) {
         let _ = (time, inputs, state);
     }
+    /// The name of output `output` of this block when the block is named `block` (a trace
+    /// column): `block.output` by default.
+    fn signal_name(&self, block: &str, output: &str) -> String {
+        format!("{block}.{output}")
+    }
+}
+
+/// Which way a part's signal port carries its signal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SignalDirection {
+    /// Into the part: links from outside reach the elements inside that read it.
+    Input,
+    /// Out of the part: an inner signal that links outside (and the trace) can read.
+    Output,
+}
+
+/// The relay a part's signal port becomes when the part is flattened: one input `value` (left
+/// out for an input port of a graph compiled on its own, which then reads its default), one
+/// output, named after the port alone (`ctrl.E_tot`, not `ctrl.E_tot.value`). It passes its
+/// input through at every evaluation point (it is [`continuous`](SignalBlock::continuous)), so
+/// it adds no hold and no delay: a sampled source stays held, a continuous one continuous.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SignalRelay {
+    /// True when nothing feeds it: it outputs `default`.
+    pub open: bool,
+    /// The value of an open input port.
+    pub default: f64,
+}
+
+impl SignalBlock for SignalRelay {
+    fn inputs(&self) -> Vec<String> {
+        if self.open { Vec::new() } else { vec!["value".to_owned()] }
+    }
+    fn outputs(&self) -> Vec<String> {
+        vec!["value".to_owned()]
+    }
+    fn evaluate(&self, ctx: &SignalContext<'_>, outputs: &mut [f64]) -> Result<(), SignalError> {
+        let v = if self.open { self.default } else { ctx.inputs.first().copied().unwrap_or(self.default) };
+        if let Some(o) = outputs.first_mut() {
+            *o = v;
+        }
+        Ok(())
+    }
+    fn continuous(&self) -> bool {
+        true
+    }
+    fn signal_name(&self, block: &str, _output: &str) -> String {
+        block.to_owned()
+    }
 }

@@ -45,6 +45,8 @@ pub const ELEMENT_TYPES: &[(&str, &[&str])] = &[
     ("constant", &["value"]),
     ("gain", &["gain"]),
     ("time_signal", &["value"]),
+    ("signal_input", &["default?"]),
+    ("signal_output", &[]),
     ("expression_block", &["inputs", "outputs", "locals?"]),
     (
         "energy_tank_controller",
@@ -465,6 +467,8 @@ fn graph_in(
             "constant" => g.add_block(name, Constant(f.num("value")?)),
             "gain" => g.add_block(name, Gain(f.num("gain")?)),
             "time_signal" => g.add_block(name, TimeSignal::new(f.profile("value")?)),
+            "signal_input" => g.add_signal_input(name, f.num_or("default", 0.0)?),
+            "signal_output" => g.add_signal_output(name),
             "expression_block" => {
                 let inputs: Vec<String> = match f.get("inputs") {
                     Some(Value::Array(a)) => a
@@ -657,8 +661,13 @@ fn graph_in(
             model.diag(span, e.to_string())
         })?;
     }
+    // a part's signal port is named alone in links: `from = "x_d"`, `to = "E_tot"`
+    let is_signal_port =
+        |name: &str| ids.get(name).is_some_and(|(_, def)| def.kind == "signal_input" || def.kind == "signal_output");
     for l in &model.links {
-        let (src, q) = l.from.split_once('.').ok_or_else(|| {
+        let from_text = if is_signal_port(&l.from) { format!("{}.value", l.from) } else { l.from.clone() };
+        let to_text = if is_signal_port(&l.to) { format!("{}.value", l.to) } else { l.to.clone() };
+        let (src, q) = from_text.split_once('.').ok_or_else(|| {
             model.diag(&l.from_span, format!("link source '{}' needs a quantity", l.from)).help(
                 "write \"element.state\", \"element.effort\", \"element.flow\" (\".k\" for port k) or \"block.output\"",
             )
@@ -694,7 +703,7 @@ fn graph_in(
                 }
             }
         };
-        let (dst, input) = l.to.split_once('.').ok_or_else(|| {
+        let (dst, input) = to_text.split_once('.').ok_or_else(|| {
             model
                 .diag(&l.to_span, format!("link target '{}' needs an input", l.to))
                 .help("write \"element.input\" (e.g. \"mtf.ratio\")")

@@ -221,7 +221,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
     for (idx, node) in m.nodes.iter().enumerate() {
         if let FlatKind::Block(b) = &node.kind {
             for o in b.outputs() {
-                signal_names.push(format!("{}.{o}", node.name));
+                signal_names.push(b.signal_name(&node.name, &o));
                 signal_owner.push(block_nodes.len());
             }
             block_nodes.push(idx);

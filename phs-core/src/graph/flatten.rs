@@ -3,6 +3,11 @@
 //! Each exposed port of an embedded subsystem becomes a two-bond 0-junction (`sub.port`), so the
 //! orientation of the inner and the outer bond can be chosen freely: the junction's sign rules
 //! take care of it. At the top level a port stays an open input of the compiled system.
+//!
+//! Each signal port of a subsystem becomes a [`SignalRelay`] block (`sub.x_d`, `sub.E_tot`):
+//! links from outside to the part's input `x_d` feed the relay, links inside read it; links
+//! from the part's output `E_tot` read the relay that the inside feeds. At the top level an
+//! input port has nothing to feed it and reads its default.
 
 use std::sync::Arc;
 
@@ -13,7 +18,7 @@ use super::{BondGraph, Edge, LinkQuantity};
 use crate::direct::DirectPhs;
 use crate::element::{ElementKind, JunctionKind, Ratio, Resistor, Source, Storage, Variable};
 use crate::error::{PhsError, Result};
-use crate::signal::SignalBlock;
+use crate::signal::{SignalBlock, SignalDirection, SignalRelay};
 
 #[derive(Debug, Clone)]
 pub(crate) enum FlatKind {
@@ -148,14 +153,22 @@ pub(crate) fn flatten(graph: &BondGraph) -> Result<FlatModel> {
     Ok(out)
 }
 
-/// Returns, for each node of `graph`, how to address its ports in the flat model: for a
-/// subsystem the flat port junctions (one per port), otherwise the node itself.
-fn flatten_into(graph: &BondGraph, prefix: &str, top: bool, out: &mut FlatModel) -> Result<Vec<usize>> {
+/// Where a flattened subsystem's ports went: its power-port junctions and its signal relays
+/// (inputs and outputs in the order of [`BondGraph::signal_ports`]).
+#[derive(Debug, Clone, Default)]
+struct Boundary {
+    ports: Vec<usize>,
+    inputs: Vec<usize>,
+    outputs: Vec<usize>,
+}
+
+/// Flattens `graph` into `out`; returns its boundary (the flat nodes its ports became).
+fn flatten_into(graph: &BondGraph, prefix: &str, top: bool, out: &mut FlatModel) -> Result<Boundary> {
     let g = graph.raw();
     out.nodes.reserve(g.node_count());
     out.bonds.reserve(g.edge_count());
     let mut map: Vec<Option<Target>> = vec![None; g.node_bound()];
-    let mut own_ports = Vec::new();
+    let mut own = Boundary::default();
     for idx in g.node_indices() {
         let node = &g[idx];
         let name = format!("{prefix}{}", node.name);
@@ -164,9 +177,15 @@ fn flatten_into(graph: &BondGraph, prefix: &str, top: bool, out: &mut FlatModel)
             out.nodes.len() - 1
         };
         let target = match &node.element.kind {
-            ElementKind::Subsystem(sub) => {
-                let ports = flatten_into(sub, &format!("{name}."), false, out)?;
-                Target::Ports(ports)
+            ElementKind::Subsystem(sub) => Target::Part(flatten_into(sub, &format!("{name}."), false, out)?),
+            ElementKind::SignalPort(direction, default) => {
+                let open = top && *direction == SignalDirection::Input;
+                let i = push(out, FlatKind::Block(Arc::new(SignalRelay { open, default: *default })), None);
+                match direction {
+                    SignalDirection::Input => own.inputs.push(i),
+                    SignalDirection::Output => own.outputs.push(i),
+                }
+                Target::Node(i)
             }
             ElementKind::Port(v) => {
                 let i = if top {
@@ -175,7 +194,7 @@ fn flatten_into(graph: &BondGraph, prefix: &str, top: bool, out: &mut FlatModel)
                     let inst = prefix.trim_end_matches('.').to_owned();
                     push(out, FlatKind::Junction(JunctionKind::Zero), Some(Box::new((inst, node.name.clone()))))
                 };
-                own_ports.push(i);
+                own.ports.push(i);
                 Target::Node(i)
             }
             ElementKind::Storage(s) => Target::Node(push(out, FlatKind::Storage(s.clone()), None)),
@@ -192,7 +211,7 @@ fn flatten_into(graph: &BondGraph, prefix: &str, top: bool, out: &mut FlatModel)
     let resolve = |n: NodeIndex, port: usize| -> (usize, usize) {
         match map[n.index()].as_ref().expect("every node was mapped") {
             // the port junction: its inner bond sits on port 0, the outer one on port 1
-            Target::Ports(ps) => (ps[port], 1),
+            Target::Part(b) => (b.ports[port], 1),
             Target::Node(i) => (*i, port),
         }
     };
@@ -211,31 +230,45 @@ fn flatten_into(graph: &BondGraph, prefix: &str, top: bool, out: &mut FlatModel)
                 out.bonds.push(FlatBond { from, from_port: fp, to, to_port: tp });
             }
             Edge::Signal { quantity, input, .. } => {
-                let from = match map[e.source().index()].as_ref().expect("mapped") {
-                    Target::Node(i) => *i,
-                    Target::Ports(_) => {
+                let (from, quantity) = match (map[e.source().index()].as_ref().expect("mapped"), quantity) {
+                    (Target::Node(i), q) => (*i, *q),
+                    // a part's signal output: read the relay its inside feeds
+                    (Target::Part(b), LinkQuantity::Output(k)) if *k < b.outputs.len() => {
+                        (b.outputs[*k], LinkQuantity::Output(0))
+                    }
+                    (Target::Part(_), _) => {
                         return Err(PhsError::UnmeasurableSignal {
                             block: format!("{prefix}{}", g[e.target()].name),
                             input: format!("#{input}"),
                             reason: format!(
-                                "'{prefix}{}' is a subsystem; measure an element inside it",
+                                "'{prefix}{}' is a subsystem; measure an element inside it, or give it a signal output",
                                 g[e.source()].name
                             ),
                         });
                     }
                 };
-                let Target::Node(to) = *map[e.target().index()].as_ref().expect("mapped") else {
-                    unreachable!("subsystems have no signal inputs, so link() refused this")
+                let (to, input) = match map[e.target().index()].as_ref().expect("mapped") {
+                    Target::Node(i) => (*i, *input),
+                    // a part's signal input: feed its relay
+                    Target::Part(b) => match b.inputs.get(*input) {
+                        Some(&relay) => (relay, 0),
+                        None => {
+                            return Err(PhsError::WrongPortKind {
+                                element: format!("{prefix}{}", g[e.target()].name),
+                                reason: format!("no signal input #{input}"),
+                            });
+                        }
+                    },
                 };
-                out.links.push(FlatLink { from, quantity: *quantity, to, input: *input });
+                out.links.push(FlatLink { from, quantity, to, input });
             }
         }
     }
-    Ok(own_ports)
+    Ok(own)
 }
 
 #[derive(Debug, Clone)]
 enum Target {
     Node(usize),
-    Ports(Vec<usize>),
+    Part(Boundary),
 }

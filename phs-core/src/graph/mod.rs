@@ -26,7 +26,7 @@ use petgraph::visit::{EdgeRef, IntoEdgeReferences};
 use crate::direct::DirectPhs;
 use crate::element::{Element, ElementKind, IntoElement, JunctionKind, PortCount, Variable};
 use crate::error::{PhsError, Result};
-use crate::signal::SignalBlock;
+use crate::signal::{SignalBlock, SignalDirection};
 
 /// Handle of an element (or junction, port, subsystem, block) in one [`BondGraph`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -208,6 +208,29 @@ impl BondGraph {
     /// element's ports, also reachable by name with [`port_named`](Self::port_named).
     pub fn add_subsystem(&mut self, name: &str, graph: BondGraph) -> Result<ElementId> {
         self.add(name, Element::new(ElementKind::Subsystem(Arc::new(graph)), "subsystem"))
+    }
+
+    /// Adds a signal input of this graph as a part: inside, links read it as `name.value`
+    /// (`Measure::output(id, "value")`); outside, the part takes the signal input `name`
+    /// (`g.link(…, part, "name")`). Compiled on its own, the graph reads `default` there.
+    pub fn add_signal_input(&mut self, name: &str, default: f64) -> Result<ElementId> {
+        self.add(name, Element::new(ElementKind::SignalPort(SignalDirection::Input, default), "signal_input"))
+    }
+
+    /// Adds a signal output of this graph as a part: inside, link a signal to its input
+    /// `value`; outside, the part has the signal output `name` (`Measure::output(part, "name")`),
+    /// which is also a trace column `part.name`.
+    pub fn add_signal_output(&mut self, name: &str) -> Result<ElementId> {
+        self.add(name, Element::new(ElementKind::SignalPort(SignalDirection::Output, 0.0), "signal_output"))
+    }
+
+    /// The names of this graph's signal ports of one direction, in the order they were added.
+    pub fn signal_ports(&self, direction: SignalDirection) -> Vec<String> {
+        self.graph
+            .node_indices()
+            .filter(|&i| matches!(self.graph[i].element.kind, ElementKind::SignalPort(d, _) if d == direction))
+            .map(|i| self.graph[i].name.clone())
+            .collect()
     }
 
     /// Adds a signal block (computational unit).
