@@ -9,6 +9,13 @@
 //! [`elements`] (the element library) and [`solvers`] (integrators, simulation, energy ledger).
 //! `use phs::prelude::*;` brings the everyday names into scope.
 //!
+//! **The book.** *Port-Hamiltonian modelling with phs*, an mdBook in the repository's `book/`
+//! directory, teaches the modelling, the integrators, the energy audit and the energy-tank
+//! paper with runnable examples; serve it with `mdbook serve book` from the repository root.
+//! Its Rust listings are compiled by `cargo test` (examples under `examples/`, and the chapters
+//! with inline code as doctests of this crate), and its figures come from
+//! `cargo run --release --example book_figures -- book/src`.
+//!
 //! ```
 //! use phs::prelude::*;
 //! let mut g = BondGraph::new();
@@ -45,4 +52,17 @@ pub mod prelude {
         SignalBlock, SignalContext, SignalError, SparseMatrix, Variable, compile,
     };
     pub use phs_elements::*;
+}
+
+/// The book's chapters with inline Rust, compiled and run as doctests of this crate: every
+/// ```` ```rust ```` block of these files is a test (`tests/book.rs` checks that no other
+/// chapter has inline Rust).
+#[cfg(doctest)]
+pub mod book {
+    #[doc = include_str!("../book/src/bond_graphs.md")]
+    pub struct BondGraphs;
+    #[doc = include_str!("../book/src/signals.md")]
+    pub struct Signals;
+    #[doc = include_str!("../book/src/energy_audit_tests.md")]
+    pub struct EnergyAuditTests;
 }

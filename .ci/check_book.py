@@ -1,0 +1,112 @@
+#!/usr/bin/env python3
+"""Builds the book and fails on anything mdbook only logs, and on broken links in the result.
+
+Usage: python3 .ci/check_book.py [BOOK_DIR]   (default: book)
+
+Fails (exit 1) when
+  * `mdbook build` exits non-zero or logs an ERROR or WARN line (a missing include, a missing
+    chapter: mdbook reports these and still exits 0);
+  * a built page still contains an unexpanded `{{#...}}` directive;
+  * a relative href or src in a built page points at a file that does not exist (an image, a
+    chapter), or at a #fragment that the target page does not define.
+"""
+
+import html.parser
+import os
+import re
+import subprocess
+import sys
+import urllib.parse
+
+LOG_PROBLEM = re.compile(r"^\s*(\[?(ERROR|WARN)\]?)\b|^\S*\s+(ERROR|WARN)\s")
+
+
+class Page(html.parser.HTMLParser):
+    def __init__(self):
+        super().__init__(convert_charrefs=True)
+        self.links = []
+        self.ids = set()
+
+    def handle_starttag(self, tag, attrs):
+        for name, value in attrs:
+            if value is None:
+                continue
+            if name == "id" or (tag == "a" and name == "name"):
+                self.ids.add(value)
+            if name in ("href", "src"):
+                self.links.append((tag, value))
+
+
+def build(book):
+    p = subprocess.run(["mdbook", "build", book], capture_output=True, text=True)
+    log = (p.stdout + p.stderr).splitlines()
+    for line in log:
+        print(line)
+    problems = [line for line in log if LOG_PROBLEM.search(line)]
+    if p.returncode != 0:
+        problems.append(f"mdbook build exited with {p.returncode}")
+    return problems
+
+
+def parse_pages(out):
+    pages = {}
+    for root, _, files in os.walk(out):
+        for f in files:
+            if f.endswith(".html"):
+                path = os.path.normpath(os.path.join(root, f))
+                with open(path, encoding="utf-8") as fh:
+                    text = fh.read()
+                page = Page()
+                page.feed(text)
+                pages[path] = (page, text)
+    return pages
+
+
+def check_links(out, pages):
+    problems = []
+    for path, (page, text) in sorted(pages.items()):
+        rel = os.path.relpath(path, out)
+        if "{{#" in text:
+            problems.append(f"{rel}: an unexpanded mdbook directive ({{{{#...}}}})")
+        for tag, link in page.links:
+            if tag == "base":
+                continue  # 404.html's <base href="/"> for a served site
+            parts = urllib.parse.urlsplit(link)
+            if parts.scheme or parts.netloc or link.startswith("//"):
+                continue  # external: not checked (the build machine has no network)
+            target = path
+            if parts.path:
+                local = urllib.parse.unquote(parts.path)
+                start = out if local.startswith("/") else os.path.dirname(path)
+                target = os.path.normpath(os.path.join(start, local.lstrip("/")))
+                if os.path.isdir(target):
+                    target = os.path.join(target, "index.html")
+                if not os.path.exists(target):
+                    problems.append(f"{rel}: <{tag}> {link}: no such file")
+                    continue
+            if parts.fragment and target in pages:
+                frag = urllib.parse.unquote(parts.fragment)
+                if frag not in pages[target][0].ids:
+                    problems.append(f"{rel}: <{tag}> {link}: no id '{frag}' in {os.path.relpath(target, out)}")
+    return problems
+
+
+def main():
+    book = sys.argv[1] if len(sys.argv) > 1 else "book"
+    problems = build(book)
+    out = os.path.join(book, "book")
+    pages = parse_pages(out)
+    if not pages:
+        problems.append(f"no HTML pages in {out}")
+    problems += check_links(out, pages)
+    if problems:
+        print(f"\nthe book has {len(problems)} problem(s):", file=sys.stderr)
+        for p in problems:
+            print(f"  {p}", file=sys.stderr)
+        return 1
+    print(f"the book built cleanly: {len(pages)} pages, every internal link and image resolves")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,485 @@
+//! Every figure and generated table of the book, from real runs.
+//!
+//! ```text
+//! cargo run --release --example book_figures -- book/src
+//! ```
+//!
+//! Writes SVG figures into `DIR/figures/` and Markdown tables and command transcripts into
+//! `DIR/generated/` (`DIR` is the one argument; nothing is written to the working directory).
+//! The book includes these files; `tests/book.rs` regenerates them into a temporary directory,
+//! compares them with the committed ones and checks the claims the text makes about them
+//! ([`Claims`]).
+
+use std::error::Error;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use phs::core::compile;
+use phs::energy_tank::{RunOptions, Scenario, run};
+use phs::model::Model;
+use phs::plot::{Panel, Series, write_svg};
+use phs::reference::{self, ORDER_TEST_STEPS};
+use phs::solvers::{Method, SignalMode, SimulationOptions, simulate};
+
+type Res<T> = Result<T, Box<dyn Error>>;
+
+/// The numbers the book's prose relies on; `tests/book.rs` asserts on them.
+#[derive(Debug, Clone, Default)]
+pub struct Claims {
+    /// `H(t_end)/H(0)` of explicit Euler on the lossless oscillator (drift figure).
+    pub euler_energy_ratio: f64,
+    /// `(H(t_end) − H(0))/H(0)` of RK4 on the same run.
+    pub rk4_relative_drift: f64,
+    /// The largest `|H(t) − H(0)|/H(0)` of the discrete gradient on the same run.
+    pub dg_max_relative_drift: f64,
+    /// (method, nominal order, observed order) on the damped oscillator.
+    pub orders: Vec<(Method, u32, f64)>,
+    /// (system, method, max relative step residual).
+    pub residuals: Vec<(&'static str, Method, f64)>,
+    /// (method, max |H − H(0)|/H(0) over the first half, over the second half, the signed
+    /// (H(t_end) − H(0))/H(0)) of the long lossless hardening-spring run.
+    pub long_run: Vec<(Method, f64, f64, f64)>,
+    /// Scenario A: first time the power limit binds, first time the energy limit binds (s).
+    pub limits_first: (f64, f64),
+    /// Scenario A: max E_tot, max P_c, max |H_total − H_total(0)|.
+    pub scenario_a: (f64, f64, f64),
+    /// Damper lost: lowest tank energy (J) and `x(3 s) − x_d(3 s)` (m).
+    pub damper_lost: (f64, f64),
+    /// (rate in Hz or None for continuous, the largest power delivered over a sample, its
+    /// excess over the P_c the law computed for that sample, F²T/2m for that sample).
+    pub sampled: Vec<(Option<f64>, f64, f64, f64)>,
+}
+
+fn main() -> Res<()> {
+    let mut args = std::env::args_os().skip(1);
+    let (Some(dir), None) = (args.next(), args.next()) else {
+        eprintln!("usage: book_figures DIR   (for the book: book_figures book/src)");
+        std::process::exit(2);
+    };
+    let claims = generate(Path::new(&dir))?;
+    println!("wrote the book's figures and tables into {}", Path::new(&dir).display());
+    println!("{claims:#?}");
+    Ok(())
+}
+
+/// The repository root (the facade crate's manifest directory).
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Writes every figure into `dir/figures` and every table into `dir/generated`.
+pub fn generate(dir: &Path) -> Res<Claims> {
+    let (fig, gen_dir) = (dir.join("figures"), dir.join("generated"));
+    std::fs::create_dir_all(&fig)?;
+    std::fs::create_dir_all(&gen_dir)?;
+    let mut c = Claims::default();
+    drift(&fig, &gen_dir, &mut c)?;
+    orders(&gen_dir, &mut c)?;
+    residuals(&gen_dir, &mut c)?;
+    long_run(&fig, &gen_dir, &mut c)?;
+    scenario_a(&fig, &gen_dir, &mut c)?;
+    sampled(&gen_dir, &mut c)?;
+    transcripts(&gen_dir)?;
+    troubleshooting(&gen_dir)?;
+    write(&gen_dir.join("trace_columns.md"), &trace_columns_doc()?)?;
+    Ok(c)
+}
+
+fn write(path: &Path, text: &str) -> Res<()> {
+    phs::files::write_atomic(path, text.as_bytes())?;
+    Ok(())
+}
+
+/// Relative energy error `(H − H0)/H0` of a trace's `H` column.
+fn relative(h: &[f64]) -> Vec<f64> {
+    h.iter().map(|v| (v - h[0]) / h[0]).collect()
+}
+
+fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(0.0_f64, |m, x| m.max(x.abs()))
+}
+
+// ANCHOR: drift
+/// Chapter 1: the lossless oscillator (m = 1 kg, k = 1 N/m, q(0) = 1 m) over 100 s with a step
+/// of 0.05 s, by explicit Euler, RK4 and the discrete gradient.
+fn drift(fig: &Path, gen_dir: &Path, c: &mut Claims) -> Res<()> {
+    let sys = compile(&reference::lossless_oscillator(1.0, 1.0, 1.0, 0.0)?)?;
+    let mut table =
+        String::from("| integrator | H(100 s) / H(0) − 1 | largest step residual / energy scale |\n|---|---|---|\n");
+    let mut curves = Vec::new();
+    for m in [Method::Euler, Method::Rk4, Method::DiscreteGradient] {
+        let run = simulate(&sys, &sys.initial_state(), SimulationOptions::new(m, 0.05, 100.0))?;
+        let h = run.trace.column("H").ok_or("no H column")?;
+        let rel = relative(&h);
+        let last = rel[rel.len() - 1];
+        let audit = run.ledger.audit(1e-12);
+        writeln!(table, "| {} | {:+.3e} | {:.1e} |", m.name(), last, audit.max_rel_residual)?;
+        match m {
+            Method::Euler => c.euler_energy_ratio = h[h.len() - 1] / h[0],
+            Method::Rk4 => c.rk4_relative_drift = last,
+            _ => c.dg_max_relative_drift = max_abs(&rel),
+        }
+        curves.push((run.trace.column("t").ok_or("no t column")?, h, rel));
+    }
+    let ratio: Vec<f64> = curves[0].1.iter().map(|v| v / curves[0].1[0]).collect();
+    write_svg(
+        &fig.join("drift.svg"),
+        (900, 420),
+        (1, 2),
+        &curves[0].0,
+        &[
+            Panel {
+                title: "explicit Euler creates energy",
+                y_label: "H(t) / H(0)",
+                series: vec![Series { name: "euler", values: &ratio }],
+                limits: vec![],
+            },
+            Panel {
+                title: "RK4 leaks it, the discrete gradient keeps it",
+                y_label: "(H(t) − H(0)) / H(0)",
+                series: vec![
+                    Series { name: "rk4", values: &curves[1].2 },
+                    Series { name: "discrete-gradient", values: &curves[2].2 },
+                ],
+                limits: vec![],
+            },
+        ],
+    )?;
+    write(&gen_dir.join("drift.md"), &table)
+}
+// ANCHOR_END: drift
+
+/// Chapter 6: observed orders on the damped oscillator against its exact solution.
+fn orders(gen_dir: &Path, c: &mut Claims) -> Res<()> {
+    let (m, k, b, q0) = (1.0, 4.0, 0.4, 1.0);
+    let sys = compile(&reference::damped_oscillator(m, k, b, q0, 0.0)?)?;
+    let (q, p) = reference::mass_spring_damper_solution(m, k, b, q0, 0.0, 2.0);
+    let err = |method: Method, h: f64| -> Res<f64> {
+        let x = simulate(&sys, &sys.initial_state(), SimulationOptions::new(method, h, 2.0))?.final_state;
+        Ok(((x[0] - p).powi(2) + (x[1] - q).powi(2)).sqrt())
+    };
+    let mut table = String::from(
+        "| integrator | nominal order | h [s] | error at h | error at h/2 | observed order |\n|---|---|---|---|---|---|\n",
+    );
+    for (method, h) in ORDER_TEST_STEPS {
+        let (e1, e2) = (err(method, h)?, err(method, h / 2.0)?);
+        let observed = (e1 / e2).log2();
+        writeln!(table, "| {} | {} | {h} | {e1:.3e} | {e2:.3e} | {observed:.2} |", method.name(), method.order())?;
+        c.orders.push((method, method.order(), observed));
+    }
+    write(&gen_dir.join("orders.md"), &table)
+}
+
+/// Chapter 6: the largest per-step residual `|ΔH + D − S|` (relative to the energy scale) of
+/// every integrator on quadratic and non-quadratic systems, 1000 steps each.
+fn residuals(gen_dir: &Path, c: &mut Claims) -> Res<()> {
+    use phs::elements::Profile;
+    let systems: Vec<(&'static str, &str, phs::core::BondGraph, f64)> = vec![
+        ("lossless oscillator", "quadratic", reference::lossless_oscillator(1.0, 4.0, 1.0, 0.0)?, 1e-2),
+        ("driven RLC", "quadratic", reference::series_rlc(2.0, 0.1, 0.01, Profile::sine(5.0, 5.0))?, 1e-3),
+        ("hardening spring", "quartic", reference::hardening_oscillator(1.0, 4.0, 50.0, 0.1, 0.8)?, 5e-3),
+        ("pendulum", "cosine", reference::pendulum(0.5, 0.8, 9.81, 2.5)?, 1e-2),
+    ];
+    let mut table = String::from("| system | H |");
+    for m in Method::ALL {
+        write!(table, " {} |", m.name())?;
+    }
+    table.push_str("\n|---|---|");
+    table.push_str(&"---|".repeat(Method::ALL.len()));
+    table.push('\n');
+    for (name, kind, g, dt) in systems {
+        let sys = compile(&g)?;
+        write!(table, "| {name} | {kind} |")?;
+        for m in Method::ALL {
+            let run = simulate(&sys, &sys.initial_state(), SimulationOptions::new(m, dt, 1000.0 * dt))?;
+            let r = run.ledger.audit(1e-12).max_rel_residual;
+            write!(table, " {r:.1e} |")?;
+            c.residuals.push((name, m, r));
+        }
+        table.push('\n');
+    }
+    write(&gen_dir.join("residuals.md"), &table)
+}
+
+/// Chapter 6: a long run of the lossless hardening spring (H = 2q² + 12.5q⁴, q(0) = 0.8 m,
+/// h = 0.02 s, 20 000 steps): bounded energy error for the symplectic collocation methods,
+/// a steady leak for RK4, none for the discrete gradient.
+fn long_run(fig: &Path, gen_dir: &Path, c: &mut Claims) -> Res<()> {
+    let sys = compile(&reference::hardening_oscillator(1.0, 4.0, 50.0, 0.0, 0.8)?)?;
+    let mut table = String::from(
+        "| integrator | max \\|H − H(0)\\| / H(0), t ≤ 200 s | max \\|H − H(0)\\| / H(0), 200 s < t ≤ 400 s |\n|---|---|---|\n",
+    );
+    let methods = [Method::DiscreteGradient, Method::Midpoint, Method::Gauss2, Method::Rk4];
+    let mut t = Vec::new();
+    let mut rels = Vec::new();
+    for m in methods {
+        let run = simulate(&sys, &sys.initial_state(), SimulationOptions::new(m, 0.02, 400.0))?;
+        let rel = relative(&run.trace.column("H").ok_or("no H column")?);
+        let half = rel.len() / 2;
+        let (a, b) = (max_abs(&rel[..=half]), max_abs(&rel[half..]));
+        writeln!(table, "| {} | {a:.2e} | {b:.2e} |", m.name())?;
+        c.long_run.push((m, a, b, rel[rel.len() - 1]));
+        t = run.trace.column("t").ok_or("no t column")?;
+        rels.push(rel);
+    }
+    // every 10th point is plenty for a 900-pixel-wide figure
+    let thin = |v: &[f64]| v.iter().step_by(10).copied().collect::<Vec<f64>>();
+    let t = thin(&t);
+    let rels: Vec<Vec<f64>> = rels.iter().map(|r| thin(r)).collect();
+    write_svg(
+        &fig.join("long_run.svg"),
+        (900, 420),
+        (1, 2),
+        &t,
+        &[
+            Panel {
+                title: "midpoint and Gauss 2: bounded error",
+                y_label: "(H(t) − H(0)) / H(0)",
+                series: vec![
+                    Series { name: "midpoint", values: &rels[1] },
+                    Series { name: "gauss2", values: &rels[2] },
+                ],
+                limits: vec![],
+            },
+            Panel {
+                title: "RK4 drifts, the discrete gradient does not",
+                y_label: "(H(t) − H(0)) / H(0)",
+                series: vec![
+                    Series { name: "rk4", values: &rels[3] },
+                    Series { name: "discrete-gradient", values: &rels[0] },
+                ],
+                limits: vec![],
+            },
+        ],
+    )?;
+    write(&gen_dir.join("long_run.md"), &table)
+}
+
+/// Chapter 10: scenario A (Figs. 3 and 4) and the damper-lost variant.
+fn scenario_a(fig: &Path, gen_dir: &Path, c: &mut Claims) -> Res<()> {
+    let opts = RunOptions::new(Scenario::A);
+    let r = run(&opts)?;
+    let tmp = tempfile::tempdir()?;
+    r.write_outputs(tmp.path(), &opts.params)?;
+    for name in ["fig3_tracking.svg", "fig4_safety.svg"] {
+        std::fs::copy(tmp.path().join(name), fig.join(name))?;
+    }
+    let s = &r.summary;
+    let tp = s.t_power_limit_first.ok_or("the power limit never binds in scenario A")?;
+    let te = s.t_energy_limit_first.ok_or("the energy limit never binds in scenario A")?;
+    c.limits_first = (tp, te);
+    c.scenario_a = (s.max_e_tot, s.max_p_c, s.max_h_total_drift);
+    let lost = run(&RunOptions::new(Scenario::DamperLost))?;
+    c.damper_lost = (lost.summary.min_h_tank, lost.summary.final_position_error);
+    let mut table = String::from("| quantity | scenario A | damper lost |\n|---|---|---|\n");
+    let l = &lost.summary;
+    let when = |x: Option<f64>| x.map_or("never".to_owned(), |v| format!("{v:.3} s"));
+    let rows: [(&str, String, String); 10] = [
+        ("power limit binds first at", when(s.t_power_limit_first), when(l.t_power_limit_first)),
+        ("energy limit binds first at", when(s.t_energy_limit_first), when(l.t_energy_limit_first)),
+        ("max E_tot [J]", format!("{:.6}", s.max_e_tot), format!("{:.6}", l.max_e_tot)),
+        ("max P_c [W]", format!("{:.6}", s.max_p_c), format!("{:.6}", l.max_p_c)),
+        ("min k_c [N/m]", format!("{:.3}", s.min_k_c), format!("{:.3}", l.min_k_c)),
+        ("max b [N·s/m]", format!("{:.3}", s.max_b), format!("{:.3}", l.max_b)),
+        ("min H_tank [J]", format!("{:.6}", s.min_h_tank), format!("{:.6}", l.min_h_tank)),
+        ("energy dissipated by the damper [J]", format!("{:.6}", s.dissipated), format!("{:.6}", l.dissipated)),
+        ("x(3 s) − x_d(3 s) [m]", format!("{:.3e}", s.final_position_error), format!("{:.3e}", l.final_position_error)),
+        (
+            "max \\|H_total − H_total(0)\\| [J]",
+            format!("{:.1e}", s.max_h_total_drift),
+            format!("{:.1e}", l.max_h_total_drift),
+        ),
+    ];
+    for (q, a, b) in rows {
+        writeln!(table, "| {q} | {a} | {b} |")?;
+    }
+    write(&gen_dir.join("scenario_a.md"), &table)?;
+    let col = |tr: &phs::solvers::Trace, n: &str| tr.column(n).ok_or_else(|| format!("no column {n}"));
+    let t = col(&r.trace, "t")?;
+    let (xa, xl, xd) = (col(&r.trace, "x")?, col(&lost.trace, "x")?, col(&r.trace, "x_d")?);
+    let (ha, hl) = (col(&r.trace, "H_tank")?, col(&lost.trace, "H_tank")?);
+    write_svg(
+        &fig.join("damper_lost.svg"),
+        (900, 420),
+        (1, 2),
+        &t,
+        &[
+            Panel {
+                title: "position",
+                y_label: "x [m]",
+                series: vec![
+                    Series { name: "x_d", values: &xd },
+                    Series { name: "x, damper energy returned", values: &xa },
+                    Series { name: "x, damper energy lost", values: &xl },
+                ],
+                limits: vec![],
+            },
+            Panel {
+                title: "tank energy",
+                y_label: "H_tank [J]",
+                series: vec![Series { name: "returned", values: &ha }, Series { name: "lost", values: &hl }],
+                limits: vec![("ε", lost.summary.min_h_tank.min(opts.params.epsilon))],
+            },
+        ],
+    )?;
+    let mut cols = String::from("| column | meaning |\n|---|---|\n");
+    for name in phs::energy_tank::COLUMNS {
+        writeln!(cols, "| `{name}` | {} |", paper_column(name)?)?;
+    }
+    write(&gen_dir.join("paper_columns.md"), &cols)
+}
+
+/// What each column of the paper trace (`phs::energy_tank::COLUMNS`) means; an unknown column
+/// is an error, so a new column cannot reach the book undescribed.
+fn paper_column(name: &str) -> Res<&'static str> {
+    Ok(match name {
+        "t" => "time (s)",
+        "x" => "plant position (m): the controller's `position` state, ∫ẋ dt",
+        "v" => "plant velocity ẋ = p/m (m/s)",
+        "x_d" => "desired position, the minimum-jerk reference (m)",
+        "x_e" => "position error x_d − x (m)",
+        "E_tot" => "eq. (7): ½ k_c x_e² + ½ m ẋ² (J), the virtual energy the limit E_max bounds",
+        "P_c" => "eq. (9): F_c ẋ (W), the commanded power towards the plant, limited by P_cmax",
+        "k_c" => "eq. (8): the stiffness in force (N/m)",
+        "b" => "eq. (10): the damping in force (N·s/m)",
+        "F_c" => "eq. (11): k_c x_e − b ẋ (N)",
+        "u" => "eqs. (13)–(14): the MTF ratio −F_c/s, or 0 while the gate is closed",
+        "s" => "tank state (√J); H_tank = s²/2",
+        "H_tank" => "tank energy s²/2 (J)",
+        "H_plant" => "kinetic energy of the mass p²/2m (J)",
+        "H_total" => "H_tank + H_plant (J): constant for the lossless loop",
+        "residual" => "the step's ΔH + D − S (J)",
+        "energy_limited" => "1 while eq. (8) lowers k_c below k_co",
+        "power_limited" => "1 while eq. (10) raises b above b_o",
+        "tank_gated" => "1 while the empty-tank gate (14) reduces or stops the power",
+        other => return Err(format!("paper trace column '{other}' has no description in book_figures").into()),
+    })
+}
+
+/// Chapter 8: continuous evaluation against sampled controllers (zero-order hold) at three
+/// rates. The power actually delivered to the mass, averaged over each sample period `T`
+/// (`ΔH_plant/T`; over each step in continuous mode), against `P_cmax` and against
+/// `F_c² T / 2m`, the excess a force held over `T` adds to `P_c` (F_c at the sample instant).
+fn sampled(gen_dir: &Path, c: &mut Claims) -> Res<()> {
+    let mut table = String::from(
+        "| mode | max delivered over a sample [W] | minus P_cmax [W] | P_c at that sample [W] | delivered − P_c [W] | F_c² T / 2m [W] |\n|---|---|---|---|---|---|\n",
+    );
+    for rate in [None, Some(1000.0), Some(250.0), Some(100.0)] {
+        let mut opts = RunOptions::new(Scenario::A);
+        if let Some(rate) = rate {
+            opts.mode = SignalMode::Sampled { rate };
+        }
+        let r = run(&opts)?;
+        let col = |n: &str| r.trace.column(n).ok_or_else(|| format!("no column {n}"));
+        let (hp, fc, pc) = (col("H_plant")?, col("F_c")?, col("P_c")?);
+        let period = rate.map_or(opts.dt, |r| 1.0 / r);
+        let steps = (period / opts.dt).round() as usize;
+        // the sample with the largest average delivered power; the force held over it (and the
+        // P_c the law computed with it) is what the rows inside the sample record (a sampled
+        // signal column holds the value of the last sample; continuous: the step's start)
+        let (mut k_max, mut p_max) = (0, f64::NEG_INFINITY);
+        for k in (0..hp.len() - steps).step_by(steps) {
+            let p = (hp[k + steps] - hp[k]) / period;
+            if p > p_max {
+                (k_max, p_max) = (k, p);
+            }
+        }
+        let held = if rate.is_some() { k_max + 1 } else { k_max };
+        let estimate =
+            if rate.is_some() { fc[k_max + 1].powi(2) * period / (2.0 * opts.params.plant_inertia) } else { 0.0 };
+        let mode = rate.map_or("continuous".to_owned(), |r| format!("sampled, {r} Hz"));
+        writeln!(
+            table,
+            "| {mode} | {p_max:.6} | {:+.2e} | {:.6} | {:.3e} | {estimate:.3e} |",
+            p_max - opts.params.power_limit,
+            pc[held],
+            p_max - pc[held],
+        )?;
+        c.sampled.push((rate, p_max, p_max - pc[held], estimate));
+    }
+    write(&gen_dir.join("sampled.md"), &table)
+}
+
+/// Runs the `phs` command in-process and returns a terminal transcript: the command line, what
+/// it printed, and, on failure, its error message and exit code.
+pub fn phs_transcript(args: &[&str]) -> String {
+    let full: Vec<String> = std::iter::once("phs".to_owned()).chain(args.iter().map(|a| absolute_model(a))).collect();
+    let mut out = Vec::new();
+    let r = phs::cli::run(full, &mut out);
+    let mut text = format!("$ phs {}\n{}", args.join(" "), String::from_utf8_lossy(&out));
+    if let Err(e) = r {
+        writeln!(text, "{e}").expect("string");
+        writeln!(text, "(exit code {})", e.code()).expect("string");
+    }
+    text
+}
+
+/// Model paths are given relative to the repository root; the generator does not depend on
+/// the working directory.
+fn absolute_model(arg: &str) -> String {
+    if arg.ends_with(".toml") { root().join(arg).display().to_string() } else { arg.to_owned() }
+}
+
+/// Chapters 3 and 7: `phs check` and `phs audit` as a reader would run them.
+fn transcripts(gen_dir: &Path) -> Res<()> {
+    let msd = "examples/models/mass_spring_damper.toml";
+    let tank = "examples/models/energy_tank_a.toml";
+    let runs: [(&str, Vec<&str>); 6] = [
+        ("check_msd.txt", vec!["check", msd]),
+        ("audit_msd.txt", vec!["audit", msd]),
+        ("audit_msd_closed.txt", vec!["audit", "--closed", msd]),
+        ("audit_tank_closed.txt", vec!["audit", "--closed", tank]),
+        ("audit_msd_euler.txt", vec!["audit", "--integrator", "euler", msd]),
+        ("audit_softening.txt", vec!["audit", "book/src/models/softening_spring.toml"]),
+    ];
+    for (file, args) in runs {
+        write(&gen_dir.join(file), &phs_transcript(&args))?;
+    }
+    Ok(())
+}
+
+/// Chapter 14: real messages for the failures that the golden file of model errors does not
+/// cover (an algebraic loop of junctions, a Newton failure).
+fn troubleshooting(gen_dir: &Path) -> Res<()> {
+    let src = std::fs::read_to_string(root().join("book/src/models/broken/junction_loop.toml"))?;
+    let msg = match Model::from_toml(&src, "junction_loop.toml").and_then(|m| m.compile().map(|_| ())) {
+        Ok(()) => return Err("book/src/models/broken/junction_loop.toml compiled without an error".into()),
+        Err(d) => d.to_string(),
+    };
+    write(&gen_dir.join("junction_loop.txt"), &format!("{msg}\n"))?;
+    // a very stiff quartic spring, a step far too long and Newton held to two iterations
+    let sys = compile(&reference::hardening_oscillator(1.0, 4.0, 1e6, 0.0, 0.8)?)?;
+    let opts = SimulationOptions { max_iterations: 2, ..SimulationOptions::new(Method::DiscreteGradient, 0.1, 1.0) };
+    let msg = match simulate(&sys, &sys.initial_state(), opts) {
+        Ok(_) => return Err("the stiff hardening spring did not fail".into()),
+        Err(f) => format!(
+            "error: {}\n(the partial trace holds {} rows, up to t = {} s)\n",
+            f.error,
+            f.partial.trace.len(),
+            f.partial.final_time
+        ),
+    };
+    write(&gen_dir.join("newton_failure.txt"), &msg)
+}
+
+/// The `# Columns` section of the docs of `phs_solvers::Trace`, as Markdown: the one
+/// definition of the trace columns, copied out of `phs-solvers/src/trace.rs`.
+pub fn trace_columns_doc() -> Res<String> {
+    let src = std::fs::read_to_string(root().join("phs-solvers/src/trace.rs"))?;
+    let mut lines = src.lines().skip_while(|l| l.trim() != "/// # Columns").skip(1);
+    let mut out = String::from(
+        "<!-- generated by examples/book_figures.rs from the docs of phs_solvers::Trace \
+         (phs-solvers/src/trace.rs); do not edit -->\n",
+    );
+    for l in lines.by_ref() {
+        let Some(doc) = l.trim_start().strip_prefix("///") else { break };
+        let doc = doc.strip_prefix(' ').unwrap_or(doc);
+        // rustdoc links have no target in the book
+        out.push_str(&doc.replace("[`CsvSink`]", "`CsvSink`"));
+        out.push('\n');
+    }
+    if !out.contains("| `t` |") {
+        return Err("the docs of Trace have no column table under '# Columns'".into());
+    }
+    Ok(out)
+}
