@@ -95,6 +95,11 @@ fn relative(h: &[f64]) -> Vec<f64> {
     h.iter().map(|v| (v - h[0]) / h[0]).collect()
 }
 
+/// `v` times `factor` (for axis labels, which have one decimal).
+fn scaled(v: &[f64], factor: f64) -> Vec<f64> {
+    v.iter().map(|x| x * factor).collect()
+}
+
 fn max_abs(v: &[f64]) -> f64 {
     v.iter().fold(0.0_f64, |m, x| m.max(x.abs()))
 }
@@ -122,6 +127,8 @@ fn drift(fig: &Path, gen_dir: &Path, c: &mut Claims) -> Res<()> {
         curves.push((run.trace.column("t").ok_or("no t column")?, h, rel));
     }
     let ratio: Vec<f64> = curves[0].1.iter().map(|v| v / curves[0].1[0]).collect();
+    // the axis labels have one decimal: plot the small errors in units of 1e-7
+    let (rk4, dg) = (scaled(&curves[1].2, 1e7), scaled(&curves[2].2, 1e7));
     write_svg(
         &fig.join("drift.svg"),
         (900, 420),
@@ -136,11 +143,8 @@ fn drift(fig: &Path, gen_dir: &Path, c: &mut Claims) -> Res<()> {
             },
             Panel {
                 title: "RK4 leaks it, the discrete gradient keeps it",
-                y_label: "(H(t) − H(0)) / H(0)",
-                series: vec![
-                    Series { name: "rk4", values: &curves[1].2 },
-                    Series { name: "discrete-gradient", values: &curves[2].2 },
-                ],
+                y_label: "(H(t) − H(0)) / H(0) × 10⁷",
+                series: vec![Series { name: "rk4", values: &rk4 }, Series { name: "discrete-gradient", values: &dg }],
                 limits: vec![],
             },
         ],
@@ -180,18 +184,20 @@ fn residuals(gen_dir: &Path, c: &mut Claims) -> Res<()> {
         ("hardening spring", "quartic", reference::hardening_oscillator(1.0, 4.0, 50.0, 0.1, 0.8)?, 5e-3),
         ("pendulum", "cosine", reference::pendulum(0.5, 0.8, 9.81, 2.5)?, 1e-2),
     ];
-    let mut table = String::from("| system | H |");
-    for m in Method::ALL {
-        write!(table, " {} |", m.name())?;
+    // one row per integrator, one column per system (fits the page)
+    let mut table = String::from("| integrator |");
+    let mut rule = String::from("|---|");
+    for (name, kind, _, _) in &systems {
+        write!(table, " {name} ({kind} H) |")?;
+        rule.push_str("---|");
     }
-    table.push_str("\n|---|---|");
-    table.push_str(&"---|".repeat(Method::ALL.len()));
-    table.push('\n');
-    for (name, kind, g, dt) in systems {
-        let sys = compile(&g)?;
-        write!(table, "| {name} | {kind} |")?;
-        for m in Method::ALL {
-            let run = simulate(&sys, &sys.initial_state(), SimulationOptions::new(m, dt, 1000.0 * dt))?;
+    writeln!(table, "\n{rule}")?;
+    let compiled: Vec<_> =
+        systems.iter().map(|(_, _, g, dt)| compile(g).map(|s| (s, *dt))).collect::<Result<_, _>>()?;
+    for m in Method::ALL {
+        write!(table, "| {} |", m.name())?;
+        for ((name, ..), (sys, dt)) in systems.iter().zip(&compiled) {
+            let run = simulate(sys, &sys.initial_state(), SimulationOptions::new(m, *dt, 1000.0 * dt))?;
             let r = run.ledger.audit(1e-12).max_rel_residual;
             write!(table, " {r:.1e} |")?;
             c.residuals.push((name, m, r));
@@ -222,34 +228,30 @@ fn long_run(fig: &Path, gen_dir: &Path, c: &mut Claims) -> Res<()> {
         t = run.trace.column("t").ok_or("no t column")?;
         rels.push(rel);
     }
-    // every 10th point is plenty for a 900-pixel-wide figure
-    let thin = |v: &[f64]| v.iter().step_by(10).copied().collect::<Vec<f64>>();
-    let t = thin(&t);
-    let rels: Vec<Vec<f64>> = rels.iter().map(|r| thin(r)).collect();
+    // the largest |error| in each window of 2 s (100 steps): an envelope that shows whether
+    // the error stays bounded or grows, without aliasing the fast oscillation of the error
+    let window = 100;
+    // (row 0 is the initial state; the 20 000 steps after it make 200 whole windows)
+    let envelope = |v: &[f64]| v[1..].chunks_exact(window).map(max_abs).collect::<Vec<f64>>();
+    let t: Vec<f64> = t[1..].chunks_exact(window).map(|w| w[w.len() - 1]).collect();
+    let rels: Vec<Vec<f64>> = rels.iter().map(|r| envelope(r)).collect();
+    // each method's error at its own scale (the axis labels have one decimal)
+    let (mid, g2, rk4, dg) =
+        (scaled(&rels[1], 1e3), scaled(&rels[2], 1e6), scaled(&rels[3], 1e3), scaled(&rels[0], 1e3));
+    let panel = |title, y_label, series| Panel { title, y_label, series, limits: vec![] };
     write_svg(
         &fig.join("long_run.svg"),
-        (900, 420),
-        (1, 2),
+        (1200, 420),
+        (1, 3),
         &t,
         &[
-            Panel {
-                title: "midpoint and Gauss 2: bounded error",
-                y_label: "(H(t) − H(0)) / H(0)",
-                series: vec![
-                    Series { name: "midpoint", values: &rels[1] },
-                    Series { name: "gauss2", values: &rels[2] },
-                ],
-                limits: vec![],
-            },
-            Panel {
-                title: "RK4 drifts, the discrete gradient does not",
-                y_label: "(H(t) − H(0)) / H(0)",
-                series: vec![
-                    Series { name: "rk4", values: &rels[3] },
-                    Series { name: "discrete-gradient", values: &rels[0] },
-                ],
-                limits: vec![],
-            },
+            panel("midpoint: bounded", "max |H − H(0)| / H(0) × 10³", vec![Series { name: "midpoint", values: &mid }]),
+            panel("Gauss 2: bounded", "max |H − H(0)| / H(0) × 10⁶", vec![Series { name: "gauss2", values: &g2 }]),
+            panel(
+                "RK4 drifts, the discrete gradient does not",
+                "max |H − H(0)| / H(0) × 10³",
+                vec![Series { name: "rk4", values: &rk4 }, Series { name: "discrete-gradient", values: &dg }],
+            ),
         ],
     )?;
     write(&gen_dir.join("long_run.md"), &table)
