@@ -3,7 +3,7 @@
 //!
 //! A 1 kg mass (`mass`, on the junction `v`) driven by a controller part (`ctrl`): the
 //! [`EnergyTankController`] or, for comparison, the constant [`ImpedanceController`].
-//! Scenario A of `notes/paper.md`: `k_co = 100 N/m`, `b_o = 20 N·s/m`, `E_max = 6 J`,
+//! Scenario A of the book's chapter on the paper (`book/src/paper.md`): `k_co = 100 N/m`, `b_o = 20 N·s/m`, `E_max = 6 J`,
 //! `P_cmax = 4 W`, a minimum-jerk move 0 → 1 m in 0.5 s, `H_tank(0) = 6 J`, `ε = 0.01 J`, 3 s.
 
 use std::fmt;

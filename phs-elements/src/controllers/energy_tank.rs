@@ -16,7 +16,7 @@
 //! varies, because the MTF is power-conserving; the tank is debited exactly the work done on
 //! the plant, in continuous and in sampled mode.
 //!
-//! Decisions the paper leaves open (numbers refer to `notes/paper.md`):
+//! Decisions the paper leaves open (numbers refer to the decisions listed in the book, `book/src/paper.md`):
 //! 1. (8) is tested as `k_co x_e² > 2 E_max − m ẋ²` (no 0/0 at `x_e = 0`);
 //! 2. `k_c` is clamped to `[0, k_co]`; the output `k_clamped` says when stiffness alone cannot
 //!    enforce the limit (kinetic energy already above `E_max`);
@@ -86,7 +86,7 @@ pub struct TankParams {
 }
 
 impl Default for TankParams {
-    /// The paper's simulation parameters with scenario A of `notes/paper.md`.
+    /// The paper's simulation parameters with scenario A (`book/src/paper.md`).
     fn default() -> Self {
         Self {
             stiffness: 100.0,
