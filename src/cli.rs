@@ -94,6 +94,33 @@ pub enum Command {
         #[arg(long)]
         closed: bool,
     },
+    /// Run a model over every combination of parameter values, in parallel on all cores, and
+    /// write one CSV row per run (parameters, energies, audit verdict, metrics); exits with 1
+    /// when a run failed or its audit did. `--shard I/N` runs one slice, for cluster array jobs.
+    Sweep {
+        /// The model file (TOML).
+        model: PathBuf,
+        #[allow(missing_docs)]
+        #[command(flatten)]
+        sim: SimArgs,
+        /// NAME=START:STEP:END or NAME=V1,V2,… (a model parameter or PART.NAME); repeatable, the
+        /// last varies fastest.
+        #[arg(long = "grid", required = true, allow_hyphen_values = true)]
+        grids: Vec<String>,
+        /// A trace column summarised per run: COLUMN:max|min|maxabs|final|mean; repeatable.
+        #[arg(long = "metric")]
+        metrics: Vec<String>,
+        /// Write the table here instead of stdout.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Run only the I-th (0-based) of N contiguous slices of the runs; shard 0 writes the
+        /// header, so the shards' outputs concatenated in order are the whole table.
+        #[arg(long)]
+        shard: Option<String>,
+        /// Threads (default: all cores).
+        #[arg(long, default_value_t = 0)]
+        jobs: usize,
+    },
     /// Draw the bond graph as the textbooks do (`I: mass`, `0`/`1` junctions, half arrows in
     /// the power direction, causal strokes from the compiler's causality assignment, parts as
     /// boxes): Graphviz DOT to stdout by default, SVG rendered without Graphviz with --format svg
@@ -250,6 +277,9 @@ pub fn run(args: impl IntoIterator<Item = String>, out: &mut dyn Write) -> Resul
         }
         Command::Audit { model, sim, tolerance, ports, closed } => {
             audit(&model, &sim, tolerance, Passivity::from_args(ports, closed), out)
+        }
+        Command::Sweep { model, sim, grids, metrics, out: path, shard, jobs } => {
+            sweep(&model, &sim, SweepArgs { grids, metrics, path, shard, jobs }, out)
         }
         Command::Graph { model, out: path, format, numbers, names, annotate } => {
             let opts = crate::draw::DrawOptions { numbers, names, annotate, ..Default::default() };
@@ -631,6 +661,82 @@ fn simulate_cmd(
              (partial)",
             result.final_time, result.stats.steps
         ))),
+    }
+}
+
+/// The arguments of `phs sweep` besides the model and the simulation options.
+struct SweepArgs {
+    grids: Vec<String>,
+    metrics: Vec<String>,
+    path: Option<PathBuf>,
+    shard: Option<String>,
+    jobs: usize,
+}
+
+fn sweep(path: &Path, a: &SimArgs, s: SweepArgs, out: &mut dyn Write) -> Result<(), CliError> {
+    use crate::sweep::{Grid, Metric, Shard, Sweep};
+    let grids = s
+        .grids
+        .iter()
+        .map(|g| Grid::parse(g).map_err(|e| CliError::Usage(format!("--grid {e}"))))
+        .collect::<Result<Vec<_>, _>>()?;
+    let metrics = s
+        .metrics
+        .iter()
+        .map(|m| Metric::parse(m).map_err(|e| CliError::Usage(format!("--metric {e}"))))
+        .collect::<Result<Vec<_>, _>>()?;
+    let shard = s.shard.as_deref().map(|t| Shard::parse(t).map_err(|e| CliError::Usage(format!("--shard {e}"))));
+    let shard = shard.transpose()?.unwrap_or(Shard { index: 0, count: 1 });
+    let (model, _) = load(path, a)?;
+    let options = options(&model, a)?;
+    let sweep = Sweep { model, grids, metrics, options };
+    sweep.check().map_err(CliError::Usage)?;
+    let total = sweep.total().map_err(CliError::Usage)?;
+    let range = shard.range(total);
+    if let Some(p) = &s.path {
+        crate::files::check_outputs(&[("--out", p)], &inputs_of(&sweep.model, path)).map_err(CliError::Usage)?;
+    }
+    let file = s.path.as_deref().map(|p| OutputFile::create(p).map_err(|e| path_error("--out", p, &e))).transpose()?;
+    let n = range.len();
+    let show = std::io::stderr().is_terminal() && n > 1;
+    let progress = |done: usize| {
+        if show {
+            eprint!(
+                "
+{done}/{n} runs"
+            );
+        }
+    };
+    let rows = sweep.run(range, s.jobs, &progress).map_err(CliError::Failed)?;
+    if show {
+        eprintln!();
+    }
+    let mut text = Vec::new();
+    if shard.index == 0 {
+        text.extend_from_slice(sweep.header().as_bytes());
+        text.push(b'\n');
+    }
+    sweep.write_rows(&rows, &mut text).map_err(io)?;
+    match file {
+        Some(f) => {
+            let p = f.path().to_owned();
+            f.writer()
+                .and_then(|mut w| w.write_all(&text).and_then(|()| w.flush()))
+                .and_then(|()| f.commit())
+                .map_err(|e| path_error("--out", &p, &e))?
+        }
+        None => out.write_all(&text).map_err(io)?,
+    }
+    let bad: Vec<String> =
+        rows.iter().filter(|r| r.status != "ok" || !r.passive || !r.balanced).map(|r| r.index.to_string()).collect();
+    if bad.is_empty() {
+        Ok(())
+    } else {
+        Err(CliError::Failed(format!(
+            "{} of {n} runs failed or did not pass the audit (index {})",
+            bad.len(),
+            bad.iter().take(20).cloned().collect::<Vec<_>>().join(", ")
+        )))
     }
 }
 

@@ -45,6 +45,7 @@ pub mod files;
 pub mod model;
 pub mod plot;
 pub mod reference;
+pub mod sweep;
 
 /// The everyday names.
 pub mod prelude {

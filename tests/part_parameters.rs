@@ -136,14 +136,23 @@ fn set_reaches_the_model_and_any_instance() {
     assert_eq!(coefficients(&m).iter().find(|(e, _)| e == "a.spring").unwrap().1, 9.0);
     for (name, fragment) in [
         ("q", "the model has no parameter 'q'"),
-        ("c.k", "no part instance 'c'"),
+        ("c.k", "no element or part instance 'c'"),
         ("a.kk", "part 'a' has no parameter 'kk' (did you mean 'k'?)"),
-        ("a.k.x", "no part instance 'k'"),
+        ("a.k.x", "no element or part instance 'k'"),
+        ("a.spring.stifness", "element 'a.spring' (spring) has no field 'stifness' (did you mean 'stiffness'?)"),
+        ("a.mass.mass.x", "'mass' is a mass element, not a part"),
     ] {
         let e = m.set(name, 1.0).err().unwrap();
         assert!(e.contains(fragment), "{name}: {e}");
     }
     assert!(m.set("a.k", f64::NAN).is_err());
+    // a field of an element inside a part, and of a top-level element
+    let mut m = model("", "").unwrap();
+    m.set("b.spring.stiffness", 12.0).unwrap();
+    m.set("ground.value", 0.0).unwrap();
+    let c = coefficients(&m);
+    assert_eq!(c.iter().find(|(e, _)| e == "b.spring").unwrap().1, 12.0);
+    assert_eq!(c.iter().find(|(e, _)| e == "a.spring").unwrap().1, 100.0);
 }
 
 #[test]

@@ -70,7 +70,7 @@ pub use ledger::{
 };
 pub use linear::DENSE_LIMIT;
 pub use method::{GradientKind, Method};
-pub use output::{Columns, CsvSink, Discard, JsonLinesSink, Sink, Tee, Thinned};
+pub use output::{Columns, CsvSink, Discard, JsonLinesSink, Sink, Tee, Thinned, csv_field, push_number};
 pub use simulation::{
     DEFAULT_MAX_TRACE_BYTES, MAX_STEPS, Schedule, SignalMode, Simulation, SimulationFailure, SimulationOptions,
     SimulationResult, TRACE_RESERVE_BYTES, simulate, simulate_into, trace_column_definitions, trace_columns,

@@ -79,7 +79,7 @@ impl Columns {
 
 /// Appends `v` in its shortest exact decimal form (`{:?}`), zeros as `0`, non-finite values as
 /// `NaN`, `inf`, `-inf`.
-pub(crate) fn push_number(line: &mut String, v: f64) {
+pub fn push_number(line: &mut String, v: f64) {
     use std::fmt::Write as _;
     if v == 0.0 {
         // also −0.0: a sign on zero means nothing to a reader of the file
@@ -110,7 +110,8 @@ impl<W: Write> CsvSink<W> {
     }
 }
 
-pub(crate) fn csv_field(line: &mut String, name: &str) {
+/// Appends a CSV field, quoted when it holds a comma, a quote or a line break.
+pub fn csv_field(line: &mut String, name: &str) {
     if name.contains([',', '"', '\n', '\r']) {
         line.push('"');
         line.push_str(&name.replace('"', "\"\""));

@@ -387,7 +387,23 @@ fn graph_in(
     let mut g = BondGraph::new();
     let mut ids: BTreeMap<&str, (ElementId, &ElementDef)> = BTreeMap::new();
     let definitions = definitions(model);
-    for el in &model.elements {
+    // fields set from outside (`Model::set("spring.stiffness", …)`) replace the file's
+    let patched: Vec<Option<ElementDef>> = model
+        .elements
+        .iter()
+        .map(|el| match overrides.get(&format!("{path}{}", el.name)) {
+            Some(set) if el.kind != "subsystem" => {
+                let mut e = el.clone();
+                for (k, v) in set {
+                    e.fields.insert(k.clone(), Value::Number(*v));
+                }
+                Some(e)
+            }
+            _ => None,
+        })
+        .collect();
+    for (el, patch) in model.elements.iter().zip(&patched) {
+        let el = patch.as_ref().unwrap_or(el);
         let f = Fields { model, el, params };
         let Some(&(_, allowed)) = ELEMENT_TYPES.iter().find(|(t, _)| *t == el.kind) else {
             let d = model.diag(&el.spans.kind, format!("unknown element type '{}'", short(&el.kind)));

@@ -355,9 +355,11 @@ impl Model {
     }
 
     /// Sets a parameter from outside (`phs … --set NAME=VALUE`): `NAME` is a parameter of the
-    /// model, `part.NAME` one of the instance `part` (any depth: `outer.inner.NAME`). The value
-    /// wins over the file's, and over the instance's `params`. An unknown name is an error that
-    /// lists the parameters there are.
+    /// model, `part.NAME` one of the instance `part` (any depth: `outer.inner.NAME`), and
+    /// `element.FIELD` a numeric field of an element (`spring.stiffness`, or
+    /// `ctrl.energy_limit` of a built-in controller; inside parts too: `part.spring.stiffness`).
+    /// The value wins over the file's, and over the instance's `params`. An unknown name is an
+    /// error that lists what there is.
     pub fn set(&mut self, name: &str, value: f64) -> Result<(), String> {
         if !value.is_finite() {
             return Err(format!("{name} = {value}: not a finite number"));
@@ -375,19 +377,39 @@ impl Model {
                 None => Err(unknown_parameter(param, "the model", self.parameters.keys())),
             };
         };
-        // walk the instance path through the definitions
+        // walk the instance path through the definitions; the last step may also be an element
+        // that is not a part, whose numeric field is then set (`spring.stiffness`,
+        // `ctrl.energy_limit` for a built-in controller)
+        let steps: Vec<&str> = path.split('.').collect();
         let mut def: &Model = self;
-        for inst in path.split('.') {
-            let el = def.elements.iter().find(|e| e.name == inst && e.kind == "subsystem").ok_or_else(|| {
-                let parts: Vec<&str> =
-                    def.elements.iter().filter(|e| e.kind == "subsystem").map(|e| e.name.as_str()).collect();
+        for (k, inst) in steps.iter().enumerate() {
+            let Some(el) = def.elements.iter().find(|e| e.name == *inst) else {
+                let names: Vec<&str> = def.elements.iter().map(|e| e.name.as_str()).collect();
                 let hint =
-                    nearest(inst, parts.iter().copied()).map_or(String::new(), |n| format!(" (did you mean '{n}'?)"));
-                format!(
-                    "no part instance '{inst}'{hint}; parts: {}",
-                    if parts.is_empty() { "none".to_owned() } else { parts.join(", ") }
-                )
-            })?;
+                    nearest(inst, names.iter().copied()).map_or(String::new(), |n| format!(" (did you mean '{n}'?)"));
+                return Err(format!("no element or part instance '{inst}'{hint}"));
+            };
+            if el.kind != "subsystem" {
+                if let Some(next) = steps.get(k + 1) {
+                    return Err(format!("'{inst}' is a {} element, not a part: it has no '{next}'", el.kind));
+                }
+                let fields = build::ELEMENT_TYPES
+                    .iter()
+                    .find(|(t, _)| *t == el.kind)
+                    .map(|(_, f)| f.iter().map(|f| f.trim_end_matches('?')).collect::<Vec<_>>())
+                    .unwrap_or_default();
+                if !fields.contains(&param) {
+                    let hint = nearest(param, fields.iter().copied())
+                        .map_or(String::new(), |n| format!(" (did you mean '{n}'?)"));
+                    return Err(format!(
+                        "element '{path}' ({}) has no field '{param}'{hint}; its fields: {}",
+                        el.kind,
+                        if fields.is_empty() { "none".to_owned() } else { fields.join(", ") }
+                    ));
+                }
+                self.overrides.entry(path.to_owned()).or_default().insert(param.to_owned(), value);
+                return Ok(());
+            }
             let of = match el.fields.get("of") {
                 Some(Value::Text(of)) => of.as_str(),
                 _ => return Err(format!("instance '{inst}' names no definition (`of`)")),
