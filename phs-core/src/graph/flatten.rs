@@ -110,7 +110,9 @@ pub(crate) struct FlatModel {
 impl FlatModel {
     /// The bond at `port` of node `n`.
     pub fn bond_at(&self, n: usize, port: usize) -> Option<usize> {
-        self.nodes[n].bonds.iter().find(|(_, p)| *p == port).map(|(b, _)| *b)
+        // sorted by port: a binary search, so a junction of 10⁵ bonds costs O(log n) a lookup
+        let bonds = &self.nodes[n].bonds;
+        bonds.binary_search_by_key(&port, |&(_, p)| p).ok().map(|i| bonds[i].0)
     }
     /// The other end of bond `b` seen from node `n`.
     pub fn other(&self, b: usize, n: usize) -> usize {

@@ -116,6 +116,9 @@ impl Measure {
 pub(crate) struct Node {
     pub name: String,
     pub element: Element,
+    /// The next free port of a junction (one past the highest port bonded), so that bonding a
+    /// junction costs O(1), not a scan of its bonds: a star of 10⁵ springs builds in linear time.
+    pub next_port: usize,
 }
 
 #[derive(Debug, Clone)]
@@ -182,7 +185,7 @@ impl BondGraph {
             return Err(PhsError::DuplicateName { name: name.to_owned() });
         }
         let element = element.into_element();
-        let idx = self.graph.add_node(Node { name: name.to_owned(), element });
+        let idx = self.graph.add_node(Node { name: name.to_owned(), element, next_port: 0 });
         self.names.insert(name.to_owned(), idx);
         Ok(ElementId(idx))
     }
@@ -260,6 +263,10 @@ impl BondGraph {
             to.element.0,
             Edge::Bond { from_port: fp, to_port: tp, order: self.order },
         );
+        for (n, k) in [(from.element.0, fp), (to.element.0, tp)] {
+            let node = &mut self.graph[n];
+            node.next_port = node.next_port.max(k + 1);
+        }
         Ok(BondId(e))
     }
 
@@ -449,7 +456,7 @@ impl BondGraph {
                 }))
         };
         let k = match node.element.power_ports() {
-            PortCount::Any => p.port.unwrap_or_else(|| used().map(|u| u + 1).max().unwrap_or(0)),
+            PortCount::Any => p.port.unwrap_or(node.next_port),
             PortCount::Fixed(0) => {
                 return Err(PhsError::WrongPortKind {
                     element: node.name.clone(),
@@ -480,7 +487,9 @@ impl BondGraph {
                 k
             }
         };
-        if used().any(|u| u == k) {
+        // a junction's automatic port is past every bonded one: free without a scan
+        let automatic = matches!(node.element.power_ports(), PortCount::Any) && p.port.is_none();
+        if !automatic && used().any(|u| u == k) {
             return Err(self.connected_twice(p.element, k));
         }
         Ok(k)
