@@ -112,3 +112,61 @@ fn bonds_to_a_part_get_strokes_and_culprits_inside_it_are_named_hierarchically()
     assert_eq!(c.problems[0].culprit, "part.m");
     Ok(())
 }
+
+/// `inner`: port `p` → 1 → C; `mid`: port `q` → `inner.p`; top: Se → 1 → I and 1 → `mid.q`.
+fn nested() -> Result<BondGraph, PhsError> {
+    let mut inner = BondGraph::new();
+    let p = inner.add_port("p", Variable::Flow)?;
+    let v = inner.add_one("v")?;
+    let spring = inner.add("spring", Spring::new(4.0))?;
+    inner.bond(p, v)?;
+    inner.bond(v, spring)?;
+    let mut mid = BondGraph::new();
+    let q = mid.add_port("q", Variable::Flow)?;
+    let i = mid.add_subsystem("inner", inner)?;
+    mid.bond(q, mid.port_named(i, "p")?)?;
+    let mut g = BondGraph::new();
+    let force = g.add("force", EffortSource::new(1.0))?;
+    let w = g.add_one("w")?;
+    let mass = g.add("mass", Mass::new(1.0))?;
+    let m = g.add_subsystem("mid", mid)?;
+    g.bond(force, w)?;
+    g.bond(w, mass)?;
+    g.bond(w, g.port_named(m, "q")?)?;
+    Ok(g)
+}
+
+#[test]
+fn bonds_inside_parts_get_the_strokes_of_the_flattened_model() -> Result<(), PhsError> {
+    let g = nested()?;
+    let c = causality(&g)?;
+    assert!(c.problems.is_empty(), "{:?}", c.problems);
+    let strokes = |path: &str| -> Vec<Option<BondEnd>> {
+        c.part(path).unwrap_or_else(|| panic!("no part {path}")).iter().map(|b| b.stroke).collect()
+    };
+    // the same graph flattened by hand, each port a two-bond 0-junction
+    let mut f = BondGraph::new();
+    let force = f.add("force", EffortSource::new(1.0))?;
+    let w = f.add_one("w")?;
+    let mass = f.add("mass", Mass::new(1.0))?;
+    let q = f.add_zero("q")?;
+    let p = f.add_zero("p")?;
+    let v = f.add_one("v")?;
+    let spring = f.add("spring", Spring::new(4.0))?;
+    let [b_pv, b_vs, b_qp] = [f.bond(p, v)?, f.bond(v, spring)?, f.bond(q, p)?];
+    f.bond(force, w)?;
+    f.bond(w, mass)?;
+    f.bond(w, q)?;
+    let flat = causality(&f)?;
+    let s = |b| flat.bond(b).and_then(|x| x.stroke);
+    assert_eq!(strokes("mid.inner"), vec![s(b_pv), s(b_vs)]);
+    assert_eq!(strokes("mid"), vec![s(b_qp)]);
+    // the spring in integral causality: it receives the flow, the stroke at the junction
+    assert_eq!(strokes("mid.inner"), vec![Some(BondEnd::Tail), Some(BondEnd::Tail)]);
+    // the part's own bond ids, in its order
+    let inner = g.subsystem_at("mid.inner").unwrap();
+    let ids: Vec<_> = c.part("mid.inner").unwrap().iter().map(|b| b.bond).collect();
+    assert_eq!(ids, inner.bonds().iter().map(|b| b.id).collect::<Vec<_>>());
+    assert!(c.part("mid.nothing").is_none() && c.part("force").is_none());
+    Ok(())
+}

@@ -73,12 +73,23 @@ pub struct CausalityReport {
     pub problems: Vec<CausalityProblem>,
     /// The compiler's notes (free causality chosen, …).
     pub notes: Vec<String>,
+    /// The bonds inside each subsystem instance (recursively), by instance path (`ctrl`,
+    /// `ctrl.inner`), each in the order of that subsystem's own [`BondGraph::bonds`] (its
+    /// [`BondId`]s are the subsystem graph's): what a drawing of the part's inside needs.
+    pub parts: Vec<(String, Vec<BondCausality>)>,
 }
 
 impl CausalityReport {
     /// The causality of one bond.
     pub fn bond(&self, id: BondId) -> Option<&BondCausality> {
         self.bonds.iter().find(|b| b.bond == id)
+    }
+
+    /// The causality of the bonds inside the subsystem instance at `path` (`ctrl`,
+    /// `ctrl.inner`), in the order of its [`BondGraph::bonds`]; `None` if there is no such
+    /// instance.
+    pub fn part(&self, path: &str) -> Option<&[BondCausality]> {
+        self.parts.iter().find(|(p, _)| p == path).map(|(_, b)| b.as_slice())
     }
 }
 
@@ -90,16 +101,23 @@ pub fn causality(graph: &BondGraph) -> Result<CausalityReport> {
     validate::connections(&flat)?;
     let a = analyse(&flat);
     let name = |n: usize| flat.nodes[n].name.clone();
-    let bonds = graph
-        .bonds()
+    let strokes = |g: &BondGraph, start: usize| -> Vec<BondCausality> {
+        g.bonds()
+            .iter()
+            .enumerate()
+            .map(|(k, info)| {
+                let b = start + k;
+                let fb = &flat.bonds[b];
+                let stroke = a.setter[b].map(|s| if s == fb.from { BondEnd::Head } else { BondEnd::Tail });
+                BondCausality { bond: info.id, stroke }
+            })
+            .collect()
+    };
+    let bonds = strokes(graph, flat.top_bonds);
+    let parts = flat
+        .parts
         .iter()
-        .enumerate()
-        .map(|(k, info)| {
-            let b = flat.top_bonds + k;
-            let fb = &flat.bonds[b];
-            let stroke = a.setter[b].map(|s| if s == fb.from { BondEnd::Head } else { BondEnd::Tail });
-            BondCausality { bond: info.id, stroke }
-        })
+        .filter_map(|(path, start)| Some((path.clone(), strokes(graph.subsystem_at(path)?, *start))))
         .collect();
     let problems = a
         .problems
@@ -111,5 +129,5 @@ pub fn causality(graph: &BondGraph) -> Result<CausalityReport> {
             CausalityProblem { error: p.error, culprit, involved }
         })
         .collect();
-    Ok(CausalityReport { bonds, problems, notes: a.notes })
+    Ok(CausalityReport { bonds, problems, notes: a.notes, parts })
 }

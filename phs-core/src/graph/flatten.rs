@@ -105,6 +105,10 @@ pub(crate) struct FlatModel {
     /// The top-level graph's bonds are `bonds[top_bonds..]`, in the order they were made
     /// (subsystems are flattened first).
     pub top_bonds: usize,
+    /// Each embedded subsystem instance (recursively, inner ones first) by its path (`ctrl`,
+    /// `ctrl.inner`) with the index of its first own bond: its bonds are
+    /// `bonds[start..start + n]` in the order of its [`BondGraph::bonds`].
+    pub parts: Vec<(String, usize)>,
 }
 
 impl FlatModel {
@@ -217,6 +221,8 @@ fn flatten_into(graph: &BondGraph, prefix: &str, top: bool, out: &mut FlatModel)
     };
     if top {
         out.top_bonds = out.bonds.len();
+    } else {
+        out.parts.push((prefix.trim_end_matches('.').to_owned(), out.bonds.len()));
     }
     let mut edges: Vec<_> = g.edge_references().collect();
     edges.sort_by_key(|e| match e.weight() {

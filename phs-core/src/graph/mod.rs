@@ -371,6 +371,19 @@ impl BondGraph {
         v.into_iter().map(|(_, b)| b).collect()
     }
 
+    /// The graph of the subsystem instance at `path` (`ctrl`, `ctrl.inner`: names joined by
+    /// `.`), if every name on the path is a subsystem.
+    pub fn subsystem_at(&self, path: &str) -> Option<&BondGraph> {
+        let mut g = self;
+        for name in path.split('.') {
+            match &g.element(g.id(name)?)?.kind {
+                ElementKind::Subsystem(sub) => g = sub,
+                _ => return None,
+            }
+        }
+        Some(g)
+    }
+
     /// All signal links, in the order they were made.
     pub fn links(&self) -> Vec<LinkInfo> {
         let mut v: Vec<(usize, LinkInfo)> = self
