@@ -117,6 +117,12 @@ pub enum Command {
         /// Annotate the bonds with their effort and flow names (e₁, f₁, …).
         #[arg(long)]
         annotate: bool,
+        /// Draw parts as clusters of their own bond graph: all of them (recursively) without a
+        /// value, else only the instances named, by path (`--expand ctrl,ctrl.inner`; a part
+        /// inside another expands the outer one too). Write the names after the model or as
+        /// `--expand=NAMES`.
+        #[arg(long, value_name = "NAMES", num_args = 0..=1, value_delimiter = ',', default_missing_value = "")]
+        expand: Option<Vec<String>>,
     },
 }
 
@@ -251,8 +257,13 @@ pub fn run(args: impl IntoIterator<Item = String>, out: &mut dyn Write) -> Resul
         Command::Audit { model, sim, tolerance, ports, closed } => {
             audit(&model, &sim, tolerance, Passivity::from_args(ports, closed), out)
         }
-        Command::Graph { model, out: path, format, numbers, names, annotate } => {
-            let opts = crate::draw::DrawOptions { numbers, names, annotate, ..Default::default() };
+        Command::Graph { model, out: path, format, numbers, names, annotate, expand } => {
+            let expand = match expand {
+                None => crate::draw::Expand::None,
+                Some(v) if v.iter().all(|n| n.is_empty()) => crate::draw::Expand::All,
+                Some(v) => crate::draw::Expand::Only(v.into_iter().filter(|n| !n.is_empty()).collect()),
+            };
+            let opts = crate::draw::DrawOptions { numbers, names, annotate, expand, ..Default::default() };
             graph(&model, path, format, opts, out)
         }
     }
@@ -711,6 +722,17 @@ fn audit(path: &Path, a: &SimArgs, tolerance: f64, wrt: Passivity, out: &mut dyn
     }
 }
 
+/// The paths of the parts of `g`, recursively (`ctrl`, `ctrl.inner`).
+fn part_paths(g: &phs_core::BondGraph, prefix: &str, out: &mut Vec<String>) {
+    for (_, name, el) in g.elements() {
+        if let phs_core::ElementKind::Subsystem(sub) = &el.kind {
+            let path = format!("{prefix}{name}");
+            out.push(path.clone());
+            part_paths(sub, &format!("{path}."), out);
+        }
+    }
+}
+
 fn graph(
     path: &Path,
     file: Option<PathBuf>,
@@ -724,6 +746,20 @@ fn graph(
     }
     let target = file.as_deref().map(|p| OutputFile::create(p).map_err(|e| path_error("--out", p, &e))).transpose()?;
     let g = model.graph()?;
+    if let crate::draw::Expand::Only(names) = &opts.expand {
+        for n in names {
+            if g.subsystem_at(n).is_none() {
+                let mut parts = Vec::new();
+                part_paths(&g, "", &mut parts);
+                let known = if parts.is_empty() {
+                    "it has none".to_owned()
+                } else {
+                    format!("its parts: {}", parts.join(", "))
+                };
+                return Err(CliError::Usage(format!("--expand: '{n}' is not a part of the model ({known})")));
+            }
+        }
+    }
     // boxes show the model file's type (`energy_tank_controller`, `gain`)
     let opts = opts.with_types_of(&model, &g);
     let causality = match phs_core::causality(&g) {

@@ -8,7 +8,9 @@ use std::path::{Path, PathBuf};
 
 use phs::core::{BondGraph, causality};
 use phs::draw::layout::layout;
-use phs::draw::{Diagram, DrawOptions};
+use phs::draw::layout::{Layout, Rect, header, header_text};
+use phs::draw::notation::Glyph;
+use phs::draw::{Diagram, DrawOptions, Expand};
 use phs::model::Model;
 use phs::prelude::*;
 use quick_xml::events::Event;
@@ -62,12 +64,34 @@ fn examples() -> Vec<PathBuf> {
 fn models() -> Vec<(String, String, BondGraph, DrawOptions)> {
     let mut v: Vec<Model> = examples().iter().map(|p| Model::from_file(p).unwrap()).collect();
     v.push(Model::from_toml(CLASH, "clash.toml").unwrap());
+    v.push(Model::from_file(&plant()).unwrap());
     v.into_iter()
         .map(|m| {
             let g = m.graph().unwrap();
             let opts = DrawOptions::default().with_types_of(&m, &g);
             let name = m.name.clone().unwrap();
             (name.clone(), name, g, opts)
+        })
+        .collect()
+}
+
+/// A mass driven by a file part with a power port and signal ports (`tests/drawing_models`).
+fn plant() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/drawing_models/plant.toml")
+}
+
+/// The models drawn with `--expand`: the built-in energy-tank controller (a built-in part is a
+/// subsystem like any other, so it expands too) and the file part with signal ports.
+fn expanded() -> Vec<(String, BondGraph, DrawOptions)> {
+    let tank = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/models/energy_tank_a.toml");
+    [tank, plant()]
+        .iter()
+        .map(|p| {
+            let m = Model::from_file(p).unwrap();
+            let g = m.graph().unwrap();
+            let mut opts = DrawOptions::default().with_types_of(&m, &g);
+            opts.expand = Expand::All;
+            (m.name.clone().unwrap(), g, opts)
         })
         .collect()
 }
@@ -186,7 +210,106 @@ fn render() -> String {
             structure(&phs::draw::svg(&title, &g, Some(&c), &all(opts)))
         ));
     }
+    for (name, g, opts) in expanded() {
+        let c = causality(&g).unwrap();
+        out.push_str(&format!("=== {name}: dot --expand\n{}", phs::draw::dot(&name, &g, Some(&c), &opts)));
+        out.push_str(&format!(
+            "=== {name}: dot --expand --numbers --names --annotate\n{}",
+            phs::draw::dot(&name, &g, Some(&c), &all(opts.clone()))
+        ));
+        out.push_str(&format!(
+            "=== {name}: svg --expand\n{}\n",
+            structure(&phs::draw::svg(&name, &g, Some(&c), &opts))
+        ));
+        out.push_str(&format!(
+            "=== {name}: svg --expand --numbers --names --annotate\n{}\n",
+            structure(&phs::draw::svg(&name, &g, Some(&c), &all(opts)))
+        ));
+    }
     out
+}
+
+/// The label boxes of one level of a laid-out drawing (a port's name, a cluster's header), each
+/// with what it is; checks that no two overlap and recurses into the clusters, whose labels must
+/// lie inside their frames.
+fn check_level(name: &str, d: &Diagram, l: &Layout) -> usize {
+    let mut labels: Vec<(String, Rect)> = Vec::new();
+    let mut checked = 0;
+    for (k, node) in d.nodes.iter().enumerate() {
+        match node.glyph {
+            Glyph::Port => labels.push((format!("port {}", node.name), l.ports[&k].label)),
+            Glyph::Cluster => {
+                let r = l.boxes[k];
+                let h = header(node);
+                labels.push((format!("header {}", node.name), header_text(node, &r)));
+                let (inside, il) = (node.inside.as_ref().unwrap(), &l.insides[&k]);
+                for (j, b) in il.boxes.iter().enumerate() {
+                    let port = inside.nodes[j].glyph == Glyph::Port;
+                    let b = if port { il.ports[&j].label } else { *b };
+                    // labels inside the frame, nodes also below its header
+                    let h = if port { 0.0 } else { h };
+                    assert!(
+                        b.x - b.w / 2.0 >= r.x - r.w / 2.0 - 1e-9
+                            && b.x + b.w / 2.0 <= r.x + r.w / 2.0 + 1e-9
+                            && b.y - b.h / 2.0 >= r.y - r.h / 2.0 + h - 1e-9
+                            && b.y + b.h / 2.0 <= r.y + r.h / 2.0 + 1e-9,
+                        "{name}: {} sticks out of {}",
+                        inside.nodes[j].name,
+                        node.name
+                    );
+                }
+                checked += 1 + check_level(name, inside, il);
+            }
+            _ => labels.push((node.name.clone(), l.boxes[k])),
+        }
+    }
+    for i in 0..labels.len() {
+        for j in i + 1..labels.len() {
+            assert!(!labels[i].1.overlaps(&labels[j].1), "{name}: {} and {} overlap", labels[i].0, labels[j].0);
+        }
+    }
+    checked
+}
+
+#[test]
+fn expanded_parts_are_clusters_whose_labels_do_not_overlap() {
+    for (name, g, opts) in expanded() {
+        let c = causality(&g).unwrap();
+        for o in [opts.clone(), all(opts.clone())] {
+            let d = Diagram::new(&name, &g, Some(&c), &o);
+            assert_eq!(check_level(&name, &d, &layout(&d)), 1, "{name}: one cluster");
+        }
+        let s = structure(&phs::draw::svg(&name, &g, Some(&c), &opts));
+        // every bond, inner ones included, has its half arrow and causal stroke
+        let bonds: Vec<&str> = s.lines().filter(|l| l.starts_with("bond")).collect();
+        let inner = g.subsystem_at("ctrl").unwrap().bonds().len();
+        assert_eq!(bonds.len(), g.bonds().len() + inner, "{name}");
+        for b in bonds {
+            assert!(b.contains("half-arrow") && b.contains("causal-stroke at "), "{name}: {b}");
+        }
+        assert!(s.lines().any(|l| l.starts_with("cluster 'ctrl'")), "{s}");
+        assert!(s.lines().any(|l| l == "node port 'ctrl.plant' {port-label=plant}"), "{s}");
+    }
+}
+
+#[test]
+fn expanding_only_named_parts() {
+    let m = Model::from_file(&plant()).unwrap();
+    let g = m.graph().unwrap();
+    let c = causality(&g).unwrap();
+    let mut opts = DrawOptions::default().with_types_of(&m, &g);
+    opts.expand = Expand::Only(vec!["ctrl".into()]);
+    assert!(phs::draw::dot("p", &g, Some(&c), &opts).contains("subgraph \"cluster_ctrl\""));
+    opts.expand = Expand::Only(vec!["other".into()]);
+    let dot = phs::draw::dot("p", &g, Some(&c), &opts);
+    assert!(!dot.contains("subgraph"), "{dot}");
+    // not expanded, the part is a box showing its signal ports, the links meet them
+    assert!(dot.contains(r#""reference" -> "ctrl":i0:w"#) && dot.contains(r#""ctrl":o0:e -> "probe""#), "{dot}");
+    let s = structure(&phs::draw::svg("p", &g, Some(&c), &opts));
+    assert!(
+        s.lines().any(|l| l == "node part 'ctrl' {label=ctrl; sublabel=impedance; signal-in=x_d; signal-out=F_c}"),
+        "{s}"
+    );
 }
 
 #[test]

@@ -25,7 +25,7 @@ use std::collections::{BTreeMap, HashMap, VecDeque};
 
 use unicode_width::UnicodeWidthStr;
 
-use super::notation::{Diagram, Glyph};
+use super::notation::{Diagram, Glyph, Node, PortKind};
 
 /// Font size of labels (px).
 pub const FONT: f64 = 14.0;
@@ -74,7 +74,67 @@ pub struct Layout {
     pub width: f64,
     /// Height of the drawing (px), without the caption.
     pub height: f64,
+    /// The inside of each expanded part (by node index; its box in [`boxes`](Self::boxes) is
+    /// the cluster's frame), in the same coordinates.
+    pub insides: BTreeMap<usize, Layout>,
+    /// Where each port of this layout (the inside of a cluster) sits on the frame: by node
+    /// index, the outward normal of its side and the box of its name.
+    pub ports: BTreeMap<usize, PortPlace>,
 }
+
+/// A port on a cluster's border.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PortPlace {
+    /// The outward normal of the side it is on: (−1, 0) left, (1, 0) right, (0, −1) top, (0, 1) bottom.
+    pub normal: (i32, i32),
+    /// The box of its name, inside the frame.
+    pub label: Rect,
+}
+
+/// Vertical distance between the signal ports listed in a part's box.
+pub const PORT_ROW: f64 = SMALL + 6.0;
+
+/// The widths of the columns of signal inputs (left) and outputs (right) in a part's box.
+pub fn signal_columns(node: &Node) -> (f64, f64) {
+    let col = |v: &[String]| {
+        if v.is_empty() { 0.0 } else { v.iter().map(|s| text_width(s, SMALL)).fold(0.0, f64::max) + 10.0 }
+    };
+    (col(&node.signal_inputs), col(&node.signal_outputs))
+}
+
+/// Where the signal port `name` of a part's box `r` is: the point on the border where the
+/// arrow meets it and the centre of its name (inputs on the left side, outputs on the right).
+pub fn signal_port(node: &Node, r: &Rect, name: &str, output: bool) -> Option<((f64, f64), (f64, f64))> {
+    let list = if output { &node.signal_outputs } else { &node.signal_inputs };
+    let k = list.iter().position(|s| s == name)?;
+    let y = r.y - (list.len() - 1) as f64 * PORT_ROW / 2.0 + k as f64 * PORT_ROW;
+    let tw = text_width(name, SMALL);
+    Some(if output {
+        ((r.x + r.w / 2.0, y), (r.x + r.w / 2.0 - 5.0 - tw / 2.0, y))
+    } else {
+        ((r.x - r.w / 2.0, y), (r.x - r.w / 2.0 + 5.0 + tw / 2.0, y))
+    })
+}
+
+/// Height of a cluster's header (its name and type).
+pub fn header(node: &Node) -> f64 {
+    8.0 + FONT + node.lines.len().saturating_sub(1) as f64 * (SMALL + 4.0) + 4.0
+}
+
+/// The box of a cluster's header text (its name and type), for a frame `r`.
+pub fn header_text(node: &Node, r: &Rect) -> Rect {
+    let w = node
+        .lines
+        .iter()
+        .enumerate()
+        .map(|(i, l)| text_width(l, if i == 0 { FONT } else { SMALL }))
+        .fold(0.0, f64::max);
+    let h = header(node) - 8.0;
+    Rect { x: r.x, y: r.y - r.h / 2.0 + 4.0 + h / 2.0, w, h }
+}
+
+/// Side length of a port's square on a cluster's border.
+pub const PORT_SIZE: f64 = 8.0;
 
 /// The extent of a node's label.
 fn size(d: &Diagram, n: usize) -> (f64, f64) {
@@ -85,19 +145,29 @@ fn size(d: &Diagram, n: usize) -> (f64, f64) {
     match node.glyph {
         Glyph::Symbol => (main + 8.0, FONT + 8.0),
         Glyph::Junction => ((main + 10.0).max(rest + 4.0), FONT + 8.0 + extra),
-        Glyph::Box => (main.max(rest) + 20.0, FONT + 14.0 + extra),
+        Glyph::Box | Glyph::Cluster => {
+            let (li, ro) = signal_columns(node);
+            let ports = node.signal_inputs.len().max(node.signal_outputs.len()) as f64;
+            (main.max(rest) + 20.0 + li + ro, (FONT + 14.0 + extra).max(ports * PORT_ROW + 8.0))
+        }
+        // inside the cluster until placed on its border
+        Glyph::Port => (text_width(&node.lines[0], SMALL) + 8.0, SMALL + 8.0),
     }
 }
 
-/// End preference of a spine (lower is better): sources, storages, resistors, the rest.
+/// End preference of a spine (lower is better): a part's ports (inside a cluster, so that
+/// they start the row at the border), sources, storages, resistors, the rest.
 fn rank(d: &Diagram, n: usize) -> u8 {
+    if d.nodes[n].glyph == Glyph::Port {
+        return 0;
+    }
     let l = d.nodes[n].lines.first().map(String::as_str).unwrap_or("");
     match l.split(':').next().unwrap_or("") {
-        "Se" | "Sf" | "MSe" | "MSf" => 0,
-        "I" => 1,
-        "C" => 2,
-        "R" | "MR" => 3,
-        _ => 4,
+        "Se" | "Sf" | "MSe" | "MSf" => 1,
+        "I" => 2,
+        "C" => 3,
+        "R" | "MR" => 4,
+        _ => 5,
     }
 }
 
@@ -141,6 +211,13 @@ fn path(adj: &[Vec<usize>], dist: &[Option<usize>], b: usize) -> Vec<usize> {
 /// Lays out a diagram on a grid (see the module docs).
 pub fn layout(d: &Diagram) -> Layout {
     let n = d.nodes.len();
+    // the insides of the expanded parts first, each at the origin
+    let mut insides: BTreeMap<usize, Layout> = BTreeMap::new();
+    for (k, node) in d.nodes.iter().enumerate() {
+        if let (Glyph::Cluster, Some(inside)) = (node.glyph, &node.inside) {
+            insides.insert(k, layout(inside));
+        }
+    }
     let mut bonds = vec![Vec::new(); n];
     for b in &d.bonds {
         bonds[b.from].push(b.to);
@@ -215,13 +292,25 @@ pub fn layout(d: &Diagram) -> Layout {
     }
     let cells: Vec<(i32, i32)> = cell.into_iter().map(|c| c.unwrap_or((0, 0))).collect();
     let sizes: Vec<(f64, f64)> = (0..n).map(|k| size(d, k)).collect();
-    let mut col_w: BTreeMap<i32, f64> = BTreeMap::new();
-    let mut row_h: BTreeMap<i32, f64> = BTreeMap::new();
+    // each node's extent around its cell's centre: (left, right, above, below); a cluster's
+    // frame is off centre by the offset that lines its port up with the outer bond
+    let mut extents: Vec<(f64, f64, f64, f64)> =
+        sizes.iter().map(|&(w, h)| (w / 2.0, w / 2.0, h / 2.0, h / 2.0)).collect();
+    let mut frames: BTreeMap<usize, Frame> = BTreeMap::new();
+    for (&k, inner) in &mut insides {
+        let f = frame(d, k, &cells, inner);
+        extents[k] = (f.w / 2.0 - f.dx, f.w / 2.0 + f.dx, f.h / 2.0 - f.dy, f.h / 2.0 + f.dy);
+        frames.insert(k, f);
+    }
+    // (left, right) of each column, (above, below) of each row
+    let mut col_w: BTreeMap<i32, (f64, f64)> = BTreeMap::new();
+    let mut row_h: BTreeMap<i32, (f64, f64)> = BTreeMap::new();
     for (k, &(c, r)) in cells.iter().enumerate() {
-        let w = col_w.entry(c).or_insert(0.0);
-        *w = w.max(sizes[k].0);
-        let h = row_h.entry(r).or_insert(0.0);
-        *h = h.max(sizes[k].1);
+        let (l, rt, a, b) = extents[k];
+        let w = col_w.entry(c).or_insert((0.0, 0.0));
+        *w = (w.0.max(l), w.1.max(rt));
+        let h = row_h.entry(r).or_insert((0.0, 0.0));
+        *h = (h.0.max(a), h.1.max(b));
     }
     // every column and row between the extremes exists (an empty one is a gap)
     let (c0, c1) = (col_w.keys().next().copied().unwrap_or(0), col_w.keys().last().copied().unwrap_or(0));
@@ -246,19 +335,19 @@ pub fn layout(d: &Diagram) -> Layout {
     let mut x = MARGIN;
     let mut last_gap = GAP_X;
     for c in c0..=c1 {
-        let w = col_w.get(&c).copied().unwrap_or(0.0);
-        xs.insert(c, x + w / 2.0);
+        let (l, r) = col_w.get(&c).copied().unwrap_or((0.0, 0.0));
+        xs.insert(c, x + l);
         last_gap = gap.get(&c).copied().unwrap_or(GAP_X);
-        x += w + last_gap;
+        x += l + r + last_gap;
     }
     let mut ys = BTreeMap::new();
     let mut y = MARGIN;
     for r in r0..=r1 {
-        let h = row_h.get(&r).copied().unwrap_or(0.0);
-        ys.insert(r, y + h / 2.0);
-        y += h + GAP_Y;
+        let (a, b) = row_h.get(&r).copied().unwrap_or((0.0, 0.0));
+        ys.insert(r, y + a);
+        y += a + b + GAP_Y;
     }
-    let boxes = cells
+    let mut boxes: Vec<Rect> = cells
         .iter()
         .zip(&sizes)
         .map(|(&(c, r), &(w, h))| Rect {
@@ -268,7 +357,200 @@ pub fn layout(d: &Diagram) -> Layout {
             h,
         })
         .collect();
-    Layout { boxes, cells, width: x - last_gap + MARGIN, height: y - GAP_Y + MARGIN }
+    for (&k, f) in &frames {
+        let r = Rect { x: boxes[k].x + f.dx, y: boxes[k].y + f.dy, w: f.w, h: f.h };
+        boxes[k] = r;
+        let inner = insides.get_mut(&k).expect("a frame per inside");
+        translate(inner, r.x - r.w / 2.0 + f.ox, r.y - r.h / 2.0 + f.top);
+        if let Some(inside) = &d.nodes[k].inside {
+            snap_ports(inside, inner, &r, &f.sides, &header_text(&d.nodes[k], &r));
+        }
+    }
+    Layout { boxes, cells, width: x - last_gap + MARGIN, height: y - GAP_Y + MARGIN, insides, ports: BTreeMap::new() }
+}
+
+/// The geometry of a cluster: frame size, the offset of its centre from its cell's (so that
+/// a port lines up with the outer bond), where its inside starts, the side of each port.
+struct Frame {
+    w: f64,
+    h: f64,
+    dx: f64,
+    dy: f64,
+    ox: f64,
+    top: f64,
+    sides: BTreeMap<usize, (i32, i32)>,
+}
+
+/// Lays out the frame of cluster `k` around `inner` (at the origin), choosing each port's side
+/// by where its outer neighbour is and mirroring the inside so that the first port is on the
+/// half next to its side.
+fn frame(d: &Diagram, k: usize, cells: &[(i32, i32)], inner: &mut Layout) -> Frame {
+    let node = &d.nodes[k];
+    let inside = node.inside.as_deref().expect("a cluster has an inside");
+    let at = cells[k];
+    // the outer neighbour of each port: (cell offset)
+    let mut sides: BTreeMap<usize, (i32, i32)> = BTreeMap::new();
+    let mut aligned: Option<usize> = None;
+    for (j, p) in inside.nodes.iter().enumerate() {
+        if p.port.is_none() {
+            continue;
+        }
+        let local = p.name.rsplit('.').next().unwrap_or(&p.name);
+        let other = d
+            .bonds
+            .iter()
+            .find_map(|b| {
+                if b.from == k && b.tail_port.as_deref() == Some(local) {
+                    Some(b.to)
+                } else if b.to == k && b.head_port.as_deref() == Some(local) {
+                    Some(b.from)
+                } else {
+                    None
+                }
+            })
+            .or_else(|| {
+                d.signals.iter().find_map(|s| {
+                    if s.to == k && s.to_port.as_deref() == Some(local) {
+                        Some(s.from)
+                    } else if s.from == k && s.from_port.as_deref() == Some(local) {
+                        Some(s.to)
+                    } else {
+                        None
+                    }
+                })
+            });
+        if let Some(o) = other {
+            let (dc, dr) = (cells[o].0 - at.0, cells[o].1 - at.1);
+            let side = if dc != 0 { (dc.signum(), 0) } else { (0, dr.signum().max(-1)) };
+            let side = if side == (0, 0) { (-1, 0) } else { side };
+            sides.insert(j, side);
+            if aligned.is_none() && ((side.0 != 0 && dr == 0) || (side.1 != 0 && dc == 0)) {
+                aligned = Some(j);
+            }
+        }
+    }
+    // mirror the inside so that the first port with a neighbour is on its side's half
+    let (w0, h0) = (inner.width, inner.height);
+    if let Some((&j, &(sx, _))) = sides.iter().find(|(_, s)| s.0 != 0)
+        && (inner.boxes[j].x - w0 / 2.0) * f64::from(sx) < 0.0
+    {
+        mirror(inner, Some(w0), None);
+    }
+    if let Some((&j, &(_, sy))) = sides.iter().find(|(_, s)| s.1 != 0)
+        && (inner.boxes[j].y - h0 / 2.0) * f64::from(sy) < 0.0
+    {
+        mirror(inner, None, Some(h0));
+    }
+    // ports without an outer neighbour: inputs left, outputs right, power ports nearest
+    for (j, p) in inside.nodes.iter().enumerate() {
+        match p.port {
+            Some(_) if sides.contains_key(&j) => {}
+            Some(PortKind::SignalInput) => {
+                sides.insert(j, (-1, 0));
+            }
+            Some(PortKind::SignalOutput) => {
+                sides.insert(j, (1, 0));
+            }
+            Some(PortKind::Power) => {
+                sides.insert(j, if inner.boxes[j].x < w0 / 2.0 { (-1, 0) } else { (1, 0) });
+            }
+            None => {}
+        }
+    }
+    let top = header(node);
+    let label_w = node
+        .lines
+        .iter()
+        .enumerate()
+        .map(|(i, l)| text_width(l, if i == 0 { FONT } else { SMALL }))
+        .fold(0.0, f64::max);
+    let w = w0.max(label_w + 24.0);
+    let h = top + h0;
+    let ox = (w - w0) / 2.0;
+    let (mut dx, mut dy) = (0.0, 0.0);
+    if let Some(j) = aligned {
+        let (px, py) = (ox + inner.boxes[j].x, top + inner.boxes[j].y);
+        if sides[&j].0 != 0 {
+            dy = h / 2.0 - py;
+        } else {
+            dx = w / 2.0 - px;
+        }
+    }
+    Frame { w, h, dx, dy, ox, top, sides }
+}
+
+/// Moves a layout (and the insides in it) by (dx, dy).
+fn translate(l: &mut Layout, dx: f64, dy: f64) {
+    for b in &mut l.boxes {
+        b.x += dx;
+        b.y += dy;
+    }
+    for p in l.ports.values_mut() {
+        p.label.x += dx;
+        p.label.y += dy;
+    }
+    for i in l.insides.values_mut() {
+        translate(i, dx, dy);
+    }
+}
+
+/// Mirrors a layout (and the insides in it) left to right within `width`, top to bottom
+/// within `height`.
+fn mirror(l: &mut Layout, width: Option<f64>, height: Option<f64>) {
+    let fx = |x: f64| width.map_or(x, |w| w - x);
+    let fy = |y: f64| height.map_or(y, |h| h - y);
+    for b in &mut l.boxes {
+        (b.x, b.y) = (fx(b.x), fy(b.y));
+    }
+    for p in l.ports.values_mut() {
+        (p.label.x, p.label.y) = (fx(p.label.x), fy(p.label.y));
+        if width.is_some() {
+            p.normal.0 = -p.normal.0;
+        }
+        if height.is_some() {
+            p.normal.1 = -p.normal.1;
+        }
+    }
+    for i in l.insides.values_mut() {
+        mirror(i, width, height);
+    }
+}
+
+/// Puts the ports of a cluster's inside on its frame `r`, each on its side, its name inside
+/// the frame beside it (above a horizontal bond, right of a vertical one); ports on one side
+/// keep at least a label's height apart.
+fn snap_ports(inside: &Diagram, inner: &mut Layout, r: &Rect, sides: &BTreeMap<usize, (i32, i32)>, head: &Rect) {
+    let (left, right, top, bottom) = (r.x - r.w / 2.0, r.x + r.w / 2.0, r.y - r.h / 2.0, r.y + r.h / 2.0);
+    let mut on_side: BTreeMap<(i32, i32), Vec<usize>> = BTreeMap::new();
+    for (&j, &s) in sides {
+        on_side.entry(s).or_default().push(j);
+    }
+    for (side, mut js) in on_side {
+        let along = |b: &Rect| if side.0 != 0 { b.y } else { b.x };
+        js.sort_by(|&a, &b| along(&inner.boxes[a]).total_cmp(&along(&inner.boxes[b])).then(a.cmp(&b)));
+        let mut last = f64::NEG_INFINITY;
+        for j in js {
+            let b = inner.boxes[j];
+            let name = &inside.nodes[j].lines[0];
+            let tw = text_width(name, SMALL);
+            let space = if side.0 != 0 { 2.0 * SMALL + 10.0 } else { tw + PORT_SIZE + 10.0 };
+            let pos = along(&b).max(last + space);
+            last = pos;
+            let (c, label) = match side {
+                (-1, _) => ((left, pos), (left + 6.0 + tw / 2.0, pos - 3.0 - SMALL / 2.0)),
+                (1, _) => ((right, pos), (right - 6.0 - tw / 2.0, pos - 3.0 - SMALL / 2.0)),
+                (_, -1) => ((pos, top), (pos + 6.0 + tw / 2.0, top + 6.0 + SMALL / 2.0)),
+                _ => ((pos, bottom), (pos + 6.0 + tw / 2.0, bottom - 6.0 - SMALL / 2.0)),
+            };
+            let mut label = Rect { x: label.0, y: label.1, w: tw, h: SMALL };
+            if label.overlaps(head) {
+                // on the top side, clear of the cluster's name
+                label.y = head.y + head.h / 2.0 + 2.0 + SMALL / 2.0;
+            }
+            inner.boxes[j] = Rect { x: c.0, y: c.1, w: PORT_SIZE, h: PORT_SIZE };
+            inner.ports.insert(j, PortPlace { normal: side, label });
+        }
+    }
 }
 
 /// The cells around `at`, nearest first, in the order of preference for continuing `dir`.

@@ -31,9 +31,12 @@
 //! # Ok::<(), PhsError>(())
 //! ```
 //!
-//! Expanding parts into clusters (a later `--expand`) fits here as a [`notation::Glyph`] that
-//! holds the part's own [`Diagram`], laid out by the same [`layout::layout`] and placed as a
-//! block of cells.
+//! Parts expanded into clusters ([`DrawOptions::expand`], `phs graph --expand`) are a
+//! [`notation::Glyph::Cluster`] node holding the part's own [`Diagram`] (its nodes named by
+//! path, `ctrl.v`), laid out by the same [`layout::layout`] and placed as one (large) cell;
+//! its ports sit on the frame on the side of their outer neighbour, the inside mirrored so that
+//! the first one is on that half. Built-in parts (`energy_tank_controller`) are subsystems too
+//! and expand like file parts. Inner strokes come from [`phs_core::CausalityReport::part`].
 
 pub mod dot;
 pub mod layout;
@@ -46,7 +49,7 @@ use phs_core::{BondGraph, CausalityReport, ElementKind};
 
 use crate::model::Model;
 
-pub use notation::Diagram;
+pub use notation::{Diagram, Expand};
 
 /// What to show besides the elements and bonds.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -60,20 +63,41 @@ pub struct DrawOptions {
     /// Type names shown under the names of boxes (parts, blocks), by element name; the
     /// `phs` command fills it from the model file (`energy_tank_controller`).
     pub types: BTreeMap<String, String>,
+    /// Which parts are drawn as clusters of their own bond graph (`--expand`).
+    pub expand: Expand,
 }
 
 impl DrawOptions {
     /// Fills [`types`](Self::types) with the model file's type of each part and block of
-    /// `graph` (built from `model`).
+    /// `graph` (built from `model`), by path (`ctrl`, `ctrl.law`): a built-in part by its type
+    /// (`energy_tank_controller`), a part defined in the model or a file by its definition's
+    /// name (`impedance`), the parts inside parts likewise.
     pub fn with_types_of(mut self, model: &Model, graph: &BondGraph) -> Self {
-        for (_, name, el) in graph.elements() {
-            if matches!(el.kind, ElementKind::Subsystem(_) | ElementKind::Block(_))
-                && let Some(def) = model.elements.iter().find(|d| d.name == name)
-            {
-                self.types.insert(name.to_owned(), def.kind.clone());
-            }
-        }
+        fill_types(&mut self.types, "", model, graph);
         self
+    }
+}
+
+fn fill_types(types: &mut BTreeMap<String, String>, prefix: &str, model: &Model, graph: &BondGraph) {
+    for (_, name, el) in graph.elements() {
+        let Some(def) = model.elements.iter().find(|d| d.name == name) else { continue };
+        let path = format!("{prefix}{name}");
+        match &el.kind {
+            ElementKind::Subsystem(sub) => {
+                let of = match def.fields.get("of") {
+                    Some(crate::model::Value::Text(t)) if def.kind == "subsystem" => Some(t.as_str()),
+                    _ => None,
+                };
+                types.insert(path.clone(), of.unwrap_or(&def.kind).to_owned());
+                if let Some(inner) = of.and_then(|of| model.subsystems.iter().find(|(n, _)| n == of)) {
+                    fill_types(types, &format!("{path}."), &inner.1, sub);
+                }
+            }
+            ElementKind::Block(_) => {
+                types.insert(path, def.kind.clone());
+            }
+            _ => {}
+        }
     }
 }
 

@@ -7,7 +7,8 @@
 //! blocks and PHS written as matrices are boxes.
 
 use phs_core::{
-    BondEnd, BondGraph, CausalityReport, Drive, ElementId, ElementKind, JunctionKind, Ratio, StorageKind, Variable,
+    BondCausality, BondEnd, BondGraph, CausalityReport, Drive, ElementId, ElementKind, JunctionKind, Ratio,
+    SignalDirection, StorageKind, Variable,
 };
 
 use super::DrawOptions;
@@ -19,9 +20,16 @@ pub enum Glyph {
     Symbol,
     /// A `0` or `1` junction (its name on a second, smaller line with `--names`).
     Junction,
-    /// A box: a part (subsystem), a signal block or a PHS written as matrices; its ports are
-    /// named at the ends of the bonds that meet it.
+    /// A box: a part (subsystem), a signal block or a PHS written as matrices; its power ports
+    /// are named at the ends of the bonds that meet it, a part's signal ports inside the box
+    /// (inputs on the left, outputs on the right) where the signal arrows meet it.
     Box,
+    /// An expanded part (`--expand`): a labelled cluster holding the part's own diagram
+    /// ([`Node::inside`]), its ports on the border.
+    Cluster,
+    /// A port of the part whose inside is drawn (power port, signal input or output), drawn on
+    /// the cluster's border where the outer bond or signal attaches.
+    Port,
 }
 
 /// A node of the drawing.
@@ -37,6 +45,33 @@ pub struct Node {
     pub lines: Vec<String>,
     /// The culprit of a causal problem (drawn highlighted).
     pub culprit: bool,
+    /// A part's signal inputs (its box shows them on the left).
+    pub signal_inputs: Vec<String>,
+    /// A part's signal outputs (on the right).
+    pub signal_outputs: Vec<String>,
+    /// For [`Glyph::Port`]: the kind of port.
+    pub port: Option<PortKind>,
+    /// For [`Glyph::Cluster`]: the part's own diagram (its nodes named by path, `ctrl.v`).
+    pub inside: Option<Box<Diagram>>,
+}
+
+/// The kind of a port drawn on a cluster's border.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PortKind {
+    /// A power port.
+    Power,
+    /// A signal input.
+    SignalInput,
+    /// A signal output.
+    SignalOutput,
+}
+
+impl Node {
+    /// The node of `port` (a port's local name) in this cluster's inside.
+    pub fn inner_port(&self, port: &str) -> Option<usize> {
+        let inside = self.inside.as_ref()?;
+        inside.nodes.iter().position(|n| n.port.is_some() && n.name.rsplit('.').next() == Some(port))
+    }
 }
 
 /// A power bond of the drawing: a half arrow in the direction of power.
@@ -71,6 +106,10 @@ pub struct Signal {
     pub to: usize,
     /// `quantity → input`.
     pub label: String,
+    /// The signal output it reads when the source is a part (`F_c`).
+    pub from_port: Option<String>,
+    /// The signal input it feeds when the node fed is a part (`x_d`).
+    pub to_port: Option<String>,
 }
 
 /// Everything a renderer needs, in graph order.
@@ -122,62 +161,135 @@ fn subscript(n: usize) -> String {
     n.to_string().chars().map(|c| char::from_u32(0x2080 + c.to_digit(10).unwrap_or(0)).unwrap_or(c)).collect()
 }
 
-/// The top-level element that a (hierarchical) name belongs to.
-fn top_level(name: &str) -> &str {
-    name.split('.').next().unwrap_or(name)
+/// The element at the level of `prefix` (`ctrl.`) that a hierarchical name belongs to
+/// (`ctrl.law.x` → `ctrl.law`), if it is inside that level.
+fn at_level<'a>(name: &'a str, prefix: &str) -> Option<&'a str> {
+    let rest = name.strip_prefix(prefix)?;
+    let first = rest.split('.').next().unwrap_or(rest);
+    Some(&name[..prefix.len() + first.len()])
+}
+
+/// Which parts `--expand` draws as clusters.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub enum Expand {
+    /// None: parts are boxes.
+    #[default]
+    None,
+    /// Every part, recursively.
+    All,
+    /// The instances at these paths (`ctrl`, `ctrl.inner`) and the parts that hold them.
+    Only(Vec<String>),
+}
+
+impl Expand {
+    /// Whether the part at `path` is drawn as a cluster.
+    pub fn includes(&self, path: &str) -> bool {
+        match self {
+            Expand::None => false,
+            Expand::All => true,
+            Expand::Only(list) => {
+                list.iter().any(|p| p == path || p.strip_prefix(path).is_some_and(|r| r.starts_with('.')))
+            }
+        }
+    }
 }
 
 impl Diagram {
     /// The drawing of `graph`, with the causal strokes of `causality` (none if `None`).
     pub fn new(title: &str, graph: &BondGraph, causality: Option<&CausalityReport>, opts: &DrawOptions) -> Self {
-        let culprits: Vec<&str> =
-            causality.map(|c| c.problems.iter().map(|p| top_level(&p.culprit)).collect()).unwrap_or_default();
+        let strokes = causality.map(|c| c.bonds.as_slice());
+        let mut number = 0;
+        let mut d = Self::level(title, "", graph, strokes, causality, opts, &mut number);
+        d.problems = causality.map(|c| c.problems.iter().map(|p| p.error.to_string()).collect()).unwrap_or_default();
+        d
+    }
+
+    /// The diagram of one level: the top (`prefix` empty) or the inside of the part at
+    /// `prefix` (`ctrl.`), its bonds numbered on from `number`.
+    fn level(
+        title: &str,
+        prefix: &str,
+        graph: &BondGraph,
+        strokes: Option<&[BondCausality]>,
+        causality: Option<&CausalityReport>,
+        opts: &DrawOptions,
+        number: &mut usize,
+    ) -> Self {
+        let inner = !prefix.is_empty();
+        let culprits: Vec<&str> = causality
+            .map(|c| c.problems.iter().filter_map(|p| at_level(&p.culprit, prefix)).collect())
+            .unwrap_or_default();
         // (culprit, involved) pairs: the bonds between them are part of the problem
         let pairs: Vec<(&str, &str)> = causality
             .map(|c| {
                 c.problems
                     .iter()
-                    .flat_map(|p| p.involved.iter().map(move |i| (top_level(&p.culprit), top_level(i))))
+                    .flat_map(|p| {
+                        p.involved
+                            .iter()
+                            .filter_map(move |i| Some((at_level(&p.culprit, prefix)?, at_level(i, prefix)?)))
+                    })
                     .collect()
             })
             .unwrap_or_default();
         let ids: Vec<ElementId> = graph.elements().map(|(id, _, _)| id).collect();
         let index = |id: ElementId| ids.iter().position(|&i| i == id).unwrap_or(0);
-        let nodes: Vec<Node> = graph
+        let mut nodes: Vec<Node> = graph
             .elements()
-            .map(|(id, name, el)| {
+            .map(|(id, local, el)| {
+                let name = format!("{prefix}{local}");
                 let modulated = !el.signal_inputs().is_empty();
+                let mut port = None;
                 let (glyph, lines) = match (&el.kind, symbol(&el.kind, modulated)) {
+                    (ElementKind::Port(_), _) if inner => {
+                        port = Some(PortKind::Power);
+                        (Glyph::Port, vec![local.to_owned()])
+                    }
+                    (ElementKind::SignalPort(dir, _), _) if inner => {
+                        port = Some(match dir {
+                            SignalDirection::Input => PortKind::SignalInput,
+                            SignalDirection::Output => PortKind::SignalOutput,
+                        });
+                        (Glyph::Port, vec![local.to_owned()])
+                    }
                     (ElementKind::Junction(_), Some(s)) => {
                         let mut l = vec![s.to_owned()];
                         if opts.names {
-                            l.push(name.to_owned());
+                            l.push(local.to_owned());
                         }
                         (Glyph::Junction, l)
                     }
-                    (_, Some(s)) => (Glyph::Symbol, vec![format!("{s}: {name}")]),
+                    (_, Some(s)) => (Glyph::Symbol, vec![format!("{s}: {local}")]),
                     (kind, None) => {
-                        let mut l = vec![name.to_owned()];
-                        let what = opts.types.get(name).cloned().or_else(|| match kind {
+                        let mut l = vec![local.to_owned()];
+                        let what = opts.types.get(&name).cloned().or_else(|| match kind {
                             ElementKind::Direct(_) => Some("PHS".to_owned()),
                             ElementKind::Block(_) => Some("block".to_owned()),
                             ElementKind::Subsystem(_) => Some("part".to_owned()),
+                            ElementKind::SignalPort(SignalDirection::Input, _) => Some("signal input".to_owned()),
+                            ElementKind::SignalPort(SignalDirection::Output, _) => Some("signal output".to_owned()),
                             _ => None,
                         });
                         l.extend(what);
-                        (Glyph::Box, l)
+                        let cluster = matches!(kind, ElementKind::Subsystem(_)) && opts.expand.includes(&name);
+                        (if cluster { Glyph::Cluster } else { Glyph::Box }, l)
                     }
                 };
-                Node { id, name: name.to_owned(), glyph, lines, culprit: culprits.contains(&name) }
+                let (signal_inputs, signal_outputs) = match &el.kind {
+                    ElementKind::Subsystem(_) => (el.signal_inputs(), el.signal_outputs()),
+                    _ => (Vec::new(), Vec::new()),
+                };
+                let culprit = culprits.contains(&name.as_str());
+                Node { id, name, glyph, lines, culprit, signal_inputs, signal_outputs, port, inside: None }
             })
             .collect();
         let infos = graph.bonds();
-        let bonds = infos
+        let bonds: Vec<Bond> = infos
             .iter()
             .enumerate()
             .map(|(k, b)| {
                 let (from, to) = (index(b.from), index(b.to));
-                let stroke = causality.and_then(|c| c.bond(b.id)).and_then(|c| c.stroke);
+                let stroke = strokes.and_then(|s| s.iter().find(|c| c.bond == b.id)).and_then(|c| c.stroke);
                 let port = |id: ElementId, p: usize| -> Option<String> {
                     let el = graph.element(id)?;
                     match &el.kind {
@@ -195,16 +307,15 @@ impl Diagram {
                 let undecided = causality.is_some_and(|c| !c.problems.is_empty()) && stroke.is_none();
                 let on_culprit =
                     |n: usize| nodes[n].culprit && matches!(nodes[n].glyph, Glyph::Symbol) && causality.is_some();
+                let n = *number + k + 1;
                 Bond {
                     from,
                     to,
-                    number: k + 1,
+                    number: n,
                     stroke,
                     tail_port: port(b.from, b.from_port),
                     head_port: port(b.to, b.to_port),
-                    annotation: opts
-                        .annotate
-                        .then(|| (format!("e{}", subscript(k + 1)), format!("f{}", subscript(k + 1)))),
+                    annotation: opts.annotate.then(|| (format!("e{}", subscript(n)), format!("f{}", subscript(n)))),
                     culprit: undecided
                         || on_culprit(from)
                         || on_culprit(to)
@@ -215,12 +326,31 @@ impl Diagram {
                 }
             })
             .collect();
+        *number += bonds.len();
+        let part_port = |id: ElementId, name: &str| -> Option<String> {
+            matches!(graph.element(id)?.kind, ElementKind::Subsystem(_)).then(|| name.to_owned())
+        };
         let signals = graph
             .links()
             .iter()
-            .map(|l| Signal { from: index(l.from), to: index(l.to), label: format!("{} → {}", l.quantity, l.input) })
+            .map(|l| Signal {
+                from: index(l.from),
+                to: index(l.to),
+                label: format!("{} → {}", l.quantity, l.input),
+                from_port: part_port(l.from, &l.quantity),
+                to_port: part_port(l.to, &l.input),
+            })
             .collect();
-        let problems = causality.map(|c| c.problems.iter().map(|p| p.error.to_string()).collect()).unwrap_or_default();
-        Diagram { title: title.to_owned(), nodes, bonds, signals, problems, numbers: opts.numbers }
+        // the insides of the expanded parts, their bonds numbered after this level's
+        for node in &mut nodes {
+            if node.glyph != Glyph::Cluster {
+                continue;
+            }
+            let Some(ElementKind::Subsystem(sub)) = graph.element(node.id).map(|e| &e.kind) else { continue };
+            let strokes = causality.and_then(|c| c.part(&node.name));
+            let inside = Self::level(&node.name, &format!("{}.", node.name), sub, strokes, causality, opts, number);
+            node.inside = Some(Box::new(inside));
+        }
+        Diagram { title: title.to_owned(), nodes, bonds, signals, problems: Vec::new(), numbers: opts.numbers }
     }
 }
