@@ -82,7 +82,7 @@ pub use error::{PhsError, Result};
 pub use graph::{BondGraph, BondId, BondInfo, ElementId, LinkInfo, Measure, PortRef, Quantity};
 pub use interconnect::{Interconnection, Part};
 pub use laws::{Hamiltonian, ParameterViolation, ResistiveLaw, StorageLaw, TimeFunction, invert_monotone};
-pub use signal::{SignalBlock, SignalContext, SignalError};
+pub use signal::{BlockTiming, SignalBlock, SignalContext, SignalError};
 pub use system::{
     BlockSelection, EnergyBlock, EnergyLaw, InputDrive, InputPort, Phs, PhsMatrices, ResistiveForm, ResistivePort,
     SparseMatrix, StateInfo, Workspace,

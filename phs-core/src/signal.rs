@@ -5,13 +5,45 @@
 //! modulated source, or a parameter of a modulated resistor. Power only moves through bonds, so
 //! the closed loop stays a port-Hamiltonian system with a skew `J` however the signals vary.
 //!
-//! A block may keep a small discrete state (a gate with hysteresis, a switch counter). The
-//! solvers evaluate [`SignalBlock::evaluate`] as often as they like (inside Newton iterations,
-//! at stage points) with the state read-only, and call [`SignalBlock::commit`] exactly once per
-//! accepted step or sample. That is what makes the same block usable in continuous mode (law
-//! evaluated inside the implicit step) and in sampled mode (zero-order hold at a controller rate).
-//! A block that declares itself [`continuous`](SignalBlock::continuous) is evaluated (and
-//! committed) at every step in both modes.
+//! # Timing
+//!
+//! Each block has a [`BlockTiming`] ([`SignalBlock::timing`]): *continuous* (evaluated at every
+//! evaluation point of the integrator), *sampled* at its own rate (evaluated at its sample
+//! instants, its outputs held in between: a zero-order hold), or the run's *default* (the
+//! simulation's `SignalMode`: continuous, or sampled at the run's rate). A block that declares
+//! itself [`continuous`](SignalBlock::continuous) (a transducer) defaults to continuous timing.
+//! A wrapper (`phs_elements::Timed`, or `mode`/`rate` in a model file) sets the timing of any
+//! block.
+//!
+//! # Evaluation order within a step
+//!
+//! For a step from `t` to `t + h` (step `k`, `t = t_start + k·dt`) the simulation loop
+//! (`phs_solvers::Simulation::step`) does, in this order:
+//!
+//! 1. **Samples**, when `k` is a sample step of some rate (`k` a multiple of that rate's period
+//!    in steps; step 0 is a sample step of every rate): every continuous block and every
+//!    sampled block *due* at `k` is evaluated at `(t, x(t))` in the topological order of the
+//!    signal links (a block after every block it reads); a sampled block that is not due keeps
+//!    its held outputs, and a block reading it sees the held value. Then each due block, in the
+//!    same order, is evaluated again and [committed](SignalBlock::commit) (its state updated with
+//!    the inputs it saw). Its outputs, computed from the state *before* the commit, are held
+//!    until its next sample.
+//! 2. **The step**: at every evaluation point of the scheme (the midpoint for the discrete
+//!    gradient and implicit midpoint, the stages of Gauss–Legendre and RK4, every Newton
+//!    iteration) the continuous blocks are evaluated in topological order, with their state
+//!    read-only; the sampled blocks are not evaluated (their outputs are held).
+//! 3. **Commits** after the step is accepted: every continuous block, in topological order, is
+//!    evaluated at `(t + h, x(t + h))` and committed.
+//!
+//! Before the first step, every continuous block is also committed once at
+//! `(t_start, x(t_start))`, so that a block's state always knows the instant of its last commit
+//! (a sampled block's first commit is its sample at step 0). So the state of a block changes
+//! exactly once per commit point: once per accepted step for a continuous block, once per sample
+//! for a sampled one; never inside Newton iterations or stages. When no block is sampled, step 1
+//! does not happen and every block is continuous.
+//!
+//! A block therefore computes its outputs from its inputs and its state only (evaluate must be a
+//! pure function of them); what it remembers goes into [`SignalBlock::commit`].
 
 use std::fmt::Debug;
 
@@ -46,6 +78,23 @@ pub struct SignalContext<'a> {
     pub state: &'a [f64],
 }
 
+/// When a block is evaluated (see the [module docs](self#timing)).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum BlockTiming {
+    /// The run's default: continuous, or sampled at the run's rate (the simulation's
+    /// `SignalMode`).
+    #[default]
+    Default,
+    /// At every evaluation point of the scheme, whatever the run's mode.
+    Continuous,
+    /// At its own rate (Hz) with zero-order hold, whatever the run's mode; the period `1/rate`
+    /// must be a whole number of steps.
+    Sampled {
+        /// Sampling rate (Hz).
+        rate: f64,
+    },
+}
+
 /// A computational unit. Object safe; graphs hold blocks as `Arc<dyn SignalBlock>`.
 pub trait SignalBlock: Send + Sync + Debug {
     /// Names of the inputs (measured quantities), in order.
@@ -61,6 +110,11 @@ pub trait SignalBlock: Send + Sync + Debug {
     fn continuous(&self) -> bool {
         false
     }
+    /// The block's timing: by default [`BlockTiming::Continuous`] for a
+    /// [`continuous`](Self::continuous) block and [`BlockTiming::Default`] otherwise.
+    fn timing(&self) -> BlockTiming {
+        if self.continuous() { BlockTiming::Continuous } else { BlockTiming::Default }
+    }
     /// Length of the block's discrete state (default 0).
     fn state_len(&self) -> usize {
         0
@@ -69,8 +123,10 @@ pub trait SignalBlock: Send + Sync + Debug {
     fn init_state(&self, state: &mut [f64]) {
         state.fill(0.0);
     }
-    /// Updates the discrete state once per accepted step (or sample), with the inputs of the
-    /// evaluation point that the step used.
+    /// Updates the discrete state at a commit point (once per accepted step for a continuous
+    /// block, once per sample for a sampled one, and for a continuous block once at the start of
+    /// the run; see the [module docs](self#evaluation-order-within-a-step)), with the time and
+    /// the inputs there.
     fn commit(&self, time: f64, inputs: &[f64], state: &mut [f64]) {
         let _ = (time, inputs, state);
     }

@@ -52,6 +52,16 @@ pub enum SolverError {
         #[source]
         source: PhsError,
     },
+    /// A signal block's own sampling rate does not fit the run.
+    #[error("block '{block}': rate = {rate:?} Hz: {reason}")]
+    InvalidBlockRate {
+        /// The block's name.
+        block: String,
+        /// Its rate (Hz).
+        rate: f64,
+        /// What it must satisfy.
+        reason: String,
+    },
     /// An option out of range.
     #[error("invalid option {option} = {value}: {reason}")]
     InvalidOption {

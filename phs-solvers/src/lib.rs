@@ -47,6 +47,7 @@
 
 mod adaptive;
 mod audit;
+mod clock;
 mod error;
 mod gradient;
 mod ledger;
@@ -63,6 +64,7 @@ pub use audit::{
     AUDIT_TOLERANCE, Audit, Finding, assert_no_external_supply, assert_passive, assert_passive_wrt,
     assert_power_balance,
 };
+pub use clock::BlockClock;
 pub use error::SolverError;
 pub use gradient::QUOTIENT_THRESHOLD;
 pub use ledger::{

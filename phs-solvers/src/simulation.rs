@@ -18,9 +18,10 @@
 //! one shorter last step that lands on `t_end`, which [`Schedule::last_step`] reports (and
 //! `phs simulate` prints as a note).
 
-use phs_core::{BlockSelection, Phs};
+use phs_core::Phs;
 use serde::Serialize;
 
+use crate::clock::{BlockClock, period_steps};
 use crate::error::SolverError;
 use crate::ledger::{
     FlowEntry, Ledger, PortSetEntry, RoutedEntry, StepTotals, StorageEntry, SubsystemEntry, UnboundedStorage,
@@ -162,35 +163,7 @@ impl SimulationOptions {
         };
         let samples_every = match o.mode {
             SignalMode::Continuous => 0,
-            SignalMode::Sampled { rate } => {
-                if !(rate > 0.0 && rate.is_finite()) {
-                    return Err(invalid("rate", rate, "must be finite and > 0"));
-                }
-                let per = 1.0 / (rate * o.dt);
-                if per.is_nan() || per > MAX_STEPS {
-                    return Err(invalid(
-                        "rate",
-                        rate,
-                        &format!(
-                            "its sample period 1/rate = {:?} s is more steps of dt than can be counted",
-                            1.0 / rate
-                        ),
-                    ));
-                }
-                let k = per.round();
-                if !(k >= 1.0 && (per - k).abs() <= 1e-6 * k) {
-                    return Err(invalid(
-                        "rate",
-                        rate,
-                        &format!(
-                            "the sample period 1/rate = {:?} s must be a whole number (≥ 1) of steps dt = {:?} s",
-                            1.0 / rate,
-                            o.dt
-                        ),
-                    ));
-                }
-                k as usize
-            }
+            SignalMode::Sampled { rate } => period_steps(rate, o.dt).map_err(|reason| invalid("rate", rate, &reason))?,
         };
         Ok(Schedule { steps, dt: o.dt, last_step, t_start: o.t_start, t_end: o.t_end, samples_every })
     }
@@ -275,6 +248,7 @@ pub struct Simulation<'a, S: Sink = Trace> {
     sys: &'a Phs,
     opts: SimulationOptions,
     schedule: Schedule,
+    clock: BlockClock,
     stepper: Stepper,
     x: Vec<f64>,
     x_new: Vec<f64>,
@@ -419,7 +393,12 @@ fn resolve(all: &[String], columns: &Columns) -> Result<Option<Vec<usize>>, Solv
     Ok(Some(idx))
 }
 
-fn check_setup(sys: &Phs, x0: &[f64], opts: &SimulationOptions, columns: &Columns) -> Result<Schedule, SolverError> {
+fn check_setup(
+    sys: &Phs,
+    x0: &[f64],
+    opts: &SimulationOptions,
+    columns: &Columns,
+) -> Result<(Schedule, BlockClock), SolverError> {
     let n = sys.n_states();
     if x0.len() != n {
         return Err(invalid("initial state length", x0.len(), &format!("the system has {n} states")));
@@ -428,7 +407,8 @@ fn check_setup(sys: &Phs, x0: &[f64], opts: &SimulationOptions, columns: &Column
         return Err(SolverError::NonFinite { time: opts.t_start, step: 0, state: sys.states()[i].name.clone() });
     }
     resolve(&trace_columns(sys), columns)?;
-    opts.schedule()
+    let schedule = opts.schedule()?;
+    Ok((schedule, BlockClock::new(sys, opts.dt, opts.mode)?))
 }
 
 impl<'a> Simulation<'a, Trace> {
@@ -445,7 +425,7 @@ impl<'a> Simulation<'a, Trace> {
         opts: SimulationOptions,
         columns: &Columns,
     ) -> Result<Self, SolverError> {
-        let schedule = check_setup(sys, x0, &opts, columns)?;
+        let (schedule, _) = check_setup(sys, x0, &opts, columns)?;
         let width = match resolve(&trace_columns(sys), columns)? {
             Some(idx) => idx.len(),
             None => trace_columns(sys).len(),
@@ -482,7 +462,7 @@ impl<'a, S: Sink> Simulation<'a, S> {
         columns: &Columns,
         mut sink: S,
     ) -> Result<Self, (SolverError, S)> {
-        let schedule = match check_setup(sys, x0, &opts, columns) {
+        let (schedule, clock) = match check_setup(sys, x0, &opts, columns) {
             Ok(s) => s,
             Err(e) => return Err((e, sink)),
         };
@@ -499,7 +479,9 @@ impl<'a, S: Sink> Simulation<'a, S> {
             return Err((SolverError::output(opts.t_start, 0, &e), sink));
         }
         let n = sys.n_states();
-        let stepper = Stepper::new(sys, opts.method, opts.gradient, opts.newton_tolerance, opts.max_iterations);
+        let mut stepper = Stepper::new(sys, opts.method, opts.gradient, opts.newton_tolerance, opts.max_iterations);
+        stepper.held = clock.any_sampled();
+        stepper.periods = clock.periods().to_vec();
         let block_h: Vec<f64> = sys.energy_blocks().iter().map(|b| b.energy(x0)).collect();
         let h0: f64 = block_h.iter().sum();
         let ledger = initial_ledger(sys, &opts, &block_h, h0);
@@ -507,6 +489,7 @@ impl<'a, S: Sink> Simulation<'a, S> {
             sys,
             opts,
             schedule,
+            clock,
             stepper,
             x: x0.to_vec(),
             x_new: vec![0.0; n],
@@ -535,6 +518,13 @@ impl<'a, S: Sink> Simulation<'a, S> {
         let (u, y) = (sim.stepper.ws.inputs().to_vec(), sim.stepper.ws.outputs().to_vec());
         if let Err(e) = sim.record(&u, &y, 0.0) {
             return Err((e, sim.sink));
+        }
+        // the continuous blocks' first commit, at the start (the sampled ones commit at their
+        // sample at step 0)
+        if let Err(source) =
+            sys.commit_blocks(t, &x, &mut sim.block_state, sim.clock.continuous(), &mut sim.stepper.ws)
+        {
+            return Err((SolverError::Model { time: t, step: 0, source }, sim.sink));
         }
         Ok(sim)
     }
@@ -581,6 +571,10 @@ impl<'a, S: Sink> Simulation<'a, S> {
     /// The steps planned.
     pub fn schedule(&self) -> &Schedule {
         &self.schedule
+    }
+    /// When each block runs (its sample period in steps).
+    pub fn clock(&self) -> &BlockClock {
+        &self.clock
     }
     /// True when the end time is reached.
     pub fn is_finished(&self) -> bool {
@@ -644,15 +638,12 @@ impl<'a, S: Sink> Simulation<'a, S> {
         let t = self.t;
         let h = self.schedule.step_length(self.k);
         let t_next = self.schedule.time(self.k + 1);
-        let samples_every = self.schedule.samples_every;
-        if samples_every > 0 && self.k.is_multiple_of(samples_every) {
-            // a controller sample: evaluate the blocks at (t, x), hold their outputs
-            sys.update(t, &self.x, &self.block_state, &mut self.stepper.ws)
-                .and_then(|_| {
-                    sys.commit_blocks(t, &self.x, &mut self.block_state, BlockSelection::Sampled, &mut self.stepper.ws)
-                })
-                .map_err(|source| SolverError::Model { time: t, step: self.k, source })?;
-            self.stepper.held = true;
+        if self.clock.is_sample_step(self.k) {
+            // the samples of the blocks due: evaluate at (t, x), commit, hold their outputs
+            let k = self.k;
+            sys.update_selected(t, &self.x, &self.block_state, self.clock.sampling(k), &mut self.stepper.ws)
+                .and_then(|_| sys.commit_blocks(t, &self.x, &mut self.block_state, self.clock.due(k), &mut self.stepper.ws))
+                .map_err(|source| SolverError::Model { time: t, step: k, source })?;
         }
         let res = self.stepper.step(sys, t, h, &self.x, &self.block_state, &mut self.x_new);
         res.map_err(|f| self.fail(f))?;
@@ -736,8 +727,7 @@ impl<'a, S: Sink> Simulation<'a, S> {
         if self.opts.ledger_steps {
             l.steps.push(totals);
         }
-        let which = if samples_every == 0 { BlockSelection::All } else { BlockSelection::Continuous };
-        sys.commit_blocks(t_next, &self.x_new, &mut self.block_state, which, &mut self.stepper.ws)
+        sys.commit_blocks(t_next, &self.x_new, &mut self.block_state, self.clock.continuous(), &mut self.stepper.ws)
             .map_err(|source| SolverError::Model { time: t_next, step: self.k, source })?;
         std::mem::swap(&mut self.x, &mut self.x_new);
         self.t = t_next;

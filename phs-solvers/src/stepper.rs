@@ -7,7 +7,7 @@
 //! recompute the increment from the converged discrete gradient, `x' = x + h F(∇̄H)`, so that
 //! the power balance holds to round-off rather than to the Newton tolerance.
 
-use phs_core::{Phs, PhsError, Workspace};
+use phs_core::{BlockSelection, Phs, PhsError, Workspace};
 
 use crate::gradient::{GradientScratch, discrete_gradient};
 use crate::method::{GradientKind, Method};
@@ -189,7 +189,11 @@ pub(crate) struct Stepper {
     rs: Vec<f64>,
     ds: Vec<f64>,
     pub ledger: StepLedger,
+    /// True when some block is sampled: the evaluations of a step then evaluate only the
+    /// continuous blocks (period 0 in `periods`) and the others keep their held outputs.
     pub held: bool,
+    /// Each block's sample period in steps ([`BlockClock::periods`](crate::BlockClock::periods)).
+    pub periods: Vec<usize>,
     pub stats: Statistics,
 }
 
@@ -227,6 +231,7 @@ impl Stepper {
             tab,
             ledger: StepLedger::new(sys),
             held: false,
+            periods: Vec::new(),
             stats: Statistics::default(),
         }
     }
@@ -242,7 +247,7 @@ impl Stepper {
     ) -> Result<(), PhsError> {
         self.stats.evaluations += 1;
         if self.held {
-            sys.update_held(t, x, bs, &mut self.ws)?;
+            sys.update_selected(t, x, bs, BlockSelection::Continuous(&self.periods), &mut self.ws)?;
         } else {
             sys.update(t, x, bs, &mut self.ws)?;
         }

@@ -306,7 +306,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
             inputs: srcs,
             state: state_len..state_len + sl,
             drives,
-            continuous: block.continuous(),
+            timing: block.timing(),
         });
         state_len += sl;
     }

@@ -139,11 +139,18 @@ impl Phs {
         self.update_inner(t, x, block_state, BlockSelection::All, ws)
     }
 
-    /// Like [`update`](Self::update) but keeps the outputs of the sampled blocks from the last
-    /// update (zero-order hold, for digital controllers); only the
-    /// [`continuous`](crate::SignalBlock::continuous) blocks are evaluated.
-    pub fn update_held(&self, t: f64, x: &[f64], block_state: &[f64], ws: &mut Workspace) -> Result<()> {
-        self.update_inner(t, x, block_state, BlockSelection::Continuous, ws)
+    /// Like [`update`](Self::update) but evaluates only the selected blocks; the others keep
+    /// their outputs from the last evaluation (a zero-order hold: the simulation loop passes
+    /// the continuous blocks between samples).
+    pub fn update_selected(
+        &self,
+        t: f64,
+        x: &[f64],
+        block_state: &[f64],
+        which: BlockSelection<'_>,
+        ws: &mut Workspace,
+    ) -> Result<()> {
+        self.update_inner(t, x, block_state, which, ws)
     }
 
     fn update_inner(
@@ -151,7 +158,7 @@ impl Phs {
         t: f64,
         x: &[f64],
         block_state: &[f64],
-        which: BlockSelection,
+        which: BlockSelection<'_>,
         ws: &mut Workspace,
     ) -> Result<()> {
         let n = self.n_states();
@@ -169,7 +176,7 @@ impl Phs {
         }
         self.fill_direct(x, ws, false)?;
         for &bi in &self.block_order {
-            if which.includes(self.blocks[bi].continuous) {
+            if which.includes(bi) {
                 self.eval_block(bi, t, x, block_state, ws)?;
             }
         }
@@ -215,10 +222,10 @@ impl Phs {
         t: f64,
         x: &[f64],
         block_state: &mut [f64],
-        which: BlockSelection,
+        which: BlockSelection<'_>,
         ws: &mut Workspace,
     ) -> Result<()> {
-        if !self.blocks.iter().any(|b| which.includes(b.continuous)) {
+        if !(0..self.blocks.len()).any(|b| which.includes(b)) {
             return Ok(());
         }
         let n = self.n_states();
@@ -232,7 +239,7 @@ impl Phs {
         self.fill_direct(x, ws, false)?;
         for &bi in &self.block_order {
             let b = &self.blocks[bi];
-            if !which.includes(b.continuous) {
+            if !which.includes(bi) {
                 continue;
             }
             self.eval_block(bi, t, x, block_state, ws)?;

@@ -39,7 +39,7 @@ use std::sync::Arc;
 use crate::direct::Matrix;
 use crate::element::Variable;
 use crate::laws::{Hamiltonian, ResistiveLaw, StorageLaw, TimeFunction};
-use crate::signal::SignalBlock;
+use crate::signal::{BlockTiming, SignalBlock};
 use program::SparseProgram;
 
 /// A state of the compiled system.
@@ -169,27 +169,46 @@ pub(crate) struct BlockSlot {
     pub state: std::ops::Range<usize>,
     /// Inputs (uⱼ) driven by this block's outputs.
     pub drives: Vec<usize>,
-    /// Evaluated at every evaluation point even when the others are held.
-    pub continuous: bool,
+    /// When the block is evaluated ([`SignalBlock::timing`](crate::SignalBlock::timing)).
+    pub timing: BlockTiming,
 }
 
-/// Which blocks a commit applies to.
+/// Which blocks an update or a commit evaluates.
+///
+/// `periods[b]` is block `b`'s sample period in steps for the run (0: continuous), in the
+/// order of [`Phs::block_names`]; the simulation loop resolves it from each block's
+/// [`BlockTiming`] and the run's mode.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum BlockSelection {
+pub enum BlockSelection<'a> {
     /// Every block.
     All,
-    /// Only the blocks that are held in sampled mode (not [`continuous`](crate::SignalBlock::continuous)).
-    Sampled,
-    /// Only the continuous blocks.
-    Continuous,
+    /// The continuous blocks (period 0).
+    Continuous(&'a [usize]),
+    /// The sampled blocks due at step `step` (period `p > 0` with `step` a multiple of `p`).
+    Due {
+        /// Periods per block.
+        periods: &'a [usize],
+        /// The step.
+        step: usize,
+    },
+    /// The continuous blocks and the sampled ones due at `step`.
+    ContinuousAndDue {
+        /// Periods per block.
+        periods: &'a [usize],
+        /// The step.
+        step: usize,
+    },
 }
 
-impl BlockSelection {
-    pub(crate) fn includes(self, continuous: bool) -> bool {
+impl BlockSelection<'_> {
+    /// True when block `b` is selected.
+    pub fn includes(self, b: usize) -> bool {
+        let due = |p: usize, k: usize| p > 0 && k.is_multiple_of(p);
         match self {
             BlockSelection::All => true,
-            BlockSelection::Sampled => !continuous,
-            BlockSelection::Continuous => continuous,
+            BlockSelection::Continuous(p) => p[b] == 0,
+            BlockSelection::Due { periods, step } => due(periods[b], step),
+            BlockSelection::ContinuousAndDue { periods, step } => periods[b] == 0 || due(periods[b], step),
         }
     }
 }
@@ -293,6 +312,14 @@ impl Phs {
     /// Length of the signal blocks' discrete state.
     pub fn block_state_len(&self) -> usize {
         self.block_state_len
+    }
+    /// The signal blocks' names, in the order of [`BlockSelection`]'s periods.
+    pub fn block_names(&self) -> impl Iterator<Item = &str> + '_ {
+        self.blocks.iter().map(|b| b.name.as_str())
+    }
+    /// The signal blocks' timings, in the order of [`block_names`](Self::block_names).
+    pub fn block_timings(&self) -> impl Iterator<Item = BlockTiming> + '_ {
+        self.blocks.iter().map(|b| b.timing)
     }
     /// The blocks' initial discrete state.
     pub fn initial_block_state(&self) -> Vec<f64> {
