@@ -47,6 +47,8 @@
 
 use std::fmt::Debug;
 
+use crate::laws::ParameterViolation;
+
 /// The error a block reports from [`SignalBlock::evaluate`]; the solver adds time and step.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SignalError {
@@ -114,6 +116,11 @@ pub trait SignalBlock: Send + Sync + Debug {
     /// [`continuous`](Self::continuous) block and [`BlockTiming::Default`] otherwise.
     fn timing(&self) -> BlockTiming {
         if self.continuous() { BlockTiming::Continuous } else { BlockTiming::Default }
+    }
+    /// Checks the block's parameters (the compiler calls it and names the block; default: no
+    /// parameters to check).
+    fn validate(&self) -> Result<(), ParameterViolation> {
+        Ok(())
     }
     /// Length of the block's discrete state (default 0).
     fn state_len(&self) -> usize {

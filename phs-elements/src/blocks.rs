@@ -1,10 +1,11 @@
-//! Basic signal blocks (computational units): constants, gains, time references, and blocks
-//! from closures. The energy-tank controller law implements the same trait.
+//! Basic signal blocks (computational units): constants, gains, time references, blocks from
+//! closures, and [`Timed`], which sets the timing of any block. The blocks with state are in
+//! [`stateful`](crate::stateful); the energy-tank controller law implements the same trait.
 
 use std::fmt;
 use std::sync::Arc;
 
-use phs_core::{SignalBlock, SignalContext, SignalError, TimeFunction};
+use phs_core::{BlockTiming, ParameterViolation, SignalBlock, SignalContext, SignalError, TimeFunction};
 
 /// A block with no inputs and one output `value`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -104,5 +105,65 @@ impl SignalBlock for FnBlock {
     }
     fn evaluate(&self, ctx: &SignalContext<'_>, out: &mut [f64]) -> Result<(), SignalError> {
         (self.f)(ctx.time, ctx.inputs, out)
+    }
+}
+
+/// Any block with its own [`BlockTiming`], overriding the block's and the run's default: e.g.
+/// `Timed::sampled(law, 100.0)` runs `law` at 100 Hz with zero-order hold inside a continuous
+/// run (or beside blocks of other rates); `Timed::continuous(block)` evaluates it at every
+/// evaluation point inside a sampled run. A model file's `mode` / `rate` fields do the same.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Timed<B> {
+    /// The block.
+    pub block: B,
+    /// Its timing ([`BlockTiming::Default`] keeps the block's own).
+    pub timing: BlockTiming,
+}
+
+impl<B: SignalBlock> Timed<B> {
+    /// `block` with `timing`.
+    pub fn new(block: B, timing: BlockTiming) -> Self {
+        Self { block, timing }
+    }
+    /// `block` sampled at `rate` Hz.
+    pub fn sampled(block: B, rate: f64) -> Self {
+        Self::new(block, BlockTiming::Sampled { rate })
+    }
+    /// `block` evaluated at every evaluation point.
+    pub fn continuous(block: B) -> Self {
+        Self::new(block, BlockTiming::Continuous)
+    }
+}
+
+impl<B: SignalBlock> SignalBlock for Timed<B> {
+    fn inputs(&self) -> Vec<String> {
+        self.block.inputs()
+    }
+    fn outputs(&self) -> Vec<String> {
+        self.block.outputs()
+    }
+    fn evaluate(&self, ctx: &SignalContext<'_>, out: &mut [f64]) -> Result<(), SignalError> {
+        self.block.evaluate(ctx, out)
+    }
+    fn continuous(&self) -> bool {
+        self.timing() == BlockTiming::Continuous
+    }
+    fn timing(&self) -> BlockTiming {
+        match self.timing {
+            BlockTiming::Default => self.block.timing(),
+            t => t,
+        }
+    }
+    fn validate(&self) -> Result<(), ParameterViolation> {
+        self.block.validate()
+    }
+    fn state_len(&self) -> usize {
+        self.block.state_len()
+    }
+    fn init_state(&self, state: &mut [f64]) {
+        self.block.init_state(state);
+    }
+    fn commit(&self, time: f64, inputs: &[f64], state: &mut [f64]) {
+        self.block.commit(time, inputs, state);
     }
 }

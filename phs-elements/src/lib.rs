@@ -10,7 +10,10 @@
 //! * [`two_ports`]: [`Transformer`], [`Gyrator`], [`ModulatedTransformer`], [`ModulatedGyrator`];
 //! * [`sources`]: [`EffortSource`], [`FlowSource`], [`ModulatedEffortSource`],
 //!   [`ModulatedFlowSource`], [`ExternalSource`], driven by a [`Profile`];
-//! * [`blocks`]: signal blocks [`Constant`], [`Gain`], [`TimeSignal`], [`FnBlock`];
+//! * [`blocks`]: signal blocks [`Constant`], [`Gain`], [`TimeSignal`], [`FnBlock`], and
+//!   [`Timed`] (a block at its own rate, or continuous);
+//! * [`stateful`]: blocks with state [`HysteresisLatch`], [`SampleHold`], [`Integrator`],
+//!   [`LowPass`], [`RateLimiter`];
 //! * [`expression`]: storage and dissipation laws written as expressions
 //!   ([`ExprStorage`], [`ExprResistor`]), differentiated automatically (through `if`, `min`,
 //!   `max`, `clamp` too), and control laws as [`ExprBlock`]s (locals and outputs in order);
@@ -52,10 +55,12 @@ pub mod dissipation;
 pub mod expression;
 pub mod profile;
 pub mod sources;
+pub mod stateful;
 pub mod storage;
 pub mod two_ports;
 
-pub use blocks::{Constant, FnBlock, Gain, TimeSignal};
+pub use blocks::{Constant, FnBlock, Gain, TimeSignal, Timed};
+pub use stateful::{HysteresisLatch, Integrator, LowPass, RateLimiter, SampleHold};
 pub use controllers::{DamperEnergy, EnergyTankController, ImpedanceController, TankParams};
 pub use dissipation::{
     Damper, LinearLaw, ModulatedDamper, NonlinearResistor, QuadraticDrag, Resistor, RotationalDamper,

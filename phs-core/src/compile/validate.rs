@@ -40,6 +40,12 @@ pub(crate) fn validate(m: &FlatModel) -> Result<()> {
             FlatKind::Gyrator(Ratio::Constant(r)) => {
                 ParameterViolation::finite("ratio r", *r).map_err(|v| non_physical(&node.name, v))?;
             }
+            FlatKind::Block(b) => {
+                b.validate().map_err(|v| non_physical(&node.name, v))?;
+                if let crate::signal::BlockTiming::Sampled { rate } = b.timing() {
+                    ParameterViolation::positive("rate [Hz]", rate).map_err(|v| non_physical(&node.name, v))?;
+                }
+            }
             _ => {}
         }
     }

@@ -35,6 +35,7 @@ use phs_core::{BondGraph, Measure, PhsError, SignalBlock, SignalContext, SignalE
 
 use crate::dissipation::ModulatedDamper;
 use crate::profile::Profile;
+use crate::stateful::HysteresisLatch;
 use crate::storage::{Displacement, EnergyTank};
 use crate::two_ports::ModulatedTransformer;
 
@@ -233,7 +234,8 @@ impl SignalBlock for TankLaw {
 /// force into a ratio at every evaluation, so the plant sees a zero-order-hold *force*.
 ///
 /// Inputs `F`, `v`, `s`; outputs `u`, `tank_gated` (1 while the gate reduces or stops the
-/// power), `tank_full`; state: the gate latch (for the hysteresis).
+/// power), `tank_full`; state: the gate latch (for the hysteresis), with the logic of
+/// [`HysteresisLatch`] (input `H_tank`, enabled while the power flows towards the plant).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TankDriver {
     /// `ε` (J).
@@ -256,8 +258,10 @@ impl TankDriver {
         } else if self.width > 0.0 {
             ((h - self.epsilon) / self.width).clamp(0.0, 1.0)
         } else {
-            let threshold = if latched { self.epsilon + self.hysteresis } else { self.epsilon };
-            if h < threshold { 0.0 } else { 1.0 }
+            // the paper's hard gate with hysteresis: the library's latch, armed while the power
+            // flows towards the plant (the branch above releases it otherwise)
+            let latch = HysteresisLatch::new(self.epsilon, self.hysteresis);
+            if latch.is_on(h, true, latched) { 0.0 } else { 1.0 }
         };
         let full = self.upper_bound.is_some_and(|ub| h >= ub && f * v < 0.0);
         (beta, full)

@@ -1,0 +1,318 @@
+//! Signal blocks with state: [`HysteresisLatch`], [`SampleHold`], [`Integrator`], [`LowPass`],
+//! [`RateLimiter`].
+//!
+//! They follow the commit protocol of [`SignalBlock`]: [`evaluate`](SignalBlock::evaluate) is a
+//! pure function of the time, the inputs and the state (the solvers call it at every evaluation
+//! point, inside Newton iterations and stages), and [`commit`](SignalBlock::commit) updates the
+//! state once per commit point: after every accepted step for a continuous block, at each
+//! sample for a sampled one (see `phs_core::signal` for the order within a step). Nothing is
+//! allocated after set-up.
+//!
+//! # Time
+//!
+//! The blocks that act over time (integrator, low-pass, rate limiter) keep the instant of their
+//! last commit `t_c` and, evaluated at `t`, advance over `h = t − t_c`: for a continuous block
+//! `h` is the step at the commit after it and `h/2` at the midpoint (the output is the block's
+//! value at the evaluation point); for a sampled block `h` is its sample period. Over an interval
+//! the input is taken as the mean `ū = (u(t_c) + u(t))/2` of its values at the two ends (the
+//! trapezoid rule), exact for an input linear in time between commits. Before the first commit
+//! (the initial row of a trace) `h = 0` and `ū = u`.
+//!
+//! The state vectors (`state_len`, in order) are documented per block; `NaN` marks "not yet
+//! committed".
+
+use phs_core::{BlockTiming, ParameterViolation, SignalBlock, SignalContext, SignalError};
+
+fn elapsed(t: f64, since: f64) -> f64 {
+    if since.is_nan() { 0.0 } else { t - since }
+}
+
+fn mean(u: f64, previous: f64) -> f64 {
+    if previous.is_nan() { u } else { 0.5 * (u + previous) }
+}
+
+/// A latch with hysteresis: `on` while `input < threshold`, and once on, until
+/// `input ≥ threshold + hysteresis`; an optional `enable` input (`> 0.5` is true) arms it,
+/// and a disabled latch is off and forgets that it was on.
+///
+/// This is the empty-tank gate of the paper (eq. (14)) with hysteresis: `input` the tank
+/// energy, `enable` "power flows towards the plant"; [`TankDriver`](crate::controllers::TankDriver)
+/// uses the same logic ([`HysteresisLatch::is_on`]).
+///
+/// - inputs: `input`, and `enable` when made [`with_enable`](Self::with_enable);
+/// - outputs: `on` (1 or 0);
+/// - parameters: `threshold` (finite), `hysteresis` (≥ 0);
+/// - state: `[latched]` (1 after a commit at which it was on, else 0; initially 0).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HysteresisLatch {
+    /// The level below which the latch switches on.
+    pub threshold: f64,
+    /// How far above `threshold` the input must come back to switch it off (≥ 0).
+    pub hysteresis: f64,
+    /// True when the block has the `enable` input.
+    pub enable_input: bool,
+}
+
+impl HysteresisLatch {
+    /// A latch without an `enable` input.
+    pub fn new(threshold: f64, hysteresis: f64) -> Self {
+        Self { threshold, hysteresis, enable_input: false }
+    }
+
+    /// The same latch with an `enable` input.
+    pub fn with_enable(self) -> Self {
+        Self { enable_input: true, ..self }
+    }
+
+    /// The latch's logic: on at `value` when enabled and below the threshold (raised by the
+    /// hysteresis while `latched`).
+    pub fn is_on(&self, value: f64, enabled: bool, latched: bool) -> bool {
+        let threshold = if latched { self.threshold + self.hysteresis } else { self.threshold };
+        enabled && value < threshold
+    }
+
+    fn on(&self, ctx_inputs: &[f64], latched: bool) -> bool {
+        let enabled = !self.enable_input || ctx_inputs[1] > 0.5;
+        self.is_on(ctx_inputs[0], enabled, latched)
+    }
+}
+
+impl SignalBlock for HysteresisLatch {
+    fn inputs(&self) -> Vec<String> {
+        if self.enable_input { vec!["input".into(), "enable".into()] } else { vec!["input".into()] }
+    }
+    fn outputs(&self) -> Vec<String> {
+        vec!["on".into()]
+    }
+    fn validate(&self) -> Result<(), ParameterViolation> {
+        ParameterViolation::finite("threshold", self.threshold)?;
+        ParameterViolation::non_negative("hysteresis", self.hysteresis)
+    }
+    fn state_len(&self) -> usize {
+        1
+    }
+    fn evaluate(&self, ctx: &SignalContext<'_>, out: &mut [f64]) -> Result<(), SignalError> {
+        out[0] = f64::from(u8::from(self.on(ctx.inputs, ctx.state[0] > 0.5)));
+        Ok(())
+    }
+    fn commit(&self, _time: f64, inputs: &[f64], state: &mut [f64]) {
+        state[0] = f64::from(u8::from(self.on(inputs, state[0] > 0.5)));
+    }
+}
+
+/// A sample-and-hold: `value` is `input` sampled at `rate` Hz and held between samples (a
+/// zero-order hold), whatever the run's mode.
+///
+/// It is the identity with [`BlockTiming::Sampled`]: the simulation loop evaluates it at its
+/// sample instants and holds its output (the held value lives with the loop's signals, so it
+/// needs no state of its own). Any other block sampled at a rate holds its outputs the same way.
+///
+/// - inputs: `input`; outputs: `value`; parameters: `rate` (Hz, > 0, its period a whole number of
+///   steps); state: none.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SampleHold {
+    /// Sampling rate (Hz).
+    pub rate: f64,
+}
+
+impl SampleHold {
+    /// A sample-and-hold at `rate` Hz.
+    pub fn new(rate: f64) -> Self {
+        Self { rate }
+    }
+}
+
+impl SignalBlock for SampleHold {
+    fn inputs(&self) -> Vec<String> {
+        vec!["input".into()]
+    }
+    fn outputs(&self) -> Vec<String> {
+        vec!["value".into()]
+    }
+    fn timing(&self) -> BlockTiming {
+        BlockTiming::Sampled { rate: self.rate }
+    }
+    fn evaluate(&self, ctx: &SignalContext<'_>, out: &mut [f64]) -> Result<(), SignalError> {
+        out[0] = ctx.inputs[0];
+        Ok(())
+    }
+}
+
+/// An integrator: `value = initial + gain · ∫ input dt`, by the trapezoid rule between commits
+/// (exact for an input linear in time between them; see the [module docs](self#time)).
+///
+/// - inputs: `input`; outputs: `value`;
+/// - parameters: `initial` (finite), `gain` (finite);
+/// - state: `[integral at the last commit, input there, time there]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Integrator {
+    /// The output before any time has passed.
+    pub initial: f64,
+    /// The gain on the input.
+    pub gain: f64,
+}
+
+impl Integrator {
+    /// `value = initial + ∫ input dt`.
+    pub fn new(initial: f64) -> Self {
+        Self { initial, gain: 1.0 }
+    }
+
+    fn value(&self, t: f64, u: f64, state: &[f64]) -> f64 {
+        state[0] + self.gain * elapsed(t, state[2]) * mean(u, state[1])
+    }
+}
+
+impl SignalBlock for Integrator {
+    fn inputs(&self) -> Vec<String> {
+        vec!["input".into()]
+    }
+    fn outputs(&self) -> Vec<String> {
+        vec!["value".into()]
+    }
+    fn validate(&self) -> Result<(), ParameterViolation> {
+        ParameterViolation::finite("initial", self.initial)?;
+        ParameterViolation::finite("gain", self.gain)
+    }
+    fn state_len(&self) -> usize {
+        3
+    }
+    fn init_state(&self, state: &mut [f64]) {
+        state.copy_from_slice(&[self.initial, f64::NAN, f64::NAN]);
+    }
+    fn evaluate(&self, ctx: &SignalContext<'_>, out: &mut [f64]) -> Result<(), SignalError> {
+        out[0] = self.value(ctx.time, ctx.inputs[0], ctx.state);
+        Ok(())
+    }
+    fn commit(&self, time: f64, inputs: &[f64], state: &mut [f64]) {
+        let y = self.value(time, inputs[0], state);
+        state.copy_from_slice(&[y, inputs[0], time]);
+    }
+}
+
+/// A first-order low-pass `τ ẏ = u − y`: over `h` since the last commit,
+/// `y = ū + (y_c − ū) e^{−h/τ}`, exact for an input constant since the last commit (a step
+/// response is exact at every commit point: `y(t) = u (1 − e^{−(t − t₀)/τ})` from rest).
+///
+/// - inputs: `input`; outputs: `value`;
+/// - parameters: `time_constant` τ (s, > 0), `initial` (finite);
+/// - state: `[output at the last commit, input there, time there]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LowPass {
+    /// Time constant τ (s).
+    pub time_constant: f64,
+    /// The output before any time has passed.
+    pub initial: f64,
+}
+
+impl LowPass {
+    /// A low-pass with time constant `tau` (s), starting at 0.
+    pub fn new(tau: f64) -> Self {
+        Self { time_constant: tau, initial: 0.0 }
+    }
+
+    fn value(&self, t: f64, u: f64, state: &[f64]) -> f64 {
+        let (y, h) = (state[0], elapsed(t, state[2]));
+        let ubar = mean(u, state[1]);
+        // 1 − e^{−h/τ}, accurate for h ≪ τ
+        y + (ubar - y) * -(-h / self.time_constant).exp_m1()
+    }
+}
+
+impl SignalBlock for LowPass {
+    fn inputs(&self) -> Vec<String> {
+        vec!["input".into()]
+    }
+    fn outputs(&self) -> Vec<String> {
+        vec!["value".into()]
+    }
+    fn validate(&self) -> Result<(), ParameterViolation> {
+        ParameterViolation::positive("time_constant τ [s]", self.time_constant)?;
+        ParameterViolation::finite("initial", self.initial)
+    }
+    fn state_len(&self) -> usize {
+        3
+    }
+    fn init_state(&self, state: &mut [f64]) {
+        state.copy_from_slice(&[self.initial, f64::NAN, f64::NAN]);
+    }
+    fn evaluate(&self, ctx: &SignalContext<'_>, out: &mut [f64]) -> Result<(), SignalError> {
+        out[0] = self.value(ctx.time, ctx.inputs[0], ctx.state);
+        Ok(())
+    }
+    fn commit(&self, time: f64, inputs: &[f64], state: &mut [f64]) {
+        let y = self.value(time, inputs[0], state);
+        state.copy_from_slice(&[y, inputs[0], time]);
+    }
+}
+
+/// A rate limiter: `value` follows `input` with a slope of at most `rising` upwards and
+/// `falling` downwards (units of the input per second): over `h` since the last commit,
+/// `y = y_c + clamp(u − y_c, −falling·h, rising·h)`.
+///
+/// - inputs: `input`; outputs: `value`;
+/// - parameters: `rising`, `falling` (> 0, may be infinite), `initial` (the output before the
+///   first commit; `None`: the first input passes);
+/// - state: `[output at the last commit (NaN before), time there]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RateLimiter {
+    /// Largest upward slope (per second, > 0).
+    pub rising: f64,
+    /// Largest downward slope (per second, > 0).
+    pub falling: f64,
+    /// The output before the first commit (`None`: the input).
+    pub initial: Option<f64>,
+}
+
+impl RateLimiter {
+    /// The same limit both ways, the first input passing.
+    pub fn new(slope: f64) -> Self {
+        Self { rising: slope, falling: slope, initial: None }
+    }
+
+    fn value(&self, t: f64, u: f64, state: &[f64]) -> f64 {
+        let y = state[0];
+        if y.is_nan() {
+            return u;
+        }
+        let h = elapsed(t, state[1]);
+        if h <= 0.0 {
+            return y;
+        }
+        y + (u - y).max(-self.falling * h).min(self.rising * h)
+    }
+}
+
+impl SignalBlock for RateLimiter {
+    fn inputs(&self) -> Vec<String> {
+        vec!["input".into()]
+    }
+    fn outputs(&self) -> Vec<String> {
+        vec!["value".into()]
+    }
+    fn validate(&self) -> Result<(), ParameterViolation> {
+        let slope = |p: &str, v: f64| {
+            if v > 0.0 { Ok(()) } else { Err(ParameterViolation::new(p, v, "must be > 0 (may be infinite)")) }
+        };
+        slope("rising [1/s]", self.rising)?;
+        slope("falling [1/s]", self.falling)?;
+        match self.initial {
+            Some(v) => ParameterViolation::finite("initial", v),
+            None => Ok(()),
+        }
+    }
+    fn state_len(&self) -> usize {
+        2
+    }
+    fn init_state(&self, state: &mut [f64]) {
+        state.copy_from_slice(&[self.initial.unwrap_or(f64::NAN), f64::NAN]);
+    }
+    fn evaluate(&self, ctx: &SignalContext<'_>, out: &mut [f64]) -> Result<(), SignalError> {
+        out[0] = self.value(ctx.time, ctx.inputs[0], ctx.state);
+        Ok(())
+    }
+    fn commit(&self, time: f64, inputs: &[f64], state: &mut [f64]) {
+        let y = self.value(time, inputs[0], state);
+        state.copy_from_slice(&[y, time]);
+    }
+}
