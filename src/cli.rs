@@ -324,6 +324,7 @@ fn check(path: &Path, a: &SimArgs, out: &mut dyn Write) -> Result<(), CliError> 
     let (model, sys) = load(path, a)?;
     let opts = options(&model, a)?;
     let plan = opts.schedule().map_err(|e| CliError::Usage(e.to_string()))?;
+    model.block_clock(&sys, &opts)?;
     let name = model.name.clone().unwrap_or_else(|| path.display().to_string());
     writeln!(out, "model '{name}': {} states, {} inputs, {} signals", sys.n_states(), sys.n_inputs(), sys.n_signals())
         .map_err(io)?;
@@ -508,7 +509,7 @@ fn drive<S: Sink>(mut sim: Simulation<'_, S>) -> (SimulationResult<S>, Option<St
 }
 
 /// A set-up error: bad columns are the user's (exit 2), the rest a failed run.
-fn setup_error(model: &Model, from_file: bool, e: SolverError) -> CliError {
+fn setup_error(model: &Model, from_file: bool, dt: f64, e: SolverError) -> CliError {
     match &e {
         SolverError::UnknownColumn { name, columns } => {
             let hint = nearest(name, columns.iter().map(String::as_str))
@@ -524,6 +525,10 @@ fn setup_error(model: &Model, from_file: bool, e: SolverError) -> CliError {
                 .map_or(String::new(), |n| format!(" (did you mean '{n}'?)"));
             CliError::Usage(format!("--ports: {e}{hint}"))
         }
+        SolverError::InvalidBlockRate { .. } => match model.locate_solver_error(&e, dt) {
+            Some(d) => CliError::Model(Box::new(d)),
+            None => CliError::Usage(e.to_string()),
+        },
         SolverError::InvalidOption { .. } | SolverError::TraceTooLarge { .. } => CliError::Usage(e.to_string()),
         // the first rows go out at set-up: a reader that is already gone ends the run quietly
         SolverError::Output { kind: std::io::ErrorKind::BrokenPipe, .. } => CliError::BrokenPipe,
@@ -547,6 +552,7 @@ fn simulate_cmd(
 ) -> Result<(), CliError> {
     let (model, sys) = load(path, a)?;
     let opts = options(&model, a)?;
+    let dt = opts.dt;
     let from_file: Vec<String> = model.simulation.as_ref().and_then(|s| s.columns.clone()).unwrap_or_default();
     let file_columns = columns.is_empty() && !from_file.is_empty();
     let columns = if columns.is_empty() { from_file } else { columns.to_vec() };
@@ -581,7 +587,7 @@ fn simulate_cmd(
     let plotted: Vec<String> = plotted.into_iter().take(8).collect();
     let sink = Tee(rows, Thinned::new(plotted.clone(), 4000));
     let sim = Simulation::with_sink(&sys, &sys.initial_state(), opts, &selection, sink)
-        .map_err(|(e, _)| setup_error(&model, file_columns, e))?;
+        .map_err(|(e, _)| setup_error(&model, file_columns, dt, e))?;
     if sim.schedule().has_short_last_step() {
         eprintln!("note: {}", short_step_note(sim.schedule()));
     }
@@ -663,12 +669,13 @@ fn audit(path: &Path, a: &SimArgs, tolerance: f64, wrt: Passivity, out: &mut dyn
     }
     let (model, sys) = load(path, a)?;
     let opts = options(&model, a)?;
+    let dt = opts.dt;
     let mut sim =
         Simulation::with_sink(&sys, &sys.initial_state(), opts, &Columns::only::<&str>(&[]), Discard::default())
-            .map_err(|(e, _)| setup_error(&model, false, e))?;
+            .map_err(|(e, _)| setup_error(&model, false, dt, e))?;
     if let Passivity::Ports(p) = &wrt {
         let names: Vec<&str> = p.iter().map(String::as_str).collect();
-        sim.watch_ports(&names).map_err(|e| setup_error(&model, false, e))?;
+        sim.watch_ports(&names).map_err(|e| setup_error(&model, false, dt, e))?;
     }
     let (run, failure) = drive(sim);
     let inputs: Vec<&str> = run.ledger.inputs.iter().map(|i| i.name.as_str()).collect();

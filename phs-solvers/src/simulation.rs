@@ -17,6 +17,44 @@
 //! and ends at `t_start + n·dt`; otherwise it takes `⌊(t_end − t_start)/dt⌋` steps of `dt` and
 //! one shorter last step that lands on `t_end`, which [`Schedule::last_step`] reports (and
 //! `phs simulate` prints as a note).
+//!
+//! # Signal blocks: timing and evaluation order
+//!
+//! Each block runs continuously or sampled at a rate: its own [`BlockTiming`](phs_core::BlockTiming)
+//! (set by the block, by `phs_elements::Timed`, or by a model file's `mode`/`rate` on the block)
+//! or, when it says nothing, the run's [`SignalMode`]. [`BlockClock`] turns that into a period in
+//! steps per block (0 = continuous); a rate whose period `1/rate` is not a whole number (≥ 1) of
+//! steps `dt` is refused at set-up ([`SolverError::InvalidBlockRate`] names the block). Blocks of
+//! one period form a rate group, sampled at steps `0, p, 2p, …` (times `t_start + j·p·dt`); any
+//! number of groups coexist. A short last step is a step like the others (a sample falls on its
+//! start if its index is a multiple of the period).
+//!
+//! Within every block evaluation, blocks run in the topological order of the signal links: a
+//! block after every block whose output it reads (a loop of links between blocks is a compile
+//! error). [`Simulation::step`] for step `k`, from `t` to `t + h`:
+//!
+//! 1. if `k` is a sample step of some group, the continuous blocks and the sampled blocks due
+//!    at `k` are evaluated at `(t, x(t))`, then each due block is committed (its state updated
+//!    with the inputs it saw); their outputs, computed from the state before the commit, are
+//!    then **held** until their next sample. Blocks of other groups keep their held outputs, and
+//!    blocks reading them see the held values. Measurements a due block reads (states, efforts,
+//!    flows) are those at the start of the step;
+//! 2. the integrator takes the step: at each of its evaluation points (the midpoint of the
+//!    discrete gradient and implicit midpoint, the stages of Gauss–Legendre and RK4, in every
+//!    Newton iteration) only the continuous blocks are evaluated (every block when none is
+//!    sampled), with their state read-only;
+//! 3. after the step is accepted, the continuous blocks are evaluated at `(t + h, x(t + h))`
+//!    (the sampled blocks' outputs still those held over the step) and committed.
+//!
+//! Before the first step (after the first row is recorded from an evaluation of every block at
+//! `(t_start, x₀)`), the continuous blocks are committed once at `(t_start, x₀)`. A block's
+//! state therefore changes once per accepted step (continuous) or once per sample (sampled),
+//! never inside an iteration. A recorded row at `t` shows a continuous block's outputs
+//! evaluated at `(t, x(t))` (with the state before its commit there) and a sampled block's
+//! outputs held since its last sample (a sample due at `t` shows from the next row on). The
+//! modulation a sampled controller sets is constant over each of its periods, and the ledger's
+//! balance stays exact to round-off: the power-conserving elements it modulates route exactly the
+//! work done over the step.
 
 use phs_core::Phs;
 use serde::Serialize;

@@ -2,9 +2,9 @@
 
 use std::collections::{BTreeMap, HashMap};
 
-use phs_core::{BondGraph, ElementId, Measure, PhsError, PortRef, StorageKind, Variable};
+use phs_core::{BlockTiming, BondGraph, ElementId, Measure, Phs, PhsError, PortRef, SignalBlock, StorageKind, Variable};
 use phs_elements::*;
-use phs_solvers::{Method, SignalMode, SimulationOptions};
+use phs_solvers::{BlockClock, Method, SignalMode, SimulationOptions, SolverError};
 
 use super::diag::{Diagnostic, nearest, short, short_list};
 use super::{ElementDef, Model, Value};
@@ -42,10 +42,15 @@ pub const ELEMENT_TYPES: &[(&str, &[&str])] = &[
     ("sf", &["value"]),
     ("mse", &[]),
     ("msf", &[]),
-    ("constant", &["value"]),
-    ("gain", &["gain"]),
-    ("time_signal", &["value"]),
-    ("expression_block", &["inputs", "outputs", "locals?"]),
+    ("constant", &["value", "mode?", "rate?"]),
+    ("gain", &["gain", "mode?", "rate?"]),
+    ("time_signal", &["value", "mode?", "rate?"]),
+    ("expression_block", &["inputs", "outputs", "locals?", "mode?", "rate?"]),
+    ("hysteresis_latch", &["threshold", "hysteresis?", "enable?", "mode?", "rate?"]),
+    ("sample_hold", &["rate", "mode?"]),
+    ("integrator", &["initial?", "gain?", "mode?", "rate?"]),
+    ("low_pass", &["time_constant", "initial?", "mode?", "rate?"]),
+    ("rate_limiter", &["rising", "falling?", "initial?", "mode?", "rate?"]),
     (
         "energy_tank_controller",
         &[
@@ -155,6 +160,49 @@ impl Fields<'_> {
             }
         }
         Ok(defs)
+    }
+
+    /// A block's own `mode` ("continuous" | "sampled") and `rate` (Hz): a rate alone means
+    /// sampled; neither means the run's default.
+    fn timing(&self) -> Result<BlockTiming, Diagnostic> {
+        let rate = match self.get("rate") {
+            None => None,
+            Some(v) => {
+                let r = self.number_of("rate", v)?;
+                if !(r > 0.0 && r.is_finite()) {
+                    return Err(self
+                        .model
+                        .diag(&self.span("rate"), format!("rate = {r:?} of '{}': must be finite and > 0 (Hz)", self.el.name)));
+                }
+                Some(r)
+            }
+        };
+        match (self.text("mode")?.as_deref(), rate) {
+            (None, None) => Ok(BlockTiming::Default),
+            (None | Some("sampled"), Some(rate)) => Ok(BlockTiming::Sampled { rate }),
+            (Some("continuous"), None) => Ok(BlockTiming::Continuous),
+            (Some("continuous"), Some(_)) => Err(self
+                .model
+                .diag(&self.span("rate"), format!("'{}' is continuous: a rate applies to mode = \"sampled\"", self.el.name))
+                .help("remove rate, or write mode = \"sampled\"")),
+            (Some("sampled"), None) => Err(self
+                .model
+                .diag(&self.span("mode"), format!("'{}' is sampled but has no rate", self.el.name))
+                .help("add rate = HZ (its period must be a whole number of steps dt)")),
+            (Some(other), _) => Err(self
+                .model
+                .diag(&self.span("mode"), format!("unknown mode '{}' for block '{}'", short(other), self.el.name))
+                .help("mode is \"continuous\" or \"sampled\" (with rate = HZ); without it the block follows [simulation]")),
+        }
+    }
+
+    /// `enable = true|false`.
+    fn flag(&self, key: &str) -> Result<bool, Diagnostic> {
+        match self.get(key) {
+            None => Ok(false),
+            Some(Value::Bool(b)) => Ok(*b),
+            Some(_) => Err(self.model.diag(&self.span(key), format!("`{key}` of '{}' must be true or false", self.el.name))),
+        }
     }
 
     fn text(&self, key: &str) -> Result<Option<String>, Diagnostic> {
@@ -364,6 +412,65 @@ impl Fields<'_> {
     }
 }
 
+/// Adds a block with the timing its fields gave (wrapped in [`Timed`] unless the default).
+fn add_timed<B: SignalBlock + 'static>(
+    g: &mut BondGraph,
+    name: &str,
+    block: B,
+    timing: BlockTiming,
+) -> Result<ElementId, PhsError> {
+    match timing {
+        BlockTiming::Default => g.add_block(name, block),
+        t => g.add_block(name, Timed::new(block, t)),
+    }
+}
+
+/// The element a compiled name (`ctrl.law`) comes from, with the model (file) it is written
+/// in: through subsystem instances into their definitions.
+fn element_at<'a>(model: &'a Model, path: &str) -> Option<(&'a Model, &'a ElementDef)> {
+    let (head, rest) = match path.split_once('.') {
+        Some((h, r)) => (h, Some(r)),
+        None => (path, None),
+    };
+    let el = model.elements.iter().find(|el| el.name == head)?;
+    let Some(rest) = rest else { return Some((model, el)) };
+    let inner = match el.fields.get("of") {
+        Some(Value::Text(of)) if el.kind == "subsystem" => definitions(model).get(of.as_str()).copied(),
+        _ => None,
+    };
+    // a built-in part (energy_tank_controller): its blocks are not in a file; point at it
+    Some(inner.and_then(|def| element_at(def, rest)).unwrap_or((model, el)))
+}
+
+/// Resolves every block's sample period for a run of `sys` with `opts` ([`BlockClock::new`]);
+/// a block rate whose period is not a whole number of steps is reported at the block's `rate`
+/// field (in the file that writes it), naming the block.
+pub(crate) fn block_clock(model: &Model, sys: &Phs, opts: &SimulationOptions) -> Result<BlockClock, Diagnostic> {
+    BlockClock::new(sys, opts.dt, opts.mode).map_err(|e| match &e {
+        SolverError::InvalidBlockRate { block, rate, .. } => block_rate_diag(model, block, *rate, opts.dt, &e),
+        other => model.diag(&(0..0), other.to_string()),
+    })
+}
+
+pub(crate) fn block_rate_diag(model: &Model, block: &str, rate: f64, dt: f64, e: &SolverError) -> Diagnostic {
+    let d = match element_at(model, block) {
+        Some((m, el)) => {
+            let span = el.spans.fields.get("rate").cloned().unwrap_or(el.spans.name.clone());
+            m.diag(&span, e.to_string())
+        }
+        None => model.diag(&(0..0), e.to_string()),
+    };
+    let k = (1.0 / (rate * dt)).round().max(1.0);
+    if k.is_finite() && dt > 0.0 {
+        d.help(format!(
+            "with dt = {dt:?} s the nearest rate with a whole period is {:?} Hz ({k} steps); or change dt",
+            1.0 / (k * dt)
+        ))
+    } else {
+        d
+    }
+}
+
 fn located(model: &Model, span: &std::ops::Range<usize>, e: PhsError) -> Diagnostic {
     model.diag(span, e.to_string())
 }
@@ -462,9 +569,44 @@ fn graph_in(
             "sf" => g.add(name, FlowSource::new(f.profile("value")?)),
             "mse" => g.add(name, ModulatedEffortSource),
             "msf" => g.add(name, ModulatedFlowSource),
-            "constant" => g.add_block(name, Constant(f.num("value")?)),
-            "gain" => g.add_block(name, Gain(f.num("gain")?)),
-            "time_signal" => g.add_block(name, TimeSignal::new(f.profile("value")?)),
+            "constant" => add_timed(&mut g, name, Constant(f.num("value")?), f.timing()?),
+            "gain" => add_timed(&mut g, name, Gain(f.num("gain")?), f.timing()?),
+            "time_signal" => add_timed(&mut g, name, TimeSignal::new(f.profile("value")?), f.timing()?),
+            "hysteresis_latch" => {
+                let mut latch = HysteresisLatch::new(f.num("threshold")?, f.num_or("hysteresis", 0.0)?);
+                if f.flag("enable")? {
+                    latch = latch.with_enable();
+                }
+                add_timed(&mut g, name, latch, f.timing()?)
+            }
+            "sample_hold" => {
+                // sampled by definition: `mode` may only say so
+                if let Some(m) = f.text("mode")?
+                    && m != "sampled"
+                {
+                    return Err(model
+                        .diag(&f.span("mode"), format!("a sample_hold is sampled: mode = \"{}\" does not apply", short(&m)))
+                        .help("remove mode; for a continuous pass-through use a gain of 1"));
+                }
+                add_timed(&mut g, name, SampleHold::new(f.num("rate")?), f.timing()?)
+            }
+            "integrator" => {
+                let block = Integrator { initial: f.num_or("initial", 0.0)?, gain: f.num_or("gain", 1.0)? };
+                add_timed(&mut g, name, block, f.timing()?)
+            }
+            "low_pass" => {
+                let block = LowPass { time_constant: f.num("time_constant")?, initial: f.num_or("initial", 0.0)? };
+                add_timed(&mut g, name, block, f.timing()?)
+            }
+            "rate_limiter" => {
+                let rising = f.num("rising")?;
+                let initial = match f.get("initial") {
+                    Some(v) => Some(f.number_of("initial", v)?),
+                    None => None,
+                };
+                let block = RateLimiter { rising, falling: f.num_or("falling", rising)?, initial };
+                add_timed(&mut g, name, block, f.timing()?)
+            }
             "expression_block" => {
                 let inputs: Vec<String> = match f.get("inputs") {
                     Some(Value::Array(a)) => a
@@ -503,7 +645,7 @@ fn graph_in(
                         None => model.diag(&f.span("inputs"), e.message.clone()),
                     }
                 })?;
-                g.add_block(name, block)
+                add_timed(&mut g, name, block, f.timing()?)
             }
             "energy_tank_controller" => {
                 let damper = match f.text("damper")?.as_deref() {

@@ -415,9 +415,31 @@ impl Model {
             Some(c) => phs_solvers::Columns::Only(c.clone()),
             None => phs_solvers::Columns::All,
         };
+        self.block_clock(&sys, &opts).map_err(ModelRunError::Model)?;
         let sim = phs_solvers::Simulation::with_columns(&sys, &sys.initial_state(), opts, &columns)
             .map_err(|e| ModelRunError::Run(Box::new(e)))?;
         sim.run().map_err(ModelRunError::Failed)
+    }
+
+    /// Every block's sample period for a run of `sys` with `opts`: a block's `rate` whose
+    /// period is not a whole number of steps is reported at that field, naming the block.
+    pub fn block_clock(
+        &self,
+        sys: &phs_core::Phs,
+        opts: &phs_solvers::SimulationOptions,
+    ) -> Result<phs_solvers::BlockClock, Box<Diagnostic>> {
+        build::block_clock(self, sys, opts).map_err(Box::new)
+    }
+
+    /// A located diagnostic for a solver error that names a block of this model (a bad block
+    /// rate), `None` for other errors.
+    pub fn locate_solver_error(&self, e: &phs_solvers::SolverError, dt: f64) -> Option<Diagnostic> {
+        match e {
+            phs_solvers::SolverError::InvalidBlockRate { block, rate, .. } => {
+                Some(build::block_rate_diag(self, block, *rate, dt, e))
+            }
+            _ => None,
+        }
     }
 
     /// A diagnostic at the value of `key` in `[simulation]` (`None` when the file has no such
