@@ -16,6 +16,117 @@ use phs::core::compile;
 use phs::reference;
 use phs::solvers::{DENSE_LIMIT, Method, SignalMode, Simulation, SimulationOptions};
 
+/// A mass-spring whose force comes through a low-pass, an integrator, a rate limiter, a latch
+/// and a sample-and-hold, at 100 Hz, 1 kHz, continuous and the run's default.
+const BLOCKS: &str = r#"
+[[element]]
+name = "v"
+type = "1"
+
+[[element]]
+name = "mass"
+type = "mass"
+mass = 1.0
+initial = 0.5
+
+[[element]]
+name = "spring"
+type = "spring"
+stiffness = 100.0
+
+[[element]]
+name = "force"
+type = "mse"
+
+[[bond]]
+from = "force"
+to = "v"
+
+[[bond]]
+from = "v"
+to = "mass"
+
+[[bond]]
+from = "v"
+to = "spring"
+
+[[element]]
+name = "hold"
+type = "sample_hold"
+rate = 100.0
+
+[[element]]
+name = "lp"
+type = "low_pass"
+time_constant = 0.02
+rate = 1000.0
+
+[[element]]
+name = "integ"
+type = "integrator"
+gain = -0.1
+mode = "continuous"
+
+[[element]]
+name = "rl"
+type = "rate_limiter"
+rising = 5.0
+
+[[element]]
+name = "latch"
+type = "hysteresis_latch"
+threshold = -0.1
+hysteresis = 0.2
+enable = true
+
+[[element]]
+name = "law"
+type = "expression_block"
+inputs = ["a", "b", "on"]
+outputs = { F = "-a - b*(1 - on)" }
+mode = "continuous"
+
+[[link]]
+from = "v.flow"
+to = "hold.input"
+
+[[link]]
+from = "hold.value"
+to = "lp.input"
+
+[[link]]
+from = "spring.state"
+to = "integ.input"
+
+[[link]]
+from = "lp.value"
+to = "rl.input"
+
+[[link]]
+from = "spring.state"
+to = "latch.input"
+
+[[link]]
+from = "hold.value"
+to = "latch.enable"
+
+[[link]]
+from = "rl.value"
+to = "law.a"
+
+[[link]]
+from = "integ.value"
+to = "law.b"
+
+[[link]]
+from = "latch.on"
+to = "law.on"
+
+[[link]]
+from = "law.F"
+to = "force.value"
+"#;
+
 struct Counting;
 
 thread_local! {
@@ -78,6 +189,18 @@ fn steps_do_not_allocate() {
             let mut sim = Simulation::new(&lever, &lever.initial_state(), opts).unwrap();
             let n = allocations_during(300, &mut sim);
             assert_eq!(n, 0, "{method} ({mode:?}): {n} allocations in 300 steps");
+        }
+    }
+    // the stateful blocks, at their own rates beside continuous ones (state committed per step
+    // and per sample, outputs held): from a model file
+    let blocks = phs::model::Model::from_toml(BLOCKS, "blocks.toml").unwrap().compile().unwrap();
+    for method in [Method::DiscreteGradient, Method::Gauss2, Method::Rk4] {
+        for mode in [SignalMode::Continuous, SignalMode::Sampled { rate: 250.0 }] {
+            let opts = SimulationOptions { mode, ..SimulationOptions::new(method, 1e-3, 1.0) };
+            let mut sim = Simulation::new(&blocks, &blocks.initial_state(), opts).unwrap();
+            assert_eq!(sim.clock().rate_groups().len(), if mode == SignalMode::Continuous { 2 } else { 3 });
+            let n = allocations_during(300, &mut sim);
+            assert_eq!(n, 0, "stateful blocks, {method} ({mode:?}): {n} allocations in 300 steps");
         }
     }
     // a linear chain above the dense limit: factored once by faer's sparse LU, then solves

@@ -51,7 +51,8 @@
 //! state therefore changes once per accepted step (continuous) or once per sample (sampled),
 //! never inside an iteration. A recorded row at `t` shows a continuous block's outputs
 //! evaluated at `(t, x(t))` (with the state before its commit there) and a sampled block's
-//! outputs held since its last sample (a sample due at `t` shows from the next row on). The
+//! outputs as applied over the step ending at `t` (those of its last sample before `t`; a
+//! sample due at `t` shows from the next row on). The
 //! modulation a sampled controller sets is constant over each of its periods, and the ledger's
 //! balance stays exact to round-off: the power-conserving elements it modulates route exactly the
 //! work done over the step.
