@@ -60,7 +60,6 @@ pub mod storage;
 pub mod two_ports;
 
 pub use blocks::{Constant, FnBlock, Gain, TimeSignal, Timed};
-pub use stateful::{HysteresisLatch, Integrator, LowPass, RateLimiter, SampleHold};
 pub use controllers::{DamperEnergy, EnergyTankController, ImpedanceController, TankParams};
 pub use dissipation::{
     Damper, LinearLaw, ModulatedDamper, NonlinearResistor, QuadraticDrag, Resistor, RotationalDamper,
@@ -68,6 +67,7 @@ pub use dissipation::{
 pub use expression::{ExprBlock, ExprError, ExprResistor, ExprStorage, Expression};
 pub use profile::Profile;
 pub use sources::{EffortSource, ExternalSource, FlowSource, ModulatedEffortSource, ModulatedFlowSource};
+pub use stateful::{HysteresisLatch, Integrator, LowPass, RateLimiter, SampleHold};
 pub use storage::{
     Capacitor, Displacement, EnergyTank, HardeningSpring, Inductor, Inertia, Mass, NonlinearStorage, QuadraticLaw,
     Spring, TorsionSpring,

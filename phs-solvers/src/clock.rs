@@ -46,11 +46,13 @@ impl BlockClock {
     /// a whole number ≥ 1), [`BlockTiming::Default`] → the run's `mode` (0, or the run's
     /// `samples_every`, already checked by [`SimulationOptions::schedule`](crate::SimulationOptions::schedule)).
     pub fn new(sys: &Phs, dt: f64, mode: SignalMode) -> Result<Self, SolverError> {
-        let default = match mode {
-            SignalMode::Continuous => 0,
-            SignalMode::Sampled { rate } => period_steps(rate, dt)
-                .map_err(|reason| SolverError::InvalidOption { option: "rate".into(), value: format!("{rate:?}"), reason })?,
-        };
+        let default =
+            match mode {
+                SignalMode::Continuous => 0,
+                SignalMode::Sampled { rate } => period_steps(rate, dt).map_err(|reason| {
+                    SolverError::InvalidOption { option: "rate".into(), value: format!("{rate:?}"), reason }
+                })?,
+            };
         let mut periods = Vec::new();
         for (name, timing) in sys.block_names().zip(sys.block_timings()) {
             periods.push(match timing {

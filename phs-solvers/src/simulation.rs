@@ -202,7 +202,9 @@ impl SimulationOptions {
         };
         let samples_every = match o.mode {
             SignalMode::Continuous => 0,
-            SignalMode::Sampled { rate } => period_steps(rate, o.dt).map_err(|reason| invalid("rate", rate, &reason))?,
+            SignalMode::Sampled { rate } => {
+                period_steps(rate, o.dt).map_err(|reason| invalid("rate", rate, &reason))?
+            }
         };
         Ok(Schedule { steps, dt: o.dt, last_step, t_start: o.t_start, t_end: o.t_end, samples_every })
     }
@@ -560,8 +562,7 @@ impl<'a, S: Sink> Simulation<'a, S> {
         }
         // the continuous blocks' first commit, at the start (the sampled ones commit at their
         // sample at step 0)
-        if let Err(source) =
-            sys.commit_blocks(t, &x, &mut sim.block_state, sim.clock.continuous(), &mut sim.stepper.ws)
+        if let Err(source) = sys.commit_blocks(t, &x, &mut sim.block_state, sim.clock.continuous(), &mut sim.stepper.ws)
         {
             return Err((SolverError::Model { time: t, step: 0, source }, sim.sink));
         }
@@ -681,7 +682,9 @@ impl<'a, S: Sink> Simulation<'a, S> {
             // the samples of the blocks due: evaluate at (t, x), commit, hold their outputs
             let k = self.k;
             sys.update_selected(t, &self.x, &self.block_state, self.clock.sampling(k), &mut self.stepper.ws)
-                .and_then(|_| sys.commit_blocks(t, &self.x, &mut self.block_state, self.clock.due(k), &mut self.stepper.ws))
+                .and_then(|_| {
+                    sys.commit_blocks(t, &self.x, &mut self.block_state, self.clock.due(k), &mut self.stepper.ws)
+                })
                 .map_err(|source| SolverError::Model { time: t, step: k, source })?;
         }
         let res = self.stepper.step(sys, t, h, &self.x, &self.block_state, &mut self.x_new);

@@ -2,7 +2,9 @@
 
 use std::collections::{BTreeMap, HashMap};
 
-use phs_core::{BlockTiming, BondGraph, ElementId, Measure, Phs, PhsError, PortRef, SignalBlock, StorageKind, Variable};
+use phs_core::{
+    BlockTiming, BondGraph, ElementId, Measure, Phs, PhsError, PortRef, SignalBlock, StorageKind, Variable,
+};
 use phs_elements::*;
 use phs_solvers::{BlockClock, Method, SignalMode, SimulationOptions, SolverError};
 
@@ -170,9 +172,10 @@ impl Fields<'_> {
             Some(v) => {
                 let r = self.number_of("rate", v)?;
                 if !(r > 0.0 && r.is_finite()) {
-                    return Err(self
-                        .model
-                        .diag(&self.span("rate"), format!("rate = {r:?} of '{}': must be finite and > 0 (Hz)", self.el.name)));
+                    return Err(self.model.diag(
+                        &self.span("rate"),
+                        format!("rate = {r:?} of '{}': must be finite and > 0 (Hz)", self.el.name),
+                    ));
                 }
                 Some(r)
             }
@@ -183,7 +186,10 @@ impl Fields<'_> {
             (Some("continuous"), None) => Ok(BlockTiming::Continuous),
             (Some("continuous"), Some(_)) => Err(self
                 .model
-                .diag(&self.span("rate"), format!("'{}' is continuous: a rate applies to mode = \"sampled\"", self.el.name))
+                .diag(
+                    &self.span("rate"),
+                    format!("'{}' is continuous: a rate applies to mode = \"sampled\"", self.el.name),
+                )
                 .help("remove rate, or write mode = \"sampled\"")),
             (Some("sampled"), None) => Err(self
                 .model
@@ -192,7 +198,9 @@ impl Fields<'_> {
             (Some(other), _) => Err(self
                 .model
                 .diag(&self.span("mode"), format!("unknown mode '{}' for block '{}'", short(other), self.el.name))
-                .help("mode is \"continuous\" or \"sampled\" (with rate = HZ); without it the block follows [simulation]")),
+                .help(
+                    "mode is \"continuous\" or \"sampled\" (with rate = HZ); without it the block follows [simulation]",
+                )),
         }
     }
 
@@ -201,7 +209,9 @@ impl Fields<'_> {
         match self.get(key) {
             None => Ok(false),
             Some(Value::Bool(b)) => Ok(*b),
-            Some(_) => Err(self.model.diag(&self.span(key), format!("`{key}` of '{}' must be true or false", self.el.name))),
+            Some(_) => {
+                Err(self.model.diag(&self.span(key), format!("`{key}` of '{}' must be true or false", self.el.name)))
+            }
         }
     }
 
@@ -585,7 +595,10 @@ fn graph_in(
                     && m != "sampled"
                 {
                     return Err(model
-                        .diag(&f.span("mode"), format!("a sample_hold is sampled: mode = \"{}\" does not apply", short(&m)))
+                        .diag(
+                            &f.span("mode"),
+                            format!("a sample_hold is sampled: mode = \"{}\" does not apply", short(&m)),
+                        )
                         .help("remove mode; for a continuous pass-through use a gain of 1"));
                 }
                 add_timed(&mut g, name, SampleHold::new(f.num("rate")?), f.timing()?)
