@@ -17,10 +17,50 @@
 //! and ends at `t_start + n·dt`; otherwise it takes `⌊(t_end − t_start)/dt⌋` steps of `dt` and
 //! one shorter last step that lands on `t_end`, which [`Schedule::last_step`] reports (and
 //! `phs simulate` prints as a note).
+//!
+//! # Signal blocks: timing and evaluation order
+//!
+//! Each block runs continuously or sampled at a rate: its own [`BlockTiming`](phs_core::BlockTiming)
+//! (set by the block, by `phs_elements::Timed`, or by a model file's `mode`/`rate` on the block)
+//! or, when it says nothing, the run's [`SignalMode`]. [`BlockClock`] turns that into a period in
+//! steps per block (0 = continuous); a rate whose period `1/rate` is not a whole number (≥ 1) of
+//! steps `dt` is refused at set-up ([`SolverError::InvalidBlockRate`] names the block). Blocks of
+//! one period form a rate group, sampled at steps `0, p, 2p, …` (times `t_start + j·p·dt`); any
+//! number of groups coexist. A short last step is a step like the others (a sample falls on its
+//! start if its index is a multiple of the period).
+//!
+//! Within every block evaluation, blocks run in the topological order of the signal links: a
+//! block after every block whose output it reads (a loop of links between blocks is a compile
+//! error). [`Simulation::step`] for step `k`, from `t` to `t + h`:
+//!
+//! 1. if `k` is a sample step of some group, the continuous blocks and the sampled blocks due
+//!    at `k` are evaluated at `(t, x(t))`, then each due block is committed (its state updated
+//!    with the inputs it saw); their outputs, computed from the state before the commit, are
+//!    then **held** until their next sample. Blocks of other groups keep their held outputs, and
+//!    blocks reading them see the held values. Measurements a due block reads (states, efforts,
+//!    flows) are those at the start of the step;
+//! 2. the integrator takes the step: at each of its evaluation points (the midpoint of the
+//!    discrete gradient and implicit midpoint, the stages of Gauss–Legendre and RK4, in every
+//!    Newton iteration) only the continuous blocks are evaluated (every block when none is
+//!    sampled), with their state read-only;
+//! 3. after the step is accepted, the continuous blocks are evaluated at `(t + h, x(t + h))`
+//!    (the sampled blocks' outputs still those held over the step) and committed.
+//!
+//! Before the first step (after the first row is recorded from an evaluation of every block at
+//! `(t_start, x₀)`), the continuous blocks are committed once at `(t_start, x₀)`. A block's
+//! state therefore changes once per accepted step (continuous) or once per sample (sampled),
+//! never inside an iteration. A recorded row at `t` shows a continuous block's outputs
+//! evaluated at `(t, x(t))` (with the state before its commit there) and a sampled block's
+//! outputs as applied over the step ending at `t` (those of its last sample before `t`; a
+//! sample due at `t` shows from the next row on). The
+//! modulation a sampled controller sets is constant over each of its periods, and the ledger's
+//! balance stays exact to round-off: the power-conserving elements it modulates route exactly the
+//! work done over the step.
 
-use phs_core::{BlockSelection, Phs};
+use phs_core::Phs;
 use serde::Serialize;
 
+use crate::clock::{BlockClock, period_steps};
 use crate::error::SolverError;
 use crate::ledger::{
     FlowEntry, Ledger, PortSetEntry, RoutedEntry, StepTotals, StorageEntry, SubsystemEntry, UnboundedStorage,
@@ -163,33 +203,7 @@ impl SimulationOptions {
         let samples_every = match o.mode {
             SignalMode::Continuous => 0,
             SignalMode::Sampled { rate } => {
-                if !(rate > 0.0 && rate.is_finite()) {
-                    return Err(invalid("rate", rate, "must be finite and > 0"));
-                }
-                let per = 1.0 / (rate * o.dt);
-                if per.is_nan() || per > MAX_STEPS {
-                    return Err(invalid(
-                        "rate",
-                        rate,
-                        &format!(
-                            "its sample period 1/rate = {:?} s is more steps of dt than can be counted",
-                            1.0 / rate
-                        ),
-                    ));
-                }
-                let k = per.round();
-                if !(k >= 1.0 && (per - k).abs() <= 1e-6 * k) {
-                    return Err(invalid(
-                        "rate",
-                        rate,
-                        &format!(
-                            "the sample period 1/rate = {:?} s must be a whole number (≥ 1) of steps dt = {:?} s",
-                            1.0 / rate,
-                            o.dt
-                        ),
-                    ));
-                }
-                k as usize
+                period_steps(rate, o.dt).map_err(|reason| invalid("rate", rate, &reason))?
             }
         };
         Ok(Schedule { steps, dt: o.dt, last_step, t_start: o.t_start, t_end: o.t_end, samples_every })
@@ -275,6 +289,7 @@ pub struct Simulation<'a, S: Sink = Trace> {
     sys: &'a Phs,
     opts: SimulationOptions,
     schedule: Schedule,
+    clock: BlockClock,
     stepper: Stepper,
     x: Vec<f64>,
     x_new: Vec<f64>,
@@ -419,7 +434,12 @@ fn resolve(all: &[String], columns: &Columns) -> Result<Option<Vec<usize>>, Solv
     Ok(Some(idx))
 }
 
-fn check_setup(sys: &Phs, x0: &[f64], opts: &SimulationOptions, columns: &Columns) -> Result<Schedule, SolverError> {
+fn check_setup(
+    sys: &Phs,
+    x0: &[f64],
+    opts: &SimulationOptions,
+    columns: &Columns,
+) -> Result<(Schedule, BlockClock), SolverError> {
     let n = sys.n_states();
     if x0.len() != n {
         return Err(invalid("initial state length", x0.len(), &format!("the system has {n} states")));
@@ -428,7 +448,8 @@ fn check_setup(sys: &Phs, x0: &[f64], opts: &SimulationOptions, columns: &Column
         return Err(SolverError::NonFinite { time: opts.t_start, step: 0, state: sys.states()[i].name.clone() });
     }
     resolve(&trace_columns(sys), columns)?;
-    opts.schedule()
+    let schedule = opts.schedule()?;
+    Ok((schedule, BlockClock::new(sys, opts.dt, opts.mode)?))
 }
 
 impl<'a> Simulation<'a, Trace> {
@@ -445,7 +466,7 @@ impl<'a> Simulation<'a, Trace> {
         opts: SimulationOptions,
         columns: &Columns,
     ) -> Result<Self, SolverError> {
-        let schedule = check_setup(sys, x0, &opts, columns)?;
+        let (schedule, _) = check_setup(sys, x0, &opts, columns)?;
         let width = match resolve(&trace_columns(sys), columns)? {
             Some(idx) => idx.len(),
             None => trace_columns(sys).len(),
@@ -482,7 +503,7 @@ impl<'a, S: Sink> Simulation<'a, S> {
         columns: &Columns,
         mut sink: S,
     ) -> Result<Self, (SolverError, S)> {
-        let schedule = match check_setup(sys, x0, &opts, columns) {
+        let (schedule, clock) = match check_setup(sys, x0, &opts, columns) {
             Ok(s) => s,
             Err(e) => return Err((e, sink)),
         };
@@ -499,7 +520,9 @@ impl<'a, S: Sink> Simulation<'a, S> {
             return Err((SolverError::output(opts.t_start, 0, &e), sink));
         }
         let n = sys.n_states();
-        let stepper = Stepper::new(sys, opts.method, opts.gradient, opts.newton_tolerance, opts.max_iterations);
+        let mut stepper = Stepper::new(sys, opts.method, opts.gradient, opts.newton_tolerance, opts.max_iterations);
+        stepper.held = clock.any_sampled();
+        stepper.periods = clock.periods().to_vec();
         let block_h: Vec<f64> = sys.energy_blocks().iter().map(|b| b.energy(x0)).collect();
         let h0: f64 = block_h.iter().sum();
         let ledger = initial_ledger(sys, &opts, &block_h, h0);
@@ -507,6 +530,7 @@ impl<'a, S: Sink> Simulation<'a, S> {
             sys,
             opts,
             schedule,
+            clock,
             stepper,
             x: x0.to_vec(),
             x_new: vec![0.0; n],
@@ -535,6 +559,12 @@ impl<'a, S: Sink> Simulation<'a, S> {
         let (u, y) = (sim.stepper.ws.inputs().to_vec(), sim.stepper.ws.outputs().to_vec());
         if let Err(e) = sim.record(&u, &y, 0.0) {
             return Err((e, sim.sink));
+        }
+        // the continuous blocks' first commit, at the start (the sampled ones commit at their
+        // sample at step 0)
+        if let Err(source) = sys.commit_blocks(t, &x, &mut sim.block_state, sim.clock.continuous(), &mut sim.stepper.ws)
+        {
+            return Err((SolverError::Model { time: t, step: 0, source }, sim.sink));
         }
         Ok(sim)
     }
@@ -581,6 +611,10 @@ impl<'a, S: Sink> Simulation<'a, S> {
     /// The steps planned.
     pub fn schedule(&self) -> &Schedule {
         &self.schedule
+    }
+    /// When each block runs (its sample period in steps).
+    pub fn clock(&self) -> &BlockClock {
+        &self.clock
     }
     /// True when the end time is reached.
     pub fn is_finished(&self) -> bool {
@@ -644,15 +678,14 @@ impl<'a, S: Sink> Simulation<'a, S> {
         let t = self.t;
         let h = self.schedule.step_length(self.k);
         let t_next = self.schedule.time(self.k + 1);
-        let samples_every = self.schedule.samples_every;
-        if samples_every > 0 && self.k.is_multiple_of(samples_every) {
-            // a controller sample: evaluate the blocks at (t, x), hold their outputs
-            sys.update(t, &self.x, &self.block_state, &mut self.stepper.ws)
+        if self.clock.is_sample_step(self.k) {
+            // the samples of the blocks due: evaluate at (t, x), commit, hold their outputs
+            let k = self.k;
+            sys.update_selected(t, &self.x, &self.block_state, self.clock.sampling(k), &mut self.stepper.ws)
                 .and_then(|_| {
-                    sys.commit_blocks(t, &self.x, &mut self.block_state, BlockSelection::Sampled, &mut self.stepper.ws)
+                    sys.commit_blocks(t, &self.x, &mut self.block_state, self.clock.due(k), &mut self.stepper.ws)
                 })
-                .map_err(|source| SolverError::Model { time: t, step: self.k, source })?;
-            self.stepper.held = true;
+                .map_err(|source| SolverError::Model { time: t, step: k, source })?;
         }
         let res = self.stepper.step(sys, t, h, &self.x, &self.block_state, &mut self.x_new);
         res.map_err(|f| self.fail(f))?;
@@ -736,8 +769,7 @@ impl<'a, S: Sink> Simulation<'a, S> {
         if self.opts.ledger_steps {
             l.steps.push(totals);
         }
-        let which = if samples_every == 0 { BlockSelection::All } else { BlockSelection::Continuous };
-        sys.commit_blocks(t_next, &self.x_new, &mut self.block_state, which, &mut self.stepper.ws)
+        sys.commit_blocks(t_next, &self.x_new, &mut self.block_state, self.clock.continuous(), &mut self.stepper.ws)
             .map_err(|source| SolverError::Model { time: t_next, step: self.k, source })?;
         std::mem::swap(&mut self.x, &mut self.x_new);
         self.t = t_next;
