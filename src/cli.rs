@@ -94,6 +94,12 @@ pub enum Command {
         #[arg(long)]
         closed: bool,
     },
+    /// List every element type of model files with its fields (unit, default or required),
+    /// power ports, signal inputs and outputs, and states; or describe one type.
+    Types {
+        /// One type (e.g. `spring`, `energy_tank_controller`).
+        name: Option<String>,
+    },
     /// Run a model over every combination of parameter values, in parallel on all cores, and
     /// write one CSV row per run (parameters, energies, audit verdict, metrics); exits with 1
     /// when a run failed or its audit did. `--shard I/N` runs one slice, for cluster array jobs.
@@ -284,6 +290,7 @@ pub fn run(args: impl IntoIterator<Item = String>, out: &mut dyn Write) -> Resul
         Command::Audit { model, sim, tolerance, ports, closed } => {
             audit(&model, &sim, tolerance, Passivity::from_args(ports, closed), out)
         }
+        Command::Types { name } => types(name.as_deref(), out),
         Command::Sweep { model, sim, grids, metrics, out: path, shard, jobs } => {
             sweep(&model, &sim, SweepArgs { grids, metrics, path, shard, jobs }, out)
         }
@@ -679,6 +686,28 @@ fn simulate_cmd(
             result.final_time, result.stats.steps
         ))),
     }
+}
+
+fn types(name: Option<&str>, out: &mut dyn Write) -> Result<(), CliError> {
+    use crate::model::TYPES;
+    match name {
+        None => {
+            let w = TYPES.iter().map(|t| t.name.len()).max().unwrap_or(1);
+            for t in TYPES {
+                writeln!(out, "{:<w$}  {}", t.name, t.summary).map_err(io)?;
+            }
+            writeln!(out, "\n`phs types NAME` gives a type's fields, ports, signals and states.").map_err(io)?;
+        }
+        Some(n) => {
+            let Some(t) = crate::model::types::find(n) else {
+                let hint = nearest(n, TYPES.iter().map(|t| t.name))
+                    .map_or(String::new(), |m| format!(" (did you mean '{m}'?)"));
+                return Err(CliError::Usage(format!("no element type '{n}'{hint}; `phs types` lists them")));
+            };
+            write!(out, "{}", crate::model::types::describe(t)).map_err(io)?;
+        }
+    }
+    Ok(())
 }
 
 /// The arguments of `phs sweep` besides the model and the simulation options.

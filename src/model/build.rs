@@ -9,74 +9,12 @@ use phs_elements::*;
 use phs_solvers::{BlockClock, Method, SignalMode, SimulationOptions, SolverError};
 
 use super::diag::{Diagnostic, nearest, short, short_list};
+use super::types::{TYPES, TypeDecl};
 use super::{ElementDef, Model, Value};
 
 fn as_rows(m: &[Vec<f64>]) -> Vec<&[f64]> {
     m.iter().map(Vec::as_slice).collect()
 }
-
-/// Every element type a model file knows, with its fields (`?` marks optional ones).
-pub const ELEMENT_TYPES: &[(&str, &[&str])] = &[
-    ("0", &[]),
-    ("1", &[]),
-    ("port", &["variable"]),
-    ("mass", &["mass", "initial?"]),
-    ("spring", &["stiffness", "initial?"]),
-    ("inertia", &["inertia", "initial?"]),
-    ("torsion_spring", &["stiffness", "initial?"]),
-    ("capacitor", &["capacitance", "initial?"]),
-    ("inductor", &["inductance", "initial?"]),
-    ("tank", &["energy"]),
-    ("displacement", &["initial?"]),
-    ("hardening_spring", &["stiffness", "hardening", "initial?"]),
-    ("storage", &["kind", "H", "state?", "initial?"]),
-    ("damper", &["damping"]),
-    ("rotational_damper", &["damping"]),
-    ("resistor", &["resistance"]),
-    ("quadratic_drag", &["coefficient"]),
-    ("modulated_damper", &[]),
-    ("dissipator", &["e"]),
-    ("tf", &["ratio"]),
-    ("gy", &["ratio"]),
-    ("mtf", &[]),
-    ("mgy", &[]),
-    ("se", &["value"]),
-    ("sf", &["value"]),
-    ("mse", &[]),
-    ("msf", &[]),
-    ("constant", &["value", "mode?", "rate?"]),
-    ("gain", &["gain", "mode?", "rate?"]),
-    ("time_signal", &["value", "mode?", "rate?"]),
-    ("signal_input", &["default?"]),
-    ("signal_output", &[]),
-    ("expression_block", &["inputs", "outputs", "locals?", "mode?", "rate?"]),
-    ("hysteresis_latch", &["threshold", "hysteresis?", "enable?", "mode?", "rate?"]),
-    ("sample_hold", &["rate", "mode?"]),
-    ("integrator", &["initial?", "gain?", "mode?", "rate?"]),
-    ("low_pass", &["time_constant", "initial?", "mode?", "rate?"]),
-    ("rate_limiter", &["rising", "falling?", "initial?", "mode?", "rate?"]),
-    (
-        "energy_tank_controller",
-        &[
-            "stiffness",
-            "damping",
-            "energy_limit",
-            "power_limit",
-            "epsilon",
-            "initial_tank_energy",
-            "tank_upper_bound?",
-            "damper?",
-            "gate_hysteresis?",
-            "gate_width?",
-            "plant_inertia",
-            "initial_position?",
-            "reference",
-        ],
-    ),
-    ("impedance_controller", &["stiffness", "damping", "reference", "initial_position?"]),
-    ("subsystem", &["of", "params?"]),
-    ("phs", &["states", "Q", "J", "R?", "ports", "initial?"]),
-];
 
 struct Fields<'a> {
     model: &'a Model,
@@ -403,10 +341,10 @@ impl Fields<'_> {
 
     /// Fails on fields the type does not have (before anything is built, so that a
     /// misspelled field is reported as such rather than as a missing one).
-    fn check_fields(&self, allowed: &[&str]) -> Result<(), Diagnostic> {
+    fn check_fields(&self, decl: &TypeDecl) -> Result<(), Diagnostic> {
         for k in self.el.fields.keys() {
-            if !allowed.iter().any(|a| a.trim_end_matches('?') == k) {
-                let names: Vec<&str> = allowed.iter().map(|a| a.trim_end_matches('?')).collect();
+            if decl.field(k).is_none() {
+                let names = decl.field_names();
                 let d = self.model.diag(
                     &self.span(k),
                     format!("unknown field `{}` for an element of type {}", short(k), self.el.kind),
@@ -522,17 +460,17 @@ fn graph_in(
     for (el, patch) in model.elements.iter().zip(&patched) {
         let el = patch.as_ref().unwrap_or(el);
         let f = Fields { model, el, params };
-        let Some(&(_, allowed)) = ELEMENT_TYPES.iter().find(|(t, _)| *t == el.kind) else {
+        let Some(decl) = super::types::find(&el.kind) else {
             let d = model.diag(&el.spans.kind, format!("unknown element type '{}'", short(&el.kind)));
-            return Err(match nearest(&el.kind, ELEMENT_TYPES.iter().map(|(t, _)| *t)) {
-                Some(n) => d.help(format!("did you mean '{n}'?")),
+            return Err(match nearest(&el.kind, TYPES.iter().map(|t| t.name)) {
+                Some(n) => d.help(format!("did you mean '{n}'? (`phs types` lists them all)")),
                 None => d.help(format!(
-                    "known types: {}",
-                    ELEMENT_TYPES.iter().map(|(t, _)| *t).collect::<Vec<_>>().join(", ")
+                    "known types: {} (`phs types` describes each)",
+                    TYPES.iter().map(|t| t.name).collect::<Vec<_>>().join(", ")
                 )),
             });
         };
-        f.check_fields(allowed)?;
+        f.check_fields(decl)?;
         let name = el.name.as_str();
         let at = |e: PhsError| located(model, &el.spans.name, e);
         let id = match el.kind.as_str() {

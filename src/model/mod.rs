@@ -53,7 +53,8 @@
 //! sorted map, so its definitions are evaluated in sorted order.
 //!
 //! Every mistake is reported as a [`Diagnostic`] with the file, line and column, the line itself
-//! and what to do. The element types and their fields are listed by [`ELEMENT_TYPES`].
+//! and what to do. The element types, their fields, ports and signals are declared once in
+//! [`TYPES`] (`phs types` prints them).
 //!
 //! No input makes this layer panic, hang or exhaust memory: files are regular files of at most
 //! [`MAX_MODEL_BYTES`], each subsystem file is read and parsed once per load and shared,
@@ -74,6 +75,7 @@ mod build;
 mod diag;
 mod parse;
 mod source;
+pub mod types;
 mod write;
 
 use std::collections::{BTreeMap, HashSet};
@@ -81,9 +83,10 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-pub use build::{ELEMENT_TYPES, MAX_ELEMENTS};
+pub use build::MAX_ELEMENTS;
 pub use diag::{Diagnostic, MAX_CANDIDATES, MAX_SUGGESTED_LEN, nearest};
 pub use source::MAX_MODEL_BYTES;
+pub use types::{FieldDecl, TYPES, TypeDecl};
 
 /// A field value.
 #[derive(Debug, Clone, PartialEq)]
@@ -393,11 +396,7 @@ impl Model {
                 if let Some(next) = steps.get(k + 1) {
                     return Err(format!("'{inst}' is a {} element, not a part: it has no '{next}'", el.kind));
                 }
-                let fields = build::ELEMENT_TYPES
-                    .iter()
-                    .find(|(t, _)| *t == el.kind)
-                    .map(|(_, f)| f.iter().map(|f| f.trim_end_matches('?')).collect::<Vec<_>>())
-                    .unwrap_or_default();
+                let fields = types::find(&el.kind).map(TypeDecl::field_names).unwrap_or_default();
                 if !fields.contains(&param) {
                     let hint = nearest(param, fields.iter().copied())
                         .map_or(String::new(), |n| format!(" (did you mean '{n}'?)"));

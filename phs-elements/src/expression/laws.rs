@@ -62,7 +62,7 @@ impl StorageLaw for ExprStorage {
 impl IntoElement for ExprStorage {
     fn into_element(self) -> Element {
         let (kind, state, initial) = (self.kind, self.state.clone(), self.initial);
-        Element::new(ElementKind::Storage(Storage { kind, law: Arc::new(self), state, initial }), "expression_storage")
+        Element::new(ElementKind::Storage(Storage { kind, law: Arc::new(self), state, initial }), "storage")
     }
 }
 
@@ -91,6 +91,6 @@ impl ResistiveLaw for ExprResistor {
 
 impl IntoElement for ExprResistor {
     fn into_element(self) -> Element {
-        Element::new(ElementKind::Resistor(Resistor { law: Arc::new(self) }), "expression_resistor")
+        Element::new(ElementKind::Resistor(Resistor { law: Arc::new(self) }), "dissipator")
     }
 }
