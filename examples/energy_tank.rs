@@ -1,20 +1,27 @@
 //! The energy-tank impedance controller of Tadele, de Vries and Stramigioli (2014), eq. (12),
-//! composed from library elements, reproducing the paper's simulation (Figs. 3 and 4).
+//! composed from library elements, reproducing the paper's simulation (Figs. 3 and 4) and its
+//! experiments (Figs. 6–10) with a head impact.
 //!
 //! ```text
 //! cargo run --release --example energy_tank -- --out out/
-//!     [--scenario a|step|small-tank|damper-lost] [--controller tank|constant]
-//!     [--mode continuous|sampled] [--rate HZ] [--dt S] [--t-end S] [--integrator NAME]
+//!     [--scenario a|step|small-tank|damper-lost|exp1|exp1-friction|exp2|head]
+//!     [--controller tank|constant] [--mode continuous|sampled] [--rate HZ] [--dt S]
+//!     [--t-end S] [--integrator NAME]
 //! ```
 //!
-//! Writes `trace.csv`, `summary.json`, `fig3_tracking.svg` and `fig4_safety.svg` into the
-//! output directory and prints a short summary.
+//! Writes `trace.csv`, `summary.json`, `fig3_tracking.svg` and `fig4_safety.svg` (for the
+//! chosen controller) into the output directory and prints a short summary. For the
+//! experiments (`exp1`, `exp1-friction`, `exp2`, `head`) it also runs the other controller and
+//! writes `comparison.csv`, `comparison.md` and the paper-style figures (`fig6_motion.svg`,
+//! `fig7_safety.svg`, `fig8_error.svg`; `fig10_collision.svg`; `fig_head_impact.svg`), and
+//! prints the comparison table; `summary.json` then holds the safety metrics too.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
 use phs::energy_tank::{Controller, RunOptions, Scenario, TankRun, run};
+use phs::experiments::compare;
 use phs::solvers::{Method, SignalMode};
 
 /// The energy-tank impedance controller of Tadele, de Vries and Stramigioli (2014): runs a
@@ -25,7 +32,7 @@ struct Args {
     /// Output directory (created if missing).
     #[arg(long)]
     out: PathBuf,
-    /// Scenario: a, step, small-tank, damper-lost.
+    /// Scenario: a, step, small-tank, damper-lost, exp1, exp1-friction, exp2, head.
     #[arg(long, default_value = "a")]
     scenario: Scenario,
     /// Controller: tank or constant.
@@ -40,9 +47,9 @@ struct Args {
     /// Step (s).
     #[arg(long, default_value_t = 1e-3)]
     dt: f64,
-    /// End time (s).
-    #[arg(long, default_value_t = 3.0)]
-    t_end: f64,
+    /// End time (s); by default the scenario's (3 s; exp1: 4 s, exp2: 6 s, head: 2 s).
+    #[arg(long)]
+    t_end: Option<f64>,
     /// Integrator: discrete-gradient, midpoint, gauss2, gauss3, rk4, euler.
     #[arg(long, default_value = "discrete-gradient")]
     integrator: Method,
@@ -54,7 +61,9 @@ impl Args {
         opts.controller = self.controller;
         opts.method = self.integrator;
         opts.dt = self.dt;
-        opts.t_end = self.t_end;
+        if let Some(t) = self.t_end {
+            opts.t_end = t;
+        }
         opts.mode = match self.mode {
             phs::cli::ModeArg::Continuous => SignalMode::Continuous,
             phs::cli::ModeArg::Sampled => SignalMode::Sampled { rate: self.rate },
@@ -77,10 +86,26 @@ fn main() -> ExitCode {
 
 fn go(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     let opts = args.options();
-    let r = run(&opts)?;
+    if !opts.scenario.is_experiment() {
+        let r = run(&opts)?;
+        r.write_outputs(&args.out, &opts.params)?;
+        print_summary(&r);
+        println!("wrote trace.csv, summary.json, fig3_tracking.svg and fig4_safety.svg in {}", args.out.display());
+        return Ok(());
+    }
+    let cmp = compare(&opts)?;
+    let r = if opts.controller == Controller::Tank { &cmp.tank } else { &cmp.constant };
     r.write_outputs(&args.out, &opts.params)?;
-    print_summary(&r);
-    println!("wrote trace.csv, summary.json, fig3_tracking.svg and fig4_safety.svg in {}", args.out.display());
+    print_summary(r);
+    let written = cmp.write_outputs(&args.out)?;
+    println!();
+    print!("{}", cmp.to_markdown());
+    println!();
+    println!(
+        "wrote trace.csv, summary.json, fig3_tracking.svg, fig4_safety.svg, {} in {}",
+        written.join(", "),
+        args.out.display()
+    );
     Ok(())
 }
 

@@ -35,11 +35,52 @@ pub enum Scenario {
     /// The damping energy is lost instead of returned to the tank: the tank runs dry
     /// (smooth gate, width [`SMOOTH_GATE`]).
     DamperLost,
+    /// The paper's experiment 1: free motion of a rotational joint (see [`crate::experiments`]).
+    Exp1,
+    /// Experiment 1 with viscous and smoothed Coulomb joint friction.
+    Exp1Friction,
+    /// The paper's experiment 2: a soft obstacle at 0.6 rad, then a human push.
+    Exp2,
+    /// A head impact: scenario A's plant and controller hit a head on a neck.
+    Head,
 }
 
 impl Scenario {
     /// Every scenario.
-    pub const ALL: [Scenario; 4] = [Scenario::A, Scenario::Step, Scenario::SmallTank, Scenario::DamperLost];
+    pub const ALL: [Scenario; 8] = [
+        Scenario::A,
+        Scenario::Step,
+        Scenario::SmallTank,
+        Scenario::DamperLost,
+        Scenario::Exp1,
+        Scenario::Exp1Friction,
+        Scenario::Exp2,
+        Scenario::Head,
+    ];
+
+    /// The experiments of [`crate::experiments`] (with obstacles, friction, a head), as
+    /// opposed to the reference scenarios on the 1 kg mass.
+    pub fn is_experiment(self) -> bool {
+        matches!(self, Scenario::Exp1 | Scenario::Exp1Friction | Scenario::Exp2 | Scenario::Head)
+    }
+
+    /// The default simulated time (s).
+    pub fn t_end(self) -> f64 {
+        match self {
+            Scenario::Exp1 | Scenario::Exp1Friction => 4.0,
+            Scenario::Exp2 => 6.0,
+            Scenario::Head => 2.0,
+            _ => 3.0,
+        }
+    }
+
+    /// The plant's momentum state (`mass.p`, or `link.p` for the rotational experiments).
+    pub fn plant_state(self) -> &'static str {
+        match self {
+            Scenario::Exp1 | Scenario::Exp1Friction | Scenario::Exp2 => "link.p",
+            _ => "mass.p",
+        }
+    }
 
     /// The command-line name.
     pub fn name(self) -> &'static str {
@@ -48,6 +89,10 @@ impl Scenario {
             Scenario::Step => "step",
             Scenario::SmallTank => "small-tank",
             Scenario::DamperLost => "damper-lost",
+            Scenario::Exp1 => "exp1",
+            Scenario::Exp1Friction => "exp1-friction",
+            Scenario::Exp2 => "exp2",
+            Scenario::Head => "head",
         }
     }
 
@@ -61,6 +106,9 @@ impl Scenario {
                 TankParams { initial_tank_energy: 0.3, epsilon: 0.05, gate_width: SMOOTH_GATE, ..base }
             }
             Scenario::DamperLost => TankParams { damper: DamperEnergy::Lost, gate_width: SMOOTH_GATE, ..base },
+            Scenario::Exp1 | Scenario::Exp1Friction | Scenario::Exp2 | Scenario::Head => {
+                crate::experiments::params(self)
+            }
         }
     }
 }
@@ -77,7 +125,12 @@ impl FromStr for Scenario {
         Scenario::ALL
             .into_iter()
             .find(|x| x.name() == s)
-            .ok_or_else(|| format!("unknown scenario '{s}'; expected one of: a, step, small-tank, damper-lost"))
+            .ok_or_else(|| {
+                format!(
+                    "unknown scenario '{s}'; expected one of: a, step, small-tank, damper-lost, exp1, exp1-friction, \
+                     exp2, head"
+                )
+            })
     }
 }
 
@@ -123,7 +176,8 @@ pub struct RunOptions {
 }
 
 impl RunOptions {
-    /// The scenario with its parameters, the discrete gradient at 1 ms, continuous mode, 3 s.
+    /// The scenario with its parameters, the discrete gradient at 1 ms, continuous mode, for
+    /// the scenario's [`t_end`](Scenario::t_end) (3 s for the reference scenarios).
     pub fn new(scenario: Scenario) -> Self {
         Self {
             scenario,
@@ -132,29 +186,38 @@ impl RunOptions {
             method: Method::DiscreteGradient,
             mode: SignalMode::Continuous,
             dt: 1e-3,
-            t_end: 3.0,
+            t_end: scenario.t_end(),
         }
     }
 }
 
-/// The closed loop: the plant mass and the controller part.
+/// The closed loop: the plant mass and the controller part (for the experiments, the graph of
+/// [`crate::experiments::closed_loop`]).
 pub fn closed_loop(opts: &RunOptions) -> Result<BondGraph, PhsError> {
+    if opts.scenario.is_experiment() {
+        return crate::experiments::closed_loop(opts);
+    }
     let p = &opts.params;
     let mut g = BondGraph::new();
     let v = g.add_one("v")?;
     let mass = g.add("mass", Mass::new(p.plant_inertia))?;
     g.bond(v, mass)?;
-    let ctrl = match opts.controller {
+    let c = g.add_subsystem("ctrl", controller_part(opts)?)?;
+    g.bond(v, g.port_named(c, "plant")?)?;
+    Ok(g)
+}
+
+/// The controller part of `opts` (tank or constant), with its port `plant`.
+pub fn controller_part(opts: &RunOptions) -> Result<BondGraph, PhsError> {
+    let p = &opts.params;
+    Ok(match opts.controller {
         Controller::Tank => EnergyTankController::new(p.clone()).graph()?,
         Controller::Constant => ImpedanceController {
             law: ImpedanceLaw { stiffness: p.stiffness, damping: p.damping, reference: p.reference.clone() },
             initial_position: p.initial_position,
         }
         .graph()?,
-    };
-    let c = g.add_subsystem("ctrl", ctrl)?;
-    g.bond(v, g.port_named(c, "plant")?)?;
-    Ok(g)
+    })
 }
 
 /// The columns of the paper trace, in order.
@@ -223,12 +286,14 @@ pub struct Summary {
     pub dissipated: f64,
     /// Energy supplied from outside (J; the constant controller's actuator).
     pub supplied: f64,
+    /// The safety metrics of the experiments (`None` for the reference scenarios).
+    pub safety: Option<crate::experiments::SafetyMetrics>,
 }
 
 impl Summary {
     /// The JSON object of `summary.json`.
     pub fn to_json(&self) -> serde_json::Value {
-        serde_json::json!({
+        let mut json = serde_json::json!({
             "scenario": self.scenario,
             "controller": self.controller,
             "integrator": self.integrator,
@@ -249,7 +314,13 @@ impl Summary {
             "min_H_tank": self.min_h_tank,
             "dissipated": self.dissipated,
             "supplied": self.supplied,
-        })
+        });
+        if let (Some(m), Some(obj)) = (&self.safety, json.as_object_mut()) {
+            if let Ok(serde_json::Value::Object(extra)) = serde_json::to_value(m) {
+                obj.extend(extra);
+            }
+        }
+        json
     }
 }
 
@@ -310,7 +381,7 @@ pub fn paper_trace(opts: &RunOptions, result: &SimulationResult) -> (Trace, Summ
     let t = col("t").unwrap_or_default();
     let nrows = t.len();
     let zeros = vec![0.0; nrows];
-    let mom = col("mass.p").unwrap_or_else(|| zeros.clone());
+    let mom = col(opts.scenario.plant_state()).unwrap_or_else(|| zeros.clone());
     let x = col("ctrl.position.q").unwrap_or_else(|| zeros.clone());
     let v: Vec<f64> = mom.iter().map(|p0| p0 / p.plant_inertia).collect();
     let tank = opts.controller == Controller::Tank;
@@ -365,6 +436,7 @@ pub fn paper_trace(opts: &RunOptions, result: &SimulationResult) -> (Trace, Summ
         min_h_tank: f64::INFINITY,
         dissipated: result.ledger.total_dissipated(),
         supplied: result.ledger.total_supplied(),
+        safety: None,
     };
     let mut h_total0 = 0.0;
     let mut h_plant_prev = 0.0;
@@ -423,6 +495,11 @@ pub fn paper_trace(opts: &RunOptions, result: &SimulationResult) -> (Trace, Summ
     }
     if !tank {
         summary.min_h_tank = 0.0;
+    }
+    if opts.scenario.is_experiment() {
+        let (extended, metrics) = crate::experiments::extend_trace(opts, result, out);
+        summary.safety = Some(metrics);
+        return (extended, summary);
     }
     (out, summary)
 }

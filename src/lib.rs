@@ -34,10 +34,12 @@ pub use phs_solvers as solvers;
 pub mod cli;
 pub mod draw;
 pub mod energy_tank;
+pub mod experiments;
 pub mod files;
 pub mod model;
 pub mod plot;
 pub mod reference;
+pub mod safety;
 
 /// The everyday names.
 pub mod prelude {

@@ -7,6 +7,7 @@
 //! | [`Resistor`] | `V = R I` | resistance `R ≥ 0` (Ω) |
 //! | [`NonlinearResistor`] | `e = φ(f)` from a closure with its derivative | `φ(f)·f ≥ 0`, checked |
 //! | [`QuadraticDrag`] | `F = c v |v|` | `c ≥ 0` (N·s²/m²) |
+//! | [`Friction`] | `e = b f + τ_c tanh(f/v_s)` | `b ≥ 0`, `τ_c ≥ 0`, `v_s > 0` |
 //!
 //! Every law takes power (`e·f ≥ 0`). The compiler picks resistance or conductance form as the
 //! graph's causality requires; linear laws invert exactly, nonlinear ones by a bracketed Newton
@@ -189,5 +190,51 @@ impl ResistiveLaw for ModulatedDamper {
 impl IntoElement for ModulatedDamper {
     fn into_element(self) -> Element {
         resistor(self, "modulated_damper")
+    }
+}
+
+/// Joint friction: viscous plus a smoothed Coulomb term, `e = b f + τ_c tanh(f / v_s)`
+/// (translational: N with m/s; rotational: N·m with rad/s).
+///
+/// Passive for every flow: `b f² ≥ 0` and `tanh(f/v_s)·f ≥ 0`; strictly increasing, so it
+/// inverts uniquely in conductance causality (by the bracketed Newton iteration). The smoothing
+/// speed `v_s` replaces the sign function's jump by a slope `τ_c / v_s` at rest: the stiffer
+/// it is, the smaller the step must be to resolve a stick (`h ≲ m v_s / τ_c` for an inertia
+/// `m` braked by friction alone).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Friction {
+    /// Viscous coefficient `b` (N·s/m or N·m·s/rad).
+    pub viscous: f64,
+    /// Coulomb level `τ_c` (N or N·m).
+    pub coulomb: f64,
+    /// Smoothing speed `v_s` (m/s or rad/s), > 0.
+    pub smoothing: f64,
+}
+
+impl Friction {
+    /// Viscous `b`, Coulomb `τ_c` smoothed over `v_s`.
+    pub fn new(viscous: f64, coulomb: f64, smoothing: f64) -> Self {
+        Self { viscous, coulomb, smoothing }
+    }
+}
+
+impl ResistiveLaw for Friction {
+    fn effort(&self, f: f64, _m: &[f64]) -> (f64, f64) {
+        let th = (f / self.smoothing).tanh();
+        (self.viscous * f + self.coulomb * th, self.viscous + self.coulomb * (1.0 - th * th) / self.smoothing)
+    }
+    fn validate(&self) -> Result<(), ParameterViolation> {
+        ParameterViolation::non_negative("viscous friction b", self.viscous)?;
+        ParameterViolation::non_negative("Coulomb friction τ_c", self.coulomb)?;
+        ParameterViolation::positive("smoothing speed v_s", self.smoothing)
+    }
+    fn describe(&self) -> String {
+        format!("e = {}·f + {}·tanh(f/{})", self.viscous, self.coulomb, self.smoothing)
+    }
+}
+
+impl IntoElement for Friction {
+    fn into_element(self) -> Element {
+        resistor(self, "friction")
     }
 }

@@ -6,7 +6,9 @@
 //! * [`storage`]: [`Spring`], [`Mass`], [`TorsionSpring`], [`Inertia`], [`Capacitor`],
 //!   [`Inductor`], [`EnergyTank`], [`Displacement`], [`HardeningSpring`], [`NonlinearStorage`];
 //! * [`dissipation`]: [`Damper`], [`RotationalDamper`], [`Resistor`], [`QuadraticDrag`],
-//!   [`NonlinearResistor`];
+//!   [`NonlinearResistor`], [`Friction`] (viscous + smoothed Coulomb);
+//! * [`contact`]: the [`UnilateralContact`] (penalty spring `½ k max(0, δ)²` with
+//!   Hunt–Crossley damping, translational or rotational) and a [`Head`] on a neck;
 //! * [`two_ports`]: [`Transformer`], [`Gyrator`], [`ModulatedTransformer`], [`ModulatedGyrator`];
 //! * [`sources`]: [`EffortSource`], [`FlowSource`], [`ModulatedEffortSource`],
 //!   [`ModulatedFlowSource`], [`ExternalSource`], driven by a [`Profile`];
@@ -47,6 +49,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod blocks;
+pub mod contact;
 pub mod controllers;
 pub mod dissipation;
 pub mod expression;
@@ -56,9 +59,10 @@ pub mod storage;
 pub mod two_ports;
 
 pub use blocks::{Constant, FnBlock, Gain, TimeSignal};
+pub use contact::{ContactLaw, Head, HuntCrossley, UnilateralContact};
 pub use controllers::{DamperEnergy, EnergyTankController, ImpedanceController, TankParams};
 pub use dissipation::{
-    Damper, LinearLaw, ModulatedDamper, NonlinearResistor, QuadraticDrag, Resistor, RotationalDamper,
+    Damper, Friction, LinearLaw, ModulatedDamper, NonlinearResistor, QuadraticDrag, Resistor, RotationalDamper,
 };
 pub use expression::{ExprBlock, ExprError, ExprResistor, ExprStorage, Expression};
 pub use profile::Profile;

@@ -1,5 +1,5 @@
 //! Time functions for sources and references: constant, step, ramp, sine, minimum-jerk move,
-//! piecewise-linear table.
+//! half-sine pulse, piecewise-linear table.
 
 use phs_core::{ParameterViolation, TimeFunction};
 
@@ -53,6 +53,17 @@ pub enum Profile {
         /// End value.
         to: f64,
     },
+    /// A half-sine pulse (an impact or a push): `amplitude · sin(π (t − start)/duration)` for
+    /// `start ≤ t ≤ start + duration`, zero elsewhere. Continuous, with kinks at both ends; its
+    /// integral is `2 · amplitude · duration / π`.
+    HalfSine {
+        /// Start time (s).
+        start: f64,
+        /// Duration (s), > 0.
+        duration: f64,
+        /// Peak value (signed).
+        amplitude: f64,
+    },
     /// Linear interpolation through `(t, u)` points sorted by time, held constant outside.
     PiecewiseLinear {
         /// The table.
@@ -77,6 +88,10 @@ impl Profile {
     pub fn minimum_jerk(from: f64, to: f64, duration: f64) -> Self {
         Profile::MinimumJerk { start: 0.0, duration, from, to }
     }
+    /// A half-sine pulse of `amplitude` from `start` lasting `duration`.
+    pub fn half_sine(start: f64, duration: f64, amplitude: f64) -> Self {
+        Profile::HalfSine { start, duration, amplitude }
+    }
     /// First and second time derivatives `(u̇, ü)` where they exist (0 at steps and kinks).
     pub fn derivatives(&self, t: f64) -> (f64, f64) {
         match *self {
@@ -95,6 +110,14 @@ impl Profile {
                 let v = d * (30.0 * tau.powi(2) - 60.0 * tau.powi(3) + 30.0 * tau.powi(4)) / duration;
                 let a = d * (60.0 * tau - 180.0 * tau.powi(2) + 120.0 * tau.powi(3)) / (duration * duration);
                 (v, a)
+            }
+            Profile::HalfSine { start, duration, amplitude } => {
+                let tau = (t - start) / duration;
+                if !(0.0..=1.0).contains(&tau) {
+                    return (0.0, 0.0);
+                }
+                let w = std::f64::consts::PI / duration;
+                (amplitude * w * (w * (t - start)).cos(), -amplitude * w * w * (w * (t - start)).sin())
             }
             Profile::PiecewiseLinear { ref points } => {
                 let k = points.windows(2).position(|w| t >= w[0].0 && t < w[1].0);
@@ -128,6 +151,10 @@ impl TimeFunction for Profile {
             Profile::MinimumJerk { start, duration, from, to } => {
                 let tau = ((t - start) / duration).clamp(0.0, 1.0);
                 from + (to - from) * tau.powi(3) * (10.0 - 15.0 * tau + 6.0 * tau * tau)
+            }
+            Profile::HalfSine { start, duration, amplitude } => {
+                let tau = (t - start) / duration;
+                if (0.0..=1.0).contains(&tau) { amplitude * (std::f64::consts::PI * tau).sin() } else { 0.0 }
             }
             Profile::PiecewiseLinear { ref points } => {
                 let Some(first) = points.first() else { return 0.0 };
@@ -163,6 +190,9 @@ impl TimeFunction for Profile {
                 .and(ParameterViolation::positive("duration [s]", duration))
                 .and(f("from", from))
                 .and(f("to", to)),
+            Profile::HalfSine { start, duration, amplitude } => f("start [s]", start)
+                .and(ParameterViolation::positive("duration [s]", duration))
+                .and(f("amplitude", amplitude)),
             Profile::PiecewiseLinear { ref points } => {
                 if points.is_empty() {
                     return Err(ParameterViolation::new("points", 0.0, "the table needs at least one point"));

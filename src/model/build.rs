@@ -176,7 +176,7 @@ impl Fields<'_> {
                     .diag(&self.span(key), format!("`{key}` must be a number, a parameter or a profile table")));
             }
         };
-        let kinds = ["constant", "step", "ramp", "sine", "minimum_jerk", "piecewise_linear"];
+        let kinds = ["constant", "step", "ramp", "sine", "minimum_jerk", "half_sine", "piecewise_linear"];
         let kind = match t.get("kind") {
             Some(Value::Text(k)) => k.as_str(),
             _ => {
@@ -201,6 +201,7 @@ impl Fields<'_> {
             "ramp" => &["start", "slope", "initial"],
             "sine" => &["amplitude", "frequency", "phase", "offset"],
             "minimum_jerk" => &["start", "duration", "from", "to"],
+            "half_sine" => &["start", "duration", "amplitude"],
             "piecewise_linear" => &["points"],
             other => {
                 let d = self.model.diag(&self.span(key), format!("unknown profile kind '{other}'"));
@@ -237,6 +238,11 @@ impl Fields<'_> {
                 duration: n("duration", None)?,
                 from: n("from", Some(0.0))?,
                 to: n("to", None)?,
+            },
+            "half_sine" => Profile::HalfSine {
+                start: n("start", Some(0.0))?,
+                duration: n("duration", None)?,
+                amplitude: n("amplitude", None)?,
             },
             _ => {
                 let Some(Value::Array(pts)) = t.get("points") else {

@@ -1,0 +1,246 @@
+//! Impacts: a unilateral contact (translational or rotational) and a head on a neck.
+//!
+//! ## The contact
+//!
+//! A penalty contact between two bodies (or a body and the ground) with penetration
+//! `δ = x_a − x_b` (the gap is `−δ`): it acts only while `δ > 0`.
+//!
+//! ```text
+//!   storage   H(δ) = ½ k max(0, δ)²        force  k·max(0, δ)          (a one-sided spring)
+//!   damping   F_d = c·max(0, δ)·δ̇          Hunt–Crossley: zero at first touch, so the
+//!                                          contact force is continuous in time
+//! ```
+//!
+//! Both are library pieces: the storage is a C element with [`ContactLaw`], the damping a
+//! [`ModulatedDamper`] whose coefficient `c·max(0, δ)` is set by the [`HuntCrossley`] block
+//! from the storage's own state. **Passive by construction**: the storage is bounded below
+//! (`H ≥ 0`), and the damper's coefficient is `c·max(0, δ) ≥ 0` for every state, so it only
+//! ever takes power (`F_d δ̇ = c max(0, δ) δ̇² ≥ 0`). The block is a physical law, not a
+//! digital controller: it declares itself [`continuous`](phs_core::SignalBlock::continuous),
+//! so in sampled mode too it is evaluated at every evaluation point of the scheme, and the
+//! dissipation booked in the ledger is the scheme's own `c max(0, δ̄) (δ̄̇)²` at the step's
+//! evaluation point.
+//!
+//! The [`UnilateralContact`] part wires them: port `a` (bond into it from body `a`'s
+//! junction) and, for a contact between two bodies, port `b` (bond out of it to body `b`'s
+//! junction):
+//!
+//! ```text
+//!   a ──► 0 (common force F) ──► b          ground contact:   a ──► 1 (δ̇ = v_a)
+//!         │                                                        ├─► contact  H(δ)
+//!         └──► 1 (δ̇ = v_a − v_b) ─┬─► contact  H(δ)                └─► damper   c·max(0,δ)
+//!                                  └─► damper   c·max(0,δ)
+//! ```
+//!
+//! The contact force pushes `a` back and `b` forward. The state `contact.delta` starts at
+//! `δ(0)` (negative while apart: `x_a(0) − x_b(0)` for the obstacle at `x_b`).
+//!
+//! ## Integrating through the kink
+//!
+//! `H` is `C¹` but not `C²` at `δ = 0`. The discrete gradient of a one-state storage is the
+//! exact quotient `(H(δ') − H(δ))/(δ' − δ)`, so the per-step balance
+//! `ΔH = −h·D + h·S` still holds to round-off across the kink (tested). What is lost is
+//! *order*: every method whose error expansion needs `H''` to be smooth across the step —
+//! the discrete gradient and implicit midpoint (2), Gauss–Legendre (4, 6), RK4 (4) — drops to
+//! about first order in the steps that straddle a touch-down or lift-off. Over a run with a
+//! fixed number of contacts this local `O(h²)` defect is summed a fixed number of times, so the
+//! global error stays `O(h²)` for the second-order schemes and is at most `O(h²)` (not `O(h⁴)`)
+//! for the higher-order ones. The step must resolve the contact oscillation:
+//! `h ≤ T_c / 20` with `T_c = 2π √(μ/k)` (`μ` the reduced inertia); e.g. `k = 2·10⁴ N/m`
+//! against `μ = 0.8 kg` gives `T_c ≈ 40 ms`, so `h = 1 ms` (40 steps per period, 20 per
+//! bounce) is adequate and `h ≤ 0.1 ms` is a reference. Newton sees the Hessian jump from `0`
+//! to `k` when a step crosses the kink; the backtracking line search of the implicit steps
+//! copes with it.
+//!
+//! ## The head
+//!
+//! [`Head`]: a mass `m_h` on a neck (spring `k_n` and damper `b_n` to the ground, about its
+//! rest position), with one port `impact` (bond into it). Its position is `x_h(0)` plus the
+//! neck spring's state `neck.q`.
+
+use std::sync::Arc;
+
+use phs_core::{
+    BondGraph, Element, ElementKind, Measure, ParameterViolation, PhsError, SignalBlock, SignalContext, SignalError,
+    Storage, StorageKind, StorageLaw, Variable,
+};
+
+use crate::dissipation::{Damper, ModulatedDamper};
+use crate::storage::{Mass, Spring};
+
+/// `H(δ) = ½ k max(0, δ)²`: a one-sided spring (`C¹`, piecewise quadratic).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactLaw {
+    /// Contact stiffness `k` (N/m or N·m/rad), ≥ 0.
+    pub stiffness: f64,
+}
+
+impl StorageLaw for ContactLaw {
+    fn energy(&self, d: f64) -> f64 {
+        let p = d.max(0.0);
+        0.5 * self.stiffness * p * p
+    }
+    fn gradient(&self, d: f64) -> f64 {
+        self.stiffness * d.max(0.0)
+    }
+    fn hessian(&self, d: f64) -> f64 {
+        if d > 0.0 { self.stiffness } else { 0.0 }
+    }
+    fn validate(&self) -> Result<(), ParameterViolation> {
+        ParameterViolation::non_negative("contact stiffness k", self.stiffness)
+    }
+    fn describe(&self) -> String {
+        format!("{}·max(0, δ)²/2", self.stiffness)
+    }
+}
+
+/// The Hunt–Crossley law as a signal block: inputs `delta` (the contact's state) and `rate`
+/// (`δ̇`); outputs `damping = c·max(0, δ)` (≥ 0 always), `force` (the total contact force
+/// `k max(0, δ) + c max(0, δ) δ̇`) and `in_contact` (1 while `δ > 0`). Continuous.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HuntCrossley {
+    /// Contact stiffness `k`.
+    pub stiffness: f64,
+    /// Hunt–Crossley coefficient `c` (N·s/m² or N·m·s/rad²), ≥ 0.
+    pub damping: f64,
+}
+
+impl SignalBlock for HuntCrossley {
+    fn inputs(&self) -> Vec<String> {
+        vec!["delta".into(), "rate".into()]
+    }
+    fn outputs(&self) -> Vec<String> {
+        vec!["damping".into(), "force".into(), "in_contact".into()]
+    }
+    fn continuous(&self) -> bool {
+        true
+    }
+    fn evaluate(&self, ctx: &SignalContext<'_>, out: &mut [f64]) -> Result<(), SignalError> {
+        let (d, rate) = (ctx.inputs[0].max(0.0), ctx.inputs[1]);
+        out[0] = self.damping * d;
+        out[1] = self.stiffness * d + self.damping * d * rate;
+        out[2] = f64::from(u8::from(ctx.inputs[0] > 0.0));
+        Ok(())
+    }
+}
+
+/// A unilateral (one-sided) contact: a penalty spring `½ k max(0, δ)²` with optional
+/// Hunt–Crossley damping `c max(0, δ) δ̇` (see the [module docs](self)).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UnilateralContact {
+    /// Contact stiffness `k` (N/m, or N·m/rad when rotational).
+    pub stiffness: f64,
+    /// Hunt–Crossley coefficient `c` (N·s/m², or N·m·s/rad²); 0 for none.
+    pub damping: f64,
+    /// Initial penetration `δ(0)` (negative while apart: minus the initial gap).
+    pub initial_penetration: f64,
+    /// Between two bodies (ports `a` and `b`) rather than a body and the ground (port `a`).
+    pub two_bodies: bool,
+    /// Rotational (an angle `δ`, a torque) rather than translational; changes units only.
+    pub rotational: bool,
+}
+
+impl UnilateralContact {
+    /// A contact of body `a` with the ground at a gap `gap` (> 0 when apart), no damping.
+    pub fn ground(stiffness: f64, gap: f64) -> Self {
+        Self { stiffness, damping: 0.0, initial_penetration: -gap, two_bodies: false, rotational: false }
+    }
+    /// A contact between bodies `a` and `b` at a gap `gap` (> 0 when apart), no damping.
+    pub fn between(stiffness: f64, gap: f64) -> Self {
+        Self { two_bodies: true, ..Self::ground(stiffness, gap) }
+    }
+    /// Sets the Hunt–Crossley coefficient.
+    pub fn with_damping(mut self, c: f64) -> Self {
+        self.damping = c;
+        self
+    }
+    /// Marks it rotational (torques, angles).
+    pub fn rotational(mut self) -> Self {
+        self.rotational = true;
+        self
+    }
+
+    /// The subsystem graph (checks the parameters first). Inside: `contact` (state
+    /// `contact.delta`), and with damping `damper` and the block `law` ([`HuntCrossley`]).
+    pub fn graph(&self) -> Result<BondGraph, PhsError> {
+        let what = if self.rotational { "rotational contact" } else { "contact" };
+        let unit = if self.rotational { ("N·m/rad", "N·m·s/rad²") } else { ("N/m", "N·s/m²") };
+        let check = |parameter: String, value: f64, ok: bool, requirement: &str| {
+            if ok {
+                Ok(())
+            } else {
+                Err(PhsError::NonPhysicalParameter {
+                    element: what.to_owned(),
+                    parameter,
+                    value,
+                    requirement: requirement.to_owned(),
+                })
+            }
+        };
+        let k = self.stiffness;
+        check(format!("stiffness k [{}]", unit.0), k, k.is_finite() && k > 0.0, "must be finite and > 0")?;
+        let c = self.damping;
+        check(format!("damping c [{}]", unit.1), c, c.is_finite() && c >= 0.0, "must be finite and >= 0")?;
+        let d0 = self.initial_penetration;
+        check("initial penetration".into(), d0, d0.is_finite(), "must be finite")?;
+        let mut g = BondGraph::new();
+        let a = g.add_port("a", Variable::Flow)?;
+        let rel = g.add_one("rel")?;
+        if self.two_bodies {
+            let force = g.add_zero("force")?;
+            let b = g.add_port("b", Variable::Flow)?;
+            g.bond(a, force)?;
+            g.bond(force, b)?;
+            g.bond(force, rel)?;
+        } else {
+            g.bond(a, rel)?;
+        }
+        let storage = Storage {
+            kind: StorageKind::C,
+            law: Arc::new(ContactLaw { stiffness: k }),
+            state: "delta".into(),
+            initial: d0,
+        };
+        let contact = g.add("contact", Element::new(ElementKind::Storage(storage), "contact_spring"))?;
+        g.bond(rel, contact)?;
+        if c > 0.0 {
+            let damper = g.add("damper", ModulatedDamper)?;
+            g.bond(rel, damper)?;
+            let block = g.add_block("law", HuntCrossley { stiffness: k, damping: c })?;
+            g.link(Measure::state(contact), block, "delta")?;
+            g.link(Measure::flow(rel), block, "rate")?;
+            g.link(Measure::output(block, "damping"), damper, "damping")?;
+        }
+        Ok(g)
+    }
+}
+
+/// A head: a mass `m_h` on a neck spring `k_n` and damper `b_n` to the ground, one port
+/// `impact` (bond into it). Inside: `v` (its velocity), `mass` (`mass.p`), `neck` (`neck.q`,
+/// the displacement from rest), `neck_damper`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Head {
+    /// Head mass `m_h` (kg).
+    pub mass: f64,
+    /// Neck stiffness `k_n` (N/m).
+    pub neck_stiffness: f64,
+    /// Neck damping `b_n` (N·s/m).
+    pub neck_damping: f64,
+}
+
+impl Head {
+    /// The subsystem graph.
+    pub fn graph(&self) -> Result<BondGraph, PhsError> {
+        let mut g = BondGraph::new();
+        let port = g.add_port("impact", Variable::Effort)?;
+        let v = g.add_one("v")?;
+        let mass = g.add("mass", Mass::new(self.mass))?;
+        let neck = g.add("neck", Spring::new(self.neck_stiffness))?;
+        let damper = g.add("neck_damper", Damper::new(self.neck_damping))?;
+        g.bond(port, v)?;
+        for e in [mass, neck, damper] {
+            g.bond(v, e)?;
+        }
+        Ok(g)
+    }
+}

@@ -1,0 +1,260 @@
+//! Tank vs constant controller on one experiment: the comparison table (`comparison.csv`,
+//! `comparison.md`) and the figures laid out like the paper's.
+
+use std::path::Path;
+
+use crate::energy_tank::{Controller, RunError, RunOptions, Scenario, TankRun, run};
+use crate::plot::{Panel, Series, write_svg};
+
+/// One scenario run with both controllers (same options otherwise).
+#[derive(Debug, Clone)]
+pub struct Comparison {
+    /// The scenario.
+    pub scenario: Scenario,
+    /// With the energy-tank controller.
+    pub tank: TankRun,
+    /// With the constant impedance controller.
+    pub constant: TankRun,
+}
+
+/// One metric, side by side.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ComparisonRow {
+    /// Metric name (the key in `summary.json`).
+    pub metric: &'static str,
+    /// Unit.
+    pub unit: &'static str,
+    /// With the tank controller.
+    pub tank: f64,
+    /// With the constant controller.
+    pub constant: f64,
+}
+
+/// Runs `opts` with both controllers.
+pub fn compare(opts: &RunOptions) -> Result<Comparison, RunError> {
+    let tank = run(&RunOptions { controller: Controller::Tank, ..opts.clone() })?;
+    let constant = run(&RunOptions { controller: Controller::Constant, ..opts.clone() })?;
+    Ok(Comparison { scenario: opts.scenario, tank, constant })
+}
+
+type Getter = fn(&TankRun) -> Option<f64>;
+
+fn metric_table(s: Scenario) -> Vec<(&'static str, &'static str, Getter)> {
+    let x = if s == Scenario::Head { "m" } else { "rad" };
+    let mut rows: Vec<(&'static str, &'static str, Getter)> = vec![
+        ("max_tracking_error", x, |r| r.summary.safety.as_ref().map(|m| m.max_tracking_error)),
+        ("final_position_error", x, |r| Some(r.summary.final_position_error)),
+        ("max_E_tot", "J", |r| Some(r.summary.max_e_tot)),
+        ("max_P_c", "W", |r| Some(r.summary.max_p_c)),
+        ("max_controller_power", "W", |r| r.summary.safety.as_ref().map(|m| m.max_controller_power)),
+        ("max_plant_power", "W", |r| r.summary.safety.as_ref().map(|m| m.max_plant_power)),
+        ("energy_from_controller", "J", |r| r.summary.safety.as_ref().map(|m| m.energy_from_controller)),
+        ("time_energy_limited", "s", |r| r.summary.safety.as_ref().map(|m| m.time_energy_limited)),
+        ("time_power_limited", "s", |r| r.summary.safety.as_ref().map(|m| m.time_power_limited)),
+        ("time_tank_gated", "s", |r| r.summary.safety.as_ref().map(|m| m.time_tank_gated)),
+        ("final_tank_energy", "J", |r| r.summary.safety.as_ref().map(|m| m.final_tank_energy)),
+    ];
+    match s {
+        Scenario::Exp1Friction => rows.push(("friction_loss", "J", |r| r.summary.safety.as_ref()?.friction_loss)),
+        Scenario::Exp2 => rows.extend([
+            ("energy_into_obstacle", "J", (|r| r.summary.safety.as_ref()?.energy_into_obstacle) as Getter),
+            ("energy_from_human", "J", |r| r.summary.safety.as_ref()?.energy_from_human),
+            ("contact_loss", "J", |r| r.summary.safety.as_ref()?.contact_loss),
+            ("peak_contact_force", "N·m", |r| r.summary.safety.as_ref()?.peak_contact_force),
+            ("contact_time", "s", |r| r.summary.safety.as_ref()?.contact_time),
+        ]),
+        Scenario::Head => rows.extend([
+            ("work_on_head", "J", (|r| r.summary.safety.as_ref()?.work_on_head) as Getter),
+            ("peak_contact_force", "N", |r| r.summary.safety.as_ref()?.peak_contact_force),
+            ("peak_head_power", "W", |r| r.summary.safety.as_ref()?.peak_head_power),
+            ("peak_head_port_power", "W", |r| r.summary.safety.as_ref()?.peak_head_port_power),
+            ("peak_head_acceleration_g", "g", |r| r.summary.safety.as_ref()?.peak_head_acceleration_g),
+            ("HIC15", "", |r| r.summary.safety.as_ref()?.hic15),
+            ("HIC36", "", |r| r.summary.safety.as_ref()?.hic36),
+            ("impacts", "", |r| r.summary.safety.as_ref()?.impacts.map(|n| n as f64)),
+            ("contact_time", "s", |r| r.summary.safety.as_ref()?.contact_time),
+        ]),
+        _ => {}
+    }
+    rows
+}
+
+impl Comparison {
+    /// The metrics of the scenario, tank vs constant.
+    pub fn rows(&self) -> Vec<ComparisonRow> {
+        metric_table(self.scenario)
+            .into_iter()
+            .map(|(metric, unit, get)| ComparisonRow {
+                metric,
+                unit,
+                tank: get(&self.tank).unwrap_or(f64::NAN),
+                constant: get(&self.constant).unwrap_or(f64::NAN),
+            })
+            .collect()
+    }
+
+    /// The table as CSV (`metric,unit,tank,constant`; shortest exact decimals). The metric
+    /// names and units are fixed identifiers without commas or quotes, so no field needs
+    /// quoting and the workspace's CSV writer for traces is not needed here.
+    pub fn to_csv(&self) -> String {
+        let mut s = String::from("metric,unit,tank,constant\n");
+        for r in self.rows() {
+            s.push_str(&format!("{},{},{:?},{:?}\n", r.metric, r.unit, r.tank, r.constant));
+        }
+        s
+    }
+
+    /// The table as Markdown.
+    pub fn to_markdown(&self) -> String {
+        let mut s = format!(
+            "| {} | unit | tank | constant |\n|---|---|---:|---:|\n",
+            format_args!("metric ({})", self.scenario)
+        );
+        for r in self.rows() {
+            s.push_str(&format!("| {} | {} | {:.6} | {:.6} |\n", r.metric, r.unit, r.tank + 0.0, r.constant + 0.0));
+        }
+        s
+    }
+
+    /// Writes `comparison.csv`, `comparison.md` and the scenario's comparison figures into `dir`.
+    pub fn write_outputs(&self, dir: &Path) -> Result<Vec<String>, Box<dyn std::error::Error>> {
+        std::fs::create_dir_all(dir)?;
+        crate::files::write_atomic(&dir.join("comparison.csv"), self.to_csv().as_bytes())?;
+        crate::files::write_atomic(&dir.join("comparison.md"), self.to_markdown().as_bytes())?;
+        let mut written = vec!["comparison.csv".to_owned(), "comparison.md".to_owned()];
+        written.extend(self.write_figures(dir)?);
+        Ok(written)
+    }
+
+    fn tank_params(&self) -> phs_elements::TankParams {
+        self.scenario.params()
+    }
+
+    fn write_figures(&self, dir: &Path) -> Result<Vec<String>, Box<dyn std::error::Error>> {
+        let tc = |name: &str| self.tank.trace.column(name).unwrap_or_default();
+        let cc = |name: &str| self.constant.trace.column(name).unwrap_or_default();
+        let t = tc("t");
+        let params = self.tank_params();
+        let (xd, x_t, x_c) = (tc("x_d"), tc("x"), cc("x"));
+        let (e_t, e_c) = (tc("E_tot"), cc("E_tot"));
+        let (pc_t, pc_c) = (tc("P_c"), cc("P_c"));
+        let (k_t, b_t, h_t) = (tc("k_c"), tc("b"), tc("H_tank"));
+        let (err_t, err_c) = (tc("x_e"), cc("x_e"));
+        let (pp_t, pp_c) = (tc("P_plant"), cc("P_plant"));
+        let s = |name, values| Series { name, values };
+        let panel = |title, y_label, series, limits| Panel { title, y_label, series, limits };
+        let mut files = Vec::new();
+        match self.scenario {
+            Scenario::Exp1 | Scenario::Exp1Friction => {
+                let f6 = "fig6_motion.svg";
+                write_svg(
+                    &dir.join(f6),
+                    (800, 480),
+                    (1, 1),
+                    &t,
+                    &[panel(
+                        "Fig. 6 — joint angle: reference, tank controller, constant controller",
+                        "angle [rad]",
+                        vec![s("x_d", &xd), s("x (tank)", &x_t), s("x (constant)", &x_c)],
+                        vec![],
+                    )],
+                )?;
+                let f7 = "fig7_safety.svg";
+                let panels = vec![
+                    panel("E_tot", "energy [J]", vec![s("tank", &e_t), s("constant", &e_c)], vec![("E_max", params.energy_limit)]),
+                    panel("P_c", "power [W]", vec![s("tank", &pc_t), s("constant", &pc_c)], vec![("P_cmax", params.power_limit)]),
+                    panel("stiffness k_c (tank)", "k_c [N·m/rad]", vec![s("k_c", &k_t)], vec![]),
+                    panel("damping b (tank)", "b [N·m·s/rad]", vec![s("b", &b_t)], vec![]),
+                    panel("tank energy", "energy [J]", vec![s("H_tank", &h_t)], vec![("ε", params.epsilon)]),
+                    panel(
+                        "power reaching the link (dE_kin/dt)",
+                        "power [W]",
+                        vec![s("tank", &pp_t), s("constant", &pp_c)],
+                        vec![("P_cmax", params.power_limit)],
+                    ),
+                ];
+                write_svg(&dir.join(f7), (1000, 900), (3, 2), &t, &panels)?;
+                let f8 = "fig8_error.svg";
+                write_svg(
+                    &dir.join(f8),
+                    (800, 480),
+                    (1, 1),
+                    &t,
+                    &[panel(
+                        "Fig. 8 — motion error x_d − x with the safety limits (tank) and without (constant)",
+                        "error [rad]",
+                        vec![s("with limits (tank)", &err_t), s("without limits (constant)", &err_c)],
+                        vec![],
+                    )],
+                )?;
+                files.extend([f6, f7, f8].map(String::from));
+            }
+            Scenario::Exp2 => {
+                let (tau_t, tau_c, push) = (tc("tau_contact"), cc("tau_contact"), tc("tau_push"));
+                let f10 = "fig10_collision.svg";
+                write_svg(
+                    &dir.join(f10),
+                    (1000, 1100),
+                    (4, 2),
+                    &t,
+                    &[
+                        panel(
+                            "joint angle (obstacle at x_w)",
+                            "angle [rad]",
+                            vec![s("x_d", &xd), s("x (tank)", &x_t), s("x (constant)", &x_c)],
+                            vec![("obstacle x_w", super::OBSTACLE.0)],
+                        ),
+                        panel(
+                            "contact torque and human push",
+                            "torque [N·m]",
+                            vec![s("contact (tank)", &tau_t), s("contact (constant)", &tau_c), s("push", &push)],
+                            vec![],
+                        ),
+                        panel("E_tot", "energy [J]", vec![s("tank", &e_t), s("constant", &e_c)], vec![("E_max", params.energy_limit)]),
+                        panel("P_c", "power [W]", vec![s("tank", &pc_t), s("constant", &pc_c)], vec![("P_cmax", params.power_limit)]),
+                        panel("stiffness k_c (tank)", "k_c [N·m/rad]", vec![s("k_c", &k_t)], vec![]),
+                        panel("damping b (tank)", "b [N·m·s/rad]", vec![s("b", &b_t)], vec![]),
+                        panel("tank energy", "energy [J]", vec![s("H_tank", &h_t)], vec![("ε", params.epsilon)]),
+                        panel("motion error", "error [rad]", vec![s("tank", &err_t), s("constant", &err_c)], vec![]),
+                    ],
+                )?;
+                files.push(f10.into());
+            }
+            Scenario::Head => {
+                let (xh_t, xh_c) = (tc("x_head"), cc("x_head"));
+                let (f_t, f_c) = (tc("F_contact"), cc("F_contact"));
+                let (a_t, a_c) = (tc("a_head_g"), cc("a_head_g"));
+                let (ph_t, ph_c) = (tc("P_head"), cc("P_head"));
+                let f = "fig_head_impact.svg";
+                write_svg(
+                    &dir.join(f),
+                    (1000, 900),
+                    (3, 2),
+                    &t,
+                    &[
+                        panel(
+                            "robot and head positions",
+                            "position [m]",
+                            vec![
+                                s("x_d", &xd),
+                                s("robot (tank)", &x_t),
+                                s("robot (constant)", &x_c),
+                                s("head (tank)", &xh_t),
+                                s("head (constant)", &xh_c),
+                            ],
+                            vec![],
+                        ),
+                        panel("contact force", "force [N]", vec![s("tank", &f_t), s("constant", &f_c)], vec![]),
+                        panel("head acceleration", "a [g]", vec![s("tank", &a_t), s("constant", &a_c)], vec![]),
+                        panel("power into the head m_h a v_h", "power [W]", vec![s("tank", &ph_t), s("constant", &ph_c)], vec![]),
+                        panel("E_tot", "energy [J]", vec![s("tank", &e_t), s("constant", &e_c)], vec![("E_max", params.energy_limit)]),
+                        panel("P_c", "power [W]", vec![s("tank", &pc_t), s("constant", &pc_c)], vec![("P_cmax", params.power_limit)]),
+                    ],
+                )?;
+                files.push(f.into());
+            }
+            _ => {}
+        }
+        Ok(files)
+    }
+}
