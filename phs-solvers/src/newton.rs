@@ -25,6 +25,9 @@ pub(crate) struct NewtonMatrix {
     pairs: Vec<(usize, usize)>,
     m_vals: Vec<f64>,
     lin: LinearSolver,
+    /// offset of each energy block in `h_vals`
+    hess_off: Vec<usize>,
+    xbar: Vec<f64>,
     pub factorizations: usize,
 }
 
@@ -87,6 +90,8 @@ impl NewtonMatrix {
             m_vals: vec![0.0; pattern.len()],
             lin: LinearSolver::new(s * n, &pattern),
             pairs,
+            hess_off,
+            xbar: vec![0.0; n],
             factorizations: 0,
         }
     }
@@ -94,8 +99,40 @@ impl NewtonMatrix {
     /// Refreshes `M` from the flow Jacobian in `ws` and the Hessian at `x`, and factors it.
     /// Returns false if `M` is singular.
     pub fn refresh(&mut self, sys: &Phs, ws: &Workspace, x: &[f64], h: f64) -> bool {
-        self.jac.fill(ws, &mut self.a_vals);
         sys.hessian_blocks_inplace(x, &mut self.h_vals);
+        self.assemble(ws, h)
+    }
+
+    /// As [`refresh`](Self::refresh) for the one-stage discrete-gradient step from `x` at the
+    /// iterate `x1`: a one-state non-quadratic storage contributes the exact derivative of its
+    /// quotient, `d∇̄H/dx' = (H'(x') − ∇̄H)/(x' − x)` (doubled, as the stage coefficient is ½),
+    /// instead of `H''(x̄)`. For a kinked law (a one-sided contact spring `½ k max(0, δ)²`)
+    /// `H''(x̄)` jumps between `0` and `k` while the quotient's slope varies continuously, so
+    /// Newton converges where the midpoint Hessian makes it cycle across the kink. Quadratic
+    /// storages are unchanged (both give `k`); below the quotient threshold the midpoint
+    /// Hessian is kept, as in the gradient itself.
+    pub fn refresh_dg(&mut self, sys: &Phs, ws: &Workspace, x: &[f64], x1: &[f64], h: f64) -> bool {
+        for i in 0..self.n {
+            self.xbar[i] = 0.5 * (x[i] + x1[i]);
+        }
+        sys.hessian_blocks_inplace(&self.xbar, &mut self.h_vals);
+        for (b, blk) in sys.energy_blocks().iter().enumerate() {
+            let phs_core::EnergyLaw::Scalar(law) = &blk.law else { continue };
+            if blk.quadratic.is_some() {
+                continue;
+            }
+            let (a, c) = (x[blk.start], x1[blk.start]);
+            let d = c - a;
+            if d.abs() > crate::gradient::QUOTIENT_THRESHOLD * a.abs().max(c.abs()).max(1.0) {
+                let q = (law.energy(c) - law.energy(a)) / d;
+                self.h_vals[self.hess_off[b]] = 2.0 * (law.gradient(c) - q) / d;
+            }
+        }
+        self.assemble(ws, h)
+    }
+
+    fn assemble(&mut self, ws: &Workspace, h: f64) -> bool {
+        self.jac.fill(ws, &mut self.a_vals);
         self.p_vals.fill(0.0);
         for &(p, a, hh) in &self.contrib {
             self.p_vals[p] += self.a_vals[a] * self.h_vals[hh];

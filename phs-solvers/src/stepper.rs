@@ -324,10 +324,20 @@ impl Stepper {
                 }
                 let reuse = self.lti && self.factored_h == h;
                 if !reuse && (!fresh || norm > 0.25 * prev) {
-                    let at = std::mem::take(&mut self.xbar);
-                    let r = self.refactor(sys, &at, h);
-                    self.xbar = at;
-                    r?;
+                    if self.method == Method::DiscreteGradient {
+                        // the exact slope of the quotient discrete gradient (see NewtonMatrix::refresh_dg)
+                        let nm = self.newton.as_mut().expect("implicit method");
+                        if !nm.refresh_dg(sys, &self.ws, x, &x1, h) {
+                            return Err(StepFailure::Singular);
+                        }
+                        self.stats.factorizations += 1;
+                        self.factored_h = h;
+                    } else {
+                        let at = std::mem::take(&mut self.xbar);
+                        let r = self.refactor(sys, &at, h);
+                        self.xbar = at;
+                        r?;
+                    }
                     fresh = true;
                 }
                 self.d.copy_from_slice(&self.r);

@@ -33,6 +33,10 @@ pub const ELEMENT_TYPES: &[(&str, &[&str])] = &[
     ("resistor", &["resistance"]),
     ("quadratic_drag", &["coefficient"]),
     ("modulated_damper", &[]),
+    ("friction", &["viscous", "coulomb", "smoothing"]),
+    ("contact", &["stiffness", "gap", "damping?", "between?"]),
+    ("rotational_contact", &["stiffness", "gap", "damping?", "between?"]),
+    ("head", &["mass", "neck_stiffness", "neck_damping"]),
     ("dissipator", &["e"]),
     ("tf", &["ratio"]),
     ("gy", &["ratio"]),
@@ -116,6 +120,22 @@ impl Fields<'_> {
     fn num(&self, key: &str) -> Result<f64, Diagnostic> {
         let v = self.get(key).ok_or_else(|| self.missing(key))?;
         self.number_of(key, v)
+    }
+
+    /// A required number that must be finite and pass `ok`; otherwise a located
+    /// non-physical-parameter error on the field.
+    fn checked(&self, key: &str, what: &str, ok: impl Fn(f64) -> bool, requirement: &str) -> Result<f64, Diagnostic> {
+        let v = self.num(key)?;
+        if v.is_finite() && ok(v) {
+            return Ok(v);
+        }
+        let e = PhsError::NonPhysicalParameter {
+            element: self.el.name.clone(),
+            parameter: what.to_owned(),
+            value: v,
+            requirement: requirement.to_owned(),
+        };
+        Err(self.model.diag(&self.span(key), e.to_string()))
     }
 
     fn num_or(&self, key: &str, default: f64) -> Result<f64, Diagnostic> {
@@ -455,6 +475,42 @@ fn graph_in(
             "resistor" => g.add(name, phs_elements::Resistor::new(f.num("resistance")?)),
             "quadratic_drag" => g.add(name, QuadraticDrag::new(f.num("coefficient")?)),
             "modulated_damper" => g.add(name, ModulatedDamper),
+            "friction" => {
+                let viscous = f.checked("viscous", "viscous friction b", |v| v >= 0.0, "must be finite and >= 0")?;
+                let coulomb = f.checked("coulomb", "Coulomb friction τ_c", |v| v >= 0.0, "must be finite and >= 0")?;
+                let smoothing = f.checked("smoothing", "smoothing speed v_s", |v| v > 0.0, "must be finite and > 0")?;
+                g.add(name, Friction::new(viscous, coulomb, smoothing))
+            }
+            "contact" | "rotational_contact" => {
+                let between = match f.get("between") {
+                    None => false,
+                    Some(Value::Bool(b)) => *b,
+                    Some(_) => {
+                        return Err(model
+                            .diag(&f.span("between"), format!("`between` of '{name}' must be true or false"))
+                            .help("between = true: a contact between two bodies (ports a and b); false: with the ground"));
+                    }
+                };
+                let contact = UnilateralContact {
+                    stiffness: f.checked("stiffness", "contact stiffness k", |v| v > 0.0, "must be finite and > 0")?,
+                    damping: match f.get("damping") {
+                        Some(_) => f.checked("damping", "Hunt–Crossley damping c", |v| v >= 0.0, "must be finite and >= 0")?,
+                        None => 0.0,
+                    },
+                    initial_penetration: -f.checked("gap", "initial gap", |_| true, "must be finite")?,
+                    two_bodies: between,
+                    rotational: el.kind == "rotational_contact",
+                };
+                g.add_subsystem(name, contact.graph().map_err(at)?)
+            }
+            "head" => {
+                let head = Head {
+                    mass: f.checked("mass", "head mass m_h [kg]", |v| v > 0.0, "must be finite and > 0")?,
+                    neck_stiffness: f.checked("neck_stiffness", "neck stiffness k_n [N/m]", |v| v >= 0.0, "must be finite and >= 0")?,
+                    neck_damping: f.checked("neck_damping", "neck damping b_n [N·s/m]", |v| v >= 0.0, "must be finite and >= 0")?,
+                };
+                g.add_subsystem(name, head.graph().map_err(at)?)
+            }
             "dissipator" => {
                 let e = f.text("e")?.ok_or_else(|| f.missing("e"))?;
                 let law = ExprResistor::new(&e, params).map_err(|x| expr_diag(model, &f.span("e"), &e, &x))?;
