@@ -122,15 +122,12 @@ impl fmt::Display for Scenario {
 impl FromStr for Scenario {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Scenario::ALL
-            .into_iter()
-            .find(|x| x.name() == s)
-            .ok_or_else(|| {
-                format!(
-                    "unknown scenario '{s}'; expected one of: a, step, small-tank, damper-lost, exp1, exp1-friction, \
+        Scenario::ALL.into_iter().find(|x| x.name() == s).ok_or_else(|| {
+            format!(
+                "unknown scenario '{s}'; expected one of: a, step, small-tank, damper-lost, exp1, exp1-friction, \
                      exp2, head"
-                )
-            })
+            )
+        })
     }
 }
 
@@ -315,10 +312,10 @@ impl Summary {
             "dissipated": self.dissipated,
             "supplied": self.supplied,
         });
-        if let (Some(m), Some(obj)) = (&self.safety, json.as_object_mut()) {
-            if let Ok(serde_json::Value::Object(extra)) = serde_json::to_value(m) {
-                obj.extend(extra);
-            }
+        if let (Some(m), Some(obj)) = (&self.safety, json.as_object_mut())
+            && let Ok(serde_json::Value::Object(extra)) = serde_json::to_value(m)
+        {
+            obj.extend(extra);
         }
         json
     }

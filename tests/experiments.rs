@@ -57,7 +57,11 @@ fn the_ledger_balances_and_the_port_energies_come_from_it() {
             let stored: f64 = led.storage.iter().map(|e| e.last - e.initial).sum();
             let residual = stored + led.total_dissipated() - led.total_supplied();
             let scale = led.energy_scale();
-            assert!(residual.abs() <= 1e-10 * scale, "{s} {:?}: residual {residual:e} of {scale:e} J", r.summary.controller);
+            assert!(
+                residual.abs() <= 1e-10 * scale,
+                "{s} {:?}: residual {residual:e} of {scale:e} J",
+                r.summary.controller
+            );
             assert_power_balance(&r.result, 1e-12);
             if r.summary.controller == Controller::Tank {
                 // (the constant controller's actuator is an active source inside its part)
@@ -251,7 +255,11 @@ fn the_model_files_reproduce_the_example_traces() {
             Scenario::Exp2,
             &["link.p", "ctrl.tank.s", "obstacle.contact.delta", "obstacle.law.force", "ctrl.law.P_c"],
         ),
-        ("head.toml", Scenario::Head, &["mass.p", "ctrl.tank.s", "contact.contact.delta", "head.mass.p", "head.neck.q"]),
+        (
+            "head.toml",
+            Scenario::Head,
+            &["mass.p", "ctrl.tank.s", "contact.contact.delta", "head.mass.p", "head.neck.q"],
+        ),
     ];
     for (file, s, cols) in cases {
         let model = Model::from_file(&dir.join(file)).unwrap();

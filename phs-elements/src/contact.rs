@@ -39,18 +39,26 @@
 //!
 //! `H` is `C¹` but not `C²` at `δ = 0`. The discrete gradient of a one-state storage is the
 //! exact quotient `(H(δ') − H(δ))/(δ' − δ)`, so the per-step balance
-//! `ΔH = −h·D + h·S` still holds to round-off across the kink (tested). What is lost is
-//! *order*: every method whose error expansion needs `H''` to be smooth across the step —
-//! the discrete gradient and implicit midpoint (2), Gauss–Legendre (4, 6), RK4 (4) — drops to
-//! about first order in the steps that straddle a touch-down or lift-off. Over a run with a
-//! fixed number of contacts this local `O(h²)` defect is summed a fixed number of times, so the
-//! global error stays `O(h²)` for the second-order schemes and is at most `O(h²)` (not `O(h⁴)`)
-//! for the higher-order ones. The step must resolve the contact oscillation:
+//! `ΔH = −h·D + h·S` still holds to round-off across the kink (tested to 1e-12 relative).
+//! What can be lost is *order*: the contact force `k max(0, δ)` is continuous but its slope
+//! jumps, so the motion is `C²` in time with a jump in the third derivative at touch-down and
+//! lift-off. A step that straddles such an instant has a local error `O(h³)` whatever the
+//! method (the usual argument: the method matches the Taylor expansion only up to the first
+//! non-smooth term). With a fixed number of contacts this adds `O(h³)` to the global error:
+//!
+//! | method | smooth order | with contacts |
+//! |---|---|---|
+//! | `discrete-gradient`, `midpoint` | 2 | 2 (unchanged) |
+//! | `gauss2`, `gauss3`, `rk4` | 4, 6, 4 | about 3 |
+//! | `euler` | 1 | 1 |
+//!
+//! (`midpoint` also loses the exact balance: its `ΔH` is exact only for quadratic `H`, and a
+//! crossing step is not.) The step must resolve the contact oscillation:
 //! `h ≤ T_c / 20` with `T_c = 2π √(μ/k)` (`μ` the reduced inertia); e.g. `k = 2·10⁴ N/m`
-//! against `μ = 0.8 kg` gives `T_c ≈ 40 ms`, so `h = 1 ms` (40 steps per period, 20 per
-//! bounce) is adequate and `h ≤ 0.1 ms` is a reference. Newton sees the Hessian jump from `0`
-//! to `k` when a step crosses the kink; the backtracking line search of the implicit steps
-//! copes with it.
+//! against `μ = 0.8 kg` gives `T_c ≈ 40 ms`, so `h = 1 ms` (about 20 steps per bounce) is
+//! adequate and `h = 10 µs` is a reference. Newton sees `H''` jump from `0` to `k` when a step
+//! crosses the kink; the discrete-gradient step therefore uses the exact slope of the quotient
+//! (continuous across the kink) in its Newton matrix, and converges in a few iterations.
 //!
 //! ## The head
 //!

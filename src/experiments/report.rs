@@ -161,8 +161,18 @@ impl Comparison {
                 )?;
                 let f7 = "fig7_safety.svg";
                 let panels = vec![
-                    panel("E_tot", "energy [J]", vec![s("tank", &e_t), s("constant", &e_c)], vec![("E_max", params.energy_limit)]),
-                    panel("P_c", "power [W]", vec![s("tank", &pc_t), s("constant", &pc_c)], vec![("P_cmax", params.power_limit)]),
+                    panel(
+                        "E_tot",
+                        "energy [J]",
+                        vec![s("tank", &e_t), s("constant", &e_c)],
+                        vec![("E_max", params.energy_limit)],
+                    ),
+                    panel(
+                        "P_c",
+                        "power [W]",
+                        vec![s("tank", &pc_t), s("constant", &pc_c)],
+                        vec![("P_cmax", params.power_limit)],
+                    ),
                     panel("stiffness k_c (tank)", "k_c [N·m/rad]", vec![s("k_c", &k_t)], vec![]),
                     panel("damping b (tank)", "b [N·m·s/rad]", vec![s("b", &b_t)], vec![]),
                     panel("tank energy", "energy [J]", vec![s("H_tank", &h_t)], vec![("ε", params.epsilon)]),
@@ -210,8 +220,18 @@ impl Comparison {
                             vec![s("contact (tank)", &tau_t), s("contact (constant)", &tau_c), s("push", &push)],
                             vec![],
                         ),
-                        panel("E_tot", "energy [J]", vec![s("tank", &e_t), s("constant", &e_c)], vec![("E_max", params.energy_limit)]),
-                        panel("P_c", "power [W]", vec![s("tank", &pc_t), s("constant", &pc_c)], vec![("P_cmax", params.power_limit)]),
+                        panel(
+                            "E_tot",
+                            "energy [J]",
+                            vec![s("tank", &e_t), s("constant", &e_c)],
+                            vec![("E_max", params.energy_limit)],
+                        ),
+                        panel(
+                            "P_c",
+                            "power [W]",
+                            vec![s("tank", &pc_t), s("constant", &pc_c)],
+                            vec![("P_cmax", params.power_limit)],
+                        ),
                         panel("stiffness k_c (tank)", "k_c [N·m/rad]", vec![s("k_c", &k_t)], vec![]),
                         panel("damping b (tank)", "b [N·m·s/rad]", vec![s("b", &b_t)], vec![]),
                         panel("tank energy", "energy [J]", vec![s("H_tank", &h_t)], vec![("ε", params.epsilon)]),
@@ -246,9 +266,24 @@ impl Comparison {
                         ),
                         panel("contact force", "force [N]", vec![s("tank", &f_t), s("constant", &f_c)], vec![]),
                         panel("head acceleration", "a [g]", vec![s("tank", &a_t), s("constant", &a_c)], vec![]),
-                        panel("power into the head m_h a v_h", "power [W]", vec![s("tank", &ph_t), s("constant", &ph_c)], vec![]),
-                        panel("E_tot", "energy [J]", vec![s("tank", &e_t), s("constant", &e_c)], vec![("E_max", params.energy_limit)]),
-                        panel("P_c", "power [W]", vec![s("tank", &pc_t), s("constant", &pc_c)], vec![("P_cmax", params.power_limit)]),
+                        panel(
+                            "power into the head m_h a v_h",
+                            "power [W]",
+                            vec![s("tank", &ph_t), s("constant", &ph_c)],
+                            vec![],
+                        ),
+                        panel(
+                            "E_tot",
+                            "energy [J]",
+                            vec![s("tank", &e_t), s("constant", &e_c)],
+                            vec![("E_max", params.energy_limit)],
+                        ),
+                        panel(
+                            "P_c",
+                            "power [W]",
+                            vec![s("tank", &pc_t), s("constant", &pc_c)],
+                            vec![("P_cmax", params.power_limit)],
+                        ),
                     ],
                 )?;
                 files.push(f.into());

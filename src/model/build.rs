@@ -488,13 +488,17 @@ fn graph_in(
                     Some(_) => {
                         return Err(model
                             .diag(&f.span("between"), format!("`between` of '{name}' must be true or false"))
-                            .help("between = true: a contact between two bodies (ports a and b); false: with the ground"));
+                            .help(
+                                "between = true: a contact between two bodies (ports a and b); false: with the ground",
+                            ));
                     }
                 };
                 let contact = UnilateralContact {
                     stiffness: f.checked("stiffness", "contact stiffness k", |v| v > 0.0, "must be finite and > 0")?,
                     damping: match f.get("damping") {
-                        Some(_) => f.checked("damping", "Hunt–Crossley damping c", |v| v >= 0.0, "must be finite and >= 0")?,
+                        Some(_) => {
+                            f.checked("damping", "Hunt–Crossley damping c", |v| v >= 0.0, "must be finite and >= 0")?
+                        }
                         None => 0.0,
                     },
                     initial_penetration: -f.checked("gap", "initial gap", |_| true, "must be finite")?,
@@ -506,8 +510,18 @@ fn graph_in(
             "head" => {
                 let head = Head {
                     mass: f.checked("mass", "head mass m_h [kg]", |v| v > 0.0, "must be finite and > 0")?,
-                    neck_stiffness: f.checked("neck_stiffness", "neck stiffness k_n [N/m]", |v| v >= 0.0, "must be finite and >= 0")?,
-                    neck_damping: f.checked("neck_damping", "neck damping b_n [N·s/m]", |v| v >= 0.0, "must be finite and >= 0")?,
+                    neck_stiffness: f.checked(
+                        "neck_stiffness",
+                        "neck stiffness k_n [N/m]",
+                        |v| v >= 0.0,
+                        "must be finite and >= 0",
+                    )?,
+                    neck_damping: f.checked(
+                        "neck_damping",
+                        "neck damping b_n [N·s/m]",
+                        |v| v >= 0.0,
+                        "must be finite and >= 0",
+                    )?,
                 };
                 g.add_subsystem(name, head.graph().map_err(at)?)
             }
