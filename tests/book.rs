@@ -145,7 +145,8 @@ fn every_include_resolves() {
                 let header = golden[a - 2];
                 let name = header.strip_prefix("=== ").unwrap_or_else(|| {
                     panic!(
-                        "{}: lines {a}:{b} of the golden file do not start a message (line {} is '{header}')",
+                        "{}: lines {a}:{b} of the golden file do not start a message (line {} is '{header}'); \
+                         the golden file changed: run `python3 .ci/book_golden_ranges.py`",
                         ch.display(),
                         a - 1
                     )

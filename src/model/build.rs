@@ -65,6 +65,22 @@ impl Fields<'_> {
         self.number_of(key, v)
     }
 
+    /// A required number that must be finite and pass `ok`; otherwise a located
+    /// non-physical-parameter error on the field.
+    fn checked(&self, key: &str, what: &str, ok: impl Fn(f64) -> bool, requirement: &str) -> Result<f64, Diagnostic> {
+        let v = self.num(key)?;
+        if v.is_finite() && ok(v) {
+            return Ok(v);
+        }
+        let e = PhsError::NonPhysicalParameter {
+            element: self.el.name.clone(),
+            parameter: what.to_owned(),
+            value: v,
+            requirement: requirement.to_owned(),
+        };
+        Err(self.model.diag(&self.span(key), e.to_string()))
+    }
+
     fn num_or(&self, key: &str, default: f64) -> Result<f64, Diagnostic> {
         match self.get(key) {
             Some(v) => self.number_of(key, v),
@@ -174,7 +190,7 @@ impl Fields<'_> {
                     .diag(&self.span(key), format!("`{key}` must be a number, a parameter or a profile table")));
             }
         };
-        let kinds = ["constant", "step", "ramp", "sine", "minimum_jerk", "piecewise_linear"];
+        let kinds = ["constant", "step", "ramp", "sine", "minimum_jerk", "half_sine", "piecewise_linear"];
         let kind = match t.get("kind") {
             Some(Value::Text(k)) => k.as_str(),
             _ => {
@@ -199,6 +215,7 @@ impl Fields<'_> {
             "ramp" => &["start", "slope", "initial"],
             "sine" => &["amplitude", "frequency", "phase", "offset"],
             "minimum_jerk" => &["start", "duration", "from", "to"],
+            "half_sine" => &["start", "duration", "amplitude"],
             "piecewise_linear" => &["points"],
             other => {
                 let d = self.model.diag(&self.span(key), format!("unknown profile kind '{other}'"));
@@ -235,6 +252,11 @@ impl Fields<'_> {
                 duration: n("duration", None)?,
                 from: n("from", Some(0.0))?,
                 to: n("to", None)?,
+            },
+            "half_sine" => Profile::HalfSine {
+                start: n("start", Some(0.0))?,
+                duration: n("duration", None)?,
+                amplitude: n("amplitude", None)?,
             },
             _ => {
                 let Some(Value::Array(pts)) = t.get("points") else {
@@ -522,6 +544,56 @@ fn graph_in(
             "resistor" => g.add(name, phs_elements::Resistor::new(f.num("resistance")?)),
             "quadratic_drag" => g.add(name, QuadraticDrag::new(f.num("coefficient")?)),
             "modulated_damper" => g.add(name, ModulatedDamper),
+            "friction" => {
+                let viscous = f.checked("viscous", "viscous friction b", |v| v >= 0.0, "must be finite and >= 0")?;
+                let coulomb = f.checked("coulomb", "Coulomb friction τ_c", |v| v >= 0.0, "must be finite and >= 0")?;
+                let smoothing = f.checked("smoothing", "smoothing speed v_s", |v| v > 0.0, "must be finite and > 0")?;
+                g.add(name, Friction::new(viscous, coulomb, smoothing))
+            }
+            "contact" | "rotational_contact" => {
+                let between = match f.get("between") {
+                    None => false,
+                    Some(Value::Bool(b)) => *b,
+                    Some(_) => {
+                        return Err(model
+                            .diag(&f.span("between"), format!("`between` of '{name}' must be true or false"))
+                            .help(
+                                "between = true: a contact between two bodies (ports a and b); false: with the ground",
+                            ));
+                    }
+                };
+                let contact = UnilateralContact {
+                    stiffness: f.checked("stiffness", "contact stiffness k", |v| v > 0.0, "must be finite and > 0")?,
+                    damping: match f.get("damping") {
+                        Some(_) => {
+                            f.checked("damping", "Hunt–Crossley damping c", |v| v >= 0.0, "must be finite and >= 0")?
+                        }
+                        None => 0.0,
+                    },
+                    initial_penetration: -f.checked("gap", "initial gap", |_| true, "must be finite")?,
+                    two_bodies: between,
+                    rotational: el.kind == "rotational_contact",
+                };
+                g.add_subsystem(name, contact.graph().map_err(at)?)
+            }
+            "head" => {
+                let head = Head {
+                    mass: f.checked("mass", "head mass m_h [kg]", |v| v > 0.0, "must be finite and > 0")?,
+                    neck_stiffness: f.checked(
+                        "neck_stiffness",
+                        "neck stiffness k_n [N/m]",
+                        |v| v >= 0.0,
+                        "must be finite and >= 0",
+                    )?,
+                    neck_damping: f.checked(
+                        "neck_damping",
+                        "neck damping b_n [N·s/m]",
+                        |v| v >= 0.0,
+                        "must be finite and >= 0",
+                    )?,
+                };
+                g.add_subsystem(name, head.graph().map_err(at)?)
+            }
             "dissipator" => {
                 let e = f.text("e")?.ok_or_else(|| f.missing("e"))?;
                 let law = ExprResistor::new(&e, params).map_err(|x| expr_diag(model, &f.span("e"), &e, &x))?;
