@@ -143,6 +143,26 @@ impl Comparison {
         let (pp_t, pp_c) = (tc("P_plant"), cc("P_plant"));
         let s = |name, values| Series { name, values };
         let panel = |title, y_label, series, limits| Panel { title, y_label, series, limits };
+        // the controller's limits and adaptation, shared by the exp1 and exp2 figures
+        let limit_panels = || {
+            vec![
+                panel(
+                    "E_tot",
+                    "energy [J]",
+                    vec![s("tank", &e_t), s("constant", &e_c)],
+                    vec![("E_max", params.energy_limit)],
+                ),
+                panel(
+                    "P_c",
+                    "power [W]",
+                    vec![s("tank", &pc_t), s("constant", &pc_c)],
+                    vec![("P_cmax", params.power_limit)],
+                ),
+                panel("stiffness k_c (tank)", "k_c [N·m/rad]", vec![s("k_c", &k_t)], vec![]),
+                panel("damping b (tank)", "b [N·m·s/rad]", vec![s("b", &b_t)], vec![]),
+                panel("tank energy", "energy [J]", vec![s("H_tank", &h_t)], vec![("ε", params.epsilon)]),
+            ]
+        };
         let mut files = Vec::new();
         match self.scenario {
             Scenario::Exp1 | Scenario::Exp1Friction => {
@@ -160,29 +180,13 @@ impl Comparison {
                     )],
                 )?;
                 let f7 = "fig7_safety.svg";
-                let panels = vec![
-                    panel(
-                        "E_tot",
-                        "energy [J]",
-                        vec![s("tank", &e_t), s("constant", &e_c)],
-                        vec![("E_max", params.energy_limit)],
-                    ),
-                    panel(
-                        "P_c",
-                        "power [W]",
-                        vec![s("tank", &pc_t), s("constant", &pc_c)],
-                        vec![("P_cmax", params.power_limit)],
-                    ),
-                    panel("stiffness k_c (tank)", "k_c [N·m/rad]", vec![s("k_c", &k_t)], vec![]),
-                    panel("damping b (tank)", "b [N·m·s/rad]", vec![s("b", &b_t)], vec![]),
-                    panel("tank energy", "energy [J]", vec![s("H_tank", &h_t)], vec![("ε", params.epsilon)]),
-                    panel(
-                        "power reaching the link (dE_kin/dt)",
-                        "power [W]",
-                        vec![s("tank", &pp_t), s("constant", &pp_c)],
-                        vec![("P_cmax", params.power_limit)],
-                    ),
-                ];
+                let mut panels = limit_panels();
+                panels.push(panel(
+                    "power reaching the link (dE_kin/dt)",
+                    "power [W]",
+                    vec![s("tank", &pp_t), s("constant", &pp_c)],
+                    vec![("P_cmax", params.power_limit)],
+                ));
                 write_svg(&dir.join(f7), (1000, 900), (3, 2), &t, &panels)?;
                 let f8 = "fig8_error.svg";
                 write_svg(
@@ -202,42 +206,28 @@ impl Comparison {
             Scenario::Exp2 => {
                 let (tau_t, tau_c, push) = (tc("tau_contact"), cc("tau_contact"), tc("tau_push"));
                 let f10 = "fig10_collision.svg";
-                write_svg(
-                    &dir.join(f10),
-                    (1000, 1100),
-                    (4, 2),
-                    &t,
-                    &[
-                        panel(
-                            "joint angle (obstacle at x_w)",
-                            "angle [rad]",
-                            vec![s("x_d", &xd), s("x (tank)", &x_t), s("x (constant)", &x_c)],
-                            vec![("obstacle x_w", super::OBSTACLE.0)],
-                        ),
-                        panel(
-                            "contact torque and human push",
-                            "torque [N·m]",
-                            vec![s("contact (tank)", &tau_t), s("contact (constant)", &tau_c), s("push", &push)],
-                            vec![],
-                        ),
-                        panel(
-                            "E_tot",
-                            "energy [J]",
-                            vec![s("tank", &e_t), s("constant", &e_c)],
-                            vec![("E_max", params.energy_limit)],
-                        ),
-                        panel(
-                            "P_c",
-                            "power [W]",
-                            vec![s("tank", &pc_t), s("constant", &pc_c)],
-                            vec![("P_cmax", params.power_limit)],
-                        ),
-                        panel("stiffness k_c (tank)", "k_c [N·m/rad]", vec![s("k_c", &k_t)], vec![]),
-                        panel("damping b (tank)", "b [N·m·s/rad]", vec![s("b", &b_t)], vec![]),
-                        panel("tank energy", "energy [J]", vec![s("H_tank", &h_t)], vec![("ε", params.epsilon)]),
-                        panel("motion error", "error [rad]", vec![s("tank", &err_t), s("constant", &err_c)], vec![]),
-                    ],
-                )?;
+                let mut panels = vec![
+                    panel(
+                        "joint angle (obstacle at x_w)",
+                        "angle [rad]",
+                        vec![s("x_d", &xd), s("x (tank)", &x_t), s("x (constant)", &x_c)],
+                        vec![("obstacle x_w", super::OBSTACLE.0)],
+                    ),
+                    panel(
+                        "contact torque and human push",
+                        "torque [N·m]",
+                        vec![s("contact (tank)", &tau_t), s("contact (constant)", &tau_c), s("push", &push)],
+                        vec![],
+                    ),
+                ];
+                panels.extend(limit_panels());
+                panels.push(panel(
+                    "motion error",
+                    "error [rad]",
+                    vec![s("tank", &err_t), s("constant", &err_c)],
+                    vec![],
+                ));
+                write_svg(&dir.join(f10), (1000, 1100), (4, 2), &t, &panels)?;
                 files.push(f10.into());
             }
             Scenario::Head => {
