@@ -1,6 +1,10 @@
 //! The `phs` command: check, simulate, audit and draw model files.
 //!
 //! Kept in the library (the binary only calls [`main`]) so that tests drive it in-process.
+//!
+//! Nothing here may panic on what a user types: no `unwrap`, `expect` or unchecked indexing
+//! (the lints below enforce it).
+#![deny(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing, clippy::string_slice, clippy::panic)]
 
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
