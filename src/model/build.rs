@@ -167,12 +167,22 @@ impl Fields<'_> {
     }
 
     /// A block's own `mode` ("continuous" | "sampled") and `rate` (Hz): a rate alone means
-    /// sampled; neither means the run's default.
+    /// sampled; neither means the run's default. A rate given by a parameter whose value is 0
+    /// (`rate = "law_rate"` with `law_rate = 0`) means continuous, so that a part can leave the
+    /// choice to each instance (`params = { law_rate = 100.0 }`); a literal `rate = 0` is an
+    /// error.
     fn timing(&self) -> Result<BlockTiming, Diagnostic> {
         let rate = match self.get("rate") {
             None => None,
             Some(v) => {
                 let r = self.number_of("rate", v)?;
+                if r == 0.0
+                    && matches!(v, Value::Text(_))
+                    && self.el.kind != "sample_hold"
+                    && self.text("mode")?.is_none()
+                {
+                    return Ok(BlockTiming::Continuous);
+                }
                 if !(r > 0.0 && r.is_finite()) {
                     return Err(self.model.diag(
                         &self.span("rate"),

@@ -52,6 +52,12 @@
 //! and kept when the model is written back). In a model built in Rust, a [`Value::Table`] is a
 //! sorted map, so its definitions are evaluated in sorted order.
 //!
+//! Blocks take `mode = "continuous" | "sampled"` and `rate = HZ` (a rate alone means sampled;
+//! neither means the run's default). A rate may be a parameter, so that a part lets each
+//! instance choose: `rate = "law_rate"` with `law_rate = 0` means continuous (a literal
+//! `rate = 0` is an error), `params = { law_rate = 100.0 }` samples at 100 Hz
+//! (`examples/models/parts/energy_tank_controller.toml`).
+//!
 //! Every mistake is reported as a [`Diagnostic`] with the file, line and column, the line itself
 //! and what to do. The element types and their fields are listed by [`ELEMENT_TYPES`].
 //!
