@@ -81,6 +81,7 @@ pub fn generate(dir: &Path) -> Res<Claims> {
     sampled(&gen_dir, &mut c)?;
     transcripts(&gen_dir)?;
     troubleshooting(&gen_dir)?;
+    bond_graphs(&fig)?;
     write(&gen_dir.join("trace_columns.md"), &trace_columns_doc()?)?;
     Ok(c)
 }
@@ -436,6 +437,24 @@ fn transcripts(gen_dir: &Path) -> Res<()> {
     ];
     for (file, args) in runs {
         write(&gen_dir.join(file), &phs_transcript(&args))?;
+    }
+    Ok(())
+}
+
+/// Chapter 2 and 3: bond-graph drawings, made by `phs graph --format svg` itself (the
+/// command's own code, run in-process).
+fn bond_graphs(fig: &Path) -> Res<()> {
+    let drawings = [
+        ("bg_msd.svg", "examples/models/mass_spring_damper.toml", &["--numbers"][..]),
+        ("bg_dc_motor.svg", "examples/models/dc_motor.toml", &["--numbers"][..]),
+        ("bg_rigid_masses.svg", "book/src/models/broken/rigid_masses.toml", &[][..]),
+    ];
+    for (file, model, extra) in drawings {
+        let mut args = vec!["phs".to_owned(), "graph".to_owned(), absolute_model(model)];
+        args.extend(["--format", "svg"].iter().chain(extra).map(|s| (*s).to_owned()));
+        let mut out = Vec::new();
+        phs::cli::run(args, &mut out).map_err(|e| format!("phs graph {model}: {e}"))?;
+        std::fs::write(fig.join(file), out)?;
     }
     Ok(())
 }
