@@ -341,6 +341,31 @@ fn check_claims(c: &book_figures::Claims) {
             }
         }
     }
+    // parts.md: the part's output column is its inner signal; both runs settle on the target
+    let (q, gap, q_stiff) = c.parts;
+    assert_eq!(gap, 0.0, "ctrl.F_c differs from ctrl.law.F");
+    assert!((q - 1.0).abs() < 1e-2 && (q_stiff - 1.0).abs() < 1e-2, "{:?}", c.parts);
+    // experiments.md: exp1, the tank holds E_max and P_cmax, the constant controller exceeds
+    // them (more than twice and four times) and tracks tighter; head: a third of the work,
+    // less than half the peak force, a tenth of the HIC
+    let m = |s: phs::energy_tank::Scenario, name: &str| {
+        c.experiments.iter().find(|e| e.0 == s && e.1 == name).map(|e| (e.2, e.3)).unwrap()
+    };
+    use phs::energy_tank::Scenario::{Exp1, Head};
+    let (e_t, e_c) = m(Exp1, "max_E_tot");
+    assert!(e_t <= 0.05 * (1.0 + 1e-9) && e_c > 2.0 * 0.05, "{e_t} {e_c}");
+    let (p_t, p_c) = m(Exp1, "max_P_c");
+    assert!(p_t <= 0.1 * (1.0 + 1e-9) && p_c > 4.0 * 0.1, "{p_t} {p_c}");
+    let (x_t, x_c) = m(Exp1, "max_tracking_error");
+    assert!(x_t > 2.0 * x_c && x_t < 3.0 * x_c, "{x_t} {x_c}");
+    let (w_t, w_c) = m(Head, "work_on_head");
+    assert!(w_t < 0.4 * w_c && w_t > 0.25 * w_c, "{w_t} {w_c}");
+    let (f_t, f_c) = m(Head, "peak_contact_force");
+    assert!(f_t < 0.5 * f_c, "{f_t} {f_c}");
+    let (h_t, h_c) = m(Head, "HIC15");
+    assert!(h_t < 0.12 * h_c && h_t > 0.08 * h_c, "{h_t} {h_c}");
+    // sweeps.md: a header and six runs; the two shards concatenated are the whole table
+    assert_eq!(c.sweep, (7, true));
 }
 
 #[test]
