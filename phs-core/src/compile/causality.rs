@@ -41,6 +41,9 @@ struct Scap<'a> {
     origin: Vec<usize>,
     log: Vec<usize>,
     queue: Vec<usize>,
+    /// Nodes in `queue` (each waits there once: a junction whose 10⁵ bonds are set in one
+    /// sweep is revisited once, not 10⁵ times, which keeps SCAP linear on star graphs).
+    queued: Vec<bool>,
     /// Set when a conflict is a junction whose common variable nothing determines.
     undetermined: Option<usize>,
 }
@@ -52,8 +55,12 @@ impl<'a> Scap<'a> {
                 self.setter[b] = Some(node);
                 self.origin[b] = origin;
                 self.log.push(b);
-                self.queue.push(self.m.bonds[b].from);
-                self.queue.push(self.m.bonds[b].to);
+                for end in [self.m.bonds[b].from, self.m.bonds[b].to] {
+                    if !self.queued[end] {
+                        self.queued[end] = true;
+                        self.queue.push(end);
+                    }
+                }
                 Ok(())
             }
             Some(s) if s == node => Ok(()),
@@ -70,6 +77,7 @@ impl<'a> Scap<'a> {
 
     fn propagate(&mut self, origin: usize) -> Result<(), Conflict> {
         while let Some(n) = self.queue.pop() {
+            self.queued[n] = false;
             self.rule(n, origin)?;
         }
         Ok(())
@@ -157,7 +165,9 @@ impl<'a> Scap<'a> {
             let b = self.log.pop().expect("len > mark");
             self.setter[b] = None;
         }
-        self.queue.clear();
+        for n in self.queue.drain(..) {
+            self.queued[n] = false;
+        }
     }
 
     /// Sets bond `b` so that `node` sets (or not) its effort, then propagates; undone on conflict.
@@ -245,6 +255,7 @@ pub(crate) fn analyse(m: &FlatModel) -> Analysis {
         origin: vec![usize::MAX; nb],
         log: Vec::new(),
         queue: Vec::new(),
+        queued: vec![false; m.nodes.len()],
         undetermined: None,
     };
     let mut notes = Vec::new();
