@@ -69,7 +69,7 @@ mod error;
 mod graph;
 mod interconnect;
 mod laws;
-mod signal;
+pub mod signal;
 mod system;
 
 pub use compile::{BondCausality, BondEnd, CausalityProblem, CausalityReport, causality, compile};

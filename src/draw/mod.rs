@@ -10,7 +10,7 @@
 //!
 //! * [`notation`]: what each node and bond looks like ([`Diagram`]);
 //! * [`layout`]: where it goes (a grid layout of our own; the module says why);
-//! * [`svg`], [`dot`]: the two outputs. SVG needs nothing installed; DOT is for Graphviz users.
+//! * [`svg()`], [`dot()`]: the two outputs. SVG needs nothing installed; DOT is for Graphviz users.
 //!
 //! The causal strokes come from [`phs_core::causality`], which runs the compiler's assignment
 //! without stopping at the first problem: a model that does not compile because of its
