@@ -355,10 +355,13 @@ fn load(path: &Path, a: &SimArgs) -> Result<(Model, Phs), CliError> {
                 "--set {s}: write NAME=VALUE (e.g. --set k=100, --set ctrl.E_max=0.05)"
             )));
         };
-        let v: f64 = value
-            .trim()
-            .parse()
-            .map_err(|_| CliError::Usage(format!("--set {s}: '{}' is not a number", value.trim())))?;
+        let v: f64 = value.trim().parse().map_err(|_| {
+            let hint = value
+                .chars()
+                .find_map(|c| phs_elements::expression::ascii_lookalike(c).map(|a| (c, a)))
+                .map_or(String::new(), |(c, a)| format!(" ('{c}' (U+{:04X}) is not '{a}')", c as u32));
+            CliError::Usage(format!("--set {s}: '{}' is not a number{hint}", value.trim()))
+        })?;
         model.set(name.trim(), v).map_err(|e| CliError::Usage(format!("--set {s}: {e}")))?;
     }
     let sys = model.compile()?;
@@ -529,6 +532,13 @@ impl std::fmt::Display for Stop {
 /// terminal; returns what was computed and why it stopped early, if it did.
 fn drive<S: Sink>(mut sim: Simulation<'_, S>) -> (SimulationResult<S>, Option<Stop>) {
     let total = sim.schedule().steps.max(1);
+    if total > 100_000_000 {
+        eprintln!(
+            "note: {total} steps of dt = {:?} s: this will take a while (Ctrl-C stops the run and keeps what it \
+             computed)",
+            sim.schedule().dt
+        );
+    }
     let show = std::io::stderr().is_terminal() && total >= 20_000;
     let mut last = 0;
     while !sim.is_finished() {

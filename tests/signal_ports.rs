@@ -181,3 +181,18 @@ fn unknown_signal_ports_are_located_errors() {
     assert!(e.to_string().contains("F_c"), "lists the part's signal outputs: {e}");
     std::fs::remove_dir_all(&d).unwrap();
 }
+
+#[test]
+fn an_instance_input_that_nothing_feeds_reads_its_default() {
+    let d = dir("default");
+    // drop the link into ctrl.x_d: the part's input reads its default 0.25 m
+    let text = PLANT.replace("[[link]]\nfrom = \"reference.value\"\nto = \"ctrl.x_d\"\n", "");
+    let path = d.join("plant.toml");
+    std::fs::write(&path, &text).unwrap();
+    let run = Model::from_file(&path).unwrap().simulate().unwrap();
+    let xd = run.trace.column("ctrl.x_d").unwrap();
+    assert!(xd.iter().all(|&v| v == 0.25), "the default is read at every row");
+    let x = run.trace.column("ctrl.position.q").unwrap();
+    assert!((x[x.len() - 1] - 0.25).abs() < 1e-3, "the mass goes to the default target: {}", x[x.len() - 1]);
+    std::fs::remove_dir_all(&d).unwrap();
+}

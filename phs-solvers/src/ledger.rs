@@ -33,7 +33,7 @@ pub struct FlowEntry {
     pub name: String,
     /// Cumulated energy (J). For an input, positive means it supplied energy to the system.
     pub energy: f64,
-    /// Smallest energy of a single step (J).
+    /// Smallest energy of a single step (J); `+∞` before the first step.
     pub min_step: f64,
     /// Largest cumulated energy reached at any time (J): for an input, the most it had
     /// supplied by some instant.
@@ -235,7 +235,8 @@ impl Ledger {
         }
         let _ = writeln!(t, "{:<32} {:>16} {:>16}", "dissipator", "energy [J]", "min step [J]");
         for d in &self.dissipators {
-            let _ = writeln!(t, "{:<32} {:>16.9e} {:>16.3e}", d.name, d.energy, d.min_step);
+            let min = if d.min_step.is_finite() { format!("{:.3e}", d.min_step) } else { "-".to_owned() };
+            let _ = writeln!(t, "{:<32} {:>16.9e} {:>16}", d.name, d.energy, min);
         }
         let _ = writeln!(t, "{:<32} {:>16} {:>16}", "input (+ = into the system)", "supplied [J]", "max by then [J]");
         for d in &self.inputs {

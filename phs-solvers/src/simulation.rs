@@ -868,7 +868,8 @@ fn initial_ledger(sys: &Phs, opts: &SimulationOptions, block_h: &[f64], h0: f64)
             h0: h0s,
         });
     }
-    let flow = |name: String| FlowEntry { name, energy: 0.0, min_step: 0.0, max_cumulative: 0.0 };
+    // min_step starts above every step, so it is the smallest step's energy (∞ before a step)
+    let flow = |name: String| FlowEntry { name, energy: 0.0, min_step: f64::INFINITY, max_cumulative: 0.0 };
     Ledger {
         integrator: opts.method,
         storage: sys

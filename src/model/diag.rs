@@ -120,6 +120,15 @@ const SHOWN_BEFORE: usize = 60;
 
 impl fmt::Display for Diagnostic {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.source_line.is_empty() && self.line == 1 && self.column == 1 {
+            // about the file as a whole (it cannot be read, it is not a regular file): no line
+            // to show, and no position to pretend
+            write!(f, "error: {}\n  --> {}", self.message, self.file)?;
+            if let Some(h) = &self.help {
+                write!(f, "\n  = help: {h}")?;
+            }
+            return Ok(());
+        }
         let chars: Vec<char> = self.source_line.chars().collect();
         let col0 = self.column.saturating_sub(1).min(chars.len());
         let end = col0.saturating_add(self.width.max(1)).min(chars.len());

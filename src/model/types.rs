@@ -69,8 +69,12 @@ const ONE: &[&str] = &["0"];
 const TWO: &[&str] = &["0", "1"];
 const NONE: &[&str] = &[];
 const VALUE: &[&str] = &["value"];
-const PROFILE: &str = "a number, a parameter, or a profile { kind = \"step\" | \"ramp\" | \"sine\" | \"minimum_jerk\" \
-                       | \"piecewise_linear\" | \"constant\", … }";
+const PROFILE: &str = "a number, a parameter, or a profile table: { kind = \"constant\", value } | { kind = \"step\", \
+                       time = 0, before = 0, after } | { kind = \"ramp\", start = 0, slope, initial = 0 } | { kind = \
+                       \"sine\", amplitude, frequency [Hz], phase = 0 [rad], offset = 0 } | { kind = \"minimum_jerk\", \
+                       start = 0, duration [s], from = 0, to } | { kind = \"half_sine\", start, duration [s], \
+                       amplitude } | { kind = \"piecewise_linear\", points = [[t, u], …] } (fields without a value are \
+                       required)";
 
 macro_rules! storage {
     ($name:literal, $summary:literal, $param:literal, $unit:literal, $doc:literal, $state:literal) => {
@@ -624,5 +628,12 @@ pub fn describe(t: &TypeDecl) -> String {
     let _ = writeln!(s, "  signal inputs: {}", show(t.inputs));
     let _ = writeln!(s, "  signal outputs: {}", show(t.outputs));
     let _ = writeln!(s, "  states: {}", show(t.states));
+    if !t.ports.is_empty() && t.ports != ["*"] {
+        let _ = writeln!(
+            s,
+            "  links may also read an element's power variables: `NAME.effort`, `NAME.flow` (`NAME.effort.k` \
+             for port k), and a storage's `NAME.state`"
+        );
+    }
     s
 }

@@ -165,6 +165,8 @@ pub(crate) fn flatten(graph: &BondGraph) -> Result<FlatModel> {
 struct Boundary {
     ports: Vec<usize>,
     inputs: Vec<usize>,
+    /// The defaults of the input ports (read when nothing outside feeds them).
+    defaults: Vec<f64>,
     outputs: Vec<usize>,
 }
 
@@ -188,7 +190,10 @@ fn flatten_into(graph: &BondGraph, prefix: &str, top: bool, out: &mut FlatModel)
                 let open = top && *direction == SignalDirection::Input;
                 let i = push(out, FlatKind::Block(Arc::new(SignalRelay { open, default: *default })), None);
                 match direction {
-                    SignalDirection::Input => own.inputs.push(i),
+                    SignalDirection::Input => {
+                        own.inputs.push(i);
+                        own.defaults.push(*default);
+                    }
                     SignalDirection::Output => own.outputs.push(i),
                 }
                 Target::Node(i)
@@ -226,6 +231,7 @@ fn flatten_into(graph: &BondGraph, prefix: &str, top: bool, out: &mut FlatModel)
     } else {
         out.parts.push((prefix.trim_end_matches('.').to_owned(), out.bonds.len()));
     }
+    let mut fed: std::collections::HashSet<usize> = std::collections::HashSet::new();
     let mut edges: Vec<_> = g.edge_references().collect();
     edges.sort_by_key(|e| match e.weight() {
         Edge::Bond { order, .. } | Edge::Signal { order, .. } => *order,
@@ -259,7 +265,10 @@ fn flatten_into(graph: &BondGraph, prefix: &str, top: bool, out: &mut FlatModel)
                     Target::Node(i) => (*i, *input),
                     // a part's signal input: feed its relay
                     Target::Part(b) => match b.inputs.get(*input) {
-                        Some(&relay) => (relay, 0),
+                        Some(&relay) => {
+                            fed.insert(relay);
+                            (relay, 0)
+                        }
                         None => {
                             return Err(PhsError::WrongPortKind {
                                 element: format!("{prefix}{}", g[e.target()].name),
@@ -269,6 +278,17 @@ fn flatten_into(graph: &BondGraph, prefix: &str, top: bool, out: &mut FlatModel)
                     },
                 };
                 out.links.push(FlatLink { from, quantity, to, input });
+            }
+        }
+    }
+    // a part's signal input that nothing outside feeds reads its default, as when the part
+    // is compiled on its own
+    for target in map.iter().flatten() {
+        if let Target::Part(b) = target {
+            for (&relay, &default) in b.inputs.iter().zip(&b.defaults) {
+                if !fed.contains(&relay) {
+                    out.nodes[relay].kind = FlatKind::Block(Arc::new(SignalRelay { open: true, default }));
+                }
             }
         }
     }
