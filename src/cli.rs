@@ -36,7 +36,7 @@ pub const EXIT_INVALID: u8 = 2;
     version,
     about,
     after_help = "Exit codes: 0 success; 1 the audit or the simulation failed; 2 bad usage or an invalid model \
-                  (the message names the file, line and column).\nModel format: see the phs::model docs and examples/models/."
+                  (the message names the file, line and column).\nModel format: the book's chapter \"The model-file format\" (mdbook serve book), `phs types`, and examples/models/."
 )]
 pub struct Cli {
     /// What to do.
