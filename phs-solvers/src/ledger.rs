@@ -168,6 +168,30 @@ pub struct Ledger {
 }
 
 impl Ledger {
+    /// A ledger with no element and no step yet, at stored energy `h0`.
+    pub(crate) fn empty(integrator: Method, h0: f64) -> Self {
+        Self {
+            integrator,
+            storage: Vec::new(),
+            dissipators: Vec::new(),
+            inputs: Vec::new(),
+            modulated: Vec::new(),
+            subsystems: Vec::new(),
+            port_sets: Vec::new(),
+            unbounded: Vec::new(),
+            all_quadratic: true,
+            n_steps: 0,
+            worst: None,
+            steps: Vec::new(),
+            initial_energy: h0,
+            max_energy: h0,
+            max_created: 0.0,
+            created_at: None,
+            max_rise: 0.0,
+            rise_at: None,
+        }
+    }
+
     /// Cumulated energy supplied through all inputs (J).
     pub fn total_supplied(&self) -> f64 {
         self.inputs.iter().map(|e| e.energy).sum()

@@ -344,26 +344,7 @@ fn empty_result<S>(sys: &Phs, x0: &[f64], opts: SimulationOptions, sink: S) -> S
     let h0 = if x0.len() == sys.n_states() { sys.hamiltonian(x0) } else { f64::NAN };
     SimulationResult {
         trace: sink,
-        ledger: Ledger {
-            integrator: opts.method,
-            storage: Vec::new(),
-            dissipators: Vec::new(),
-            inputs: Vec::new(),
-            modulated: Vec::new(),
-            subsystems: Vec::new(),
-            port_sets: Vec::new(),
-            unbounded: Vec::new(),
-            all_quadratic: true,
-            n_steps: 0,
-            worst: None,
-            steps: Vec::new(),
-            initial_energy: h0,
-            max_energy: h0,
-            max_created: 0.0,
-            created_at: None,
-            max_rise: 0.0,
-            rise_at: None,
-        },
+        ledger: Ledger::empty(opts.method, h0),
         final_state: x0.to_vec(),
         final_time: opts.t_start,
         stats: Statistics::default(),
@@ -871,7 +852,6 @@ fn initial_ledger(sys: &Phs, opts: &SimulationOptions, block_h: &[f64], h0: f64)
     // min_step starts above every step, so it is the smallest step's energy (∞ before a step)
     let flow = |name: String| FlowEntry { name, energy: 0.0, min_step: f64::INFINITY, max_cumulative: 0.0 };
     Ledger {
-        integrator: opts.method,
         storage: sys
             .energy_blocks()
             .iter()
@@ -886,22 +866,13 @@ fn initial_ledger(sys: &Phs, opts: &SimulationOptions, block_h: &[f64], h0: f64)
             .map(|m| RoutedEntry { element: m.clone(), routed: 0.0, net: 0.0, max_step_net: 0.0 })
             .collect(),
         subsystems,
-        port_sets: Vec::new(),
         unbounded: sys
             .unbounded_storages()
             .into_iter()
             .map(|u| UnboundedStorage { element: u.element, reason: u.reason })
             .collect(),
         all_quadratic: sys.energy_blocks().iter().all(|b| b.is_quadratic()),
-        n_steps: 0,
-        worst: None,
-        steps: Vec::new(),
-        initial_energy: h0,
-        max_energy: h0,
-        max_created: 0.0,
-        created_at: None,
-        max_rise: 0.0,
-        rise_at: None,
+        ..Ledger::empty(opts.method, h0)
     }
 }
 
