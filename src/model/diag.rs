@@ -30,7 +30,8 @@ pub struct Diagnostic {
     pub help: Option<String>,
     /// The source line (without its line end).
     pub source_line: String,
-    /// Length of the underline (characters, ≥ 1).
+    /// Length of the underline (characters, ≥ 1); 0 for a diagnostic about the file as a
+    /// whole, which has no position to show.
     pub width: usize,
 }
 
@@ -87,8 +88,10 @@ impl Diagnostic {
     }
 
     /// A diagnostic about a file as a whole (it could not be read): line 1, column 1, no line.
+    /// A diagnostic about a file as a whole (it cannot be read, it is not a regular file):
+    /// line 1, column 1, no source line and width 0, shown without a position.
     pub(crate) fn whole_file(file: &str, message: impl Into<String>) -> Self {
-        Self::at(file, "", 0..0, message)
+        Self { width: 0, ..Self::at(file, "", 0..0, message) }
     }
 
     /// Adds a help line.
@@ -120,7 +123,7 @@ const SHOWN_BEFORE: usize = 60;
 
 impl fmt::Display for Diagnostic {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        if self.source_line.is_empty() && self.line == 1 && self.column == 1 {
+        if self.width == 0 {
             // about the file as a whole (it cannot be read, it is not a regular file): no line
             // to show, and no position to pretend
             write!(f, "error: {}\n  --> {}", self.message, self.file)?;
