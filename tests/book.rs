@@ -366,6 +366,24 @@ fn check_claims(c: &book_figures::Claims) {
     assert!(h_t < 0.12 * h_c && h_t > 0.08 * h_c, "{h_t} {h_c}");
     // sweeps.md: a header and six runs; the two shards concatenated are the whole table
     assert_eq!(c.sweep, (7, true));
+    // porting.md: the tank gave copper + friction + stored (nothing, at rest), the copper losses
+    // dominate, neither limit binds, the rotor reaches its target
+    let d = c.dc_motor;
+    assert!((d.given - d.copper - d.friction - d.stored).abs() < 1e-12, "{d:?}");
+    assert!(d.copper > d.friction && d.copper > 0.5 * d.given, "{d:?}");
+    assert!(d.max_e_tot < 0.05 && d.max_p_c < 0.1, "neither limit binds: {d:?}");
+    assert!(d.stored.abs() < 1e-12, "at rest at the end: {d:?}");
+    assert!((d.theta_end - 1.0).abs() < 1e-2, "{d:?}");
+    // teaching.md: the pendulum keeps H, the chain and the hardening spring lose energy, the
+    // circuit starts empty and is filled
+    assert_eq!(c.teaching.len(), 4);
+    for &(file, h0, h_end, dev) in &c.teaching {
+        match file {
+            f if f.ends_with("pendulum.toml") => assert!(dev < 1e-12 * h0, "{file}: {dev}"),
+            f if f.ends_with("series_rlc.toml") => assert!(h0 == 0.0 && dev > 0.0, "{file}: {h0} {dev}"),
+            _ => assert!(h_end < h0, "{file}: {h0} → {h_end}"),
+        }
+    }
 }
 
 #[test]

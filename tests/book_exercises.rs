@@ -1,0 +1,89 @@
+//! The exercises of the book (`book/src/exercises.md`): every solution runs, and the answer the
+//! chapter states is what the run gives.
+
+use std::path::PathBuf;
+
+use phs::model::Model;
+use phs::solvers::{Method, SimulationOptions, SimulationResult, assert_power_balance, simulate};
+
+#[path = "../examples/book_exercises.rs"]
+#[allow(dead_code)]
+mod book_exercises;
+
+fn model(path: &str) -> Model {
+    let file = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("book/src/models").join(path);
+    Model::from_file(&file).unwrap_or_else(|d| panic!("{d}"))
+}
+
+fn run(path: &str) -> SimulationResult {
+    let r = model(path).simulate().unwrap_or_else(|e| panic!("{path}: {e}"));
+    assert_power_balance(&r, 1e-12);
+    r
+}
+
+fn last(r: &SimulationResult, name: &str) -> f64 {
+    let v = r.trace.column(name).unwrap_or_else(|| panic!("no column {name}: {:?}", r.trace.names()));
+    v[v.len() - 1]
+}
+
+/// Exercise 1: q → F/k = 0.01 m; the force did F·q = 0.01 J of work, half of it is in the
+/// spring, the damper took the other half.
+#[test]
+fn exercise_1_the_damped_step_settles_at_f_over_k() {
+    let r = run("solutions/damped_step.toml");
+    let q = last(&r, "spring.q");
+    assert!((q - 0.01).abs() < 1e-8, "q(15 s) = {q}");
+    let (supplied, dissipated) = (last(&r, "supplied"), last(&r, "dissipated"));
+    assert!((supplied - 0.01).abs() < 1e-8, "supplied {supplied}");
+    assert!((dissipated - 0.005).abs() < 1e-8, "dissipated {dissipated}");
+}
+
+/// Exercise 2: the cosh spring's step balance is exact with the discrete gradient, not with
+/// the midpoint rule (H is not quadratic).
+#[test]
+fn exercise_2_the_expression_storage_passes_the_audit() {
+    let r = run("solutions/cosh_spring.toml");
+    let dg = r.ledger.audit(1e-12).max_rel_residual;
+    let m = model("solutions/cosh_spring.toml");
+    let sys = m.compile().unwrap();
+    let mid = simulate(&sys, &sys.initial_state(), SimulationOptions::new(Method::Midpoint, 1e-2, 10.0)).unwrap();
+    let mid = mid.ledger.audit(1e-12).max_rel_residual;
+    eprintln!("cosh spring: discrete gradient {dg:e}, midpoint {mid:e}");
+    assert!(dg < 1e-13, "{dg}");
+    assert!(mid > 1e-8, "{mid}");
+}
+
+/// Exercise 3: the geared load does not compile (derivative causality); lumped, it turns at
+/// 0.5 rad/s after 1 s.
+#[test]
+fn exercise_3_the_geared_load_lumped() {
+    let broken = model("broken/geared_load.toml");
+    let Err(e) = broken.compile().map(|_| ()) else { panic!("the geared load must not compile") };
+    let e = e.to_string();
+    eprintln!("{e}");
+    assert!(e.contains("derivative"), "{e}");
+    let r = run("solutions/geared_load.toml");
+    let w = last(&r, "load.p") / 0.2;
+    assert!((w - 0.5).abs() < 1e-12, "ω_load(1 s) = {w}");
+}
+
+/// Exercise 4: 2.46 W at k_co = 25 N/m, P_cmax = 4 W from 50 N/m on; E_tot reaches E_max in
+/// every run and never exceeds it.
+#[test]
+fn exercise_4_peak_power_against_stiffness() {
+    let rows = book_exercises::peak_power_sweep(&[25.0, 50.0, 100.0, 200.0, 400.0]).unwrap();
+    for &(k, p, e) in &rows {
+        eprintln!("k_co = {k}: max P_c {p}, max E_tot {e}");
+        assert!(p <= 4.0 * (1.0 + 1e-9) && e <= 6.0 * (1.0 + 1e-9), "{k}: {p} {e}");
+    }
+    assert!((rows[0].1 - 2.46).abs() < 5e-3, "the softest controller peaks at 2.46 W: {rows:?}");
+    assert!(rows[1..].iter().all(|r| r.1 > 4.0 * (1.0 - 1e-9)), "from k_co = 50 the limit binds: {rows:?}");
+    assert!(rows.iter().all(|r| r.2 > 6.0 * (1.0 - 1e-9)), "E_tot reaches E_max in every run: {rows:?}");
+}
+
+/// Exercise 5: the audit of the chain.
+#[test]
+fn exercise_5_the_chain_audit() {
+    let (lost, dampers) = book_exercises::audit_chain().unwrap();
+    assert!(lost > 0.0 && (lost - dampers).abs() < 1e-12);
+}
