@@ -475,13 +475,14 @@ fn absolute_model(arg: &str) -> String {
 fn transcripts(gen_dir: &Path) -> Res<()> {
     let msd = "examples/models/mass_spring_damper.toml";
     let tank = "examples/models/energy_tank_a.toml";
-    let runs: [(&str, Vec<&str>); 6] = [
+    let runs: [(&str, Vec<&str>); 7] = [
         ("check_msd.txt", vec!["check", msd]),
         ("audit_msd.txt", vec!["audit", msd]),
         ("audit_msd_closed.txt", vec!["audit", "--closed", msd]),
         ("audit_tank_closed.txt", vec!["audit", "--closed", tank]),
         ("audit_msd_euler.txt", vec!["audit", "--integrator", "euler", msd]),
         ("audit_softening.txt", vec!["audit", "book/src/models/softening_spring.toml"]),
+        ("audit_damped_step.txt", vec!["audit", "book/src/models/solutions/damped_step.toml"]),
     ];
     for (file, args) in runs {
         write(&gen_dir.join(file), &phs_transcript(&args))?;
@@ -516,6 +517,16 @@ fn troubleshooting(gen_dir: &Path) -> Res<()> {
         Err(d) => d.to_string(),
     };
     write(&gen_dir.join("junction_loop.txt"), &format!("{msg}\n"))?;
+    // the exercises' derivative-causality mistake (named relative to the repository, so the
+    // message does not depend on where it is checked out)
+    let geared = "book/src/models/broken/geared_load.toml";
+    let msg = match Model::from_toml(&std::fs::read_to_string(root().join(geared))?, geared)
+        .and_then(|m| m.compile().map(|_| ()))
+    {
+        Ok(()) => return Err(format!("{geared} compiled without an error").into()),
+        Err(d) => d.to_string(),
+    };
+    write(&gen_dir.join("check_geared_load.txt"), &format!("{msg}\n"))?;
     // a very stiff quartic spring, a step far too long and Newton held to two iterations
     let sys = compile(&reference::hardening_oscillator(1.0, 4.0, 1e6, 0.0, 0.8)?)?;
     let opts = SimulationOptions { max_iterations: 2, ..SimulationOptions::new(Method::DiscreteGradient, 0.1, 1.0) };
