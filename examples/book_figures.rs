@@ -34,6 +34,10 @@ pub struct Claims {
     pub dg_max_relative_drift: f64,
     /// (method, nominal order, observed order) on the damped oscillator.
     pub orders: Vec<(Method, u32, f64)>,
+    /// (method, nominal order, observed order) on the switched spring.
+    pub switched_orders: Vec<(Method, u32, f64)>,
+    /// The discrete gradient's largest relative step residual on the switched spring.
+    pub switched_dg_residual: f64,
     /// (system, method, max relative step residual).
     pub residuals: Vec<(&'static str, Method, f64)>,
     /// (method, max |H − H(0)|/H(0) over the first half, over the second half, the signed
@@ -106,6 +110,7 @@ pub fn generate(dir: &Path) -> Res<Claims> {
     let mut c = Claims::default();
     drift(&fig, &gen_dir, &mut c)?;
     orders(&gen_dir, &mut c)?;
+    switched_orders(&gen_dir, &mut c)?;
     residuals(&gen_dir, &mut c)?;
     long_run(&fig, &gen_dir, &mut c)?;
     scenario_a(&fig, &gen_dir, &mut c)?;
@@ -221,6 +226,38 @@ fn orders(gen_dir: &Path, c: &mut Claims) -> Res<()> {
         c.orders.push((method, method.order(), observed));
     }
     write(&gen_dir.join("orders.md"), &table)
+}
+
+/// Chapter 6: observed orders on a switched law (the spring of `models/switched_spring.toml`,
+/// whose second derivative jumps at q = 0), against the exact solution.
+fn switched_orders(gen_dir: &Path, c: &mut Claims) -> Res<()> {
+    let model = phs::model::Model::from_file(&root().join("book/src/models/switched_spring.toml"))?;
+    let sys = model.compile()?;
+    let t_end = 5.0;
+    let run = |method: Method, h: f64| -> Res<Vec<f64>> {
+        Ok(simulate(&sys, &sys.initial_state(), SimulationOptions::new(method, h, t_end))?.final_state)
+    };
+    // exact: q = cos 2t until q = 0 (t = π/4), then q = −2 sin(t − π/4) for π, then back up in
+    // π/4: the period is 3π/2, and t = 5 s falls on the first branch again
+    let tau = t_end - 1.5 * std::f64::consts::PI;
+    let exact = [-2.0 * (2.0 * tau).sin(), (2.0 * tau).cos()]; // [mass.p, spring.q]
+    let err = |method: Method, h: f64| -> Res<f64> {
+        let x = run(method, h)?;
+        Ok(x.iter().zip(&exact).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt())
+    };
+    let mut table = String::from(
+        "| integrator | nominal order | h [s] | error at h | error at h/2 | observed order |\n|---|---|---|---|---|---|\n",
+    );
+    for method in [Method::DiscreteGradient, Method::Gauss2, Method::Rk4] {
+        let h = 1e-2;
+        let (e1, e2) = (err(method, h)?, err(method, h / 2.0)?);
+        let observed = (e1 / e2).log2();
+        writeln!(table, "| {} | {} | {h} | {e1:.3e} | {e2:.3e} | {observed:.2} |", method.name(), method.order())?;
+        c.switched_orders.push((method, method.order(), observed));
+    }
+    let dg = simulate(&sys, &sys.initial_state(), SimulationOptions::new(Method::DiscreteGradient, 1e-2, t_end))?;
+    c.switched_dg_residual = dg.ledger.audit(1e-12).max_rel_residual;
+    write(&gen_dir.join("switched_orders.md"), &table)
 }
 
 /// Chapter 6: the largest per-step residual `|ΔH + D − S|` (relative to the energy scale) of

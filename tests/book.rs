@@ -299,6 +299,16 @@ fn check_claims(c: &book_figures::Claims) {
     for &(m, nominal, observed) in &c.orders {
         assert!((observed - f64::from(nominal)).abs() < 0.1, "{m}: {observed}");
     }
+    // integrators.md, switched law: the discrete gradient keeps its order 2, the fourth-order
+    // methods fall to between 2 and 3
+    assert_eq!(c.switched_orders.len(), 3);
+    assert!(c.switched_dg_residual < 1e-13, "the DG balances across the kink: {}", c.switched_dg_residual);
+    for &(m, _, observed) in &c.switched_orders {
+        match m {
+            Method::DiscreteGradient => assert!((observed - 2.0).abs() < 0.1, "{m}: {observed}"),
+            _ => assert!((1.8..3.0).contains(&observed), "{m}: {observed}"),
+        }
+    }
     // integrators.md, residuals
     for &(system, m, r) in &c.residuals {
         let quadratic = matches!(system, "lossless oscillator" | "driven RLC");
