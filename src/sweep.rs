@@ -307,9 +307,8 @@ impl Sweep {
         threads: usize,
         progress: &(dyn Fn(usize) + Sync),
     ) -> Result<Vec<RunRow>, String> {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| e.to_string())?;
         let done = std::sync::atomic::AtomicUsize::new(0);
-        Ok(pool.install(|| {
+        let work = || -> Vec<RunRow> {
             runs.into_par_iter()
                 .map(|k| {
                     let r = self.run_one(k);
@@ -317,7 +316,13 @@ impl Sweep {
                     r
                 })
                 .collect()
-        }))
+        };
+        if threads == 0 {
+            // all cores: rayon's global pool, started once per process
+            return Ok(work());
+        }
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| e.to_string())?;
+        Ok(pool.install(work))
     }
 
     /// Writes rows as CSV lines (no header).

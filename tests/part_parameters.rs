@@ -192,3 +192,10 @@ fn the_command_takes_set() {
     assert!(r.err().unwrap().1.contains("'abc' is not a number"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_misspelled_part_port_gets_a_suggestion() {
+    let text = CELL.replace("INSTANCE_A", "").replace("INSTANCE_B", "").replace("to = \"a.port\"", "to = \"a.prt\"");
+    let e = Model::from_toml(&text, "cells.toml").unwrap().compile().err().expect("no port a.prt");
+    assert!(e.to_string().contains("did you mean 'a.port'?"), "{e}");
+}

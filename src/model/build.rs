@@ -959,7 +959,14 @@ fn port_ref(
         None => Ok(id.into()),
         Some(p) => match p.parse::<usize>() {
             Ok(k) => Ok(id.port(k)),
-            Err(_) => g.port_named(id, p).map_err(|e| model.diag(span, e.to_string())),
+            Err(_) => g.port_named(id, p).map_err(|e| {
+                let d = model.diag(span, e.to_string());
+                let ports = g.element(id).map(|el| el.port_names()).unwrap_or_default();
+                match nearest(p, ports.iter().map(String::as_str)) {
+                    Some(n) => d.help(format!("did you mean '{name}.{n}'?")),
+                    None => d,
+                }
+            }),
         },
     }
 }
