@@ -196,6 +196,6 @@ fn the_command_takes_set() {
 #[test]
 fn a_misspelled_part_port_gets_a_suggestion() {
     let text = CELL.replace("INSTANCE_A", "").replace("INSTANCE_B", "").replace("to = \"a.port\"", "to = \"a.prt\"");
-    let e = Model::from_toml(&text, "cells.toml").unwrap().compile().err().expect("no port a.prt");
+    let e = Model::from_toml(&text, "cells.toml").unwrap().compile().expect_err("no port a.prt");
     assert!(e.to_string().contains("did you mean 'a.port'?"), "{e}");
 }
