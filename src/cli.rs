@@ -17,7 +17,7 @@ use phs_solvers::{
 };
 
 use crate::files::OutputFile;
-use crate::model::{Diagnostic, Model, nearest};
+use crate::model::{Diagnostic, Model, did_you_mean};
 
 /// Exit code: success.
 pub const EXIT_OK: u8 = 0;
@@ -465,8 +465,7 @@ fn options(model: &Model, a: &SimArgs) -> Result<SimulationOptions, CliError> {
     }
     if let Some(name) = &a.integrator {
         o.method = name.parse::<Method>().map_err(|e| {
-            let hint = nearest(name, Method::ALL.iter().map(|m| m.name()))
-                .map_or(String::new(), |n| format!(" (did you mean '{n}'?)"));
+            let hint = did_you_mean(name, Method::ALL.iter().map(|m| m.name()));
             CliError::Usage(format!("--integrator {name}: {e}{hint}"))
         })?;
     }
@@ -574,8 +573,7 @@ fn drive<S: Sink>(mut sim: Simulation<'_, S>) -> (SimulationResult<S>, Option<St
 fn setup_error(model: &Model, from_file: bool, dt: f64, e: SolverError) -> CliError {
     match &e {
         SolverError::UnknownColumn { name, columns } => {
-            let hint = nearest(name, columns.iter().map(String::as_str))
-                .map_or(String::new(), |n| format!(" (did you mean '{n}'?)"));
+            let hint = did_you_mean(name, columns.iter().map(String::as_str));
             let msg = format!("no column '{name}' in the trace{hint}; columns: {}", columns.join(", "));
             match from_file.then(|| model.simulation_diag("columns", &msg)).flatten() {
                 Some(d) => CliError::Model(Box::new(d)),
@@ -583,8 +581,7 @@ fn setup_error(model: &Model, from_file: bool, dt: f64, e: SolverError) -> CliEr
             }
         }
         SolverError::UnknownInput { name, inputs } => {
-            let hint = nearest(name, inputs.iter().map(String::as_str))
-                .map_or(String::new(), |n| format!(" (did you mean '{n}'?)"));
+            let hint = did_you_mean(name, inputs.iter().map(String::as_str));
             CliError::Usage(format!("--ports: {e}{hint}"))
         }
         SolverError::InvalidBlockRate { .. } => match model.locate_solver_error(&e, dt) {
@@ -714,8 +711,7 @@ fn types(name: Option<&str>, out: &mut dyn Write) -> Result<(), CliError> {
         }
         Some(n) => {
             let Some(t) = crate::model::types::find(n) else {
-                let hint = nearest(n, TYPES.iter().map(|t| t.name))
-                    .map_or(String::new(), |m| format!(" (did you mean '{m}'?)"));
+                let hint = did_you_mean(n, TYPES.iter().map(|t| t.name));
                 return Err(CliError::Usage(format!("no element type '{n}'{hint}; `phs types` lists them")));
             };
             write!(out, "{}", crate::model::types::describe(t)).map_err(io)?;

@@ -221,8 +221,7 @@ impl Sweep {
         let columns = phs_solvers::trace_columns(&sys);
         for metric in &self.metrics {
             if !columns.contains(&metric.column) {
-                let hint = crate::model::nearest(&metric.column, columns.iter().map(String::as_str))
-                    .map_or(String::new(), |n| format!(" (did you mean '{n}'?)"));
+                let hint = crate::model::did_you_mean(&metric.column, columns.iter().map(String::as_str));
                 return Err(format!("--metric {}: no column '{}'{hint}", metric.header(), metric.column));
             }
         }

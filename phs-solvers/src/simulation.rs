@@ -448,10 +448,8 @@ impl<'a> Simulation<'a, Trace> {
         columns: &Columns,
     ) -> Result<Self, SolverError> {
         let (schedule, _) = check_setup(sys, x0, &opts, columns)?;
-        let width = match resolve(&trace_columns(sys), columns)? {
-            Some(idx) => idx.len(),
-            None => trace_columns(sys).len(),
-        };
+        let all = trace_columns(sys);
+        let width = resolve(&all, columns)?.map_or(all.len(), |idx| idx.len());
         let rows = schedule.steps / opts.decimation + 2;
         let bytes = (rows as f64) * (width as f64) * 8.0;
         if bytes > opts.max_trace_bytes as f64 {

@@ -191,6 +191,12 @@ pub const MAX_SUGGESTED_LEN: usize = 64;
 /// names gets its suggestion in bounded time.
 pub const MAX_CANDIDATES: usize = 10_000;
 
+/// `" (did you mean 'X'?)"` for the [`nearest`] candidate, or nothing: the hint appended to
+/// messages about an unknown name.
+pub fn did_you_mean<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) -> String {
+    nearest(word, candidates).map_or(String::new(), |n| format!(" (did you mean '{n}'?)"))
+}
+
 /// The closest of `candidates` to `word` (edit distance ≤ max(2, len/4), or a prefix), for
 /// "did you mean". Bounded in cost: no suggestion for a word longer than
 /// [`MAX_SUGGESTED_LEN`] characters, candidates whose length differs by more than the

@@ -90,7 +90,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 pub use build::MAX_ELEMENTS;
-pub use diag::{Diagnostic, MAX_CANDIDATES, MAX_SUGGESTED_LEN, nearest};
+pub use diag::{Diagnostic, MAX_CANDIDATES, MAX_SUGGESTED_LEN, did_you_mean, nearest};
 pub use source::MAX_MODEL_BYTES;
 pub use types::{FieldDecl, TYPES, TypeDecl};
 
@@ -244,8 +244,7 @@ impl std::fmt::Display for ModelRunError {
 impl std::error::Error for ModelRunError {}
 
 fn unknown_parameter<'a>(name: &str, owner: &str, known: impl Iterator<Item = &'a String> + Clone) -> String {
-    let hint =
-        nearest(name, known.clone().map(String::as_str)).map_or(String::new(), |n| format!(" (did you mean '{n}'?)"));
+    let hint = did_you_mean(name, known.clone().map(String::as_str));
     let list: Vec<&str> = known.map(String::as_str).collect();
     format!(
         "{owner} has no parameter '{name}'{hint}; its parameters: {}",
@@ -394,8 +393,7 @@ impl Model {
         for (k, inst) in steps.iter().enumerate() {
             let Some(el) = def.elements.iter().find(|e| e.name == *inst) else {
                 let names: Vec<&str> = def.elements.iter().map(|e| e.name.as_str()).collect();
-                let hint =
-                    nearest(inst, names.iter().copied()).map_or(String::new(), |n| format!(" (did you mean '{n}'?)"));
+                let hint = did_you_mean(inst, names.iter().copied());
                 return Err(format!("no element or part instance '{inst}'{hint}"));
             };
             if el.kind != "subsystem" {
@@ -404,8 +402,7 @@ impl Model {
                 }
                 let fields = types::find(&el.kind).map(TypeDecl::field_names).unwrap_or_default();
                 if !fields.contains(&param) {
-                    let hint = nearest(param, fields.iter().copied())
-                        .map_or(String::new(), |n| format!(" (did you mean '{n}'?)"));
+                    let hint = did_you_mean(param, fields.iter().copied());
                     return Err(format!(
                         "element '{path}' ({}) has no field '{param}'{hint}; its fields: {}",
                         el.kind,
