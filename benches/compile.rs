@@ -1,24 +1,26 @@
-//! Compilation cost of a chain of N masses and springs (2N states), with and without a damper
-//! on every mass.
-//!
-//! Baseline in the same run: building the bond graph itself. The ratio compile / build shows
-//! that compiling stays linear in the size of the network.
+//! Building and compiling cost against model size: chains of N masses, springs and dampers
+//! (5N elements, 2N states) and stars (one 1-junction with a mass, a damper and N springs),
+//! N = 10³ … 10⁶. Time per element should stay flat (linear cost); `cargo run --release
+//! --example scale` prints the per-element times and the bytes per state directly.
 //! Run: `cargo bench --bench compile` (add `-- --quick` for a short run).
 
-use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use phs::core::compile;
-use phs::reference::chain;
+use phs::reference::{chain, star};
 
 fn bench(c: &mut Criterion) {
-    let mut group = c.benchmark_group("chain");
+    let mut group = c.benchmark_group("build");
     group.sample_size(10);
-    for n in [10usize, 1_000, 100_000] {
-        for (label, damping) in [("", 0.0), ("_damped", 0.5)] {
-            group.bench_with_input(BenchmarkId::new(format!("build_graph{label}"), n), &n, |b, &n| {
-                b.iter(|| chain(n, 1.0, 100.0, damping, &[]).expect("valid chain"))
+    for n in [1_000usize, 10_000, 100_000, 1_000_000] {
+        for (shape, build) in
+            [("chain", (|n| chain(n, 1.0, 100.0, 0.5, &[])) as fn(usize) -> _), ("star", |n| star(n, 1.0, 1.0))]
+        {
+            let g = build(n).expect("valid graph");
+            group.throughput(Throughput::Elements(g.len() as u64));
+            group.bench_with_input(BenchmarkId::new(format!("graph_{shape}"), n), &n, |b, &n| {
+                b.iter(|| build(n).expect("valid graph"))
             });
-            let g = chain(n, 1.0, 100.0, damping, &[]).expect("valid chain");
-            group.bench_with_input(BenchmarkId::new(format!("compile{label}"), n), &g, |b, g| {
+            group.bench_with_input(BenchmarkId::new(format!("compile_{shape}"), n), &g, |b, g| {
                 b.iter(|| compile(g).expect("compiles"))
             });
         }

@@ -1,20 +1,31 @@
 //! Steps per second of the discrete gradient on a chain of N masses, springs and dampers,
-//! against a hand-written implicit-midpoint step for the same chain (tridiagonal, factored
-//! once, Thomas algorithm): the fastest this linear problem can be stepped, as a baseline
-//! measured in the same run.
-//! Run: `cargo bench --bench steps` (add `-- --quick` for a short run).
+//! against hand-written code for the same chain, measured in the same run:
+//!
+//! - linear springs: implicit midpoint (which the discrete gradient is on a quadratic `H`)
+//!   with the tridiagonal matrix factored once (Thomas algorithm): the fastest this linear
+//!   problem can be stepped;
+//! - hardening springs (`H = k q²/2 + a q⁴/4`): the same discrete gradient (the quotient in
+//!   closed form), by Newton with the exact tridiagonal Jacobian, one Thomas solve per
+//!   iteration.
+//!
+//! N = 10, 10³, 10⁵ and 10⁶ masses (2N states). Each baseline is checked against the library
+//! first. Run: `cargo bench --bench steps` (add `-- --quick` for a short run).
 
 use std::time::{Duration, Instant};
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use phs::core::compile;
-use phs::reference::chain;
+use phs::reference::{chain, hardening_chain};
 use phs::solvers::{Method, Simulation, SimulationOptions};
 
 const M: f64 = 1.0;
 const K: f64 = 100.0;
 const B: f64 = 0.5;
 const DT: f64 = 1e-3;
+/// Hardening coefficient of the nonlinear chain (N/m³).
+const A: f64 = 1e4;
+/// Newton tolerance of the hand-written nonlinear step (the library's default).
+const TOL: f64 = 1e-12;
 
 /// Implicit midpoint for the chain in the ordering y = (q0, p0, q1, p1, …), where
 /// A = ∂ẏ/∂y is tridiagonal: (I − h/2 A) y' = (I + h/2 A) y.
@@ -85,6 +96,100 @@ impl Tridiagonal {
     }
 }
 
+/// The discrete gradient for the hardening chain, y = (q0, p0, q1, p1, …): Newton on
+/// r(y') = y' − y − h f(ȳ, F̄) with F̄ᵢ = (H(qᵢ') − H(qᵢ))/(qᵢ' − qᵢ) = k q̄ᵢ + a (qᵢ + qᵢ')(qᵢ² + qᵢ'²)/4,
+/// whose Jacobian is tridiagonal; one Thomas solve per iteration.
+struct HardeningNewton {
+    n: usize,
+    r: Vec<f64>,
+    lower: Vec<f64>,
+    diag: Vec<f64>,
+    upper: Vec<f64>,
+    force: Vec<f64>,
+    slope: Vec<f64>,
+    c: Vec<f64>,
+    iterations: usize,
+}
+
+impl HardeningNewton {
+    fn new(n_masses: usize) -> Self {
+        let n = 2 * n_masses;
+        let z = || vec![0.0; n];
+        Self {
+            n: n_masses,
+            r: z(),
+            lower: z(),
+            diag: z(),
+            upper: z(),
+            force: vec![0.0; n_masses],
+            slope: vec![0.0; n_masses],
+            c: z(),
+            iterations: 0,
+        }
+    }
+
+    /// Residual at the iterate `y1`; returns max |r| / max(|y|, |y1|).
+    fn residual(&mut self, y: &[f64], y1: &[f64]) -> f64 {
+        let nm = self.n;
+        for i in 0..nm {
+            let (q, q1) = (y[2 * i], y1[2 * i]);
+            self.force[i] = K * 0.5 * (q + q1) + A * 0.25 * (q + q1) * (q * q + q1 * q1);
+            self.slope[i] = 0.5 * K + 0.25 * A * ((q * q + q1 * q1) + 2.0 * q1 * (q + q1));
+        }
+        let v = |i: usize| 0.5 * (y[2 * i + 1] + y1[2 * i + 1]) / M;
+        let (mut norm, mut scale) = (0.0f64, 0.0f64);
+        for i in 0..nm {
+            let qdot = if i == 0 { v(0) } else { v(i - 1) - v(i) };
+            let f_next = if i + 1 < nm { self.force[i + 1] } else { 0.0 };
+            let pdot = if i == 0 { -self.force[0] - f_next } else { self.force[i] - f_next } - B * v(i);
+            let (rq, rp) = (y1[2 * i] - y[2 * i] - DT * qdot, y1[2 * i + 1] - y[2 * i + 1] - DT * pdot);
+            self.r[2 * i] = rq;
+            self.r[2 * i + 1] = rp;
+            norm = norm.max(rq.abs()).max(rp.abs());
+            scale = scale.max(y[2 * i].abs()).max(y[2 * i + 1].abs()).max(y1[2 * i].abs()).max(y1[2 * i + 1].abs());
+        }
+        norm / scale.max(f64::MIN_POSITIVE)
+    }
+
+    /// ∂r/∂y' (tridiagonal) at the last residual, factored and applied to r (into r).
+    fn newton_direction(&mut self) {
+        let nm = self.n;
+        let h2m = 0.5 * DT / M;
+        for i in 0..nm {
+            let (q, p) = (2 * i, 2 * i + 1);
+            // q-row: q̇ᵢ = v̄ᵢ₋₁ − v̄ᵢ (q̇₀ = v̄₀)
+            self.diag[q] = 1.0;
+            self.lower[q] = if i == 0 { 0.0 } else { -h2m };
+            self.upper[q] = if i == 0 { -h2m } else { h2m };
+            // p-row: ṗᵢ = ±F̄ᵢ − F̄ᵢ₊₁ − b v̄ᵢ
+            self.lower[p] = DT * self.slope[i] * if i == 0 { 1.0 } else { -1.0 };
+            self.diag[p] = 1.0 + B * h2m;
+            self.upper[p] = if i + 1 < nm { DT * self.slope[i + 1] } else { 0.0 };
+        }
+        let n = 2 * nm;
+        for k in 0..n {
+            let d = if k == 0 { self.diag[0] } else { self.diag[k] - self.lower[k] * self.c[k - 1] };
+            self.c[k] = self.upper[k] / d;
+            let prev = if k == 0 { 0.0 } else { self.r[k - 1] };
+            self.r[k] = (self.r[k] - self.lower[k] * prev) / d;
+        }
+        for k in (0..n - 1).rev() {
+            self.r[k] -= self.c[k] * self.r[k + 1];
+        }
+    }
+
+    fn step(&mut self, y: &[f64], y1: &mut [f64]) {
+        y1.copy_from_slice(y);
+        while self.residual(y, y1) > TOL {
+            self.newton_direction();
+            for (a, d) in y1.iter_mut().zip(&self.r) {
+                *a -= d;
+            }
+            self.iterations += 1;
+        }
+    }
+}
+
 fn p0(n: usize) -> Vec<f64> {
     (0..n).map(|i| ((i * 7919) % 13) as f64 / 13.0 - 0.5).collect()
 }
@@ -106,33 +211,76 @@ fn check_baseline(n: usize) {
     assert!(err < 1e-12, "baseline and discrete gradient differ by {err:e} for N = {n}");
 }
 
+/// The hand-written hardening step agrees with the library's discrete gradient.
+fn check_hardening_baseline(n: usize) {
+    let sys = compile(&hardening_chain(n, M, K, A, B, &p0(n)).unwrap()).unwrap();
+    let x0 = sys.initial_state();
+    let mut sim = Simulation::new(&sys, &x0, SimulationOptions::new(Method::DiscreteGradient, DT, 10.0 * DT)).unwrap();
+    while sim.step().unwrap() {}
+    let mut y: Vec<f64> = (0..n).flat_map(|i| [x0[2 * i + 1], x0[2 * i]]).collect();
+    let mut y1 = y.clone();
+    let mut hw = HardeningNewton::new(n);
+    for _ in 0..10 {
+        hw.step(&y, &mut y1);
+        std::mem::swap(&mut y, &mut y1);
+    }
+    let x = sim.state();
+    let err = (0..n).map(|i| (x[2 * i] - y[2 * i + 1]).abs().max((x[2 * i + 1] - y[2 * i]).abs())).fold(0.0, f64::max);
+    assert!(err < 1e-9, "hand-written and library hardening steps differ by {err:e} for N = {n}");
+}
+
+/// Times `iters` steps of the library's discrete gradient (set-up and first factorization
+/// excluded).
+fn time_library(sys: &phs::core::Phs, x0: &[f64], iters: u64) -> Duration {
+    let iters = iters as usize;
+    let opts = SimulationOptions {
+        decimation: iters.max(1),
+        ..SimulationOptions::new(Method::DiscreteGradient, DT, (iters + 1) as f64 * DT)
+    };
+    let mut sim = Simulation::new(sys, x0, opts).unwrap();
+    sim.step().unwrap(); // factorization, once per run
+    let start = Instant::now();
+    for _ in 0..iters {
+        sim.step().unwrap();
+    }
+    start.elapsed()
+}
+
 fn bench(c: &mut Criterion) {
+    let sizes = [10usize, 1_000, 100_000, 1_000_000];
     let mut group = c.benchmark_group("chain_steps");
     group.sample_size(10).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(3));
-    for n in [10usize, 1_000, 100_000] {
+    for n in sizes {
         check_baseline(n.min(1000));
         let sys = compile(&chain(n, M, K, B, &p0(n)).unwrap()).unwrap();
         let x0 = sys.initial_state();
         group.bench_with_input(BenchmarkId::new("discrete_gradient", n), &n, |b, _| {
-            b.iter_custom(|iters| {
-                let iters = iters as usize;
-                let opts = SimulationOptions {
-                    decimation: iters.max(1),
-                    ..SimulationOptions::new(Method::DiscreteGradient, DT, (iters + 1) as f64 * DT)
-                };
-                let mut sim = Simulation::new(&sys, &x0, opts).unwrap();
-                sim.step().unwrap(); // factorization, once per run
-                let start = Instant::now();
-                for _ in 0..iters {
-                    sim.step().unwrap();
-                }
-                start.elapsed()
-            })
+            b.iter_custom(|iters| time_library(&sys, &x0, iters))
         });
         group.bench_with_input(BenchmarkId::new("tridiagonal_midpoint", n), &n, |b, &n| {
             let mut tri = Tridiagonal::new(n);
             let mut y: Vec<f64> = (0..n).flat_map(|i| [x0[2 * i + 1], x0[2 * i]]).collect();
             b.iter(|| tri.step(&mut y))
+        });
+    }
+    group.finish();
+    let mut group = c.benchmark_group("hardening_chain_steps");
+    group.sample_size(10).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(3));
+    for n in sizes {
+        check_hardening_baseline(n.min(1000));
+        let sys = compile(&hardening_chain(n, M, K, A, B, &p0(n)).unwrap()).unwrap();
+        let x0 = sys.initial_state();
+        group.bench_with_input(BenchmarkId::new("discrete_gradient", n), &n, |b, _| {
+            b.iter_custom(|iters| time_library(&sys, &x0, iters))
+        });
+        group.bench_with_input(BenchmarkId::new("newton_tridiagonal", n), &n, |b, &n| {
+            let mut hw = HardeningNewton::new(n);
+            let mut y: Vec<f64> = (0..n).flat_map(|i| [x0[2 * i + 1], x0[2 * i]]).collect();
+            let mut y1 = y.clone();
+            b.iter(|| {
+                hw.step(&y, &mut y1);
+                std::mem::swap(&mut y, &mut y1);
+            })
         });
     }
     group.finish();

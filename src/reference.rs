@@ -90,6 +90,22 @@ pub fn dc_motor(p: DcMotor, voltage: Profile) -> Result<BondGraph> {
 /// and `c{i}` (spring forces). States, in order: `mass0.p, spring0.q, mass1.p, spring1.q, …`.
 /// Mass `i` starts with momentum `p0[i % p0.len()]` (empty: at rest).
 pub fn chain(n: usize, m: f64, k: f64, b: f64, p0: &[f64]) -> Result<BondGraph> {
+    chain_of(n, m, b, p0, |g, name| g.add(name, Spring::new(k)))
+}
+
+/// [`chain`] with hardening springs, `H = k q²/2 + a q⁴/4` each: the nonlinear chain of the
+/// `steps` benchmark (same names, same state order).
+pub fn hardening_chain(n: usize, m: f64, k: f64, a: f64, b: f64, p0: &[f64]) -> Result<BondGraph> {
+    chain_of(n, m, b, p0, |g, name| g.add(name, HardeningSpring::new(k, a)))
+}
+
+fn chain_of(
+    n: usize,
+    m: f64,
+    b: f64,
+    p0: &[f64],
+    spring: impl Fn(&mut BondGraph, &str) -> Result<phs_core::ElementId>,
+) -> Result<BondGraph> {
     let mut g = BondGraph::new();
     let mut prev = None;
     for i in 0..n {
@@ -100,7 +116,7 @@ pub fn chain(n: usize, m: f64, k: f64, b: f64, p0: &[f64]) -> Result<BondGraph> 
             let damper = g.add(&format!("damper{i}"), Damper::new(b))?;
             g.bond(v, damper)?;
         }
-        let spring = g.add(&format!("spring{i}"), Spring::new(k))?;
+        let spring = spring(&mut g, &format!("spring{i}"))?;
         g.bond(v, mass)?;
         match prev {
             None => {
@@ -114,6 +130,23 @@ pub fn chain(n: usize, m: f64, k: f64, b: f64, p0: &[f64]) -> Result<BondGraph> 
             }
         }
         prev = Some(v);
+    }
+    Ok(g)
+}
+
+/// A star: one 1-junction `v` carrying `mass` (released with momentum 1), `damper` (`b`) and
+/// `n` springs `spring{i}` (`k` each), all sharing the mass's velocity: `n + 1` states, and
+/// one junction with `n + 2` bonds (the shape that exposes per-bond scans).
+pub fn star(n: usize, k: f64, b: f64) -> Result<BondGraph> {
+    let mut g = BondGraph::new();
+    let v = g.add_one("v")?;
+    let mass = g.add("mass", Mass::new(1.0).with_initial(1.0))?;
+    let damper = g.add("damper", Damper::new(b))?;
+    g.bond(v, mass)?;
+    g.bond(v, damper)?;
+    for i in 0..n {
+        let s = g.add(&format!("spring{i}"), Spring::new(k))?;
+        g.bond(v, s)?;
     }
     Ok(g)
 }

@@ -57,7 +57,11 @@ fn modulated_elements_route_energy_without_keeping_any() {
         let lever = &run.ledger.modulated[0];
         assert_eq!(lever.element, "lever");
         assert!(lever.max_step_net < 1e-15, "{mode:?}: the MTF kept {:e} J in a step", lever.max_step_net);
-        assert!(run.ledger.n_steps > 0 && run.ledger.max_abs_residual() < 1e-14);
+        assert!(
+            run.ledger.n_steps > 0 && run.ledger.max_abs_residual() < 1e-14,
+            "{mode:?}: residual {:e}",
+            run.ledger.max_abs_residual()
+        );
         // the ratio really changes: the trace column of the signal varies
         let ratio = run.trace.column("law.ratio").unwrap();
         let (lo, hi) = ratio.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &r| (a.min(r), b.max(r)));

@@ -56,6 +56,7 @@
 //! | [`causality`], [`CausalityReport`] | the causal stroke of every bond and the causal problems (for drawings) |
 //! | [`Phs`], [`Workspace`] | the compiled system and its allocation-free evaluation |
 //! | [`PhsMatrices`], [`SparseMatrix`] | `J`, `R`, `G` at a point |
+//! | [`DenseLu`] | the one dense LU (resistive loops, small Newton matrices) |
 //! | [`PhsError`] | every error, with the culprit's name |
 #![warn(missing_docs)]
 // Numerical kernels index several arrays by the same loop variable; iterator chains would
@@ -69,6 +70,7 @@ mod error;
 mod graph;
 mod interconnect;
 mod laws;
+mod linalg;
 pub mod signal;
 mod system;
 
@@ -82,9 +84,10 @@ pub use error::{PhsError, Result};
 pub use graph::{BondGraph, BondId, BondInfo, ElementId, LinkInfo, Measure, PortRef, Quantity};
 pub use interconnect::{Interconnection, Part};
 pub use laws::{Hamiltonian, ParameterViolation, ResistiveLaw, StorageLaw, TimeFunction, invert_monotone};
+pub use linalg::DenseLu;
 pub use signal::{BlockTiming, SignalBlock, SignalContext, SignalDirection, SignalError, SignalRelay};
 pub use system::{
     BlockSelection, EnergyBlock, EnergyLaw, InputDrive, InputPort, Phs, PhsMatrices, ResistiveForm, ResistivePort,
     SparseMatrix, StateInfo, Workspace,
 };
-pub use system::{FlowJacobian, PowerBalance, UnboundedEnergy};
+pub use system::{FlowJacobian, PowerBalance, SignalCoupling, UnboundedEnergy};

@@ -1,4 +1,5 @@
-//! Linear solves for Newton: dense LU for small systems, faer's sparse LU for large ones with
+//! Linear solves for Newton: the workspace's dense LU ([`phs_core::DenseLu`]) for small
+//! systems, faer's sparse LU for large ones with
 //! the symbolic analysis done once and the numeric factorization refreshed in place.
 //!
 //! Both work on a fixed list of (row, column) positions whose values the caller refreshes;
@@ -47,80 +48,29 @@ impl LinearSolver {
     }
 }
 
-/// Dense LU with partial pivoting, in place, column-major.
+/// [`phs_core::DenseLu`] on a fixed pattern: entry `k` of the values goes to `pos[k]`.
 #[derive(Debug)]
 pub(crate) struct DenseLu {
-    n: usize,
     pos: Vec<usize>,
-    a: Vec<f64>,
-    piv: Vec<usize>,
+    lu: phs_core::DenseLu,
 }
 
 impl DenseLu {
     fn new(n: usize, pattern: &[(usize, usize)]) -> Self {
-        Self { n, pos: pattern.iter().map(|&(i, j)| i + j * n).collect(), a: vec![0.0; n * n], piv: vec![0; n] }
+        Self { pos: pattern.iter().map(|&(i, j)| i + j * n).collect(), lu: phs_core::DenseLu::new(n) }
     }
 
     fn factor(&mut self, values: &[f64]) -> bool {
-        let n = self.n;
-        self.a.fill(0.0);
+        let a = self.lu.matrix_mut();
+        a.fill(0.0);
         for (&p, &v) in self.pos.iter().zip(values) {
-            self.a[p] += v;
+            a[p] += v;
         }
-        let a = &mut self.a;
-        for col in 0..n {
-            let mut p = col;
-            for r in col + 1..n {
-                if a[r + col * n].abs() > a[p + col * n].abs() {
-                    p = r;
-                }
-            }
-            self.piv[col] = p;
-            let pv = a[p + col * n];
-            if pv == 0.0 || !pv.is_finite() {
-                return false;
-            }
-            if p != col {
-                for c in 0..n {
-                    a.swap(col + c * n, p + c * n);
-                }
-            }
-            for r in col + 1..n {
-                a[r + col * n] /= pv;
-            }
-            for c in col + 1..n {
-                let f = a[col + c * n];
-                if f != 0.0 {
-                    for r in col + 1..n {
-                        a[r + c * n] -= a[r + col * n] * f;
-                    }
-                }
-            }
-        }
-        true
+        self.lu.factor()
     }
 
     fn solve(&mut self, b: &mut [f64]) {
-        let n = self.n;
-        let a = &self.a;
-        for col in 0..n {
-            b.swap(col, self.piv[col]);
-            let bc = b[col];
-            if bc != 0.0 {
-                for r in col + 1..n {
-                    b[r] -= a[r + col * n] * bc;
-                }
-            }
-        }
-        for col in (0..n).rev() {
-            b[col] /= a[col + col * n];
-            let bc = b[col];
-            if bc != 0.0 {
-                for r in 0..col {
-                    b[r] -= a[r + col * n] * bc;
-                }
-            }
-        }
+        self.lu.solve(b);
     }
 }
 

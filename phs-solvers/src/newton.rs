@@ -6,7 +6,7 @@
 //! pattern and the recipe to fill it are built once; refreshing the values and refactoring
 //! allocates nothing.
 
-use phs_core::{FlowJacobian, Phs, Workspace};
+use phs_core::{BlockSelection, FlowJacobian, Phs, SignalCoupling, Workspace};
 
 use crate::linear::LinearSolver;
 
@@ -29,11 +29,23 @@ pub(crate) struct NewtonMatrix {
     hess_off: Vec<usize>,
     xbar: Vec<f64>,
     pub factorizations: usize,
+    /// The most terms summed in one row of the flow ([`FlowJacobian::max_row_len`]).
+    pub longest_sum: usize,
+    /// One-stage methods: the signal coupling whose `rows × states` block the caller fills
+    /// by finite differences ([`set_coupling_column`](Self::set_coupling_column)); empty otherwise.
+    pub coupling: SignalCoupling,
+    /// Offset of the coupling block in `m_vals` (column-major: one run of `rows` per state).
+    coupling_off: usize,
 }
 
+/// At most this many coupled states get finite-difference columns (each costs an evaluation
+/// per refresh); beyond, the Newton matrix leaves the coupling out (quasi-Newton).
+pub(crate) const MAX_COUPLED_STATES: usize = 32;
+
 impl NewtonMatrix {
-    /// `coef` is `s × s`, row-major.
-    pub fn new(sys: &Phs, s: usize, coef: &[f64]) -> Self {
+    /// `coef` is `s × s`, row-major; `which` selects the blocks evaluated within a step (for
+    /// the signal coupling of one-stage methods).
+    pub fn new(sys: &Phs, s: usize, coef: &[f64], which: BlockSelection<'_>) -> Self {
         let n = sys.n_states();
         let jac = sys.flow_jacobian();
         let blocks = sys.energy_blocks();
@@ -77,7 +89,16 @@ impl NewtonMatrix {
             pattern.extend(p_pos.iter().map(|&(i, l)| (si * n + i, sj * n + l)));
         }
         pattern.extend((0..s * n).map(|i| (i, i)));
+        let coupling_off = pattern.len();
+        let mut coupling = if s == 1 { sys.signal_coupling(which) } else { SignalCoupling::default() };
+        if coupling.states.len() > MAX_COUPLED_STATES || coupling.rows.len() * coupling.states.len() > 4 * n + 4096 {
+            coupling = SignalCoupling::default();
+        }
+        for &j in &coupling.states {
+            pattern.extend(coupling.rows.iter().map(|&i| (i, j)));
+        }
         let np = p_pos.len();
+        let longest_sum = jac.max_row_len();
         Self {
             n,
             s,
@@ -93,17 +114,38 @@ impl NewtonMatrix {
             hess_off,
             xbar: vec![0.0; n],
             factorizations: 0,
+            longest_sum,
+            coupling,
+            coupling_off,
+        }
+    }
+
+    /// Sets the coupling column of `coupling.states[c]` (`value(i)` for each row `i` of
+    /// `coupling.rows`): `∂(x' − x − h f)/∂x'ⱼ` beyond `A∇²H`, written after [`prepare`](Self::prepare) and before
+    /// [`factor`](Self::factor) (duplicates of the analytic entries are summed).
+    pub fn set_coupling_column(&mut self, c: usize, value: impl Fn(usize) -> f64) {
+        let r = self.coupling.rows.len();
+        let off = self.coupling_off + c * r;
+        for (v, &i) in self.m_vals[off..off + r].iter_mut().zip(&self.coupling.rows) {
+            *v = value(i);
         }
     }
 
     /// Refreshes `M` from the flow Jacobian in `ws` and the Hessian at `x`, and factors it.
     /// Returns false if `M` is singular.
     pub fn refresh(&mut self, sys: &Phs, ws: &Workspace, x: &[f64], h: f64) -> bool {
-        sys.hessian_blocks_inplace(x, &mut self.h_vals);
-        self.assemble(ws, h)
+        self.prepare(sys, ws, x, h);
+        self.factor()
     }
 
-    /// As [`refresh`](Self::refresh) for the one-stage discrete-gradient step from `x` at the
+    /// The values of `M` from the flow Jacobian in `ws` and the Hessian at `x`, without
+    /// factoring; the coupling block is zeroed.
+    pub fn prepare(&mut self, sys: &Phs, ws: &Workspace, x: &[f64], h: f64) {
+        sys.hessian_blocks_inplace(x, &mut self.h_vals);
+        self.assemble(ws, h);
+    }
+
+    /// As [`prepare`](Self::prepare) for the one-stage discrete-gradient step from `x` at the
     /// iterate `x1`: a one-state non-quadratic storage contributes the exact derivative of its
     /// quotient, `d∇̄H/dx' = (H'(x') − ∇̄H)/(x' − x)` (doubled, as the stage coefficient is ½),
     /// instead of `H''(x̄)`. For a kinked law (a one-sided contact spring `½ k max(0, δ)²`)
@@ -111,7 +153,7 @@ impl NewtonMatrix {
     /// Newton converges where the midpoint Hessian makes it cycle across the kink. Quadratic
     /// storages are unchanged (both give `k`); below the quotient threshold the midpoint
     /// Hessian is kept, as in the gradient itself.
-    pub fn refresh_dg(&mut self, sys: &Phs, ws: &Workspace, x: &[f64], x1: &[f64], h: f64) -> bool {
+    pub fn prepare_dg(&mut self, sys: &Phs, ws: &Workspace, x: &[f64], x1: &[f64], h: f64) {
         for i in 0..self.n {
             self.xbar[i] = 0.5 * (x[i] + x1[i]);
         }
@@ -128,10 +170,10 @@ impl NewtonMatrix {
                 self.h_vals[self.hess_off[b]] = 2.0 * (law.gradient(c) - q) / d;
             }
         }
-        self.assemble(ws, h)
+        self.assemble(ws, h);
     }
 
-    fn assemble(&mut self, ws: &Workspace, h: f64) -> bool {
+    fn assemble(&mut self, ws: &Workspace, h: f64) {
         self.jac.fill(ws, &mut self.a_vals);
         self.p_vals.fill(0.0);
         for &(p, a, hh) in &self.contrib {
@@ -146,6 +188,11 @@ impl NewtonMatrix {
         }
         let base = self.pairs.len() * np;
         self.m_vals[base..base + self.s * self.n].fill(1.0);
+        self.m_vals[self.coupling_off..].fill(0.0);
+    }
+
+    /// Factors the prepared `M`. Returns false if it is singular.
+    pub fn factor(&mut self) -> bool {
         self.factorizations += 1;
         self.lin.factor(&self.m_vals)
     }

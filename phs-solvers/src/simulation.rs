@@ -111,7 +111,10 @@ pub struct SimulationOptions {
     pub decimation: usize,
     /// Signal-block evaluation mode.
     pub mode: SignalMode,
-    /// Newton tolerance on the residual, relative to the state's magnitude.
+    /// Newton tolerance on the residual, relative to the state's magnitude. Raised, when
+    /// smaller, to `4ε` times the most terms one flow row sums (a junction with `m` bonds
+    /// cannot be resolved below about `mε`): it stays 1e-12 for ordinary models and becomes
+    /// 8.9e-10 for one junction carrying 10⁶ springs.
     pub newton_tolerance: f64,
     /// Newton iteration limit per step.
     pub max_iterations: usize,
@@ -499,9 +502,14 @@ impl<'a, S: Sink> Simulation<'a, S> {
             return Err((SolverError::output(opts.t_start, 0, &e), sink));
         }
         let n = sys.n_states();
-        let mut stepper = Stepper::new(sys, opts.method, opts.gradient, opts.newton_tolerance, opts.max_iterations);
-        stepper.held = clock.any_sampled();
-        stepper.periods = clock.periods().to_vec();
+        let stepper = Stepper::new(
+            sys,
+            opts.method,
+            opts.gradient,
+            opts.newton_tolerance,
+            opts.max_iterations,
+            clock.periods().to_vec(),
+        );
         let block_h: Vec<f64> = sys.energy_blocks().iter().map(|b| b.energy(x0)).collect();
         let h0: f64 = block_h.iter().sum();
         let ledger = initial_ledger(sys, &opts, &block_h, h0);
@@ -648,6 +656,13 @@ impl<'a, S: Sink> Simulation<'a, S> {
         }
     }
 
+    /// The error for a non-finite state after the step to `t_next`, naming the first such state.
+    fn non_finite(&self, t_next: f64) -> SolverError {
+        let i = self.x_new.iter().position(|v| !v.is_finite()).unwrap_or(0);
+        let state = self.sys.states().get(i).map(|s| s.name.clone()).unwrap_or_default();
+        SolverError::NonFinite { time: t_next, step: self.k, state }
+    }
+
     /// Takes one step. Returns `Ok(false)` once the end time is reached.
     pub fn step(&mut self) -> Result<bool, SolverError> {
         if self.is_finished() {
@@ -668,20 +683,28 @@ impl<'a, S: Sink> Simulation<'a, S> {
         }
         let res = self.stepper.step(sys, t, h, &self.x, &self.block_state, &mut self.x_new);
         res.map_err(|f| self.fail(f))?;
-        if let Some(i) = self.x_new.iter().position(|v| !v.is_finite()) {
-            return Err(SolverError::NonFinite { time: t_next, step: self.k, state: sys.states()[i].name.clone() });
-        }
         // the ledger of the step
         let (mut stored, mut h_new) = (0.0, 0.0);
         if let Some(k) = sys.quadratic_diagonal() {
-            // one block per state, in state order
-            for (i, hb_old) in self.block_h.iter_mut().enumerate() {
-                let hb = 0.5 * k[i] * self.x_new[i] * self.x_new[i];
+            // one block per state, in state order; the finiteness check rides along
+            let mut finite = true;
+            for ((hb_old, &k), &x) in self.block_h.iter_mut().zip(k).zip(&self.x_new) {
+                finite &= x.is_finite();
+                let hb = 0.5 * k * x * x;
                 stored += hb - *hb_old;
                 h_new += hb;
                 *hb_old = hb;
             }
+            if !finite {
+                for ((hb, &k), &x) in self.block_h.iter_mut().zip(k).zip(&self.x) {
+                    *hb = 0.5 * k * x * x;
+                }
+                return Err(self.non_finite(t_next));
+            }
         } else {
+            if self.x_new.iter().any(|v| !v.is_finite()) {
+                return Err(self.non_finite(t_next));
+            }
             for (b, blk) in sys.energy_blocks().iter().enumerate() {
                 let hb = blk.energy(&self.x_new);
                 stored += hb - self.block_h[b];

@@ -174,6 +174,8 @@ pub(crate) struct Stepper {
     pub ws: Workspace,
     newton: Option<NewtonMatrix>,
     lti: bool,
+    /// `B = ∂ẋ/∂u` of a linear system as (row, column, value).
+    input_flow: Vec<(usize, usize, f64)>,
     factored_h: f64,
     grad: GradientScratch,
     tab: Tableau,
@@ -184,6 +186,9 @@ pub(crate) struct Stepper {
     r: Vec<f64>,
     d: Vec<f64>,
     xt: Vec<f64>,
+    /// finite-difference point and flow of the signal coupling (empty without one)
+    fd_x: Vec<f64>,
+    fd_f: Vec<f64>,
     zs: Vec<f64>,
     fs: Vec<f64>,
     rs: Vec<f64>,
@@ -191,30 +196,50 @@ pub(crate) struct Stepper {
     pub ledger: StepLedger,
     /// True when some block is sampled: the evaluations of a step then evaluate only the
     /// continuous blocks (period 0 in `periods`) and the others keep their held outputs.
-    pub held: bool,
+    held: bool,
     /// Each block's sample period in steps ([`BlockClock::periods`](crate::BlockClock::periods)).
-    pub periods: Vec<usize>,
+    periods: Vec<usize>,
     pub stats: Statistics,
 }
 
 fn max_abs(v: &[f64]) -> f64 {
-    v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
+    v.iter().fold(0.0, |m, &x| amax(m, x))
+}
+
+/// `max(m, |v|)` that keeps a NaN (in `m` or `v`), cheaper in hot loops than `f64::max`.
+#[inline]
+fn amax(m: f64, v: f64) -> f64 {
+    let a = v.abs();
+    if a > m || a.is_nan() { a } else { m }
 }
 
 impl Stepper {
-    pub fn new(sys: &Phs, method: Method, kind: GradientKind, tol: f64, max_iter: usize) -> Self {
+    /// `periods`: each block's sample period in steps ([`BlockClock::periods`](crate::BlockClock::periods));
+    /// with any sampled block, a step evaluates only the continuous ones.
+    pub fn new(sys: &Phs, method: Method, kind: GradientKind, tol: f64, max_iter: usize, periods: Vec<usize>) -> Self {
         let n = sys.n_states();
         let tab = Tableau::for_method(method);
         let s = tab.s;
-        let newton = method.is_implicit().then(|| NewtonMatrix::new(sys, s, &tab.a));
+        let held = periods.iter().any(|&p| p > 0);
+        let which = if held { BlockSelection::Continuous(&periods) } else { BlockSelection::All };
+        let newton = method.is_implicit().then(|| NewtonMatrix::new(sys, s, &tab.a, which));
+        // a residual cannot be resolved below the round-off of the longest sum forming it (a
+        // junction gathering 10⁶ bonds): ask for no less than 4ε per term
+        let floor = 4.0 * f64::EPSILON * newton.as_ref().map_or(0, |m| m.longest_sum) as f64;
+        let coupled = newton.as_ref().is_some_and(|m| !m.coupling.states.is_empty());
         Self {
             method,
             kind,
-            tol,
+            tol: tol.max(floor),
             max_iter,
             ws: sys.workspace(),
             newton,
             lti: sys.is_linear(),
+            input_flow: if sys.is_linear() && method.is_implicit() {
+                sys.input_flow_matrix().map(|b| b.triplets()).unwrap_or_default()
+            } else {
+                Vec::new()
+            },
             factored_h: f64::NAN,
             grad: GradientScratch::new(sys),
             x1: vec![0.0; n],
@@ -224,15 +249,27 @@ impl Stepper {
             r: vec![0.0; n],
             d: vec![0.0; n],
             xt: vec![0.0; n],
+            fd_x: vec![0.0; if coupled { n } else { 0 }],
+            fd_f: vec![0.0; if coupled { n } else { 0 }],
             zs: vec![0.0; s * n],
             fs: vec![0.0; s * n],
             rs: vec![0.0; s * n],
             ds: vec![0.0; s * n],
             tab,
             ledger: StepLedger::new(sys),
-            held: false,
-            periods: Vec::new(),
+            held,
+            periods,
             stats: Statistics::default(),
+        }
+    }
+
+    /// The first half of an evaluation at `(t, x)`: `∇H(x)`, signals, inputs, structure
+    /// (only the continuous blocks when some are sampled).
+    fn update(&mut self, sys: &Phs, t: f64, x: &[f64], bs: &[f64]) -> Result<(), PhsError> {
+        if self.held {
+            sys.update_selected(t, x, bs, BlockSelection::Continuous(&self.periods), &mut self.ws)
+        } else {
+            sys.update(t, x, bs, &mut self.ws)
         }
     }
 
@@ -246,11 +283,7 @@ impl Stepper {
         out: &mut [f64],
     ) -> Result<(), PhsError> {
         self.stats.evaluations += 1;
-        if self.held {
-            sys.update_selected(t, x, bs, BlockSelection::Continuous(&self.periods), &mut self.ws)?;
-        } else {
-            sys.update(t, x, bs, &mut self.ws)?;
-        }
+        self.update(sys, t, x, bs)?;
         sys.flow_inplace(z, &mut self.ws, out)
     }
 
@@ -282,29 +315,65 @@ impl Stepper {
         }
         self.stats.factorizations += 1;
         self.factored_h = h;
+
         Ok(())
     }
 
-    /// Residual of the one-stage equation at the candidate `x1`; fills `f`, `r`.
+    /// Residual of the one-stage equation at the candidate `x1`; fills `f`, `r`. Returns
+    /// `max |r| / max(|x|, |x1|)`.
     fn residual_dg(&mut self, sys: &Phs, t: f64, h: f64, x: &[f64], cand: &[f64], bs: &[f64]) -> Result<f64, PhsError> {
-        let n = x.len();
-        for i in 0..n {
-            self.xbar[i] = 0.5 * (x[i] + cand[i]);
+        let mut scale = 0.0f64;
+        for ((xb, &a), &c) in self.xbar.iter_mut().zip(x).zip(cand) {
+            *xb = 0.5 * (a + c);
+            scale = amax(amax(scale, a), c);
         }
-        let midpoint = self.method == Method::Midpoint;
-        discrete_gradient(sys, self.kind, midpoint, x, cand, &mut self.z, &mut self.grad);
+        // with H = ½ Σ kᵢ xᵢ² the discrete gradient is ∇H(x̄), which the update computes
+        let exact_at_midpoint = sys.quadratic_diagonal().is_some();
+        if !exact_at_midpoint {
+            let midpoint = self.method == Method::Midpoint;
+            discrete_gradient(sys, self.kind, midpoint, x, cand, &mut self.z, &mut self.grad);
+        }
         let (xbar, z) = (std::mem::take(&mut self.xbar), std::mem::take(&mut self.z));
         let mut f = std::mem::take(&mut self.f);
-        let res = self.eval(sys, t + 0.5 * h, &xbar, Some(&z), bs, &mut f);
+        let res = self.eval(sys, t + 0.5 * h, &xbar, (!exact_at_midpoint).then_some(&z[..]), bs, &mut f);
         self.xbar = xbar;
         self.z = z;
         self.f = f;
         res?;
-        for i in 0..n {
-            self.r[i] = cand[i] - x[i] - h * self.f[i];
+        let mut norm = 0.0f64;
+        for (((r, &c), &a), &f) in self.r.iter_mut().zip(cand).zip(x).zip(&self.f) {
+            *r = c - a - h * f;
+            norm = amax(norm, *r);
         }
-        let scale = max_abs(x).max(max_abs(cand));
-        Ok(max_abs(&self.r) / if scale > 0.0 { scale } else { 1.0 })
+        Ok(norm / if scale > 0.0 { scale } else { 1.0 })
+    }
+
+    /// The step of a linear system with its matrix factored for `h`: one solve gives the
+    /// midpoint, `(I − h/2 A∇²H) x̄ = x + h/2 B u`, with `u` (and any signal) evaluated at
+    /// `(t + h/2, x)`; `x1 = 2x̄ − x`. Exact (to round-off) when nothing depends on `x`
+    /// nonlinearly; the residual check that follows decides, and Newton goes on if not.
+    fn predict_linear(
+        &mut self,
+        sys: &Phs,
+        t: f64,
+        h: f64,
+        x: &[f64],
+        bs: &[f64],
+        x1: &mut [f64],
+    ) -> Result<(), PhsError> {
+        if !sys.update_inputs(t + 0.5 * h, &mut self.ws) {
+            self.update(sys, t + 0.5 * h, x, bs)?;
+        }
+        x1.copy_from_slice(x);
+        let u = self.ws.inputs();
+        for &(i, j, b) in &self.input_flow {
+            x1[i] += 0.5 * h * b * u[j];
+        }
+        self.newton.as_mut().expect("implicit method").solve(x1);
+        for (c, &a) in x1.iter_mut().zip(x) {
+            *c = 2.0 * *c - a;
+        }
+        Ok(())
     }
 
     fn step_dg(
@@ -319,30 +388,36 @@ impl Stepper {
         let n = x.len();
         let mut x1 = std::mem::take(&mut self.x1);
         let mut xt = std::mem::take(&mut self.xt);
-        x1.copy_from_slice(x);
+        let predicted = self.lti && self.factored_h == h;
         let result = (|| {
+            if predicted {
+                self.predict_linear(sys, t, h, x, bs, &mut x1)?;
+            } else {
+                x1.copy_from_slice(x);
+            }
             let mut norm = self.residual_dg(sys, t, h, x, &x1, bs)?;
-            let (mut iters, mut prev, mut fresh) = (0usize, f64::INFINITY, false);
-            while norm > self.tol {
+            // the finite-difference coupling makes Newton's rate about 1e-8 instead of
+            // quadratic, so one iteration can stop just under the tolerance; the step's balance
+            // error is of the order of the last residual times the increment, so a coupled step
+            // goes on to a hundredth of it (in practice: one more iteration, round-off balance)
+            let tol = if self.newton.as_ref().is_some_and(|m| !m.coupling.states.is_empty()) {
+                0.01 * self.tol
+            } else {
+                self.tol
+            };
+            // a nonlinear step refreshes the matrix at its first iteration, so that Newton
+            // converges quadratically and its last residual is far below the tolerance (the
+            // balance error of the step is of the order of that residual times the increment;
+            // keeping the last step's matrix saves factorizations but leaves it near the
+            // tolerance, measured 2e-12 relative at a contact)
+            let (mut iters, mut prev, mut fresh) = (usize::from(predicted), f64::INFINITY, false);
+            while norm > tol {
                 if iters >= self.max_iter || !norm.is_finite() {
                     return Err(StepFailure::Newton { residual: norm, iterations: iters });
                 }
                 let reuse = self.lti && self.factored_h == h;
                 if !reuse && (!fresh || norm > 0.25 * prev) {
-                    if self.method == Method::DiscreteGradient {
-                        // the exact slope of the quotient discrete gradient (see NewtonMatrix::refresh_dg)
-                        let nm = self.newton.as_mut().expect("implicit method");
-                        if !nm.refresh_dg(sys, &self.ws, x, &x1, h) {
-                            return Err(StepFailure::Singular);
-                        }
-                        self.stats.factorizations += 1;
-                        self.factored_h = h;
-                    } else {
-                        let at = std::mem::take(&mut self.xbar);
-                        let r = self.refactor(sys, &at, h);
-                        self.xbar = at;
-                        r?;
-                    }
+                    self.refresh_one_stage(sys, t, h, x, &x1, bs)?;
                     fresh = true;
                 }
                 self.d.copy_from_slice(&self.r);
@@ -375,6 +450,67 @@ impl Stepper {
         }
         self.ledger.add(sys, &mut self.ws, h, 1.0);
         Ok((iters, norm))
+    }
+
+    /// Refreshes and factors the one-stage Newton matrix at the iterate `x1`, whose residual
+    /// was the last evaluation: `A∇²H` (with the quotient's exact slope for the discrete
+    /// gradient, see [`NewtonMatrix::prepare_dg`]) plus the signal coupling by finite
+    /// differences.
+    fn refresh_one_stage(
+        &mut self,
+        sys: &Phs,
+        t: f64,
+        h: f64,
+        x: &[f64],
+        x1: &[f64],
+        bs: &[f64],
+    ) -> Result<(), StepFailure> {
+        let nm = self.newton.as_mut().expect("implicit method");
+        if self.method == Method::DiscreteGradient {
+            nm.prepare_dg(sys, &self.ws, x, x1, h);
+        } else {
+            nm.prepare(sys, &self.ws, &self.xbar, h);
+        }
+        if !nm.coupling.states.is_empty() {
+            self.coupling_columns(sys, t, h, x1, bs)?;
+        }
+        if !self.newton.as_mut().expect("implicit method").factor() {
+            return Err(StepFailure::Singular);
+        }
+        self.stats.factorizations += 1;
+        self.factored_h = h;
+        Ok(())
+    }
+
+    /// The columns of `∂f/∂x'` that go through the signals (and state-dependent matrices),
+    /// by forward differences: the signals are re-evaluated at `x̄ + δ/2 eⱼ` (`x̄` moves by
+    /// half of `x'`), the co-energy `z` of the last evaluation is held, so the difference is
+    /// exactly what `A∇²H` leaves out. One evaluation per coupled state.
+    fn coupling_columns(&mut self, sys: &Phs, t: f64, h: f64, x1: &[f64], bs: &[f64]) -> Result<(), PhsError> {
+        let mut z = std::mem::take(&mut self.z);
+        let mut xp = std::mem::take(&mut self.fd_x);
+        let mut fp = std::mem::take(&mut self.fd_f);
+        z.copy_from_slice(self.ws.co_energy());
+        xp.copy_from_slice(&self.xbar);
+        let n_coupled = self.newton.as_ref().map_or(0, |m| m.coupling.states.len());
+        let result = (|| {
+            for c in 0..n_coupled {
+                let j = self.newton.as_ref().expect("implicit method").coupling.states[c];
+                let delta = f64::EPSILON.sqrt() * x1[j].abs().max(1.0);
+                xp[j] = self.xbar[j] + 0.5 * delta;
+                self.stats.evaluations += 1;
+                self.update(sys, t + 0.5 * h, &xp, bs)?;
+                sys.flow_inplace(Some(&z), &mut self.ws, &mut fp)?;
+                xp[j] = self.xbar[j];
+                let (f, fp) = (&self.f, &fp);
+                self.newton.as_mut().expect("implicit method").set_coupling_column(c, |i| -h * (fp[i] - f[i]) / delta);
+            }
+            Ok(())
+        })();
+        self.z = z;
+        self.fd_x = xp;
+        self.fd_f = fp;
+        result
     }
 
     /// Evaluates stage `i` at `Xᵢ = x + Zᵢ` (time `t + cᵢ h`) into `self.f`.

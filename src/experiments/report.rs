@@ -104,14 +104,15 @@ impl Comparison {
         s
     }
 
-    /// The table as Markdown.
+    /// The table as Markdown (six decimals; a value that rounds to zero prints as `0.000000`,
+    /// whatever its sign).
     pub fn to_markdown(&self) -> String {
         let mut s = format!(
             "| {} | unit | tank | constant |\n|---|---|---:|---:|\n",
             format_args!("metric ({})", self.scenario)
         );
         for r in self.rows() {
-            s.push_str(&format!("| {} | {} | {:.6} | {:.6} |\n", r.metric, r.unit, r.tank + 0.0, r.constant + 0.0));
+            s.push_str(&format!("| {} | {} | {} | {} |\n", r.metric, r.unit, fixed6(r.tank), fixed6(r.constant)));
         }
         s
     }
@@ -281,5 +282,14 @@ impl Comparison {
             _ => {}
         }
         Ok(files)
+    }
+}
+
+/// `v` with six decimals, without the sign of a value that rounds to zero (`-1e-15` → `0.000000`).
+fn fixed6(v: f64) -> String {
+    let s = format!("{v:.6}");
+    match s.strip_prefix('-') {
+        Some(rest) if rest.bytes().all(|b| b == b'0' || b == b'.') => rest.to_owned(),
+        _ => s,
     }
 }

@@ -168,7 +168,8 @@ pub struct LinkInfo {
 #[derive(Debug, Clone, Default)]
 pub struct BondGraph {
     graph: StableDiGraph<Node, Edge>,
-    names: HashMap<String, NodeIndex>,
+    /// name → node; foldhash is seeded per process, so crafted names cannot force collisions
+    names: HashMap<String, NodeIndex, foldhash::fast::RandomState>,
     order: usize,
 }
 

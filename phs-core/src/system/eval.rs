@@ -13,6 +13,7 @@
 
 use super::{BlockSelection, BlockSource, InputDrive, Phs, ResistiveForm};
 use crate::error::{PhsError, Result};
+use crate::linalg::DenseLu;
 use crate::signal::SignalContext;
 
 /// Scratch space of one compiled system; create with [`Phs::workspace`] and reuse.
@@ -29,7 +30,7 @@ pub struct Workspace {
     pub(crate) y: Vec<f64>,
     block_in: Vec<f64>,
     mbuf: Vec<f64>,
-    loop_jac: Vec<f64>,
+    loop_lu: DenseLu,
     loop_rhs: Vec<f64>,
     n: usize,
     nr: usize,
@@ -117,7 +118,7 @@ impl Phs {
             y: vec![0.0; ni],
             block_in: vec![0.0; max_in],
             mbuf: vec![0.0; max_m],
-            loop_jac: vec![0.0; nk * nk],
+            loop_lu: DenseLu::new(nk),
             loop_rhs: vec![0.0; nk],
             n,
             nr,
@@ -137,6 +138,29 @@ impl Phs {
     /// `block_state` is the blocks' discrete state ([`Phs::initial_block_state`]).
     pub fn update(&self, t: f64, x: &[f64], block_state: &[f64], ws: &mut Workspace) -> Result<()> {
         self.update_inner(t, x, block_state, BlockSelection::All, ws)
+    }
+
+    /// Sets the inputs `u` at time `t` and nothing else, when that is all an update would
+    /// change besides `∇H` (no signal blocks, no direct PHS matrices, constant structure).
+    /// Returns false, doing nothing, otherwise: then call [`update`](Self::update).
+    pub fn update_inputs(&self, t: f64, ws: &mut Workspace) -> bool {
+        if !(self.blocks.is_empty() && self.directs.is_empty() && self.s.constant && self.r_direct.constant) {
+            return false;
+        }
+        ws.time = t;
+        self.set_inputs(t, ws);
+        true
+    }
+
+    fn set_inputs(&self, t: f64, ws: &mut Workspace) {
+        let uoff = self.n_states() + self.resistors.len();
+        for (j, inp) in self.inputs.iter().enumerate() {
+            ws.v[uoff + j] = match &inp.drive {
+                InputDrive::Time(f) => f.value(t),
+                InputDrive::External => ws.external[j],
+                InputDrive::Signal(s) => ws.atoms[*s],
+            };
+        }
     }
 
     /// Like [`update`](Self::update) but evaluates only the selected blocks; the others keep
@@ -162,18 +186,10 @@ impl Phs {
         ws: &mut Workspace,
     ) -> Result<()> {
         let n = self.n_states();
-        let nr = self.resistors.len();
         debug_assert_eq!(x.len(), n);
         ws.time = t;
         self.gradient_inplace(x, &mut ws.v[..n]);
-        let uoff = n + nr;
-        for (j, inp) in self.inputs.iter().enumerate() {
-            ws.v[uoff + j] = match &inp.drive {
-                InputDrive::Time(f) => f.value(t),
-                InputDrive::External => ws.external[j],
-                InputDrive::Signal(s) => ws.atoms[*s],
-            };
-        }
+        self.set_inputs(t, ws);
         self.fill_direct(x, ws, false)?;
         for &bi in &self.block_order {
             if which.includes(bi) {
@@ -293,7 +309,12 @@ impl Phs {
         }
         self.solve_resistive(ws)?;
         for (i, xd) in xdot.iter_mut().enumerate().take(n) {
-            *xd = self.s.row_dot(i, &ws.s_vals, &ws.v) - self.r_direct.row_dot(i, &ws.r_vals, &ws.v[..n]);
+            *xd = self.s.row_dot(i, &ws.s_vals, &ws.v);
+        }
+        if self.r_direct.nnz() > 0 {
+            for (i, xd) in xdot.iter_mut().enumerate().take(n) {
+                *xd -= self.r_direct.row_dot(i, &ws.r_vals, &ws.v[..n]);
+            }
         }
         Ok(())
     }
@@ -386,8 +407,9 @@ impl Phs {
     fn solve_resistive(&self, ws: &mut Workspace) -> Result<()> {
         let n = self.n_states();
         let nr = self.resistors.len();
+        let loops = !self.loop_set.is_empty();
         for k in 0..nr {
-            if self.loop_pos_of(k).is_some() {
+            if loops && self.loop_pos_of(k).is_some() {
                 continue;
             }
             let w = self.s.row_dot(n + k, &ws.s_vals, &ws.v);
@@ -426,7 +448,8 @@ impl Phs {
             }
             let mut scale = 0.0f64;
             residual = 0.0;
-            ws.loop_jac.fill(0.0);
+            let jac = ws.loop_lu.matrix_mut();
+            jac.fill(0.0);
             for a in 0..nk {
                 let k = self.loop_set[a];
                 let row = n + k;
@@ -435,14 +458,14 @@ impl Phs {
                 ws.loop_rhs[a] = r;
                 residual = residual.max(r.abs());
                 scale = scale.max(ws.w[k].abs()).max(target.abs());
-                ws.loop_jac[a + a * nk] += 1.0;
+                jac[a + a * nk] += 1.0;
                 for e in self.s.row_start[row]..self.s.row_start[row + 1] {
                     let c = self.s.col[e];
                     if c >= n
                         && c < n + self.resistors.len()
                         && let Some(bp) = self.loop_pos_of(c - n)
                     {
-                        ws.loop_jac[a + bp * nk] -= ws.s_vals[e] * ws.slope[c - n];
+                        jac[a + bp * nk] -= ws.s_vals[e] * ws.slope[c - n];
                     }
                 }
             }
@@ -452,9 +475,10 @@ impl Phs {
             if residual <= 1e-14 * scale.max(f64::MIN_POSITIVE) || (iter > 0 && residual == 0.0) {
                 return Ok(());
             }
-            if !dense_solve(&mut ws.loop_jac, &mut ws.loop_rhs, nk) {
+            if !ws.loop_lu.factor() {
                 break;
             }
+            ws.loop_lu.solve(&mut ws.loop_rhs);
             for a in 0..nk {
                 ws.w[self.loop_set[a]] -= ws.loop_rhs[a];
             }
@@ -469,44 +493,4 @@ impl Phs {
             iterations: 60,
         })
     }
-}
-
-/// Solves `A x = b` in place (A column-major n×n, overwritten; b becomes x) by Gaussian
-/// elimination with partial pivoting. Returns false if A is singular.
-pub(crate) fn dense_solve(a: &mut [f64], b: &mut [f64], n: usize) -> bool {
-    for col in 0..n {
-        let mut p = col;
-        for r in col + 1..n {
-            if a[r + col * n].abs() > a[p + col * n].abs() {
-                p = r;
-            }
-        }
-        if a[p + col * n] == 0.0 || !a[p + col * n].is_finite() {
-            return false;
-        }
-        if p != col {
-            for c in 0..n {
-                a.swap(col + c * n, p + c * n);
-            }
-            b.swap(col, p);
-        }
-        let piv = a[col + col * n];
-        for r in col + 1..n {
-            let f = a[r + col * n] / piv;
-            if f != 0.0 {
-                for c in col..n {
-                    a[r + c * n] -= f * a[col + c * n];
-                }
-                b[r] -= f * b[col];
-            }
-        }
-    }
-    for col in (0..n).rev() {
-        let mut s = b[col];
-        for c in col + 1..n {
-            s -= a[col + c * n] * b[c];
-        }
-        b[col] = s / a[col + col * n];
-    }
-    true
 }

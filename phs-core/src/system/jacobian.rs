@@ -5,10 +5,18 @@
 //! integrators use `A` only to build Newton matrices, and their residuals are exact, so Newton
 //! still converges to the exact solution (it may need one or two more iterations).
 
-use std::collections::BTreeMap;
-
-use super::Phs;
 use super::eval::Workspace;
+use super::{BlockSelection, BlockSource, InputDrive, Phs, SparseMatrix};
+
+/// The part of `∂ẋ/∂x` that goes through signals and state-dependent matrices
+/// ([`Phs::signal_coupling`]).
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct SignalCoupling {
+    /// State rates reached (sorted).
+    pub rows: Vec<usize>,
+    /// States read (sorted).
+    pub states: Vec<usize>,
+}
 
 /// The pattern of `A = ∂ẋ/∂z` and the recipe to fill its values.
 #[derive(Debug, Clone, Default)]
@@ -35,6 +43,12 @@ impl FlowJacobian {
     pub fn row(&self, i: usize) -> impl Iterator<Item = (usize, usize)> + '_ {
         (self.row_start[i]..self.row_start[i + 1]).map(move |e| (e, self.col[e]))
     }
+    /// The most entries in one row: the longest sum a flow evaluation forms. The residual of
+    /// an implicit step cannot be resolved below about `ε` times this (times the row's scale),
+    /// which matters for a junction that gathers 10⁶ bonds.
+    pub fn max_row_len(&self) -> usize {
+        self.row_start.windows(2).map(|w| w[1] - w[0]).max().unwrap_or(0)
+    }
     /// Fills the values of `A` (length [`nnz`](Self::nnz)) from the last evaluation in `ws`.
     pub fn fill(&self, ws: &Workspace, values: &mut [f64]) {
         values.fill(0.0);
@@ -55,59 +69,169 @@ impl Phs {
     pub fn flow_jacobian(&self) -> FlowJacobian {
         let n = self.n_states();
         let nr = self.resistors.len();
-        let mut entries: BTreeMap<(usize, usize), usize> = BTreeMap::new();
-        let mut direct = Vec::new();
-        let mut damping = Vec::new();
-        let mut products = Vec::new();
-        let key = |i: usize, k: usize, entries: &mut BTreeMap<(usize, usize), usize>| {
-            let len = entries.len();
-            *entries.entry((i, k)).or_insert(len)
-        };
+        let (mut direct, mut damping, mut products) = (Vec::new(), Vec::new(), Vec::new());
+        let mut row_start = Vec::with_capacity(n + 1);
+        row_start.push(0);
+        let mut col: Vec<usize> = Vec::new();
+        // each row's contributions with their column in place of the entry index, renumbered
+        // once the row's sorted columns are known: linear in the number of contributions
+        let (mut d0, mut m0, mut p0) = (0, 0, 0);
         for i in 0..n {
+            let row_begin = col.len();
             for e in self.s.row_start[i]..self.s.row_start[i + 1] {
                 let c = self.s.col[e];
                 if c < n {
-                    let a = key(i, c, &mut entries);
-                    direct.push((a, e));
+                    direct.push((c, e));
+                    col.push(c);
                 } else if c < n + nr {
                     let r = c - n;
                     let row = n + r;
                     for e2 in self.s.row_start[row]..self.s.row_start[row + 1] {
                         let c2 = self.s.col[e2];
                         if c2 < n {
-                            let a = key(i, c2, &mut entries);
-                            products.push((a, e, r, e2));
+                            products.push((c2, e, r, e2));
+                            col.push(c2);
                         }
                     }
                 }
             }
             for e in self.r_direct.row_start[i]..self.r_direct.row_start[i + 1] {
-                let a = key(i, self.r_direct.col[e], &mut entries);
-                damping.push((a, e));
+                damping.push((self.r_direct.col[e], e));
+                col.push(self.r_direct.col[e]);
             }
-        }
-        // renumber entries in (row, column) order
-        let mut order = vec![0; entries.len()];
-        let mut col = Vec::with_capacity(entries.len());
-        let mut row_start = vec![0; n + 1];
-        for (pos, (&(i, k), &a)) in entries.iter().enumerate() {
-            order[a] = pos;
-            col.push(k);
-            row_start[i + 1] = pos + 1;
-        }
-        for i in 0..n {
-            row_start[i + 1] = row_start[i + 1].max(row_start[i]);
-        }
-        for d in &mut direct {
-            d.0 = order[d.0];
-        }
-        for d in &mut damping {
-            d.0 = order[d.0];
-        }
-        for p in &mut products {
-            p.0 = order[p.0];
+            col[row_begin..].sort_unstable();
+            let mut len = row_begin;
+            for k in row_begin..col.len() {
+                if k == row_begin || col[k] != col[len - 1] {
+                    col[len] = col[k];
+                    len += 1;
+                }
+            }
+            col.truncate(len);
+            let cols = &col[row_begin..];
+            let at = |c: usize| row_begin + cols.binary_search(&c).expect("every contribution's column is in its row");
+            for d in &mut direct[d0..] {
+                d.0 = at(d.0);
+            }
+            for d in &mut damping[m0..] {
+                d.0 = at(d.0);
+            }
+            for p in &mut products[p0..] {
+                p.0 = at(p.0);
+            }
+            (d0, m0, p0) = (direct.len(), damping.len(), products.len());
+            row_start.push(col.len());
         }
         FlowJacobian { n, row_start, col, direct, damping, products }
+    }
+
+    /// `B = ∂ẋ/∂u`, the flow's input matrix (`n × n_inputs`): `S_xu + S_xζ diag(c) S_wu`, for a
+    /// constant structure whose resistive laws are all linear (`ζ = c w`), else `None`.
+    /// Resistive loops are not closed (as in [`flow_jacobian`](Self::flow_jacobian)). Then
+    /// `ẋ = A z + B u`; the linear step uses it to solve for the midpoint in one go.
+    pub fn input_flow_matrix(&self) -> Option<SparseMatrix> {
+        if !self.has_constant_structure() {
+            return None;
+        }
+        let slopes: Vec<f64> = self.resistors.iter().map(|r| r.law.linear()).collect::<Option<_>>()?;
+        let mut vals = vec![0.0; self.s.nnz()];
+        self.s.eval(&[], &mut vals);
+        let n = self.n_states();
+        let nr = self.resistors.len();
+        let mut trip = Vec::new();
+        for i in 0..n {
+            for e in self.s.row_start[i]..self.s.row_start[i + 1] {
+                let c = self.s.col[e];
+                if c >= n + nr {
+                    trip.push((i, c - n - nr, vals[e]));
+                } else if c >= n {
+                    let r = c - n;
+                    let row = n + r;
+                    for e2 in self.s.row_start[row]..self.s.row_start[row + 1] {
+                        let c2 = self.s.col[e2];
+                        if c2 >= n + nr {
+                            trip.push((i, c2 - n - nr, vals[e] * slopes[r] * vals[e2]));
+                        }
+                    }
+                }
+            }
+        }
+        Some(SparseMatrix::from_triplets(n, self.inputs.len(), trip))
+    }
+
+    /// How the flow depends on `x` through what [`flow_jacobian`](Self::flow_jacobian) leaves
+    /// out: the signals (block outputs that read states or measurements) and state-dependent
+    /// direct-PHS matrices. `states` lists the states those depend on, `rows` the state rates
+    /// they reach (entries with atoms, signal-driven inputs, modulated resistive laws). An
+    /// exact Newton matrix needs the `rows × states` block of `∂ẋ/∂x` on top of `A∇²H`; it is
+    /// empty for a system without signals or state-dependent matrices. Both lists are sorted.
+    /// Only the blocks in `which` count: a held (sampled) block does not move within a step.
+    pub fn signal_coupling(&self, which: BlockSelection<'_>) -> SignalCoupling {
+        let n = self.n_states();
+        let nr = self.resistors.len();
+        let blocks = self.state_blocks();
+        let mut states = vec![false; n];
+        let add_z = |c: usize, states: &mut [bool]| {
+            let blk = &self.energy[blocks[c].0];
+            states[blk.start..blk.start + blk.len].iter_mut().for_each(|s| *s = true);
+        };
+        for (bi, b) in self.blocks.iter().enumerate() {
+            if !which.includes(bi) {
+                continue;
+            }
+            for src in &b.inputs {
+                match *src {
+                    BlockSource::State(i) => states[i] = true,
+                    BlockSource::Signal(_) => {}
+                    BlockSource::Measure(r) => {
+                        for e in self.meas.row_start[r]..self.meas.row_start[r + 1] {
+                            let c = self.meas.col[e];
+                            if c < n {
+                                add_z(c, &mut states);
+                            } else if c < n + nr {
+                                let row = c;
+                                for e2 in self.s.row_start[row]..self.s.row_start[row + 1] {
+                                    if self.s.col[e2] < n {
+                                        add_z(self.s.col[e2], &mut states);
+                                    }
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        for d in &self.directs {
+            if d.fills.iter().any(|(_, m)| matches!(m, crate::direct::Matrix::Function { .. })) {
+                states[d.states.clone()].iter_mut().for_each(|s| *s = true);
+            }
+        }
+        let signal_input = |j: usize| matches!(self.inputs[j].drive, InputDrive::Signal(_));
+        // a column of S that carries a signal's influence into a state rate
+        let modulated_resistor: Vec<bool> = (0..nr)
+            .map(|k| {
+                let row = n + k;
+                !self.resistors[k].signals.is_empty()
+                    || self.s.row_atoms(row).next().is_some()
+                    || (self.s.row_start[row]..self.s.row_start[row + 1])
+                        .any(|e| self.s.col[e] >= n + nr && signal_input(self.s.col[e] - n - nr))
+            })
+            .collect();
+        let rows: Vec<usize> = (0..n)
+            .filter(|&i| {
+                self.s.row_atoms(i).next().is_some()
+                    || self.r_direct.row_atoms(i).next().is_some()
+                    || (self.s.row_start[i]..self.s.row_start[i + 1]).any(|e| {
+                        let c = self.s.col[e];
+                        (c >= n + nr && signal_input(c - n - nr)) || (c >= n && c < n + nr && modulated_resistor[c - n])
+                    })
+            })
+            .collect();
+        let states: Vec<usize> = (0..n).filter(|&i| states[i]).collect();
+        if rows.is_empty() || states.is_empty() {
+            return SignalCoupling::default();
+        }
+        SignalCoupling { rows, states }
     }
 
     /// For each state, the energy block that holds it and its position inside the block.

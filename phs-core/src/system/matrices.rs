@@ -12,9 +12,10 @@
 //! and `J = (A − Aᵀ)/2`, `R = −(A + Aᵀ)/2`, `G = B`. For the usual networks (no resistor
 //! between an input and the rest) `C = Gᵀ` and `D_y = 0`, the form `y = Gᵀ∇H`.
 
-use super::eval::{Workspace, dense_solve};
+use super::eval::Workspace;
 use super::{Phs, SparseMatrix};
 use crate::error::Result;
+use crate::linalg::DenseLu;
 
 /// The matrices of a PHS at a point.
 #[derive(Debug, Clone, PartialEq)]
@@ -129,11 +130,13 @@ impl Phs {
         }
         let mut trip: Vec<(usize, usize, f64)> =
             (0..nr).filter(|k| self.loop_set.binary_search(k).is_err()).map(|k| (k, k, 1.0)).collect();
-        for q in 0..nk {
-            let mut col = vec![0.0; nk];
-            col[q] = 1.0;
-            let mut lu = a.clone();
-            if dense_solve(&mut lu, &mut col, nk) {
+        let mut lu = DenseLu::new(nk);
+        lu.matrix_mut().copy_from_slice(&a);
+        if lu.factor() {
+            for q in 0..nk {
+                let mut col = vec![0.0; nk];
+                col[q] = 1.0;
+                lu.solve(&mut col);
                 for (p, v) in col.into_iter().enumerate() {
                     trip.push((self.loop_set[p], self.loop_set[q], v));
                 }

@@ -30,7 +30,7 @@ mod sparse;
 
 pub use bounds::UnboundedEnergy;
 pub use eval::{PowerBalance, Workspace};
-pub use jacobian::FlowJacobian;
+pub use jacobian::{FlowJacobian, SignalCoupling};
 pub use matrices::PhsMatrices;
 pub use sparse::SparseMatrix;
 

@@ -79,11 +79,8 @@ impl SparseProgram {
     /// `Σ_e vals[e] x[col[e]]` over row `r`.
     #[inline]
     pub fn row_dot(&self, r: usize, vals: &[f64], x: &[f64]) -> f64 {
-        let mut s = 0.0;
-        for e in self.row_start[r]..self.row_start[r + 1] {
-            s += vals[e] * x[self.col[e]];
-        }
-        s
+        let (a, b) = (self.row_start[r], self.row_start[r + 1]);
+        self.col[a..b].iter().zip(&vals[a..b]).map(|(&c, v)| v * x[c]).sum()
     }
 
     /// Like [`row_dot`](Self::row_dot) but evaluating the entries on the fly from `atoms`.

@@ -4,8 +4,6 @@
 //! conversions to faer's dense [`faer::Mat`] and sparse [`faer::sparse::SparseColMat`] for
 //! anything heavier.
 
-use std::collections::BTreeMap;
-
 /// A real sparse matrix in CSR form, rows sorted by column, no explicit zeros.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct SparseMatrix {
@@ -19,15 +17,21 @@ pub struct SparseMatrix {
 impl SparseMatrix {
     /// From (row, col, value) triplets; duplicates are summed, exact zeros dropped.
     pub fn from_triplets(nrows: usize, ncols: usize, triplets: impl IntoIterator<Item = (usize, usize, f64)>) -> Self {
-        let mut rows: Vec<BTreeMap<usize, f64>> = vec![BTreeMap::new(); nrows];
-        for (i, j, v) in triplets {
-            debug_assert!(i < nrows && j < ncols, "triplet ({i},{j}) outside {nrows}×{ncols}");
-            *rows[i].entry(j).or_insert(0.0) += v;
-        }
+        let mut t: Vec<(usize, usize, f64)> = triplets.into_iter().collect();
+        debug_assert!(t.iter().all(|&(i, j, _)| i < nrows && j < ncols), "triplet outside {nrows}×{ncols}");
+        // a stable sort keeps duplicates in input order, so their sum is the same as before
+        t.sort_by_key(|&(i, j, _)| (i, j));
         let mut m = Self { nrows, ncols, row_start: Vec::with_capacity(nrows + 1), col: Vec::new(), val: Vec::new() };
         m.row_start.push(0);
-        for r in rows {
-            for (j, v) in r {
+        let mut k = 0;
+        for r in 0..nrows {
+            while k < t.len() && t[k].0 == r {
+                let j = t[k].1;
+                let mut v = 0.0;
+                while k < t.len() && t[k].0 == r && t[k].1 == j {
+                    v += t[k].2;
+                    k += 1;
+                }
                 if v != 0.0 {
                     m.col.push(j);
                     m.val.push(v);

@@ -1,0 +1,140 @@
+//! How building, compiling, parsing and stepping scale with the model's size.
+//!
+//! For chains (N masses, springs, dampers: 2N states) and stars (one 1-junction carrying a mass,
+//! a damper and N springs: N + 1 states), from 10³ to 10⁶ elements, prints the time per element of
+//! each stage and the bytes per state of the compiled system and of the stepper (peak heap growth,
+//! counted by a global allocator).
+//!
+//! Run: `cargo run --release --example scale` (add `-- --max 100000` for a shorter run).
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::fmt::Write as _;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+use phs::core::compile;
+use phs::model::Model;
+use phs::reference::{chain, star};
+use phs::solvers::{Method, Simulation, SimulationOptions};
+
+struct Counting;
+static LIVE: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        LIVE.fetch_add(l.size(), Ordering::Relaxed);
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        LIVE.fetch_sub(l.size(), Ordering::Relaxed);
+        unsafe { System.dealloc(p, l) }
+    }
+}
+
+#[global_allocator]
+static A: Counting = Counting;
+
+fn chain_toml(n: usize) -> String {
+    let mut s = String::from("name = \"chain\"\n");
+    for i in 0..n {
+        let _ = write!(
+            s,
+            "[[element]]\nname = \"v{i}\"\ntype = \"1\"\n[[element]]\nname = \"mass{i}\"\ntype = \"mass\"\nmass = 1.0\n[[element]]\nname = \"damper{i}\"\ntype = \"damper\"\ndamping = 0.5\n[[element]]\nname = \"spring{i}\"\ntype = \"spring\"\nstiffness = 100.0\n"
+        );
+        let _ =
+            write!(s, "[[bond]]\nfrom = \"v{i}\"\nto = \"mass{i}\"\n[[bond]]\nfrom = \"v{i}\"\nto = \"damper{i}\"\n");
+        if i == 0 {
+            let _ = write!(s, "[[bond]]\nfrom = \"v0\"\nto = \"spring0\"\n");
+        } else {
+            let _ = write!(
+                s,
+                "[[element]]\nname = \"c{i}\"\ntype = \"0\"\n[[bond]]\nfrom = \"v{}\"\nto = \"c{i}\"\n[[bond]]\nfrom = \"c{i}\"\nto = \"spring{i}\"\n[[bond]]\nfrom = \"c{i}\"\nto = \"v{i}\"\n",
+                i - 1
+            );
+        }
+    }
+    s
+}
+
+fn star_toml(n: usize) -> String {
+    let mut s = String::from(
+        "name = \"star\"\n[[element]]\nname = \"v\"\ntype = \"1\"\n[[element]]\nname = \"mass\"\ntype = \"mass\"\nmass = 1.0\n[[element]]\nname = \"damper\"\ntype = \"damper\"\ndamping = 0.1\n[[bond]]\nfrom = \"v\"\nto = \"mass\"\n[[bond]]\nfrom = \"v\"\nto = \"damper\"\n",
+    );
+    for i in 0..n {
+        let _ = write!(
+            s,
+            "[[element]]\nname = \"spring{i}\"\ntype = \"spring\"\nstiffness = 1.0\n[[bond]]\nfrom = \"v\"\nto = \"spring{i}\"\n"
+        );
+    }
+    s
+}
+
+/// Runs `f`; returns its value, the seconds it took and the heap bytes it kept.
+fn timed<T>(f: impl FnOnce() -> T) -> (T, f64, usize) {
+    let base = LIVE.load(Ordering::Relaxed);
+    let t = Instant::now();
+    let out = f();
+    (out, t.elapsed().as_secs_f64(), LIVE.load(Ordering::Relaxed).saturating_sub(base))
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let max: usize = args
+        .iter()
+        .position(|a| a == "--max")
+        .and_then(|i| args.get(i + 1))
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1_000_000);
+    println!(
+        "| shape | N | states | build ns/elem | compile ns/elem | file ns/elem | stepper ns/state | step ns/state | Phs B/state | stepper B/state |"
+    );
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    for shape in ["chain", "star"] {
+        let mut n = 1_000;
+        while n <= max {
+            let (g, t_build, _) = timed(|| {
+                if shape == "chain" { chain(n, 1.0, 100.0, 0.5, &[0.1]).unwrap() } else { star(n, 1.0, 0.1).unwrap() }
+            });
+            let elements = g.len();
+            let (sys, t_compile, phs_bytes) = timed(|| compile(&g).unwrap());
+            drop(g);
+            let text = if shape == "chain" { chain_toml(n) } else { star_toml(n) };
+            // A model file is capped at MAX_MODEL_BYTES and MAX_ELEMENTS; larger sizes skip this stage.
+            let t_file = (text.len() <= phs::model::MAX_MODEL_BYTES as usize && elements <= phs::model::MAX_ELEMENTS)
+                .then(|| timed(|| Model::from_toml(&text, "scale.toml").unwrap().compile().unwrap()).1);
+            drop(text);
+            let states = sys.n_states();
+            let x0 = sys.initial_state();
+            let (mut sim, t_setup, stepper_bytes) = timed(|| {
+                Simulation::new(
+                    &sys,
+                    &x0,
+                    SimulationOptions {
+                        decimation: usize::MAX / 2,
+                        ..SimulationOptions::new(Method::DiscreteGradient, 1e-3, 1.0)
+                    },
+                )
+                .unwrap()
+            });
+            sim.step().unwrap();
+            let steps = (20_000_000 / states).clamp(3, 2_000);
+            let t = Instant::now();
+            for _ in 0..steps {
+                sim.step().unwrap();
+            }
+            let t_step = t.elapsed().as_secs_f64() / steps as f64;
+            drop(sim);
+            println!(
+                "| {shape} | {n} | {states} | {:.0} | {:.0} | {} | {:.0} | {:.1} | {} | {} |",
+                t_build * 1e9 / elements as f64,
+                t_compile * 1e9 / elements as f64,
+                t_file.map_or("–".to_string(), |t| format!("{:.0}", t * 1e9 / elements as f64)),
+                t_setup * 1e9 / states as f64,
+                t_step * 1e9 / states as f64,
+                phs_bytes / states,
+                stepper_bytes / states,
+            );
+            n *= 10;
+        }
+    }
+}

@@ -1,0 +1,130 @@
+//! The workspace's one dense LU: partial pivoting, column-major, in place, allocation-free
+//! after construction. The resistive-loop Newton in [`Phs`](crate::Phs) evaluation and the
+//! implicit integrators' small Newton matrices (in `phs-solvers`) both factor with it.
+
+/// An `n × n` dense LU factorization with partial pivoting (`P A = L U`).
+#[derive(Debug, Clone, Default)]
+pub struct DenseLu {
+    n: usize,
+    a: Vec<f64>,
+    piv: Vec<usize>,
+}
+
+impl DenseLu {
+    /// Storage for an `n × n` matrix (all zeros).
+    pub fn new(n: usize) -> Self {
+        Self { n, a: vec![0.0; n * n], piv: vec![0; n] }
+    }
+
+    /// The dimension.
+    pub fn dim(&self) -> usize {
+        self.n
+    }
+
+    /// The matrix to fill before [`factor`](Self::factor), column-major (`(i, j)` at
+    /// `i + j n`); after it, the factors.
+    pub fn matrix_mut(&mut self) -> &mut [f64] {
+        &mut self.a
+    }
+
+    /// Factors the matrix in place. Returns false (leaving it partly eliminated) if it is
+    /// singular or not finite.
+    pub fn factor(&mut self) -> bool {
+        let n = self.n;
+        let a = &mut self.a;
+        for col in 0..n {
+            let mut p = col;
+            for r in col + 1..n {
+                if a[r + col * n].abs() > a[p + col * n].abs() {
+                    p = r;
+                }
+            }
+            self.piv[col] = p;
+            let pv = a[p + col * n];
+            if pv == 0.0 || !pv.is_finite() {
+                return false;
+            }
+            if p != col {
+                for c in 0..n {
+                    a.swap(col + c * n, p + c * n);
+                }
+            }
+            for r in col + 1..n {
+                a[r + col * n] /= pv;
+            }
+            for c in col + 1..n {
+                let f = a[col + c * n];
+                if f != 0.0 {
+                    for r in col + 1..n {
+                        a[r + c * n] -= a[r + col * n] * f;
+                    }
+                }
+            }
+        }
+        true
+    }
+
+    /// Solves `A x = b` in place with the last successful [`factor`](Self::factor).
+    pub fn solve(&self, b: &mut [f64]) {
+        let n = self.n;
+        let a = &self.a;
+        // the factorization swaps whole rows (the multipliers already stored included), so
+        // the whole permutation goes first: interleaving the swaps with the elimination
+        // would use multipliers from rows that later swaps moved
+        for col in 0..n {
+            b.swap(col, self.piv[col]);
+        }
+        for col in 0..n {
+            let bc = b[col];
+            if bc != 0.0 {
+                for r in col + 1..n {
+                    b[r] -= a[r + col * n] * bc;
+                }
+            }
+        }
+        for col in (0..n).rev() {
+            b[col] /= a[col + col * n];
+            let bc = b[col];
+            if bc != 0.0 {
+                for r in 0..col {
+                    b[r] -= a[r + col * n] * bc;
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::DenseLu;
+
+    #[test]
+    fn solves_with_pivoting_and_refuses_singular_matrices() {
+        // [[0, 2], [3, 1]] x = [4, 5] → x = [1, 2]; the zero pivot needs a row swap
+        let mut lu = DenseLu::new(2);
+        lu.matrix_mut().copy_from_slice(&[0.0, 3.0, 2.0, 1.0]);
+        assert!(lu.factor());
+        let mut b = [4.0, 5.0];
+        lu.solve(&mut b);
+        assert!((b[0] - 1.0).abs() < 1e-15 && (b[1] - 2.0).abs() < 1e-15, "{b:?}");
+        let mut singular = DenseLu::new(2);
+        singular.matrix_mut().copy_from_slice(&[1.0, 2.0, 2.0, 4.0]);
+        assert!(!singular.factor());
+        // several row swaps (each column's largest entry below the diagonal): A x reproduces b
+        let n = 4;
+        let a: Vec<f64> =
+            (0..n * n).map(|k| (((k * 7 + 3) % 11) as f64 - 5.0) * if k % 5 == 0 { 0.01 } else { 1.0 }).collect();
+        let x: Vec<f64> = (0..n).map(|i| i as f64 - 1.5).collect();
+        let mut b: Vec<f64> = (0..n).map(|i| (0..n).map(|j| a[i + j * n] * x[j]).sum()).collect();
+        let mut lu = DenseLu::new(n);
+        lu.matrix_mut().copy_from_slice(&a);
+        assert!(lu.factor());
+        lu.solve(&mut b);
+        for i in 0..n {
+            assert!((b[i] - x[i]).abs() < 1e-12, "x[{i}] = {} ≠ {}", b[i], x[i]);
+        }
+        let mut nan = DenseLu::new(1);
+        nan.matrix_mut()[0] = f64::NAN;
+        assert!(!nan.factor());
+    }
+}

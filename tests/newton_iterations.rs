@@ -1,0 +1,68 @@
+//! Newton's work per step, pinned so that a regression in the Newton matrix, its refresh policy
+//! or the linear step shows as a failing count rather than as a slower run.
+//!
+//! - A linear model: one factorization for the run, one solve and one evaluation per step (the
+//!   midpoint solved for in one go, then checked).
+//! - The energy-tank controller (scenario A, signals that read the states): the Newton matrix
+//!   includes how the signals depend on the state (finite-difference columns), so Newton needs
+//!   fewer than two iterations per step.
+//! - One junction with 10⁶ bonds: the residual's round-off floor grows with the longest sum, and
+//!   Newton still converges (release only).
+
+use phs::core::compile;
+use phs::energy_tank::{RunOptions, Scenario, run};
+use phs::reference::{chain, star};
+use phs::solvers::{DENSE_LIMIT, Method, SignalMode, Simulation, SimulationOptions};
+
+#[test]
+fn a_linear_step_is_one_solve_and_one_evaluation() {
+    for masses in [20, DENSE_LIMIT] {
+        let sys = compile(&chain(masses, 1.0, 100.0, 0.5, &[0.1, -0.2, 0.3]).unwrap()).unwrap();
+        for method in [Method::DiscreteGradient, Method::Midpoint] {
+            let opts = SimulationOptions::new(method, 1e-3, 0.2);
+            let mut sim = Simulation::new(&sys, &sys.initial_state(), opts).unwrap();
+            while sim.step().unwrap() {}
+            let run = sim.finish();
+            let s = run.stats;
+            assert_eq!(s.steps, 200);
+            assert_eq!(s.factorizations, 1, "{method}, {masses} masses: {s:?}");
+            assert_eq!(s.newton_iterations, s.steps, "{method}, {masses} masses: {s:?}");
+            // the first step evaluates at x before its Newton step; later steps solve first
+            assert_eq!(s.evaluations, s.steps + 1, "{method}, {masses} masses: {s:?}");
+        }
+    }
+}
+
+#[test]
+fn the_tank_controller_converges_in_about_two_iterations() {
+    // measured: 1.78 (continuous) and 1.44 (sampled) iterations per step, against 3.73 and
+    // 1.77 with the signal coupling left out of the matrix
+    for (mode, max_per_step) in [(SignalMode::Continuous, 1.85), (SignalMode::Sampled { rate: 1000.0 }, 1.5)] {
+        let mut opts = RunOptions::new(Scenario::A);
+        opts.mode = mode;
+        let r = run(&opts).unwrap();
+        let s = r.result.stats;
+        assert_eq!(s.steps, 3000);
+        let per_step = s.newton_iterations as f64 / s.steps as f64;
+        assert!(per_step <= max_per_step, "{mode:?}: {per_step:.3} iterations per step ({s:?})");
+        assert!(per_step >= 1.0, "{mode:?}: every step of a nonlinear model iterates ({s:?})");
+        // one refresh per step (quadratic convergence keeps the balance at round-off); each
+        // refresh evaluates once per coupled state (four here) for its finite differences
+        assert!(s.factorizations <= s.steps, "{mode:?}: {s:?}");
+        let evals = s.evaluations as f64 / s.steps as f64;
+        assert!(evals <= 6.0, "{mode:?}: {evals:.2} evaluations per step ({s:?})");
+    }
+}
+
+#[test]
+#[ignore = "a junction with 10⁶ bonds: run in release (`cargo test --release -- --ignored`)"]
+fn a_junction_with_a_million_bonds_converges() {
+    let sys = compile(&star(1_000_000, 1.0, 0.1).unwrap()).unwrap();
+    let opts = SimulationOptions::new(Method::DiscreteGradient, 1e-3, 5e-3);
+    let mut sim = Simulation::new(&sys, &sys.initial_state(), opts).unwrap();
+    while sim.step().expect("Newton converges at the round-off floor of a 10⁶-term sum") {}
+    let run = sim.finish();
+    assert_eq!(run.stats.newton_iterations, run.stats.steps);
+    let audit = run.ledger.audit(1e-10);
+    assert!(audit.balanced, "{audit}");
+}
