@@ -38,9 +38,9 @@ struct Args {
     /// Controller: tank or constant.
     #[arg(long, default_value = "tank")]
     controller: Controller,
-    /// Signal blocks: continuous or sampled.
-    #[arg(long, value_enum, default_value = "continuous")]
-    mode: phs::cli::ModeArg,
+    /// Signal blocks: continuous or sampled (at --rate).
+    #[arg(long, value_parser = phs::cli::NamedValue::mode(), default_value = "continuous")]
+    mode: SignalMode,
     /// Controller rate in sampled mode (Hz).
     #[arg(long, default_value_t = 1000.0)]
     rate: f64,
@@ -50,8 +50,8 @@ struct Args {
     /// End time (s); by default the scenario's (3 s; exp1: 4 s, exp2: 6 s, head: 2 s).
     #[arg(long)]
     t_end: Option<f64>,
-    /// Integrator: discrete-gradient, midpoint, gauss2, gauss3, rk4, euler.
-    #[arg(long, default_value = "discrete-gradient")]
+    /// Integrator.
+    #[arg(long, value_parser = phs::cli::NamedValue::method(), default_value = "discrete-gradient")]
     integrator: Method,
 }
 
@@ -65,8 +65,8 @@ impl Args {
             opts.t_end = t;
         }
         opts.mode = match self.mode {
-            phs::cli::ModeArg::Continuous => SignalMode::Continuous,
-            phs::cli::ModeArg::Sampled => SignalMode::Sampled { rate: self.rate },
+            SignalMode::Sampled { .. } => SignalMode::Sampled { rate: self.rate },
+            continuous => continuous,
         };
         opts
     }

@@ -181,13 +181,51 @@ pub enum Format {
     Jsonl,
 }
 
-/// Signal-block evaluation modes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum ModeArg {
-    /// Inside every evaluation of the scheme.
-    Continuous,
-    /// At a rate (--rate, default the file's or 1 kHz) with zero-order hold.
-    Sampled,
+/// A command-line value parsed by the type's own [`FromStr`](std::str::FromStr) (the one the
+/// model files use), with its accepted `names` shown in `--help` and a "did you mean" from them
+/// in the error: `--integrator eulr: unknown integrator 'eulr'; expected one of: …; did you
+/// mean 'euler'?`.
+#[derive(Debug, Clone, Copy)]
+pub struct NamedValue<T> {
+    names: &'static [&'static str],
+    parse: fn(&str) -> Result<T, SolverError>,
+}
+
+impl NamedValue<Method> {
+    /// An integrator, by [`Method::NAMES`].
+    pub fn method() -> Self {
+        NamedValue { names: &Method::NAMES, parse: str::parse }
+    }
+}
+
+impl NamedValue<SignalMode> {
+    /// A signal mode, by [`SignalMode::NAMES`] (`sampled` at [`SignalMode::DEFAULT_RATE`] until a
+    /// rate is given).
+    pub fn mode() -> Self {
+        NamedValue { names: &SignalMode::NAMES, parse: str::parse }
+    }
+}
+
+impl<T: Clone + Send + Sync + 'static> clap::builder::TypedValueParser for NamedValue<T> {
+    type Value = T;
+
+    fn parse_ref(
+        &self,
+        cmd: &clap::Command,
+        arg: Option<&clap::Arg>,
+        value: &std::ffi::OsStr,
+    ) -> Result<T, clap::Error> {
+        let text = value.to_string_lossy();
+        (self.parse)(&text).map_err(|e| {
+            let flag = arg.and_then(clap::Arg::get_long).map_or(String::new(), |l| format!("--{l} "));
+            let hint = did_you_mean(&text, self.names.iter().copied());
+            clap::Error::raw(clap::error::ErrorKind::InvalidValue, format!("{flag}{text}: {e}{hint}\n")).with_cmd(cmd)
+        })
+    }
+
+    fn possible_values(&self) -> Option<Box<dyn Iterator<Item = clap::builder::PossibleValue> + '_>> {
+        Some(Box::new(self.names.iter().map(|n| clap::builder::PossibleValue::new(*n))))
+    }
 }
 
 /// Overrides of the model's `[simulation]` settings.
@@ -199,12 +237,13 @@ pub struct SimArgs {
     /// Step (s).
     #[arg(long, allow_hyphen_values = true)]
     pub dt: Option<f64>,
-    /// Integrator: discrete-gradient, midpoint, gauss2, gauss3, rk4, euler.
-    #[arg(long)]
-    pub integrator: Option<String>,
-    /// Signal blocks: continuous or sampled.
-    #[arg(long, value_enum)]
-    pub mode: Option<ModeArg>,
+    /// Integrator.
+    #[arg(long, value_parser = NamedValue::method())]
+    pub integrator: Option<Method>,
+    /// Signal blocks: inside every evaluation of the scheme (continuous) or at a rate with
+    /// zero-order hold (sampled: --rate, default the file's or 1 kHz).
+    #[arg(long, value_parser = NamedValue::mode())]
+    pub mode: Option<SignalMode>,
     /// Controller rate in sampled mode (Hz); implies --mode sampled.
     #[arg(long, allow_hyphen_values = true)]
     pub rate: Option<f64>,
@@ -463,22 +502,17 @@ fn options(model: &Model, a: &SimArgs) -> Result<SimulationOptions, CliError> {
     if let Some(dt) = a.dt {
         o.dt = dt;
     }
-    if let Some(name) = &a.integrator {
-        o.method = name.parse::<Method>().map_err(|e| {
-            let hint = did_you_mean(name, Method::ALL.iter().map(|m| m.name()));
-            CliError::Usage(format!("--integrator {name}: {e}{hint}"))
-        })?;
+    if let Some(m) = a.integrator {
+        o.method = m;
     }
     match (a.mode, a.rate) {
-        (Some(ModeArg::Continuous), Some(r)) => {
+        (Some(SignalMode::Continuous), Some(r)) => {
             return Err(CliError::Usage(format!("--rate {r:?}: applies to --mode sampled, not continuous")));
         }
-        (Some(ModeArg::Continuous), None) => o.mode = SignalMode::Continuous,
+        (Some(SignalMode::Continuous), None) => o.mode = SignalMode::Continuous,
         (_, Some(rate)) => o.mode = SignalMode::Sampled { rate },
-        // the file's rate, or 1 kHz
-        (Some(ModeArg::Sampled), None) if o.mode == SignalMode::Continuous => {
-            o.mode = SignalMode::Sampled { rate: 1000.0 }
-        }
+        // the file's rate, or SignalMode::DEFAULT_RATE (what "sampled" parses to)
+        (Some(sampled), None) if o.mode == SignalMode::Continuous => o.mode = sampled,
         _ => {}
     }
     if let Err(e) = o.schedule() {

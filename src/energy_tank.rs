@@ -10,7 +10,7 @@ use std::fmt;
 use std::str::FromStr;
 
 use phs_core::{BondGraph, Phs, PhsError, compile};
-use phs_elements::controllers::{ImpedanceLaw, LAW_OUTPUTS};
+use phs_elements::controllers::{ImpedanceLaw, ImpedanceOutputs, LAW_OUTPUTS};
 use phs_elements::{DamperEnergy, EnergyTankController, ImpedanceController, Mass, Profile, TankParams};
 use phs_solvers::{Method, SignalMode, SimulationFailure, SimulationOptions, SimulationResult, Trace, simulate};
 use serde::Serialize;
@@ -209,11 +209,9 @@ pub fn controller_part(opts: &RunOptions) -> Result<BondGraph, PhsError> {
     let p = &opts.params;
     Ok(match opts.controller {
         Controller::Tank => EnergyTankController::new(p.clone()).graph()?,
-        Controller::Constant => ImpedanceController {
-            law: ImpedanceLaw { stiffness: p.stiffness, damping: p.damping, reference: p.reference.clone() },
-            initial_position: p.initial_position,
+        Controller::Constant => {
+            ImpedanceController { law: ImpedanceLaw::from(p), initial_position: p.initial_position }.graph()?
         }
-        .graph()?,
     })
 }
 
@@ -387,6 +385,7 @@ pub fn paper_trace(opts: &RunOptions, result: &SimulationResult) -> (Trace, Summ
     let mut law_rows = Vec::with_capacity(nrows);
     let law_cols: Vec<Vec<f64>> =
         LAW_OUTPUTS.iter().map(|o| col(&format!("ctrl.law.{o}")).unwrap_or_else(|| zeros.clone())).collect();
+    let constant_law = ImpedanceLaw::from(p);
     for i in 0..nrows {
         let mut out = [0.0; 11];
         if tank {
@@ -394,9 +393,7 @@ pub fn paper_trace(opts: &RunOptions, result: &SimulationResult) -> (Trace, Summ
                 out[k] = c[i];
             }
         } else {
-            let xd = phs_core::TimeFunction::value(&p.reference, t[i]);
-            let xe = xd - x[i];
-            let f = p.stiffness * xe - p.damping * v[i];
+            let ImpedanceOutputs { force: f, reference: xd, error: xe } = constant_law.at(t[i], x[i], v[i]);
             let e_tot = 0.5 * p.stiffness * xe * xe + 0.5 * p.plant_inertia * v[i] * v[i];
             out = [f, f, xd, xe, e_tot, f * v[i], p.stiffness, p.damping, 0.0, 0.0, 0.0];
         }
@@ -410,14 +407,8 @@ pub fn paper_trace(opts: &RunOptions, result: &SimulationResult) -> (Trace, Summ
         scenario: opts.scenario,
         controller: opts.controller,
         integrator: opts.method.name().to_owned(),
-        mode: match opts.mode {
-            SignalMode::Continuous => "continuous".into(),
-            SignalMode::Sampled { .. } => "sampled".into(),
-        },
-        rate: match opts.mode {
-            SignalMode::Sampled { rate } => Some(rate),
-            SignalMode::Continuous => None,
-        },
+        mode: opts.mode.name().into(),
+        rate: opts.mode.rate(),
         dt: opts.dt,
         t_power_limit_first: None,
         t_energy_limit_first: None,

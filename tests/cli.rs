@@ -209,3 +209,36 @@ fn simulate_uses_the_columns_of_the_model_file() {
     assert_eq!(code, 0, "{err}");
     assert!(out.starts_with("t,spring.q,H\n"), "{out}");
 }
+
+/// `--integrator` and `--mode` are parsed by the names model files use (`Method::NAMES`,
+/// `SignalMode::NAMES`): every name is accepted, `--help` lists them, and a misspelling gets
+/// the list and a "did you mean".
+#[test]
+fn integrator_and_mode_flags_take_the_model_files_names() {
+    use phs::solvers::{Method, SignalMode};
+    let m = models().join("mass_spring_damper.toml");
+    let m = m.to_str().unwrap();
+    for name in Method::NAMES {
+        let (code, out, err) = phs(&["check", m, "--integrator", name]);
+        assert_eq!(code, 0, "{name}: {err}");
+        assert!(out.contains(&format!("simulation: {name} with")), "{out}");
+    }
+    for name in SignalMode::NAMES {
+        let (code, _, err) = phs(&["check", m, "--mode", name]);
+        assert_eq!(code, 0, "{name}: {err}");
+    }
+    let (_, help, _) = phs(&["simulate", "--help"]);
+    assert!(help.contains(&format!("[possible values: {}]", Method::NAMES.join(", "))), "{help}");
+    assert!(help.contains("[possible values: continuous, sampled]"), "{help}");
+    let (code, _, err) = phs(&["check", m, "--mode", "sampld"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains(
+            "--mode sampld: unknown mode 'sampld'; expected one of: continuous, sampled (did you mean 'sampled'?)"
+        ),
+        "{err}"
+    );
+    let (code, _, err) = phs(&["check", m, "--integrator", "Gauss2"]);
+    assert_eq!(code, 2);
+    assert!(err.contains(&Method::NAMES.join(", ")) && err.contains("did you mean 'gauss2'"), "{err}");
+}

@@ -174,6 +174,11 @@ fn without_binding_limits_the_tank_controller_is_the_constant_impedance_controll
     let (fa, fb) = (col(&tank, "F_c"), col(&constant, "F_c"));
     let worst_f = fa.iter().zip(&fb).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
     assert!(worst_f < 1e-9, "max |F_tank − F_constant| = {worst_f:e}");
+    // the paper trace's F_c of the constant controller is the force its law block applied
+    // (ImpedanceLaw::at, the one formula of both)
+    let applied = constant.result.trace.column("ctrl.law.F").unwrap();
+    let worst_law = fb.iter().zip(&applied).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
+    assert!(worst_law < 1e-12, "max |F_c − ctrl.law.F| = {worst_law:e}");
 }
 
 #[test]

@@ -520,4 +520,7 @@ fn bad_block_fields_and_rates_are_located() {
     }
     let d = error_of(&block("sample_hold", "rate = 300.0"), "dt = 1e-3");
     assert!(d.help.as_deref().unwrap_or_default().contains("333.3"), "{d}");
+    // a block's mode is read with SignalMode's names, and a misspelling gets one of them
+    let d = error_of(&block("low_pass", "time_constant = 0.1\nmode = \"sampeld\""), "dt = 1e-3");
+    assert!(d.help.as_deref().unwrap_or_default().starts_with("did you mean 'sampled'?"), "{d}");
 }

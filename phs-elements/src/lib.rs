@@ -57,6 +57,7 @@ pub mod controllers;
 pub mod dissipation;
 pub mod expression;
 pub mod profile;
+pub mod profile_schema;
 pub mod sources;
 pub mod stateful;
 pub mod storage;

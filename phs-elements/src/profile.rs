@@ -1,10 +1,14 @@
 //! Time functions for sources and references: constant, step, ramp, sine, minimum-jerk move,
-//! half-sine pulse, piecewise-linear table.
+//! half-sine pulse, piecewise-linear table. Their kinds and fields, with defaults, are declared
+//! once in [`PROFILE_KINDS`](crate::profile_schema::PROFILE_KINDS); serde and model files read
+//! profiles through it.
 
 use phs_core::{ParameterViolation, TimeFunction};
 
-/// A source profile `u(t)`.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+/// A source profile `u(t)`. Serialized as `{ "kind": "ramp", "start": …, … }`; deserialized
+/// through [`Profile::from_fields`] (left-out fields take the defaults of
+/// [`PROFILE_KINDS`](crate::profile_schema::PROFILE_KINDS)).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Profile {
     /// `u = value`.

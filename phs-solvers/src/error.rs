@@ -125,8 +125,20 @@ pub enum SolverError {
         decimation: u64,
     },
     /// An integrator name that is not known.
-    #[error("unknown integrator '{name}'; expected one of: discrete-gradient, midpoint, gauss2, gauss3, rk4, euler")]
+    #[error("unknown integrator '{name}'; expected one of: {}", crate::Method::NAMES.join(", "))]
     UnknownIntegrator {
+        /// The name given.
+        name: String,
+    },
+    /// A signal mode that is not known.
+    #[error("unknown mode '{name}'; expected one of: {}", crate::SignalMode::NAMES.join(", "))]
+    UnknownSignalMode {
+        /// The name given.
+        name: String,
+    },
+    /// A discrete-gradient kind that is not known.
+    #[error("unknown discrete gradient '{name}'; expected one of: {}", crate::GradientKind::NAMES.join(", "))]
+    UnknownGradient {
         /// The name given.
         name: String,
     },

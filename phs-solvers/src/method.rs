@@ -1,9 +1,16 @@
-//! The integrators and their names.
+//! The integrators, the discrete gradients and the signal modes, and their names.
+//!
+//! These names are the one definition the `phs` command, model files (`[simulation]`, a
+//! block's `mode`) and the examples parse with: [`FromStr`] accepts exactly the names in
+//! [`Method::NAMES`], [`GradientKind::NAMES`] and [`SignalMode::NAMES`], [`fmt::Display`]
+//! writes them back, and an unknown name is an error that lists them (callers add a "did you
+//! mean" from the same list).
 
 use std::fmt;
 use std::str::FromStr;
 
 use crate::error::SolverError;
+use crate::simulation::SignalMode;
 
 /// An integration method.
 ///
@@ -37,16 +44,20 @@ impl Method {
     pub const ALL: [Method; 6] =
         [Method::DiscreteGradient, Method::Midpoint, Method::Gauss2, Method::Gauss3, Method::Rk4, Method::Euler];
 
-    /// The name used by the CLI, model files and examples.
+    /// The names [`FromStr`] accepts, in the order of [`Method::ALL`].
+    pub const NAMES: [&'static str; 6] = ["discrete-gradient", "midpoint", "gauss2", "gauss3", "rk4", "euler"];
+
+    /// The name used by the CLI, model files and examples (one of [`Method::NAMES`]).
     pub fn name(self) -> &'static str {
-        match self {
-            Method::DiscreteGradient => "discrete-gradient",
-            Method::Midpoint => "midpoint",
-            Method::Gauss2 => "gauss2",
-            Method::Gauss3 => "gauss3",
-            Method::Rk4 => "rk4",
-            Method::Euler => "euler",
-        }
+        let i = match self {
+            Method::DiscreteGradient => 0,
+            Method::Midpoint => 1,
+            Method::Gauss2 => 2,
+            Method::Gauss3 => 3,
+            Method::Rk4 => 4,
+            Method::Euler => 5,
+        };
+        Self::NAMES[i]
     }
 
     /// The classical order of accuracy on smooth problems.
@@ -87,6 +98,8 @@ impl fmt::Display for Method {
 
 impl FromStr for Method {
     type Err = SolverError;
+    /// One of [`Method::NAMES`]; anything else is [`SolverError::UnknownIntegrator`], whose
+    /// message lists them.
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         Method::ALL
             .into_iter()
@@ -104,4 +117,118 @@ pub enum GradientKind {
     Auto,
     /// Gonzalez's midpoint discrete gradient for every element (the quotient for one-state ones).
     Gonzalez,
+}
+
+impl GradientKind {
+    /// Every kind, in the order of [`GradientKind::NAMES`].
+    pub const ALL: [GradientKind; 2] = [GradientKind::Auto, GradientKind::Gonzalez];
+
+    /// The names [`FromStr`] accepts.
+    pub const NAMES: [&'static str; 2] = ["auto", "gonzalez"];
+
+    /// Its name (one of [`GradientKind::NAMES`]).
+    pub fn name(self) -> &'static str {
+        match self {
+            GradientKind::Auto => Self::NAMES[0],
+            GradientKind::Gonzalez => Self::NAMES[1],
+        }
+    }
+}
+
+impl fmt::Display for GradientKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for GradientKind {
+    type Err = SolverError;
+    /// One of [`GradientKind::NAMES`]; anything else is [`SolverError::UnknownGradient`].
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        GradientKind::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| SolverError::UnknownGradient { name: s.to_owned() })
+    }
+}
+
+impl SignalMode {
+    /// The names [`FromStr`] accepts: `continuous`, `sampled`.
+    pub const NAMES: [&'static str; 2] = ["continuous", "sampled"];
+
+    /// The rate of `sampled` when nothing gives one (Hz): what `"sampled".parse()` returns, and
+    /// the rate of a model file's or the command line's `mode = sampled` without a `rate`.
+    pub const DEFAULT_RATE: f64 = 1000.0;
+
+    /// Its name (one of [`SignalMode::NAMES`]; the rate is not part of it).
+    pub fn name(self) -> &'static str {
+        match self {
+            SignalMode::Continuous => Self::NAMES[0],
+            SignalMode::Sampled { .. } => Self::NAMES[1],
+        }
+    }
+
+    /// The sampling rate (Hz), `None` when continuous.
+    pub fn rate(self) -> Option<f64> {
+        match self {
+            SignalMode::Continuous => None,
+            SignalMode::Sampled { rate } => Some(rate),
+        }
+    }
+}
+
+/// The name only: `continuous` or `sampled` (the rate is [`SignalMode::rate`]).
+impl fmt::Display for SignalMode {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for SignalMode {
+    type Err = SolverError;
+    /// `continuous`, or `sampled` at [`SignalMode::DEFAULT_RATE`] (set the rate afterwards);
+    /// anything else is [`SolverError::UnknownSignalMode`].
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "continuous" => Ok(SignalMode::Continuous),
+            "sampled" => Ok(SignalMode::Sampled { rate: Self::DEFAULT_RATE }),
+            _ => Err(SolverError::UnknownSignalMode { name: s.to_owned() }),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every name parses to the value that prints it, and nothing else parses.
+    #[test]
+    fn names_round_trip() {
+        for m in Method::ALL {
+            assert_eq!(m.to_string().parse::<Method>(), Ok(m));
+        }
+        assert_eq!(Method::ALL.map(Method::name), Method::NAMES);
+        for k in GradientKind::ALL {
+            assert_eq!(k.to_string().parse::<GradientKind>(), Ok(k));
+        }
+        assert_eq!(GradientKind::ALL.map(GradientKind::name), GradientKind::NAMES);
+        for n in SignalMode::NAMES {
+            assert_eq!(n.parse::<SignalMode>().map(SignalMode::name), Ok(n));
+        }
+        assert_eq!("sampled".parse::<SignalMode>().map(SignalMode::rate), Ok(Some(SignalMode::DEFAULT_RATE)));
+        for bad in ["", "Euler", "rk45", "discrete_gradient", "sample"] {
+            assert!(bad.parse::<Method>().is_err() && bad.parse::<SignalMode>().is_err());
+        }
+    }
+
+    /// The errors list the accepted names.
+    #[test]
+    fn errors_list_the_names() {
+        let e = "rk45".parse::<Method>().unwrap_err().to_string();
+        assert!(Method::NAMES.iter().all(|n| e.contains(n)), "{e}");
+        let e = "fast".parse::<SignalMode>().unwrap_err().to_string();
+        assert!(e.contains("'fast'") && e.contains("continuous, sampled"), "{e}");
+        let e = "exact".parse::<GradientKind>().unwrap_err().to_string();
+        assert!(e.contains("'exact'") && e.contains("auto, gonzalez"), "{e}");
+    }
 }

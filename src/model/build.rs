@@ -12,6 +12,8 @@ use super::diag::{Diagnostic, nearest, short, short_list};
 use super::types::{TYPES, TypeDecl};
 use super::{ElementDef, Model, Value};
 
+mod profile;
+
 fn as_rows(m: &[Vec<f64>]) -> Vec<&[f64]> {
     m.iter().map(Vec::as_slice).collect()
 }
@@ -146,27 +148,30 @@ impl Fields<'_> {
                 Some(r)
             }
         };
-        match (self.text("mode")?.as_deref(), rate) {
-            (None, None) => Ok(BlockTiming::Default),
-            (None | Some("sampled"), Some(rate)) => Ok(BlockTiming::Sampled { rate }),
-            (Some("continuous"), None) => Ok(BlockTiming::Continuous),
-            (Some("continuous"), Some(_)) => Err(self
+        let mode = self.text("mode")?.map(|m| m.parse::<SignalMode>().map_err(|_| m)).transpose();
+        match (mode, rate) {
+            (Ok(None), None) => Ok(BlockTiming::Default),
+            (Ok(None | Some(SignalMode::Sampled { .. })), Some(rate)) => Ok(BlockTiming::Sampled { rate }),
+            (Ok(Some(SignalMode::Continuous)), None) => Ok(BlockTiming::Continuous),
+            (Ok(Some(SignalMode::Continuous)), Some(_)) => Err(self
                 .model
                 .diag(
                     &self.span("rate"),
                     format!("'{}' is continuous: a rate applies to mode = \"sampled\"", self.el.name),
                 )
                 .help("remove rate, or write mode = \"sampled\"")),
-            (Some("sampled"), None) => Err(self
+            (Ok(Some(SignalMode::Sampled { .. })), None) => Err(self
                 .model
                 .diag(&self.span("mode"), format!("'{}' is sampled but has no rate", self.el.name))
                 .help("add rate = HZ (its period must be a whole number of steps dt)")),
-            (Some(other), _) => Err(self
+            (Err(other), _) => Err(self
                 .model
-                .diag(&self.span("mode"), format!("unknown mode '{}' for block '{}'", short(other), self.el.name))
-                .help(
-                    "mode is \"continuous\" or \"sampled\" (with rate = HZ); without it the block follows [simulation]",
-                )),
+                .diag(&self.span("mode"), format!("unknown mode '{}' for block '{}'", short(&other), self.el.name))
+                .help(format!(
+                    "{}mode is \"continuous\" or \"sampled\" (with rate = HZ); without it the block follows \
+                     [simulation]",
+                    nearest(&other, SignalMode::NAMES).map_or(String::new(), |n| format!("did you mean '{n}'? "))
+                ))),
         }
     }
 
@@ -187,106 +192,6 @@ impl Fields<'_> {
             Some(Value::Text(s)) => Ok(Some(s.clone())),
             Some(_) => Err(self.model.diag(&self.span(key), format!("`{key}` of '{}' must be a string", self.el.name))),
         }
-    }
-
-    fn profile(&self, key: &str) -> Result<Profile, Diagnostic> {
-        let v = self.get(key).ok_or_else(|| self.missing(key))?;
-        let t = match v {
-            Value::Number(_) | Value::Text(_) => return Ok(Profile::constant(self.number_of(key, v)?)),
-            Value::Table(t) => t,
-            _ => {
-                return Err(self
-                    .model
-                    .diag(&self.span(key), format!("`{key}` must be a number, a parameter or a profile table")));
-            }
-        };
-        let kinds = ["constant", "step", "ramp", "sine", "minimum_jerk", "half_sine", "piecewise_linear"];
-        let kind = match t.get("kind") {
-            Some(Value::Text(k)) => k.as_str(),
-            _ => {
-                return Err(self
-                    .model
-                    .diag(&self.span(key), format!("profile `{key}` of '{}' needs kind = \"…\"", self.el.name))
-                    .help(format!("kinds: {}", kinds.join(", "))));
-            }
-        };
-        let n = |f: &str, default: Option<f64>| -> Result<f64, Diagnostic> {
-            match t.get(f) {
-                Some(v) => self.number_of(key, v),
-                None => default.ok_or_else(|| {
-                    self.model
-                        .diag(&self.span(key), format!("profile `{key}` ({kind}) of '{}' needs `{f}`", self.el.name))
-                }),
-            }
-        };
-        let allowed: &[&str] = match kind {
-            "constant" => &["value"],
-            "step" => &["time", "before", "after"],
-            "ramp" => &["start", "slope", "initial"],
-            "sine" => &["amplitude", "frequency", "phase", "offset"],
-            "minimum_jerk" => &["start", "duration", "from", "to"],
-            "half_sine" => &["start", "duration", "amplitude"],
-            "piecewise_linear" => &["points"],
-            other => {
-                let d = self.model.diag(&self.span(key), format!("unknown profile kind '{other}'"));
-                return Err(match nearest(other, kinds) {
-                    Some(k) => d.help(format!("did you mean '{k}'? (kinds: {})", kinds.join(", "))),
-                    None => d.help(format!("kinds: {}", kinds.join(", "))),
-                });
-            }
-        };
-        if let Some(extra) = t.keys().find(|k| *k != "kind" && !allowed.contains(&k.as_str())) {
-            return Err(self
-                .model
-                .diag(&self.span(key), format!("unknown field `{extra}` in the {kind} profile of '{}'", self.el.name))
-                .help(format!("allowed: kind, {}", allowed.join(", "))));
-        }
-        Ok(match kind {
-            "constant" => Profile::Constant { value: n("value", None)? },
-            "step" => {
-                Profile::Step { time: n("time", Some(0.0))?, before: n("before", Some(0.0))?, after: n("after", None)? }
-            }
-            "ramp" => Profile::Ramp {
-                start: n("start", Some(0.0))?,
-                slope: n("slope", None)?,
-                initial: n("initial", Some(0.0))?,
-            },
-            "sine" => Profile::Sine {
-                amplitude: n("amplitude", None)?,
-                frequency: n("frequency", None)?,
-                phase: n("phase", Some(0.0))?,
-                offset: n("offset", Some(0.0))?,
-            },
-            "minimum_jerk" => Profile::MinimumJerk {
-                start: n("start", Some(0.0))?,
-                duration: n("duration", None)?,
-                from: n("from", Some(0.0))?,
-                to: n("to", None)?,
-            },
-            "half_sine" => Profile::HalfSine {
-                start: n("start", Some(0.0))?,
-                duration: n("duration", None)?,
-                amplitude: n("amplitude", None)?,
-            },
-            _ => {
-                let Some(Value::Array(pts)) = t.get("points") else {
-                    return Err(self
-                        .model
-                        .diag(&self.span(key), "a piecewise_linear profile needs points = [[t, u], …]"));
-                };
-                let mut points = Vec::new();
-                for p in pts {
-                    let Value::Array(xy) = p else {
-                        return Err(self.model.diag(&self.span(key), "each point is [t, u]"));
-                    };
-                    let [t, u] = xy.as_slice() else {
-                        return Err(self.model.diag(&self.span(key), "each point is [t, u]"));
-                    };
-                    points.push((self.number_of(key, t)?, self.number_of(key, u)?));
-                }
-                Profile::PiecewiseLinear { points }
-            }
-        })
     }
 
     #[allow(clippy::ptr_arg)]
@@ -632,7 +537,7 @@ fn graph_in(
             "sample_hold" => {
                 // sampled by definition: `mode` may only say so
                 if let Some(m) = f.text("mode")?
-                    && m != "sampled"
+                    && !matches!(m.parse(), Ok(SignalMode::Sampled { .. }))
                 {
                     return Err(model
                         .diag(
@@ -1038,7 +943,7 @@ pub(crate) fn simulation_options(model: &Model) -> Result<SimulationOptions, Dia
     if let Some(name) = &s.integrator {
         o.method = name.parse::<Method>().map_err(|e| {
             let d = model.diag(&span("integrator"), e.to_string());
-            match nearest(name, Method::ALL.iter().map(|m| m.name())) {
+            match nearest(name, Method::NAMES) {
                 Some(n) => d.help(format!("did you mean '{n}'?")),
                 None => d,
             }
@@ -1066,13 +971,13 @@ pub(crate) fn simulation_options(model: &Model) -> Result<SimulationOptions, Dia
         return Err(model.diag(&span("rate"), format!("rate = {rate:?}: must be finite and > 0")));
     }
     // `columns` is read by the `phs` command (trace selection), not by the solver
-    o.mode = match s.mode.as_deref() {
-        None | Some("continuous") => SignalMode::Continuous,
-        Some("sampled") => SignalMode::Sampled { rate: s.rate.unwrap_or(1000.0) },
-        Some(other) => {
-            return Err(model
-                .diag(&span("mode"), format!("unknown mode '{other}'"))
-                .help("mode is \"continuous\" or \"sampled\" (with rate = HZ)"));
+    o.mode = match s.mode.as_deref().map(str::parse::<SignalMode>).transpose() {
+        Ok(None | Some(SignalMode::Continuous)) => SignalMode::Continuous,
+        Ok(Some(SignalMode::Sampled { rate })) => SignalMode::Sampled { rate: s.rate.unwrap_or(rate) },
+        Err(e) => {
+            let hint = s.mode.as_deref().and_then(|m| nearest(m, SignalMode::NAMES));
+            let hint = hint.map_or(String::new(), |n| format!("did you mean '{n}'? "));
+            return Err(model.diag(&span("mode"), e.to_string()).help(format!("{hint}sampled takes rate = HZ")));
         }
     };
     // the one validation the library and the command use, located at the key it names

@@ -18,6 +18,21 @@ pub struct FieldDecl {
     pub default: Option<&'static str>,
     /// What it is.
     pub doc: &'static str,
+    /// A profile field: a number, a parameter, or a profile table of one of
+    /// [`phs_elements::profile_schema::PROFILE_KINDS`] (listed by [`FieldDecl::doc_text`]).
+    pub profile: bool,
+}
+
+impl FieldDecl {
+    /// What it is, with the profile kinds and their fields for a profile field (from the schema
+    /// the parser reads profiles with).
+    pub fn doc_text(&self) -> String {
+        if !self.profile {
+            return self.doc.to_owned();
+        }
+        let kinds: Vec<String> = phs_elements::profile_schema::PROFILE_KINDS.iter().map(ToString::to_string).collect();
+        format!("{}: {} (fields without a value are required)", self.doc, kinds.join(" | "))
+    }
 }
 
 /// An element type of model files.
@@ -55,11 +70,16 @@ impl TypeDecl {
 }
 
 const fn req(name: &'static str, unit: &'static str, doc: &'static str) -> FieldDecl {
-    FieldDecl { name, unit, default: None, doc }
+    FieldDecl { name, unit, default: None, doc, profile: false }
 }
 
 const fn opt(name: &'static str, unit: &'static str, default: &'static str, doc: &'static str) -> FieldDecl {
-    FieldDecl { name, unit, default: Some(default), doc }
+    FieldDecl { name, unit, default: Some(default), doc, profile: false }
+}
+
+/// A required profile field.
+const fn profile(name: &'static str, unit: &'static str) -> FieldDecl {
+    FieldDecl { name, unit, default: None, doc: "a number, a parameter, or a profile table", profile: true }
 }
 
 const INITIAL: FieldDecl = opt("initial", "", "0", "initial state");
@@ -69,12 +89,6 @@ const ONE: &[&str] = &["0"];
 const TWO: &[&str] = &["0", "1"];
 const NONE: &[&str] = &[];
 const VALUE: &[&str] = &["value"];
-const PROFILE: &str = "a number, a parameter, or a profile table: { kind = \"constant\", value } | { kind = \"step\", \
-                       time = 0, before = 0, after } | { kind = \"ramp\", start = 0, slope, initial = 0 } | { kind = \
-                       \"sine\", amplitude, frequency [Hz], phase = 0 [rad], offset = 0 } | { kind = \"minimum_jerk\", \
-                       start = 0, duration [s], from = 0, to } | { kind = \"half_sine\", start, duration [s], \
-                       amplitude } | { kind = \"piecewise_linear\", points = [[t, u], …] } (fields without a value are \
-                       required)";
 
 macro_rules! storage {
     ($name:literal, $summary:literal, $param:literal, $unit:literal, $doc:literal, $state:literal) => {
@@ -354,7 +368,7 @@ pub const TYPES: &[TypeDecl] = &[
     TypeDecl {
         name: "se",
         summary: "effort source (force, voltage, torque) with a time profile",
-        fields: &[req("value", "", PROFILE)],
+        fields: &[profile("value", "")],
         ports: ONE,
         inputs: NONE,
         outputs: NONE,
@@ -364,7 +378,7 @@ pub const TYPES: &[TypeDecl] = &[
     TypeDecl {
         name: "sf",
         summary: "flow source (velocity, current) with a time profile",
-        fields: &[req("value", "", PROFILE)],
+        fields: &[profile("value", "")],
         ports: ONE,
         inputs: NONE,
         outputs: NONE,
@@ -414,7 +428,7 @@ pub const TYPES: &[TypeDecl] = &[
     TypeDecl {
         name: "time_signal",
         summary: "signal block: a time profile",
-        fields: &[req("value", "", PROFILE), MODE, RATE],
+        fields: &[profile("value", ""), MODE, RATE],
         ports: NONE,
         inputs: NONE,
         outputs: VALUE,
@@ -540,7 +554,7 @@ pub const TYPES: &[TypeDecl] = &[
             opt("gate_width", "J", "0", "width of a smooth gate (0: the paper's hard gate)"),
             req("plant_inertia", "kg or kg·m²", "the plant's m used in E_tot"),
             opt("initial_position", "m or rad", "0", "the plant's initial position"),
-            req("reference", "m or rad", PROFILE),
+            profile("reference", "m or rad"),
         ],
         ports: &["plant"],
         inputs: NONE,
@@ -555,7 +569,7 @@ pub const TYPES: &[TypeDecl] = &[
         fields: &[
             req("stiffness", "N/m or N·m/rad", "stiffness k"),
             req("damping", "N·s/m or N·m·s/rad", "damping b"),
-            req("reference", "m or rad", PROFILE),
+            profile("reference", "m or rad"),
             opt("initial_position", "m or rad", "0", "the plant's initial position"),
         ],
         ports: &["plant"],
@@ -618,7 +632,7 @@ pub fn describe(t: &TypeDecl) -> String {
                 None => "required".to_owned(),
                 Some(d) => format!("default {d}"),
             };
-            let _ = writeln!(s, "    {:<w$}  {}{unit} ({need})", f.name, f.doc);
+            let _ = writeln!(s, "    {:<w$}  {}{unit} ({need})", f.name, f.doc_text());
         }
     }
     let list = |v: &[&str]| if v.is_empty() { "none".to_owned() } else { v.join(", ") };

@@ -4,6 +4,7 @@
 
 use phs_core::{BondGraph, Measure, PhsError, SignalBlock, SignalContext, SignalError, TimeFunction, Variable};
 
+use crate::controllers::TankParams;
 use crate::profile::Profile;
 use crate::sources::ModulatedEffortSource;
 use crate::storage::Displacement;
@@ -27,12 +28,40 @@ impl SignalBlock for ImpedanceLaw {
         vec!["F".into(), "x_d".into(), "x_e".into()]
     }
     fn evaluate(&self, ctx: &SignalContext<'_>, out: &mut [f64]) -> Result<(), SignalError> {
-        let xd = self.reference.value(ctx.time);
-        let xe = xd - ctx.inputs[0];
-        out[0] = self.stiffness * xe - self.damping * ctx.inputs[1];
-        out[1] = xd;
-        out[2] = xe;
+        let l = self.at(ctx.time, ctx.inputs[0], ctx.inputs[1]);
+        out[0] = l.force;
+        out[1] = l.reference;
+        out[2] = l.error;
         Ok(())
+    }
+}
+
+/// The constant controller the tank controller is compared with: its nominal stiffness `k_co`,
+/// damping `b_o` and reference, without tank or limits.
+impl From<&TankParams> for ImpedanceLaw {
+    fn from(p: &TankParams) -> Self {
+        ImpedanceLaw { stiffness: p.stiffness, damping: p.damping, reference: p.reference.clone() }
+    }
+}
+
+/// The values of the [`ImpedanceLaw`] at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImpedanceOutputs {
+    /// `F = k x_e − b v`.
+    pub force: f64,
+    /// `x_d(t)`.
+    pub reference: f64,
+    /// `x_e = x_d − x`.
+    pub error: f64,
+}
+
+impl ImpedanceLaw {
+    /// The law at time `t`, position `x` and velocity `v`: the one formula of the block and of
+    /// whoever recomputes it from a trace (`phs::energy_tank`'s paper columns).
+    pub fn at(&self, t: f64, x: f64, v: f64) -> ImpedanceOutputs {
+        let reference = self.reference.value(t);
+        let error = reference - x;
+        ImpedanceOutputs { force: self.stiffness * error - self.damping * v, reference, error }
     }
 }
 

@@ -15,4 +15,4 @@ mod energy_tank;
 mod impedance;
 
 pub use energy_tank::{DamperEnergy, EnergyTankController, LAW_OUTPUTS, TankDriver, TankLaw, TankParams};
-pub use impedance::{ImpedanceController, ImpedanceLaw};
+pub use impedance::{ImpedanceController, ImpedanceLaw, ImpedanceOutputs};
