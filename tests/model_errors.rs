@@ -4,19 +4,9 @@
 
 use phs::model::Model;
 
-const BASE: &str = r#"[[element]]
-name = "v"
-type = "1"
+mod common;
 
-[[element]]
-name = "mass"
-type = "mass"
-mass = 1.0
-
-[[bond]]
-from = "v"
-to = "mass"
-"#;
+const BASE: &str = common::mass_on_junction!();
 
 fn cases() -> Vec<(&'static str, String)> {
     vec![

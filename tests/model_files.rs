@@ -10,6 +10,8 @@ use phs::prelude::*;
 use phs::reference::{self, DcMotor};
 use phs::solvers::simulate;
 
+mod common;
+
 fn file(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/models").join(name)
 }
@@ -368,7 +370,8 @@ columns = ["position.q", "law.F"]
 
 /// The paper's computational unit, eqs. (7)–(11), as ONE `expression_block`: locals and
 /// outputs in the file's order (deliberately not alphabetical, so a lost order would fail).
-const TANK_LAW: &str = r#"
+const TANK_LAW: &str = concat!(
+    r#"
 [parameters]
 m = 1.3
 k_co = 100.0
@@ -381,9 +384,13 @@ name = "law"
 type = "expression_block"
 inputs = ["x", "v", "x_d"]
 # (7) E_tot = ½ k_c x_e² + ½ m ẋ²; (8) k_c keeps E_tot ≤ E_max; (10) b keeps P_c ≤ P_cmax; (11) F_c
-locals = { x_e = "x_d - x", kin2 = "m*v*v", e_room = "2*E_max - kin2" }
-outputs = { k_c = "clamp(if(k_co*x_e*x_e > e_room, e_room/(x_e*x_e), k_co), 0, k_co)", b = "if((k_c*x_e - b_o*v)*v > P_cmax, (k_c*x_e*v - P_cmax)/(v*v), b_o)", F_c = "k_c*x_e - b*v", E_tot = "0.5*k_c*x_e*x_e + 0.5*kin2", P_c = "F_c*v" }
-"#;
+"#,
+    common::tank_law_locals!(),
+    "\n",
+    common::tank_law_outputs!(),
+    r#", E_tot = "0.5*k_c*x_e*x_e + 0.5*kin2", P_c = "F_c*v" }
+"#
+);
 
 fn law_block(model: &Model) -> std::sync::Arc<dyn phs::core::SignalBlock> {
     let g = model.graph().unwrap_or_else(|d| panic!("{d}"));

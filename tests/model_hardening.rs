@@ -15,7 +15,9 @@ use std::sync::Arc;
 use phs::model::{Diagnostic, MAX_ELEMENTS, MAX_MODEL_BYTES, Model, nearest};
 use unicode_width::UnicodeWidthChar;
 
-const BASE: &str = "[parameters]\nk = 2.0\n\n[[element]]\nname = \"v\"\ntype = \"1\"\n\n[[element]]\nname = \"mass\"\ntype = \"mass\"\nmass = 1.0\n\n[[bond]]\nfrom = \"v\"\nto = \"mass\"\n";
+mod common;
+
+const BASE: &str = concat!("[parameters]\nk = 2.0\n\n", common::mass_on_junction!());
 
 fn outcome(src: &str) -> Result<(), Box<Diagnostic>> {
     let m = Model::from_toml(src, "model.toml")?;

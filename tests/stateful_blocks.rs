@@ -8,6 +8,8 @@ use phs::energy_tank::{RunOptions, Scenario, run};
 use phs::model::Model;
 use phs::solvers::{SignalMode, SimulationResult, assert_power_balance};
 
+mod common;
+
 /// A mass on a damper (the physics the blocks sit beside) and `blocks` (TOML).
 fn model(blocks: &str, simulation: &str) -> Model {
     let src = format!(
@@ -291,7 +293,8 @@ to = \"fast_gain.input\"
 /// The paper's controller from primitives: the law (7)–(11) as an expression block sampled
 /// at 100 Hz, the gate (14) as a hysteresis latch armed while power flows to the plant, and
 /// the driver `u = −F/s` evaluated continuously (the force is held, not `u`).
-const TANK_FROM_PRIMITIVES: &str = r#"
+const TANK_FROM_PRIMITIVES: &str = concat!(
+    r#"
 [parameters]
 m = 1.0
 k_co = 100.0
@@ -330,8 +333,11 @@ value = { kind = "minimum_jerk", duration = 0.5, from = 0.0, to = 1.0 }
 name = "law"
 type = "expression_block"
 inputs = ["x", "v", "x_d"]
-locals = { x_e = "x_d - x", kin2 = "m*v*v", e_room = "2*E_max - kin2" }
-outputs = { k_c = "clamp(if(k_co*x_e*x_e > e_room, e_room/(x_e*x_e), k_co), 0, k_co)", b = "if((k_c*x_e - b_o*v)*v > P_cmax, (k_c*x_e*v - P_cmax)/(v*v), b_o)", F_c = "k_c*x_e - b*v", P_c = "F_c*v" }
+"#,
+    common::tank_law_locals!(),
+    "\n",
+    common::tank_law_outputs!(),
+    r#", P_c = "F_c*v" }
 rate = 100.0
 
 [[element]]
@@ -422,7 +428,8 @@ to = "mtf.ratio"
 [simulation]
 dt = 1e-3
 t_end = 3.0
-"#;
+"#
+);
 
 #[test]
 fn the_paper_controller_from_primitives_matches_the_built_in_part_sampled() {
@@ -480,9 +487,13 @@ fn the_gate_latch_is_the_tank_drivers_gate() {
 
 fn error_of(blocks: &str, simulation: &str) -> phs::model::Diagnostic {
     let src = format!(
-        "[[element]]\nname = \"v\"\ntype = \"1\"\n\n[[element]]\nname = \"mass\"\ntype = \"mass\"\nmass = 1.0\n\n\
-         [[bond]]\nfrom = \"v\"\nto = \"mass\"\n\n[[element]]\nname = \"c\"\ntype = \"constant\"\nvalue = 1.0\n\n\
-         [[link]]\nfrom = \"c.value\"\nto = \"b.input\"\n\n{blocks}\n[simulation]\n{simulation}\n"
+        concat!(
+            common::mass_on_junction!(),
+            "\n[[element]]\nname = \"c\"\ntype = \"constant\"\nvalue = 1.0\n\n\
+             [[link]]\nfrom = \"c.value\"\nto = \"b.input\"\n\n{blocks}\n[simulation]\n{simulation}\n"
+        ),
+        blocks = blocks,
+        simulation = simulation
     );
     let m = match Model::from_toml(&src, "bad.toml") {
         Ok(m) => m,
