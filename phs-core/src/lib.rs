@@ -55,6 +55,8 @@
 //! | [`compile`] | graph → [`Phs`] |
 //! | [`causality`], [`CausalityReport`] | the causal stroke of every bond and the causal problems (for drawings) |
 //! | [`Phs`], [`Workspace`] | the compiled system and its allocation-free evaluation |
+//! | [`StateId`], [`SignalId`], [`InputId`], … | typed ids: a name resolved once ([`Phs::state_id`], [`Phs::signal_id`]) |
+//! | [`Subsystem`] | an embedded instance and the states, storages, dissipators, inputs, signals and ports that came from it ([`Phs::subsystems`]) |
 //! | [`PhsMatrices`], [`SparseMatrix`] | `J`, `R`, `G` at a point |
 //! | [`PhsError`] | every error, with the culprit's name |
 #![warn(missing_docs)]
@@ -87,4 +89,5 @@ pub use system::{
     BlockSelection, EnergyBlock, EnergyLaw, InputDrive, InputPort, Phs, PhsMatrices, ResistiveForm, ResistivePort,
     SparseMatrix, StateInfo, Workspace,
 };
+pub use system::{DissipatorId, EnergyBlockId, InputId, PortId, SignalId, StateId, Subsystem, SubsystemId};
 pub use system::{FlowJacobian, PowerBalance, UnboundedEnergy};

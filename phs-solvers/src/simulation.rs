@@ -815,38 +815,28 @@ impl<'a, S: Sink> Simulation<'a, S> {
 /// The ledger before the first step.
 fn initial_ledger(sys: &Phs, opts: &SimulationOptions, block_h: &[f64], h0: f64) -> Ledger {
     let dissipators = sys.dissipator_names();
-    let mut subsystems: Vec<SubsystemEntry> = Vec::new();
-    for (p, (inst, _)) in sys.subsystem_ports().iter().enumerate() {
-        if let Some(s) = subsystems.iter_mut().find(|s| &s.instance == inst) {
-            s.ports.push(p);
-            continue;
-        }
-        let prefix = format!("{inst}.");
-        let blocks: Vec<usize> = sys
-            .energy_blocks()
-            .iter()
-            .enumerate()
-            .filter(|(_, b)| b.element.starts_with(&prefix))
-            .map(|(i, _)| i)
-            .collect();
-        let h0s = blocks.iter().map(|&b| block_h[b]).sum();
-        subsystems.push(SubsystemEntry {
-            instance: inst.clone(),
-            supplied: 0.0,
-            stored_change: 0.0,
-            dissipated: 0.0,
-            max_created: 0.0,
-            dissipators: dissipators
-                .iter()
-                .enumerate()
-                .filter(|(_, d)| d.starts_with(&prefix))
-                .map(|(i, _)| i)
-                .collect(),
-            blocks,
-            ports: vec![p],
-            h0: h0s,
-        });
-    }
+    // one entry per embedded instance with power ports, in the order of its first port; its
+    // storages and dissipators (nested instances' included) come from the compiler's
+    // subsystem table, not from the names
+    let mut parts: Vec<_> = sys.subsystems().iter().filter(|s| !s.ports.is_empty()).collect();
+    parts.sort_by_key(|s| s.ports.first().map(|p| p.index()));
+    let subsystems = parts
+        .into_iter()
+        .map(|s| {
+            let blocks: Vec<usize> = s.energy_blocks.iter().map(|b| b.index()).collect();
+            SubsystemEntry {
+                instance: s.path.clone(),
+                supplied: 0.0,
+                stored_change: 0.0,
+                dissipated: 0.0,
+                max_created: 0.0,
+                h0: blocks.iter().filter_map(|&b| block_h.get(b)).sum(),
+                dissipators: s.dissipators.iter().map(|d| d.index()).collect(),
+                blocks,
+                ports: s.ports.iter().map(|p| p.index()).collect(),
+            }
+        })
+        .collect();
     // min_step starts above every step, so it is the smallest step's energy (∞ before a step)
     let flow = |name: String| FlowEntry { name, energy: 0.0, min_step: f64::INFINITY, max_cumulative: 0.0 };
     Ledger {
@@ -911,5 +901,74 @@ pub fn unsigned_zeros(v: &mut serde_json::Value) {
         serde_json::Value::Array(a) => a.iter_mut().for_each(unsigned_zeros),
         serde_json::Value::Object(o) => o.values_mut().for_each(unsigned_zeros),
         _ => {}
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use phs_core::{BondGraph, DirectPhs, Matrix, QuadraticEnergy, Variable, compile};
+
+    use super::*;
+
+    /// An oscillator `H = (q² + p²)/2` with damping `r` on `p`, starting at `x0`, with one
+    /// port on `p` if `port` is given.
+    fn oscillator(name: &str, r: f64, x0: [f64; 2], port: Option<Variable>) -> DirectPhs {
+        let mut b = DirectPhs::builder(&["q", "p"], QuadraticEnergy::diagonal(&[1.0, 1.0]))
+            .interconnection(Matrix::from_rows(&[&[0.0, 1.0], &[-1.0, 0.0]]))
+            .dissipation(Matrix::from_rows(&[&[0.0, 0.0], &[0.0, r]]))
+            .initial(&x0);
+        if let Some(v) = port {
+            b = b.port("u", v, &[0.0, 1.0]);
+        }
+        b.build(name).expect("a valid oscillator")
+    }
+
+    /// The ledger's subsystem entries come from the compiler's table: `ctrl` holds the
+    /// storage and dissipation of `ctrl.inner` nested in it, and nothing of the sibling
+    /// instance `ctrl2` or of the top-level `ctrl_x`, whose names start like it.
+    #[test]
+    fn subsystem_entries_follow_the_flattening_not_the_names() {
+        let mut inner = BondGraph::new();
+        inner.add_direct("n", oscillator("n", 0.5, [0.0, 1.0], None)).expect("unique");
+        let mut ctrl = BondGraph::new();
+        let a = ctrl.add_port("a", Variable::Effort).expect("unique");
+        let m = ctrl.add_direct("m", oscillator("m", 0.1, [0.0, 0.0], Some(Variable::Effort))).expect("unique");
+        ctrl.bond(a, m.port(0)).expect("free ports");
+        ctrl.add_subsystem("inner", inner).expect("unique");
+        let mut sibling = BondGraph::new();
+        let b = sibling.add_port("b", Variable::Effort).expect("unique");
+        let k = sibling.add_direct("k", oscillator("k", 0.3, [0.5, 0.0], Some(Variable::Effort))).expect("unique");
+        sibling.bond(b, k.port(0)).expect("free ports");
+        let mut top = BondGraph::new();
+        let x = top.add_direct("ctrl_x", oscillator("ctrl_x", 0.4, [1.0, 0.0], Some(Variable::Flow))).expect("unique");
+        let c = top.add_subsystem("ctrl", ctrl).expect("unique");
+        let port = top.port_named(c, "a").expect("the part's port");
+        top.bond(x.port(0), port).expect("free ports");
+        let y =
+            top.add_direct("ctrl2_x", oscillator("ctrl2_x", 0.0, [0.0, 0.2], Some(Variable::Flow))).expect("unique");
+        let c2 = top.add_subsystem("ctrl2", sibling).expect("unique");
+        let port = top.port_named(c2, "b").expect("the part's port");
+        top.bond(y.port(0), port).expect("free ports");
+        let sys = compile(&top).expect("a valid model");
+
+        let r = simulate(&sys, &sys.initial_state(), SimulationOptions::new(Method::DiscreteGradient, 0.01, 1.0))
+            .expect("runs");
+        let l = &r.ledger;
+        let instances: Vec<&str> = l.subsystems.iter().map(|s| s.instance.as_str()).collect();
+        assert_eq!(instances, ["ctrl", "ctrl2"]);
+        let dissipated = |name: &str| l.dissipators.iter().find(|d| d.name == name).map(|d| d.energy);
+        let (dm, dn) = (dissipated("ctrl.m").expect("booked"), dissipated("ctrl.inner.n").expect("booked"));
+        let entry = &l.subsystems[0];
+        assert!(dn > 0.1 && dm > 0.0, "both dissipate: {dm} {dn}");
+        assert!((entry.dissipated - (dm + dn)).abs() < 1e-12, "{} vs {}", entry.dissipated, dm + dn);
+        // its balance closes only with the nested instance's storage and dissipation in it
+        let residual = entry.stored_change + entry.dissipated - entry.supplied;
+        assert!(residual.abs() < 1e-12, "ctrl's residual {residual:e}");
+        assert!(entry.supplied > 0.01, "ctrl_x pushed energy into ctrl: {}", entry.supplied);
+        let sibling = &l.subsystems[1];
+        let dk = dissipated("ctrl2.k").expect("booked");
+        assert!((sibling.dissipated - dk).abs() < 1e-12);
+        let residual = sibling.stored_change + sibling.dissipated - sibling.supplied;
+        assert!(residual.abs() < 1e-12, "ctrl2's residual {residual:e}");
     }
 }

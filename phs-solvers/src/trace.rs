@@ -4,6 +4,25 @@ use std::io::{self, Write};
 
 use crate::output::{CsvSink, Sink};
 
+/// A column of a [`Trace`], resolved once by name ([`Trace::column_id`], [`Trace::require`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct ColumnId(usize);
+
+impl ColumnId {
+    /// The column's position among [`Trace::names`].
+    pub fn index(self) -> usize {
+        self.0
+    }
+}
+
+/// A column a reader needs is not in the trace (not recorded, or a model without it).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("the trace has no column '{column}'")]
+pub struct MissingColumn {
+    /// The name that was asked for.
+    pub column: String,
+}
+
 /// Recorded values, row-major, with the model's names as column names.
 ///
 /// # Columns
@@ -99,8 +118,33 @@ impl Trace {
 
     /// A whole column.
     pub fn column(&self, name: &str) -> Option<Vec<f64>> {
-        let c = self.column_index(name)?;
-        Some(self.data.chunks(self.names.len()).map(|r| r[c]).collect())
+        self.column_id(name).map(|c| self.values(c))
+    }
+
+    /// The column called `name`.
+    pub fn column_id(&self, name: &str) -> Option<ColumnId> {
+        self.column_index(name).map(ColumnId)
+    }
+
+    /// The column called `name`, or an error naming it: for readers to which a missing column
+    /// is a mistake (never read as zeros).
+    pub fn require(&self, name: &str) -> Result<ColumnId, MissingColumn> {
+        self.column_id(name).ok_or_else(|| MissingColumn { column: name.to_owned() })
+    }
+
+    /// The whole column `id` (empty for an id that is not a column of this trace).
+    pub fn values(&self, id: ColumnId) -> Vec<f64> {
+        let n = self.names.len();
+        if id.0 >= n {
+            return Vec::new();
+        }
+        self.data.chunks(n).map(|r| r[id.0]).collect()
+    }
+
+    /// The whole column called `name`, or an error naming it ([`require`](Self::require) +
+    /// [`values`](Self::values)).
+    pub fn require_values(&self, name: &str) -> Result<Vec<f64>, MissingColumn> {
+        self.require(name).map(|c| self.values(c))
     }
 
     /// Row `i`.
@@ -139,5 +183,21 @@ impl Trace {
         let mut v = Vec::new();
         self.write_csv(&mut v).expect("writing to memory");
         String::from_utf8(v).expect("CSV is UTF-8")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_missing_column_is_an_error_naming_it() {
+        let mut t = Trace::new(vec!["t".into(), "mass.p".into()]);
+        assert!(t.push(&[0.0, 1.0]) && t.push(&[0.1, 0.5]));
+        let p = t.require("mass.p").expect("recorded");
+        assert_eq!((p.index(), t.values(p)), (1, vec![1.0, 0.5]));
+        assert_eq!(t.require("mass.q"), Err(MissingColumn { column: "mass.q".into() }));
+        assert_eq!(t.require_values("ctrl.tank.s").unwrap_err().to_string(), "the trace has no column 'ctrl.tank.s'");
+        assert!(t.values(ColumnId(7)).is_empty());
     }
 }

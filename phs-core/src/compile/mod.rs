@@ -26,6 +26,7 @@ use layout::{Coef, Layout};
 use crate::element::{Drive, Ratio, StorageKind, Variable};
 use crate::error::{PhsError, Result};
 use crate::graph::{BondGraph, FlatKind, FlatModel, FlatQuantity, flatten};
+use crate::system::ids::{Member, NameIndex, subsystem_table};
 use crate::system::program::SparseProgram;
 use crate::system::{
     BlockSlot, BlockSource, DirectSlot, EnergyBlock, EnergyLaw, InputDrive, InputPort, Phs, ResistiveForm,
@@ -92,9 +93,16 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
     let mut resistors = Vec::with_capacity(nr);
     let mut inputs = Vec::with_capacity(ni);
     let mut directs = Vec::new();
+    // what each node contributed, booked against the subsystem instance it came from
+    let mut members: Vec<(u32, Member)> = Vec::new();
 
     for (idx, node) in m.nodes.iter().enumerate() {
         let sigma = |b: usize| m.sigma(b, idx);
+        let mut book = |member: Member| {
+            if let Some(owner) = node.owner {
+                members.push((owner, member));
+            }
+        };
         match &node.kind {
             FlatKind::Storage(s) => {
                 let i = l.state_start[idx];
@@ -106,6 +114,8 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                 states[i] = StateInfo { name: format!("{}.{}", node.name, s.state), element: node.name.clone() };
                 initial[i] = s.initial;
                 energy.push(EnergyBlock::new(node.name.clone(), i, 1, EnergyLaw::Scalar(s.law.clone())));
+                book(Member::State(i));
+                book(Member::EnergyBlock(energy.len() - 1));
             }
             FlatKind::Resistor(r) => {
                 let k = l.zeta[idx];
@@ -134,6 +144,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                     signals: l.resistor_signals[idx].clone(),
                     linear,
                 });
+                book(Member::Dissipator(resistors.len() - 1));
             }
             FlatKind::Source(_) | FlatKind::External(_) => {
                 let j = l.input[idx];
@@ -163,6 +174,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                     variable,
                     drive,
                 });
+                book(Member::Input(inputs.len() - 1));
             }
             FlatKind::Direct(d) => {
                 let off = l.state_start[idx];
@@ -195,6 +207,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                     states[off + i] =
                         StateInfo { name: format!("{}.{}", node.name, d.states()[i]), element: node.name.clone() };
                     initial[off + i] = d.initial()[i];
+                    book(Member::State(off + i));
                 }
                 energy.push(EnergyBlock::new(node.name.clone(), off, nd, EnergyLaw::Vector(d.hamiltonian().clone())));
                 let mut fills = Vec::new();
@@ -209,6 +222,9 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                     signals: l.direct_signals[idx].clone(),
                     fills,
                 });
+                // the dissipators are the resistive elements, then every direct PHS
+                book(Member::EnergyBlock(energy.len() - 1));
+                book(Member::Dissipator(nr + directs.len() - 1));
             }
             _ => {}
         }
@@ -223,6 +239,9 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
             for o in b.outputs() {
                 signal_names.push(b.signal_name(&node.name, &o));
                 signal_owner.push(block_nodes.len());
+                if let Some(owner) = node.owner {
+                    members.push((owner, Member::Signal(signal_names.len() - 1)));
+                }
             }
             block_nodes.push(idx);
         }
@@ -333,6 +352,9 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
             probe_rows.push(eq.take(Var::E(b))?);
             probe_rows.push(eq.expr(Var::F(b))?.scaled(Scale::constant(m.sigma(b, idx))));
             boundary.push((inst.clone(), port.clone()));
+            if let Some(owner) = node.owner {
+                members.push((owner, Member::Port(boundary.len() - 1)));
+            }
         }
     }
     let probe = SparseProgram::from_rows(&probe_rows, col_of(n, nr));
@@ -371,7 +393,10 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
 
     let diag_k = (energy.len() == n && energy.iter().all(|b| b.quadratic.is_some()))
         .then(|| energy.iter().map(|b| b.quadratic.expect("checked")).collect());
-    Ok(Phs {
+    let subsystems = subsystem_table(&m.instances, &members);
+    let mut phs = Phs {
+        subsystems,
+        names: NameIndex::default(),
         diag_k,
         states,
         energy,
@@ -393,7 +418,9 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
         boundary,
         loop_set,
         notes,
-    })
+    };
+    phs.names = NameIndex::build(&phs);
+    Ok(phs)
 }
 
 /// The expression of an effort or flow measured at a node.

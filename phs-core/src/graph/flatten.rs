@@ -43,6 +43,10 @@ pub(crate) struct FlatNode {
     pub bonds: Bonds,
     /// For a port junction of a subsystem: (instance name, port name) for messages.
     pub port_of: Option<Box<(String, String)>>,
+    /// The innermost subsystem instance it was expanded from (an index into
+    /// [`FlatModel::instances`]); `None` at the top level. This, not the name, is what the
+    /// compiled system's subsystem table is built from.
+    pub owner: Option<u32>,
 }
 
 /// The bonds of a node: inline up to four (almost every node), on the heap beyond. Saves one
@@ -109,6 +113,9 @@ pub(crate) struct FlatModel {
     /// `ctrl.inner`) with the index of its first own bond: its bonds are
     /// `bonds[start..start + n]` in the order of its [`BondGraph::bonds`].
     pub parts: Vec<(String, usize)>,
+    /// Each embedded subsystem instance in the order its expansion began (outer ones before
+    /// the ones nested in them): its path and the instance it is nested in.
+    pub instances: Vec<(String, Option<u32>)>,
 }
 
 impl FlatModel {
@@ -132,7 +139,7 @@ impl FlatModel {
 /// Expands `graph` (and its subsystems, recursively) into a flat model.
 pub(crate) fn flatten(graph: &BondGraph) -> Result<FlatModel> {
     let mut out = FlatModel::default();
-    flatten_into(graph, "", true, &mut out)?;
+    flatten_into(graph, "", None, &mut out)?;
     // incident bonds per node, by counting sort (no allocation per node)
     let nn = out.nodes.len();
     let mut start = vec![0usize; nn + 1];
@@ -171,7 +178,9 @@ struct Boundary {
 }
 
 /// Flattens `graph` into `out`; returns its boundary (the flat nodes its ports became).
-fn flatten_into(graph: &BondGraph, prefix: &str, top: bool, out: &mut FlatModel) -> Result<Boundary> {
+/// `owner` is the instance `graph` is the inside of (`None` for the top level).
+fn flatten_into(graph: &BondGraph, prefix: &str, owner: Option<u32>, out: &mut FlatModel) -> Result<Boundary> {
+    let top = owner.is_none();
     let g = graph.raw();
     out.nodes.reserve(g.node_count());
     out.bonds.reserve(g.edge_count());
@@ -181,11 +190,15 @@ fn flatten_into(graph: &BondGraph, prefix: &str, top: bool, out: &mut FlatModel)
         let node = &g[idx];
         let name = format!("{prefix}{}", node.name);
         let push = |out: &mut FlatModel, kind: FlatKind, port_of: Option<Box<(String, String)>>| {
-            out.nodes.push(FlatNode { name: name.clone(), kind, bonds: Bonds::default(), port_of });
+            out.nodes.push(FlatNode { name: name.clone(), kind, bonds: Bonds::default(), port_of, owner });
             out.nodes.len() - 1
         };
         let target = match &node.element.kind {
-            ElementKind::Subsystem(sub) => Target::Part(flatten_into(sub, &format!("{name}."), false, out)?),
+            ElementKind::Subsystem(sub) => {
+                out.instances.push((name.clone(), owner));
+                let inst = (out.instances.len() - 1) as u32;
+                Target::Part(flatten_into(sub, &format!("{name}."), Some(inst), out)?)
+            }
             ElementKind::SignalPort(direction, default) => {
                 let open = top && *direction == SignalDirection::Input;
                 let i = push(out, FlatKind::Block(Arc::new(SignalRelay { open, default: *default })), None);

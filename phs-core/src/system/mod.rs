@@ -23,6 +23,7 @@
 mod bounds;
 mod describe;
 mod eval;
+pub(crate) mod ids;
 mod jacobian;
 mod matrices;
 pub(crate) mod program;
@@ -30,6 +31,7 @@ mod sparse;
 
 pub use bounds::UnboundedEnergy;
 pub use eval::{PowerBalance, Workspace};
+pub use ids::{DissipatorId, EnergyBlockId, InputId, PortId, SignalId, StateId, Subsystem, SubsystemId};
 pub use jacobian::FlowJacobian;
 pub use matrices::PhsMatrices;
 pub use sparse::SparseMatrix;
@@ -254,6 +256,10 @@ pub struct Phs {
     /// `Some(k)` when `H = ½ Σ kᵢ xᵢ²` (every storage a linear one-port): hot loops then work
     /// on this dense vector instead of the blocks.
     pub(crate) diag_k: Option<Vec<f64>>,
+    /// The embedded subsystem instances and what came from each (built by the flattening).
+    pub(crate) subsystems: Vec<Subsystem>,
+    /// Name → position maps, built once at compile time.
+    pub(crate) names: ids::NameIndex,
 }
 
 impl Phs {
@@ -277,9 +283,9 @@ impl Phs {
     pub fn state_names(&self) -> Vec<String> {
         self.states.iter().map(|s| s.name.clone()).collect()
     }
-    /// Index of the state called `name`.
+    /// Index of the state called `name` (the position of [`state_id`](Self::state_id)).
     pub fn state_index(&self, name: &str) -> Option<usize> {
-        self.states.iter().position(|s| s.name == name)
+        self.state_id(name).map(StateId::index)
     }
     /// The storage elements and their laws.
     pub fn energy_blocks(&self) -> &[EnergyBlock] {
@@ -293,17 +299,18 @@ impl Phs {
     pub fn inputs(&self) -> &[InputPort] {
         &self.inputs
     }
-    /// Index of the input called `name` (`force.e`) or of its element (`force`).
+    /// Index of the input called `name` (`force.e`) or of its element (`force`) (the
+    /// position of [`input_id`](Self::input_id)).
     pub fn input_index(&self, name: &str) -> Option<usize> {
-        self.inputs.iter().position(|i| i.name == name || i.element == name)
+        self.input_id(name).map(InputId::index)
     }
     /// Signal names (`block.output`), in order.
     pub fn signal_names(&self) -> &[String] {
         &self.signal_names
     }
-    /// Index of a signal.
+    /// Index of a signal (the position of [`signal_id`](Self::signal_id)).
     pub fn signal_index(&self, name: &str) -> Option<usize> {
-        self.signal_names.iter().position(|s| s == name)
+        self.signal_id(name).map(SignalId::index)
     }
     /// The initial state declared by the elements.
     pub fn initial_state(&self) -> Vec<f64> {
