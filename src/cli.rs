@@ -668,9 +668,15 @@ fn simulate_cmd(
     }
     if let Some(f) = plot_file {
         let trace = thinned.into_trace();
-        let t = trace.column("t").unwrap_or_default();
-        let data: Vec<(String, Vec<f64>)> =
-            trace.names().iter().skip(1).map(|n| (n.clone(), trace.column(n).unwrap_or_default())).collect();
+        let missing = |e: phs_solvers::MissingColumn| CliError::Failed(e.to_string());
+        let t = trace.require_values(phs_solvers::columns::TIME).map_err(missing)?;
+        let data: Vec<(String, Vec<f64>)> = trace
+            .names()
+            .iter()
+            .skip(1)
+            .map(|n| trace.require_values(n).map(|c| (n.clone(), c)))
+            .collect::<Result<_, _>>()
+            .map_err(missing)?;
         let panels: Vec<crate::plot::Panel<'_>> = data
             .iter()
             .map(|(n, d)| crate::plot::Panel {

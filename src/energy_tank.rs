@@ -9,11 +9,15 @@
 use std::fmt;
 use std::str::FromStr;
 
-use phs_core::{BondGraph, Phs, PhsError, compile};
-use phs_elements::controllers::{ImpedanceLaw, LAW_OUTPUTS};
+use phs_core::{BondGraph, ElementId, Phs, PhsError, compile};
+use phs_elements::controllers::{ImpedanceHandle, ImpedanceLaw, TankHandle};
 use phs_elements::{DamperEnergy, EnergyTankController, ImpedanceController, Mass, Profile, TankParams};
-use phs_solvers::{Method, SignalMode, SimulationFailure, SimulationOptions, SimulationResult, Trace, simulate};
+use phs_solvers::{
+    Method, MissingColumn, SignalMode, SimulationFailure, SimulationOptions, SimulationResult, Trace, columns, simulate,
+};
 use serde::Serialize;
+
+use crate::experiments::WorldNames;
 
 /// Smooth-gate width (J) of the scenarios in which the tank runs low: at least `dt·P_cmax/2`
 /// for `dt` up to 5 ms, so that the tank never falls below `ε` (the paper's hard gate would
@@ -71,14 +75,6 @@ impl Scenario {
             Scenario::Exp2 => 6.0,
             Scenario::Head => 2.0,
             _ => 3.0,
-        }
-    }
-
-    /// The plant's momentum state (`mass.p`, or `link.p` for the rotational experiments).
-    pub fn plant_state(self) -> &'static str {
-        match self {
-            Scenario::Exp1 | Scenario::Exp1Friction | Scenario::Exp2 => "link.p",
-            _ => "mass.p",
         }
     }
 
@@ -188,9 +184,68 @@ impl RunOptions {
     }
 }
 
+/// The instance name of the controller part in every closed loop.
+pub const CONTROLLER: &str = "ctrl";
+
+/// The controller's quantities, named as the compiled closed loop calls them (from the
+/// part's handle, placed at [`CONTROLLER`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ControllerNames {
+    /// The energy-tank controller.
+    Tank(Box<TankHandle>),
+    /// The constant impedance controller.
+    Constant(ImpedanceHandle),
+}
+
+impl ControllerNames {
+    /// The names when the part is embedded as `instance`.
+    pub fn at(&self, instance: &str) -> Self {
+        match self {
+            ControllerNames::Tank(h) => ControllerNames::Tank(Box::new(h.at(instance))),
+            ControllerNames::Constant(h) => ControllerNames::Constant(h.at(instance)),
+        }
+    }
+    /// The plant position the controller integrates.
+    pub fn position(&self) -> &str {
+        match self {
+            ControllerNames::Tank(h) => &h.position,
+            ControllerNames::Constant(h) => &h.position,
+        }
+    }
+}
+
+/// What the trace and ledger readers need to know about a closed loop, from the parts that
+/// built it: no reader spells a column name.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoopNames {
+    /// The plant's momentum state.
+    pub plant: String,
+    /// The controller's instance path.
+    pub controller_instance: String,
+    /// The controller's quantities.
+    pub controller: ControllerNames,
+    /// The experiment's world (friction, obstacle, push, head), empty for the reference
+    /// scenarios.
+    pub world: WorldNames,
+}
+
+/// A closed loop and the names of its quantities.
+#[derive(Debug, Clone)]
+pub struct ClosedLoop {
+    /// The graph.
+    pub graph: BondGraph,
+    /// Its names.
+    pub names: LoopNames,
+}
+
 /// The closed loop: the plant mass and the controller part (for the experiments, the graph of
 /// [`crate::experiments::closed_loop`]).
 pub fn closed_loop(opts: &RunOptions) -> Result<BondGraph, PhsError> {
+    build_closed_loop(opts).map(|c| c.graph)
+}
+
+/// [`closed_loop`] with the names of its quantities.
+pub fn build_closed_loop(opts: &RunOptions) -> Result<ClosedLoop, PhsError> {
     if opts.scenario.is_experiment() {
         return crate::experiments::closed_loop(opts);
     }
@@ -199,46 +254,147 @@ pub fn closed_loop(opts: &RunOptions) -> Result<BondGraph, PhsError> {
     let v = g.add_one("v")?;
     let mass = g.add("mass", Mass::new(p.plant_inertia))?;
     g.bond(v, mass)?;
-    let c = g.add_subsystem("ctrl", controller_part(opts)?)?;
+    let plant = state_of(&g, mass)?;
+    let (part, controller) = controller(opts)?;
+    let c = g.add_subsystem(CONTROLLER, part)?;
     g.bond(v, g.port_named(c, "plant")?)?;
-    Ok(g)
+    let names = LoopNames {
+        plant,
+        controller_instance: CONTROLLER.to_owned(),
+        controller: controller.at(CONTROLLER),
+        world: WorldNames::default(),
+    };
+    Ok(ClosedLoop { graph: g, names })
+}
+
+/// The compiled name of the state of `element` in `g`.
+pub(crate) fn state_of(g: &BondGraph, element: ElementId) -> Result<String, PhsError> {
+    g.state_name(element, 0)
+        .ok_or_else(|| PhsError::UnknownElement { name: format!("{} (a state)", g.name(element).unwrap_or("?")) })
 }
 
 /// The controller part of `opts` (tank or constant), with its port `plant`.
 pub fn controller_part(opts: &RunOptions) -> Result<BondGraph, PhsError> {
+    controller(opts).map(|(g, _)| g)
+}
+
+/// The controller part of `opts` and its quantities (relative to the part).
+pub fn controller(opts: &RunOptions) -> Result<(BondGraph, ControllerNames), PhsError> {
     let p = &opts.params;
     Ok(match opts.controller {
-        Controller::Tank => EnergyTankController::new(p.clone()).graph()?,
-        Controller::Constant => ImpedanceController {
-            law: ImpedanceLaw { stiffness: p.stiffness, damping: p.damping, reference: p.reference.clone() },
-            initial_position: p.initial_position,
+        Controller::Tank => {
+            let part = EnergyTankController::new(p.clone()).part()?;
+            (part.graph, ControllerNames::Tank(Box::new(part.handle)))
         }
-        .graph()?,
+        Controller::Constant => {
+            let part = ImpedanceController {
+                law: ImpedanceLaw { stiffness: p.stiffness, damping: p.damping, reference: p.reference.clone() },
+                initial_position: p.initial_position,
+            }
+            .part()?;
+            (part.graph, ControllerNames::Constant(part.handle))
+        }
     })
 }
 
+/// The names of the paper trace's columns ([`COLUMNS`]) and of the columns the experiments add
+/// ([`crate::experiments::extend_trace`]).
+pub mod column {
+    /// Time (s).
+    pub const T: &str = "t";
+    /// Plant position (m or rad).
+    pub const X: &str = "x";
+    /// Plant velocity.
+    pub const V: &str = "v";
+    /// Reference.
+    pub const X_D: &str = "x_d";
+    /// Error `x_d − x`.
+    pub const X_E: &str = "x_e";
+    /// `E_tot` (J).
+    pub const E_TOT: &str = "E_tot";
+    /// `P_c` (W).
+    pub const P_C: &str = "P_c";
+    /// `k_c`.
+    pub const K_C: &str = "k_c";
+    /// `b`.
+    pub const B: &str = "b";
+    /// `F_c`.
+    pub const F_C: &str = "F_c";
+    /// MTF ratio.
+    pub const U: &str = "u";
+    /// Tank state.
+    pub const S: &str = "s";
+    /// Tank energy (J).
+    pub const H_TANK: &str = "H_tank";
+    /// Plant energy (J).
+    pub const H_PLANT: &str = "H_plant";
+    /// Their sum (J).
+    pub const H_TOTAL: &str = "H_total";
+    /// The step's residual (J).
+    pub const RESIDUAL: &str = "residual";
+    /// Energy limit flag.
+    pub const ENERGY_LIMITED: &str = "energy_limited";
+    /// Power limit flag.
+    pub const POWER_LIMITED: &str = "power_limited";
+    /// Gate flag.
+    pub const TANK_GATED: &str = "tank_gated";
+    /// Experiments: the force the controller exerts.
+    pub const F_APPLIED: &str = "F_applied";
+    /// Experiments: `F_applied ẋ` (W).
+    pub const P_CTRL: &str = "P_ctrl";
+    /// Experiments: the rate of the plant's kinetic energy (W).
+    pub const P_PLANT: &str = "P_plant";
+    /// `exp1-friction`: the friction torque.
+    pub const TAU_FRICTION: &str = "tau_friction";
+    /// `exp2`: the penetration.
+    pub const DELTA: &str = "delta";
+    /// `exp2`: the contact torque.
+    pub const TAU_CONTACT: &str = "tau_contact";
+    /// `exp2`: 1 in contact.
+    pub const IN_CONTACT: &str = "in_contact";
+    /// `exp2`: the push torque.
+    pub const TAU_PUSH: &str = "tau_push";
+    /// `head`: head position (m).
+    pub const X_HEAD: &str = "x_head";
+    /// `head`: head velocity (m/s).
+    pub const V_HEAD: &str = "v_head";
+    /// `head`: contact force (N).
+    pub const F_CONTACT: &str = "F_contact";
+    /// `head`: head acceleration (m/s²).
+    pub const A_HEAD: &str = "a_head";
+    /// `head`: head acceleration (g).
+    pub const A_HEAD_G: &str = "a_head_g";
+    /// `head`: power into the head (W).
+    pub const P_HEAD: &str = "P_head";
+    /// `head`: power through the head's port (W).
+    pub const P_HEAD_PORT: &str = "P_head_port";
+}
+
 /// The columns of the paper trace, in order.
-pub const COLUMNS: [&str; 19] = [
-    "t",
-    "x",
-    "v",
-    "x_d",
-    "x_e",
-    "E_tot",
-    "P_c",
-    "k_c",
-    "b",
-    "F_c",
-    "u",
-    "s",
-    "H_tank",
-    "H_plant",
-    "H_total",
-    "residual",
-    "energy_limited",
-    "power_limited",
-    "tank_gated",
-];
+pub const COLUMNS: [&str; 19] = {
+    use column::*;
+    [
+        T,
+        X,
+        V,
+        X_D,
+        X_E,
+        E_TOT,
+        P_C,
+        K_C,
+        B,
+        F_C,
+        U,
+        S,
+        H_TANK,
+        H_PLANT,
+        H_TOTAL,
+        RESIDUAL,
+        ENERGY_LIMITED,
+        POWER_LIMITED,
+        TANK_GATED,
+    ]
+};
 
 /// The summary of a run (what `summary.json` holds).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -332,6 +488,8 @@ pub struct TankRun {
     pub trace: Trace,
     /// The summary.
     pub summary: Summary,
+    /// The names of the loop's quantities.
+    pub names: LoopNames,
 }
 
 /// What can go wrong.
@@ -341,6 +499,13 @@ pub enum RunError {
     Model(PhsError),
     /// The simulation failed (with the partial result).
     Simulation(Box<SimulationFailure>),
+    /// A column the paper trace is made from is not in the simulation's trace.
+    MissingColumn(MissingColumn),
+    /// The ledger has no entry for a part, input or dissipator the metrics read.
+    MissingLedgerEntry {
+        /// The entry's name.
+        name: String,
+    },
 }
 
 impl fmt::Display for RunError {
@@ -348,11 +513,19 @@ impl fmt::Display for RunError {
         match self {
             RunError::Model(e) => write!(f, "model: {e}"),
             RunError::Simulation(e) => write!(f, "simulation: {e}"),
+            RunError::MissingColumn(e) => write!(f, "trace: {e}"),
+            RunError::MissingLedgerEntry { name } => write!(f, "ledger: no entry for '{name}'"),
         }
     }
 }
 
 impl std::error::Error for RunError {}
+
+impl From<MissingColumn> for RunError {
+    fn from(e: MissingColumn) -> Self {
+        RunError::MissingColumn(e)
+    }
+}
 
 impl From<PhsError> for RunError {
     fn from(e: PhsError) -> Self {
@@ -362,31 +535,43 @@ impl From<PhsError> for RunError {
 
 /// Builds, compiles and simulates a scenario, and derives the paper trace and summary.
 pub fn run(opts: &RunOptions) -> Result<TankRun, RunError> {
-    let system = compile(&closed_loop(opts)?)?;
+    let ClosedLoop { graph, names } = build_closed_loop(opts)?;
+    let system = compile(&graph)?;
     let x0 = system.initial_state();
     let sim = SimulationOptions { mode: opts.mode, ..SimulationOptions::new(opts.method, opts.dt, opts.t_end) };
     let result = simulate(&system, &x0, sim).map_err(RunError::Simulation)?;
-    let (trace, summary) = paper_trace(opts, &result);
-    Ok(TankRun { system, result, trace, summary })
+    let (trace, summary) = paper_trace(opts, &names, &system, &result)?;
+    Ok(TankRun { system, result, trace, summary, names })
 }
 
-/// The paper's columns from a simulation trace.
-pub fn paper_trace(opts: &RunOptions, result: &SimulationResult) -> (Trace, Summary) {
+/// The paper's columns from a simulation trace of the closed loop `names` describes
+/// (compiled into `sys`). Every column it reads must be in the trace: a missing one is an
+/// error naming it (the constant controller has no tank, so its `u`, `s` and gate are 0).
+pub fn paper_trace(
+    opts: &RunOptions,
+    names: &LoopNames,
+    sys: &Phs,
+    result: &SimulationResult,
+) -> Result<(Trace, Summary), RunError> {
     let p = &opts.params;
     let tr = &result.trace;
-    let col = |name: &str| tr.column(name);
-    let t = col("t").unwrap_or_default();
+    let col = |name: &str| tr.require_values(name);
+    let t = col(columns::TIME)?;
     let nrows = t.len();
     let zeros = vec![0.0; nrows];
-    let mom = col(opts.scenario.plant_state()).unwrap_or_else(|| zeros.clone());
-    let x = col("ctrl.position.q").unwrap_or_else(|| zeros.clone());
+    let mom = col(&names.plant)?;
+    let x = col(names.controller.position())?;
     let v: Vec<f64> = mom.iter().map(|p0| p0 / p.plant_inertia).collect();
-    let tank = opts.controller == Controller::Tank;
-    let s = if tank { col("ctrl.tank.s").unwrap_or_else(|| zeros.clone()) } else { zeros.clone() };
     // the law's outputs as the controller computed them (held between samples in sampled mode)
+    let (tank, s, u, gated, law_cols) = match &names.controller {
+        ControllerNames::Tank(h) => {
+            let c = h.try_map(|n| tr.require(n), |n| tr.require(n))?;
+            let law: Vec<Vec<f64>> = c.law.as_array().iter().map(|&&id| tr.values(id)).collect();
+            (true, tr.values(c.tank), tr.values(c.u), tr.values(c.tank_gated), law)
+        }
+        ControllerNames::Constant(_) => (false, zeros.clone(), zeros.clone(), zeros.clone(), Vec::new()),
+    };
     let mut law_rows = Vec::with_capacity(nrows);
-    let law_cols: Vec<Vec<f64>> =
-        LAW_OUTPUTS.iter().map(|o| col(&format!("ctrl.law.{o}")).unwrap_or_else(|| zeros.clone())).collect();
     for i in 0..nrows {
         let mut out = [0.0; 11];
         if tank {
@@ -402,9 +587,7 @@ pub fn paper_trace(opts: &RunOptions, result: &SimulationResult) -> (Trace, Summ
         }
         law_rows.push(out);
     }
-    let u = if tank { col("ctrl.driver.u").unwrap_or_else(|| zeros.clone()) } else { zeros.clone() };
-    let gated = if tank { col("ctrl.driver.tank_gated").unwrap_or_else(|| zeros.clone()) } else { zeros.clone() };
-    let residual = col("residual").unwrap_or_else(|| zeros.clone());
+    let residual = col(columns::RESIDUAL)?;
     let mut out = Trace::new(COLUMNS.iter().map(|c| (*c).to_owned()).collect());
     let mut summary = Summary {
         scenario: opts.scenario,
@@ -494,11 +677,11 @@ pub fn paper_trace(opts: &RunOptions, result: &SimulationResult) -> (Trace, Summ
         summary.min_h_tank = 0.0;
     }
     if opts.scenario.is_experiment() {
-        let (extended, metrics) = crate::experiments::extend_trace(opts, result, out);
+        let (extended, metrics) = crate::experiments::extend_trace(opts, names, sys, result, out)?;
         summary.safety = Some(metrics);
-        return (extended, summary);
+        return Ok((extended, summary));
     }
-    (out, summary)
+    Ok((out, summary))
 }
 
 impl TankRun {
@@ -513,9 +696,10 @@ impl TankRun {
         let mut summary = self.summary.to_json();
         phs_solvers::unsigned_zeros(&mut summary);
         crate::files::write_atomic(&dir.join("summary.json"), serde_json::to_string_pretty(&summary)?.as_bytes())?;
-        let c = |name: &str| self.trace.column(name).unwrap_or_default();
-        let t = c("t");
-        let (xd, x, xe) = (c("x_d"), c("x"), c("x_e"));
+        use column::*;
+        let c = |name: &str| self.trace.require_values(name);
+        let t = c(T)?;
+        let (xd, x, xe) = (c(X_D)?, c(X)?, c(X_E)?);
         let s = |name, values| Series { name, values };
         write_svg(
             &dir.join("fig3_tracking.svg"),
@@ -530,7 +714,7 @@ impl TankRun {
             }],
         )?;
         let cols: Vec<Vec<f64>> =
-            ["E_tot", "P_c", "k_c", "b", "F_c", "H_tank", "H_plant", "H_total"].iter().map(|n| c(n)).collect();
+            [E_TOT, P_C, K_C, B, F_C, H_TANK, H_PLANT, H_TOTAL].into_iter().map(c).collect::<Result<_, _>>()?;
         let panel = |title, y_label, series, limits| Panel { title, y_label, series, limits };
         write_svg(
             &dir.join("fig4_safety.svg"),

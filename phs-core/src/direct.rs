@@ -301,7 +301,8 @@ impl DirectPhsBuilder {
             if !x.is_finite() {
                 return Err(violation(
                     name,
-                    ParameterViolation::finite(&format!("initial {}", self.states[k]), x).unwrap_err(),
+                    ParameterViolation::new(&format!("initial {}", self.states[k]), x, "must be a finite number")
+                        .with_field("initial"),
                 ));
             }
         }
@@ -349,6 +350,7 @@ fn violation(name: &str, v: ParameterViolation) -> PhsError {
         parameter: v.parameter,
         value: v.value,
         requirement: v.requirement,
+        field: v.field,
     }
 }
 
@@ -447,7 +449,8 @@ impl Hamiltonian for QuadraticEnergy {
                         &format!("Q[{i},{j}]"),
                         self.q[i + j * self.n],
                         "Q must be finite and symmetric",
-                    ));
+                    )
+                    .with_field("Q"));
                 }
             }
         }

@@ -69,6 +69,15 @@ pub enum PhsError {
         /// What was expected and what was found.
         reason: String,
     },
+    /// A name resolved against a compiled system (by a part's handle, a trace reader) that
+    /// the system does not have.
+    #[error("the compiled system has no {kind} '{name}'")]
+    UnknownQuantity {
+        /// What was looked for (`state`, `signal`, `input`, `subsystem`, …).
+        kind: String,
+        /// The name.
+        name: String,
+    },
     /// A parameter outside its physical range.
     #[error("element '{element}': parameter {parameter} = {value} is not physical ({requirement})")]
     NonPhysicalParameter {
@@ -80,6 +89,9 @@ pub enum PhsError {
         value: f64,
         /// The range it must lie in.
         requirement: String,
+        /// The parameter's key (the model-file field: `mass`, `stiffness`, `energy_limit`),
+        /// when the element knows it; model-file errors point at this field.
+        field: Option<String>,
     },
     /// A modulation input (MTF ratio, MSe value, modulated damping, ...) without a signal link.
     #[error("modulation input '{input}' of '{element}' has no signal link (connect a signal block output to it)")]

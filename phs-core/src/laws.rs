@@ -22,6 +22,9 @@ pub struct ParameterViolation {
     pub value: f64,
     /// What it must satisfy (e.g. `"must be > 0"`).
     pub requirement: String,
+    /// The parameter's key where the element is described (the model-file field or the
+    /// builder's field: `mass`, `stiffness`), when the element knows it ([`with_field`](Self::with_field)).
+    pub field: Option<String>,
 }
 
 impl ParameterViolation {
@@ -55,7 +58,12 @@ impl ParameterViolation {
     }
     /// A violation with a free-form requirement.
     pub fn new(parameter: &str, value: f64, requirement: &str) -> Self {
-        Self { parameter: parameter.to_owned(), value, requirement: requirement.to_owned() }
+        Self { parameter: parameter.to_owned(), value, requirement: requirement.to_owned(), field: None }
+    }
+    /// The same violation, with the key of the field the parameter comes from (`mass`).
+    pub fn with_field(mut self, field: &str) -> Self {
+        self.field = Some(field.to_owned());
+        self
     }
 }
 

@@ -68,6 +68,8 @@
 
 use std::sync::Arc;
 
+use crate::controllers::PartGraph;
+use crate::controllers::handle::{at, signal_of, state_of};
 use phs_core::{
     BondGraph, Element, ElementKind, Measure, ParameterViolation, PhsError, SignalBlock, SignalContext, SignalError,
     Storage, StorageKind, StorageLaw, Variable,
@@ -95,7 +97,7 @@ impl StorageLaw for ContactLaw {
         if d > 0.0 { self.stiffness } else { 0.0 }
     }
     fn validate(&self) -> Result<(), ParameterViolation> {
-        ParameterViolation::non_negative("contact stiffness k", self.stiffness)
+        ParameterViolation::non_negative("contact stiffness k", self.stiffness).map_err(|v| v.with_field("stiffness"))
     }
     fn describe(&self) -> String {
         format!("{}·max(0, δ)²/2", self.stiffness)
@@ -171,9 +173,15 @@ impl UnilateralContact {
     /// The subsystem graph (checks the parameters first). Inside: `contact` (state
     /// `contact.delta`), and with damping `damper` and the block `law` ([`HuntCrossley`]).
     pub fn graph(&self) -> Result<BondGraph, PhsError> {
+        self.part().map(|p| p.graph)
+    }
+
+    /// The subsystem graph and the [`ContactHandle`] naming its quantities.
+    pub fn part(&self) -> Result<PartGraph<ContactHandle>, PhsError> {
         let what = if self.rotational { "rotational contact" } else { "contact" };
         let unit = if self.rotational { ("N·m/rad", "N·m·s/rad²") } else { ("N/m", "N·s/m²") };
-        let check = |parameter: String, value: f64, ok: bool, requirement: &str| {
+        // `field` is this struct's field (a model file's contact checks its own fields first)
+        let check = |parameter: String, field: &str, value: f64, ok: bool, requirement: &str| {
             if ok {
                 Ok(())
             } else {
@@ -182,15 +190,16 @@ impl UnilateralContact {
                     parameter,
                     value,
                     requirement: requirement.to_owned(),
+                    field: Some(field.to_owned()),
                 })
             }
         };
         let k = self.stiffness;
-        check(format!("stiffness k [{}]", unit.0), k, k.is_finite() && k > 0.0, "must be finite and > 0")?;
+        check(format!("stiffness k [{}]", unit.0), "stiffness", k, k.is_finite() && k > 0.0, "must be finite and > 0")?;
         let c = self.damping;
-        check(format!("damping c [{}]", unit.1), c, c.is_finite() && c >= 0.0, "must be finite and >= 0")?;
+        check(format!("damping c [{}]", unit.1), "damping", c, c.is_finite() && c >= 0.0, "must be finite and >= 0")?;
         let d0 = self.initial_penetration;
-        check("initial penetration".into(), d0, d0.is_finite(), "must be finite")?;
+        check("initial penetration".into(), "initial_penetration", d0, d0.is_finite(), "must be finite")?;
         let mut g = BondGraph::new();
         let a = g.add_port("a", Variable::Flow)?;
         let rel = g.add_one("rel")?;
@@ -211,6 +220,7 @@ impl UnilateralContact {
         };
         let contact = g.add("contact", Element::new(ElementKind::Storage(storage), "contact_spring"))?;
         g.bond(rel, contact)?;
+        let mut damped = None;
         if c > 0.0 {
             let damper = g.add("damper", ModulatedDamper)?;
             g.bond(rel, damper)?;
@@ -218,8 +228,14 @@ impl UnilateralContact {
             g.link(Measure::state(contact), block, "delta")?;
             g.link(Measure::flow(rel), block, "rate")?;
             g.link(Measure::output(block, "damping"), damper, "damping")?;
+            damped = Some(DampedContact {
+                force: signal_of(&g, block, "force")?,
+                in_contact: signal_of(&g, block, "in_contact")?,
+                damper: g.name(damper).unwrap_or_default().to_owned(),
+            });
         }
-        Ok(g)
+        let handle = ContactHandle { delta: state_of(&g, contact)?, damped };
+        Ok(PartGraph { graph: g, handle })
     }
 }
 
@@ -239,6 +255,11 @@ pub struct Head {
 impl Head {
     /// The subsystem graph.
     pub fn graph(&self) -> Result<BondGraph, PhsError> {
+        self.part().map(|p| p.graph)
+    }
+
+    /// The subsystem graph and the [`HeadHandle`] naming its states.
+    pub fn part(&self) -> Result<PartGraph<HeadHandle>, PhsError> {
         let mut g = BondGraph::new();
         let port = g.add_port("impact", Variable::Effort)?;
         let v = g.add_one("v")?;
@@ -249,6 +270,58 @@ impl Head {
         for e in [mass, neck, damper] {
             g.bond(v, e)?;
         }
-        Ok(g)
+        let handle = HeadHandle { momentum: state_of(&g, mass)?, neck: state_of(&g, neck)? };
+        Ok(PartGraph { graph: g, handle })
+    }
+}
+
+/// The quantities of a [`UnilateralContact`] part, named as the compiled system and the
+/// trace call them (relative to the part; [`at`](Self::at) places them).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ContactHandle {
+    /// The penetration state `δ`.
+    pub delta: String,
+    /// With Hunt–Crossley damping: its law's outputs and its damper.
+    pub damped: Option<DampedContact>,
+}
+
+/// The damping side of a [`ContactHandle`].
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct DampedContact {
+    /// The total contact force (a signal).
+    pub force: String,
+    /// 1 while in contact (a signal).
+    pub in_contact: String,
+    /// The modulated damper (a dissipator).
+    pub damper: String,
+}
+
+impl ContactHandle {
+    /// The names when the part is embedded as `instance`.
+    pub fn at(&self, instance: &str) -> ContactHandle {
+        ContactHandle {
+            delta: at(instance, &self.delta),
+            damped: self.damped.as_ref().map(|d| DampedContact {
+                force: at(instance, &d.force),
+                in_contact: at(instance, &d.in_contact),
+                damper: at(instance, &d.damper),
+            }),
+        }
+    }
+}
+
+/// The states of a [`Head`] part, named as the compiled system and the trace call them.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct HeadHandle {
+    /// The head's momentum `p`.
+    pub momentum: String,
+    /// The neck's displacement from rest `q`.
+    pub neck: String,
+}
+
+impl HeadHandle {
+    /// The names when the part is embedded as `instance`.
+    pub fn at(&self, instance: &str) -> HeadHandle {
+        HeadHandle { momentum: at(instance, &self.momentum), neck: at(instance, &self.neck) }
     }
 }

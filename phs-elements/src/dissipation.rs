@@ -23,6 +23,8 @@ use phs_core::{Element, ElementKind, IntoElement, ParameterViolation, ResistiveL
 pub struct LinearLaw {
     r: f64,
     param: &'static str,
+    /// The element's field the parameter comes from (`damping`, `resistance`).
+    field: &'static str,
 }
 
 impl ResistiveLaw for LinearLaw {
@@ -36,7 +38,7 @@ impl ResistiveLaw for LinearLaw {
         Some(self.r)
     }
     fn validate(&self) -> Result<(), ParameterViolation> {
-        ParameterViolation::non_negative(self.param, self.r)
+        ParameterViolation::non_negative(self.param, self.r).map_err(|v| v.with_field(self.field))
     }
     fn describe(&self) -> String {
         format!("e = {}·f", self.r)
@@ -63,7 +65,7 @@ macro_rules! linear_resistor {
         }
         impl IntoElement for $name {
             fn into_element(self) -> Element {
-                resistor(LinearLaw { r: self.$field, param: $param }, $type)
+                resistor(LinearLaw { r: self.$field, param: $param, field: stringify!($field) }, $type)
             }
         }
     };
@@ -108,6 +110,7 @@ impl ResistiveLaw for QuadraticDrag {
     }
     fn validate(&self) -> Result<(), ParameterViolation> {
         ParameterViolation::positive("drag coefficient c [N·s²/m²]", self.coefficient)
+            .map_err(|v| v.with_field("coefficient"))
     }
     fn describe(&self) -> String {
         format!("e = {}·f·|f|", self.coefficient)
@@ -224,9 +227,9 @@ impl ResistiveLaw for Friction {
         (self.viscous * f + self.coulomb * th, self.viscous + self.coulomb * (1.0 - th * th) / self.smoothing)
     }
     fn validate(&self) -> Result<(), ParameterViolation> {
-        ParameterViolation::non_negative("viscous friction b", self.viscous)?;
-        ParameterViolation::non_negative("Coulomb friction τ_c", self.coulomb)?;
-        ParameterViolation::positive("smoothing speed v_s", self.smoothing)
+        ParameterViolation::non_negative("viscous friction b", self.viscous).map_err(|v| v.with_field("viscous"))?;
+        ParameterViolation::non_negative("Coulomb friction τ_c", self.coulomb).map_err(|v| v.with_field("coulomb"))?;
+        ParameterViolation::positive("smoothing speed v_s", self.smoothing).map_err(|v| v.with_field("smoothing"))
     }
     fn describe(&self) -> String {
         format!("e = {}·f + {}·tanh(f/{})", self.viscous, self.coulomb, self.smoothing)

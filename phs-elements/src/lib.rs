@@ -63,7 +63,7 @@ pub mod storage;
 pub mod two_ports;
 
 pub use blocks::{Constant, FnBlock, Gain, TimeSignal, Timed};
-pub use contact::{ContactLaw, Head, HuntCrossley, UnilateralContact};
+pub use contact::{ContactHandle, ContactLaw, DampedContact, Head, HeadHandle, HuntCrossley, UnilateralContact};
 pub use controllers::{DamperEnergy, EnergyTankController, ImpedanceController, TankParams};
 pub use dissipation::{
     Damper, Friction, LinearLaw, ModulatedDamper, NonlinearResistor, QuadraticDrag, Resistor, RotationalDamper,

@@ -85,8 +85,8 @@ impl SignalBlock for HysteresisLatch {
         vec!["on".into()]
     }
     fn validate(&self) -> Result<(), ParameterViolation> {
-        ParameterViolation::finite("threshold", self.threshold)?;
-        ParameterViolation::non_negative("hysteresis", self.hysteresis)
+        ParameterViolation::finite("threshold", self.threshold).map_err(|v| v.with_field("threshold"))?;
+        ParameterViolation::non_negative("hysteresis", self.hysteresis).map_err(|v| v.with_field("hysteresis"))
     }
     fn state_len(&self) -> usize {
         1
@@ -171,8 +171,8 @@ impl SignalBlock for Integrator {
         vec!["value".into()]
     }
     fn validate(&self) -> Result<(), ParameterViolation> {
-        ParameterViolation::finite("initial", self.initial)?;
-        ParameterViolation::finite("gain", self.gain)
+        ParameterViolation::finite("initial", self.initial).map_err(|v| v.with_field("initial"))?;
+        ParameterViolation::finite("gain", self.gain).map_err(|v| v.with_field("gain"))
     }
     fn state_len(&self) -> usize {
         3
@@ -227,8 +227,9 @@ impl SignalBlock for LowPass {
         vec!["value".into()]
     }
     fn validate(&self) -> Result<(), ParameterViolation> {
-        ParameterViolation::positive("time_constant τ [s]", self.time_constant)?;
-        ParameterViolation::finite("initial", self.initial)
+        ParameterViolation::positive("time_constant τ [s]", self.time_constant)
+            .map_err(|v| v.with_field("time_constant"))?;
+        ParameterViolation::finite("initial", self.initial).map_err(|v| v.with_field("initial"))
     }
     fn state_len(&self) -> usize {
         3
@@ -291,13 +292,17 @@ impl SignalBlock for RateLimiter {
         vec!["value".into()]
     }
     fn validate(&self) -> Result<(), ParameterViolation> {
-        let slope = |p: &str, v: f64| {
-            if v > 0.0 { Ok(()) } else { Err(ParameterViolation::new(p, v, "must be > 0 (may be infinite)")) }
+        let slope = |p: &str, field: &str, v: f64| {
+            if v > 0.0 {
+                Ok(())
+            } else {
+                Err(ParameterViolation::new(p, v, "must be > 0 (may be infinite)").with_field(field))
+            }
         };
-        slope("rising [1/s]", self.rising)?;
-        slope("falling [1/s]", self.falling)?;
+        slope("rising [1/s]", "rising", self.rising)?;
+        slope("falling [1/s]", "falling", self.falling)?;
         match self.initial {
-            Some(v) => ParameterViolation::finite("initial", v),
+            Some(v) => ParameterViolation::finite("initial", v).map_err(|v| v.with_field("initial")),
             None => Ok(()),
         }
     }

@@ -28,16 +28,18 @@ use phs_core::{Element, ElementKind, IntoElement, ParameterViolation, Storage, S
 pub struct QuadraticLaw {
     k: f64,
     param: &'static str,
+    /// The element's field the parameter comes from (`mass`, `stiffness`).
+    field: &'static str,
     value: f64,
     allow_zero: bool,
 }
 
 impl QuadraticLaw {
-    fn stiffness(param: &'static str, value: f64) -> Self {
-        Self { k: value, param, value, allow_zero: true }
+    fn stiffness(param: &'static str, field: &'static str, value: f64) -> Self {
+        Self { k: value, param, field, value, allow_zero: true }
     }
-    fn inverse(param: &'static str, value: f64) -> Self {
-        Self { k: 1.0 / value, param, value, allow_zero: false }
+    fn inverse(param: &'static str, field: &'static str, value: f64) -> Self {
+        Self { k: 1.0 / value, param, field, value, allow_zero: false }
     }
 }
 
@@ -55,14 +57,19 @@ impl StorageLaw for QuadraticLaw {
         Some(self.k)
     }
     fn validate(&self) -> Result<(), ParameterViolation> {
+        let keyed = |v: ParameterViolation| v.with_field(self.field);
         if self.allow_zero {
-            ParameterViolation::non_negative(self.param, self.value)?;
+            ParameterViolation::non_negative(self.param, self.value).map_err(keyed)?;
         } else {
-            ParameterViolation::positive(self.param, self.value)?;
+            ParameterViolation::positive(self.param, self.value).map_err(keyed)?;
         }
         if !self.k.is_finite() {
             // a subnormal mass or capacitance: its inverse overflows
-            return Err(ParameterViolation::new(self.param, self.value, "is so small that its inverse overflows"));
+            return Err(keyed(ParameterViolation::new(
+                self.param,
+                self.value,
+                "is so small that its inverse overflows",
+            )));
         }
         Ok(())
     }
@@ -101,7 +108,7 @@ macro_rules! linear_storage {
         }
         impl IntoElement for $name {
             fn into_element(self) -> Element {
-                storage(StorageKind::$kind, QuadraticLaw::$ctor($param, self.$field), $state, self.initial, $type)
+                storage(StorageKind::$kind, QuadraticLaw::$ctor($param, stringify!($field), self.$field), $state, self.initial, $type)
             }
         }
     };
@@ -174,7 +181,8 @@ impl StorageLaw for TankLaw {
         Some(1.0)
     }
     fn validate(&self) -> Result<(), ParameterViolation> {
-        ParameterViolation::non_negative("initial energy [J]", self.initial_energy)
+        // a model file's tank declares it as `energy`
+        ParameterViolation::non_negative("initial energy [J]", self.initial_energy).map_err(|v| v.with_field("energy"))
     }
     fn describe(&self) -> String {
         "s²/2".into()
@@ -198,7 +206,13 @@ impl Displacement {
 
 impl IntoElement for Displacement {
     fn into_element(self) -> Element {
-        storage(StorageKind::C, QuadraticLaw::stiffness("stiffness", 0.0), "q", self.initial, "displacement")
+        storage(
+            StorageKind::C,
+            QuadraticLaw::stiffness("stiffness", "stiffness", 0.0),
+            "q",
+            self.initial,
+            "displacement",
+        )
     }
 }
 
@@ -236,8 +250,8 @@ impl StorageLaw for HardeningSpring {
         self.stiffness + 3.0 * self.hardening * q * q
     }
     fn validate(&self) -> Result<(), ParameterViolation> {
-        ParameterViolation::non_negative("stiffness k [N/m]", self.stiffness)?;
-        ParameterViolation::non_negative("hardening a [N/m³]", self.hardening)
+        ParameterViolation::non_negative("stiffness k [N/m]", self.stiffness).map_err(|v| v.with_field("stiffness"))?;
+        ParameterViolation::non_negative("hardening a [N/m³]", self.hardening).map_err(|v| v.with_field("hardening"))
     }
     fn describe(&self) -> String {
         format!("{}·q²/2 + {}·q⁴/4", self.stiffness, self.hardening)

@@ -79,4 +79,4 @@ pub use simulation::{
     unsigned_zeros,
 };
 pub use stepper::Statistics;
-pub use trace::{ColumnId, MissingColumn, Trace};
+pub use trace::{ColumnId, MissingColumn, Trace, columns};

@@ -360,19 +360,21 @@ fn invalid(option: &str, value: impl std::fmt::Debug, reason: &str) -> SolverErr
 
 /// The names of every trace column of `sys`, in order (see [`Trace`]).
 pub fn trace_columns(sys: &Phs) -> Vec<String> {
-    let mut names = vec!["t".to_owned()];
+    use crate::trace::columns::{DISSIPATED, ENERGY, RESIDUAL, SUPPLIED, TIME};
+    let mut names = vec![TIME.to_owned()];
     names.extend(sys.state_names());
     names.extend(sys.inputs().iter().map(|i| i.name.clone()));
     names.extend(sys.inputs().iter().map(|i| i.output.clone()));
     names.extend(sys.signal_names().iter().cloned());
-    names.extend(["H", "dissipated", "supplied", "residual"].map(String::from));
+    names.extend([ENERGY, DISSIPATED, SUPPLIED, RESIDUAL].map(String::from));
     names
 }
 
 /// Every trace column of `sys` with a one-line definition (the table in [`Trace`]'s docs,
 /// per column), for `phs check` and documentation.
 pub fn trace_column_definitions(sys: &Phs) -> Vec<(String, String)> {
-    let mut v = vec![("t".to_owned(), "time (s): t_start + k·dt exactly; a short last step ends at t_end".to_owned())];
+    use crate::trace::columns::{DISSIPATED, ENERGY, RESIDUAL, SUPPLIED, TIME};
+    let mut v = vec![(TIME.to_owned(), "time (s): t_start + k·dt exactly; a short last step ends at t_end".to_owned())];
     for st in sys.states() {
         v.push((st.name.clone(), format!("state of '{}' at t", st.element)));
     }
@@ -388,13 +390,13 @@ pub fn trace_column_definitions(sys: &Phs) -> Vec<(String, String)> {
     for n in sys.signal_names() {
         v.push((n.clone(), "signal: block output at (t, x), or the value held since the last sample".into()));
     }
-    v.push(("H".into(), "total stored energy H(x(t)) (J), evaluated at the recorded state".into()));
-    v.push(("dissipated".into(), "energy dissipated since t_start (J), cumulative".into()));
+    v.push((ENERGY.into(), "total stored energy H(x(t)) (J), evaluated at the recorded state".into()));
+    v.push((DISSIPATED.into(), "energy dissipated since t_start (J), cumulative".into()));
     v.push((
-        "supplied".into(),
+        SUPPLIED.into(),
         "energy supplied through the inputs since t_start (J, + into the system), cumulative".into(),
     ));
-    v.push(("residual".into(), "ΔH + D − S of the step ending at t (J, absolute), 0 on the first row".into()));
+    v.push((RESIDUAL.into(), "ΔH + D − S of the step ending at t (J, absolute), 0 on the first row".into()));
     v
 }
 

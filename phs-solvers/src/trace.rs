@@ -4,6 +4,21 @@ use std::io::{self, Write};
 
 use crate::output::{CsvSink, Sink};
 
+/// The names of the columns every trace has (besides the model's states, inputs, outputs and
+/// signals); see [`Trace`].
+pub mod columns {
+    /// Time (s).
+    pub const TIME: &str = "t";
+    /// Total stored energy `H(x(t))` (J).
+    pub const ENERGY: &str = "H";
+    /// Energy dissipated since the start (J).
+    pub const DISSIPATED: &str = "dissipated";
+    /// Energy supplied through the inputs since the start (J).
+    pub const SUPPLIED: &str = "supplied";
+    /// The step's `ΔH + D − S` (J).
+    pub const RESIDUAL: &str = "residual";
+}
+
 /// A column of a [`Trace`], resolved once by name ([`Trace::column_id`], [`Trace::require`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct ColumnId(usize);

@@ -27,12 +27,16 @@ mod report;
 
 pub use report::{Comparison, ComparisonRow, compare};
 
-use phs_core::{BondGraph, PhsError, TimeFunction};
-use phs_elements::{EffortSource, Friction, Head, Inertia, Mass, Profile, TankParams, UnilateralContact};
-use phs_solvers::{SimulationResult, Trace};
+use phs_core::{BondGraph, Phs, PhsError, TimeFunction};
+use phs_elements::{
+    ContactHandle, EffortSource, Friction, Head, HeadHandle, Inertia, Mass, Profile, TankParams, UnilateralContact,
+};
+use phs_solvers::{Ledger, SimulationResult, Trace};
 use serde::Serialize;
 
-use crate::energy_tank::{Controller, RunOptions, Scenario, controller_part};
+use crate::energy_tank::{
+    CONTROLLER, ClosedLoop, ControllerNames, LoopNames, RunError, RunOptions, Scenario, column, controller, state_of,
+};
 use crate::safety::{self, G};
 
 /// Link inertia of the paper's experiments (kg·m²).
@@ -73,8 +77,24 @@ pub fn push_profile() -> Profile {
     Profile::half_sine(PUSH.0, PUSH.1, PUSH.2)
 }
 
+/// The names of an experiment's world, from the elements and parts that built it (empty for
+/// the reference scenarios).
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct WorldNames {
+    /// `exp1-friction`: the joint friction (a dissipator).
+    pub friction: Option<String>,
+    /// `exp2`: the obstacle's instance path and its quantities.
+    pub obstacle: Option<(String, ContactHandle)>,
+    /// `exp2`: the human push (an effort source element).
+    pub push: Option<String>,
+    /// `head`: the robot–head contact's quantities.
+    pub contact: Option<ContactHandle>,
+    /// `head`: the head's instance path and its states.
+    pub head: Option<(String, HeadHandle)>,
+}
+
 /// The closed loop of an experiment.
-pub fn closed_loop(opts: &RunOptions) -> Result<BondGraph, PhsError> {
+pub fn closed_loop(opts: &RunOptions) -> Result<ClosedLoop, PhsError> {
     let p = &opts.params;
     let mut g = BondGraph::new();
     let (junction, plant) = if opts.scenario == Scenario::Head {
@@ -85,33 +105,44 @@ pub fn closed_loop(opts: &RunOptions) -> Result<BondGraph, PhsError> {
         (w, g.add("link", Inertia::new(p.plant_inertia))?)
     };
     g.bond(junction, plant)?;
-    let c = g.add_subsystem("ctrl", controller_part(opts)?)?;
+    let plant = state_of(&g, plant)?;
+    let (part, ctrl) = controller(opts)?;
+    let c = g.add_subsystem(CONTROLLER, part)?;
     g.bond(junction, g.port_named(c, "plant")?)?;
+    let mut world = WorldNames::default();
     match opts.scenario {
         Scenario::Exp1Friction => {
             let f = g.add("friction", Friction::new(FRICTION.0, FRICTION.1, FRICTION.2))?;
             g.bond(junction, f)?;
+            world.friction = g.name(f).map(str::to_owned);
         }
         Scenario::Exp2 => {
             let (at, k, c) = OBSTACLE;
             let obstacle = UnilateralContact::ground(k, at - p.initial_position).with_damping(c).rotational();
-            let o = g.add_subsystem("obstacle", obstacle.graph()?)?;
+            let part = obstacle.part()?;
+            let o = g.add_subsystem("obstacle", part.graph)?;
             g.bond(junction, g.port_named(o, "a")?)?;
             let push = g.add("push", EffortSource::new(push_profile()))?;
             g.bond(push, junction)?;
+            let instance = g.name(o).unwrap_or_default().to_owned();
+            world.obstacle = Some((instance.clone(), part.handle.at(&instance)));
+            world.push = g.name(push).map(str::to_owned);
         }
         Scenario::Head => {
             let (m, at, k, b) = HEAD;
-            let contact = UnilateralContact::between(HEAD_CONTACT, at - p.initial_position);
-            let c = g.add_subsystem("contact", contact.graph()?)?;
-            let head = Head { mass: m, neck_stiffness: k, neck_damping: b };
-            let h = g.add_subsystem("head", head.graph()?)?;
+            let contact = UnilateralContact::between(HEAD_CONTACT, at - p.initial_position).part()?;
+            let c = g.add_subsystem("contact", contact.graph)?;
+            let head = Head { mass: m, neck_stiffness: k, neck_damping: b }.part()?;
+            let h = g.add_subsystem("head", head.graph)?;
             g.bond(junction, g.port_named(c, "a")?)?;
             g.bond(g.port_named(c, "b")?, g.port_named(h, "impact")?)?;
+            world.contact = g.name(c).map(|c| contact.handle.at(c));
+            world.head = g.name(h).map(|h| (h.to_owned(), head.handle.at(h)));
         }
         _ => {}
     }
-    Ok(g)
+    let names = LoopNames { plant, controller_instance: CONTROLLER.to_owned(), controller: ctrl.at(CONTROLLER), world };
+    Ok(ClosedLoop { graph: g, names })
 }
 
 /// The safety metrics of a run (what `summary.json` adds for the experiments). Energies are
@@ -173,28 +204,37 @@ pub struct SafetyMetrics {
 /// energy, from the net force), and per scenario `tau_friction`; `delta`, `tau_contact`,
 /// `in_contact`, `tau_push`; `x_head`, `v_head`, `F_contact`, `a_head`, `a_head_g`, `P_head`,
 /// `P_head_port`.
-pub fn extend_trace(opts: &RunOptions, result: &SimulationResult, paper: Trace) -> (Trace, SafetyMetrics) {
+///
+/// Every column and ledger entry it reads must be there: a missing one is an error naming it.
+pub fn extend_trace(
+    opts: &RunOptions,
+    names: &LoopNames,
+    sys: &Phs,
+    result: &SimulationResult,
+    paper: Trace,
+) -> Result<(Trace, SafetyMetrics), RunError> {
     let raw = &result.trace;
     let n = paper.len();
-    let zeros = vec![0.0; n];
-    let col = |name: &str| raw.column(name).unwrap_or_else(|| zeros.clone());
-    let pcol = |name: &str| paper.column(name).unwrap_or_else(|| zeros.clone());
-    let (t, v) = (pcol("t"), pcol("v"));
-    let tank = opts.controller == Controller::Tank;
-    let f_applied: Vec<f64> = if tank {
-        let (u, s) = (col("ctrl.driver.u"), col("ctrl.tank.s"));
-        u.iter().zip(&s).map(|(u, s)| -u * s).collect()
-    } else {
-        col("ctrl.law.F")
+    let col = |name: &str| raw.require_values(name);
+    let pcol = |name: &str| paper.require_values(name);
+    let (t, v) = (pcol(column::T)?, pcol(column::V)?);
+    let f_applied: Vec<f64> = match &names.controller {
+        ControllerNames::Tank(h) => {
+            let (u, s) = (col(&h.u)?, col(&h.tank)?);
+            u.iter().zip(&s).map(|(u, s)| -u * s).collect()
+        }
+        ControllerNames::Constant(h) => col(&h.force)?,
     };
-    let mut names: Vec<String> = paper.names().to_vec();
+    let led = &result.ledger;
+    let world = &names.world;
+    let mut headers: Vec<String> = paper.names().to_vec();
     let mut extra: Vec<(String, Vec<f64>)> = Vec::new();
     let mut net = f_applied.clone();
     let mut m = SafetyMetrics {
         energy_into_obstacle: None,
         energy_from_human: None,
         work_on_head: None,
-        energy_from_controller: -safety::subsystem_energy(&result.ledger, "ctrl").unwrap_or(0.0),
+        energy_from_controller: -part_energy(led, &names.controller_instance)?,
         friction_loss: None,
         contact_loss: None,
         peak_contact_force: None,
@@ -205,15 +245,14 @@ pub fn extend_trace(opts: &RunOptions, result: &SimulationResult, paper: Trace) 
         peak_head_acceleration_g: None,
         impacts: None,
         contact_time: None,
-        max_tracking_error: safety::peak_abs(&t, &pcol("x_e")).0,
+        max_tracking_error: safety::peak_abs(&t, &pcol(column::X_E)?).0,
         max_controller_power: 0.0,
         max_plant_power: 0.0,
-        time_energy_limited: safety::time_where(&t, &pcol("energy_limited")),
-        time_power_limited: safety::time_where(&t, &pcol("power_limited")),
-        time_tank_gated: safety::time_where(&t, &pcol("tank_gated")),
-        final_tank_energy: pcol("H_tank").last().copied().unwrap_or(0.0),
+        time_energy_limited: safety::time_where(&t, &pcol(column::ENERGY_LIMITED)?),
+        time_power_limited: safety::time_where(&t, &pcol(column::POWER_LIMITED)?),
+        time_tank_gated: safety::time_where(&t, &pcol(column::TANK_GATED)?),
+        final_tank_energy: pcol(column::H_TANK)?.last().copied().unwrap_or(0.0),
     };
-    let led = &result.ledger;
     let contact_stats = |flag: &[f64]| {
         let impacts = flag.windows(2).filter(|w| w[0] <= 0.5 && w[1] > 0.5).count() + usize::from(flag[0] > 0.5);
         (impacts, safety::time_where(&t, flag))
@@ -225,33 +264,39 @@ pub fn extend_trace(opts: &RunOptions, result: &SimulationResult, paper: Trace) 
             for i in 0..n {
                 net[i] -= tau[i];
             }
-            m.friction_loss = safety::dissipated_energy(led, "friction");
-            extra.push(("tau_friction".into(), tau));
+            let friction = world.friction.as_deref().ok_or_else(|| missing("friction"))?;
+            m.friction_loss = Some(dissipated(sys, led, friction)?);
+            extra.push((column::TAU_FRICTION.into(), tau));
         }
         Scenario::Exp2 => {
-            let delta = col("obstacle.contact.delta");
-            let force = col("obstacle.law.force");
-            let in_contact = col("obstacle.law.in_contact");
+            let (instance, obstacle) = world.obstacle.as_ref().ok_or_else(|| missing("obstacle"))?;
+            let damped = obstacle.damped.as_ref().ok_or_else(|| missing("the obstacle's damping"))?;
+            let delta = col(&obstacle.delta)?;
+            let force = col(&damped.force)?;
+            let in_contact = col(&damped.in_contact)?;
             let push: Vec<f64> = t.iter().map(|&ti| push_profile().value(ti)).collect();
             for i in 0..n {
                 net[i] += push[i] - force[i];
             }
-            m.energy_into_obstacle = safety::subsystem_energy(led, "obstacle");
-            m.energy_from_human = safety::input_energy(led, "push.e");
-            m.contact_loss = safety::dissipated_energy(led, "obstacle.damper");
+            let push_source = world.push.as_deref().ok_or_else(|| missing("push"))?;
+            m.energy_into_obstacle = Some(part_energy(led, instance)?);
+            m.energy_from_human = Some(supplied(sys, led, push_source)?);
+            m.contact_loss = Some(dissipated(sys, led, &damped.damper)?);
             m.peak_contact_force = Some(safety::peak(&t, &force).0);
             let (impacts, time) = contact_stats(&in_contact);
             (m.impacts, m.contact_time) = (Some(impacts), Some(time));
             extra.extend([
-                ("delta".into(), delta),
-                ("tau_contact".into(), force),
-                ("in_contact".into(), in_contact),
-                ("tau_push".into(), push),
+                (column::DELTA.into(), delta),
+                (column::TAU_CONTACT.into(), force),
+                (column::IN_CONTACT.into(), in_contact),
+                (column::TAU_PUSH.into(), push),
             ]);
         }
         Scenario::Head => {
             let (mh, at, kn, bn) = HEAD;
-            let (q, ph, delta) = (col("head.neck.q"), col("head.mass.p"), col("contact.contact.delta"));
+            let (instance, head) = world.head.as_ref().ok_or_else(|| missing("head"))?;
+            let contact = world.contact.as_ref().ok_or_else(|| missing("contact"))?;
+            let (q, ph, delta) = (col(&head.neck)?, col(&head.momentum)?, col(&contact.delta)?);
             let x_head: Vec<f64> = q.iter().map(|q| at + q).collect();
             let v_head: Vec<f64> = ph.iter().map(|p| p / mh).collect();
             let force: Vec<f64> = delta.iter().map(|d| HEAD_CONTACT * d.max(0.0)).collect();
@@ -263,7 +308,7 @@ pub fn extend_trace(opts: &RunOptions, result: &SimulationResult, paper: Trace) 
             for i in 0..n {
                 net[i] -= force[i];
             }
-            m.work_on_head = safety::subsystem_energy(led, "head");
+            m.work_on_head = Some(part_energy(led, instance)?);
             m.peak_contact_force = Some(safety::peak(&t, &force).0);
             m.peak_head_power = Some(safety::peak(&t, &p_head).0);
             m.peak_head_port_power = Some(safety::peak(&t, &p_port).0);
@@ -273,13 +318,13 @@ pub fn extend_trace(opts: &RunOptions, result: &SimulationResult, paper: Trace) 
             let (impacts, time) = contact_stats(&flag);
             (m.impacts, m.contact_time) = (Some(impacts), Some(time));
             extra.extend([
-                ("x_head".into(), x_head),
-                ("v_head".into(), v_head),
-                ("F_contact".into(), force),
-                ("a_head".into(), a),
-                ("a_head_g".into(), a_g),
-                ("P_head".into(), p_head),
-                ("P_head_port".into(), p_port),
+                (column::X_HEAD.into(), x_head),
+                (column::V_HEAD.into(), v_head),
+                (column::F_CONTACT.into(), force),
+                (column::A_HEAD.into(), a),
+                (column::A_HEAD_G.into(), a_g),
+                (column::P_HEAD.into(), p_head),
+                (column::P_HEAD_PORT.into(), p_port),
             ]);
         }
         _ => {}
@@ -288,9 +333,12 @@ pub fn extend_trace(opts: &RunOptions, result: &SimulationResult, paper: Trace) 
     let p_plant: Vec<f64> = (0..n).map(|i| net[i] * v[i]).collect();
     m.max_controller_power = safety::peak(&t, &p_ctrl).0;
     m.max_plant_power = safety::peak(&t, &p_plant).0;
-    extra.splice(0..0, [("F_applied".into(), f_applied), ("P_ctrl".into(), p_ctrl), ("P_plant".into(), p_plant)]);
-    names.extend(extra.iter().map(|(k, _)| k.clone()));
-    let mut out = Trace::new(names);
+    extra.splice(
+        0..0,
+        [(column::F_APPLIED.into(), f_applied), (column::P_CTRL.into(), p_ctrl), (column::P_PLANT.into(), p_plant)],
+    );
+    headers.extend(extra.iter().map(|(k, _)| k.clone()));
+    let mut out = Trace::new(headers);
     let mut row = Vec::new();
     for i in 0..n {
         row.clear();
@@ -298,5 +346,27 @@ pub fn extend_trace(opts: &RunOptions, result: &SimulationResult, paper: Trace) 
         row.extend(extra.iter().map(|(_, c)| c[i]));
         out.push(&row);
     }
-    (out, m)
+    Ok((out, m))
+}
+
+fn missing(name: &str) -> RunError {
+    RunError::MissingLedgerEntry { name: name.to_owned() }
+}
+
+/// Energy into the part `instance` through its ports, from the ledger.
+fn part_energy(ledger: &Ledger, instance: &str) -> Result<f64, RunError> {
+    safety::subsystem_energy(ledger, instance).ok_or_else(|| missing(instance))
+}
+
+/// Energy dissipated by `element`: the ledger's dissipators are in the system's order, so the
+/// id resolved once indexes them.
+fn dissipated(sys: &Phs, ledger: &Ledger, element: &str) -> Result<f64, RunError> {
+    let id = sys.require_dissipator(element)?;
+    ledger.dissipators.get(id.index()).map(|d| d.energy).ok_or_else(|| missing(element))
+}
+
+/// Energy supplied by the source `element` (its input), as [`dissipated`].
+fn supplied(sys: &Phs, ledger: &Ledger, element: &str) -> Result<f64, RunError> {
+    let id = sys.require_input(element)?;
+    ledger.inputs.get(id.index()).map(|i| i.energy).ok_or_else(|| missing(element))
 }

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use crate::energy_tank::{Controller, RunError, RunOptions, Scenario, TankRun, run};
+use crate::energy_tank::{Controller, RunError, RunOptions, Scenario, TankRun, column, run};
 use crate::plot::{Panel, Series, write_svg};
 
 /// One scenario run with both controllers (same options otherwise).
@@ -131,16 +131,17 @@ impl Comparison {
     }
 
     fn write_figures(&self, dir: &Path) -> Result<Vec<String>, Box<dyn std::error::Error>> {
-        let tc = |name: &str| self.tank.trace.column(name).unwrap_or_default();
-        let cc = |name: &str| self.constant.trace.column(name).unwrap_or_default();
-        let t = tc("t");
+        // the paper trace's columns (a missing one is an error, never zeros)
+        let tc = |name: &str| self.tank.trace.require_values(name);
+        let cc = |name: &str| self.constant.trace.require_values(name);
+        let t = tc(column::T)?;
         let params = self.tank_params();
-        let (xd, x_t, x_c) = (tc("x_d"), tc("x"), cc("x"));
-        let (e_t, e_c) = (tc("E_tot"), cc("E_tot"));
-        let (pc_t, pc_c) = (tc("P_c"), cc("P_c"));
-        let (k_t, b_t, h_t) = (tc("k_c"), tc("b"), tc("H_tank"));
-        let (err_t, err_c) = (tc("x_e"), cc("x_e"));
-        let (pp_t, pp_c) = (tc("P_plant"), cc("P_plant"));
+        let (xd, x_t, x_c) = (tc(column::X_D)?, tc(column::X)?, cc(column::X)?);
+        let (e_t, e_c) = (tc(column::E_TOT)?, cc(column::E_TOT)?);
+        let (pc_t, pc_c) = (tc(column::P_C)?, cc(column::P_C)?);
+        let (k_t, b_t, h_t) = (tc(column::K_C)?, tc(column::B)?, tc(column::H_TANK)?);
+        let (err_t, err_c) = (tc(column::X_E)?, cc(column::X_E)?);
+        let (pp_t, pp_c) = (tc(column::P_PLANT)?, cc(column::P_PLANT)?);
         let s = |name, values| Series { name, values };
         let panel = |title, y_label, series, limits| Panel { title, y_label, series, limits };
         // the controller's limits and adaptation, shared by the exp1 and exp2 figures
@@ -204,7 +205,7 @@ impl Comparison {
                 files.extend([f6, f7, f8].map(String::from));
             }
             Scenario::Exp2 => {
-                let (tau_t, tau_c, push) = (tc("tau_contact"), cc("tau_contact"), tc("tau_push"));
+                let (tau_t, tau_c, push) = (tc(column::TAU_CONTACT)?, cc(column::TAU_CONTACT)?, tc(column::TAU_PUSH)?);
                 let f10 = "fig10_collision.svg";
                 let mut panels = vec![
                     panel(
@@ -231,10 +232,10 @@ impl Comparison {
                 files.push(f10.into());
             }
             Scenario::Head => {
-                let (xh_t, xh_c) = (tc("x_head"), cc("x_head"));
-                let (f_t, f_c) = (tc("F_contact"), cc("F_contact"));
-                let (a_t, a_c) = (tc("a_head_g"), cc("a_head_g"));
-                let (ph_t, ph_c) = (tc("P_head"), cc("P_head"));
+                let (xh_t, xh_c) = (tc(column::X_HEAD)?, cc(column::X_HEAD)?);
+                let (f_t, f_c) = (tc(column::F_CONTACT)?, cc(column::F_CONTACT)?);
+                let (a_t, a_c) = (tc(column::A_HEAD_G)?, cc(column::A_HEAD_G)?);
+                let (ph_t, ph_c) = (tc(column::P_HEAD)?, cc(column::P_HEAD)?);
                 let f = "fig_head_impact.svg";
                 write_svg(
                     &dir.join(f),

@@ -77,6 +77,7 @@ impl Fields<'_> {
             parameter: what.to_owned(),
             value: v,
             requirement: requirement.to_owned(),
+            field: Some(key.to_owned()),
         };
         Err(self.model.diag(&self.span(key), e.to_string()))
     }
@@ -729,14 +730,15 @@ fn graph_in(
                 };
                 let sub = EnergyTankController::new(p).graph().map_err(|e| match &e {
                     // the controller names itself: point at the field the parameter came from
-                    PhsError::NonPhysicalParameter { parameter, value, requirement, .. } => {
+                    PhsError::NonPhysicalParameter { parameter, value, requirement, field, .. } => {
                         let e = PhsError::NonPhysicalParameter {
                             element: name.to_owned(),
                             parameter: parameter.clone(),
                             value: *value,
                             requirement: requirement.clone(),
+                            field: field.clone(),
                         };
-                        match parameter_span(el, parameter) {
+                        match parameter_span(el, field.as_deref()) {
                             Some(s) => model.diag(&s, e.to_string()),
                             None => at(e),
                         }
@@ -757,6 +759,7 @@ fn graph_in(
                         parameter: what.to_owned(),
                         value: v,
                         requirement: "must be finite and >= 0".into(),
+                        field: Some(key.to_owned()),
                     };
                     Err(model.diag(&f.span(key), e.to_string()))
                 };
@@ -994,9 +997,9 @@ pub(crate) fn locate(model: &Model, e: &PhsError) -> Diagnostic {
     let top = name.as_deref().map(|n| n.split('.').next().unwrap_or(n));
     let el = top.and_then(|t| model.elements.iter().find(|el| el.name == t));
     let mut span = el.map_or(0..0, |el| el.spans.name.clone());
-    if let (PhsError::NonPhysicalParameter { element, parameter, .. }, Some(el)) = (e, el)
+    if let (PhsError::NonPhysicalParameter { element, field, .. }, Some(el)) = (e, el)
         && *element == el.name
-        && let Some(s) = parameter_span(el, parameter)
+        && let Some(s) = parameter_span(el, field.as_deref())
     {
         span = s;
     }
@@ -1009,25 +1012,21 @@ pub(crate) fn locate(model: &Model, e: &PhsError) -> Diagnostic {
     }
 }
 
-/// The field an element's parameter (as the element names it: "mass m [kg]", "initial energy
-/// [J]", "frequency [Hz]") comes from: the field it starts with, else the field named by one of
-/// its words, else the element's only profile.
-fn parameter_span(el: &ElementDef, parameter: &str) -> Option<std::ops::Range<usize>> {
+/// The span of the field a parameter error came from: the field the element reports
+/// ([`PhsError::NonPhysicalParameter`]'s `field`, the model-file key). Without one, the
+/// element's only profile field: a profile (a source's `value`) is a time function that checks
+/// itself without knowing which field holds it, and the compiler's own checks on a law (a
+/// resistor that would divide by zero in conductance form) see the law, not the field.
+fn parameter_span(el: &ElementDef, field: Option<&str>) -> Option<std::ops::Range<usize>> {
     let fields = &el.spans.fields;
-    let joined = parameter.replace(' ', "_");
-    let starts = fields.iter().find(|(k, _)| parameter.starts_with(k.as_str()) || joined.starts_with(k.as_str()));
-    let words = || {
-        let mut w = parameter.split(|c: char| !(c.is_alphanumeric() || c == '_'));
-        w.find_map(|w| fields.iter().find(|(k, _)| k.as_str() == w))
-    };
-    let profiles = || {
-        let mut p = fields.iter().filter(|(k, _)| matches!(el.fields.get(k.as_str()), Some(Value::Table(_))));
-        match (p.next(), p.next()) {
-            (Some(only), None) => Some(only),
-            _ => None,
-        }
-    };
-    starts.or_else(words).or_else(profiles).map(|(_, s)| s.clone())
+    if let Some(key) = field {
+        return fields.get(key).cloned();
+    }
+    let mut profiles = fields.iter().filter(|(k, _)| matches!(el.fields.get(k.as_str()), Some(Value::Table(_))));
+    match (profiles.next(), profiles.next()) {
+        (Some((_, only)), None) => Some(only.clone()),
+        _ => None,
+    }
 }
 
 /// `[simulation]` → options.

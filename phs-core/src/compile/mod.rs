@@ -63,6 +63,7 @@ fn check_divisions(m: &FlatModel, setter: &[usize]) -> Result<()> {
             return Err(PhsError::NonPhysicalParameter {
                 element: node.name.clone(),
                 parameter: "ratio".into(),
+                field: Some("ratio".into()),
                 value: 0.0,
                 requirement: "must be nonzero: in this causality the element divides by its ratio".into(),
             });
@@ -130,6 +131,8 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                         return Err(PhsError::NonPhysicalParameter {
                             element: node.name.clone(),
                             parameter: "resistance".into(),
+                            // the compiler sees the law, not the element's field
+                            field: None,
                             value: 0.0,
                             requirement: "must be > 0: in this causality the element computes f = e/r".into(),
                         });

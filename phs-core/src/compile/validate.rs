@@ -12,6 +12,7 @@ fn non_physical(element: &str, v: ParameterViolation) -> PhsError {
         parameter: v.parameter,
         value: v.value,
         requirement: v.requirement,
+        field: v.field,
     }
 }
 
@@ -23,7 +24,7 @@ pub(crate) fn validate(m: &FlatModel) -> Result<()> {
             FlatKind::Storage(s) => {
                 s.law.validate().map_err(|v| non_physical(&node.name, v))?;
                 ParameterViolation::finite(&format!("initial {}", s.state), s.initial)
-                    .map_err(|v| non_physical(&node.name, v))?;
+                    .map_err(|v| non_physical(&node.name, v.with_field("initial")))?;
             }
             FlatKind::Resistor(r) => {
                 r.law.validate().map_err(|v| non_physical(&node.name, v))?;
@@ -35,15 +36,18 @@ pub(crate) fn validate(m: &FlatModel) -> Result<()> {
                 }
             }
             FlatKind::Transformer(Ratio::Constant(r)) => {
-                ParameterViolation::finite("ratio n", *r).map_err(|v| non_physical(&node.name, v))?;
+                ParameterViolation::finite("ratio n", *r)
+                    .map_err(|v| non_physical(&node.name, v.with_field("ratio")))?;
             }
             FlatKind::Gyrator(Ratio::Constant(r)) => {
-                ParameterViolation::finite("ratio r", *r).map_err(|v| non_physical(&node.name, v))?;
+                ParameterViolation::finite("ratio r", *r)
+                    .map_err(|v| non_physical(&node.name, v.with_field("ratio")))?;
             }
             FlatKind::Block(b) => {
                 b.validate().map_err(|v| non_physical(&node.name, v))?;
                 if let crate::signal::BlockTiming::Sampled { rate } = b.timing() {
-                    ParameterViolation::positive("rate [Hz]", rate).map_err(|v| non_physical(&node.name, v))?;
+                    ParameterViolation::positive("rate [Hz]", rate)
+                        .map_err(|v| non_physical(&node.name, v.with_field("rate")))?;
                 }
             }
             _ => {}

@@ -350,6 +350,33 @@ impl BondGraph {
         self.graph.node_weight(id.0).map(|n| &n.element)
     }
 
+    /// The name the `k`-th state of `element` gets in the compiled system of this graph
+    /// (`mass.p`; a direct PHS has several states): the trace column it becomes. `None` when
+    /// the element has no such state. Part code uses it to hand out names that follow the
+    /// graph rather than spelling them again.
+    pub fn state_name(&self, element: ElementId, k: usize) -> Option<String> {
+        let node = self.graph.node_weight(element.0)?;
+        let state = match &node.element.kind {
+            ElementKind::Storage(s) if k == 0 => s.state.clone(),
+            ElementKind::Direct(d) => d.states().get(k)?.clone(),
+            _ => return None,
+        };
+        Some(format!("{}.{state}", node.name))
+    }
+
+    /// The name output `output` of the block (or signal port) `block` gets in the compiled
+    /// system of this graph (`law.E_tot`): the trace column it becomes. `None` when `block`
+    /// is no block or has no such output.
+    pub fn signal_name(&self, block: ElementId, output: &str) -> Option<String> {
+        let node = self.graph.node_weight(block.0)?;
+        match &node.element.kind {
+            ElementKind::Block(b) => b.outputs().iter().any(|o| o == output).then(|| b.signal_name(&node.name, output)),
+            // a signal port becomes a relay named after the port
+            ElementKind::SignalPort(..) => Some(node.name.clone()),
+            _ => None,
+        }
+    }
+
     /// All elements with their names, in insertion order.
     pub fn elements(&self) -> impl Iterator<Item = (ElementId, &str, &Element)> {
         self.graph.node_indices().map(|i| (ElementId(i), self.graph[i].name.as_str(), &self.graph[i].element))

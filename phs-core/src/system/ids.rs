@@ -237,6 +237,27 @@ impl super::Phs {
         self.names.subsystems.get(path).map(|&i| SubsystemId(i))
     }
 
+    /// [`state_id`](Self::state_id), with an error naming a missing state.
+    pub fn require_state(&self, name: &str) -> crate::Result<StateId> {
+        self.state_id(name).ok_or_else(|| unknown("state", name))
+    }
+    /// [`signal_id`](Self::signal_id), with an error naming a missing signal.
+    pub fn require_signal(&self, name: &str) -> crate::Result<SignalId> {
+        self.signal_id(name).ok_or_else(|| unknown("signal", name))
+    }
+    /// [`input_id`](Self::input_id), with an error naming a missing input.
+    pub fn require_input(&self, name: &str) -> crate::Result<InputId> {
+        self.input_id(name).ok_or_else(|| unknown("input", name))
+    }
+    /// [`dissipator_id`](Self::dissipator_id), with an error naming a missing dissipator.
+    pub fn require_dissipator(&self, name: &str) -> crate::Result<DissipatorId> {
+        self.dissipator_id(name).ok_or_else(|| unknown("dissipator", name))
+    }
+    /// [`subsystem_id`](Self::subsystem_id), with an error naming a missing instance.
+    pub fn require_subsystem(&self, path: &str) -> crate::Result<SubsystemId> {
+        self.subsystem_id(path).ok_or_else(|| unknown("subsystem", path))
+    }
+
     /// The state `id`.
     pub fn state(&self, id: StateId) -> Option<&super::StateInfo> {
         self.states.get(id.index())
@@ -279,6 +300,10 @@ impl super::Phs {
     pub fn subsystem_by_id(&self, id: SubsystemId) -> Option<&Subsystem> {
         self.subsystems.get(id.index())
     }
+}
+
+fn unknown(kind: &str, name: &str) -> crate::PhsError {
+    crate::PhsError::UnknownQuantity { kind: kind.to_owned(), name: name.to_owned() }
 }
 
 #[cfg(test)]
@@ -372,6 +397,8 @@ mod tests {
         // the bonded ports are no inputs of the whole
         assert_eq!((sys.n_inputs(), sys.input_id("ctrl_x")), (0, None));
         assert_eq!(sys.state_id("ctrl.m"), None);
+        let e = sys.require_state("ctrl.m").expect_err("an element, not a state");
+        assert_eq!(e.to_string(), "the compiled system has no state 'ctrl.m'");
         assert_eq!(sys.signal_id("ctrl.m.q"), None);
     }
 }

@@ -33,6 +33,7 @@
 
 use phs_core::{BondGraph, Measure, PhsError, SignalBlock, SignalContext, SignalError, TimeFunction, Variable};
 
+use super::handle::{PartGraph, TankHandle, TankLawSignals, signal_of, state_of};
 use crate::dissipation::ModulatedDamper;
 use crate::profile::Profile;
 use crate::stateful::HysteresisLatch;
@@ -107,48 +108,56 @@ impl Default for TankParams {
     }
 }
 
-fn bad(element: &str, parameter: &str, value: f64, requirement: &str) -> PhsError {
+/// A parameter error; `field` is the [`TankParams`] field, which is also the key of a model
+/// file's `energy_tank_controller`.
+fn bad(element: &str, parameter: &str, field: &str, value: f64, requirement: &str) -> PhsError {
     PhsError::NonPhysicalParameter {
         element: element.to_owned(),
         parameter: parameter.to_owned(),
         value,
         requirement: requirement.to_owned(),
+        field: Some(field.to_owned()),
     }
 }
 
 impl TankParams {
     /// Checks the parameters; errors name the parameter.
     pub fn validate(&self, name: &str) -> Result<(), PhsError> {
-        let pos = |p: &str, v: f64| {
-            if v > 0.0 && v.is_finite() { Ok(()) } else { Err(bad(name, p, v, "must be finite and > 0")) }
+        let pos = |p: &str, f: &str, v: f64| {
+            if v > 0.0 && v.is_finite() { Ok(()) } else { Err(bad(name, p, f, v, "must be finite and > 0")) }
         };
-        let nonneg = |p: &str, v: f64| {
-            if v >= 0.0 && v.is_finite() { Ok(()) } else { Err(bad(name, p, v, "must be finite and >= 0")) }
+        let nonneg = |p: &str, f: &str, v: f64| {
+            if v >= 0.0 && v.is_finite() { Ok(()) } else { Err(bad(name, p, f, v, "must be finite and >= 0")) }
         };
-        nonneg("stiffness k_co", self.stiffness)?;
-        nonneg("damping b_o", self.damping)?;
+        nonneg("stiffness k_co", "stiffness", self.stiffness)?;
+        nonneg("damping b_o", "damping", self.damping)?;
         if self.energy_limit.is_nan() || self.energy_limit <= 0.0 {
-            return Err(bad(name, "energy limit E_max", self.energy_limit, "must be > 0 (may be infinite)"));
+            let e = self.energy_limit;
+            return Err(bad(name, "energy limit E_max", "energy_limit", e, "must be > 0 (may be infinite)"));
         }
         if self.power_limit.is_nan() || self.power_limit <= 0.0 {
-            return Err(bad(name, "power limit P_cmax", self.power_limit, "must be > 0 (may be infinite)"));
+            let p = self.power_limit;
+            return Err(bad(name, "power limit P_cmax", "power_limit", p, "must be > 0 (may be infinite)"));
         }
-        pos("epsilon", self.epsilon)?;
-        nonneg("gate hysteresis", self.gate_hysteresis)?;
-        nonneg("gate width", self.gate_width)?;
-        pos("plant inertia m", self.plant_inertia)?;
+        pos("epsilon", "epsilon", self.epsilon)?;
+        nonneg("gate hysteresis", "gate_hysteresis", self.gate_hysteresis)?;
+        nonneg("gate width", "gate_width", self.gate_width)?;
+        pos("plant inertia m", "plant_inertia", self.plant_inertia)?;
         if !self.initial_position.is_finite() {
-            return Err(bad(name, "initial position", self.initial_position, "must be finite"));
+            return Err(bad(name, "initial position", "initial_position", self.initial_position, "must be finite"));
         }
         if !self.initial_tank_energy.is_finite() || self.initial_tank_energy <= self.epsilon {
-            return Err(bad(name, "initial tank energy", self.initial_tank_energy, "must be finite and > epsilon"));
+            let h = self.initial_tank_energy;
+            return Err(bad(name, "initial tank energy", "initial_tank_energy", h, "must be finite and > epsilon"));
         }
         if let Some(ub) = self.tank_upper_bound
             && (ub.is_nan() || ub <= self.initial_tank_energy)
         {
-            return Err(bad(name, "tank upper bound", ub, "must exceed the initial tank energy"));
+            return Err(bad(name, "tank upper bound", "tank_upper_bound", ub, "must exceed the initial tank energy"));
         }
-        self.reference.validate().map_err(|v| bad(name, &format!("reference {}", v.parameter), v.value, &v.requirement))
+        self.reference
+            .validate()
+            .map_err(|v| bad(name, &format!("reference {}", v.parameter), "reference", v.value, &v.requirement))
     }
 }
 
@@ -314,6 +323,12 @@ impl EnergyTankController {
 
     /// The subsystem graph (checks the parameters first).
     pub fn graph(&self) -> Result<BondGraph, PhsError> {
+        self.part().map(|p| p.graph)
+    }
+
+    /// The subsystem graph and the [`TankHandle`] naming its states and signals (relative to
+    /// the part; [`TankHandle::at`] places them under the instance path).
+    pub fn part(&self) -> Result<PartGraph<TankHandle>, PhsError> {
         let p = &self.params;
         p.validate("energy tank controller")?;
         let mut g = BondGraph::new();
@@ -347,6 +362,14 @@ impl EnergyTankController {
             g.bond(v, damper)?;
             g.link(Measure::output(law, "b"), damper, "damping")?;
         }
-        Ok(g)
+        let handle = TankHandle {
+            tank: state_of(&g, tank)?,
+            position: state_of(&g, position)?,
+            law: TankLawSignals::try_from_outputs(|o| signal_of(&g, law, o))?,
+            u: signal_of(&g, driver, "u")?,
+            tank_gated: signal_of(&g, driver, "tank_gated")?,
+            tank_full: signal_of(&g, driver, "tank_full")?,
+        };
+        Ok(PartGraph { graph: g, handle })
     }
 }

@@ -4,6 +4,7 @@
 
 use phs_core::{BondGraph, Measure, PhsError, SignalBlock, SignalContext, SignalError, TimeFunction, Variable};
 
+use super::handle::{ImpedanceHandle, PartGraph, signal_of, state_of};
 use crate::profile::Profile;
 use crate::sources::ModulatedEffortSource;
 use crate::storage::Displacement;
@@ -49,6 +50,11 @@ pub struct ImpedanceController {
 impl ImpedanceController {
     /// The subsystem graph.
     pub fn graph(&self) -> Result<BondGraph, PhsError> {
+        self.part().map(|p| p.graph)
+    }
+
+    /// The subsystem graph and the [`ImpedanceHandle`] naming its states and signals.
+    pub fn part(&self) -> Result<PartGraph<ImpedanceHandle>, PhsError> {
         let mut g = BondGraph::new();
         let port = g.add_port("plant", Variable::Flow)?;
         let v = g.add_one("v")?;
@@ -61,6 +67,12 @@ impl ImpedanceController {
         g.link(Measure::state(position), law, "x")?;
         g.link(Measure::flow(v), law, "v")?;
         g.link(Measure::output(law, "F"), actuator, "value")?;
-        Ok(g)
+        let handle = ImpedanceHandle {
+            position: state_of(&g, position)?,
+            force: signal_of(&g, law, "F")?,
+            x_d: signal_of(&g, law, "x_d")?,
+            x_e: signal_of(&g, law, "x_e")?,
+        };
+        Ok(PartGraph { graph: g, handle })
     }
 }

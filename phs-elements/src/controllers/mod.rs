@@ -7,12 +7,18 @@
 //! * [`ImpedanceController`]: the constant-parameter impedance controller it is compared with
 //!   (a force source; no tank, no limits).
 //!
+//! Each gives its graph with a handle ([`PartGraph`]: [`TankHandle`], [`ImpedanceHandle`])
+//! whose fields name the controller's states and signals, so scenario code resolves them once
+//! instead of spelling trace columns.
+//!
 //! Both are [`BondGraph`](phs_core::BondGraph)s with one port, `plant`, to bond *from* the
 //! plant's velocity junction (power flows from the plant into the controller's port), and work
 //! for translational (m, N, m/s) and rotational (rad, N·m, rad/s) plants alike.
 
 mod energy_tank;
+pub(crate) mod handle;
 mod impedance;
 
 pub use energy_tank::{DamperEnergy, EnergyTankController, LAW_OUTPUTS, TankDriver, TankLaw, TankParams};
+pub use handle::{ImpedanceHandle, PartGraph, TankHandle, TankLawSignals};
 pub use impedance::{ImpedanceController, ImpedanceLaw};

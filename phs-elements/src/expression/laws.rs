@@ -51,7 +51,8 @@ impl StorageLaw for ExprStorage {
                     "must be finite (with its derivatives) at the initial state {} = {}",
                     self.state, self.initial
                 ),
-            ))
+            )
+            .with_field("H"))
         }
     }
     fn describe(&self) -> String {
