@@ -380,7 +380,17 @@ impl Reducer {
 
 impl Sink for Reducer {
     fn begin(&mut self, names: &[String]) -> std::io::Result<()> {
-        self.idx = self.metrics.iter().map(|m| names.iter().position(|n| *n == m.column).unwrap_or(0)).collect();
+        // checked against the model before any run; a missing column is still an error, never
+        // another column's values
+        self.idx = self
+            .metrics
+            .iter()
+            .map(|m| {
+                names.iter().position(|n| *n == m.column).ok_or_else(|| {
+                    std::io::Error::other(phs_solvers::MissingColumn { column: m.column.clone() }.to_string())
+                })
+            })
+            .collect::<std::io::Result<_>>()?;
         self.acc = self
             .metrics
             .iter()
