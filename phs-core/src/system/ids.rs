@@ -7,7 +7,7 @@
 //! the id. Which element came from which embedded subsystem is recorded while the graph is
 //! flattened ([`Subsystem`]), never recovered by matching name prefixes.
 
-use std::collections::HashMap;
+use std::hash::BuildHasher;
 
 macro_rules! id_type {
     ($(#[$doc:meta])* $name:ident) => {
@@ -103,26 +103,91 @@ impl Subsystem {
     }
 }
 
-/// The name → position maps of a compiled system, built once at compile time.
-#[derive(Debug, Clone, Default)]
-pub(crate) struct NameIndex {
-    pub states: HashMap<String, u32>,
-    /// Input names (`force.e`) and their elements (`force`).
-    pub inputs: HashMap<String, u32>,
-    pub signals: HashMap<String, u32>,
-    pub dissipators: HashMap<String, u32>,
-    pub energy_blocks: HashMap<String, u32>,
-    pub subsystems: HashMap<String, u32>,
+/// Positions by name, without a copy of the names: a hash table of positions whose keys are
+/// read, through `key`, from the lists the compiled system already holds. Built once at compile
+/// time; a lookup hashes the name once and compares it with the few candidates of its bucket.
+#[derive(Clone, Default)]
+pub(crate) struct NameMap {
+    table: hashbrown::HashTable<u32>,
+    hasher: hashbrown::DefaultHashBuilder,
 }
 
-/// A map from names to their first position (a later duplicate keeps the first, as a linear
-/// scan would).
-pub(crate) fn first_positions<'a>(names: impl IntoIterator<Item = &'a str>) -> HashMap<String, u32> {
-    let mut map = HashMap::new();
-    for (i, n) in names.into_iter().enumerate() {
-        map.entry(n.to_owned()).or_insert(i as u32);
+impl std::fmt::Debug for NameMap {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "NameMap({} names)", self.table.len())
     }
-    map
+}
+
+impl NameMap {
+    /// The table of entries `0..n` under the names `key(entry)`; of equal names the first
+    /// entry is kept, as a linear scan would find it.
+    fn build<'a>(n: usize, key: impl Fn(u32) -> &'a str) -> Self {
+        let hasher = hashbrown::DefaultHashBuilder::default();
+        let mut table = hashbrown::HashTable::with_capacity(n);
+        for e in 0..n as u32 {
+            let name = key(e);
+            let hash = hasher.hash_one(name);
+            if let hashbrown::hash_table::Entry::Vacant(v) =
+                table.entry(hash, |&o| key(o) == name, |&o| hasher.hash_one(key(o)))
+            {
+                v.insert(e);
+            }
+        }
+        Self { table, hasher }
+    }
+    /// The entry called `name`.
+    fn get<'a>(&self, name: &str, key: impl Fn(u32) -> &'a str) -> Option<u32> {
+        self.table.find(self.hasher.hash_one(name), |&e| key(e) == name).copied()
+    }
+}
+
+/// The name → position tables of a compiled system ([`NameMap`]s over its own lists).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct NameIndex {
+    states: NameMap,
+    /// Entry `2j` is input `j`'s name (`force.e`), `2j + 1` its element (`force`).
+    inputs: NameMap,
+    signals: NameMap,
+    dissipators: NameMap,
+    energy_blocks: NameMap,
+    subsystems: NameMap,
+}
+
+impl NameIndex {
+    /// The tables of a compiled system (once, at the end of compilation).
+    pub(crate) fn build(sys: &super::Phs) -> Self {
+        Self {
+            states: NameMap::build(sys.states.len(), |i| state_key(sys, i)),
+            inputs: NameMap::build(2 * sys.inputs.len(), |e| input_key(sys, e)),
+            signals: NameMap::build(sys.signal_names.len(), |i| signal_key(sys, i)),
+            dissipators: NameMap::build(sys.resistors.len() + sys.directs.len(), |i| dissipator_key(sys, i)),
+            energy_blocks: NameMap::build(sys.energy.len(), |i| block_key(sys, i)),
+            subsystems: NameMap::build(sys.subsystems.len(), |i| subsystem_key(sys, i)),
+        }
+    }
+}
+
+// The keys of the tables: the names in the system's lists (an entry out of range, which the
+// tables never hold, reads as the empty name).
+fn state_key(sys: &super::Phs, i: u32) -> &str {
+    sys.states.get(i as usize).map_or("", |s| s.name.as_str())
+}
+fn input_key(sys: &super::Phs, e: u32) -> &str {
+    sys.inputs
+        .get(e as usize / 2)
+        .map_or("", |i| if e.is_multiple_of(2) { i.name.as_str() } else { i.element.as_str() })
+}
+fn signal_key(sys: &super::Phs, i: u32) -> &str {
+    sys.signal_names.get(i as usize).map_or("", String::as_str)
+}
+fn dissipator_key(sys: &super::Phs, i: u32) -> &str {
+    sys.dissipator_name(DissipatorId(i)).unwrap_or("")
+}
+fn block_key(sys: &super::Phs, i: u32) -> &str {
+    sys.energy.get(i as usize).map_or("", |b| b.element.as_str())
+}
+fn subsystem_key(sys: &super::Phs, i: u32) -> &str {
+    sys.subsystems.get(i as usize).map_or("", |s| s.path.as_str())
 }
 
 /// What a flat node contributed to the compiled system, booked against the instance it came
@@ -176,27 +241,6 @@ pub(crate) fn subsystem_table(instances: &[(String, Option<u32>)], members: &[(u
     table
 }
 
-impl NameIndex {
-    /// The maps of a compiled system (once, at the end of compilation).
-    pub(crate) fn build(sys: &super::Phs) -> Self {
-        let mut inputs = HashMap::with_capacity(2 * sys.inputs.len());
-        for (j, i) in sys.inputs.iter().enumerate() {
-            inputs.entry(i.name.clone()).or_insert(j as u32);
-            inputs.entry(i.element.clone()).or_insert(j as u32);
-        }
-        let dissipators =
-            sys.resistors.iter().map(|r| r.element.as_str()).chain(sys.directs.iter().map(|d| d.element.as_str()));
-        Self {
-            states: first_positions(sys.states.iter().map(|s| s.name.as_str())),
-            inputs,
-            signals: first_positions(sys.signal_names.iter().map(String::as_str)),
-            dissipators: first_positions(dissipators),
-            energy_blocks: first_positions(sys.energy.iter().map(|b| b.element.as_str())),
-            subsystems: first_positions(sys.subsystems.iter().map(|s| s.path.as_str())),
-        }
-    }
-}
-
 /// Lookups by name (resolved once, through the maps built at compile time) and accessors by id.
 ///
 /// ```
@@ -214,27 +258,27 @@ impl NameIndex {
 impl super::Phs {
     /// The state called `name` (`mass.p`).
     pub fn state_id(&self, name: &str) -> Option<StateId> {
-        self.names.states.get(name).map(|&i| StateId(i))
+        self.names.states.get(name, |i| state_key(self, i)).map(StateId)
     }
     /// The input called `name` (`force.e`) or the input of the element `name` (`force`).
     pub fn input_id(&self, name: &str) -> Option<InputId> {
-        self.names.inputs.get(name).map(|&i| InputId(i))
+        self.names.inputs.get(name, |e| input_key(self, e)).map(|e| InputId(e / 2))
     }
     /// The signal called `name` (`ctrl.law.E_tot`).
     pub fn signal_id(&self, name: &str) -> Option<SignalId> {
-        self.names.signals.get(name).map(|&i| SignalId(i))
+        self.names.signals.get(name, |i| signal_key(self, i)).map(SignalId)
     }
     /// The dissipator of the element `name` (a resistive element or a direct PHS).
     pub fn dissipator_id(&self, name: &str) -> Option<DissipatorId> {
-        self.names.dissipators.get(name).map(|&i| DissipatorId(i))
+        self.names.dissipators.get(name, |i| dissipator_key(self, i)).map(DissipatorId)
     }
     /// The storage element `name`.
     pub fn energy_block_id(&self, name: &str) -> Option<EnergyBlockId> {
-        self.names.energy_blocks.get(name).map(|&i| EnergyBlockId(i))
+        self.names.energy_blocks.get(name, |i| block_key(self, i)).map(EnergyBlockId)
     }
     /// The embedded subsystem instance at `path` (`ctrl`, `ctrl.inner`).
     pub fn subsystem_id(&self, path: &str) -> Option<SubsystemId> {
-        self.names.subsystems.get(path).map(|&i| SubsystemId(i))
+        self.names.subsystems.get(path, |i| subsystem_key(self, i)).map(SubsystemId)
     }
 
     /// [`state_id`](Self::state_id), with an error naming a missing state.
