@@ -1,0 +1,215 @@
+//! The discrete gradient and the implicit midpoint rule: one stage, `x' = x + h F(∇̄H(x, x'))`
+//! with `F` at the midpoint (`∇̄H` the discrete gradient, or `∇H(x̄)` for the midpoint rule).
+//!
+//! A linear model, factored for the step, solves for the midpoint in one go
+//! ([`Stepper::predict_linear`]); otherwise Newton ([`super::driver`]) with the exact slope of
+//! the quotient and the signal coupling in its matrix. After convergence the increment is
+//! recomputed from the converged discrete gradient, so the balance holds to round-off.
+
+use phs_core::{Phs, PhsError};
+
+use super::driver::{Stages, Start};
+use super::{StepFailure, Stepper, amax};
+use crate::gradient::discrete_gradient;
+use crate::method::Method;
+
+/// One discrete-gradient (or midpoint) step from `x` at `t`, as the Newton loop sees it.
+struct OneStage<'a> {
+    sys: &'a Phs,
+    t: f64,
+    h: f64,
+    x: &'a [f64],
+    bs: &'a [f64],
+}
+
+impl Stages for OneStage<'_> {
+    const SLOW: f64 = 0.25;
+    const LINE_SEARCH: bool = true;
+    fn residual(&self, st: &mut Stepper, u: &[f64]) -> Result<f64, PhsError> {
+        st.residual_dg(self.sys, self.t, self.h, self.x, u, self.bs)
+    }
+    fn residual_vec<'s>(&self, st: &'s Stepper) -> &'s [f64] {
+        &st.r
+    }
+    fn refresh(&self, st: &mut Stepper, u: &[f64]) -> Result<(), StepFailure> {
+        st.refresh_one_stage(self.sys, self.t, self.h, self.x, u, self.bs)
+    }
+}
+
+impl Stepper {
+    /// Residual of the one-stage equation at the candidate `x1`; fills `f`, `r`. Returns
+    /// `max |r| / max(|x|, |x1|)`.
+    pub(super) fn residual_dg(
+        &mut self,
+        sys: &Phs,
+        t: f64,
+        h: f64,
+        x: &[f64],
+        cand: &[f64],
+        bs: &[f64],
+    ) -> Result<f64, PhsError> {
+        let mut scale = 0.0f64;
+        for ((xb, &a), &c) in self.xbar.iter_mut().zip(x).zip(cand) {
+            *xb = 0.5 * (a + c);
+            scale = amax(amax(scale, a), c);
+        }
+        // with H = ½ Σ kᵢ xᵢ² the discrete gradient is ∇H(x̄), which the update computes
+        let exact_at_midpoint = sys.quadratic_diagonal().is_some();
+        if !exact_at_midpoint {
+            let midpoint = self.method == Method::Midpoint;
+            discrete_gradient(sys, self.kind, midpoint, x, cand, &mut self.z, &mut self.grad);
+        }
+        let (xbar, z) = (std::mem::take(&mut self.xbar), std::mem::take(&mut self.z));
+        let mut f = std::mem::take(&mut self.f);
+        let res = self.eval(sys, t + 0.5 * h, &xbar, (!exact_at_midpoint).then_some(&z[..]), bs, &mut f);
+        self.xbar = xbar;
+        self.z = z;
+        self.f = f;
+        res?;
+        let mut norm = 0.0f64;
+        for (((r, &c), &a), &f) in self.r.iter_mut().zip(cand).zip(x).zip(&self.f) {
+            *r = c - a - h * f;
+            norm = amax(norm, *r);
+        }
+        Ok(norm / if scale > 0.0 { scale } else { 1.0 })
+    }
+
+    /// The step of a linear system with its matrix factored for `h`: one solve gives the
+    /// midpoint, `(I − h/2 A∇²H) x̄ = x + h/2 B u`, with `u` (and any signal) evaluated at
+    /// `(t + h/2, x)`; `x1 = 2x̄ − x`. Exact (to round-off) when nothing depends on `x`
+    /// nonlinearly; the residual check that follows decides, and Newton goes on if not.
+    pub(super) fn predict_linear(
+        &mut self,
+        sys: &Phs,
+        t: f64,
+        h: f64,
+        x: &[f64],
+        bs: &[f64],
+        x1: &mut [f64],
+    ) -> Result<(), PhsError> {
+        if !sys.update_inputs(t + 0.5 * h, &mut self.ws) {
+            self.update(sys, t + 0.5 * h, x, bs)?;
+        }
+        x1.copy_from_slice(x);
+        let u = self.ws.inputs();
+        for &(i, j, b) in &self.input_flow {
+            x1[i] += 0.5 * h * b * u[j];
+        }
+        self.newton.as_mut().expect("implicit method").solve(x1);
+        for (c, &a) in x1.iter_mut().zip(x) {
+            *c = 2.0 * *c - a;
+        }
+        Ok(())
+    }
+
+    pub(super) fn step_dg(
+        &mut self,
+        sys: &Phs,
+        t: f64,
+        h: f64,
+        x: &[f64],
+        bs: &[f64],
+        out: &mut [f64],
+    ) -> Result<(usize, f64), StepFailure> {
+        let mut x1 = std::mem::take(&mut self.x1);
+        let mut xt = std::mem::take(&mut self.xt);
+        let mut d = std::mem::take(&mut self.d);
+        let predicted = self.lti && self.factored_h == h;
+        // the finite-difference coupling makes Newton's rate about 1e-8 instead of quadratic,
+        // so one iteration can stop just under the tolerance; the step's balance error is of
+        // the order of the last residual times the increment, so a coupled step goes on to a
+        // hundredth of it (in practice: one more iteration, round-off balance)
+        let coupled = self.newton.as_ref().is_some_and(|m| !m.coupling.states.is_empty());
+        // a nonlinear step refreshes the matrix at its first iteration, so that Newton
+        // converges quadratically and its last residual is far below the tolerance (keeping
+        // the last step's matrix saves factorizations but leaves the residual near the
+        // tolerance: measured 2e-12 relative balance error at a contact)
+        let start = Start {
+            tol: if coupled { 0.01 * self.tol } else { self.tol },
+            iterations: usize::from(predicted),
+            fresh: false,
+            may_refresh: !predicted,
+        };
+        let initial = if predicted {
+            self.predict_linear(sys, t, h, x, bs, &mut x1)
+        } else {
+            x1.copy_from_slice(x);
+            Ok(())
+        };
+        let result = initial
+            .map_err(StepFailure::from)
+            .and_then(|()| self.newton(&OneStage { sys, t, h, x, bs }, &mut x1, &mut xt, &mut d, start));
+        self.x1 = x1;
+        self.xt = xt;
+        self.d = d;
+        let (iters, norm) = result?;
+        self.stats.newton_iterations += iters;
+        // recompute the increment from the converged discrete gradient
+        for ((o, &a), &f) in out.iter_mut().zip(x).zip(&self.f) {
+            *o = a + h * f;
+        }
+        self.ledger.add(sys, &mut self.ws, h, 1.0);
+        Ok((iters, norm))
+    }
+
+    /// Refreshes and factors the one-stage Newton matrix at the iterate `x1`, whose residual
+    /// was the last evaluation: `A∇²H` (with the quotient's exact slope for the discrete
+    /// gradient, see [`NewtonMatrix::prepare_dg`]) plus the signal coupling by finite
+    /// differences.
+    pub(super) fn refresh_one_stage(
+        &mut self,
+        sys: &Phs,
+        t: f64,
+        h: f64,
+        x: &[f64],
+        x1: &[f64],
+        bs: &[f64],
+    ) -> Result<(), StepFailure> {
+        let nm = self.newton.as_mut().expect("implicit method");
+        if self.method == Method::DiscreteGradient {
+            nm.prepare_dg(sys, &self.ws, x, x1, h);
+        } else {
+            nm.prepare(sys, &self.ws, &self.xbar, h);
+        }
+        if !nm.coupling.states.is_empty() {
+            self.coupling_columns(sys, t, h, x1, bs)?;
+        }
+        if !self.newton.as_mut().expect("implicit method").factor() {
+            return Err(StepFailure::Singular);
+        }
+        self.stats.factorizations += 1;
+        self.factored_h = h;
+        Ok(())
+    }
+
+    /// The columns of `∂f/∂x'` that go through the signals (and state-dependent matrices),
+    /// by forward differences: the signals are re-evaluated at `x̄ + δ/2 eⱼ` (`x̄` moves by
+    /// half of `x'`), the co-energy `z` of the last evaluation is held, so the difference is
+    /// exactly what `A∇²H` leaves out. One evaluation per coupled state.
+    fn coupling_columns(&mut self, sys: &Phs, t: f64, h: f64, x1: &[f64], bs: &[f64]) -> Result<(), PhsError> {
+        let mut z = std::mem::take(&mut self.z);
+        let mut xp = std::mem::take(&mut self.fd_x);
+        let mut fp = std::mem::take(&mut self.fd_f);
+        z.copy_from_slice(self.ws.co_energy());
+        xp.copy_from_slice(&self.xbar);
+        let n_coupled = self.newton.as_ref().map_or(0, |m| m.coupling.states.len());
+        let result = (|| {
+            for c in 0..n_coupled {
+                let j = self.newton.as_ref().expect("implicit method").coupling.states[c];
+                let delta = f64::EPSILON.sqrt() * x1[j].abs().max(1.0);
+                xp[j] = self.xbar[j] + 0.5 * delta;
+                self.stats.evaluations += 1;
+                self.update(sys, t + 0.5 * h, &xp, bs)?;
+                sys.flow_inplace(Some(&z), &mut self.ws, &mut fp)?;
+                xp[j] = self.xbar[j];
+                let (f, fp) = (&self.f, &fp);
+                self.newton.as_mut().expect("implicit method").set_coupling_column(c, |i| -h * (fp[i] - f[i]) / delta);
+            }
+            Ok(())
+        })();
+        self.z = z;
+        self.fd_x = xp;
+        self.fd_f = fp;
+        result
+    }
+}

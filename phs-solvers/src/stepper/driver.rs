@@ -1,0 +1,81 @@
+//! The one Newton loop of the implicit methods.
+//!
+//! A method supplies its residual, the residual vector and how to refresh its Newton matrix
+//! ([`Stages`]); the loop iterates `u ← u − λ M⁻¹ r(u)` until the residual is below the
+//! tolerance, refreshing the matrix on the first iteration (unless the caller has one) and
+//! whenever convergence slows, halving `λ` (down to 1/64) while a full step raises the
+//! residual when the method asks for it (kinked laws).
+
+use phs_core::PhsError;
+
+use super::{StepFailure, Stepper};
+
+/// One implicit method's step, as the Newton loop sees it.
+pub(super) trait Stages {
+    /// A residual above `SLOW ·` the last one refreshes the matrix.
+    const SLOW: f64;
+    /// Halve a step that raises the residual.
+    const LINE_SEARCH: bool;
+    /// The residual at `u` (into the method's buffer); returns its relative norm.
+    fn residual(&self, st: &mut Stepper, u: &[f64]) -> Result<f64, PhsError>;
+    /// The residual vector of the last [`residual`](Self::residual).
+    fn residual_vec<'s>(&self, st: &'s Stepper) -> &'s [f64];
+    /// Refreshes and factors the Newton matrix at `u`, whose residual was the last evaluation.
+    fn refresh(&self, st: &mut Stepper, u: &[f64]) -> Result<(), StepFailure>;
+}
+
+/// Where a Newton solve starts.
+pub(super) struct Start {
+    /// Stop below this relative residual.
+    pub tol: f64,
+    /// Iterations already spent (a linear predictor counts one).
+    pub iterations: usize,
+    /// The matrix is current: the first iteration need not refresh it.
+    pub fresh: bool,
+    /// The matrix may be refreshed at all (false: a linear model factored for this step).
+    pub may_refresh: bool,
+}
+
+impl Stepper {
+    /// Newton on `m`'s residual from `u` (updated in place), with `trial` and `dir` as scratch
+    /// of the same length. Returns the iterations and the last residual.
+    pub(super) fn newton<M: Stages>(
+        &mut self,
+        m: &M,
+        u: &mut [f64],
+        trial: &mut [f64],
+        dir: &mut [f64],
+        start: Start,
+    ) -> Result<(usize, f64), StepFailure> {
+        let Start { tol, mut iterations, mut fresh, may_refresh } = start;
+        let mut norm = m.residual(self, u)?;
+        let mut prev = f64::INFINITY;
+        while norm > tol {
+            if iterations >= self.max_iter || !norm.is_finite() {
+                return Err(StepFailure::Newton { residual: norm, iterations });
+            }
+            if may_refresh && (!fresh || norm > M::SLOW * prev) {
+                m.refresh(self, u)?;
+                fresh = true;
+            }
+            dir.copy_from_slice(m.residual_vec(self));
+            self.newton.as_mut().expect("implicit method").solve(dir);
+            let mut lambda = 1.0;
+            let norm_t = loop {
+                for ((t, &a), &d) in trial.iter_mut().zip(u.iter()).zip(dir.iter()) {
+                    *t = a - lambda * d;
+                }
+                let nt = m.residual(self, trial)?;
+                if !M::LINE_SEARCH || nt < norm || lambda < 1.0 / 64.0 {
+                    break nt;
+                }
+                lambda *= 0.5;
+            };
+            u.copy_from_slice(trial);
+            prev = norm;
+            norm = norm_t;
+            iterations += 1;
+        }
+        Ok((iterations, norm))
+    }
+}

@@ -1,0 +1,51 @@
+//! Explicit Runge–Kutta from its tableau (RK4, Euler): the references that keep no balance
+//! (RK4 drifts, Euler creates energy), with the ledger by the same quadrature as the update.
+
+use phs_core::{Phs, PhsError};
+
+use super::{StepFailure, Stepper};
+
+impl Stepper {
+    /// `Kᵢ = F(t + cᵢh, x + h Σ_{j<i} aᵢⱼ Kⱼ)`, `x' = x + h Σ bᵢ Kᵢ`; the stage rates are kept in
+    /// `fs`.
+    pub(super) fn step_explicit(
+        &mut self,
+        sys: &Phs,
+        t: f64,
+        h: f64,
+        x: &[f64],
+        bs: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), StepFailure> {
+        let n = x.len();
+        let s = self.tab.s;
+        debug_assert!(self.tab.is_explicit());
+        out.copy_from_slice(x);
+        let mut xs = std::mem::take(&mut self.xt);
+        let mut ks = std::mem::take(&mut self.fs);
+        let result = (|| {
+            for i in 0..s {
+                xs.copy_from_slice(x);
+                for j in 0..i {
+                    let a = self.tab.a(i, j);
+                    if a != 0.0 {
+                        for k in 0..n {
+                            xs[k] += h * a * ks[j * n + k];
+                        }
+                    }
+                }
+                let ki = &mut ks[i * n..(i + 1) * n];
+                self.eval(sys, t + self.tab.c[i] * h, &xs, None, bs, ki)?;
+                let b = self.tab.b[i];
+                for k in 0..n {
+                    out[k] += h * b * ki[k];
+                }
+                self.ledger.add(sys, &mut self.ws, h, b);
+            }
+            Ok::<(), PhsError>(())
+        })();
+        self.xt = xs;
+        self.fs = ks;
+        Ok(result?)
+    }
+}

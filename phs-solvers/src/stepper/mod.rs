@@ -1,0 +1,216 @@
+//! One step of each integrator, with the energy bookkeeping of the step.
+//!
+//! One file per method family around one Newton driver ([`driver`]): the discrete gradient
+//! and the midpoint rule ([`discrete_gradient`]), Gauss–Legendre collocation ([`gauss`]),
+//! explicit Runge–Kutta ([`explicit`]), with their tableaux ([`tableau`]).
+//!
+//! Implicit methods solve their stage equations by Newton with the matrix `I − h (C ⊗ A H)`
+//! (see [`crate::newton`]), refreshed when convergence slows, factored once for the whole run
+//! on linear time-invariant models, and safeguarded by a backtracking line search on the
+//! residual (for kinked laws). After convergence the discrete-gradient and midpoint steps
+//! recompute the increment from the converged discrete gradient, `x' = x + h F(∇̄H)`, so that
+//! the power balance holds to round-off rather than to the Newton tolerance.
+
+mod discrete_gradient;
+mod driver;
+mod explicit;
+mod gauss;
+mod step_ledger;
+mod tableau;
+
+use phs_core::{BlockSelection, Phs, PhsError, Workspace};
+
+pub(crate) use step_ledger::StepLedger;
+use tableau::Tableau;
+
+use crate::gradient::GradientScratch;
+use crate::method::{GradientKind, Method};
+use crate::newton::NewtonMatrix;
+
+/// Why a step failed (the simulation adds time, step and the partial trace).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum StepFailure {
+    Newton { residual: f64, iterations: usize },
+    Singular,
+    Model(PhsError),
+}
+
+impl From<PhsError> for StepFailure {
+    fn from(e: PhsError) -> Self {
+        StepFailure::Model(e)
+    }
+}
+
+/// Counters of a run.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct Statistics {
+    /// Steps taken.
+    pub steps: usize,
+    /// Model evaluations.
+    pub evaluations: usize,
+    /// Newton iterations, summed over steps.
+    pub newton_iterations: usize,
+    /// Newton-matrix factorizations.
+    pub factorizations: usize,
+}
+
+pub(crate) struct Stepper {
+    pub method: Method,
+    kind: GradientKind,
+    tol: f64,
+    max_iter: usize,
+    pub ws: Workspace,
+    newton: Option<NewtonMatrix>,
+    lti: bool,
+    /// `B = ∂ẋ/∂u` of a linear system as (row, column, value).
+    input_flow: Vec<(usize, usize, f64)>,
+    factored_h: f64,
+    grad: GradientScratch,
+    tab: Tableau,
+    /// One stage: the iterate x', the midpoint x̄, the co-energy (discrete gradient) z, the
+    /// rate f, the residual r, the Newton direction d, the trial iterate (also the stage point
+    /// of the other methods)
+    x1: Vec<f64>,
+    xbar: Vec<f64>,
+    z: Vec<f64>,
+    f: Vec<f64>,
+    r: Vec<f64>,
+    d: Vec<f64>,
+    xt: Vec<f64>,
+    /// finite-difference point and flow of the signal coupling (empty without one)
+    fd_x: Vec<f64>,
+    fd_f: Vec<f64>,
+    /// Gauss–Legendre: stage increments Zᵢ, their trial values, stage rates Fᵢ, residuals,
+    /// Newton direction (each `s × n`)
+    zs: Vec<f64>,
+    zt: Vec<f64>,
+    fs: Vec<f64>,
+    rs: Vec<f64>,
+    ds: Vec<f64>,
+    pub ledger: StepLedger,
+    /// True when some block is sampled: the evaluations of a step then evaluate only the
+    /// continuous blocks (period 0 in `periods`) and the others keep their held outputs.
+    held: bool,
+    /// Each block's sample period in steps ([`BlockClock::periods`](crate::BlockClock::periods)).
+    periods: Vec<usize>,
+    pub stats: Statistics,
+}
+
+fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |m, &x| amax(m, x))
+}
+
+/// `max(m, |v|)` that keeps a NaN (in `m` or `v`), cheaper in hot loops than `f64::max`.
+#[inline]
+fn amax(m: f64, v: f64) -> f64 {
+    let a = v.abs();
+    if a > m || a.is_nan() { a } else { m }
+}
+
+impl Stepper {
+    /// `periods`: each block's sample period in steps ([`BlockClock::periods`](crate::BlockClock::periods));
+    /// with any sampled block, a step evaluates only the continuous ones.
+    pub fn new(sys: &Phs, method: Method, kind: GradientKind, tol: f64, max_iter: usize, periods: Vec<usize>) -> Self {
+        let n = sys.n_states();
+        let tab = Tableau::for_method(method);
+        let s = tab.s;
+        let held = periods.iter().any(|&p| p > 0);
+        let which = if held { BlockSelection::Continuous(&periods) } else { BlockSelection::All };
+        let newton = method.is_implicit().then(|| NewtonMatrix::new(sys, s, &tab.a, which));
+        // a residual cannot be resolved below the round-off of the longest sum forming it (a
+        // junction gathering 10⁶ bonds): ask for no less than 4ε per term
+        let floor = 4.0 * f64::EPSILON * newton.as_ref().map_or(0, |m| m.longest_sum) as f64;
+        let coupled = newton.as_ref().is_some_and(|m| !m.coupling.states.is_empty());
+        Self {
+            method,
+            kind,
+            tol: tol.max(floor),
+            max_iter,
+            ws: sys.workspace(),
+            newton,
+            lti: sys.is_linear(),
+            input_flow: if sys.is_linear() && method.is_implicit() {
+                sys.input_flow_matrix().map(|b| b.triplets()).unwrap_or_default()
+            } else {
+                Vec::new()
+            },
+            factored_h: f64::NAN,
+            grad: GradientScratch::new(sys),
+            x1: vec![0.0; n],
+            xbar: vec![0.0; n],
+            z: vec![0.0; n],
+            f: vec![0.0; n],
+            r: vec![0.0; n],
+            d: vec![0.0; n],
+            xt: vec![0.0; n],
+            fd_x: vec![0.0; if coupled { n } else { 0 }],
+            fd_f: vec![0.0; if coupled { n } else { 0 }],
+            zs: vec![0.0; s * n],
+            zt: vec![0.0; s * n],
+            fs: vec![0.0; s * n],
+            rs: vec![0.0; s * n],
+            ds: vec![0.0; s * n],
+            tab,
+            ledger: StepLedger::new(sys),
+            held,
+            periods,
+            stats: Statistics::default(),
+        }
+    }
+
+    /// The first half of an evaluation at `(t, x)`: `∇H(x)`, signals, inputs, structure
+    /// (only the continuous blocks when some are sampled).
+    fn update(&mut self, sys: &Phs, t: f64, x: &[f64], bs: &[f64]) -> Result<(), PhsError> {
+        if self.held {
+            sys.update_selected(t, x, bs, BlockSelection::Continuous(&self.periods), &mut self.ws)
+        } else {
+            sys.update(t, x, bs, &mut self.ws)
+        }
+    }
+
+    fn eval(
+        &mut self,
+        sys: &Phs,
+        t: f64,
+        x: &[f64],
+        z: Option<&[f64]>,
+        bs: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), PhsError> {
+        self.stats.evaluations += 1;
+        self.update(sys, t, x, bs)?;
+        sys.flow_inplace(z, &mut self.ws, out)
+    }
+
+    /// Advances `x` by `h` from `t` into `out`; returns Newton iterations and final residual.
+    pub fn step(
+        &mut self,
+        sys: &Phs,
+        t: f64,
+        h: f64,
+        x: &[f64],
+        bs: &[f64],
+        out: &mut [f64],
+    ) -> Result<(usize, f64), StepFailure> {
+        self.ledger.clear();
+        self.stats.steps += 1;
+        match self.method {
+            Method::DiscreteGradient | Method::Midpoint => self.step_dg(sys, t, h, x, bs, out),
+            Method::Gauss2 | Method::Gauss3 => self.step_gauss(sys, t, h, x, bs, out),
+            Method::Rk4 | Method::Euler => self.step_explicit(sys, t, h, x, bs, out).map(|_| (0, 0.0)),
+        }
+    }
+
+    /// Refreshes the Newton matrix from the evaluation in `ws` and the Hessian at `at`, and
+    /// factors it for the step `h`.
+    fn refactor(&mut self, sys: &Phs, at: &[f64], h: f64) -> Result<(), StepFailure> {
+        let nm = self.newton.as_mut().expect("implicit method");
+        if !nm.refresh(sys, &self.ws, at, h) {
+            return Err(StepFailure::Singular);
+        }
+        self.stats.factorizations += 1;
+        self.factored_h = h;
+
+        Ok(())
+    }
+}

@@ -1,0 +1,82 @@
+//! The energy bookkeeping of one step: the energies dissipated, supplied and routed per
+//! element over the step, by the quadrature of the method's stages.
+
+use phs_core::{Phs, Workspace};
+
+/// Energy bookkeeping of one step: energies over the step, per element.
+#[derive(Debug, Clone)]
+pub(crate) struct StepLedger {
+    pub dissipated: Vec<f64>,
+    pub supplied: Vec<f64>,
+    pub routed: Vec<f64>,
+    pub routed_net: Vec<f64>,
+    pub boundary: Vec<f64>,
+    pub u: Vec<f64>,
+    pub y: Vec<f64>,
+    pd: Vec<f64>,
+    pm: Vec<f64>,
+    pb: Vec<f64>,
+}
+
+impl StepLedger {
+    pub fn new(sys: &Phs) -> Self {
+        let nd = sys.dissipator_names().len();
+        let ni = sys.n_inputs();
+        let nm = sys.modulated_elements().len();
+        let nb = sys.subsystem_ports().len();
+        Self {
+            dissipated: vec![0.0; nd],
+            supplied: vec![0.0; ni],
+            routed: vec![0.0; nm],
+            routed_net: vec![0.0; nm],
+            boundary: vec![0.0; nb],
+            u: vec![0.0; ni],
+            y: vec![0.0; ni],
+            pd: vec![0.0; nd],
+            pm: vec![0.0; 2 * nm],
+            pb: vec![0.0; nb],
+        }
+    }
+
+    pub fn clear(&mut self) {
+        for v in [&mut self.dissipated, &mut self.supplied, &mut self.routed, &mut self.routed_net, &mut self.boundary]
+        {
+            v.fill(0.0);
+        }
+        self.u.fill(0.0);
+        self.y.fill(0.0);
+    }
+
+    /// Adds the powers of the evaluation in `ws`, times `h·b` (energy), and `b`·(u, y).
+    pub fn add(&mut self, sys: &Phs, ws: &mut Workspace, h: f64, b: f64) {
+        let w = h * b;
+        sys.dissipation_inplace(ws, &mut self.pd);
+        for (d, p) in self.dissipated.iter_mut().zip(&self.pd) {
+            *d += w * p;
+        }
+        sys.outputs_inplace(ws);
+        for j in 0..self.u.len() {
+            let (u, y) = (ws.inputs()[j], ws.outputs()[j]);
+            self.supplied[j] += w * u * y;
+            self.u[j] += b * u;
+            self.y[j] += b * y;
+        }
+        sys.modulated_powers_inplace(ws, &mut self.pm);
+        for k in 0..self.routed.len() {
+            self.routed[k] += w * self.pm[2 * k];
+            self.routed_net[k] += w * (self.pm[2 * k] + self.pm[2 * k + 1]);
+        }
+        sys.boundary_powers_inplace(ws, &mut self.pb);
+        for (e, p) in self.boundary.iter_mut().zip(&self.pb) {
+            *e += w * p;
+        }
+    }
+
+    pub fn total_dissipated(&self) -> f64 {
+        self.dissipated.iter().sum()
+    }
+
+    pub fn total_supplied(&self) -> f64 {
+        self.supplied.iter().sum()
+    }
+}
