@@ -229,21 +229,49 @@ fn check_hardening_baseline(n: usize) {
     assert!(err < 1e-9, "hand-written and library hardening steps differ by {err:e} for N = {n}");
 }
 
-/// Times `iters` steps of the library's discrete gradient (set-up and first factorization
-/// excluded).
+/// Every run restarts from the initial state after this many steps (10 s): the damped chain
+/// would otherwise decay into subnormal numbers over a long benchmark, whose arithmetic is
+/// many times slower and would measure the hardware instead of the code.
+const RESTART: u64 = 10_000;
+
+/// Times `iters` steps of the library's discrete gradient, in runs of at most [`RESTART`]
+/// steps; the set-up of each run (compile excluded, symbolic and first numeric factorization
+/// included) stays outside the timing.
 fn time_library(sys: &phs::core::Phs, x0: &[f64], iters: u64) -> Duration {
-    let iters = iters as usize;
-    let opts = SimulationOptions {
-        decimation: iters.max(1),
-        ..SimulationOptions::new(Method::DiscreteGradient, DT, (iters + 1) as f64 * DT)
-    };
-    let mut sim = Simulation::new(sys, x0, opts).unwrap();
-    sim.step().unwrap(); // factorization, once per run
-    let start = Instant::now();
-    for _ in 0..iters {
+    let (mut total, mut left) = (Duration::ZERO, iters);
+    while left > 0 {
+        let chunk = left.min(RESTART);
+        let opts = SimulationOptions {
+            decimation: usize::MAX / 2,
+            ..SimulationOptions::new(Method::DiscreteGradient, DT, (chunk + 1) as f64 * DT)
+        };
+        let mut sim = Simulation::new(sys, x0, opts).unwrap();
         sim.step().unwrap();
+        let start = Instant::now();
+        for _ in 0..chunk {
+            sim.step().unwrap();
+        }
+        total += start.elapsed();
+        left -= chunk;
     }
-    start.elapsed()
+    total
+}
+
+/// Times `iters` calls of `step` on a copy of `y0`, restarting from `y0` every [`RESTART`].
+fn time_baseline(y0: &[f64], iters: u64, mut step: impl FnMut(&mut Vec<f64>)) -> Duration {
+    let mut y = y0.to_vec();
+    let (mut total, mut left) = (Duration::ZERO, iters);
+    while left > 0 {
+        let chunk = left.min(RESTART);
+        y.copy_from_slice(y0);
+        let start = Instant::now();
+        for _ in 0..chunk {
+            step(&mut y);
+        }
+        total += start.elapsed();
+        left -= chunk;
+    }
+    total
 }
 
 fn bench(c: &mut Criterion) {
@@ -259,8 +287,8 @@ fn bench(c: &mut Criterion) {
         });
         group.bench_with_input(BenchmarkId::new("tridiagonal_midpoint", n), &n, |b, &n| {
             let mut tri = Tridiagonal::new(n);
-            let mut y: Vec<f64> = (0..n).flat_map(|i| [x0[2 * i + 1], x0[2 * i]]).collect();
-            b.iter(|| tri.step(&mut y))
+            let y0: Vec<f64> = (0..n).flat_map(|i| [x0[2 * i + 1], x0[2 * i]]).collect();
+            b.iter_custom(|iters| time_baseline(&y0, iters, |y| tri.step(y)))
         });
     }
     group.finish();
@@ -275,11 +303,13 @@ fn bench(c: &mut Criterion) {
         });
         group.bench_with_input(BenchmarkId::new("newton_tridiagonal", n), &n, |b, &n| {
             let mut hw = HardeningNewton::new(n);
-            let mut y: Vec<f64> = (0..n).flat_map(|i| [x0[2 * i + 1], x0[2 * i]]).collect();
-            let mut y1 = y.clone();
-            b.iter(|| {
-                hw.step(&y, &mut y1);
-                std::mem::swap(&mut y, &mut y1);
+            let y0: Vec<f64> = (0..n).flat_map(|i| [x0[2 * i + 1], x0[2 * i]]).collect();
+            let mut y1 = y0.clone();
+            b.iter_custom(|iters| {
+                time_baseline(&y0, iters, |y| {
+                    hw.step(y, &mut y1);
+                    std::mem::swap(y, &mut y1);
+                })
             })
         });
     }

@@ -9,7 +9,7 @@
 use phs_core::{Phs, PhsError};
 
 use super::driver::{Stages, Start};
-use super::{StepFailure, Stepper, amax};
+use super::{SMALLEST_SCALE, StepFailure, Stepper, amax};
 use crate::gradient::discrete_gradient;
 use crate::method::Method;
 
@@ -71,7 +71,7 @@ impl Stepper {
             *r = c - a - h * f;
             norm = amax(norm, *r);
         }
-        Ok(norm / if scale > 0.0 { scale } else { 1.0 })
+        Ok(norm / scale.max(SMALLEST_SCALE))
     }
 
     /// The step of a linear system with its matrix factored for `h`: one solve gives the

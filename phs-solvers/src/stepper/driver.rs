@@ -4,11 +4,17 @@
 //! ([`Stages`]); the loop iterates `u ← u − λ M⁻¹ r(u)` until the residual is below the
 //! tolerance, refreshing the matrix on the first iteration (unless the caller has one) and
 //! whenever convergence slows, halving `λ` (down to 1/64) while a full step raises the
-//! residual when the method asks for it (kinked laws).
+//! residual when the method asks for it (kinked laws). A residual that an exact Newton step no
+//! longer reduces is at the round-off floor of the solve; within [`ROUND_OFF_MARGIN`] times the
+//! tolerance the loop stops there instead of failing (a long linear chain can sit at 1e-12).
 
 use phs_core::PhsError;
 
 use super::{StepFailure, Stepper};
+
+/// How far above the tolerance a stagnating residual may stop (see [`Stepper::newton`]):
+/// round-off in an ill-conditioned solve (a long chain) can keep the residual at a few 1e-12.
+pub(super) const ROUND_OFF_MARGIN: f64 = 1e3;
 
 /// One implicit method's step, as the Newton loop sees it.
 pub(super) trait Stages {
@@ -54,9 +60,12 @@ impl Stepper {
             if iterations >= self.max_iter || !norm.is_finite() {
                 return Err(StepFailure::Newton { residual: norm, iterations });
             }
+            // the matrix is as good as it gets: just refreshed, or exact (a linear model)
+            let mut exact = !may_refresh;
             if may_refresh && (!fresh || norm > M::SLOW * prev) {
                 m.refresh(self, u)?;
                 fresh = true;
+                exact = true;
             }
             dir.copy_from_slice(m.residual_vec(self));
             self.newton.as_mut().expect("implicit method").solve(dir);
@@ -72,9 +81,14 @@ impl Stepper {
                 lambda *= 0.5;
             };
             u.copy_from_slice(trial);
+            iterations += 1;
+            if exact && norm_t > 0.5 * norm && norm_t <= ROUND_OFF_MARGIN * tol {
+                // an exact Newton step that no longer halves the residual has reached its
+                // round-off floor (the conditioning of the matrix): stop there
+                return Ok((iterations, norm_t.min(norm)));
+            }
             prev = norm;
             norm = norm_t;
-            iterations += 1;
         }
         Ok((iterations, norm))
     }

@@ -6,7 +6,7 @@
 use phs_core::{Phs, PhsError};
 
 use super::driver::{Stages, Start};
-use super::{StepFailure, Stepper, amax, max_abs};
+use super::{SMALLEST_SCALE, StepFailure, Stepper, amax, max_abs};
 
 /// One collocation step from `x` at `t`, as the Newton loop sees it (unknowns: the stage
 /// increments, `s × n`).
@@ -82,7 +82,7 @@ impl Stepper {
                 scale = amax(scale, x[k] + zs[i * n + k]);
             }
         }
-        Ok(max_abs(&self.rs) / if scale > 0.0 { scale } else { 1.0 })
+        Ok(max_abs(&self.rs) / scale.max(SMALLEST_SCALE))
     }
 
     pub(super) fn step_gauss(

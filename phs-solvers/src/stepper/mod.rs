@@ -96,6 +96,11 @@ pub(crate) struct Stepper {
     pub stats: Statistics,
 }
 
+/// The residual is relative to `max |x|`, but no smaller than this: a state decayed towards
+/// the subnormal range (`|x| < 2.2e-308`, a damped system after thousands of seconds) has lost
+/// relative precision, and a residual relative to it would never converge.
+const SMALLEST_SCALE: f64 = f64::MIN_POSITIVE / f64::EPSILON;
+
 fn max_abs(v: &[f64]) -> f64 {
     v.iter().fold(0.0, |m, &x| amax(m, x))
 }
