@@ -5,7 +5,9 @@
 //! each stage and the bytes per state of the compiled system and of the stepper (peak heap growth,
 //! counted by a global allocator).
 //!
-//! Run: `cargo run --release --example scale` (add `-- --max 100000` for a shorter run).
+//! Run: `cargo run --release --example scale` (add `-- --max 100000` for a shorter run, and
+//! `--out FILE` to write the table as Markdown too; the book's table is
+//! `-- --out book/src/measured/scale.md`).
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::fmt::Write as _;
@@ -79,16 +81,13 @@ fn timed<T>(f: impl FnOnce() -> T) -> (T, f64, usize) {
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
-    let max: usize = args
-        .iter()
-        .position(|a| a == "--max")
-        .and_then(|i| args.get(i + 1))
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(1_000_000);
-    println!(
-        "| shape | N | states | build ns/elem | compile ns/elem | file ns/elem | stepper ns/state | step ns/state | Phs B/state | stepper B/state |"
+    let value = |flag: &str| args.iter().position(|a| a == flag).and_then(|i| args.get(i + 1));
+    let max: usize = value("--max").and_then(|s| s.parse().ok()).unwrap_or(1_000_000);
+    let mut table = String::from(
+        "| shape | N | states | build ns/element | compile ns/element | model file ns/element | stepper set-up ns/state | step ns/state | compiled B/state | stepper B/state |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|");
+    print!("{table}");
     for shape in ["chain", "star"] {
         let mut n = 1_000;
         while n <= max {
@@ -124,8 +123,8 @@ fn main() {
             }
             let t_step = t.elapsed().as_secs_f64() / steps as f64;
             drop(sim);
-            println!(
-                "| {shape} | {n} | {states} | {:.0} | {:.0} | {} | {:.0} | {:.1} | {} | {} |",
+            let row = format!(
+                "| {shape} | {n} | {states} | {:.0} | {:.0} | {} | {:.0} | {:.1} | {} | {} |\n",
                 t_build * 1e9 / elements as f64,
                 t_compile * 1e9 / elements as f64,
                 t_file.map_or("–".to_string(), |t| format!("{:.0}", t * 1e9 / elements as f64)),
@@ -134,7 +133,12 @@ fn main() {
                 phs_bytes / states,
                 stepper_bytes / states,
             );
+            print!("{row}");
+            table.push_str(&row);
             n *= 10;
         }
+    }
+    if let Some(path) = value("--out") {
+        std::fs::write(path, table).expect("the --out file is writable");
     }
 }

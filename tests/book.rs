@@ -43,7 +43,9 @@ fn chapters() -> Vec<PathBuf> {
         for e in std::fs::read_dir(dir).unwrap() {
             let p = e.unwrap().path();
             if p.is_dir() {
-                if p.file_name().is_some_and(|n| n != "generated") {
+                // included tables: generated/ (rewritten and compared by the tests) and measured/
+                // (timings from the benchmarks and `examples/scale.rs`, machine-dependent)
+                if p.file_name().is_some_and(|n| n != "generated" && n != "measured") {
                     walk(&p, out);
                 }
             } else if p.extension().is_some_and(|x| x == "md") {

@@ -13,20 +13,36 @@ use crate::method::GradientKind;
 /// `∛ε`: relative increment below which quotients fall back to the midpoint gradient.
 pub const QUOTIENT_THRESHOLD: f64 = 6.055454452393343e-6;
 
-/// Scratch for vector blocks.
+/// Scratch for vector blocks, and the block energies of a step: `H(x)` at its start (once per
+/// step) and `H(x')` at the last candidate (the quotients and the Newton matrix share them).
 #[derive(Debug, Clone)]
 pub(crate) struct GradientScratch {
     xbar: Vec<f64>,
+    /// `H_b(x)` of each non-quadratic block, from [`begin_step`](Self::begin_step)
+    pub h_start: Vec<f64>,
+    /// `H_b(x')` of each non-quadratic block at the last [`discrete_gradient`] candidate
+    pub h_cand: Vec<f64>,
 }
 
 impl GradientScratch {
     pub fn new(sys: &Phs) -> Self {
         let m = sys.energy_blocks().iter().map(|b| b.len).max().unwrap_or(0);
-        Self { xbar: vec![0.0; m] }
+        let nb = if sys.quadratic_diagonal().is_some() { 0 } else { sys.energy_blocks().len() };
+        Self { xbar: vec![0.0; m], h_start: vec![0.0; nb], h_cand: vec![0.0; nb] }
+    }
+
+    /// Records the block energies at the start `x` of a step.
+    pub fn begin_step(&mut self, sys: &Phs, x: &[f64]) {
+        for (h, b) in self.h_start.iter_mut().zip(sys.energy_blocks()) {
+            if !b.is_quadratic() {
+                *h = b.energy(x);
+            }
+        }
     }
 }
 
 /// `out = ∇̄H(x, x1)`; with `midpoint = true`, `∇H((x + x1)/2)` instead (implicit midpoint).
+/// `H(x)` comes from [`GradientScratch::begin_step`]; `H(x1)` is left in `scr.h_cand`.
 pub(crate) fn discrete_gradient(
     sys: &Phs,
     kind: GradientKind,
@@ -42,7 +58,7 @@ pub(crate) fn discrete_gradient(
         }
         return;
     }
-    for b in sys.energy_blocks() {
+    for (bi, b) in sys.energy_blocks().iter().enumerate() {
         let r = b.start..b.start + b.len;
         match &b.law {
             EnergyLaw::Scalar(law) => {
@@ -56,7 +72,9 @@ pub(crate) fn discrete_gradient(
                 out[b.start] = if midpoint {
                     law.gradient(mid)
                 } else if d.abs() > QUOTIENT_THRESHOLD * a.abs().max(c.abs()).max(1.0) {
-                    (law.energy(c) - law.energy(a)) / d
+                    let hc = law.energy(c);
+                    scr.h_cand[bi] = hc;
+                    (hc - scr.h_start[bi]) / d
                 } else {
                     law.gradient(mid)
                 };
@@ -82,7 +100,9 @@ pub(crate) fn discrete_gradient(
                 if dd.sqrt() <= QUOTIENT_THRESHOLD * scale {
                     continue;
                 }
-                let dh = h.energy(&x1[r.clone()]) - h.energy(&x[r.clone()]);
+                let hc = h.energy(&x1[r.clone()]);
+                scr.h_cand[bi] = hc;
+                let dh = hc - scr.h_start[bi];
                 let c = (dh - gd) / dd;
                 for k in 0..len {
                     out[b.start + k] += c * (x1[b.start + k] - x[b.start + k]);

@@ -177,6 +177,38 @@ impl Phs {
         self.update_inner(t, x, block_state, which, ws)
     }
 
+    /// Like [`update_selected`](Self::update_selected) but without `∇H(x)`: for a caller that
+    /// hands its own co-energy to [`flow_inplace`](Self::flow_inplace) (a discrete gradient)
+    /// when no block measures a co-energy ([`measures_co_energy`](Self::measures_co_energy)
+    /// false); otherwise it is exactly `update_selected`.
+    pub fn update_signals(
+        &self,
+        t: f64,
+        x: &[f64],
+        block_state: &[f64],
+        which: BlockSelection<'_>,
+        ws: &mut Workspace,
+    ) -> Result<()> {
+        if self.measures_co_energy() {
+            return self.update_inner(t, x, block_state, which, ws);
+        }
+        ws.time = t;
+        self.set_inputs(t, ws);
+        self.fill_direct(x, ws, false)?;
+        for &bi in &self.block_order {
+            if which.includes(bi) {
+                self.eval_block(bi, t, x, block_state, ws)?;
+            }
+        }
+        self.finish_update(x, ws)
+    }
+
+    /// True when some signal block reads a measurement (whose value involves the co-energy
+    /// `∇H(x)` of the evaluation point).
+    pub fn measures_co_energy(&self) -> bool {
+        self.blocks.iter().any(|b| b.inputs.iter().any(|s| matches!(s, BlockSource::Measure(_))))
+    }
+
     fn update_inner(
         &self,
         t: f64,

@@ -111,6 +111,7 @@ impl Stepper {
         bs: &[f64],
         out: &mut [f64],
     ) -> Result<(usize, f64), StepFailure> {
+        self.grad.begin_step(sys, x);
         let mut x1 = std::mem::take(&mut self.x1);
         let mut xt = std::mem::take(&mut self.xt);
         let mut d = std::mem::take(&mut self.d);
@@ -167,7 +168,7 @@ impl Stepper {
     ) -> Result<(), StepFailure> {
         let nm = self.newton.as_mut().expect("implicit method");
         if self.method == Method::DiscreteGradient {
-            nm.prepare_dg(sys, &self.ws, x, x1, h);
+            nm.prepare_dg(sys, &self.ws, x, x1, h, &self.grad);
         } else {
             nm.prepare(sys, &self.ws, &self.xbar, h);
         }

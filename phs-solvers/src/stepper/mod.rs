@@ -62,6 +62,8 @@ pub(crate) struct Stepper {
     pub ws: Workspace,
     newton: Option<NewtonMatrix>,
     lti: bool,
+    /// Some block measures a co-energy ([`Phs::measures_co_energy`]).
+    measures_co_energy: bool,
     /// `B = ∂ẋ/∂u` of a linear system as (row, column, value).
     input_flow: Vec<(usize, usize, f64)>,
     factored_h: f64,
@@ -134,6 +136,7 @@ impl Stepper {
             ws: sys.workspace(),
             newton,
             lti: sys.is_linear(),
+            measures_co_energy: sys.measures_co_energy(),
             input_flow: if sys.is_linear() && method.is_implicit() {
                 sys.input_flow_matrix().map(|b| b.triplets()).unwrap_or_default()
             } else {
@@ -173,6 +176,8 @@ impl Stepper {
         }
     }
 
+    /// A whole evaluation at `(t, x)`: the update, then the flow for the co-energy `z` (by
+    /// default `∇H(x)`), into `out`.
     fn eval(
         &mut self,
         sys: &Phs,
@@ -183,7 +188,13 @@ impl Stepper {
         out: &mut [f64],
     ) -> Result<(), PhsError> {
         self.stats.evaluations += 1;
-        self.update(sys, t, x, bs)?;
+        if z.is_some() && !self.measures_co_energy {
+            // the flow takes `z`, and no block reads `∇H(x)`: skip computing it
+            let which = if self.held { BlockSelection::Continuous(&self.periods) } else { BlockSelection::All };
+            sys.update_signals(t, x, bs, which, &mut self.ws)?;
+        } else {
+            self.update(sys, t, x, bs)?;
+        }
         sys.flow_inplace(z, &mut self.ws, out)
     }
 

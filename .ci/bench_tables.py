@@ -1,0 +1,76 @@
+#!/usr/bin/env python3
+"""Turns the last criterion run of the `steps` and `compile` benches into the Markdown tables
+the book includes (book/src/measured/*.md): the library against the hand-written baselines, and
+the cost per element of building and compiling. Ratios come from one run of each bench.
+
+    cargo bench --bench steps && cargo bench --bench compile && python3 .ci/bench_tables.py
+"""
+import json
+import pathlib
+import sys
+
+root = pathlib.Path(__file__).resolve().parent.parent
+crit = root / "target" / "criterion"
+out = root / "book" / "src" / "measured"
+
+
+def mean_ns(*parts):
+    f = crit.joinpath(*parts, "new", "estimates.json")
+    if not f.is_file():
+        return None
+    return json.loads(f.read_text())["mean"]["point_estimate"]
+
+
+def fmt(ns):
+    for unit, scale in (("s", 1e9), ("ms", 1e6), ("µs", 1e3)):
+        if ns >= scale:
+            return f"{ns / scale:.3g} {unit}"
+    return f"{ns:.3g} ns"
+
+
+def steps():
+    rows = ["| chain | masses | library step | hand-written step | ratio |", "|---|---:|---:|---:|---:|"]
+    for group, base, label in (
+        ("chain_steps", "tridiagonal_midpoint", "linear"),
+        ("hardening_chain_steps", "newton_tridiagonal", "hardening"),
+    ):
+        for n in (10, 1000, 100000, 1000000):
+            lib, ref = mean_ns(group, "discrete_gradient", str(n)), mean_ns(group, base, str(n))
+            if lib is None or ref is None:
+                continue
+            rows.append(f"| {label} | {n} | {fmt(lib)} | {fmt(ref)} | {lib / ref:.2f}× |")
+    return "\n".join(rows) + "\n"
+
+
+def compile_costs():
+    rows = [
+        "| shape | N | elements | graph building | per element | compiling | per element |",
+        "|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    # chain: v, mass, damper, spring per mass and a 0-junction per spring after the first;
+    # star: the junction, the mass, the damper and N springs
+    count = {"chain": lambda n: 5 * n - 1, "star": lambda n: n + 3}
+    for shape in ("chain", "star"):
+        for n in (1000, 10000, 100000, 1000000):
+            g, c = mean_ns("build", f"graph_{shape}", str(n)), mean_ns("build", f"compile_{shape}", str(n))
+            if g is None or c is None:
+                continue
+            e = count[shape](n)
+            rows.append(f"| {shape} | {n} | {e} | {fmt(g)} | {g / e:.0f} ns | {fmt(c)} | {c / e:.0f} ns |")
+    return "\n".join(rows) + "\n"
+
+
+def main():
+    out.mkdir(parents=True, exist_ok=True)
+    wrote = []
+    for name, text in (("steps.md", steps()), ("compile.md", compile_costs())):
+        if text.count("\n") > 2:
+            (out / name).write_text(text)
+            wrote.append(name)
+    if not wrote:
+        sys.exit("no criterion results under target/criterion: run the benches first")
+    print("wrote", ", ".join(str(out / w) for w in wrote))
+
+
+if __name__ == "__main__":
+    main()
