@@ -1,7 +1,7 @@
 //! Building and compiling cost against model size: chains of N masses, springs and dampers
-//! (5N elements, 2N states) and stars (one 1-junction with a mass, a damper and N springs),
-//! N = 10³ … 10⁶. Time per element should stay flat (linear cost); `cargo run --release
-//! --example scale` prints the per-element times and the bytes per state directly.
+//! (5N − 1 elements, 2N states) and stars (one 1-junction with a mass, a damper and N springs),
+//! N = 10³ … 10⁶. The work is linear; time per element is what to watch (`.ci/bench_tables.py`
+//! computes it), and `cargo run --release --example scale` prints it with the bytes per state.
 //! Run: `cargo bench --bench compile` (add `-- --quick` for a short run).
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};

@@ -2,8 +2,10 @@
 //!
 //! For chains (N masses, springs, dampers: 2N states) and stars (one 1-junction carrying a mass,
 //! a damper and N springs: N + 1 states), from 10³ to 10⁶ elements, prints the time per element of
-//! each stage and the bytes per state of the compiled system and of the stepper (peak heap growth,
-//! counted by a global allocator).
+//! each stage and the bytes per state of the compiled system and of the stepper (the heap bytes
+//! each keeps, counted by a global allocator). The stepper's set-up includes its first step,
+//! which computes the sparse LU's numeric factors. A model file is capped at 64 MiB and 2·10⁶
+//! elements: larger sizes show "–" in the model-file column (which includes compiling).
 //!
 //! Run: `cargo run --release --example scale` (add `-- --max 100000` for a shorter run, and
 //! `--out FILE` to write the table as Markdown too; the book's table is
@@ -113,9 +115,12 @@ fn main() {
                         ..SimulationOptions::new(Method::DiscreteGradient, 1e-3, 1.0)
                     },
                 )
+                .map(|mut sim| {
+                    sim.step().unwrap(); // the first step factors numerically
+                    sim
+                })
                 .unwrap()
             });
-            sim.step().unwrap();
             let steps = (20_000_000 / states).clamp(3, 2_000);
             let t = Instant::now();
             for _ in 0..steps {

@@ -69,4 +69,6 @@ pub mod book {
     pub struct Signals;
     #[doc = include_str!("../book/src/energy_audit_tests.md")]
     pub struct EnergyAuditTests;
+    #[doc = include_str!("../book/src/scale.md")]
+    pub struct LargeModels;
 }

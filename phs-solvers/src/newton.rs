@@ -5,6 +5,11 @@
 //! and `x̄ = (x + x')/2`); `s`-stage Gauss–Legendre has `C = (aᵢⱼ)`, its Butcher matrix. The
 //! pattern and the recipe to fill it are built once; refreshing the values and refactoring
 //! allocates nothing.
+//!
+//! `A` leaves out how the flow depends on `x` through signals (block outputs that read the
+//! state) and state-dependent direct-PHS matrices. For the one-stage methods the pattern also
+//! holds that block, `rows × states` of [`Phs::signal_coupling`] (for the continuous blocks),
+//! which the stepper fills by finite differences; Gauss–Legendre goes without it.
 
 use phs_core::{BlockSelection, FlowJacobian, Phs, SignalCoupling, Workspace};
 
@@ -40,7 +45,8 @@ pub(crate) struct NewtonMatrix {
 }
 
 /// At most this many coupled states get finite-difference columns (each costs an evaluation
-/// per refresh); beyond, the Newton matrix leaves the coupling out (quasi-Newton).
+/// per refresh), and at most `4n + 4096` coupling entries; beyond either, the Newton matrix
+/// leaves the coupling out and Newton converges linearly instead of quadratically.
 pub(crate) const MAX_COUPLED_STATES: usize = 32;
 
 impl NewtonMatrix {

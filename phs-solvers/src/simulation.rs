@@ -2,8 +2,9 @@
 //! time → recorded rows (into a [`Sink`]) and a [`Ledger`].
 //!
 //! Set-up ([`Simulation::new`], [`Simulation::with_sink`]) allocates the workspaces, the Newton
-//! matrix and its factorization and the ledger; [`Simulation::step`] then allocates nothing (a
-//! test counts allocations around a few hundred steps), except what a sink keeps: an in-memory
+//! matrix with its symbolic factorization, and the ledger; the first implicit step allocates
+//! the sparse LU's numeric factors. [`Simulation::step`] then allocates nothing (a test counts
+//! allocations around a few hundred steps), except what a sink keeps: an in-memory
 //! [`Trace`] reserves up to [`TRACE_RESERVE_BYTES`] up front and grows past that.
 //!
 //! Memory is O(states + what the sink keeps), never O(steps): the ledger aggregates as it goes

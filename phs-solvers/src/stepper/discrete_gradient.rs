@@ -2,8 +2,9 @@
 //! with `F` at the midpoint (`∇̄H` the discrete gradient, or `∇H(x̄)` for the midpoint rule).
 //!
 //! A linear model, factored for the step, solves for the midpoint in one go
-//! ([`Stepper::predict_linear`]); otherwise Newton ([`super::driver`]) with the exact slope of
-//! the quotient and the signal coupling in its matrix. After convergence the increment is
+//! ([`Stepper::predict_linear`]); otherwise Newton ([`super::driver`]) with, in its matrix, the
+//! exact slope of the quotient for one-state storages (vector blocks keep the midpoint Hessian)
+//! and the signal coupling by finite differences. After convergence the increment is
 //! recomputed from the converged discrete gradient, so the balance holds to round-off.
 
 use phs_core::{Phs, PhsError};
@@ -76,8 +77,9 @@ impl Stepper {
 
     /// The step of a linear system with its matrix factored for `h`: one solve gives the
     /// midpoint, `(I − h/2 A∇²H) x̄ = x + h/2 B u`, with `u` (and any signal) evaluated at
-    /// `(t + h/2, x)`; `x1 = 2x̄ − x`. Exact (to round-off) when nothing depends on `x`
-    /// nonlinearly; the residual check that follows decides, and Newton goes on if not.
+    /// `(t + h/2, x)`; `x1 = 2x̄ − x`. Exact (to round-off) when no signal reads the state and no
+    /// resistive loop couples the dampers (the input matrix leaves loops open); otherwise a
+    /// prediction, and the residual check that follows decides whether Newton goes on.
     pub(super) fn predict_linear(
         &mut self,
         sys: &Phs,

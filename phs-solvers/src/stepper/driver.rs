@@ -3,7 +3,7 @@
 //! A method supplies its residual, the residual vector and how to refresh its Newton matrix
 //! ([`Stages`]); the loop iterates `u ← u − λ M⁻¹ r(u)` until the residual is below the
 //! tolerance, refreshing the matrix on the first iteration (unless the caller has one) and
-//! whenever convergence slows, halving `λ` (down to 1/64) while a full step raises the
+//! whenever convergence slows, halving `λ` (at most seven times, to 1/128) while a full step raises the
 //! residual when the method asks for it (kinked laws). A residual that an exact Newton step no
 //! longer reduces is at the round-off floor of the solve; within [`ROUND_OFF_MARGIN`] times the
 //! tolerance the loop stops there instead of failing (a long linear chain can sit at 1e-12).

@@ -5,11 +5,17 @@
 //! explicit Runge–Kutta ([`explicit`]), with their tableaux ([`tableau`]).
 //!
 //! Implicit methods solve their stage equations by Newton with the matrix `I − h (C ⊗ A H)`
-//! (see [`crate::newton`]), refreshed when convergence slows, factored once for the whole run
-//! on linear time-invariant models, and safeguarded by a backtracking line search on the
-//! residual (for kinked laws). After convergence the discrete-gradient and midpoint steps
-//! recompute the increment from the converged discrete gradient, `x' = x + h F(∇̄H)`, so that
-//! the power balance holds to round-off rather than to the Newton tolerance.
+//! (see [`crate::newton`]), factored once for the whole run on linear time-invariant models.
+//! On other models the one-stage methods (discrete gradient, midpoint) refresh it at the first
+//! iteration of every step, with the signals' dependence on the state in it (finite
+//! differences), and halve a step that raises the residual (kinked laws); Gauss–Legendre keeps
+//! the matrix of the step's start until convergence slows. A linear model's one-stage step is
+//! one solve for the midpoint and one evaluation (`predict_linear`). The tolerance is raised to
+//! the round-off of the longest sum a flow row forms, and a residual that an exact Newton step
+//! no longer halves stops at that floor (see [`driver`]). After convergence the
+//! discrete-gradient and midpoint steps recompute the increment from the converged discrete
+//! gradient, `x' = x + h F(∇̄H)`, so that the power balance holds to round-off rather than to the
+//! Newton tolerance.
 
 mod discrete_gradient;
 mod driver;
@@ -98,9 +104,10 @@ pub(crate) struct Stepper {
     pub stats: Statistics,
 }
 
-/// The residual is relative to `max |x|`, but no smaller than this: a state decayed towards
-/// the subnormal range (`|x| < 2.2e-308`, a damped system after thousands of seconds) has lost
-/// relative precision, and a residual relative to it would never converge.
+/// The residual is relative to `max |x|`, but to no less than this (`MIN_POSITIVE/ε ≈ 1e-292`):
+/// a state decaying towards the subnormal range (below 2.2e-308, a damped system after
+/// thousands of seconds) loses relative precision, and a residual relative to it would never
+/// converge.
 const SMALLEST_SCALE: f64 = f64::MIN_POSITIVE / f64::EPSILON;
 
 fn max_abs(v: &[f64]) -> f64 {
