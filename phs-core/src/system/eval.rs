@@ -189,18 +189,7 @@ impl Phs {
         which: BlockSelection<'_>,
         ws: &mut Workspace,
     ) -> Result<()> {
-        if self.measures_co_energy() {
-            return self.update_inner(t, x, block_state, which, ws);
-        }
-        ws.time = t;
-        self.set_inputs(t, ws);
-        self.fill_direct(x, ws, false)?;
-        for &bi in &self.block_order {
-            if which.includes(bi) {
-                self.eval_block(bi, t, x, block_state, ws)?;
-            }
-        }
-        self.finish_update(x, ws)
+        self.update_with(t, x, block_state, which, ws, self.measures_co_energy())
     }
 
     /// True when some signal block reads a measurement (whose value involves the co-energy
@@ -217,10 +206,25 @@ impl Phs {
         which: BlockSelection<'_>,
         ws: &mut Workspace,
     ) -> Result<()> {
+        self.update_with(t, x, block_state, which, ws, true)
+    }
+
+    /// The update, with `∇H(x)` into the workspace when `co_energy`.
+    fn update_with(
+        &self,
+        t: f64,
+        x: &[f64],
+        block_state: &[f64],
+        which: BlockSelection<'_>,
+        ws: &mut Workspace,
+        co_energy: bool,
+    ) -> Result<()> {
         let n = self.n_states();
         debug_assert_eq!(x.len(), n);
         ws.time = t;
-        self.gradient_inplace(x, &mut ws.v[..n]);
+        if co_energy {
+            self.gradient_inplace(x, &mut ws.v[..n]);
+        }
         self.set_inputs(t, ws);
         self.fill_direct(x, ws, false)?;
         for &bi in &self.block_order {

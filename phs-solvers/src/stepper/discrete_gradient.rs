@@ -9,31 +9,27 @@
 
 use phs_core::{Phs, PhsError};
 
-use super::driver::{Stages, Start};
+use super::driver::{Stages, Start, StepAt};
 use super::{SMALLEST_SCALE, StepFailure, Stepper, amax};
 use crate::gradient::discrete_gradient;
 use crate::method::Method;
 
 /// One discrete-gradient (or midpoint) step from `x` at `t`, as the Newton loop sees it.
-struct OneStage<'a> {
-    sys: &'a Phs,
-    t: f64,
-    h: f64,
-    x: &'a [f64],
-    bs: &'a [f64],
-}
+struct OneStage<'a>(StepAt<'a>);
 
 impl Stages for OneStage<'_> {
     const SLOW: f64 = 0.25;
     const LINE_SEARCH: bool = true;
     fn residual(&self, st: &mut Stepper, u: &[f64]) -> Result<f64, PhsError> {
-        st.residual_dg(self.sys, self.t, self.h, self.x, u, self.bs)
+        let StepAt { sys, t, h, x, bs } = self.0;
+        st.residual_dg(sys, t, h, x, u, bs)
     }
     fn residual_vec<'s>(&self, st: &'s Stepper) -> &'s [f64] {
         &st.r
     }
     fn refresh(&self, st: &mut Stepper, u: &[f64]) -> Result<(), StepFailure> {
-        st.refresh_one_stage(self.sys, self.t, self.h, self.x, u, self.bs)
+        let StepAt { sys, t, h, x, bs } = self.0;
+        st.refresh_one_stage(sys, t, h, x, u, bs)
     }
 }
 
@@ -141,7 +137,7 @@ impl Stepper {
         };
         let result = initial
             .map_err(StepFailure::from)
-            .and_then(|()| self.newton(&OneStage { sys, t, h, x, bs }, &mut x1, &mut xt, &mut d, start));
+            .and_then(|()| self.newton(&OneStage(StepAt { sys, t, h, x, bs }), &mut x1, &mut xt, &mut d, start));
         self.x1 = x1;
         self.xt = xt;
         self.d = d;

@@ -8,7 +8,7 @@
 //! longer reduces is at the round-off floor of the solve; within [`ROUND_OFF_MARGIN`] times the
 //! tolerance the loop stops there instead of failing (a long linear chain can sit at 1e-12).
 
-use phs_core::PhsError;
+use phs_core::{Phs, PhsError};
 
 use super::{StepFailure, Stepper};
 
@@ -28,6 +28,17 @@ pub(super) trait Stages {
     fn residual_vec<'s>(&self, st: &'s Stepper) -> &'s [f64];
     /// Refreshes and factors the Newton matrix at `u`, whose residual was the last evaluation.
     fn refresh(&self, st: &mut Stepper, u: &[f64]) -> Result<(), StepFailure>;
+}
+
+/// What every implicit step works from: the system, the start `(t, x)`, the step `h` and the
+/// blocks' discrete state.
+#[derive(Clone, Copy)]
+pub(super) struct StepAt<'a> {
+    pub sys: &'a Phs,
+    pub t: f64,
+    pub h: f64,
+    pub x: &'a [f64],
+    pub bs: &'a [f64],
 }
 
 /// Where a Newton solve starts.

@@ -5,37 +5,33 @@
 
 use phs_core::{Phs, PhsError};
 
-use super::driver::{Stages, Start};
+use super::driver::{Stages, Start, StepAt};
 use super::{SMALLEST_SCALE, StepFailure, Stepper, amax, max_abs};
 
 /// One collocation step from `x` at `t`, as the Newton loop sees it (unknowns: the stage
 /// increments, `s × n`).
-struct Collocation<'a> {
-    sys: &'a Phs,
-    t: f64,
-    h: f64,
-    x: &'a [f64],
-    bs: &'a [f64],
-}
+struct Collocation<'a>(StepAt<'a>);
 
 impl Stages for Collocation<'_> {
     const SLOW: f64 = 0.5;
     const LINE_SEARCH: bool = false;
     fn residual(&self, st: &mut Stepper, u: &[f64]) -> Result<f64, PhsError> {
-        st.residual_gauss(self.sys, self.t, self.h, self.x, u, self.bs)
+        let StepAt { sys, t, h, x, bs } = self.0;
+        st.residual_gauss(sys, t, h, x, u, bs)
     }
     fn residual_vec<'s>(&self, st: &'s Stepper) -> &'s [f64] {
         &st.rs
     }
     fn refresh(&self, st: &mut Stepper, u: &[f64]) -> Result<(), StepFailure> {
         // at the current last stage point
-        let n = self.x.len();
+        let StepAt { sys, h, x, .. } = self.0;
+        let n = x.len();
         let s = st.tab.s;
         let mut at = std::mem::take(&mut st.xbar);
         for k in 0..n {
-            at[k] = self.x[k] + u[(s - 1) * n + k];
+            at[k] = x[k] + u[(s - 1) * n + k];
         }
-        let r = st.refactor(self.sys, &at, self.h);
+        let r = st.refactor(sys, &at, h);
         st.xbar = at;
         r
     }
@@ -110,7 +106,7 @@ impl Stepper {
         let mut zt = std::mem::take(&mut self.zt);
         let mut ds = std::mem::take(&mut self.ds);
         let start = Start { tol: self.tol, iterations: 0, fresh: true, may_refresh: !self.lti };
-        let result = self.newton(&Collocation { sys, t, h, x, bs }, &mut zs, &mut zt, &mut ds, start);
+        let result = self.newton(&Collocation(StepAt { sys, t, h, x, bs }), &mut zs, &mut zt, &mut ds, start);
         self.zs = zs;
         self.zt = zt;
         self.ds = ds;
