@@ -14,7 +14,10 @@ fn sweep() -> Sweep {
     let options = phs::solvers::SimulationOptions { t_end: 3.0, ..model.simulation_options().unwrap() };
     Sweep {
         model,
-        grids: vec![Grid::parse("ctrl.energy_limit=2:0.25:5.75").unwrap(), Grid::parse("ctrl.power_limit=2,4").unwrap()],
+        grids: vec![
+            Grid::parse("ctrl.energy_limit=2:0.25:5.75").unwrap(),
+            Grid::parse("ctrl.power_limit=2,4").unwrap(),
+        ],
         metrics: vec![],
         options,
     }

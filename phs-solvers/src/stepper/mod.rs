@@ -52,7 +52,8 @@ impl From<PhsError> for StepFailure {
 pub struct Statistics {
     /// Steps taken.
     pub steps: usize,
-    /// Model evaluations.
+    /// Model evaluations (update and flow), finite-difference columns included; the inputs a
+    /// linear step reads before its solve are not counted.
     pub evaluations: usize,
     /// Newton iterations, summed over steps.
     pub newton_iterations: usize,
