@@ -66,3 +66,15 @@ fn a_junction_with_a_million_bonds_converges() {
     let audit = run.ledger.audit(1e-10);
     assert!(audit.balanced, "{audit}");
 }
+
+#[test]
+fn a_state_decaying_into_subnormals_keeps_converging() {
+    // critically damped (k = 2500, b = 100 = 2√(km)): x ∝ e^{−50 t}, below 1e-308 (subnormal)
+    // by t = 15 s, where a residual relative to |x| alone would stall above the tolerance
+    let sys = compile(&phs::reference::damped_oscillator(1.0, 2500.0, 100.0, 1.0, 0.0).unwrap()).unwrap();
+    let opts = SimulationOptions::new(Method::DiscreteGradient, 1e-2, 20.0);
+    let run = phs::solvers::simulate(&sys, &sys.initial_state(), opts).expect("no Newton failure");
+    let x = &run.final_state;
+    assert!(x.iter().all(|v| v.abs() < 1e-300), "the state decayed: {x:?}");
+    assert_eq!(run.stats.steps, 2000);
+}
