@@ -170,3 +170,16 @@ fn a_failing_sink_stops_the_run_and_keeps_what_was_written() {
     assert_eq!(f.partial.trace.rows(), 50);
     assert_eq!(f.partial.stats.steps, 50, "the run stopped at the failed write, not at t_end");
 }
+
+/// `{:?}` of a run (what `unwrap()` on a failed run prints) stays short however long the run:
+/// the trace shows its columns, its row count and its last row, not every value.
+#[test]
+fn debug_output_of_a_long_run_is_short() {
+    let sys = phs::core::compile(&phs::reference::chain(50, 1.0, 100.0, 0.5, &[0.1]).unwrap()).unwrap();
+    let opts = phs::solvers::SimulationOptions::new(phs::solvers::Method::DiscreteGradient, 1e-3, 2.0);
+    let run = phs::solvers::simulate(&sys, &sys.initial_state(), opts).unwrap();
+    let text = format!("{run:?}");
+    assert!(text.contains("rows: 2001"), "{text}");
+    assert!(text.contains("more"), "long lists are cut: {text}");
+    assert!(text.len() < 6000, "{} characters", text.len());
+}

@@ -122,7 +122,7 @@ pub struct UnboundedStorage {
 /// It aggregates as the run goes (sums, extremes, the worst step), so its size does not grow
 /// with the number of steps; per-step records are kept only when
 /// [`SimulationOptions::ledger_steps`](crate::SimulationOptions::ledger_steps) asks for them.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Clone, PartialEq, Serialize)]
 pub struct Ledger {
     /// The integrator of the run.
     #[serde(serialize_with = "crate::method::serialize_name")]
@@ -165,6 +165,33 @@ pub struct Ledger {
     pub max_rise: f64,
     /// (step, time) where `max_rise` was reached.
     pub rise_at: Option<(usize, f64)>,
+}
+
+/// Short for large models: each per-element list shows its first few entries and a count.
+impl std::fmt::Debug for Ledger {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        use crate::debug::Abbrev;
+        f.debug_struct("Ledger")
+            .field("integrator", &self.integrator)
+            .field("storage", &Abbrev(&self.storage))
+            .field("dissipators", &Abbrev(&self.dissipators))
+            .field("inputs", &Abbrev(&self.inputs))
+            .field("modulated", &Abbrev(&self.modulated))
+            .field("subsystems", &Abbrev(&self.subsystems))
+            .field("port_sets", &Abbrev(&self.port_sets))
+            .field("unbounded", &Abbrev(&self.unbounded))
+            .field("all_quadratic", &self.all_quadratic)
+            .field("n_steps", &self.n_steps)
+            .field("worst", &self.worst)
+            .field("steps", &Abbrev(&self.steps))
+            .field("initial_energy", &self.initial_energy)
+            .field("max_energy", &self.max_energy)
+            .field("max_created", &self.max_created)
+            .field("created_at", &self.created_at)
+            .field("max_rise", &self.max_rise)
+            .field("rise_at", &self.rise_at)
+            .finish()
+    }
 }
 
 impl Ledger {

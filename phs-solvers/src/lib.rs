@@ -48,6 +48,7 @@
 mod adaptive;
 mod audit;
 mod clock;
+mod debug;
 mod error;
 mod gradient;
 mod ledger;

@@ -251,8 +251,9 @@ impl Schedule {
     }
 }
 
-/// What a finished (or failed) run produced.
-#[derive(Debug, Clone, PartialEq)]
+/// What a finished (or failed) run produced. Its `Debug` output abbreviates the final state
+/// (the trace and the ledger abbreviate themselves).
+#[derive(Clone, PartialEq)]
 pub struct SimulationResult<S = Trace> {
     /// Where the recorded rows went: an in-memory [`Trace`] by default, or the sink given to
     /// [`Simulation::with_sink`].
@@ -269,6 +270,20 @@ pub struct SimulationResult<S = Trace> {
     pub options: SimulationOptions,
     /// The steps planned.
     pub schedule: Option<Schedule>,
+}
+
+impl<S: std::fmt::Debug> std::fmt::Debug for SimulationResult<S> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SimulationResult")
+            .field("trace", &self.trace)
+            .field("ledger", &self.ledger)
+            .field("final_state", &crate::debug::Abbrev(&self.final_state))
+            .field("final_time", &self.final_time)
+            .field("stats", &self.stats)
+            .field("options", &self.options)
+            .field("schedule", &self.schedule)
+            .finish()
+    }
 }
 
 /// A failed run: the error and everything computed before it.

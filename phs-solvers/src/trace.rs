@@ -64,10 +64,24 @@ pub struct MissingColumn {
 /// the balance this way.
 ///
 /// Signs: power flows in a bond's direction; an input's `ū·ȳ > 0` means it supplies energy.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Clone, PartialEq, Default)]
 pub struct Trace {
     names: Vec<String>,
     data: Vec<f64>,
+}
+
+/// Short: the columns (the first few), the number of rows and the last row's first values.
+impl std::fmt::Debug for Trace {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        use crate::debug::Abbrev;
+        let cols = self.names.len();
+        let last = if cols > 0 && self.data.len() >= cols { &self.data[self.data.len() - cols..] } else { &[] };
+        f.debug_struct("Trace")
+            .field("columns", &Abbrev(&self.names))
+            .field("rows", &self.len())
+            .field("last_row", &Abbrev(last))
+            .finish()
+    }
 }
 
 impl Trace {
