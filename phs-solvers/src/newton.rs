@@ -34,7 +34,6 @@ pub(crate) struct NewtonMatrix {
     /// offset of each energy block in `h_vals`
     hess_off: Vec<usize>,
     xbar: Vec<f64>,
-    pub factorizations: usize,
     /// The most terms summed in one row of the flow ([`FlowJacobian::max_row_len`]).
     pub longest_sum: usize,
     /// One-stage methods: the signal coupling whose `rows × states` block the caller fills
@@ -120,7 +119,6 @@ impl NewtonMatrix {
             pairs,
             hess_off,
             xbar: vec![0.0; n],
-            factorizations: 0,
             longest_sum,
             coupling,
             coupling_off,
@@ -201,7 +199,6 @@ impl NewtonMatrix {
 
     /// Factors the prepared `M`. Returns false if it is singular.
     pub fn factor(&mut self) -> bool {
-        self.factorizations += 1;
         self.lin.factor(&self.m_vals)
     }
 

@@ -397,6 +397,8 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
     let diag_k = (energy.len() == n && energy.iter().all(|b| b.quadratic.is_some()))
         .then(|| energy.iter().map(|b| b.quadratic.expect("checked")).collect());
     let subsystems = subsystem_table(&m.instances, &members);
+    let measures_co_energy =
+        blocks.iter().any(|b| b.inputs.iter().any(|s| matches!(s, crate::system::BlockSource::Measure(_))));
     let mut phs = Phs {
         subsystems,
         names: NameIndex::default(),
@@ -421,6 +423,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
         boundary,
         loop_set,
         notes,
+        measures_co_energy,
     };
     phs.names = NameIndex::build(&phs);
     Ok(phs)

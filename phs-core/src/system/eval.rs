@@ -195,7 +195,7 @@ impl Phs {
     /// True when some signal block reads a measurement (whose value involves the co-energy
     /// `∇H(x)` of the evaluation point).
     pub fn measures_co_energy(&self) -> bool {
-        self.blocks.iter().any(|b| b.inputs.iter().any(|s| matches!(s, BlockSource::Measure(_))))
+        self.measures_co_energy
     }
 
     fn update_inner(

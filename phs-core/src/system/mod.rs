@@ -260,6 +260,9 @@ pub struct Phs {
     pub(crate) subsystems: Vec<Subsystem>,
     /// Name → position maps, built once at compile time.
     pub(crate) names: ids::NameIndex,
+    /// Some block reads a measurement, which involves the co-energy `∇H(x)` of the evaluation
+    /// point ([`Phs::measures_co_energy`]); decided once at compile time.
+    pub(crate) measures_co_energy: bool,
 }
 
 impl Phs {

@@ -136,6 +136,7 @@ impl Stepper {
         // junction gathering 10⁶ bonds): ask for no less than 4ε per term
         let floor = 4.0 * f64::EPSILON * newton.as_ref().map_or(0, |m| m.longest_sum) as f64;
         let coupled = newton.as_ref().is_some_and(|m| !m.coupling.states.is_empty());
+        let lti = sys.is_linear();
         Self {
             method,
             kind,
@@ -143,9 +144,9 @@ impl Stepper {
             max_iter,
             ws: sys.workspace(),
             newton,
-            lti: sys.is_linear(),
+            lti,
             measures_co_energy: sys.measures_co_energy(),
-            input_flow: if sys.is_linear() && method.is_implicit() {
+            input_flow: if lti && method.is_implicit() {
                 sys.input_flow_matrix().map(|b| b.triplets()).unwrap_or_default()
             } else {
                 Vec::new()
