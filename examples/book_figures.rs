@@ -249,7 +249,7 @@ fn switched_orders(gen_dir: &Path, c: &mut Claims) -> Res<()> {
     let mut table = String::from(
         "| integrator | nominal order | h [s] | error at h | error at h/2 | observed order |\n|---|---|---|---|---|---|\n",
     );
-    for method in [Method::DiscreteGradient, Method::Gauss2, Method::Rk4] {
+    for method in [Method::DiscreteGradient, Method::DiscreteGradient4, Method::Gauss2, Method::Rk4] {
         let h = 1e-2;
         let (e1, e2) = (err(method, h)?, err(method, h / 2.0)?);
         let observed = (e1 / e2).log2();

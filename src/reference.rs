@@ -274,9 +274,10 @@ pub fn modulated_lever() -> Result<BondGraph> {
 /// The step sizes at which each integrator is in its asymptotic regime on
 /// [`damped_oscillator`]`(1, 4, 0.4, 1, 0)` over 2 s: the observed order from `h` to `h/2` is the
 /// nominal one (checked in `tests/conformance.rs`, printed by `examples/integrators.rs`).
-pub const ORDER_TEST_STEPS: [(phs_solvers::Method, f64); 6] = [
+pub const ORDER_TEST_STEPS: [(phs_solvers::Method, f64); 7] = [
     (phs_solvers::Method::Euler, 1e-3),
     (phs_solvers::Method::DiscreteGradient, 2e-2),
+    (phs_solvers::Method::DiscreteGradient4, 1e-1),
     (phs_solvers::Method::Midpoint, 2e-2),
     (phs_solvers::Method::Gauss2, 1e-1),
     (phs_solvers::Method::Rk4, 5e-2),

@@ -44,7 +44,8 @@ fn chapters() -> Vec<PathBuf> {
             let p = e.unwrap().path();
             if p.is_dir() {
                 // included tables: generated/ (rewritten and compared by the tests) and measured/
-                // (timings from the benchmarks and `examples/scale.rs`, machine-dependent)
+                // (release runs: timings from the benchmarks and `examples/scale.rs`, which are
+                // machine-dependent, and the accuracy table of a release-only test)
                 if p.file_name().is_some_and(|n| n != "generated" && n != "measured") {
                     walk(&p, out);
                 }
@@ -297,13 +298,13 @@ fn check_claims(c: &book_figures::Claims) {
     assert!(c.rk4_relative_drift < -1e-8, "{c:?}");
     assert!(c.dg_max_relative_drift < 1e-13, "{c:?}");
     // integrators.md, orders: observed = nominal
-    assert_eq!(c.orders.len(), 6);
+    assert_eq!(c.orders.len(), 7);
     for &(m, nominal, observed) in &c.orders {
         assert!((observed - f64::from(nominal)).abs() < 0.1, "{m}: {observed}");
     }
     // integrators.md, switched law: the discrete gradient keeps its order 2, the fourth-order
     // methods fall to between 2 and 3
-    assert_eq!(c.switched_orders.len(), 3);
+    assert_eq!(c.switched_orders.len(), 4);
     assert!(c.switched_dg_residual < 1e-13, "the DG balances across the kink: {}", c.switched_dg_residual);
     for &(m, _, observed) in &c.switched_orders {
         match m {
@@ -315,7 +316,7 @@ fn check_claims(c: &book_figures::Claims) {
     for &(system, m, r) in &c.residuals {
         let quadratic = matches!(system, "lossless oscillator" | "driven RLC");
         match m {
-            Method::DiscreteGradient => assert!(r < 1e-13, "{system} {m}: {r}"),
+            Method::DiscreteGradient | Method::DiscreteGradient4 => assert!(r < 1e-13, "{system} {m}: {r}"),
             Method::Midpoint | Method::Gauss2 if quadratic => assert!(r < 1e-13, "{system} {m}: {r}"),
             Method::Midpoint | Method::Gauss2 => assert!(r > 1e-11, "{system} {m}: {r}"),
             Method::Gauss3 => assert!(r < 1e-13, "{system} {m}: {r}"),

@@ -99,24 +99,49 @@ fn the_discrete_gradient_balances_every_step_across_the_contact_kink() {
         let spring = g.add("spring", Spring::new(20.0)).unwrap(); // pulls it back for more hits
         g.bond(v, spring).unwrap();
         let sys = compile(&g).unwrap();
-        for method in [Method::DiscreteGradient, Method::Midpoint] {
+        for method in [Method::DiscreteGradient, Method::DiscreteGradient4, Method::Midpoint] {
             let r = simulate(&sys, &sys.initial_state(), SimulationOptions::new(method, 1e-3, 3.0)).unwrap();
             let delta = r.trace.column("wall.contact.delta").unwrap();
             let touches = delta.windows(2).filter(|w| (w[0] > 0.0) != (w[1] > 0.0)).count();
             assert!(touches >= 4, "the mass hits the wall repeatedly ({touches} crossings)");
-            if method == Method::DiscreteGradient {
+            if method != Method::Midpoint {
                 let worst = r.ledger.max_abs_residual() / r.ledger.energy_scale();
-                assert!(worst <= 1e-12, "c = {damping}: worst step residual {worst:e} (relative)");
+                assert!(worst <= 1e-12, "c = {damping}, {method}: worst step residual {worst:e} (relative)");
                 assert_passive(&r);
             } else {
                 // implicit midpoint on a non-quadratic storage: only O(h³) per step at the kink
                 let worst = r.ledger.max_abs_residual() / r.ledger.energy_scale();
                 assert!(worst > 1e-9, "midpoint is not exact on the kinked storage ({worst:e})");
             }
-            if damping == 0.0 && method == Method::DiscreteGradient {
+            if damping == 0.0 && method != Method::Midpoint {
                 let h = r.trace.column("H").unwrap();
                 let drift = h.iter().map(|x| (x - h[0]).abs()).fold(0.0, f64::max);
                 assert!(drift <= 1e-12 * h[0], "lossless bounces keep the energy: drift {drift:e} J");
+            }
+        }
+    }
+}
+
+#[test]
+fn the_fourth_order_discrete_gradient_keeps_the_limits_and_the_balance_at_the_head() {
+    let p = Scenario::Head.params();
+    for controller in [Controller::Tank, Controller::Constant] {
+        let r = run(&RunOptions { controller, method: Method::DiscreteGradient4, ..RunOptions::new(Scenario::Head) })
+            .unwrap();
+        assert!(metrics(&r).peak_contact_force > Some(0.0), "{controller:?}: the robot hits the head");
+        // three sub-steps per step, each balanced to round-off: so is their sum
+        assert_power_balance(&r.result, 1e-12);
+        let led = &r.result.ledger;
+        let stored: f64 = led.storage.iter().map(|e| e.last - e.initial).sum();
+        let residual = stored + led.total_dissipated() - led.total_supplied();
+        assert!(residual.abs() <= 1e-10 * led.energy_scale(), "{controller:?}: residual {residual:e} J");
+        if controller == Controller::Tank {
+            // the backward sub-step returns damper energy within a step, never over one
+            assert_passive(&r.result);
+            let (e, pc) = (col(&r, "E_tot"), col(&r, "P_c"));
+            for i in 0..e.len() {
+                assert!(e[i] <= p.energy_limit + 1e-9, "row {i}: E_tot = {}", e[i]);
+                assert!(pc[i] <= p.power_limit + 1e-9, "row {i}: P_c = {}", pc[i]);
             }
         }
     }
@@ -306,6 +331,10 @@ fn the_outputs_hold_the_metrics_the_comparison_and_the_figures() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// The release-only accuracy table of the experiments chapter: the largest `|x − x_ref|` over
+/// each run, at 1 ms (and the second-order method at 0.5 ms), against RK4 at 10 µs.
+const ACCURACY_TABLE: &str = "book/src/measured/accuracy.md";
+
 #[test]
 #[ignore = "RK4 at 10 µs over 2–6 s, both controllers: run in release (`cargo test --release -- --ignored`)"]
 fn discrete_gradient_at_1ms_agrees_with_rk4_at_10us_in_every_scenario() {
@@ -320,23 +349,43 @@ fn discrete_gradient_at_1ms_agrees_with_rk4_at_10us_in_every_scenario() {
         }
         worst
     };
+    let mut table = String::from(
+        "| scenario | controller | `discrete-gradient`, 1 ms | `discrete-gradient`, 0.5 ms | `discrete-gradient4`, 1 ms |\n|---|---|---|---|---|\n",
+    );
     for s in EXPERIMENTS {
         for controller in [Controller::Tank, Controller::Constant] {
             let base = RunOptions { controller, ..RunOptions::new(s) };
             let rk = run(&RunOptions { method: Method::Rk4, dt: 1e-5, ..base.clone() }).unwrap();
             let w = worst(&base, &rk);
-            eprintln!("{s} {controller:?}: max |x_DG(1 ms) − x_RK4(10 µs)| = {w:.3e}");
+            let half = worst(&RunOptions { dt: 5e-4, ..base.clone() }, &rk);
+            let dg4 = worst(&RunOptions { method: Method::DiscreteGradient4, ..base.clone() }, &rk);
+            let name = match controller {
+                Controller::Tank => "tank",
+                Controller::Constant => "constant",
+            };
+            table.push_str(&format!("| `{s}` | {name} | {w:.2e} | {half:.2e} | {dg4:.2e} |\n"));
+            // the fourth-order discrete gradient meets 1e-4 everywhere (its error is set by the
+            // kinks of the limits and of the contact, where every method drops to low order)
+            assert!(dg4 <= 1e-4, "{s} {controller:?}, discrete-gradient4: {dg4:e}");
             if s == Scenario::Head && controller == Controller::Constant {
                 // the stiff controller bounces off the head five times (2·10⁴ N/m, 20 ms per
-                // bounce): 1 ms is at the documented limit (T_c/20) and the error 1.4e-4 m;
-                // halving the step brings it under 1e-4 (second order)
+                // bounce): 1 ms is at the second-order method's documented limit (T_c/20) and
+                // its error 1.4e-4 m; halving the step brings it under 1e-4 (second order)
                 assert!(w <= 2e-4, "{s} {controller:?}: {w:e}");
-                let half = worst(&RunOptions { dt: 5e-4, ..base }, &rk);
-                eprintln!("{s} {controller:?}: max |x_DG(0.5 ms) − x_RK4(10 µs)| = {half:.3e}");
                 assert!(half <= 1e-4 && half < 0.4 * w, "{s} {controller:?} at 0.5 ms: {half:e}");
+                // the fourth-order method at 1 ms (three sub-steps) is closer than the second
+                // order at 0.5 ms (two steps) by a factor of more than five (measured: 8.9)
+                assert!(dg4 < 0.2 * half, "{s} {controller:?}: {dg4:e} against {half:e}");
             } else {
                 assert!(w <= 1e-4, "{s} {controller:?}: {w:e}");
             }
         }
     }
+    eprintln!("{table}");
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(ACCURACY_TABLE);
+    if std::env::var_os("PHS_BLESS").is_some() {
+        std::fs::write(&path, &table).unwrap();
+    }
+    let committed = std::fs::read_to_string(&path).expect("the table (run with PHS_BLESS=1 to write it)");
+    assert_eq!(committed, table, "{ACCURACY_TABLE} is out of date: rerun with PHS_BLESS=1");
 }

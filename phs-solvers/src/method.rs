@@ -17,6 +17,7 @@ use crate::simulation::SignalMode;
 /// | name | method | order | energy balance |
 /// |---|---|---|---|
 /// | `discrete-gradient` | discrete gradient (default) | 2 | exact for any `H` |
+/// | `discrete-gradient4` | three discrete-gradient sub-steps (Yoshida's triple jump) | 4 | exact for any `H` |
 /// | `midpoint` | implicit midpoint | 2 | exact for quadratic `H` |
 /// | `gauss2` | Gauss–Legendre collocation, 2 stages | 4 | quadrature balance exact; exact `ΔH` for quadratic `H` |
 /// | `gauss3` | Gauss–Legendre collocation, 3 stages | 6 | as `gauss2` |
@@ -27,6 +28,14 @@ pub enum Method {
     /// Discrete gradient with the choice of gradient given by [`GradientKind`].
     #[default]
     DiscreteGradient,
+    /// The symmetric composition of three discrete-gradient steps `γ₁h, γ₂h, γ₁h` (Yoshida's
+    /// triple jump, `γ₁ = 1/(2 − 2^⅓)`, `γ₂ = 1 − 2γ₁ < 0`): fourth order, the per-step balance
+    /// exact like the discrete gradient's (the sum of three exact balances). The middle
+    /// sub-step runs backwards in time, where dampers return energy: the step's dissipation is
+    /// fourth-order accurate and non-negative except by round-off-sized amounts where it
+    /// vanishes, and the method is for oscillatory, mildly damped problems. A damping rate `λ`
+    /// needs `1.7 h λ < 2`, or the backward sub-step amplifies.
+    DiscreteGradient4,
     /// Implicit midpoint rule.
     Midpoint,
     /// 2-stage Gauss–Legendre.
@@ -41,21 +50,30 @@ pub enum Method {
 
 impl Method {
     /// Every method, in the order of the table above.
-    pub const ALL: [Method; 6] =
-        [Method::DiscreteGradient, Method::Midpoint, Method::Gauss2, Method::Gauss3, Method::Rk4, Method::Euler];
+    pub const ALL: [Method; 7] = [
+        Method::DiscreteGradient,
+        Method::DiscreteGradient4,
+        Method::Midpoint,
+        Method::Gauss2,
+        Method::Gauss3,
+        Method::Rk4,
+        Method::Euler,
+    ];
 
     /// The names [`FromStr`] accepts, in the order of [`Method::ALL`].
-    pub const NAMES: [&'static str; 6] = ["discrete-gradient", "midpoint", "gauss2", "gauss3", "rk4", "euler"];
+    pub const NAMES: [&'static str; 7] =
+        ["discrete-gradient", "discrete-gradient4", "midpoint", "gauss2", "gauss3", "rk4", "euler"];
 
     /// The name used by the CLI, model files and examples (one of [`Method::NAMES`]).
     pub fn name(self) -> &'static str {
         let i = match self {
             Method::DiscreteGradient => 0,
-            Method::Midpoint => 1,
-            Method::Gauss2 => 2,
-            Method::Gauss3 => 3,
-            Method::Rk4 => 4,
-            Method::Euler => 5,
+            Method::DiscreteGradient4 => 1,
+            Method::Midpoint => 2,
+            Method::Gauss2 => 3,
+            Method::Gauss3 => 4,
+            Method::Rk4 => 5,
+            Method::Euler => 6,
         };
         Self::NAMES[i]
     }
@@ -64,7 +82,7 @@ impl Method {
     pub fn order(self) -> u32 {
         match self {
             Method::DiscreteGradient | Method::Midpoint => 2,
-            Method::Gauss2 | Method::Rk4 => 4,
+            Method::DiscreteGradient4 | Method::Gauss2 | Method::Rk4 => 4,
             Method::Gauss3 => 6,
             Method::Euler => 1,
         }
@@ -79,7 +97,7 @@ impl Method {
     /// round-off) for a system whose energies are all quadratic (`quadratic = true`) or not.
     pub fn keeps_balance(self, quadratic: bool) -> bool {
         match self {
-            Method::DiscreteGradient => true,
+            Method::DiscreteGradient | Method::DiscreteGradient4 => true,
             Method::Midpoint | Method::Gauss2 | Method::Gauss3 => quadratic,
             Method::Rk4 | Method::Euler => false,
         }

@@ -109,6 +109,23 @@ impl Stepper {
         bs: &[f64],
         out: &mut [f64],
     ) -> Result<(usize, f64), StepFailure> {
+        self.dg_sub_step(sys, t, h, 1.0, x, bs, out)
+    }
+
+    /// A discrete-gradient step of `γ·step` from `(t, x)`, booked into the step's ledger as the
+    /// fraction `γ` of a step `step` (a whole step: `γ = 1`).
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn dg_sub_step(
+        &mut self,
+        sys: &Phs,
+        t: f64,
+        step: f64,
+        gamma: f64,
+        x: &[f64],
+        bs: &[f64],
+        out: &mut [f64],
+    ) -> Result<(usize, f64), StepFailure> {
+        let h = gamma * step;
         self.grad.begin_step(sys, x);
         let mut x1 = std::mem::take(&mut self.x1);
         let mut xt = std::mem::take(&mut self.xt);
@@ -147,7 +164,7 @@ impl Stepper {
         for ((o, &a), &f) in out.iter_mut().zip(x).zip(&self.f) {
             *o = a + h * f;
         }
-        self.ledger.add(sys, &mut self.ws, h, 1.0);
+        self.ledger.add(sys, &mut self.ws, step, gamma);
         Ok((iters, norm))
     }
 
@@ -165,7 +182,7 @@ impl Stepper {
         bs: &[f64],
     ) -> Result<(), StepFailure> {
         let nm = self.newton.as_mut().expect("implicit method");
-        if self.method == Method::DiscreteGradient {
+        if self.method != Method::Midpoint {
             nm.prepare_dg(sys, &self.ws, x, x1, h, &self.grad);
         } else {
             nm.prepare(sys, &self.ws, &self.xbar, h);

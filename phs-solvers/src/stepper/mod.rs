@@ -1,7 +1,8 @@
 //! One step of each integrator, with the energy bookkeeping of the step.
 //!
 //! One file per method family around one Newton driver ([`driver`]): the discrete gradient
-//! and the midpoint rule ([`discrete_gradient`]), Gauss–Legendre collocation ([`gauss`]),
+//! and the midpoint rule ([`discrete_gradient`]), the fourth-order composition of discrete
+//! gradient steps ([`composition`]), Gauss–Legendre collocation ([`gauss`]),
 //! explicit Runge–Kutta ([`explicit`]), with their tableaux ([`tableau`]).
 //!
 //! Implicit methods solve their stage equations by Newton with the matrix `I − h (C ⊗ A H)`
@@ -17,6 +18,7 @@
 //! gradient, `x' = x + h F(∇̄H)`, so that the power balance holds to round-off rather than to the
 //! Newton tolerance.
 
+mod composition;
 mod discrete_gradient;
 mod driver;
 mod explicit;
@@ -68,6 +70,10 @@ pub(crate) struct Stepper {
     max_iter: usize,
     pub ws: Workspace,
     newton: Option<NewtonMatrix>,
+    /// The fourth-order discrete gradient on a linear model: the matrix of its backward
+    /// sub-step, swapped with `newton` around it (see [`composition`]).
+    newton_alt: Option<NewtonMatrix>,
+    factored_alt_h: f64,
     lti: bool,
     /// Some block measures a co-energy ([`Phs::measures_co_energy`]).
     measures_co_energy: bool,
@@ -86,6 +92,9 @@ pub(crate) struct Stepper {
     r: Vec<f64>,
     d: Vec<f64>,
     xt: Vec<f64>,
+    /// the fourth-order discrete gradient's states after its first and second sub-steps
+    comp_a: Vec<f64>,
+    comp_b: Vec<f64>,
     /// finite-difference point and flow of the signal coupling (empty without one)
     fd_x: Vec<f64>,
     fd_f: Vec<f64>,
@@ -137,12 +146,16 @@ impl Stepper {
         let floor = 4.0 * f64::EPSILON * newton.as_ref().map_or(0, |m| m.longest_sum) as f64;
         let coupled = newton.as_ref().is_some_and(|m| !m.coupling.states.is_empty());
         let lti = sys.is_linear();
+        let composed = method == Method::DiscreteGradient4;
+        let newton_alt = (composed && lti).then(|| NewtonMatrix::new(sys, s, &tab.a, which));
         Self {
             method,
             kind,
             tol: tol.max(floor),
             max_iter,
             ws: sys.workspace(),
+            newton_alt,
+            factored_alt_h: f64::NAN,
             newton,
             lti,
             measures_co_energy: sys.measures_co_energy(),
@@ -160,6 +173,8 @@ impl Stepper {
             r: vec![0.0; n],
             d: vec![0.0; n],
             xt: vec![0.0; n],
+            comp_a: vec![0.0; if composed { n } else { 0 }],
+            comp_b: vec![0.0; if composed { n } else { 0 }],
             fd_x: vec![0.0; if coupled { n } else { 0 }],
             fd_f: vec![0.0; if coupled { n } else { 0 }],
             zs: vec![0.0; s * n],
@@ -221,6 +236,7 @@ impl Stepper {
         self.stats.steps += 1;
         match self.method {
             Method::DiscreteGradient | Method::Midpoint => self.step_dg(sys, t, h, x, bs, out),
+            Method::DiscreteGradient4 => self.step_composed(sys, t, h, x, bs, out),
             Method::Gauss2 | Method::Gauss3 => self.step_gauss(sys, t, h, x, bs, out),
             Method::Rk4 | Method::Euler => self.step_explicit(sys, t, h, x, bs, out).map(|_| (0, 0.0)),
         }

@@ -53,7 +53,10 @@ impl Tableau {
                 c: vec![0.0, 0.5, 0.5, 1.0],
             },
             Method::Euler => Tableau { s: 1, a: vec![0.0], b: vec![1.0], c: vec![0.0] },
-            Method::DiscreteGradient | Method::Midpoint => Tableau { s: 1, a: vec![0.5], b: vec![1.0], c: vec![0.5] },
+            // the composition's sub-steps are discrete-gradient steps
+            Method::DiscreteGradient | Method::DiscreteGradient4 | Method::Midpoint => {
+                Tableau { s: 1, a: vec![0.5], b: vec![1.0], c: vec![0.5] }
+            }
         }
     }
 

@@ -1,0 +1,86 @@
+//! The fourth-order discrete gradient: Yoshida's triple jump of three discrete-gradient steps.
+//!
+//! The discrete-gradient step `Φ_h` is symmetric (`Φ_{−h} ∘ Φ_h = id`: the midpoint of the
+//! step, `x̄` and `t + h/2`, is the same read forwards and backwards), so the composition
+//! `Φ_{γ₁h} ∘ Φ_{γ₂h} ∘ Φ_{γ₁h}` with `2γ₁ + γ₂ = 1` and `2γ₁³ + γ₂³ = 0` is of order four
+//! (Yoshida 1990; Hairer, Lubich & Wanner, *Geometric Numerical Integration*, II.4). Each
+//! sub-step keeps its own balance `ΔH + D − S = 0` to round-off, so their sum does: the ledger
+//! books the three sub-steps' energies into the one step.
+//!
+//! The middle sub-step has `γ₂ = −2^⅓ γ₁ ≈ −1.70`: it runs backwards in time. Its dampers return
+//! energy (its dissipation is negative) and the two forward sub-steps dissipate more, so that the
+//! step's dissipation approximates `∫ ∇Hᵀ R ∇H dt ≥ 0` to fourth order; and a damping rate `λ`
+//! with `1.70 h λ / 2 ≥ 1` makes the backward sub-step amplify instead of damp.
+//!
+//! A linear model keeps one Newton matrix factored for `γ₁h` and another for `γ₂h`.
+
+use phs_core::Phs;
+
+use super::{StepFailure, Stepper};
+
+/// `γ₁ = 1/(2 − 2^⅓)`.
+pub(super) fn gamma1() -> f64 {
+    1.0 / (2.0 - 2f64.cbrt())
+}
+
+/// The sub-step fractions `γ₁, γ₂, γ₁` (they sum to one).
+pub(super) fn sub_steps() -> [f64; 3] {
+    let g1 = gamma1();
+    [g1, 1.0 - 2.0 * g1, g1]
+}
+
+impl Stepper {
+    pub(super) fn step_composed(
+        &mut self,
+        sys: &Phs,
+        t: f64,
+        h: f64,
+        x: &[f64],
+        bs: &[f64],
+        out: &mut [f64],
+    ) -> Result<(usize, f64), StepFailure> {
+        let [g1, g2, g3] = sub_steps();
+        let mut xa = std::mem::take(&mut self.comp_a);
+        let mut xb = std::mem::take(&mut self.comp_b);
+        let result = (|| {
+            let (i1, r1) = self.dg_sub_step(sys, t, h, g1, x, bs, &mut xa)?;
+            // the backward sub-step, with the other matrix when a linear model keeps both
+            // factored (other models refresh theirs at every sub-step anyway)
+            let swap = self.newton_alt.is_some();
+            if swap {
+                self.swap_newton();
+            }
+            let middle = self.dg_sub_step(sys, t + g1 * h, h, g2, &xa, bs, &mut xb);
+            if swap {
+                self.swap_newton();
+            }
+            let (i2, r2) = middle?;
+            let (i3, r3) = self.dg_sub_step(sys, t + (g1 + g2) * h, h, g3, &xb, bs, out)?;
+            Ok((i1 + i2 + i3, r1.max(r2).max(r3)))
+        })();
+        self.comp_a = xa;
+        self.comp_b = xb;
+        result
+    }
+}
+
+impl Stepper {
+    fn swap_newton(&mut self) {
+        std::mem::swap(&mut self.newton, &mut self.newton_alt);
+        std::mem::swap(&mut self.factored_h, &mut self.factored_alt_h);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::sub_steps;
+
+    #[test]
+    fn triple_jump_conditions() {
+        let g = sub_steps();
+        // consistency and the third-order condition that lifts a symmetric method to order four
+        assert!((g.iter().sum::<f64>() - 1.0).abs() < 1e-15);
+        assert!(g.iter().map(|c| c.powi(3)).sum::<f64>().abs() < 1e-14);
+        assert!(g[1] < 0.0 && g[0] == g[2]);
+    }
+}
