@@ -47,6 +47,7 @@
 
 mod adaptive;
 mod audit;
+mod banded;
 mod clock;
 mod debug;
 mod error;

@@ -1,6 +1,7 @@
 //! Linear solves for Newton: the workspace's dense LU ([`phs_core::DenseLu`]) for small
-//! systems, faer's sparse LU for large ones with
-//! the symbolic analysis done once and the numeric factorization refreshed in place.
+//! systems; for large ones a band LU when the pattern reorders to a small bandwidth
+//! ([`crate::banded`]), and otherwise faer's sparse LU with the symbolic analysis done once and
+//! the numeric factorization refreshed in place.
 //!
 //! Both work on a fixed list of (row, column) positions whose values the caller refreshes;
 //! after setup neither allocates (the sparse path reuses faer's numeric storage and a
@@ -11,6 +12,8 @@ use faer::sparse::linalg::lu::{LuRef, NumericLu, SymbolicLu, factorize_symbolic_
 use faer::sparse::{Pair, SparseColMat, SymbolicSparseColMat};
 use faer::{Conj, MatMut, Par};
 
+use crate::banded::BandedLu;
+
 /// Systems up to this size use the dense LU.
 pub const DENSE_LIMIT: usize = 160;
 
@@ -18,6 +21,7 @@ pub const DENSE_LIMIT: usize = 160;
 #[derive(Debug)]
 pub(crate) enum LinearSolver {
     Dense(DenseLu),
+    Banded(Box<BandedLu>),
     Sparse(Box<SparseLu>),
 }
 
@@ -26,6 +30,8 @@ impl LinearSolver {
     pub fn new(n: usize, pattern: &[(usize, usize)]) -> Self {
         if n <= DENSE_LIMIT {
             LinearSolver::Dense(DenseLu::new(n, pattern))
+        } else if let Some(band) = BandedLu::try_new(n, pattern) {
+            LinearSolver::Banded(Box::new(band))
         } else {
             LinearSolver::Sparse(Box::new(SparseLu::new(n, pattern)))
         }
@@ -35,6 +41,7 @@ impl LinearSolver {
     pub fn factor(&mut self, values: &[f64]) -> bool {
         match self {
             LinearSolver::Dense(d) => d.factor(values),
+            LinearSolver::Banded(b) => b.factor(values),
             LinearSolver::Sparse(s) => s.factor(values),
         }
     }
@@ -43,6 +50,7 @@ impl LinearSolver {
     pub fn solve(&mut self, rhs: &mut [f64]) {
         match self {
             LinearSolver::Dense(d) => d.solve(rhs),
+            LinearSolver::Banded(b) => b.solve(rhs),
             LinearSolver::Sparse(s) => s.solve(rhs),
         }
     }

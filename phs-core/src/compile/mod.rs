@@ -399,6 +399,8 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
     let subsystems = subsystem_table(&m.instances, &members);
     let measures_co_energy =
         blocks.iter().any(|b| b.inputs.iter().any(|s| matches!(s, crate::system::BlockSource::Measure(_))));
+    let linear_resistors = (loop_set.is_empty() && resistors.iter().all(|r| r.linear.is_some()))
+        .then(|| resistors.iter().map(|r| r.linear.expect("checked")).collect());
     let mut phs = Phs {
         subsystems,
         names: NameIndex::default(),
@@ -424,6 +426,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
         loop_set,
         notes,
         measures_co_energy,
+        linear_resistors,
     };
     phs.names = NameIndex::build(&phs);
     Ok(phs)

@@ -344,9 +344,7 @@ impl Phs {
             ws.v[..n].copy_from_slice(z);
         }
         self.solve_resistive(ws)?;
-        for (i, xd) in xdot.iter_mut().enumerate().take(n) {
-            *xd = self.s.row_dot(i, &ws.s_vals, &ws.v);
-        }
+        self.s.rows_dot(0, &ws.s_vals, &ws.v, &mut xdot[..n]);
         if self.r_direct.nnz() > 0 {
             for (i, xd) in xdot.iter_mut().enumerate().take(n) {
                 *xd -= self.r_direct.row_dot(i, &ws.r_vals, &ws.v[..n]);
@@ -358,9 +356,8 @@ impl Phs {
     /// The outputs `y` for the last [`flow_inplace`](Self::flow_inplace), into the workspace.
     pub fn outputs_inplace(&self, ws: &mut Workspace) {
         let off = self.n_states() + self.resistors.len();
-        for j in 0..self.inputs.len() {
-            ws.y[j] = self.s.row_dot(off + j, &ws.s_vals, &ws.v);
-        }
+        let ni = self.inputs.len();
+        self.s.rows_dot(off, &ws.s_vals, &ws.v, &mut ws.y[..ni]);
     }
 
     /// `ẋ = f(t, x)`: [`update`](Self::update) then [`flow_inplace`](Self::flow_inplace).
@@ -443,6 +440,27 @@ impl Phs {
     fn solve_resistive(&self, ws: &mut Workspace) -> Result<()> {
         let n = self.n_states();
         let nr = self.resistors.len();
+        if let Some(c) = &self.linear_resistors {
+            // without loops no resistor's input reads another's output: w in one pass
+            self.s.rows_dot(n, &ws.s_vals, &ws.v, &mut ws.w[..nr]);
+            let (w, v, slope) = (&ws.w[..nr], &mut ws.v[n..n + nr], &mut ws.slope[..nr]);
+            // 0·v is 0 for a finite v and NaN otherwise: one check for the whole pass
+            let mut probe = 0.0;
+            for k in 0..nr {
+                let zeta = c[k] * w[k];
+                v[k] = zeta;
+                slope[k] = c[k];
+                probe += zeta * 0.0;
+            }
+            if probe.is_nan() {
+                let k = v.iter().position(|z| !z.is_finite()).expect("a non-finite output");
+                return Err(PhsError::NonFinite {
+                    element: self.resistors[k].element.clone(),
+                    what: format!("law at input {:e}", w[k]),
+                });
+            }
+            return Ok(());
+        }
         let loops = !self.loop_set.is_empty();
         for k in 0..nr {
             if loops && self.loop_pos_of(k).is_some() {

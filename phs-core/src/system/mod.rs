@@ -263,6 +263,10 @@ pub struct Phs {
     /// Some block reads a measurement, which involves the co-energy `∇H(x)` of the evaluation
     /// point ([`Phs::measures_co_energy`]); decided once at compile time.
     pub(crate) measures_co_energy: bool,
+    /// `Some(c)` when every resistive port is linear (`ζₖ = cₖ wₖ`) and none is in an
+    /// algebraic loop: the evaluation then runs over this dense vector instead of the
+    /// resistors' descriptions (a cache line or two each, on a model of 10⁶ dampers).
+    pub(crate) linear_resistors: Option<Vec<f64>>,
 }
 
 impl Phs {

@@ -83,6 +83,22 @@ impl SparseProgram {
         self.col[a..b].iter().zip(&vals[a..b]).map(|(&c, v)| v * x[c]).sum()
     }
 
+    /// `out[k] = row_dot(first + k)` for every `k < out.len()`: one pass over the rows, whose
+    /// bounds the loop checks once per row instead of once per call (flows have two or three
+    /// entries per row, where a call's checks cost as much as the products).
+    pub fn rows_dot(&self, first: usize, vals: &[f64], x: &[f64], out: &mut [f64]) {
+        let starts = &self.row_start[first..=first + out.len()];
+        let (col, vals) = (&self.col[..], &vals[..self.col.len()]);
+        for (o, w) in out.iter_mut().zip(starts.windows(2)) {
+            let (a, b) = (w[0], w[1]);
+            let mut sum = 0.0;
+            for (&c, &v) in col[a..b].iter().zip(&vals[a..b]) {
+                sum += v * x[c];
+            }
+            *o = sum;
+        }
+    }
+
     /// Like [`row_dot`](Self::row_dot) but evaluating the entries on the fly from `atoms`.
     pub fn row_dot_atoms(&self, r: usize, atoms: &[f64], x: &[f64]) -> f64 {
         let mut s = 0.0;

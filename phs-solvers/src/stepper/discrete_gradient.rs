@@ -10,7 +10,7 @@
 use phs_core::{Phs, PhsError};
 
 use super::driver::{Stages, Start, StepAt};
-use super::{SMALLEST_SCALE, StepFailure, Stepper, amax};
+use super::{SMALLEST_SCALE, StepFailure, Stepper, max_abs_of};
 use crate::gradient::discrete_gradient;
 use crate::method::Method;
 
@@ -45,11 +45,14 @@ impl Stepper {
         cand: &[f64],
         bs: &[f64],
     ) -> Result<f64, PhsError> {
-        let mut scale = 0.0f64;
-        for ((xb, &a), &c) in self.xbar.iter_mut().zip(x).zip(cand) {
-            *xb = 0.5 * (a + c);
-            scale = amax(amax(scale, a), c);
-        }
+        let n = x.len();
+        let (xbar, cand) = (&mut self.xbar[..n], &cand[..n]);
+        let scale = max_abs_of(n, |i| {
+            let (a, c) = (x[i], cand[i]);
+            xbar[i] = 0.5 * (a + c);
+            // the larger of |a| and |c|, keeping a NaN of the candidate (`x` is finite)
+            if a.abs() > c.abs() { a } else { c }
+        });
         // with H = ½ Σ kᵢ xᵢ² the discrete gradient is ∇H(x̄), which the update computes
         let exact_at_midpoint = sys.quadratic_diagonal().is_some();
         if !exact_at_midpoint {
@@ -63,11 +66,11 @@ impl Stepper {
         self.z = z;
         self.f = f;
         res?;
-        let mut norm = 0.0f64;
-        for (((r, &c), &a), &f) in self.r.iter_mut().zip(cand).zip(x).zip(&self.f) {
-            *r = c - a - h * f;
-            norm = amax(norm, *r);
-        }
+        let (r, f) = (&mut self.r[..n], &self.f[..n]);
+        let norm = max_abs_of(n, |i| {
+            r[i] = cand[i] - x[i] - h * f[i];
+            r[i]
+        });
         Ok(norm / scale.max(SMALLEST_SCALE))
     }
 

@@ -6,7 +6,7 @@
 use phs_core::{Phs, PhsError};
 
 use super::driver::{Stages, Start, StepAt};
-use super::{SMALLEST_SCALE, StepFailure, Stepper, amax, max_abs};
+use super::{SMALLEST_SCALE, StepFailure, Stepper, max_abs};
 
 /// One collocation step from `x` at `t`, as the Newton loop sees it (unknowns: the stage
 /// increments, `s × n`).
@@ -75,7 +75,9 @@ impl Stepper {
                     acc += self.tab.a(i, j) * self.fs[j * n + k];
                 }
                 self.rs[i * n + k] = zs[i * n + k] - h * acc;
-                scale = amax(scale, x[k] + zs[i * n + k]);
+                let a = (x[k] + zs[i * n + k]).abs();
+                // keeps a NaN (a comparison with NaN is false)
+                scale = if a > scale || a.is_nan() { a } else { scale };
             }
         }
         Ok(max_abs(&self.rs) / scale.max(SMALLEST_SCALE))

@@ -121,14 +121,38 @@ pub(crate) struct Stepper {
 const SMALLEST_SCALE: f64 = f64::MIN_POSITIVE / f64::EPSILON;
 
 fn max_abs(v: &[f64]) -> f64 {
-    v.iter().fold(0.0, |m, &x| amax(m, x))
+    max_abs_of(v.len(), |i| v[i])
 }
 
-/// `max(m, |v|)` that keeps a NaN (in `m` or `v`), cheaper in hot loops than `f64::max`.
-#[inline]
-fn amax(m: f64, v: f64) -> f64 {
-    let a = v.abs();
-    if a > m || a.is_nan() { a } else { m }
+/// `max |f(i)|` over `i < n`, NaN when some `f(i)` is not finite (a residual must not hide
+/// one). Reduced in four independent lanes: one running maximum is a chain of compare and
+/// select whose latency, at two per state, cost as much as the rest of the residual.
+#[inline(always)]
+fn max_abs_of(n: usize, mut f: impl FnMut(usize) -> f64) -> f64 {
+    let mut m = [0.0f64; 4];
+    // 0·v is 0 for a finite v and NaN otherwise
+    let mut probe = [0.0f64; 4];
+    let mut i = 0;
+    while i + 4 <= n {
+        for l in 0..4 {
+            let v = f(i + l);
+            let a = v.abs();
+            m[l] = if a > m[l] { a } else { m[l] };
+            probe[l] += v * 0.0;
+        }
+        i += 4;
+    }
+    while i < n {
+        let v = f(i);
+        let a = v.abs();
+        m[0] = if a > m[0] { a } else { m[0] };
+        probe[0] += v * 0.0;
+        i += 1;
+    }
+    if (probe[0] + probe[1] + probe[2] + probe[3]).is_nan() {
+        return f64::NAN;
+    }
+    m[0].max(m[1]).max(m[2].max(m[3]))
 }
 
 impl Stepper {
@@ -253,5 +277,27 @@ impl Stepper {
         self.factored_h = h;
 
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{max_abs, max_abs_of};
+
+    #[test]
+    fn the_four_lane_maximum_is_the_maximum_and_keeps_non_finite_values() {
+        for n in 0..11 {
+            let v: Vec<f64> = (0..n).map(|i| ((i * 5) % 7) as f64 - 3.5).collect();
+            let expect = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            assert_eq!(max_abs(&v), expect, "n = {n}");
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                // in every lane and in the remainder
+                for k in 0..n {
+                    let mut w = v.clone();
+                    w[k] = bad;
+                    assert!(max_abs_of(n, |i| w[i]).is_nan(), "n = {n}, {bad} at {k}");
+                }
+            }
+        }
     }
 }

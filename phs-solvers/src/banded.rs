@@ -1,0 +1,363 @@
+//! A banded LU for Newton matrices whose pattern has a small bandwidth once reordered: chains,
+//! transmission lines, spatially discretized strings and beams.
+//!
+//! The pattern is reordered by reverse Cuthill–McKee (a breadth-first numbering from a
+//! peripheral state, which keeps neighbours close), and when the lower and upper bandwidths of
+//! the reordered pattern are small ([`MAX_BANDWIDTH`]), the matrix is factored in LAPACK's band
+//! storage with partial pivoting (the algorithm of `dgbtf2`): the fill of pivoting stays inside
+//! `kl` extra super-diagonals, so storage is `(2 kl + ku + 1) n` and a solve is two passes over
+//! the band with no index arrays. On a chain (tridiagonal after reordering) a solve costs what
+//! the Thomas algorithm costs; a general sparse LU pays for row indices, supernodes and two
+//! permutations per solve.
+
+/// Patterns whose reordered lower and upper bandwidths are both at most this use the band LU.
+pub const MAX_BANDWIDTH: usize = 8;
+
+/// LU with partial pivoting of a band matrix, on a fixed pattern, in a reordered numbering.
+#[derive(Debug)]
+pub(crate) struct BandedLu {
+    n: usize,
+    kl: usize,
+    ku: usize,
+    /// Rows per column of the band storage: `2 kl + ku + 1`.
+    ldab: usize,
+    ab: Vec<f64>,
+    /// Band position of each pattern entry.
+    pos: Vec<usize>,
+    /// Pivot row of each column (in the reordered numbering).
+    piv: Vec<usize>,
+    /// `1/uⱼⱼ`: a solve multiplies (a division in the back substitution's dependency chain
+    /// costs as much as the rest of the row).
+    inv_diag: Vec<f64>,
+    /// `perm[a]`: the original index of reordered index `a`.
+    perm: Vec<usize>,
+    work: Vec<f64>,
+}
+
+impl BandedLu {
+    /// The band LU of an `n × n` pattern, or `None` when its reordered bandwidth exceeds
+    /// [`MAX_BANDWIDTH`].
+    pub fn try_new(n: usize, pattern: &[(usize, usize)]) -> Option<Self> {
+        let perm = reverse_cuthill_mckee(n, pattern);
+        let mut iperm = vec![0; n];
+        for (a, &i) in perm.iter().enumerate() {
+            iperm[i] = a;
+        }
+        let (mut kl, mut ku) = (0usize, 0usize);
+        for &(i, j) in pattern {
+            let (a, b) = (iperm[i], iperm[j]);
+            if a > b {
+                kl = kl.max(a - b);
+            } else {
+                ku = ku.max(b - a);
+            }
+            if kl > MAX_BANDWIDTH || ku > MAX_BANDWIDTH {
+                return None;
+            }
+        }
+        let ldab = 2 * kl + ku + 1;
+        let idx = |i: usize, j: usize| j * ldab + kl + ku + i - j;
+        let pos = pattern.iter().map(|&(i, j)| idx(iperm[i], iperm[j])).collect();
+        Some(Self {
+            n,
+            kl,
+            ku,
+            ldab,
+            ab: vec![0.0; ldab * n],
+            pos,
+            piv: vec![0; n],
+            inv_diag: vec![0.0; n],
+            perm,
+            work: vec![0.0; n],
+        })
+    }
+
+    #[inline]
+    fn at(&self, i: usize, j: usize) -> usize {
+        j * self.ldab + self.kl + self.ku + i - j
+    }
+
+    /// Factors the matrix with `values` (in pattern order, duplicates summed). False if
+    /// singular or not finite.
+    pub fn factor(&mut self, values: &[f64]) -> bool {
+        self.ab.fill(0.0);
+        for (&p, &v) in self.pos.iter().zip(values) {
+            self.ab[p] += v;
+        }
+        if self.ab.iter().any(|v| !v.is_finite()) {
+            return false;
+        }
+        let (n, kl, ku) = (self.n, self.kl, self.ku);
+        // the last column that the row interchanges so far have reached
+        let mut ju = 0;
+        for j in 0..n {
+            let km = kl.min(n - 1 - j);
+            let mut p = 0;
+            let mut best = self.ab[self.at(j, j)].abs();
+            for r in 1..=km {
+                let v = self.ab[self.at(j + r, j)].abs();
+                if v > best {
+                    best = v;
+                    p = r;
+                }
+            }
+            self.piv[j] = j + p;
+            if best == 0.0 {
+                return false;
+            }
+            ju = ju.max((j + ku + p).min(n - 1));
+            if p != 0 {
+                for c in j..=ju {
+                    let (a, b) = (self.at(j, c), self.at(j + p, c));
+                    self.ab.swap(a, b);
+                }
+            }
+            let inv = 1.0 / self.ab[self.at(j, j)];
+            self.inv_diag[j] = inv;
+            let col = self.at(j, j);
+            for r in 1..=km {
+                self.ab[col + r] *= inv;
+            }
+            for c in j + 1..=ju {
+                let a = self.ab[self.at(j, c)];
+                if a != 0.0 {
+                    let dst = self.at(j, c);
+                    for r in 1..=km {
+                        self.ab[dst + r] -= self.ab[col + r] * a;
+                    }
+                }
+            }
+        }
+        true
+    }
+
+    /// Solves in place with the last factorization (`rhs` in the original numbering).
+    pub fn solve(&mut self, rhs: &mut [f64]) {
+        let mut b = std::mem::take(&mut self.work);
+        for (v, &i) in b.iter_mut().zip(&self.perm) {
+            *v = rhs[i];
+        }
+        if self.kl == 1 && self.ku == 1 {
+            self.solve_tridiagonal(&mut b);
+        } else {
+            self.solve_band(&mut b);
+        }
+        for (&v, &i) in b.iter().zip(&self.perm) {
+            rhs[i] = v;
+        }
+        self.work = b;
+    }
+
+    /// Any band: L with the row interchanges in the order they were made, then U (of
+    /// bandwidth `kl + ku`).
+    fn solve_band(&self, b: &mut [f64]) {
+        let (n, kl, ku, ldab) = (self.n, self.kl, self.ku, self.ldab);
+        let diag = kl + ku;
+        for j in 0..n {
+            let p = self.piv[j];
+            if p != j {
+                b.swap(j, p);
+            }
+            let bj = b[j];
+            if bj != 0.0 {
+                let km = kl.min(n - 1 - j);
+                let col = &self.ab[j * ldab + diag + 1..j * ldab + diag + 1 + km];
+                for (x, &l) in b[j + 1..=j + km].iter_mut().zip(col) {
+                    *x -= l * bj;
+                }
+            }
+        }
+        for j in (0..n).rev() {
+            let bj = b[j] * self.inv_diag[j];
+            b[j] = bj;
+            let lm = diag.min(j);
+            let col = &self.ab[j * ldab + diag - lm..j * ldab + diag];
+            for (x, &u) in b[j - lm..j].iter_mut().zip(col) {
+                *x -= u * bj;
+            }
+        }
+    }
+
+    /// `kl = ku = 1` (a chain): the same passes with the running entries in registers (the
+    /// general loops store and reload them, a dependency through memory at every row).
+    fn solve_tridiagonal(&self, b: &mut [f64]) {
+        let (n, ldab) = (self.n, self.ldab);
+        // band rows: u₂ (fill of pivoting) at 0, u₁ at 1, the diagonal at 2, l at 3
+        let mut carry = b[0];
+        for j in 0..n - 1 {
+            let next = b[j + 1];
+            // the pivot of column j is row j or j + 1
+            let (bj, below) = if self.piv[j] == j { (carry, next) } else { (next, carry) };
+            b[j] = bj;
+            carry = below - self.ab[j * ldab + 3] * bj;
+        }
+        b[n - 1] = carry;
+        let (mut row, mut above) = (b[n - 1], if n >= 2 { b[n - 2] } else { 0.0 });
+        for j in (0..n).rev() {
+            let x = row * self.inv_diag[j];
+            b[j] = x;
+            if j >= 1 {
+                row = above - self.ab[j * ldab + 1] * x;
+                above = if j >= 2 { b[j - 2] - self.ab[j * ldab] * x } else { 0.0 };
+            }
+        }
+    }
+}
+
+/// The reverse Cuthill–McKee numbering of the symmetrized pattern: `perm[a]` is the original
+/// index of the `a`-th state. Each connected component is numbered breadth-first from a
+/// pseudo-peripheral state (the far end of a breadth-first search from a state of least
+/// degree), neighbours in order of increasing degree; the whole numbering is then reversed.
+fn reverse_cuthill_mckee(n: usize, pattern: &[(usize, usize)]) -> Vec<usize> {
+    // adjacency in compressed rows, without self-loops or duplicates
+    let mut deg = vec![0usize; n + 1];
+    for &(i, j) in pattern {
+        if i != j {
+            deg[i] += 1;
+            deg[j] += 1;
+        }
+    }
+    let mut start = vec![0usize; n + 1];
+    for i in 0..n {
+        start[i + 1] = start[i] + deg[i];
+    }
+    let mut fill = start.clone();
+    let mut adj = vec![0usize; start[n]];
+    for &(i, j) in pattern {
+        if i != j {
+            adj[fill[i]] = j;
+            fill[i] += 1;
+            adj[fill[j]] = i;
+            fill[j] += 1;
+        }
+    }
+    let mut degree = vec![0usize; n];
+    for i in 0..n {
+        let row = &mut adj[start[i]..start[i + 1]];
+        row.sort_unstable();
+        let mut k = 0;
+        for r in 0..row.len() {
+            if r == 0 || row[r] != row[r - 1] {
+                row[k] = row[r];
+                k += 1;
+            }
+        }
+        degree[i] = k;
+    }
+    let neighbours = |i: usize| &adj[start[i]..start[i] + degree[i]];
+    let mut order = Vec::with_capacity(n);
+    let mut seen = vec![false; n];
+    // breadth-first from `root`; returns the last state reached
+    let bfs = |root: usize, seen: &mut [bool], out: &mut Vec<usize>| {
+        let first = out.len();
+        seen[root] = true;
+        out.push(root);
+        let mut head = first;
+        let mut next: Vec<usize> = Vec::new();
+        while head < out.len() {
+            let i = out[head];
+            head += 1;
+            next.clear();
+            next.extend(neighbours(i).iter().copied().filter(|&j| !seen[j]));
+            next.sort_unstable_by_key(|&j| (degree[j], j));
+            for &j in &next {
+                seen[j] = true;
+                out.push(j);
+            }
+        }
+        out[out.len() - 1]
+    };
+    let mut by_degree: Vec<usize> = (0..n).collect();
+    by_degree.sort_unstable_by_key(|&i| (degree[i], i));
+    let mut probe = Vec::new();
+    let mut probe_seen = vec![false; n];
+    for &root in &by_degree {
+        if seen[root] {
+            continue;
+        }
+        // the far end of a search from the least-degree state is a pseudo-peripheral state
+        probe.clear();
+        let far = bfs(root, &mut probe_seen, &mut probe);
+        bfs(far, &mut seen, &mut order);
+    }
+    order.reverse();
+    order
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{BandedLu, MAX_BANDWIDTH, reverse_cuthill_mckee};
+
+    /// A shuffled tridiagonal pattern is recognised as band 1 and solved: with pivoting (a
+    /// diagonal small against the off-diagonals) to a round-off residual, and exactly when the
+    /// matrix is well conditioned.
+    #[test]
+    fn shuffled_tridiagonal_with_pivoting() {
+        let n = 300;
+        // a fixed scramble of 0..n
+        let shuffle: Vec<usize> = (0..n).map(|i| (i * 7 + 3) % n).collect();
+        for d in [1e-3, 10.0] {
+            let mut pattern = Vec::new();
+            let mut values = Vec::new();
+            let mut dense = vec![0.0; n * n];
+            for i in 0..n {
+                for (j, v) in [(i.wrapping_sub(1), 2.0 + i as f64 * 0.01), (i, d), (i + 1, -3.0)] {
+                    if j < n {
+                        let (a, b) = (shuffle[i], shuffle[j]);
+                        pattern.push((a, b));
+                        values.push(v);
+                        dense[a * n + b] += v;
+                    }
+                }
+            }
+            let mut lu = BandedLu::try_new(n, &pattern).expect("a band pattern");
+            assert_eq!((lu.kl, lu.ku), (1, 1));
+            assert!(lu.factor(&values));
+            let x: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+            let mul =
+                |v: &[f64]| -> Vec<f64> { (0..n).map(|i| (0..n).map(|j| dense[i * n + j] * v[j]).sum()).collect() };
+            let rhs = mul(&x);
+            let mut b = rhs.clone();
+            lu.solve(&mut b);
+            // the general band loops agree with the tridiagonal ones
+            let mut general: Vec<f64> = lu.perm.iter().map(|&i| rhs[i]).collect();
+            lu.solve_band(&mut general);
+            for (a, &i) in lu.perm.iter().enumerate() {
+                assert!((general[a] - b[i]).abs() <= 1e-12 * b[i].abs().max(1.0), "row {i}");
+            }
+            let residual = mul(&b).iter().zip(&rhs).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            assert!(residual < 1e-12, "d = {d}: residual {residual:e}");
+            if d > 1.0 {
+                let err = b.iter().zip(&x).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+                assert!(err < 1e-13, "d = {d}: error {err:e}");
+            }
+        }
+    }
+
+    #[test]
+    fn wide_patterns_are_left_to_the_sparse_lu() {
+        // a star: one state coupled to all others has no small band in any numbering
+        let n = 200;
+        let mut pattern: Vec<(usize, usize)> = (0..n).map(|i| (i, i)).collect();
+        pattern.extend((1..n).flat_map(|i| [(0, i), (i, 0)]));
+        assert!(BandedLu::try_new(n, &pattern).is_none());
+        assert!(MAX_BANDWIDTH < n / 2);
+    }
+
+    #[test]
+    fn singular_matrices_are_reported() {
+        let pattern = [(0, 0), (0, 1), (1, 0), (1, 1)];
+        let mut lu = BandedLu::try_new(2, &pattern).unwrap();
+        assert!(!lu.factor(&[1.0, 2.0, 2.0, 4.0]));
+        assert!(!lu.factor(&[1.0, f64::NAN, 0.0, 1.0]));
+        assert!(lu.factor(&[0.0, 1.0, 1.0, 0.0]), "pivoting handles a zero diagonal");
+    }
+
+    #[test]
+    fn the_numbering_is_a_permutation_over_several_components() {
+        let pattern = [(0, 3), (3, 5), (1, 4), (2, 2)];
+        let mut p = reverse_cuthill_mckee(6, &pattern);
+        p.sort_unstable();
+        assert_eq!(p, (0..6).collect::<Vec<_>>());
+    }
+}
