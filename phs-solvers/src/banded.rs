@@ -84,9 +84,15 @@ impl BandedLu {
         for (&p, &v) in self.pos.iter().zip(values) {
             self.ab[p] += v;
         }
-        if self.ab.iter().any(|v| !v.is_finite()) {
+        // 0·v is 0 for a finite v and NaN otherwise: one check for the whole band
+        if self.ab.iter().fold(0.0, |p, v| p + v * 0.0).is_nan() {
             return false;
         }
+        if self.kl == 1 && self.ku == 1 { self.factor_tridiagonal() } else { self.factor_band() }
+    }
+
+    /// `dgbtf2` on the band as filled by [`factor`](Self::factor).
+    fn factor_band(&mut self) -> bool {
         let (n, kl, ku) = (self.n, self.kl, self.ku);
         // the last column that the row interchanges so far have reached
         let mut ju = 0;
@@ -125,6 +131,44 @@ impl BandedLu {
                     for r in 1..=km {
                         self.ab[dst + r] -= self.ab[col + r] * a;
                     }
+                }
+            }
+        }
+        true
+    }
+
+    /// `kl = ku = 1`: the same elimination, unrolled (band rows: the fill `u₂` at 0, `u₁` at
+    /// 1, the diagonal at 2, `l` at 3; a pivot is row `j` or `j + 1`, and its interchange
+    /// reaches column `j + 2` at most).
+    fn factor_tridiagonal(&mut self) -> bool {
+        let n = self.n;
+        let ab = &mut self.ab[..4 * n];
+        for j in 0..n {
+            let c = 4 * j;
+            let below = if j + 1 < n { ab[c + 3] } else { 0.0 };
+            let swap = below.abs() > ab[c + 2].abs();
+            self.piv[j] = j + usize::from(swap);
+            if swap {
+                ab.swap(c + 2, c + 3);
+                if j + 1 < n {
+                    ab.swap(c + 5, c + 6);
+                }
+                if j + 2 < n {
+                    ab.swap(c + 8, c + 9);
+                }
+            }
+            let pivot = ab[c + 2];
+            if pivot == 0.0 {
+                return false;
+            }
+            let inv = 1.0 / pivot;
+            self.inv_diag[j] = inv;
+            if j + 1 < n {
+                let m = ab[c + 3] * inv;
+                ab[c + 3] = m;
+                ab[c + 6] -= m * ab[c + 5];
+                if j + 2 < n {
+                    ab[c + 9] -= m * ab[c + 8];
                 }
             }
         }
@@ -312,7 +356,18 @@ mod tests {
             }
             let mut lu = BandedLu::try_new(n, &pattern).expect("a band pattern");
             assert_eq!((lu.kl, lu.ku), (1, 1));
+            // the unrolled elimination is the general one
             assert!(lu.factor(&values));
+            let (ab, piv) = (lu.ab.clone(), lu.piv.clone());
+            lu.ab.fill(0.0);
+            for (&p, &v) in lu.pos.iter().zip(&values) {
+                lu.ab[p] += v;
+            }
+            assert!(lu.factor_band());
+            assert_eq!(lu.piv, piv);
+            for (a, b) in lu.ab.iter().zip(&ab) {
+                assert!((a - b).abs() <= 1e-15 * a.abs().max(1.0));
+            }
             let x: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
             let mul =
                 |v: &[f64]| -> Vec<f64> { (0..n).map(|i| (0..n).map(|j| dense[i * n + j] * v[j]).sum()).collect() };
