@@ -31,7 +31,16 @@ impl GradientScratch {
         Self { xbar: vec![0.0; m], h_start: vec![0.0; nb], h_cand: vec![0.0; nb] }
     }
 
-    /// Records the block energies at the start `x` of a step.
+    /// Takes the block energies at the start of a step from the caller (every block's
+    /// `H_b(x)`, in block order; only the non-quadratic ones are read).
+    pub fn start_energies(&mut self, h_x: &[f64]) {
+        if !self.h_start.is_empty() {
+            self.h_start.copy_from_slice(h_x);
+        }
+    }
+
+    /// Computes the block energies at the start `x` of a step (a step whose caller does not
+    /// have them: the later sub-steps of a composition).
     pub fn begin_step(&mut self, sys: &Phs, x: &[f64]) {
         for (h, b) in self.h_start.iter_mut().zip(sys.energy_blocks()) {
             if !b.is_quadratic() {

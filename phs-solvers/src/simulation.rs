@@ -699,7 +699,7 @@ impl<'a, S: Sink> Simulation<'a, S> {
                 })
                 .map_err(|source| SolverError::Model { time: t, step: k, source })?;
         }
-        let res = self.stepper.step(sys, t, h, &self.x, &self.block_state, &mut self.x_new);
+        let res = self.stepper.step(sys, t, h, &self.x, &self.block_h, &self.block_state, &mut self.x_new);
         res.map_err(|f| self.fail(f))?;
         // the ledger of the step
         let (mut stored, mut h_new) = (0.0, 0.0);

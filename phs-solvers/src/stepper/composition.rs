@@ -30,12 +30,14 @@ pub(super) fn sub_steps() -> [f64; 3] {
 }
 
 impl Stepper {
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn step_composed(
         &mut self,
         sys: &Phs,
         t: f64,
         h: f64,
         x: &[f64],
+        h_x: &[f64],
         bs: &[f64],
         out: &mut [f64],
     ) -> Result<(usize, f64), StepFailure> {
@@ -43,19 +45,19 @@ impl Stepper {
         let mut xa = std::mem::take(&mut self.comp_a);
         let mut xb = std::mem::take(&mut self.comp_b);
         let result = (|| {
-            let (i1, r1) = self.dg_sub_step(sys, t, h, g1, x, bs, &mut xa)?;
+            let (i1, r1) = self.dg_sub_step(sys, t, h, g1, x, Some(h_x), bs, &mut xa)?;
             // the backward sub-step, with the other matrix when a linear model keeps both
             // factored (other models refresh theirs at every sub-step anyway)
             let swap = self.newton_alt.is_some();
             if swap {
                 self.swap_newton();
             }
-            let middle = self.dg_sub_step(sys, t + g1 * h, h, g2, &xa, bs, &mut xb);
+            let middle = self.dg_sub_step(sys, t + g1 * h, h, g2, &xa, None, bs, &mut xb);
             if swap {
                 self.swap_newton();
             }
             let (i2, r2) = middle?;
-            let (i3, r3) = self.dg_sub_step(sys, t + (g1 + g2) * h, h, g3, &xb, bs, out)?;
+            let (i3, r3) = self.dg_sub_step(sys, t + (g1 + g2) * h, h, g3, &xb, None, bs, out)?;
             Ok((i1 + i2 + i3, r1.max(r2).max(r3)))
         })();
         self.comp_a = xa;

@@ -103,20 +103,23 @@ impl Stepper {
         Ok(())
     }
 
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn step_dg(
         &mut self,
         sys: &Phs,
         t: f64,
         h: f64,
         x: &[f64],
+        h_x: &[f64],
         bs: &[f64],
         out: &mut [f64],
     ) -> Result<(usize, f64), StepFailure> {
-        self.dg_sub_step(sys, t, h, 1.0, x, bs, out)
+        self.dg_sub_step(sys, t, h, 1.0, x, Some(h_x), bs, out)
     }
 
     /// A discrete-gradient step of `γ·step` from `(t, x)`, booked into the step's ledger as the
-    /// fraction `γ` of a step `step` (a whole step: `γ = 1`).
+    /// fraction `γ` of a step `step` (a whole step: `γ = 1`). `h_x`: the blocks' energies at
+    /// `x` when the caller has them (otherwise computed here).
     #[allow(clippy::too_many_arguments)]
     pub(super) fn dg_sub_step(
         &mut self,
@@ -125,11 +128,15 @@ impl Stepper {
         step: f64,
         gamma: f64,
         x: &[f64],
+        h_x: Option<&[f64]>,
         bs: &[f64],
         out: &mut [f64],
     ) -> Result<(usize, f64), StepFailure> {
         let h = gamma * step;
-        self.grad.begin_step(sys, x);
+        match h_x {
+            Some(h_x) => self.grad.start_energies(h_x),
+            None => self.grad.begin_step(sys, x),
+        }
         let mut x1 = std::mem::take(&mut self.x1);
         let mut xt = std::mem::take(&mut self.xt);
         let mut d = std::mem::take(&mut self.d);

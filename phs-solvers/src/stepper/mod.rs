@@ -247,20 +247,24 @@ impl Stepper {
     }
 
     /// Advances `x` by `h` from `t` into `out`; returns Newton iterations and final residual.
+    /// `h_x` holds each energy block's `H_b(x)` (the simulation keeps them from the last
+    /// step's ledger, so the discrete gradient's quotients need not recompute them).
+    #[allow(clippy::too_many_arguments)]
     pub fn step(
         &mut self,
         sys: &Phs,
         t: f64,
         h: f64,
         x: &[f64],
+        h_x: &[f64],
         bs: &[f64],
         out: &mut [f64],
     ) -> Result<(usize, f64), StepFailure> {
         self.ledger.clear();
         self.stats.steps += 1;
         match self.method {
-            Method::DiscreteGradient | Method::Midpoint => self.step_dg(sys, t, h, x, bs, out),
-            Method::DiscreteGradient4 => self.step_composed(sys, t, h, x, bs, out),
+            Method::DiscreteGradient | Method::Midpoint => self.step_dg(sys, t, h, x, h_x, bs, out),
+            Method::DiscreteGradient4 => self.step_composed(sys, t, h, x, h_x, bs, out),
             Method::Gauss2 | Method::Gauss3 => self.step_gauss(sys, t, h, x, bs, out),
             Method::Rk4 | Method::Euler => self.step_explicit(sys, t, h, x, bs, out).map(|_| (0, 0.0)),
         }
