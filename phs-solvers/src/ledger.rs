@@ -40,6 +40,50 @@ pub struct FlowEntry {
     pub max_cumulative: f64,
 }
 
+/// The running values of many [`FlowEntry`]s during a run, one dense vector per field: a
+/// step adds to every dissipator, and on a model with 10⁵ dampers the entries' names would
+/// otherwise be half the memory each step walks through. Written into the entries when the run
+/// finishes.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct FlowTotals {
+    energy: Vec<f64>,
+    min_step: Vec<f64>,
+    max_cumulative: Vec<f64>,
+}
+
+impl FlowTotals {
+    /// Starts from the entries' values.
+    pub fn new(entries: &[FlowEntry]) -> Self {
+        Self {
+            energy: entries.iter().map(|e| e.energy).collect(),
+            min_step: entries.iter().map(|e| e.min_step).collect(),
+            max_cumulative: entries.iter().map(|e| e.max_cumulative).collect(),
+        }
+    }
+
+    /// Books one step's energies (one per entry).
+    pub fn add(&mut self, step: &[f64]) {
+        let n = self.energy.len();
+        let (energy, min_step, max_cumulative) =
+            (&mut self.energy[..n], &mut self.min_step[..n], &mut self.max_cumulative[..n]);
+        for (k, &v) in step[..n].iter().enumerate() {
+            let e = energy[k] + v;
+            energy[k] = e;
+            min_step[k] = min_step[k].min(v);
+            max_cumulative[k] = max_cumulative[k].max(e);
+        }
+    }
+
+    /// Writes the running values into `entries`.
+    pub fn write_into(&self, entries: &mut [FlowEntry]) {
+        for (k, e) in entries.iter_mut().enumerate() {
+            e.energy = self.energy[k];
+            e.min_step = self.min_step[k];
+            e.max_cumulative = self.max_cumulative[k];
+        }
+    }
+}
+
 /// Energy routed by a modulated element.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RoutedEntry {

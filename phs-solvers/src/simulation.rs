@@ -64,7 +64,8 @@ use serde::Serialize;
 use crate::clock::{BlockClock, period_steps};
 use crate::error::SolverError;
 use crate::ledger::{
-    FlowEntry, Ledger, PortSetEntry, RoutedEntry, StepTotals, StorageEntry, SubsystemEntry, UnboundedStorage,
+    FlowEntry, FlowTotals, Ledger, PortSetEntry, RoutedEntry, StepTotals, StorageEntry, SubsystemEntry,
+    UnboundedStorage,
 };
 use crate::method::{GradientKind, Method};
 use crate::output::{Columns, Sink};
@@ -322,6 +323,10 @@ pub struct Simulation<'a, S: Sink = Trace> {
     row: Vec<f64>,
     picked: Vec<f64>,
     ledger: Ledger,
+    /// The running values of `ledger.dissipators` and `ledger.inputs` (written into them when
+    /// the run finishes).
+    dissipated: FlowTotals,
+    supplied: FlowTotals,
     block_h: Vec<f64>,
     h_now: f64,
     last_residual: f64,
@@ -531,6 +536,7 @@ impl<'a, S: Sink> Simulation<'a, S> {
         let block_h: Vec<f64> = sys.energy_blocks().iter().map(|b| b.energy(x0)).collect();
         let h0: f64 = block_h.iter().sum();
         let ledger = initial_ledger(sys, &opts, &block_h, h0);
+        let (dissipated, supplied) = (FlowTotals::new(&ledger.dissipators), FlowTotals::new(&ledger.inputs));
         let mut sim = Self {
             sys,
             opts,
@@ -547,6 +553,8 @@ impl<'a, S: Sink> Simulation<'a, S> {
             row: vec![0.0; all.len()],
             sink,
             ledger,
+            dissipated,
+            supplied,
             block_h,
             h_now: h0,
             last_residual: 0.0,
@@ -735,16 +743,8 @@ impl<'a, S: Sink> Simulation<'a, S> {
         let residual = stored + d - s;
         self.last_residual = residual;
         let l = &mut self.ledger;
-        for (e, &v) in l.dissipators.iter_mut().zip(&lg.dissipated) {
-            e.energy += v;
-            e.min_step = e.min_step.min(v);
-            e.max_cumulative = e.max_cumulative.max(e.energy);
-        }
-        for (e, &v) in l.inputs.iter_mut().zip(&lg.supplied) {
-            e.energy += v;
-            e.min_step = e.min_step.min(v);
-            e.max_cumulative = e.max_cumulative.max(e.energy);
-        }
+        self.dissipated.add(&lg.dissipated);
+        self.supplied.add(&lg.supplied);
         for (k, e) in l.modulated.iter_mut().enumerate() {
             e.routed += lg.routed[k];
             e.net += lg.routed_net[k];
@@ -829,6 +829,8 @@ impl<'a, S: Sink> Simulation<'a, S> {
         for (e, &h) in self.ledger.storage.iter_mut().zip(&self.block_h) {
             e.last = h;
         }
+        self.dissipated.write_into(&mut self.ledger.dissipators);
+        self.supplied.write_into(&mut self.ledger.inputs);
         let result = SimulationResult {
             trace: self.sink,
             ledger: self.ledger,
