@@ -6,7 +6,22 @@
 //! still converges to the exact solution (it may need one or two more iterations).
 
 use super::eval::Workspace;
+use super::program::SparseProgram;
 use super::{BlockSelection, BlockSource, InputDrive, Phs, SparseMatrix};
+
+/// One way an entry of a row reaches a known (a co-energy `z_j` or an input `u_j`): directly,
+/// or through a resistive port, whose output `ζ_r = φ_r(w_r)` enters the row and whose input
+/// `w_r` is row `n + r` of `S`. The flow Jacobian keeps the paths to co-energies, the input
+/// matrix those to inputs, the signal coupling those of the measurements; a path into another
+/// resistive port (an algebraic loop) is not followed (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum FlowPath {
+    /// Entry `e` of the row reads column `col`.
+    Direct { e: usize, col: usize },
+    /// Entry `e` reads the output of resistive port `r`, whose input row's entry `e2` reads
+    /// column `col`.
+    Through { e: usize, r: usize, e2: usize, col: usize },
+}
 
 /// The part of `∂ẋ/∂x` that goes through signals and state-dependent matrices
 /// ([`Phs::signal_coupling`]).
@@ -68,7 +83,6 @@ impl Phs {
     /// The pattern and fill recipe of the flow Jacobian `∂ẋ/∂z` (built once, at setup).
     pub fn flow_jacobian(&self) -> FlowJacobian {
         let n = self.n_states();
-        let nr = self.resistors.len();
         let (mut direct, mut damping, mut products) = (Vec::new(), Vec::new(), Vec::new());
         let mut row_start = Vec::with_capacity(n + 1);
         row_start.push(0);
@@ -78,21 +92,17 @@ impl Phs {
         let (mut d0, mut m0, mut p0) = (0, 0, 0);
         for i in 0..n {
             let row_begin = col.len();
-            for e in self.s.row_start[i]..self.s.row_start[i + 1] {
-                let c = self.s.col[e];
-                if c < n {
-                    direct.push((c, e));
-                    col.push(c);
-                } else if c < n + nr {
-                    let r = c - n;
-                    let row = n + r;
-                    for e2 in self.s.row_start[row]..self.s.row_start[row + 1] {
-                        let c2 = self.s.col[e2];
-                        if c2 < n {
-                            products.push((c2, e, r, e2));
-                            col.push(c2);
-                        }
+            for path in self.flow_paths(&self.s, i) {
+                match path {
+                    FlowPath::Direct { e, col: c } if c < n => {
+                        direct.push((c, e));
+                        col.push(c);
                     }
+                    FlowPath::Through { e, r, e2, col: c } if c < n => {
+                        products.push((c, e, r, e2));
+                        col.push(c);
+                    }
+                    _ => {}
                 }
             }
             for e in self.r_direct.row_start[i]..self.r_direct.row_start[i + 1] {
@@ -139,20 +149,15 @@ impl Phs {
         let n = self.n_states();
         let nr = self.resistors.len();
         let mut trip = Vec::new();
+        let u0 = n + nr;
         for i in 0..n {
-            for e in self.s.row_start[i]..self.s.row_start[i + 1] {
-                let c = self.s.col[e];
-                if c >= n + nr {
-                    trip.push((i, c - n - nr, vals[e]));
-                } else if c >= n {
-                    let r = c - n;
-                    let row = n + r;
-                    for e2 in self.s.row_start[row]..self.s.row_start[row + 1] {
-                        let c2 = self.s.col[e2];
-                        if c2 >= n + nr {
-                            trip.push((i, c2 - n - nr, vals[e] * slopes[r] * vals[e2]));
-                        }
+            for path in self.flow_paths(&self.s, i) {
+                match path {
+                    FlowPath::Direct { e, col } if col >= u0 => trip.push((i, col - u0, vals[e])),
+                    FlowPath::Through { e, r, e2, col } if col >= u0 => {
+                        trip.push((i, col - u0, vals[e] * slopes[r] * vals[e2]));
                     }
+                    _ => {}
                 }
             }
         }
@@ -184,17 +189,11 @@ impl Phs {
                     BlockSource::State(i) => states[i] = true,
                     BlockSource::Signal(_) => {}
                     BlockSource::Measure(r) => {
-                        for e in self.meas.row_start[r]..self.meas.row_start[r + 1] {
-                            let c = self.meas.col[e];
-                            if c < n {
-                                add_z(c, &mut states);
-                            } else if c < n + nr {
-                                let row = c;
-                                for e2 in self.s.row_start[row]..self.s.row_start[row + 1] {
-                                    if self.s.col[e2] < n {
-                                        add_z(self.s.col[e2], &mut states);
-                                    }
-                                }
+                        for path in self.flow_paths(&self.meas, r) {
+                            if let FlowPath::Direct { col, .. } | FlowPath::Through { col, .. } = path
+                                && col < n
+                            {
+                                add_z(col, &mut states);
                             }
                         }
                     }
@@ -232,6 +231,28 @@ impl Phs {
             return SignalCoupling::default();
         }
         SignalCoupling { rows, states }
+    }
+
+    /// The paths of row `row` of `prog` (a program over the knowns `z, ζ, u`, such as `S` or
+    /// the measurements) to the co-energies and inputs: each entry that reads `z` or `u`
+    /// directly, and for each entry that reads a resistive output `ζ_r`, the entries of `w_r`'s
+    /// row of `S` that read `z` or `u`.
+    fn flow_paths<'a>(&'a self, prog: &'a SparseProgram, row: usize) -> impl Iterator<Item = FlowPath> + 'a {
+        let n = self.n_states();
+        let nr = self.resistors.len();
+        (prog.row_start[row]..prog.row_start[row + 1]).flat_map(move |e| {
+            let c = prog.col[e];
+            let resistor = (n..n + nr).contains(&c).then(|| c - n);
+            let direct = resistor.is_none().then_some(FlowPath::Direct { e, col: c });
+            let through = resistor.into_iter().flat_map(move |r| {
+                let w = n + r;
+                (self.s.row_start[w]..self.s.row_start[w + 1])
+                    .map(move |e2| (e2, self.s.col[e2]))
+                    .filter(move |&(_, c2)| !(n..n + nr).contains(&c2))
+                    .map(move |(e2, col)| FlowPath::Through { e, r, e2, col })
+            });
+            direct.into_iter().chain(through)
+        })
     }
 
     /// For each state, the energy block that holds it and its position inside the block.
