@@ -6,7 +6,7 @@
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use phs::core::compile;
-use phs::reference::{chain, star};
+use phs_scenarios::reference::{chain, star};
 
 fn bench(c: &mut Criterion) {
     let mut group = c.benchmark_group("build");

@@ -15,11 +15,11 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use phs::core::compile;
-use phs::energy_tank::{RunOptions, Scenario, run};
 use phs::model::Model;
 use phs::plot::{Panel, Series, write_svg};
-use phs::reference::{self, ORDER_TEST_STEPS};
 use phs::solvers::{Method, SignalMode, SimulationOptions, simulate};
+use phs_scenarios::energy_tank::{RunOptions, Scenario, run};
+use phs_scenarios::reference::{self, ORDER_TEST_STEPS};
 
 type Res<T> = Result<T, Box<dyn Error>>;
 
@@ -126,7 +126,11 @@ pub fn generate(dir: &Path) -> Res<Claims> {
     write(&gen_dir.join("evaluation_order.md"), &evaluation_order_doc()?)?;
     write(
         &gen_dir.join("experiment_scenarios.md"),
-        &module_doc_section("src/experiments/mod.rs", "| scenario | plant | controller | world | time |", None)?,
+        &module_doc_section(
+            "phs-scenarios/src/experiments/mod.rs",
+            "| scenario | plant | controller | world | time |",
+            None,
+        )?,
     )?;
     write(
         &gen_dir.join("safety_metrics.md"),
@@ -412,14 +416,14 @@ fn scenario_a(fig: &Path, gen_dir: &Path, c: &mut Claims) -> Res<()> {
         ],
     )?;
     let mut cols = String::from("| column | meaning |\n|---|---|\n");
-    for name in phs::energy_tank::COLUMNS {
+    for name in phs_scenarios::energy_tank::COLUMNS {
         writeln!(cols, "| `{name}` | {} |", paper_column(name)?)?;
     }
     write(&gen_dir.join("paper_columns.md"), &cols)
 }
 
-/// What each column of the paper trace (`phs::energy_tank::COLUMNS`) means; an unknown column
-/// is an error, so a new column cannot reach the book undescribed.
+/// What each column of the paper trace (`phs_scenarios::energy_tank::COLUMNS`) means; an
+/// unknown column is an error, so a new column cannot reach the book undescribed.
 fn paper_column(name: &str) -> Res<&'static str> {
     Ok(match name {
         "t" => "time (s)",
@@ -820,7 +824,7 @@ fn experiments(fig: &Path, gen_dir: &Path, c: &mut Claims) -> Res<()> {
             &["peak_contact_force", "HIC15", "work_on_head"][..],
         ),
     ] {
-        let cmp = phs::experiments::compare(&RunOptions::new(scenario))?;
+        let cmp = phs_scenarios::experiments::compare(&RunOptions::new(scenario))?;
         write(&gen_dir.join(file), &cmp.to_markdown())?;
         let tmp = tempfile::tempdir()?;
         cmp.write_outputs(tmp.path())?;

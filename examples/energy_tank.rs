@@ -20,9 +20,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
-use phs::energy_tank::{Controller, RunOptions, Scenario, TankRun, run};
-use phs::experiments::compare;
 use phs::solvers::{Method, SignalMode};
+use phs_scenarios::energy_tank::{Controller, RunOptions, Scenario, TankRun, run};
+use phs_scenarios::experiments::compare;
 
 /// The energy-tank impedance controller of Tadele, de Vries and Stramigioli (2014): runs a
 /// scenario and writes trace.csv, summary.json, fig3_tracking.svg and fig4_safety.svg.

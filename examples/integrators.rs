@@ -5,8 +5,8 @@
 
 use phs::core::compile;
 use phs::prelude::*;
-use phs::reference::{self, DcMotor};
 use phs::solvers::{Method, SimulationOptions, simulate};
+use phs_scenarios::reference::{self, DcMotor};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let systems: Vec<(&str, BondGraph, f64)> = vec![

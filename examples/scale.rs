@@ -18,8 +18,8 @@ use std::time::Instant;
 
 use phs::core::compile;
 use phs::model::Model;
-use phs::reference::{chain, star};
 use phs::solvers::{Method, Simulation, SimulationOptions};
+use phs_scenarios::reference::{chain, star};
 
 struct Counting;
 static LIVE: AtomicUsize = AtomicUsize::new(0);

@@ -7,7 +7,16 @@
 //!
 //! This crate re-exports the workspace: [`core`] (graph, compiler, compiled system),
 //! [`elements`] (the element library) and [`solvers`] (integrators, simulation, energy ledger).
-//! `use phs::prelude::*;` brings the everyday names into scope.
+//! `use phs::prelude::*;` brings the everyday names into scope. Next to them: [`model`] (model
+//! files), [`cli`] (the `phs` command), [`sweep`] (parameter sweeps), [`draw`] (bond-graph
+//! drawings), [`plot`] (SVG time series), [`safety`] (metrics of any trace) and [`files`]
+//! (output files never half written).
+//!
+//! **Applications.** The energy-tank paper's scenarios, experiments and figures, and the
+//! reference systems the tests, examples, benchmarks and the book share, are not part of this
+//! library: they live in the workspace crate `phs-scenarios` (`phs_scenarios::energy_tank`,
+//! `phs_scenarios::experiments`, `phs_scenarios::reference`), which depends on `phs` like any
+//! application and is a dev-dependency of it.
 //!
 //! **The book.** *Port-Hamiltonian modelling with phs*, an mdBook in the repository's `book/`
 //! directory, teaches the modelling, the integrators, the energy audit and the energy-tank
@@ -40,12 +49,9 @@ pub use phs_solvers as solvers;
 
 pub mod cli;
 pub mod draw;
-pub mod energy_tank;
-pub mod experiments;
 pub mod files;
 pub mod model;
 pub mod plot;
-pub mod reference;
 pub mod safety;
 pub mod sweep;
 

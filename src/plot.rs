@@ -1,5 +1,7 @@
 //! SVG figures of time series: panels of named curves with optional limit lines, laid out in a
-//! grid. Used by the examples (the paper's Figs. 3 and 4) and the book.
+//! grid. Used by `phs simulate --plot`, by the figures of the energy-tank scenarios and
+//! experiments (the workspace crate `phs-scenarios`: the paper's Figs. 3 and 4, 6–10) and by the
+//! book.
 
 use std::path::Path;
 

@@ -13,8 +13,8 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
 use phs::core::compile;
-use phs::reference;
 use phs::solvers::{DENSE_LIMIT, Method, SignalMode, Simulation, SimulationOptions};
+use phs_scenarios::reference;
 
 /// A mass-spring whose force comes through a low-pass, an integrator, a rate limiter, a latch
 /// and a sample-and-hold, at 100 Hz, 1 kHz, continuous and the run's default.

@@ -361,10 +361,10 @@ fn check_claims(c: &book_figures::Claims) {
     // experiments.md: exp1, the tank holds E_max and P_cmax, the constant controller exceeds
     // them (more than twice and four times) and tracks tighter; head: a third of the work,
     // less than half the peak force, a tenth of the HIC
-    let m = |s: phs::energy_tank::Scenario, name: &str| {
+    let m = |s: phs_scenarios::energy_tank::Scenario, name: &str| {
         c.experiments.iter().find(|e| e.0 == s && e.1 == name).map(|e| (e.2, e.3)).unwrap()
     };
-    use phs::energy_tank::Scenario::{Exp1, Head};
+    use phs_scenarios::energy_tank::Scenario::{Exp1, Head};
     let (e_t, e_c) = m(Exp1, "max_E_tot");
     assert!(e_t <= 0.05 * (1.0 + 1e-9) && e_c > 2.0 * 0.05, "{e_t} {e_c}");
     let (p_t, p_c) = m(Exp1, "max_P_c");

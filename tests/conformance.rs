@@ -2,10 +2,10 @@
 
 use phs::core::{StorageKind, compile};
 use phs::prelude::*;
-use phs::reference::{self, DcMotor};
 use phs::solvers::{
     Method, SignalMode, SimulationOptions, SolverError, assert_passive, assert_power_balance, simulate,
 };
+use phs_scenarios::reference::{self, DcMotor};
 
 struct Case {
     name: &'static str,

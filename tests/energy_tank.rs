@@ -1,8 +1,8 @@
 //! The paper's energy-tank controller reproduces its simulation (Tadele et al. 2014).
 
-use phs::energy_tank::{Controller, RunOptions, Scenario, TankRun, run};
 use phs::prelude::*;
 use phs::solvers::{Method, SignalMode, SimulationOptions, assert_passive, assert_power_balance, simulate};
+use phs_scenarios::energy_tank::{Controller, RunOptions, Scenario, TankRun, run};
 
 fn col(r: &TankRun, name: &str) -> Vec<f64> {
     r.trace.column(name).unwrap_or_else(|| panic!("column {name}"))
@@ -49,7 +49,7 @@ fn trace_has_the_paper_columns() {
 #[test]
 fn scenario_a_limits_hold_and_the_target_is_reached() {
     let r = scenario(Scenario::A);
-    let p = phs::energy_tank::Scenario::A.params();
+    let p = phs_scenarios::energy_tank::Scenario::A.params();
     let (e, pc, kc, b) = (col(&r, "E_tot"), col(&r, "P_c"), col(&r, "k_c"), col(&r, "b"));
     for i in 0..e.len() {
         assert!(e[i] <= p.energy_limit + 1e-9, "row {i}: E_tot = {}", e[i]);

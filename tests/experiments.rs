@@ -3,12 +3,12 @@
 
 use std::sync::OnceLock;
 
-use phs::energy_tank::{Controller, RunOptions, Scenario, TankRun, run};
-use phs::experiments::{Comparison, compare};
 use phs::model::Model;
 use phs::prelude::*;
 use phs::safety;
 use phs::solvers::{Method, SignalMode, SimulationOptions, assert_passive, assert_power_balance, simulate};
+use phs_scenarios::energy_tank::{Controller, RunOptions, Scenario, TankRun, run};
+use phs_scenarios::experiments::{Comparison, compare};
 
 const EXPERIMENTS: [Scenario; 4] = [Scenario::Exp1, Scenario::Exp1Friction, Scenario::Exp2, Scenario::Head];
 
@@ -22,7 +22,7 @@ fn col(r: &TankRun, name: &str) -> Vec<f64> {
     r.trace.column(name).unwrap_or_else(|| panic!("column {name}"))
 }
 
-fn metrics(r: &TankRun) -> &phs::experiments::SafetyMetrics {
+fn metrics(r: &TankRun) -> &phs_scenarios::experiments::SafetyMetrics {
     r.summary.safety.as_ref().expect("an experiment has safety metrics")
 }
 

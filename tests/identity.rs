@@ -4,12 +4,12 @@
 
 use phs::core::{BondGraph, PhsError, compile};
 use phs::elements::{EnergyTankController, Mass, Spring, TankParams};
-use phs::energy_tank::{
-    ClosedLoop, ControllerNames, LoopNames, RunError, RunOptions, Scenario, build_closed_loop, paper_trace,
-};
-use phs::experiments::WorldNames;
 use phs::model::{Model, TYPES};
 use phs::solvers::{Columns, Method, MissingColumn, SimulationOptions, Trace, simulate, simulate_into};
+use phs_scenarios::energy_tank::{
+    ClosedLoop, ControllerNames, LoopNames, RunError, RunOptions, Scenario, build_closed_loop, paper_trace,
+};
+use phs_scenarios::experiments::WorldNames;
 
 fn short(scenario: Scenario) -> RunOptions {
     RunOptions { t_end: 0.2, ..RunOptions::new(scenario) }
@@ -77,7 +77,7 @@ fn the_experiments_world_names_come_from_their_parts() {
     let head = build_closed_loop(&short(Scenario::Head)).unwrap().names;
     assert_eq!(head.world.head.as_ref().map(|(_, h)| h.neck.as_str()), Some("head.neck.q"));
     assert_eq!(head.plant, "mass.p");
-    let r = phs::energy_tank::run(&short(Scenario::Exp2)).expect("runs");
+    let r = phs_scenarios::energy_tank::run(&short(Scenario::Exp2)).expect("runs");
     let m = r.summary.safety.expect("an experiment");
     // the obstacle's damper is the dissipator the metric names, resolved by id
     let id = r.system.dissipator_id("obstacle.damper").expect("a dissipator");

@@ -1,7 +1,7 @@
 //! Hand-derived J, R, G and H of the reference systems, compared entry by entry.
 
 use phs::prelude::*;
-use phs::reference::{self, DcMotor};
+use phs_scenarios::reference::{self, DcMotor};
 
 fn mats(sys: &Phs) -> PhsMatrices {
     sys.matrices_at_initial().expect("evaluates")

@@ -4,11 +4,11 @@
 
 use std::path::PathBuf;
 
-use phs::energy_tank::{RunOptions, Scenario, run};
 use phs::model::{Model, Value};
 use phs::prelude::*;
-use phs::reference::{self, DcMotor};
 use phs::solvers::simulate;
+use phs_scenarios::energy_tank::{RunOptions, Scenario, run};
+use phs_scenarios::reference::{self, DcMotor};
 
 mod common;
 
@@ -350,8 +350,11 @@ columns = ["position.q", "law.F"]
     let model = Model::from_toml(text, "law.toml").unwrap_or_else(|d| panic!("{d}"));
     let sys = model.compile().unwrap_or_else(|d| panic!("{d}"));
     let from_file = simulate(&sys, &sys.initial_state(), model.simulation_options().unwrap()).unwrap();
-    let rust = run(&RunOptions { controller: phs::energy_tank::Controller::Constant, ..RunOptions::new(Scenario::A) })
-        .unwrap();
+    let rust = run(&RunOptions {
+        controller: phs_scenarios::energy_tank::Controller::Constant,
+        ..RunOptions::new(Scenario::A)
+    })
+    .unwrap();
     let (a, b) = (from_file.trace.column("position.q").unwrap(), rust.result.trace.column("ctrl.position.q").unwrap());
     let worst = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
     assert!(worst < 1e-12, "file and Rust controllers differ by {worst:e}");

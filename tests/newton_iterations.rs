@@ -10,9 +10,9 @@
 //!   Newton still converges (release only).
 
 use phs::core::compile;
-use phs::energy_tank::{RunOptions, Scenario, run};
-use phs::reference::{chain, star};
 use phs::solvers::{DENSE_LIMIT, Method, SignalMode, Simulation, SimulationOptions};
+use phs_scenarios::energy_tank::{RunOptions, Scenario, run};
+use phs_scenarios::reference::{chain, star};
 
 #[test]
 fn a_linear_step_is_one_solve_and_one_evaluation() {
@@ -71,7 +71,7 @@ fn a_junction_with_a_million_bonds_converges() {
 fn a_state_decaying_into_subnormals_keeps_converging() {
     // critically damped (k = 2500, b = 100 = 2√(km)): x ∝ e^{−50 t}, below 1e-308 (subnormal)
     // by t = 15 s, where a residual relative to |x| alone would stall above the tolerance
-    let sys = compile(&phs::reference::damped_oscillator(1.0, 2500.0, 100.0, 1.0, 0.0).unwrap()).unwrap();
+    let sys = compile(&phs_scenarios::reference::damped_oscillator(1.0, 2500.0, 100.0, 1.0, 0.0).unwrap()).unwrap();
     let opts = SimulationOptions::new(Method::DiscreteGradient, 1e-2, 20.0);
     let run = phs::solvers::simulate(&sys, &sys.initial_state(), opts).expect("no Newton failure");
     let x = &run.final_state;

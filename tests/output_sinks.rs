@@ -3,11 +3,11 @@
 //! counted or kept are refused before they start.
 
 use phs::core::compile;
-use phs::reference;
 use phs::solvers::{
     Columns, CsvSink, Discard, JsonLinesSink, Method, Simulation, SimulationOptions, Sink, SolverError, Thinned,
     simulate, simulate_into,
 };
+use phs_scenarios::reference;
 
 fn oscillator() -> phs::core::Phs {
     compile(&reference::damped_oscillator(1.0, 4.0, 0.2, 1.0, 0.0).unwrap()).unwrap()
@@ -99,8 +99,8 @@ fn step_counts_that_cannot_be_counted_are_refused() {
 
 #[test]
 fn a_kept_trace_that_cannot_fit_is_refused_with_a_decimation_that_fits() {
-    let opts = phs::energy_tank::RunOptions::new(phs::energy_tank::Scenario::A);
-    let sys = compile(&phs::energy_tank::closed_loop(&opts).unwrap()).unwrap();
+    let opts = phs_scenarios::energy_tank::RunOptions::new(phs_scenarios::energy_tank::Scenario::A);
+    let sys = compile(&phs_scenarios::energy_tank::closed_loop(&opts).unwrap()).unwrap();
     // 10⁹ steps of the tank model: 72 GB as an in-memory trace
     let opts = SimulationOptions::new(Method::DiscreteGradient, 1e-3, 1e6);
     match Simulation::new(&sys, &sys.initial_state(), opts) {
@@ -175,7 +175,7 @@ fn a_failing_sink_stops_the_run_and_keeps_what_was_written() {
 /// the trace shows its columns, its row count and its last row, not every value.
 #[test]
 fn debug_output_of_a_long_run_is_short() {
-    let sys = phs::core::compile(&phs::reference::chain(50, 1.0, 100.0, 0.5, &[0.1]).unwrap()).unwrap();
+    let sys = phs::core::compile(&phs_scenarios::reference::chain(50, 1.0, 100.0, 0.5, &[0.1]).unwrap()).unwrap();
     let opts = phs::solvers::SimulationOptions::new(phs::solvers::Method::DiscreteGradient, 1e-3, 2.0);
     let run = phs::solvers::simulate(&sys, &sys.initial_state(), opts).unwrap();
     let text = format!("{run:?}");

@@ -4,9 +4,9 @@
 //! controller written from primitives with a sampled law, balanced to round-off and equal to
 //! the built-in part in sampled mode; located errors for bad block fields and rates.
 
-use phs::energy_tank::{RunOptions, Scenario, run};
 use phs::model::Model;
 use phs::solvers::{SignalMode, SimulationResult, assert_power_balance};
+use phs_scenarios::energy_tank::{RunOptions, Scenario, run};
 
 mod common;
 

@@ -6,9 +6,9 @@
 
 use std::path::PathBuf;
 
-use phs::energy_tank::{RunOptions, Scenario, run};
 use phs::model::Model;
 use phs::solvers::{SignalMode, SimulationResult, assert_power_balance};
+use phs_scenarios::energy_tank::{RunOptions, Scenario, run};
 
 fn file(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/models").join(name)
@@ -55,7 +55,7 @@ fn agreement(set: &[(&str, f64)], opts: &RunOptions, tol: f64) -> (f64, f64, Opt
     };
     let (b, built_in_error) = match run(opts) {
         Ok(r) => (r.result, None),
-        Err(phs::energy_tank::RunError::Simulation(f)) => (f.partial, Some(f.error.to_string())),
+        Err(phs_scenarios::energy_tank::RunError::Simulation(f)) => (f.partial, Some(f.error.to_string())),
         Err(e) => panic!("{e}"),
     };
     assert_eq!(file_error, built_in_error, "{set:?}: the runs end alike");

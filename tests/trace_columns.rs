@@ -4,8 +4,8 @@
 
 use phs::core::compile;
 use phs::elements::Profile;
-use phs::reference;
 use phs::solvers::{Method, SimulationOptions, simulate};
+use phs_scenarios::reference;
 
 /// Parses CSV text into a header and rows of numbers.
 fn parse(csv: &str) -> (Vec<String>, Vec<Vec<f64>>) {

@@ -58,7 +58,7 @@ pub struct ImpedanceOutputs {
 
 impl ImpedanceLaw {
     /// The law at time `t`, position `x` and velocity `v`: the one formula of the block and of
-    /// whoever recomputes it from a trace (`phs::energy_tank`'s paper columns).
+    /// whoever recomputes it from a trace (`phs_scenarios::energy_tank`'s paper columns).
     pub fn at(&self, t: f64, x: f64, v: f64) -> ImpedanceOutputs {
         let reference = self.reference.value(t);
         let error = reference - x;

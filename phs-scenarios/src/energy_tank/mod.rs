@@ -678,14 +678,14 @@ impl TankRun {
     /// Writes `trace.csv`, `summary.json`, `fig3_tracking.svg` and `fig4_safety.svg` into
     /// `dir` (created if missing).
     pub fn write_outputs(&self, dir: &std::path::Path, params: &TankParams) -> Result<(), Box<dyn std::error::Error>> {
-        use crate::plot::{Panel, Series, write_svg};
+        use phs::plot::{Panel, Series, write_svg};
         std::fs::create_dir_all(dir)?;
         let mut csv = Vec::new();
         self.trace.write_csv(&mut csv)?;
-        crate::files::write_atomic(&dir.join("trace.csv"), &csv)?;
+        phs::files::write_atomic(&dir.join("trace.csv"), &csv)?;
         let mut summary = self.summary.to_json();
         phs_solvers::unsigned_zeros(&mut summary);
-        crate::files::write_atomic(&dir.join("summary.json"), serde_json::to_string_pretty(&summary)?.as_bytes())?;
+        phs::files::write_atomic(&dir.join("summary.json"), serde_json::to_string_pretty(&summary)?.as_bytes())?;
         use column::*;
         let c = |name: &str| self.trace.require_values(name);
         let t = c(T)?;

@@ -1,0 +1,33 @@
+//! # phs-scenarios: what is built on phs
+//!
+//! The applications of the workspace, kept out of the `phs` library's surface: the energy-tank
+//! paper's scenarios, experiments and figures, and the reference systems that the tests,
+//! examples, benchmarks and the book share. `phs` itself is the library (compile, simulate,
+//! model files, the CLI, SVG plots, safety metrics usable on any trace); this crate uses it as
+//! any application would, and `phs` takes it back only as a dev-dependency.
+//!
+//! * [`energy_tank`]: the paper's reference scenarios on a 1 kg mass (Tadele, de Vries and
+//!   Stramigioli 2014), their run options, the paper trace and its summary, and the layout of
+//!   the paper's Figs. 3 and 4. `cargo run --release --example energy_tank` is its front end.
+//! * [`experiments`]: the paper's experiments (a rotational joint, friction, an obstacle and a
+//!   push) and a head impact, with their safety metrics, the tank-vs-constant comparison
+//!   table and its figures.
+//! * [`reference`]: small systems with known matrices, some with analytic solutions, on which
+//!   the conformance tests run every integrator.
+//!
+//! ```
+//! use phs_scenarios::energy_tank::{RunOptions, Scenario, run};
+//! let opts = RunOptions { t_end: 0.2, ..RunOptions::new(Scenario::A) };
+//! let r = run(&opts)?;
+//! // the tank never gives more than E_max to the plant
+//! assert!(r.summary.max_e_tot <= opts.params.energy_limit * (1.0 + 1e-9));
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+#![warn(missing_docs)]
+// Numerical kernels index several arrays by the same loop variable; iterator chains would
+// obscure the formulas they implement.
+#![allow(clippy::needless_range_loop)]
+
+pub mod energy_tank;
+pub mod experiments;
+pub mod reference;
