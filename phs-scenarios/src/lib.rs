@@ -12,7 +12,7 @@
 //! * [`experiments`]: the paper's experiments (a rotational joint, friction, an obstacle and a
 //!   push) and a head impact, with their safety metrics, the tank-vs-constant comparison
 //!   table and its figures.
-//! * [`reference`]: small systems with known matrices, some with analytic solutions, on which
+//! * [`reference`](mod@reference): small systems with known matrices, some with analytic solutions, on which
 //!   the conformance tests run every integrator.
 //!
 //! ```
