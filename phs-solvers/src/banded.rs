@@ -30,14 +30,23 @@ pub(crate) struct BandedLu {
     /// costs as much as the rest of the row).
     inv_diag: Vec<f64>,
     /// `perm[a]`: the original index of reordered index `a`.
-    perm: Vec<usize>,
+    perm: Vec<u32>,
     work: Vec<f64>,
+    /// A tridiagonal factorization packed for its solve, which is bound by memory traffic at
+    /// 10⁵ states and more: per row the multiplier, whether the row was interchanged, and
+    /// `(u₁, u₂, 1/u₀₀)` together (a quarter of the band columns' bytes per pass).
+    tri_l: Vec<f64>,
+    tri_swap: Vec<bool>,
+    tri_u: Vec<[f64; 3]>,
 }
 
 impl BandedLu {
     /// The band LU of an `n × n` pattern, or `None` when its reordered bandwidth exceeds
     /// [`MAX_BANDWIDTH`].
     pub fn try_new(n: usize, pattern: &[(usize, usize)]) -> Option<Self> {
+        if u32::try_from(n).is_err() {
+            return None;
+        }
         let perm = reverse_cuthill_mckee(n, pattern);
         let mut iperm = vec![0; n];
         for (a, &i) in perm.iter().enumerate() {
@@ -56,6 +65,7 @@ impl BandedLu {
             }
         }
         let ldab = 2 * kl + ku + 1;
+        let tridiagonal = kl == 1 && ku == 1;
         let idx = |i: usize, j: usize| j * ldab + kl + ku + i - j;
         let pos = pattern.iter().map(|&(i, j)| idx(iperm[i], iperm[j])).collect();
         Some(Self {
@@ -67,8 +77,11 @@ impl BandedLu {
             pos,
             piv: vec![0; n],
             inv_diag: vec![0.0; n],
-            perm,
+            perm: perm.iter().map(|&i| i as u32).collect(),
             work: vec![0.0; n],
+            tri_l: if tridiagonal { vec![0.0; n] } else { Vec::new() },
+            tri_swap: if tridiagonal { vec![false; n] } else { Vec::new() },
+            tri_u: if tridiagonal { vec![[0.0; 3]; n] } else { Vec::new() },
         })
     }
 
@@ -88,7 +101,20 @@ impl BandedLu {
         if self.ab.iter().fold(0.0, |p, v| p + v * 0.0).is_nan() {
             return false;
         }
-        if self.kl == 1 && self.ku == 1 { self.factor_tridiagonal() } else { self.factor_band() }
+        if self.kl == 1 && self.ku == 1 {
+            if !self.factor_tridiagonal() {
+                return false;
+            }
+            for j in 0..self.n {
+                let c = 4 * j;
+                self.tri_l[j] = self.ab[c + 3];
+                self.tri_swap[j] = self.piv[j] != j;
+                self.tri_u[j] = [self.ab[c + 1], self.ab[c], self.inv_diag[j]];
+            }
+            true
+        } else {
+            self.factor_band()
+        }
     }
 
     /// `dgbtf2` on the band as filled by [`factor`](Self::factor).
@@ -177,17 +203,17 @@ impl BandedLu {
 
     /// Solves in place with the last factorization (`rhs` in the original numbering).
     pub fn solve(&mut self, rhs: &mut [f64]) {
+        if self.kl == 1 && self.ku == 1 {
+            self.solve_tridiagonal(rhs);
+            return;
+        }
         let mut b = std::mem::take(&mut self.work);
         for (v, &i) in b.iter_mut().zip(&self.perm) {
-            *v = rhs[i];
+            *v = rhs[i as usize];
         }
-        if self.kl == 1 && self.ku == 1 {
-            self.solve_tridiagonal(&mut b);
-        } else {
-            self.solve_band(&mut b);
-        }
+        self.solve_band(&mut b);
         for (&v, &i) in b.iter().zip(&self.perm) {
-            rhs[i] = v;
+            rhs[i as usize] = v;
         }
         self.work = b;
     }
@@ -222,27 +248,31 @@ impl BandedLu {
         }
     }
 
-    /// `kl = ku = 1` (a chain): the same passes with the running entries in registers (the
-    /// general loops store and reload them, a dependency through memory at every row).
-    fn solve_tridiagonal(&self, b: &mut [f64]) {
-        let (n, ldab) = (self.n, self.ldab);
-        // band rows: u₂ (fill of pivoting) at 0, u₁ at 1, the diagonal at 2, l at 3
-        let mut carry = b[0];
+    /// `kl = ku = 1` (a chain): the same passes on the packed factors, with the running
+    /// entries in registers (the general loops store and reload them, a dependency through
+    /// memory at every row), reading the right-hand side through the numbering in the forward
+    /// pass and writing the solution back through it in the backward one.
+    fn solve_tridiagonal(&mut self, rhs: &mut [f64]) {
+        let n = self.n;
+        let (perm, l, swap, u) = (&self.perm[..n], &self.tri_l[..n], &self.tri_swap[..n], &self.tri_u[..n]);
+        let b = &mut self.work[..n];
+        let mut carry = rhs[perm[0] as usize];
         for j in 0..n - 1 {
-            let next = b[j + 1];
+            let next = rhs[perm[j + 1] as usize];
             // the pivot of column j is row j or j + 1
-            let (bj, below) = if self.piv[j] == j { (carry, next) } else { (next, carry) };
+            let (bj, below) = if swap[j] { (next, carry) } else { (carry, next) };
             b[j] = bj;
-            carry = below - self.ab[j * ldab + 3] * bj;
+            carry = below - l[j] * bj;
         }
         b[n - 1] = carry;
         let (mut row, mut above) = (b[n - 1], if n >= 2 { b[n - 2] } else { 0.0 });
         for j in (0..n).rev() {
-            let x = row * self.inv_diag[j];
-            b[j] = x;
+            let [u1, u2, inv] = u[j];
+            let x = row * inv;
+            rhs[perm[j] as usize] = x;
             if j >= 1 {
-                row = above - self.ab[j * ldab + 1] * x;
-                above = if j >= 2 { b[j - 2] - self.ab[j * ldab] * x } else { 0.0 };
+                row = above - u1 * x;
+                above = if j >= 2 { b[j - 2] - u2 * x } else { 0.0 };
             }
         }
     }
@@ -375,9 +405,10 @@ mod tests {
             let mut b = rhs.clone();
             lu.solve(&mut b);
             // the general band loops agree with the tridiagonal ones
-            let mut general: Vec<f64> = lu.perm.iter().map(|&i| rhs[i]).collect();
+            let mut general: Vec<f64> = lu.perm.iter().map(|&i| rhs[i as usize]).collect();
             lu.solve_band(&mut general);
             for (a, &i) in lu.perm.iter().enumerate() {
+                let i = i as usize;
                 assert!((general[a] - b[i]).abs() <= 1e-12 * b[i].abs().max(1.0), "row {i}");
             }
             let residual = mul(&b).iter().zip(&rhs).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
