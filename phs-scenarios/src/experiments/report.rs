@@ -244,39 +244,32 @@ impl Comparison {
                     (3, 2),
                     &t,
                     &[
-                        panel(
-                            "robot and head positions",
-                            "position [m]",
-                            vec![
-                                s("x_d", &xd),
-                                s("robot (tank)", &x_t),
-                                s("robot (constant)", &x_c),
-                                s("head (tank)", &xh_t),
-                                s("head (constant)", &xh_c),
-                            ],
-                            vec![],
-                        ),
-                        panel("contact force", "force [N]", vec![s("tank", &f_t), s("constant", &f_c)], vec![]),
-                        panel("head acceleration", "a [g]", vec![s("tank", &a_t), s("constant", &a_c)], vec![]),
-                        panel(
-                            "power into the head m_h a v_h",
-                            "power [W]",
-                            vec![s("tank", &ph_t), s("constant", &ph_c)],
-                            vec![],
-                        ),
-                        panel(
-                            "E_tot",
-                            "energy [J]",
-                            vec![s("tank", &e_t), s("constant", &e_c)],
-                            vec![("E_max", params.energy_limit)],
-                        ),
-                        panel(
-                            "P_c",
-                            "power [W]",
-                            vec![s("tank", &pc_t), s("constant", &pc_c)],
-                            vec![("P_cmax", params.power_limit)],
-                        ),
-                    ],
+                        vec![
+                            panel(
+                                "robot and head positions",
+                                "position [m]",
+                                vec![
+                                    s("x_d", &xd),
+                                    s("robot (tank)", &x_t),
+                                    s("robot (constant)", &x_c),
+                                    s("head (tank)", &xh_t),
+                                    s("head (constant)", &xh_c),
+                                ],
+                                vec![],
+                            ),
+                            panel("contact force", "force [N]", vec![s("tank", &f_t), s("constant", &f_c)], vec![]),
+                            panel("head acceleration", "a [g]", vec![s("tank", &a_t), s("constant", &a_c)], vec![]),
+                            panel(
+                                "power into the head m_h a v_h",
+                                "power [W]",
+                                vec![s("tank", &ph_t), s("constant", &ph_c)],
+                                vec![],
+                            ),
+                        ],
+                        // E_tot and P_c, as in the exp1 and exp2 figures
+                        limit_panels().into_iter().take(2).collect(),
+                    ]
+                    .concat(),
                 )?;
                 files.push(f.into());
             }
