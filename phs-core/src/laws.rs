@@ -91,6 +91,15 @@ pub trait StorageLaw: Send + Sync + Debug {
     fn describe(&self) -> String {
         format!("{self:?}")
     }
+    /// A copy of the law in a fresh allocation, or `None` (the default) to keep sharing this
+    /// one. The compiler asks the non-quadratic laws for it in state order, so that the laws a
+    /// step walks through sit next to each other in memory instead of wherever the graph's
+    /// elements were allocated (each law is reached through a pointer, and on a chain of 10⁵
+    /// hardening springs the first touch of each scattered law was a quarter of the step). A
+    /// law that is `Clone` implements it as `Some(Arc::new(self.clone()))`.
+    fn relocated(&self) -> Option<std::sync::Arc<dyn StorageLaw>> {
+        None
+    }
 }
 
 /// A vector energy storage `H(x)`, `x ∈ ℝⁿ` (used by PHS written directly).

@@ -89,6 +89,9 @@ pub struct ContactLaw {
 }
 
 impl StorageLaw for ContactLaw {
+    fn relocated(&self) -> Option<Arc<dyn StorageLaw>> {
+        Some(Arc::new(self.clone()))
+    }
     fn energy(&self, d: f64) -> f64 {
         let p = d.max(0.0);
         0.5 * self.stiffness * p * p

@@ -168,6 +168,9 @@ struct TankLaw {
 }
 
 impl StorageLaw for TankLaw {
+    fn relocated(&self) -> Option<Arc<dyn StorageLaw>> {
+        Some(Arc::new(self.clone()))
+    }
     fn energy(&self, s: f64) -> f64 {
         0.5 * s * s
     }
@@ -240,6 +243,9 @@ impl HardeningSpring {
 }
 
 impl StorageLaw for HardeningSpring {
+    fn relocated(&self) -> Option<Arc<dyn StorageLaw>> {
+        Some(Arc::new(self.clone()))
+    }
     fn energy(&self, q: f64) -> f64 {
         0.5 * self.stiffness * q * q + 0.25 * self.hardening * q.powi(4)
     }
@@ -321,6 +327,9 @@ impl NonlinearStorage {
 }
 
 impl StorageLaw for NonlinearStorage {
+    fn relocated(&self) -> Option<Arc<dyn StorageLaw>> {
+        Some(Arc::new(self.clone()))
+    }
     fn energy(&self, x: f64) -> f64 {
         (self.energy)(x)
     }

@@ -394,6 +394,16 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
         }
     }
 
+    // fresh copies of the laws the steps call, allocated back to back in state order (see
+    // `StorageLaw::relocated`)
+    for b in energy.iter_mut() {
+        if let EnergyLaw::Scalar(law) = &mut b.law
+            && b.quadratic.is_none()
+            && let Some(copy) = law.relocated()
+        {
+            *law = copy;
+        }
+    }
     let diag_k = (energy.len() == n && energy.iter().all(|b| b.quadratic.is_some()))
         .then(|| energy.iter().map(|b| b.quadratic.expect("checked")).collect());
     let subsystems = subsystem_table(&m.instances, &members);

@@ -272,6 +272,8 @@ impl Phs {
         let mut off = 0;
         for b in &self.energy {
             match &b.law {
+                // a quadratic one-state block's Hessian is its constant (no call through the law)
+                super::EnergyLaw::Scalar(_) if b.quadratic.is_some() => out[off] = b.quadratic.expect("checked"),
                 super::EnergyLaw::Scalar(l) => out[off] = l.hessian(x[b.start]),
                 super::EnergyLaw::Vector(h) => {
                     h.hessian(&x[b.start..b.start + b.len], &mut out[off..off + b.len * b.len])

@@ -30,6 +30,9 @@ impl ExprStorage {
 }
 
 impl StorageLaw for ExprStorage {
+    fn relocated(&self) -> Option<std::sync::Arc<dyn StorageLaw>> {
+        Some(std::sync::Arc::new(self.clone()))
+    }
     fn energy(&self, x: f64) -> f64 {
         self.h.eval(x).0
     }
