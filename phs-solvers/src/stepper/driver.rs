@@ -55,12 +55,13 @@ pub(super) struct Start {
 
 impl Stepper {
     /// Newton on `m`'s residual from `u` (updated in place), with `trial` and `dir` as scratch
-    /// of the same length. Returns the iterations and the last residual.
+    /// of the same length (an accepted trial is swapped into `u`, not copied). Returns the
+    /// iterations and the last residual.
     pub(super) fn newton<M: Stages>(
         &mut self,
         m: &M,
-        u: &mut [f64],
-        trial: &mut [f64],
+        u: &mut Vec<f64>,
+        trial: &mut Vec<f64>,
         dir: &mut [f64],
         start: Start,
     ) -> Result<(usize, f64), StepFailure> {
@@ -91,7 +92,7 @@ impl Stepper {
                 }
                 lambda *= 0.5;
             };
-            u.copy_from_slice(trial);
+            std::mem::swap(u, trial);
             iterations += 1;
             if exact && norm_t > 0.5 * norm && norm_t <= ROUND_OFF_MARGIN * tol {
                 // an exact Newton step that no longer halves the residual has reached its
