@@ -416,3 +416,14 @@ fn the_paper_part_makes_the_claims_of_the_chapter() {
     assert!(f.final_error < 1e-6, "{f:?}");
     assert!(f.energy_drift < 1e-12 * 6.0, "{f:?}");
 }
+
+/// The model-file reference lists every integrator the parser accepts (a new one is easy to
+/// forget in a hand-written table).
+#[test]
+fn the_model_format_lists_every_integrator() {
+    let text = read(&src().join("reference/model_format.md"));
+    let row = text.lines().find(|l| l.starts_with("| `integrator` |")).expect("the integrator row");
+    for name in Method::NAMES {
+        assert!(row.contains(&format!("`{name}`")) || row.contains(&format!("\"{name}\"")), "{name} missing: {row}");
+    }
+}

@@ -31,6 +31,23 @@ pub enum SolverError {
         /// Step index.
         step: usize,
     },
+    /// A `discrete-gradient4` step whose dampers returned energy: its backward sub-step
+    /// amplified a damped mode (see [`Method::DiscreteGradient4`](crate::Method::DiscreteGradient4)).
+    #[error(
+        "at t = {time} s (step {step}) the dampers returned {energy:.3e} J in one step (of {stored:.3e} J stored): \
+         discrete-gradient4's backward sub-step amplifies a damped mode whose decay rate λ (e.g. b/m) has h·λ \
+         between 1.13 and 1.20; take a step with h·λ < 1 for every damping rate, or use discrete-gradient"
+    )]
+    DampingAmplified {
+        /// Time at the start of the step (s).
+        time: f64,
+        /// Step index.
+        step: usize,
+        /// The energy the step's dissipators returned (J, positive).
+        energy: f64,
+        /// The energy stored at the start of the step (J).
+        stored: f64,
+    },
     /// A state became NaN or infinite.
     #[error("state '{state}' became non-finite at t = {time} s (step {step})")]
     NonFinite {

@@ -33,8 +33,11 @@ pub enum Method {
     /// exact like the discrete gradient's (the sum of three exact balances). The middle
     /// sub-step runs backwards in time, where dampers return energy: the step's dissipation is
     /// fourth-order accurate and non-negative except by round-off-sized amounts where it
-    /// vanishes, and the method is for oscillatory, mildly damped problems. A damping rate `λ`
-    /// needs `1.7 h λ < 2`, or the backward sub-step amplifies.
+    /// vanishes, and the method is for oscillatory, mildly damped problems. Keep `h λ < 1` for
+    /// every damping rate `λ` (`b/m` for a mass on a damper, `1/(RC)` for a capacitor on a
+    /// resistor): a decaying mode with `h λ` between 1.13 and 1.20 is amplified by the backward
+    /// sub-step, and the simulation stops with
+    /// [`SolverError::DampingAmplified`](crate::SolverError::DampingAmplified).
     DiscreteGradient4,
     /// Implicit midpoint rule.
     Midpoint,

@@ -333,6 +333,8 @@ pub struct Simulation<'a, S: Sink = Trace> {
     cum_dissipated: f64,
     cum_supplied: f64,
     recorded_k: usize,
+    /// Consecutive `discrete-gradient4` steps whose dampers returned energy.
+    returning_steps: usize,
 }
 
 /// Runs a simulation to the end, keeping every column in memory.
@@ -561,6 +563,7 @@ impl<'a, S: Sink> Simulation<'a, S> {
             cum_dissipated: 0.0,
             cum_supplied: 0.0,
             recorded_k: usize::MAX,
+            returning_steps: 0,
         };
         // the first row: an evaluation at the initial point
         let (t, x) = (sim.t, sim.x.clone());
@@ -709,6 +712,30 @@ impl<'a, S: Sink> Simulation<'a, S> {
         }
         let res = self.stepper.step(sys, t, h, &self.x, &self.block_h, &self.block_state, &mut self.x_new);
         res.map_err(|f| self.fail(f))?;
+        if self.opts.method == Method::DiscreteGradient4 {
+            // dissipation is exactly non-negative for the other implicit methods; this one's
+            // backward sub-step returns damper energy, which the forward ones outweigh unless it
+            // amplifies a damped mode: then every step creates energy, more at each. A single
+            // step may show a small negative remainder (a fourth-order error, relative to a
+            // dissipation that starts from zero: 8e-11 J against 3e-8 J supplied at the first
+            // step of a driven circuit at rest); two in a row beyond 1e-10 of the energy stored
+            // or supplied are the instability.
+            let d = self.stepper.ledger.total_dissipated();
+            let scale = self.h_now.abs().max(self.stepper.ledger.total_supplied().abs());
+            if d < -1e-10 * scale && d < -f64::MIN_POSITIVE {
+                self.returning_steps += 1;
+                if self.returning_steps >= 2 {
+                    return Err(SolverError::DampingAmplified {
+                        time: t,
+                        step: self.k,
+                        energy: -d,
+                        stored: self.h_now,
+                    });
+                }
+            } else {
+                self.returning_steps = 0;
+            }
+        }
         // the ledger of the step
         let (mut stored, mut h_new) = (0.0, 0.0);
         if let Some(k) = sys.quadratic_diagonal() {

@@ -9,8 +9,12 @@
 //!
 //! The middle sub-step has `γ₂ = −2^⅓ γ₁ ≈ −1.70`: it runs backwards in time. Its dampers return
 //! energy (its dissipation is negative) and the two forward sub-steps dissipate more, so that the
-//! step's dissipation approximates `∫ ∇Hᵀ R ∇H dt ≥ 0` to fourth order; and a damping rate `λ`
-//! with `1.70 h λ / 2 ≥ 1` makes the backward sub-step amplify instead of damp.
+//! step's dissipation approximates `∫ ∇Hᵀ R ∇H dt ≥ 0` to fourth order. On a decaying mode
+//! `ẋ = −λx` a sub-step `τ` multiplies by `(1 − λτ/2)/(1 + λτ/2)`; the backward one has a pole
+//! at `h λ = 2/1.70 ≈ 1.17`, and for `h λ` between 1.13 and 1.20 the whole step amplifies
+//! (below, and well above, it damps). The simulation stops such a step with
+//! [`SolverError::DampingAmplified`](crate::SolverError::DampingAmplified): its dampers return
+//! energy.
 //!
 //! A linear model keeps one Newton matrix factored for `γ₁h` and another for `γ₂h`.
 
@@ -76,6 +80,20 @@ impl Stepper {
 #[cfg(test)]
 mod tests {
     use super::sub_steps;
+
+    /// The step's factor on `ẋ = −λx`: below one except for `h λ` in (1.13, 1.20).
+    #[test]
+    fn the_backward_sub_step_amplifies_only_near_its_pole() {
+        let midpoint = |z: f64| (1.0 - 0.5 * z) / (1.0 + 0.5 * z);
+        let step = |z: f64| sub_steps().iter().map(|&g| midpoint(g * z)).product::<f64>().abs();
+        for k in 1..=100_000 {
+            let z = k as f64 * 1e-3;
+            let grows = step(z) > 1.0;
+            assert_eq!(grows, (1.135..1.201).contains(&z), "h λ = {z}: factor {}", step(z));
+        }
+        // and fourth order where it is accurate: e^{-z} to O(z⁵)
+        assert!((step(0.1) - (-0.1f64).exp()).abs() < 1e-6);
+    }
 
     #[test]
     fn triple_jump_conditions() {
