@@ -29,6 +29,7 @@ fn cases() -> Vec<(&'static str, String)> {
         ("mass_not_positive", "[[element]]\nname = \"v\"\ntype = \"1\"\n\n[[element]]\nname = \"mass\"\ntype = \"mass\"\nmass = -2.0\n\n[[bond]]\nfrom = \"v\"\nto = \"mass\"\n".to_owned()),
         ("missing_name", "[[element]]\ntype = \"1\"\n".to_owned()),
         ("nan_parameter", "[parameters]\nk = nan\n".to_owned()),
+        ("number_in_quotes", format!("{BASE}{}", "\n[[element]]\nname = \"s\"\ntype = \"spring\"\nstiffness = \"80\"\n\n[[bond]]\nfrom = \"v\"\nto = \"s\"\n")),
         ("negative_damping", format!("{BASE}{}", "\n[[element]]\nname = \"d\"\ntype = \"damper\"\ndamping = -0.5\n\n[[bond]]\nfrom = \"v\"\nto = \"d\"\n")),
         ("port_twice", format!("{BASE}{}", "\n[[element]]\nname = \"w\"\ntype = \"1\"\n\n[[bond]]\nfrom = \"w\"\nto = \"mass\"\n")),
         ("port_unconnected", format!("{BASE}{}", "\n[[element]]\nname = \"spring\"\ntype = \"spring\"\nstiffness = 1.0\n")),

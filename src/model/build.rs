@@ -47,6 +47,10 @@ impl Fields<'_> {
                     &self.span(key),
                     format!("unknown parameter '{}' in `{key}` of '{}'", short(p), self.el.name),
                 );
+                if p.trim().parse::<f64>().is_ok() {
+                    // `stiffness = "80"`: a number in quotes is a string, which names a parameter
+                    return d.help(format!("a number in quotes is text; write it without them: {key} = {}", p.trim()));
+                }
                 match nearest(p, self.params.keys().map(String::as_str)) {
                     Some(n) => d.help(format!("did you mean '{n}'? (parameters: {})", self.param_list())),
                     None => d.help(format!("define it under [parameters] (parameters: {})", self.param_list())),
@@ -81,7 +85,7 @@ impl Fields<'_> {
             requirement: requirement.to_owned(),
             field: Some(key.to_owned()),
         };
-        Err(self.model.diag(&self.span(key), e.to_string()))
+        Err(self.model.diag(&self.span(key), e.to_string()).help(change_help(self.el, key, requirement)))
     }
 
     fn num_or(&self, key: &str, default: f64) -> Result<f64, Diagnostic> {
@@ -913,7 +917,25 @@ pub(crate) fn locate(model: &Model, e: &PhsError) -> Diagnostic {
         PhsError::DerivativeCausality { .. } | PhsError::CausalConflict { .. } | PhsError::JunctionLoop { .. } => {
             d.help("see the hint above; `phs graph` draws the bond graph")
         }
+        PhsError::NonPhysicalParameter { element, field: Some(key), requirement, .. }
+            if el.is_some_and(|el| el.name == *element && el.fields.contains_key(key.as_str())) =>
+        {
+            d.help(change_help(el.expect("checked"), key, requirement))
+        }
         _ => d,
+    }
+}
+
+/// What to change for a rejected field value: the field, or the parameter it names (which a
+/// `--set NAME=…` may have overridden).
+fn change_help(el: &ElementDef, key: &str, requirement: &str) -> String {
+    match el.fields.get(key) {
+        Some(Value::Text(p)) => format!(
+            "`{key}` is the parameter `{}`: change it under [parameters] or in `--set {}=…` ({requirement})",
+            short(p),
+            short(p)
+        ),
+        _ => format!("change `{key}` ({requirement})"),
     }
 }
 
