@@ -34,6 +34,7 @@ use std::fmt;
 
 use serde::Serialize;
 
+use crate::error::Seconds;
 use crate::ledger::Ledger;
 use crate::method::Method;
 use crate::output::Sink;
@@ -147,6 +148,7 @@ impl fmt::Display for Finding {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Finding::Unbalanced { step, time, residual, tolerance, integrator, consistent } => {
+                let time = Seconds(*time);
                 write!(
                     f,
                     "power balance: step {step} (t = {time} s) has residual {residual:.3e} J > {tolerance:.3e} J"
@@ -161,23 +163,26 @@ impl fmt::Display for Finding {
                 }
                 Ok(())
             }
-            Finding::Created { ports, step, time, energy } => match ports {
-                None => write!(
-                    f,
-                    "passivity: by step {step} (t = {time} s) the system released {energy:.3e} J more than its inputs supplied"
-                ),
-                Some(p) if p.is_empty() => write!(
-                    f,
-                    "closed-loop passivity: by step {step} (t = {time} s) the stored energy rose {energy:.3e} J above \
+            Finding::Created { ports, step, time, energy } => {
+                let time = Seconds(*time);
+                match ports {
+                    None => write!(
+                        f,
+                        "passivity: by step {step} (t = {time} s) the system released {energy:.3e} J more than its inputs supplied"
+                    ),
+                    Some(p) if p.is_empty() => write!(
+                        f,
+                        "closed-loop passivity: by step {step} (t = {time} s) the stored energy rose {energy:.3e} J above \
                      its start with no port counted"
-                ),
-                Some(p) => write!(
-                    f,
-                    "passivity w.r.t. {}: by step {step} (t = {time} s) the system released {energy:.3e} J more than \
+                    ),
+                    Some(p) => write!(
+                        f,
+                        "passivity w.r.t. {}: by step {step} (t = {time} s) the system released {energy:.3e} J more than \
                      these ports supplied",
-                    p.join(", ")
-                ),
-            },
+                        p.join(", ")
+                    ),
+                }
+            }
             Finding::Supplied { input, energy } => write!(
                 f,
                 "input '{input}' supplied {energy:.3e} J from outside the counted ports (an active source inside the loop)"
@@ -241,7 +246,7 @@ impl fmt::Display for Audit {
             self.max_rel_residual,
             self.energy_scale,
             self.tolerance,
-            self.worst_step.map_or(String::new(), |(k, t)| format!(", worst at step {k} (t = {t} s)"))
+            self.worst_step.map_or(String::new(), |(k, t)| format!(", worst at step {k} (t = {} s)", Seconds(t)))
         )?;
         writeln!(
             f,

@@ -10,9 +10,8 @@ use thiserror::Error;
 pub enum SolverError {
     /// Newton's method did not converge within the iteration limit.
     #[error(
-        "Newton did not converge at t = {time} s (step {step}): residual {residual:e} after {iterations} iterations \
-         (try a smaller dt, or check the model near this state)"
-    )]
+        "Newton did not converge at t = {t} s (step {step}): residual {residual:e} after {iterations} iterations \
+         (try a smaller dt, or check the model near this state)", t = Seconds(*.time))]
     NewtonFailed {
         /// Time at the start of the failed step (s).
         time: f64,
@@ -24,7 +23,7 @@ pub enum SolverError {
         iterations: usize,
     },
     /// The Newton matrix was singular.
-    #[error("singular Newton matrix at t = {time} s (step {step}); the model may be ill-posed at this state")]
+    #[error("singular Newton matrix at t = {t} s (step {step}); the model may be ill-posed at this state", t = Seconds(*.time))]
     Singular {
         /// Time (s).
         time: f64,
@@ -34,10 +33,9 @@ pub enum SolverError {
     /// A `discrete-gradient4` step whose dampers returned energy: its backward sub-step
     /// amplified a damped mode (see [`Method::DiscreteGradient4`](crate::Method::DiscreteGradient4)).
     #[error(
-        "at t = {time} s (step {step}) the dampers returned {energy:.3e} J in one step (of {stored:.3e} J stored): \
+        "at t = {t} s (step {step}) the dampers returned {energy:.3e} J in one step (of {stored:.3e} J stored): \
          discrete-gradient4's backward sub-step amplifies a damped mode whose decay rate λ (e.g. b/m) has h·λ \
-         between 1.13 and 1.20; take a step with h·λ < 1 for every damping rate, or use discrete-gradient"
-    )]
+         between 1.13 and 1.20; take a step with h·λ < 1 for every damping rate, or use discrete-gradient", t = Seconds(*.time))]
     DampingAmplified {
         /// Time at the start of the step (s).
         time: f64,
@@ -49,7 +47,7 @@ pub enum SolverError {
         stored: f64,
     },
     /// A state became NaN or infinite.
-    #[error("state '{state}' became non-finite at t = {time} s (step {step})")]
+    #[error("state '{state}' became non-finite at t = {t} s (step {step})", t = Seconds(*.time))]
     NonFinite {
         /// Time (s).
         time: f64,
@@ -59,7 +57,7 @@ pub enum SolverError {
         state: String,
     },
     /// The model failed to evaluate (a signal block error, a resistive loop, ...).
-    #[error("at t = {time} s (step {step}): {source}")]
+    #[error("at t = {t} s (step {step}): {source}", t = Seconds(*.time))]
     Model {
         /// Time (s).
         time: f64,
@@ -90,7 +88,7 @@ pub enum SolverError {
         reason: String,
     },
     /// The output sink failed (a closed pipe, a full disk): the rows written until then stay.
-    #[error("writing the output at t = {time} s (step {step}) failed: {message}")]
+    #[error("writing the output at t = {t} s (step {step}) failed: {message}", t = Seconds(*.time))]
     Output {
         /// Time of the row (s).
         time: f64,
@@ -164,5 +162,33 @@ pub enum SolverError {
 impl SolverError {
     pub(crate) fn output(time: f64, step: usize, e: &std::io::Error) -> Self {
         SolverError::Output { time, step, kind: e.kind(), message: e.to_string() }
+    }
+}
+
+/// A time for a message: rounded to 12 significant digits, then printed in the shortest form
+/// (`2.28`, not the `2.2800000000000002` that `k · dt` accumulates).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Seconds(pub f64);
+
+impl std::fmt::Display for Seconds {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match format!("{:.11e}", self.0).parse::<f64>() {
+            Ok(v) if self.0.is_finite() => write!(f, "{v}"),
+            _ => write!(f, "{}", self.0),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Seconds;
+
+    #[test]
+    fn times_print_without_accumulated_round_off() {
+        assert_eq!(Seconds(228.0 * 0.01).to_string(), "2.28");
+        assert_eq!(Seconds(0.1 + 0.2).to_string(), "0.3");
+        assert_eq!(Seconds(1e-5).to_string(), "0.00001");
+        assert_eq!(Seconds(0.0).to_string(), "0");
+        assert_eq!(Seconds(f64::NAN).to_string(), "NaN");
     }
 }
