@@ -116,9 +116,9 @@ fn print_summary(r: &TankRun) {
         None => format!("{limit} never binds"),
     };
     println!(
-        "scenario {} · controller {:?} · {} · {}{} · dt = {} s",
+        "scenario {} · controller {} · {} · {}{} · dt = {} s",
         s.scenario,
-        s.controller,
+        s.controller.name(),
         s.integrator,
         s.mode,
         s.rate.map_or(String::new(), |r| format!(" at {r} Hz")),

@@ -359,11 +359,7 @@ fn discrete_gradient_at_1ms_agrees_with_rk4_at_10us_in_every_scenario() {
             let w = worst(&base, &rk);
             let half = worst(&RunOptions { dt: 5e-4, ..base.clone() }, &rk);
             let dg4 = worst(&RunOptions { method: Method::DiscreteGradient4, ..base.clone() }, &rk);
-            let name = match controller {
-                Controller::Tank => "tank",
-                Controller::Constant => "constant",
-            };
-            table.push_str(&format!("| `{s}` | {name} | {w:.2e} | {half:.2e} | {dg4:.2e} |\n"));
+            table.push_str(&format!("| `{s}` | {} | {w:.2e} | {half:.2e} | {dg4:.2e} |\n", controller.name()));
             // the fourth-order discrete gradient meets 1e-4 everywhere (its error is set by the
             // kinks of the limits and of the contact, where every method drops to low order)
             assert!(dg4 <= 1e-4, "{s} {controller:?}, discrete-gradient4: {dg4:e}");

@@ -159,14 +159,23 @@ pub enum Controller {
     Constant,
 }
 
+impl Controller {
+    /// The command-line name (`tank`, `constant`), which [`FromStr`] parses.
+    pub fn name(self) -> &'static str {
+        match self {
+            Controller::Tank => "tank",
+            Controller::Constant => "constant",
+        }
+    }
+}
+
 impl FromStr for Controller {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "tank" => Ok(Controller::Tank),
-            "constant" => Ok(Controller::Constant),
-            _ => Err(format!("unknown controller '{s}'; expected tank or constant")),
-        }
+        [Controller::Tank, Controller::Constant]
+            .into_iter()
+            .find(|c| c.name() == s)
+            .ok_or_else(|| format!("unknown controller '{s}'; expected tank or constant"))
     }
 }
 
