@@ -37,7 +37,8 @@ pub enum Method {
     /// every damping rate `λ` (`b/m` for a mass on a damper, `1/(RC)` for a capacitor on a
     /// resistor): a decaying mode with `h λ` between 1.13 and 1.20 is amplified by the backward
     /// sub-step, and the simulation stops with
-    /// [`SolverError::DampingAmplified`](crate::SolverError::DampingAmplified).
+    /// [`SolverError::DampingAmplified`](crate::SolverError::DampingAmplified) after ten steps in
+    /// a row whose dampers returned energy.
     DiscreteGradient4,
     /// Implicit midpoint rule.
     Midpoint,

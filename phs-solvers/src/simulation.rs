@@ -304,6 +304,12 @@ impl<S: Sink> std::fmt::Display for SimulationFailure<S> {
 
 impl<S: Sink + std::fmt::Debug> std::error::Error for SimulationFailure<S> {}
 
+/// Consecutive `discrete-gradient4` steps whose dissipators return energy (beyond 1e-10 of
+/// the energy stored or supplied) that stop a run with
+/// [`SolverError::DampingAmplified`]: an amplified mode returns energy at every step, growing,
+/// while the transient of a dissipation starting from zero lasts a step or two.
+const AMPLIFIED_STEPS: usize = 10;
+
 /// A running simulation, advanced step by step or to the end.
 pub struct Simulation<'a, S: Sink = Trace> {
     sys: &'a Phs,
@@ -715,16 +721,17 @@ impl<'a, S: Sink> Simulation<'a, S> {
         if self.opts.method == Method::DiscreteGradient4 {
             // dissipation is exactly non-negative for the other implicit methods; this one's
             // backward sub-step returns damper energy, which the forward ones outweigh unless it
-            // amplifies a damped mode: then every step creates energy, more at each. A single
-            // step may show a small negative remainder (a fourth-order error, relative to a
-            // dissipation that starts from zero: 8e-11 J against 3e-8 J supplied at the first
-            // step of a driven circuit at rest); two in a row beyond 1e-10 of the energy stored
-            // or supplied are the instability.
+            // amplifies a damped mode: then every step creates energy, more at each. A few
+            // steps may show a negative remainder where a dissipation starts from zero (the
+            // fourth-order error of its quadrature is then as large as the dissipation itself:
+            // 8e-11 J against 3e-8 J supplied at the first step of a driven circuit at rest,
+            // two steps of a joint starting to move against friction: the most in any test); a
+            // run of `AMPLIFIED_STEPS` is the instability.
             let d = self.stepper.ledger.total_dissipated();
             let scale = self.h_now.abs().max(self.stepper.ledger.total_supplied().abs());
             if d < -1e-10 * scale && d < -f64::MIN_POSITIVE {
                 self.returning_steps += 1;
-                if self.returning_steps >= 2 {
+                if self.returning_steps >= AMPLIFIED_STEPS {
                     return Err(SolverError::DampingAmplified {
                         time: t,
                         step: self.k,

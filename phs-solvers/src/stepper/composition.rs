@@ -12,9 +12,9 @@
 //! step's dissipation approximates `∫ ∇Hᵀ R ∇H dt ≥ 0` to fourth order. On a decaying mode
 //! `ẋ = −λx` a sub-step `τ` multiplies by `(1 − λτ/2)/(1 + λτ/2)`; the backward one has a pole
 //! at `h λ = 2/1.70 ≈ 1.17`, and for `h λ` between 1.13 and 1.20 the whole step amplifies
-//! (below, and well above, it damps). The simulation stops such a step with
-//! [`SolverError::DampingAmplified`](crate::SolverError::DampingAmplified): its dampers return
-//! energy.
+//! (below, and well above, it damps). The simulation stops such a run with
+//! [`SolverError::DampingAmplified`](crate::SolverError::DampingAmplified) after ten steps in a
+//! row whose dampers returned energy.
 //!
 //! A linear model keeps one Newton matrix factored for `γ₁h` and another for `γ₂h`.
 
