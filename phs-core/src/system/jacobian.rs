@@ -283,3 +283,157 @@ impl Phs {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Arc;
+
+    use crate::element::{Drive, Element, ElementKind, Resistor, Source, Storage, StorageKind, Variable};
+    use crate::laws::{ResistiveLaw, StorageLaw, TimeFunction};
+    use crate::{BondGraph, Phs, compile};
+
+    #[derive(Debug)]
+    struct Quartic(f64);
+    impl StorageLaw for Quartic {
+        fn energy(&self, x: f64) -> f64 {
+            0.5 * x * x + 0.25 * self.0 * x.powi(4)
+        }
+        fn gradient(&self, x: f64) -> f64 {
+            x + self.0 * x.powi(3)
+        }
+        fn hessian(&self, x: f64) -> f64 {
+            1.0 + 3.0 * self.0 * x * x
+        }
+    }
+
+    /// `e = c f`, declared linear or not: the linear fast path must equal the general one.
+    #[derive(Debug)]
+    struct Viscous(f64, bool);
+    impl ResistiveLaw for Viscous {
+        fn effort(&self, flow: f64, _: &[f64]) -> (f64, f64) {
+            (self.0 * flow, self.0)
+        }
+        fn linear(&self) -> Option<f64> {
+            self.1.then_some(self.0)
+        }
+    }
+
+    #[derive(Debug)]
+    struct Constant(f64);
+    impl TimeFunction for Constant {
+        fn value(&self, _: f64) -> f64 {
+            self.0
+        }
+    }
+
+    fn storage(kind: StorageKind, law: impl StorageLaw + 'static, state: &str, x0: f64) -> Element {
+        Element::new(
+            ElementKind::Storage(Storage { kind, law: Arc::new(law), state: state.into(), initial: x0 }),
+            "storage",
+        )
+    }
+
+    /// A mass on a 1-junction with a quartic spring, a damper in series with a second spring
+    /// behind a 0-junction (so the damper's input reads a co-energy through the structure),
+    /// and a force source: every kind of flow path (direct, through a resistive port, to an
+    /// input).
+    fn network(linear_damper: bool) -> Phs {
+        let mut g = BondGraph::new();
+        let v = g.add_one("v").unwrap();
+        let m = g.add("m", storage(StorageKind::I, Quartic(0.0), "p", 0.3)).unwrap();
+        let k = g.add("k", storage(StorageKind::C, Quartic(2.0), "q", 0.5)).unwrap();
+        let n = g.add_zero("n").unwrap();
+        let w = g.add_one("w").unwrap();
+        let d = g
+            .add(
+                "d",
+                Element::new(ElementKind::Resistor(Resistor { law: Arc::new(Viscous(0.7, linear_damper)) }), "damper"),
+            )
+            .unwrap();
+        let k2 = g.add("k2", storage(StorageKind::C, Quartic(0.0), "q", -0.2)).unwrap();
+        let f = g
+            .add(
+                "f",
+                Element::new(
+                    ElementKind::Source(Source { kind: Variable::Effort, drive: Drive::Time(Arc::new(Constant(1.5))) }),
+                    "se",
+                ),
+            )
+            .unwrap();
+        for (a, b) in [(f, v), (v, m), (v, k), (v, n), (n, k2), (n, w), (w, d)] {
+            g.bond(a, b).unwrap();
+        }
+        compile(&g).unwrap()
+    }
+
+    fn flow(sys: &Phs, z: &[f64]) -> Vec<f64> {
+        let mut ws = sys.workspace();
+        let x = sys.initial_state();
+        sys.update(0.0, &x, &[], &mut ws).unwrap();
+        let mut out = vec![0.0; sys.n_states()];
+        sys.flow_inplace(Some(z), &mut ws, &mut out).unwrap();
+        out
+    }
+
+    /// The flow Jacobian's pattern and values, filled from an evaluation, are `∂ẋ/∂z` (the
+    /// flow is linear in `z` for a linear damper, so a difference is exact up to round-off).
+    #[test]
+    fn the_flow_jacobian_is_the_derivative_of_the_flow() {
+        let sys = network(true);
+        let n = sys.n_states();
+        let z0: Vec<f64> = (0..n).map(|i| 0.1 * i as f64 - 0.2).collect();
+        let jac = sys.flow_jacobian();
+        let mut ws = sys.workspace();
+        sys.update(0.0, &sys.initial_state(), &[], &mut ws).unwrap();
+        let mut sink = vec![0.0; n];
+        sys.flow_inplace(Some(&z0), &mut ws, &mut sink).unwrap();
+        let mut values = vec![0.0; jac.nnz()];
+        jac.fill(&ws, &mut values);
+        let mut dense = vec![0.0; n * n];
+        for i in 0..n {
+            for (e, c) in jac.row(i) {
+                dense[i * n + c] += values[e];
+            }
+        }
+        let f0 = flow(&sys, &z0);
+        for j in 0..n {
+            let mut z = z0.clone();
+            z[j] += 1.0;
+            let f1 = flow(&sys, &z);
+            for i in 0..n {
+                assert!((f1[i] - f0[i] - dense[i * n + j]).abs() < 1e-12, "∂ẋ{i}/∂z{j}");
+            }
+        }
+        assert!(!jac.products.is_empty() && !jac.direct.is_empty(), "paths through the damper and direct ones");
+    }
+
+    /// The input matrix is `∂ẋ/∂u`: the force reaches the mass's momentum alone.
+    #[test]
+    fn the_input_matrix_is_the_derivative_of_the_flow_in_the_input() {
+        let sys = network(true);
+        let b = sys.input_flow_matrix().expect("constant structure, linear damper");
+        let p = sys.states().iter().position(|s| s.name == "m.p").unwrap();
+        for i in 0..sys.n_states() {
+            assert_eq!(b.get(i, 0), if i == p { 1.5 / 1.5 } else { 0.0 }, "row {i}");
+        }
+        assert!(network(false).input_flow_matrix().is_none(), "a damper not declared linear has no input matrix");
+    }
+
+    /// The dense path for linear resistors gives the general path's flow, bit for bit, and
+    /// names the element of a non-finite output.
+    #[test]
+    fn linear_resistors_evaluate_like_any_resistor() {
+        let (fast, general) = (network(true), network(false));
+        assert!(fast.linear_resistors.is_some() && general.linear_resistors.is_none());
+        let z: Vec<f64> = (0..fast.n_states()).map(|i| 0.3 - 0.17 * i as f64).collect();
+        assert_eq!(flow(&fast, &z), flow(&general, &z));
+        // the second spring's effort drives the damper (through the 0-junction)
+        let mut bad = z.clone();
+        bad[fast.states().iter().position(|s| s.name == "k2.q").unwrap()] = f64::NAN;
+        let mut ws = fast.workspace();
+        fast.update(0.0, &fast.initial_state(), &[], &mut ws).unwrap();
+        let mut out = vec![0.0; fast.n_states()];
+        let e = fast.flow_inplace(Some(&bad), &mut ws, &mut out).unwrap_err();
+        assert!(e.to_string().contains("'d'"), "{e}");
+    }
+}
