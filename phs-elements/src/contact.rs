@@ -90,7 +90,7 @@ pub struct ContactLaw {
 
 impl StorageLaw for ContactLaw {
     fn relocated(&self) -> Option<Arc<dyn StorageLaw>> {
-        Some(Arc::new(self.clone()))
+        Some(Arc::new(*self))
     }
     fn energy(&self, d: f64) -> f64 {
         let p = d.max(0.0);

@@ -169,7 +169,7 @@ struct TankLaw {
 
 impl StorageLaw for TankLaw {
     fn relocated(&self) -> Option<Arc<dyn StorageLaw>> {
-        Some(Arc::new(self.clone()))
+        Some(Arc::new(*self))
     }
     fn energy(&self, s: f64) -> f64 {
         0.5 * s * s
@@ -244,7 +244,7 @@ impl HardeningSpring {
 
 impl StorageLaw for HardeningSpring {
     fn relocated(&self) -> Option<Arc<dyn StorageLaw>> {
-        Some(Arc::new(self.clone()))
+        Some(Arc::new(*self))
     }
     fn energy(&self, q: f64) -> f64 {
         0.5 * self.stiffness * q * q + 0.25 * self.hardening * q.powi(4)
