@@ -913,14 +913,14 @@ pub(crate) fn locate(model: &Model, e: &PhsError) -> Diagnostic {
         span = s;
     }
     let d = model.diag(&span, e.to_string());
-    match e {
-        PhsError::DerivativeCausality { .. } | PhsError::CausalConflict { .. } | PhsError::JunctionLoop { .. } => {
+    match (e, el) {
+        (PhsError::DerivativeCausality { .. } | PhsError::CausalConflict { .. } | PhsError::JunctionLoop { .. }, _) => {
             d.help("see the hint above; `phs graph` draws the bond graph")
         }
-        PhsError::NonPhysicalParameter { element, field: Some(key), requirement, .. }
-            if el.is_some_and(|el| el.name == *element && el.fields.contains_key(key.as_str())) =>
+        (PhsError::NonPhysicalParameter { element, field: Some(key), requirement, .. }, Some(el))
+            if el.name == *element && el.fields.contains_key(key.as_str()) =>
         {
-            d.help(change_help(el.expect("checked"), key, requirement))
+            d.help(change_help(el, key, requirement))
         }
         _ => d,
     }
