@@ -266,7 +266,7 @@ pub const TYPES: &[TypeDecl] = &[
         summary: "unilateral contact, H = ½ k max(0, δ)², optional Hunt–Crossley damping c δ v while in contact (a part)",
         fields: &[
             req("stiffness", "N/m", "contact stiffness k (> 0)"),
-            req("gap", "m", "initial gap (δ(0) = −gap)"),
+            req("gap", "m", "initial gap (δ(0) = −gap; a negative gap starts in contact, pre-loaded)"),
             opt("damping", "N·s/m²", "0", "Hunt–Crossley coefficient c (≥ 0)"),
             opt(
                 "between",
@@ -286,7 +286,7 @@ pub const TYPES: &[TypeDecl] = &[
         summary: "unilateral rotational contact (a joint stop), as `contact` with angles and torques",
         fields: &[
             req("stiffness", "N·m/rad", "contact stiffness k (> 0)"),
-            req("gap", "rad", "initial gap (δ(0) = −gap)"),
+            req("gap", "rad", "initial gap (δ(0) = −gap; a negative gap starts in contact, pre-loaded)"),
             opt("damping", "N·m·s/rad²", "0", "Hunt–Crossley coefficient c (≥ 0)"),
             opt(
                 "between",
