@@ -6,7 +6,8 @@
 //! the reordered pattern are small ([`MAX_BANDWIDTH`]), the matrix is factored in LAPACK's band
 //! storage with partial pivoting (the algorithm of `dgbtf2`): the fill of pivoting stays inside
 //! `kl` extra super-diagonals, so storage is `(2 kl + ku + 1) n` and a solve is two passes over
-//! the band with no index arrays. On a chain (tridiagonal after reordering) a solve costs what
+//! the band, whose only index array is the renumbering. A chain (tridiagonal after
+//! reordering) has its own unrolled elimination and a solve on packed factors that costs what
 //! the Thomas algorithm costs; a general sparse LU pays for row indices, supernodes and two
 //! permutations per solve.
 

@@ -13,51 +13,47 @@ use crate::method::GradientKind;
 /// `∛ε`: relative increment below which quotients fall back to the midpoint gradient.
 pub const QUOTIENT_THRESHOLD: f64 = 6.055454452393343e-6;
 
-/// Scratch for vector blocks, and the block energies of a step: `H(x)` at its start (once per
-/// step) and `H(x')` at the last candidate (the quotients and the Newton matrix share them).
+/// Scratch for vector blocks, and the block energies `H_b(x')` at the last candidate (the
+/// quotients and the Newton matrix share them). The energies at the step's start come from the
+/// caller, which has them from the last step's ledger.
 #[derive(Debug, Clone)]
 pub(crate) struct GradientScratch {
     xbar: Vec<f64>,
-    /// `H_b(x)` of each non-quadratic block, from [`begin_step`](Self::begin_step)
-    pub h_start: Vec<f64>,
     /// `H_b(x')` of each non-quadratic block at the last [`discrete_gradient`] candidate
     pub h_cand: Vec<f64>,
+    /// `H_b(x)` at the start of a sub-step of a composition, whose caller has no ledger entry
+    /// for it ([`block_energies`])
+    pub h_sub: Vec<f64>,
 }
 
 impl GradientScratch {
     pub fn new(sys: &Phs) -> Self {
         let m = sys.energy_blocks().iter().map(|b| b.len).max().unwrap_or(0);
         let nb = if sys.quadratic_diagonal().is_some() { 0 } else { sys.energy_blocks().len() };
-        Self { xbar: vec![0.0; m], h_start: vec![0.0; nb], h_cand: vec![0.0; nb] }
+        Self { xbar: vec![0.0; m], h_cand: vec![0.0; nb], h_sub: vec![0.0; nb] }
     }
+}
 
-    /// Takes the block energies at the start of a step from the caller (every block's
-    /// `H_b(x)`, in block order; only the non-quadratic ones are read).
-    pub fn start_energies(&mut self, h_x: &[f64]) {
-        if !self.h_start.is_empty() {
-            self.h_start.copy_from_slice(h_x);
-        }
-    }
-
-    /// Computes the block energies at the start `x` of a step (a step whose caller does not
-    /// have them: the later sub-steps of a composition).
-    pub fn begin_step(&mut self, sys: &Phs, x: &[f64]) {
-        for (h, b) in self.h_start.iter_mut().zip(sys.energy_blocks()) {
-            if !b.is_quadratic() {
-                *h = b.energy(x);
-            }
+/// Each non-quadratic block's `H_b(x)` into `out` (one entry per block, the quadratic ones left
+/// as they are: the quotients do not read them).
+pub(crate) fn block_energies(sys: &Phs, x: &[f64], out: &mut [f64]) {
+    for (h, b) in out.iter_mut().zip(sys.energy_blocks()) {
+        if !b.is_quadratic() {
+            *h = b.energy(x);
         }
     }
 }
 
 /// `out = ∇̄H(x, x1)`; with `midpoint = true`, `∇H((x + x1)/2)` instead (implicit midpoint).
-/// `H(x)` comes from [`GradientScratch::begin_step`]; `H(x1)` is left in `scr.h_cand`.
+/// `h_x` holds each block's `H_b(x)`; `H(x1)` is left in `scr.h_cand`.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn discrete_gradient(
     sys: &Phs,
     kind: GradientKind,
     midpoint: bool,
     x: &[f64],
     x1: &[f64],
+    h_x: &[f64],
     out: &mut [f64],
     scr: &mut GradientScratch,
 ) {
@@ -83,7 +79,7 @@ pub(crate) fn discrete_gradient(
                 } else if d.abs() > QUOTIENT_THRESHOLD * a.abs().max(c.abs()).max(1.0) {
                     let hc = law.energy(c);
                     scr.h_cand[bi] = hc;
-                    (hc - scr.h_start[bi]) / d
+                    (hc - h_x[bi]) / d
                 } else {
                     law.gradient(mid)
                 };
@@ -111,7 +107,7 @@ pub(crate) fn discrete_gradient(
                 }
                 let hc = h.energy(&x1[r.clone()]);
                 scr.h_cand[bi] = hc;
-                let dh = hc - scr.h_start[bi];
+                let dh = hc - h_x[bi];
                 let c = (dh - gd) / dd;
                 for k in 0..len {
                     out[b.start + k] += c * (x1[b.start + k] - x[b.start + k]);

@@ -3,8 +3,8 @@
 //! ([`crate::banded`]), and otherwise faer's sparse LU with the symbolic analysis done once and
 //! the numeric factorization refreshed in place.
 //!
-//! Both work on a fixed list of (row, column) positions whose values the caller refreshes;
-//! after setup neither allocates (the sparse path reuses faer's numeric storage and a
+//! All three work on a fixed list of (row, column) positions whose values the caller refreshes;
+//! after setup none allocates (the sparse path reuses faer's numeric storage and a
 //! preallocated scratch stack).
 
 use faer::dyn_stack::{MemBuffer, MemStack};

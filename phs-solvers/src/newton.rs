@@ -13,7 +13,6 @@
 
 use phs_core::{BlockSelection, FlowJacobian, Phs, SignalCoupling, Workspace};
 
-use crate::gradient::GradientScratch;
 use crate::linear::LinearSolver;
 
 #[derive(Debug)]
@@ -158,8 +157,9 @@ impl NewtonMatrix {
     /// Newton converges where the midpoint Hessian makes it cycle across the kink. Quadratic
     /// storages are unchanged (both give `k`); below the quotient threshold the midpoint
     /// Hessian is kept, as in the gradient itself.
-    /// `energies` holds `H(x)` and `H(x1)` of the blocks from the residual at `x1`.
-    pub fn prepare_dg(&mut self, sys: &Phs, ws: &Workspace, x: &[f64], x1: &[f64], h: f64, energies: &GradientScratch) {
+    /// `h_x` and `h_x1` hold the blocks' `H(x)` and `H(x1)` (from the residual at `x1`).
+    #[allow(clippy::too_many_arguments)]
+    pub fn prepare_dg(&mut self, sys: &Phs, ws: &Workspace, x: &[f64], x1: &[f64], h: f64, h_x: &[f64], h_x1: &[f64]) {
         for i in 0..self.n {
             self.xbar[i] = 0.5 * (x[i] + x1[i]);
         }
@@ -172,7 +172,7 @@ impl NewtonMatrix {
             let (a, c) = (x[blk.start], x1[blk.start]);
             let d = c - a;
             if d.abs() > crate::gradient::QUOTIENT_THRESHOLD * a.abs().max(c.abs()).max(1.0) {
-                let q = (energies.h_cand[b] - energies.h_start[b]) / d;
+                let q = (h_x1[b] - h_x[b]) / d;
                 self.h_vals[self.hess_off[b]] = 2.0 * (law.gradient(c) - q) / d;
             }
         }

@@ -22,14 +22,9 @@ use phs_core::Phs;
 
 use super::{StepFailure, Stepper};
 
-/// `γ₁ = 1/(2 − 2^⅓)`.
-pub(super) fn gamma1() -> f64 {
-    1.0 / (2.0 - 2f64.cbrt())
-}
-
-/// The sub-step fractions `γ₁, γ₂, γ₁` (they sum to one).
-pub(super) fn sub_steps() -> [f64; 3] {
-    let g1 = gamma1();
+/// The sub-step fractions `γ₁, γ₂, γ₁` with `γ₁ = 1/(2 − 2^⅓)` (they sum to one).
+fn sub_steps() -> [f64; 3] {
+    let g1 = 1.0 / (2.0 - 2f64.cbrt());
     [g1, 1.0 - 2.0 * g1, g1]
 }
 
@@ -68,9 +63,7 @@ impl Stepper {
         self.comp_b = xb;
         result
     }
-}
 
-impl Stepper {
     fn swap_newton(&mut self) {
         std::mem::swap(&mut self.newton, &mut self.newton_alt);
         std::mem::swap(&mut self.factored_h, &mut self.factored_alt_h);

@@ -11,40 +11,35 @@ use phs_core::{Phs, PhsError};
 
 use super::driver::{Stages, Start, StepAt};
 use super::{SMALLEST_SCALE, StepFailure, Stepper, max_abs_of};
-use crate::gradient::discrete_gradient;
+use crate::gradient::{block_energies, discrete_gradient};
 use crate::method::Method;
 
-/// One discrete-gradient (or midpoint) step from `x` at `t`, as the Newton loop sees it.
-struct OneStage<'a>(StepAt<'a>);
+/// One discrete-gradient (or midpoint) step from `x` at `t`, as the Newton loop sees it, with
+/// the blocks' energies `H_b(x)`.
+struct OneStage<'a> {
+    at: StepAt<'a>,
+    h_x: &'a [f64],
+}
 
 impl Stages for OneStage<'_> {
     const SLOW: f64 = 0.25;
     const LINE_SEARCH: bool = true;
     fn residual(&self, st: &mut Stepper, u: &[f64]) -> Result<f64, PhsError> {
-        let StepAt { sys, t, h, x, bs } = self.0;
-        st.residual_dg(sys, t, h, x, u, bs)
+        st.residual_dg(self.at, self.h_x, u)
     }
     fn residual_vec<'s>(&self, st: &'s Stepper) -> &'s [f64] {
         &st.r
     }
     fn refresh(&self, st: &mut Stepper, u: &[f64]) -> Result<(), StepFailure> {
-        let StepAt { sys, t, h, x, bs } = self.0;
-        st.refresh_one_stage(sys, t, h, x, u, bs)
+        st.refresh_one_stage(self.at, self.h_x, u)
     }
 }
 
 impl Stepper {
     /// Residual of the one-stage equation at the candidate `x1`; fills `f`, `r`. Returns
     /// `max |r| / max(|x|, |x1|)`.
-    pub(super) fn residual_dg(
-        &mut self,
-        sys: &Phs,
-        t: f64,
-        h: f64,
-        x: &[f64],
-        cand: &[f64],
-        bs: &[f64],
-    ) -> Result<f64, PhsError> {
+    pub(super) fn residual_dg(&mut self, at: StepAt<'_>, h_x: &[f64], cand: &[f64]) -> Result<f64, PhsError> {
+        let StepAt { sys, t, h, x, bs } = at;
         let n = x.len();
         let (xbar, cand) = (&mut self.xbar[..n], &cand[..n]);
         let scale = max_abs_of(n, |i| {
@@ -57,7 +52,7 @@ impl Stepper {
         let exact_at_midpoint = sys.quadratic_diagonal().is_some();
         if !exact_at_midpoint {
             let midpoint = self.method == Method::Midpoint;
-            discrete_gradient(sys, self.kind, midpoint, x, cand, &mut self.z, &mut self.grad);
+            discrete_gradient(sys, self.kind, midpoint, x, cand, h_x, &mut self.z, &mut self.grad);
         }
         let (xbar, z) = (std::mem::take(&mut self.xbar), std::mem::take(&mut self.z));
         let mut f = std::mem::take(&mut self.f);
@@ -103,23 +98,9 @@ impl Stepper {
         Ok(())
     }
 
-    #[allow(clippy::too_many_arguments)]
-    pub(super) fn step_dg(
-        &mut self,
-        sys: &Phs,
-        t: f64,
-        h: f64,
-        x: &[f64],
-        h_x: &[f64],
-        bs: &[f64],
-        out: &mut [f64],
-    ) -> Result<(usize, f64), StepFailure> {
-        self.dg_sub_step(sys, t, h, 1.0, x, Some(h_x), bs, out)
-    }
-
-    /// A discrete-gradient step of `γ·step` from `(t, x)`, booked into the step's ledger as the
-    /// fraction `γ` of a step `step` (a whole step: `γ = 1`). `h_x`: the blocks' energies at
-    /// `x` when the caller has them (otherwise computed here).
+    /// A discrete-gradient (or midpoint) step of `γ·step` from `(t, x)`, booked into the step's
+    /// ledger as the fraction `γ` of a step `step` (a whole step: `γ = 1`). `h_x`: the blocks'
+    /// energies at `x` when the caller has them (otherwise computed here).
     #[allow(clippy::too_many_arguments)]
     pub(super) fn dg_sub_step(
         &mut self,
@@ -133,10 +114,14 @@ impl Stepper {
         out: &mut [f64],
     ) -> Result<(usize, f64), StepFailure> {
         let h = gamma * step;
-        match h_x {
-            Some(h_x) => self.grad.start_energies(h_x),
-            None => self.grad.begin_step(sys, x),
-        }
+        let mut sub = std::mem::take(&mut self.grad.h_sub);
+        let h_x = match h_x {
+            Some(h_x) => h_x,
+            None => {
+                block_energies(sys, x, &mut sub);
+                &sub[..]
+            }
+        };
         let mut x1 = std::mem::take(&mut self.x1);
         let mut xt = std::mem::take(&mut self.xt);
         let mut d = std::mem::take(&mut self.d);
@@ -162,12 +147,13 @@ impl Stepper {
             x1.copy_from_slice(x);
             Ok(())
         };
-        let result = initial
-            .map_err(StepFailure::from)
-            .and_then(|()| self.newton(&OneStage(StepAt { sys, t, h, x, bs }), &mut x1, &mut xt, &mut d, start));
+        let stage = OneStage { at: StepAt { sys, t, h, x, bs }, h_x };
+        let result =
+            initial.map_err(StepFailure::from).and_then(|()| self.newton(&stage, &mut x1, &mut xt, &mut d, start));
         self.x1 = x1;
         self.xt = xt;
         self.d = d;
+        self.grad.h_sub = sub;
         let (iters, norm) = result?;
         self.stats.newton_iterations += iters;
         // recompute the increment from the converged discrete gradient
@@ -182,18 +168,11 @@ impl Stepper {
     /// was the last evaluation: `A∇²H` (with the quotient's exact slope for the discrete
     /// gradient, see [`NewtonMatrix::prepare_dg`]) plus the signal coupling by finite
     /// differences.
-    pub(super) fn refresh_one_stage(
-        &mut self,
-        sys: &Phs,
-        t: f64,
-        h: f64,
-        x: &[f64],
-        x1: &[f64],
-        bs: &[f64],
-    ) -> Result<(), StepFailure> {
+    pub(super) fn refresh_one_stage(&mut self, at: StepAt<'_>, h_x: &[f64], x1: &[f64]) -> Result<(), StepFailure> {
+        let StepAt { sys, t, h, x, bs } = at;
         let nm = self.newton.as_mut().expect("implicit method");
         if self.method != Method::Midpoint {
-            nm.prepare_dg(sys, &self.ws, x, x1, h, &self.grad);
+            nm.prepare_dg(sys, &self.ws, x, x1, h, h_x, &self.grad.h_cand);
         } else {
             nm.prepare(sys, &self.ws, &self.xbar, h);
         }

@@ -263,7 +263,7 @@ impl Stepper {
         self.ledger.clear();
         self.stats.steps += 1;
         match self.method {
-            Method::DiscreteGradient | Method::Midpoint => self.step_dg(sys, t, h, x, h_x, bs, out),
+            Method::DiscreteGradient | Method::Midpoint => self.dg_sub_step(sys, t, h, 1.0, x, Some(h_x), bs, out),
             Method::DiscreteGradient4 => self.step_composed(sys, t, h, x, h_x, bs, out),
             Method::Gauss2 | Method::Gauss3 => self.step_gauss(sys, t, h, x, bs, out),
             Method::Rk4 | Method::Euler => self.step_explicit(sys, t, h, x, bs, out).map(|_| (0, 0.0)),
