@@ -33,6 +33,27 @@ fn a_linear_step_is_one_solve_and_one_evaluation() {
     }
 }
 
+/// A source charging a capacitor through a resistor in conductance form (`i = (u − e_C)/R`): the
+/// input matrix carries `1/R` (it carried `R`, and every step then needed a second iteration).
+#[test]
+fn a_driven_circuit_with_a_conductance_resistor_steps_in_one_solve() {
+    use phs::elements::{Capacitor, EffortSource, Profile, Resistor};
+    let mut g = phs::core::BondGraph::new();
+    let i = g.add_one("i").unwrap();
+    let s = g.add("source", EffortSource::new(Profile::sine(5.0, 5.0))).unwrap();
+    let r = g.add("resistor", Resistor::new(2.0)).unwrap();
+    let c = g.add("capacitor", Capacitor::new(0.01)).unwrap();
+    g.bond(s, i).unwrap();
+    g.bond(i, r).unwrap();
+    g.bond(i, c).unwrap();
+    let sys = compile(&g).unwrap();
+    let opts = SimulationOptions::new(Method::DiscreteGradient, 1e-3, 0.2);
+    let mut sim = Simulation::new(&sys, &sys.initial_state(), opts).unwrap();
+    while sim.step().unwrap() {}
+    let s = sim.finish().stats;
+    assert_eq!((s.factorizations, s.newton_iterations), (1, s.steps), "{s:?}");
+}
+
 #[test]
 fn the_tank_controller_converges_in_about_two_iterations() {
     // measured: 1.78 (continuous) and 1.44 (sampled) iterations per step, against 3.73 and

@@ -137,7 +137,7 @@ impl Phs {
     /// Prepares an evaluation at `(t, x)`: `z = ∇H(x)`, signals, inputs and the structure.
     /// `block_state` is the blocks' discrete state ([`Phs::initial_block_state`]).
     pub fn update(&self, t: f64, x: &[f64], block_state: &[f64], ws: &mut Workspace) -> Result<()> {
-        self.update_inner(t, x, block_state, BlockSelection::All, ws)
+        self.update_with(t, x, block_state, BlockSelection::All, ws, true)
     }
 
     /// Sets the inputs `u` at time `t` and nothing else, when that is all an update would
@@ -174,7 +174,7 @@ impl Phs {
         which: BlockSelection<'_>,
         ws: &mut Workspace,
     ) -> Result<()> {
-        self.update_inner(t, x, block_state, which, ws)
+        self.update_with(t, x, block_state, which, ws, true)
     }
 
     /// Like [`update_selected`](Self::update_selected) but without `∇H(x)`: for a caller that
@@ -196,17 +196,6 @@ impl Phs {
     /// `∇H(x)` of the evaluation point).
     pub fn measures_co_energy(&self) -> bool {
         self.measures_co_energy
-    }
-
-    fn update_inner(
-        &self,
-        t: f64,
-        x: &[f64],
-        block_state: &[f64],
-        which: BlockSelection<'_>,
-        ws: &mut Workspace,
-    ) -> Result<()> {
-        self.update_with(t, x, block_state, which, ws, true)
     }
 
     /// The update, with `∇H(x)` into the workspace when `co_energy`.

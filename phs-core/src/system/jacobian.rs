@@ -143,7 +143,8 @@ impl Phs {
         if !self.has_constant_structure() {
             return None;
         }
-        let slopes: Vec<f64> = self.resistors.iter().map(|r| r.law.linear()).collect::<Option<_>>()?;
+        // the slope in each resistor's causal form (`1/r` in conductance form), as the flow uses it
+        let slopes: Vec<f64> = self.resistors.iter().map(|r| r.linear).collect::<Option<_>>()?;
         let mut vals = vec![0.0; self.s.nnz()];
         self.s.eval(&[], &mut vals);
         let n = self.n_states();
@@ -271,11 +272,11 @@ impl Phs {
     pub fn hessian_blocks_inplace(&self, x: &[f64], out: &mut [f64]) {
         let mut off = 0;
         for b in &self.energy {
-            match &b.law {
+            match (&b.law, b.quadratic) {
                 // a quadratic one-state block's Hessian is its constant (no call through the law)
-                super::EnergyLaw::Scalar(_) if b.quadratic.is_some() => out[off] = b.quadratic.expect("checked"),
-                super::EnergyLaw::Scalar(l) => out[off] = l.hessian(x[b.start]),
-                super::EnergyLaw::Vector(h) => {
+                (_, Some(k)) => out[off] = k,
+                (super::EnergyLaw::Scalar(l), None) => out[off] = l.hessian(x[b.start]),
+                (super::EnergyLaw::Vector(h), None) => {
                     h.hessian(&x[b.start..b.start + b.len], &mut out[off..off + b.len * b.len])
                 }
             }
@@ -417,6 +418,39 @@ mod tests {
             assert_eq!(b.get(i, 0), if i == p { 1.5 / 1.5 } else { 0.0 }, "row {i}");
         }
         assert!(network(false).input_flow_matrix().is_none(), "a damper not declared linear has no input matrix");
+    }
+
+    /// A source driving a capacitor through a resistor: the resistor is in conductance form
+    /// (`f = e/R`), and the input matrix is the flow's derivative in the source's value.
+    #[test]
+    fn the_input_matrix_follows_a_resistor_in_conductance_form() {
+        let rc = |u: f64| {
+            let mut g = BondGraph::new();
+            let j = g.add_one("j").unwrap();
+            let se = Element::new(
+                ElementKind::Source(Source { kind: Variable::Effort, drive: Drive::Time(Arc::new(Constant(u))) }),
+                "se",
+            );
+            let src = g.add("src", se).unwrap();
+            let r = g
+                .add("r", Element::new(ElementKind::Resistor(Resistor { law: Arc::new(Viscous(2.0, true)) }), "r"))
+                .unwrap();
+            let c = g.add("c", storage(StorageKind::C, Quartic(0.0), "q", 0.4)).unwrap();
+            for (a, b) in [(src, j), (j, r), (j, c)] {
+                g.bond(a, b).unwrap();
+            }
+            compile(&g).unwrap()
+        };
+        let (sys0, sys1) = (rc(1.0), rc(3.0));
+        let z = [0.25];
+        let (f0, f1) = (flow(&sys0, &z), flow(&sys1, &z));
+        let b = sys0.input_flow_matrix().expect("constant structure, linear resistor");
+        assert!(
+            ((f1[0] - f0[0]) / 2.0 - b.get(0, 0)).abs() < 1e-15,
+            "B = {}, ∂ẋ/∂u = {}",
+            b.get(0, 0),
+            (f1[0] - f0[0]) / 2.0
+        );
     }
 
     /// The dense path for linear resistors gives the general path's flow, bit for bit, and
