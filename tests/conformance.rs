@@ -295,8 +295,8 @@ fn diffsol_bridge_matches_the_analytic_solution_and_the_discrete_gradient() {
 
 /// The fourth-order discrete gradient's backward sub-step amplifies a damped mode whose rate
 /// `λ` has `h λ` near `2/1.70 ≈ 1.17`: a mass on a stiff damper (`λ ≈ b/m`) at `h λ = 1.175`
-/// fails after ten steps in a row whose dampers returned energy, with an error that says so, instead of running on to 1e238 J; at
-/// `h λ = 0.5` the same model runs, balanced and passive.
+/// fails after ten steps in a row whose dampers returned energy, with an error that says so,
+/// instead of running on to 1e238 J; at `h λ = 0.5` the same model runs, balanced and passive.
 #[test]
 fn the_fourth_order_discrete_gradient_stops_where_its_backward_sub_step_amplifies() {
     let sys = compile(&reference::damped_oscillator(1.0, 4.0, 117.5, 1.0, 1.0).unwrap()).unwrap();

@@ -128,7 +128,7 @@ fn the_fourth_order_discrete_gradient_keeps_the_limits_and_the_balance_at_the_he
     for controller in [Controller::Tank, Controller::Constant] {
         let r = run(&RunOptions { controller, method: Method::DiscreteGradient4, ..RunOptions::new(Scenario::Head) })
             .unwrap();
-        assert!(metrics(&r).peak_contact_force > Some(0.0), "{controller:?}: the robot hits the head");
+        assert!(metrics(&r).peak_contact_force.is_some_and(|f| f > 0.0), "{controller:?}: the robot hits the head");
         // three sub-steps per step, each balanced to round-off: so is their sum
         assert_power_balance(&r.result, 1e-12);
         let led = &r.result.ledger;

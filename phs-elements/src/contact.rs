@@ -57,9 +57,9 @@
 //! crossing step is not.) The step must resolve the contact oscillation:
 //! `h ≤ T_c / 20` with `T_c = 2π √(μ/k)` (`μ` the reduced inertia); e.g. `k = 2·10⁴ N/m`
 //! against `μ = 0.8 kg` gives `T_c ≈ 40 ms`, so `h = 1 ms` (about 20 steps per bounce) is
-//! adequate and `h = 10 µs` is a reference. At that limit the second-order error is about
-//! 1e-4 of the bounce (1.4e-4 m in the book's head impact); `discrete-gradient4` at the same
-//! step, three sub-steps each, is 35 times closer and keeps the exact balance. Newton sees `H''` jump from `0` to `k` when a step
+//! adequate and `h = 10 µs` is a reference. At that limit the second-order error of the book's
+//! head impact is 1.4e-4 m; `discrete-gradient4` at the same step, three sub-steps each, is 35
+//! times closer and keeps the exact balance. Newton sees `H''` jump from `0` to `k` when a step
 //! crosses the kink; the discrete-gradient step therefore uses the exact slope of the quotient
 //! (continuous across the kink) in its Newton matrix, and converges in a few iterations.
 //!
