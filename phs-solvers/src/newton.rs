@@ -40,6 +40,12 @@ pub(crate) struct NewtonMatrix {
     pub coupling: SignalCoupling,
     /// Offset of the coupling block in `m_vals` (column-major: one run of `rows` per state).
     coupling_off: usize,
+    /// The matrix, factored once for a linear model and not refreshed, is the exact Jacobian of
+    /// the step's residual (no resistive loop, no signal reading the state).
+    pub exact_as_factored: bool,
+    /// A refreshed matrix is the exact Jacobian (as above, with the signal coupling included
+    /// by finite differences, and one stage or a linear model).
+    pub exact_when_refreshed: bool,
 }
 
 /// At most this many coupled states get finite-difference columns (each costs an evaluation
@@ -95,10 +101,16 @@ impl NewtonMatrix {
         }
         pattern.extend((0..s * n).map(|i| (i, i)));
         let coupling_off = pattern.len();
-        let mut coupling = if s == 1 { sys.signal_coupling(which) } else { SignalCoupling::default() };
-        if coupling.states.len() > MAX_COUPLED_STATES || coupling.rows.len() * coupling.states.len() > 4 * n + 4096 {
-            coupling = SignalCoupling::default();
-        }
+        let full = sys.signal_coupling(which);
+        let keep =
+            s == 1 && full.states.len() <= MAX_COUPLED_STATES && full.rows.len() * full.states.len() <= 4 * n + 4096;
+        // the matrix is the step's exact Jacobian only where nothing is left out: no resistive
+        // loop (the flow Jacobian leaves them open), no signal coupling, or (refreshed) all of it;
+        // and for Gauss–Legendre only on a linear model (it takes one Hessian for all stages)
+        let structural = !sys.has_resistive_loops();
+        let exact_as_factored = structural && full.states.is_empty();
+        let exact_when_refreshed = structural && (full.states.is_empty() || keep) && (s == 1 || sys.is_linear());
+        let coupling = if keep { full } else { SignalCoupling::default() };
         for &j in &coupling.states {
             pattern.extend(coupling.rows.iter().map(|&i| (i, j)));
         }
@@ -121,6 +133,8 @@ impl NewtonMatrix {
             longest_sum,
             coupling,
             coupling_off,
+            exact_as_factored,
+            exact_when_refreshed,
         }
     }
 

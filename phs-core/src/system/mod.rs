@@ -368,6 +368,12 @@ impl Phs {
     pub fn has_constant_structure(&self) -> bool {
         self.s.constant && self.r_direct.constant
     }
+    /// True when some resistive ports form an algebraic loop (one's input reads another's
+    /// output), which each evaluation closes by Newton; the flow Jacobian
+    /// ([`flow_jacobian`](Self::flow_jacobian)) leaves such loops open.
+    pub fn has_resistive_loops(&self) -> bool {
+        !self.loop_set.is_empty()
+    }
     /// True when every resistive law is linear and the structure is constant.
     pub fn is_linear(&self) -> bool {
         self.has_constant_structure()

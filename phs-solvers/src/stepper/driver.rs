@@ -7,6 +7,9 @@
 //! residual when the method asks for it (kinked laws). A residual that an exact Newton step no
 //! longer reduces is at the round-off floor of the solve; within [`ROUND_OFF_MARGIN`] times the
 //! tolerance the loop stops there instead of failing (a long linear chain can sit at 1e-12).
+//! Exact means the matrix leaves nothing out (see `NewtonMatrix::exact_when_refreshed`): with a
+//! resistive loop left open in it, a step that does not halve the residual is slow convergence,
+//! and stopping there left a 2e-10 relative balance error (a property test found it).
 
 use phs_core::{Phs, PhsError};
 
@@ -72,12 +75,16 @@ impl Stepper {
             if iterations >= self.max_iter || !norm.is_finite() {
                 return Err(StepFailure::Newton { residual: norm, iterations });
             }
-            // the matrix is as good as it gets: just refreshed, or exact (a linear model)
-            let mut exact = !may_refresh;
+            // the matrix is the exact Jacobian: a linear model's, or just refreshed, and in
+            // either case leaving nothing out (a resistive loop, a signal reading the state);
+            // with an approximate one, a step that fails to halve the residual is slow
+            // convergence, not the round-off floor
+            let nm = self.newton.as_ref().expect("implicit method");
+            let mut exact = !may_refresh && nm.exact_as_factored;
             if may_refresh && (!fresh || norm > M::SLOW * prev) {
                 m.refresh(self, u)?;
                 fresh = true;
-                exact = true;
+                exact = self.newton.as_ref().expect("implicit method").exact_when_refreshed;
             }
             dir.copy_from_slice(m.residual_vec(self));
             self.newton.as_mut().expect("implicit method").solve(dir);
