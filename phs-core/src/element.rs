@@ -20,6 +20,7 @@
 //! Two-port relations are written for the through orientation (bond into port 1, out of port 2);
 //! other orientations flip flow signs so that power bookkeeping stays right.
 
+use std::borrow::Cow;
 use std::fmt;
 use std::sync::Arc;
 
@@ -82,8 +83,9 @@ pub struct Storage {
     pub kind: StorageKind,
     /// The energy law.
     pub law: Arc<dyn StorageLaw>,
-    /// The state's short name (`q`, `p`, `s`): the state is called `element.state`.
-    pub state: String,
+    /// The state's short name (`q`, `p`, `s`): the state is called `element.state`. A library
+    /// name is borrowed, not allocated: a 10⁶-mass chain builds without 2·10⁶ tiny strings.
+    pub state: Cow<'static, str>,
     /// Initial value of the state.
     pub initial: f64,
 }
@@ -166,8 +168,8 @@ pub enum ElementKind {
 pub struct Element {
     /// The kind.
     pub kind: ElementKind,
-    /// The library type name (`"mass"`, `"damper"`, `"mtf"`, ...).
-    pub type_name: String,
+    /// The library type name (`"mass"`, `"damper"`, `"mtf"`, ...); borrowed for library types.
+    pub type_name: Cow<'static, str>,
 }
 
 /// How many power ports a node has.
@@ -181,7 +183,7 @@ pub enum PortCount {
 
 impl Element {
     /// A new element of a kind with a type name.
-    pub fn new(kind: ElementKind, type_name: impl Into<String>) -> Self {
+    pub fn new(kind: ElementKind, type_name: impl Into<Cow<'static, str>>) -> Self {
         Self { kind, type_name: type_name.into() }
     }
 

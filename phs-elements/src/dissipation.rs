@@ -45,7 +45,7 @@ impl ResistiveLaw for LinearLaw {
     }
 }
 
-fn resistor(law: impl ResistiveLaw + 'static, type_name: &str) -> Element {
+fn resistor(law: impl ResistiveLaw + 'static, type_name: &'static str) -> Element {
     Element::new(ElementKind::Resistor(CoreResistor { law: Arc::new(law) }), type_name)
 }
 

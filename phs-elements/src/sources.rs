@@ -10,7 +10,7 @@ use phs_core::{Drive, Element, ElementKind, IntoElement, Source, TimeFunction, V
 
 use crate::profile::Profile;
 
-fn source(kind: Variable, drive: Drive, type_name: &str) -> Element {
+fn source(kind: Variable, drive: Drive, type_name: &'static str) -> Element {
     Element::new(ElementKind::Source(Source { kind, drive }), type_name)
 }
 

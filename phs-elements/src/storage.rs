@@ -17,6 +17,7 @@
 //! A C element sets the effort `e = H'(q)` on its bond and integrates the flow; an I element
 //! sets the flow `f = H'(p)` and integrates the effort. Bond towards the element (power in).
 
+use std::borrow::Cow;
 use std::fmt;
 use std::sync::Arc;
 
@@ -78,11 +79,14 @@ impl StorageLaw for QuadraticLaw {
     }
 }
 
-fn storage(kind: StorageKind, law: impl StorageLaw + 'static, state: &str, initial: f64, type_name: &str) -> Element {
-    Element::new(
-        ElementKind::Storage(Storage { kind, law: Arc::new(law), state: state.to_owned(), initial }),
-        type_name,
-    )
+fn storage(
+    kind: StorageKind,
+    law: impl StorageLaw + 'static,
+    state: impl Into<Cow<'static, str>>,
+    initial: f64,
+    type_name: &'static str,
+) -> Element {
+    Element::new(ElementKind::Storage(Storage { kind, law: Arc::new(law), state: state.into(), initial }), type_name)
 }
 
 macro_rules! linear_storage {
@@ -347,6 +351,6 @@ impl StorageLaw for NonlinearStorage {
 impl IntoElement for NonlinearStorage {
     fn into_element(self) -> Element {
         let (kind, state, x0) = (self.kind, self.state.clone(), self.initial);
-        storage(kind, self, &state, x0, "nonlinear_storage")
+        storage(kind, self, state, x0, "nonlinear_storage")
     }
 }

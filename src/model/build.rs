@@ -381,7 +381,7 @@ fn graph_in(
     path: &str,
     overrides: &BTreeMap<String, BTreeMap<String, f64>>,
 ) -> Result<BondGraph, Diagnostic> {
-    let mut g = BondGraph::new();
+    let mut g = BondGraph::with_capacity(model.elements.len(), model.bonds.len() + model.links.len());
     let mut ids: BTreeMap<&str, (ElementId, &ElementDef)> = BTreeMap::new();
     let definitions = definitions(model);
     // fields set from outside (`Model::set("spring.stiffness", …)`) replace the file's

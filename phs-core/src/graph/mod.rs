@@ -16,7 +16,7 @@ mod flatten;
 
 pub(crate) use flatten::{FlatKind, FlatModel, FlatQuantity, flatten};
 
-use std::collections::HashMap;
+use std::hash::BuildHasher;
 use std::sync::Arc;
 
 use petgraph::Direction;
@@ -164,12 +164,53 @@ pub struct LinkInfo {
     pub input: String,
 }
 
+/// The name → node table of a [`BondGraph`]: node indices with their names' hashes, compared
+/// through the nodes' own names, so that each name is stored once (a 10⁶-element graph keeps an
+/// 8 MB table, not a second million strings). The hash is kept so that growing the table never
+/// reads the names again (that pass was a sixth of building a 10⁶-mass chain). foldhash is
+/// seeded per process, so crafted names cannot force collisions.
+#[derive(Clone, Default)]
+struct NodeNames {
+    table: hashbrown::HashTable<NameEntry>,
+    hasher: foldhash::fast::RandomState,
+}
+
+#[derive(Clone, Copy)]
+struct NameEntry {
+    node: NodeIndex,
+    hash: NameHash,
+}
+
+/// 32 bits of a name's hash, spread over the 64 the table reads (its bucket from the low bits,
+/// its tag from the high seven).
+#[derive(Clone, Copy)]
+struct NameHash(u32);
+
+impl From<NameHash> for u64 {
+    fn from(h: NameHash) -> u64 {
+        u64::from(h.0) | (u64::from(h.0) << 32)
+    }
+}
+
+impl NodeNames {
+    fn hash(&self, name: &str) -> NameHash {
+        let h = self.hasher.hash_one(name);
+        NameHash((h ^ (h >> 32)) as u32)
+    }
+}
+
+impl std::fmt::Debug for NodeNames {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "NodeNames({} names)", self.table.len())
+    }
+}
+
 /// A bond graph under construction. Cheap to clone (elements are shared `Arc`s).
 #[derive(Debug, Clone, Default)]
 pub struct BondGraph {
     graph: StableDiGraph<Node, Edge>,
-    /// name → node; foldhash is seeded per process, so crafted names cannot force collisions
-    names: HashMap<String, NodeIndex, foldhash::fast::RandomState>,
+    /// name → node, keyed by the nodes' own names (no second copy of each name)
+    names: NodeNames,
     order: usize,
 }
 
@@ -179,16 +220,32 @@ impl BondGraph {
         Self::default()
     }
 
+    /// An empty graph with room for `elements` elements and `connections` bonds and signal
+    /// links, so that building a large graph whose size is known never regrows (and copies) its
+    /// tables. It only reserves: a graph that outgrows it grows as usual.
+    pub fn with_capacity(elements: usize, connections: usize) -> Self {
+        Self {
+            graph: StableDiGraph::with_capacity(elements, connections),
+            names: NodeNames { table: hashbrown::HashTable::with_capacity(elements), ..NodeNames::default() },
+            order: 0,
+        }
+    }
+
     /// Adds an element under a unique name (no `.`, which separates hierarchy levels).
     pub fn add(&mut self, name: &str, element: impl IntoElement) -> Result<ElementId> {
         check_name(name)?;
-        if self.names.contains_key(name) {
-            return Err(PhsError::DuplicateName { name: name.to_owned() });
-        }
+        let hash = self.names.hash(name);
+        let graph = &mut self.graph;
+        let slot = match self.names.table.entry(hash.into(), |e| graph[e.node].name == name, |e| e.hash.into()) {
+            hashbrown::hash_table::Entry::Occupied(_) => {
+                return Err(PhsError::DuplicateName { name: name.to_owned() });
+            }
+            hashbrown::hash_table::Entry::Vacant(slot) => slot,
+        };
         let element = element.into_element();
-        let idx = self.graph.add_node(Node { name: name.to_owned(), element, next_port: 0 });
-        self.names.insert(name.to_owned(), idx);
-        Ok(ElementId(idx))
+        let node = graph.add_node(Node { name: name.to_owned(), element, next_port: 0 });
+        slot.insert(NameEntry { node, hash });
+        Ok(ElementId(node))
     }
 
     /// Adds a 0-junction (common effort; the flows sum to zero).
@@ -333,7 +390,8 @@ impl BondGraph {
 
     /// The id of the element called `name`.
     pub fn id(&self, name: &str) -> Option<ElementId> {
-        self.names.get(name).map(|&i| ElementId(i))
+        let hash = self.names.hash(name);
+        self.names.table.find(hash.into(), |e| self.graph[e.node].name == name).map(|e| ElementId(e.node))
     }
 
     /// Like [`id`](Self::id), with an error naming the missing element.
@@ -358,7 +416,7 @@ impl BondGraph {
     pub fn state_name(&self, element: ElementId, k: usize) -> Option<String> {
         let node = self.graph.node_weight(element.0)?;
         let state = match &node.element.kind {
-            ElementKind::Storage(s) if k == 0 => s.state.clone(),
+            ElementKind::Storage(s) if k == 0 => s.state.to_string(),
             ElementKind::Direct(d) => d.states().get(k)?.clone(),
             _ => return None,
         };
@@ -566,4 +624,33 @@ fn check_name(name: &str) -> Result<()> {
         return Ok(());
     };
     Err(PhsError::InvalidName { name: name.to_owned(), reason: reason.into() })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn one() -> Element {
+        Element::new(ElementKind::Junction(JunctionKind::One), "1")
+    }
+
+    /// The name table keeps finding every name and refusing every repeat while it grows past
+    /// its reserved size (each growth rehashes from the stored hashes, not the names).
+    #[test]
+    fn names_resolve_and_repeat_after_growing_past_capacity() {
+        let mut g = BondGraph::with_capacity(4, 0);
+        let ids: Vec<ElementId> = (0..5000).map(|i| g.add(&format!("n{i}"), one()).unwrap()).collect();
+        for (i, &id) in ids.iter().enumerate() {
+            assert_eq!(g.id(&format!("n{i}")), Some(id));
+            let again = g.add(&format!("n{i}"), one());
+            assert!(matches!(again, Err(PhsError::DuplicateName { ref name }) if *name == format!("n{i}")));
+        }
+        assert_eq!(g.id("n5000"), None);
+        assert_eq!(g.id("n"), None);
+        assert_eq!(g.len(), 5000);
+        // a clone has its own table over its own nodes
+        let mut c = g.clone();
+        c.add("extra", one()).unwrap();
+        assert!(c.id("extra").is_some() && g.id("extra").is_none());
+    }
 }

@@ -327,7 +327,7 @@ mod tests {
         }
     }
 
-    fn storage(kind: StorageKind, law: impl StorageLaw + 'static, state: &str, x0: f64) -> Element {
+    fn storage(kind: StorageKind, law: impl StorageLaw + 'static, state: &'static str, x0: f64) -> Element {
         Element::new(
             ElementKind::Storage(Storage { kind, law: Arc::new(law), state: state.into(), initial: x0 }),
             "storage",

@@ -66,7 +66,10 @@ impl StorageLaw for ExprStorage {
 impl IntoElement for ExprStorage {
     fn into_element(self) -> Element {
         let (kind, state, initial) = (self.kind, self.state.clone(), self.initial);
-        Element::new(ElementKind::Storage(Storage { kind, law: Arc::new(self), state, initial }), "storage")
+        Element::new(
+            ElementKind::Storage(Storage { kind, law: Arc::new(self), state: state.into(), initial }),
+            "storage",
+        )
     }
 }
 

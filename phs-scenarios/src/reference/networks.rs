@@ -26,7 +26,8 @@ fn chain_of(
     p0: &[f64],
     spring: impl Fn(&mut BondGraph, &str) -> Result<phs_core::ElementId>,
 ) -> Result<BondGraph> {
-    let mut g = BondGraph::new();
+    // 5 elements and 6 bonds per mass (4 and 5 without dampers)
+    let mut g = BondGraph::with_capacity(5 * n, 6 * n);
     let mut prev = None;
     for i in 0..n {
         let v = g.add_one(&format!("v{i}"))?;
@@ -58,7 +59,7 @@ fn chain_of(
 /// `n` springs `spring{i}` (`k` each), all sharing the mass's velocity: `n + 1` states, and
 /// one junction with `n + 2` bonds (the shape that exposes per-bond scans).
 pub fn star(n: usize, k: f64, b: f64) -> Result<BondGraph> {
-    let mut g = BondGraph::new();
+    let mut g = BondGraph::with_capacity(n + 3, n + 2);
     let v = g.add_one("v")?;
     let mass = g.add("mass", Mass::new(1.0).with_initial(1.0))?;
     let damper = g.add("damper", Damper::new(b))?;
