@@ -93,4 +93,5 @@ pub use system::{
     SparseMatrix, StateInfo, Workspace,
 };
 pub use system::{DissipatorId, EnergyBlockId, InputId, PortId, SignalId, StateId, Subsystem, SubsystemId};
+pub use system::{EnergyLayout, QuadraticBlock, ScalarBlock};
 pub use system::{FlowJacobian, PowerBalance, SignalCoupling, UnboundedEnergy};

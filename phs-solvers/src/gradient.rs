@@ -37,9 +37,15 @@ impl GradientScratch {
 /// Each non-quadratic block's `H_b(x)` into `out` (one entry per block, the quadratic ones left
 /// as they are: the quotients do not read them).
 pub(crate) fn block_energies(sys: &Phs, x: &[f64], out: &mut [f64]) {
-    for (h, b) in out.iter_mut().zip(sys.energy_blocks()) {
+    let layout = sys.energy_layout();
+    for b in &layout.scalar {
+        out[b.block as usize] = b.law.energy(x[b.state as usize]);
+    }
+    let blocks = sys.energy_blocks();
+    for &bi in &layout.vector {
+        let b = &blocks[bi as usize];
         if !b.is_quadratic() {
-            *h = b.energy(x);
+            out[bi as usize] = b.energy(x);
         }
     }
 }
@@ -63,56 +69,58 @@ pub(crate) fn discrete_gradient(
         }
         return;
     }
-    for (bi, b) in sys.energy_blocks().iter().enumerate() {
+    // one pass per kind of block over the compact layout (see `EnergyLayout`)
+    let layout = sys.energy_layout();
+    for q in &layout.quadratic {
+        let i = q.state as usize;
+        out[i] = q.k * (0.5 * (x[i] + x1[i]));
+    }
+    for b in &layout.scalar {
+        let (i, bi) = (b.state as usize, b.block as usize);
+        let (a, c) = (x[i], x1[i]);
+        let d = c - a;
+        out[i] = if midpoint {
+            b.law.gradient(0.5 * (a + c))
+        } else if d.abs() > QUOTIENT_THRESHOLD * a.abs().max(c.abs()).max(1.0) {
+            let hc = b.law.energy(c);
+            scr.h_cand[bi] = hc;
+            (hc - h_x[bi]) / d
+        } else {
+            b.law.gradient(0.5 * (a + c))
+        };
+    }
+    let blocks = sys.energy_blocks();
+    for &bi in &layout.vector {
+        let bi = bi as usize;
+        let b = &blocks[bi];
+        let EnergyLaw::Vector(h) = &b.law else { continue };
         let r = b.start..b.start + b.len;
-        match &b.law {
-            EnergyLaw::Scalar(law) => {
-                let (a, c) = (x[b.start], x1[b.start]);
-                let mid = 0.5 * (a + c);
-                if let Some(k) = b.quadratic {
-                    out[b.start] = k * mid;
-                    continue;
-                }
-                let d = c - a;
-                out[b.start] = if midpoint {
-                    law.gradient(mid)
-                } else if d.abs() > QUOTIENT_THRESHOLD * a.abs().max(c.abs()).max(1.0) {
-                    let hc = law.energy(c);
-                    scr.h_cand[bi] = hc;
-                    (hc - h_x[bi]) / d
-                } else {
-                    law.gradient(mid)
-                };
-            }
-            EnergyLaw::Vector(h) => {
-                let len = b.len;
-                let xbar = &mut scr.xbar[..len];
-                for k in 0..len {
-                    xbar[k] = 0.5 * (x[b.start + k] + x1[b.start + k]);
-                }
-                h.gradient(xbar, &mut out[r.clone()]);
-                if midpoint || h.quadratic().is_some() {
-                    continue;
-                }
-                let _ = kind; // Auto and Gonzalez coincide on vector blocks
-                let (mut dd, mut gd, mut scale) = (0.0, 0.0, 1.0f64);
-                for k in 0..len {
-                    let d = x1[b.start + k] - x[b.start + k];
-                    dd += d * d;
-                    gd += out[b.start + k] * d;
-                    scale = scale.max(x[b.start + k].abs()).max(x1[b.start + k].abs());
-                }
-                if dd.sqrt() <= QUOTIENT_THRESHOLD * scale {
-                    continue;
-                }
-                let hc = h.energy(&x1[r.clone()]);
-                scr.h_cand[bi] = hc;
-                let dh = hc - h_x[bi];
-                let c = (dh - gd) / dd;
-                for k in 0..len {
-                    out[b.start + k] += c * (x1[b.start + k] - x[b.start + k]);
-                }
-            }
+        let len = b.len;
+        let xbar = &mut scr.xbar[..len];
+        for k in 0..len {
+            xbar[k] = 0.5 * (x[b.start + k] + x1[b.start + k]);
+        }
+        h.gradient(xbar, &mut out[r.clone()]);
+        if midpoint || h.quadratic().is_some() {
+            continue;
+        }
+        let _ = kind; // Auto and Gonzalez coincide on vector blocks
+        let (mut dd, mut gd, mut scale) = (0.0, 0.0, 1.0f64);
+        for k in 0..len {
+            let d = x1[b.start + k] - x[b.start + k];
+            dd += d * d;
+            gd += out[b.start + k] * d;
+            scale = scale.max(x[b.start + k].abs()).max(x1[b.start + k].abs());
+        }
+        if dd.sqrt() <= QUOTIENT_THRESHOLD * scale {
+            continue;
+        }
+        let hc = h.energy(&x1[r.clone()]);
+        scr.h_cand[bi] = hc;
+        let dh = hc - h_x[bi];
+        let c = (dh - gd) / dd;
+        for k in 0..len {
+            out[b.start + k] += c * (x1[b.start + k] - x[b.start + k]);
         }
     }
 }

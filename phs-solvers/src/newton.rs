@@ -178,16 +178,13 @@ impl NewtonMatrix {
             self.xbar[i] = 0.5 * (x[i] + x1[i]);
         }
         sys.hessian_blocks_inplace(&self.xbar, &mut self.h_vals);
-        for (b, blk) in sys.energy_blocks().iter().enumerate() {
-            let phs_core::EnergyLaw::Scalar(law) = &blk.law else { continue };
-            if blk.quadratic.is_some() {
-                continue;
-            }
-            let (a, c) = (x[blk.start], x1[blk.start]);
+        for blk in &sys.energy_layout().scalar {
+            let (b, i) = (blk.block as usize, blk.state as usize);
+            let (a, c) = (x[i], x1[i]);
             let d = c - a;
             if d.abs() > crate::gradient::QUOTIENT_THRESHOLD * a.abs().max(c.abs()).max(1.0) {
                 let q = (h_x1[b] - h_x[b]) / d;
-                self.h_vals[self.hess_off[b]] = 2.0 * (law.gradient(c) - q) / d;
+                self.h_vals[self.hess_off[b]] = 2.0 * (blk.law.gradient(c) - q) / d;
             }
         }
         self.assemble(ws, h);

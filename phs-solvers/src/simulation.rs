@@ -333,7 +333,12 @@ pub struct Simulation<'a, S: Sink = Trace> {
     /// the run finishes).
     dissipated: FlowTotals,
     supplied: FlowTotals,
+    /// Each energy block's `H_b` at the current state.
     block_h: Vec<f64>,
+    /// The same at the step's new state, written kind by kind from the compact layout, then
+    /// summed in block order (so that `stored` is the same sum as one pass over the blocks)
+    /// and swapped with `block_h`.
+    block_h_new: Vec<f64>,
     h_now: f64,
     last_residual: f64,
     cum_dissipated: f64,
@@ -563,6 +568,7 @@ impl<'a, S: Sink> Simulation<'a, S> {
             ledger,
             dissipated,
             supplied,
+            block_h_new: vec![0.0; block_h.len()],
             block_h,
             h_now: h0,
             last_residual: 0.0,
@@ -765,12 +771,22 @@ impl<'a, S: Sink> Simulation<'a, S> {
             if self.x_new.iter().any(|v| !v.is_finite()) {
                 return Err(self.non_finite(t_next));
             }
-            for (b, blk) in sys.energy_blocks().iter().enumerate() {
-                let hb = blk.energy(&self.x_new);
-                stored += hb - self.block_h[b];
-                h_new += hb;
-                self.block_h[b] = hb;
+            let (layout, x, hn) = (sys.energy_layout(), &self.x_new, &mut self.block_h_new);
+            for q in &layout.quadratic {
+                let xi = x[q.state as usize];
+                hn[q.block as usize] = 0.5 * q.k * xi * xi;
             }
+            for b in &layout.scalar {
+                hn[b.block as usize] = b.law.energy(x[b.state as usize]);
+            }
+            for &b in &layout.vector {
+                hn[b as usize] = sys.energy_blocks()[b as usize].energy(x);
+            }
+            for (&hb, &old) in hn.iter().zip(&self.block_h) {
+                stored += hb - old;
+                h_new += hb;
+            }
+            std::mem::swap(&mut self.block_h, &mut self.block_h_new);
         }
         let lg = &self.stepper.ledger;
         let (d, s) = (lg.total_dissipated(), lg.total_supplied());

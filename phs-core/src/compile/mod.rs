@@ -411,12 +411,14 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
         blocks.iter().any(|b| b.inputs.iter().any(|s| matches!(s, crate::system::BlockSource::Measure(_))));
     let linear_resistors = (loop_set.is_empty() && resistors.iter().all(|r| r.linear.is_some()))
         .then(|| resistors.iter().map(|r| r.linear.expect("checked")).collect());
+    let layout = crate::system::EnergyLayout::new(&energy);
     let mut phs = Phs {
         subsystems,
         names: NameIndex::default(),
         diag_k,
         states,
         energy,
+        layout,
         initial,
         resistors,
         inputs,

@@ -270,6 +270,16 @@ impl Phs {
     /// Writes the Hessian blocks at `x`: block `b` occupies `len²` entries (column-major) at
     /// offset `Σ_{c<b} len_c²` of `out`.
     pub fn hessian_blocks_inplace(&self, x: &[f64], out: &mut [f64]) {
+        if self.layout.vector.is_empty() {
+            // every block one state: block b's entry is out[b]; the compact layout's passes
+            for q in &self.layout.quadratic {
+                out[q.block as usize] = q.k;
+            }
+            for b in &self.layout.scalar {
+                out[b.block as usize] = b.law.hessian(x[b.state as usize]);
+            }
+            return;
+        }
         let mut off = 0;
         for b in &self.energy {
             match (&b.law, b.quadratic) {

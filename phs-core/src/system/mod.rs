@@ -25,6 +25,7 @@ mod describe;
 mod eval;
 pub(crate) mod ids;
 mod jacobian;
+mod layout;
 mod matrices;
 pub(crate) mod program;
 mod sparse;
@@ -33,6 +34,7 @@ pub use bounds::UnboundedEnergy;
 pub use eval::{PowerBalance, Workspace};
 pub use ids::{DissipatorId, EnergyBlockId, InputId, PortId, SignalId, StateId, Subsystem, SubsystemId};
 pub use jacobian::{FlowJacobian, SignalCoupling};
+pub use layout::{EnergyLayout, QuadraticBlock, ScalarBlock};
 pub use matrices::PhsMatrices;
 pub use sparse::SparseMatrix;
 
@@ -230,6 +232,8 @@ pub(crate) struct DirectSlot {
 pub struct Phs {
     pub(crate) states: Vec<StateInfo>,
     pub(crate) energy: Vec<EnergyBlock>,
+    /// `energy` split by kind for the step's loops (built with it, never changed apart)
+    pub(crate) layout: EnergyLayout,
     pub(crate) initial: Vec<f64>,
     pub(crate) resistors: Vec<ResistivePort>,
     pub(crate) inputs: Vec<InputPort>,
@@ -297,6 +301,11 @@ impl Phs {
     /// The storage elements and their laws.
     pub fn energy_blocks(&self) -> &[EnergyBlock] {
         &self.energy
+    }
+    /// The same blocks split by kind (quadratic one-state, other one-state, several states)
+    /// in compact entries: what a loop that runs every step should walk.
+    pub fn energy_layout(&self) -> &EnergyLayout {
+        &self.layout
     }
     /// The resistive elements.
     pub fn resistive_ports(&self) -> &[ResistivePort] {
