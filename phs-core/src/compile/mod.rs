@@ -372,8 +372,8 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
     let mut in_loop = vec![false; nr];
     for k in 0..nr {
         let row = n + k;
-        for e in s.row_start[row]..s.row_start[row + 1] {
-            let c = s.col[e];
+        for e in s.entries(row) {
+            let c = s.col(e);
             if c >= n && c < n + nr {
                 in_loop[k] = true;
                 in_loop[c - n] = true;
@@ -496,8 +496,8 @@ fn order_blocks(
                             deps[bi].push(signal_owner[a]);
                         }
                     }
-                    for e in meas.row_start[r]..meas.row_start[r + 1] {
-                        let c = meas.col[e];
+                    for e in meas.entries(r) {
+                        let c = meas.col(e);
                         if c >= n + nr
                             && let InputDrive::Signal(s) = inputs[c - n - nr].drive
                         {

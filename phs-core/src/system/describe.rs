@@ -59,15 +59,15 @@ impl Phs {
                 self.inputs[row - n - nr].output.clone()
             };
             let mut terms = Vec::new();
-            for e in self.s.row_start[row]..self.s.row_start[row + 1] {
-                terms.push(format!("({})·{}", self.s.describe_entry(e, &atom), col_name(self.s.col[e])));
+            for e in self.s.entries(row) {
+                terms.push(format!("({})·{}", self.s.describe_entry(e, &atom), col_name(self.s.col(e))));
             }
             if row < n {
-                for e in self.r_direct.row_start[row]..self.r_direct.row_start[row + 1] {
+                for e in self.r_direct.entries(row) {
                     terms.push(format!(
                         "-({})·{}",
                         self.r_direct.describe_entry(e, &atom),
-                        col_name(self.r_direct.col[e])
+                        col_name(self.r_direct.col(e))
                     ));
                 }
             }

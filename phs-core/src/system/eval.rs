@@ -502,8 +502,8 @@ impl Phs {
                 residual = residual.max(r.abs());
                 scale = scale.max(ws.w[k].abs()).max(target.abs());
                 jac[a + a * nk] += 1.0;
-                for e in self.s.row_start[row]..self.s.row_start[row + 1] {
-                    let c = self.s.col[e];
+                for e in self.s.entries(row) {
+                    let c = self.s.col(e);
                     if c >= n
                         && c < n + self.resistors.len()
                         && let Some(bp) = self.loop_pos_of(c - n)

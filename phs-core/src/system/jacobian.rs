@@ -105,9 +105,9 @@ impl Phs {
                     _ => {}
                 }
             }
-            for e in self.r_direct.row_start[i]..self.r_direct.row_start[i + 1] {
-                damping.push((self.r_direct.col[e], e));
-                col.push(self.r_direct.col[e]);
+            for e in self.r_direct.entries(i) {
+                damping.push((self.r_direct.col(e), e));
+                col.push(self.r_direct.col(e));
             }
             col[row_begin..].sort_unstable();
             let mut len = row_begin;
@@ -213,16 +213,15 @@ impl Phs {
                 let row = n + k;
                 !self.resistors[k].signals.is_empty()
                     || self.s.row_atoms(row).next().is_some()
-                    || (self.s.row_start[row]..self.s.row_start[row + 1])
-                        .any(|e| self.s.col[e] >= n + nr && signal_input(self.s.col[e] - n - nr))
+                    || self.s.entries(row).any(|e| self.s.col(e) >= n + nr && signal_input(self.s.col(e) - n - nr))
             })
             .collect();
         let rows: Vec<usize> = (0..n)
             .filter(|&i| {
                 self.s.row_atoms(i).next().is_some()
                     || self.r_direct.row_atoms(i).next().is_some()
-                    || (self.s.row_start[i]..self.s.row_start[i + 1]).any(|e| {
-                        let c = self.s.col[e];
+                    || self.s.entries(i).any(|e| {
+                        let c = self.s.col(e);
                         (c >= n + nr && signal_input(c - n - nr)) || (c >= n && c < n + nr && modulated_resistor[c - n])
                     })
             })
@@ -241,14 +240,15 @@ impl Phs {
     fn flow_paths<'a>(&'a self, prog: &'a SparseProgram, row: usize) -> impl Iterator<Item = FlowPath> + 'a {
         let n = self.n_states();
         let nr = self.resistors.len();
-        (prog.row_start[row]..prog.row_start[row + 1]).flat_map(move |e| {
-            let c = prog.col[e];
+        prog.entries(row).flat_map(move |e| {
+            let c = prog.col(e);
             let resistor = (n..n + nr).contains(&c).then(|| c - n);
             let direct = resistor.is_none().then_some(FlowPath::Direct { e, col: c });
             let through = resistor.into_iter().flat_map(move |r| {
                 let w = n + r;
-                (self.s.row_start[w]..self.s.row_start[w + 1])
-                    .map(move |e2| (e2, self.s.col[e2]))
+                self.s
+                    .entries(w)
+                    .map(move |e2| (e2, self.s.col(e2)))
                     .filter(move |&(_, c2)| !(n..n + nr).contains(&c2))
                     .map(move |(e2, col)| FlowPath::Through { e, r, e2, col })
             });

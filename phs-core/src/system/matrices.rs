@@ -73,8 +73,8 @@ impl Phs {
         };
         for row in 0..self.s.nrows {
             let (rb, ri) = part(row);
-            for e in self.s.row_start[row]..self.s.row_start[row + 1] {
-                let (cb, ci) = part(self.s.col[e]);
+            for e in self.s.entries(row) {
+                let (cb, ci) = part(self.s.col(e));
                 blocks[rb][cb].push((ri, ci, ws.s_vals[e]));
             }
         }
@@ -95,8 +95,8 @@ impl Phs {
         let yr = syr.mul(&dl);
         let mut rd = Vec::new();
         for i in 0..n {
-            for e in self.r_direct.row_start[i]..self.r_direct.row_start[i + 1] {
-                rd.push((i, self.r_direct.col[e], ws.r_vals[e]));
+            for e in self.r_direct.entries(i) {
+                rd.push((i, self.r_direct.col(e), ws.r_vals[e]));
             }
         }
         let r_direct = SparseMatrix::from_triplets(n, n, rd);
@@ -157,8 +157,8 @@ impl Phs {
         let mut trip = Vec::with_capacity(self.s.nnz());
         for row in 0..self.s.nrows {
             let sign = if row >= n + nr { -1.0 } else { 1.0 };
-            for e in self.s.row_start[row]..self.s.row_start[row + 1] {
-                trip.push((row, self.s.col[e], sign * ws.s_vals[e]));
+            for e in self.s.entries(row) {
+                trip.push((row, self.s.col(e), sign * ws.s_vals[e]));
             }
         }
         SparseMatrix::from_triplets(dim, dim, trip)

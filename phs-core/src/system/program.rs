@@ -7,8 +7,10 @@ use crate::compile::expr::{Known, LinComb};
 #[derive(Debug, Clone, Default)]
 pub(crate) struct SparseProgram {
     pub nrows: usize,
-    pub row_start: Vec<usize>,
-    pub col: Vec<usize>,
+    /// 32-bit offsets and columns: a quarter less to read per entry in the flow rows, which
+    /// every evaluation streams through (a model's entries number far below 2³²).
+    row_start: Vec<u32>,
+    col: Vec<u32>,
     mono_start: Vec<usize>,
     coef: Vec<f64>,
     fac_start: Vec<usize>,
@@ -32,7 +34,7 @@ impl SparseProgram {
                     if last.is_some() {
                         p.mono_start.push(p.coef.len());
                     }
-                    p.col.push(col_of(t.var));
+                    p.col.push(index32(col_of(t.var)));
                     last = Some(t.var);
                 }
                 p.coef.push(t.coef);
@@ -45,7 +47,7 @@ impl SparseProgram {
             if last.is_some() {
                 p.mono_start.push(p.coef.len());
             }
-            p.row_start.push(p.col.len());
+            p.row_start.push(index32(p.col.len()));
         }
         p
     }
@@ -79,8 +81,18 @@ impl SparseProgram {
     /// `Σ_e vals[e] x[col[e]]` over row `r`.
     #[inline]
     pub fn row_dot(&self, r: usize, vals: &[f64], x: &[f64]) -> f64 {
-        let (a, b) = (self.row_start[r], self.row_start[r + 1]);
-        self.col[a..b].iter().zip(&vals[a..b]).map(|(&c, v)| v * x[c]).sum()
+        let (a, b) = (self.row_start[r] as usize, self.row_start[r + 1] as usize);
+        self.col[a..b].iter().zip(&vals[a..b]).map(|(&c, v)| v * x[c as usize]).sum()
+    }
+
+    /// The entries of row `r` (positions into the values and [`col`](Self::col)).
+    pub fn entries(&self, r: usize) -> std::ops::Range<usize> {
+        self.row_start[r] as usize..self.row_start[r + 1] as usize
+    }
+
+    /// The column of entry `e`.
+    pub fn col(&self, e: usize) -> usize {
+        self.col[e] as usize
     }
 
     /// `out[k] = row_dot(first + k)` for every `k < out.len()`: one pass over the rows, whose
@@ -90,10 +102,10 @@ impl SparseProgram {
         let starts = &self.row_start[first..=first + out.len()];
         let (col, vals) = (&self.col[..], &vals[..self.col.len()]);
         for (o, w) in out.iter_mut().zip(starts.windows(2)) {
-            let (a, b) = (w[0], w[1]);
+            let (a, b) = (w[0] as usize, w[1] as usize);
             let mut sum = 0.0;
             for (&c, &v) in col[a..b].iter().zip(&vals[a..b]) {
-                sum += v * x[c];
+                sum += v * x[c as usize];
             }
             *o = sum;
         }
@@ -102,15 +114,15 @@ impl SparseProgram {
     /// Like [`row_dot`](Self::row_dot) but evaluating the entries on the fly from `atoms`.
     pub fn row_dot_atoms(&self, r: usize, atoms: &[f64], x: &[f64]) -> f64 {
         let mut s = 0.0;
-        for e in self.row_start[r]..self.row_start[r + 1] {
-            s += self.entry(e, atoms) * x[self.col[e]];
+        for e in self.entries(r) {
+            s += self.entry(e, atoms) * x[self.col(e)];
         }
         s
     }
 
     /// Atoms used by row `r`.
     pub fn row_atoms(&self, r: usize) -> impl Iterator<Item = usize> + '_ {
-        (self.row_start[r]..self.row_start[r + 1]).flat_map(move |e| {
+        self.entries(r).flat_map(move |e| {
             (self.mono_start[e]..self.mono_start[e + 1]).flat_map(move |m| {
                 self.factors[self.fac_start[m]..self.fac_start[m + 1]].iter().map(|&(a, _)| a as usize)
             })
@@ -143,4 +155,9 @@ impl SparseProgram {
         }
         parts.join(" + ").replace("+ -", "- ")
     }
+}
+
+/// A position as 32 bits (the compiled system's programs index entries and columns this way).
+fn index32(i: usize) -> u32 {
+    u32::try_from(i).expect("a system program with more than 2³² entries")
 }

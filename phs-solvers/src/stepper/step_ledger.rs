@@ -16,6 +16,9 @@ pub(crate) struct StepLedger {
     pd: Vec<f64>,
     pm: Vec<f64>,
     pb: Vec<f64>,
+    /// `dissipated` holds the last step's values, which the next [`add`](Self::add) replaces
+    /// instead of adding to: clearing a vector of 10⁶ dampers every step is a pass of its own.
+    dissipated_stale: bool,
 }
 
 impl StepLedger {
@@ -35,12 +38,13 @@ impl StepLedger {
             pd: vec![0.0; nd],
             pm: vec![0.0; 2 * nm],
             pb: vec![0.0; nb],
+            dissipated_stale: false,
         }
     }
 
     pub fn clear(&mut self) {
-        for v in [&mut self.dissipated, &mut self.supplied, &mut self.routed, &mut self.routed_net, &mut self.boundary]
-        {
+        self.dissipated_stale = true;
+        for v in [&mut self.supplied, &mut self.routed, &mut self.routed_net, &mut self.boundary] {
             v.fill(0.0);
         }
         self.u.fill(0.0);
@@ -51,8 +55,15 @@ impl StepLedger {
     pub fn add(&mut self, sys: &Phs, ws: &mut Workspace, h: f64, b: f64) {
         let w = h * b;
         sys.dissipation_inplace(ws, &mut self.pd);
-        for (d, p) in self.dissipated.iter_mut().zip(&self.pd) {
-            *d += w * p;
+        if std::mem::take(&mut self.dissipated_stale) {
+            // `0.0 + ` keeps the result bit-identical to adding into a cleared vector (−0.0)
+            for (d, p) in self.dissipated.iter_mut().zip(&self.pd) {
+                *d = 0.0 + w * p;
+            }
+        } else {
+            for (d, p) in self.dissipated.iter_mut().zip(&self.pd) {
+                *d += w * p;
+            }
         }
         sys.outputs_inplace(ws);
         for j in 0..self.u.len() {
