@@ -254,8 +254,38 @@ impl BandedLu {
     /// memory at every row), reading the right-hand side through the numbering in the forward
     /// pass and writing the solution back through it in the backward one.
     fn solve_tridiagonal(&mut self, rhs: &mut [f64]) {
+        // the forward pass reads all of `rhs` before the backward pass writes any of it
+        self.tridiagonal_forward(rhs);
         let n = self.n;
-        let (perm, l, swap, u) = (&self.perm[..n], &self.tri_l[..n], &self.tri_swap[..n], &self.tri_u[..n]);
+        let (perm, u, b) = (&self.perm[..n], &self.tri_u[..n], &self.work[..n]);
+        tridiagonal_backward(u, b, |j, x| rhs[perm[j] as usize] = x);
+    }
+
+    /// Solves `M y = src` and writes `dst[i] = map(i, y[i])`, reading `src` and writing `dst`
+    /// in the two passes of the solve (no copy of the right-hand side, no pass for `map`).
+    pub fn solve_mapped(&mut self, src: &[f64], dst: &mut [f64], map: impl Fn(usize, f64) -> f64) {
+        if self.kl == 1 && self.ku == 1 {
+            self.tridiagonal_forward(src);
+            let n = self.n;
+            let (perm, u, b) = (&self.perm[..n], &self.tri_u[..n], &self.work[..n]);
+            tridiagonal_backward(u, b, |j, x| {
+                let i = perm[j] as usize;
+                dst[i] = map(i, x);
+            });
+        } else {
+            dst.copy_from_slice(src);
+            self.solve(dst);
+            for (i, d) in dst.iter_mut().enumerate() {
+                *d = map(i, *d);
+            }
+        }
+    }
+
+    /// The forward pass (L, with its row interchanges) of the tridiagonal solve, reading the
+    /// right-hand side through the numbering, into `work`.
+    fn tridiagonal_forward(&mut self, rhs: &[f64]) {
+        let n = self.n;
+        let (perm, l, swap) = (&self.perm[..n], &self.tri_l[..n], &self.tri_swap[..n]);
         let b = &mut self.work[..n];
         let mut carry = rhs[perm[0] as usize];
         for j in 0..n - 1 {
@@ -266,15 +296,22 @@ impl BandedLu {
             carry = below - l[j] * bj;
         }
         b[n - 1] = carry;
-        let (mut row, mut above) = (b[n - 1], if n >= 2 { b[n - 2] } else { 0.0 });
-        for j in (0..n).rev() {
-            let [u1, u2, inv] = u[j];
-            let x = row * inv;
-            rhs[perm[j] as usize] = x;
-            if j >= 1 {
-                row = above - u1 * x;
-                above = if j >= 2 { b[j - 2] - u2 * x } else { 0.0 };
-            }
+    }
+}
+
+/// The backward pass (U, two super-diagonals) of the tridiagonal solve on the forward pass's
+/// `b`; `put(j, x)` receives the solution's `j`-th entry in the renumbered order.
+#[inline(always)]
+fn tridiagonal_backward(u: &[[f64; 3]], b: &[f64], mut put: impl FnMut(usize, f64)) {
+    let n = b.len();
+    let (mut row, mut above) = (b[n - 1], if n >= 2 { b[n - 2] } else { 0.0 });
+    for j in (0..n).rev() {
+        let [u1, u2, inv] = u[j];
+        let x = row * inv;
+        put(j, x);
+        if j >= 1 {
+            row = above - u1 * x;
+            above = if j >= 2 { b[j - 2] - u2 * x } else { 0.0 };
         }
     }
 }
@@ -414,10 +451,45 @@ mod tests {
             }
             let residual = mul(&b).iter().zip(&rhs).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
             assert!(residual < 1e-12, "d = {d}: residual {residual:e}");
+            // the solve from one vector into another, mapped, is the in-place solve (bit for
+            // bit), and leaves its source alone
+            let mut mapped = vec![f64::NAN; n];
+            lu.solve_mapped(&rhs, &mut mapped, |i, y| 2.0 * y - x[i]);
+            assert_eq!(rhs, mul(&x));
+            for i in 0..n {
+                assert_eq!(mapped[i].to_bits(), (2.0 * b[i] - x[i]).to_bits(), "row {i}");
+            }
             if d > 1.0 {
                 let err = b.iter().zip(&x).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
                 assert!(err < 1e-13, "d = {d}: error {err:e}");
             }
+        }
+    }
+
+    /// On a wider band (here two sub- and super-diagonals) the mapped solve is the in-place
+    /// solve followed by the map.
+    #[test]
+    fn mapped_solve_on_a_pentadiagonal_band() {
+        let n: usize = 60;
+        let (mut pattern, mut values) = (Vec::new(), Vec::new());
+        for i in 0..n {
+            for (j, v) in [(i.wrapping_sub(2), 0.3), (i.wrapping_sub(1), -1.0), (i, 4.0), (i + 1, -1.2), (i + 2, 0.2)] {
+                if j < n {
+                    pattern.push((i, j));
+                    values.push(v + 0.001 * i as f64);
+                }
+            }
+        }
+        let mut lu = BandedLu::try_new(n, &pattern).expect("a band pattern");
+        assert_eq!((lu.kl, lu.ku), (2, 2));
+        assert!(lu.factor(&values));
+        let rhs: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).cos()).collect();
+        let mut b = rhs.clone();
+        lu.solve(&mut b);
+        let mut mapped = vec![0.0; n];
+        lu.solve_mapped(&rhs, &mut mapped, |i, y| y + i as f64);
+        for i in 0..n {
+            assert_eq!(mapped[i].to_bits(), (b[i] + i as f64).to_bits(), "row {i}");
         }
     }
 

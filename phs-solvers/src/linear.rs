@@ -54,6 +54,18 @@ impl LinearSolver {
             LinearSolver::Sparse(s) => s.solve(rhs),
         }
     }
+
+    /// Solves `M y = src` into `dst[i] = map(i, y[i])` (`src` is left as it is).
+    pub fn solve_mapped(&mut self, src: &[f64], dst: &mut [f64], map: impl Fn(usize, f64) -> f64) {
+        if let LinearSolver::Banded(b) = self {
+            return b.solve_mapped(src, dst, map);
+        }
+        dst.copy_from_slice(src);
+        self.solve(dst);
+        for (i, d) in dst.iter_mut().enumerate() {
+            *d = map(i, *d);
+        }
+    }
 }
 
 /// [`phs_core::DenseLu`] on a fixed pattern: entry `k` of the values goes to `pos[k]`.

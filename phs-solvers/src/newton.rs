@@ -22,9 +22,14 @@ pub(crate) struct NewtonMatrix {
     coef: Vec<f64>,
     jac: FlowJacobian,
     a_vals: Vec<f64>,
+    /// `a_vals` hold a constant flow Jacobian's values ([`FlowJacobian::is_constant`]).
+    a_filled: bool,
     h_vals: Vec<f64>,
-    /// entries of P = A·H: (p index, a index, h index)
-    contrib: Vec<(usize, usize, usize)>,
+    /// Entry `p` of `P = A·H` is `Σ a_vals[a]·h_vals[h]` over `(a, h)` in
+    /// `p_terms[p_start[p]..p_start[p + 1]]`: grouped by entry and in 32 bits, so that a
+    /// refresh sums each entry in registers and writes it once (no clearing pass, no scatter).
+    p_start: Vec<u32>,
+    p_terms: Vec<(u32, u32)>,
     p_vals: Vec<f64>,
     /// stage pairs (si, sj) with nonzero coefficient
     pairs: Vec<(usize, usize)>,
@@ -115,15 +120,32 @@ impl NewtonMatrix {
             pattern.extend(coupling.rows.iter().map(|&i| (i, j)));
         }
         let np = p_pos.len();
+        // the contributions grouped by entry (a counting sort; each group keeps its order)
+        let mut p_start = vec![0u32; np + 1];
+        for &(p, _, _) in &contrib {
+            p_start[p + 1] += 1;
+        }
+        for p in 0..np {
+            p_start[p + 1] += p_start[p];
+        }
+        let mut fill: Vec<u32> = p_start[..np].to_vec();
+        let mut p_terms = vec![(0u32, 0u32); contrib.len()];
+        for &(p, a, hh) in &contrib {
+            p_terms[fill[p] as usize] = (index32(a), index32(hh));
+            fill[p] += 1;
+        }
+        drop(contrib);
         let longest_sum = jac.max_row_len();
         Self {
             n,
             s,
             coef: coef.to_vec(),
             a_vals: vec![0.0; jac.nnz()],
+            a_filled: false,
             jac,
             h_vals: vec![0.0; off],
-            contrib,
+            p_start,
+            p_terms,
             p_vals: vec![0.0; np],
             m_vals: vec![0.0; pattern.len()],
             lin: LinearSolver::new(s * n, &pattern),
@@ -191,16 +213,31 @@ impl NewtonMatrix {
     }
 
     fn assemble(&mut self, ws: &Workspace, h: f64) {
-        self.jac.fill(ws, &mut self.a_vals);
-        self.p_vals.fill(0.0);
-        for &(p, a, hh) in &self.contrib {
-            self.p_vals[p] += self.a_vals[a] * self.h_vals[hh];
+        if !(self.a_filled && self.jac.is_constant()) {
+            self.jac.fill(ws, &mut self.a_vals);
+            self.a_filled = true;
         }
         let np = self.p_vals.len();
-        for (q, &(si, sj)) in self.pairs.iter().enumerate() {
+        let (a, hv, terms) = (&self.a_vals[..], &self.h_vals[..], &self.p_terms[..]);
+        let entry = |p: usize| -> f64 {
+            let run = &terms[self.p_start[p] as usize..self.p_start[p + 1] as usize];
+            run.iter().map(|&(ai, hi)| a[ai as usize] * hv[hi as usize]).sum()
+        };
+        if let [(si, sj)] = self.pairs[..] {
+            // one stage pair (the one-stage methods): M's block straight from the sums
             let c = -h * self.coef[si * self.s + sj];
-            for k in 0..np {
-                self.m_vals[q * np + k] = c * self.p_vals[k];
+            for (p, m) in self.m_vals[..np].iter_mut().enumerate() {
+                *m = c * entry(p);
+            }
+        } else {
+            for p in 0..np {
+                self.p_vals[p] = entry(p);
+            }
+            for (q, &(si, sj)) in self.pairs.iter().enumerate() {
+                let c = -h * self.coef[si * self.s + sj];
+                for k in 0..np {
+                    self.m_vals[q * np + k] = c * self.p_vals[k];
+                }
             }
         }
         let base = self.pairs.len() * np;
@@ -217,4 +254,15 @@ impl NewtonMatrix {
     pub fn solve(&mut self, r: &mut [f64]) {
         self.lin.solve(r);
     }
+
+    /// Solves `M y = src` into `dst[i] = map(i, y[i])`.
+    pub fn solve_mapped(&mut self, src: &[f64], dst: &mut [f64], map: impl Fn(usize, f64) -> f64) {
+        self.lin.solve_mapped(src, dst, map);
+    }
+}
+
+/// An index of the Newton matrix's recipe in 32 bits (its entries number far below 2³²: the
+/// matrix itself would not fit in memory otherwise).
+fn index32(i: usize) -> u32 {
+    u32::try_from(i).expect("a Newton matrix with more than 2³² entries")
 }

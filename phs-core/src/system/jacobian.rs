@@ -43,9 +43,17 @@ pub struct FlowJacobian {
     direct: Vec<(usize, usize)>,
     damping: Vec<(usize, usize)>,
     products: Vec<(usize, usize, usize, usize)>,
+    /// The values do not change during a run (constant structure, linear resistive laws).
+    constant: bool,
 }
 
 impl FlowJacobian {
+    /// True when the values are the same at every evaluation: the structure is constant and
+    /// every resistive law linear (the slopes are constants). A Newton matrix then fills them
+    /// once, not at every refresh.
+    pub fn is_constant(&self) -> bool {
+        self.constant
+    }
     /// Number of states.
     pub fn dim(&self) -> usize {
         self.n
@@ -132,7 +140,8 @@ impl Phs {
             (d0, m0, p0) = (direct.len(), damping.len(), products.len());
             row_start.push(col.len());
         }
-        FlowJacobian { n, row_start, col, direct, damping, products }
+        let constant = self.has_constant_structure() && self.resistors.iter().all(|r| r.linear.is_some());
+        FlowJacobian { n, row_start, col, direct, damping, products, constant }
     }
 
     /// `B = ∂ẋ/∂u`, the flow's input matrix (`n × n_inputs`): `S_xu + S_xζ diag(c) S_wu`, for a

@@ -74,6 +74,8 @@ impl Stepper {
     /// `(t + h/2, x)`; `x1 = 2x̄ − x`. Exact (to round-off) when no signal reads the state and no
     /// resistive loop couples the dampers (the input matrix leaves loops open); otherwise a
     /// prediction, and the residual check that follows decides whether Newton goes on.
+    /// `rhs` is scratch for the right-hand side when there are inputs.
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn predict_linear(
         &mut self,
         sys: &Phs,
@@ -82,19 +84,24 @@ impl Stepper {
         x: &[f64],
         bs: &[f64],
         x1: &mut [f64],
+        rhs: &mut [f64],
     ) -> Result<(), PhsError> {
         if !sys.update_inputs(t + 0.5 * h, &mut self.ws) {
             self.update(sys, t + 0.5 * h, x, bs)?;
         }
-        x1.copy_from_slice(x);
+        let newton = self.newton.as_mut().expect("implicit method");
+        let reflect = |i: usize, xbar: f64| 2.0 * xbar - x[i];
+        if self.input_flow.is_empty() {
+            // x̄ straight from x, and x' = 2x̄ − x written as the solve produces x̄
+            newton.solve_mapped(x, x1, reflect);
+            return Ok(());
+        }
+        rhs.copy_from_slice(x);
         let u = self.ws.inputs();
         for &(i, j, b) in &self.input_flow {
-            x1[i] += 0.5 * h * b * u[j];
+            rhs[i] += 0.5 * h * b * u[j];
         }
-        self.newton.as_mut().expect("implicit method").solve(x1);
-        for (c, &a) in x1.iter_mut().zip(x) {
-            *c = 2.0 * *c - a;
-        }
+        newton.solve_mapped(rhs, x1, reflect);
         Ok(())
     }
 
@@ -142,7 +149,7 @@ impl Stepper {
             may_refresh: !predicted,
         };
         let initial = if predicted {
-            self.predict_linear(sys, t, h, x, bs, &mut x1)
+            self.predict_linear(sys, t, h, x, bs, &mut x1, &mut xt)
         } else {
             x1.copy_from_slice(x);
             Ok(())
