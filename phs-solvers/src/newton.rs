@@ -221,7 +221,8 @@ impl NewtonMatrix {
         let (a, hv, terms) = (&self.a_vals[..], &self.h_vals[..], &self.p_terms[..]);
         let entry = |p: usize| -> f64 {
             let run = &terms[self.p_start[p] as usize..self.p_start[p + 1] as usize];
-            run.iter().map(|&(ai, hi)| a[ai as usize] * hv[hi as usize]).sum()
+            // from +0.0, as the entries were summed before (`Iterator::sum` starts from −0.0)
+            run.iter().fold(0.0, |acc, &(ai, hi)| acc + a[ai as usize] * hv[hi as usize])
         };
         if let [(si, sj)] = self.pairs[..] {
             // one stage pair (the one-stage methods): M's block straight from the sums

@@ -52,7 +52,8 @@ impl EnergyLayout {
     pub(crate) fn new(blocks: &[EnergyBlock]) -> Self {
         let mut layout = Self::default();
         for (i, b) in blocks.iter().enumerate() {
-            let (block, state) = (i as u32, b.start as u32);
+            let index32 = |i: usize| u32::try_from(i).expect("fewer than 2³² energy blocks and states");
+            let (block, state) = (index32(i), index32(b.start));
             match (&b.law, b.quadratic) {
                 (EnergyLaw::Scalar(_), Some(k)) => layout.quadratic.push(QuadraticBlock { block, state, k }),
                 (EnergyLaw::Scalar(law), None) => layout.scalar.push(ScalarBlock { block, state, law: law.clone() }),
