@@ -204,7 +204,7 @@ impl BandedLu {
 
     /// Solves in place with the last factorization (`rhs` in the original numbering).
     pub fn solve(&mut self, rhs: &mut [f64]) {
-        if self.kl == 1 && self.ku == 1 {
+        if self.is_tridiagonal() {
             self.solve_tridiagonal(rhs);
             return;
         }
@@ -261,24 +261,24 @@ impl BandedLu {
         tridiagonal_backward(u, b, |j, x| rhs[perm[j] as usize] = x);
     }
 
-    /// Solves `M y = src` and writes `dst[i] = map(i, y[i])`, reading `src` and writing `dst`
-    /// in the two passes of the solve (no copy of the right-hand side, no pass for `map`).
-    pub fn solve_mapped(&mut self, src: &[f64], dst: &mut [f64], map: impl Fn(usize, f64) -> f64) {
-        if self.kl == 1 && self.ku == 1 {
-            self.tridiagonal_forward(src);
-            let n = self.n;
-            let (perm, u, b) = (&self.perm[..n], &self.tri_u[..n], &self.work[..n]);
-            tridiagonal_backward(u, b, |j, x| {
-                let i = perm[j] as usize;
-                dst[i] = map(i, x);
-            });
-        } else {
-            dst.copy_from_slice(src);
-            self.solve(dst);
-            for (i, d) in dst.iter_mut().enumerate() {
-                *d = map(i, *d);
-            }
-        }
+    /// True for a band of one sub- and one super-diagonal (a chain), which has its own
+    /// elimination and solve ([`solve_tridiagonal_mapped`](Self::solve_tridiagonal_mapped)).
+    pub fn is_tridiagonal(&self) -> bool {
+        self.kl == 1 && self.ku == 1
+    }
+
+    /// For a [tridiagonal](Self::is_tridiagonal) band: solves `M y = src` and writes
+    /// `dst[i] = map(i, y[i])`, reading `src` and writing `dst` in the two passes of the solve
+    /// (no copy of the right-hand side, no pass for `map`).
+    pub fn solve_tridiagonal_mapped(&mut self, src: &[f64], dst: &mut [f64], map: impl Fn(usize, f64) -> f64) {
+        debug_assert!(self.is_tridiagonal());
+        self.tridiagonal_forward(src);
+        let n = self.n;
+        let (perm, u, b) = (&self.perm[..n], &self.tri_u[..n], &self.work[..n]);
+        tridiagonal_backward(u, b, |j, x| {
+            let i = perm[j] as usize;
+            dst[i] = map(i, x);
+        });
     }
 
     /// The forward pass (L, with its row interchanges) of the tridiagonal solve, reading the
@@ -454,7 +454,7 @@ mod tests {
             // the solve from one vector into another, mapped, is the in-place solve (bit for
             // bit), and leaves its source alone
             let mut mapped = vec![f64::NAN; n];
-            lu.solve_mapped(&rhs, &mut mapped, |i, y| 2.0 * y - x[i]);
+            lu.solve_tridiagonal_mapped(&rhs, &mut mapped, |i, y| 2.0 * y - x[i]);
             assert_eq!(rhs, mul(&x));
             for i in 0..n {
                 assert_eq!(mapped[i].to_bits(), (2.0 * b[i] - x[i]).to_bits(), "row {i}");
@@ -463,33 +463,6 @@ mod tests {
                 let err = b.iter().zip(&x).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
                 assert!(err < 1e-13, "d = {d}: error {err:e}");
             }
-        }
-    }
-
-    /// On a wider band (here two sub- and super-diagonals) the mapped solve is the in-place
-    /// solve followed by the map.
-    #[test]
-    fn mapped_solve_on_a_pentadiagonal_band() {
-        let n: usize = 60;
-        let (mut pattern, mut values) = (Vec::new(), Vec::new());
-        for i in 0..n {
-            for (j, v) in [(i.wrapping_sub(2), 0.3), (i.wrapping_sub(1), -1.0), (i, 4.0), (i + 1, -1.2), (i + 2, 0.2)] {
-                if j < n {
-                    pattern.push((i, j));
-                    values.push(v + 0.001 * i as f64);
-                }
-            }
-        }
-        let mut lu = BandedLu::try_new(n, &pattern).expect("a band pattern");
-        assert_eq!((lu.kl, lu.ku), (2, 2));
-        assert!(lu.factor(&values));
-        let rhs: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).cos()).collect();
-        let mut b = rhs.clone();
-        lu.solve(&mut b);
-        let mut mapped = vec![0.0; n];
-        lu.solve_mapped(&rhs, &mut mapped, |i, y| y + i as f64);
-        for i in 0..n {
-            assert_eq!(mapped[i].to_bits(), (b[i] + i as f64).to_bits(), "row {i}");
         }
     }
 

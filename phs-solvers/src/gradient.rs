@@ -22,7 +22,7 @@ pub(crate) struct GradientScratch {
     /// `H_b(x')` of each non-quadratic block at the last [`discrete_gradient`] candidate
     pub h_cand: Vec<f64>,
     /// `H_b(x)` at the start of a sub-step of a composition, whose caller has no ledger entry
-    /// for it ([`block_energies`])
+    /// for it ([`Phs::block_energies_inplace`])
     pub h_sub: Vec<f64>,
 }
 
@@ -31,22 +31,6 @@ impl GradientScratch {
         let m = sys.energy_blocks().iter().map(|b| b.len).max().unwrap_or(0);
         let nb = if sys.quadratic_diagonal().is_some() { 0 } else { sys.energy_blocks().len() };
         Self { xbar: vec![0.0; m], h_cand: vec![0.0; nb], h_sub: vec![0.0; nb] }
-    }
-}
-
-/// Each non-quadratic block's `H_b(x)` into `out` (one entry per block, the quadratic ones left
-/// as they are: the quotients do not read them).
-pub(crate) fn block_energies(sys: &Phs, x: &[f64], out: &mut [f64]) {
-    let layout = sys.energy_layout();
-    for b in &layout.scalar {
-        out[b.block as usize] = b.law.energy(x[b.state as usize]);
-    }
-    let blocks = sys.energy_blocks();
-    for &bi in &layout.vector {
-        let b = &blocks[bi as usize];
-        if !b.is_quadratic() {
-            out[bi as usize] = b.energy(x);
-        }
     }
 }
 

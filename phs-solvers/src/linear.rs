@@ -57,8 +57,10 @@ impl LinearSolver {
 
     /// Solves `M y = src` into `dst[i] = map(i, y[i])` (`src` is left as it is).
     pub fn solve_mapped(&mut self, src: &[f64], dst: &mut [f64], map: impl Fn(usize, f64) -> f64) {
-        if let LinearSolver::Banded(b) = self {
-            return b.solve_mapped(src, dst, map);
+        if let LinearSolver::Banded(b) = self
+            && b.is_tridiagonal()
+        {
+            return b.solve_tridiagonal_mapped(src, dst, map);
         }
         dst.copy_from_slice(src);
         self.solve(dst);
@@ -157,5 +159,37 @@ impl SparseLu {
         let lu = LuRef::new_unchecked(&self.symbolic, &self.numeric);
         let m = MatMut::from_column_major_slice_mut(rhs, self.n, 1);
         lu.solve_in_place_with_conj(Conj::No, m, Par::Seq, MemStack::new(&mut self.stack));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{DENSE_LIMIT, LinearSolver};
+
+    /// Beyond the tridiagonal band (here two sub- and super-diagonals, past the dense limit so
+    /// that the band LU takes it) the mapped solve is the in-place solve followed by the map.
+    #[test]
+    fn mapped_solve_on_a_pentadiagonal_band() {
+        let n: usize = DENSE_LIMIT + 40;
+        let (mut pattern, mut values) = (Vec::new(), Vec::new());
+        for i in 0..n {
+            for (j, v) in [(i.wrapping_sub(2), 0.3), (i.wrapping_sub(1), -1.0), (i, 4.0), (i + 1, -1.2), (i + 2, 0.2)] {
+                if j < n {
+                    pattern.push((i, j));
+                    values.push(v + 0.001 * i as f64);
+                }
+            }
+        }
+        let mut lu = LinearSolver::new(n, &pattern);
+        assert!(matches!(&lu, LinearSolver::Banded(b) if !b.is_tridiagonal()));
+        assert!(lu.factor(&values));
+        let rhs: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).cos()).collect();
+        let mut b = rhs.clone();
+        lu.solve(&mut b);
+        let mut mapped = vec![0.0; n];
+        lu.solve_mapped(&rhs, &mut mapped, |i, y| y + i as f64);
+        for i in 0..n {
+            assert_eq!(mapped[i].to_bits(), (b[i] + i as f64).to_bits(), "row {i}");
+        }
     }
 }

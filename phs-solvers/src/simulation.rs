@@ -335,8 +335,8 @@ pub struct Simulation<'a, S: Sink = Trace> {
     supplied: FlowTotals,
     /// Each energy block's `H_b` at the current state.
     block_h: Vec<f64>,
-    /// The same at the step's new state, written kind by kind from the compact layout, then
-    /// summed in block order (so that `stored` is the same sum as one pass over the blocks)
+    /// The same at the step's new state ([`Phs::block_energies_inplace`]), then summed in block
+    /// order (so that `stored` is the same sum as one pass over the blocks)
     /// and swapped with `block_h`.
     block_h_new: Vec<f64>,
     h_now: f64,
@@ -546,7 +546,8 @@ impl<'a, S: Sink> Simulation<'a, S> {
             opts.max_iterations,
             clock.periods().to_vec(),
         );
-        let block_h: Vec<f64> = sys.energy_blocks().iter().map(|b| b.energy(x0)).collect();
+        let mut block_h = vec![0.0; sys.energy_blocks().len()];
+        sys.block_energies_inplace(x0, &mut block_h);
         let h0: f64 = block_h.iter().sum();
         let ledger = initial_ledger(sys, &opts, &block_h, h0);
         let (dissipated, supplied) = (FlowTotals::new(&ledger.dissipators), FlowTotals::new(&ledger.inputs));
@@ -771,18 +772,8 @@ impl<'a, S: Sink> Simulation<'a, S> {
             if self.x_new.iter().any(|v| !v.is_finite()) {
                 return Err(self.non_finite(t_next));
             }
-            let (layout, x, hn) = (sys.energy_layout(), &self.x_new, &mut self.block_h_new);
-            for q in &layout.quadratic {
-                let xi = x[q.state as usize];
-                hn[q.block as usize] = 0.5 * q.k * xi * xi;
-            }
-            for b in &layout.scalar {
-                hn[b.block as usize] = b.law.energy(x[b.state as usize]);
-            }
-            for &b in &layout.vector {
-                hn[b as usize] = sys.energy_blocks()[b as usize].energy(x);
-            }
-            for (&hb, &old) in hn.iter().zip(&self.block_h) {
+            sys.block_energies_inplace(&self.x_new, &mut self.block_h_new);
+            for (&hb, &old) in self.block_h_new.iter().zip(&self.block_h) {
                 stored += hb - old;
                 h_new += hb;
             }

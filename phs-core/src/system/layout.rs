@@ -10,6 +10,7 @@
 
 use std::sync::Arc;
 
+use super::program::index32;
 use super::{EnergyBlock, EnergyLaw};
 use crate::laws::StorageLaw;
 
@@ -52,7 +53,6 @@ impl EnergyLayout {
     pub(crate) fn new(blocks: &[EnergyBlock]) -> Self {
         let mut layout = Self::default();
         for (i, b) in blocks.iter().enumerate() {
-            let index32 = |i: usize| u32::try_from(i).expect("fewer than 2³² energy blocks and states");
             let (block, state) = (index32(i), index32(b.start));
             match (&b.law, b.quadratic) {
                 (EnergyLaw::Scalar(_), Some(k)) => layout.quadratic.push(QuadraticBlock { block, state, k }),

@@ -397,6 +397,21 @@ impl Phs {
     pub fn hamiltonian(&self, x: &[f64]) -> f64 {
         self.energy.iter().map(|b| b.energy(x)).sum()
     }
+    /// Each energy block's `H_b(x)` into `out` (one entry per block, in block order; the same
+    /// values as [`EnergyBlock::energy`]), walking the compact [`energy_layout`](Self::energy_layout):
+    /// what a step does with the energies of its new state.
+    pub fn block_energies_inplace(&self, x: &[f64], out: &mut [f64]) {
+        for q in &self.layout.quadratic {
+            let xi = x[q.state as usize];
+            out[q.block as usize] = 0.5 * q.k * xi * xi;
+        }
+        for b in &self.layout.scalar {
+            out[b.block as usize] = b.law.energy(x[b.state as usize]);
+        }
+        for &b in &self.layout.vector {
+            out[b as usize] = self.energy[b as usize].energy(x);
+        }
+    }
     /// `Some(k)` when `H = ½ Σ kᵢ xᵢ²` exactly (every storage element a linear one-port).
     pub fn quadratic_diagonal(&self) -> Option<&[f64]> {
         self.diag_k.as_deref()

@@ -81,8 +81,8 @@ impl SparseProgram {
     /// `Σ_e vals[e] x[col[e]]` over row `r`.
     #[inline]
     pub fn row_dot(&self, r: usize, vals: &[f64], x: &[f64]) -> f64 {
-        let (a, b) = (self.row_start[r] as usize, self.row_start[r + 1] as usize);
-        self.col[a..b].iter().zip(&vals[a..b]).map(|(&c, v)| v * x[c as usize]).sum()
+        let e = self.entries(r);
+        self.col[e.clone()].iter().zip(&vals[e]).map(|(&c, v)| v * x[c as usize]).sum()
     }
 
     /// The entries of row `r` (positions into the values and [`col`](Self::col)).
@@ -157,7 +157,8 @@ impl SparseProgram {
     }
 }
 
-/// A position as 32 bits (the compiled system's programs index entries and columns this way).
-fn index32(i: usize) -> u32 {
-    u32::try_from(i).expect("a system program with more than 2³² entries")
+/// A position as 32 bits: the compiled system's programs index entries and columns this way,
+/// and its energy layout blocks and states (a system would not fit in memory long before 2³²).
+pub(crate) fn index32(i: usize) -> u32 {
+    u32::try_from(i).expect("a compiled system with more than 2³² entries, blocks or states")
 }

@@ -11,7 +11,7 @@ use phs_core::{Phs, PhsError};
 
 use super::driver::{Stages, Start, StepAt};
 use super::{SMALLEST_SCALE, StepFailure, Stepper, max_abs_of};
-use crate::gradient::{block_energies, discrete_gradient};
+use crate::gradient::discrete_gradient;
 use crate::method::Method;
 
 /// One discrete-gradient (or midpoint) step from `x` at `t`, as the Newton loop sees it, with
@@ -125,7 +125,10 @@ impl Stepper {
         let h_x = match h_x {
             Some(h_x) => h_x,
             None => {
-                block_energies(sys, x, &mut sub);
+                // empty when `H` is quadratic and diagonal: the gradient then reads no energies
+                if !sub.is_empty() {
+                    sys.block_energies_inplace(x, &mut sub);
+                }
                 &sub[..]
             }
         };
