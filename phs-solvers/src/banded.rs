@@ -34,11 +34,16 @@ pub(crate) struct BandedLu {
     perm: Vec<u32>,
     work: Vec<f64>,
     /// A tridiagonal factorization packed for its solve, which is bound by memory traffic at
-    /// 10⁵ states and more: per row the multiplier, whether the row was interchanged, and
-    /// `(u₁, u₂, 1/u₀₀)` together (a quarter of the band columns' bytes per pass).
-    tri_l: Vec<f64>,
+    /// 10⁵ states and more, and by the dependency from one row to the next: per row `(l, 1/uⱼⱼ)`
+    /// for the forward pass (which scales each row of `U` and its right-hand side by the
+    /// reciprocal pivot as it goes) and whether the row was interchanged; per column the two
+    /// entries above the diagonal of the row-scaled `U`, `(u_{j−1,j}/u_{j−1,j−1},
+    /// u_{j−2,j}/u_{j−2,j−2})`, so that the back substitution's chain from one unknown to the
+    /// next is one multiply and one subtraction (unscaled, a second multiply by the pivot's
+    /// reciprocal sat in it).
+    tri_l: Vec<[f64; 2]>,
     tri_swap: Vec<bool>,
-    tri_u: Vec<[f64; 3]>,
+    tri_u: Vec<[f64; 2]>,
 }
 
 impl BandedLu {
@@ -80,9 +85,9 @@ impl BandedLu {
             inv_diag: vec![0.0; n],
             perm: perm.iter().map(|&i| i as u32).collect(),
             work: vec![0.0; n],
-            tri_l: if tridiagonal { vec![0.0; n] } else { Vec::new() },
+            tri_l: if tridiagonal { vec![[0.0; 2]; n] } else { Vec::new() },
             tri_swap: if tridiagonal { vec![false; n] } else { Vec::new() },
-            tri_u: if tridiagonal { vec![[0.0; 3]; n] } else { Vec::new() },
+            tri_u: if tridiagonal { vec![[0.0; 2]; n] } else { Vec::new() },
         })
     }
 
@@ -106,11 +111,13 @@ impl BandedLu {
             if !self.factor_tridiagonal() {
                 return false;
             }
+            let inv = &self.inv_diag;
             for j in 0..self.n {
                 let c = 4 * j;
-                self.tri_l[j] = self.ab[c + 3];
+                self.tri_l[j] = [self.ab[c + 3], inv[j]];
                 self.tri_swap[j] = self.piv[j] != j;
-                self.tri_u[j] = [self.ab[c + 1], self.ab[c], self.inv_diag[j]];
+                let above = |k: usize, v: f64| if j >= k { v * inv[j - k] } else { 0.0 };
+                self.tri_u[j] = [above(1, self.ab[c + 1]), above(2, self.ab[c])];
             }
             true
         } else {
@@ -270,7 +277,7 @@ impl BandedLu {
     /// For a [tridiagonal](Self::is_tridiagonal) band: solves `M y = src` and writes
     /// `dst[i] = map(i, y[i])`, reading `src` and writing `dst` in the two passes of the solve
     /// (no copy of the right-hand side, no pass for `map`).
-    pub fn solve_tridiagonal_mapped(&mut self, src: &[f64], dst: &mut [f64], map: impl Fn(usize, f64) -> f64) {
+    pub fn solve_tridiagonal_mapped(&mut self, src: &[f64], dst: &mut [f64], mut map: impl FnMut(usize, f64) -> f64) {
         debug_assert!(self.is_tridiagonal());
         self.tridiagonal_forward(src);
         let n = self.n;
@@ -285,29 +292,31 @@ impl BandedLu {
     /// right-hand side through the numbering, into `work`.
     fn tridiagonal_forward(&mut self, rhs: &[f64]) {
         let n = self.n;
-        let (perm, l, swap) = (&self.perm[..n], &self.tri_l[..n], &self.tri_swap[..n]);
+        let (perm, factors, swap) = (&self.perm[..n], &self.tri_l[..n], &self.tri_swap[..n]);
         let b = &mut self.work[..n];
         let mut carry = rhs[perm[0] as usize];
         for j in 0..n - 1 {
             let next = rhs[perm[j + 1] as usize];
             // the pivot of column j is row j or j + 1
             let (bj, below) = if swap[j] { (next, carry) } else { (carry, next) };
-            b[j] = bj;
-            carry = below - l[j] * bj;
+            let [l, inv] = factors[j];
+            b[j] = bj * inv;
+            carry = below - l * bj;
         }
-        b[n - 1] = carry;
+        b[n - 1] = carry * factors[n - 1][1];
     }
 }
 
-/// The backward pass (U, two super-diagonals) of the tridiagonal solve on the forward pass's
-/// `b`; `put(j, x)` receives the solution's `j`-th entry in the renumbered order.
+/// The backward pass (the row-scaled U, unit diagonal, two super-diagonals) of the
+/// tridiagonal solve on the forward pass's scaled `b`; `put(j, x)` receives the solution's
+/// `j`-th entry in the renumbered order.
 #[inline(always)]
-fn tridiagonal_backward(u: &[[f64; 3]], b: &[f64], mut put: impl FnMut(usize, f64)) {
+fn tridiagonal_backward(u: &[[f64; 2]], b: &[f64], mut put: impl FnMut(usize, f64)) {
     let n = b.len();
     let (mut row, mut above) = (b[n - 1], if n >= 2 { b[n - 2] } else { 0.0 });
     for j in (0..n).rev() {
-        let [u1, u2, inv] = u[j];
-        let x = row * inv;
+        let [u1, u2] = u[j];
+        let x = row;
         put(j, x);
         if j >= 1 {
             row = above - u1 * x;
@@ -442,13 +451,21 @@ mod tests {
             let rhs = mul(&x);
             let mut b = rhs.clone();
             lu.solve(&mut b);
-            // the general band loops agree with the tridiagonal ones
+            // the general band loops agree with the tridiagonal ones (which scale U's rows by
+            // the pivots: the same to round-off where the matrix is well conditioned, and
+            // either solves the system to a round-off residual)
             let mut general: Vec<f64> = lu.perm.iter().map(|&i| rhs[i as usize]).collect();
             lu.solve_band(&mut general);
+            let mut unpermuted = vec![0.0; n];
             for (a, &i) in lu.perm.iter().enumerate() {
-                let i = i as usize;
-                assert!((general[a] - b[i]).abs() <= 1e-12 * b[i].abs().max(1.0), "row {i}");
+                unpermuted[i as usize] = general[a];
+                if d > 1.0 {
+                    let i = i as usize;
+                    assert!((general[a] - b[i]).abs() <= 1e-14 * b[i].abs().max(1.0), "row {i}");
+                }
             }
+            let residual = mul(&unpermuted).iter().zip(&rhs).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            assert!(residual < 1e-12, "d = {d}: residual of the band loops {residual:e}");
             let residual = mul(&b).iter().zip(&rhs).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
             assert!(residual < 1e-12, "d = {d}: residual {residual:e}");
             // the solve from one vector into another, mapped, is the in-place solve (bit for

@@ -56,7 +56,7 @@ impl LinearSolver {
     }
 
     /// Solves `M y = src` into `dst[i] = map(i, y[i])` (`src` is left as it is).
-    pub fn solve_mapped(&mut self, src: &[f64], dst: &mut [f64], map: impl Fn(usize, f64) -> f64) {
+    pub fn solve_mapped(&mut self, src: &[f64], dst: &mut [f64], mut map: impl FnMut(usize, f64) -> f64) {
         if let LinearSolver::Banded(b) = self
             && b.is_tridiagonal()
         {

@@ -257,7 +257,7 @@ impl NewtonMatrix {
     }
 
     /// Solves `M y = src` into `dst[i] = map(i, y[i])`.
-    pub fn solve_mapped(&mut self, src: &[f64], dst: &mut [f64], map: impl Fn(usize, f64) -> f64) {
+    pub fn solve_mapped(&mut self, src: &[f64], dst: &mut [f64], map: impl FnMut(usize, f64) -> f64) {
         self.lin.solve_mapped(src, dst, map);
     }
 }

@@ -333,7 +333,10 @@ pub struct Simulation<'a, S: Sink = Trace> {
     /// the run finishes).
     dissipated: FlowTotals,
     supplied: FlowTotals,
-    /// Each energy block's `H_b` at the current state.
+    /// Each energy block's `H_b` at the current state; empty when `H = ½ Σ kᵢ xᵢ²`
+    /// ([`Phs::quadratic_diagonal`]), whose blocks' energies are recomputed from the state where
+    /// they are needed (the same products, so the same numbers, and no pass writing them at
+    /// every step; the discrete gradient reads no energies then).
     block_h: Vec<f64>,
     /// The same at the step's new state ([`Phs::block_energies_inplace`]), then summed in block
     /// order (so that `stored` is the same sum as one pass over the blocks)
@@ -550,6 +553,9 @@ impl<'a, S: Sink> Simulation<'a, S> {
         sys.block_energies_inplace(x0, &mut block_h);
         let h0: f64 = block_h.iter().sum();
         let ledger = initial_ledger(sys, &opts, &block_h, h0);
+        if sys.quadratic_diagonal().is_some() {
+            block_h = Vec::new();
+        }
         let (dissipated, supplied) = (FlowTotals::new(&ledger.dissipators), FlowTotals::new(&ledger.inputs));
         let mut sim = Self {
             sys,
@@ -753,19 +759,16 @@ impl<'a, S: Sink> Simulation<'a, S> {
         // the ledger of the step
         let (mut stored, mut h_new) = (0.0, 0.0);
         if let Some(k) = sys.quadratic_diagonal() {
-            // one block per state, in state order; the finiteness check rides along
+            // one block per state, in state order, each `H_b` at x and at x' (see `block_h`);
+            // the finiteness check rides along
             let mut finite = true;
-            for ((hb_old, &k), &x) in self.block_h.iter_mut().zip(k).zip(&self.x_new) {
-                finite &= x.is_finite();
-                let hb = 0.5 * k * x * x;
-                stored += hb - *hb_old;
+            for ((&k, &x1), &x) in k.iter().zip(&self.x_new).zip(&self.x) {
+                finite &= x1.is_finite();
+                let hb = 0.5 * k * x1 * x1;
+                stored += hb - 0.5 * k * x * x;
                 h_new += hb;
-                *hb_old = hb;
             }
             if !finite {
-                for ((hb, &k), &x) in self.block_h.iter_mut().zip(k).zip(&self.x) {
-                    *hb = 0.5 * k * x * x;
-                }
                 return Err(self.non_finite(t_next));
             }
         } else {
@@ -780,12 +783,11 @@ impl<'a, S: Sink> Simulation<'a, S> {
             std::mem::swap(&mut self.block_h, &mut self.block_h_new);
         }
         let lg = &self.stepper.ledger;
-        let (d, s) = (lg.total_dissipated(), lg.total_supplied());
+        // the step's totals, summed as the running values are booked
+        let (d, s) = (self.dissipated.add(&lg.dissipated), self.supplied.add(&lg.supplied));
         let residual = stored + d - s;
         self.last_residual = residual;
         let l = &mut self.ledger;
-        self.dissipated.add(&lg.dissipated);
-        self.supplied.add(&lg.supplied);
         for (k, e) in l.modulated.iter_mut().enumerate() {
             e.routed += lg.routed[k];
             e.net += lg.routed_net[k];
@@ -795,7 +797,7 @@ impl<'a, S: Sink> Simulation<'a, S> {
             let supplied: f64 = sub.ports.iter().map(|&p| lg.boundary[p]).sum();
             sub.supplied += supplied;
             sub.dissipated += sub.dissipators.iter().map(|&i| lg.dissipated[i]).sum::<f64>();
-            let hs: f64 = sub.blocks.iter().map(|&b| self.block_h[b]).sum();
+            let hs: f64 = sub.blocks.iter().map(|&b| block_energy(sys, &self.block_h, &self.x_new, b)).sum();
             sub.stored_change = hs - sub.h0;
             sub.max_created = sub.max_created.max(sub.stored_change - sub.supplied);
         }
@@ -867,8 +869,8 @@ impl<'a, S: Sink> Simulation<'a, S> {
         if let Err(e) = self.sink.finish() {
             error.get_or_insert(SolverError::output(self.t, self.k, &e));
         }
-        for (e, &h) in self.ledger.storage.iter_mut().zip(&self.block_h) {
-            e.last = h;
+        for (b, e) in self.ledger.storage.iter_mut().enumerate() {
+            e.last = block_energy(self.sys, &self.block_h, &self.x, b);
         }
         self.dissipated.write_into(&mut self.ledger.dissipators);
         self.supplied.write_into(&mut self.ledger.inputs);
@@ -893,6 +895,15 @@ impl<'a, S: Sink> Simulation<'a, S> {
             Ok(r) => r,
             Err(f) => f.partial,
         }
+    }
+}
+
+/// Energy block `b`'s `H_b` at `x`, of which `block_h` holds the blocks' energies unless `H` is
+/// quadratic and diagonal (see `Simulation::block_h`).
+fn block_energy(sys: &Phs, block_h: &[f64], x: &[f64], b: usize) -> f64 {
+    match sys.quadratic_diagonal() {
+        Some(k) => 0.5 * k[b] * x[b] * x[b],
+        None => block_h[b],
     }
 }
 

@@ -43,6 +43,12 @@ impl Workspace {
     pub fn co_energy(&self) -> &[f64] {
         &self.v[..self.n]
     }
+    /// The co-energies for a caller that computes them itself, for
+    /// [`Phs::flow_inplace`]`(None, …)` to read, instead of handing them over (and having them
+    /// copied in): an integrator that forms the midpoint and its co-energy in one pass.
+    pub fn co_energy_mut(&mut self) -> &mut [f64] {
+        &mut self.v[..self.n]
+    }
     /// Resistor outputs `ζ` (efforts in resistance form, flows in conductance form).
     pub fn resistor_outputs(&self) -> &[f64] {
         &self.v[self.n..self.n + self.nr]
@@ -127,6 +133,10 @@ impl Phs {
         };
         if self.s.constant {
             self.s.eval(&ws.atoms, &mut ws.s_vals);
+        }
+        if let Some(c) = &self.linear_resistors {
+            // constant slopes: set once here, not at every evaluation
+            ws.slope.copy_from_slice(c);
         }
         if self.r_direct.constant {
             self.r_direct.eval(&ws.atoms, &mut ws.r_vals);
@@ -397,17 +407,25 @@ impl Phs {
     /// the last [`flow_inplace`](Self::flow_inplace): `ζₖ wₖ` for each resistive port, then
     /// `z_bᵀ (R z)_b` for each direct PHS with a dissipation matrix.
     pub fn dissipation_inplace(&self, ws: &Workspace, out: &mut [f64]) {
+        let out = &mut out[..self.dissipator_names().len()];
+        self.for_each_dissipation(ws, |k, p| out[k] = p);
+    }
+
+    /// Like [`dissipation_inplace`](Self::dissipation_inplace), handing each dissipator's power
+    /// to `put(k, p)` in order: a caller that books energies does so in the same pass.
+    #[inline]
+    pub fn for_each_dissipation(&self, ws: &Workspace, mut put: impl FnMut(usize, f64)) {
         let n = self.n_states();
         let nr = self.resistors.len();
-        for k in 0..nr {
-            out[k] = ws.v[n + k] * ws.w[k];
+        for (k, (&zeta, &w)) in ws.v[n..n + nr].iter().zip(&ws.w[..nr]).enumerate() {
+            put(k, zeta * w);
         }
         for (d, slot) in self.directs.iter().enumerate() {
             let mut p = 0.0;
             for i in slot.states.clone() {
                 p += ws.v[i] * self.r_direct.row_dot(i, &ws.r_vals, &ws.v[..n]);
             }
-            out[nr + d] = p;
+            put(nr + d, p);
         }
     }
 
@@ -432,16 +450,21 @@ impl Phs {
         if let Some(c) = &self.linear_resistors {
             // without loops no resistor's input reads another's output: w in one pass
             self.s.rows_dot(n, &ws.s_vals, &ws.v, &mut ws.w[..nr]);
-            let (w, v, slope) = (&ws.w[..nr], &mut ws.v[n..n + nr], &mut ws.slope[..nr]);
-            // 0·v is 0 for a finite v and NaN otherwise: one check for the whole pass
-            let mut probe = 0.0;
-            for k in 0..nr {
-                let zeta = c[k] * w[k];
-                v[k] = zeta;
-                slope[k] = c[k];
-                probe += zeta * 0.0;
+            let (c, w, v) = (&c[..nr], &ws.w[..nr], &mut ws.v[n..n + nr]);
+            // 0·v is 0 for a finite v and NaN otherwise: one check for the whole pass, in four
+            // lanes (one running sum is a chain of additions as long as the pass); the slopes
+            // are the constants the workspace was made with
+            let mut probe = [0.0f64; 4];
+            let mut k = 0;
+            while k < nr {
+                for (l, p) in probe.iter_mut().enumerate().take(nr - k) {
+                    let zeta = c[k + l] * w[k + l];
+                    v[k + l] = zeta;
+                    *p += zeta * 0.0;
+                }
+                k += 4;
             }
-            if probe.is_nan() {
+            if (probe[0] + probe[1] + probe[2] + probe[3]).is_nan() {
                 let k = v.iter().position(|z| !z.is_finite()).expect("a non-finite output");
                 return Err(PhsError::NonFinite {
                     element: self.resistors[k].element.clone(),

@@ -7,10 +7,12 @@
 //! and the signal coupling by finite differences. After convergence the increment is
 //! recomputed from the converged discrete gradient, so the balance holds to round-off.
 
+use std::cell::RefCell;
+
 use phs_core::{Phs, PhsError};
 
 use super::driver::{Stages, Start, StepAt};
-use super::{SMALLEST_SCALE, StepFailure, Stepper, max_abs_of};
+use super::{CoEnergy, SMALLEST_SCALE, StepFailure, Stepper, max_abs_of};
 use crate::gradient::discrete_gradient;
 use crate::method::Method;
 
@@ -19,15 +21,25 @@ use crate::method::Method;
 struct OneStage<'a> {
     at: StepAt<'a>,
     h_x: &'a [f64],
+    /// `x + h F` at the last residual's candidate, written in the residual's pass: the step's
+    /// result once Newton has converged (its last residual is at the accepted iterate).
+    out: RefCell<&'a mut [f64]>,
 }
 
 impl Stages for OneStage<'_> {
     const SLOW: f64 = 0.25;
     const LINE_SEARCH: bool = true;
     fn residual(&self, st: &mut Stepper, u: &[f64]) -> Result<f64, PhsError> {
-        st.residual_dg(self.at, self.h_x, u)
+        st.residual_dg(self.at, self.h_x, u, &mut self.out.borrow_mut())
     }
-    fn residual_vec<'s>(&self, st: &'s Stepper) -> &'s [f64] {
+    fn residual_vec<'s>(&self, st: &'s mut Stepper, u: &[f64]) -> &'s [f64] {
+        // from the last residual's flow, at `u`, exactly as that residual's norm was formed
+        let StepAt { h, x, .. } = self.at;
+        let n = x.len();
+        let (r, f, u) = (&mut st.r[..n], &st.f[..n], &u[..n]);
+        for i in 0..n {
+            r[i] = u[i] - x[i] - h * f[i];
+        }
         &st.r
     }
     fn refresh(&self, st: &mut Stepper, u: &[f64]) -> Result<(), StepFailure> {
@@ -35,36 +47,74 @@ impl Stages for OneStage<'_> {
     }
 }
 
+/// The larger in magnitude of `a` and `c`, keeping a NaN of the candidate `c` (`a` is finite).
+#[inline(always)]
+fn larger(a: f64, c: f64) -> f64 {
+    if a.abs() > c.abs() { a } else { c }
+}
+
 impl Stepper {
-    /// Residual of the one-stage equation at the candidate `x1`; fills `f`, `r`. Returns
-    /// `max |r| / max(|x|, |x1|)`.
-    pub(super) fn residual_dg(&mut self, at: StepAt<'_>, h_x: &[f64], cand: &[f64]) -> Result<f64, PhsError> {
-        let StepAt { sys, t, h, x, bs } = at;
+    /// Residual of the one-stage equation at the candidate `x1`; fills `f` and
+    /// `out = x + h f`. Returns `max |r| / max(|x|, |x1|)`.
+    pub(super) fn residual_dg(
+        &mut self,
+        at: StepAt<'_>,
+        h_x: &[f64],
+        cand: &[f64],
+        out: &mut [f64],
+    ) -> Result<f64, PhsError> {
+        let StepAt { sys, x, .. } = at;
         let n = x.len();
         let (xbar, cand) = (&mut self.xbar[..n], &cand[..n]);
+        if let Some(k) = sys.quadratic_diagonal() {
+            // with H = ½ Σ kᵢ xᵢ² the discrete gradient is ∇H(x̄) = k x̄, formed with x̄
+            let z = &mut self.ws.co_energy_mut()[..n];
+            let scale = max_abs_of(n, |i| {
+                let (a, c) = (x[i], cand[i]);
+                let m = 0.5 * (a + c);
+                xbar[i] = m;
+                z[i] = k[i] * m;
+                larger(a, c)
+            });
+            return self.finish_residual(at, cand, scale, CoEnergy::InWorkspace, out);
+        }
         let scale = max_abs_of(n, |i| {
             let (a, c) = (x[i], cand[i]);
             xbar[i] = 0.5 * (a + c);
-            // the larger of |a| and |c|, keeping a NaN of the candidate (`x` is finite)
-            if a.abs() > c.abs() { a } else { c }
+            larger(a, c)
         });
-        // with H = ½ Σ kᵢ xᵢ² the discrete gradient is ∇H(x̄), which the update computes
-        let exact_at_midpoint = sys.quadratic_diagonal().is_some();
-        if !exact_at_midpoint {
-            let midpoint = self.method == Method::Midpoint;
-            discrete_gradient(sys, self.kind, midpoint, x, cand, h_x, &mut self.z, &mut self.grad);
-        }
-        let (xbar, z) = (std::mem::take(&mut self.xbar), std::mem::take(&mut self.z));
-        let mut f = std::mem::take(&mut self.f);
-        let res = self.eval(sys, t + 0.5 * h, &xbar, (!exact_at_midpoint).then_some(&z[..]), bs, &mut f);
-        self.xbar = xbar;
+        let midpoint = self.method == Method::Midpoint;
+        let mut z = std::mem::take(&mut self.z);
+        discrete_gradient(sys, self.kind, midpoint, x, cand, h_x, &mut z, &mut self.grad);
+        let res = self.finish_residual(at, cand, scale, CoEnergy::Given(&z), out);
         self.z = z;
+        res
+    }
+
+    /// The residual's evaluation at the midpoint `x̄` (in `xbar`) for the co-energy `z`, and its
+    /// pass: the norm of `r = x1 − x − h f`, and `out = x + h f`; `scale` is `max(|x|, |x1|)`.
+    fn finish_residual(
+        &mut self,
+        at: StepAt<'_>,
+        cand: &[f64],
+        scale: f64,
+        z: CoEnergy<'_>,
+        out: &mut [f64],
+    ) -> Result<f64, PhsError> {
+        let StepAt { sys, t, h, x, bs } = at;
+        let n = x.len();
+        let xbar = std::mem::take(&mut self.xbar);
+        let mut f = std::mem::take(&mut self.f);
+        let res = self.eval(sys, t + 0.5 * h, &xbar, z, bs, &mut f);
+        self.xbar = xbar;
         self.f = f;
         res?;
-        let (r, f) = (&mut self.r[..n], &self.f[..n]);
+        // the residual vector itself only when Newton goes on (`residual_vec`)
+        let (f, cand, out) = (&self.f[..n], &cand[..n], &mut out[..n]);
         let norm = max_abs_of(n, |i| {
-            r[i] = cand[i] - x[i] - h * f[i];
-            r[i]
+            let (a, hf) = (x[i], h * f[i]);
+            out[i] = a + hf;
+            cand[i] - a - hf
         });
         Ok(norm / scale.max(SMALLEST_SCALE))
     }
@@ -75,6 +125,10 @@ impl Stepper {
     /// resistive loop couples the dampers (the input matrix leaves loops open); otherwise a
     /// prediction, and the residual check that follows decides whether Newton goes on.
     /// `rhs` is scratch for the right-hand side when there are inputs.
+    ///
+    /// With `H = ½ Σ kᵢ xᵢ²` the solve's last pass also writes what the residual's first pass
+    /// would, from `x` and `x1` exactly as it would: the midpoint `(x + x1)/2` into `xbar`, its
+    /// co-energy `k x̄` into the workspace, and `max(|x|, |x1|)`, which it returns.
     #[allow(clippy::too_many_arguments)]
     pub(super) fn predict_linear(
         &mut self,
@@ -85,24 +139,43 @@ impl Stepper {
         bs: &[f64],
         x1: &mut [f64],
         rhs: &mut [f64],
-    ) -> Result<(), PhsError> {
+    ) -> Result<Option<f64>, PhsError> {
         if !sys.update_inputs(t + 0.5 * h, &mut self.ws) {
             self.update(sys, t + 0.5 * h, x, bs)?;
         }
+        // x̄ straight from x when there are no inputs
+        let src: &[f64] = if self.input_flow.is_empty() {
+            x
+        } else {
+            rhs.copy_from_slice(x);
+            let u = self.ws.inputs();
+            for &(i, j, b) in &self.input_flow {
+                rhs[i] += 0.5 * h * b * u[j];
+            }
+            rhs
+        };
         let newton = self.newton.as_mut().expect("implicit method");
-        let reflect = |i: usize, xbar: f64| 2.0 * xbar - x[i];
-        if self.input_flow.is_empty() {
-            // x̄ straight from x, and x' = 2x̄ − x written as the solve produces x̄
-            newton.solve_mapped(x, x1, reflect);
-            return Ok(());
-        }
-        rhs.copy_from_slice(x);
-        let u = self.ws.inputs();
-        for &(i, j, b) in &self.input_flow {
-            rhs[i] += 0.5 * h * b * u[j];
-        }
-        newton.solve_mapped(rhs, x1, reflect);
-        Ok(())
+        let Some(k) = sys.quadratic_diagonal() else {
+            // x' = 2x̄ − x written as the solve produces x̄
+            newton.solve_mapped(src, x1, |i, y| 2.0 * y - x[i]);
+            return Ok(None);
+        };
+        let n = x.len();
+        let (xbar, z) = (&mut self.xbar[..n], &mut self.ws.co_energy_mut()[..n]);
+        // max_abs_of's maximum and NaN probe, in one lane: the solve's own chain is longer
+        let (mut m, mut probe) = (0.0f64, 0.0f64);
+        newton.solve_mapped(src, x1, |i, y| {
+            let a = x[i];
+            let c = 2.0 * y - a;
+            let mid = 0.5 * (a + c);
+            xbar[i] = mid;
+            z[i] = k[i] * mid;
+            let v = larger(a, c);
+            m = if v.abs() > m { v.abs() } else { m };
+            probe += v * 0.0;
+            c
+        });
+        Ok(Some(if probe.is_nan() { f64::NAN } else { m }))
     }
 
     /// A discrete-gradient (or midpoint) step of `γ·step` from `(t, x)`, booked into the step's
@@ -150,26 +223,36 @@ impl Stepper {
             iterations: usize::from(predicted),
             fresh: false,
             may_refresh: !predicted,
+            residual: None,
         };
-        let initial = if predicted {
-            self.predict_linear(sys, t, h, x, bs, &mut x1, &mut xt)
-        } else {
-            x1.copy_from_slice(x);
-            Ok(())
+        let at = StepAt { sys, t, h, x, bs };
+        let stage = OneStage { at, h_x, out: RefCell::new(out) };
+        // the residual at the prediction, when the solve formed its midpoint
+        let mut first = || -> Result<Option<f64>, PhsError> {
+            if !predicted {
+                x1.copy_from_slice(x);
+                return Ok(None);
+            }
+            match self.predict_linear(sys, t, h, x, bs, &mut x1, &mut xt)? {
+                Some(scale) => {
+                    let out = &mut stage.out.borrow_mut();
+                    self.finish_residual(at, &x1, scale, CoEnergy::InWorkspace, out).map(Some)
+                }
+                None => Ok(None),
+            }
         };
-        let stage = OneStage { at: StepAt { sys, t, h, x, bs }, h_x };
-        let result =
-            initial.map_err(StepFailure::from).and_then(|()| self.newton(&stage, &mut x1, &mut xt, &mut d, start));
+        let result = first()
+            .map_err(StepFailure::from)
+            .and_then(|residual| self.newton(&stage, &mut x1, &mut xt, &mut d, Start { residual, ..start }));
+        drop(stage);
         self.x1 = x1;
         self.xt = xt;
         self.d = d;
         self.grad.h_sub = sub;
         let (iters, norm) = result?;
         self.stats.newton_iterations += iters;
-        // recompute the increment from the converged discrete gradient
-        for ((o, &a), &f) in out.iter_mut().zip(x).zip(&self.f) {
-            *o = a + h * f;
-        }
+        // `out` holds x + h F(∇̄H) of the converged iterate: the increment recomputed from the
+        // converged discrete gradient, so the balance holds to round-off
         self.ledger.add(sys, &mut self.ws, step, gamma);
         Ok((iters, norm))
     }

@@ -27,8 +27,9 @@ pub(super) trait Stages {
     const LINE_SEARCH: bool;
     /// The residual at `u` (into the method's buffer); returns its relative norm.
     fn residual(&self, st: &mut Stepper, u: &[f64]) -> Result<f64, PhsError>;
-    /// The residual vector of the last [`residual`](Self::residual).
-    fn residual_vec<'s>(&self, st: &'s Stepper) -> &'s [f64];
+    /// The residual vector of the last [`residual`](Self::residual), which was at `u` (a
+    /// method may form it here rather than in every residual: most converge without it).
+    fn residual_vec<'s>(&self, st: &'s mut Stepper, u: &[f64]) -> &'s [f64];
     /// Refreshes and factors the Newton matrix at `u`, whose residual was the last evaluation.
     fn refresh(&self, st: &mut Stepper, u: &[f64]) -> Result<(), StepFailure>;
 }
@@ -54,6 +55,9 @@ pub(super) struct Start {
     pub fresh: bool,
     /// The matrix may be refreshed at all (false: a linear model factored for this step).
     pub may_refresh: bool,
+    /// The residual at the starting point, when the caller has evaluated it (the method's
+    /// buffers then hold that evaluation).
+    pub residual: Option<f64>,
 }
 
 impl Stepper {
@@ -68,8 +72,11 @@ impl Stepper {
         dir: &mut [f64],
         start: Start,
     ) -> Result<(usize, f64), StepFailure> {
-        let Start { tol, mut iterations, mut fresh, may_refresh } = start;
-        let mut norm = m.residual(self, u)?;
+        let Start { tol, mut iterations, mut fresh, may_refresh, residual } = start;
+        let mut norm = match residual {
+            Some(norm) => norm,
+            None => m.residual(self, u)?,
+        };
         let mut prev = f64::INFINITY;
         while norm > tol {
             if iterations >= self.max_iter || !norm.is_finite() {
@@ -86,7 +93,7 @@ impl Stepper {
                 fresh = true;
                 exact = self.newton.as_ref().expect("implicit method").exact_when_refreshed;
             }
-            dir.copy_from_slice(m.residual_vec(self));
+            dir.copy_from_slice(m.residual_vec(self, u));
             self.newton.as_mut().expect("implicit method").solve(dir);
             let mut lambda = 1.0;
             let norm_t = loop {

@@ -3,7 +3,7 @@
 
 use phs_core::{Phs, PhsError};
 
-use super::{StepFailure, Stepper};
+use super::{CoEnergy, StepFailure, Stepper};
 
 impl Stepper {
     /// `Kᵢ = F(t + cᵢh, x + h Σ_{j<i} aᵢⱼ Kⱼ)`, `x' = x + h Σ bᵢ Kᵢ`; the stage rates are kept in
@@ -35,7 +35,7 @@ impl Stepper {
                     }
                 }
                 let ki = &mut ks[i * n..(i + 1) * n];
-                self.eval(sys, t + self.tab.c[i] * h, &xs, None, bs, ki)?;
+                self.eval(sys, t + self.tab.c[i] * h, &xs, CoEnergy::Gradient, bs, ki)?;
                 let b = self.tab.b[i];
                 for k in 0..n {
                     out[k] += h * b * ki[k];

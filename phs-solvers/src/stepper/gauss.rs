@@ -6,7 +6,7 @@
 use phs_core::{Phs, PhsError};
 
 use super::driver::{Stages, Start, StepAt};
-use super::{SMALLEST_SCALE, StepFailure, Stepper, max_abs};
+use super::{CoEnergy, SMALLEST_SCALE, StepFailure, Stepper, max_abs};
 
 /// One collocation step from `x` at `t`, as the Newton loop sees it (unknowns: the stage
 /// increments, `s × n`).
@@ -19,7 +19,7 @@ impl Stages for Collocation<'_> {
         let StepAt { sys, t, h, x, bs } = self.0;
         st.residual_gauss(sys, t, h, x, u, bs)
     }
-    fn residual_vec<'s>(&self, st: &'s Stepper) -> &'s [f64] {
+    fn residual_vec<'s>(&self, st: &'s mut Stepper, _u: &[f64]) -> &'s [f64] {
         &st.rs
     }
     fn refresh(&self, st: &mut Stepper, u: &[f64]) -> Result<(), StepFailure> {
@@ -45,7 +45,7 @@ impl Stepper {
         for ((p, &a), &z) in xs.iter_mut().zip(x).zip(zi) {
             *p = a + z;
         }
-        let r = self.eval(sys, ti, &xs, None, bs, &mut f);
+        let r = self.eval(sys, ti, &xs, CoEnergy::Gradient, bs, &mut f);
         self.xt = xs;
         self.f = f;
         r
@@ -99,7 +99,7 @@ impl Stepper {
         if !reuse {
             // simplified Newton: A and ∇²H at the start of the step
             let mut f = std::mem::take(&mut self.f);
-            let r = self.eval(sys, t, x, None, bs, &mut f);
+            let r = self.eval(sys, t, x, CoEnergy::Gradient, bs, &mut f);
             self.f = f;
             r?;
             self.refactor(sys, x, h)?;
@@ -107,7 +107,7 @@ impl Stepper {
         let mut zs = std::mem::take(&mut self.zs);
         let mut zt = std::mem::take(&mut self.zt);
         let mut ds = std::mem::take(&mut self.ds);
-        let start = Start { tol: self.tol, iterations: 0, fresh: true, may_refresh: !self.lti };
+        let start = Start { tol: self.tol, iterations: 0, fresh: true, may_refresh: !self.lti, residual: None };
         let result = self.newton(&Collocation(StepAt { sys, t, h, x, bs }), &mut zs, &mut zt, &mut ds, start);
         self.zs = zs;
         self.zt = zt;

@@ -114,6 +114,18 @@ pub(crate) struct Stepper {
     pub stats: Statistics,
 }
 
+/// The co-energy an evaluation's flow is taken at.
+#[derive(Clone, Copy)]
+enum CoEnergy<'z> {
+    /// `∇H(x)` at the evaluation point.
+    Gradient,
+    /// These values (a discrete gradient).
+    Given(&'z [f64]),
+    /// Already in the workspace ([`Workspace::co_energy_mut`]), and equal to `∇H(x)`: written by
+    /// the pass that formed the evaluation point.
+    InWorkspace,
+}
+
 /// The residual is relative to `max |x|`, but to no less than this (`MIN_POSITIVE/ε ≈ 1e-292`):
 /// a state decaying towards the subnormal range (below 2.2e-308, a damped system after
 /// thousands of seconds) loses relative precision, and a residual relative to it would never
@@ -224,25 +236,35 @@ impl Stepper {
         }
     }
 
-    /// A whole evaluation at `(t, x)`: the update, then the flow for the co-energy `z` (by
-    /// default `∇H(x)`), into `out`.
+    /// A whole evaluation at `(t, x)`: the update, then the flow for the co-energy (see
+    /// [`CoEnergy`]), into `out`.
     fn eval(
         &mut self,
         sys: &Phs,
         t: f64,
         x: &[f64],
-        z: Option<&[f64]>,
+        z: CoEnergy<'_>,
         bs: &[f64],
         out: &mut [f64],
     ) -> Result<(), PhsError> {
         self.stats.evaluations += 1;
-        if z.is_some() && !self.measures_co_energy {
+        let given = match z {
+            CoEnergy::Gradient => None,
+            CoEnergy::Given(z) => Some(z),
+            CoEnergy::InWorkspace => Some(&[][..]),
+        };
+        if given.is_some() && !self.measures_co_energy {
             // the flow takes `z`, and no block reads `∇H(x)`: skip computing it
             let which = if self.held { BlockSelection::Continuous(&self.periods) } else { BlockSelection::All };
             sys.update_signals(t, x, bs, which, &mut self.ws)?;
         } else {
+            // (with the co-energy in the workspace, this writes the same `∇H(x)` over it)
             self.update(sys, t, x, bs)?;
         }
+        let z = match z {
+            CoEnergy::Given(z) => Some(z),
+            CoEnergy::Gradient | CoEnergy::InWorkspace => None,
+        };
         sys.flow_inplace(z, &mut self.ws, out)
     }
 

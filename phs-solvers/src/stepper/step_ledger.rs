@@ -13,7 +13,6 @@ pub(crate) struct StepLedger {
     pub boundary: Vec<f64>,
     pub u: Vec<f64>,
     pub y: Vec<f64>,
-    pd: Vec<f64>,
     pm: Vec<f64>,
     pb: Vec<f64>,
     /// `dissipated` holds the last step's values, which the next [`add`](Self::add) replaces
@@ -35,7 +34,6 @@ impl StepLedger {
             boundary: vec![0.0; nb],
             u: vec![0.0; ni],
             y: vec![0.0; ni],
-            pd: vec![0.0; nd],
             pm: vec![0.0; 2 * nm],
             pb: vec![0.0; nb],
             dissipated_stale: false,
@@ -54,16 +52,12 @@ impl StepLedger {
     /// Adds the powers of the evaluation in `ws`, times `h·b` (energy), and `b`·(u, y).
     pub fn add(&mut self, sys: &Phs, ws: &mut Workspace, h: f64, b: f64) {
         let w = h * b;
-        sys.dissipation_inplace(ws, &mut self.pd);
+        let d = &mut self.dissipated[..];
         if std::mem::take(&mut self.dissipated_stale) {
             // `0.0 + ` keeps the result bit-identical to adding into a cleared vector (−0.0)
-            for (d, p) in self.dissipated.iter_mut().zip(&self.pd) {
-                *d = 0.0 + w * p;
-            }
+            sys.for_each_dissipation(ws, |k, p| d[k] = 0.0 + w * p);
         } else {
-            for (d, p) in self.dissipated.iter_mut().zip(&self.pd) {
-                *d += w * p;
-            }
+            sys.for_each_dissipation(ws, |k, p| d[k] += w * p);
         }
         sys.outputs_inplace(ws);
         for j in 0..self.u.len() {
