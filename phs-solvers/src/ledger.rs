@@ -61,22 +61,21 @@ impl FlowTotals {
         }
     }
 
-    /// Books one step's energies (one per entry); returns their sum, in entry order (from
-    /// −0.0, as `Iterator::sum` forms it): the step's total, whose chain of additions runs
+    /// Books one step's energies (one per entry); returns their sum (from −0.0, as
+    /// `Iterator::sum` forms it; in lanes, see [`crate::sums`]): the step's total, formed
     /// alongside the booking instead of in a pass of its own.
     pub fn add(&mut self, step: &[f64]) -> f64 {
         let n = self.energy.len();
-        let (energy, min_step, max_cumulative) =
-            (&mut self.energy[..n], &mut self.min_step[..n], &mut self.max_cumulative[..n]);
-        let mut total = -0.0;
-        for (k, &v) in step[..n].iter().enumerate() {
+        let (energy, min_step, max_cumulative, step) =
+            (&mut self.energy[..n], &mut self.min_step[..n], &mut self.max_cumulative[..n], &step[..n]);
+        crate::sums::sum(n, -0.0, |k| {
+            let v = step[k];
             let e = energy[k] + v;
             energy[k] = e;
             min_step[k] = min_step[k].min(v);
             max_cumulative[k] = max_cumulative[k].max(e);
-            total += v;
-        }
-        total
+            v
+        })
     }
 
     /// Writes the running values into `entries`.

@@ -59,6 +59,7 @@ mod newton;
 mod output;
 mod simulation;
 mod stepper;
+mod sums;
 mod trace;
 
 pub use adaptive::{AdaptiveMethod, AdaptiveOptions, AdaptiveResult, simulate_adaptive};

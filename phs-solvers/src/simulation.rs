@@ -70,6 +70,7 @@ use crate::ledger::{
 use crate::method::{GradientKind, Method};
 use crate::output::{Columns, Sink};
 use crate::stepper::{Statistics, StepFailure, Stepper};
+use crate::sums;
 use crate::trace::Trace;
 
 /// The most steps a run may take: 2⁵³, the largest count for which `t_start + k·dt` has an
@@ -757,18 +758,20 @@ impl<'a, S: Sink> Simulation<'a, S> {
             }
         }
         // the ledger of the step
-        let (mut stored, mut h_new) = (0.0, 0.0);
+        // the change of the stored energy and the new energy, summed over the blocks (in
+        // lanes: `sums`)
+        let (stored, h_new);
         if let Some(k) = sys.quadratic_diagonal() {
-            // one block per state, in state order, each `H_b` at x and at x' (see `block_h`);
-            // the finiteness check rides along
-            let mut finite = true;
-            for ((&k, &x1), &x) in k.iter().zip(&self.x_new).zip(&self.x) {
-                finite &= x1.is_finite();
+            // one block per state, in state order, each `H_b` at x and at x' (see `block_h`)
+            let (n, x1, x) = (k.len(), &self.x_new[..k.len()], &self.x[..k.len()]);
+            (stored, h_new) = sums::sum2(n, 0.0, |i| {
+                let (k, x1, x) = (k[i], x1[i], x[i]);
                 let hb = 0.5 * k * x1 * x1;
-                stored += hb - 0.5 * k * x * x;
-                h_new += hb;
-            }
-            if !finite {
+                (hb - 0.5 * k * x * x, hb)
+            });
+            // a state that is not finite makes its ½ k x² and so the sum not finite (NaN for
+            // k = 0): the finiteness check of the state rides along
+            if !h_new.is_finite() && self.x_new.iter().any(|v| !v.is_finite()) {
                 return Err(self.non_finite(t_next));
             }
         } else {
@@ -776,10 +779,8 @@ impl<'a, S: Sink> Simulation<'a, S> {
                 return Err(self.non_finite(t_next));
             }
             sys.block_energies_inplace(&self.x_new, &mut self.block_h_new);
-            for (&hb, &old) in self.block_h_new.iter().zip(&self.block_h) {
-                stored += hb - old;
-                h_new += hb;
-            }
+            let (new, old) = (&self.block_h_new[..], &self.block_h[..self.block_h_new.len()]);
+            (stored, h_new) = sums::sum2(new.len(), 0.0, |b| (new[b] - old[b], new[b]));
             std::mem::swap(&mut self.block_h, &mut self.block_h_new);
         }
         let lg = &self.stepper.ledger;

@@ -12,7 +12,7 @@ use std::cell::RefCell;
 use phs_core::{Phs, PhsError};
 
 use super::driver::{Stages, Start, StepAt};
-use super::{CoEnergy, SMALLEST_SCALE, StepFailure, Stepper, max_abs_of};
+use super::{CoEnergy, SMALLEST_SCALE, StepFailure, Stepper, max_abs2_of};
 use crate::gradient::discrete_gradient;
 use crate::method::Method;
 
@@ -47,12 +47,6 @@ impl Stages for OneStage<'_> {
     }
 }
 
-/// The larger in magnitude of `a` and `c`, keeping a NaN of the candidate `c` (`a` is finite).
-#[inline(always)]
-fn larger(a: f64, c: f64) -> f64 {
-    if a.abs() > c.abs() { a } else { c }
-}
-
 impl Stepper {
     /// Residual of the one-stage equation at the candidate `x1`; fills `f` and
     /// `out = x + h f`. Returns `max |r| / max(|x|, |x1|)`.
@@ -69,35 +63,30 @@ impl Stepper {
         if let Some(k) = sys.quadratic_diagonal() {
             // with H = ½ Σ kᵢ xᵢ² the discrete gradient is ∇H(x̄) = k x̄, formed with x̄
             let z = &mut self.ws.co_energy_mut()[..n];
-            let scale = max_abs_of(n, |i| {
-                let (a, c) = (x[i], cand[i]);
-                let m = 0.5 * (a + c);
+            for i in 0..n {
+                let m = 0.5 * (x[i] + cand[i]);
                 xbar[i] = m;
                 z[i] = k[i] * m;
-                larger(a, c)
-            });
-            return self.finish_residual(at, cand, scale, CoEnergy::InWorkspace, out);
+            }
+            return self.finish_residual(at, cand, CoEnergy::InWorkspace, out);
         }
-        let scale = max_abs_of(n, |i| {
-            let (a, c) = (x[i], cand[i]);
-            xbar[i] = 0.5 * (a + c);
-            larger(a, c)
-        });
+        for i in 0..n {
+            xbar[i] = 0.5 * (x[i] + cand[i]);
+        }
         let midpoint = self.method == Method::Midpoint;
         let mut z = std::mem::take(&mut self.z);
         discrete_gradient(sys, self.kind, midpoint, x, cand, h_x, &mut z, &mut self.grad);
-        let res = self.finish_residual(at, cand, scale, CoEnergy::Given(&z), out);
+        let res = self.finish_residual(at, cand, CoEnergy::Given(&z), out);
         self.z = z;
         res
     }
 
     /// The residual's evaluation at the midpoint `x̄` (in `xbar`) for the co-energy `z`, and its
-    /// pass: the norm of `r = x1 − x − h f`, and `out = x + h f`; `scale` is `max(|x|, |x1|)`.
+    /// pass: `out = x + h f` and the norm of `r = x1 − x − h f`, relative to `max(|x|, |x1|)`.
     fn finish_residual(
         &mut self,
         at: StepAt<'_>,
         cand: &[f64],
-        scale: f64,
         z: CoEnergy<'_>,
         out: &mut [f64],
     ) -> Result<f64, PhsError> {
@@ -111,10 +100,11 @@ impl Stepper {
         res?;
         // the residual vector itself only when Newton goes on (`residual_vec`)
         let (f, cand, out) = (&self.f[..n], &cand[..n], &mut out[..n]);
-        let norm = max_abs_of(n, |i| {
-            let (a, hf) = (x[i], h * f[i]);
+        let (norm, scale) = max_abs2_of(n, |i| {
+            let (a, c, hf) = (x[i], cand[i], h * f[i]);
             out[i] = a + hf;
-            cand[i] - a - hf
+            // and the larger of |x| and |x1|
+            (c - a - hf, if a.abs() > c.abs() { a } else { c })
         });
         Ok(norm / scale.max(SMALLEST_SCALE))
     }
@@ -127,8 +117,8 @@ impl Stepper {
     /// `rhs` is scratch for the right-hand side when there are inputs.
     ///
     /// With `H = ½ Σ kᵢ xᵢ²` the solve's last pass also writes what the residual's first pass
-    /// would, from `x` and `x1` exactly as it would: the midpoint `(x + x1)/2` into `xbar`, its
-    /// co-energy `k x̄` into the workspace, and `max(|x|, |x1|)`, which it returns.
+    /// would, from `x` and `x1` exactly as it would: the midpoint `(x + x1)/2` into `xbar` and
+    /// its co-energy `k x̄` into the workspace; then it returns true.
     #[allow(clippy::too_many_arguments)]
     pub(super) fn predict_linear(
         &mut self,
@@ -139,7 +129,7 @@ impl Stepper {
         bs: &[f64],
         x1: &mut [f64],
         rhs: &mut [f64],
-    ) -> Result<Option<f64>, PhsError> {
+    ) -> Result<bool, PhsError> {
         if !sys.update_inputs(t + 0.5 * h, &mut self.ws) {
             self.update(sys, t + 0.5 * h, x, bs)?;
         }
@@ -158,24 +148,19 @@ impl Stepper {
         let Some(k) = sys.quadratic_diagonal() else {
             // x' = 2x̄ − x written as the solve produces x̄
             newton.solve_mapped(src, x1, |i, y| 2.0 * y - x[i]);
-            return Ok(None);
+            return Ok(false);
         };
         let n = x.len();
         let (xbar, z) = (&mut self.xbar[..n], &mut self.ws.co_energy_mut()[..n]);
-        // max_abs_of's maximum and NaN probe, in one lane: the solve's own chain is longer
-        let (mut m, mut probe) = (0.0f64, 0.0f64);
         newton.solve_mapped(src, x1, |i, y| {
             let a = x[i];
             let c = 2.0 * y - a;
             let mid = 0.5 * (a + c);
             xbar[i] = mid;
             z[i] = k[i] * mid;
-            let v = larger(a, c);
-            m = if v.abs() > m { v.abs() } else { m };
-            probe += v * 0.0;
             c
         });
-        Ok(Some(if probe.is_nan() { f64::NAN } else { m }))
+        Ok(true)
     }
 
     /// A discrete-gradient (or midpoint) step of `γ·step` from `(t, x)`, booked into the step's
@@ -233,13 +218,11 @@ impl Stepper {
                 x1.copy_from_slice(x);
                 return Ok(None);
             }
-            match self.predict_linear(sys, t, h, x, bs, &mut x1, &mut xt)? {
-                Some(scale) => {
-                    let out = &mut stage.out.borrow_mut();
-                    self.finish_residual(at, &x1, scale, CoEnergy::InWorkspace, out).map(Some)
-                }
-                None => Ok(None),
+            if !self.predict_linear(sys, t, h, x, bs, &mut x1, &mut xt)? {
+                return Ok(None);
             }
+            let out = &mut stage.out.borrow_mut();
+            self.finish_residual(at, &x1, CoEnergy::InWorkspace, out).map(Some)
         };
         let result = first()
             .map_err(StepFailure::from)

@@ -141,30 +141,38 @@ fn max_abs(v: &[f64]) -> f64 {
 /// select whose latency, at two per state, cost as much as the rest of the residual.
 #[inline(always)]
 fn max_abs_of(n: usize, mut f: impl FnMut(usize) -> f64) -> f64 {
-    let mut m = [0.0f64; 4];
+    max_abs2_of(n, |i| (f(i), 0.0)).0
+}
+
+/// `(max |a(i)|, max |b(i)|)` over `i < n` for `f(i) = (a(i), b(i))`, each NaN when some of its
+/// terms is not finite, in one pass (see [`max_abs_of`]).
+#[inline(always)]
+fn max_abs2_of(n: usize, mut f: impl FnMut(usize) -> (f64, f64)) -> (f64, f64) {
+    let (mut ma, mut mb) = ([0.0f64; 4], [0.0f64; 4]);
     // 0·v is 0 for a finite v and NaN otherwise
-    let mut probe = [0.0f64; 4];
+    let (mut pa, mut pb) = ([0.0f64; 4], [0.0f64; 4]);
+    let mut lane = |l: usize, (a, b): (f64, f64)| {
+        let (aa, ab) = (a.abs(), b.abs());
+        ma[l] = if aa > ma[l] { aa } else { ma[l] };
+        mb[l] = if ab > mb[l] { ab } else { mb[l] };
+        pa[l] += a * 0.0;
+        pb[l] += b * 0.0;
+    };
     let mut i = 0;
     while i + 4 <= n {
         for l in 0..4 {
-            let v = f(i + l);
-            let a = v.abs();
-            m[l] = if a > m[l] { a } else { m[l] };
-            probe[l] += v * 0.0;
+            lane(l, f(i + l));
         }
         i += 4;
     }
     while i < n {
-        let v = f(i);
-        let a = v.abs();
-        m[0] = if a > m[0] { a } else { m[0] };
-        probe[0] += v * 0.0;
+        lane(0, f(i));
         i += 1;
     }
-    if (probe[0] + probe[1] + probe[2] + probe[3]).is_nan() {
-        return f64::NAN;
-    }
-    m[0].max(m[1]).max(m[2].max(m[3]))
+    let max = |m: [f64; 4], p: [f64; 4]| {
+        if (p[0] + p[1] + p[2] + p[3]).is_nan() { f64::NAN } else { m[0].max(m[1]).max(m[2].max(m[3])) }
+    };
+    (max(ma, pa), max(mb, pb))
 }
 
 impl Stepper {
