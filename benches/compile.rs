@@ -3,12 +3,36 @@
 //! N = 10³ … 10⁶. The work is linear; time per element is what to watch (`.ci/bench_tables.py`
 //! computes it), and `cargo run --release --example scale` prints it with the bytes per state.
 //! Run: `cargo bench --bench compile` (add `-- --quick` for a short run).
+//!
+//! Every size is measured with its memory reused, as small sizes always are: glibc returns
+//! blocks above 32 MB to the kernel when they are freed, so without [`keep_freed_memory`] every
+//! iteration at 10⁶ elements would first touch (and have the kernel zero) a few gigabytes of
+//! fresh pages, which on these virtual machines costs more than the compiler's own work and
+//! varies several times between runs. That first-touch cost is real for a process that builds
+//! one large model once: `examples/scale` measures it, one cold run per size.
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use phs::core::compile;
 use phs_scenarios::reference::{chain, star};
 
+/// Keeps freed memory in the process (glibc: no `mmap` for large blocks, no trimming of the
+/// heap), so that each iteration reuses the pages of the last.
+fn keep_freed_memory() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        unsafe extern "C" {
+            fn mallopt(param: i32, value: i32) -> i32;
+        }
+        const M_TRIM_THRESHOLD: i32 = -1;
+        const M_MMAP_MAX: i32 = -4;
+        // SAFETY: mallopt only sets allocator parameters; called before any large allocation
+        let ok = unsafe { mallopt(M_MMAP_MAX, 0) == 1 && mallopt(M_TRIM_THRESHOLD, -1) == 1 };
+        assert!(ok, "mallopt refused the parameters");
+    }
+}
+
 fn bench(c: &mut Criterion) {
+    keep_freed_memory();
     let mut group = c.benchmark_group("build");
     group.sample_size(10);
     for n in [1_000usize, 10_000, 100_000, 1_000_000] {

@@ -227,7 +227,6 @@ impl Stepper {
         let result = first()
             .map_err(StepFailure::from)
             .and_then(|residual| self.newton(&stage, &mut x1, &mut xt, &mut d, Start { residual, ..start }));
-        drop(stage);
         self.x1 = x1;
         self.xt = xt;
         self.d = d;
