@@ -364,3 +364,25 @@ fn nonlinear_storage_is_accepted_and_evaluated() {
     let sys = compile(&g).unwrap();
     assert_eq!(sys.hamiltonian(&sys.initial_state()), 4.0);
 }
+
+#[test]
+fn a_state_that_overflows_is_named() {
+    // explicit Euler far beyond its stability limit (ω h = 10³): the oscillation grows about a
+    // thousandfold per step until a state overflows; 2 and 20 states (the step's energy sums are
+    // formed in order below 16 terms and in lanes above)
+    for n in [1, 10] {
+        let sys = compile(&phs_scenarios::reference::chain(n, 1.0, 1e6, 0.0, &[1.0]).unwrap()).unwrap();
+        let opts = phs::solvers::SimulationOptions::new(phs::solvers::Method::Euler, 1.0, 1e3);
+        let failed = phs::solvers::simulate(&sys, &sys.initial_state(), opts).unwrap_err();
+        match &failed.error {
+            phs::solvers::SolverError::NonFinite { state, step, .. } => {
+                assert!(sys.state_id(state).is_some(), "n = {n}: not a state: {state}");
+                assert!((50..500).contains(step), "n = {n}: at step {step}");
+                // what was computed before is returned, finite
+                assert_eq!(failed.partial.final_time, *step as f64);
+                assert!(failed.partial.final_state.iter().all(|v| v.is_finite()));
+            }
+            e => panic!("n = {n}: {e}"),
+        }
+    }
+}

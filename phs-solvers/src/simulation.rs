@@ -339,9 +339,8 @@ pub struct Simulation<'a, S: Sink = Trace> {
     /// they are needed (the same products, so the same numbers, and no pass writing them at
     /// every step; the discrete gradient reads no energies then).
     block_h: Vec<f64>,
-    /// The same at the step's new state ([`Phs::block_energies_inplace`]), then summed in block
-    /// order (so that `stored` is the same sum as one pass over the blocks)
-    /// and swapped with `block_h`.
+    /// The same at the step's new state ([`Phs::block_energies_inplace`]), then summed (as the
+    /// initial energy is: [`crate::sums`]) and swapped with `block_h`; empty with `block_h`.
     block_h_new: Vec<f64>,
     h_now: f64,
     last_residual: f64,
@@ -552,7 +551,8 @@ impl<'a, S: Sink> Simulation<'a, S> {
         );
         let mut block_h = vec![0.0; sys.energy_blocks().len()];
         sys.block_energies_inplace(x0, &mut block_h);
-        let h0: f64 = block_h.iter().sum();
+        // summed as every step's energy is, so that a state that does not move rises by zero
+        let h0 = sums::sum(block_h.len(), 0.0, |b| block_h[b]);
         let ledger = initial_ledger(sys, &opts, &block_h, h0);
         if sys.quadratic_diagonal().is_some() {
             block_h = Vec::new();

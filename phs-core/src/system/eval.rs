@@ -407,7 +407,7 @@ impl Phs {
     /// the last [`flow_inplace`](Self::flow_inplace): `ζₖ wₖ` for each resistive port, then
     /// `z_bᵀ (R z)_b` for each direct PHS with a dissipation matrix.
     pub fn dissipation_inplace(&self, ws: &Workspace, out: &mut [f64]) {
-        let out = &mut out[..self.dissipator_names().len()];
+        let out = &mut out[..self.resistors.len() + self.directs.len()];
         self.for_each_dissipation(ws, |k, p| out[k] = p);
     }
 

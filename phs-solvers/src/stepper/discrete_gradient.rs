@@ -4,8 +4,9 @@
 //! A linear model, factored for the step, solves for the midpoint in one go
 //! ([`Stepper::predict_linear`]); otherwise Newton ([`super::driver`]) with, in its matrix, the
 //! exact slope of the quotient for one-state storages (vector blocks keep the midpoint Hessian)
-//! and the signal coupling by finite differences. After convergence the increment is
-//! recomputed from the converged discrete gradient, so the balance holds to round-off.
+//! and the signal coupling by finite differences. The step's result is the increment of the
+//! converged discrete gradient, `x + h F`, formed in the last residual's pass (not the last
+//! iterate), so the balance holds to round-off.
 
 use std::cell::RefCell;
 

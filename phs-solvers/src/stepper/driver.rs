@@ -25,7 +25,8 @@ pub(super) trait Stages {
     const SLOW: f64;
     /// Halve a step that raises the residual.
     const LINE_SEARCH: bool;
-    /// The residual at `u` (into the method's buffer); returns its relative norm.
+    /// The residual at `u` (what the method keeps of it in its buffers); returns its relative
+    /// norm.
     fn residual(&self, st: &mut Stepper, u: &[f64]) -> Result<f64, PhsError>;
     /// The residual vector of the last [`residual`](Self::residual), which was at `u` (a
     /// method may form it here rather than in every residual: most converge without it).

@@ -13,10 +13,10 @@
 //! the matrix of the step's start until convergence slows. A linear model's one-stage step is
 //! one solve for the midpoint and one evaluation (`predict_linear`). The tolerance is raised to
 //! the round-off of the longest sum a flow row forms, and a residual that an exact Newton step
-//! no longer halves stops at that floor (see [`driver`]). After convergence the
-//! discrete-gradient and midpoint steps recompute the increment from the converged discrete
-//! gradient, `x' = x + h F(∇̄H)`, so that the power balance holds to round-off rather than to the
-//! Newton tolerance.
+//! no longer halves stops at that floor (see [`driver`]). The discrete-gradient and midpoint
+//! steps take as their result the increment of the converged discrete gradient,
+//! `x' = x + h F(∇̄H)` (formed in the pass of the last residual), not the last iterate, so that
+//! the power balance holds to round-off rather than to the Newton tolerance.
 
 mod composition;
 mod discrete_gradient;
@@ -277,8 +277,10 @@ impl Stepper {
     }
 
     /// Advances `x` by `h` from `t` into `out`; returns Newton iterations and final residual.
+    /// On failure `out` holds whatever the last iterate left (scratch, not a state).
     /// `h_x` holds each energy block's `H_b(x)` (the simulation keeps them from the last
-    /// step's ledger, so the discrete gradient's quotients need not recompute them).
+    /// step's ledger, so the discrete gradient's quotients need not recompute them); it is
+    /// empty when `H = ½ Σ kᵢ xᵢ²`, whose discrete gradient reads no energies.
     #[allow(clippy::too_many_arguments)]
     pub fn step(
         &mut self,

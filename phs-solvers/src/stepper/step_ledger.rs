@@ -77,11 +77,13 @@ impl StepLedger {
         }
     }
 
+    /// The step's dissipated energy, summed as the simulation books it ([`crate::sums`]).
     pub fn total_dissipated(&self) -> f64 {
-        self.dissipated.iter().sum()
+        crate::sums::sum(self.dissipated.len(), -0.0, |k| self.dissipated[k])
     }
 
+    /// The step's supplied energy, summed as the simulation books it.
     pub fn total_supplied(&self) -> f64 {
-        self.supplied.iter().sum()
+        crate::sums::sum(self.supplied.len(), -0.0, |k| self.supplied[k])
     }
 }
