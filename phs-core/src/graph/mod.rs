@@ -13,16 +13,17 @@
 //! hierarchical (`controller.tank`).
 
 mod flatten;
+mod names;
 
 pub(crate) use flatten::{FlatKind, FlatModel, FlatQuantity, flatten};
 
-use std::hash::BuildHasher;
 use std::sync::Arc;
 
 use petgraph::Direction;
 use petgraph::stable_graph::{EdgeIndex, NodeIndex, StableDiGraph};
 use petgraph::visit::{EdgeRef, IntoEdgeReferences};
 
+use self::names::{NodeNames, Probe};
 use crate::direct::DirectPhs;
 use crate::element::{Element, ElementKind, IntoElement, JunctionKind, PortCount, Variable};
 use crate::error::{PhsError, Result};
@@ -164,47 +165,6 @@ pub struct LinkInfo {
     pub input: String,
 }
 
-/// The name → node table of a [`BondGraph`]: node indices with their names' hashes, compared
-/// through the nodes' own names, so that each name is stored once (a 10⁶-element graph keeps an
-/// 8 MB table, not a second million strings). The hash is kept so that growing the table never
-/// reads the names again (that pass was a sixth of building a 10⁶-mass chain). foldhash is
-/// seeded per process, so crafted names cannot force collisions.
-#[derive(Clone, Default)]
-struct NodeNames {
-    table: hashbrown::HashTable<NameEntry>,
-    hasher: foldhash::fast::RandomState,
-}
-
-#[derive(Clone, Copy)]
-struct NameEntry {
-    node: NodeIndex,
-    hash: NameHash,
-}
-
-/// 32 bits of a name's hash, spread over the 64 the table reads (its bucket from the low bits,
-/// its tag from the high seven).
-#[derive(Clone, Copy)]
-struct NameHash(u32);
-
-impl From<NameHash> for u64 {
-    fn from(h: NameHash) -> u64 {
-        u64::from(h.0) | (u64::from(h.0) << 32)
-    }
-}
-
-impl NodeNames {
-    fn hash(&self, name: &str) -> NameHash {
-        let h = self.hasher.hash_one(name);
-        NameHash((h ^ (h >> 32)) as u32)
-    }
-}
-
-impl std::fmt::Debug for NodeNames {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "NodeNames({} names)", self.table.len())
-    }
-}
-
 /// A bond graph under construction. Cheap to clone (elements are shared `Arc`s).
 #[derive(Debug, Clone, Default)]
 pub struct BondGraph {
@@ -226,7 +186,7 @@ impl BondGraph {
     pub fn with_capacity(elements: usize, connections: usize) -> Self {
         Self {
             graph: StableDiGraph::with_capacity(elements, connections),
-            names: NodeNames { table: hashbrown::HashTable::with_capacity(elements), ..NodeNames::default() },
+            names: NodeNames::with_capacity(elements),
             order: 0,
         }
     }
@@ -235,16 +195,14 @@ impl BondGraph {
     pub fn add(&mut self, name: &str, element: impl IntoElement) -> Result<ElementId> {
         check_name(name)?;
         let hash = self.names.hash(name);
-        let graph = &mut self.graph;
-        let slot = match self.names.table.entry(hash.into(), |e| graph[e.node].name == name, |e| e.hash.into()) {
-            hashbrown::hash_table::Entry::Occupied(_) => {
-                return Err(PhsError::DuplicateName { name: name.to_owned() });
-            }
-            hashbrown::hash_table::Entry::Vacant(slot) => slot,
+        let graph = &self.graph;
+        let at = match self.names.find_or_slot(hash, |n| graph[n].name == name) {
+            Probe::Found(_) => return Err(PhsError::DuplicateName { name: name.to_owned() }),
+            Probe::Vacant(at) => at,
         };
         let element = element.into_element();
-        let node = graph.add_node(Node { name: name.to_owned(), element, next_port: 0 });
-        slot.insert(NameEntry { node, hash });
+        let node = self.graph.add_node(Node { name: name.to_owned(), element, next_port: 0 });
+        self.names.insert_at(at, hash, node);
         Ok(ElementId(node))
     }
 
@@ -391,7 +349,7 @@ impl BondGraph {
     /// The id of the element called `name`.
     pub fn id(&self, name: &str) -> Option<ElementId> {
         let hash = self.names.hash(name);
-        self.names.table.find(hash.into(), |e| self.graph[e.node].name == name).map(|e| ElementId(e.node))
+        self.names.find(hash, |n| self.graph[n].name == name).map(ElementId)
     }
 
     /// Like [`id`](Self::id), with an error naming the missing element.
