@@ -67,6 +67,14 @@ impl ParameterViolation {
     }
 }
 
+/// `k x²/2`, formed the one way that every quadratic energy is (the library's linear laws, the
+/// compiled system's blocks, the simulation's ledger), so that a state gives the same number
+/// wherever its energy is computed.
+#[inline(always)]
+pub fn quadratic_energy(k: f64, x: f64) -> f64 {
+    0.5 * k * x * x
+}
+
 /// A scalar energy storage law `H(x)` of a one-port C or I element.
 ///
 /// For a C element (spring, capacitor) `x` is the displacement / charge and the port effort is

@@ -85,7 +85,9 @@ pub use element::{
 pub use error::{PhsError, Result};
 pub use graph::{BondGraph, BondId, BondInfo, ElementId, LinkInfo, Measure, PortRef, Quantity};
 pub use interconnect::{Interconnection, Part};
-pub use laws::{Hamiltonian, ParameterViolation, ResistiveLaw, StorageLaw, TimeFunction, invert_monotone};
+pub use laws::{
+    Hamiltonian, ParameterViolation, ResistiveLaw, StorageLaw, TimeFunction, invert_monotone, quadratic_energy,
+};
 pub use linalg::DenseLu;
 pub use signal::{BlockTiming, SignalBlock, SignalContext, SignalDirection, SignalError, SignalRelay};
 pub use system::{

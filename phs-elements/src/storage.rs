@@ -46,7 +46,7 @@ impl QuadraticLaw {
 
 impl StorageLaw for QuadraticLaw {
     fn energy(&self, x: f64) -> f64 {
-        0.5 * self.k * x * x
+        phs_core::quadratic_energy(self.k, x)
     }
     fn gradient(&self, x: f64) -> f64 {
         self.k * x

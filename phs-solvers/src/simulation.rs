@@ -58,7 +58,7 @@
 //! balance stays exact to round-off: the power-conserving elements it modulates route exactly the
 //! work done over the step.
 
-use phs_core::Phs;
+use phs_core::{Phs, quadratic_energy};
 use serde::Serialize;
 
 use crate::clock::{BlockClock, period_steps};
@@ -336,8 +336,8 @@ pub struct Simulation<'a, S: Sink = Trace> {
     supplied: FlowTotals,
     /// Each energy block's `H_b` at the current state; empty when `H = ½ Σ kᵢ xᵢ²`
     /// ([`Phs::quadratic_diagonal`]), whose blocks' energies are recomputed from the state where
-    /// they are needed (the same products, so the same numbers, and no pass writing them at
-    /// every step; the discrete gradient reads no energies then).
+    /// they are needed ([`quadratic_energy`], as the system computes them, so the same numbers,
+    /// and no pass writing them at every step; the discrete gradient reads no energies then).
     block_h: Vec<f64>,
     /// The same at the step's new state ([`Phs::block_energies_inplace`]), then summed (as the
     /// initial energy is: [`crate::sums`]) and swapped with `block_h`; empty with `block_h`.
@@ -766,8 +766,8 @@ impl<'a, S: Sink> Simulation<'a, S> {
             let (n, x1, x) = (k.len(), &self.x_new[..k.len()], &self.x[..k.len()]);
             (stored, h_new) = sums::sum2(n, 0.0, |i| {
                 let (k, x1, x) = (k[i], x1[i], x[i]);
-                let hb = 0.5 * k * x1 * x1;
-                (hb - 0.5 * k * x * x, hb)
+                let hb = quadratic_energy(k, x1);
+                (hb - quadratic_energy(k, x), hb)
             });
             // a state that is not finite makes its ½ k x² and so the sum not finite (NaN for
             // k = 0): the finiteness check of the state rides along
@@ -903,7 +903,7 @@ impl<'a, S: Sink> Simulation<'a, S> {
 /// quadratic and diagonal (see `Simulation::block_h`).
 fn block_energy(sys: &Phs, block_h: &[f64], x: &[f64], b: usize) -> f64 {
     match sys.quadratic_diagonal() {
-        Some(k) => 0.5 * k[b] * x[b] * x[b],
+        Some(k) => quadratic_energy(k[b], x[b]),
         None => block_h[b],
     }
 }

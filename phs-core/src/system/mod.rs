@@ -90,7 +90,7 @@ impl EnergyBlock {
     /// Energy of this block for the full state vector `x`.
     pub fn energy(&self, x: &[f64]) -> f64 {
         if let Some(k) = self.quadratic {
-            return 0.5 * k * x[self.start] * x[self.start];
+            return crate::laws::quadratic_energy(k, x[self.start]);
         }
         let xs = &x[self.start..self.start + self.len];
         match &self.law {
@@ -402,8 +402,7 @@ impl Phs {
     /// what a step does with the energies of its new state.
     pub fn block_energies_inplace(&self, x: &[f64], out: &mut [f64]) {
         for q in &self.layout.quadratic {
-            let xi = x[q.state as usize];
-            out[q.block as usize] = 0.5 * q.k * xi * xi;
+            out[q.block as usize] = crate::laws::quadratic_energy(q.k, x[q.state as usize]);
         }
         for b in &self.layout.scalar {
             out[b.block as usize] = b.law.energy(x[b.state as usize]);

@@ -17,6 +17,20 @@ use super::{CoEnergy, SMALLEST_SCALE, StepFailure, Stepper, max_abs2_of};
 use crate::gradient::discrete_gradient;
 use crate::method::Method;
 
+/// The midpoint `(x + x1)/2`, formed one way wherever the step forms it: the linear prediction
+/// writes the midpoint that the residual would, bit for bit.
+#[inline(always)]
+fn midpoint(x: f64, x1: f64) -> f64 {
+    0.5 * (x + x1)
+}
+
+/// One entry of the residual `x1 − x − h f` for `hf = h f`, formed one way for its norm and for
+/// the vector Newton solves with.
+#[inline(always)]
+fn residual_entry(x1: f64, x: f64, hf: f64) -> f64 {
+    x1 - x - hf
+}
+
 /// One discrete-gradient (or midpoint) step from `x` at `t`, as the Newton loop sees it, with
 /// the blocks' energies `H_b(x)`.
 struct OneStage<'a> {
@@ -39,7 +53,7 @@ impl Stages for OneStage<'_> {
         let n = x.len();
         let (r, f, u) = (&mut st.r[..n], &st.f[..n], &u[..n]);
         for i in 0..n {
-            r[i] = u[i] - x[i] - h * f[i];
+            r[i] = residual_entry(u[i], x[i], h * f[i]);
         }
         &st.r
     }
@@ -65,14 +79,14 @@ impl Stepper {
             // with H = ½ Σ kᵢ xᵢ² the discrete gradient is ∇H(x̄) = k x̄, formed with x̄
             let z = &mut self.ws.co_energy_mut()[..n];
             for i in 0..n {
-                let m = 0.5 * (x[i] + cand[i]);
+                let m = midpoint(x[i], cand[i]);
                 xbar[i] = m;
                 z[i] = k[i] * m;
             }
             return self.finish_residual(at, cand, CoEnergy::InWorkspace, out);
         }
         for i in 0..n {
-            xbar[i] = 0.5 * (x[i] + cand[i]);
+            xbar[i] = midpoint(x[i], cand[i]);
         }
         let midpoint = self.method == Method::Midpoint;
         let mut z = std::mem::take(&mut self.z);
@@ -105,7 +119,7 @@ impl Stepper {
             let (a, c, hf) = (x[i], cand[i], h * f[i]);
             out[i] = a + hf;
             // and the larger of |x| and |x1|
-            (c - a - hf, if a.abs() > c.abs() { a } else { c })
+            (residual_entry(c, a, hf), if a.abs() > c.abs() { a } else { c })
         });
         Ok(norm / scale.max(SMALLEST_SCALE))
     }
@@ -156,7 +170,7 @@ impl Stepper {
         newton.solve_mapped(src, x1, |i, y| {
             let a = x[i];
             let c = 2.0 * y - a;
-            let mid = 0.5 * (a + c);
+            let mid = midpoint(a, c);
             xbar[i] = mid;
             z[i] = k[i] * mid;
             c

@@ -256,12 +256,7 @@ impl Stepper {
         out: &mut [f64],
     ) -> Result<(), PhsError> {
         self.stats.evaluations += 1;
-        let given = match z {
-            CoEnergy::Gradient => None,
-            CoEnergy::Given(z) => Some(z),
-            CoEnergy::InWorkspace => Some(&[][..]),
-        };
-        if given.is_some() && !self.measures_co_energy {
+        if !matches!(z, CoEnergy::Gradient) && !self.measures_co_energy {
             // the flow takes `z`, and no block reads `∇H(x)`: skip computing it
             let which = if self.held { BlockSelection::Continuous(&self.periods) } else { BlockSelection::All };
             sys.update_signals(t, x, bs, which, &mut self.ws)?;
