@@ -44,8 +44,9 @@ def steps():
 
 def compile_costs():
     rows = [
-        "| shape | N | elements | graph building | per element | compiling | per element |",
-        "|---|---:|---:|---:|---:|---:|---:|",
+        "| shape | N | elements | graph building | per element | one `add` each, per element "
+        "| compiling | per element |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
     # chain: v, mass, damper, spring per mass and a 0-junction per spring after the first;
     # star: the junction, the mass, the damper and N springs
@@ -56,7 +57,9 @@ def compile_costs():
             if g is None or c is None:
                 continue
             e = count[shape](n)
-            rows.append(f"| {shape} | {n} | {e} | {fmt(g)} | {g / e:.0f} ns | {fmt(c)} | {c / e:.0f} ns |")
+            one = mean_ns("build", f"graph_{shape}_add", str(n))
+            one = "–" if one is None else f"{one / e:.0f} ns"
+            rows.append(f"| {shape} | {n} | {e} | {fmt(g)} | {g / e:.0f} ns | {one} | {fmt(c)} | {c / e:.0f} ns |")
     return "\n".join(rows) + "\n"
 
 

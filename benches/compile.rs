@@ -12,8 +12,37 @@
 //! one large model once: `examples/scale` measures it, one cold run per size.
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use phs::core::compile;
+use phs::core::{BondGraph, compile};
+use phs::elements::{Damper, Mass, Spring};
 use phs_scenarios::reference::{chain, star};
+
+/// The same chain as [`chain`] (same names, order and bonds), its elements added one
+/// [`BondGraph::add`] at a time between the bonds, as a hand-written builder does: each `add`
+/// answers at once whether its name is new, which at 10⁶ elements waits for memory once per
+/// element. `chain` adds them with one `add_all`, which checks the names in one pass.
+fn chain_one_by_one(n: usize) -> phs::core::Result<BondGraph> {
+    let mut g = BondGraph::with_capacity(5 * n, 6 * n);
+    let mut prev = None;
+    for i in 0..n {
+        let v = g.add_one(&format!("v{i}"))?;
+        let mass = g.add(&format!("mass{i}"), Mass::new(1.0))?;
+        let damper = g.add(&format!("damper{i}"), Damper::new(0.5))?;
+        g.bond(v, damper)?;
+        let spring = g.add(&format!("spring{i}"), Spring::new(100.0))?;
+        g.bond(v, mass)?;
+        match prev {
+            None => g.bond(v, spring).map(drop)?,
+            Some(pv) => {
+                let c = g.add_zero(&format!("c{i}"))?;
+                g.bond(pv, c)?;
+                g.bond(c, spring)?;
+                g.bond(c, v)?;
+            }
+        }
+        prev = Some(v);
+    }
+    Ok(g)
+}
 
 /// Keeps freed memory in the process (glibc: no `mmap` for large blocks, no trimming of the
 /// heap), so that each iteration reuses the pages of the last.
@@ -47,6 +76,12 @@ fn bench(c: &mut Criterion) {
             group.bench_with_input(BenchmarkId::new(format!("compile_{shape}"), n), &g, |b, g| {
                 b.iter(|| compile(g).expect("compiles"))
             });
+            if shape == "chain" {
+                assert_eq!(chain_one_by_one(n).expect("valid graph").bonds(), g.bonds(), "the same chain");
+                group.bench_with_input(BenchmarkId::new("graph_chain_add", n), &n, |b, &n| {
+                    b.iter(|| chain_one_by_one(n).expect("valid graph"))
+                });
+            }
         }
     }
     group.finish();

@@ -187,6 +187,15 @@ impl Element {
         Self { kind, type_name: type_name.into() }
     }
 
+    /// A 0-junction (`JunctionKind::Zero`: common effort) or a 1-junction (common flow).
+    pub fn junction(kind: JunctionKind) -> Self {
+        let name = match kind {
+            JunctionKind::Zero => "0",
+            JunctionKind::One => "1",
+        };
+        Self::new(ElementKind::Junction(kind), name)
+    }
+
     /// Number of power ports.
     pub fn power_ports(&self) -> PortCount {
         match &self.kind {

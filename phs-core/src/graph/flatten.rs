@@ -189,12 +189,14 @@ fn flatten_into(graph: &BondGraph, prefix: &str, owner: Option<u32>, out: &mut F
     for idx in g.node_indices() {
         let node = &g[idx];
         let name = format!("{prefix}{}", node.name);
+        // the node takes the name (one allocation per node, not a copy besides)
         let push = |out: &mut FlatModel, kind: FlatKind, port_of: Option<Box<(String, String)>>| {
-            out.nodes.push(FlatNode { name: name.clone(), kind, bonds: Bonds::default(), port_of, owner });
+            out.nodes.push(FlatNode { name, kind, bonds: Bonds::default(), port_of, owner });
             out.nodes.len() - 1
         };
         let target = match &node.element.kind {
             ElementKind::Subsystem(sub) => {
+                let name = format!("{prefix}{}", node.name);
                 out.instances.push((name.clone(), owner));
                 let inst = (out.instances.len() - 1) as u32;
                 Target::Part(flatten_into(sub, &format!("{name}."), Some(inst), out)?)

@@ -206,14 +206,73 @@ impl BondGraph {
         Ok(ElementId(node))
     }
 
+    /// Adds many elements at once, in order: what [`add`](Self::add) does for each, with the
+    /// names checked in one pass after the elements are in. Returns their ids, in order. On an
+    /// invalid or repeated name (the later of two is reported, as `add` would) nothing is added.
+    ///
+    /// Prefer it for large generated models: at 10⁶ elements the name table is far larger than
+    /// the caches, so `add`, which must answer at once whether its name is new, waits for
+    /// memory once per element (building then costs about twice as much per element as at
+    /// 10³); checking all names in one loop lets those waits overlap.
+    ///
+    /// ```
+    /// use phs_core::{BondGraph, Element, JunctionKind};
+    /// let mut g = BondGraph::new();
+    /// let ids = g.add_all((0..3).map(|i| (format!("v{i}"), Element::junction(JunctionKind::One))))?;
+    /// g.bond(ids[0], ids[1])?;
+    /// assert_eq!(g.id("v2"), Some(ids[2]));
+    /// // a repeated name adds nothing
+    /// assert!(g.add_all([("w", Element::junction(JunctionKind::One)), ("v1", Element::junction(JunctionKind::Zero))]).is_err());
+    /// assert_eq!((g.len(), g.id("w")), (3, None));
+    /// # Ok::<(), phs_core::PhsError>(())
+    /// ```
+    pub fn add_all<S: Into<String>, E: IntoElement>(
+        &mut self,
+        elements: impl IntoIterator<Item = (S, E)>,
+    ) -> Result<Vec<ElementId>> {
+        let elements = elements.into_iter();
+        let (lower, _) = elements.size_hint();
+        let mut ids = Vec::with_capacity(lower);
+        let mut hashes = Vec::with_capacity(lower);
+        for (name, element) in elements {
+            let name = name.into();
+            if let Err(e) = check_name(&name) {
+                self.remove_last(&ids);
+                return Err(e);
+            }
+            // hashed now, while the name is in the cache
+            hashes.push(self.names.hash(&name));
+            let element = element.into_element();
+            ids.push(ElementId(self.graph.add_node(Node { name, element, next_port: 0 })));
+        }
+        let graph = &self.graph;
+        let placed = self.names.insert_all(&hashes, |k| ids[k].0, |n, k| graph[n].name == graph[ids[k].0].name);
+        if let Err((k, _)) = placed {
+            let name = self.graph[ids[k].0].name.clone();
+            let batch: std::collections::HashSet<NodeIndex> = ids.iter().map(|id| id.0).collect();
+            self.names.retain(|n| !batch.contains(&n));
+            self.remove_last(&ids);
+            return Err(PhsError::DuplicateName { name });
+        }
+        Ok(ids)
+    }
+
+    /// Removes the nodes just added (no bond touches them yet), last first, so that the graph
+    /// hands out the same indices again.
+    fn remove_last(&mut self, ids: &[ElementId]) {
+        for id in ids.iter().rev() {
+            self.graph.remove_node(id.0);
+        }
+    }
+
     /// Adds a 0-junction (common effort; the flows sum to zero).
     pub fn add_zero(&mut self, name: &str) -> Result<ElementId> {
-        self.add(name, Element::new(ElementKind::Junction(JunctionKind::Zero), "0"))
+        self.add(name, Element::junction(JunctionKind::Zero))
     }
 
     /// Adds a 1-junction (common flow; the efforts sum to zero).
     pub fn add_one(&mut self, name: &str) -> Result<ElementId> {
-        self.add(name, Element::new(ElementKind::Junction(JunctionKind::One), "1"))
+        self.add(name, Element::junction(JunctionKind::One))
     }
 
     /// Adds an exposed port. Inside a subsystem it is where an outer bond attaches; when this
@@ -610,5 +669,50 @@ mod tests {
         let mut c = g.clone();
         c.add("extra", one()).unwrap();
         assert!(c.id("extra").is_some() && g.id("extra").is_none());
+    }
+
+    /// `add_all` adds in order and checks every name as `add` does; an invalid or repeated
+    /// name (against the graph or earlier in the batch) leaves the graph as it was, and the
+    /// graph then goes on handing out the same ids.
+    #[test]
+    fn add_all_is_add_in_order_or_nothing() {
+        let mut g = BondGraph::new();
+        let a = g.add("a", one()).unwrap();
+        let ids = g.add_all((0..2000).map(|i| (format!("n{i}"), one()))).unwrap();
+        assert_eq!(ids.len(), 2000);
+        for (i, &id) in ids.iter().enumerate() {
+            assert_eq!(g.id(&format!("n{i}")), Some(id));
+            assert_eq!(g.name(id), Some(format!("n{i}").as_str()));
+        }
+        assert!(ids.windows(2).all(|w| w[0] < w[1]) && a < ids[0]);
+        let before: Vec<String> = g.elements().map(|(_, n, _)| n.to_owned()).collect();
+        let failures: [(Vec<&str>, &str); 4] = [
+            (vec!["x", "y", "a"], "a"),     // repeats an element already there
+            (vec!["x", "y", "x"], "x"),     // repeats an earlier one of the batch
+            (vec!["x", "y z", "w"], "y z"), // not a name
+            (vec!["x", "n1999", "n1999"], "n1999"),
+        ];
+        for (batch, culprit) in failures {
+            let e = g.add_all(batch.iter().map(|&n| (n, one()))).unwrap_err();
+            let named = match &e {
+                PhsError::DuplicateName { name } | PhsError::InvalidName { name, .. } => name.as_str(),
+                other => panic!("{other:?}"),
+            };
+            assert_eq!(named, culprit);
+            let now: Vec<String> = g.elements().map(|(_, n, _)| n.to_owned()).collect();
+            assert_eq!(now, before);
+            assert_eq!((g.id("x"), g.id("y")), (None, None));
+        }
+        // nothing was left behind: the same ids again, in order, and every name still resolves
+        let more = g.add_all(["x", "y"].map(|n| (n, one()))).unwrap();
+        let single = g.add("z", one()).unwrap();
+        assert!(ids[1999] < more[0] && more[0] < more[1] && more[1] < single);
+        assert_eq!(
+            g.add("x", one()).unwrap_err().to_string(),
+            PhsError::DuplicateName { name: "x".into() }.to_string()
+        );
+        assert_eq!(g.id("n7"), Some(ids[7]));
+        assert_eq!(g.len(), 2004);
+        assert_eq!(g.add_all(Vec::<(String, Element)>::new()).unwrap(), vec![]);
     }
 }

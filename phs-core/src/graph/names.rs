@@ -71,10 +71,52 @@ impl NodeNames {
     /// Like [`find`](Self::find), or the slot where a name of hash `h` goes (after making room
     /// for one more name), for [`insert_at`](Self::insert_at).
     pub fn find_or_slot(&mut self, h: NameHash, is_name: impl Fn(NodeIndex) -> bool) -> Probe {
-        if (self.len + 1) * 4 > self.slots.len() * 3 {
-            self.grow();
-        }
+        self.reserve(self.len + 1);
         self.probe(h, is_name)
+    }
+
+    /// Puts the names of a batch into the table: the `k`-th has hash `hashes[k]` and is node
+    /// `node(k)`; `same_name(n, k)` tells whether node `n` has the `k`-th's name. Stops at the
+    /// first name already present (in the table before, or earlier in the batch) and returns
+    /// its batch position and the node that holds it, with the batch's names before it in the
+    /// table (see [`retain`](Self::retain)).
+    ///
+    /// Why a batch: at 10⁶ names the table is far larger than the caches and each insertion
+    /// waits for memory. Placed one by one between other work ([`BondGraph::add`](super::BondGraph::add))
+    /// those waits add up; in this loop, with the hashes computed beforehand, nothing else
+    /// intervenes, so the processor overlaps the waits of several insertions.
+    pub fn insert_all(
+        &mut self,
+        hashes: &[NameHash],
+        node: impl Fn(usize) -> NodeIndex,
+        same_name: impl Fn(NodeIndex, usize) -> bool,
+    ) -> Result<(), (usize, NodeIndex)> {
+        self.reserve(self.len + hashes.len());
+        for (k, &h) in hashes.iter().enumerate() {
+            match self.probe(h, |n| same_name(n, k)) {
+                Probe::Found(n) => return Err((k, n)),
+                Probe::Vacant(at) => self.insert_at(at, h, node(k)),
+            }
+        }
+        Ok(())
+    }
+
+    /// Keeps only the nodes `keep` accepts (rebuilding the table from the stored hashes: the
+    /// path of an error, which undoes a batch).
+    pub fn retain(&mut self, keep: impl Fn(NodeIndex) -> bool) {
+        let kept: Vec<u64> = self.slots.iter().copied().filter(|&s| s != 0 && keep(Self::node_of(s))).collect();
+        self.slots.fill(0);
+        self.len = kept.len();
+        self.place(kept);
+    }
+
+    /// Makes room for `n` names in all, growing at least twofold when it grows at all.
+    fn reserve(&mut self, n: usize) {
+        if n * 4 > self.slots.len() * 3 {
+            let size = Self::slots_for(n).max(2 * self.slots.len());
+            let old = std::mem::replace(&mut self.slots, vec![0; size]);
+            self.place(old.into_iter().filter(|&s| s != 0));
+        }
     }
 
     /// Puts `node` with hash `h` into the empty slot `at` from [`find_or_slot`](Self::find_or_slot).
@@ -97,7 +139,7 @@ impl NodeNames {
                 return Probe::Vacant(i);
             }
             if (s >> 32) as u32 == h.0 {
-                let node = NodeIndex::new((s & 0xffff_ffff) as usize - 1);
+                let node = Self::node_of(s);
                 if is_name(node) {
                     return Probe::Found(node);
                 }
@@ -106,12 +148,14 @@ impl NodeNames {
         }
     }
 
-    /// Doubles the table (or makes the first one), placing every entry from its stored hash.
-    fn grow(&mut self) {
-        let n = Self::slots_for(self.len + 1).max(2 * self.slots.len());
-        let old = std::mem::replace(&mut self.slots, vec![0; n]);
-        let mask = n - 1;
-        for s in old.into_iter().filter(|&s| s != 0) {
+    fn node_of(slot: u64) -> NodeIndex {
+        NodeIndex::new((slot & 0xffff_ffff) as usize - 1)
+    }
+
+    /// Places entries into empty slots from their stored hashes, never reading a name.
+    fn place(&mut self, entries: impl IntoIterator<Item = u64>) {
+        let mask = self.slots.len() - 1;
+        for s in entries {
             let mut i = (s >> 32) as usize & mask;
             while self.slots[i] != 0 {
                 i = (i + 1) & mask;
