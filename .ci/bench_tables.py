@@ -45,8 +45,8 @@ def steps():
 def compile_costs():
     rows = [
         "| shape | N | elements | graph building | per element | one `add` each, per element "
-        "| compiling | per element |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|",
+        "| compiling | per element | model file, per element |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     # chain: v, mass, damper, spring per mass and a 0-junction per spring after the first;
     # star: the junction, the mass, the damper and N springs
@@ -59,7 +59,11 @@ def compile_costs():
             e = count[shape](n)
             one = mean_ns("build", f"graph_{shape}_add", str(n))
             one = "–" if one is None else f"{one / e:.0f} ns"
-            rows.append(f"| {shape} | {n} | {e} | {fmt(g)} | {g / e:.0f} ns | {one} | {fmt(c)} | {c / e:.0f} ns |")
+            file = mean_ns("build", f"file_{shape}", str(n))
+            file = "–" if file is None else f"{file / e:.0f} ns"
+            rows.append(
+                f"| {shape} | {n} | {e} | {fmt(g)} | {g / e:.0f} ns | {one} | {fmt(c)} | {c / e:.0f} ns | {file} |"
+            )
     return "\n".join(rows) + "\n"
 
 

@@ -1,6 +1,6 @@
-//! Building and compiling cost against model size: chains of N masses, springs and dampers
-//! (5N − 1 elements, 2N states) and stars (one 1-junction with a mass, a damper and N springs),
-//! N = 10³ … 10⁶. The work is linear; time per element is what to watch (`.ci/bench_tables.py`
+//! Building, compiling and model-file reading cost against model size: chains of N masses,
+//! springs and dampers (5N − 1 elements, 2N states) and stars (one 1-junction with a mass, a
+//! damper and N springs), N = 10³ … 10⁶ (files to 10⁵, the reader's size limit being lower). The work is linear; time per element is what to watch (`.ci/bench_tables.py`
 //! computes it), and `cargo run --release --example scale` prints it with the bytes per state.
 //! Run: `cargo bench --bench compile` (add `-- --quick` for a short run).
 //!
@@ -14,7 +14,8 @@
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use phs::core::{BondGraph, compile};
 use phs::elements::{Damper, Mass, Spring};
-use phs_scenarios::reference::{chain, star};
+use phs::model::Model;
+use phs_scenarios::reference::{chain, chain_file, star, star_file};
 
 /// The same chain as [`chain`] (same names, order and bonds), its elements added one
 /// [`BondGraph::add`] at a time between the bonds, as a hand-written builder does: each `add`
@@ -76,6 +77,14 @@ fn bench(c: &mut Criterion) {
             group.bench_with_input(BenchmarkId::new(format!("compile_{shape}"), n), &g, |b, g| {
                 b.iter(|| compile(g).expect("compiles"))
             });
+            // reading the model file of the same graph (parsing, checking, building), up to the
+            // largest file the reader takes (about 6·10⁵ elements)
+            let text = if shape == "chain" { chain_file(n, 1.0, 100.0, 0.5) } else { star_file(n, 1.0, 1.0) };
+            if n <= 100_000 {
+                group.bench_with_input(BenchmarkId::new(format!("file_{shape}"), n), &text, |b, text| {
+                    b.iter(|| Model::from_toml(text, "network.toml").expect("valid file").graph().expect("valid graph"))
+                });
+            }
             if shape == "chain" {
                 assert_eq!(chain_one_by_one(n).expect("valid graph").bonds(), g.bonds(), "the same chain");
                 group.bench_with_input(BenchmarkId::new("graph_chain_add", n), &n, |b, &n| {

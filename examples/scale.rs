@@ -12,14 +12,13 @@
 //! `-- --out book/src/measured/scale.md`).
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::fmt::Write as _;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 use phs::core::compile;
 use phs::model::Model;
 use phs::solvers::{Method, Simulation, SimulationOptions};
-use phs_scenarios::reference::{chain, star};
+use phs_scenarios::reference::{chain, chain_file, star, star_file};
 
 struct Counting;
 static LIVE: AtomicUsize = AtomicUsize::new(0);
@@ -37,41 +36,6 @@ unsafe impl GlobalAlloc for Counting {
 
 #[global_allocator]
 static A: Counting = Counting;
-
-fn chain_toml(n: usize) -> String {
-    let mut s = String::from("name = \"chain\"\n");
-    for i in 0..n {
-        let _ = write!(
-            s,
-            "[[element]]\nname = \"v{i}\"\ntype = \"1\"\n[[element]]\nname = \"mass{i}\"\ntype = \"mass\"\nmass = 1.0\n[[element]]\nname = \"damper{i}\"\ntype = \"damper\"\ndamping = 0.5\n[[element]]\nname = \"spring{i}\"\ntype = \"spring\"\nstiffness = 100.0\n"
-        );
-        let _ =
-            write!(s, "[[bond]]\nfrom = \"v{i}\"\nto = \"mass{i}\"\n[[bond]]\nfrom = \"v{i}\"\nto = \"damper{i}\"\n");
-        if i == 0 {
-            let _ = write!(s, "[[bond]]\nfrom = \"v0\"\nto = \"spring0\"\n");
-        } else {
-            let _ = write!(
-                s,
-                "[[element]]\nname = \"c{i}\"\ntype = \"0\"\n[[bond]]\nfrom = \"v{}\"\nto = \"c{i}\"\n[[bond]]\nfrom = \"c{i}\"\nto = \"spring{i}\"\n[[bond]]\nfrom = \"c{i}\"\nto = \"v{i}\"\n",
-                i - 1
-            );
-        }
-    }
-    s
-}
-
-fn star_toml(n: usize) -> String {
-    let mut s = String::from(
-        "name = \"star\"\n[[element]]\nname = \"v\"\ntype = \"1\"\n[[element]]\nname = \"mass\"\ntype = \"mass\"\nmass = 1.0\n[[element]]\nname = \"damper\"\ntype = \"damper\"\ndamping = 0.1\n[[bond]]\nfrom = \"v\"\nto = \"mass\"\n[[bond]]\nfrom = \"v\"\nto = \"damper\"\n",
-    );
-    for i in 0..n {
-        let _ = write!(
-            s,
-            "[[element]]\nname = \"spring{i}\"\ntype = \"spring\"\nstiffness = 1.0\n[[bond]]\nfrom = \"v\"\nto = \"spring{i}\"\n"
-        );
-    }
-    s
-}
 
 /// Runs `f`; returns its value, the seconds it took and the heap bytes it kept.
 fn timed<T>(f: impl FnOnce() -> T) -> (T, f64, usize) {
@@ -99,7 +63,7 @@ fn main() {
             let elements = g.len();
             let (sys, t_compile, phs_bytes) = timed(|| compile(&g).unwrap());
             drop(g);
-            let text = if shape == "chain" { chain_toml(n) } else { star_toml(n) };
+            let text = if shape == "chain" { chain_file(n, 1.0, 100.0, 0.5) } else { star_file(n, 1.0, 0.1) };
             // A model file is capped at MAX_MODEL_BYTES and MAX_ELEMENTS; larger sizes skip this stage.
             let t_file = (text.len() <= phs::model::MAX_MODEL_BYTES as usize && elements <= phs::model::MAX_ELEMENTS)
                 .then(|| timed(|| Model::from_toml(&text, "scale.toml").unwrap().compile().unwrap()).1);

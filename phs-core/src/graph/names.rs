@@ -8,6 +8,12 @@
 //! the 32 hash bits agree; growing rehashes from the stored bits, never reading a name. The
 //! hash is foldhash's, seeded per process, so crafted names cannot force collisions; the table
 //! is at most three-quarters full, which keeps linear probes short.
+//!
+//! A batch of names ([`BondGraph::add_all`](super::BondGraph::add_all)) is placed in one loop
+//! over hashes computed beforehand ([`NodeNames::insert_all`]): with nothing else between two
+//! insertions the processor overlaps their waits for memory, so a 10⁶-element chain builds at
+//! about the per-element cost of a small one, where one [`add`](super::BondGraph::add) per
+//! element waits once for each.
 
 use std::hash::BuildHasher;
 

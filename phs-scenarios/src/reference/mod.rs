@@ -11,7 +11,7 @@
 //! | [`lossless_oscillator`] | `linear_oscillator.rs` | [`mass_spring_damper_solution`] with `b = 0` |
 //! | [`hardening_oscillator`], [`pendulum`] | `nonlinear_oscillators.rs` | none (compared with a fine Gauss 3 run) |
 //! | [`mass_spring_damper`], [`series_rlc`], [`dc_motor`], [`modulated_lever`] | `driven.rs` | none |
-//! | [`chain`], [`hardening_chain`], [`star`] | `networks.rs` | none (scale and benchmarks) |
+//! | [`chain`], [`hardening_chain`], [`star`] (and their model files [`chain_file`], [`star_file`]) | `networks.rs` | none (scale and benchmarks) |
 //!
 //! [`ORDER_TEST_STEPS`], the steps at which every integrator shows its nominal order against
 //! [`mass_spring_damper_solution`], sits with them in `linear_oscillator.rs`.
@@ -38,5 +38,5 @@ mod nonlinear_oscillators;
 
 pub use driven::{DcMotor, dc_motor, mass_spring_damper, modulated_lever, series_rlc};
 pub use linear_oscillator::{ORDER_TEST_STEPS, damped_oscillator, lossless_oscillator, mass_spring_damper_solution};
-pub use networks::{chain, hardening_chain, star};
+pub use networks::{chain, chain_file, hardening_chain, star, star_file};
 pub use nonlinear_oscillators::{hardening_oscillator, pendulum};

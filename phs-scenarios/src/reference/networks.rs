@@ -1,6 +1,8 @@
 //! Networks of any size, for the scale tests and the benchmarks: chains of masses (linear or
 //! hardening springs) and a star of springs on one junction.
 
+use std::fmt::Write as _;
+
 use phs_core::{BondGraph, Element, IntoElement, JunctionKind, Result};
 use phs_elements::{Damper, HardeningSpring, Mass, Spring};
 
@@ -79,4 +81,102 @@ pub fn star(n: usize, k: f64, b: f64) -> Result<BondGraph> {
         g.bond(v, s)?;
     }
     Ok(g)
+}
+
+/// The model file of [`chain`]`(n, m, k, b, &[])`: the same elements, in the same order, and
+/// the same bonds, written as `[[element]]` and `[[bond]]` tables (what the `compile` bench and
+/// `examples/scale` read back to time parsing).
+pub fn chain_file(n: usize, m: f64, k: f64, b: f64) -> String {
+    let mut s = String::from("name = \"chain\"\n");
+    let element = |s: &mut String, name: &str, kind: &str, field: Option<(&str, f64)>| {
+        let _ = write!(s, "[[element]]\nname = \"{name}\"\ntype = \"{kind}\"\n");
+        if let Some((key, value)) = field {
+            let _ = writeln!(s, "{key} = {value:?}");
+        }
+    };
+    let bond = |s: &mut String, from: &str, to: &str| {
+        let _ = write!(s, "[[bond]]\nfrom = \"{from}\"\nto = \"{to}\"\n");
+    };
+    for i in 0..n {
+        let (v, mass, damper, spring, c) =
+            (format!("v{i}"), format!("mass{i}"), format!("damper{i}"), format!("spring{i}"), format!("c{i}"));
+        element(&mut s, &v, "1", None);
+        element(&mut s, &mass, "mass", Some(("mass", m)));
+        if b > 0.0 {
+            element(&mut s, &damper, "damper", Some(("damping", b)));
+        }
+        element(&mut s, &spring, "spring", Some(("stiffness", k)));
+        if i > 0 {
+            element(&mut s, &c, "0", None);
+        }
+        if b > 0.0 {
+            bond(&mut s, &v, &damper);
+        }
+        bond(&mut s, &v, &mass);
+        if i == 0 {
+            bond(&mut s, &v, &spring);
+        } else {
+            bond(&mut s, &format!("v{}", i - 1), &c);
+            bond(&mut s, &c, &spring);
+            bond(&mut s, &c, &v);
+        }
+    }
+    s
+}
+
+/// The model file of [`star`]`(n, k, b)`: the same elements, in the same order, and the same
+/// bonds.
+pub fn star_file(n: usize, k: f64, b: f64) -> String {
+    let mut s = format!(
+        "name = \"star\"\n[[element]]\nname = \"v\"\ntype = \"1\"\n\
+         [[element]]\nname = \"mass\"\ntype = \"mass\"\nmass = 1.0\ninitial = 1.0\n\
+         [[element]]\nname = \"damper\"\ntype = \"damper\"\ndamping = {b:?}\n\
+         [[bond]]\nfrom = \"v\"\nto = \"mass\"\n[[bond]]\nfrom = \"v\"\nto = \"damper\"\n"
+    );
+    for i in 0..n {
+        let _ = write!(
+            s,
+            "[[element]]\nname = \"spring{i}\"\ntype = \"spring\"\nstiffness = {k:?}\n[[bond]]\nfrom = \"v\"\nto = \"spring{i}\"\n"
+        );
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use phs::model::Model;
+
+    /// The element names in order and the bonds (by names and ports) of a graph.
+    fn shape(g: &BondGraph) -> (Vec<String>, Vec<(String, usize, String, usize)>) {
+        let name = |id| g.name(id).expect("an element of the graph").to_owned();
+        let elements = g.elements().map(|(_, n, _)| n.to_owned()).collect();
+        let bonds = g.bonds().into_iter().map(|b| (name(b.from), b.from_port, name(b.to), b.to_port)).collect();
+        (elements, bonds)
+    }
+
+    /// The model files read back into the graphs the builders make, and compile to the same
+    /// system (states, matrices, initial state).
+    #[test]
+    fn the_model_files_are_the_built_networks() {
+        for (text, built) in [
+            (chain_file(4, 1.0, 100.0, 0.5), chain(4, 1.0, 100.0, 0.5, &[]).unwrap()),
+            (chain_file(3, 2.0, 10.0, 0.0), chain(3, 2.0, 10.0, 0.0, &[]).unwrap()),
+            (star_file(5, 3.0, 0.25), star(5, 3.0, 0.25).unwrap()),
+        ] {
+            let read = Model::from_toml(&text, "network.toml").unwrap().graph().unwrap();
+            assert_eq!(shape(&read), shape(&built));
+            let (a, b) = (phs_core::compile(&read).unwrap(), phs_core::compile(&built).unwrap());
+            assert_eq!(a.state_names(), b.state_names());
+            assert_eq!(a.initial_state(), b.initial_state());
+            let x: Vec<f64> = (0..a.n_states()).map(|i| 0.1 * i as f64 - 0.2).collect();
+            assert_eq!(a.hamiltonian(&x), b.hamiltonian(&x));
+            let rate = |sys: &phs_core::Phs| {
+                let mut xdot = vec![0.0; sys.n_states()];
+                sys.rhs(0.0, &x, &sys.initial_block_state(), &mut sys.workspace(), &mut xdot).unwrap();
+                xdot
+            };
+            assert_eq!(rate(&a), rate(&b));
+        }
+    }
 }
