@@ -263,8 +263,11 @@ pub(crate) fn analyse(m: &FlatModel) -> Analysis {
     // bonds whose own rule failed: no arbitrary stroke for them in step 4
     let mut failed = vec![false; nb];
 
-    // 1. fixed causality
-    for (n, node) in m.nodes.iter().enumerate() {
+    // 1. fixed causality (sources, open ports, direct PHS), in node order
+    let mut fixing: Vec<usize> = m.special.sources.iter().chain(&m.special.directs).copied().collect();
+    fixing.sort_unstable();
+    for n in fixing {
+        let node = &m.nodes[n];
         let fixed: Vec<(usize, bool)> = match &node.kind {
             FlatKind::Source(src) => vec![(node.bonds[0].0, src.kind == Variable::Effort)],
             FlatKind::External(v) => vec![(node.bonds[0].0, *v == Variable::Effort)],

@@ -195,7 +195,7 @@ impl<'a> Equations<'a> {
 
     fn ratio(&self, n: usize, inverse: bool) -> Scale {
         let k = if inverse { -1 } else { 1 };
-        match (&self.m.nodes[n].kind, self.layout.ratio_atom[n]) {
+        match (&self.m.nodes[n].kind, self.layout.signal_in[n]) {
             (FlatKind::Transformer(Ratio::Constant(r)) | FlatKind::Gyrator(Ratio::Constant(r)), _) => {
                 Scale::constant(if inverse { 1.0 / r } else { *r })
             }

@@ -36,16 +36,26 @@ pub(crate) struct Layout {
     pub n_inputs: usize,
     pub signal_start: Vec<usize>,
     pub n_signals: usize,
-    pub ratio_atom: Vec<Option<usize>>,
-    pub source_signal: Vec<Option<usize>>,
-    pub resistor_signals: Vec<Vec<usize>>,
-    pub direct_signals: Vec<Vec<usize>>,
+    /// Per node: the signal feeding a modulated transformer's or gyrator's ratio, or a
+    /// signal-driven source's value.
+    pub signal_in: Vec<Option<usize>>,
+    /// Per node: the signals feeding a resistive law's or a direct PHS's modulation inputs.
+    pub modulation_signals: Vec<Vec<usize>>,
     pub block_inputs: Vec<Vec<BlockInputRef>>,
-    /// Per direct node: (J, R, G) entries with their coefficients.
-    pub direct: Vec<Option<DirectEntries>>,
-    /// Per direct node: first fill atom of (J, R, G).
-    pub direct_fill: Vec<[usize; 3]>,
+    /// Per direct node: its entries and fill atoms. Boxed, like every per-node table here
+    /// kept small, so that the other nodes pay one pointer: these tables are allocated and
+    /// written for every node, and at 10⁶ elements each byte per node is megabytes.
+    pub direct: Vec<Option<Box<DirectLayout>>>,
     pub n_atoms: usize,
+}
+
+/// The layout of a direct PHS element.
+#[derive(Debug, Clone)]
+pub(crate) struct DirectLayout {
+    /// (J, R, G) entries with their coefficients.
+    pub entries: DirectEntries,
+    /// First fill atom of (J, R, G).
+    pub fill: [usize; 3],
 }
 
 impl Layout {
@@ -60,13 +70,10 @@ impl Layout {
             n_inputs: 0,
             signal_start: vec![NONE; nn],
             n_signals: 0,
-            ratio_atom: vec![None; nn],
-            source_signal: vec![None; nn],
-            resistor_signals: vec![Vec::new(); nn],
-            direct_signals: vec![Vec::new(); nn],
+            signal_in: vec![None; nn],
+            modulation_signals: vec![Vec::new(); nn],
             block_inputs: vec![Vec::new(); nn],
             direct: vec![None; nn],
-            direct_fill: vec![[NONE; 3]; nn],
             n_atoms: 0,
         };
         for (n, node) in m.nodes.iter().enumerate() {
@@ -96,12 +103,13 @@ impl Layout {
         }
         // atoms: the signals first (atom k = signal k), then direct-matrix fill values
         l.n_atoms = l.n_signals;
-        for (n, node) in m.nodes.iter().enumerate() {
-            if let FlatKind::Direct(d) = &node.kind {
+        for &n in &m.special.directs {
+            if let FlatKind::Direct(d) = &m.nodes[n].kind {
                 let mats = [d.interconnection(), d.dissipation(), d.input_matrix()];
                 let mut lists: DirectEntries = Default::default();
+                let mut fill = [NONE; 3];
                 for (k, mat) in mats.iter().enumerate() {
-                    l.direct_fill[n][k] = l.n_atoms;
+                    fill[k] = l.n_atoms;
                     match mat {
                         Matrix::Constant { entries, .. } => {
                             lists[k] = entries.iter().map(|&(i, j, v)| (i, j, Coef::Const(v))).collect();
@@ -116,7 +124,7 @@ impl Layout {
                         }
                     }
                 }
-                l.direct[n] = Some(lists);
+                l.direct[n] = Some(Box::new(DirectLayout { entries: lists, fill }));
             }
         }
         l.resolve_links(m)?;
@@ -195,12 +203,10 @@ impl Layout {
                 continue;
             }
             match &m.nodes[n].kind {
-                FlatKind::Transformer(_) | FlatKind::Gyrator(_) if !signals.is_empty() => {
-                    self.ratio_atom[n] = Some(signals[0])
+                FlatKind::Transformer(_) | FlatKind::Gyrator(_) | FlatKind::Source(_) if !signals.is_empty() => {
+                    self.signal_in[n] = Some(signals[0])
                 }
-                FlatKind::Source(_) if !signals.is_empty() => self.source_signal[n] = Some(signals[0]),
-                FlatKind::Resistor(_) => self.resistor_signals[n] = signals,
-                FlatKind::Direct(_) => self.direct_signals[n] = signals,
+                FlatKind::Resistor(_) | FlatKind::Direct(_) => self.modulation_signals[n] = signals,
                 _ => {}
             }
         }
@@ -213,6 +219,11 @@ impl Layout {
             DirectMatrix::R => 1,
             DirectMatrix::G => 2,
         };
-        self.direct[n].as_ref().map(|l| l[k].clone()).unwrap_or_default()
+        self.direct[n].as_ref().map(|l| l.entries[k].clone()).unwrap_or_default()
+    }
+
+    /// The first fill atom of (J, R, G) of direct node `n`.
+    pub fn direct_fill(&self, n: usize) -> [usize; 3] {
+        self.direct[n].as_ref().map_or([NONE; 3], |l| l.fill)
     }
 }

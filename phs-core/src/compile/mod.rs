@@ -57,7 +57,8 @@ fn division(m: &FlatModel, setter: &[usize], n: usize) -> Option<(Ratio, bool)> 
 
 /// A two-port whose causality divides by its ratio needs a nonzero constant ratio.
 fn check_divisions(m: &FlatModel, setter: &[usize]) -> Result<()> {
-    for (n, node) in m.nodes.iter().enumerate() {
+    for &n in &m.special.two_ports {
+        let node = &m.nodes[n];
         let Some((ratio, divides)) = division(m, setter, n) else { continue };
         if divides && ratio == Ratio::Constant(0.0) {
             return Err(PhsError::NonPhysicalParameter {
@@ -144,7 +145,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                     element: node.name.clone(),
                     law: r.law.clone(),
                     form,
-                    signals: l.resistor_signals[idx].clone(),
+                    signals: l.modulation_signals[idx].clone(),
                     linear,
                 });
                 book(Member::Dissipator(resistors.len() - 1));
@@ -157,9 +158,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                         s.kind,
                         match &s.drive {
                             Drive::Time(f) => InputDrive::Time(f.clone()),
-                            Drive::Signal => {
-                                InputDrive::Signal(l.source_signal[idx].expect("linked (checked by layout)"))
-                            }
+                            Drive::Signal => InputDrive::Signal(l.signal_in[idx].expect("linked (checked by layout)")),
                             Drive::External => InputDrive::External,
                         },
                     ),
@@ -216,13 +215,13 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                 let mut fills = Vec::new();
                 for (k, mat) in [d.interconnection(), d.dissipation(), d.input_matrix()].into_iter().enumerate() {
                     if mat.fill_len() > 0 {
-                        fills.push((l.direct_fill[idx][k], mat.clone()));
+                        fills.push((l.direct_fill(idx)[k], mat.clone()));
                     }
                 }
                 directs.push(DirectSlot {
                     element: node.name.clone(),
                     states: off..off + nd,
-                    signals: l.direct_signals[idx].clone(),
+                    signals: l.modulation_signals[idx].clone(),
                     fills,
                 });
                 // the dissipators are the resistive elements, then every direct PHS
@@ -237,7 +236,8 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
     let mut signal_names = Vec::with_capacity(l.n_signals);
     let mut signal_owner = Vec::with_capacity(l.n_signals);
     let mut block_nodes = Vec::new();
-    for (idx, node) in m.nodes.iter().enumerate() {
+    for &idx in &m.special.blocks {
+        let node = &m.nodes[idx];
         if let FlatKind::Block(b) = &node.kind {
             for o in b.outputs() {
                 signal_names.push(b.signal_name(&node.name, &o));
@@ -252,11 +252,12 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
     let mut atom_names = signal_names.clone();
     atom_names.resize(l.n_atoms, String::new());
     let mut modulated_fill = vec![false; l.n_atoms];
-    for (idx, node) in m.nodes.iter().enumerate() {
+    for &idx in &m.special.directs {
+        let node = &m.nodes[idx];
         if let FlatKind::Direct(d) = &node.kind {
             for (k, mat) in [d.interconnection(), d.dissipation(), d.input_matrix()].into_iter().enumerate() {
                 if let crate::direct::Matrix::Function { pattern, .. } = mat {
-                    let base = l.direct_fill[idx][k];
+                    let base = l.direct_fill(idx)[k];
                     for (p, &(i, j)) in pattern.iter().enumerate() {
                         atom_names[base + p] = format!("{}.{}[{i},{j}]", node.name, ["J", "R", "G"][k]);
                         modulated_fill[base + p] = !d.modulation_names().is_empty();
@@ -338,7 +339,8 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
     // power probes on the ports of modulated two-ports (energy routed by modulation)
     let mut probe_rows = Vec::new();
     let mut modulated = Vec::new();
-    for (idx, node) in m.nodes.iter().enumerate() {
+    for &idx in &m.special.two_ports {
+        let node = &m.nodes[idx];
         if let FlatKind::Transformer(Ratio::Signal) | FlatKind::Gyrator(Ratio::Signal) = node.kind {
             for &(b, _) in &node.bonds[..2] {
                 probe_rows.push(eq.take(Var::E(b))?);
@@ -349,7 +351,8 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
     }
     // and on the outer bond of every subsystem port: power into the subsystem
     let mut boundary = Vec::new();
-    for (idx, node) in m.nodes.iter().enumerate() {
+    for &idx in &m.special.port_junctions {
+        let node = &m.nodes[idx];
         if let Some((inst, port)) = node.port_of.as_deref() {
             let b = m.bond_at(idx, 1).expect("validated: port junctions have their outer bond");
             probe_rows.push(eq.take(Var::E(b))?);
@@ -385,7 +388,8 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
         let names: Vec<&str> = loop_set.iter().map(|&k| resistors[k].element.as_str()).collect();
         notes.push(format!("resistive algebraic loop among {names:?}, solved by Newton at each evaluation"));
     }
-    for (idx, node) in m.nodes.iter().enumerate() {
+    for &idx in &m.special.two_ports {
+        let node = &m.nodes[idx];
         if let Some((Ratio::Signal, true)) = division(m, setter, idx) {
             notes.push(format!(
                 "'{}' divides by its modulated ratio in this causality; a zero ratio would be singular (swap its ports to avoid it)",

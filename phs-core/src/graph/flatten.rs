@@ -116,6 +116,25 @@ pub(crate) struct FlatModel {
     /// Each embedded subsystem instance in the order its expansion began (outer ones before
     /// the ones nested in them): its path and the instance it is nested in.
     pub instances: Vec<(String, Option<u32>)>,
+    /// The nodes of the kinds the compiler looks for after its main pass, each list in node
+    /// order, so that those passes cost nothing for the nodes they skip (at 10⁶ elements one
+    /// pass over every node reads hundreds of megabytes).
+    pub special: SpecialNodes,
+}
+
+/// See [`FlatModel::special`].
+#[derive(Debug, Clone, Default)]
+pub(crate) struct SpecialNodes {
+    /// Signal blocks (signal-port relays included).
+    pub blocks: Vec<usize>,
+    /// Direct PHS elements.
+    pub directs: Vec<usize>,
+    /// Transformers and gyrators, constant or modulated.
+    pub two_ports: Vec<usize>,
+    /// The port junctions of embedded subsystems (nodes with [`FlatNode::port_of`]).
+    pub port_junctions: Vec<usize>,
+    /// Sources and open ports (external inputs): the causality they fix comes first.
+    pub sources: Vec<usize>,
 }
 
 impl FlatModel {
@@ -191,8 +210,20 @@ fn flatten_into(graph: &BondGraph, prefix: &str, owner: Option<u32>, out: &mut F
         let name = format!("{prefix}{}", node.name);
         // the node takes the name (one allocation per node, not a copy besides)
         let push = |out: &mut FlatModel, kind: FlatKind, port_of: Option<Box<(String, String)>>| {
+            let i = out.nodes.len();
+            let special = &mut out.special;
+            match kind {
+                FlatKind::Block(_) => special.blocks.push(i),
+                FlatKind::Direct(_) => special.directs.push(i),
+                FlatKind::Transformer(_) | FlatKind::Gyrator(_) => special.two_ports.push(i),
+                FlatKind::Source(_) | FlatKind::External(_) => special.sources.push(i),
+                _ => {}
+            }
+            if port_of.is_some() {
+                special.port_junctions.push(i);
+            }
             out.nodes.push(FlatNode { name, kind, bonds: Bonds::default(), port_of, owner });
-            out.nodes.len() - 1
+            i
         };
         let target = match &node.element.kind {
             ElementKind::Subsystem(sub) => {
