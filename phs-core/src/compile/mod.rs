@@ -90,7 +90,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
     let mut rd_rows = vec![LinComb::default(); n];
 
     let mut states = vec![StateInfo { name: String::new(), element: String::new() }; n];
-    let mut energy = Vec::new();
+    let mut energy = Vec::with_capacity(n); // at most one block per state
     let mut initial = vec![0.0; n];
     let mut resistors = Vec::with_capacity(nr);
     let mut inputs = Vec::with_capacity(ni);

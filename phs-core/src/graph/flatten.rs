@@ -230,7 +230,7 @@ fn flatten_into(graph: &BondGraph, prefix: &str, owner: Option<u32>, out: &mut F
                 let name = format!("{prefix}{}", node.name);
                 out.instances.push((name.clone(), owner));
                 let inst = (out.instances.len() - 1) as u32;
-                Target::Part(flatten_into(sub, &format!("{name}."), Some(inst), out)?)
+                Target::Part(Box::new(flatten_into(sub, &format!("{name}."), Some(inst), out)?))
             }
             ElementKind::SignalPort(direction, default) => {
                 let open = top && *direction == SignalDirection::Input;
@@ -278,10 +278,16 @@ fn flatten_into(graph: &BondGraph, prefix: &str, owner: Option<u32>, out: &mut F
         out.parts.push((prefix.trim_end_matches('.').to_owned(), out.bonds.len()));
     }
     let mut fed: std::collections::HashSet<usize> = std::collections::HashSet::new();
-    let mut edges: Vec<_> = g.edge_references().collect();
-    edges.sort_by_key(|e| match e.weight() {
+    // in the order they were made: the order of their indices, as a graph never removes a
+    // bond or link (sorted only should that change; a sort would allocate its scratch)
+    let order = |e: &petgraph::stable_graph::EdgeReference<'_, Edge>| match e.weight() {
         Edge::Bond { order, .. } | Edge::Signal { order, .. } => *order,
-    });
+    };
+    let mut edges = Vec::with_capacity(g.edge_count());
+    edges.extend(g.edge_references());
+    if !edges.is_sorted_by_key(order) {
+        edges.sort_by_key(order);
+    }
     for e in edges {
         match e.weight() {
             Edge::Bond { from_port, to_port, .. } => {
@@ -341,8 +347,10 @@ fn flatten_into(graph: &BondGraph, prefix: &str, owner: Option<u32>, out: &mut F
     Ok(own)
 }
 
+/// What a node of the graph became: a flat node, or (a subsystem) the boundary of its inside,
+/// boxed so that the table of every node's target stays two words a node.
 #[derive(Debug, Clone)]
 enum Target {
     Node(usize),
-    Part(Boundary),
+    Part(Box<Boundary>),
 }

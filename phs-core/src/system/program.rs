@@ -24,6 +24,16 @@ impl SparseProgram {
     /// order of [`Known`], so rows come out sorted by column).
     pub fn from_rows(rows: &[LinComb], col_of: impl Fn(Known) -> usize) -> Self {
         let mut p = SparseProgram { nrows: rows.len(), constant: true, ..Default::default() };
+        // sized once (a term at most opens a column and a monomial), not grown by doubling:
+        // at 10⁶ elements the copies of growing were as much memory as the program itself
+        let terms: usize = rows.iter().map(|r| r.terms.len()).sum();
+        let factors: usize = rows.iter().flat_map(|r| &r.terms).map(|t| t.factors.len()).sum();
+        p.row_start.reserve_exact(rows.len() + 1);
+        p.col.reserve_exact(terms);
+        p.mono_start.reserve_exact(terms + 1);
+        p.coef.reserve_exact(terms);
+        p.fac_start.reserve_exact(terms + 1);
+        p.factors.reserve_exact(factors);
         p.row_start.push(0);
         p.mono_start.push(0);
         p.fac_start.push(0);
