@@ -64,8 +64,10 @@ fn keep_freed_memory() {
 fn bench(c: &mut Criterion) {
     keep_freed_memory();
     let mut group = c.benchmark_group("build");
-    group.sample_size(10);
     for n in [1_000usize, 10_000, 100_000, 1_000_000] {
+        // the small sizes take milliseconds an iteration, where this virtual machine's
+        // interruptions show: more samples keep their means steady
+        group.sample_size(if n <= 10_000 { 50 } else { 10 });
         for (shape, build) in
             [("chain", (|n| chain(n, 1.0, 100.0, 0.5, &[])) as fn(usize) -> _), ("star", |n| star(n, 1.0, 1.0))]
         {

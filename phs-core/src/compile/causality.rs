@@ -36,7 +36,7 @@ struct Conflict {
 }
 
 struct Scap<'a> {
-    m: &'a FlatModel,
+    m: &'a FlatModel<'a>,
     setter: Vec<Option<usize>>,
     origin: Vec<usize>,
     log: Vec<usize>,

@@ -28,7 +28,7 @@ pub(crate) enum Var {
 }
 
 pub(crate) struct Equations<'a> {
-    m: &'a FlatModel,
+    m: &'a FlatModel<'a>,
     setter: &'a [usize],
     layout: &'a Layout,
     /// One slot per bond variable (`2b` effort, `2b + 1` flow). A junction passes its common
@@ -47,7 +47,7 @@ enum Slot {
 }
 
 impl<'a> Equations<'a> {
-    pub fn new(m: &'a FlatModel, setter: &'a [usize], layout: &'a Layout) -> Self {
+    pub fn new(m: &'a FlatModel<'a>, setter: &'a [usize], layout: &'a Layout) -> Self {
         let nb = m.bonds.len();
         Self {
             m,

@@ -20,11 +20,14 @@ use crate::element::{ElementKind, JunctionKind, Ratio, Resistor, Source, Storage
 use crate::error::{PhsError, Result};
 use crate::signal::{SignalBlock, SignalDirection, SignalRelay};
 
+/// What a flat node is. The common one-ports borrow their description from the graph (the
+/// flat model lives only while the graph is compiled): no copy, and no reference count to
+/// raise and lower, per element.
 #[derive(Debug, Clone)]
-pub(crate) enum FlatKind {
-    Storage(Storage),
-    Resistor(Resistor),
-    Source(Source),
+pub(crate) enum FlatKind<'g> {
+    Storage(&'g Storage),
+    Resistor(&'g Resistor),
+    Source(&'g Source),
     Transformer(Ratio),
     Gyrator(Ratio),
     Junction(JunctionKind),
@@ -36,9 +39,9 @@ pub(crate) enum FlatKind {
 pub(crate) type FlatQuantity = LinkQuantity;
 
 #[derive(Debug, Clone)]
-pub(crate) struct FlatNode {
+pub(crate) struct FlatNode<'g> {
     pub name: String,
-    pub kind: FlatKind,
+    pub kind: FlatKind<'g>,
     /// Incident bonds as (bond index, port index), sorted by port.
     pub bonds: Bonds,
     /// For a port junction of a subsystem: (instance name, port name) for messages.
@@ -102,8 +105,8 @@ pub(crate) struct FlatLink {
 }
 
 #[derive(Debug, Clone, Default)]
-pub(crate) struct FlatModel {
-    pub nodes: Vec<FlatNode>,
+pub(crate) struct FlatModel<'g> {
+    pub nodes: Vec<FlatNode<'g>>,
     pub bonds: Vec<FlatBond>,
     pub links: Vec<FlatLink>,
     /// The top-level graph's bonds are `bonds[top_bonds..]`, in the order they were made
@@ -137,7 +140,7 @@ pub(crate) struct SpecialNodes {
     pub sources: Vec<usize>,
 }
 
-impl FlatModel {
+impl FlatModel<'_> {
     /// The bond at `port` of node `n`.
     pub fn bond_at(&self, n: usize, port: usize) -> Option<usize> {
         // sorted by port: a binary search, so a junction of 10⁵ bonds costs O(log n) a lookup
@@ -156,7 +159,7 @@ impl FlatModel {
 }
 
 /// Expands `graph` (and its subsystems, recursively) into a flat model.
-pub(crate) fn flatten(graph: &BondGraph) -> Result<FlatModel> {
+pub(crate) fn flatten(graph: &BondGraph) -> Result<FlatModel<'_>> {
     let mut out = FlatModel::default();
     flatten_into(graph, "", None, &mut out)?;
     // incident bonds per node, by counting sort (no allocation per node)
@@ -198,7 +201,12 @@ struct Boundary {
 
 /// Flattens `graph` into `out`; returns its boundary (the flat nodes its ports became).
 /// `owner` is the instance `graph` is the inside of (`None` for the top level).
-fn flatten_into(graph: &BondGraph, prefix: &str, owner: Option<u32>, out: &mut FlatModel) -> Result<Boundary> {
+fn flatten_into<'g>(
+    graph: &'g BondGraph,
+    prefix: &str,
+    owner: Option<u32>,
+    out: &mut FlatModel<'g>,
+) -> Result<Boundary> {
     let top = owner.is_none();
     let g = graph.raw();
     out.nodes.reserve(g.node_count());
@@ -209,7 +217,7 @@ fn flatten_into(graph: &BondGraph, prefix: &str, owner: Option<u32>, out: &mut F
         let node = &g[idx];
         let name = format!("{prefix}{}", node.name);
         // the node takes the name (one allocation per node, not a copy besides)
-        let push = |out: &mut FlatModel, kind: FlatKind, port_of: Option<Box<(String, String)>>| {
+        let push = |out: &mut FlatModel<'g>, kind: FlatKind<'g>, port_of: Option<Box<(String, String)>>| {
             let i = out.nodes.len();
             let special = &mut out.special;
             match kind {
@@ -254,9 +262,9 @@ fn flatten_into(graph: &BondGraph, prefix: &str, owner: Option<u32>, out: &mut F
                 own.ports.push(i);
                 Target::Node(i)
             }
-            ElementKind::Storage(s) => Target::Node(push(out, FlatKind::Storage(s.clone()), None)),
-            ElementKind::Resistor(r) => Target::Node(push(out, FlatKind::Resistor(r.clone()), None)),
-            ElementKind::Source(s) => Target::Node(push(out, FlatKind::Source(s.clone()), None)),
+            ElementKind::Storage(s) => Target::Node(push(out, FlatKind::Storage(s), None)),
+            ElementKind::Resistor(r) => Target::Node(push(out, FlatKind::Resistor(r), None)),
+            ElementKind::Source(s) => Target::Node(push(out, FlatKind::Source(s), None)),
             ElementKind::Transformer(r) => Target::Node(push(out, FlatKind::Transformer(*r), None)),
             ElementKind::Gyrator(r) => Target::Node(push(out, FlatKind::Gyrator(*r), None)),
             ElementKind::Junction(j) => Target::Node(push(out, FlatKind::Junction(*j), None)),
