@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """Turns the last criterion run of the `steps` and `compile` benches into the Markdown tables
 the book includes (book/src/measured/*.md): the library against the hand-written baselines, and
-the cost per element of building and compiling. Ratios come from one run of each bench.
+the cost per element of building, compiling and reading a model file. Ratios come from one run
+of each bench. Each entry is criterion's median: this virtual machine has interruptions that
+pull a mean of ten samples far off, and the median of the same samples stays put.
 
     cargo bench --bench steps && cargo bench --bench compile && python3 .ci/bench_tables.py
 """
@@ -14,11 +16,11 @@ crit = root / "target" / "criterion"
 out = root / "book" / "src" / "measured"
 
 
-def mean_ns(*parts):
+def median_ns(*parts):
     f = crit.joinpath(*parts, "new", "estimates.json")
     if not f.is_file():
         return None
-    return json.loads(f.read_text())["mean"]["point_estimate"]
+    return json.loads(f.read_text())["median"]["point_estimate"]
 
 
 def fmt(ns):
@@ -35,7 +37,7 @@ def steps():
         ("hardening_chain_steps", "newton_tridiagonal", "hardening"),
     ):
         for n in (10, 1000, 100000, 1000000):
-            lib, ref = mean_ns(group, "discrete_gradient", str(n)), mean_ns(group, base, str(n))
+            lib, ref = median_ns(group, "discrete_gradient", str(n)), median_ns(group, base, str(n))
             if lib is None or ref is None:
                 continue
             rows.append(f"| {label} | {n} | {fmt(lib)} | {fmt(ref)} | {lib / ref:.2f}× |")
@@ -53,13 +55,13 @@ def compile_costs():
     count = {"chain": lambda n: 5 * n - 1, "star": lambda n: n + 3}
     for shape in ("chain", "star"):
         for n in (1000, 10000, 100000, 1000000):
-            g, c = mean_ns("build", f"graph_{shape}", str(n)), mean_ns("build", f"compile_{shape}", str(n))
+            g, c = median_ns("build", f"graph_{shape}", str(n)), median_ns("build", f"compile_{shape}", str(n))
             if g is None or c is None:
                 continue
             e = count[shape](n)
-            one = mean_ns("build", f"graph_{shape}_add", str(n))
+            one = median_ns("build", f"graph_{shape}_add", str(n))
             one = "–" if one is None else f"{one / e:.0f} ns"
-            file = mean_ns("build", f"file_{shape}", str(n))
+            file = median_ns("build", f"file_{shape}", str(n))
             file = "–" if file is None else f"{file / e:.0f} ns"
             rows.append(
                 f"| {shape} | {n} | {e} | {fmt(g)} | {g / e:.0f} ns | {one} | {fmt(c)} | {c / e:.0f} ns | {file} |"

@@ -2,8 +2,9 @@
 //!
 //! For chains (N masses, springs, dampers: 2N states) and stars (one 1-junction carrying a mass,
 //! a damper and N springs: N + 1 states), from 10³ to 10⁶ elements, prints the time per element of
-//! each stage and the bytes per state of the compiled system and of the stepper (the heap bytes
-//! each keeps, counted by a global allocator). The stepper's set-up includes its first step,
+//! each stage, the compiler's peak working memory per element (beyond the graph it reads), and
+//! the bytes per state of the compiled system and of the stepper (the heap bytes each keeps,
+//! counted by a global allocator). The stepper's set-up includes its first step,
 //! which computes the sparse LU's numeric factors. A model file is capped at 64 MiB and 2·10⁶
 //! elements: larger sizes show "–" in the model-file column (which includes compiling).
 //!
@@ -22,10 +23,13 @@ use phs_scenarios::reference::{chain, chain_file, star, star_file};
 
 struct Counting;
 static LIVE: AtomicUsize = AtomicUsize::new(0);
+/// The most bytes live at once since the last [`timed`] began.
+static PEAK: AtomicUsize = AtomicUsize::new(0);
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        LIVE.fetch_add(l.size(), Ordering::Relaxed);
+        let live = LIVE.fetch_add(l.size(), Ordering::Relaxed) + l.size();
+        PEAK.fetch_max(live, Ordering::Relaxed);
         unsafe { System.alloc(l) }
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
@@ -40,6 +44,7 @@ static A: Counting = Counting;
 /// Runs `f`; returns its value, the seconds it took and the heap bytes it kept.
 fn timed<T>(f: impl FnOnce() -> T) -> (T, f64, usize) {
     let base = LIVE.load(Ordering::Relaxed);
+    PEAK.store(base, Ordering::Relaxed);
     let t = Instant::now();
     let out = f();
     (out, t.elapsed().as_secs_f64(), LIVE.load(Ordering::Relaxed).saturating_sub(base))
@@ -50,8 +55,8 @@ fn main() {
     let value = |flag: &str| args.iter().position(|a| a == flag).and_then(|i| args.get(i + 1));
     let max: usize = value("--max").and_then(|s| s.parse().ok()).unwrap_or(1_000_000);
     let mut table = String::from(
-        "| shape | N | states | build ns/element | compile ns/element | model file ns/element | stepper set-up ns/state | step ns/state | compiled B/state | stepper B/state |\n\
-         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| shape | N | states | build ns/element | compile ns/element | compile peak B/element | model file ns/element | stepper set-up ns/state | step ns/state | compiled B/state | stepper B/state |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     print!("{table}");
     for shape in ["chain", "star"] {
@@ -62,6 +67,8 @@ fn main() {
             });
             let elements = g.len();
             let (sys, t_compile, phs_bytes) = timed(|| compile(&g).unwrap());
+            // the compiler's working memory at its largest, beyond the graph it reads
+            let compile_peak = PEAK.load(Ordering::Relaxed).saturating_sub(LIVE.load(Ordering::Relaxed)) + phs_bytes;
             drop(g);
             let text = if shape == "chain" { chain_file(n, 1.0, 100.0, 0.5) } else { star_file(n, 1.0, 0.1) };
             // A model file is capped at MAX_MODEL_BYTES and MAX_ELEMENTS; larger sizes skip this stage.
@@ -93,9 +100,10 @@ fn main() {
             let t_step = t.elapsed().as_secs_f64() / steps as f64;
             drop(sim);
             let row = format!(
-                "| {shape} | {n} | {states} | {:.0} | {:.0} | {} | {:.0} | {:.1} | {} | {} |\n",
+                "| {shape} | {n} | {states} | {:.0} | {:.0} | {} | {} | {:.0} | {:.1} | {} | {} |\n",
                 t_build * 1e9 / elements as f64,
                 t_compile * 1e9 / elements as f64,
+                compile_peak / elements,
                 t_file.map_or("–".to_string(), |t| format!("{:.0}", t * 1e9 / elements as f64)),
                 t_setup * 1e9 / states as f64,
                 t_step * 1e9 / states as f64,

@@ -6,7 +6,8 @@
 //! block output into a modulation input. Every `add_*`, [`bond`](BondGraph::bond) and
 //! [`link`](BondGraph::link) call checks what it can (unique names, port counts and kinds) and
 //! returns a `Result`; what needs the whole graph (dangling ports, causality) is checked by the
-//! compiler.
+//! compiler. [`add_all`](BondGraph::add_all) adds many elements with one check of their names,
+//! the way to build a large generated model.
 //!
 //! A graph with [`add_port`](BondGraph::add_port) nodes can be placed in another graph as one
 //! element ([`add_subsystem`](BondGraph::add_subsystem)), to any depth; names inside it become

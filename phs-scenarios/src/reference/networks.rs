@@ -147,8 +147,11 @@ mod tests {
     use super::*;
     use phs::model::Model;
 
-    /// The element names in order and the bonds (by names and ports) of a graph.
-    fn shape(g: &BondGraph) -> (Vec<String>, Vec<(String, usize, String, usize)>) {
+    /// A bond by the names and ports of its ends.
+    type NamedBond = (String, usize, String, usize);
+
+    /// The element names in order and the bonds of a graph.
+    fn shape(g: &BondGraph) -> (Vec<String>, Vec<NamedBond>) {
         let name = |id| g.name(id).expect("an element of the graph").to_owned();
         let elements = g.elements().map(|(_, n, _)| n.to_owned()).collect();
         let bonds = g.bonds().into_iter().map(|b| (name(b.from), b.from_port, name(b.to), b.to_port)).collect();
