@@ -209,7 +209,10 @@ impl BondGraph {
 
     /// Adds many elements at once, in order: what [`add`](Self::add) does for each, with the
     /// names checked in one pass after the elements are in. Returns their ids, in order. On an
-    /// invalid or repeated name (the later of two is reported, as `add` would) nothing is added.
+    /// invalid or repeated name nothing is added: the first invalid name is reported, or else
+    /// the first name that repeats one before it (the later of the two, as `add` would). A
+    /// batch holding both reports the invalid name, where one `add` after another would stop
+    /// at whichever comes first.
     ///
     /// Prefer it for large generated models: at 10⁶ elements the name table is far larger than
     /// the caches, so `add`, which must answer at once whether its name is new, waits for
