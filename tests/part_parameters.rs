@@ -88,7 +88,7 @@ fn model(a: &str, b: &str) -> Result<Model, Box<phs::model::Diagnostic>> {
 /// The stiffness and inverse mass of each instance, from the compiled system's energies.
 fn coefficients(m: &Model) -> Vec<(String, f64)> {
     let sys = m.compile().unwrap();
-    sys.energy_blocks().iter().map(|b| (b.element.clone(), b.quadratic.unwrap())).collect()
+    sys.energy_blocks().iter().map(|b| (b.element.to_string(), b.quadratic.unwrap())).collect()
 }
 
 #[test]

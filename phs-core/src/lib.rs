@@ -73,6 +73,7 @@ mod graph;
 mod interconnect;
 mod laws;
 mod linalg;
+mod name;
 pub mod signal;
 mod system;
 
@@ -89,6 +90,7 @@ pub use laws::{
     Hamiltonian, ParameterViolation, ResistiveLaw, StorageLaw, TimeFunction, invert_monotone, quadratic_energy,
 };
 pub use linalg::DenseLu;
+pub use name::Name;
 pub use signal::{BlockTiming, SignalBlock, SignalContext, SignalDirection, SignalError, SignalRelay};
 pub use system::{
     BlockSelection, EnergyBlock, EnergyLaw, InputDrive, InputPort, Phs, PhsMatrices, ResistiveForm, ResistivePort,

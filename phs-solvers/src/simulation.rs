@@ -403,9 +403,9 @@ pub fn trace_columns(sys: &Phs) -> Vec<String> {
     use crate::trace::columns::{DISSIPATED, ENERGY, RESIDUAL, SUPPLIED, TIME};
     let mut names = vec![TIME.to_owned()];
     names.extend(sys.state_names());
-    names.extend(sys.inputs().iter().map(|i| i.name.clone()));
-    names.extend(sys.inputs().iter().map(|i| i.output.clone()));
-    names.extend(sys.signal_names().iter().cloned());
+    names.extend(sys.inputs().iter().map(|i| i.name.to_string()));
+    names.extend(sys.inputs().iter().map(|i| i.output.to_string()));
+    names.extend(sys.signal_names().iter().map(|n| n.to_string()));
     names.extend([ENERGY, DISSIPATED, SUPPLIED, RESIDUAL].map(String::from));
     names
 }
@@ -416,19 +416,22 @@ pub fn trace_column_definitions(sys: &Phs) -> Vec<(String, String)> {
     use crate::trace::columns::{DISSIPATED, ENERGY, RESIDUAL, SUPPLIED, TIME};
     let mut v = vec![(TIME.to_owned(), "time (s): t_start + k·dt exactly; a short last step ends at t_end".to_owned())];
     for st in sys.states() {
-        v.push((st.name.clone(), format!("state of '{}' at t", st.element)));
-    }
-    for i in sys.inputs() {
-        v.push((i.name.clone(), "input ū: step average over the step ending at t (the scheme's quadrature)".into()));
+        v.push((st.name.to_string(), format!("state of '{}' at t", st.element)));
     }
     for i in sys.inputs() {
         v.push((
-            i.output.clone(),
+            i.name.to_string(),
+            "input ū: step average over the step ending at t (the scheme's quadrature)".into(),
+        ));
+    }
+    for i in sys.inputs() {
+        v.push((
+            i.output.to_string(),
             format!("output ȳ conjugate to {}: step average; dt·ū·ȳ is the step's supply", i.name),
         ));
     }
     for n in sys.signal_names() {
-        v.push((n.clone(), "signal: block output at (t, x), or the value held since the last sample".into()));
+        v.push((n.to_string(), "signal: block output at (t, x), or the value held since the last sample".into()));
     }
     v.push((ENERGY.into(), "total stored energy H(x(t)) (J), evaluated at the recorded state".into()));
     v.push((DISSIPATED.into(), "energy dissipated since t_start (J), cumulative".into()));
@@ -468,7 +471,7 @@ fn check_setup(
         return Err(invalid("initial state length", x0.len(), &format!("the system has {n} states")));
     }
     if let Some(i) = x0.iter().position(|v| !v.is_finite()) {
-        return Err(SolverError::NonFinite { time: opts.t_start, step: 0, state: sys.states()[i].name.clone() });
+        return Err(SolverError::NonFinite { time: opts.t_start, step: 0, state: sys.states()[i].name.to_string() });
     }
     resolve(&trace_columns(sys), columns)?;
     let schedule = opts.schedule()?;
@@ -616,14 +619,14 @@ impl<'a, S: Sink> Simulation<'a, S> {
         for p in ports {
             let i = self.sys.input_index(p).ok_or_else(|| SolverError::UnknownInput {
                 name: (*p).to_owned(),
-                inputs: self.sys.inputs().iter().map(|i| i.name.clone()).collect(),
+                inputs: self.sys.inputs().iter().map(|i| i.name.to_string()).collect(),
             })?;
             if !inputs.contains(&i) {
                 inputs.push(i);
             }
         }
         self.ledger.port_sets.push(PortSetEntry {
-            ports: inputs.iter().map(|&i| self.sys.inputs()[i].name.clone()).collect(),
+            ports: inputs.iter().map(|&i| self.sys.inputs()[i].name.to_string()).collect(),
             supplied: 0.0,
             max_created: 0.0,
             created_at: None,
@@ -708,7 +711,7 @@ impl<'a, S: Sink> Simulation<'a, S> {
     /// The error for a non-finite state after the step to `t_next`, naming the first such state.
     fn non_finite(&self, t_next: f64) -> SolverError {
         let i = self.x_new.iter().position(|v| !v.is_finite()).unwrap_or(0);
-        let state = self.sys.states().get(i).map(|s| s.name.clone()).unwrap_or_default();
+        let state = self.sys.states().get(i).map(|s| s.name.to_string()).unwrap_or_default();
         SolverError::NonFinite { time: t_next, step: self.k, state }
     }
 
@@ -940,10 +943,10 @@ fn initial_ledger(sys: &Phs, opts: &SimulationOptions, block_h: &[f64], h0: f64)
             .energy_blocks()
             .iter()
             .zip(block_h)
-            .map(|(b, &h)| StorageEntry { element: b.element.clone(), initial: h, last: h })
+            .map(|(b, &h)| StorageEntry { element: b.element.to_string(), initial: h, last: h })
             .collect(),
         dissipators: dissipators.into_iter().map(flow).collect(),
-        inputs: sys.inputs().iter().map(|i| flow(i.name.clone())).collect(),
+        inputs: sys.inputs().iter().map(|i| flow(i.name.to_string())).collect(),
         modulated: sys
             .modulated_elements()
             .iter()

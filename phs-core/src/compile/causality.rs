@@ -182,13 +182,13 @@ impl<'a> Scap<'a> {
     }
 
     fn name(&self, n: usize) -> String {
-        self.m.nodes[n].name.clone()
+        self.m.nodes[n].name.to_string()
     }
 
     fn conflict_error(&self, c: Conflict) -> PhsError {
         if self.undetermined == Some(c.at) {
             let node = &self.m.nodes[c.at];
-            let mut elements = vec![node.name.clone()];
+            let mut elements = vec![node.name.to_string()];
             elements.extend(node.bonds.iter().map(|&(b, _)| self.name(self.m.other(b, c.at))));
             elements.dedup();
             return PhsError::JunctionLoop { elements };
@@ -296,7 +296,7 @@ pub(crate) fn analyse(m: &FlatModel) -> Analysis {
                 let at = if c.at == n { m.other(b, n) } else { c.at };
                 let via = if at != n && at != forced_by { format!(" through '{}'", s.name(at)) } else { String::new() };
                 let error = PhsError::DerivativeCausality {
-                    element: node.name.clone(),
+                    element: node.name.to_string(),
                     forced_by: s.name(forced_by),
                     variable: match st.kind {
                         StorageKind::C => "effort".into(),

@@ -145,7 +145,7 @@ impl<'a> Equations<'a> {
                 if self.expanding[Self::slot(d)] {
                     let start = stack.iter().position(|&(x, _)| x == d).unwrap_or(0);
                     let mut names: Vec<String> =
-                        stack[start..].iter().map(|&(x, _)| self.m.nodes[self.producer(x)].name.clone()).collect();
+                        stack[start..].iter().map(|&(x, _)| self.m.nodes[self.producer(x)].name.to_string()).collect();
                     names.dedup();
                     return Err(PhsError::JunctionLoop { elements: names });
                 }

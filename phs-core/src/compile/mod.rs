@@ -26,6 +26,7 @@ use layout::{Coef, Layout};
 use crate::element::{Drive, Ratio, StorageKind, Variable};
 use crate::error::{PhsError, Result};
 use crate::graph::{BondGraph, FlatKind, FlatModel, FlatQuantity, flatten};
+use crate::name::Name;
 use crate::system::ids::{Member, NameIndex, subsystem_table};
 use crate::system::program::SparseProgram;
 use crate::system::{
@@ -62,7 +63,7 @@ fn check_divisions(m: &FlatModel, setter: &[usize]) -> Result<()> {
         let Some((ratio, divides)) = division(m, setter, n) else { continue };
         if divides && ratio == Ratio::Constant(0.0) {
             return Err(PhsError::NonPhysicalParameter {
-                element: node.name.clone(),
+                element: node.name.to_string(),
                 parameter: "ratio".into(),
                 field: Some("ratio".into()),
                 value: 0.0,
@@ -89,7 +90,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
     let mut yrows = vec![LinComb::default(); ni];
     let mut rd_rows = vec![LinComb::default(); n];
 
-    let mut states = vec![StateInfo { name: String::new(), element: String::new() }; n];
+    let mut states = vec![StateInfo { name: Name::default(), element: Name::default() }; n];
     let mut energy = Vec::with_capacity(n); // at most one block per state
     let mut initial = vec![0.0; n];
     let mut resistors = Vec::with_capacity(nr);
@@ -113,7 +114,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                     StorageKind::C => eq.expr(Var::F(b))?.scaled(Scale::constant(sigma(b))),
                     StorageKind::I => eq.take(Var::E(b))?,
                 };
-                states[i] = StateInfo { name: format!("{}.{}", node.name, s.state), element: node.name.clone() };
+                states[i] = StateInfo { name: Name::join(&node.name, &s.state), element: node.name.clone() };
                 initial[i] = s.initial;
                 energy.push(EnergyBlock::new(node.name.clone(), i, 1, EnergyLaw::Scalar(s.law.clone())));
                 book(Member::State(i));
@@ -130,7 +131,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                 if form == ResistiveForm::Conductance {
                     if r.law.linear() == Some(0.0) {
                         return Err(PhsError::NonPhysicalParameter {
-                            element: node.name.clone(),
+                            element: node.name.to_string(),
                             parameter: "resistance".into(),
                             // the compiler sees the law, not the element's field
                             field: None,
@@ -171,8 +172,8 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                 };
                 inputs.push(InputPort {
                     element: node.name.clone(),
-                    name: format!("{}.{}", node.name, variable.letter()),
-                    output: format!("{}.{}", node.name, variable.conjugate().letter()),
+                    name: Name::join(&node.name, variable.letter()),
+                    output: Name::join(&node.name, variable.conjugate().letter()),
                     variable,
                     drive,
                 });
@@ -207,7 +208,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                     xrows[off + i].normalize();
                     rd_rows[off + i].normalize();
                     states[off + i] =
-                        StateInfo { name: format!("{}.{}", node.name, d.states()[i]), element: node.name.clone() };
+                        StateInfo { name: Name::join(&node.name, &d.states()[i]), element: node.name.clone() };
                     initial[off + i] = d.initial()[i];
                     book(Member::State(off + i));
                 }
@@ -240,7 +241,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
         let node = &m.nodes[idx];
         if let FlatKind::Block(b) = &node.kind {
             for o in b.outputs() {
-                signal_names.push(b.signal_name(&node.name, &o));
+                signal_names.push(Name::from(b.signal_name(&node.name, &o)));
                 signal_owner.push(block_nodes.len());
                 if let Some(owner) = node.owner {
                     members.push((owner, Member::Signal(signal_names.len() - 1)));
@@ -250,7 +251,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
         }
     }
     let mut atom_names = signal_names.clone();
-    atom_names.resize(l.n_atoms, String::new());
+    atom_names.resize(l.n_atoms, Name::default());
     let mut modulated_fill = vec![false; l.n_atoms];
     for &idx in &m.special.directs {
         let node = &m.nodes[idx];
@@ -259,7 +260,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                 if let crate::direct::Matrix::Function { pattern, .. } = mat {
                     let base = l.direct_fill(idx)[k];
                     for (p, &(i, j)) in pattern.iter().enumerate() {
-                        atom_names[base + p] = format!("{}.{}[{i},{j}]", node.name, ["J", "R", "G"][k]);
+                        atom_names[base + p] = Name::from(format!("{}.{}[{i},{j}]", node.name, ["J", "R", "G"][k]));
                         modulated_fill[base + p] = !d.modulation_names().is_empty();
                     }
                 }
@@ -277,7 +278,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
         let mut srcs = Vec::new();
         for (k, r) in l.block_inputs[idx].iter().enumerate() {
             let unmeasurable = |reason: String| PhsError::UnmeasurableSignal {
-                block: m.nodes[idx].name.clone(),
+                block: m.nodes[idx].name.to_string(),
                 input: in_names[k].clone(),
                 reason,
             };
@@ -346,7 +347,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                 probe_rows.push(eq.take(Var::E(b))?);
                 probe_rows.push(eq.expr(Var::F(b))?.scaled(Scale::constant(m.sigma(b, idx))));
             }
-            modulated.push(node.name.clone());
+            modulated.push(node.name.to_string());
         }
     }
     // and on the outer bond of every subsystem port: power into the subsystem
@@ -538,7 +539,7 @@ fn order_blocks(
         }
     }
     if order.len() < nb {
-        let blocks = (0..nb).filter(|b| !order.contains(b)).map(|b| blocks[b].name.clone()).collect();
+        let blocks = (0..nb).filter(|b| !order.contains(b)).map(|b| blocks[b].name.to_string()).collect();
         return Err(PhsError::SignalLoop { blocks });
     }
     Ok(order)

@@ -100,7 +100,7 @@ pub fn causality(graph: &BondGraph) -> Result<CausalityReport> {
     let flat = flatten(graph)?;
     validate::connections(&flat)?;
     let a = analyse(&flat);
-    let name = |n: usize| flat.nodes[n].name.clone();
+    let name = |n: usize| flat.nodes[n].name.to_string();
     let strokes = |g: &BondGraph, start: usize| -> Vec<BondCausality> {
         g.bonds()
             .iter()

@@ -59,7 +59,7 @@ pub(crate) fn validate(m: &FlatModel) -> Result<()> {
 /// Every power port of node `n` is bonded (what causality assignment needs).
 fn connected(m: &FlatModel, n: usize) -> Result<()> {
     let node = &m.nodes[n];
-    let dangling = |port: String| PhsError::DanglingPort { element: node.name.clone(), port };
+    let dangling = |port: String| PhsError::DanglingPort { element: node.name.to_string(), port };
     match &node.kind {
         FlatKind::Storage(_) | FlatKind::Resistor(_) | FlatKind::Source(_) | FlatKind::External(_) => {
             if node.bonds.is_empty() {
@@ -76,7 +76,7 @@ fn connected(m: &FlatModel, n: usize) -> Result<()> {
         FlatKind::Direct(d) => {
             for (p, port) in d.ports().iter().enumerate() {
                 if m.bond_at(n, p).is_none() {
-                    return Err(dangling(port.name.clone()));
+                    return Err(dangling(port.name.to_string()));
                 }
             }
         }
@@ -85,14 +85,14 @@ fn connected(m: &FlatModel, n: usize) -> Result<()> {
                 if node.bonds.len() < 2 {
                     let outer = node.bonds.iter().any(|&(_, p)| p == 1);
                     return Err(if outer {
-                        PhsError::DanglingPort { element: node.name.clone(), port: "inside the subsystem".into() }
+                        PhsError::DanglingPort { element: node.name.to_string(), port: "inside the subsystem".into() }
                     } else {
                         PhsError::DanglingPort { element: inst.clone(), port: port.clone() }
                     });
                 }
             } else if node.bonds.is_empty() {
                 return Err(PhsError::DanglingPort {
-                    element: node.name.clone(),
+                    element: node.name.to_string(),
                     port: "(a junction needs at least one bond)".into(),
                 });
             }

@@ -18,6 +18,7 @@ use super::{BondGraph, Edge, LinkQuantity};
 use crate::direct::DirectPhs;
 use crate::element::{ElementKind, JunctionKind, Ratio, Resistor, Source, Storage, Variable};
 use crate::error::{PhsError, Result};
+use crate::name::Name;
 use crate::signal::{SignalBlock, SignalDirection, SignalRelay};
 
 /// What a flat node is. The common one-ports borrow their description from the graph (the
@@ -40,7 +41,7 @@ pub(crate) type FlatQuantity = LinkQuantity;
 
 #[derive(Debug, Clone)]
 pub(crate) struct FlatNode<'g> {
-    pub name: String,
+    pub name: Name,
     pub kind: FlatKind<'g>,
     /// Incident bonds as (bond index, port index), sorted by port.
     pub bonds: Bonds,
@@ -215,9 +216,9 @@ fn flatten_into<'g>(
     let mut own = Boundary::default();
     for idx in g.node_indices() {
         let node = &g[idx];
-        let name = format!("{prefix}{}", node.name);
-        // the node takes the name (one allocation per node, not a copy besides)
-        let push = |out: &mut FlatModel<'g>, kind: FlatKind<'g>, port_of: Option<Box<(String, String)>>| {
+        // a copy of the graph's name at the top level, inline (no allocation) up to 23 bytes
+        let name = if prefix.is_empty() { node.name.clone() } else { Name::concat(&[prefix, &node.name]) };
+        let push = |out: &mut FlatModel<'g>, name: Name, kind: FlatKind<'g>, port_of: Option<Box<(String, String)>>| {
             let i = out.nodes.len();
             let special = &mut out.special;
             match kind {
@@ -235,14 +236,13 @@ fn flatten_into<'g>(
         };
         let target = match &node.element.kind {
             ElementKind::Subsystem(sub) => {
-                let name = format!("{prefix}{}", node.name);
-                out.instances.push((name.clone(), owner));
+                out.instances.push((name.to_string(), owner));
                 let inst = (out.instances.len() - 1) as u32;
                 Target::Part(Box::new(flatten_into(sub, &format!("{name}."), Some(inst), out)?))
             }
             ElementKind::SignalPort(direction, default) => {
                 let open = top && *direction == SignalDirection::Input;
-                let i = push(out, FlatKind::Block(Arc::new(SignalRelay { open, default: *default })), None);
+                let i = push(out, name, FlatKind::Block(Arc::new(SignalRelay { open, default: *default })), None);
                 match direction {
                     SignalDirection::Input => {
                         own.inputs.push(i);
@@ -254,22 +254,27 @@ fn flatten_into<'g>(
             }
             ElementKind::Port(v) => {
                 let i = if top {
-                    push(out, FlatKind::External(*v), None)
+                    push(out, name, FlatKind::External(*v), None)
                 } else {
                     let inst = prefix.trim_end_matches('.').to_owned();
-                    push(out, FlatKind::Junction(JunctionKind::Zero), Some(Box::new((inst, node.name.clone()))))
+                    push(
+                        out,
+                        name,
+                        FlatKind::Junction(JunctionKind::Zero),
+                        Some(Box::new((inst, node.name.to_string()))),
+                    )
                 };
                 own.ports.push(i);
                 Target::Node(i)
             }
-            ElementKind::Storage(s) => Target::Node(push(out, FlatKind::Storage(s), None)),
-            ElementKind::Resistor(r) => Target::Node(push(out, FlatKind::Resistor(r), None)),
-            ElementKind::Source(s) => Target::Node(push(out, FlatKind::Source(s), None)),
-            ElementKind::Transformer(r) => Target::Node(push(out, FlatKind::Transformer(*r), None)),
-            ElementKind::Gyrator(r) => Target::Node(push(out, FlatKind::Gyrator(*r), None)),
-            ElementKind::Junction(j) => Target::Node(push(out, FlatKind::Junction(*j), None)),
-            ElementKind::Block(b) => Target::Node(push(out, FlatKind::Block(b.clone()), None)),
-            ElementKind::Direct(d) => Target::Node(push(out, FlatKind::Direct(d.clone()), None)),
+            ElementKind::Storage(s) => Target::Node(push(out, name, FlatKind::Storage(s), None)),
+            ElementKind::Resistor(r) => Target::Node(push(out, name, FlatKind::Resistor(r), None)),
+            ElementKind::Source(s) => Target::Node(push(out, name, FlatKind::Source(s), None)),
+            ElementKind::Transformer(r) => Target::Node(push(out, name, FlatKind::Transformer(*r), None)),
+            ElementKind::Gyrator(r) => Target::Node(push(out, name, FlatKind::Gyrator(*r), None)),
+            ElementKind::Junction(j) => Target::Node(push(out, name, FlatKind::Junction(*j), None)),
+            ElementKind::Block(b) => Target::Node(push(out, name, FlatKind::Block(b.clone()), None)),
+            ElementKind::Direct(d) => Target::Node(push(out, name, FlatKind::Direct(d.clone()), None)),
         };
         map[idx.index()] = Some(target);
     }

@@ -14,7 +14,6 @@
 //! hierarchical (`controller.tank`).
 
 mod flatten;
-mod names;
 
 pub(crate) use flatten::{FlatKind, FlatModel, FlatQuantity, flatten};
 
@@ -24,10 +23,11 @@ use petgraph::Direction;
 use petgraph::stable_graph::{EdgeIndex, NodeIndex, StableDiGraph};
 use petgraph::visit::{EdgeRef, IntoEdgeReferences};
 
-use self::names::{NodeNames, Probe};
 use crate::direct::DirectPhs;
 use crate::element::{Element, ElementKind, IntoElement, JunctionKind, PortCount, Variable};
 use crate::error::{PhsError, Result};
+use crate::name::Name;
+use crate::name::table::{NameTable, Probe};
 use crate::signal::{SignalBlock, SignalDirection};
 
 /// Handle of an element (or junction, port, subsystem, block) in one [`BondGraph`].
@@ -116,7 +116,7 @@ impl Measure {
 
 #[derive(Debug, Clone)]
 pub(crate) struct Node {
-    pub name: String,
+    pub name: Name,
     pub element: Element,
     /// The next free port of a junction (one past the highest port bonded), so that bonding a
     /// junction costs O(1), not a scan of its bonds: a star of 10⁵ springs builds in linear time.
@@ -171,7 +171,7 @@ pub struct LinkInfo {
 pub struct BondGraph {
     graph: StableDiGraph<Node, Edge>,
     /// name → node, keyed by the nodes' own names (no second copy of each name)
-    names: NodeNames,
+    names: NameTable,
     order: usize,
 }
 
@@ -187,7 +187,7 @@ impl BondGraph {
     pub fn with_capacity(elements: usize, connections: usize) -> Self {
         Self {
             graph: StableDiGraph::with_capacity(elements, connections),
-            names: NodeNames::with_capacity(elements),
+            names: NameTable::with_capacity(elements),
             order: 0,
         }
     }
@@ -197,13 +197,13 @@ impl BondGraph {
         check_name(name)?;
         let hash = self.names.hash(name);
         let graph = &self.graph;
-        let at = match self.names.find_or_slot(hash, |n| graph[n].name == name) {
+        let at = match self.names.find_or_slot(hash, |n| graph[node(n)].name == name) {
             Probe::Found(_) => return Err(PhsError::DuplicateName { name: name.to_owned() }),
             Probe::Vacant(at) => at,
         };
         let element = element.into_element();
-        let node = self.graph.add_node(Node { name: name.to_owned(), element, next_port: 0 });
-        self.names.insert_at(at, hash, node);
+        let node = self.graph.add_node(Node { name: Name::new(name), element, next_port: 0 });
+        self.names.insert_at(at, hash, entry(node));
         Ok(ElementId(node))
     }
 
@@ -230,7 +230,7 @@ impl BondGraph {
     /// assert_eq!((g.len(), g.id("w")), (3, None));
     /// # Ok::<(), phs_core::PhsError>(())
     /// ```
-    pub fn add_all<S: Into<String>, E: IntoElement>(
+    pub fn add_all<S: Into<Name>, E: IntoElement>(
         &mut self,
         elements: impl IntoIterator<Item = (S, E)>,
     ) -> Result<Vec<ElementId>> {
@@ -250,11 +250,13 @@ impl BondGraph {
             ids.push(ElementId(self.graph.add_node(Node { name, element, next_port: 0 })));
         }
         let graph = &self.graph;
-        let placed = self.names.insert_all(&hashes, |k| ids[k].0, |n, k| graph[n].name == graph[ids[k].0].name);
+        let placed =
+            self.names.insert_all(&hashes, |k| entry(ids[k].0), |n, k| graph[node(n)].name == graph[ids[k].0].name);
         if let Err((k, _)) = placed {
-            let name = self.graph[ids[k].0].name.clone();
-            let batch: std::collections::HashSet<NodeIndex> = ids.iter().map(|id| id.0).collect();
-            self.names.retain(|n| !batch.contains(&n));
+            let name = self.graph[ids[k].0].name.to_string();
+            // the batch's nodes are the last ones, from the first id on
+            let first = entry(ids[0].0);
+            self.names.retain(|n| n < first);
             self.remove_last(&ids);
             return Err(PhsError::DuplicateName { name });
         }
@@ -311,7 +313,7 @@ impl BondGraph {
         self.graph
             .node_indices()
             .filter(|&i| matches!(self.graph[i].element.kind, ElementKind::SignalPort(d, _) if d == direction))
-            .map(|i| self.graph[i].name.clone())
+            .map(|i| self.graph[i].name.to_string())
             .collect()
     }
 
@@ -332,7 +334,7 @@ impl BondGraph {
         let tp = self.resolve_port(to)?;
         if from.element == to.element {
             return Err(PhsError::WrongPortKind {
-                element: self.graph[from.element.0].name.clone(),
+                element: self.graph[from.element.0].name.to_string(),
                 reason: "a bond must join two different elements".into(),
             });
         }
@@ -356,7 +358,7 @@ impl BondGraph {
         match names.iter().position(|n| n == name) {
             Some(k) => Ok(element.port(k)),
             None => Err(PhsError::NoSuchPort {
-                element: node.name.clone(),
+                element: node.name.to_string(),
                 port: name.to_owned(),
                 available: names.join(", "),
             }),
@@ -374,7 +376,7 @@ impl BondGraph {
                     Some(k) => LinkQuantity::Output(k),
                     None => {
                         return Err(PhsError::NoSuchPort {
-                            element: src.name.clone(),
+                            element: src.name.to_string(),
                             port: format!("output '{name}'"),
                             available: outs.join(", "),
                         });
@@ -389,7 +391,7 @@ impl BondGraph {
         let inputs = dst.element.signal_inputs();
         let Some(slot) = inputs.iter().position(|i| i == input) else {
             return Err(PhsError::WrongPortKind {
-                element: dst.name.clone(),
+                element: dst.name.to_string(),
                 reason: if inputs.is_empty() {
                     format!("it takes no signal input (asked for '{input}')")
                 } else {
@@ -402,7 +404,7 @@ impl BondGraph {
             .edges_directed(to.0, Direction::Incoming)
             .any(|e| matches!(e.weight(), Edge::Signal { input, .. } if *input == slot));
         if taken {
-            return Err(PhsError::InputLinkedTwice { element: dst.name.clone(), input: input.into() });
+            return Err(PhsError::InputLinkedTwice { element: dst.name.to_string(), input: input.into() });
         }
         self.order += 1;
         self.graph.add_edge(from.element.0, to.0, Edge::Signal { quantity, input: slot, order: self.order });
@@ -412,7 +414,7 @@ impl BondGraph {
     /// The id of the element called `name`.
     pub fn id(&self, name: &str) -> Option<ElementId> {
         let hash = self.names.hash(name);
-        self.names.find(hash, |n| self.graph[n].name == name).map(ElementId)
+        self.names.find(hash, |n| self.graph[node(n)].name == name).map(|n| ElementId(node(n)))
     }
 
     /// Like [`id`](Self::id), with an error naming the missing element.
@@ -452,7 +454,7 @@ impl BondGraph {
         match &node.element.kind {
             ElementKind::Block(b) => b.outputs().iter().any(|o| o == output).then(|| b.signal_name(&node.name, output)),
             // a signal port becomes a relay named after the port
-            ElementKind::SignalPort(..) => Some(node.name.clone()),
+            ElementKind::SignalPort(..) => Some(node.name.to_string()),
             _ => None,
         }
     }
@@ -535,7 +537,7 @@ impl BondGraph {
         self.graph
             .node_indices()
             .filter_map(|i| match self.graph[i].element.kind {
-                ElementKind::Port(v) => Some((self.graph[i].name.clone(), v)),
+                ElementKind::Port(v) => Some((self.graph[i].name.to_string(), v)),
                 _ => None,
             })
             .collect()
@@ -579,7 +581,7 @@ impl BondGraph {
             PortCount::Any => p.port.unwrap_or(node.next_port),
             PortCount::Fixed(0) => {
                 return Err(PhsError::WrongPortKind {
-                    element: node.name.clone(),
+                    element: node.name.to_string(),
                     reason: format!("a {} has no power ports; connect it with signal links", node.element.type_name),
                 });
             }
@@ -589,7 +591,7 @@ impl BondGraph {
                     None if n == 1 => 0,
                     None => {
                         return Err(PhsError::WrongPortKind {
-                            element: node.name.clone(),
+                            element: node.name.to_string(),
                             reason: format!(
                                 "it has {n} power ports ({}); say which one with .port(k)",
                                 node.element.port_names().join(", ")
@@ -599,7 +601,7 @@ impl BondGraph {
                 };
                 if k >= n {
                     return Err(PhsError::NoSuchPort {
-                        element: node.name.clone(),
+                        element: node.name.to_string(),
                         port: k.to_string(),
                         available: node.element.port_names().join(", "),
                     });
@@ -628,10 +630,20 @@ impl BondGraph {
                     .map(|e| e.source()),
             )
             .next()
-            .map(|n| self.graph[n].name.clone())
+            .map(|n| self.graph[n].name.to_string())
             .unwrap_or_default();
-        PhsError::PortConnectedTwice { element: self.graph[id.0].name.clone(), port, other }
+        PhsError::PortConnectedTwice { element: self.graph[id.0].name.to_string(), port, other }
     }
+}
+
+/// A node's entry in the name table: its index.
+fn entry(n: NodeIndex) -> u32 {
+    n.index() as u32
+}
+
+/// The node of a name-table entry.
+fn node(entry: u32) -> NodeIndex {
+    NodeIndex::new(entry as usize)
 }
 
 fn check_name(name: &str) -> Result<()> {

@@ -35,7 +35,7 @@ impl Phs {
 }
 
 fn unbounded(sys: &Phs, b: &EnergyBlock) -> Option<UnboundedEnergy> {
-    let found = |reason: String| Some(UnboundedEnergy { element: b.element.clone(), reason });
+    let found = |reason: String| Some(UnboundedEnergy { element: b.element.to_string(), reason });
     if let Some(k) = b.quadratic {
         return (k < 0.0).then(|| format!("H = {k}·x²/2 with a negative coefficient")).and_then(found);
     }

@@ -45,10 +45,10 @@ impl Phs {
             } else if c < n + nr {
                 format!("ζ({})", self.resistors[c - n].element)
             } else {
-                self.inputs[c - n - nr].name.clone()
+                self.inputs[c - n - nr].name.to_string()
             }
         };
-        let atom = |a: usize| self.atom_names[a].clone();
+        let atom = |a: usize| self.atom_names[a].to_string();
         let _ = writeln!(out, "equations:");
         for row in 0..self.s.nrows {
             let lhs = if row < n {
@@ -56,7 +56,7 @@ impl Phs {
             } else if row < n + nr {
                 format!("w({})", self.resistors[row - n].element)
             } else {
-                self.inputs[row - n - nr].output.clone()
+                self.inputs[row - n - nr].output.to_string()
             };
             let mut terms = Vec::new();
             for e in self.s.entries(row) {

@@ -249,10 +249,10 @@ impl Phs {
         let (start, end) = (b.outputs.start, b.outputs.end);
         b.block
             .evaluate(&ctx, &mut ws.atoms[start..end])
-            .map_err(|e| PhsError::SignalBlock { block: b.name.clone(), message: e.message })?;
+            .map_err(|e| PhsError::SignalBlock { block: b.name.to_string(), message: e.message })?;
         if let Some(k) = ws.atoms[start..end].iter().position(|v| !v.is_finite()) {
             return Err(PhsError::NonFinite {
-                element: b.name.clone(),
+                element: b.name.to_string(),
                 what: format!("output '{}'", self.signal_names[start + k]),
             });
         }
@@ -325,7 +325,7 @@ impl Phs {
                     if let Some(k) = vals.iter().position(|v| !v.is_finite()) {
                         let (i, j) = pattern[k];
                         return Err(PhsError::NonFinite {
-                            element: d.element.clone(),
+                            element: d.element.to_string(),
                             what: format!("matrix entry ({i},{j})"),
                         });
                     }
@@ -467,7 +467,7 @@ impl Phs {
             if (probe[0] + probe[1] + probe[2] + probe[3]).is_nan() {
                 let k = v.iter().position(|z| !z.is_finite()).expect("a non-finite output");
                 return Err(PhsError::NonFinite {
-                    element: self.resistors[k].element.clone(),
+                    element: self.resistors[k].element.to_string(),
                     what: format!("law at input {:e}", w[k]),
                 });
             }
@@ -482,7 +482,7 @@ impl Phs {
             let (zeta, d) = self.law_eval(k, w, ws);
             if !zeta.is_finite() {
                 return Err(PhsError::NonFinite {
-                    element: self.resistors[k].element.clone(),
+                    element: self.resistors[k].element.to_string(),
                     what: format!("law at input {w:e}"),
                 });
             }
@@ -554,7 +554,7 @@ impl Phs {
             return Ok(());
         }
         Err(PhsError::ResistiveLoopDiverged {
-            elements: self.loop_set.iter().map(|&k| self.resistors[k].element.clone()).collect(),
+            elements: self.loop_set.iter().map(|&k| self.resistors[k].element.to_string()).collect(),
             residual,
             iterations: 60,
         })

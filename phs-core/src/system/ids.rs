@@ -7,7 +7,8 @@
 //! the id. Which element came from which embedded subsystem is recorded while the graph is
 //! flattened ([`Subsystem`]), never recovered by matching name prefixes.
 
-use std::hash::BuildHasher;
+use crate::name::Name;
+use crate::name::table::NameTable;
 
 macro_rules! id_type {
     ($(#[$doc:meta])* $name:ident) => {
@@ -103,66 +104,31 @@ impl Subsystem {
     }
 }
 
-/// Positions by name, without a copy of the names: a hash table of positions whose keys are
-/// read, through `key`, from the lists the compiled system already holds. Built once at compile
-/// time; a lookup hashes the name once and compares it with the few candidates of its bucket.
-#[derive(Clone, Default)]
-pub(crate) struct NameMap {
-    table: hashbrown::HashTable<u32>,
-    hasher: hashbrown::DefaultHashBuilder,
-}
-
-impl std::fmt::Debug for NameMap {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "NameMap({} names)", self.table.len())
-    }
-}
-
-impl NameMap {
-    /// The table of entries `0..n` under the names `key(entry)`; of equal names the first
-    /// entry is kept, as a linear scan would find it.
-    fn build<'a>(n: usize, key: impl Fn(u32) -> &'a str) -> Self {
-        let hasher = hashbrown::DefaultHashBuilder::default();
-        let mut table = hashbrown::HashTable::with_capacity(n);
-        for e in 0..n as u32 {
-            let name = key(e);
-            let hash = hasher.hash_one(name);
-            if let hashbrown::hash_table::Entry::Vacant(v) =
-                table.entry(hash, |&o| key(o) == name, |&o| hasher.hash_one(key(o)))
-            {
-                v.insert(e);
-            }
-        }
-        Self { table, hasher }
-    }
-    /// The entry called `name`.
-    fn get<'a>(&self, name: &str, key: impl Fn(u32) -> &'a str) -> Option<u32> {
-        self.table.find(self.hasher.hash_one(name), |&e| key(e) == name).copied()
-    }
-}
-
-/// The name → position tables of a compiled system ([`NameMap`]s over its own lists).
+/// The name → position tables of a compiled system: [`NameTable`]s of positions whose names
+/// are read, through the `*_key` functions below, from the lists the system already holds (no
+/// copy of the names). Built once at compile time; a lookup hashes the name once and compares
+/// it with the candidates whose 32 hash bits agree.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct NameIndex {
-    states: NameMap,
+    states: NameTable,
     /// Entry `2j` is input `j`'s name (`force.e`), `2j + 1` its element (`force`).
-    inputs: NameMap,
-    signals: NameMap,
-    dissipators: NameMap,
-    energy_blocks: NameMap,
-    subsystems: NameMap,
+    inputs: NameTable,
+    signals: NameTable,
+    dissipators: NameTable,
+    energy_blocks: NameTable,
+    subsystems: NameTable,
 }
 
 impl NameIndex {
     /// The tables of a compiled system (once, at the end of compilation).
     pub(crate) fn build(sys: &super::Phs) -> Self {
         Self {
-            states: NameMap::build(sys.states.len(), |i| state_key(sys, i)),
-            inputs: NameMap::build(2 * sys.inputs.len(), |e| input_key(sys, e)),
-            signals: NameMap::build(sys.signal_names.len(), |i| signal_key(sys, i)),
-            dissipators: NameMap::build(sys.resistors.len() + sys.directs.len(), |i| dissipator_key(sys, i)),
-            energy_blocks: NameMap::build(sys.energy.len(), |i| block_key(sys, i)),
-            subsystems: NameMap::build(sys.subsystems.len(), |i| subsystem_key(sys, i)),
+            states: NameTable::build(sys.states.len(), |i| state_key(sys, i)),
+            inputs: NameTable::build(2 * sys.inputs.len(), |e| input_key(sys, e)),
+            signals: NameTable::build(sys.signal_names.len(), |i| signal_key(sys, i)),
+            dissipators: NameTable::build(sys.resistors.len() + sys.directs.len(), |i| dissipator_key(sys, i)),
+            energy_blocks: NameTable::build(sys.energy.len(), |i| block_key(sys, i)),
+            subsystems: NameTable::build(sys.subsystems.len(), |i| subsystem_key(sys, i)),
         }
     }
 }
@@ -178,7 +144,7 @@ fn input_key(sys: &super::Phs, e: u32) -> &str {
         .map_or("", |i| if e.is_multiple_of(2) { i.name.as_str() } else { i.element.as_str() })
 }
 fn signal_key(sys: &super::Phs, i: u32) -> &str {
-    sys.signal_names.get(i as usize).map_or("", String::as_str)
+    sys.signal_names.get(i as usize).map_or("", Name::as_str)
 }
 fn dissipator_key(sys: &super::Phs, i: u32) -> &str {
     sys.dissipator_name(DissipatorId(i)).unwrap_or("")
@@ -312,7 +278,7 @@ impl super::Phs {
     }
     /// The name of signal `id`.
     pub fn signal_name(&self, id: SignalId) -> Option<&str> {
-        self.signal_names.get(id.index()).map(String::as_str)
+        self.signal_names.get(id.index()).map(Name::as_str)
     }
     /// The element name of dissipator `id`.
     pub fn dissipator_name(&self, id: DissipatorId) -> Option<&str> {
@@ -388,7 +354,7 @@ mod tests {
     }
 
     fn state_names(sys: &crate::Phs, ids: &[super::StateId]) -> Vec<String> {
-        ids.iter().filter_map(|&i| sys.state(i)).map(|s| s.name.clone()).collect()
+        ids.iter().filter_map(|&i| sys.state(i)).map(|s| s.name.to_string()).collect()
     }
 
     #[test]

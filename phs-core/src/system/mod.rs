@@ -43,6 +43,7 @@ use std::sync::Arc;
 use crate::direct::Matrix;
 use crate::element::Variable;
 use crate::laws::{Hamiltonian, ResistiveLaw, StorageLaw, TimeFunction};
+use crate::name::Name;
 use crate::signal::{BlockTiming, SignalBlock};
 use program::SparseProgram;
 
@@ -50,9 +51,9 @@ use program::SparseProgram;
 #[derive(Debug, Clone, PartialEq)]
 pub struct StateInfo {
     /// Hierarchical name (`mass.p`, `controller.tank.s`).
-    pub name: String,
+    pub name: Name,
     /// The element that owns it.
-    pub element: String,
+    pub element: Name,
 }
 
 /// The energy law of a group of states.
@@ -68,7 +69,7 @@ pub enum EnergyLaw {
 #[derive(Debug, Clone)]
 pub struct EnergyBlock {
     /// Element name.
-    pub element: String,
+    pub element: Name,
     /// First state index.
     pub start: usize,
     /// Number of states.
@@ -80,7 +81,7 @@ pub struct EnergyBlock {
 }
 
 impl EnergyBlock {
-    pub(crate) fn new(element: String, start: usize, len: usize, law: EnergyLaw) -> Self {
+    pub(crate) fn new(element: Name, start: usize, len: usize, law: EnergyLaw) -> Self {
         let quadratic = match &law {
             EnergyLaw::Scalar(l) => l.quadratic(),
             EnergyLaw::Vector(_) => None,
@@ -120,7 +121,7 @@ pub enum ResistiveForm {
 #[derive(Debug, Clone)]
 pub struct ResistivePort {
     /// Element name.
-    pub element: String,
+    pub element: Name,
     /// The law.
     pub law: Arc<dyn ResistiveLaw>,
     /// Its causal form.
@@ -145,11 +146,11 @@ pub enum InputDrive {
 #[derive(Debug, Clone)]
 pub struct InputPort {
     /// The source or port element.
-    pub element: String,
+    pub element: Name,
     /// Name of the input (`force.e`).
-    pub name: String,
+    pub name: Name,
     /// Name of the conjugate output (`force.f`).
-    pub output: String,
+    pub output: Name,
     /// Which variable `u` is.
     pub variable: Variable,
     /// Where `u` comes from.
@@ -166,7 +167,7 @@ pub(crate) enum BlockSource {
 
 #[derive(Debug, Clone)]
 pub(crate) struct BlockSlot {
-    pub name: String,
+    pub name: Name,
     pub block: Arc<dyn SignalBlock>,
     pub outputs: std::ops::Range<usize>,
     pub inputs: Vec<BlockSource>,
@@ -219,7 +220,7 @@ impl BlockSelection<'_> {
 
 #[derive(Debug, Clone)]
 pub(crate) struct DirectSlot {
-    pub element: String,
+    pub element: Name,
     pub states: std::ops::Range<usize>,
     pub signals: Vec<usize>,
     /// (first atom, matrix) for each runtime-filled matrix.
@@ -237,13 +238,13 @@ pub struct Phs {
     pub(crate) initial: Vec<f64>,
     pub(crate) resistors: Vec<ResistivePort>,
     pub(crate) inputs: Vec<InputPort>,
-    pub(crate) signal_names: Vec<String>,
+    pub(crate) signal_names: Vec<Name>,
     pub(crate) blocks: Vec<BlockSlot>,
     pub(crate) block_order: Vec<usize>,
     pub(crate) block_state_len: usize,
     pub(crate) directs: Vec<DirectSlot>,
     pub(crate) n_atoms: usize,
-    pub(crate) atom_names: Vec<String>,
+    pub(crate) atom_names: Vec<Name>,
     /// rows [ẋ (n) | w (nr) | y (ni)], columns [z (n) | ζ (nr) | u (ni)]
     pub(crate) s: SparseProgram,
     /// n × n over z
@@ -292,7 +293,7 @@ impl Phs {
     }
     /// State names, in order.
     pub fn state_names(&self) -> Vec<String> {
-        self.states.iter().map(|s| s.name.clone()).collect()
+        self.states.iter().map(|s| s.name.to_string()).collect()
     }
     /// Index of the state called `name` (the position of [`state_id`](Self::state_id)).
     pub fn state_index(&self, name: &str) -> Option<usize> {
@@ -321,7 +322,7 @@ impl Phs {
         self.input_id(name).map(InputId::index)
     }
     /// Signal names (`block.output`), in order.
-    pub fn signal_names(&self) -> &[String] {
+    pub fn signal_names(&self) -> &[Name] {
         &self.signal_names
     }
     /// Index of a signal (the position of [`signal_id`](Self::signal_id)).
@@ -356,7 +357,11 @@ impl Phs {
     /// [`dissipation_inplace`](Self::dissipation_inplace): the resistive elements, then every
     /// direct PHS (its `R` term; zero if it has none).
     pub fn dissipator_names(&self) -> Vec<String> {
-        self.resistors.iter().map(|r| r.element.clone()).chain(self.directs.iter().map(|d| d.element.clone())).collect()
+        self.resistors
+            .iter()
+            .map(|r| r.element.to_string())
+            .chain(self.directs.iter().map(|d| d.element.to_string()))
+            .collect()
     }
     /// The modulated two-ports (MTF, MGY), in the order of
     /// [`modulated_powers_inplace`](Self::modulated_powers_inplace).
@@ -464,6 +469,6 @@ impl Phs {
     }
     /// Energy of each storage element at `x`, as (element, H).
     pub fn energies(&self, x: &[f64]) -> Vec<(String, f64)> {
-        self.energy.iter().map(|b| (b.element.clone(), b.energy(x))).collect()
+        self.energy.iter().map(|b| (b.element.to_string(), b.energy(x))).collect()
     }
 }
