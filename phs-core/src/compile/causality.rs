@@ -35,11 +35,19 @@ struct Conflict {
     variable: Variable,
 }
 
+/// No node sets the bond's effort yet.
+const UNSET: u32 = u32::MAX;
+
 struct Scap<'a> {
     m: &'a FlatModel<'a>,
-    setter: Vec<Option<usize>>,
-    origin: Vec<usize>,
-    log: Vec<usize>,
+    /// For each bond, the node that sets its effort, or [`UNSET`] (four bytes a bond: at 10⁶
+    /// elements the procedure's tables stay a fraction of the model's size).
+    setter: Vec<u32>,
+    /// For each set bond, the node whose rule set it first (for messages).
+    origin: Vec<u32>,
+    /// The bonds set by the trial under way, to undo it (emptied when a trial succeeds, so it
+    /// stays as small as one trial's propagation).
+    log: Vec<u32>,
     queue: Vec<usize>,
     /// Nodes in `queue` (each waits there once: a junction whose 10⁵ bonds are set in one
     /// sweep is revisited once, not 10⁵ times, which keeps SCAP linear on star graphs).
@@ -49,13 +57,22 @@ struct Scap<'a> {
 }
 
 impl<'a> Scap<'a> {
+    fn setter(&self, b: usize) -> Option<usize> {
+        let s = self.setter[b];
+        (s != UNSET).then_some(s as usize)
+    }
+
+    fn origin(&self, b: usize) -> usize {
+        self.origin[b] as usize
+    }
+
     fn set(&mut self, b: usize, node: usize, origin: usize, at: usize) -> Result<(), Conflict> {
-        match self.setter[b] {
+        match self.setter(b) {
             None => {
-                self.setter[b] = Some(node);
-                self.origin[b] = origin;
-                self.log.push(b);
-                for end in [self.m.bonds[b].from, self.m.bonds[b].to] {
+                self.setter[b] = node as u32;
+                self.origin[b] = origin as u32;
+                self.log.push(b as u32);
+                for end in [self.m.bonds[b].from(), self.m.bonds[b].to()] {
                     if !self.queued[end] {
                         self.queued[end] = true;
                         self.queue.push(end);
@@ -67,7 +84,7 @@ impl<'a> Scap<'a> {
             Some(_) => Err(Conflict {
                 // a seed conflicts where its bond meets the rest of the graph
                 at: if at == origin { self.m.other(b, origin) } else { at },
-                first: self.origin[b],
+                first: self.origin(b),
                 second: origin,
                 // `node` setting the effort means `at` insists on imposing it, or the flow
                 variable: if node == at { Variable::Effort } else { Variable::Flow },
@@ -92,8 +109,8 @@ impl<'a> Scap<'a> {
                 // 1-junction: exactly one bond where it DOES set the effort.
                 let special_is_set = *kind == JunctionKind::One;
                 let (mut n_special, mut first_special, mut n_free, mut one_free) = (0, usize::MAX, 0, usize::MAX);
-                for &(b, _) in node.bonds.iter() {
-                    match self.setter[b] {
+                for b in m.bonds_of(n).iter().map(|i| i.bond()) {
+                    match self.setter(b) {
                         None => {
                             n_free += 1;
                             one_free = b;
@@ -102,8 +119,8 @@ impl<'a> Scap<'a> {
                             if n_special == 1 {
                                 return Err(Conflict {
                                     at: n,
-                                    first: self.origin[first_special],
-                                    second: self.origin[b],
+                                    first: self.origin(first_special),
+                                    second: self.origin(b),
                                     variable: if special_is_set { Variable::Flow } else { Variable::Effort },
                                 });
                             }
@@ -116,18 +133,18 @@ impl<'a> Scap<'a> {
                 if n_special == 0 && n_free == 0 {
                     // every bond decided and none gives the common variable: it is undetermined
                     self.undetermined = Some(n);
-                    let b = node.bonds[0].0;
+                    let b = m.nth_bond(n, 0);
                     return Err(Conflict {
                         at: n,
-                        first: self.origin[b],
+                        first: self.origin(b),
                         second: origin,
                         variable: if special_is_set { Variable::Flow } else { Variable::Effort },
                     });
                 }
                 if n_special == 1 && n_free > 0 {
-                    for k in 0..node.bonds.len() {
-                        let b = self.m.nodes[n].bonds[k].0;
-                        if self.setter[b].is_none() {
+                    for k in 0..m.bonds_of(n).len() {
+                        let b = m.nth_bond(n, k);
+                        if self.setter(b).is_none() {
                             let who = if special_is_set { self.m.other(b, n) } else { n };
                             self.set(b, who, origin, n)?;
                         }
@@ -138,16 +155,16 @@ impl<'a> Scap<'a> {
                     self.set(b, who, origin, n)?;
                 }
             }
-            FlatKind::Transformer(_) | FlatKind::Gyrator(_) if node.bonds.len() == 2 => {
+            FlatKind::Transformer(_) | FlatKind::Gyrator(_) if m.bonds_of(n).len() == 2 => {
                 let gy = matches!(node.kind, FlatKind::Gyrator(_));
-                let (b1, b2) = (node.bonds[0].0, node.bonds[1].0);
+                let (b1, b2) = (m.nth_bond(n, 0), m.nth_bond(n, 1));
                 for (a, c) in [(b1, b2), (b2, b1)] {
-                    if let Some(s) = self.setter[a] {
+                    if let Some(s) = self.setter(a) {
                         let sets_a = s == n;
                         // TF sets the effort on exactly one port; GY on both or neither.
                         let sets_c = if gy { sets_a } else { !sets_a };
                         let who = if sets_c { n } else { self.m.other(c, n) };
-                        let first = self.origin[a];
+                        let first = self.origin(a);
                         self.set(c, who, origin, n).map_err(|mut e| {
                             e.first = first;
                             e
@@ -163,7 +180,7 @@ impl<'a> Scap<'a> {
     fn undo(&mut self, mark: usize) {
         while self.log.len() > mark {
             let b = self.log.pop().expect("len > mark");
-            self.setter[b] = None;
+            self.setter[b as usize] = UNSET;
         }
         for n in self.queue.drain(..) {
             self.queued[n] = false;
@@ -175,21 +192,22 @@ impl<'a> Scap<'a> {
         let mark = self.log.len();
         self.undetermined = None;
         let r = self.set(b, setter, origin, origin).and_then(|_| self.propagate(origin));
-        if r.is_err() {
-            self.undo(mark);
+        match r {
+            Err(_) => self.undo(mark),
+            // nothing before a successful trial is ever undone
+            Ok(()) => self.log.clear(),
         }
         r
     }
 
     fn name(&self, n: usize) -> String {
-        self.m.nodes[n].name.to_string()
+        self.m.names[n].to_string()
     }
 
     fn conflict_error(&self, c: Conflict) -> PhsError {
         if self.undetermined == Some(c.at) {
-            let node = &self.m.nodes[c.at];
-            let mut elements = vec![node.name.to_string()];
-            elements.extend(node.bonds.iter().map(|&(b, _)| self.name(self.m.other(b, c.at))));
+            let mut elements = vec![self.name(c.at)];
+            elements.extend(self.m.bonds_of(c.at).iter().map(|i| self.name(self.m.other(i.bond(), c.at))));
             elements.dedup();
             return PhsError::JunctionLoop { elements };
         }
@@ -211,13 +229,21 @@ pub(crate) struct Problem {
     pub involved: Vec<usize>,
 }
 
-/// The assignment as far as it goes: bonds that no rule could decide stay `None`, and every
+/// The assignment as far as it goes: bonds that no rule could decide stay unset, and every
 /// problem is recorded instead of stopping at the first (a drawing shows them all).
 #[derive(Debug, Clone)]
 pub(crate) struct Analysis {
-    pub setter: Vec<Option<usize>>,
+    setter: Vec<u32>,
     pub notes: Vec<String>,
     pub problems: Vec<Problem>,
+}
+
+impl Analysis {
+    /// The node that sets bond `b`'s effort, if any rule decided it.
+    pub fn setter(&self, b: usize) -> Option<usize> {
+        let s = self.setter[b];
+        (s != UNSET).then_some(s as usize)
+    }
 }
 
 /// Assigns causality to every bond of a flat model whose ports are all connected; the first
@@ -227,14 +253,15 @@ pub(crate) fn assign(m: &FlatModel) -> Result<Causality> {
     if let Some(p) = a.problems.into_iter().next() {
         return Err(p.error);
     }
-    let setter = a.setter.into_iter().map(|x| x.expect("no problem, so every bond was assigned")).collect();
+    debug_assert!(!a.setter.contains(&UNSET), "no problem, so every bond was assigned");
+    let setter = a.setter.into_iter().map(|s| s as usize).collect();
     Ok(Causality { setter, notes: a.notes })
 }
 
 impl Scap<'_> {
     fn problem(&self, c: Conflict) -> Problem {
         let involved = if self.undetermined == Some(c.at) {
-            self.m.nodes[c.at].bonds.iter().map(|&(b, _)| self.m.other(b, c.at)).collect()
+            self.m.bonds_of(c.at).iter().map(|i| self.m.other(i.bond(), c.at)).collect()
         } else {
             vec![c.first, c.second]
         };
@@ -251,8 +278,8 @@ pub(crate) fn analyse(m: &FlatModel) -> Analysis {
     let nb = m.bonds.len();
     let mut s = Scap {
         m,
-        setter: vec![None; nb],
-        origin: vec![usize::MAX; nb],
+        setter: vec![UNSET; nb],
+        origin: vec![UNSET; nb],
         log: Vec::new(),
         queue: Vec::new(),
         queued: vec![false; m.nodes.len()],
@@ -269,9 +296,11 @@ pub(crate) fn analyse(m: &FlatModel) -> Analysis {
     for n in fixing {
         let node = &m.nodes[n];
         let fixed: Vec<(usize, bool)> = match &node.kind {
-            FlatKind::Source(src) => vec![(node.bonds[0].0, src.kind == Variable::Effort)],
-            FlatKind::External(v) => vec![(node.bonds[0].0, *v == Variable::Effort)],
-            FlatKind::Direct(d) => node.bonds.iter().map(|&(b, p)| (b, d.ports()[p].input == Variable::Flow)).collect(),
+            FlatKind::Source(src) => vec![(m.nth_bond(n, 0), src.kind == Variable::Effort)],
+            FlatKind::External(v) => vec![(m.nth_bond(n, 0), *v == Variable::Effort)],
+            FlatKind::Direct(d) => {
+                m.bonds_of(n).iter().map(|i| (i.bond(), d.ports()[i.port()].input == Variable::Flow)).collect()
+            }
             _ => continue,
         };
         for (b, sets_effort) in fixed {
@@ -286,7 +315,7 @@ pub(crate) fn analyse(m: &FlatModel) -> Analysis {
     // 2. integral causality for storages
     for (n, node) in m.nodes.iter().enumerate() {
         let FlatKind::Storage(st) = &node.kind else { continue };
-        let b = node.bonds[0].0;
+        let b = m.nth_bond(n, 0);
         let who = if st.kind == StorageKind::C { n } else { m.other(b, n) };
         if let Err(c) = s.trial(b, who, n) {
             if s.undetermined.is_some() {
@@ -296,7 +325,7 @@ pub(crate) fn analyse(m: &FlatModel) -> Analysis {
                 let at = if c.at == n { m.other(b, n) } else { c.at };
                 let via = if at != n && at != forced_by { format!(" through '{}'", s.name(at)) } else { String::new() };
                 let error = PhsError::DerivativeCausality {
-                    element: node.name.to_string(),
+                    element: s.name(n),
                     forced_by: s.name(forced_by),
                     variable: match st.kind {
                         StorageKind::C => "effort".into(),
@@ -314,13 +343,13 @@ pub(crate) fn analyse(m: &FlatModel) -> Analysis {
     // 3. resistors still free
     for (n, node) in m.nodes.iter().enumerate() {
         let FlatKind::Resistor(_) = &node.kind else { continue };
-        let b = node.bonds[0].0;
-        if s.setter[b].is_some() {
+        let b = m.nth_bond(n, 0);
+        if s.setter(b).is_some() {
             continue;
         }
         notes.push(format!(
             "resistor '{}' has free causality (not fixed by storages or sources); chosen here",
-            node.name
+            m.names[n]
         ));
         if s.trial(b, n, n).is_ok() {
             continue;
@@ -333,13 +362,13 @@ pub(crate) fn analyse(m: &FlatModel) -> Analysis {
 
     // 4. bonds left free lie on junction loops
     for b in 0..nb {
-        if s.setter[b].is_some() || failed[b] {
+        if s.setter(b).is_some() || failed[b] {
             continue;
         }
-        let (from, to) = (m.bonds[b].from, m.bonds[b].to);
+        let (from, to) = (m.bonds[b].from(), m.bonds[b].to());
         notes.push(format!(
             "bond '{}' → '{}' had free causality (junction loop); chosen arbitrarily",
-            m.nodes[from].name, m.nodes[to].name
+            m.names[from], m.names[to]
         ));
         if s.trial(b, from, from).is_ok() {
             continue;

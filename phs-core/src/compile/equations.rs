@@ -15,7 +15,7 @@
 //! with an explicit stack, so chains of 10⁵ elements do not recurse; a cycle is a zero-order
 //! algebraic loop in the junction structure and is reported with the elements on it.
 
-use super::expr::{Factors, Known, LinComb, Scale};
+use super::expr::{self, Factors, Known, LinComb, Scale, Term};
 use super::layout::{Coef, Layout};
 use crate::element::{JunctionKind, Ratio, StorageKind, Variable};
 use crate::error::{PhsError, Result};
@@ -34,16 +34,41 @@ pub(crate) struct Equations<'a> {
     /// One slot per bond variable (`2b` effort, `2b + 1` flow). A junction passes its common
     /// variable on to every bond, so most slots only point at another one.
     slots: Vec<Slot>,
+    /// The terms of every expression built, one after the other (a slot holds its range): no
+    /// allocation per expression, and at 10⁶ elements the expressions of neighbouring bonds
+    /// are neighbours in memory, where a heap block each scattered them.
+    terms: Vec<Term>,
+    /// Where an expression is built before it joins `terms` (reused).
+    scratch: Vec<Term>,
     expanding: Vec<bool>,
     stack: Vec<(Var, bool)>,
     deps: Vec<Var>,
 }
 
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Copy)]
 enum Slot {
     Empty,
-    Own(LinComb),
+    /// `terms[start..start + len]`.
+    Own {
+        start: usize,
+        len: usize,
+    },
     Same(Var),
+}
+
+/// A bond variable's expression, as held by the builder.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Expr<'e>(&'e [Term]);
+
+impl Expr<'_> {
+    /// `s ·` the expression.
+    pub fn scaled(self, s: Scale) -> LinComb {
+        expr::scaled(self.0, s)
+    }
+    /// A copy of the expression.
+    pub fn to_lincomb(self) -> LinComb {
+        LinComb { terms: self.0.to_vec() }
+    }
 }
 
 impl<'a> Equations<'a> {
@@ -54,6 +79,9 @@ impl<'a> Equations<'a> {
             setter,
             layout,
             slots: vec![Slot::Empty; 2 * nb],
+            // about one term per bond variable in sparse networks
+            terms: Vec::with_capacity(2 * nb),
+            scratch: Vec::new(),
             expanding: vec![false; 2 * nb],
             stack: Vec::new(),
             deps: Vec::new(),
@@ -67,35 +95,27 @@ impl<'a> Equations<'a> {
         }
     }
 
-    fn get(&self, mut v: Var) -> Option<&LinComb> {
+    fn get(&self, mut v: Var) -> Option<&[Term]> {
         loop {
-            match &self.slots[Self::slot(v)] {
-                Slot::Own(l) => return Some(l),
-                Slot::Same(w) => v = *w,
+            match self.slots[Self::slot(v)] {
+                Slot::Own { start, len } => return Some(&self.terms[start..start + len]),
+                Slot::Same(w) => v = w,
                 Slot::Empty => return None,
             }
         }
     }
 
     /// The expression of `v`, computing what it depends on first.
-    pub fn expr(&mut self, v: Var) -> Result<&LinComb> {
+    pub fn expr(&mut self, v: Var) -> Result<Expr<'_>> {
         if self.get(v).is_none() {
             self.compute(v)?;
         }
-        Ok(self.get(v).expect("computed"))
+        Ok(Expr(self.get(v).expect("computed")))
     }
 
-    /// The expression of `v`, moved out of the cache (it is rebuilt if asked for again). The
-    /// rows of the compiled system take their expressions this way, which keeps the builder's
-    /// memory near the size of the graph.
+    /// A copy of the expression of `v` (a row of the compiled system).
     pub fn take(&mut self, v: Var) -> Result<LinComb> {
-        self.expr(v)?;
-        let k = Self::slot(v);
-        if let Slot::Own(_) = self.slots[k] {
-            let Slot::Own(l) = std::mem::replace(&mut self.slots[k], Slot::Empty) else { unreachable!() };
-            return Ok(l);
-        }
-        Ok(self.get(v).expect("computed").clone())
+        Ok(self.expr(v)?.to_lincomb())
     }
 
     fn slot(v: Var) -> usize {
@@ -127,7 +147,15 @@ impl<'a> Equations<'a> {
             if expanded {
                 let val = match self.shared(cur) {
                     Some(w) => Slot::Same(w),
-                    None => Slot::Own(self.build(cur)),
+                    None => {
+                        let mut out = std::mem::take(&mut self.scratch);
+                        out.clear();
+                        self.build(cur, &mut out);
+                        let (start, len) = (self.terms.len(), out.len());
+                        self.terms.append(&mut out);
+                        self.scratch = out;
+                        Slot::Own { start, len }
+                    }
                 };
                 self.slots[Self::slot(cur)] = val;
                 self.expanding[Self::slot(cur)] = false;
@@ -145,7 +173,7 @@ impl<'a> Equations<'a> {
                 if self.expanding[Self::slot(d)] {
                     let start = stack.iter().position(|&(x, _)| x == d).unwrap_or(0);
                     let mut names: Vec<String> =
-                        stack[start..].iter().map(|&(x, _)| self.m.nodes[self.producer(x)].name.to_string()).collect();
+                        stack[start..].iter().map(|&(x, _)| self.m.names[self.producer(x)].to_string()).collect();
                     names.dedup();
                     return Err(PhsError::JunctionLoop { elements: names });
                 }
@@ -163,7 +191,7 @@ impl<'a> Equations<'a> {
     fn deps(&self, v: Var, out: &mut Vec<Var>) {
         let n = self.producer(v);
         let node = &self.m.nodes[n];
-        let others = |s: usize| node.bonds.iter().map(|&(b, _)| b).filter(move |&b| b != s);
+        let others = |s: usize| self.m.bonds_of(n).iter().map(|i| i.bond()).filter(move |&b| b != s);
         match (&node.kind, v) {
             (FlatKind::Junction(JunctionKind::Zero), Var::E(_)) => out.push(Var::E(self.strong(n))),
             (FlatKind::Junction(JunctionKind::Zero), Var::F(s)) => out.extend(others(s).map(Var::F)),
@@ -178,17 +206,18 @@ impl<'a> Equations<'a> {
     }
 
     fn other_bond(&self, n: usize, b: usize) -> usize {
-        let bonds = &self.m.nodes[n].bonds;
-        if bonds[0].0 == b { bonds[1].0 } else { bonds[0].0 }
+        let (b0, b1) = (self.m.nth_bond(n, 0), self.m.nth_bond(n, 1));
+        if b0 == b { b1 } else { b0 }
     }
 
     /// The strong bond of a junction: where it receives the common variable.
     fn strong(&self, n: usize) -> usize {
         let node = &self.m.nodes[n];
         let one = matches!(node.kind, FlatKind::Junction(JunctionKind::One));
-        node.bonds
+        self.m
+            .bonds_of(n)
             .iter()
-            .map(|&(b, _)| b)
+            .map(|i| i.bond())
             .find(|&b| (self.setter[b] == n) == one)
             .expect("causality leaves exactly one strong bond per junction")
     }
@@ -215,85 +244,98 @@ impl<'a> Equations<'a> {
         }
     }
 
-    fn dep(&self, v: Var) -> &LinComb {
+    fn dep(&self, v: Var) -> &[Term] {
         self.get(v).expect("dependencies are computed first")
     }
 
-    fn build(&self, v: Var) -> LinComb {
+    /// Writes the expression of `v` into `out` (empty), its dependencies being computed.
+    fn build(&self, v: Var, out: &mut Vec<Term>) {
         let n = self.producer(v);
         let node = &self.m.nodes[n];
         let l = self.layout;
+        let term = |var: Known, coef: f64| Term { var, coef, factors: Vec::new() };
+        // `out = s · dep(x)`
+        let scaled = |out: &mut Vec<Term>, x: Var, s: Scale| {
+            expr::push_scaled(out, self.dep(x), s);
+            expr::finish_scaled(out, s);
+        };
         match (&node.kind, v) {
             (FlatKind::Storage(s), _) => {
                 let z = Known::Z(l.state_start[n] as u32);
                 match (s.kind, v) {
-                    (StorageKind::C, Var::E(_)) => LinComb::known(z),
-                    (StorageKind::I, Var::F(b)) => LinComb::term(z, self.sigma(b, n)),
+                    (StorageKind::C, Var::E(_)) => out.push(term(z, 1.0)),
+                    (StorageKind::I, Var::F(b)) => out.push(term(z, self.sigma(b, n))),
                     _ => unreachable!("integral causality"),
                 }
             }
-            (FlatKind::Resistor(_), Var::E(_)) => LinComb::known(Known::Zeta(l.zeta[n] as u32)),
-            (FlatKind::Resistor(_), Var::F(b)) => LinComb::term(Known::Zeta(l.zeta[n] as u32), self.sigma(b, n)),
-            (FlatKind::Source(_) | FlatKind::External(_), Var::E(_)) => LinComb::known(Known::U(l.input[n] as u32)),
-            (FlatKind::Source(_) | FlatKind::External(_), Var::F(b)) => {
-                LinComb::term(Known::U(l.input[n] as u32), -self.sigma(b, n))
+            (FlatKind::Resistor(_), Var::E(_)) => out.push(term(Known::Zeta(l.zeta[n] as u32), 1.0)),
+            (FlatKind::Resistor(_), Var::F(b)) => out.push(term(Known::Zeta(l.zeta[n] as u32), self.sigma(b, n))),
+            (FlatKind::Source(_) | FlatKind::External(_), Var::E(_)) => {
+                out.push(term(Known::U(l.input[n] as u32), 1.0))
             }
-            (FlatKind::Junction(JunctionKind::Zero), Var::E(_)) => self.dep(Var::E(self.strong(n))).clone(),
-            (FlatKind::Junction(JunctionKind::One), Var::F(_)) => self.dep(Var::F(self.strong(n))).clone(),
+            (FlatKind::Source(_) | FlatKind::External(_), Var::F(b)) => {
+                out.push(term(Known::U(l.input[n] as u32), -self.sigma(b, n)))
+            }
+            (FlatKind::Junction(JunctionKind::Zero), Var::E(_)) => {
+                out.extend_from_slice(self.dep(Var::E(self.strong(n))))
+            }
+            (FlatKind::Junction(JunctionKind::One), Var::F(_)) => {
+                out.extend_from_slice(self.dep(Var::F(self.strong(n))))
+            }
             (FlatKind::Junction(j), Var::F(s) | Var::E(s)) => {
                 let ss = self.sigma(s, n);
-                let parts = node.bonds.iter().filter(|&&(b, _)| b != s).map(|&(b, _)| {
+                for b in self.m.bonds_of(n).iter().map(|i| i.bond()).filter(|&b| b != s) {
                     let x = match j {
                         JunctionKind::Zero => self.dep(Var::F(b)),
                         JunctionKind::One => self.dep(Var::E(b)),
                     };
-                    (x, -ss * self.sigma(b, n))
-                });
-                LinComb::sum(parts)
+                    expr::push_scaled(out, x, Scale::constant(-ss * self.sigma(b, n)));
+                }
+                expr::normalize(out);
             }
             (FlatKind::Transformer(_), _) => {
-                let (b1, b2) = (node.bonds[0].0, node.bonds[1].0);
+                let (b1, b2) = (self.m.nth_bond(n, 0), self.m.nth_bond(n, 1));
                 let (s1, s2) = (self.sigma(b1, n), self.sigma(b2, n));
                 let sets_e1 = self.setter[b1] == n;
                 match v {
                     // e1 = n e2 ; e2 = e1 / n
-                    Var::E(b) if b == b1 => self.dep(Var::E(b2)).scaled(self.ratio(n, false)),
-                    Var::E(_) => self.dep(Var::E(b1)).scaled(self.ratio(n, true)),
+                    Var::E(b) if b == b1 => scaled(out, Var::E(b2), self.ratio(n, false)),
+                    Var::E(_) => scaled(out, Var::E(b1), self.ratio(n, true)),
                     // f2 = −σ2 n σ1 f1 ; f1 = −σ1 σ2 f2 / n
                     Var::F(b) if b == b2 && sets_e1 => {
                         let mut r = self.ratio(n, false);
                         r.c *= -s1 * s2;
-                        self.dep(Var::F(b1)).scaled(r)
+                        scaled(out, Var::F(b1), r)
                     }
                     Var::F(_) => {
                         let mut r = self.ratio(n, true);
                         r.c *= -s1 * s2;
-                        self.dep(Var::F(b2)).scaled(r)
+                        scaled(out, Var::F(b2), r)
                     }
                 }
             }
             (FlatKind::Gyrator(_), _) => {
-                let (b1, b2) = (node.bonds[0].0, node.bonds[1].0);
+                let (b1, b2) = (self.m.nth_bond(n, 0), self.m.nth_bond(n, 1));
                 let (s1, s2) = (self.sigma(b1, n), self.sigma(b2, n));
                 let mut r = self.ratio(n, matches!(v, Var::F(_)));
                 match v {
                     // e1 = −r σ2 f2 ; e2 = r σ1 f1
                     Var::E(b) if b == b1 => {
                         r.c *= -s2;
-                        self.dep(Var::F(b2)).scaled(r)
+                        scaled(out, Var::F(b2), r)
                     }
                     Var::E(_) => {
                         r.c *= s1;
-                        self.dep(Var::F(b1)).scaled(r)
+                        scaled(out, Var::F(b1), r)
                     }
                     // f2 = −σ2 e1 / r ; f1 = σ1 e2 / r
                     Var::F(b) if b == b2 => {
                         r.c *= -s2;
-                        self.dep(Var::E(b1)).scaled(r)
+                        scaled(out, Var::E(b1), r)
                     }
                     Var::F(_) => {
                         r.c *= s1;
-                        self.dep(Var::E(b2)).scaled(r)
+                        scaled(out, Var::E(b2), r)
                     }
                 }
             }
@@ -302,7 +344,7 @@ impl<'a> Equations<'a> {
                 let b = match v {
                     Var::E(b) | Var::F(b) => b,
                 };
-                let port = node.bonds.iter().find(|&&(bb, _)| bb == b).map(|&(_, p)| p).expect("bond of node");
+                let port = self.m.bonds_of(n).iter().find(|i| i.bond() == b).map(|i| i.port()).expect("bond of node");
                 let mut y = LinComb::default();
                 for (i, jcol, coef) in l.direct_entries(n, DirectMatrix::G) {
                     if jcol == port {
@@ -311,8 +353,8 @@ impl<'a> Equations<'a> {
                 }
                 y.normalize();
                 match d.ports()[port].input {
-                    Variable::Effort => y.scaled(Scale::constant(self.sigma(b, n))),
-                    Variable::Flow => y,
+                    Variable::Effort => out.extend(y.scaled(Scale::constant(self.sigma(b, n))).terms),
+                    Variable::Flow => out.extend(y.terms),
                 }
             }
             (FlatKind::Block(_), _) => unreachable!("blocks have no bonds"),

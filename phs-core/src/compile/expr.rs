@@ -77,22 +77,7 @@ impl LinComb {
     }
 
     pub fn scaled(&self, s: Scale) -> Self {
-        // scaling keeps the order, and merges nothing unless an atom power cancels
-        let mut out = Self { terms: Vec::with_capacity(self.terms.len()) };
-        out.add_scaled(self, s);
-        if s.atom.is_some() {
-            out.normalize();
-        } else {
-            out.terms.retain(|t| t.coef != 0.0);
-        }
-        out
-    }
-
-    /// `self += s · other` (call [`normalize`](Self::normalize) afterwards).
-    pub fn add_scaled(&mut self, other: &LinComb, s: Scale) {
-        for t in &other.terms {
-            self.terms.push(Term { var: t.var, coef: t.coef * s.c, factors: mul_factors(&t.factors, s.atom) });
-        }
+        scaled(&self.terms, s)
     }
 
     /// `self += (c · Π factors) · other`.
@@ -104,29 +89,53 @@ impl LinComb {
 
     /// Sorts, merges equal (var, factors) terms and drops exact zeros, in place.
     pub fn normalize(&mut self) {
-        if self.terms.len() > 1 {
-            self.terms.sort_by(|a, b| a.var.cmp(&b.var).then_with(|| a.factors.cmp(&b.factors)));
-            let mut w = 0;
-            for r in 1..self.terms.len() {
-                if self.terms[r].var == self.terms[w].var && self.terms[r].factors == self.terms[w].factors {
-                    self.terms[w].coef += self.terms[r].coef;
-                } else {
-                    w += 1;
-                    self.terms.swap(w, r);
-                }
-            }
-            self.terms.truncate(w + 1);
-        }
-        self.terms.retain(|t| t.coef != 0.0);
+        normalize(&mut self.terms);
     }
+}
 
-    /// `Σ cᵢ · partᵢ`.
-    pub fn sum<'a>(parts: impl IntoIterator<Item = (&'a LinComb, f64)>) -> Self {
-        let mut out = Self::default();
-        for (p, c) in parts {
-            out.add_scaled(p, Scale::constant(c));
-        }
-        out.normalize();
-        out
+/// `s · terms`, normalized: scaling keeps the order, and merges nothing unless an atom power
+/// cancels.
+pub(crate) fn scaled(terms: &[Term], s: Scale) -> LinComb {
+    let mut out = LinComb { terms: Vec::with_capacity(terms.len()) };
+    push_scaled(&mut out.terms, terms, s);
+    finish_scaled(&mut out.terms, s);
+    out
+}
+
+/// `out += s · terms` (then [`finish_scaled`] when `out` held nothing before, or [`normalize`]).
+pub(crate) fn push_scaled(out: &mut Vec<Term>, terms: &[Term], s: Scale) {
+    for t in terms {
+        out.push(Term { var: t.var, coef: t.coef * s.c, factors: mul_factors(&t.factors, s.atom) });
     }
+}
+
+/// Puts `out = s · (a normalized sum)` back in normal form.
+pub(crate) fn finish_scaled(out: &mut Vec<Term>, s: Scale) {
+    if s.atom.is_some() {
+        normalize(out);
+    } else {
+        out.retain(|t| t.coef != 0.0);
+    }
+}
+
+/// Sorts, merges equal (var, factors) terms and drops exact zeros, in place.
+pub(crate) fn normalize(terms: &mut Vec<Term>) {
+    if terms.len() > 1 {
+        // already in order (the common case: one part, or parts over increasing knowns): no sort
+        let key = |a: &Term, b: &Term| a.var.cmp(&b.var).then_with(|| a.factors.cmp(&b.factors));
+        if !terms.is_sorted_by(|a, b| key(a, b) != std::cmp::Ordering::Greater) {
+            terms.sort_by(key);
+        }
+        let mut w = 0;
+        for r in 1..terms.len() {
+            if terms[r].var == terms[w].var && terms[r].factors == terms[w].factors {
+                terms[w].coef += terms[r].coef;
+            } else {
+                w += 1;
+                terms.swap(w, r);
+            }
+        }
+        terms.truncate(w + 1);
+    }
+    terms.retain(|t| t.coef != 0.0);
 }

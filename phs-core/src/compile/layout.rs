@@ -156,12 +156,12 @@ impl Layout {
             (0..m.nodes.len()).map(|n| vec![None; count(n)]).collect();
         for link in &m.links {
             let slot = filled[link.to].get_mut(link.input).ok_or_else(|| PhsError::WrongPortKind {
-                element: m.nodes[link.to].name.to_string(),
+                element: m.names[link.to].to_string(),
                 reason: format!("no signal input #{}", link.input),
             })?;
             if slot.is_some() {
                 return Err(PhsError::InputLinkedTwice {
-                    element: m.nodes[link.to].name.to_string(),
+                    element: m.names[link.to].to_string(),
                     input: inputs_of(link.to)[link.input].clone(),
                 });
             }
@@ -177,7 +177,7 @@ impl Layout {
             for (k, slot) in slots.into_iter().enumerate() {
                 let Some((from, q)) = slot else {
                     return Err(PhsError::UnconnectedModulation {
-                        element: m.nodes[n].name.to_string(),
+                        element: m.names[n].to_string(),
                         input: names[k].clone(),
                     });
                 };
@@ -189,11 +189,11 @@ impl Layout {
                     (FlatQuantity::Output(o), FlatKind::Block(_)) => signals.push(self.signal_start[from] + o),
                     _ => {
                         return Err(PhsError::WrongPortKind {
-                            element: m.nodes[n].name.to_string(),
+                            element: m.names[n].to_string(),
                             reason: format!(
                                 "modulation input '{}' takes a signal block output, not a measurement of '{}'; \
                                  put a block (e.g. a gain) between them",
-                                names[k], m.nodes[from].name
+                                names[k], m.names[from]
                             ),
                         });
                     }

@@ -50,8 +50,8 @@ pub fn compile(graph: &BondGraph) -> Result<Phs> {
 fn division(m: &FlatModel, setter: &[usize], n: usize) -> Option<(Ratio, bool)> {
     let node = &m.nodes[n];
     match node.kind {
-        FlatKind::Transformer(r) => Some((r, setter[node.bonds[1].0] == n)),
-        FlatKind::Gyrator(r) => Some((r, setter[node.bonds[0].0] != n)),
+        FlatKind::Transformer(r) => Some((r, setter[m.nth_bond(n, 1)] == n)),
+        FlatKind::Gyrator(r) => Some((r, setter[m.nth_bond(n, 0)] != n)),
         _ => None,
     }
 }
@@ -59,11 +59,10 @@ fn division(m: &FlatModel, setter: &[usize], n: usize) -> Option<(Ratio, bool)> 
 /// A two-port whose causality divides by its ratio needs a nonzero constant ratio.
 fn check_divisions(m: &FlatModel, setter: &[usize]) -> Result<()> {
     for &n in &m.special.two_ports {
-        let node = &m.nodes[n];
         let Some((ratio, divides)) = division(m, setter, n) else { continue };
         if divides && ratio == Ratio::Constant(0.0) {
             return Err(PhsError::NonPhysicalParameter {
-                element: node.name.to_string(),
+                element: m.names[n].to_string(),
                 parameter: "ratio".into(),
                 field: Some("ratio".into()),
                 value: 0.0,
@@ -109,20 +108,20 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
         match &node.kind {
             FlatKind::Storage(s) => {
                 let i = l.state_start[idx];
-                let b = node.bonds[0].0;
+                let b = m.nth_bond(idx, 0);
                 xrows[i] = match s.kind {
                     StorageKind::C => eq.expr(Var::F(b))?.scaled(Scale::constant(sigma(b))),
                     StorageKind::I => eq.take(Var::E(b))?,
                 };
-                states[i] = StateInfo { name: Name::join(&node.name, &s.state), element: node.name.clone() };
+                states[i] = StateInfo { name: Name::join(&m.names[idx], &s.state), element: m.names[idx].clone() };
                 initial[i] = s.initial;
-                energy.push(EnergyBlock::new(node.name.clone(), i, 1, EnergyLaw::Scalar(s.law.clone())));
+                energy.push(EnergyBlock::new(m.names[idx].clone(), i, 1, EnergyLaw::Scalar(s.law.clone())));
                 book(Member::State(i));
                 book(Member::EnergyBlock(energy.len() - 1));
             }
             FlatKind::Resistor(r) => {
                 let k = l.zeta[idx];
-                let b = node.bonds[0].0;
+                let b = m.nth_bond(idx, 0);
                 let form = if setter[b] == idx { ResistiveForm::Resistance } else { ResistiveForm::Conductance };
                 wrows[k] = match form {
                     ResistiveForm::Resistance => eq.expr(Var::F(b))?.scaled(Scale::constant(sigma(b))),
@@ -131,7 +130,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                 if form == ResistiveForm::Conductance {
                     if r.law.linear() == Some(0.0) {
                         return Err(PhsError::NonPhysicalParameter {
-                            element: node.name.to_string(),
+                            element: m.names[idx].to_string(),
                             parameter: "resistance".into(),
                             // the compiler sees the law, not the element's field
                             field: None,
@@ -139,11 +138,11 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                             requirement: "must be > 0: in this causality the element computes f = e/r".into(),
                         });
                     }
-                    notes.push(format!("resistor '{}' in conductance form (f = φ⁻¹(e))", node.name));
+                    notes.push(format!("resistor '{}' in conductance form (f = φ⁻¹(e))", m.names[idx]));
                 }
                 let linear = r.law.linear().map(|c| if form == ResistiveForm::Resistance { c } else { 1.0 / c });
                 resistors.push(ResistivePort {
-                    element: node.name.clone(),
+                    element: m.names[idx].clone(),
                     law: r.law.clone(),
                     form,
                     signals: l.modulation_signals[idx].clone(),
@@ -153,7 +152,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
             }
             FlatKind::Source(_) | FlatKind::External(_) => {
                 let j = l.input[idx];
-                let b = node.bonds[0].0;
+                let b = m.nth_bond(idx, 0);
                 let (variable, drive) = match &node.kind {
                     FlatKind::Source(s) => (
                         s.kind,
@@ -171,9 +170,9 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                     Variable::Flow => eq.take(Var::E(b))?,
                 };
                 inputs.push(InputPort {
-                    element: node.name.clone(),
-                    name: Name::join(&node.name, variable.letter()),
-                    output: Name::join(&node.name, variable.conjugate().letter()),
+                    element: m.names[idx].clone(),
+                    name: Name::join(&m.names[idx], variable.letter()),
+                    output: Name::join(&m.names[idx], variable.conjugate().letter()),
                     variable,
                     drive,
                 });
@@ -208,11 +207,16 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                     xrows[off + i].normalize();
                     rd_rows[off + i].normalize();
                     states[off + i] =
-                        StateInfo { name: Name::join(&node.name, &d.states()[i]), element: node.name.clone() };
+                        StateInfo { name: Name::join(&m.names[idx], &d.states()[i]), element: m.names[idx].clone() };
                     initial[off + i] = d.initial()[i];
                     book(Member::State(off + i));
                 }
-                energy.push(EnergyBlock::new(node.name.clone(), off, nd, EnergyLaw::Vector(d.hamiltonian().clone())));
+                energy.push(EnergyBlock::new(
+                    m.names[idx].clone(),
+                    off,
+                    nd,
+                    EnergyLaw::Vector(d.hamiltonian().clone()),
+                ));
                 let mut fills = Vec::new();
                 for (k, mat) in [d.interconnection(), d.dissipation(), d.input_matrix()].into_iter().enumerate() {
                     if mat.fill_len() > 0 {
@@ -220,7 +224,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                     }
                 }
                 directs.push(DirectSlot {
-                    element: node.name.clone(),
+                    element: m.names[idx].clone(),
                     states: off..off + nd,
                     signals: l.modulation_signals[idx].clone(),
                     fills,
@@ -241,7 +245,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
         let node = &m.nodes[idx];
         if let FlatKind::Block(b) = &node.kind {
             for o in b.outputs() {
-                signal_names.push(Name::from(b.signal_name(&node.name, &o)));
+                signal_names.push(Name::from(b.signal_name(&m.names[idx], &o)));
                 signal_owner.push(block_nodes.len());
                 if let Some(owner) = node.owner {
                     members.push((owner, Member::Signal(signal_names.len() - 1)));
@@ -260,7 +264,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                 if let crate::direct::Matrix::Function { pattern, .. } = mat {
                     let base = l.direct_fill(idx)[k];
                     for (p, &(i, j)) in pattern.iter().enumerate() {
-                        atom_names[base + p] = Name::from(format!("{}.{}[{i},{j}]", node.name, ["J", "R", "G"][k]));
+                        atom_names[base + p] = Name::from(format!("{}.{}[{i},{j}]", m.names[idx], ["J", "R", "G"][k]));
                         modulated_fill[base + p] = !d.modulation_names().is_empty();
                     }
                 }
@@ -278,7 +282,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
         let mut srcs = Vec::new();
         for (k, r) in l.block_inputs[idx].iter().enumerate() {
             let unmeasurable = |reason: String| PhsError::UnmeasurableSignal {
-                block: m.nodes[idx].name.to_string(),
+                block: m.names[idx].to_string(),
                 input: in_names[k].clone(),
                 reason,
             };
@@ -290,7 +294,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                     BlockSource::State(l.state_start[r.from] + s)
                 }
                 (FlatQuantity::State(_), _) => {
-                    return Err(unmeasurable(format!("'{}' has no such state", from.name)));
+                    return Err(unmeasurable(format!("'{}' has no such state", m.names[r.from])));
                 }
                 (FlatQuantity::Effort(p) | FlatQuantity::Flow(p), _) => {
                     let is_effort = matches!(r.quantity, FlatQuantity::Effort(_));
@@ -311,7 +315,9 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                     meas_rows.push(lc);
                     BlockSource::Measure(meas_rows.len() - 1)
                 }
-                (FlatQuantity::Output(_), _) => return Err(unmeasurable(format!("'{}' is not a block", from.name))),
+                (FlatQuantity::Output(_), _) => {
+                    return Err(unmeasurable(format!("'{}' is not a block", m.names[r.from])));
+                }
             };
             srcs.push(src);
         }
@@ -324,7 +330,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
             .map(|(j, _)| j)
             .collect();
         blocks.push(BlockSlot {
-            name: m.nodes[idx].name.clone(),
+            name: m.names[idx].clone(),
             block: block.clone(),
             outputs,
             inputs: srcs,
@@ -343,11 +349,11 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
     for &idx in &m.special.two_ports {
         let node = &m.nodes[idx];
         if let FlatKind::Transformer(Ratio::Signal) | FlatKind::Gyrator(Ratio::Signal) = node.kind {
-            for &(b, _) in &node.bonds[..2] {
+            for b in [m.nth_bond(idx, 0), m.nth_bond(idx, 1)] {
                 probe_rows.push(eq.take(Var::E(b))?);
                 probe_rows.push(eq.expr(Var::F(b))?.scaled(Scale::constant(m.sigma(b, idx))));
             }
-            modulated.push(node.name.to_string());
+            modulated.push(m.names[idx].to_string());
         }
     }
     // and on the outer bond of every subsystem port: power into the subsystem
@@ -390,11 +396,10 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
         notes.push(format!("resistive algebraic loop among {names:?}, solved by Newton at each evaluation"));
     }
     for &idx in &m.special.two_ports {
-        let node = &m.nodes[idx];
         if let Some((Ratio::Signal, true)) = division(m, setter, idx) {
             notes.push(format!(
                 "'{}' divides by its modulated ratio in this causality; a zero ratio would be singular (swap its ports to avoid it)",
-                node.name
+                m.names[idx]
             ));
         }
     }
@@ -454,7 +459,7 @@ fn measure(m: &FlatModel, eq: &mut Equations<'_>, node: usize, port: Option<usiz
     let nd = &m.nodes[node];
     let bad = |reason: String| PhsError::UnmeasurableSignal { block: String::new(), input: String::new(), reason };
     let b = match port {
-        Some(p) => m.bond_at(node, p).ok_or_else(|| bad(format!("'{}' has no bonded port {p}", nd.name)))?,
+        Some(p) => m.bond_at(node, p).ok_or_else(|| bad(format!("'{}' has no bonded port {p}", m.names[node])))?,
         None => match &nd.kind {
             FlatKind::Junction(j) => {
                 let ok = matches!(
@@ -469,14 +474,15 @@ fn measure(m: &FlatModel, eq: &mut Equations<'_>, node: usize, port: Option<usiz
                     )));
                 }
                 // the common variable, as carried by the bond (not port-signed)
-                let b = nd.bonds.first().map(|x| x.0).ok_or_else(|| bad("junction without bonds".into()))?;
-                return if effort { eq.expr(Var::E(b)).cloned() } else { eq.expr(Var::F(b)).cloned() };
+                let b =
+                    m.bonds_of(node).first().map(|i| i.bond()).ok_or_else(|| bad("junction without bonds".into()))?;
+                return if effort { eq.take(Var::E(b)) } else { eq.take(Var::F(b)) };
             }
-            _ if nd.bonds.len() == 1 => nd.bonds[0].0,
-            _ => return Err(bad(format!("'{}' has several ports; name one", nd.name))),
+            _ if m.bonds_of(node).len() == 1 => m.nth_bond(node, 0),
+            _ => return Err(bad(format!("'{}' has several ports; name one", m.names[node]))),
         },
     };
-    if effort { eq.expr(Var::E(b)).cloned() } else { Ok(eq.expr(Var::F(b))?.scaled(Scale::constant(m.sigma(b, node)))) }
+    if effort { eq.take(Var::E(b)) } else { Ok(eq.expr(Var::F(b))?.scaled(Scale::constant(m.sigma(b, node)))) }
 }
 
 /// Orders the blocks so that each runs after the blocks it reads (directly, through a

@@ -100,7 +100,7 @@ pub fn causality(graph: &BondGraph) -> Result<CausalityReport> {
     let flat = flatten(graph)?;
     validate::connections(&flat)?;
     let a = analyse(&flat);
-    let name = |n: usize| flat.nodes[n].name.to_string();
+    let name = |n: usize| flat.names[n].to_string();
     let strokes = |g: &BondGraph, start: usize| -> Vec<BondCausality> {
         g.bonds()
             .iter()
@@ -108,7 +108,7 @@ pub fn causality(graph: &BondGraph) -> Result<CausalityReport> {
             .map(|(k, info)| {
                 let b = start + k;
                 let fb = &flat.bonds[b];
-                let stroke = a.setter[b].map(|s| if s == fb.from { BondEnd::Head } else { BondEnd::Tail });
+                let stroke = a.setter(b).map(|s| if s == fb.from() { BondEnd::Head } else { BondEnd::Tail });
                 BondCausality { bond: info.id, stroke }
             })
             .collect()

@@ -22,32 +22,32 @@ pub(crate) fn validate(m: &FlatModel) -> Result<()> {
         connected(m, n)?;
         match &node.kind {
             FlatKind::Storage(s) => {
-                s.law.validate().map_err(|v| non_physical(&node.name, v))?;
+                s.law.validate().map_err(|v| non_physical(&m.names[n], v))?;
                 ParameterViolation::finite(&format!("initial {}", s.state), s.initial)
-                    .map_err(|v| non_physical(&node.name, v.with_field("initial")))?;
+                    .map_err(|v| non_physical(&m.names[n], v.with_field("initial")))?;
             }
             FlatKind::Resistor(r) => {
-                r.law.validate().map_err(|v| non_physical(&node.name, v))?;
-                check_passive(&node.name, r.law.as_ref())?;
+                r.law.validate().map_err(|v| non_physical(&m.names[n], v))?;
+                check_passive(&m.names[n], r.law.as_ref())?;
             }
             FlatKind::Source(s) => {
                 if let Drive::Time(f) = &s.drive {
-                    f.validate().map_err(|v| non_physical(&node.name, v))?;
+                    f.validate().map_err(|v| non_physical(&m.names[n], v))?;
                 }
             }
             FlatKind::Transformer(Ratio::Constant(r)) => {
                 ParameterViolation::finite("ratio n", *r)
-                    .map_err(|v| non_physical(&node.name, v.with_field("ratio")))?;
+                    .map_err(|v| non_physical(&m.names[n], v.with_field("ratio")))?;
             }
             FlatKind::Gyrator(Ratio::Constant(r)) => {
                 ParameterViolation::finite("ratio r", *r)
-                    .map_err(|v| non_physical(&node.name, v.with_field("ratio")))?;
+                    .map_err(|v| non_physical(&m.names[n], v.with_field("ratio")))?;
             }
             FlatKind::Block(b) => {
-                b.validate().map_err(|v| non_physical(&node.name, v))?;
+                b.validate().map_err(|v| non_physical(&m.names[n], v))?;
                 if let crate::signal::BlockTiming::Sampled { rate } = b.timing() {
                     ParameterViolation::positive("rate [Hz]", rate)
-                        .map_err(|v| non_physical(&node.name, v.with_field("rate")))?;
+                        .map_err(|v| non_physical(&m.names[n], v.with_field("rate")))?;
                 }
             }
             _ => {}
@@ -59,10 +59,10 @@ pub(crate) fn validate(m: &FlatModel) -> Result<()> {
 /// Every power port of node `n` is bonded (what causality assignment needs).
 fn connected(m: &FlatModel, n: usize) -> Result<()> {
     let node = &m.nodes[n];
-    let dangling = |port: String| PhsError::DanglingPort { element: node.name.to_string(), port };
+    let dangling = |port: String| PhsError::DanglingPort { element: m.names[n].to_string(), port };
     match &node.kind {
         FlatKind::Storage(_) | FlatKind::Resistor(_) | FlatKind::Source(_) | FlatKind::External(_) => {
-            if node.bonds.is_empty() {
+            if m.bonds_of(n).is_empty() {
                 return Err(dangling("0".into()));
             }
         }
@@ -82,17 +82,17 @@ fn connected(m: &FlatModel, n: usize) -> Result<()> {
         }
         FlatKind::Junction(_) => {
             if let Some((inst, port)) = node.port_of.as_deref() {
-                if node.bonds.len() < 2 {
-                    let outer = node.bonds.iter().any(|&(_, p)| p == 1);
+                if m.bonds_of(n).len() < 2 {
+                    let outer = m.bonds_of(n).iter().any(|i| i.port() == 1);
                     return Err(if outer {
-                        PhsError::DanglingPort { element: node.name.to_string(), port: "inside the subsystem".into() }
+                        PhsError::DanglingPort { element: m.names[n].to_string(), port: "inside the subsystem".into() }
                     } else {
                         PhsError::DanglingPort { element: inst.clone(), port: port.clone() }
                     });
                 }
-            } else if node.bonds.is_empty() {
+            } else if m.bonds_of(n).is_empty() {
                 return Err(PhsError::DanglingPort {
-                    element: node.name.to_string(),
+                    element: m.names[n].to_string(),
                     port: "(a junction needs at least one bond)".into(),
                 });
             }

@@ -39,12 +39,13 @@ pub(crate) enum FlatKind<'g> {
 
 pub(crate) type FlatQuantity = LinkQuantity;
 
+/// A flat node: what it is and where it came from. Its name and its bonds are kept beside the
+/// nodes ([`FlatModel::names`], [`FlatModel::bonds_of`]): the compiler's passes read kinds and
+/// bonds of every node and names only for messages, so at 10⁶ elements each pass reads 40 bytes
+/// a node instead of 140.
 #[derive(Debug, Clone)]
 pub(crate) struct FlatNode<'g> {
-    pub name: Name,
     pub kind: FlatKind<'g>,
-    /// Incident bonds as (bond index, port index), sorted by port.
-    pub bonds: Bonds,
     /// For a port junction of a subsystem: (instance name, port name) for messages.
     pub port_of: Option<Box<(String, String)>>,
     /// The innermost subsystem instance it was expanded from (an index into
@@ -53,48 +54,42 @@ pub(crate) struct FlatNode<'g> {
     pub owner: Option<u32>,
 }
 
-/// The bonds of a node: inline up to four (almost every node), on the heap beyond. Saves one
-/// allocation per node when flattening large networks.
-#[derive(Debug, Clone)]
-pub(crate) enum Bonds {
-    Inline([(usize, usize); 4], u8),
-    Heap(Vec<(usize, usize)>),
+/// A bond at a node: the bond's index and the node's port it is on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Incidence {
+    bond: u32,
+    port: u32,
 }
 
-impl Default for Bonds {
-    fn default() -> Self {
-        Bonds::Inline([(0, 0); 4], 0)
+impl Incidence {
+    pub fn bond(self) -> usize {
+        self.bond as usize
+    }
+    pub fn port(self) -> usize {
+        self.port as usize
     }
 }
 
-impl Bonds {
-    fn from_sorted(list: &[(usize, usize)]) -> Self {
-        if list.len() <= 4 {
-            let mut a = [(0, 0); 4];
-            a[..list.len()].copy_from_slice(list);
-            Bonds::Inline(a, list.len() as u8)
-        } else {
-            Bonds::Heap(list.to_vec())
-        }
-    }
-}
-
-impl std::ops::Deref for Bonds {
-    type Target = [(usize, usize)];
-    fn deref(&self) -> &Self::Target {
-        match self {
-            Bonds::Inline(a, n) => &a[..*n as usize],
-            Bonds::Heap(v) => v,
-        }
-    }
-}
-
+/// A bond between two flat nodes, from `from`'s port `from_port` to `to`'s port `to_port`.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct FlatBond {
-    pub from: usize,
-    pub from_port: usize,
-    pub to: usize,
-    pub to_port: usize,
+    from: u32,
+    from_port: u32,
+    to: u32,
+    to_port: u32,
+}
+
+impl FlatBond {
+    fn new(from: usize, from_port: usize, to: usize, to_port: usize) -> Self {
+        let ix = |i: usize| u32::try_from(i).expect("fewer than 2³² nodes and ports");
+        Self { from: ix(from), from_port: ix(from_port), to: ix(to), to_port: ix(to_port) }
+    }
+    pub fn from(&self) -> usize {
+        self.from as usize
+    }
+    pub fn to(&self) -> usize {
+        self.to as usize
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -108,6 +103,12 @@ pub(crate) struct FlatLink {
 #[derive(Debug, Clone, Default)]
 pub(crate) struct FlatModel<'g> {
     pub nodes: Vec<FlatNode<'g>>,
+    /// Each node's hierarchical name (`ctrl.tank`).
+    pub names: Vec<Name>,
+    /// Every node's bonds, node after node, each node's sorted by port ([`bonds_of`](Self::bonds_of)).
+    incidence: Vec<Incidence>,
+    /// Node `n`'s bonds are `incidence[incidence_start[n]..incidence_start[n + 1]]`.
+    incidence_start: Vec<u32>,
     pub bonds: Vec<FlatBond>,
     pub links: Vec<FlatLink>,
     /// The top-level graph's bonds are `bonds[top_bonds..]`, in the order they were made
@@ -142,20 +143,28 @@ pub(crate) struct SpecialNodes {
 }
 
 impl FlatModel<'_> {
+    /// The bonds of node `n` (bond and port), sorted by port.
+    pub fn bonds_of(&self, n: usize) -> &[Incidence] {
+        &self.incidence[self.incidence_start[n] as usize..self.incidence_start[n + 1] as usize]
+    }
+    /// The bond on node `n`'s `k`-th bonded port (in port order).
+    pub fn nth_bond(&self, n: usize, k: usize) -> usize {
+        self.bonds_of(n)[k].bond()
+    }
     /// The bond at `port` of node `n`.
     pub fn bond_at(&self, n: usize, port: usize) -> Option<usize> {
         // sorted by port: a binary search, so a junction of 10⁵ bonds costs O(log n) a lookup
-        let bonds = &self.nodes[n].bonds;
-        bonds.binary_search_by_key(&port, |&(_, p)| p).ok().map(|i| bonds[i].0)
+        let bonds = self.bonds_of(n);
+        bonds.binary_search_by_key(&port, |i| i.port()).ok().map(|i| bonds[i].bond())
     }
     /// The other end of bond `b` seen from node `n`.
     pub fn other(&self, b: usize, n: usize) -> usize {
         let bond = &self.bonds[b];
-        if bond.from == n { bond.to } else { bond.from }
+        if bond.from() == n { bond.to() } else { bond.from() }
     }
     /// +1 if bond `b` points into node `n`, −1 if it leaves it.
     pub fn sigma(&self, b: usize, n: usize) -> f64 {
-        if self.bonds[b].to == n { 1.0 } else { -1.0 }
+        if self.bonds[b].to() == n { 1.0 } else { -1.0 }
     }
 }
 
@@ -165,27 +174,31 @@ pub(crate) fn flatten(graph: &BondGraph) -> Result<FlatModel<'_>> {
     flatten_into(graph, "", None, &mut out)?;
     // incident bonds per node, by counting sort (no allocation per node)
     let nn = out.nodes.len();
-    let mut start = vec![0usize; nn + 1];
+    let mut start = vec![0u32; nn + 1];
     for bond in &out.bonds {
-        start[bond.from + 1] += 1;
-        start[bond.to + 1] += 1;
+        start[bond.from() + 1] += 1;
+        start[bond.to() + 1] += 1;
     }
     for i in 0..nn {
         start[i + 1] += start[i];
     }
     let mut fill = start.clone();
-    let mut flat = vec![(0usize, 0usize); start[nn]];
+    let mut incidence = vec![Incidence { bond: 0, port: 0 }; start[nn] as usize];
     for (b, bond) in out.bonds.iter().enumerate() {
-        flat[fill[bond.from]] = (b, bond.from_port);
-        fill[bond.from] += 1;
-        flat[fill[bond.to]] = (b, bond.to_port);
-        fill[bond.to] += 1;
+        let b = b as u32;
+        for (end, port) in [(bond.from, bond.from_port), (bond.to, bond.to_port)] {
+            incidence[fill[end as usize] as usize] = Incidence { bond: b, port };
+            fill[end as usize] += 1;
+        }
     }
-    for (n, node) in out.nodes.iter_mut().enumerate() {
-        let list = &mut flat[start[n]..start[n + 1]];
-        list.sort_unstable_by_key(|&(b, p)| (p, b));
-        node.bonds = Bonds::from_sorted(list);
+    for n in 0..nn {
+        let list = &mut incidence[start[n] as usize..start[n + 1] as usize];
+        if !list.is_sorted_by_key(|i| (i.port, i.bond)) {
+            list.sort_unstable_by_key(|i| (i.port, i.bond));
+        }
     }
+    out.incidence = incidence;
+    out.incidence_start = start;
     Ok(out)
 }
 
@@ -211,6 +224,7 @@ fn flatten_into<'g>(
     let top = owner.is_none();
     let g = graph.raw();
     out.nodes.reserve(g.node_count());
+    out.names.reserve(g.node_count());
     out.bonds.reserve(g.edge_count());
     let mut map: Vec<Option<Target>> = vec![None; g.node_bound()];
     let mut own = Boundary::default();
@@ -231,7 +245,8 @@ fn flatten_into<'g>(
             if port_of.is_some() {
                 special.port_junctions.push(i);
             }
-            out.nodes.push(FlatNode { name, kind, bonds: Bonds::default(), port_of, owner });
+            out.nodes.push(FlatNode { kind, port_of, owner });
+            out.names.push(name);
             i
         };
         let target = match &node.element.kind {
@@ -306,7 +321,7 @@ fn flatten_into<'g>(
             Edge::Bond { from_port, to_port, .. } => {
                 let (from, fp) = resolve(e.source(), *from_port);
                 let (to, tp) = resolve(e.target(), *to_port);
-                out.bonds.push(FlatBond { from, from_port: fp, to, to_port: tp });
+                out.bonds.push(FlatBond::new(from, fp, to, tp));
             }
             Edge::Signal { quantity, input, .. } => {
                 let (from, quantity) = match (map[e.source().index()].as_ref().expect("mapped"), quantity) {
