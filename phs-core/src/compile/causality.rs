@@ -314,9 +314,9 @@ pub(crate) fn analyse(m: &FlatModel) -> Analysis {
 
     // 2. integral causality for storages
     for (n, node) in m.nodes.iter().enumerate() {
-        let FlatKind::Storage(st) = &node.kind else { continue };
+        let FlatKind::Storage(kind, _) = node.kind else { continue };
         let b = m.nth_bond(n, 0);
-        let who = if st.kind == StorageKind::C { n } else { m.other(b, n) };
+        let who = if kind == StorageKind::C { n } else { m.other(b, n) };
         if let Err(c) = s.trial(b, who, n) {
             if s.undetermined.is_some() {
                 problems.push(s.problem(c));
@@ -327,7 +327,7 @@ pub(crate) fn analyse(m: &FlatModel) -> Analysis {
                 let error = PhsError::DerivativeCausality {
                     element: s.name(n),
                     forced_by: s.name(forced_by),
-                    variable: match st.kind {
+                    variable: match kind {
                         StorageKind::C => "effort".into(),
                         StorageKind::I => "flow".into(),
                     },

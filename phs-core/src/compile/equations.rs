@@ -60,10 +60,14 @@ enum Slot {
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Expr<'e>(&'e [Term]);
 
-impl Expr<'_> {
+impl<'e> Expr<'e> {
     /// `s ·` the expression.
     pub fn scaled(self, s: Scale) -> LinComb {
         expr::scaled(self.0, s)
+    }
+    /// Its terms, in normal form.
+    pub fn terms(self) -> &'e [Term] {
+        self.0
     }
     /// A copy of the expression.
     pub fn to_lincomb(self) -> LinComb {
@@ -260,9 +264,9 @@ impl<'a> Equations<'a> {
             expr::finish_scaled(out, s);
         };
         match (&node.kind, v) {
-            (FlatKind::Storage(s), _) => {
+            (FlatKind::Storage(kind, _), _) => {
                 let z = Known::Z(l.state_start[n] as u32);
-                match (s.kind, v) {
+                match (kind, v) {
                     (StorageKind::C, Var::E(_)) => out.push(term(z, 1.0)),
                     (StorageKind::I, Var::F(b)) => out.push(term(z, self.sigma(b, n))),
                     _ => unreachable!("integral causality"),

@@ -111,15 +111,26 @@ pub(crate) fn push_scaled(out: &mut Vec<Term>, terms: &[Term], s: Scale) {
 
 /// Puts `out = s · (a normalized sum)` back in normal form.
 pub(crate) fn finish_scaled(out: &mut Vec<Term>, s: Scale) {
+    finish_scaled_tail(out, 0, s);
+}
+
+/// [`finish_scaled`] for the terms of `out` from `start` on.
+fn finish_scaled_tail(out: &mut Vec<Term>, start: usize, s: Scale) {
     if s.atom.is_some() {
-        normalize(out);
+        normalize_tail(out, start);
     } else {
-        out.retain(|t| t.coef != 0.0);
+        retain_nonzero_tail(out, start);
     }
 }
 
 /// Sorts, merges equal (var, factors) terms and drops exact zeros, in place.
 pub(crate) fn normalize(terms: &mut Vec<Term>) {
+    normalize_tail(terms, 0);
+}
+
+/// [`normalize`] for the terms of `v` from `start` on (the terms before stay as they are).
+fn normalize_tail(v: &mut Vec<Term>, start: usize) {
+    let terms = &mut v[start..];
     if terms.len() > 1 {
         // already in order (the common case: one part, or parts over increasing knowns): no sort
         let key = |a: &Term, b: &Term| a.var.cmp(&b.var).then_with(|| a.factors.cmp(&b.factors));
@@ -135,7 +146,60 @@ pub(crate) fn normalize(terms: &mut Vec<Term>) {
                 terms.swap(w, r);
             }
         }
-        terms.truncate(w + 1);
+        v.truncate(start + w + 1);
     }
-    terms.retain(|t| t.coef != 0.0);
+    retain_nonzero_tail(v, start);
+}
+
+/// Drops the exact zeros among the terms of `v` from `start` on.
+fn retain_nonzero_tail(v: &mut Vec<Term>, start: usize) {
+    let mut w = start;
+    for r in start..v.len() {
+        if v[r].coef != 0.0 {
+            v.swap(w, r);
+            w += 1;
+        }
+    }
+    v.truncate(w);
+}
+
+/// Rows of linear combinations, their terms one after the other in one array: the rows of a
+/// compiled system (one per state, resistor and input) without an allocation each. A row is
+/// set once (setting it again leaves its old terms unused).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Rows {
+    terms: Vec<Term>,
+    /// `terms[start..start + len]` of each row.
+    rows: Vec<(usize, usize)>,
+}
+
+impl Rows {
+    /// `n` empty rows.
+    pub fn new(n: usize) -> Self {
+        Self { terms: Vec::with_capacity(n), rows: vec![(0, 0); n] }
+    }
+
+    pub fn len(&self) -> usize {
+        self.rows.len()
+    }
+
+    pub fn row(&self, i: usize) -> &[Term] {
+        let (start, len) = self.rows[i];
+        &self.terms[start..start + len]
+    }
+
+    /// Row `i` := `terms` (in normal form).
+    pub fn set(&mut self, i: usize, terms: &[Term]) {
+        let start = self.terms.len();
+        self.terms.extend_from_slice(terms);
+        self.rows[i] = (start, terms.len());
+    }
+
+    /// Row `i` := `s · terms` (`terms` in normal form).
+    pub fn set_scaled(&mut self, i: usize, terms: &[Term], s: Scale) {
+        let start = self.terms.len();
+        push_scaled(&mut self.terms, terms, s);
+        finish_scaled_tail(&mut self.terms, start, s);
+        self.rows[i] = (start, self.terms.len() - start);
+    }
 }

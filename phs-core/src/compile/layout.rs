@@ -78,7 +78,7 @@ impl Layout {
         };
         for (n, node) in m.nodes.iter().enumerate() {
             match &node.kind {
-                FlatKind::Storage(_) => {
+                FlatKind::Storage(..) => {
                     l.state_start[n] = l.n_states;
                     l.n_states += 1;
                 }

@@ -20,7 +20,7 @@ use std::collections::HashMap;
 pub use strokes::{BondCausality, BondEnd, CausalityProblem, CausalityReport, causality};
 
 use equations::{DirectMatrix, Equations, Var, add_coef};
-use expr::{Known, LinComb, Scale};
+use expr::{Known, LinComb, Rows, Scale};
 use layout::{Coef, Layout};
 
 use crate::element::{Drive, Ratio, StorageKind, Variable};
@@ -84,10 +84,10 @@ fn col_of(n: usize, nr: usize) -> impl Fn(Known) -> usize {
 fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>) -> Result<Phs> {
     let (n, nr, ni) = (l.n_states, l.n_zeta, l.n_inputs);
     let mut eq = Equations::new(m, setter, l);
-    let mut xrows = vec![LinComb::default(); n];
-    let mut wrows = vec![LinComb::default(); nr];
-    let mut yrows = vec![LinComb::default(); ni];
-    let mut rd_rows = vec![LinComb::default(); n];
+    // the rows of S: ẋ (n), then w (nr), then y (ni)
+    let mut rows = Rows::new(n + nr + ni);
+    let (wrow, yrow) = (|k: usize| n + k, |j: usize| n + nr + j);
+    let mut rd_rows = Rows::new(n);
 
     let mut states = vec![StateInfo { name: Name::default(), element: Name::default() }; n];
     let mut energy = Vec::with_capacity(n); // at most one block per state
@@ -106,13 +106,13 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
             }
         };
         match &node.kind {
-            FlatKind::Storage(s) => {
+            FlatKind::Storage(kind, s) => {
                 let i = l.state_start[idx];
                 let b = m.nth_bond(idx, 0);
-                xrows[i] = match s.kind {
-                    StorageKind::C => eq.expr(Var::F(b))?.scaled(Scale::constant(sigma(b))),
-                    StorageKind::I => eq.take(Var::E(b))?,
-                };
+                match *kind {
+                    StorageKind::C => rows.set_scaled(i, eq.expr(Var::F(b))?.terms(), Scale::constant(sigma(b))),
+                    StorageKind::I => rows.set(i, eq.expr(Var::E(b))?.terms()),
+                }
                 states[i] = StateInfo { name: Name::join(&m.names[idx], &s.state), element: m.names[idx].clone() };
                 initial[i] = s.initial;
                 energy.push(EnergyBlock::new(m.names[idx].clone(), i, 1, EnergyLaw::Scalar(s.law.clone())));
@@ -123,10 +123,12 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                 let k = l.zeta[idx];
                 let b = m.nth_bond(idx, 0);
                 let form = if setter[b] == idx { ResistiveForm::Resistance } else { ResistiveForm::Conductance };
-                wrows[k] = match form {
-                    ResistiveForm::Resistance => eq.expr(Var::F(b))?.scaled(Scale::constant(sigma(b))),
-                    ResistiveForm::Conductance => eq.take(Var::E(b))?,
-                };
+                match form {
+                    ResistiveForm::Resistance => {
+                        rows.set_scaled(wrow(k), eq.expr(Var::F(b))?.terms(), Scale::constant(sigma(b)))
+                    }
+                    ResistiveForm::Conductance => rows.set(wrow(k), eq.expr(Var::E(b))?.terms()),
+                }
                 if form == ResistiveForm::Conductance {
                     if r.law.linear() == Some(0.0) {
                         return Err(PhsError::NonPhysicalParameter {
@@ -165,10 +167,12 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                     FlatKind::External(v) => (*v, InputDrive::External),
                     _ => unreachable!(),
                 };
-                yrows[j] = match variable {
-                    Variable::Effort => eq.expr(Var::F(b))?.scaled(Scale::constant(-sigma(b))),
-                    Variable::Flow => eq.take(Var::E(b))?,
-                };
+                match variable {
+                    Variable::Effort => {
+                        rows.set_scaled(yrow(j), eq.expr(Var::F(b))?.terms(), Scale::constant(-sigma(b)))
+                    }
+                    Variable::Flow => rows.set(yrow(j), eq.expr(Var::E(b))?.terms()),
+                }
                 inputs.push(InputPort {
                     element: m.names[idx].clone(),
                     name: Name::join(&m.names[idx], variable.letter()),
@@ -190,22 +194,27 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                         Variable::Flow => eq.expr(Var::F(b))?.scaled(Scale::constant(sigma(b))),
                     });
                 }
+                // its rows, built here and then set (a direct PHS is one element of many states)
+                let mut xr = vec![LinComb::default(); nd];
+                let mut rr = vec![LinComb::default(); nd];
                 for (i, k, c) in l.direct_entries(idx, DirectMatrix::J) {
-                    add_coef(&mut xrows[off + i], Known::Z((off + k) as u32), c);
+                    add_coef(&mut xr[i], Known::Z((off + k) as u32), c);
                 }
                 for (i, k, c) in l.direct_entries(idx, DirectMatrix::R) {
-                    add_coef(&mut rd_rows[off + i], Known::Z((off + k) as u32), c);
+                    add_coef(&mut rr[i], Known::Z((off + k) as u32), c);
                 }
                 for (i, j, c) in l.direct_entries(idx, DirectMatrix::G) {
                     let (cc, f) = match c {
                         Coef::Const(v) => (v, Vec::new()),
                         Coef::Atom(a) => (1.0, vec![(a as u32, 1)]),
                     };
-                    xrows[off + i].add_scaled_factors(&u[j], cc, &f);
+                    xr[i].add_scaled_factors(&u[j], cc, &f);
                 }
                 for i in 0..nd {
-                    xrows[off + i].normalize();
-                    rd_rows[off + i].normalize();
+                    xr[i].normalize();
+                    rr[i].normalize();
+                    rows.set(off + i, &xr[i].terms);
+                    rd_rows.set(off + i, &rr[i].terms);
                     states[off + i] =
                         StateInfo { name: Name::join(&m.names[idx], &d.states()[i]), element: m.names[idx].clone() };
                     initial[off + i] = d.initial()[i];
@@ -289,7 +298,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
             let from = &m.nodes[r.from];
             let src = match (r.quantity, &from.kind) {
                 (FlatQuantity::Output(o), FlatKind::Block(_)) => BlockSource::Signal(l.signal_start[r.from] + o),
-                (FlatQuantity::State(0), FlatKind::Storage(_)) => BlockSource::State(l.state_start[r.from]),
+                (FlatQuantity::State(0), FlatKind::Storage(..)) => BlockSource::State(l.state_start[r.from]),
                 (FlatQuantity::State(s), FlatKind::Direct(d)) if s < d.states().len() => {
                     BlockSource::State(l.state_start[r.from] + s)
                 }
@@ -340,7 +349,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
         });
         state_len += sl;
     }
-    let meas = SparseProgram::from_rows(&meas_rows, col_of(n, nr));
+    let meas = SparseProgram::from_rows(meas_rows.len(), |i| &meas_rows[i].terms, col_of(n, nr));
     let block_order = order_blocks(&blocks, &meas, &inputs, &signal_owner, n, nr)?;
 
     // power probes on the ports of modulated two-ports (energy routed by modulation)
@@ -370,13 +379,10 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
             }
         }
     }
-    let probe = SparseProgram::from_rows(&probe_rows, col_of(n, nr));
-
-    let mut rows = xrows;
-    rows.extend(wrows);
-    rows.extend(yrows);
-    let s = SparseProgram::from_rows(&rows, col_of(n, nr));
-    let r_direct = SparseProgram::from_rows(&rd_rows, col_of(n, nr));
+    let probe = SparseProgram::from_rows(probe_rows.len(), |i| &probe_rows[i].terms, col_of(n, nr));
+    let s = SparseProgram::from_rows(rows.len(), |i| rows.row(i), col_of(n, nr));
+    let r_direct = SparseProgram::from_rows(rd_rows.len(), |i| rd_rows.row(i), col_of(n, nr));
+    drop((rows, rd_rows));
 
     // resistive algebraic loops: resistors whose input reads another resistor's output
     let mut in_loop = vec![false; nr];
@@ -422,7 +428,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
     let linear_resistors = (loop_set.is_empty() && resistors.iter().all(|r| r.linear.is_some()))
         .then(|| resistors.iter().map(|r| r.linear.expect("checked")).collect());
     let layout = crate::system::EnergyLayout::new(&energy);
-    let mut phs = Phs {
+    let phs = Phs {
         subsystems,
         names: NameIndex::default(),
         diag_k,
@@ -450,7 +456,6 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
         measures_co_energy,
         linear_resistors,
     };
-    phs.names = NameIndex::build(&phs);
     Ok(phs)
 }
 

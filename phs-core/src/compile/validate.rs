@@ -21,10 +21,14 @@ pub(crate) fn validate(m: &FlatModel) -> Result<()> {
     for (n, node) in m.nodes.iter().enumerate() {
         connected(m, n)?;
         match &node.kind {
-            FlatKind::Storage(s) => {
+            FlatKind::Storage(_, s) => {
                 s.law.validate().map_err(|v| non_physical(&m.names[n], v))?;
-                ParameterViolation::finite(&format!("initial {}", s.state), s.initial)
-                    .map_err(|v| non_physical(&m.names[n], v.with_field("initial")))?;
+                // the parameter's name is written only for the message (not once per storage)
+                if !s.initial.is_finite() {
+                    let v =
+                        ParameterViolation::new(&format!("initial {}", s.state), s.initial, "must be a finite number");
+                    return Err(non_physical(&m.names[n], v.with_field("initial")));
+                }
             }
             FlatKind::Resistor(r) => {
                 r.law.validate().map_err(|v| non_physical(&m.names[n], v))?;
@@ -61,7 +65,7 @@ fn connected(m: &FlatModel, n: usize) -> Result<()> {
     let node = &m.nodes[n];
     let dangling = |port: String| PhsError::DanglingPort { element: m.names[n].to_string(), port };
     match &node.kind {
-        FlatKind::Storage(_) | FlatKind::Resistor(_) | FlatKind::Source(_) | FlatKind::External(_) => {
+        FlatKind::Storage(..) | FlatKind::Resistor(_) | FlatKind::Source(_) | FlatKind::External(_) => {
             if m.bonds_of(n).is_empty() {
                 return Err(dangling("0".into()));
             }

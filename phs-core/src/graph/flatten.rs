@@ -16,7 +16,7 @@ use petgraph::visit::{EdgeRef, IntoEdgeReferences, NodeIndexable};
 
 use super::{BondGraph, Edge, LinkQuantity};
 use crate::direct::DirectPhs;
-use crate::element::{ElementKind, JunctionKind, Ratio, Resistor, Source, Storage, Variable};
+use crate::element::{ElementKind, JunctionKind, Ratio, Resistor, Source, Storage, StorageKind, Variable};
 use crate::error::{PhsError, Result};
 use crate::name::Name;
 use crate::signal::{SignalBlock, SignalDirection, SignalRelay};
@@ -26,7 +26,10 @@ use crate::signal::{SignalBlock, SignalDirection, SignalRelay};
 /// raise and lower, per element.
 #[derive(Debug, Clone)]
 pub(crate) enum FlatKind<'g> {
-    Storage(&'g Storage),
+    /// A storage, its kind copied beside the reference: the passes that only ask whether it
+    /// is C or I (causality, the equations) then read no memory of the graph, which at 10⁶
+    /// elements is far from the caches by then.
+    Storage(StorageKind, &'g Storage),
     Resistor(&'g Resistor),
     Source(&'g Source),
     Transformer(Ratio),
@@ -282,7 +285,7 @@ fn flatten_into<'g>(
                 own.ports.push(i);
                 Target::Node(i)
             }
-            ElementKind::Storage(s) => Target::Node(push(out, name, FlatKind::Storage(s), None)),
+            ElementKind::Storage(s) => Target::Node(push(out, name, FlatKind::Storage(s.kind, s), None)),
             ElementKind::Resistor(r) => Target::Node(push(out, name, FlatKind::Resistor(r), None)),
             ElementKind::Source(s) => Target::Node(push(out, name, FlatKind::Source(s), None)),
             ElementKind::Transformer(r) => Target::Node(push(out, name, FlatKind::Transformer(*r), None)),

@@ -8,6 +8,8 @@
 //! flattened ([`Subsystem`]), never recovered by matching name prefixes.
 
 use crate::name::Name;
+use std::sync::OnceLock;
+
 use crate::name::table::NameTable;
 
 macro_rules! id_type {
@@ -106,31 +108,27 @@ impl Subsystem {
 
 /// The name → position tables of a compiled system: [`NameTable`]s of positions whose names
 /// are read, through the `*_key` functions below, from the lists the system already holds (no
-/// copy of the names). Built once at compile time; a lookup hashes the name once and compares
-/// it with the candidates whose 32 hash bits agree.
+/// copy of the names). A lookup hashes the name once and compares it with the candidates whose
+/// 32 hash bits agree.
+///
+/// Each table is built on the first lookup it serves, not by the compiler: a system of 10⁶
+/// elements that is only stepped never builds them (at that size building them cost about
+/// as much as a tenth of compiling), and a lookup of a state builds the state table alone.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct NameIndex {
-    states: NameTable,
+    states: OnceLock<NameTable>,
     /// Entry `2j` is input `j`'s name (`force.e`), `2j + 1` its element (`force`).
-    inputs: NameTable,
-    signals: NameTable,
-    dissipators: NameTable,
-    energy_blocks: NameTable,
-    subsystems: NameTable,
+    inputs: OnceLock<NameTable>,
+    signals: OnceLock<NameTable>,
+    dissipators: OnceLock<NameTable>,
+    energy_blocks: OnceLock<NameTable>,
+    subsystems: OnceLock<NameTable>,
 }
 
-impl NameIndex {
-    /// The tables of a compiled system (once, at the end of compilation).
-    pub(crate) fn build(sys: &super::Phs) -> Self {
-        Self {
-            states: NameTable::build(sys.states.len(), |i| state_key(sys, i)),
-            inputs: NameTable::build(2 * sys.inputs.len(), |e| input_key(sys, e)),
-            signals: NameTable::build(sys.signal_names.len(), |i| signal_key(sys, i)),
-            dissipators: NameTable::build(sys.resistors.len() + sys.directs.len(), |i| dissipator_key(sys, i)),
-            energy_blocks: NameTable::build(sys.energy.len(), |i| block_key(sys, i)),
-            subsystems: NameTable::build(sys.subsystems.len(), |i| subsystem_key(sys, i)),
-        }
-    }
+/// The entry called `name` in the table `cell` of the `n` names `key(entry)`, built first if
+/// it is not yet.
+fn lookup<'a>(cell: &OnceLock<NameTable>, n: usize, name: &str, key: impl Fn(u32) -> &'a str + Copy) -> Option<u32> {
+    cell.get_or_init(|| NameTable::build(n, key)).get(name, key)
 }
 
 // The keys of the tables: the names in the system's lists (an entry out of range, which the
@@ -224,27 +222,28 @@ pub(crate) fn subsystem_table(instances: &[(String, Option<u32>)], members: &[(u
 impl super::Phs {
     /// The state called `name` (`mass.p`).
     pub fn state_id(&self, name: &str) -> Option<StateId> {
-        self.names.states.get(name, |i| state_key(self, i)).map(StateId)
+        lookup(&self.names.states, self.states.len(), name, |i| state_key(self, i)).map(StateId)
     }
     /// The input called `name` (`force.e`) or the input of the element `name` (`force`).
     pub fn input_id(&self, name: &str) -> Option<InputId> {
-        self.names.inputs.get(name, |e| input_key(self, e)).map(|e| InputId(e / 2))
+        lookup(&self.names.inputs, 2 * self.inputs.len(), name, |e| input_key(self, e)).map(|e| InputId(e / 2))
     }
     /// The signal called `name` (`ctrl.law.E_tot`).
     pub fn signal_id(&self, name: &str) -> Option<SignalId> {
-        self.names.signals.get(name, |i| signal_key(self, i)).map(SignalId)
+        lookup(&self.names.signals, self.signal_names.len(), name, |i| signal_key(self, i)).map(SignalId)
     }
     /// The dissipator of the element `name` (a resistive element or a direct PHS).
     pub fn dissipator_id(&self, name: &str) -> Option<DissipatorId> {
-        self.names.dissipators.get(name, |i| dissipator_key(self, i)).map(DissipatorId)
+        lookup(&self.names.dissipators, self.resistors.len() + self.directs.len(), name, |i| dissipator_key(self, i))
+            .map(DissipatorId)
     }
     /// The storage element `name`.
     pub fn energy_block_id(&self, name: &str) -> Option<EnergyBlockId> {
-        self.names.energy_blocks.get(name, |i| block_key(self, i)).map(EnergyBlockId)
+        lookup(&self.names.energy_blocks, self.energy.len(), name, |i| block_key(self, i)).map(EnergyBlockId)
     }
     /// The embedded subsystem instance at `path` (`ctrl`, `ctrl.inner`).
     pub fn subsystem_id(&self, path: &str) -> Option<SubsystemId> {
-        self.names.subsystems.get(path, |i| subsystem_key(self, i)).map(SubsystemId)
+        lookup(&self.names.subsystems, self.subsystems.len(), path, |i| subsystem_key(self, i)).map(SubsystemId)
     }
 
     /// [`state_id`](Self::state_id), with an error naming a missing state.

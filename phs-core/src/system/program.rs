@@ -1,7 +1,7 @@
 //! Sparse matrices whose entries are sums of monomials in the atoms, evaluated without
 //! allocating: `value = Σ c · Π atomₖ^pₖ`.
 
-use crate::compile::expr::{Known, LinComb};
+use crate::compile::expr::{Known, Term};
 
 /// A sparse matrix with symbolic entries on a fixed pattern (CSR, flat arrays).
 #[derive(Debug, Clone, Default)]
@@ -20,15 +20,17 @@ pub(crate) struct SparseProgram {
 }
 
 impl SparseProgram {
-    /// One row per linear combination; `col_of` maps a known to its column (monotone in the
-    /// order of [`Known`], so rows come out sorted by column).
-    pub fn from_rows(rows: &[LinComb], col_of: impl Fn(Known) -> usize) -> Self {
-        let mut p = SparseProgram { nrows: rows.len(), constant: true, ..Default::default() };
+    /// One row per linear combination (`row(i)`'s terms in normal form, `i < nrows`); `col_of`
+    /// maps a known to its column (monotone in the order of [`Known`], so rows come out sorted
+    /// by column).
+    pub fn from_rows<'t>(nrows: usize, row: impl Fn(usize) -> &'t [Term], col_of: impl Fn(Known) -> usize) -> Self {
+        let mut p = SparseProgram { nrows, constant: true, ..Default::default() };
+        let rows = || (0..nrows).map(&row);
         // sized once (a term at most opens a column and a monomial), not grown by doubling:
         // at 10⁶ elements the copies of growing were as much memory as the program itself
-        let terms: usize = rows.iter().map(|r| r.terms.len()).sum();
-        let factors: usize = rows.iter().flat_map(|r| &r.terms).map(|t| t.factors.len()).sum();
-        p.row_start.reserve_exact(rows.len() + 1);
+        let terms: usize = rows().map(<[Term]>::len).sum();
+        let factors: usize = rows().flatten().map(|t| t.factors.len()).sum();
+        p.row_start.reserve_exact(nrows + 1);
         p.col.reserve_exact(terms);
         p.mono_start.reserve_exact(terms + 1);
         p.coef.reserve_exact(terms);
@@ -37,9 +39,9 @@ impl SparseProgram {
         p.row_start.push(0);
         p.mono_start.push(0);
         p.fac_start.push(0);
-        for row in rows {
+        for row in rows() {
             let mut last: Option<Known> = None;
-            for t in &row.terms {
+            for t in row {
                 if last != Some(t.var) {
                     if last.is_some() {
                         p.mono_start.push(p.coef.len());
