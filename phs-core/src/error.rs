@@ -259,4 +259,14 @@ pub enum PhsError {
         /// Its message.
         message: String,
     },
+    /// A model larger than the compiler's 32-bit indices reach.
+    #[error("the model has {count} {what}, more than the {limit} the compiler indexes")]
+    TooLarge {
+        /// What there are too many of (`bonds`, `states`).
+        what: String,
+        /// How many there are.
+        count: usize,
+        /// The most there may be.
+        limit: usize,
+    },
 }

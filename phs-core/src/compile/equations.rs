@@ -228,12 +228,14 @@ impl<'a> Equations<'a> {
 
     fn ratio(&self, n: usize, inverse: bool) -> Scale {
         let k = if inverse { -1 } else { 1 };
-        match (&self.m.nodes[n].kind, self.layout.signal_in[n]) {
-            (FlatKind::Transformer(Ratio::Constant(r)) | FlatKind::Gyrator(Ratio::Constant(r)), _) => {
+        match &self.m.nodes[n].kind {
+            FlatKind::Transformer(Ratio::Constant(r)) | FlatKind::Gyrator(Ratio::Constant(r)) => {
                 Scale::constant(if inverse { 1.0 / r } else { *r })
             }
-            (_, Some(atom)) => Scale { c: 1.0, atom: Some((atom as u32, k)) },
-            _ => unreachable!("modulated two-ports have a ratio atom (checked by the layout)"),
+            _ => match self.layout.signal_in(n) {
+                Some(atom) => Scale { c: 1.0, atom: Some((atom as u32, k)) },
+                None => unreachable!("modulated two-ports have a ratio atom (checked by the layout)"),
+            },
         }
     }
 
@@ -265,20 +267,20 @@ impl<'a> Equations<'a> {
         };
         match (&node.kind, v) {
             (FlatKind::Storage(kind, _), _) => {
-                let z = Known::Z(l.state_start[n] as u32);
+                let z = Known::Z(l.state_start(n) as u32);
                 match (kind, v) {
                     (StorageKind::C, Var::E(_)) => out.push(term(z, 1.0)),
                     (StorageKind::I, Var::F(b)) => out.push(term(z, self.sigma(b, n))),
                     _ => unreachable!("integral causality"),
                 }
             }
-            (FlatKind::Resistor(_), Var::E(_)) => out.push(term(Known::Zeta(l.zeta[n] as u32), 1.0)),
-            (FlatKind::Resistor(_), Var::F(b)) => out.push(term(Known::Zeta(l.zeta[n] as u32), self.sigma(b, n))),
+            (FlatKind::Resistor(_), Var::E(_)) => out.push(term(Known::Zeta(l.zeta(n) as u32), 1.0)),
+            (FlatKind::Resistor(_), Var::F(b)) => out.push(term(Known::Zeta(l.zeta(n) as u32), self.sigma(b, n))),
             (FlatKind::Source(_) | FlatKind::External(_), Var::E(_)) => {
-                out.push(term(Known::U(l.input[n] as u32), 1.0))
+                out.push(term(Known::U(l.input(n) as u32), 1.0))
             }
             (FlatKind::Source(_) | FlatKind::External(_), Var::F(b)) => {
-                out.push(term(Known::U(l.input[n] as u32), -self.sigma(b, n)))
+                out.push(term(Known::U(l.input(n) as u32), -self.sigma(b, n)))
             }
             (FlatKind::Junction(JunctionKind::Zero), Var::E(_)) => {
                 out.extend_from_slice(self.dep(Var::E(self.strong(n))))
@@ -352,7 +354,7 @@ impl<'a> Equations<'a> {
                 let mut y = LinComb::default();
                 for (i, jcol, coef) in l.direct_entries(n, DirectMatrix::G) {
                     if jcol == port {
-                        add_coef(&mut y, Known::Z((l.state_start[n] + i) as u32), coef);
+                        add_coef(&mut y, Known::Z((l.state_start(n) + i) as u32), coef);
                     }
                 }
                 y.normalize();

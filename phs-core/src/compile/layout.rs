@@ -1,6 +1,8 @@
 //! Index layout of a compiled system: where each element's states, resistive port, input,
 //! signals and runtime-filled matrix entries live, and which signal feeds which modulation input.
 
+use std::collections::HashMap;
+
 use super::equations::DirectMatrix;
 use crate::direct::Matrix;
 use crate::element::{Drive, Ratio};
@@ -23,29 +25,36 @@ pub(crate) struct BlockInputRef {
 
 pub(crate) const NONE: usize = usize::MAX;
 
+/// What feeds each modulation or block input of a node (while links are resolved).
+type InputSlots = Vec<Option<(usize, FlatQuantity)>>;
+
+/// An entry of [`Layout::index`] for nodes without one.
+const NO_INDEX: u32 = u32::MAX;
+
 /// The (J, R, G) entries of a direct PHS with their coefficients.
 pub(crate) type DirectEntries = [Vec<(usize, usize, Coef)>; 3];
 
+/// Where everything of the compiled system lives, by flat node. One table has an entry for
+/// every node (`index`, four bytes); what only some nodes have (modulation signals, block
+/// inputs, a direct PHS's entries) is kept for those nodes alone, so that a model of 10⁶
+/// dampers and springs pays four bytes a node here.
 #[derive(Debug, Clone)]
 pub(crate) struct Layout {
-    pub state_start: Vec<usize>,
+    /// Per node: its first state (storage, direct PHS), its resistive port (resistor), its
+    /// input (source, open port) or its first signal (block); [`NONE`] for the others.
+    index: Vec<u32>,
     pub n_states: usize,
-    pub zeta: Vec<usize>,
     pub n_zeta: usize,
-    pub input: Vec<usize>,
     pub n_inputs: usize,
-    pub signal_start: Vec<usize>,
     pub n_signals: usize,
-    /// Per node: the signal feeding a modulated transformer's or gyrator's ratio, or a
-    /// signal-driven source's value.
-    pub signal_in: Vec<Option<usize>>,
-    /// Per node: the signals feeding a resistive law's or a direct PHS's modulation inputs.
-    pub modulation_signals: Vec<Vec<usize>>,
-    pub block_inputs: Vec<Vec<BlockInputRef>>,
-    /// Per direct node: its entries and fill atoms. Boxed, like every per-node table here
-    /// kept small, so that the other nodes pay one pointer: these tables are allocated and
-    /// written for every node, and at 10⁶ elements each byte per node is megabytes.
-    pub direct: Vec<Option<Box<DirectLayout>>>,
+    /// The signals feeding each node's modulation inputs, for the nodes that have some: a
+    /// modulated transformer's or gyrator's ratio, a signal-driven source's value, a resistive
+    /// law's or a direct PHS's modulation inputs.
+    signals: HashMap<usize, Vec<usize>>,
+    /// Each block's inputs.
+    block_inputs: HashMap<usize, Vec<BlockInputRef>>,
+    /// Each direct PHS's entries and fill atoms.
+    direct: HashMap<usize, DirectLayout>,
     pub n_atoms: usize,
 }
 
@@ -58,48 +67,43 @@ pub(crate) struct DirectLayout {
     pub fill: [usize; 3],
 }
 
+/// `i` as a 32-bit index, or the error for a model with more than 2³² − 1 `what`.
+pub(crate) fn index32(i: usize, what: &str) -> Result<u32> {
+    u32::try_from(i).ok().filter(|&i| i < u32::MAX).ok_or_else(|| PhsError::TooLarge {
+        what: what.into(),
+        count: i,
+        limit: u32::MAX as usize - 1,
+    })
+}
+
 impl Layout {
     pub fn new(m: &FlatModel) -> Result<Self> {
-        let nn = m.nodes.len();
         let mut l = Layout {
-            state_start: vec![NONE; nn],
+            index: Vec::with_capacity(m.nodes.len()),
             n_states: 0,
-            zeta: vec![NONE; nn],
             n_zeta: 0,
-            input: vec![NONE; nn],
             n_inputs: 0,
-            signal_start: vec![NONE; nn],
             n_signals: 0,
-            signal_in: vec![None; nn],
-            modulation_signals: vec![Vec::new(); nn],
-            block_inputs: vec![Vec::new(); nn],
-            direct: vec![None; nn],
+            signals: HashMap::new(),
+            block_inputs: HashMap::new(),
+            direct: HashMap::new(),
             n_atoms: 0,
         };
-        for (n, node) in m.nodes.iter().enumerate() {
-            match &node.kind {
-                FlatKind::Storage(..) => {
-                    l.state_start[n] = l.n_states;
-                    l.n_states += 1;
+        let index = |i: usize| index32(i, "states, dissipators, inputs or signals");
+        for node in &m.nodes {
+            let (counter, len) = match &node.kind {
+                FlatKind::Storage(..) => (&mut l.n_states, 1),
+                FlatKind::Direct(d) => (&mut l.n_states, d.states().len()),
+                FlatKind::Resistor(_) => (&mut l.n_zeta, 1),
+                FlatKind::Source(_) | FlatKind::External(_) => (&mut l.n_inputs, 1),
+                FlatKind::Block(b) => (&mut l.n_signals, b.outputs().len()),
+                _ => {
+                    l.index.push(NO_INDEX);
+                    continue;
                 }
-                FlatKind::Direct(d) => {
-                    l.state_start[n] = l.n_states;
-                    l.n_states += d.states().len();
-                }
-                FlatKind::Resistor(_) => {
-                    l.zeta[n] = l.n_zeta;
-                    l.n_zeta += 1;
-                }
-                FlatKind::Source(_) | FlatKind::External(_) => {
-                    l.input[n] = l.n_inputs;
-                    l.n_inputs += 1;
-                }
-                FlatKind::Block(b) => {
-                    l.signal_start[n] = l.n_signals;
-                    l.n_signals += b.outputs().len();
-                }
-                _ => {}
-            }
+            };
+            l.index.push(index(*counter)?);
+            *counter += len;
         }
         // atoms: the signals first (atom k = signal k), then direct-matrix fill values
         l.n_atoms = l.n_signals;
@@ -124,7 +128,7 @@ impl Layout {
                         }
                     }
                 }
-                l.direct[n] = Some(Box::new(DirectLayout { entries: lists, fill }));
+                l.direct.insert(n, DirectLayout { entries: lists, fill });
             }
         }
         l.resolve_links(m)?;
@@ -152,10 +156,19 @@ impl Layout {
                 _ => 0,
             }
         };
-        let mut filled: Vec<Vec<Option<(usize, FlatQuantity)>>> =
-            (0..m.nodes.len()).map(|n| vec![None; count(n)]).collect();
+        // the inputs of the nodes that have some, in node order
+        let mut filled: Vec<(usize, InputSlots)> = Vec::new();
+        let mut at: HashMap<usize, usize> = HashMap::new();
+        for n in 0..m.nodes.len() {
+            let k = count(n);
+            if k > 0 {
+                at.insert(n, filled.len());
+                filled.push((n, vec![None; k]));
+            }
+        }
         for link in &m.links {
-            let slot = filled[link.to].get_mut(link.input).ok_or_else(|| PhsError::WrongPortKind {
+            let slots = at.get(&link.to).map_or(&mut [][..], |&i| &mut filled[i].1[..]);
+            let slot = slots.get_mut(link.input).ok_or_else(|| PhsError::WrongPortKind {
                 element: m.names[link.to].to_string(),
                 reason: format!("no signal input #{}", link.input),
             })?;
@@ -167,10 +180,7 @@ impl Layout {
             }
             *slot = Some((link.from, link.quantity));
         }
-        for (n, slots) in filled.into_iter().enumerate() {
-            if slots.is_empty() {
-                continue;
-            }
+        for (n, slots) in filled {
             let names = inputs_of(n);
             let is_block = matches!(m.nodes[n].kind, FlatKind::Block(_));
             let mut signals = Vec::new();
@@ -182,11 +192,11 @@ impl Layout {
                     });
                 };
                 if is_block {
-                    self.block_inputs[n].push(BlockInputRef { from, quantity: q });
+                    self.block_inputs.entry(n).or_default().push(BlockInputRef { from, quantity: q });
                     continue;
                 }
                 match (q, &m.nodes[from].kind) {
-                    (FlatQuantity::Output(o), FlatKind::Block(_)) => signals.push(self.signal_start[from] + o),
+                    (FlatQuantity::Output(o), FlatKind::Block(_)) => signals.push(self.signal_start(from) + o),
                     _ => {
                         return Err(PhsError::WrongPortKind {
                             element: m.names[n].to_string(),
@@ -199,18 +209,41 @@ impl Layout {
                     }
                 }
             }
-            if is_block {
-                continue;
-            }
-            match &m.nodes[n].kind {
-                FlatKind::Transformer(_) | FlatKind::Gyrator(_) | FlatKind::Source(_) if !signals.is_empty() => {
-                    self.signal_in[n] = Some(signals[0])
-                }
-                FlatKind::Resistor(_) | FlatKind::Direct(_) => self.modulation_signals[n] = signals,
-                _ => {}
+            if !is_block {
+                self.signals.insert(n, signals);
             }
         }
         Ok(())
+    }
+
+    /// The first state of storage or direct PHS `n`.
+    pub fn state_start(&self, n: usize) -> usize {
+        self.index[n] as usize
+    }
+    /// The resistive port of resistor `n`.
+    pub fn zeta(&self, n: usize) -> usize {
+        self.index[n] as usize
+    }
+    /// The input of source or open port `n`.
+    pub fn input(&self, n: usize) -> usize {
+        self.index[n] as usize
+    }
+    /// The first signal of block `n`.
+    pub fn signal_start(&self, n: usize) -> usize {
+        self.index[n] as usize
+    }
+    /// The signal feeding a modulated transformer's or gyrator's ratio, or a signal-driven
+    /// source's value.
+    pub fn signal_in(&self, n: usize) -> Option<usize> {
+        self.signals.get(&n).and_then(|s| s.first().copied())
+    }
+    /// The signals feeding a resistive law's or a direct PHS's modulation inputs.
+    pub fn modulation_signals(&self, n: usize) -> &[usize] {
+        self.signals.get(&n).map_or(&[], Vec::as_slice)
+    }
+    /// Where block `n`'s inputs come from.
+    pub fn block_inputs(&self, n: usize) -> &[BlockInputRef] {
+        self.block_inputs.get(&n).map_or(&[], Vec::as_slice)
     }
 
     pub fn direct_entries(&self, n: usize, which: DirectMatrix) -> Vec<(usize, usize, Coef)> {
@@ -219,11 +252,11 @@ impl Layout {
             DirectMatrix::R => 1,
             DirectMatrix::G => 2,
         };
-        self.direct[n].as_ref().map(|l| l.entries[k].clone()).unwrap_or_default()
+        self.direct.get(&n).map(|l| l.entries[k].clone()).unwrap_or_default()
     }
 
     /// The first fill atom of (J, R, G) of direct node `n`.
     pub fn direct_fill(&self, n: usize) -> [usize; 3] {
-        self.direct[n].as_ref().map_or([NONE; 3], |l| l.fill)
+        self.direct.get(&n).map_or([NONE; 3], |l| l.fill)
     }
 }

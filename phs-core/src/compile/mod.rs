@@ -107,7 +107,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
         };
         match &node.kind {
             FlatKind::Storage(kind, s) => {
-                let i = l.state_start[idx];
+                let i = l.state_start(idx);
                 let b = m.nth_bond(idx, 0);
                 match *kind {
                     StorageKind::C => rows.set_scaled(i, eq.expr(Var::F(b))?.terms(), Scale::constant(sigma(b))),
@@ -120,7 +120,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                 book(Member::EnergyBlock(energy.len() - 1));
             }
             FlatKind::Resistor(r) => {
-                let k = l.zeta[idx];
+                let k = l.zeta(idx);
                 let b = m.nth_bond(idx, 0);
                 let form = if setter[b] == idx { ResistiveForm::Resistance } else { ResistiveForm::Conductance };
                 match form {
@@ -147,20 +147,20 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                     element: m.names[idx].clone(),
                     law: r.law.clone(),
                     form,
-                    signals: l.modulation_signals[idx].clone(),
+                    signals: l.modulation_signals(idx).to_vec(),
                     linear,
                 });
                 book(Member::Dissipator(resistors.len() - 1));
             }
             FlatKind::Source(_) | FlatKind::External(_) => {
-                let j = l.input[idx];
+                let j = l.input(idx);
                 let b = m.nth_bond(idx, 0);
                 let (variable, drive) = match &node.kind {
                     FlatKind::Source(s) => (
                         s.kind,
                         match &s.drive {
                             Drive::Time(f) => InputDrive::Time(f.clone()),
-                            Drive::Signal => InputDrive::Signal(l.signal_in[idx].expect("linked (checked by layout)")),
+                            Drive::Signal => InputDrive::Signal(l.signal_in(idx).expect("linked (checked by layout)")),
                             Drive::External => InputDrive::External,
                         },
                     ),
@@ -183,7 +183,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                 book(Member::Input(inputs.len() - 1));
             }
             FlatKind::Direct(d) => {
-                let off = l.state_start[idx];
+                let off = l.state_start(idx);
                 let nd = d.states().len();
                 // port inputs u_j as expressions of the neighbours
                 let mut u = Vec::new();
@@ -235,7 +235,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                 directs.push(DirectSlot {
                     element: m.names[idx].clone(),
                     states: off..off + nd,
-                    signals: l.modulation_signals[idx].clone(),
+                    signals: l.modulation_signals(idx).to_vec(),
                     fills,
                 });
                 // the dissipators are the resistive elements, then every direct PHS
@@ -289,7 +289,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
         let FlatKind::Block(block) = &m.nodes[idx].kind else { unreachable!() };
         let in_names = block.inputs();
         let mut srcs = Vec::new();
-        for (k, r) in l.block_inputs[idx].iter().enumerate() {
+        for (k, r) in l.block_inputs(idx).iter().enumerate() {
             let unmeasurable = |reason: String| PhsError::UnmeasurableSignal {
                 block: m.names[idx].to_string(),
                 input: in_names[k].clone(),
@@ -297,10 +297,10 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
             };
             let from = &m.nodes[r.from];
             let src = match (r.quantity, &from.kind) {
-                (FlatQuantity::Output(o), FlatKind::Block(_)) => BlockSource::Signal(l.signal_start[r.from] + o),
-                (FlatQuantity::State(0), FlatKind::Storage(..)) => BlockSource::State(l.state_start[r.from]),
+                (FlatQuantity::Output(o), FlatKind::Block(_)) => BlockSource::Signal(l.signal_start(r.from) + o),
+                (FlatQuantity::State(0), FlatKind::Storage(..)) => BlockSource::State(l.state_start(r.from)),
                 (FlatQuantity::State(s), FlatKind::Direct(d)) if s < d.states().len() => {
-                    BlockSource::State(l.state_start[r.from] + s)
+                    BlockSource::State(l.state_start(r.from) + s)
                 }
                 (FlatQuantity::State(_), _) => {
                     return Err(unmeasurable(format!("'{}' has no such state", m.names[r.from])));
@@ -330,7 +330,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
             };
             srcs.push(src);
         }
-        let outputs = l.signal_start[idx]..l.signal_start[idx] + block.outputs().len();
+        let outputs = l.signal_start(idx)..l.signal_start(idx) + block.outputs().len();
         let sl = block.state_len();
         let drives = inputs
             .iter()

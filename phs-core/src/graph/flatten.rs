@@ -84,7 +84,8 @@ pub(crate) struct FlatBond {
 
 impl FlatBond {
     fn new(from: usize, from_port: usize, to: usize, to_port: usize) -> Self {
-        let ix = |i: usize| u32::try_from(i).expect("fewer than 2³² nodes and ports");
+        // saturated: `flatten` reports a model whose indices do not fit
+        let ix = |i: usize| u32::try_from(i).unwrap_or(u32::MAX);
         Self { from: ix(from), from_port: ix(from_port), to: ix(to), to_port: ix(to_port) }
     }
     pub fn from(&self) -> usize {
@@ -175,6 +176,11 @@ impl FlatModel<'_> {
 pub(crate) fn flatten(graph: &BondGraph) -> Result<FlatModel<'_>> {
     let mut out = FlatModel::default();
     flatten_into(graph, "", None, &mut out)?;
+    for (what, count) in [("elements", out.nodes.len()), ("bond ends", 2 * out.bonds.len())] {
+        if count >= u32::MAX as usize {
+            return Err(PhsError::TooLarge { what: what.into(), count, limit: u32::MAX as usize - 1 });
+        }
+    }
     // incident bonds per node, by counting sort (no allocation per node)
     let nn = out.nodes.len();
     let mut start = vec![0u32; nn + 1];
