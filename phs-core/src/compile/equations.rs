@@ -259,7 +259,7 @@ impl<'a> Equations<'a> {
         let n = self.producer(v);
         let node = &self.m.nodes[n];
         let l = self.layout;
-        let term = |var: Known, coef: f64| Term { var, coef, factors: Vec::new() };
+        let term = |var: Known, coef: f64| Term { var, coef, factors: Factors::default() };
         // `out = s · dep(x)`
         let scaled = |out: &mut Vec<Term>, x: Var, s: Scale| {
             expr::push_scaled(out, self.dep(x), s);
@@ -379,8 +379,8 @@ pub(crate) enum DirectMatrix {
 /// `lc += coef · var`.
 pub(crate) fn add_coef(lc: &mut LinComb, var: Known, coef: Coef) {
     let (c, factors): (f64, Factors) = match coef {
-        Coef::Const(c) => (c, Vec::new()),
-        Coef::Atom(a) => (1.0, vec![(a as u32, 1)]),
+        Coef::Const(c) => (c, Factors::default()),
+        Coef::Atom(a) => (1.0, vec![(a as u32, 1)].into()),
     };
     lc.add_scaled_factors(&LinComb::known(var), c, &factors);
 }

@@ -17,8 +17,39 @@ pub(crate) enum Known {
     U(u32),
 }
 
-/// Product of atoms with integer exponents, sorted by atom.
-pub(crate) type Factors = Vec<(u32, i32)>;
+/// Product of atoms with integer exponents, sorted by atom. Almost every term has none (only
+/// modulated elements bring atoms), so the list is boxed: an empty one is a null pointer, and
+/// a term takes 24 bytes instead of 40 in the builder's arrays, which at 10⁶ elements hold
+/// tens of millions of terms.
+// a thin pointer on purpose: `Box<[_]>` would take two words in every term
+#[allow(clippy::box_collection)]
+#[derive(Clone, Default, PartialEq, Eq, PartialOrd, Ord)]
+pub(crate) struct Factors(Option<Box<Vec<(u32, i32)>>>);
+
+impl Factors {
+    fn from_vec(v: Vec<(u32, i32)>) -> Self {
+        Self((!v.is_empty()).then(|| Box::new(v)))
+    }
+}
+
+impl std::ops::Deref for Factors {
+    type Target = [(u32, i32)];
+    fn deref(&self) -> &[(u32, i32)] {
+        self.0.as_deref().map_or(&[], Vec::as_slice)
+    }
+}
+
+impl std::fmt::Debug for Factors {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_list().entries(self.iter()).finish()
+    }
+}
+
+impl From<Vec<(u32, i32)>> for Factors {
+    fn from(v: Vec<(u32, i32)>) -> Self {
+        Self::from_vec(v)
+    }
+}
 
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Term {
@@ -47,8 +78,9 @@ impl Scale {
 }
 
 pub(crate) fn mul_factors(a: &Factors, atom: Option<(u32, i32)>) -> Factors {
-    let mut out = a.clone();
-    if let Some((id, k)) = atom {
+    let Some((id, k)) = atom else { return a.clone() };
+    let mut out = a.to_vec();
+    {
         match out.binary_search_by_key(&id, |f| f.0) {
             Ok(pos) => {
                 out[pos].1 += k;
@@ -59,7 +91,7 @@ pub(crate) fn mul_factors(a: &Factors, atom: Option<(u32, i32)>) -> Factors {
             Err(pos) => out.insert(pos, (id, k)),
         }
     }
-    out
+    Factors::from_vec(out)
 }
 
 pub(crate) fn mul_factor_lists(a: &Factors, b: &Factors) -> Factors {
@@ -73,7 +105,7 @@ impl LinComb {
 
     /// `c · var`.
     pub fn term(var: Known, c: f64) -> Self {
-        Self { terms: vec![Term { var, coef: c, factors: Vec::new() }] }
+        Self { terms: vec![Term { var, coef: c, factors: Factors::default() }] }
     }
 
     pub fn scaled(&self, s: Scale) -> Self {
@@ -201,5 +233,45 @@ impl Rows {
         push_scaled(&mut self.terms, terms, s);
         finish_scaled_tail(&mut self.terms, start, s);
         self.rows[i] = (start, self.terms.len() - start);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The builder's arrays hold tens of millions of terms at 10⁶ elements: a term stays three
+    /// words, its atom list one pointer (null when empty).
+    #[test]
+    fn a_term_is_three_words() {
+        assert_eq!(std::mem::size_of::<Term>(), 24);
+        assert_eq!(std::mem::size_of::<Factors>(), 8);
+    }
+
+    /// Products of atoms keep their order, add exponents, and drop an atom whose exponent
+    /// cancels; an empty product is the default.
+    #[test]
+    fn atom_products_merge_and_cancel() {
+        let a = mul_factors(&Factors::default(), Some((3, 1)));
+        let ab = mul_factors(&a, Some((1, 2)));
+        assert_eq!(&*ab, &[(1, 2), (3, 1)]);
+        assert_eq!(mul_factors(&ab, Some((3, -1))), Factors::from(vec![(1, 2)]));
+        assert_eq!(mul_factor_lists(&ab, &Factors::from(vec![(1, -2), (3, -1)])), Factors::default());
+        assert!(Factors::default() < a);
+    }
+
+    /// Normalizing sorts by known, merges equal terms and drops the zeros, also on the tail of
+    /// a row array.
+    #[test]
+    fn rows_hold_normalized_scaled_terms() {
+        let t = |k: u32, c: f64| Term { var: Known::Z(k), coef: c, factors: Factors::default() };
+        let mut rows = Rows::new(2);
+        rows.set(0, &[t(0, 1.0)]);
+        rows.set_scaled(1, &[t(1, 2.0), t(2, 0.0)], Scale::constant(-1.5));
+        assert_eq!(rows.row(0), &[t(0, 1.0)]);
+        assert_eq!(rows.row(1), &[t(1, -3.0)]);
+        let mut v = vec![t(2, 1.0), t(1, 1.0), t(2, -1.0), t(1, 0.5)];
+        normalize(&mut v);
+        assert_eq!(v, vec![t(1, 1.5)]);
     }
 }

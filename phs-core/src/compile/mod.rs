@@ -20,7 +20,7 @@ use std::collections::HashMap;
 pub use strokes::{BondCausality, BondEnd, CausalityProblem, CausalityReport, causality};
 
 use equations::{DirectMatrix, Equations, Var, add_coef};
-use expr::{Known, LinComb, Rows, Scale};
+use expr::{Factors, Known, LinComb, Rows, Scale};
 use layout::{Coef, Layout};
 
 use crate::element::{Drive, Ratio, StorageKind, Variable};
@@ -205,8 +205,8 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                 }
                 for (i, j, c) in l.direct_entries(idx, DirectMatrix::G) {
                     let (cc, f) = match c {
-                        Coef::Const(v) => (v, Vec::new()),
-                        Coef::Atom(a) => (1.0, vec![(a as u32, 1)]),
+                        Coef::Const(v) => (v, Factors::default()),
+                        Coef::Atom(a) => (1.0, vec![(a as u32, 1)].into()),
                     };
                     xr[i].add_scaled_factors(&u[j], cc, &f);
                 }

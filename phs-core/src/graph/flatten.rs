@@ -320,11 +320,17 @@ fn flatten_into<'g>(
     let order = |e: &petgraph::stable_graph::EdgeReference<'_, Edge>| match e.weight() {
         Edge::Bond { order, .. } | Edge::Signal { order, .. } => *order,
     };
-    let mut edges = Vec::with_capacity(g.edge_count());
-    edges.extend(g.edge_references());
-    if !edges.is_sorted_by_key(order) {
-        edges.sort_by_key(order);
-    }
+    // walked in place when in order (no copy of 10⁶ edge references), sorted otherwise
+    let sorted: Vec<_>;
+    let edges: Box<dyn Iterator<Item = petgraph::stable_graph::EdgeReference<'_, Edge>>> =
+        if g.edge_references().is_sorted_by_key(|e| order(&e)) {
+            Box::new(g.edge_references())
+        } else {
+            let mut all: Vec<_> = g.edge_references().collect();
+            all.sort_by_key(order);
+            sorted = all;
+            Box::new(sorted.iter().copied())
+        };
     for e in edges {
         match e.weight() {
             Edge::Bond { from_port, to_port, .. } => {
