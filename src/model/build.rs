@@ -375,6 +375,19 @@ pub(crate) fn graph(model: &Model) -> Result<BondGraph, Diagnostic> {
 /// Builds the graph of `model` with the parameter scope `params` (the enclosing scope and the
 /// model's own parameters, resolved); `path` is the instance path (`""` at the top, `"ctrl."`
 /// inside `ctrl`), under which `overrides` (from [`Model::set`]) are looked up.
+/// The fields set from outside for element `name` under instance path `path` (no lookup, and no
+/// formatted key, when nothing was set).
+fn overrides_of<'o>(
+    overrides: &'o BTreeMap<String, BTreeMap<String, f64>>,
+    path: &str,
+    name: &str,
+) -> Option<&'o BTreeMap<String, f64>> {
+    if overrides.is_empty() { None } else { overrides.get(&format!("{path}{name}")) }
+}
+
+/// The elements of a model file by name, with their ids in the graph being built.
+type Ids<'a> = HashMap<&'a str, (ElementId, &'a ElementDef)>;
+
 fn graph_in(
     model: &Model,
     params: &BTreeMap<String, f64>,
@@ -382,13 +395,15 @@ fn graph_in(
     overrides: &BTreeMap<String, BTreeMap<String, f64>>,
 ) -> Result<BondGraph, Diagnostic> {
     let mut g = BondGraph::with_capacity(model.elements.len(), model.bonds.len() + model.links.len());
-    let mut ids: BTreeMap<&str, (ElementId, &ElementDef)> = BTreeMap::new();
+    // hashed: each connection looks up two names, and at 10⁵ elements a search tree's
+    // comparisons and cache misses per lookup had made reading a file grow faster than its size
+    let mut ids: Ids<'_> = HashMap::with_capacity(model.elements.len());
     let definitions = definitions(model);
     // fields set from outside (`Model::set("spring.stiffness", …)`) replace the file's
     let patched: Vec<Option<ElementDef>> = model
         .elements
         .iter()
-        .map(|el| match overrides.get(&format!("{path}{}", el.name)) {
+        .map(|el| match overrides_of(overrides, path, &el.name) {
             Some(set) if el.kind != "subsystem" => {
                 let mut e = el.clone();
                 for (k, v) in set {
@@ -842,13 +857,16 @@ fn expr_diag(model: &Model, span: &std::ops::Range<usize>, text: &str, e: &ExprE
 
 fn lookup<'a>(
     model: &Model,
-    ids: &BTreeMap<&str, (ElementId, &'a ElementDef)>,
+    ids: &Ids<'a>,
     name: &str,
     span: &std::ops::Range<usize>,
 ) -> Result<(ElementId, &'a ElementDef), Diagnostic> {
     ids.get(name).copied().ok_or_else(|| {
         let d = model.diag(span, format!("no element called '{}'", short(name)));
-        match nearest(name, ids.keys().copied()) {
+        // in name order, as a suggestion must not depend on the table's order
+        let mut names: Vec<&str> = ids.keys().copied().collect();
+        names.sort_unstable();
+        match nearest(name, names) {
             Some(n) => d.help(format!("did you mean '{n}'?")),
             None => d.help("declare it with [[element]] name = \"…\""),
         }
@@ -858,7 +876,7 @@ fn lookup<'a>(
 fn port_ref(
     model: &Model,
     g: &BondGraph,
-    ids: &BTreeMap<&str, (ElementId, &ElementDef)>,
+    ids: &Ids<'_>,
     text: &str,
     span: &std::ops::Range<usize>,
 ) -> Result<PortRef, Diagnostic> {

@@ -5,8 +5,11 @@
 //! ```
 //!
 //! Each stage is a plain function, testable alone. The cost is linear in the size of the graph
-//! for sparse networks (a chain of 10⁵ masses and springs compiles in a fraction of a second in
-//! release; see `benches/compile.rs`).
+//! for sparse networks (see `benches/compile.rs`). At 10⁶ elements what the compiler holds no
+//! longer fits in the caches, so its data are laid out for passes that stream: names inline
+//! ([`Name`]), per-node tables of 32-bit indices, a flat node's kind apart from its name and
+//! bonds, every expression's and every row's terms in one array each. Compiling allocates
+//! nothing per element.
 
 mod causality;
 mod equations;

@@ -263,7 +263,7 @@ pub struct Phs {
     pub(crate) diag_k: Option<Vec<f64>>,
     /// The embedded subsystem instances and what came from each (built by the flattening).
     pub(crate) subsystems: Vec<Subsystem>,
-    /// Name → position maps, built once at compile time.
+    /// Name → position maps, each built on the first lookup it serves.
     pub(crate) names: ids::NameIndex,
     /// Some block reads a measurement, which involves the co-energy `∇H(x)` of the evaluation
     /// point ([`Phs::measures_co_energy`]); decided once at compile time.
