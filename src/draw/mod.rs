@@ -94,7 +94,7 @@ fn fill_types(types: &mut BTreeMap<String, String>, prefix: &str, model: &Model,
                 }
             }
             ElementKind::Block(_) => {
-                types.insert(path, def.kind.clone());
+                types.insert(path, def.kind.to_string());
             }
             _ => {}
         }

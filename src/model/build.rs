@@ -3,7 +3,7 @@
 use std::collections::{BTreeMap, HashMap};
 
 use phs_core::{
-    BlockTiming, BondGraph, ElementId, Measure, Phs, PhsError, PortRef, SignalBlock, StorageKind, Variable,
+    BlockTiming, BondGraph, ElementId, Measure, Name, Phs, PhsError, PortRef, SignalBlock, StorageKind, Variable,
 };
 use phs_elements::*;
 use phs_solvers::{BlockClock, Method, SignalMode, SimulationOptions, SolverError};
@@ -79,7 +79,7 @@ impl Fields<'_> {
             return Ok(v);
         }
         let e = PhsError::NonPhysicalParameter {
-            element: self.el.name.clone(),
+            element: self.el.name.to_string(),
             parameter: what.to_owned(),
             value: v,
             requirement: requirement.to_owned(),
@@ -407,7 +407,7 @@ fn graph_in(
             Some(set) if el.kind != "subsystem" => {
                 let mut e = el.clone();
                 for (k, v) in set {
-                    e.fields.insert(k.clone(), Value::Number(*v));
+                    e.fields.insert(Name::new(k), Value::Number(*v));
                 }
                 Some(e)
             }
@@ -783,8 +783,8 @@ fn graph_in(
     let is_signal_port =
         |name: &str| ids.get(name).is_some_and(|(_, def)| def.kind == "signal_input" || def.kind == "signal_output");
     for l in &model.links {
-        let from_text = if is_signal_port(&l.from) { format!("{}.value", l.from) } else { l.from.clone() };
-        let to_text = if is_signal_port(&l.to) { format!("{}.value", l.to) } else { l.to.clone() };
+        let from_text = if is_signal_port(&l.from) { format!("{}.value", l.from) } else { l.from.to_string() };
+        let to_text = if is_signal_port(&l.to) { format!("{}.value", l.to) } else { l.to.to_string() };
         let (src, q) = from_text.split_once('.').ok_or_else(|| {
             model.diag(&l.from_span, format!("link source '{}' needs a quantity", l.from)).help(
                 "write \"element.state\", \"element.effort\", \"element.flow\" (\".k\" for port k) or \"block.output\"",

@@ -89,6 +89,8 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use phs_core::Name;
+
 pub use build::MAX_ELEMENTS;
 pub use diag::{Diagnostic, MAX_CANDIDATES, MAX_SUGGESTED_LEN, did_you_mean, nearest};
 pub use source::MAX_MODEL_BYTES;
@@ -128,11 +130,11 @@ pub type Span = Range<usize>;
 #[derive(Debug, Clone, PartialEq)]
 pub struct ElementDef {
     /// Name.
-    pub name: String,
+    pub name: Name,
     /// Type (`mass`, `1`, `mtf`, `energy_tank_controller`, …).
-    pub kind: String,
+    pub kind: Name,
     /// The other fields.
-    pub fields: BTreeMap<String, Value>,
+    pub fields: BTreeMap<Name, Value>,
     pub(crate) spans: Spans,
 }
 
@@ -142,7 +144,7 @@ pub(crate) struct Spans {
     pub whole: Span,
     pub name: Span,
     pub kind: Span,
-    pub fields: BTreeMap<String, Span>,
+    pub fields: BTreeMap<Name, Span>,
     /// For each inline-table field (`outputs = { … }`): its keys in the file's order, each with
     /// the span of its value. `toml`'s tables are sorted maps, so the order is recovered from
     /// the keys' positions; blocks evaluate their definitions in this order.
@@ -153,9 +155,9 @@ pub(crate) struct Spans {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Connection {
     /// Source (`element` or `element.port`; for links `element.quantity` or `block.output`).
-    pub from: String,
+    pub from: Name,
     /// Destination (`element` or `element.port`; for links `element.input`).
-    pub to: String,
+    pub to: Name,
     pub(crate) from_span: Span,
     pub(crate) to_span: Span,
 }
@@ -265,9 +267,9 @@ impl Model {
     /// Adds an element with its fields.
     pub fn element(mut self, name: &str, kind: &str, fields: &[(&str, Value)]) -> Self {
         self.elements.push(ElementDef {
-            name: name.to_owned(),
-            kind: kind.to_owned(),
-            fields: fields.iter().map(|(k, v)| ((*k).to_owned(), v.clone())).collect(),
+            name: Name::new(name),
+            kind: Name::new(kind),
+            fields: fields.iter().map(|(k, v)| (Name::new(k), v.clone())).collect(),
             spans: Spans::default(),
         });
         self

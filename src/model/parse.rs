@@ -4,6 +4,7 @@ use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use phs_core::Name;
 use toml::Spanned;
 use toml::de::{DeTable, DeValue};
 
@@ -245,8 +246,8 @@ fn element(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>) -> Result<ElementDef, Diagno
                     keys.sort_by_key(|(_, span)| span.start);
                     spans.tables.insert(other.to_owned(), keys);
                 }
-                fields.insert(other.to_owned(), ctx.value(x)?);
-                spans.fields.insert(other.to_owned(), k.span().start..x.span().end);
+                fields.insert(Name::new(other), ctx.value(x)?);
+                spans.fields.insert(Name::new(other), k.span().start..x.span().end);
             }
         }
     }
@@ -256,7 +257,7 @@ fn element(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>) -> Result<ElementDef, Diagno
         ctx.diag(spans.name.clone(), format!("element '{name}' has no `type`"))
             .help("add type = \"mass\", \"1\", \"mtf\", …")
     })?;
-    Ok(ElementDef { name, kind, fields, spans })
+    Ok(ElementDef { name: name.into(), kind: kind.into(), fields, spans })
 }
 
 fn connection(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>, what: &str) -> Result<Connection, Diagnostic> {
@@ -272,7 +273,7 @@ fn connection(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>, what: &str) -> Result<Con
     let head = v.span().start..v.span().start + 1;
     let (from, from_span) = from.ok_or_else(|| ctx.diag(head.clone(), format!("{what} without `from`")))?;
     let (to, to_span) = to.ok_or_else(|| ctx.diag(head, format!("{what} without `to`")))?;
-    Ok(Connection { from, to, from_span, to_span })
+    Ok(Connection { from: from.into(), to: to.into(), from_span, to_span })
 }
 
 fn subsystem(

@@ -122,7 +122,7 @@ fn write_body(m: &Model, prefix: &str, out: &mut String) {
     for e in &m.elements {
         let _ = writeln!(out, "\n[[{prefix}element]]\nname = {}\ntype = {}", quote(&e.name), quote(&e.kind));
         for (k, v) in &e.fields {
-            let _ = writeln!(out, "{} = {}", key(k), field(v, e.spans.tables.get(k)));
+            let _ = writeln!(out, "{} = {}", key(k), field(v, e.spans.tables.get(k.as_str())));
         }
     }
     for (table, list) in [("bond", &m.bonds), ("link", &m.links)] {
