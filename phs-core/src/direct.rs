@@ -298,13 +298,10 @@ impl DirectPhsBuilder {
             return Err(violation(name, v));
         }
         for (k, &x) in self.initial.iter().enumerate() {
-            if !x.is_finite() {
-                return Err(violation(
-                    name,
-                    ParameterViolation::new(&format!("initial {}", self.states[k]), x, "must be a finite number")
-                        .with_field("initial"),
-                ));
-            }
+            ParameterViolation::finite("initial", x).map_err(|v| {
+                let v = ParameterViolation { parameter: format!("initial {}", self.states[k]), ..v };
+                violation(name, v.with_field("initial"))
+            })?;
         }
         let m = self.ports.len();
         let g = match self.g {

@@ -262,7 +262,8 @@ pub enum PhsError {
     /// A model larger than the compiler's 32-bit indices reach.
     #[error("the model has {count} {what}, more than the {limit} the compiler indexes")]
     TooLarge {
-        /// What there are too many of (`bonds`, `states`).
+        /// What there are too many of (`elements`, `bond ends`, `states, dissipators, inputs or
+        /// signals`).
         what: String,
         /// How many there are.
         count: usize,

@@ -117,8 +117,8 @@ impl<'a> Equations<'a> {
         Ok(Expr(self.get(v).expect("computed")))
     }
 
-    /// A copy of the expression of `v` (a row of the compiled system).
-    pub fn take(&mut self, v: Var) -> Result<LinComb> {
+    /// A copy of the expression of `v`, owned by the caller.
+    pub fn owned(&mut self, v: Var) -> Result<LinComb> {
         Ok(self.expr(v)?.to_lincomb())
     }
 

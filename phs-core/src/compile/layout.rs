@@ -41,7 +41,7 @@ pub(crate) type DirectEntries = [Vec<(usize, usize, Coef)>; 3];
 #[derive(Debug, Clone)]
 pub(crate) struct Layout {
     /// Per node: its first state (storage, direct PHS), its resistive port (resistor), its
-    /// input (source, open port) or its first signal (block); [`NONE`] for the others.
+    /// input (source, open port) or its first signal (block); [`NO_INDEX`] for the others.
     index: Vec<u32>,
     pub n_states: usize,
     pub n_zeta: usize,
@@ -156,18 +156,17 @@ impl Layout {
                 _ => 0,
             }
         };
-        // the inputs of the nodes that have some, in node order
+        // the inputs of the nodes that have some, in node order (so found by binary search)
         let mut filled: Vec<(usize, InputSlots)> = Vec::new();
-        let mut at: HashMap<usize, usize> = HashMap::new();
         for n in 0..m.nodes.len() {
             let k = count(n);
             if k > 0 {
-                at.insert(n, filled.len());
                 filled.push((n, vec![None; k]));
             }
         }
         for link in &m.links {
-            let slots = at.get(&link.to).map_or(&mut [][..], |&i| &mut filled[i].1[..]);
+            let at = filled.binary_search_by_key(&link.to, |&(n, _)| n);
+            let slots = at.map_or(&mut [][..], |i| &mut filled[i].1[..]);
             let slot = slots.get_mut(link.input).ok_or_else(|| PhsError::WrongPortKind {
                 element: m.names[link.to].to_string(),
                 reason: format!("no signal input #{}", link.input),

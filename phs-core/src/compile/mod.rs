@@ -193,7 +193,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
                 for (p, port) in d.ports().iter().enumerate() {
                     let b = m.bond_at(idx, p).expect("validated");
                     u.push(match port.input {
-                        Variable::Effort => eq.take(Var::E(b))?,
+                        Variable::Effort => eq.owned(Var::E(b))?,
                         Variable::Flow => eq.expr(Var::F(b))?.scaled(Scale::constant(sigma(b))),
                     });
                 }
@@ -362,7 +362,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
         let node = &m.nodes[idx];
         if let FlatKind::Transformer(Ratio::Signal) | FlatKind::Gyrator(Ratio::Signal) = node.kind {
             for b in [m.nth_bond(idx, 0), m.nth_bond(idx, 1)] {
-                probe_rows.push(eq.take(Var::E(b))?);
+                probe_rows.push(eq.owned(Var::E(b))?);
                 probe_rows.push(eq.expr(Var::F(b))?.scaled(Scale::constant(m.sigma(b, idx))));
             }
             modulated.push(m.names[idx].to_string());
@@ -374,7 +374,7 @@ fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, mut notes: Vec<String>)
         let node = &m.nodes[idx];
         if let Some((inst, port)) = node.port_of.as_deref() {
             let b = m.bond_at(idx, 1).expect("validated: port junctions have their outer bond");
-            probe_rows.push(eq.take(Var::E(b))?);
+            probe_rows.push(eq.owned(Var::E(b))?);
             probe_rows.push(eq.expr(Var::F(b))?.scaled(Scale::constant(m.sigma(b, idx))));
             boundary.push((inst.clone(), port.clone()));
             if let Some(owner) = node.owner {
@@ -484,13 +484,13 @@ fn measure(m: &FlatModel, eq: &mut Equations<'_>, node: usize, port: Option<usiz
                 // the common variable, as carried by the bond (not port-signed)
                 let b =
                     m.bonds_of(node).first().map(|i| i.bond()).ok_or_else(|| bad("junction without bonds".into()))?;
-                return if effort { eq.take(Var::E(b)) } else { eq.take(Var::F(b)) };
+                return if effort { eq.owned(Var::E(b)) } else { eq.owned(Var::F(b)) };
             }
             _ if m.bonds_of(node).len() == 1 => m.nth_bond(node, 0),
             _ => return Err(bad(format!("'{}' has several ports; name one", m.names[node]))),
         },
     };
-    if effort { eq.take(Var::E(b)) } else { Ok(eq.expr(Var::F(b))?.scaled(Scale::constant(m.sigma(b, node)))) }
+    if effort { eq.owned(Var::E(b)) } else { Ok(eq.expr(Var::F(b))?.scaled(Scale::constant(m.sigma(b, node)))) }
 }
 
 /// Orders the blocks so that each runs after the blocks it reads (directly, through a

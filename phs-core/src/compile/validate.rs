@@ -23,12 +23,11 @@ pub(crate) fn validate(m: &FlatModel) -> Result<()> {
         match &node.kind {
             FlatKind::Storage(_, s) => {
                 s.law.validate().map_err(|v| non_physical(&m.names[n], v))?;
-                // the parameter's name is written only for the message (not once per storage)
-                if !s.initial.is_finite() {
-                    let v =
-                        ParameterViolation::new(&format!("initial {}", s.state), s.initial, "must be a finite number");
-                    return Err(non_physical(&m.names[n], v.with_field("initial")));
-                }
+                // the parameter's full name is written only for the message (not once per storage)
+                ParameterViolation::finite("initial", s.initial).map_err(|v| {
+                    let v = ParameterViolation { parameter: format!("initial {}", s.state), ..v };
+                    non_physical(&m.names[n], v.with_field("initial"))
+                })?;
             }
             FlatKind::Resistor(r) => {
                 r.law.validate().map_err(|v| non_physical(&m.names[n], v))?;

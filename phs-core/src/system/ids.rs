@@ -7,9 +7,9 @@
 //! the id. Which element came from which embedded subsystem is recorded while the graph is
 //! flattened ([`Subsystem`]), never recovered by matching name prefixes.
 
-use crate::name::Name;
 use std::sync::OnceLock;
 
+use crate::name::Name;
 use crate::name::table::NameTable;
 
 macro_rules! id_type {
