@@ -385,8 +385,11 @@ fn overrides_of<'o>(
     if overrides.is_empty() { None } else { overrides.get(&format!("{path}{name}")) }
 }
 
-/// The elements of a model file by name, with their ids in the graph being built.
-type Ids<'a> = HashMap<&'a str, (ElementId, &'a ElementDef)>;
+/// The definitions of a model file's elements by their position in the graph being built
+/// (elements are added in order, so an element's [`ElementId::index`] is its place here). A
+/// name is looked up in the graph's own name table: a second table keyed by name had cost a
+/// third of building a large file's graph.
+type Defs<'a> = Vec<&'a ElementDef>;
 
 fn graph_in(
     model: &Model,
@@ -395,9 +398,7 @@ fn graph_in(
     overrides: &BTreeMap<String, BTreeMap<String, f64>>,
 ) -> Result<BondGraph, Diagnostic> {
     let mut g = BondGraph::with_capacity(model.elements.len(), model.bonds.len() + model.links.len());
-    // hashed: each connection looks up two names, and at 10⁵ elements a search tree's
-    // comparisons and cache misses per lookup had made reading a file grow faster than its size
-    let mut ids: Ids<'_> = HashMap::with_capacity(model.elements.len());
+    let mut defs: Defs<'_> = Vec::with_capacity(model.elements.len());
     let definitions = definitions(model);
     // fields set from outside (`Model::set("spring.stiffness", …)`) replace the file's
     let patched: Vec<Option<ElementDef>> = model
@@ -762,11 +763,12 @@ fn graph_in(
             }
         }
         .map_err(at)?;
-        ids.insert(name, (id, el));
+        debug_assert_eq!(id.index(), defs.len());
+        defs.push(el);
     }
     for b in &model.bonds {
-        let from = port_ref(model, &g, &ids, &b.from, &b.from_span)?;
-        let to = port_ref(model, &g, &ids, &b.to, &b.to_span)?;
+        let from = port_ref(model, &g, &defs, &b.from, &b.from_span)?;
+        let to = port_ref(model, &g, &defs, &b.to, &b.to_span)?;
         g.bond(from, to).map_err(|e| {
             let culprit = match &e {
                 PhsError::NoSuchPort { element, .. }
@@ -780,17 +782,20 @@ fn graph_in(
         })?;
     }
     // a part's signal port is named alone in links: `from = "x_d"`, `to = "E_tot"`
-    let is_signal_port =
-        |name: &str| ids.get(name).is_some_and(|(_, def)| def.kind == "signal_input" || def.kind == "signal_output");
+    let is_signal_port = |g: &BondGraph, name: &str| {
+        g.id(name)
+            .and_then(|id| defs.get(id.index()))
+            .is_some_and(|d| matches!(d.kind.as_str(), "signal_input" | "signal_output"))
+    };
     for l in &model.links {
-        let from_text = if is_signal_port(&l.from) { format!("{}.value", l.from) } else { l.from.to_string() };
-        let to_text = if is_signal_port(&l.to) { format!("{}.value", l.to) } else { l.to.to_string() };
+        let from_text = if is_signal_port(&g, &l.from) { format!("{}.value", l.from) } else { l.from.to_string() };
+        let to_text = if is_signal_port(&g, &l.to) { format!("{}.value", l.to) } else { l.to.to_string() };
         let (src, q) = from_text.split_once('.').ok_or_else(|| {
             model.diag(&l.from_span, format!("link source '{}' needs a quantity", l.from)).help(
                 "write \"element.state\", \"element.effort\", \"element.flow\" (\".k\" for port k) or \"block.output\"",
             )
         })?;
-        let (sid, sdef) = lookup(model, &ids, src, &l.from_span)?;
+        let (sid, sdef) = lookup(model, &g, &defs, src, &l.from_span)?;
         let (quantity, port) = match q.split_once('.') {
             Some((a, p)) => (a, Some(p)),
             None => (q, None),
@@ -826,7 +831,7 @@ fn graph_in(
                 .diag(&l.to_span, format!("link target '{}' needs an input", l.to))
                 .help("write \"element.input\" (e.g. \"mtf.ratio\")")
         })?;
-        let (did, _) = lookup(model, &ids, dst, &l.to_span)?;
+        let (did, _) = lookup(model, &g, &defs, dst, &l.to_span)?;
         g.link(m, did, input).map_err(|e| {
             let span = match e {
                 PhsError::NoSuchPort { .. } => &l.from_span,
@@ -857,14 +862,15 @@ fn expr_diag(model: &Model, span: &std::ops::Range<usize>, text: &str, e: &ExprE
 
 fn lookup<'a>(
     model: &Model,
-    ids: &Ids<'a>,
+    g: &BondGraph,
+    defs: &Defs<'a>,
     name: &str,
     span: &std::ops::Range<usize>,
 ) -> Result<(ElementId, &'a ElementDef), Diagnostic> {
-    ids.get(name).copied().ok_or_else(|| {
+    g.id(name).and_then(|id| Some((id, *defs.get(id.index())?))).ok_or_else(|| {
         let d = model.diag(span, format!("no element called '{}'", short(name)));
-        // in name order, as a suggestion must not depend on the table's order
-        let mut names: Vec<&str> = ids.keys().copied().collect();
+        // in name order, as a suggestion must not depend on the file's order
+        let mut names: Vec<&str> = defs.iter().map(|d| d.name.as_str()).collect();
         names.sort_unstable();
         match nearest(name, names) {
             Some(n) => d.help(format!("did you mean '{n}'?")),
@@ -876,7 +882,7 @@ fn lookup<'a>(
 fn port_ref(
     model: &Model,
     g: &BondGraph,
-    ids: &Ids<'_>,
+    defs: &Defs<'_>,
     text: &str,
     span: &std::ops::Range<usize>,
 ) -> Result<PortRef, Diagnostic> {
@@ -884,7 +890,7 @@ fn port_ref(
         Some((n, p)) => (n, Some(p)),
         None => (text, None),
     };
-    let (id, _) = lookup(model, ids, name, span)?;
+    let (id, _) = lookup(model, g, defs, name, span)?;
     match port {
         None => Ok(id.into()),
         Some(p) => match p.parse::<usize>() {

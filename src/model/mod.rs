@@ -79,8 +79,10 @@
 
 mod build;
 mod diag;
+mod fields;
 mod parse;
 mod source;
+mod split;
 pub mod types;
 mod write;
 
@@ -93,6 +95,7 @@ use phs_core::Name;
 
 pub use build::MAX_ELEMENTS;
 pub use diag::{Diagnostic, MAX_CANDIDATES, MAX_SUGGESTED_LEN, did_you_mean, nearest};
+pub use fields::FieldMap;
 pub use source::MAX_MODEL_BYTES;
 pub use types::{FieldDecl, TYPES, TypeDecl};
 
@@ -134,7 +137,7 @@ pub struct ElementDef {
     /// Type (`mass`, `1`, `mtf`, `energy_tank_controller`, …).
     pub kind: Name,
     /// The other fields.
-    pub fields: BTreeMap<Name, Value>,
+    pub fields: FieldMap,
     pub(crate) spans: Spans,
 }
 
@@ -144,7 +147,7 @@ pub(crate) struct Spans {
     pub whole: Span,
     pub name: Span,
     pub kind: Span,
-    pub fields: BTreeMap<Name, Span>,
+    pub fields: FieldMap<Span>,
     /// For each inline-table field (`outputs = { … }`): its keys in the file's order, each with
     /// the span of its value. `toml`'s tables are sorted maps, so the order is recovered from
     /// the keys' positions; blocks evaluate their definitions in this order.

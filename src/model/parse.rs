@@ -10,7 +10,7 @@ use toml::de::{DeTable, DeValue};
 
 use super::diag::{Diagnostic, nearest, short};
 use super::source::{self, ReadError};
-use super::{Connection, ElementDef, Model, SimulationDef, Span, Spans, Value};
+use super::{Connection, ElementDef, Model, SimulationDef, Span, Spans, Value, split};
 
 /// Subsystem files may include others, up to this depth.
 const MAX_INCLUDE_DEPTH: usize = 16;
@@ -29,16 +29,24 @@ struct Loader {
 struct Ctx<'a> {
     file: &'a str,
     src: &'a Arc<str>,
+    /// Where in `src` the parsed text starts (a file is parsed in pieces, see [`split`]).
+    base: usize,
 }
 
 impl Ctx<'_> {
+    /// Where `x` is in the file.
+    fn at<T>(&self, x: &Spanned<T>) -> Span {
+        let s = x.span();
+        s.start + self.base..s.end + self.base
+    }
+
     fn diag(&self, span: Span, msg: impl Into<String>) -> Diagnostic {
         Diagnostic::at(self.file, self.src, span, msg)
     }
 
     fn unknown_key(&self, key: &Spanned<std::borrow::Cow<'_, str>>, what: &str, allowed: &[&str]) -> Diagnostic {
         let k = key.get_ref().as_ref();
-        let d = self.diag(key.span(), format!("unknown field `{}` in {what}", short(k)));
+        let d = self.diag(self.at(key), format!("unknown field `{}` in {what}", short(k)));
         match nearest(k, allowed.iter().copied()) {
             Some(n) => d.help(format!("did you mean `{n}`? (allowed: {})", allowed.join(", "))),
             None => d.help(format!("allowed: {}", allowed.join(", "))),
@@ -50,14 +58,14 @@ impl Ctx<'_> {
             DeValue::String(s) => Value::Text(s.to_string()),
             DeValue::Integer(i) => match i64::from_str_radix(i.as_str(), i.radix()) {
                 Ok(x) => Value::Number(x as f64),
-                Err(_) => return Err(self.diag(v.span(), "integer out of range")),
+                Err(_) => return Err(self.diag(self.at(v), "integer out of range")),
             },
             DeValue::Float(f) => match f.as_str().parse::<f64>() {
                 Ok(x) => Value::Number(x),
-                Err(_) => return Err(self.diag(v.span(), "not a number")),
+                Err(_) => return Err(self.diag(self.at(v), "not a number")),
             },
             DeValue::Boolean(b) => Value::Bool(*b),
-            DeValue::Datetime(_) => return Err(self.diag(v.span(), "dates are not model values")),
+            DeValue::Datetime(_) => return Err(self.diag(self.at(v), "dates are not model values")),
             DeValue::Array(a) => Value::Array(a.iter().map(|x| self.value(x)).collect::<Result<_, _>>()?),
             DeValue::Table(t) => {
                 let mut m = BTreeMap::new();
@@ -72,14 +80,14 @@ impl Ctx<'_> {
     fn string(&self, v: &Spanned<DeValue<'_>>, what: &str) -> Result<String, Diagnostic> {
         match v.get_ref() {
             DeValue::String(s) => Ok(s.to_string()),
-            _ => Err(self.diag(v.span(), format!("{what} must be a string"))),
+            _ => Err(self.diag(self.at(v), format!("{what} must be a string"))),
         }
     }
 
     fn number(&self, v: &Spanned<DeValue<'_>>, what: &str) -> Result<f64, Diagnostic> {
         match self.value(v)? {
             Value::Number(x) => Ok(x),
-            _ => Err(self.diag(v.span(), format!("{what} must be a number"))),
+            _ => Err(self.diag(self.at(v), format!("{what} must be a number"))),
         }
     }
 
@@ -92,12 +100,12 @@ impl Ctx<'_> {
             DeValue::Array(a) => {
                 for item in a.iter() {
                     if !matches!(item.get_ref(), DeValue::Table(_)) {
-                        return Err(self.diag(item.span(), format!("each {what} must be a table ([[{what}]])")));
+                        return Err(self.diag(self.at(item), format!("each {what} must be a table ([[{what}]])")));
                     }
                 }
                 Ok(a.iter().collect())
             }
-            _ => Err(self.diag(v.span(), format!("`{what}` must be an array of tables: write [[{what}]]"))),
+            _ => Err(self.diag(self.at(v), format!("`{what}` must be an array of tables: write [[{what}]]"))),
         }
     }
 }
@@ -106,7 +114,7 @@ impl Ctx<'_> {
     fn table<'b, 'i>(&self, v: &'b Spanned<DeValue<'i>>, what: &str) -> Result<&'b DeTable<'i>, Diagnostic> {
         match v.get_ref() {
             DeValue::Table(t) => Ok(t),
-            _ => Err(self.diag(v.span(), format!("each {what} must be a table ([[{what}]])"))),
+            _ => Err(self.diag(self.at(v), format!("each {what} must be a table ([[{what}]])"))),
         }
     }
 }
@@ -129,38 +137,105 @@ pub(crate) fn load(path: &Path) -> Result<Model, Diagnostic> {
 
 /// Parses a model file (`depth`: how deep in subsystem includes).
 fn parse_in(loader: &mut Loader, src: Arc<str>, file: &str, depth: usize) -> Result<Model, Diagnostic> {
-    let ctx = Ctx { file, src: &src };
+    parse_pieces(loader, src, file, depth, split::PIECE_BYTES)
+}
+
+/// [`parse_in`] with pieces of about `piece` bytes (a file no longer than that is one piece).
+fn parse_pieces(
+    loader: &mut Loader,
+    src: Arc<str>,
+    file: &str,
+    depth: usize,
+    piece: usize,
+) -> Result<Model, Diagnostic> {
+    let ctx = Ctx { file, src: &src, base: 0 };
     // TOML lines end with \n or \r\n; its own message for a lone \r points at the next line
     if let Some((i, _)) = src.match_indices('\r').find(|(i, _)| src.as_bytes().get(i + 1) != Some(&b'\n')) {
         return Err(ctx
             .diag(i..i + 1, "TOML syntax: a carriage return (\\r) must be followed by a newline (\\n)")
             .help("save the file with \\n or \\r\\n line ends"));
     }
-    let doc = DeTable::parse(&src).map_err(|e| {
+    let piecewise = if src.len() > piece {
+        let starts = split::pieces(&src, piece);
+        if starts.len() > 1 { in_pieces(loader, &src, file, depth, &starts) } else { None }
+    } else {
+        None
+    };
+    let mut model = match piecewise {
+        Some(m) => m,
+        None => whole(&ctx, loader, depth)?,
+    };
+    model.file = file.to_owned();
+    model.src = Arc::clone(&src);
+    Ok(model)
+}
+
+/// The file parsed as one TOML document: the reference reading, whose errors are the ones
+/// reported.
+fn whole(ctx: &Ctx<'_>, loader: &mut Loader, depth: usize) -> Result<Model, Diagnostic> {
+    let src = ctx.src;
+    let doc = DeTable::parse(src).map_err(|e| {
         let span = e.span().unwrap_or(0..0);
-        let at = src.get(super::diag::floor_boundary(&src, span.start)..).and_then(|s| s.chars().next());
+        let at = src.get(super::diag::floor_boundary(src, span.start)..).and_then(|s| s.chars().next());
         let d = ctx.diag(span, format!("TOML syntax: {}", e.message().trim()));
         match at.and_then(|c| phs_elements::expression::ascii_lookalike(c).map(|a| (c, a))) {
             Some((c, a)) => d.help(format!("'{c}' (U+{:04X}) is not '{a}': write the ASCII '{a}'", u32::from(c))),
             None => d.help("see https://toml.io for the syntax; strings need quotes, tables [[element]] need a name"),
         }
     })?;
-    let mut model = body(&ctx, loader, doc.get_ref(), depth)?;
-    model.file = file.to_owned();
-    model.src = Arc::clone(&src);
+    let mut model = Model::default();
+    body(ctx, loader, doc.get_ref(), depth, &mut model)?;
     Ok(model)
+}
+
+/// The file parsed piece by piece (pieces start at top-level table headers, see [`split`]),
+/// each piece's document read into the model and freed before the next is parsed: a large
+/// file's TOML document (tens of times the text's size) never exists whole.
+///
+/// `None` when the pieces do not read as the whole file would: a piece that fails to parse
+/// or to read, or a top-level key that two pieces both hold when it is not an array of
+/// tables (`[[element]]`) in each (`[simulation]` here and `[simulation.x]` there, or a
+/// key written twice). The caller then reads the whole file, which gives the answer, and the
+/// error, that the file's text does. Pieces concatenate to the file and each begins at a
+/// line start, so the only way the pieces and the whole can differ is in how their
+/// top-level keys combine, which this checks.
+fn in_pieces(loader: &mut Loader, src: &Arc<str>, file: &str, depth: usize, starts: &[usize]) -> Option<Model> {
+    let mut model = Model::default();
+    // top-level keys read so far, and whether each was an array of tables
+    let mut seen: HashMap<String, bool> = HashMap::new();
+    for (i, &start) in starts.iter().enumerate() {
+        let end = starts.get(i + 1).copied().unwrap_or(src.len());
+        let doc = DeTable::parse(src.get(start..end)?).ok()?;
+        for (k, v) in doc.get_ref().iter() {
+            let array = matches!(v.get_ref(), DeValue::Array(_));
+            // the first piece holds the file's top-level keys (`name = …`, `x = [...]`); a
+            // later piece begins at a header, so an array at its top came from `[[k]]`
+            let tables = array && i > 0;
+            match seen.get(k.get_ref().as_ref()) {
+                Some(&earlier) if !(earlier && tables) => return None,
+                Some(_) => {}
+                None => {
+                    seen.insert(k.get_ref().to_string(), tables);
+                }
+            }
+        }
+        let ctx = Ctx { file, src, base: start };
+        body(&ctx, loader, doc.get_ref(), depth, &mut model).ok()?;
+    }
+    Some(model)
 }
 
 const TOP: [&str; 7] = ["name", "parameters", "element", "bond", "link", "subsystem", "simulation"];
 
-fn body(ctx: &Ctx<'_>, loader: &mut Loader, t: &DeTable<'_>, depth: usize) -> Result<Model, Diagnostic> {
-    let mut m = Model::default();
+/// Reads the top-level table `t` into `m` (appending to its elements, bonds, links and
+/// subsystems).
+fn body(ctx: &Ctx<'_>, loader: &mut Loader, t: &DeTable<'_>, depth: usize, m: &mut Model) -> Result<(), Diagnostic> {
     for (k, v) in t.iter() {
         match k.get_ref().as_ref() {
             "name" => m.name = Some(ctx.string(v, "name")?),
             "parameters" => {
                 let DeValue::Table(p) = v.get_ref() else {
-                    return Err(ctx.diag(v.span(), "[parameters] must be a table of numbers"));
+                    return Err(ctx.diag(ctx.at(v), "[parameters] must be a table of numbers"));
                 };
                 for (pk, pv) in p.iter() {
                     let name = pk.get_ref().to_string();
@@ -185,14 +260,14 @@ fn body(ctx: &Ctx<'_>, loader: &mut Loader, t: &DeTable<'_>, depth: usize) -> Re
                             }
                             m.parameter_info.insert(name.clone(), info);
                             default.ok_or_else(|| {
-                                ctx.diag(pv.span(), format!("parameter `{name}` needs a default"))
+                                ctx.diag(ctx.at(pv), format!("parameter `{name}` needs a default"))
                                     .help(format!("write {name} = {{ default = 1.0, unit = \"…\" }}"))
                             })?
                         }
                         _ => ctx.number(pv, &format!("parameter `{name}`"))?,
                     };
                     if !x.is_finite() {
-                        return Err(ctx.diag(pv.span(), format!("parameter `{name}` is not finite")));
+                        return Err(ctx.diag(ctx.at(pv), format!("parameter `{name}` is not finite")));
                     }
                     m.parameters.insert(name, x);
                 }
@@ -221,37 +296,39 @@ fn body(ctx: &Ctx<'_>, loader: &mut Loader, t: &DeTable<'_>, depth: usize) -> Re
             _ => return Err(ctx.unknown_key(k, "the model", &TOP)),
         }
     }
-    Ok(m)
+    Ok(())
 }
 
 fn element(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>) -> Result<ElementDef, Diagnostic> {
     let t = ctx.table(v, "element")?;
-    let mut spans = Spans { whole: v.span(), ..Spans::default() };
+    let mut spans = Spans { whole: ctx.at(v), ..Spans::default() };
     let (mut name, mut kind) = (None, None);
-    let mut fields = BTreeMap::new();
+    let (mut fields, mut field_spans) = (Vec::new(), Vec::new());
     for (k, x) in t.iter() {
         match k.get_ref().as_ref() {
             "name" => {
                 name = Some(ctx.string(x, "name")?);
-                spans.name = x.span();
+                spans.name = ctx.at(x);
             }
             "type" => {
                 kind = Some(ctx.string(x, "type")?);
-                spans.kind = x.span();
+                spans.kind = ctx.at(x);
             }
             other => {
                 if let DeValue::Table(inner) = x.get_ref() {
                     let mut keys: Vec<(String, Span)> =
-                        inner.iter().map(|(ik, iv)| (ik.get_ref().to_string(), iv.span())).collect();
+                        inner.iter().map(|(ik, iv)| (ik.get_ref().to_string(), ctx.at(iv))).collect();
                     keys.sort_by_key(|(_, span)| span.start);
                     spans.tables.insert(other.to_owned(), keys);
                 }
-                fields.insert(Name::new(other), ctx.value(x)?);
-                spans.fields.insert(Name::new(other), k.span().start..x.span().end);
+                fields.push((Name::new(other), ctx.value(x)?));
+                field_spans.push((Name::new(other), ctx.at(k).start..ctx.at(x).end));
             }
         }
     }
-    let head = v.span().start..v.span().start + 1;
+    spans.fields = field_spans.into_iter().collect();
+    let fields = fields.into_iter().collect();
+    let head = ctx.at(v).start..ctx.at(v).start + 1;
     let name = name.ok_or_else(|| ctx.diag(head.clone(), "element without `name`").help("add name = \"…\""))?;
     let kind = kind.ok_or_else(|| {
         ctx.diag(spans.name.clone(), format!("element '{name}' has no `type`"))
@@ -265,12 +342,12 @@ fn connection(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>, what: &str) -> Result<Con
     let (mut from, mut to) = (None, None);
     for (k, x) in t.iter() {
         match k.get_ref().as_ref() {
-            "from" => from = Some((ctx.string(x, "from")?, x.span())),
-            "to" => to = Some((ctx.string(x, "to")?, x.span())),
+            "from" => from = Some((ctx.string(x, "from")?, ctx.at(x))),
+            "to" => to = Some((ctx.string(x, "to")?, ctx.at(x))),
             _ => return Err(ctx.unknown_key(k, &format!("a {what}"), &["from", "to"])),
         }
     }
-    let head = v.span().start..v.span().start + 1;
+    let head = ctx.at(v).start..ctx.at(v).start + 1;
     let (from, from_span) = from.ok_or_else(|| ctx.diag(head.clone(), format!("{what} without `from`")))?;
     let (to, to_span) = to.ok_or_else(|| ctx.diag(head, format!("{what} without `to`")))?;
     Ok(Connection { from: from.into(), to: to.into(), from_span, to_span })
@@ -287,34 +364,34 @@ fn subsystem(
         .get("name")
         .map(|x| ctx.string(x, "name"))
         .transpose()?
-        .ok_or_else(|| ctx.diag(v.span().start..v.span().start + 1, "subsystem without `name`"))?;
+        .ok_or_else(|| ctx.diag(ctx.at(v).start..ctx.at(v).start + 1, "subsystem without `name`"))?;
     if let Some(f) = t.get("file") {
         if t.len() > 2 {
-            return Err(ctx.diag(v.span(), format!("subsystem '{name}' has a `file` and inline content: choose one")));
+            return Err(ctx.diag(ctx.at(v), format!("subsystem '{name}' has a `file` and inline content: choose one")));
         }
         let rel = ctx.string(f, "file")?;
         if depth >= MAX_INCLUDE_DEPTH {
             return Err(
-                ctx.diag(f.span(), format!("subsystem files nest deeper than {MAX_INCLUDE_DEPTH} (at '{rel}')"))
+                ctx.diag(ctx.at(f), format!("subsystem files nest deeper than {MAX_INCLUDE_DEPTH} (at '{rel}')"))
             );
         }
         let base = Path::new(ctx.file).parent().unwrap_or(Path::new("."));
         let path = base.join(&rel);
         let shown = path.display().to_string();
         let canonical = std::fs::canonicalize(&path)
-            .map_err(|e| ctx.diag(f.span(), format!("cannot read subsystem file '{shown}': {e}")))?;
+            .map_err(|e| ctx.diag(ctx.at(f), format!("cannot read subsystem file '{shown}': {e}")))?;
         if let Some(i) = loader.chain.iter().position(|p| *p == canonical) {
             let cycle: Vec<String> =
                 loader.chain.iter().skip(i).chain([&canonical]).map(|p| p.display().to_string()).collect();
             return Err(ctx
-                .diag(f.span(), format!("subsystem file '{rel}' includes itself: {}", cycle.join(" → ")))
+                .diag(ctx.at(f), format!("subsystem file '{rel}' includes itself: {}", cycle.join(" → ")))
                 .help("a subsystem file cannot include, directly or not, the file that includes it"));
         }
         if let Some(m) = loader.files.get(&canonical) {
             return Ok((name, Arc::clone(m)));
         }
         let src = source::read(&path).map_err(|e| match e {
-            ReadError::Io(m) => ctx.diag(f.span(), format!("subsystem '{name}': {m}")),
+            ReadError::Io(m) => ctx.diag(ctx.at(f), format!("subsystem '{name}': {m}")),
             ReadError::Located(d) => *d,
         })?;
         loader.chain.push(canonical.clone());
@@ -328,7 +405,7 @@ fn subsystem(
     }
     if depth >= MAX_NESTING {
         return Err(ctx.diag(
-            v.span().start..v.span().start + 1,
+            ctx.at(v).start..ctx.at(v).start + 1,
             format!("subsystem '{name}': subsystems nest deeper than {MAX_NESTING}"),
         ));
     }
@@ -339,7 +416,8 @@ fn subsystem(
             inner_table.insert(k.clone(), x.clone());
         }
     }
-    let mut inner = body(ctx, loader, &inner_table, depth + 1)?;
+    let mut inner = Model::default();
+    body(ctx, loader, &inner_table, depth + 1, &mut inner)?;
     inner.file = ctx.file.to_owned();
     inner.src = Arc::clone(ctx.src);
     Ok((name, Arc::new(inner)))
@@ -349,12 +427,12 @@ const SIM_KEYS: [&str; 7] = ["integrator", "dt", "t_end", "mode", "rate", "decim
 
 fn simulation(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>) -> Result<SimulationDef, Diagnostic> {
     let DeValue::Table(t) = v.get_ref() else {
-        return Err(ctx.diag(v.span(), "[simulation] must be a table"));
+        return Err(ctx.diag(ctx.at(v), "[simulation] must be a table"));
     };
     let mut s = SimulationDef::default();
     for (k, x) in t.iter() {
         let key = k.get_ref().as_ref();
-        s.spans.insert(key.to_owned(), x.span());
+        s.spans.insert(key.to_owned(), ctx.at(x));
         match key {
             "integrator" => s.integrator = Some(ctx.string(x, "integrator")?),
             "mode" => s.mode = Some(ctx.string(x, "mode")?),
@@ -364,19 +442,19 @@ fn simulation(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>) -> Result<SimulationDef, 
             "decimation" => {
                 let d = ctx.number(x, "decimation")?;
                 if d < 1.0 || d.fract() != 0.0 {
-                    return Err(ctx.diag(x.span(), "decimation must be a whole number ≥ 1"));
+                    return Err(ctx.diag(ctx.at(x), "decimation must be a whole number ≥ 1"));
                 }
                 s.decimation = Some(d as usize);
             }
             "columns" => {
                 let Value::Array(a) = ctx.value(x)? else {
-                    return Err(ctx.diag(x.span(), "columns = [\"t\", \"mass.p\", …] (an array of names)"));
+                    return Err(ctx.diag(ctx.at(x), "columns = [\"t\", \"mass.p\", …] (an array of names)"));
                 };
                 let mut cols = Vec::new();
                 for c in a {
                     match c {
                         Value::Text(s) => cols.push(s),
-                        _ => return Err(ctx.diag(x.span(), "column names are strings")),
+                        _ => return Err(ctx.diag(ctx.at(x), "column names are strings")),
                     }
                 }
                 s.columns = Some(cols);
@@ -385,4 +463,153 @@ fn simulation(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>) -> Result<SimulationDef, 
         }
     }
     Ok(s)
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing, clippy::string_slice, clippy::panic)]
+mod tests {
+    use super::*;
+
+    /// The whole file's reading, and the piecewise one (cut before every simple header), each
+    /// with the file's name and text set as `parse_in` sets them.
+    fn both(src: &str) -> (Result<Model, Diagnostic>, Option<Model>) {
+        let src: Arc<str> = Arc::from(src);
+        let ctx = Ctx { file: "m.toml", src: &src, base: 0 };
+        let finish = |mut m: Model| {
+            m.file = "m.toml".into();
+            m.src = Arc::clone(&src);
+            m
+        };
+        let whole = whole(&ctx, &mut Loader::default(), 0).map(finish);
+        let starts = split::pieces(&src, 1);
+        let pieces = in_pieces(&mut Loader::default(), &src, "m.toml", 0, &starts).map(finish);
+        (whole, pieces)
+    }
+
+    /// Every model file in the repository (examples, the book, the tests' fixtures).
+    fn model_files() -> Vec<(PathBuf, String)> {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let mut files = Vec::new();
+        let mut dirs: Vec<PathBuf> = ["examples", "book/src", "tests"].iter().map(|d| root.join(d)).collect();
+        while let Some(d) = dirs.pop() {
+            for e in std::fs::read_dir(&d).unwrap().flatten() {
+                let p = e.path();
+                if p.is_dir() {
+                    dirs.push(p);
+                } else if p.extension().is_some_and(|x| x == "toml")
+                    && let Ok(text) = std::fs::read_to_string(&p)
+                {
+                    files.push((p, text));
+                }
+            }
+        }
+        assert!(files.len() > 20, "found {} model files", files.len());
+        files
+    }
+
+    #[test]
+    fn pieces_read_every_model_file_as_the_whole_does() {
+        let mut read = 0;
+        for (path, text) in model_files() {
+            match both(&text) {
+                (Ok(whole), Some(pieces)) => {
+                    assert_eq!(whole, pieces, "{}", path.display());
+                    read += 1;
+                }
+                // inline subsystems and includes are read relative to `m.toml`: either way
+                (Err(_), None) => {}
+                (Ok(_), None) if split::pieces(&text, 1).len() <= 2 => {}
+                (Ok(_), None) => panic!("{}: valid, and its pieces did not read", path.display()),
+                (Err(e), Some(_)) => panic!("{}: pieces read a file the whole rejects: {e:?}", path.display()),
+            }
+        }
+        assert!(read > 10, "{read} files read in pieces");
+    }
+
+    /// Files whose pieces each parse but do not combine: the reading falls back to the whole
+    /// file, with its answer and its error.
+    #[test]
+    fn pieces_that_do_not_combine_fall_back_to_the_whole_file() {
+        let el = |n: &str| format!("[[element]]\nname = \"{n}\"\ntype = \"mass\"\nmass = 1.0\n");
+        let cases = [
+            // a table defined twice, far apart
+            format!("[simulation]\ndt = 0.1\n{}[simulation]\nt_end = 1.0\n", el("a")),
+            // an inline array, then array tables of the same key
+            format!("element = [{{ name = \"a\", type = \"mass\", mass = 1.0 }}]\n{}", el("b")),
+            // a top-level key, then a table of that name
+            format!("name = \"x\"\n{}[name]\nx = 1\n", el("a")),
+            // a table, then a later dotted header extending it: valid TOML
+            format!("[simulation]\ndt = 0.1\n{}[simulation.more]\nx = 1\n", el("a")),
+            // array tables interleaved with another key, and a sub-table of the last element
+            format!("{}{}[element.extra]\nx = 1\n{}", el("a"), "[[bond]]\nfrom = \"a\"\nto = \"b\"\n", el("b")),
+            // a later piece that is not valid on its own
+            format!("{}[[element]]\nname = \"b\"\ntype = \n", el("a")),
+        ];
+        for text in cases {
+            let (whole, pieces) = both(&text);
+            if let Some(p) = &pieces {
+                assert_eq!(whole.as_ref().ok(), Some(p), "{text}");
+            }
+            let read = parse_pieces(&mut Loader::default(), Arc::from(text.as_str()), "m.toml", 0, 1);
+            assert_eq!(read, whole, "{text}");
+        }
+    }
+
+    #[test]
+    fn a_large_generated_file_reads_in_pieces_as_a_whole() {
+        let mut text = String::from("name = \"chain\"\n[parameters]\nk = 2.0\n");
+        for i in 0..300 {
+            text.push_str(&format!("[[element]]\nname = \"m{i}\"\ntype = \"mass\"\nmass = 1.0 # [[element]]\n"));
+            text.push_str(&format!("[[element]]\nname = \"s{i}\"\ntype = \"spring\"\nstiffness = \"k\"\n"));
+            text.push_str(&format!("[[bond]]\nfrom = \"m{i}\"\nto = \"s{i}\"\n"));
+        }
+        text.push_str("[simulation]\ndt = 0.001\nt_end = 1.0\n");
+        let (whole, pieces) = both(&text);
+        let whole = whole.expect("valid");
+        assert_eq!(whole.elements.len(), 600);
+        assert_eq!(Some(&whole), pieces.as_ref());
+        // and through the reader, with pieces of a few elements
+        let read = parse_pieces(&mut Loader::default(), Arc::from(text.as_str()), "m.toml", 0, 256).expect("valid");
+        assert_eq!(read.bonds, whole.bonds);
+        assert_eq!(read.elements, whole.elements);
+    }
+
+    /// Lines of TOML, valid and not, that interact across pieces: repeated and extended
+    /// tables, inline arrays against array tables, header-like text in strings and comments,
+    /// unclosed values.
+    const BLOCKS: [&str; 18] = [
+        "[[element]]\nname = \"a\"\ntype = \"mass\"\nmass = 1.0\n",
+        "[[element]]\nname = \"b\"\ntype = \"spring\"\nstiffness = 2.0\n",
+        "[[element]]\nname = \"c\"\ntype = \"1\"\n",
+        "[[bond]]\nfrom = \"c\"\nto = \"a\"\n",
+        "[[link]]\nfrom = \"a.state\"\nto = \"b.x\"\n",
+        "[simulation]\ndt = 0.01\n",
+        "[simulation.more]\nx = 1\n",
+        "[parameters]\nk = 1.0\n",
+        "[element.extra]\nx = 1\n",
+        "[[element.profile]]\nt = 1\n",
+        "name = \"top\"\n",
+        "element = [{ name = \"i\", type = \"1\" }]\n",
+        "doc = \"\"\"\n[[element]]\nname = \"s\"\n\"\"\"\n",
+        "# [[element]]\n",
+        "x = [\n[1],\n[2]]\n",
+        "y = [\n",
+        "[ \"quoted\" ]\nz = 1\n",
+        "[[subsystem]]\nname = \"p\"\n[[subsystem.element]]\nname = \"q\"\ntype = \"1\"\n",
+    ];
+
+    proptest::proptest! {
+        /// However blocks combine, reading in pieces gives what reading the whole gives: the
+        /// same model, or the same error; and the pieces never read a file the whole rejects.
+        #[test]
+        fn pieces_and_the_whole_agree(blocks in proptest::collection::vec(0..BLOCKS.len(), 0..12)) {
+            let text: String = blocks.iter().map(|&b| BLOCKS[b]).collect();
+            let (whole, pieces) = both(&text);
+            if let Some(p) = &pieces {
+                proptest::prop_assert_eq!(whole.as_ref().ok(), Some(p));
+            }
+            let read = parse_pieces(&mut Loader::default(), Arc::from(text.as_str()), "m.toml", 0, 1);
+            proptest::prop_assert_eq!(read, whole);
+        }
+    }
 }

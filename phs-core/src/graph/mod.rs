@@ -49,6 +49,12 @@ pub struct PortRef {
 }
 
 impl ElementId {
+    /// The element's position in its graph: the graph's elements are numbered 0, 1, 2, … in
+    /// the order they were added (a failed `add` takes no number).
+    pub fn index(self) -> usize {
+        self.0.index()
+    }
+
     /// Port `k` of this element (0-based; a TF's input is 0, its output 1).
     pub fn port(self, k: usize) -> PortRef {
         PortRef { element: self, port: Some(k) }
