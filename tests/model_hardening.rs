@@ -506,3 +506,27 @@ fn sources_name_every_file_the_model_was_read_from() {
     assert!(Model::from_toml(BASE, "x.toml").unwrap().sources().is_empty());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Elements are added to the graph together once all are read; the error reported is still
+/// the first in the file's order, as if each were added when read: a repeated name before a
+/// bad field, a bad field before a repeated name, a repeated name before an invalid one.
+#[test]
+fn the_first_mistake_in_the_file_is_the_one_reported() {
+    let el = |name: &str, mass: &str| format!("[[element]]\nname = \"{name}\"\ntype = \"mass\"\nmass = {mass}\n");
+    let read = |els: &[String]| {
+        let text: String = els.concat();
+        let e = Model::from_toml(&text, "m.toml").and_then(|m| m.graph().map(|_| ())).unwrap_err();
+        (e.line, e.message)
+    };
+    let (line, msg) = read(&[el("a", "1.0"), el("a", "1.0"), el("b", "\"nope\"")]);
+    assert_eq!(line, 6, "{msg}");
+    assert!(msg.contains("'a'"), "{msg}");
+    let (line, msg) = read(&[el("a", "1.0"), el("b", "\"nope\""), el("a", "1.0")]);
+    assert_eq!(line, 8, "{msg}");
+    assert!(msg.contains("nope"), "{msg}");
+    let (line, msg) = read(&[el("a", "1.0"), el("a", "1.0"), el("c.d", "1.0")]);
+    assert_eq!(line, 6, "{msg}");
+    let (line, msg) = read(&[el("a", "1.0"), el("c.d", "1.0"), el("a", "1.0")]);
+    assert_eq!(line, 6, "{msg}");
+    assert!(msg.contains("c.d"), "{msg}");
+}
