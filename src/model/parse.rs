@@ -20,10 +20,31 @@ const MAX_NESTING: usize = 64;
 /// What one load shares: every subsystem file read so far (by canonical path), so that each
 /// is read and parsed once however often it is included, and the chain of files being read,
 /// to report an include cycle as one.
-#[derive(Default)]
 struct Loader {
     files: HashMap<PathBuf, Arc<Model>>,
     chain: Vec<PathBuf>,
+    /// Subsystem files that failed, by path, depth and the chain of files that included them:
+    /// a file read in pieces that fails is read again as a whole (see [`in_pieces`]), and each
+    /// level of such files would otherwise read a failing file below it twice as often.
+    failed: HashMap<(PathBuf, usize, Vec<PathBuf>), Diagnostic>,
+    /// About how much text one piece holds ([`split::PIECE_BYTES`]; tests cut smaller pieces).
+    piece: usize,
+    /// How many texts were parsed (a test counts them).
+    #[cfg(test)]
+    parses: usize,
+}
+
+impl Default for Loader {
+    fn default() -> Self {
+        Self {
+            files: HashMap::new(),
+            chain: Vec::new(),
+            failed: HashMap::new(),
+            piece: split::PIECE_BYTES,
+            #[cfg(test)]
+            parses: 0,
+        }
+    }
 }
 
 struct Ctx<'a> {
@@ -129,25 +150,19 @@ pub(crate) fn load(path: &Path) -> Result<Model, Diagnostic> {
     let shown = path.display().to_string();
     let src = source::read(path).map_err(|e| e.into_diag(&shown))?;
     let canonical = std::fs::canonicalize(path).ok();
-    let mut loader = Loader { files: HashMap::new(), chain: canonical.iter().cloned().collect() };
+    let mut loader = Loader { chain: canonical.iter().cloned().collect(), ..Loader::default() };
     let mut model = parse_in(&mut loader, Arc::from(src), &shown, 0)?;
     model.path = canonical;
     Ok(model)
 }
 
-/// Parses a model file (`depth`: how deep in subsystem includes).
+/// Parses a model file (`depth`: how deep in subsystem includes), in pieces of about
+/// `loader.piece` bytes when it is longer than that.
 fn parse_in(loader: &mut Loader, src: Arc<str>, file: &str, depth: usize) -> Result<Model, Diagnostic> {
-    parse_pieces(loader, src, file, depth, split::PIECE_BYTES)
-}
-
-/// [`parse_in`] with pieces of about `piece` bytes (a file no longer than that is one piece).
-fn parse_pieces(
-    loader: &mut Loader,
-    src: Arc<str>,
-    file: &str,
-    depth: usize,
-    piece: usize,
-) -> Result<Model, Diagnostic> {
+    #[cfg(test)]
+    {
+        loader.parses += 1;
+    }
     let ctx = Ctx { file, src: &src, base: 0 };
     // TOML lines end with \n or \r\n; its own message for a lone \r points at the next line
     if let Some((i, _)) = src.match_indices('\r').find(|(i, _)| src.as_bytes().get(i + 1) != Some(&b'\n')) {
@@ -155,8 +170,8 @@ fn parse_pieces(
             .diag(i..i + 1, "TOML syntax: a carriage return (\\r) must be followed by a newline (\\n)")
             .help("save the file with \\n or \\r\\n line ends"));
     }
-    let piecewise = if src.len() > piece {
-        let starts = split::pieces(&src, piece);
+    let piecewise = if src.len() > loader.piece {
+        let starts = split::pieces(&src, loader.piece);
         if starts.len() > 1 { in_pieces(loader, &src, file, depth, &starts) } else { None }
     } else {
         None
@@ -390,6 +405,10 @@ fn subsystem(
         if let Some(m) = loader.files.get(&canonical) {
             return Ok((name, Arc::clone(m)));
         }
+        let key = (canonical.clone(), depth, loader.chain.clone());
+        if let Some(d) = loader.failed.get(&key) {
+            return Err(d.clone());
+        }
         let src = source::read(&path).map_err(|e| match e {
             ReadError::Io(m) => ctx.diag(ctx.at(f), format!("subsystem '{name}': {m}")),
             ReadError::Located(d) => *d,
@@ -397,7 +416,9 @@ fn subsystem(
         loader.chain.push(canonical.clone());
         let inner = parse_in(loader, Arc::from(src), &shown, depth + 1);
         loader.chain.pop();
-        let mut inner = inner?;
+        let mut inner = inner.inspect_err(|d| {
+            loader.failed.insert(key, d.clone());
+        })?;
         inner.path = Some(canonical.clone());
         let inner = Arc::new(inner);
         loader.files.insert(canonical, Arc::clone(&inner));
@@ -486,6 +507,11 @@ mod tests {
         (whole, pieces)
     }
 
+    /// A loader that cuts pieces of about `piece` bytes.
+    fn small(piece: usize) -> Loader {
+        Loader { piece, ..Loader::default() }
+    }
+
     /// Every model file in the repository (examples, the book, the tests' fixtures).
     fn model_files() -> Vec<(PathBuf, String)> {
         let root = Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -550,7 +576,7 @@ mod tests {
             if let Some(p) = &pieces {
                 assert_eq!(whole.as_ref().ok(), Some(p), "{text}");
             }
-            let read = parse_pieces(&mut Loader::default(), Arc::from(text.as_str()), "m.toml", 0, 1);
+            let read = parse_in(&mut small(1), Arc::from(text.as_str()), "m.toml", 0);
             assert_eq!(read, whole, "{text}");
         }
     }
@@ -568,8 +594,12 @@ mod tests {
         let whole = whole.expect("valid");
         assert_eq!(whole.elements.len(), 600);
         assert_eq!(Some(&whole), pieces.as_ref());
+        // a byte-order mark before the first header
+        let after = text.find("[[element]]").unwrap();
+        let (with_bom, pieces) = both(&format!("\u{feff}{}", &text[after..]));
+        assert!(with_bom.is_ok() && with_bom.ok() == pieces, "the pieces of a file with a byte-order mark");
         // and through the reader, with pieces of a few elements
-        let read = parse_pieces(&mut Loader::default(), Arc::from(text.as_str()), "m.toml", 0, 256).expect("valid");
+        let read = parse_in(&mut small(256), Arc::from(text.as_str()), "m.toml", 0).expect("valid");
         assert_eq!(read.bonds, whole.bonds);
         assert_eq!(read.elements, whole.elements);
     }
@@ -608,8 +638,32 @@ mod tests {
             if let Some(p) = &pieces {
                 proptest::prop_assert_eq!(whole.as_ref().ok(), Some(p));
             }
-            let read = parse_pieces(&mut Loader::default(), Arc::from(text.as_str()), "m.toml", 0, 1);
+            let read = parse_in(&mut small(1), Arc::from(text.as_str()), "m.toml", 0);
             proptest::prop_assert_eq!(read, whole);
         }
+    }
+
+    /// A failing subsystem file below large files (each read in pieces, then again as a whole
+    /// because what it includes fails) is parsed once per including file, not twice per level.
+    #[test]
+    fn a_failing_include_below_large_files_is_parsed_once() {
+        let dir = std::env::temp_dir().join(format!("phs-pieces-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let levels = 8;
+        let padding: String =
+            (0..40).map(|i| format!("[[element]]\nname = \"m{i}\"\ntype = \"mass\"\nmass = 1.0\n")).collect();
+        for i in 0..levels {
+            let text = format!("{padding}[[subsystem]]\nname = \"s\"\nfile = \"a{}.toml\"\n", i + 1);
+            std::fs::write(dir.join(format!("a{i}.toml")), text).unwrap();
+        }
+        std::fs::write(dir.join(format!("a{levels}.toml")), "[[element]]\nname = \"x\"\ntype = \n").unwrap();
+        let mut loader = small(256);
+        let path = dir.join("a0.toml");
+        let src: Arc<str> = Arc::from(std::fs::read_to_string(&path).unwrap());
+        let read = parse_in(&mut loader, src, &path.display().to_string(), 0);
+        std::fs::remove_dir_all(&dir).unwrap();
+        let e = read.unwrap_err();
+        assert!(e.file.ends_with(&format!("a{levels}.toml")), "{e:?}");
+        assert!(loader.parses <= 2 * (levels + 1), "{} parses for {levels} levels", loader.parses);
     }
 }

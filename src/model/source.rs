@@ -12,8 +12,12 @@ use std::path::Path;
 
 use super::diag::Diagnostic;
 
-/// The largest model file (and subsystem file) read, in bytes: 64 MiB. A model that large is
-/// a few million elements; anything bigger is refused before it is parsed.
+/// The largest model file (and subsystem file) read, in bytes: 64 MiB, about 6·10⁵ elements
+/// written one `[[element]]` table each (a generated chain takes about 90 bytes per element);
+/// anything bigger is refused before it is parsed. A file this large is read in pieces of a
+/// few tens of kilobytes, in about seven times its size of memory; one that holds a mistake is
+/// parsed again as a whole, to report it as the whole file reads, which takes about fifty
+/// times its size for a moment.
 pub const MAX_MODEL_BYTES: u64 = 64 * 1024 * 1024;
 
 /// Why a file could not be read.

@@ -34,6 +34,10 @@ pub(crate) fn pieces(src: &str, piece: usize) -> Vec<usize> {
             line_start = false;
             // the line's start: its indentation goes with a header there
             let line = i;
+            // a byte-order mark is read as TOML reads it, as nothing
+            if i == 0 && b.starts_with("\u{feff}".as_bytes()) {
+                i = 3;
+            }
             while matches!(at(i), b' ' | b'\t') {
                 i += 1;
             }
