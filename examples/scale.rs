@@ -2,7 +2,8 @@
 //!
 //! For chains (N masses, springs, dampers: 2N states) and stars (one 1-junction carrying a mass,
 //! a damper and N springs: N + 1 states), from 10³ to 10⁶ elements, prints the time per element of
-//! each stage, the compiler's peak working memory per element (beyond the graph it reads), and
+//! each stage, the compiler's peak working memory per element (beyond the graph it reads), the
+//! most heap reading the model file holds at once per element (beyond the file's text), and
 //! the bytes per state of the compiled system and of the stepper (the heap bytes each keeps,
 //! counted by a global allocator). The stepper's set-up includes its first step,
 //! which computes the sparse LU's numeric factors. A model file is capped at 64 MiB and 2·10⁶
@@ -55,8 +56,8 @@ fn main() {
     let value = |flag: &str| args.iter().position(|a| a == flag).and_then(|i| args.get(i + 1));
     let max: usize = value("--max").and_then(|s| s.parse().ok()).unwrap_or(1_000_000);
     let mut table = String::from(
-        "| shape | N | states | build ns/element | compile ns/element | compile peak B/element | model file ns/element | stepper set-up ns/state | step ns/state | compiled B/state | stepper B/state |\n\
-         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| shape | N | states | build ns/element | compile ns/element | compile peak B/element | model file ns/element | file reading peak B/element | stepper set-up ns/state | step ns/state | compiled B/state | stepper B/state |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     print!("{table}");
     for shape in ["chain", "star"] {
@@ -72,8 +73,14 @@ fn main() {
             drop(g);
             let text = if shape == "chain" { chain_file(n, 1.0, 100.0, 0.5) } else { star_file(n, 1.0, 0.1) };
             // A model file is capped at MAX_MODEL_BYTES and MAX_ELEMENTS; larger sizes skip this stage.
-            let t_file = (text.len() <= phs::model::MAX_MODEL_BYTES as usize && elements <= phs::model::MAX_ELEMENTS)
-                .then(|| timed(|| Model::from_toml(&text, "scale.toml").unwrap().compile().unwrap()).1);
+            let fits = text.len() <= phs::model::MAX_MODEL_BYTES as usize && elements <= phs::model::MAX_ELEMENTS;
+            let t_file = fits.then(|| timed(|| Model::from_toml(&text, "scale.toml").unwrap().compile().unwrap()).1);
+            // reading alone, for the most it holds at once (the parsed model included)
+            let read_peak = fits.then(|| {
+                let base = LIVE.load(Ordering::Relaxed);
+                drop(timed(|| Model::from_toml(&text, "scale.toml").unwrap()));
+                PEAK.load(Ordering::Relaxed).saturating_sub(base)
+            });
             drop(text);
             let states = sys.n_states();
             let x0 = sys.initial_state();
@@ -100,11 +107,12 @@ fn main() {
             let t_step = t.elapsed().as_secs_f64() / steps as f64;
             drop(sim);
             let row = format!(
-                "| {shape} | {n} | {states} | {:.0} | {:.0} | {} | {} | {:.0} | {:.1} | {} | {} |\n",
+                "| {shape} | {n} | {states} | {:.0} | {:.0} | {} | {} | {} | {:.0} | {:.1} | {} | {} |\n",
                 t_build * 1e9 / elements as f64,
                 t_compile * 1e9 / elements as f64,
                 compile_peak / elements,
                 t_file.map_or("–".to_string(), |t| format!("{:.0}", t * 1e9 / elements as f64)),
+                read_peak.map_or("–".to_string(), |b| (b / elements).to_string()),
                 t_setup * 1e9 / states as f64,
                 t_step * 1e9 / states as f64,
                 phs_bytes / states,
