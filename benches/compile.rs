@@ -15,6 +15,7 @@ use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_m
 use phs::core::{BondGraph, compile};
 use phs::elements::{Damper, Mass, Spring};
 use phs::model::Model;
+use phs_scenarios::measure::keep_freed_memory;
 use phs_scenarios::reference::{chain, chain_file, star, star_file};
 
 /// The same chain as [`chain`] (same names, order and bonds), its elements added one
@@ -43,22 +44,6 @@ fn chain_one_by_one(n: usize) -> phs::core::Result<BondGraph> {
         prev = Some(v);
     }
     Ok(g)
-}
-
-/// Keeps freed memory in the process (glibc: no `mmap` for large blocks, no trimming of the
-/// heap), so that each iteration reuses the pages of the last.
-fn keep_freed_memory() {
-    #[cfg(all(target_os = "linux", target_env = "gnu"))]
-    {
-        unsafe extern "C" {
-            fn mallopt(param: i32, value: i32) -> i32;
-        }
-        const M_TRIM_THRESHOLD: i32 = -1;
-        const M_MMAP_MAX: i32 = -4;
-        // SAFETY: mallopt only sets allocator parameters; called before any large allocation
-        let ok = unsafe { mallopt(M_MMAP_MAX, 0) == 1 && mallopt(M_TRIM_THRESHOLD, -1) == 1 };
-        assert!(ok, "mallopt refused the parameters");
-    }
 }
 
 fn bench(c: &mut Criterion) {

@@ -8,21 +8,8 @@
 use std::time::Instant;
 
 use phs::core::compile;
+use phs_scenarios::measure::keep_freed_memory;
 use phs_scenarios::reference::{chain, star};
-
-/// Keeps freed memory in the process (glibc: no `mmap` for large blocks, no trimming), so that
-/// every run reuses the pages of the last instead of having the kernel zero fresh ones.
-fn keep_freed_memory() {
-    #[cfg(all(target_os = "linux", target_env = "gnu"))]
-    {
-        unsafe extern "C" {
-            fn mallopt(param: i32, value: i32) -> i32;
-        }
-        // SAFETY: mallopt only sets allocator parameters; called before any large allocation
-        let ok = unsafe { mallopt(-4, 0) == 1 && mallopt(-1, -1) == 1 };
-        assert!(ok, "mallopt refused the parameters");
-    }
-}
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     keep_freed_memory();

@@ -10,54 +10,23 @@
 //! Run: `cargo run --release --example file_costs -- chain 5` (`chain` or `star`, runs, then
 //! optionally `keep`); sizes 10³, 10⁴ and 10⁵ (the chain has 5N − 1 elements, the star N + 3).
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 use phs::model::Model;
+use phs_scenarios::measure::{CountingAllocator, keep_freed_memory, peak, reset_peak};
 use phs_scenarios::reference::{chain_file, star_file};
 
-struct Counting;
-static LIVE: AtomicUsize = AtomicUsize::new(0);
-static PEAK: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        let live = LIVE.fetch_add(l.size(), Ordering::Relaxed) + l.size();
-        PEAK.fetch_max(live, Ordering::Relaxed);
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        LIVE.fetch_sub(l.size(), Ordering::Relaxed);
-        unsafe { System.dealloc(p, l) }
-    }
-}
-
 #[global_allocator]
-static A: Counting = Counting;
-
-/// Keeps freed memory in the process (glibc: no `mmap` for large blocks, no trimming).
-fn keep_freed_memory() {
-    #[cfg(all(target_os = "linux", target_env = "gnu"))]
-    {
-        unsafe extern "C" {
-            fn mallopt(param: i32, value: i32) -> i32;
-        }
-        // SAFETY: mallopt only sets allocator parameters; called before any large allocation
-        let ok = unsafe { mallopt(-4, 0) == 1 && mallopt(-1, -1) == 1 };
-        assert!(ok, "mallopt refused the parameters");
-    }
-}
+static A: CountingAllocator = CountingAllocator;
 
 /// The least of `runs` timings of `f` (seconds), and the most heap it held at once.
 fn best(runs: usize, mut f: impl FnMut() -> f64) -> (f64, usize) {
     let mut t = f64::INFINITY;
-    let base = LIVE.load(Ordering::Relaxed);
-    PEAK.store(base, Ordering::Relaxed);
+    let base = reset_peak();
     for _ in 0..runs {
         t = t.min(f());
     }
-    (t, PEAK.load(Ordering::Relaxed).saturating_sub(base))
+    (t, peak().saturating_sub(base))
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

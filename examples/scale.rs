@@ -13,42 +13,23 @@
 //! `--out FILE` to write the table as Markdown too; the book's table is
 //! `-- --out book/src/measured/scale.md`).
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 use phs::core::compile;
 use phs::model::Model;
 use phs::solvers::{Method, Simulation, SimulationOptions};
+use phs_scenarios::measure::{CountingAllocator, live, peak, reset_peak};
 use phs_scenarios::reference::{chain, chain_file, star, star_file};
 
-struct Counting;
-static LIVE: AtomicUsize = AtomicUsize::new(0);
-/// The most bytes live at once since the last [`timed`] began.
-static PEAK: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        let live = LIVE.fetch_add(l.size(), Ordering::Relaxed) + l.size();
-        PEAK.fetch_max(live, Ordering::Relaxed);
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        LIVE.fetch_sub(l.size(), Ordering::Relaxed);
-        unsafe { System.dealloc(p, l) }
-    }
-}
-
 #[global_allocator]
-static A: Counting = Counting;
+static A: CountingAllocator = CountingAllocator;
 
 /// Runs `f`; returns its value, the seconds it took and the heap bytes it kept.
 fn timed<T>(f: impl FnOnce() -> T) -> (T, f64, usize) {
-    let base = LIVE.load(Ordering::Relaxed);
-    PEAK.store(base, Ordering::Relaxed);
+    let base = reset_peak();
     let t = Instant::now();
     let out = f();
-    (out, t.elapsed().as_secs_f64(), LIVE.load(Ordering::Relaxed).saturating_sub(base))
+    (out, t.elapsed().as_secs_f64(), live().saturating_sub(base))
 }
 
 fn main() {
@@ -69,7 +50,7 @@ fn main() {
             let elements = g.len();
             let (sys, t_compile, phs_bytes) = timed(|| compile(&g).unwrap());
             // the compiler's working memory at its largest, beyond the graph it reads
-            let compile_peak = PEAK.load(Ordering::Relaxed).saturating_sub(LIVE.load(Ordering::Relaxed)) + phs_bytes;
+            let compile_peak = peak().saturating_sub(live()) + phs_bytes;
             drop(g);
             let text = if shape == "chain" { chain_file(n, 1.0, 100.0, 0.5) } else { star_file(n, 1.0, 0.1) };
             // A model file is capped at MAX_MODEL_BYTES and MAX_ELEMENTS; larger sizes skip this stage.
@@ -77,9 +58,9 @@ fn main() {
             let t_file = fits.then(|| timed(|| Model::from_toml(&text, "scale.toml").unwrap().compile().unwrap()).1);
             // reading alone, for the most it holds at once (the parsed model included)
             let read_peak = fits.then(|| {
-                let base = LIVE.load(Ordering::Relaxed);
+                let base = live();
                 drop(timed(|| Model::from_toml(&text, "scale.toml").unwrap()));
-                PEAK.load(Ordering::Relaxed).saturating_sub(base)
+                peak().saturating_sub(base)
             });
             drop(text);
             let states = sys.n_states();

@@ -12,6 +12,8 @@
 //! * [`experiments`]: the paper's experiments (a rotational joint, friction, an obstacle and a
 //!   push) and a head impact, with their safety metrics, the tank-vs-constant comparison
 //!   table and its figures.
+//! * [`measure`]: a counting allocator and a switch that keeps freed memory in the process,
+//!   for the benchmarks and the examples that measure.
 //! * [`reference`](mod@reference): small systems with known matrices, some with analytic solutions, on which
 //!   the conformance tests run every integrator.
 //!
@@ -30,4 +32,5 @@
 
 pub mod energy_tank;
 pub mod experiments;
+pub mod measure;
 pub mod reference;

@@ -68,7 +68,11 @@ impl Diagnostic {
             start -= 1;
         }
         let before = src.get(..start).unwrap_or_default();
-        let line_start = before.rfind(is_line_end).map_or(0, |i| i + 1);
+        let mut line_start = before.rfind(is_line_end).map_or(0, |i| i + 1);
+        // a byte-order mark is not a character of the first line
+        if line_start == 0 && src.starts_with('\u{feff}') && start >= 3 {
+            line_start = 3;
+        }
         let lone_cr = before.match_indices('\r').filter(|(i, _)| bytes.get(i + 1) != Some(&b'\n')).count();
         let line = before.matches('\n').count() + lone_cr + 1;
         let rest = src.get(start..).unwrap_or_default();
@@ -265,6 +269,17 @@ pub(crate) fn short_list<'a>(names: impl IntoIterator<Item = &'a str>, max: usiz
 #[allow(clippy::unwrap_used, clippy::indexing_slicing)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_byte_order_mark_is_not_a_column() {
+        let src = "\u{feff}name = 5\nx = 1\n";
+        let five = src.find('5').unwrap();
+        let d = Diagnostic::at("f.toml", src, five..five + 1, "m");
+        assert_eq!((d.line, d.column, d.source_line.as_str()), (1, 8, "name = 5"));
+        let x = src.find('x').unwrap();
+        assert_eq!(Diagnostic::at("f.toml", src, x..x + 1, "m").column, 1);
+        assert_eq!(Diagnostic::at("f.toml", src, 0..1, "m").line, 1);
+    }
 
     #[test]
     fn boundaries_round_to_whole_characters() {
