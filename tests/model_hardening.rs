@@ -507,9 +507,9 @@ fn sources_name_every_file_the_model_was_read_from() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// Elements are added to the graph together once all are read; the error reported is still
-/// the first in the file's order, as if each were added when read: a repeated name before a
-/// bad field, a bad field before a repeated name, a repeated name before an invalid one.
+/// Of several mistakes, the one reported is the first in the file's order (the order a change
+/// to how elements are added must keep): a repeated name before a bad field, a bad field
+/// before a repeated name, a repeated name before an invalid one.
 #[test]
 fn the_first_mistake_in_the_file_is_the_one_reported() {
     let el = |name: &str, mass: &str| format!("[[element]]\nname = \"{name}\"\ntype = \"mass\"\nmass = {mass}\n");
