@@ -192,7 +192,11 @@ fn whole(ctx: &Ctx<'_>, loader: &mut Loader, depth: usize) -> Result<Model, Diag
     let doc = DeTable::parse(src).map_err(|e| {
         let span = e.span().unwrap_or(0..0);
         let at = src.get(super::diag::floor_boundary(src, span.start)..).and_then(|s| s.chars().next());
-        let d = ctx.diag(span, format!("TOML syntax: {}", e.message().trim()));
+        let message = e.message().trim();
+        let d = ctx.diag(span.clone(), format!("TOML syntax: {message}"));
+        if message == "duplicate key" {
+            return d.help(duplicate_help(src, span.start));
+        }
         match at.and_then(|c| phs_elements::expression::ascii_lookalike(c).map(|a| (c, a))) {
             Some((c, a)) => d.help(format!("'{c}' (U+{:04X}) is not '{a}': write the ASCII '{a}'", u32::from(c))),
             None => d.help("see https://toml.io for the syntax; strings need quotes, tables [[element]] need a name"),
@@ -201,6 +205,42 @@ fn whole(ctx: &Ctx<'_>, loader: &mut Loader, depth: usize) -> Result<Model, Diag
     let mut model = Model::default();
     body(ctx, loader, doc.get_ref(), depth, &mut model)?;
     Ok(model)
+}
+
+/// What to do about a key or table that TOML found defined twice (`at`: where the second one
+/// is), naming the line of the first when it is written the same way.
+fn duplicate_help(src: &str, at: usize) -> String {
+    let start = src.get(..at).and_then(|b| b.rfind('\n')).map_or(0, |i| i + 1);
+    let line_of = |i: usize| src.get(..i).map_or(0, |b| b.matches('\n').count()) + 1;
+    let text = |a: usize| src.get(a..).and_then(|r| r.lines().next()).unwrap_or_default().trim();
+    let this = text(start);
+    // the earlier lines, last first, with where each starts
+    let earlier = || {
+        let head = src.get(..start).unwrap_or_default();
+        head.match_indices('\n').map(|(i, _)| i + 1).rev().skip(1).chain(std::iter::once(0)).filter(move |&i| i < start)
+    };
+    if this.starts_with('[') && !this.starts_with("[[") {
+        let header = this.split('#').next().unwrap_or_default().trim();
+        if let Some(first) = earlier().find(|&i| text(i).split('#').next().unwrap_or_default().trim() == header) {
+            return format!(
+                "{header} is already defined at line {}: a table is defined once; merge the two (write [[…]] for an array of tables)",
+                line_of(first)
+            );
+        }
+    } else if let Some((key, _)) = this.split_once('=') {
+        let key = key.trim();
+        // the same key earlier in the same table: back to the table's header
+        for i in earlier() {
+            let t = text(i);
+            if t.starts_with('[') {
+                break;
+            }
+            if t.split_once('=').is_some_and(|(k, _)| k.trim() == key) {
+                return format!("`{key}` is already set at line {} of this table: a key is set once", line_of(i));
+            }
+        }
+    }
+    "a key is set once in each table, and a [table] is defined once (write [[…]] for an array of tables)".into()
 }
 
 /// The file parsed piece by piece (pieces start at top-level table headers, see [`split`]),
@@ -665,5 +705,20 @@ mod tests {
         let e = read.unwrap_err();
         assert!(e.file.ends_with(&format!("a{levels}.toml")), "{e:?}");
         assert!(loader.parses <= 2 * (levels + 1), "{} parses for {levels} levels", loader.parses);
+    }
+
+    #[test]
+    fn a_duplicate_names_where_the_first_one_is() {
+        let read = |text: &str| parse(text, "m.toml").unwrap_err();
+        let d = read("name = \"x\"\n[simulation]\ndt = 0.1\n[[element]]\nname = \"v\"\ntype = \"1\"\n[simulation]\n");
+        assert_eq!((d.line, d.column), (7, 2));
+        assert!(d.help.as_deref().unwrap().contains("[simulation] is already defined at line 2"), "{d}");
+        let d = read("[[element]]\nname = \"v\"\ntype = \"1\"\nname = \"w\"\n");
+        assert!(d.help.as_deref().unwrap().contains("`name` is already set at line 2"), "{d}");
+        // the same key in another table is not the one
+        let d = read("[parameters]\nk = 1\n[simulation]\ndt = 1\n[parameters]\nk = 2\n");
+        assert!(d.help.as_deref().unwrap().contains("[parameters] is already defined at line 1"), "{d}");
+        let d = read("x = 1\n\"x\" = 2\n");
+        assert!(d.help.as_deref().unwrap().starts_with("a key is set once"), "{d}");
     }
 }
