@@ -372,9 +372,6 @@ pub(crate) fn graph(model: &Model) -> Result<BondGraph, Diagnostic> {
     graph_in(model, &model.parameters, "", &model.overrides)
 }
 
-/// Builds the graph of `model` with the parameter scope `params` (the enclosing scope and the
-/// model's own parameters, resolved); `path` is the instance path (`""` at the top, `"ctrl."`
-/// inside `ctrl`), under which `overrides` (from [`Model::set`]) are looked up.
 /// The fields set from outside for element `name` under instance path `path` (no lookup, and no
 /// formatted key, when nothing was set).
 fn overrides_of<'o>(
@@ -391,6 +388,9 @@ fn overrides_of<'o>(
 /// third of building a large file's graph.
 type Defs<'a> = Vec<&'a ElementDef>;
 
+/// Builds the graph of `model` with the parameter scope `params` (the enclosing scope and the
+/// model's own parameters, resolved); `path` is the instance path (`""` at the top, `"ctrl."`
+/// inside `ctrl`), under which `overrides` (from [`Model::set`]) are looked up.
 fn graph_in(
     model: &Model,
     params: &BTreeMap<String, f64>,

@@ -59,7 +59,7 @@ impl<V> FieldMap<V> {
 
     /// The fields, in key order.
     pub fn iter(&self) -> impl Iterator<Item = (&Name, &V)> {
-        self.entries.iter().map(|(k, v)| (k, v))
+        self.into_iter()
     }
 
     /// How many fields there are.

@@ -61,6 +61,12 @@ impl Ctx<'_> {
         s.start + self.base..s.end + self.base
     }
 
+    /// The first byte of `x` (where a table's header stands), for what `x` lacks.
+    fn head<T>(&self, x: &Spanned<T>) -> Span {
+        let start = self.at(x).start;
+        start..start + 1
+    }
+
     fn diag(&self, span: Span, msg: impl Into<String>) -> Diagnostic {
         Diagnostic::at(self.file, self.src, span, msg)
     }
@@ -383,7 +389,7 @@ fn element(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>) -> Result<ElementDef, Diagno
     }
     spans.fields = field_spans.into_iter().collect();
     let fields = fields.into_iter().collect();
-    let head = ctx.at(v).start..ctx.at(v).start + 1;
+    let head = ctx.head(v);
     let name = name.ok_or_else(|| ctx.diag(head.clone(), "element without `name`").help("add name = \"…\""))?;
     let kind = kind.ok_or_else(|| {
         ctx.diag(spans.name.clone(), format!("element '{name}' has no `type`"))
@@ -402,7 +408,7 @@ fn connection(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>, what: &str) -> Result<Con
             _ => return Err(ctx.unknown_key(k, &format!("a {what}"), &["from", "to"])),
         }
     }
-    let head = ctx.at(v).start..ctx.at(v).start + 1;
+    let head = ctx.head(v);
     let (from, from_span) = from.ok_or_else(|| ctx.diag(head.clone(), format!("{what} without `from`")))?;
     let (to, to_span) = to.ok_or_else(|| ctx.diag(head, format!("{what} without `to`")))?;
     Ok(Connection { from: from.into(), to: to.into(), from_span, to_span })
@@ -419,7 +425,7 @@ fn subsystem(
         .get("name")
         .map(|x| ctx.string(x, "name"))
         .transpose()?
-        .ok_or_else(|| ctx.diag(ctx.at(v).start..ctx.at(v).start + 1, "subsystem without `name`"))?;
+        .ok_or_else(|| ctx.diag(ctx.head(v), "subsystem without `name`"))?;
     if let Some(f) = t.get("file") {
         if t.len() > 2 {
             return Err(ctx.diag(ctx.at(v), format!("subsystem '{name}' has a `file` and inline content: choose one")));
@@ -465,10 +471,7 @@ fn subsystem(
         return Ok((name, inner));
     }
     if depth >= MAX_NESTING {
-        return Err(ctx.diag(
-            ctx.at(v).start..ctx.at(v).start + 1,
-            format!("subsystem '{name}': subsystems nest deeper than {MAX_NESTING}"),
-        ));
+        return Err(ctx.diag(ctx.head(v), format!("subsystem '{name}': subsystems nest deeper than {MAX_NESTING}")));
     }
     // inline: the same keys as a model file (element, bond, link, subsystem, parameters)
     let mut inner_table = DeTable::new();
