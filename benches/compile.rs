@@ -10,6 +10,8 @@
 //! fresh pages, which on these virtual machines costs more than the compiler's own work and
 //! varies several times between runs. That first-touch cost is real for a process that builds
 //! one large model once: `examples/scale` measures it, one cold run per size.
+// criterion's group macros define undocumented public functions
+#![allow(missing_docs)]
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use phs::core::{BondGraph, compile};

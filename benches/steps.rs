@@ -10,6 +10,8 @@
 //!
 //! N = 10, 10³, 10⁵ and 10⁶ masses (2N states). Each baseline is checked against the library
 //! first. Run: `cargo bench --bench steps` (add `-- --quick` for a short run).
+// criterion's group macros define undocumented public functions
+#![allow(missing_docs)]
 
 use std::time::{Duration, Instant};
 

@@ -4,9 +4,11 @@
 //! too little work per thread to hide the set-up.)
 //!
 //! `cargo bench --bench sweep`
+// criterion's group macros define undocumented public functions
+#![allow(missing_docs)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use phs::sweep::{Grid, Sweep};
+use phs_cli::sweep::{Grid, Sweep};
 
 fn sweep() -> Sweep {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/models/energy_tank_a.toml");

@@ -39,7 +39,7 @@ struct Args {
     #[arg(long, default_value = "tank")]
     controller: Controller,
     /// Signal blocks: continuous or sampled (at --rate).
-    #[arg(long, value_parser = phs::cli::NamedValue::mode(), default_value = "continuous")]
+    #[arg(long, value_parser = phs_cli::NamedValue::mode(), default_value = "continuous")]
     mode: SignalMode,
     /// Controller rate in sampled mode (Hz).
     #[arg(long, default_value_t = 1000.0)]
@@ -51,7 +51,7 @@ struct Args {
     #[arg(long)]
     t_end: Option<f64>,
     /// Integrator.
-    #[arg(long, value_parser = phs::cli::NamedValue::method(), default_value = "discrete-gradient")]
+    #[arg(long, value_parser = phs_cli::NamedValue::method(), default_value = "discrete-gradient")]
     integrator: Method,
 }
 

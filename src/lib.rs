@@ -5,18 +5,18 @@
 //! `ẋ = (J − R)∇H + G u, y = Gᵀ∇H` with `J` skew and `R ⪰ 0`, and simulate them with integrators
 //! that keep the energy balance exact.
 //!
-//! This crate re-exports the workspace: [`core`] (graph, compiler, compiled system),
-//! [`elements`] (the element library) and [`solvers`] (integrators, simulation, energy ledger).
-//! `use phs::prelude::*;` brings the everyday names into scope. Next to them: [`model`] (model
-//! files), [`cli`] (the `phs` command), [`sweep`] (parameter sweeps), [`draw`] (bond-graph
-//! drawings), [`plot`] (SVG time series), [`safety`] (metrics of any trace) and [`files`]
-//! (output files never half written).
+//! This crate is what a user adds to `Cargo.toml`. It re-exports the workspace's libraries:
+//! [`core`] (graph, compiler, compiled system), [`elements`] (the element library),
+//! [`solvers`] (integrators, simulation, energy ledger) and [`model`] (model files);
+//! `use phs::prelude::*;` brings the everyday names into scope. It compiles no command-line,
+//! plotting or threading crate.
 //!
-//! **Applications.** The energy-tank paper's scenarios, experiments and figures, and the
-//! reference systems the tests, examples, benchmarks and the book share, are not part of this
-//! library: they live in the workspace crate `phs-scenarios` (`phs_scenarios::energy_tank`,
-//! `phs_scenarios::experiments`, `phs_scenarios::reference`), which depends on `phs` like any
-//! application and is a dev-dependency of it.
+//! **The other products** are crates of their own, each with its own dependencies:
+//! `phs-draw` (bond-graph drawings and SVG figures), `phs-cli` (the `phs` command, its output
+//! files and sweeps) and `phs-scenarios` (the energy-tank paper's scenarios, experiments,
+//! safety metrics and figures, and the reference systems the tests, examples, benchmarks and
+//! the book share). `ARCHITECTURE.md` at the repository's root draws how they depend on each
+//! other.
 //!
 //! **The book.** *Port-Hamiltonian modelling with phs*, an mdBook in the repository's `book/`
 //! directory, teaches the modelling, the integrators, the energy audit and the energy-tank
@@ -38,22 +38,13 @@
 //! assert_eq!(sys.hamiltonian(&x0), 0.25); // p²/2m = 1/4 J
 //! # Ok::<(), PhsError>(())
 //! ```
-#![warn(missing_docs)]
-// Numerical kernels index several arrays by the same loop variable; iterator chains would
-// obscure the formulas they implement.
-#![allow(clippy::needless_range_loop)]
+#![forbid(unsafe_code)]
 
 pub use phs_core as core;
 pub use phs_elements as elements;
 pub use phs_solvers as solvers;
 
-pub mod cli;
-pub mod draw;
-pub mod files;
-pub mod model;
-pub mod plot;
-pub mod safety;
-pub mod sweep;
+pub use phs_model as model;
 
 /// The everyday names.
 pub mod prelude {

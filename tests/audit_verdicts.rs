@@ -255,7 +255,7 @@ fn one_tolerance_for_the_command_and_the_assertions() {
     // `phs audit`'s default is the constant the assertions use
     let help = {
         let mut out = Vec::new();
-        phs::cli::run(["phs", "audit", "--help"].map(String::from), &mut out).unwrap();
+        phs_cli::run(["phs", "audit", "--help"].map(String::from), &mut out).unwrap();
         String::from_utf8(out).unwrap()
     };
     assert!(help.contains(&format!("[default: {AUDIT_TOLERANCE}]")), "{help}");

@@ -7,12 +7,12 @@
 use std::path::{Path, PathBuf};
 
 use phs::core::{BondGraph, causality};
-use phs::draw::layout::layout;
-use phs::draw::layout::{Layout, Rect, header, header_text};
-use phs::draw::notation::Glyph;
-use phs::draw::{Diagram, DrawOptions, Expand};
 use phs::model::Model;
 use phs::prelude::*;
+use phs_draw::layout::layout;
+use phs_draw::layout::{Layout, Rect, header, header_text};
+use phs_draw::notation::Glyph;
+use phs_draw::{Diagram, DrawOptions, Expand};
 use quick_xml::events::Event;
 
 const CLASH: &str = r#"name = "rigid masses"
@@ -199,31 +199,28 @@ fn render() -> String {
     let mut out = String::new();
     for (name, title, g, opts) in models() {
         let c = causality(&g).unwrap();
-        out.push_str(&format!("=== {name}: dot\n{}", phs::draw::dot(&title, &g, Some(&c), &opts)));
+        out.push_str(&format!("=== {name}: dot\n{}", phs_draw::dot(&title, &g, Some(&c), &opts)));
         out.push_str(&format!(
             "=== {name}: dot --numbers --names --annotate\n{}",
-            phs::draw::dot(&title, &g, Some(&c), &all(opts.clone()))
+            phs_draw::dot(&title, &g, Some(&c), &all(opts.clone()))
         ));
-        out.push_str(&format!("=== {name}: svg\n{}\n", structure(&phs::draw::svg(&title, &g, Some(&c), &opts))));
+        out.push_str(&format!("=== {name}: svg\n{}\n", structure(&phs_draw::svg(&title, &g, Some(&c), &opts))));
         out.push_str(&format!(
             "=== {name}: svg --numbers --names --annotate\n{}\n",
-            structure(&phs::draw::svg(&title, &g, Some(&c), &all(opts)))
+            structure(&phs_draw::svg(&title, &g, Some(&c), &all(opts)))
         ));
     }
     for (name, g, opts) in expanded() {
         let c = causality(&g).unwrap();
-        out.push_str(&format!("=== {name}: dot --expand\n{}", phs::draw::dot(&name, &g, Some(&c), &opts)));
+        out.push_str(&format!("=== {name}: dot --expand\n{}", phs_draw::dot(&name, &g, Some(&c), &opts)));
         out.push_str(&format!(
             "=== {name}: dot --expand --numbers --names --annotate\n{}",
-            phs::draw::dot(&name, &g, Some(&c), &all(opts.clone()))
+            phs_draw::dot(&name, &g, Some(&c), &all(opts.clone()))
         ));
-        out.push_str(&format!(
-            "=== {name}: svg --expand\n{}\n",
-            structure(&phs::draw::svg(&name, &g, Some(&c), &opts))
-        ));
+        out.push_str(&format!("=== {name}: svg --expand\n{}\n", structure(&phs_draw::svg(&name, &g, Some(&c), &opts))));
         out.push_str(&format!(
             "=== {name}: svg --expand --numbers --names --annotate\n{}\n",
-            structure(&phs::draw::svg(&name, &g, Some(&c), &all(opts)))
+            structure(&phs_draw::svg(&name, &g, Some(&c), &all(opts)))
         ));
     }
     out
@@ -279,7 +276,7 @@ fn expanded_parts_are_clusters_whose_labels_do_not_overlap() {
             let d = Diagram::new(&name, &g, Some(&c), &o);
             assert_eq!(check_level(&name, &d, &layout(&d)), 1, "{name}: one cluster");
         }
-        let s = structure(&phs::draw::svg(&name, &g, Some(&c), &opts));
+        let s = structure(&phs_draw::svg(&name, &g, Some(&c), &opts));
         // every bond, inner ones included, has its half arrow and causal stroke
         let bonds: Vec<&str> = s.lines().filter(|l| l.starts_with("bond")).collect();
         let inner = g.subsystem_at("ctrl").unwrap().bonds().len();
@@ -299,13 +296,13 @@ fn expanding_only_named_parts() {
     let c = causality(&g).unwrap();
     let mut opts = DrawOptions::default().with_types_of(&m, &g);
     opts.expand = Expand::Only(vec!["ctrl".into()]);
-    assert!(phs::draw::dot("p", &g, Some(&c), &opts).contains("subgraph \"cluster_ctrl\""));
+    assert!(phs_draw::dot("p", &g, Some(&c), &opts).contains("subgraph \"cluster_ctrl\""));
     opts.expand = Expand::Only(vec!["other".into()]);
-    let dot = phs::draw::dot("p", &g, Some(&c), &opts);
+    let dot = phs_draw::dot("p", &g, Some(&c), &opts);
     assert!(!dot.contains("subgraph"), "{dot}");
     // not expanded, the part is a box showing its signal ports, the links meet them
     assert!(dot.contains(r#""reference" -> "ctrl":i0:w"#) && dot.contains(r#""ctrl":o0:e -> "probe""#), "{dot}");
-    let s = structure(&phs::draw::svg("p", &g, Some(&c), &opts));
+    let s = structure(&phs_draw::svg("p", &g, Some(&c), &opts));
     assert!(
         s.lines().any(|l| l == "node part 'ctrl' {label=ctrl; sublabel=impedance; signal-in=x_d; signal-out=F_c}"),
         "{s}"
@@ -330,7 +327,7 @@ fn drawings_of_the_example_models_are_pinned() {
 fn every_example_draws_every_bond_with_a_half_arrow_and_a_causal_stroke() {
     for (name, title, g, opts) in models() {
         let c = causality(&g).unwrap();
-        let s = structure(&phs::draw::svg(&title, &g, Some(&c), &opts));
+        let s = structure(&phs_draw::svg(&title, &g, Some(&c), &opts));
         let bonds: Vec<&str> = s.lines().filter(|l| l.starts_with("bond")).collect();
         assert_eq!(bonds.len(), g.bonds().len(), "{name}");
         for b in bonds {
@@ -367,7 +364,7 @@ fn a_part_is_a_box_with_its_port_named_at_the_bond() {
         Model::from_file(&Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/models/energy_tank_a.toml")).unwrap();
     let g = m.graph().unwrap();
     let c = causality(&g).unwrap();
-    let s = structure(&phs::draw::svg("tank", &g, Some(&c), &DrawOptions::default()));
+    let s = structure(&phs_draw::svg("tank", &g, Some(&c), &DrawOptions::default()));
     assert!(s.lines().any(|l| l == "node part 'ctrl' {label=ctrl; sublabel=part}"), "{s}");
     assert!(s.lines().any(|l| l.starts_with("bond 2 'v' -> 'ctrl'") && l.contains("port=plant")), "{s}");
 }
@@ -385,10 +382,10 @@ fn any_name_gives_valid_dot_and_svg() {
     g.bond(v, s).unwrap();
     let c = causality(&g).unwrap();
     let opts = DrawOptions { names: true, ..DrawOptions::default() };
-    let svg = structure(&phs::draw::svg("a \"title\" & <more>", &g, Some(&c), &opts));
+    let svg = structure(&phs_draw::svg("a \"title\" & <more>", &g, Some(&c), &opts));
     assert!(svg.contains("sublabel=q\"uo\\te<&>'ü→∂\u{FFFD}x"), "{svg}");
     assert!(svg.contains("label=C: \""), "{svg}");
-    let dot = phs::draw::dot("a \"title\"", &g, Some(&c), &opts);
+    let dot = phs_draw::dot("a \"title\"", &g, Some(&c), &opts);
     // every line's string literals are closed: unescaped quotes come in pairs
     for line in dot.lines() {
         let mut quotes = 0;

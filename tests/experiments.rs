@@ -5,10 +5,10 @@ use std::sync::OnceLock;
 
 use phs::model::Model;
 use phs::prelude::*;
-use phs::safety;
 use phs::solvers::{Method, SignalMode, SimulationOptions, assert_passive, assert_power_balance, simulate};
 use phs_scenarios::energy_tank::{Controller, RunOptions, Scenario, TankRun, run};
 use phs_scenarios::experiments::{Comparison, compare};
+use phs_scenarios::safety;
 
 const EXPERIMENTS: [Scenario; 4] = [Scenario::Exp1, Scenario::Exp1Friction, Scenario::Exp2, Scenario::Head];
 

@@ -176,7 +176,7 @@ fn the_command_takes_set() {
         let mut out = Vec::new();
         let mut all = vec!["phs".to_owned(), "check".to_owned(), path.display().to_string()];
         all.extend(args.iter().map(|s| s.to_string()));
-        let r = phs::cli::run(all, &mut out);
+        let r = phs_cli::run(all, &mut out);
         (r.map_err(|e| (e.code(), e.to_string())), String::from_utf8(out).unwrap())
     };
     let (r, out) = run(&["--set", "a.k=42", "--set", "m_plant=3"]);

@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use phs::sweep::{Grid, Shard};
+use phs_cli::sweep::{Grid, Shard};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -14,7 +14,7 @@ fn phs(args: &[String]) -> (u8, String, String) {
     let mut out = Vec::new();
     let mut all = vec!["phs".to_owned()];
     all.extend(args.iter().cloned());
-    let r = phs::cli::run(all, &mut out);
+    let r = phs_cli::run(all, &mut out);
     let (code, msg) = match r {
         Ok(()) => (0, String::new()),
         Err(e) => (e.code(), e.to_string()),

@@ -65,7 +65,7 @@ fn a_missing_required_field_is_named() {
 fn phs_types_prints_the_declarations() {
     let run = |args: &[&str]| {
         let mut out = Vec::new();
-        let r = phs::cli::run(args.iter().map(|s| s.to_string()), &mut out);
+        let r = phs_cli::run(args.iter().map(|s| s.to_string()), &mut out);
         (r.map_err(|e| e.to_string()), String::from_utf8(out).unwrap())
     };
     let (r, all) = run(&["phs", "types"]);

@@ -6,7 +6,7 @@ use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else { return };
-    match phs::model::Model::from_toml(text, "fuzz.toml").and_then(|m| {
+    match phs_model::Model::from_toml(text, "fuzz.toml").and_then(|m| {
         m.simulation_options()?;
         m.compile()
     }) {

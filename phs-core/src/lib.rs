@@ -60,10 +60,7 @@
 //! | [`PhsMatrices`], [`SparseMatrix`] | `J`, `R`, `G` at a point |
 //! | [`DenseLu`] | the one dense LU (resistive loops, small Newton matrices) |
 //! | [`PhsError`] | every error, with the culprit's name |
-#![warn(missing_docs)]
-// Numerical kernels index several arrays by the same loop variable; iterator chains would
-// obscure the formulas they implement.
-#![allow(clippy::needless_range_loop)]
+#![forbid(unsafe_code)]
 
 mod compile;
 mod direct;

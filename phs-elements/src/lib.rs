@@ -46,10 +46,7 @@
 //! assert_eq!(m.input.to_rows(), vec![vec![1.0], vec![0.0]]);
 //! # Ok::<(), phs_core::PhsError>(())
 //! ```
-#![warn(missing_docs)]
-// Numerical kernels index several arrays by the same loop variable; iterator chains would
-// obscure the formulas they implement.
-#![allow(clippy::needless_range_loop)]
+#![forbid(unsafe_code)]
 
 pub mod blocks;
 pub mod contact;

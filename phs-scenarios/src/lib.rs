@@ -1,10 +1,10 @@
 //! # phs-scenarios: what is built on phs
 //!
 //! The applications of the workspace, kept out of the `phs` library's surface: the energy-tank
-//! paper's scenarios, experiments and figures, and the reference systems that the tests,
-//! examples, benchmarks and the book share. `phs` itself is the library (compile, simulate,
-//! model files, the CLI, SVG plots, safety metrics usable on any trace); this crate uses it as
-//! any application would, and `phs` takes it back only as a dev-dependency.
+//! paper's scenarios, experiments, safety metrics and figures, and the reference systems that
+//! the tests, examples, benchmarks and the book share. It is built on the libraries (core,
+//! elements, solvers, model files, drawings, the command's output files) as any application
+//! would be, not on the facade `phs`, which takes it as a dev-dependency.
 //!
 //! * [`energy_tank`]: the paper's reference scenarios on a 1 kg mass (Tadele, de Vries and
 //!   Stramigioli 2014), their run options, the paper trace and its summary, and the layout of
@@ -12,6 +12,9 @@
 //! * [`experiments`]: the paper's experiments (a rotational joint, friction, an obstacle and a
 //!   push) and a head impact, with their safety metrics, the tank-vs-constant comparison
 //!   table and its figures.
+//! * [`safety`]: safety metrics of any trace (HIC over a window, peak power into a body,
+//!   energy through a port from the ledger, peak force, time at a limit).
+//! * [`figure`]: figures written to files whole or not at all.
 //! * [`measure`]: a counting allocator and a switch that keeps freed memory in the process,
 //!   for the benchmarks and the examples that measure.
 //! * [`reference`](mod@reference): small systems with known matrices, some with analytic solutions, on which
@@ -25,12 +28,10 @@
 //! assert!(r.summary.max_e_tot <= opts.params.energy_limit * (1.0 + 1e-9));
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
-#![warn(missing_docs)]
-// Numerical kernels index several arrays by the same loop variable; iterator chains would
-// obscure the formulas they implement.
-#![allow(clippy::needless_range_loop)]
 
 pub mod energy_tank;
 pub mod experiments;
+pub mod figure;
 pub mod measure;
 pub mod reference;
+pub mod safety;

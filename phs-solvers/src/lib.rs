@@ -40,10 +40,7 @@
 //! assert!((h[h.len() - 1] - h[0]).abs() < 1e-14); // a lossless oscillator keeps its energy
 //! # Ok::<(), phs_core::PhsError>(())
 //! ```
-#![warn(missing_docs)]
-// Numerical kernels index several arrays by the same loop variable; iterator chains would
-// obscure the formulas they implement.
-#![allow(clippy::needless_range_loop)]
+#![forbid(unsafe_code)]
 
 mod adaptive;
 mod audit;

@@ -8,14 +8,15 @@ impl TankRun {
     /// Writes `trace.csv`, `summary.json`, `fig3_tracking.svg` and `fig4_safety.svg` into
     /// `dir` (created if missing).
     pub fn write_outputs(&self, dir: &std::path::Path, params: &TankParams) -> Result<(), Box<dyn std::error::Error>> {
-        use phs::plot::{Panel, Series, write_svg};
+        use crate::figure::write_svg;
+        use phs_draw::plot::{Panel, Series};
         std::fs::create_dir_all(dir)?;
         let mut csv = Vec::new();
         self.trace.write_csv(&mut csv)?;
-        phs::files::write_atomic(&dir.join("trace.csv"), &csv)?;
+        phs_cli::files::write_atomic(&dir.join("trace.csv"), &csv)?;
         let mut summary = self.summary.to_json();
         phs_solvers::unsigned_zeros(&mut summary);
-        phs::files::write_atomic(&dir.join("summary.json"), serde_json::to_string_pretty(&summary)?.as_bytes())?;
+        phs_cli::files::write_atomic(&dir.join("summary.json"), serde_json::to_string_pretty(&summary)?.as_bytes())?;
         use column::*;
         let c = |name: &str| self.trace.require_values(name);
         let t = c(T)?;

@@ -1,5 +1,5 @@
 //! The paper's experiments (Tadele et al. 2014, Sec. IV-B, Figs. 6–10) and a head impact, with
-//! the safety metrics of [`phs::safety`], for the tank controller and the constant impedance
+//! the safety metrics of [`crate::safety`], for the tank controller and the constant impedance
 //! controller it is compared with.
 //!
 //! Every scenario starts at rest at 0 with the tank at `H0`, follows the minimum-jerk reference
@@ -37,7 +37,7 @@ use serde::Serialize;
 use crate::energy_tank::{
     CONTROLLER, ClosedLoop, ControllerNames, LoopNames, RunError, RunOptions, Scenario, column, controller, state_of,
 };
-use phs::safety::{self, G};
+use crate::safety::{self, G};
 
 /// Link inertia of the paper's experiments (kg·m²).
 pub const LINK_INERTIA: f64 = 0.0069;

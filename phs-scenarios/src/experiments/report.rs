@@ -4,7 +4,8 @@
 use std::path::Path;
 
 use crate::energy_tank::{Controller, RunError, RunOptions, Scenario, TankRun, column, run};
-use phs::plot::{Panel, Series, write_svg};
+use crate::figure::write_svg;
+use phs_draw::plot::{Panel, Series};
 
 /// One scenario run with both controllers (same options otherwise).
 #[derive(Debug, Clone)]
@@ -120,8 +121,8 @@ impl Comparison {
     /// Writes `comparison.csv`, `comparison.md` and the scenario's comparison figures into `dir`.
     pub fn write_outputs(&self, dir: &Path) -> Result<Vec<String>, Box<dyn std::error::Error>> {
         std::fs::create_dir_all(dir)?;
-        phs::files::write_atomic(&dir.join("comparison.csv"), self.to_csv().as_bytes())?;
-        phs::files::write_atomic(&dir.join("comparison.md"), self.to_markdown().as_bytes())?;
+        phs_cli::files::write_atomic(&dir.join("comparison.csv"), self.to_csv().as_bytes())?;
+        phs_cli::files::write_atomic(&dir.join("comparison.md"), self.to_markdown().as_bytes())?;
         let mut written = vec!["comparison.csv".to_owned(), "comparison.md".to_owned()];
         written.extend(self.write_figures(dir)?);
         Ok(written)

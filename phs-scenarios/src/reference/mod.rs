@@ -17,8 +17,8 @@
 //! [`mass_spring_damper_solution`], sits with them in `linear_oscillator.rs`.
 //!
 //! ```
-//! use phs::prelude::*;
-//! use phs::solvers::{Method, SimulationOptions, simulate};
+//! use phs_core::compile;
+//! use phs_solvers::{Method, SimulationOptions, simulate};
 //! use phs_scenarios::reference::{damped_oscillator, lossless_oscillator, mass_spring_damper_solution};
 //! let (m, k, q0, p0, t_end) = (1.0, 4.0, 1.0, 0.0, 2.0);
 //! for (b, graph) in [(0.4, damped_oscillator(m, k, 0.4, q0, p0)?), (0.0, lossless_oscillator(m, k, q0, p0)?)] {

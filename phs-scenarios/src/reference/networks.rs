@@ -145,7 +145,7 @@ pub fn star_file(n: usize, k: f64, b: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use phs::model::Model;
+    use phs_model::Model;
 
     /// A bond by the names and ports of its ends.
     type NamedBond = (String, usize, String, usize);

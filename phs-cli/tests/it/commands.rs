@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::process::Command;
 
 fn models() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/models")
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../examples/models")
 }
 
 fn phs(args: &[&str]) -> (i32, String, String) {
@@ -193,11 +193,11 @@ fn help_is_complete() {
 fn in_process_run_reports_the_same() {
     let m = models().join("series_rlc.toml");
     let mut out = Vec::new();
-    phs::cli::run(["phs".to_owned(), "check".to_owned(), m.display().to_string()], &mut out).unwrap();
+    phs_cli::run(["phs".to_owned(), "check".to_owned(), m.display().to_string()], &mut out).unwrap();
     assert!(String::from_utf8(out).unwrap().contains("inductor.p"));
-    let e = phs::cli::run(["phs".to_owned(), "check".to_owned(), "/nonexistent.toml".to_owned()], &mut Vec::new())
+    let e = phs_cli::run(["phs".to_owned(), "check".to_owned(), "/nonexistent.toml".to_owned()], &mut Vec::new())
         .unwrap_err();
-    assert_eq!(e.code(), phs::cli::EXIT_INVALID);
+    assert_eq!(e.code(), phs_cli::EXIT_INVALID);
 }
 
 #[test]
@@ -215,7 +215,7 @@ fn simulate_uses_the_columns_of_the_model_file() {
 /// the list and a "did you mean".
 #[test]
 fn integrator_and_mode_flags_take_the_model_files_names() {
-    use phs::solvers::{Method, SignalMode};
+    use phs_solvers::{Method, SignalMode};
     let m = models().join("mass_spring_damper.toml");
     let m = m.to_str().unwrap();
     for name in Method::NAMES {

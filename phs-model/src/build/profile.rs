@@ -6,8 +6,8 @@ use phs_elements::Profile;
 use phs_elements::profile_schema::{ProfileSchemaError, ProfileTable, profile_kind_names};
 
 use super::Fields;
-use crate::model::Value;
-use crate::model::diag::{Diagnostic, nearest};
+use crate::Value;
+use crate::diag::{Diagnostic, nearest};
 
 /// A model file's inline table as the schema's [`ProfileTable`].
 struct Table<'f, 'a> {

@@ -21,7 +21,7 @@ use std::io::Write;
 use phs_solvers::{AUDIT_TOLERANCE, Columns, SimulationOptions, Sink};
 use rayon::prelude::*;
 
-use crate::model::Model;
+use phs_model::Model;
 
 /// The values one parameter takes.
 #[derive(Debug, Clone, PartialEq)]
@@ -204,8 +204,10 @@ impl Sweep {
     pub fn values(&self, mut k: usize) -> Vec<f64> {
         let mut v = vec![0.0; self.grids.len()];
         for (slot, g) in v.iter_mut().zip(&self.grids).rev() {
-            *slot = g.values[k % g.values.len()];
-            k /= g.values.len();
+            // a grid has at least one value (Grid::parse)
+            let n = g.values.len().max(1);
+            *slot = g.values.get(k % n).copied().unwrap_or(f64::NAN);
+            k /= n;
         }
         v
     }
@@ -215,13 +217,14 @@ impl Sweep {
     pub fn check(&self) -> Result<(), String> {
         let mut m = self.model.clone();
         for g in &self.grids {
-            m.set(&g.name, g.values[0]).map_err(|e| format!("--grid {}: {e}", g.name))?;
+            let first = g.values.first().copied().unwrap_or(f64::NAN);
+            m.set(&g.name, first).map_err(|e| format!("--grid {}: {e}", g.name))?;
         }
         let sys = m.compile().map_err(|d| d.to_string())?;
         let columns = phs_solvers::trace_columns(&sys);
         for metric in &self.metrics {
             if !columns.contains(&metric.column) {
-                let hint = crate::model::did_you_mean(&metric.column, columns.iter().map(String::as_str));
+                let hint = phs_model::did_you_mean(&metric.column, columns.iter().map(String::as_str));
                 return Err(format!("--metric {}: no column '{}'{hint}", metric.header(), metric.column));
             }
         }
@@ -336,9 +339,9 @@ impl Sweep {
             }
             line.push(',');
             phs_solvers::csv_field(&mut line, &r.status);
-            for (k, v) in r.figures.iter().enumerate() {
+            for (&figure, v) in FIGURES.iter().zip(&r.figures) {
                 line.push(',');
-                if FIGURES[k] == "steps" && v.is_finite() {
+                if figure == "steps" && v.is_finite() {
                     line.push_str(&(*v as u64).to_string());
                 } else {
                     phs_solvers::push_number(&mut line, *v);

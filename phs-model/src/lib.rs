@@ -1,4 +1,14 @@
-//! Declarative models: TOML files that describe what the Rust builder can build.
+//! # phs-model: the model-file language
+//!
+//! Reads a model file (TOML), checks it with located diagnostics (file, line, column, the line
+//! itself and what to do), builds the bond graph it describes from the element library, and
+//! writes a model back as TOML. No command-line, drawing or plotting dependency: the `phs`
+//! command (`phs-cli`), the drawings (`phs-draw`) and any other front end build on it. The
+//! facade re-exports it as `phs::model`.
+//!
+//! ## Declarative models
+//!
+//! TOML files that describe what the Rust builder can build.
 //!
 //! ```toml
 //! name = "mass-spring-damper"
@@ -68,6 +78,7 @@
 //! elements is refused before anything is built, and every position is computed on character
 //! boundaries (the lints below keep unchecked indexing and `unwrap` out of this module).
 
+#![forbid(unsafe_code)]
 #![deny(
     clippy::unwrap_used,
     clippy::expect_used,

@@ -3,8 +3,6 @@
 //! experiments (the workspace crate `phs-scenarios`: the paper's Figs. 3 and 4, 6–10) and by the
 //! book.
 
-use std::path::Path;
-
 use plotters::prelude::*;
 
 /// A curve.
@@ -62,21 +60,9 @@ fn range<'a>(values: impl Iterator<Item = &'a f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
-/// Writes `panels` (against the common time axis `t`, in seconds) into an SVG file of
-/// `size` pixels, in a grid of `rows × cols`. The file is written whole or not at all
-/// ([`crate::files::write_atomic`]).
-pub fn write_svg(
-    path: &Path,
-    size: (u32, u32),
-    grid: (usize, usize),
-    t: &[f64],
-    panels: &[Panel<'_>],
-) -> Result<(), PlotError> {
-    let svg = render_svg(size, grid, t, panels)?;
-    crate::files::write_atomic(path, svg.as_bytes()).map_err(|e| PlotError(format!("{}: {e}", path.display())))
-}
-
-/// The SVG text of [`write_svg`].
+/// Renders `panels` (against the common time axis `t`, in seconds) as the text of an SVG
+/// image of `size` pixels, in a grid of `rows × cols`. Writing it is the caller's: the `phs`
+/// command and the scenarios write it whole or not at all (`phs_cli::files::write_atomic`).
 pub fn render_svg(
     size: (u32, u32),
     grid: (usize, usize),

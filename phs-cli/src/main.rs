@@ -1,5 +1,5 @@
 //! `phs check | simulate | audit | graph MODEL`: see `phs --help`.
 
 fn main() -> std::process::ExitCode {
-    phs::cli::main()
+    phs_cli::main()
 }

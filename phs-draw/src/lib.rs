@@ -17,15 +17,16 @@
 //! causality is still drawn, with the culprit in red and the messages as a caption.
 //!
 //! ```
-//! use phs::prelude::*;
-//! use phs::draw::{DrawOptions, svg};
+//! use phs_core::{BondGraph, PhsError};
+//! use phs_draw::{DrawOptions, svg};
+//! use phs_elements::{Mass, Spring};
 //! let mut g = BondGraph::new();
 //! let v = g.add_one("v")?;
 //! let mass = g.add("mass", Mass::new(1.0))?;
 //! let spring = g.add("spring", Spring::new(4.0))?;
 //! g.bond(v, mass)?;
 //! g.bond(v, spring)?;
-//! let causality = phs::core::causality(&g)?;
+//! let causality = phs_core::causality(&g)?;
 //! let picture = svg("oscillator", &g, Some(&causality), &DrawOptions::default());
 //! assert!(picture.contains(">I: mass</text>") && picture.contains(r#"class="causal-stroke""#));
 //! # Ok::<(), PhsError>(())
@@ -38,16 +39,19 @@
 //! the first one is on that half. Built-in parts (`energy_tank_controller`) are subsystems too
 //! and expand like file parts. Inner strokes come from [`phs_core::CausalityReport::part`].
 
+#![forbid(unsafe_code)]
+
 pub mod dot;
 pub mod layout;
 pub mod notation;
+pub mod plot;
 pub mod svg;
 
 use std::collections::BTreeMap;
 
 use phs_core::{BondGraph, CausalityReport, ElementKind};
 
-use crate::model::Model;
+use phs_model::Model;
 
 pub use notation::{Diagram, Expand};
 
@@ -85,7 +89,7 @@ fn fill_types(types: &mut BTreeMap<String, String>, prefix: &str, model: &Model,
         match &el.kind {
             ElementKind::Subsystem(sub) => {
                 let of = match def.fields.get("of") {
-                    Some(crate::model::Value::Text(t)) if def.kind == "subsystem" => Some(t.as_str()),
+                    Some(phs_model::Value::Text(t)) if def.kind == "subsystem" => Some(t.as_str()),
                     _ => None,
                 };
                 types.insert(path.clone(), of.unwrap_or(&def.kind).to_owned());

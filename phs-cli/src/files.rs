@@ -94,12 +94,12 @@ pub fn check_outputs(outputs: &[(&str, &Path)], inputs: &[PathBuf]) -> Result<()
     let mut seen: Vec<(PathBuf, &str)> = Vec::new();
     for &(option, path) in outputs {
         let r = resolved(path);
-        if let Some(k) = ins.iter().position(|i| *i == r) {
+        if let Some((k, (_, input))) = ins.iter().zip(inputs).enumerate().find(|(_, (i, _))| **i == r) {
             let what = if k == 0 { "the model file" } else { "a file the model includes" };
             return Err(format!(
                 "{option} {}: that is {what} ({}); choose another output path",
                 path.display(),
-                inputs[k].display()
+                input.display()
             ));
         }
         if let Some((_, other)) = seen.iter().find(|(p, _)| *p == r) {

@@ -557,9 +557,10 @@ mod tests {
 
     /// Every model file in the repository (examples, the book, the tests' fixtures).
     fn model_files() -> Vec<(PathBuf, String)> {
-        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
         let mut files = Vec::new();
-        let mut dirs: Vec<PathBuf> = ["examples", "book/src", "tests"].iter().map(|d| root.join(d)).collect();
+        let mut dirs: Vec<PathBuf> =
+            ["examples", "book/src", "tests", "phs-cli/tests"].iter().map(|d| root.join(d)).collect();
         while let Some(d) = dirs.pop() {
             for e in std::fs::read_dir(&d).unwrap().flatten() {
                 let p = e.path();

@@ -1,0 +1,76 @@
+//! `phs check`: the compiled system, its matrices at x0, the planned steps and the trace columns.
+
+use std::io::Write;
+use std::path::Path;
+
+use crate::args::SimArgs;
+use crate::error::{CliError, io};
+use crate::run::{load, options, short_step_note};
+
+pub(crate) fn check(path: &Path, a: &SimArgs, out: &mut dyn Write) -> Result<(), CliError> {
+    let (model, sys) = load(path, a)?;
+    let opts = options(&model, a)?;
+    let plan = opts.schedule().map_err(|e| CliError::Usage(e.to_string()))?;
+    model.block_clock(&sys, &opts)?;
+    let name = model.name.clone().unwrap_or_else(|| path.display().to_string());
+    writeln!(out, "model '{name}': {} states, {} inputs, {} signals", sys.n_states(), sys.n_inputs(), sys.n_signals())
+        .map_err(io)?;
+    write!(out, "{}", sys.describe()).map_err(io)?;
+    let x0 = sys.initial_state();
+    writeln!(out, "H(x0) = {:e} J", sys.hamiltonian(&x0)).map_err(io)?;
+    let mats = sys.matrices_at_initial().map_err(|e| CliError::Failed(e.to_string()))?;
+    if sys.n_states() <= 12 {
+        let names = sys.state_names();
+        for (label, m) in [("J", &mats.interconnection), ("R", &mats.dissipation), ("G", &mats.input)] {
+            writeln!(out, "{label} at x0 (rows: {}):", names.join(", ")).map_err(io)?;
+            for row in m.to_rows() {
+                let cells: Vec<String> = row.iter().map(|v| format!("{v:>10.4}")).collect();
+                writeln!(out, "  [{}]", cells.join(" ")).map_err(io)?;
+            }
+        }
+    } else {
+        writeln!(
+            out,
+            "J, R, G at x0: {} × {} with {}, {}, {} nonzeros",
+            sys.n_states(),
+            sys.n_states(),
+            mats.interconnection.nnz(),
+            mats.dissipation.nnz(),
+            mats.input.nnz()
+        )
+        .map_err(io)?;
+    }
+    writeln!(
+        out,
+        "simulation: {} with {} steps of dt = {} s to t = {} s",
+        opts.method,
+        plan.steps,
+        plan.dt,
+        plan.end()
+    )
+    .map_err(io)?;
+    if plan.has_short_last_step() {
+        writeln!(out, "note: {}", short_step_note(&plan)).map_err(io)?;
+    }
+    writeln!(out, "trace columns (`phs simulate`; exact definitions in the docs of phs_solvers::Trace):")
+        .map_err(io)?;
+    let defs = phs_solvers::trace_column_definitions(&sys);
+    let width = defs.iter().map(|(n, _)| n.chars().count()).max().unwrap_or(1).min(32);
+    for (name, def) in defs.iter().take(64) {
+        writeln!(out, "  {name:<width$}  {def}").map_err(io)?;
+    }
+    if defs.len() > 64 {
+        writeln!(out, "  … and {} more", defs.len() - 64).map_err(io)?;
+    }
+    for u in sys.unbounded_storages() {
+        writeln!(
+            out,
+            "warning: storage '{}' has an energy that is not bounded below ({}); `phs audit` will not call this \
+             system passive",
+            u.element, u.reason
+        )
+        .map_err(io)?;
+    }
+    writeln!(out, "ok").map_err(io)?;
+    Ok(())
+}

@@ -1,0 +1,8 @@
+//! One file per subcommand of `phs`.
+
+pub(crate) mod audit;
+pub(crate) mod check;
+pub(crate) mod graph;
+pub(crate) mod simulate;
+pub(crate) mod sweep;
+pub(crate) mod types;

@@ -1,0 +1,5 @@
+//! The `phs` command's tests, one binary: the commands run as a user runs them (the real
+//! binary) and in-process, and the hostile-input suite (`tests/hostile/cases.toml`).
+
+mod commands;
+mod hostile;
