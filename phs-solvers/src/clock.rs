@@ -11,7 +11,7 @@
 use phs_core::{BlockSelection, BlockTiming, Phs};
 
 use crate::error::SolverError;
-use crate::simulation::{MAX_STEPS, SignalMode};
+use crate::options::{SignalMode, period_steps};
 
 /// The sample period of every block of a system for one run ([`BlockClock::new`]).
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -19,25 +19,6 @@ pub struct BlockClock {
     periods: Vec<usize>,
     /// The distinct nonzero periods, ascending.
     groups: Vec<usize>,
-}
-
-/// Steps per sample of `rate` Hz with step `dt`, or why there is no whole number of them.
-pub(crate) fn period_steps(rate: f64, dt: f64) -> Result<usize, String> {
-    if !(rate > 0.0 && rate.is_finite()) {
-        return Err("must be finite and > 0".into());
-    }
-    let per = 1.0 / (rate * dt);
-    if per.is_nan() || per > MAX_STEPS {
-        return Err(format!("its sample period 1/rate = {:?} s is more steps of dt than can be counted", 1.0 / rate));
-    }
-    let k = per.round();
-    if !(k >= 1.0 && (per - k).abs() <= 1e-6 * k) {
-        return Err(format!(
-            "the sample period 1/rate = {:?} s must be a whole number (≥ 1) of steps dt = {dt:?} s",
-            1.0 / rate
-        ));
-    }
-    Ok(k as usize)
 }
 
 impl BlockClock {

@@ -43,7 +43,6 @@
 #![forbid(unsafe_code)]
 
 mod adaptive;
-mod audit;
 mod banded;
 mod clock;
 mod debug;
@@ -53,30 +52,28 @@ mod ledger;
 mod linear;
 mod method;
 mod newton;
+mod options;
 mod output;
+mod result;
 mod simulation;
 mod stepper;
 mod sums;
 mod trace;
 
 pub use adaptive::{AdaptiveMethod, AdaptiveOptions, AdaptiveResult, simulate_adaptive};
-pub use audit::{
-    AUDIT_TOLERANCE, Audit, Finding, assert_no_external_supply, assert_passive, assert_passive_wrt,
-    assert_power_balance,
-};
 pub use clock::BlockClock;
 pub use error::SolverError;
 pub use gradient::QUOTIENT_THRESHOLD;
 pub use ledger::{
-    FlowEntry, Ledger, PortSetEntry, RoutedEntry, StepTotals, StorageEntry, SubsystemEntry, UnboundedStorage,
+    AUDIT_TOLERANCE, Audit, Finding, FlowEntry, Ledger, PortSetEntry, RoutedEntry, StepTotals, StorageEntry,
+    SubsystemEntry, UnboundedStorage, assert_no_external_supply, assert_passive, assert_passive_wrt,
+    assert_power_balance,
 };
 pub use linear::DENSE_LIMIT;
 pub use method::{GradientKind, Method};
+pub use options::{DEFAULT_MAX_TRACE_BYTES, MAX_STEPS, Schedule, SignalMode, SimulationOptions, TRACE_RESERVE_BYTES};
 pub use output::{Columns, CsvSink, Discard, JsonLinesSink, Sink, Tee, Thinned, csv_field, push_number};
-pub use simulation::{
-    DEFAULT_MAX_TRACE_BYTES, MAX_STEPS, Schedule, SignalMode, Simulation, SimulationFailure, SimulationOptions,
-    SimulationResult, TRACE_RESERVE_BYTES, simulate, simulate_into, trace_column_definitions, trace_columns,
-    unsigned_zeros,
-};
+pub use result::{SimulationFailure, SimulationResult, unsigned_zeros};
+pub use simulation::{Simulation, simulate, simulate_into, trace_column_definitions, trace_columns};
 pub use stepper::Statistics;
 pub use trace::{ColumnId, MissingColumn, Trace, columns};

@@ -2,7 +2,7 @@
 //!
 //! These names are the one definition the `phs` command, model files (`[simulation]`, a
 //! block's `mode`) and the examples parse with: [`FromStr`] accepts exactly the names in
-//! [`Method::NAMES`], [`GradientKind::NAMES`] and [`SignalMode::NAMES`], [`fmt::Display`]
+//! [`Method::NAMES`], [`GradientKind::NAMES`] and [`SignalMode::NAMES`](crate::SignalMode::NAMES), [`fmt::Display`]
 //! writes them back, and an unknown name is an error that lists them (callers add a "did you
 //! mean" from the same list).
 
@@ -10,7 +10,6 @@ use std::fmt;
 use std::str::FromStr;
 
 use crate::error::SolverError;
-use crate::simulation::SignalMode;
 
 /// An integration method.
 ///
@@ -174,54 +173,10 @@ impl FromStr for GradientKind {
     }
 }
 
-impl SignalMode {
-    /// The names [`FromStr`] accepts: `continuous`, `sampled`.
-    pub const NAMES: [&'static str; 2] = ["continuous", "sampled"];
-
-    /// The rate of `sampled` when nothing gives one (Hz): what `"sampled".parse()` returns, and
-    /// the rate of a model file's or the command line's `mode = sampled` without a `rate`.
-    pub const DEFAULT_RATE: f64 = 1000.0;
-
-    /// Its name (one of [`SignalMode::NAMES`]; the rate is not part of it).
-    pub fn name(self) -> &'static str {
-        match self {
-            SignalMode::Continuous => Self::NAMES[0],
-            SignalMode::Sampled { .. } => Self::NAMES[1],
-        }
-    }
-
-    /// The sampling rate (Hz), `None` when continuous.
-    pub fn rate(self) -> Option<f64> {
-        match self {
-            SignalMode::Continuous => None,
-            SignalMode::Sampled { rate } => Some(rate),
-        }
-    }
-}
-
-/// The name only: `continuous` or `sampled` (the rate is [`SignalMode::rate`]).
-impl fmt::Display for SignalMode {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for SignalMode {
-    type Err = SolverError;
-    /// `continuous`, or `sampled` at [`SignalMode::DEFAULT_RATE`] (set the rate afterwards);
-    /// anything else is [`SolverError::UnknownSignalMode`].
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "continuous" => Ok(SignalMode::Continuous),
-            "sampled" => Ok(SignalMode::Sampled { rate: Self::DEFAULT_RATE }),
-            _ => Err(SolverError::UnknownSignalMode { name: s.to_owned() }),
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::SignalMode;
 
     /// Every name parses to the value that prints it, and nothing else parses.
     #[test]

@@ -23,7 +23,7 @@
 //!
 //! Each block runs continuously or sampled at a rate: its own [`BlockTiming`](phs_core::BlockTiming)
 //! (set by the block, by `phs_elements::Timed`, or by a model file's `mode`/`rate` on the block)
-//! or, when it says nothing, the run's [`SignalMode`]. [`BlockClock`] turns that into a period in
+//! or, when it says nothing, the run's [`SignalMode`](crate::SignalMode). [`BlockClock`] turns that into a period in
 //! steps per block (0 = continuous); a rate whose period `1/rate` is not a whole number (≥ 1) of
 //! steps `dt` is refused at set-up ([`SolverError::InvalidBlockRate`] names the block). Blocks of
 //! one period form a rate group, sampled at steps `0, p, 2p, …` (times `t_start + j·p·dt`); any
@@ -58,252 +58,17 @@
 //! balance stays exact to round-off: the power-conserving elements it modulates route exactly the
 //! work done over the step.
 
-use phs_core::{Phs, quadratic_energy};
-use serde::Serialize;
+use phs_core::Phs;
 
-use crate::clock::{BlockClock, period_steps};
+use crate::clock::BlockClock;
 use crate::error::SolverError;
-use crate::ledger::{
-    FlowEntry, FlowTotals, Ledger, PortSetEntry, RoutedEntry, StepTotals, StorageEntry, SubsystemEntry,
-    UnboundedStorage,
-};
-use crate::method::{GradientKind, Method};
+use crate::ledger::{Booking, Ledger, PortSetEntry};
+use crate::method::Method;
+use crate::options::{Schedule, SimulationOptions, TRACE_RESERVE_BYTES, invalid};
 use crate::output::{Columns, Sink};
+use crate::result::{SimulationFailure, SimulationResult};
 use crate::stepper::{Statistics, StepFailure, Stepper};
-use crate::sums;
 use crate::trace::Trace;
-
-/// The most steps a run may take: 2⁵³, the largest count for which `t_start + k·dt` has an
-/// exactly representable `k`.
-pub const MAX_STEPS: f64 = 9_007_199_254_740_992.0;
-
-/// An in-memory [`Trace`] reserves at most this much up front (it grows past it as needed).
-pub const TRACE_RESERVE_BYTES: usize = 64 << 20;
-
-/// When the signal blocks (controllers) are evaluated.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum SignalMode {
-    /// Inside every evaluation of the scheme (at its evaluation points).
-    #[default]
-    Continuous,
-    /// At a fixed rate (Hz) with zero-order hold, as a digital controller; the period must be a
-    /// whole number of steps.
-    Sampled {
-        /// Sampling rate (Hz).
-        rate: f64,
-    },
-}
-
-/// Options of a simulation.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct SimulationOptions {
-    /// The integrator.
-    #[serde(serialize_with = "crate::method::serialize_name")]
-    pub method: Method,
-    /// The discrete gradient (for [`Method::DiscreteGradient`]).
-    #[serde(skip)]
-    pub gradient: GradientKind,
-    /// Step (s).
-    pub dt: f64,
-    /// Start time (s).
-    pub t_start: f64,
-    /// End time (s).
-    pub t_end: f64,
-    /// Record every `decimation`-th step (and always the last).
-    pub decimation: usize,
-    /// Signal-block evaluation mode.
-    pub mode: SignalMode,
-    /// Newton tolerance on the residual, relative to the state's magnitude. Raised, when
-    /// smaller, to `4ε` times the most terms one flow row sums (a junction with `m` bonds
-    /// cannot be resolved below about `mε`): it stays 1e-12 for ordinary models and becomes
-    /// 8.9e-10 for one junction carrying 10⁶ springs.
-    pub newton_tolerance: f64,
-    /// Newton iteration limit per step.
-    pub max_iterations: usize,
-    /// Keep every step's totals in [`Ledger::steps`] (memory O(steps); off by default, the
-    /// ledger aggregates).
-    pub ledger_steps: bool,
-    /// The largest in-memory trace [`Simulation::new`] accepts (bytes); larger runs are refused
-    /// before they start with the decimation that would fit. Streaming sinks are not limited.
-    pub max_trace_bytes: usize,
-}
-
-impl Default for SimulationOptions {
-    fn default() -> Self {
-        Self {
-            method: Method::DiscreteGradient,
-            gradient: GradientKind::Auto,
-            dt: 1e-3,
-            t_start: 0.0,
-            t_end: 1.0,
-            decimation: 1,
-            mode: SignalMode::Continuous,
-            newton_tolerance: 1e-12,
-            max_iterations: 50,
-            ledger_steps: false,
-            max_trace_bytes: DEFAULT_MAX_TRACE_BYTES,
-        }
-    }
-}
-
-/// The default of [`SimulationOptions::max_trace_bytes`]: 4 GiB.
-pub const DEFAULT_MAX_TRACE_BYTES: usize = 4 << 30;
-
-impl SimulationOptions {
-    /// Defaults with this method, step and end time.
-    pub fn new(method: Method, dt: f64, t_end: f64) -> Self {
-        Self { method, dt, t_end, ..Self::default() }
-    }
-
-    /// Checks every option and plans the steps; the one validation shared by the library, model
-    /// files and the `phs` command. Errors are [`SolverError::InvalidOption`] naming the option.
-    pub fn schedule(&self) -> Result<Schedule, SolverError> {
-        let o = self;
-        if !(o.dt > 0.0 && o.dt.is_finite()) {
-            return Err(invalid("dt", o.dt, "must be finite and > 0"));
-        }
-        if !o.t_start.is_finite() {
-            return Err(invalid("t_start", o.t_start, "must be finite"));
-        }
-        if !(o.t_end.is_finite() && o.t_end > o.t_start) {
-            return Err(invalid("t_end", o.t_end, &format!("must be finite and > t_start = {:?}", o.t_start)));
-        }
-        if o.decimation == 0 {
-            return Err(invalid("decimation", 0, "must be a whole number ≥ 1"));
-        }
-        if !(o.newton_tolerance > 0.0 && o.newton_tolerance.is_finite()) {
-            return Err(invalid("newton_tolerance", o.newton_tolerance, "must be finite and > 0"));
-        }
-        if o.max_iterations == 0 {
-            return Err(invalid("max_iterations", 0, "must be ≥ 1"));
-        }
-        let span = o.t_end - o.t_start;
-        let ratio = span / o.dt;
-        if ratio.is_nan() || ratio > MAX_STEPS {
-            return Err(invalid(
-                "dt",
-                o.dt,
-                &format!(
-                    "t_end − t_start = {span:?} s in steps of {:?} s is {ratio:.3e} steps, more than 2^53 ({MAX_STEPS:.3e}) \
-                     that can be counted exactly: increase dt or shorten t_end",
-                    o.dt
-                ),
-            ));
-        }
-        if o.dt > span {
-            return Err(invalid(
-                "dt",
-                o.dt,
-                &format!("is longer than the run (t_end − t_start = {span:?} s): nothing to step"),
-            ));
-        }
-        let whole = ratio.round();
-        let (steps, last_step) = if whole >= 1.0 && (ratio - whole).abs() <= 1e-9 * whole {
-            (whole as usize, o.dt)
-        } else {
-            let full = ratio.floor();
-            let last = o.t_end - (o.t_start + full * o.dt);
-            if last <= 1e-9 * o.dt { (full as usize, o.dt) } else { (full as usize + 1, last) }
-        };
-        let samples_every = match o.mode {
-            SignalMode::Continuous => 0,
-            SignalMode::Sampled { rate } => {
-                period_steps(rate, o.dt).map_err(|reason| invalid("rate", rate, &reason))?
-            }
-        };
-        Ok(Schedule { steps, dt: o.dt, last_step, t_start: o.t_start, t_end: o.t_end, samples_every })
-    }
-}
-
-/// The steps a run takes ([`SimulationOptions::schedule`]).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Schedule {
-    /// Number of steps.
-    pub steps: usize,
-    /// The step (s).
-    pub dt: f64,
-    /// The last step (s): `dt`, or shorter when `t_end − t_start` is not a whole number of steps.
-    pub last_step: f64,
-    /// Start time (s).
-    pub t_start: f64,
-    /// Requested end time (s).
-    pub t_end: f64,
-    /// Steps per controller sample in sampled mode (0 in continuous mode).
-    pub samples_every: usize,
-}
-
-impl Schedule {
-    /// True when the last step is shorter than `dt`.
-    pub fn has_short_last_step(&self) -> bool {
-        self.last_step != self.dt
-    }
-    /// The time at the end of step `k` (`k = 0`: the start): `t_start + k·dt`, or `t_end` after
-    /// a short last step.
-    pub fn time(&self, k: usize) -> f64 {
-        if k == self.steps && self.has_short_last_step() { self.t_end } else { self.t_start + k as f64 * self.dt }
-    }
-    /// The length of step `k` (0-based).
-    pub fn step_length(&self, k: usize) -> f64 {
-        if k + 1 == self.steps { self.last_step } else { self.dt }
-    }
-    /// The time the run ends at.
-    pub fn end(&self) -> f64 {
-        self.time(self.steps)
-    }
-}
-
-/// What a finished (or failed) run produced. Its `Debug` output abbreviates the final state
-/// (the trace and the ledger abbreviate themselves).
-#[derive(Clone, PartialEq)]
-pub struct SimulationResult<S = Trace> {
-    /// Where the recorded rows went: an in-memory [`Trace`] by default, or the sink given to
-    /// [`Simulation::with_sink`].
-    pub trace: S,
-    /// The energy ledger.
-    pub ledger: Ledger,
-    /// The last state reached.
-    pub final_state: Vec<f64>,
-    /// Its time (s).
-    pub final_time: f64,
-    /// Counters.
-    pub stats: Statistics,
-    /// The options used.
-    pub options: SimulationOptions,
-    /// The steps planned.
-    pub schedule: Option<Schedule>,
-}
-
-impl<S: std::fmt::Debug> std::fmt::Debug for SimulationResult<S> {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("SimulationResult")
-            .field("trace", &self.trace)
-            .field("ledger", &self.ledger)
-            .field("final_state", &crate::debug::Abbrev(&self.final_state))
-            .field("final_time", &self.final_time)
-            .field("stats", &self.stats)
-            .field("options", &self.options)
-            .field("schedule", &self.schedule)
-            .finish()
-    }
-}
-
-/// A failed run: the error and everything computed before it.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SimulationFailure<S = Trace> {
-    /// What went wrong, with time and step.
-    pub error: SolverError,
-    /// The rows and ledger up to the failure.
-    pub partial: SimulationResult<S>,
-}
-
-impl<S: Sink> std::fmt::Display for SimulationFailure<S> {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{} ({} rows recorded)", self.error, self.partial.trace.rows())
-    }
-}
-
-impl<S: Sink + std::fmt::Debug> std::error::Error for SimulationFailure<S> {}
 
 /// Consecutive `discrete-gradient4` steps whose dissipators return energy (beyond 1e-10 of
 /// the energy stored or supplied) that stop a run with
@@ -329,23 +94,8 @@ pub struct Simulation<'a, S: Sink = Trace> {
     /// The full row being recorded, and the selected values.
     row: Vec<f64>,
     picked: Vec<f64>,
-    ledger: Ledger,
-    /// The running values of `ledger.dissipators` and `ledger.inputs` (written into them when
-    /// the run finishes).
-    dissipated: FlowTotals,
-    supplied: FlowTotals,
-    /// Each energy block's `H_b` at the current state; empty when `H = ½ Σ kᵢ xᵢ²`
-    /// ([`Phs::quadratic_diagonal`]), whose blocks' energies are recomputed from the state where
-    /// they are needed ([`quadratic_energy`], as the system computes them, so the same numbers,
-    /// and no pass writing them at every step; the discrete gradient reads no energies then).
-    block_h: Vec<f64>,
-    /// The same at the step's new state ([`Phs::block_energies_inplace`]), then summed (as the
-    /// initial energy is: [`crate::sums`]) and swapped with `block_h`; empty with `block_h`.
-    block_h_new: Vec<f64>,
-    h_now: f64,
-    last_residual: f64,
-    cum_dissipated: f64,
-    cum_supplied: f64,
+    /// The ledger being booked, with the running energies it is formed from.
+    booking: Booking,
     recorded_k: usize,
     /// Consecutive `discrete-gradient4` steps whose dampers returned energy.
     returning_steps: usize,
@@ -391,11 +141,6 @@ fn empty_result<S>(sys: &Phs, x0: &[f64], opts: SimulationOptions, sink: S) -> S
         options: opts,
         schedule: None,
     }
-}
-
-fn invalid(option: &str, value: impl std::fmt::Debug, reason: &str) -> SolverError {
-    // `{:?}` prints numbers short and exact (1e308, 0.001), never as 300 digits
-    SolverError::InvalidOption { option: option.into(), value: format!("{value:?}"), reason: reason.into() }
 }
 
 /// The names of every trace column of `sys`, in order (see [`Trace`]).
@@ -552,15 +297,7 @@ impl<'a, S: Sink> Simulation<'a, S> {
             opts.max_iterations,
             clock.periods().to_vec(),
         );
-        let mut block_h = vec![0.0; sys.energy_blocks().len()];
-        sys.block_energies_inplace(x0, &mut block_h);
-        // summed as every step's energy is, so that a state that does not move rises by zero
-        let h0 = sums::sum(block_h.len(), 0.0, |b| block_h[b]);
-        let ledger = initial_ledger(sys, &opts, &block_h, h0);
-        if sys.quadratic_diagonal().is_some() {
-            block_h = Vec::new();
-        }
-        let (dissipated, supplied) = (FlowTotals::new(&ledger.dissipators), FlowTotals::new(&ledger.inputs));
+        let booking = Booking::new(sys, &opts, x0);
         let mut sim = Self {
             sys,
             opts,
@@ -576,15 +313,7 @@ impl<'a, S: Sink> Simulation<'a, S> {
             select,
             row: vec![0.0; all.len()],
             sink,
-            ledger,
-            dissipated,
-            supplied,
-            block_h_new: vec![0.0; block_h.len()],
-            block_h,
-            h_now: h0,
-            last_residual: 0.0,
-            cum_dissipated: 0.0,
-            cum_supplied: 0.0,
+            booking,
             recorded_k: usize::MAX,
             returning_steps: 0,
         };
@@ -625,7 +354,7 @@ impl<'a, S: Sink> Simulation<'a, S> {
                 inputs.push(i);
             }
         }
-        self.ledger.port_sets.push(PortSetEntry {
+        self.booking.ledger.port_sets.push(PortSetEntry {
             ports: inputs.iter().map(|&i| self.sys.inputs()[i].name.to_string()).collect(),
             supplied: 0.0,
             max_created: 0.0,
@@ -680,9 +409,9 @@ impl<'a, S: Sink> Simulation<'a, S> {
         let ns = sys.n_signals();
         row[c..c + ns].copy_from_slice(ws.signals());
         c += ns;
-        row[c] = self.h_now;
-        row[c + 1] = self.cum_dissipated;
-        row[c + 2] = self.cum_supplied;
+        row[c] = self.booking.h_now;
+        row[c + 1] = self.booking.cum_dissipated;
+        row[c + 2] = self.booking.cum_supplied;
         row[c + 3] = residual;
         self.recorded_k = self.k;
         let written = match &self.select {
@@ -733,7 +462,7 @@ impl<'a, S: Sink> Simulation<'a, S> {
                 })
                 .map_err(|source| SolverError::Model { time: t, step: k, source })?;
         }
-        let res = self.stepper.step(sys, t, h, &self.x, &self.block_h, &self.block_state, &mut self.x_new);
+        let res = self.stepper.step(sys, t, h, &self.x, &self.booking.block_h, &self.block_state, &mut self.x_new);
         res.map_err(|f| self.fail(f))?;
         if self.opts.method == Method::DiscreteGradient4 {
             // dissipation is exactly non-negative for the other implicit methods; this one's
@@ -745,7 +474,7 @@ impl<'a, S: Sink> Simulation<'a, S> {
             // two steps of a joint starting to move against friction: the most in any test); a
             // run of `AMPLIFIED_STEPS` is the instability.
             let d = self.stepper.ledger.total_dissipated();
-            let scale = self.h_now.abs().max(self.stepper.ledger.total_supplied().abs());
+            let scale = self.booking.h_now.abs().max(self.stepper.ledger.total_supplied().abs());
             if d < -1e-10 * scale && d < -f64::MIN_POSITIVE {
                 self.returning_steps += 1;
                 if self.returning_steps >= AMPLIFIED_STEPS {
@@ -753,89 +482,17 @@ impl<'a, S: Sink> Simulation<'a, S> {
                         time: t,
                         step: self.k,
                         energy: -d,
-                        stored: self.h_now,
+                        stored: self.booking.h_now,
                     });
                 }
             } else {
                 self.returning_steps = 0;
             }
         }
-        // the ledger of the step
-        // the change of the stored energy and the new energy, summed over the blocks (in
-        // lanes: `sums`)
-        let (stored, h_new);
-        if let Some(k) = sys.quadratic_diagonal() {
-            // one block per state, in state order, each `H_b` at x and at x' (see `block_h`)
-            let (n, x1, x) = (k.len(), &self.x_new[..k.len()], &self.x[..k.len()]);
-            (stored, h_new) = sums::sum2(n, 0.0, |i| {
-                let (k, x1, x) = (k[i], x1[i], x[i]);
-                let hb = quadratic_energy(k, x1);
-                (hb - quadratic_energy(k, x), hb)
-            });
-            // a state that is not finite makes its ½ k x² and so the sum not finite (NaN for
-            // k = 0): the finiteness check of the state rides along
-            if !h_new.is_finite() && self.x_new.iter().any(|v| !v.is_finite()) {
-                return Err(self.non_finite(t_next));
-            }
-        } else {
-            if self.x_new.iter().any(|v| !v.is_finite()) {
-                return Err(self.non_finite(t_next));
-            }
-            sys.block_energies_inplace(&self.x_new, &mut self.block_h_new);
-            let (new, old) = (&self.block_h_new[..], &self.block_h[..self.block_h_new.len()]);
-            (stored, h_new) = sums::sum2(new.len(), 0.0, |b| (new[b] - old[b], new[b]));
-            std::mem::swap(&mut self.block_h, &mut self.block_h_new);
-        }
-        let lg = &self.stepper.ledger;
-        // the step's totals, summed as the running values are booked
-        let (d, s) = (self.dissipated.add(&lg.dissipated), self.supplied.add(&lg.supplied));
-        let residual = stored + d - s;
-        self.last_residual = residual;
-        let l = &mut self.ledger;
-        for (k, e) in l.modulated.iter_mut().enumerate() {
-            e.routed += lg.routed[k];
-            e.net += lg.routed_net[k];
-            e.max_step_net = e.max_step_net.max(lg.routed_net[k].abs());
-        }
-        for sub in l.subsystems.iter_mut() {
-            let supplied: f64 = sub.ports.iter().map(|&p| lg.boundary[p]).sum();
-            sub.supplied += supplied;
-            sub.dissipated += sub.dissipators.iter().map(|&i| lg.dissipated[i]).sum::<f64>();
-            let hs: f64 = sub.blocks.iter().map(|&b| block_energy(sys, &self.block_h, &self.x_new, b)).sum();
-            sub.stored_change = hs - sub.h0;
-            sub.max_created = sub.max_created.max(sub.stored_change - sub.supplied);
-        }
-        self.h_now = h_new;
-        self.cum_dissipated += d;
-        self.cum_supplied += s;
-        let at = Some((self.k, t_next));
-        let rise = h_new - l.initial_energy;
-        l.max_energy = l.max_energy.max(h_new);
-        if rise > l.max_rise {
-            l.max_rise = rise;
-            l.rise_at = at;
-        }
-        let created = rise - self.cum_supplied;
-        if created > l.max_created {
-            l.max_created = created;
-            l.created_at = at;
-        }
-        for set in l.port_sets.iter_mut() {
-            set.supplied += set.inputs.iter().map(|&i| lg.supplied[i]).sum::<f64>();
-            let c = rise - set.supplied;
-            if c > set.max_created {
-                set.max_created = c;
-                set.created_at = at;
-            }
-        }
-        let totals = StepTotals { t: t_next, stored, dissipated: d, supplied: s, residual };
-        if l.worst.is_none_or(|(_, w)| residual.abs() > w.residual.abs()) {
-            l.worst = Some((self.k, totals));
-        }
-        l.n_steps += 1;
-        if self.opts.ledger_steps {
-            l.steps.push(totals);
-        }
+        let residual = match self.booking.book_step(sys, &self.stepper.ledger, &self.x, &self.x_new, self.k, t_next) {
+            Some(r) => r,
+            None => return Err(self.non_finite(t_next)),
+        };
         sys.commit_blocks(t_next, &self.x_new, &mut self.block_state, self.clock.continuous(), &mut self.stepper.ws)
             .map_err(|source| SolverError::Model { time: t_next, step: self.k, source })?;
         std::mem::swap(&mut self.x, &mut self.x_new);
@@ -867,20 +524,16 @@ impl<'a, S: Sink> Simulation<'a, S> {
         let mut error = None;
         if self.recorded_k != self.k {
             let (u, y) = (self.stepper.ledger.u.clone(), self.stepper.ledger.y.clone());
-            let r = self.last_residual;
+            let r = self.booking.last_residual;
             error = self.record(&u, &y, r).err();
         }
         if let Err(e) = self.sink.finish() {
             error.get_or_insert(SolverError::output(self.t, self.k, &e));
         }
-        for (b, e) in self.ledger.storage.iter_mut().enumerate() {
-            e.last = block_energy(self.sys, &self.block_h, &self.x, b);
-        }
-        self.dissipated.write_into(&mut self.ledger.dissipators);
-        self.supplied.write_into(&mut self.ledger.inputs);
+        self.booking.finish(self.sys, &self.x);
         let result = SimulationResult {
             trace: self.sink,
-            ledger: self.ledger,
+            ledger: self.booking.ledger,
             final_state: self.x,
             final_time: self.t,
             stats: self.stepper.stats,
@@ -899,107 +552,6 @@ impl<'a, S: Sink> Simulation<'a, S> {
             Ok(r) => r,
             Err(f) => f.partial,
         }
-    }
-}
-
-/// Energy block `b`'s `H_b` at `x`, of which `block_h` holds the blocks' energies unless `H` is
-/// quadratic and diagonal (see `Simulation::block_h`).
-fn block_energy(sys: &Phs, block_h: &[f64], x: &[f64], b: usize) -> f64 {
-    match sys.quadratic_diagonal() {
-        Some(k) => quadratic_energy(k[b], x[b]),
-        None => block_h[b],
-    }
-}
-
-/// The ledger before the first step.
-fn initial_ledger(sys: &Phs, opts: &SimulationOptions, block_h: &[f64], h0: f64) -> Ledger {
-    let dissipators = sys.dissipator_names();
-    // one entry per embedded instance with power ports, in the order of its first port; its
-    // storages and dissipators (nested instances' included) come from the compiler's
-    // subsystem table, not from the names
-    let mut parts: Vec<_> = sys.subsystems().iter().filter(|s| !s.ports.is_empty()).collect();
-    parts.sort_by_key(|s| s.ports.first().map(|p| p.index()));
-    let subsystems = parts
-        .into_iter()
-        .map(|s| {
-            let blocks: Vec<usize> = s.energy_blocks.iter().map(|b| b.index()).collect();
-            SubsystemEntry {
-                instance: s.path.clone(),
-                supplied: 0.0,
-                stored_change: 0.0,
-                dissipated: 0.0,
-                max_created: 0.0,
-                h0: blocks.iter().filter_map(|&b| block_h.get(b)).sum(),
-                dissipators: s.dissipators.iter().map(|d| d.index()).collect(),
-                blocks,
-                ports: s.ports.iter().map(|p| p.index()).collect(),
-            }
-        })
-        .collect();
-    // min_step starts above every step, so it is the smallest step's energy (∞ before a step)
-    let flow = |name: String| FlowEntry { name, energy: 0.0, min_step: f64::INFINITY, max_cumulative: 0.0 };
-    Ledger {
-        storage: sys
-            .energy_blocks()
-            .iter()
-            .zip(block_h)
-            .map(|(b, &h)| StorageEntry { element: b.element.to_string(), initial: h, last: h })
-            .collect(),
-        dissipators: dissipators.into_iter().map(flow).collect(),
-        inputs: sys.inputs().iter().map(|i| flow(i.name.to_string())).collect(),
-        modulated: sys
-            .modulated_elements()
-            .iter()
-            .map(|m| RoutedEntry { element: m.clone(), routed: 0.0, net: 0.0, max_step_net: 0.0 })
-            .collect(),
-        subsystems,
-        unbounded: sys
-            .unbounded_storages()
-            .into_iter()
-            .map(|u| UnboundedStorage { element: u.element, reason: u.reason })
-            .collect(),
-        all_quadratic: sys.energy_blocks().iter().all(|b| b.is_quadratic()),
-        ..Ledger::empty(opts.method, h0)
-    }
-}
-
-impl<S> SimulationResult<S> {
-    /// A JSON summary: options, schedule, statistics, energies, the audit at
-    /// [`AUDIT_TOLERANCE`](crate::AUDIT_TOLERANCE). Zeros are written without a sign.
-    pub fn summary_json(&self) -> serde_json::Value {
-        let audit = self.ledger.audit(crate::AUDIT_TOLERANCE);
-        let mut v = serde_json::json!({
-            "integrator": self.options.method.name(),
-            "options": self.options,
-            "schedule": self.schedule,
-            "final_time": self.final_time,
-            "stats": self.stats,
-            "initial_energy": self.ledger.initial_energy,
-            "final_energy": self.ledger.final_energy(),
-            "supplied": self.ledger.total_supplied(),
-            "dissipated": self.ledger.total_dissipated(),
-            "max_abs_residual": audit.max_abs_residual,
-            "max_rel_residual": audit.max_rel_residual,
-            "tolerance": audit.tolerance,
-            "balanced": audit.balanced,
-            "passive": audit.passive,
-            "findings": audit.findings,
-            "ledger": self.ledger,
-        });
-        unsigned_zeros(&mut v);
-        v
-    }
-}
-
-/// Replaces every `-0.0` in a JSON value by `0.0`: a sign on zero means nothing to a reader.
-pub fn unsigned_zeros(v: &mut serde_json::Value) {
-    match v {
-        serde_json::Value::Number(n) if n.as_f64().is_some_and(|x| x == 0.0 && x.is_sign_negative()) => {
-            *v = serde_json::Value::from(0.0);
-        }
-        serde_json::Value::Array(a) => a.iter_mut().for_each(unsigned_zeros),
-        serde_json::Value::Object(o) => o.values_mut().for_each(unsigned_zeros),
-        _ => {}
     }
 }
 

@@ -23,12 +23,11 @@ mod discrete_gradient;
 mod driver;
 mod explicit;
 mod gauss;
-mod step_ledger;
 mod tableau;
 
 use phs_core::{BlockSelection, Phs, PhsError, Workspace};
 
-pub(crate) use step_ledger::StepLedger;
+use crate::ledger::StepLedger;
 use tableau::Tableau;
 
 use crate::gradient::GradientScratch;

@@ -1,5 +1,10 @@
 //! The energy ledger: per step and cumulated, per element and in total, and the audit.
 //!
+//! Everything about the ledger lives in this directory: its types (here), the stepper's
+//! energies over one step ([`StepLedger`], `step.rs`), the per-step booking the loop calls
+//! ([`Booking`], `booking.rs`), the audit with its verdict and findings (`audit.rs`) and the
+//! test assertions built on it (`assert.rs`).
+//!
 //! Every step books, with the scheme's discrete port pair:
 //!
 //! * `ΔH` of every storage element (from the states before and after the step);
@@ -10,10 +15,19 @@
 //! * the energy supplied to every embedded subsystem through its ports;
 //! * the residual `ΔH + D − S`, which the structure-preserving schemes keep at round-off.
 
+mod assert;
+mod audit;
+mod booking;
+mod step;
+
 use serde::Serialize;
 
-use crate::audit::Audit;
 use crate::method::Method;
+
+pub use assert::{assert_no_external_supply, assert_passive, assert_passive_wrt, assert_power_balance};
+pub use audit::{AUDIT_TOLERANCE, Audit, Finding};
+pub(crate) use booking::Booking;
+pub(crate) use step::StepLedger;
 
 /// A storage element's energy at the start and at the end.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -292,36 +306,6 @@ impl Ledger {
     /// Largest |residual| of a step (J).
     pub fn max_abs_residual(&self) -> f64 {
         self.worst.map_or(0.0, |(_, s)| s.residual.abs())
-    }
-
-    /// Checks the balance and passivity with a relative tolerance `rel_tol` (relative to
-    /// [`energy_scale`](Self::energy_scale)); passivity with respect to all inputs.
-    pub fn audit(&self, rel_tol: f64) -> Audit {
-        crate::audit::audit(self, rel_tol, crate::audit::Ports::All)
-    }
-
-    /// [`audit`](Self::audit) with passivity with respect to `ports` only: the other inputs
-    /// count as part of the system, so energy they supply is energy the system created. An
-    /// empty set is the closed-loop check (nothing may come from outside). `None` when the set
-    /// is neither empty, nor all inputs, nor watched during the run.
-    pub fn audit_wrt(&self, rel_tol: f64, ports: &[&str]) -> Option<Audit> {
-        if ports.is_empty() {
-            return Some(crate::audit::audit(self, rel_tol, crate::audit::Ports::Closed));
-        }
-        let mut want: Vec<&str> = ports.to_vec();
-        want.sort_unstable();
-        want.dedup();
-        let mut all: Vec<&str> = self.inputs.iter().map(|i| i.name.as_str()).collect();
-        all.sort_unstable();
-        if want == all {
-            return Some(self.audit(rel_tol));
-        }
-        let k = self.port_sets.iter().position(|s| {
-            let mut have: Vec<&str> = s.ports.iter().map(String::as_str).collect();
-            have.sort_unstable();
-            have == want
-        })?;
-        Some(crate::audit::audit(self, rel_tol, crate::audit::Ports::Watched(k)))
     }
 
     /// The per-element table of the ledger.

@@ -25,20 +25,18 @@
 //!
 //! Every check is relative to the run's energy scale ([`Ledger::energy_scale`]): the largest
 //! stored energy, or the energy supplied or dissipated, whichever is larger. One default,
-//! [`AUDIT_TOLERANCE`], serves `phs audit`, [`assert_passive`], [`assert_passive_wrt`],
-//! [`assert_no_external_supply`] and the JSON summary, so that they never disagree on the same
-//! run; [`assert_power_balance`] takes its tolerance explicitly (the structure-preserving
+//! [`AUDIT_TOLERANCE`], serves `phs audit`, [`assert_passive`](crate::assert_passive), [`assert_passive_wrt`](crate::assert_passive_wrt),
+//! [`assert_no_external_supply`](crate::assert_no_external_supply) and the JSON summary, so that they never disagree on the same
+//! run; [`assert_power_balance`](crate::assert_power_balance) takes its tolerance explicitly (the structure-preserving
 //! methods reach 1e-13 per step, so tests usually ask for 1e-12).
 
 use std::fmt;
 
 use serde::Serialize;
 
+use super::Ledger;
 use crate::error::Seconds;
-use crate::ledger::Ledger;
 use crate::method::Method;
-use crate::output::Sink;
-use crate::simulation::SimulationResult;
 
 /// The default relative tolerance of an audit: `phs audit` and the passivity assertions.
 /// Cumulative checks (energy created over a whole run) add round-off over many steps, which a
@@ -332,49 +330,34 @@ pub(crate) fn audit(l: &Ledger, rel_tol: f64, ports: Ports) -> Audit {
     }
 }
 
-/// Panics unless every step's residual `|ΔH + D − S|` is at most `rel_tol` times the energy
-/// scale of the run; the message names the worst step.
-#[track_caller]
-pub fn assert_power_balance<S: Sink>(result: &SimulationResult<S>, rel_tol: f64) {
-    let audit = result.ledger.audit(rel_tol);
-    if !audit.balanced {
-        panic!("power balance violated ({}):\n{audit}", result.options.method);
+impl Ledger {
+    /// Checks the balance and passivity with a relative tolerance `rel_tol` (relative to
+    /// [`energy_scale`](Self::energy_scale)); passivity with respect to all inputs.
+    pub fn audit(&self, rel_tol: f64) -> Audit {
+        audit(self, rel_tol, Ports::All)
     }
-}
 
-/// Panics if the system, any dissipator, modulated element or subsystem created energy beyond
-/// [`AUDIT_TOLERANCE`] of the energy scale, or a storage is not bounded below; the message says
-/// which and when. Energy supplied through any input counts as supplied from outside.
-#[track_caller]
-pub fn assert_passive<S: Sink>(result: &SimulationResult<S>) {
-    let audit = result.ledger.audit(AUDIT_TOLERANCE);
-    if !audit.passive {
-        panic!("passivity violated ({}):\n{audit}", result.options.method);
+    /// [`audit`](Self::audit) with passivity with respect to `ports` only: the other inputs
+    /// count as part of the system, so energy they supply is energy the system created. An
+    /// empty set is the closed-loop check (nothing may come from outside). `None` when the set
+    /// is neither empty, nor all inputs, nor watched during the run.
+    pub fn audit_wrt(&self, rel_tol: f64, ports: &[&str]) -> Option<Audit> {
+        if ports.is_empty() {
+            return Some(audit(self, rel_tol, Ports::Closed));
+        }
+        let mut want: Vec<&str> = ports.to_vec();
+        want.sort_unstable();
+        want.dedup();
+        let mut all: Vec<&str> = self.inputs.iter().map(|i| i.name.as_str()).collect();
+        all.sort_unstable();
+        if want == all {
+            return Some(self.audit(rel_tol));
+        }
+        let k = self.port_sets.iter().position(|s| {
+            let mut have: Vec<&str> = s.ports.iter().map(String::as_str).collect();
+            have.sort_unstable();
+            have == want
+        })?;
+        Some(audit(self, rel_tol, Ports::Watched(k)))
     }
-}
-
-/// Panics unless the run is passive with respect to `ports` alone: the stored energy never
-/// exceeds its start plus what these inputs supplied, so energy injected by any other input
-/// (an active source inside the loop) is a violation. `ports` must be empty (a closed
-/// system), all inputs, or a set watched with
-/// [`Simulation::watch_ports`](crate::Simulation::watch_ports) before the run.
-#[track_caller]
-pub fn assert_passive_wrt<S: Sink>(result: &SimulationResult<S>, ports: &[&str]) {
-    let Some(audit) = result.ledger.audit_wrt(AUDIT_TOLERANCE, ports) else {
-        panic!(
-            "passivity w.r.t. {ports:?} was not tracked: call Simulation::watch_ports(&{ports:?}) before the run \
-             (the empty set and the set of all inputs are always tracked)"
-        );
-    };
-    if !audit.passive {
-        panic!("passivity w.r.t. {ports:?} violated ({}):\n{audit}", result.options.method);
-    }
-}
-
-/// Panics if anything was supplied from outside: the closed-loop check, passivity with respect
-/// to no port at all. The stored energy may never rise above its start (beyond
-/// [`AUDIT_TOLERANCE`]) and no input may have supplied net energy at any instant.
-#[track_caller]
-pub fn assert_no_external_supply<S: Sink>(result: &SimulationResult<S>) {
-    assert_passive_wrt(result, &[]);
 }

@@ -1,0 +1,229 @@
+//! The per-step booking of a run: after every accepted step, the change of the stored energy
+//! (summed over the energy blocks), the energies dissipated and supplied (per element, from the
+//! stepper's [`StepLedger`]), the routed energy of the modulated elements, the subsystems'
+//! balances, the largest energy created with respect to every watched set of ports, and the
+//! step's residual `ΔH + D − S`.
+//!
+//! The loop (`simulation.rs`) calls [`Booking::book_step`] once per step and
+//! [`Booking::finish`] once at the end; everything the ledger knows comes through here.
+
+use phs_core::{Phs, quadratic_energy};
+
+use super::step::StepLedger;
+use super::{FlowEntry, FlowTotals, Ledger, RoutedEntry, StepTotals, StorageEntry, SubsystemEntry, UnboundedStorage};
+use crate::options::SimulationOptions;
+use crate::sums;
+
+/// The ledger of a run being booked, with the running values it is formed from.
+pub(crate) struct Booking {
+    /// The ledger (its per-element flow entries are written at [`finish`](Self::finish)).
+    pub(crate) ledger: Ledger,
+    /// The running values of `ledger.dissipators` and `ledger.inputs` (written into them when
+    /// the run finishes).
+    dissipated: FlowTotals,
+    supplied: FlowTotals,
+    /// Each energy block's `H_b` at the current state; empty when `H = ½ Σ kᵢ xᵢ²`
+    /// ([`Phs::quadratic_diagonal`]), whose blocks' energies are recomputed from the state where
+    /// they are needed ([`quadratic_energy`], as the system computes them, so the same numbers,
+    /// and no pass writing them at every step; the discrete gradient reads no energies then).
+    pub(crate) block_h: Vec<f64>,
+    /// The same at the step's new state ([`Phs::block_energies_inplace`]), then summed (as the
+    /// initial energy is: [`crate::sums`]) and swapped with `block_h`; empty with `block_h`.
+    block_h_new: Vec<f64>,
+    /// The stored energy at the current state.
+    pub(crate) h_now: f64,
+    /// The residual of the last step booked (0 before the first).
+    pub(crate) last_residual: f64,
+    /// The energy dissipated and supplied since the start.
+    pub(crate) cum_dissipated: f64,
+    pub(crate) cum_supplied: f64,
+    /// Keep every step's totals ([`SimulationOptions::ledger_steps`]).
+    keep_steps: bool,
+}
+
+impl Booking {
+    /// The booking before the first step, at the initial state `x0`.
+    pub(crate) fn new(sys: &Phs, opts: &SimulationOptions, x0: &[f64]) -> Self {
+        let mut block_h = vec![0.0; sys.energy_blocks().len()];
+        sys.block_energies_inplace(x0, &mut block_h);
+        // summed as every step's energy is, so that a state that does not move rises by zero
+        let h0 = sums::sum(block_h.len(), 0.0, |b| block_h[b]);
+        let ledger = initial_ledger(sys, opts, &block_h, h0);
+        if sys.quadratic_diagonal().is_some() {
+            block_h = Vec::new();
+        }
+        let (dissipated, supplied) = (FlowTotals::new(&ledger.dissipators), FlowTotals::new(&ledger.inputs));
+        Self {
+            ledger,
+            dissipated,
+            supplied,
+            block_h_new: vec![0.0; block_h.len()],
+            block_h,
+            h_now: h0,
+            last_residual: 0.0,
+            cum_dissipated: 0.0,
+            cum_supplied: 0.0,
+            keep_steps: opts.ledger_steps,
+        }
+    }
+
+    /// Books step `step` from `x` to `x_new` (ending at `t_next`), whose energies over the step
+    /// the stepper left in `lg`; returns the step's residual `ΔH + D − S`, or `None` (booking
+    /// nothing) when the new state is not finite.
+    pub(crate) fn book_step(
+        &mut self,
+        sys: &Phs,
+        lg: &StepLedger,
+        x: &[f64],
+        x_new: &[f64],
+        step: usize,
+        t_next: f64,
+    ) -> Option<f64> {
+        // the change of the stored energy and the new energy, summed over the blocks (in
+        // lanes: `sums`)
+        let (stored, h_new);
+        if let Some(k) = sys.quadratic_diagonal() {
+            // one block per state, in state order, each `H_b` at x and at x' (see `block_h`)
+            let (n, x1, x) = (k.len(), &x_new[..k.len()], &x[..k.len()]);
+            (stored, h_new) = sums::sum2(n, 0.0, |i| {
+                let (k, x1, x) = (k[i], x1[i], x[i]);
+                let hb = quadratic_energy(k, x1);
+                (hb - quadratic_energy(k, x), hb)
+            });
+            // a state that is not finite makes its ½ k x² and so the sum not finite (NaN for
+            // k = 0): the finiteness check of the state rides along
+            if !h_new.is_finite() && x_new.iter().any(|v| !v.is_finite()) {
+                return None;
+            }
+        } else {
+            if x_new.iter().any(|v| !v.is_finite()) {
+                return None;
+            }
+            sys.block_energies_inplace(x_new, &mut self.block_h_new);
+            let (new, old) = (&self.block_h_new[..], &self.block_h[..self.block_h_new.len()]);
+            (stored, h_new) = sums::sum2(new.len(), 0.0, |b| (new[b] - old[b], new[b]));
+            std::mem::swap(&mut self.block_h, &mut self.block_h_new);
+        }
+        // the step's totals, summed as the running values are booked
+        let (d, s) = (self.dissipated.add(&lg.dissipated), self.supplied.add(&lg.supplied));
+        let residual = stored + d - s;
+        self.last_residual = residual;
+        let l = &mut self.ledger;
+        for (k, e) in l.modulated.iter_mut().enumerate() {
+            e.routed += lg.routed[k];
+            e.net += lg.routed_net[k];
+            e.max_step_net = e.max_step_net.max(lg.routed_net[k].abs());
+        }
+        for sub in l.subsystems.iter_mut() {
+            let supplied: f64 = sub.ports.iter().map(|&p| lg.boundary[p]).sum();
+            sub.supplied += supplied;
+            sub.dissipated += sub.dissipators.iter().map(|&i| lg.dissipated[i]).sum::<f64>();
+            let hs: f64 = sub.blocks.iter().map(|&b| block_energy(sys, &self.block_h, x_new, b)).sum();
+            sub.stored_change = hs - sub.h0;
+            sub.max_created = sub.max_created.max(sub.stored_change - sub.supplied);
+        }
+        self.h_now = h_new;
+        self.cum_dissipated += d;
+        self.cum_supplied += s;
+        let at = Some((step, t_next));
+        let rise = h_new - l.initial_energy;
+        l.max_energy = l.max_energy.max(h_new);
+        if rise > l.max_rise {
+            l.max_rise = rise;
+            l.rise_at = at;
+        }
+        let created = rise - self.cum_supplied;
+        if created > l.max_created {
+            l.max_created = created;
+            l.created_at = at;
+        }
+        for set in l.port_sets.iter_mut() {
+            set.supplied += set.inputs.iter().map(|&i| lg.supplied[i]).sum::<f64>();
+            let c = rise - set.supplied;
+            if c > set.max_created {
+                set.max_created = c;
+                set.created_at = at;
+            }
+        }
+        let totals = StepTotals { t: t_next, stored, dissipated: d, supplied: s, residual };
+        if l.worst.is_none_or(|(_, w)| residual.abs() > w.residual.abs()) {
+            l.worst = Some((step, totals));
+        }
+        l.n_steps += 1;
+        if self.keep_steps {
+            l.steps.push(totals);
+        }
+        Some(residual)
+    }
+
+    /// The ledger at the end of the run, at the final state `x`: each storage's last energy and
+    /// the running per-element values written into the entries.
+    pub(crate) fn finish(&mut self, sys: &Phs, x: &[f64]) {
+        for (b, e) in self.ledger.storage.iter_mut().enumerate() {
+            e.last = block_energy(sys, &self.block_h, x, b);
+        }
+        self.dissipated.write_into(&mut self.ledger.dissipators);
+        self.supplied.write_into(&mut self.ledger.inputs);
+    }
+}
+
+/// Energy block `b`'s `H_b` at `x`, of which `block_h` holds the blocks' energies unless `H` is
+/// quadratic and diagonal (see `Simulation::block_h`).
+fn block_energy(sys: &Phs, block_h: &[f64], x: &[f64], b: usize) -> f64 {
+    match sys.quadratic_diagonal() {
+        Some(k) => quadratic_energy(k[b], x[b]),
+        None => block_h[b],
+    }
+}
+
+/// The ledger before the first step.
+fn initial_ledger(sys: &Phs, opts: &SimulationOptions, block_h: &[f64], h0: f64) -> Ledger {
+    let dissipators = sys.dissipator_names();
+    // one entry per embedded instance with power ports, in the order of its first port; its
+    // storages and dissipators (nested instances' included) come from the compiler's
+    // subsystem table, not from the names
+    let mut parts: Vec<_> = sys.subsystems().iter().filter(|s| !s.ports.is_empty()).collect();
+    parts.sort_by_key(|s| s.ports.first().map(|p| p.index()));
+    let subsystems = parts
+        .into_iter()
+        .map(|s| {
+            let blocks: Vec<usize> = s.energy_blocks.iter().map(|b| b.index()).collect();
+            SubsystemEntry {
+                instance: s.path.clone(),
+                supplied: 0.0,
+                stored_change: 0.0,
+                dissipated: 0.0,
+                max_created: 0.0,
+                h0: blocks.iter().filter_map(|&b| block_h.get(b)).sum(),
+                dissipators: s.dissipators.iter().map(|d| d.index()).collect(),
+                blocks,
+                ports: s.ports.iter().map(|p| p.index()).collect(),
+            }
+        })
+        .collect();
+    // min_step starts above every step, so it is the smallest step's energy (∞ before a step)
+    let flow = |name: String| FlowEntry { name, energy: 0.0, min_step: f64::INFINITY, max_cumulative: 0.0 };
+    Ledger {
+        storage: sys
+            .energy_blocks()
+            .iter()
+            .zip(block_h)
+            .map(|(b, &h)| StorageEntry { element: b.element.to_string(), initial: h, last: h })
+            .collect(),
+        dissipators: dissipators.into_iter().map(flow).collect(),
+        inputs: sys.inputs().iter().map(|i| flow(i.name.to_string())).collect(),
+        modulated: sys
+            .modulated_elements()
+            .iter()
+            .map(|m| RoutedEntry { element: m.clone(), routed: 0.0, net: 0.0, max_step_net: 0.0 })
+            .collect(),
+        subsystems,
+        unbounded: sys
+            .unbounded_storages()
+            .into_iter()
+            .map(|u| UnboundedStorage { element: u.element, reason: u.reason })
+            .collect(),
+        all_quadratic: sys.energy_blocks().iter().all(|b| b.is_quadratic()),
+        ..Ledger::empty(opts.method, h0)
+    }
+}
