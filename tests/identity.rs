@@ -4,7 +4,7 @@
 
 use phs::core::{BondGraph, PhsError, compile};
 use phs::elements::{EnergyTankController, Mass, Spring, TankParams};
-use phs::model::{Model, TYPES};
+use phs::model::{Model, types};
 use phs::solvers::{Columns, Method, MissingColumn, SimulationOptions, Trace, simulate, simulate_into};
 use phs_scenarios::energy_tank::{
     ClosedLoop, ControllerNames, LoopNames, RunError, RunOptions, Scenario, build_closed_loop, paper_trace,
@@ -101,7 +101,7 @@ fn elements_report_the_field_of_their_type() {
     for (ty, g) in cases {
         let e = compile(&g).expect_err("a non-physical parameter");
         let PhsError::NonPhysicalParameter { field: Some(field), .. } = &e else { panic!("{ty}: {e:?}") };
-        let decl = TYPES.iter().find(|t| t.name == ty).expect("a model type");
+        let decl = types::find(ty).expect("a model type");
         assert!(decl.field(field).is_some(), "{ty} reports '{field}', not one of {:?}", decl.field_names());
     }
 }

@@ -469,3 +469,28 @@ fn block_definitions_are_evaluated_in_the_order_written() {
     let d = rust.graph().unwrap_err();
     assert!(d.message.contains("'k_c' is defined later"), "{d}");
 }
+
+/// `pendulum_gravity` (an element type added in one file, beside its element): the shipped
+/// pendulum keeps its energy to round-off and swings with the period of the pendulum equation,
+/// `T = 2π √(l/g) (1 + θ₀²/16 + 11 θ₀⁴/3072 + …)` (the series of the elliptic integral; its next
+/// term is 3e-9 of T at θ₀ = 0.1 rad).
+#[test]
+fn the_pendulum_file_swings_with_the_period_of_the_pendulum_equation() {
+    let run = Model::from_file(&file("pendulum.toml")).unwrap().simulate().unwrap();
+    let (t, q) = (run.trace.column("t").unwrap(), run.trace.column("gravity.q").unwrap());
+    let h = run.trace.column("H").unwrap();
+    let h0 = h[0];
+    assert!((h0 - 2.0 * 9.81 * 0.5 * (1.0 - 0.1f64.cos())).abs() < 1e-15, "H(0) = {h0}");
+    assert!(h.iter().all(|v| (v - h0).abs() <= 1e-13 * h0), "energy kept to round-off");
+    // the downward zero crossings of θ, interpolated: T/4 and 5T/4
+    let down: Vec<f64> = (1..q.len())
+        .filter(|&k| q[k - 1] > 0.0 && q[k] <= 0.0)
+        .map(|k| t[k - 1] + (t[k] - t[k - 1]) * q[k - 1] / (q[k - 1] - q[k]))
+        .collect();
+    assert!(down.len() >= 2, "two downward crossings in 3 s: {down:?}");
+    let (q0, w0): (f64, f64) = (0.1, (9.81f64 / 0.5).sqrt());
+    let period = 2.0 * std::f64::consts::PI / w0 * (1.0 + q0 * q0 / 16.0 + 11.0 * q0.powi(4) / 3072.0);
+    let measured = down[1] - down[0];
+    // the discrete gradient's phase error at ω dt = 4.4e-3 is (ω dt)²/12 = 1.6e-6 of T
+    assert!((measured / period - 1.0).abs() < 1e-5, "period {measured} s against {period} s");
+}

@@ -1,9 +1,9 @@
-//! One declaration per element type (`phs::model::TYPES`) drives the parser, `phs types` and
+//! One declaration per element type (`phs::model::types`, declared beside each element in `phs_elements::registry`) drives the parser, `phs types` and
 //! the book: every declared type builds from its example, has the ports and signals it
 //! declares and the library type name it is declared under, and each required field is
 //! reported by name when it is missing.
 
-use phs::model::{Model, TYPES};
+use phs::model::{Model, types};
 
 fn element_model(kind: &str, fields: &str) -> String {
     format!("[[element]]\nname = \"e\"\ntype = \"{kind}\"\n{fields}\n")
@@ -18,7 +18,7 @@ fn subsystem_model() -> String {
 
 #[test]
 fn every_declared_type_is_what_it_declares() {
-    for t in TYPES {
+    for t in types::all() {
         let text = if t.name == "subsystem" { subsystem_model() } else { element_model(t.name, t.example) };
         let model = Model::from_toml(&text, "types.toml").unwrap_or_else(|d| panic!("{}: {d}", t.name));
         let g = model.graph().unwrap_or_else(|d| panic!("{} does not build from its example: {d}", t.name));
@@ -46,7 +46,7 @@ fn every_declared_type_is_what_it_declares() {
 
 #[test]
 fn a_missing_required_field_is_named() {
-    for t in TYPES {
+    for t in types::all() {
         for f in t.fields.iter().filter(|f| f.default.is_none()) {
             let fields: String =
                 t.example.lines().filter(|l| !l.starts_with(&format!("{} =", f.name))).collect::<Vec<_>>().join("\n");
@@ -70,7 +70,7 @@ fn phs_types_prints_the_declarations() {
     };
     let (r, all) = run(&["phs", "types"]);
     assert!(r.is_ok());
-    for t in TYPES {
+    for t in types::all() {
         assert!(all.lines().any(|l| l.starts_with(t.name) && l.contains(t.summary)), "{}", t.name);
     }
     let (_, one) = run(&["phs", "types", "spring"]);

@@ -5,6 +5,7 @@
 use std::fmt;
 use std::sync::Arc;
 
+use crate::registry::{Build, MODE, NONE, RATE, TypeDecl, VALUE, add_timed, profile, req};
 use phs_core::{BlockTiming, ParameterViolation, SignalBlock, SignalContext, SignalError, TimeFunction};
 
 /// A block with no inputs and one output `value`.
@@ -167,3 +168,42 @@ impl<B: SignalBlock> SignalBlock for Timed<B> {
         self.block.commit(time, inputs, state);
     }
 }
+
+// ── model-file declarations (see `crate::registry`) ──
+
+/// The stateless signal blocks of model files.
+pub(crate) const TYPES: &[TypeDecl] = &[
+    TypeDecl {
+        name: "constant",
+        summary: "signal block: a constant",
+        fields: &[req("value", "", "the value"), MODE, RATE],
+        ports: NONE,
+        inputs: NONE,
+        outputs: VALUE,
+        states: NONE,
+        example: "value = 1.0",
+        build: Build::Element(|r, g| add_timed(g, r.name(), Constant(r.num("value")?), r.timing()?)),
+    },
+    TypeDecl {
+        name: "gain",
+        summary: "signal block: value = gain × input",
+        fields: &[req("gain", "", "the gain"), MODE, RATE],
+        ports: NONE,
+        inputs: &["input"],
+        outputs: VALUE,
+        states: NONE,
+        example: "gain = 2.0",
+        build: Build::Element(|r, g| add_timed(g, r.name(), Gain(r.num("gain")?), r.timing()?)),
+    },
+    TypeDecl {
+        name: "time_signal",
+        summary: "signal block: a time profile",
+        fields: &[profile("value", ""), MODE, RATE],
+        ports: NONE,
+        inputs: NONE,
+        outputs: VALUE,
+        states: NONE,
+        example: "value = { kind = \"sine\", amplitude = 1.0, frequency = 2.0 }",
+        build: Build::Element(|r, g| add_timed(g, r.name(), TimeSignal::new(r.profile("value")?), r.timing()?)),
+    },
+];

@@ -74,11 +74,12 @@ use std::sync::Arc;
 use crate::controllers::PartGraph;
 use crate::controllers::handle::{at, signal_of, state_of};
 use phs_core::{
-    BondGraph, Element, ElementKind, Measure, ParameterViolation, PhsError, SignalBlock, SignalContext, SignalError,
-    Storage, StorageKind, StorageLaw, Variable,
+    BondGraph, Element, ElementId, ElementKind, Measure, ParameterViolation, PhsError, SignalBlock, SignalContext,
+    SignalError, Storage, StorageKind, StorageLaw, Variable,
 };
 
 use crate::dissipation::{Damper, ModulatedDamper};
+use crate::registry::{Build, FieldError, FieldReader, NONE, TypeDecl, opt, req};
 use crate::storage::{Mass, Spring};
 
 /// `H(δ) = ½ k max(0, δ)²`: a one-sided spring (`C¹`, piecewise quadratic).
@@ -330,4 +331,104 @@ impl HeadHandle {
     pub fn at(&self, instance: &str) -> HeadHandle {
         HeadHandle { momentum: at(instance, &self.momentum), neck: at(instance, &self.neck) }
     }
+}
+
+// ── model-file declarations (see `crate::registry`) ──
+
+/// The contacts and the head of model files (parts).
+pub(crate) const TYPES: &[TypeDecl] = &[
+    TypeDecl {
+        name: "contact",
+        summary: "unilateral contact, H = ½ k max(0, δ)², optional Hunt–Crossley damping c δ v while in contact (a part)",
+        fields: &[
+            req("stiffness", "N/m", "contact stiffness k (> 0)"),
+            req("gap", "m", "initial gap (δ(0) = −gap; a negative gap starts in contact, pre-loaded)"),
+            opt("damping", "N·s/m²", "0", "Hunt–Crossley coefficient c (≥ 0)"),
+            opt(
+                "between",
+                "",
+                "false",
+                "true: between two bodies (ports a and b); false: a body and the ground (port a)",
+            ),
+        ],
+        ports: &["a"],
+        inputs: NONE,
+        outputs: &["*"],
+        states: &["*"],
+        example: "stiffness = 1000.0\ngap = 0.1",
+        build: Build::Element(|r, g| build_contact(r, g, false)),
+    },
+    TypeDecl {
+        name: "rotational_contact",
+        summary: "unilateral rotational contact (a joint stop), as `contact` with angles and torques",
+        fields: &[
+            req("stiffness", "N·m/rad", "contact stiffness k (> 0)"),
+            req("gap", "rad", "initial gap (δ(0) = −gap; a negative gap starts in contact, pre-loaded)"),
+            opt("damping", "N·m·s/rad²", "0", "Hunt–Crossley coefficient c (≥ 0)"),
+            opt(
+                "between",
+                "",
+                "false",
+                "true: between two bodies (ports a and b); false: a body and the ground (port a)",
+            ),
+        ],
+        ports: &["a"],
+        inputs: NONE,
+        outputs: &["*"],
+        states: &["*"],
+        example: "stiffness = 5.0\ngap = 0.6",
+        build: Build::Element(|r, g| build_contact(r, g, true)),
+    },
+    TypeDecl {
+        name: "head",
+        summary: "a head: a mass on a neck spring and damper to the ground (a part with port `impact`)",
+        fields: &[
+            req("mass", "kg", "head mass m_h (> 0)"),
+            req("neck_stiffness", "N/m", "neck stiffness k_n (≥ 0)"),
+            req("neck_damping", "N·s/m", "neck damping b_n (≥ 0)"),
+        ],
+        ports: &["impact"],
+        inputs: NONE,
+        outputs: NONE,
+        states: &["mass.p", "neck.q"],
+        example: "mass = 4.0\nneck_stiffness = 500.0\nneck_damping = 30.0",
+        build: Build::Element(|r, g| {
+            let head = Head {
+                mass: FieldError::check_with("mass", r.num("mass")?, |v| {
+                    ParameterViolation::positive("head mass m_h [kg]", v)
+                })?,
+                neck_stiffness: FieldError::check_with("neck_stiffness", r.num("neck_stiffness")?, |v| {
+                    ParameterViolation::non_negative("neck stiffness k_n [N/m]", v)
+                })?,
+                neck_damping: FieldError::check_with("neck_damping", r.num("neck_damping")?, |v| {
+                    ParameterViolation::non_negative("neck damping b_n [N·s/m]", v)
+                })?,
+            };
+            Ok(g.add_subsystem(r.name(), head.graph()?)?)
+        }),
+    },
+];
+
+/// `contact` and `rotational_contact`: the model file's fields (`gap` is the negative initial
+/// penetration), checked as they are read.
+fn build_contact(r: &dyn FieldReader, g: &mut BondGraph, rotational: bool) -> Result<ElementId, FieldError> {
+    let between = r.flag("between").map_err(|_| {
+        FieldError::invalid("between", format!("`between` of '{}' must be true or false", r.name()))
+            .with_help("between = true: a contact between two bodies (ports a and b); false: with the ground")
+    })?;
+    let stiffness = FieldError::check_with("stiffness", r.num("stiffness")?, |v| {
+        ParameterViolation::positive("contact stiffness k", v)
+    })?;
+    let damping = match r.has("damping") {
+        true => FieldError::check_with("damping", r.num("damping")?, |v| {
+            ParameterViolation::non_negative("Hunt–Crossley damping c", v)
+        })?,
+        false => 0.0,
+    };
+    let gap = FieldError::check_with("gap", r.num("gap")?, |v| match v.is_finite() {
+        true => Ok(()),
+        false => Err(ParameterViolation::new("initial gap", v, "must be finite")),
+    })?;
+    let contact = UnilateralContact { stiffness, damping, initial_penetration: -gap, two_bodies: between, rotational };
+    Ok(g.add_subsystem(r.name(), contact.graph()?)?)
 }

@@ -16,6 +16,7 @@
 use std::fmt;
 use std::sync::Arc;
 
+use crate::registry::{Build, FieldError, NONE, ONE, TypeDecl, missing, req};
 use phs_core::{Element, ElementKind, IntoElement, ParameterViolation, ResistiveLaw, Resistor as CoreResistor};
 
 /// `e = r f`, the law behind every linear resistive element.
@@ -241,3 +242,102 @@ impl IntoElement for Friction {
         resistor(self, "friction")
     }
 }
+
+// ── model-file declarations (see `crate::registry`) ──
+
+/// The dissipators of model files.
+pub(crate) const TYPES: &[TypeDecl] = &[
+    TypeDecl {
+        name: "damper",
+        summary: "linear damper, F = b v (R element)",
+        fields: &[req("damping", "N·s/m", "damping b")],
+        ports: ONE,
+        inputs: NONE,
+        outputs: NONE,
+        states: NONE,
+        example: "damping = 1.0",
+        build: Build::Element(|r, g| Ok(g.add(r.name(), Damper::new(r.num("damping")?))?)),
+    },
+    TypeDecl {
+        name: "rotational_damper",
+        summary: "linear rotational damper, τ = b ω (R element)",
+        fields: &[req("damping", "N·m·s/rad", "damping b")],
+        ports: ONE,
+        inputs: NONE,
+        outputs: NONE,
+        states: NONE,
+        example: "damping = 1.0",
+        build: Build::Element(|r, g| Ok(g.add(r.name(), RotationalDamper::new(r.num("damping")?))?)),
+    },
+    TypeDecl {
+        name: "resistor",
+        summary: "resistor, u = R i (R element)",
+        fields: &[req("resistance", "Ω", "resistance R")],
+        ports: ONE,
+        inputs: NONE,
+        outputs: NONE,
+        states: NONE,
+        example: "resistance = 1.0",
+        build: Build::Element(|r, g| Ok(g.add(r.name(), Resistor::new(r.num("resistance")?))?)),
+    },
+    TypeDecl {
+        name: "quadratic_drag",
+        summary: "drag e = c f |f| (R element)",
+        fields: &[req("coefficient", "", "drag coefficient c (≥ 0)")],
+        ports: ONE,
+        inputs: NONE,
+        outputs: NONE,
+        states: NONE,
+        example: "coefficient = 0.5",
+        build: Build::Element(|r, g| Ok(g.add(r.name(), QuadraticDrag::new(r.num("coefficient")?))?)),
+    },
+    TypeDecl {
+        name: "modulated_damper",
+        summary: "damper whose coefficient is a signal, F = b(t) v, b ≥ 0 (MR element)",
+        fields: &[],
+        ports: ONE,
+        inputs: &["damping"],
+        outputs: NONE,
+        states: NONE,
+        example: "",
+        build: Build::Element(|r, g| Ok(g.add(r.name(), ModulatedDamper)?)),
+    },
+    TypeDecl {
+        name: "friction",
+        summary: "viscous plus smoothed Coulomb friction, F = b v + τ_c tanh(v / v_s) (passive R element)",
+        fields: &[
+            req("viscous", "N·s/m or N·m·s/rad", "viscous coefficient b (≥ 0)"),
+            req("coulomb", "N or N·m", "Coulomb level τ_c (≥ 0)"),
+            req("smoothing", "m/s or rad/s", "smoothing speed v_s (> 0)"),
+        ],
+        ports: ONE,
+        inputs: NONE,
+        outputs: NONE,
+        states: NONE,
+        example: "viscous = 0.005\ncoulomb = 0.01\nsmoothing = 0.01",
+        build: Build::Element(|r, g| {
+            let law = Friction::new(r.num("viscous")?, r.num("coulomb")?, r.num("smoothing")?);
+            // the law's own check, before the element is added: placed at the field it names
+            law.validate().map_err(FieldError::violation)?;
+            Ok(g.add(r.name(), law)?)
+        }),
+    },
+];
+
+/// The dissipator written as an expression (listed after the contacts).
+pub(crate) const EXPRESSION_TYPES: &[TypeDecl] = &[TypeDecl {
+    name: "dissipator",
+    summary: "resistive law written as an expression e(f) (passive when e·f ≥ 0)",
+    fields: &[req("e", "", "the effort as an expression of the flow f and the parameters")],
+    ports: ONE,
+    inputs: NONE,
+    outputs: NONE,
+    states: NONE,
+    example: "e = \"2*f\"",
+    build: Build::Element(|r, g| {
+        let e = r.text("e")?.ok_or_else(|| missing("e"))?;
+        let law = crate::expression::ExprResistor::new(&e, r.parameters())
+            .map_err(|error| FieldError::expression("e", None, &e, error))?;
+        Ok(g.add(r.name(), law)?)
+    }),
+}];

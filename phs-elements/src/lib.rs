@@ -55,23 +55,21 @@ pub mod dissipation;
 pub mod expression;
 pub mod profile;
 pub mod profile_schema;
+pub mod registry;
 pub mod sources;
 pub mod stateful;
 pub mod storage;
 pub mod two_ports;
 
-pub use blocks::{Constant, FnBlock, Gain, TimeSignal, Timed};
-pub use contact::{ContactHandle, ContactLaw, DampedContact, Head, HeadHandle, HuntCrossley, UnilateralContact};
+// Every element family's public items at the root: an element type added to its family's
+// file needs no line here.
+pub use blocks::*;
+pub use contact::*;
 pub use controllers::{DamperEnergy, EnergyTankController, ImpedanceController, TankParams};
-pub use dissipation::{
-    Damper, Friction, LinearLaw, ModulatedDamper, NonlinearResistor, QuadraticDrag, Resistor, RotationalDamper,
-};
+pub use dissipation::*;
 pub use expression::{ExprBlock, ExprError, ExprResistor, ExprStorage, Expression};
 pub use profile::Profile;
-pub use sources::{EffortSource, ExternalSource, FlowSource, ModulatedEffortSource, ModulatedFlowSource};
-pub use stateful::{HysteresisLatch, Integrator, LowPass, RateLimiter, SampleHold};
-pub use storage::{
-    Capacitor, Displacement, EnergyTank, HardeningSpring, Inductor, Inertia, Mass, NonlinearStorage, QuadraticLaw,
-    Spring, TorsionSpring,
-};
-pub use two_ports::{Gyrator, ModulatedGyrator, ModulatedTransformer, Transformer};
+pub use sources::*;
+pub use stateful::*;
+pub use storage::*;
+pub use two_ports::*;

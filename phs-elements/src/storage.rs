@@ -12,6 +12,7 @@
 //! | [`EnergyTank`] | C | `s` (√J) | `s²/2` | initial energy `≥ 0` (J) |
 //! | [`Displacement`] | C | `q` (m or rad) | `0` | none: a position sensor |
 //! | [`HardeningSpring`] | C | `q` (m) | `k q²/2 + a q⁴/4` | `k ≥ 0`, `a ≥ 0` |
+//! | [`PendulumGravity`] | C | `q` (rad) | `m g l (1 − cos q)` | `m ≥ 0`, `l ≥ 0`, `g` finite |
 //! | [`NonlinearStorage`] | C or I | any | a closure | checked by the user's `validate` |
 //!
 //! A C element sets the effort `e = H'(q)` on its bond and integrates the flow; an I element
@@ -21,7 +22,10 @@ use std::borrow::Cow;
 use std::fmt;
 use std::sync::Arc;
 
+use phs_core::{BondGraph, ElementId};
 use phs_core::{Element, ElementKind, IntoElement, ParameterViolation, Storage, StorageKind, StorageLaw};
+
+use crate::registry::{Build, FieldError, FieldReader, INITIAL, NONE, ONE, TypeDecl, missing, opt, req};
 
 /// `H = k x²/2`: the law behind every linear storage; `k` is a stiffness or an inverse
 /// mass/inertia/capacitance/inductance, and `param` the physical parameter it came from.
@@ -275,6 +279,73 @@ impl IntoElement for HardeningSpring {
     }
 }
 
+/// Gravity on a pendulum, `H = m g l (1 − cos q)` with `q` the angle from the downward
+/// vertical: a C element whose effort is the gravity torque `m g l sin q` (pair it with an
+/// [`Inertia`] `m l²` on a 1-junction for a pendulum). Bounded below (by 0 when `g ≥ 0`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PendulumGravity {
+    /// Bob mass `m` (kg).
+    pub mass: f64,
+    /// Length `l` from the pivot to the centre of mass (m).
+    pub length: f64,
+    /// Gravitational acceleration `g` (m/s²).
+    pub gravity: f64,
+    /// Initial angle (rad).
+    pub initial: f64,
+}
+
+impl PendulumGravity {
+    /// Gravity on mass `m` at distance `l`, with `g = 9.81` m/s², hanging down at rest.
+    pub fn new(mass: f64, length: f64) -> Self {
+        Self { mass, length, gravity: 9.81, initial: 0.0 }
+    }
+    /// Sets the gravitational acceleration.
+    pub fn with_gravity(mut self, g: f64) -> Self {
+        self.gravity = g;
+        self
+    }
+    /// Sets the initial angle.
+    pub fn with_initial(mut self, q0: f64) -> Self {
+        self.initial = q0;
+        self
+    }
+    fn weight_arm(&self) -> f64 {
+        self.mass * self.gravity * self.length
+    }
+}
+
+impl StorageLaw for PendulumGravity {
+    fn relocated(&self) -> Option<Arc<dyn StorageLaw>> {
+        Some(Arc::new(*self))
+    }
+    fn energy(&self, q: f64) -> f64 {
+        // 2 sin²(q/2) = 1 − cos q, without the cancellation near the bottom
+        let s = (0.5 * q).sin();
+        2.0 * self.weight_arm() * s * s
+    }
+    fn gradient(&self, q: f64) -> f64 {
+        self.weight_arm() * q.sin()
+    }
+    fn hessian(&self, q: f64) -> f64 {
+        self.weight_arm() * q.cos()
+    }
+    fn validate(&self) -> Result<(), ParameterViolation> {
+        ParameterViolation::non_negative("mass m [kg]", self.mass).map_err(|v| v.with_field("mass"))?;
+        ParameterViolation::non_negative("length l [m]", self.length).map_err(|v| v.with_field("length"))?;
+        ParameterViolation::finite("gravity g [m/s²]", self.gravity).map_err(|v| v.with_field("gravity"))
+    }
+    fn describe(&self) -> String {
+        format!("{}·{}·{}·(1 − cos q)", self.mass, self.gravity, self.length)
+    }
+}
+
+impl IntoElement for PendulumGravity {
+    fn into_element(self) -> Element {
+        let x0 = self.initial;
+        storage(StorageKind::C, self, "q", x0, "pendulum_gravity")
+    }
+}
+
 type ScalarFn = Arc<dyn Fn(f64) -> f64 + Send + Sync>;
 
 /// Storage with a user-supplied law: `H`, `H'` and `H''` as closures.
@@ -352,5 +423,174 @@ impl IntoElement for NonlinearStorage {
     fn into_element(self) -> Element {
         let (kind, state, x0) = (self.kind, self.state.clone(), self.initial);
         storage(kind, self, state, x0, "nonlinear_storage")
+    }
+}
+
+// ── model-file declarations (see `crate::registry`) ──
+
+macro_rules! storage_type {
+    ($name:literal, $summary:literal, $param:literal, $unit:literal, $doc:literal, $state:literal, $ty:ident) => {
+        TypeDecl {
+            name: $name,
+            summary: $summary,
+            fields: &[req($param, $unit, $doc), INITIAL],
+            ports: ONE,
+            inputs: NONE,
+            outputs: NONE,
+            states: &[$state],
+            example: concat!($param, " = 2.0"),
+            build: Build::Element(|r, g| {
+                Ok(g.add(r.name(), $ty::new(r.num($param)?).with_initial(r.num_or("initial", 0.0)?))?)
+            }),
+        }
+    };
+}
+
+/// The storages of model files.
+pub(crate) const TYPES: &[TypeDecl] = &[
+    storage_type!("mass", "point mass, H = p²/2m (I element)", "mass", "kg", "mass m", "p", Mass),
+    storage_type!("spring", "linear spring, H = k q²/2 (C element)", "stiffness", "N/m", "stiffness k", "q", Spring),
+    storage_type!(
+        "inertia",
+        "rotational inertia, H = p²/2J (I element)",
+        "inertia",
+        "kg·m²",
+        "inertia J",
+        "p",
+        Inertia
+    ),
+    storage_type!(
+        "torsion_spring",
+        "torsion spring, H = k q²/2 (C element)",
+        "stiffness",
+        "N·m/rad",
+        "stiffness k",
+        "q",
+        TorsionSpring
+    ),
+    storage_type!("capacitor", "capacitor, H = q²/2C (C element)", "capacitance", "F", "capacitance C", "q", Capacitor),
+    storage_type!("inductor", "inductor, H = p²/2L (I element)", "inductance", "H", "inductance L", "p", Inductor),
+    TypeDecl {
+        name: "tank",
+        summary: "energy tank, H = s²/2 (C element); starts holding `energy`",
+        fields: &[req("energy", "J", "initial energy")],
+        ports: ONE,
+        inputs: NONE,
+        outputs: NONE,
+        states: &["s"],
+        example: "energy = 1.0",
+        build: Build::Element(|r, g| Ok(g.add(r.name(), EnergyTank::new(r.num("energy")?))?)),
+    },
+    TypeDecl {
+        name: "displacement",
+        summary: "a zero-energy C element whose state integrates the flow (a position sensor)",
+        fields: &[INITIAL],
+        ports: ONE,
+        inputs: NONE,
+        outputs: NONE,
+        states: &["q"],
+        example: "",
+        build: Build::Element(|r, g| Ok(g.add(r.name(), Displacement::new(r.num_or("initial", 0.0)?))?)),
+    },
+    TypeDecl {
+        name: "hardening_spring",
+        summary: "spring H = k q²/2 + a q⁴/4",
+        fields: &[
+            req("stiffness", "N/m", "linear stiffness k"),
+            req("hardening", "N/m³", "cubic coefficient a"),
+            INITIAL,
+        ],
+        ports: ONE,
+        inputs: NONE,
+        outputs: NONE,
+        states: &["q"],
+        example: "stiffness = 1.0\nhardening = 10.0",
+        build: Build::Element(|r, g| {
+            let law = HardeningSpring::new(r.num("stiffness")?, r.num("hardening")?);
+            Ok(g.add(r.name(), law.with_initial(r.num_or("initial", 0.0)?))?)
+        }),
+    },
+    TypeDecl {
+        name: "pendulum_gravity",
+        summary: "gravity on a pendulum, H = m g l (1 − cos q), q from the downward vertical (C element)",
+        fields: &[
+            req("mass", "kg", "bob mass m"),
+            req("length", "m", "length l to the centre of mass"),
+            opt("gravity", "m/s²", "9.81", "gravitational acceleration g"),
+            INITIAL,
+        ],
+        ports: ONE,
+        inputs: NONE,
+        outputs: NONE,
+        states: &["q"],
+        example: "mass = 2.0\nlength = 0.5",
+        build: Build::Element(|r, g| {
+            let law = PendulumGravity::new(r.num("mass")?, r.num("length")?).with_gravity(r.num_or("gravity", 9.81)?);
+            Ok(g.add(r.name(), law.with_initial(r.num_or("initial", 0.0)?))?)
+        }),
+    },
+    TypeDecl {
+        name: "storage",
+        summary: "storage with an energy written as an expression, differentiated automatically",
+        fields: &[
+            req("kind", "", "\"c\" (state q, effort = ∂H/∂q) or \"i\" (state p, flow = ∂H/∂p)"),
+            req("H", "J", "the energy as an expression of the state and the parameters"),
+            opt("state", "", "q for c, p for i", "the state's name in expressions and columns"),
+            INITIAL,
+        ],
+        ports: ONE,
+        inputs: NONE,
+        outputs: NONE,
+        states: &["q or p (or `state`)"],
+        example: "kind = \"c\"\nH = \"0.5*q^2\"",
+        build: Build::Element(build_expression_storage),
+    },
+];
+
+/// `storage`: an energy written as an expression of the state.
+fn build_expression_storage(r: &dyn FieldReader, g: &mut BondGraph) -> Result<ElementId, FieldError> {
+    let kind = match r.text("kind")?.as_deref() {
+        Some("c") | Some("C") => StorageKind::C,
+        Some("i") | Some("I") => StorageKind::I,
+        Some(o) => return Err(FieldError::invalid("kind", format!("kind must be \"c\" or \"i\", not '{o}'"))),
+        None => return Err(missing("kind")),
+    };
+    let state = r.text("state")?.unwrap_or_else(|| if kind == StorageKind::C { "q".into() } else { "p".into() });
+    let h = r.text("H")?.ok_or_else(|| missing("H"))?;
+    let law = crate::expression::ExprStorage::new(kind, &state, &h, r.parameters())
+        .map_err(|error| FieldError::expression("H", None, &h, error))?;
+    Ok(g.add(r.name(), law.with_initial(r.num_or("initial", 0.0)?))?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pendulum_gravity_is_m_g_l_one_minus_cos_with_its_derivatives() {
+        let p = PendulumGravity::new(2.0, 0.5);
+        let mgl = 2.0 * 9.81 * 0.5;
+        for q in [-3.0, -1.0, -1e-4, 0.0, 0.3, 1.0, std::f64::consts::PI, 5.0] {
+            let h = p.energy(q);
+            assert!((h - mgl * (1.0 - f64::cos(q))).abs() <= 1e-14 * mgl, "H({q}) = {h}");
+            assert!(h >= 0.0, "bounded below by 0: H({q}) = {h}");
+            let d = 1e-6;
+            let fd = (p.energy(q + d) - p.energy(q - d)) / (2.0 * d);
+            assert!((p.gradient(q) - fd).abs() < 1e-8, "∂H/∂q at {q}: {} against {fd}", p.gradient(q));
+            let fd2 = (p.gradient(q + d) - p.gradient(q - d)) / (2.0 * d);
+            assert!((p.hessian(q) - fd2).abs() < 1e-8, "∂²H/∂q² at {q}: {} against {fd2}", p.hessian(q));
+        }
+        assert!((p.energy(std::f64::consts::PI) - 2.0 * mgl).abs() < 1e-13);
+        // near the bottom the half-angle form keeps every digit: H ≈ m g l q²/2
+        assert!((p.energy(1e-9) / (0.5 * mgl * 1e-18) - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn pendulum_gravity_refuses_a_negative_mass_or_length_and_a_non_finite_g() {
+        assert_eq!(PendulumGravity::new(-1.0, 1.0).validate().unwrap_err().field.as_deref(), Some("mass"));
+        assert_eq!(PendulumGravity::new(1.0, -1.0).validate().unwrap_err().field.as_deref(), Some("length"));
+        let v = PendulumGravity::new(1.0, 1.0).with_gravity(f64::NAN).validate().unwrap_err();
+        assert_eq!(v.field.as_deref(), Some("gravity"));
+        assert!(PendulumGravity::new(1.0, 1.0).with_gravity(0.0).validate().is_ok());
     }
 }

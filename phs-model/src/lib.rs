@@ -70,7 +70,7 @@
 //!
 //! Every mistake is reported as a [`Diagnostic`] with the file, line and column, the line itself
 //! and what to do. The element types, their fields, ports and signals are declared once in
-//! [`TYPES`] (`phs types` prints them).
+//! [`types`] (`phs types` prints them), beside each element in `phs_elements::registry`.
 //!
 //! No input makes this layer panic, hang or exhaust memory: files are regular files of at most
 //! [`MAX_MODEL_BYTES`], each subsystem file is read and parsed once per load and shared,
@@ -108,7 +108,7 @@ pub use build::MAX_ELEMENTS;
 pub use diag::{Diagnostic, MAX_CANDIDATES, MAX_SUGGESTED_LEN, did_you_mean, nearest};
 pub use fields::FieldMap;
 pub use source::MAX_MODEL_BYTES;
-pub use types::{FieldDecl, TYPES, TypeDecl};
+pub use types::{FieldDecl, TypeDecl};
 
 /// A field value.
 #[derive(Debug, Clone, PartialEq)]

@@ -36,6 +36,7 @@ use phs_core::{BondGraph, Measure, PhsError, SignalBlock, SignalContext, SignalE
 use super::handle::{PartGraph, TankHandle, TankLawSignals, signal_of, state_of};
 use crate::dissipation::ModulatedDamper;
 use crate::profile::Profile;
+use crate::registry::{Build, FieldError, FieldReader, NONE, TypeDecl, opt, profile, req};
 use crate::stateful::HysteresisLatch;
 use crate::storage::{Displacement, EnergyTank};
 use crate::two_ports::ModulatedTransformer;
@@ -372,4 +373,66 @@ impl EnergyTankController {
         };
         Ok(PartGraph { graph: g, handle })
     }
+}
+
+// ── model-file declarations (see `crate::registry`) ──
+
+/// The energy-tank controller part of model files.
+pub(crate) const TYPES: &[TypeDecl] = &[TypeDecl {
+    name: "energy_tank_controller",
+    summary: "the paper's energy- and power-limited impedance controller as one part (Tadele et al. 2014)",
+    fields: &[
+        req("stiffness", "N/m or N·m/rad", "nominal stiffness k_co"),
+        req("damping", "N·s/m or N·m·s/rad", "nominal damping b_o"),
+        req("energy_limit", "J", "E_max on E_tot = ½ k_c x_e² + ½ m ẋ²"),
+        req("power_limit", "W", "P_cmax on P_c = F_c ẋ"),
+        req("epsilon", "J", "empty-tank threshold ε"),
+        req("initial_tank_energy", "J", "H_tank(0), > ε"),
+        opt("tank_upper_bound", "J", "none", "no power flows into a tank holding this much"),
+        opt("damper", "", "\"returned\"", "\"returned\" (to the tank, the paper's eq. 12) or \"lost\""),
+        opt("gate_hysteresis", "J", "0", "hysteresis of the empty-tank gate"),
+        opt("gate_width", "J", "0", "width of a smooth gate (0: the paper's hard gate)"),
+        req("plant_inertia", "kg or kg·m²", "the plant's m used in E_tot"),
+        opt("initial_position", "m or rad", "0", "the plant's initial position"),
+        profile("reference", "m or rad"),
+    ],
+    ports: &["plant"],
+    inputs: NONE,
+    outputs: &["*"],
+    states: &["position.q", "tank.s"],
+    example: "stiffness = 100.0\ndamping = 20.0\nenergy_limit = 6.0\npower_limit = 4.0\nepsilon = 0.01\n\
+                  initial_tank_energy = 6.0\nplant_inertia = 1.0\nreference = 1.0",
+    build: Build::Element(build_tank_controller),
+}];
+
+/// `energy_tank_controller`: the part from its parameters; a parameter it refuses is placed at
+/// the field it came from.
+fn build_tank_controller(r: &dyn FieldReader, g: &mut BondGraph) -> Result<phs_core::ElementId, FieldError> {
+    let damper = match r.text("damper")?.as_deref() {
+        None | Some("returned") => DamperEnergy::ReturnedToTank,
+        Some("lost") => DamperEnergy::Lost,
+        Some(o) => {
+            return Err(FieldError::invalid("damper", format!("damper must be \"returned\" or \"lost\", not '{o}'")));
+        }
+    };
+    let p = TankParams {
+        stiffness: r.num("stiffness")?,
+        damping: r.num("damping")?,
+        energy_limit: r.num("energy_limit")?,
+        power_limit: r.num("power_limit")?,
+        epsilon: r.num("epsilon")?,
+        initial_tank_energy: r.num("initial_tank_energy")?,
+        tank_upper_bound: r.opt_num("tank_upper_bound")?,
+        damper,
+        gate_hysteresis: r.num_or("gate_hysteresis", 0.0)?,
+        gate_width: r.num_or("gate_width", 0.0)?,
+        plant_inertia: r.num("plant_inertia")?,
+        initial_position: r.num_or("initial_position", 0.0)?,
+        reference: r.profile("reference")?,
+    };
+    let sub = EnergyTankController::new(p).graph().map_err(|e| match e {
+        e @ PhsError::NonPhysicalParameter { .. } => FieldError::Part(Box::new(e)),
+        e => FieldError::Graph(Box::new(e)),
+    })?;
+    Ok(g.add_subsystem(r.name(), sub)?)
 }

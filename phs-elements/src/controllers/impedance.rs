@@ -7,6 +7,7 @@ use phs_core::{BondGraph, Measure, PhsError, SignalBlock, SignalContext, SignalE
 use super::handle::{ImpedanceHandle, PartGraph, signal_of, state_of};
 use crate::controllers::TankParams;
 use crate::profile::Profile;
+use crate::registry::{Build, FieldError, NONE, TypeDecl, opt, profile, req};
 use crate::sources::ModulatedEffortSource;
 use crate::storage::Displacement;
 
@@ -105,3 +106,37 @@ impl ImpedanceController {
         Ok(PartGraph { graph: g, handle })
     }
 }
+
+// ── model-file declarations (see `crate::registry`) ──
+
+/// The constant impedance controller part of model files.
+pub(crate) const TYPES: &[TypeDecl] = &[TypeDecl {
+    name: "impedance_controller",
+    summary: "constant-parameter impedance controller F = k (x_d − x) − b ẋ as one part",
+    fields: &[
+        req("stiffness", "N/m or N·m/rad", "stiffness k"),
+        req("damping", "N·s/m or N·m·s/rad", "damping b"),
+        profile("reference", "m or rad"),
+        opt("initial_position", "m or rad", "0", "the plant's initial position"),
+    ],
+    ports: &["plant"],
+    inputs: NONE,
+    outputs: &["*"],
+    states: &["position.q"],
+    example: "stiffness = 100.0\ndamping = 20.0\nreference = 1.0",
+    build: Build::Element(|r, g| {
+        // the controller itself takes any gains; an active law is not a model value
+        let gain = |key: &str, what: &str| {
+            FieldError::check_with(key, r.num(key)?, |v| phs_core::ParameterViolation::non_negative(what, v))
+        };
+        let c = ImpedanceController {
+            law: ImpedanceLaw {
+                stiffness: gain("stiffness", "stiffness k [N/m]")?,
+                damping: gain("damping", "damping b [N·s/m]")?,
+                reference: r.profile("reference")?,
+            },
+            initial_position: r.num_or("initial_position", 0.0)?,
+        };
+        Ok(g.add_subsystem(r.name(), c.graph()?)?)
+    }),
+}];

@@ -15,9 +15,9 @@
 //! plant's velocity junction (power flows from the plant into the controller's port), and work
 //! for translational (m, N, m/s) and rotational (rad, N·m, rad/s) plants alike.
 
-mod energy_tank;
+pub(crate) mod energy_tank;
 pub(crate) mod handle;
-mod impedance;
+pub(crate) mod impedance;
 
 pub use energy_tank::{DamperEnergy, EnergyTankController, LAW_OUTPUTS, TankDriver, TankLaw, TankParams};
 pub use handle::{ImpedanceHandle, PartGraph, TankHandle, TankLawSignals};

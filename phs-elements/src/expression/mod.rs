@@ -79,6 +79,55 @@ mod eval;
 mod laws;
 mod node;
 mod parse;
+// ── model-file declarations (see `crate::registry`) ──
+
+/// The expression block of model files.
+pub(crate) const TYPES: &[TypeDecl] = &[TypeDecl {
+    name: "expression_block",
+    summary: "signal block: outputs (and local definitions) as expressions of its inputs, t and the parameters",
+    fields: &[
+        opt("inputs", "", "none", "input names: inputs = [\"x\", \"v\"]"),
+        req("outputs", "", "outputs = { F = \"k*(x_d - x)\" }, in order; later ones may use earlier ones"),
+        opt("locals", "", "none", "local definitions, in order: locals = { x_e = \"x_d - x\" }"),
+        MODE,
+        RATE,
+    ],
+    ports: NONE,
+    inputs: &["*"],
+    outputs: &["*"],
+    states: NONE,
+    example: "inputs = [\"x\"]\noutputs = { y = \"2*x\" }",
+    build: Build::Element(build_expression_block),
+}];
+
+/// `expression_block`: outputs (and locals) as expressions, in the order they are written.
+fn build_expression_block(r: &dyn FieldReader, g: &mut BondGraph) -> Result<ElementId, FieldError> {
+    let inputs =
+        r.names("inputs").map_err(|_| FieldError::invalid("inputs", "inputs are names: inputs = [\"x\", \"v\"]"))?;
+    if !r.has("outputs") {
+        return Err(FieldError::invalid(
+            "outputs",
+            format!("'{}' needs outputs = {{ name = \"expression\", … }}", r.name()),
+        )
+        .with_help("e.g. outputs = { F = \"k*(x_d - x) - b*v\" }; the inputs, t and the parameters are known"));
+    }
+    let outputs = r.definitions("outputs")?;
+    let locals = if r.has("locals") { r.definitions("locals")? } else { Vec::new() };
+    let locs: Vec<(&str, &str)> = locals.iter().map(|d| (d.name.as_str(), d.text.as_str())).collect();
+    let outs: Vec<(&str, &str)> = outputs.iter().map(|d| (d.name.as_str(), d.text.as_str())).collect();
+    let ins: Vec<&str> = inputs.iter().map(String::as_str).collect();
+    let block = ExprBlock::with_locals(&ins, &locs, &outs, r.parameters()).map_err(|error| {
+        // the definition the error is in: its own expression, placed in the source
+        let def = error.definition.as_deref().and_then(|d| locals.iter().chain(&outputs).find(|x| x.name == d));
+        match def {
+            Some(d) if d.text == error.source => FieldError::expression("outputs", Some(d.clone()), &d.text, error),
+            Some(d) => FieldError::At { key: "outputs".into(), span: Some(d.span.clone()), message: error.message },
+            None => FieldError::At { key: "inputs".into(), span: None, message: error.message },
+        }
+    })?;
+    add_timed(g, r.name(), block, r.timing()?)
+}
+
 #[cfg(test)]
 mod tests;
 
@@ -87,6 +136,9 @@ pub use laws::{ExprResistor, ExprStorage};
 
 use node::Node;
 use parse::{Parser, Scope};
+use phs_core::{BondGraph, ElementId};
+
+use crate::registry::{Build, FieldError, FieldReader, MODE, NONE, RATE, TypeDecl, add_timed, opt, req};
 
 /// Longest expression (operations after constant folding) that evaluates on the stack.
 pub const MAX_OPERATIONS: usize = 256;

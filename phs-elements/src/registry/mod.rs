@@ -1,0 +1,69 @@
+//! The element types of model files, each declared once, beside its element: its fields (unit,
+//! default, meaning), power ports, signal inputs and outputs, states, an example, and a
+//! constructor that reads its fields ([`FieldReader`]) and adds it to a graph.
+//!
+//! The model-file reader (`phs-model`) looks a type up here ([`find`]), checks the element's
+//! fields against its declaration, calls its constructor and places any [`FieldError`] in the
+//! file; `phs types` prints [`describe`]; the book's element reference is generated from
+//! [`all`]. A test builds one element of every type from its `example` and checks that the
+//! ports, signals and states the declaration lists are what the element has.
+//!
+//! # Adding an element type
+//!
+//! In the file of its family (say `storage.rs` for a new storage), next to the element: a
+//! [`TypeDecl`] in that file's `TYPES` list, and its constructor, which reads the fields and
+//! lets the element check its own parameters:
+//!
+//! ```ignore
+//! TypeDecl {
+//!     name: "softening_spring",
+//!     summary: "spring H = k q²/2 − a q⁴/4",
+//!     fields: &[req("stiffness", "N/m", "stiffness k"), req("softening", "N/m³", "a"), INITIAL],
+//!     ports: ONE, inputs: NONE, outputs: NONE, states: &["q"],
+//!     example: "stiffness = 1.0\nsoftening = 0.1",
+//!     build: Build::Element(|r, g| {
+//!         let law = SofteningSpring::new(r.num("stiffness")?, r.num("softening")?);
+//!         Ok(g.add(r.name(), law.with_initial(r.num_or("initial", 0.0)?))?)
+//!     }),
+//! },
+//! ```
+//!
+//! Nothing else changes: the reader, `phs types`, the book's reference and the type test pick
+//! it up from the list. A new family file adds its list to [`FAMILIES`].
+
+mod decl;
+mod reader;
+mod structure;
+
+pub use decl::{Build, Constructor, FieldDecl, TypeDecl, describe};
+pub(crate) use decl::{INITIAL, MODE, NONE, ONE, RATE, TWO, VALUE, opt, profile, req};
+pub use reader::{Definition, ExpressionFieldError, FieldError, FieldReader, SHOWN_CHARS, shown};
+pub(crate) use reader::{add_timed, missing};
+
+/// The families of element types, in the order `phs types` lists them.
+pub static FAMILIES: &[&[TypeDecl]] = &[
+    structure::JUNCTIONS,
+    crate::storage::TYPES,
+    crate::dissipation::TYPES,
+    crate::contact::TYPES,
+    crate::dissipation::EXPRESSION_TYPES,
+    crate::two_ports::TYPES,
+    crate::sources::TYPES,
+    crate::blocks::TYPES,
+    structure::SIGNAL_PORTS,
+    crate::expression::TYPES,
+    crate::stateful::TYPES,
+    crate::controllers::energy_tank::TYPES,
+    crate::controllers::impedance::TYPES,
+    structure::MODEL,
+];
+
+/// Every element type, in the order `phs types` lists them.
+pub fn all() -> impl Iterator<Item = &'static TypeDecl> {
+    FAMILIES.iter().flat_map(|f| f.iter())
+}
+
+/// The declaration of type `name`.
+pub fn find(name: &str) -> Option<&'static TypeDecl> {
+    all().find(|t| t.name == name)
+}

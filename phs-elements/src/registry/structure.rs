@@ -1,0 +1,122 @@
+//! The types that are the graph's own structure rather than library elements: junctions, a
+//! part's power and signal ports, and the two a model file builds itself (an instance of a
+//! part it defines, a PHS written as matrices).
+
+use phs_core::Variable;
+
+use super::decl::{Build, NONE, ONE, TypeDecl, VALUE, opt, req};
+use super::reader::{FieldError, FieldReader};
+
+/// The junctions and a part's power port.
+pub(crate) const JUNCTIONS: &[TypeDecl] = &[
+    TypeDecl {
+        name: "0",
+        summary: "0-junction: common effort, the flows sum to zero",
+        fields: &[],
+        ports: &["(any)"],
+        inputs: NONE,
+        outputs: NONE,
+        states: NONE,
+        example: "",
+        build: Build::Element(|r, g| Ok(g.add_zero(r.name())?)),
+    },
+    TypeDecl {
+        name: "1",
+        summary: "1-junction: common flow, the efforts sum to zero",
+        fields: &[],
+        ports: &["(any)"],
+        inputs: NONE,
+        outputs: NONE,
+        states: NONE,
+        example: "",
+        build: Build::Element(|r, g| Ok(g.add_one(r.name())?)),
+    },
+    TypeDecl {
+        name: "port",
+        summary: "a power port of a part; compiled alone, an open input",
+        fields: &[opt(
+            "variable",
+            "",
+            "\"effort\"",
+            "the input it takes when the model is compiled alone: \"effort\" or \"flow\"",
+        )],
+        ports: ONE,
+        inputs: NONE,
+        outputs: NONE,
+        states: NONE,
+        example: "",
+        build: Build::Element(|r, g| Ok(g.add_port(r.name(), port_variable(r)?)?)),
+    },
+];
+
+/// A part's signal ports.
+pub(crate) const SIGNAL_PORTS: &[TypeDecl] = &[
+    TypeDecl {
+        name: "signal_input",
+        summary: "a signal input of a part (links inside read it by its name alone)",
+        fields: &[opt("default", "", "0", "the value it reads when nothing feeds it (the part run on its own)")],
+        ports: NONE,
+        inputs: NONE,
+        outputs: VALUE,
+        states: NONE,
+        example: "",
+        build: Build::Element(|r, g| Ok(g.add_signal_input(r.name(), r.num_or("default", 0.0)?)?)),
+    },
+    TypeDecl {
+        name: "signal_output",
+        summary: "a signal output of a part (link an inner signal to it by its name alone)",
+        fields: &[],
+        ports: NONE,
+        inputs: VALUE,
+        outputs: VALUE,
+        states: NONE,
+        example: "",
+        build: Build::Element(|r, g| Ok(g.add_signal_output(r.name())?)),
+    },
+];
+
+/// The types a model file builds itself.
+pub(crate) const MODEL: &[TypeDecl] = &[
+    TypeDecl {
+        name: "subsystem",
+        summary: "an instance of a part defined by a [[subsystem]] (inline or from a file)",
+        fields: &[
+            req("of", "", "the name of the [[subsystem]] definition"),
+            opt("params", "", "the part's defaults", "params = { k = 3.5, E = \"E_parent\" }: numbers or parameters"),
+        ],
+        ports: &["*"],
+        inputs: &["*"],
+        outputs: &["*"],
+        states: &["*"],
+        example: "",
+        build: Build::Subsystem,
+    },
+    TypeDecl {
+        name: "phs",
+        summary: "a port-Hamiltonian system written directly: ẋ = (J − R) Q x + G u, y = Gᵀ Q x",
+        fields: &[
+            req("states", "", "state names: states = [\"q\", \"p\"]"),
+            req("Q", "", "the energy matrix, H = xᵀQx/2 (symmetric, ⪰ 0)"),
+            req("J", "", "the skew interconnection matrix"),
+            opt("R", "", "zero", "the dissipation matrix (symmetric, ⪰ 0)"),
+            req("ports", "", "ports = [{ name, variable = \"effort\"|\"flow\", g = [column of G] }]"),
+            opt("initial", "", "zeros", "initial state"),
+        ],
+        ports: &["*"],
+        inputs: NONE,
+        outputs: NONE,
+        states: &["*"],
+        example: "states = [\"q\", \"p\"]\nQ = [[1.0, 0.0], [0.0, 1.0]]\nJ = [[0.0, 1.0], [-1.0, 0.0]]\n\
+                  ports = [{ name = \"u\", variable = \"effort\", g = [0.0, 1.0] }]",
+        build: Build::Direct,
+    },
+];
+
+/// A port's `variable`: the input it takes when its part is compiled alone.
+fn port_variable(r: &dyn FieldReader) -> Result<Variable, FieldError> {
+    match r.text("variable")?.as_deref() {
+        Some("effort") | None => Ok(Variable::Effort),
+        Some("flow") => Ok(Variable::Flow),
+        Some(o) => Err(FieldError::invalid("variable", format!("variable must be \"effort\" or \"flow\", not '{o}'"))),
+    }
+}

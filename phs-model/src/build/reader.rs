@@ -1,0 +1,359 @@
+//! An element's fields as a model file gives them ([`Fields`]), read by its type's constructor
+//! through [`FieldReader`] ([`Reader`]), and every [`FieldError`] placed in the file
+//! ([`Reader::place`]): the one place where a rejected field becomes a located diagnostic.
+
+use std::cell::RefCell;
+use std::collections::BTreeMap;
+
+use phs_core::{BlockTiming, PhsError};
+use phs_elements::ExprError;
+use phs_elements::registry::{Definition, FieldError, FieldReader};
+use phs_solvers::SignalMode;
+
+use super::{change_help, located, parameter_span};
+use crate::diag::{Diagnostic, nearest, short, short_list};
+use crate::types::TypeDecl;
+use crate::{ElementDef, Model, Value};
+
+/// An element's fields as the model file gives them, with the parameter scope they are read in.
+pub(crate) struct Fields<'a> {
+    pub(crate) model: &'a Model,
+    pub(crate) el: &'a ElementDef,
+    pub(crate) params: &'a BTreeMap<String, f64>,
+}
+
+impl Fields<'_> {
+    pub(crate) fn span(&self, key: &str) -> std::ops::Range<usize> {
+        self.el.spans.fields.get(key).cloned().unwrap_or(self.el.spans.name.clone())
+    }
+
+    pub(crate) fn get(&self, key: &str) -> Option<&Value> {
+        self.el.fields.get(key)
+    }
+
+    pub(crate) fn missing(&self, key: &str) -> Diagnostic {
+        self.model
+            .diag(&self.el.spans.name, format!("element '{}' of type {} needs `{key}`", self.el.name, self.el.kind))
+            .help(format!("add {key} = … to the element"))
+    }
+
+    pub(crate) fn number_of(&self, key: &str, v: &Value) -> Result<f64, Diagnostic> {
+        match v {
+            Value::Number(x) => Ok(*x),
+            Value::Text(p) => self.params.get(p).copied().ok_or_else(|| {
+                let d = self.model.diag(
+                    &self.span(key),
+                    format!("unknown parameter '{}' in `{key}` of '{}'", short(p), self.el.name),
+                );
+                if p.trim().parse::<f64>().is_ok() {
+                    // `stiffness = "80"`: a number in quotes is a string, which names a parameter
+                    return d.help(format!("a number in quotes is text; write it without them: {key} = {}", p.trim()));
+                }
+                match nearest(p, self.params.keys().map(String::as_str)) {
+                    Some(n) => d.help(format!("did you mean '{n}'? (parameters: {})", self.param_list())),
+                    None => d.help(format!("define it under [parameters] (parameters: {})", self.param_list())),
+                }
+            }),
+            _ => Err(self
+                .model
+                .diag(&self.span(key), format!("`{key}` of '{}' must be a number or a parameter name", self.el.name))),
+        }
+    }
+
+    pub(crate) fn param_list(&self) -> String {
+        if self.params.is_empty() { "none".into() } else { short_list(self.params.keys().map(String::as_str), 20) }
+    }
+
+    pub(crate) fn num(&self, key: &str) -> Result<f64, Diagnostic> {
+        let v = self.get(key).ok_or_else(|| self.missing(key))?;
+        self.number_of(key, v)
+    }
+
+    /// An inline table of expressions (`outputs = { F = "…" }`) as (name, text, span of the
+    /// text), in the file's order (for a model built in Rust: the table's, sorted, order).
+    pub(crate) fn definitions(&self, key: &str) -> Result<Vec<(String, String, std::ops::Range<usize>)>, Diagnostic> {
+        let Some(Value::Table(t)) = self.get(key) else {
+            return Err(self.model.diag(
+                &self.span(key),
+                format!("`{key}` of '{}' must be a table: {key} = {{ name = \"expression\", … }}", self.el.name),
+            ));
+        };
+        let order: Vec<(String, std::ops::Range<usize>)> = match self.el.spans.tables.get(key) {
+            Some(o) if o.len() == t.len() => o.clone(),
+            _ => t.keys().map(|k| (k.clone(), self.span(key))).collect(),
+        };
+        let mut defs = Vec::with_capacity(order.len());
+        for (name, span) in order {
+            match t.get(&name) {
+                Some(Value::Text(e)) => defs.push((name, e.clone(), span)),
+                _ => {
+                    return Err(self.model.diag(
+                        &span,
+                        format!(
+                            "{} '{name}' of '{}' must be an expression string",
+                            key.trim_end_matches('s'),
+                            self.el.name
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(defs)
+    }
+
+    /// A block's own `mode` ("continuous" | "sampled") and `rate` (Hz): a rate alone means
+    /// sampled; neither means the run's default. A rate given by a parameter whose value is 0
+    /// (`rate = "law_rate"` with `law_rate = 0`) means continuous, so that a part can leave the
+    /// choice to each instance (`params = { law_rate = 100.0 }`); a literal `rate = 0` is an
+    /// error.
+    pub(crate) fn timing(&self) -> Result<BlockTiming, Diagnostic> {
+        let rate = match self.get("rate") {
+            None => None,
+            Some(v) => {
+                let r = self.number_of("rate", v)?;
+                if r == 0.0
+                    && matches!(v, Value::Text(_))
+                    && self.el.kind != "sample_hold"
+                    && self.text("mode")?.is_none()
+                {
+                    return Ok(BlockTiming::Continuous);
+                }
+                if !(r > 0.0 && r.is_finite()) {
+                    return Err(self.model.diag(
+                        &self.span("rate"),
+                        format!("rate = {r:?} of '{}': must be finite and > 0 (Hz)", self.el.name),
+                    ));
+                }
+                Some(r)
+            }
+        };
+        let mode = self.text("mode")?.map(|m| m.parse::<SignalMode>().map_err(|_| m)).transpose();
+        match (mode, rate) {
+            (Ok(None), None) => Ok(BlockTiming::Default),
+            (Ok(None | Some(SignalMode::Sampled { .. })), Some(rate)) => Ok(BlockTiming::Sampled { rate }),
+            (Ok(Some(SignalMode::Continuous)), None) => Ok(BlockTiming::Continuous),
+            (Ok(Some(SignalMode::Continuous)), Some(_)) => Err(self
+                .model
+                .diag(
+                    &self.span("rate"),
+                    format!("'{}' is continuous: a rate applies to mode = \"sampled\"", self.el.name),
+                )
+                .help("remove rate, or write mode = \"sampled\"")),
+            (Ok(Some(SignalMode::Sampled { .. })), None) => Err(self
+                .model
+                .diag(&self.span("mode"), format!("'{}' is sampled but has no rate", self.el.name))
+                .help("add rate = HZ (its period must be a whole number of steps dt)")),
+            (Err(other), _) => Err(self
+                .model
+                .diag(&self.span("mode"), format!("unknown mode '{}' for block '{}'", short(&other), self.el.name))
+                .help(format!(
+                    "{}mode is \"continuous\" or \"sampled\" (with rate = HZ); without it the block follows \
+                     [simulation]",
+                    nearest(&other, SignalMode::NAMES).map_or(String::new(), |n| format!("did you mean '{n}'? "))
+                ))),
+        }
+    }
+
+    /// `enable = true|false`.
+    pub(crate) fn flag(&self, key: &str) -> Result<bool, Diagnostic> {
+        match self.get(key) {
+            None => Ok(false),
+            Some(Value::Bool(b)) => Ok(*b),
+            Some(_) => {
+                Err(self.model.diag(&self.span(key), format!("`{key}` of '{}' must be true or false", self.el.name)))
+            }
+        }
+    }
+
+    pub(crate) fn text(&self, key: &str) -> Result<Option<String>, Diagnostic> {
+        match self.get(key) {
+            None => Ok(None),
+            Some(Value::Text(s)) => Ok(Some(s.clone())),
+            Some(_) => Err(self.model.diag(&self.span(key), format!("`{key}` of '{}' must be a string", self.el.name))),
+        }
+    }
+
+    /// Fails on fields the type does not have (before anything is built, so that a
+    /// misspelled field is reported as such rather than as a missing one).
+    pub(crate) fn check_fields(&self, decl: &TypeDecl) -> Result<(), Diagnostic> {
+        for k in self.el.fields.keys() {
+            if decl.field(k).is_none() {
+                let names = decl.field_names();
+                let d = self.model.diag(
+                    &self.span(k),
+                    format!("unknown field `{}` for an element of type {}", short(k), self.el.kind),
+                );
+                return Err(match nearest(k, names.iter().copied()) {
+                    Some(n) => {
+                        d.help(format!("did you mean `{n}`? (fields of {}: {})", self.el.kind, names.join(", ")))
+                    }
+                    None if names.is_empty() => d.help(format!("elements of type {} take no fields", self.el.kind)),
+                    None => d.help(format!("fields of {}: {}", self.el.kind, names.join(", "))),
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// [`Fields`] as a [`FieldReader`]: a value that cannot be read is reported here, kept, and
+/// given back by [`place`](Self::place) when the constructor returns
+/// [`FieldError::Reported`].
+pub(crate) struct Reader<'a> {
+    f: Fields<'a>,
+    reported: RefCell<Option<Diagnostic>>,
+}
+
+impl<'a> Reader<'a> {
+    pub(crate) fn new(f: Fields<'a>) -> Self {
+        Self { f, reported: RefCell::new(None) }
+    }
+
+    /// Keeps the diagnostic of a value that could not be read.
+    fn keep<T>(&self, r: Result<T, Diagnostic>) -> Result<T, FieldError> {
+        r.map_err(|d| {
+            *self.reported.borrow_mut() = Some(d);
+            FieldError::Reported
+        })
+    }
+
+    /// The diagnostic of `e`, at the field (or the expression, the definition, the element) it
+    /// concerns.
+    pub(crate) fn place(&self, e: FieldError) -> Diagnostic {
+        let Fields { model, el, .. } = self.f;
+        let f = &self.f;
+        match e {
+            FieldError::Reported => self
+                .reported
+                .borrow_mut()
+                .take()
+                .unwrap_or_else(|| model.diag(&el.spans.name, format!("element '{}' could not be built", el.name))),
+            FieldError::Missing { key } => f.missing(&key),
+            FieldError::Invalid { key, message, help } => {
+                let d = model.diag(&f.span(&key), message);
+                match help {
+                    Some(h) => d.help(h),
+                    None => d,
+                }
+            }
+            FieldError::NonPhysical { key, violation } => {
+                let requirement = violation.requirement.clone();
+                let e = PhsError::NonPhysicalParameter {
+                    element: el.name.to_string(),
+                    parameter: violation.parameter,
+                    value: violation.value,
+                    requirement: violation.requirement,
+                    field: Some(key.clone()),
+                };
+                model.diag(&f.span(&key), e.to_string()).help(change_help(el, &key, &requirement))
+            }
+            FieldError::Expression(x) => match &x.definition {
+                None => expr_diag(model, &f.span(&x.key), &x.text, &x.error),
+                Some(d) => {
+                    let mut diag = expr_diag(model, &d.span, &x.text, &x.error);
+                    diag.message =
+                        diag.message.replacen("in expression", &format!("in the expression of '{}'", d.name), 1);
+                    diag
+                }
+            },
+            FieldError::At { span: Some(span), message, .. } => model.diag(&span, message),
+            FieldError::At { key, span: None, message } => model.diag(&f.span(&key), message),
+            // the part names itself: point at the field the parameter came from
+            FieldError::Part(e) => match *e {
+                PhsError::NonPhysicalParameter { parameter, value, requirement, field, .. } => {
+                    let e = PhsError::NonPhysicalParameter {
+                        element: el.name.to_string(),
+                        parameter,
+                        value,
+                        requirement,
+                        field: field.clone(),
+                    };
+                    match parameter_span(el, field.as_deref()) {
+                        Some(s) => model.diag(&s, e.to_string()),
+                        None => located(model, &el.spans.name, e),
+                    }
+                }
+                e => located(model, &el.spans.name, e),
+            },
+            FieldError::Graph(e) => located(model, &el.spans.name, *e),
+            _ => model.diag(&el.spans.name, format!("element '{}' could not be built", el.name)),
+        }
+    }
+}
+
+impl FieldReader for Reader<'_> {
+    fn name(&self) -> &str {
+        &self.f.el.name
+    }
+
+    fn parameters(&self) -> &BTreeMap<String, f64> {
+        self.f.params
+    }
+
+    fn has(&self, key: &str) -> bool {
+        self.f.get(key).is_some()
+    }
+
+    fn num(&self, key: &str) -> Result<f64, FieldError> {
+        self.keep(self.f.num(key))
+    }
+
+    fn opt_num(&self, key: &str) -> Result<Option<f64>, FieldError> {
+        self.keep(self.f.get(key).map(|v| self.f.number_of(key, v)).transpose())
+    }
+
+    fn text(&self, key: &str) -> Result<Option<String>, FieldError> {
+        self.keep(self.f.text(key))
+    }
+
+    fn flag(&self, key: &str) -> Result<bool, FieldError> {
+        self.keep(self.f.flag(key))
+    }
+
+    fn profile(&self, key: &str) -> Result<phs_elements::Profile, FieldError> {
+        self.keep(self.f.profile(key))
+    }
+
+    fn timing(&self) -> Result<BlockTiming, FieldError> {
+        self.keep(self.f.timing())
+    }
+
+    fn names(&self, key: &str) -> Result<Vec<String>, FieldError> {
+        let bad =
+            || self.f.model.diag(&self.f.span(key), format!("`{key}` of '{}' must be a list of names", self.f.el.name));
+        let names = match self.f.get(key) {
+            None => Ok(Vec::new()),
+            Some(Value::Array(a)) => a
+                .iter()
+                .map(|v| match v {
+                    Value::Text(s) => Ok(s.clone()),
+                    _ => Err(bad()),
+                })
+                .collect(),
+            Some(_) => Err(bad()),
+        };
+        self.keep(names)
+    }
+
+    fn definitions(&self, key: &str) -> Result<Vec<Definition>, FieldError> {
+        let defs = self.keep(self.f.definitions(key))?;
+        Ok(defs.into_iter().map(|(name, text, span)| Definition { name, text, span }).collect())
+    }
+}
+
+fn expr_diag(model: &Model, span: &std::ops::Range<usize>, text: &str, e: &ExprError) -> Diagnostic {
+    // point inside the quoted expression when it is on one line of the file
+    // (inside its quotes: the key may read like the expression; with an escape in the string the
+    // text is not found and the field is shown as a whole)
+    let field = model.src.get(span.clone()).unwrap_or_default();
+    let inner = ['"', '\''].iter().find_map(|q| field.find(&format!("{q}{text}{q}")).map(|i| span.start + i + 1));
+    match inner {
+        Some(start) => {
+            // the column counts characters: the caret goes under the whole character
+            let col = text.char_indices().nth(e.column.saturating_sub(1)).map_or(text.len(), |(i, _)| i);
+            let len = text.get(col..).and_then(|s| s.chars().next()).map_or(1, char::len_utf8);
+            model.diag(&(start + col..start + col + len), format!("in expression: {}", e.message))
+        }
+        None => model.diag(span, format!("in expression `{text}`: {} (column {})", e.message, e.column)),
+    }
+}

@@ -1,0 +1,76 @@
+//! An instance of a part the model file defines (`type = "subsystem"`, `of = "…"`): its
+//! parameter scope (the enclosing parameters, the part's own defaults, the instance's
+//! `params`, values set from outside), then its graph, built like any model's.
+
+use std::collections::{BTreeMap, HashMap};
+
+use phs_core::{BondGraph, ElementId, PhsError};
+
+use super::reader::Fields;
+use super::{graph_in, located};
+use crate::diag::{Diagnostic, nearest, short, short_list};
+use crate::{Model, Value};
+
+/// Adds the instance `f` describes to `g`; `definitions` are the parts in scope by name, `path`
+/// the enclosing instance path, `overrides` the values set from outside.
+pub(super) fn instance(
+    f: &Fields<'_>,
+    definitions: &HashMap<&str, &Model>,
+    path: &str,
+    overrides: &BTreeMap<String, BTreeMap<String, f64>>,
+    g: &mut BondGraph,
+) -> Result<ElementId, Diagnostic> {
+    let (model, params, name) = (f.model, f.params, f.el.name.as_str());
+    let of = f.text("of")?.ok_or_else(|| f.missing("of"))?;
+    let Some(def) = definitions.get(of.as_str()) else {
+        let d = model.diag(&f.span("of"), format!("no subsystem definition called '{}'", short(&of)));
+        return Err(match nearest(&of, model.subsystems.iter().map(|(n, _)| n.as_str())) {
+            Some(n) => d.help(format!("did you mean '{n}'?")),
+            None => d.help("define it with [[subsystem]] name = \"…\" (inline or file = \"…\")"),
+        });
+    };
+    if def.elements.is_empty() {
+        return Err(model
+            .diag(&f.span("of"), format!("subsystem '{of}' has no elements"))
+            .help("give the definition [[subsystem.element]] tables, or remove the instance"));
+    }
+    // the part's scope: the enclosing parameters, then its own (declared with their
+    // defaults), then the instance's `params`, then values set from outside
+    let mut scope = params.clone();
+    scope.extend(def.parameters.iter().map(|(k, v)| (k.clone(), *v)));
+    match f.get("params") {
+        None => {}
+        Some(Value::Table(t)) => {
+            for (k, v) in t {
+                if !def.parameters.contains_key(k) {
+                    let known: Vec<&str> = def.parameters.keys().map(String::as_str).collect();
+                    let d = model.diag(
+                        &f.span("params"),
+                        format!("part '{of}' has no parameter '{}' (set by instance '{name}')", short(k)),
+                    );
+                    return Err(match nearest(k, known.iter().copied()) {
+                        Some(n) => d.help(format!("did you mean '{n}'? (its parameters: {})", known.join(", "))),
+                        None if known.is_empty() => {
+                            d.help(format!("'{of}' declares no parameters: add them under its [parameters]"))
+                        }
+                        None => d.help(format!("its parameters: {}", short_list(known.iter().copied(), 20))),
+                    });
+                }
+                // a number, or a parameter of the enclosing scope by name
+                scope.insert(k.clone(), f.number_of("params", v)?);
+            }
+        }
+        Some(_) => {
+            return Err(model
+                .diag(&f.span("params"), format!("`params` of '{name}' must be a table"))
+                .help("write params = { k = 3.5, E_max = \"E_lim\" } (numbers or parameter names)"));
+        }
+    }
+    let inner = format!("{path}{name}");
+    if let Some(set) = overrides.get(&inner) {
+        scope.extend(set.iter().map(|(k, v)| (k.clone(), *v)));
+    }
+    let part = graph_in(def, &scope, &format!("{inner}."), overrides)?;
+    let at = |e: PhsError| located(model, &f.el.spans.name, e);
+    g.add_subsystem(name, part).map_err(at)
+}
