@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Points the book's `{{#include …model_errors.txt:A:B}}` line ranges at their messages again
 after the golden file changed (each include is followed by a `<!-- golden: NAME -->` marker
-naming its case). tests/book.rs fails until the ranges are right; this script makes them so."""
+naming its case). tests/it/book.rs fails until the ranges are right; this script makes them so."""
 import re
 import sys
 from pathlib import Path

@@ -1,5 +1,5 @@
 //! Solutions of the book's exercises that are Rust rather than model files (chapter
-//! "Exercises with solutions"); `tests/book_exercises.rs` runs them and checks the answers the
+//! "Exercises with solutions"); `tests/it/book_exercises.rs` runs them and checks the answers the
 //! chapter states.
 //!
 //! ```text

@@ -6,7 +6,7 @@
 //!
 //! Writes SVG figures into `DIR/figures/` and Markdown tables and command transcripts into
 //! `DIR/generated/` (`DIR` is the one argument; nothing is written to the working directory).
-//! The book includes these files; `tests/book.rs` regenerates them into a temporary directory,
+//! The book includes these files; `tests/it/book.rs` regenerates them into a temporary directory,
 //! compares them with the committed ones and checks the claims the text makes about them
 //! ([`Claims`]).
 
@@ -24,7 +24,7 @@ use phs_scenarios::reference::{self, ORDER_TEST_STEPS};
 
 type Res<T> = Result<T, Box<dyn Error>>;
 
-/// The numbers the book's prose relies on; `tests/book.rs` asserts on them.
+/// The numbers the book's prose relies on; `tests/it/book.rs` asserts on them.
 #[derive(Debug, Clone, Default)]
 pub struct Claims {
     /// `H(t_end)/H(0)` of explicit Euler on the lossless oscillator (drift figure).

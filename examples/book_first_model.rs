@@ -1,6 +1,6 @@
 //! The book's first model (chapter 3): the mass–spring–damper of
 //! `examples/models/mass_spring_damper.toml`, built in Rust with the same names, compiled,
-//! simulated and audited. Its headline claim, checked by `tests/book.rs`: the Rust model and
+//! simulated and audited. Its headline claim, checked by `tests/it/book.rs`: the Rust model and
 //! the file compile to the same J, R and G and give the same trace, bit for bit.
 //!
 //! Run: `cargo run --example book_first_model`

@@ -1,6 +1,6 @@
 //! The book's paper chapter: the energy-tank impedance controller of Tadele, de Vries and
 //! Stramigioli (2014) as one library part around a 1 kg mass, scenario A. Its headline claims,
-//! checked by `tests/book.rs`: the power limit binds before the energy limit (the order the
+//! checked by `tests/it/book.rs`: the power limit binds before the energy limit (the order the
 //! paper describes), both limits hold, the target is reached, and the closed loop is lossless
 //! to round-off (`H_tank + H_plant` constant, nothing supplied from outside).
 //!

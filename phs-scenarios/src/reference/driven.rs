@@ -1,6 +1,6 @@
 //! Systems driven by a source: a forced mass–spring–damper, a series RLC circuit, a DC motor and
 //! a lever with a state-dependent modulated ratio. The hand-derived matrices of the first three
-//! are pinned in `tests/matrices.rs`; none has a closed-form response here.
+//! are pinned in `tests/it/matrices.rs`; none has a closed-form response here.
 
 use phs_core::{BondGraph, Result};
 use phs_elements::{

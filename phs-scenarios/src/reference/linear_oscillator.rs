@@ -59,7 +59,7 @@ pub fn mass_spring_damper_solution(m: f64, k: f64, b: f64, q0: f64, p0: f64, t: 
 
 /// The step sizes at which each integrator is in its asymptotic regime on
 /// [`damped_oscillator`]`(1, 4, 0.4, 1, 0)` over 2 s: the observed order from `h` to `h/2` is the
-/// nominal one (checked in `tests/conformance.rs`, printed by `examples/integrators.rs`).
+/// nominal one (checked in `tests/it/conformance.rs`, printed by `examples/integrators.rs`).
 pub const ORDER_TEST_STEPS: [(phs_solvers::Method, f64); 7] = [
     (phs_solvers::Method::Euler, 1e-3),
     (phs_solvers::Method::DiscreteGradient, 2e-2),

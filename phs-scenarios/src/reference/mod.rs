@@ -2,7 +2,7 @@
 //!
 //! Each function builds a bond graph with the element names the docs and tests use (the
 //! hand-derived matrices of the driven systems and of the chain are pinned in
-//! `tests/matrices.rs`). As diffsol keeps its test models, a system with a known analytic
+//! `tests/it/matrices.rs`). As diffsol keeps its test models, a system with a known analytic
 //! solution sits in the same file as that solution:
 //!
 //! | system | file | analytic solution |

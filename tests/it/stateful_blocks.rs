@@ -8,7 +8,7 @@ use phs::model::Model;
 use phs::solvers::{SignalMode, SimulationResult, assert_power_balance};
 use phs_scenarios::energy_tank::{RunOptions, Scenario, run};
 
-mod common;
+use crate::common;
 
 /// A mass on a damper (the physics the blocks sit beside) and `blocks` (TOML).
 fn model(blocks: &str, simulation: &str) -> Model {

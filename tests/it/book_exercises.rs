@@ -6,9 +6,9 @@ use std::path::PathBuf;
 use phs::model::Model;
 use phs::solvers::{Method, SimulationOptions, SimulationResult, assert_power_balance, simulate};
 
-#[path = "../examples/book_exercises.rs"]
+#[path = "../../examples/book_exercises.rs"]
 #[allow(dead_code)]
-mod book_exercises;
+mod example;
 
 fn model(path: &str) -> Model {
     let file = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("book/src/models").join(path);
@@ -71,7 +71,7 @@ fn exercise_3_the_geared_load_lumped() {
 /// every run and never exceeds it.
 #[test]
 fn exercise_4_peak_power_against_stiffness() {
-    let rows = book_exercises::peak_power_sweep(&[25.0, 50.0, 100.0, 200.0, 400.0]).unwrap();
+    let rows = example::peak_power_sweep(&[25.0, 50.0, 100.0, 200.0, 400.0]).unwrap();
     for &(k, p, e) in &rows {
         eprintln!("k_co = {k}: max P_c {p}, max E_tot {e}");
         assert!(p <= 4.0 * (1.0 + 1e-9) && e <= 6.0 * (1.0 + 1e-9), "{k}: {p} {e}");
@@ -84,6 +84,6 @@ fn exercise_4_peak_power_against_stiffness() {
 /// Exercise 5: the audit of the chain.
 #[test]
 fn exercise_5_the_chain_audit() {
-    let (lost, dampers) = book_exercises::audit_chain().unwrap();
+    let (lost, dampers) = example::audit_chain().unwrap();
     assert!(lost > 0.0 && (lost - dampers).abs() < 1e-12);
 }

@@ -4,7 +4,7 @@
 
 use phs::model::Model;
 
-mod common;
+use crate::common;
 
 const BASE: &str = common::mass_on_junction!();
 

@@ -10,7 +10,7 @@ use phs::solvers::simulate;
 use phs_scenarios::energy_tank::{RunOptions, Scenario, run};
 use phs_scenarios::reference::{self, DcMotor};
 
-mod common;
+use crate::common;
 
 fn file(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/models").join(name)
@@ -244,7 +244,7 @@ to = "wall_spring"
 
 #[test]
 fn a_phs_written_as_matrices_in_a_file_joins_a_bond_graph() {
-    // the direct mass–spring–damper of tests/matrices.rs, driven by a force source in the file
+    // the direct mass–spring–damper of tests/it/matrices.rs, driven by a force source in the file
     let text = r#"
 [[element]]
 name = "msd"

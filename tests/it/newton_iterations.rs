@@ -57,7 +57,7 @@ fn a_driven_circuit_with_a_conductance_resistor_steps_in_one_solve() {
 /// Two dampers in a resistive loop (behind gyrators, loop gain about 14): the Newton matrix
 /// leaves the loop open, so Newton converges linearly (a factor 0.65 per iteration at 1 ms). It
 /// used to take a step that no longer halved the residual for the round-off floor and stop at
-/// 1.4e-10, leaving a 2e-10 relative balance error (found by `tests/model_properties.rs`). Now a
+/// 1.4e-10, leaving a 2e-10 relative balance error (found by `tests/it/model_properties.rs`). Now a
 /// step either balances or fails loudly; at 0.1 ms it converges and balances to round-off.
 #[test]
 fn a_resistive_loop_never_stops_short_of_the_tolerance() {

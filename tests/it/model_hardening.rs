@@ -15,7 +15,7 @@ use std::sync::Arc;
 use phs::model::{Diagnostic, MAX_ELEMENTS, MAX_MODEL_BYTES, Model, nearest};
 use unicode_width::UnicodeWidthChar;
 
-mod common;
+use crate::common;
 
 const BASE: &str = concat!("[parameters]\nk = 2.0\n\n", common::mass_on_junction!());
 

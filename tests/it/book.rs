@@ -15,13 +15,13 @@ use std::path::{Path, PathBuf};
 use phs::model::Model;
 use phs::solvers::{Method, assert_power_balance, simulate};
 
-#[path = "../examples/book_figures.rs"]
+#[path = "../../examples/book_figures.rs"]
 #[allow(dead_code)]
 mod book_figures;
-#[path = "../examples/book_first_model.rs"]
+#[path = "../../examples/book_first_model.rs"]
 #[allow(dead_code)]
 mod book_first_model;
-#[path = "../examples/book_paper.rs"]
+#[path = "../../examples/book_paper.rs"]
 #[allow(dead_code)]
 mod book_paper;
 
