@@ -90,9 +90,9 @@ pub struct Storage {
     pub initial: f64,
 }
 
-/// A one-port dissipator.
+/// A one-port dissipator (an R element).
 #[derive(Debug, Clone)]
-pub struct Resistor {
+pub struct Dissipator {
     /// The resistive law.
     pub law: Arc<dyn ResistiveLaw>,
 }
@@ -142,7 +142,7 @@ pub enum ElementKind {
     /// C or I storage.
     Storage(Storage),
     /// R element.
-    Resistor(Resistor),
+    Resistor(Dissipator),
     /// Se, Sf, MSe, MSf, or an external input.
     Source(Source),
     /// TF or MTF.

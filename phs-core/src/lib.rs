@@ -77,7 +77,7 @@ mod system;
 pub use compile::{BondCausality, BondEnd, CausalityProblem, CausalityReport, causality, compile};
 pub use direct::{DirectPhs, DirectPhsBuilder, DirectPort, FillFn, Matrix, QuadraticEnergy};
 pub use element::{
-    Drive, Element, ElementKind, IntoElement, JunctionKind, PortCount, Ratio, Resistor, Source, Storage, StorageKind,
+    Dissipator, Drive, Element, ElementKind, IntoElement, JunctionKind, PortCount, Ratio, Source, Storage, StorageKind,
     Variable,
 };
 pub use error::{PhsError, Result};

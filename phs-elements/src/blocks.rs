@@ -10,7 +10,17 @@ use phs_core::{BlockTiming, ParameterViolation, SignalBlock, SignalContext, Sign
 
 /// A block with no inputs and one output `value`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Constant(pub f64);
+pub struct Constant {
+    /// The value.
+    pub value: f64,
+}
+
+impl Constant {
+    /// The constant `value`.
+    pub fn new(value: f64) -> Self {
+        Self { value }
+    }
+}
 
 impl SignalBlock for Constant {
     fn inputs(&self) -> Vec<String> {
@@ -20,14 +30,24 @@ impl SignalBlock for Constant {
         vec!["value".into()]
     }
     fn evaluate(&self, _ctx: &SignalContext<'_>, out: &mut [f64]) -> Result<(), SignalError> {
-        out[0] = self.0;
+        out[0] = self.value;
         Ok(())
     }
 }
 
 /// `value = k · input`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Gain(pub f64);
+pub struct Gain {
+    /// The gain `k`.
+    pub gain: f64,
+}
+
+impl Gain {
+    /// The gain `k`.
+    pub fn new(gain: f64) -> Self {
+        Self { gain }
+    }
+}
 
 impl SignalBlock for Gain {
     fn inputs(&self) -> Vec<String> {
@@ -37,7 +57,7 @@ impl SignalBlock for Gain {
         vec!["value".into()]
     }
     fn evaluate(&self, ctx: &SignalContext<'_>, out: &mut [f64]) -> Result<(), SignalError> {
-        out[0] = self.0 * ctx.inputs[0];
+        out[0] = self.gain * ctx.inputs[0];
         Ok(())
     }
 }
@@ -182,7 +202,7 @@ pub(crate) const TYPES: &[TypeDecl] = &[
         outputs: VALUE,
         states: NONE,
         example: "value = 1.0",
-        build: Build::Element(|r, g| add_timed(g, r.name(), Constant(r.num("value")?), r.timing()?)),
+        build: Build::Element(|r, g| add_timed(g, r.name(), Constant::new(r.num("value")?), r.timing()?)),
     },
     TypeDecl {
         name: "gain",
@@ -193,7 +213,7 @@ pub(crate) const TYPES: &[TypeDecl] = &[
         outputs: VALUE,
         states: NONE,
         example: "gain = 2.0",
-        build: Build::Element(|r, g| add_timed(g, r.name(), Gain(r.num("gain")?), r.timing()?)),
+        build: Build::Element(|r, g| add_timed(g, r.name(), Gain::new(r.num("gain")?), r.timing()?)),
     },
     TypeDecl {
         name: "time_signal",

@@ -17,7 +17,7 @@ use std::fmt;
 use std::sync::Arc;
 
 use crate::registry::{Build, FieldError, NONE, ONE, TypeDecl, missing, req};
-use phs_core::{Element, ElementKind, IntoElement, ParameterViolation, ResistiveLaw, Resistor as CoreResistor};
+use phs_core::{Dissipator, Element, ElementKind, IntoElement, ParameterViolation, ResistiveLaw};
 
 /// `e = r f`, the law behind every linear resistive element.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -47,7 +47,7 @@ impl ResistiveLaw for LinearLaw {
 }
 
 fn resistor(law: impl ResistiveLaw + 'static, type_name: &'static str) -> Element {
-    Element::new(ElementKind::Resistor(CoreResistor { law: Arc::new(law) }), type_name)
+    Element::new(ElementKind::Resistor(Dissipator { law: Arc::new(law) }), type_name)
 }
 
 macro_rules! linear_resistor {

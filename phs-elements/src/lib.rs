@@ -14,7 +14,7 @@
 //!   [`ModulatedFlowSource`], [`ExternalSource`], driven by a [`Profile`];
 //! * [`blocks`]: signal blocks [`Constant`], [`Gain`], [`TimeSignal`], [`FnBlock`], and
 //!   [`Timed`] (a block at its own rate, or continuous);
-//! * [`stateful`]: blocks with state [`HysteresisLatch`], [`SampleHold`], [`Integrator`],
+//! * [`stateful`]: blocks with state [`HysteresisLatch`], [`SampleHold`], [`SignalIntegrator`],
 //!   [`LowPass`], [`RateLimiter`];
 //! * [`expression`]: storage and dissipation laws written as expressions
 //!   ([`ExprStorage`], [`ExprResistor`]), differentiated automatically (through `if`, `min`,

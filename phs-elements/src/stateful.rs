@@ -1,4 +1,4 @@
-//! Signal blocks with state: [`HysteresisLatch`], [`SampleHold`], [`Integrator`], [`LowPass`],
+//! Signal blocks with state: [`HysteresisLatch`], [`SampleHold`], [`SignalIntegrator`], [`LowPass`],
 //! [`RateLimiter`].
 //!
 //! They follow the commit protocol of [`SignalBlock`]: [`evaluate`](SignalBlock::evaluate) is a
@@ -146,14 +146,14 @@ impl SignalBlock for SampleHold {
 /// - parameters: `initial` (finite), `gain` (finite);
 /// - state: `[integral at the last commit, input there, time there]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Integrator {
+pub struct SignalIntegrator {
     /// The output before any time has passed.
     pub initial: f64,
     /// The gain on the input.
     pub gain: f64,
 }
 
-impl Integrator {
+impl SignalIntegrator {
     /// `value = initial + ∫ input dt`.
     pub fn new(initial: f64) -> Self {
         Self { initial, gain: 1.0 }
@@ -164,7 +164,7 @@ impl Integrator {
     }
 }
 
-impl SignalBlock for Integrator {
+impl SignalBlock for SignalIntegrator {
     fn inputs(&self) -> Vec<String> {
         vec!["input".into()]
     }
@@ -383,7 +383,7 @@ pub(crate) const TYPES: &[TypeDecl] = &[
         states: &["(the integral)"],
         example: "",
         build: Build::Element(|r, g| {
-            let block = Integrator { initial: r.num_or("initial", 0.0)?, gain: r.num_or("gain", 1.0)? };
+            let block = SignalIntegrator { initial: r.num_or("initial", 0.0)?, gain: r.num_or("gain", 1.0)? };
             add_timed(g, r.name(), block, r.timing()?)
         }),
     },

@@ -20,7 +20,7 @@ pub const DENSE_LIMIT: usize = 160;
 /// A square linear system on a fixed pattern.
 #[derive(Debug)]
 pub(crate) enum LinearSolver {
-    Dense(DenseLu),
+    Dense(PatternDenseLu),
     Banded(Box<BandedLu>),
     Sparse(Box<SparseLu>),
 }
@@ -29,7 +29,7 @@ impl LinearSolver {
     /// Prepares for an `n × n` matrix with nonzeros at `pattern` (duplicates are summed).
     pub fn new(n: usize, pattern: &[(usize, usize)]) -> Self {
         if n <= DENSE_LIMIT {
-            LinearSolver::Dense(DenseLu::new(n, pattern))
+            LinearSolver::Dense(PatternDenseLu::new(n, pattern))
         } else if let Some(band) = BandedLu::try_new(n, pattern) {
             LinearSolver::Banded(Box::new(band))
         } else {
@@ -72,12 +72,12 @@ impl LinearSolver {
 
 /// [`phs_core::DenseLu`] on a fixed pattern: entry `k` of the values goes to `pos[k]`.
 #[derive(Debug)]
-pub(crate) struct DenseLu {
+pub(crate) struct PatternDenseLu {
     pos: Vec<usize>,
     lu: phs_core::DenseLu,
 }
 
-impl DenseLu {
+impl PatternDenseLu {
     fn new(n: usize, pattern: &[(usize, usize)]) -> Self {
         Self { pos: pattern.iter().map(|&(i, j)| i + j * n).collect(), lu: phs_core::DenseLu::new(n) }
     }

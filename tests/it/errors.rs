@@ -79,7 +79,7 @@ fn dangling_ports() {
 #[test]
 fn wrong_port_kinds() {
     let (mut g, v) = base();
-    let blk = g.add_block("gain", Gain(2.0)).unwrap();
+    let blk = g.add_block("gain", Gain::new(2.0)).unwrap();
     let e = g.bond(v, blk).unwrap_err();
     assert!(matches!(e, PhsError::WrongPortKind { .. }) && msg(&e).contains("gain"), "{e}");
     let tf = g.add("lever", Transformer::new(2.0)).unwrap();
@@ -153,7 +153,7 @@ fn unconnected_modulation_and_double_links() {
         matches!(e, PhsError::UnconnectedModulation { ref element, ref input } if element == "mtf" && input == "ratio"),
         "{e}"
     );
-    let c = g.add_block("c", Constant(1.0)).unwrap();
+    let c = g.add_block("c", Constant::new(1.0)).unwrap();
     g.link(Measure::output(c, "value"), mtf, "ratio").unwrap();
     let e = g.link(Measure::output(c, "value"), mtf, "ratio").unwrap_err();
     assert!(matches!(e, PhsError::InputLinkedTwice { .. }) && msg(&e).contains("mtf"), "{e}");
@@ -212,8 +212,8 @@ fn undetermined_junction_loop() {
 #[test]
 fn signal_loop() {
     let (mut g, _) = base();
-    let a = g.add_block("a", Gain(1.0)).unwrap();
-    let b = g.add_block("b", Gain(1.0)).unwrap();
+    let a = g.add_block("a", Gain::new(1.0)).unwrap();
+    let b = g.add_block("b", Gain::new(1.0)).unwrap();
     g.link(Measure::output(a, "value"), b, "input").unwrap();
     g.link(Measure::output(b, "value"), a, "input").unwrap();
     let e = compile(&g).unwrap_err();
@@ -290,7 +290,7 @@ fn unmeasurable_signal() {
     let (mut g, v) = base();
     let d = g.add("damper", Damper::new(1.0)).unwrap();
     g.bond(v, d).unwrap();
-    let blk = g.add_block("sensor", Gain(1.0)).unwrap();
+    let blk = g.add_block("sensor", Gain::new(1.0)).unwrap();
     g.link(Measure::effort(d), blk, "input").unwrap();
     let e = compile(&g).unwrap_err();
     assert!(matches!(e, PhsError::UnmeasurableSignal { ref block, .. } if block == "sensor"), "{e}");

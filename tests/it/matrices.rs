@@ -85,7 +85,7 @@ fn lever(modulated: bool, n: f64) -> BondGraph {
     let mass = g.add("mass", Mass::new(2.0)).unwrap();
     let tf = if modulated {
         let tf = g.add("lever", ModulatedTransformer).unwrap();
-        let c = g.add_block("arm", Constant(n)).unwrap();
+        let c = g.add_block("arm", Constant::new(n)).unwrap();
         g.link(Measure::output(c, "value"), tf, "ratio").unwrap();
         tf
     } else {

@@ -82,7 +82,7 @@ fn network(seed: u64, lossless: bool) -> (BondGraph, bool) {
                     // a modulated transformer to a spring, its ratio a constant signal
                     let mtf = g.add(&name, ModulatedTransformer).unwrap();
                     let s = g.add(&format!("{name}s"), Spring::new(r.param())).unwrap();
-                    let c = g.add_block(&format!("{name}c"), Constant(0.5 + r.unit())).unwrap();
+                    let c = g.add_block(&format!("{name}c"), Constant::new(0.5 + r.unit())).unwrap();
                     g.link(Measure::output(c, "value"), mtf, "ratio").unwrap();
                     g.bond(j, mtf.port(0)).unwrap();
                     g.bond(mtf.port(1), s).unwrap();

@@ -16,7 +16,7 @@ use petgraph::visit::{EdgeRef, IntoEdgeReferences, NodeIndexable};
 
 use super::{BondGraph, Edge, LinkQuantity};
 use crate::direct::DirectPhs;
-use crate::element::{ElementKind, JunctionKind, Ratio, Resistor, Source, Storage, StorageKind, Variable};
+use crate::element::{Dissipator, ElementKind, JunctionKind, Ratio, Source, Storage, StorageKind, Variable};
 use crate::error::{PhsError, Result};
 use crate::name::Name;
 use crate::signal::{SignalBlock, SignalDirection, SignalRelay};
@@ -30,7 +30,7 @@ pub(crate) enum FlatKind<'g> {
     /// is C or I (causality, the equations) then read no memory of the graph, which at 10⁶
     /// elements is far from the caches by then.
     Storage(StorageKind, &'g Storage),
-    Resistor(&'g Resistor),
+    Resistor(&'g Dissipator),
     Source(&'g Source),
     Transformer(Ratio),
     Gyrator(Ratio),

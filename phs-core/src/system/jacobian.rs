@@ -308,7 +308,7 @@ impl Phs {
 mod tests {
     use std::sync::Arc;
 
-    use crate::element::{Drive, Element, ElementKind, Resistor, Source, Storage, StorageKind, Variable};
+    use crate::element::{Dissipator, Drive, Element, ElementKind, Source, Storage, StorageKind, Variable};
     use crate::laws::{ResistiveLaw, StorageLaw, TimeFunction};
     use crate::{BondGraph, Phs, compile};
 
@@ -367,7 +367,10 @@ mod tests {
         let d = g
             .add(
                 "d",
-                Element::new(ElementKind::Resistor(Resistor { law: Arc::new(Viscous(0.7, linear_damper)) }), "damper"),
+                Element::new(
+                    ElementKind::Resistor(Dissipator { law: Arc::new(Viscous(0.7, linear_damper)) }),
+                    "damper",
+                ),
             )
             .unwrap();
         let k2 = g.add("k2", storage(StorageKind::C, Quartic(0.0), "q", -0.2)).unwrap();
@@ -452,7 +455,7 @@ mod tests {
             );
             let src = g.add("src", se).unwrap();
             let r = g
-                .add("r", Element::new(ElementKind::Resistor(Resistor { law: Arc::new(Viscous(2.0, true)) }), "r"))
+                .add("r", Element::new(ElementKind::Resistor(Dissipator { law: Arc::new(Viscous(2.0, true)) }), "r"))
                 .unwrap();
             let c = g.add("c", storage(StorageKind::C, Quartic(0.0), "q", 0.4)).unwrap();
             for (a, b) in [(src, j), (j, r), (j, c)] {

@@ -3,7 +3,7 @@
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
-use phs_core::{Element, ElementKind, IntoElement, ResistiveLaw, Resistor, Storage, StorageKind, StorageLaw};
+use phs_core::{Dissipator, Element, ElementKind, IntoElement, ResistiveLaw, Storage, StorageKind, StorageLaw};
 
 use super::{ExprError, Expression};
 
@@ -98,6 +98,6 @@ impl ResistiveLaw for ExprResistor {
 
 impl IntoElement for ExprResistor {
     fn into_element(self) -> Element {
-        Element::new(ElementKind::Resistor(Resistor { law: Arc::new(self) }), "dissipator")
+        Element::new(ElementKind::Resistor(Dissipator { law: Arc::new(self) }), "dissipator")
     }
 }
