@@ -16,7 +16,7 @@ pub const QUOTIENT_THRESHOLD: f64 = 6.055454452393343e-6;
 /// Scratch for vector blocks, and the block energies `H_b(x')` at the last candidate (the
 /// quotients and the Newton matrix share them). The energies at the step's start come from the
 /// caller, which has them from the last step's ledger.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub(crate) struct GradientScratch {
     xbar: Vec<f64>,
     /// `H_b(x')` of each non-quadratic block at the last [`discrete_gradient`] candidate
@@ -34,19 +34,26 @@ impl GradientScratch {
     }
 }
 
+/// A step's segment from `x` to `x1`, with each energy block's `H_b(x)` (empty when `H` is
+/// quadratic and diagonal, whose discrete gradient reads no energies).
+#[derive(Clone, Copy)]
+pub(crate) struct Segment<'a> {
+    pub x: &'a [f64],
+    pub x1: &'a [f64],
+    pub h_x: &'a [f64],
+}
+
 /// `out = ∇̄H(x, x1)`; with `midpoint = true`, `∇H((x + x1)/2)` instead (implicit midpoint).
-/// `h_x` holds each block's `H_b(x)`; `H(x1)` is left in `scr.h_cand`.
-#[allow(clippy::too_many_arguments)]
+/// `H(x1)` is left in `scr.h_cand`.
 pub(crate) fn discrete_gradient(
     sys: &Phs,
     kind: GradientKind,
     midpoint: bool,
-    x: &[f64],
-    x1: &[f64],
-    h_x: &[f64],
+    seg: Segment<'_>,
     out: &mut [f64],
     scr: &mut GradientScratch,
 ) {
+    let Segment { x, x1, h_x } = seg;
     if let Some(k) = sys.quadratic_diagonal() {
         for i in 0..k.len() {
             out[i] = k[i] * 0.5 * (x[i] + x1[i]);

@@ -13,6 +13,7 @@
 
 use phs_core::{BlockSelection, FlowJacobian, Phs, SignalCoupling, Workspace};
 
+use crate::gradient::Segment;
 use crate::linear::LinearSolver;
 
 #[derive(Debug)]
@@ -193,9 +194,9 @@ impl NewtonMatrix {
     /// Newton converges where the midpoint Hessian makes it cycle across the kink. Quadratic
     /// storages are unchanged (both give `k`); below the quotient threshold the midpoint
     /// Hessian is kept, as in the gradient itself.
-    /// `h_x` and `h_x1` hold the blocks' `H(x)` and `H(x1)` (from the residual at `x1`).
-    #[allow(clippy::too_many_arguments)]
-    pub fn prepare_dg(&mut self, sys: &Phs, ws: &Workspace, x: &[f64], x1: &[f64], h: f64, h_x: &[f64], h_x1: &[f64]) {
+    /// `seg.h_x` and `h_x1` hold the blocks' `H(x)` and `H(x1)` (from the residual at `x1`).
+    pub fn prepare_dg(&mut self, sys: &Phs, ws: &Workspace, seg: Segment<'_>, h_x1: &[f64], h: f64) {
+        let Segment { x, x1, h_x } = seg;
         for i in 0..self.n {
             self.xbar[i] = 0.5 * (x[i] + x1[i]);
         }

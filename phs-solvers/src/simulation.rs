@@ -63,18 +63,11 @@ use phs_core::Phs;
 use crate::clock::BlockClock;
 use crate::error::SolverError;
 use crate::ledger::{Booking, Ledger, PortSetEntry};
-use crate::method::Method;
 use crate::options::{Schedule, SimulationOptions, TRACE_RESERVE_BYTES, invalid};
 use crate::output::{Columns, Sink};
 use crate::result::{SimulationFailure, SimulationResult};
-use crate::stepper::{Statistics, StepFailure, Stepper};
+use crate::stepper::{Statistics, StepAt, StepFailure, Stepper};
 use crate::trace::Trace;
-
-/// Consecutive `discrete-gradient4` steps whose dissipators return energy (beyond 1e-10 of
-/// the energy stored or supplied) that stop a run with
-/// [`SolverError::DampingAmplified`]: an amplified mode returns energy at every step, growing,
-/// while the transient of a dissipation starting from zero lasts a step or two.
-const AMPLIFIED_STEPS: usize = 10;
 
 /// A running simulation, advanced step by step or to the end.
 pub struct Simulation<'a, S: Sink = Trace> {
@@ -97,8 +90,6 @@ pub struct Simulation<'a, S: Sink = Trace> {
     /// The ledger being booked, with the running energies it is formed from.
     booking: Booking,
     recorded_k: usize,
-    /// Consecutive `discrete-gradient4` steps whose dampers returned energy.
-    returning_steps: usize,
 }
 
 /// Runs a simulation to the end, keeping every column in memory.
@@ -315,7 +306,6 @@ impl<'a, S: Sink> Simulation<'a, S> {
             sink,
             booking,
             recorded_k: usize::MAX,
-            returning_steps: 0,
         };
         // the first row: an evaluation at the initial point
         let (t, x) = (sim.t, sim.x.clone());
@@ -434,6 +424,9 @@ impl<'a, S: Sink> Simulation<'a, S> {
             }
             StepFailure::Singular => SolverError::Singular { time, step },
             StepFailure::Model(source) => SolverError::Model { time, step, source },
+            StepFailure::DampingAmplified { energy, stored } => {
+                SolverError::DampingAmplified { time, step, energy, stored }
+            }
         }
     }
 
@@ -462,33 +455,9 @@ impl<'a, S: Sink> Simulation<'a, S> {
                 })
                 .map_err(|source| SolverError::Model { time: t, step: k, source })?;
         }
-        let res = self.stepper.step(sys, t, h, &self.x, &self.booking.block_h, &self.block_state, &mut self.x_new);
+        let at = StepAt { sys, t, h, x: &self.x, bs: &self.block_state };
+        let res = self.stepper.step(at, &self.booking.block_h, self.booking.h_now, &mut self.x_new);
         res.map_err(|f| self.fail(f))?;
-        if self.opts.method == Method::DiscreteGradient4 {
-            // dissipation is exactly non-negative for the other implicit methods; this one's
-            // backward sub-step returns damper energy, which the forward ones outweigh unless it
-            // amplifies a damped mode: then every step creates energy, more at each. A few
-            // steps may show a negative remainder where a dissipation starts from zero (the
-            // fourth-order error of its quadrature is then as large as the dissipation itself:
-            // 8e-11 J against 3e-8 J supplied at the first step of a driven circuit at rest,
-            // two steps of a joint starting to move against friction: the most in any test); a
-            // run of `AMPLIFIED_STEPS` is the instability.
-            let d = self.stepper.ledger.total_dissipated();
-            let scale = self.booking.h_now.abs().max(self.stepper.ledger.total_supplied().abs());
-            if d < -1e-10 * scale && d < -f64::MIN_POSITIVE {
-                self.returning_steps += 1;
-                if self.returning_steps >= AMPLIFIED_STEPS {
-                    return Err(SolverError::DampingAmplified {
-                        time: t,
-                        step: self.k,
-                        energy: -d,
-                        stored: self.booking.h_now,
-                    });
-                }
-            } else {
-                self.returning_steps = 0;
-            }
-        }
         let residual = match self.booking.book_step(sys, &self.stepper.ledger, &self.x, &self.x_new, self.k, t_next) {
             Some(r) => r,
             None => return Err(self.non_finite(t_next)),
@@ -560,6 +529,7 @@ mod tests {
     use phs_core::{BondGraph, DirectPhs, Matrix, QuadraticEnergy, Variable, compile};
 
     use super::*;
+    use crate::Method;
 
     /// An oscillator `H = (q² + p²)/2` with damping `r` on `p`, starting at `x0`, with one
     /// port on `p` if `port` is given.

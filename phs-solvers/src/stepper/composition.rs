@@ -18,9 +18,34 @@
 //!
 //! A linear model keeps one Newton matrix factored for `γ₁h` and another for `γ₂h`.
 
-use phs_core::Phs;
+use super::{StepAt, StepFailure, Stepper};
+use crate::newton::NewtonMatrix;
 
-use super::{StepFailure, Stepper};
+/// Consecutive steps whose dissipators return energy (beyond 1e-10 of the energy stored or
+/// supplied) that stop a run with [`StepFailure::DampingAmplified`]: an amplified mode returns
+/// energy at every step, growing, while the transient of a dissipation starting from zero lasts
+/// a step or two.
+const AMPLIFIED_STEPS: usize = 10;
+
+/// The composition's own scratch: the states after its first and second sub-steps, and, on a
+/// linear model, the Newton matrix of its backward sub-step (swapped with the stepper's around
+/// it) with the step it is factored for; the count of steps in a row whose dampers returned
+/// energy.
+#[derive(Debug, Default)]
+pub(super) struct CompositionScratch {
+    pub a: Vec<f64>,
+    pub b: Vec<f64>,
+    pub newton: Option<NewtonMatrix>,
+    pub factored_h: f64,
+    pub returning_steps: usize,
+}
+
+impl CompositionScratch {
+    /// For `n` states; `newton`: the backward sub-step's matrix when the model is linear.
+    pub(super) fn new(n: usize, newton: Option<NewtonMatrix>) -> Self {
+        Self { a: vec![0.0; n], b: vec![0.0; n], newton, factored_h: f64::NAN, returning_steps: 0 }
+    }
+}
 
 /// The sub-step fractions `γ₁, γ₂, γ₁` with `γ₁ = 1/(2 − 2^⅓)` (they sum to one).
 fn sub_steps() -> [f64; 3] {
@@ -29,44 +54,68 @@ fn sub_steps() -> [f64; 3] {
 }
 
 impl Stepper {
-    #[allow(clippy::too_many_arguments)]
+    /// The triple jump from `at`, `stored` the energy at `at.x` (see the module docs on an
+    /// amplified damped mode).
     pub(super) fn step_composed(
         &mut self,
-        sys: &Phs,
-        t: f64,
-        h: f64,
-        x: &[f64],
+        at: StepAt<'_>,
         h_x: &[f64],
-        bs: &[f64],
+        stored: f64,
         out: &mut [f64],
     ) -> Result<(usize, f64), StepFailure> {
+        let StepAt { t, h, .. } = at;
         let [g1, g2, g3] = sub_steps();
-        let mut xa = std::mem::take(&mut self.comp_a);
-        let mut xb = std::mem::take(&mut self.comp_b);
-        let result = (|| {
-            let (i1, r1) = self.dg_sub_step(sys, t, h, g1, x, Some(h_x), bs, &mut xa)?;
+        let mut xa = std::mem::take(&mut self.comp.a);
+        let mut xb = std::mem::take(&mut self.comp.b);
+        let result = (|| -> Result<(usize, f64), StepFailure> {
+            let (i1, r1) = self.dg_sub_step(at, g1, Some(h_x), &mut xa)?;
             // the backward sub-step, with the other matrix when a linear model keeps both
             // factored (other models refresh theirs at every sub-step anyway)
-            let swap = self.newton_alt.is_some();
+            let swap = self.comp.newton.is_some();
             if swap {
                 self.swap_newton();
             }
-            let middle = self.dg_sub_step(sys, t + g1 * h, h, g2, &xa, None, bs, &mut xb);
+            let middle = self.dg_sub_step(StepAt { t: t + g1 * h, x: &xa, ..at }, g2, None, &mut xb);
             if swap {
                 self.swap_newton();
             }
             let (i2, r2) = middle?;
-            let (i3, r3) = self.dg_sub_step(sys, t + (g1 + g2) * h, h, g3, &xb, None, bs, out)?;
+            let (i3, r3) = self.dg_sub_step(StepAt { t: t + (g1 + g2) * h, x: &xb, ..at }, g3, None, out)?;
             Ok((i1 + i2 + i3, r1.max(r2).max(r3)))
         })();
-        self.comp_a = xa;
-        self.comp_b = xb;
-        result
+        self.comp.a = xa;
+        self.comp.b = xb;
+        let step = result?;
+        self.watch_damping(stored)?;
+        Ok(step)
+    }
+
+    /// Stops a run whose dissipators returned energy for [`AMPLIFIED_STEPS`] steps in a row.
+    /// Dissipation is exactly non-negative for the other implicit methods; this one's backward
+    /// sub-step returns damper energy, which the forward ones outweigh unless it amplifies a
+    /// damped mode: then every step creates energy, more at each. A few steps may show a
+    /// negative remainder where a dissipation starts from zero (the fourth-order error of its
+    /// quadrature is then as large as the dissipation itself: 8e-11 J against 3e-8 J supplied
+    /// at the first step of a driven circuit at rest, two steps of a joint starting to move
+    /// against friction: the most in any test); a run of [`AMPLIFIED_STEPS`] is the
+    /// instability.
+    fn watch_damping(&mut self, stored: f64) -> Result<(), StepFailure> {
+        let d = self.ledger.total_dissipated();
+        let scale = stored.abs().max(self.ledger.total_supplied().abs());
+        if d < -1e-10 * scale && d < -f64::MIN_POSITIVE {
+            self.comp.returning_steps += 1;
+            if self.comp.returning_steps >= AMPLIFIED_STEPS {
+                return Err(StepFailure::DampingAmplified { energy: -d, stored });
+            }
+        } else {
+            self.comp.returning_steps = 0;
+        }
+        Ok(())
     }
 
     fn swap_newton(&mut self) {
-        std::mem::swap(&mut self.newton, &mut self.newton_alt);
-        std::mem::swap(&mut self.factored_h, &mut self.factored_alt_h);
+        std::mem::swap(&mut self.newton, &mut self.comp.newton);
+        std::mem::swap(&mut self.factored_h, &mut self.comp.factored_h);
     }
 }
 

@@ -12,10 +12,52 @@ use std::cell::RefCell;
 
 use phs_core::{Phs, PhsError};
 
-use super::driver::{Stages, Start, StepAt};
-use super::{CoEnergy, SMALLEST_SCALE, StepFailure, Stepper, max_abs2_of};
-use crate::gradient::discrete_gradient;
-use crate::method::Method;
+use super::driver::{Stages, Start};
+use super::{CoEnergy, SMALLEST_SCALE, StepAt, StepFailure, Stepper, max_abs2_of};
+use crate::gradient::{GradientScratch, Segment, discrete_gradient};
+use crate::method::{GradientKind, Method};
+
+/// The one-stage methods' own scratch (the discrete gradient, the midpoint rule, and the
+/// sub-steps of their composition), allocated only for them: the iterate `x'`, the midpoint
+/// `x̄`, the co-energy (discrete gradient) `z`, the rate `f`, the residual `r`, the Newton
+/// direction `d`, the trial iterate `xt`, the finite-difference point and flow of the signal
+/// coupling (empty without one), and the discrete gradient's own scratch.
+#[derive(Debug, Default)]
+pub(super) struct OneStageScratch {
+    pub kind: GradientKind,
+    pub grad: GradientScratch,
+    pub x1: Vec<f64>,
+    pub xbar: Vec<f64>,
+    pub z: Vec<f64>,
+    pub f: Vec<f64>,
+    pub r: Vec<f64>,
+    pub d: Vec<f64>,
+    pub xt: Vec<f64>,
+    pub fd_x: Vec<f64>,
+    pub fd_f: Vec<f64>,
+}
+
+impl OneStageScratch {
+    /// For `sys`, with the discrete gradient `kind`; `coupled`: some signal reads the state
+    /// (the Newton matrix then takes finite-difference columns).
+    pub(super) fn new(sys: &Phs, kind: GradientKind, coupled: bool) -> Self {
+        let n = sys.n_states();
+        let v = || vec![0.0; n];
+        Self {
+            kind,
+            grad: GradientScratch::new(sys),
+            x1: v(),
+            xbar: v(),
+            z: v(),
+            f: v(),
+            r: v(),
+            d: v(),
+            xt: v(),
+            fd_x: vec![0.0; if coupled { n } else { 0 }],
+            fd_f: vec![0.0; if coupled { n } else { 0 }],
+        }
+    }
+}
 
 /// The midpoint `(x + x1)/2`, formed one way wherever the step forms it: the linear prediction
 /// writes the midpoint that the residual would, bit for bit.
@@ -51,11 +93,11 @@ impl Stages for OneStage<'_> {
         // from the last residual's flow, at `u`, exactly as that residual's norm was formed
         let StepAt { h, x, .. } = self.at;
         let n = x.len();
-        let (r, f, u) = (&mut st.r[..n], &st.f[..n], &u[..n]);
+        let (r, f, u) = (&mut st.one.r[..n], &st.one.f[..n], &u[..n]);
         for i in 0..n {
             r[i] = residual_entry(u[i], x[i], h * f[i]);
         }
-        &st.r
+        &st.one.r
     }
     fn refresh(&self, st: &mut Stepper, u: &[f64]) -> Result<(), StepFailure> {
         st.refresh_one_stage(self.at, self.h_x, u)
@@ -74,7 +116,7 @@ impl Stepper {
     ) -> Result<f64, PhsError> {
         let StepAt { sys, x, .. } = at;
         let n = x.len();
-        let (xbar, cand) = (&mut self.xbar[..n], &cand[..n]);
+        let (xbar, cand) = (&mut self.one.xbar[..n], &cand[..n]);
         if let Some(k) = sys.quadratic_diagonal() {
             // with H = ½ Σ kᵢ xᵢ² the discrete gradient is ∇H(x̄) = k x̄, formed with x̄
             let z = &mut self.ws.co_energy_mut()[..n];
@@ -89,10 +131,10 @@ impl Stepper {
             xbar[i] = midpoint(x[i], cand[i]);
         }
         let midpoint = self.method == Method::Midpoint;
-        let mut z = std::mem::take(&mut self.z);
-        discrete_gradient(sys, self.kind, midpoint, x, cand, h_x, &mut z, &mut self.grad);
+        let mut z = std::mem::take(&mut self.one.z);
+        discrete_gradient(sys, self.one.kind, midpoint, Segment { x, x1: cand, h_x }, &mut z, &mut self.one.grad);
         let res = self.finish_residual(at, cand, CoEnergy::Given(&z), out);
-        self.z = z;
+        self.one.z = z;
         res
     }
 
@@ -107,14 +149,14 @@ impl Stepper {
     ) -> Result<f64, PhsError> {
         let StepAt { sys, t, h, x, bs } = at;
         let n = x.len();
-        let xbar = std::mem::take(&mut self.xbar);
-        let mut f = std::mem::take(&mut self.f);
+        let xbar = std::mem::take(&mut self.one.xbar);
+        let mut f = std::mem::take(&mut self.one.f);
         let res = self.eval(sys, t + 0.5 * h, &xbar, z, bs, &mut f);
-        self.xbar = xbar;
-        self.f = f;
+        self.one.xbar = xbar;
+        self.one.f = f;
         res?;
         // the residual vector itself only when Newton goes on (`residual_vec`)
-        let (f, cand, out) = (&self.f[..n], &cand[..n], &mut out[..n]);
+        let (f, cand, out) = (&self.one.f[..n], &cand[..n], &mut out[..n]);
         let (norm, scale) = max_abs2_of(n, |i| {
             let (a, c, hf) = (x[i], cand[i], h * f[i]);
             out[i] = a + hf;
@@ -134,17 +176,8 @@ impl Stepper {
     /// With `H = ½ Σ kᵢ xᵢ²` the solve's last pass also writes what the residual's first pass
     /// would, from `x` and `x1` exactly as it would: the midpoint `(x + x1)/2` into `xbar` and
     /// its co-energy `k x̄` into the workspace; then it returns true.
-    #[allow(clippy::too_many_arguments)]
-    pub(super) fn predict_linear(
-        &mut self,
-        sys: &Phs,
-        t: f64,
-        h: f64,
-        x: &[f64],
-        bs: &[f64],
-        x1: &mut [f64],
-        rhs: &mut [f64],
-    ) -> Result<bool, PhsError> {
+    pub(super) fn predict_linear(&mut self, at: StepAt<'_>, x1: &mut [f64], rhs: &mut [f64]) -> Result<bool, PhsError> {
+        let StepAt { sys, t, h, x, bs } = at;
         if !sys.update_inputs(t + 0.5 * h, &mut self.ws) {
             self.update(sys, t + 0.5 * h, x, bs)?;
         }
@@ -166,7 +199,7 @@ impl Stepper {
             return Ok(false);
         };
         let n = x.len();
-        let (xbar, z) = (&mut self.xbar[..n], &mut self.ws.co_energy_mut()[..n]);
+        let (xbar, z) = (&mut self.one.xbar[..n], &mut self.ws.co_energy_mut()[..n]);
         newton.solve_mapped(src, x1, |i, y| {
             let a = x[i];
             let c = 2.0 * y - a;
@@ -178,23 +211,19 @@ impl Stepper {
         Ok(true)
     }
 
-    /// A discrete-gradient (or midpoint) step of `γ·step` from `(t, x)`, booked into the step's
-    /// ledger as the fraction `γ` of a step `step` (a whole step: `γ = 1`). `h_x`: the blocks'
-    /// energies at `x` when the caller has them (otherwise computed here).
-    #[allow(clippy::too_many_arguments)]
+    /// A discrete-gradient (or midpoint) step of `γ·step` from `(t, x)` (`step` is `whole.h`),
+    /// booked into the step's ledger as the fraction `γ` of that step (a whole step: `γ = 1`).
+    /// `h_x`: the blocks' energies at `x` when the caller has them (otherwise computed here).
     pub(super) fn dg_sub_step(
         &mut self,
-        sys: &Phs,
-        t: f64,
-        step: f64,
+        whole: StepAt<'_>,
         gamma: f64,
-        x: &[f64],
         h_x: Option<&[f64]>,
-        bs: &[f64],
         out: &mut [f64],
     ) -> Result<(usize, f64), StepFailure> {
+        let StepAt { sys, t, h: step, x, bs } = whole;
         let h = gamma * step;
-        let mut sub = std::mem::take(&mut self.grad.h_sub);
+        let mut sub = std::mem::take(&mut self.one.grad.h_sub);
         let h_x = match h_x {
             Some(h_x) => h_x,
             None => {
@@ -205,9 +234,9 @@ impl Stepper {
                 &sub[..]
             }
         };
-        let mut x1 = std::mem::take(&mut self.x1);
-        let mut xt = std::mem::take(&mut self.xt);
-        let mut d = std::mem::take(&mut self.d);
+        let mut x1 = std::mem::take(&mut self.one.x1);
+        let mut xt = std::mem::take(&mut self.one.xt);
+        let mut d = std::mem::take(&mut self.one.d);
         let predicted = self.lti && self.factored_h == h;
         // the finite-difference coupling makes Newton's rate about 1e-8 instead of quadratic,
         // so one iteration can stop just under the tolerance; the step's balance error is of
@@ -233,7 +262,7 @@ impl Stepper {
                 x1.copy_from_slice(x);
                 return Ok(None);
             }
-            if !self.predict_linear(sys, t, h, x, bs, &mut x1, &mut xt)? {
+            if !self.predict_linear(at, &mut x1, &mut xt)? {
                 return Ok(None);
             }
             let out = &mut stage.out.borrow_mut();
@@ -242,10 +271,10 @@ impl Stepper {
         let result = first()
             .map_err(StepFailure::from)
             .and_then(|residual| self.newton(&stage, &mut x1, &mut xt, &mut d, Start { residual, ..start }));
-        self.x1 = x1;
-        self.xt = xt;
-        self.d = d;
-        self.grad.h_sub = sub;
+        self.one.x1 = x1;
+        self.one.xt = xt;
+        self.one.d = d;
+        self.one.grad.h_sub = sub;
         let (iters, norm) = result?;
         self.stats.newton_iterations += iters;
         // `out` holds x + h F(∇̄H) of the converged iterate: the increment recomputed from the
@@ -262,9 +291,9 @@ impl Stepper {
         let StepAt { sys, t, h, x, bs } = at;
         let nm = self.newton.as_mut().expect("implicit method");
         if self.method != Method::Midpoint {
-            nm.prepare_dg(sys, &self.ws, x, x1, h, h_x, &self.grad.h_cand);
+            nm.prepare_dg(sys, &self.ws, Segment { x, x1, h_x }, &self.one.grad.h_cand, h);
         } else {
-            nm.prepare(sys, &self.ws, &self.xbar, h);
+            nm.prepare(sys, &self.ws, &self.one.xbar, h);
         }
         if !nm.coupling.states.is_empty() {
             self.coupling_columns(sys, t, h, x1, bs)?;
@@ -282,29 +311,29 @@ impl Stepper {
     /// half of `x'`), the co-energy `z` of the last evaluation is held, so the difference is
     /// exactly what `A∇²H` leaves out. One evaluation per coupled state.
     fn coupling_columns(&mut self, sys: &Phs, t: f64, h: f64, x1: &[f64], bs: &[f64]) -> Result<(), PhsError> {
-        let mut z = std::mem::take(&mut self.z);
-        let mut xp = std::mem::take(&mut self.fd_x);
-        let mut fp = std::mem::take(&mut self.fd_f);
+        let mut z = std::mem::take(&mut self.one.z);
+        let mut xp = std::mem::take(&mut self.one.fd_x);
+        let mut fp = std::mem::take(&mut self.one.fd_f);
         z.copy_from_slice(self.ws.co_energy());
-        xp.copy_from_slice(&self.xbar);
+        xp.copy_from_slice(&self.one.xbar);
         let n_coupled = self.newton.as_ref().map_or(0, |m| m.coupling.states.len());
         let result = (|| {
             for c in 0..n_coupled {
                 let j = self.newton.as_ref().expect("implicit method").coupling.states[c];
                 let delta = f64::EPSILON.sqrt() * x1[j].abs().max(1.0);
-                xp[j] = self.xbar[j] + 0.5 * delta;
+                xp[j] = self.one.xbar[j] + 0.5 * delta;
                 self.stats.evaluations += 1;
                 self.update(sys, t + 0.5 * h, &xp, bs)?;
                 sys.flow_inplace(Some(&z), &mut self.ws, &mut fp)?;
-                xp[j] = self.xbar[j];
-                let (f, fp) = (&self.f, &fp);
+                xp[j] = self.one.xbar[j];
+                let (f, fp) = (&self.one.f, &fp);
                 self.newton.as_mut().expect("implicit method").set_coupling_column(c, |i| -h * (fp[i] - f[i]) / delta);
             }
             Ok(())
         })();
-        self.z = z;
-        self.fd_x = xp;
-        self.fd_f = fp;
+        self.one.z = z;
+        self.one.fd_x = xp;
+        self.one.fd_f = fp;
         result
     }
 }

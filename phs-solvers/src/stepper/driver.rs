@@ -11,7 +11,7 @@
 //! resistive loop left open in it, a step that does not halve the residual is slow convergence,
 //! and stopping there left a 2e-10 relative balance error (a property test found it).
 
-use phs_core::{Phs, PhsError};
+use phs_core::PhsError;
 
 use super::{StepFailure, Stepper};
 
@@ -33,17 +33,6 @@ pub(super) trait Stages {
     fn residual_vec<'s>(&self, st: &'s mut Stepper, u: &[f64]) -> &'s [f64];
     /// Refreshes and factors the Newton matrix at `u`, whose residual was the last evaluation.
     fn refresh(&self, st: &mut Stepper, u: &[f64]) -> Result<(), StepFailure>;
-}
-
-/// What every implicit step works from: the system, the start `(t, x)`, the step `h` and the
-/// blocks' discrete state.
-#[derive(Clone, Copy)]
-pub(super) struct StepAt<'a> {
-    pub sys: &'a Phs,
-    pub t: f64,
-    pub h: f64,
-    pub x: &'a [f64],
-    pub bs: &'a [f64],
 }
 
 /// Where a Newton solve starts.

@@ -1,28 +1,35 @@
 //! Explicit Runge–Kutta from its tableau (RK4, Euler): the references that keep no balance
 //! (RK4 drifts, Euler creates energy), with the ledger by the same quadrature as the update.
 
-use phs_core::{Phs, PhsError};
+use phs_core::PhsError;
 
-use super::{CoEnergy, StepFailure, Stepper};
+use super::{CoEnergy, StepAt, StepFailure, Stepper};
+
+/// Explicit Runge–Kutta's own scratch: a stage point and the stage rates (`s × n`).
+#[derive(Debug, Default)]
+pub(super) struct ExplicitScratch {
+    pub xs: Vec<f64>,
+    pub ks: Vec<f64>,
+}
+
+impl ExplicitScratch {
+    /// For `s` stages of `n` states.
+    pub(super) fn new(s: usize, n: usize) -> Self {
+        Self { xs: vec![0.0; n], ks: vec![0.0; s * n] }
+    }
+}
 
 impl Stepper {
     /// `Kᵢ = F(t + cᵢh, x + h Σ_{j<i} aᵢⱼ Kⱼ)`, `x' = x + h Σ bᵢ Kᵢ`; the stage rates are kept in
     /// `fs`.
-    pub(super) fn step_explicit(
-        &mut self,
-        sys: &Phs,
-        t: f64,
-        h: f64,
-        x: &[f64],
-        bs: &[f64],
-        out: &mut [f64],
-    ) -> Result<(), StepFailure> {
+    pub(super) fn step_explicit(&mut self, at: StepAt<'_>, out: &mut [f64]) -> Result<(), StepFailure> {
+        let StepAt { sys, t, h, x, bs } = at;
         let n = x.len();
         let s = self.tab.s;
         debug_assert!(self.tab.is_explicit());
         out.copy_from_slice(x);
-        let mut xs = std::mem::take(&mut self.xt);
-        let mut ks = std::mem::take(&mut self.fs);
+        let mut xs = std::mem::take(&mut self.explicit.xs);
+        let mut ks = std::mem::take(&mut self.explicit.ks);
         let result = (|| {
             for i in 0..s {
                 xs.copy_from_slice(x);
@@ -44,8 +51,8 @@ impl Stepper {
             }
             Ok::<(), PhsError>(())
         })();
-        self.xt = xs;
-        self.fs = ks;
+        self.explicit.xs = xs;
+        self.explicit.ks = ks;
         Ok(result?)
     }
 }

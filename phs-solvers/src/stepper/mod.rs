@@ -28,18 +28,41 @@ mod tableau;
 use phs_core::{BlockSelection, Phs, PhsError, Workspace};
 
 use crate::ledger::StepLedger;
+use composition::CompositionScratch;
+use discrete_gradient::OneStageScratch;
+use explicit::ExplicitScratch;
+use gauss::GaussScratch;
 use tableau::Tableau;
 
-use crate::gradient::GradientScratch;
 use crate::method::{GradientKind, Method};
 use crate::newton::NewtonMatrix;
+
+/// What every step works from: the system, the start `(t, x)`, the step `h` and the blocks'
+/// discrete state.
+#[derive(Clone, Copy)]
+pub(crate) struct StepAt<'a> {
+    pub sys: &'a Phs,
+    pub t: f64,
+    pub h: f64,
+    pub x: &'a [f64],
+    pub bs: &'a [f64],
+}
 
 /// Why a step failed (the simulation adds time, step and the partial trace).
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) enum StepFailure {
-    Newton { residual: f64, iterations: usize },
+    Newton {
+        residual: f64,
+        iterations: usize,
+    },
     Singular,
     Model(PhsError),
+    /// The scheme amplifies a damped mode: its dissipators returned `energy` over the last
+    /// steps, with `stored` in the system (see [`composition`]).
+    DampingAmplified {
+        energy: f64,
+        stored: f64,
+    },
 }
 
 impl From<PhsError> for StepFailure {
@@ -62,48 +85,30 @@ pub struct Statistics {
     pub factorizations: usize,
 }
 
+/// One step of the run's integrator: what every scheme shares (the workspace, the Newton
+/// matrix, the tolerance, the step's ledger, the statistics) and the scratch of the scheme's
+/// own family (allocated for that family only; the others stay empty).
 pub(crate) struct Stepper {
     pub method: Method,
-    kind: GradientKind,
     tol: f64,
     max_iter: usize,
     pub ws: Workspace,
     newton: Option<NewtonMatrix>,
-    /// The fourth-order discrete gradient on a linear model: the matrix of its backward
-    /// sub-step, swapped with `newton` around it (see [`composition`]).
-    newton_alt: Option<NewtonMatrix>,
-    factored_alt_h: f64,
     lti: bool,
     /// Some block measures a co-energy ([`Phs::measures_co_energy`]).
     measures_co_energy: bool,
     /// `B = ∂ẋ/∂u` of a linear system as (row, column, value).
     input_flow: Vec<(usize, usize, f64)>,
     factored_h: f64,
-    grad: GradientScratch,
     tab: Tableau,
-    /// One stage: the iterate x', the midpoint x̄, the co-energy (discrete gradient) z, the
-    /// rate f, the residual r, the Newton direction d, the trial iterate (also the stage point
-    /// of the other methods)
-    x1: Vec<f64>,
-    xbar: Vec<f64>,
-    z: Vec<f64>,
-    f: Vec<f64>,
-    r: Vec<f64>,
-    d: Vec<f64>,
-    xt: Vec<f64>,
-    /// the fourth-order discrete gradient's states after its first and second sub-steps
-    comp_a: Vec<f64>,
-    comp_b: Vec<f64>,
-    /// finite-difference point and flow of the signal coupling (empty without one)
-    fd_x: Vec<f64>,
-    fd_f: Vec<f64>,
-    /// Gauss–Legendre: stage increments Zᵢ, their trial values, stage rates Fᵢ, residuals,
-    /// Newton direction (each `s × n`)
-    zs: Vec<f64>,
-    zt: Vec<f64>,
-    fs: Vec<f64>,
-    rs: Vec<f64>,
-    ds: Vec<f64>,
+    /// The discrete gradient's and the midpoint rule's scratch (also the composition's).
+    one: OneStageScratch,
+    /// The fourth-order composition's.
+    comp: CompositionScratch,
+    /// Gauss–Legendre's.
+    gauss: GaussScratch,
+    /// Explicit Runge–Kutta's.
+    explicit: ExplicitScratch,
     pub ledger: StepLedger,
     /// True when some block is sampled: the evaluations of a step then evaluate only the
     /// continuous blocks (period 0 in `periods`) and the others keep their held outputs.
@@ -189,16 +194,14 @@ impl Stepper {
         let floor = 4.0 * f64::EPSILON * newton.as_ref().map_or(0, |m| m.longest_sum) as f64;
         let coupled = newton.as_ref().is_some_and(|m| !m.coupling.states.is_empty());
         let lti = sys.is_linear();
+        let one_stage = matches!(method, Method::DiscreteGradient | Method::Midpoint | Method::DiscreteGradient4);
         let composed = method == Method::DiscreteGradient4;
-        let newton_alt = (composed && lti).then(|| NewtonMatrix::new(sys, s, &tab.a, which));
+        let gauss = matches!(method, Method::Gauss2 | Method::Gauss3);
         Self {
             method,
-            kind,
             tol: tol.max(floor),
             max_iter,
             ws: sys.workspace(),
-            newton_alt,
-            factored_alt_h: f64::NAN,
             newton,
             lti,
             measures_co_energy: sys.measures_co_energy(),
@@ -208,23 +211,14 @@ impl Stepper {
                 Vec::new()
             },
             factored_h: f64::NAN,
-            grad: GradientScratch::new(sys),
-            x1: vec![0.0; n],
-            xbar: vec![0.0; n],
-            z: vec![0.0; n],
-            f: vec![0.0; n],
-            r: vec![0.0; n],
-            d: vec![0.0; n],
-            xt: vec![0.0; n],
-            comp_a: vec![0.0; if composed { n } else { 0 }],
-            comp_b: vec![0.0; if composed { n } else { 0 }],
-            fd_x: vec![0.0; if coupled { n } else { 0 }],
-            fd_f: vec![0.0; if coupled { n } else { 0 }],
-            zs: vec![0.0; s * n],
-            zt: vec![0.0; s * n],
-            fs: vec![0.0; s * n],
-            rs: vec![0.0; s * n],
-            ds: vec![0.0; s * n],
+            one: if one_stage { OneStageScratch::new(sys, kind, coupled) } else { OneStageScratch::default() },
+            comp: if composed {
+                CompositionScratch::new(n, lti.then(|| NewtonMatrix::new(sys, s, &tab.a, which)))
+            } else {
+                CompositionScratch::default()
+            },
+            gauss: if gauss { GaussScratch::new(s, n) } else { GaussScratch::default() },
+            explicit: if method.is_implicit() { ExplicitScratch::default() } else { ExplicitScratch::new(s, n) },
             tab,
             ledger: StepLedger::new(sys),
             held,
@@ -270,29 +264,26 @@ impl Stepper {
         sys.flow_inplace(z, &mut self.ws, out)
     }
 
-    /// Advances `x` by `h` from `t` into `out`; returns Newton iterations and final residual.
-    /// On failure `out` holds whatever the last iterate left (scratch, not a state).
+    /// Advances `at.x` by `at.h` from `at.t` into `out`; returns Newton iterations and final
+    /// residual. On failure `out` holds whatever the last iterate left (scratch, not a state).
     /// `h_x` holds each energy block's `H_b(x)` (the simulation keeps them from the last
     /// step's ledger, so the discrete gradient's quotients need not recompute them); it is
-    /// empty when `H = ½ Σ kᵢ xᵢ²`, whose discrete gradient reads no energies.
-    #[allow(clippy::too_many_arguments)]
+    /// empty when `H = ½ Σ kᵢ xᵢ²`, whose discrete gradient reads no energies. `stored` is the
+    /// energy at `x` (a scheme that can amplify a damped mode judges by it).
     pub fn step(
         &mut self,
-        sys: &Phs,
-        t: f64,
-        h: f64,
-        x: &[f64],
+        at: StepAt<'_>,
         h_x: &[f64],
-        bs: &[f64],
+        stored: f64,
         out: &mut [f64],
     ) -> Result<(usize, f64), StepFailure> {
         self.ledger.clear();
         self.stats.steps += 1;
         match self.method {
-            Method::DiscreteGradient | Method::Midpoint => self.dg_sub_step(sys, t, h, 1.0, x, Some(h_x), bs, out),
-            Method::DiscreteGradient4 => self.step_composed(sys, t, h, x, h_x, bs, out),
-            Method::Gauss2 | Method::Gauss3 => self.step_gauss(sys, t, h, x, bs, out),
-            Method::Rk4 | Method::Euler => self.step_explicit(sys, t, h, x, bs, out).map(|_| (0, 0.0)),
+            Method::DiscreteGradient | Method::Midpoint => self.dg_sub_step(at, 1.0, Some(h_x), out),
+            Method::DiscreteGradient4 => self.step_composed(at, h_x, stored, out),
+            Method::Gauss2 | Method::Gauss3 => self.step_gauss(at, out),
+            Method::Rk4 | Method::Euler => self.step_explicit(at, out).map(|_| (0, 0.0)),
         }
     }
 
