@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 root = Path(__file__).resolve().parent.parent
-golden = (root / "tests/golden/model_errors.txt").read_text().split("\n")
+golden = (root / "phs-model/tests/golden/model_errors.txt").read_text().split("\n")
 ranges = {}
 i = 0
 while i < len(golden):
@@ -31,7 +31,7 @@ for md in (root / "book/src").rglob("*.md"):
         return re.sub(r"model_errors\.txt:\d+:\d+", f"model_errors.txt:{a}:{b}", m.group(0))
 
     new = re.sub(
-        r"\{\{#include [./]*tests/golden/model_errors\.txt:\d+:\d+\}\}(\n[^\n]*){0,3}?\n<!-- golden: (\S+) -->",
+        r"\{\{#include [./]*phs-model/tests/golden/model_errors\.txt:\d+:\d+\}\}(\n[^\n]*){0,3}?\n<!-- golden: (\S+) -->",
         fix,
         text,
     )

@@ -17,8 +17,8 @@ use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_m
 use phs::core::{BondGraph, compile};
 use phs::elements::{Damper, Mass, Spring};
 use phs::model::Model;
-use phs_scenarios::measure::keep_freed_memory;
-use phs_scenarios::reference::{chain, chain_file, star, star_file};
+use phs_testkit::measure::keep_freed_memory;
+use phs_testkit::reference::{chain, chain_file, star, star_file};
 
 /// The same chain as [`chain`] (same names, order and bonds), its elements added one
 /// [`BondGraph::add`] at a time between the bonds, as a hand-written builder does: each `add`

@@ -18,7 +18,7 @@ use std::time::{Duration, Instant};
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use phs::core::compile;
 use phs::solvers::{Method, Simulation, SimulationOptions};
-use phs_scenarios::reference::{chain, hardening_chain};
+use phs_testkit::reference::{chain, hardening_chain};
 
 const M: f64 = 1.0;
 const K: f64 = 100.0;

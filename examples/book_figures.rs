@@ -20,7 +20,7 @@ use phs::solvers::{Method, SignalMode, SimulationOptions, simulate};
 use phs_draw::plot::{Panel, Series};
 use phs_scenarios::energy_tank::{RunOptions, Scenario, run};
 use phs_scenarios::figure::write_svg;
-use phs_scenarios::reference::{self, ORDER_TEST_STEPS};
+use phs_testkit::reference::{self, ORDER_TEST_STEPS};
 
 type Res<T> = Result<T, Box<dyn Error>>;
 
@@ -225,7 +225,8 @@ fn orders(gen_dir: &Path, c: &mut Claims) -> Res<()> {
     let mut table = String::from(
         "| integrator | nominal order | h [s] | error at h | error at h/2 | observed order |\n|---|---|---|---|---|---|\n",
     );
-    for (method, h) in ORDER_TEST_STEPS {
+    for (name, h) in ORDER_TEST_STEPS {
+        let method: Method = name.parse()?;
         let (e1, e2) = (err(method, h)?, err(method, h / 2.0)?);
         let observed = (e1 / e2).log2();
         writeln!(table, "| {} | {} | {h} | {e1:.3e} | {e2:.3e} | {observed:.2} |", method.name(), method.order())?;

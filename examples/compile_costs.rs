@@ -8,8 +8,8 @@
 use std::time::Instant;
 
 use phs::core::compile;
-use phs_scenarios::measure::keep_freed_memory;
-use phs_scenarios::reference::{chain, star};
+use phs_testkit::measure::keep_freed_memory;
+use phs_testkit::reference::{chain, star};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     keep_freed_memory();

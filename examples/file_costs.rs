@@ -13,8 +13,8 @@
 use std::time::Instant;
 
 use phs::model::Model;
-use phs_scenarios::measure::{CountingAllocator, keep_freed_memory, peak, reset_peak};
-use phs_scenarios::reference::{chain_file, star_file};
+use phs_testkit::measure::{CountingAllocator, keep_freed_memory, peak, reset_peak};
+use phs_testkit::reference::{chain_file, star_file};
 
 #[global_allocator]
 static A: CountingAllocator = CountingAllocator;

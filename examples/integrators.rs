@@ -6,7 +6,7 @@
 use phs::core::compile;
 use phs::prelude::*;
 use phs::solvers::{Method, SimulationOptions, simulate};
-use phs_scenarios::reference::{self, DcMotor};
+use phs_testkit::reference::{self, DcMotor};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let systems: Vec<(&str, BondGraph, f64)> = vec![
@@ -44,7 +44,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
 
     println!("\nobserved order on the damped oscillator (m = 1, k = 4, b = 0.4, t = 2, analytic reference):");
-    for (m, h) in reference::ORDER_TEST_STEPS {
+    for (name, h) in reference::ORDER_TEST_STEPS {
+        let m: Method = name.parse()?;
         let sys = compile(&reference::damped_oscillator(1.0, 4.0, 0.4, 1.0, 0.0)?)?;
         let (q, p) = reference::mass_spring_damper_solution(1.0, 4.0, 0.4, 1.0, 0.0, 2.0);
         let err = |h: f64| -> Result<f64, Box<dyn std::error::Error>> {

@@ -18,8 +18,8 @@ use std::time::Instant;
 use phs::core::compile;
 use phs::model::Model;
 use phs::solvers::{Method, Simulation, SimulationOptions};
-use phs_scenarios::measure::{CountingAllocator, live, peak, reset_peak};
-use phs_scenarios::reference::{chain, chain_file, star, star_file};
+use phs_testkit::measure::{CountingAllocator, live, peak, reset_peak};
+use phs_testkit::reference::{chain, chain_file, star, star_file};
 
 #[global_allocator]
 static A: CountingAllocator = CountingAllocator;

@@ -5,7 +5,7 @@
 #   kubectl apply -f examples/sweep/indexed-job.yaml
 #   cat /results/runs-{0..3}.csv > runs.csv
 #
-# (tests/it/sweep.rs runs the command below for every index and checks exactly that.)
+# (phs-cli/tests/it/sweep.rs runs the command below for every index and checks exactly that.)
 apiVersion: batch/v1
 kind: Job
 metadata:

@@ -5,7 +5,7 @@
 #   sbatch --array=0-3 examples/sweep/slurm.sh
 #   cat runs-{0..3}.csv > runs.csv        # after the array has finished
 #
-# (tests/it/sweep.rs runs the `phs sweep` line below for every task index and checks exactly that.)
+# (phs-cli/tests/it/sweep.rs runs the `phs sweep` line below for every task index and checks exactly that.)
 #SBATCH --job-name=phs-sweep
 #SBATCH --cpus-per-task=2
 #SBATCH --output=sweep-%a.log

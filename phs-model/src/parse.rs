@@ -560,7 +560,7 @@ mod tests {
         let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
         let mut files = Vec::new();
         let mut dirs: Vec<PathBuf> =
-            ["examples", "book/src", "tests", "phs-cli/tests"].iter().map(|d| root.join(d)).collect();
+            ["examples", "book/src", "tests", "phs-cli/tests", "phs-draw/tests"].iter().map(|d| root.join(d)).collect();
         while let Some(d) = dirs.pop() {
             for e in std::fs::read_dir(&d).unwrap().flatten() {
                 let p = e.path();

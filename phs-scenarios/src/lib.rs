@@ -1,8 +1,7 @@
 //! # phs-scenarios: what is built on phs
 //!
 //! The applications of the workspace, kept out of the `phs` library's surface: the energy-tank
-//! paper's scenarios, experiments, safety metrics and figures, and the reference systems that
-//! the tests, examples, benchmarks and the book share. It is built on the libraries (core,
+//! paper's scenarios, experiments, safety metrics and figures. It is built on the libraries (core,
 //! elements, solvers, model files, drawings, the command's output files) as any application
 //! would be, not on the facade `phs`, which takes it as a dev-dependency.
 //!
@@ -15,10 +14,9 @@
 //! * [`safety`]: safety metrics of any trace (HIC over a window, peak power into a body,
 //!   energy through a port from the ledger, peak force, time at a limit).
 //! * [`figure`]: figures written to files whole or not at all.
-//! * [`measure`]: a counting allocator and a switch that keeps freed memory in the process,
-//!   for the benchmarks and the examples that measure.
-//! * [`reference`](mod@reference): small systems with known matrices, some with analytic solutions, on which
-//!   the conformance tests run every integrator.
+//!
+//! The reference systems and the measuring tools the tests, examples and benchmarks share are
+//! in `phs-testkit`.
 //!
 //! ```
 //! use phs_scenarios::energy_tank::{RunOptions, Scenario, run};
@@ -29,9 +27,9 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+#![forbid(unsafe_code)]
+
 pub mod energy_tank;
 pub mod experiments;
 pub mod figure;
-pub mod measure;
-pub mod reference;
 pub mod safety;

@@ -60,7 +60,7 @@ pub struct MissingColumn {
 /// `H(t_k) − H(t_{k−1}) + (dissipated_k − dissipated_{k−1}) − (supplied_k − supplied_{k−1}) =
 /// residual_k`, and, for the one-stage methods (discrete gradient, midpoint, Euler), the
 /// supplied energy of a step is `dt_k Σ ū·ȳ` (the multi-stage methods book `dt Σᵢ bᵢ uᵢ·yᵢ`
-/// over their stages, which the averages alone do not give). `tests/it/trace_columns.rs` rebuilds
+/// over their stages, which the averages alone do not give). `phs-solvers/tests/it/trace_columns.rs` rebuilds
 /// the balance this way.
 ///
 /// Signs: power flows in a bond's direction; an input's `ū·ȳ > 0` means it supplies energy.

@@ -131,7 +131,7 @@ fn summary_lists_every_chapter_and_no_stub() {
 
 #[test]
 fn every_include_resolves() {
-    let golden = read(&root().join("tests/golden/model_errors.txt"));
+    let golden = read(&root().join("phs-model/tests/golden/model_errors.txt"));
     let golden: Vec<&str> = golden.lines().collect();
     for ch in chapters() {
         let text = read(&ch);
@@ -143,7 +143,11 @@ fn every_include_resolves() {
             if let Some((a, b)) = arg.split_once(':') {
                 // a line range: only for the golden file of error messages, and only on whole
                 // messages, named in a `<!-- golden: NAME -->` comment right after the block
-                assert!(path.ends_with("tests/golden/model_errors.txt"), "{}: line range into {path}", ch.display());
+                assert!(
+                    path.ends_with("phs-model/tests/golden/model_errors.txt"),
+                    "{}: line range into {path}",
+                    ch.display()
+                );
                 let (a, b): (usize, usize) = (a.parse().unwrap(), b.parse().unwrap());
                 let header = golden[a - 2];
                 let name = header.strip_prefix("=== ").unwrap_or_else(|| {

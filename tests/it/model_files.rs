@@ -8,9 +8,7 @@ use phs::model::{Model, Value};
 use phs::prelude::*;
 use phs::solvers::simulate;
 use phs_scenarios::energy_tank::{RunOptions, Scenario, run};
-use phs_scenarios::reference::{self, DcMotor};
-
-use crate::common;
+use phs_testkit::reference::{self, DcMotor};
 
 fn file(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/models").join(name)
@@ -244,7 +242,7 @@ to = "wall_spring"
 
 #[test]
 fn a_phs_written_as_matrices_in_a_file_joins_a_bond_graph() {
-    // the direct mass–spring–damper of tests/it/matrices.rs, driven by a force source in the file
+    // the direct mass–spring–damper of phs-core/tests/it/matrices.rs, driven by a force source in the file
     let text = r#"
 [[element]]
 name = "msd"
@@ -388,9 +386,9 @@ type = "expression_block"
 inputs = ["x", "v", "x_d"]
 # (7) E_tot = ½ k_c x_e² + ½ m ẋ²; (8) k_c keeps E_tot ≤ E_max; (10) b keeps P_c ≤ P_cmax; (11) F_c
 "#,
-    common::tank_law_locals!(),
+    phs_testkit::tank_law_locals!(),
     "\n",
-    common::tank_law_outputs!(),
+    phs_testkit::tank_law_outputs!(),
     r#", E_tot = "0.5*k_c*x_e*x_e + 0.5*kin2", P_c = "F_c*v" }
 "#
 );

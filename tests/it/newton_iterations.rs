@@ -12,7 +12,7 @@
 use phs::core::compile;
 use phs::solvers::{DENSE_LIMIT, Method, SignalMode, Simulation, SimulationOptions};
 use phs_scenarios::energy_tank::{RunOptions, Scenario, run};
-use phs_scenarios::reference::{chain, star};
+use phs_testkit::reference::{chain, star};
 
 #[test]
 fn a_linear_step_is_one_solve_and_one_evaluation() {
@@ -57,7 +57,7 @@ fn a_driven_circuit_with_a_conductance_resistor_steps_in_one_solve() {
 /// Two dampers in a resistive loop (behind gyrators, loop gain about 14): the Newton matrix
 /// leaves the loop open, so Newton converges linearly (a factor 0.65 per iteration at 1 ms). It
 /// used to take a step that no longer halved the residual for the round-off floor and stop at
-/// 1.4e-10, leaving a 2e-10 relative balance error (found by `tests/it/model_properties.rs`). Now a
+/// 1.4e-10, leaving a 2e-10 relative balance error (found by `phs-model/tests/it/model_properties.rs`). Now a
 /// step either balances or fails loudly; at 0.1 ms it converges and balances to round-off.
 #[test]
 fn a_resistive_loop_never_stops_short_of_the_tolerance() {
@@ -178,7 +178,7 @@ fn a_junction_with_a_million_bonds_converges() {
 fn a_state_decaying_into_subnormals_keeps_converging() {
     // critically damped (k = 2500, b = 100 = 2√(km)): x ∝ e^{−50 t}, below 1e-308 (subnormal)
     // by t = 15 s, where a residual relative to |x| alone would stall above the tolerance
-    let sys = compile(&phs_scenarios::reference::damped_oscillator(1.0, 2500.0, 100.0, 1.0, 0.0).unwrap()).unwrap();
+    let sys = compile(&phs_testkit::reference::damped_oscillator(1.0, 2500.0, 100.0, 1.0, 0.0).unwrap()).unwrap();
     let opts = SimulationOptions::new(Method::DiscreteGradient, 1e-2, 20.0);
     let run = phs::solvers::simulate(&sys, &sys.initial_state(), opts).expect("no Newton failure");
     let x = &run.final_state;

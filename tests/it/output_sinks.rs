@@ -2,14 +2,14 @@
 //! computed, the ledger aggregates, and nothing is reserved by step count. Runs that cannot be
 //! counted or kept are refused before they start.
 
-use phs::core::compile;
-use phs::solvers::{
+use phs_core::compile;
+use phs_solvers::{
     Columns, CsvSink, Discard, JsonLinesSink, Method, Simulation, SimulationOptions, Sink, SolverError, Thinned,
     simulate, simulate_into,
 };
-use phs_scenarios::reference;
+use phs_testkit::reference;
 
-fn oscillator() -> phs::core::Phs {
+fn oscillator() -> phs_core::Phs {
     compile(&reference::damped_oscillator(1.0, 4.0, 0.2, 1.0, 0.0).unwrap()).unwrap()
 }
 
@@ -175,9 +175,9 @@ fn a_failing_sink_stops_the_run_and_keeps_what_was_written() {
 /// the trace shows its columns, its row count and its last row, not every value.
 #[test]
 fn debug_output_of_a_long_run_is_short() {
-    let sys = phs::core::compile(&phs_scenarios::reference::chain(50, 1.0, 100.0, 0.5, &[0.1]).unwrap()).unwrap();
-    let opts = phs::solvers::SimulationOptions::new(phs::solvers::Method::DiscreteGradient, 1e-3, 2.0);
-    let run = phs::solvers::simulate(&sys, &sys.initial_state(), opts).unwrap();
+    let sys = phs_core::compile(&phs_testkit::reference::chain(50, 1.0, 100.0, 0.5, &[0.1]).unwrap()).unwrap();
+    let opts = phs_solvers::SimulationOptions::new(phs_solvers::Method::DiscreteGradient, 1e-3, 2.0);
+    let run = phs_solvers::simulate(&sys, &sys.initial_state(), opts).unwrap();
     let text = format!("{run:?}");
     assert!(text.contains("rows: 2001"), "{text}");
     assert!(text.contains("more"), "long lists are cut: {text}");

@@ -8,8 +8,6 @@ use phs::model::Model;
 use phs::solvers::{SignalMode, SimulationResult, assert_power_balance};
 use phs_scenarios::energy_tank::{RunOptions, Scenario, run};
 
-use crate::common;
-
 /// A mass on a damper (the physics the blocks sit beside) and `blocks` (TOML).
 fn model(blocks: &str, simulation: &str) -> Model {
     let src = format!(
@@ -334,9 +332,9 @@ name = "law"
 type = "expression_block"
 inputs = ["x", "v", "x_d"]
 "#,
-    common::tank_law_locals!(),
+    phs_testkit::tank_law_locals!(),
     "\n",
-    common::tank_law_outputs!(),
+    phs_testkit::tank_law_outputs!(),
     r#", P_c = "F_c*v" }
 rate = 100.0
 
@@ -488,7 +486,7 @@ fn the_gate_latch_is_the_tank_drivers_gate() {
 fn error_of(blocks: &str, simulation: &str) -> phs::model::Diagnostic {
     let src = format!(
         concat!(
-            common::mass_on_junction!(),
+            phs_testkit::mass_on_junction!(),
             "\n[[element]]\nname = \"c\"\ntype = \"constant\"\nvalue = 1.0\n\n\
              [[link]]\nfrom = \"c.value\"\nto = \"b.input\"\n\n{blocks}\n[simulation]\n{simulation}\n"
         ),

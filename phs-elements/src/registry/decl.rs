@@ -67,7 +67,7 @@ pub struct TypeDecl {
     pub outputs: &'static [&'static str],
     /// Its states (trace columns `elem.STATE`).
     pub states: &'static [&'static str],
-    /// Fields of a valid instance, as TOML lines (for `tests/it/types.rs` and the book).
+    /// Fields of a valid instance, as TOML lines (for `phs-cli/tests/it/types.rs` and the book).
     pub example: &'static str,
     /// How an element of this type is built.
     pub build: Build,

@@ -1,0 +1,262 @@
+//! The audit's verdict must be true: an energy not bounded below is never called passive, an
+//! explicit integrator that breaks the balance is named as the cause, and an active source
+//! inside the loop is caught by the closed-loop and port-set checks although its energy is
+//! booked as supply.
+
+use phs_model::Model;
+use phs_solvers::{
+    AUDIT_TOLERANCE, Finding, Method, Simulation, SimulationOptions, assert_no_external_supply, assert_passive,
+    assert_passive_wrt, simulate,
+};
+
+fn compile(text: &str) -> phs_core::Phs {
+    Model::from_toml(text, "test.toml").unwrap().compile().unwrap()
+}
+
+const OSCILLATOR_WITH: &str = r#"
+[[element]]
+name = "v"
+type = "1"
+
+[[element]]
+name = "mass"
+type = "mass"
+mass = 1.0
+initial = 0.5
+
+[[bond]]
+from = "v"
+to = "mass"
+
+[[bond]]
+from = "v"
+to = "s"
+"#;
+
+fn with_storage(h: &str) -> String {
+    format!("{OSCILLATOR_WITH}\n[[element]]\nname = \"s\"\ntype = \"storage\"\nkind = \"c\"\nH = \"{h}\"\n")
+}
+
+#[test]
+fn energies_not_bounded_below_are_not_passive() {
+    for h in ["-0.5*q^2", "2*q", "-log(1 + q^2)*q^2"] {
+        let sys = compile(&with_storage(h));
+        let bad = sys.unbounded_storages();
+        assert_eq!(bad.len(), 1, "H = {h}: {bad:?}");
+        assert_eq!(bad[0].element, "s");
+        let run =
+            simulate(&sys, &sys.initial_state(), SimulationOptions::new(Method::DiscreteGradient, 1e-2, 0.5)).unwrap();
+        let audit = run.ledger.audit(AUDIT_TOLERANCE);
+        assert!(audit.balanced, "the balance itself holds for H = {h}");
+        assert!(!audit.passive, "H = {h} must not pass as passive:\n{audit}");
+        assert!(
+            audit.findings.iter().any(|f| matches!(f, Finding::NotBoundedBelow { element, .. } if element == "s")),
+            "{audit}"
+        );
+        assert!(audit.to_string().contains("storage 's' has an energy that is not bounded below"), "{audit}");
+    }
+    // bounded ones (even with negative values or a double well) are fine
+    for h in ["0.5*q^2", "0.25*q^4 - 0.5*q^2", "1 - exp(-q^2)"] {
+        let sys = compile(&with_storage(h));
+        assert!(sys.unbounded_storages().is_empty(), "H = {h}");
+    }
+}
+
+#[test]
+fn a_direct_phs_with_indefinite_q_is_not_passive() {
+    let text = r#"
+[[element]]
+name = "plant"
+type = "phs"
+states = ["a", "b"]
+Q = [[1.0, 2.0], [2.0, 1.0]]
+J = [[0.0, 1.0], [-1.0, 0.0]]
+ports = [{ name = "u", variable = "effort", g = [1.0, 0.0] }]
+initial = [0.1, 0.0]
+
+[[element]]
+name = "src"
+type = "se"
+value = 0.0
+
+[[bond]]
+from = "src"
+to = "plant.u"
+"#;
+    let sys = compile(text);
+    assert_eq!(sys.unbounded_storages().len(), 1);
+    let run =
+        simulate(&sys, &sys.initial_state(), SimulationOptions::new(Method::DiscreteGradient, 1e-2, 0.2)).unwrap();
+    assert!(!run.ledger.audit(AUDIT_TOLERANCE).passive);
+}
+
+#[test]
+fn an_explicit_method_that_breaks_the_balance_is_named() {
+    let sys = compile(&with_storage("0.5*q^2"));
+    let run = simulate(&sys, &sys.initial_state(), SimulationOptions::new(Method::Euler, 1e-2, 1.0)).unwrap();
+    let audit = run.ledger.audit(AUDIT_TOLERANCE);
+    assert!(!audit.balanced);
+    let text = audit.to_string();
+    assert!(text.contains("the integrator euler is not energy-consistent"), "{text}");
+    assert!(text.contains("use discrete-gradient"), "{text}");
+    // the discrete gradient on the same model is balanced: the model is not to blame
+    let dg = simulate(&sys, &sys.initial_state(), SimulationOptions::new(Method::DiscreteGradient, 1e-2, 1.0)).unwrap();
+    assert!(dg.ledger.audit(AUDIT_TOLERANCE).ok());
+    // midpoint on a non-quadratic energy is told the same
+    let hard = compile(&with_storage("0.5*q^2 + 0.25*10*q^4"));
+    let mp = simulate(&hard, &hard.initial_state(), SimulationOptions::new(Method::Midpoint, 5e-2, 2.0)).unwrap();
+    let a = mp.ledger.audit(1e-12);
+    assert!(!a.balanced, "midpoint does not keep a quartic energy's balance: {a}");
+    assert!(a.to_string().contains("only for quadratic energies"), "{a}");
+}
+
+/// A mass on a spring (H(0) = 0.5 J) pushed by an MSe with positive velocity feedback F = c·v.
+const ACTIVE_FEEDBACK: &str = r#"
+[[element]]
+name = "v"
+type = "1"
+
+[[element]]
+name = "mass"
+type = "mass"
+mass = 1.0
+
+[[element]]
+name = "spring"
+type = "spring"
+stiffness = 1.0
+initial = 1.0
+
+[[element]]
+name = "push"
+type = "mse"
+
+[[element]]
+name = "law"
+type = "expression_block"
+inputs = ["v"]
+outputs = { F = "0.5*v" }
+
+[[element]]
+name = "drive"
+type = "se"
+value = 0.0
+
+[[element]]
+name = "w"
+type = "0"
+
+[[bond]]
+from = "v"
+to = "mass"
+
+[[bond]]
+from = "v"
+to = "spring"
+
+[[bond]]
+from = "push"
+to = "v"
+
+[[bond]]
+from = "drive"
+to = "v"
+
+[[link]]
+from = "v.flow"
+to = "law.v"
+
+[[link]]
+from = "law.F"
+to = "push.value"
+"#;
+
+#[test]
+fn an_active_source_in_the_loop_is_caught() {
+    let text = ACTIVE_FEEDBACK.replace("[[element]]\nname = \"w\"\ntype = \"0\"\n", "");
+    let sys = compile(&text);
+    let opts = SimulationOptions::new(Method::DiscreteGradient, 1e-2, 5.0);
+    let mut sim = Simulation::new(&sys, &sys.initial_state(), opts).unwrap();
+    sim.watch_ports(&["drive.e"]).unwrap();
+    let run = sim.run().unwrap();
+    let h = run.trace.column("H").unwrap();
+    assert!((h[0] - 0.5).abs() < 1e-15 && h[h.len() - 1] > 5.0, "H rises from 0.5 to {}", h[h.len() - 1]);
+    // booked as supply, the standard audit calls it passive…
+    assert_passive(&run);
+    // …but nothing came from outside through the declared port `drive`
+    let closed = run.ledger.audit_wrt(AUDIT_TOLERANCE, &[]).unwrap();
+    assert!(!closed.passive, "{closed}");
+    assert!(
+        closed.findings.iter().any(|f| matches!(f, Finding::Supplied { input, .. } if input == "push.e")),
+        "{closed}"
+    );
+    let wrt = run.ledger.audit_wrt(AUDIT_TOLERANCE, &["drive.e"]).unwrap();
+    assert!(!wrt.passive, "{wrt}");
+    let push = run.ledger.inputs.iter().find(|i| i.name == "push.e").unwrap();
+    assert!(push.energy > 4.5, "the ledger books the source's supply with its sign: {}", push.energy);
+    for check in [
+        std::panic::catch_unwind(|| assert_no_external_supply(&run)),
+        std::panic::catch_unwind(|| assert_passive_wrt(&run, &["drive.e"])),
+    ] {
+        let msg = check.expect_err("must fail");
+        let msg = msg.downcast_ref::<String>().cloned().unwrap_or_default();
+        assert!(msg.contains("push.e"), "{msg}");
+    }
+    // a set that was not watched is refused with what to do
+    let msg = std::panic::catch_unwind(|| assert_passive_wrt(&run, &["push.e"])).expect_err("not watched");
+    assert!(msg.downcast_ref::<String>().unwrap().contains("watch_ports"));
+}
+
+#[test]
+fn a_passive_closed_system_passes_every_check() {
+    let text = r#"
+[[element]]
+name = "v"
+type = "1"
+
+[[element]]
+name = "mass"
+type = "mass"
+mass = 1.0
+initial = 1.0
+
+[[element]]
+name = "spring"
+type = "spring"
+stiffness = 4.0
+
+[[element]]
+name = "damper"
+type = "damper"
+damping = 0.3
+
+[[bond]]
+from = "v"
+to = "mass"
+
+[[bond]]
+from = "v"
+to = "spring"
+
+[[bond]]
+from = "v"
+to = "damper"
+"#;
+    let sys = compile(text);
+    let run =
+        simulate(&sys, &sys.initial_state(), SimulationOptions::new(Method::DiscreteGradient, 1e-2, 5.0)).unwrap();
+    assert_passive(&run);
+    assert_no_external_supply(&run);
+    assert!(run.ledger.audit_wrt(AUDIT_TOLERANCE, &[]).unwrap().ok());
+}
+
+#[test]
+fn one_tolerance_for_the_command_and_the_assertions() {
+    // `phs audit`'s default is the constant the assertions use
+    let help = {
+        let mut out = Vec::new();
+        phs_cli::run(["phs", "audit", "--help"].map(String::from), &mut out).unwrap();
+        String::from_utf8(out).unwrap()
+    };
+    assert!(help.contains(&format!("[default: {AUDIT_TOLERANCE}]")), "{help}");
+}

@@ -1,0 +1,252 @@
+//! The per-step path allocates nothing after set-up: a counting global allocator around a few
+//! hundred steps of every integrator, on a model with a modulated transformer driven by a
+//! state-dependent signal block (and in sampled mode), and on a large linear chain that takes
+//! the sparse LU path.
+//!
+//! Only the allocations of the thread that steps are counted: the test harness has threads of
+//! its own (its output capture, other test binaries' work is in other processes) and they may
+//! allocate at any moment, which once made this test fail one run in three on a loaded
+//! machine. The step itself uses no other thread: every faer call in the solvers passes
+//! `Par::Seq`, and the test checks that the runs start no thread.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+use phs_core::compile;
+use phs_solvers::{DENSE_LIMIT, Method, SignalMode, Simulation, SimulationOptions};
+use phs_testkit::reference;
+
+/// A mass-spring whose force comes through a low-pass, an integrator, a rate limiter, a latch
+/// and a sample-and-hold, at 100 Hz, 1 kHz, continuous and the run's default.
+const BLOCKS: &str = r#"
+[[element]]
+name = "v"
+type = "1"
+
+[[element]]
+name = "mass"
+type = "mass"
+mass = 1.0
+initial = 0.5
+
+[[element]]
+name = "spring"
+type = "spring"
+stiffness = 100.0
+
+[[element]]
+name = "force"
+type = "mse"
+
+[[bond]]
+from = "force"
+to = "v"
+
+[[bond]]
+from = "v"
+to = "mass"
+
+[[bond]]
+from = "v"
+to = "spring"
+
+[[element]]
+name = "hold"
+type = "sample_hold"
+rate = 100.0
+
+[[element]]
+name = "lp"
+type = "low_pass"
+time_constant = 0.02
+rate = 1000.0
+
+[[element]]
+name = "integ"
+type = "integrator"
+gain = -0.1
+mode = "continuous"
+
+[[element]]
+name = "rl"
+type = "rate_limiter"
+rising = 5.0
+
+[[element]]
+name = "latch"
+type = "hysteresis_latch"
+threshold = -0.1
+hysteresis = 0.2
+enable = true
+
+[[element]]
+name = "law"
+type = "expression_block"
+inputs = ["a", "b", "on"]
+outputs = { F = "-a - b*(1 - on)" }
+mode = "continuous"
+
+[[link]]
+from = "v.flow"
+to = "hold.input"
+
+[[link]]
+from = "hold.value"
+to = "lp.input"
+
+[[link]]
+from = "spring.state"
+to = "integ.input"
+
+[[link]]
+from = "lp.value"
+to = "rl.input"
+
+[[link]]
+from = "spring.state"
+to = "latch.input"
+
+[[link]]
+from = "hold.value"
+to = "latch.enable"
+
+[[link]]
+from = "rl.value"
+to = "law.a"
+
+[[link]]
+from = "integ.value"
+to = "law.b"
+
+[[link]]
+from = "latch.on"
+to = "law.on"
+
+[[link]]
+from = "law.F"
+to = "force.value"
+"#;
+
+struct Counting;
+
+thread_local! {
+    // `const` thread locals without destructors never allocate when first touched
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count() {
+    // `try_with`: a thread being torn down has no locals left; it is not the stepping thread
+    let _ = COUNTING.try_with(|on| {
+        if on.get() {
+            let _ = ALLOCS.try_with(|n| n.set(n.get() + 1));
+        }
+    });
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count();
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count();
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations_during(steps: usize, sim: &mut Simulation<'_>) -> usize {
+    ALLOCS.with(|n| n.set(0));
+    COUNTING.with(|on| on.set(true));
+    for _ in 0..steps {
+        sim.step().expect("step");
+    }
+    COUNTING.with(|on| on.set(false));
+    ALLOCS.with(Cell::get)
+}
+
+/// The threads of this process, from /proc (Linux); `None` elsewhere.
+fn thread_count() -> Option<usize> {
+    std::fs::read_dir("/proc/self/task").ok().map(|d| d.count())
+}
+
+// The counter is per thread, so the harness's other threads cannot disturb it. This is the
+// binary's only test, so the process's thread count is stable and shows that no step hands
+// work to a thread pool (a pool starts its threads on first use).
+#[test]
+fn steps_do_not_allocate() {
+    let threads_before = thread_count();
+    let lever = compile(&reference::modulated_lever().unwrap()).unwrap();
+    for method in Method::ALL {
+        for mode in [SignalMode::Continuous, SignalMode::Sampled { rate: 50.0 }] {
+            let opts = SimulationOptions { mode, ..SimulationOptions::new(method, 1e-3, 1.0) };
+            let mut sim = Simulation::new(&lever, &lever.initial_state(), opts).unwrap();
+            let n = allocations_during(300, &mut sim);
+            assert_eq!(n, 0, "{method} ({mode:?}): {n} allocations in 300 steps");
+        }
+    }
+    // the stateful blocks, at their own rates beside continuous ones (state committed per step
+    // and per sample, outputs held): from a model file
+    let blocks = phs_model::Model::from_toml(BLOCKS, "blocks.toml").unwrap().compile().unwrap();
+    for method in [Method::DiscreteGradient, Method::Gauss2, Method::Rk4] {
+        for mode in [SignalMode::Continuous, SignalMode::Sampled { rate: 250.0 }] {
+            let opts = SimulationOptions { mode, ..SimulationOptions::new(method, 1e-3, 1.0) };
+            let mut sim = Simulation::new(&blocks, &blocks.initial_state(), opts).unwrap();
+            assert_eq!(sim.clock().rate_groups().len(), if mode == SignalMode::Continuous { 2 } else { 3 });
+            let n = allocations_during(300, &mut sim);
+            assert_eq!(n, 0, "stateful blocks, {method} ({mode:?}): {n} allocations in 300 steps");
+        }
+    }
+    // a linear chain above the dense limit: factored once by faer's sparse LU, then solves
+    let masses = DENSE_LIMIT;
+    let chain = compile(&reference::chain(masses, 1.0, 100.0, 0.5, &[0.1, -0.2, 0.3]).unwrap()).unwrap();
+    assert!(chain.n_states() > DENSE_LIMIT);
+    for method in [Method::DiscreteGradient, Method::Gauss2] {
+        let mut sim =
+            Simulation::new(&chain, &chain.initial_state(), SimulationOptions::new(method, 1e-3, 1.0)).unwrap();
+        sim.step().unwrap(); // the first step factors
+        let n = allocations_during(100, &mut sim);
+        assert_eq!(n, 0, "{method} on a {}-state chain: {n} allocations in 100 steps", chain.n_states());
+    }
+    // a nonlinear chain: the sparse LU is refactored (numerically) at every step
+    let mut g = phs_core::BondGraph::new();
+    let mut prev = None;
+    for i in 0..masses {
+        use phs_elements::{Damper, HardeningSpring, Mass};
+        let v = g.add_one(&format!("v{i}")).unwrap();
+        let m = g.add(&format!("m{i}"), Mass::new(1.0).with_initial(0.1 * (i % 3) as f64)).unwrap();
+        let d = g.add(&format!("d{i}"), Damper::new(0.5)).unwrap();
+        let s = g.add(&format!("s{i}"), HardeningSpring::new(100.0, 1000.0)).unwrap();
+        g.bond(v, m).unwrap();
+        g.bond(v, d).unwrap();
+        match prev {
+            None => {
+                g.bond(v, s).unwrap();
+            }
+            Some(p) => {
+                let c = g.add_zero(&format!("c{i}")).unwrap();
+                g.bond(p, c).unwrap();
+                g.bond(c, s).unwrap();
+                g.bond(c, v).unwrap();
+            }
+        }
+        prev = Some(v);
+    }
+    let hard = compile(&g).unwrap();
+    assert!(!hard.is_linear());
+    let mut sim =
+        Simulation::new(&hard, &hard.initial_state(), SimulationOptions::new(Method::DiscreteGradient, 1e-3, 1.0))
+            .unwrap();
+    sim.step().unwrap();
+    let n = allocations_during(50, &mut sim);
+    assert_eq!(n, 0, "nonlinear {}-state chain: {n} allocations in 50 steps", hard.n_states());
+    if let (Some(before), Some(after)) = (threads_before, thread_count()) {
+        assert_eq!(after, before, "the runs started {} thread(s)", after.saturating_sub(before));
+    }
+}

@@ -1,0 +1,5 @@
+//! The tests of phs-solvers's behaviour, one binary: a module per subject.
+
+mod conformance;
+mod errors;
+mod trace_columns;
