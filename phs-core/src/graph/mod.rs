@@ -14,13 +14,18 @@
 //! hierarchical (`controller.tank`).
 
 mod flatten;
+mod ids;
+mod query;
+
+pub use ids::Quantity;
+pub use ids::{BondId, BondInfo, ElementId, LinkInfo, Measure, PortRef};
 
 pub(crate) use flatten::{FlatKind, FlatModel, FlatQuantity, flatten};
 
 use std::sync::Arc;
 
 use petgraph::Direction;
-use petgraph::stable_graph::{EdgeIndex, NodeIndex, StableDiGraph};
+use petgraph::stable_graph::{NodeIndex, StableDiGraph};
 use petgraph::visit::{EdgeRef, IntoEdgeReferences};
 
 use crate::direct::DirectPhs;
@@ -29,96 +34,6 @@ use crate::error::{PhsError, Result};
 use crate::name::Name;
 use crate::name::table::{NameTable, Probe};
 use crate::signal::{SignalBlock, SignalDirection};
-
-/// Handle of an element (or junction, port, subsystem, block) in one [`BondGraph`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub struct ElementId(NodeIndex);
-
-/// Handle of a power bond in one [`BondGraph`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub struct BondId(EdgeIndex);
-
-/// A power port of an element: the element and the port index (`None`: the only port, or the
-/// next free port of a junction).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub struct PortRef {
-    /// The element.
-    pub element: ElementId,
-    /// The port index, if the element has several.
-    pub port: Option<usize>,
-}
-
-impl ElementId {
-    /// The element's position in its graph: the graph's elements are numbered 0, 1, 2, … in
-    /// the order they were added (a failed `add` takes no number).
-    pub fn index(self) -> usize {
-        self.0.index()
-    }
-
-    /// Port `k` of this element (0-based; a TF's input is 0, its output 1).
-    pub fn port(self, k: usize) -> PortRef {
-        PortRef { element: self, port: Some(k) }
-    }
-}
-
-impl From<ElementId> for PortRef {
-    fn from(element: ElementId) -> Self {
-        PortRef { element, port: None }
-    }
-}
-
-/// A measurable quantity of an element, the source of a signal link.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Measure {
-    /// The element measured (or the block whose output is read).
-    pub element: ElementId,
-    /// What is measured.
-    pub quantity: Quantity,
-}
-
-/// What a [`Measure`] reads.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Quantity {
-    /// The `k`-th state of a storage (0 for a one-port) or of a direct PHS.
-    State(usize),
-    /// The effort at a port (`None`: the only port, or a 0-junction's common effort).
-    Effort(Option<usize>),
-    /// The flow into the element at a port (`None`: the only port, or a 1-junction's common flow).
-    Flow(Option<usize>),
-    /// A block's output, by name.
-    Output(String),
-}
-
-impl Measure {
-    /// The state of a storage element.
-    pub fn state(element: ElementId) -> Self {
-        Self { element, quantity: Quantity::State(0) }
-    }
-    /// The `k`-th state of a direct PHS element.
-    pub fn state_k(element: ElementId, k: usize) -> Self {
-        Self { element, quantity: Quantity::State(k) }
-    }
-    /// The effort of a one-port, or a 0-junction's common effort.
-    pub fn effort(element: ElementId) -> Self {
-        Self { element, quantity: Quantity::Effort(None) }
-    }
-    /// The flow into a one-port, or a 1-junction's common flow (a velocity sensor).
-    pub fn flow(element: ElementId) -> Self {
-        Self { element, quantity: Quantity::Flow(None) }
-    }
-    /// The effort at port `k`.
-    pub fn effort_at(element: ElementId, k: usize) -> Self {
-        Self { element, quantity: Quantity::Effort(Some(k)) }
-    }
-    /// The flow into the element at port `k`.
-    pub fn flow_at(element: ElementId, k: usize) -> Self {
-        Self { element, quantity: Quantity::Flow(Some(k)) }
-    }
-    /// The output `name` of a signal block.
-    pub fn output(block: ElementId, name: &str) -> Self {
-        Self { element: block, quantity: Quantity::Output(name.to_owned()) }
-    }
-}
 
 #[derive(Debug, Clone)]
 pub(crate) struct Node {
@@ -142,34 +57,6 @@ pub(crate) enum LinkQuantity {
     Effort(Option<usize>),
     Flow(Option<usize>),
     Output(usize),
-}
-
-/// A bond as seen from outside: its ends and ports.
-#[derive(Debug, Clone, PartialEq)]
-pub struct BondInfo {
-    /// The bond.
-    pub id: BondId,
-    /// Element at the tail (power leaves it).
-    pub from: ElementId,
-    /// Port at the tail.
-    pub from_port: usize,
-    /// Element at the head (power enters it).
-    pub to: ElementId,
-    /// Port at the head.
-    pub to_port: usize,
-}
-
-/// A signal link as seen from outside.
-#[derive(Debug, Clone, PartialEq)]
-pub struct LinkInfo {
-    /// The measured element or the block.
-    pub from: ElementId,
-    /// What is measured (`state 0`, `flow`, or the block output's name).
-    pub quantity: String,
-    /// The element or block fed.
-    pub to: ElementId,
-    /// The input's name.
-    pub input: String,
 }
 
 /// A bond graph under construction. Cheap to clone (elements are shared `Arc`s).
@@ -417,148 +304,6 @@ impl BondGraph {
         Ok(())
     }
 
-    /// The id of the element called `name`.
-    pub fn id(&self, name: &str) -> Option<ElementId> {
-        let hash = self.names.hash(name);
-        self.names.find(hash, |n| self.graph[node(n)].name == name).map(|n| ElementId(node(n)))
-    }
-
-    /// Like [`id`](Self::id), with an error naming the missing element.
-    pub fn expect_id(&self, name: &str) -> Result<ElementId> {
-        self.id(name).ok_or_else(|| PhsError::UnknownElement { name: name.to_owned() })
-    }
-
-    /// The name of an element.
-    pub fn name(&self, id: ElementId) -> Option<&str> {
-        self.graph.node_weight(id.0).map(|n| n.name.as_str())
-    }
-
-    /// The element behind an id.
-    pub fn element(&self, id: ElementId) -> Option<&Element> {
-        self.graph.node_weight(id.0).map(|n| &n.element)
-    }
-
-    /// The name the `k`-th state of `element` gets in the compiled system of this graph
-    /// (`mass.p`; a direct PHS has several states): the trace column it becomes. `None` when
-    /// the element has no such state. Part code uses it to hand out names that follow the
-    /// graph rather than spelling them again.
-    pub fn state_name(&self, element: ElementId, k: usize) -> Option<String> {
-        let node = self.graph.node_weight(element.0)?;
-        let state = match &node.element.kind {
-            ElementKind::Storage(s) if k == 0 => s.state.to_string(),
-            ElementKind::Direct(d) => d.states().get(k)?.clone(),
-            _ => return None,
-        };
-        Some(format!("{}.{state}", node.name))
-    }
-
-    /// The name output `output` of the block (or signal port) `block` gets in the compiled
-    /// system of this graph (`law.E_tot`): the trace column it becomes. `None` when `block`
-    /// is no block or has no such output.
-    pub fn signal_name(&self, block: ElementId, output: &str) -> Option<String> {
-        let node = self.graph.node_weight(block.0)?;
-        match &node.element.kind {
-            ElementKind::Block(b) => b.outputs().iter().any(|o| o == output).then(|| b.signal_name(&node.name, output)),
-            // a signal port becomes a relay named after the port
-            ElementKind::SignalPort(..) => Some(node.name.to_string()),
-            _ => None,
-        }
-    }
-
-    /// All elements with their names, in insertion order.
-    pub fn elements(&self) -> impl Iterator<Item = (ElementId, &str, &Element)> {
-        self.graph.node_indices().map(|i| (ElementId(i), self.graph[i].name.as_str(), &self.graph[i].element))
-    }
-
-    /// All bonds, in the order they were made.
-    pub fn bonds(&self) -> Vec<BondInfo> {
-        let mut v: Vec<(usize, BondInfo)> = self
-            .graph
-            .edge_references()
-            .filter_map(|e| match e.weight() {
-                Edge::Bond { from_port, to_port, order } => Some((
-                    *order,
-                    BondInfo {
-                        id: BondId(e.id()),
-                        from: ElementId(e.source()),
-                        from_port: *from_port,
-                        to: ElementId(e.target()),
-                        to_port: *to_port,
-                    },
-                )),
-                Edge::Signal { .. } => None,
-            })
-            .collect();
-        v.sort_by_key(|(o, _)| *o);
-        v.into_iter().map(|(_, b)| b).collect()
-    }
-
-    /// The graph of the subsystem instance at `path` (`ctrl`, `ctrl.inner`: names joined by
-    /// `.`), if every name on the path is a subsystem.
-    pub fn subsystem_at(&self, path: &str) -> Option<&BondGraph> {
-        let mut g = self;
-        for name in path.split('.') {
-            match &g.element(g.id(name)?)?.kind {
-                ElementKind::Subsystem(sub) => g = sub,
-                _ => return None,
-            }
-        }
-        Some(g)
-    }
-
-    /// All signal links, in the order they were made.
-    pub fn links(&self) -> Vec<LinkInfo> {
-        let mut v: Vec<(usize, LinkInfo)> = self
-            .graph
-            .edge_references()
-            .filter_map(|e| match e.weight() {
-                Edge::Signal { quantity, input, order } => {
-                    let src = &self.graph[e.source()].element;
-                    let what = match quantity {
-                        LinkQuantity::State(k) => format!("state {k}"),
-                        LinkQuantity::Effort(p) => p.map_or("effort".into(), |p| format!("effort {p}")),
-                        LinkQuantity::Flow(p) => p.map_or("flow".into(), |p| format!("flow {p}")),
-                        LinkQuantity::Output(k) => src.signal_outputs().get(*k).cloned().unwrap_or_default(),
-                    };
-                    let dst = &self.graph[e.target()].element;
-                    Some((
-                        *order,
-                        LinkInfo {
-                            from: ElementId(e.source()),
-                            quantity: what,
-                            to: ElementId(e.target()),
-                            input: dst.signal_inputs().get(*input).cloned().unwrap_or_default(),
-                        },
-                    ))
-                }
-                Edge::Bond { .. } => None,
-            })
-            .collect();
-        v.sort_by_key(|(o, _)| *o);
-        v.into_iter().map(|(_, l)| l).collect()
-    }
-
-    /// The exposed ports (name, input variable) in insertion order.
-    pub fn ports(&self) -> Vec<(String, Variable)> {
-        self.graph
-            .node_indices()
-            .filter_map(|i| match self.graph[i].element.kind {
-                ElementKind::Port(v) => Some((self.graph[i].name.to_string(), v)),
-                _ => None,
-            })
-            .collect()
-    }
-
-    /// Number of elements (junctions included).
-    pub fn len(&self) -> usize {
-        self.graph.node_count()
-    }
-
-    /// True when the graph has no elements.
-    pub fn is_empty(&self) -> bool {
-        self.graph.node_count() == 0
-    }
-
     pub(crate) fn raw(&self) -> &StableDiGraph<Node, Edge> {
         &self.graph
     }
@@ -666,75 +411,4 @@ fn check_name(name: &str) -> Result<()> {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn one() -> Element {
-        Element::new(ElementKind::Junction(JunctionKind::One), "1")
-    }
-
-    /// The name table keeps finding every name and refusing every repeat while it grows past
-    /// its reserved size (each growth rehashes from the stored hashes, not the names).
-    #[test]
-    fn names_resolve_and_repeat_after_growing_past_capacity() {
-        let mut g = BondGraph::with_capacity(4, 0);
-        let ids: Vec<ElementId> = (0..5000).map(|i| g.add(&format!("n{i}"), one()).unwrap()).collect();
-        for (i, &id) in ids.iter().enumerate() {
-            assert_eq!(g.id(&format!("n{i}")), Some(id));
-            let again = g.add(&format!("n{i}"), one());
-            assert!(matches!(again, Err(PhsError::DuplicateName { ref name }) if *name == format!("n{i}")));
-        }
-        assert_eq!(g.id("n5000"), None);
-        assert_eq!(g.id("n"), None);
-        assert_eq!(g.len(), 5000);
-        // a clone has its own table over its own nodes
-        let mut c = g.clone();
-        c.add("extra", one()).unwrap();
-        assert!(c.id("extra").is_some() && g.id("extra").is_none());
-    }
-
-    /// `add_all` adds in order and checks every name as `add` does; an invalid or repeated
-    /// name (against the graph or earlier in the batch) leaves the graph as it was, and the
-    /// graph then goes on handing out the same ids.
-    #[test]
-    fn add_all_is_add_in_order_or_nothing() {
-        let mut g = BondGraph::new();
-        let a = g.add("a", one()).unwrap();
-        let ids = g.add_all((0..2000).map(|i| (format!("n{i}"), one()))).unwrap();
-        assert_eq!(ids.len(), 2000);
-        for (i, &id) in ids.iter().enumerate() {
-            assert_eq!(g.id(&format!("n{i}")), Some(id));
-            assert_eq!(g.name(id), Some(format!("n{i}").as_str()));
-        }
-        assert!(ids.windows(2).all(|w| w[0] < w[1]) && a < ids[0]);
-        let before: Vec<String> = g.elements().map(|(_, n, _)| n.to_owned()).collect();
-        let failures: [(Vec<&str>, &str); 4] = [
-            (vec!["x", "y", "a"], "a"),     // repeats an element already there
-            (vec!["x", "y", "x"], "x"),     // repeats an earlier one of the batch
-            (vec!["x", "y z", "w"], "y z"), // not a name
-            (vec!["x", "n1999", "n1999"], "n1999"),
-        ];
-        for (batch, culprit) in failures {
-            let e = g.add_all(batch.iter().map(|&n| (n, one()))).unwrap_err();
-            let named = match &e {
-                PhsError::DuplicateName { name } | PhsError::InvalidName { name, .. } => name.as_str(),
-                other => panic!("{other:?}"),
-            };
-            assert_eq!(named, culprit);
-            let now: Vec<String> = g.elements().map(|(_, n, _)| n.to_owned()).collect();
-            assert_eq!(now, before);
-            assert_eq!((g.id("x"), g.id("y")), (None, None));
-        }
-        // nothing was left behind: the same ids again, in order, and every name still resolves
-        let more = g.add_all(["x", "y"].map(|n| (n, one()))).unwrap();
-        let single = g.add("z", one()).unwrap();
-        assert!(ids[1999] < more[0] && more[0] < more[1] && more[1] < single);
-        assert_eq!(
-            g.add("x", one()).unwrap_err().to_string(),
-            PhsError::DuplicateName { name: "x".into() }.to_string()
-        );
-        assert_eq!(g.id("n7"), Some(ids[7]));
-        assert_eq!(g.len(), 2004);
-        assert_eq!(g.add_all(Vec::<(String, Element)>::new()).unwrap(), vec![]);
-    }
-}
+mod tests;
