@@ -221,79 +221,7 @@ pub fn layout(d: &Diagram) -> Layout {
             insides.insert(k, layout(inside));
         }
     }
-    let mut bonds = vec![Vec::new(); n];
-    for b in &d.bonds {
-        bonds[b.from].push(b.to);
-        bonds[b.to].push(b.from);
-    }
-    let mut links = vec![Vec::new(); n];
-    for s in &d.signals {
-        links[s.from].push(s.to);
-        links[s.to].push(s.from);
-    }
-    let mut cell: Vec<Option<(i32, i32)>> = vec![None; n];
-    // the direction each node was placed in from its neighbour
-    let mut dir: Vec<(i32, i32)> = vec![(1, 0); n];
-    let mut taken: HashMap<(i32, i32), usize> = HashMap::new();
-    let mut next_row = 0;
-    // each connected component on its own rows, in graph order of its first node
-    for s in 0..n {
-        if cell[s].is_some() || bonds[s].is_empty() {
-            continue;
-        }
-        let d0 = bfs(&bonds, s);
-        let a = farthest(d, &d0);
-        let da = bfs(&bonds, a);
-        let b = farthest(d, &da);
-        let mut spine = path(&bonds, &da, b);
-        // the better end first (a source on the left)
-        if let (Some(&f), Some(&l)) = (spine.first(), spine.last())
-            && (rank(d, l), l) < (rank(d, f), f)
-        {
-            spine.reverse();
-        }
-        let mut local: HashMap<(i32, i32), usize> = HashMap::new();
-        for (k, &m) in spine.iter().enumerate() {
-            cell[m] = Some((k as i32, 0));
-            local.insert((k as i32, 0), m);
-        }
-        let mut q: VecDeque<usize> = spine.iter().copied().collect();
-        while let Some(p) = q.pop_front() {
-            for &m in &bonds[p] {
-                if cell[m].is_none() && place_from(p, m, &mut cell, &mut dir, &mut local) {
-                    q.push_back(m);
-                }
-            }
-        }
-        let top = local.keys().map(|c| c.1).min().unwrap_or(0);
-        let bottom = local.keys().map(|c| c.1).max().unwrap_or(0);
-        for (&(c, r), &m) in &local {
-            let moved = (c, r - top + next_row);
-            cell[m] = Some(moved);
-            taken.insert(moved, m);
-        }
-        next_row += bottom - top + 2;
-    }
-    // signal blocks next to what they feed or read, as long as that places any
-    let mut progress = true;
-    while progress {
-        progress = false;
-        for s in 0..n {
-            if cell[s].is_none() && place_near(s, &links, &mut cell, &mut dir, &mut taken) {
-                progress = true;
-            }
-        }
-    }
-    // anything else on a row of its own
-    for k in 0..n {
-        if cell[k].is_none() {
-            let c = (0, next_row);
-            cell[k] = Some(c);
-            taken.insert(c, k);
-            next_row += 2;
-        }
-    }
-    let cells: Vec<(i32, i32)> = cell.into_iter().map(|c| c.unwrap_or((0, 0))).collect();
+    let cells = cells_of(d);
     let sizes: Vec<(f64, f64)> = (0..n).map(|k| size(d, k)).collect();
     // each node's extent around its cell's centre: (left, right, above, below); a cluster's
     // frame is off centre by the offset that lines its port up with the outer bond
@@ -370,6 +298,86 @@ pub fn layout(d: &Diagram) -> Layout {
         }
     }
     Layout { boxes, cells, width: x - last_gap + MARGIN, height: y - GAP_Y + MARGIN, insides, ports: BTreeMap::new() }
+}
+
+/// Each node's cell in the grid: each connected component of bonds along its longest path,
+/// then its other nodes beside their neighbours; the signal blocks next to what they feed or
+/// read; anything else on a row of its own.
+fn cells_of(d: &Diagram) -> Vec<(i32, i32)> {
+    let n = d.nodes.len();
+    let mut bonds = vec![Vec::new(); n];
+    for b in &d.bonds {
+        bonds[b.from].push(b.to);
+        bonds[b.to].push(b.from);
+    }
+    let mut links = vec![Vec::new(); n];
+    for s in &d.signals {
+        links[s.from].push(s.to);
+        links[s.to].push(s.from);
+    }
+    let mut cell: Vec<Option<(i32, i32)>> = vec![None; n];
+    // the direction each node was placed in from its neighbour
+    let mut dir: Vec<(i32, i32)> = vec![(1, 0); n];
+    let mut taken: HashMap<(i32, i32), usize> = HashMap::new();
+    let mut next_row = 0;
+    // each connected component on its own rows, in graph order of its first node
+    for s in 0..n {
+        if cell[s].is_some() || bonds[s].is_empty() {
+            continue;
+        }
+        let d0 = bfs(&bonds, s);
+        let a = farthest(d, &d0);
+        let da = bfs(&bonds, a);
+        let b = farthest(d, &da);
+        let mut spine = path(&bonds, &da, b);
+        // the better end first (a source on the left)
+        if let (Some(&f), Some(&l)) = (spine.first(), spine.last())
+            && (rank(d, l), l) < (rank(d, f), f)
+        {
+            spine.reverse();
+        }
+        let mut local: HashMap<(i32, i32), usize> = HashMap::new();
+        for (k, &m) in spine.iter().enumerate() {
+            cell[m] = Some((k as i32, 0));
+            local.insert((k as i32, 0), m);
+        }
+        let mut q: VecDeque<usize> = spine.iter().copied().collect();
+        while let Some(p) = q.pop_front() {
+            for &m in &bonds[p] {
+                if cell[m].is_none() && place_from(p, m, &mut cell, &mut dir, &mut local) {
+                    q.push_back(m);
+                }
+            }
+        }
+        let top = local.keys().map(|c| c.1).min().unwrap_or(0);
+        let bottom = local.keys().map(|c| c.1).max().unwrap_or(0);
+        for (&(c, r), &m) in &local {
+            let moved = (c, r - top + next_row);
+            cell[m] = Some(moved);
+            taken.insert(moved, m);
+        }
+        next_row += bottom - top + 2;
+    }
+    // signal blocks next to what they feed or read, as long as that places any
+    let mut progress = true;
+    while progress {
+        progress = false;
+        for s in 0..n {
+            if cell[s].is_none() && place_near(s, &links, &mut cell, &mut dir, &mut taken) {
+                progress = true;
+            }
+        }
+    }
+    // anything else on a row of its own
+    for k in 0..n {
+        if cell[k].is_none() {
+            let c = (0, next_row);
+            cell[k] = Some(c);
+            taken.insert(c, k);
+            next_row += 2;
+        }
+    }
+    cell.into_iter().map(|c| c.unwrap_or((0, 0))).collect()
 }
 
 /// The cells around `at`, nearest first, in the order of preference for continuing `dir`.

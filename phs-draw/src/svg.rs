@@ -10,7 +10,7 @@ use std::fmt::Write as _;
 use phs_core::BondEnd;
 
 use super::layout::{FONT, Layout, PORT_SIZE, Rect, SMALL, header, signal_columns, signal_port, text_width};
-use super::notation::{Diagram, Glyph, PortKind};
+use super::notation::{Bond, Diagram, Glyph, Node, PortKind, Signal};
 
 const RED: &str = "#c00000";
 const INK: &str = "#000000";
@@ -124,180 +124,201 @@ fn signal_end(d: &Diagram, l: &Layout, n: usize, port: Option<&str>, output: boo
 /// One level of the drawing: its clusters (frame, then inside), bonds, signals and nodes.
 fn body(o: &mut String, d: &Diagram, l: &Layout) {
     // the clusters' frames first (behind), each with its inside
-    for (k, node) in d.nodes.iter().enumerate() {
-        let (Some(inside), Some(il)) = (&node.inside, l.insides.get(&k)) else { continue };
-        let r = &l.boxes[k];
-        let color = if node.culprit { RED } else { GREY };
-        let _ = writeln!(o, r#"<g class="cluster" data-name="{}">"#, xml(&node.name));
+    for k in 0..d.nodes.len() {
+        cluster(o, d, l, k);
+    }
+    for b in &d.bonds {
+        bond(o, d, l, b);
+    }
+    for s in &d.signals {
+        signal(o, d, l, s);
+    }
+    for (k, (node, r)) in d.nodes.iter().zip(&l.boxes).enumerate() {
+        node_glyph(o, l, k, node, r);
+    }
+}
+
+/// Node `k` of `d` if it is an expanded part: its frame, its header, then its inside.
+fn cluster(o: &mut String, d: &Diagram, l: &Layout, k: usize) {
+    let node = &d.nodes[k];
+    let (Some(inside), Some(il)) = (&node.inside, l.insides.get(&k)) else { return };
+    let r = &l.boxes[k];
+    let color = if node.culprit { RED } else { GREY };
+    let _ = writeln!(o, r#"<g class="cluster" data-name="{}">"#, xml(&node.name));
+    let _ = writeln!(
+        o,
+        r#"<rect x="{:.1}" y="{:.1}" width="{:.1}" height="{:.1}" rx="10" fill="{FRAME}" stroke="{color}" stroke-width="1.2"/>"#,
+        r.x - r.w / 2.0,
+        r.y - r.h / 2.0,
+        r.w,
+        r.h
+    );
+    let mut y = r.y - r.h / 2.0 + 6.0 + FONT / 2.0;
+    for (i, s) in node.lines.iter().enumerate() {
+        if i == 0 {
+            text(o, "cluster-label", (r.x, y), FONT, if node.culprit { RED } else { INK }, s);
+            y += FONT / 2.0 + 4.0 + SMALL / 2.0;
+        } else {
+            text(o, "cluster-type", (r.x, y), SMALL, color, s);
+            y += SMALL + 4.0;
+        }
+    }
+    debug_assert!(y <= r.y - r.h / 2.0 + header(node) + SMALL);
+    let _ = writeln!(o, "</g>");
+    body(o, inside, il);
+}
+
+/// A bond: its line, half arrow, causal stroke, number or annotation, and port names.
+fn bond(o: &mut String, d: &Diagram, l: &Layout, b: &Bond) {
+    let (ra, rb) = (end(d, l, b.from, b.tail_port.as_deref()), end(d, l, b.to, b.head_port.as_deref()));
+    let (p1, p2) = (clip(&ra, (rb.x, rb.y), 3.0), clip(&rb, (ra.x, ra.y), 3.0));
+    let len = ((p2.0 - p1.0).powi(2) + (p2.1 - p1.1).powi(2)).sqrt().max(1e-9);
+    let u = ((p2.0 - p1.0) / len, (p2.1 - p1.1) / len);
+    // the barb's side: left of the power direction (above a bond drawn left to right)
+    let nl = (u.1, -u.0);
+    let nr = mul(nl, -1.0);
+    let color = if b.culprit { RED } else { INK };
+    let _ = writeln!(
+        o,
+        r#"<g class="bond{}" data-number="{}" data-from="{}" data-to="{}">"#,
+        if b.culprit { " culprit" } else { "" },
+        b.number,
+        xml(&d.nodes[b.from].name),
+        xml(&d.nodes[b.to].name)
+    );
+    line(o, "bond-line", p1, p2, color, "");
+    let barb = add(add(p2, mul(u, -11.0)), mul(nl, 7.0));
+    let _ = writeln!(
+        o,
+        r#"<polyline class="half-arrow" points="{:.1},{:.1} {:.1},{:.1}" fill="none" stroke="{color}" stroke-width="1.5"/>"#,
+        p2.0, p2.1, barb.0, barb.1
+    );
+    if let Some(end) = b.stroke {
+        let (at, name) = match end {
+            BondEnd::Head => (p2, "head"),
+            BondEnd::Tail => (p1, "tail"),
+        };
+        line(
+            o,
+            "causal-stroke",
+            add(at, mul(nl, 8.0)),
+            add(at, mul(nr, 8.0)),
+            color,
+            &format!(r#" data-end="{name}""#),
+        );
+    }
+    let mid = mul(add(p1, p2), 0.5);
+    match &b.annotation {
+        Some((e, f)) => {
+            // as in Karnopp–Margolis–Rosenberg: effort above (or left of) the bond, flow below
+            let up = if nl.1 < -1e-6 || (nl.1.abs() <= 1e-6 && nl.0 < 0.0) { nl } else { nr };
+            let down = mul(up, -1.0);
+            text(o, "effort", beside(mid, up, text_width(e, SMALL), SMALL, 5.0), SMALL, color, e);
+            text(o, "flow", beside(mid, down, text_width(f, SMALL), SMALL, 5.0), SMALL, color, f);
+        }
+        None if d.numbers => {
+            let s = b.number.to_string();
+            text(o, "bond-number", beside(mid, nr, text_width(&s, SMALL), SMALL, 5.0), SMALL, color, &s);
+        }
+        None => {}
+    }
+    let clustered = |n: usize| d.nodes[n].glyph == Glyph::Cluster;
+    for (port, at, toward) in [
+        (if clustered(b.from) { &None } else { &b.tail_port }, p1, u),
+        (if clustered(b.to) { &None } else { &b.head_port }, p2, mul(u, -1.0)),
+    ] {
+        if let Some(p) = port {
+            let pw = text_width(p, SMALL);
+            let along = 4.0 + toward.0.abs() * pw / 2.0 + toward.1.abs() * SMALL / 2.0;
+            let c = beside(add(at, mul(toward, along)), nr, pw, SMALL, 4.0);
+            text(o, "port", c, SMALL, GREY, p);
+        }
+    }
+    let _ = writeln!(o, "</g>");
+}
+
+/// A signal link: a dashed arrow with its label.
+fn signal(o: &mut String, d: &Diagram, l: &Layout, s: &Signal) {
+    let ra = signal_end(d, l, s.from, s.from_port.as_deref(), true);
+    let rb = signal_end(d, l, s.to, s.to_port.as_deref(), false);
+    let (p1, p2) = (clip(&ra, (rb.x, rb.y), 3.0), clip(&rb, (ra.x, ra.y), 3.0));
+    let _ = writeln!(
+        o,
+        r#"<g class="signal" data-from="{}" data-to="{}">"#,
+        xml(&d.nodes[s.from].name),
+        xml(&d.nodes[s.to].name)
+    );
+    line(o, "signal-line", p1, p2, GREY, r#" stroke-dasharray="5,3" marker-end="url(#signal-arrow)""#);
+    let len = ((p2.0 - p1.0).powi(2) + (p2.1 - p1.1).powi(2)).sqrt().max(1e-9);
+    let n = ((p2.1 - p1.1) / len, -(p2.0 - p1.0) / len);
+    let mid = mul(add(p1, p2), 0.5);
+    text(o, "signal-label", beside(mid, n, text_width(&s.label, SMALL), SMALL, 4.0), SMALL, GREY, &s.label);
+    let _ = writeln!(o, "</g>");
+}
+
+/// A node's glyph (not a cluster's: its frame is drawn behind, by [`cluster`]).
+fn node_glyph(o: &mut String, l: &Layout, k: usize, node: &Node, r: &Rect) {
+    let kind = match node.glyph {
+        Glyph::Symbol => "element",
+        Glyph::Junction => "junction",
+        Glyph::Box => "part",
+        Glyph::Cluster => return,
+        Glyph::Port => "port",
+    };
+    let culprit = if node.culprit { " culprit" } else { "" };
+    let color = if node.culprit { RED } else { INK };
+    let _ = writeln!(o, r#"<g class="node {kind}{culprit}" data-name="{}">"#, xml(&node.name));
+    if node.glyph == Glyph::Box || node.culprit {
+        let dash = if node.glyph == Glyph::Box { "" } else { r#" stroke-dasharray="3,2""# };
         let _ = writeln!(
             o,
-            r#"<rect x="{:.1}" y="{:.1}" width="{:.1}" height="{:.1}" rx="10" fill="{FRAME}" stroke="{color}" stroke-width="1.2"/>"#,
+            r#"<rect x="{:.1}" y="{:.1}" width="{:.1}" height="{:.1}" rx="3" fill="none" stroke="{color}" stroke-width="1.2"{dash}/>"#,
             r.x - r.w / 2.0,
             r.y - r.h / 2.0,
             r.w,
             r.h
         );
-        let mut y = r.y - r.h / 2.0 + 6.0 + FONT / 2.0;
-        for (i, s) in node.lines.iter().enumerate() {
-            if i == 0 {
-                text(o, "cluster-label", (r.x, y), FONT, if node.culprit { RED } else { INK }, s);
-                y += FONT / 2.0 + 4.0 + SMALL / 2.0;
-            } else {
-                text(o, "cluster-type", (r.x, y), SMALL, color, s);
-                y += SMALL + 4.0;
-            }
-        }
-        debug_assert!(y <= r.y - r.h / 2.0 + header(node) + SMALL);
-        let _ = writeln!(o, "</g>");
-        body(o, inside, il);
     }
-    for b in &d.bonds {
-        let (ra, rb) = (end(d, l, b.from, b.tail_port.as_deref()), end(d, l, b.to, b.head_port.as_deref()));
-        let (p1, p2) = (clip(&ra, (rb.x, rb.y), 3.0), clip(&rb, (ra.x, ra.y), 3.0));
-        let len = ((p2.0 - p1.0).powi(2) + (p2.1 - p1.1).powi(2)).sqrt().max(1e-9);
-        let u = ((p2.0 - p1.0) / len, (p2.1 - p1.1) / len);
-        // the barb's side: left of the power direction (above a bond drawn left to right)
-        let nl = (u.1, -u.0);
-        let nr = mul(nl, -1.0);
-        let color = if b.culprit { RED } else { INK };
-        let _ = writeln!(
-            o,
-            r#"<g class="bond{}" data-number="{}" data-from="{}" data-to="{}">"#,
-            if b.culprit { " culprit" } else { "" },
-            b.number,
-            xml(&d.nodes[b.from].name),
-            xml(&d.nodes[b.to].name)
-        );
-        line(o, "bond-line", p1, p2, color, "");
-        let barb = add(add(p2, mul(u, -11.0)), mul(nl, 7.0));
-        let _ = writeln!(
-            o,
-            r#"<polyline class="half-arrow" points="{:.1},{:.1} {:.1},{:.1}" fill="none" stroke="{color}" stroke-width="1.5"/>"#,
-            p2.0, p2.1, barb.0, barb.1
-        );
-        if let Some(end) = b.stroke {
-            let (at, name) = match end {
-                BondEnd::Head => (p2, "head"),
-                BondEnd::Tail => (p1, "tail"),
-            };
-            line(
-                o,
-                "causal-stroke",
-                add(at, mul(nl, 8.0)),
-                add(at, mul(nr, 8.0)),
-                color,
-                &format!(r#" data-end="{name}""#),
-            );
-        }
-        let mid = mul(add(p1, p2), 0.5);
-        match &b.annotation {
-            Some((e, f)) => {
-                // as in Karnopp–Margolis–Rosenberg: effort above (or left of) the bond, flow below
-                let up = if nl.1 < -1e-6 || (nl.1.abs() <= 1e-6 && nl.0 < 0.0) { nl } else { nr };
-                let down = mul(up, -1.0);
-                text(o, "effort", beside(mid, up, text_width(e, SMALL), SMALL, 5.0), SMALL, color, e);
-                text(o, "flow", beside(mid, down, text_width(f, SMALL), SMALL, 5.0), SMALL, color, f);
-            }
-            None if d.numbers => {
-                let s = b.number.to_string();
-                text(o, "bond-number", beside(mid, nr, text_width(&s, SMALL), SMALL, 5.0), SMALL, color, &s);
-            }
-            None => {}
-        }
-        let clustered = |n: usize| d.nodes[n].glyph == Glyph::Cluster;
-        for (port, at, toward) in [
-            (if clustered(b.from) { &None } else { &b.tail_port }, p1, u),
-            (if clustered(b.to) { &None } else { &b.head_port }, p2, mul(u, -1.0)),
-        ] {
-            if let Some(p) = port {
-                let pw = text_width(p, SMALL);
-                let along = 4.0 + toward.0.abs() * pw / 2.0 + toward.1.abs() * SMALL / 2.0;
-                let c = beside(add(at, mul(toward, along)), nr, pw, SMALL, 4.0);
-                text(o, "port", c, SMALL, GREY, p);
-            }
-        }
-        let _ = writeln!(o, "</g>");
-    }
-    for s in &d.signals {
-        let ra = signal_end(d, l, s.from, s.from_port.as_deref(), true);
-        let rb = signal_end(d, l, s.to, s.to_port.as_deref(), false);
-        let (p1, p2) = (clip(&ra, (rb.x, rb.y), 3.0), clip(&rb, (ra.x, ra.y), 3.0));
-        let _ = writeln!(
-            o,
-            r#"<g class="signal" data-from="{}" data-to="{}">"#,
-            xml(&d.nodes[s.from].name),
-            xml(&d.nodes[s.to].name)
-        );
-        line(o, "signal-line", p1, p2, GREY, r#" stroke-dasharray="5,3" marker-end="url(#signal-arrow)""#);
-        let len = ((p2.0 - p1.0).powi(2) + (p2.1 - p1.1).powi(2)).sqrt().max(1e-9);
-        let n = ((p2.1 - p1.1) / len, -(p2.0 - p1.0) / len);
-        let mid = mul(add(p1, p2), 0.5);
-        text(o, "signal-label", beside(mid, n, text_width(&s.label, SMALL), SMALL, 4.0), SMALL, GREY, &s.label);
-        let _ = writeln!(o, "</g>");
-    }
-    for (k, (node, r)) in d.nodes.iter().zip(&l.boxes).enumerate() {
-        let kind = match node.glyph {
-            Glyph::Symbol => "element",
-            Glyph::Junction => "junction",
-            Glyph::Box => "part",
-            Glyph::Cluster => continue,
-            Glyph::Port => "port",
+    if node.glyph == Glyph::Port {
+        let (fill, stroke) = match node.port {
+            Some(PortKind::Power) => (INK, INK),
+            _ => ("white", GREY),
         };
-        let culprit = if node.culprit { " culprit" } else { "" };
-        let color = if node.culprit { RED } else { INK };
-        let _ = writeln!(o, r#"<g class="node {kind}{culprit}" data-name="{}">"#, xml(&node.name));
-        if node.glyph == Glyph::Box || node.culprit {
-            let dash = if node.glyph == Glyph::Box { "" } else { r#" stroke-dasharray="3,2""# };
-            let _ = writeln!(
-                o,
-                r#"<rect x="{:.1}" y="{:.1}" width="{:.1}" height="{:.1}" rx="3" fill="none" stroke="{color}" stroke-width="1.2"{dash}/>"#,
-                r.x - r.w / 2.0,
-                r.y - r.h / 2.0,
-                r.w,
-                r.h
-            );
-        }
-        if node.glyph == Glyph::Port {
-            let (fill, stroke) = match node.port {
-                Some(PortKind::Power) => (INK, INK),
-                _ => ("white", GREY),
-            };
-            let _ = writeln!(
-                o,
-                r#"<rect x="{:.1}" y="{:.1}" width="{PORT_SIZE}" height="{PORT_SIZE}" fill="{fill}" stroke="{stroke}" stroke-width="1.2"/>"#,
-                r.x - PORT_SIZE / 2.0,
-                r.y - PORT_SIZE / 2.0
-            );
-            if let Some(p) = l.ports.get(&k) {
-                text(o, "port-label", (p.label.x, p.label.y), SMALL, GREY, &node.lines[0]);
-            }
-            let _ = writeln!(o, "</g>");
-            continue;
-        }
-        let extra = node.lines.len().saturating_sub(1) as f64 * (SMALL + 4.0);
-        let (li, ro) = signal_columns(node);
-        let cx = r.x + (li - ro) / 2.0;
-        let mut y = r.y - extra / 2.0;
-        for (k, s) in node.lines.iter().enumerate() {
-            if k == 0 {
-                text(o, "label", (cx, y), FONT, color, s);
-                y += FONT / 2.0 + 4.0 + SMALL / 2.0;
-            } else {
-                text(o, "sublabel", (cx, y), SMALL, if node.culprit { RED } else { GREY }, s);
-                y += SMALL + 4.0;
-            }
-        }
-        for (names, output, class) in
-            [(&node.signal_inputs, false, "signal-in"), (&node.signal_outputs, true, "signal-out")]
-        {
-            for name in names {
-                if let Some((_, at)) = signal_port(node, r, name, output) {
-                    text(o, class, at, SMALL, GREY, name);
-                }
-            }
+        let _ = writeln!(
+            o,
+            r#"<rect x="{:.1}" y="{:.1}" width="{PORT_SIZE}" height="{PORT_SIZE}" fill="{fill}" stroke="{stroke}" stroke-width="1.2"/>"#,
+            r.x - PORT_SIZE / 2.0,
+            r.y - PORT_SIZE / 2.0
+        );
+        if let Some(p) = l.ports.get(&k) {
+            text(o, "port-label", (p.label.x, p.label.y), SMALL, GREY, &node.lines[0]);
         }
         let _ = writeln!(o, "</g>");
+        return;
     }
+    let extra = node.lines.len().saturating_sub(1) as f64 * (SMALL + 4.0);
+    let (li, ro) = signal_columns(node);
+    let cx = r.x + (li - ro) / 2.0;
+    let mut y = r.y - extra / 2.0;
+    for (k, s) in node.lines.iter().enumerate() {
+        if k == 0 {
+            text(o, "label", (cx, y), FONT, color, s);
+            y += FONT / 2.0 + 4.0 + SMALL / 2.0;
+        } else {
+            text(o, "sublabel", (cx, y), SMALL, if node.culprit { RED } else { GREY }, s);
+            y += SMALL + 4.0;
+        }
+    }
+    for (names, output, class) in
+        [(&node.signal_inputs, false, "signal-in"), (&node.signal_outputs, true, "signal-out")]
+    {
+        for name in names {
+            if let Some((_, at)) = signal_port(node, r, name, output) {
+                text(o, class, at, SMALL, GREY, name);
+            }
+        }
+    }
+    let _ = writeln!(o, "</g>");
 }
 
 /// The SVG document.

@@ -235,29 +235,59 @@ fn flatten_into<'g>(
     out.nodes.reserve(g.node_count());
     out.names.reserve(g.node_count());
     out.bonds.reserve(g.edge_count());
+    let (map, own) = flatten_nodes(graph, prefix, owner, out)?;
+    if top {
+        out.top_bonds = out.bonds.len();
+    } else {
+        out.parts.push((prefix.trim_end_matches('.').to_owned(), out.bonds.len()));
+    }
+    let fed = flatten_edges(graph, prefix, &map, out)?;
+    default_unfed_inputs(&map, &fed, out);
+    Ok(own)
+}
+
+/// A flat node of kind `kind`, from instance `owner`, listed among the nodes the later passes
+/// look for; returns its index.
+fn push_node<'g>(
+    out: &mut FlatModel<'g>,
+    owner: Option<u32>,
+    name: Name,
+    kind: FlatKind<'g>,
+    port_of: Option<Box<(String, String)>>,
+) -> usize {
+    let i = out.nodes.len();
+    let special = &mut out.special;
+    match kind {
+        FlatKind::Block(_) => special.blocks.push(i),
+        FlatKind::Direct(_) => special.directs.push(i),
+        FlatKind::Transformer(_) | FlatKind::Gyrator(_) => special.two_ports.push(i),
+        FlatKind::Source(_) | FlatKind::External(_) => special.sources.push(i),
+        _ => {}
+    }
+    if port_of.is_some() {
+        special.port_junctions.push(i);
+    }
+    out.nodes.push(FlatNode { kind, port_of, owner });
+    out.names.push(name);
+    i
+}
+
+/// Every node of `graph` into `out` (a subsystem's inside, recursively): what each became, and
+/// the graph's own boundary (its ports and signal ports).
+fn flatten_nodes<'g>(
+    graph: &'g BondGraph,
+    prefix: &str,
+    owner: Option<u32>,
+    out: &mut FlatModel<'g>,
+) -> Result<(Vec<Option<Target>>, Boundary)> {
+    let top = owner.is_none();
+    let g = graph.raw();
     let mut map: Vec<Option<Target>> = vec![None; g.node_bound()];
     let mut own = Boundary::default();
     for idx in g.node_indices() {
         let node = &g[idx];
         // a copy of the graph's name at the top level, inline (no allocation) up to 23 bytes
         let name = if prefix.is_empty() { node.name.clone() } else { Name::concat(&[prefix, &node.name]) };
-        let push = |out: &mut FlatModel<'g>, name: Name, kind: FlatKind<'g>, port_of: Option<Box<(String, String)>>| {
-            let i = out.nodes.len();
-            let special = &mut out.special;
-            match kind {
-                FlatKind::Block(_) => special.blocks.push(i),
-                FlatKind::Direct(_) => special.directs.push(i),
-                FlatKind::Transformer(_) | FlatKind::Gyrator(_) => special.two_ports.push(i),
-                FlatKind::Source(_) | FlatKind::External(_) => special.sources.push(i),
-                _ => {}
-            }
-            if port_of.is_some() {
-                special.port_junctions.push(i);
-            }
-            out.nodes.push(FlatNode { kind, port_of, owner });
-            out.names.push(name);
-            i
-        };
         let target = match &node.element.kind {
             ElementKind::Subsystem(sub) => {
                 out.instances.push((name.to_string(), owner));
@@ -266,7 +296,13 @@ fn flatten_into<'g>(
             }
             ElementKind::SignalPort(direction, default) => {
                 let open = top && *direction == SignalDirection::Input;
-                let i = push(out, name, FlatKind::Block(Arc::new(SignalRelay { open, default: *default })), None);
+                let i = push_node(
+                    out,
+                    owner,
+                    name,
+                    FlatKind::Block(Arc::new(SignalRelay { open, default: *default })),
+                    None,
+                );
                 match direction {
                     SignalDirection::Input => {
                         own.inputs.push(i);
@@ -278,11 +314,12 @@ fn flatten_into<'g>(
             }
             ElementKind::Port(v) => {
                 let i = if top {
-                    push(out, name, FlatKind::External(*v), None)
+                    push_node(out, owner, name, FlatKind::External(*v), None)
                 } else {
                     let inst = prefix.trim_end_matches('.').to_owned();
-                    push(
+                    push_node(
                         out,
+                        owner,
                         name,
                         FlatKind::Junction(JunctionKind::Zero),
                         Some(Box::new((inst, node.name.to_string()))),
@@ -291,17 +328,30 @@ fn flatten_into<'g>(
                 own.ports.push(i);
                 Target::Node(i)
             }
-            ElementKind::Storage(s) => Target::Node(push(out, name, FlatKind::Storage(s.kind, s), None)),
-            ElementKind::Resistor(r) => Target::Node(push(out, name, FlatKind::Resistor(r), None)),
-            ElementKind::Source(s) => Target::Node(push(out, name, FlatKind::Source(s), None)),
-            ElementKind::Transformer(r) => Target::Node(push(out, name, FlatKind::Transformer(*r), None)),
-            ElementKind::Gyrator(r) => Target::Node(push(out, name, FlatKind::Gyrator(*r), None)),
-            ElementKind::Junction(j) => Target::Node(push(out, name, FlatKind::Junction(*j), None)),
-            ElementKind::Block(b) => Target::Node(push(out, name, FlatKind::Block(b.clone()), None)),
-            ElementKind::Direct(d) => Target::Node(push(out, name, FlatKind::Direct(d.clone()), None)),
+            ElementKind::Storage(s) => Target::Node(push_node(out, owner, name, FlatKind::Storage(s.kind, s), None)),
+            ElementKind::Resistor(r) => Target::Node(push_node(out, owner, name, FlatKind::Resistor(r), None)),
+            ElementKind::Source(s) => Target::Node(push_node(out, owner, name, FlatKind::Source(s), None)),
+            ElementKind::Transformer(r) => Target::Node(push_node(out, owner, name, FlatKind::Transformer(*r), None)),
+            ElementKind::Gyrator(r) => Target::Node(push_node(out, owner, name, FlatKind::Gyrator(*r), None)),
+            ElementKind::Junction(j) => Target::Node(push_node(out, owner, name, FlatKind::Junction(*j), None)),
+            ElementKind::Block(b) => Target::Node(push_node(out, owner, name, FlatKind::Block(b.clone()), None)),
+            ElementKind::Direct(d) => Target::Node(push_node(out, owner, name, FlatKind::Direct(d.clone()), None)),
         };
         map[idx.index()] = Some(target);
     }
+    Ok((map, own))
+}
+
+/// Every bond and link of `graph` into `out`, in the order they were made, their ends resolved
+/// through `map` (a part's port to its port junction, its signal ports to their relays);
+/// returns the relays of part inputs that a link feeds.
+fn flatten_edges(
+    graph: &BondGraph,
+    prefix: &str,
+    map: &[Option<Target>],
+    out: &mut FlatModel<'_>,
+) -> Result<std::collections::HashSet<usize>> {
+    let g = graph.raw();
     let resolve = |n: NodeIndex, port: usize| -> (usize, usize) {
         match map[n.index()].as_ref().expect("every node was mapped") {
             // the port junction: its inner bond sits on port 0, the outer one on port 1
@@ -309,11 +359,6 @@ fn flatten_into<'g>(
             Target::Node(i) => (*i, port),
         }
     };
-    if top {
-        out.top_bonds = out.bonds.len();
-    } else {
-        out.parts.push((prefix.trim_end_matches('.').to_owned(), out.bonds.len()));
-    }
     let mut fed: std::collections::HashSet<usize> = std::collections::HashSet::new();
     // in the order they were made: the order of their indices, as a graph never removes a
     // bond or link (sorted only should that change; a sort would allocate its scratch)
@@ -376,8 +421,12 @@ fn flatten_into<'g>(
             }
         }
     }
-    // a part's signal input that nothing outside feeds reads its default, as when the part
-    // is compiled on its own
+    Ok(fed)
+}
+
+/// A part's signal input that nothing outside feeds reads its default, as when the part is
+/// compiled on its own.
+fn default_unfed_inputs(map: &[Option<Target>], fed: &std::collections::HashSet<usize>, out: &mut FlatModel<'_>) {
     for target in map.iter().flatten() {
         if let Target::Part(b) = target {
             for (&relay, &default) in b.inputs.iter().zip(&b.defaults) {
@@ -387,7 +436,6 @@ fn flatten_into<'g>(
             }
         }
     }
-    Ok(own)
 }
 
 /// What a node of the graph became: a flat node, or (a subsystem) the boundary of its inside,
