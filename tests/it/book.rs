@@ -15,9 +15,7 @@ use std::path::{Path, PathBuf};
 use phs::model::Model;
 use phs::solvers::{Method, assert_power_balance, simulate};
 
-#[path = "../../examples/book_figures.rs"]
-#[allow(dead_code)]
-mod book_figures;
+use phs_book as book_figures;
 #[path = "../../examples/book_first_model.rs"]
 #[allow(dead_code)]
 mod book_first_model;
@@ -195,7 +193,12 @@ fn rust_blocks_are_included_examples_or_doctested() {
             let included = match b.body.as_slice() {
                 [one] => includes(one)
                     .iter()
-                    .any(|(p, a)| p.starts_with("../../examples/") && p.ends_with(".rs") && a.is_some()),
+                    // compiled code: an example, or the book's own generator
+                    .any(|(p, a)| {
+                        (p.starts_with("../../examples/") || p.starts_with("../../phs-book/src/"))
+                            && p.ends_with(".rs")
+                            && a.is_some()
+                    }),
                 _ => false,
             };
             if included {

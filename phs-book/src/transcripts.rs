@@ -1,0 +1,95 @@
+//! Transcripts of the `phs` command (run in-process), the bond-graph figures and the
+//! troubleshooting examples.
+
+use super::*;
+
+/// Runs the `phs` command in-process and returns a terminal transcript: the command line, what
+/// it printed, and, on failure, its error message and exit code.
+pub fn phs_transcript(args: &[&str]) -> String {
+    let full: Vec<String> = std::iter::once("phs".to_owned()).chain(args.iter().map(|a| absolute_model(a))).collect();
+    let mut out = Vec::new();
+    let r = phs_cli::run(full, &mut out);
+    let mut text = format!("$ phs {}\n{}", args.join(" "), String::from_utf8_lossy(&out));
+    if let Err(e) = r {
+        writeln!(text, "{e}").expect("string");
+        writeln!(text, "(exit code {})", e.code()).expect("string");
+    }
+    text
+}
+
+/// Model paths are given relative to the repository root; the generator does not depend on
+/// the working directory.
+pub(crate) fn absolute_model(arg: &str) -> String {
+    if arg.ends_with(".toml") { root().join(arg).display().to_string() } else { arg.to_owned() }
+}
+
+/// Chapters 3 and 7: `phs check` and `phs audit` as a reader would run them.
+pub(crate) fn transcripts(gen_dir: &Path) -> Res<()> {
+    let msd = "examples/models/mass_spring_damper.toml";
+    let tank = "examples/models/energy_tank_a.toml";
+    let runs: [(&str, Vec<&str>); 7] = [
+        ("check_msd.txt", vec!["check", msd]),
+        ("audit_msd.txt", vec!["audit", msd]),
+        ("audit_msd_closed.txt", vec!["audit", "--closed", msd]),
+        ("audit_tank_closed.txt", vec!["audit", "--closed", tank]),
+        ("audit_msd_euler.txt", vec!["audit", "--integrator", "euler", msd]),
+        ("audit_softening.txt", vec!["audit", "book/src/models/softening_spring.toml"]),
+        ("audit_damped_step.txt", vec!["audit", "book/src/models/solutions/damped_step.toml"]),
+    ];
+    for (file, args) in runs {
+        write(&gen_dir.join(file), &phs_transcript(&args))?;
+    }
+    Ok(())
+}
+
+/// Chapter 2 and 3: bond-graph drawings, made by `phs graph --format svg` itself (the
+/// command's own code, run in-process).
+pub(crate) fn bond_graphs(fig: &Path) -> Res<()> {
+    let drawings = [
+        ("bg_msd.svg", "examples/models/mass_spring_damper.toml", &["--numbers"][..]),
+        ("bg_dc_motor.svg", "examples/models/dc_motor.toml", &["--numbers"][..]),
+        ("bg_rigid_masses.svg", "book/src/models/broken/rigid_masses.toml", &[][..]),
+    ];
+    for (file, model, extra) in drawings {
+        let mut args = vec!["phs".to_owned(), "graph".to_owned(), absolute_model(model)];
+        args.extend(["--format", "svg"].iter().chain(extra).map(|s| (*s).to_owned()));
+        let mut out = Vec::new();
+        phs_cli::run(args, &mut out).map_err(|e| format!("phs graph {model}: {e}"))?;
+        std::fs::write(fig.join(file), out)?;
+    }
+    Ok(())
+}
+
+/// Chapter 14: real messages for the failures that the golden file of model errors does not
+/// cover (an algebraic loop of junctions, a Newton failure).
+pub(crate) fn troubleshooting(gen_dir: &Path) -> Res<()> {
+    let src = std::fs::read_to_string(root().join("book/src/models/broken/junction_loop.toml"))?;
+    let msg = match Model::from_toml(&src, "junction_loop.toml").and_then(|m| m.compile().map(|_| ())) {
+        Ok(()) => return Err("book/src/models/broken/junction_loop.toml compiled without an error".into()),
+        Err(d) => d.to_string(),
+    };
+    write(&gen_dir.join("junction_loop.txt"), &format!("{msg}\n"))?;
+    // the exercises' derivative-causality mistake (named relative to the repository, so the
+    // message does not depend on where it is checked out)
+    let geared = "book/src/models/broken/geared_load.toml";
+    let msg = match Model::from_toml(&std::fs::read_to_string(root().join(geared))?, geared)
+        .and_then(|m| m.compile().map(|_| ()))
+    {
+        Ok(()) => return Err(format!("{geared} compiled without an error").into()),
+        Err(d) => d.to_string(),
+    };
+    write(&gen_dir.join("check_geared_load.txt"), &format!("{msg}\n"))?;
+    // a very stiff quartic spring, a step far too long and Newton held to two iterations
+    let sys = compile(&reference::hardening_oscillator(1.0, 4.0, 1e6, 0.0, 0.8)?)?;
+    let opts = SimulationOptions { max_iterations: 2, ..SimulationOptions::new(Method::DiscreteGradient, 0.1, 1.0) };
+    let msg = match simulate(&sys, &sys.initial_state(), opts) {
+        Ok(_) => return Err("the stiff hardening spring did not fail".into()),
+        Err(f) => format!(
+            "error: {}\n(the partial trace holds {} rows, up to t = {} s)\n",
+            f.error,
+            f.partial.trace.len(),
+            f.partial.final_time
+        ),
+    };
+    write(&gen_dir.join("newton_failure.txt"), &msg)
+}
