@@ -335,50 +335,50 @@ impl HeadHandle {
 
 // ── model-file declarations (see `crate::registry`) ──
 
+/// A contact's declaration: its units of stiffness, gap and damping, its example, and whether
+/// it is rotational.
+macro_rules! contact_type {
+    ($name:literal, $summary:literal, [$k:literal, $gap:literal, $c:literal], $example:literal, $rotational:literal) => {
+        TypeDecl {
+            name: $name,
+            summary: $summary,
+            fields: &[
+                req("stiffness", $k, "contact stiffness k (> 0)"),
+                req("gap", $gap, "initial gap (δ(0) = −gap; a negative gap starts in contact, pre-loaded)"),
+                opt("damping", $c, "0", "Hunt–Crossley coefficient c (≥ 0)"),
+                opt(
+                    "between",
+                    "",
+                    "false",
+                    "true: between two bodies (ports a and b); false: a body and the ground (port a)",
+                ),
+            ],
+            ports: &["a"],
+            inputs: NONE,
+            outputs: &["*"],
+            states: &["*"],
+            example: $example,
+            build: Build::Element(|r, g| build_contact(r, g, $rotational)),
+        }
+    };
+}
+
 /// The contacts and the head of model files (parts).
 pub(crate) const TYPES: &[TypeDecl] = &[
-    TypeDecl {
-        name: "contact",
-        summary: "unilateral contact, H = ½ k max(0, δ)², optional Hunt–Crossley damping c δ v while in contact (a part)",
-        fields: &[
-            req("stiffness", "N/m", "contact stiffness k (> 0)"),
-            req("gap", "m", "initial gap (δ(0) = −gap; a negative gap starts in contact, pre-loaded)"),
-            opt("damping", "N·s/m²", "0", "Hunt–Crossley coefficient c (≥ 0)"),
-            opt(
-                "between",
-                "",
-                "false",
-                "true: between two bodies (ports a and b); false: a body and the ground (port a)",
-            ),
-        ],
-        ports: &["a"],
-        inputs: NONE,
-        outputs: &["*"],
-        states: &["*"],
-        example: "stiffness = 1000.0\ngap = 0.1",
-        build: Build::Element(|r, g| build_contact(r, g, false)),
-    },
-    TypeDecl {
-        name: "rotational_contact",
-        summary: "unilateral rotational contact (a joint stop), as `contact` with angles and torques",
-        fields: &[
-            req("stiffness", "N·m/rad", "contact stiffness k (> 0)"),
-            req("gap", "rad", "initial gap (δ(0) = −gap; a negative gap starts in contact, pre-loaded)"),
-            opt("damping", "N·m·s/rad²", "0", "Hunt–Crossley coefficient c (≥ 0)"),
-            opt(
-                "between",
-                "",
-                "false",
-                "true: between two bodies (ports a and b); false: a body and the ground (port a)",
-            ),
-        ],
-        ports: &["a"],
-        inputs: NONE,
-        outputs: &["*"],
-        states: &["*"],
-        example: "stiffness = 5.0\ngap = 0.6",
-        build: Build::Element(|r, g| build_contact(r, g, true)),
-    },
+    contact_type!(
+        "contact",
+        "unilateral contact, H = ½ k max(0, δ)², optional Hunt–Crossley damping c δ v while in contact (a part)",
+        ["N/m", "m", "N·s/m²"],
+        "stiffness = 1000.0\ngap = 0.1",
+        false
+    ),
+    contact_type!(
+        "rotational_contact",
+        "unilateral rotational contact (a joint stop), as `contact` with angles and torques",
+        ["N·m/rad", "rad", "N·m·s/rad²"],
+        "stiffness = 5.0\ngap = 0.6",
+        true
+    ),
     TypeDecl {
         name: "head",
         summary: "a head: a mass on a neck spring and damper to the ground (a part with port `impact`)",

@@ -4,8 +4,6 @@
 
 mod book;
 mod book_exercises;
-mod energy_tank;
-mod experiments;
 mod identity;
 mod model_files;
 mod newton_iterations;

@@ -1,8 +1,9 @@
 //! The paper's energy-tank controller reproduces its simulation (Tadele et al. 2014).
 
-use phs::prelude::*;
-use phs::solvers::{Method, SignalMode, SimulationOptions, assert_passive, assert_power_balance, simulate};
+use phs_core::{BondGraph, compile};
+use phs_elements::*;
 use phs_scenarios::energy_tank::{Controller, RunOptions, Scenario, TankRun, run};
+use phs_solvers::{Method, SignalMode, SimulationOptions, assert_passive, assert_power_balance, simulate};
 
 fn col(r: &TankRun, name: &str) -> Vec<f64> {
     r.trace.column(name).unwrap_or_else(|| panic!("column {name}"))

@@ -3,12 +3,13 @@
 
 use std::sync::OnceLock;
 
-use phs::model::Model;
-use phs::prelude::*;
-use phs::solvers::{Method, SignalMode, SimulationOptions, assert_passive, assert_power_balance, simulate};
+use phs_core::{BondGraph, SignalBlock, SignalContext, compile};
+use phs_elements::*;
+use phs_model::Model;
 use phs_scenarios::energy_tank::{Controller, RunOptions, Scenario, TankRun, run};
 use phs_scenarios::experiments::{Comparison, compare};
 use phs_scenarios::safety;
+use phs_solvers::{Method, SignalMode, SimulationOptions, assert_passive, assert_power_balance, simulate};
 
 const EXPERIMENTS: [Scenario; 4] = [Scenario::Exp1, Scenario::Exp1Friction, Scenario::Exp2, Scenario::Head];
 
@@ -150,7 +151,7 @@ fn the_fourth_order_discrete_gradient_keeps_the_limits_and_the_balance_at_the_he
 #[test]
 fn the_contact_and_friction_laws_are_passive_and_continuous() {
     let law = ContactLaw { stiffness: 5.0 };
-    use phs::core::StorageLaw;
+    use phs_core::StorageLaw;
     assert_eq!(law.energy(-0.3), 0.0);
     assert_eq!(law.gradient(-1e-12), 0.0);
     assert!((law.energy(0.2) - 0.1).abs() < 1e-15);
@@ -163,7 +164,7 @@ fn the_contact_and_friction_laws_are_passive_and_continuous() {
             assert_eq!(out[1], 0.0, "no force out of contact, and none at first touch");
         }
     }
-    use phs::core::ResistiveLaw;
+    use phs_core::ResistiveLaw;
     let f = Friction::new(0.005, 0.01, 0.01);
     for k in -200..=200 {
         let w = f64::from(k) * 0.005;
@@ -272,7 +273,7 @@ fn the_contact_stays_physical_in_sampled_mode() {
 
 #[test]
 fn the_model_files_reproduce_the_example_traces() {
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/models");
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/models");
     let cases: [(&str, Scenario, &[&str]); 3] = [
         ("exp1.toml", Scenario::Exp1, &["link.p", "ctrl.position.q", "ctrl.tank.s", "ctrl.law.E_tot", "ctrl.driver.u"]),
         (
@@ -378,7 +379,7 @@ fn discrete_gradient_at_1ms_agrees_with_rk4_at_10us_in_every_scenario() {
         }
     }
     eprintln!("{table}");
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(ACCURACY_TABLE);
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(ACCURACY_TABLE);
     if std::env::var_os("PHS_BLESS").is_some() {
         std::fs::write(&path, &table).unwrap();
     }
