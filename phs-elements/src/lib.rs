@@ -49,6 +49,7 @@
 #![forbid(unsafe_code)]
 
 pub mod blocks;
+pub mod catalog;
 pub mod contact;
 pub mod controllers;
 pub mod dissipation;

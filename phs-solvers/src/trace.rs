@@ -215,6 +215,92 @@ impl Trace {
     }
 }
 
+impl Sink for Trace {
+    fn begin(&mut self, names: &[String]) -> io::Result<()> {
+        self.set_names(names);
+        Ok(())
+    }
+    fn row(&mut self, values: &[f64]) -> io::Result<()> {
+        if self.push(values) {
+            Ok(())
+        } else {
+            Err(io::Error::new(io::ErrorKind::InvalidInput, "row length differs from the number of columns"))
+        }
+    }
+    fn rows(&self) -> usize {
+        self.len()
+    }
+}
+
+/// Keeps at most about `2 × points` evenly spaced rows of some columns, whatever the length of
+/// the run (for figures): when full it drops every other row kept and keeps every second one
+/// from then on. The last row received is always kept.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Thinned {
+    wanted: Vec<String>,
+    idx: Vec<usize>,
+    points: usize,
+    stride: usize,
+    seen: usize,
+    kept: Trace,
+    last: Vec<f64>,
+    last_kept: bool,
+}
+
+impl Thinned {
+    /// Keeps `t` and the columns `wanted` (those the run has), about `points` to `2 × points` rows.
+    pub fn new(wanted: Vec<String>, points: usize) -> Self {
+        Self {
+            wanted,
+            idx: Vec::new(),
+            points: points.max(2),
+            stride: 1,
+            seen: 0,
+            kept: Trace::default(),
+            last: Vec::new(),
+            last_kept: false,
+        }
+    }
+
+    /// The rows kept, as a trace (`t` first, then the wanted columns the run had).
+    pub fn into_trace(mut self) -> Trace {
+        if !self.last_kept && !self.last.is_empty() {
+            self.kept.push(&self.last);
+        }
+        self.kept
+    }
+}
+
+impl Sink for Thinned {
+    fn begin(&mut self, names: &[String]) -> io::Result<()> {
+        let t = names.iter().position(|n| n == "t").unwrap_or(0);
+        self.idx =
+            std::iter::once(t).chain(self.wanted.iter().filter_map(|w| names.iter().position(|n| n == w))).collect();
+        let kept: Vec<String> = self.idx.iter().filter_map(|&i| names.get(i).cloned()).collect();
+        self.kept = Trace::new(kept);
+        self.last = vec![0.0; self.idx.len()];
+        Ok(())
+    }
+    fn row(&mut self, values: &[f64]) -> io::Result<()> {
+        for (l, &i) in self.last.iter_mut().zip(&self.idx) {
+            *l = values.get(i).copied().unwrap_or(f64::NAN);
+        }
+        self.last_kept = self.seen.is_multiple_of(self.stride);
+        if self.last_kept {
+            self.kept.push(&self.last);
+            if self.kept.len() >= 2 * self.points {
+                self.kept.keep_every_other_row();
+                self.stride *= 2;
+            }
+        }
+        self.seen += 1;
+        Ok(())
+    }
+    fn rows(&self) -> usize {
+        self.seen
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -12,9 +12,9 @@
 //! equation builder memoizes the expressions it forms, so the order of the calls is the order
 //! of the terms in the compiled programs.
 
-use super::equations::{DirectMatrix, Equations, Var, add_coef};
+use super::equations::{Equations, Var, add_coef};
 use super::expr::{Factors, Known, LinComb, Rows, Scale};
-use super::layout::{Coef, Layout};
+use super::layout::{Coef, DirectMatrix, Layout};
 use super::{col_of, division, order_blocks};
 use crate::element::{Drive, Ratio, StorageKind, Variable};
 use crate::error::{PhsError, Result};

@@ -16,7 +16,7 @@
 //! algebraic loop in the junction structure and is reported with the elements on it.
 
 use super::expr::{self, Factors, Known, LinComb, Scale, Term};
-use super::layout::{Coef, Layout};
+use super::layout::{Coef, DirectMatrix, Layout};
 use crate::element::{JunctionKind, Ratio, StorageKind, Variable};
 use crate::error::{PhsError, Result};
 use crate::graph::{FlatKind, FlatModel};
@@ -366,14 +366,6 @@ impl<'a> Equations<'a> {
             (FlatKind::Block(_), _) => unreachable!("blocks have no bonds"),
         }
     }
-}
-
-/// Which matrix of a direct PHS.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum DirectMatrix {
-    J,
-    R,
-    G,
 }
 
 /// `lc += coef · var`.

@@ -3,11 +3,18 @@
 
 use std::collections::HashMap;
 
-use super::equations::DirectMatrix;
 use crate::direct::Matrix;
 use crate::element::{Drive, Ratio};
 use crate::error::{PhsError, Result};
 use crate::graph::{FlatKind, FlatModel, FlatQuantity};
+
+/// Which matrix of a direct PHS.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum DirectMatrix {
+    J,
+    R,
+    G,
+}
 
 /// A coefficient of a directly written matrix: a constant, or atom `k` filled at run time.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -3,11 +3,11 @@
 
 use petgraph::stable_graph::{EdgeIndex, NodeIndex};
 
-/// Handle of an element (or junction, port, subsystem, block) in one [`BondGraph`].
+/// Handle of an element (or junction, port, subsystem, block) in one [`BondGraph`](crate::BondGraph).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct ElementId(pub(crate) NodeIndex);
 
-/// Handle of a power bond in one [`BondGraph`].
+/// Handle of a power bond in one [`BondGraph`](crate::BondGraph).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct BondId(pub(crate) EdgeIndex);
 

@@ -33,7 +33,7 @@
 
 use phs_core::{BondGraph, Measure, PhsError, SignalBlock, SignalContext, SignalError, TimeFunction, Variable};
 
-use super::handle::{PartGraph, TankHandle, TankLawSignals, signal_of, state_of};
+use super::handle::{LAW_OUTPUTS, PartGraph, TankHandle, TankLawSignals, signal_of, state_of};
 use crate::dissipation::ModulatedDamper;
 use crate::profile::Profile;
 use crate::registry::{Build, FieldError, FieldReader, NONE, TypeDecl, opt, profile, req};
@@ -172,10 +172,6 @@ pub struct TankLaw {
     /// Parameters.
     pub params: TankParams,
 }
-
-/// Outputs of [`TankLaw`], in order.
-pub const LAW_OUTPUTS: [&str; 11] =
-    ["F_tank", "F_c", "x_d", "x_e", "E_tot", "P_c", "k_c", "b", "energy_limited", "power_limited", "k_clamped"];
 
 impl TankLaw {
     /// Evaluates the law at `(t, x, ẋ)`, writing the [`LAW_OUTPUTS`].

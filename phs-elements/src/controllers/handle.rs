@@ -10,7 +10,9 @@
 
 use phs_core::{BondGraph, ElementId, Phs, PhsError, SignalId, StateId};
 
-use super::energy_tank::LAW_OUTPUTS;
+/// Outputs of the [`TankLaw`](super::TankLaw), in order (the handle names each of them).
+pub const LAW_OUTPUTS: [&str; 11] =
+    ["F_tank", "F_c", "x_d", "x_e", "E_tot", "P_c", "k_c", "b", "energy_limited", "power_limited", "k_clamped"];
 
 /// A part's graph with the handle that names its quantities.
 #[derive(Debug, Clone)]

@@ -19,6 +19,6 @@ pub(crate) mod energy_tank;
 pub(crate) mod handle;
 pub(crate) mod impedance;
 
-pub use energy_tank::{DamperEnergy, EnergyTankController, LAW_OUTPUTS, TankDriver, TankLaw, TankParams};
-pub use handle::{ImpedanceHandle, PartGraph, TankHandle, TankLawSignals};
+pub use energy_tank::{DamperEnergy, EnergyTankController, TankDriver, TankLaw, TankParams};
+pub use handle::{ImpedanceHandle, LAW_OUTPUTS, PartGraph, TankHandle, TankLawSignals};
 pub use impedance::{ImpedanceController, ImpedanceLaw, ImpedanceOutputs};

@@ -2,10 +2,10 @@
 //! default, meaning), power ports, signal inputs and outputs, states, an example, and a
 //! constructor that reads its fields ([`FieldReader`]) and adds it to a graph.
 //!
-//! The model-file reader (`phs-model`) looks a type up here ([`find`]), checks the element's
-//! fields against its declaration, calls its constructor and places any [`FieldError`] in the
-//! file; `phs types` prints [`describe`]; the book's element reference is generated from
-//! [`all`]. A test builds one element of every type from its `example` and checks that the
+//! The model-file reader (`phs-model`) looks a type up in the catalog
+//! ([`crate::catalog::find`]), checks the element's fields against its declaration, calls its
+//! constructor and places any [`FieldError`] in the file; `phs types` prints [`describe`]; the
+//! book's element reference is generated from [`crate::catalog::all`]. A test builds one element of every type from its `example` and checks that the
 //! ports, signals and states the declaration lists are what the element has.
 //!
 //! # Adding an element type
@@ -29,41 +29,13 @@
 //! ```
 //!
 //! Nothing else changes: the reader, `phs types`, the book's reference and the type test pick
-//! it up from the list. A new family file adds its list to [`FAMILIES`].
+//! it up from the list. A new family file adds its list to [`crate::catalog::FAMILIES`].
 
 mod decl;
 mod reader;
-mod structure;
+pub(crate) mod structure;
 
 pub use decl::{Build, Constructor, FieldDecl, TypeDecl, describe};
 pub(crate) use decl::{INITIAL, MODE, NONE, ONE, RATE, TWO, VALUE, opt, profile, req};
 pub use reader::{Definition, ExpressionFieldError, FieldError, FieldReader, SHOWN_CHARS, shown};
 pub(crate) use reader::{add_timed, missing};
-
-/// The families of element types, in the order `phs types` lists them.
-pub static FAMILIES: &[&[TypeDecl]] = &[
-    structure::JUNCTIONS,
-    crate::storage::TYPES,
-    crate::dissipation::TYPES,
-    crate::contact::TYPES,
-    crate::dissipation::EXPRESSION_TYPES,
-    crate::two_ports::TYPES,
-    crate::sources::TYPES,
-    crate::blocks::TYPES,
-    structure::SIGNAL_PORTS,
-    crate::expression::TYPES,
-    crate::stateful::TYPES,
-    crate::controllers::energy_tank::TYPES,
-    crate::controllers::impedance::TYPES,
-    structure::MODEL,
-];
-
-/// Every element type, in the order `phs types` lists them.
-pub fn all() -> impl Iterator<Item = &'static TypeDecl> {
-    FAMILIES.iter().flat_map(|f| f.iter())
-}
-
-/// The declaration of type `name`.
-pub fn find(name: &str) -> Option<&'static TypeDecl> {
-    all().find(|t| t.name == name)
-}
