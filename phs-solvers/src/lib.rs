@@ -76,4 +76,4 @@ pub use output::{Columns, CsvSink, Discard, JsonLinesSink, Sink, Tee, csv_field,
 pub use result::{SimulationFailure, SimulationResult, unsigned_zeros};
 pub use simulation::{Simulation, simulate, simulate_into, trace_column_definitions, trace_columns};
 pub use stepper::Statistics;
-pub use trace::{ColumnId, MissingColumn, Thinned, Trace, columns};
+pub use trace::{ColumnId, ColumnView, MissingColumn, Thinned, Trace, columns};

@@ -19,6 +19,47 @@ pub mod columns {
     pub const RESIDUAL: &str = "residual";
 }
 
+/// A column of a [`Trace`] borrowed in place ([`Trace::column_view`], [`Trace::view`]): the
+/// trace keeps its rows one after another, so a column is every `stride`-th value.
+#[derive(Debug, Clone, Copy)]
+pub struct ColumnView<'a> {
+    data: &'a [f64],
+    stride: usize,
+    offset: usize,
+}
+
+impl<'a> ColumnView<'a> {
+    /// The number of rows.
+    pub fn len(&self) -> usize {
+        if self.stride == 0 { 0 } else { self.data.len() / self.stride }
+    }
+    /// True when the trace has no rows.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// The value in row `i`.
+    pub fn get(&self, i: usize) -> Option<f64> {
+        (i < self.len()).then(|| self.data[i * self.stride + self.offset])
+    }
+    /// The first value.
+    pub fn first(&self) -> Option<f64> {
+        self.get(0)
+    }
+    /// The last value.
+    pub fn last(&self) -> Option<f64> {
+        self.len().checked_sub(1).and_then(|i| self.get(i))
+    }
+    /// The values, row by row.
+    pub fn iter(&self) -> impl ExactSizeIterator<Item = f64> + 'a {
+        let (data, stride, offset) = (self.data, self.stride, self.offset);
+        (0..self.len()).map(move |i| data[i * stride + offset])
+    }
+    /// The values, copied.
+    pub fn to_vec(&self) -> Vec<f64> {
+        self.iter().collect()
+    }
+}
+
 /// A column of a [`Trace`], resolved once by name ([`Trace::column_id`], [`Trace::require`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct ColumnId(usize);
@@ -145,9 +186,21 @@ impl Trace {
         self.names.iter().position(|n| n == name)
     }
 
-    /// A whole column.
+    /// A whole column, copied ([`column_view`](Self::column_view) borrows it in place).
     pub fn column(&self, name: &str) -> Option<Vec<f64>> {
         self.column_id(name).map(|c| self.values(c))
+    }
+
+    /// A whole column, borrowed in place: no copy of a run's rows to read one column.
+    pub fn column_view(&self, name: &str) -> Option<ColumnView<'_>> {
+        self.column_id(name).map(|c| self.view(c))
+    }
+
+    /// The column `id`, borrowed in place (empty for an id that is not a column of this trace).
+    pub fn view(&self, id: ColumnId) -> ColumnView<'_> {
+        let stride = self.names.len();
+        let data = if id.0 < stride { &self.data[..] } else { &[] };
+        ColumnView { data, stride, offset: id.0 }
     }
 
     /// The column called `name`.
@@ -161,13 +214,9 @@ impl Trace {
         self.column_id(name).ok_or_else(|| MissingColumn { column: name.to_owned() })
     }
 
-    /// The whole column `id` (empty for an id that is not a column of this trace).
+    /// The whole column `id`, copied (empty for an id that is not a column of this trace).
     pub fn values(&self, id: ColumnId) -> Vec<f64> {
-        let n = self.names.len();
-        if id.0 >= n {
-            return Vec::new();
-        }
-        self.data.chunks(n).map(|r| r[id.0]).collect()
+        self.view(id).to_vec()
     }
 
     /// The whole column called `name`, or an error naming it ([`require`](Self::require) +
@@ -304,6 +353,23 @@ impl Sink for Thinned {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_column_view_reads_the_column_in_place_as_the_copy_does() {
+        let mut tr = Trace::new(vec!["t".into(), "x".into(), "y".into()]);
+        assert!(tr.column_view("x").unwrap().is_empty());
+        for k in 0..4 {
+            let k = k as f64;
+            assert!(tr.push(&[k, 10.0 + k, -k]));
+        }
+        let v = tr.column_view("x").unwrap();
+        assert_eq!(v.len(), 4);
+        assert_eq!(v.to_vec(), tr.column("x").unwrap());
+        assert_eq!((v.first(), v.last(), v.get(2), v.get(4)), (Some(10.0), Some(13.0), Some(12.0), None));
+        assert_eq!(tr.column_view("y").unwrap().iter().sum::<f64>(), -6.0);
+        assert!(tr.column_view("z").is_none());
+        assert!(tr.view(ColumnId(7)).is_empty());
+    }
 
     #[test]
     fn a_missing_column_is_an_error_naming_it() {
