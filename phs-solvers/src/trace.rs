@@ -31,7 +31,7 @@ pub struct ColumnView<'a> {
 impl<'a> ColumnView<'a> {
     /// The number of rows.
     pub fn len(&self) -> usize {
-        if self.stride == 0 { 0 } else { self.data.len() / self.stride }
+        self.data.len().checked_div(self.stride).unwrap_or(0)
     }
     /// True when the trace has no rows.
     pub fn is_empty(&self) -> bool {
