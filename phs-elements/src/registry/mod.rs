@@ -14,7 +14,7 @@
 //! [`TypeDecl`] in that file's `TYPES` list, and its constructor, which reads the fields and
 //! lets the element check its own parameters:
 //!
-//! ```ignore
+//! ```text
 //! TypeDecl {
 //!     name: "softening_spring",
 //!     summary: "spring H = k q²/2 − a q⁴/4",
