@@ -247,81 +247,54 @@ impl IntoElement for Friction {
 
 /// The dissipators of model files.
 pub(crate) const TYPES: &[TypeDecl] = &[
-    TypeDecl {
-        name: "damper",
-        summary: "linear damper, F = b v (R element)",
-        fields: &[req("damping", "N·s/m", "damping b")],
-        ports: ONE,
-        inputs: NONE,
-        outputs: NONE,
-        states: NONE,
-        example: "damping = 1.0",
-        build: Build::Element(|r, g| Ok(g.add(r.name(), Damper::new(r.num("damping")?))?)),
-    },
-    TypeDecl {
-        name: "rotational_damper",
-        summary: "linear rotational damper, τ = b ω (R element)",
-        fields: &[req("damping", "N·m·s/rad", "damping b")],
-        ports: ONE,
-        inputs: NONE,
-        outputs: NONE,
-        states: NONE,
-        example: "damping = 1.0",
-        build: Build::Element(|r, g| Ok(g.add(r.name(), RotationalDamper::new(r.num("damping")?))?)),
-    },
-    TypeDecl {
-        name: "resistor",
-        summary: "resistor, u = R i (R element)",
-        fields: &[req("resistance", "Ω", "resistance R")],
-        ports: ONE,
-        inputs: NONE,
-        outputs: NONE,
-        states: NONE,
-        example: "resistance = 1.0",
-        build: Build::Element(|r, g| Ok(g.add(r.name(), Resistor::new(r.num("resistance")?))?)),
-    },
-    TypeDecl {
-        name: "quadratic_drag",
-        summary: "drag e = c f |f| (R element)",
-        fields: &[req("coefficient", "", "drag coefficient c (≥ 0)")],
-        ports: ONE,
-        inputs: NONE,
-        outputs: NONE,
-        states: NONE,
-        example: "coefficient = 0.5",
-        build: Build::Element(|r, g| Ok(g.add(r.name(), QuadraticDrag::new(r.num("coefficient")?))?)),
-    },
-    TypeDecl {
-        name: "modulated_damper",
-        summary: "damper whose coefficient is a signal, F = b(t) v, b ≥ 0 (MR element)",
-        fields: &[],
-        ports: ONE,
-        inputs: &["damping"],
-        outputs: NONE,
-        states: NONE,
-        example: "",
-        build: Build::Element(|r, g| Ok(g.add(r.name(), ModulatedDamper)?)),
-    },
-    TypeDecl {
-        name: "friction",
-        summary: "viscous plus smoothed Coulomb friction, F = b v + τ_c tanh(v / v_s) (passive R element)",
-        fields: &[
-            req("viscous", "N·s/m or N·m·s/rad", "viscous coefficient b (≥ 0)"),
-            req("coulomb", "N or N·m", "Coulomb level τ_c (≥ 0)"),
-            req("smoothing", "m/s or rad/s", "smoothing speed v_s (> 0)"),
-        ],
-        ports: ONE,
-        inputs: NONE,
-        outputs: NONE,
-        states: NONE,
-        example: "viscous = 0.005\ncoulomb = 0.01\nsmoothing = 0.01",
-        build: Build::Element(|r, g| {
+    TypeDecl::new("damper", "linear damper, F = b v (R element)", |r, g| {
+        Ok(g.add(r.name(), Damper::new(r.num("damping")?))?)
+    })
+    .fields(&[req("damping", "N·s/m", "damping b")])
+    .ports(ONE)
+    .example("damping = 1.0"),
+    TypeDecl::new("rotational_damper", "linear rotational damper, τ = b ω (R element)", |r, g| {
+        Ok(g.add(r.name(), RotationalDamper::new(r.num("damping")?))?)
+    })
+    .fields(&[req("damping", "N·m·s/rad", "damping b")])
+    .ports(ONE)
+    .example("damping = 1.0"),
+    TypeDecl::new("resistor", "resistor, u = R i (R element)", |r, g| {
+        Ok(g.add(r.name(), Resistor::new(r.num("resistance")?))?)
+    })
+    .fields(&[req("resistance", "Ω", "resistance R")])
+    .ports(ONE)
+    .example("resistance = 1.0"),
+    TypeDecl::new("quadratic_drag", "drag e = c f |f| (R element)", |r, g| {
+        Ok(g.add(r.name(), QuadraticDrag::new(r.num("coefficient")?))?)
+    })
+    .fields(&[req("coefficient", "", "drag coefficient c (≥ 0)")])
+    .ports(ONE)
+    .example("coefficient = 0.5"),
+    TypeDecl::new(
+        "modulated_damper",
+        "damper whose coefficient is a signal, F = b(t) v, b ≥ 0 (MR element)",
+        |r, g| Ok(g.add(r.name(), ModulatedDamper)?),
+    )
+    .ports(ONE)
+    .inputs(&["damping"]),
+    TypeDecl::new(
+        "friction",
+        "viscous plus smoothed Coulomb friction, F = b v + τ_c tanh(v / v_s) (passive R element)",
+        |r, g| {
             let law = Friction::new(r.num("viscous")?, r.num("coulomb")?, r.num("smoothing")?);
             // the law's own check, before the element is added: placed at the field it names
             law.validate().map_err(FieldError::violation)?;
             Ok(g.add(r.name(), law)?)
-        }),
-    },
+        },
+    )
+    .fields(&[
+        req("viscous", "N·s/m or N·m·s/rad", "viscous coefficient b (≥ 0)"),
+        req("coulomb", "N or N·m", "Coulomb level τ_c (≥ 0)"),
+        req("smoothing", "m/s or rad/s", "smoothing speed v_s (> 0)"),
+    ])
+    .ports(ONE)
+    .example("viscous = 0.005\ncoulomb = 0.01\nsmoothing = 0.01"),
 ];
 
 /// The dissipator written as an expression (listed after the contacts).

@@ -9,7 +9,7 @@ use std::sync::Arc;
 use phs_core::{Drive, Element, ElementKind, IntoElement, Source, TimeFunction, Variable};
 
 use crate::profile::Profile;
-use crate::registry::{Build, NONE, ONE, TypeDecl, VALUE, profile};
+use crate::registry::{ONE, TypeDecl, VALUE, profile};
 
 fn source(kind: Variable, drive: Drive, type_name: &'static str) -> Element {
     Element::new(ElementKind::Source(Source { kind, drive }), type_name)
@@ -91,48 +91,26 @@ impl From<Profile> for EffortSource {
 
 /// The sources of model files.
 pub(crate) const TYPES: &[TypeDecl] = &[
-    TypeDecl {
-        name: "se",
-        summary: "effort source (force, voltage, torque) with a time profile",
-        fields: &[profile("value", "")],
-        ports: ONE,
-        inputs: NONE,
-        outputs: NONE,
-        states: NONE,
-        example: "value = 1.0",
-        build: Build::Element(|r, g| Ok(g.add(r.name(), EffortSource::new(r.profile("value")?))?)),
-    },
-    TypeDecl {
-        name: "sf",
-        summary: "flow source (velocity, current) with a time profile",
-        fields: &[profile("value", "")],
-        ports: ONE,
-        inputs: NONE,
-        outputs: NONE,
-        states: NONE,
-        example: "value = 1.0",
-        build: Build::Element(|r, g| Ok(g.add(r.name(), FlowSource::new(r.profile("value")?))?)),
-    },
-    TypeDecl {
-        name: "mse",
-        summary: "modulated effort source: the effort is a signal",
-        fields: &[],
-        ports: ONE,
-        inputs: VALUE,
-        outputs: NONE,
-        states: NONE,
-        example: "",
-        build: Build::Element(|r, g| Ok(g.add(r.name(), ModulatedEffortSource)?)),
-    },
-    TypeDecl {
-        name: "msf",
-        summary: "modulated flow source: the flow is a signal",
-        fields: &[],
-        ports: ONE,
-        inputs: VALUE,
-        outputs: NONE,
-        states: NONE,
-        example: "",
-        build: Build::Element(|r, g| Ok(g.add(r.name(), ModulatedFlowSource)?)),
-    },
+    TypeDecl::new("se", "effort source (force, voltage, torque) with a time profile", |r, g| {
+        Ok(g.add(r.name(), EffortSource::new(r.profile("value")?))?)
+    })
+    .fields(&[profile("value", "")])
+    .ports(ONE)
+    .example("value = 1.0"),
+    TypeDecl::new("sf", "flow source (velocity, current) with a time profile", |r, g| {
+        Ok(g.add(r.name(), FlowSource::new(r.profile("value")?))?)
+    })
+    .fields(&[profile("value", "")])
+    .ports(ONE)
+    .example("value = 1.0"),
+    TypeDecl::new("mse", "modulated effort source: the effort is a signal", |r, g| {
+        Ok(g.add(r.name(), ModulatedEffortSource)?)
+    })
+    .ports(ONE)
+    .inputs(VALUE),
+    TypeDecl::new("msf", "modulated flow source: the flow is a signal", |r, g| {
+        Ok(g.add(r.name(), ModulatedFlowSource)?)
+    })
+    .ports(ONE)
+    .inputs(VALUE),
 ];

@@ -21,7 +21,7 @@
 //! The state vectors (`state_len`, in order) are documented per block; `NaN` marks "not yet
 //! committed".
 
-use crate::registry::{Build, FieldError, MODE, NONE, RATE, TypeDecl, VALUE, add_timed, opt, req, shown};
+use crate::registry::{FieldError, MODE, NONE, RATE, TypeDecl, VALUE, add_timed, opt, req, shown};
 use phs_core::{BlockTiming, ParameterViolation, SignalBlock, SignalContext, SignalError};
 
 fn elapsed(t: f64, since: f64) -> f64 {
@@ -327,105 +327,96 @@ impl SignalBlock for RateLimiter {
 
 /// The stateful signal blocks of model files.
 pub(crate) const TYPES: &[TypeDecl] = &[
-    TypeDecl {
-        name: "hysteresis_latch",
-        summary: "signal block: on = 1 once input < threshold, off again above threshold + hysteresis",
-        fields: &[
-            req("threshold", "", "the level below which it switches on"),
-            opt("hysteresis", "", "0", "how far above the threshold it switches off again (≥ 0)"),
-            opt("enable", "", "false", "true: a second input `enable` must be nonzero for it to switch on"),
-            MODE,
-            RATE,
-        ],
-        ports: NONE,
-        inputs: &["input"],
-        outputs: &["on"],
-        states: &["(the latch)"],
-        example: "threshold = 0.1",
-        build: Build::Element(|r, g| {
+    TypeDecl::new(
+        "hysteresis_latch",
+        "signal block: on = 1 once input < threshold, off again above threshold + hysteresis",
+        |r, g| {
             let mut latch = HysteresisLatch::new(r.num("threshold")?, r.num_or("hysteresis", 0.0)?);
             if r.flag("enable")? {
                 latch = latch.with_enable();
             }
             add_timed(g, r.name(), latch, r.timing()?)
-        }),
-    },
-    TypeDecl {
-        name: "sample_hold",
-        summary: "signal block: samples its input at `rate` and holds it",
-        fields: &[req("rate", "Hz", "the sampling rate"), opt("mode", "", "\"sampled\"", "always sampled")],
-        ports: NONE,
-        inputs: &["input"],
-        outputs: VALUE,
-        states: NONE,
-        example: "rate = 100.0",
-        build: Build::Element(|r, g| {
-            // sampled by definition: `mode` may only say so
-            if let Some(m) = r.text("mode")?
-                && m != "sampled"
-            {
-                return Err(FieldError::invalid(
-                    "mode",
-                    format!("a sample_hold is sampled: mode = \"{}\" does not apply", shown(&m)),
-                )
-                .with_help("remove mode; for a continuous pass-through use a gain of 1"));
-            }
-            add_timed(g, r.name(), SampleHold::new(r.num("rate")?), r.timing()?)
-        }),
-    },
-    TypeDecl {
-        name: "integrator",
-        summary: "signal block: value = initial + gain ∫ input dt (trapezoid between commits)",
-        fields: &[opt("initial", "", "0", "initial value"), opt("gain", "", "1", "gain"), MODE, RATE],
-        ports: NONE,
-        inputs: &["input"],
-        outputs: VALUE,
-        states: &["(the integral)"],
-        example: "",
-        build: Build::Element(|r, g| {
+        },
+    )
+    .fields(&[
+        req("threshold", "", "the level below which it switches on"),
+        opt("hysteresis", "", "0", "how far above the threshold it switches off again (≥ 0)"),
+        opt("enable", "", "false", "true: a second input `enable` must be nonzero for it to switch on"),
+        MODE,
+        RATE,
+    ])
+    .inputs(&["input"])
+    .outputs(&["on"])
+    .states(&["(the latch)"])
+    .example("threshold = 0.1"),
+    TypeDecl::new("sample_hold", "signal block: samples its input at `rate` and holds it", |r, g| {
+        // sampled by definition: `mode` may only say so
+        if let Some(m) = r.text("mode")?
+            && m != "sampled"
+        {
+            return Err(FieldError::invalid(
+                "mode",
+                format!("a sample_hold is sampled: mode = \"{}\" does not apply", shown(&m)),
+            )
+            .with_help("remove mode; for a continuous pass-through use a gain of 1"));
+        }
+        add_timed(g, r.name(), SampleHold::new(r.num("rate")?), r.timing()?)
+    })
+    .fields(&[req("rate", "Hz", "the sampling rate"), opt("mode", "", "\"sampled\"", "always sampled")])
+    .inputs(&["input"])
+    .outputs(VALUE)
+    .states(NONE)
+    .example("rate = 100.0"),
+    TypeDecl::new(
+        "integrator",
+        "signal block: value = initial + gain ∫ input dt (trapezoid between commits)",
+        |r, g| {
             let block = SignalIntegrator { initial: r.num_or("initial", 0.0)?, gain: r.num_or("gain", 1.0)? };
             add_timed(g, r.name(), block, r.timing()?)
-        }),
-    },
-    TypeDecl {
-        name: "low_pass",
-        summary: "signal block: first-order low-pass, τ ẏ = u − y (exact for a linear input between commits)",
-        fields: &[
-            req("time_constant", "s", "time constant τ (> 0)"),
-            opt("initial", "", "0", "initial output"),
-            MODE,
-            RATE,
-        ],
-        ports: NONE,
-        inputs: &["input"],
-        outputs: VALUE,
-        states: &["(the output)"],
-        example: "time_constant = 0.1",
-        build: Build::Element(|r, g| {
+        },
+    )
+    .fields(&[opt("initial", "", "0", "initial value"), opt("gain", "", "1", "gain"), MODE, RATE])
+    .inputs(&["input"])
+    .outputs(VALUE)
+    .states(&["(the integral)"])
+    .example(""),
+    TypeDecl::new(
+        "low_pass",
+        "signal block: first-order low-pass, τ ẏ = u − y (exact for a linear input between commits)",
+        |r, g| {
             let block = LowPass { time_constant: r.num("time_constant")?, initial: r.num_or("initial", 0.0)? };
             add_timed(g, r.name(), block, r.timing()?)
-        }),
-    },
-    TypeDecl {
-        name: "rate_limiter",
-        summary: "signal block: follows its input at most `rising` up and `falling` down per second",
-        fields: &[
-            req("rising", "1/s", "largest rate of rise (> 0)"),
-            opt("falling", "1/s", "rising", "largest rate of fall (> 0)"),
-            opt("initial", "", "the first input", "initial output"),
-            MODE,
-            RATE,
-        ],
-        ports: NONE,
-        inputs: &["input"],
-        outputs: VALUE,
-        states: &["(the output)"],
-        example: "rising = 2.0",
-        build: Build::Element(|r, g| {
+        },
+    )
+    .fields(&[
+        req("time_constant", "s", "time constant τ (> 0)"),
+        opt("initial", "", "0", "initial output"),
+        MODE,
+        RATE,
+    ])
+    .inputs(&["input"])
+    .outputs(VALUE)
+    .states(&["(the output)"])
+    .example("time_constant = 0.1"),
+    TypeDecl::new(
+        "rate_limiter",
+        "signal block: follows its input at most `rising` up and `falling` down per second",
+        |r, g| {
             let rising = r.num("rising")?;
             let initial = r.opt_num("initial")?;
             let block = RateLimiter { rising, falling: r.num_or("falling", rising)?, initial };
             add_timed(g, r.name(), block, r.timing()?)
-        }),
-    },
+        },
+    )
+    .fields(&[
+        req("rising", "1/s", "largest rate of rise (> 0)"),
+        opt("falling", "1/s", "rising", "largest rate of fall (> 0)"),
+        opt("initial", "", "the first input", "initial output"),
+        MODE,
+        RATE,
+    ])
+    .inputs(&["input"])
+    .outputs(VALUE)
+    .states(&["(the output)"])
+    .example("rising = 2.0"),
 ];

@@ -9,7 +9,7 @@
 //! the causality multiplies by the ratio (`phs check` notes when it divides), then a zero
 //! ratio, e.g. an energy tank's gate, is harmless.
 
-use crate::registry::{Build, NONE, TWO, TypeDecl, req};
+use crate::registry::{TWO, TypeDecl, req};
 use phs_core::{Element, ElementKind, IntoElement, Ratio};
 
 /// Transformer with a fixed ratio `n`.
@@ -76,48 +76,24 @@ impl IntoElement for ModulatedGyrator {
 
 /// The two-ports of model files.
 pub(crate) const TYPES: &[TypeDecl] = &[
-    TypeDecl {
-        name: "tf",
-        summary: "transformer: e₀ = n e₁, f₁ = n f₀ (power-conserving)",
-        fields: &[req("ratio", "", "ratio n")],
-        ports: TWO,
-        inputs: NONE,
-        outputs: NONE,
-        states: NONE,
-        example: "ratio = 2.0",
-        build: Build::Element(|r, g| Ok(g.add(r.name(), Transformer::new(r.num("ratio")?))?)),
-    },
-    TypeDecl {
-        name: "gy",
-        summary: "gyrator: e₀ = r f₁, e₁ = r f₀ (power-conserving)",
-        fields: &[req("ratio", "", "ratio r")],
-        ports: TWO,
-        inputs: NONE,
-        outputs: NONE,
-        states: NONE,
-        example: "ratio = 0.5",
-        build: Build::Element(|r, g| Ok(g.add(r.name(), Gyrator::new(r.num("ratio")?))?)),
-    },
-    TypeDecl {
-        name: "mtf",
-        summary: "modulated transformer: the ratio is a signal",
-        fields: &[],
-        ports: TWO,
-        inputs: &["ratio"],
-        outputs: NONE,
-        states: NONE,
-        example: "",
-        build: Build::Element(|r, g| Ok(g.add(r.name(), ModulatedTransformer)?)),
-    },
-    TypeDecl {
-        name: "mgy",
-        summary: "modulated gyrator: the ratio is a signal",
-        fields: &[],
-        ports: TWO,
-        inputs: &["ratio"],
-        outputs: NONE,
-        states: NONE,
-        example: "",
-        build: Build::Element(|r, g| Ok(g.add(r.name(), ModulatedGyrator)?)),
-    },
+    TypeDecl::new("tf", "transformer: e₀ = n e₁, f₁ = n f₀ (power-conserving)", |r, g| {
+        Ok(g.add(r.name(), Transformer::new(r.num("ratio")?))?)
+    })
+    .fields(&[req("ratio", "", "ratio n")])
+    .ports(TWO)
+    .example("ratio = 2.0"),
+    TypeDecl::new("gy", "gyrator: e₀ = r f₁, e₁ = r f₀ (power-conserving)", |r, g| {
+        Ok(g.add(r.name(), Gyrator::new(r.num("ratio")?))?)
+    })
+    .fields(&[req("ratio", "", "ratio r")])
+    .ports(TWO)
+    .example("ratio = 0.5"),
+    TypeDecl::new("mtf", "modulated transformer: the ratio is a signal", |r, g| {
+        Ok(g.add(r.name(), ModulatedTransformer)?)
+    })
+    .ports(TWO)
+    .inputs(&["ratio"]),
+    TypeDecl::new("mgy", "modulated gyrator: the ratio is a signal", |r, g| Ok(g.add(r.name(), ModulatedGyrator)?))
+        .ports(TWO)
+        .inputs(&["ratio"]),
 ];

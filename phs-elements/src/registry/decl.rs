@@ -74,6 +74,53 @@ pub struct TypeDecl {
 }
 
 impl TypeDecl {
+    /// A type called `name`, built by `build`, with no fields, ports, signals or states and an
+    /// empty example until the methods below say otherwise (each returns the declaration, so
+    /// that a declaration reads as one expression).
+    pub const fn new(name: &'static str, summary: &'static str, build: Constructor) -> Self {
+        TypeDecl {
+            name,
+            summary,
+            fields: &[],
+            ports: NONE,
+            inputs: NONE,
+            outputs: NONE,
+            states: NONE,
+            example: "",
+            build: Build::Element(build),
+        }
+    }
+    /// With these fields.
+    pub const fn fields(mut self, fields: &'static [FieldDecl]) -> Self {
+        self.fields = fields;
+        self
+    }
+    /// With these power ports.
+    pub const fn ports(mut self, ports: &'static [&'static str]) -> Self {
+        self.ports = ports;
+        self
+    }
+    /// With these signal inputs.
+    pub const fn inputs(mut self, inputs: &'static [&'static str]) -> Self {
+        self.inputs = inputs;
+        self
+    }
+    /// With these signal outputs.
+    pub const fn outputs(mut self, outputs: &'static [&'static str]) -> Self {
+        self.outputs = outputs;
+        self
+    }
+    /// With these states.
+    pub const fn states(mut self, states: &'static [&'static str]) -> Self {
+        self.states = states;
+        self
+    }
+    /// With this example.
+    pub const fn example(mut self, example: &'static str) -> Self {
+        self.example = example;
+        self
+    }
+
     /// The field called `name`.
     pub fn field(&self, name: &str) -> Option<&'static FieldDecl> {
         self.fields.iter().find(|f| f.name == name)

@@ -15,17 +15,14 @@
 //! lets the element check its own parameters:
 //!
 //! ```text
-//! TypeDecl {
-//!     name: "softening_spring",
-//!     summary: "spring H = k q²/2 − a q⁴/4",
-//!     fields: &[req("stiffness", "N/m", "stiffness k"), req("softening", "N/m³", "a"), INITIAL],
-//!     ports: ONE, inputs: NONE, outputs: NONE, states: &["q"],
-//!     example: "stiffness = 1.0\nsoftening = 0.1",
-//!     build: Build::Element(|r, g| {
-//!         let law = SofteningSpring::new(r.num("stiffness")?, r.num("softening")?);
-//!         Ok(g.add(r.name(), law.with_initial(r.num_or("initial", 0.0)?))?)
-//!     }),
-//! },
+//! TypeDecl::new("softening_spring", "spring H = k q²/2 − a q⁴/4", |r, g| {
+//!     let law = SofteningSpring::new(r.num("stiffness")?, r.num("softening")?);
+//!     Ok(g.add(r.name(), law.with_initial(r.num_or("initial", 0.0)?))?)
+//! })
+//! .fields(&[req("stiffness", "N/m", "stiffness k"), req("softening", "N/m³", "a"), INITIAL])
+//! .ports(ONE)
+//! .states(&["q"])
+//! .example("stiffness = 1.0\nsoftening = 0.1"),
 //! ```
 //!
 //! Nothing else changes: the reader, `phs types`, the book's reference and the type test pick

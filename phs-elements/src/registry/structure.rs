@@ -4,28 +4,15 @@
 
 use phs_core::Variable;
 
-use super::decl::{Build, Constructor, NONE, ONE, TypeDecl, VALUE, opt, req};
+use super::decl::{Build, NONE, ONE, TypeDecl, VALUE, opt, req};
 use super::reader::{FieldError, FieldReader};
-
-/// A junction's declaration: no fields, any number of ports.
-const fn junction(name: &'static str, summary: &'static str, build: Constructor) -> TypeDecl {
-    TypeDecl {
-        name,
-        summary,
-        fields: &[],
-        ports: &["(any)"],
-        inputs: NONE,
-        outputs: NONE,
-        states: NONE,
-        example: "",
-        build: Build::Element(build),
-    }
-}
 
 /// The junctions and a part's power port.
 pub(crate) const JUNCTIONS: &[TypeDecl] = &[
-    junction("0", "0-junction: common effort, the flows sum to zero", |r, g| Ok(g.add_zero(r.name())?)),
-    junction("1", "1-junction: common flow, the efforts sum to zero", |r, g| Ok(g.add_one(r.name())?)),
+    TypeDecl::new("0", "0-junction: common effort, the flows sum to zero", |r, g| Ok(g.add_zero(r.name())?))
+        .ports(&["(any)"]),
+    TypeDecl::new("1", "1-junction: common flow, the efforts sum to zero", |r, g| Ok(g.add_one(r.name())?))
+        .ports(&["(any)"]),
     TypeDecl {
         name: "port",
         summary: "a power port of a part; compiled alone, an open input",
