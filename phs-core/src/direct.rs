@@ -295,12 +295,12 @@ impl DirectPhsBuilder {
             });
         }
         if let Err(v) = h.validate() {
-            return Err(violation(name, v));
+            return Err(v.into_error(name));
         }
         for (k, &x) in self.initial.iter().enumerate() {
             ParameterViolation::finite("initial", x).map_err(|v| {
                 let v = ParameterViolation { parameter: format!("initial {}", self.states[k]), ..v };
-                violation(name, v.with_field("initial"))
+                v.with_field("initial").into_error(name)
             })?;
         }
         let m = self.ports.len();
@@ -338,16 +338,6 @@ impl DirectPhsBuilder {
             modulation: self.modulation,
             initial: self.initial,
         })
-    }
-}
-
-fn violation(name: &str, v: ParameterViolation) -> PhsError {
-    PhsError::NonPhysicalParameter {
-        element: name.to_owned(),
-        parameter: v.parameter,
-        value: v.value,
-        requirement: v.requirement,
-        field: v.field,
     }
 }
 

@@ -65,6 +65,17 @@ impl ParameterViolation {
         self.field = Some(field.to_owned());
         self
     }
+    /// The error of element `element` refusing this value
+    /// ([`PhsError::NonPhysicalParameter`](crate::PhsError::NonPhysicalParameter)).
+    pub fn into_error(self, element: &str) -> crate::PhsError {
+        crate::PhsError::NonPhysicalParameter {
+            element: element.to_owned(),
+            parameter: self.parameter,
+            value: self.value,
+            requirement: self.requirement,
+            field: self.field,
+        }
+    }
 }
 
 /// `k x²/2`, formed the one way that every quadratic energy is (the library's linear laws, the

@@ -237,14 +237,13 @@ pub fn nearest<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) ->
     best.map(|(_, c)| c)
 }
 
-/// A name as a message quotes it: names longer than [`MAX_SUGGESTED_LEN`] characters are cut
-/// there and marked with `…` (a 100k-character name makes a message of a line, not of 100 kB).
-pub(crate) fn short(name: &str) -> std::borrow::Cow<'_, str> {
-    match name.char_indices().nth(MAX_SUGGESTED_LEN) {
-        None => std::borrow::Cow::Borrowed(name),
-        Some((i, _)) => std::borrow::Cow::Owned(format!("{}…", name.get(..i).unwrap_or_default())),
-    }
-}
+/// A name as a message quotes it, cut with `…` beyond [`MAX_SUGGESTED_LEN`] characters (a
+/// 100k-character name makes a message of a line, not of 100 kB): the element library's
+/// [`shown`](phs_elements::registry::shown), which its constructors' messages use too.
+pub(crate) use phs_elements::registry::shown as short;
+
+// a name quoted whole is one long enough to get a suggestion, in the library's messages as here
+const _: () = assert!(MAX_SUGGESTED_LEN == phs_elements::registry::SHOWN_CHARS);
 
 /// Names joined with ", ", at most `max` of them, then how many more (help lines stay short
 /// when a model has thousands of parameters).

@@ -6,51 +6,39 @@ use crate::error::{PhsError, Result};
 use crate::graph::{FlatKind, FlatModel};
 use crate::laws::ParameterViolation;
 
-fn non_physical(element: &str, v: ParameterViolation) -> PhsError {
-    PhsError::NonPhysicalParameter {
-        element: element.to_owned(),
-        parameter: v.parameter,
-        value: v.value,
-        requirement: v.requirement,
-        field: v.field,
-    }
-}
-
 /// Connectivity and parameter checks.
 pub(crate) fn validate(m: &FlatModel) -> Result<()> {
     for (n, node) in m.nodes.iter().enumerate() {
         connected(m, n)?;
         match &node.kind {
             FlatKind::Storage(_, s) => {
-                s.law.validate().map_err(|v| non_physical(&m.names[n], v))?;
+                s.law.validate().map_err(|v| v.into_error(&m.names[n]))?;
                 // the parameter's full name is written only for the message (not once per storage)
                 ParameterViolation::finite("initial", s.initial).map_err(|v| {
                     let v = ParameterViolation { parameter: format!("initial {}", s.state), ..v };
-                    non_physical(&m.names[n], v.with_field("initial"))
+                    v.with_field("initial").into_error(&m.names[n])
                 })?;
             }
             FlatKind::Resistor(r) => {
-                r.law.validate().map_err(|v| non_physical(&m.names[n], v))?;
+                r.law.validate().map_err(|v| v.into_error(&m.names[n]))?;
                 check_passive(&m.names[n], r.law.as_ref())?;
             }
             FlatKind::Source(s) => {
                 if let Drive::Time(f) = &s.drive {
-                    f.validate().map_err(|v| non_physical(&m.names[n], v))?;
+                    f.validate().map_err(|v| v.into_error(&m.names[n]))?;
                 }
             }
             FlatKind::Transformer(Ratio::Constant(r)) => {
-                ParameterViolation::finite("ratio n", *r)
-                    .map_err(|v| non_physical(&m.names[n], v.with_field("ratio")))?;
+                ParameterViolation::finite("ratio n", *r).map_err(|v| v.with_field("ratio").into_error(&m.names[n]))?;
             }
             FlatKind::Gyrator(Ratio::Constant(r)) => {
-                ParameterViolation::finite("ratio r", *r)
-                    .map_err(|v| non_physical(&m.names[n], v.with_field("ratio")))?;
+                ParameterViolation::finite("ratio r", *r).map_err(|v| v.with_field("ratio").into_error(&m.names[n]))?;
             }
             FlatKind::Block(b) => {
-                b.validate().map_err(|v| non_physical(&m.names[n], v))?;
+                b.validate().map_err(|v| v.into_error(&m.names[n]))?;
                 if let crate::signal::BlockTiming::Sampled { rate } = b.timing() {
                     ParameterViolation::positive("rate [Hz]", rate)
-                        .map_err(|v| non_physical(&m.names[n], v.with_field("rate")))?;
+                        .map_err(|v| v.with_field("rate").into_error(&m.names[n]))?;
                 }
             }
             _ => {}
@@ -113,7 +101,7 @@ pub(crate) fn connections(m: &FlatModel) -> Result<()> {
 /// Samples `φ(f)·f ≥ 0` over flows from 1e-6 to 1e6 of both signs (modulation inputs at 1).
 fn check_passive(name: &str, law: &dyn crate::laws::ResistiveLaw) -> Result<()> {
     if let Some(r) = law.linear() {
-        return ParameterViolation::non_negative("resistance", r).map_err(|v| non_physical(name, v));
+        return ParameterViolation::non_negative("resistance", r).map_err(|v| v.into_error(name));
     }
     let m = vec![1.0; law.modulation_inputs()];
     for k in -6..=6 {

@@ -222,12 +222,9 @@ impl<'a> Reader<'a> {
     pub(crate) fn place(&self, e: FieldError) -> Diagnostic {
         let Fields { model, el, .. } = self.f;
         let f = &self.f;
+        let unbuilt = || model.diag(&el.spans.name, format!("element '{}' could not be built", el.name));
         match e {
-            FieldError::Reported => self
-                .reported
-                .borrow_mut()
-                .take()
-                .unwrap_or_else(|| model.diag(&el.spans.name, format!("element '{}' could not be built", el.name))),
+            FieldError::Reported => self.reported.borrow_mut().take().unwrap_or_else(unbuilt),
             FieldError::Missing { key } => f.missing(&key),
             FieldError::Invalid { key, message, help } => {
                 let d = model.diag(&f.span(&key), message);
@@ -237,15 +234,9 @@ impl<'a> Reader<'a> {
                 }
             }
             FieldError::NonPhysical { key, violation } => {
-                let requirement = violation.requirement.clone();
-                let e = PhsError::NonPhysicalParameter {
-                    element: el.name.to_string(),
-                    parameter: violation.parameter,
-                    value: violation.value,
-                    requirement: violation.requirement,
-                    field: Some(key.clone()),
-                };
-                model.diag(&f.span(&key), e.to_string()).help(change_help(el, &key, &requirement))
+                let help = change_help(el, &key, &violation.requirement);
+                let e = violation.with_field(&key).into_error(&el.name);
+                model.diag(&f.span(&key), e.to_string()).help(help)
             }
             FieldError::Expression(x) => match &x.definition {
                 None => expr_diag(model, &f.span(&x.key), &x.text, &x.error),
@@ -276,7 +267,7 @@ impl<'a> Reader<'a> {
                 e => located(model, &el.spans.name, e),
             },
             FieldError::Graph(e) => located(model, &el.spans.name, *e),
-            _ => model.diag(&el.spans.name, format!("element '{}' could not be built", el.name)),
+            _ => unbuilt(),
         }
     }
 }

@@ -168,7 +168,7 @@ impl Booking {
 }
 
 /// Energy block `b`'s `H_b` at `x`, of which `block_h` holds the blocks' energies unless `H` is
-/// quadratic and diagonal (see `Simulation::block_h`).
+/// quadratic and diagonal (see `Booking::block_h`).
 fn block_energy(sys: &Phs, block_h: &[f64], x: &[f64], b: usize) -> f64 {
     match sys.quadratic_diagonal() {
         Some(k) => quadratic_energy(k[b], x[b]),
