@@ -42,6 +42,7 @@
 //! ```
 #![forbid(unsafe_code)]
 
+#[cfg(feature = "adaptive")]
 mod adaptive;
 mod banded;
 mod clock;
@@ -60,6 +61,7 @@ mod stepper;
 mod sums;
 mod trace;
 
+#[cfg(feature = "adaptive")]
 pub use adaptive::{AdaptiveMethod, AdaptiveOptions, AdaptiveResult, simulate_adaptive};
 pub use clock::BlockClock;
 pub use error::SolverError;

@@ -3,10 +3,9 @@
 
 use phs_core::{BondGraph, ElementId, PhsError};
 use phs_elements::controllers::{ImpedanceHandle, ImpedanceLaw, TankHandle};
-use phs_elements::{EnergyTankController, ImpedanceController, Mass};
+use phs_elements::{ContactHandle, EnergyTankController, HeadHandle, ImpedanceController, Mass};
 
 use super::{Controller, RunOptions};
-use crate::experiments::WorldNames;
 
 /// The instance name of the controller part in every closed loop.
 pub const CONTROLLER: &str = "ctrl";
@@ -62,17 +61,28 @@ pub struct ClosedLoop {
     pub names: LoopNames,
 }
 
-/// The closed loop: the plant mass and the controller part (for the experiments, the graph of
-/// [`crate::experiments::closed_loop`]).
-pub fn closed_loop(opts: &RunOptions) -> Result<BondGraph, PhsError> {
-    build_closed_loop(opts).map(|c| c.graph)
+/// The names of an experiment's world, from the elements and parts that built it (empty for
+/// the reference scenarios).
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct WorldNames {
+    /// `exp1-friction`: the joint friction (a dissipator).
+    pub friction: Option<String>,
+    /// `exp2`: the obstacle's instance path and its quantities.
+    pub obstacle: Option<(String, ContactHandle)>,
+    /// `exp2`: the human push (an effort source element).
+    pub push: Option<String>,
+    /// `head`: the robot–head contact's quantities.
+    pub contact: Option<ContactHandle>,
+    /// `head`: the head's instance path and its states.
+    pub head: Option<(String, HeadHandle)>,
 }
 
-/// [`closed_loop`] with the names of its quantities.
-pub fn build_closed_loop(opts: &RunOptions) -> Result<ClosedLoop, PhsError> {
-    if opts.scenario.is_experiment() {
-        return crate::experiments::closed_loop(opts);
-    }
+/// The reference scenarios' closed loop: the plant mass on the junction `v` and the controller
+/// part (the experiments build theirs in [`crate::experiments::closed_loop`]; [`build_closed_loop`]
+/// chooses).
+///
+/// [`build_closed_loop`]: super::build_closed_loop
+pub(crate) fn reference_loop(opts: &RunOptions) -> Result<ClosedLoop, PhsError> {
     let p = &opts.params;
     let mut g = BondGraph::new();
     let v = g.add_one("v")?;

@@ -12,26 +12,31 @@
 //! the module [`column`](mod@column)):
 //!
 //! * this file: the [`Scenario`]s, the [`Controller`] choice and the [`RunOptions`];
-//! * `closed_loop.rs`: the closed loop's graph and the names of its quantities
-//!   ([`build_closed_loop`], [`LoopNames`]);
+//! * `closed_loop.rs`: the reference scenarios' closed loop, the controller part and the names
+//!   of the loop's quantities ([`LoopNames`], [`WorldNames`]);
+//! * `error.rs`: the [`RunError`] of a run (of a reference scenario or an experiment);
 //! * `column.rs` and `paper_trace.rs`: the paper trace's columns ([`COLUMNS`]) and its
 //!   [`Summary`], derived from the simulation's trace ([`paper_trace`]);
-//! * `run.rs`: [`run`] and its [`TankRun`] and [`RunError`];
+//! * `run.rs`: [`build_closed_loop`] (the reference loop or an experiment's world), [`run`] and its
+//!   [`TankRun`].
+//!
+//! The experiments ([`crate::experiments`]) build on this module's closed loop and error and are
+//! called from `run.rs` and `paper_trace.rs` only, so the files import each other without a loop.
 //! * `figures.rs`: the output files and the layout of the paper's Figs. 3 and 4
 //!   ([`TankRun::write_outputs`]).
 
 mod closed_loop;
 pub mod column;
+mod error;
 mod figures;
 mod paper_trace;
 mod run;
 
 pub(crate) use closed_loop::state_of;
-pub use closed_loop::{
-    CONTROLLER, ClosedLoop, ControllerNames, LoopNames, build_closed_loop, closed_loop, controller, controller_part,
-};
+pub use closed_loop::{CONTROLLER, ClosedLoop, ControllerNames, LoopNames, WorldNames, controller, controller_part};
+pub use error::RunError;
 pub use paper_trace::{COLUMNS, Summary, paper_trace};
-pub use run::{RunError, TankRun, run};
+pub use run::{TankRun, build_closed_loop, closed_loop, run};
 
 use std::fmt;
 use std::str::FromStr;
@@ -39,6 +44,9 @@ use std::str::FromStr;
 use phs_elements::{DamperEnergy, Profile, TankParams};
 use phs_solvers::{Method, SignalMode};
 use serde::Serialize;
+
+/// Link inertia of the paper's experiments (kg·m²).
+pub const LINK_INERTIA: f64 = 0.0069;
 
 /// Smooth-gate width (J) of the scenarios in which the tank runs low: at least `dt·P_cmax/2`
 /// for `dt` up to 5 ms, so that the tank never falls below `ε` (the paper's hard gate would
@@ -123,10 +131,28 @@ impl Scenario {
                 TankParams { initial_tank_energy: 0.3, epsilon: 0.05, gate_width: SMOOTH_GATE, ..base }
             }
             Scenario::DamperLost => TankParams { damper: DamperEnergy::Lost, gate_width: SMOOTH_GATE, ..base },
-            Scenario::Exp1 | Scenario::Exp1Friction | Scenario::Exp2 | Scenario::Head => {
-                crate::experiments::params(self)
-            }
+            Scenario::Exp1 | Scenario::Exp1Friction | Scenario::Exp2 | Scenario::Head => experiment_params(self),
         }
+    }
+}
+
+/// The controller parameters of the paper's experiments (scenario A's for `head`).
+fn experiment_params(s: Scenario) -> TankParams {
+    let exp1 = TankParams {
+        stiffness: 3.5,
+        damping: 0.17,
+        energy_limit: 0.05,
+        power_limit: 0.1,
+        epsilon: 0.001,
+        initial_tank_energy: 0.05,
+        plant_inertia: LINK_INERTIA,
+        reference: Profile::minimum_jerk(0.0, 1.0, 0.5),
+        ..TankParams::default()
+    };
+    match s {
+        Scenario::Exp2 => TankParams { energy_limit: 0.075, power_limit: 0.15, initial_tank_energy: 0.075, ..exp1 },
+        Scenario::Head => TankParams::default(),
+        _ => exp1,
     }
 }
 

@@ -1,11 +1,11 @@
 //! One run of a scenario: build, compile, simulate, derive the paper trace.
 
-use std::fmt;
+use phs_core::{BondGraph, Phs, PhsError, compile};
+use phs_solvers::{SimulationOptions, SimulationResult, Trace, simulate};
 
-use phs_core::{Phs, PhsError, compile};
-use phs_solvers::{MissingColumn, SimulationFailure, SimulationOptions, SimulationResult, Trace, simulate};
-
-use super::{ClosedLoop, LoopNames, RunOptions, Summary, build_closed_loop, paper_trace};
+use super::closed_loop::reference_loop;
+use super::error::RunError;
+use super::{ClosedLoop, LoopNames, RunOptions, Summary, paper_trace};
 
 /// A finished run.
 #[derive(Debug, Clone)]
@@ -22,45 +22,15 @@ pub struct TankRun {
     pub names: LoopNames,
 }
 
-/// What can go wrong.
-#[derive(Debug)]
-pub enum RunError {
-    /// The model did not build or compile.
-    Model(PhsError),
-    /// The simulation failed (with the partial result).
-    Simulation(Box<SimulationFailure>),
-    /// A column the paper trace is made from is not in the simulation's trace.
-    MissingColumn(MissingColumn),
-    /// The ledger has no entry for a part, input or dissipator the metrics read.
-    MissingLedgerEntry {
-        /// The entry's name.
-        name: String,
-    },
+/// The closed loop: the plant mass and the controller part (for the experiments, the graph of
+/// [`crate::experiments::closed_loop`]).
+pub fn closed_loop(opts: &RunOptions) -> Result<BondGraph, PhsError> {
+    build_closed_loop(opts).map(|c| c.graph)
 }
 
-impl fmt::Display for RunError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            RunError::Model(e) => write!(f, "model: {e}"),
-            RunError::Simulation(e) => write!(f, "simulation: {e}"),
-            RunError::MissingColumn(e) => write!(f, "trace: {e}"),
-            RunError::MissingLedgerEntry { name } => write!(f, "ledger: no entry for '{name}'"),
-        }
-    }
-}
-
-impl std::error::Error for RunError {}
-
-impl From<MissingColumn> for RunError {
-    fn from(e: MissingColumn) -> Self {
-        RunError::MissingColumn(e)
-    }
-}
-
-impl From<PhsError> for RunError {
-    fn from(e: PhsError) -> Self {
-        RunError::Model(e)
-    }
+/// [`closed_loop`] with the names of its quantities.
+pub fn build_closed_loop(opts: &RunOptions) -> Result<ClosedLoop, PhsError> {
+    if opts.scenario.is_experiment() { crate::experiments::closed_loop(opts) } else { reference_loop(opts) }
 }
 
 /// Builds, compiles and simulates a scenario, and derives the paper trace and summary.

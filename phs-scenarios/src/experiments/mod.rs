@@ -28,19 +28,18 @@ mod report;
 pub use report::{Comparison, ComparisonRow, compare};
 
 use phs_core::{BondGraph, Phs, PhsError, TimeFunction};
-use phs_elements::{
-    ContactHandle, EffortSource, Friction, Head, HeadHandle, Inertia, Mass, Profile, TankParams, UnilateralContact,
-};
+use phs_elements::{EffortSource, Friction, Head, Inertia, Mass, Profile, TankParams, UnilateralContact};
 use phs_solvers::{Ledger, SimulationResult, Trace};
 use serde::Serialize;
 
+pub use crate::energy_tank::WorldNames;
 use crate::energy_tank::{
     CONTROLLER, ClosedLoop, ControllerNames, LoopNames, RunError, RunOptions, Scenario, column, controller, state_of,
 };
 use crate::safety::{self, G};
 
 /// Link inertia of the paper's experiments (kg·m²).
-pub const LINK_INERTIA: f64 = 0.0069;
+pub use crate::energy_tank::LINK_INERTIA;
 /// Joint friction of `exp1-friction`: viscous (N·m·s/rad), Coulomb (N·m), smoothing (rad/s).
 pub const FRICTION: (f64, f64, f64) = (0.005, 0.01, 0.01);
 /// The obstacle of `exp2`: position (rad), stiffness (N·m/rad), Hunt–Crossley (N·m·s/rad²).
@@ -52,45 +51,14 @@ pub const HEAD: (f64, f64, f64, f64) = (4.0, 0.5, 500.0, 30.0);
 /// Contact stiffness robot → head (N/m).
 pub const HEAD_CONTACT: f64 = 2e4;
 
-/// The controller parameters of an experiment (scenario A's for `head`).
+/// The controller parameters of an experiment (scenario A's for `head`): [`Scenario::params`].
 pub fn params(s: Scenario) -> TankParams {
-    let exp1 = TankParams {
-        stiffness: 3.5,
-        damping: 0.17,
-        energy_limit: 0.05,
-        power_limit: 0.1,
-        epsilon: 0.001,
-        initial_tank_energy: 0.05,
-        plant_inertia: LINK_INERTIA,
-        reference: Profile::minimum_jerk(0.0, 1.0, 0.5),
-        ..TankParams::default()
-    };
-    match s {
-        Scenario::Exp2 => TankParams { energy_limit: 0.075, power_limit: 0.15, initial_tank_energy: 0.075, ..exp1 },
-        Scenario::Head => TankParams::default(),
-        _ => exp1,
-    }
+    s.params()
 }
 
 /// The push torque of `exp2`.
 pub fn push_profile() -> Profile {
     Profile::half_sine(PUSH.0, PUSH.1, PUSH.2)
-}
-
-/// The names of an experiment's world, from the elements and parts that built it (empty for
-/// the reference scenarios).
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
-pub struct WorldNames {
-    /// `exp1-friction`: the joint friction (a dissipator).
-    pub friction: Option<String>,
-    /// `exp2`: the obstacle's instance path and its quantities.
-    pub obstacle: Option<(String, ContactHandle)>,
-    /// `exp2`: the human push (an effort source element).
-    pub push: Option<String>,
-    /// `head`: the robot–head contact's quantities.
-    pub contact: Option<ContactHandle>,
-    /// `head`: the head's instance path and its states.
-    pub head: Option<(String, HeadHandle)>,
 }
 
 /// The closed loop of an experiment.
