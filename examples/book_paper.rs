@@ -34,14 +34,17 @@ pub fn scenario_a() -> Res<(SimulationResult, Findings)> {
     // the paper's parameters: k_co = 100 N/m, b_o = 20 N·s/m, E_max = 6 J, P_cmax = 4 W,
     // a minimum-jerk move 0 → 1 m in 0.5 s, a 6 J tank, ε = 0.01 J
     let params = TankParams {
+        // the plant and the task
+        plant_inertia: 1.0,
+        reference: Profile::minimum_jerk(0.0, 1.0, 0.5),
+        // the impedance law and its limits
         stiffness: 100.0,
         damping: 20.0,
         energy_limit: 6.0,
         power_limit: 4.0,
-        epsilon: 0.01,
+        // the tank
         initial_tank_energy: 6.0,
-        plant_inertia: 1.0,
-        reference: Profile::minimum_jerk(0.0, 1.0, 0.5),
+        epsilon: 0.01,
         ..TankParams::default()
     };
     let mut g = BondGraph::new();

@@ -90,8 +90,8 @@ pub use linalg::DenseLu;
 pub use name::Name;
 pub use signal::{BlockTiming, SignalBlock, SignalContext, SignalDirection, SignalError, SignalRelay};
 pub use system::{
-    BlockSelection, EnergyBlock, EnergyLaw, InputDrive, InputPort, Phs, PhsMatrices, ResistiveForm, ResistivePort,
-    SparseMatrix, StateInfo, Workspace,
+    BlockSelection, EnergyBlock, EnergyLaw, Gradient, InputDrive, InputPort, Phs, PhsMatrices, ResistiveForm,
+    ResistivePort, SparseMatrix, StateInfo, Workspace,
 };
 pub use system::{DissipatorId, EnergyBlockId, InputId, PortId, SignalId, StateId, Subsystem, SubsystemId};
 pub use system::{EnergyLayout, QuadraticBlock, ScalarBlock};

@@ -24,6 +24,40 @@
 use crate::registry::{FieldError, MODE, NONE, RATE, TypeDecl, VALUE, add_timed, opt, req, shown};
 use phs_core::{BlockTiming, ParameterViolation, SignalBlock, SignalContext, SignalError};
 
+/// The [`SignalBlock`] of a one-input block that advances from its last commit: its state is
+/// `[output at the last commit, input there, time there]`, it starts at its `initial` output,
+/// evaluates `self.value(t, u, state)` and commits that value with the input and the time. The
+/// type gives `initial`, `value` and `check` (its parameter validation).
+macro_rules! held_input_block {
+    ($t:ty) => {
+        impl SignalBlock for $t {
+            fn inputs(&self) -> Vec<String> {
+                vec!["input".into()]
+            }
+            fn outputs(&self) -> Vec<String> {
+                vec!["value".into()]
+            }
+            fn validate(&self) -> Result<(), ParameterViolation> {
+                self.check()
+            }
+            fn state_len(&self) -> usize {
+                3
+            }
+            fn init_state(&self, state: &mut [f64]) {
+                state.copy_from_slice(&[self.initial, f64::NAN, f64::NAN]);
+            }
+            fn evaluate(&self, ctx: &SignalContext<'_>, out: &mut [f64]) -> Result<(), SignalError> {
+                out[0] = self.value(ctx.time, ctx.inputs[0], ctx.state);
+                Ok(())
+            }
+            fn commit(&self, time: f64, inputs: &[f64], state: &mut [f64]) {
+                let y = self.value(time, inputs[0], state);
+                state.copy_from_slice(&[y, inputs[0], time]);
+            }
+        }
+    };
+}
+
 fn elapsed(t: f64, since: f64) -> f64 {
     if since.is_nan() { 0.0 } else { t - since }
 }
@@ -164,36 +198,21 @@ impl SignalIntegrator {
     }
 }
 
-impl SignalBlock for SignalIntegrator {
-    fn inputs(&self) -> Vec<String> {
-        vec!["input".into()]
-    }
-    fn outputs(&self) -> Vec<String> {
-        vec!["value".into()]
-    }
-    fn validate(&self) -> Result<(), ParameterViolation> {
+impl SignalIntegrator {
+    fn check(&self) -> Result<(), ParameterViolation> {
         ParameterViolation::finite("initial", self.initial).map_err(|v| v.with_field("initial"))?;
         ParameterViolation::finite("gain", self.gain).map_err(|v| v.with_field("gain"))
     }
-    fn state_len(&self) -> usize {
-        3
-    }
-    fn init_state(&self, state: &mut [f64]) {
-        state.copy_from_slice(&[self.initial, f64::NAN, f64::NAN]);
-    }
-    fn evaluate(&self, ctx: &SignalContext<'_>, out: &mut [f64]) -> Result<(), SignalError> {
-        out[0] = self.value(ctx.time, ctx.inputs[0], ctx.state);
-        Ok(())
-    }
-    fn commit(&self, time: f64, inputs: &[f64], state: &mut [f64]) {
-        let y = self.value(time, inputs[0], state);
-        state.copy_from_slice(&[y, inputs[0], time]);
-    }
 }
 
-/// A first-order low-pass `τ ẏ = u − y`: over `h` since the last commit,
-/// `y = ū + (y_c − ū) e^{−h/τ}`, exact for an input constant since the last commit (a step
-/// response is exact at every commit point: `y(t) = u (1 − e^{−(t − t₀)/τ})` from rest).
+held_input_block!(SignalIntegrator);
+
+/// A first-order low-pass `τ ẏ = u − y`, solved exactly for an input linear in time between
+/// commits (as the [module docs](self#time) say): over `h` since the last commit, from `u_c` to
+/// `u` with `E = 1 − e^{−h/τ}`,
+/// `y = y_c + (u_c − y_c) E + (u − u_c) (1 − τE/h)`.
+/// A ramp is followed exactly at every commit point, a step that arrives at a commit exactly
+/// too (`y(t) = u (1 − e^{−(t − t₀)/τ})` from rest).
 ///
 /// - inputs: `input`; outputs: `value`;
 /// - parameters: `time_constant` τ (s, > 0), `initial` (finite);
@@ -214,39 +233,31 @@ impl LowPass {
 
     fn value(&self, t: f64, u: f64, state: &[f64]) -> f64 {
         let (y, h) = (state[0], elapsed(t, state[2]));
-        let ubar = mean(u, state[1]);
-        // 1 − e^{−h/τ}, accurate for h ≪ τ
-        y + (ubar - y) * -(-h / self.time_constant).exp_m1()
+        let u_c = if state[1].is_nan() { u } else { state[1] };
+        let x = h / self.time_constant;
+        // E = 1 − e^{−x}, accurate for x ≪ 1
+        let e = -(-x).exp_m1();
+        // the ramp's weight 1 − E/x = x/2 − x²/6 + x³/24 − x⁴/120 + x⁵/720 − …, by its series
+        // where the difference would cancel (relative error below 1e-13 either side of 0.01;
+        // 0 at x = 0, before the first commit)
+        let ramp = if x < 1e-2 {
+            x * (0.5 - x * (1.0 / 6.0 - x * (1.0 / 24.0 - x * (1.0 / 120.0 - x / 720.0))))
+        } else {
+            1.0 - e / x
+        };
+        y + (u_c - y) * e + (u - u_c) * ramp
     }
 }
 
-impl SignalBlock for LowPass {
-    fn inputs(&self) -> Vec<String> {
-        vec!["input".into()]
-    }
-    fn outputs(&self) -> Vec<String> {
-        vec!["value".into()]
-    }
-    fn validate(&self) -> Result<(), ParameterViolation> {
+impl LowPass {
+    fn check(&self) -> Result<(), ParameterViolation> {
         ParameterViolation::positive("time_constant τ [s]", self.time_constant)
             .map_err(|v| v.with_field("time_constant"))?;
         ParameterViolation::finite("initial", self.initial).map_err(|v| v.with_field("initial"))
     }
-    fn state_len(&self) -> usize {
-        3
-    }
-    fn init_state(&self, state: &mut [f64]) {
-        state.copy_from_slice(&[self.initial, f64::NAN, f64::NAN]);
-    }
-    fn evaluate(&self, ctx: &SignalContext<'_>, out: &mut [f64]) -> Result<(), SignalError> {
-        out[0] = self.value(ctx.time, ctx.inputs[0], ctx.state);
-        Ok(())
-    }
-    fn commit(&self, time: f64, inputs: &[f64], state: &mut [f64]) {
-        let y = self.value(time, inputs[0], state);
-        state.copy_from_slice(&[y, inputs[0], time]);
-    }
 }
+
+held_input_block!(LowPass);
 
 /// A rate limiter: `value` follows `input` with a slope of at most `rising` upwards and
 /// `falling` downwards (units of the input per second): over `h` since the last commit,

@@ -74,7 +74,9 @@ pub use ledger::{
 pub use linear::DENSE_LIMIT;
 pub use method::{GradientKind, Method};
 pub use options::{DEFAULT_MAX_TRACE_BYTES, MAX_STEPS, Schedule, SignalMode, SimulationOptions, TRACE_RESERVE_BYTES};
-pub use output::{Columns, CsvSink, Discard, JsonLinesSink, Sink, Tee, csv_field, push_number};
+pub use output::{
+    Columns, Csv, CsvSink, Discard, JsonLines, JsonLinesSink, LineFormat, LineSink, Sink, Tee, csv_field, push_number,
+};
 pub use result::{SimulationFailure, SimulationResult, unsigned_zeros};
 pub use simulation::{Simulation, simulate, simulate_into, trace_column_definitions, trace_columns};
 pub use stepper::Statistics;

@@ -28,35 +28,27 @@ pub trait Sink {
     fn rows(&self) -> usize;
 }
 
-impl<S: Sink + ?Sized> Sink for &mut S {
-    fn begin(&mut self, names: &[String]) -> io::Result<()> {
-        (**self).begin(names)
-    }
-    fn row(&mut self, values: &[f64]) -> io::Result<()> {
-        (**self).row(values)
-    }
-    fn finish(&mut self) -> io::Result<()> {
-        (**self).finish()
-    }
-    fn rows(&self) -> usize {
-        (**self).rows()
-    }
+/// A sink behind a reference or a box is a sink: every method forwards.
+macro_rules! forward_sink {
+    ($($wrapper:ty),*) => {$(
+        impl<S: Sink + ?Sized> Sink for $wrapper {
+            fn begin(&mut self, names: &[String]) -> io::Result<()> {
+                (**self).begin(names)
+            }
+            fn row(&mut self, values: &[f64]) -> io::Result<()> {
+                (**self).row(values)
+            }
+            fn finish(&mut self) -> io::Result<()> {
+                (**self).finish()
+            }
+            fn rows(&self) -> usize {
+                (**self).rows()
+            }
+        }
+    )*};
 }
 
-impl<S: Sink + ?Sized> Sink for Box<S> {
-    fn begin(&mut self, names: &[String]) -> io::Result<()> {
-        (**self).begin(names)
-    }
-    fn row(&mut self, values: &[f64]) -> io::Result<()> {
-        (**self).row(values)
-    }
-    fn finish(&mut self) -> io::Result<()> {
-        (**self).finish()
-    }
-    fn rows(&self) -> usize {
-        (**self).rows()
-    }
-}
+forward_sink!(&mut S, Box<S>);
 
 /// The trace's columns to record.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
@@ -87,24 +79,91 @@ pub fn push_number(line: &mut String, v: f64) {
     }
 }
 
-/// Streams rows as CSV: a header of names, then one line per row (shortest exact decimals, so
-/// that a value read back is the value computed). Names that contain a comma, a quote or a line
-/// break are quoted.
+/// A sink that writes one line of text per row, in a [`LineFormat`], to any writer (wrap files
+/// in a `BufWriter`): [`CsvSink`] and [`JsonLinesSink`]. The line is kept and reused, so a row
+/// allocates nothing once the first has been written.
 #[derive(Debug)]
-pub struct CsvSink<W: Write> {
+pub struct LineSink<W: Write, F: LineFormat> {
     out: W,
+    format: F,
     rows: usize,
     line: String,
 }
 
-impl<W: Write> CsvSink<W> {
-    /// A CSV writer on `out` (wrap files in a `BufWriter`).
-    pub fn new(out: W) -> Self {
-        Self { out, rows: 0, line: String::new() }
+/// How a [`LineSink`] writes its header and its rows.
+pub trait LineFormat {
+    /// Writes the header for `names` into `line` (empty), or keeps what the rows need; a line
+    /// left empty is not written.
+    fn header(&mut self, names: &[String], line: &mut String);
+    /// Writes one row into `line` (empty), ending with a line break.
+    fn row(&self, values: &[f64], line: &mut String);
+}
+
+impl<W: Write, F: LineFormat> LineSink<W, F> {
+    /// A sink writing `format` on `out`.
+    pub fn with_format(out: W, format: F) -> Self {
+        Self { out, format, rows: 0, line: String::new() }
     }
     /// The writer back.
     pub fn into_inner(self) -> W {
         self.out
+    }
+}
+
+impl<W: Write, F: LineFormat> Sink for LineSink<W, F> {
+    fn begin(&mut self, names: &[String]) -> io::Result<()> {
+        self.line.clear();
+        self.format.header(names, &mut self.line);
+        self.out.write_all(self.line.as_bytes())
+    }
+    fn row(&mut self, values: &[f64]) -> io::Result<()> {
+        self.line.clear();
+        self.format.row(values, &mut self.line);
+        self.out.write_all(self.line.as_bytes())?;
+        self.rows += 1;
+        Ok(())
+    }
+    fn finish(&mut self) -> io::Result<()> {
+        self.out.flush()
+    }
+    fn rows(&self) -> usize {
+        self.rows
+    }
+}
+
+/// CSV: a header of names, then one line per row (shortest exact decimals, so that a value read
+/// back is the value computed). Names that contain a comma, a quote or a line break are quoted.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Csv;
+
+impl LineFormat for Csv {
+    fn header(&mut self, names: &[String], line: &mut String) {
+        for (k, n) in names.iter().enumerate() {
+            if k > 0 {
+                line.push(',');
+            }
+            csv_field(line, n);
+        }
+        line.push('\n');
+    }
+    fn row(&self, values: &[f64], line: &mut String) {
+        for (k, &v) in values.iter().enumerate() {
+            if k > 0 {
+                line.push(',');
+            }
+            push_number(line, v);
+        }
+        line.push('\n');
+    }
+}
+
+/// Streams rows as CSV ([`Csv`]).
+pub type CsvSink<W> = LineSink<W, Csv>;
+
+impl<W: Write> CsvSink<W> {
+    /// A CSV writer on `out` (wrap files in a `BufWriter`).
+    pub fn new(out: W) -> Self {
+        Self::with_format(out, Csv)
     }
 }
 
@@ -119,91 +178,43 @@ pub fn csv_field(line: &mut String, name: &str) {
     }
 }
 
-impl<W: Write> Sink for CsvSink<W> {
-    fn begin(&mut self, names: &[String]) -> io::Result<()> {
-        self.line.clear();
-        for (k, n) in names.iter().enumerate() {
+/// JSON lines: one object `{"t": …, "mass.p": …, …}` per row, no header. Non-finite values are
+/// written as `null` (JSON has no NaN).
+#[derive(Debug, Clone, Default)]
+pub struct JsonLines {
+    keys: Vec<String>,
+}
+
+impl LineFormat for JsonLines {
+    fn header(&mut self, names: &[String], _line: &mut String) {
+        // quoted once; serde_json escapes whatever a name holds
+        self.keys = names.iter().map(|n| serde_json::Value::from(n.as_str()).to_string()).collect();
+    }
+    fn row(&self, values: &[f64], line: &mut String) {
+        line.push('{');
+        for (k, (key, &v)) in self.keys.iter().zip(values).enumerate() {
             if k > 0 {
-                self.line.push(',');
+                line.push(',');
             }
-            csv_field(&mut self.line, n);
-        }
-        self.line.push('\n');
-        self.out.write_all(self.line.as_bytes())
-    }
-    fn row(&mut self, values: &[f64]) -> io::Result<()> {
-        self.line.clear();
-        for (k, &v) in values.iter().enumerate() {
-            if k > 0 {
-                self.line.push(',');
+            line.push_str(key);
+            line.push(':');
+            if v.is_finite() {
+                push_number(line, v);
+            } else {
+                line.push_str("null");
             }
-            push_number(&mut self.line, v);
         }
-        self.line.push('\n');
-        self.out.write_all(self.line.as_bytes())?;
-        self.rows += 1;
-        Ok(())
-    }
-    fn finish(&mut self) -> io::Result<()> {
-        self.out.flush()
-    }
-    fn rows(&self) -> usize {
-        self.rows
+        line.push_str("}\n");
     }
 }
 
-/// Streams rows as JSON lines: one object `{"t": …, "mass.p": …, …}` per line. Non-finite
-/// values are written as `null` (JSON has no NaN).
-#[derive(Debug)]
-pub struct JsonLinesSink<W: Write> {
-    out: W,
-    keys: Vec<String>,
-    rows: usize,
-    line: String,
-}
+/// Streams rows as JSON lines ([`JsonLines`]).
+pub type JsonLinesSink<W> = LineSink<W, JsonLines>;
 
 impl<W: Write> JsonLinesSink<W> {
     /// A JSON-lines writer on `out`.
     pub fn new(out: W) -> Self {
-        Self { out, keys: Vec::new(), rows: 0, line: String::new() }
-    }
-    /// The writer back.
-    pub fn into_inner(self) -> W {
-        self.out
-    }
-}
-
-impl<W: Write> Sink for JsonLinesSink<W> {
-    fn begin(&mut self, names: &[String]) -> io::Result<()> {
-        // quoted once; serde_json escapes whatever a name holds
-        self.keys = names.iter().map(|n| serde_json::Value::from(n.as_str()).to_string()).collect();
-        Ok(())
-    }
-    fn row(&mut self, values: &[f64]) -> io::Result<()> {
-        self.line.clear();
-        self.line.push('{');
-        for (k, (key, &v)) in self.keys.iter().zip(values).enumerate() {
-            if k > 0 {
-                self.line.push(',');
-            }
-            self.line.push_str(key);
-            self.line.push(':');
-            if v.is_finite() {
-                push_number(&mut self.line, v);
-            } else {
-                self.line.push_str("null");
-            }
-        }
-        self.line.push_str("}\n");
-        self.out.write_all(self.line.as_bytes())?;
-        self.rows += 1;
-        Ok(())
-    }
-    fn finish(&mut self) -> io::Result<()> {
-        self.out.flush()
-    }
-    fn rows(&self) -> usize {
-        self.rows
+        Self::with_format(out, JsonLines::default())
     }
 }
 

@@ -58,7 +58,7 @@
 //! balance stays exact to round-off: the power-conserving elements it modulates route exactly the
 //! work done over the step.
 
-use phs_core::Phs;
+use phs_core::{Gradient, Phs};
 
 use crate::clock::BlockClock;
 use crate::error::SolverError;
@@ -66,7 +66,7 @@ use crate::ledger::{Booking, Ledger, PortSetEntry};
 use crate::options::{Schedule, SimulationOptions, TRACE_RESERVE_BYTES, invalid};
 use crate::output::{Columns, Sink};
 use crate::result::{SimulationFailure, SimulationResult};
-use crate::stepper::{Statistics, StepAt, StepFailure, Stepper};
+use crate::stepper::{Statistics, StepAt, StepFailure, Stepper, Stored};
 use crate::trace::Trace;
 
 /// A running simulation, advanced step by step or to the end.
@@ -448,15 +448,14 @@ impl<'a, S: Sink> Simulation<'a, S> {
         let t_next = self.schedule.time(self.k + 1);
         if self.clock.is_sample_step(self.k) {
             // the samples of the blocks due: evaluate at (t, x), commit, hold their outputs
-            let k = self.k;
-            sys.update_selected(t, &self.x, &self.block_state, self.clock.sampling(k), &mut self.stepper.ws)
-                .and_then(|_| {
-                    sys.commit_blocks(t, &self.x, &mut self.block_state, self.clock.due(k), &mut self.stepper.ws)
-                })
+            let (k, ws) = (self.k, &mut self.stepper.ws);
+            sys.update_selected(t, &self.x, &self.block_state, self.clock.sampling(k), Gradient::Compute, ws)
+                .and_then(|_| sys.commit_blocks(t, &self.x, &mut self.block_state, self.clock.due(k), ws))
                 .map_err(|source| SolverError::Model { time: t, step: k, source })?;
         }
         let at = StepAt { sys, t, h, x: &self.x, bs: &self.block_state };
-        let res = self.stepper.step(at, &self.booking.block_h, self.booking.h_now, &mut self.x_new);
+        let stored = Stored { blocks: &self.booking.block_h, total: self.booking.h_now };
+        let res = self.stepper.step(at, stored, &mut self.x_new);
         res.map_err(|f| self.fail(f))?;
         let residual = match self.booking.book_step(sys, &self.stepper.ledger, &self.x, &self.x_new, self.k, t_next) {
             Some(r) => r,

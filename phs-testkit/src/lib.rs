@@ -14,4 +14,5 @@
 
 pub mod fixtures;
 pub mod measure;
+pub mod random;
 pub mod reference;

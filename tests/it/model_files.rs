@@ -121,111 +121,8 @@ fn a_model_built_in_rust_round_trips_through_toml() {
 fn subsystems_come_from_other_files_and_are_instantiated_twice() {
     let dir = std::env::temp_dir().join(format!("phs-include-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    std::fs::write(
-        dir.join("cell.toml"),
-        r#"
-[parameters]
-b = 0.5
-
-[[element]]
-name = "left"
-type = "port"
-variable = "effort"
-
-[[element]]
-name = "right"
-type = "port"
-variable = "effort"
-
-[[element]]
-name = "v"
-type = "1"
-
-[[element]]
-name = "mass"
-type = "mass"
-mass = "m"          # from the including model
-
-[[element]]
-name = "damper"
-type = "damper"
-damping = "b"
-
-[[bond]]
-from = "left"
-to = "v"
-
-[[bond]]
-from = "v"
-to = "mass"
-
-[[bond]]
-from = "v"
-to = "damper"
-
-[[bond]]
-from = "v"
-to = "right"
-"#,
-    )
-    .unwrap();
-    let main = r#"
-[parameters]
-m = 1.0
-
-[[subsystem]]
-name = "cell"
-file = "cell.toml"
-
-[[element]]
-name = "force"
-type = "se"
-value = 1.0
-
-[[element]]
-name = "a"
-type = "subsystem"
-of = "cell"
-
-[[element]]
-name = "c"
-type = "0"
-
-[[element]]
-name = "spring"
-type = "spring"
-stiffness = 10.0
-
-[[element]]
-name = "b"
-type = "subsystem"
-of = "cell"
-
-[[element]]
-name = "wall_spring"
-type = "spring"
-stiffness = 20.0
-
-[[bond]]
-from = "force"
-to = "a.left"
-
-[[bond]]
-from = "a.right"
-to = "c"
-
-[[bond]]
-from = "c"
-to = "spring"
-
-[[bond]]
-from = "c"
-to = "b.left"
-
-[[bond]]
-from = "b.right"
-to = "wall_spring"
-"#;
+    std::fs::write(dir.join("cell.toml"), include_str!("../fixtures/model_files_cell.toml")).unwrap();
+    let main = include_str!("../fixtures/model_files_two_cells.toml");
     std::fs::write(dir.join("main.toml"), main).unwrap();
     let model = Model::from_file(&dir.join("main.toml")).unwrap_or_else(|d| panic!("{d}"));
     let sys = model.compile().unwrap();
@@ -243,26 +140,7 @@ to = "wall_spring"
 #[test]
 fn a_phs_written_as_matrices_in_a_file_joins_a_bond_graph() {
     // the direct mass–spring–damper of phs-core/tests/it/matrices.rs, driven by a force source in the file
-    let text = r#"
-[[element]]
-name = "msd"
-type = "phs"
-states = ["p", "q"]
-Q = [[0.5, 0.0], [0.0, 50.0]]
-J = [[0.0, -1.0], [1.0, 0.0]]
-R = [[3.0, 0.0], [0.0, 0.0]]
-ports = [{ name = "force", variable = "effort", g = [1.0, 0.0] }]
-initial = [0.0, 0.1]
-
-[[element]]
-name = "push"
-type = "se"
-value = 2.0
-
-[[bond]]
-from = "push"
-to = "msd.force"
-"#;
+    let text = include_str!("../fixtures/model_files_direct_msd.toml");
     let model = Model::from_toml(text, "direct.toml").unwrap_or_else(|d| panic!("{d}"));
     let sys = model.compile().unwrap_or_else(|d| panic!("{d}"));
     assert_eq!(sys.state_names(), ["msd.p", "msd.q"]);
@@ -277,74 +155,7 @@ to = "msd.force"
 
 #[test]
 fn a_control_law_written_in_the_file_equals_the_rust_impedance_controller() {
-    let text = r#"
-name = "impedance controller as an expression block"
-
-[parameters]
-k = 100.0
-b = 20.0
-
-[[element]]
-name = "v"
-type = "1"
-
-[[element]]
-name = "mass"
-type = "mass"
-mass = 1.0
-
-[[element]]
-name = "position"
-type = "displacement"
-
-[[element]]
-name = "actuator"
-type = "mse"
-
-[[element]]
-name = "reference"
-type = "time_signal"
-value = { kind = "minimum_jerk", duration = 0.5, to = 1.0 }
-
-[[element]]
-name = "law"
-type = "expression_block"
-inputs = ["x", "v", "xd"]
-outputs = { F = "k*(xd - x) - b*v" }
-
-[[bond]]
-from = "v"
-to = "mass"
-
-[[bond]]
-from = "v"
-to = "position"
-
-[[bond]]
-from = "actuator"
-to = "v"
-
-[[link]]
-from = "position.state"
-to = "law.x"
-
-[[link]]
-from = "v.flow"
-to = "law.v"
-
-[[link]]
-from = "reference.value"
-to = "law.xd"
-
-[[link]]
-from = "law.F"
-to = "actuator.value"
-
-[simulation]
-dt = 1e-3
-t_end = 3.0
-columns = ["position.q", "law.F"]
-"#;
+    let text = include_str!("../fixtures/model_files_impedance_law.toml");
     let model = Model::from_toml(text, "law.toml").unwrap_or_else(|d| panic!("{d}"));
     let sys = model.compile().unwrap_or_else(|d| panic!("{d}"));
     let from_file = simulate(&sys, &sys.initial_state(), model.simulation_options().unwrap()).unwrap();
@@ -372,20 +183,7 @@ columns = ["position.q", "law.F"]
 /// The paper's computational unit, eqs. (7)–(11), as ONE `expression_block`: locals and
 /// outputs in the file's order (deliberately not alphabetical, so a lost order would fail).
 const TANK_LAW: &str = concat!(
-    r#"
-[parameters]
-m = 1.3
-k_co = 100.0
-b_o = 20.0
-E_max = 6.0
-P_cmax = 4.0
-
-[[element]]
-name = "law"
-type = "expression_block"
-inputs = ["x", "v", "x_d"]
-# (7) E_tot = ½ k_c x_e² + ½ m ẋ²; (8) k_c keeps E_tot ≤ E_max; (10) b keeps P_c ≤ P_cmax; (11) F_c
-"#,
+    include_str!("../fixtures/model_files_tank_law_head.toml"),
     phs_testkit::tank_law_locals!(),
     "\n",
     phs_testkit::tank_law_outputs!(),
@@ -414,13 +212,8 @@ fn the_energy_tank_law_is_one_expression_block_in_a_file() {
         assert_eq!(block.outputs(), ["k_c", "b", "F_c", "E_tot", "P_c"]);
         assert_eq!(block.inputs(), ["x", "v", "x_d"]);
         let index = |n: &str| LAW_OUTPUTS.iter().position(|o| *o == n).unwrap();
-        let mut state = 0x9E37_79B9_7F4A_7C15u64;
-        let mut uniform = |lo: f64, hi: f64| {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            lo + (hi - lo) * (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = phs_testkit::random::Xorshift::new(0x9E37_79B9_7F4A_7C15);
+        let mut uniform = |lo: f64, hi: f64| rng.uniform(lo, hi);
         let (mut energy_limited, mut power_limited) = (0, 0);
         for _ in 0..3000 {
             let (t, x, v, xd) = (uniform(0.0, 2.0), uniform(-0.6, 0.9), uniform(-3.0, 3.0), uniform(-0.6, 0.9));

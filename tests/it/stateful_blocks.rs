@@ -50,22 +50,7 @@ fn col(r: &SimulationResult, name: &str) -> Vec<f64> {
     r.trace.column(name).unwrap_or_else(|| panic!("column {name}"))
 }
 
-const SOURCES: &str = r#"
-[[element]]
-name = "two"
-type = "constant"
-value = 2.0
-
-[[element]]
-name = "one"
-type = "constant"
-value = 1.0
-
-[[element]]
-name = "ramp"
-type = "time_signal"
-value = { kind = "ramp", slope = 1.0 }
-"#;
+const SOURCES: &str = include_str!("../fixtures/stateful_blocks_sources.toml");
 
 /// Row `i` of a block sampled every `every` steps shows the value held over the step ending
 /// there: the sample at step ⌊(i−1)/every⌋·every (row 0: the first evaluation).
@@ -114,12 +99,19 @@ to = \"area.input\"
 }
 
 #[test]
-fn low_pass_step_response_is_exact_at_its_sample_points() {
+fn low_pass_follows_a_step_and_a_ramp_exactly_at_its_sample_points() {
+    // τ ẏ = u − y from rest: a unit step gives y = 1 − e^{−t/τ}, the ramp u = t gives
+    // y = t − τ (1 − e^{−t/τ}); the block takes its input as linear between commits, so both are
+    // exact (holding the mean of the two inputs would lag a ramp by about h x²/12 per step)
     let tau = 0.05;
-    for (mode, every) in [("", 0usize), ("rate = 100.0", 10), ("rate = 1000.0", 1)] {
-        let m = model(
-            &format!(
-                "{SOURCES}
+    let step = |t: f64| 1.0 - (-t / tau).exp();
+    let ramp = |t: f64| t - tau * (1.0 - (-t / tau).exp());
+    let inputs: [(&str, &dyn Fn(f64) -> f64); 2] = [("one", &step), ("ramp", &ramp)];
+    for (source, exact) in inputs {
+        for (mode, every) in [("", 0usize), ("rate = 100.0", 10), ("rate = 1000.0", 1)] {
+            let m = model(
+                &format!(
+                    "{SOURCES}
 [[element]]
 name = \"lp\"
 type = \"low_pass\"
@@ -127,45 +119,27 @@ time_constant = {tau}
 {mode}
 
 [[link]]
-from = \"one.value\"
+from = \"{source}.value\"
 to = \"lp.input\"
 "
-            ),
-            "dt = 1e-3\nt_end = 0.3",
-        );
-        let r = simulate(&m);
-        let y = col(&r, "lp.value");
-        for (i, &yi) in y.iter().enumerate() {
-            // continuous (0): the value at the row's time; sampled: at the row's sample
-            let sample = if every == 0 { i } else { sample_of_row(i, every) };
-            let want = 1.0 - (-(sample as f64 * 1e-3) / tau).exp();
-            assert!((yi - want).abs() < 1e-13, "{mode}: row {i}: {yi} vs {want}");
+                ),
+                "dt = 1e-3\nt_end = 0.3",
+            );
+            let r = simulate(&m);
+            let y = col(&r, "lp.value");
+            for (i, &yi) in y.iter().enumerate() {
+                // continuous (0): the value at the row's time; sampled: at the row's sample
+                let sample = if every == 0 { i } else { sample_of_row(i, every) };
+                let want = exact(sample as f64 * 1e-3);
+                assert!((yi - want).abs() < 1e-13, "{source} {mode}: row {i}: {yi} vs {want}");
+            }
         }
     }
 }
 
 #[test]
 fn rate_limiter_follows_steps_at_its_slope_each_way() {
-    let m = model(
-        r#"
-[[element]]
-name = "step"
-type = "time_signal"
-value = { kind = "piecewise_linear", points = [[0.0, 1.0], [0.4, 1.0], [0.4001, -1.0], [2.0, -1.0]] }
-
-[[element]]
-name = "rl"
-type = "rate_limiter"
-rising = 4.0
-falling = 2.0
-initial = 0.0
-
-[[link]]
-from = "step.value"
-to = "rl.input"
-"#,
-        "dt = 1e-3\nt_end = 1.6",
-    );
+    let m = model(include_str!("../fixtures/stateful_blocks_rate_limiter.toml"), "dt = 1e-3\nt_end = 1.6");
     let r = simulate(&m);
     let (t, y) = (col(&r, "t"), col(&r, "rl.value"));
     for i in 0..t.len() {
@@ -184,25 +158,7 @@ to = "rl.input"
 
 #[test]
 fn hysteresis_latch_switches_at_its_two_thresholds() {
-    let m = model(
-        r#"
-[[element]]
-name = "wave"
-type = "time_signal"
-value = { kind = "sine", amplitude = 1.0, frequency = 2.0 }
-
-[[element]]
-name = "latch"
-type = "hysteresis_latch"
-threshold = -0.5
-hysteresis = 0.8
-
-[[link]]
-from = "wave.value"
-to = "latch.input"
-"#,
-        "dt = 1e-3\nt_end = 1.1",
-    );
+    let m = model(include_str!("../fixtures/stateful_blocks_hysteresis.toml"), "dt = 1e-3\nt_end = 1.1");
     let r = simulate(&m);
     let (t, u, on) = (col(&r, "t"), col(&r, "wave.value"), col(&r, "latch.on"));
     let mut latched = false;
@@ -292,141 +248,11 @@ to = \"fast_gain.input\"
 /// at 100 Hz, the gate (14) as a hysteresis latch armed while power flows to the plant, and
 /// the driver `u = −F/s` evaluated continuously (the force is held, not `u`).
 const TANK_FROM_PRIMITIVES: &str = concat!(
-    r#"
-[parameters]
-m = 1.0
-k_co = 100.0
-b_o = 20.0
-E_max = 6.0
-P_cmax = 4.0
-
-[[element]]
-name = "v"
-type = "1"
-
-[[element]]
-name = "mass"
-type = "mass"
-mass = "m"
-
-[[element]]
-name = "position"
-type = "displacement"
-
-[[element]]
-name = "mtf"
-type = "mtf"
-
-[[element]]
-name = "tank"
-type = "tank"
-energy = 6.0
-
-[[element]]
-name = "x_d"
-type = "time_signal"
-value = { kind = "minimum_jerk", duration = 0.5, from = 0.0, to = 1.0 }
-
-[[element]]
-name = "law"
-type = "expression_block"
-inputs = ["x", "v", "x_d"]
-"#,
+    include_str!("../fixtures/stateful_blocks_tank_from_primitives_head.toml"),
     phs_testkit::tank_law_locals!(),
     "\n",
     phs_testkit::tank_law_outputs!(),
-    r#", P_c = "F_c*v" }
-rate = 100.0
-
-[[element]]
-name = "gate_in"
-type = "expression_block"
-inputs = ["F", "v", "s"]
-outputs = { H_tank = "0.5*s*s", towards_plant = "if(F*v > 0, 1, 0)" }
-mode = "continuous"
-
-[[element]]
-name = "gate"
-type = "hysteresis_latch"
-threshold = 0.01
-hysteresis = 0.0
-enable = true
-
-[[element]]
-name = "driver"
-type = "expression_block"
-inputs = ["F", "s", "closed"]
-outputs = { u = "if(closed > 0.5, 0, -F/s)" }
-mode = "continuous"
-
-[[bond]]
-from = "v"
-to = "mass"
-
-[[bond]]
-from = "v"
-to = "position"
-
-[[bond]]
-from = "v"
-to = "mtf.0"
-
-[[bond]]
-from = "mtf.1"
-to = "tank"
-
-[[link]]
-from = "position.state"
-to = "law.x"
-
-[[link]]
-from = "v.flow"
-to = "law.v"
-
-[[link]]
-from = "x_d.value"
-to = "law.x_d"
-
-[[link]]
-from = "law.F_c"
-to = "gate_in.F"
-
-[[link]]
-from = "v.flow"
-to = "gate_in.v"
-
-[[link]]
-from = "tank.state"
-to = "gate_in.s"
-
-[[link]]
-from = "gate_in.H_tank"
-to = "gate.input"
-
-[[link]]
-from = "gate_in.towards_plant"
-to = "gate.enable"
-
-[[link]]
-from = "law.F_c"
-to = "driver.F"
-
-[[link]]
-from = "tank.state"
-to = "driver.s"
-
-[[link]]
-from = "gate.on"
-to = "driver.closed"
-
-[[link]]
-from = "driver.u"
-to = "mtf.ratio"
-
-[simulation]
-dt = 1e-3
-t_end = 3.0
-"#
+    include_str!("../fixtures/stateful_blocks_tank_from_primitives_tail.toml")
 );
 
 #[test]

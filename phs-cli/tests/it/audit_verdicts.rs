@@ -13,25 +13,7 @@ fn compile(text: &str) -> phs_core::Phs {
     Model::from_toml(text, "test.toml").unwrap().compile().unwrap()
 }
 
-const OSCILLATOR_WITH: &str = r#"
-[[element]]
-name = "v"
-type = "1"
-
-[[element]]
-name = "mass"
-type = "mass"
-mass = 1.0
-initial = 0.5
-
-[[bond]]
-from = "v"
-to = "mass"
-
-[[bond]]
-from = "v"
-to = "s"
-"#;
+const OSCILLATOR_WITH: &str = include_str!("../fixtures/audit_verdicts_oscillator_with.toml");
 
 fn with_storage(h: &str) -> String {
     format!("{OSCILLATOR_WITH}\n[[element]]\nname = \"s\"\ntype = \"storage\"\nkind = \"c\"\nH = \"{h}\"\n")
@@ -64,25 +46,7 @@ fn energies_not_bounded_below_are_not_passive() {
 
 #[test]
 fn a_direct_phs_with_indefinite_q_is_not_passive() {
-    let text = r#"
-[[element]]
-name = "plant"
-type = "phs"
-states = ["a", "b"]
-Q = [[1.0, 2.0], [2.0, 1.0]]
-J = [[0.0, 1.0], [-1.0, 0.0]]
-ports = [{ name = "u", variable = "effort", g = [1.0, 0.0] }]
-initial = [0.1, 0.0]
-
-[[element]]
-name = "src"
-type = "se"
-value = 0.0
-
-[[bond]]
-from = "src"
-to = "plant.u"
-"#;
+    let text = include_str!("../fixtures/audit_verdicts_indefinite_q.toml");
     let sys = compile(text);
     assert_eq!(sys.unbounded_storages().len(), 1);
     let run =
@@ -111,65 +75,7 @@ fn an_explicit_method_that_breaks_the_balance_is_named() {
 }
 
 /// A mass on a spring (H(0) = 0.5 J) pushed by an MSe with positive velocity feedback F = c·v.
-const ACTIVE_FEEDBACK: &str = r#"
-[[element]]
-name = "v"
-type = "1"
-
-[[element]]
-name = "mass"
-type = "mass"
-mass = 1.0
-
-[[element]]
-name = "spring"
-type = "spring"
-stiffness = 1.0
-initial = 1.0
-
-[[element]]
-name = "push"
-type = "mse"
-
-[[element]]
-name = "law"
-type = "expression_block"
-inputs = ["v"]
-outputs = { F = "0.5*v" }
-
-[[element]]
-name = "drive"
-type = "se"
-value = 0.0
-
-[[element]]
-name = "w"
-type = "0"
-
-[[bond]]
-from = "v"
-to = "mass"
-
-[[bond]]
-from = "v"
-to = "spring"
-
-[[bond]]
-from = "push"
-to = "v"
-
-[[bond]]
-from = "drive"
-to = "v"
-
-[[link]]
-from = "v.flow"
-to = "law.v"
-
-[[link]]
-from = "law.F"
-to = "push.value"
-"#;
+const ACTIVE_FEEDBACK: &str = include_str!("../fixtures/audit_verdicts_active_feedback.toml");
 
 #[test]
 fn an_active_source_in_the_loop_is_caught() {
@@ -209,39 +115,7 @@ fn an_active_source_in_the_loop_is_caught() {
 
 #[test]
 fn a_passive_closed_system_passes_every_check() {
-    let text = r#"
-[[element]]
-name = "v"
-type = "1"
-
-[[element]]
-name = "mass"
-type = "mass"
-mass = 1.0
-initial = 1.0
-
-[[element]]
-name = "spring"
-type = "spring"
-stiffness = 4.0
-
-[[element]]
-name = "damper"
-type = "damper"
-damping = 0.3
-
-[[bond]]
-from = "v"
-to = "mass"
-
-[[bond]]
-from = "v"
-to = "spring"
-
-[[bond]]
-from = "v"
-to = "damper"
-"#;
+    let text = include_str!("../fixtures/audit_verdicts_closed_passive.toml");
     let sys = compile(text);
     let run =
         simulate(&sys, &sys.initial_state(), SimulationOptions::new(Method::DiscreteGradient, 1e-2, 5.0)).unwrap();

@@ -86,49 +86,7 @@ fn audit_passes_for_the_discrete_gradient_and_fails_for_euler() {
 
 #[test]
 fn graph_writes_dot_with_bonds_junctions_and_dashed_links() {
-    let model = tmp(
-        "lever.toml",
-        r#"
-[[element]]
-name = "a"
-type = "1"
-
-[[element]]
-name = "mass"
-type = "mass"
-mass = 1.0
-
-[[element]]
-name = "lever"
-type = "mtf"
-
-[[element]]
-name = "spring"
-type = "spring"
-stiffness = 10.0
-
-[[element]]
-name = "arm"
-type = "constant"
-value = 0.5
-
-[[bond]]
-from = "a"
-to = "mass"
-
-[[bond]]
-from = "a"
-to = "lever.0"
-
-[[bond]]
-from = "lever.1"
-to = "spring"
-
-[[link]]
-from = "arm.value"
-to = "lever.ratio"
-"#,
-    );
+    let model = tmp("lever.toml", include_str!("../fixtures/commands_graph_dot.toml"));
     let (code, out, err) = phs(&["graph", model.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
     assert!(out.starts_with("digraph"), "{out}");

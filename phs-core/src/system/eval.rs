@@ -11,7 +11,7 @@
 //!
 //! [`Phs::rhs`] does both. All buffers live in the [`Workspace`].
 
-use super::{BlockSelection, BlockSource, InputDrive, Phs, ResistiveForm};
+use super::{BlockSelection, BlockSource, Gradient, InputDrive, Phs, ResistiveForm};
 use crate::error::{PhsError, Result};
 use crate::linalg::DenseLu;
 use crate::signal::SignalContext;
@@ -175,31 +175,21 @@ impl Phs {
 
     /// Like [`update`](Self::update) but evaluates only the selected blocks; the others keep
     /// their outputs from the last evaluation (a zero-order hold: the simulation loop passes
-    /// the continuous blocks between samples).
+    /// the continuous blocks between samples). With [`Gradient::IfMeasured`] it leaves out
+    /// `∇H(x)` unless a block measures a co-energy ([`measures_co_energy`](Self::measures_co_energy)):
+    /// for a caller that hands its own co-energy to [`flow_inplace`](Self::flow_inplace) (a
+    /// discrete gradient).
     pub fn update_selected(
         &self,
         t: f64,
         x: &[f64],
         block_state: &[f64],
         which: BlockSelection<'_>,
+        gradient: Gradient,
         ws: &mut Workspace,
     ) -> Result<()> {
-        self.update_with(t, x, block_state, which, ws, true)
-    }
-
-    /// Like [`update_selected`](Self::update_selected) but without `∇H(x)`: for a caller that
-    /// hands its own co-energy to [`flow_inplace`](Self::flow_inplace) (a discrete gradient)
-    /// when no block measures a co-energy ([`measures_co_energy`](Self::measures_co_energy)
-    /// false); otherwise it is exactly `update_selected`.
-    pub fn update_signals(
-        &self,
-        t: f64,
-        x: &[f64],
-        block_state: &[f64],
-        which: BlockSelection<'_>,
-        ws: &mut Workspace,
-    ) -> Result<()> {
-        self.update_with(t, x, block_state, which, ws, self.measures_co_energy())
+        let compute = matches!(gradient, Gradient::Compute) || self.measures_co_energy();
+        self.update_with(t, x, block_state, which, ws, compute)
     }
 
     /// True when some signal block reads a measurement (whose value involves the co-energy

@@ -178,6 +178,16 @@ pub(crate) struct BlockSlot {
     pub timing: BlockTiming,
 }
 
+/// Whether an update computes the co-energy `∇H(x)`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Gradient {
+    /// Always: the flow reads it from the workspace.
+    Compute,
+    /// Only when a signal block measures a co-energy: the caller hands its own (a discrete
+    /// gradient) to [`Phs::flow_inplace`].
+    IfMeasured,
+}
+
 /// Which blocks an update or a commit evaluates.
 ///
 /// `periods[b]` is block `b`'s sample period in steps for the run (0: continuous), in the

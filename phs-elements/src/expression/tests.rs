@@ -12,6 +12,16 @@ fn close(a: f64, b: f64) -> bool {
     (a - b).abs() <= 1e-12 * a.abs().max(b.abs()).max(1.0)
 }
 
+/// The derivatives `eval` returns against central differences at `x`.
+fn derivatives_match_differences(e: &Expression, src: &str, x: f64) {
+    let (_, d, dd) = e.eval(x);
+    let h = 1e-5;
+    let fd1 = (e.eval(x + h).0 - e.eval(x - h).0) / (2.0 * h);
+    let fd2 = (e.eval(x + h).0 - 2.0 * e.eval(x).0 + e.eval(x - h).0) / (h * h);
+    assert!((d - fd1).abs() < 1e-6 * d.abs().max(1.0), "{src} at {x}: d {d} vs {fd1}");
+    assert!((dd - fd2).abs() < 1e-3 * dd.abs().max(1.0), "{src} at {x}: dd {dd} vs {fd2}");
+}
+
 #[test]
 fn derivatives_of_a_hardening_spring() {
     let e = Expression::parse("0.5*k*q^2 + 0.25*a*q^4", "q", &params()).unwrap();
@@ -45,12 +55,7 @@ fn derivatives_match_finite_differences_for_every_function() {
     ] {
         let e = Expression::parse(src, "x", &p).unwrap();
         for &x in &[0.3, 1.1] {
-            let (_, d, dd) = e.eval(x);
-            let h = 1e-5;
-            let fd1 = (e.eval(x + h).0 - e.eval(x - h).0) / (2.0 * h);
-            let fd2 = (e.eval(x + h).0 - 2.0 * e.eval(x).0 + e.eval(x - h).0) / (h * h);
-            assert!((d - fd1).abs() < 1e-6 * d.abs().max(1.0), "{src} at {x}: d {d} vs {fd1}");
-            assert!((dd - fd2).abs() < 1e-3 * dd.abs().max(1.0), "{src} at {x}: dd {dd} vs {fd2}");
+            derivatives_match_differences(&e, src, x);
         }
     }
 }
@@ -264,12 +269,7 @@ fn derivatives_through_piecewise_functions_match_finite_differences() {
         let e = Expression::parse(src, "x", &p).unwrap();
         // points away from every kink of these laws
         for &x in &[-0.7, 0.13, 0.3, 0.62, 0.93, 1.3] {
-            let (_, d, dd) = e.eval(x);
-            let h = 1e-5;
-            let fd1 = (e.eval(x + h).0 - e.eval(x - h).0) / (2.0 * h);
-            let fd2 = (e.eval(x + h).0 - 2.0 * e.eval(x).0 + e.eval(x - h).0) / (h * h);
-            assert!((d - fd1).abs() < 1e-6 * d.abs().max(1.0), "{src} at {x}: d {d} vs {fd1}");
-            assert!((dd - fd2).abs() < 1e-3 * dd.abs().max(1.0), "{src} at {x}: dd {dd} vs {fd2}");
+            derivatives_match_differences(&e, src, x);
         }
     }
 }

@@ -18,7 +18,7 @@
 //!
 //! A linear model keeps one Newton matrix factored for `γ₁h` and another for `γ₂h`.
 
-use super::{StepAt, StepFailure, Stepper};
+use super::{StepAt, StepFailure, Stepper, Stored};
 use crate::newton::NewtonMatrix;
 
 /// Consecutive steps whose dissipators return energy (beyond 1e-10 of the energy stored or
@@ -59,8 +59,7 @@ impl Stepper {
     pub(super) fn step_composed(
         &mut self,
         at: StepAt<'_>,
-        h_x: &[f64],
-        stored: f64,
+        stored: Stored<'_>,
         out: &mut [f64],
     ) -> Result<(usize, f64), StepFailure> {
         let StepAt { t, h, .. } = at;
@@ -68,7 +67,7 @@ impl Stepper {
         let mut xa = std::mem::take(&mut self.comp.a);
         let mut xb = std::mem::take(&mut self.comp.b);
         let result = (|| -> Result<(usize, f64), StepFailure> {
-            let (i1, r1) = self.dg_sub_step(at, g1, Some(h_x), &mut xa)?;
+            let (i1, r1) = self.dg_sub_step(at, g1, Some(stored.blocks), &mut xa)?;
             // the backward sub-step, with the other matrix when a linear model keeps both
             // factored (other models refresh theirs at every sub-step anyway)
             let swap = self.comp.newton.is_some();
@@ -86,7 +85,7 @@ impl Stepper {
         self.comp.a = xa;
         self.comp.b = xb;
         let step = result?;
-        self.watch_damping(stored)?;
+        self.watch_damping(stored.total)?;
         Ok(step)
     }
 

@@ -25,7 +25,7 @@ mod explicit;
 mod gauss;
 mod tableau;
 
-use phs_core::{BlockSelection, Phs, PhsError, Workspace};
+use phs_core::{BlockSelection, Gradient, Phs, PhsError, Workspace};
 
 use crate::ledger::StepLedger;
 use composition::CompositionScratch;
@@ -46,6 +46,16 @@ pub(crate) struct StepAt<'a> {
     pub h: f64,
     pub x: &'a [f64],
     pub bs: &'a [f64],
+}
+
+/// The energy at a step's start, as the ledger left it: each energy block's `H_b(x)` (`blocks`,
+/// so that the discrete gradient's quotients need not recompute them; empty when
+/// `H = ½ Σ kᵢ xᵢ²`, whose discrete gradient reads no energies) and the total `H(x)` (a scheme
+/// that can amplify a damped mode judges by it).
+#[derive(Clone, Copy)]
+pub(crate) struct Stored<'a> {
+    pub blocks: &'a [f64],
+    pub total: f64,
 }
 
 /// Why a step failed (the simulation adds time, step and the partial trace).
@@ -231,7 +241,7 @@ impl Stepper {
     /// (only the continuous blocks when some are sampled).
     fn update(&mut self, sys: &Phs, t: f64, x: &[f64], bs: &[f64]) -> Result<(), PhsError> {
         if self.held {
-            sys.update_selected(t, x, bs, BlockSelection::Continuous(&self.periods), &mut self.ws)
+            sys.update_selected(t, x, bs, BlockSelection::Continuous(&self.periods), Gradient::Compute, &mut self.ws)
         } else {
             sys.update(t, x, bs, &mut self.ws)
         }
@@ -252,7 +262,7 @@ impl Stepper {
         if !matches!(z, CoEnergy::Gradient) && !self.measures_co_energy {
             // the flow takes `z`, and no block reads `∇H(x)`: skip computing it
             let which = if self.held { BlockSelection::Continuous(&self.periods) } else { BlockSelection::All };
-            sys.update_signals(t, x, bs, which, &mut self.ws)?;
+            sys.update_selected(t, x, bs, which, Gradient::IfMeasured, &mut self.ws)?;
         } else {
             // (with the co-energy in the workspace, this writes the same `∇H(x)` over it)
             self.update(sys, t, x, bs)?;
@@ -266,22 +276,13 @@ impl Stepper {
 
     /// Advances `at.x` by `at.h` from `at.t` into `out`; returns Newton iterations and final
     /// residual. On failure `out` holds whatever the last iterate left (scratch, not a state).
-    /// `h_x` holds each energy block's `H_b(x)` (the simulation keeps them from the last
-    /// step's ledger, so the discrete gradient's quotients need not recompute them); it is
-    /// empty when `H = ½ Σ kᵢ xᵢ²`, whose discrete gradient reads no energies. `stored` is the
-    /// energy at `x` (a scheme that can amplify a damped mode judges by it).
-    pub fn step(
-        &mut self,
-        at: StepAt<'_>,
-        h_x: &[f64],
-        stored: f64,
-        out: &mut [f64],
-    ) -> Result<(usize, f64), StepFailure> {
+    /// `stored` is the energy at `x` ([`Stored`]).
+    pub fn step(&mut self, at: StepAt<'_>, stored: Stored<'_>, out: &mut [f64]) -> Result<(usize, f64), StepFailure> {
         self.ledger.clear();
         self.stats.steps += 1;
         match self.method {
-            Method::DiscreteGradient | Method::Midpoint => self.dg_sub_step(at, 1.0, Some(h_x), out),
-            Method::DiscreteGradient4 => self.step_composed(at, h_x, stored, out),
+            Method::DiscreteGradient | Method::Midpoint => self.dg_sub_step(at, 1.0, Some(stored.blocks), out),
+            Method::DiscreteGradient4 => self.step_composed(at, stored, out),
             Method::Gauss2 | Method::Gauss3 => self.step_gauss(at, out),
             Method::Rk4 | Method::Euler => self.step_explicit(at, out).map(|_| (0, 0.0)),
         }
