@@ -91,7 +91,7 @@ pub use name::Name;
 pub use signal::{BlockTiming, SignalBlock, SignalContext, SignalDirection, SignalError, SignalRelay};
 pub use system::{
     BlockSelection, EnergyBlock, EnergyLaw, Gradient, InputDrive, InputPort, Phs, PhsMatrices, ResistiveForm,
-    ResistivePort, SparseMatrix, StateInfo, Workspace,
+    ResistivePort, SparseMatrix, StateInfo, SwitchSlot, Workspace,
 };
 pub use system::{DissipatorId, EnergyBlockId, InputId, PortId, SignalId, StateId, Subsystem, SubsystemId};
 pub use system::{EnergyLayout, QuadraticBlock, ScalarBlock};

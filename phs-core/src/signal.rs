@@ -44,6 +44,24 @@
 //!
 //! A block therefore computes its outputs from its inputs and its state only (evaluate must be a
 //! pure function of them); what it remembers goes into [`SignalBlock::commit`].
+//!
+//! # Switches
+//!
+//! Some decisions cannot be taken by a function of the evaluation point. The energy tank's gate
+//! (Tadele et al. 2014, eq. (14): no power from an empty tank) is the example: with a load
+//! pulling the plant back, opening the gate makes the power flow out of the empty tank and
+//! closing it makes the plant move the other way, so an implicit step has no solution with the
+//! gate either open or closed. Its sound meaning is Filippov's: the gate is a value σ ∈ [0, 1]
+//! that is whatever keeps the tank at its floor, here the force that holds the load at zero
+//! velocity, doing no work.
+//!
+//! A block with a *switch* keeps σ in a slot of its state ([`SignalBlock::switch_slot`]) and
+//! reads it there when evaluated; the step solves for it. Each step first tries σ = 1; after a
+//! trial the block says from its inputs at the step's end whether that σ was admissible
+//! ([`SignalBlock::switch_margin`] ≥ 0). If not, the step takes the largest admissible σ in
+//! [0, 1] (σ = 0 must always be admissible), found by a bracketing search in which every trial is
+//! an ordinary step with σ fixed; so the discrete energy balance of the accepted step is exact
+//! as for any step, and the margin holds at its end. A switch block is continuous.
 
 use std::fmt::Debug;
 
@@ -136,6 +154,21 @@ pub trait SignalBlock: Send + Sync + Debug {
     /// the inputs there.
     fn commit(&self, time: f64, inputs: &[f64], state: &mut [f64]) {
         let _ = (time, inputs, state);
+    }
+    /// For a block with a switch (see the [module docs](self#switches)): the index, in its
+    /// state, of the slot that holds the switch value σ ∈ [0, 1] each step solves for. The
+    /// block initialises it (to 1) and reads it when evaluated; it must not change it in
+    /// [`commit`](Self::commit). Default `None`: no switch.
+    fn switch_slot(&self) -> Option<usize> {
+        None
+    }
+    /// For a block with a switch: how far the σ of a trial step is from inadmissible, from the
+    /// block's `inputs` at the step's end `time` and its `state` (σ in its slot, the rest as
+    /// committed at the step's start). Admissible is `≥ 0`; the block scales the margin so that
+    /// round-off is near 1e-15, and guarantees `≥ 0` at σ = 0. Default 0 (always admissible).
+    fn switch_margin(&self, time: f64, inputs: &[f64], state: &[f64]) -> f64 {
+        let _ = (time, inputs, state);
+        0.0
     }
     /// The name of output `output` of this block when the block is named `block` (a trace
     /// column): `block.output` by default.

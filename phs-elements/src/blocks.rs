@@ -187,6 +187,12 @@ impl<B: SignalBlock> SignalBlock for Timed<B> {
     fn commit(&self, time: f64, inputs: &[f64], state: &mut [f64]) {
         self.block.commit(time, inputs, state);
     }
+    fn switch_slot(&self) -> Option<usize> {
+        self.block.switch_slot()
+    }
+    fn switch_margin(&self, time: f64, inputs: &[f64], state: &[f64]) -> f64 {
+        self.block.switch_margin(time, inputs, state)
+    }
 }
 
 // ── model-file declarations (see `crate::registry`) ──

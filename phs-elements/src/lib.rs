@@ -15,7 +15,7 @@
 //! * [`blocks`]: signal blocks [`Constant`], [`Gain`], [`TimeSignal`], [`FnBlock`], and
 //!   [`Timed`] (a block at its own rate, or continuous);
 //! * [`stateful`]: blocks with state [`HysteresisLatch`], [`SampleHold`], [`SignalIntegrator`],
-//!   [`LowPass`], [`RateLimiter`];
+//!   [`LowPass`], [`RateLimiter`], and the [`FloorGate`] (a switch each step solves for);
 //! * [`expression`]: storage and dissipation laws written as expressions
 //!   ([`ExprStorage`], [`ExprResistor`]), differentiated automatically (through `if`, `min`,
 //!   `max`, `clamp` too), and control laws as [`ExprBlock`]s (locals and outputs in order);

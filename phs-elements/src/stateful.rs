@@ -1,5 +1,5 @@
 //! Signal blocks with state: [`HysteresisLatch`], [`SampleHold`], [`SignalIntegrator`], [`LowPass`],
-//! [`RateLimiter`].
+//! [`RateLimiter`], and the [`FloorGate`], a switch the step solves for.
 //!
 //! They follow the commit protocol of [`SignalBlock`]: [`evaluate`](SignalBlock::evaluate) is a
 //! pure function of the time, the inputs and the state (the solvers call it at every evaluation
@@ -64,6 +64,86 @@ fn elapsed(t: f64, since: f64) -> f64 {
 
 fn mean(u: f64, previous: f64) -> f64 {
     if previous.is_nan() { u } else { 0.5 * (u + previous) }
+}
+
+/// The margin of a gate that keeps an energy at or above `floor`, after a trial step of length
+/// `h` with the gate at `sigma`, from `e_start` to `e_end`:
+/// `e_end − min(e_start, floor) − h·σ·max(outflow, 0)`, relative to `max(floor, e_start)`.
+///
+/// - A store above its floor may come down to it; one at or below it may not lose energy over
+///   the step (eq. (14): no power from an empty tank).
+/// - At the step's end it must also hold, above that level, the energy its outflow there
+///   (`outflow`, the power the open gate would let out, negative when it flows in) would take
+///   over one more step. This look-ahead is what brings a held load to rest: without it, a
+///   step can keep the step's *mean* velocity at zero by flipping the plant's velocity every
+///   step, the tank banking at one step what it pays at the next. As `h → 0` it reduces to
+///   eq. (14) at the floor and to nothing above it.
+///
+/// The margin decreases as σ grows and is `≥ 0` at σ = 0 (a closed gate moves no energy).
+/// Shared by the [`FloorGate`] and the tank controller's driver, so that the part written from
+/// primitives and the built-in one take the same steps.
+pub fn floor_margin(e_end: f64, e_start: f64, floor: f64, h: f64, sigma: f64, outflow: f64) -> f64 {
+    let e_start = if e_start.is_nan() { e_end } else { e_start };
+    let scale = floor.max(e_start.abs()).max(f64::MIN_POSITIVE);
+    (e_end - e_start.min(floor) - h * sigma * outflow.max(0.0)) / scale
+}
+
+/// A gate that keeps an energy at or above a floor (the energy tank's gate, eq. (14) of Tadele
+/// et al. 2014, in its Filippov sense): its output `open` is a switch σ ∈ [0, 1] that each step
+/// solves for (see `phs_core::signal`, *Switches*): 1 while the energy stays above `floor`, and
+/// at the floor the largest σ that takes no energy from it. Scale the power it gates by `open`
+/// (`u = −open·F/s` for a tank behind an MTF); closed (σ = 0) the gated element must move no
+/// energy, which makes σ = 0 admissible.
+///
+/// Where the plant would pull energy out of the floored store, σ is what holds it: with a load
+/// pulling back, the force `σ F` that keeps the plant at rest (zero power); where the power flows
+/// back into the store, the gate is open. A regularised gate (a ramp of width `w` above the
+/// floor) and the latch of the paper's eq. (14) both tend to this as `w → 0` and `dt → 0`.
+///
+/// - inputs: `energy` (the guarded energy, e.g. `½ s²` of a tank), `outflow` (the power the
+///   open gate would let out of it, e.g. `F v` towards a plant; negative when it flows in);
+///   outputs: `open` (σ);
+/// - parameters: `floor` (J, finite, ≥ 0);
+/// - state: `[σ, energy at the last commit, time there]`; continuous.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FloorGate {
+    /// The floor (J).
+    pub floor: f64,
+}
+
+impl SignalBlock for FloorGate {
+    fn inputs(&self) -> Vec<String> {
+        vec!["energy".into(), "outflow".into()]
+    }
+    fn outputs(&self) -> Vec<String> {
+        vec!["open".into()]
+    }
+    fn continuous(&self) -> bool {
+        true
+    }
+    fn validate(&self) -> Result<(), ParameterViolation> {
+        ParameterViolation::non_negative("floor", self.floor).map_err(|v| v.with_field("floor"))
+    }
+    fn state_len(&self) -> usize {
+        3
+    }
+    fn init_state(&self, state: &mut [f64]) {
+        state.copy_from_slice(&[1.0, f64::NAN, f64::NAN]);
+    }
+    fn evaluate(&self, ctx: &SignalContext<'_>, out: &mut [f64]) -> Result<(), SignalError> {
+        out[0] = ctx.state[0];
+        Ok(())
+    }
+    fn commit(&self, time: f64, inputs: &[f64], state: &mut [f64]) {
+        state[1] = inputs[0];
+        state[2] = time;
+    }
+    fn switch_slot(&self) -> Option<usize> {
+        Some(0)
+    }
+    fn switch_margin(&self, time: f64, inputs: &[f64], state: &[f64]) -> f64 {
+        floor_margin(inputs[0], state[1], self.floor, elapsed(time, state[2]), state[0], inputs[1])
+    }
 }
 
 /// A latch with hysteresis: `on` while `input < threshold`, and once on, until
@@ -360,6 +440,16 @@ pub(crate) const TYPES: &[TypeDecl] = &[
     .outputs(&["on"])
     .states(&["(the latch)"])
     .example("threshold = 0.1"),
+    TypeDecl::new(
+        "floor_gate",
+        "signal block: open = σ ∈ [0, 1], solved by each step so that `energy` stays at or above `floor`",
+        |r, g| Ok(g.add_block(r.name(), FloorGate { floor: r.num("floor")? })?),
+    )
+    .fields(&[req("floor", "J", "the energy below which the gate lets none out (≥ 0)")])
+    .inputs(&["energy", "outflow"])
+    .outputs(&["open"])
+    .states(&["(σ, the energy and the time at the last commit)"])
+    .example("floor = 0.01"),
     TypeDecl::new("sample_hold", "signal block: samples its input at `rate` and holds it", |r, g| {
         // sampled by definition: `mode` may only say so
         if let Some(m) = r.text("mode")?

@@ -26,6 +26,7 @@ impl BlockClock {
     /// [`BlockTiming::Sampled`] → `1/(rate·dt)` steps (an error naming the block unless that is
     /// a whole number ≥ 1), [`BlockTiming::Default`] → the run's `mode` (0, or the run's
     /// `samples_every`, already checked by [`SimulationOptions::schedule`](crate::SimulationOptions::schedule)).
+    /// A block with a switch is continuous (0); its own sampling rate is an error naming it.
     pub fn new(sys: &Phs, dt: f64, mode: SignalMode) -> Result<Self, SolverError> {
         let default =
             match mode {
@@ -34,9 +35,18 @@ impl BlockClock {
                     SolverError::InvalidOption { option: "rate".into(), value: format!("{rate:?}"), reason }
                 })?,
             };
+        let switched: Vec<usize> = sys.switch_slots().iter().map(|s| s.block).collect();
         let mut periods = Vec::new();
-        for (name, timing) in sys.block_names().zip(sys.block_timings()) {
+        for (b, (name, timing)) in sys.block_names().zip(sys.block_timings()).enumerate() {
             periods.push(match timing {
+                // the step solves for a switch's value: its block is evaluated at every point
+                _ if switched.contains(&b) => match timing {
+                    BlockTiming::Sampled { rate } => {
+                        let reason = "a block with a switch is continuous (each step solves for its value)".into();
+                        return Err(SolverError::InvalidBlockRate { block: name.to_owned(), rate, reason });
+                    }
+                    _ => 0,
+                },
                 BlockTiming::Default => default,
                 BlockTiming::Continuous => 0,
                 BlockTiming::Sampled { rate } => period_steps(rate, dt)

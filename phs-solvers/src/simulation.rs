@@ -457,6 +457,11 @@ impl<'a, S: Sink> Simulation<'a, S> {
         let stored = Stored { blocks: &self.booking.block_h, total: self.booking.h_now };
         let res = self.stepper.step(at, stored, &mut self.x_new);
         res.map_err(|f| self.fail(f))?;
+        // the switches' values the step solved for hold over it: the commit and the recorded
+        // row see them
+        for (slot, sigma) in self.stepper.switches.accepted() {
+            self.block_state[slot] = sigma;
+        }
         let residual = match self.booking.book_step(sys, &self.stepper.ledger, &self.x, &self.x_new, self.k, t_next) {
             Some(r) => r,
             None => return Err(self.non_finite(t_next)),

@@ -287,7 +287,7 @@ fn the_gate_latch_is_the_tank_drivers_gate() {
     use phs::elements::controllers::TankDriver;
     let driver = TankDriver { epsilon: 0.01, hysteresis: 0.05, width: 0.0, upper_bound: None };
     let latch = HysteresisLatch::new(0.01, 0.05).with_enable();
-    let (mut ds, mut ls) = ([0.0], [0.0]);
+    let (mut ds, mut ls) = ([0.0, 1.0, f64::NAN, f64::NAN], [0.0]);
     let (mut closed, mut released_in_band) = (0, 0);
     for k in 0..4000 {
         let t = k as f64 * 1e-3;

@@ -1,7 +1,6 @@
 //! The paper's energy-tank controller as a file part (`examples/models/parts/
 //! energy_tank_controller.toml`, primitives only) against the built-in part, in continuous
-//! mode, sampled at 100 Hz and 1 kHz, with a hysteretic gate and with a small tank whose gate
-//! engages; and the same part reused on three plants (scenario A's mass, the paper's joint, a
+//! mode, sampled at 100 Hz and 1 kHz, and with a small tank whose gate engages; and the same part reused on three plants (scenario A's mass, the paper's joint, a
 //! DC motor driven through its armature) with their limits and energy balances.
 
 use std::path::PathBuf;
@@ -63,7 +62,7 @@ fn agreement(set: &[(&str, f64)], opts: &RunOptions, tol: f64) -> (f64, f64, Opt
         let h = col(&b, "ctrl.tank.s").iter().map(|s| 0.5 * s * s).collect::<Vec<_>>();
         let rows = gated.iter().filter(|g| **g > 0.5).count();
         let in_band = gated.iter().zip(&h).filter(|(g, h)| **g > 0.5 && **h >= opts.params.epsilon).count();
-        eprintln!("{set:?}: gate closed at {rows} rows, {in_band} of them with H_tank ≥ ε (held by the hysteresis)");
+        eprintln!("{set:?}: gate closed at {rows} rows, {in_band} of them with H_tank ≥ ε");
     }
     let cols: Vec<(Vec<f64>, Vec<f64>)> = PAIRS.iter().map(|(f, g)| (col(&r, f), col(&b, g))).collect();
     assert_eq!(cols[0].0.len(), cols[0].1.len());
@@ -118,27 +117,30 @@ fn the_file_part_equals_the_built_in_part_sampled_at_100_hz_and_1_khz() {
 }
 
 /// The small tank of [`Scenario::SmallTank`] (`H_tank(0) = 0.3 J`, `ε = 0.05 J`) with the
-/// paper's hard gate (the scenario's smooth gate is not in the file part), without and with
-/// hysteresis: the gate engages, and holds inside the band with the hysteresis.
+/// default gate, the switch each step solves for (the scenario's smooth gate is not in the file
+/// part), continuous and sampled: the gate engages, both parts take the same steps, and the
+/// tank lands on `ε` and stays at or above it.
 #[test]
 fn the_file_part_equals_the_built_in_part_when_the_small_tank_gates() {
-    for hysteresis in [0.0, 0.02] {
-        for rate in [0.0, 100.0, 1000.0] {
-            let params = phs::elements::TankParams {
-                gate_width: 0.0,
-                gate_hysteresis: hysteresis,
-                ..Scenario::SmallTank.params()
-            };
-            let mode = if rate == 0.0 { SignalMode::Continuous } else { SignalMode::Sampled { rate } };
-            let set =
-                [("ctrl.H0", 0.3), ("ctrl.epsilon", 0.05), ("ctrl.hysteresis", hysteresis), ("ctrl.law_rate", rate)];
-            let (dx, df, failed) = agreement(&set, &built_in(mode, params), 1e-12);
-            eprintln!(
-                "small tank, hysteresis {hysteresis} J, law rate {rate} Hz: |Δx|, |Δp| ≤ {dx:e}, |ΔF_c| ≤ {df:e}; {}",
-                failed.unwrap_or("ran to the end".into())
-            );
-        }
+    for rate in [0.0, 100.0, 1000.0] {
+        let mode = if rate == 0.0 { SignalMode::Continuous } else { SignalMode::Sampled { rate } };
+        let set = [("ctrl.H0", 0.3), ("ctrl.epsilon", 0.05), ("ctrl.law_rate", rate)];
+        let (dx, df, failed) = agreement(&set, &built_in(mode, params_small()), 1e-12);
+        assert_eq!(failed, None, "law rate {rate} Hz: the run goes on");
+        let r = run(&built_in(mode, params_small())).unwrap();
+        let h: Vec<f64> = col(&r.result, "ctrl.tank.s").iter().map(|s| 0.5 * s * s).collect();
+        let gated = col(&r.result, "ctrl.driver.tank_gated").iter().filter(|g| **g > 0.5).count();
+        let lowest = h.iter().copied().fold(f64::INFINITY, f64::min);
+        assert!(gated > 10, "law rate {rate} Hz: the gate engages ({gated} rows)");
+        assert!(lowest >= 0.05 * (1.0 - 1e-12), "law rate {rate} Hz: H_tank = {lowest} below ε");
+        eprintln!(
+            "small tank, law rate {rate} Hz: |Δx|, |Δp| ≤ {dx:e}, |ΔF_c| ≤ {df:e}; gated at {gated} rows, lowest H_tank {lowest}"
+        );
     }
+}
+
+fn params_small() -> phs::elements::TankParams {
+    phs::elements::TankParams { gate_width: 0.0, ..Scenario::SmallTank.params() }
 }
 
 /// Every row: `E_tot ≤ E_max` and `P_c ≤ P_cmax` (continuous mode), the run's power balance to

@@ -413,6 +413,12 @@ fn block_slots(
         }
         let outputs = l.signal_start(idx)..l.signal_start(idx) + block.outputs().len();
         let sl = block.state_len();
+        if let Some(k) = block.switch_slot().filter(|&k| k >= sl) {
+            return Err(PhsError::SignalBlock {
+                block: m.names[idx].to_string(),
+                message: format!("its switch slot {k} is outside its state of length {sl}"),
+            });
+        }
         let drives = p
             .inputs
             .iter()

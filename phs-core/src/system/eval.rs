@@ -28,7 +28,7 @@ pub struct Workspace {
     pub(crate) r_vals: Vec<f64>,
     pub(crate) external: Vec<f64>,
     pub(crate) y: Vec<f64>,
-    block_in: Vec<f64>,
+    pub(super) block_in: Vec<f64>,
     mbuf: Vec<f64>,
     loop_lu: DenseLu,
     loop_rhs: Vec<f64>,
@@ -224,9 +224,10 @@ impl Phs {
         self.finish_update(x, ws)
     }
 
-    fn eval_block(&self, bi: usize, t: f64, x: &[f64], block_state: &[f64], ws: &mut Workspace) -> Result<()> {
+    /// Gathers block `bi`'s inputs into `ws.block_in` (from `x`, the signals and the
+    /// measurements of the last update).
+    pub(super) fn gather_block_inputs(&self, bi: usize, x: &[f64], ws: &mut Workspace) {
         let b = &self.blocks[bi];
-        let uoff = self.n_states() + self.resistors.len();
         for (k, src) in b.inputs.iter().enumerate() {
             ws.block_in[k] = match *src {
                 BlockSource::State(i) => x[i],
@@ -234,6 +235,12 @@ impl Phs {
                 BlockSource::Measure(r) => self.meas.row_dot_atoms(r, &ws.atoms, &ws.v),
             };
         }
+    }
+
+    fn eval_block(&self, bi: usize, t: f64, x: &[f64], block_state: &[f64], ws: &mut Workspace) -> Result<()> {
+        let b = &self.blocks[bi];
+        let uoff = self.n_states() + self.resistors.len();
+        self.gather_block_inputs(bi, x, ws);
         let ctx =
             SignalContext { time: t, inputs: &ws.block_in[..b.inputs.len()], state: &block_state[b.state.clone()] };
         let (start, end) = (b.outputs.start, b.outputs.end);

@@ -29,6 +29,7 @@ mod layout;
 mod matrices;
 pub(crate) mod program;
 mod sparse;
+mod switch;
 
 pub use bounds::UnboundedEnergy;
 pub use eval::{PowerBalance, Workspace};
@@ -37,6 +38,7 @@ pub use jacobian::{FlowJacobian, SignalCoupling};
 pub use layout::{EnergyLayout, QuadraticBlock, ScalarBlock};
 pub use matrices::PhsMatrices;
 pub use sparse::SparseMatrix;
+pub use switch::SwitchSlot;
 
 use std::sync::Arc;
 

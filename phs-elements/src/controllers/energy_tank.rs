@@ -26,9 +26,12 @@
 //! 6. `u = 0` when `s = 0` (an empty tank can move no power either way);
 //! 7. with [`DamperEnergy::Lost`] the damping force comes from a real (modulated) damper and
 //!    its energy leaves the loop; the tank pays only the spring part;
-//! 9. the gate (14) may use hysteresis (once closed it opens again when `H_tank` exceeds
-//!    `ε + hysteresis` or the power turns negative) or be smooth (a ramp of width `δ` above `ε`,
-//!    which keeps the discrete tank above `ε`; see [`TankParams::gate_width`]);
+//! 9. the gate (14) is a switch σ ∈ [0, 1] each step solves for ([`TankDriver`]): the tank
+//!    stays at or above `ε`, and at `ε`, with a load pulling the plant back, the gate holds it
+//!    (Filippov's meaning of "no power from an empty tank", the limit of the options below);
+//!    or, as options, a latch with hysteresis (once closed it opens again when `H_tank` exceeds
+//!    `ε + hysteresis` or the power turns negative) or a smooth ramp of width `δ` above `ε`
+//!    (see [`TankParams::gate_width`]);
 //! 8. an optional upper bound on the tank blocks power *into* a full tank.
 
 use phs_core::{BondGraph, Measure, PhsError, SignalBlock, SignalContext, SignalError, TimeFunction, Variable};
@@ -37,7 +40,7 @@ use super::handle::{LAW_OUTPUTS, PartGraph, TankHandle, TankLawSignals, signal_o
 use crate::dissipation::ModulatedDamper;
 use crate::profile::Profile;
 use crate::registry::{Build, FieldError, FieldReader, NONE, TypeDecl, opt, profile, req};
-use crate::stateful::HysteresisLatch;
+use crate::stateful::{HysteresisLatch, floor_margin};
 use crate::storage::{Displacement, EnergyTank};
 use crate::two_ports::ModulatedTransformer;
 
@@ -72,13 +75,15 @@ pub struct TankParams {
     pub tank_upper_bound: Option<f64>,
     /// Damping energy returned to the tank or lost.
     pub damper: DamperEnergy,
-    /// Hysteresis of the empty-tank gate (J, ≥ 0).
+    /// Hysteresis of the empty-tank gate (J, ≥ 0): `> 0` makes the gate a latch that opens
+    /// again above `ε + hysteresis` (see [`TankDriver`]); `0` (with `gate_width = 0`) is the
+    /// default switch, which needs none.
     pub gate_hysteresis: f64,
     /// Width of a smooth gate (J, ≥ 0): with `δ > 0` the power towards the plant is scaled by
-    /// `clamp((H_tank − ε)/δ, 0, 1)` instead of switched off at `ε`. In the discrete-gradient
-    /// scheme the tank then never falls below `ε` as long as `δ ≥ dt·P/2` (with `P ≤ P_cmax`
-    /// while the power limit acts); `0` is the paper's hard gate (14), which may undershoot `ε`
-    /// by up to about `dt·P/2` within a step.
+    /// `clamp((H_tank − ε)/δ, 0, 1)` instead of gated at `ε`. In the discrete-gradient scheme
+    /// the tank then never falls below `ε` as long as `δ ≥ dt·P/2` (with `P ≤ P_cmax` while the
+    /// power limit acts). `0` (with `gate_hysteresis = 0`) is the default switch, which lands on
+    /// `ε` exactly and holds a load there ([`TankDriver`]).
     pub gate_width: f64,
     /// The plant's mass or inertia `m` used in `E_tot` (kg or kg·m²).
     pub plant_inertia: f64,
@@ -234,40 +239,58 @@ impl SignalBlock for TankLaw {
     }
 }
 
-/// The tank interface, eqs. (13)–(14): `u = −F/s`, or `u = 0` when the tank is empty
-/// (`H_tank < ε`) and the power would flow towards the plant, or when a bounded tank is full
-/// and the power would flow into it. A continuous block: in sampled mode it converts the held
-/// force into a ratio at every evaluation, so the plant sees a zero-order-hold *force*.
+/// The tank interface, eqs. (13)–(14): `u = −σ F/s`, with the gate σ ∈ [0, 1] of eq. (14)
+/// (no power from an empty tank), or `u = 0` when a bounded tank is full and the power would
+/// flow into it. A continuous block: in sampled mode it converts the held force into a ratio at
+/// every evaluation, so the plant sees a zero-order-hold *force*.
+///
+/// The gate is, by [`TankParams`]:
+/// - by default a **switch** each step solves for (see `phs_core::signal`, *Switches*, and
+///   [`FloorGate`](crate::FloorGate), whose margin it shares): σ = 1 while the tank stays above
+///   `ε`, and at `ε` the largest σ that takes no energy from it. The tank lands on `ε` exactly
+///   and never goes below it; with a load pulling the plant back, σ is what holds it at rest
+///   (Filippov's solution on the sliding surface `F ẋ = 0`, where the latch below has none);
+/// - with `gate_width > 0`, a ramp `σ = clamp((H_tank − ε)/width, 0, 1)` while the power flows
+///   towards the plant (the regularised gate: the switch is its limit as the width goes to 0);
+/// - with `gate_hysteresis > 0`, the latch of [`HysteresisLatch`] (closed below `ε` while the
+///   power flows towards the plant, open again above `ε + hysteresis`): the paper's reading,
+///   which under a load has no implicit step at the floor.
 ///
 /// Inputs `F`, `v`, `s`; outputs `u`, `tank_gated` (1 while the gate reduces or stops the
-/// power), `tank_full`; state: the gate latch (for the hysteresis), with the logic of
-/// [`HysteresisLatch`] (input `H_tank`, enabled while the power flows towards the plant).
+/// power), `tank_full`; state `[latch, σ, H_tank at the last commit, time there]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TankDriver {
     /// `ε` (J).
     pub epsilon: f64,
-    /// Gate hysteresis (J), for the hard gate.
+    /// Gate hysteresis (J): > 0 for the latch.
     pub hysteresis: f64,
-    /// Smooth-gate width (J); 0 for the hard gate.
+    /// Smooth-gate width (J): > 0 for the ramp.
     pub width: f64,
     /// Optional tank upper bound (J).
     pub upper_bound: Option<f64>,
 }
 
 impl TankDriver {
+    /// The gate is the switch (neither a ramp nor a latch).
+    fn is_switch(&self) -> bool {
+        self.width <= 0.0 && self.hysteresis <= 0.0
+    }
+
     /// The factor applied to the force (0 = gate closed, 1 = open) and the full flag.
-    fn gate(&self, f: f64, v: f64, s: f64, latched: bool) -> (f64, bool) {
+    fn gate(&self, f: f64, v: f64, s: f64, state: &[f64]) -> (f64, bool) {
         let h = 0.5 * s * s;
         let towards_plant = f * v > 0.0;
-        let beta = if !towards_plant {
+        let beta = if self.is_switch() {
+            state[1]
+        } else if !towards_plant {
             1.0
         } else if self.width > 0.0 {
             ((h - self.epsilon) / self.width).clamp(0.0, 1.0)
         } else {
-            // the paper's hard gate with hysteresis: the library's latch, armed while the power
-            // flows towards the plant (the branch above releases it otherwise)
+            // the latch with hysteresis, armed while the power flows towards the plant (the
+            // branch above releases it otherwise)
             let latch = HysteresisLatch::new(self.epsilon, self.hysteresis);
-            if latch.is_on(h, true, latched) { 0.0 } else { 1.0 }
+            if latch.is_on(h, true, state[0] > 0.5) { 0.0 } else { 1.0 }
         };
         let full = self.upper_bound.is_some_and(|ub| h >= ub && f * v < 0.0);
         (beta, full)
@@ -285,19 +308,35 @@ impl SignalBlock for TankDriver {
         true
     }
     fn state_len(&self) -> usize {
-        1
+        4
+    }
+    fn init_state(&self, state: &mut [f64]) {
+        state.copy_from_slice(&[0.0, 1.0, f64::NAN, f64::NAN]);
     }
     fn evaluate(&self, ctx: &SignalContext<'_>, out: &mut [f64]) -> Result<(), SignalError> {
         let (f, v, s) = (ctx.inputs[0], ctx.inputs[1], ctx.inputs[2]);
-        let (beta, full) = self.gate(f, v, s, ctx.state[0] > 0.5);
+        let (beta, full) = self.gate(f, v, s, ctx.state);
         out[0] = if full || s == 0.0 { 0.0 } else { -beta * f / s };
         out[1] = f64::from(u8::from(beta < 1.0));
         out[2] = f64::from(u8::from(full));
         Ok(())
     }
-    fn commit(&self, _time: f64, inputs: &[f64], state: &mut [f64]) {
-        let (beta, _) = self.gate(inputs[0], inputs[1], inputs[2], state[0] > 0.5);
-        state[0] = f64::from(u8::from(beta < 1.0));
+    fn commit(&self, time: f64, inputs: &[f64], state: &mut [f64]) {
+        let s = inputs[2];
+        if !self.is_switch() {
+            let (beta, _) = self.gate(inputs[0], inputs[1], s, state);
+            state[0] = f64::from(u8::from(beta < 1.0));
+        }
+        state[2] = 0.5 * s * s;
+        state[3] = time;
+    }
+    fn switch_slot(&self) -> Option<usize> {
+        self.is_switch().then_some(1)
+    }
+    fn switch_margin(&self, time: f64, inputs: &[f64], state: &[f64]) -> f64 {
+        let (f, v, s) = (inputs[0], inputs[1], inputs[2]);
+        let h = if state[3].is_nan() { 0.0 } else { time - state[3] };
+        floor_margin(0.5 * s * s, state[2], self.epsilon, h, state[1], f * v)
     }
 }
 
@@ -386,8 +425,8 @@ pub(crate) const TYPES: &[TypeDecl] = &[TypeDecl {
         req("initial_tank_energy", "J", "H_tank(0), > ε"),
         opt("tank_upper_bound", "J", "none", "no power flows into a tank holding this much"),
         opt("damper", "", "\"returned\"", "\"returned\" (to the tank, the paper's eq. 12) or \"lost\""),
-        opt("gate_hysteresis", "J", "0", "hysteresis of the empty-tank gate"),
-        opt("gate_width", "J", "0", "width of a smooth gate (0: the paper's hard gate)"),
+        opt("gate_hysteresis", "J", "0", "> 0: the gate is a latch with this hysteresis (0: the switch the step solves for)"),
+        opt("gate_width", "J", "0", "> 0: a smooth gate of this width (0: the switch the step solves for)"),
         req("plant_inertia", "kg or kg·m²", "the plant's m used in E_tot"),
         opt("initial_position", "m or rad", "0", "the plant's initial position"),
         profile("reference", "m or rad"),

@@ -23,6 +23,7 @@ mod discrete_gradient;
 mod driver;
 mod explicit;
 mod gauss;
+pub(crate) mod switch;
 mod tableau;
 
 use phs_core::{BlockSelection, Gradient, Phs, PhsError, Workspace};
@@ -32,6 +33,7 @@ use composition::CompositionScratch;
 use discrete_gradient::OneStageScratch;
 use explicit::ExplicitScratch;
 use gauss::GaussScratch;
+use switch::SwitchScratch;
 use tableau::Tableau;
 
 use crate::method::{GradientKind, Method};
@@ -93,6 +95,9 @@ pub struct Statistics {
     pub newton_iterations: usize,
     /// Newton-matrix factorizations.
     pub factorizations: usize,
+    /// Trial steps beyond the first, taken to solve switches (an energy tank's gate at its
+    /// floor; see `phs_core::signal`, *Switches*).
+    pub switch_trials: usize,
 }
 
 /// One step of the run's integrator: what every scheme shares (the workspace, the Newton
@@ -120,6 +125,8 @@ pub(crate) struct Stepper {
     /// Explicit Runge–Kutta's.
     explicit: ExplicitScratch,
     pub ledger: StepLedger,
+    /// The switches' scratch (empty without switches).
+    pub switches: SwitchScratch,
     /// True when some block is sampled: the evaluations of a step then evaluate only the
     /// continuous blocks (period 0 in `periods`) and the others keep their held outputs.
     held: bool,
@@ -231,6 +238,7 @@ impl Stepper {
             explicit: if method.is_implicit() { ExplicitScratch::default() } else { ExplicitScratch::new(s, n) },
             tab,
             ledger: StepLedger::new(sys),
+            switches: SwitchScratch::new(sys),
             held,
             periods,
             stats: Statistics::default(),
@@ -277,9 +285,15 @@ impl Stepper {
     /// Advances `at.x` by `at.h` from `at.t` into `out`; returns Newton iterations and final
     /// residual. On failure `out` holds whatever the last iterate left (scratch, not a state).
     /// `stored` is the energy at `x` ([`Stored`]).
+    /// With switches, the step solves for their values ([`switch`]).
     pub fn step(&mut self, at: StepAt<'_>, stored: Stored<'_>, out: &mut [f64]) -> Result<(usize, f64), StepFailure> {
-        self.ledger.clear();
         self.stats.steps += 1;
+        if self.switches.is_empty() { self.step_fixed(at, stored, out) } else { self.step_switched(at, stored, out) }
+    }
+
+    /// One step of the method with the block state of `at` (switches fixed).
+    fn step_fixed(&mut self, at: StepAt<'_>, stored: Stored<'_>, out: &mut [f64]) -> Result<(usize, f64), StepFailure> {
+        self.ledger.clear();
         match self.method {
             Method::DiscreteGradient | Method::Midpoint => self.dg_sub_step(at, 1.0, Some(stored.blocks), out),
             Method::DiscreteGradient4 => self.step_composed(at, stored, out),
