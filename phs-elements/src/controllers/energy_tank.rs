@@ -425,7 +425,12 @@ pub(crate) const TYPES: &[TypeDecl] = &[TypeDecl {
         req("initial_tank_energy", "J", "H_tank(0), > ε"),
         opt("tank_upper_bound", "J", "none", "no power flows into a tank holding this much"),
         opt("damper", "", "\"returned\"", "\"returned\" (to the tank, the paper's eq. 12) or \"lost\""),
-        opt("gate_hysteresis", "J", "0", "> 0: the gate is a latch with this hysteresis (0: the switch the step solves for)"),
+        opt(
+            "gate_hysteresis",
+            "J",
+            "0",
+            "> 0: the gate is a latch with this hysteresis (0: the switch the step solves for)",
+        ),
         opt("gate_width", "J", "0", "> 0: a smooth gate of this width (0: the switch the step solves for)"),
         req("plant_inertia", "kg or kg·m²", "the plant's m used in E_tot"),
         opt("initial_position", "m or rad", "0", "the plant's initial position"),
