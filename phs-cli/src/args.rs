@@ -228,6 +228,10 @@ pub struct SimArgs {
     /// Controller rate in sampled mode (Hz); implies --mode sampled.
     #[arg(long, allow_hyphen_values = true)]
     pub rate: Option<f64>,
+    /// Newton's iteration limit per step of an implicit integrator (default the file's
+    /// `max_iterations`, or 50).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+    pub max_iterations: Option<u32>,
     /// Set a parameter without editing the file: NAME=VALUE for the model's own, PART.NAME=VALUE
     /// for an instance's (any depth: outer.inner.NAME). Repeatable.
     #[arg(long = "set", value_name = "NAME=VALUE", allow_hyphen_values = true)]

@@ -63,6 +63,9 @@ pub(crate) fn options(model: &Model, a: &SimArgs) -> Result<SimulationOptions, C
     if let Some(m) = a.integrator {
         o.method = m;
     }
+    if let Some(n) = a.max_iterations {
+        o.max_iterations = n as usize;
+    }
     match (a.mode, a.rate) {
         (Some(SignalMode::Continuous), Some(r)) => {
             return Err(CliError::Usage(format!("--rate {r:?}: applies to --mode sampled, not continuous")));

@@ -85,8 +85,15 @@ fn mean(u: f64, previous: f64) -> f64 {
 pub fn floor_margin(e_end: f64, e_start: f64, floor: f64, h: f64, sigma: f64, outflow: f64) -> f64 {
     let e_start = if e_start.is_nan() { e_end } else { e_start };
     let scale = floor.max(e_start.abs()).max(f64::MIN_POSITIVE);
-    (e_end - e_start.min(floor) - h * sigma * outflow.max(0.0)) / scale
+    // a store that landed on its floor to the step's resolution is at it: what is left above is
+    // round-off, not energy to spend (else every later step would search to spend it)
+    let level = if e_start <= floor + FLOOR_BAND * scale { e_start } else { floor };
+    (e_end - level - h * sigma * outflow.max(0.0)) / scale
 }
+
+/// How far above its floor (relative) a store counts as at it: above the step's margin
+/// tolerance (1e-10), to which a landing on the floor is resolved.
+const FLOOR_BAND: f64 = 1e-9;
 
 /// A gate that keeps an energy at or above a floor (the energy tank's gate, eq. (14) of Tadele
 /// et al. 2014, in its Filippov sense): its output `open` is a switch σ ∈ [0, 1] that each step

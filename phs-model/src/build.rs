@@ -252,6 +252,9 @@ pub(crate) fn simulation_options(model: &Model) -> Result<SimulationOptions, Dia
     if let Some(d) = s.decimation {
         o.decimation = d;
     }
+    if let Some(n) = s.max_iterations {
+        o.max_iterations = n;
+    }
     // a rate is checked even where the mode does not use it: `rate = nan` is never a setting
     if let Some(rate) = s.rate
         && !(rate > 0.0 && rate.is_finite())

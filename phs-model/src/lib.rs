@@ -191,6 +191,8 @@ pub struct SimulationDef {
     pub rate: Option<f64>,
     /// Record every n-th step.
     pub decimation: Option<usize>,
+    /// Newton's iteration limit per step (implicit integrators; default 50).
+    pub max_iterations: Option<usize>,
     /// The trace columns `phs simulate` writes by default (all when absent).
     pub columns: Option<Vec<String>>,
     pub(crate) spans: BTreeMap<String, Span>,

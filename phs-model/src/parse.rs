@@ -487,7 +487,7 @@ fn subsystem(
     Ok((name, Arc::new(inner)))
 }
 
-const SIM_KEYS: [&str; 7] = ["integrator", "dt", "t_end", "mode", "rate", "decimation", "columns"];
+const SIM_KEYS: [&str; 8] = ["integrator", "dt", "t_end", "mode", "rate", "decimation", "max_iterations", "columns"];
 
 fn simulation(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>) -> Result<SimulationDef, Diagnostic> {
     let DeValue::Table(t) = v.get_ref() else {
@@ -509,6 +509,15 @@ fn simulation(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>) -> Result<SimulationDef, 
                     return Err(ctx.diag(ctx.at(x), "decimation must be a whole number ≥ 1"));
                 }
                 s.decimation = Some(d as usize);
+            }
+            "max_iterations" => {
+                let n = ctx.number(x, "max_iterations")?;
+                if !(1.0..=1e6).contains(&n) || n.fract() != 0.0 {
+                    return Err(
+                        ctx.diag(ctx.at(x), "max_iterations (Newton's, per step) must be a whole number from 1 to 10⁶")
+                    );
+                }
+                s.max_iterations = Some(n as usize);
             }
             "columns" => {
                 let Value::Array(a) = ctx.value(x)? else {

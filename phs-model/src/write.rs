@@ -86,6 +86,9 @@ pub(crate) fn to_toml(m: &Model) -> String {
         if let Some(v) = &s.mode {
             let _ = writeln!(out, "mode = {}", quote(v));
         }
+        if let Some(n) = s.max_iterations {
+            let _ = writeln!(out, "max_iterations = {n}");
+        }
         if let Some(d) = s.decimation {
             let _ = writeln!(out, "decimation = {d}");
         }

@@ -10,5 +10,6 @@ mod model_files;
 mod newton_iterations;
 mod output_sinks;
 mod readme;
+mod sliding_gate;
 mod stateful_blocks;
 mod tank_part;

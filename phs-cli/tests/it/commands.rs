@@ -200,3 +200,25 @@ fn integrator_and_mode_flags_take_the_model_files_names() {
     assert_eq!(code, 2);
     assert!(err.contains(&Method::NAMES.join(", ")) && err.contains("did you mean 'gauss2'"), "{err}");
 }
+
+#[test]
+fn newtons_iteration_limit_is_an_option_of_the_file_and_the_command_line() {
+    let m = models().join("hardening_spring.toml");
+    let m = m.to_str().unwrap();
+    // one iteration cannot solve a long step of the quartic spring; the default (50) can
+    let (code, _, err) = phs(&["simulate", m, "--dt", "0.5", "--t-end", "1", "--max-iterations", "1"]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("after 1 iterations"), "{err}");
+    let (code, _, err) = phs(&["simulate", m, "--dt", "0.5", "--t-end", "1"]);
+    assert_eq!(code, 0, "{err}");
+    // the file's `max_iterations`, which the flag overrides
+    let text = std::fs::read_to_string(m).unwrap().replace("[simulation]", "[simulation]\nmax_iterations = 1");
+    let limited = tmp("limited.toml", &text);
+    let limited = limited.to_str().unwrap();
+    let (code, _, err) = phs(&["simulate", limited, "--dt", "0.5", "--t-end", "1"]);
+    assert!(code == 1 && err.contains("after 1 iterations"), "{err}");
+    let (code, _, err) = phs(&["simulate", limited, "--dt", "0.5", "--t-end", "1", "--max-iterations", "50"]);
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = phs(&["simulate", m, "--max-iterations", "0"]);
+    assert_eq!(code, 2, "{err}");
+}

@@ -25,6 +25,7 @@ fn cases() -> Vec<(&'static str, String)> {
         ("lone_cr_line_end", BASE.replace('\n', "\r")),
         ("link_quantity", format!("{BASE}{}", "\n[[element]]\nname = \"g\"\ntype = \"gain\"\ngain = 2.0\n\n[[link]]\nfrom = \"mass.flw\"\nto = \"g.input\"\n")),
         ("mass_not_positive", "[[element]]\nname = \"v\"\ntype = \"1\"\n\n[[element]]\nname = \"mass\"\ntype = \"mass\"\nmass = -2.0\n\n[[bond]]\nfrom = \"v\"\nto = \"mass\"\n".to_owned()),
+        ("max_iterations_not_whole", format!("{BASE}{}", "\n[simulation]\nmax_iterations = 2.5\n")),
         ("missing_name", "[[element]]\ntype = \"1\"\n".to_owned()),
         ("nan_parameter", "[parameters]\nk = nan\n".to_owned()),
         ("number_in_quotes", format!("{BASE}{}", "\n[[element]]\nname = \"s\"\ntype = \"spring\"\nstiffness = \"80\"\n\n[[bond]]\nfrom = \"v\"\nto = \"s\"\n")),

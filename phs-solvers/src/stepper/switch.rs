@@ -9,9 +9,9 @@
 //!   exactly (a closed gate moves no energy) and `m` is positive then negative, while `ψ` is the
 //!   power per unit of σ and crosses zero once, where the plant is held. Illinois (regula falsi
 //!   that halves the retained end's value after two moves of the same end) converges on it
-//!   superlinearly; while `lo` is still 0 (ψ unknown there) the trial is `hi/10`, so that a σ*
-//!   near 0 is reached in a few trials and "only σ = 0 is admissible" is decided below
-//!   [`SIGMA_RESOLUTION`];
+//!   superlinearly. While `lo` is still 0 (ψ unknown there) the trial is σ = [`SIGMA_RESOLUTION`]:
+//!   inadmissible, it decides "closed" (σ = 0) in one trial, the common case of a plant coasting
+//!   away from an empty tank; admissible, it gives ψ near 0 for the interpolation;
 //! * admissible is a margin `≥ 0`, strictly (a tolerance below zero, taken at every step, would
 //!   let the floor drift);
 //! * it stops when the margin at `lo` is within [`MARGIN_TOLERANCE`], or the bracket is shorter
@@ -29,7 +29,7 @@ use super::{StepAt, StepFailure, Stepper, Stored};
 
 /// A margin within this of zero (relative, as the block scales it) decides σ. Admissible is
 /// `≥ 0` strictly: a tolerance below zero, taken step after step, would let a floor drift.
-pub(crate) const MARGIN_TOLERANCE: f64 = 1e-12;
+pub(crate) const MARGIN_TOLERANCE: f64 = 1e-10;
 /// A bracket this short decides σ (`lo` is taken).
 pub(crate) const SIGMA_RESOLUTION: f64 = 1e-10;
 /// Trials per switch and sweep, at most.
@@ -63,14 +63,6 @@ impl SwitchScratch {
     pub fn accepted(&self) -> impl Iterator<Item = (usize, f64)> + '_ {
         self.slots.iter().map(|s| (s.slot, self.bs[s.slot]))
     }
-}
-
-/// One end of a search's bracket.
-#[derive(Clone, Copy)]
-struct End {
-    sigma: f64,
-    /// ψ = m/σ (None at σ = 0, where it is not known).
-    psi: Option<f64>,
 }
 
 impl Stepper {
@@ -155,59 +147,123 @@ impl Stepper {
         sw: &mut SwitchScratch,
     ) -> Result<(usize, f64), StepFailure> {
         let slot = sw.slots[k].slot;
-        let hi_sigma = sw.bs[slot];
-        let mut hi = End { sigma: hi_sigma, psi: finite(sw.margins[k] / hi_sigma) };
-        let mut lo = End { sigma: 0.0, psi: None };
-        let mut lo_margin = f64::NAN;
-        let mut same_end = 0i32;
-        let mut last = None;
+        let (mut hi, hi_margin) = (sw.bs[slot], sw.margins[k]);
+        // σ = 0: the fallback, and the margin's constant term
+        sw.bs[slot] = 0.0;
+        self.stats.switch_trials += 1;
+        let closed = self.trial(at, stored, out, sw)?;
+        let c = sw.margins[k];
+        if c < 0.0 {
+            // the block's promise is broken: keep the closed step, the safest there is
+            return Ok(closed);
+        }
+        let (mut lo, mut lo_margin, mut lo_report) = (0.0, c, closed);
+        // the latest trials with σ > 0, for the slope line ψ(σ) = (m(σ) − c)/σ
+        let mut line = Line::default();
+        line.push(hi, hi_margin, c, false);
+        // the σ of the step before (a held load changes it slowly) is the first guess
+        let mut guess = Some(at.bs[slot]).filter(|&g| g > 0.0 && g < hi);
         for _ in 0..MAX_TRIALS {
-            if hi.sigma - lo.sigma <= SIGMA_RESOLUTION || lo_margin.abs() <= MARGIN_TOLERANCE {
+            if hi - lo <= SIGMA_RESOLUTION || lo_margin <= MARGIN_TOLERANCE && lo > 0.0 {
                 break;
             }
-            let sigma = match (lo.psi, hi.psi) {
-                (Some(pl), Some(ph)) if pl > ph => {
-                    let s = lo.sigma + pl * (hi.sigma - lo.sigma) / (pl - ph);
-                    s.clamp(lo.sigma + 0.01 * (hi.sigma - lo.sigma), hi.sigma - 0.01 * (hi.sigma - lo.sigma))
-                }
-                (None, _) => hi.sigma * 0.1,
-                _ => 0.5 * (lo.sigma + hi.sigma),
-            };
+            let sigma = guess.take().unwrap_or_else(|| line.root(c, lo, hi));
             sw.bs[slot] = sigma;
             self.stats.switch_trials += 1;
             let r = self.trial(at, stored, out, sw);
             let m = sw.margins[k];
-            let end = End { sigma, psi: finite(m / sigma) };
-            if r.is_ok() && m >= 0.0 {
-                lo = end;
-                lo_margin = m;
-                last = Some(r?);
-                same_end = if same_end > 0 { same_end + 1 } else { 1 };
-            } else {
-                if let Err(e @ (StepFailure::Model(_) | StepFailure::DampingAmplified { .. })) = r {
-                    return Err(e);
+            match r {
+                Ok(report) if m >= 0.0 => {
+                    (lo, lo_margin, lo_report) = (sigma, m, report);
+                    line.push(sigma, m, c, true);
                 }
-                hi = end;
-                same_end = if same_end < 0 { same_end - 1 } else { -1 };
-            }
-            // Illinois: the end that stayed put twice counts for half
-            if same_end >= 2 {
-                hi.psi = hi.psi.map(|p| 0.5 * p);
-            } else if same_end <= -2 {
-                lo.psi = lo.psi.map(|p| 0.5 * p);
+                Ok(_) => {
+                    hi = sigma;
+                    line.push(sigma, m, c, false);
+                }
+                // no solution at this σ: the bracket shrinks, the model keeps its points
+                Err(StepFailure::Newton { .. } | StepFailure::Singular) => hi = sigma,
+                Err(e) => return Err(e),
             }
         }
-        // the step at `lo` (rerun when the last trial was another σ, or none was admissible yet)
-        if sw.last[k] != lo.sigma || last.is_none() || sw.margins[k] < 0.0 {
-            sw.bs[slot] = lo.sigma;
+        // the step at `lo` (rerun when the last trial was another σ)
+        sw.bs[slot] = lo;
+        if sw.last[k] != lo {
             self.stats.switch_trials += 1;
             return self.trial(at, stored, out, sw);
         }
-        sw.bs[slot] = lo.sigma;
-        last.ok_or(StepFailure::Singular)
+        Ok(lo_report)
     }
 }
 
-fn finite(v: f64) -> Option<f64> {
-    v.is_finite().then_some(v)
+/// The margin's model in a search: `m(σ) = c + σ ψ(σ)` with `c = m(0)` and the slope `ψ`
+/// linear through two trials (constant through one). Near a floor `m` is `c` plus a smooth
+/// function of σ that vanishes at 0, so the model is exact for a margin quadratic in σ: for a
+/// tank landing on its floor (`c > 0`, `m` linear) and for a load held at it (`c = 0`, `m` about
+/// `aσ − bσ²`), where a secant on `m` would stall at its root σ = 0. The margin may have a kink
+/// at its root (the block's look-ahead starts there), so the two admissible trials nearest the
+/// root are preferred, one from each side otherwise.
+#[derive(Default)]
+struct Line {
+    /// The latest admissible and inadmissible trials, `(σ, ψ)`, two of each.
+    admissible: [Option<(f64, f64)>; 2],
+    inadmissible: Option<(f64, f64)>,
+}
+
+impl Line {
+    fn push(&mut self, sigma: f64, m: f64, c: f64, admissible: bool) {
+        if sigma <= 0.0 || !m.is_finite() {
+            return;
+        }
+        let point = Some((sigma, (m - c) / sigma));
+        if admissible {
+            self.admissible = [point, self.admissible[0]];
+        } else {
+            self.inadmissible = point;
+        }
+    }
+
+    /// The slope line `ψ = p + qσ` through the points preferred (see the type's docs).
+    fn slope(&self) -> Option<(f64, f64)> {
+        let (a, b) = match (self.admissible, self.inadmissible) {
+            ([Some(a), Some(b)], _) if a.0 != b.0 => (a, b),
+            ([Some(a), _], Some(b)) if a.0 != b.0 => (a, b),
+            ([Some(a), _], _) | ([None, _], Some(a)) => return Some((a.1, 0.0)),
+            _ => return None,
+        };
+        let q = (a.1 - b.1) / (a.0 - b.0);
+        Some((a.1 - q * a.0, q))
+    }
+
+    /// The next trial in `(lo, hi)`: the model's largest root there, else a point just above
+    /// `lo` (the model says nothing larger is admissible: that is checked at once, so that
+    /// "closed" is decided in a trial or two), else the midpoint.
+    fn root(&self, c: f64, lo: f64, hi: f64) -> f64 {
+        let width = hi - lo;
+        let Some((p, q)) = self.slope() else { return lo + 0.5 * width };
+        // c + p σ + q σ² = 0
+        let roots = if q.abs() <= f64::EPSILON * p.abs() {
+            [-c / p, f64::NAN]
+        } else {
+            let d = p * p - 4.0 * q * c;
+            if d < 0.0 {
+                [f64::NAN; 2]
+            } else {
+                let r = d.sqrt();
+                // the stable pair of formulas
+                let w = -0.5 * (p + p.signum() * r);
+                [w / q, c / w]
+            }
+        };
+        let inside = roots.iter().copied().filter(|r| r.is_finite() && *r > lo && *r < hi).fold(f64::NAN, f64::max);
+        if inside.is_finite() {
+            // never the bracket's very ends: each trial must shrink it
+            return inside.clamp(lo + 1e-3 * width, hi - 1e-3 * width);
+        }
+        let below = roots.iter().copied().filter(|r| r.is_finite()).all(|r| r <= lo);
+        if below && !roots.iter().all(|r| r.is_nan()) {
+            return lo + (1e-6 * width).max(0.5 * SIGMA_RESOLUTION);
+        }
+        lo + 0.5 * width
+    }
 }
