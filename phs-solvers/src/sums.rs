@@ -10,34 +10,47 @@
 /// Sums of fewer terms than this are formed in order.
 pub(crate) const LANES_FROM: usize = 16;
 
-/// `(Σ a(i), Σ b(i))` over `i < n`, for `term(i) = (a(i), b(i))`, each from `start`.
+/// `[Σ t₀(i), …, Σ t_{N−1}(i)]` over `i < n`, for `term(i) = [t₀(i), …]`, each from `start`.
 #[inline(always)]
-pub(crate) fn sum2(n: usize, start: f64, mut term: impl FnMut(usize) -> (f64, f64)) -> (f64, f64) {
+pub(crate) fn sum_n<const N: usize>(n: usize, start: f64, mut term: impl FnMut(usize) -> [f64; N]) -> [f64; N] {
     if n < LANES_FROM {
-        let (mut a, mut b) = (start, start);
+        let mut acc = [start; N];
         for i in 0..n {
-            let (ta, tb) = term(i);
-            a += ta;
-            b += tb;
+            let t = term(i);
+            for j in 0..N {
+                acc[j] += t[j];
+            }
         }
-        return (a, b);
+        return acc;
     }
-    let (mut a, mut b) = ([start; 4], [start; 4]);
+    let mut lanes = [[start; N]; 4];
     let mut i = 0;
     while i + 4 <= n {
-        for l in 0..4 {
-            let (ta, tb) = term(i + l);
-            a[l] += ta;
-            b[l] += tb;
+        for (l, lane) in lanes.iter_mut().enumerate() {
+            let t = term(i + l);
+            for j in 0..N {
+                lane[j] += t[j];
+            }
         }
         i += 4;
     }
-    for l in 0..n - i {
-        let (ta, tb) = term(i + l);
-        a[l] += ta;
-        b[l] += tb;
+    for (l, lane) in lanes.iter_mut().enumerate().take(n - i) {
+        let t = term(i + l);
+        for j in 0..N {
+            lane[j] += t[j];
+        }
     }
-    ((a[0] + a[1]) + (a[2] + a[3]), (b[0] + b[1]) + (b[2] + b[3]))
+    std::array::from_fn(|j| (lanes[0][j] + lanes[1][j]) + (lanes[2][j] + lanes[3][j]))
+}
+
+/// `(Σ a(i), Σ b(i))` over `i < n`, for `term(i) = (a(i), b(i))`, each from `start`.
+#[inline(always)]
+pub(crate) fn sum2(n: usize, start: f64, mut term: impl FnMut(usize) -> (f64, f64)) -> (f64, f64) {
+    let [a, b] = sum_n(n, start, |i| {
+        let (a, b) = term(i);
+        [a, b]
+    });
+    (a, b)
 }
 
 /// `Σ term(i)` over `i < n`, from `start` (see [`sum2`]).

@@ -1,7 +1,7 @@
 //! The audit's verdict must be true: an energy not bounded below is never called passive, an
-//! explicit integrator that breaks the balance is named as the cause, and an active source
-//! inside the loop is caught by the closed-loop and port-set checks although its energy is
-//! booked as supply.
+//! explicit integrator that breaks the balance is named as the cause, an active source inside
+//! the loop (a source driven by the model's own state) is energy the model created, an energy
+//! offset changes no verdict, and a large storage that takes no part hides no active element.
 
 use phs_model::Model;
 use phs_solvers::{
@@ -87,9 +87,22 @@ fn an_active_source_in_the_loop_is_caught() {
     let run = sim.run().unwrap();
     let h = run.trace.column("H").unwrap();
     assert!((h[0] - 0.5).abs() < 1e-15 && h[h.len() - 1] > 5.0, "H rises from 0.5 to {}", h[h.len() - 1]);
-    // booked as supply, the standard audit calls it passive…
-    assert_passive(&run);
-    // …but nothing came from outside through the declared port `drive`
+    // the source is driven by the model's own velocity: an element, not a port; the standard
+    // audit names it as energy the model created
+    assert!(run.ledger.inputs.iter().any(|i| i.name == "push.e" && i.internal));
+    let default = run.ledger.audit(AUDIT_TOLERANCE);
+    assert!(!default.passive, "{default}");
+    assert!(
+        default.findings.iter().any(|f| matches!(f, Finding::InternalSource { input, .. } if input == "push.e")),
+        "{default}"
+    );
+    assert!(default.to_string().contains("driven by the model's own state"), "{default}");
+    let msg = std::panic::catch_unwind(|| assert_passive(&run)).expect_err("not passive");
+    assert!(msg.downcast_ref::<String>().cloned().unwrap_or_default().contains("push.e"));
+    // counted as a port by name, it is booked as supply: passive with respect to every input
+    let every = run.ledger.audit_wrt(AUDIT_TOLERANCE, &["drive.e", "push.e"]).unwrap();
+    assert!(every.passive, "{every}");
+    // nothing came from outside through the declared port `drive`
     let closed = run.ledger.audit_wrt(AUDIT_TOLERANCE, &[]).unwrap();
     assert!(!closed.passive, "{closed}");
     assert!(
@@ -133,4 +146,56 @@ fn one_tolerance_for_the_command_and_the_assertions() {
         String::from_utf8(out).unwrap()
     };
     assert!(help.contains(&format!("[default: {AUDIT_TOLERANCE}]")), "{help}");
+}
+
+/// The verdicts of issue 25 §2: a model's audit does not depend on an energy offset, and a large
+/// storage that takes no part hides nothing (each element is judged by the energy it moved).
+fn audit_of(fixture: &str) -> phs_solvers::Audit {
+    let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures").join(fixture);
+    let m = Model::from_file(&path).unwrap_or_else(|d| panic!("{d}"));
+    m.simulate().unwrap_or_else(|e| panic!("{e}")).ledger.audit(AUDIT_TOLERANCE)
+}
+
+#[test]
+fn an_energy_offset_is_the_same_system() {
+    let text = std::fs::read_to_string(
+        std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/verdict_offset.toml"),
+    )
+    .unwrap();
+    // (an offset far above the energy that moves, 1e6 here, costs the discrete gradient's
+    // quotient its digits: Newton then stalls near 1e-9; the audit is not the limit there)
+    for offset in ["- 0.5", "- 10", "+ 100", "- 1000", "+ 1e4", ""] {
+        let t = text.replace("- 0.5\"", &format!("{offset}\""));
+        let run = Model::from_toml(&t, "offset.toml").unwrap().simulate().unwrap();
+        let a = run.ledger.audit(AUDIT_TOLERANCE);
+        assert!(a.ok(), "H = ½ k q² {offset}: {a}");
+        assert!(a.findings.is_empty(), "{a}");
+    }
+}
+
+#[test]
+fn a_large_unrelated_storage_hides_no_active_element() {
+    for (fixture, element) in
+        [("verdict_flywheel_active_damper.toml", "damper"), ("verdict_flywheel_band_dissipator.toml", "band")]
+    {
+        let a = audit_of(fixture);
+        assert!(!a.passive, "{fixture}: {a}");
+        assert!(
+            a.findings.iter().any(|f| matches!(f, Finding::DissipatorReturned { element: e, .. } if e == element)),
+            "{fixture}: {a}"
+        );
+    }
+    let a = audit_of("verdict_flywheel_feedback.toml");
+    assert!(!a.passive, "{a}");
+    assert!(a.findings.iter().any(|f| matches!(f, Finding::InternalSource { input, .. } if input == "push.e")), "{a}");
+}
+
+#[test]
+fn a_bouncing_ball_is_balanced_and_its_unbounded_gravity_named() {
+    // H = 9.81 q is not bounded below (the contact keeps the ball up, not the energy): the
+    // balance holds, and the only finding is that one
+    let a = audit_of("verdict_bouncing_ball.toml");
+    assert!(a.balanced, "{a}");
+    assert_eq!(a.findings.len(), 1, "{a}");
+    assert!(matches!(&a.findings[0], Finding::NotBoundedBelow { element, .. } if element == "gravity"), "{a}");
 }

@@ -22,6 +22,7 @@
 
 mod bounds;
 mod describe;
+mod drive;
 mod eval;
 pub(crate) mod ids;
 mod jacobian;

@@ -23,8 +23,16 @@
 //!
 //! # Tolerance
 //!
-//! Every check is relative to the run's energy scale ([`Ledger::energy_scale`]): the largest
-//! stored energy, or the energy supplied or dissipated, whichever is larger. One default,
+//! The system's checks (the step residuals, energy created) are relative to the run's energy
+//! scale ([`Ledger::energy_scale`]): the energy that moved (how far the stored energy moved
+//! from its start, the energy dissipated and supplied) or the booking's round-off scale,
+//! whichever is larger; so an offset `H + c` or a large storage that takes no part changes no
+//! verdict. An element's own checks (a dissipator that gave energy back, a source inside the
+//! model that supplied some) are relative to the energy that element moved, so a large
+//! unrelated storage cannot hide them. A run whose energies were not finite is neither balanced
+//! nor passive. By default the ports are the inputs driven from outside (time profiles,
+//! external inputs); an input driven by the model's own state is an element, and the energy it
+//! supplies is created energy. One default,
 //! [`AUDIT_TOLERANCE`], serves `phs audit`, [`assert_passive`](crate::assert_passive), [`assert_passive_wrt`](crate::assert_passive_wrt),
 //! [`assert_no_external_supply`](crate::assert_no_external_supply) and the JSON summary, so that they never disagree on the same
 //! run; [`assert_power_balance`](crate::assert_power_balance) takes its tolerance explicitly (the structure-preserving
@@ -47,8 +55,11 @@ pub const AUDIT_TOLERANCE: f64 = 1e-10;
 /// Which inputs an audit counts as ports through which energy may be supplied.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Ports {
-    /// All inputs.
+    /// The default: the inputs driven from outside (all of them when none is driven by the
+    /// model's own state).
     All,
+    /// Every input, those driven by the model's state included (asked for by name).
+    Every,
     /// None: the system is closed, nothing may come from outside.
     Closed,
     /// A watched port set (index into `Ledger::port_sets`).
@@ -116,6 +127,21 @@ pub enum Finding {
         instance: String,
         /// Energy released beyond what its ports supplied (J).
         energy: f64,
+    },
+    /// An input driven by the model's own state (a source fed back from a measurement: an
+    /// active element inside the model, not a port) supplied energy: energy the model created.
+    InternalSource {
+        /// The input.
+        input: String,
+        /// The most it had supplied by some instant (J).
+        energy: f64,
+    },
+    /// An energy or a step's residual was not finite: no verdict can rest on the run.
+    NonFinite {
+        /// Step index.
+        step: usize,
+        /// Time at the end of the step (s).
+        time: f64,
     },
     /// A storage's energy is not bounded below, so no passivity claim can rest on it.
     NotBoundedBelow {
@@ -194,6 +220,16 @@ impl fmt::Display for Finding {
             Finding::SubsystemCreated { instance, energy } => {
                 write!(f, "subsystem '{instance}' released {energy:.3e} J more than its ports supplied")
             }
+            Finding::InternalSource { input, energy } => write!(
+                f,
+                "input '{input}' is driven by the model's own state (an active element inside the model, not a port) \
+                 and supplied {energy:.3e} J: energy the model created"
+            ),
+            Finding::NonFinite { step, time } => write!(
+                f,
+                "step {step} (t = {} s): an energy or the residual is not finite; the run cannot be audited",
+                Seconds(*time)
+            ),
             Finding::NotBoundedBelow { element, reason } => write!(
                 f,
                 "storage '{element}' has an energy that is not bounded below ({reason}): passivity cannot be certified"
@@ -263,15 +299,29 @@ impl fmt::Display for Audit {
     }
 }
 
+/// An element's own tolerance: `rel_tol` of the energy it moved, but never below a millionth
+/// of the run's (round-off of an element that barely moved is not a finding).
+fn own_tolerance(rel_tol: f64, moved: f64, scale: f64) -> f64 {
+    rel_tol * moved.max(1e-6 * scale)
+}
+
 pub(crate) fn audit(l: &Ledger, rel_tol: f64, ports: Ports) -> Audit {
     let scale = l.energy_scale();
     let tol = rel_tol * scale;
     let mut findings = Vec::new();
+    let worst_at = l.worst.map_or((0, 0.0), |(k, s)| (k, s.t));
+    let non_finite = l.non_finite_at.or_else(|| {
+        let residual_finite = l.worst.is_none_or(|(_, s)| s.residual.is_finite());
+        (!(scale.is_finite() && residual_finite)).then_some(worst_at)
+    });
+    if let Some((step, time)) = non_finite {
+        findings.push(Finding::NonFinite { step, time });
+    }
     for u in &l.unbounded {
         findings.push(Finding::NotBoundedBelow { element: u.element.clone(), reason: u.reason.clone() });
     }
     if let Some((step, s)) = l.worst
-        && s.residual.abs() > tol
+        && !(s.residual.abs() <= tol)
     {
         findings.push(Finding::Unbalanced {
             step,
@@ -282,27 +332,43 @@ pub(crate) fn audit(l: &Ledger, rel_tol: f64, ports: Ports) -> Audit {
             consistent: l.integrator.keeps_balance(l.all_quadratic),
         });
     }
+    // by default the ports are the inputs driven from outside
+    let ports = match (ports, l.external_set) {
+        (Ports::All, Some(k)) => Ports::Watched(k),
+        (p, _) => p,
+    };
     let created = match ports {
-        Ports::All => (None, l.max_created, l.created_at),
+        Ports::All | Ports::Every => (None, l.max_created, l.created_at),
         Ports::Closed => (Some(Vec::new()), l.max_rise, l.rise_at),
         Ports::Watched(k) => {
             let s = &l.port_sets[k];
-            (Some(s.ports.clone()), s.max_created, s.created_at)
+            let named = if Some(k) == l.external_set { None } else { Some(s.ports.clone()) };
+            (named, s.max_created, s.created_at)
         }
     };
     if created.1 > tol {
         let (step, time) = created.2.unwrap_or((0, 0.0));
         findings.push(Finding::Created { ports: created.0.clone(), step, time, energy: created.1 });
     }
-    if let Some(counted) = &created.0 {
+    let counted: Option<&[String]> = match ports {
+        Ports::All | Ports::Every => None,
+        Ports::Closed => Some(&[]),
+        Ports::Watched(k) => Some(&l.port_sets[k].ports),
+    };
+    if let Some(counted) = counted {
         for i in &l.inputs {
-            if !counted.contains(&i.name) && i.max_cumulative > tol {
-                findings.push(Finding::Supplied { input: i.name.clone(), energy: i.max_cumulative });
+            if counted.contains(&i.name) || !(i.max_cumulative > own_tolerance(rel_tol, i.moved, scale)) {
+                continue;
             }
+            findings.push(if i.internal && Some(ports) == l.external_set.map(Ports::Watched) {
+                Finding::InternalSource { input: i.name.clone(), energy: i.max_cumulative }
+            } else {
+                Finding::Supplied { input: i.name.clone(), energy: i.max_cumulative }
+            });
         }
     }
     for d in &l.dissipators {
-        if d.min_step < -tol {
+        if d.min_step < -own_tolerance(rel_tol, d.moved, scale) {
             findings.push(Finding::DissipatorReturned { element: d.name.clone(), energy: d.min_step });
         }
     }
@@ -324,7 +390,7 @@ pub(crate) fn audit(l: &Ledger, rel_tol: f64, ports: Ports) -> Audit {
         energy_scale: scale,
         tolerance: rel_tol,
         passive: !findings.iter().any(Finding::breaks_passivity),
-        balanced: worst.is_none_or(|(_, s)| s.residual.abs() <= tol),
+        balanced: non_finite.is_none() && worst.is_none_or(|(_, s)| s.residual.abs() <= tol),
         findings,
         table: l.table(),
     }
@@ -332,7 +398,9 @@ pub(crate) fn audit(l: &Ledger, rel_tol: f64, ports: Ports) -> Audit {
 
 impl Ledger {
     /// Checks the balance and passivity with a relative tolerance `rel_tol` (relative to
-    /// [`energy_scale`](Self::energy_scale)); passivity with respect to all inputs.
+    /// [`energy_scale`](Self::energy_scale)); passivity with respect to the inputs driven from
+    /// outside (every input, unless some is driven by the model's own state: see
+    /// [`FlowEntry::internal`](super::FlowEntry::internal)).
     pub fn audit(&self, rel_tol: f64) -> Audit {
         audit(self, rel_tol, Ports::All)
     }
@@ -351,7 +419,7 @@ impl Ledger {
         let mut all: Vec<&str> = self.inputs.iter().map(|i| i.name.as_str()).collect();
         all.sort_unstable();
         if want == all {
-            return Some(self.audit(rel_tol));
+            return Some(audit(self, rel_tol, Ports::Every));
         }
         let k = self.port_sets.iter().position(|s| {
             let mut have: Vec<&str> = s.ports.iter().map(String::as_str).collect();
@@ -359,5 +427,37 @@ impl Ledger {
             have == want
         })?;
         Some(audit(self, rel_tol, Ports::Watched(k)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Finding, Ports, audit};
+    use crate::ledger::{Ledger, StepTotals};
+    use crate::method::Method;
+
+    fn ledger_with_residual(residual: f64) -> Ledger {
+        let mut l = Ledger::empty(Method::DiscreteGradient, 1.0);
+        l.noise_scale = 1.0;
+        l.n_steps = 4;
+        l.worst = Some((3, StepTotals { t: 0.4, stored: 0.0, dissipated: 0.0, supplied: 0.0, residual }));
+        l
+    }
+
+    #[test]
+    fn a_residual_that_is_not_finite_is_neither_balanced_nor_passive() {
+        for r in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+            let a = audit(&ledger_with_residual(r), 1e-10, Ports::All);
+            assert!(!a.balanced && !a.passive, "{r}: {a}");
+            assert!(a.findings.iter().any(|f| matches!(f, Finding::NonFinite { step: 3, .. })), "{r}: {a}");
+            assert!(!a.to_string().contains("balanced and passive"), "{a}");
+        }
+        // an energy scale that is not finite (an energy that overflowed) likewise
+        let mut l = ledger_with_residual(0.0);
+        l.noise_scale = f64::INFINITY;
+        let a = audit(&l, 1e-10, Ports::All);
+        assert!(!a.balanced && !a.passive, "{a}");
+        // a finite residual within the tolerance is balanced
+        assert!(audit(&ledger_with_residual(1e-17), 1e-10, Ports::All).ok());
     }
 }

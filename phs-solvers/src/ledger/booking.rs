@@ -10,7 +10,10 @@
 use phs_core::{Phs, quadratic_energy};
 
 use super::step::StepLedger;
-use super::{FlowEntry, FlowTotals, Ledger, RoutedEntry, StepTotals, StorageEntry, SubsystemEntry, UnboundedStorage};
+use super::{
+    FlowEntry, FlowTotals, Ledger, PortSetEntry, RoutedEntry, StepTotals, StorageEntry, SubsystemEntry,
+    UnboundedStorage,
+};
 use crate::options::SimulationOptions;
 use crate::sums;
 
@@ -81,14 +84,15 @@ impl Booking {
     ) -> Option<f64> {
         // the change of the stored energy and the new energy, summed over the blocks (in
         // lanes: `sums`)
-        let (stored, h_new);
+        let (stored, h_new, moving);
         if let Some(k) = sys.quadratic_diagonal() {
             // one block per state, in state order, each `H_b` at x and at x' (see `block_h`)
             let (n, x1, x) = (k.len(), &x_new[..k.len()], &x[..k.len()]);
-            (stored, h_new) = sums::sum2(n, 0.0, |i| {
+            [stored, h_new, moving] = sums::sum_n(n, 0.0, |i| {
                 let (k, x1, x) = (k[i], x1[i], x[i]);
-                let hb = quadratic_energy(k, x1);
-                (hb - quadratic_energy(k, x), hb)
+                let (hb, hb0) = (quadratic_energy(k, x1), quadratic_energy(k, x));
+                // a block that did not move adds no round-off
+                [hb - hb0, hb, if x1 == x { 0.0 } else { hb.abs().max(hb0.abs()) }]
             });
             // a state that is not finite makes its ½ k x² and so the sum not finite (NaN for
             // k = 0): the finiteness check of the state rides along
@@ -101,7 +105,10 @@ impl Booking {
             }
             sys.block_energies_inplace(x_new, &mut self.block_h_new);
             let (new, old) = (&self.block_h_new[..], &self.block_h[..self.block_h_new.len()]);
-            (stored, h_new) = sums::sum2(new.len(), 0.0, |b| (new[b] - old[b], new[b]));
+            [stored, h_new, moving] = sums::sum_n(new.len(), 0.0, |b| {
+                let (n, o) = (new[b], old[b]);
+                [n - o, n, if n == o { 0.0 } else { n.abs().max(o.abs()) }]
+            });
             std::mem::swap(&mut self.block_h, &mut self.block_h_new);
         }
         // the step's totals, summed as the running values are booked
@@ -128,6 +135,11 @@ impl Booking {
         let at = Some((step, t_next));
         let rise = h_new - l.initial_energy;
         l.max_energy = l.max_energy.max(h_new);
+        l.max_change = l.max_change.max(rise.abs());
+        l.noise_scale = l.noise_scale.max(moving);
+        if !(residual.is_finite() && h_new.is_finite()) && l.non_finite_at.is_none() {
+            l.non_finite_at = Some((step, t_next));
+        }
         if rise > l.max_rise {
             l.max_rise = rise;
             l.rise_at = at;
@@ -146,7 +158,8 @@ impl Booking {
             }
         }
         let totals = StepTotals { t: t_next, stored, dissipated: d, supplied: s, residual };
-        if l.worst.is_none_or(|(_, w)| residual.abs() > w.residual.abs()) {
+        // a residual that is not finite is the worst there is (NaN compares false)
+        if l.worst.is_none_or(|(_, w)| !(residual.abs() <= w.residual.abs()) && w.residual.is_finite()) {
             l.worst = Some((step, totals));
         }
         l.n_steps += 1;
@@ -202,7 +215,31 @@ fn initial_ledger(sys: &Phs, opts: &SimulationOptions, block_h: &[f64], h0: f64)
         })
         .collect();
     // min_step starts above every step, so it is the smallest step's energy (∞ before a step)
-    let flow = |name: String| FlowEntry { name, energy: 0.0, min_step: f64::INFINITY, max_cumulative: 0.0 };
+    let flow = |name: String| FlowEntry {
+        name,
+        energy: 0.0,
+        min_step: f64::INFINITY,
+        max_cumulative: 0.0,
+        moved: 0.0,
+        internal: false,
+    };
+    let mut inputs: Vec<FlowEntry> = sys.inputs().iter().map(|i| flow(i.name.to_string())).collect();
+    for (e, internal) in inputs.iter_mut().zip(sys.inputs_driven_by_state()) {
+        e.internal = internal;
+    }
+    // with an input driven by the model's own state, passivity is watched with respect to the
+    // others, the ports (the first port set)
+    let external_set = inputs.iter().any(|i| i.internal).then_some(0);
+    let port_sets = match external_set {
+        Some(_) => vec![PortSetEntry {
+            ports: inputs.iter().filter(|i| !i.internal).map(|i| i.name.clone()).collect(),
+            supplied: 0.0,
+            max_created: 0.0,
+            created_at: None,
+            inputs: (0..inputs.len()).filter(|&k| !inputs[k].internal).collect(),
+        }],
+        None => Vec::new(),
+    };
     Ledger {
         storage: sys
             .energy_blocks()
@@ -211,7 +248,9 @@ fn initial_ledger(sys: &Phs, opts: &SimulationOptions, block_h: &[f64], h0: f64)
             .map(|(b, &h)| StorageEntry { element: b.element.to_string(), initial: h, last: h })
             .collect(),
         dissipators: dissipators.into_iter().map(flow).collect(),
-        inputs: sys.inputs().iter().map(|i| flow(i.name.to_string())).collect(),
+        inputs,
+        port_sets,
+        external_set,
         modulated: sys
             .modulated_elements()
             .iter()

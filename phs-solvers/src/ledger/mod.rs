@@ -52,6 +52,13 @@ pub struct FlowEntry {
     /// Largest cumulated energy reached at any time (J): for an input, the most it had
     /// supplied by some instant.
     pub max_cumulative: f64,
+    /// The energy it moved either way, `Σ |step|` (J): its own scale, against which the audit
+    /// judges its steps (an element is judged by the energy it handled, not by the system's).
+    pub moved: f64,
+    /// For an input: driven by the model's own state (a source fed back from a measurement),
+    /// so an element inside the model, not a port ([`Phs::inputs_driven_by_state`](phs_core::Phs::inputs_driven_by_state)).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub internal: bool,
 }
 
 /// The running values of many [`FlowEntry`]s during a run, one dense vector per field: a
@@ -63,6 +70,7 @@ pub(crate) struct FlowTotals {
     energy: Vec<f64>,
     min_step: Vec<f64>,
     max_cumulative: Vec<f64>,
+    moved: Vec<f64>,
 }
 
 impl FlowTotals {
@@ -72,6 +80,7 @@ impl FlowTotals {
             energy: entries.iter().map(|e| e.energy).collect(),
             min_step: entries.iter().map(|e| e.min_step).collect(),
             max_cumulative: entries.iter().map(|e| e.max_cumulative).collect(),
+            moved: entries.iter().map(|e| e.moved).collect(),
         }
     }
 
@@ -80,14 +89,20 @@ impl FlowTotals {
     /// alongside the booking instead of in a pass of its own.
     pub fn add(&mut self, step: &[f64]) -> f64 {
         let n = self.energy.len();
-        let (energy, min_step, max_cumulative, step) =
-            (&mut self.energy[..n], &mut self.min_step[..n], &mut self.max_cumulative[..n], &step[..n]);
+        let (energy, min_step, max_cumulative, moved, step) = (
+            &mut self.energy[..n],
+            &mut self.min_step[..n],
+            &mut self.max_cumulative[..n],
+            &mut self.moved[..n],
+            &step[..n],
+        );
         crate::sums::sum(n, -0.0, |k| {
             let v = step[k];
             let e = energy[k] + v;
             energy[k] = e;
             min_step[k] = min_step[k].min(v);
             max_cumulative[k] = max_cumulative[k].max(e);
+            moved[k] += v.abs();
             v
         })
     }
@@ -98,6 +113,7 @@ impl FlowTotals {
             e.energy = self.energy[k];
             e.min_step = self.min_step[k];
             e.max_cumulative = self.max_cumulative[k];
+            e.moved = self.moved[k];
         }
     }
 }
@@ -217,6 +233,20 @@ pub struct Ledger {
     pub initial_energy: f64,
     /// Largest total stored energy seen (J).
     pub max_energy: f64,
+    /// Largest `|H(t) − H(0)|` (J): how far the stored energy moved from its start, whatever
+    /// its offset.
+    pub max_change: f64,
+    /// The round-off scale of the booking: the largest `Σ |H_b|` over the energy blocks whose
+    /// energy changed in a step (J). An energy's offset counts (its round-off is real); a
+    /// storage that does not move (an unrelated flywheel) does not.
+    pub noise_scale: f64,
+    /// The index in [`port_sets`](Self::port_sets) of the inputs driven from outside, when
+    /// some input is driven by the model's own state: the passivity the audit checks by default
+    /// is with respect to those.
+    #[serde(skip)]
+    pub external_set: Option<usize>,
+    /// (step, time) of the first step whose energy or residual was not finite.
+    pub non_finite_at: Option<(usize, f64)>,
     /// Largest `H(t) − H(0) − S(t)` (J): energy the system released beyond what all its inputs
     /// supplied. Positive beyond round-off means it created energy.
     pub max_created: f64,
@@ -248,6 +278,9 @@ impl std::fmt::Debug for Ledger {
             .field("steps", &Abbrev(&self.steps))
             .field("initial_energy", &self.initial_energy)
             .field("max_energy", &self.max_energy)
+            .field("max_change", &self.max_change)
+            .field("noise_scale", &self.noise_scale)
+            .field("non_finite_at", &self.non_finite_at)
             .field("max_created", &self.max_created)
             .field("created_at", &self.created_at)
             .field("max_rise", &self.max_rise)
@@ -274,6 +307,10 @@ impl Ledger {
             steps: Vec::new(),
             initial_energy: h0,
             max_energy: h0,
+            max_change: 0.0,
+            noise_scale: 0.0,
+            external_set: None,
+            non_finite_at: None,
             max_created: 0.0,
             created_at: None,
             max_rise: 0.0,
@@ -293,11 +330,16 @@ impl Ledger {
     pub fn final_energy(&self) -> f64 {
         self.storage.iter().map(|e| e.last).sum()
     }
-    /// The energy scale residuals are measured against: the largest stored energy, the energy
-    /// supplied or dissipated, whichever is larger (never zero).
+    /// The energy scale the audit measures residuals against: the energy that moved, not the
+    /// energy stored, so that neither an offset `H + c` nor a large storage that does not take
+    /// part changes a verdict. The largest of: how far the stored energy moved from its start
+    /// (`max |H(t) − H(0)|`), the energy dissipated and supplied (each element's `Σ |step|`),
+    /// and the booking's round-off scale ([`noise_scale`](Self::noise_scale)); never zero. Not
+    /// finite when an energy was not.
     pub fn energy_scale(&self) -> f64 {
-        let s: f64 = self.inputs.iter().map(|e| e.energy.abs()).sum();
-        self.max_energy.max(s).max(self.total_dissipated()).max(f64::MIN_POSITIVE)
+        let moved = |v: &[FlowEntry]| v.iter().map(|e| e.moved).sum::<f64>();
+        let s = self.max_change.max(moved(&self.inputs)).max(moved(&self.dissipators)).max(self.noise_scale);
+        if s.is_nan() { s } else { s.max(f64::MIN_POSITIVE) }
     }
     /// The step with the largest |residual| and that residual.
     pub fn worst_step(&self) -> Option<(usize, StepTotals)> {
