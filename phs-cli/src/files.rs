@@ -3,7 +3,9 @@
 //! * [`OutputFile`] writes into a temporary file beside the target and renames it into place
 //!   when done ([`OutputFile::commit`]), so an interrupted run leaves the old file (or none),
 //!   never half a file; creating it checks that the target's directory is writable, so a
-//!   bad path fails before a run starts, not after it.
+//!   bad path fails before a run starts, not after it. Only a regular file (or a new path) is
+//!   replaced that way: a symbolic link is followed to its target, a character device or a
+//!   FIFO is written as a stream, anything else is refused; `-` is standard output.
 //! * [`check_outputs`] refuses an output that names an input (the model file, a file it
 //!   includes) or the same file as another output.
 
@@ -11,12 +13,24 @@ use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-/// An output file being written: a temporary file beside `path`, renamed onto it by
-/// [`commit`](Self::commit). Dropped without a commit, it is removed.
+/// An output file being written. A regular file (or a new path) is written into a temporary
+/// file beside it and renamed onto it by [`commit`](Self::commit) (dropped without a commit,
+/// the temporary file is removed). A symbolic link is followed: its target is what is written,
+/// the link stays. A character device (`/dev/null`) or a FIFO is written as a stream, in place:
+/// a rename would replace the node with a regular file. Anything else (a block device, a
+/// socket) is refused.
 #[derive(Debug)]
 pub struct OutputFile {
     path: PathBuf,
-    tmp: tempfile::NamedTempFile,
+    kind: Kind,
+}
+
+#[derive(Debug)]
+enum Kind {
+    /// Through a temporary file renamed onto `target` (the path with its links followed).
+    Atomic { target: PathBuf, tmp: tempfile::NamedTempFile },
+    /// Written in place.
+    Stream(File),
 }
 
 fn dir_of(path: &Path) -> &Path {
@@ -26,11 +40,31 @@ fn dir_of(path: &Path) -> &Path {
     }
 }
 
+/// `path` with its symbolic links followed, also when the last one dangles (then the path it
+/// names, which the output creates). At most 40 links, as the kernel allows.
+fn follow_links(path: &Path) -> io::Result<PathBuf> {
+    let mut p = path.to_owned();
+    for _ in 0..40 {
+        match std::fs::symlink_metadata(&p) {
+            Ok(m) if m.file_type().is_symlink() => {
+                let target = std::fs::read_link(&p)?;
+                p = if target.is_absolute() { target } else { dir_of(&p).join(target) };
+            }
+            _ => return Ok(p),
+        }
+    }
+    Err(io::Error::other("too many levels of symbolic links"))
+}
+
 impl OutputFile {
-    /// Creates the temporary file in `path`'s directory (which must exist and be writable).
+    /// Prepares the output at `path`: the temporary file in the directory of the file it will
+    /// replace (which must exist and be writable), or the device or FIFO opened for writing.
     pub fn create(path: &Path) -> io::Result<Self> {
-        if path.is_dir() {
-            return Err(io::Error::new(io::ErrorKind::IsADirectory, "is a directory"));
+        let target = follow_links(path)?;
+        match std::fs::metadata(&target) {
+            Ok(m) if m.is_dir() => return Err(io::Error::new(io::ErrorKind::IsADirectory, "is a directory")),
+            Ok(m) if !m.is_file() => return Self::stream(path, &target, &m),
+            _ => {}
         }
         let mut b = tempfile::Builder::new();
         b.prefix(".phs-").suffix(".part");
@@ -39,12 +73,38 @@ impl OutputFile {
         #[cfg(unix)]
         let perms = {
             use std::os::unix::fs::PermissionsExt;
-            std::fs::metadata(path).map(|m| m.permissions()).unwrap_or_else(|_| std::fs::Permissions::from_mode(0o644))
+            std::fs::metadata(&target)
+                .map(|m| m.permissions())
+                .unwrap_or_else(|_| std::fs::Permissions::from_mode(0o644))
         };
         #[cfg(unix)]
         b.permissions(perms);
-        let tmp = b.tempfile_in(dir_of(path))?;
-        Ok(Self { path: path.to_owned(), tmp })
+        let tmp = b.tempfile_in(dir_of(&target))?;
+        Ok(Self { path: path.to_owned(), kind: Kind::Atomic { target, tmp } })
+    }
+
+    /// A character device or a FIFO, written in place; anything else that is not a regular
+    /// file is refused (replacing it by a rename would destroy it).
+    fn stream(path: &Path, target: &Path, m: &std::fs::Metadata) -> io::Result<Self> {
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::FileTypeExt;
+            let t = m.file_type();
+            if t.is_char_device() || t.is_fifo() {
+                let file = std::fs::OpenOptions::new().write(true).open(target)?;
+                return Ok(Self { path: path.to_owned(), kind: Kind::Stream(file) });
+            }
+            let what = if t.is_block_device() { "a block device" } else if t.is_socket() { "a socket" } else { "not a regular file" };
+            Err(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                format!("is {what}: phs writes to a regular file (through a temporary file renamed into place), a character device, a FIFO or - (standard output), and replaces nothing else"),
+            ))
+        }
+        #[cfg(not(unix))]
+        {
+            let _ = (path, target, m);
+            Err(io::Error::new(io::ErrorKind::InvalidInput, "is not a regular file"))
+        }
     }
 
     /// The target path.
@@ -52,15 +112,23 @@ impl OutputFile {
         &self.path
     }
 
-    /// A buffered writer into the temporary file.
+    /// A buffered writer into the temporary file, or into the device or FIFO.
     pub fn writer(&self) -> io::Result<BufWriter<File>> {
-        Ok(BufWriter::new(self.tmp.as_file().try_clone()?))
+        Ok(BufWriter::new(match &self.kind {
+            Kind::Atomic { tmp, .. } => tmp.as_file().try_clone()?,
+            Kind::Stream(f) => f.try_clone()?,
+        }))
     }
 
-    /// Renames the temporary file onto the target.
+    /// Renames the temporary file onto the target (a stream has nothing left to do).
     pub fn commit(self) -> io::Result<()> {
-        self.tmp.as_file().sync_all()?;
-        self.tmp.persist(&self.path).map(|_| ()).map_err(|e| e.error)
+        match self.kind {
+            Kind::Atomic { target, tmp } => {
+                tmp.as_file().sync_all()?;
+                tmp.persist(&target).map(|_| ()).map_err(|e| e.error)
+            }
+            Kind::Stream(_) => Ok(()),
+        }
     }
 }
 

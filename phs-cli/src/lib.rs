@@ -51,12 +51,14 @@ pub fn run(args: impl IntoIterator<Item = String>, out: &mut dyn Write) -> Resul
             return Err(CliError::Usage(e.to_string().trim_start_matches("error: ").trim_end().to_owned()));
         }
     };
+    // `--out -` is standard output, as no `--out` is
+    let stdout_dash = |p: Option<std::path::PathBuf>| p.filter(|p| p.as_os_str() != "-");
     match cli.command {
         Command::Check { model, sim } => commands::check::check(&model, &sim, out),
         Command::Simulate { model, sim, out: path, format, plot, columns } => commands::simulate::simulate_cmd(
             &model,
             &sim,
-            commands::simulate::Outputs { csv: path, format, plot },
+            commands::simulate::Outputs { csv: stdout_dash(path), format, plot },
             &columns,
             out,
         ),
@@ -65,6 +67,7 @@ pub fn run(args: impl IntoIterator<Item = String>, out: &mut dyn Write) -> Resul
         }
         Command::Types { name } => commands::types::types(name.as_deref(), out),
         Command::Sweep { model, sim, grids, metrics, out: path, shard, jobs } => {
+            let path = stdout_dash(path);
             commands::sweep::sweep(&model, &sim, commands::sweep::SweepArgs { grids, metrics, path, shard, jobs }, out)
         }
         Command::Graph { model, out: path, format, numbers, names, annotate, expand } => {
@@ -74,7 +77,7 @@ pub fn run(args: impl IntoIterator<Item = String>, out: &mut dyn Write) -> Resul
                 Some(v) => phs_draw::Expand::Only(v.into_iter().filter(|n| !n.is_empty()).collect()),
             };
             let opts = phs_draw::DrawOptions { numbers, names, annotate, expand, ..Default::default() };
-            commands::graph::graph(&model, path, format, opts, out)
+            commands::graph::graph(&model, stdout_dash(path), format, opts, out)
         }
     }
 }

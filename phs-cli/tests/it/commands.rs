@@ -222,3 +222,34 @@ fn newtons_iteration_limit_is_an_option_of_the_file_and_the_command_line() {
     let (code, _, err) = phs(&["simulate", m, "--max-iterations", "0"]);
     assert_eq!(code, 2, "{err}");
 }
+
+#[test]
+fn a_fifo_given_as_out_is_written_as_a_stream_and_stays_a_fifo() {
+    use std::os::unix::fs::FileTypeExt;
+    let dir = std::env::temp_dir().join(format!("phs-cli-fifo-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let fifo = dir.join("rows");
+    let _ = std::fs::remove_file(&fifo);
+    if !Command::new("mkfifo").arg(&fifo).status().is_ok_and(|s| s.success()) {
+        eprintln!("skipped: no mkfifo");
+        return;
+    }
+    // the reader a FIFO needs, in a thread of its own
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || std::fs::read_to_string(&fifo).unwrap())
+    };
+    let m = models().join("mass_spring_damper.toml");
+    let (code, _, err) = phs(&["simulate", m.to_str().unwrap(), "--t-end", "0.1", "--out", fifo.to_str().unwrap()]);
+    // a run that never opened the FIFO leaves the reader waiting: open it once without
+    // blocking (O_NONBLOCK; it fails at once when the reader is gone), so the test cannot hang
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        let _ = std::fs::OpenOptions::new().write(true).custom_flags(0o4000).open(&fifo);
+    }
+    assert_eq!(code, 0, "{err}");
+    let text = reader.join().unwrap();
+    assert!(text.starts_with("t,mass.p") && text.lines().count() > 10, "{text}");
+    assert!(std::fs::symlink_metadata(&fifo).unwrap().file_type().is_fifo(), "the FIFO is still a FIFO");
+    let _ = std::fs::remove_dir_all(&dir);
+}

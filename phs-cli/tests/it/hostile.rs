@@ -50,6 +50,9 @@ enum Setup {
     Sparse { path: String, size: u64 },
     /// A symbolic link at `path` to `target`.
     Symlink { path: String, target: String },
+    /// A device node of the case's own at `path` (`mknod path c|b major minor`; the case is
+    /// skipped where device nodes cannot be made): the machine's /dev is never written.
+    Device { path: String, node: String, major: u32, minor: u32 },
 }
 
 #[derive(Debug, Deserialize)]
@@ -69,6 +72,9 @@ struct OutputCheck {
     /// The file contains these fragments.
     #[serde(default)]
     contains: Vec<String>,
+    /// What the path must still be afterwards, its links not followed: "regular", "symlink",
+    /// "char_device", "block_device", "fifo". Only a regular file's content is read.
+    file_type: Option<String>,
 }
 
 fn check_args() -> Vec<String> {
@@ -355,6 +361,16 @@ fn run_in(case: &Case, suite: &Suite, dir: &Path) -> Result<(), String> {
                 std::os::unix::fs::symlink(fill(target, dir, &model), fill(path, dir, &model))
                     .map_err(|e| format!("symlink: {e}"))?
             }
+            Setup::Device { path, node, major, minor } => {
+                let st = Command::new("mknod")
+                    .args([fill(path, dir, &model), node.clone(), major.to_string(), minor.to_string()])
+                    .stderr(Stdio::null())
+                    .status();
+                if !st.is_ok_and(|s| s.success()) {
+                    eprintln!("{}: skipped (no device nodes here)", case.name);
+                    return Ok(());
+                }
+            }
         }
     }
     let before: Vec<(String, Option<Vec<u8>>)> = case
@@ -403,6 +419,27 @@ fn run_in(case: &Case, suite: &Suite, dir: &Path) -> Result<(), String> {
     }
     for o in &case.output {
         let p = fill(&o.path, dir, &model);
+        if let Some(want) = &o.file_type {
+            use std::os::unix::fs::FileTypeExt;
+            let have = std::fs::symlink_metadata(&p).map(|m| {
+                let t = m.file_type();
+                match () {
+                    _ if t.is_symlink() => "symlink",
+                    _ if t.is_char_device() => "char_device",
+                    _ if t.is_block_device() => "block_device",
+                    _ if t.is_fifo() => "fifo",
+                    _ if t.is_file() => "regular",
+                    _ => "other",
+                }
+            });
+            if have.as_deref().ok() != Some(&want.as_str()) {
+                problems.push(format!("{p}: is {have:?}, must be {want}"));
+            }
+        }
+        // a device is not read (a full device reads zeros forever)
+        if std::fs::metadata(&p).is_ok_and(|m| !m.is_file()) {
+            continue;
+        }
         let content = std::fs::read_to_string(&p);
         match (&content, o.exists) {
             (Ok(_), false) => problems.push(format!("{p} must not exist")),
