@@ -31,7 +31,9 @@ fn bench(c: &mut Criterion) {
     let mut group = c.benchmark_group("sweep of 32 runs");
     group.sample_size(10);
     for jobs in [1, 2] {
-        group.bench_function(format!("jobs = {jobs}"), |b| b.iter(|| s.run(0..n, jobs, &|_| {}).unwrap()));
+        group.bench_function(format!("jobs = {jobs}"), |b| {
+            b.iter(|| s.run(0..n, jobs, &|_| {}, &mut |_| Ok(())).unwrap())
+        });
     }
     group.finish();
 }

@@ -80,6 +80,9 @@ impl OutputFile {
         #[cfg(unix)]
         b.permissions(perms);
         let tmp = b.tempfile_in(dir_of(&target))?;
+        if let Ok(mut pending) = PENDING.lock() {
+            pending.push((tmp.path().to_owned(), target.clone()));
+        }
         Ok(Self { path: path.to_owned(), kind: Kind::Atomic { target, tmp } })
     }
 
@@ -94,10 +97,18 @@ impl OutputFile {
                 let file = std::fs::OpenOptions::new().write(true).open(target)?;
                 return Ok(Self { path: path.to_owned(), kind: Kind::Stream(file) });
             }
-            let what = if t.is_block_device() { "a block device" } else if t.is_socket() { "a socket" } else { "not a regular file" };
+            let what = if t.is_block_device() {
+                "a block device"
+            } else if t.is_socket() {
+                "a socket"
+            } else {
+                "not a regular file"
+            };
             Err(io::Error::new(
                 io::ErrorKind::InvalidInput,
-                format!("is {what}: phs writes to a regular file (through a temporary file renamed into place), a character device, a FIFO or - (standard output), and replaces nothing else"),
+                format!(
+                    "is {what}: phs writes to a regular file (through a temporary file renamed into place), a character device, a FIFO or - (standard output), and replaces nothing else"
+                ),
             ))
         }
         #[cfg(not(unix))]
@@ -125,11 +136,33 @@ impl OutputFile {
         match self.kind {
             Kind::Atomic { target, tmp } => {
                 tmp.as_file().sync_all()?;
-                tmp.persist(&target).map(|_| ()).map_err(|e| e.error)
+                let at = tmp.path().to_owned();
+                let r = tmp.persist(&target).map(|_| ()).map_err(|e| e.error);
+                if let Ok(mut pending) = PENDING.lock() {
+                    pending.retain(|(t, _)| *t != at);
+                }
+                r
             }
             Kind::Stream(_) => Ok(()),
         }
     }
+}
+
+/// The temporary files being written and their targets, for [`rescue_pending`].
+static PENDING: std::sync::Mutex<Vec<(PathBuf, PathBuf)>> = std::sync::Mutex::new(Vec::new());
+
+/// Moves every output still being written onto its target, as it is (the rows so far), and
+/// says where: what a second Ctrl-C does before the process ends, so that no hidden
+/// `.phs-*.part` file is left behind. Returns the targets it wrote.
+pub fn rescue_pending() -> Vec<PathBuf> {
+    let Ok(mut pending) = PENDING.lock() else { return Vec::new() };
+    let mut rescued = Vec::new();
+    for (tmp, target) in pending.drain(..) {
+        if tmp.exists() && std::fs::rename(&tmp, &target).is_ok() {
+            rescued.push(target);
+        }
+    }
+    rescued
 }
 
 /// Writes `bytes` to `path` through an [`OutputFile`].

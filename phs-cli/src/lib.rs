@@ -90,6 +90,10 @@ pub(crate) static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic
 pub fn main() -> std::process::ExitCode {
     let _ = ctrlc::set_handler(|| {
         if INTERRUPTED.swap(true, std::sync::atomic::Ordering::SeqCst) {
+            // the second: end now, but leave what was written at the paths asked for
+            for target in files::rescue_pending() {
+                eprintln!("interrupted again: what was written so far is in {}", target.display());
+            }
             std::process::exit(130);
         }
     });

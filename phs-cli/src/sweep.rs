@@ -18,7 +18,9 @@
 
 use std::io::Write;
 
-use phs_solvers::{AUDIT_TOLERANCE, Columns, SimulationOptions, Sink};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+use phs_solvers::{AUDIT_TOLERANCE, Columns, Simulation, SimulationOptions, Sink};
 use rayon::prelude::*;
 
 use phs_model::Model;
@@ -215,6 +217,14 @@ impl Sweep {
     /// Checks every grid name and metric column on the model before any run: a typo fails at
     /// once, not after an hour of runs.
     pub fn check(&self) -> Result<(), String> {
+        for (k, g) in self.grids.iter().enumerate() {
+            if self.grids.iter().take(k).any(|h| h.name == g.name) {
+                return Err(format!(
+                    "--grid {}: the parameter has two grids; give it one (NAME=V1,V2,… lists any values)",
+                    g.name
+                ));
+            }
+        }
         let mut m = self.model.clone();
         for g in &self.grids {
             let first = g.values.first().copied().unwrap_or(f64::NAN);
@@ -277,13 +287,35 @@ impl Sweep {
             }
         };
         let sink = Reducer::new(&self.metrics);
-        let result = phs_solvers::simulate_into(&sys, &sys.initial_state(), self.options, &Columns::All, sink);
-        let (run, failure) = match result {
-            Ok(r) => (r, None),
-            Err(f) => (f.partial, Some(f.error)),
+        let x0 = sys.initial_state();
+        let mut sim = match Simulation::with_sink(&sys, &x0, self.options, &Columns::All, sink) {
+            Ok(sim) => sim,
+            Err((e, _)) => {
+                row.status = format!("failed: {e}");
+                return row;
+            }
         };
-        if let Some(e) = failure {
-            row.status = format!("failed: {e}");
+        // step by step, so that Ctrl-C or SIGTERM stops a run in flight too
+        let mut failure = None;
+        while !sim.is_finished() {
+            if crate::INTERRUPTED.load(Ordering::Relaxed) {
+                failure = Some(format!("interrupted at t = {} s", sim.time()));
+                break;
+            }
+            if let Err(e) = sim.step() {
+                failure = Some(format!("failed: {e}"));
+                break;
+            }
+        }
+        let run = match sim.try_finish() {
+            Ok(r) => r,
+            Err(f) => {
+                failure.get_or_insert(format!("failed: {}", f.error));
+                f.partial
+            }
+        };
+        if let Some(status) = failure {
+            row.status = status;
         }
         let audit = run.ledger.audit(AUDIT_TOLERANCE);
         row.figures = vec![
@@ -301,30 +333,70 @@ impl Sweep {
         row
     }
 
-    /// Runs `runs` on `threads` threads (0: all cores), calling `progress` after each; returns
-    /// the rows in index order.
+    /// Runs `runs` on `threads` threads (0: all cores; never more than the cores or the runs),
+    /// calling `progress` after each, and hands each row to `emit` as it is done, in index
+    /// order (a row waits only for the rows before it). After Ctrl-C or SIGTERM
+    /// ([`INTERRUPTED`](crate::INTERRUPTED)) no run starts, the runs in flight stop at their next
+    /// step (their rows say so), and the rows done are emitted; so are they when `emit` fails,
+    /// which stops the sweep and is returned. Returns the rows emitted.
     pub fn run(
         &self,
         runs: std::ops::Range<usize>,
         threads: usize,
         progress: &(dyn Fn(usize) + Sync),
+        emit: &mut dyn FnMut(&RunRow) -> std::io::Result<()>,
     ) -> Result<Vec<RunRow>, String> {
-        let done = std::sync::atomic::AtomicUsize::new(0);
-        let work = || -> Vec<RunRow> {
-            runs.into_par_iter()
-                .map(|k| {
-                    let r = self.run_one(k);
-                    progress(done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1);
-                    r
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(worker_count(threads, runs.len()))
+            .build()
+            .map_err(|e| e.to_string())?;
+        let done = AtomicUsize::new(0);
+        let stop = AtomicBool::new(false);
+        let (tx, rx) = std::sync::mpsc::channel::<RunRow>();
+        std::thread::scope(|scope| {
+            let work = runs.clone();
+            let (done, stop) = (&done, &stop);
+            scope.spawn(move || {
+                pool.install(|| {
+                    work.into_par_iter().for_each_with(tx, |tx, k| {
+                        if stop.load(Ordering::Relaxed) || crate::INTERRUPTED.load(Ordering::Relaxed) {
+                            return;
+                        }
+                        let r = self.run_one(k);
+                        progress(done.fetch_add(1, Ordering::Relaxed) + 1);
+                        let _ = tx.send(r);
+                    })
                 })
-                .collect()
-        };
-        if threads == 0 {
-            // all cores: rayon's global pool, started once per process
-            return Ok(work());
-        }
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| e.to_string())?;
-        Ok(pool.install(work))
+            });
+            let mut rows = Vec::new();
+            let mut failed = None;
+            let mut pending = std::collections::BTreeMap::new();
+            let mut next = runs.start;
+            let mut put = |r: RunRow, rows: &mut Vec<RunRow>| {
+                if failed.is_none()
+                    && let Err(e) = emit(&r)
+                {
+                    failed = Some(e.to_string());
+                    stop.store(true, Ordering::Relaxed);
+                }
+                rows.push(r);
+            };
+            for r in rx {
+                pending.insert(r.index, r);
+                while let Some(r) = pending.remove(&next) {
+                    put(r, &mut rows);
+                    next += 1;
+                }
+            }
+            // after a run that never started (an interrupt), the later rows that are done
+            for (_, r) in std::mem::take(&mut pending) {
+                put(r, &mut rows);
+            }
+            match failed {
+                Some(e) => Err(e),
+                None => Ok(rows),
+            }
+        })
     }
 
     /// Writes rows as CSV lines (no header).
@@ -358,6 +430,14 @@ impl Sweep {
         }
         Ok(())
     }
+}
+
+/// The threads of a sweep: `asked` (0: all cores), but never more than the cores or the runs
+/// (a 3-run grid with `--jobs 100000` starts 3 threads).
+pub fn worker_count(asked: usize, runs: usize) -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get);
+    let want = if asked == 0 { cores } else { asked.min(cores) };
+    want.min(runs).max(1)
 }
 
 /// A sink that keeps only the chosen summaries of its columns.

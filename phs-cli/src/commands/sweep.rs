@@ -51,25 +51,36 @@ pub(crate) fn sweep(path: &Path, a: &SimArgs, s: SweepArgs, out: &mut dyn Write)
             );
         }
     };
-    let rows = sweep.run(range, s.jobs, &progress).map_err(CliError::Failed)?;
+    // the rows go out as the runs finish (in index order), so that an interrupted or killed
+    // sweep keeps the rows it finished
+    let where_to = s.path.as_ref().map_or("standard output".to_owned(), |p| p.display().to_string());
+    let written = {
+        let mut sink: Box<dyn Write + '_> = match &file {
+            Some(f) => Box::new(f.writer().map_err(|e| path_error("--out", f.path(), &e))?),
+            None => Box::new(&mut *out),
+        };
+        if shard.index == 0 {
+            sink.write_all(sweep.header().as_bytes()).and_then(|()| sink.write_all(b"\n")).map_err(io)?;
+        }
+        let rows = sweep.run(range, s.jobs, &progress, &mut |r| {
+            sweep.write_rows(std::slice::from_ref(r), &mut sink).and_then(|()| sink.flush())
+        });
+        sink.flush().map_err(io)?;
+        rows
+    };
     if show {
         eprintln!();
     }
-    let mut text = Vec::new();
-    if shard.index == 0 {
-        text.extend_from_slice(sweep.header().as_bytes());
-        text.push(b'\n');
+    if let Some(f) = file {
+        let p = f.path().to_owned();
+        f.commit().map_err(|e| path_error("--out", &p, &e))?;
     }
-    sweep.write_rows(&rows, &mut text).map_err(io)?;
-    match file {
-        Some(f) => {
-            let p = f.path().to_owned();
-            f.writer()
-                .and_then(|mut w| w.write_all(&text).and_then(|()| w.flush()))
-                .and_then(|()| f.commit())
-                .map_err(|e| path_error("--out", &p, &e))?
-        }
-        None => out.write_all(&text).map_err(io)?,
+    let rows = written.map_err(|e| CliError::Failed(format!("writing the rows to {where_to}: {e}")))?;
+    if crate::INTERRUPTED.load(std::sync::atomic::Ordering::Relaxed) {
+        return Err(CliError::Failed(format!(
+            "interrupted: {} of {n} runs done; their rows are in {where_to}",
+            rows.iter().filter(|r| !r.status.starts_with("interrupted")).count()
+        )));
     }
     let bad: Vec<String> =
         rows.iter().filter(|r| r.status != "ok" || !r.passive || !r.balanced).map(|r| r.index.to_string()).collect();

@@ -432,7 +432,7 @@ fn run_in(case: &Case, suite: &Suite, dir: &Path) -> Result<(), String> {
                     _ => "other",
                 }
             });
-            if have.as_deref().ok() != Some(&want.as_str()) {
+            if have.as_ref().ok().copied() != Some(want.as_str()) {
                 problems.push(format!("{p}: is {have:?}, must be {want}"));
             }
         }

@@ -145,3 +145,69 @@ fn the_cluster_examples_run_as_written() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn one_parameter_in_two_grids_is_an_error_and_jobs_are_capped() {
+    let m = root().join("examples/models/mass_spring_damper.toml");
+    let (code, _, msg) = phs(&args(&format!("sweep {} --grid k=1,2 --grid k=3", m.display())));
+    assert_eq!(code, 2, "{msg}");
+    assert!(msg.contains("--grid k: the parameter has two grids"), "{msg}");
+    // a 3-run grid with a hundred thousand jobs starts no more threads than runs (or cores)
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    assert_eq!(phs_cli::sweep::worker_count(100_000, 3), 3.min(cores));
+    assert_eq!(phs_cli::sweep::worker_count(0, 1000), cores);
+    assert_eq!(phs_cli::sweep::worker_count(5, 0), 1);
+    let (code, out, msg) = phs(&args(&format!("sweep {} --grid k=1,2,3 --t-end 0.1 --jobs 100000", m.display())));
+    assert_eq!(code, 0, "{msg}");
+    assert_eq!(out.lines().count(), 4);
+}
+
+/// A sweep stopped by SIGTERM (or Ctrl-C) ends at once and keeps, at its --out path, the rows
+/// it finished: the signal is sent once the first row is in the file, whatever the machine's
+/// speed, and the sweep is far too long to finish by itself.
+#[test]
+fn a_terminated_sweep_stops_and_keeps_its_rows() {
+    let dir = std::env::temp_dir().join(format!("phs-sweep-term-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("rows.csv");
+    let m = root().join("examples/models/mass_spring_damper.toml");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_phs"))
+        .args(["sweep", m.to_str().unwrap(), "--grid", "k=1:1:2000", "--t-end", "20", "--jobs", "2", "--out"])
+        .arg(&out)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // the rows stream into the output's temporary file beside it until the sweep ends
+    let rows_so_far = || -> usize {
+        std::fs::read_dir(&dir)
+            .into_iter()
+            .flatten()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().ends_with(".part"))
+            .map(|e| std::fs::read_to_string(e.path()).map_or(0, |t| t.lines().count()))
+            .sum()
+    };
+    let first_row = std::time::Instant::now();
+    while rows_so_far() < 2 {
+        assert!(first_row.elapsed().as_secs() < 600, "no row after 10 minutes");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+        assert!(child.try_wait().unwrap().is_none(), "the sweep ended by itself");
+    }
+    let st = std::process::Command::new("kill").args(["-TERM", &child.id().to_string()]).status().unwrap();
+    assert!(st.success());
+    let status = child.wait().unwrap();
+    let mut err = String::new();
+    std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut err).unwrap();
+    assert_eq!(status.code(), Some(1), "{err}");
+    assert!(err.contains("interrupted") && err.contains("rows.csv"), "{err}");
+    let table = std::fs::read_to_string(&out).unwrap();
+    assert!(table.starts_with("index,k,status") && table.lines().count() >= 2, "{table}");
+    assert!(table.lines().count() < 2001, "it stopped early");
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".part"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

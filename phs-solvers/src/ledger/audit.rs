@@ -113,6 +113,11 @@ pub enum Finding {
         element: String,
         /// The (negative) energy of that step (J).
         energy: f64,
+        /// True when the integrator's own negative sub-step can do this (`discrete-gradient4`,
+        /// whose middle sub-step runs backwards in time): then it is the integrator's doing, not
+        /// the model's, and does not by itself break passivity (the system's balance and the
+        /// energy created over the run still must hold).
+        by_integrator: bool,
     },
     /// A modulated transformer or gyrator kept (or released) energy in a step.
     ModulatedKept {
@@ -136,6 +141,9 @@ pub enum Finding {
         /// The most it had supplied by some instant (J).
         energy: f64,
     },
+    /// `discrete-gradient4` created energy through its negative sub-step (a dissipator gave
+    /// energy back): the integrator's cause of the [`Finding::Created`] beside it.
+    NegativeSubStep,
     /// An energy or a step's residual was not finite: no verdict can rest on the run.
     NonFinite {
         /// Step index.
@@ -153,9 +161,10 @@ pub enum Finding {
 }
 
 impl Finding {
-    /// True when the finding contradicts passivity (every finding but [`Finding::Unbalanced`]).
+    /// True when the finding contradicts passivity (every finding but [`Finding::Unbalanced`]
+    /// and a dissipator's return that the integrator's negative sub-step explains).
     pub fn breaks_passivity(&self) -> bool {
-        !matches!(self, Finding::Unbalanced { .. })
+        !matches!(self, Finding::Unbalanced { .. } | Finding::DissipatorReturned { by_integrator: true, .. })
     }
 }
 
@@ -211,8 +220,15 @@ impl fmt::Display for Finding {
                 f,
                 "input '{input}' supplied {energy:.3e} J from outside the counted ports (an active source inside the loop)"
             ),
-            Finding::DissipatorReturned { element, energy } => {
-                write!(f, "dissipator '{element}' gave energy back: {energy:.3e} J in one step")
+            Finding::DissipatorReturned { element, energy, by_integrator } => {
+                write!(f, "dissipator '{element}' gave energy back: {energy:.3e} J in one step")?;
+                if *by_integrator {
+                    f.write_str(
+                        ", through the negative sub-step of discrete-gradient4 (its middle sub-step runs backwards in \
+                         time): the integrator's doing, not the model's; a smaller dt or discrete-gradient has none",
+                    )?;
+                }
+                Ok(())
             }
             Finding::ModulatedKept { element, energy } => {
                 write!(f, "modulated element '{element}' kept {energy:.3e} J in one step")
@@ -224,6 +240,10 @@ impl fmt::Display for Finding {
                 f,
                 "input '{input}' is driven by the model's own state (an active element inside the model, not a port) \
                  and supplied {energy:.3e} J: energy the model created"
+            ),
+            Finding::NegativeSubStep => f.write_str(
+                "cause: the middle sub-step of discrete-gradient4 runs backwards in time and returned a dissipator's \
+                 energy; with this dt the composition amplifies a damped mode: use a smaller dt or discrete-gradient",
             ),
             Finding::NonFinite { step, time } => write!(
                 f,
@@ -321,7 +341,7 @@ pub(crate) fn audit(l: &Ledger, rel_tol: f64, ports: Ports) -> Audit {
         findings.push(Finding::NotBoundedBelow { element: u.element.clone(), reason: u.reason.clone() });
     }
     if let Some((step, s)) = l.worst
-        && !(s.residual.abs() <= tol)
+        && (s.residual.is_nan() || s.residual.abs() > tol)
     {
         findings.push(Finding::Unbalanced {
             step,
@@ -349,6 +369,10 @@ pub(crate) fn audit(l: &Ledger, rel_tol: f64, ports: Ports) -> Audit {
     if created.1 > tol {
         let (step, time) = created.2.unwrap_or((0, 0.0));
         findings.push(Finding::Created { ports: created.0.clone(), step, time, energy: created.1 });
+        if l.integrator == Method::DiscreteGradient4 && l.dissipators.iter().any(|d| d.min_step < 0.0) {
+            // the energy came back from a dissipator through the backward sub-step
+            findings.push(Finding::NegativeSubStep);
+        }
     }
     let counted: Option<&[String]> = match ports {
         Ports::All | Ports::Every => None,
@@ -357,7 +381,7 @@ pub(crate) fn audit(l: &Ledger, rel_tol: f64, ports: Ports) -> Audit {
     };
     if let Some(counted) = counted {
         for i in &l.inputs {
-            if counted.contains(&i.name) || !(i.max_cumulative > own_tolerance(rel_tol, i.moved, scale)) {
+            if counted.contains(&i.name) || i.max_cumulative <= own_tolerance(rel_tol, i.moved, scale) {
                 continue;
             }
             findings.push(if i.internal && Some(ports) == l.external_set.map(Ports::Watched) {
@@ -369,7 +393,11 @@ pub(crate) fn audit(l: &Ledger, rel_tol: f64, ports: Ports) -> Audit {
     }
     for d in &l.dissipators {
         if d.min_step < -own_tolerance(rel_tol, d.moved, scale) {
-            findings.push(Finding::DissipatorReturned { element: d.name.clone(), energy: d.min_step });
+            findings.push(Finding::DissipatorReturned {
+                element: d.name.clone(),
+                energy: d.min_step,
+                by_integrator: l.integrator == Method::DiscreteGradient4,
+            });
         }
     }
     for m in &l.modulated {

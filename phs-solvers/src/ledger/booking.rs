@@ -159,7 +159,9 @@ impl Booking {
         }
         let totals = StepTotals { t: t_next, stored, dissipated: d, supplied: s, residual };
         // a residual that is not finite is the worst there is (NaN compares false)
-        if l.worst.is_none_or(|(_, w)| !(residual.abs() <= w.residual.abs()) && w.residual.is_finite()) {
+        if l.worst
+            .is_none_or(|(_, w)| w.residual.is_finite() && (residual.is_nan() || residual.abs() > w.residual.abs()))
+        {
             l.worst = Some((step, totals));
         }
         l.n_steps += 1;
