@@ -38,10 +38,16 @@ fn energies_not_bounded_below_are_not_passive() {
         assert!(audit.to_string().contains("storage 's' has an energy that is not bounded below"), "{audit}");
     }
     // bounded ones (even with negative values or a double well) are fine
-    for h in ["0.5*q^2", "0.25*q^4 - 0.5*q^2", "1 - exp(-q^2)"] {
+    // a shifted quadratic is never negative: the probe's decades (to 1e16) pass its minimum
+    for h in ["0.5*q^2", "0.25*q^4 - 0.5*q^2", "1 - exp(-q^2)", "0.5*(q - 1e9)^2"] {
         let sys = compile(&with_storage(h));
         assert!(sys.unbounded_storages().is_empty(), "H = {h}");
     }
+    // a singular well near the initial state is met by the probe around it
+    let well = with_storage("0.5*q^2 + log(abs(q - 2))") + "initial = 1.9\n";
+    let bad = compile(&well).unbounded_storages();
+    assert_eq!(bad.len(), 1, "{bad:?}");
+    assert!(bad[0].reason.contains("-inf") && bad[0].reason.contains("s.q = 2"), "{bad:?}");
 }
 
 #[test]
@@ -185,6 +191,14 @@ fn a_large_unrelated_storage_hides_no_active_element() {
             "{fixture}: {a}"
         );
     }
+    // a wider band (0.25 < |f| < 0.4, the issue's) is refused before the run: the compiler
+    // samples 16 flows per decade; this one (0.28 < |f| < 0.31) lies between two samples, and
+    // the run's audit finds it
+    let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/verdict_flywheel_band_dissipator.toml");
+    let wide = std::fs::read_to_string(&path).unwrap().replace("> 0.28 and abs(f) < 0.31", "> 0.25 and abs(f) < 0.4");
+    let d = Model::from_toml(&wide, "band.toml").unwrap().compile().unwrap_err();
+    assert!(d.to_string().contains("resistive element 'band' is not passive"), "{d}");
     let a = audit_of("verdict_flywheel_feedback.toml");
     assert!(!a.passive, "{a}");
     assert!(a.findings.iter().any(|f| matches!(f, Finding::InternalSource { input, .. } if input == "push.e")), "{a}");

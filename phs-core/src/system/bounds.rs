@@ -8,11 +8,14 @@
 //! * a quadratic one-state law `H = k x²/2` is bounded below iff `k ≥ 0`;
 //! * a quadratic block `H = xᵀQx/2` iff `Q ⪰ 0`, tested by a Cholesky factorization of
 //!   `Q + δI` with `δ` a round-off multiple of `‖Q‖`;
-//! * any other law is probed along each coordinate ray, `x = ±10ᵏ eᵢ` for `k = 0 … 8`: it is
-//!   reported when `H` keeps falling over the last decades without the fall slowing down
-//!   (`H = −q²`, `H = q`, `H = −log q` are reported; `H = −q/(1 + |q|)`, bounded by −1, is
-//!   not). The probe is a heuristic for laws given as code or expressions; it errs towards
-//!   silence, and the report names the witness point.
+//! * any other law is probed along each coordinate ray, from 0 and from the initial state:
+//!   `x = c ± 10ᵏ eᵢ` for `k = −6 … 16`. It is reported when `H` is `−∞` at a probe (a singular
+//!   well met: `log|q − 2|` from 1.9), or keeps falling over the last decades without the fall
+//!   slowing down (`H = −q²`, `H = q`, `H = −log q` are reported; `H = −q/(1 + |q|)`, bounded by
+//!   −1, is not; nor is `½ k (q − 10⁹)²`, whose minimum the decades up to 10¹⁶ pass). The probe
+//!   is a heuristic for laws given as code or expressions, with 2 × 23 points per ray and
+//!   start: it errs towards silence (a well it does not meet passes), and the report names the
+//!   witness point.
 
 use super::{EnergyBlock, EnergyLaw, Phs};
 
@@ -25,7 +28,7 @@ pub struct UnboundedEnergy {
     pub reason: String,
 }
 
-const DECADES: i32 = 8;
+const DECADES: i32 = 16;
 
 impl Phs {
     /// The storages whose energy is not bounded below (see the module docs of `bounds`).
@@ -46,30 +49,50 @@ fn unbounded(sys: &Phs, b: &EnergyBlock) -> Option<UnboundedEnergy> {
                     .then(|| "H = xᵀQx/2 with Q not positive semi-definite".to_owned())
                     .and_then(found);
             }
+            let x0 = &sys.initial_state()[b.start..b.start + b.len];
             let mut x = vec![0.0; b.len];
             for i in 0..b.len {
                 let name = &sys.states()[b.start + i].name;
-                if let Some(r) = falls_without_bound(|s| {
-                    x.fill(0.0);
-                    x[i] = s;
-                    h.energy(&x)
-                }) {
-                    return found(format!("H = {:e} J at {name} = {:e}", r.1, r.0));
+                for centre in [None, Some(x0)] {
+                    let c = centre.map_or(0.0, |c| c[i]);
+                    if let Some(r) = falls_without_bound(c, |s| {
+                        match centre {
+                            Some(c) => x.copy_from_slice(c),
+                            None => x.fill(0.0),
+                        }
+                        x[i] = s;
+                        h.energy(&x)
+                    }) {
+                        return found(format!("H = {:e} J at {name} = {:e}", r.1, r.0));
+                    }
                 }
             }
             None
         }
         EnergyLaw::Scalar(l) => {
             let name = &sys.states()[b.start].name;
-            falls_without_bound(|s| l.energy(s)).and_then(|r| found(format!("H = {:e} J at {name} = {:e}", r.1, r.0)))
+            let x0 = sys.initial_state()[b.start];
+            [0.0, x0]
+                .into_iter()
+                .find_map(|c| falls_without_bound(c, |s| l.energy(s)))
+                .and_then(|r| found(format!("H = {:e} J at {name} = {:e}", r.1, r.0)))
         }
     }
 }
 
-/// Probes `h` along both rays from 0; returns the witness `(x, H(x))` of an unbounded fall.
-fn falls_without_bound(mut h: impl FnMut(f64) -> f64) -> Option<(f64, f64)> {
+/// The smallest and the largest decade of the probe (`10ᵏ` from the centre).
+const FROM_DECADE: i32 = -6;
+
+/// Probes `h` along both rays from `centre`; returns the witness `(x, H(x))` of an unbounded
+/// fall, or of `H = −∞`.
+fn falls_without_bound(centre: f64, mut h: impl FnMut(f64) -> f64) -> Option<(f64, f64)> {
+    let h0 = h(centre);
     for sign in [1.0, -1.0] {
-        let v: Vec<f64> = (0..=DECADES).map(|k| h(sign * 10f64.powi(k))).collect();
+        let points: Vec<f64> = (FROM_DECADE..=DECADES).map(|k| centre + sign * 10f64.powi(k)).collect();
+        let v: Vec<f64> = points.iter().map(|&x| h(x)).collect();
+        if let Some(k) = v.iter().position(|e| *e == f64::NEG_INFINITY) {
+            return Some((points[k], v[k]));
+        }
         let n = v.len();
         let (a, b, c, d) = (v[n - 4], v[n - 3], v[n - 2], v[n - 1]);
         if ![a, b, c, d].iter().all(|x| x.is_finite()) {
@@ -78,8 +101,8 @@ fn falls_without_bound(mut h: impl FnMut(f64) -> f64) -> Option<(f64, f64)> {
         }
         let (d1, d2, d3) = (a - b, b - c, c - d);
         // falling over the last three decades, and not slowing down geometrically
-        if d1 > 0.0 && d2 > 0.0 && d3 > 0.0 && d3 >= 0.5 * d2 && d < v[0] {
-            return Some((sign * 10f64.powi(DECADES), d));
+        if d1 > 0.0 && d2 > 0.0 && d3 > 0.0 && d3 >= 0.5 * d2 && (d < h0 || !h0.is_finite()) {
+            return Some((points[n - 1], d));
         }
     }
     None
@@ -114,14 +137,20 @@ mod tests {
 
     #[test]
     fn rays_find_unbounded_laws_and_spare_bounded_ones() {
-        assert!(falls_without_bound(|q| -q * q).is_some());
-        assert!(falls_without_bound(|q| q).is_some());
-        assert!(falls_without_bound(|q| -q.ln()).is_some());
-        assert!(falls_without_bound(|q| 0.5 * q * q).is_none());
-        assert!(falls_without_bound(|q| q.powi(4) - q * q).is_none());
-        assert!(falls_without_bound(|q| -q / (1.0 + q.abs())).is_none());
-        assert!(falls_without_bound(|q| -(-q * q).exp()).is_none());
-        assert!(falls_without_bound(|q| q.cosh().ln()).is_none());
+        let from_0 = |h: fn(f64) -> f64| falls_without_bound(0.0, h);
+        assert!(from_0(|q| -q * q).is_some());
+        assert!(from_0(|q| q).is_some());
+        assert!(from_0(|q| -q.ln()).is_some());
+        assert!(from_0(|q| 0.5 * q * q).is_none());
+        assert!(from_0(|q| q.powi(4) - q * q).is_none());
+        assert!(from_0(|q| -q / (1.0 + q.abs())).is_none());
+        assert!(from_0(|q| -(-q * q).exp()).is_none());
+        assert!(from_0(|q| q.cosh().ln()).is_none());
+        // a shifted quadratic is never negative: the decades pass its minimum
+        assert!(from_0(|q| 0.5 * (q - 1e9) * (q - 1e9)).is_none());
+        // a singular well met from the initial state
+        let well = |q: f64| 0.5 * q * q + (q - 2.0).abs().ln();
+        assert!(falls_without_bound(1.9, well).is_some());
     }
 
     #[test]
