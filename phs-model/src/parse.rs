@@ -350,7 +350,14 @@ fn body(ctx: &Ctx<'_>, loader: &mut Loader, t: &DeTable<'_>, depth: usize, m: &m
             }
             "subsystem" => {
                 for s in ctx.tables(v, "subsystem")? {
-                    m.subsystems.push(subsystem(ctx, loader, s, depth)?);
+                    let def = subsystem(ctx, loader, s, depth)?;
+                    // the first would silently win: an element's `of` could mean either
+                    if m.subsystems.iter().any(|(n, _)| *n == def.0) {
+                        return Err(ctx
+                            .diag(ctx.head(s), format!("subsystem '{}' is defined twice", short(&def.0)))
+                            .help("give one of the definitions another name (elements choose one with `of`)"));
+                    }
+                    m.subsystems.push(def);
                 }
             }
             "simulation" => m.simulation = Some(simulation(ctx, v)?),

@@ -64,6 +64,7 @@ fn energy_tank_model_file_gives_the_rust_example_trace() {
 #[test]
 fn a_model_built_in_rust_round_trips_through_toml() {
     let cell = Model::new("cell")
+        .parameter("m", 1.0)
         .element("left", "port", &[("variable", "effort".into())])
         .element("right", "port", &[("variable", "effort".into())])
         .element("v", "1", &[])
@@ -91,7 +92,11 @@ fn a_model_built_in_rust_round_trips_through_toml() {
                 ),
             )],
         )
-        .element("a", "subsystem", &[("of", "cell".into())])
+        .element(
+            "a",
+            "subsystem",
+            &[("of", "cell".into()), ("params", Value::Table([("m".to_owned(), "m".into())].into()))],
+        )
         .element("c", "0", &[])
         .element("spring", "storage", &[("kind", "c".into()), ("H", "0.5*10*q^2 + q^4".into())])
         .element("b", "subsystem", &[("of", "cell".into())])
@@ -131,9 +136,22 @@ fn subsystems_come_from_other_files_and_are_instantiated_twice() {
     assert_eq!(m.dissipation.get(0, 0), 0.5);
     assert_eq!(m.dissipation.get(2, 2), 0.5);
     // an error inside the included file points into that file
-    std::fs::write(dir.join("cell.toml"), "[[element]]\nname = \"v\"\ntype = \"one\"\n").unwrap();
+    std::fs::write(dir.join("cell.toml"), "[parameters]\nm = 1.0\n\n[[element]]\nname = \"v\"\ntype = \"one\"\n")
+        .unwrap();
     let d = Model::from_file(&dir.join("main.toml")).unwrap().compile().unwrap_err();
-    assert!(d.file.ends_with("cell.toml") && d.line == 3, "{d}");
+    assert!(d.file.ends_with("cell.toml") && d.line == 6, "{d}");
+    // a part that uses a parameter of the including model without declaring it is an error
+    // naming it (it would fail when the part is run alone)
+    std::fs::write(
+        dir.join("cell.toml"),
+        include_str!("../fixtures/model_files_cell.toml").replace("m = 1.0 ", "# m = 1.0 "),
+    )
+    .unwrap();
+    let main_without = main.replace("params = { m = \"m\" }\n", "");
+    std::fs::write(dir.join("main.toml"), main_without).unwrap();
+    let d = Model::from_file(&dir.join("main.toml")).unwrap().compile().unwrap_err();
+    assert!(d.file.ends_with("cell.toml") && d.message.contains("unknown parameter 'm'"), "{d}");
+    assert!(d.help.as_deref().is_some_and(|h| h.contains("declare it")), "{d}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -17,7 +17,13 @@ pub(crate) fn check(path: &Path, a: &SimArgs, out: &mut dyn Write) -> Result<(),
         .map_err(io)?;
     write!(out, "{}", sys.describe()).map_err(io)?;
     let x0 = sys.initial_state();
-    writeln!(out, "H(x0) = {:e} J", sys.hamiltonian(&x0)).map_err(io)?;
+    let h0 = sys.hamiltonian(&x0);
+    // `0e0` reads as a typo: zero is 0
+    if h0 == 0.0 {
+        writeln!(out, "H(x0) = 0 J").map_err(io)?;
+    } else {
+        writeln!(out, "H(x0) = {h0:e} J").map_err(io)?;
+    }
     let mats = sys.matrices_at_initial().map_err(|e| CliError::Failed(e.to_string()))?;
     if sys.n_states() <= 12 {
         let names = sys.state_names();

@@ -49,9 +49,11 @@ impl Fields<'_> {
                     // `stiffness = "80"`: a number in quotes is a string, which names a parameter
                     return d.help(format!("a number in quotes is text; write it without them: {key} = {}", p.trim()));
                 }
+                // a part sees its own parameters only (and what its instance passes with `params`)
+                let declare = "declare it under [parameters] (a part takes its own, set by its instance's `params`)";
                 match nearest(p, self.params.keys().map(String::as_str)) {
-                    Some(n) => d.help(format!("did you mean '{n}'? (parameters: {})", self.param_list())),
-                    None => d.help(format!("define it under [parameters] (parameters: {})", self.param_list())),
+                    Some(n) => d.help(format!("did you mean '{n}'? or {declare}; parameters: {}", self.param_list())),
+                    None => d.help(format!("{declare}; parameters: {}", self.param_list())),
                 }
             }),
             _ => Err(self

@@ -20,7 +20,7 @@ pub(super) fn instance(
     overrides: &BTreeMap<String, BTreeMap<String, f64>>,
     g: &mut BondGraph,
 ) -> Result<ElementId, Diagnostic> {
-    let (model, params, name) = (f.model, f.params, f.el.name.as_str());
+    let (model, name) = (f.model, f.el.name.as_str());
     let of = f.text("of")?.ok_or_else(|| f.missing("of"))?;
     let Some(def) = definitions.get(of.as_str()) else {
         let d = model.diag(&f.span("of"), format!("no subsystem definition called '{}'", short(&of)));
@@ -34,9 +34,11 @@ pub(super) fn instance(
             .diag(&f.span("of"), format!("subsystem '{of}' has no elements"))
             .help("give the definition [[subsystem.element]] tables, or remove the instance"));
     }
-    // the part's scope: the enclosing parameters, then its own (declared with their
-    // defaults), then the instance's `params`, then values set from outside
-    let mut scope = params.clone();
+    // the part's scope: its own parameters (declared with their defaults), then the
+    // instance's `params`, then values set from outside. Not the enclosing model's: a part
+    // that used one it does not declare would work here and fail when run alone, so the name
+    // is reported as unknown in the part (declare it, and pass it with `params`)
+    let mut scope: BTreeMap<String, f64> = BTreeMap::new();
     scope.extend(def.parameters.iter().map(|(k, v)| (k.clone(), *v)));
     match f.get("params") {
         None => {}

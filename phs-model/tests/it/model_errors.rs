@@ -27,6 +27,7 @@ fn cases() -> Vec<(&'static str, String)> {
         ("mass_not_positive", "[[element]]\nname = \"v\"\ntype = \"1\"\n\n[[element]]\nname = \"mass\"\ntype = \"mass\"\nmass = -2.0\n\n[[bond]]\nfrom = \"v\"\nto = \"mass\"\n".to_owned()),
         ("max_iterations_not_whole", format!("{BASE}{}", "\n[simulation]\nmax_iterations = 2.5\n")),
         ("missing_name", "[[element]]\ntype = \"1\"\n".to_owned()),
+        ("subsystem_defined_twice", format!("{BASE}{}", "\n[[subsystem]]\nname = \"cell\"\n\n[[subsystem.element]]\nname = \"v\"\ntype = \"1\"\n\n[[subsystem]]\nname = \"cell\"\n\n[[subsystem.element]]\nname = \"w\"\ntype = \"0\"\n")),
         ("nan_parameter", "[parameters]\nk = nan\n".to_owned()),
         ("number_in_quotes", format!("{BASE}{}", "\n[[element]]\nname = \"s\"\ntype = \"spring\"\nstiffness = \"80\"\n\n[[bond]]\nfrom = \"v\"\nto = \"s\"\n")),
         ("negative_damping", format!("{BASE}{}", "\n[[element]]\nname = \"d\"\ntype = \"damper\"\ndamping = -0.5\n\n[[bond]]\nfrom = \"v\"\nto = \"d\"\n")),
