@@ -71,7 +71,17 @@ fn located(model: &Model, span: &std::ops::Range<usize>, e: PhsError) -> Diagnos
 
 /// Builds the top-level graph.
 pub(crate) fn graph(model: &Model) -> Result<BondGraph, Diagnostic> {
-    graph_in(model, &model.parameters, "", &model.overrides)
+    let scope = derived_scope(model, model.parameters.clone())?;
+    graph_in(model, &scope, "", &model.overrides)
+}
+
+/// `scope` with `model`'s derived parameters computed from it (after `--set`), an error placed
+/// at the parameter.
+pub(crate) fn derived_scope(model: &Model, scope: BTreeMap<String, f64>) -> Result<BTreeMap<String, f64>, Diagnostic> {
+    model.with_derived(scope).map_err(|(name, msg)| {
+        let span = model.parameter_spans.get(&name).cloned().unwrap_or(0..0);
+        model.diag(&span, msg)
+    })
 }
 
 /// The fields set from outside for element `name` under instance path `path` (no lookup, and no

@@ -209,6 +209,11 @@ pub struct Model {
     /// Unit and description of parameters that declare them (`k = { default = 1.0, unit =
     /// "N/m", doc = "…" }`).
     pub parameter_info: BTreeMap<String, ParameterInfo>,
+    /// Parameters written as expressions of the others (`I = "m*l^2"`), in file order. Their
+    /// values in [`parameters`](Self::parameters) are those of the file; every build computes
+    /// them again from the current values, so a `--set m=3` leaves none stale, and a part's
+    /// from its instance's.
+    pub derived: Vec<(String, String)>,
     /// Elements, in order.
     pub elements: Vec<ElementDef>,
     /// Power bonds.
@@ -227,6 +232,8 @@ pub struct Model {
     /// Parameter values set from outside ([`Model::set`]) for instances, by instance path
     /// (`ctrl`, `ctrl.inner`).
     pub(crate) overrides: BTreeMap<String, BTreeMap<String, f64>>,
+    /// Where each derived parameter is written.
+    pub(crate) parameter_spans: BTreeMap<String, Span>,
 }
 
 /// What a parameter declares besides its default.
@@ -395,6 +402,9 @@ impl Model {
             None => (None, name),
         };
         let Some(path) = path else {
+            if let Some((_, text)) = self.derived.iter().find(|(n, _)| n == param) {
+                return Err(format!("{param} = \"{text}\" is derived from other parameters: set those instead"));
+            }
             return match self.parameters.get_mut(param) {
                 Some(v) => {
                     *v = value;
@@ -440,6 +450,11 @@ impl Model {
                 .find(|(n, _)| n == of)
                 .map(|(_, d)| d.as_ref())
                 .ok_or_else(|| format!("no subsystem definition '{of}'"))?;
+        }
+        if let Some((_, text)) = def.derived.iter().find(|(n, _)| n == param) {
+            return Err(format!(
+                "{path}.{param} = \"{text}\" is derived from the part's other parameters: set those instead"
+            ));
         }
         if !def.parameters.contains_key(param) {
             return Err(unknown_parameter(param, &format!("part '{path}'"), def.parameters.keys()));
@@ -493,5 +508,51 @@ impl Model {
 
     pub(crate) fn diag(&self, span: &Span, message: impl Into<String>) -> Diagnostic {
         Diagnostic::at(&self.file, &self.src, span.clone(), message)
+    }
+}
+
+impl Model {
+    /// `scope` with this model's derived parameters ([`derived`](Self::derived)) computed from
+    /// it, in dependency order; an error names the parameter and says why.
+    pub(crate) fn with_derived(
+        &self,
+        mut scope: BTreeMap<String, f64>,
+    ) -> Result<BTreeMap<String, f64>, (String, String)> {
+        if self.derived.is_empty() {
+            return Ok(scope);
+        }
+        for (name, _) in &self.derived {
+            scope.remove(name);
+        }
+        let mut remaining: Vec<&(String, String)> = self.derived.iter().collect();
+        while !remaining.is_empty() {
+            let before = remaining.len();
+            let mut failed = Vec::new();
+            for (name, text) in remaining {
+                match phs_elements::Expression::parse_multi(text, &[], &scope) {
+                    Ok(e) => {
+                        let v = e.eval_values(&[]);
+                        if !v.is_finite() {
+                            return Err((name.clone(), format!("{name} = \"{text}\" is {v}, not a finite number")));
+                        }
+                        scope.insert(name.clone(), v);
+                    }
+                    Err(_) => failed.push((name, text)),
+                }
+            }
+            if let Some(&(name, text)) = failed.first()
+                && failed.len() == before
+            {
+                // no progress: an unknown name or a loop; say which, from the first
+                let why = phs_elements::Expression::parse_multi(text, &[], &scope)
+                    .err()
+                    .map_or_else(String::new, |e| e.to_string());
+                let cycle = failed.iter().any(|(n, _)| *n != name && text.contains(n.as_str()));
+                let what = if cycle { " (the derived parameters depend on each other in a loop)" } else { "" };
+                return Err((name.clone(), format!("parameter {name} = \"{text}\": {why}{what}")));
+            }
+            remaining = self.derived.iter().filter(|(n, _)| failed.iter().any(|(f, _)| *f == n)).collect();
+        }
+        Ok(scope)
     }
 }

@@ -325,6 +325,12 @@ fn body(ctx: &Ctx<'_>, loader: &mut Loader, t: &DeTable<'_>, depth: usize, m: &m
                                     .help(format!("write {name} = {{ default = 1.0, unit = \"…\" }}"))
                             })?
                         }
+                        // `I = "m*l^2"`: an expression of the other parameters
+                        DeValue::String(text) => {
+                            m.derived.push((name.clone(), text.to_string()));
+                            m.parameter_spans.insert(name.clone(), ctx.at(pv));
+                            continue;
+                        }
                         _ => ctx.number(pv, &format!("parameter `{name}`"))?,
                     };
                     if !x.is_finite() {
@@ -363,6 +369,14 @@ fn body(ctx: &Ctx<'_>, loader: &mut Loader, t: &DeTable<'_>, depth: usize, m: &m
             "simulation" => m.simulation = Some(simulation(ctx, v)?),
             _ => return Err(ctx.unknown_key(k, "the model", &TOP)),
         }
+    }
+    // the derived parameters' values, as the file gives them (every build computes them again)
+    if !m.derived.is_empty() {
+        let base: BTreeMap<String, f64> = m.parameters.clone();
+        m.parameters = m.with_derived(base).map_err(|(name, msg)| {
+            let span = m.parameter_spans.get(&name).cloned().unwrap_or(0..0);
+            ctx.diag(span, msg).help("a parameter may be a number or an expression of the other parameters")
+        })?;
     }
     Ok(())
 }

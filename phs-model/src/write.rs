@@ -105,6 +105,9 @@ fn write_body(m: &Model, prefix: &str, out: &mut String) {
     if !m.parameters.is_empty() {
         let _ = writeln!(out, "\n[{prefix}parameters]");
         for (k, v) in &m.parameters {
+            if m.derived.iter().any(|(n, _)| n == k) {
+                continue;
+            }
             match m.parameter_info.get(k) {
                 None => {
                     let _ = writeln!(out, "{} = {}", key(k), number(*v));
@@ -120,6 +123,9 @@ fn write_body(m: &Model, prefix: &str, out: &mut String) {
                     let _ = writeln!(out, "{} = {{ {} }}", key(k), parts.join(", "));
                 }
             }
+        }
+        for (k, text) in &m.derived {
+            let _ = writeln!(out, "{} = {}", key(k), quote(text));
         }
     }
     for e in &m.elements {

@@ -40,6 +40,22 @@ impl Fields<'_> {
     pub(crate) fn number_of(&self, key: &str, v: &Value) -> Result<f64, Diagnostic> {
         match v {
             Value::Number(x) => Ok(*x),
+            // a parameter by name, or an expression of the parameters (`mass = "m*l^2"`)
+            // (a number in quotes is a mistake the branch below explains)
+            Value::Text(p) if !self.params.contains_key(p) && !is_name(p) && p.trim().parse::<f64>().is_err() => {
+                let e = phs_elements::Expression::parse_multi(p, &[], self.params).map_err(|e| {
+                    self.model.diag(&self.span(key), format!("`{key}` of '{}': {e}", self.el.name)).help(format!(
+                        "a number, a parameter or an expression of the parameters ({})",
+                        self.param_list()
+                    ))
+                })?;
+                let v = e.eval_values(&[]);
+                if v.is_finite() {
+                    Ok(v)
+                } else {
+                    Err(self.model.diag(&self.span(key), format!("`{key}` = \"{}\" is {v} (not finite)", short(p))))
+                }
+            }
             Value::Text(p) => self.params.get(p).copied().ok_or_else(|| {
                 let d = self.model.diag(
                     &self.span(key),
@@ -349,4 +365,10 @@ fn expr_diag(model: &Model, span: &std::ops::Range<usize>, text: &str, e: &ExprE
         }
         None => model.diag(span, format!("in expression `{text}`: {} (column {})", e.message, e.column)),
     }
+}
+
+/// A bare name (a parameter's), as opposed to an expression.
+fn is_name(p: &str) -> bool {
+    p.chars().next().is_some_and(|c| c.is_alphabetic() || c == '_')
+        && p.chars().all(|c| c.is_alphanumeric() || c == '_')
 }

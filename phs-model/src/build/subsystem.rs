@@ -72,6 +72,7 @@ pub(super) fn instance(
     if let Some(set) = overrides.get(&inner) {
         scope.extend(set.iter().map(|(k, v)| (k.clone(), *v)));
     }
+    let scope = super::derived_scope(def, scope)?;
     let part = graph_in(def, &scope, &format!("{inner}."), overrides)?;
     let at = |e: PhsError| located(model, &f.el.spans.name, e);
     g.add_subsystem(name, part).map_err(at)

@@ -3,4 +3,5 @@
 mod model_errors;
 mod model_hardening;
 mod model_properties;
+mod parameters;
 mod signal_ports;

@@ -1,0 +1,82 @@
+//! Parameters written as expressions of other parameters (`I = "m*l^2"`), computed again after
+//! every `--set` so that none goes stale, in parts from their instance's values; and any numeric
+//! field may be such an expression.
+
+use phs_model::Model;
+
+const PENDULUM: &str = r#"
+[parameters]
+m = 2.0
+l = 0.5
+I = "m*l^2"
+half = "I/2"
+
+[[element]]
+name = "w"
+type = "1"
+
+[[element]]
+name = "joint"
+type = "inertia"
+inertia = "I"
+
+[[element]]
+name = "spring"
+type = "torsion_spring"
+stiffness = "2*half + l"
+
+[[bond]]
+from = "w"
+to = "joint"
+
+[[bond]]
+from = "w"
+to = "spring"
+"#;
+
+/// The compiled system's `Q` diagonal (`H = ½ Σ kᵢ xᵢ²`): the inverse inertia and the stiffness.
+fn coefficients(m: &Model) -> Vec<f64> {
+    let sys = m.compile().unwrap_or_else(|d| panic!("{d}"));
+    sys.quadratic_diagonal().expect("quadratic").to_vec()
+}
+
+#[test]
+fn a_derived_parameter_follows_the_parameters_it_reads() {
+    let mut m = Model::from_toml(PENDULUM, "p.toml").unwrap_or_else(|d| panic!("{d}"));
+    assert_eq!(m.parameters["I"], 0.5);
+    assert_eq!(m.parameters["half"], 0.25);
+    assert_eq!(coefficients(&m), [1.0 / 0.5, 2.0 * 0.25 + 0.5]);
+    m.set("m", 3.0).unwrap();
+    assert_eq!(coefficients(&m), [1.0 / 0.75, 0.75 + 0.5], "--set m=3 leaves no derived value stale");
+    let e = m.set("I", 1.0).unwrap_err();
+    assert!(e.contains("derived"), "{e}");
+    // written back, a derived parameter stays an expression
+    let text = m.to_toml();
+    assert!(text.contains("I = \"m*l^2\""), "{text}");
+    assert_eq!(Model::from_toml(&text, "q.toml").unwrap().to_toml(), text);
+}
+
+#[test]
+fn a_part_computes_its_derived_parameters_from_its_instance() {
+    let text = include_str!("../fixtures/parameters_part.toml");
+    let mut m = Model::from_toml(text, "part.toml").unwrap_or_else(|d| panic!("{d}"));
+    let inverse_inertia = |m: &Model| coefficients(m)[0];
+    // the instance passes m = m_plant = 4 and l = 1 (an expression): I = 4
+    assert_eq!(inverse_inertia(&m), 0.25);
+    m.set("m_plant", 8.0).unwrap();
+    assert_eq!(inverse_inertia(&m), 0.125);
+}
+
+#[test]
+fn a_derived_parameter_that_cannot_be_computed_is_located() {
+    for (bad, says) in [
+        ("I = \"m*lenght^2\"", "lenght"),
+        ("I = \"J + 1\"\nJ = \"I*2\"", "loop"),
+        ("I = \"1/(m - 2)\"", "not a finite number"),
+    ] {
+        let text = PENDULUM.replace("I = \"m*l^2\"", bad);
+        let d = Model::from_toml(&text, "p.toml").map(|_| ()).unwrap_err();
+        assert!(d.message.contains(says), "{bad}: {d}");
+        assert!(d.line > 1, "{bad}: located: {d}");
+    }
+}
