@@ -47,6 +47,10 @@ fn check_floor(r: &SimulationResult, what: &str) -> usize {
 
 #[test]
 fn the_pendulum_is_held_when_the_tank_runs_dry() {
+    // the floor the checks use is the part instance's, read from the model
+    let m = Model::from_file(&path("examples/models/pendulum_tank.toml")).unwrap();
+    assert_eq!(m.param("ctrl.epsilon"), Some(EPSILON));
+    assert_eq!(m.param("I"), Some(0.5), "I = m l²");
     let r = run("examples/models/pendulum_tank.toml", &[], 1.5, 1e-3);
     let at_floor = check_floor(&r, "file part");
     let (t, q, p) = (col(&r, "t"), col(&r, "gravity.q"), col(&r, "joint.p"));

@@ -80,3 +80,21 @@ fn a_derived_parameter_that_cannot_be_computed_is_located() {
         assert!(d.line > 1, "{bad}: located: {d}");
     }
 }
+
+#[test]
+fn a_test_reads_a_part_instances_parameters() {
+    let mut m = Model::from_toml(include_str!("../fixtures/parameters_part.toml"), "part.toml").unwrap();
+    assert_eq!(m.param("m_plant"), Some(4.0));
+    // the instance passes m = m_plant and l = 2*0.5; the part derives I = m l²
+    assert_eq!(m.param("p.m"), Some(4.0));
+    assert_eq!(m.param("p.l"), Some(1.0));
+    assert_eq!(m.param("p.I"), Some(4.0));
+    assert_eq!(m.param("s.stiffness"), Some(1.0));
+    m.set("m_plant", 8.0).unwrap();
+    assert_eq!(m.param("p.I"), Some(8.0));
+    m.set("p.l", 0.5).unwrap();
+    assert_eq!(m.param("p.I"), Some(2.0));
+    for missing in ["nope", "p.nope", "q.m", "s.stiffness.x"] {
+        assert_eq!(m.param(missing), None, "{missing}");
+    }
+}
