@@ -321,11 +321,19 @@ fn cells_of(d: &Diagram) -> Vec<(i32, i32)> {
     let mut taken: HashMap<(i32, i32), usize> = HashMap::new();
     let mut next_row = 0;
     // each connected component on its own rows, in graph order of its first node
+    // the components already laid out: a node that found no free cell near its neighbours must
+    // not start its component again (that was quadratic: 10⁴ springs on one junction, 15 s)
+    let mut in_done_component = vec![false; n];
     for s in 0..n {
-        if cell[s].is_some() || bonds[s].is_empty() {
+        if cell[s].is_some() || bonds[s].is_empty() || in_done_component[s] {
             continue;
         }
         let d0 = bfs(&bonds, s);
+        for (k, d) in d0.iter().enumerate() {
+            if d.is_some() {
+                in_done_component[k] = true;
+            }
+        }
         let a = farthest(d, &d0);
         let da = bfs(&bonds, a);
         let b = farthest(d, &da);

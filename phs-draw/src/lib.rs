@@ -83,8 +83,15 @@ impl DrawOptions {
 }
 
 fn fill_types(types: &mut BTreeMap<String, String>, prefix: &str, model: &Model, graph: &BondGraph) {
+    // only parts and blocks are named by type; the definitions by name, looked up once (a
+    // search per element was quadratic in the model's size)
+    let defs: std::collections::HashMap<&str, &phs_model::ElementDef> =
+        model.elements.iter().map(|d| (d.name.as_str(), d)).collect();
     for (_, name, el) in graph.elements() {
-        let Some(def) = model.elements.iter().find(|d| d.name == name) else { continue };
+        if !matches!(el.kind, ElementKind::Subsystem(_) | ElementKind::Block(_)) {
+            continue;
+        }
+        let Some(def) = defs.get(name).copied() else { continue };
         let path = format!("{prefix}{name}");
         match &el.kind {
             ElementKind::Subsystem(sub) => {

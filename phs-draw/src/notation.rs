@@ -284,12 +284,16 @@ impl Diagram {
             })
             .collect();
         let infos = graph.bonds();
+        // each bond's stroke by its id, looked up once (a search per bond was quadratic: 10⁴
+        // springs on one junction took 15 s to draw)
+        let stroke_of: std::collections::HashMap<_, _> =
+            strokes.unwrap_or_default().iter().map(|c| (c.bond, c.stroke)).collect();
         let bonds: Vec<Bond> = infos
             .iter()
             .enumerate()
             .map(|(k, b)| {
                 let (from, to) = (index(b.from), index(b.to));
-                let stroke = strokes.and_then(|s| s.iter().find(|c| c.bond == b.id)).and_then(|c| c.stroke);
+                let stroke = stroke_of.get(&b.id).copied().flatten();
                 let port = |id: ElementId, p: usize| -> Option<String> {
                     let el = graph.element(id)?;
                     match &el.kind {

@@ -479,9 +479,10 @@ impl Model {
             let el = def.elements.iter().find(|e| e.name == inst)?;
             let value_of = |v: &Value, scope: &BTreeMap<String, f64>| match v {
                 Value::Number(x) => Some(*x),
-                Value::Text(t) => scope.get(t).copied().or_else(|| {
-                    phs_elements::Expression::parse_multi(t, &[], scope).ok().map(|e| e.eval_values(&[]))
-                }),
+                Value::Text(t) => scope
+                    .get(t)
+                    .copied()
+                    .or_else(|| phs_elements::Expression::parse_multi(t, &[], scope).ok().map(|e| e.eval_values(&[]))),
                 _ => None,
             };
             if el.kind != "subsystem" {
