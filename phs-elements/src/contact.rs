@@ -355,8 +355,10 @@ macro_rules! contact_type {
             ],
             ports: &["a"],
             inputs: NONE,
-            outputs: &["*"],
-            states: &["*"],
+            // a part without signal ports: what it computes is read by name inside it
+            outputs: NONE,
+            states: &["contact.delta (the penetration δ); with damping > 0 its law's signals law.force, law.damping, \
+                 law.in_contact are trace columns and may be linked from"],
             example: $example,
             build: Build::Element(|r, g| build_contact(r, g, $rotational)),
         }
