@@ -1,8 +1,7 @@
 //! The switches of a compiled system (see `crate::signal`'s module docs, *Switches*): where
 //! their values live in the blocks' state, and their margins after a trial step.
 
-use super::{BlockSelection, Gradient, Phs};
-use crate::error::Result;
+use super::Phs;
 use crate::system::Workspace;
 
 /// One switch: the block that has it and the index of its σ in the whole block state
@@ -30,20 +29,10 @@ impl Phs {
         self.blocks.get(block).map(|b| b.name.as_str())
     }
 
-    /// Evaluates at `(t, x)` (the end of a trial step; the blocks in `which`, the others keep
-    /// their held outputs) and writes each switch's margin
-    /// ([`SignalBlock::switch_margin`](crate::SignalBlock::switch_margin)) into `out`, in the
-    /// order of [`switch_slots`](Self::switch_slots).
-    pub fn switch_margins(
-        &self,
-        t: f64,
-        x: &[f64],
-        block_state: &[f64],
-        which: BlockSelection<'_>,
-        ws: &mut Workspace,
-        out: &mut [f64],
-    ) -> Result<()> {
-        self.update_selected(t, x, block_state, which, Gradient::Compute, ws)?;
+    /// Each switch's margin ([`SignalBlock::switch_margin`](crate::SignalBlock::switch_margin))
+    /// at time `t`, from the last update of `ws` (at the end of a trial step, at `x`) into
+    /// `out`, in the order of [`switch_slots`](Self::switch_slots).
+    pub fn switch_margins(&self, t: f64, x: &[f64], block_state: &[f64], ws: &mut Workspace, out: &mut [f64]) {
         let mut k = 0;
         for (bi, b) in self.blocks.iter().enumerate() {
             if b.block.switch_slot().is_some() {
@@ -52,6 +41,5 @@ impl Phs {
                 k += 1;
             }
         }
-        Ok(())
     }
 }

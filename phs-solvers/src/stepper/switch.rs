@@ -23,7 +23,7 @@
 //! at the chosen σ when the last trial was another. A trial whose Newton solve fails counts as
 //! inadmissible (it shortens the bracket), except at σ = 0, whose failure is the step's.
 
-use phs_core::{BlockSelection, Phs, SwitchSlot};
+use phs_core::{BlockSelection, Gradient, Phs, SwitchSlot};
 
 use super::{StepAt, StepFailure, Stepper, Stored};
 
@@ -36,6 +36,16 @@ pub(crate) const SIGMA_RESOLUTION: f64 = 1e-10;
 pub(crate) const MAX_TRIALS: usize = 60;
 /// Gauss–Seidel sweeps over the switches, at most.
 const MAX_SWEEPS: usize = 4;
+
+/// What a step returns (Newton iterations and the last residual, or why it failed).
+type StepResult = Result<(usize, f64), StepFailure>;
+
+/// A step's start as the trials see it: where it starts and the energy there.
+#[derive(Clone, Copy)]
+pub(super) struct Attempt<'a> {
+    at: StepAt<'a>,
+    stored: Stored<'a>,
+}
 
 /// The switches' scratch: their slots, the block state of a trial (σ written in), margins.
 #[derive(Default)]
@@ -78,19 +88,13 @@ impl Stepper {
         for s in &sw.slots {
             sw.bs[s.slot] = 1.0;
         }
-        let result = self.solve_switches(at, stored, out, &mut sw);
+        let result = self.solve_switches(Attempt { at, stored }, out, &mut sw);
         self.switches = sw;
         result
     }
 
-    fn solve_switches(
-        &mut self,
-        at: StepAt<'_>,
-        stored: Stored<'_>,
-        out: &mut [f64],
-        sw: &mut SwitchScratch,
-    ) -> Result<(usize, f64), StepFailure> {
-        let first = self.trial(at, stored, out, sw);
+    fn solve_switches(&mut self, a: Attempt<'_>, out: &mut [f64], sw: &mut SwitchScratch) -> StepResult {
+        let first = self.trial(a, out, sw);
         let mut report = match first {
             Ok(r) if sw.margins.iter().all(|&m| m >= 0.0) => return Ok(r),
             Ok(r) => r,
@@ -105,7 +109,7 @@ impl Stepper {
                     continue;
                 }
                 changed = true;
-                report = self.search(k, at, stored, out, sw)?;
+                report = self.search(k, a, out, sw)?;
             }
             if !changed || sw.margins.iter().all(|&m| m >= 0.0) {
                 break;
@@ -116,13 +120,8 @@ impl Stepper {
 
     /// One trial with the σ in `sw.bs`: the step, then the margins at its end (a failed solve
     /// leaves the margins at −∞, inadmissible).
-    fn trial(
-        &mut self,
-        at: StepAt<'_>,
-        stored: Stored<'_>,
-        out: &mut [f64],
-        sw: &mut SwitchScratch,
-    ) -> Result<(usize, f64), StepFailure> {
+    fn trial(&mut self, a: Attempt<'_>, out: &mut [f64], sw: &mut SwitchScratch) -> StepResult {
+        let Attempt { at, stored } = a;
         for (k, s) in sw.slots.iter().enumerate() {
             sw.last[k] = sw.bs[s.slot];
         }
@@ -132,26 +131,22 @@ impl Stepper {
             sw.margins.fill(f64::NEG_INFINITY);
             return r;
         }
-        let which = if self.held { BlockSelection::Continuous(&self.periods) } else { BlockSelection::All };
-        at.sys.switch_margins(at.t + at.h, out, &sw.bs, which, &mut self.ws, &mut sw.margins)?;
+        let (t, which) =
+            (at.t + at.h, if self.held { BlockSelection::Continuous(&self.periods) } else { BlockSelection::All });
+        at.sys.update_selected(t, out, &sw.bs, which, Gradient::Compute, &mut self.ws)?;
+        at.sys.switch_margins(t, out, &sw.bs, &mut self.ws, &mut sw.margins);
         r
     }
 
     /// The largest admissible σ of switch `k` (the others fixed), its step in `out`.
-    fn search(
-        &mut self,
-        k: usize,
-        at: StepAt<'_>,
-        stored: Stored<'_>,
-        out: &mut [f64],
-        sw: &mut SwitchScratch,
-    ) -> Result<(usize, f64), StepFailure> {
+    fn search(&mut self, k: usize, a: Attempt<'_>, out: &mut [f64], sw: &mut SwitchScratch) -> StepResult {
+        let at = a.at;
         let slot = sw.slots[k].slot;
         let (mut hi, hi_margin) = (sw.bs[slot], sw.margins[k]);
         // σ = 0: the fallback, and the margin's constant term
         sw.bs[slot] = 0.0;
         self.stats.switch_trials += 1;
-        let closed = self.trial(at, stored, out, sw)?;
+        let closed = self.trial(a, out, sw)?;
         let c = sw.margins[k];
         if c < 0.0 {
             // the block's promise is broken: keep the closed step, the safest there is
@@ -170,7 +165,7 @@ impl Stepper {
             let sigma = guess.take().unwrap_or_else(|| line.root(c, lo, hi));
             sw.bs[slot] = sigma;
             self.stats.switch_trials += 1;
-            let r = self.trial(at, stored, out, sw);
+            let r = self.trial(a, out, sw);
             let m = sw.margins[k];
             match r {
                 Ok(report) if m >= 0.0 => {
@@ -190,7 +185,7 @@ impl Stepper {
         sw.bs[slot] = lo;
         if sw.last[k] != lo {
             self.stats.switch_trials += 1;
-            return self.trial(at, stored, out, sw);
+            return self.trial(a, out, sw);
         }
         Ok(lo_report)
     }
