@@ -53,16 +53,21 @@ pub(crate) fn audit(
         sim.watch_ports(&names).map_err(|e| setup_error(&model, false, dt, e))?;
     }
     let (run, failure) = drive(sim);
-    let inputs: Vec<&str> = run.ledger.inputs.iter().map(|i| i.name.as_str()).collect();
+    let ports: Vec<&str> = run.ledger.inputs.iter().filter(|i| !i.internal).map(|i| i.name.as_str()).collect();
+    let internal: Vec<&str> = run.ledger.inputs.iter().filter(|i| i.internal).map(|i| i.name.as_str()).collect();
     let (report, wrt_text) = match &wrt {
-        Passivity::All => (
-            run.ledger.audit(tolerance),
-            if inputs.is_empty() {
-                "all inputs (none)".to_owned()
+        Passivity::All => (run.ledger.audit(tolerance), {
+            let listed = if ports.is_empty() { "none".to_owned() } else { ports.join(", ") };
+            if internal.is_empty() {
+                format!("all inputs ({listed})")
             } else {
-                format!("all inputs ({})", inputs.join(", "))
-            },
-        ),
+                // the sources the model drives from its own state are elements, not ports
+                format!(
+                    "the inputs driven from outside ({listed}); driven by the model's state, so not ports: {}",
+                    internal.join(", ")
+                )
+            }
+        }),
         Passivity::Closed => (
             run.ledger.audit_wrt(tolerance, &[]).unwrap_or_else(|| run.ledger.audit(tolerance)),
             "no port: closed loop, nothing may be supplied from outside".to_owned(),
