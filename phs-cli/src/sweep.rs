@@ -336,7 +336,7 @@ impl Sweep {
     /// Runs `runs` on `threads` threads (0: all cores; never more than the cores or the runs),
     /// calling `progress` after each, and hands each row to `emit` as it is done, in index
     /// order (a row waits only for the rows before it). After Ctrl-C or SIGTERM
-    /// ([`INTERRUPTED`](crate::INTERRUPTED)) no run starts, the runs in flight stop at their next
+    /// (the process's interrupt flag) no run starts, the runs in flight stop at their next
     /// step (their rows say so), and the rows done are emitted; so are they when `emit` fails,
     /// which stops the sweep and is returned. Returns the rows emitted.
     pub fn run(
