@@ -58,7 +58,8 @@ macro_rules! held_input_block {
     };
 }
 
-fn elapsed(t: f64, since: f64) -> f64 {
+/// The time since `since` (a commit), 0 before the first (`since` NaN).
+pub(crate) fn elapsed(t: f64, since: f64) -> f64 {
     if since.is_nan() { 0.0 } else { t - since }
 }
 

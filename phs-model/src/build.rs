@@ -206,12 +206,8 @@ pub(crate) fn locate(model: &Model, e: &PhsError) -> Diagnostic {
 /// What to change for a rejected field value: the field, or the parameter it names (which a
 /// `--set NAME=…` may have overridden).
 fn change_help(el: &ElementDef, key: &str, requirement: &str) -> String {
-    let is_name = |p: &str| {
-        p.chars().next().is_some_and(|c| c.is_alphabetic() || c == '_')
-            && p.chars().all(|c| c.is_alphanumeric() || c == '_' || c == '.')
-    };
     match el.fields.get(key) {
-        Some(Value::Text(p)) if is_name(p) => format!(
+        Some(Value::Text(p)) if reader::is_name(p) => format!(
             "`{key}` is the parameter `{}`: change it under [parameters] or in `--set {}=…` ({requirement})",
             short(p),
             short(p)

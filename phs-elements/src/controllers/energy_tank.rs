@@ -40,7 +40,7 @@ use super::handle::{LAW_OUTPUTS, PartGraph, TankHandle, TankLawSignals, signal_o
 use crate::dissipation::ModulatedDamper;
 use crate::profile::Profile;
 use crate::registry::{Build, FieldError, FieldReader, NONE, TypeDecl, opt, profile, req};
-use crate::stateful::{HysteresisLatch, floor_margin};
+use crate::stateful::{HysteresisLatch, elapsed, floor_margin};
 use crate::storage::{Displacement, EnergyTank};
 use crate::two_ports::ModulatedTransformer;
 
@@ -335,8 +335,7 @@ impl SignalBlock for TankDriver {
     }
     fn switch_margin(&self, time: f64, inputs: &[f64], state: &[f64]) -> f64 {
         let (f, v, s) = (inputs[0], inputs[1], inputs[2]);
-        let h = if state[3].is_nan() { 0.0 } else { time - state[3] };
-        floor_margin(0.5 * s * s, state[2], self.epsilon, h, state[1], f * v)
+        floor_margin(0.5 * s * s, state[2], self.epsilon, elapsed(time, state[3]), state[1], f * v)
     }
 }
 

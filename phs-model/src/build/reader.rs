@@ -368,7 +368,7 @@ fn expr_diag(model: &Model, span: &std::ops::Range<usize>, text: &str, e: &ExprE
 }
 
 /// A bare name (a parameter's), as opposed to an expression.
-fn is_name(p: &str) -> bool {
+pub(crate) fn is_name(p: &str) -> bool {
     p.chars().next().is_some_and(|c| c.is_alphabetic() || c == '_')
         && p.chars().all(|c| c.is_alphanumeric() || c == '_')
 }
