@@ -13,6 +13,11 @@ use crate::args::SimArgs;
 use crate::error::CliError;
 
 pub(crate) fn load(path: &Path, a: &SimArgs) -> Result<(Model, Phs), CliError> {
+    load_with_columns(path, a, &[])
+}
+
+/// [`load`], recording the efforts and flows that `columns` (`--columns`) names as probes.
+pub(crate) fn load_with_columns(path: &Path, a: &SimArgs, columns: &[String]) -> Result<(Model, Phs), CliError> {
     let mut model = Model::from_file(path)?;
     for s in &a.set {
         let Some((name, value)) = s.split_once('=') else {
@@ -29,7 +34,7 @@ pub(crate) fn load(path: &Path, a: &SimArgs) -> Result<(Model, Phs), CliError> {
         })?;
         model.set(name.trim(), v).map_err(|e| CliError::Usage(format!("--set {s}: {e}")))?;
     }
-    let sys = model.compile()?;
+    let sys = model.compile_with_columns(columns)?;
     Ok((model, sys))
 }
 

@@ -88,7 +88,7 @@ pub use laws::{
 };
 pub use linalg::DenseLu;
 pub use name::Name;
-pub use signal::{BlockTiming, SignalBlock, SignalContext, SignalDirection, SignalError, SignalRelay};
+pub use signal::{BlockTiming, Probe, SignalBlock, SignalContext, SignalDirection, SignalError, SignalRelay};
 pub use system::{
     BlockSelection, EnergyBlock, EnergyLaw, Gradient, InputDrive, InputPort, Phs, PhsMatrices, ResistiveForm,
     ResistivePort, SparseMatrix, StateInfo, SwitchSlot, Workspace,

@@ -186,6 +186,38 @@ pub enum SignalDirection {
     Output,
 }
 
+/// A measurement recorded as a trace column of its own (`w.flow`, `spring.effort`): one input
+/// `value`, fed by a measured effort or flow, passed through at every evaluation point (it is
+/// [`continuous`](SignalBlock::continuous)), its signal named `column`. It is what
+/// [`BondGraph::probe`](crate::BondGraph::probe) adds, so that a junction's common flow or
+/// effort, or a port's, is a column rather than a quantity a user recomputes from momenta.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Probe {
+    /// The trace column (`w.flow`).
+    pub column: String,
+}
+
+impl SignalBlock for Probe {
+    fn inputs(&self) -> Vec<String> {
+        vec!["value".to_owned()]
+    }
+    fn outputs(&self) -> Vec<String> {
+        vec!["value".to_owned()]
+    }
+    fn evaluate(&self, ctx: &SignalContext<'_>, outputs: &mut [f64]) -> Result<(), SignalError> {
+        if let (Some(o), Some(&v)) = (outputs.first_mut(), ctx.inputs.first()) {
+            *o = v;
+        }
+        Ok(())
+    }
+    fn continuous(&self) -> bool {
+        true
+    }
+    fn signal_name(&self, _block: &str, _output: &str) -> String {
+        self.column.clone()
+    }
+}
+
 /// The relay a part's signal port becomes when the part is flattened: one input `value` (left
 /// out for an input port of a graph compiled on its own, which then reads its default), one
 /// output, named after the port alone (`ctrl.E_tot`, not `ctrl.E_tot.value`). It passes its

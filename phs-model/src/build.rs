@@ -13,6 +13,7 @@ use phs_elements::registry::Build;
 mod bonds;
 mod direct;
 mod links;
+pub(crate) mod probes;
 mod profile;
 mod reader;
 mod subsystem;
@@ -132,7 +133,15 @@ fn graph_in(
         let f = Fields { model, el, params };
         let Some(decl) = types::find(&el.kind) else {
             let d = model.diag(&el.spans.kind, format!("unknown element type '{}'", short(&el.kind)));
-            return Err(match nearest(&el.kind, types::all().map(|t| t.name)) {
+            let lower = el.kind.to_lowercase();
+            let junction = if lower.contains("one") || lower.starts_with('1') {
+                Some("1")
+            } else if lower.contains("zero") || lower.starts_with('0') {
+                Some("0")
+            } else {
+                None
+            };
+            return Err(match junction.or_else(|| nearest(&el.kind, types::all().map(|t| t.name))) {
                 Some(n) => d.help(format!("did you mean '{n}'? (`phs types` lists them all)")),
                 None => d.help(format!(
                     "known types: {} (`phs types` describes each)",
@@ -180,6 +189,17 @@ pub(crate) fn locate(model: &Model, e: &PhsError) -> Diagnostic {
         PhsError::UnmeasurableSignal { block, .. } => Some(block.clone()),
         _ => None,
     };
+    if let PhsError::UnmeasurableSignal { block, reason, .. } = e
+        && let Some(column) = probes::probe_column(block)
+    {
+        let (span, origin) = match probes::declared_at(model, &column) {
+            Some(span) => (span, String::new()),
+            None => (0..0, " (named by the run's columns)".to_owned()),
+        };
+        return model
+            .diag(&span, format!("probe '{column}'{origin} cannot be measured: {reason}"))
+            .help("probe a storage's or a source's bond, or a junction whose flow (effort) a storage sets");
+    }
     let top = name.as_deref().map(|n| n.split('.').next().unwrap_or(n));
     let el = top.and_then(|t| model.elements.iter().find(|el| el.name == t));
     let mut span = el.map_or(0..0, |el| el.spans.name.clone());

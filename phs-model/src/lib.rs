@@ -196,6 +196,9 @@ pub struct SimulationDef {
     pub max_iterations: Option<usize>,
     /// The trace columns `phs simulate` writes by default (all when absent).
     pub columns: Option<Vec<String>>,
+    /// Measured efforts and flows recorded as trace columns of their own (`w.flow`, a
+    /// 1-junction's common flow; `spring.effort`; `lever.flow.1`); see [`Model::probe`].
+    pub probes: Vec<String>,
     pub(crate) spans: BTreeMap<String, Span>,
 }
 
@@ -369,9 +372,19 @@ impl Model {
         build::graph(self).map_err(Box::new)
     }
 
-    /// Compiles it; compiler errors point at the element they name.
+    /// Compiles it, with its probes (`[simulation] probes`, and the `columns` that name an
+    /// effort or a flow); compiler errors point at the element they name.
     pub fn compile(&self) -> Result<phs_core::Phs, Box<Diagnostic>> {
-        let g = self.graph()?;
+        self.compile_with_columns(&[])
+    }
+
+    /// [`compile`](Self::compile), recording as well the efforts and flows that `columns` (a
+    /// run's column selection, such as the command's `--columns`) names: `w.flow` is a
+    /// 1-junction's common flow, `n.effort` a 0-junction's common effort, `lever.flow.1` the
+    /// flow at a port. Other names are left to the run's column check.
+    pub fn compile_with_columns(&self, columns: &[String]) -> Result<phs_core::Phs, Box<Diagnostic>> {
+        let mut g = self.graph()?;
+        build::probes::add_probes(self, &mut g, columns).map_err(Box::new)?;
         phs_core::compile(&g).map_err(|e| Box::new(build::locate(self, &e)))
     }
 

@@ -508,7 +508,8 @@ fn subsystem(
     Ok((name, Arc::new(inner)))
 }
 
-const SIM_KEYS: [&str; 8] = ["integrator", "dt", "t_end", "mode", "rate", "decimation", "max_iterations", "columns"];
+const SIM_KEYS: [&str; 9] =
+    ["integrator", "dt", "t_end", "mode", "rate", "decimation", "max_iterations", "columns", "probes"];
 
 fn simulation(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>) -> Result<SimulationDef, Diagnostic> {
     let DeValue::Table(t) = v.get_ref() else {
@@ -540,9 +541,10 @@ fn simulation(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>) -> Result<SimulationDef, 
                 }
                 s.max_iterations = Some(n as usize);
             }
-            "columns" => {
+            "columns" | "probes" => {
+                let example = if key == "columns" { "[\"t\", \"mass.p\", …]" } else { "[\"w.flow\", \"spring.effort\", …]" };
                 let Value::Array(a) = ctx.value(x)? else {
-                    return Err(ctx.diag(ctx.at(x), "columns = [\"t\", \"mass.p\", …] (an array of names)"));
+                    return Err(ctx.diag(ctx.at(x), format!("{key} = {example} (an array of names)")));
                 };
                 let mut cols = Vec::new();
                 for c in a {
@@ -551,7 +553,11 @@ fn simulation(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>) -> Result<SimulationDef, 
                         _ => return Err(ctx.diag(ctx.at(x), "column names are strings")),
                     }
                 }
-                s.columns = Some(cols);
+                if key == "columns" {
+                    s.columns = Some(cols);
+                } else {
+                    s.probes = cols;
+                }
             }
             _ => return Err(ctx.unknown_key(k, "[simulation]", &SIM_KEYS)),
         }

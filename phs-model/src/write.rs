@@ -92,6 +92,9 @@ pub(crate) fn to_toml(m: &Model) -> String {
         if let Some(d) = s.decimation {
             let _ = writeln!(out, "decimation = {d}");
         }
+        if !s.probes.is_empty() {
+            let _ = writeln!(out, "probes = [{}]", s.probes.iter().map(|x| quote(x)).collect::<Vec<_>>().join(", "));
+        }
         if let Some(c) = &s.columns {
             let _ = writeln!(out, "columns = [{}]", c.iter().map(|x| quote(x)).collect::<Vec<_>>().join(", "));
         }

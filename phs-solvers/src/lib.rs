@@ -78,6 +78,7 @@ pub use output::{
     Columns, Csv, CsvSink, Discard, JsonLines, JsonLinesSink, LineFormat, LineSink, Sink, Tee, csv_field, push_number,
 };
 pub use result::{SimulationFailure, SimulationResult, unsigned_zeros};
-pub use simulation::{Simulation, simulate, simulate_into, trace_column_definitions, trace_columns};
+pub use simulation::{Simulation, simulate, simulate_into};
+pub use trace::{trace_column_definitions, trace_columns};
 pub use stepper::Statistics;
 pub use trace::{ColumnId, ColumnView, MissingColumn, Thinned, Trace, columns};

@@ -67,13 +67,14 @@ impl Columns {
     }
 }
 
-/// Appends `v` in its shortest exact decimal form (`{:?}`), zeros as `0`, non-finite values as
-/// `NaN`, `inf`, `-inf`.
+/// Appends `v` in its shortest exact decimal form (`{:?}`: `4.0`, `0.1`, `1e-300`), zeros as
+/// `0.0` like every other whole number of a float column, non-finite values as `NaN`, `inf`,
+/// `-inf`.
 pub fn push_number(line: &mut String, v: f64) {
     use std::fmt::Write as _;
     if v == 0.0 {
         // also −0.0: a sign on zero means nothing to a reader of the file
-        line.push('0');
+        line.push_str("0.0");
     } else {
         let _ = write!(line, "{v:?}");
     }

@@ -64,6 +64,7 @@ use crate::clock::BlockClock;
 use crate::error::SolverError;
 use crate::ledger::{Booking, Ledger, PortSetEntry};
 use crate::options::{Schedule, SimulationOptions, TRACE_RESERVE_BYTES, invalid};
+use crate::trace::{resolve, trace_columns};
 use crate::output::{Columns, Sink};
 use crate::result::{SimulationFailure, SimulationResult};
 use crate::stepper::{Statistics, StepAt, StepFailure, Stepper, Stored};
@@ -132,68 +133,6 @@ fn empty_result<S>(sys: &Phs, x0: &[f64], opts: SimulationOptions, sink: S) -> S
         options: opts,
         schedule: None,
     }
-}
-
-/// The names of every trace column of `sys`, in order (see [`Trace`]).
-pub fn trace_columns(sys: &Phs) -> Vec<String> {
-    use crate::trace::columns::{DISSIPATED, ENERGY, RESIDUAL, SUPPLIED, TIME};
-    let mut names = vec![TIME.to_owned()];
-    names.extend(sys.state_names());
-    names.extend(sys.inputs().iter().map(|i| i.name.to_string()));
-    names.extend(sys.inputs().iter().map(|i| i.output.to_string()));
-    names.extend(sys.signal_names().iter().map(|n| n.to_string()));
-    names.extend([ENERGY, DISSIPATED, SUPPLIED, RESIDUAL].map(String::from));
-    names
-}
-
-/// Every trace column of `sys` with a one-line definition (the table in [`Trace`]'s docs,
-/// per column), for `phs check` and documentation.
-pub fn trace_column_definitions(sys: &Phs) -> Vec<(String, String)> {
-    use crate::trace::columns::{DISSIPATED, ENERGY, RESIDUAL, SUPPLIED, TIME};
-    let mut v = vec![(TIME.to_owned(), "time (s): t_start + k·dt exactly; a short last step ends at t_end".to_owned())];
-    for st in sys.states() {
-        v.push((st.name.to_string(), format!("state of '{}' at t", st.element)));
-    }
-    for i in sys.inputs() {
-        v.push((
-            i.name.to_string(),
-            "input ū: step average over the step ending at t (the scheme's quadrature)".into(),
-        ));
-    }
-    for i in sys.inputs() {
-        v.push((
-            i.output.to_string(),
-            format!("output ȳ conjugate to {}: step average; dt·ū·ȳ is the step's supply", i.name),
-        ));
-    }
-    for n in sys.signal_names() {
-        v.push((n.to_string(), "signal: block output at (t, x), or the value held since the last sample".into()));
-    }
-    v.push((ENERGY.into(), "total stored energy H(x(t)) (J), evaluated at the recorded state".into()));
-    v.push((DISSIPATED.into(), "energy dissipated since t_start (J), cumulative".into()));
-    v.push((
-        SUPPLIED.into(),
-        "energy supplied through the inputs since t_start (J, + into the system), cumulative".into(),
-    ));
-    v.push((RESIDUAL.into(), "ΔH + D − S of the step ending at t (J, absolute), 0 on the first row".into()));
-    v
-}
-
-/// Resolves a column selection into indices of the full row (`t` first).
-fn resolve(all: &[String], columns: &Columns) -> Result<Option<Vec<usize>>, SolverError> {
-    let Columns::Only(names) = columns else { return Ok(None) };
-    let mut idx = vec![0];
-    for c in names {
-        if c == "t" {
-            continue;
-        }
-        let i = all
-            .iter()
-            .position(|n| n == c)
-            .ok_or_else(|| SolverError::UnknownColumn { name: c.clone(), columns: all.to_vec() })?;
-        idx.push(i);
-    }
-    Ok(Some(idx))
 }
 
 fn check_setup(

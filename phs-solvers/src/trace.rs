@@ -2,7 +2,10 @@
 
 use std::io::{self, Write};
 
-use crate::output::{CsvSink, Sink};
+use phs_core::Phs;
+
+use crate::error::SolverError;
+use crate::output::{Columns, CsvSink, Sink};
 
 /// The names of the columns every trace has (besides the model's states, inputs, outputs and
 /// signals); see [`Trace`].
@@ -92,6 +95,7 @@ pub struct MissingColumn {
 /// | an input (`force.e`, `source.f`) | step average | `ū`, the scheme's discrete input over the step ending at `t` (the quadrature of the method: the midpoint value for the discrete gradient and the midpoint rule); on the first row the input at `t_start` |
 /// | its output (`force.f`, `source.e`) | step average | `ȳ`, the conjugate output over the same step, so that `dt·ū·ȳ` is the energy the input supplied in it |
 /// | a signal (`law.k_c`) | point | in continuous mode the block's output at the row's `(t, x)`; in sampled mode the value held since the last sample; blocks marked continuous always at `(t, x)` |
+/// | a probe (`w.flow`, `spring.effort`) | point | a measured effort or flow (a 1-junction's common flow, a 0-junction's common effort, a port's), asked for by a model's `[simulation] probes` or a column selection that names it, at the row's `(t, x)` with the step's inputs, in every mode |
 /// | `H` | point | the total stored energy `H(x(t))`, evaluated at the recorded state |
 /// | `dissipated` | cumulative | energy dissipated since `t_start` (J, ≥ 0 for passive resistors) |
 /// | `supplied` | cumulative | energy supplied through the inputs since `t_start` (J; positive into the system) |
@@ -381,4 +385,73 @@ mod tests {
         assert_eq!(t.require_values("ctrl.tank.s").unwrap_err().to_string(), "the trace has no column 'ctrl.tank.s'");
         assert!(t.values(ColumnId(7)).is_empty());
     }
+}
+
+/// The names of every trace column of `sys`, in order (see [`Trace`]).
+pub fn trace_columns(sys: &Phs) -> Vec<String> {
+    use crate::trace::columns::{DISSIPATED, ENERGY, RESIDUAL, SUPPLIED, TIME};
+    let mut names = vec![TIME.to_owned()];
+    names.extend(sys.state_names());
+    names.extend(sys.inputs().iter().map(|i| i.name.to_string()));
+    names.extend(sys.inputs().iter().map(|i| i.output.to_string()));
+    names.extend(sys.signal_names().iter().map(|n| n.to_string()));
+    names.extend([ENERGY, DISSIPATED, SUPPLIED, RESIDUAL].map(String::from));
+    names
+}
+
+/// Every trace column of `sys` with a one-line definition (the table in [`Trace`]'s docs,
+/// per column), for `phs check` and documentation.
+pub fn trace_column_definitions(sys: &Phs) -> Vec<(String, String)> {
+    use crate::trace::columns::{DISSIPATED, ENERGY, RESIDUAL, SUPPLIED, TIME};
+    let mut v = vec![(TIME.to_owned(), "time (s): t_start + k·dt exactly; a short last step ends at t_end".to_owned())];
+    for st in sys.states() {
+        v.push((st.name.to_string(), format!("state of '{}' at t", st.element)));
+    }
+    for i in sys.inputs() {
+        v.push((
+            i.name.to_string(),
+            "input ū: step average over the step ending at t (the scheme's quadrature)".into(),
+        ));
+    }
+    for i in sys.inputs() {
+        v.push((
+            i.output.to_string(),
+            format!("output ȳ conjugate to {}: step average; dt·ū·ȳ is the step's supply", i.name),
+        ));
+    }
+    // a probe's block is named after its column with `:` (`w:flow` records `w.flow`)
+    let probes: Vec<String> = sys.block_names().filter(|b| b.contains(':')).map(|b| b.replace(':', ".")).collect();
+    for n in sys.signal_names() {
+        let doc = if probes.iter().any(|p| p == n.as_str()) {
+            "probe: the measured effort or flow at (t, x), with the step's inputs"
+        } else {
+            "signal: block output at (t, x), or the value held since the last sample"
+        };
+        v.push((n.to_string(), doc.into()));
+    }
+    v.push((ENERGY.into(), "total stored energy H(x(t)) (J), evaluated at the recorded state".into()));
+    v.push((DISSIPATED.into(), "energy dissipated since t_start (J), cumulative".into()));
+    v.push((
+        SUPPLIED.into(),
+        "energy supplied through the inputs since t_start (J, + into the system), cumulative".into(),
+    ));
+    v.push((RESIDUAL.into(), "ΔH + D − S of the step ending at t (J, absolute), 0 on the first row".into()));
+    v
+}
+
+/// Resolves a column selection into indices of the full row (`t` first).
+pub(crate) fn resolve(all: &[String], columns: &Columns) -> Result<Option<Vec<usize>>, SolverError> {
+    let Columns::Only(names) = columns else { return Ok(None) };
+    let mut idx = vec![0];
+    for c in names {
+        if c == "t" {
+            continue;
+        }
+        let i = all
+            .iter()
+            .position(|n| n == c)
+            .ok_or_else(|| SolverError::UnknownColumn { name: c.clone(), columns: all.to_vec() })?;
+        idx.push(i);
+    }
+    Ok(Some(idx))
 }

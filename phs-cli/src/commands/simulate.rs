@@ -8,7 +8,7 @@ use phs_solvers::{Columns, CsvSink, JsonLinesSink, Simulation, Sink, SolverError
 use crate::args::{Format, SimArgs};
 use crate::error::{CliError, path_error};
 use crate::files::OutputFile;
-use crate::run::{Stop, drive, inputs_of, load, options, setup_error, short_step_note};
+use crate::run::{Stop, drive, inputs_of, load_with_columns, options, setup_error, short_step_note};
 
 /// Where `phs simulate` writes.
 pub(crate) struct Outputs {
@@ -24,7 +24,7 @@ pub(crate) fn simulate_cmd(
     columns: &[String],
     out: &mut dyn Write,
 ) -> Result<(), CliError> {
-    let (model, sys) = load(path, a)?;
+    let (model, sys) = load_with_columns(path, a, columns)?;
     let opts = options(&model, a)?;
     let dt = opts.dt;
     let from_file: Vec<String> = model.simulation.as_ref().and_then(|s| s.columns.clone()).unwrap_or_default();

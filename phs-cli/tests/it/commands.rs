@@ -69,7 +69,7 @@ fn simulate_writes_the_trace_and_a_plot() {
     // the trace goes to stdout without --out
     let (code, out, _) = phs(&["simulate", m.to_str().unwrap(), "--t-end", "0.01", "--columns", "H"]);
     assert_eq!(code, 0);
-    assert!(out.starts_with("t,H\n0,0\n"), "{out}"); // zeros without sign or decimals
+    assert!(out.starts_with("t,H\n0.0,0.0\n"), "{out}"); // zeros without sign, as floats
 }
 
 #[test]

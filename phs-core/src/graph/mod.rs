@@ -304,6 +304,33 @@ impl BondGraph {
         Ok(())
     }
 
+    /// Records a measured effort or flow as a trace column of its own: a 1-junction's common
+    /// flow (`Measure::flow(w)` gives the column `w.flow`), a 0-junction's common effort, or the
+    /// effort or flow at an element's port (`lever.flow.1`). It adds a [`Probe`](crate::Probe)
+    /// block named `w:flow` (`:` cannot clash with the `.` of hierarchy) fed by the measure; the
+    /// compiler refuses, as for any link, a quantity that depends on a resistive element.
+    pub fn probe(&mut self, measure: Measure) -> Result<ElementId> {
+        let name = self.node(measure.element)?.name.to_string();
+        let (what, port) = match measure.quantity {
+            Quantity::Effort(p) => ("effort", p),
+            Quantity::Flow(p) => ("flow", p),
+            Quantity::State(_) | Quantity::Output(_) => {
+                return Err(PhsError::WrongPortKind {
+                    element: name,
+                    reason: "a probe records an effort or a flow (states and signals are trace columns already)"
+                        .into(),
+                });
+            }
+        };
+        let column = match port {
+            Some(k) => format!("{name}.{what}.{k}"),
+            None => format!("{name}.{what}"),
+        };
+        let block = self.add_block(&column.replace('.', ":"), crate::Probe { column })?;
+        self.link(measure, block, "value")?;
+        Ok(block)
+    }
+
     pub(crate) fn raw(&self) -> &StableDiGraph<Node, Edge> {
         &self.graph
     }

@@ -4,4 +4,5 @@ mod model_errors;
 mod model_hardening;
 mod model_properties;
 mod parameters;
+mod probes;
 mod signal_ports;
