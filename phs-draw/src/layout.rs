@@ -105,12 +105,19 @@ pub fn signal_columns(node: &Node) -> (f64, f64) {
     (col(&node.signal_inputs), col(&node.signal_outputs))
 }
 
+/// How far above the middle of a part's box its signal inputs are listed: a power bond meets
+/// the box's side near the middle, with its port's name below it, and an arrow into an input
+/// must not run along it.
+pub const INPUT_LIFT: f64 = 1.5 * PORT_ROW;
+
 /// Where the signal port `name` of a part's box `r` is: the point on the border where the
-/// arrow meets it and the centre of its name (inputs on the left side, outputs on the right).
+/// arrow meets it and the centre of its name (inputs on the left side, [`INPUT_LIFT`] above the
+/// middle; outputs on the right).
 pub fn signal_port(node: &Node, r: &Rect, name: &str, output: bool) -> Option<((f64, f64), (f64, f64))> {
     let list = if output { &node.signal_outputs } else { &node.signal_inputs };
     let k = list.iter().position(|s| s == name)?;
-    let y = r.y - (list.len() - 1) as f64 * PORT_ROW / 2.0 + k as f64 * PORT_ROW;
+    let lift = if output { 0.0 } else { INPUT_LIFT };
+    let y = r.y - lift - (list.len() - 1) as f64 * PORT_ROW / 2.0 + k as f64 * PORT_ROW;
     let tw = text_width(name, SMALL);
     Some(if output {
         ((r.x + r.w / 2.0, y), (r.x + r.w / 2.0 - 5.0 - tw / 2.0, y))
@@ -150,8 +157,14 @@ fn size(d: &Diagram, n: usize) -> (f64, f64) {
         Glyph::Junction => ((main + 10.0).max(rest + 4.0), FONT + 8.0 + extra),
         Glyph::Box | Glyph::Cluster => {
             let (li, ro) = signal_columns(node);
-            let ports = node.signal_inputs.len().max(node.signal_outputs.len()) as f64;
-            (main.max(rest) + 20.0 + li + ro, (FONT + 14.0 + extra).max(ports * PORT_ROW + 8.0))
+            // the inputs sit INPUT_LIFT above the middle, clear of a bond that meets the box there
+            let inputs = node.signal_inputs.len() as f64;
+            let rows = (node.signal_outputs.len() as f64).max(if inputs > 0.0 {
+                inputs + 2.0 * INPUT_LIFT / PORT_ROW
+            } else {
+                0.0
+            });
+            (main.max(rest) + 20.0 + li + ro, (FONT + 14.0 + extra).max(rows * PORT_ROW + 8.0))
         }
         // inside the cluster until placed on its border
         Glyph::Port => (text_width(&node.lines[0], SMALL) + 8.0, SMALL + 8.0),

@@ -241,19 +241,82 @@ fn bond(o: &mut String, d: &Diagram, l: &Layout, b: &Bond) {
 fn signal(o: &mut String, d: &Diagram, l: &Layout, s: &Signal) {
     let ra = signal_end(d, l, s.from, s.from_port.as_deref(), true);
     let rb = signal_end(d, l, s.to, s.to_port.as_deref(), false);
-    let (p1, p2) = (clip(&ra, (rb.x, rb.y), 3.0), clip(&rb, (ra.x, ra.y), 3.0));
+    // a part box's own port: the link leaves (enters) it sideways, clear of the box
+    let boxed =
+        |n: usize, port: &Option<String>| (d.nodes[n].glyph == Glyph::Box && port.is_some()).then(|| l.boxes[n]);
+    let path = signal_path(&ra, &rb, boxed(s.from, &s.from_port), boxed(s.to, &s.to_port));
     let _ = writeln!(
         o,
         r#"<g class="signal" data-from="{}" data-to="{}">"#,
         xml(&d.nodes[s.from].name),
         xml(&d.nodes[s.to].name)
     );
-    line(o, "signal-line", p1, p2, GREY, r#" stroke-dasharray="5,3" marker-end="url(#signal-arrow)""#);
-    let len = ((p2.0 - p1.0).powi(2) + (p2.1 - p1.1).powi(2)).sqrt().max(1e-9);
+    let extra = r#" stroke-dasharray="5,3" marker-end="url(#signal-arrow)""#;
+    if let [p1, p2] = path[..] {
+        line(o, "signal-line", p1, p2, GREY, extra);
+    } else {
+        let points: Vec<String> = path.iter().map(|p| format!("{:.1},{:.1}", p.0, p.1)).collect();
+        let _ = writeln!(
+            o,
+            r#"<polyline class="signal-line" points="{}" fill="none" stroke="{GREY}" stroke-width="1.5"{extra}/>"#,
+            points.join(" ")
+        );
+    }
+    // the label beside the longest segment, on the side away from the box it enters
+    let (p1, p2) = path
+        .windows(2)
+        .map(|w| (w[0], w[1]))
+        .max_by(|a, b| seg_len(*a).total_cmp(&seg_len(*b)))
+        .unwrap_or((path[0], path[0]));
+    let len = seg_len((p1, p2)).max(1e-9);
     let n = ((p2.1 - p1.1) / len, -(p2.0 - p1.0) / len);
     let mid = mul(add(p1, p2), 0.5);
     text(o, "signal-label", beside(mid, n, text_width(&s.label, SMALL), SMALL, 4.0), SMALL, GREY, &s.label);
     let _ = writeln!(o, "</g>");
+}
+
+fn seg_len((a, b): (P, P)) -> f64 {
+    ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt()
+}
+
+/// The points of a signal link from `ra` to `rb`: straight between two nodes; from a part
+/// box's signal output (`from_box`) out to the right, and into a part box's input (`to_box`)
+/// from the left, each through a short stub outside the box and square bends that keep off
+/// the boxes, so that no arrow crosses a box and no label lands inside one.
+fn signal_path(ra: &Rect, rb: &Rect, from_box: Option<Rect>, to_box: Option<Rect>) -> Vec<P> {
+    const STUB: f64 = 14.0;
+    if from_box.is_none() && to_box.is_none() {
+        return vec![clip(ra, (rb.x, rb.y), 3.0), clip(rb, (ra.x, ra.y), 3.0)];
+    }
+    let a = if from_box.is_some() { (ra.x + STUB, ra.y) } else { (ra.x, ra.y) };
+    let b = if to_box.is_some() { (rb.x - STUB, rb.y) } else { (rb.x, rb.y) };
+    let boxes: Vec<Rect> = from_box.into_iter().chain(to_box).collect();
+    let clear = |y: f64| boxes.iter().all(|r| y < r.y - r.h / 2.0 - 4.0 || y > r.y + r.h / 2.0 + 4.0);
+    let corners = if a.0 <= b.0 {
+        // onward to the right: straight unless both ends are a box's port
+        if from_box.is_some() && to_box.is_some() { vec![(b.0, a.1)] } else { Vec::new() }
+    } else if clear(a.1) {
+        vec![(b.0, a.1)]
+    } else if clear(b.1) {
+        vec![(a.0, b.1)]
+    } else {
+        // over the top of every box
+        let lane = boxes.iter().map(|r| r.y - r.h / 2.0 - 12.0).fold(f64::INFINITY, f64::min);
+        vec![(a.0, lane), (b.0, lane)]
+    };
+    let mut pts = Vec::new();
+    match from_box {
+        Some(_) => pts.extend([(ra.x, ra.y), a]),
+        None => pts.push(clip(ra, corners.first().copied().unwrap_or(b), 3.0)),
+    }
+    pts.extend(corners.iter().copied());
+    let last = *corners.last().unwrap_or(&a);
+    match to_box {
+        Some(_) => pts.extend([b, (rb.x - 3.0, rb.y)]),
+        None => pts.push(clip(rb, last, 3.0)),
+    }
+    pts.dedup_by(|p, q| (p.0 - q.0).abs() < 0.05 && (p.1 - q.1).abs() < 0.05);
+    pts
 }
 
 /// A node's glyph (not a cluster's: its frame is drawn behind, by [`cluster`]).

@@ -542,7 +542,8 @@ fn simulation(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>) -> Result<SimulationDef, 
                 s.max_iterations = Some(n as usize);
             }
             "columns" | "probes" => {
-                let example = if key == "columns" { "[\"t\", \"mass.p\", …]" } else { "[\"w.flow\", \"spring.effort\", …]" };
+                let example =
+                    if key == "columns" { "[\"t\", \"mass.p\", …]" } else { "[\"w.flow\", \"spring.effort\", …]" };
                 let Value::Array(a) = ctx.value(x)? else {
                     return Err(ctx.diag(ctx.at(x), format!("{key} = {example} (an array of names)")));
                 };

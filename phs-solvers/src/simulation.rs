@@ -64,11 +64,11 @@ use crate::clock::BlockClock;
 use crate::error::SolverError;
 use crate::ledger::{Booking, Ledger, PortSetEntry};
 use crate::options::{Schedule, SimulationOptions, TRACE_RESERVE_BYTES, invalid};
-use crate::trace::{resolve, trace_columns};
 use crate::output::{Columns, Sink};
 use crate::result::{SimulationFailure, SimulationResult};
 use crate::stepper::{Statistics, StepAt, StepFailure, Stepper, Stored};
 use crate::trace::Trace;
+use crate::trace::{resolve, trace_columns};
 
 /// A running simulation, advanced step by step or to the end.
 pub struct Simulation<'a, S: Sink = Trace> {

@@ -354,39 +354,6 @@ impl Sink for Thinned {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_column_view_reads_the_column_in_place_as_the_copy_does() {
-        let mut tr = Trace::new(vec!["t".into(), "x".into(), "y".into()]);
-        assert!(tr.column_view("x").unwrap().is_empty());
-        for k in 0..4 {
-            let k = k as f64;
-            assert!(tr.push(&[k, 10.0 + k, -k]));
-        }
-        let v = tr.column_view("x").unwrap();
-        assert_eq!(v.len(), 4);
-        assert_eq!(v.to_vec(), tr.column("x").unwrap());
-        assert_eq!((v.first(), v.last(), v.get(2), v.get(4)), (Some(10.0), Some(13.0), Some(12.0), None));
-        assert_eq!(tr.column_view("y").unwrap().iter().sum::<f64>(), -6.0);
-        assert!(tr.column_view("z").is_none());
-        assert!(tr.view(ColumnId(7)).is_empty());
-    }
-
-    #[test]
-    fn a_missing_column_is_an_error_naming_it() {
-        let mut t = Trace::new(vec!["t".into(), "mass.p".into()]);
-        assert!(t.push(&[0.0, 1.0]) && t.push(&[0.1, 0.5]));
-        let p = t.require("mass.p").expect("recorded");
-        assert_eq!((p.index(), t.values(p)), (1, vec![1.0, 0.5]));
-        assert_eq!(t.require("mass.q"), Err(MissingColumn { column: "mass.q".into() }));
-        assert_eq!(t.require_values("ctrl.tank.s").unwrap_err().to_string(), "the trace has no column 'ctrl.tank.s'");
-        assert!(t.values(ColumnId(7)).is_empty());
-    }
-}
-
 /// The names of every trace column of `sys`, in order (see [`Trace`]).
 pub fn trace_columns(sys: &Phs) -> Vec<String> {
     use crate::trace::columns::{DISSIPATED, ENERGY, RESIDUAL, SUPPLIED, TIME};
@@ -454,4 +421,37 @@ pub(crate) fn resolve(all: &[String], columns: &Columns) -> Result<Option<Vec<us
         idx.push(i);
     }
     Ok(Some(idx))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_column_view_reads_the_column_in_place_as_the_copy_does() {
+        let mut tr = Trace::new(vec!["t".into(), "x".into(), "y".into()]);
+        assert!(tr.column_view("x").unwrap().is_empty());
+        for k in 0..4 {
+            let k = k as f64;
+            assert!(tr.push(&[k, 10.0 + k, -k]));
+        }
+        let v = tr.column_view("x").unwrap();
+        assert_eq!(v.len(), 4);
+        assert_eq!(v.to_vec(), tr.column("x").unwrap());
+        assert_eq!((v.first(), v.last(), v.get(2), v.get(4)), (Some(10.0), Some(13.0), Some(12.0), None));
+        assert_eq!(tr.column_view("y").unwrap().iter().sum::<f64>(), -6.0);
+        assert!(tr.column_view("z").is_none());
+        assert!(tr.view(ColumnId(7)).is_empty());
+    }
+
+    #[test]
+    fn a_missing_column_is_an_error_naming_it() {
+        let mut t = Trace::new(vec!["t".into(), "mass.p".into()]);
+        assert!(t.push(&[0.0, 1.0]) && t.push(&[0.1, 0.5]));
+        let p = t.require("mass.p").expect("recorded");
+        assert_eq!((p.index(), t.values(p)), (1, vec![1.0, 0.5]));
+        assert_eq!(t.require("mass.q"), Err(MissingColumn { column: "mass.q".into() }));
+        assert_eq!(t.require_values("ctrl.tank.s").unwrap_err().to_string(), "the trace has no column 'ctrl.tank.s'");
+        assert!(t.values(ColumnId(7)).is_empty());
+    }
 }

@@ -317,8 +317,7 @@ impl BondGraph {
             Quantity::State(_) | Quantity::Output(_) => {
                 return Err(PhsError::WrongPortKind {
                     element: name,
-                    reason: "a probe records an effort or a flow (states and signals are trace columns already)"
-                        .into(),
+                    reason: "a probe records an effort or a flow (states and signals are trace columns already)".into(),
                 });
             }
         };

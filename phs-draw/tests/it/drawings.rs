@@ -402,3 +402,54 @@ fn any_name_gives_valid_dot_and_svg() {
     }
     assert!(dot.contains(r#"xlabel="q\"uo\\te<&>'ü→∂ x""#), "{dot}");
 }
+
+/// The numbers of attribute `key` in one SVG element's text (`points="1,2 3,4"` or `x1="…"`).
+fn numbers_of(element: &str, key: &str) -> Vec<f64> {
+    let Some(at) = element.find(&format!(" {key}=\"")) else { return Vec::new() };
+    let rest = &element[at + key.len() + 3..];
+    let value = &rest[..rest.find('"').unwrap()];
+    value.split([',', ' ']).filter(|s| !s.is_empty()).map(|s| s.parse().unwrap()).collect()
+}
+
+#[test]
+fn signal_links_go_around_part_boxes_and_their_labels_stay_outside() {
+    let mut seen_polyline = false;
+    for (name, title, g, opts) in models() {
+        let c = causality(&g).unwrap();
+        let svg = phs_draw::svg(&title, &g, Some(&c), &opts);
+        // every part box: (left, top, right, bottom), shrunk by a pixel for the border
+        let boxes: Vec<[f64; 4]> = svg
+            .split("<g class=\"node part\"")
+            .skip(1)
+            .filter_map(|g| g.lines().find(|l| l.starts_with("<rect")))
+            .map(|r| {
+                let n = |k| numbers_of(r, k)[0];
+                [n("x") + 1.0, n("y") + 1.0, n("x") + n("width") - 1.0, n("y") + n("height") - 1.0]
+            })
+            .collect();
+        let inside = |x: f64, y: f64| boxes.iter().any(|b| x > b[0] && x < b[2] && y > b[1] && y < b[3]);
+        for group in svg.split("<g class=\"signal\"").skip(1) {
+            let group = &group[..group.find("</g>").unwrap()];
+            let line = group.lines().find(|l| l.contains("class=\"signal-line\"")).unwrap();
+            let pts: Vec<(f64, f64)> = if line.starts_with("<polyline") {
+                seen_polyline = true;
+                numbers_of(line, "points").chunks(2).map(|c| (c[0], c[1])).collect()
+            } else {
+                let n = |k| numbers_of(line, k)[0];
+                vec![(n("x1"), n("y1")), (n("x2"), n("y2"))]
+            };
+            // sampled along each segment: no point of the arrow inside a part's box
+            for w in pts.windows(2) {
+                for s in 0..=20 {
+                    let t = s as f64 / 20.0;
+                    let (x, y) = (w[0].0 + t * (w[1].0 - w[0].0), w[0].1 + t * (w[1].1 - w[0].1));
+                    assert!(!inside(x, y), "{name}: a signal link crosses a part's box at ({x}, {y}): {line}");
+                }
+            }
+            let label = group.lines().find(|l| l.contains("class=\"signal-label\"")).unwrap();
+            let (x, y) = (numbers_of(label, "x")[0], numbers_of(label, "y")[0]);
+            assert!(!inside(x, y), "{name}: a signal label inside a part's box: {label}");
+        }
+    }
+    assert!(seen_polyline, "some example links a signal into a part's input");
+}
