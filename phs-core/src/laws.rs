@@ -139,6 +139,13 @@ pub trait Hamiltonian: Send + Sync + Debug {
     fn validate(&self) -> Result<(), ParameterViolation> {
         Ok(())
     }
+    /// A readable formula for `H`, for `phs check` (`"xᵀQx/2"`, an expression's text).
+    fn describe(&self) -> String {
+        match self.quadratic() {
+            Some(_) => "xᵀQx/2".to_owned(),
+            None => format!("{self:?}"),
+        }
+    }
 }
 
 /// A dissipative one-port: `e = φ(f, m)` where `m` are modulation signals.

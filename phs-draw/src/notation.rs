@@ -263,6 +263,21 @@ impl Diagram {
                     (kind, None) => {
                         let mut l = vec![local.to_owned()];
                         let what = opts.types.get(&name).cloned().or_else(|| match kind {
+                            // a field by the kinds of its ports (20-sim's C-, I- and IC-fields)
+                            ElementKind::Direct(d) if el.type_name == "field" => {
+                                let c = d.ports().iter().any(|p| p.input == Variable::Flow);
+                                let i = d.ports().iter().any(|p| p.input == Variable::Effort);
+                                Some(format!(
+                                    "{}-field",
+                                    if c && i {
+                                        "IC"
+                                    } else if c {
+                                        "C"
+                                    } else {
+                                        "I"
+                                    }
+                                ))
+                            }
                             ElementKind::Direct(_) => Some("PHS".to_owned()),
                             ElementKind::Block(_) => Some("block".to_owned()),
                             ElementKind::Subsystem(_) => Some("part".to_owned()),

@@ -169,9 +169,29 @@ fn cluster(o: &mut String, d: &Diagram, l: &Layout, k: usize) {
 }
 
 /// A bond: its line, half arrow, causal stroke, number or annotation, and port names.
+/// How far apart bonds between the same two nodes are drawn (px).
+const PARALLEL_GAP: f64 = 22.0;
+
 fn bond(o: &mut String, d: &Diagram, l: &Layout, b: &Bond) {
     let (ra, rb) = (end(d, l, b.from, b.tail_port.as_deref()), end(d, l, b.to, b.head_port.as_deref()));
-    let (p1, p2) = (clip(&ra, (rb.x, rb.y), 3.0), clip(&rb, (ra.x, ra.y), 3.0));
+    let (mut p1, mut p2) = (clip(&ra, (rb.x, rb.y), 3.0), clip(&rb, (ra.x, ra.y), 3.0));
+    // bonds between the same two nodes (a field's coordinate and momentum on one junction) side
+    // by side, PARALLEL_GAP apart, instead of on top of each other
+    let same = |c: &Bond| (c.from, c.to) == (b.from, b.to) || (c.from, c.to) == (b.to, b.from);
+    let count = d.bonds.iter().filter(|c| same(c)).count();
+    if count > 1 {
+        let k = d.bonds.iter().filter(|c| same(c)).position(|c| c.number == b.number).unwrap_or(0);
+        let len = ((rb.x - ra.x).powi(2) + (rb.y - ra.y).powi(2)).sqrt().max(1e-9);
+        // the perpendicular of the line between the centres, one way whichever the bond's direction
+        let sign = if (b.from, b.to) == (d.bonds.iter().find(|c| same(c)).map_or((b.from, b.to), |c| (c.from, c.to))) {
+            1.0
+        } else {
+            -1.0
+        };
+        let n = (sign * (rb.y - ra.y) / len, -sign * (rb.x - ra.x) / len);
+        let off = (k as f64 - (count - 1) as f64 / 2.0) * PARALLEL_GAP;
+        (p1, p2) = (add(p1, mul(n, off)), add(p2, mul(n, off)));
+    }
     let len = ((p2.0 - p1.0).powi(2) + (p2.1 - p1.1).powi(2)).sqrt().max(1e-9);
     let u = ((p2.0 - p1.0) / len, (p2.1 - p1.1) / len);
     // the barb's side: left of the power direction (above a bond drawn left to right)

@@ -9,6 +9,7 @@ use crate::registry::TypeDecl;
 pub static FAMILIES: &[&[TypeDecl]] = &[
     crate::registry::structure::JUNCTIONS,
     crate::storage::TYPES,
+    crate::field::TYPES,
     crate::dissipation::TYPES,
     crate::contact::TYPES,
     crate::dissipation::EXPRESSION_TYPES,

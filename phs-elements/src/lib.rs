@@ -54,6 +54,7 @@ pub mod contact;
 pub mod controllers;
 pub mod dissipation;
 pub mod expression;
+pub mod field;
 pub mod profile;
 pub mod profile_schema;
 pub mod registry;

@@ -4,6 +4,7 @@
 
 mod book;
 mod book_exercises;
+mod fields;
 mod house;
 mod identity;
 mod model_files;

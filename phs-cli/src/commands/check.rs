@@ -68,7 +68,16 @@ pub(crate) fn check(path: &Path, a: &SimArgs, out: &mut dyn Write) -> Result<(),
     if defs.len() > 64 {
         writeln!(out, "  … and {} more", defs.len() - 64).map_err(io)?;
     }
-    for u in sys.unbounded_storages() {
+    let unbounded = sys.unbounded_storages();
+    // say how an energy of several states was judged bounded below: no proof, a probe
+    for b in sys.energy_blocks().iter().filter(|b| b.len > 1 && !unbounded.iter().any(|u| *u.element == *b.element)) {
+        let how = match &b.law {
+            phs_core::EnergyLaw::Vector(h) if h.quadratic().is_some() => "Q ⪰ 0 by Cholesky",
+            _ => "no fall found along each state's ray and each pair's diagonals from 0 and from x0, 10⁻⁶ … 10¹⁶",
+        };
+        writeln!(out, "energy of '{}' ({} states): bounded below ({how})", b.element, b.len).map_err(io)?;
+    }
+    for u in unbounded {
         writeln!(
             out,
             "warning: storage '{}' has an energy that is not bounded below ({}); `phs audit` will not call this \

@@ -9,7 +9,8 @@
 //! * a quadratic block `H = xᵀQx/2` iff `Q ⪰ 0`, tested by a Cholesky factorization of
 //!   `Q + δI` with `δ` a round-off multiple of `‖Q‖`;
 //! * any other law is probed along each coordinate ray, from 0 and from the initial state:
-//!   `x = c ± 10ᵏ eᵢ` for `k = −6 … 16`. It is reported when `H` is `−∞` at a probe (a singular
+//!   `x = c ± 10ᵏ eᵢ` for `k = −6 … 16`, and an energy of several states (up to 16) also along
+//!   the diagonals `c ± 10ᵏ (eᵢ ± eⱼ)` of each pair, where a coupling (`−x y`) falls. It is reported when `H` is `−∞` at a probe (a singular
 //!   well met: `log|q − 2|` from 1.9), or keeps falling over the last decades without the fall
 //!   slowing down (`H = −q²`, `H = q`, `H = −log q` are reported; `H = −q/(1 + |q|)`, bounded by
 //!   −1, is not; nor is `½ k (q − 10⁹)²`, whose minimum the decades up to 10¹⁶ pass). The probe
@@ -50,20 +51,37 @@ fn unbounded(sys: &Phs, b: &EnergyBlock) -> Option<UnboundedEnergy> {
                     .and_then(found);
             }
             let x0 = &sys.initial_state()[b.start..b.start + b.len];
+            let zero = vec![0.0; b.len];
             let mut x = vec![0.0; b.len];
-            for i in 0..b.len {
-                let name = &sys.states()[b.start + i].name;
-                for centre in [None, Some(x0)] {
-                    let c = centre.map_or(0.0, |c| c[i]);
-                    if let Some(r) = falls_without_bound(c, |s| {
-                        match centre {
-                            Some(c) => x.copy_from_slice(c),
-                            None => x.fill(0.0),
+            let names: Vec<&str> = (0..b.len).map(|i| sys.states()[b.start + i].name.as_str()).collect();
+            // each state's ray, then (for up to 16 states) the diagonals of each pair, e_i ± e_j:
+            // a coupling term such as −x·y is unbounded only along a diagonal
+            let pairs = if b.len <= 16 { b.len } else { 0 };
+            let mut directions: Vec<(usize, Option<(usize, f64)>)> = (0..b.len).map(|i| (i, None)).collect();
+            for i in 0..pairs {
+                for j in i + 1..pairs {
+                    directions.push((i, Some((j, 1.0))));
+                    directions.push((i, Some((j, -1.0))));
+                }
+            }
+            for (i, other) in directions {
+                for centre in [&zero[..], x0] {
+                    if let Some(r) = falls_without_bound(0.0, |s| {
+                        x.copy_from_slice(centre);
+                        x[i] += s;
+                        if let Some((j, sign)) = other {
+                            x[j] += sign * s;
                         }
-                        x[i] = s;
                         h.energy(&x)
                     }) {
-                        return found(format!("H = {:e} J at {name} = {:e}", r.1, r.0));
+                        let at: Vec<String> = match other {
+                            None => vec![format!("{} = {:e}", names[i], centre[i] + r.0)],
+                            Some((j, sign)) => vec![
+                                format!("{} = {:e}", names[i], centre[i] + r.0),
+                                format!("{} = {:e}", names[j], centre[j] + sign * r.0),
+                            ],
+                        };
+                        return found(format!("H = {:e} J at {}", r.1, at.join(", ")));
                     }
                 }
             }

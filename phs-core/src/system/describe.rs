@@ -19,7 +19,9 @@ impl Phs {
             for k in 0..b.len {
                 let law = match &b.law {
                     EnergyLaw::Scalar(l) => l.describe(),
-                    EnergyLaw::Vector(h) => format!("{h:?}"),
+                    // one energy of several states: written once, at its first state
+                    EnergyLaw::Vector(h) if k == 0 => format!("{} (one energy of {} states)", h.describe(), b.len),
+                    EnergyLaw::Vector(_) => format!("in the energy of '{}' above", b.element),
                 };
                 let _ = writeln!(out, "  {:<24} H: {law}", self.states[b.start + k].name);
             }

@@ -76,12 +76,27 @@ impl Dual2 {
 
 /// Value and derivatives of `nodes` (the last one) in their one variable, at `x`.
 pub(super) fn dual(nodes: &[Node], x: f64) -> Dual2 {
+    directional(nodes, |_| Dual2 { v: x, d: 1.0, dd: 0.0 })
+}
+
+/// Value and derivatives of `nodes` at `x` (one value per variable) along the direction
+/// `e_a + e_b` (`b = None`: along `e_a`): `d` is `∂_a f (+ ∂_b f)`, `dd` the second derivative
+/// along it, `∂_aa f (+ 2 ∂_ab f + ∂_bb f)`. A missing value reads as NaN.
+pub(super) fn dual_along(nodes: &[Node], x: &[f64], a: usize, b: Option<usize>) -> Dual2 {
+    directional(nodes, |k| Dual2 {
+        v: x.get(k).copied().unwrap_or(f64::NAN),
+        d: f64::from(u8::from(k == a)) + f64::from(u8::from(Some(k) == b)),
+        dd: 0.0,
+    })
+}
+
+fn directional(nodes: &[Node], var: impl Fn(usize) -> Dual2) -> Dual2 {
     debug_assert!(!nodes.is_empty() && nodes.len() <= MAX_OPERATIONS);
     let mut buf = [Dual2::default(); MAX_OPERATIONS];
     for (i, n) in nodes.iter().enumerate() {
         let r = match *n {
             Node::Const(c) => Dual2::constant(c),
-            Node::Var(_) => Dual2 { v: x, d: 1.0, dd: 0.0 },
+            Node::Var(k) => var(k),
             Node::Add(a, b) => Dual2 { v: buf[a].v + buf[b].v, d: buf[a].d + buf[b].d, dd: buf[a].dd + buf[b].dd },
             Node::Sub(a, b) => Dual2 { v: buf[a].v - buf[b].v, d: buf[a].d - buf[b].d, dd: buf[a].dd - buf[b].dd },
             Node::Neg(a) => Dual2 { v: -buf[a].v, d: -buf[a].d, dd: -buf[a].dd },

@@ -101,3 +101,64 @@ impl IntoElement for ExprResistor {
         Element::new(ElementKind::Resistor(Dissipator { law: Arc::new(self) }), "dissipator")
     }
 }
+
+/// An energy `H(x₁…xₙ)` of several states given as an expression (a field's, or a PHS written
+/// directly): the gradient and the Hessian by forward-mode automatic differentiation, exact to
+/// round-off, without allocating.
+#[derive(Debug, Clone)]
+pub struct ExprHamiltonian {
+    h: Expression,
+    initial: Vec<f64>,
+}
+
+impl ExprHamiltonian {
+    /// `h` as a function of `states` (their names in the expression), parameters bound.
+    pub fn new(states: &[&str], h: &str, params: &BTreeMap<String, f64>) -> Result<Self, ExprError> {
+        Ok(Self { h: Expression::parse_multi(h, states, params)?, initial: vec![0.0; states.len()] })
+    }
+    /// The state at which [`validate`](phs_core::Hamiltonian::validate) checks that `H` and
+    /// its derivatives are finite.
+    pub fn with_initial(mut self, x0: &[f64]) -> Self {
+        self.initial = x0.to_vec();
+        self
+    }
+    /// The expression.
+    pub fn expression(&self) -> &Expression {
+        &self.h
+    }
+}
+
+impl phs_core::Hamiltonian for ExprHamiltonian {
+    fn dim(&self) -> usize {
+        self.h.variables().len()
+    }
+    fn energy(&self, x: &[f64]) -> f64 {
+        self.h.eval_values(x)
+    }
+    fn gradient(&self, x: &[f64], out: &mut [f64]) {
+        self.h.eval_gradient(x, out);
+    }
+    fn hessian(&self, x: &[f64], out: &mut [f64]) {
+        self.h.eval_hessian(x, out);
+    }
+    fn describe(&self) -> String {
+        self.h.source().to_owned()
+    }
+    fn validate(&self) -> Result<(), phs_core::ParameterViolation> {
+        let n = self.dim();
+        let mut g = vec![0.0; n];
+        let mut hh = vec![0.0; n * n];
+        let h = self.h.eval_gradient(&self.initial, &mut g);
+        self.h.eval_hessian(&self.initial, &mut hh);
+        if h.is_finite() && g.iter().chain(&hh).all(|v| v.is_finite()) {
+            return Ok(());
+        }
+        let at: Vec<String> = self.h.variables().iter().zip(&self.initial).map(|(s, v)| format!("{s} = {v}")).collect();
+        Err(phs_core::ParameterViolation::new(
+            &format!("H = {}", self.h.source()),
+            h,
+            &format!("must be finite (with its derivatives) at the initial state {}", at.join(", ")),
+        )
+        .with_field("H"))
+    }
+}

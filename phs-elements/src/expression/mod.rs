@@ -132,7 +132,7 @@ fn build_expression_block(r: &dyn FieldReader, g: &mut BondGraph) -> Result<Elem
 mod tests;
 
 pub use block::{ExprBlock, MAX_BLOCK_VALUES};
-pub use laws::{ExprResistor, ExprStorage};
+pub use laws::{ExprHamiltonian, ExprResistor, ExprStorage};
 
 use node::Node;
 use parse::{Parser, Scope};
@@ -264,6 +264,49 @@ impl Expression {
     /// A variable without a value (`values` too short) reads as NaN.
     pub fn eval_values(&self, values: &[f64]) -> f64 {
         eval::values(&self.nodes, values)
+    }
+
+    /// The value at `x` (one value per variable) and the gradient into `grad` (one entry per
+    /// variable; a shorter `grad` gets the first entries), exact to round-off (forward-mode
+    /// automatic differentiation, one pass per variable), without allocating.
+    pub fn eval_gradient(&self, x: &[f64], grad: &mut [f64]) -> f64 {
+        let n = self.variables.len();
+        if n == 0 {
+            return eval::values(&self.nodes, x);
+        }
+        let mut value = f64::NAN;
+        for (a, g) in grad.iter_mut().enumerate().take(n) {
+            let r = eval::dual_along(&self.nodes, x, a, None);
+            (value, *g) = (r.v, r.d);
+        }
+        if grad.is_empty() { eval::values(&self.nodes, x) } else { value }
+    }
+
+    /// The Hessian at `x` into `hess` (column-major `n × n`, `n` the number of variables),
+    /// without allocating: the diagonal from one pass per variable, each mixed derivative from
+    /// the second derivative along `e_a + e_b` (`∂_ab = (f''(e_a + e_b) − ∂_aa − ∂_bb)/2`).
+    pub fn eval_hessian(&self, x: &[f64], hess: &mut [f64]) {
+        let n = self.variables.len();
+        if hess.len() < n * n {
+            hess.fill(f64::NAN);
+            return;
+        }
+        for a in 0..n {
+            hess[a + a * n] = eval::dual_along(&self.nodes, x, a, None).dd;
+        }
+        for a in 0..n {
+            for b in a + 1..n {
+                let along = eval::dual_along(&self.nodes, x, a, Some(b)).dd;
+                let h = 0.5 * (along - hess[a + a * n] - hess[b + b * n]);
+                hess[a + b * n] = h;
+                hess[b + a * n] = h;
+            }
+        }
+    }
+
+    /// True when the expression reads variable `k` somewhere (after constant folding).
+    pub fn uses_variable(&self, k: usize) -> bool {
+        self.nodes.iter().any(|n| matches!(n, Node::Var(v) if *v == k))
     }
 
     /// `(value, d/dx, d²/dx²)` at `x` (one-variable expressions), without allocating. Through

@@ -167,6 +167,7 @@ pub fn describe(t: &TypeDecl) -> String {
             let unit = if f.unit.is_empty() { String::new() } else { format!(" [{}]", f.unit) };
             let need = match f.default {
                 None => "required".to_owned(),
+                Some("") => "optional".to_owned(),
                 Some(d) => format!("default {d}"),
             };
             let _ = writeln!(s, "    {:<w$}  {}{unit} ({need})", f.name, f.doc_text());
@@ -175,7 +176,13 @@ pub fn describe(t: &TypeDecl) -> String {
     let list = |v: &[&str]| if v.is_empty() { "none".to_owned() } else { v.join(", ") };
     let star = "(its own declaration)";
     let show = |v: &[&str]| if v == ["*"] { star.to_owned() } else { list(v) };
-    let _ = writeln!(s, "  power ports: {}", show(t.ports));
+    let ports = match t.ports {
+        ["0"] => "one (bond the element by its name)".to_owned(),
+        ["0", "1"] => "two: NAME.0 (the side the bond points into) and NAME.1".to_owned(),
+        ["*"] if t.name == "field" => "one per state, named after it (NAME.STATE)".to_owned(),
+        v => show(v),
+    };
+    let _ = writeln!(s, "  power ports: {ports}");
     let _ = writeln!(s, "  signal inputs: {}", show(t.inputs));
     let _ = writeln!(s, "  signal outputs: {}", show(t.outputs));
     let _ = writeln!(s, "  states: {}", show(t.states));

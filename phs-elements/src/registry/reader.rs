@@ -57,6 +57,12 @@ pub trait FieldReader {
     fn names(&self, key: &str) -> Result<Vec<String>, FieldError>;
     /// An inline table of expressions, in the order they are written.
     fn definitions(&self, key: &str) -> Result<Vec<Definition>, FieldError>;
+    /// A list of numbers (literals, parameters or expressions of parameters): `initial = [0.1,
+    /// "x0", 0]`; empty when the field is left out.
+    fn numbers(&self, key: &str) -> Result<Vec<f64>, FieldError>;
+    /// A matrix of numbers written by rows, `Q = [[1, 0], [0, "k"]]`; empty when the field is
+    /// left out. The rows may differ in length: the constructor checks the shape it needs.
+    fn matrix(&self, key: &str) -> Result<Vec<Vec<f64>>, FieldError>;
 }
 
 /// Why an element could not be built from its fields. The front end places each kind: at the

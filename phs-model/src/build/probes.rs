@@ -68,8 +68,8 @@ fn add(model: &Model, g: &mut BondGraph, column: &str, origin: Origin, span: &Sp
     let word = if effort { "effort" } else { "flow" };
     // a name that is a column already (a block's output, a part's signal, a direct PHS' state)
     let rest = port.map_or(word.to_owned(), |p| format!("{word}.{p}"));
-    let is_column = el.signal_outputs().contains(&rest)
-        || matches!(&el.kind, ElementKind::Direct(d) if d.states().contains(&rest));
+    let is_column =
+        el.signal_outputs().contains(&rest) || matches!(&el.kind, ElementKind::Direct(d) if d.states().contains(&rest));
     if is_column || matches!(el.kind, ElementKind::Block(_) | ElementKind::SignalPort(..)) {
         return match origin {
             Origin::Columns => Ok(()),

@@ -348,6 +348,39 @@ impl FieldReader for Reader<'_> {
         let defs = self.keep(self.f.definitions(key))?;
         Ok(defs.into_iter().map(|(name, text, span)| Definition { name, text, span }).collect())
     }
+
+    fn numbers(&self, key: &str) -> Result<Vec<f64>, FieldError> {
+        let bad = || {
+            self.f.model.diag(&self.f.span(key), format!("`{key}` of '{}' must be a list of numbers", self.f.el.name))
+        };
+        let v = match self.f.get(key) {
+            None => Ok(Vec::new()),
+            Some(Value::Array(a)) => a.iter().map(|v| self.f.number_of(key, v)).collect(),
+            Some(_) => Err(bad()),
+        };
+        self.keep(v)
+    }
+
+    fn matrix(&self, key: &str) -> Result<Vec<Vec<f64>>, FieldError> {
+        let bad = || {
+            self.f.model.diag(
+                &self.f.span(key),
+                format!("`{key}` of '{}' must be a matrix written by rows: [[…], […]]", self.f.el.name),
+            )
+        };
+        let m = match self.f.get(key) {
+            None => Ok(Vec::new()),
+            Some(Value::Array(rows)) => rows
+                .iter()
+                .map(|row| match row {
+                    Value::Array(c) => c.iter().map(|v| self.f.number_of(key, v)).collect(),
+                    _ => Err(bad()),
+                })
+                .collect(),
+            Some(_) => Err(bad()),
+        };
+        self.keep(m)
+    }
 }
 
 fn expr_diag(model: &Model, span: &std::ops::Range<usize>, text: &str, e: &ExprError) -> Diagnostic {

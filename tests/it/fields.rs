@@ -1,0 +1,189 @@
+//! Storages over several states (issue 26): fields whose energy couples every state, checked
+//! against references computed here independently: Hamilton's equations written out by hand
+//! and integrated by RK4 at a step 100× finer (the cart–pendulum, the double pendulum), and the
+//! closed-form solution of a linear ODE (the coupled coils). Every run balances per step to
+//! round-off of its energy scale; Newton's iteration counts are pinned.
+
+use std::path::PathBuf;
+
+use phs::model::Model;
+use phs::solvers::{Method, SimulationResult, assert_power_balance};
+
+fn run(file: &str, method: Method, dt: f64, t_end: f64) -> SimulationResult {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/models").join(file);
+    let m = Model::from_file(&path).unwrap_or_else(|d| panic!("{d}"));
+    let mut opts = m.simulation_options().unwrap();
+    (opts.method, opts.dt, opts.t_end) = (method, dt, t_end);
+    let sys = m.compile().unwrap_or_else(|d| panic!("{d}"));
+    phs::solvers::simulate(&sys, &sys.initial_state(), opts).unwrap_or_else(|f| panic!("{}", f.error))
+}
+
+fn col(r: &SimulationResult, name: &str) -> Vec<f64> {
+    r.trace.column(name).unwrap_or_else(|| panic!("no column {name}"))
+}
+
+/// RK4 from `x0` for `t_end` with `steps` steps of `f`; the states at the times `at` (each a
+/// whole number of steps).
+fn rk4<const N: usize>(
+    f: impl Fn(&[f64; N]) -> [f64; N],
+    x0: [f64; N],
+    t_end: f64,
+    steps: usize,
+    at: &[f64],
+) -> Vec<[f64; N]> {
+    let h = t_end / steps as f64;
+    let mut x = x0;
+    let mut out = Vec::new();
+    let add = |a: &[f64; N], b: &[f64; N], s: f64| std::array::from_fn::<f64, N, _>(|i| a[i] + s * b[i]);
+    let mut next = 0;
+    for k in 1..=steps {
+        let k1 = f(&x);
+        let k2 = f(&add(&x, &k1, h / 2.0));
+        let k3 = f(&add(&x, &k2, h / 2.0));
+        let k4 = f(&add(&x, &k3, h));
+        x = std::array::from_fn(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+        while next < at.len() && ((k as f64) * h - at[next]).abs() < 0.5 * h {
+            out.push(x);
+            next += 1;
+        }
+    }
+    out
+}
+
+/// The cart–pendulum's Hamilton equations, by hand: `ẋ = ∂H/∂p`, `ṗ = −∂H/∂q` for
+/// `H = N/(2D) + ½ k x² + m g l (1 − cos θ)`, `N = m l² p_x² − 2 m l cos θ p_x p_θ + (M+m) p_θ²`,
+/// `D = (M+m) m l² − (m l cos θ)²`.
+fn cart_pendulum(s: &[f64; 4]) -> [f64; 4] {
+    let (big_m, m, l, k, g) = (1.0, 0.5, 0.6, 10.0, 9.81);
+    let [x, th, px, pt] = *s;
+    let (c, sn) = (th.cos(), th.sin());
+    let d = (big_m + m) * m * l * l - (m * l * c).powi(2);
+    let n = m * l * l * px * px - 2.0 * m * l * c * px * pt + (big_m + m) * pt * pt;
+    let dn = 2.0 * m * l * sn * px * pt;
+    let dd = 2.0 * (m * l).powi(2) * c * sn;
+    let dt_dth = (dn * d - n * dd) / (2.0 * d * d);
+    [
+        (m * l * l * px - m * l * c * pt) / d,
+        (-m * l * c * px + (big_m + m) * pt) / d,
+        -k * x,
+        -(dt_dth + m * g * l * sn),
+    ]
+}
+
+/// The double pendulum's, with absolute angles: `T = N/(2D)`, `N = m₂ l₂² p₁² + (m₁+m₂) l₁² p₂²
+/// − 2 m₂ l₁ l₂ cos(θ₁−θ₂) p₁ p₂`, `D = m₂ l₁² l₂² (m₁ + m₂ sin²(θ₁−θ₂))`.
+fn double_pendulum(s: &[f64; 4]) -> [f64; 4] {
+    let (m1, m2, l1, l2, g) = (1.0, 2.0, 1.0, 0.5, 9.81);
+    let [t1, t2, p1, p2] = *s;
+    let (c, sn) = ((t1 - t2).cos(), (t1 - t2).sin());
+    let d = m2 * l1 * l1 * l2 * l2 * (m1 + m2 * sn * sn);
+    let n = m2 * l2 * l2 * p1 * p1 + (m1 + m2) * l1 * l1 * p2 * p2 - 2.0 * m2 * l1 * l2 * c * p1 * p2;
+    // ∂/∂θ₁ of N and D (∂/∂θ₂ is the negative of each)
+    let dn = 2.0 * m2 * l1 * l2 * sn * p1 * p2;
+    let dd = m2 * l1 * l1 * l2 * l2 * 2.0 * m2 * sn * c;
+    let dt = (dn * d - n * dd) / (2.0 * d * d);
+    [
+        (m2 * l2 * l2 * p1 - m2 * l1 * l2 * c * p2) / d,
+        ((m1 + m2) * l1 * l1 * p2 - m2 * l1 * l2 * c * p1) / d,
+        -(dt + (m1 + m2) * g * l1 * t1.sin()),
+        -(-dt + m2 * g * l2 * t2.sin()),
+    ]
+}
+
+fn at_times(r: &SimulationResult, names: [&str; 2], times: &[f64]) -> Vec<[f64; 2]> {
+    let t = col(r, "t");
+    let (a, b) = (col(r, names[0]), col(r, names[1]));
+    times
+        .iter()
+        .map(|&s| {
+            let k = t.iter().position(|&u| (u - s).abs() < 1e-9).unwrap_or_else(|| panic!("no row at t = {s}"));
+            [a[k], b[k]]
+        })
+        .collect()
+}
+
+#[test]
+fn the_cart_pendulum_follows_hamiltons_equations_and_keeps_its_energy() {
+    let times = [1.0, 5.0, 10.0];
+    let r = run("cart_pendulum.toml", Method::DiscreteGradient, 1e-3, 10.0);
+    assert_power_balance(&r, 1e-12);
+    let reference = rk4(cart_pendulum, [0.1, 1.0, 0.0, 0.0], 10.0, 100_000, &times);
+    let got = at_times(&r, ["body.x", "body.theta"], &times);
+    for ((t, g), e) in times.iter().zip(&got).zip(&reference) {
+        let err = (g[0] - e[0]).abs().max((g[1] - e[1]).abs());
+        // second order at dt = 1 ms: the error grows with the phase error, about 1e-3 at 10 s
+        assert!(err < 5e-3, "t = {t}: x, θ = {g:?}, reference {:?} (error {err:e})", &e[..2]);
+    }
+    let h = col(&r, "H");
+    let drift = h.iter().map(|v| (v - h[0]).abs()).fold(0.0, f64::max);
+    assert!(drift < 1e-11 * h[0], "energy drift {drift:e} J over 10 s of {} J", h[0]);
+    // Newton on the midpoint Hessian of the whole field (not the exact Jacobian of Gonzalez's
+    // discrete gradient): pinned, about three iterations a step
+    let per_step = r.stats.newton_iterations as f64 / r.stats.steps as f64;
+    assert!((2.0..=4.0).contains(&per_step), "{per_step} Newton iterations per step");
+    // the junctions' flows are the velocities ∂H/∂p
+    let (px, pt, th) = (col(&r, "body.p_x"), col(&r, "body.p_theta"), col(&r, "body.theta"));
+    let v = col(&r, "cart.flow");
+    for k in [0, 500, 10_000] {
+        let f = cart_pendulum(&[0.0, th[k], px[k], pt[k]]);
+        assert!((v[k] - f[0]).abs() < 1e-12, "cart speed at row {k}: {} vs {}", v[k], f[0]);
+    }
+}
+
+#[test]
+fn the_double_pendulum_agrees_with_a_fine_reference_over_two_seconds() {
+    let times = [0.5, 1.0, 2.0];
+    let reference = rk4(double_pendulum, [1.2, -0.4, 0.0, 0.0], 2.0, 200_000, &times);
+    let r = run("double_pendulum.toml", Method::DiscreteGradient, 1e-3, 2.0);
+    assert_power_balance(&r, 1e-12);
+    let got = at_times(&r, ["arm.theta1", "arm.theta2"], &times);
+    for ((t, g), e) in times.iter().zip(&got).zip(&reference) {
+        let err = (g[0] - e[0]).abs().max((g[1] - e[1]).abs());
+        assert!(err < 2e-2, "t = {t}: θ = {g:?}, reference {:?} (error {err:e})", &e[..2]);
+    }
+}
+
+/// The currents of two RL loops coupled by a mutual inductance, `L di/dt = v − R i` with
+/// `v = (1, 0)` V from 0 and `R = I` Ω: `i(t) = (I − exp(−L⁻¹ t)) v`, the matrix exponential by
+/// the eigen-decomposition of the symmetric `L⁻¹`.
+fn coil_currents(t: f64) -> [f64; 2] {
+    let (l1, l2, m): (f64, f64, f64) = (1e-3, 4e-3, 1.5e-3);
+    let det = l1 * l2 - m * m;
+    let a = [[l2 / det, -m / det], [-m / det, l1 / det]];
+    let (tr, dt) = (a[0][0] + a[1][1], a[0][0] * a[1][1] - a[0][1] * a[1][0]);
+    let disc = (tr * tr / 4.0 - dt).sqrt();
+    let lam = [tr / 2.0 + disc, tr / 2.0 - disc];
+    // eigenvectors of a symmetric 2×2: (a01, λ − a00), normalised
+    let vecs: Vec<[f64; 2]> = lam
+        .iter()
+        .map(|&l| {
+            let v = [a[0][1], l - a[0][0]];
+            let n = (v[0] * v[0] + v[1] * v[1]).sqrt();
+            [v[0] / n, v[1] / n]
+        })
+        .collect();
+    // (I − Σ e^{−λt} v vᵀ) e₁
+    let mut i = [1.0, 0.0];
+    for (l, v) in lam.iter().zip(&vecs) {
+        let e = (-l * t).exp();
+        i[0] -= e * v[0] * v[0];
+        i[1] -= e * v[1] * v[0];
+    }
+    i
+}
+
+#[test]
+fn coupled_coils_carry_the_currents_of_the_closed_form() {
+    let r = run("coupled_coils.toml", Method::DiscreteGradient, 1e-5, 0.02);
+    assert_power_balance(&r, 1e-12);
+    let (t, i1, i2) = (col(&r, "t"), col(&r, "i1.flow"), col(&r, "i2.flow"));
+    let mut worst = 0.0f64;
+    for k in (0..t.len()).step_by(50) {
+        let e = coil_currents(t[k]);
+        worst = worst.max((i1[k] - e[0]).abs()).max((i2[k] - e[1]).abs());
+    }
+    // second order at dt = 1e-5 s against time constants of 0.38 ms and 4.6 ms
+    assert!(worst < 1e-4, "max current error {worst:e} A");
+    // the mutual coupling pulls loop 2 the other way first
+    assert!(i2.iter().copied().fold(0.0, f64::min) < -0.1);
+}
