@@ -328,6 +328,29 @@ impl DirectPhsBuilder {
             let mvec = vec![mval; self.modulation.len()];
             check_structure(name, &self.j, &self.r, &self.initial, &mvec)?;
         }
+        // a state-dependent J must be skew, and R ⪰ 0, for every state: checked at states
+        // spread around the initial one (a run checks R again wherever it evaluates it)
+        if self.j.fill_len() + self.r.fill_len() > 0 {
+            let mut seed = 0x9E37_79B9_7F4A_7C15u64;
+            let mut x = self.initial.clone();
+            let mvec = vec![1.0; self.modulation.len()];
+            let states = &self.states;
+            for k in 0..SAMPLED_STATES {
+                for (i, xi) in x.iter_mut().enumerate() {
+                    // xorshift: reproducible, spread over [−1, 1]·10^(k mod 3) around x0
+                    seed ^= seed << 13;
+                    seed ^= seed >> 7;
+                    seed ^= seed << 17;
+                    let u = (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0;
+                    *xi = self.initial[i] + u * 10f64.powi((k % 3) as i32) * self.initial[i].abs().max(1.0);
+                }
+                let named = |x: &[f64]| {
+                    let v: Vec<String> = states.iter().zip(x).map(|(s, v)| format!("{s} = {v:e}")).collect();
+                    format!(" at {}", v.join(", "))
+                };
+                check_structure_at(name, &self.j, &self.r, &x, &mvec, named)?;
+            }
+        }
         Ok(DirectPhs {
             states: self.states,
             hamiltonian: self.hamiltonian,
@@ -343,6 +366,18 @@ impl DirectPhsBuilder {
 
 /// Checks `J = −Jᵀ`, `R = Rᵀ ⪰ 0` at one point (relative tolerance 1e-12).
 pub(crate) fn check_structure(name: &str, j: &Matrix, r: &Matrix, x: &[f64], m: &[f64]) -> Result<()> {
+    check_structure_at(name, j, r, x, m, |_| String::new())
+}
+
+/// [`check_structure`], naming the state in the error with `at` (empty for the initial state).
+fn check_structure_at(
+    name: &str,
+    j: &Matrix,
+    r: &Matrix,
+    x: &[f64],
+    m: &[f64],
+    at: impl Fn(&[f64]) -> String,
+) -> Result<()> {
     let n = j.shape().0;
     let jd = j.dense_at(x, m);
     let rd = r.dense_at(x, m);
@@ -352,11 +387,11 @@ pub(crate) fn check_structure(name: &str, j: &Matrix, r: &Matrix, x: &[f64], m: 
         for col in row..n {
             let d = jd[row + col * n] + jd[col + row * n];
             if d.abs() > 1e-12 * sj || !d.is_finite() {
-                return Err(PhsError::NotSkewSymmetric { element: name.into(), row, col, defect: d });
+                return Err(PhsError::NotSkewSymmetric { element: name.into(), row, col, defect: d, at: at(x) });
             }
             let d = rd[row + col * n] - rd[col + row * n];
             if d.abs() > 1e-12 * sr || !d.is_finite() {
-                return Err(PhsError::NotSymmetric { element: name.into(), row, col, defect: d });
+                return Err(PhsError::NotSymmetric { element: name.into(), row, col, defect: d, at: at(x) });
             }
         }
     }
@@ -367,11 +402,14 @@ pub(crate) fn check_structure(name: &str, j: &Matrix, r: &Matrix, x: &[f64], m: 
             .map_err(|_| PhsError::NonFinite { element: name.into(), what: "eigenvalues of R".into() })?;
         let min = ev.iter().cloned().fold(f64::INFINITY, f64::min);
         if min < -1e-12 * sr {
-            return Err(PhsError::NotPositiveSemidefinite { element: name.into(), eigenvalue: min });
+            return Err(PhsError::NotPositiveSemidefinite { element: name.into(), eigenvalue: min, at: at(x) });
         }
     }
     Ok(())
 }
+
+/// States at which a state-dependent `J` and `R` are checked when a direct PHS is built.
+const SAMPLED_STATES: usize = 24;
 
 /// `H(x) = ½ xᵀ Q x` with a constant symmetric `Q` (column-major).
 #[derive(Debug, Clone, PartialEq)]

@@ -158,7 +158,7 @@ pub enum PhsError {
         blocks: Vec<String>,
     },
     /// A user-supplied interconnection matrix that is not skew-symmetric.
-    #[error("element '{element}': J is not skew-symmetric, J[{row},{col}] + J[{col},{row}] = {defect:e}")]
+    #[error("element '{element}': J is not skew-symmetric, J[{row},{col}] + J[{col},{row}] = {defect:e}{at}")]
     NotSkewSymmetric {
         /// The element.
         element: String,
@@ -168,9 +168,11 @@ pub enum PhsError {
         col: usize,
         /// The defect `J[i,j] + J[j,i]`.
         defect: f64,
+        /// Where, for a state-dependent matrix (` at q = 1e0, p = 2e0`; empty at the initial state).
+        at: String,
     },
     /// A user-supplied dissipation matrix that is not symmetric.
-    #[error("element '{element}': R is not symmetric, R[{row},{col}] - R[{col},{row}] = {defect:e}")]
+    #[error("element '{element}': R is not symmetric, R[{row},{col}] - R[{col},{row}] = {defect:e}{at}")]
     NotSymmetric {
         /// The element.
         element: String,
@@ -180,14 +182,20 @@ pub enum PhsError {
         col: usize,
         /// The defect.
         defect: f64,
+        /// Where, for a state-dependent matrix (empty at the initial state).
+        at: String,
     },
     /// A dissipation matrix with a negative eigenvalue (it would create energy).
-    #[error("element '{element}': R is not positive semi-definite (eigenvalue {eigenvalue:e}); it would create energy")]
+    #[error(
+        "element '{element}': R is not positive semi-definite (eigenvalue {eigenvalue:e}{at}); it would create energy"
+    )]
     NotPositiveSemidefinite {
         /// The element.
         element: String,
         /// The most negative eigenvalue.
         eigenvalue: f64,
+        /// Where, for a state-dependent matrix (empty at the initial state).
+        at: String,
     },
     /// A resistive law that delivers power (e·f < 0) somewhere.
     #[error(

@@ -284,8 +284,12 @@ fn direct(cx: Ctx<'_>, eq: &mut Equations<'_>, p: &mut Parts, idx: usize) -> Res
     }
     p.energy.push(EnergyBlock::new(m.names[idx].clone(), off, nd, EnergyLaw::Vector(d.hamiltonian().clone())));
     let mut fills = Vec::new();
+    let mut dissipation = None;
     for (k, mat) in [d.interconnection(), d.dissipation(), d.input_matrix()].into_iter().enumerate() {
         if mat.fill_len() > 0 {
+            if k == 1 {
+                dissipation = Some(fills.len());
+            }
             fills.push((l.direct_fill(idx)[k], mat.clone()));
         }
     }
@@ -294,6 +298,7 @@ fn direct(cx: Ctx<'_>, eq: &mut Equations<'_>, p: &mut Parts, idx: usize) -> Res
         states: off..off + nd,
         signals: l.modulation_signals(idx).to_vec(),
         fills,
+        dissipation,
     });
     // the dissipators are the resistive elements, then every direct PHS
     p.book(owner, Member::EnergyBlock(p.energy.len() - 1));

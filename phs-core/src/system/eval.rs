@@ -30,6 +30,8 @@ pub struct Workspace {
     pub(crate) y: Vec<f64>,
     pub(super) block_in: Vec<f64>,
     mbuf: Vec<f64>,
+    /// Scratch of the check of a state-dependent `R` (`n × n` of the largest such direct PHS).
+    r_dense: Vec<f64>,
     loop_lu: DenseLu,
     loop_rhs: Vec<f64>,
     n: usize,
@@ -124,6 +126,15 @@ impl Phs {
             y: vec![0.0; ni],
             block_in: vec![0.0; max_in],
             mbuf: vec![0.0; max_m],
+            r_dense: vec![
+                0.0;
+                self.directs
+                    .iter()
+                    .filter(|d| d.dissipation.is_some())
+                    .map(|d| d.states.len().pow(2))
+                    .max()
+                    .unwrap_or(0)
+            ],
             loop_lu: DenseLu::new(nk),
             loop_rhs: vec![0.0; nk],
             n,
@@ -315,7 +326,7 @@ impl Phs {
             for (k, &s) in d.signals.iter().enumerate() {
                 ws.mbuf[k] = ws.atoms[s];
             }
-            for (base, mat) in &d.fills {
+            for (f, (base, mat)) in d.fills.iter().enumerate() {
                 if let crate::direct::Matrix::Function { pattern, fill, .. } = mat {
                     let vals = &mut ws.atoms[*base..*base + pattern.len()];
                     fill(&x[d.states.clone()], &ws.mbuf[..d.signals.len()], vals);
@@ -325,6 +336,10 @@ impl Phs {
                             element: d.element.to_string(),
                             what: format!("matrix entry ({i},{j})"),
                         });
+                    }
+                    if d.dissipation == Some(f) {
+                        super::psd::check_dissipation(&d.element, d.states.len(), pattern, vals, &mut ws.r_dense)
+                            .map_err(|e| super::psd::at_state(e, self, d, x))?;
                     }
                 }
             }

@@ -29,6 +29,7 @@ mod jacobian;
 mod layout;
 mod matrices;
 pub(crate) mod program;
+mod psd;
 mod sparse;
 mod switch;
 
@@ -238,6 +239,8 @@ pub(crate) struct DirectSlot {
     pub signals: Vec<usize>,
     /// (first atom, matrix) for each runtime-filled matrix.
     pub fills: Vec<(usize, Matrix)>,
+    /// Which of `fills` is `R` (state-dependent), checked ⪰ 0 wherever it is evaluated.
+    pub dissipation: Option<usize>,
 }
 
 /// A compiled port-Hamiltonian system. Create it with [`compile`](crate::compile) (from a

@@ -75,13 +75,27 @@ pub(crate) const MODEL: &[TypeDecl] = &[
     },
     TypeDecl {
         name: "phs",
-        summary: "a port-Hamiltonian system written directly: ẋ = (J − R) Q x + G u, y = Gᵀ Q x",
+        summary: "a port-Hamiltonian system written directly: ẋ = (J(x) − R(x)) ∇H(x) + G(x) u, y = Gᵀ ∇H",
         fields: &[
             req("states", "", "state names: states = [\"q\", \"p\"]"),
-            req("Q", "", "the energy matrix, H = xᵀQx/2 (symmetric, ⪰ 0)"),
-            req("J", "", "the skew interconnection matrix"),
-            opt("R", "", "zero", "the dissipation matrix (symmetric, ⪰ 0)"),
-            req("ports", "", "ports = [{ name, variable = \"effort\"|\"flow\", g = [column of G] }]"),
+            opt("Q", "", "", "a quadratic energy, H = xᵀQx/2 (symmetric, ⪰ 0)"),
+            opt("H", "J", "", "or the energy as an expression of the states and the parameters"),
+            req(
+                "J",
+                "",
+                "the skew interconnection matrix; entries may be expressions of the states (skew for every state)",
+            ),
+            opt(
+                "R",
+                "",
+                "zero",
+                "the dissipation matrix (symmetric, ⪰ 0 at every state; checked wherever a run evaluates it)",
+            ),
+            req(
+                "ports",
+                "",
+                "ports = [{ name, variable = \"effort\"|\"flow\", g = [column of G, numbers or expressions] }]",
+            ),
             opt("initial", "", "zeros", "initial state"),
         ],
         ports: &["*"],

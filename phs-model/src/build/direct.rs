@@ -1,7 +1,11 @@
-//! A PHS written directly in a model file (`type = "phs"`): states, the energy matrix `Q`, `J`,
-//! `R` and the ports as matrices and tables.
+//! A PHS written directly in a model file (`type = "phs"`): states, the energy (a matrix `Q`,
+//! or `H` as an expression of the states), `J`, `R` and the ports' columns of `G`, whose entries
+//! may be expressions of the states: `ẋ = (J(x) − R(x)) ∇H(x) + G(x) u`.
 
-use phs_core::Variable;
+use std::sync::Arc;
+
+use phs_core::{Matrix, Variable};
+use phs_elements::Expression;
 
 use super::reader::Fields;
 use crate::Value;
@@ -9,6 +13,57 @@ use crate::diag::Diagnostic;
 
 fn as_rows(m: &[Vec<f64>]) -> Vec<&[f64]> {
     m.iter().map(Vec::as_slice).collect()
+}
+
+/// An entry of `J`, `R` or a column of `G`: a number (or an expression of the parameters), or
+/// an expression of the states.
+#[derive(Clone)]
+enum Entry {
+    Number(f64),
+    State(Arc<Expression>),
+}
+
+/// A matrix of entries: constant when every entry is a number, else a function of the local
+/// state on the pattern of its nonzero entries, evaluated at the step's midpoint like any
+/// state-dependent structure.
+fn matrix_of(rows: usize, cols: usize, at: impl Fn(usize, usize) -> Entry) -> Matrix {
+    let mut entries = Vec::new();
+    let mut pattern = Vec::new();
+    let mut values = Vec::new();
+    let mut dynamic = false;
+    for i in 0..rows {
+        for j in 0..cols {
+            match at(i, j) {
+                Entry::Number(0.0) => {}
+                Entry::Number(v) => {
+                    entries.push((i, j, v));
+                    pattern.push((i, j));
+                    values.push(Entry::Number(v));
+                }
+                e @ Entry::State(_) => {
+                    dynamic = true;
+                    pattern.push((i, j));
+                    values.push(e);
+                }
+            }
+        }
+    }
+    if !dynamic {
+        return Matrix::Constant { rows, cols, entries };
+    }
+    Matrix::function(rows, cols, pattern, move |x, _m, out| {
+        for (o, e) in out.iter_mut().zip(&values) {
+            *o = match e {
+                Entry::Number(v) => *v,
+                Entry::State(e) => e.eval_values(x),
+            };
+        }
+    })
+}
+
+/// `m[i][j]` (a zero outside, which the shapes checked above never reach).
+fn cell(m: &[Vec<Entry>], i: usize, j: usize) -> Entry {
+    m.get(i).and_then(|r| r.get(j)).cloned().unwrap_or(Entry::Number(0.0))
 }
 
 impl Fields<'_> {
@@ -30,8 +85,56 @@ impl Fields<'_> {
             .collect()
     }
 
-    /// A PHS written directly: `states`, quadratic energy `Q`, `J`, optional `R`, `ports`
-    /// (tables `{ name, variable = "effort"|"flow", g = [...] }`), optional `initial`.
+    /// One entry: a number, a parameter or an expression of the parameters; or an expression
+    /// of the states (and the parameters).
+    fn entry(&self, key: &str, v: &Value, states: &[&str]) -> Result<Entry, Diagnostic> {
+        let Value::Text(text) = v else { return self.number_of(key, v).map(Entry::Number) };
+        let e = Expression::parse_multi(text, states, self.params).map_err(|e| {
+            self.model.diag(&self.span(key), format!("`{key}` of '{}': {e}", self.el.name)).help(format!(
+                "an entry is a number, a parameter, or an expression of the states ({}) and the parameters",
+                states.join(", ")
+            ))
+        })?;
+        if (0..states.len()).any(|k| e.uses_variable(k)) {
+            return Ok(Entry::State(Arc::new(e)));
+        }
+        let v = e.eval_values(&[]);
+        if v.is_finite() {
+            Ok(Entry::Number(v))
+        } else {
+            Err(self
+                .model
+                .diag(&self.span(key), format!("an entry of `{key}` of '{}' is {v} (not finite)", self.el.name)))
+        }
+    }
+
+    /// A matrix whose entries may be expressions of the states.
+    fn state_matrix(&self, key: &str, rows: usize, cols: usize, states: &[&str]) -> Result<Matrix, Diagnostic> {
+        let bad = || {
+            self.model.diag(
+                &self.span(key),
+                format!("`{key}` of '{}' must be a {rows}×{cols} matrix [[…], …] (one row per state)", self.el.name),
+            )
+        };
+        let Some(Value::Array(r)) = self.get(key) else { return Err(bad()) };
+        if r.len() != rows {
+            return Err(bad());
+        }
+        let mut cells = Vec::with_capacity(rows);
+        for row in r {
+            match row {
+                Value::Array(c) if c.len() == cols => {
+                    cells.push(c.iter().map(|v| self.entry(key, v, states)).collect::<Result<Vec<_>, _>>()?);
+                }
+                _ => return Err(bad()),
+            }
+        }
+        Ok(matrix_of(rows, cols, |i, j| cell(&cells, i, j)))
+    }
+
+    /// A PHS written directly: `states`, the energy (`Q`, or `H` an expression of the states),
+    /// `J`, optional `R`, `ports` (tables `{ name, variable = "effort"|"flow", g = [...] }`),
+    /// optional `initial`; entries of `J`, `R` and `g` may be expressions of the states.
     pub(crate) fn direct(&self) -> Result<phs_core::DirectPhs, Diagnostic> {
         let Some(Value::Array(st)) = self.get("states") else {
             return Err(self.model.diag(&self.span("states"), format!("'{}' needs states = [\"q\", …]", self.el.name)));
@@ -44,13 +147,40 @@ impl Fields<'_> {
             })
             .collect::<Result<_, _>>()?;
         let n = states.len();
-        let q = self.matrix("Q", n, n)?;
-        let j = self.matrix("J", n, n)?;
-        let r = if self.get("R").is_some() { self.matrix("R", n, n)? } else { vec![vec![0.0; n]; n] };
         let names: Vec<&str> = states.iter().map(String::as_str).collect();
-        let mut b = phs_core::DirectPhs::builder(&names, phs_core::QuadraticEnergy::from_rows(&as_rows(&q)))
-            .interconnection(phs_core::Matrix::from_rows(&as_rows(&j)))
-            .dissipation(phs_core::Matrix::from_rows(&as_rows(&r)));
+        let mut x0 = vec![0.0; n];
+        if let Some(Value::Array(v)) = self.get("initial") {
+            x0 = v.iter().map(|v| self.number_of("initial", v)).collect::<Result<_, _>>()?;
+        }
+        let builder = match (self.get("Q"), self.get("H")) {
+            (Some(_), Some(_)) => {
+                return Err(self.model.diag(&self.span("H"), format!("'{}': give Q or H, not both", self.el.name)));
+            }
+            (Some(_), None) => {
+                let q = self.matrix("Q", n, n)?;
+                phs_core::DirectPhs::builder(&names, phs_core::QuadraticEnergy::from_rows(&as_rows(&q)))
+            }
+            (None, Some(Value::Text(h))) => {
+                let e = phs_elements::expression::ExprHamiltonian::new(&names, h, self.params)
+                    .map_err(|e| self.model.diag(&self.span("H"), format!("`H` of '{}': {e}", self.el.name)))?;
+                let e = e.with_initial(&x0);
+                phs_core::DirectPhs::builder(&names, e)
+            }
+            (None, Some(_)) => {
+                return Err(self.model.diag(&self.span("H"), "H is an expression of the states: H = \"0.5*q^2 + …\""));
+            }
+            (None, None) => {
+                return Err(self.model.diag(
+                    &self.el.spans.name,
+                    format!("'{}' needs its energy: Q = [[…]] or H = \"…\"", self.el.name),
+                ));
+            }
+        };
+        let j = self.state_matrix("J", n, n, &names)?;
+        let r = if self.get("R").is_some() { self.state_matrix("R", n, n, &names)? } else { Matrix::zeros(n, n) };
+        let mut b = builder.interconnection(j).dissipation(r);
+        let mut g_cols: Vec<Vec<Entry>> = Vec::new();
+        let mut port_list: Vec<(String, Variable)> = Vec::new();
         let Some(Value::Array(ports)) = self.get("ports") else {
             return Err(self
                 .model
@@ -75,22 +205,23 @@ impl Fields<'_> {
                         .diag(&self.span("ports"), format!("port '{pname}' needs variable = \"effort\" or \"flow\"")));
                 }
             };
-            let g: Vec<f64> = match t.get("g") {
+            let g: Vec<Entry> = match t.get("g") {
                 Some(Value::Array(c)) if c.len() == n => {
-                    c.iter().map(|v| self.number_of("ports", v)).collect::<Result<_, _>>()?
+                    c.iter().map(|v| self.entry("ports", v, &names)).collect::<Result<_, _>>()?
                 }
                 _ => {
                     return Err(self
                         .model
-                        .diag(&self.span("ports"), format!("port '{pname}' needs g = [{n} numbers]")));
+                        .diag(&self.span("ports"), format!("port '{pname}' needs g = [{n} numbers or expressions]")));
                 }
             };
-            b = b.port(&pname, var, &g);
+            g_cols.push(g);
+            port_list.push((pname, var));
         }
-        if let Some(Value::Array(x0)) = self.get("initial") {
-            let x: Vec<f64> = x0.iter().map(|v| self.number_of("initial", v)).collect::<Result<_, _>>()?;
-            b = b.initial(&x);
-        }
+        let g = matrix_of(n, port_list.len(), |i, j| cell(&g_cols, j, i));
+        let ports: Vec<(&str, Variable)> = port_list.iter().map(|(p, v)| (p.as_str(), *v)).collect();
+        b = b.input_matrix(g, &ports);
+        b = b.initial(&x0);
         b.build(&self.el.name).map_err(|e| self.model.diag(&self.el.spans.name, e.to_string()))
     }
 }
