@@ -11,6 +11,7 @@ use super::{ElementDef, Model, Value};
 use phs_elements::registry::Build;
 
 mod bonds;
+mod configuration;
 mod direct;
 mod links;
 pub(crate) mod probes;
@@ -164,6 +165,7 @@ fn graph_in(
         debug_assert_eq!(id.index(), defs.len());
         defs.push(el);
     }
+    configuration::ratios(model, &mut g, &defs, params)?;
     bonds::bond_all(model, &mut g, &defs)?;
     links::link_all(model, &mut g, &defs)?;
     Ok(g)

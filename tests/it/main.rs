@@ -4,6 +4,7 @@
 
 mod book;
 mod book_exercises;
+mod configuration;
 mod fields;
 mod house;
 mod identity;

@@ -19,42 +19,7 @@ pub(super) fn link_all(model: &Model, g: &mut BondGraph, defs: &Defs<'_>) -> Res
     for l in &model.links {
         let from_text = if is_signal_port(g, &l.from) { format!("{}.value", l.from) } else { l.from.to_string() };
         let to_text = if is_signal_port(g, &l.to) { format!("{}.value", l.to) } else { l.to.to_string() };
-        let (src, q) = from_text.split_once('.').ok_or_else(|| {
-            model.diag(&l.from_span, format!("link source '{}' needs a quantity", l.from)).help(
-                "write \"element.state\", \"element.effort\", \"element.flow\" (\".k\" for port k) or \"block.output\"",
-            )
-        })?;
-        let (sid, sdef) = lookup(model, g, defs, src, &l.from_span)?;
-        let (quantity, port) = match q.split_once('.') {
-            Some((a, p)) => (a, Some(p)),
-            None => (q, None),
-        };
-        let port_idx = match port {
-            None => None,
-            Some(p) => {
-                Some(p.parse::<usize>().map_err(|_| model.diag(&l.from_span, format!("'{p}' is not a port number")))?)
-            }
-        };
-        let m = if g.element(sid).map(|e| !e.signal_outputs().is_empty()).unwrap_or(false) {
-            Measure::output(sid, q)
-        } else {
-            match (quantity, port_idx) {
-                ("state", None) => Measure::state(sid),
-                ("state", Some(k)) => Measure::state_k(sid, k),
-                ("effort", None) => Measure::effort(sid),
-                ("effort", Some(k)) => Measure::effort_at(sid, k),
-                ("flow", None) => Measure::flow(sid),
-                ("flow", Some(k)) => Measure::flow_at(sid, k),
-                (other, _) => {
-                    let d =
-                        model.diag(&l.from_span, format!("'{other}' is not a quantity of '{}' ({})", src, sdef.kind));
-                    return Err(match nearest(other, ["state", "effort", "flow"]) {
-                        Some(n) => d.help(format!("did you mean '{n}'? (state, effort, flow)")),
-                        None => d.help("quantities: state, effort, flow; blocks: their outputs"),
-                    });
-                }
-            }
-        };
+        let m = measure(model, g, defs, &from_text, &l.from, &l.from_span)?;
         let (dst, input) = to_text.split_once('.').ok_or_else(|| {
             model
                 .diag(&l.to_span, format!("link target '{}' needs an input", l.to))
@@ -70,4 +35,55 @@ pub(super) fn link_all(model: &Model, g: &mut BondGraph, defs: &Defs<'_>) -> Res
         })?;
     }
     Ok(())
+}
+
+/// The measured quantity `text` names (`elem.state`, `elem.effort.k`, `block.output`, a direct
+/// PHS's or a field's state by its name, `body.theta`), for a link or a configuration ratio;
+/// `shown` is what the user wrote (a part's signal port alone), `span` where.
+pub(super) fn measure(
+    model: &Model,
+    g: &BondGraph,
+    defs: &Defs<'_>,
+    text: &str,
+    shown: &str,
+    span: &crate::Span,
+) -> Result<Measure, Diagnostic> {
+    let (src, q) = text.split_once('.').ok_or_else(|| {
+        model.diag(span, format!("link source '{shown}' needs a quantity")).help(
+            "write \"element.state\", \"element.effort\", \"element.flow\" (\".k\" for port k) or \"block.output\"",
+        )
+    })?;
+    let (sid, sdef) = lookup(model, g, defs, src, span)?;
+    let (quantity, port) = match q.split_once('.') {
+        Some((a, p)) => (a, Some(p)),
+        None => (q, None),
+    };
+    if g.element(sid).map(|e| !e.signal_outputs().is_empty()).unwrap_or(false) {
+        return Ok(Measure::output(sid, q));
+    }
+    // a state of a direct PHS or a field by its name
+    if let Some(phs_core::ElementKind::Direct(d)) = g.element(sid).map(|e| &e.kind)
+        && let Some(k) = d.states().iter().position(|s| s == q)
+    {
+        return Ok(Measure::state_k(sid, k));
+    }
+    let port_idx = match port {
+        None => None,
+        Some(p) => Some(p.parse::<usize>().map_err(|_| model.diag(span, format!("'{p}' is not a port number")))?),
+    };
+    Ok(match (quantity, port_idx) {
+        ("state", None) => Measure::state(sid),
+        ("state", Some(k)) => Measure::state_k(sid, k),
+        ("effort", None) => Measure::effort(sid),
+        ("effort", Some(k)) => Measure::effort_at(sid, k),
+        ("flow", None) => Measure::flow(sid),
+        ("flow", Some(k)) => Measure::flow_at(sid, k),
+        (other, _) => {
+            let d = model.diag(span, format!("'{other}' is not a quantity of '{}' ({})", src, sdef.kind));
+            return Err(match nearest(other, ["state", "effort", "flow"]) {
+                Some(n) => d.help(format!("did you mean '{n}'? (state, effort, flow)")),
+                None => d.help("quantities: state, effort, flow; blocks: their outputs"),
+            });
+        }
+    })
 }
