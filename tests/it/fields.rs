@@ -187,3 +187,62 @@ fn coupled_coils_carry_the_currents_of_the_closed_form() {
     // the mutual coupling pulls loop 2 the other way first
     assert!(i2.iter().copied().fold(0.0, f64::min) < -0.1);
 }
+
+/// The release-only table of the fields chapter: each method's error against the RK4
+/// reference and its energy drift, on the double pendulum and the cart–pendulum.
+const FIELDS_TABLE: &str = "book/src/measured/fields.md";
+
+#[test]
+#[ignore = "10⁵ steps per run and RK4 at 10 µs: run in release (`cargo test --release -- --ignored`)"]
+fn the_methods_on_fields_error_and_drift_table() {
+    let drift = |r: &SimulationResult| {
+        let h = col(r, "H");
+        h.iter().map(|v| (v - h[0]).abs()).fold(0.0, f64::max) / h[0]
+    };
+    let mut table = String::from(
+        "| model | method | dt | max angle error at the compared times (rad) | max relative energy drift over the long run |\n|---|---|---:|---:|---:|\n",
+    );
+    // (file, the two compared columns, compared until, the long run, the compared times)
+    type Case<'a> = (&'a str, [&'a str; 2], f64, f64, &'a [f64]);
+    let cases: [Case<'_>; 2] = [
+        ("double_pendulum.toml", ["arm.theta1", "arm.theta2"], 2.0, 100.0, &[0.5, 1.0, 2.0]),
+        ("cart_pendulum.toml", ["body.x", "body.theta"], 10.0, 100.0, &[1.0, 5.0, 10.0]),
+    ];
+    for (file, names, t_cmp, t_long, times) in cases {
+        let f: fn(&[f64; 4]) -> [f64; 4] = if file.starts_with("double") { double_pendulum } else { cart_pendulum };
+        let x0 = if file.starts_with("double") { [1.2, -0.4, 0.0, 0.0] } else { [0.1, 1.0, 0.0, 0.0] };
+        let reference = rk4(f, x0, t_cmp, (t_cmp * 1e5) as usize, times);
+        for (method, dt) in [
+            (Method::DiscreteGradient, 1e-3),
+            (Method::DiscreteGradient, 1e-4),
+            (Method::DiscreteGradient4, 1e-3),
+            (Method::DiscreteGradient4, 1e-4),
+            (Method::Midpoint, 1e-3),
+            (Method::Gauss2, 1e-3),
+        ] {
+            let r = run(file, method, dt, t_cmp);
+            let got = at_times(&r, names, times);
+            let err = got
+                .iter()
+                .zip(&reference)
+                .map(|(g, e)| (g[0] - e[0]).abs().max((g[1] - e[1]).abs()))
+                .fold(0.0, f64::max);
+            let long = if dt >= 1e-3 {
+                format!("{:.1e} ({t_long} s)", drift(&run(file, method, dt, t_long)))
+            } else {
+                "–".into()
+            };
+            table.push_str(&format!("| `{file}` | `{method}` | {dt:e} | {err:.2e} | {long} |\n"));
+            if matches!(method, Method::DiscreteGradient | Method::DiscreteGradient4) {
+                assert_power_balance(&r, 1e-12);
+            }
+        }
+    }
+    eprintln!("{table}");
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(FIELDS_TABLE);
+    if std::env::var_os("PHS_BLESS").is_some() {
+        std::fs::write(&path, &table).unwrap();
+    }
+    let committed = std::fs::read_to_string(&path).expect("the table (run with PHS_BLESS=1 to write it)");
+    assert_eq!(committed, table, "{FIELDS_TABLE} is out of date: rerun with PHS_BLESS=1");
+}

@@ -243,6 +243,11 @@ impl Stepper {
         // the order of the last residual times the increment, so a coupled step goes on to a
         // hundredth of it (in practice: one more iteration, round-off balance)
         let coupled = self.newton.as_ref().is_some_and(|m| !m.coupling.states.is_empty());
+        // so does a non-quadratic energy of several states (a field): its Newton matrix holds
+        // the Hessian at the midpoint, not the slope of Gonzalez's discrete gradient, and the
+        // rate is about 1e-3; at the tolerance itself the double pendulum drifted 1.9e-10 of its
+        // energy over 10⁵ steps, at a hundredth of it 7.6e-13 (2.9 iterations a step, from 2.2)
+        let coupled = coupled || self.vector_energy;
         // a nonlinear step refreshes the matrix at its first iteration, so that Newton
         // converges quadratically and its last residual is far below the tolerance (keeping
         // the last step's matrix saves factorizations but leaves the residual near the

@@ -110,6 +110,9 @@ pub(crate) struct Stepper {
     pub ws: Workspace,
     newton: Option<NewtonMatrix>,
     lti: bool,
+    /// Some energy block of several states is not quadratic (a field), so Newton's rate is
+    /// linear: the discrete gradient solves to a hundredth of the tolerance.
+    vector_energy: bool,
     /// Some block measures a co-energy ([`Phs::measures_co_energy`]).
     measures_co_energy: bool,
     /// `B = ∂ẋ/∂u` of a linear system as (row, column, value).
@@ -221,6 +224,11 @@ impl Stepper {
             ws: sys.workspace(),
             newton,
             lti,
+            vector_energy: sys
+                .energy_layout()
+                .vector
+                .iter()
+                .any(|&b| sys.energy_blocks()[b as usize].quadratic.is_none() && !matches!(&sys.energy_blocks()[b as usize].law, phs_core::EnergyLaw::Vector(h) if h.quadratic().is_some())),
             measures_co_energy: sys.measures_co_energy(),
             input_flow: if lti && method.is_implicit() {
                 sys.input_flow_matrix().map(|b| b.triplets()).unwrap_or_default()

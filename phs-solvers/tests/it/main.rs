@@ -2,4 +2,5 @@
 
 mod conformance;
 mod errors;
+mod random_fields;
 mod trace_columns;
