@@ -5,7 +5,8 @@ the cost per element of building, compiling and reading a model file. Ratios com
 of each bench. Each entry is criterion's median: this virtual machine has interruptions that
 pull a mean of ten samples far off, and the median of the same samples stays put.
 
-    cargo bench --bench steps && cargo bench --bench compile && python3 .ci/bench_tables.py
+    cargo bench --bench steps && cargo bench --bench compile && cargo bench --bench fields
+    python3 .ci/bench_tables.py
 """
 import json
 import pathlib
@@ -44,6 +45,22 @@ def steps():
     return "\n".join(rows) + "\n"
 
 
+def fields():
+    rows = ["| double pendulum step | time | against the hand-written step |", "|---|---:|---:|"]
+    base = median_ns("field_steps", "hand_written")
+    if base is None:
+        return ""
+    for name, label in (
+        ("hand_written", "written by hand in Rust (Gonzalez + Newton, 4×4 elimination)"),
+        ("rust_field", "a `Field` whose energy is Rust code"),
+        ("model_file", "the model file, `H` an expression"),
+    ):
+        t = median_ns("field_steps", name)
+        if t is not None:
+            rows.append(f"| {label} | {fmt(t)} | {t / base:.2f}× |")
+    return "\n".join(rows) + "\n"
+
+
 def compile_costs():
     rows = [
         "| shape | N | elements | graph building | per element | one `add` each, per element "
@@ -72,7 +89,7 @@ def compile_costs():
 def main():
     out.mkdir(parents=True, exist_ok=True)
     wrote = []
-    for name, text in (("steps.md", steps()), ("compile.md", compile_costs())):
+    for name, text in (("steps.md", steps()), ("compile.md", compile_costs()), ("fields_steps.md", fields())):
         if text.count("\n") > 2:
             (out / name).write_text(text)
             wrote.append(name)

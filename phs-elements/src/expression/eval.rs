@@ -80,8 +80,10 @@ pub(super) fn dual(nodes: &[Node], x: f64) -> Dual2 {
 }
 
 /// Value and derivatives of `nodes` at `x` (one value per variable) along the direction
-/// `e_a + e_b` (`b = None`: along `e_a`): `d` is `∂_a f (+ ∂_b f)`, `dd` the second derivative
+/// `e_a + e_b` (`b = None`: along `e_a`), by full evaluations: the reference the tape is
+/// tested against: `d` is `∂_a f (+ ∂_b f)`, `dd` the second derivative
 /// along it, `∂_aa f (+ 2 ∂_ab f + ∂_bb f)`. A missing value reads as NaN.
+#[cfg(test)]
 pub(super) fn dual_along(nodes: &[Node], x: &[f64], a: usize, b: Option<usize>) -> Dual2 {
     directional(nodes, |k| Dual2 {
         v: x.get(k).copied().unwrap_or(f64::NAN),
@@ -168,4 +170,121 @@ fn directional(nodes: &[Node], var: impl Fn(usize) -> Dual2) -> Dual2 {
         buf[i] = r;
     }
     buf[nodes.len() - 1]
+}
+
+/// Every node's value at a point and its local slopes, computed in one pass (every
+/// transcendental call happens here), so that each directional derivative pass over it is
+/// arithmetic only: the gradient and the Hessian of an energy of n states take one such pass
+/// and n(n + 1)/2 cheap ones instead of as many full evaluations.
+pub(super) struct Tape {
+    v: [f64; MAX_OPERATIONS],
+    /// `g'(a)` of a one-argument operation (a power, a function) at its operand; `ln a` for `a^b`
+    c1: [f64; MAX_OPERATIONS],
+    /// `g''(a)`
+    c2: [f64; MAX_OPERATIONS],
+    /// `(d, dd)` of the last directional pass
+    buf: [(f64, f64); MAX_OPERATIONS],
+}
+
+impl Tape {
+    pub(super) fn new() -> Self {
+        Self {
+            v: [0.0; MAX_OPERATIONS],
+            c1: [0.0; MAX_OPERATIONS],
+            c2: [0.0; MAX_OPERATIONS],
+            buf: [(0.0, 0.0); MAX_OPERATIONS],
+        }
+    }
+
+    /// Records `nodes` at `x` (a missing value reads as NaN); returns the value.
+    pub(super) fn record(&mut self, nodes: &[Node], x: &[f64]) -> f64 {
+        debug_assert!(!nodes.is_empty() && nodes.len() <= MAX_OPERATIONS);
+        for (i, n) in nodes.iter().enumerate() {
+            let v = &self.v;
+            let (value, c1, c2) = match *n {
+                Node::Call(f, a) => f.eval(v[a]),
+                Node::PowInt(a, k) => {
+                    let (av, kf) = (v[a], f64::from(k));
+                    let g1 = if k == 0 { 0.0 } else { kf * av.powi(k - 1) };
+                    let g2 = if k == 0 || k == 1 { 0.0 } else { kf * (kf - 1.0) * av.powi(k - 2) };
+                    (av.powi(k), g1, g2)
+                }
+                Node::PowConst(a, c) => {
+                    let av = v[a];
+                    (av.powf(c), c * av.powf(c - 1.0), c * (c - 1.0) * av.powf(c - 2.0))
+                }
+                Node::Pow(a, b) => (v[a].powf(v[b]), v[a].ln(), 0.0),
+                other => (apply(other, |k| v[k], |k| x.get(k).copied().unwrap_or(f64::NAN)), 0.0, 0.0),
+            };
+            (self.v[i], self.c1[i], self.c2[i]) = (value, c1, c2);
+        }
+        self.v[nodes.len() - 1]
+    }
+
+    /// The first and second derivative of the recorded expression along `e_a` (`+ e_b`).
+    pub(super) fn along(&mut self, nodes: &[Node], a_var: usize, b_var: Option<usize>) -> (f64, f64) {
+        let (v, c1, c2) = (&self.v, &self.c1, &self.c2);
+        let buf = &mut self.buf;
+        for (i, n) in nodes.iter().enumerate() {
+            let r = match *n {
+                Node::Const(_) => (0.0, 0.0),
+                Node::Var(k) => (f64::from(u8::from(k == a_var)) + f64::from(u8::from(Some(k) == b_var)), 0.0),
+                Node::Add(a, b) => (buf[a].0 + buf[b].0, buf[a].1 + buf[b].1),
+                Node::Sub(a, b) => (buf[a].0 - buf[b].0, buf[a].1 - buf[b].1),
+                Node::Neg(a) => (-buf[a].0, -buf[a].1),
+                Node::Mul(a, b) => {
+                    let ((da, dda), (db, ddb)) = (buf[a], buf[b]);
+                    (da * v[b] + v[a] * db, dda * v[b] + 2.0 * da * db + v[a] * ddb)
+                }
+                Node::Div(a, b) => {
+                    let ((da, dda), (db, ddb), vb) = (buf[a], buf[b], v[b]);
+                    let (iv, id, idd) = (1.0 / vb, -db / (vb * vb), (2.0 * db * db - vb * ddb) / (vb * vb * vb));
+                    (da * iv + v[a] * id, dda * iv + 2.0 * da * id + v[a] * idd)
+                }
+                Node::PowInt(a, _) | Node::PowConst(a, _) | Node::Call(_, a) => {
+                    let (da, dda) = buf[a];
+                    (c1[i] * da, c2[i] * da * da + c1[i] * dda)
+                }
+                Node::Pow(a, b) => {
+                    // a^b = exp(b ln a)
+                    let ((da, dda), (db, ddb), va) = (buf[a], buf[b], v[a]);
+                    let (ld, ldd) = (da / va, dda / va - da * da / (va * va));
+                    let (wd, wdd) = (db * c1[i] + v[b] * ld, ddb * c1[i] + 2.0 * db * ld + v[b] * ldd);
+                    (v[i] * wd, v[i] * (wdd + wd * wd))
+                }
+                Node::Atan2(y, x) => {
+                    let ((yd, ydd), (xd, xdd), (yv, xv)) = (buf[y], buf[x], (v[y], v[x]));
+                    let r = xv * xv + yv * yv;
+                    let u = xv * yd - yv * xd;
+                    let du = xv * ydd - yv * xdd;
+                    let dr = 2.0 * (xv * xd + yv * yd);
+                    (u / r, (du * r - u * dr) / (r * r))
+                }
+                Node::Cmp(..) | Node::And(..) | Node::Or(..) | Node::Not(_) => (0.0, 0.0),
+                Node::If(c, a, b) => {
+                    if truth(v[c]) {
+                        buf[a]
+                    } else {
+                        buf[b]
+                    }
+                }
+                Node::Min(a, b) => {
+                    if min_takes_first(v[a], v[b]) {
+                        buf[a]
+                    } else {
+                        buf[b]
+                    }
+                }
+                Node::Max(a, b) => {
+                    if max_takes_first(v[a], v[b]) {
+                        buf[a]
+                    } else {
+                        buf[b]
+                    }
+                }
+            };
+            buf[i] = r;
+        }
+        buf[nodes.len() - 1]
+    }
 }

@@ -268,35 +268,35 @@ impl Expression {
 
     /// The value at `x` (one value per variable) and the gradient into `grad` (one entry per
     /// variable; a shorter `grad` gets the first entries), exact to round-off (forward-mode
-    /// automatic differentiation, one pass per variable), without allocating.
+    /// automatic differentiation: one pass for the values, one arithmetic pass per variable),
+    /// without allocating.
     pub fn eval_gradient(&self, x: &[f64], grad: &mut [f64]) -> f64 {
-        let n = self.variables.len();
-        if n == 0 {
-            return eval::values(&self.nodes, x);
+        let mut tape = eval::Tape::new();
+        let value = tape.record(&self.nodes, x);
+        for (a, g) in grad.iter_mut().enumerate().take(self.variables.len()) {
+            *g = tape.along(&self.nodes, a, None).0;
         }
-        let mut value = f64::NAN;
-        for (a, g) in grad.iter_mut().enumerate().take(n) {
-            let r = eval::dual_along(&self.nodes, x, a, None);
-            (value, *g) = (r.v, r.d);
-        }
-        if grad.is_empty() { eval::values(&self.nodes, x) } else { value }
+        value
     }
 
     /// The Hessian at `x` into `hess` (column-major `n × n`, `n` the number of variables),
     /// without allocating: the diagonal from one pass per variable, each mixed derivative from
-    /// the second derivative along `e_a + e_b` (`∂_ab = (f''(e_a + e_b) − ∂_aa − ∂_bb)/2`).
+    /// the second derivative along `e_a + e_b` (`∂_ab = (f''(e_a + e_b) − ∂_aa − ∂_bb)/2`), all
+    /// over one recorded evaluation.
     pub fn eval_hessian(&self, x: &[f64], hess: &mut [f64]) {
         let n = self.variables.len();
         if hess.len() < n * n {
             hess.fill(f64::NAN);
             return;
         }
+        let mut tape = eval::Tape::new();
+        tape.record(&self.nodes, x);
         for a in 0..n {
-            hess[a + a * n] = eval::dual_along(&self.nodes, x, a, None).dd;
+            hess[a + a * n] = tape.along(&self.nodes, a, None).1;
         }
         for a in 0..n {
             for b in a + 1..n {
-                let along = eval::dual_along(&self.nodes, x, a, Some(b)).dd;
+                let along = tape.along(&self.nodes, a, Some(b)).1;
                 let h = 0.5 * (along - hess[a + a * n] - hess[b + b * n]);
                 hess[a + b * n] = h;
                 hess[b + a * n] = h;

@@ -441,3 +441,43 @@ fn the_energy_tank_law_is_one_block() {
     // both limits were exercised
     assert!(energy_limited > 200 && energy_limited < 1800 && power_limited > 50, "{energy_limited} {power_limited}");
 }
+
+/// The tape (one recorded evaluation, arithmetic passes over it) gives the gradient and the
+/// Hessian that full directional evaluations give, through every kind of operation.
+#[test]
+fn the_tape_derivatives_are_those_of_full_evaluations() {
+    let sources = [
+        "(m*l^2*px^2 - 2*m*l*cos(th)*px*pt + (M+m)*pt^2) / (2*(M+m)*m*l^2 - 2*(m*l*cos(th))^2)",
+        "sin(th)*exp(px) + ln(2 + pt^2)*sqrt(3 + th^2) - atan2(px, 1 + pt^2)",
+        "(1.5 + px^2)^(0.5 + th^2) + tanh(pt)*cosh(th) + abs(px - 2)^1.5",
+        "if(th > 0.2, th^3, -th) + min(px, pt)*max(px, 2*pt) + atan(px*pt)/(1 + th^2)",
+    ];
+    let mut p = BTreeMap::new();
+    for (k, v) in [("M", 1.0), ("m", 0.5), ("l", 0.6)] {
+        p.insert(k.to_owned(), v);
+    }
+    for src in sources {
+        let e = Expression::parse_multi(src, &["th", "px", "pt"], &p).unwrap();
+        for x in [[0.7, 0.3, -0.2], [-0.4, 1.1, 0.9], [0.25, -0.6, 0.05]] {
+            let mut g = [0.0; 3];
+            let mut h = [0.0; 9];
+            let v = e.eval_gradient(&x, &mut g);
+            e.eval_hessian(&x, &mut h);
+            assert_eq!(v, e.eval_values(&x), "{src}: the value");
+            for a in 0..3 {
+                let full = eval::dual_along(&e.nodes, &x, a, None);
+                assert!((g[a] - full.d).abs() <= 1e-14 * full.d.abs().max(1.0), "{src} ∂{a}: {} vs {}", g[a], full.d);
+                assert!((h[a + 3 * a] - full.dd).abs() <= 1e-13 * full.dd.abs().max(1.0), "{src} ∂{a}{a}");
+                for b in a + 1..3 {
+                    let mixed = eval::dual_along(&e.nodes, &x, a, Some(b)).dd;
+                    let want = 0.5 * (mixed - full.dd - eval::dual_along(&e.nodes, &x, b, None).dd);
+                    assert!(
+                        (h[a + 3 * b] - want).abs() <= 1e-12 * want.abs().max(1.0),
+                        "{src} ∂{a}{b}: {} vs {want}",
+                        h[a + 3 * b]
+                    );
+                }
+            }
+        }
+    }
+}

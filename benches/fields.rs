@@ -1,0 +1,265 @@
+//! Steps per second of the discrete gradient on a field: the double pendulum
+//! (`examples/models/double_pendulum.toml`, `H = ½ pᵀ M(θ)⁻¹ p + V(θ)`, non-separable), against
+//! the same step written by hand in Rust, measured in the same run:
+//!
+//! - `model_file`: the model file, its `H` an expression (gradient and Hessian by automatic
+//!   differentiation);
+//! - `rust_field`: a `Field` whose energy is Rust code (closed-form energy and gradient, the
+//!   Hessian by central differences of the gradient);
+//! - `hand_written`: Gonzalez's discrete gradient and Newton on `I − h/2 J ∇²H(x̄)` (the same
+//!   Hessian), a 4×4 elimination per iteration, stopping at the library's tolerance.
+//!
+//! Each is checked against the others first. Run: `cargo bench --bench fields`.
+// criterion's group macros define undocumented public functions
+#![allow(missing_docs)]
+
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use phs::core::{BondGraph, Hamiltonian, StorageKind, compile};
+use phs::elements::field::Field;
+use phs::model::Model;
+use phs::solvers::{Method, Simulation, SimulationOptions};
+
+const DT: f64 = 1e-3;
+const X0: [f64; 4] = [1.2, -0.4, 0.0, 0.0];
+/// The relative residual the library's discrete gradient stops at on a field (a hundredth of
+/// its default tolerance).
+const TOL: f64 = 1e-14;
+const G: f64 = 9.81;
+const M1: f64 = 1.0;
+const M2: f64 = 2.0;
+const L1: f64 = 1.0;
+const L2: f64 = 0.5;
+
+/// `H` and `∇H` of the double pendulum, absolute angles, in closed form.
+fn energy(x: &[f64]) -> f64 {
+    let [t1, t2, p1, p2] = [x[0], x[1], x[2], x[3]];
+    let (c, s) = ((t1 - t2).cos(), (t1 - t2).sin());
+    let n = M2 * L2 * L2 * p1 * p1 + (M1 + M2) * L1 * L1 * p2 * p2 - 2.0 * M2 * L1 * L2 * c * p1 * p2;
+    let d = 2.0 * M2 * L1 * L1 * L2 * L2 * (M1 + M2 * s * s);
+    n / d + (M1 + M2) * G * L1 * (1.0 - t1.cos()) + M2 * G * L2 * (1.0 - t2.cos())
+}
+
+fn gradient(x: &[f64], out: &mut [f64]) {
+    let [t1, t2, p1, p2] = [x[0], x[1], x[2], x[3]];
+    let (c, s) = ((t1 - t2).cos(), (t1 - t2).sin());
+    let d = M2 * L1 * L1 * L2 * L2 * (M1 + M2 * s * s);
+    let n = M2 * L2 * L2 * p1 * p1 + (M1 + M2) * L1 * L1 * p2 * p2 - 2.0 * M2 * L1 * L2 * c * p1 * p2;
+    let dn = 2.0 * M2 * L1 * L2 * s * p1 * p2;
+    let dd = M2 * L1 * L1 * L2 * L2 * 2.0 * M2 * s * c;
+    let dt = (dn * d - n * dd) / (2.0 * d * d);
+    out[0] = dt + (M1 + M2) * G * L1 * t1.sin();
+    out[1] = -dt + M2 * G * L2 * t2.sin();
+    out[2] = (M2 * L2 * L2 * p1 - M2 * L1 * L2 * c * p2) / d;
+    out[3] = ((M1 + M2) * L1 * L1 * p2 - M2 * L1 * L2 * c * p1) / d;
+}
+
+/// `∇²H` by central differences of the closed-form gradient (column-major 4×4).
+fn hessian(x: &[f64], out: &mut [f64]) {
+    let (mut a, mut b, mut ga, mut gb) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
+    for j in 0..4 {
+        let d = 1e-6 * x[j].abs().max(1.0);
+        a.copy_from_slice(&x[..4]);
+        b.copy_from_slice(&x[..4]);
+        a[j] += d;
+        b[j] -= d;
+        gradient(&a, &mut ga);
+        gradient(&b, &mut gb);
+        for i in 0..4 {
+            out[i + 4 * j] = (ga[i] - gb[i]) / (2.0 * d);
+        }
+    }
+    // exactly symmetric
+    for i in 0..4 {
+        for j in 0..i {
+            let m = 0.5 * (out[i + 4 * j] + out[j + 4 * i]);
+            out[i + 4 * j] = m;
+            out[j + 4 * i] = m;
+        }
+    }
+}
+
+#[derive(Debug)]
+struct DoublePendulum;
+
+impl Hamiltonian for DoublePendulum {
+    fn dim(&self) -> usize {
+        4
+    }
+    fn energy(&self, x: &[f64]) -> f64 {
+        energy(x)
+    }
+    fn gradient(&self, x: &[f64], out: &mut [f64]) {
+        gradient(x, out);
+    }
+    fn hessian(&self, x: &[f64], out: &mut [f64]) {
+        hessian(x, out);
+    }
+}
+
+fn rust_field() -> BondGraph {
+    let mut g = BondGraph::new();
+    let (c, i) = (StorageKind::C, StorageKind::I);
+    let arm = Field::new(&["theta1", "theta2", "p1", "p2"], &[c, c, i, i], DoublePendulum)
+        .with_initial(&X0)
+        .add_to(&mut g, "arm")
+        .unwrap();
+    for (k, name) in ["joint1", "joint2"].iter().enumerate() {
+        let j = g.add(name, phs::core::Element::junction(phs::core::JunctionKind::One)).unwrap();
+        g.bond(j, arm.port(k)).unwrap();
+        g.bond(j, arm.port(k + 2)).unwrap();
+    }
+    g
+}
+
+/// Gonzalez's discrete gradient step for `ẋ = J ∇H`, `J = [[0, I], [−I, 0]]`, by Newton on
+/// `I − h/2 J ∇²H(x̄)` refreshed at every iteration, as the library does.
+struct HandWritten {
+    z: [f64; 4],
+    g: [f64; 4],
+    hess: [f64; 16],
+}
+
+impl HandWritten {
+    fn discrete_gradient(&mut self, x: &[f64; 4], x1: &[f64; 4], h_x: f64) {
+        let xbar: [f64; 4] = std::array::from_fn(|i| 0.5 * (x[i] + x1[i]));
+        gradient(&xbar, &mut self.g);
+        let d: [f64; 4] = std::array::from_fn(|i| x1[i] - x[i]);
+        let dd: f64 = d.iter().map(|v| v * v).sum();
+        let scale = x.iter().chain(x1).fold(1.0f64, |m, v| m.max(v.abs()));
+        if dd.sqrt() > 6.055454452393343e-6 * scale {
+            let dot: f64 = self.g.iter().zip(&d).map(|(a, b)| a * b).sum();
+            let c = (energy(x1) - h_x - dot) / dd;
+            for i in 0..4 {
+                self.z[i] = self.g[i] + c * d[i];
+            }
+        } else {
+            self.z = self.g;
+        }
+    }
+
+    fn step(&mut self, x: &mut [f64; 4]) {
+        let h_x = energy(x);
+        let mut x1 = *x;
+        loop {
+            self.discrete_gradient(x, &x1, h_x);
+            let f = [self.z[2], self.z[3], -self.z[0], -self.z[1]];
+            let r: [f64; 4] = std::array::from_fn(|i| x1[i] - x[i] - DT * f[i]);
+            let norm = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let scale = x.iter().chain(&x1).fold(0.0f64, |m, v| m.max(v.abs()));
+            if norm <= TOL * scale {
+                // the increment from the converged discrete gradient, as the library books it
+                for i in 0..4 {
+                    x[i] += DT * f[i];
+                }
+                return;
+            }
+            // M = I − h/2 J ∇²H(x̄)
+            let xbar: [f64; 4] = std::array::from_fn(|i| 0.5 * (x[i] + x1[i]));
+            hessian(&xbar, &mut self.hess);
+            let mut m = [[0.0f64; 5]; 4];
+            for i in 0..4 {
+                for j in 0..4 {
+                    // (J ∇²H)_ij: rows 0,1 take rows 2,3 of ∇²H; rows 2,3 minus rows 0,1
+                    let jh = if i < 2 { self.hess[(i + 2) + 4 * j] } else { -self.hess[(i - 2) + 4 * j] };
+                    m[i][j] = f64::from(u8::from(i == j)) - 0.5 * DT * jh;
+                }
+                m[i][4] = r[i];
+            }
+            // Gaussian elimination with partial pivoting
+            for k in 0..4 {
+                let p = (k..4).max_by(|&a, &b| m[a][k].abs().total_cmp(&m[b][k].abs())).unwrap_or(k);
+                m.swap(k, p);
+                for i in k + 1..4 {
+                    let l = m[i][k] / m[k][k];
+                    for j in k..5 {
+                        m[i][j] -= l * m[k][j];
+                    }
+                }
+            }
+            let mut dx = [0.0; 4];
+            for i in (0..4).rev() {
+                dx[i] = (m[i][4] - (i + 1..4).map(|j| m[i][j] * dx[j]).sum::<f64>()) / m[i][i];
+            }
+            for i in 0..4 {
+                x1[i] -= dx[i];
+            }
+        }
+    }
+}
+
+fn model_file() -> phs::core::Phs {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/models/double_pendulum.toml");
+    Model::from_file(&path).unwrap().compile().unwrap()
+}
+
+/// The three agree after 1000 steps.
+fn check(file: &phs::core::Phs, code: &phs::core::Phs) {
+    let run = |sys: &phs::core::Phs| {
+        let mut sim = Simulation::new(sys, &X0, SimulationOptions::new(Method::DiscreteGradient, DT, 1.0)).unwrap();
+        while sim.step().unwrap() {}
+        sim.state().to_vec()
+    };
+    let (a, b) = (run(file), run(code));
+    let mut y = X0;
+    let mut hw = HandWritten { z: [0.0; 4], g: [0.0; 4], hess: [0.0; 16] };
+    for _ in 0..1000 {
+        hw.step(&mut y);
+    }
+    for i in 0..4 {
+        assert!((a[i] - b[i]).abs() < 1e-9 && (a[i] - y[i]).abs() < 1e-9, "state {i}: {} {} {}", a[i], b[i], y[i]);
+    }
+}
+
+/// Times `iters` library steps in runs of 10⁴ (10 s; set-up outside the timing).
+fn time_library(sys: &phs::core::Phs, iters: u64) -> Duration {
+    let (mut total, mut left) = (Duration::ZERO, iters);
+    while left > 0 {
+        let chunk = left.min(10_000);
+        let opts = SimulationOptions {
+            decimation: usize::MAX / 2,
+            ..SimulationOptions::new(Method::DiscreteGradient, DT, (chunk + 1) as f64 * DT)
+        };
+        let mut sim = Simulation::new(sys, &X0, opts).unwrap();
+        sim.step().unwrap();
+        let start = Instant::now();
+        for _ in 0..chunk {
+            sim.step().unwrap();
+        }
+        total += start.elapsed();
+        left -= chunk;
+    }
+    total
+}
+
+fn bench(c: &mut Criterion) {
+    let (file, code) = (model_file(), compile(&rust_field()).unwrap());
+    check(&file, &code);
+    let mut group = c.benchmark_group("field_steps");
+    group.sample_size(10).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(3));
+    group.bench_function("model_file", |b| b.iter_custom(|iters| time_library(&file, iters)));
+    group.bench_function("rust_field", |b| b.iter_custom(|iters| time_library(&code, iters)));
+    group.bench_function("hand_written", |b| {
+        let mut hw = HandWritten { z: [0.0; 4], g: [0.0; 4], hess: [0.0; 16] };
+        b.iter_custom(|iters| {
+            let (mut total, mut left) = (Duration::ZERO, iters);
+            while left > 0 {
+                let chunk = left.min(10_000);
+                let mut y = X0;
+                let start = Instant::now();
+                for _ in 0..chunk {
+                    hw.step(&mut y);
+                }
+                total += start.elapsed();
+                left -= chunk;
+            }
+            total
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
