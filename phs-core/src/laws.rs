@@ -139,6 +139,11 @@ pub trait Hamiltonian: Send + Sync + Debug {
     fn validate(&self) -> Result<(), ParameterViolation> {
         Ok(())
     }
+    /// True when `H` does not depend on state `k` at all (an expression that does not name
+    /// it): a cyclic coordinate, which `phs check` points out. `false` when unknown.
+    fn independent_of(&self, _k: usize) -> bool {
+        false
+    }
     /// A readable formula for `H`, for `phs check` (`"xᵀQx/2"`, an expression's text).
     fn describe(&self) -> String {
         match self.quadratic() {

@@ -14,6 +14,7 @@ pub static FAMILIES: &[&[TypeDecl]] = &[
     crate::contact::TYPES,
     crate::dissipation::EXPRESSION_TYPES,
     crate::two_ports::TYPES,
+    crate::vector_transformer::TYPES,
     crate::sources::TYPES,
     crate::blocks::TYPES,
     crate::registry::structure::SIGNAL_PORTS,

@@ -119,6 +119,9 @@ impl Hamiltonian for ArcEnergy {
     fn describe(&self) -> String {
         self.0.describe()
     }
+    fn independent_of(&self, k: usize) -> bool {
+        self.0.independent_of(k)
+    }
 }
 
 pub(crate) const TYPES: &[TypeDecl] = &[TypeDecl {
@@ -188,16 +191,6 @@ fn build_field(r: &dyn FieldReader, g: &mut BondGraph) -> std::result::Result<El
             let h = r.text("H")?.ok_or_else(|| missing("H"))?;
             let energy = ExprHamiltonian::new(&names, &h, r.parameters())
                 .map_err(|error| FieldError::expression("H", None, &h, error))?;
-            if let Some(k) = (0..n).find(|&k| !energy.expression().uses_variable(k)) {
-                return Err(FieldError::invalid(
-                    "H",
-                    format!(
-                        "H does not depend on the state '{}': a state whose energy is constant stores nothing",
-                        states[k]
-                    ),
-                )
-                .with_help("drop the state, or write H in it (a position on its own is a `displacement` element)"));
-            }
             Field::new(&names, &kinds, energy.with_initial(&initial))
         }
         ["Q"] => Field::linear(&names, &kinds, &rows(&square(r, "Q", n)?)),

@@ -62,6 +62,7 @@ pub mod sources;
 pub mod stateful;
 pub mod storage;
 pub mod two_ports;
+pub mod vector_transformer;
 
 // Every element family's public items at the root: an element type added to its family's
 // file needs no line here.

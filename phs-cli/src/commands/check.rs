@@ -68,6 +68,19 @@ pub(crate) fn check(path: &Path, a: &SimArgs, out: &mut dyn Write) -> Result<(),
     if defs.len() > 64 {
         writeln!(out, "  … and {} more", defs.len() - 64).map_err(io)?;
     }
+    for b in sys.energy_blocks() {
+        if let phs_core::EnergyLaw::Vector(h) = &b.law {
+            for state in (0..b.len).filter(|&k| h.independent_of(k)).filter_map(|k| sys.states().get(b.start + k)) {
+                writeln!(
+                    out,
+                    "note: the energy of '{}' does not depend on {}: it stores nothing there (a cyclic coordinate, \
+                     such as a horizontal arm's first joint; other elements may read it)",
+                    b.element, state.name
+                )
+                .map_err(io)?;
+            }
+        }
+    }
     let unbounded = sys.unbounded_storages();
     // say how an energy of several states was judged bounded below: no proof, a probe
     for b in sys.energy_blocks().iter().filter(|b| b.len > 1 && !unbounded.iter().any(|u| *u.element == *b.element)) {

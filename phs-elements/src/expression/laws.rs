@@ -144,6 +144,9 @@ impl phs_core::Hamiltonian for ExprHamiltonian {
     fn describe(&self) -> String {
         self.h.source().to_owned()
     }
+    fn independent_of(&self, k: usize) -> bool {
+        !self.h.uses_variable(k)
+    }
     fn validate(&self) -> Result<(), phs_core::ParameterViolation> {
         let n = self.dim();
         let mut g = vec![0.0; n];

@@ -63,6 +63,9 @@ pub trait FieldReader {
     /// A matrix of numbers written by rows, `Q = [[1, 0], [0, "k"]]`; empty when the field is
     /// left out. The rows may differ in length: the constructor checks the shape it needs.
     fn matrix(&self, key: &str) -> Result<Vec<Vec<f64>>, FieldError>;
+    /// A matrix of expressions written by rows, `ratio = [["l*cos(q)", 0], …]` (a number is an
+    /// expression too); empty when the field is left out.
+    fn expression_matrix(&self, key: &str) -> Result<Vec<Vec<String>>, FieldError>;
 }
 
 /// Why an element could not be built from its fields. The front end places each kind: at the

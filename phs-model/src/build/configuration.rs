@@ -20,6 +20,18 @@ pub(super) fn ratios(
     defs: &Defs<'_>,
     params: &BTreeMap<String, f64>,
 ) -> Result<(), Diagnostic> {
+    // a vector transformer's names are its part's signal inputs: link what they read
+    for el in defs.iter().filter(|el| el.kind == "vector_mtf") {
+        let f = Fields { model, el, params };
+        if f.get("of").is_none() {
+            continue;
+        }
+        let Some(id) = g.id(&el.name) else { continue };
+        for (name, text, span) in f.definitions("of")? {
+            let m = measure(model, g, defs, &text, &text, &span)?;
+            g.link(m, id, &name).map_err(|e| model.diag(&span, e.to_string()))?;
+        }
+    }
     for el in defs.iter().filter(|el| matches!(el.kind.as_str(), "mtf" | "mgy")) {
         let f = Fields { model, el, params };
         let (ratio, of) = match (f.get("ratio"), f.get("of")) {

@@ -361,6 +361,37 @@ impl FieldReader for Reader<'_> {
         self.keep(v)
     }
 
+    fn expression_matrix(&self, key: &str) -> Result<Vec<Vec<String>>, FieldError> {
+        let bad = || {
+            self.f.model.diag(
+                &self.f.span(key),
+                format!(
+                    "`{key}` of '{}' must be a matrix of expressions written by rows: [[\"…\", …], …]",
+                    self.f.el.name
+                ),
+            )
+        };
+        let m = match self.f.get(key) {
+            None => Ok(Vec::new()),
+            Some(Value::Array(rows)) => rows
+                .iter()
+                .map(|row| match row {
+                    Value::Array(c) => c
+                        .iter()
+                        .map(|v| match v {
+                            Value::Text(t) => Ok(t.clone()),
+                            Value::Number(x) => Ok(format!("{x:?}")),
+                            _ => Err(bad()),
+                        })
+                        .collect(),
+                    _ => Err(bad()),
+                })
+                .collect(),
+            Some(_) => Err(bad()),
+        };
+        self.keep(m)
+    }
+
     fn matrix(&self, key: &str) -> Result<Vec<Vec<f64>>, FieldError> {
         let bad = || {
             self.f.model.diag(
