@@ -143,6 +143,7 @@ pub fn generate(dir: &Path) -> Res<Claims> {
     sweep(&gen_dir, &mut c)?;
     dc_motor(&fig, &gen_dir, &mut c)?;
     teaching(&fig, &mut c)?;
+    fields(&fig)?;
     Ok(c)
 }
 

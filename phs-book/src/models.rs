@@ -104,3 +104,53 @@ pub(crate) fn teaching(fig: &Path, c: &mut Claims) -> Res<()> {
     }
     Ok(())
 }
+
+/// The fields chapter: the double pendulum's angles and the coupled coils' currents.
+pub(crate) fn fields(fig: &Path) -> Res<()> {
+    let r = Model::from_file(&root().join("examples/models/double_pendulum.toml"))?.simulate()?;
+    let (t1, t2) = (column(&r, "arm.theta1")?, column(&r, "arm.theta2")?);
+    let (w1, w2) = (column(&r, "joint1.flow")?, column(&r, "joint2.flow")?);
+    write_svg(
+        &fig.join("fields_double_pendulum.svg"),
+        (900, 380),
+        (1, 2),
+        &column(&r, "t")?,
+        &[
+            Panel {
+                title: "angles from the downward vertical",
+                y_label: "angle [rad]",
+                series: vec![Series { name: "θ₁", values: &t1 }, Series { name: "θ₂", values: &t2 }],
+                limits: vec![],
+            },
+            Panel {
+                title: "angular velocities (the joints' flows)",
+                y_label: "ω [rad/s]",
+                series: vec![Series { name: "ω₁", values: &w1 }, Series { name: "ω₂", values: &w2 }],
+                limits: vec![],
+            },
+        ],
+    )?;
+    let r = Model::from_file(&root().join("examples/models/coupled_coils.toml"))?.simulate()?;
+    let (i1, i2) = (column(&r, "i1.flow")?, column(&r, "i2.flow")?);
+    write_svg(
+        &fig.join("fields_coils.svg"),
+        (900, 380),
+        (1, 2),
+        &column(&r, "t")?,
+        &[
+            Panel {
+                title: "loop 1, driven by the 1 V step",
+                y_label: "i₁ [A]",
+                series: vec![Series { name: "i₁", values: &i1 }],
+                limits: vec![],
+            },
+            Panel {
+                title: "loop 2, driven through the mutual inductance",
+                y_label: "i₂ [A]",
+                series: vec![Series { name: "i₂", values: &i2 }],
+                limits: vec![],
+            },
+        ],
+    )?;
+    Ok(())
+}
