@@ -22,6 +22,9 @@ use phs::elements::field::Field;
 use phs::model::Model;
 use phs::solvers::{Method, Simulation, SimulationOptions};
 
+#[path = "support/mod.rs"]
+mod support;
+
 const DT: f64 = 1e-3;
 const X0: [f64; 4] = [1.2, -0.4, 0.0, 0.0];
 /// The relative residual the library's discrete gradient stops at on a field (a hundredth of
@@ -213,34 +216,13 @@ fn check(file: &phs::core::Phs, code: &phs::core::Phs) {
     }
 }
 
-/// Times `iters` library steps in runs of 10⁴ (10 s; set-up outside the timing).
-fn time_library(sys: &phs::core::Phs, iters: u64) -> Duration {
-    let (mut total, mut left) = (Duration::ZERO, iters);
-    while left > 0 {
-        let chunk = left.min(10_000);
-        let opts = SimulationOptions {
-            decimation: usize::MAX / 2,
-            ..SimulationOptions::new(Method::DiscreteGradient, DT, (chunk + 1) as f64 * DT)
-        };
-        let mut sim = Simulation::new(sys, &X0, opts).unwrap();
-        sim.step().unwrap();
-        let start = Instant::now();
-        for _ in 0..chunk {
-            sim.step().unwrap();
-        }
-        total += start.elapsed();
-        left -= chunk;
-    }
-    total
-}
-
 fn bench(c: &mut Criterion) {
     let (file, code) = (model_file(), compile(&rust_field()).unwrap());
     check(&file, &code);
     let mut group = c.benchmark_group("field_steps");
     group.sample_size(10).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(3));
-    group.bench_function("model_file", |b| b.iter_custom(|iters| time_library(&file, iters)));
-    group.bench_function("rust_field", |b| b.iter_custom(|iters| time_library(&code, iters)));
+    group.bench_function("model_file", |b| b.iter_custom(|iters| support::time_library(&file, &X0, DT, 10_000, iters)));
+    group.bench_function("rust_field", |b| b.iter_custom(|iters| support::time_library(&code, &X0, DT, 10_000, iters)));
     group.bench_function("hand_written", |b| {
         let mut hw = HandWritten { z: [0.0; 4], g: [0.0; 4], hess: [0.0; 16] };
         b.iter_custom(|iters| {

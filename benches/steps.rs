@@ -20,6 +20,9 @@ use phs::core::compile;
 use phs::solvers::{Method, Simulation, SimulationOptions};
 use phs_testkit::reference::{chain, hardening_chain};
 
+#[path = "support/mod.rs"]
+mod support;
+
 const M: f64 = 1.0;
 const K: f64 = 100.0;
 const B: f64 = 0.5;
@@ -236,29 +239,6 @@ fn check_hardening_baseline(n: usize) {
 /// many times slower and would measure the hardware instead of the code.
 const RESTART: u64 = 10_000;
 
-/// Times `iters` steps of the library's discrete gradient, in runs of at most [`RESTART`]
-/// steps; the set-up of each run (compile excluded, symbolic and first numeric factorization
-/// included) stays outside the timing.
-fn time_library(sys: &phs::core::Phs, x0: &[f64], iters: u64) -> Duration {
-    let (mut total, mut left) = (Duration::ZERO, iters);
-    while left > 0 {
-        let chunk = left.min(RESTART);
-        let opts = SimulationOptions {
-            decimation: usize::MAX / 2,
-            ..SimulationOptions::new(Method::DiscreteGradient, DT, (chunk + 1) as f64 * DT)
-        };
-        let mut sim = Simulation::new(sys, x0, opts).unwrap();
-        sim.step().unwrap();
-        let start = Instant::now();
-        for _ in 0..chunk {
-            sim.step().unwrap();
-        }
-        total += start.elapsed();
-        left -= chunk;
-    }
-    total
-}
-
 /// Times `iters` calls of `step` on a copy of `y0`, restarting from `y0` every [`RESTART`].
 fn time_baseline(y0: &[f64], iters: u64, mut step: impl FnMut(&mut Vec<f64>)) -> Duration {
     let mut y = y0.to_vec();
@@ -285,7 +265,7 @@ fn bench(c: &mut Criterion) {
         let sys = compile(&chain(n, M, K, B, &p0(n)).unwrap()).unwrap();
         let x0 = sys.initial_state();
         group.bench_with_input(BenchmarkId::new("discrete_gradient", n), &n, |b, _| {
-            b.iter_custom(|iters| time_library(&sys, &x0, iters))
+            b.iter_custom(|iters| support::time_library(&sys, &x0, DT, RESTART, iters))
         });
         group.bench_with_input(BenchmarkId::new("tridiagonal_midpoint", n), &n, |b, &n| {
             let mut tri = Tridiagonal::new(n);
@@ -301,7 +281,7 @@ fn bench(c: &mut Criterion) {
         let sys = compile(&hardening_chain(n, M, K, A, B, &p0(n)).unwrap()).unwrap();
         let x0 = sys.initial_state();
         group.bench_with_input(BenchmarkId::new("discrete_gradient", n), &n, |b, _| {
-            b.iter_custom(|iters| time_library(&sys, &x0, iters))
+            b.iter_custom(|iters| support::time_library(&sys, &x0, DT, RESTART, iters))
         });
         group.bench_with_input(BenchmarkId::new("newton_tridiagonal", n), &n, |b, &n| {
             let mut hw = HardeningNewton::new(n);
