@@ -197,7 +197,7 @@ pub struct SimulationDef {
     /// The trace columns `phs simulate` writes by default (all when absent).
     pub columns: Option<Vec<String>>,
     /// Measured efforts and flows recorded as trace columns of their own (`w.flow`, a
-    /// 1-junction's common flow; `spring.effort`; `lever.flow.1`); see [`Model::probe`].
+    /// 1-junction's common flow; `spring.effort`; `lever.flow.1`); see [`Model::compile_with_columns`].
     pub probes: Vec<String>,
     pub(crate) spans: BTreeMap<String, Span>,
 }

@@ -175,32 +175,49 @@ fn directional(nodes: &[Node], var: impl Fn(usize) -> Dual2) -> Dual2 {
 /// Every node's value at a point and its local slopes, computed in one pass (every
 /// transcendental call happens here), so that each directional derivative pass over it is
 /// arithmetic only: the gradient and the Hessian of an energy of n states take one such pass
-/// and n(n + 1)/2 cheap ones instead of as many full evaluations.
-pub(super) struct Tape {
-    v: [f64; MAX_OPERATIONS],
+/// and n(n + 1)/2 cheap ones instead of as many full evaluations. It borrows its buffers (at
+/// least as long as the expression): on the stack, or a [`Scratch`] kept across evaluations.
+pub(super) struct Tape<'a> {
+    v: &'a mut [f64],
     /// `g'(a)` of a one-argument operation (a power, a function) at its operand; `ln a` for `a^b`
-    c1: [f64; MAX_OPERATIONS],
+    c1: &'a mut [f64],
     /// `g''(a)`
-    c2: [f64; MAX_OPERATIONS],
+    c2: &'a mut [f64],
     /// `(d, dd)` of the last directional pass
-    buf: [(f64, f64); MAX_OPERATIONS],
+    buf: &'a mut [(f64, f64)],
 }
 
-impl Tape {
-    pub(super) fn new() -> Self {
-        Self {
-            v: [0.0; MAX_OPERATIONS],
-            c1: [0.0; MAX_OPERATIONS],
-            c2: [0.0; MAX_OPERATIONS],
-            buf: [(0.0, 0.0); MAX_OPERATIONS],
-        }
-    }
+/// The buffers of a [`Tape`], allocated once for an expression of `len` operations.
+#[derive(Debug, Clone, Default)]
+pub(super) struct Scratch {
+    v: Vec<f64>,
+    c1: Vec<f64>,
+    c2: Vec<f64>,
+    buf: Vec<(f64, f64)>,
+}
 
+impl Scratch {
+    pub(super) fn new(len: usize) -> Self {
+        Self { v: vec![0.0; len], c1: vec![0.0; len], c2: vec![0.0; len], buf: vec![(0.0, 0.0); len] }
+    }
+    pub(super) fn tape(&mut self) -> Tape<'_> {
+        Tape { v: &mut self.v, c1: &mut self.c1, c2: &mut self.c2, buf: &mut self.buf }
+    }
+}
+
+/// Runs `f` with a [`Tape`] on the stack.
+pub(super) fn with_stack_tape<R>(f: impl FnOnce(&mut Tape<'_>) -> R) -> R {
+    let (mut v, mut c1, mut c2) = ([0.0; MAX_OPERATIONS], [0.0; MAX_OPERATIONS], [0.0; MAX_OPERATIONS]);
+    let mut buf = [(0.0, 0.0); MAX_OPERATIONS];
+    f(&mut Tape { v: &mut v, c1: &mut c1, c2: &mut c2, buf: &mut buf })
+}
+
+impl Tape<'_> {
     /// Records `nodes` at `x` (a missing value reads as NaN); returns the value.
     pub(super) fn record(&mut self, nodes: &[Node], x: &[f64]) -> f64 {
-        debug_assert!(!nodes.is_empty() && nodes.len() <= MAX_OPERATIONS);
+        debug_assert!(!nodes.is_empty() && nodes.len() <= self.v.len());
         for (i, n) in nodes.iter().enumerate() {
-            let v = &self.v;
+            let v = &*self.v;
             let (value, c1, c2) = match *n {
                 Node::Call(f, a) => f.eval(v[a]),
                 Node::PowInt(a, k) => {
@@ -223,8 +240,8 @@ impl Tape {
 
     /// The first and second derivative of the recorded expression along `e_a` (`+ e_b`).
     pub(super) fn along(&mut self, nodes: &[Node], a_var: usize, b_var: Option<usize>) -> (f64, f64) {
-        let (v, c1, c2) = (&self.v, &self.c1, &self.c2);
-        let buf = &mut self.buf;
+        let (v, c1, c2) = (&*self.v, &*self.c1, &*self.c2);
+        let buf = &mut *self.buf;
         for (i, n) in nodes.iter().enumerate() {
             let r = match *n {
                 Node::Const(_) => (0.0, 0.0),

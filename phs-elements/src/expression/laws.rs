@@ -105,16 +105,27 @@ impl IntoElement for ExprResistor {
 /// An energy `H(x₁…xₙ)` of several states given as an expression (a field's, or a PHS written
 /// directly): the gradient and the Hessian by forward-mode automatic differentiation, exact to
 /// round-off, without allocating.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct ExprHamiltonian {
     h: Expression,
     initial: Vec<f64>,
+    /// The derivatives' buffers, kept across evaluations (a step evaluates `∇H` and `∇²H`
+    /// several times; a lock uncontended costs less than clearing stack buffers each time)
+    scratch: std::sync::Mutex<super::DerivativeScratch>,
+}
+
+impl Clone for ExprHamiltonian {
+    fn clone(&self) -> Self {
+        Self { h: self.h.clone(), initial: self.initial.clone(), scratch: std::sync::Mutex::new(self.h.scratch()) }
+    }
 }
 
 impl ExprHamiltonian {
     /// `h` as a function of `states` (their names in the expression), parameters bound.
     pub fn new(states: &[&str], h: &str, params: &BTreeMap<String, f64>) -> Result<Self, ExprError> {
-        Ok(Self { h: Expression::parse_multi(h, states, params)?, initial: vec![0.0; states.len()] })
+        let h = Expression::parse_multi(h, states, params)?;
+        let scratch = std::sync::Mutex::new(h.scratch());
+        Ok(Self { h, initial: vec![0.0; states.len()], scratch })
     }
     /// The state at which [`validate`](phs_core::Hamiltonian::validate) checks that `H` and
     /// its derivatives are finite.
@@ -136,10 +147,21 @@ impl phs_core::Hamiltonian for ExprHamiltonian {
         self.h.eval_values(x)
     }
     fn gradient(&self, x: &[f64], out: &mut [f64]) {
-        self.h.eval_gradient(x, out);
+        match self.scratch.try_lock() {
+            Ok(mut s) => {
+                self.h.eval_gradient_in(&mut s, x, out);
+            }
+            // another thread holds it (a shared system stepped in parallel): the stack
+            Err(_) => {
+                self.h.eval_gradient(x, out);
+            }
+        }
     }
     fn hessian(&self, x: &[f64], out: &mut [f64]) {
-        self.h.eval_hessian(x, out);
+        match self.scratch.try_lock() {
+            Ok(mut s) => self.h.eval_hessian_in(&mut s, x, out),
+            Err(_) => self.h.eval_hessian(x, out),
+        }
     }
     fn describe(&self) -> String {
         self.h.source().to_owned()

@@ -183,6 +183,10 @@ impl fmt::Display for ExprError {
 
 impl std::error::Error for ExprError {}
 
+/// Buffers for an expression's derivatives ([`Expression::scratch`]).
+#[derive(Debug, Clone, Default)]
+pub struct DerivativeScratch(eval::Scratch);
+
 /// A parsed expression, parameters bound.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Expression {
@@ -271,12 +275,7 @@ impl Expression {
     /// automatic differentiation: one pass for the values, one arithmetic pass per variable),
     /// without allocating.
     pub fn eval_gradient(&self, x: &[f64], grad: &mut [f64]) -> f64 {
-        let mut tape = eval::Tape::new();
-        let value = tape.record(&self.nodes, x);
-        for (a, g) in grad.iter_mut().enumerate().take(self.variables.len()) {
-            *g = tape.along(&self.nodes, a, None).0;
-        }
-        value
+        eval::with_stack_tape(|t| self.gradient_on(t, x, grad))
     }
 
     /// The Hessian at `x` into `hess` (column-major `n × n`, `n` the number of variables),
@@ -284,12 +283,41 @@ impl Expression {
     /// the second derivative along `e_a + e_b` (`∂_ab = (f''(e_a + e_b) − ∂_aa − ∂_bb)/2`), all
     /// over one recorded evaluation.
     pub fn eval_hessian(&self, x: &[f64], hess: &mut [f64]) {
+        eval::with_stack_tape(|t| self.hessian_on(t, x, hess));
+    }
+
+    /// Buffers for [`eval_gradient_in`](Self::eval_gradient_in) and
+    /// [`eval_hessian_in`](Self::eval_hessian_in), sized for this expression: kept across
+    /// evaluations they save clearing the stack buffers each time.
+    pub fn scratch(&self) -> DerivativeScratch {
+        DerivativeScratch(eval::Scratch::new(self.nodes.len()))
+    }
+
+    /// [`eval_gradient`](Self::eval_gradient) in `scratch` (from [`scratch`](Self::scratch)
+    /// of this expression).
+    pub fn eval_gradient_in(&self, scratch: &mut DerivativeScratch, x: &[f64], grad: &mut [f64]) -> f64 {
+        self.gradient_on(&mut scratch.0.tape(), x, grad)
+    }
+
+    /// [`eval_hessian`](Self::eval_hessian) in `scratch`.
+    pub fn eval_hessian_in(&self, scratch: &mut DerivativeScratch, x: &[f64], hess: &mut [f64]) {
+        self.hessian_on(&mut scratch.0.tape(), x, hess);
+    }
+
+    fn gradient_on(&self, tape: &mut eval::Tape<'_>, x: &[f64], grad: &mut [f64]) -> f64 {
+        let value = tape.record(&self.nodes, x);
+        for (a, g) in grad.iter_mut().enumerate().take(self.variables.len()) {
+            *g = tape.along(&self.nodes, a, None).0;
+        }
+        value
+    }
+
+    fn hessian_on(&self, tape: &mut eval::Tape<'_>, x: &[f64], hess: &mut [f64]) {
         let n = self.variables.len();
         if hess.len() < n * n {
             hess.fill(f64::NAN);
             return;
         }
-        let mut tape = eval::Tape::new();
         tape.record(&self.nodes, x);
         for a in 0..n {
             hess[a + a * n] = tape.along(&self.nodes, a, None).1;
