@@ -196,10 +196,12 @@ fn build_field(r: &dyn FieldReader, g: &mut BondGraph) -> std::result::Result<El
         ["Q"] => Field::linear(&names, &kinds, &rows(&square(r, "Q", n)?)),
         ["Q_inverse"] => {
             let m = square(r, "Q_inverse", n)?;
-            let q = spd_inverse(&m).ok_or_else(|| {
+            let q = spd_inverse(&m).map_err(|why| {
                 FieldError::invalid(
                     "Q_inverse",
-                    "Q_inverse must be symmetric positive definite (an inductance or compliance matrix)",
+                    format!(
+                        "Q_inverse must be symmetric positive definite (an inductance or compliance matrix): {why}"
+                    ),
                 )
             })?;
             Field::linear(&names, &kinds, &rows(&q))
@@ -230,18 +232,24 @@ fn square(r: &dyn FieldReader, key: &str, n: usize) -> std::result::Result<Vec<V
     Ok(m)
 }
 
-/// The inverse of a symmetric positive definite matrix (by rows), by Cholesky; `None` when it
-/// is not symmetric, not positive definite or not finite.
-fn spd_inverse(a: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
+/// The inverse of a symmetric positive definite matrix (by rows), by Cholesky; why not, when
+/// it is not symmetric, not positive definite or not finite.
+fn spd_inverse(a: &[Vec<f64>]) -> std::result::Result<Vec<Vec<f64>>, String> {
     let n = a.len();
     let scale = a.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
-    if !(scale > 0.0 && scale.is_finite()) {
-        return None;
+    if !scale.is_finite() {
+        return Err("an entry is not finite".into());
+    }
+    if scale == 0.0 {
+        return Err("it is zero".into());
     }
     for i in 0..n {
         for j in 0..i {
             if (a[i][j] - a[j][i]).abs() > 1e-12 * scale {
-                return None;
+                return Err(format!(
+                    "it is not symmetric: entry ({i}, {j}) is {} and ({j}, {i}) is {}",
+                    a[i][j], a[j][i]
+                ));
             }
         }
     }
@@ -250,7 +258,12 @@ fn spd_inverse(a: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
     for j in 0..n {
         let d = a[j][j] - (0..j).map(|k| l[j][k] * l[j][k]).sum::<f64>();
         if d.is_nan() || d <= 1e-14 * scale {
-            return None;
+            let leading = if j == 0 {
+                "its first diagonal entry".to_owned()
+            } else {
+                format!("its leading {}×{} block", j + 1, j + 1)
+            };
+            return Err(format!("{leading} is not positive definite (two coils need M² < L₁ L₂)"));
         }
         l[j][j] = d.sqrt();
         for i in j + 1..n {
@@ -278,7 +291,7 @@ fn spd_inverse(a: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
             inv[j][i] = m;
         }
     }
-    Some(inv)
+    Ok(inv)
 }
 
 #[cfg(test)]
@@ -297,8 +310,8 @@ mod tests {
                 assert!((e - if i == j { 1.0 } else { 0.0 }).abs() < 1e-12, "{e}");
             }
         }
-        assert!(spd_inverse(&[vec![1.0, 2.0], vec![2.0, 1.0]]).is_none(), "indefinite");
-        assert!(spd_inverse(&[vec![1.0, 0.5], vec![0.0, 1.0]]).is_none(), "not symmetric");
+        assert!(spd_inverse(&[vec![1.0, 2.0], vec![2.0, 1.0]]).unwrap_err().contains("2×2 block"), "indefinite");
+        assert!(spd_inverse(&[vec![1.0, 0.5], vec![0.0, 1.0]]).unwrap_err().contains("not symmetric"));
     }
 
     #[test]

@@ -39,7 +39,7 @@ pub fn configuration_ratio(
     let inputs: Vec<&str> = of.iter().map(|(n, _)| *n).collect();
     let block = ExprBlock::new(&inputs, &[("ratio", ratio)], params)
         .map_err(|error| FieldError::expression("ratio", None, ratio, error))?;
-    let id = g.add_block(&format!("{name}:ratio"), ConfigurationRatio { block, column: format!("{name}.ratio") })?;
+    let id = g.add_block(&format!("{name}:ratio"), ConfigurationRatio { block })?;
     for (input, m) in of {
         g.link(m.clone(), id, input)?;
     }
@@ -49,11 +49,10 @@ pub fn configuration_ratio(
 
 /// The block of a configuration ratio: the expression, evaluated at every evaluation point
 /// (continuous, whatever the run's mode: it is kinematics, not a controller), its signal named
-/// `crank.ratio` after the two-port.
+/// after the two-port, `crank.ratio` (inside a part, `jac.vx_w1.ratio`).
 #[derive(Debug, Clone)]
 struct ConfigurationRatio {
     block: ExprBlock,
-    column: String,
 }
 
 impl SignalBlock for ConfigurationRatio {
@@ -69,8 +68,9 @@ impl SignalBlock for ConfigurationRatio {
     fn continuous(&self) -> bool {
         true
     }
-    fn signal_name(&self, _block: &str, _output: &str) -> String {
-        self.column.clone()
+    fn signal_name(&self, block: &str, _output: &str) -> String {
+        // the block is `NAME:ratio`, flattened with its part's path (`jac.vx_w1:ratio`)
+        block.replace(":ratio", ".ratio")
     }
 }
 

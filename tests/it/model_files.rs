@@ -168,7 +168,7 @@ fn a_phs_written_as_matrices_in_a_file_joins_a_bond_graph() {
     // a non-skew J is caught and located
     let bad = text.replace("J = [[0.0, -1.0], [1.0, 0.0]]", "J = [[0.0, 1.0], [1.0, 0.0]]");
     let d = Model::from_toml(&bad, "direct.toml").unwrap().compile().unwrap_err();
-    assert!(d.message.contains("not skew-symmetric") && d.line == 3, "{d}");
+    assert!(d.message.contains("not skew-symmetric") && d.line == 7, "{d}"); // at `J`
 }
 
 #[test]

@@ -80,14 +80,21 @@ pub(crate) fn audit(
     writeln!(
         out,
         "{} steps of {} (dt = {} s); passivity with respect to {wrt_text}",
-        run.stats.steps, opts.method, opts.dt
+        run.ledger.n_steps, opts.method, opts.dt
     )
     .map_err(io)?;
     write!(out, "{report}").map_err(io)?;
     if let Some(e) = failure {
+        // stdout alone must not read as a pass: the verdict covers only what was computed
+        writeln!(
+            out,
+            "the run failed at t = {} s: the verdict above covers only the {} steps before it",
+            run.final_time, run.ledger.n_steps
+        )
+        .map_err(io)?;
         return Err(CliError::Failed(format!(
             "the run failed: {e}\nthe ledger above covers the {} steps computed before it stopped",
-            run.stats.steps
+            run.ledger.n_steps
         )));
     }
     if report.ok() {

@@ -115,7 +115,7 @@ pub(crate) fn simulate_cmd(
         Some(e) => Err(CliError::Failed(format!(
             "{e}\nthe run stopped at t = {} s after {} steps; {n_rows} rows up to there were written to {written_to} \
              (partial)",
-            result.final_time, result.stats.steps
+            result.final_time, result.ledger.n_steps
         ))),
     }
 }

@@ -325,7 +325,13 @@ impl BondGraph {
             Some(k) => format!("{name}.{what}.{k}"),
             None => format!("{name}.{what}"),
         };
-        let block = self.add_block(&column.replace('.', ":"), crate::Probe { column })?;
+        self.probe_as(measure, &column)
+    }
+
+    /// [`probe`](Self::probe) with the column named `column` (a port named as the user wrote
+    /// it, `arm.effort.q1`, rather than by its number).
+    pub fn probe_as(&mut self, measure: Measure, column: &str) -> Result<ElementId> {
+        let block = self.add_block(&column.replace('.', ":"), crate::Probe { column: column.to_owned() })?;
         self.link(measure, block, "value")?;
         Ok(block)
     }

@@ -222,6 +222,15 @@ impl Fields<'_> {
         let ports: Vec<(&str, Variable)> = port_list.iter().map(|(p, v)| (p.as_str(), *v)).collect();
         b = b.input_matrix(g, &ports);
         b = b.initial(&x0);
-        b.build(&self.el.name).map_err(|e| self.model.diag(&self.el.spans.name, e.to_string()))
+        b.build(&self.el.name).map_err(|e| {
+            // at the matrix the error is about
+            let key = match &e {
+                phs_core::PhsError::NotSkewSymmetric { .. } => "J",
+                phs_core::PhsError::NotSymmetric { .. } | phs_core::PhsError::NotPositiveSemidefinite { .. } => "R",
+                _ => "",
+            };
+            let span = if self.get(key).is_some() { self.span(key) } else { self.el.spans.name.clone() };
+            self.model.diag(&span, e.to_string())
+        })
     }
 }

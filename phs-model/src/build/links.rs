@@ -61,11 +61,35 @@ pub(super) fn measure(
     if g.element(sid).map(|e| !e.signal_outputs().is_empty()).unwrap_or(false) {
         return Ok(Measure::output(sid, q));
     }
-    // a state of a direct PHS or a field by its name
-    if let Some(phs_core::ElementKind::Direct(d)) = g.element(sid).map(|e| &e.kind)
-        && let Some(k) = d.states().iter().position(|s| s == q)
-    {
-        return Ok(Measure::state_k(sid, k));
+    // a state of a direct PHS or a field by its name; `state` alone only when it has one
+    if let Some(phs_core::ElementKind::Direct(d)) = g.element(sid).map(|e| &e.kind) {
+        if let Some(k) = d.states().iter().position(|s| s == q) {
+            return Ok(Measure::state_k(sid, k));
+        }
+        let names = d.states().join(", ");
+        let several = d.states().len() > 1;
+        match (quantity, port) {
+            ("state", None) if several => {
+                return Err(model.diag(span, format!("'{src}' has several states ({names}): name one")).help(format!(
+                    "write \"{src}.{}\" (or \"{src}.state.k\", k from 0)",
+                    d.states().first().map_or("", String::as_str)
+                )));
+            }
+            ("state", Some(p)) if p.parse::<usize>().is_ok_and(|k| k >= d.states().len()) => {
+                return Err(model
+                    .diag(span, format!("'{src}' has no state {p}: its states are {names} (k from 0)"))
+                    .help(format!("write \"{src}.NAME\" with NAME one of {names}")));
+            }
+            ("state" | "effort" | "flow", _) => {}
+            (other, _) => {
+                let d2 = model.diag(span, format!("'{other}' is not a state or quantity of '{src}' ({})", sdef.kind));
+                let all: Vec<&str> = d.states().iter().map(String::as_str).chain(["state", "effort", "flow"]).collect();
+                return Err(match nearest(other, all.iter().copied()) {
+                    Some(n) => d2.help(format!("did you mean '{n}'? (its states: {names}; or effort, flow)")),
+                    None => d2.help(format!("its states: {names}; its power variables: effort, flow (.k for port k)")),
+                });
+            }
+        }
     }
     let port_idx = match port {
         None => None,

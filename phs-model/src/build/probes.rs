@@ -98,7 +98,7 @@ fn add(model: &Model, g: &mut BondGraph, column: &str, origin: Origin, span: &Sp
         (false, None) => Measure::flow(id),
         (false, Some(k)) => Measure::flow_at(id, k),
     };
-    g.probe(measure).map_err(|e| refuse(e.to_string()))?;
+    g.probe_as(measure, column).map_err(|e| refuse(e.to_string()))?;
     Ok(())
 }
 
