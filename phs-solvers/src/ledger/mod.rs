@@ -359,7 +359,11 @@ impl Ledger {
             let _ = writeln!(t, "{:<32} {:>16.9e} {:>16.9e}", s.element, s.initial, s.last);
         }
         let _ = writeln!(t, "{:<32} {:>16} {:>16}", "dissipator", "energy [J]", "min step [J]");
-        for d in &self.dissipators {
+        // a direct PHS or a field is booked as a dissipator too (its R); one whose R moved
+        // nothing (a field, R = 0) has nothing to say in the table
+        let silent =
+            |d: &FlowEntry| d.energy == 0.0 && d.moved == 0.0 && self.storage.iter().any(|s| *s.element == *d.name);
+        for d in self.dissipators.iter().filter(|d| !silent(d)) {
             let min = if d.min_step.is_finite() { format!("{:.3e}", d.min_step) } else { "-".to_owned() };
             let _ = writeln!(t, "{:<32} {:>16.9e} {:>16}", d.name, d.energy, min);
         }
