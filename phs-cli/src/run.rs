@@ -34,7 +34,16 @@ pub(crate) fn load_with_columns(path: &Path, a: &SimArgs, columns: &[String]) ->
         })?;
         model.set(name.trim(), v).map_err(|e| CliError::Usage(format!("--set {s}: {e}")))?;
     }
-    let sys = model.compile_with_columns(columns)?;
+    let sys = model.compile_with_columns(columns).map_err(|d| {
+        // a probe only the command line named has no place in the file: report it at the flag
+        if d.message.contains("(named by the run's columns)") {
+            let message = d.message.replace(" (named by the run's columns)", "");
+            let help = d.help.as_deref().map_or(String::new(), |h| format!(" ({h})"));
+            CliError::Usage(format!("--columns: {message}{help}"))
+        } else {
+            CliError::from(d)
+        }
+    })?;
     Ok((model, sys))
 }
 
