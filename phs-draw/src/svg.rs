@@ -127,8 +127,8 @@ fn body(o: &mut String, d: &Diagram, l: &Layout) {
     for k in 0..d.nodes.len() {
         cluster(o, d, l, k);
     }
-    for b in &d.bonds {
-        bond(o, d, l, b);
+    for (b, par) in d.bonds.iter().zip(parallels(&d.bonds)) {
+        bond(o, d, l, b, par);
     }
     for s in &d.signals {
         signal(o, d, l, s);
@@ -172,24 +172,44 @@ fn cluster(o: &mut String, d: &Diagram, l: &Layout, k: usize) {
 /// How far apart bonds between the same two nodes are drawn (px).
 const PARALLEL_GAP: f64 = 22.0;
 
-fn bond(o: &mut String, d: &Diagram, l: &Layout, b: &Bond) {
+/// A bond's place among the bonds between the same two nodes: the `k`-th of `count`, and
+/// whether it points the other way from the first of them.
+#[derive(Clone, Copy)]
+struct Parallel {
+    k: usize,
+    count: usize,
+    reversed: bool,
+}
+
+/// Each bond's [`Parallel`], in one pass over the bonds (a drawing stays linear in its size).
+fn parallels(bonds: &[Bond]) -> Vec<Parallel> {
+    let key = |b: &Bond| (b.from.min(b.to), b.from.max(b.to));
+    // per pair of nodes: how many bonds, and the first one's direction
+    let mut groups: std::collections::HashMap<(usize, usize), (usize, (usize, usize))> =
+        std::collections::HashMap::with_capacity(bonds.len());
+    let mut out = Vec::with_capacity(bonds.len());
+    for b in bonds {
+        let g = groups.entry(key(b)).or_insert((0, (b.from, b.to)));
+        out.push(Parallel { k: g.0, count: 0, reversed: g.1 != (b.from, b.to) });
+        g.0 += 1;
+    }
+    for (p, b) in out.iter_mut().zip(bonds) {
+        p.count = groups.get(&key(b)).map_or(1, |g| g.0);
+    }
+    out
+}
+
+fn bond(o: &mut String, d: &Diagram, l: &Layout, b: &Bond, par: Parallel) {
     let (ra, rb) = (end(d, l, b.from, b.tail_port.as_deref()), end(d, l, b.to, b.head_port.as_deref()));
     let (mut p1, mut p2) = (clip(&ra, (rb.x, rb.y), 3.0), clip(&rb, (ra.x, ra.y), 3.0));
     // bonds between the same two nodes (a field's coordinate and momentum on one junction) side
     // by side, PARALLEL_GAP apart, instead of on top of each other
-    let same = |c: &Bond| (c.from, c.to) == (b.from, b.to) || (c.from, c.to) == (b.to, b.from);
-    let count = d.bonds.iter().filter(|c| same(c)).count();
-    if count > 1 {
-        let k = d.bonds.iter().filter(|c| same(c)).position(|c| c.number == b.number).unwrap_or(0);
+    if par.count > 1 {
         let len = ((rb.x - ra.x).powi(2) + (rb.y - ra.y).powi(2)).sqrt().max(1e-9);
         // the perpendicular of the line between the centres, one way whichever the bond's direction
-        let sign = if (b.from, b.to) == (d.bonds.iter().find(|c| same(c)).map_or((b.from, b.to), |c| (c.from, c.to))) {
-            1.0
-        } else {
-            -1.0
-        };
+        let sign = if par.reversed { -1.0 } else { 1.0 };
         let n = (sign * (rb.y - ra.y) / len, -sign * (rb.x - ra.x) / len);
-        let off = (k as f64 - (count - 1) as f64 / 2.0) * PARALLEL_GAP;
+        let off = (par.k as f64 - (par.count - 1) as f64 / 2.0) * PARALLEL_GAP;
         (p1, p2) = (add(p1, mul(n, off)), add(p2, mul(n, off)));
     }
     let len = ((p2.0 - p1.0).powi(2) + (p2.1 - p1.1).powi(2)).sqrt().max(1e-9);
