@@ -179,10 +179,15 @@ pub struct DirectPhs {
 impl DirectPhs {
     /// Starts a direct PHS with named states and a Hamiltonian.
     pub fn builder(states: &[&str], hamiltonian: impl Hamiltonian + 'static) -> DirectPhsBuilder {
+        Self::builder_shared(states, Arc::new(hamiltonian))
+    }
+    /// [`builder`](Self::builder) with an energy that is shared (an element that keeps its
+    /// energy and builds its PHS from it, such as a field).
+    pub fn builder_shared(states: &[&str], hamiltonian: Arc<dyn Hamiltonian>) -> DirectPhsBuilder {
         let n = states.len();
         DirectPhsBuilder {
             states: states.iter().map(|s| (*s).to_owned()).collect(),
-            hamiltonian: Arc::new(hamiltonian),
+            hamiltonian,
             j: Matrix::zeros(n, n),
             r: Matrix::zeros(n, n),
             g_cols: Vec::new(),

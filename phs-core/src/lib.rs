@@ -88,11 +88,14 @@ pub use laws::{
 };
 pub use linalg::DenseLu;
 pub use name::Name;
-pub use signal::{BlockTiming, Probe, SignalBlock, SignalContext, SignalDirection, SignalError, SignalRelay};
+pub use signal::{
+    BlockTiming, Probe, SignalBlock, SignalContext, SignalDirection, SignalError, SignalRelay, probe_block_name,
+    probe_column,
+};
 pub use system::{
     BlockSelection, EnergyBlock, EnergyLaw, Gradient, InputDrive, InputPort, Phs, PhsMatrices, ResistiveForm,
     ResistivePort, SparseMatrix, StateInfo, SwitchSlot, Workspace,
 };
+pub use system::{DIAGONAL_PROBE_STATES, FlowJacobian, PowerBalance, SignalCoupling, UnboundedEnergy};
 pub use system::{DissipatorId, EnergyBlockId, InputId, PortId, SignalId, StateId, Subsystem, SubsystemId};
 pub use system::{EnergyLayout, QuadraticBlock, ScalarBlock};
-pub use system::{FlowJacobian, PowerBalance, SignalCoupling, UnboundedEnergy};

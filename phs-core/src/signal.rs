@@ -197,6 +197,20 @@ pub struct Probe {
     pub column: String,
 }
 
+/// The name of a probe's block for its column: `w.flow` → `w:flow` (`:` cannot clash with the
+/// `.` of hierarchy, which names may not contain).
+pub fn probe_block_name(column: &str) -> String {
+    column.replace('.', ":")
+}
+
+/// The column a probe's block records (`w:flow` → `w.flow`, `lever:flow:1` → `lever.flow.1`),
+/// or `None` when `block` is not named as a probe is.
+pub fn probe_column(block: &str) -> Option<String> {
+    let (element, rest) = block.split_once(':')?;
+    let quantity = rest.split(':').next()?;
+    matches!(quantity, "effort" | "flow").then(|| format!("{element}.{}", rest.replace(':', ".")))
+}
+
 impl SignalBlock for Probe {
     fn inputs(&self) -> Vec<String> {
         vec!["value".to_owned()]

@@ -72,7 +72,7 @@ impl Field {
             });
         }
         let names: Vec<&str> = self.states.iter().map(String::as_str).collect();
-        let mut b = DirectPhs::builder(&names, ArcEnergy(Arc::clone(&self.energy)));
+        let mut b = DirectPhs::builder_shared(&names, Arc::clone(&self.energy));
         let mut column = vec![0.0; n];
         for (k, (state, kind)) in self.states.iter().zip(&self.kinds).enumerate() {
             column.fill(0.0);
@@ -90,37 +90,6 @@ impl Field {
     pub fn add_to(&self, g: &mut BondGraph, name: &str) -> Result<ElementId> {
         let phs = self.build(name)?;
         g.add(name, phs_core::Element::new(phs_core::ElementKind::Direct(Arc::new(phs)), "field"))
-    }
-}
-
-/// A shared energy as a `Hamiltonian` of its own (the builder takes one by value).
-#[derive(Debug, Clone)]
-struct ArcEnergy(Arc<dyn Hamiltonian>);
-
-impl Hamiltonian for ArcEnergy {
-    fn dim(&self) -> usize {
-        self.0.dim()
-    }
-    fn energy(&self, x: &[f64]) -> f64 {
-        self.0.energy(x)
-    }
-    fn gradient(&self, x: &[f64], out: &mut [f64]) {
-        self.0.gradient(x, out);
-    }
-    fn hessian(&self, x: &[f64], out: &mut [f64]) {
-        self.0.hessian(x, out);
-    }
-    fn quadratic(&self) -> Option<Vec<f64>> {
-        self.0.quadratic()
-    }
-    fn validate(&self) -> std::result::Result<(), phs_core::ParameterViolation> {
-        self.0.validate()
-    }
-    fn describe(&self) -> String {
-        self.0.describe()
-    }
-    fn independent_of(&self, k: usize) -> bool {
-        self.0.independent_of(k)
     }
 }
 

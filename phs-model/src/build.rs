@@ -192,7 +192,7 @@ pub(crate) fn locate(model: &Model, e: &PhsError) -> Diagnostic {
         _ => None,
     };
     if let PhsError::UnmeasurableSignal { block, reason, .. } = e
-        && let Some(column) = probes::probe_column(block)
+        && let Some(column) = phs_core::probe_column(block)
     {
         let (span, origin) = match probes::declared_at(model, &column) {
             Some(span) => (span, String::new()),

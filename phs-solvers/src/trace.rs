@@ -386,10 +386,7 @@ pub fn trace_column_definitions(sys: &Phs) -> Vec<(String, String)> {
             format!("output ȳ conjugate to {}: step average; dt·ū·ȳ is the step's supply", i.name),
         ));
     }
-    // a probe's block is named after its column with `:` (`w:flow` records `w.flow`)
-    let is_probe =
-        |b: &str| b.split_once(':').is_some_and(|(_, rest)| rest.starts_with("effort") || rest.starts_with("flow"));
-    let probes: Vec<String> = sys.block_names().filter(|b| is_probe(b)).map(|b| b.replace(':', ".")).collect();
+    let probes: Vec<String> = sys.block_names().filter_map(phs_core::probe_column).collect();
     for n in sys.signal_names() {
         let doc = if probes.iter().any(|p| p == n.as_str()) {
             "probe: the measured effort or flow at (t, x), with the step's inputs"

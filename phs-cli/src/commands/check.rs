@@ -86,7 +86,10 @@ pub(crate) fn check(path: &Path, a: &SimArgs, out: &mut dyn Write) -> Result<(),
     for b in sys.energy_blocks().iter().filter(|b| b.len > 1 && !unbounded.iter().any(|u| *u.element == *b.element)) {
         let how = match &b.law {
             phs_core::EnergyLaw::Vector(h) if h.quadratic().is_some() => "Q ⪰ 0 by Cholesky",
-            _ => "no fall found along each state's ray and each pair's diagonals from 0 and from x0, 10⁻⁶ … 10¹⁶",
+            _ if b.len <= phs_core::DIAGONAL_PROBE_STATES => {
+                "no fall found along each state's ray and each pair's diagonals from 0 and from x0, 10⁻⁶ … 10¹⁶"
+            }
+            _ => "no fall found along each state's ray from 0 and from x0, 10⁻⁶ … 10¹⁶",
         };
         writeln!(out, "energy of '{}' ({} states): bounded below ({how})", b.element, b.len).map_err(io)?;
     }

@@ -307,7 +307,7 @@ impl BondGraph {
     /// Records a measured effort or flow as a trace column of its own: a 1-junction's common
     /// flow (`Measure::flow(w)` gives the column `w.flow`), a 0-junction's common effort, or the
     /// effort or flow at an element's port (`lever.flow.1`). It adds a [`Probe`](crate::Probe)
-    /// block named `w:flow` (`:` cannot clash with the `.` of hierarchy) fed by the measure; the
+    /// block named `w:flow` ([`probe_block_name`](crate::probe_block_name)) fed by the measure; the
     /// compiler refuses, as for any link, a quantity that depends on a resistive element.
     pub fn probe(&mut self, measure: Measure) -> Result<ElementId> {
         let name = self.node(measure.element)?.name.to_string();
@@ -331,7 +331,7 @@ impl BondGraph {
     /// [`probe`](Self::probe) with the column named `column` (a port named as the user wrote
     /// it, `arm.effort.q1`, rather than by its number).
     pub fn probe_as(&mut self, measure: Measure, column: &str) -> Result<ElementId> {
-        let block = self.add_block(&column.replace('.', ":"), crate::Probe { column: column.to_owned() })?;
+        let block = self.add_block(&crate::probe_block_name(column), crate::Probe { column: column.to_owned() })?;
         self.link(measure, block, "value")?;
         Ok(block)
     }

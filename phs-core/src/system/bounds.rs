@@ -31,6 +31,10 @@ pub struct UnboundedEnergy {
 
 const DECADES: i32 = 16;
 
+/// Up to how many states an energy is also probed along each pair's diagonals (the number of
+/// pairs grows with the square).
+pub const DIAGONAL_PROBE_STATES: usize = 16;
+
 impl Phs {
     /// The storages whose energy is not bounded below (see the module docs of `bounds`).
     pub fn unbounded_storages(&self) -> Vec<UnboundedEnergy> {
@@ -56,7 +60,7 @@ fn unbounded(sys: &Phs, b: &EnergyBlock) -> Option<UnboundedEnergy> {
             let names: Vec<&str> = (0..b.len).map(|i| sys.states()[b.start + i].name.as_str()).collect();
             // each state's ray, then (for up to 16 states) the diagonals of each pair, e_i ± e_j:
             // a coupling term such as −x·y is unbounded only along a diagonal
-            let pairs = if b.len <= 16 { b.len } else { 0 };
+            let pairs = if b.len <= DIAGONAL_PROBE_STATES { b.len } else { 0 };
             let mut directions: Vec<(usize, Option<(usize, f64)>)> = (0..b.len).map(|i| (i, None)).collect();
             for i in 0..pairs {
                 for j in i + 1..pairs {
@@ -128,25 +132,7 @@ fn falls_without_bound(centre: f64, mut h: impl FnMut(f64) -> f64) -> Option<(f6
 
 /// `Q ⪰ 0` (column-major `n × n`, symmetric): Cholesky of `Q + δI` succeeds.
 fn positive_semidefinite(q: &[f64], n: usize) -> bool {
-    let norm = q.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    if norm == 0.0 {
-        return true;
-    }
-    let delta = 1e-12 * norm * n as f64;
-    let mut l = vec![0.0; n * n];
-    for j in 0..n {
-        let mut d = q[j + j * n] + delta - (0..j).map(|k| l[j + k * n] * l[j + k * n]).sum::<f64>();
-        if d <= 0.0 || !d.is_finite() {
-            return false;
-        }
-        d = d.sqrt();
-        l[j + j * n] = d;
-        for i in j + 1..n {
-            let s = q[i + j * n] - (0..j).map(|k| l[i + k * n] * l[j + k * n]).sum::<f64>();
-            l[i + j * n] = s / d;
-        }
-    }
-    true
+    super::psd::semidefinite_in_place(&mut q.to_vec(), n)
 }
 
 #[cfg(test)]

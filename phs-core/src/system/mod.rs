@@ -33,7 +33,7 @@ mod psd;
 mod sparse;
 mod switch;
 
-pub use bounds::UnboundedEnergy;
+pub use bounds::{DIAGONAL_PROBE_STATES, UnboundedEnergy};
 pub use eval::{PowerBalance, Workspace};
 pub use ids::{DissipatorId, EnergyBlockId, InputId, PortId, SignalId, StateId, Subsystem, SubsystemId};
 pub use jacobian::{FlowJacobian, SignalCoupling};

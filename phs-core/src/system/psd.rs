@@ -7,9 +7,8 @@ use super::{DirectSlot, Phs};
 use crate::error::{PhsError, Result};
 
 /// A state-dependent `R` of a direct PHS, checked where it is evaluated: symmetric and
-/// positive semi-definite (a Cholesky factorisation of `R + δI`, `δ` a round-off multiple of its
-/// largest entry, in the workspace's scratch: no allocation unless it fails, when the most
-/// negative eigenvalue is computed for the message).
+/// positive semi-definite ([`semidefinite_in_place`], in the workspace's scratch: no allocation
+/// unless it fails, when the most negative eigenvalue is computed for the message).
 pub(super) fn check_dissipation(
     element: &str,
     n: usize,
@@ -43,19 +42,32 @@ pub(super) fn check_dissipation(
             }
         }
     }
+    if !semidefinite_in_place(a, n) {
+        return Err(PhsError::NotPositiveSemidefinite {
+            element: element.into(),
+            eigenvalue: min_eigenvalue(n, pattern, vals),
+            at: String::new(),
+        });
+    }
+    Ok(())
+}
+
+/// `A ⪰ 0` for a symmetric `A` (column-major `n × n`): a Cholesky factorisation of `A + δI`,
+/// `δ = 10⁻¹² · max|Aᵢⱼ| · n` (round-off of a semi-definite matrix), succeeds. In place: the
+/// lower triangle becomes the factor. A zero matrix is semi-definite.
+pub(super) fn semidefinite_in_place(a: &mut [f64], n: usize) -> bool {
+    let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if scale == 0.0 {
+        return true;
+    }
     let delta = 1e-12 * scale * n as f64;
-    // in place: the lower triangle becomes L
     for j in 0..n {
         let mut d = a[j + j * n] + delta;
         for k in 0..j {
             d -= a[j + k * n] * a[j + k * n];
         }
         if d <= 0.0 || !d.is_finite() {
-            return Err(PhsError::NotPositiveSemidefinite {
-                element: element.into(),
-                eigenvalue: min_eigenvalue(n, pattern, vals),
-                at: String::new(),
-            });
+            return false;
         }
         let d = d.sqrt();
         a[j + j * n] = d;
@@ -67,7 +79,7 @@ pub(super) fn check_dissipation(
             a[i + j * n] = s / d;
         }
     }
-    Ok(())
+    true
 }
 
 fn min_eigenvalue(n: usize, pattern: &[(usize, usize)], vals: &[f64]) -> f64 {

@@ -67,22 +67,12 @@ fn cell(m: &[Vec<Entry>], i: usize, j: usize) -> Entry {
 }
 
 impl Fields<'_> {
-    #[allow(clippy::ptr_arg)]
     fn matrix(&self, key: &str, rows: usize, cols: usize) -> Result<Vec<Vec<f64>>, Diagnostic> {
         let bad = || {
             self.model
                 .diag(&self.span(key), format!("`{key}` of '{}' must be a {rows}×{cols} matrix [[…], …]", self.el.name))
         };
-        let Some(Value::Array(r)) = self.get(key) else { return Err(bad()) };
-        if r.len() != rows {
-            return Err(bad());
-        }
-        r.iter()
-            .map(|row| match row {
-                Value::Array(c) if c.len() == cols => c.iter().map(|v| self.number_of(key, v)).collect(),
-                _ => Err(bad()),
-            })
-            .collect()
+        self.rows_of(key, Some((rows, cols)), bad, |v| self.number_of(key, v))?.ok_or_else(bad)
     }
 
     /// One entry: a number, a parameter or an expression of the parameters; or an expression
@@ -116,19 +106,7 @@ impl Fields<'_> {
                 format!("`{key}` of '{}' must be a {rows}×{cols} matrix [[…], …] (one row per state)", self.el.name),
             )
         };
-        let Some(Value::Array(r)) = self.get(key) else { return Err(bad()) };
-        if r.len() != rows {
-            return Err(bad());
-        }
-        let mut cells = Vec::with_capacity(rows);
-        for row in r {
-            match row {
-                Value::Array(c) if c.len() == cols => {
-                    cells.push(c.iter().map(|v| self.entry(key, v, states)).collect::<Result<Vec<_>, _>>()?);
-                }
-                _ => return Err(bad()),
-            }
-        }
+        let cells = self.rows_of(key, Some((rows, cols)), bad, |v| self.entry(key, v, states))?.ok_or_else(bad)?;
         Ok(matrix_of(rows, cols, |i, j| cell(&cells, i, j)))
     }
 

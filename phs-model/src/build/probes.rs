@@ -102,14 +102,6 @@ fn add(model: &Model, g: &mut BondGraph, column: &str, origin: Origin, span: &Sp
     Ok(())
 }
 
-/// The column a probe's block records, from its graph name (`w:flow` → `w.flow`), when `block`
-/// is one; for messages of the compiler, which name the block.
-pub(crate) fn probe_column(block: &str) -> Option<String> {
-    let (element, rest) = block.split_once(':')?;
-    let quantity = rest.split(':').next()?;
-    matches!(quantity, "effort" | "flow").then(|| format!("{element}.{}", rest.replace(':', ".")))
-}
-
 /// The span of the file's key that names `column` as a probe (`probes`, or `columns`), if any.
 pub(crate) fn declared_at(model: &Model, column: &str) -> Option<Span> {
     let sim = model.simulation.as_ref()?;

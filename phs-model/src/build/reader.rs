@@ -37,6 +37,30 @@ impl Fields<'_> {
             .help(format!("add {key} = … to the element"))
     }
 
+    /// The field `key` as a matrix written by rows, each entry read by `cell`; `None` when the
+    /// field is left out, `bad()` when it is not rows of entries (or, with `shape`, when it has
+    /// not that many rows and columns; each row's length is checked before its entries are read).
+    pub(crate) fn rows_of<T>(
+        &self,
+        key: &str,
+        shape: Option<(usize, usize)>,
+        bad: impl Fn() -> Diagnostic,
+        cell: impl Fn(&Value) -> Result<T, Diagnostic>,
+    ) -> Result<Option<Vec<Vec<T>>>, Diagnostic> {
+        let Some(v) = self.get(key) else { return Ok(None) };
+        let Value::Array(rows) = v else { return Err(bad()) };
+        if shape.is_some_and(|(r, _)| rows.len() != r) {
+            return Err(bad());
+        }
+        rows.iter()
+            .map(|row| match row {
+                Value::Array(c) if shape.is_none_or(|(_, n)| c.len() == n) => c.iter().map(&cell).collect(),
+                _ => Err(bad()),
+            })
+            .collect::<Result<Vec<_>, _>>()
+            .map(Some)
+    }
+
     pub(crate) fn number_of(&self, key: &str, v: &Value) -> Result<f64, Diagnostic> {
         match v {
             Value::Number(x) => Ok(*x),
@@ -371,25 +395,12 @@ impl FieldReader for Reader<'_> {
                 ),
             )
         };
-        let m = match self.f.get(key) {
-            None => Ok(Vec::new()),
-            Some(Value::Array(rows)) => rows
-                .iter()
-                .map(|row| match row {
-                    Value::Array(c) => c
-                        .iter()
-                        .map(|v| match v {
-                            Value::Text(t) => Ok(t.clone()),
-                            Value::Number(x) => Ok(format!("{x:?}")),
-                            _ => Err(bad()),
-                        })
-                        .collect(),
-                    _ => Err(bad()),
-                })
-                .collect(),
-            Some(_) => Err(bad()),
+        let text = |v: &Value| match v {
+            Value::Text(t) => Ok(t.clone()),
+            Value::Number(x) => Ok(format!("{x:?}")),
+            _ => Err(bad()),
         };
-        self.keep(m)
+        self.keep(self.f.rows_of(key, None, bad, text).map(Option::unwrap_or_default))
     }
 
     fn matrix(&self, key: &str) -> Result<Vec<Vec<f64>>, FieldError> {
@@ -399,18 +410,8 @@ impl FieldReader for Reader<'_> {
                 format!("`{key}` of '{}' must be a matrix written by rows: [[…], […]]", self.f.el.name),
             )
         };
-        let m = match self.f.get(key) {
-            None => Ok(Vec::new()),
-            Some(Value::Array(rows)) => rows
-                .iter()
-                .map(|row| match row {
-                    Value::Array(c) => c.iter().map(|v| self.f.number_of(key, v)).collect(),
-                    _ => Err(bad()),
-                })
-                .collect(),
-            Some(_) => Err(bad()),
-        };
-        self.keep(m)
+        let m = self.f.rows_of(key, None, bad, |v| self.f.number_of(key, v));
+        self.keep(m.map(Option::unwrap_or_default))
     }
 }
 

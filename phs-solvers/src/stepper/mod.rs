@@ -225,10 +225,9 @@ impl Stepper {
             newton,
             lti,
             vector_energy: sys
-                .energy_layout()
-                .vector
+                .energy_blocks()
                 .iter()
-                .any(|&b| sys.energy_blocks()[b as usize].quadratic.is_none() && !matches!(&sys.energy_blocks()[b as usize].law, phs_core::EnergyLaw::Vector(h) if h.quadratic().is_some())),
+                .any(|b| matches!(&b.law, phs_core::EnergyLaw::Vector(h) if h.quadratic().is_none())),
             measures_co_energy: sys.measures_co_energy(),
             input_flow: if lti && method.is_implicit() {
                 sys.input_flow_matrix().map(|b| b.triplets()).unwrap_or_default()
