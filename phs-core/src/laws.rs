@@ -144,6 +144,18 @@ pub trait Hamiltonian: Send + Sync + Debug {
     fn independent_of(&self, _k: usize) -> bool {
         false
     }
+    /// `Some(T)` when `H` is periodic in state `k` with period `T` (a revolute joint's angle,
+    /// `2π`): the check that `H` is bounded below does not probe along it, where far-out
+    /// samples of a periodic function say nothing. `None` when not (or unknown).
+    fn period(&self, _k: usize) -> Option<f64> {
+        None
+    }
+    /// What `phs check` prints about this energy beyond its formula, at the initial state
+    /// `x0`: lines (an arm's joints, links and tip), and warnings, each line starting with
+    /// `warning:`. Empty by default.
+    fn report(&self, _x0: &[f64]) -> Vec<String> {
+        Vec::new()
+    }
     /// A readable formula for `H`, for `phs check` (`"xᵀQx/2"`, an expression's text).
     fn describe(&self) -> String {
         match self.quadratic() {

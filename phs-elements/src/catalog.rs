@@ -10,6 +10,7 @@ pub static FAMILIES: &[&[TypeDecl]] = &[
     crate::registry::structure::JUNCTIONS,
     crate::storage::TYPES,
     crate::field::TYPES,
+    crate::arm::TYPES,
     crate::dissipation::TYPES,
     crate::contact::TYPES,
     crate::dissipation::EXPRESSION_TYPES,

@@ -48,6 +48,7 @@
 //! ```
 #![forbid(unsafe_code)]
 
+pub mod arm;
 pub mod blocks;
 pub mod catalog;
 pub mod contact;
@@ -66,6 +67,7 @@ pub mod vector_transformer;
 
 // Every element family's public items at the root: an element type added to its family's
 // file needs no line here.
+pub use arm::{Arm, ArmEnergy, Chain};
 pub use blocks::*;
 pub use contact::*;
 pub use controllers::{DamperEnergy, EnergyTankController, ImpedanceController, TankParams};

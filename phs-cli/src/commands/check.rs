@@ -81,6 +81,21 @@ pub(crate) fn check(path: &Path, a: &SimArgs, out: &mut dyn Write) -> Result<(),
             }
         }
     }
+    let x0 = sys.initial_state();
+    for b in sys.energy_blocks() {
+        if let phs_core::EnergyLaw::Vector(h) = &b.law {
+            let lines = h.report(x0.get(b.start..b.start + b.len).unwrap_or_default());
+            if !lines.is_empty() {
+                writeln!(out, "energy of '{}':", b.element).map_err(io)?;
+            }
+            for line in lines {
+                match line.strip_prefix("warning:") {
+                    Some(w) => writeln!(out, "warning: '{}':{w}", b.element).map_err(io)?,
+                    None => writeln!(out, "  {line}").map_err(io)?,
+                }
+            }
+        }
+    }
     let unbounded = sys.unbounded_storages();
     // say how an energy of several states was judged bounded below: no proof, a probe
     for b in sys.energy_blocks().iter().filter(|b| b.len > 1 && !unbounded.iter().any(|u| *u.element == *b.element)) {
@@ -91,7 +106,18 @@ pub(crate) fn check(path: &Path, a: &SimArgs, out: &mut dyn Write) -> Result<(),
             }
             _ => "no fall found along each state's ray from 0 and from x0, 10⁻⁶ … 10¹⁶",
         };
-        writeln!(out, "energy of '{}' ({} states): bounded below ({how})", b.element, b.len).map_err(io)?;
+        let periodic = match &b.law {
+            phs_core::EnergyLaw::Vector(h) => (0..b.len).filter(|&k| h.period(k).is_some()).count(),
+            phs_core::EnergyLaw::Scalar(_) => 0,
+        };
+        let skipped = match periodic {
+            0 => String::new(),
+            k => format!(
+                "; {k} periodic state{} (angles) not probed: bounded over a period",
+                if k == 1 { "" } else { "s" }
+            ),
+        };
+        writeln!(out, "energy of '{}' ({} states): bounded below ({how}{skipped})", b.element, b.len).map_err(io)?;
     }
     for u in unbounded {
         writeln!(

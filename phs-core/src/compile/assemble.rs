@@ -472,7 +472,8 @@ fn power_probes(cx: Ctx<'_>, eq: &mut Equations<'_>, members: &mut Vec<(u32, Mem
     for &idx in &m.special.port_junctions {
         let node = &m.nodes[idx];
         if let Some((inst, port)) = node.port_of.as_deref() {
-            let b = m.bond_at(idx, 1).expect("validated: port junctions have their outer bond");
+            // a free port left unbonded outside carries no power: not a boundary
+            let Some(b) = m.bond_at(idx, 1) else { continue };
             rows.push(eq.owned(Var::E(b))?);
             rows.push(eq.expr(Var::F(b))?.scaled(Scale::constant(m.sigma(b, idx))));
             boundary.push((inst.clone(), port.clone()));

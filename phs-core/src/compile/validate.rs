@@ -73,7 +73,8 @@ fn connected(m: &FlatModel, n: usize) -> Result<()> {
         }
         FlatKind::Junction(_) => {
             if let Some((inst, port)) = node.port_of.as_deref() {
-                if m.bonds_of(n).len() < 2 {
+                let inner_only = m.bonds_of(n).len() == 1 && m.bonds_of(n).iter().all(|i| i.port() == 0);
+                if m.bonds_of(n).len() < 2 && !(node.free && inner_only) {
                     let outer = m.bonds_of(n).iter().any(|i| i.port() == 1);
                     return Err(if outer {
                         PhsError::DanglingPort { element: m.names[n].to_string(), port: "inside the subsystem".into() }

@@ -51,6 +51,9 @@ pub(crate) struct FlatNode<'g> {
     pub kind: FlatKind<'g>,
     /// For a port junction of a subsystem: (instance name, port name) for messages.
     pub port_of: Option<Box<(String, String)>>,
+    /// A free port's junction ([`BondGraph::add_free_port`](crate::BondGraph::add_free_port)):
+    /// it may lack its outer bond.
+    pub free: bool,
     /// The innermost subsystem instance it was expanded from (an index into
     /// [`FlatModel::instances`]); `None` at the top level. This, not the name, is what the
     /// compiled system's subsystem table is built from.
@@ -267,7 +270,7 @@ fn push_node<'g>(
     if port_of.is_some() {
         special.port_junctions.push(i);
     }
-    out.nodes.push(FlatNode { kind, port_of, owner });
+    out.nodes.push(FlatNode { kind, port_of, owner, free: false });
     out.names.push(name);
     i
 }
@@ -317,13 +320,23 @@ fn flatten_nodes<'g>(
                     push_node(out, owner, name, FlatKind::External(*v), None)
                 } else {
                     let inst = prefix.trim_end_matches('.').to_owned();
-                    push_node(
+                    // a pass-through of two bonds is the same junction of either kind; with its
+                    // inner bond alone, a free port's junction sets its input variable to zero: a
+                    // 1-junction sums efforts (zero effort), a 0-junction flows (zero flow)
+                    let free = node.element.type_name == super::FREE_PORT;
+                    let kind = match v {
+                        Variable::Effort if free => JunctionKind::One,
+                        _ => JunctionKind::Zero,
+                    };
+                    let i = push_node(
                         out,
                         owner,
                         name,
-                        FlatKind::Junction(JunctionKind::Zero),
+                        FlatKind::Junction(kind),
                         Some(Box::new((inst, node.name.to_string()))),
-                    )
+                    );
+                    out.nodes[i].free = free;
+                    i
                 };
                 own.ports.push(i);
                 Target::Node(i)

@@ -68,6 +68,9 @@ pub struct BondGraph {
     order: usize,
 }
 
+/// The type name of a free port ([`BondGraph::add_free_port`]).
+pub(crate) const FREE_PORT: &str = "free_port";
+
 impl BondGraph {
     /// An empty graph.
     pub fn new() -> Self {
@@ -179,6 +182,14 @@ impl BondGraph {
     /// conjugate variable as output. Bond it so that power flows from the port into the graph.
     pub fn add_port(&mut self, name: &str, input: Variable) -> Result<ElementId> {
         self.add(name, Element::new(ElementKind::Port(input), "port"))
+    }
+
+    /// Adds a *free* power port of this graph as a part: as [`add_port`](Self::add_port), but
+    /// a part whose port is left unbonded outside is not in error: the port then imposes zero
+    /// of its `input` variable (no force on a free joint or tip, for `Variable::Effort`).
+    /// Compiled on its own, the graph has the port as an input, as any port.
+    pub fn add_free_port(&mut self, name: &str, input: Variable) -> Result<ElementId> {
+        self.add(name, Element::new(ElementKind::Port(input), FREE_PORT))
     }
 
     /// Places `graph` here as one element; its ports (in the order they were added) are this

@@ -68,6 +68,10 @@ fn unbounded(sys: &Phs, b: &EnergyBlock) -> Option<UnboundedEnergy> {
                     directions.push((i, Some((j, -1.0))));
                 }
             }
+            // a periodic coordinate (a revolute joint's angle) is bounded along its ray by
+            // continuity over one period, and sampling it at 10¹⁶ reads noise: not probed
+            let periodic = |k: usize| h.period(k).is_some();
+            directions.retain(|&(i, other)| !periodic(i) && other.is_none_or(|(j, _)| !periodic(j)));
             for (i, other) in directions {
                 for centre in [&zero[..], x0] {
                     if let Some(r) = falls_without_bound(0.0, |s| {

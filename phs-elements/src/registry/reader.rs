@@ -66,6 +66,12 @@ pub trait FieldReader {
     /// A matrix of expressions written by rows, `ratio = [["l*cos(q)", 0], …]` (a number is an
     /// expression too); empty when the field is left out.
     fn expression_matrix(&self, key: &str) -> Result<Vec<Vec<String>>, FieldError>;
+    /// The file the string field `key` names (a URDF), resolved as the front end resolves
+    /// paths (a model file's: relative to its directory): the path as shown in messages, and
+    /// the text. A front end without files refuses.
+    fn file(&self, key: &str) -> Result<(String, String), FieldError> {
+        Err(FieldError::invalid(key, "this front end reads no files"))
+    }
 }
 
 /// Why an element could not be built from its fields. The front end places each kind: at the

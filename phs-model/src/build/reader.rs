@@ -403,6 +403,32 @@ impl FieldReader for Reader<'_> {
         self.keep(self.f.rows_of(key, None, bad, text).map(Option::unwrap_or_default))
     }
 
+    fn file(&self, key: &str) -> Result<(String, String), FieldError> {
+        let rel = self.keep(self.f.text(key))?.unwrap_or_default();
+        let at = |message: String| {
+            *self.reported.borrow_mut() = Some(self.f.model.diag(&self.f.span(key), message));
+            FieldError::Reported
+        };
+        let base = self.f.model.path.as_deref().and_then(std::path::Path::parent).unwrap_or(std::path::Path::new("."));
+        let path = base.join(&rel);
+        let meta =
+            std::fs::metadata(&path).map_err(|e| at(format!("cannot read '{rel}' (from {}): {e}", base.display())))?;
+        if !meta.is_file() {
+            return Err(at(format!("'{rel}' is not a regular file")));
+        }
+        if meta.len() > crate::source::MAX_MODEL_BYTES {
+            return Err(at(format!(
+                "'{rel}' has {} bytes, more than the {} a model's file may have",
+                meta.len(),
+                crate::source::MAX_MODEL_BYTES
+            )));
+        }
+        let bytes = std::fs::read(&path).map_err(|e| at(format!("cannot read '{rel}': {e}")))?;
+        let text = String::from_utf8(bytes)
+            .map_err(|e| at(format!("'{rel}' is not UTF-8 text (at byte {})", e.utf8_error().valid_up_to())))?;
+        Ok((rel, text))
+    }
+
     fn matrix(&self, key: &str) -> Result<Vec<Vec<f64>>, FieldError> {
         let bad = || {
             self.f.model.diag(

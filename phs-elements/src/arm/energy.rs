@@ -1,0 +1,202 @@
+//! The arm's energy as a [`Hamiltonian`] of `x = (q₁…qₙ, p₁…pₙ)`:
+//! `H = ½ pᵀ M(q)⁻¹ p + V(q)`, its gradient `(∂H/∂q, M⁻¹ p)` from the O(n) recursion of
+//! [`dynamics`](super::dynamics), and its Hessian: the `q` columns by running the same gradient
+//! over dual numbers (forward mode, [`LANES`] joints a pass), the `p` columns from them by
+//! symmetry and `∂²H/∂p² = M⁻¹`.
+
+use std::sync::{Arc, Mutex, PoisonError};
+
+use phs_core::{Hamiltonian, ParameterViolation};
+
+use super::chain::{Chain, JointKind};
+use super::dynamics::{self, Work};
+use super::real::{Dual, LANES, Real};
+
+/// The buffers of both scalars (one evaluation at a time; the lock is never contended in a
+/// simulation, which evaluates the energy from one thread).
+#[derive(Debug)]
+struct Scratch {
+    f: Work<f64>,
+    d: Work<Dual>,
+    qd: Vec<Dual>,
+    pd: Vec<Dual>,
+    col: Vec<f64>,
+    unit: Vec<f64>,
+}
+
+/// `H(q, p) = ½ pᵀ M(q)⁻¹ p + V(q)` of a chain.
+#[derive(Debug)]
+pub struct ArmEnergy {
+    chain: Arc<Chain>,
+    scratch: Mutex<Scratch>,
+}
+
+impl ArmEnergy {
+    /// The energy of `chain` (validated).
+    pub fn new(chain: Arc<Chain>) -> Self {
+        let n = chain.dof();
+        let scratch = Scratch {
+            f: Work::new(n),
+            d: Work::new(n),
+            qd: vec![Dual::cst(0.0); n],
+            pd: vec![Dual::cst(0.0); n],
+            col: vec![0.0; n],
+            unit: vec![0.0; n],
+        };
+        Self { chain, scratch: Mutex::new(scratch) }
+    }
+
+    /// The chain.
+    pub fn chain(&self) -> &Arc<Chain> {
+        &self.chain
+    }
+
+    /// `(kinetic, potential)` energy at `x`; `None` where `M(q)` is not positive definite.
+    pub fn parts(&self, x: &[f64]) -> Option<(f64, f64)> {
+        let n = self.chain.dof();
+        let mut s = self.scratch.lock().unwrap_or_else(PoisonError::into_inner);
+        let w = &mut s.f;
+        dynamics::kinematics(&self.chain, &x[..n], w);
+        dynamics::mass_matrix(&self.chain, w);
+        if !dynamics::factor(w) {
+            return None;
+        }
+        let mut v = std::mem::take(&mut w.v);
+        dynamics::solve(w, &x[n..2 * n], &mut v);
+        let t = 0.5 * x[n..2 * n].iter().zip(&v).map(|(p, v)| p * v).sum::<f64>();
+        w.v = v;
+        Some((t, dynamics::potential(&self.chain, w)))
+    }
+
+    /// `M(q)` by rows.
+    pub fn mass_matrix(&self, q: &[f64]) -> Vec<f64> {
+        let mut s = self.scratch.lock().unwrap_or_else(PoisonError::into_inner);
+        dynamics::kinematics(&self.chain, q, &mut s.f);
+        dynamics::mass_matrix(&self.chain, &mut s.f);
+        s.f.mass.clone()
+    }
+
+    /// The tip's position and Jacobian (by rows) at `q`.
+    pub fn tip(&self, q: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let n = self.chain.dof();
+        let m = self.chain.tip.as_ref().map_or(0, |t| t.axes.len());
+        let (mut x, mut j) = (vec![0.0; m], vec![0.0; m * n]);
+        let mut s = self.scratch.lock().unwrap_or_else(PoisonError::into_inner);
+        dynamics::kinematics(&self.chain, q, &mut s.f);
+        dynamics::tip(&self.chain, &s.f, &mut x, &mut j);
+        (x, j)
+    }
+}
+
+/// The gradient at `(q, p)` in `w` (`w.grad_q`, `w.v`); false where `M(q)` is singular.
+fn gradient_in<S: Real>(chain: &Chain, q: &[S], p: &[S], w: &mut Work<S>) -> bool {
+    dynamics::kinematics(chain, q, w);
+    dynamics::mass_matrix(chain, w);
+    if !dynamics::factor(w) {
+        return false;
+    }
+    let mut v = std::mem::take(&mut w.v);
+    dynamics::solve(w, p, &mut v);
+    w.v = v;
+    dynamics::gradient_q(chain, w);
+    true
+}
+
+impl Hamiltonian for ArmEnergy {
+    fn dim(&self) -> usize {
+        2 * self.chain.dof()
+    }
+
+    fn energy(&self, x: &[f64]) -> f64 {
+        // a singular mass matrix (never, for positive masses and inertias) reads as no energy
+        // rather than a panic; the ledger and the bounds check would show it
+        self.parts(x).map_or(f64::NAN, |(t, v)| t + v)
+    }
+
+    fn gradient(&self, x: &[f64], out: &mut [f64]) {
+        let n = self.chain.dof();
+        let mut s = self.scratch.lock().unwrap_or_else(PoisonError::into_inner);
+        let w = &mut s.f;
+        if gradient_in(&self.chain, &x[..n], &x[n..2 * n], w) {
+            out[..n].copy_from_slice(&w.grad_q);
+            out[n..2 * n].copy_from_slice(&w.v);
+        } else {
+            out[..2 * n].fill(f64::NAN);
+        }
+    }
+
+    fn hessian(&self, x: &[f64], out: &mut [f64]) {
+        let n = self.chain.dof();
+        let d = 2 * n;
+        let s = &mut *self.scratch.lock().unwrap_or_else(PoisonError::into_inner);
+        // M⁻¹: the p–p block
+        dynamics::kinematics(&self.chain, &x[..n], &mut s.f);
+        dynamics::mass_matrix(&self.chain, &mut s.f);
+        if !dynamics::factor(&mut s.f) {
+            out[..d * d].fill(f64::NAN);
+            return;
+        }
+        for j in 0..n {
+            s.unit.fill(0.0);
+            s.unit[j] = 1.0;
+            dynamics::solve(&s.f, &s.unit, &mut s.col);
+            for i in 0..n {
+                out[(n + i) + (n + j) * d] = s.col[i];
+            }
+        }
+        // the q columns, LANES joints a pass
+        for (k, p) in s.pd.iter_mut().enumerate() {
+            *p = Dual::cst(x[n + k]);
+        }
+        for first in (0..n).step_by(LANES) {
+            let lanes = (n - first).min(LANES);
+            for (k, q) in s.qd.iter_mut().enumerate() {
+                *q = if (first..first + lanes).contains(&k) { Dual::seed(x[k], k - first) } else { Dual::cst(x[k]) };
+            }
+            if !gradient_in(&self.chain, &s.qd, &s.pd, &mut s.d) {
+                out[..d * d].fill(f64::NAN);
+                return;
+            }
+            for l in 0..lanes {
+                let c = first + l;
+                for i in 0..n {
+                    out[i + c * d] = s.d.grad_q[i].eps[l];
+                    // ∂²H/∂pᵢ∂q_c, and the same number at (q_c, pᵢ)
+                    let m = s.d.v[i].eps[l];
+                    out[(n + i) + c * d] = m;
+                    out[c + (n + i) * d] = m;
+                }
+            }
+        }
+        // the q–q and p–p blocks are symmetric up to round-off: made exactly so
+        for i in 0..d {
+            for j in 0..i {
+                let m = 0.5 * (out[i + j * d] + out[j + i * d]);
+                out[i + j * d] = m;
+                out[j + i * d] = m;
+            }
+        }
+    }
+
+    fn validate(&self) -> Result<(), ParameterViolation> {
+        Ok(())
+    }
+
+    fn period(&self, k: usize) -> Option<f64> {
+        let j = self.chain.joints.get(k)?;
+        (j.kind == JointKind::Revolute).then_some(std::f64::consts::TAU)
+    }
+
+    fn report(&self, x0: &[f64]) -> Vec<String> {
+        super::report::lines(&self.chain, x0)
+    }
+
+    fn describe(&self) -> String {
+        let n = self.chain.dof();
+        format!(
+            "½ pᵀ M(q)⁻¹ p + V(q): an arm of {n} joint{}, {:.6} kg",
+            if n == 1 { "" } else { "s" },
+            self.chain.total_mass()
+        )
+    }
+}

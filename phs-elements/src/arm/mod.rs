@@ -1,0 +1,418 @@
+//! Robot arms: a kinematic tree of rigid links as one port-Hamiltonian element.
+//!
+//! The arm's states are its joint positions `q` and momenta `p = M(q) q̇`, its energy
+//! `H(q, p) = ½ pᵀ M(q)⁻¹ p + V(q)` with `M(q)` from the links' masses, centres of mass and
+//! inertia tensors and `V(q)` the links' gravity potential ([`ArmEnergy`]). Compiled, the arm is
+//! a part ([`Arm::graph`]):
+//!
+//! * `body`: a PHS written directly with the canonical structure `q̇ = ∂H/∂p`,
+//!   `ṗ = −∂H/∂q + τ`, one port per joint (the torque or force `τⱼ` in, the joint velocity out);
+//! * per joint a 1-junction `JOINT_joint` (the joint's velocity) where the part's port `JOINT`
+//!   (named after the joint), the body's port and the joint's damping and friction meet, so
+//!   that the ledger books each joint's dissipation on its own row;
+//! * with a tip, the block `tip` (the tip's position and Jacobian `J(q)` from the joint
+//!   positions, [`TipKinematics`]) and a configuration-modulated transformer per Jacobian entry
+//!   from each joint junction to a 0-junction per tip axis, whose ports `tip_x`, `tip_y`
+//!   (`tip_z`) take a force: `ẋ = J(q) q̇`, `τ = J(q)ᵀ F`, power-conserving for every `q`.
+//!
+//! Every power port of the arm is *free*: left unbonded it takes no torque or force (a free
+//! joint, a free tip), so an arm swings under gravity with no bond at all.
+//!
+//! The description comes from the model file's short planar form (`lengths`, `masses`, …:
+//! [`Chain::planar`]) or from a URDF file ([`urdf`]). Visual and collision geometry carry no
+//! dynamics and are ignored.
+
+pub mod chain;
+pub mod dynamics;
+pub mod energy;
+pub mod real;
+pub mod report;
+pub mod tip;
+pub mod urdf;
+
+use std::sync::Arc;
+
+use phs_core::{BondGraph, DirectPhs, Element, ElementId, JunctionKind, Matrix, Measure, Variable};
+
+pub use chain::{Chain, Joint, JointKind, Link, Tip};
+pub use energy::ArmEnergy;
+pub use tip::TipKinematics;
+
+use crate::registry::{Build, FieldError, FieldReader, TypeDecl, opt};
+use crate::{Damper, Friction, ModulatedTransformer, RotationalDamper};
+
+/// An arm: its chain, each joint's damping and Coulomb friction, and its initial state.
+#[derive(Debug, Clone)]
+pub struct Arm {
+    chain: Arc<Chain>,
+    damping: Vec<f64>,
+    coulomb: Vec<f64>,
+    smoothing: f64,
+    q0: Vec<f64>,
+    qdot0: Vec<f64>,
+}
+
+/// The name of the momentum state of joint `joint`.
+pub fn momentum_name(joint: &str) -> String {
+    format!("p_{joint}")
+}
+
+impl Arm {
+    /// An arm of `chain` at rest at `q = 0`, without damping or friction. Checks the chain.
+    pub fn new(mut chain: Chain) -> Result<Self, String> {
+        chain.validate()?;
+        let n = chain.dof();
+        Ok(Self {
+            chain: Arc::new(chain),
+            damping: vec![0.0; n],
+            coulomb: vec![0.0; n],
+            smoothing: 1e-3,
+            q0: vec![0.0; n],
+            qdot0: vec![0.0; n],
+        })
+    }
+
+    /// The chain.
+    pub fn chain(&self) -> &Arc<Chain> {
+        &self.chain
+    }
+
+    /// Starts at joint positions `q0` with joint velocities `qdot0` (`p₀ = M(q₀) q̇₀`).
+    pub fn with_initial(mut self, q0: &[f64], qdot0: &[f64]) -> Self {
+        self.q0 = q0.to_vec();
+        self.qdot0 = qdot0.to_vec();
+        self
+    }
+
+    /// Viscous damping per joint (N·m·s/rad or N·s/m).
+    pub fn with_damping(mut self, b: &[f64]) -> Self {
+        self.damping = b.to_vec();
+        self
+    }
+
+    /// Coulomb friction per joint (N·m or N), smoothed over `smoothing` (rad/s or m/s).
+    pub fn with_friction(mut self, coulomb: &[f64], smoothing: f64) -> Self {
+        self.coulomb = coulomb.to_vec();
+        self.smoothing = smoothing;
+        self
+    }
+
+    /// The energy.
+    pub fn energy(&self) -> ArmEnergy {
+        ArmEnergy::new(Arc::clone(&self.chain))
+    }
+
+    /// The initial state `(q₀, M(q₀) q̇₀)`.
+    pub fn initial_state(&self) -> Vec<f64> {
+        let n = self.chain.dof();
+        let m = self.energy().mass_matrix(&self.q0);
+        let p0 = (0..n).map(|i| (0..n).map(|j| m[i * n + j] * self.qdot0[j]).sum::<f64>());
+        self.q0.iter().copied().chain(p0).collect()
+    }
+
+    /// The body: `J = [[0, I], [−I, 0]]`, `R = 0`, a port per joint driving its momentum.
+    pub fn body(&self) -> phs_core::Result<DirectPhs> {
+        let n = self.chain.dof();
+        let mut states: Vec<String> = self.chain.joints.iter().map(|j| j.name.clone()).collect();
+        states.extend(self.chain.joints.iter().map(|j| momentum_name(&j.name)));
+        let names: Vec<&str> = states.iter().map(String::as_str).collect();
+        let mut rows = vec![vec![0.0; 2 * n]; 2 * n];
+        for i in 0..n {
+            rows[i][n + i] = 1.0;
+            rows[n + i][i] = -1.0;
+        }
+        let rows: Vec<&[f64]> = rows.iter().map(Vec::as_slice).collect();
+        let mut b = DirectPhs::builder(&names, self.energy()).interconnection(Matrix::from_rows(&rows));
+        let mut column = vec![0.0; 2 * n];
+        for (i, j) in self.chain.joints.iter().enumerate() {
+            column.fill(0.0);
+            column[n + i] = 1.0;
+            b = b.port(&j.name, Variable::Effort, &column);
+        }
+        b.initial(&self.initial_state()).build("body")
+    }
+
+    /// The part: the body, the joints' junctions, dampers and friction, the tip.
+    pub fn graph(&self) -> phs_core::Result<BondGraph> {
+        let n = self.chain.dof();
+        for (what, v) in
+            [("damping", &self.damping), ("friction", &self.coulomb), ("initial", &self.q0), ("velocity", &self.qdot0)]
+        {
+            if v.len() != n {
+                return Err(phs_core::PhsError::DimensionMismatch {
+                    what: format!("the arm's {what}"),
+                    expected: n,
+                    found: v.len(),
+                });
+            }
+        }
+        let mut g = BondGraph::new();
+        let body = g.add_direct("body", self.body()?)?;
+        let mut junctions = Vec::with_capacity(n);
+        for (i, j) in self.chain.joints.iter().enumerate() {
+            let port = g.add_free_port(&j.name, Variable::Effort)?;
+            let junction = g.add(&format!("{}_joint", j.name), Element::junction(JunctionKind::One))?;
+            g.bond(port, junction)?;
+            g.bond(junction, g.port_named(body, &j.name)?)?;
+            let (b, c) = (self.damping[i], self.coulomb[i]);
+            if c != 0.0 {
+                let f = g.add(&format!("{}_friction", j.name), Friction::new(b, c, self.smoothing))?;
+                g.bond(junction, f)?;
+            } else if b != 0.0 {
+                let name = format!("{}_damping", j.name);
+                let d = match j.kind {
+                    JointKind::Revolute => g.add(&name, RotationalDamper::new(b))?,
+                    JointKind::Prismatic => g.add(&name, Damper::new(b))?,
+                };
+                g.bond(junction, d)?;
+            }
+            junctions.push(junction);
+        }
+        if let Some(t) = &self.chain.tip {
+            let block = g.add_block("tip", TipKinematics::new(Arc::clone(&self.chain)))?;
+            for (i, j) in self.chain.joints.iter().enumerate() {
+                g.link(Measure::state_k(body, i), block, &j.name)?;
+            }
+            // the joints the tip's position depends on
+            let mut path = vec![false; n];
+            let mut k = Some(t.joint);
+            while let Some(i) = k {
+                path[i] = true;
+                k = self.chain.joints[i].parent;
+            }
+            for &axis in &t.axes {
+                let name = format!("tip_{}", tip::AXES[axis]);
+                let port = g.add_free_port(&name, Variable::Effort)?;
+                let sum = g.add(&format!("{name}_junction"), Element::junction(JunctionKind::Zero))?;
+                g.bond(sum, port)?;
+                for (i, j) in self.chain.joints.iter().enumerate().filter(|(i, _)| path[*i]) {
+                    let entry = tip::entry_name(axis, &j.name);
+                    let mtf = g.add(&format!("{entry}_mtf"), ModulatedTransformer)?;
+                    g.link(Measure::output(block, &entry), mtf, "ratio")?;
+                    g.bond(junctions[i], mtf.port(0))?;
+                    g.bond(mtf.port(1), sum)?;
+                }
+            }
+        }
+        Ok(g)
+    }
+
+    /// Adds the arm to `g` as the part `name`.
+    pub fn add_to(&self, g: &mut BondGraph, name: &str) -> phs_core::Result<ElementId> {
+        let sub = self.graph()?;
+        g.add_subsystem(name, sub)
+    }
+}
+
+pub(crate) const TYPES: &[TypeDecl] = &[TypeDecl {
+    name: "arm",
+    summary: "robot arm: a chain of rigid links, H = ½ pᵀM(q)⁻¹p + V(q), a port per joint, a Cartesian tip port",
+    fields: &[
+        opt(
+            "urdf",
+            "",
+            "",
+            "a URDF file (path relative to the model file): joints, links, inertias; visual and collision geometry ignored",
+        ),
+        opt(
+            "lengths",
+            "m",
+            "",
+            "the short planar form instead: link lengths (joints about z, the arm in the x–y plane)",
+        ),
+        opt("masses", "kg", "", "planar form: link masses"),
+        opt(
+            "coms",
+            "m",
+            "half of each length",
+            "planar form: each centre of mass's distance from its joint along the link",
+        ),
+        opt("inertias", "kg m²", "m l²/12 (a rod)", "planar form: each link's moment about its centre of mass"),
+        opt("joints", "", "q1, q2, …", "planar form: the joints' names (states JOINT and p_JOINT, ports JOINT)"),
+        opt("gravity", "m/s²", "9.81", "gravity's magnitude, down −y (planar) or −z (URDF); 0 for a horizontal arm"),
+        opt("gravity_vector", "m/s²", "", "gravity as a vector [gx, gy, gz] instead"),
+        opt("tip", "", "none", "the link whose point is the tip port (URDF link name; planar: link1…)"),
+        opt(
+            "tip_offset",
+            "m",
+            "the link frame's origin (planar: the link's end)",
+            "the tip point in the tip link's frame",
+        ),
+        opt("tip_axes", "", "xyz (planar: xy)", "the world axes of the tip port: \"xy\", \"xz\", \"xyz\", …"),
+        opt("initial", "rad or m", "zeros", "the joint positions at t = 0"),
+        opt("velocity", "rad/s or m/s", "zeros", "the joint velocities at t = 0"),
+        opt("damping", "N·m·s/rad", "zeros", "viscous damping per joint"),
+        opt("friction", "N·m", "zeros", "Coulomb friction per joint, smoothed over `friction_smoothing`"),
+        opt("friction_smoothing", "rad/s", "1e-3", "the speed over which Coulomb friction rises (tanh)"),
+    ],
+    ports: &["*"],
+    inputs: crate::registry::NONE,
+    outputs: &["*"],
+    states: &["*"],
+    example: "lengths = [0.5, 0.5]\nmasses = [1.0, 1.0]\ninitial = [0.3, 0.5]",
+    build: Build::Element(build_arm),
+}];
+
+fn per_joint(r: &dyn FieldReader, key: &str, n: usize, default: f64) -> Result<Vec<f64>, FieldError> {
+    let v = r.numbers(key)?;
+    if v.is_empty() && !r.has(key) {
+        return Ok(vec![default; n]);
+    }
+    if v.len() != n {
+        return Err(FieldError::invalid(key, format!("{key} has {} numbers for {n} joints", v.len())));
+    }
+    Ok(v)
+}
+
+fn planar_chain(r: &dyn FieldReader) -> Result<Chain, FieldError> {
+    let lengths = r.numbers("lengths")?;
+    let n = lengths.len();
+    if n == 0 {
+        return Err(FieldError::invalid("lengths", "a planar arm needs one length per link"));
+    }
+    let masses = per_joint(r, "masses", n, f64::NAN)?;
+    if masses.iter().any(|m| m.is_nan()) {
+        return Err(
+            FieldError::invalid("masses", "a planar arm needs one mass per link").with_help("masses = [1.0, 1.0]")
+        );
+    }
+    for (k, (&l, &m)) in lengths.iter().zip(&masses).enumerate() {
+        if !(l.is_finite() && l > 0.0) {
+            return Err(FieldError::invalid(
+                "lengths",
+                format!("link{} has length {l} m: a link's length must be positive", k + 1),
+            ));
+        }
+        if !(m.is_finite() && m > 0.0) {
+            return Err(FieldError::invalid(
+                "masses",
+                format!("link{} has mass {m} kg: a link's mass must be positive", k + 1),
+            ));
+        }
+    }
+    let coms = match r.has("coms") {
+        true => per_joint(r, "coms", n, 0.0)?,
+        false => lengths.iter().map(|l| 0.5 * l).collect(),
+    };
+    let inertias = match r.has("inertias") {
+        true => per_joint(r, "inertias", n, 0.0)?,
+        false => lengths.iter().zip(&masses).map(|(l, m)| m * l * l / 12.0).collect(),
+    };
+    let mut names = r.names("joints")?;
+    if names.is_empty() {
+        names = (1..=n).map(|k| format!("q{k}")).collect();
+    } else if names.len() != n {
+        return Err(FieldError::invalid("joints", format!("joints has {} names for {n} links", names.len())));
+    }
+    let mut chain = Chain::planar(&names, &lengths, &masses, &coms, &inertias);
+    if r.has("tip") {
+        let tip = r.text("tip")?.unwrap_or_default();
+        let k = chain.link_index(&tip).ok_or_else(|| {
+            FieldError::invalid("tip", format!("the arm has no link '{tip}' (its links: link1 … link{n})"))
+        })?;
+        let offset = tip_offset(r)?.unwrap_or([lengths[k], 0.0, 0.0]);
+        chain.tip = Some(Tip { joint: k, offset, axes: vec![0, 1] });
+    }
+    Ok(chain)
+}
+
+fn tip_offset(r: &dyn FieldReader) -> Result<Option<[f64; 3]>, FieldError> {
+    if !r.has("tip_offset") {
+        return Ok(None);
+    }
+    let v = r.numbers("tip_offset")?;
+    <[f64; 3]>::try_from(v.as_slice())
+        .map(Some)
+        .map_err(|_| FieldError::invalid("tip_offset", "tip_offset has three numbers, in the tip link's frame"))
+}
+
+fn axes_of(text: &str) -> Option<Vec<usize>> {
+    let mut axes = Vec::new();
+    for c in text.chars() {
+        let a = tip::AXES.iter().position(|s| s.starts_with(c))?;
+        if axes.contains(&a) {
+            return None;
+        }
+        axes.push(a);
+    }
+    (!axes.is_empty()).then_some(axes)
+}
+
+fn build_arm(r: &dyn FieldReader, g: &mut BondGraph) -> Result<ElementId, FieldError> {
+    let planar = r.has("lengths");
+    let mut chain = match (r.has("urdf"), planar) {
+        (true, true) => {
+            return Err(FieldError::invalid("lengths", "give `urdf` or the planar form's `lengths`, not both"));
+        }
+        (false, false) => {
+            return Err(FieldError::invalid("urdf", format!("'{}' needs its description", r.name()))
+                .with_help("urdf = \"arm.urdf\", or the planar form: lengths = [0.5, 0.5], masses = [1.0, 1.0]"));
+        }
+        (true, false) => {
+            let (path, text) = r.file("urdf")?;
+            let tip = r.text("tip")?;
+            let offset = tip_offset(r)?.unwrap_or([0.0; 3]);
+            urdf::parse(&text, tip.as_deref(), offset)
+                .map_err(|e| FieldError::invalid("urdf", format!("{path}:{e}")))?
+        }
+        (false, true) => planar_chain(r)?,
+    };
+    if r.has("gravity") && r.has("gravity_vector") {
+        return Err(FieldError::invalid("gravity_vector", "give `gravity` or `gravity_vector`, not both"));
+    }
+    if let Some(gm) = r.opt_num("gravity")? {
+        let down = if planar { 1 } else { 2 };
+        chain.gravity = [0.0; 3];
+        chain.gravity[down] = -gm;
+    }
+    if r.has("gravity_vector") {
+        let v = r.numbers("gravity_vector")?;
+        chain.gravity = <[f64; 3]>::try_from(v.as_slice())
+            .map_err(|_| FieldError::invalid("gravity_vector", "gravity_vector has three numbers, [gx, gy, gz]"))?;
+    }
+    if let Some(t) = &mut chain.tip {
+        if let Some(text) = r.text("tip_axes")? {
+            t.axes = axes_of(&text).ok_or_else(|| {
+                FieldError::invalid(
+                    "tip_axes",
+                    format!("tip_axes names world axes once each (\"xy\", \"xyz\"), not '{text}'"),
+                )
+            })?;
+        }
+    } else if r.has("tip_offset") || r.has("tip_axes") {
+        return Err(FieldError::invalid(
+            if r.has("tip_offset") { "tip_offset" } else { "tip_axes" },
+            "the arm has no tip: name its link with `tip`",
+        ));
+    }
+    let n = chain.dof();
+    let q0 = per_joint(r, "initial", n, 0.0)?;
+    let qdot0 = per_joint(r, "velocity", n, 0.0)?;
+    let damping = per_joint(r, "damping", n, 0.0)?;
+    let coulomb = per_joint(r, "friction", n, 0.0)?;
+    for (key, v) in [("damping", &damping), ("friction", &coulomb)] {
+        if let Some((k, b)) = v.iter().enumerate().find(|(_, b)| !(b.is_finite() && **b >= 0.0)) {
+            return Err(FieldError::invalid(
+                key,
+                format!("joint '{}' has {key} {b}: it must be zero or positive", chain.joints[k].name),
+            ));
+        }
+    }
+    let smoothing = r.num_or("friction_smoothing", 1e-3)?;
+    if !(smoothing.is_finite() && smoothing > 0.0) {
+        return Err(FieldError::invalid(
+            "friction_smoothing",
+            format!("friction_smoothing is {smoothing}: it must be positive"),
+        ));
+    }
+    let key = if planar { "lengths" } else { "urdf" };
+    let arm = Arm::new(chain)
+        .map_err(|e| FieldError::invalid(key, e))?
+        .with_initial(&q0, &qdot0)
+        .with_damping(&damping)
+        .with_friction(&coulomb, smoothing);
+    Ok(arm.add_to(g, r.name())?)
+}
+
+#[cfg(test)]
+mod tests;
