@@ -12,6 +12,7 @@
 //!   for the benchmarks and the examples that measure.
 #![warn(missing_docs)]
 
+pub mod arms;
 pub mod fixtures;
 pub mod measure;
 pub mod random;

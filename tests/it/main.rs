@@ -2,6 +2,7 @@
 //! is one subject. `allocations.rs` stays a binary of its own: it installs a counting global
 //! allocator and reads the process's thread count, which other tests would disturb.
 
+mod arms;
 mod book;
 mod book_exercises;
 mod configuration;
@@ -14,4 +15,5 @@ mod output_sinks;
 mod readme;
 mod sliding_gate;
 mod stateful_blocks;
+mod support;
 mod tank_part;
