@@ -22,14 +22,13 @@ use phs::elements::field::Field;
 use phs::model::Model;
 use phs::solvers::{Method, Simulation, SimulationOptions};
 
+#[path = "support/hand.rs"]
+mod hand;
 #[path = "support/mod.rs"]
 mod support;
 
 const DT: f64 = 1e-3;
 const X0: [f64; 4] = [1.2, -0.4, 0.0, 0.0];
-/// The relative residual the library's discrete gradient stops at on a field (a hundredth of
-/// its default tolerance).
-const TOL: f64 = 1e-14;
 const G: f64 = 9.81;
 const M1: f64 = 1.0;
 const M2: f64 = 2.0;
@@ -59,29 +58,9 @@ fn gradient(x: &[f64], out: &mut [f64]) {
     out[3] = ((M1 + M2) * L1 * L1 * p2 - M2 * L1 * L2 * c * p1) / d;
 }
 
-/// `∇²H` by central differences of the closed-form gradient (column-major 4×4).
+/// `∇²H` by central differences of the closed-form gradient.
 fn hessian(x: &[f64], out: &mut [f64]) {
-    let (mut a, mut b, mut ga, mut gb) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
-    for j in 0..4 {
-        let d = 1e-6 * x[j].abs().max(1.0);
-        a.copy_from_slice(&x[..4]);
-        b.copy_from_slice(&x[..4]);
-        a[j] += d;
-        b[j] -= d;
-        gradient(&a, &mut ga);
-        gradient(&b, &mut gb);
-        for i in 0..4 {
-            out[i + 4 * j] = (ga[i] - gb[i]) / (2.0 * d);
-        }
-    }
-    // exactly symmetric
-    for i in 0..4 {
-        for j in 0..i {
-            let m = 0.5 * (out[i + 4 * j] + out[j + 4 * i]);
-            out[i + 4 * j] = m;
-            out[j + 4 * i] = m;
-        }
-    }
+    hand::hessian_by_differences(gradient, x, out);
 }
 
 #[derive(Debug)]
@@ -117,82 +96,6 @@ fn rust_field() -> BondGraph {
     g
 }
 
-/// Gonzalez's discrete gradient step for `ẋ = J ∇H`, `J = [[0, I], [−I, 0]]`, by Newton on
-/// `I − h/2 J ∇²H(x̄)` refreshed at every iteration, as the library does.
-struct HandWritten {
-    z: [f64; 4],
-    g: [f64; 4],
-    hess: [f64; 16],
-}
-
-impl HandWritten {
-    fn discrete_gradient(&mut self, x: &[f64; 4], x1: &[f64; 4], h_x: f64) {
-        let xbar: [f64; 4] = std::array::from_fn(|i| 0.5 * (x[i] + x1[i]));
-        gradient(&xbar, &mut self.g);
-        let d: [f64; 4] = std::array::from_fn(|i| x1[i] - x[i]);
-        let dd: f64 = d.iter().map(|v| v * v).sum();
-        let scale = x.iter().chain(x1).fold(1.0f64, |m, v| m.max(v.abs()));
-        if dd.sqrt() > 6.055454452393343e-6 * scale {
-            let dot: f64 = self.g.iter().zip(&d).map(|(a, b)| a * b).sum();
-            let c = (energy(x1) - h_x - dot) / dd;
-            for i in 0..4 {
-                self.z[i] = self.g[i] + c * d[i];
-            }
-        } else {
-            self.z = self.g;
-        }
-    }
-
-    fn step(&mut self, x: &mut [f64; 4]) {
-        let h_x = energy(x);
-        let mut x1 = *x;
-        loop {
-            self.discrete_gradient(x, &x1, h_x);
-            let f = [self.z[2], self.z[3], -self.z[0], -self.z[1]];
-            let r: [f64; 4] = std::array::from_fn(|i| x1[i] - x[i] - DT * f[i]);
-            let norm = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            let scale = x.iter().chain(&x1).fold(0.0f64, |m, v| m.max(v.abs()));
-            if norm <= TOL * scale {
-                // the increment from the converged discrete gradient, as the library books it
-                for i in 0..4 {
-                    x[i] += DT * f[i];
-                }
-                return;
-            }
-            // M = I − h/2 J ∇²H(x̄)
-            let xbar: [f64; 4] = std::array::from_fn(|i| 0.5 * (x[i] + x1[i]));
-            hessian(&xbar, &mut self.hess);
-            let mut m = [[0.0f64; 5]; 4];
-            for i in 0..4 {
-                for j in 0..4 {
-                    // (J ∇²H)_ij: rows 0,1 take rows 2,3 of ∇²H; rows 2,3 minus rows 0,1
-                    let jh = if i < 2 { self.hess[(i + 2) + 4 * j] } else { -self.hess[(i - 2) + 4 * j] };
-                    m[i][j] = f64::from(u8::from(i == j)) - 0.5 * DT * jh;
-                }
-                m[i][4] = r[i];
-            }
-            // Gaussian elimination with partial pivoting
-            for k in 0..4 {
-                let p = (k..4).max_by(|&a, &b| m[a][k].abs().total_cmp(&m[b][k].abs())).unwrap_or(k);
-                m.swap(k, p);
-                for i in k + 1..4 {
-                    let l = m[i][k] / m[k][k];
-                    for j in k..5 {
-                        m[i][j] -= l * m[k][j];
-                    }
-                }
-            }
-            let mut dx = [0.0; 4];
-            for i in (0..4).rev() {
-                dx[i] = (m[i][4] - (i + 1..4).map(|j| m[i][j] * dx[j]).sum::<f64>()) / m[i][i];
-            }
-            for i in 0..4 {
-                x1[i] -= dx[i];
-            }
-        }
-    }
-}
-
 fn model_file() -> phs::core::Phs {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/models/double_pendulum.toml");
     Model::from_file(&path).unwrap().compile().unwrap()
@@ -207,7 +110,7 @@ fn check(file: &phs::core::Phs, code: &phs::core::Phs) {
     };
     let (a, b) = (run(file), run(code));
     let mut y = X0;
-    let mut hw = HandWritten { z: [0.0; 4], g: [0.0; 4], hess: [0.0; 16] };
+    let mut hw = hand::HandWritten::new(energy, gradient, hessian, DT);
     for _ in 0..1000 {
         hw.step(&mut y);
     }
@@ -224,7 +127,7 @@ fn bench(c: &mut Criterion) {
     group.bench_function("model_file", |b| b.iter_custom(|iters| support::time_library(&file, &X0, DT, 10_000, iters)));
     group.bench_function("rust_field", |b| b.iter_custom(|iters| support::time_library(&code, &X0, DT, 10_000, iters)));
     group.bench_function("hand_written", |b| {
-        let mut hw = HandWritten { z: [0.0; 4], g: [0.0; 4], hess: [0.0; 16] };
+        let mut hw = hand::HandWritten::new(energy, gradient, hessian, DT);
         b.iter_custom(|iters| {
             let (mut total, mut left) = (Duration::ZERO, iters);
             while left > 0 {

@@ -400,12 +400,12 @@ fn check_structure_at(
             }
         }
     }
-    if n > 0 {
-        let mat = faer::Mat::<f64>::from_fn(n, n, |i, k| rd[i + k * n]);
-        let ev = mat
-            .self_adjoint_eigenvalues(faer::Side::Lower)
-            .map_err(|_| PhsError::NonFinite { element: name.into(), what: "eigenvalues of R".into() })?;
-        let min = ev.iter().cloned().fold(f64::INFINITY, f64::min);
+    // Cholesky first; the eigenvalues (for the message, and the final word) only when it fails
+    if n > 0 && !crate::linalg::semidefinite_in_place(&mut rd.clone(), n) {
+        let min = crate::linalg::min_eigenvalue(&rd, n);
+        if !min.is_finite() {
+            return Err(PhsError::NonFinite { element: name.into(), what: "eigenvalues of R".into() });
+        }
         if min < -1e-12 * sr {
             return Err(PhsError::NotPositiveSemidefinite { element: name.into(), eigenvalue: min, at: at(x) });
         }

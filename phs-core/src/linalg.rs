@@ -94,6 +94,45 @@ impl DenseLu {
     }
 }
 
+/// `A ⪰ 0` for a symmetric `A` (column-major `n × n`): a Cholesky factorisation of `A + δI`,
+/// `δ = 10⁻¹² · max|Aᵢⱼ| · n` (round-off of a semi-definite matrix), succeeds. In place: the
+/// lower triangle becomes the factor. A zero matrix is semi-definite.
+pub(crate) fn semidefinite_in_place(a: &mut [f64], n: usize) -> bool {
+    let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if scale == 0.0 {
+        return true;
+    }
+    let delta = 1e-12 * scale * n as f64;
+    for j in 0..n {
+        let mut d = a[j + j * n] + delta;
+        for k in 0..j {
+            d -= a[j + k * n] * a[j + k * n];
+        }
+        if d <= 0.0 || !d.is_finite() {
+            return false;
+        }
+        let d = d.sqrt();
+        a[j + j * n] = d;
+        for i in j + 1..n {
+            let mut s = a[i + j * n];
+            for k in 0..j {
+                s -= a[i + k * n] * a[j + k * n];
+            }
+            a[i + j * n] = s / d;
+        }
+    }
+    true
+}
+
+/// The smallest eigenvalue of a symmetric `A` (column-major `n × n`), for messages: only
+/// after [`semidefinite_in_place`] said no (faer's eigensolver runs on faer's global
+/// parallelism, which a check on every run must not start).
+pub(crate) fn min_eigenvalue(a: &[f64], n: usize) -> f64 {
+    let m = faer::Mat::<f64>::from_fn(n, n, |i, k| a[i + k * n]);
+    m.self_adjoint_eigenvalues(faer::Side::Lower)
+        .map_or(f64::NAN, |ev| ev.iter().copied().fold(f64::INFINITY, f64::min))
+}
+
 #[cfg(test)]
 mod tests {
     use super::DenseLu;

@@ -139,6 +139,26 @@ fn steps_do_not_allocate() {
     sim.step().unwrap();
     let n = allocations_during(50, &mut sim);
     assert_eq!(n, 0, "nonlinear {}-state chain: {n} allocations in 50 steps", hard.n_states());
+    // an arm (its energy's scratch kept inside it) with its tip held by springs: the tip
+    // Jacobian's modulated transformers and the Hessian's dual numbers in every step
+    let mut r = phs_testkit::random::Xorshift::new(9);
+    let arm = phs_elements::Arm::new(phs_testkit::arms::random_chain(&mut r, 4))
+        .unwrap()
+        .with_initial(&[0.3, -0.2, 0.1, 0.4], &[0.5, 0.0, -0.5, 0.2])
+        .with_damping(&[0.1; 4]);
+    let mut g = phs_core::BondGraph::new();
+    let part = arm.add_to(&mut g, "arm").unwrap();
+    for axis in ["x", "y", "z"] {
+        let s = g.add(&format!("spring_{axis}"), phs_elements::Spring::new(50.0)).unwrap();
+        g.bond(g.port_named(part, &format!("tip_{axis}")).unwrap(), s).unwrap();
+    }
+    let arm = compile(&g).unwrap();
+    for method in [Method::DiscreteGradient, Method::Gauss2] {
+        let mut sim = Simulation::new(&arm, &arm.initial_state(), SimulationOptions::new(method, 1e-3, 1.0)).unwrap();
+        sim.step().unwrap();
+        let n = allocations_during(100, &mut sim);
+        assert_eq!(n, 0, "{method} on an arm of 4 joints: {n} allocations in 100 steps");
+    }
     if let (Some(before), Some(after)) = (threads_before, thread_count()) {
         assert_eq!(after, before, "the runs started {} thread(s)", after.saturating_sub(before));
     }

@@ -136,7 +136,7 @@ fn falls_without_bound(centre: f64, mut h: impl FnMut(f64) -> f64) -> Option<(f6
 
 /// `Q ⪰ 0` (column-major `n × n`, symmetric): Cholesky of `Q + δI` succeeds.
 fn positive_semidefinite(q: &[f64], n: usize) -> bool {
-    super::psd::semidefinite_in_place(&mut q.to_vec(), n)
+    crate::linalg::semidefinite_in_place(&mut q.to_vec(), n)
 }
 
 #[cfg(test)]

@@ -42,7 +42,7 @@ pub(super) fn check_dissipation(
             }
         }
     }
-    if !semidefinite_in_place(a, n) {
+    if !crate::linalg::semidefinite_in_place(a, n) {
         return Err(PhsError::NotPositiveSemidefinite {
             element: element.into(),
             eigenvalue: min_eigenvalue(n, pattern, vals),
@@ -52,43 +52,12 @@ pub(super) fn check_dissipation(
     Ok(())
 }
 
-/// `A ⪰ 0` for a symmetric `A` (column-major `n × n`): a Cholesky factorisation of `A + δI`,
-/// `δ = 10⁻¹² · max|Aᵢⱼ| · n` (round-off of a semi-definite matrix), succeeds. In place: the
-/// lower triangle becomes the factor. A zero matrix is semi-definite.
-pub(super) fn semidefinite_in_place(a: &mut [f64], n: usize) -> bool {
-    let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    if scale == 0.0 {
-        return true;
-    }
-    let delta = 1e-12 * scale * n as f64;
-    for j in 0..n {
-        let mut d = a[j + j * n] + delta;
-        for k in 0..j {
-            d -= a[j + k * n] * a[j + k * n];
-        }
-        if d <= 0.0 || !d.is_finite() {
-            return false;
-        }
-        let d = d.sqrt();
-        a[j + j * n] = d;
-        for i in j + 1..n {
-            let mut s = a[i + j * n];
-            for k in 0..j {
-                s -= a[i + k * n] * a[j + k * n];
-            }
-            a[i + j * n] = s / d;
-        }
-    }
-    true
-}
-
 fn min_eigenvalue(n: usize, pattern: &[(usize, usize)], vals: &[f64]) -> f64 {
-    let mut r = faer::Mat::<f64>::zeros(n, n);
+    let mut r = vec![0.0; n * n];
     for (&(i, j), &v) in pattern.iter().zip(vals) {
-        r[(i, j)] += v;
+        r[i + j * n] += v;
     }
-    r.self_adjoint_eigenvalues(faer::Side::Lower)
-        .map_or(f64::NAN, |ev| ev.iter().copied().fold(f64::INFINITY, f64::min))
+    crate::linalg::min_eigenvalue(&r, n)
 }
 
 /// The error with the state it was met at (`at q = 0.3, p = −1`).

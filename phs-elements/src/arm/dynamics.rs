@@ -102,8 +102,8 @@ pub fn kinematics<S: Real>(chain: &Chain, q: &[S], w: &mut Work<S>) {
             None => (M3::identity(), V3::zero()),
         };
         let r0 = r_par.mul_c(&j.rotation);
-        let o = p_par + r_par.mul_v(V3::cst(j.origin));
-        let z = r0.mul_v(V3::cst(j.axis));
+        let o = p_par + r_par.mul_vc(j.origin);
+        let z = r0.mul_vc(j.axis);
         let (rot, pos) = match j.kind {
             JointKind::Revolute => (r0.mul_m(&M3::rotation(j.axis, q[i])), o),
             JointKind::Prismatic => (r0, o + z.scale(q[i])),
@@ -117,8 +117,8 @@ pub fn kinematics<S: Real>(chain: &Chain, q: &[S], w: &mut Work<S>) {
         };
         // the body about the origin
         let m = S::cst(j.link.mass);
-        let c = pos + rot.mul_v(V3::cst(j.link.com));
-        let ic = rot.mul_c(&j.link.inertia).mul_m(&rot.transpose());
+        let c = pos + rot.mul_vc(j.link.com);
+        let ic = rot.congruence(&j.link.inertia);
         let cc = c.dot(c);
         let mut io = ic;
         for a in 0..3 {
@@ -266,7 +266,7 @@ pub fn tip<S: Real>(chain: &Chain, w: &Work<S>, position: &mut [S], jac: &mut [S
     let Some(t) = &chain.tip else { return };
     let n = w.n;
     let e = t.joint;
-    let x = w.pos[e] + w.rot[e].mul_v(V3::cst(t.offset));
+    let x = w.pos[e] + w.rot[e].mul_vc(t.offset);
     for (a, &axis) in t.axes.iter().enumerate() {
         position[a] = x.0[axis];
     }

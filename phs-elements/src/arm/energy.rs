@@ -1,7 +1,7 @@
 //! The arm's energy as a [`Hamiltonian`] of `x = (q₁…qₙ, p₁…pₙ)`:
 //! `H = ½ pᵀ M(q)⁻¹ p + V(q)`, its gradient `(∂H/∂q, M⁻¹ p)` from the O(n) recursion of
 //! [`dynamics`](super::dynamics), and its Hessian: the `q` columns by running the same gradient
-//! over dual numbers (forward mode, [`LANES`] joints a pass), the `p` columns from them by
+//! over dual numbers (forward mode, up to [`LANES`] joints a pass), the `p` columns from them by
 //! symmetry and `∂²H/∂p² = M⁻¹`.
 
 use std::sync::{Arc, Mutex, PoisonError};
@@ -12,14 +12,64 @@ use super::chain::{Chain, JointKind};
 use super::dynamics::{self, Work};
 use super::real::{Dual, LANES, Real};
 
+/// The buffers of the dual pass of `L` lanes.
+#[derive(Debug)]
+struct DualScratch<const L: usize> {
+    w: Work<Dual<L>>,
+    q: Vec<Dual<L>>,
+    p: Vec<Dual<L>>,
+}
+
+impl<const L: usize> DualScratch<L> {
+    fn new(n: usize) -> Self {
+        Self { w: Work::new(n), q: vec![Dual::cst(0.0); n], p: vec![Dual::cst(0.0); n] }
+    }
+
+    /// The `q` columns of the Hessian at `x` (`dim × dim`, column-major in `out`), `L`
+    /// joints a pass; false where `M(q)` is singular.
+    fn q_columns(&mut self, chain: &Chain, x: &[f64], out: &mut [f64]) -> bool {
+        let n = chain.dof();
+        let d = 2 * n;
+        for (k, p) in self.p.iter_mut().enumerate() {
+            *p = Dual::cst(x[n + k]);
+        }
+        for first in (0..n).step_by(L) {
+            let lanes = (n - first).min(L);
+            for (k, q) in self.q.iter_mut().enumerate() {
+                *q = if (first..first + lanes).contains(&k) { Dual::seed(x[k], k - first) } else { Dual::cst(x[k]) };
+            }
+            if !gradient_in(chain, &self.q, &self.p, &mut self.w) {
+                return false;
+            }
+            for l in 0..lanes {
+                let c = first + l;
+                for i in 0..n {
+                    out[i + c * d] = self.w.grad_q[i].eps[l];
+                    // ∂²H/∂pᵢ∂q_c, and the same number at (q_c, pᵢ)
+                    let m = self.w.v[i].eps[l];
+                    out[(n + i) + c * d] = m;
+                    out[c + (n + i) * d] = m;
+                }
+            }
+        }
+        true
+    }
+}
+
+/// The dual pass in as few lanes as the joints need: 2, 4, or 8 (several passes beyond).
+#[derive(Debug)]
+enum Lanes {
+    Two(DualScratch<2>),
+    Four(DualScratch<4>),
+    Eight(DualScratch<LANES>),
+}
+
 /// The buffers of both scalars (one evaluation at a time; the lock is never contended in a
 /// simulation, which evaluates the energy from one thread).
 #[derive(Debug)]
 struct Scratch {
     f: Work<f64>,
-    d: Work<Dual>,
-    qd: Vec<Dual>,
-    pd: Vec<Dual>,
+    d: Lanes,
     col: Vec<f64>,
     unit: Vec<f64>,
 }
@@ -35,14 +85,12 @@ impl ArmEnergy {
     /// The energy of `chain` (validated).
     pub fn new(chain: Arc<Chain>) -> Self {
         let n = chain.dof();
-        let scratch = Scratch {
-            f: Work::new(n),
-            d: Work::new(n),
-            qd: vec![Dual::cst(0.0); n],
-            pd: vec![Dual::cst(0.0); n],
-            col: vec![0.0; n],
-            unit: vec![0.0; n],
+        let d = match n {
+            0..=2 => Lanes::Two(DualScratch::new(n)),
+            3..=4 => Lanes::Four(DualScratch::new(n)),
+            _ => Lanes::Eight(DualScratch::new(n)),
         };
+        let scratch = Scratch { f: Work::new(n), d, col: vec![0.0; n], unit: vec![0.0; n] };
         Self { chain, scratch: Mutex::new(scratch) }
     }
 
@@ -144,29 +192,15 @@ impl Hamiltonian for ArmEnergy {
                 out[(n + i) + (n + j) * d] = s.col[i];
             }
         }
-        // the q columns, LANES joints a pass
-        for (k, p) in s.pd.iter_mut().enumerate() {
-            *p = Dual::cst(x[n + k]);
-        }
-        for first in (0..n).step_by(LANES) {
-            let lanes = (n - first).min(LANES);
-            for (k, q) in s.qd.iter_mut().enumerate() {
-                *q = if (first..first + lanes).contains(&k) { Dual::seed(x[k], k - first) } else { Dual::cst(x[k]) };
-            }
-            if !gradient_in(&self.chain, &s.qd, &s.pd, &mut s.d) {
-                out[..d * d].fill(f64::NAN);
-                return;
-            }
-            for l in 0..lanes {
-                let c = first + l;
-                for i in 0..n {
-                    out[i + c * d] = s.d.grad_q[i].eps[l];
-                    // ∂²H/∂pᵢ∂q_c, and the same number at (q_c, pᵢ)
-                    let m = s.d.v[i].eps[l];
-                    out[(n + i) + c * d] = m;
-                    out[c + (n + i) * d] = m;
-                }
-            }
+        // the q columns, by dual numbers
+        let ok = match &mut s.d {
+            Lanes::Two(l) => l.q_columns(&self.chain, x, out),
+            Lanes::Four(l) => l.q_columns(&self.chain, x, out),
+            Lanes::Eight(l) => l.q_columns(&self.chain, x, out),
+        };
+        if !ok {
+            out[..d * d].fill(f64::NAN);
+            return;
         }
         // the q–q and p–p blocks are symmetric up to round-off: made exactly so
         for i in 0..d {
