@@ -6,6 +6,7 @@ of each bench. Each entry is criterion's median: this virtual machine has interr
 pull a mean of ten samples far off, and the median of the same samples stays put.
 
     cargo bench --bench steps && cargo bench --bench compile && cargo bench --bench fields
+    cargo bench --bench arms
     python3 .ci/bench_tables.py
 """
 import json
@@ -61,6 +62,33 @@ def fields():
     return "\n".join(rows) + "\n"
 
 
+def arms():
+    rows = ["| step or part | time | against |", "|---|---:|---:|"]
+    base = median_ns("arm_steps", "arm2_hand_written")
+    lib = median_ns("arm_steps", "arm2_library")
+    if base is None or lib is None:
+        return ""
+    rows.append(f"| 2-link arm, written by hand in Rust (closed-form M(q), Gonzalez + Newton) | {fmt(base)} | 1.00× |")
+    rows.append(f"| 2-link arm, the model file's `arm` element, `energy_columns = false` | {fmt(lib)} | {lib / base:.2f}× the hand-written step |")
+    cols = median_ns("arm_steps", "arm2_library_energy_columns")
+    if cols is not None:
+        rows.append(f"| the same with the energy columns (the default) | {fmt(cols)} | {cols / base:.2f}× the hand-written step |")
+    free = median_ns("arm_steps", "arm7_free")
+    for name, label in (
+        ("arm7_free", "7-DOF arm, free under gravity (a step at dt = 1 ms; `energy_columns = false`)"),
+        ("arm7_free_energy_columns", "the same with the trace's energy.kinetic and energy.potential"),
+        ("arm7_impedance", "7-DOF arm with a Cartesian spring and damper at its tip"),
+        ("arm7_energy", "7-DOF arm: H (kinematics, M(q), Cholesky)"),
+        ("arm7_gradient", "7-DOF arm: ∇H"),
+        ("arm7_hessian", "7-DOF arm: ∇²H (dual numbers over the gradient, 8 lanes)"),
+    ):
+        t = median_ns("arm_steps", name)
+        if t is not None:
+            against = "" if name == "arm7_free" or free is None else f"{t / free:.2f}× the free step"
+            rows.append(f"| {label} | {fmt(t)} | {against} |")
+    return "\n".join(rows) + "\n"
+
+
 def compile_costs():
     rows = [
         "| shape | N | elements | graph building | per element | one `add` each, per element "
@@ -89,7 +117,7 @@ def compile_costs():
 def main():
     out.mkdir(parents=True, exist_ok=True)
     wrote = []
-    for name, text in (("steps.md", steps()), ("compile.md", compile_costs()), ("fields_steps.md", fields())):
+    for name, text in (("steps.md", steps()), ("compile.md", compile_costs()), ("fields_steps.md", fields()), ("arms_steps.md", arms())):
         if text.count("\n") > 2:
             (out / name).write_text(text)
             wrote.append(name)

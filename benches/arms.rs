@@ -1,10 +1,12 @@
 //! Steps of the discrete gradient on arms (`type = "arm"`), measured in one run:
 //!
 //! - `arm2/library` and `arm2/hand_written`: the 2-link arm of `examples/models/arm2_vertical.toml`
-//!   through the library, against the same step written by hand in Rust (the closed-form
+//!   through the library (`energy_columns = false`; `arm2/library_energy_columns` with them),
+//!   against the same step written by hand in Rust (the closed-form
 //!   `M(q)`, Gonzalez's discrete gradient, Newton on the midpoint Hessian by differences of
 //!   the closed-form gradient: `hand::HandWritten`);
-//! - `arm7/free`: the 7-DOF arm of `examples/models/arm7.urdf` released under gravity;
+//! - `arm7/free`: the 7-DOF arm of `examples/models/arm7.urdf` released under gravity, without
+//!   the energy columns; `arm7/free_energy_columns` with them (the default of model files);
 //! - `arm7/impedance`: the same with a Cartesian impedance at its tip (a spring and a damper on
 //!   each of the tip's three ports: the tip Jacobian's 21 modulated transformers in the step);
 //! - `arm7/mass_matrix`, `arm7/gradient`, `arm7/hessian`: the parts of a step (forward
@@ -67,15 +69,19 @@ fn hessian(x: &[f64], out: &mut [f64]) {
     hand::hessian_by_differences(gradient, x, out);
 }
 
-fn arm2() -> phs::core::Phs {
+/// The model file, with or without the energy columns (the hand-written step computes none).
+fn arm2(energy_columns: bool) -> phs::core::Phs {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/models/arm2_vertical.toml");
-    Model::from_file(&path).unwrap().compile().unwrap()
+    let text = std::fs::read_to_string(&path).unwrap();
+    let text =
+        text.replace("initial = [0.3, 0.5]", &format!("initial = [0.3, 0.5]\nenergy_columns = {energy_columns}"));
+    Model::from_toml(&text, "arm2_vertical.toml").unwrap().compile().unwrap()
 }
 
-fn arm7(tip: bool) -> (phs::core::Phs, Vec<f64>) {
+fn arm7(tip: bool, energy_columns: bool) -> (phs::core::Phs, Vec<f64>) {
     let text = include_str!("../examples/models/arm7.urdf");
     let chain = urdf::parse(text, tip.then_some("flange"), [0.0; 3]).unwrap();
-    let arm = Arm::new(chain).unwrap().with_initial(&ARM7_Q0, &[0.0; 7]);
+    let arm = Arm::new(chain).unwrap().with_initial(&ARM7_Q0, &[0.0; 7]).with_energy_columns(energy_columns);
     let mut g = BondGraph::new();
     let part = arm.add_to(&mut g, "arm").unwrap();
     if tip {
@@ -114,14 +120,18 @@ fn check(sys: &phs::core::Phs) {
 }
 
 fn bench(c: &mut Criterion) {
-    let two = arm2();
+    let (two, two_columns) = (arm2(false), arm2(true));
     check(&two);
-    let (free, x_free) = arm7(false);
-    let (imp, x_imp) = arm7(true);
+    let (free, x_free) = arm7(false, false);
+    let (columns, x_columns) = arm7(false, true);
+    let (imp, x_imp) = arm7(true, false);
     let mut group = c.benchmark_group("arm_steps");
     group.sample_size(10).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(3));
     group.bench_function("arm2/library", |b| {
         b.iter_custom(|iters| support::time_library(&two, &ARM2_X0, DT, 10_000, iters))
+    });
+    group.bench_function("arm2/library_energy_columns", |b| {
+        b.iter_custom(|iters| support::time_library(&two_columns, &ARM2_X0, DT, 10_000, iters))
     });
     group.bench_function("arm2/hand_written", |b| {
         let mut hw = hand::HandWritten::new(energy, gradient, hessian, DT);
@@ -142,6 +152,9 @@ fn bench(c: &mut Criterion) {
     });
     group.bench_function("arm7/free", |b| {
         b.iter_custom(|iters| support::time_library(&free, &x_free, DT, 2_000, iters))
+    });
+    group.bench_function("arm7/free_energy_columns", |b| {
+        b.iter_custom(|iters| support::time_library(&columns, &x_columns, DT, 2_000, iters))
     });
     group.bench_function("arm7/impedance", |b| {
         b.iter_custom(|iters| support::time_library(&imp, &x_imp, DT, 2_000, iters))

@@ -10,6 +10,8 @@
 //! * per joint a 1-junction `JOINT_joint` (the joint's velocity) where the part's port `JOINT`
 //!   (named after the joint), the body's port and the joint's damping and friction meet, so
 //!   that the ledger books each joint's dissipation on its own row;
+//! * the block `energy` (unless `energy_columns = false`), whose signals `energy.kinetic` and
+//!   `energy.potential` split `H` in the trace;
 //! * with a tip, the block `tip` (the tip's position and Jacobian `J(q)` from the joint
 //!   positions, [`TipKinematics`]) and a configuration-modulated transformer per Jacobian entry
 //!   from each joint junction to a 0-junction per tip axis, whose ports `tip_x`, `tip_y`
@@ -50,6 +52,7 @@ pub struct Arm {
     smoothing: f64,
     q0: Vec<f64>,
     qdot0: Vec<f64>,
+    energy_columns: bool,
 }
 
 /// The name of the momentum state of joint `joint`.
@@ -69,6 +72,7 @@ impl Arm {
             smoothing: 1e-3,
             q0: vec![0.0; n],
             qdot0: vec![0.0; n],
+            energy_columns: true,
         })
     }
 
@@ -97,6 +101,14 @@ impl Arm {
         self
     }
 
+    /// With (the default) or without the block `energy`, whose signals `energy.kinetic` and
+    /// `energy.potential` split the body's `H` in the trace. It is evaluated wherever the step
+    /// evaluates signals (a fifth of a 7-DOF arm's step): leave it out where speed matters.
+    pub fn with_energy_columns(mut self, on: bool) -> Self {
+        self.energy_columns = on;
+        self
+    }
+
     /// The energy.
     pub fn energy(&self) -> ArmEnergy {
         ArmEnergy::new(Arc::clone(&self.chain))
@@ -110,11 +122,17 @@ impl Arm {
         self.q0.iter().copied().chain(p0).collect()
     }
 
+    /// The body's states: the joints' positions (named after the joints), then their momenta.
+    pub fn body_states(&self) -> Vec<String> {
+        let mut states: Vec<String> = self.chain.joints.iter().map(|j| j.name.clone()).collect();
+        states.extend(self.chain.joints.iter().map(|j| momentum_name(&j.name)));
+        states
+    }
+
     /// The body: `J = [[0, I], [−I, 0]]`, `R = 0`, a port per joint driving its momentum.
     pub fn body(&self) -> phs_core::Result<DirectPhs> {
         let n = self.chain.dof();
-        let mut states: Vec<String> = self.chain.joints.iter().map(|j| j.name.clone()).collect();
-        states.extend(self.chain.joints.iter().map(|j| momentum_name(&j.name)));
+        let states = self.body_states();
         let names: Vec<&str> = states.iter().map(String::as_str).collect();
         let mut rows = vec![vec![0.0; 2 * n]; 2 * n];
         for i in 0..n {
@@ -167,6 +185,13 @@ impl Arm {
                 g.bond(junction, d)?;
             }
             junctions.push(junction);
+        }
+        if self.energy_columns {
+            let states: Vec<String> = self.body_states();
+            let energies = g.add_block("energy", tip::ArmEnergies::new(Arc::clone(&self.chain), states.clone()))?;
+            for (k, s) in states.iter().enumerate() {
+                g.link(Measure::state_k(body, k), energies, s)?;
+            }
         }
         if let Some(t) = &self.chain.tip {
             let block = g.add_block("tip", TipKinematics::new(Arc::clone(&self.chain)))?;
@@ -244,6 +269,12 @@ pub(crate) const TYPES: &[TypeDecl] = &[TypeDecl {
         opt("damping", "N·m·s/rad", "zeros", "viscous damping per joint"),
         opt("friction", "N·m", "zeros", "Coulomb friction per joint, smoothed over `friction_smoothing`"),
         opt("friction_smoothing", "rad/s", "1e-3", "the speed over which Coulomb friction rises (tanh)"),
+        opt(
+            "energy_columns",
+            "",
+            "true",
+            "the trace columns energy.kinetic and energy.potential (false: a faster step without them)",
+        ),
     ],
     ports: &["*"],
     inputs: crate::registry::NONE,
@@ -405,12 +436,14 @@ fn build_arm(r: &dyn FieldReader, g: &mut BondGraph) -> Result<ElementId, FieldE
             format!("friction_smoothing is {smoothing}: it must be positive"),
         ));
     }
+    let energy_columns = if r.has("energy_columns") { r.flag("energy_columns")? } else { true };
     let key = if planar { "lengths" } else { "urdf" };
     let arm = Arm::new(chain)
         .map_err(|e| FieldError::invalid(key, e))?
         .with_initial(&q0, &qdot0)
         .with_damping(&damping)
-        .with_friction(&coulomb, smoothing);
+        .with_friction(&coulomb, smoothing)
+        .with_energy_columns(energy_columns);
     Ok(arm.add_to(g, r.name())?)
 }
 
