@@ -8,6 +8,7 @@
 //! ([`Claims`]).
 #![forbid(unsafe_code)]
 
+mod arms;
 mod models;
 mod numerics;
 mod pages;
@@ -28,6 +29,7 @@ use phs_testkit::reference::{self, ORDER_TEST_STEPS};
 
 type Res<T> = Result<T, Box<dyn Error>>;
 
+use arms::*;
 use models::*;
 use numerics::*;
 use pages::module_doc_section;
@@ -124,6 +126,7 @@ pub fn generate(dir: &Path) -> Res<Claims> {
     write(&gen_dir.join("element_reference.md"), &element_reference())?;
     write(&gen_dir.join("profile_kinds.md"), &profile_kinds())?;
     write(&gen_dir.join("types_mass.txt"), &phs_transcript(&["types", "mass"]))?;
+    write(&gen_dir.join("types_arm.txt"), &phs_transcript(&["types", "arm"]))?;
     write(&gen_dir.join("expression_language.md"), &expression_doc()?)?;
     write(&gen_dir.join("evaluation_order.md"), &evaluation_order_doc()?)?;
     write(
@@ -144,6 +147,7 @@ pub fn generate(dir: &Path) -> Res<Claims> {
     dc_motor(&fig, &gen_dir, &mut c)?;
     teaching(&fig, &mut c)?;
     fields(&fig)?;
+    arms(&fig)?;
     Ok(c)
 }
 

@@ -23,11 +23,11 @@ pub(crate) fn absolute_model(arg: &str) -> String {
     if arg.ends_with(".toml") { root().join(arg).display().to_string() } else { arg.to_owned() }
 }
 
-/// Chapters 3 and 7: `phs check` and `phs audit` as a reader would run them.
+/// Chapters 3, 7 and the arms chapter: `phs check` and `phs audit` as a reader would run them.
 pub(crate) fn transcripts(gen_dir: &Path) -> Res<()> {
     let msd = "examples/models/mass_spring_damper.toml";
     let tank = "examples/models/energy_tank_a.toml";
-    let runs: [(&str, Vec<&str>); 7] = [
+    let runs: [(&str, Vec<&str>); 9] = [
         ("check_msd.txt", vec!["check", msd]),
         ("audit_msd.txt", vec!["audit", msd]),
         ("audit_msd_closed.txt", vec!["audit", "--closed", msd]),
@@ -35,6 +35,8 @@ pub(crate) fn transcripts(gen_dir: &Path) -> Res<()> {
         ("audit_msd_euler.txt", vec!["audit", "--integrator", "euler", msd]),
         ("audit_softening.txt", vec!["audit", "book/src/models/softening_spring.toml"]),
         ("audit_damped_step.txt", vec!["audit", "book/src/models/solutions/damped_step.toml"]),
+        ("check_arm2_urdf.txt", vec!["check", "examples/models/arm2_vertical_urdf.toml"]),
+        ("audit_arm_tip.txt", vec!["audit", "book/src/models/arms/tip_spring.toml"]),
     ];
     for (file, args) in runs {
         write(&gen_dir.join(file), &phs_transcript(&args))?;
@@ -49,6 +51,7 @@ pub(crate) fn bond_graphs(fig: &Path) -> Res<()> {
         ("bg_msd.svg", "examples/models/mass_spring_damper.toml", &["--numbers"][..]),
         ("bg_dc_motor.svg", "examples/models/dc_motor.toml", &["--numbers"][..]),
         ("bg_rigid_masses.svg", "book/src/models/broken/rigid_masses.toml", &[][..]),
+        ("bg_arm_tip.svg", "book/src/models/arms/tip_spring.toml", &[][..]),
     ];
     for (file, model, extra) in drawings {
         let mut args = vec!["phs".to_owned(), "graph".to_owned(), absolute_model(model)];
