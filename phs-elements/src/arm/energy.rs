@@ -1,6 +1,6 @@
 //! The arm's energy as a [`Hamiltonian`] of `x = (q₁…qₙ, p₁…pₙ)`:
 //! `H = ½ pᵀ M(q)⁻¹ p + V(q)`, its gradient `(∂H/∂q, M⁻¹ p)` from the O(n) recursion of
-//! [`dynamics`](super::dynamics), and its Hessian: the `q` columns by running the same gradient
+//! [`dynamics`], and its Hessian: the `q` columns by running the same gradient
 //! over dual numbers (forward mode, up to [`LANES`] joints a pass), the `p` columns from them by
 //! symmetry and `∂²H/∂p² = M⁻¹`.
 
