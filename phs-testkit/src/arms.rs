@@ -43,6 +43,7 @@ pub fn random_chain(r: &mut Xorshift, n: usize) -> Chain {
                     com: [r.uniform(-0.3, 0.3), r.uniform(-0.3, 0.3), r.uniform(-0.3, 0.3)],
                     inertia,
                 },
+                limits: None,
             }
         })
         .collect();

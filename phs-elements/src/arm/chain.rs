@@ -45,6 +45,10 @@ pub struct Joint {
     pub axis: [f64; 3],
     /// The link it moves.
     pub link: Link,
+    /// The position limits a URDF gives (`<limit lower upper>`), which the arm does not
+    /// enforce: `phs check` says so (a joint stop is a `rotational_contact` or `contact` bonded
+    /// to the joint's port).
+    pub limits: Option<[f64; 2]>,
 }
 
 /// A point of a link whose position and velocity the arm exposes (the tip port).
@@ -72,6 +76,19 @@ pub struct Chain {
     pub tip: Option<Tip>,
 }
 
+/// The closest of `names` to `name` (a typo's correction), when one is close.
+/// None when two are equally close (`link9` is as near `link1` as `link2`).
+pub fn nearest<'a>(name: &str, names: impl Iterator<Item = &'a str>) -> Option<&'a str> {
+    let mut close: Vec<(usize, &str)> =
+        names.map(|n| (strsim::levenshtein(name, n), n)).filter(|(d, n)| *d <= 2.max(n.len() / 3) && *d > 0).collect();
+    close.sort();
+    match close[..] {
+        [(d, n), (e, _), ..] if d < e => Some(n),
+        [(_, n)] => Some(n),
+        _ => None,
+    }
+}
+
 /// The identity rotation.
 pub const IDENTITY: [[f64; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
@@ -97,6 +114,7 @@ impl Chain {
                     com: [coms[i], 0.0, 0.0],
                     inertia: [[inertias[i], 0.0, 0.0], [0.0, inertias[i], 0.0], [0.0, 0.0, inertias[i]]],
                 },
+                limits: None,
             })
             .collect::<Vec<_>>();
         Self { tip: None, joints, gravity: [0.0, -9.81, 0.0], base: "base".into() }

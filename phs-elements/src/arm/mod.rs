@@ -350,7 +350,9 @@ fn planar_chain(r: &dyn FieldReader) -> Result<Chain, FieldError> {
     if r.has("tip") {
         let tip = r.text("tip")?.unwrap_or_default();
         let k = chain.link_index(&tip).ok_or_else(|| {
-            FieldError::invalid("tip", format!("the arm has no link '{tip}' (its links: link1 … link{n})"))
+            let names = chain.joints.iter().map(|j| j.link.name.as_str());
+            let hint = chain::nearest(&tip, names).map(|m| format!(" (did you mean '{m}'?)")).unwrap_or_default();
+            FieldError::invalid("tip", format!("the arm has no link '{tip}'{hint}; its links: link1 … link{n}"))
         })?;
         let offset = tip_offset(r)?.unwrap_or([lengths[k], 0.0, 0.0]);
         chain.tip = Some(Tip { joint: k, offset, axes: vec![0, 1] });
@@ -392,10 +394,14 @@ fn build_arm(r: &dyn FieldReader, g: &mut BondGraph) -> Result<ElementId, FieldE
         }
         (true, false) => {
             let (path, text) = r.file("urdf")?;
-            let tip = r.text("tip")?;
-            let offset = tip_offset(r)?.unwrap_or([0.0; 3]);
-            urdf::parse(&text, tip.as_deref(), offset)
-                .map_err(|e| FieldError::invalid("urdf", format!("{path}:{e}")))?
+            let u = urdf::read(&text).map_err(|e| FieldError::invalid("urdf", format!("{path}:{e}")))?;
+            match r.text("tip")? {
+                None => u.chain,
+                Some(tip) => {
+                    let offset = tip_offset(r)?.unwrap_or([0.0; 3]);
+                    u.with_tip(&tip, offset).map_err(|e| FieldError::invalid("tip", format!("{path}: {e}")))?
+                }
+            }
         }
         (false, true) => planar_chain(r)?,
     };
@@ -420,6 +426,12 @@ fn build_arm(r: &dyn FieldReader, g: &mut BondGraph) -> Result<ElementId, FieldE
                     format!("tip_axes names world axes once each (\"xy\", \"xyz\"), not '{text}'"),
                 )
             })?;
+            if planar && t.axes.contains(&2) {
+                return Err(FieldError::invalid(
+                    "tip_axes",
+                    "a planar arm moves in the x–y plane: its tip has no z axis (tip_axes = \"xy\", \"x\" or \"y\")",
+                ));
+            }
         }
     } else if r.has("tip_offset") || r.has("tip_axes") {
         return Err(FieldError::invalid(

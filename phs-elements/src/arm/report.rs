@@ -50,6 +50,14 @@ pub fn lines(c: &Chain, x0: &[f64]) -> Vec<String> {
             j.link.mass
         ));
     }
+    let limited: Vec<String> =
+        c.joints.iter().filter_map(|j| j.limits.map(|[lo, hi]| format!("'{}' [{lo}, {hi}]", j.name))).collect();
+    if !limited.is_empty() {
+        out.push(format!(
+            "the URDF's joint limits are not enforced ({}): a joint stop is a rotational_contact (or contact) bonded to the joint's port",
+            limited.join(", ")
+        ));
+    }
     if let Some(t) = &c.tip {
         let m = t.axes.len();
         let (mut x, mut jac) = (vec![0.0; m], vec![0.0; m * n]);

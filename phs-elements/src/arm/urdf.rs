@@ -55,7 +55,7 @@ fn child<'a, 'i>(node: Node<'a, 'i>, tag: &str) -> Option<Node<'a, 'i>> {
 }
 
 /// A rigid transform (rotation, translation).
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Debug)]
 struct Frame {
     r: Matrix3<f64>,
     t: Vector3<f64>,
@@ -132,12 +132,18 @@ struct JointNode<'a, 'i> {
     child: String,
 }
 
-/// The chain a URDF text describes, with its tip at link `tip` (the point `tip_offset` of that
-/// link's frame) when given. Errors read `line:column: message`.
-pub fn parse(text: &str, tip: Option<&str>, tip_offset: [f64; 3]) -> Result<Chain, String> {
+/// The chain a URDF text describes and where its links are. Errors read
+/// `line:column: message`.
+pub fn read(text: &str) -> Result<Urdf, String> {
     let doc = Document::parse(text).map_err(|e| {
         let p = e.pos();
-        format!("{}:{}: not a well-formed XML file: {e}", p.row, p.col)
+        // roxmltree ends its message with the position, which the prefix already gives
+        let message = e.to_string();
+        let message = message.rsplit_once(" at ").map_or(message.as_str(), |(m, _)| m);
+        format!(
+            "{}:{}: not a well-formed XML file: {message} (the mistake may be earlier: an element left open)",
+            p.row, p.col
+        )
     })?;
     let robot = doc.root_element();
     if robot.tag_name().name() != "robot" {
@@ -282,6 +288,7 @@ pub fn parse(text: &str, tip: Option<&str>, tip_offset: [f64; 3]) -> Result<Chai
                         origin: [f.t.x, f.t.y, f.t.z],
                         axis,
                         link: Link { name: j.child.clone(), mass: 0.0, com: [0.0; 3], inertia: [[0.0; 3]; 3] },
+                        limits: limits(j.node),
                     });
                     mass.push(None);
                     stack.push((j.child.clone(), Some(chain_joints.len() - 1), Frame::IDENTITY));
@@ -311,19 +318,51 @@ pub fn parse(text: &str, tip: Option<&str>, tip_offset: [f64; 3]) -> Result<Chai
     if chain_joints.is_empty() {
         return Err(at(&doc, robot, "the file has no revolute, continuous or prismatic joint: nothing moves"));
     }
-    let tip = match tip {
-        None => None,
-        Some(name) => {
-            let (_, owner, frame) = carried.iter().find(|(l, _, _)| l == name).ok_or_else(|| {
-                let names: Vec<&str> = links.iter().map(|(l, _)| l.as_str()).collect();
-                at(&doc, robot, format!("the tip link '{name}' is not in the file (its links: {})", names.join(", ")))
-            })?;
-            let joint = owner.ok_or_else(|| {
-                at(&doc, robot, format!("the tip link '{name}' is fixed to the base: it does not move"))
-            })?;
-            let p = frame.r * Vector3::from(tip_offset) + frame.t;
-            Some(Tip { joint, offset: [p.x, p.y, p.z], axes: vec![0, 1, 2] })
-        }
-    };
-    Ok(Chain { joints: chain_joints, gravity: [0.0, 0.0, -9.81], base: root.to_owned(), tip })
+    let links = carried;
+    let chain = Chain { joints: chain_joints, gravity: [0.0, 0.0, -9.81], base: root.to_owned(), tip: None };
+    Ok(Urdf { chain, links })
+}
+
+/// The limits of a joint's `<limit lower upper>`, when it has both.
+fn limits(joint: Node<'_, '_>) -> Option<[f64; 2]> {
+    let l = child(joint, "limit")?;
+    let read = |k: &str| l.attribute(k).and_then(|v| v.trim().parse::<f64>().ok()).filter(|v| v.is_finite());
+    Some([read("lower")?, read("upper")?])
+}
+
+/// A URDF file read: its chain (no tip yet), and where each of its links is.
+#[derive(Clone)]
+pub struct Urdf {
+    /// The chain.
+    pub chain: Chain,
+    /// Each link: the joint whose frame carries it (`None`: the base) and its frame there.
+    links: Vec<(String, Option<usize>, Frame)>,
+}
+
+impl Urdf {
+    /// The chain with its tip at the point `offset` of link `name`'s frame; why not, when the
+    /// file has no such link or the link does not move.
+    pub fn with_tip(mut self, name: &str, offset: [f64; 3]) -> Result<Chain, String> {
+        let Some((_, owner, frame)) = self.links.iter().find(|(l, _, _)| l == name) else {
+            let names: Vec<&str> = self.links.iter().map(|(l, _, _)| l.as_str()).collect();
+            let hint = super::chain::nearest(name, names.iter().copied())
+                .map(|n| format!(" (did you mean '{n}'?)"))
+                .unwrap_or_default();
+            return Err(format!("the tip link '{name}' is not in the file{hint}; its links: {}", names.join(", ")));
+        };
+        let joint = owner.ok_or_else(|| format!("the tip link '{name}' is fixed to the base: it does not move"))?;
+        let p = frame.r * Vector3::from(offset) + frame.t;
+        self.chain.tip = Some(Tip { joint, offset: [p.x, p.y, p.z], axes: vec![0, 1, 2] });
+        Ok(self.chain)
+    }
+}
+
+/// The chain a URDF text describes, with its tip at link `tip` (the point `tip_offset` of that
+/// link's frame) when given: [`read`], then [`Urdf::with_tip`].
+pub fn parse(text: &str, tip: Option<&str>, tip_offset: [f64; 3]) -> Result<Chain, String> {
+    let u = read(text)?;
+    match tip {
+        None => Ok(u.chain),
+        Some(t) => u.with_tip(t, tip_offset),
+    }
 }

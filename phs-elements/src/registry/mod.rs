@@ -34,5 +34,5 @@ pub(crate) mod structure;
 
 pub use decl::{Build, Constructor, FieldDecl, TypeDecl, describe};
 pub(crate) use decl::{INITIAL, MODE, NONE, ONE, RATE, TWO, VALUE, opt, profile, req};
-pub use reader::{Definition, ExpressionFieldError, FieldError, FieldReader, SHOWN_CHARS, shown};
+pub use reader::{Definition, ExpressionFieldError, FieldError, FieldReader, Record, RecordValue, SHOWN_CHARS, shown};
 pub(crate) use reader::{add_timed, missing};

@@ -29,6 +29,22 @@ pub struct Definition {
     pub span: Range<usize>,
 }
 
+/// A value in a list of inline tables ([`FieldReader::records`]): a number, a string (a name,
+/// or a parameter or expression the element evaluates where it expects a number), or a list
+/// of numbers (parameters and expressions of them resolved).
+#[derive(Debug, Clone, PartialEq)]
+pub enum RecordValue {
+    /// A number.
+    Number(f64),
+    /// A string.
+    Text(String),
+    /// A list of numbers.
+    Numbers(Vec<f64>),
+}
+
+/// One inline table of a list ([`FieldReader::records`]), by key.
+pub type Record = BTreeMap<String, RecordValue>;
+
 /// The fields of one element being built, as its type's constructor reads them.
 pub trait FieldReader {
     /// The element's name.
@@ -66,6 +82,11 @@ pub trait FieldReader {
     /// A matrix of expressions written by rows, `ratio = [["l*cos(q)", 0], …]` (a number is an
     /// expression too); empty when the field is left out.
     fn expression_matrix(&self, key: &str) -> Result<Vec<Vec<String>>, FieldError>;
+    /// A list of inline tables, `joints = [{ name = "j1", axis = [0, 0, 1] }, …]`, in order;
+    /// empty when the field is left out. A front end without them refuses.
+    fn records(&self, key: &str) -> Result<Vec<Record>, FieldError> {
+        Err(FieldError::invalid(key, "this front end reads no lists of tables"))
+    }
     /// The file the string field `key` names (a URDF), resolved as the front end resolves
     /// paths (a model file's: relative to its directory): the path as shown in messages, and
     /// the text. A front end without files refuses.

@@ -403,6 +403,46 @@ impl FieldReader for Reader<'_> {
         self.keep(self.f.rows_of(key, None, bad, text).map(Option::unwrap_or_default))
     }
 
+    fn records(&self, key: &str) -> Result<Vec<phs_elements::registry::Record>, FieldError> {
+        use phs_elements::registry::RecordValue;
+        let bad =
+            |what: String| self.f.model.diag(&self.f.span(key), format!("`{key}` of '{}': {what}", self.f.el.name));
+        let list = match self.f.get(key) {
+            None => return Ok(Vec::new()),
+            Some(Value::Array(a)) => a,
+            Some(_) => return self.keep(Err(bad("a list of inline tables expected: [{ … }, { … }]".into()))),
+        };
+        let mut out = Vec::with_capacity(list.len());
+        for (k, item) in list.iter().enumerate() {
+            let Value::Table(t) = item else {
+                return self.keep(Err(bad(format!("entry {} is not an inline table {{ … }}", k + 1))));
+            };
+            let mut rec = phs_elements::registry::Record::new();
+            for (name, v) in t {
+                let value = match v {
+                    Value::Number(x) => RecordValue::Number(*x),
+                    Value::Text(s) => RecordValue::Text(s.clone()),
+                    Value::Array(a) => {
+                        let mut numbers = Vec::with_capacity(a.len());
+                        for x in a {
+                            numbers.push(self.keep(self.f.number_of(key, x))?);
+                        }
+                        RecordValue::Numbers(numbers)
+                    }
+                    _ => {
+                        return self.keep(Err(bad(format!(
+                            "entry {}: `{name}` must be a number, a string or a list of numbers",
+                            k + 1
+                        ))));
+                    }
+                };
+                rec.insert(name.clone(), value);
+            }
+            out.push(rec);
+        }
+        Ok(out)
+    }
+
     fn file(&self, key: &str) -> Result<(String, String), FieldError> {
         let rel = self.keep(self.f.text(key))?.unwrap_or_default();
         let at = |message: String| {
