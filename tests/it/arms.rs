@@ -49,10 +49,15 @@ fn the_vertical_two_link_arm_follows_its_closed_form_equations() {
     let h = col(&r, "H");
     let drift = h.iter().map(|v| (v - h[0]).abs()).fold(0.0, f64::max);
     assert!(drift < 1e-12 * h[0], "energy drift {drift:e} J of {} J", h[0]);
-    // the URDF of the same arm gives the same trace, number for number
+    // the URDF of the same arm, and its list of joints in a model file, give the same trace,
+    // number for number
     let u = run("arm2_vertical_urdf.toml", Method::DiscreteGradient, 1e-3, 2.0);
+    let path = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/models/arm2_vertical_joints.toml");
+    let m = phs::model::Model::from_file(&path).unwrap_or_else(|d| panic!("{d}"));
+    let l = m.simulate().unwrap_or_else(|e| panic!("{e}"));
     for name in ["arm.body.q1", "arm.body.q2", "arm.body.p_q1", "arm.body.p_q2", "H"] {
-        assert_eq!(col(&r, name), col(&u, name), "{name}");
+        assert_eq!(col(&r, name), col(&u, name), "{name}: the URDF");
+        assert_eq!(col(&u, name), col(&l, name), "{name}: the list of joints");
     }
 }
 
