@@ -1,5 +1,12 @@
 //! The `[[bond]]`s of a model file: each end looked up by name (`elem` or `elem.PORT`), and a
 //! refused bond placed at the end it concerns.
+//!
+//! A bond between two *groups of ports* is several bonds in one: `from = "arm.tip"`, where
+//! `arm` has no port `tip` but ports `tip_x`, `tip_y`, `tip_z`, names the group `tip`, and the
+//! other end must name a group with the same suffixes (`to = "wall.contact"` for ports
+//! `contact_x`, `contact_y`, `contact_z`); each pair of ports with the same suffix is bonded,
+//! in the order of the first end's ports. A Cartesian tip meets a 3-D controller or environment
+//! in one bond.
 
 use phs_core::{BondGraph, ElementId, PhsError, PortRef};
 
@@ -10,20 +17,96 @@ use crate::{ElementDef, Model};
 /// Adds every bond of `model` to `g`, whose elements are `defs` in order.
 pub(super) fn bond_all(model: &Model, g: &mut BondGraph, defs: &Defs<'_>) -> Result<(), Diagnostic> {
     for b in &model.bonds {
-        let from = port_ref(model, g, defs, &b.from, &b.from_span)?;
-        let to = port_ref(model, g, defs, &b.to, &b.to_span)?;
-        g.bond(from, to).map_err(|e| {
-            let culprit = match &e {
-                PhsError::NoSuchPort { element, .. }
-                | PhsError::PortConnectedTwice { element, .. }
-                | PhsError::WrongPortKind { element, .. } => Some(element.as_str()),
-                _ => None,
-            };
-            let from_name = b.from.split('.').next().unwrap_or(&b.from);
-            let span = if culprit == Some(from_name) && b.from != b.to { &b.from_span } else { &b.to_span };
-            model.diag(span, e.to_string())
-        })?;
+        let pairs = match (group(g, defs, &b.from), group(g, defs, &b.to)) {
+            (None, None) => {
+                vec![(port_ref(model, g, defs, &b.from, &b.from_span)?, port_ref(model, g, defs, &b.to, &b.to_span)?)]
+            }
+            (Some(a), Some(c)) => {
+                let (sa, sc): (Vec<&str>, Vec<&str>) =
+                    (a.iter().map(|(s, _)| s.as_str()).collect(), c.iter().map(|(s, _)| s.as_str()).collect());
+                let mut sorted = (sa.clone(), sc.clone());
+                sorted.0.sort_unstable();
+                sorted.1.sort_unstable();
+                if sorted.0 != sorted.1 {
+                    return Err(model.diag(
+                        &b.to_span,
+                        format!(
+                            "the groups of ports '{}' ({}) and '{}' ({}) have different axes: a bond between groups pairs the ports by suffix",
+                            b.from,
+                            sa.join(", "),
+                            b.to,
+                            sc.join(", ")
+                        ),
+                    ));
+                }
+                a.iter().map(|(suffix, p)| (*p, c.iter().find(|(t, _)| t == suffix).map_or(*p, |(_, q)| *q))).collect()
+            }
+            (Some(a), None) | (None, Some(a)) => {
+                let (grouped, single, span) = if group(g, defs, &b.from).is_some() {
+                    (&b.from, &b.to, &b.to_span)
+                } else {
+                    (&b.to, &b.from, &b.from_span)
+                };
+                let suffixes: Vec<&str> = a.iter().map(|(s, _)| s.as_str()).collect();
+                return Err(model
+                    .diag(
+                        span,
+                        format!(
+                            "'{grouped}' is a group of ports ({}): the other end, '{single}', must be a group with the same axes",
+                            suffixes.iter().map(|s| format!("{grouped}_{s}")).collect::<Vec<_>>().join(", ")
+                        ),
+                    )
+                    .help(format!(
+                        "bond each port on its own (from = \"{grouped}_{}\"), or name a group of the other element",
+                        suffixes.first().copied().unwrap_or_default()
+                    )));
+            }
+        };
+        for (from, to) in pairs {
+            bond_one(model, g, b, from, to)?;
+        }
     }
+    Ok(())
+}
+
+/// The ports of the group `text` names (`elem.G`: `elem` has no port `G` but ports `G_s`),
+/// each with its suffix `s`; `None` when `text` is not a group.
+fn group(g: &BondGraph, defs: &Defs<'_>, text: &str) -> Option<Vec<(String, PortRef)>> {
+    let (name, port) = text.split_once('.')?;
+    let id = g.id(name)?;
+    defs.get(id.index())?;
+    let names = g.element(id)?.port_names();
+    if names.iter().any(|n| n == port) || port.parse::<usize>().is_ok() {
+        return None;
+    }
+    let prefix = format!("{port}_");
+    let members: Vec<(String, PortRef)> = names
+        .iter()
+        .filter_map(|n| n.strip_prefix(&prefix).map(|s| (s.to_owned(), g.port_named(id, n).ok())))
+        .filter_map(|(s, p)| Some((s, p?)))
+        .collect();
+    (members.len() > 1).then_some(members)
+}
+
+/// One bond of `b` (of its pairs, for groups), a refusal placed at the end it concerns.
+fn bond_one(
+    model: &Model,
+    g: &mut BondGraph,
+    b: &crate::Connection,
+    from: PortRef,
+    to: PortRef,
+) -> Result<(), Diagnostic> {
+    g.bond(from, to).map_err(|e| {
+        let culprit = match &e {
+            PhsError::NoSuchPort { element, .. }
+            | PhsError::PortConnectedTwice { element, .. }
+            | PhsError::WrongPortKind { element, .. } => Some(element.as_str()),
+            _ => None,
+        };
+        let from_name = b.from.split('.').next().unwrap_or(&b.from);
+        let span = if culprit == Some(from_name) && b.from != b.to { &b.from_span } else { &b.to_span };
+        model.diag(span, e.to_string())
+    })?;
     Ok(())
 }
 
