@@ -18,7 +18,7 @@
 
 use std::path::Path;
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use criterion::{Criterion, black_box, criterion_group, criterion_main};
 use phs::core::{BondGraph, Hamiltonian, compile};
@@ -135,20 +135,7 @@ fn bench(c: &mut Criterion) {
     });
     group.bench_function("arm2/hand_written", |b| {
         let mut hw = hand::HandWritten::new(energy, gradient, hessian, DT);
-        b.iter_custom(|iters| {
-            let (mut total, mut left) = (Duration::ZERO, iters);
-            while left > 0 {
-                let chunk = left.min(10_000);
-                let mut y = ARM2_X0;
-                let start = Instant::now();
-                for _ in 0..chunk {
-                    hw.step(&mut y);
-                }
-                total += start.elapsed();
-                left -= chunk;
-            }
-            total
-        })
+        b.iter_custom(|iters| hw.time(&ARM2_X0, 10_000, iters))
     });
     group.bench_function("arm7/free", |b| {
         b.iter_custom(|iters| support::time_library(&free, &x_free, DT, 2_000, iters))

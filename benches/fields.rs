@@ -14,7 +14,7 @@
 #![allow(missing_docs)]
 
 use std::path::Path;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use phs::core::{BondGraph, Hamiltonian, StorageKind, compile};
@@ -128,20 +128,7 @@ fn bench(c: &mut Criterion) {
     group.bench_function("rust_field", |b| b.iter_custom(|iters| support::time_library(&code, &X0, DT, 10_000, iters)));
     group.bench_function("hand_written", |b| {
         let mut hw = hand::HandWritten::new(energy, gradient, hessian, DT);
-        b.iter_custom(|iters| {
-            let (mut total, mut left) = (Duration::ZERO, iters);
-            while left > 0 {
-                let chunk = left.min(10_000);
-                let mut y = X0;
-                let start = Instant::now();
-                for _ in 0..chunk {
-                    hw.step(&mut y);
-                }
-                total += start.elapsed();
-                left -= chunk;
-            }
-            total
-        })
+        b.iter_custom(|iters| hw.time(&X0, 10_000, iters))
     });
     group.finish();
 }

@@ -47,6 +47,23 @@ impl HandWritten {
         }
     }
 
+    /// Times `iters` steps from `x0`, in runs of at most `restart` steps (as
+    /// `support::time_library` does for the library).
+    pub fn time(&mut self, x0: &[f64; 4], restart: u64, iters: u64) -> std::time::Duration {
+        let (mut total, mut left) = (std::time::Duration::ZERO, iters);
+        while left > 0 {
+            let chunk = left.min(restart);
+            let mut y = *x0;
+            let start = std::time::Instant::now();
+            for _ in 0..chunk {
+                self.step(&mut y);
+            }
+            total += start.elapsed();
+            left -= chunk;
+        }
+        total
+    }
+
     /// One step from `x`.
     pub fn step(&mut self, x: &mut [f64; 4]) {
         let h_x = (self.energy)(x);
