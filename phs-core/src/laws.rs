@@ -150,6 +150,13 @@ pub trait Hamiltonian: Send + Sync + Debug {
     fn period(&self, _k: usize) -> Option<f64> {
         None
     }
+    /// The names of the parts `H` is the sum of (an arm's `kinetic` and `potential`), which
+    /// the ledger books beside the whole at the start and the end; empty by default.
+    fn parts(&self) -> Vec<String> {
+        Vec::new()
+    }
+    /// The parts' energies at `x` into `out`, in the order of [`parts`](Self::parts).
+    fn part_energies(&self, _x: &[f64], _out: &mut [f64]) {}
     /// What `phs check` prints about this energy beyond its formula, at the initial state
     /// `x0`: lines (an arm's joints, links and tip), and warnings, each line starting with
     /// `warning:`. Empty by default.

@@ -262,6 +262,19 @@ fn the_seven_joint_arm_with_joint_damping_closes_its_ledger() {
         assert!(table.contains(&format!("arm.joint{k}_damping")), "joint{k}'s damper in\n{table}");
     }
     assert!(res.ledger.total_dissipated() > 0.0);
+    // and the arm's kinetic and potential energy beside its whole, at the start and the end
+    let body = res.ledger.storage.iter().find(|s| s.element == "arm.body").expect("the arm's storage");
+    let names: Vec<&str> = body.parts.iter().map(|p| p.name.as_str()).collect();
+    assert_eq!(names, ["kinetic", "potential"]);
+    let (kinetic, potential) = (&body.parts[0], &body.parts[1]);
+    assert_eq!(kinetic.initial, 0.0, "released at rest");
+    assert!(kinetic.last > 0.0);
+    for (whole, sum) in
+        [(body.initial, kinetic.initial + potential.initial), (body.last, kinetic.last + potential.last)]
+    {
+        assert!((whole - sum).abs() < 1e-12 * whole.abs(), "H = {whole}, T + V = {sum}");
+    }
+    assert!(table.contains("  kinetic") && table.contains("  potential"), "{table}");
 }
 
 #[test]

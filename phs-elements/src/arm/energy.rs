@@ -221,6 +221,16 @@ impl Hamiltonian for ArmEnergy {
         (j.kind == JointKind::Revolute).then_some(std::f64::consts::TAU)
     }
 
+    fn parts(&self) -> Vec<String> {
+        vec!["kinetic".into(), "potential".into()]
+    }
+
+    fn part_energies(&self, x: &[f64], out: &mut [f64]) {
+        let (t, v) = self.parts(x).unwrap_or((f64::NAN, f64::NAN));
+        out[0] = t;
+        out[1] = v;
+    }
+
     fn report(&self, x0: &[f64]) -> Vec<String> {
         super::report::lines(&self.chain, x0)
     }

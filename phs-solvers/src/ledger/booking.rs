@@ -51,7 +51,10 @@ impl Booking {
         sys.block_energies_inplace(x0, &mut block_h);
         // summed as every step's energy is, so that a state that does not move rises by zero
         let h0 = sums::sum(block_h.len(), 0.0, |b| block_h[b]);
-        let ledger = initial_ledger(sys, opts, &block_h, h0);
+        let mut ledger = initial_ledger(sys, opts, &block_h, h0);
+        for (b, e) in ledger.storage.iter_mut().enumerate() {
+            e.parts = part_entries(sys, b, x0);
+        }
         if sys.quadratic_diagonal().is_some() {
             block_h = Vec::new();
         }
@@ -176,10 +179,27 @@ impl Booking {
     pub(crate) fn finish(&mut self, sys: &Phs, x: &[f64]) {
         for (b, e) in self.ledger.storage.iter_mut().enumerate() {
             e.last = block_energy(sys, &self.block_h, x, b);
+            for (p, last) in e.parts.iter_mut().zip(part_entries(sys, b, x)) {
+                p.last = last.last;
+            }
         }
         self.dissipated.write_into(&mut self.ledger.dissipators);
         self.supplied.write_into(&mut self.ledger.inputs);
     }
+}
+
+/// The parts of energy block `b` at `x` (as both the start and the end), when its law names
+/// them; evaluated at the start and the end of a run only, never per step.
+fn part_entries(sys: &Phs, b: usize, x: &[f64]) -> Vec<super::PartEntry> {
+    let Some(block) = sys.energy_blocks().get(b) else { return Vec::new() };
+    let phs_core::EnergyLaw::Vector(h) = &block.law else { return Vec::new() };
+    let names = h.parts();
+    if names.is_empty() {
+        return Vec::new();
+    }
+    let mut values = vec![0.0; names.len()];
+    h.part_energies(&x[block.start..block.start + block.len], &mut values);
+    names.into_iter().zip(values).map(|(name, v)| super::PartEntry { name, initial: v, last: v }).collect()
 }
 
 /// Energy block `b`'s `H_b` at `x`, of which `block_h` holds the blocks' energies unless `H` is
@@ -247,7 +267,7 @@ fn initial_ledger(sys: &Phs, opts: &SimulationOptions, block_h: &[f64], h0: f64)
             .energy_blocks()
             .iter()
             .zip(block_h)
-            .map(|(b, &h)| StorageEntry { element: b.element.to_string(), initial: h, last: h })
+            .map(|(b, &h)| StorageEntry { element: b.element.to_string(), initial: h, last: h, parts: Vec::new() })
             .collect(),
         dissipators: dissipators.into_iter().map(flow).collect(),
         inputs,

@@ -38,6 +38,22 @@ pub struct StorageEntry {
     pub initial: f64,
     /// Energy at the end (J).
     pub last: f64,
+    /// The parts its energy is the sum of, when its law names them (an arm's kinetic and
+    /// potential energy), each at the start and the end.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub parts: Vec<PartEntry>,
+}
+
+/// A part of a storage's energy ([`Hamiltonian::parts`](phs_core::Hamiltonian::parts)) at the
+/// start and at the end.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PartEntry {
+    /// The part's name (`kinetic`).
+    pub name: String,
+    /// Its energy at the start (J).
+    pub initial: f64,
+    /// Its energy at the end (J).
+    pub last: f64,
 }
 
 /// An energy flow booked against an element or an input (J), with its extremes.
@@ -357,6 +373,9 @@ impl Ledger {
         let _ = writeln!(t, "{:<32} {:>16} {:>16}", "storage", "H(0) [J]", "H(end) [J]");
         for s in &self.storage {
             let _ = writeln!(t, "{:<32} {:>16.9e} {:>16.9e}", s.element, s.initial, s.last);
+            for p in &s.parts {
+                let _ = writeln!(t, "{:<32} {:>16.9e} {:>16.9e}", format!("  {}", p.name), p.initial, p.last);
+            }
         }
         let _ = writeln!(t, "{:<32} {:>16} {:>16}", "dissipator", "energy [J]", "min step [J]");
         // a direct PHS or a field is booked as a dissipator too (its R); one whose R moved
