@@ -172,7 +172,8 @@ pub fn potential<S: Real>(chain: &Chain, w: &Work<S>) -> S {
     for b in &w.bh {
         h += *b;
     }
-    -g.dot(h)
+    // `0 − g·h`, not `−(g·h)`: a horizontal arm's potential is +0, not −0
+    S::cst(0.0) - g.dot(h)
 }
 
 /// Factors `w.mass` (Cholesky, in `w.chol`); false when it is not positive definite.
