@@ -22,18 +22,18 @@
 //!
 //! Why the algorithms are written here rather than taken from a rigid-body crate: the Rust
 //! crates that compute `M(q)` (phyz-rigid, featherstone, nabled-dynamics, multibody_dynamics;
-//! dynamics-rs has no mass matrix yet) were read for this (their documentation and sources,
-//! December 2026): all are young (versions 0.0.x–0.4), work in `f64` with heap matrices per
-//! call, and give `M(q)`, RNEA and ABA for a Lagrangian simulation; none gives `∂H/∂q` at fixed
-//! momentum, a Hessian, or a generic scalar through which dual numbers could give them, and
-//! none checks a URDF with positions. The energy, its gradient (O(n), from the subtrees'
+//! dynamics-rs has no mass matrix yet) were read for this (their documentation on docs.rs and
+//! phyz-rigid's CRBA source, December 2026; none was run): all are young (versions 0.0.x–0.4),
+//! work in `f64` with heap matrices per call, and give `M(q)`, RNEA and ABA for a Lagrangian
+//! simulation; none gives `∂H/∂q` at fixed momentum, a Hessian, or a generic scalar through
+//! which dual numbers could give them. The energy, its gradient (O(n), from the subtrees'
 //! momenta), its Hessian and the tip's Jacobian are one generic code path here
 //! ([`dynamics`]), allocation-free, tested against independent computations
 //! (`tests/it/arms.rs`).
 //!
-//! The description comes from the model file's short planar form (`lengths`, `masses`, …:
-//! [`Chain::planar`]) or from a URDF file ([`urdf`]). Visual and collision geometry carry no
-//! dynamics and are ignored.
+//! The description comes from the model file (the short planar form, `lengths`, `masses`, …:
+//! [`Chain::planar`]; or a list of joints in space) or from a URDF file ([`urdf`]). Visual and
+//! collision geometry carry no dynamics and are ignored.
 
 pub mod chain;
 pub mod dynamics;
