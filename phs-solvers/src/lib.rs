@@ -67,9 +67,9 @@ pub use clock::BlockClock;
 pub use error::SolverError;
 pub use gradient::QUOTIENT_THRESHOLD;
 pub use ledger::{
-    AUDIT_TOLERANCE, Audit, Finding, FlowEntry, Ledger, PartEntry, PortSetEntry, RoutedEntry, StepTotals, StorageEntry,
-    SubsystemEntry, UnboundedStorage, assert_no_external_supply, assert_passive, assert_passive_wrt,
-    assert_power_balance,
+    AUDIT_TOLERANCE, Audit, Finding, FlowEntry, Ledger, PartEntry, PortFlowEntry, PortSetEntry, RoutedEntry,
+    StepTotals, StorageEntry, SubsystemEntry, UnboundedStorage, assert_no_external_supply, assert_passive,
+    assert_passive_wrt, assert_power_balance,
 };
 pub use linear::DENSE_LIMIT;
 pub use method::{GradientKind, Method};

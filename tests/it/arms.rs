@@ -245,6 +245,12 @@ fn random_arms_balance_every_step_and_are_passive() {
         assert_passive(&res);
         let worst = res.ledger.max_abs_residual();
         assert!(worst < 1e-12 * res.ledger.energy_scale(), "{n} joints: a step's residual {worst:e} J");
+        // the energy through the arm's ports, port by port: its three tip axes
+        let arm = res.ledger.subsystems.iter().find(|s| s.instance == "arm").expect("the arm's part");
+        let ports: Vec<&str> = arm.through.iter().map(|p| p.port.as_str()).collect();
+        assert_eq!(ports, ["tip_x", "tip_y", "tip_z"]);
+        let sum: f64 = arm.through.iter().map(|p| p.supplied).sum();
+        assert!((sum - arm.supplied).abs() <= 1e-12 * res.ledger.energy_scale(), "{sum} vs {}", arm.supplied);
     }
 }
 

@@ -127,6 +127,9 @@ impl Booking {
         for sub in l.subsystems.iter_mut() {
             let supplied: f64 = sub.ports.iter().map(|&p| lg.boundary[p]).sum();
             sub.supplied += supplied;
+            for (e, &p) in sub.through.iter_mut().zip(&sub.ports) {
+                e.supplied += lg.boundary[p];
+            }
             sub.dissipated += sub.dissipators.iter().map(|&i| lg.dissipated[i]).sum::<f64>();
             let hs: f64 = sub.blocks.iter().map(|&b| block_energy(sys, &self.block_h, x_new, b)).sum();
             sub.stored_change = hs - sub.h0;
@@ -229,6 +232,14 @@ fn initial_ledger(sys: &Phs, opts: &SimulationOptions, block_h: &[f64], h0: f64)
                 stored_change: 0.0,
                 dissipated: 0.0,
                 max_created: 0.0,
+                through: s
+                    .ports
+                    .iter()
+                    .map(|p| super::PortFlowEntry {
+                        port: sys.subsystem_port(*p).map_or_else(String::new, |(_, name)| name.to_owned()),
+                        supplied: 0.0,
+                    })
+                    .collect(),
                 h0: blocks.iter().filter_map(|&b| block_h.get(b)).sum(),
                 dissipators: s.dissipators.iter().map(|d| d.index()).collect(),
                 blocks,

@@ -160,6 +160,9 @@ pub struct SubsystemEntry {
     pub dissipated: f64,
     /// Largest `ΔH_sub − S_sub` over the run (J): positive means it released more than it got.
     pub max_created: f64,
+    /// The energy supplied through each of its bonded ports, cumulated (J), in port order:
+    /// an arm's joints and tip axes each on their own.
+    pub through: Vec<PortFlowEntry>,
     #[serde(skip)]
     pub(crate) blocks: Vec<usize>,
     #[serde(skip)]
@@ -168,6 +171,15 @@ pub struct SubsystemEntry {
     pub(crate) ports: Vec<usize>,
     #[serde(skip)]
     pub(crate) h0: f64,
+}
+
+/// The energy supplied to a subsystem through one of its ports.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PortFlowEntry {
+    /// The port's name (`q1`, `tip_x`).
+    pub port: String,
+    /// Energy supplied through it, cumulated (J, + into the subsystem).
+    pub supplied: f64,
 }
 
 /// Totals of one step.
@@ -401,6 +413,12 @@ impl Ledger {
             for s in &self.subsystems {
                 let _ =
                     writeln!(t, "{:<32} {:>16.9e} {:>16.9e}", s.instance, s.supplied, s.stored_change + s.dissipated);
+                // a part of several ports: what came through each
+                if s.through.len() > 1 {
+                    for p in &s.through {
+                        let _ = writeln!(t, "{:<32} {:>16.9e}", format!("  through {}", p.port), p.supplied);
+                    }
+                }
             }
         }
         t
