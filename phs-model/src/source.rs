@@ -1,4 +1,5 @@
-//! Reading model files from disk: regular files only, at most [`MAX_MODEL_BYTES`], UTF-8.
+//! Reading model files, and the files their elements name (a URDF), from disk: regular files
+//! only, at most [`MAX_MODEL_BYTES`], UTF-8.
 //!
 //! A model path may name anything: a directory, `/dev/zero`, `/dev/urandom`, a FIFO that
 //! blocks until someone writes, a file that grows while it is read, or one whose size the
@@ -52,24 +53,42 @@ fn kind(meta: &std::fs::Metadata) -> &'static str {
     "not a regular file"
 }
 
-fn too_big(shown: &str, bytes: &str) -> ReadError {
+/// What a file is, for messages: one of them, and several.
+pub(crate) struct FileKind {
+    one: &'static str,
+    many: &'static str,
+}
+
+/// Model files and the subsystem files they include.
+pub(crate) const MODEL_FILE: FileKind = FileKind { one: "a model file", many: "model files" };
+
+/// Files an element's field names (a URDF), read under the same rules.
+pub(crate) const NAMED_FILE: FileKind = FileKind { one: "a file a model names", many: "files a model names" };
+
+fn too_big(shown: &str, bytes: &str, what: &FileKind) -> ReadError {
     ReadError::Io(format!(
-        "'{shown}' is {bytes}; model files are at most {MAX_MODEL_BYTES} bytes (phs::model::MAX_MODEL_BYTES)"
+        "'{shown}' is {bytes}; {} are at most {MAX_MODEL_BYTES} bytes (phs::model::MAX_MODEL_BYTES)",
+        what.many
     ))
 }
 
 /// Reads the model file at `path` (see the module docs for what is refused).
 pub(crate) fn read(path: &Path) -> Result<String, ReadError> {
+    read_as(path, &MODEL_FILE)
+}
+
+/// Reads the file at `path`, `what` for messages (see the module docs for what is refused).
+pub(crate) fn read_as(path: &Path, what: &FileKind) -> Result<String, ReadError> {
     let shown = path.display().to_string();
     let io = |e: std::io::Error| ReadError::Io(format!("cannot read the file '{shown}': {e}"));
     let not_regular =
-        |m: &std::fs::Metadata| ReadError::Io(format!("'{shown}' is {}: a model file must be a regular file", kind(m)));
+        |m: &std::fs::Metadata| ReadError::Io(format!("'{shown}' is {}: {} must be a regular file", kind(m), what.one));
     let meta = std::fs::metadata(path).map_err(io)?;
     if !meta.is_file() {
         return Err(not_regular(&meta));
     }
     if meta.len() > MAX_MODEL_BYTES {
-        return Err(too_big(&shown, &format!("{} bytes", meta.len())));
+        return Err(too_big(&shown, &format!("{} bytes", meta.len()), what));
     }
     let file = File::open(path).map_err(io)?;
     // the path may name something else by now
@@ -80,7 +99,7 @@ pub(crate) fn read(path: &Path) -> Result<String, ReadError> {
     let mut bytes = Vec::new();
     file.take(MAX_MODEL_BYTES + 1).read_to_end(&mut bytes).map_err(io)?;
     if bytes.len() as u64 > MAX_MODEL_BYTES {
-        return Err(too_big(&shown, &format!("more than {MAX_MODEL_BYTES} bytes")));
+        return Err(too_big(&shown, &format!("more than {MAX_MODEL_BYTES} bytes"), what));
     }
     String::from_utf8(bytes).map_err(|e| {
         let at = e.utf8_error().valid_up_to();
@@ -88,7 +107,7 @@ pub(crate) fn read(path: &Path) -> Result<String, ReadError> {
         let text = String::from_utf8_lossy(e.as_bytes());
         // the lossy text equals the file up to `at`, where a replacement character stands
         let d = Diagnostic::at(&shown, &text, at..at + 1, format!("not UTF-8 text: byte 0x{byte:02X} at offset {at}"))
-            .help("model files are UTF-8; save the file as UTF-8");
+            .help(format!("{} are UTF-8; save the file as UTF-8", what.many));
         ReadError::Located(Box::new(d))
     })
 }

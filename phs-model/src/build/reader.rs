@@ -444,29 +444,16 @@ impl FieldReader for Reader<'_> {
     }
 
     fn file(&self, key: &str) -> Result<(String, String), FieldError> {
+        use crate::source::{NAMED_FILE, ReadError, read_as};
         let rel = self.keep(self.f.text(key))?.unwrap_or_default();
-        let at = |message: String| {
-            *self.reported.borrow_mut() = Some(self.f.model.diag(&self.f.span(key), message));
-            FieldError::Reported
-        };
         let base = self.f.model.path.as_deref().and_then(std::path::Path::parent).unwrap_or(std::path::Path::new("."));
-        let path = base.join(&rel);
-        let meta =
-            std::fs::metadata(&path).map_err(|e| at(format!("cannot read '{rel}' (from {}): {e}", base.display())))?;
-        if !meta.is_file() {
-            return Err(at(format!("'{rel}' is not a regular file")));
-        }
-        if meta.len() > crate::source::MAX_MODEL_BYTES {
-            return Err(at(format!(
-                "'{rel}' has {} bytes, more than the {} a model's file may have",
-                meta.len(),
-                crate::source::MAX_MODEL_BYTES
-            )));
-        }
-        let bytes = std::fs::read(&path).map_err(|e| at(format!("cannot read '{rel}': {e}")))?;
-        let text = String::from_utf8(bytes)
-            .map_err(|e| at(format!("'{rel}' is not UTF-8 text (at byte {})", e.utf8_error().valid_up_to())))?;
-        Ok((rel, text))
+        // the rules of model files: regular files only, bounded, UTF-8 (a bad byte located in
+        // that file); the others placed at the field
+        let text = read_as(&base.join(&rel), &NAMED_FILE).map_err(|e| match e {
+            ReadError::Io(m) => self.f.model.diag(&self.f.span(key), m),
+            ReadError::Located(d) => *d,
+        });
+        Ok((rel, self.keep(text)?))
     }
 
     fn matrix(&self, key: &str) -> Result<Vec<Vec<f64>>, FieldError> {
