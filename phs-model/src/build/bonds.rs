@@ -17,7 +17,9 @@ use crate::{ElementDef, Model};
 /// Adds every bond of `model` to `g`, whose elements are `defs` in order.
 pub(super) fn bond_all(model: &Model, g: &mut BondGraph, defs: &Defs<'_>) -> Result<(), Diagnostic> {
     for b in &model.bonds {
-        let pairs = match (group(g, defs, &b.from), group(g, defs, &b.to)) {
+        let (from_group, to_group) = (group(g, defs, &b.from), group(g, defs, &b.to));
+        let from_is_group = from_group.is_some();
+        let pairs = match (from_group, to_group) {
             (None, None) => {
                 vec![(port_ref(model, g, defs, &b.from, &b.from_span)?, port_ref(model, g, defs, &b.to, &b.to_span)?)]
             }
@@ -42,11 +44,8 @@ pub(super) fn bond_all(model: &Model, g: &mut BondGraph, defs: &Defs<'_>) -> Res
                 a.iter().map(|(suffix, p)| (*p, c.iter().find(|(t, _)| t == suffix).map_or(*p, |(_, q)| *q))).collect()
             }
             (Some(a), None) | (None, Some(a)) => {
-                let (grouped, single, span) = if group(g, defs, &b.from).is_some() {
-                    (&b.from, &b.to, &b.to_span)
-                } else {
-                    (&b.to, &b.from, &b.from_span)
-                };
+                let (grouped, single, span) =
+                    if from_is_group { (&b.from, &b.to, &b.to_span) } else { (&b.to, &b.from, &b.from_span) };
                 let suffixes: Vec<&str> = a.iter().map(|(s, _)| s.as_str()).collect();
                 return Err(model
                     .diag(

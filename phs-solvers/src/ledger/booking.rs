@@ -125,11 +125,12 @@ impl Booking {
             e.max_step_net = e.max_step_net.max(lg.routed_net[k].abs());
         }
         for sub in l.subsystems.iter_mut() {
-            let supplied: f64 = sub.ports.iter().map(|&p| lg.boundary[p]).sum();
-            sub.supplied += supplied;
+            let mut supplied = 0.0;
             for (e, &p) in sub.through.iter_mut().zip(&sub.ports) {
                 e.supplied += lg.boundary[p];
+                supplied += lg.boundary[p];
             }
+            sub.supplied += supplied;
             sub.dissipated += sub.dissipators.iter().map(|&i| lg.dissipated[i]).sum::<f64>();
             let hs: f64 = sub.blocks.iter().map(|&b| block_energy(sys, &self.block_h, x_new, b)).sum();
             sub.stored_change = hs - sub.h0;
