@@ -89,6 +89,11 @@ pub fn nearest<'a>(name: &str, names: impl Iterator<Item = &'a str>) -> Option<&
     }
 }
 
+/// `" (did you mean 'x'?)"` for the [`nearest`] of `names` to `name`, or nothing.
+pub fn suggestion<'a>(name: &str, names: impl Iterator<Item = &'a str>) -> String {
+    nearest(name, names).map(|n| format!(" (did you mean '{n}'?)")).unwrap_or_default()
+}
+
 /// The identity rotation.
 pub const IDENTITY: [[f64; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
@@ -128,6 +133,11 @@ impl Chain {
     /// The total mass (kg).
     pub fn total_mass(&self) -> f64 {
         self.joints.iter().map(|j| j.link.mass).sum()
+    }
+
+    /// Joint `j` and its ancestors, from `j` to the joint on the base.
+    pub fn path(&self, j: usize) -> impl Iterator<Item = usize> + '_ {
+        std::iter::successors(Some(j), move |&i| self.joints[i].parent)
     }
 
     /// The index of the joint that carries link `name`.

@@ -155,12 +155,10 @@ pub fn mass_matrix<S: Real>(chain: &Chain, w: &mut Work<S>) {
     w.mass.fill(S::cst(0.0));
     for j in 0..n {
         let (l, f) = apply(w.cm[j], w.ch[j], &w.ci[j], w.sw[j], w.sv[j]);
-        let mut i = Some(j);
-        while let Some(a) = i {
+        for a in chain.path(j) {
             let m = w.sw[a].dot(l) + w.sv[a].dot(f);
             w.mass[a * n + j] = m;
             w.mass[j * n + a] = m;
-            i = chain.joints[a].parent;
         }
     }
 }
@@ -272,8 +270,7 @@ pub fn tip<S: Real>(chain: &Chain, w: &Work<S>, position: &mut [S], jac: &mut [S
         position[a] = x.0[axis];
     }
     jac.fill(S::cst(0.0));
-    let mut i = Some(e);
-    while let Some(j) = i {
+    for j in chain.path(e) {
         let col = match chain.joints[j].kind {
             JointKind::Revolute => w.axis[j].cross(x - w.pos[j]),
             JointKind::Prismatic => w.axis[j],
@@ -281,6 +278,15 @@ pub fn tip<S: Real>(chain: &Chain, w: &Work<S>, position: &mut [S], jac: &mut [S
         for (a, &axis) in t.axes.iter().enumerate() {
             jac[a * n + j] = col.0[axis];
         }
-        i = chain.joints[j].parent;
     }
+}
+
+/// The tip's position and Jacobian (by rows) at `q`, in new vectors (for reports and checks,
+/// not steps); empty when the chain has no tip.
+pub fn tip_at(chain: &Chain, q: &[f64], w: &mut Work<f64>) -> (Vec<f64>, Vec<f64>) {
+    let m = chain.tip.as_ref().map_or(0, |t| t.axes.len());
+    let (mut x, mut jac) = (vec![0.0; m], vec![0.0; m * chain.dof()]);
+    kinematics(chain, q, w);
+    tip(chain, w, &mut x, &mut jac);
+    (x, jac)
 }

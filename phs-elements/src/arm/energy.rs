@@ -2,11 +2,12 @@
 //! `H = ½ pᵀ M(q)⁻¹ p + V(q)`, its gradient `(∂H/∂q, M⁻¹ p)` from the O(n) recursion of
 //! [`dynamics`], and its Hessian: the `q` columns by running the same gradient
 //! over dual numbers (forward mode, up to [`LANES`] joints a pass), the `p` columns from them by
-//! symmetry and `∂²H/∂p² = M⁻¹`.
+//! symmetry and `∂²H/∂p² = M⁻¹`; and [`ArmEnergies`], the block that splits `H` into its
+//! kinetic and potential parts for the trace.
 
 use std::sync::{Arc, Mutex, PoisonError};
 
-use phs_core::{Hamiltonian, ParameterViolation};
+use phs_core::{Hamiltonian, ParameterViolation, SignalBlock, SignalContext, SignalError};
 
 use super::chain::{Chain, JointKind};
 use super::dynamics::{self, Work};
@@ -100,7 +101,7 @@ impl ArmEnergy {
     }
 
     /// `(kinetic, potential)` energy at `x`; `None` where `M(q)` is not positive definite.
-    pub fn parts(&self, x: &[f64]) -> Option<(f64, f64)> {
+    pub fn kinetic_and_potential(&self, x: &[f64]) -> Option<(f64, f64)> {
         let n = self.chain.dof();
         let mut s = self.scratch.lock().unwrap_or_else(PoisonError::into_inner);
         let w = &mut s.f;
@@ -126,13 +127,8 @@ impl ArmEnergy {
 
     /// The tip's position and Jacobian (by rows) at `q`.
     pub fn tip(&self, q: &[f64]) -> (Vec<f64>, Vec<f64>) {
-        let n = self.chain.dof();
-        let m = self.chain.tip.as_ref().map_or(0, |t| t.axes.len());
-        let (mut x, mut j) = (vec![0.0; m], vec![0.0; m * n]);
         let mut s = self.scratch.lock().unwrap_or_else(PoisonError::into_inner);
-        dynamics::kinematics(&self.chain, q, &mut s.f);
-        dynamics::tip(&self.chain, &s.f, &mut x, &mut j);
-        (x, j)
+        dynamics::tip_at(&self.chain, q, &mut s.f)
     }
 }
 
@@ -158,7 +154,7 @@ impl Hamiltonian for ArmEnergy {
     fn energy(&self, x: &[f64]) -> f64 {
         // a singular mass matrix (never, for positive masses and inertias) reads as no energy
         // rather than a panic; the ledger and the bounds check would show it
-        self.parts(x).map_or(f64::NAN, |(t, v)| t + v)
+        self.kinetic_and_potential(x).map_or(f64::NAN, |(t, v)| t + v)
     }
 
     fn gradient(&self, x: &[f64], out: &mut [f64]) {
@@ -226,7 +222,7 @@ impl Hamiltonian for ArmEnergy {
     }
 
     fn part_energies(&self, x: &[f64], out: &mut [f64]) {
-        let (t, v) = self.parts(x).unwrap_or((f64::NAN, f64::NAN));
+        let (t, v) = self.kinetic_and_potential(x).unwrap_or((f64::NAN, f64::NAN));
         out[0] = t;
         out[1] = v;
     }
@@ -242,5 +238,40 @@ impl Hamiltonian for ArmEnergy {
             if n == 1 { "" } else { "s" },
             self.chain.total_mass()
         )
+    }
+}
+
+/// The arm's kinetic and potential energy as signals (`arm.energy.kinetic`,
+/// `arm.energy.potential`: trace columns that split the body's `H`). Inputs: the body's states.
+#[derive(Debug)]
+pub struct ArmEnergies {
+    energy: ArmEnergy,
+    inputs: Vec<String>,
+}
+
+impl ArmEnergies {
+    /// The energies of `chain`, reading the states named `inputs` (positions, then momenta).
+    pub fn new(chain: Arc<Chain>, inputs: Vec<String>) -> Self {
+        Self { energy: ArmEnergy::new(chain), inputs }
+    }
+}
+
+impl SignalBlock for ArmEnergies {
+    fn inputs(&self) -> Vec<String> {
+        self.inputs.clone()
+    }
+
+    fn outputs(&self) -> Vec<String> {
+        vec!["kinetic".into(), "potential".into()]
+    }
+
+    fn evaluate(&self, ctx: &SignalContext<'_>, outputs: &mut [f64]) -> Result<(), SignalError> {
+        let (t, v) = self
+            .energy
+            .kinetic_and_potential(ctx.inputs)
+            .ok_or_else(|| SignalError::new("the arm's mass matrix is not positive definite"))?;
+        outputs[0] = t;
+        outputs[1] = v;
+        Ok(())
     }
 }

@@ -201,7 +201,7 @@ impl Arm {
         }
         if self.energy_columns {
             let states: Vec<String> = self.body_states();
-            let energies = g.add_block("energy", tip::ArmEnergies::new(Arc::clone(&self.chain), states.clone()))?;
+            let energies = g.add_block("energy", energy::ArmEnergies::new(Arc::clone(&self.chain), states.clone()))?;
             for (k, s) in states.iter().enumerate() {
                 g.link(Measure::state_k(body, k), energies, s)?;
             }
@@ -213,10 +213,8 @@ impl Arm {
             }
             // the joints the tip's position depends on
             let mut path = vec![false; n];
-            let mut k = Some(t.joint);
-            while let Some(i) = k {
+            for i in self.chain.path(t.joint) {
                 path[i] = true;
-                k = self.chain.joints[i].parent;
             }
             for &axis in &t.axes {
                 let name = format!("tip_{}", tip::AXES[axis]);

@@ -99,12 +99,12 @@ fn planar_chain(r: &dyn FieldReader) -> Result<Chain, FieldError> {
     if n == 0 {
         return Err(FieldError::invalid("lengths", "a planar arm needs one length per link"));
     }
-    let masses = per_joint(r, "masses", n, f64::NAN)?;
-    if masses.iter().any(|m| m.is_nan()) {
+    if !r.has("masses") {
         return Err(
             FieldError::invalid("masses", "a planar arm needs one mass per link").with_help("masses = [1.0, 1.0]")
         );
     }
+    let masses = per_joint(r, "masses", n, 0.0)?;
     for (k, (&l, &m)) in lengths.iter().zip(&masses).enumerate() {
         if !(l.is_finite() && l > 0.0) {
             return Err(FieldError::invalid(
@@ -134,13 +134,8 @@ fn planar_chain(r: &dyn FieldReader) -> Result<Chain, FieldError> {
         return Err(FieldError::invalid("joints", format!("joints has {} names for {n} links", names.len())));
     }
     let mut chain = Chain::planar(&names, &lengths, &masses, &coms, &inertias);
-    if r.has("tip") {
-        let tip = r.text("tip")?.unwrap_or_default();
-        let k = chain.link_index(&tip).ok_or_else(|| {
-            let names = chain.joints.iter().map(|j| j.link.name.as_str());
-            let hint = chain::nearest(&tip, names).map(|m| format!(" (did you mean '{m}'?)")).unwrap_or_default();
-            FieldError::invalid("tip", format!("the arm has no link '{tip}'{hint}; its links: link1 … link{n}"))
-        })?;
+    if let Some(tip) = r.text("tip")? {
+        let k = tip_link(&chain, &tip, &format!("link1 … link{n}"))?;
         let offset = tip_offset(r)?.unwrap_or([lengths[k], 0.0, 0.0]);
         chain.tip = Some(Tip { joint: k, offset, axes: vec![0, 1] });
     }
@@ -242,16 +237,20 @@ fn joint_list(r: &dyn FieldReader) -> Result<Chain, FieldError> {
     }
     let mut chain = Chain { joints, gravity: [0.0, 0.0, -9.81], base: "base".into(), tip: None };
     if let Some(tip) = r.text("tip")? {
-        let k = chain.link_index(&tip).ok_or_else(|| {
-            let names: Vec<&str> = chain.joints.iter().map(|j| j.link.name.as_str()).collect();
-            let hint = chain::nearest(&tip, names.iter().copied())
-                .map(|m| format!(" (did you mean '{m}'?)"))
-                .unwrap_or_default();
-            FieldError::invalid("tip", format!("the arm has no link '{tip}'{hint}; its links: {}", names.join(", ")))
-        })?;
+        let names: Vec<&str> = chain.joints.iter().map(|j| j.link.name.as_str()).collect();
+        let k = tip_link(&chain, &tip, &names.join(", "))?;
         chain.tip = Some(Tip { joint: k, offset: tip_offset(r)?.unwrap_or([0.0; 3]), axes: vec![0, 1, 2] });
     }
     Ok(chain)
+}
+
+/// The joint that carries the tip's link `tip`, or why not (the chain's links, `listed`, and
+/// the nearest name).
+fn tip_link(chain: &Chain, tip: &str, listed: &str) -> Result<usize, FieldError> {
+    chain.link_index(tip).ok_or_else(|| {
+        let hint = chain::suggestion(tip, chain.joints.iter().map(|j| j.link.name.as_str()));
+        FieldError::invalid("tip", format!("the arm has no link '{tip}'{hint}; its links: {listed}"))
+    })
 }
 
 fn tip_offset(r: &dyn FieldReader) -> Result<Option<[f64; 3]>, FieldError> {
@@ -276,22 +275,55 @@ fn axes_of(text: &str) -> Option<Vec<usize>> {
     (!axes.is_empty()).then_some(axes)
 }
 
+/// How the model file describes the arm: each form is known by its key.
+#[derive(Clone, Copy, PartialEq)]
+enum Form {
+    /// `lengths`, `masses`, …: in the x–y plane.
+    Planar,
+    /// `joints = [{ … }, …]` without `lengths`.
+    Listed,
+    /// `urdf = "…"`.
+    Urdf,
+}
+
+impl Form {
+    /// The field a chain's own error is placed at.
+    fn key(self) -> &'static str {
+        match self {
+            Form::Planar => "lengths",
+            Form::Listed => "joints",
+            Form::Urdf => "urdf",
+        }
+    }
+}
+
 fn build_arm(r: &dyn FieldReader, g: &mut BondGraph) -> Result<ElementId, FieldError> {
-    let planar = r.has("lengths");
-    let listed = !planar && r.has("joints");
-    let mut chain = match (r.has("urdf"), planar || listed) {
-        (true, true) => {
-            let key = if planar { "lengths" } else { "joints" };
+    let model_form = if r.has("lengths") {
+        Some(Form::Planar)
+    } else if r.has("joints") {
+        Some(Form::Listed)
+    } else {
+        None
+    };
+    let form = match (r.has("urdf"), model_form) {
+        (true, Some(f)) => {
+            let key = f.key();
             return Err(FieldError::invalid(key, format!("give `urdf` or `{key}`, not both")));
         }
-        (false, false) => {
+        (true, None) => Form::Urdf,
+        (false, Some(f)) => f,
+        (false, None) => {
             return Err(FieldError::invalid("urdf", format!("'{}' needs its description", r.name())).with_help(
                 "urdf = \"arm.urdf\"; or the planar form: lengths = [0.5, 0.5], masses = [1.0, 1.0]; or a list of joints: \
                  joints = [{ name = \"j1\", axis = [0, 0, 1], mass = 1.0, inertia = [0.1, 0.1, 0.01] }, …]",
             ));
         }
-        (false, true) if listed => joint_list(r)?,
-        (true, false) => {
+    };
+    let planar = form == Form::Planar;
+    let mut chain = match form {
+        Form::Planar => planar_chain(r)?,
+        Form::Listed => joint_list(r)?,
+        Form::Urdf => {
             let (path, text) = r.file("urdf")?;
             let u = urdf::read(&text).map_err(|e| FieldError::invalid("urdf", format!("{path}:{e}")))?;
             match r.text("tip")? {
@@ -302,7 +334,6 @@ fn build_arm(r: &dyn FieldReader, g: &mut BondGraph) -> Result<ElementId, FieldE
                 }
             }
         }
-        (false, true) => planar_chain(r)?,
     };
     if r.has("gravity") && r.has("gravity_vector") {
         return Err(FieldError::invalid("gravity_vector", "give `gravity` or `gravity_vector`, not both"));
@@ -359,15 +390,8 @@ fn build_arm(r: &dyn FieldReader, g: &mut BondGraph) -> Result<ElementId, FieldE
         ));
     }
     let energy_columns = if r.has("energy_columns") { r.flag("energy_columns")? } else { true };
-    let key = if planar {
-        "lengths"
-    } else if listed {
-        "joints"
-    } else {
-        "urdf"
-    };
     let arm = Arm::new(chain)
-        .map_err(|e| FieldError::invalid(key, e))?
+        .map_err(|e| FieldError::invalid(form.key(), e))?
         .with_initial(&q0, &qdot0)
         .with_damping(&damping)
         .with_friction(&coulomb, smoothing)

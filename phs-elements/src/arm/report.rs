@@ -59,11 +59,7 @@ pub fn lines(c: &Chain, x0: &[f64]) -> Vec<String> {
         ));
     }
     if let Some(t) = &c.tip {
-        let m = t.axes.len();
-        let (mut x, mut jac) = (vec![0.0; m], vec![0.0; m * n]);
-        let mut w = Work::new(n);
-        dynamics::kinematics(c, q0, &mut w);
-        dynamics::tip(c, &w, &mut x, &mut jac);
+        let (x, jac) = dynamics::tip_at(c, q0, &mut Work::new(n));
         let axes: String = t.axes.iter().map(|&a| super::tip::AXES[a]).collect();
         // no `-0.000000` for a coordinate at round-off from zero
         let at: Vec<String> = x.iter().map(|v| format!("{:.6}", if v.abs() < 5e-7 { 0.0 } else { *v })).collect();

@@ -22,7 +22,7 @@ fn the_planar_two_link_mass_matrix_is_the_closed_form() {
         }
     }
     // the potential: both centres of mass's heights
-    let (t, v) = e.parts(&[0.3, 0.5, 0.0, 0.0]).unwrap();
+    let (t, v) = e.kinetic_and_potential(&[0.3, 0.5, 0.0, 0.0]).unwrap();
     let h = m * lc * 0.3f64.sin() + m * (l * 0.3f64.sin() + lc * 0.8f64.sin());
     assert_eq!(t, 0.0);
     assert!((v - 9.81 * h).abs() < 1e-14, "{v}");

@@ -68,38 +68,3 @@ impl SignalBlock for TipKinematics {
         true
     }
 }
-
-/// The arm's kinetic and potential energy as signals (`arm.energy.kinetic`,
-/// `arm.energy.potential`: trace columns that split the body's `H`). Inputs: the body's states.
-#[derive(Debug)]
-pub struct ArmEnergies {
-    energy: super::ArmEnergy,
-    inputs: Vec<String>,
-}
-
-impl ArmEnergies {
-    /// The energies of `chain`, reading the states named `inputs` (positions, then momenta).
-    pub fn new(chain: Arc<Chain>, inputs: Vec<String>) -> Self {
-        Self { energy: super::ArmEnergy::new(chain), inputs }
-    }
-}
-
-impl SignalBlock for ArmEnergies {
-    fn inputs(&self) -> Vec<String> {
-        self.inputs.clone()
-    }
-
-    fn outputs(&self) -> Vec<String> {
-        vec!["kinetic".into(), "potential".into()]
-    }
-
-    fn evaluate(&self, ctx: &SignalContext<'_>, outputs: &mut [f64]) -> Result<(), SignalError> {
-        let (t, v) = self
-            .energy
-            .parts(ctx.inputs)
-            .ok_or_else(|| SignalError::new("the arm's mass matrix is not positive definite"))?;
-        outputs[0] = t;
-        outputs[1] = v;
-        Ok(())
-    }
-}

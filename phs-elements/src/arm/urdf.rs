@@ -345,9 +345,7 @@ impl Urdf {
     pub fn with_tip(mut self, name: &str, offset: [f64; 3]) -> Result<Chain, String> {
         let Some((_, owner, frame)) = self.links.iter().find(|(l, _, _)| l == name) else {
             let names: Vec<&str> = self.links.iter().map(|(l, _, _)| l.as_str()).collect();
-            let hint = super::chain::nearest(name, names.iter().copied())
-                .map(|n| format!(" (did you mean '{n}'?)"))
-                .unwrap_or_default();
+            let hint = super::chain::suggestion(name, names.iter().copied());
             return Err(format!("the tip link '{name}' is not in the file{hint}; its links: {}", names.join(", ")));
         };
         let joint = owner.ok_or_else(|| format!("the tip link '{name}' is fixed to the base: it does not move"))?;
