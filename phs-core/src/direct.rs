@@ -17,6 +17,7 @@
 use std::fmt;
 use std::sync::Arc;
 
+use crate::constraint::Constraint;
 use crate::element::Variable;
 use crate::error::{PhsError, Result};
 use crate::laws::{Hamiltonian, ParameterViolation};
@@ -174,6 +175,7 @@ pub struct DirectPhs {
     ports: Vec<DirectPort>,
     modulation: Vec<String>,
     initial: Vec<f64>,
+    constraints: Vec<Constraint>,
 }
 
 impl DirectPhs {
@@ -195,6 +197,7 @@ impl DirectPhs {
             ports: Vec::new(),
             modulation: Vec::new(),
             initial: vec![0.0; n],
+            constraints: Vec::new(),
         }
     }
     /// State names.
@@ -229,6 +232,10 @@ impl DirectPhs {
     pub fn initial(&self) -> &[f64] {
         &self.initial
     }
+    /// The holonomic constraints `g(x) = 0` on the states (see [`crate::constraint`]).
+    pub fn constraints(&self) -> &[Constraint] {
+        &self.constraints
+    }
 }
 
 /// Builder of a [`DirectPhs`].
@@ -242,6 +249,7 @@ pub struct DirectPhsBuilder {
     ports: Vec<DirectPort>,
     modulation: Vec<String>,
     initial: Vec<f64>,
+    constraints: Vec<Constraint>,
 }
 
 impl DirectPhsBuilder {
@@ -276,6 +284,13 @@ impl DirectPhsBuilder {
     /// Sets the initial state.
     pub fn initial(mut self, x0: &[f64]) -> Self {
         self.initial = x0.to_vec();
+        self
+    }
+    /// Adds a holonomic constraint `g(x) = 0` on the states: the system becomes a
+    /// port-Hamiltonian DAE whose multiplier does no work over any step (see
+    /// [`crate::constraint`]). The initial state must satisfy it.
+    pub fn constraint(mut self, c: Constraint) -> Self {
+        self.constraints.push(c);
         self
     }
 
@@ -356,7 +371,14 @@ impl DirectPhsBuilder {
                 check_structure_at(name, &self.j, &self.r, &x, &mvec, named)?;
             }
         }
+        for (k, c) in self.constraints.iter().enumerate() {
+            if self.constraints[..k].iter().any(|o| o.name == c.name) {
+                return Err(PhsError::DuplicateName { name: format!("{name}.{}", c.name) });
+            }
+        }
+        crate::constraint::check_at(name, &self.states, &self.constraints, &self.initial)?;
         Ok(DirectPhs {
+            constraints: self.constraints,
             states: self.states,
             hamiltonian: self.hamiltonian,
             j: self.j,

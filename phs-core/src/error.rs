@@ -267,6 +267,37 @@ pub enum PhsError {
         /// Its message.
         message: String,
     },
+    /// A state that violates a constraint where the run starts (or where a direct PHS is
+    /// built): a holonomic `g(x) = 0`, its derivative along the motion, or a storage in
+    /// derivative causality whose co-energy disagrees with the one imposed on it.
+    #[error(
+        "'{element}': the initial state violates constraint '{constraint}' ({equation}): {detail}"
+    )]
+    InconsistentStart {
+        /// The element the constraint belongs to.
+        element: String,
+        /// The constraint's name.
+        constraint: String,
+        /// Its equation.
+        equation: String,
+        /// The values (the residual and the states it was computed from) and what to do.
+        detail: String,
+    },
+    /// Constraints whose Jacobian has dependent rows at the start (a zero gradient, or two
+    /// constraints saying the same thing): their multipliers are not determined.
+    #[error(
+        "'{element}': the Jacobian of constraint{plural} {constraints} is singular at the initial state ({detail}); \
+         the multiplier is not determined there: remove a redundant constraint or start elsewhere",
+        plural = if .constraints.contains(',') { "s" } else { "" }
+    )]
+    SingularConstraint {
+        /// The element.
+        element: String,
+        /// The constraints, quoted and comma-separated.
+        constraints: String,
+        /// The gradient norms or the dependence found.
+        detail: String,
+    },
     /// A model larger than the compiler's 32-bit indices reach.
     #[error("the model has {count} {what}, more than the {limit} the compiler indexes")]
     TooLarge {

@@ -63,6 +63,7 @@
 #![forbid(unsafe_code)]
 
 mod compile;
+pub mod constraint;
 mod direct;
 mod element;
 mod error;
@@ -75,6 +76,7 @@ pub mod signal;
 mod system;
 
 pub use compile::{BondCausality, BondEnd, CausalityProblem, CausalityReport, causality, compile};
+pub use constraint::{Constraint, ConstraintKind, SystemConstraint};
 pub use direct::{DirectPhs, DirectPhsBuilder, DirectPort, FillFn, Matrix, QuadraticEnergy};
 pub use element::{
     Dissipator, Drive, Element, ElementKind, IntoElement, JunctionKind, PortCount, Ratio, Source, Storage, StorageKind,

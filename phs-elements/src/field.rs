@@ -23,7 +23,9 @@
 
 use std::sync::Arc;
 
-use phs_core::{BondGraph, DirectPhs, ElementId, Hamiltonian, QuadraticEnergy, Result, StorageKind, Variable};
+use phs_core::{
+    BondGraph, Constraint, DirectPhs, ElementId, Hamiltonian, QuadraticEnergy, Result, StorageKind, Variable,
+};
 
 use crate::expression::ExprHamiltonian;
 use crate::registry::{Build, FieldError, FieldReader, NONE, TypeDecl, missing, opt, req};
@@ -35,6 +37,7 @@ pub struct Field {
     kinds: Vec<StorageKind>,
     energy: Arc<dyn Hamiltonian>,
     initial: Vec<f64>,
+    constraints: Vec<Constraint>,
 }
 
 impl Field {
@@ -46,7 +49,14 @@ impl Field {
             kinds: kinds.to_vec(),
             energy: Arc::new(energy),
             initial: vec![0.0; states.len()],
+            constraints: Vec::new(),
         }
+    }
+
+    /// Adds a holonomic constraint on the field's states (see [`phs_core::constraint`]).
+    pub fn with_constraint(mut self, c: Constraint) -> Self {
+        self.constraints.push(c);
+        self
     }
 
     /// A linear field, `H = ½ xᵀ Q x` (`q` by rows).
@@ -83,6 +93,9 @@ impl Field {
             };
             b = b.port(state, input, &column);
         }
+        for c in &self.constraints {
+            b = b.constraint(c.clone());
+        }
         b.initial(&self.initial).build(name)
     }
 
@@ -112,6 +125,12 @@ pub(crate) const TYPES: &[TypeDecl] = &[TypeDecl {
             "a linear field instead: H = ½ xᵀ Q⁻¹ x (e.g. an inductance matrix; symmetric positive definite)",
         ),
         opt("initial", "", "zeros", "the initial state, one number per state"),
+        opt(
+            "constraints",
+            "",
+            "none",
+            "holonomic constraints g(x) = 0 on the states, by name: { rod = \"x^2 + y^2 - L^2\" } (a DAE: the initial state must satisfy them)",
+        ),
     ],
     ports: &["*"],
     inputs: NONE,
@@ -186,7 +205,27 @@ fn build_field(r: &dyn FieldReader, g: &mut BondGraph) -> std::result::Result<El
             ));
         }
     };
-    Ok(field.with_initial(&initial).add_to(g, r.name())?)
+    let mut field = field.with_initial(&initial);
+    if r.has("constraints") {
+        for d in r.definitions("constraints")? {
+            let c = constraint(&names, &d.name, &d.text, r.parameters())
+                .map_err(|error| FieldError::expression("constraints", Some(d.clone()), &d.text, error))?;
+            field = field.with_constraint(c);
+        }
+    }
+    Ok(field.add_to(g, r.name())?)
+}
+
+/// The holonomic constraint `name`: `formula = 0` over `states` (an expression of the states
+/// and the parameters), for a field's or a directly written PHS's `constraints`.
+pub fn constraint(
+    states: &[&str],
+    name: &str,
+    formula: &str,
+    params: &std::collections::BTreeMap<String, f64>,
+) -> std::result::Result<Constraint, crate::expression::ExprError> {
+    let g = ExprHamiltonian::new(states, formula, params)?;
+    Ok(Constraint::new(name, Arc::new(g), formula))
 }
 
 fn rows(m: &[Vec<f64>]) -> Vec<&[f64]> {

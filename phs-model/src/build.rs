@@ -184,6 +184,8 @@ pub(crate) fn locate(model: &Model, e: &PhsError) -> Diagnostic {
         | PhsError::NotSymmetric { element, .. }
         | PhsError::NotPositiveSemidefinite { element, .. }
         | PhsError::WrongPortKind { element, .. }
+        | PhsError::InconsistentStart { element, .. }
+        | PhsError::SingularConstraint { element, .. }
         | PhsError::NonFinite { element, .. } => Some(element.clone()),
         PhsError::CausalConflict { first, .. } => Some(first.clone()),
         PhsError::JunctionLoop { elements } => elements.first().cloned(),

@@ -67,6 +67,28 @@ pub enum SolverError {
         #[source]
         source: PhsError,
     },
+    /// The initial state violates a constraint (see `phs_core::constraint`), or a
+    /// constraint's Jacobian is singular there.
+    #[error("{source}")]
+    InconsistentStart {
+        /// The constraint's error, naming the element, the constraint and the values.
+        source: PhsError,
+    },
+    /// A system with constraints (a port-Hamiltonian DAE) run with a method that does not
+    /// solve them.
+    #[error(
+        "the model has constraints ({constraints}, index {index}), which {method} does not solve: use discrete-gradient \
+         or midpoint, which keep the constraints at every step and their multipliers' work at zero{adaptive}",
+        adaptive = if *.index > 1 { "; an adaptive method takes index-1 problems only" } else { "" }
+    )]
+    ConstraintsNeedMethod {
+        /// The method asked for.
+        method: String,
+        /// The constraints, comma-separated.
+        constraints: String,
+        /// The highest index among them.
+        index: u8,
+    },
     /// A signal block's own sampling rate does not fit the run.
     #[error("block '{block}': rate = {rate:?} Hz: {reason}")]
     InvalidBlockRate {

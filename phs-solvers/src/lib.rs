@@ -46,6 +46,7 @@
 mod adaptive;
 mod banded;
 mod clock;
+mod consistency;
 mod debug;
 mod error;
 mod gradient;

@@ -150,6 +150,7 @@ fn check_setup(
     }
     resolve(&trace_columns(sys), columns)?;
     let schedule = opts.schedule()?;
+    crate::consistency::check_start(sys, opts.method, opts.t_start, x0)?;
     Ok((schedule, BlockClock::new(sys, opts.dt, opts.mode)?))
 }
 

@@ -7,6 +7,7 @@ mod book;
 mod book_exercises;
 mod cartesian_tank;
 mod configuration;
+mod constraints;
 mod fields;
 mod house;
 mod identity;

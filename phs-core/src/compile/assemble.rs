@@ -38,6 +38,8 @@ struct Parts {
     resistors: Vec<ResistivePort>,
     inputs: Vec<InputPort>,
     directs: Vec<DirectSlot>,
+    /// The constraint equations (holonomic ones of direct PHS, in node order).
+    constraints: Vec<crate::constraint::SystemConstraint>,
     /// What each node contributed, booked against the subsystem instance it came from.
     members: Vec<(u32, Member)>,
     notes: Vec<String>,
@@ -73,6 +75,7 @@ pub(super) fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, notes: Vec<S
         resistors: Vec::with_capacity(nr),
         inputs: Vec::with_capacity(ni),
         directs: Vec::new(),
+        constraints: Vec::new(),
         members: Vec::new(),
         notes,
     };
@@ -93,7 +96,7 @@ pub(super) fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, notes: Vec<S
     let probe = SparseProgram::from_rows(probes.rows.len(), |i| &probes.rows[i].terms, col_of(n, nr));
     let s = SparseProgram::from_rows(p.rows.len(), |i| p.rows.row(i), col_of(n, nr));
     let r_direct = SparseProgram::from_rows(p.rd_rows.len(), |i| p.rd_rows.row(i), col_of(n, nr));
-    let Parts { states, mut energy, initial, resistors, inputs, directs, members, mut notes, .. } = p;
+    let Parts { states, mut energy, initial, resistors, inputs, directs, constraints, members, mut notes, .. } = p;
     let loop_set = resistive_loop(&s, n, nr);
     if !loop_set.is_empty() {
         let names: Vec<&str> = loop_set.iter().map(|&k| resistors[k].element.as_str()).collect();
@@ -142,6 +145,7 @@ pub(super) fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, notes: Vec<S
         notes,
         measures_co_energy,
         linear_resistors,
+        constraints,
     })
 }
 
@@ -283,6 +287,15 @@ fn direct(cx: Ctx<'_>, eq: &mut Equations<'_>, p: &mut Parts, idx: usize) -> Res
         p.book(owner, Member::State(off + i));
     }
     p.energy.push(EnergyBlock::new(m.names[idx].clone(), off, nd, EnergyLaw::Vector(d.hamiltonian().clone())));
+    for c in d.constraints() {
+        use crate::constraint::{ConstraintKind, FunctionRef, SystemConstraint};
+        p.constraints.push(SystemConstraint {
+            name: Name::join(&m.names[idx], &c.name),
+            element: m.names[idx].clone(),
+            equation: format!("{} = 0", c.formula),
+            kind: ConstraintKind::Holonomic { states: off..off + nd, function: FunctionRef(c.function.clone()) },
+        });
+    }
     let mut fills = Vec::new();
     let mut dissipation = None;
     for (k, mat) in [d.interconnection(), d.dissipation(), d.input_matrix()].into_iter().enumerate() {

@@ -71,6 +71,18 @@ fn unbounded(sys: &Phs, b: &EnergyBlock) -> Option<UnboundedEnergy> {
             // a periodic coordinate (a revolute joint's angle) is bounded along its ray by
             // continuity over one period, and sampling it at 10¹⁶ reads noise: not probed
             let periodic = |k: usize| h.period(k).is_some();
+            // under holonomic constraints on the block's states, each probe is moved onto the
+            // constraint set first (a probe that cannot be says nothing)
+            let gs: Vec<&dyn crate::laws::Hamiltonian> = sys
+                .constraints()
+                .iter()
+                .filter_map(|c| match &c.kind {
+                    crate::constraint::ConstraintKind::Holonomic { states, function } if states.start == b.start => {
+                        Some(&*function.0)
+                    }
+                    _ => None,
+                })
+                .collect();
             directions.retain(|&(i, other)| !periodic(i) && other.is_none_or(|(j, _)| !periodic(j)));
             for (i, other) in directions {
                 for centre in [&zero[..], x0] {
@@ -79,6 +91,9 @@ fn unbounded(sys: &Phs, b: &EnergyBlock) -> Option<UnboundedEnergy> {
                         x[i] += s;
                         if let Some((j, sign)) = other {
                             x[j] += sign * s;
+                        }
+                        if !gs.is_empty() && !crate::constraint::project(&gs, &mut x) {
+                            return f64::NAN;
                         }
                         h.energy(&x)
                     }) {

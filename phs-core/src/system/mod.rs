@@ -288,12 +288,20 @@ pub struct Phs {
     /// algebraic loop: the evaluation then runs over this dense vector instead of the
     /// resistors' descriptions (a cache line or two each, on a model of 10⁶ dampers).
     pub(crate) linear_resistors: Option<Vec<f64>>,
+    /// The constraint equations: holonomic ones of direct PHS and the multipliers of storages
+    /// in derivative causality ([`crate::constraint`]); empty for an ODE.
+    pub(crate) constraints: Vec<crate::constraint::SystemConstraint>,
 }
 
 impl Phs {
     /// Number of states.
     pub fn n_states(&self) -> usize {
         self.states.len()
+    }
+    /// The constraint equations ([`crate::constraint`]): empty unless the system is a
+    /// port-Hamiltonian DAE.
+    pub fn constraints(&self) -> &[crate::constraint::SystemConstraint] {
+        &self.constraints
     }
     /// Number of inputs (= outputs).
     pub fn n_inputs(&self) -> usize {

@@ -109,6 +109,12 @@ pub(crate) const MODEL: &[TypeDecl] = &[
                 "ports = [{ name, variable = \"effort\"|\"flow\", g = [column of G, numbers or expressions] }]",
             ),
             opt("initial", "", "zeros", "initial state"),
+            opt(
+                "constraints",
+                "",
+                "none",
+                "holonomic constraints g(x) = 0 on the states, by name: { rod = \"x^2 + y^2 - L^2\" } (a port-Hamiltonian DAE; the initial state must satisfy them)",
+            ),
         ],
         ports: &["*"],
         inputs: NONE,

@@ -200,9 +200,19 @@ impl Fields<'_> {
         let ports: Vec<(&str, Variable)> = port_list.iter().map(|(p, v)| (p.as_str(), *v)).collect();
         b = b.input_matrix(g, &ports);
         b = b.initial(&x0);
+        if self.get("constraints").is_some() {
+            for (cname, text, span) in self.definitions("constraints")? {
+                let c = phs_elements::field::constraint(&names, &cname, &text, self.params)
+                    .map_err(|e| self.model.diag(&span, format!("constraint '{cname}' of '{}': {e}", self.el.name)))?;
+                b = b.constraint(c);
+            }
+        }
         b.build(&self.el.name).map_err(|e| {
             // at the matrix the error is about
             let key = match &e {
+                phs_core::PhsError::InconsistentStart { .. } | phs_core::PhsError::SingularConstraint { .. } => {
+                    "constraints"
+                }
                 phs_core::PhsError::NotSkewSymmetric { .. } => "J",
                 phs_core::PhsError::NotSymmetric { .. } | phs_core::PhsError::NotPositiveSemidefinite { .. } => "R",
                 _ => "",

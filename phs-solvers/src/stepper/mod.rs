@@ -19,6 +19,7 @@
 //! the power balance holds to round-off rather than to the Newton tolerance.
 
 mod composition;
+mod constrained;
 mod discrete_gradient;
 mod driver;
 mod explicit;
@@ -30,6 +31,7 @@ use phs_core::{BlockSelection, Gradient, Phs, PhsError, Workspace};
 
 use crate::ledger::StepLedger;
 use composition::CompositionScratch;
+use constrained::ConstrainedScratch;
 use discrete_gradient::OneStageScratch;
 use explicit::ExplicitScratch;
 use gauss::GaussScratch;
@@ -127,6 +129,8 @@ pub(crate) struct Stepper {
     gauss: GaussScratch,
     /// Explicit Runge–Kutta's.
     explicit: ExplicitScratch,
+    /// The constrained one-stage step's (empty without constraints).
+    pub(crate) con: ConstrainedScratch,
     pub ledger: StepLedger,
     /// The switches' scratch (empty without switches).
     pub switches: SwitchScratch,
@@ -243,6 +247,7 @@ impl Stepper {
             },
             gauss: if gauss { GaussScratch::new(s, n) } else { GaussScratch::default() },
             explicit: if method.is_implicit() { ExplicitScratch::default() } else { ExplicitScratch::new(s, n) },
+            con: if one_stage { ConstrainedScratch::new(sys) } else { ConstrainedScratch::default() },
             tab,
             ledger: StepLedger::new(sys),
             switches: SwitchScratch::new(sys),
@@ -302,6 +307,9 @@ impl Stepper {
     fn step_fixed(&mut self, at: StepAt<'_>, stored: Stored<'_>, out: &mut [f64]) -> Result<(usize, f64), StepFailure> {
         self.ledger.clear();
         match self.method {
+            Method::DiscreteGradient | Method::Midpoint if !at.sys.constraints().is_empty() => {
+                self.constrained_step(at, stored.blocks, out)
+            }
             Method::DiscreteGradient | Method::Midpoint => self.dg_sub_step(at, 1.0, Some(stored.blocks), out),
             Method::DiscreteGradient4 => self.step_composed(at, stored, out),
             Method::Gauss2 | Method::Gauss3 => self.step_gauss(at, out),
