@@ -75,6 +75,10 @@ pub enum ConstraintKind {
         storage: Name,
         /// The element whose causality forced it there.
         forced_by: Name,
+        /// Solved out of the equations ([`ConstraintMode::Eliminate`](crate::ConstraintMode)):
+        /// the system is an ODE that keeps the constraint; the multiplier stays 0 and is no
+        /// unknown of the step.
+        eliminated: bool,
     },
 }
 
@@ -109,6 +113,12 @@ pub struct SystemConstraint {
 }
 
 impl SystemConstraint {
+    /// Whether the step solves for this constraint's multiplier (not one solved out of the
+    /// equations).
+    pub fn is_solved_by_step(&self) -> bool {
+        !matches!(self.kind, ConstraintKind::Multiplier { eliminated: true, .. })
+    }
+
     /// `g(x)` of a holonomic constraint at the system's state `x`; `None` for a multiplier.
     pub fn value(&self, x: &[f64]) -> Option<f64> {
         match &self.kind {

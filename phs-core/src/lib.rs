@@ -75,7 +75,9 @@ mod name;
 pub mod signal;
 mod system;
 
-pub use compile::{BondCausality, BondEnd, CausalityProblem, CausalityReport, causality, compile};
+pub use compile::{
+    BondCausality, BondEnd, CausalityProblem, CausalityReport, ConstraintMode, causality, compile, compile_with,
+};
 pub use constraint::{Constraint, ConstraintKind, SystemConstraint};
 pub use direct::{DirectPhs, DirectPhsBuilder, DirectPort, FillFn, Matrix, QuadraticEnergy};
 pub use element::{

@@ -290,6 +290,9 @@ pub(crate) fn simulation_options(model: &Model) -> Result<SimulationOptions, Dia
     if let Some(d) = s.decimation {
         o.decimation = d;
     }
+    if let Some(v) = s.start.as_deref().and_then(phs_solvers::StartMode::from_name) {
+        o.start = v;
+    }
     if let Some(n) = s.max_iterations {
         o.max_iterations = n;
     }

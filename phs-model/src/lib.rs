@@ -199,6 +199,13 @@ pub struct SimulationDef {
     /// Measured efforts and flows recorded as trace columns of their own (`w.flow`, a
     /// 1-junction's common flow; `spring.effort`; `lever.flow.1`); see [`Model::compile_with_columns`].
     pub probes: Vec<String>,
+    /// What the compiler does with storages in derivative causality: `keep` (a
+    /// port-Hamiltonian DAE, the default), `eliminate` (solve the multiplier out where exact)
+    /// or `refuse` ([`phs_core::ConstraintMode`]).
+    pub constraints: Option<String>,
+    /// An initial state that violates a constraint between storages: `refuse` it (the
+    /// default) or `project` it, with the impulsive loss booked (`phs_solvers::StartMode`).
+    pub start: Option<String>,
     pub(crate) spans: BTreeMap<String, Span>,
 }
 
@@ -403,7 +410,13 @@ impl Model {
     pub fn compile_with_columns(&self, columns: &[String]) -> Result<phs_core::Phs, Box<Diagnostic>> {
         let mut g = self.graph()?;
         build::probes::add_probes(self, &mut g, columns).map_err(Box::new)?;
-        phs_core::compile(&g).map_err(|e| Box::new(build::locate(self, &e)))
+        let mode = self
+            .simulation
+            .as_ref()
+            .and_then(|s| s.constraints.as_deref())
+            .and_then(phs_core::ConstraintMode::from_name)
+            .unwrap_or_default();
+        phs_core::compile_with(&g, mode).map_err(|e| Box::new(build::locate(self, &e)))
     }
 
     /// The model as TOML text (reads back to an equal model).

@@ -513,8 +513,20 @@ fn subsystem(
     Ok((name, Arc::new(inner)))
 }
 
-const SIM_KEYS: [&str; 9] =
-    ["integrator", "dt", "t_end", "mode", "rate", "decimation", "max_iterations", "columns", "probes"];
+const SIM_KEYS: [&str; 11] = [
+    "integrator",
+    "dt",
+    "t_end",
+    "mode",
+    "rate",
+    "decimation",
+    "max_iterations",
+    "columns",
+    "probes",
+    "constraints",
+    "start",
+];
+
 
 fn simulation(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>) -> Result<SimulationDef, Diagnostic> {
     let DeValue::Table(t) = v.get_ref() else {
@@ -526,6 +538,27 @@ fn simulation(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>) -> Result<SimulationDef, 
         s.spans.insert(key.to_owned(), ctx.at(x));
         match key {
             "integrator" => s.integrator = Some(ctx.string(x, "integrator")?),
+            "constraints" | "start" => {
+                let v = ctx.string(x, key)?;
+                let names: &[&str] =
+                    if key == "constraints" { &phs_core::ConstraintMode::NAMES } else { &phs_solvers::StartMode::NAMES };
+                if !names.contains(&v.as_str()) {
+                    let what = if key == "constraints" {
+                        "what to do with storages in derivative causality"
+                    } else {
+                        "what to do with an initial state that violates a constraint"
+                    };
+                    return Err(ctx.diag(
+                        ctx.at(x),
+                        format!("{key} = \"{v}\": {what} is one of {}", names.iter().map(|n| format!("\"{n}\"")).collect::<Vec<_>>().join(", ")),
+                    ));
+                }
+                if key == "constraints" {
+                    s.constraints = Some(v);
+                } else {
+                    s.start = Some(v);
+                }
+            }
             "mode" => s.mode = Some(ctx.string(x, "mode")?),
             "dt" => s.dt = Some(ctx.number(x, "dt")?),
             "t_end" => s.t_end = Some(ctx.number(x, "t_end")?),

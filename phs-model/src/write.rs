@@ -86,6 +86,11 @@ pub(crate) fn to_toml(m: &Model) -> String {
         if let Some(v) = &s.mode {
             let _ = writeln!(out, "mode = {}", quote(v));
         }
+        for (k, v) in [("constraints", &s.constraints), ("start", &s.start)] {
+            if let Some(v) = v {
+                let _ = writeln!(out, "{k} = {}", quote(v));
+            }
+        }
         if let Some(n) = s.max_iterations {
             let _ = writeln!(out, "max_iterations = {n}");
         }

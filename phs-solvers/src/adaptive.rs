@@ -125,16 +125,8 @@ pub fn simulate_adaptive(
     if t_eval.is_empty() || t_eval.windows(2).any(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater)) {
         return Err(invalid("t_eval", format!("{} times", t_eval.len()), "must be non-empty and strictly increasing"));
     }
-    if !sys.constraints().is_empty() {
-        let bs = sys.initial_block_state();
-        let index = sys.constraint_status(0.0, x0, &bs).map_or(2, |s| s.iter().map(|s| s.index).max().unwrap_or(1));
-        let names: Vec<String> = sys.constraints().iter().map(|c| format!("'{}'", c.name)).collect();
-        return Err(SolverError::ConstraintsNeedMethod {
-            method: "the adaptive method".into(),
-            constraints: names.join(", "),
-            index,
-        });
-    }
+    let t0 = t_eval.first().copied().unwrap_or(0.0);
+    crate::consistency::check_start_of(sys, "the adaptive method", false, t0, x0)?;
     let hess_len = sys.energy_blocks().iter().map(|b| b.len * b.len).sum();
     let jac = sys.flow_jacobian();
     let model = RefCell::new(Model {

@@ -13,6 +13,12 @@ const TOLERANCE: f64 = phs_core::constraint::CONSISTENCY_TOLERANCE;
 
 /// Checks that `method` solves `sys`'s constraints and that `(t0, x0)` satisfies them.
 pub(crate) fn check_start(sys: &Phs, method: Method, t0: f64, x0: &[f64]) -> Result<(), SolverError> {
+    let solves = matches!(method, Method::DiscreteGradient | Method::Midpoint);
+    check_start_of(sys, method.name(), solves, t0, x0)
+}
+
+/// [`check_start`] for a method called `method` that solves constraints (`solves`) or not.
+pub(crate) fn check_start_of(sys: &Phs, method: &str, solves: bool, t0: f64, x0: &[f64]) -> Result<(), SolverError> {
     let cons = sys.constraints();
     if cons.is_empty() {
         return Ok(());
@@ -20,12 +26,13 @@ pub(crate) fn check_start(sys: &Phs, method: Method, t0: f64, x0: &[f64]) -> Res
     let bs = sys.initial_block_state();
     let status =
         sys.constraint_status(t0, x0, &bs).map_err(|source| SolverError::Model { time: t0, step: 0, source })?;
-    if !matches!(method, Method::DiscreteGradient | Method::Midpoint) {
-        let names: Vec<String> = cons.iter().map(|c| format!("'{}'", c.name)).collect();
+    let solved: Vec<usize> = (0..cons.len()).filter(|&c| cons[c].is_solved_by_step()).collect();
+    if !solved.is_empty() && !solves {
+        let names: Vec<String> = solved.iter().map(|&c| format!("'{}'", cons[c].name)).collect();
         return Err(SolverError::ConstraintsNeedMethod {
-            method: method.name().to_owned(),
+            method: method.to_owned(),
             constraints: names.join(", "),
-            index: status.iter().map(|s| s.index).max().unwrap_or(1),
+            index: solved.iter().map(|&c| status[c].index).max().unwrap_or(1),
         });
     }
     for (c, s) in cons.iter().zip(&status) {
@@ -33,7 +40,12 @@ pub(crate) fn check_start(sys: &Phs, method: Method, t0: f64, x0: &[f64]) -> Res
             sys.states()
                 .iter()
                 .zip(x0)
-                .filter(|(info, _)| info.element == c.element || matches!(c.kind, ConstraintKind::Multiplier { .. }))
+                .filter(|(info, _)| match &c.kind {
+                    ConstraintKind::Multiplier { storage, forced_by, .. } => {
+                        &info.element == storage || &info.element == forced_by
+                    }
+                    ConstraintKind::Holonomic { .. } => info.element == c.element,
+                })
                 .map(|(info, v)| format!("{} = {v}", info.name))
                 .collect::<Vec<_>>()
                 .join(", ")
@@ -65,4 +77,120 @@ pub(crate) fn check_start(sys: &Phs, method: Method, t0: f64, x0: &[f64]) -> Res
         }
     }
     Ok(())
+}
+
+/// An initial state moved onto the constraints between storages ([`project_start`]).
+#[derive(Debug, Clone)]
+pub(crate) struct Projection {
+    /// The projected state.
+    pub state: Vec<f64>,
+    /// `H(x0) − H(projected)`: the energy the impulse took (J).
+    pub loss: f64,
+    /// The constraints it restored.
+    pub names: Vec<String>,
+}
+
+/// Moves `x0` onto the violated constraints of the multipliers of storages in derivative
+/// causality (index 2: their output `y = bᵀ∇H` does not see the multiplier) by an impulse
+/// through each, `x = x0 + Σ b_c μ_c` (`b_c` the multiplier's column, read off its output row),
+/// with `μ` from Newton on `y(∇H(x)) = 0`. The column is where the junction structure lets
+/// the multiplier move charge or momentum, so what it conserves is conserved. `None` when no
+/// such constraint is violated.
+pub(crate) fn project_start(sys: &Phs, t0: f64, x0: &[f64]) -> Result<Option<Projection>, SolverError> {
+    let model = |source| SolverError::Model { time: t0, step: 0, source };
+    let bs = sys.initial_block_state();
+    let status = sys.constraint_status(t0, x0, &bs).map_err(model)?;
+    let targets: Vec<usize> = sys
+        .constraints()
+        .iter()
+        .zip(&status)
+        .filter(|(_, s)| s.index == 2 && s.residual > TOLERANCE)
+        .filter_map(|(c, _)| match c.kind {
+            ConstraintKind::Multiplier { input, .. } => Some(input),
+            ConstraintKind::Holonomic { .. } => None,
+        })
+        .collect();
+    if targets.is_empty() {
+        return Ok(None);
+    }
+    let n = sys.n_states();
+    let mut ws = sys.workspace();
+    let mut f = vec![0.0; n];
+    // y of each target at x, with every multiplier at 0
+    let mut outputs = |x: &[f64], z: Option<&[f64]>, out: &mut Vec<f64>| -> Result<(), SolverError> {
+        sys.update(t0, x, &bs, &mut ws).map_err(model)?;
+        let z0 = ws.co_energy().to_vec();
+        sys.flow_inplace(Some(z.unwrap_or(&z0)), &mut ws, &mut f).map_err(model)?;
+        sys.outputs_inplace(&mut ws);
+        out.clear();
+        out.extend(targets.iter().map(|&j| ws.outputs()[j]));
+        Ok(())
+    };
+    // each target's column b: the coefficients of its output in the co-energy
+    let mut base = Vec::new();
+    let zero = vec![0.0; n];
+    outputs(x0, Some(&zero), &mut base)?;
+    let mut columns = vec![vec![0.0; n]; targets.len()];
+    let mut unit = vec![0.0; n];
+    let mut y = Vec::new();
+    for i in 0..n {
+        unit[i] = 1.0;
+        outputs(x0, Some(&unit), &mut y)?;
+        unit[i] = 0.0;
+        for (c, col) in columns.iter_mut().enumerate() {
+            col[i] = y[c] - base[c];
+        }
+    }
+    // Newton on μ (differences for the Jacobian; one iteration for linear storages)
+    let m = targets.len();
+    let mut mu = vec![0.0; m];
+    let mut x = x0.to_vec();
+    let mut lu = phs_core::DenseLu::new(m);
+    let place = |mu: &[f64], x: &mut [f64]| {
+        for i in 0..n {
+            x[i] = x0[i] + (0..m).map(|c| columns[c][i] * mu[c]).sum::<f64>();
+        }
+    };
+    let scale = |x: &[f64]| x.iter().fold(0.0f64, |s, v| s.max(v.abs())).max(1.0);
+    for _ in 0..50 {
+        place(&mu, &mut x);
+        outputs(&x, None, &mut y)?;
+        let z_scale = {
+            let mut w = sys.workspace();
+            sys.update(t0, &x, &bs, &mut w).map_err(model)?;
+            w.co_energy().iter().fold(0.0f64, |s, v| s.max(v.abs())).max(f64::MIN_POSITIVE)
+        };
+        if y.iter().all(|v| v.abs() <= 1e-14 * z_scale) {
+            break;
+        }
+        let r = y.clone();
+        for c in 0..m {
+            let keep = mu[c];
+            let delta = f64::EPSILON.sqrt() * keep.abs().max(scale(&x));
+            mu[c] = keep + delta;
+            place(&mu, &mut x);
+            outputs(&x, None, &mut y)?;
+            mu[c] = keep;
+            for k in 0..m {
+                lu.matrix_mut()[k + c * m] = (y[k] - r[k]) / delta;
+            }
+        }
+        if !lu.factor() {
+            break;
+        }
+        let mut d = r;
+        lu.solve(&mut d);
+        for c in 0..m {
+            mu[c] -= d[c];
+        }
+    }
+    place(&mu, &mut x);
+    let loss = sys.hamiltonian(x0) - sys.hamiltonian(&x);
+    let names = sys
+        .constraints()
+        .iter()
+        .filter(|c| matches!(c.kind, ConstraintKind::Multiplier { input, .. } if targets.contains(&input)))
+        .map(|c| c.name.to_string())
+        .collect();
+    Ok(Some(Projection { state: x, loss, names }))
 }

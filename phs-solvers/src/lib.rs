@@ -74,7 +74,9 @@ pub use ledger::{
 };
 pub use linear::DENSE_LIMIT;
 pub use method::{GradientKind, Method};
-pub use options::{DEFAULT_MAX_TRACE_BYTES, MAX_STEPS, Schedule, SignalMode, SimulationOptions, TRACE_RESERVE_BYTES};
+pub use options::{
+    DEFAULT_MAX_TRACE_BYTES, MAX_STEPS, Schedule, SignalMode, SimulationOptions, StartMode, TRACE_RESERVE_BYTES,
+};
 pub use output::{
     Columns, Csv, CsvSink, Discard, JsonLines, JsonLinesSink, LineFormat, LineSink, Sink, Tee, csv_field, push_number,
 };

@@ -66,6 +66,38 @@ pub struct SimulationOptions {
     /// The largest in-memory trace [`Simulation::new`](crate::Simulation::new) accepts (bytes); larger runs are refused
     /// before they start with the decimation that would fit. Streaming sinks are not limited.
     pub max_trace_bytes: usize,
+    /// What to do with an initial state that violates a constraint between storages.
+    pub start: StartMode,
+}
+
+/// What a run does with an initial state that violates a constraint between storages (a
+/// storage in derivative causality: two capacitors in parallel at different voltages, two
+/// rigidly joined masses at different speeds).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StartMode {
+    /// Refuse it, naming the constraint and the values (the default).
+    #[default]
+    Refuse,
+    /// Project it onto the constraints by an impulse through each multiplier (conserving what
+    /// the junction structure conserves: the charge of a loop of capacitors, the momentum of
+    /// rigidly joined masses), and book the energy the impulse takes as dissipated at `t_start`.
+    /// Holonomic constraints of a PHS written directly are still refused.
+    Project,
+}
+
+impl StartMode {
+    /// The names a model file uses (`[simulation] start`).
+    pub const NAMES: [&'static str; 2] = ["refuse", "project"];
+
+    /// The mode called `name`.
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "refuse" => Some(Self::Refuse),
+            "project" => Some(Self::Project),
+            _ => None,
+        }
+    }
 }
 
 impl Default for SimulationOptions {
@@ -82,6 +114,7 @@ impl Default for SimulationOptions {
             max_iterations: 50,
             ledger_steps: false,
             max_trace_bytes: DEFAULT_MAX_TRACE_BYTES,
+            start: StartMode::Refuse,
         }
     }
 }

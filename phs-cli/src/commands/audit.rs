@@ -63,7 +63,7 @@ pub(crate) fn audit(
             } else {
                 // the sources the model drives from its own state are elements, not ports
                 format!(
-                    "the inputs driven from outside ({listed}); driven by the model's state, so not ports: {}",
+                    "the inputs driven from outside ({listed}); driven by the model's state (feedback, or a constraint's multiplier), so not ports: {}",
                     internal.join(", ")
                 )
             }

@@ -62,7 +62,16 @@ struct Ctx<'a> {
     l: &'a Layout,
 }
 
-pub(super) fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, notes: Vec<String>) -> Result<Phs> {
+/// Assembles the compiled system; the multiplier inputs at the flat nodes `eliminate` are
+/// solved out where that is exact (`eliminate.rs`). Returns the system and the inputs solved
+/// out.
+pub(super) fn assemble(
+    m: &FlatModel,
+    setter: &[usize],
+    l: &Layout,
+    notes: Vec<String>,
+    eliminate: &[usize],
+) -> Result<(Phs, Vec<usize>)> {
     let (n, nr, ni) = (l.n_states, l.n_zeta, l.n_inputs);
     let cx = Ctx { m, setter, l };
     let mut eq = Equations::new(m, setter, l);
@@ -86,6 +95,13 @@ pub(super) fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, notes: Vec<S
             FlatKind::Source(_) | FlatKind::External(_) => input(cx, &mut eq, &mut p, idx)?,
             FlatKind::Direct(_) => direct(cx, &mut eq, &mut p, idx)?,
             _ => {}
+        }
+    }
+    let mut eliminated = Vec::new();
+    for &idx in eliminate {
+        let j = l.input(idx);
+        if super::eliminate::eliminate(&mut p.rows, &p.energy, n, nr, j) {
+            eliminated.push(j);
         }
     }
     let signals = signal_tables(cx, &mut p.members);
@@ -118,7 +134,7 @@ pub(super) fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, notes: Vec<S
     let linear_resistors = (loop_set.is_empty() && resistors.iter().all(|r| r.linear.is_some()))
         .then(|| resistors.iter().map(|r| r.linear.expect("checked")).collect());
     let layout = crate::system::EnergyLayout::new(&energy);
-    Ok(Phs {
+    let phs = Phs {
         subsystems,
         names: NameIndex::default(),
         diag_k,
@@ -146,7 +162,8 @@ pub(super) fn assemble(m: &FlatModel, setter: &[usize], l: &Layout, notes: Vec<S
         measures_co_energy,
         linear_resistors,
         constraints,
-    })
+    };
+    Ok((phs, eliminated))
 }
 
 /// A storage: its state's row of `ẋ` (the flow it receives, or the effort of an I element), its

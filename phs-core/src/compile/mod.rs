@@ -13,14 +13,17 @@
 
 mod assemble;
 mod causality;
+mod eliminate;
 mod equations;
 pub(crate) mod expr;
 mod layout;
+mod multipliers;
 mod strokes;
 mod validate;
 
 use std::collections::HashMap;
 
+pub use multipliers::ConstraintMode;
 pub use strokes::{BondCausality, BondEnd, CausalityProblem, CausalityReport, causality};
 
 use equations::{Equations, Var};
@@ -35,13 +38,26 @@ use crate::system::{BlockSlot, BlockSource, InputDrive, InputPort, Phs};
 
 /// Compiles a bond graph (with its subsystems, direct PHS elements and signal blocks) into a
 /// port-Hamiltonian system.
+///
+/// A storage in derivative causality is kept as a constraint with a multiplier (a
+/// port-Hamiltonian DAE, see [`crate::constraint`]); [`compile_with`] chooses otherwise.
 pub fn compile(graph: &BondGraph) -> Result<Phs> {
-    let flat = flatten(graph)?;
+    compile_with(graph, ConstraintMode::Keep)
+}
+
+/// [`compile`], with what to do about storages in derivative causality.
+pub fn compile_with(graph: &BondGraph, constraints: ConstraintMode) -> Result<Phs> {
+    let mut flat = flatten(graph)?;
     validate::validate(&flat)?;
+    let inserted = if constraints == ConstraintMode::Refuse { Vec::new() } else { multipliers::insert(&mut flat) };
     let caus = causality::assign(&flat)?;
     check_divisions(&flat, &caus.setter)?;
     let layout = Layout::new(&flat)?;
-    assemble::assemble(&flat, &caus.setter, &layout, caus.notes)
+    let to_eliminate: Vec<usize> =
+        if constraints == ConstraintMode::Eliminate { inserted.iter().map(|i| i.input).collect() } else { Vec::new() };
+    let (mut sys, eliminated) = assemble::assemble(&flat, &caus.setter, &layout, caus.notes, &to_eliminate)?;
+    multipliers::attach(&flat, &mut sys, &inserted, &eliminated);
+    Ok(sys)
 }
 
 /// The ratio of two-port `n` and whether its causality divides by it (a TF that sets the

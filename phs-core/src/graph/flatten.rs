@@ -184,34 +184,79 @@ pub(crate) fn flatten(graph: &BondGraph) -> Result<FlatModel<'_>> {
             return Err(PhsError::TooLarge { what: what.into(), count, limit: u32::MAX as usize - 1 });
         }
     }
-    // incident bonds per node, by counting sort (no allocation per node)
-    let nn = out.nodes.len();
-    let mut start = vec![0u32; nn + 1];
-    for bond in &out.bonds {
-        start[bond.from() + 1] += 1;
-        start[bond.to() + 1] += 1;
-    }
-    for i in 0..nn {
-        start[i + 1] += start[i];
-    }
-    let mut fill = start.clone();
-    let mut incidence = vec![Incidence { bond: 0, port: 0 }; start[nn] as usize];
-    for (b, bond) in out.bonds.iter().enumerate() {
-        let b = b as u32;
-        for (end, port) in [(bond.from, bond.from_port), (bond.to, bond.to_port)] {
-            incidence[fill[end as usize] as usize] = Incidence { bond: b, port };
-            fill[end as usize] += 1;
-        }
-    }
-    for n in 0..nn {
-        let list = &mut incidence[start[n] as usize..start[n + 1] as usize];
-        if !list.is_sorted_by_key(|i| (i.port, i.bond)) {
-            list.sort_unstable_by_key(|i| (i.port, i.bond));
-        }
-    }
-    out.incidence = incidence;
-    out.incidence_start = start;
+    out.index_bonds();
     Ok(out)
+}
+
+impl FlatModel<'_> {
+    /// Builds each node's list of bonds (by counting sort: no allocation per node).
+    fn index_bonds(&mut self) {
+        let nn = self.nodes.len();
+        let mut start = vec![0u32; nn + 1];
+        for bond in &self.bonds {
+            start[bond.from() + 1] += 1;
+            start[bond.to() + 1] += 1;
+        }
+        for i in 0..nn {
+            start[i + 1] += start[i];
+        }
+        let mut fill = start.clone();
+        let mut incidence = vec![Incidence { bond: 0, port: 0 }; start[nn] as usize];
+        for (b, bond) in self.bonds.iter().enumerate() {
+            let b = b as u32;
+            for (end, port) in [(bond.from, bond.from_port), (bond.to, bond.to_port)] {
+                incidence[fill[end as usize] as usize] = Incidence { bond: b, port };
+                fill[end as usize] += 1;
+            }
+        }
+        for n in 0..nn {
+            let list = &mut incidence[start[n] as usize..start[n + 1] as usize];
+            if !list.is_sorted_by_key(|i| (i.port, i.bond)) {
+                list.sort_unstable_by_key(|i| (i.port, i.bond));
+            }
+        }
+        self.incidence = incidence;
+        self.incidence_start = start;
+    }
+
+    /// Splits the bond of the one-port storage `storage` with a junction and a multiplier
+    /// input (see `compile/multipliers.rs`): a 1-junction and a flow input for a C element (the
+    /// flow into the storage becomes an unknown, its effort difference the constraint), a
+    /// 0-junction and an effort input for an I element. The bond keeps its orientation
+    /// relative to the storage; the input's bond points into the junction. Returns the
+    /// input's node.
+    pub(crate) fn split_for_multiplier(&mut self, storage: usize) -> usize {
+        let FlatKind::Storage(kind, _) = self.nodes[storage].kind else {
+            unreachable!("a multiplier splits a storage's bond")
+        };
+        let b = self.nth_bond(storage, 0);
+        let owner = self.nodes[storage].owner;
+        let (junction_kind, variable) = match kind {
+            StorageKind::C => (JunctionKind::One, Variable::Flow),
+            StorageKind::I => (JunctionKind::Zero, Variable::Effort),
+        };
+        let node = |kind| FlatNode { kind, port_of: None, free: false, owner };
+        let j = self.nodes.len();
+        self.nodes.push(node(FlatKind::Junction(junction_kind)));
+        self.names.push(Name::join(&self.names[storage], "joint"));
+        let x = self.nodes.len();
+        self.nodes.push(node(FlatKind::External(variable)));
+        self.names.push(Name::join(&self.names[storage], "constraint"));
+        // the old bond now ends at the junction's port 0; the storage hangs on port 1
+        let old = self.bonds[b];
+        let into_storage = old.to() == storage;
+        self.bonds[b] = if into_storage {
+            FlatBond { to: j as u32, to_port: 0, ..old }
+        } else {
+            FlatBond { from: j as u32, from_port: 0, ..old }
+        };
+        self.bonds.push(if into_storage { FlatBond::new(j, 1, storage, 0) } else { FlatBond::new(storage, 0, j, 1) });
+        self.bonds.push(FlatBond::new(x, 0, j, 2));
+        let pos = self.special.sources.partition_point(|&s| s < x);
+        self.special.sources.insert(pos, x);
+        self.index_bonds();
+        x
+    }
 }
 
 /// Where a flattened subsystem's ports went: its power-port junctions and its signal relays

@@ -41,6 +41,33 @@ impl Phs {
         if !self.signal_names.is_empty() {
             let _ = writeln!(out, "signals: {}", self.signal_names.join(", "));
         }
+        let _ = writeln!(out, "equations:");
+        for row in 0..self.s.nrows {
+            let lhs = if row < n {
+                format!("d{}/dt", self.states[row].name)
+            } else if row < n + nr {
+                format!("w({})", self.resistors[row - n].element)
+            } else {
+                self.inputs[row - n - nr].output.to_string()
+            };
+            let _ = writeln!(out, "  {lhs} = {}", self.row_text(row));
+        }
+        if !self.constraints.is_empty() {
+            let _ = writeln!(out, "constraints ({}):", self.constraints.len());
+            for c in &self.constraints {
+                let _ = writeln!(out, "  {:<24} {}", c.name, c.equation);
+            }
+        }
+        for note in &self.notes {
+            let _ = writeln!(out, "note: {note}");
+        }
+        out
+    }
+
+    /// Row `row` of the structure `[ẋ | w | y] = S·[z; ζ; u]` (minus `R_direct z` for the
+    /// states), written out: `(coefficient)·column + …`, or `0`.
+    pub(crate) fn row_text(&self, row: usize) -> String {
+        let (n, nr) = (self.n_states(), self.resistors.len());
         let col_name = |c: usize| -> String {
             if c < n {
                 format!("∂H/∂{}", self.states[c].name)
@@ -51,34 +78,15 @@ impl Phs {
             }
         };
         let atom = |a: usize| self.atom_names[a].to_string();
-        let _ = writeln!(out, "equations:");
-        for row in 0..self.s.nrows {
-            let lhs = if row < n {
-                format!("d{}/dt", self.states[row].name)
-            } else if row < n + nr {
-                format!("w({})", self.resistors[row - n].element)
-            } else {
-                self.inputs[row - n - nr].output.to_string()
-            };
-            let mut terms = Vec::new();
-            for e in self.s.entries(row) {
-                terms.push(format!("({})·{}", self.s.describe_entry(e, &atom), col_name(self.s.col(e))));
-            }
-            if row < n {
-                for e in self.r_direct.entries(row) {
-                    terms.push(format!(
-                        "-({})·{}",
-                        self.r_direct.describe_entry(e, &atom),
-                        col_name(self.r_direct.col(e))
-                    ));
-                }
-            }
-            let rhs = if terms.is_empty() { "0".to_owned() } else { terms.join(" + ") };
-            let _ = writeln!(out, "  {lhs} = {rhs}");
+        let mut terms = Vec::new();
+        for e in self.s.entries(row) {
+            terms.push(format!("({})·{}", self.s.describe_entry(e, &atom), col_name(self.s.col(e))));
         }
-        for note in &self.notes {
-            let _ = writeln!(out, "note: {note}");
+        if row < n {
+            for e in self.r_direct.entries(row) {
+                terms.push(format!("-({})·{}", self.r_direct.describe_entry(e, &atom), col_name(self.r_direct.col(e))));
+            }
         }
-        out
+        if terms.is_empty() { "0".to_owned() } else { terms.join(" + ") }
     }
 }

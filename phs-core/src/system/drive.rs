@@ -28,6 +28,8 @@ impl Phs {
             .map(|i| match i.drive {
                 InputDrive::Signal(s) => from_state.get(s).copied().unwrap_or(false),
                 InputDrive::Time(_) | InputDrive::External => false,
+                // a constraint's force, inside the model (its supply vanishes at every step)
+                InputDrive::Multiplier => true,
             })
             .collect()
     }

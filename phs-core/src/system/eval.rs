@@ -178,7 +178,7 @@ impl Phs {
         for (j, inp) in self.inputs.iter().enumerate() {
             ws.v[uoff + j] = match &inp.drive {
                 InputDrive::Time(f) => f.value(t),
-                InputDrive::External => ws.external[j],
+                InputDrive::External | InputDrive::Multiplier => ws.external[j],
                 InputDrive::Signal(s) => ws.atoms[*s],
             };
         }

@@ -144,6 +144,10 @@ pub enum InputDrive {
     Signal(usize),
     /// Set by the caller ([`Workspace::set_external`]).
     External,
+    /// The multiplier of a storage in derivative causality: an unknown the step solves for so
+    /// that its output vanishes (see [`crate::constraint`]); held in the workspace like an
+    /// external input.
+    Multiplier,
 }
 
 /// An input `uⱼ` with its conjugate output `yⱼ`.

@@ -42,6 +42,9 @@ pub(crate) struct Booking {
     pub(crate) cum_supplied: f64,
     /// Keep every step's totals ([`SimulationOptions::ledger_steps`]).
     keep_steps: bool,
+    /// The impulse that projected the start onto the constraints, booked as dissipated at the
+    /// start (listed after the dissipators when the run finishes).
+    impulse: Option<FlowEntry>,
 }
 
 impl Booking {
@@ -70,7 +73,32 @@ impl Booking {
             cum_dissipated: 0.0,
             cum_supplied: 0.0,
             keep_steps: opts.ledger_steps,
+            impulse: None,
         }
+    }
+
+    /// Books the projection of the given start `x0` onto the constraints
+    /// ([`crate::consistency::project_start`]): the run's initial energy and each storage's are
+    /// those of `x0`, and the energy the impulse took is dissipated at the start, under the
+    /// constraints' names. The booking itself started from the projected state.
+    pub(crate) fn book_projection(&mut self, sys: &Phs, x0: &[f64], p: &crate::consistency::Projection) {
+        let mut block_h = vec![0.0; sys.energy_blocks().len()];
+        sys.block_energies_inplace(x0, &mut block_h);
+        for (e, h) in self.ledger.storage.iter_mut().zip(&block_h) {
+            e.initial = *h;
+        }
+        let h0 = sums::sum(block_h.len(), 0.0, |b| block_h[b]);
+        self.ledger.initial_energy = h0;
+        self.cum_dissipated = p.loss;
+        self.ledger.max_change = (self.h_now - h0).abs();
+        self.impulse = Some(FlowEntry {
+            name: format!("{} (impulse at the start)", p.names.join(", ")),
+            energy: p.loss,
+            min_step: p.loss,
+            max_cumulative: p.loss,
+            moved: p.loss.abs(),
+            internal: false,
+        });
     }
 
     /// Books step `step` from `x` to `x_new` (ending at `t_next`), whose energies over the step
@@ -189,6 +217,9 @@ impl Booking {
         }
         self.dissipated.write_into(&mut self.ledger.dissipators);
         self.supplied.write_into(&mut self.ledger.inputs);
+        if let Some(e) = self.impulse.take() {
+            self.ledger.dissipators.push(e);
+        }
     }
 }
 

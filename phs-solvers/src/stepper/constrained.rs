@@ -46,18 +46,21 @@ pub(crate) struct ConstrainedScratch {
     /// Each constraint's residual at the new node of the last accepted step: `g(x')` of a
     /// holonomic one, `y` of a multiplier input (over the step).
     pub residual: Vec<f64>,
+    /// The constraints the step solves for (indices of [`Phs::constraints`]: not those solved
+    /// out of the equations), in the order of `lambda`.
+    pub active: Vec<usize>,
 }
 
 impl ConstrainedScratch {
     pub(super) fn new(sys: &Phs) -> Self {
-        let (n, m) = (sys.n_states(), sys.constraints().len());
+        let active: Vec<usize> = (0..sys.constraints().len()).filter(|&c| sys.constraints()[c].is_solved_by_step()).collect();
+        let (n, m) = (sys.n_states(), active.len());
         if m == 0 {
             return Self::default();
         }
-        let longest = sys
-            .constraints()
+        let longest = active
             .iter()
-            .map(|c| match &c.kind {
+            .map(|&c| match &sys.constraints()[c].kind {
                 ConstraintKind::Holonomic { states, .. } => states.len(),
                 ConstraintKind::Multiplier { .. } => 0,
             })
@@ -75,6 +78,7 @@ impl ConstrainedScratch {
             lu: DenseLu::new(n + m),
             lambda: v(m),
             residual: v(m),
+            active,
         }
     }
 }
@@ -88,7 +92,7 @@ impl Stepper {
         out: &mut [f64],
     ) -> Result<(usize, f64), StepFailure> {
         let StepAt { sys, h, x, .. } = at;
-        let (n, m) = (x.len(), sys.constraints().len());
+        let (n, m) = (x.len(), self.con.active.len());
         let mut u = std::mem::take(&mut self.con.u);
         let mut trial = std::mem::take(&mut self.con.trial);
         let mut dir = std::mem::take(&mut self.con.dir);
@@ -171,8 +175,9 @@ impl Stepper {
         let mut e = std::mem::take(&mut self.con.e);
         discrete_gradient(sys, self.one.kind, midpoint, Segment { x, x1, h_x }, &mut e, &mut self.one.grad);
         let mut worst = 0.0f64;
-        for (c, con) in sys.constraints().iter().enumerate() {
-            match &con.kind {
+        let mut multipliers = false;
+        for (c, &k) in self.con.active.iter().enumerate() {
+            match &sys.constraints()[k].kind {
                 ConstraintKind::Holonomic { states, function } => {
                     let g = &function.0;
                     let (a, b) = (&x[states.clone()], &x1[states.clone()]);
@@ -198,7 +203,10 @@ impl Stepper {
                     self.con.r[n + c] = g1;
                     worst = worst.max(g1.abs() / (norm2.sqrt() * scale).max(SMALLEST_SCALE));
                 }
-                ConstraintKind::Multiplier { input, .. } => self.ws.set_external(*input, lambda[c]),
+                ConstraintKind::Multiplier { input, .. } => {
+                    self.ws.set_external(*input, lambda[c]);
+                    multipliers = true;
+                }
             }
         }
         let xbar = std::mem::take(&mut self.one.xbar);
@@ -211,10 +219,10 @@ impl Stepper {
             self.one.f = f;
             return Err(err);
         }
-        if sys.constraints().iter().any(|c| matches!(c.kind, ConstraintKind::Multiplier { .. })) {
+        if multipliers {
             sys.outputs_inplace(&mut self.ws);
-            for (c, con) in sys.constraints().iter().enumerate() {
-                if let ConstraintKind::Multiplier { input, .. } = con.kind {
+            for (c, &k) in self.con.active.iter().enumerate() {
+                if let ConstraintKind::Multiplier { input, .. } = sys.constraints()[k].kind {
                     let y = self.ws.outputs()[input];
                     self.con.r[n + c] = y;
                     worst = worst.max(y.abs() / e_scale);

@@ -307,7 +307,7 @@ impl Stepper {
     fn step_fixed(&mut self, at: StepAt<'_>, stored: Stored<'_>, out: &mut [f64]) -> Result<(usize, f64), StepFailure> {
         self.ledger.clear();
         match self.method {
-            Method::DiscreteGradient | Method::Midpoint if !at.sys.constraints().is_empty() => {
+            Method::DiscreteGradient | Method::Midpoint if !self.con.active.is_empty() => {
                 self.constrained_step(at, stored.blocks, out)
             }
             Method::DiscreteGradient | Method::Midpoint => self.dg_sub_step(at, 1.0, Some(stored.blocks), out),
