@@ -50,7 +50,7 @@ pub(crate) fn bond_graphs(fig: &Path) -> Res<()> {
     let drawings = [
         ("bg_msd.svg", "examples/models/mass_spring_damper.toml", &["--numbers"][..]),
         ("bg_dc_motor.svg", "examples/models/dc_motor.toml", &["--numbers"][..]),
-        ("bg_rigid_masses.svg", "book/src/models/broken/rigid_masses.toml", &[][..]),
+        ("bg_rigid_masses.svg", "book/src/models/constraints/rigid_masses.toml", &[][..]),
         ("bg_arm_tip.svg", "book/src/models/arms/tip_spring.toml", &[][..]),
     ];
     for (file, model, extra) in drawings {
@@ -72,16 +72,19 @@ pub(crate) fn troubleshooting(gen_dir: &Path) -> Res<()> {
         Err(d) => d.to_string(),
     };
     write(&gen_dir.join("junction_loop.txt"), &format!("{msg}\n"))?;
-    // the exercises' derivative-causality mistake (named relative to the repository, so the
-    // message does not depend on where it is checked out)
-    let geared = "book/src/models/broken/geared_load.toml";
-    let msg = match Model::from_toml(&std::fs::read_to_string(root().join(geared))?, geared)
-        .and_then(|m| m.compile().map(|_| ()))
-    {
-        Ok(()) => return Err(format!("{geared} compiled without an error").into()),
-        Err(d) => d.to_string(),
-    };
-    write(&gen_dir.join("check_geared_load.txt"), &format!("{msg}\n"))?;
+    // the exercises' rigid gear: what `phs check` says about its constraint (the equations and
+    // the constraints, up to the matrices)
+    let check = phs_transcript(&["check", "book/src/models/constraints/geared_load.toml"]);
+    let lines: Vec<&str> = check
+        .lines()
+        .skip_while(|l| !l.starts_with("equations:"))
+        .take_while(|l| !l.starts_with("H(x0)"))
+        .filter(|l| !l.starts_with("note: resistor"))
+        .collect();
+    if !lines.iter().any(|l| l.starts_with("constraints")) {
+        return Err("phs check of the geared load printed no constraint".into());
+    }
+    write(&gen_dir.join("check_geared_load.txt"), &format!("{}\n", lines.join("\n")))?;
     // a very stiff quartic spring, a step far too long and Newton held to two iterations
     let sys = compile(&reference::hardening_oscillator(1.0, 4.0, 1e6, 0.0, 0.8)?)?;
     let opts = SimulationOptions { max_iterations: 2, ..SimulationOptions::new(Method::DiscreteGradient, 0.1, 1.0) };

@@ -111,9 +111,11 @@ pub enum PhsError {
     },
     /// A storage element whose state is not independent (derivative causality).
     #[error(
-        "storage '{element}' is in derivative causality: its {variable} is already fixed by '{forced_by}'{via}. \
-         Hint: its state depends on another storage (e.g. two masses rigidly joined by a 1-junction); \
-         merge the two into one element or put a compliance (spring) or resistance between them"
+        "storage '{element}' is in derivative causality: its {variable} is already fixed by '{forced_by}'{via}, \
+         and the model asks to refuse that ([simulation] constraints = \"refuse\"). Hint: its state depends on \
+         another storage (e.g. two masses rigidly joined by a 1-junction); leave constraints at \"keep\" (a \
+         constraint with a multiplier) or \"eliminate\", merge the two into one element, or put a compliance \
+         (spring) or resistance between them"
     )]
     DerivativeCausality {
         /// The dependent storage.

@@ -53,18 +53,32 @@ fn exercise_2_the_expression_storage_passes_the_audit() {
     assert!(mid > 1e-8, "{mid}");
 }
 
-/// Exercise 3: the geared load does not compile (derivative causality); lumped, it turns at
-/// 0.5 rad/s after 1 s.
+/// Exercise 3: the rigid gear compiles to a constraint; kept (the DAE), solved out, and lumped
+/// by hand, the load turns at 0.5 rad/s after 1 s: to round-off when eliminated (1e-13 after
+/// 1000 steps), to the
+/// Newton tolerance with the constraint kept.
 #[test]
-fn exercise_3_the_geared_load_lumped() {
-    let broken = model("broken/geared_load.toml");
-    let Err(e) = broken.compile().map(|_| ()) else { panic!("the geared load must not compile") };
-    let e = e.to_string();
-    eprintln!("{e}");
-    assert!(e.contains("derivative"), "{e}");
-    let r = run("solutions/geared_load.toml");
-    let w = last(&r, "load.p") / 0.2;
-    assert!((w - 0.5).abs() < 1e-12, "ω_load(1 s) = {w}");
+fn exercise_3_the_rigid_gear_as_a_constraint_eliminated_and_lumped() {
+    let geared = model("constraints/geared_load.toml");
+    let sys = geared.compile().unwrap();
+    assert_eq!(sys.constraints().len(), 1);
+    assert_eq!(sys.constraints()[0].element, "load");
+    let lumped = last(&run("solutions/geared_load.toml"), "load.p") / 0.2;
+    assert!((lumped - 0.5).abs() < 1e-12, "ω_load(1 s) = {lumped}");
+    let opts = geared.simulation_options().unwrap();
+    let kept = simulate(&sys, &sys.initial_state(), opts).unwrap();
+    assert_power_balance(&kept, 1e-12);
+    let omega = |r: &SimulationResult| last(r, "load.p") / 0.1;
+    assert!((omega(&kept) - 0.5).abs() < 1e-12, "kept: ω_load(1 s) = {}", omega(&kept));
+    let g = geared.graph().unwrap();
+    let solved = phs::core::compile_with(&g, phs::core::ConstraintMode::Eliminate).unwrap();
+    for method in [Method::DiscreteGradient, Method::Rk4] {
+        let r = simulate(&solved, &solved.initial_state(), SimulationOptions { method, ..opts }).unwrap();
+        assert!((omega(&r) - lumped).abs() < 1e-13, "{method}: ω_load(1 s) = {} against {lumped}", omega(&r));
+        // the rotor follows at n = 0.1: its speed is ten times the load's
+        let ratio = last(&r, "rotor.p") / 1e-3 / omega(&r);
+        assert!((ratio - 10.0).abs() < 1e-12, "{method}: ω_m/ω_l = {ratio}");
+    }
 }
 
 /// Exercise 4: 2.46 W at k_co = 25 N/m, P_cmax = 4 W from 50 N/m on; E_tot reaches E_max in

@@ -55,6 +55,13 @@ pub(crate) fn graph(
             for p in &c.problems {
                 eprintln!("warning: {} (drawn in red)", p.error);
             }
+            for p in &c.dependent {
+                let by = p.involved.first().map_or(String::new(), |f| format!(" (fixed by '{f}')"));
+                eprintln!(
+                    "note: '{}' is in derivative causality{by}: it compiles to a constraint with a multiplier",
+                    p.culprit
+                );
+            }
             Some(c)
         }
         Err(e) => {

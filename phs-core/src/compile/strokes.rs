@@ -71,6 +71,10 @@ pub struct CausalityReport {
     /// The causal problems in the order the procedure met them; empty when the graph's
     /// causality is fine.
     pub problems: Vec<CausalityProblem>,
+    /// The storages in derivative causality (their stroke at the junction's end): no problem,
+    /// the compiler keeps each as a constraint with a multiplier (see [`crate::constraint`]),
+    /// unless told to refuse them ([`ConstraintMode::Refuse`](crate::ConstraintMode)).
+    pub dependent: Vec<CausalityProblem>,
     /// The compiler's notes (free causality chosen, …).
     pub notes: Vec<String>,
     /// The bonds inside each subsystem instance (recursively), by instance path (`ctrl`,
@@ -119,7 +123,7 @@ pub fn causality(graph: &BondGraph) -> Result<CausalityReport> {
         .iter()
         .filter_map(|(path, start)| Some((path.clone(), strokes(graph.subsystem_at(path)?, *start))))
         .collect();
-    let problems = a
+    let (dependent, problems): (Vec<CausalityProblem>, Vec<CausalityProblem>) = a
         .problems
         .into_iter()
         .map(|p| {
@@ -128,6 +132,6 @@ pub fn causality(graph: &BondGraph) -> Result<CausalityReport> {
             involved.dedup();
             CausalityProblem { error: p.error, culprit, involved }
         })
-        .collect();
-    Ok(CausalityReport { bonds, problems, notes: a.notes, parts })
+        .partition(|p| matches!(p.error, PhsError::DerivativeCausality { .. }));
+    Ok(CausalityReport { bonds, problems, dependent, notes: a.notes, parts })
 }

@@ -34,7 +34,7 @@ fn mass_spring_damper_has_integral_causality_at_both_storages() -> Result<(), Ph
 }
 
 #[test]
-fn two_rigidly_joined_masses_are_reported_and_still_get_strokes() -> Result<(), PhsError> {
+fn two_rigidly_joined_masses_are_a_dependent_storage_with_strokes() -> Result<(), PhsError> {
     let mut g = BondGraph::new();
     let v = g.add_one("v")?;
     let m1 = g.add("m1", Mass::new(1.0))?;
@@ -42,13 +42,16 @@ fn two_rigidly_joined_masses_are_reported_and_still_get_strokes() -> Result<(), 
     let b1 = g.bond(v, m1)?;
     let b2 = g.bond(v, m2)?;
     let c = causality(&g)?;
-    assert_eq!(c.problems.len(), 1, "{:?}", c.problems);
-    let p = &c.problems[0];
+    // no problem: a storage in derivative causality compiles to a constraint
+    assert!(c.problems.is_empty(), "{:?}", c.problems);
+    assert_eq!(c.dependent.len(), 1, "{:?}", c.dependent);
+    let p = &c.dependent[0];
     assert_eq!(p.culprit, "m2");
     assert!(p.involved.contains(&"m1".to_owned()), "{p:?}");
     assert!(matches!(p.error, PhsError::DerivativeCausality { ref element, .. } if element == "m2"));
-    // the first problem is exactly the compiler's error
-    assert_eq!(compile(&g).err(), Some(p.error.clone()));
+    assert!(compile(&g).is_ok());
+    // refused when asked, with exactly this error
+    assert_eq!(phs_core::compile_with(&g, phs_core::ConstraintMode::Refuse).err(), Some(p.error.clone()));
     // m1 integral (stroke at the mass), m2 derivative (stroke at the junction)
     assert_eq!(c.bond(b1).and_then(|x| x.stroke), Some(BondEnd::Head));
     assert_eq!(c.bond(b2).and_then(|x| x.stroke), Some(BondEnd::Tail));
@@ -73,9 +76,11 @@ fn two_effort_sources_on_one_junction_conflict_at_the_junction() -> Result<(), P
     // (at the source) is the conflict the drawing shows
     assert_eq!(c.bond(second).and_then(|x| x.stroke), Some(BondEnd::Tail));
     assert_eq!(c.problems[0].involved, ["a", "b"]);
-    // and the capacitor on that junction cannot have integral causality either
-    assert_eq!(c.problems.len(), 2, "{:?}", c.problems);
-    assert_eq!(c.problems[1].culprit, "cap");
+    // and the capacitor on that junction cannot have integral causality either (a dependent
+    // storage, listed apart: it alone would compile to a constraint)
+    assert_eq!(c.problems.len(), 1, "{:?}", c.problems);
+    assert_eq!(c.dependent.len(), 1, "{:?}", c.dependent);
+    assert_eq!(c.dependent[0].culprit, "cap");
     Ok(())
 }
 
@@ -109,8 +114,12 @@ fn bonds_to_a_part_get_strokes_and_culprits_inside_it_are_named_hierarchically()
     assert_eq!(c.bonds.len(), 2);
     assert_eq!(c.bond(b_outer).and_then(|x| x.stroke), Some(BondEnd::Head));
     assert!(c.bond(b_part).and_then(|x| x.stroke).is_some());
-    assert_eq!(c.problems.len(), 1, "{:?}", c.problems);
-    assert_eq!(c.problems[0].culprit, "part.m");
+    assert!(c.problems.is_empty(), "{:?}", c.problems);
+    assert_eq!(c.dependent.len(), 1, "{:?}", c.dependent);
+    assert_eq!(c.dependent[0].culprit, "part.m");
+    // compiled, the inner mass's multiplier is named hierarchically
+    let sys = compile(&g)?;
+    assert_eq!(sys.constraints()[0].name, "part.m.constraint");
     Ok(())
 }
 

@@ -16,7 +16,7 @@ fn cases() -> Vec<(&'static str, String)> {
         ("friction_zero_smoothing", format!("{BASE}{}", "\n[[element]]\nname = \"fr\"\ntype = \"friction\"\nviscous = 0.005\ncoulomb = 0.01\nsmoothing = 0.0\n\n[[bond]]\nfrom = \"v\"\nto = \"fr\"\n")),
         ("half_sine_missing_duration", format!("{BASE}{}", "\n[[element]]\nname = \"push\"\ntype = \"se\"\nvalue = { kind = \"half_sine\", start = 3.0, amplitude = -0.3 }\n\n[[bond]]\nfrom = \"push\"\nto = \"v\"\n")),
         ("head_negative_mass", format!("{BASE}{}", "\n[[element]]\nname = \"head\"\ntype = \"head\"\nmass = -4.0\nneck_stiffness = 500.0\nneck_damping = 30.0\n")),
-        ("causal_conflict", "[[element]]\nname = \"v\"\ntype = \"1\"\n\n[[element]]\nname = \"m1\"\ntype = \"mass\"\nmass = 1.0\n\n[[element]]\nname = \"m2\"\ntype = \"mass\"\nmass = 2.0\n\n[[bond]]\nfrom = \"v\"\nto = \"m1\"\n\n[[bond]]\nfrom = \"v\"\nto = \"m2\"\n".to_owned()),
+        ("causal_conflict", "[[element]]\nname = \"v\"\ntype = \"1\"\n\n[[element]]\nname = \"m1\"\ntype = \"mass\"\nmass = 1.0\n\n[[element]]\nname = \"m2\"\ntype = \"mass\"\nmass = 2.0\n\n[[bond]]\nfrom = \"v\"\nto = \"m1\"\n\n[[bond]]\nfrom = \"v\"\nto = \"m2\"\n\n[simulation]\nconstraints = \"refuse\"\n".to_owned()),
         ("expression_chained_comparison", format!("{BASE}{}", "\n[[element]]\nname = \"s\"\ntype = \"storage\"\nkind = \"c\"\nH = \"if(0 < q < 1, q^2, q)\"\n")),
         ("expression_syntax", format!("{BASE}{}", "\n[[element]]\nname = \"s\"\ntype = \"storage\"\nkind = \"c\"\nH = \"0.5*q^^2\"\n")),
         ("expression_unknown_function", format!("{BASE}{}", "\n[[element]]\nname = \"d\"\ntype = \"dissipator\"\ne = \"2*maxx(f, 0)\"\n")),

@@ -164,14 +164,18 @@ fn unconnected_modulation_and_double_links() {
 }
 
 #[test]
-fn derivative_causality_names_both_masses() {
+fn derivative_causality_refused_names_both_masses() {
     let mut g = BondGraph::new();
     let v = g.add_one("rigid").unwrap();
     let m1 = g.add("m1", Mass::new(1.0)).unwrap();
     let m2 = g.add("m2", Mass::new(2.0)).unwrap();
     g.bond(v, m1).unwrap();
     g.bond(v, m2).unwrap();
-    let e = compile(&g).unwrap_err();
+    // kept as a constraint by default; refused when asked
+    let sys = compile(&g).unwrap();
+    assert_eq!(sys.constraints().len(), 1);
+    assert_eq!(sys.constraints()[0].element, "m2");
+    let e = phs_core::compile_with(&g, phs_core::ConstraintMode::Refuse).unwrap_err();
     match &e {
         PhsError::DerivativeCausality { element, forced_by, via, .. } => {
             assert_eq!(element, "m2");
