@@ -272,9 +272,7 @@ pub enum PhsError {
     /// A state that violates a constraint where the run starts (or where a direct PHS is
     /// built): a holonomic `g(x) = 0`, its derivative along the motion, or a storage in
     /// derivative causality whose co-energy disagrees with the one imposed on it.
-    #[error(
-        "'{element}': the initial state violates constraint '{constraint}' ({equation}): {detail}"
-    )]
+    #[error("'{element}': the initial state violates constraint '{constraint}' ({equation}): {detail}")]
     InconsistentStart {
         /// The element the constraint belongs to.
         element: String,

@@ -110,12 +110,11 @@ impl NewtonMatrix {
         let full = sys.signal_coupling(which);
         let keep =
             s == 1 && full.states.len() <= MAX_COUPLED_STATES && full.rows.len() * full.states.len() <= 4 * n + 4096;
-        // the matrix is the step's exact Jacobian only where nothing is left out: no resistive
-        // loop (the flow Jacobian leaves them open), no signal coupling, or (refreshed) all of it;
-        // and for Gauss–Legendre only on a linear model (it takes one Hessian for all stages)
-        let structural = !sys.has_resistive_loops();
-        let exact_as_factored = structural && full.states.is_empty();
-        let exact_when_refreshed = structural && (full.states.is_empty() || keep) && (s == 1 || sys.is_linear());
+        // the matrix is the step's exact Jacobian only where nothing is left out: no signal
+        // coupling, or (refreshed) all of it (the flow Jacobian closes resistive loops); and
+        // for Gauss–Legendre only on a linear model (it takes one Hessian for all stages)
+        let exact_as_factored = full.states.is_empty();
+        let exact_when_refreshed = (full.states.is_empty() || keep) && (s == 1 || sys.is_linear());
         let coupling = if keep { full } else { SignalCoupling::default() };
         for &j in &coupling.states {
             pattern.extend(coupling.rows.iter().map(|&i| (i, j)));

@@ -54,91 +54,30 @@ fn a_driven_circuit_with_a_conductance_resistor_steps_in_one_solve() {
     assert_eq!((s.factorizations, s.newton_iterations), (1, s.steps), "{s:?}");
 }
 
-/// Two dampers in a resistive loop (behind gyrators, loop gain about 14): the Newton matrix
-/// leaves the loop open, so Newton converges linearly (a factor 0.65 per iteration at 1 ms). It
-/// used to take a step that no longer halved the residual for the round-off floor and stop at
-/// 1.4e-10, leaving a 2e-10 relative balance error (found by `phs-model/tests/it/model_properties.rs`). Now a
-/// step either balances or fails loudly; at 0.1 ms it converges and balances to round-off.
+/// Two dampers in a resistive loop (behind gyrators, loop gain about 14). With the loop left
+/// open in the Newton matrix, Newton converged linearly (a factor 0.65 per iteration at 1 ms)
+/// and a step stopped with "Newton did not converge"; the flow Jacobian now closes the loop
+/// (`phs-core/src/system/loops.rs`), so each step converges in a few iterations at 1 ms and
+/// balances to round-off.
 #[test]
-fn a_resistive_loop_never_stops_short_of_the_tolerance() {
-    let model = phs::model::Model::from_toml(LOOP_MODEL, "loop.toml").unwrap();
+fn a_resistive_loop_converges_in_a_few_iterations_at_one_millisecond() {
+    let model =
+        phs::model::Model::from_toml(include_str!("../fixtures/resistive_loop_gyrators.toml"), "loop.toml").unwrap();
     let sys = model.compile().unwrap();
     assert!(sys.has_resistive_loops());
     let x0 = sys.initial_state();
-    match phs::solvers::simulate(&sys, &x0, SimulationOptions::new(Method::DiscreteGradient, 1e-3, 0.02)) {
-        Ok(run) => phs::solvers::assert_power_balance(&run, 1e-12),
-        Err(f) => assert!(matches!(f.error, phs::solvers::SolverError::NewtonFailed { .. }), "{}", f.error),
-    }
-    let run = phs::solvers::simulate(&sys, &x0, SimulationOptions::new(Method::DiscreteGradient, 1e-4, 0.02)).unwrap();
+    let run = phs::solvers::simulate(&sys, &x0, SimulationOptions::new(Method::DiscreteGradient, 1e-3, 0.02)).unwrap();
     phs::solvers::assert_power_balance(&run, 1e-12);
+    let per_step = run.stats.newton_iterations as f64 / run.stats.steps as f64;
+    eprintln!("{per_step} iterations a step");
+    assert!(per_step <= 2.0, "{per_step} Newton iterations a step");
+    // and the example model, a loop of gain 14 behind a light mass
+    let r = crate::support::run("resistive_loop.toml", Method::DiscreteGradient, 1e-3, 0.5);
+    phs::solvers::assert_power_balance(&r, 1e-12);
+    let per_step = r.stats.newton_iterations as f64 / r.stats.steps as f64;
+    eprintln!("{per_step} iterations a step (resistive_loop.toml)");
+    assert!(per_step <= 2.0, "{per_step} Newton iterations a step");
 }
-
-const LOOP_MODEL: &str = r#"[[element]]
-name = "j0"
-type = "0"
-
-[[element]]
-name = "j1"
-type = "1"
-
-[[element]]
-name = "j2"
-type = "0"
-
-[[element]]
-name = "gy0"
-type = "gy"
-ratio = 8.095086802449813
-
-[[element]]
-name = "damper1"
-type = "damper"
-damping = 0.7506423547770749
-
-[[element]]
-name = "damper2"
-type = "damper"
-damping = 9.39363546390774
-
-[[element]]
-name = "mass3"
-type = "mass"
-mass = 0.2611981708746874
-initial = 0.026119817087468737
-
-[[element]]
-name = "gy4"
-type = "gy"
-ratio = 0.7149651264821258
-
-[[bond]]
-from = "j1"
-to = "gy0.0"
-
-[[bond]]
-from = "gy0.1"
-to = "j2"
-
-[[bond]]
-from = "j1"
-to = "damper1"
-
-[[bond]]
-from = "j0"
-to = "damper2"
-
-[[bond]]
-from = "j2"
-to = "mass3"
-
-[[bond]]
-from = "j1"
-to = "gy4.0"
-
-[[bond]]
-from = "gy4.1"
-to = "j0"
-"#;
 
 #[test]
 fn the_tank_controller_converges_in_about_two_iterations() {

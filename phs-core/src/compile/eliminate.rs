@@ -98,7 +98,8 @@ pub(super) fn eliminate(rows: &mut Rows, energy: &[EnergyBlock], n: usize, nr: u
         row
     };
     let own = n + nr + j;
-    let projected: Vec<LinComb> = (0..rows.len()).map(|r| if r == own { LinComb::default() } else { project(rows.row(r)) }).collect();
+    let projected: Vec<LinComb> =
+        (0..rows.len()).map(|r| if r == own { LinComb::default() } else { project(rows.row(r)) }).collect();
     // the rates: ẋ → P ẋ, rowᵢ − bᵢ/d Σₖ (Kb)ₖ rowₖ
     let mut mix = LinComb::default();
     for &k in &touched {

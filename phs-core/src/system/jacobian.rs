@@ -1,9 +1,8 @@
 //! The flow Jacobian `A = ∂ẋ/∂z` on a fixed sparsity pattern, filled without allocating.
 //!
 //! `A = S_xz + S_xζ diag(φ') S_wz − R_d`, with the tangent slopes `φ'` of the resistive laws at
-//! the last evaluation. Resistive algebraic loops are not closed here (`L ≈ I`): the implicit
-//! integrators use `A` only to build Newton matrices, and their residuals are exact, so Newton
-//! still converges to the exact solution (it may need one or two more iterations).
+//! the last evaluation, and for resistive algebraic loops the loop's closure
+//! `(I − D S_KK)⁻¹` (`loops.rs`), so that the Newton matrices built from `A` are exact.
 
 use super::eval::Workspace;
 use super::program::SparseProgram;
@@ -45,6 +44,8 @@ pub struct FlowJacobian {
     products: Vec<(usize, usize, usize, usize)>,
     /// The values do not change during a run (constant structure, linear resistive laws).
     constant: bool,
+    /// The resistive loops' closure (`loops.rs`), `None` without loops.
+    closure: Option<Box<super::loops::LoopClosure>>,
 }
 
 impl FlowJacobian {
@@ -84,6 +85,9 @@ impl FlowJacobian {
         for &(a, s1, k, s2) in &self.products {
             values[a] += ws.s_vals[s1] * ws.slope[k] * ws.s_vals[s2];
         }
+        if let Some(c) = &self.closure {
+            c.add_to(ws, values);
+        }
     }
 }
 
@@ -98,8 +102,22 @@ impl Phs {
         // each row's contributions with their column in place of the entry index, renumbered
         // once the row's sorted columns are known: linear in the number of contributions
         let (mut d0, mut m0, mut p0) = (0, 0, 0);
+        let mut closure = super::loops::LoopClosure::new(self).map(Box::new);
+        // per row, the closure's (xk index) entries, and the targets placed once columns are known
+        let mut pending: Vec<(usize, usize)> = Vec::new();
         for i in 0..n {
             let row_begin = col.len();
+            pending.clear();
+            if let Some(cl) = &closure {
+                for (x, &(row, _, _)) in cl.xk.iter().enumerate() {
+                    if row == i {
+                        for (c, &zc) in cl.zcols.iter().enumerate() {
+                            pending.push((x, c));
+                            col.push(zc);
+                        }
+                    }
+                }
+            }
             for path in self.flow_paths(&self.s, i) {
                 match path {
                     FlowPath::Direct { e, col: c } if c < n => {
@@ -137,11 +155,16 @@ impl Phs {
             for p in &mut products[p0..] {
                 p.0 = at(p.0);
             }
+            if let Some(cl) = &mut closure {
+                for &(x, c) in &pending {
+                    cl.targets.push((at(cl.zcols[c]), x, c));
+                }
+            }
             (d0, m0, p0) = (direct.len(), damping.len(), products.len());
             row_start.push(col.len());
         }
         let constant = self.has_constant_structure() && self.resistors.iter().all(|r| r.linear.is_some());
-        FlowJacobian { n, row_start, col, direct, damping, products, constant }
+        FlowJacobian { n, row_start, col, direct, damping, products, constant, closure }
     }
 
     /// `B = ∂ẋ/∂u`, the flow's input matrix (`n × n_inputs`): `S_xu + S_xζ diag(c) S_wu`, for a

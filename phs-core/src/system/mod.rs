@@ -27,6 +27,7 @@ mod eval;
 pub(crate) mod ids;
 mod jacobian;
 mod layout;
+mod loops;
 mod matrices;
 pub(crate) mod program;
 mod psd;

@@ -53,7 +53,8 @@ pub(crate) struct ConstrainedScratch {
 
 impl ConstrainedScratch {
     pub(super) fn new(sys: &Phs) -> Self {
-        let active: Vec<usize> = (0..sys.constraints().len()).filter(|&c| sys.constraints()[c].is_solved_by_step()).collect();
+        let active: Vec<usize> =
+            (0..sys.constraints().len()).filter(|&c| sys.constraints()[c].is_solved_by_step()).collect();
         let (n, m) = (sys.n_states(), active.len());
         if m == 0 {
             return Self::default();
