@@ -8,6 +8,7 @@ mod book_exercises;
 mod cartesian_tank;
 mod configuration;
 mod constraints;
+mod derivative_causality;
 mod fields;
 mod house;
 mod identity;

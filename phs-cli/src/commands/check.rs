@@ -24,6 +24,7 @@ pub(crate) fn check(path: &Path, a: &SimArgs, out: &mut dyn Write) -> Result<(),
     } else {
         writeln!(out, "H(x0) = {h0:e} J").map_err(io)?;
     }
+    constraints(&sys, &x0, out)?;
     let mats = sys.matrices_at_initial().map_err(|e| CliError::Failed(e.to_string()))?;
     if sys.n_states() <= 12 {
         let names = sys.state_names();
@@ -129,5 +130,42 @@ pub(crate) fn check(path: &Path, a: &SimArgs, out: &mut dyn Write) -> Result<(),
         .map_err(io)?;
     }
     writeln!(out, "ok").map_err(io)?;
+    Ok(())
+}
+
+/// What `phs check` says about each constraint at the start: its kind and elements, its index,
+/// its residual (and for a position constraint the rate along it), and its multiplier.
+fn constraints(sys: &phs_core::Phs, x0: &[f64], out: &mut dyn Write) -> Result<(), CliError> {
+    use phs_core::ConstraintKind;
+    if sys.constraints().is_empty() {
+        return Ok(());
+    }
+    let status =
+        sys.constraint_status(0.0, x0, &sys.initial_block_state()).map_err(|e| CliError::Failed(e.to_string()))?;
+    writeln!(
+        out,
+        "constraints at x0 (a port-Hamiltonian DAE: discrete-gradient and midpoint solve them at every step):"
+    )
+    .map_err(io)?;
+    for (c, s) in sys.constraints().iter().zip(&status) {
+        let what = match &c.kind {
+            ConstraintKind::Holonomic { .. } => {
+                format!("holonomic, on the states of '{}': {}", c.element, c.equation)
+            }
+            ConstraintKind::Multiplier { input, storage, forced_by, eliminated } => {
+                let multiplier = &sys.inputs()[*input].name;
+                let how = if *eliminated {
+                    "solved out of the equations (constraints = \"eliminate\")".to_owned()
+                } else {
+                    format!("multiplier {multiplier}")
+                };
+                format!("'{storage}' in derivative causality, fixed by '{forced_by}'; {how}")
+            }
+        };
+        // `0e0` reads as a typo: zero is 0
+        let num = |v: f64| if v == 0.0 { "0".to_owned() } else { format!("{v:e}") };
+        let drift = if s.index == 3 { format!(", its rate ∇g·ẋ {}", num(s.drift_value)) } else { String::new() };
+        writeln!(out, "  {:<24} {what}; index {}; residual {}{drift}", c.name, s.index, num(s.value)).map_err(io)?;
+    }
     Ok(())
 }

@@ -2,5 +2,6 @@
 
 mod conformance;
 mod errors;
+mod random_constraints;
 mod random_fields;
 mod trace_columns;
