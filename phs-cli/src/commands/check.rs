@@ -153,7 +153,7 @@ fn constraints(sys: &phs_core::Phs, x0: &[f64], out: &mut dyn Write) -> Result<(
                 format!("holonomic, on the states of '{}': {}", c.element, c.equation)
             }
             ConstraintKind::Multiplier { input, storage, forced_by, eliminated } => {
-                let multiplier = &sys.inputs()[*input].name;
+                let multiplier = sys.inputs().get(*input).map_or("?", |i| i.name.as_str());
                 let how = if *eliminated {
                     "solved out of the equations (constraints = \"eliminate\")".to_owned()
                 } else {
