@@ -354,6 +354,16 @@ impl<'a, S: Sink> Simulation<'a, S> {
         let ns = sys.n_signals();
         row[c..c + ns].copy_from_slice(ws.signals());
         c += ns;
+        // each holonomic constraint's residual at the state and multiplier over the step
+        for (k, con) in sys.constraints().iter().enumerate() {
+            if let Some(g) = con.value(&self.x) {
+                let pos = self.stepper.con.active.iter().position(|&a| a == k);
+                let lambda = if self.k == 0 { 0.0 } else { pos.map_or(0.0, |p| self.stepper.con.lambda[p]) };
+                row[c] = g;
+                row[c + 1] = lambda;
+                c += 2;
+            }
+        }
         row[c] = self.booking.h_now;
         row[c + 1] = self.booking.cum_dissipated;
         row[c + 2] = self.booking.cum_supplied;

@@ -362,8 +362,18 @@ pub fn trace_columns(sys: &Phs) -> Vec<String> {
     names.extend(sys.inputs().iter().map(|i| i.name.to_string()));
     names.extend(sys.inputs().iter().map(|i| i.output.to_string()));
     names.extend(sys.signal_names().iter().map(|n| n.to_string()));
+    for c in holonomic(sys) {
+        names.push(format!("{}.g", c.name));
+        names.push(format!("{}.lambda", c.name));
+    }
     names.extend([ENERGY, DISSIPATED, SUPPLIED, RESIDUAL].map(String::from));
     names
+}
+
+/// The holonomic constraints, in order: each has two trace columns, its residual and its
+/// multiplier.
+pub(crate) fn holonomic(sys: &Phs) -> impl Iterator<Item = &phs_core::SystemConstraint> {
+    sys.constraints().iter().filter(|c| matches!(c.kind, phs_core::ConstraintKind::Holonomic { .. }))
 }
 
 /// Every trace column of `sys` with a one-line definition (the table in [`Trace`]'s docs,
@@ -394,6 +404,13 @@ pub fn trace_column_definitions(sys: &Phs) -> Vec<(String, String)> {
             "signal: block output at (t, x), or the value held since the last sample"
         };
         v.push((n.to_string(), doc.into()));
+    }
+    for c in holonomic(sys) {
+        v.push((format!("{}.g", c.name), format!("constraint residual g(x) at t ({})", c.equation)));
+        v.push((
+            format!("{}.lambda", c.name),
+            "multiplier λ over the step ending at t (its force on the states is −λ ∇̄g; 0 on the first row)".into(),
+        ));
     }
     v.push((ENERGY.into(), "total stored energy H(x(t)) (J), evaluated at the recorded state".into()));
     v.push((DISSIPATED.into(), "energy dissipated since t_start (J), cumulative".into()));

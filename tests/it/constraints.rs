@@ -71,6 +71,18 @@ fn the_cartesian_pendulum_has_the_exact_period_to_second_order_and_keeps_its_rod
 }
 
 #[test]
+fn the_rods_multiplier_is_its_tension_three_times_the_weight_at_the_bottom() {
+    // the force on the mass is −λ ∇̄g = −2λ (x, y): the tension is 2λL, which from rest at 90°
+    // is 3 m g at the bottom (energy: m v² = 2 m g L there)
+    let r = run("pendulum_cartesian.toml", Method::DiscreteGradient, 1e-3, 1.0);
+    let lambda = col(&r, "mass.rod.lambda");
+    let peak = 2.0 * lambda.iter().cloned().fold(0.0, f64::max);
+    assert!((peak - 3.0 * 9.81).abs() < 1e-3 * 3.0 * 9.81, "peak tension {peak} N");
+    let g = col(&r, "mass.rod.g");
+    assert!(g.iter().all(|v| v.abs() <= 1e-12), "the trace's residual column");
+}
+
+#[test]
 fn the_midpoint_rule_keeps_the_rod_too() {
     let r = run("pendulum_cartesian.toml", Method::Midpoint, 1e-2, 5.0);
     assert_power_balance(&r, 1e-12);
