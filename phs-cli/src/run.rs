@@ -193,7 +193,9 @@ pub(crate) fn setup_error(model: &Model, from_file: bool, dt: f64, e: SolverErro
             let hint = did_you_mean(name, inputs.iter().map(String::as_str));
             CliError::Usage(format!("--ports: {e}{hint}"))
         }
-        SolverError::InvalidBlockRate { .. } => match model.locate_solver_error(&e, dt) {
+        SolverError::InvalidBlockRate { .. }
+        | SolverError::InconsistentStart { .. }
+        | SolverError::ConstraintsNeedMethod { .. } => match model.locate_solver_error(&e, dt) {
             Some(d) => CliError::Model(Box::new(d)),
             None => CliError::Usage(e.to_string()),
         },

@@ -287,7 +287,8 @@ pub enum PhsError {
     /// constraints saying the same thing): their multipliers are not determined.
     #[error(
         "'{element}': the Jacobian of constraint{plural} {constraints} is singular at the initial state ({detail}); \
-         the multiplier is not determined there: remove a redundant constraint or start elsewhere",
+         the multiplier is not determined there: remove a redundant constraint, write g rather than a power of it \
+         (g² has a zero gradient wherever g = 0), or start elsewhere",
         plural = if .constraints.contains(',') { "s" } else { "" }
     )]
     SingularConstraint {

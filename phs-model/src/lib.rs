@@ -539,12 +539,19 @@ impl Model {
         build::block_clock(self, sys, opts).map_err(Box::new)
     }
 
-    /// A located diagnostic for a solver error that names a block of this model (a bad block
-    /// rate), `None` for other errors.
+    /// A located diagnostic for a solver error that names a part of this model (a bad block
+    /// rate, a start that violates an element's constraint, an integrator of the file's that
+    /// does not solve constraints), `None` for other errors.
     pub fn locate_solver_error(&self, e: &phs_solvers::SolverError, dt: f64) -> Option<Diagnostic> {
         match e {
             phs_solvers::SolverError::InvalidBlockRate { block, rate, .. } => {
                 Some(build::block_rate_diag(self, block, *rate, dt, e))
+            }
+            // at the element whose constraint the start violates
+            phs_solvers::SolverError::InconsistentStart { source } => Some(build::locate(self, source)),
+            // at the integrator the file asks for (a method from the command line is no place in it)
+            phs_solvers::SolverError::ConstraintsNeedMethod { .. } => {
+                self.simulation_diag("integrator", &e.to_string())
             }
             _ => None,
         }

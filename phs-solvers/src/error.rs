@@ -79,7 +79,12 @@ pub enum SolverError {
     #[error(
         "the model has constraints ({constraints}, index {index}), which {method} does not solve: use discrete-gradient \
          or midpoint, which keep the constraints at every step and their multipliers' work at zero{adaptive}",
-        adaptive = if *.index > 1 { "; an adaptive method takes index-1 problems only" } else { "" }
+        adaptive = if *.index > 1 {
+            "; an adaptive (BDF) method takes index-1 problems only; a constraint between linear storages becomes an \
+             ODE that every method runs with [simulation] constraints = \"eliminate\""
+        } else {
+            ""
+        }
     )]
     ConstraintsNeedMethod {
         /// The method asked for.
