@@ -10,6 +10,7 @@
 
 mod arms;
 mod cartesian;
+mod constraints;
 mod models;
 mod numerics;
 mod pages;
@@ -32,6 +33,7 @@ type Res<T> = Result<T, Box<dyn Error>>;
 
 use arms::*;
 use cartesian::*;
+use constraints::*;
 use models::*;
 use numerics::*;
 use pages::module_doc_section;
@@ -151,6 +153,7 @@ pub fn generate(dir: &Path) -> Res<Claims> {
     fields(&fig)?;
     arms(&fig)?;
     cartesian(&fig, &gen_dir)?;
+    constraints(&fig, &gen_dir)?;
     Ok(c)
 }
 
