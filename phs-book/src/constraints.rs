@@ -76,8 +76,11 @@ pub(crate) fn constraints(fig: &Path, gen_dir: &Path) -> Res<()> {
             .skip_while(|l| !l.starts_with("constraints ("))
             .take_while(|l| !l.starts_with("note:") && !l.starts_with("H(x0)"))
             .collect();
-        let at: Vec<&str> =
-            check.lines().skip_while(|l| !l.starts_with("constraints at x0")).take_while(|l| !l.starts_with("J at")).collect();
+        let at: Vec<&str> = check
+            .lines()
+            .skip_while(|l| !l.starts_with("constraints at x0"))
+            .take_while(|l| !l.starts_with("J at"))
+            .collect();
         writeln!(text, "{first}\n…\n{}\n…\n{}", cons.join("\n"), at.join("\n"))?;
     }
     write(&gen_dir.join("check_constraints.txt"), &text)?;
@@ -171,7 +174,9 @@ fn four_particles(gen_dir: &Path) -> Res<()> {
     let reference: serde_json::Value = serde_json::from_str(&text)?;
     let samples = reference["samples"].as_array().ok_or("the reference has no samples")?;
     let (t, h) = (column(&r, "t")?, column(&r, "H")?);
-    let mut md = String::from("| t | H, phs (discrete gradient, 10 ms) | H, reference (RK4, 0.4 ms) | difference |\n|---|---|---|---|\n");
+    let mut md = String::from(
+        "| t | H, phs (discrete gradient, 10 ms) | H, reference (RK4, 0.4 ms) | difference |\n|---|---|---|---|\n",
+    );
     for s in samples.iter().step_by(2) {
         let ts = s["t"].as_f64().ok_or("a sample without t")?;
         let hs = s["H"].as_f64().ok_or("a sample without H")?;
@@ -208,7 +213,9 @@ fn capacitors(fig: &Path, gen_dir: &Path) -> Res<()> {
     })?;
     let t = column(&kept, "t")?;
     let exact: Vec<f64> = t.iter().map(|s| 1.0 - (-s / 3.0).exp()).collect();
-    let v = |r: &SimulationResult, c: &str, cap: f64| -> Res<Vec<f64>> { Ok(column(r, c)?.iter().map(|q| q / cap).collect()) };
+    let v = |r: &SimulationResult, c: &str, cap: f64| -> Res<Vec<f64>> {
+        Ok(column(r, c)?.iter().map(|q| q / cap).collect())
+    };
     let err = |r: &SimulationResult| -> Res<f64> {
         Ok(v(r, "C1.q", 1.0)?.iter().zip(&exact).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max))
     };

@@ -203,3 +203,25 @@ fn a_singular_constraint_and_a_method_that_cannot_solve_constraints_are_refused(
         assert!(msg.contains("'mass.rod', index 3") && msg.contains("discrete-gradient or midpoint"), "{msg}");
     }
 }
+
+/// Newton's cost a step, pinned (counts, not times): the dense matrix of differences is kept
+/// across steps while Newton converges fast with it, and each step starts from the last one's
+/// increment. Measured: pendulum 4.9 iterations, 16.9 evaluations, 0.98 factorizations a step;
+/// four particles 6.7, 19.2, 0.44 (26 unknowns: a refresh costs 26 evaluations); the
+/// capacitors 2.0, 3.0, 0.01.
+#[test]
+fn a_constrained_step_takes_a_few_newton_iterations() {
+    for (file, most) in
+        [("pendulum_cartesian.toml", 20.0), ("four_particles.toml", 25.0), ("parallel_capacitors.toml", 4.0)]
+    {
+        let r = run(file, Method::DiscreteGradient, 1e-2, 2.0);
+        let s = r.stats;
+        let per_step = |k: usize| k as f64 / s.steps as f64;
+        let (iters, evals) = (per_step(s.newton_iterations), per_step(s.evaluations));
+        eprintln!(
+            "{file}: {iters:.2} iterations, {evals:.1} evaluations, {:.2} factorizations a step",
+            per_step(s.factorizations)
+        );
+        assert!(iters <= 8.0 && evals <= most, "{file}: {iters} iterations, {evals} evaluations a step");
+    }
+}

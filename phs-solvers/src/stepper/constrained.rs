@@ -49,6 +49,10 @@ pub(crate) struct ConstrainedScratch {
     /// The constraints the step solves for (indices of [`Phs::constraints`]: not those solved
     /// out of the equations), in the order of `lambda`.
     pub active: Vec<usize>,
+    /// The last accepted step's increment `x' − x`: the next step starts from it.
+    last_increment: Vec<f64>,
+    /// `lu` holds a factored matrix (of an earlier step, or this one's).
+    factored: bool,
 }
 
 impl ConstrainedScratch {
@@ -80,6 +84,8 @@ impl ConstrainedScratch {
             lambda: v(m),
             residual: v(m),
             active,
+            last_increment: v(n),
+            factored: false,
         }
     }
 }
@@ -97,24 +103,28 @@ impl Stepper {
         let mut u = std::mem::take(&mut self.con.u);
         let mut trial = std::mem::take(&mut self.con.trial);
         let mut dir = std::mem::take(&mut self.con.dir);
-        u[..n].copy_from_slice(x);
+        // the start: the last step's increment again (zero at the first), its multipliers
+        for i in 0..n {
+            u[i] = x[i] + self.con.last_increment[i];
+        }
         u[n..].copy_from_slice(&self.con.lambda);
         let result = (|| {
             let mut norm = self.constrained_residual(at, h_x, &u, out)?;
             // the balance error of a step is about its last residual times the multipliers'
-            // and the increment's scale: go on to a hundredth of the tolerance
+            // and the increment's scale: go on to the round-off floor
             let tol = (4.0 * f64::EPSILON).max(1e-6 * self.tol);
             let mut iterations = 0;
+            // the matrix of an earlier step is kept while Newton converges fast with it;
+            // refreshed (by differences) when it does not, or there is none yet
             let mut fresh = false;
             let mut prev = f64::INFINITY;
             while norm > tol {
                 if iterations >= self.max_iter || !norm.is_finite() {
                     return Err(StepFailure::Newton { residual: norm, iterations });
                 }
-                if !fresh || norm > 0.25 * prev {
+                if !self.con.factored || norm > 0.25 * prev {
+                    // (the differences leave `r` at `u`; the trial below evaluates again)
                     self.constrained_matrix(at, h_x, &mut u, out)?;
-                    // the differences moved the workspace: evaluate the iterate again
-                    norm = self.constrained_residual(at, h_x, &u, out)?;
                     fresh = true;
                 }
                 dir.copy_from_slice(&self.con.r);
@@ -132,8 +142,10 @@ impl Stepper {
                 };
                 std::mem::swap(&mut u, &mut trial);
                 iterations += 1;
-                if norm_t > 0.5 * norm && norm_t <= super::driver::ROUND_OFF_MARGIN * self.tol {
-                    // a Newton step that no longer halves the residual is at its round-off floor
+                // a step that no longer halves the residual is at the round-off floor: below
+                // 64ε whatever the matrix, below the tolerance's margin with a fresh one
+                let floor = if fresh { super::driver::ROUND_OFF_MARGIN * self.tol } else { 64.0 * f64::EPSILON };
+                if norm_t > 0.5 * norm && norm_t <= floor {
                     norm = norm_t.min(norm);
                     break;
                 }
@@ -143,6 +155,9 @@ impl Stepper {
             Ok((iterations, norm))
         })();
         if result.is_ok() {
+            for i in 0..n {
+                self.con.last_increment[i] = out[i] - x[i];
+            }
             self.con.lambda.copy_from_slice(&u[n..n + m]);
             self.con.residual.copy_from_slice(&self.con.r[n..n + m]);
         }
@@ -271,7 +286,8 @@ impl Stepper {
             }
         }
         std::mem::swap(&mut self.con.r, &mut self.con.r_fd);
-        if !self.con.lu.factor() {
+        self.con.factored = self.con.lu.factor();
+        if !self.con.factored {
             return Err(StepFailure::Singular);
         }
         self.stats.factorizations += 1;
