@@ -63,6 +63,7 @@ fn period(t: &[f64], x: &[f64], px: &[f64]) -> Res<f64> {
 /// `generated/constraints_capacitors.md`, `generated/check_constraints.txt`.
 pub(crate) fn constraints(fig: &Path, gen_dir: &Path) -> Res<()> {
     pendulum(fig, gen_dir)?;
+    two_ways(gen_dir)?;
     four_particles(gen_dir)?;
     capacitors(fig, gen_dir)?;
     // what `phs check` says about each kind
@@ -166,6 +167,34 @@ fn pendulum(fig: &Path, gen_dir: &Path) -> Res<()> {
         ],
     )?;
     Ok(())
+}
+
+/// The double pendulum in Cartesian coordinates with two rods against the field of angles.
+fn two_ways(gen_dir: &Path) -> Res<()> {
+    let cart = run_example("examples/models/double_pendulum_cartesian.toml", ConstraintMode::Keep, |_, _| {})?;
+    let field = run_example("examples/models/double_pendulum.toml", ConstraintMode::Keep, |_, _| {})?;
+    let (x1, y1) = (column(&cart, "masses.x1")?, column(&cart, "masses.y1")?);
+    let (x2, y2) = (column(&cart, "masses.x2")?, column(&cart, "masses.y2")?);
+    let (t1, t2) = (column(&field, "arm.theta1")?, column(&field, "arm.theta2")?);
+    let (mut d1, mut d2) = (0.0f64, 0.0f64);
+    for k in 0..t1.len() {
+        d1 = d1.max((x1[k].atan2(-y1[k]) - t1[k]).abs());
+        d2 = d2.max(((x2[k] - x1[k]).atan2(-(y2[k] - y1[k])) - t2[k]).abs());
+    }
+    let rods = ["masses.rod1.g", "masses.rod2.g"]
+        .iter()
+        .map(|c| column(&cart, c).map(|v| v.iter().map(|g| g.abs()).fold(0.0, f64::max)))
+        .collect::<Res<Vec<f64>>>()?;
+    let md = format!(
+        "Over the 2 s at 1 ms the angles of the Cartesian model differ from the field's by at most {d1:.1e} rad (θ₁) \
+         and {d2:.1e} rad (θ₂), the rods hold to {:.1e} and {:.1e} m², and each model's largest step residual is \
+         {:.1e} J and {:.1e} J.\n",
+        rods[0],
+        rods[1],
+        column(&cart, "residual")?.iter().map(|v| v.abs()).fold(0.0, f64::max),
+        column(&field, "residual")?.iter().map(|v| v.abs()).fold(0.0, f64::max),
+    );
+    write(&gen_dir.join("constraints_two_ways.md"), &md)
 }
 
 fn four_particles(gen_dir: &Path) -> Res<()> {

@@ -102,6 +102,32 @@ fn the_cartesian_pendulum_keeps_its_energy_over_a_hundred_periods() {
     assert!(rod_residual(&col(&r, "mass.x"), &col(&r, "mass.y")) <= 1e-12);
 }
 
+/// The double pendulum two ways (issue 26 §5): in Cartesian coordinates with two rods as
+/// constraints, and as the field of angles and momenta. Both are second order in different
+/// coordinates: their angles differ by the step's error (measured: at most 1.0e-4 and 2.0e-4 rad
+/// over the 2 s at 1 ms; at 2 s, 3.9e-5 and 1.2e-4 rad at 1 ms, 3.9e-7 and 1.2e-6 at 0.1 ms), and
+/// both balance to round-off.
+#[test]
+fn the_double_pendulum_in_cartesian_coordinates_follows_the_field_of_angles() {
+    let cart = run("double_pendulum_cartesian.toml", Method::DiscreteGradient, 1e-3, 2.0);
+    let field = run("double_pendulum.toml", Method::DiscreteGradient, 1e-3, 2.0);
+    assert_power_balance(&cart, 1e-12);
+    assert_power_balance(&field, 1e-12);
+    let (x1, y1, x2, y2) =
+        (col(&cart, "masses.x1"), col(&cart, "masses.y1"), col(&cart, "masses.x2"), col(&cart, "masses.y2"));
+    let (t1, t2) = (col(&field, "arm.theta1"), col(&field, "arm.theta2"));
+    let mut worst = 0.0f64;
+    for k in 0..t1.len() {
+        let a1 = x1[k].atan2(-y1[k]);
+        let a2 = (x2[k] - x1[k]).atan2(-(y2[k] - y1[k]));
+        worst = worst.max((a1 - t1[k]).abs()).max((a2 - t2[k]).abs());
+    }
+    assert!(worst < 3e-4, "the angles differ by {worst:e} rad");
+    for c in ["masses.rod1.g", "masses.rod2.g"] {
+        assert!(col(&cart, c).iter().all(|g| g.abs() <= 1e-12), "{c}");
+    }
+}
+
 /// The reference's samples: `(t, H, positions)`.
 fn reference() -> Vec<(f64, f64, Vec<f64>)> {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/reference/four_particles.json");
