@@ -22,42 +22,6 @@ fn run_example(
     simulate(&sys, &x0, opts).map_err(|f| format!("{file}: {}", f.error).into())
 }
 
-/// `K(m)` by the arithmetic–geometric mean.
-fn elliptic_k(m: f64) -> f64 {
-    let (mut a, mut b) = (1.0f64, (1.0 - m).sqrt());
-    for _ in 0..40 {
-        (a, b) = (0.5 * (a + b), (a * b).sqrt());
-    }
-    std::f64::consts::PI / (2.0 * a)
-}
-
-/// The period from the times `x` falls through zero, each on the cubic Hermite interpolant of
-/// the nodes (`ẋ = p_x/m`, m = 1 kg), whose error O(dt⁴) is far below the method's.
-fn period(t: &[f64], x: &[f64], px: &[f64]) -> Res<f64> {
-    let mut crossings = Vec::new();
-    for i in 0..t.len() - 1 {
-        if x[i] > 0.0 && x[i + 1] <= 0.0 {
-            let h = t[i + 1] - t[i];
-            let p = |s: f64| {
-                (2.0 * s.powi(3) - 3.0 * s * s + 1.0) * x[i]
-                    + (s.powi(3) - 2.0 * s * s + s) * h * px[i]
-                    + (-2.0 * s.powi(3) + 3.0 * s * s) * x[i + 1]
-                    + (s.powi(3) - s * s) * h * px[i + 1]
-            };
-            let (mut a, mut b) = (0.0, 1.0);
-            for _ in 0..60 {
-                let c = 0.5 * (a + b);
-                if p(a) * p(c) <= 0.0 { b = c } else { a = c }
-            }
-            crossings.push(t[i] + a * h);
-        }
-    }
-    match (crossings.first(), crossings.last()) {
-        (Some(a), Some(b)) if crossings.len() >= 2 => Ok((b - a) / (crossings.len() - 1) as f64),
-        _ => Err("the pendulum crossed the vertical fewer than twice".into()),
-    }
-}
-
 /// `generated/constraints_pendulum.md`, `figures/constraints_pendulum.svg`,
 /// `generated/constraints_four_particles.md`, `figures/constraints_capacitors.svg`,
 /// `generated/constraints_capacitors.md`, `generated/check_constraints.txt`.
@@ -98,7 +62,7 @@ pub(crate) fn constraints(fig: &Path, gen_dir: &Path) -> Res<()> {
 }
 
 fn pendulum(fig: &Path, gen_dir: &Path) -> Res<()> {
-    let exact = 4.0 * (1.0f64 / 9.81).sqrt() * elliptic_k(0.5);
+    let exact = reference::pendulum_period(1.0, 9.81, std::f64::consts::FRAC_PI_2);
     let mut md = String::from(
         "| step | period | its error | largest \\|x² + y² − L²\\| | largest \\|H − H(0)\\|/H(0) | largest tension | Newton iterations a step |\n|---|---|---|---|---|---|---|\n",
     );
@@ -106,7 +70,7 @@ fn pendulum(fig: &Path, gen_dir: &Path) -> Res<()> {
     for dt in [1e-2, 1e-3] {
         let r = run_example("examples/models/pendulum_cartesian.toml", ConstraintMode::Keep, |o, _| o.dt = dt)?;
         let (t, x, y, px) = (column(&r, "t")?, column(&r, "mass.x")?, column(&r, "mass.y")?, column(&r, "mass.px")?);
-        let p = period(&t, &x, &px)?;
+        let p = reference::crossing_period(&t, &x, &px).ok_or("the pendulum crossed the vertical fewer than twice")?;
         let rod = x.iter().zip(&y).map(|(a, b)| (a * a + b * b - 1.0).abs()).fold(0.0, f64::max);
         let h = column(&r, "H")?;
         let drift = h.iter().map(|v| (v - h[0]).abs()).fold(0.0, f64::max) / h[0];

@@ -131,7 +131,9 @@ pub enum PhsError {
     #[error(
         "causal conflict at '{at}': '{first}' and '{second}' both impose the {variable}. \
          Hint: two effort sources on one 0-junction (or two flow sources on one 1-junction) \
-         contradict each other; put a resistance or storage between them"
+         contradict each other, and so do two ports of fields or of PHS written directly whose \
+         storages a junction joins rigidly (only a one-port storage in derivative causality becomes \
+         a constraint); put a resistance or storage between them, or merge the two fields"
     )]
     CausalConflict {
         /// The junction or two-port where the two meet.

@@ -29,10 +29,24 @@ pub(crate) fn check_start_of(sys: &Phs, method: &str, solves: bool, t0: f64, x0:
     let solved: Vec<usize> = (0..cons.len()).filter(|&c| cons[c].is_solved_by_step()).collect();
     if !solved.is_empty() && !solves {
         let names: Vec<String> = solved.iter().map(|&c| format!("'{}'", cons[c].name)).collect();
+        let index = solved.iter().map(|&c| status[c].index).max().unwrap_or(1);
+        // constraints between storages may be solved out; an adaptive BDF would need index 1
+        let between_storages = solved.iter().all(|&c| matches!(cons[c].kind, ConstraintKind::Multiplier { .. }));
+        let mut hint = String::new();
+        if between_storages {
+            hint.push_str(
+                "; or let the compiler solve them out where they are between linear storages ([simulation] \
+                 constraints = \"eliminate\"), an ODE every method runs",
+            );
+        }
+        if method.contains("adaptive") && index > 1 {
+            hint.push_str("; an adaptive BDF takes index-1 problems only");
+        }
         return Err(SolverError::ConstraintsNeedMethod {
             method: method.to_owned(),
             constraints: names.join(", "),
-            index: solved.iter().map(|&c| status[c].index).max().unwrap_or(1),
+            index,
+            hint,
         });
     }
     for (c, s) in cons.iter().zip(&status) {
@@ -61,14 +75,16 @@ pub(crate) fn check_start_of(sys: &Phs, method: &str, solves: bool, t0: f64, x0:
         if s.residual > TOLERANCE || !s.value.is_finite() {
             let hint = match c.kind {
                 ConstraintKind::Multiplier { .. } => " (or set [simulation] start = \"project\")",
-                ConstraintKind::Holonomic { .. } => "",
+                ConstraintKind::Holonomic { .. } => {
+                    " (start = \"project\" moves only constraints between storages: where a constrained state starts is the model's to say)"
+                }
             };
             return Err(inconsistent(format!("its residual is {:.3e} at {}", s.value, values()), hint));
         }
         if s.drift > TOLERANCE {
             return Err(inconsistent(
                 format!(
-                    "the state moves off it: its rate ∇g·ẋ = {:.3e} at {} (a velocity along the constraint's gradient)",
+                    "the state moves off it: its rate ∇g·ẋ = {:.3e} at {} (the state moves along the constraint's gradient)",
                     s.drift_value,
                     values()
                 ),
@@ -193,4 +209,26 @@ pub(crate) fn project_start(sys: &Phs, t0: f64, x0: &[f64]) -> Result<Option<Pro
         .map(|c| c.name.to_string())
         .collect();
     Ok(Some(Projection { state: x, loss, names }))
+}
+
+/// The state a run of `sys` from `x0` starts from: `x0` projected onto the constraints between
+/// storages if `opts.start` asks for it, then checked against every constraint and against the
+/// method (what [`Simulation`](crate::Simulation) does before its first step, and `phs check`
+/// before it says ok). The projection, if one was made, comes with it.
+pub fn start_state(sys: &Phs, x0: &[f64], opts: &crate::SimulationOptions) -> Result<Vec<f64>, SolverError> {
+    Ok(start_of(sys, x0, opts)?.0)
+}
+
+pub(crate) fn start_of(
+    sys: &Phs,
+    x0: &[f64],
+    opts: &crate::SimulationOptions,
+) -> Result<(Vec<f64>, Option<Projection>), SolverError> {
+    let projection = match opts.start {
+        crate::StartMode::Project => project_start(sys, opts.t_start, x0)?,
+        crate::StartMode::Refuse => None,
+    };
+    let start = projection.as_ref().map_or_else(|| x0.to_vec(), |p| p.state.clone());
+    check_start(sys, opts.method, opts.t_start, &start)?;
+    Ok((start, projection))
 }

@@ -78,13 +78,7 @@ pub enum SolverError {
     /// solve them.
     #[error(
         "the model has constraints ({constraints}, index {index}), which {method} does not solve: use discrete-gradient \
-         or midpoint, which keep the constraints at every step and their multipliers' work at zero{adaptive}",
-        adaptive = if *.index > 1 {
-            "; an adaptive (BDF) method takes index-1 problems only; a constraint between linear storages becomes an \
-             ODE that every method runs with [simulation] constraints = \"eliminate\""
-        } else {
-            ""
-        }
+         or midpoint, which keep the constraints at every step and their multipliers' work at zero{hint}"
     )]
     ConstraintsNeedMethod {
         /// The method asked for.
@@ -93,6 +87,8 @@ pub enum SolverError {
         constraints: String,
         /// The highest index among them.
         index: u8,
+        /// What else may be done (solve them out), or empty.
+        hint: String,
     },
     /// A signal block's own sampling rate does not fit the run.
     #[error("block '{block}': rate = {rate:?} Hz: {reason}")]

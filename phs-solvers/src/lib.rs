@@ -65,6 +65,7 @@ mod trace;
 #[cfg(feature = "adaptive")]
 pub use adaptive::{AdaptiveMethod, AdaptiveOptions, AdaptiveResult, simulate_adaptive};
 pub use clock::BlockClock;
+pub use consistency::start_state;
 pub use error::SolverError;
 pub use gradient::QUOTIENT_THRESHOLD;
 pub use ledger::{

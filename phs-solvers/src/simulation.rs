@@ -63,7 +63,7 @@ use phs_core::{Gradient, Phs};
 use crate::clock::BlockClock;
 use crate::error::SolverError;
 use crate::ledger::{Booking, Ledger, PortSetEntry};
-use crate::options::{Schedule, SimulationOptions, StartMode, TRACE_RESERVE_BYTES, invalid};
+use crate::options::{Schedule, SimulationOptions, TRACE_RESERVE_BYTES, invalid};
 use crate::output::{Columns, Sink};
 use crate::result::{SimulationFailure, SimulationResult};
 use crate::stepper::{Statistics, StepAt, StepFailure, Stepper, Stored};
@@ -207,17 +207,11 @@ impl<'a, S: Sink> Simulation<'a, S> {
             Err(e) => return Err((e, sink)),
         };
         // the start: projected onto the constraints between storages if asked, then checked
-        let projection = match opts.start {
-            StartMode::Project => match crate::consistency::project_start(sys, opts.t_start, x0) {
-                Ok(p) => p,
-                Err(e) => return Err((e, sink)),
-            },
-            StartMode::Refuse => None,
+        let (start, projection) = match crate::consistency::start_of(sys, x0, &opts) {
+            Ok(s) => s,
+            Err(e) => return Err((e, sink)),
         };
-        let start = projection.as_ref().map_or(x0, |p| &p.state[..]);
-        if let Err(e) = crate::consistency::check_start(sys, opts.method, opts.t_start, start) {
-            return Err((e, sink));
-        }
+        let start = &start[..];
         let all = trace_columns(sys);
         let select = match resolve(&all, columns) {
             Ok(s) => s,

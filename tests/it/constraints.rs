@@ -10,42 +10,9 @@ use std::path::PathBuf;
 use phs::model::Model;
 use phs::solvers::{Method, SimulationOptions, SolverError, assert_power_balance, simulate};
 
+use phs_testkit::reference::{crossing_period, pendulum_period};
+
 use crate::support::{col, run};
-
-/// The complete elliptic integral of the first kind, `K(m)`, by the arithmetic–geometric mean.
-fn elliptic_k(m: f64) -> f64 {
-    let (mut a, mut b) = (1.0f64, (1.0 - m).sqrt());
-    for _ in 0..40 {
-        (a, b) = (0.5 * (a + b), (a * b).sqrt());
-    }
-    std::f64::consts::PI / (2.0 * a)
-}
-
-/// The pendulum's period from its trace: the mean spacing of the times where `x` falls through
-/// zero, each found on the cubic Hermite interpolant of the nodes (`ẋ = p_x / m`, m = 1 kg),
-/// whose error, O(dt⁴), is far below the method's.
-fn period(t: &[f64], x: &[f64], px: &[f64]) -> f64 {
-    let mut crossings = Vec::new();
-    for i in 0..t.len() - 1 {
-        if x[i] > 0.0 && x[i + 1] <= 0.0 {
-            let h = t[i + 1] - t[i];
-            let p = |s: f64| {
-                (2.0 * s.powi(3) - 3.0 * s * s + 1.0) * x[i]
-                    + (s.powi(3) - 2.0 * s * s + s) * h * px[i]
-                    + (-2.0 * s.powi(3) + 3.0 * s * s) * x[i + 1]
-                    + (s.powi(3) - s * s) * h * px[i + 1]
-            };
-            let (mut a, mut b) = (0.0, 1.0);
-            for _ in 0..60 {
-                let c = 0.5 * (a + b);
-                if p(a) * p(c) <= 0.0 { b = c } else { a = c }
-            }
-            crossings.push(t[i] + a * h);
-        }
-    }
-    assert!(crossings.len() >= 2, "fewer than two crossings");
-    (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64
-}
 
 /// The largest `|x² + y² − L²|` over the nodes.
 fn rod_residual(x: &[f64], y: &[f64]) -> f64 {
@@ -54,14 +21,14 @@ fn rod_residual(x: &[f64], y: &[f64]) -> f64 {
 
 #[test]
 fn the_cartesian_pendulum_has_the_exact_period_to_second_order_and_keeps_its_rod() {
-    let exact = 4.0 * (1.0f64 / 9.81).sqrt() * elliptic_k(0.5);
+    let exact = pendulum_period(1.0, 9.81, std::f64::consts::FRAC_PI_2);
     let mut errors = Vec::new();
     for dt in [1e-2, 1e-3] {
         let r = run("pendulum_cartesian.toml", Method::DiscreteGradient, dt, 5.0);
         assert_power_balance(&r, 1e-12);
         let (x, y, px) = (col(&r, "mass.x"), col(&r, "mass.y"), col(&r, "mass.px"));
         assert!(rod_residual(&x, &y) <= 1e-12, "dt = {dt}: |x|² − L² reached {:e}", rod_residual(&x, &y));
-        let err = (period(&col(&r, "t"), &x, &px) - exact) / exact;
+        let err = (crossing_period(&col(&r, "t"), &x, &px).unwrap() - exact) / exact;
         errors.push(err);
     }
     // measured: 1.121e-4 at 10 ms, 1.121e-6 at 1 ms
@@ -93,7 +60,7 @@ fn the_midpoint_rule_keeps_the_rod_too() {
 #[test]
 #[ignore = "long: run in release"]
 fn the_cartesian_pendulum_keeps_its_energy_over_a_hundred_periods() {
-    let exact = 4.0 * (1.0f64 / 9.81).sqrt() * elliptic_k(0.5);
+    let exact = pendulum_period(1.0, 9.81, std::f64::consts::FRAC_PI_2);
     let r = run("pendulum_cartesian.toml", Method::DiscreteGradient, 1e-2, 100.0 * exact);
     assert_power_balance(&r, 1e-12);
     let h = col(&r, "H");

@@ -110,3 +110,26 @@ fn rigidly_joined_masses_move_as_the_hand_merged_mass() {
         assert!(r.ledger.storage.iter().any(|s| s.element == "m2" && s.last > 0.0));
     }
 }
+
+/// A measurement of what a multiplier carries (a probe of the current into `C2`) reads the
+/// multiplier's value when it is solved out, as when it is kept.
+#[test]
+fn a_probe_of_a_solved_out_multiplier_reads_its_value() {
+    let src = std::fs::read_to_string(example("examples/models/parallel_capacitors.toml")).unwrap();
+    let probe = |extra: &str| {
+        let text = src.replace("probes = [\"node.effort\"]", &format!("probes = [\"C2.flow\"]\n{extra}"));
+        let m = Model::from_toml(&text, "caps.toml").unwrap();
+        let sys = m.compile().unwrap();
+        let r = simulate(&sys, &sys.initial_state(), m.simulation_options().unwrap()).unwrap();
+        (col(&r, "C2.flow"), col(&r, "C2.q"), col(&r, "t"))
+    };
+    let (kept, _, _) = probe("");
+    let (solved, q2, t) = probe("constraints = \"eliminate\"");
+    for k in 1..kept.len() {
+        assert!((kept[k] - solved[k]).abs() <= 1e-10, "t = {}: {} kept, {} solved out", t[k], kept[k], solved[k]);
+    }
+    // and it is the current into C2: its charge's rate, (2/3) e^(−t/3) A at the step's midpoint
+    let k = 100;
+    let rate = (q2[k] - q2[k - 1]) / (t[k] - t[k - 1]);
+    assert!((solved[k] - rate).abs() < 1e-3 * rate.abs(), "{} against {rate}", solved[k]);
+}

@@ -262,7 +262,7 @@ fn block_definitions_are_evaluated_in_the_order_written() {
     // F uses P, written after it: a located error naming both
     let bad = TANK_LAW.replace("P_c = \"F_c*v\"", "P_c = \"F_c*v + late\", late = \"1\"");
     let d = Model::from_toml(&bad, "tank_law.toml").unwrap().graph().unwrap_err();
-    assert!(d.message.starts_with("in the expression of 'P_c': 'late' is defined later"), "{d}");
+    assert!(d.message.starts_with("in output 'P_c' of 'law': 'late' is defined later"), "{d}");
     assert_eq!(d.source_line, bad.lines().find(|l| l.starts_with("outputs")).unwrap());
     let col = bad.lines().find(|l| l.starts_with("outputs")).unwrap().find("late\"").unwrap();
     assert_eq!(d.column, bad.lines().find(|l| l.starts_with("outputs")).unwrap()[..col].chars().count() + 1);

@@ -16,7 +16,10 @@ pub(crate) fn check(path: &Path, a: &SimArgs, out: &mut dyn Write) -> Result<(),
     writeln!(out, "model '{name}': {} states, {} inputs, {} signals", sys.n_states(), sys.n_inputs(), sys.n_signals())
         .map_err(io)?;
     write!(out, "{}", sys.describe()).map_err(io)?;
-    let x0 = sys.initial_state();
+    // the start a run would take, refused here as a run would refuse it (an inconsistent start,
+    // a method that solves no constraints)
+    let x0 = phs_solvers::start_state(&sys, &sys.initial_state(), &opts)
+        .map_err(|e| crate::run::setup_error(&model, true, opts.dt, e))?;
     let h0 = sys.hamiltonian(&x0);
     // `0e0` reads as a typo: zero is 0
     if h0 == 0.0 {
@@ -142,16 +145,15 @@ fn constraints(sys: &phs_core::Phs, x0: &[f64], out: &mut dyn Write) -> Result<(
     }
     let status =
         sys.constraint_status(0.0, x0, &sys.initial_block_state()).map_err(|e| CliError::Failed(e.to_string()))?;
-    writeln!(
-        out,
-        "constraints at x0 (a port-Hamiltonian DAE: discrete-gradient and midpoint solve them at every step):"
-    )
-    .map_err(io)?;
+    let header = if sys.constraints().iter().any(|c| c.is_solved_by_step()) {
+        "a port-Hamiltonian DAE: discrete-gradient and midpoint solve them at every step"
+    } else {
+        "solved out of the equations: an ODE whose flow keeps them, for every method"
+    };
+    writeln!(out, "constraints at x0 ({header}):").map_err(io)?;
     for (c, s) in sys.constraints().iter().zip(&status) {
         let what = match &c.kind {
-            ConstraintKind::Holonomic { .. } => {
-                format!("holonomic, on the states of '{}': {}", c.element, c.equation)
-            }
+            ConstraintKind::Holonomic { .. } => format!("on the states of '{}': {}", c.element, c.equation),
             ConstraintKind::Multiplier { input, storage, forced_by, eliminated } => {
                 let multiplier = sys.inputs().get(*input).map_or("?", |i| i.name.as_str());
                 let how = if *eliminated {
@@ -163,7 +165,7 @@ fn constraints(sys: &phs_core::Phs, x0: &[f64], out: &mut dyn Write) -> Result<(
             }
         };
         // `0e0` reads as a typo: zero is 0
-        let num = |v: f64| if v == 0.0 { "0".to_owned() } else { format!("{v:e}") };
+        let num = |v: f64| if v == 0.0 { "0".to_owned() } else { format!("{v:.3e}") };
         let drift = if s.index == 3 { format!(", its rate ∇g·ẋ {}", num(s.drift_value)) } else { String::new() };
         writeln!(out, "  {:<24} {what}; index {}; residual {}{drift}", c.name, s.index, num(s.value)).map_err(io)?;
     }

@@ -97,18 +97,25 @@ pub(super) fn assemble(
             _ => {}
         }
     }
-    let mut eliminated = Vec::new();
-    for &idx in eliminate {
-        let j = l.input(idx);
-        if super::eliminate::eliminate(&mut p.rows, &p.energy, n, nr, j) {
-            eliminated.push(j);
+    let js: Vec<usize> = eliminate.iter().map(|&idx| l.input(idx)).collect();
+    let solved = super::eliminate::eliminate_all(&mut p.rows, &p.energy, n, nr, &js);
+    let eliminated: Vec<usize> = solved.iter().map(|(j, _)| *j).collect();
+    let signals = signal_tables(cx, &mut p.members);
+    let (blocks, mut meas_rows, block_state_len) = block_slots(cx, &mut eq, &p, &signals)?;
+    for (j, value) in &solved {
+        for row in &mut meas_rows {
+            super::eliminate::substitute(row, *j, value);
         }
     }
-    let signals = signal_tables(cx, &mut p.members);
-    let (blocks, meas_rows, block_state_len) = block_slots(cx, &mut eq, &p, &signals)?;
     let meas = SparseProgram::from_rows(meas_rows.len(), |i| &meas_rows[i].terms, col_of(n, nr));
     let block_order = order_blocks(&blocks, &meas, &p.inputs, &signals.owner, n, nr)?;
-    let probes = power_probes(cx, &mut eq, &mut p.members)?;
+    let mut probes = power_probes(cx, &mut eq, &mut p.members)?;
+    // what measures a multiplier solved out reads its value instead
+    for (j, value) in &solved {
+        for row in &mut probes.rows {
+            super::eliminate::substitute(row, *j, value);
+        }
+    }
     let probe = SparseProgram::from_rows(probes.rows.len(), |i| &probes.rows[i].terms, col_of(n, nr));
     let s = SparseProgram::from_rows(p.rows.len(), |i| p.rows.row(i), col_of(n, nr));
     let r_direct = SparseProgram::from_rows(p.rd_rows.len(), |i| p.rd_rows.row(i), col_of(n, nr));

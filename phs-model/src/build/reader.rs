@@ -284,8 +284,9 @@ impl<'a> Reader<'a> {
                 None => expr_diag(model, &f.span(&x.key), &x.text, &x.error),
                 Some(d) => {
                     let mut diag = expr_diag(model, &d.span, &x.text, &x.error);
-                    diag.message =
-                        diag.message.replacen("in expression", &format!("in the expression of '{}'", d.name), 1);
+                    // `in output 'F' of 'law'`, `in constraint 'rod' of 'frame'`
+                    let what = format!("in {} '{}' of '{}'", x.key.trim_end_matches('s'), d.name, el.name);
+                    diag.message = diag.message.replacen("in expression", &what, 1);
                     diag
                 }
             },

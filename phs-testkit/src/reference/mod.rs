@@ -35,8 +35,10 @@ mod driven;
 mod linear_oscillator;
 mod networks;
 mod nonlinear_oscillators;
+mod pendulum_period;
 
 pub use driven::{DcMotor, dc_motor, mass_spring_damper, modulated_lever, series_rlc};
 pub use linear_oscillator::{ORDER_TEST_STEPS, damped_oscillator, lossless_oscillator, mass_spring_damper_solution};
 pub use networks::{chain, chain_file, hardening_chain, star, star_file};
 pub use nonlinear_oscillators::{hardening_oscillator, pendulum};
+pub use pendulum_period::{crossing_period, elliptic_k, pendulum_period};
