@@ -388,7 +388,9 @@ pub(crate) fn audit(l: &Ledger, rel_tol: f64, ports: Ports) -> Audit {
     };
     if let Some(counted) = counted {
         for i in &l.inputs {
-            if counted.contains(&i.name) || i.max_cumulative <= own_tolerance(rel_tol, i.moved, scale) {
+            // a multiplier supplies nothing by construction: what it shows is the balance's round-off
+            let allowed = if i.constraint { tol } else { own_tolerance(rel_tol, i.moved, scale) };
+            if counted.contains(&i.name) || i.max_cumulative <= allowed {
                 continue;
             }
             findings.push(if i.internal && Some(ports) == l.external_set.map(Ports::Watched) {

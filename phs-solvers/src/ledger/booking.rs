@@ -98,6 +98,7 @@ impl Booking {
             max_cumulative: p.loss,
             moved: p.loss.abs(),
             internal: false,
+            constraint: false,
         });
     }
 
@@ -287,10 +288,12 @@ fn initial_ledger(sys: &Phs, opts: &SimulationOptions, block_h: &[f64], h0: f64)
         max_cumulative: 0.0,
         moved: 0.0,
         internal: false,
+        constraint: false,
     };
     let mut inputs: Vec<FlowEntry> = sys.inputs().iter().map(|i| flow(i.name.to_string())).collect();
-    for (e, internal) in inputs.iter_mut().zip(sys.inputs_driven_by_state()) {
+    for ((e, internal), i) in inputs.iter_mut().zip(sys.inputs_driven_by_state()).zip(sys.inputs()) {
         e.internal = internal;
+        e.constraint = matches!(i.drive, phs_core::InputDrive::Multiplier);
     }
     // with an input driven by the model's own state, passivity is watched with respect to the
     // others, the ports (the first port set)

@@ -75,6 +75,11 @@ pub struct FlowEntry {
     /// so an element inside the model, not a port ([`Phs::inputs_driven_by_state`](phs_core::Phs::inputs_driven_by_state)).
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub internal: bool,
+    /// For an input: a constraint's multiplier (a storage in derivative causality), whose supply
+    /// is zero by construction, so what it shows is the round-off of the whole balance: judged
+    /// against the run's energy scale, not against the energy it moved.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub constraint: bool,
 }
 
 /// The running values of many [`FlowEntry`]s during a run, one dense vector per field: a
