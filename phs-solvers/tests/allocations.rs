@@ -19,6 +19,7 @@ use phs_testkit::reference;
 /// A mass-spring whose force comes through a low-pass, an integrator, a rate limiter, a latch
 /// and a sample-and-hold, at 100 Hz, 1 kHz, continuous and the run's default.
 const BLOCKS: &str = include_str!("fixtures/allocations_blocks.toml");
+const PENDULUM: &str = include_str!("fixtures/allocations_pendulum_cartesian.toml");
 
 struct Counting;
 
@@ -94,6 +95,30 @@ fn steps_do_not_allocate() {
             assert_eq!(sim.clock().rate_groups().len(), if mode == SignalMode::Continuous { 2 } else { 3 });
             let n = allocations_during(300, &mut sim);
             assert_eq!(n, 0, "stateful blocks, {method} ({mode:?}): {n} allocations in 300 steps");
+        }
+    }
+    // constraints: a holonomic one (the Cartesian pendulum, from a model file) and a multiplier
+    // (two masses rigidly joined, on a spring), each stepped with states and multipliers together
+    let pendulum = phs_model::Model::from_toml(PENDULUM, "pendulum.toml").unwrap().compile().unwrap();
+    let mut g = phs_core::BondGraph::new();
+    {
+        use phs_elements::{Mass, Spring};
+        let v = g.add_one("v").unwrap();
+        let m1 = g.add("m1", Mass::new(1.0).with_initial(0.5)).unwrap();
+        let m2 = g.add("m2", Mass::new(2.0).with_initial(1.0)).unwrap();
+        let k = g.add("k", Spring::new(40.0)).unwrap();
+        for e in [m1, m2, k] {
+            g.bond(v, e).unwrap();
+        }
+    }
+    let rigid = compile(&g).unwrap();
+    for (name, sys) in [("pendulum", &pendulum), ("rigid pair", &rigid)] {
+        assert!(!sys.constraints().is_empty());
+        for method in [Method::DiscreteGradient, Method::Midpoint] {
+            let mut sim =
+                Simulation::new(sys, &sys.initial_state(), SimulationOptions::new(method, 1e-2, 10.0)).unwrap();
+            let n = allocations_during(300, &mut sim);
+            assert_eq!(n, 0, "{name}, {method}: {n} allocations in 300 steps");
         }
     }
     // a linear chain above the dense limit: factored once by faer's sparse LU, then solves
