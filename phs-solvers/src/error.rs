@@ -22,6 +22,25 @@ pub enum SolverError {
         /// Iterations taken.
         iterations: usize,
     },
+    /// Newton's method did not converge on a step of a system with constraints: states and
+    /// multipliers together.
+    #[error(
+        "Newton did not converge at t = {t} s (step {step}) on the constraints ({constraints}): residual {residual:e} \
+         after {iterations} iterations; the multipliers could not hold them over the step (a constraint whose gradient \
+         vanishes there, or a motion the constraints do not allow): try a smaller dt, or check the constraints near \
+         this state", t = Seconds(*.time))]
+    ConstrainedNewtonFailed {
+        /// Time at the start of the failed step (s).
+        time: f64,
+        /// Index of the failed step.
+        step: usize,
+        /// Scaled residual norm reached.
+        residual: f64,
+        /// Iterations taken.
+        iterations: usize,
+        /// The constraints the step solved for, comma-separated.
+        constraints: String,
+    },
     /// The Newton matrix was singular.
     #[error("singular Newton matrix at t = {t} s (step {step}); the model may be ill-posed at this state", t = Seconds(*.time))]
     Singular {

@@ -378,6 +378,11 @@ impl<'a, S: Sink> Simulation<'a, S> {
     fn fail(&self, f: StepFailure) -> SolverError {
         let (time, step) = (self.t, self.k);
         match f {
+            StepFailure::Newton { residual, iterations } if !self.stepper.con.active.is_empty() => {
+                let names: Vec<String> =
+                    self.stepper.con.active.iter().map(|&c| format!("'{}'", self.sys.constraints()[c].name)).collect();
+                SolverError::ConstrainedNewtonFailed { time, step, residual, iterations, constraints: names.join(", ") }
+            }
             StepFailure::Newton { residual, iterations } => {
                 SolverError::NewtonFailed { time, step, residual, iterations }
             }
