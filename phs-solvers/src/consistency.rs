@@ -132,15 +132,16 @@ pub(crate) fn project_start(sys: &Phs, t0: f64, x0: &[f64]) -> Result<Option<Pro
     let n = sys.n_states();
     let mut ws = sys.workspace();
     let mut f = vec![0.0; n];
-    // y of each target at x, with every multiplier at 0
-    let mut outputs = |x: &[f64], z: Option<&[f64]>, out: &mut Vec<f64>| -> Result<(), SolverError> {
+    // y of each target at x, with every multiplier at 0 (at the co-energy z, or ∇H(x)); returns
+    // the largest |∇H(x)|, the outputs' scale
+    let mut outputs = |x: &[f64], z: Option<&[f64]>, out: &mut Vec<f64>| -> Result<f64, SolverError> {
         sys.update(t0, x, &bs, &mut ws).map_err(model)?;
         let z0 = ws.co_energy().to_vec();
         sys.flow_inplace(Some(z.unwrap_or(&z0)), &mut ws, &mut f).map_err(model)?;
         sys.outputs_inplace(&mut ws);
         out.clear();
         out.extend(targets.iter().map(|&j| ws.outputs()[j]));
-        Ok(())
+        Ok(z0.iter().fold(0.0f64, |s, v| s.max(v.abs())).max(f64::MIN_POSITIVE))
     };
     // each target's column b: the coefficients of its output in the co-energy
     let mut base = Vec::new();
@@ -170,12 +171,7 @@ pub(crate) fn project_start(sys: &Phs, t0: f64, x0: &[f64]) -> Result<Option<Pro
     let scale = |x: &[f64]| x.iter().fold(0.0f64, |s, v| s.max(v.abs())).max(1.0);
     for _ in 0..50 {
         place(&mu, &mut x);
-        outputs(&x, None, &mut y)?;
-        let z_scale = {
-            let mut w = sys.workspace();
-            sys.update(t0, &x, &bs, &mut w).map_err(model)?;
-            w.co_energy().iter().fold(0.0f64, |s, v| s.max(v.abs())).max(f64::MIN_POSITIVE)
-        };
+        let z_scale = outputs(&x, None, &mut y)?;
         if y.iter().all(|v| v.abs() <= 1e-14 * z_scale) {
             break;
         }

@@ -96,22 +96,33 @@ pub(crate) fn discrete_gradient(
             continue;
         }
         let _ = kind; // Auto and Gonzalez coincide on vector blocks
-        let (mut dd, mut gd, mut scale) = (0.0, 0.0, 1.0f64);
-        for k in 0..len {
-            let d = x1[b.start + k] - x[b.start + k];
-            dd += d * d;
-            gd += out[b.start + k] * d;
-            scale = scale.max(x[b.start + k].abs()).max(x1[b.start + k].abs());
-        }
-        if dd.sqrt() <= QUOTIENT_THRESHOLD * scale {
-            continue;
-        }
-        let hc = h.energy(&x1[r.clone()]);
-        scr.h_cand[bi] = hc;
-        let dh = hc - h_x[bi];
-        let c = (dh - gd) / dd;
-        for k in 0..len {
-            out[b.start + k] += c * (x1[b.start + k] - x[b.start + k]);
-        }
+        let h_cand = &mut scr.h_cand[bi];
+        gonzalez(&x[r.clone()], &x1[r.clone()], &mut out[r.clone()], || {
+            let hc = h.energy(&x1[r.clone()]);
+            *h_cand = hc;
+            hc - h_x[bi]
+        });
+    }
+}
+
+/// Gonzalez's correction of `grad`, a function's gradient at the midpoint of the segment from
+/// `x` to `x1`, into a discrete derivative of it: `grad += (Δf − grad·Δ) Δ/|Δ|²`, so that
+/// `f(x1) − f(x) = grad·Δ` exactly. `change` gives `Δf`; it is called only when the segment is
+/// longer than `∛ε · max(1, |x|, |x1|)`, below which the midpoint gradient is kept (as for a
+/// one-state storage). Shared by an energy of several states and a holonomic constraint.
+pub(crate) fn gonzalez(x: &[f64], x1: &[f64], grad: &mut [f64], change: impl FnOnce() -> f64) {
+    let (mut dd, mut gd, mut scale) = (0.0, 0.0, 1.0f64);
+    for k in 0..grad.len() {
+        let d = x1[k] - x[k];
+        dd += d * d;
+        gd += grad[k] * d;
+        scale = scale.max(x[k].abs()).max(x1[k].abs());
+    }
+    if dd.sqrt() <= QUOTIENT_THRESHOLD * scale {
+        return;
+    }
+    let c = (change() - gd) / dd;
+    for k in 0..grad.len() {
+        grad[k] += c * (x1[k] - x[k]);
     }
 }

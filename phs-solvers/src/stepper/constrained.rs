@@ -22,7 +22,7 @@
 use phs_core::{ConstraintKind, DenseLu, Phs, PhsError};
 
 use super::{CoEnergy, SMALLEST_SCALE, StepAt, StepFailure, Stepper};
-use crate::gradient::{QUOTIENT_THRESHOLD, Segment, discrete_gradient};
+use crate::gradient::{Segment, discrete_gradient, gonzalez};
 use crate::method::Method;
 
 /// The constrained step's scratch (empty for a system without constraints).
@@ -43,9 +43,6 @@ pub(crate) struct ConstrainedScratch {
     lu: DenseLu,
     /// The multipliers of the last accepted step (the next step starts from them).
     pub lambda: Vec<f64>,
-    /// Each constraint's residual at the new node of the last accepted step: `g(x')` of a
-    /// holonomic one, `y` of a multiplier input (over the step).
-    pub residual: Vec<f64>,
     /// The constraints the step solves for (indices of [`Phs::constraints`]: not those solved
     /// out of the equations), in the order of `lambda`.
     pub active: Vec<usize>,
@@ -82,7 +79,6 @@ impl ConstrainedScratch {
             grad: v(longest),
             lu: DenseLu::new(n + m),
             lambda: v(m),
-            residual: v(m),
             active,
             last_increment: v(n),
             factored: false,
@@ -159,7 +155,6 @@ impl Stepper {
                 self.con.last_increment[i] = out[i] - x[i];
             }
             self.con.lambda.copy_from_slice(&u[n..n + m]);
-            self.con.residual.copy_from_slice(&self.con.r[n..n + m]);
         }
         self.con.u = u;
         self.con.trial = trial;
@@ -197,25 +192,16 @@ impl Stepper {
                 ConstraintKind::Holonomic { states, function } => {
                     let g = &function.0;
                     let (a, b) = (&x[states.clone()], &x1[states.clone()]);
-                    let len = states.len();
-                    let grad = &mut self.con.grad[..len];
+                    let grad = &mut self.con.grad[..states.len()];
                     g.gradient(&self.one.xbar[states.clone()], grad);
-                    // Gonzalez: ∇g(x̄) + [Δg − ∇g(x̄)·Δ] Δ/|Δ|²
-                    let (g1, g0) = (g.energy(b), g.energy(a));
-                    let (mut dd, mut gd, mut scale) = (0.0, 0.0, 1.0f64);
-                    for k in 0..len {
-                        let d = b[k] - a[k];
-                        dd += d * d;
-                        gd += grad[k] * d;
-                        scale = scale.max(a[k].abs()).max(b[k].abs());
-                    }
-                    let corr = if dd.sqrt() > QUOTIENT_THRESHOLD * scale { (g1 - g0 - gd) / dd } else { 0.0 };
+                    let g1 = g.energy(b);
+                    gonzalez(a, b, grad, || g1 - g.energy(a));
                     let mut norm2 = 0.0;
-                    for k in 0..len {
-                        let cb = grad[k] + corr * (b[k] - a[k]);
+                    for (k, cb) in grad.iter().enumerate() {
                         norm2 += cb * cb;
                         e[states.start + k] += lambda[c] * cb;
                     }
+                    let scale = a.iter().chain(b).fold(1.0f64, |m, v| m.max(v.abs()));
                     self.con.r[n + c] = g1;
                     worst = worst.max(g1.abs() / (norm2.sqrt() * scale).max(SMALLEST_SCALE));
                 }
