@@ -79,6 +79,7 @@ mod eval;
 mod laws;
 mod node;
 mod parse;
+mod tape;
 // ── model-file declarations (see `crate::registry`) ──
 
 /// The expression block of model files.
@@ -185,7 +186,7 @@ impl std::error::Error for ExprError {}
 
 /// Buffers for an expression's derivatives ([`Expression::scratch`]).
 #[derive(Debug, Clone, Default)]
-pub struct DerivativeScratch(eval::Scratch);
+pub struct DerivativeScratch(tape::Scratch);
 
 /// A parsed expression, parameters bound.
 #[derive(Debug, Clone, PartialEq)]
@@ -219,26 +220,7 @@ impl Expression {
         let chars: Vec<char> = source.chars().collect();
         let mut p = Parser::new(&chars, scope, source);
         let root = p.parse()?;
-        // keep only what the root needs, in evaluation order (constant folding left dead nodes)
-        let all = p.nodes;
-        let mut used = vec![false; all.len()];
-        used[root] = true;
-        for i in (0..=root).rev() {
-            if used[i] {
-                let (ops, k) = all[i].operands();
-                for &c in &ops[..k] {
-                    used[c] = true;
-                }
-            }
-        }
-        let mut map = vec![usize::MAX; all.len()];
-        let mut nodes = Vec::new();
-        for (i, n) in all.iter().enumerate().take(root + 1) {
-            if used[i] {
-                map[i] = nodes.len();
-                nodes.push(n.remap(&map));
-            }
-        }
+        let nodes = node::merge_and_prune(&p.nodes, root);
         if nodes.len() > MAX_OPERATIONS {
             return Err(ExprError {
                 message: format!("expression too long ({} operations; at most {MAX_OPERATIONS})", nodes.len()),
@@ -275,7 +257,7 @@ impl Expression {
     /// automatic differentiation: one pass for the values, one arithmetic pass per variable),
     /// without allocating.
     pub fn eval_gradient(&self, x: &[f64], grad: &mut [f64]) -> f64 {
-        eval::with_stack_tape(|t| self.gradient_on(t, x, grad))
+        tape::with_stack_tape(|t| self.gradient_on(t, x, grad))
     }
 
     /// The Hessian at `x` into `hess` (column-major `n × n`, `n` the number of variables),
@@ -283,29 +265,38 @@ impl Expression {
     /// the second derivative along `e_a + e_b` (`∂_ab = (f''(e_a + e_b) − ∂_aa − ∂_bb)/2`), all
     /// over one recorded evaluation.
     pub fn eval_hessian(&self, x: &[f64], hess: &mut [f64]) {
-        eval::with_stack_tape(|t| self.hessian_on(t, x, hess));
+        tape::with_stack_tape(|t| self.hessian_on(t, x, hess));
     }
 
     /// Buffers for [`eval_gradient_in`](Self::eval_gradient_in) and
     /// [`eval_hessian_in`](Self::eval_hessian_in), sized for this expression: kept across
     /// evaluations they save clearing the stack buffers each time.
     pub fn scratch(&self) -> DerivativeScratch {
-        DerivativeScratch(eval::Scratch::new(self.nodes.len()))
+        DerivativeScratch(tape::Scratch::new(&self.nodes))
     }
 
     /// [`eval_gradient`](Self::eval_gradient) in `scratch` (from [`scratch`](Self::scratch)
     /// of this expression).
     pub fn eval_gradient_in(&self, scratch: &mut DerivativeScratch, x: &[f64], grad: &mut [f64]) -> f64 {
-        self.gradient_on(&mut scratch.0.tape(), x, grad)
+        let mut tape = scratch.0.recorded(&self.nodes, x);
+        let value = tape.value(&self.nodes);
+        self.gradient_of(&mut tape, value, grad);
+        value
     }
 
     /// [`eval_hessian`](Self::eval_hessian) in `scratch`.
     pub fn eval_hessian_in(&self, scratch: &mut DerivativeScratch, x: &[f64], hess: &mut [f64]) {
-        self.hessian_on(&mut scratch.0.tape(), x, hess);
+        self.hessian_of(&mut scratch.0.recorded(&self.nodes, x), hess);
     }
 
-    fn gradient_on(&self, tape: &mut eval::Tape<'_>, x: &[f64], grad: &mut [f64]) -> f64 {
+    fn gradient_on(&self, tape: &mut tape::Tape<'_>, x: &[f64], grad: &mut [f64]) -> f64 {
         let value = tape.record(&self.nodes, x);
+        self.gradient_of(tape, value, grad);
+        value
+    }
+
+    /// The gradient from a tape recorded at the point, whose value is `value`.
+    fn gradient_of(&self, tape: &mut tape::Tape<'_>, value: f64, grad: &mut [f64]) {
         let n = self.variables.len().min(grad.len());
         if value.is_finite() {
             tape.gradient(&self.nodes, &mut grad[..n]);
@@ -313,26 +304,62 @@ impl Expression {
             // no energy here, so no gradient either: the step sees a non-finite one and says so
             grad[..n].fill(f64::NAN);
         }
-        value
     }
 
-    fn hessian_on(&self, tape: &mut eval::Tape<'_>, x: &[f64], hess: &mut [f64]) {
+    fn hessian_on(&self, tape: &mut tape::Tape<'_>, x: &[f64], hess: &mut [f64]) {
+        tape.record(&self.nodes, x);
+        self.hessian_of(tape, hess);
+    }
+
+    /// The Hessian from a tape recorded at the point: the diagonal from a direction per
+    /// variable, each mixed derivative from the second derivative along `e_a + e_b` (skipped,
+    /// zero, where no operation combines the two), [`tape::LANES`] directions a pass.
+    fn hessian_of(&self, tape: &mut tape::Tape<'_>, hess: &mut [f64]) {
         let n = self.variables.len();
         if hess.len() < n * n {
             hess.fill(f64::NAN);
             return;
         }
-        tape.record(&self.nodes, x);
-        for a in 0..n {
-            hess[a + a * n] = tape.along(&self.nodes, a, None).1;
+        hess[..n * n].fill(0.0);
+        let diagonal = (0..n).map(|a| (a, None));
+        let mixed = (0..n).flat_map(|a| (a + 1..n).map(move |b| (a, Some(b))));
+        let mut dirs = [(0, None); tape::LANES];
+        let mut k = 0;
+        for dir in diagonal.chain(mixed) {
+            if let (a, Some(b)) = dir
+                && !tape.couples(a, b)
+            {
+                continue;
+            }
+            dirs[k] = dir;
+            k += 1;
+            if k == tape::LANES {
+                self.raw_second_derivatives(tape, &dirs, hess);
+                k = 0;
+            }
         }
+        if k > 0 {
+            self.raw_second_derivatives(tape, &dirs[..k], hess);
+        }
+        // ∂_ab = (f''(e_a + e_b) − ∂_aa − ∂_bb)/2, mirrored
         for a in 0..n {
             for b in a + 1..n {
-                let along = tape.along(&self.nodes, a, Some(b)).1;
-                let h = 0.5 * (along - hess[a + a * n] - hess[b + b * n]);
+                let h =
+                    if tape.couples(a, b) { 0.5 * (hess[a + b * n] - hess[a + a * n] - hess[b + b * n]) } else { 0.0 };
                 hess[a + b * n] = h;
                 hess[b + a * n] = h;
             }
+        }
+    }
+
+    /// The second derivatives along `dirs` into `hess`: `∂_aa` on the diagonal, the one along
+    /// `e_a + e_b` above it.
+    fn raw_second_derivatives(&self, tape: &mut tape::Tape<'_>, dirs: &[(usize, Option<usize>)], hess: &mut [f64]) {
+        let n = self.variables.len();
+        let mut out = [(0.0, 0.0); tape::LANES];
+        tape.along(&self.nodes, dirs, &mut out);
+        for (&(a, b), &(_, dd)) in dirs.iter().zip(&out) {
+            hess[a + b.unwrap_or(a) * n] = dd;
         }
     }
 

@@ -29,6 +29,25 @@ fn sign(a: f64) -> f64 {
 }
 
 impl Func {
+    /// g(a) alone: the value [`eval`](Self::eval) gives, without computing the derivatives
+    /// (a plain evaluation calls one `cos` where `eval` calls `sincos`).
+    pub(super) fn value(self, a: f64) -> f64 {
+        match self {
+            Func::Sin => a.sin(),
+            Func::Cos => a.cos(),
+            Func::Tan => a.tan(),
+            Func::Exp => a.exp(),
+            Func::Ln => a.ln(),
+            Func::Sqrt => a.sqrt(),
+            Func::Abs => a.abs(),
+            Func::Tanh => a.tanh(),
+            Func::Sinh => a.sinh(),
+            Func::Cosh => a.cosh(),
+            Func::Atan => a.atan(),
+            Func::Sign => sign(a),
+        }
+    }
+
     /// g(a), g'(a), g''(a)
     pub(super) fn eval(self, a: f64) -> (f64, f64, f64) {
         match self {
@@ -215,4 +234,46 @@ impl Node {
             Node::Max(a, b) => Node::Max(m[a], m[b]),
         }
     }
+}
+
+/// The operations `root` needs, in evaluation order, each computed once: a repeated operation
+/// on the same operands (`theta1 - theta2` under both a `cos` and a `sin`, a variable read
+/// three times) is merged into its first occurrence, and what constant folding left unused is
+/// dropped. Every operation is a pure function of its operands, so the values are those of the
+/// unmerged expression, bit for bit.
+pub(super) fn merge_and_prune(all: &[Node], root: usize) -> Vec<Node> {
+    // merge: each node's operands renumbered to their first equal node
+    let mut first: std::collections::HashMap<String, usize> = std::collections::HashMap::new();
+    let mut canon = vec![0; all.len()];
+    let mut merged: Vec<Node> = Vec::with_capacity(all.len());
+    for (i, n) in all.iter().enumerate().take(root + 1) {
+        let n = n.remap(&canon);
+        // `Debug` spells a constant exactly (shortest round-trip form), so equal keys are equal
+        // operations
+        canon[i] = *first.entry(format!("{n:?}")).or_insert_with(|| {
+            merged.push(n);
+            merged.len() - 1
+        });
+    }
+    let root = canon[root];
+    // prune: keep only what the root needs
+    let mut used = vec![false; merged.len()];
+    used[root] = true;
+    for i in (0..=root).rev() {
+        if used[i] {
+            let (ops, k) = merged[i].operands();
+            for &c in &ops[..k] {
+                used[c] = true;
+            }
+        }
+    }
+    let mut map = vec![usize::MAX; merged.len()];
+    let mut nodes = Vec::new();
+    for (i, n) in merged.iter().enumerate().take(root + 1) {
+        if used[i] {
+            map[i] = nodes.len();
+            nodes.push(n.remap(&map));
+        }
+    }
+    nodes
 }

@@ -451,6 +451,8 @@ fn the_tape_derivatives_are_those_of_full_evaluations() {
         "sin(th)*exp(px) + ln(2 + pt^2)*sqrt(3 + th^2) - atan2(px, 1 + pt^2)",
         "(1.5 + px^2)^(0.5 + th^2) + tanh(pt)*cosh(th) + abs(px - 2)^1.5",
         "if(th > 0.2, th^3, -th) + min(px, pt)*max(px, 2*pt) + atan(px*pt)/(1 + th^2)",
+        // a sin and a cos of one operand share a sincos on the kept tape
+        "sin(th - px)*cos(th - px)*pt^2 + cos(pt)^2*sin(pt) + sin(px)",
     ];
     let mut p = BTreeMap::new();
     for (k, v) in [("M", 1.0), ("m", 0.5), ("l", 0.6)] {
@@ -464,6 +466,18 @@ fn the_tape_derivatives_are_those_of_full_evaluations() {
             let v = e.eval_gradient(&x, &mut g);
             e.eval_hessian(&x, &mut h);
             assert_eq!(v, e.eval_values(&x), "{src}: the value");
+            // the kept buffers (recorded once for the gradient and the Hessian at one point,
+            // directional passes skipping the nodes a direction does not reach) give the same
+            // numbers bit for bit, also back at a point after another one
+            let mut s = e.scratch();
+            for y in [x, [x[0] + 0.1, x[1], x[2]], x] {
+                let (mut gs, mut hs, mut gy, mut hy) = ([0.0; 3], [0.0; 9], [0.0; 3], [0.0; 9]);
+                let vs = e.eval_gradient_in(&mut s, &y, &mut gs);
+                e.eval_hessian_in(&mut s, &y, &mut hs);
+                assert_eq!(vs.to_bits(), e.eval_gradient(&y, &mut gy).to_bits(), "{src}");
+                e.eval_hessian(&y, &mut hy);
+                assert_eq!((gs, hs), (gy, hy), "{src} at {y:?}");
+            }
             for a in 0..3 {
                 let full = eval::dual_along(&e.nodes, &x, a, None);
                 assert!((g[a] - full.d).abs() <= 1e-14 * full.d.abs().max(1.0), "{src} ∂{a}: {} vs {}", g[a], full.d);
@@ -506,15 +520,78 @@ fn the_reverse_gradient_is_the_forward_one() {
                 assert!(reverse.iter().all(|g| g.is_nan()), "{src} at {x:?}: no energy, no gradient");
                 continue;
             }
-            let forward: Vec<f64> = eval::with_stack_tape(|tape| {
+            let forward: Vec<f64> = tape::with_stack_tape(|tape| {
                 tape.record(&e.nodes, &x);
-                (0..names.len()).map(|a| tape.along(&e.nodes, a, None).0).collect()
+                (0..names.len())
+                    .map(|a| {
+                        let mut out = [(0.0, 0.0); tape::LANES];
+                        tape.along(&e.nodes, &[(a, None)], &mut out);
+                        out[0].0
+                    })
+                    .collect()
             });
             for (r, f) in reverse.iter().zip(&forward) {
                 let both_nan = r.is_nan() && f.is_nan();
                 assert!(both_nan || (r - f).abs() <= 1e-13 * (1.0 + f.abs()), "{src} at {x:?}: {r} vs {f}");
             }
             assert_eq!(reverse[4], 0.0, "{src}: an unused variable");
+        }
+    }
+}
+
+/// A repeated operation is computed once: `a - b` under both the `cos` and the `sin`, and each
+/// variable read twice.
+#[test]
+fn repeated_operations_are_merged() {
+    let e = Expression::parse_multi("cos(a - b)*a + sin(a - b)*a", &["a", "b"], &BTreeMap::new()).unwrap();
+    // a, b, a − b, cos, ·a, sin, ·a, + (twelve before merging)
+    assert_eq!(e.nodes.len(), 8, "{:?}", e.nodes);
+    let (a, b) = (0.7f64, -0.3f64);
+    let want = (a - b).cos() * a + (a - b).sin() * a;
+    assert_eq!(e.eval_values(&[a, b]).to_bits(), want.to_bits());
+    // constants merge too, and folding still happens first
+    let e = Expression::parse_multi("2*a + 2*b + 1*2", &["a", "b"], &BTreeMap::new()).unwrap();
+    assert_eq!(e.nodes.len(), 7, "{:?}", e.nodes);
+}
+
+/// Variables that no operation combines have a zero mixed derivative without a pass along them
+/// (and variables a direction does not reach are skipped in its pass).
+#[test]
+fn uncoupled_variables_have_zero_mixed_derivatives() {
+    let e = Expression::parse_multi("a^3 + exp(b) + a*c", &["a", "b", "c"], &BTreeMap::new()).unwrap();
+    let x = [0.5, 0.2, -1.5];
+    let mut h = [f64::NAN; 9];
+    e.eval_hessian_in(&mut e.scratch(), &x, &mut h);
+    let want = [6.0 * x[0], 0.0, 1.0, 0.0, x[1].exp(), 0.0, 1.0, 0.0, 0.0];
+    for (k, (got, w)) in h.iter().zip(&want).enumerate() {
+        assert!((got - w).abs() <= 1e-15 * w.abs().max(1.0), "entry {k}: {got} vs {w}");
+    }
+}
+
+/// A plain evaluation (one libm call) and a recording (value and derivatives) give each
+/// function the same value, bit for bit, so a field's energy and its gradient's tape agree.
+#[test]
+fn a_function_has_one_value_with_or_without_its_derivatives() {
+    use super::node::Func;
+    let funcs = [
+        Func::Sin,
+        Func::Cos,
+        Func::Tan,
+        Func::Exp,
+        Func::Ln,
+        Func::Sqrt,
+        Func::Abs,
+        Func::Tanh,
+        Func::Sinh,
+        Func::Cosh,
+        Func::Atan,
+        Func::Sign,
+    ];
+    for f in funcs {
+        for k in -2000..2000 {
+            let a = f64::from(k) * 0.01237 + 1e-3;
+            let (v, e) = (f.value(a), f.eval(a).0);
+            assert!(v.to_bits() == e.to_bits() || (v.is_nan() && e.is_nan()), "{f:?}({a}): {v} vs {e}");
         }
     }
 }

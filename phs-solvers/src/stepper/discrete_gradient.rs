@@ -35,6 +35,9 @@ pub(super) struct OneStageScratch {
     pub xt: Vec<f64>,
     pub fd_x: Vec<f64>,
     pub fd_f: Vec<f64>,
+    /// `(x' − x)/h` of the last converged sub-step (empty until one converged), from which a
+    /// field's Newton starts: see [`Stepper::dg_sub_step`]
+    pub rate: Vec<f64>,
 }
 
 impl OneStageScratch {
@@ -55,6 +58,7 @@ impl OneStageScratch {
             xt: v(),
             fd_x: vec![0.0; if coupled { n } else { 0 }],
             fd_f: vec![0.0; if coupled { n } else { 0 }],
+            rate: Vec::new(),
         }
     }
 }
@@ -246,7 +250,8 @@ impl Stepper {
         // so does a non-quadratic energy of several states (a field): its Newton matrix holds
         // the Hessian at the midpoint, not the slope of Gonzalez's discrete gradient, and the
         // rate is about 1e-3; at the tolerance itself the double pendulum drifted 1.9e-10 of its
-        // energy over 10⁵ steps, at a hundredth of it 7.6e-13 (2.9 iterations a step, from 2.2)
+        // energy over 10⁵ steps, at a hundredth of it 7.6e-13 (2.9 iterations a step from x, from
+        // 2.2; then 2.0e-13 from the last rate, below)
         let coupled = coupled || self.vector_energy;
         // a nonlinear step refreshes the matrix at its first iteration, so that Newton
         // converges quadratically and its last residual is far below the tolerance (keeping
@@ -262,9 +267,20 @@ impl Stepper {
         let at = StepAt { sys, t, h, x, bs };
         let stage = OneStage { at, h_x, out: RefCell::new(out) };
         // the residual at the prediction, when the solve formed its midpoint
+        let mut rate = std::mem::take(&mut self.one.rate);
         let mut first = || -> Result<Option<f64>, PhsError> {
             if !predicted {
-                x1.copy_from_slice(x);
+                if rate.len() == x.len() {
+                    // a field's Newton starts from the last sub-step's rate: x + h f is
+                    // O(h²) from the solution where x is O(h), which saves most of an
+                    // iteration at the slow (midpoint-Hessian) rate: 3.05 → 2.19 a step on
+                    // the double pendulum at 1 ms (tests/it/newton_iterations.rs pins it)
+                    for ((x1, &x), &f) in x1.iter_mut().zip(x).zip(&rate) {
+                        *x1 = x + h * f;
+                    }
+                } else {
+                    x1.copy_from_slice(x);
+                }
                 return Ok(None);
             }
             if !self.predict_linear(at, &mut x1, &mut xt)? {
@@ -276,6 +292,13 @@ impl Stepper {
         let result = first()
             .map_err(StepFailure::from)
             .and_then(|residual| self.newton(&stage, &mut x1, &mut xt, &mut d, Start { residual, ..start }));
+        if result.is_ok() && self.vector_energy {
+            rate.resize(x.len(), 0.0);
+            for ((f, &x1), &x) in rate.iter_mut().zip(stage.out.borrow().iter()).zip(x) {
+                *f = (x1 - x) / h;
+            }
+        }
+        self.one.rate = rate;
         self.one.x1 = x1;
         self.one.xt = xt;
         self.one.d = d;
