@@ -52,7 +52,11 @@ def fields():
     if base is None:
         return ""
     for name, label in (
-        ("hand_written", "written by hand in Rust (Gonzalez + Newton, 4×4 elimination)"),
+        ("hand_written", "written by hand in Rust (Gonzalez + Newton from `x`, 4×4 elimination)"),
+        (
+            "hand_written_library_policy",
+            "the same, with the library's start and refresh (from the last rate, the matrix once a step)",
+        ),
         ("rust_field", "a `Field` whose energy is Rust code"),
         ("model_file", "the model file, `H` an expression"),
     ):
@@ -68,7 +72,10 @@ def arms():
     lib = median_ns("arm_steps", "arm2_library")
     if base is None or lib is None:
         return ""
-    rows.append(f"| 2-link arm, written by hand in Rust (closed-form M(q), Gonzalez + Newton) | {fmt(base)} | 1.00× |")
+    rows.append(f"| 2-link arm, written by hand in Rust (closed-form M(q), Gonzalez + Newton from `x`) | {fmt(base)} | 1.00× |")
+    pol = median_ns("arm_steps", "arm2_hand_written_library_policy")
+    if pol is not None:
+        rows.append(f"| the same, with the library's start and refresh (from the last rate, the matrix once a step) | {fmt(pol)} | {pol / base:.2f}× |")
     rows.append(f"| 2-link arm, the model file's `arm` element, `energy_columns = false` | {fmt(lib)} | {lib / base:.2f}× the hand-written step |")
     cols = median_ns("arm_steps", "arm2_library_energy_columns")
     if cols is not None:

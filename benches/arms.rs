@@ -4,7 +4,8 @@
 //!   through the library (`energy_columns = false`; `arm2/library_energy_columns` with them),
 //!   against the same step written by hand in Rust (the closed-form
 //!   `M(q)`, Gonzalez's discrete gradient, Newton on the midpoint Hessian by differences of
-//!   the closed-form gradient: `hand::HandWritten`);
+//!   the closed-form gradient: `hand::HandWritten`); `arm2/hand_written_library_policy` the
+//!   same with the library's start (the last step's rate) and refresh policy;
 //! - `arm7/free`: the 7-DOF arm of `examples/models/arm7.urdf` released under gravity, without
 //!   the energy columns; `arm7/free_energy_columns` with them (the default of model files);
 //! - `arm7/impedance`: the same with a Cartesian impedance at its tip (a spring and a damper on
@@ -135,6 +136,10 @@ fn bench(c: &mut Criterion) {
     });
     group.bench_function("arm2/hand_written", |b| {
         let mut hw = hand::HandWritten::new(energy, gradient, hessian, DT);
+        b.iter_custom(|iters| hw.time(&ARM2_X0, 10_000, iters))
+    });
+    group.bench_function("arm2/hand_written_library_policy", |b| {
+        let mut hw = hand::HandWritten::new(energy, gradient, hessian, DT).with_library_policy();
         b.iter_custom(|iters| hw.time(&ARM2_X0, 10_000, iters))
     });
     group.bench_function("arm7/free", |b| {

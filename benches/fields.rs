@@ -7,7 +7,10 @@
 //! - `rust_field`: a `Field` whose energy is Rust code (closed-form energy and gradient, the
 //!   Hessian by central differences of the gradient);
 //! - `hand_written`: Gonzalez's discrete gradient and Newton on `I − h/2 J ∇²H(x̄)` (the same
-//!   Hessian), a 4×4 elimination per iteration, stopping at the library's tolerance.
+//!   Hessian), a 4×4 elimination per iteration, stopping at the library's tolerance: Newton from
+//!   `x`, the matrix refreshed at every iteration, as one writes it by hand;
+//! - `hand_written_library_policy`: the same with the library's start (the last step's rate)
+//!   and refresh policy (the first iteration, and when the residual falls by less than 4×).
 //!
 //! Each is checked against the others first. Run: `cargo bench --bench fields`.
 // criterion's group macros define undocumented public functions
@@ -101,7 +104,7 @@ fn model_file() -> phs::core::Phs {
     Model::from_file(&path).unwrap().compile().unwrap()
 }
 
-/// The three agree after 1000 steps.
+/// The four agree after 1000 steps.
 fn check(file: &phs::core::Phs, code: &phs::core::Phs) {
     let run = |sys: &phs::core::Phs| {
         let mut sim = Simulation::new(sys, &X0, SimulationOptions::new(Method::DiscreteGradient, DT, 1.0)).unwrap();
@@ -109,13 +112,16 @@ fn check(file: &phs::core::Phs, code: &phs::core::Phs) {
         sim.state().to_vec()
     };
     let (a, b) = (run(file), run(code));
-    let mut y = X0;
+    let (mut y, mut w) = (X0, X0);
     let mut hw = hand::HandWritten::new(energy, gradient, hessian, DT);
+    let mut hl = hand::HandWritten::new(energy, gradient, hessian, DT).with_library_policy();
     for _ in 0..1000 {
         hw.step(&mut y);
+        hl.step(&mut w);
     }
     for i in 0..4 {
-        assert!((a[i] - b[i]).abs() < 1e-9 && (a[i] - y[i]).abs() < 1e-9, "state {i}: {} {} {}", a[i], b[i], y[i]);
+        let close = |v: f64| (a[i] - v).abs() < 1e-9;
+        assert!(close(b[i]) && close(y[i]) && close(w[i]), "state {i}: {} {} {} {}", a[i], b[i], y[i], w[i]);
     }
 }
 
@@ -128,6 +134,10 @@ fn bench(c: &mut Criterion) {
     group.bench_function("rust_field", |b| b.iter_custom(|iters| support::time_library(&code, &X0, DT, 10_000, iters)));
     group.bench_function("hand_written", |b| {
         let mut hw = hand::HandWritten::new(energy, gradient, hessian, DT);
+        b.iter_custom(|iters| hw.time(&X0, 10_000, iters))
+    });
+    group.bench_function("hand_written_library_policy", |b| {
+        let mut hw = hand::HandWritten::new(energy, gradient, hessian, DT).with_library_policy();
         b.iter_custom(|iters| hw.time(&X0, 10_000, iters))
     });
     group.finish();
