@@ -46,6 +46,8 @@ pub use phs_solvers as solvers;
 
 pub use phs_model as model;
 
+pub use phs_runtime as runtime;
+
 /// The everyday names.
 pub mod prelude {
     pub use phs_core::{

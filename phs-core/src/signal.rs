@@ -170,6 +170,13 @@ pub trait SignalBlock: Send + Sync + Debug {
         let _ = (time, inputs, state);
         0.0
     }
+    /// `Some(default)` for an input of the whole compiled system, whose one output the caller
+    /// sets between steps ([`Workspace::set_signal_input`](crate::Workspace::set_signal_input):
+    /// a controller's measured or commanded signals); `default` until then. Only an open
+    /// signal input at the top level of a model is one ([`SignalRelay`]).
+    fn open_input(&self) -> Option<f64> {
+        None
+    }
     /// The name of output `output` of this block when the block is named `block` (a trace
     /// column): `block.output` by default.
     fn signal_name(&self, block: &str, output: &str) -> String {
@@ -264,5 +271,8 @@ impl SignalBlock for SignalRelay {
     }
     fn signal_name(&self, block: &str, _output: &str) -> String {
         block.to_owned()
+    }
+    fn open_input(&self) -> Option<f64> {
+        self.open.then_some(self.default)
     }
 }

@@ -58,7 +58,9 @@
 //! balance stays exact to round-off: the power-conserving elements it modulates route exactly the
 //! work done over the step.
 
-use phs_core::{Gradient, Phs};
+use phs_core::Phs;
+
+mod external;
 
 use crate::clock::BlockClock;
 use crate::error::SolverError;
@@ -91,6 +93,8 @@ pub struct Simulation<'a, S: Sink = Trace> {
     /// The ledger being booked, with the running energies it is formed from.
     booking: Booking,
     recorded_k: usize,
+    /// The step whose start was sampled ahead of it ([`Simulation::sample`]; `usize::MAX`: none)
+    sampled_k: usize,
 }
 
 /// Runs a simulation to the end, keeping every column in memory.
@@ -255,6 +259,7 @@ impl<'a, S: Sink> Simulation<'a, S> {
             sink,
             booking,
             recorded_k: usize::MAX,
+            sampled_k: usize::MAX,
         };
         // the first row: an evaluation at the initial point
         let (t, x) = (sim.t, sim.x.clone());
@@ -410,13 +415,9 @@ impl<'a, S: Sink> Simulation<'a, S> {
         let t = self.t;
         let h = self.schedule.step_length(self.k);
         let t_next = self.schedule.time(self.k + 1);
-        if self.clock.is_sample_step(self.k) {
-            // the samples of the blocks due: evaluate at (t, x), commit, hold their outputs
-            let (k, ws) = (self.k, &mut self.stepper.ws);
-            sys.update_selected(t, &self.x, &self.block_state, self.clock.sampling(k), Gradient::Compute, ws)
-                .and_then(|_| sys.commit_blocks(t, &self.x, &mut self.block_state, self.clock.due(k), ws))
-                .map_err(|source| SolverError::Model { time: t, step: k, source })?;
-        }
+        // the samples of the blocks due: evaluate at (t, x), commit, hold their outputs (unless
+        // the caller sampled them ahead of the step)
+        self.sample()?;
         let at = StepAt { sys, t, h, x: &self.x, bs: &self.block_state };
         let stored = Stored { blocks: &self.booking.block_h, total: self.booking.h_now };
         let res = self.stepper.step(at, stored, &mut self.x_new);

@@ -9,11 +9,9 @@
 //! machine. The step itself uses no other thread: every faer call in the solvers passes
 //! `Par::Seq`, and the test checks that the runs start no thread.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use phs_core::compile;
 use phs_solvers::{DENSE_LIMIT, Method, SignalMode, Simulation, SimulationOptions};
+use phs_testkit::measure::{ThreadCountingAllocator, allocations_in};
 use phs_testkit::reference;
 
 /// A mass-spring whose force comes through a low-pass, an integrator, a rate limiter, a latch
@@ -21,48 +19,16 @@ use phs_testkit::reference;
 const BLOCKS: &str = include_str!("fixtures/allocations_blocks.toml");
 const PENDULUM: &str = include_str!("fixtures/allocations_pendulum_cartesian.toml");
 
-struct Counting;
-
-thread_local! {
-    // `const` thread locals without destructors never allocate when first touched
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-    static ALLOCS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn count() {
-    // `try_with`: a thread being torn down has no locals left; it is not the stepping thread
-    let _ = COUNTING.try_with(|on| {
-        if on.get() {
-            let _ = ALLOCS.try_with(|n| n.set(n.get() + 1));
-        }
-    });
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: ThreadCountingAllocator = ThreadCountingAllocator;
 
 fn allocations_during(steps: usize, sim: &mut Simulation<'_>) -> usize {
-    ALLOCS.with(|n| n.set(0));
-    COUNTING.with(|on| on.set(true));
-    for _ in 0..steps {
-        sim.step().expect("step");
-    }
-    COUNTING.with(|on| on.set(false));
-    ALLOCS.with(Cell::get)
+    allocations_in(|| {
+        for _ in 0..steps {
+            sim.step().expect("step");
+        }
+    })
+    .1
 }
 
 /// The threads of this process, from /proc (Linux); `None` elsewhere.

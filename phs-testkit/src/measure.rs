@@ -1,7 +1,9 @@
-//! What the benchmarks and the measuring examples share: a global allocator that counts heap
-//! bytes, and a switch that keeps freed memory in the process.
+//! What the benchmarks, the measuring examples and the allocation tests share: a global
+//! allocator that counts heap bytes, one that counts one thread's allocations, and a switch that
+//! keeps freed memory in the process.
 
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 static LIVE: AtomicUsize = AtomicUsize::new(0);
@@ -30,6 +32,61 @@ unsafe impl GlobalAlloc for CountingAllocator {
         // SAFETY: `p` came from `alloc` above with layout `l`
         unsafe { System.dealloc(p, l) }
     }
+}
+
+/// The system allocator, counting the allocations (and reallocations) the thread inside
+/// [`allocations_in`] makes: the test harness's other threads may allocate at any moment and
+/// never disturb the count (a count of the whole process once made a test fail one run in
+/// three on a loaded machine). A test binary declares it its global allocator:
+///
+/// ```ignore
+/// #[global_allocator]
+/// static A: phs_testkit::measure::ThreadCountingAllocator = phs_testkit::measure::ThreadCountingAllocator;
+/// ```
+pub struct ThreadCountingAllocator;
+
+thread_local! {
+    // `const` thread locals without destructors never allocate when first touched
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count_one() {
+    // `try_with`: a thread being torn down has no locals left; it is not the counting thread
+    let _ = COUNTING.try_with(|on| {
+        if on.get() {
+            let _ = ALLOCS.try_with(|n| n.set(n.get() + 1));
+        }
+    });
+}
+
+// SAFETY: every call is passed on to the system allocator unchanged; the counters are the
+// calling thread's own.
+unsafe impl GlobalAlloc for ThreadCountingAllocator {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count_one();
+        // SAFETY: the caller's contract for `alloc` is passed on
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: `ptr` came from `alloc` or `realloc` above with layout `layout`
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count_one();
+        // SAFETY: the caller's contract for `realloc` is passed on
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+/// Runs `f` and counts the allocations this thread made in it (0 unless
+/// [`ThreadCountingAllocator`] is the global allocator).
+pub fn allocations_in<R>(f: impl FnOnce() -> R) -> (R, usize) {
+    ALLOCS.with(|n| n.set(0));
+    COUNTING.with(|on| on.set(true));
+    let r = f();
+    COUNTING.with(|on| on.set(false));
+    (r, ALLOCS.with(Cell::get))
 }
 
 /// Heap bytes live now (0 unless [`CountingAllocator`] is the global allocator).

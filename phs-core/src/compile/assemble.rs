@@ -476,6 +476,7 @@ fn block_slots(
             state: state_len..state_len + sl,
             drives,
             timing: block.timing(),
+            external: block.open_input().map(|_| blocks.iter().filter(|b: &&BlockSlot| b.external.is_some()).count()),
         });
         state_len += sl;
     }

@@ -27,6 +27,8 @@ pub struct Workspace {
     pub(crate) s_vals: Vec<f64>,
     pub(crate) r_vals: Vec<f64>,
     pub(crate) external: Vec<f64>,
+    /// The values of the system's signal inputs ([`Phs::signal_inputs`])
+    pub(crate) signal_in: Vec<f64>,
     pub(crate) y: Vec<f64>,
     pub(super) block_in: Vec<f64>,
     mbuf: Vec<f64>,
@@ -74,6 +76,13 @@ impl Workspace {
     /// Sets an externally driven input (an open port of the compiled system).
     pub fn set_external(&mut self, input: usize, value: f64) {
         self.external[input] = value;
+    }
+    /// Sets the system's signal input `k` (in the order of [`Phs::signal_inputs`]); it holds
+    /// until set again. An index past the last is ignored.
+    pub fn set_signal_input(&mut self, k: usize, value: f64) {
+        if let Some(v) = self.signal_in.get_mut(k) {
+            *v = value;
+        }
     }
     /// Time of the last update.
     pub fn time(&self) -> f64 {
@@ -123,6 +132,7 @@ impl Phs {
             s_vals: vec![0.0; self.s.nnz()],
             r_vals: vec![0.0; self.r_direct.nnz()],
             external: vec![0.0; ni],
+            signal_in: self.blocks.iter().filter_map(|b| b.block.open_input()).collect(),
             y: vec![0.0; ni],
             block_in: vec![0.0; max_in],
             mbuf: vec![0.0; max_m],
@@ -250,6 +260,11 @@ impl Phs {
 
     fn eval_block(&self, bi: usize, t: f64, x: &[f64], block_state: &[f64], ws: &mut Workspace) -> Result<()> {
         let b = &self.blocks[bi];
+        if let Some(k) = b.external {
+            // a signal input of the whole system: the value its caller set
+            ws.atoms[b.outputs.start] = ws.signal_in[k];
+            return Ok(());
+        }
         let uoff = self.n_states() + self.resistors.len();
         self.gather_block_inputs(bi, x, ws);
         let ctx =

@@ -185,6 +185,9 @@ pub(crate) struct BlockSlot {
     pub drives: Vec<usize>,
     /// When the block is evaluated ([`SignalBlock::timing`](crate::SignalBlock::timing)).
     pub timing: BlockTiming,
+    /// `Some(k)`: the system's signal input `k` ([`SignalBlock::open_input`](crate::SignalBlock::open_input)), its output
+    /// read from the workspace instead of evaluated
+    pub external: Option<usize>,
 }
 
 /// Whether an update computes the co-energy `∇H(x)`.
@@ -349,6 +352,15 @@ impl Phs {
     /// position of [`input_id`](Self::input_id)).
     pub fn input_index(&self, name: &str) -> Option<usize> {
         self.input_id(name).map(InputId::index)
+    }
+    /// The system's signal inputs (open signal inputs at the top level of a model), in the
+    /// order [`Workspace::set_signal_input`] takes them: each one's name (also its signal's),
+    /// its signal's index and its default value.
+    pub fn signal_inputs(&self) -> impl Iterator<Item = (&str, usize, f64)> + '_ {
+        self.blocks.iter().filter_map(|b| {
+            let default = b.block.open_input()?;
+            Some((b.name.as_str(), b.outputs.start, default))
+        })
     }
     /// Signal names (`block.output`), in order.
     pub fn signal_names(&self) -> &[Name] {

@@ -1,0 +1,298 @@
+//! The controller: one tick per period, no allocation, no panic, its budget each tick.
+
+use phs_solvers::{Discard, Method, SignalMode, Simulation, SimulationOptions, SolverError};
+
+use crate::error::RuntimeError;
+use crate::part::{ChannelKind, Part};
+
+/// How a controller runs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControllerOptions {
+    /// Ticks per second (Hz): the period of a tick is `1/rate`, and every block without a rate
+    /// of its own is sampled at it.
+    pub rate: f64,
+    /// The method of a tick's step; `None`: the part's own (`[simulation] integrator`), or the
+    /// discrete gradient.
+    pub method: Option<Method>,
+    /// Newton's iteration cap per tick (a step that does not converge within it fails the
+    /// tick: bounded work).
+    pub max_iterations: usize,
+}
+
+impl ControllerOptions {
+    /// At `rate` Hz, the part's method, at most 50 Newton iterations a tick.
+    pub fn at(rate: f64) -> Self {
+        Self { rate, method: None, max_iterations: 50 }
+    }
+}
+
+/// What went wrong in a tick, as bits (0: nothing). Every fault gives zero on every output.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Faults(u32);
+
+impl Faults {
+    /// No fault.
+    pub const NONE: Faults = Faults(0);
+    /// An input was NaN or infinite: this tick's outputs are zero; its step took a non-finite
+    /// flow as zero (no energy booked through that port) and a non-finite signal kept its
+    /// last value.
+    pub const NON_FINITE_INPUT: Faults = Faults(1);
+    /// The step failed (Newton within the cap, a block's error, a non-finite state): the
+    /// state is that before the step, the outputs are zero, and the fault is latched.
+    pub const STEP_FAILED: Faults = Faults(2);
+    /// A fault latched by an earlier tick: outputs zero until [`Controller::reset`].
+    pub const LATCHED: Faults = Faults(4);
+    /// The input or output slice does not have the controller's length: nothing was done.
+    pub const BAD_LENGTH: Faults = Faults(8);
+    /// An output came out NaN or infinite: all outputs are zero this tick.
+    pub const NON_FINITE_OUTPUT: Faults = Faults(16);
+
+    /// The bits.
+    pub fn bits(self) -> u32 {
+        self.0
+    }
+    /// No bit set.
+    pub fn is_empty(self) -> bool {
+        self.0 == 0
+    }
+    /// All of `other`'s bits set.
+    pub fn contains(self, other: Faults) -> bool {
+        self.0 & other.0 == other.0
+    }
+}
+
+impl std::ops::BitOr for Faults {
+    type Output = Faults;
+    fn bitor(self, rhs: Faults) -> Faults {
+        Faults(self.0 | rhs.0)
+    }
+}
+
+impl std::ops::BitOrAssign for Faults {
+    fn bitor_assign(&mut self, rhs: Faults) {
+        self.0 |= rhs.0;
+    }
+}
+
+/// The controller's energy budget after a tick (the running ledger a robot logs), plain data
+/// (`repr(C)`: the C interface hands it out as it is).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Budget {
+    /// The controller's time (s): `ticks · T` after the last tick's step.
+    pub time: f64,
+    /// The energy stored in the controller now (J): the tank, stateful storages.
+    pub stored: f64,
+    /// The energy that entered the controller through its ports since the start (J; negative:
+    /// it went to the plant).
+    pub supplied: f64,
+    /// The energy its dampers dissipated since the start (J).
+    pub dissipated: f64,
+    /// The energy through its ports over the last period (J, + into the controller).
+    pub last_supplied: f64,
+    /// The power through its ports over the last period (W, + into the controller).
+    pub last_power: f64,
+    /// `ΔH + D − S` of the last step (J): round-off, the discrete gradient's balance.
+    pub last_residual: f64,
+    /// Ticks taken.
+    pub ticks: u64,
+    /// Newton iterations of the last tick's step.
+    pub last_iterations: u32,
+    /// The faults of the last tick ([`Faults::bits`]).
+    pub faults: u32,
+}
+
+/// A part running as a controller at a fixed rate (see the [crate docs](crate)).
+pub struct Controller<'p> {
+    part: &'p Part,
+    opts: ControllerOptions,
+    sim: Simulation<'p, Discard>,
+    period: f64,
+    ticks: u64,
+    latched: Option<SolverError>,
+    budget: Budget,
+    /// Each input's integral at the last tick (the ports'; NaN before the first)
+    integrals: Vec<f64>,
+}
+
+impl std::fmt::Debug for Controller<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Controller").field("opts", &self.opts).field("budget", &self.budget).finish_non_exhaustive()
+    }
+}
+
+/// The run's span, in periods: far beyond any robot's uptime (2⁴⁸ ticks: 8900 years at 1 kHz),
+/// well inside the 2⁵³ steps a run counts exactly.
+const SPAN_TICKS: f64 = 281_474_976_710_656.0;
+
+impl<'p> Controller<'p> {
+    /// A controller of `part` at `opts.rate`, before its first tick (allocates everything a
+    /// tick needs).
+    pub fn new(part: &'p Part, opts: ControllerOptions) -> Result<Self, RuntimeError> {
+        if !(opts.rate.is_finite() && opts.rate > 0.0) {
+            return Err(RuntimeError::Rate(opts.rate));
+        }
+        let period = 1.0 / opts.rate;
+        let sim = Self::simulation(part, &opts, period)?;
+        let integrals = vec![f64::NAN; part.system().inputs().len()];
+        Ok(Self { part, opts, sim, period, ticks: 0, latched: None, budget: Budget::default(), integrals })
+    }
+
+    fn simulation(
+        part: &'p Part,
+        opts: &ControllerOptions,
+        period: f64,
+    ) -> Result<Simulation<'p, Discard>, RuntimeError> {
+        let method = opts.method.unwrap_or(part.method());
+        let sim_opts = SimulationOptions {
+            mode: SignalMode::Sampled { rate: opts.rate },
+            max_iterations: opts.max_iterations,
+            // the rows are not kept: only the first is recorded
+            decimation: usize::MAX / 2,
+            ..SimulationOptions::new(method, period, period * SPAN_TICKS)
+        };
+        let columns = phs_solvers::Columns::All;
+        Simulation::with_sink(part.system(), part.initial_state(), sim_opts, &columns, Discard::default())
+            .map_err(|(e, _)| RuntimeError::Setup(e))
+    }
+
+    /// The part it runs.
+    pub fn part(&self) -> &'p Part {
+        self.part
+    }
+
+    /// The period of a tick (s).
+    pub fn period(&self) -> f64 {
+        self.period
+    }
+
+    /// One tick: `inputs` in the order of [`Part::inputs`] (each port's flow averaged over the
+    /// last period, each signal input now), `outputs` written in the order of
+    /// [`Part::outputs`] (each port's effort to hold over the coming period, each signal
+    /// output). Returns the faults (empty when all went well); see the [crate docs](crate).
+    pub fn tick(&mut self, inputs: &[f64], outputs: &mut [f64]) -> Faults {
+        let part = self.part;
+        if inputs.len() != part.inputs().len() || outputs.len() != part.outputs().len() {
+            outputs.fill(0.0);
+            return self.done(Faults::BAD_LENGTH);
+        }
+        if self.latched.is_some() {
+            outputs.fill(0.0);
+            return self.done(Faults::LATCHED);
+        }
+        let mut faults = Faults::NONE;
+        if inputs.iter().any(|v| !v.is_finite()) {
+            faults |= Faults::NON_FINITE_INPUT;
+        }
+        // 1. the step over the last period, each port's flow held at its mean over it: the
+        // change of its integral over the period
+        for (ch, &v) in part.inputs().iter().zip(inputs) {
+            if let ChannelKind::PortIntegral { input } = ch.kind {
+                let last = self.integrals[input];
+                let mean =
+                    if self.ticks > 0 && v.is_finite() && last.is_finite() { (v - last) / self.period } else { 0.0 };
+                self.sim.set_input(input, mean);
+                if v.is_finite() {
+                    self.integrals[input] = v;
+                }
+            }
+        }
+        let iterations_before = self.sim_iterations();
+        if self.ticks > 0
+            && let Err(e) = self.sim.step()
+        {
+            return self.fail(e, outputs);
+        }
+        self.budget.last_iterations = u32::try_from(self.sim_iterations() - iterations_before).unwrap_or(u32::MAX);
+        // 2. the flows and signals now, and the blocks' sample at (t_k, x_k)
+        for (ch, &v) in part.inputs().iter().zip(inputs) {
+            match ch.kind {
+                ChannelKind::Port { input } => self.sim.set_input(input, if v.is_finite() { v } else { 0.0 }),
+                ChannelKind::Signal { input, .. } if v.is_finite() => self.sim.set_signal_input(input, v),
+                _ => {}
+            }
+        }
+        if let Err(e) = self.sim.sample().and_then(|()| self.sim.evaluate_now()) {
+            return self.fail(e, outputs);
+        }
+        // 3. the outputs at (t_k, x_k)
+        let ws = self.sim.workspace();
+        for (ch, o) in part.outputs().iter().zip(outputs.iter_mut()) {
+            *o = match ch.kind {
+                ChannelKind::Port { input } | ChannelKind::PortIntegral { input } => ws.outputs()[input],
+                ChannelKind::Signal { signal, .. } => ws.signals()[signal],
+            };
+        }
+        if outputs.iter().any(|v| !v.is_finite()) {
+            faults |= Faults::NON_FINITE_OUTPUT;
+        }
+        if !faults.is_empty() {
+            outputs.fill(0.0);
+        }
+        self.ticks += 1;
+        self.done(faults)
+    }
+
+    fn sim_iterations(&self) -> usize {
+        self.sim.statistics().newton_iterations
+    }
+
+    /// Latches a failed step's error, zeroes the outputs.
+    fn fail(&mut self, e: SolverError, outputs: &mut [f64]) -> Faults {
+        self.latched = Some(e);
+        outputs.fill(0.0);
+        self.done(Faults::STEP_FAILED)
+    }
+
+    /// Updates the budget after a tick with `faults`.
+    fn done(&mut self, faults: Faults) -> Faults {
+        let (u, y) = self.sim.last_port_pair();
+        let power: f64 = if self.sim.steps_taken() > 0 { u.iter().zip(y).map(|(a, b)| a * b).sum() } else { 0.0 };
+        self.budget = Budget {
+            time: self.sim.time(),
+            stored: self.sim.stored_energy(),
+            supplied: self.sim.supplied(),
+            dissipated: self.sim.dissipated(),
+            last_supplied: power * self.period,
+            last_power: power,
+            last_residual: self.sim.last_residual(),
+            ticks: self.ticks,
+            last_iterations: self.budget.last_iterations,
+            faults: faults.bits(),
+        };
+        faults
+    }
+
+    /// The budget after the last tick.
+    pub fn budget(&self) -> Budget {
+        self.budget
+    }
+
+    /// The energy stored now in the part's storage `b` (in the order of [`Part::storages`]:
+    /// the tank's level); NaN past the last.
+    pub fn storage_energy(&self, b: usize) -> f64 {
+        self.sim.block_energy(b)
+    }
+
+    /// Any signal of the part now, by index in [`phs_core::Phs::signal_names`] (the gate's
+    /// opening, a limit's state); NaN past the last.
+    pub fn signal(&self, s: usize) -> f64 {
+        self.sim.workspace().signals().get(s).copied().unwrap_or(f64::NAN)
+    }
+
+    /// The error that latched [`Faults::STEP_FAILED`], if one did.
+    pub fn latched_error(&self) -> Option<&SolverError> {
+        self.latched.as_ref()
+    }
+
+    /// Starts again from the part's initial state, the fault cleared (allocates: not for the
+    /// loop itself).
+    pub fn reset(&mut self) -> Result<(), RuntimeError> {
+        self.sim = Self::simulation(self.part, &self.opts, self.period)?;
+        self.ticks = 0;
+        self.latched = None;
+        self.budget = Budget::default();
+        self.integrals.fill(f64::NAN);
+        Ok(())
+    }
+}

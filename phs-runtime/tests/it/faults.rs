@@ -1,0 +1,65 @@
+//! Bad input: a defined safe output and a fault flag, never a panic.
+
+use phs_runtime::{ControllerOptions, Faults};
+
+use crate::support::tank_part;
+
+#[test]
+fn a_non_finite_measurement_gives_a_zero_command_and_a_fault() {
+    let part = tank_part(1000.0);
+    let mut ctrl = part.controller(ControllerOptions::at(1000.0)).unwrap();
+    let mut out = vec![0.0; part.outputs().len()];
+    assert!(ctrl.tick(&[0.0, 0.0, 0.1], &mut out).is_empty());
+    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        for slot in 0..3 {
+            let mut inputs = [0.0, 0.0, 0.1];
+            inputs[slot] = bad;
+            out.fill(7.0);
+            let faults = ctrl.tick(&inputs, &mut out);
+            assert_eq!(faults, Faults::NON_FINITE_INPUT, "input {slot} = {bad}");
+            assert!(out.iter().all(|&v| v == 0.0), "{out:?}");
+        }
+    }
+    // the next good tick commands again
+    let faults = ctrl.tick(&[0.0, 0.0, 0.1], &mut out);
+    assert!(faults.is_empty());
+    assert!(out[part.output_index("plant.e").unwrap()] < -5.0, "{out:?}");
+    assert!(ctrl.budget().stored > 5.99, "{:?}", ctrl.budget());
+}
+
+#[test]
+fn slices_of_the_wrong_length_do_nothing() {
+    let part = tank_part(1000.0);
+    let mut ctrl = part.controller(ControllerOptions::at(1000.0)).unwrap();
+    let mut out = vec![1.0; part.outputs().len()];
+    assert_eq!(ctrl.tick(&[0.0, 0.0], &mut out), Faults::BAD_LENGTH);
+    assert_eq!(ctrl.tick(&[0.0, 0.0, 0.0], &mut out[..2]), Faults::BAD_LENGTH);
+    assert_eq!(ctrl.budget().ticks, 0);
+}
+
+#[test]
+fn a_failed_step_latches_until_reset() {
+    let part = tank_part(1000.0);
+    let mut ctrl = part.controller(ControllerOptions::at(1000.0)).unwrap();
+    let mut out = vec![0.0; part.outputs().len()];
+    assert!(ctrl.tick(&[0.0, 0.0, 0.1], &mut out).is_empty());
+    // a displacement of 10³⁰⁰ m in a millisecond: the step's state is not finite
+    let faults = ctrl.tick(&[0.0, 1e300, 0.1], &mut out);
+    assert_eq!(faults, Faults::STEP_FAILED, "{:?}", ctrl.latched_error());
+    assert!(out.iter().all(|&v| v == 0.0));
+    let message = ctrl.latched_error().unwrap().to_string();
+    assert!(!message.is_empty());
+    assert_eq!(ctrl.tick(&[0.0, 0.0, 0.1], &mut out), Faults::LATCHED);
+    ctrl.reset().unwrap();
+    assert!(ctrl.tick(&[0.0, 0.0, 0.1], &mut out).is_empty());
+    assert_eq!(ctrl.budget().ticks, 1);
+}
+
+#[test]
+fn a_rate_that_is_not_a_number_is_refused() {
+    let part = tank_part(1000.0);
+    for rate in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        let e = part.controller(ControllerOptions::at(rate)).unwrap_err();
+        assert!(e.to_string().contains("rate"), "{e}");
+    }
+}

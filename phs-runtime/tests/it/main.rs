@@ -1,0 +1,6 @@
+//! The runtime against the sampled-data simulation: replays bit for bit, the coupled model's
+//! trajectory, faults, allocations.
+
+mod faults;
+mod replay;
+mod support;

@@ -1,0 +1,78 @@
+//! The measurements of a sampled-data run, fed to a fresh controller, give that run's commands
+//! bit for bit; the run's energy balances across the interface; and it is the coupled model
+//! (tank_part_mass.toml with the law sampled at the rate) to round-off.
+
+use phs_model::Model;
+use phs_runtime::ControllerOptions;
+use phs_solvers::{Method, SignalMode, Simulation, SimulationOptions};
+
+use crate::support::{plant, scenario_a, tank_part};
+
+#[test]
+fn a_replay_of_the_measurements_gives_the_commands_bit_for_bit() {
+    let plant = plant();
+    for (rate, substeps) in [(1000.0, 1), (100.0, 10)] {
+        let part = tank_part(rate);
+        let (rec, run) = scenario_a(&part, &plant, rate, 3.0, substeps);
+        assert!(rec.faults.iter().all(|f| f.is_empty()), "{rate} Hz: {:?}", rec.faults.iter().find(|f| !f.is_empty()));
+        let mut ctrl = part.controller(ControllerOptions::at(rate)).unwrap();
+        let mut out = vec![0.0; part.outputs().len()];
+        for (k, (inputs, want)) in rec.inputs.iter().zip(&rec.outputs).enumerate() {
+            let faults = ctrl.tick(inputs, &mut out);
+            assert!(faults.is_empty());
+            for (i, (a, b)) in out.iter().zip(want).enumerate() {
+                assert_eq!(a.to_bits(), b.to_bits(), "{rate} Hz, tick {k}, {}: {a} vs {b}", part.outputs()[i].name);
+            }
+            assert_eq!(ctrl.budget(), rec.budgets[k], "{rate} Hz, tick {k}: the budget");
+        }
+        // the target is reached, and every joule that left the tank reached the plant
+        let x = rec.inputs.last().unwrap()[part.input_index("plant.f.integral").unwrap()];
+        assert!((x - 1.0).abs() < 1e-2, "{rate} Hz: x(3 s) = {x}");
+        let b = rec.budgets.last().unwrap();
+        let plant_supplied = run.ledger.total_supplied();
+        assert!(
+            (plant_supplied + b.supplied).abs() < 1e-12,
+            "{rate} Hz: plant {plant_supplied} J, controller {} J",
+            b.supplied
+        );
+        assert!(
+            (b.stored - 6.0 - b.supplied + b.dissipated).abs() < 1e-12,
+            "{rate} Hz: the controller's balance {b:?}"
+        );
+    }
+}
+
+#[test]
+fn the_sampled_data_run_is_the_coupled_model_sampled_at_the_rate() {
+    let plant = plant();
+    for rate in [1000.0, 100.0] {
+        let part = tank_part(rate);
+        let (rec, run) = scenario_a(&part, &plant, rate, 3.0, 1);
+        // the coupled model: plant and controller in one step, the law sampled at the rate
+        let fixture =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/tank_part_mass_sampled.toml");
+        let mut model = Model::from_file(&fixture).unwrap_or_else(|d| panic!("{d}"));
+        model.set("law_rate", rate).unwrap();
+        let sys = model.compile().unwrap();
+        let opts = SimulationOptions {
+            mode: SignalMode::Sampled { rate },
+            ..SimulationOptions::new(Method::DiscreteGradient, 1.0 / rate, 3.0)
+        };
+        let coupled =
+            Simulation::new(&sys, &sys.initial_state(), opts).unwrap().run().unwrap_or_else(|f| panic!("{}", f.error));
+        let (p_cosim, p_coupled) = (run.trace.column("mass.p").unwrap(), coupled.trace.column("mass.p").unwrap());
+        let s = coupled.trace.column("ctrl.tank.s").unwrap();
+        let mut worst: (f64, f64) = (0.0, 0.0);
+        for k in 0..rec.budgets.len() {
+            worst.0 = worst.0.max((p_cosim[k] - p_coupled[k]).abs());
+            worst.1 = worst.1.max((rec.budgets[k].stored - 0.5 * s[k] * s[k]).abs());
+        }
+        // measured: 1.1e-16 kg·m/s and 8.0e-15 J at 1 kHz, 2.7e-20 and 1.8e-15 at 100 Hz
+        assert!(
+            worst.0 < 1e-12 && worst.1 < 1e-12,
+            "{rate} Hz: momentum {:e} kg·m/s, tank {:e} J apart",
+            worst.0,
+            worst.1
+        );
+    }
+}

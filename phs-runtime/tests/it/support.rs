@@ -1,0 +1,43 @@
+//! The energy-tank controller part and scenario A's plant, joined at a rate.
+
+use std::path::PathBuf;
+
+use phs_model::Model;
+use phs_runtime::{ClosedLoop, Connection, ControllerOptions, Part, Recording};
+use phs_solvers::{Method, SimulationResult, Trace};
+
+pub fn models() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../examples/models")
+}
+
+/// The energy-tank controller part with its law sampled at `rate`.
+pub fn tank_part(rate: f64) -> Part {
+    Part::from_file_with(&models().join("parts/energy_tank_controller.toml"), &[("law_rate", rate)])
+        .unwrap_or_else(|e| panic!("{e}"))
+}
+
+pub fn plant() -> phs_core::Phs {
+    Model::from_file(&models().join("runtime/mass_plant.toml")).unwrap_or_else(|e| panic!("{e}")).compile().unwrap()
+}
+
+/// Scenario A closed through the controller at `rate` for `seconds`, the plant stepped
+/// `substeps` times a period.
+pub fn scenario_a(
+    part: &Part,
+    plant: &phs_core::Phs,
+    rate: f64,
+    seconds: f64,
+    substeps: usize,
+) -> (Recording, SimulationResult<Trace>) {
+    let ctrl = part.controller(ControllerOptions::at(rate)).unwrap();
+    let connections = [
+        Connection::Port { plant: "drive.e", controller: "plant.f" },
+        Connection::Signal { plant: "reference.value", controller: "x_d" },
+    ];
+    let ticks = (seconds * rate).round() as usize;
+    let cl =
+        ClosedLoop::new(plant, &plant.initial_state(), Method::DiscreteGradient, substeps, ctrl, &connections, ticks)
+            .unwrap_or_else(|e| panic!("{e}"));
+    let (rec, run) = cl.run();
+    (rec, run.unwrap_or_else(|f| panic!("{}", f.error)))
+}
