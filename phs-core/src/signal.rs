@@ -177,6 +177,11 @@ pub trait SignalBlock: Send + Sync + Debug {
     fn open_input(&self) -> Option<f64> {
         None
     }
+    /// True when the block's one output is its one input, unchanged (a part's signal port):
+    /// the system then copies the value without calling [`evaluate`](Self::evaluate).
+    fn passes_through(&self) -> bool {
+        false
+    }
     /// The name of output `output` of this block when the block is named `block` (a trace
     /// column): `block.output` by default.
     fn signal_name(&self, block: &str, output: &str) -> String {
@@ -274,5 +279,8 @@ impl SignalBlock for SignalRelay {
     }
     fn open_input(&self) -> Option<f64> {
         self.open.then_some(self.default)
+    }
+    fn passes_through(&self) -> bool {
+        !self.open
     }
 }

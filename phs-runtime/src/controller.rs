@@ -102,6 +102,13 @@ pub struct Budget {
     pub faults: u32,
 }
 
+impl Part {
+    /// A controller of this part at a fixed rate ([`Controller::new`]).
+    pub fn controller(&self, opts: ControllerOptions) -> Result<Controller<'_>, RuntimeError> {
+        Controller::new(self, opts)
+    }
+}
+
 /// A part running as a controller at a fixed rate (see the [crate docs](crate)).
 pub struct Controller<'p> {
     part: &'p Part,
@@ -261,6 +268,12 @@ impl<'p> Controller<'p> {
             faults: faults.bits(),
         };
         faults
+    }
+
+    /// The work of the ticks so far: steps, evaluations, Newton iterations, factorizations,
+    /// the switch's trials (the energy tank's gate).
+    pub fn statistics(&self) -> &phs_solvers::Statistics {
+        self.sim.statistics()
     }
 
     /// The budget after the last tick.

@@ -24,7 +24,8 @@
 //! 3. returns the port efforts at `(t_k, x_k)` (the command to hold over the coming period)
 //!    and its signal outputs.
 //!
-//! Nothing in a tick allocates, locks or panics. Newton's iterations are capped
+//! Nothing in a tick allocates, locks or panics (but the tick whose step fails: it keeps the
+//! error, whose message names the element, once). Newton's iterations are capped
 //! ([`ControllerOptions::max_iterations`]). A non-finite input gives zero on every output and
 //! [`Faults::NON_FINITE_INPUT`] for that tick (the step takes a non-finite flow as zero, and
 //! a non-finite signal keeps its last value); a step that fails (Newton, the model) gives zero

@@ -6,7 +6,6 @@ use phs_core::{InputDrive, Phs};
 use phs_model::Model;
 use phs_solvers::Method;
 
-use crate::controller::{Controller, ControllerOptions};
 use crate::error::RuntimeError;
 
 /// What a channel of a controller carries.
@@ -161,10 +160,5 @@ impl Part {
     /// The storages whose energies [`Controller::storage_energy`] reads (the tank), in order.
     pub fn storages(&self) -> Vec<&str> {
         self.sys.energy_blocks().iter().map(|b| b.element.as_str()).collect()
-    }
-
-    /// A controller of this part at a fixed rate.
-    pub fn controller(&self, opts: ControllerOptions) -> Result<Controller<'_>, RuntimeError> {
-        Controller::new(self, opts)
     }
 }

@@ -95,6 +95,8 @@ pub struct Simulation<'a, S: Sink = Trace> {
     recorded_k: usize,
     /// The step whose start was sampled ahead of it ([`Simulation::sample`]; `usize::MAX`: none)
     sampled_k: usize,
+    /// The workspace holds the sample's evaluation at `(t, x)`, inputs unchanged since
+    sampled_fresh: bool,
 }
 
 /// Runs a simulation to the end, keeping every column in memory.
@@ -260,6 +262,7 @@ impl<'a, S: Sink> Simulation<'a, S> {
             booking,
             recorded_k: usize::MAX,
             sampled_k: usize::MAX,
+            sampled_fresh: false,
         };
         // the first row: an evaluation at the initial point
         let (t, x) = (sim.t, sim.x.clone());
@@ -411,6 +414,7 @@ impl<'a, S: Sink> Simulation<'a, S> {
         if self.is_finished() {
             return Ok(false);
         }
+        self.sampled_fresh = false;
         let sys = self.sys;
         let t = self.t;
         let h = self.schedule.step_length(self.k);

@@ -6,7 +6,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::fs;
 use std::path::{Path, PathBuf};
 
-const CRATES: [&str; 10] = [
+const CRATES: [&str; 12] = [
     "src",
     "phs-core/src",
     "phs-elements/src",
@@ -17,6 +17,8 @@ const CRATES: [&str; 10] = [
     "phs-scenarios/src",
     "phs-testkit/src",
     "phs-book/src",
+    "phs-runtime/src",
+    "phs-capi/src",
 ];
 
 /// The one loop ARCHITECTURE.md allows: a subsystem is an element holding a graph.

@@ -468,6 +468,7 @@ fn block_slots(
             .filter(|(_, i)| matches!(i.drive, InputDrive::Signal(s) if outputs.contains(&s)))
             .map(|(j, _)| j)
             .collect();
+        let pass_through = block.passes_through() && srcs.len() == 1 && outputs.len() == 1;
         blocks.push(BlockSlot {
             name: m.names[idx].clone(),
             block: block.clone(),
@@ -477,6 +478,7 @@ fn block_slots(
             drives,
             timing: block.timing(),
             external: block.open_input().map(|_| blocks.iter().filter(|b: &&BlockSlot| b.external.is_some()).count()),
+            pass_through,
         });
         state_len += sl;
     }

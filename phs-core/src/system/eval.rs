@@ -11,10 +11,9 @@
 //!
 //! [`Phs::rhs`] does both. All buffers live in the [`Workspace`].
 
-use super::{BlockSelection, BlockSource, Gradient, InputDrive, Phs, ResistiveForm};
+use super::{BlockSelection, Gradient, InputDrive, Phs, ResistiveForm};
 use crate::error::{PhsError, Result};
 use crate::linalg::DenseLu;
-use crate::signal::SignalContext;
 
 /// Scratch space of one compiled system; create with [`Phs::workspace`] and reuse.
 #[derive(Debug, Clone)]
@@ -245,83 +244,6 @@ impl Phs {
         self.finish_update(x, ws)
     }
 
-    /// Gathers block `bi`'s inputs into `ws.block_in` (from `x`, the signals and the
-    /// measurements of the last update).
-    pub(super) fn gather_block_inputs(&self, bi: usize, x: &[f64], ws: &mut Workspace) {
-        let b = &self.blocks[bi];
-        for (k, src) in b.inputs.iter().enumerate() {
-            ws.block_in[k] = match *src {
-                BlockSource::State(i) => x[i],
-                BlockSource::Signal(s) => ws.atoms[s],
-                BlockSource::Measure(r) => self.meas.row_dot_atoms(r, &ws.atoms, &ws.v),
-            };
-        }
-    }
-
-    fn eval_block(&self, bi: usize, t: f64, x: &[f64], block_state: &[f64], ws: &mut Workspace) -> Result<()> {
-        let b = &self.blocks[bi];
-        if let Some(k) = b.external {
-            // a signal input of the whole system: the value its caller set
-            ws.atoms[b.outputs.start] = ws.signal_in[k];
-            return Ok(());
-        }
-        let uoff = self.n_states() + self.resistors.len();
-        self.gather_block_inputs(bi, x, ws);
-        let ctx =
-            SignalContext { time: t, inputs: &ws.block_in[..b.inputs.len()], state: &block_state[b.state.clone()] };
-        let (start, end) = (b.outputs.start, b.outputs.end);
-        b.block
-            .evaluate(&ctx, &mut ws.atoms[start..end])
-            .map_err(|e| PhsError::SignalBlock { block: b.name.to_string(), message: e.message })?;
-        if let Some(k) = ws.atoms[start..end].iter().position(|v| !v.is_finite()) {
-            return Err(PhsError::NonFinite {
-                element: b.name.to_string(),
-                what: format!("output '{}'", self.signal_names[start + k]),
-            });
-        }
-        for &j in &b.drives {
-            if let InputDrive::Signal(s) = self.inputs[j].drive {
-                ws.v[uoff + j] = ws.atoms[s];
-            }
-        }
-        Ok(())
-    }
-
-    /// Commits the blocks' discrete state once per accepted step or sample: each selected
-    /// block, in dependency order, sees its inputs at `(t, x)` (with the outputs of the blocks
-    /// before it computed from their state before the commit; unselected blocks keep their
-    /// last outputs) and updates its state.
-    pub fn commit_blocks(
-        &self,
-        t: f64,
-        x: &[f64],
-        block_state: &mut [f64],
-        which: BlockSelection<'_>,
-        ws: &mut Workspace,
-    ) -> Result<()> {
-        if !(0..self.blocks.len()).any(|b| which.includes(b)) {
-            return Ok(());
-        }
-        let n = self.n_states();
-        self.gradient_inplace(x, &mut ws.v[..n]);
-        let uoff = n + self.resistors.len();
-        for (j, inp) in self.inputs.iter().enumerate() {
-            if let InputDrive::Time(f) = &inp.drive {
-                ws.v[uoff + j] = f.value(t);
-            }
-        }
-        self.fill_direct(x, ws, false)?;
-        for &bi in &self.block_order {
-            let b = &self.blocks[bi];
-            if !which.includes(bi) {
-                continue;
-            }
-            self.eval_block(bi, t, x, block_state, ws)?;
-            b.block.commit(t, &ws.block_in[..b.inputs.len()], &mut block_state[b.state.clone()]);
-        }
-        Ok(())
-    }
-
     fn finish_update(&self, x: &[f64], ws: &mut Workspace) -> Result<()> {
         self.fill_direct(x, ws, true)?;
         if !self.s.constant {
@@ -333,7 +255,7 @@ impl Phs {
         Ok(())
     }
 
-    fn fill_direct(&self, x: &[f64], ws: &mut Workspace, modulated: bool) -> Result<()> {
+    pub(super) fn fill_direct(&self, x: &[f64], ws: &mut Workspace, modulated: bool) -> Result<()> {
         for d in &self.directs {
             if d.signals.is_empty() == modulated {
                 continue;

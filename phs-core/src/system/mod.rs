@@ -20,6 +20,7 @@
 //!
 //! Evaluation uses a [`Workspace`] created once per system; after that nothing allocates.
 
+mod block_eval;
 mod bounds;
 mod describe;
 mod drive;
@@ -188,6 +189,8 @@ pub(crate) struct BlockSlot {
     /// `Some(k)`: the system's signal input `k` ([`SignalBlock::open_input`](crate::SignalBlock::open_input)), its output
     /// read from the workspace instead of evaluated
     pub external: Option<usize>,
+    /// Its output is its one input ([`SignalBlock::passes_through`](crate::SignalBlock::passes_through)): copied, not evaluated
+    pub pass_through: bool,
 }
 
 /// Whether an update computes the co-energy `∇H(x)`.

@@ -11,6 +11,9 @@ use super::{ExprError, Expression};
 /// buffer on the stack while the block evaluates).
 pub const MAX_BLOCK_VALUES: usize = 256;
 
+// a block's values go through `eval::with_buffer`, which holds up to MAX_OPERATIONS
+const _: () = assert!(MAX_BLOCK_VALUES <= super::MAX_OPERATIONS);
+
 /// A signal block whose outputs are expressions of its inputs, of the time `t`, of the
 /// parameters and of the definitions before them: a control law written as text.
 ///
@@ -163,18 +166,20 @@ impl SignalBlock for ExprBlock {
                 ctx.inputs.len()
             )));
         }
-        let mut vals = [0.0f64; MAX_BLOCK_VALUES];
-        vals[..n].copy_from_slice(ctx.inputs);
-        vals[n] = ctx.time;
-        let mut k = n + 1;
-        for e in &self.definitions {
-            vals[k] = e.eval_values(&vals[..k]);
-            k += 1;
-        }
-        let first = n + 1 + self.locals;
-        for (o, v) in out.iter_mut().zip(&vals[first..k]) {
-            *o = *v;
-        }
+        // a buffer sized to the block (at most MAX_BLOCK_VALUES, checked when it was built)
+        super::eval::with_buffer(n + 1 + self.definitions.len(), |vals: &mut [f64]| {
+            vals[..n].copy_from_slice(ctx.inputs);
+            vals[n] = ctx.time;
+            let mut k = n + 1;
+            for e in &self.definitions {
+                vals[k] = e.eval_values(&vals[..k]);
+                k += 1;
+            }
+            let first = n + 1 + self.locals;
+            for (o, v) in out.iter_mut().zip(&vals[first..k]) {
+                *o = *v;
+            }
+        });
         Ok(())
     }
 }

@@ -43,15 +43,30 @@ pub(super) fn apply(n: Node, get: impl Fn(usize) -> f64, var: impl Fn(usize) -> 
     }
 }
 
+/// Runs `f` on a buffer of at least `len` (at most [`MAX_OPERATIONS`]) values on the stack,
+/// sized to `len`: a buffer is set to zero before use, and a controller's expressions of a
+/// dozen operations evaluated in a 2 KiB one spent most of their time clearing it.
+pub(super) fn with_buffer<T: Copy + Default, R>(len: usize, f: impl FnOnce(&mut [T]) -> R) -> R {
+    debug_assert!(len <= MAX_OPERATIONS);
+    if len <= 16 {
+        f(&mut [T::default(); 16])
+    } else if len <= 64 {
+        f(&mut [T::default(); 64])
+    } else {
+        f(&mut [T::default(); MAX_OPERATIONS])
+    }
+}
+
 /// The value of `nodes` (the last one) at `values`; a missing value reads as NaN.
 pub(super) fn values(nodes: &[Node], values: &[f64]) -> f64 {
     debug_assert!(!nodes.is_empty() && nodes.len() <= MAX_OPERATIONS);
-    let mut buf = [0.0f64; MAX_OPERATIONS];
-    for (i, n) in nodes.iter().enumerate() {
-        let v = apply(*n, |k| buf[k], |k| values.get(k).copied().unwrap_or(f64::NAN));
-        buf[i] = v;
-    }
-    buf[nodes.len() - 1]
+    with_buffer(nodes.len(), |buf: &mut [f64]| {
+        for (i, n) in nodes.iter().enumerate() {
+            let v = apply(*n, |k| buf[k], |k| values.get(k).copied().unwrap_or(f64::NAN));
+            buf[i] = v;
+        }
+        buf[nodes.len() - 1]
+    })
 }
 
 /// A value with its first and second derivative with respect to the law's variable.
@@ -94,7 +109,10 @@ pub(super) fn dual_along(nodes: &[Node], x: &[f64], a: usize, b: Option<usize>) 
 
 fn directional(nodes: &[Node], var: impl Fn(usize) -> Dual2) -> Dual2 {
     debug_assert!(!nodes.is_empty() && nodes.len() <= MAX_OPERATIONS);
-    let mut buf = [Dual2::default(); MAX_OPERATIONS];
+    with_buffer(nodes.len(), |buf: &mut [Dual2]| directional_in(nodes, var, buf))
+}
+
+fn directional_in(nodes: &[Node], var: impl Fn(usize) -> Dual2, buf: &mut [Dual2]) -> Dual2 {
     for (i, n) in nodes.iter().enumerate() {
         let r = match *n {
             Node::Const(c) => Dual2::constant(c),

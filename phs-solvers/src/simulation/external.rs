@@ -27,6 +27,7 @@ impl<S: Sink> Simulation<'_, S> {
     pub fn set_input(&mut self, input: usize, value: f64) {
         if input < self.sys.inputs().len() {
             self.stepper.ws.set_external(input, value);
+            self.sampled_fresh = false;
         }
     }
 
@@ -34,6 +35,7 @@ impl<S: Sink> Simulation<'_, S> {
     /// [`Phs::signal_inputs`](phs_core::Phs::signal_inputs)) from now on, held until set again.
     pub fn set_signal_input(&mut self, k: usize, value: f64) {
         self.stepper.ws.set_signal_input(k, value);
+        self.sampled_fresh = false;
     }
 
     /// Samples the blocks due at the current step's start now, at `(t, x)`: evaluates them
@@ -46,17 +48,25 @@ impl<S: Sink> Simulation<'_, S> {
         }
         let (sys, t, ws) = (self.sys, self.t, &mut self.stepper.ws);
         sys.update_selected(t, &self.x, &self.block_state, self.clock.sampling(k), Gradient::Compute, ws)
-            .and_then(|_| sys.commit_blocks(t, &self.x, &mut self.block_state, self.clock.due(k), ws))
             .map_err(|source| SolverError::Model { time: t, step: k, source })?;
+        // the update evaluated every due block at (t, x): their commits need no evaluation
+        sys.commit_evaluated(t, &self.x, &mut self.block_state, self.clock.due(k), ws);
         self.sampled_k = k;
+        self.sampled_fresh = true;
         Ok(())
     }
 
     /// Evaluates the system at `(t, x)` now: the continuous blocks (the sampled ones keep the
     /// outputs of their last sample), the co-energy and the outputs `y`, which
-    /// [`workspace`](Self::workspace) then holds with the signals.
+    /// [`workspace`](Self::workspace) then holds with the signals. Right after a
+    /// [`sample`](Self::sample) with the inputs unchanged, the workspace holds that evaluation
+    /// already: only the outputs are formed.
     pub fn evaluate_now(&mut self) -> Result<(), SolverError> {
         let (sys, t, ws) = (self.sys, self.t, &mut self.stepper.ws);
+        if self.sampled_fresh {
+            sys.outputs_inplace(ws);
+            return Ok(());
+        }
         let periods = self.clock.periods();
         let which =
             if periods.iter().any(|&p| p > 0) { BlockSelection::Continuous(periods) } else { BlockSelection::All };

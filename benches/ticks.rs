@@ -1,0 +1,119 @@
+//! The runtime's ticks, each timed alone: median, p99, p99.9 and maximum over 10⁶ ticks of
+//! the 1-DOF energy-tank part (scenario A's measurements at 1 kHz, recorded from the
+//! sampled-data closed loop) and of a controller of stateful blocks (the velocity PI part:
+//! a low-pass, an integrator, a rate limiter). Each run of 3000 ticks starts from a reset
+//! controller (the reset is not timed). Run: `cargo bench --bench ticks`; it writes
+//! `target/ticks.json`, which `python3 .ci/bench_tables.py` turns into the book's table.
+#![allow(missing_docs)]
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use phs::runtime::{ClosedLoop, Connection, ControllerOptions, Part};
+use phs::solvers::Method;
+
+const TICKS: usize = 1_000_000;
+const RATE: f64 = 1000.0;
+
+fn models() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/models")
+}
+
+/// The controller's inputs over 3 s of the closed loop with scenario A's plant.
+fn measurements(part: &Part, signal_input: &str) -> Vec<Vec<f64>> {
+    let plant = phs::model::Model::from_file(&models().join("runtime/mass_plant.toml")).unwrap().compile().unwrap();
+    let connections = [
+        Connection::Port { plant: "drive.e", controller: "plant.f" },
+        Connection::Signal { plant: "reference.value", controller: signal_input },
+    ];
+    let ctrl = part.controller(ControllerOptions::at(RATE)).unwrap();
+    let cl =
+        ClosedLoop::new(&plant, &plant.initial_state(), Method::DiscreteGradient, 1, ctrl, &connections, 3000).unwrap();
+    let (rec, run) = cl.run();
+    run.unwrap();
+    assert!(rec.faults.iter().all(|f| f.is_empty()));
+    rec.inputs
+}
+
+/// Each tick's time (ns), `TICKS` of them.
+fn time_ticks(part: &Part, inputs: &[Vec<f64>]) -> Vec<f64> {
+    let mut ctrl = part.controller(ControllerOptions::at(RATE)).unwrap();
+    let mut out = vec![0.0; part.outputs().len()];
+    let mut times = Vec::with_capacity(TICKS);
+    while times.len() < TICKS {
+        ctrl.reset().unwrap();
+        for row in inputs {
+            let start = Instant::now();
+            let faults = ctrl.tick(row, &mut out);
+            let ns = start.elapsed().as_nanos() as f64;
+            assert!(faults.is_empty());
+            times.push(ns);
+            if times.len() == TICKS {
+                break;
+            }
+        }
+    }
+    times
+}
+
+/// Prints a table row of the times `t` (sorted here) and returns it as JSON.
+fn row(name: &str, t: &mut [f64]) -> String {
+    t.sort_by(f64::total_cmp);
+    let (med, p99, p999, max) = (quantile(t, 0.5), quantile(t, 0.99), quantile(t, 0.999), t[t.len() - 1]);
+    println!("| {name} | {med:.0} ns | {p99:.0} ns | {p999:.0} ns | {max:.0} ns | {} |", t.len());
+    format!(
+        "{{\"controller\": \"{name}\", \"median_ns\": {med}, \"p99_ns\": {p99}, \"p999_ns\": {p999}, \"max_ns\": {max}, \"ticks\": {}}}",
+        t.len()
+    )
+}
+
+fn quantile(sorted: &[f64], q: f64) -> f64 {
+    sorted[((sorted.len() - 1) as f64 * q).round() as usize]
+}
+
+fn main() {
+    // `cargo test --benches` runs benches once with `--bench` missing: a quick check only
+    let quick = !std::env::args().any(|a| a == "--bench");
+    let parts = [
+        ("energy_tank", "parts/energy_tank_controller.toml", "x_d", vec![("law_rate", RATE)]),
+        ("velocity_pi", "parts/velocity_pi_controller.toml", "v_d", vec![]),
+    ];
+    let mut json = Vec::new();
+    println!("| controller | median | p99 | p99.9 | max | ticks |");
+    println!("|---|---:|---:|---:|---:|---:|");
+    if !quick {
+        // the machine's own floor: nothing between the two clock reads, timed as a tick is
+        let mut t: Vec<f64> = (0..TICKS)
+            .map(|_| {
+                let start = Instant::now();
+                std::hint::black_box(());
+                start.elapsed().as_nanos() as f64
+            })
+            .collect();
+        json.push(row("nothing (the clock and the machine)", &mut t));
+    }
+    for (name, file, signal, params) in parts {
+        let part = Part::from_file_with(&models().join(file), &params).unwrap();
+        let inputs = measurements(&part, signal);
+        if quick {
+            time_ticks_quick(&part, &inputs);
+            continue;
+        }
+        let mut t = time_ticks(&part, &inputs);
+        json.push(row(name, &mut t));
+    }
+    if !quick {
+        let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/ticks.json");
+        std::fs::write(&path, format!("[{}]\n", json.join(",\n"))).unwrap();
+        println!("wrote {}", path.display());
+    }
+}
+
+/// A few ticks, checked, for `cargo test --benches`.
+fn time_ticks_quick(part: &Part, inputs: &[Vec<f64>]) {
+    let mut ctrl = part.controller(ControllerOptions::at(RATE)).unwrap();
+    let mut out = vec![0.0; part.outputs().len()];
+    for row in &inputs[..100] {
+        assert!(ctrl.tick(row, &mut out).is_empty());
+    }
+}

@@ -1,0 +1,183 @@
+//! The C interface from C: `examples/c/tank_controller.c` built with the system C compiler
+//! against `libphs_capi` and `include/phs.h`, fed the measurements of a simulated run of
+//! scenario A (the sampled-data closed loop at 1 kHz and at 100 Hz), gives that run's commands
+//! bit for bit; and the header declares every function of the library with its parameters.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use phs_runtime::{Budget, ClosedLoop, Connection, ControllerOptions, Part, Recording};
+use phs_solvers::Method;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// The directory holding `libphs_capi.so`: beside this test (`…/deps/`, where `cargo test`
+/// builds it), or the profile's directory (where `cargo build` puts it).
+fn library_dir() -> PathBuf {
+    let exe = std::env::current_exe().expect("the test's path");
+    let deps = exe.parent().expect("deps/").to_path_buf();
+    if deps.join("libphs_capi.so").is_file() { deps } else { deps.parent().expect("the profile").to_path_buf() }
+}
+
+fn record(rate: f64, substeps: usize) -> Recording {
+    let models = root().join("examples/models");
+    let part = Part::from_file_with(&models.join("parts/energy_tank_controller.toml"), &[("law_rate", rate)]).unwrap();
+    let plant = phs_model::Model::from_file(&models.join("runtime/mass_plant.toml")).unwrap().compile().unwrap();
+    let connections = [
+        Connection::Port { plant: "drive.e", controller: "plant.f" },
+        Connection::Signal { plant: "reference.value", controller: "x_d" },
+    ];
+    let ctrl = part.controller(ControllerOptions::at(rate)).unwrap();
+    let ticks = (3.0 * rate) as usize;
+    let cl =
+        ClosedLoop::new(&plant, &plant.initial_state(), Method::DiscreteGradient, substeps, ctrl, &connections, ticks)
+            .unwrap();
+    let (rec, run) = cl.run();
+    run.unwrap();
+    rec
+}
+
+/// Builds the C example into `dir`; panics with the compiler's message if it fails.
+fn build_example(dir: &Path) -> PathBuf {
+    let exe = dir.join("tank_controller");
+    let lib = library_dir();
+    assert!(lib.join("libphs_capi.so").is_file(), "no libphs_capi.so in {}", lib.display());
+    let out = Command::new("cc")
+        .arg(root().join("examples/c/tank_controller.c"))
+        .arg("-I")
+        .arg(root().join("phs-capi/include"))
+        .arg("-L")
+        .arg(&lib)
+        .arg(format!("-Wl,-rpath,{}", lib.display()))
+        .arg("-lphs_capi")
+        .args(["-std=c99", "-Wall", "-Wextra", "-Werror", "-o"])
+        .arg(&exe)
+        .output()
+        .expect("the system C compiler `cc` (CI installs it: .ci/run)");
+    assert!(out.status.success(), "cc failed:\n{}", String::from_utf8_lossy(&out.stderr));
+    exe
+}
+
+#[test]
+fn the_c_example_gives_the_simulated_runs_commands_bit_for_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    let exe = build_example(dir.path());
+    let part = root().join("examples/models/parts/energy_tank_controller.toml");
+    for (rate, substeps) in [(1000.0, 1), (100.0, 10)] {
+        let rec = record(rate, substeps);
+        // the measurements, each number in its shortest form that reads back to the same bits
+        let inputs: String = rec
+            .inputs
+            .iter()
+            .map(|row| row.iter().map(|v| format!("{v:?}")).collect::<Vec<_>>().join(",") + "\n")
+            .collect();
+        let file = dir.path().join(format!("inputs_{rate}.csv"));
+        std::fs::write(&file, inputs).unwrap();
+        let out = Command::new(&exe)
+            .arg(&part)
+            .arg(format!("{rate}"))
+            .arg(&file)
+            .arg(format!("law_rate={rate}"))
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let text = String::from_utf8(out.stdout).unwrap();
+        let mut lines = text.lines();
+        let header = lines.next().unwrap();
+        assert!(header.starts_with("plant.e,"), "{header}");
+        for (k, want) in rec.outputs.iter().enumerate() {
+            let line = lines.next().unwrap_or_else(|| panic!("{rate} Hz: the C example stopped at tick {k}"));
+            let got: Vec<f64> = line.split(',').map(|v| v.parse().unwrap()).collect();
+            assert_eq!(got.last(), Some(&0.0), "{rate} Hz, tick {k}: faults");
+            for (i, (a, b)) in got.iter().zip(want).enumerate() {
+                assert_eq!(a.to_bits(), b.to_bits(), "{rate} Hz, tick {k}, output {i}: {a} from C, {b} simulated");
+            }
+        }
+        // the budget, and C's idea of its size
+        let budget: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let b = rec.budgets.last().unwrap();
+        assert_eq!(budget[0], "budget");
+        assert_eq!(budget[2].parse::<f64>().unwrap().to_bits(), b.stored.to_bits(), "{rate} Hz: stored");
+        assert_eq!(budget[5].parse::<u64>().unwrap(), b.ticks);
+        assert_eq!(budget[6].parse::<usize>().unwrap(), std::mem::size_of::<Budget>(), "sizeof(phs_budget)");
+        let tank = lines.find(|l| l.starts_with("storage,tank,")).expect("the tank's level");
+        assert!(tank.split(',').nth(2).unwrap().parse::<f64>().unwrap() > 0.0, "{tank}");
+    }
+}
+
+#[test]
+fn a_bad_part_file_is_an_error_with_its_location_from_c() {
+    let dir = tempfile::tempdir().unwrap();
+    let exe = build_example(dir.path());
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "name = \"bad\"\n\n[[element]]\nname = \"m\"\ntype = \"mas\"\n").unwrap();
+    let inputs = dir.path().join("inputs.csv");
+    std::fs::write(&inputs, "").unwrap();
+    let out = Command::new(&exe).arg(&bad).arg("1000").arg(&inputs).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("bad.toml:5:") && err.contains("mas"), "{err}");
+}
+
+/// Each `pub unsafe extern "C" fn` of the library: its name and parameter count.
+fn rust_functions() -> Vec<(String, usize)> {
+    let src = std::fs::read_to_string(root().join("phs-capi/src/lib.rs")).unwrap();
+    let mut out = Vec::new();
+    for part in src.split("pub unsafe extern \"C\" fn ").skip(1) {
+        let name = part.split('(').next().unwrap().trim().to_owned();
+        let params = &part[part.find('(').unwrap() + 1..part.find(')').unwrap()];
+        out.push((name, params.split(',').filter(|p| !p.trim().is_empty()).count()));
+    }
+    out
+}
+
+#[test]
+fn the_header_declares_every_function_with_its_parameters() {
+    let header = std::fs::read_to_string(root().join("phs-capi/include/phs.h")).unwrap();
+    let functions = rust_functions();
+    assert!(functions.len() >= 12, "{functions:?}");
+    for (name, n) in &functions {
+        let at = header.find(&format!("{name}(")).unwrap_or_else(|| panic!("phs.h does not declare {name}"));
+        let rest = &header[at..];
+        let params = &rest[rest.find('(').unwrap() + 1..rest.find(')').unwrap()];
+        let count = params.split(',').filter(|p| !p.trim().is_empty()).count();
+        assert_eq!(count, *n, "{name}: {count} parameters in phs.h, {n} in lib.rs");
+    }
+    // and declares nothing the library lacks: every `phs_controller_…(` outside comments
+    let mut code = String::new();
+    let mut rest = header.as_str();
+    while let Some(start) = rest.find("/*") {
+        code.push_str(&rest[..start]);
+        rest = rest[start..].find("*/").map_or("", |end| &rest[start + end + 2..]);
+    }
+    code.push_str(rest);
+    let mut declared = 0;
+    for piece in code.split("phs_controller_").skip(1) {
+        let ident: String = piece.chars().take_while(|c| c.is_ascii_alphanumeric() || *c == '_').collect();
+        if piece[ident.len()..].starts_with('(') {
+            let name = format!("phs_controller_{ident}");
+            assert!(functions.iter().any(|(f, _)| *f == name), "phs.h declares {name}, which lib.rs does not define");
+            declared += 1;
+        }
+    }
+    assert_eq!(declared, functions.len(), "declarations in phs.h");
+    // the fault bits agree with the runtime's
+    for (c, bits) in [
+        ("PHS_FAULT_NON_FINITE_INPUT 1u", phs_runtime::Faults::NON_FINITE_INPUT),
+        ("PHS_FAULT_STEP_FAILED 2u", phs_runtime::Faults::STEP_FAILED),
+        ("PHS_FAULT_LATCHED 4u", phs_runtime::Faults::LATCHED),
+        ("PHS_FAULT_BAD_LENGTH 8u", phs_runtime::Faults::BAD_LENGTH),
+        ("PHS_FAULT_NON_FINITE_OUTPUT 16u", phs_runtime::Faults::NON_FINITE_OUTPUT),
+    ] {
+        assert!(header.contains(c), "phs.h: {c}");
+        let value: u32 = c.split_whitespace().nth(1).unwrap().trim_end_matches('u').parse().unwrap();
+        assert_eq!(value, bits.bits(), "{c}");
+    }
+    assert_eq!(phs_capi::PHS_FAULT_NON_FINITE_INPUT, phs_runtime::Faults::NON_FINITE_INPUT.bits());
+    assert_eq!(phs_capi::PHS_FAULT_STEP_FAILED, phs_runtime::Faults::STEP_FAILED.bits());
+    assert_eq!(phs_capi::PHS_FAULT_LATCHED, phs_runtime::Faults::LATCHED.bits());
+    assert_eq!(phs_capi::PHS_FAULT_BAD_LENGTH, phs_runtime::Faults::BAD_LENGTH.bits());
+    assert_eq!(phs_capi::PHS_FAULT_NON_FINITE_OUTPUT, phs_runtime::Faults::NON_FINITE_OUTPUT.bits());
+}
