@@ -7,6 +7,7 @@ pull a mean of ten samples far off, and the median of the same samples stays put
 
     cargo bench --bench steps && cargo bench --bench compile && cargo bench --bench fields
     cargo bench --bench arms
+    cargo bench --bench ticks        (writes target/ticks.json)
     python3 .ci/bench_tables.py
 """
 import json
@@ -96,6 +97,26 @@ def arms():
     return "\n".join(rows) + "\n"
 
 
+def ticks():
+    f = root / "target" / "ticks.json"
+    if not f.is_file():
+        return ""
+    rows = ["| controller | median | p99 | p99.9 | max | ticks |", "|---|---:|---:|---:|---:|---:|"]
+    labels = {
+        "nothing": "nothing (two clock reads: the clock's cost)",
+        "busy": "900 dependent multiply-adds (the machine's noise on a tick-long computation)",
+        "energy_tank": "the energy-tank part (`parts/energy_tank_controller.toml`, scenario A at 1 kHz)",
+        "velocity_pi": "a velocity PI of stateful blocks (`parts/velocity_pi_controller.toml`)",
+    }
+    for r in json.loads(f.read_text()):
+        name = labels.get(r["controller"], r["controller"])
+        rows.append(
+            f"| {name} | {fmt(r['median_ns'])} | {fmt(r['p99_ns'])} | {fmt(r['p999_ns'])} | {fmt(r['max_ns'])} "
+            f"| {r['ticks']:,} |"
+        )
+    return "\n".join(rows) + "\n"
+
+
 def compile_costs():
     rows = [
         "| shape | N | elements | graph building | per element | one `add` each, per element "
@@ -124,7 +145,7 @@ def compile_costs():
 def main():
     out.mkdir(parents=True, exist_ok=True)
     wrote = []
-    for name, text in (("steps.md", steps()), ("compile.md", compile_costs()), ("fields_steps.md", fields()), ("arms_steps.md", arms())):
+    for name, text in (("steps.md", steps()), ("compile.md", compile_costs()), ("fields_steps.md", fields()), ("arms_steps.md", arms()), ("ticks.md", ticks())):
         if text.count("\n") > 2:
             (out / name).write_text(text)
             wrote.append(name)

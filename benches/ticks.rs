@@ -67,6 +67,18 @@ fn row(name: &str, t: &mut [f64]) -> String {
     )
 }
 
+/// Dependent multiply-adds in the floor's busy row: about the energy-tank tick's median here.
+const BUSY: usize = 900;
+
+/// `n` dependent multiply-adds (a chain the processor cannot overlap).
+fn busy(n: usize) -> f64 {
+    let mut x = std::hint::black_box(1.0f64);
+    for _ in 0..n {
+        x = x.mul_add(0.999_999_9, 1e-9);
+    }
+    x
+}
+
 fn quantile(sorted: &[f64], q: f64) -> f64 {
     sorted[((sorted.len() - 1) as f64 * q).round() as usize]
 }
@@ -82,15 +94,19 @@ fn main() {
     println!("| controller | median | p99 | p99.9 | max | ticks |");
     println!("|---|---:|---:|---:|---:|---:|");
     if !quick {
-        // the machine's own floor: nothing between the two clock reads, timed as a tick is
-        let mut t: Vec<f64> = (0..TICKS)
-            .map(|_| {
-                let start = Instant::now();
-                std::hint::black_box(());
-                start.elapsed().as_nanos() as f64
-            })
-            .collect();
-        json.push(row("nothing (the clock and the machine)", &mut t));
+        // the machine's own floor, timed as a tick is: nothing between the two clock reads, and
+        // a fixed computation about as long as a tick (interrupts and the hypervisor land in
+        // a window in proportion to its length, whatever runs in it)
+        for (name, n) in [("nothing", 0), ("busy", BUSY)] {
+            let mut t: Vec<f64> = (0..TICKS)
+                .map(|_| {
+                    let start = Instant::now();
+                    std::hint::black_box(busy(n));
+                    start.elapsed().as_nanos() as f64
+                })
+                .collect();
+            json.push(row(name, &mut t));
+        }
     }
     for (name, file, signal, params) in parts {
         let part = Part::from_file_with(&models().join(file), &params).unwrap();

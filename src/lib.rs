@@ -7,7 +7,8 @@
 //!
 //! This crate is what a user adds to `Cargo.toml`. It re-exports the workspace's libraries:
 //! [`core`] (graph, compiler, compiled system), [`elements`] (the element library),
-//! [`solvers`] (integrators, simulation, energy ledger) and [`model`] (model files);
+//! [`solvers`] (integrators, simulation, energy ledger), [`model`] (model files) and
+//! [`runtime`] (a part run as a controller at a fixed rate);
 //! `use phs::prelude::*;` brings the everyday names into scope. It compiles no command-line,
 //! plotting or threading crate.
 //!

@@ -50,7 +50,8 @@ pub struct Recording {
 }
 
 /// A plant (a compiled model with open power ports) and a controller, sampled at the
-/// controller's rate (see the [module docs](self)).
+/// controller's rate: the plant stepped with the command held over each period, the controller
+/// ticked on its measurements; what it records a replay reproduces bit for bit.
 pub struct ClosedLoop<'a> {
     plant: Simulation<'a, Trace>,
     controller: Controller<'a>,

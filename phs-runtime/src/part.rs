@@ -124,14 +124,14 @@ impl Part {
         self.method
     }
 
-    /// The controller's inputs, in the order [`Controller::tick`] takes them: each power port's
+    /// The controller's inputs, in the order [`Controller::tick`](crate::Controller::tick) takes them: each power port's
     /// input variable now and its integral since the start (`plant.f`, `plant.f.integral`),
     /// then the signal inputs.
     pub fn inputs(&self) -> &[Channel] {
         &self.inputs
     }
 
-    /// The controller's outputs, in the order [`Controller::tick`] writes them: the power
+    /// The controller's outputs, in the order [`Controller::tick`](crate::Controller::tick) writes them: the power
     /// ports' conjugate variables first, then the part's signal outputs.
     pub fn outputs(&self) -> &[Channel] {
         &self.outputs
@@ -157,7 +157,7 @@ impl Part {
         self.outputs.iter().position(|c| c.name == name)
     }
 
-    /// The storages whose energies [`Controller::storage_energy`] reads (the tank), in order.
+    /// The storages whose energies [`Controller::storage_energy`](crate::Controller::storage_energy) reads (the tank), in order.
     pub fn storages(&self) -> Vec<&str> {
         self.sys.energy_blocks().iter().map(|b| b.element.as_str()).collect()
     }
