@@ -11,7 +11,15 @@
  * "plant.f.integral", the position from the encoders), then the signal inputs ("x_d");
  * outputs, in the order of phs_controller_output_name, are each port's conjugate variable to
  * hold over the coming period ("plant.e", the force, + into the controller: apply minus it
- * to the robot), then the part's signal outputs ("E_tot", "P_c", ...).
+ * to the robot), then the part's signal outputs ("E_tot", "P_c", ...: the energy-tank part's
+ * F_c has the robot's sign, u is the transformer's ratio -F_c/s, not a force).
+ *
+ * The integral is used through its changes only: the part's own position starts at its x0
+ * parameter (0 by default), so pass x0 = the encoder's reading at the first tick. The first
+ * tick takes no step (the controller's time stays 0); each later one steps over the period
+ * before it. The energy-tank part's law must be sampled at the tick rate (law_rate = rate):
+ * left out, it is continuous and the energy booked through the port is not the held force's
+ * work.
  *
  * The book's chapter "Running a controller on a robot" shows a ros2_control hardware
  * interface and an Orocos component calling it. tests/c_example.rs checks that every function
@@ -27,12 +35,16 @@
 extern "C" {
 #endif
 
-/* The fault bits phs_controller_tick returns (0: none). Every fault zeroes every output. */
+/* The fault bits phs_controller_tick returns (0: none). Every fault but OVERDRAWN zeroes every
+ * output. A step that does not balance (a measurement far out of scale) is STEP_FAILED. */
 #define PHS_FAULT_NON_FINITE_INPUT 1u  /* an input was NaN or infinite: this tick only      */
 #define PHS_FAULT_STEP_FAILED 2u       /* the step failed: latched until phs_controller_reset */
 #define PHS_FAULT_LATCHED 4u           /* a fault latched earlier                             */
-#define PHS_FAULT_BAD_LENGTH 8u        /* a null pointer or a wrong length: nothing done      */
+#define PHS_FAULT_BAD_LENGTH 8u        /* a null pointer or a wrong length: outputs zeroed, no step */
 #define PHS_FAULT_NON_FINITE_OUTPUT 16u /* an output came out NaN or infinite: this tick only */
+#define PHS_FAULT_OVERDRAWN 32u        /* the held command did more work than the tank could pay
+                                          (its gate closed within the period): budget.unbooked
+                                          counts it; the outputs are NOT zeroed               */
 
 /* A controller (opaque). */
 typedef struct phs_controller phs_controller;
@@ -45,7 +57,10 @@ typedef struct phs_budget {
     double dissipated;      /* energy its dampers dissipated since the start (J)          */
     double last_supplied;   /* energy through its ports over the last period (J)          */
     double last_power;      /* power through its ports over the last period (W)           */
-    double last_residual;   /* the last step's balance residual dH + D - S (J): round-off */
+    double last_residual;   /* the last step's balance residual dH + D - S (J): round-off
+                               (a step beyond 1e-9 of its energies fails the tick)       */
+    double unbooked;        /* work of the held commands beyond what the steps booked,
+                               since the start (J; < 0: the OVERDRAWN ticks)              */
     uint64_t ticks;         /* ticks taken                                                */
     uint32_t last_iterations; /* Newton iterations of the last tick's step                */
     uint32_t faults;        /* the last tick's fault bits                                 */
@@ -70,12 +85,15 @@ size_t phs_controller_n_outputs(const phs_controller *c);
 const char *phs_controller_input_name(const phs_controller *c, size_t i);
 const char *phs_controller_output_name(const phs_controller *c, size_t i);
 
-/* The storages ("tank") and the energy in storage i now (J; NaN past the last). */
+/* The storages and the energy in storage i now (J; NaN past the last). Look the tank up by
+ * name: the energy-tank part's are "position" (0 J: an integrator) and "tank". */
 size_t phs_controller_n_storages(const phs_controller *c);
 const char *phs_controller_storage_name(const phs_controller *c, size_t i);
 double phs_controller_storage_energy(const phs_controller *c, size_t i);
 
-/* One tick: n_inputs numbers in, n_outputs numbers out. Returns the fault bits. */
+/* One tick: n_inputs numbers in, n_outputs numbers out. Returns the fault bits. Work is
+ * bounded: each Newton solve stops at 50 iterations, and the energy tank's gate tries at most
+ * 60 solves of a step (a few in practice; last_iterations counts them all). */
 uint32_t phs_controller_tick(phs_controller *c, const double *inputs, size_t n_inputs, double *outputs,
                              size_t n_outputs);
 
@@ -83,7 +101,8 @@ uint32_t phs_controller_tick(phs_controller *c, const double *inputs, size_t n_i
 int32_t phs_controller_budget(const phs_controller *c, phs_budget *out);
 
 /* The message of the error that latched PHS_FAULT_STEP_FAILED into buf (len bytes,
- * NUL-terminated, cut to fit). Returns its length (0: none latched). */
+ * NUL-terminated, cut to fit). Returns the message's whole length, as snprintf does, even
+ * when it was cut (0: none latched). */
 size_t phs_controller_last_error(const phs_controller *c, char *buf, size_t len);
 
 /* Starts again from the part's initial state, faults cleared (allocates: not for the loop).

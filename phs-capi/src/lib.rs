@@ -38,6 +38,8 @@ pub const PHS_FAULT_LATCHED: u32 = 4;
 pub const PHS_FAULT_BAD_LENGTH: u32 = 8;
 /// A fault bit: an output came out non-finite (outputs zero this tick).
 pub const PHS_FAULT_NON_FINITE_OUTPUT: u32 = 16;
+/// A fault bit: the held command did more work than the step could book (outputs kept).
+pub const PHS_FAULT_OVERDRAWN: u32 = 32;
 
 /// The budget as C sees it: `phs_budget` in `phs.h`, field for field [`Budget`].
 pub type PhsBudget = Budget;
@@ -340,7 +342,11 @@ pub unsafe extern "C" fn phs_controller_last_error(c: *const PhsController, buf:
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn phs_controller_reset(c: *mut PhsController, error: *mut c_char, error_len: usize) -> i32 {
     // SAFETY: the caller promises a live handle (or null)
-    let Some(c) = (unsafe { c.as_mut() }) else { return -1 };
+    let Some(c) = (unsafe { c.as_mut() }) else {
+        // SAFETY: the caller's promise for `error`
+        unsafe { write_message("c: a null pointer", error, error_len) };
+        return -1;
+    };
     let Some(ctrl) = c.controller.as_mut() else {
         // SAFETY: the caller's promise for `error`
         unsafe { write_message("the controller panicked earlier and cannot be reset", error, error_len) };

@@ -170,6 +170,7 @@ fn the_header_declares_every_function_with_its_parameters() {
         ("PHS_FAULT_LATCHED 4u", phs_runtime::Faults::LATCHED),
         ("PHS_FAULT_BAD_LENGTH 8u", phs_runtime::Faults::BAD_LENGTH),
         ("PHS_FAULT_NON_FINITE_OUTPUT 16u", phs_runtime::Faults::NON_FINITE_OUTPUT),
+        ("PHS_FAULT_OVERDRAWN 32u", phs_runtime::Faults::OVERDRAWN),
     ] {
         assert!(header.contains(c), "phs.h: {c}");
         let value: u32 = c.split_whitespace().nth(1).unwrap().trim_end_matches('u').parse().unwrap();
@@ -180,4 +181,5 @@ fn the_header_declares_every_function_with_its_parameters() {
     assert_eq!(phs_capi::PHS_FAULT_LATCHED, phs_runtime::Faults::LATCHED.bits());
     assert_eq!(phs_capi::PHS_FAULT_BAD_LENGTH, phs_runtime::Faults::BAD_LENGTH.bits());
     assert_eq!(phs_capi::PHS_FAULT_NON_FINITE_OUTPUT, phs_runtime::Faults::NON_FINITE_OUTPUT.bits());
+    assert_eq!(phs_capi::PHS_FAULT_OVERDRAWN, phs_runtime::Faults::OVERDRAWN.bits());
 }

@@ -1,8 +1,8 @@
 //! The controller: one tick per period, no allocation, no panic, its budget each tick.
 
-use phs_solvers::{Discard, Method, SignalMode, Simulation, SimulationOptions, SolverError};
+use phs_solvers::{Discard, Method, SignalMode, Simulation, SimulationOptions};
 
-use crate::error::RuntimeError;
+use crate::error::{RuntimeError, TickError};
 use crate::part::{ChannelKind, Part};
 
 /// How a controller runs.
@@ -26,7 +26,8 @@ impl ControllerOptions {
     }
 }
 
-/// What went wrong in a tick, as bits (0: nothing). Every fault gives zero on every output.
+/// What went wrong in a tick, as bits (0: nothing). Every fault but [`Faults::OVERDRAWN`] gives
+/// zero on every output.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Faults(u32);
 
@@ -46,6 +47,10 @@ impl Faults {
     pub const BAD_LENGTH: Faults = Faults(8);
     /// An output came out NaN or infinite: all outputs are zero this tick.
     pub const NON_FINITE_OUTPUT: Faults = Faults(16);
+    /// The command held over the last period did more work on the plant than the step could
+    /// book (the tank's gate closed within the period, or the command was zeroed by a fault):
+    /// [`Budget::unbooked`] counts it. Not zeroing: the step has cut the next command already.
+    pub const OVERDRAWN: Faults = Faults(32);
 
     /// The bits.
     pub fn bits(self) -> u32 {
@@ -58,6 +63,10 @@ impl Faults {
     /// All of `other`'s bits set.
     pub fn contains(self, other: Faults) -> bool {
         self.0 & other.0 == other.0
+    }
+    /// No bit set but `other`'s.
+    pub fn contains_only(self, other: Faults) -> bool {
+        self.0 & !other.0 == 0
     }
 }
 
@@ -92,8 +101,13 @@ pub struct Budget {
     pub last_supplied: f64,
     /// The power through its ports over the last period (W, + into the controller).
     pub last_power: f64,
-    /// `ΔH + D − S` of the last step (J): round-off, the discrete gradient's balance.
+    /// `ΔH + D − S` of the last step (J): round-off, the discrete gradient's balance (a
+    /// step that does not balance fails the tick).
     pub last_residual: f64,
+    /// The energy the held commands put into the controller beyond what its steps booked,
+    /// since the start (J; negative: the plant got more than the controller paid, the
+    /// [`Faults::OVERDRAWN`] ticks). Round-off while the gate is open.
+    pub unbooked: f64,
     /// Ticks taken.
     pub ticks: u64,
     /// Newton iterations of the last tick's step.
@@ -116,8 +130,10 @@ pub struct Controller<'p> {
     sim: Simulation<'p, Discard>,
     period: f64,
     ticks: u64,
-    latched: Option<SolverError>,
+    latched: Option<TickError>,
     budget: Budget,
+    /// Each input's conjugate output as the last tick issued it (the command the plant held)
+    issued: Vec<f64>,
     /// Each input's integral at the last tick (the ports'; NaN before the first)
     integrals: Vec<f64>,
 }
@@ -127,6 +143,10 @@ impl std::fmt::Debug for Controller<'_> {
         f.debug_struct("Controller").field("opts", &self.opts).field("budget", &self.budget).finish_non_exhaustive()
     }
 }
+
+/// A step's balance residual beyond this fraction of the energies it moved fails the tick:
+/// the discrete gradient's is round-off (10⁻¹⁶ of them), the ledger's audit allows 10⁻¹⁰.
+const BALANCE_TOLERANCE: f64 = 1e-9;
 
 /// The run's span, in periods: far beyond any robot's uptime (2⁴⁸ ticks: 8900 years at 1 kHz),
 /// well inside the 2⁵³ steps a run counts exactly.
@@ -141,8 +161,10 @@ impl<'p> Controller<'p> {
         }
         let period = 1.0 / opts.rate;
         let sim = Self::simulation(part, &opts, period)?;
-        let integrals = vec![f64::NAN; part.system().inputs().len()];
-        Ok(Self { part, opts, sim, period, ticks: 0, latched: None, budget: Budget::default(), integrals })
+        let n = part.system().inputs().len();
+        let integrals = vec![f64::NAN; n];
+        let issued = vec![0.0; n];
+        Ok(Self { part, opts, sim, period, ticks: 0, latched: None, budget: Budget::default(), issued, integrals })
     }
 
     fn simulation(
@@ -205,10 +227,33 @@ impl<'p> Controller<'p> {
             }
         }
         let iterations_before = self.sim_iterations();
-        if self.ticks > 0
-            && let Err(e) = self.sim.step()
-        {
-            return self.fail(e, outputs);
+        if self.ticks > 0 {
+            let stored_before = self.sim.stored_energy();
+            if let Err(e) = self.sim.step() {
+                return self.fail(TickError::Step(e), outputs);
+            }
+            // the step balances to round-off of the energies it moved, or the tick fails
+            let (u, y) = self.sim.last_port_pair();
+            let (mut held, mut booked) = (0.0, 0.0);
+            for ch in part.outputs() {
+                if let ChannelKind::Port { input } = ch.kind {
+                    held += self.issued[input] * u[input] * self.period;
+                    booked += y[input] * u[input] * self.period;
+                }
+            }
+            // (the energies of the step itself: what the plant did beyond them is `unbooked`)
+            let scale = stored_before.abs().max(self.sim.stored_energy().abs()).max(booked.abs());
+            let residual = self.sim.last_residual();
+            let balanced = residual.abs() <= BALANCE_TOLERANCE * scale.max(f64::MIN_POSITIVE);
+            if !balanced {
+                return self.fail(TickError::Unbalanced { time: self.sim.time(), residual, scale }, outputs);
+            }
+            // what the held command did beyond what the step booked
+            let unbooked = held - booked;
+            self.budget.unbooked += unbooked;
+            if unbooked < -BALANCE_TOLERANCE * scale.max(held.abs()) {
+                faults |= Faults::OVERDRAWN;
+            }
         }
         self.budget.last_iterations = u32::try_from(self.sim_iterations() - iterations_before).unwrap_or(u32::MAX);
         // 2. the flows and signals now, and the blocks' sample at (t_k, x_k)
@@ -220,7 +265,7 @@ impl<'p> Controller<'p> {
             }
         }
         if let Err(e) = self.sim.sample().and_then(|()| self.sim.evaluate_now()) {
-            return self.fail(e, outputs);
+            return self.fail(TickError::Step(e), outputs);
         }
         // 3. the outputs at (t_k, x_k)
         let ws = self.sim.workspace();
@@ -233,19 +278,29 @@ impl<'p> Controller<'p> {
         if outputs.iter().any(|v| !v.is_finite()) {
             faults |= Faults::NON_FINITE_OUTPUT;
         }
-        if !faults.is_empty() {
+        if !faults.contains_only(Faults::OVERDRAWN) {
             outputs.fill(0.0);
         }
+        self.record_issued(outputs);
         self.ticks += 1;
         self.done(faults)
+    }
+
+    /// Keeps the port efforts as issued (the commands the plant holds until the next tick).
+    fn record_issued(&mut self, outputs: &[f64]) {
+        for (ch, &o) in self.part.outputs().iter().zip(outputs) {
+            if let ChannelKind::Port { input } = ch.kind {
+                self.issued[input] = o;
+            }
+        }
     }
 
     fn sim_iterations(&self) -> usize {
         self.sim.statistics().newton_iterations
     }
 
-    /// Latches a failed step's error, zeroes the outputs.
-    fn fail(&mut self, e: SolverError, outputs: &mut [f64]) -> Faults {
+    /// Latches a failed tick's error, zeroes the outputs.
+    fn fail(&mut self, e: TickError, outputs: &mut [f64]) -> Faults {
         self.latched = Some(e);
         outputs.fill(0.0);
         self.done(Faults::STEP_FAILED)
@@ -263,6 +318,7 @@ impl<'p> Controller<'p> {
             last_supplied: power * self.period,
             last_power: power,
             last_residual: self.sim.last_residual(),
+            unbooked: self.budget.unbooked,
             ticks: self.ticks,
             last_iterations: self.budget.last_iterations,
             faults: faults.bits(),
@@ -294,7 +350,7 @@ impl<'p> Controller<'p> {
     }
 
     /// The error that latched [`Faults::STEP_FAILED`], if one did.
-    pub fn latched_error(&self) -> Option<&SolverError> {
+    pub fn latched_error(&self) -> Option<&TickError> {
         self.latched.as_ref()
     }
 
@@ -306,6 +362,7 @@ impl<'p> Controller<'p> {
         self.latched = None;
         self.budget = Budget::default();
         self.integrals.fill(f64::NAN);
+        self.issued.fill(0.0);
         Ok(())
     }
 }

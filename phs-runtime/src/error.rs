@@ -41,6 +41,39 @@ impl fmt::Display for RuntimeError {
 
 impl std::error::Error for RuntimeError {}
 
+/// Why a tick failed (latched: [`Faults::STEP_FAILED`](crate::Faults::STEP_FAILED)).
+#[derive(Debug)]
+pub enum TickError {
+    /// The step failed: Newton within its cap, a block's error, a non-finite value.
+    Step(SolverError),
+    /// The step converged but does not balance: `ΔH + D − S` is not round-off of the energies
+    /// involved (a measurement far out of the controller's scale: a position that jumped by
+    /// 10¹⁵ m in a period).
+    Unbalanced {
+        /// The step's end (s).
+        time: f64,
+        /// Its residual `ΔH + D − S` (J).
+        residual: f64,
+        /// The energies it is measured against (J).
+        scale: f64,
+    },
+}
+
+impl fmt::Display for TickError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            TickError::Step(e) => write!(f, "{e}"),
+            TickError::Unbalanced { time, residual, scale } => write!(
+                f,
+                "at t = {time} s the step does not balance: ΔH + D − S = {residual:e} J against energies of {scale:e} J \
+                 (a measurement out of the controller's scale?)"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for TickError {}
+
 impl From<Box<Diagnostic>> for RuntimeError {
     fn from(d: Box<Diagnostic>) -> Self {
         RuntimeError::Model(d)

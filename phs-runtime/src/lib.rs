@@ -28,8 +28,9 @@
 //! error, whose message names the element, once). Newton's iterations are capped
 //! ([`ControllerOptions::max_iterations`]). A non-finite input gives zero on every output and
 //! [`Faults::NON_FINITE_INPUT`] for that tick (the step takes a non-finite flow as zero, and
-//! a non-finite signal keeps its last value); a step that fails (Newton, the model) gives zero
-//! outputs and latches [`Faults::STEP_FAILED`] until [`Controller::reset`].
+//! a non-finite signal keeps its last value); a step that fails (Newton, the model) or does not
+//! balance gives zero outputs and latches [`Faults::STEP_FAILED`] until [`Controller::reset`];
+//! a held command that did more work than the tank could pay is [`Faults::OVERDRAWN`].
 //!
 //! ```
 //! use phs_runtime::{Part, ControllerOptions};
@@ -55,5 +56,5 @@ mod part;
 
 pub use closed_loop::{ClosedLoop, Connection, Recording};
 pub use controller::{Budget, Controller, ControllerOptions, Faults};
-pub use error::RuntimeError;
+pub use error::{RuntimeError, TickError};
 pub use part::{Channel, ChannelKind, Part};

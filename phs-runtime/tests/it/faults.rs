@@ -63,3 +63,29 @@ fn a_rate_that_is_not_a_number_is_refused() {
         assert!(e.to_string().contains("rate"), "{e}");
     }
 }
+
+/// A measurement far out of scale: a held force of 20 N while the position jumps. A jump the
+/// tank cannot pay is flagged OVERDRAWN (the gate closes within the period; the budget counts
+/// what the plant got beyond what was booked); one whose step does not balance fails the tick.
+#[test]
+fn a_position_jump_is_overdrawn_or_a_failed_step_never_silent() {
+    let part = tank_part(1000.0);
+    let mut out = vec![0.0; part.outputs().len()];
+    for (jump, want) in [(1e3, Faults::OVERDRAWN), (1e15, Faults::STEP_FAILED)] {
+        let mut ctrl = part.controller(ControllerOptions::at(1000.0)).unwrap();
+        assert!(ctrl.tick(&[0.0, 0.0, 0.2], &mut out).is_empty());
+        let force = out[part.output_index("plant.e").unwrap()];
+        assert!((force + 20.0).abs() < 1e-12, "{force}");
+        let faults = ctrl.tick(&[0.0, jump, 0.2], &mut out);
+        let b = ctrl.budget();
+        assert!(faults.contains(want), "a jump of {jump} m: {faults:?}, {b:?}");
+        if want == Faults::OVERDRAWN {
+            // the plant got 20 N × 10³ m; the tank paid what it had
+            assert!((b.unbooked + 2e4).abs() < 1e-3 * 2e4, "{b:?}");
+            assert!(b.stored >= 0.0 && b.stored < 6.0, "{b:?}");
+        } else {
+            let message = ctrl.latched_error().unwrap().to_string();
+            assert!(message.contains("does not balance"), "{message}");
+        }
+    }
+}
