@@ -42,6 +42,12 @@ pub(crate) fn sweep(path: &Path, a: &SimArgs, s: SweepArgs, out: &mut dyn Write)
     }
     let file = s.path.as_deref().map(|p| OutputFile::create(p).map_err(|e| path_error("--out", p, &e))).transpose()?;
     let n = range.len();
+    let threads = crate::sweep::worker_count(s.jobs, n);
+    if s.jobs > threads {
+        // more threads than cores or runs would only contend: say what runs instead
+        let cores = std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get);
+        eprintln!("warning: --jobs {} capped at {threads} ({cores} cores, {n} runs)", s.jobs);
+    }
     let show = std::io::stderr().is_terminal() && n > 1;
     let progress = |done: usize| {
         if show {

@@ -160,6 +160,14 @@ fn one_parameter_in_two_grids_is_an_error_and_jobs_are_capped() {
     let (code, out, msg) = phs(&args(&format!("sweep {} --grid k=1,2,3 --t-end 0.1 --jobs 100000", m.display())));
     assert_eq!(code, 0, "{msg}");
     assert_eq!(out.lines().count(), 4);
+    // and says so, on standard error
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_phs"))
+        .args(args(&format!("sweep {} --grid k=1,2,3 --t-end 0.1 --jobs 100000", m.display())))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&run.stderr);
+    let want = format!("warning: --jobs 100000 capped at {} ({cores} cores, 3 runs)", 3.min(cores));
+    assert!(run.status.success() && err.contains(&want), "{err}");
 }
 
 /// A sweep stopped by SIGTERM (or Ctrl-C) ends at once and keeps, at its --out path, the rows
