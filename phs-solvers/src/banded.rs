@@ -47,6 +47,11 @@ pub(crate) struct BandedLu {
 }
 
 impl BandedLu {
+    /// The band's width, `kl + ku + 1`.
+    pub fn width(&self) -> usize {
+        self.kl + self.ku + 1
+    }
+
     /// The band LU of an `n × n` pattern, or `None` when its reordered bandwidth exceeds
     /// [`MAX_BANDWIDTH`].
     pub fn try_new(n: usize, pattern: &[(usize, usize)]) -> Option<Self> {

@@ -17,6 +17,10 @@ use crate::banded::BandedLu;
 /// Systems up to this size use the dense LU.
 pub const DENSE_LIMIT: usize = 160;
 
+/// Below this many unknowns a dense LU always serves (it is a few hundred operations); from it
+/// on, a matrix whose reordered band is at most a quarter of its size takes the band LU.
+const SMALL_BAND_FROM: usize = 16;
+
 /// A square linear system on a fixed pattern.
 #[derive(Debug)]
 pub(crate) enum LinearSolver {
@@ -28,12 +32,14 @@ pub(crate) enum LinearSolver {
 impl LinearSolver {
     /// Prepares for an `n × n` matrix with nonzeros at `pattern` (duplicates are summed).
     pub fn new(n: usize, pattern: &[(usize, usize)]) -> Self {
-        if n <= DENSE_LIMIT {
-            LinearSolver::Dense(PatternDenseLu::new(n, pattern))
-        } else if let Some(band) = BandedLu::try_new(n, pattern) {
-            LinearSolver::Banded(Box::new(band))
-        } else {
-            LinearSolver::Sparse(Box::new(SparseLu::new(n, pattern)))
+        if n < SMALL_BAND_FROM {
+            return LinearSolver::Dense(PatternDenseLu::new(n, pattern));
+        }
+        match BandedLu::try_new(n, pattern) {
+            // a chain of ten masses: 20 unknowns, a solve on its band is a tenth of a dense one
+            Some(band) if n > DENSE_LIMIT || band.width() * 4 <= n => LinearSolver::Banded(Box::new(band)),
+            _ if n <= DENSE_LIMIT => LinearSolver::Dense(PatternDenseLu::new(n, pattern)),
+            _ => LinearSolver::Sparse(Box::new(SparseLu::new(n, pattern))),
         }
     }
 
