@@ -198,4 +198,18 @@ mod tests {
             assert_eq!(mapped[i].to_bits(), (b[i] + i as f64).to_bits(), "row {i}");
         }
     }
+
+    /// Which LU a matrix gets: dense when small or wide, the band LU from 16 unknowns on when its
+    /// band is narrow (a chain of ten masses), the band or sparse LU beyond the dense limit.
+    #[test]
+    fn the_lu_follows_the_size_and_the_band() {
+        let tridiagonal = |n: usize| -> Vec<(usize, usize)> {
+            (0..n).flat_map(|i| [(i, i.saturating_sub(1)), (i, i), (i, (i + 1).min(n - 1))]).collect()
+        };
+        let full = |n: usize| -> Vec<(usize, usize)> { (0..n).flat_map(|i| (0..n).map(move |j| (i, j))).collect() };
+        assert!(matches!(LinearSolver::new(10, &tridiagonal(10)), LinearSolver::Dense(_)));
+        assert!(matches!(LinearSolver::new(20, &tridiagonal(20)), LinearSolver::Banded(b) if b.is_tridiagonal()));
+        assert!(matches!(LinearSolver::new(40, &full(40)), LinearSolver::Dense(_)));
+        assert!(matches!(LinearSolver::new(DENSE_LIMIT + 1, &full(DENSE_LIMIT + 1)), LinearSolver::Sparse(_)));
+    }
 }
