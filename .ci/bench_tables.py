@@ -44,6 +44,9 @@ def steps():
             if lib is None or ref is None:
                 continue
             rows.append(f"| {label} | {n} | {fmt(lib)} | {fmt(ref)} | {lib / ref:.2f}× |")
+    lib, ref = median_ns("scenario_a_steps", "discrete_gradient"), median_ns("scenario_a_steps", "hand_written")
+    if lib is not None and ref is not None:
+        rows.append(f"| scenario A's closed loop | 1 | {fmt(lib)} | {fmt(ref)} | {lib / ref:.2f}× |")
     return "\n".join(rows) + "\n"
 
 

@@ -8,8 +8,10 @@
 //!   closed form), by Newton with the exact tridiagonal Jacobian, one Thomas solve per
 //!   iteration.
 //!
-//! N = 10, 10³, 10⁵ and 10⁶ masses (2N states). Each baseline is checked against the library
-//! first. Run: `cargo bench --bench steps` (add `-- --quick` for a short run).
+//! N = 10, 10³, 10⁵ and 10⁶ masses (2N states). And scenario A's closed loop (the paper's 1 kg
+//! mass, the tank, the law of eqs. (7)–(14) in continuous mode, 3000 steps of 1 ms) against the
+//! same loop written by hand (`support/scenario_a.rs`). Each baseline is checked against the
+//! library first. Run: `cargo bench --bench steps` (add `-- --quick` for a short run).
 // criterion's group macros define undocumented public functions
 #![allow(missing_docs)]
 
@@ -20,6 +22,8 @@ use phs::core::compile;
 use phs::solvers::{Method, Simulation, SimulationOptions};
 use phs_testkit::reference::{chain, hardening_chain};
 
+#[path = "support/scenario_a.rs"]
+mod scenario_a;
 #[path = "support/mod.rs"]
 mod support;
 
@@ -298,5 +302,35 @@ fn bench(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench);
+/// The library's scenario A (`examples/models/energy_tank_a.toml`) and the hand-written loop
+/// agree over its 3 s.
+fn check_scenario_a(sys: &phs::core::Phs) {
+    let opts = SimulationOptions::new(Method::DiscreteGradient, DT, 3.0);
+    let mut sim = Simulation::new(sys, &sys.initial_state(), opts).unwrap();
+    while sim.step().unwrap() {}
+    let mut y = scenario_a::start();
+    for k in 0..3000 {
+        scenario_a::step(&mut y, k as f64 * DT, DT);
+    }
+    let x = sim.state();
+    for i in 0..3 {
+        assert!((x[i] - y[i]).abs() < 1e-9, "scenario A, state {i}: library {} by hand {}", x[i], y[i]);
+    }
+}
+
+fn bench_scenario_a(c: &mut Criterion) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/models/energy_tank_a.toml");
+    let sys = phs::model::Model::from_file(&path).unwrap().compile().unwrap();
+    check_scenario_a(&sys);
+    let x0 = sys.initial_state();
+    let mut group = c.benchmark_group("scenario_a_steps");
+    group.sample_size(10).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(3));
+    group.bench_function("discrete_gradient", |b| {
+        b.iter_custom(|iters| support::time_library(&sys, &x0, DT, 3000, iters))
+    });
+    group.bench_function("hand_written", |b| b.iter_custom(|iters| scenario_a::time(DT, 3000, iters)));
+    group.finish();
+}
+
+criterion_group!(benches, bench, bench_scenario_a);
 criterion_main!(benches);
