@@ -38,12 +38,14 @@ impl Faults {
     /// flow as zero (no energy booked through that port) and a non-finite signal kept its
     /// last value.
     pub const NON_FINITE_INPUT: Faults = Faults(1);
-    /// The step failed (Newton within the cap, a block's error, a non-finite state): the
-    /// state is that before the step, the outputs are zero, and the fault is latched.
+    /// The step failed (Newton within the cap, a block's error, a non-finite state: the state
+    /// is that before the step) or does not balance (the state as the step left it): the
+    /// outputs are zero, and the fault is latched.
     pub const STEP_FAILED: Faults = Faults(2);
     /// A fault latched by an earlier tick: outputs zero until [`Controller::reset`].
     pub const LATCHED: Faults = Faults(4);
-    /// The input or output slice does not have the controller's length: nothing was done.
+    /// The input or output slice does not have the controller's length: the outputs given are
+    /// zeroed, no step is taken.
     pub const BAD_LENGTH: Faults = Faults(8);
     /// An output came out NaN or infinite: all outputs are zero this tick.
     pub const NON_FINITE_OUTPUT: Faults = Faults(16);
@@ -195,8 +197,8 @@ impl<'p> Controller<'p> {
         self.period
     }
 
-    /// One tick: `inputs` in the order of [`Part::inputs`] (each port's flow averaged over the
-    /// last period, each signal input now), `outputs` written in the order of
+    /// One tick: `inputs` in the order of [`Part::inputs`] (each port's flow now and its
+    /// integral since the start, each signal input now), `outputs` written in the order of
     /// [`Part::outputs`] (each port's effort to hold over the coming period, each signal
     /// output). Returns the faults (empty when all went well); see the [crate docs](crate).
     pub fn tick(&mut self, inputs: &[f64], outputs: &mut [f64]) -> Faults {
@@ -233,14 +235,8 @@ impl<'p> Controller<'p> {
                 return self.fail(TickError::Step(e), outputs);
             }
             // the step balances to round-off of the energies it moved, or the tick fails
-            let (u, y) = self.sim.last_port_pair();
-            let (mut held, mut booked) = (0.0, 0.0);
-            for ch in part.outputs() {
-                if let ChannelKind::Port { input } = ch.kind {
-                    held += self.issued[input] * u[input] * self.period;
-                    booked += y[input] * u[input] * self.period;
-                }
-            }
+            let (held, booked) = self.port_powers();
+            let (held, booked) = (held * self.period, booked * self.period);
             // (the energies of the step itself: what the plant did beyond them is `unbooked`)
             let scale = stored_before.abs().max(self.sim.stored_energy().abs()).max(booked.abs());
             let residual = self.sim.last_residual();
@@ -295,6 +291,24 @@ impl<'p> Controller<'p> {
         }
     }
 
+    /// The power through the ports over the last step (W, + into the controller): as the held
+    /// commands did it (`y_issued ū`) and as the step booked it (`ȳ ū`); zeros before the
+    /// first step. Inputs the part drives itself (a source) are not ports.
+    fn port_powers(&self) -> (f64, f64) {
+        if self.sim.steps_taken() == 0 {
+            return (0.0, 0.0);
+        }
+        let (u, y) = self.sim.last_port_pair();
+        let (mut held, mut booked) = (0.0, 0.0);
+        for ch in self.part.outputs() {
+            if let ChannelKind::Port { input } = ch.kind {
+                held += self.issued[input] * u[input];
+                booked += y[input] * u[input];
+            }
+        }
+        (held, booked)
+    }
+
     fn sim_iterations(&self) -> usize {
         self.sim.statistics().newton_iterations
     }
@@ -308,8 +322,7 @@ impl<'p> Controller<'p> {
 
     /// Updates the budget after a tick with `faults`.
     fn done(&mut self, faults: Faults) -> Faults {
-        let (u, y) = self.sim.last_port_pair();
-        let power: f64 = if self.sim.steps_taken() > 0 { u.iter().zip(y).map(|(a, b)| a * b).sum() } else { 0.0 };
+        let (_, power) = self.port_powers();
         self.budget = Budget {
             time: self.sim.time(),
             stored: self.sim.stored_energy(),

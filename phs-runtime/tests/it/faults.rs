@@ -89,3 +89,21 @@ fn a_position_jump_is_overdrawn_or_a_failed_step_never_silent() {
         }
     }
 }
+
+/// The budget's power is the ports': the velocity PI part drives its port through a source of
+/// its own, whose supply (equal and opposite) is not counted.
+#[test]
+fn the_budgets_power_is_through_the_ports_only() {
+    let path = crate::support::models().join("parts/velocity_pi_controller.toml");
+    let part = phs_runtime::Part::from_file(&path).unwrap();
+    let mut ctrl = part.controller(ControllerOptions::at(1000.0)).unwrap();
+    let mut out = vec![0.0; part.outputs().len()];
+    assert!(ctrl.tick(&[0.0, 0.0, 1.0], &mut out).is_empty());
+    let effort = out[part.output_index("plant.e").unwrap()];
+    assert!(effort != 0.0, "{out:?}");
+    // the port moves at 0.5 m/s over the period under the effort held
+    assert!(ctrl.tick(&[0.5, 0.5e-3, 1.0], &mut out).is_empty());
+    let b = ctrl.budget();
+    assert!((b.last_power - effort * 0.5).abs() <= 1e-12 * effort.abs(), "{b:?}, effort {effort}");
+    assert!((b.last_supplied - effort * 0.5e-3).abs() <= 1e-12 * effort.abs(), "{b:?}");
+}
