@@ -33,6 +33,9 @@ pub(super) struct Tape<'a> {
     lanes: &'a mut [(Lanes, Lanes)],
     /// The variables each node depends on, one bit each (empty: unknown)
     deps: &'a [u64],
+    /// For each of the first 64 variables, the variables some node combines it with (the
+    /// union of the `deps` that hold it; empty: unknown)
+    together: &'a [u64],
     /// For a `sin` (`cos`) node, the earlier `cos` (`sin`) of the same operand, or
     /// [`NO_TWIN`] (empty: unknown)
     twins: &'a [u32],
@@ -61,12 +64,14 @@ pub(super) struct Scratch {
     /// The address of the nodes recorded there (a scratch handed another expression records)
     of: usize,
     deps: Vec<u64>,
+    together: Vec<u64>,
     twins: Vec<u32>,
 }
 
 impl Scratch {
     pub(super) fn new(nodes: &[Node]) -> Self {
         let len = nodes.len();
+        let deps = dependencies(nodes);
         Self {
             v: vec![0.0; len],
             c1: vec![0.0; len],
@@ -75,7 +80,8 @@ impl Scratch {
             lanes: vec![([0.0; LANES], [0.0; LANES]); len],
             at: Vec::new(),
             of: 0,
-            deps: dependencies(nodes),
+            together: together(&deps),
+            deps,
             twins: twins(nodes),
         }
     }
@@ -88,6 +94,7 @@ impl Scratch {
             buf: &mut self.buf,
             lanes: &mut self.lanes,
             deps: &self.deps,
+            together: &self.together,
             twins: &self.twins,
         }
     }
@@ -113,7 +120,16 @@ pub(super) fn with_stack_tape<R>(f: impl FnOnce(&mut Tape<'_>) -> R) -> R {
     let (mut v, mut c1, mut c2) = ([0.0; MAX_OPERATIONS], [0.0; MAX_OPERATIONS], [0.0; MAX_OPERATIONS]);
     let mut buf = [(0.0, 0.0); MAX_OPERATIONS];
     let mut lanes = [([0.0; LANES], [0.0; LANES]); MAX_OPERATIONS];
-    f(&mut Tape { v: &mut v, c1: &mut c1, c2: &mut c2, buf: &mut buf, lanes: &mut lanes, deps: &[], twins: &[] })
+    f(&mut Tape {
+        v: &mut v,
+        c1: &mut c1,
+        c2: &mut c2,
+        buf: &mut buf,
+        lanes: &mut lanes,
+        deps: &[],
+        together: &[],
+        twins: &[],
+    })
 }
 
 /// See [`Tape::twins`].
@@ -131,6 +147,20 @@ fn twins(nodes: &[Node]) -> Vec<u32> {
 
 fn bit(k: usize) -> u64 {
     1u64.checked_shl(u32::try_from(k).unwrap_or(u32::MAX)).unwrap_or(u64::MAX)
+}
+
+/// See [`Tape::together`]: one pass over the nodes, so that the Hessian's question for each
+/// pair of variables is one bit test instead of a pass.
+fn together(deps: &[u64]) -> Vec<u64> {
+    let mut t = vec![0u64; 64];
+    for &d in deps {
+        for (a, slot) in t.iter_mut().enumerate() {
+            if d & (1 << a) != 0 {
+                *slot |= d;
+            }
+        }
+    }
+    t
 }
 
 /// One bit per variable a node depends on (variable `k` is bit `k`; beyond 63 every node
@@ -273,8 +303,17 @@ impl Tape<'_> {
     /// Whether some node depends on both variables (when none does, `∂²f/∂a∂b` is zero);
     /// true when the tape does not know.
     pub(super) fn couples(&self, a: usize, b: usize) -> bool {
-        let want = bit(a) | bit(b);
-        self.deps.is_empty() || self.deps.iter().any(|&d| d & want == want)
+        if self.deps.is_empty() {
+            return true;
+        }
+        match self.together.get(a) {
+            Some(&t) if b < 64 => t & bit(b) != 0,
+            // a variable past the 64th: the nodes asked one by one
+            _ => {
+                let want = bit(a) | bit(b);
+                self.deps.iter().any(|&d| d & want == want)
+            }
+        }
     }
 
     /// The first and second derivatives of the recorded expression along up to [`LANES`]
