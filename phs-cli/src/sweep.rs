@@ -116,7 +116,8 @@ impl Metric {
         Ok(Self { column: column.to_owned(), reduce })
     }
 
-    fn header(&self) -> String {
+    /// Its column's name in a sweep's table: `max(ctrl.law.E_tot)`.
+    pub fn header(&self) -> String {
         let how = match self.reduce {
             Reduce::Max => "max",
             Reduce::Min => "min",
@@ -189,7 +190,8 @@ pub struct RunRow {
     pub metrics: Vec<f64>,
 }
 
-const FIGURES: [&str; 7] =
+/// The figures of every run's row, in order, after its status.
+pub const FIGURES: [&str; 7] =
     ["final_time", "steps", "initial_energy", "final_energy", "supplied", "dissipated", "max_rel_residual"];
 
 impl Sweep {
@@ -262,6 +264,12 @@ impl Sweep {
 
     /// Runs number `k`.
     pub fn run_one(&self, k: usize) -> RunRow {
+        self.run_one_until(k, &crate::INTERRUPTED)
+    }
+
+    /// [`run_one`](Self::run_one), stopped at its next step once `interrupt` is set (the row
+    /// says so): a caller with its own interrupt (Python's Ctrl-C) passes its flag.
+    pub fn run_one_until(&self, k: usize, interrupt: &AtomicBool) -> RunRow {
         let values = self.values(k);
         let mut row = RunRow {
             index: k,
@@ -298,7 +306,7 @@ impl Sweep {
         // step by step, so that Ctrl-C or SIGTERM stops a run in flight too
         let mut failure = None;
         while !sim.is_finished() {
-            if crate::INTERRUPTED.load(Ordering::Relaxed) {
+            if interrupt.load(Ordering::Relaxed) {
                 failure = Some(format!("interrupted at t = {} s", sim.time()));
                 break;
             }
@@ -346,6 +354,18 @@ impl Sweep {
         progress: &(dyn Fn(usize) + Sync),
         emit: &mut dyn FnMut(&RunRow) -> std::io::Result<()>,
     ) -> Result<Vec<RunRow>, String> {
+        self.run_until(runs, threads, &crate::INTERRUPTED, progress, emit)
+    }
+
+    /// [`run`](Self::run) with `interrupt` in place of the process's interrupt flag.
+    pub fn run_until(
+        &self,
+        runs: std::ops::Range<usize>,
+        threads: usize,
+        interrupt: &AtomicBool,
+        progress: &(dyn Fn(usize) + Sync),
+        emit: &mut dyn FnMut(&RunRow) -> std::io::Result<()>,
+    ) -> Result<Vec<RunRow>, String> {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(worker_count(threads, runs.len()))
             .build()
@@ -359,10 +379,10 @@ impl Sweep {
             scope.spawn(move || {
                 pool.install(|| {
                     work.into_par_iter().for_each_with(tx, |tx, k| {
-                        if stop.load(Ordering::Relaxed) || crate::INTERRUPTED.load(Ordering::Relaxed) {
+                        if stop.load(Ordering::Relaxed) || interrupt.load(Ordering::Relaxed) {
                             return;
                         }
-                        let r = self.run_one(k);
+                        let r = self.run_one_until(k, interrupt);
                         progress(done.fetch_add(1, Ordering::Relaxed) + 1);
                         let _ = tx.send(r);
                     })

@@ -1,0 +1,120 @@
+"""phs: port-Hamiltonian systems, from Python.
+
+Compose physical systems and controllers out of energy-storing, energy-dissipating and
+energy-routing parts (a model file, or a model built here element by element), compile them
+into ``ẋ = (J − R)∇H + G u, y = Gᵀ∇H``, simulate them with integrators that keep the energy
+balance exact, and audit the run: every joule booked per element, passivity checked.
+
+    import phs
+    model = phs.Model.from_file("examples/models/energy_tank_a.toml")
+    model.set("ctrl.energy_limit", 4.0)
+    run = model.simulate(t_end=1.0)
+    run.trace["ctrl.law.E_tot"].max()       # a numpy array per trace column
+    run.assert_passive()                    # AuditError (an AssertionError) if it is not
+
+The numerics are the Rust library's (``phs-python`` binds it); the messages, verdicts and
+numbers are the same as those of the ``phs`` command and of the Rust assertions.
+"""
+
+from __future__ import annotations
+
+import difflib
+import inspect
+import keyword
+from typing import Any, Callable, Dict, List
+
+from ._native import (
+    AUDIT_TOLERANCE,
+    Audit,
+    AuditError,
+    Interrupted,
+    Ledger,
+    Model,
+    ModelError,
+    PhsError,
+    Run,
+    SimulationError,
+    System,
+    __version__,
+    element_types,
+    sweep,
+)
+
+__all__ = [
+    "AUDIT_TOLERANCE",
+    "Audit",
+    "AuditError",
+    "Interrupted",
+    "Ledger",
+    "Model",
+    "ModelError",
+    "PhsError",
+    "Run",
+    "SimulationError",
+    "System",
+    "__version__",
+    "builder_name",
+    "element_types",
+    "sweep",
+    "types",
+]
+
+
+def types() -> Dict[str, Dict[str, Any]]:
+    """Every element type of the model-file language by name (``phs types`` prints the same):
+    its summary, fields (with units, defaults and docs), ports, signals and states."""
+    return {t["name"]: t for t in element_types()}
+
+
+_JUNCTIONS = {"0": "zero_junction", "1": "one_junction"}
+
+
+def builder_name(type_name: str) -> str:
+    """The ``Model`` method that adds an element of ``type_name``: ``add_spring`` for
+    ``spring``, ``add_one_junction`` for ``1``, ``add_zero_junction`` for ``0``."""
+    return "add_" + _JUNCTIONS.get(type_name, type_name)
+
+
+def _adder(decl: Dict[str, Any]) -> Callable[..., Model]:
+    """The builder method of one element type, generated from its declaration in the
+    registry: its keywords are the type's fields, an unknown one is a TypeError that says
+    which fields there are (and the nearest), a required one left out is one too."""
+    type_name: str = decl["name"]
+    fields: List[Dict[str, Any]] = decl["fields"]
+    known = [f["name"] for f in fields]
+    required = [f["name"] for f in fields if f["default"] is None]
+    method = builder_name(type_name)
+
+    def add(self: Model, name: str, **values: Any) -> Model:
+        for key in values:
+            if key not in known:
+                near = difflib.get_close_matches(key, known, n=1)
+                hint = f"; did you mean '{near[0]}'?" if near else ""
+                listed = ", ".join(known) if known else "none"
+                raise TypeError(
+                    f"{method}() got an unexpected field '{key}' for an element of type {type_name}{hint} "
+                    f"(fields of {type_name}: {listed})"
+                )
+        missing = [k for k in required if k not in values]
+        if missing:
+            raise TypeError(f"{method}({name!r}): the {type_name} needs the field(s) {', '.join(missing)}")
+        return self.element(name, type_name, **values)
+
+    params = [
+        inspect.Parameter("self", inspect.Parameter.POSITIONAL_OR_KEYWORD),
+        inspect.Parameter("name", inspect.Parameter.POSITIONAL_OR_KEYWORD, annotation=str),
+    ]
+    for f in fields:
+        if f["name"].isidentifier() and not keyword.iskeyword(f["name"]):
+            default = inspect.Parameter.empty if f["default"] is None else None
+            params.append(inspect.Parameter(f["name"], inspect.Parameter.KEYWORD_ONLY, default=default))
+    add.__signature__ = inspect.Signature(params, return_annotation=Model)  # type: ignore[attr-defined]
+    add.__doc__ = f"Adds an element of type {decl['description']}returns the model (for chaining)."
+    add.__name__ = method
+    add.__qualname__ = f"Model.{method}"
+    return add
+
+
+for _decl in element_types():
+    setattr(Model, builder_name(_decl["name"]), _adder(_decl))
+del _decl

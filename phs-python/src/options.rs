@@ -1,0 +1,137 @@
+//! Keyword arguments of `simulate` and `sweep`: the model's `[simulation]` with the keywords'
+//! overrides, checked by the one validation the library uses
+//! ([`SimulationOptions::schedule`]). An unknown keyword is an error that lists the known ones
+//! (with a spelling suggestion), never silently ignored; a bad value names its keyword.
+
+use phs_model::Model;
+use phs_solvers::{Method, SignalMode, SimulationOptions, SolverError};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::errors::model_error;
+
+/// A keyword dictionary being read: each key is taken once, and what is left is an error.
+pub(crate) struct Keywords<'py> {
+    dict: Option<Bound<'py, PyDict>>,
+    taken: Vec<&'static str>,
+}
+
+impl<'py> Keywords<'py> {
+    pub(crate) fn new(dict: Option<&Bound<'py, PyDict>>) -> Self {
+        Self { dict: dict.cloned(), taken: Vec::new() }
+    }
+
+    /// The value of `key` (None when absent or None), converted to `T`; a value of the wrong
+    /// type names the keyword.
+    pub(crate) fn get<T: for<'a> FromPyObject<'a, 'py>>(
+        &mut self,
+        key: &'static str,
+        what: &str,
+    ) -> PyResult<Option<T>> {
+        self.taken.push(key);
+        let Some(d) = &self.dict else { return Ok(None) };
+        match d.get_item(key)? {
+            None => Ok(None),
+            Some(v) if v.is_none() => Ok(None),
+            Some(v) => v
+                .extract::<T>()
+                .map(Some)
+                .map_err(|_| PyTypeError::new_err(format!("{key}={}: must be {what}", short_repr(&v)))),
+        }
+    }
+
+    /// An error for the first keyword that was not taken, with the known ones.
+    pub(crate) fn finish(self, function: &str) -> PyResult<()> {
+        let Some(d) = &self.dict else { return Ok(()) };
+        for key in d.keys() {
+            let key: String = key.extract()?;
+            if !self.taken.contains(&key.as_str()) {
+                let hint = phs_model::did_you_mean(&key, self.taken.iter().copied());
+                return Err(PyTypeError::new_err(format!(
+                    "{function}() got an unexpected keyword argument '{key}'{hint}; its keywords: {}",
+                    self.taken.join(", ")
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// `repr(v)`, at most 60 characters.
+pub(crate) fn short_repr(v: &Bound<'_, PyAny>) -> String {
+    let r = v.repr().map_or_else(|_| "?".to_owned(), |r| r.to_string());
+    if r.chars().count() > 60 { format!("{}…", r.chars().take(60).collect::<String>()) } else { r }
+}
+
+/// The run's options: the model's `[simulation]` (defaults where it has none) with the
+/// keywords `t_end`, `dt`, `integrator`, `mode`, `rate`, `max_iterations` and `decimation` (record
+/// every n-th step) over it.
+pub(crate) fn run_options(py: Python<'_>, model: &Model, kw: &mut Keywords<'_>) -> PyResult<SimulationOptions> {
+    let mut o = model.simulation_options().map_err(|d| model_error(py, &d))?;
+    let t_end: Option<f64> = kw.get("t_end", "a number of seconds")?;
+    let dt: Option<f64> = kw.get("dt", "a number of seconds")?;
+    let integrator: Option<String> = kw.get("integrator", "an integrator's name")?;
+    let mode: Option<String> = kw.get("mode", "'continuous' or 'sampled'")?;
+    let rate: Option<f64> = kw.get("rate", "a number of hertz")?;
+    let max_iterations: Option<usize> = kw.get("max_iterations", "a whole number ≥ 1")?;
+    let decimation: Option<usize> = kw.get("decimation", "a whole number ≥ 1")?;
+    if let Some(t) = t_end {
+        o.t_end = t;
+    }
+    if let Some(dt) = dt {
+        o.dt = dt;
+    }
+    if let Some(name) = integrator {
+        o.method = name.parse::<Method>().map_err(|e| {
+            let hint = phs_model::did_you_mean(&name, Method::ALL.iter().map(|m| m.name()));
+            PyValueError::new_err(format!("integrator={name:?}: {e}{hint}"))
+        })?;
+    }
+    if let Some(n) = max_iterations {
+        if n == 0 {
+            return Err(PyValueError::new_err("max_iterations=0: must be at least 1"));
+        }
+        o.max_iterations = n;
+    }
+    if let Some(n) = decimation {
+        if n == 0 {
+            return Err(PyValueError::new_err("decimation=0: must be at least 1 (1 records every step)"));
+        }
+        o.decimation = n;
+    }
+    let mode = mode
+        .map(|m| m.parse::<SignalMode>().map_err(|e| PyValueError::new_err(format!("mode={m:?}: {e}"))))
+        .transpose()?;
+    match (mode, rate) {
+        (Some(SignalMode::Continuous), Some(r)) => {
+            return Err(PyValueError::new_err(format!("rate={r:?}: applies to mode='sampled', not 'continuous'")));
+        }
+        (Some(SignalMode::Continuous), None) => o.mode = SignalMode::Continuous,
+        (_, Some(rate)) => o.mode = SignalMode::Sampled { rate },
+        (Some(sampled), None) if o.mode == SignalMode::Continuous => o.mode = sampled,
+        _ => {}
+    }
+    if let Err(e) = o.schedule() {
+        let SolverError::InvalidOption { option, value, reason } = &e else {
+            return Err(PyValueError::new_err(e.to_string()));
+        };
+        let given = match option.as_str() {
+            "dt" => dt.map(|v| ("dt", v)),
+            "t_end" => t_end.map(|v| ("t_end", v)),
+            "rate" => rate.map(|v| ("rate", v)),
+            _ => None,
+        };
+        return Err(match given {
+            Some((k, v)) => PyValueError::new_err(format!("{k}={v:?}: {reason}")),
+            None if t_end.is_some() || dt.is_some() => {
+                PyValueError::new_err(format!("with {option} = {value}: {reason} (t_end={t_end:?}, dt={dt:?})"))
+            }
+            None => match model.simulation_diag(option, &format!("{option} = {value}: {reason}")) {
+                Some(d) => model_error(py, &d),
+                None => PyValueError::new_err(format!("{option} = {value}: {reason}")),
+            },
+        });
+    }
+    Ok(o)
+}

@@ -1,0 +1,99 @@
+"""Mistakes as Python exceptions that say where and what to do; never a crash."""
+
+import phs
+import pytest
+
+BAD = """\
+name = "bad"
+
+[[element]]
+name = "spring"
+type = "spring"
+stifness = 1.0
+"""
+
+
+def test_a_model_error_has_its_file_line_column_and_help():
+    with pytest.raises(phs.ModelError) as e:
+        phs.Model.from_str(BAD, file="bad.toml").check()
+    err = e.value
+    assert (err.file, err.line, err.column) == ("bad.toml", 6, 1)
+    assert err.message == "unknown field `stifness` for an element of type spring"
+    assert "did you mean `stiffness`?" in err.help
+    assert err.source_line == "stifness = 1.0"
+    # the text is the diagnostic as the command prints it
+    assert "--> bad.toml:6:1" in str(err)
+    assert isinstance(err, phs.PhsError)
+
+
+def test_a_missing_file_names_it(tmp_path):
+    with pytest.raises(phs.ModelError, match="nothing.toml"):
+        phs.Model.from_file(tmp_path / "nothing.toml")
+
+
+def test_a_directory_is_not_a_model(tmp_path):
+    with pytest.raises(phs.ModelError):
+        phs.Model.from_file(tmp_path)
+
+
+def test_bad_keywords_are_refused_by_name(models):
+    model = phs.Model.from_file(models / "mass_spring_damper.toml")
+    with pytest.raises(TypeError, match=r"unexpected keyword argument 't_ned'.*\(did you mean 't_end'\?\)"):
+        model.simulate(t_ned=1.0)
+    with pytest.raises(ValueError, match=r"^dt=-0\.1: "):
+        model.simulate(dt=-0.1)
+    with pytest.raises(ValueError, match="integrator=\"rk5\""):
+        model.simulate(integrator="rk5")
+    with pytest.raises(TypeError, match="t_end='long': must be a number"):
+        model.simulate(t_end="long")
+    with pytest.raises(phs.SimulationError, match="no column 'mass.q'"):
+        model.simulate(columns=["t", "mass.q"])
+
+
+def test_an_unknown_parameter_lists_the_parameters(models):
+    model = phs.Model.from_file(models / "mass_spring_damper.toml")
+    with pytest.raises(ValueError, match="has no parameter 'kk'.*its parameters: b, k, m"):
+        model.set("kk", 1.0)
+    with pytest.raises(TypeError, match="must be a number"):
+        model.set("k", "stiff")
+    model.set("k", 50.0)
+    assert model.parameters["k"] == 50.0
+
+
+def test_a_failed_run_keeps_what_it_computed():
+    # a Newton that cannot converge in one iteration on a stiff nonlinear spring
+    model = phs.Model.from_str(
+        """
+        [[element]]
+        name = "v"
+        type = "1"
+        [[element]]
+        name = "mass"
+        type = "mass"
+        mass = 1.0
+        initial = 50.0
+        [[element]]
+        name = "spring"
+        type = "hardening_spring"
+        stiffness = 1.0
+        hardening = 1e6
+        [[bond]]
+        from = "v"
+        to = "mass"
+        [[bond]]
+        from = "v"
+        to = "spring"
+        [simulation]
+        integrator = "discrete-gradient"
+        dt = 0.1
+        t_end = 10.0
+        max_iterations = 1
+        """
+    )
+    with pytest.raises(phs.SimulationError) as e:
+        model.simulate()
+    run = e.value.run
+    assert isinstance(run, phs.Run)
+    assert run.error is not None and run.rows >= 1
+    assert run.trace["t"].shape == (run.rows,)
+    assert "rows up to there" in str(e.value)
