@@ -27,8 +27,14 @@ def test_a_million_rows_are_not_copied(models):
     run = model.simulate(t_end=1000.0, dt=1e-3, columns=["t", "mass.p"])
     t = run.trace["t"]
     assert t.shape == (1_000_001,)
-    # numpy does not own the memory: it is the vector the run recorded into, handed over as is
-    assert not t.flags["OWNDATA"] and not isinstance(t.base, np.ndarray)
+    # numpy does not own the memory: it is a contiguous view of the buffer the run recorded
+    # into, handed over as is (the root of its bases is Rust's, not an array numpy allocated)
+    assert t.flags["C_CONTIGUOUS"] and not t.flags["OWNDATA"]
+    root = t
+    while isinstance(root.base, np.ndarray):
+        root = root.base
+    assert root.base is not None and not isinstance(root.base, np.ndarray)
+    assert np.shares_memory(root, run.trace["mass.p"])  # one buffer for all the columns
     assert t[-1] == 1000.0
 
 
