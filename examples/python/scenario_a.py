@@ -94,6 +94,7 @@ def plot(run: phs.Run, path: str) -> None:
     for a in ax:
         a.legend(loc="best")
         a.grid(True, alpha=0.3)
+    fig.suptitle("Scenario A: tracking under the energy and power limits (Tadele et al. 2014, Fig. 3)")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     print(f"wrote {path}")

@@ -211,6 +211,31 @@ fn rust_blocks_are_included_examples_or_doctested() {
 }
 
 #[test]
+fn python_blocks_are_tested_listings() {
+    for ch in chapters() {
+        let name = ch.strip_prefix(root()).unwrap().to_string_lossy().into_owned();
+        for b in blocks(&read(&ch)) {
+            if b.lang != "python" {
+                continue;
+            }
+            // a listing of the pytest suite (run against the wheel by .ci/run) or an example script
+            let [one] = b.body.as_slice() else { panic!("{name}: an inline Python block; include a tested listing") };
+            let inc = includes(one);
+            let [(path, Some(anchor))] = inc.as_slice() else {
+                panic!("{name}: a Python block that is not one anchored include")
+            };
+            assert!(
+                (path.starts_with("../../phs-python/tests/") || path.starts_with("../../examples/python/"))
+                    && path.ends_with(".py"),
+                "{name}: {path} is not a tested Python file"
+            );
+            let src = read(&ch.parent().unwrap().join(path));
+            assert!(src.contains(&format!("ANCHOR: {anchor}")), "{name}: {path} has no anchor {anchor}");
+        }
+    }
+}
+
+#[test]
 fn toml_blocks_are_tested_model_files() {
     let mut files = BTreeSet::new();
     for ch in chapters() {

@@ -6,7 +6,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::fs;
 use std::path::{Path, PathBuf};
 
-const CRATES: [&str; 12] = [
+const CRATES: [&str; 13] = [
     "src",
     "phs-core/src",
     "phs-elements/src",
@@ -19,6 +19,7 @@ const CRATES: [&str; 12] = [
     "phs-book/src",
     "phs-runtime/src",
     "phs-capi/src",
+    "phs-python/src",
 ];
 
 /// The one loop ARCHITECTURE.md allows: a subsystem is an element holding a graph.
