@@ -1,0 +1,56 @@
+"""Bad input of every kind the binding takes: each is a Python exception that says what is
+wrong, never a crash, a hang or a silently wrong number."""
+
+import math
+import os
+
+import phs
+import pytest
+
+
+@pytest.fixture(scope="module")
+def msd():
+    from conftest import MODELS
+
+    return phs.Model.from_file(MODELS / "mass_spring_damper.toml")
+
+
+CASES = [
+    ("set NaN", lambda m: m.set("k", float("nan")), ValueError, "not a finite number"),
+    ("t_end ∞", lambda m: m.simulate(t_end=math.inf), ValueError, "t_end=inf: must be finite"),
+    ("dt NaN", lambda m: m.simulate(dt=float("nan")), ValueError, "dt=NaN: must be finite and > 0"),
+    ("columns of ints", lambda m: m.simulate(columns=[1, 2]), TypeError, "must be a list of column names"),
+    ("a string for columns", lambda m: m.simulate(columns="t"), TypeError, "must be a list of column names"),
+    ("negative iterations", lambda m: m.simulate(max_iterations=-1), TypeError, "a whole number"),
+    ("zero decimation", lambda m: m.simulate(decimation=0), ValueError, "decimation=0"),
+    ("a rate when continuous", lambda m: m.simulate(mode="continuous", rate=100.0), ValueError, "applies to"),
+    ("an unknown mode", lambda m: m.simulate(mode="fast"), ValueError, "expected one of: continuous, sampled"),
+    ("10²¹ steps", lambda m: m.simulate(t_end=1e12, dt=1e-9), ValueError, r"more than 2\^53"),
+    ("a NaN in a grid", lambda m: phs.sweep(m, {"k": [float("nan")]}), ValueError, "is not finite"),
+    ("a string grid", lambda m: phs.sweep(m, {"k": "abc"}), TypeError, "must be a list"),
+    ("10⁷ runs and more", lambda m: phs.sweep(m, {"k": list(range(4000)), "b": list(range(4000))}), ValueError,
+     "more than 10000000 runs"),
+    ("an unknown port", lambda m: m.simulate(watch_ports=["nope"]), ValueError, "no input 'nope'"),
+    ("a tolerance of 2", lambda m: m.simulate(t_end=0.01).audit(tolerance=2.0), ValueError, r"\[1e-16, 1\)"),
+    ("a state of the wrong length", lambda m: m.check().hamiltonian([1.0]), ValueError, "the system has 2 states"),
+    ("binary text", lambda m: phs.Model.from_str("\x00\x01[[["), phs.ModelError, "TOML syntax"),
+    ("a field that is an object", lambda m: phs.Model().element("a", "spring", stiffness={"x": object()}),
+     TypeError, "field 'stiffness.x'"),
+    ("an unbonded port", lambda m: phs.Model("é").add_spring("ß", stiffness=1.0).check(), phs.ModelError,
+     "port 0 of 'ß' is not connected"),
+]
+
+
+@pytest.mark.parametrize("name,call,error,message", CASES, ids=[c[0] for c in CASES])
+def test_bad_input_is_an_exception_that_says_what(msd, name, call, error, message):
+    with pytest.raises(error, match=message):
+        call(msd)
+
+
+def test_a_directory_and_a_fifo_are_not_model_files(tmp_path):
+    with pytest.raises(phs.ModelError, match="is a directory"):
+        phs.Model.from_file(tmp_path)
+    fifo = tmp_path / "model.toml"
+    os.mkfifo(fifo)  # a reader that opened it would wait for a writer forever
+    with pytest.raises(phs.ModelError, match="not a regular file|FIFO|fifo"):
+        phs.Model.from_file(fifo)
