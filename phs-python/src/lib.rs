@@ -4,17 +4,18 @@
 //! maturin; `python/phs/` is the package around it). It binds the facade's model language and
 //! simulation, nothing of its own:
 //!
-//! * [`model`]: `phs.Model` (from a file, from text, or built element by element), `set`,
+//! * `model.rs`: `phs.Model` (from a file, from text, or built element by element), `set`,
 //!   `check`, `simulate` (the interpreter released during the run, Ctrl-C handled);
-//! * [`run`]: `phs.Run` (the trace as numpy arrays, moved without a copy from the
-//!   column-by-column sink of [`columns`]), the audit and the assertions, whose messages are
+//! * `run.rs`: `phs.Run` (the trace as numpy arrays: one column-major buffer, `columns.rs`,
+//!   moved into numpy without a copy), the audit and the assertions, whose messages are
 //!   `phs_solvers`'s;
-//! * [`ledger`]: `phs.Ledger` and `phs.Audit`;
-//! * [`system`]: `phs.System`, the compiled model with `J`, `R`, `G`, `Q` as arrays;
-//! * [`sweep`]: `phs.sweep`, the runner of `phs sweep`;
-//! * [`errors`]: the exceptions, `ModelError` with file, line, column and help;
-//! * [`element_types`]: the element registry, from which `python/phs/` generates one `add_<type>`
-//!   builder method per element type.
+//! * `ledger.rs`: `phs.Ledger` and `phs.Audit`;
+//! * `system.rs`: `phs.System`, the compiled model with `J`, `R`, `G`, `Q` as arrays;
+//! * `sweep.rs`: `phs.sweep`, the runner of `phs sweep`;
+//! * `errors.rs`: the exceptions, `ModelError` with file, line, column and help;
+//! * `options.rs`, `value.rs`: keyword arguments and field values read from Python;
+//! * `element_types` (here): the element registry, from which `python/phs/` generates one
+//!   `add_<type>` builder method per element type.
 //!
 //! Its tests are the pytest suite in `phs-python/tests/`, run by `.ci/run` against the wheel.
 #![forbid(unsafe_code)]
