@@ -32,6 +32,7 @@ use clap::Parser;
 pub use args::{Cli, Command, Format, GraphFormat, NamedValue, SafetyCommand, SimArgs};
 pub use error::CliError;
 use error::io;
+pub use run::Stop;
 
 /// Exit code: success.
 pub const EXIT_OK: u8 = 0;

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use phs_core::Phs;
 use phs_model::{Model, did_you_mean};
-use phs_solvers::{Schedule, SignalMode, Simulation, SimulationOptions, SimulationResult, Sink, SolverError};
+use phs_solvers::{Schedule, Simulation, SimulationOptions, SimulationResult, Sink, SolverError};
 
 use crate::INTERRUPTED;
 use crate::args::SimArgs;
@@ -80,16 +80,10 @@ pub(crate) fn options(model: &Model, a: &SimArgs) -> Result<SimulationOptions, C
     if let Some(n) = a.max_iterations {
         o.max_iterations = n as usize;
     }
-    match (a.mode, a.rate) {
-        (Some(SignalMode::Continuous), Some(r)) => {
-            return Err(CliError::Usage(format!("--rate {r:?}: applies to --mode sampled, not continuous")));
-        }
-        (Some(SignalMode::Continuous), None) => o.mode = SignalMode::Continuous,
-        (_, Some(rate)) => o.mode = SignalMode::Sampled { rate },
-        // the file's rate, or SignalMode::DEFAULT_RATE (what "sampled" parses to)
-        (Some(sampled), None) if o.mode == SignalMode::Continuous => o.mode = sampled,
-        _ => {}
-    }
+    o.mode = o
+        .mode
+        .overridden(a.mode, a.rate)
+        .map_err(|r| CliError::Usage(format!("--rate {r:?}: applies to --mode sampled, not continuous")))?;
     if let Err(e) = o.schedule() {
         let SolverError::InvalidOption { option, value, reason } = &e else {
             return Err(CliError::Usage(e.to_string()));
@@ -120,7 +114,7 @@ pub(crate) fn options(model: &Model, a: &SimArgs) -> Result<SimulationOptions, C
 }
 
 /// Why a run stopped before its end.
-pub(crate) enum Stop {
+pub enum Stop {
     /// A step (or the output) failed.
     Failed(SolverError),
     /// Ctrl-C or a termination signal.

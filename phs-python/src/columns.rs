@@ -69,20 +69,7 @@ impl ColumnSink {
             phs_solvers::Columns::Only(c) => c.len(),
             _ => phs_solvers::trace_columns(sys).len(),
         };
-        let rows = schedule.steps / opts.decimation.max(1) + 2;
-        let bytes = rows as f64 * width as f64 * 8.0;
-        if bytes > opts.max_trace_bytes as f64 {
-            let fit = (opts.max_trace_bytes as f64 / (width.max(1) as f64 * 8.0)).max(1.0);
-            return Err(phs_solvers::SolverError::TraceTooLarge {
-                bytes,
-                limit: opts.max_trace_bytes,
-                rows,
-                columns: width,
-                dt: opts.dt,
-                t_end: opts.t_end,
-                decimation: (schedule.steps as f64 / fit).ceil().max(1.0) as u64,
-            });
-        }
+        let rows = opts.trace_rows(&schedule, width)?;
         Ok(Self { reserve: rows, ..Self::default() })
     }
 

@@ -3,6 +3,7 @@
 
 use std::path::PathBuf;
 
+use phs_cli::Stop;
 use phs_model::Model;
 use phs_solvers::{Columns, Simulation, SolverError};
 use pyo3::exceptions::{PyTypeError, PyValueError};
@@ -12,7 +13,7 @@ use pyo3::types::PyDict;
 use crate::columns::ColumnSink;
 use crate::errors::{Interrupted, SimulationError, model_error, with_attribute};
 use crate::options::{Keywords, run_options};
-use crate::run::{Run, Stop};
+use crate::run::Run;
 use crate::system::System;
 use crate::value::to_value;
 

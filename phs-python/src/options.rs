@@ -103,15 +103,10 @@ pub(crate) fn run_options(py: Python<'_>, model: &Model, kw: &mut Keywords<'_>) 
     let mode = mode
         .map(|m| m.parse::<SignalMode>().map_err(|e| PyValueError::new_err(format!("mode={m:?}: {e}"))))
         .transpose()?;
-    match (mode, rate) {
-        (Some(SignalMode::Continuous), Some(r)) => {
-            return Err(PyValueError::new_err(format!("rate={r:?}: applies to mode='sampled', not 'continuous'")));
-        }
-        (Some(SignalMode::Continuous), None) => o.mode = SignalMode::Continuous,
-        (_, Some(rate)) => o.mode = SignalMode::Sampled { rate },
-        (Some(sampled), None) if o.mode == SignalMode::Continuous => o.mode = sampled,
-        _ => {}
-    }
+    o.mode = o
+        .mode
+        .overridden(mode, rate)
+        .map_err(|r| PyValueError::new_err(format!("rate={r:?}: applies to mode='sampled', not 'continuous'")))?;
     if let Err(e) = o.schedule() {
         let SolverError::InvalidOption { option, value, reason } = &e else {
             return Err(PyValueError::new_err(e.to_string()));

@@ -1,7 +1,7 @@
 //! `phs.Run`: a simulation's trace (a dict of numpy arrays), its energy ledger, a summary, and
 //! the audit with the assertions of `phs_solvers` (the same verdicts, the same messages).
 
-use phs_solvers::{AUDIT_TOLERANCE, Ledger, Method, SimulationResult, SolverError};
+use phs_solvers::{AUDIT_TOLERANCE, Ledger, Method, SimulationResult};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -9,23 +9,6 @@ use pyo3::types::PyDict;
 use crate::columns::ColumnSink;
 use crate::errors::{AuditError, with_attribute};
 use crate::ledger::{PyAudit, PyLedger};
-
-/// Why a run stopped before its end.
-pub(crate) enum Stop {
-    /// A step failed.
-    Failed(SolverError),
-    /// Ctrl-C.
-    Interrupted,
-}
-
-impl std::fmt::Display for Stop {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Stop::Failed(e) => write!(f, "{e}"),
-            Stop::Interrupted => f.write_str("interrupted (Ctrl-C)"),
-        }
-    }
-}
 
 /// A finished (or stopped) simulation.
 #[pyclass(name = "Run", module = "phs._native", frozen)]

@@ -128,6 +128,29 @@ impl SimulationOptions {
         Self { method, dt, t_end, ..Self::default() }
     }
 
+    /// The rows an in-memory trace of `width` columns keeps for a run planned as `schedule`
+    /// (every `decimation`-th step, the start and the end), or
+    /// [`SolverError::TraceTooLarge`] (with the decimation that would fit) past
+    /// [`max_trace_bytes`](Self::max_trace_bytes).
+    pub fn trace_rows(&self, schedule: &Schedule, width: usize) -> Result<usize, SolverError> {
+        let rows = schedule.steps / self.decimation.max(1) + 2;
+        let bytes = (rows as f64) * (width as f64) * 8.0;
+        if bytes > self.max_trace_bytes as f64 {
+            let fit = (self.max_trace_bytes as f64 / (width.max(1) as f64 * 8.0)).max(1.0);
+            let decimation = (schedule.steps as f64 / fit).ceil().max(1.0);
+            return Err(SolverError::TraceTooLarge {
+                bytes,
+                limit: self.max_trace_bytes,
+                rows,
+                columns: width,
+                dt: self.dt,
+                t_end: self.t_end,
+                decimation: decimation as u64,
+            });
+        }
+        Ok(rows)
+    }
+
     /// Checks every option and plans the steps; the one validation shared by the library, model
     /// files and the `phs` command. Errors are [`SolverError::InvalidOption`] naming the option.
     pub fn schedule(&self) -> Result<Schedule, SolverError> {
@@ -272,6 +295,20 @@ impl SignalMode {
             SignalMode::Sampled { rate } => Some(rate),
         }
     }
+
+    /// This mode (a model file's) with a front end's `mode` and `rate` over it (the command
+    /// line's `--mode`/`--rate`, Python's keywords): a rate alone means sampled at that rate, a
+    /// bare `sampled` keeps a sampled mode's rate or takes [`DEFAULT_RATE`](Self::DEFAULT_RATE).
+    /// `Err(rate)` when a rate is given with `continuous`.
+    pub fn overridden(self, mode: Option<SignalMode>, rate: Option<f64>) -> Result<SignalMode, f64> {
+        match (mode, rate) {
+            (Some(SignalMode::Continuous), Some(r)) => Err(r),
+            (Some(SignalMode::Continuous), None) => Ok(SignalMode::Continuous),
+            (_, Some(rate)) => Ok(SignalMode::Sampled { rate }),
+            (Some(sampled), None) if self == SignalMode::Continuous => Ok(sampled),
+            _ => Ok(self),
+        }
+    }
 }
 
 /// The name only: `continuous` or `sampled` (the rate is [`SignalMode::rate`]).
@@ -290,6 +327,41 @@ impl FromStr for SignalMode {
             "continuous" => Ok(SignalMode::Continuous),
             "sampled" => Ok(SignalMode::Sampled { rate: Self::DEFAULT_RATE }),
             _ => Err(SolverError::UnknownSignalMode { name: s.to_owned() }),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_front_ends_mode_and_rate_over_a_files() {
+        let file_sampled = SignalMode::Sampled { rate: 200.0 };
+        let c = SignalMode::Continuous;
+        // a rate alone samples at it; a bare `sampled` keeps the file's rate or takes the default
+        assert_eq!(c.overridden(None, Some(50.0)), Ok(SignalMode::Sampled { rate: 50.0 }));
+        assert_eq!(file_sampled.overridden("sampled".parse().ok(), None), Ok(file_sampled));
+        assert_eq!(
+            c.overridden("sampled".parse().ok(), None),
+            Ok(SignalMode::Sampled { rate: SignalMode::DEFAULT_RATE })
+        );
+        assert_eq!(file_sampled.overridden(Some(c), None), Ok(c));
+        assert_eq!(file_sampled.overridden(None, None), Ok(file_sampled));
+        assert_eq!(c.overridden(Some(c), Some(10.0)), Err(10.0));
+    }
+
+    #[test]
+    fn a_trace_past_its_limit_is_refused_with_the_decimation_that_fits() {
+        let mut o = SimulationOptions::new(Method::DiscreteGradient, 1e-3, 10.0);
+        let plan = o.schedule().unwrap();
+        assert_eq!(o.trace_rows(&plan, 4).unwrap(), 10_002);
+        o.max_trace_bytes = 8 * 4 * 1000;
+        match o.trace_rows(&plan, 4) {
+            Err(SolverError::TraceTooLarge { rows, columns, decimation, .. }) => {
+                assert_eq!((rows, columns, decimation), (10_002, 4, 10));
+            }
+            other => panic!("{other:?}"),
         }
     }
 }

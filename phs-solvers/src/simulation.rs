@@ -176,21 +176,7 @@ impl<'a> Simulation<'a, Trace> {
         let (schedule, _) = check_setup(sys, x0, &opts, columns)?;
         let all = trace_columns(sys);
         let width = resolve(&all, columns)?.map_or(all.len(), |idx| idx.len());
-        let rows = schedule.steps / opts.decimation + 2;
-        let bytes = (rows as f64) * (width as f64) * 8.0;
-        if bytes > opts.max_trace_bytes as f64 {
-            let fit = (opts.max_trace_bytes as f64 / (width as f64 * 8.0)).max(1.0);
-            let decimation = (schedule.steps as f64 / fit).ceil().max(1.0);
-            return Err(SolverError::TraceTooLarge {
-                bytes,
-                limit: opts.max_trace_bytes,
-                rows,
-                columns: width,
-                dt: opts.dt,
-                t_end: opts.t_end,
-                decimation: decimation as u64,
-            });
-        }
+        let rows = opts.trace_rows(&schedule, width)?;
         let mut sim = Self::with_sink(sys, x0, opts, columns, Trace::default()).map_err(|(e, _)| e)?;
         let reserve = rows.min(TRACE_RESERVE_BYTES / (8 * width.max(1)));
         sim.sink.reserve_rows(reserve);
