@@ -12,13 +12,13 @@ pyo3::create_exception!(
     ModelError,
     PhsError,
     "A mistake in a model: `file`, `line` and `column` (1-based) say where (None for a model built in \
-     code), `message` what, `help` what to do (or None), `source_line` the line itself."
+     code, and line and column None for a mistake about the file as a whole, such as a missing file), `message` what, `help` what to do (or None), `source_line` the line itself."
 );
 pyo3::create_exception!(
     phs,
     SimulationError,
     PhsError,
-    "A run that could not start or stopped before its end; `run` holds what it computed (None when it \
+    "A run that stopped before its end (or could not start); `run` holds what it computed (None when it \
      never started)."
 );
 pyo3::create_exception!(
@@ -40,6 +40,8 @@ pyo3::create_exception!(
 /// message names the element.
 pub(crate) fn model_error(py: Python<'_>, d: &phs_model::Diagnostic) -> PyErr {
     let built = d.file == "<rust>" && d.source_line.is_empty();
+    // about the file as a whole (missing, a directory, not UTF-8): no line to point at
+    let placed = !built && d.width > 0;
     let text = if built {
         let help = d.help.as_deref().map_or(String::new(), |h| format!("\n  = help: {h}"));
         format!("error: {} (in a model built in code){help}", d.message)
@@ -51,8 +53,8 @@ pub(crate) fn model_error(py: Python<'_>, d: &phs_model::Diagnostic) -> PyErr {
     let set = |name: &str, v: Bound<'_, PyAny>| value.setattr(name, v);
     let attrs = (|| -> PyResult<()> {
         set("file", (!built).then(|| d.file.clone()).into_pyobject(py)?)?;
-        set("line", (!built).then_some(d.line).into_pyobject(py)?)?;
-        set("column", (!built).then_some(d.column).into_pyobject(py)?)?;
+        set("line", placed.then_some(d.line).into_pyobject(py)?)?;
+        set("column", placed.then_some(d.column).into_pyobject(py)?)?;
         set("message", d.message.clone().into_pyobject(py)?.into_any())?;
         set("help", d.help.clone().into_pyobject(py)?)?;
         set("source_line", d.source_line.clone().into_pyobject(py)?.into_any())?;

@@ -158,10 +158,7 @@ impl PyModel {
             Some(c) => Columns::Only(c.clone()),
             None => Columns::All,
         };
-        let setup = |e: SolverError| match self.model.locate_solver_error(&e, opts.dt) {
-            Some(d) => model_error(py, &d),
-            None => SimulationError::new_err(e.to_string()),
-        };
+        let setup = |e: SolverError| setup_error(py, &self.model, opts.dt, e);
         let sink = ColumnSink::for_run(&sys, &selection, &opts).map_err(setup)?;
         let mut sim =
             Simulation::with_sink(&sys, &sys.initial_state(), opts, &selection, sink).map_err(|(e, _)| setup(e))?;
@@ -189,12 +186,33 @@ impl PyModel {
 
     fn __repr__(&self) -> String {
         format!(
-            "phs.Model({:?}: {} elements, {} bonds, {} parameters)",
-            self.model.name.as_deref().unwrap_or("?"),
+            "phs.Model({}: {} elements, {} bonds, {} parameters)",
+            self.model.name.as_deref().map_or("unnamed".to_owned(), |n| format!("{n:?}")),
             self.model.elements.len(),
             self.model.bonds.len(),
             self.model.parameters.len()
         )
+    }
+}
+
+/// A run that could not start: a column the trace does not have is the caller's mistake (a
+/// `ValueError` with the nearest column), as is an option the run refuses; a model's mistake
+/// found at set-up (a block rate, an inconsistent start) is a `ModelError` at its place; the
+/// rest a `SimulationError` whose `run` is None.
+fn setup_error(py: Python<'_>, model: &Model, dt: f64, e: SolverError) -> PyErr {
+    match &e {
+        SolverError::UnknownColumn { name, columns } => {
+            let hint = phs_model::did_you_mean(name, columns.iter().map(String::as_str));
+            PyValueError::new_err(format!(
+                "columns: no column '{name}' in the trace{hint}; columns: {}",
+                columns.join(", ")
+            ))
+        }
+        SolverError::InvalidOption { .. } | SolverError::TraceTooLarge { .. } => PyValueError::new_err(e.to_string()),
+        _ => match model.locate_solver_error(&e, dt) {
+            Some(d) => model_error(py, &d),
+            None => with_attribute::<SimulationError>(py, e.to_string(), "run", py.None()),
+        },
     }
 }
 

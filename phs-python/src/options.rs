@@ -58,6 +58,15 @@ impl<'py> Keywords<'py> {
     }
 }
 
+/// A whole-number keyword that must be at least 1 (`decimation`, `max_iterations`, `jobs` ≥ 0
+/// aside): a smaller one is a `ValueError` naming it.
+pub(crate) fn at_least_one(key: &str, n: i64) -> PyResult<usize> {
+    usize::try_from(n)
+        .ok()
+        .filter(|&n| n >= 1)
+        .ok_or_else(|| PyValueError::new_err(format!("{key}={n}: must be at least 1")))
+}
+
 /// `repr(v)`, at most 60 characters.
 pub(crate) fn short_repr(v: &Bound<'_, PyAny>) -> String {
     let r = v.repr().map_or_else(|_| "?".to_owned(), |r| r.to_string());
@@ -74,8 +83,12 @@ pub(crate) fn run_options(py: Python<'_>, model: &Model, kw: &mut Keywords<'_>) 
     let integrator: Option<String> = kw.get("integrator", "an integrator's name")?;
     let mode: Option<String> = kw.get("mode", "'continuous' or 'sampled'")?;
     let rate: Option<f64> = kw.get("rate", "a number of hertz")?;
-    let max_iterations: Option<usize> = kw.get("max_iterations", "a whole number ≥ 1")?;
-    let decimation: Option<usize> = kw.get("decimation", "a whole number ≥ 1")?;
+    let max_iterations = kw
+        .get::<i64>("max_iterations", "a whole number ≥ 1")?
+        .map(|n| at_least_one("max_iterations", n))
+        .transpose()?;
+    let decimation =
+        kw.get::<i64>("decimation", "a whole number ≥ 1")?.map(|n| at_least_one("decimation", n)).transpose()?;
     if let Some(t) = t_end {
         o.t_end = t;
     }
@@ -89,15 +102,9 @@ pub(crate) fn run_options(py: Python<'_>, model: &Model, kw: &mut Keywords<'_>) 
         })?;
     }
     if let Some(n) = max_iterations {
-        if n == 0 {
-            return Err(PyValueError::new_err("max_iterations=0: must be at least 1"));
-        }
         o.max_iterations = n;
     }
     if let Some(n) = decimation {
-        if n == 0 {
-            return Err(PyValueError::new_err("decimation=0: must be at least 1 (1 records every step)"));
-        }
         o.decimation = n;
     }
     let mode = mode

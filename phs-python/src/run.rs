@@ -42,7 +42,8 @@ impl Run {
             columns,
             method: r.options.method,
             dt: r.options.dt,
-            steps: r.stats.steps,
+            // the steps booked (a failed step is not one)
+            steps: r.ledger.n_steps,
             ledger: r.ledger,
             final_state: r.final_state,
             final_time: r.final_time,
@@ -200,8 +201,9 @@ impl Run {
             Some(e) => format!("stopped: {}", e.lines().next().unwrap_or_default()),
         };
         format!(
-            "phs.Run({} steps of {} to t = {} s, {} rows × {} columns, {state})",
+            "phs.Run({} step{} of {} to t = {} s, {} rows × {} columns, {state})",
             self.steps,
+            if self.steps == 1 { "" } else { "s" },
             self.method,
             self.final_time,
             self.rows,

@@ -66,8 +66,9 @@ fn columns<'py>(py: Python<'py>, sweep: &Sweep, rows: &[RunRow]) -> PyResult<Bou
 /// last varying fastest) on `jobs` threads (0: every core), with the run keywords of
 /// `Model.simulate` (`t_end`, `dt`, …). Returns a dict of columns, one row per run: `index`,
 /// each parameter, `status` (`ok` or what failed), `final_time`, `steps`, the energies,
-/// `max_rel_residual`, `balanced`, `passive` and each metric of `metrics`
-/// (`"ctrl.law.E_tot:max"` gives `max(ctrl.law.E_tot)`). The interpreter is released while it
+/// `max_rel_residual`, `balanced`, `passive` and each metric of `metrics`, `"COLUMN:HOW"` with
+/// `HOW` one of `max`, `min`, `maxabs`, `final`, `mean` (`"ctrl.law.E_tot:max"` gives the
+/// column `max(ctrl.law.E_tot)`). The interpreter is released while it
 /// runs; Ctrl-C stops it and raises `Interrupted`, whose `rows` holds the rows done.
 #[pyfunction]
 #[pyo3(signature = (model, grid, metrics = None, jobs = 0, **options))]
@@ -75,10 +76,24 @@ pub(crate) fn sweep<'py>(
     py: Python<'py>,
     model: &PyModel,
     grid: &Bound<'py, PyDict>,
-    metrics: Option<Vec<String>>,
-    jobs: usize,
+    metrics: Option<&Bound<'py, PyAny>>,
+    jobs: i64,
     options: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let jobs = usize::try_from(jobs)
+        .map_err(|_| PyValueError::new_err(format!("jobs={jobs}: must be ≥ 0 (0: every core)")))?;
+    let metrics: Option<Vec<String>> = match metrics {
+        None => None,
+        Some(m) if m.is_none() => None,
+        // one metric given as a string, not a list of its characters
+        Some(m) if m.is_instance_of::<pyo3::types::PyString>() => Some(vec![m.extract()?]),
+        Some(m) => Some(m.extract().map_err(|_| {
+            PyTypeError::new_err(format!(
+                "metrics={}: must be a list of 'column:how' strings (how: max, min, maxabs, final, mean)",
+                short_repr(m)
+            ))
+        })?),
+    };
     let mut kw = Keywords::new(options);
     let options = run_options(py, &model.model, &mut kw)?;
     kw.finish("sweep")?;

@@ -27,8 +27,10 @@ def test_a_model_error_has_its_file_line_column_and_help():
 
 
 def test_a_missing_file_names_it(tmp_path):
-    with pytest.raises(phs.ModelError, match="nothing.toml"):
+    with pytest.raises(phs.ModelError, match="nothing.toml") as e:
         phs.Model.from_file(tmp_path / "nothing.toml")
+    # about the file as a whole: no line or column to point at
+    assert e.value.file.endswith("nothing.toml") and (e.value.line, e.value.column) == (None, None)
 
 
 def test_a_directory_is_not_a_model(tmp_path):
@@ -46,8 +48,8 @@ def test_bad_keywords_are_refused_by_name(models):
         model.simulate(integrator="rk5")
     with pytest.raises(TypeError, match="t_end='long': must be a number"):
         model.simulate(t_end="long")
-    with pytest.raises(phs.SimulationError, match="no column 'mass.q'"):
-        model.simulate(columns=["t", "mass.q"])
+    with pytest.raises(ValueError, match=r"no column 'mass.pp' in the trace \(did you mean 'mass.p'\?\)"):
+        model.simulate(columns=["t", "mass.pp"])
 
 
 def test_an_unknown_parameter_lists_the_parameters(models):
@@ -96,4 +98,6 @@ def test_a_failed_run_keeps_what_it_computed():
     assert isinstance(run, phs.Run)
     assert run.error is not None and run.rows >= 1
     assert run.trace["t"].shape == (run.rows,)
+    # the steps it completed: one row each after the start's
+    assert run.steps == run.rows - 1
     assert "rows up to there" in str(e.value)

@@ -52,5 +52,8 @@ def test_a_typo_fails_before_any_run(models):
         phs.sweep(model, {"k": [1.0]}, metrics=["spring.q:median"])
     with pytest.raises(ValueError, match="no values"):
         phs.sweep(model, {"k": []})
+    # one metric as a string is one metric, not a list of its characters
+    one = phs.sweep(model, {"k": [1.0]}, metrics="spring.q:final", t_end=0.01)
+    assert "final(spring.q)" in one
     with pytest.raises(TypeError, match="unexpected keyword argument 'dtt'"):
         phs.sweep(model, {"k": [1.0]}, dtt=1e-3)

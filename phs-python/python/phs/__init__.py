@@ -16,12 +16,13 @@ The numerics are the Rust library's (``phs-python`` binds it); the messages, ver
 numbers are the same as those of the ``phs`` command and of the Rust assertions.
 """
 
-from __future__ import annotations
-
-import difflib
-import inspect
-import keyword
-from typing import Any, Callable, Dict, List
+import difflib as _difflib
+import inspect as _inspect
+import keyword as _keyword
+from typing import Any as _Any
+from typing import Callable as _Callable
+from typing import Dict as _Dict
+from typing import List as _List
 
 from ._native import (
     AUDIT_TOLERANCE,
@@ -60,9 +61,11 @@ __all__ = [
 ]
 
 
-def types() -> Dict[str, Dict[str, Any]]:
-    """Every element type of the model-file language by name (``phs types`` prints the same):
-    its summary, fields (with units, defaults and docs), ports, signals and states."""
+def types() -> _Dict[str, _Dict[str, _Any]]:
+    """Every element type of the model-file language, by name (``phs types`` prints the same):
+    a dict of dicts with its summary, fields (with units, defaults and docs), ports, signals,
+    states and its ``description``. (``element_types()`` is the same as a list, in the
+    registry's order.)"""
     return {t["name"]: t for t in element_types()}
 
 
@@ -75,20 +78,20 @@ def builder_name(type_name: str) -> str:
     return "add_" + _JUNCTIONS.get(type_name, type_name)
 
 
-def _adder(decl: Dict[str, Any]) -> Callable[..., Model]:
+def _adder(decl: _Dict[str, _Any]) -> _Callable[..., Model]:
     """The builder method of one element type, generated from its declaration in the
     registry: its keywords are the type's fields, an unknown one is a TypeError that says
     which fields there are (and the nearest), a required one left out is one too."""
     type_name: str = decl["name"]
-    fields: List[Dict[str, Any]] = decl["fields"]
+    fields: _List[_Dict[str, _Any]] = decl["fields"]
     known = [f["name"] for f in fields]
     required = [f["name"] for f in fields if f["default"] is None]
     method = builder_name(type_name)
 
-    def add(self: Model, name: str, **values: Any) -> Model:
+    def add(self: Model, name: str, **values: _Any) -> Model:
         for key in values:
             if key not in known:
-                near = difflib.get_close_matches(key, known, n=1)
+                near = _difflib.get_close_matches(key, known, n=1)
                 hint = f"; did you mean '{near[0]}'?" if near else ""
                 listed = ", ".join(known) if known else "none"
                 raise TypeError(
@@ -101,14 +104,14 @@ def _adder(decl: Dict[str, Any]) -> Callable[..., Model]:
         return self.element(name, type_name, **values)
 
     params = [
-        inspect.Parameter("self", inspect.Parameter.POSITIONAL_OR_KEYWORD),
-        inspect.Parameter("name", inspect.Parameter.POSITIONAL_OR_KEYWORD, annotation=str),
+        _inspect.Parameter("self", _inspect.Parameter.POSITIONAL_OR_KEYWORD),
+        _inspect.Parameter("name", _inspect.Parameter.POSITIONAL_OR_KEYWORD, annotation=str),
     ]
     for f in fields:
-        if f["name"].isidentifier() and not keyword.iskeyword(f["name"]):
-            default = inspect.Parameter.empty if f["default"] is None else None
-            params.append(inspect.Parameter(f["name"], inspect.Parameter.KEYWORD_ONLY, default=default))
-    add.__signature__ = inspect.Signature(params, return_annotation=Model)  # type: ignore[attr-defined]
+        if f["name"].isidentifier() and not _keyword.iskeyword(f["name"]):
+            default = _inspect.Parameter.empty if f["default"] is None else None
+            params.append(_inspect.Parameter(f["name"], _inspect.Parameter.KEYWORD_ONLY, default=default))
+    add.__signature__ = _inspect.Signature(params, return_annotation=Model)  # type: ignore[attr-defined]
     add.__doc__ = f"Adds an element of type {decl['description']}returns the model (for chaining)."
     add.__name__ = method
     add.__qualname__ = f"Model.{method}"

@@ -269,7 +269,7 @@ class Audit:
 def sweep(
     model: Model,
     grid: Mapping[str, Sequence[float]],
-    metrics: Optional[Sequence[str]] = None,
+    metrics: Optional[Union[str, Sequence[str]]] = None,
     jobs: int = 0,
     *,
     t_end: Optional[float] = None,
