@@ -77,13 +77,22 @@ impl SparseProgram {
     }
 
     /// Value of entry `e`.
+    ///
+    /// The powers are nearly all 1 (a ratio, a gain) or 2: those are multiplied directly, which
+    /// gives the bits `powi` gives (it multiplies the same way) without its call; a model's
+    /// evaluation computes tens of entries, and the call was a fifth of a small model's step.
     #[inline]
     pub fn entry(&self, e: usize, atoms: &[f64]) -> f64 {
         let mut sum = 0.0;
         for m in self.mono_start[e]..self.mono_start[e + 1] {
             let mut v = self.coef[m];
             for &(a, k) in &self.factors[self.fac_start[m]..self.fac_start[m + 1]] {
-                v *= atoms[a as usize].powi(k);
+                let x = atoms[a as usize];
+                v *= match k {
+                    1 => x,
+                    2 => x * x,
+                    _ => x.powi(k),
+                };
             }
             sum += v;
         }
