@@ -243,7 +243,9 @@ impl fmt::Display for Finding {
             ),
             Finding::NegativeSubStep => f.write_str(
                 "cause: the middle sub-step of discrete-gradient4 runs backwards in time and returned a dissipator's \
-                 energy; with this dt the composition amplifies a damped mode: use a smaller dt or discrete-gradient",
+                 energy: the three sub-steps' dissipation equals the exact one only to fourth order, so a step that \
+                 dissipates little (a start from rest, a turning point) can come out below zero, and near h·λ = 1.17 \
+                 the composition amplifies a damped mode; discrete-gradient dissipates at every step",
             ),
             Finding::NonFinite { step, time } => write!(
                 f,

@@ -310,3 +310,24 @@ fn the_fourth_order_discrete_gradient_stops_where_its_backward_sub_step_amplifie
     assert_power_balance(&run, 1e-12);
     assert_passive(&run);
 }
+
+/// Far from that pole the composition still loses the step-by-step sign of the dissipation: its
+/// three sub-steps' dissipation equals the exact one only to fourth order, so a step that
+/// dissipates little can come out below zero. A driven mass–spring–damper started from rest
+/// (`m = 2`, `k = 50`, `b = 1.5`, `h = 0.01 s`, `h λ = 0.0075`) dissipates −2.1e-10 J in its
+/// first step (the integrators chapter quotes it): balanced, not passive, and the audit blames
+/// the integrator; `discrete-gradient` on the same run is passive.
+#[test]
+fn the_fourth_order_discrete_gradient_can_dissipate_below_zero_in_a_step() {
+    use phs_solvers::{AUDIT_TOLERANCE, Finding};
+    let sys = compile(&reference::mass_spring_damper(2.0, 50.0, 1.5, Profile::sine(3.0, 1.0)).unwrap()).unwrap();
+    let x0 = sys.initial_state();
+    let run = simulate(&sys, &x0, SimulationOptions::new(Method::DiscreteGradient4, 0.01, 2.0)).unwrap();
+    let damper = &run.ledger.dissipators[0];
+    assert!((damper.min_step - -2.1e-10).abs() < 0.05e-10, "{}", damper.min_step);
+    let audit = run.ledger.audit(AUDIT_TOLERANCE);
+    assert!(audit.balanced && !audit.passive);
+    assert!(audit.findings.iter().any(|f| matches!(f, Finding::DissipatorReturned { by_integrator: true, .. })));
+    let second = simulate(&sys, &x0, SimulationOptions::new(Method::DiscreteGradient, 0.01, 2.0)).unwrap();
+    assert_passive(&second);
+}
