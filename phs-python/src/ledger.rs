@@ -28,7 +28,8 @@ impl PyLedger {
 impl PyLedger {
     /// Per element, a dict: `kind` (`storage`, `dissipator`, `input`, `modulated`, `part`) and
     /// `stored` (the change of its energy), `dissipated`, `supplied` (positive into the system)
-    /// and `routed`; a storage also has `initial` and `final`.
+    /// and `routed` (net of the two directions); a storage also has `initial` and `final`, a
+    /// modulated element `through` (what it carried either way).
     #[getter]
     fn elements<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let out = PyDict::new(py);
@@ -55,7 +56,9 @@ impl PyLedger {
             out.set_item(&f.name, entry("input", 0.0, 0.0, f.energy, 0.0)?)?;
         }
         for m in &l.modulated {
-            out.set_item(&m.element, entry("modulated", m.net, 0.0, 0.0, m.routed)?)?;
+            let d = entry("modulated", m.net, 0.0, 0.0, m.routed)?;
+            d.set_item("through", m.through)?;
+            out.set_item(&m.element, d)?;
         }
         for s in &l.subsystems {
             out.set_item(&s.instance, entry("part", s.stored_change, s.dissipated, s.supplied, 0.0)?)?;

@@ -34,6 +34,9 @@ def test_the_closed_loop_is_lossless_and_takes_nothing_from_outside(run):
     books = run.ledger.elements
     assert books["ctrl.mtf"]["kind"] == "modulated"
     assert abs(books["ctrl.mtf"]["stored"]) < 1e-12  # the MTF keeps nothing
+    # it routed nothing net, but carried the tank's energy to the mass and back
+    assert abs(books["ctrl.mtf"]["routed"]) < 1e-13
+    assert books["ctrl.mtf"]["through"] == pytest.approx(2.486658205, rel=1e-9)
     assert books["ctrl.tank"]["initial"] == pytest.approx(6.0)
 
 

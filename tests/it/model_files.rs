@@ -61,6 +61,20 @@ fn energy_tank_model_file_gives_the_rust_example_trace() {
     }
 }
 
+/// The ledger's `through` of the tank's MTF is what it carried either way: the tank trades
+/// energy with it alone, so it equals the sum of the tank's |ΔH| over the steps, while its net
+/// `routed` is round-off (the tank ends where it started).
+#[test]
+fn the_tanks_mtf_books_what_went_through_it_either_way() {
+    let run = Model::from_file(&file("energy_tank_a.toml")).unwrap().simulate().unwrap();
+    let mtf = run.ledger.modulated.iter().find(|m| m.element == "ctrl.mtf").unwrap();
+    let s = run.trace.column("ctrl.tank.s").unwrap();
+    let h: Vec<f64> = s.iter().map(|s| 0.5 * s * s).collect();
+    let moved: f64 = h.windows(2).map(|w| (w[1] - w[0]).abs()).sum();
+    assert!((mtf.through - moved).abs() < 1e-12 * moved, "{} against {moved}", mtf.through);
+    assert!(moved > 2.0 && mtf.routed.abs() < 1e-13, "{moved} {}", mtf.routed);
+}
+
 #[test]
 fn a_model_built_in_rust_round_trips_through_toml() {
     let cell = Model::new("cell")

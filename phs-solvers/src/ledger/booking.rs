@@ -152,6 +152,7 @@ impl Booking {
             e.routed += lg.routed[k];
             e.net += lg.routed_net[k];
             e.max_step_net = e.max_step_net.max(lg.routed_net[k].abs());
+            e.through += lg.routed[k].abs();
         }
         for sub in l.subsystems.iter_mut() {
             let mut supplied = 0.0;
@@ -322,7 +323,7 @@ fn initial_ledger(sys: &Phs, opts: &SimulationOptions, block_h: &[f64], h0: f64)
         modulated: sys
             .modulated_elements()
             .iter()
-            .map(|m| RoutedEntry { element: m.clone(), routed: 0.0, net: 0.0, max_step_net: 0.0 })
+            .map(|m| RoutedEntry { element: m.clone(), routed: 0.0, net: 0.0, max_step_net: 0.0, through: 0.0 })
             .collect(),
         subsystems,
         unbounded: sys

@@ -150,6 +150,10 @@ pub struct RoutedEntry {
     pub net: f64,
     /// Largest |net| of a single step (J).
     pub max_step_net: f64,
+    /// The energy that went through it either way, `Σ |routed in a step|` (J): what it
+    /// carried, where [`routed`](Self::routed) is what is left when the two directions cancel
+    /// (the tank's MTF lends the plant a joule and takes it back: `routed` ≈ 0, `through` ≈ 2 J).
+    pub through: f64,
 }
 
 /// Energy of an embedded subsystem.
@@ -408,9 +412,12 @@ impl Ledger {
             let _ = writeln!(t, "{:<32} {:>+16.9e} {:>+16.3e}", d.name, d.energy, d.max_cumulative);
         }
         if !self.modulated.is_empty() {
-            let _ = writeln!(t, "{:<32} {:>16} {:>16}", "modulated", "routed [J]", "net [J]");
+            // routed: what crossed from port 0 to port 1, net of the two directions; kept: what
+            // it kept, zero for a power-conserving element; through: what it carried either way
+            let _ =
+                writeln!(t, "{:<32} {:>16} {:>16} {:>16}", "modulated", "routed (net) [J]", "kept [J]", "through [J]");
             for m in &self.modulated {
-                let _ = writeln!(t, "{:<32} {:>16.9e} {:>16.3e}", m.element, m.routed, m.net);
+                let _ = writeln!(t, "{:<32} {:>16.9e} {:>16.3e} {:>16.9e}", m.element, m.routed, m.net, m.through);
             }
         }
         if !self.subsystems.is_empty() {
