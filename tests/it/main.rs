@@ -20,3 +20,4 @@ mod sliding_gate;
 mod stateful_blocks;
 mod support;
 mod tank_part;
+mod tank_sizing;
