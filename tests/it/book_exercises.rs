@@ -101,3 +101,143 @@ fn exercise_5_the_chain_audit() {
     let (lost, dampers) = example::audit_chain().unwrap();
     assert!(lost > 0.0 && (lost - dampers).abs() < 1e-12);
 }
+
+fn example_model(name: &str) -> Model {
+    let file = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/models").join(name);
+    Model::from_file(&file).unwrap_or_else(|d| panic!("{d}"))
+}
+
+fn column(r: &SimulationResult, name: &str) -> Vec<f64> {
+    r.trace.column(name).unwrap_or_else(|| panic!("no column {name}: {:?}", r.trace.names()))
+}
+
+/// Exercise 6: H(x0) = m g l (1 − cos 0.1) = 0.049009 J, the largest ω = √(2H/I) = 0.4428 rad/s.
+#[test]
+fn exercise_6_the_pendulums_energy_at_the_start() {
+    let model = example_model("pendulum.toml");
+    let sys = model.compile().unwrap();
+    let h = sys.hamiltonian(&sys.initial_state());
+    assert!((h - 2.0 * 9.81 * 0.5 * (1.0 - 0.1f64.cos())).abs() < 1e-12 && (h - 0.049009).abs() < 1e-6, "{h}");
+    let r = model.simulate().unwrap();
+    let omega = column(&r, "joint.p").iter().map(|p| (p / 0.5).abs()).fold(0.0, f64::max);
+    assert!((omega - (2.0 * h / 0.5).sqrt()).abs() < 1e-4 && (omega - 0.4428).abs() < 1e-4, "{omega}");
+}
+
+/// Exercise 7: J = [[0, −1], [1, 0]], R = [[b, 0], [0, 0]], G = [[1], [0]].
+#[test]
+fn exercise_7_j_r_and_g_by_hand() {
+    let sys = example_model("mass_spring_damper.toml").compile().unwrap();
+    assert_eq!(sys.state_names(), ["mass.p", "spring.q"]);
+    let m = sys.matrices_at_initial().unwrap();
+    assert_eq!(m.interconnection.to_rows(), [[0.0, -1.0], [1.0, 0.0]]);
+    assert_eq!(m.dissipation.to_rows(), [[2.0, 0.0], [0.0, 0.0]]);
+    assert_eq!(m.input.to_rows(), [[1.0], [0.0]]);
+}
+
+/// Exercise 8: at resonance the current is V/R = 2.5 A and the mean power V²/2R = 6.25 W.
+#[test]
+fn exercise_8_the_rlc_at_resonance() {
+    let mut model = example_model("series_rlc.toml");
+    model.simulation.as_mut().unwrap().t_end = Some(3.0);
+    let r = model.simulate().unwrap();
+    let (t, p, e, f) = (column(&r, "t"), column(&r, "inductor.p"), column(&r, "source.e"), column(&r, "source.f"));
+    let late: Vec<usize> = (0..t.len()).filter(|&k| t[k] > 2.0).collect();
+    let current = late.iter().map(|&k| (p[k] / 0.1).abs()).fold(0.0, f64::max);
+    let power = late.iter().map(|&k| e[k] * f[k]).sum::<f64>() / late.len() as f64;
+    assert!((current - 2.5).abs() < 1e-3 && (power - 6.25).abs() < 5e-3, "{current} A, {power} W");
+    assert!((1.0 / (2.0 * std::f64::consts::PI * (0.1f64 * 0.01).sqrt()) - 5.03).abs() < 5e-3);
+}
+
+/// Exercise 9: ω = K V/(Ra bm + K²) = 1.1988 rad/s, i = bm ω/K.
+#[test]
+fn exercise_9_the_dc_motors_steady_speed() {
+    let mut model = example_model("dc_motor.toml");
+    model.simulation.get_or_insert_with(Default::default).t_end = Some(10.0);
+    let r = model.simulate().unwrap();
+    let omega = last(&r, "rotor.p") / 0.01;
+    let expected = 0.01 * 12.0 / (1.0 * 0.1 + 0.01 * 0.01);
+    assert!((omega - expected).abs() < 1e-6 && (expected - 1.1988).abs() < 1e-4, "{omega}");
+    let current = last(&r, "armature_l.p") / 0.5;
+    assert!((current - 0.1 * omega / 0.01).abs() < 1e-4, "{current}");
+}
+
+/// Exercise 10: p₁ + p₂ = 1 on every row (a Casimir), H = 0.5 J.
+#[test]
+fn exercise_10_the_total_momentum_is_a_casimir() {
+    let r = run("solutions/two_masses.toml");
+    let (p1, p2, h) = (column(&r, "mass1.p"), column(&r, "mass2.p"), column(&r, "H"));
+    assert!(p1.iter().zip(&p2).all(|(a, b)| (a + b - 1.0).abs() < 1e-12));
+    assert!(h.iter().all(|h| (h - 0.5).abs() < 1e-12));
+    assert!(p2.iter().any(|p| *p > 0.5), "the momentum does move from one mass to the other");
+}
+
+/// Exercise 11: 3.333 V on both, 0.03333 J dissipated whatever R.
+#[test]
+fn exercise_11_two_capacitors_lose_the_same_whatever_the_resistor() {
+    for (resistance, t_end) in [(10.0, 0.2), (100.0, 2.0)] {
+        let mut model = model("solutions/two_capacitors.toml");
+        model.set("R", resistance).unwrap();
+        model.simulation.as_mut().unwrap().t_end = Some(t_end);
+        let r = model.simulate().unwrap();
+        assert_power_balance(&r, 1e-12);
+        let (v1, v2) = (last(&r, "c1.q") / 1e-3, last(&r, "c2.q") / 2e-3);
+        assert!((v1 - 10.0 / 3.0).abs() < 1e-9 && (v2 - 10.0 / 3.0).abs() < 1e-9, "{v1} {v2}");
+        let lost = last(&r, "dissipated");
+        assert!((lost - 0.5 * (2e-6 / 3e-3) * 100.0).abs() < 1e-9, "R = {resistance}: {lost}");
+    }
+}
+
+/// Exercise 12: passive with respect to the source, not closed.
+#[test]
+fn exercise_12_passive_with_respect_to_the_source_only() {
+    use phs::solvers::{AUDIT_TOLERANCE, Finding};
+    let r = example_model("series_rlc.toml").simulate().unwrap();
+    assert!(r.ledger.audit(AUDIT_TOLERANCE).ok());
+    let closed = r.ledger.audit_wrt(AUDIT_TOLERANCE, &[]).unwrap();
+    assert!(!closed.passive);
+    assert!(closed.findings.iter().any(|f| matches!(f, Finding::Supplied { input, .. } if input == "source.e")));
+}
+
+/// Exercise 13: 3.93 J reaches the equilibrium 0.92184 rad, 3.92 J and 3.85 J run dry short of it.
+#[test]
+fn exercise_13_the_smallest_tank_for_the_pendulum() {
+    let settle = |h0: f64| {
+        let mut model = example_model("pendulum_tank.toml");
+        model.set("H0", h0).unwrap();
+        model.simulation.get_or_insert_with(Default::default).t_end = Some(4.0);
+        last(&model.simulate().unwrap(), "gravity.q")
+    };
+    let (a, b, c) = (settle(3.85), settle(3.92), settle(3.93));
+    assert!((a - 0.91246).abs() < 1e-5 && (b - 0.92144).abs() < 1e-5 && (c - 0.92184).abs() < 1e-5, "{a} {b} {c}");
+    assert!((settle(6.0) - c).abs() < 1e-9);
+}
+
+/// Exercise 14: the orders 2 and 4 from two steps against the exact solution.
+#[test]
+fn exercise_14_the_measured_orders() {
+    let (gamma, omega) = (0.2f64, (4.0f64 - 0.04).sqrt());
+    let exact = (-gamma * 2.0).exp() * ((omega * 2.0).cos() + gamma / omega * (omega * 2.0).sin());
+    let error = |method: Method, dt: f64| {
+        let model = model("solutions/damped_oscillator.toml");
+        let sys = model.compile().unwrap();
+        let opts = SimulationOptions { method, dt, ..model.simulation_options().unwrap() };
+        let r = simulate(&sys, &sys.initial_state(), opts).unwrap();
+        (last(&r, "spring.q") - exact).abs()
+    };
+    for (method, order) in [(Method::DiscreteGradient, 2.0), (Method::DiscreteGradient4, 4.0)] {
+        let measured = (error(method, 0.01) / error(method, 0.005)).log2();
+        assert!((measured - order).abs() < 0.05, "{method}: {measured}");
+    }
+}
+
+/// Exercise 15: joined directly, the projection books the same 0.03333 J as an impulse.
+#[test]
+fn exercise_15_the_projection_loses_what_the_resistor_dissipated() {
+    let r = run("solutions/capacitors_joined.toml");
+    let impulse = r.ledger.dissipators.iter().find(|d| d.name.contains("impulse")).map(|d| d.energy);
+    let lost = last(&r, "dissipated");
+    assert!((lost - 1.0 / 30.0).abs() < 1e-12, "{lost} {impulse:?}");
+    assert!(
+        (last(&r, "c1.q") / 1e-3 - 10.0 / 3.0).abs() < 1e-12 && (last(&r, "c2.q") / 2e-3 - 10.0 / 3.0).abs() < 1e-12
+    );
+}
