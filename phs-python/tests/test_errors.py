@@ -1,5 +1,7 @@
 """Mistakes as Python exceptions that say where and what to do; never a crash."""
 
+import pathlib
+
 import phs
 import pytest
 
@@ -64,34 +66,7 @@ def test_an_unknown_parameter_lists_the_parameters(models):
 
 def test_a_failed_run_keeps_what_it_computed():
     # a Newton that cannot converge in one iteration on a stiff nonlinear spring
-    model = phs.Model.from_str(
-        """
-        [[element]]
-        name = "v"
-        type = "1"
-        [[element]]
-        name = "mass"
-        type = "mass"
-        mass = 1.0
-        initial = 50.0
-        [[element]]
-        name = "spring"
-        type = "hardening_spring"
-        stiffness = 1.0
-        hardening = 1e6
-        [[bond]]
-        from = "v"
-        to = "mass"
-        [[bond]]
-        from = "v"
-        to = "spring"
-        [simulation]
-        integrator = "discrete-gradient"
-        dt = 0.1
-        t_end = 10.0
-        max_iterations = 1
-        """
-    )
+    model = phs.Model.from_file(pathlib.Path(__file__).parent / "fixtures" / "newton_fails.toml")
     with pytest.raises(phs.SimulationError) as e:
         model.simulate()
     run = e.value.run
