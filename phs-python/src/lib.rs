@@ -65,9 +65,6 @@ fn element_types(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
     Ok(list)
 }
 
-/// The audit's default relative tolerance (`phs_solvers::AUDIT_TOLERANCE`).
-const AUDIT_TOLERANCE: f64 = phs_solvers::AUDIT_TOLERANCE;
-
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
@@ -78,7 +75,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<ledger::PyAudit>()?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(element_types, m)?)?;
-    m.add("AUDIT_TOLERANCE", AUDIT_TOLERANCE)?;
+    m.add("AUDIT_TOLERANCE", phs_solvers::AUDIT_TOLERANCE)?;
     m.add("PhsError", py.get_type::<errors::PhsError>())?;
     m.add("ModelError", py.get_type::<errors::ModelError>())?;
     m.add("SimulationError", py.get_type::<errors::SimulationError>())?;

@@ -99,30 +99,22 @@ impl PyModel {
             }
         }
         let pairs: Vec<(&str, phs_model::Value)> = values.iter().map(|(k, v)| (k.as_str(), v.clone())).collect();
-        let model = std::mem::take(&mut slf.borrow_mut().model);
-        slf.borrow_mut().model = model.element(name, r#type, &pairs);
-        Ok(slf)
+        Ok(build(slf, |m| m.element(name, r#type, &pairs)))
     }
 
     /// Adds a power bond from `source` to `target` (`"elem"` or `"elem.port"`); returns the model.
     fn bond<'py>(slf: Bound<'py, Self>, source: &str, target: &str) -> Bound<'py, Self> {
-        let model = std::mem::take(&mut slf.borrow_mut().model);
-        slf.borrow_mut().model = model.bond(source, target);
-        slf
+        build(slf, |m| m.bond(source, target))
     }
 
     /// Adds a signal link (`"v.flow"` → `"law.v"`); returns the model.
     fn link<'py>(slf: Bound<'py, Self>, source: &str, target: &str) -> Bound<'py, Self> {
-        let model = std::mem::take(&mut slf.borrow_mut().model);
-        slf.borrow_mut().model = model.link(source, target);
-        slf
+        build(slf, |m| m.link(source, target))
     }
 
     /// Adds a part definition, used by `element(name, "subsystem", of=name)`; returns the model.
     fn subsystem<'py>(slf: Bound<'py, Self>, name: &str, part: &PyModel) -> Bound<'py, Self> {
-        let model = std::mem::take(&mut slf.borrow_mut().model);
-        slf.borrow_mut().model = model.subsystem(name, part.model.clone());
-        slf
+        build(slf, |m| m.subsystem(name, part.model.clone()))
     }
 
     /// The model as model-file text (reads back to an equal model).
@@ -195,6 +187,16 @@ impl PyModel {
     }
 }
 
+/// One step of building: the model's builder method `f` applied in place; returns the model,
+/// so that the Python calls chain.
+fn build<'py>(slf: Bound<'py, PyModel>, f: impl FnOnce(Model) -> Model) -> Bound<'py, PyModel> {
+    {
+        let mut this = slf.borrow_mut();
+        this.model = f(std::mem::take(&mut this.model));
+    }
+    slf
+}
+
 /// A run that could not start: a column the trace does not have is the caller's mistake (a
 /// `ValueError` with the nearest column), as is an option the run refuses; a model's mistake
 /// found at set-up (a block rate, an inconsistent start) is a `ModelError` at its place; the
@@ -218,7 +220,7 @@ fn setup_error(py: Python<'_>, model: &Model, dt: f64, e: SolverError) -> PyErr 
 
 /// How often a run looks for Ctrl-C: Python's signal handlers run only while it holds the
 /// interpreter, so the run takes it back this often (a few microseconds each time).
-const SIGNAL_CHECK: std::time::Duration = std::time::Duration::from_millis(50);
+pub(crate) const SIGNAL_CHECK: std::time::Duration = std::time::Duration::from_millis(50);
 
 /// Runs `sim` to its end without holding the interpreter, taking it back every
 /// [`SIGNAL_CHECK`] to run Python's signal handlers; returns what was computed and why it

@@ -53,7 +53,7 @@ impl Run {
     }
 
     fn audit_of(&self, ports: Option<&[String]>, closed: bool, tolerance: f64) -> PyResult<phs_solvers::Audit> {
-        if !(1e-16..1.0).contains(&tolerance) {
+        if !phs_solvers::AUDIT_TOLERANCE_RANGE.contains(&tolerance) {
             return Err(PyValueError::new_err(format!(
                 "tolerance={tolerance:?}: must be a number in [1e-16, 1) (relative to the run's energy scale)"
             )));

@@ -116,7 +116,7 @@ pub(crate) fn sweep<'py>(
                 let _ = tx.send(rows);
             });
             loop {
-                match rx.recv_timeout(std::time::Duration::from_millis(50)) {
+                match rx.recv_timeout(crate::model::SIGNAL_CHECK) {
                     Ok(rows) => return Some(rows),
                     Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
                         if Python::attach(|py| py.check_signals()).is_err() {

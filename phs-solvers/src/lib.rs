@@ -69,8 +69,8 @@ pub use consistency::start_state;
 pub use error::SolverError;
 pub use gradient::QUOTIENT_THRESHOLD;
 pub use ledger::{
-    AUDIT_TOLERANCE, Audit, Finding, FlowEntry, Ledger, PartEntry, PortFlowEntry, PortSetEntry, RoutedEntry,
-    StepTotals, StorageEntry, SubsystemEntry, UnboundedStorage, assert_no_external_supply, assert_passive,
+    AUDIT_TOLERANCE, AUDIT_TOLERANCE_RANGE, Audit, Finding, FlowEntry, Ledger, PartEntry, PortFlowEntry, PortSetEntry,
+    RoutedEntry, StepTotals, StorageEntry, SubsystemEntry, UnboundedStorage, assert_no_external_supply, assert_passive,
     assert_passive_wrt, assert_power_balance,
 };
 pub use linear::DENSE_LIMIT;

@@ -6,6 +6,8 @@ use std::path::PathBuf;
 use phs::model::Model;
 use phs::solvers::{Method, SimulationOptions, SimulationResult, assert_power_balance, simulate};
 
+use crate::support::col;
+
 #[path = "../../examples/book_exercises.rs"]
 #[allow(dead_code)]
 mod example;
@@ -107,10 +109,6 @@ fn example_model(name: &str) -> Model {
     Model::from_file(&file).unwrap_or_else(|d| panic!("{d}"))
 }
 
-fn column(r: &SimulationResult, name: &str) -> Vec<f64> {
-    r.trace.column(name).unwrap_or_else(|| panic!("no column {name}: {:?}", r.trace.names()))
-}
-
 /// Exercise 6: H(x0) = m g l (1 − cos 0.1) = 0.049009 J, the largest ω = √(2H/I) = 0.4428 rad/s.
 #[test]
 fn exercise_6_the_pendulums_energy_at_the_start() {
@@ -119,7 +117,7 @@ fn exercise_6_the_pendulums_energy_at_the_start() {
     let h = sys.hamiltonian(&sys.initial_state());
     assert!((h - 2.0 * 9.81 * 0.5 * (1.0 - 0.1f64.cos())).abs() < 1e-12 && (h - 0.049009).abs() < 1e-6, "{h}");
     let r = model.simulate().unwrap();
-    let omega = column(&r, "joint.p").iter().map(|p| (p / 0.5).abs()).fold(0.0, f64::max);
+    let omega = col(&r, "joint.p").iter().map(|p| (p / 0.5).abs()).fold(0.0, f64::max);
     assert!((omega - (2.0 * h / 0.5).sqrt()).abs() < 1e-4 && (omega - 0.4428).abs() < 1e-4, "{omega}");
 }
 
@@ -137,13 +135,7 @@ fn exercise_7_j_r_and_g_by_hand() {
 /// Exercise 8: at resonance the current is V/R = 2.5 A and the mean power V²/2R = 6.25 W.
 #[test]
 fn exercise_8_the_rlc_at_resonance() {
-    let mut model = example_model("series_rlc.toml");
-    model.simulation.as_mut().unwrap().t_end = Some(3.0);
-    let r = model.simulate().unwrap();
-    let (t, p, e, f) = (column(&r, "t"), column(&r, "inductor.p"), column(&r, "source.e"), column(&r, "source.f"));
-    let late: Vec<usize> = (0..t.len()).filter(|&k| t[k] > 2.0).collect();
-    let current = late.iter().map(|&k| (p[k] / 0.1).abs()).fold(0.0, f64::max);
-    let power = late.iter().map(|&k| e[k] * f[k]).sum::<f64>() / late.len() as f64;
+    let (current, power) = crate::support::rlc_current_and_power(5.0);
     assert!((current - 2.5).abs() < 1e-3 && (power - 6.25).abs() < 5e-3, "{current} A, {power} W");
     assert!((1.0 / (2.0 * std::f64::consts::PI * (0.1f64 * 0.01).sqrt()) - 5.03).abs() < 5e-3);
 }
@@ -165,7 +157,7 @@ fn exercise_9_the_dc_motors_steady_speed() {
 #[test]
 fn exercise_10_the_total_momentum_is_a_casimir() {
     let r = run("solutions/two_masses.toml");
-    let (p1, p2, h) = (column(&r, "mass1.p"), column(&r, "mass2.p"), column(&r, "H"));
+    let (p1, p2, h) = (col(&r, "mass1.p"), col(&r, "mass2.p"), col(&r, "H"));
     assert!(p1.iter().zip(&p2).all(|(a, b)| (a + b - 1.0).abs() < 1e-12));
     assert!(h.iter().all(|h| (h - 0.5).abs() < 1e-12));
     assert!(p2.iter().any(|p| *p > 0.5), "the momentum does move from one mass to the other");
@@ -201,12 +193,7 @@ fn exercise_12_passive_with_respect_to_the_source_only() {
 /// Exercise 13: 3.93 J reaches the equilibrium 0.92184 rad, 3.92 J and 3.85 J run dry short of it.
 #[test]
 fn exercise_13_the_smallest_tank_for_the_pendulum() {
-    let settle = |h0: f64| {
-        let mut model = example_model("pendulum_tank.toml");
-        model.set("H0", h0).unwrap();
-        model.simulation.get_or_insert_with(Default::default).t_end = Some(4.0);
-        last(&model.simulate().unwrap(), "gravity.q")
-    };
+    let settle = |h0: f64| crate::tank_sizing::pendulum(h0).0;
     let (a, b, c) = (settle(3.85), settle(3.92), settle(3.93));
     assert!((a - 0.91246).abs() < 1e-5 && (b - 0.92144).abs() < 1e-5 && (c - 0.92184).abs() < 1e-5, "{a} {b} {c}");
     assert!((settle(6.0) - c).abs() < 1e-9);

@@ -66,24 +66,11 @@ fn energy_tank_model_file_gives_the_rust_example_trace() {
 /// the teaching chapter says; at 2 Hz and 10 Hz the current is about a third of it.
 #[test]
 fn the_rlc_example_is_driven_at_its_resonance() {
-    let amplitude_and_power = |frequency: f64| {
-        let text = std::fs::read_to_string(file("series_rlc.toml")).unwrap();
-        assert!(text.contains("frequency = 5.0"));
-        let text = text.replace("frequency = 5.0", &format!("frequency = {frequency:?}"));
-        let mut model = Model::from_toml(&text, "series_rlc.toml").unwrap();
-        model.simulation.as_mut().unwrap().t_end = Some(3.0);
-        let run = model.simulate().unwrap();
-        let (t, p) = (run.trace.column("t").unwrap(), run.trace.column("inductor.p").unwrap());
-        let (e, f) = (run.trace.column("source.e").unwrap(), run.trace.column("source.f").unwrap());
-        let late: Vec<usize> = (0..t.len()).filter(|&k| t[k] > 2.0).collect();
-        let amplitude = late.iter().map(|&k| (p[k] / 0.1).abs()).fold(0.0, f64::max);
-        let power = late.iter().map(|&k| e[k] * f[k]).sum::<f64>() / late.len() as f64;
-        (amplitude, power)
-    };
-    let (i, p) = amplitude_and_power(5.0);
+    use crate::support::rlc_current_and_power;
+    let (i, p) = rlc_current_and_power(5.0);
     assert!((i - 2.499).abs() < 1e-3 && (p - 6.247).abs() < 1e-3, "{i} A, {p} W");
     for off in [2.0, 10.0] {
-        let (i_off, _) = amplitude_and_power(off);
+        let (i_off, _) = rlc_current_and_power(off);
         assert!(i_off > 0.25 * i && i_off < 0.45 * i, "{off} Hz: {i_off} A");
     }
 }

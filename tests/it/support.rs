@@ -1,5 +1,6 @@
 //! What the tests of fields and arms share: an example model run with a chosen method, a trace
-//! column, a fine RK4 reference, and the rows at given times.
+//! column, a fine RK4 reference, and the rows at given times; and the series RLC example's
+//! forced response, which the model-file and the exercise tests both read.
 
 use std::path::PathBuf;
 
@@ -60,4 +61,21 @@ pub fn at_times(r: &SimulationResult, names: [&str; 2], times: &[f64]) -> Vec<[f
             [a[k], b[k]]
         })
         .collect()
+}
+
+/// The series RLC example (`examples/models/series_rlc.toml`, L = 0.1 H) driven at `frequency`
+/// for 3 s: the current's amplitude (A) and the source's mean power (W) after 2 s.
+pub fn rlc_current_and_power(frequency: f64) -> (f64, f64) {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/models/series_rlc.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert!(text.contains("frequency = 5.0"));
+    let text = text.replace("frequency = 5.0", &format!("frequency = {frequency:?}"));
+    let mut model = Model::from_toml(&text, "series_rlc.toml").unwrap();
+    model.simulation.as_mut().unwrap().t_end = Some(3.0);
+    let run = model.simulate().unwrap();
+    let (t, p, e, f) = (col(&run, "t"), col(&run, "inductor.p"), col(&run, "source.e"), col(&run, "source.f"));
+    let late: Vec<usize> = (0..t.len()).filter(|&k| t[k] > 2.0).collect();
+    let amplitude = late.iter().map(|&k| (p[k] / 0.1).abs()).fold(0.0, f64::max);
+    let power = late.iter().map(|&k| e[k] * f[k]).sum::<f64>() / late.len() as f64;
+    (amplitude, power)
 }

@@ -8,7 +8,7 @@ use phs::model::Model;
 
 /// (final angle, energy the tank gave, largest E_tot, friction's loss) of the pendulum held by
 /// the tank controller, from a tank of `h0` joules, over 4 s.
-fn pendulum(h0: f64) -> (f64, f64, f64, f64) {
+pub(crate) fn pendulum(h0: f64) -> (f64, f64, f64, f64) {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/models/pendulum_tank.toml");
     let mut model = Model::from_file(&path).unwrap();
     model.set("H0", h0).unwrap();

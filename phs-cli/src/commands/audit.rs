@@ -35,8 +35,7 @@ pub(crate) fn audit(
     wrt: Passivity,
     out: &mut dyn Write,
 ) -> Result<(), CliError> {
-    // below 1e-16 of the energy scale no floating-point run can be judged: f64 resolution
-    if !(1e-16..1.0).contains(&tolerance) {
+    if !phs_solvers::AUDIT_TOLERANCE_RANGE.contains(&tolerance) {
         return Err(CliError::Usage(format!(
             "--tolerance {tolerance:?}: must be a number in [1e-16, 1) (relative to the run's energy scale; \
              f64 resolves about 1e-16)"

@@ -52,6 +52,11 @@ use crate::method::Method;
 /// far below any physical effect.
 pub const AUDIT_TOLERANCE: f64 = 1e-10;
 
+/// The relative tolerances an audit may be asked for, `[1e-16, 1)`: below 1e-16 of the energy
+/// scale no floating-point run can be judged (f64 resolves about that), and 1 would pass anything.
+/// The command's `--tolerance` and Python's `tolerance=` are checked against it.
+pub const AUDIT_TOLERANCE_RANGE: std::ops::Range<f64> = 1e-16..1.0;
+
 /// Which inputs an audit counts as ports through which energy may be supplied.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Ports {

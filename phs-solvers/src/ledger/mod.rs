@@ -25,7 +25,7 @@ use serde::Serialize;
 use crate::method::Method;
 
 pub use assert::{assert_no_external_supply, assert_passive, assert_passive_wrt, assert_power_balance};
-pub use audit::{AUDIT_TOLERANCE, Audit, Finding};
+pub use audit::{AUDIT_TOLERANCE, AUDIT_TOLERANCE_RANGE, Audit, Finding};
 pub(crate) use booking::Booking;
 pub(crate) use step::StepLedger;
 
