@@ -78,6 +78,12 @@ def builder_name(type_name: str) -> str:
     return "add_" + _JUNCTIONS.get(type_name, type_name)
 
 
+def _keyword_field(name: str) -> bool:
+    """A field that can be passed as a Python keyword (``stiffness``, not ``from`` or ``1``); the
+    others go through ``Model.element(name, type, **{"from": …})``."""
+    return name.isidentifier() and not _keyword.iskeyword(name)
+
+
 def _adder(decl: _Dict[str, _Any]) -> _Callable[..., Model]:
     """The builder method of one element type, generated from its declaration in the
     registry: its keywords are the type's fields, an unknown one is a TypeError that says
@@ -108,7 +114,7 @@ def _adder(decl: _Dict[str, _Any]) -> _Callable[..., Model]:
         _inspect.Parameter("name", _inspect.Parameter.POSITIONAL_OR_KEYWORD, annotation=str),
     ]
     for f in fields:
-        if f["name"].isidentifier() and not _keyword.iskeyword(f["name"]):
+        if _keyword_field(f["name"]):
             default = _inspect.Parameter.empty if f["default"] is None else None
             params.append(_inspect.Parameter(f["name"], _inspect.Parameter.KEYWORD_ONLY, default=default))
     add.__signature__ = _inspect.Signature(params, return_annotation=Model)  # type: ignore[attr-defined]

@@ -8,7 +8,6 @@ registry, so that `_native.pyi` lists every element type with its fields.
 
 from __future__ import annotations
 
-import keyword
 import pathlib
 import sys
 
@@ -19,12 +18,12 @@ END = "    # --- end of the generated builder methods ---\n"
 def builder_stubs() -> str:
     """One stub per element type: `def add_spring(self, name: str, *, stiffness: Field,
     initial: Field | None = None) -> Model: ...` with the type's summary as its docstring."""
-    from . import builder_name, element_types
+    from . import _keyword_field, builder_name, element_types
 
     out = []
     for t in element_types():
         params = ["self", "name: str"]
-        fields = [f for f in t["fields"] if f["name"].isidentifier() and not keyword.iskeyword(f["name"])]
+        fields = [f for f in t["fields"] if _keyword_field(f["name"])]
         if fields:
             params.append("*")
         for f in fields:
