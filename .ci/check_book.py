@@ -8,7 +8,12 @@ Fails (exit 1) when
     chapter: mdbook reports these and still exits 0);
   * a built page still contains an unexpanded `{{#...}}` directive;
   * a relative href or src in a built page points at a file that does not exist (an image, a
-    chapter), or at a #fragment that the target page does not define.
+    chapter), or at a #fragment that the target page does not define;
+  * a chapter holds a formula left as code: a fenced block without a language (or `text`) that
+    is not an include and contains mathematical notation (write it as $$ … $$ TeX, which
+    book/math/preprocess.js typesets; KaTeX errors fail the build with their chapter and line).
+
+KaTeX is installed into book/math/node_modules with `npm ci` when it is missing.
 """
 
 import html.parser
@@ -35,6 +40,50 @@ class Page(html.parser.HTMLParser):
                 self.ids.add(value)
             if name in ("href", "src"):
                 self.links.append((tag, value))
+
+
+# notation that only a formula uses: operators, relations, Greek letters, sub- and superscripts,
+# combining accents (the dot of a time derivative, the bar of a discrete gradient)
+MATH = re.compile("[\u2200-\u22ff\u2a80-\u2aff\u0391-\u03c9\u2070-\u209c\u00b2\u00b3\u00b9\u00bd\u1d40-\u1dbf\u0300-\u036f]")
+FENCE = re.compile(r"^\s*(```+|~~~+)\s*([\w-]*)")
+
+
+def formula_blocks(src):
+    """Fenced blocks of prose chapters that hold mathematics as monospace text."""
+    problems = []
+    for root, _, files in os.walk(src):
+        for f in sorted(files):
+            if not f.endswith(".md"):
+                continue
+            path = os.path.join(root, f)
+            with open(path, encoding="utf-8") as fh:
+                lines = fh.read().split("\n")
+            i = 0
+            while i < len(lines):
+                m = FENCE.match(lines[i])
+                if not m:
+                    i += 1
+                    continue
+                start, marker, lang = i, m.group(1), m.group(2)
+                i += 1
+                body = []
+                while i < len(lines) and not lines[i].strip().startswith(marker):
+                    body.append(lines[i])
+                    i += 1
+                i += 1
+                text = "\n".join(body)
+                if lang in ("", "text") and "{{#" not in text and MATH.search(text):
+                    problems.append(
+                        f"{os.path.relpath(path, src)}:{start + 1}: a formula left as code "
+                        f"(`{MATH.search(text).group(0)}`): write it as $$ … $$ TeX"
+                    )
+    return problems
+
+
+def install_katex(book):
+    math = os.path.join(book, "math")
+    if not os.path.isdir(os.path.join(math, "node_modules", "katex")):
+        subprocess.run(["npm", "ci", "--prefix", math, "--no-audit", "--no-fund", "--loglevel=error"], check=True)
 
 
 def build(book):
@@ -93,7 +142,9 @@ def check_links(out, pages):
 
 def main():
     book = sys.argv[1] if len(sys.argv) > 1 else "book"
-    problems = build(book)
+    install_katex(book)
+    problems = formula_blocks(os.path.join(book, "src"))
+    problems += build(book)
     out = os.path.join(book, "book")
     pages = parse_pages(out)
     if not pages:
