@@ -134,8 +134,16 @@ function inlineMath(text, file, line) {
       }
       if (end > 0) {
         const at = line + (text.slice(0, i).match(/\n/g) || []).length;
-        out += render(text.slice(i + 1, end), false, `${file}:${at}`);
-        i = end + 1;
+        const math = render(text.slice(i + 1, end), false, `${file}:${at}`);
+        // punctuation right after a formula stays on its line
+        const tail = text.slice(end + 1).match(/^[.,;:!?)\]’”'"]+/);
+        if (tail) {
+          out += `<span class="math-nowrap">${math}${shield(tail[0])}</span>`;
+          i = end + 1 + tail[0].length;
+        } else {
+          out += math;
+          i = end + 1;
+        }
         continue;
       }
     }

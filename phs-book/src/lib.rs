@@ -83,6 +83,26 @@ pub struct Claims {
     pub dc_motor: DcMotorClaims,
     /// Teaching examples: (model file, H(0), H(t_end), largest |H(t) − H(0)|) in J.
     pub teaching: Vec<(&'static str, f64, f64, f64)>,
+    /// The first model's step response, read from its trace.
+    pub first_model: FirstModelClaims,
+}
+
+/// The numbers of the chapter "A first model": the mass–spring–damper's step response as the
+/// trace gives it, beside the second-order system's closed forms.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct FirstModelClaims {
+    /// Largest spring extension (m) and its time (s), from the trace.
+    pub peak: (f64, f64),
+    /// The same from the closed form: `F/k (1 + e^{−ζπ/√(1−ζ²)})` at `π/ω_d`.
+    pub peak_exact: (f64, f64),
+    /// Extension at `t_end` (m): from the trace and from the closed form.
+    pub final_q: (f64, f64),
+    /// Energy supplied by the force, stored at the end, dissipated by the damper (J).
+    pub supplied: f64,
+    /// Stored at `t_end` (J).
+    pub stored: f64,
+    /// Dissipated by `t_end` (J).
+    pub dissipated: f64,
 }
 
 /// The numbers of the DC-motor chapter, from the ledger of `tank_part_dc_motor.toml`'s run.
@@ -126,6 +146,7 @@ pub fn generate(dir: &Path) -> Res<Claims> {
     transcripts(&gen_dir)?;
     troubleshooting(&gen_dir)?;
     bond_graphs(&fig)?;
+    causality_steps(&fig)?;
     write(&gen_dir.join("trace_columns.md"), &trace_columns_doc()?)?;
     write(&gen_dir.join("element_reference.md"), &element_reference())?;
     write(&gen_dir.join("profile_kinds.md"), &profile_kinds())?;
@@ -150,6 +171,7 @@ pub fn generate(dir: &Path) -> Res<Claims> {
     sweep(&gen_dir, &mut c)?;
     dc_motor(&fig, &gen_dir, &mut c)?;
     teaching(&fig, &mut c)?;
+    first_model(&fig, &gen_dir, &mut c)?;
     fields(&fig)?;
     arms(&fig)?;
     cartesian(&fig, &gen_dir)?;

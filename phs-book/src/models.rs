@@ -154,3 +154,74 @@ pub(crate) fn fields(fig: &Path) -> Res<()> {
     )?;
     Ok(())
 }
+
+/// A first model: the mass–spring–damper's response to its 1 N step, as a figure and as numbers
+/// read from the trace beside the closed forms of a damped second-order system.
+pub(crate) fn first_model(fig: &Path, gen_dir: &Path, c: &mut Claims) -> Res<()> {
+    let model = Model::from_file(&root().join("examples/models/mass_spring_damper.toml"))?;
+    let p = |n: &str| model.parameters.get(n).copied().ok_or(format!("no parameter {n}"));
+    let (m, k, b) = (p("m")?, p("k")?, p("b")?);
+    let force = 1.0;
+    let r = model.simulate()?;
+    let (t, q) = (column(&r, "t")?, column(&r, "spring.q")?);
+    let (h, dissipated, supplied) = (column(&r, "H")?, column(&r, "dissipated")?, column(&r, "supplied")?);
+    let top = (0..q.len()).fold(0, |best, i| if q[i] > q[best] { i } else { best });
+    let (w0, zeta) = ((k / m).sqrt(), b / (2.0 * (k * m).sqrt()));
+    let wd = w0 * (1.0 - zeta * zeta).sqrt();
+    let exact = (
+        force / k * (1.0 + (-zeta * std::f64::consts::PI / (1.0 - zeta * zeta).sqrt()).exp()),
+        std::f64::consts::PI / wd,
+    );
+    let last = q.len() - 1;
+    let f = FirstModelClaims {
+        peak: (q[top], t[top]),
+        peak_exact: exact,
+        final_q: (q[last], {
+            let (tl, s) = (t[last], (1.0 - zeta * zeta).sqrt());
+            force / k * (1.0 - (-zeta * w0 * tl).exp() * ((wd * tl).cos() + zeta / s * (wd * tl).sin()))
+        }),
+        supplied: supplied[last],
+        stored: h[last],
+        dissipated: dissipated[last],
+    };
+    c.first_model = f;
+    let mut table = String::from("| quantity | from the trace | closed form |\n|---|---|---|\n");
+    let rows = [
+        ("largest extension `spring.q` [m]", format!("{:.5}", f.peak.0), format!("{:.5}", f.peak_exact.0)),
+        ("its time [s]", format!("{:.3}", f.peak.1), format!("{:.3}", f.peak_exact.1)),
+        ("extension at t = 2 s [m]", format!("{:.5}", f.final_q.0), format!("{:.5}", f.final_q.1)),
+        ("energy supplied by the force [J]", format!("{:.6}", f.supplied), String::new()),
+        ("stored at t = 2 s [J]", format!("{:.6}", f.stored), String::new()),
+        ("dissipated by the damper [J]", format!("{:.6}", f.dissipated), String::new()),
+        ("supplied − stored − dissipated [J]", format!("{:.1e}", f.supplied - f.stored - f.dissipated), "0".into()),
+    ];
+    for (name, trace, exact) in rows {
+        writeln!(table, "| {name} | {trace} | {exact} |")?;
+    }
+    write(&gen_dir.join("first_model_response.md"), &table)?;
+    write_svg(
+        &fig.join("first_model_response.svg"),
+        (900, 400),
+        (1, 2),
+        &t,
+        &[
+            Panel {
+                title: "the spring's extension",
+                y_label: "spring.q [m]",
+                series: vec![Series { name: "spring.q", values: &q }],
+                limits: vec![("F/k", force / k)],
+            },
+            Panel {
+                title: "where the force's energy goes",
+                y_label: "energy [J]",
+                series: vec![
+                    Series { name: "supplied", values: &supplied },
+                    Series { name: "H (stored)", values: &h },
+                    Series { name: "dissipated", values: &dissipated },
+                ],
+                limits: vec![],
+            },
+        ],
+    )?;
+    Ok(())
+}

@@ -190,10 +190,16 @@ pub(crate) fn parts(fig: &Path, gen_dir: &Path, c: &mut Claims) -> Res<()> {
     write(&gen_dir.join("parts_run.md"), &table)
 }
 
-/// The paper's experiments: `exp1` and `head`, tank against constant, with one figure each.
+/// The paper's experiments: `exp1`, `exp2` and `head`, tank against constant, with one figure each.
 pub(crate) fn experiments(fig: &Path, gen_dir: &Path, c: &mut Claims) -> Res<()> {
     for (scenario, file, figure, keep) in [
         (Scenario::Exp1, "experiment_exp1.md", "fig7_safety.svg", &["max_E_tot", "max_P_c", "max_tracking_error"][..]),
+        (
+            Scenario::Exp2,
+            "experiment_exp2.md",
+            "fig10_collision.svg",
+            &["max_E_tot", "max_P_c", "energy_into_obstacle", "energy_from_human", "peak_contact_force"][..],
+        ),
         (
             Scenario::Head,
             "experiment_head.md",

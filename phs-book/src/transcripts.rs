@@ -41,6 +41,16 @@ pub(crate) fn transcripts(gen_dir: &Path) -> Res<()> {
     for (file, args) in runs {
         write(&gen_dir.join(file), &phs_transcript(&args))?;
     }
+    // the chapter "by hand": what `phs check` derived, up to the simulation settings (the
+    // mass–spring–damper's from its equations on, the DC motor's whole)
+    let upto = |text: &str, from: &str| -> String {
+        let lines: Vec<&str> =
+            text.lines().skip_while(|l| !l.starts_with(from)).take_while(|l| !l.starts_with("simulation:")).collect();
+        format!("{}\n", lines.join("\n"))
+    };
+    write(&gen_dir.join("check_msd_equations.txt"), &upto(&phs_transcript(&["check", msd]), "equations:"))?;
+    let motor = phs_transcript(&["check", "examples/models/dc_motor.toml"]);
+    write(&gen_dir.join("check_dc_motor.txt"), &upto(&motor, "$ phs check"))?;
     Ok(())
 }
 
@@ -59,6 +69,55 @@ pub(crate) fn bond_graphs(fig: &Path) -> Res<()> {
         let mut out = Vec::new();
         phs_cli::run(args, &mut out).map_err(|e| format!("phs graph {model}: {e}"))?;
         std::fs::write(fig.join(file), out)?;
+    }
+    Ok(())
+}
+
+/// The chapter "Causality, J, R and G by hand": the sequential causality assignment drawn step
+/// by step. Each step lists the elements whose bonds have their stroke by then; the strokes are
+/// the compiler's own (`phs_core::causality`), revealed in the order the procedure assigns them,
+/// so the last drawing is exactly what `phs graph` draws.
+pub(crate) fn causality_steps(fig: &Path) -> Res<()> {
+    let cases: [(&str, &str, &[&[&str]]); 2] = [
+        (
+            "scap_msd",
+            "examples/models/mass_spring_damper.toml",
+            &[&["force"], &["force", "mass"], &["force", "mass", "spring", "damper"]],
+        ),
+        (
+            "scap_dc_motor",
+            "examples/models/dc_motor.toml",
+            &[
+                &["voltage"],
+                &["voltage", "armature_l"],
+                &["voltage", "armature_l", "armature_r", "motor"],
+                &["voltage", "armature_l", "armature_r", "motor", "rotor", "friction"],
+            ],
+        ),
+    ];
+    for (stem, model, steps) in cases {
+        let m = Model::from_file(&root().join(model))?;
+        let g = m.graph()?;
+        let full = phs::core::causality(&g)?;
+        if !full.problems.is_empty() {
+            return Err(format!("{model}: causal problems {:?}", full.problems).into());
+        }
+        let opts = phs_draw::DrawOptions { numbers: true, ..Default::default() }.with_types_of(&m, &g);
+        let title = m.name.as_deref().unwrap_or("model");
+        for (k, shown) in steps.iter().enumerate() {
+            let mut partial = full.clone();
+            for (b, info) in partial.bonds.iter_mut().zip(g.bonds()) {
+                let ends = [g.name(info.from), g.name(info.to)];
+                // a bond is drawn with its stroke once one of its elements (not a junction) is assigned
+                if !ends.iter().any(|n| n.is_some_and(|n| shown.contains(&n))) {
+                    b.stroke = None;
+                }
+            }
+            if k + 1 == steps.len() && partial.bonds != full.bonds {
+                return Err(format!("{model}: the last step leaves bonds without a stroke").into());
+            }
+            std::fs::write(fig.join(format!("{stem}_{}.svg", k + 1)), phs_draw::svg(title, &g, Some(&partial), &opts))?;
+        }
     }
     Ok(())
 }

@@ -301,7 +301,7 @@ fn trace_columns_reference_is_the_trace_docs() {
 }
 
 /// Regenerates every figure and table into a temporary directory and compares them with the
-/// committed ones, then checks the claims the prose makes about them.
+/// committed ones, then checks the claims the prose makes about them and the figures' axes.
 #[test]
 fn figures_and_tables_are_what_the_generator_produces() {
     let tmp = tempfile::tempdir().unwrap();
@@ -322,6 +322,14 @@ fn figures_and_tables_are_what_the_generator_produces() {
         }
     }
     check_claims(&claims);
+    // every plotted figure is legible: two or more distinct ticks per axis, no `-0`
+    let mut illegible = Vec::new();
+    for e in std::fs::read_dir(src().join("figures")).unwrap() {
+        let path = e.unwrap().path();
+        let problems = phs_draw::plot::lint(&read(&path));
+        illegible.extend(problems.into_iter().map(|p| format!("{}: {p}", path.display())));
+    }
+    assert!(illegible.is_empty(), "figures with unreadable axes:\n{}", illegible.join("\n"));
 }
 
 fn check_claims(c: &book_figures::Claims) {
@@ -403,6 +411,17 @@ fn check_claims(c: &book_figures::Claims) {
     assert!(p_t <= 0.1 * (1.0 + 1e-9) && p_c > 4.0 * 0.1, "{p_t} {p_c}");
     let (x_t, x_c) = m(Exp1, "max_tracking_error");
     assert!(x_t > 2.0 * x_c && x_t < 3.0 * x_c, "{x_t} {x_c}");
+    // experiments.md, exp2: against the obstacle the tank holds both limits, the constant
+    // controller passes them
+    use phs_scenarios::energy_tank::Scenario::Exp2;
+    let (e_t, e_c) = m(Exp2, "max_E_tot");
+    assert!(e_t <= 0.075 * (1.0 + 1e-9) && e_c > 1.5 * 0.075, "{e_t} {e_c}");
+    let (p_t, p_c) = m(Exp2, "max_P_c");
+    assert!(p_t <= 0.15 * (1.0 + 1e-9) && p_c > 3.0 * 0.15, "{p_t} {p_c}");
+    let (o_t, o_c) = m(Exp2, "energy_into_obstacle");
+    let (f_t, f_c) = m(Exp2, "peak_contact_force");
+    let (h_t, h_c) = m(Exp2, "energy_from_human");
+    assert!(o_t < 0.5 * o_c && f_t < f_c && h_t > h_c, "{o_t} {o_c} {f_t} {f_c} {h_t} {h_c}");
     let (w_t, w_c) = m(Head, "work_on_head");
     assert!(w_t < 0.4 * w_c && w_t > 0.25 * w_c, "{w_t} {w_c}");
     let (f_t, f_c) = m(Head, "peak_contact_force");
@@ -419,6 +438,13 @@ fn check_claims(c: &book_figures::Claims) {
     assert!(d.max_e_tot < 0.05 && d.max_p_c < 0.1, "neither limit binds: {d:?}");
     assert!(d.stored.abs() < 1e-12, "at rest at the end: {d:?}");
     assert!((d.theta_end - 1.0).abs() < 1e-2, "{d:?}");
+    // first_model.md: the step response has the closed form's peak, its time and its end,
+    // and the force's energy is what is stored plus what the damper took
+    let f = c.first_model;
+    assert!((f.peak.0 - f.peak_exact.0).abs() < 1e-4 * f.peak_exact.0, "{f:?}");
+    assert!((f.peak.1 - f.peak_exact.1).abs() <= 1e-3, "{f:?}");
+    assert!((f.final_q.0 - f.final_q.1).abs() < 1e-4 * f.final_q.1, "{f:?}");
+    assert!((f.supplied - f.stored - f.dissipated).abs() < 1e-12, "{f:?}");
     // teaching.md: the pendulum keeps H, the chain and the hardening spring lose energy, the
     // circuit starts empty and is filled
     assert_eq!(c.teaching.len(), 4);

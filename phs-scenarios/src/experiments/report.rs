@@ -190,7 +190,7 @@ impl Comparison {
                     vec![s("tank", &pp_t), s("constant", &pp_c)],
                     vec![("P_cmax", params.power_limit)],
                 ));
-                write_svg(&dir.join(f7), (1000, 900), (3, 2), &t, &panels)?;
+                write_svg(&dir.join(f7), (1000, 1050), (3, 2), &t, &panels)?;
                 let f8 = "fig8_error.svg";
                 write_svg(
                     &dir.join(f8),
@@ -230,7 +230,7 @@ impl Comparison {
                     vec![s("tank", &err_t), s("constant", &err_c)],
                     vec![],
                 ));
-                write_svg(&dir.join(f10), (1000, 1100), (4, 2), &t, &panels)?;
+                write_svg(&dir.join(f10), (1000, 1400), (4, 2), &t, &panels)?;
                 files.push(f10.into());
             }
             Scenario::Head => {
@@ -241,7 +241,7 @@ impl Comparison {
                 let f = "fig_head_impact.svg";
                 write_svg(
                     &dir.join(f),
-                    (1000, 900),
+                    (1000, 1150),
                     (3, 2),
                     &t,
                     &[
