@@ -12,7 +12,7 @@ fn to_python<'py>(py: Python<'py>, value: &impl serde::Serialize) -> PyResult<Bo
 }
 
 /// The energy ledger of a run: what each storage holds, what each dissipator dissipated, what
-/// each input supplied and what each modulated element routed (joules).
+/// each input supplied and what each transformer and gyrator routed (joules).
 #[pyclass(name = "Ledger", module = "phs._native", frozen)]
 pub(crate) struct PyLedger {
     ledger: Ledger,
@@ -26,10 +26,10 @@ impl PyLedger {
 
 #[pymethods]
 impl PyLedger {
-    /// Per element, a dict: `kind` (`storage`, `dissipator`, `input`, `modulated`, `part`) and
+    /// Per element, a dict: `kind` (`storage`, `dissipator`, `input`, `two-port`, `part`) and
     /// `stored` (the change of its energy), `dissipated`, `supplied` (positive into the system)
     /// and `routed` (net of the two directions); a storage also has `initial` and `final`, a
-    /// modulated element `through` (what it carried either way).
+    /// two-port `through` (what it carried either way).
     #[getter]
     fn elements<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let out = PyDict::new(py);
@@ -55,8 +55,8 @@ impl PyLedger {
         for f in &l.inputs {
             out.set_item(&f.name, entry("input", 0.0, 0.0, f.energy, 0.0)?)?;
         }
-        for m in &l.modulated {
-            let d = entry("modulated", m.net, 0.0, 0.0, m.routed)?;
+        for m in &l.two_ports {
+            let d = entry("two-port", m.net, 0.0, 0.0, m.routed)?;
             d.set_item("through", m.through)?;
             out.set_item(&m.element, d)?;
         }

@@ -32,7 +32,7 @@ def test_the_closed_loop_is_lossless_and_takes_nothing_from_outside(run):
     run.assert_passive()
     run.assert_no_external_supply()
     books = run.ledger.elements
-    assert books["ctrl.mtf"]["kind"] == "modulated"
+    assert books["ctrl.mtf"]["kind"] == "two-port"
     assert abs(books["ctrl.mtf"]["stored"]) < 1e-12  # the MTF keeps nothing
     # it routed nothing net, but carried the tank's energy to the mass and back
     assert abs(books["ctrl.mtf"]["routed"]) < 1e-13

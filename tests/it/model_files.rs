@@ -81,12 +81,27 @@ fn the_rlc_example_is_driven_at_its_resonance() {
 #[test]
 fn the_tanks_mtf_books_what_went_through_it_either_way() {
     let run = Model::from_file(&file("energy_tank_a.toml")).unwrap().simulate().unwrap();
-    let mtf = run.ledger.modulated.iter().find(|m| m.element == "ctrl.mtf").unwrap();
+    let mtf = run.ledger.two_ports.iter().find(|m| m.element == "ctrl.mtf").unwrap();
     let s = run.trace.column("ctrl.tank.s").unwrap();
     let h: Vec<f64> = s.iter().map(|s| 0.5 * s * s).collect();
     let moved: f64 = h.windows(2).map(|w| (w[1] - w[0]).abs()).sum();
     assert!((mtf.through - moved).abs() < 1e-12 * moved, "{} against {moved}", mtf.through);
     assert!(moved > 2.0 && mtf.routed.abs() < 1e-13, "{moved} {}", mtf.routed);
+}
+
+/// A constant gyrator is booked like a modulated one: the DC motor's `motor` carries into the
+/// rotor exactly what the rotor stores and its friction dissipates, keeps nothing, and under a
+/// 12 V step from rest power only ever flows from the circuit to the rotor, so its gross
+/// `through` is its net `routed`.
+#[test]
+fn a_constant_gyrator_books_what_it_carried() {
+    let run = Model::from_file(&file("dc_motor.toml")).unwrap().simulate().unwrap();
+    let gy = run.ledger.two_ports.iter().find(|m| m.element == "motor").expect("the gyrator is booked");
+    let rotor = run.ledger.storage.iter().find(|s| s.element == "rotor").unwrap();
+    let friction = run.ledger.dissipators.iter().find(|d| d.name == "friction").unwrap();
+    let mechanical = (rotor.last - rotor.initial) + friction.energy;
+    assert!((gy.routed - mechanical).abs() < 1e-10 * mechanical, "{} against {mechanical}", gy.routed);
+    assert!(gy.net.abs() < 1e-12 * gy.routed && (gy.through - gy.routed).abs() < 1e-12 * gy.routed, "{gy:?}");
 }
 
 #[test]

@@ -162,7 +162,7 @@ pub(super) fn assemble(
         r_direct,
         meas,
         probe,
-        modulated: probes.modulated,
+        two_ports: probes.two_ports,
         boundary: probes.boundary,
         loop_set,
         notes,
@@ -485,27 +485,26 @@ fn block_slots(
     Ok((blocks, meas_rows, state_len))
 }
 
-/// The power probes: effort and flow rows on both ports of every modulated two-port (the
-/// energy routed by modulation), and on the outer bond of every subsystem port (the power into
-/// the subsystem).
+/// The power probes: effort and flow rows on both ports of every two-port, modulated or not (the
+/// energy it carries across, which the ledger books net and gross), and on the outer bond of
+/// every subsystem port (the power into the subsystem).
 struct Probes {
     rows: Vec<LinComb>,
-    modulated: Vec<String>,
+    two_ports: Vec<String>,
     boundary: Vec<(String, String)>,
 }
 
 fn power_probes(cx: Ctx<'_>, eq: &mut Equations<'_>, members: &mut Vec<(u32, Member)>) -> Result<Probes> {
     let m = cx.m;
     let mut rows = Vec::new();
-    let mut modulated = Vec::new();
+    let mut two_ports = Vec::new();
     for &idx in &m.special.two_ports {
-        let node = &m.nodes[idx];
-        if let FlatKind::Transformer(Ratio::Signal) | FlatKind::Gyrator(Ratio::Signal) = node.kind {
+        if let FlatKind::Transformer(_) | FlatKind::Gyrator(_) = m.nodes[idx].kind {
             for b in [m.nth_bond(idx, 0), m.nth_bond(idx, 1)] {
                 rows.push(eq.owned(Var::E(b))?);
                 rows.push(eq.expr(Var::F(b))?.scaled(Scale::constant(m.sigma(b, idx))));
             }
-            modulated.push(m.names[idx].to_string());
+            two_ports.push(m.names[idx].to_string());
         }
     }
     let mut boundary = Vec::new();
@@ -522,7 +521,7 @@ fn power_probes(cx: Ctx<'_>, eq: &mut Equations<'_>, members: &mut Vec<(u32, Mem
             }
         }
     }
-    Ok(Probes { rows, modulated, boundary })
+    Ok(Probes { rows, two_ports, boundary })
 }
 
 /// The resistive elements in an algebraic loop: those whose row of `w` reads another's `ζ`, and

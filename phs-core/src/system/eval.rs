@@ -328,12 +328,12 @@ impl Phs {
         PowerBalance { stored, dissipated, supplied }
     }
 
-    /// Power into each modulated two-port (MTF, MGY) through its port 0 and port 1 for the last
+    /// Power into each two-port (TF, GY, MTF, MGY) through its port 0 and port 1 for the last
     /// [`flow_inplace`](Self::flow_inplace): `out[2k]`, `out[2k+1]` for element k of
-    /// [`modulated_elements`](Self::modulated_elements). The two sum to zero (a modulated
-    /// element routes power, it never stores or makes it); `out[2k]` is the power it carries.
-    pub fn modulated_powers_inplace(&self, ws: &Workspace, out: &mut [f64]) {
-        for k in 0..self.modulated.len() {
+    /// [`two_port_elements`](Self::two_port_elements). The two sum to zero (a two-port routes
+    /// power, it never stores or makes it); `out[2k]` is the power it carries.
+    pub fn two_port_powers_inplace(&self, ws: &Workspace, out: &mut [f64]) {
+        for k in 0..self.two_ports.len() {
             let r = 4 * k;
             let v = |row| self.probe.row_dot_atoms(row, &ws.atoms, &ws.v);
             out[2 * k] = v(r) * v(r + 1);
@@ -345,7 +345,7 @@ impl Phs {
     /// [`subsystem_ports`](Self::subsystem_ports)) for the last
     /// [`flow_inplace`](Self::flow_inplace).
     pub fn boundary_powers_inplace(&self, ws: &Workspace, out: &mut [f64]) {
-        let off = 4 * self.modulated.len();
+        let off = 4 * self.two_ports.len();
         for k in 0..self.boundary.len() {
             let r = off + 2 * k;
             out[k] = self.probe.row_dot_atoms(r, &ws.atoms, &ws.v) * self.probe.row_dot_atoms(r + 1, &ws.atoms, &ws.v);

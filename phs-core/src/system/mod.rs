@@ -279,7 +279,7 @@ pub struct Phs {
     pub(crate) meas: SparseProgram,
     /// per modulated two-port: rows e₀, f₀ᵉˡ, e₁, f₁ᵉˡ
     pub(crate) probe: SparseProgram,
-    pub(crate) modulated: Vec<String>,
+    pub(crate) two_ports: Vec<String>,
     /// subsystem ports (instance, port), probed after the modulated elements
     pub(crate) boundary: Vec<(String, String)>,
     /// resistive ports whose input depends on other resistors' outputs (algebraic loops)
@@ -407,10 +407,10 @@ impl Phs {
             .chain(self.directs.iter().map(|d| d.element.to_string()))
             .collect()
     }
-    /// The modulated two-ports (MTF, MGY), in the order of
-    /// [`modulated_powers_inplace`](Self::modulated_powers_inplace).
-    pub fn modulated_elements(&self) -> &[String] {
-        &self.modulated
+    /// The two-ports, modulated or not (TF, GY, MTF, MGY), in the order of
+    /// [`two_port_powers_inplace`](Self::two_port_powers_inplace).
+    pub fn two_port_elements(&self) -> &[String] {
+        &self.two_ports
     }
     /// The ports of embedded subsystems as (instance, port), in the order of
     /// [`boundary_powers_inplace`](Self::boundary_powers_inplace).

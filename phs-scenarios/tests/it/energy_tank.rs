@@ -76,7 +76,7 @@ fn scenario_a_limits_hold_and_the_target_is_reached() {
     assert_power_balance(&r.result, 1e-12);
     assert_passive(&r.result);
     // the MTF routes energy between tank and plant and keeps none
-    let mtf = &r.result.ledger.modulated[0];
+    let mtf = &r.result.ledger.two_ports[0];
     assert_eq!(mtf.element, "ctrl.mtf");
     assert!(mtf.max_step_net < 1e-14, "{mtf:?}");
 }

@@ -124,8 +124,8 @@ pub enum Finding {
         /// energy created over the run still must hold).
         by_integrator: bool,
     },
-    /// A modulated transformer or gyrator kept (or released) energy in a step.
-    ModulatedKept {
+    /// A transformer or gyrator (modulated or not) kept (or released) energy in a step.
+    TwoPortKept {
         /// Element name.
         element: String,
         /// The largest |net| of a step (J).
@@ -235,8 +235,8 @@ impl fmt::Display for Finding {
                 }
                 Ok(())
             }
-            Finding::ModulatedKept { element, energy } => {
-                write!(f, "modulated element '{element}' kept {energy:.3e} J in one step")
+            Finding::TwoPortKept { element, energy } => {
+                write!(f, "two-port '{element}' kept {energy:.3e} J in one step")
             }
             Finding::SubsystemCreated { instance, energy } => {
                 write!(f, "subsystem '{instance}' released {energy:.3e} J more than its ports supplied")
@@ -416,9 +416,9 @@ pub(crate) fn audit(l: &Ledger, rel_tol: f64, ports: Ports) -> Audit {
             });
         }
     }
-    for m in &l.modulated {
+    for m in &l.two_ports {
         if m.max_step_net > tol {
-            findings.push(Finding::ModulatedKept { element: m.element.clone(), energy: m.max_step_net });
+            findings.push(Finding::TwoPortKept { element: m.element.clone(), energy: m.max_step_net });
         }
     }
     for s in &l.subsystems {

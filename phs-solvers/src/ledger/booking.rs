@@ -1,6 +1,6 @@
 //! The per-step booking of a run: after every accepted step, the change of the stored energy
 //! (summed over the energy blocks), the energies dissipated and supplied (per element, from the
-//! stepper's [`StepLedger`]), the routed energy of the modulated elements, the subsystems'
+//! stepper's [`StepLedger`]), the routed energy of the two-ports, the subsystems'
 //! balances, the largest energy created with respect to every watched set of ports, and the
 //! step's residual `ΔH + D − S`.
 //!
@@ -148,7 +148,7 @@ impl Booking {
         let residual = stored + d - s;
         self.last_residual = residual;
         let l = &mut self.ledger;
-        for (k, e) in l.modulated.iter_mut().enumerate() {
+        for (k, e) in l.two_ports.iter_mut().enumerate() {
             e.routed += lg.routed[k];
             e.net += lg.routed_net[k];
             e.max_step_net = e.max_step_net.max(lg.routed_net[k].abs());
@@ -320,8 +320,8 @@ fn initial_ledger(sys: &Phs, opts: &SimulationOptions, block_h: &[f64], h0: f64)
         inputs,
         port_sets,
         external_set,
-        modulated: sys
-            .modulated_elements()
+        two_ports: sys
+            .two_port_elements()
             .iter()
             .map(|m| RoutedEntry { element: m.clone(), routed: 0.0, net: 0.0, max_step_net: 0.0, through: 0.0 })
             .collect(),

@@ -10,8 +10,8 @@
 //! * `ΔH` of every storage element (from the states before and after the step);
 //! * the energy dissipated by every resistive element (`h ζ·w` at the evaluation point);
 //! * the energy supplied through every input (`h ū·ȳ`);
-//! * the energy routed through every modulated transformer or gyrator (in at one port, out at
-//!   the other: the net must vanish);
+//! * the energy routed through every transformer and gyrator, modulated or not (in at one
+//!   port, out at the other: the net must vanish), and the gross energy it carried either way;
 //! * the energy supplied to every embedded subsystem through its ports;
 //! * the residual `ΔH + D − S`, which the structure-preserving schemes keep at round-off.
 
@@ -139,7 +139,7 @@ impl FlowTotals {
     }
 }
 
-/// Energy routed by a modulated element.
+/// Energy routed by a two-port (a transformer or a gyrator, modulated or not).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RoutedEntry {
     /// Element name.
@@ -248,8 +248,9 @@ pub struct Ledger {
     pub dissipators: Vec<FlowEntry>,
     /// Inputs (sources and external ports), with the energy each supplied (+ into the system).
     pub inputs: Vec<FlowEntry>,
-    /// Modulated elements.
-    pub modulated: Vec<RoutedEntry>,
+    /// The two-ports (transformers and gyrators, modulated or not): what each carried across,
+    /// net and gross.
+    pub two_ports: Vec<RoutedEntry>,
     /// Embedded subsystems.
     pub subsystems: Vec<SubsystemEntry>,
     /// Watched port sets.
@@ -305,7 +306,7 @@ impl std::fmt::Debug for Ledger {
             .field("storage", &Abbrev(&self.storage))
             .field("dissipators", &Abbrev(&self.dissipators))
             .field("inputs", &Abbrev(&self.inputs))
-            .field("modulated", &Abbrev(&self.modulated))
+            .field("two_ports", &Abbrev(&self.two_ports))
             .field("subsystems", &Abbrev(&self.subsystems))
             .field("port_sets", &Abbrev(&self.port_sets))
             .field("unbounded", &Abbrev(&self.unbounded))
@@ -334,7 +335,7 @@ impl Ledger {
             storage: Vec::new(),
             dissipators: Vec::new(),
             inputs: Vec::new(),
-            modulated: Vec::new(),
+            two_ports: Vec::new(),
             subsystems: Vec::new(),
             port_sets: Vec::new(),
             unbounded: Vec::new(),
@@ -411,12 +412,12 @@ impl Ledger {
         for d in &self.inputs {
             let _ = writeln!(t, "{:<32} {:>+16.9e} {:>+16.3e}", d.name, d.energy, d.max_cumulative);
         }
-        if !self.modulated.is_empty() {
+        if !self.two_ports.is_empty() {
             // routed: what crossed from port 0 to port 1, net of the two directions; kept: what
             // it kept, zero for a power-conserving element; through: what it carried either way
             let _ =
-                writeln!(t, "{:<32} {:>16} {:>16} {:>16}", "modulated", "routed (net) [J]", "kept [J]", "through [J]");
-            for m in &self.modulated {
+                writeln!(t, "{:<32} {:>16} {:>16} {:>16}", "two-port", "routed (net) [J]", "kept [J]", "through [J]");
+            for m in &self.two_ports {
                 let _ = writeln!(t, "{:<32} {:>16.9e} {:>16.3e} {:>16.9e}", m.element, m.routed, m.net, m.through);
             }
         }

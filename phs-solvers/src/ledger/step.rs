@@ -24,7 +24,7 @@ impl StepLedger {
     pub fn new(sys: &Phs) -> Self {
         let nd = sys.dissipator_names().len();
         let ni = sys.n_inputs();
-        let nm = sys.modulated_elements().len();
+        let nm = sys.two_port_elements().len();
         let nb = sys.subsystem_ports().len();
         Self {
             dissipated: vec![0.0; nd],
@@ -66,7 +66,7 @@ impl StepLedger {
             self.u[j] += b * u;
             self.y[j] += b * y;
         }
-        sys.modulated_powers_inplace(ws, &mut self.pm);
+        sys.two_port_powers_inplace(ws, &mut self.pm);
         for k in 0..self.routed.len() {
             self.routed[k] += w * self.pm[2 * k];
             self.routed_net[k] += w * (self.pm[2 * k] + self.pm[2 * k + 1]);

@@ -53,7 +53,7 @@ fn modulated_elements_route_energy_without_keeping_any() {
     for mode in [SignalMode::Continuous, SignalMode::Sampled { rate: 20.0 }] {
         let opts = SimulationOptions { mode, ..SimulationOptions::new(Method::DiscreteGradient, 1e-2, 4.0) };
         let run = simulate(&sys, &sys.initial_state(), opts).unwrap();
-        let lever = &run.ledger.modulated[0];
+        let lever = &run.ledger.two_ports[0];
         assert_eq!(lever.element, "lever");
         assert!(lever.max_step_net < 1e-15, "{mode:?}: the MTF kept {:e} J in a step", lever.max_step_net);
         assert!(
