@@ -431,11 +431,12 @@ fn check_claims(c: &book_figures::Claims) {
     // sweeps.md: a header and six runs; the two shards concatenated are the whole table
     assert_eq!(c.sweep, (7, true));
     // porting.md: the tank gave copper + friction + stored (nothing, at rest), the copper losses
-    // dominate, neither limit binds, the rotor reaches its target
+    // dominate, both limits bind (and hold), the rotor reaches its target
     let d = c.dc_motor;
     assert!((d.given - d.copper - d.friction - d.stored).abs() < 1e-12, "{d:?}");
     assert!(d.copper > d.friction && d.copper > 0.5 * d.given, "{d:?}");
-    assert!(d.max_e_tot < 0.05 && d.max_p_c < 0.1, "neither limit binds: {d:?}");
+    let binds = |v: f64, limit: f64| (v - limit).abs() <= 1e-9 * limit;
+    assert!(binds(d.max_e_tot, 0.05) && binds(d.max_p_c, 0.1), "both limits bind: {d:?}");
     assert!(d.stored.abs() < 1e-12, "at rest at the end: {d:?}");
     assert!((d.theta_end - 1.0).abs() < 1e-2, "{d:?}");
     // first_model.md: the step response has the closed form's peak, its time and its end,
