@@ -4,6 +4,7 @@
 
 mod arms;
 mod book;
+mod book_control;
 mod book_exercises;
 mod cartesian_tank;
 mod configuration;
