@@ -61,6 +61,12 @@ pub enum PhsError {
         /// The port (index or name).
         port: String,
     },
+    /// A bond from an element to itself.
+    #[error("a bond from '{element}' to itself: a bond joins two different elements")]
+    SelfBond {
+        /// The element.
+        element: String,
+    },
     /// A bond or link whose kind does not fit the port (power vs signal, or no such input).
     #[error("wrong port kind at '{element}': {reason}")]
     WrongPortKind {
@@ -153,6 +159,21 @@ pub enum PhsError {
     )]
     JunctionLoop {
         /// The junctions and two-ports on the loop.
+        elements: Vec<String>,
+    },
+    /// A junction none of whose bonds can set its common variable: every element on it wants to
+    /// receive it (a lone spring on a 1-junction: nothing says how fast its end moves).
+    #[error(
+        "junction '{junction}' has nothing that sets its common {variable}: {elements:?} all need to \
+         receive it. Hint: a 1-junction needs one bond that sets the flow (a mass, a flow source, a \
+         damper), a 0-junction one that sets the effort (a spring or capacitor, an effort source)"
+    )]
+    UndeterminedJunction {
+        /// The junction.
+        junction: String,
+        /// "flow" (a 1-junction) or "effort" (a 0-junction).
+        variable: String,
+        /// The elements on it.
         elements: Vec<String>,
     },
     /// A loop among signal blocks (an algebraic loop in the controller).

@@ -184,11 +184,13 @@ pub(crate) fn locate(model: &Model, e: &PhsError) -> Diagnostic {
         | PhsError::NotSymmetric { element, .. }
         | PhsError::NotPositiveSemidefinite { element, .. }
         | PhsError::WrongPortKind { element, .. }
+        | PhsError::SelfBond { element }
         | PhsError::InconsistentStart { element, .. }
         | PhsError::SingularConstraint { element, .. }
         | PhsError::NonFinite { element, .. } => Some(element.clone()),
         PhsError::CausalConflict { first, .. } => Some(first.clone()),
         PhsError::JunctionLoop { elements } => elements.first().cloned(),
+        PhsError::UndeterminedJunction { junction, .. } => Some(junction.clone()),
         PhsError::SignalLoop { blocks } => blocks.first().cloned(),
         PhsError::UnmeasurableSignal { block, .. } => Some(block.clone()),
         _ => None,

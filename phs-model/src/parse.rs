@@ -416,10 +416,26 @@ fn element(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>) -> Result<ElementDef, Diagno
     spans.fields = field_spans.into_iter().collect();
     let fields = fields.into_iter().collect();
     let head = ctx.head(v);
-    let name = name.ok_or_else(|| ctx.diag(head.clone(), "element without `name`").help("add name = \"…\""))?;
-    let kind = kind.ok_or_else(|| {
-        ctx.diag(spans.name.clone(), format!("element '{name}' has no `type`"))
-            .help("add type = \"mass\", \"1\", \"mtf\", …")
+    // a misspelt `name` or `type` is an unknown key: point at it, not at the table's header
+    let misspelt = |wanted: &str| {
+        spans.fields.iter().find_map(|(k, span)| {
+            let k: &str = k.as_ref();
+            (k.len() >= 3 && nearest(k, [wanted]).is_some()).then(|| (k.to_owned(), span.clone()))
+        })
+    };
+    let name = name.ok_or_else(|| match misspelt("name") {
+        Some((key, span)) => ctx
+            .diag(span, format!("element without `name`: `{key}` is not a key of an element"))
+            .help(format!("did you mean `name = …` instead of `{key} = …`?")),
+        None => ctx.diag(head.clone(), "element without `name`").help("add name = \"…\""),
+    })?;
+    let kind = kind.ok_or_else(|| match misspelt("type") {
+        Some((key, span)) => ctx
+            .diag(span, format!("element '{name}' has no `type`: `{key}` is not a key of an element"))
+            .help(format!("did you mean `type = …` instead of `{key} = …`?")),
+        None => ctx
+            .diag(spans.name.clone(), format!("element '{name}' has no `type`"))
+            .help("add type = \"mass\", \"1\", \"mtf\", …"),
     })?;
     Ok(ElementDef { name: name.into(), kind: kind.into(), fields, spans })
 }

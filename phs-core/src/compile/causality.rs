@@ -206,6 +206,24 @@ impl<'a> Scap<'a> {
 
     fn conflict_error(&self, c: Conflict) -> PhsError {
         if self.undetermined == Some(c.at) {
+            // no loop can pass through a junction with fewer than two routing neighbours: it is
+            // short of an element that sets its variable
+            let routing = |n: usize| {
+                matches!(self.m.nodes[n].kind, FlatKind::Junction(_) | FlatKind::Transformer(_) | FlatKind::Gyrator(_))
+            };
+            let neighbours: Vec<usize> = self.m.bonds_of(c.at).iter().map(|i| self.m.other(i.bond(), c.at)).collect();
+            if let FlatKind::Junction(kind) = self.m.nodes[c.at].kind
+                && neighbours.iter().filter(|&&n| routing(n)).count() < 2
+            {
+                let variable = if kind == JunctionKind::One { "flow" } else { "effort" };
+                let mut elements: Vec<String> = neighbours.iter().map(|&n| self.name(n)).collect();
+                elements.dedup();
+                return PhsError::UndeterminedJunction {
+                    junction: self.name(c.at),
+                    variable: variable.into(),
+                    elements,
+                };
+            }
             let mut elements = vec![self.name(c.at)];
             elements.extend(self.m.bonds_of(c.at).iter().map(|i| self.name(self.m.other(i.bond(), c.at))));
             elements.dedup();

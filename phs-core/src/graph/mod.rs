@@ -237,10 +237,7 @@ impl BondGraph {
         let fp = self.resolve_port(from)?;
         let tp = self.resolve_port(to)?;
         if from.element == to.element {
-            return Err(PhsError::WrongPortKind {
-                element: self.graph[from.element.0].name.to_string(),
-                reason: "a bond must join two different elements".into(),
-            });
+            return Err(PhsError::SelfBond { element: self.graph[from.element.0].name.to_string() });
         }
         self.order += 1;
         let e = self.graph.add_edge(

@@ -111,7 +111,8 @@ fn bond_one(
         let culprit = match &e {
             PhsError::NoSuchPort { element, .. }
             | PhsError::PortConnectedTwice { element, .. }
-            | PhsError::WrongPortKind { element, .. } => Some(element.as_str()),
+            | PhsError::WrongPortKind { element, .. }
+            | PhsError::SelfBond { element } => Some(element.as_str()),
             _ => None,
         };
         let from_name = b.from.split('.').next().unwrap_or(&b.from);

@@ -92,7 +92,21 @@ fn wrong_port_kinds() {
     let e = g.link(Measure::state(mass), mass, "ratio").unwrap_err();
     assert!(matches!(e, PhsError::WrongPortKind { .. }) && msg(&e).contains("mass"), "{e}");
     let e = g.bond(v, v).unwrap_err();
-    assert!(matches!(e, PhsError::WrongPortKind { .. }), "{e}");
+    assert!(matches!(e, PhsError::SelfBond { .. }) && msg(&e).contains("to itself"), "{e}");
+}
+
+/// A junction that nothing can set the common variable of is named as such, not as a loop.
+#[test]
+fn a_lone_spring_on_a_one_junction_is_undetermined_not_a_loop() {
+    let mut g = BondGraph::new();
+    let v = g.add_one("v").unwrap();
+    let s = g.add("s", Spring::new(1.0)).unwrap();
+    g.bond(v, s).unwrap();
+    let e = phs_core::compile(&g).unwrap_err();
+    assert!(
+        matches!(&e, PhsError::UndeterminedJunction { junction, variable, .. } if junction == "v" && variable == "flow"),
+        "{e}"
+    );
 }
 
 fn compile_one(element: impl phs_core::IntoElement) -> PhsError {
