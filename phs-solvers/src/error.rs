@@ -10,8 +10,9 @@ use thiserror::Error;
 pub enum SolverError {
     /// Newton's method did not converge within the iteration limit.
     #[error(
-        "Newton did not converge at t = {t} s (step {step}): residual {residual:e} after {iterations} iterations \
-         (try a smaller dt, or check the model near this state)", t = Seconds(*.time))]
+        "Newton did not converge at t = {t} s (step {step}): residual {residual:.3e} against a tolerance of \
+         {tolerance:e} after {iterations} iterations (try a smaller dt, or check the model near this state)",
+        t = Seconds(*.time))]
     NewtonFailed {
         /// Time at the start of the failed step (s).
         time: f64,
@@ -19,13 +20,16 @@ pub enum SolverError {
         step: usize,
         /// Scaled residual norm reached.
         residual: f64,
+        /// The tolerance the residual had to reach (relative; the run's Newton tolerance, raised
+        /// to the round-off of the model's longest flow row).
+        tolerance: f64,
         /// Iterations taken.
         iterations: usize,
     },
     /// Newton's method did not converge on a step of a system with constraints: states and
     /// multipliers together.
     #[error(
-        "Newton did not converge at t = {t} s (step {step}) on the constraints ({constraints}): residual {residual:e} \
+        "Newton did not converge at t = {t} s (step {step}) on the constraints ({constraints}): residual {residual:.3e} \
          after {iterations} iterations; the multipliers could not hold them over the step (a constraint whose gradient \
          vanishes there, or a motion the constraints do not allow): try a smaller dt, or check the constraints near \
          this state", t = Seconds(*.time))]

@@ -378,7 +378,7 @@ impl<'a, S: Sink> Simulation<'a, S> {
                 SolverError::ConstrainedNewtonFailed { time, step, residual, iterations, constraints: names.join(", ") }
             }
             StepFailure::Newton { residual, iterations } => {
-                SolverError::NewtonFailed { time, step, residual, iterations }
+                SolverError::NewtonFailed { time, step, residual, tolerance: self.stepper.tolerance(), iterations }
             }
             StepFailure::Singular => SolverError::Singular { time, step },
             StepFailure::Model(source) => SolverError::Model { time, step, source },

@@ -294,6 +294,11 @@ impl Stepper {
         sys.flow_inplace(z, &mut self.ws, out)
     }
 
+    /// The Newton tolerance the steps iterate to (the run's, raised to the model's round-off).
+    pub fn tolerance(&self) -> f64 {
+        self.tol
+    }
+
     /// Advances `at.x` by `at.h` from `at.t` into `out`; returns Newton iterations and final
     /// residual. On failure `out` holds whatever the last iterate left (scratch, not a state).
     /// `stored` is the energy at `x` ([`Stored`]).

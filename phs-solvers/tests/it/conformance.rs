@@ -173,14 +173,15 @@ fn newton_failure_returns_the_partial_trace() {
     let opts = SimulationOptions { max_iterations: 8, ..SimulationOptions::new(Method::DiscreteGradient, 0.05, 5.0) };
     let failure = simulate(&sys, &sys.initial_state(), opts).unwrap_err();
     match &failure.error {
-        SolverError::NewtonFailed { time, step, residual, iterations } => {
+        SolverError::NewtonFailed { time, step, residual, tolerance, iterations } => {
             assert!(*time > 0.0 && *step > 0, "fails after some steps: t = {time}, step {step}");
+            assert!(*tolerance >= 1e-12 && *residual > *tolerance, "{residual} against {tolerance}");
             assert!(*iterations <= 8 && (residual.is_nan() || *residual > 1e-12));
         }
         other => panic!("expected a Newton failure, got {other}"),
     }
     let msg = failure.to_string();
-    assert!(msg.contains("t = ") && msg.contains("residual"), "{msg}");
+    assert!(msg.contains("t = ") && msg.contains("residual") && msg.contains("tolerance of 1e-12"), "{msg}");
     // the partial result holds every step before the failure
     let steps_done = match failure.error {
         SolverError::NewtonFailed { step, .. } => step,
