@@ -11,7 +11,9 @@ Fails (exit 1) when
     chapter), or at a #fragment that the target page does not define;
   * a chapter holds a formula left as code: a fenced block without a language (or `text`) that
     is not an include and contains mathematical notation (write it as $$ … $$ TeX, which
-    book/math/preprocess.js typesets; KaTeX errors fail the build with their chapter and line).
+    book/math/preprocess.js typesets; KaTeX errors fail the build with their chapter and line),
+    or an inline code span with mathematical notation that does not quote a generated transcript
+    (write it as $…$).
 
 KaTeX is installed into book/math/node_modules with `npm ci` when it is missing.
 """
@@ -80,6 +82,35 @@ def formula_blocks(src):
     return problems
 
 
+def inline_formulas(src):
+    """Inline code spans of the chapters that hold mathematics (write it as $…$ TeX), except
+    those quoting what a command printed: a span found verbatim in a generated transcript."""
+    generated = ""
+    gen_dir = os.path.join(src, "generated")
+    for f in sorted(os.listdir(gen_dir)) if os.path.isdir(gen_dir) else []:
+        with open(os.path.join(gen_dir, f), encoding="utf-8") as fh:
+            generated += fh.read()
+    problems = []
+    for root, _, files in os.walk(src):
+        if os.path.relpath(root, src).split(os.sep)[0] in ("generated", "measured"):
+            continue
+        for f in sorted(files):
+            if not f.endswith(".md"):
+                continue
+            path = os.path.join(root, f)
+            with open(path, encoding="utf-8") as fh:
+                text = fh.read()
+            prose = re.sub(r"^\s*(```+|~~~+).*?^\s*\1", lambda m: "\n" * m.group(0).count("\n"), text, flags=re.M | re.S)
+            for m in re.finditer(r"`([^`\n]+)`", prose):
+                span = m.group(1)
+                if MATH.search(span) and span not in generated:
+                    line = prose[: m.start()].count("\n") + 1
+                    problems.append(
+                        f"{os.path.relpath(path, src)}:{line}: a formula in inline code (`{span}`): write it as $…$ TeX"
+                    )
+    return problems
+
+
 def install_katex(book):
     math = os.path.join(book, "math")
     if not os.path.isdir(os.path.join(math, "node_modules", "katex")):
@@ -143,7 +174,7 @@ def check_links(out, pages):
 def main():
     book = sys.argv[1] if len(sys.argv) > 1 else "book"
     install_katex(book)
-    problems = formula_blocks(os.path.join(book, "src"))
+    problems = formula_blocks(os.path.join(book, "src")) + inline_formulas(os.path.join(book, "src"))
     problems += build(book)
     out = os.path.join(book, "book")
     pages = parse_pages(out)
