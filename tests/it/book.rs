@@ -279,9 +279,11 @@ fn toml_blocks_are_tested_model_files() {
 fn every_image_exists() {
     for ch in chapters() {
         let text = read(&ch);
-        for part in text.split("![").skip(1) {
+        // an image is one line, `![alt](target)`; a `vec![` in a listing is not one
+        for part in text.split("![").skip(1).map(|p| p.lines().next().unwrap_or_default()) {
             let Some(k) = part.find("](") else { continue };
-            let target = &part[k + 2..k + 2 + part[k + 2..].find(')').unwrap()];
+            let Some(end) = part[k + 2..].find(')') else { continue };
+            let target = &part[k + 2..k + 2 + end];
             let file = ch.parent().unwrap().join(target);
             assert!(file.is_file(), "{}: image {target} missing", ch.display());
             assert!(target.ends_with(".svg"), "{}: {target}: figures are SVG from book_figures", ch.display());

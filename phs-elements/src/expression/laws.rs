@@ -103,8 +103,8 @@ impl IntoElement for ExprResistor {
 }
 
 /// An energy `H(x₁…xₙ)` of several states given as an expression (a field's, or a PHS written
-/// directly): the gradient and the Hessian by forward-mode automatic differentiation, exact to
-/// round-off, without allocating.
+/// directly): the gradient by one reverse sweep over a recorded tape and the Hessian by forward
+/// directional passes over it, exact to round-off, without allocating.
 #[derive(Debug)]
 pub struct ExprHamiltonian {
     h: Expression,

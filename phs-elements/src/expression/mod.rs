@@ -1,8 +1,11 @@
 //! Constitutive laws and control laws written as expressions, with exact derivatives.
 //!
 //! `H = "0.5*k*q^2 + 0.25*a*q^4"` becomes a [`StorageLaw`](phs_core::StorageLaw)
-//! ([`ExprStorage`]) whose gradient and Hessian come from forward-mode automatic differentiation
-//! of second order (no finite differences, no derivative written by hand); `e = "c*f*abs(f)"`
+//! ([`ExprStorage`]) whose gradient and Hessian come from automatic differentiation (no finite
+//! differences, no derivative written by hand): a law of one variable by second-order dual
+//! numbers in one forward pass; an energy of several states ([`ExprHamiltonian`]) by a tape
+//! recorded once, its gradient one reverse sweep and its Hessian forward directional passes
+//! (see the private `tape` module); `e = "c*f*abs(f)"`
 //! becomes a [`ResistiveLaw`](phs_core::ResistiveLaw) ([`ExprResistor`]); an [`ExprBlock`] is a
 //! signal block whose outputs (and local definitions) are expressions of its inputs, evaluated
 //! in order, so that a whole control law is one block.
@@ -253,9 +256,9 @@ impl Expression {
     }
 
     /// The value at `x` (one value per variable) and the gradient into `grad` (one entry per
-    /// variable; a shorter `grad` gets the first entries), exact to round-off (forward-mode
-    /// automatic differentiation: one pass for the values, one arithmetic pass per variable),
-    /// without allocating.
+    /// variable; a shorter `grad` gets the first entries), exact to round-off (reverse-mode
+    /// automatic differentiation: one pass that records the values and local slopes, one
+    /// reverse sweep for the whole gradient), without allocating.
     pub fn eval_gradient(&self, x: &[f64], grad: &mut [f64]) -> f64 {
         tape::with_stack_tape(|t| self.gradient_on(t, x, grad))
     }

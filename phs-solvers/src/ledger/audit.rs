@@ -94,7 +94,7 @@ pub enum Finding {
         /// model, is to blame.
         consistent: bool,
     },
-    /// The system released more energy than the counted ports supplied.
+    /// The system created energy: its stored energy changed by more than the counted ports supplied.
     Created {
         /// The counted ports (empty: a closed system; `None`: all inputs).
         ports: Option<Vec<String>>,
@@ -102,7 +102,7 @@ pub enum Finding {
         step: usize,
         /// Time (s).
         time: f64,
-        /// Energy released beyond what was supplied (J).
+        /// `H(t) − H(0) − S(t)`, the energy created (J).
         energy: f64,
     },
     /// An input not counted as a port supplied energy (closed-loop and port-set audits).
@@ -131,11 +131,11 @@ pub enum Finding {
         /// The largest |net| of a step (J).
         energy: f64,
     },
-    /// An embedded subsystem released more than its ports supplied.
+    /// An embedded subsystem created energy: its stored energy changed by more than its ports supplied.
     SubsystemCreated {
         /// Instance name.
         instance: String,
-        /// Energy released beyond what its ports supplied (J).
+        /// `ΔH_sub − S_sub`, the energy created (J).
         energy: f64,
     },
     /// An input driven by the model's own state (a source fed back from a measurement: an
@@ -206,7 +206,7 @@ impl fmt::Display for Finding {
                 match ports {
                     None => write!(
                         f,
-                        "passivity: by step {step} (t = {time} s) the system released {energy:.3e} J more than its inputs supplied"
+                        "passivity: by step {step} (t = {time} s) the system created {energy:.3e} J (its stored energy changed by that much more than its inputs supplied)"
                     ),
                     Some(p) if p.is_empty() => write!(
                         f,
@@ -215,8 +215,8 @@ impl fmt::Display for Finding {
                     ),
                     Some(p) => write!(
                         f,
-                        "passivity w.r.t. {}: by step {step} (t = {time} s) the system released {energy:.3e} J more than \
-                     these ports supplied",
+                        "passivity w.r.t. {}: by step {step} (t = {time} s) the system created {energy:.3e} J (its stored \
+                     energy changed by that much more than these ports supplied)",
                         p.join(", ")
                     ),
                 }
@@ -239,7 +239,10 @@ impl fmt::Display for Finding {
                 write!(f, "two-port '{element}' kept {energy:.3e} J in one step")
             }
             Finding::SubsystemCreated { instance, energy } => {
-                write!(f, "subsystem '{instance}' released {energy:.3e} J more than its ports supplied")
+                write!(
+                    f,
+                    "subsystem '{instance}' created {energy:.3e} J (its stored energy changed by that much more than its ports supplied)"
+                )
             }
             Finding::InternalSource { input, energy } => write!(
                 f,

@@ -167,7 +167,8 @@ pub struct SubsystemEntry {
     pub stored_change: f64,
     /// Energy dissipated inside it (J).
     pub dissipated: f64,
-    /// Largest `ΔH_sub − S_sub` over the run (J): positive means it released more than it got.
+    /// Largest `ΔH_sub − S_sub` over the run (J): positive means it created energy (its stored
+    /// energy changed by more than its ports supplied).
     pub max_created: f64,
     /// The energy supplied through each of its bonded ports, cumulated (J), in port order:
     /// an arm's joints and tip axes each on their own.
@@ -215,7 +216,7 @@ pub struct PortSetEntry {
     /// Energy supplied through them, cumulated (J).
     pub supplied: f64,
     /// Largest `H(t) − H(0) − S_set(t)` over the run (J): positive beyond round-off means the
-    /// system released more than these ports supplied (the other inputs count as inside).
+    /// system created energy with respect to these ports (the other inputs count as inside).
     pub max_created: f64,
     /// (step, time) where `max_created` was reached.
     pub created_at: Option<(usize, f64)>,
@@ -285,8 +286,8 @@ pub struct Ledger {
     pub external_set: Option<usize>,
     /// (step, time) of the first step whose energy or residual was not finite.
     pub non_finite_at: Option<(usize, f64)>,
-    /// Largest `H(t) − H(0) − S(t)` (J): energy the system released beyond what all its inputs
-    /// supplied. Positive beyond round-off means it created energy.
+    /// Largest `H(t) − H(0) − S(t)` (J): how much more the stored energy changed than all its
+    /// inputs supplied. Positive beyond round-off means the system created energy.
     pub max_created: f64,
     /// (step, time) where `max_created` was reached.
     pub created_at: Option<(usize, f64)>,
