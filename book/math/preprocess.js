@@ -107,7 +107,7 @@ function inlineMath(text, file, line) {
   while (i < text.length) {
     const span = spans.find(([a]) => a === i);
     if (span) {
-      out += text.slice(span[0], span[1]);
+      out += codeSpan(text.slice(span[0], span[1]));
       i = span[1];
       continue;
     }
@@ -134,12 +134,17 @@ function inlineMath(text, file, line) {
       }
       if (end > 0) {
         const at = line + (text.slice(0, i).match(/\n/g) || []).length;
-        const math = render(text.slice(i + 1, end), false, `${file}:${at}`);
-        // punctuation right after a formula stays on its line
+        const tex = text.slice(i + 1, end);
+        const math = render(tex, false, `${file}:${at}`);
+        // a short formula stays on one line with the punctuation around it ("(", "),"); a long
+        // one may break after its relations and operators, as TeX breaks inline math
         const tail = text.slice(end + 1).match(/^[.,;:!?)\]’”'"]+/);
-        if (tail) {
-          out += `<span class="math-nowrap">${math}${shield(tail[0])}</span>`;
-          i = end + 1 + tail[0].length;
+        const head = out.match(/[(\[‘“]+$/);
+        if ((tail || head) && tex.length <= SHORT_FORMULA) {
+          const before = head ? head[0] : "";
+          out = out.slice(0, out.length - before.length);
+          out += `<span class="math-nowrap">${shield(before)}${math}${tail ? shield(tail[0]) : ""}</span>`;
+          i = end + 1 + (tail ? tail[0].length : 0);
         } else {
           out += math;
           i = end + 1;
@@ -154,6 +159,34 @@ function inlineMath(text, file, line) {
 }
 
 const FENCE = /^(\s*)(```+|~~~+)/;
+
+/** The longest formula (characters of TeX) kept on one line with its punctuation. */
+const SHORT_FORMULA = 40;
+
+/** An inline code span that holds a hyphen (`--set`, `exp1-friction`) as HTML whose words do
+ * not break at the hyphen: the browser would otherwise split `--` from `numbers`. The text is
+ * unchanged, so a command copied from the page is the command. */
+function codeSpan(md) {
+  const m = md.match(/^(`+)([\s\S]*)\1$/);
+  if (!m || !m[2].includes("-")) return md;
+  let body = m[2].replace(/\n/g, " ");
+  // CommonMark strips one space on each side of a span that has one on both sides
+  if (/^ .* $/.test(body) && body.trim() !== "") body = body.slice(1, -1);
+  const esc = (t) => shield(t.replace(/&/g, "&amp;").replace(/</g, "&lt;").replace(/>/g, "&gt;"));
+  const words = body.split(" ").map((w) => (w.includes("-") ? `<span class="nowrap">${esc(w)}</span>` : esc(w)));
+  return `<code>${words.join(" ")}</code>`;
+}
+
+/** A table row's cells that are a number, with or without a unit (`+2.26e-13`, `1.82 µs`), are
+ * kept on one line: a narrow column would otherwise break them at the exponent's sign. */
+function tableRow(line) {
+  if (!/^\s*\|.*\|\s*$/.test(line) || /^\s*\|[\s:|-]+\|\s*$/.test(line)) return line;
+  return line.replace(/\|([^|]*)(?=\|)/g, (cell, body) => {
+    const t = body.trim();
+    const number = /^[+\-−]?(\d[\d,.]*|\.\d+)([eE][+\-−]?\d+)?( ?[%µa-zA-Zμ·/²³⁻¹]{1,8})?$/;
+    return number.test(t) && /[-−e ]/.test(t) ? `| <span class="nowrap">${t}</span> ` : cell;
+  });
+}
 
 function chapter(content, file) {
   const lines = content.split("\n");
@@ -211,7 +244,7 @@ function chapter(content, file) {
       out.push(line);
       continue;
     }
-    para.push([n + 1, line]);
+    para.push([n + 1, tableRow(line)]);
   }
   flush();
   return out.join("\n");

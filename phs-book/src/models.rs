@@ -119,13 +119,13 @@ pub(crate) fn fields(fig: &Path) -> Res<()> {
             Panel {
                 title: "angles from the downward vertical",
                 y_label: "angle [rad]",
-                series: vec![Series { name: "θ₁", values: &t1 }, Series { name: "θ₂", values: &t2 }],
+                series: vec![Series { name: "θ₁ (link 1)", values: &t1 }, Series { name: "θ₂ (link 2)", values: &t2 }],
                 limits: vec![],
             },
             Panel {
                 title: "angular velocities (the joints' flows)",
                 y_label: "ω [rad/s]",
-                series: vec![Series { name: "ω₁", values: &w1 }, Series { name: "ω₂", values: &w2 }],
+                series: vec![Series { name: "ω₁ (link 1)", values: &w1 }, Series { name: "ω₂ (link 2)", values: &w2 }],
                 limits: vec![],
             },
         ],

@@ -186,15 +186,15 @@ pub(crate) fn long_run(fig: &Path, gen_dir: &Path, c: &mut Claims) -> Res<()> {
     let panel = |title, y_label, series| Panel { title, y_label, series, limits: vec![] };
     write_svg(
         &fig.join("long_run.svg"),
-        (1200, 420),
-        (1, 3),
+        (900, 1000),
+        (3, 1),
         &t,
         &[
-            panel("midpoint: bounded", "max |H − H(0)| / H(0) × 10³", vec![Series { name: "midpoint", values: &mid }]),
-            panel("Gauss 2: bounded", "max |H − H(0)| / H(0) × 10⁶", vec![Series { name: "gauss2", values: &g2 }]),
+            panel("midpoint: bounded", "max |ΔH|/H₀ [10⁻³]", vec![Series { name: "midpoint", values: &mid }]),
+            panel("Gauss 2: bounded", "max |ΔH|/H₀ [10⁻⁶]", vec![Series { name: "gauss2", values: &g2 }]),
             panel(
                 "RK4 drifts, the discrete gradient does not",
-                "max |H − H(0)| / H(0) × 10³",
+                "max |ΔH|/H₀ [10⁻³]",
                 vec![Series { name: "rk4", values: &rk4 }, Series { name: "discrete-gradient", values: &dg }],
             ),
         ],

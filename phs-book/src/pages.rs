@@ -35,7 +35,12 @@ pub fn element_reference() -> String {
     let list = |v: &[&str]| match v {
         [] => "none".to_owned(),
         ["*"] => "its own declaration".to_owned(),
-        v => v.iter().map(|n| format!("`{n}`")).collect::<Vec<_>>().join(", "),
+        // a name is code; a description (it has spaces, and may mark its own names) is prose
+        v => v
+            .iter()
+            .map(|n| if n.contains(' ') { (*n).to_owned() } else { format!("`{n}`") })
+            .collect::<Vec<_>>()
+            .join(", "),
     };
     for t in phs::model::types::all() {
         let _ = writeln!(out, "\n## `{}`\n\n{}.\n", t.name, cell(t.summary));
@@ -44,7 +49,12 @@ pub fn element_reference() -> String {
         } else {
             out.push_str("| field | unit | default | meaning |\n|---|---|---|---|\n");
             for f in t.fields {
-                let default = f.default.map_or("required".to_owned(), |d| format!("`{}`", d.replace('`', "")));
+                let default = match f.default.map(|d| d.replace('`', "")) {
+                    None => "required".to_owned(),
+                    // an optional field without a value of its own: one of several ways to give it
+                    Some(d) if d.trim().is_empty() => "—".to_owned(),
+                    Some(d) => format!("`{d}`"),
+                };
                 let unit = if f.unit.is_empty() { "—".to_owned() } else { cell(f.unit) };
                 let _ = writeln!(out, "| `{}` | {unit} | {} | {} |", f.name, cell(&default), cell(&f.doc_text()));
             }

@@ -58,8 +58,10 @@ impl std::fmt::Display for PlotError {
 
 impl std::error::Error for PlotError {}
 
-/// Colour-blind-safe colours (Okabe and Ito), the limit lines' red kept apart.
-const COLORS: [&str; 7] = ["#0072B2", "#E69F00", "#009E73", "#CC79A7", "#56B4E9", "#000000", "#8C564B"];
+/// Colour-blind-safe colours (Okabe and Ito, then Tol's muted set), the limit lines' red kept
+/// apart. A figure with more keys than colours cycles them with dashes, so no two keys look alike.
+const COLORS: [&str; 10] =
+    ["#0072B2", "#E69F00", "#009E73", "#CC79A7", "#56B4E9", "#000000", "#8C564B", "#332288", "#999933", "#44AA99"];
 const LIMIT_COLOR: &str = "#C8102E";
 const DASHES: [&str; 4] = ["", "7 4", "2 3", "9 3 2 3"];
 /// The book's column width and body text size, in CSS pixels.
@@ -88,6 +90,19 @@ pub fn render_svg(
     t: &[f64],
     panels: &[Panel<'_>],
 ) -> Result<String, PlotError> {
+    render_svg_keyed(size, grid, t, panels, &[])
+}
+
+/// [`render_svg`] with the first colours given to `keys`, in order, before the figure's own
+/// curves take theirs: figures of one family (the experiments' `tank` and `constant`) then
+/// share their colours even when a figure lacks some of the keys or meets them in another order.
+pub fn render_svg_keyed(
+    size: (u32, u32),
+    grid: (usize, usize),
+    t: &[f64],
+    panels: &[Panel<'_>],
+    keys: &[&str],
+) -> Result<String, PlotError> {
     let (rows, cols) = grid;
     if size.0 == 0 || size.1 == 0 || rows == 0 || cols == 0 {
         return Err(PlotError(format!("a figure of {}×{} px in a {rows}×{cols} grid", size.0, size.1)));
@@ -96,10 +111,12 @@ pub fn render_svg(
         return Err(PlotError(format!("{} panels do not fit a {rows}×{cols} grid", panels.len())));
     }
     let f = font_size(size.0);
-    let mut colours = BTreeMap::new();
-    for s in panels.iter().flat_map(|p| &p.series) {
+    let mut colours: BTreeMap<&str, Style> = BTreeMap::new();
+    for key in keys.iter().copied().chain(panels.iter().flat_map(|p| &p.series).map(|s| colour_key(s.name))) {
         let n = colours.len();
-        colours.entry(colour_key(s.name)).or_insert(COLORS[n % COLORS.len()]);
+        colours
+            .entry(key)
+            .or_insert(Style { colour: COLORS[n % COLORS.len()], dash: (n / COLORS.len()) % DASHES.len() });
     }
     let (w, h) = (f64::from(size.0), f64::from(size.1));
     let mut svg = format!(
@@ -109,9 +126,15 @@ pub fn render_svg(
     svg.push_str(&format!(r##"<rect x="0" y="0" width="{w}" height="{h}" fill="#FFFFFF"/>"##));
     svg.push('\n');
     let (cw, ch) = (w / cols as f64, h / rows as f64);
+    // the panels of a row keep their frames level: each reserves the legend rows of the row's
+    // longest legend
+    let legend_lines: Vec<usize> =
+        panels.iter().map(|p| legend_rows(&legend_entries(p, &colours), cw - 3.1 * f, f).1).collect();
     for (k, panel) in panels.iter().enumerate() {
         let cell = Cell { x: (k % cols) as f64 * cw, y: (k / cols) as f64 * ch, w: cw, h: ch };
-        draw_panel(&mut svg, k, cell, f, t, panel, &colours);
+        let row = k / cols;
+        let lines = legend_lines[row * cols..((row + 1) * cols).min(panels.len())].iter().copied().max().unwrap_or(0);
+        draw_panel(&mut svg, k, cell, f, t, panel, &colours, lines);
     }
     svg.push_str("</svg>\n");
     Ok(svg)
@@ -134,6 +157,13 @@ fn escape(text: &str) -> String {
     text.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }
 
+/// A key's colour and the dash pattern it starts from.
+#[derive(Debug, Clone, Copy)]
+struct Style {
+    colour: &'static str,
+    dash: usize,
+}
+
 struct Entry {
     name: String,
     colour: &'static str,
@@ -141,17 +171,18 @@ struct Entry {
     limit: bool,
 }
 
-fn legend_entries(panel: &Panel<'_>, colours: &BTreeMap<&str, &'static str>) -> Vec<Entry> {
+fn legend_entries(panel: &Panel<'_>, colours: &BTreeMap<&str, Style>) -> Vec<Entry> {
     let mut seen: BTreeMap<&str, usize> = BTreeMap::new();
     let mut out: Vec<Entry> = panel
         .series
         .iter()
         .map(|s| {
             let key = colour_key(s.name);
+            let style = colours[key];
             let n = seen.entry(key).or_insert(0);
-            let dash = DASHES[*n % DASHES.len()];
+            let dash = DASHES[(style.dash + *n) % DASHES.len()];
             *n += 1;
-            Entry { name: s.name.to_owned(), colour: colours[key], dash, limit: false }
+            Entry { name: s.name.to_owned(), colour: style.colour, dash, limit: false }
         })
         .collect();
     out.extend(panel.limits.iter().map(|&(name, _)| Entry {
@@ -186,7 +217,8 @@ fn draw_panel(
     f: f64,
     t: &[f64],
     panel: &Panel<'_>,
-    colours: &BTreeMap<&str, &'static str>,
+    colours: &BTreeMap<&str, Style>,
+    legend_lines: usize,
 ) {
     let line = 1.35 * f;
     // the y axis: its range from the curves and the limits
@@ -200,9 +232,10 @@ fn draw_panel(
     let (lo, hi) = axis::data_range(lo, hi);
     let entries = legend_entries(panel, colours);
     // the plot's frame: room for the title and the legend above, the ticks and labels around
-    let legend_x = cell.x + 0.5 * f;
+    // the legend starts right of the rotated y label's column, which it would otherwise touch
+    let legend_x = cell.x + 1.8 * f + 0.3 * f;
     let right = cell.x + cell.w - 1.0 * f;
-    let (places, legend_lines) = legend_rows(&entries, right - legend_x, f);
+    let (places, _) = legend_rows(&entries, right - legend_x, f);
     let top = cell.y + 0.4 * f + line + legend_lines as f64 * line + 0.5 * f;
     let bottom = cell.y + cell.h - (0.4 * f + line + 1.5 * f);
     let y_axis = axis::axis(lo, hi, ((bottom - top) / (2.4 * f)).clamp(2.0, 6.0) as usize);
@@ -271,9 +304,11 @@ fn draw_panel(
         bottom + 2.6 * f
     );
     let (lx, ly) = (cell.x + 0.5 * f + 0.8 * f, top + ph / 2.0);
+    // a label longer than the frame is tall is set smaller, never past the frame
+    let size = f * (0.95 * ph / text_width(panel.y_label, f)).min(1.0);
     let _ = writeln!(
         svg,
-        r#"<text class="axis-label" x="{lx:.1}" y="{ly:.1}" text-anchor="middle" transform="rotate(-90 {lx:.1} {ly:.1})">{}</text>"#,
+        r#"<text class="axis-label" x="{lx:.1}" y="{ly:.1}" text-anchor="middle" font-size="{size:.1}" transform="rotate(-90 {lx:.1} {ly:.1})">{}</text>"#,
         escape(panel.y_label)
     );
     // the curves, clipped to the frame
@@ -281,12 +316,16 @@ fn draw_panel(
         svg,
         r#"<clipPath id="plot{index}"><rect x="{left:.1}" y="{top:.1}" width="{pw:.1}" height="{ph:.1}"/></clipPath><g clip-path="url(#plot{index})" fill="none">"#
     );
-    for (s, e) in panel.series.iter().zip(&entries) {
+    // earlier curves are drawn wider, so that a curve drawn over an equal one leaves it visible
+    // around itself (a solution against its exact value)
+    let n = panel.series.len();
+    for (i, (s, e)) in panel.series.iter().zip(&entries).enumerate() {
         let dash = if e.dash.is_empty() { String::new() } else { format!(r#" stroke-dasharray="{}""#, e.dash) };
+        let width = 2.0 + 1.5 * (n - 1 - i).min(2) as f64;
         for points in polylines(t, s.values, &px, &py, pw) {
             let _ = writeln!(
                 svg,
-                r#"<polyline stroke="{}" stroke-width="2"{dash} stroke-linejoin="round" points="{points}"/>"#,
+                r#"<polyline stroke="{}" stroke-width="{width}"{dash} stroke-linejoin="round" points="{points}"/>"#,
                 e.colour
             );
         }
@@ -381,7 +420,11 @@ pub fn lint(svg: &str) -> Vec<String> {
             if distinct.len() < labels.len() {
                 problems.push(format!("panel {} ({title}): {class}: a repeated tick label in {labels:?}", k + 1));
             }
-            if labels.iter().any(|l| l.starts_with('-') && l[1..].chars().all(|c| c == '0' || c == '.')) {
+            let negative_zero = |l: &String| {
+                let digits = l.strip_prefix('-').or_else(|| l.strip_prefix('\u{2212}'));
+                digits.is_some_and(|d| d.chars().all(|c| c == '0' || c == '.'))
+            };
+            if labels.iter().any(negative_zero) {
                 problems.push(format!("panel {} ({title}): {class}: a negative zero in {labels:?}", k + 1));
             }
         }

@@ -443,6 +443,10 @@ fn node_glyph(o: &mut String, l: &Layout, k: usize, node: &Node, r: &Rect) {
     let _ = writeln!(o, "</g>");
 }
 
+/// How much larger than its drawing units a drawing is shown (its `width` and `height` against
+/// its `viewBox`): the layout's sizes are in units of the text it places.
+pub const DISPLAY_SCALE: f64 = 1.3;
+
 /// The SVG document.
 pub fn render(d: &Diagram, l: &Layout) -> String {
     // the caption: each problem wrapped to the drawing's width (at least 60 columns)
@@ -453,9 +457,12 @@ pub fn render(d: &Diagram, l: &Layout) -> String {
     let (w, h) = (l.width.max(caption_w).ceil(), (l.height + caption_h).ceil());
     let mut o = String::new();
     let _ = writeln!(o, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
+    // shown 1.3 times its drawing units, so that the smallest text (bond numbers) reads at 13 px
+    // where the page has room; a page narrower than that scales it down to fit
+    let (dw, dh) = ((DISPLAY_SCALE * w).ceil(), (DISPLAY_SCALE * h).ceil());
     let _ = writeln!(
         o,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="Helvetica, Arial, sans-serif">"#
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{dw}" height="{dh}" viewBox="0 0 {w} {h}" font-family="Helvetica, Arial, sans-serif">"#
     );
     let _ = writeln!(o, "<title>{}</title>", xml(&d.title));
     let _ = writeln!(

@@ -28,7 +28,7 @@ use phs_draw::plot::{Panel, Series};
 use phs_model::Model;
 use phs_solvers::{Ledger, Trace};
 
-use crate::figure::write_svg;
+use crate::figure::write_scenario_svg;
 use crate::safety;
 
 /// The columns the case reads (the model files' names).
@@ -303,7 +303,7 @@ pub fn write_figures(
     let panels = [
         Panel {
             title: "tip x",
-            y_label: "x (m)",
+            y_label: "x [m]",
             series: vec![
                 Series { name: "reference", values: &xd },
                 Series { name: "tank", values: &xt },
@@ -314,12 +314,12 @@ pub fn write_figures(
         },
         Panel {
             title: "tip z",
-            y_label: "z (m)",
+            y_label: "z [m]",
             series: vec![Series { name: "tank", values: &zt }, Series { name: "constant", values: &zc }],
             limits: vec![],
         },
     ];
-    write_svg(&out.join("tip_path.svg"), (900, 600), (2, 1), &t, &panels)?;
+    write_scenario_svg(&out.join("tip_path.svg"), (900, 600), (2, 1), &t, &panels)?;
     let (ke_t, ke_c) = (get(tank, column::KINETIC)?, get(constant, column::KINETIC)?);
     let h_tank = get(tank, column::H_TANK)?;
     let e_tot = get(tank, "ctrl.E_tot")?;
@@ -346,6 +346,6 @@ pub fn write_figures(
             limits: vec![("P_max", limits.power)],
         },
     ];
-    write_svg(&out.join("energies.svg"), (900, 600), (2, 1), &t, &panels)?;
+    write_scenario_svg(&out.join("energies.svg"), (900, 600), (2, 1), &t, &panels)?;
     Ok(())
 }

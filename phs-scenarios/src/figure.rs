@@ -3,7 +3,11 @@
 
 use std::path::Path;
 
-use phs_draw::plot::{Panel, PlotError, render_svg};
+use phs_draw::plot::{Panel, PlotError, render_svg_keyed};
+
+/// The colours every scenario figure gives first: the reference, the tank controller and the
+/// constant one look the same in every figure of the experiments and the Cartesian case.
+pub const FAMILY_KEYS: [&str; 3] = ["x_d", "tank", "constant"];
 
 /// Writes `panels` (against the common time axis `t`, in seconds) into an SVG file of `size`
 /// pixels, in a grid of `rows × cols`; the file is written whole or not at all.
@@ -14,6 +18,28 @@ pub fn write_svg(
     t: &[f64],
     panels: &[Panel<'_>],
 ) -> Result<(), PlotError> {
-    let svg = render_svg(size, grid, t, panels)?;
+    write_keyed(path, size, grid, t, panels, &[])
+}
+
+/// [`write_svg`] for the scenarios' figures: [`FAMILY_KEYS`] take the first colours.
+pub fn write_scenario_svg(
+    path: &Path,
+    size: (u32, u32),
+    grid: (usize, usize),
+    t: &[f64],
+    panels: &[Panel<'_>],
+) -> Result<(), PlotError> {
+    write_keyed(path, size, grid, t, panels, &FAMILY_KEYS)
+}
+
+fn write_keyed(
+    path: &Path,
+    size: (u32, u32),
+    grid: (usize, usize),
+    t: &[f64],
+    panels: &[Panel<'_>],
+    keys: &[&str],
+) -> Result<(), PlotError> {
+    let svg = render_svg_keyed(size, grid, t, panels, keys)?;
     phs_cli::files::write_atomic(path, svg.as_bytes()).map_err(|e| PlotError(format!("{}: {e}", path.display())))
 }

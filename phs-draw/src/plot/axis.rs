@@ -1,12 +1,12 @@
 //! Axis ranges, tick positions and tick labels.
 //!
 //! The rules that keep a figure honest and legible:
-//! * a range never shrinks below a thousandth of the values' magnitude, so a conserved energy
+//! * a range never shrinks below a hundredth of the values' magnitude, so a conserved energy
 //!   (6 J, constant to round-off) is drawn as the flat line it is, not as noise on an offset axis
 //!   whose ticks all read 6.000;
 //! * ticks sit on 1, 2, 2.5 and 5 times a power of ten, and there are at least two per axis;
-//! * labels carry the decimals the step needs and no more, are all different, and zero is
-//!   written `0`, never `-0`.
+//! * labels carry the decimals the step needs and no more, are all different, zero is written
+//!   `0`, never `-0`, and a negative value has a true minus sign (U+2212), as the axis labels do.
 
 /// A value range with its ticks and their labels.
 #[derive(Debug, Clone, PartialEq)]
@@ -22,14 +22,14 @@ pub struct Axis {
 }
 
 /// The range drawn for values between `lo` and `hi` (the finite extremes of the data): widened
-/// to at least a thousandth of the magnitude (or to ±0.5 around zero), then padded by 5 % each
+/// to at least a hundredth of the magnitude (or to ±0.5 around zero), then padded by 5 % each
 /// side.
 pub fn data_range(lo: f64, hi: f64) -> (f64, f64) {
     if !(lo.is_finite() && hi.is_finite()) || lo > hi {
         return (0.0, 1.0);
     }
     let magnitude = lo.abs().max(hi.abs());
-    let min_span = if magnitude > 0.0 { 1e-3 * magnitude } else { 1.0 };
+    let min_span = if magnitude > 0.0 { 1e-2 * magnitude } else { 1.0 };
     let (lo, hi) = if hi - lo < min_span {
         let c = 0.5 * (lo + hi);
         (c - 0.5 * min_span, c + 0.5 * min_span)
@@ -108,7 +108,11 @@ fn label(t: f64, precision: usize, scientific: bool) -> String {
     }
     let s = if scientific { format!("{t:.precision$e}") } else { format!("{t:.precision$}") };
     // a value that rounds to zero at this precision is zero, without a sign
-    if s.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') { "0".into() } else { s }
+    if s.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
+        "0".into()
+    } else {
+        s.replace('-', "\u{2212}")
+    }
 }
 
 #[cfg(test)]
@@ -122,17 +126,17 @@ mod tests {
         assert!(a.ticks.len() >= 2, "{a:?}");
         let set: std::collections::BTreeSet<_> = a.labels.iter().collect();
         assert_eq!(set.len(), a.labels.len(), "{a:?}");
-        assert!(hi - lo >= 6e-3 * 0.99, "{lo} {hi}");
+        assert!(hi - lo >= 6e-2 * 0.99, "{lo} {hi}");
     }
 
     #[test]
     fn zero_is_unsigned_and_steps_are_nice() {
         let a = axis(-1.05, 1.05, 5);
-        assert_eq!(a.labels, ["-1.0", "-0.5", "0", "0.5", "1.0"]);
+        assert_eq!(a.labels, ["\u{2212}1.0", "\u{2212}0.5", "0", "0.5", "1.0"]);
         let a = axis(-0.3, 0.7, 4);
-        assert!(a.labels.iter().all(|l| l != "-0" && l != "-0.0"), "{a:?}");
+        assert!(a.labels.iter().all(|l| !l.starts_with('-') && l != "\u{2212}0"), "{a:?}");
         assert_eq!(axis(0.0, 100.0, 5).labels, ["0", "20", "40", "60", "80", "100"]);
-        assert_eq!(axis(0.0, 0.0001, 3).labels[1], "5e-5");
+        assert_eq!(axis(0.0, 0.0001, 3).labels[1], "5e\u{2212}5");
         assert_eq!(axis(0.0, 1.0, 4).labels, ["0", "0.25", "0.50", "0.75", "1.00"]);
     }
 
