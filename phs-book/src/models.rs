@@ -31,12 +31,12 @@ pub(crate) fn dc_motor(fig: &Path, gen_dir: &Path, c: &mut Claims) -> Res<()> {
         ("tank energy at t = 0 [J]", format!("{t0:.6}")),
         ("tank energy at t = 4 s [J]", format!("{t1:.6}")),
         ("energy the tank gave [J]", format!("{:.6}", d.given)),
-        ("copper losses R i² in the armature [J]", format!("{:.6}", d.copper)),
+        (r"copper losses $R i^2$ in the armature [J]", format!("{:.6}", d.copper)),
         ("friction losses in the rotor bearing [J]", format!("{:.6}", d.friction)),
         ("stored in the inductance and the rotor at 4 s [J]", format!("{:.3e}", d.stored)),
         ("given − copper − friction − stored [J]", format!("{:.1e}", d.given - d.copper - d.friction - d.stored)),
-        ("max E_tot [J] (E_max = 0.05)", format!("{:.6}", d.max_e_tot)),
-        ("max P_c [W] (P_cmax = 0.1)", format!("{:.6}", d.max_p_c)),
+        (r"max $E_{\mathrm{tot}}$ [J] ($E_{\mathrm{max}} = 0.05$)", format!("{:.6}", d.max_e_tot)),
+        (r"max $P_c$ [W] ($P_{\mathrm{cmax}} = 0.1$)", format!("{:.6}", d.max_p_c)),
         ("rotor angle at 4 s [rad]", format!("{:.4}", d.theta_end)),
     ];
     for (q, v) in rows {

@@ -86,23 +86,23 @@ pub(crate) fn scenario_a(fig: &Path, gen_dir: &Path, c: &mut Claims) -> Res<()> 
 pub(crate) fn paper_column(name: &str) -> Res<&'static str> {
     Ok(match name {
         "t" => "time (s)",
-        "x" => "plant position (m): the controller's `position` state, ∫ẋ dt",
-        "v" => "plant velocity ẋ = p/m (m/s)",
+        "x" => r"plant position (m): the controller's `position` state, $\int \dot x\, dt$",
+        "v" => r"plant velocity $\dot x = p/m$ (m/s)",
         "x_d" => "desired position, the minimum-jerk reference (m)",
-        "x_e" => "position error x_d − x (m)",
-        "E_tot" => "eq. (7): ½ k_c x_e² + ½ m ẋ² (J), the virtual energy the limit E_max bounds",
-        "P_c" => "eq. (9): F_c ẋ (W), the commanded power towards the plant, limited by P_cmax",
+        "x_e" => r"position error $x_d - x$ (m)",
+        "E_tot" => r"eq. (7): $\tfrac12 k_c x_e^2 + \tfrac12 m \dot x^2$ (J), the virtual energy the limit $E_{\mathrm{max}}$ bounds",
+        "P_c" => r"eq. (9): $F_c \dot x$ (W), the commanded power towards the plant, limited by $P_{\mathrm{cmax}}$",
         "k_c" => "eq. (8): the stiffness in force (N/m)",
         "b" => "eq. (10): the damping in force (N·s/m)",
-        "F_c" => "eq. (11): k_c x_e − b ẋ (N)",
-        "u" => "eqs. (13)–(14): the MTF ratio −F_c/s, or 0 while the gate is closed",
-        "s" => "tank state (√J); H_tank = s²/2",
-        "H_tank" => "tank energy s²/2 (J)",
-        "H_plant" => "kinetic energy of the mass p²/2m (J)",
-        "H_total" => "H_tank + H_plant (J): constant for the lossless loop",
-        "residual" => "the step's ΔH + D − S (J)",
-        "energy_limited" => "1 while eq. (8) lowers k_c below k_co",
-        "power_limited" => "1 while eq. (10) raises b above b_o",
+        "F_c" => r"eq. (11): $k_c x_e - b \dot x$ (N)",
+        "u" => r"eqs. (13)–(14): the MTF ratio $-F_c/s$, or 0 while the gate is closed",
+        "s" => r"tank state ($\sqrt{\mathrm{J}}$); $H_{\mathrm{tank}} = s^2/2$",
+        "H_tank" => r"tank energy $s^2/2$ (J)",
+        "H_plant" => r"kinetic energy of the mass $p^2/2m$ (J)",
+        "H_total" => r"$H_{\mathrm{tank}} + H_{\mathrm{plant}}$ (J): constant for the lossless loop",
+        "residual" => r"the step's $\Delta H + D - S$ (J)",
+        "energy_limited" => r"1 while eq. (8) lowers $k_c$ below $k_{\mathrm{co}}$",
+        "power_limited" => r"1 while eq. (10) raises $b$ above $b_o$",
         "tank_gated" => "1 while the empty-tank gate (14) reduces or stops the power",
         other => return Err(format!("paper trace column '{other}' has no description in book_figures").into()),
     })
@@ -114,7 +114,7 @@ pub(crate) fn paper_column(name: &str) -> Res<&'static str> {
 /// `F_c² T / 2m`, the excess a force held over `T` adds to `P_c` (F_c at the sample instant).
 pub(crate) fn sampled(gen_dir: &Path, c: &mut Claims) -> Res<()> {
     let mut table = String::from(
-        "| mode | max delivered over a sample [W] | minus P_cmax [W] | P_c at that sample [W] | delivered − P_c [W] | F_c² T / 2m [W] |\n|---|---|---|---|---|---|\n",
+        "| mode | max delivered over a sample [W] | minus $P_{\\mathrm{cmax}}$ [W] | $P_c$ at that sample [W] | delivered − $P_c$ [W] | $F_c^2 T / 2m$ [W] |\n|---|---|---|---|---|---|\n",
     );
     for rate in [None, Some(1000.0), Some(250.0), Some(100.0)] {
         let mut opts = RunOptions::new(Scenario::A);
