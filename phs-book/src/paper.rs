@@ -90,7 +90,9 @@ pub(crate) fn paper_column(name: &str) -> Res<&'static str> {
         "v" => r"plant velocity $\dot x = p/m$ (m/s)",
         "x_d" => "desired position, the minimum-jerk reference (m)",
         "x_e" => r"position error $x_d - x$ (m)",
-        "E_tot" => r"eq. (7): $\tfrac12 k_c x_e^2 + \tfrac12 m \dot x^2$ (J), the virtual energy the limit $E_{\mathrm{max}}$ bounds",
+        "E_tot" => {
+            r"eq. (7): $\tfrac12 k_c x_e^2 + \tfrac12 m \dot x^2$ (J), the virtual energy the limit $E_{\mathrm{max}}$ bounds"
+        }
         "P_c" => r"eq. (9): $F_c \dot x$ (W), the commanded power towards the plant, limited by $P_{\mathrm{cmax}}$",
         "k_c" => "eq. (8): the stiffness in force (N/m)",
         "b" => "eq. (10): the damping in force (N·s/m)",

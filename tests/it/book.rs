@@ -105,9 +105,14 @@ fn includes(text: &str) -> Vec<(String, Option<String>)> {
 fn summary_lists_every_chapter_and_no_stub() {
     let summary = read(&src().join("SUMMARY.md"));
     let mut listed = BTreeSet::new();
-    for part in summary.split("](").skip(1) {
-        let target = &part[..part.find(')').expect("a link")];
+    for line in summary.lines().filter(|l| l.contains("](")) {
+        let (title, rest) = line.split_once("](").expect("a link");
+        let title = &title[title.rfind('[').expect("a link's text") + 1..];
+        let target = &rest[..rest.find(')').expect("a link")];
         assert!(src().join(target).is_file(), "SUMMARY.md lists {target}, which does not exist");
+        // the sidebar and the page call a chapter the same
+        let heading = read(&src().join(target)).lines().next().unwrap_or_default().trim_start_matches("# ").to_owned();
+        assert_eq!(heading, title, "{target}: its heading is not its title in SUMMARY.md");
         listed.insert(src().join(target));
     }
     for ch in chapters() {
