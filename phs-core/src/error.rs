@@ -61,6 +61,23 @@ pub enum PhsError {
         /// The port (index or name).
         port: String,
     },
+    /// A subsystem port whose bond inside and bond outside both point into the port, or both
+    /// out of it: power passes through a port, in on one side and out on the other.
+    #[error(
+        "port '{port}' of '{instance}': its bond inside the part and its bond outside both point {}, \
+         so the part would see the outside's flow reversed. Hint: power passes through a port: make \
+         one bond point into it and the other out of it (inside `from = \"v\"`, `to = \"{port}\"`; \
+         outside `from = \"{instance}.{port}\"`)",
+        if *into { "into the port" } else { "away from the port" }
+    )]
+    PortReversed {
+        /// The subsystem instance.
+        instance: String,
+        /// Its port.
+        port: String,
+        /// Whether both bonds point into the port (else both away from it).
+        into: bool,
+    },
     /// A bond from an element to itself.
     #[error("a bond from '{element}' to itself: a bond joins two different elements")]
     SelfBond {

@@ -134,7 +134,7 @@ pub fn render_svg_keyed(
         let cell = Cell { x: (k % cols) as f64 * cw, y: (k / cols) as f64 * ch, w: cw, h: ch };
         let row = k / cols;
         let lines = legend_lines[row * cols..((row + 1) * cols).min(panels.len())].iter().copied().max().unwrap_or(0);
-        draw_panel(&mut svg, k, cell, f, t, panel, &colours, lines);
+        draw_panel(&mut svg, Place { index: k, cell, font: f, legend_lines: lines }, t, panel, &colours);
     }
     svg.push_str("</svg>\n");
     Ok(svg)
@@ -210,16 +210,18 @@ fn legend_rows(entries: &[Entry], width: f64, f: f64) -> (Vec<(usize, f64)>, usi
     (places, if entries.is_empty() { 0 } else { row + 1 })
 }
 
-fn draw_panel(
-    svg: &mut String,
+/// Where a panel goes: its index (for its clip path), its cell of the grid, the text size and
+/// the legend rows its row reserves.
+#[derive(Debug, Clone, Copy)]
+struct Place {
     index: usize,
     cell: Cell,
-    f: f64,
-    t: &[f64],
-    panel: &Panel<'_>,
-    colours: &BTreeMap<&str, Style>,
+    font: f64,
     legend_lines: usize,
-) {
+}
+
+fn draw_panel(svg: &mut String, at: Place, t: &[f64], panel: &Panel<'_>, colours: &BTreeMap<&str, Style>) {
+    let Place { index, cell, font: f, legend_lines } = at;
     let line = 1.35 * f;
     // the y axis: its range from the curves and the limits
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);

@@ -191,6 +191,7 @@ pub(crate) fn locate(model: &Model, e: &PhsError) -> Diagnostic {
         PhsError::CausalConflict { first, .. } => Some(first.clone()),
         PhsError::JunctionLoop { elements } => elements.first().cloned(),
         PhsError::UndeterminedJunction { junction, .. } => Some(junction.clone()),
+        PhsError::PortReversed { instance, .. } => Some(instance.clone()),
         PhsError::SignalLoop { blocks } => blocks.first().cloned(),
         PhsError::UnmeasurableSignal { block, .. } => Some(block.clone()),
         _ => None,

@@ -82,6 +82,18 @@ fn connected(m: &FlatModel, n: usize) -> Result<()> {
                         PhsError::DanglingPort { element: inst.clone(), port: port.clone() }
                     });
                 }
+                // power passes through a port: with both bonds pointing into it (or both out of
+                // it) its junction would hand the part the outside's flow reversed, a sign flip
+                // no one means
+                if let (Some(inner), Some(outer)) = (m.bond_at(n, 0), m.bond_at(n, 1))
+                    && m.sigma(inner, n) == m.sigma(outer, n)
+                {
+                    return Err(PhsError::PortReversed {
+                        instance: inst.clone(),
+                        port: port.clone(),
+                        into: m.sigma(inner, n) > 0.0,
+                    });
+                }
             } else if m.bonds_of(n).is_empty() {
                 return Err(PhsError::DanglingPort {
                     element: m.names[n].to_string(),

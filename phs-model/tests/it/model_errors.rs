@@ -30,6 +30,7 @@ fn cases() -> Vec<(&'static str, String)> {
         ("misspelt_name", "[[element]]\nnam = \"v\"\ntype = \"1\"\n".to_owned()),
         ("misspelt_type", "[[element]]\nname = \"v\"\ntyp = \"1\"\n".to_owned()),
         ("bond_to_itself", "[[element]]\nname = \"m\"\ntype = \"mass\"\nmass = 1.0\n\n[[bond]]\nfrom = \"m\"\nto = \"m\"\n".to_owned()),
+        ("port_reversed", "[[subsystem]]\nname = \"damping\"\n\n[[subsystem.element]]\nname = \"plant\"\ntype = \"port\"\nvariable = \"flow\"\n\n[[subsystem.element]]\nname = \"v\"\ntype = \"1\"\n\n[[subsystem.element]]\nname = \"d\"\ntype = \"damper\"\ndamping = 1.0\n\n[[subsystem.bond]]\nfrom = \"plant\"\nto = \"v\"\n\n[[subsystem.bond]]\nfrom = \"v\"\nto = \"d\"\n\n[[element]]\nname = \"w\"\ntype = \"1\"\n\n[[element]]\nname = \"mass\"\ntype = \"mass\"\nmass = 1.0\n\n[[element]]\nname = \"ctrl\"\ntype = \"subsystem\"\nof = \"damping\"\n\n[[bond]]\nfrom = \"w\"\nto = \"mass\"\n\n[[bond]]\nfrom = \"ctrl.plant\"\nto = \"w\"\n".to_owned()),
         ("lone_spring", "[[element]]\nname = \"v\"\ntype = \"1\"\n\n[[element]]\nname = \"s\"\ntype = \"spring\"\nstiffness = 1.0\n\n[[bond]]\nfrom = \"v\"\nto = \"s\"\n".to_owned()),
         ("subsystem_defined_twice", format!("{BASE}{}", "\n[[subsystem]]\nname = \"cell\"\n\n[[subsystem.element]]\nname = \"v\"\ntype = \"1\"\n\n[[subsystem]]\nname = \"cell\"\n\n[[subsystem.element]]\nname = \"w\"\ntype = \"0\"\n")),
         ("nan_parameter", "[parameters]\nk = nan\n".to_owned()),
