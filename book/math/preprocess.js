@@ -66,6 +66,8 @@ function shield(html) {
 
 class MathError extends Error {}
 
+/** `where` is `file:line` of the formula's first line; a parse error inside a formula of
+ * several lines names the line it is on. */
 function render(tex, display, where) {
   try {
     return shield(
@@ -78,7 +80,9 @@ function render(tex, display, where) {
       }),
     );
   } catch (e) {
-    throw new MathError(`${where}: ${e.message}\n  in: ${tex.trim()}`);
+    const [file, line] = [where.slice(0, where.lastIndexOf(":")), Number(where.slice(where.lastIndexOf(":") + 1))];
+    const at = typeof e.position === "number" ? line + (tex.slice(0, e.position).match(/\n/g) || []).length : line;
+    throw new MathError(`${file}:${at}: ${e.message}\n  in: ${tex.trim()}`);
   }
 }
 
@@ -131,6 +135,10 @@ function inlineMath(text, file, line) {
           break;
         }
         j += 1;
+      }
+      if (end < 0) {
+        const at = line + (text.slice(0, i).match(/\n/g) || []).length;
+        throw new MathError(`${file}:${at}: a $ that opens no formula (no closing $ in its paragraph); write \\$ for a dollar sign`);
       }
       if (end > 0) {
         const at = line + (text.slice(0, i).match(/\n/g) || []).length;

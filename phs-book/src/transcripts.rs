@@ -150,9 +150,10 @@ pub(crate) fn troubleshooting(gen_dir: &Path) -> Res<()> {
     let msg = match simulate(&sys, &sys.initial_state(), opts) {
         Ok(_) => return Err("the stiff hardening spring did not fail".into()),
         Err(f) => format!(
-            "error: {}\n(the partial trace holds {} rows, up to t = {} s)\n",
+            "error: {}\n(the partial trace holds {} row{}, up to t = {} s)\n",
             f.error,
             f.partial.trace.len(),
+            if f.partial.trace.len() == 1 { "" } else { "s" },
             f.partial.final_time
         ),
     };

@@ -11,8 +11,9 @@ pub enum SolverError {
     /// Newton's method did not converge within the iteration limit.
     #[error(
         "Newton did not converge at t = {t} s (step {step}): residual {residual:.3e} against a tolerance of \
-         {tolerance:e} after {iterations} iterations (try a smaller dt, or check the model near this state)",
-        t = Seconds(*.time))]
+         {tolerance:e} after {iterations} iteration{plural} (try a smaller dt, or more iterations, or check the \
+         model near this state)",
+        t = Seconds(*.time), plural = if *.iterations == 1 { "" } else { "s" })]
     NewtonFailed {
         /// Time at the start of the failed step (s).
         time: f64,

@@ -190,7 +190,7 @@ impl SimulationOptions {
             return Err(invalid(
                 "dt",
                 o.dt,
-                &format!("is longer than the run (t_end − t_start = {span:?} s): nothing to step"),
+                &format!("longer than the run (t_end − t_start = {span:?} s), so there is nothing to step"),
             ));
         }
         let whole = ratio.round();

@@ -112,10 +112,14 @@ pub(crate) fn simulate_cmd(
     }
     match failure {
         None => Ok(()),
-        Some(e) => Err(CliError::Failed(format!(
-            "{e}\nthe run stopped at t = {} s after {} steps; {n_rows} rows up to there were written to {written_to} \
-             (partial)",
-            result.final_time, result.ledger.n_steps
-        ))),
+        Some(e) => {
+            let plural = |n: usize, one: &str, many: &str| format!("{n} {}", if n == 1 { one } else { many });
+            Err(CliError::Failed(format!(
+                "{e}\nthe run stopped at t = {} s after {}; {} up to there were written to {written_to} (partial)",
+                result.final_time,
+                plural(result.ledger.n_steps, "step", "steps"),
+                plural(n_rows, "row was", "rows were"),
+            )))
+        }
     }
 }

@@ -234,11 +234,14 @@ impl BondGraph {
     /// Connects two power ports with a bond; positive power flows from `from` to `to`.
     pub fn bond(&mut self, from: impl Into<PortRef>, to: impl Into<PortRef>) -> Result<BondId> {
         let (from, to) = (from.into(), to.into());
+        // before the ports are resolved: a bond to itself is the mistake, not the port it reuses
+        if from.element == to.element
+            && let Some(node) = self.graph.node_weight(from.element.0)
+        {
+            return Err(PhsError::SelfBond { element: node.name.to_string() });
+        }
         let fp = self.resolve_port(from)?;
         let tp = self.resolve_port(to)?;
-        if from.element == to.element {
-            return Err(PhsError::SelfBond { element: self.graph[from.element.0].name.to_string() });
-        }
         self.order += 1;
         let e = self.graph.add_edge(
             from.element.0,

@@ -101,7 +101,11 @@ pub(super) fn measure(
         let d = model.diag(span, format!("'{src}' has no signal '{q}'"));
         return Err(match nearest(q, outputs.iter().map(String::as_str)) {
             Some(n) => d.help(format!("did you mean '{src}.{n}'? (its signals: {})", outputs.join(", "))),
-            None if outputs.is_empty() => d.help(format!("'{src}' ({}) has no signals to read", sdef.kind)),
+            None if outputs.is_empty() => d.help(format!(
+                "'{src}' ({}) has no signals to read: a part's states are trace columns, not signals; to \
+                 read one from outside, give the part a `signal_output` fed by a link from the state inside it",
+                sdef.kind
+            )),
             None => d.help(format!("its signals: {}", outputs.join(", "))),
         });
     }
