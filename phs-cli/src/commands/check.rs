@@ -21,17 +21,16 @@ pub(crate) fn check(path: &Path, a: &SimArgs, out: &mut dyn Write) -> Result<(),
     let x0 = phs_solvers::start_state(&sys, &sys.initial_state(), &opts)
         .map_err(|e| crate::run::setup_error(&model, true, opts.dt, e))?;
     let h0 = sys.hamiltonian(&x0);
-    // `0e0` reads as a typo: zero is 0
-    if h0 == 0.0 {
-        writeln!(out, "H(x0) = 0 J").map_err(io)?;
-    } else {
-        writeln!(out, "H(x0) = {h0:e} J").map_err(io)?;
-    }
+    writeln!(out, "H(x0) = {} J", short(h0)).map_err(io)?;
     constraints(&sys, &x0, out)?;
     let mats = sys.matrices_at_initial().map_err(|e| CliError::Failed(e.to_string()))?;
     if sys.n_states() <= 12 {
         let names = sys.state_names();
         for (label, m) in [("J", &mats.interconnection), ("R", &mats.dissipation), ("G", &mats.input)] {
+            if m.to_rows().first().is_some_and(|r| r.is_empty()) {
+                writeln!(out, "{label} at x0: none (the model has no inputs)").map_err(io)?;
+                continue;
+            }
             writeln!(out, "{label} at x0 (rows: {}):", names.join(", ")).map_err(io)?;
             for row in m.to_rows() {
                 let cells: Vec<String> = row.iter().map(|v| format!("{v:>10.4}")).collect();
@@ -170,4 +169,20 @@ fn constraints(sys: &phs_core::Phs, x0: &[f64], out: &mut dyn Write) -> Result<(
         writeln!(out, "  {:<24} {what}; index {}; residual {}{drift}", c.name, s.index, num(s.value)).map_err(io)?;
     }
     Ok(())
+}
+
+/// `v` to ten significant digits, trailing zeros dropped (`1.47e1`, not `1.4699999999999998e1`),
+/// and zero as `0` (`0e0` reads as a typo).
+fn short(v: f64) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    let s = format!("{v:.9e}");
+    match s.split_once('e') {
+        Some((mantissa, exp)) if mantissa.contains('.') => {
+            let m = mantissa.trim_end_matches('0').trim_end_matches('.');
+            format!("{m}e{exp}")
+        }
+        _ => s,
+    }
 }

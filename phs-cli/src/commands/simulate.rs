@@ -115,10 +115,11 @@ pub(crate) fn simulate_cmd(
         Some(e) => {
             let plural = |n: usize, one: &str, many: &str| format!("{n} {}", if n == 1 { one } else { many });
             Err(CliError::Failed(format!(
-                "{e}\nthe run stopped at t = {} s after {}; {} up to there were written to {written_to} (partial)",
+                "{e}\nthe run stopped at t = {} s after {}; {} up to there {} written to {written_to} (partial)",
                 result.final_time,
                 plural(result.ledger.n_steps, "step", "steps"),
-                plural(n_rows, "row was", "rows were"),
+                plural(n_rows, "row", "rows"),
+                if n_rows == 1 { "was" } else { "were" },
             )))
         }
     }

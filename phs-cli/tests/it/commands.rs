@@ -208,7 +208,7 @@ fn newtons_iteration_limit_is_an_option_of_the_file_and_the_command_line() {
     // one iteration cannot solve a long step of the quartic spring; the default (50) can
     let (code, _, err) = phs(&["simulate", m, "--dt", "0.5", "--t-end", "1", "--max-iterations", "1"]);
     assert_eq!(code, 1, "{err}");
-    assert!(err.contains("after 1 iterations"), "{err}");
+    assert!(err.contains("after 1 iteration ("), "{err}");
     let (code, _, err) = phs(&["simulate", m, "--dt", "0.5", "--t-end", "1"]);
     assert_eq!(code, 0, "{err}");
     // the file's `max_iterations`, which the flag overrides
@@ -216,7 +216,7 @@ fn newtons_iteration_limit_is_an_option_of_the_file_and_the_command_line() {
     let limited = tmp("limited.toml", &text);
     let limited = limited.to_str().unwrap();
     let (code, _, err) = phs(&["simulate", limited, "--dt", "0.5", "--t-end", "1"]);
-    assert!(code == 1 && err.contains("after 1 iterations"), "{err}");
+    assert!(code == 1 && err.contains("after 1 iteration ("), "{err}");
     let (code, _, err) = phs(&["simulate", limited, "--dt", "0.5", "--t-end", "1", "--max-iterations", "50"]);
     assert_eq!(code, 0, "{err}");
     let (code, _, err) = phs(&["simulate", m, "--max-iterations", "0"]);
