@@ -71,7 +71,8 @@ def test_parts_and_round_trip_through_toml():
         .add_one_junction("v")
         .add_mass("mass", mass="m", initial=0.25)
         .add_damper("damper", damping=0.5)
-        .bond("left", "v")
+        # power passes through the port: in from the cell's junction, out to the wall
+        .bond("v", "left")
         .bond("v", "mass")
         .bond("v", "damper")
     )
