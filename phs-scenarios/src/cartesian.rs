@@ -28,7 +28,7 @@ use phs_draw::plot::{Panel, Series};
 use phs_model::Model;
 use phs_solvers::{Ledger, Trace};
 
-use crate::figure::write_scenario_svg;
+use crate::figure::{FAMILY_KEYS, write_svg_keyed};
 use crate::safety;
 
 /// The columns the case reads (the model files' names).
@@ -319,7 +319,7 @@ pub fn write_figures(
             limits: vec![],
         },
     ];
-    write_scenario_svg(&out.join("tip_path.svg"), (900, 600), (2, 1), &t, &panels)?;
+    write_svg_keyed(&out.join("tip_path.svg"), (900, 600), (2, 1), &t, &panels, &FAMILY_KEYS)?;
     let (ke_t, ke_c) = (get(tank, column::KINETIC)?, get(constant, column::KINETIC)?);
     let h_tank = get(tank, column::H_TANK)?;
     let e_tot = get(tank, "ctrl.E_tot")?;
@@ -346,6 +346,6 @@ pub fn write_figures(
             limits: vec![("P_max", limits.power)],
         },
     ];
-    write_scenario_svg(&out.join("energies.svg"), (900, 600), (2, 1), &t, &panels)?;
+    write_svg_keyed(&out.join("energies.svg"), (900, 600), (2, 1), &t, &panels, &FAMILY_KEYS)?;
     Ok(())
 }

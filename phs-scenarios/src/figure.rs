@@ -18,21 +18,12 @@ pub fn write_svg(
     t: &[f64],
     panels: &[Panel<'_>],
 ) -> Result<(), PlotError> {
-    write_keyed(path, size, grid, t, panels, &[])
+    write_svg_keyed(path, size, grid, t, panels, &[])
 }
 
-/// [`write_svg`] for the scenarios' figures: [`FAMILY_KEYS`] take the first colours.
-pub fn write_scenario_svg(
-    path: &Path,
-    size: (u32, u32),
-    grid: (usize, usize),
-    t: &[f64],
-    panels: &[Panel<'_>],
-) -> Result<(), PlotError> {
-    write_keyed(path, size, grid, t, panels, &FAMILY_KEYS)
-}
-
-fn write_keyed(
+/// [`write_svg`] with the first colours given to `keys` ([`phs_draw::plot::render_svg_keyed`]):
+/// the scenarios pass [`FAMILY_KEYS`].
+pub fn write_svg_keyed(
     path: &Path,
     size: (u32, u32),
     grid: (usize, usize),

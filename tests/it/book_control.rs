@@ -8,29 +8,13 @@ use std::path::PathBuf;
 use phs::model::Model;
 use phs::solvers::{AUDIT_TOLERANCE, SimulationResult, assert_passive, assert_power_balance};
 
-use crate::support::col;
+use crate::support::{book_model as model, col, last, run_book_model as run};
 
 /// The pendulum and the controller of the chapter: m g l = 9.81 J, I = m l² = 0.5 kg·m².
 const MGL: f64 = 2.0 * 9.81 * 0.5;
 const INERTIA: f64 = 0.5;
 const K_P: f64 = 10.0;
 const B: f64 = 4.0;
-
-fn model(path: &str) -> Model {
-    let file = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("book/src/models").join(path);
-    Model::from_file(&file).unwrap_or_else(|d| panic!("{d}"))
-}
-
-fn run(path: &str) -> SimulationResult {
-    let r = model(path).simulate().unwrap_or_else(|e| panic!("{path}: {e}"));
-    assert_power_balance(&r, 1e-12);
-    r
-}
-
-fn last(r: &SimulationResult, name: &str) -> f64 {
-    let v = col(r, name);
-    v[v.len() - 1]
-}
 
 fn max(v: &[f64]) -> f64 {
     v.iter().copied().fold(f64::NEG_INFINITY, f64::max)

@@ -6,27 +6,11 @@ use std::path::PathBuf;
 use phs::model::Model;
 use phs::solvers::{Method, SimulationOptions, SimulationResult, assert_power_balance, simulate};
 
-use crate::support::col;
+use crate::support::{book_model as model, col, last, run_book_model as run};
 
 #[path = "../../examples/book_exercises.rs"]
 #[allow(dead_code)]
 mod example;
-
-fn model(path: &str) -> Model {
-    let file = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("book/src/models").join(path);
-    Model::from_file(&file).unwrap_or_else(|d| panic!("{d}"))
-}
-
-fn run(path: &str) -> SimulationResult {
-    let r = model(path).simulate().unwrap_or_else(|e| panic!("{path}: {e}"));
-    assert_power_balance(&r, 1e-12);
-    r
-}
-
-fn last(r: &SimulationResult, name: &str) -> f64 {
-    let v = r.trace.column(name).unwrap_or_else(|| panic!("no column {name}: {:?}", r.trace.names()));
-    v[v.len() - 1]
-}
 
 /// Exercise 1: q → F/k = 0.01 m; the force did F·q = 0.01 J of work, half of it is in the
 /// spring, the damper took the other half.

@@ -1,6 +1,7 @@
 //! What the tests of fields and arms share: an example model run with a chosen method, a trace
-//! column, a fine RK4 reference, and the rows at given times; and the series RLC example's
-//! forced response, which the model-file and the exercise tests both read.
+//! column, a fine RK4 reference, and the rows at given times; the book's models, loaded and run,
+//! which the exercise and chapter tests share; and the series RLC example's forced response,
+//! which the model-file and the exercise tests both read.
 
 use std::path::PathBuf;
 
@@ -20,6 +21,25 @@ pub fn run(file: &str, method: Method, dt: f64, t_end: f64) -> SimulationResult 
 /// A trace column, by name.
 pub fn col(r: &SimulationResult, name: &str) -> Vec<f64> {
     r.trace.column(name).unwrap_or_else(|| panic!("no column {name}"))
+}
+
+/// A trace column's last value.
+pub fn last(r: &SimulationResult, name: &str) -> f64 {
+    let v = col(r, name);
+    v[v.len() - 1]
+}
+
+/// The book's model `book/src/models/PATH`.
+pub fn book_model(path: &str) -> Model {
+    let file = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("book/src/models").join(path);
+    Model::from_file(&file).unwrap_or_else(|d| panic!("{d}"))
+}
+
+/// The book's model `book/src/models/PATH` run as its file says, its power balance checked.
+pub fn run_book_model(path: &str) -> SimulationResult {
+    let r = book_model(path).simulate().unwrap_or_else(|e| panic!("{path}: {e}"));
+    phs::solvers::assert_power_balance(&r, 1e-12);
+    r
 }
 
 /// RK4 from `x0` for `t_end` with `steps` steps of `f`; the states at the times `at` (each a

@@ -8,7 +8,7 @@ impl TankRun {
     /// Writes `trace.csv`, `summary.json`, `fig3_tracking.svg` and `fig4_safety.svg` into
     /// `dir` (created if missing).
     pub fn write_outputs(&self, dir: &std::path::Path, params: &TankParams) -> Result<(), Box<dyn std::error::Error>> {
-        use crate::figure::write_scenario_svg;
+        use crate::figure::{FAMILY_KEYS, write_svg_keyed};
         use phs_draw::plot::{Panel, Series};
         std::fs::create_dir_all(dir)?;
         let mut csv = Vec::new();
@@ -22,7 +22,7 @@ impl TankRun {
         let t = c(T)?;
         let (xd, x, xe) = (c(X_D)?, c(X)?, c(X_E)?);
         let s = |name, values| Series { name, values };
-        write_scenario_svg(
+        write_svg_keyed(
             &dir.join("fig3_tracking.svg"),
             (800, 480),
             (1, 1),
@@ -33,11 +33,12 @@ impl TankRun {
                 series: vec![s("x_d", &xd), s("x", &x), s("x_e", &xe)],
                 limits: vec![],
             }],
+            &FAMILY_KEYS,
         )?;
         let cols: Vec<Vec<f64>> =
             [E_TOT, P_C, K_C, B, F_C, H_TANK, H_PLANT, H_TOTAL].into_iter().map(c).collect::<Result<_, _>>()?;
         let panel = |title, y_label, series, limits| Panel { title, y_label, series, limits };
-        write_scenario_svg(
+        write_svg_keyed(
             &dir.join("fig4_safety.svg"),
             (1000, 900),
             (3, 2),
@@ -55,6 +56,7 @@ impl TankRun {
                     vec![],
                 ),
             ],
+            &FAMILY_KEYS,
         )?;
         Ok(())
     }

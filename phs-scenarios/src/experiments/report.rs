@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use crate::energy_tank::{Controller, RunError, RunOptions, Scenario, TankRun, column, run};
-use crate::figure::write_scenario_svg;
+use crate::figure::{FAMILY_KEYS, write_svg_keyed};
 use phs_draw::plot::{Panel, Series};
 
 /// One scenario run with both controllers (same options otherwise).
@@ -170,7 +170,7 @@ impl Comparison {
         match self.scenario {
             Scenario::Exp1 | Scenario::Exp1Friction => {
                 let f6 = "fig6_motion.svg";
-                write_scenario_svg(
+                write_svg_keyed(
                     &dir.join(f6),
                     (800, 480),
                     (1, 1),
@@ -181,6 +181,7 @@ impl Comparison {
                         vec![s("x_d", &xd), s("x (tank)", &x_t), s("x (constant)", &x_c)],
                         vec![],
                     )],
+                    &FAMILY_KEYS,
                 )?;
                 let f7 = "fig7_safety.svg";
                 let mut panels = limit_panels();
@@ -190,9 +191,9 @@ impl Comparison {
                     vec![s("tank", &pp_t), s("constant", &pp_c)],
                     vec![("P_cmax", params.power_limit)],
                 ));
-                write_scenario_svg(&dir.join(f7), (1000, 1050), (3, 2), &t, &panels)?;
+                write_svg_keyed(&dir.join(f7), (1000, 1050), (3, 2), &t, &panels, &FAMILY_KEYS)?;
                 let f8 = "fig8_error.svg";
-                write_scenario_svg(
+                write_svg_keyed(
                     &dir.join(f8),
                     (800, 480),
                     (1, 1),
@@ -203,6 +204,7 @@ impl Comparison {
                         vec![s("with limits (tank)", &err_t), s("without limits (constant)", &err_c)],
                         vec![],
                     )],
+                    &FAMILY_KEYS,
                 )?;
                 files.extend([f6, f7, f8].map(String::from));
             }
@@ -230,7 +232,7 @@ impl Comparison {
                     vec![s("tank", &err_t), s("constant", &err_c)],
                     vec![],
                 ));
-                write_scenario_svg(&dir.join(f10), (1000, 1400), (4, 2), &t, &panels)?;
+                write_svg_keyed(&dir.join(f10), (1000, 1400), (4, 2), &t, &panels, &FAMILY_KEYS)?;
                 files.push(f10.into());
             }
             Scenario::Head => {
@@ -239,7 +241,7 @@ impl Comparison {
                 let (a_t, a_c) = (tc(column::A_HEAD_G)?, cc(column::A_HEAD_G)?);
                 let (ph_t, ph_c) = (tc(column::P_HEAD)?, cc(column::P_HEAD)?);
                 let f = "fig_head_impact.svg";
-                write_scenario_svg(
+                write_svg_keyed(
                     &dir.join(f),
                     (1000, 1150),
                     (3, 2),
@@ -271,6 +273,7 @@ impl Comparison {
                         limit_panels().into_iter().take(2).collect(),
                     ]
                     .concat(),
+                    &FAMILY_KEYS,
                 )?;
                 files.push(f.into());
             }
