@@ -39,7 +39,7 @@ def steps():
         ("chain_steps", "tridiagonal_midpoint", "linear"),
         ("hardening_chain_steps", "newton_tridiagonal", "hardening"),
     ):
-        for n in (10, 1000, 100000, 1000000):
+        for n in (1, 10, 1000, 100000, 1000000):
             lib, ref = median_ns(group, "discrete_gradient", str(n)), median_ns(group, base, str(n))
             if lib is None or ref is None:
                 continue

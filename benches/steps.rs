@@ -8,7 +8,7 @@
 //!   closed form), by Newton with the exact tridiagonal Jacobian, one Thomas solve per
 //!   iteration.
 //!
-//! N = 10, 10³, 10⁵ and 10⁶ masses (2N states). And scenario A's closed loop (the paper's 1 kg
+//! N = 1, 10, 10³, 10⁵ and 10⁶ masses (2N states). And scenario A's closed loop (the paper's 1 kg
 //! mass, the tank, the law of eqs. (7)–(14) in continuous mode, 3000 steps of 1 ms) against the
 //! same loop written by hand (`support/scenario_a.rs`). Each baseline is checked against the
 //! library first. Run: `cargo bench --bench steps` (add `-- --quick` for a short run).
@@ -261,7 +261,7 @@ fn time_baseline(y0: &[f64], iters: u64, mut step: impl FnMut(&mut Vec<f64>)) ->
 }
 
 fn bench(c: &mut Criterion) {
-    let sizes = [10usize, 1_000, 100_000, 1_000_000];
+    let sizes = [1usize, 10, 1_000, 100_000, 1_000_000];
     let mut group = c.benchmark_group("chain_steps");
     group.sample_size(10).warm_up_time(Duration::from_millis(500)).measurement_time(Duration::from_secs(3));
     for n in sizes {
