@@ -21,6 +21,8 @@
 
 pub mod axis;
 
+use crate::svg::xml;
+
 use std::collections::BTreeMap;
 use std::fmt::Write;
 
@@ -63,6 +65,7 @@ impl std::error::Error for PlotError {}
 const COLORS: [&str; 10] =
     ["#0072B2", "#E69F00", "#009E73", "#CC79A7", "#56B4E9", "#000000", "#8C564B", "#332288", "#999933", "#44AA99"];
 const LIMIT_COLOR: &str = "#C8102E";
+const LIMIT_DASH: &str = "5 4";
 const DASHES: [&str; 4] = ["", "7 4", "2 3", "9 3 2 3"];
 /// The book's column width and body text size, in CSS pixels.
 const COLUMN_PX: f64 = 750.0;
@@ -126,15 +129,15 @@ pub fn render_svg_keyed(
     svg.push_str(&format!(r##"<rect x="0" y="0" width="{w}" height="{h}" fill="#FFFFFF"/>"##));
     svg.push('\n');
     let (cw, ch) = (w / cols as f64, h / rows as f64);
-    // the panels of a row keep their frames level: each reserves the legend rows of the row's
-    // longest legend
-    let legend_lines: Vec<usize> =
-        panels.iter().map(|p| legend_rows(&legend_entries(p, &colours), cw - 3.1 * f, f).1).collect();
-    for (k, panel) in panels.iter().enumerate() {
+    let legends: Vec<Legend> = panels.iter().map(|p| Legend::new(p, &colours, cw, f)).collect();
+    for (k, (panel, legend)) in panels.iter().zip(&legends).enumerate() {
         let cell = Cell { x: (k % cols) as f64 * cw, y: (k / cols) as f64 * ch, w: cw, h: ch };
+        // the panels of a row keep their frames level: each reserves the legend rows of the
+        // row's longest legend
         let row = k / cols;
-        let lines = legend_lines[row * cols..((row + 1) * cols).min(panels.len())].iter().copied().max().unwrap_or(0);
-        draw_panel(&mut svg, Place { index: k, cell, font: f, legend_lines: lines }, t, panel, &colours);
+        let lines =
+            legends[row * cols..((row + 1) * cols).min(panels.len())].iter().map(|l| l.lines).max().unwrap_or(0);
+        draw_panel(&mut svg, Place { index: k, cell, font: f, legend_lines: lines }, t, panel, legend);
     }
     svg.push_str("</svg>\n");
     Ok(svg)
@@ -153,8 +156,9 @@ fn text_width(text: &str, f: f64) -> f64 {
     text.chars().count() as f64 * 0.56 * f
 }
 
-fn escape(text: &str) -> String {
-    text.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+/// ` stroke-dasharray="…"` for a dashed line, nothing for a solid one.
+fn dash_attribute(dash: &str) -> String {
+    if dash.is_empty() { String::new() } else { format!(r#" stroke-dasharray="{dash}""#) }
 }
 
 /// A key's colour and the dash pattern it starts from.
@@ -188,26 +192,45 @@ fn legend_entries(panel: &Panel<'_>, colours: &BTreeMap<&str, Style>) -> Vec<Ent
     out.extend(panel.limits.iter().map(|&(name, _)| Entry {
         name: name.to_owned(),
         colour: LIMIT_COLOR,
-        dash: "5 4",
+        dash: LIMIT_DASH,
         limit: true,
     }));
     out
 }
 
-/// Lays out the legend's entries in rows that fit `width`: `(row, x offset)` per entry.
-fn legend_rows(entries: &[Entry], width: f64, f: f64) -> (Vec<(usize, f64)>, usize) {
-    let mut places = Vec::with_capacity(entries.len());
-    let (mut row, mut x) = (0, 0.0);
-    for e in entries {
-        let ew = 2.0 * f + text_width(&e.name, f) + 1.2 * f;
-        if x > 0.0 && x + ew > width {
-            row += 1;
-            x = 0.0;
+/// A panel's legend: its entries, each one's `(row, x offset)` from `Legend::LEFT`, and its
+/// number of rows.
+struct Legend {
+    entries: Vec<Entry>,
+    places: Vec<(usize, f64)>,
+    lines: usize,
+}
+
+impl Legend {
+    /// Where the legend starts in its cell, in units of the text size: right of the rotated y
+    /// label's column, which it would otherwise touch.
+    const LEFT: f64 = 2.1;
+    /// The room it leaves on the cell's right, as the frame does.
+    const RIGHT: f64 = 1.0;
+
+    /// The legend of `panel` laid out in rows that fit a cell `cell_w` wide at text size `f`.
+    fn new(panel: &Panel<'_>, colours: &BTreeMap<&str, Style>, cell_w: f64, f: f64) -> Self {
+        let entries = legend_entries(panel, colours);
+        let width = cell_w - (Self::LEFT + Self::RIGHT) * f;
+        let mut places = Vec::with_capacity(entries.len());
+        let (mut row, mut x) = (0, 0.0);
+        for e in &entries {
+            let ew = 2.0 * f + text_width(&e.name, f) + 1.2 * f;
+            if x > 0.0 && x + ew > width {
+                row += 1;
+                x = 0.0;
+            }
+            places.push((row, x));
+            x += ew;
         }
-        places.push((row, x));
-        x += ew;
+        let lines = if entries.is_empty() { 0 } else { row + 1 };
+        Legend { entries, places, lines }
     }
-    (places, if entries.is_empty() { 0 } else { row + 1 })
 }
 
 /// Where a panel goes: its index (for its clip path), its cell of the grid, the text size and
@@ -220,7 +243,7 @@ struct Place {
     legend_lines: usize,
 }
 
-fn draw_panel(svg: &mut String, at: Place, t: &[f64], panel: &Panel<'_>, colours: &BTreeMap<&str, Style>) {
+fn draw_panel(svg: &mut String, at: Place, t: &[f64], panel: &Panel<'_>, legend: &Legend) {
     let Place { index, cell, font: f, legend_lines } = at;
     let line = 1.35 * f;
     // the y axis: its range from the curves and the limits
@@ -232,12 +255,10 @@ fn draw_panel(svg: &mut String, at: Place, t: &[f64], panel: &Panel<'_>, colours
         }
     }
     let (lo, hi) = axis::data_range(lo, hi);
-    let entries = legend_entries(panel, colours);
+    let (entries, places) = (&legend.entries, &legend.places);
     // the plot's frame: room for the title and the legend above, the ticks and labels around
-    // the legend starts right of the rotated y label's column, which it would otherwise touch
-    let legend_x = cell.x + 1.8 * f + 0.3 * f;
-    let right = cell.x + cell.w - 1.0 * f;
-    let (places, _) = legend_rows(&entries, right - legend_x, f);
+    let legend_x = cell.x + Legend::LEFT * f;
+    let right = cell.x + cell.w - Legend::RIGHT * f;
     let top = cell.y + 0.4 * f + line + legend_lines as f64 * line + 0.5 * f;
     let bottom = cell.y + cell.h - (0.4 * f + line + 1.5 * f);
     let y_axis = axis::axis(lo, hi, ((bottom - top) / (2.4 * f)).clamp(2.0, 6.0) as usize);
@@ -256,12 +277,12 @@ fn draw_panel(svg: &mut String, at: Place, t: &[f64], panel: &Panel<'_>, colours
         r#"<text class="title" x="{:.1}" y="{:.1}" text-anchor="middle" font-weight="bold">{}</text>"#,
         cell.x + cell.w / 2.0,
         cell.y + 0.4 * f + f,
-        escape(panel.title)
+        xml(panel.title)
     );
     // legend, above the frame
-    for (e, &(row, dx)) in entries.iter().zip(&places) {
+    for (e, &(row, dx)) in entries.iter().zip(places) {
         let (x, y) = (legend_x + dx, cell.y + 0.4 * f + line + row as f64 * line + 0.8 * f);
-        let dash = if e.dash.is_empty() { String::new() } else { format!(r#" stroke-dasharray="{}""#, e.dash) };
+        let dash = dash_attribute(e.dash);
         let width = if e.limit { 1.5 } else { 2.5 };
         let _ = writeln!(
             svg,
@@ -272,7 +293,7 @@ fn draw_panel(svg: &mut String, at: Place, t: &[f64], panel: &Panel<'_>, colours
             e.colour,
             x + 2.0 * f,
             y,
-            escape(&e.name)
+            xml(&e.name)
         );
     }
     // grid and ticks
@@ -283,7 +304,7 @@ fn draw_panel(svg: &mut String, at: Place, t: &[f64], panel: &Panel<'_>, colours
             r##"<line x1="{left:.1}" y1="{y:.1}" x2="{right:.1}" y2="{y:.1}" stroke="#DDDDDD" stroke-width="1"/><text class="tick-y" x="{:.1}" y="{:.1}" text-anchor="end">{}</text>"##,
             left - 0.4 * f,
             y + 0.35 * f,
-            escape(l)
+            xml(l)
         );
     }
     for (v, l) in x_axis.ticks.iter().zip(&x_axis.labels) {
@@ -292,7 +313,7 @@ fn draw_panel(svg: &mut String, at: Place, t: &[f64], panel: &Panel<'_>, colours
             svg,
             r##"<line x1="{x:.1}" y1="{top:.1}" x2="{x:.1}" y2="{bottom:.1}" stroke="#DDDDDD" stroke-width="1"/><text class="tick-x" x="{x:.1}" y="{:.1}" text-anchor="middle">{}</text>"##,
             bottom + 1.2 * f,
-            escape(l)
+            xml(l)
         );
     }
     let _ = writeln!(
@@ -311,7 +332,7 @@ fn draw_panel(svg: &mut String, at: Place, t: &[f64], panel: &Panel<'_>, colours
     let _ = writeln!(
         svg,
         r#"<text class="axis-label" x="{lx:.1}" y="{ly:.1}" text-anchor="middle" font-size="{size:.1}" transform="rotate(-90 {lx:.1} {ly:.1})">{}</text>"#,
-        escape(panel.y_label)
+        xml(panel.y_label)
     );
     // the curves, clipped to the frame
     let _ = writeln!(
@@ -321,8 +342,8 @@ fn draw_panel(svg: &mut String, at: Place, t: &[f64], panel: &Panel<'_>, colours
     // earlier curves are drawn wider, so that a curve drawn over an equal one leaves it visible
     // around itself (a solution against its exact value)
     let n = panel.series.len();
-    for (i, (s, e)) in panel.series.iter().zip(&entries).enumerate() {
-        let dash = if e.dash.is_empty() { String::new() } else { format!(r#" stroke-dasharray="{}""#, e.dash) };
+    for (i, (s, e)) in panel.series.iter().zip(entries).enumerate() {
+        let dash = dash_attribute(e.dash);
         let width = 2.0 + 1.5 * (n - 1 - i).min(2) as f64;
         for points in polylines(t, s.values, &px, &py, pw) {
             let _ = writeln!(
@@ -336,7 +357,7 @@ fn draw_panel(svg: &mut String, at: Place, t: &[f64], panel: &Panel<'_>, colours
         let y = py(v);
         let _ = writeln!(
             svg,
-            r#"<line x1="{left:.1}" y1="{y:.1}" x2="{right:.1}" y2="{y:.1}" stroke="{LIMIT_COLOR}" stroke-width="1.5" stroke-dasharray="5 4"/>"#
+            r#"<line x1="{left:.1}" y1="{y:.1}" x2="{right:.1}" y2="{y:.1}" stroke="{LIMIT_COLOR}" stroke-width="1.5" stroke-dasharray="{LIMIT_DASH}"/>"#
         );
     }
     svg.push_str("</g>\n</g>\n");
@@ -376,10 +397,13 @@ fn polylines(t: &[f64], v: &[f64], px: &dyn Fn(f64) -> f64, py: &dyn Fn(f64) -> 
                 hi = k;
             }
         }
-        let mut keep = vec![0, lo, hi, bucket.len() - 1];
+        let mut keep = [0, lo, hi, bucket.len() - 1];
         keep.sort_unstable();
-        keep.dedup();
-        current.extend(keep.into_iter().map(|k| bucket[k]));
+        for (i, &k) in keep.iter().enumerate() {
+            if i == 0 || k != keep[i - 1] {
+                current.push(bucket[k]);
+            }
+        }
         bucket.clear();
     };
     for k in 0..n {
@@ -447,6 +471,7 @@ fn texts(svg: &str, class: &str) -> Vec<String> {
                     .replace("&lt;", "<")
                     .replace("&gt;", ">")
                     .replace("&quot;", "\"")
+                    .replace("&apos;", "'")
                     .replace("&amp;", "&"),
             )
         })
