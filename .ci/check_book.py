@@ -50,64 +50,58 @@ MATH = re.compile("[\u2200-\u22ff\u2a80-\u2aff\u0391-\u03c9\u2070-\u209c\u00b2\u
 FENCE = re.compile(r"^\s*(```+|~~~+)\s*([\w-]*)")
 
 
-def formula_blocks(src):
-    """Fenced blocks of prose chapters that hold mathematics as monospace text."""
-    problems = []
+def chapters(src):
+    """(path relative to `src`, whether it is generated, its text) of every Markdown file."""
     for root, _, files in os.walk(src):
+        generated = os.path.relpath(root, src).split(os.sep)[0] in ("generated", "measured")
         for f in sorted(files):
-            if not f.endswith(".md"):
-                continue
-            path = os.path.join(root, f)
-            with open(path, encoding="utf-8") as fh:
-                lines = fh.read().split("\n")
-            i = 0
-            while i < len(lines):
-                m = FENCE.match(lines[i])
-                if not m:
-                    i += 1
-                    continue
-                start, marker, lang = i, m.group(1), m.group(2)
-                i += 1
-                body = []
-                while i < len(lines) and not lines[i].strip().startswith(marker):
-                    body.append(lines[i])
-                    i += 1
-                i += 1
-                text = "\n".join(body)
-                if lang in ("", "text") and "{{#" not in text and MATH.search(text):
-                    problems.append(
-                        f"{os.path.relpath(path, src)}:{start + 1}: a formula left as code "
-                        f"(`{MATH.search(text).group(0)}`): write it as $$ … $$ TeX"
-                    )
-    return problems
+            if f.endswith(".md"):
+                path = os.path.join(root, f)
+                with open(path, encoding="utf-8") as fh:
+                    yield os.path.relpath(path, src), generated, fh.read()
 
 
-def inline_formulas(src):
-    """Inline code spans of the chapters that hold mathematics (write it as $…$ TeX), except
-    those quoting what a command printed: a span found verbatim in a generated transcript."""
-    generated = ""
+def split_fences(text):
+    """The text's fenced blocks as (first line, language, body), and its prose with every block's
+    lines blanked (so that line numbers still count)."""
+    lines, blocks, i = text.split("\n"), [], 0
+    while i < len(lines):
+        m = FENCE.match(lines[i])
+        if not m:
+            i += 1
+            continue
+        start, marker, lang = i, m.group(1), m.group(2)
+        i += 1
+        while i < len(lines) and not lines[i].strip().startswith(marker):
+            i += 1
+        blocks.append((start + 1, lang, "\n".join(lines[start + 1 : i])))
+        lines[start : i + 1] = [""] * (min(i + 1, len(lines)) - start)
+        i += 1
+    return blocks, "\n".join(lines)
+
+
+def formulas_left_as_code(src):
+    """Mathematics written as monospace text: a fenced block without a language (or `text`) that
+    is not an include, or, in a chapter written by hand, an inline code span, unless the span
+    quotes what a command printed (found verbatim in a generated transcript)."""
+    printed = ""
     gen_dir = os.path.join(src, "generated")
     for f in sorted(os.listdir(gen_dir)) if os.path.isdir(gen_dir) else []:
         with open(os.path.join(gen_dir, f), encoding="utf-8") as fh:
-            generated += fh.read()
+            printed += fh.read()
     problems = []
-    for root, _, files in os.walk(src):
-        if os.path.relpath(root, src).split(os.sep)[0] in ("generated", "measured"):
+    for rel, generated, text in chapters(src):
+        blocks, prose = split_fences(text)
+        for line, lang, body in blocks:
+            found = MATH.search(body)
+            if lang in ("", "text") and "{{#" not in body and found:
+                problems.append(f"{rel}:{line}: a formula left as code (`{found.group(0)}`): write it as $$ … $$ TeX")
+        if generated:
             continue
-        for f in sorted(files):
-            if not f.endswith(".md"):
-                continue
-            path = os.path.join(root, f)
-            with open(path, encoding="utf-8") as fh:
-                text = fh.read()
-            prose = re.sub(r"^\s*(```+|~~~+).*?^\s*\1", lambda m: "\n" * m.group(0).count("\n"), text, flags=re.M | re.S)
-            for m in re.finditer(r"`([^`\n]+)`", prose):
-                span = m.group(1)
-                if MATH.search(span) and span not in generated:
-                    line = prose[: m.start()].count("\n") + 1
-                    problems.append(
-                        f"{os.path.relpath(path, src)}:{line}: a formula in inline code (`{span}`): write it as $…$ TeX"
-                    )
+        for number, line in enumerate(prose.split("\n"), 1):
+            for span in re.findall(r"`([^`\n]+)`", line):
+                if MATH.search(span) and span not in printed:
+                    problems.append(f"{rel}:{number}: a formula in inline code (`{span}`): write it as $…$ TeX")
     return problems
 
 
@@ -174,7 +168,7 @@ def check_links(out, pages):
 def main():
     book = sys.argv[1] if len(sys.argv) > 1 else "book"
     install_katex(book)
-    problems = formula_blocks(os.path.join(book, "src")) + inline_formulas(os.path.join(book, "src"))
+    problems = formulas_left_as_code(os.path.join(book, "src"))
     problems += build(book)
     out = os.path.join(book, "book")
     pages = parse_pages(out)

@@ -66,9 +66,9 @@ function shield(html) {
 
 class MathError extends Error {}
 
-/** `where` is `file:line` of the formula's first line; a parse error inside a formula of
- * several lines names the line it is on. */
-function render(tex, display, where) {
+/** `line` is the formula's first line in `file`; a parse error inside a formula of several
+ * lines names the line it is on. */
+function render(tex, display, file, line) {
   try {
     return shield(
       katex.renderToString(tex, {
@@ -80,16 +80,15 @@ function render(tex, display, where) {
       }),
     );
   } catch (e) {
-    const [file, line] = [where.slice(0, where.lastIndexOf(":")), Number(where.slice(where.lastIndexOf(":") + 1))];
     const at = typeof e.position === "number" ? line + (tex.slice(0, e.position).match(/\n/g) || []).length : line;
     throw new MathError(`${file}:${at}: ${e.message}\n  in: ${tex.trim()}`);
   }
 }
 
-/** The byte ranges of inline code spans in one line of text (CommonMark: a run of N backticks up
- * to the next run of exactly N). */
+/** The inline code spans of a run of text, each span's start mapped to its end (CommonMark: a
+ * run of N backticks up to the next run of exactly N). */
 function codeSpans(text) {
-  const spans = [];
+  const spans = new Map();
   const re = /`+/g;
   let m;
   while ((m = re.exec(text))) {
@@ -98,7 +97,7 @@ function codeSpans(text) {
     close.lastIndex = m.index + ticks.length;
     const c = close.exec(text);
     if (!c) continue;
-    spans.push([m.index, c.index + ticks.length]);
+    spans.set(m.index, c.index + ticks.length);
     re.lastIndex = c.index + ticks.length;
   }
   return spans;
@@ -109,10 +108,9 @@ function inlineMath(text, file, line) {
   let out = "";
   let i = 0;
   while (i < text.length) {
-    const span = spans.find(([a]) => a === i);
-    if (span) {
-      out += codeSpan(text.slice(span[0], span[1]));
-      i = span[1];
+    if (spans.has(i)) {
+      out += codeSpan(text.slice(i, spans.get(i)));
+      i = spans.get(i);
       continue;
     }
     const c = text[i];
@@ -125,7 +123,7 @@ function inlineMath(text, file, line) {
       let j = i + 1;
       let end = -1;
       while (j < text.length) {
-        if (spans.some(([a]) => a === j)) break; // math does not run into code
+        if (spans.has(j)) break; // math does not run into code
         if (text[j] === "\\") {
           j += 2;
           continue;
@@ -136,29 +134,26 @@ function inlineMath(text, file, line) {
         }
         j += 1;
       }
+      const at = line + (text.slice(0, i).match(/\n/g) || []).length;
       if (end < 0) {
-        const at = line + (text.slice(0, i).match(/\n/g) || []).length;
         throw new MathError(`${file}:${at}: a $ that opens no formula (no closing $ in its paragraph); write \\$ for a dollar sign`);
       }
-      if (end > 0) {
-        const at = line + (text.slice(0, i).match(/\n/g) || []).length;
-        const tex = text.slice(i + 1, end);
-        const math = render(tex, false, `${file}:${at}`);
-        // a short formula stays on one line with the punctuation around it ("(", "),"); a long
-        // one may break after its relations and operators, as TeX breaks inline math
-        const tail = text.slice(end + 1).match(/^[.,;:!?)\]’”'"]+/);
-        const head = out.match(/[(\[‘“]+$/);
-        if ((tail || head) && tex.length <= SHORT_FORMULA) {
-          const before = head ? head[0] : "";
-          out = out.slice(0, out.length - before.length);
-          out += `<span class="math-nowrap">${shield(before)}${math}${tail ? shield(tail[0]) : ""}</span>`;
-          i = end + 1 + (tail ? tail[0].length : 0);
-        } else {
-          out += math;
-          i = end + 1;
-        }
-        continue;
+      const tex = text.slice(i + 1, end);
+      const math = render(tex, false, file, at);
+      // a short formula stays on one line with the punctuation around it ("(", "),"); a long
+      // one may break after its relations and operators, as TeX breaks inline math
+      const tail = text.slice(end + 1).match(/^[.,;:!?)\]’”'"]+/);
+      const head = out.match(/[(\[‘“]+$/);
+      if ((tail || head) && tex.length <= SHORT_FORMULA) {
+        const before = head ? head[0] : "";
+        out = out.slice(0, out.length - before.length);
+        out += `<span class="math-nowrap">${shield(before)}${math}${tail ? shield(tail[0]) : ""}</span>`;
+        i = end + 1 + (tail ? tail[0].length : 0);
+      } else {
+        out += math;
+        i = end + 1;
       }
+      continue;
     }
     out += c;
     i += 1;
@@ -244,7 +239,7 @@ function chapter(content, file) {
         }
       }
       // one line of HTML, ended by a blank line: CommonMark ends an HTML block only there
-      out.push(`${indent}<div class="math-display">${render(tex, true, `${file}:${start}`)}</div>`, "");
+      out.push(`${indent}<div class="math-display">${render(tex, true, file, start)}</div>`, "");
       continue;
     }
     if (line.trim() === "") {
@@ -270,8 +265,7 @@ function walk(items, visit) {
 /** KaTeX's stylesheet and fonts, copied into the book's source so that the renderer ships them
  * with the pages (the theme's head.hbs links them). The copy is not committed. */
 function copyAssets(root, src) {
-  const dist = path.join(path.dirname(require.resolve("katex")), "..", "dist");
-  const dir = fs.existsSync(path.join(dist, "katex.min.css")) ? dist : path.dirname(require.resolve("katex/dist/katex.min.css"));
+  const dir = path.dirname(require.resolve("katex/dist/katex.min.css"));
   const target = path.join(root, src, "katex");
   fs.mkdirSync(path.join(target, "fonts"), { recursive: true });
   fs.copyFileSync(path.join(dir, "katex.min.css"), path.join(target, "katex.min.css"));
