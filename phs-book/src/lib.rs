@@ -93,7 +93,8 @@ pub struct Claims {
 pub struct FirstModelClaims {
     /// Largest spring extension (m) and its time (s), from the trace.
     pub peak: (f64, f64),
-    /// The same from the closed form: `F/k (1 + e^{−ζπ/√(1−ζ²)})` at `π/ω_d`.
+    /// The same from the closed form: `F/k (1 + e^{−ζπ/√(1−ζ²)})` at `π/ω_d` (the response
+    /// `F/k (1 − e^{−ζω₀t}(cos ω_d t + ζ/√(1−ζ²) sin ω_d t))` there).
     pub peak_exact: (f64, f64),
     /// Extension at `t_end` (m): from the trace and from the closed form.
     pub final_q: (f64, f64),

@@ -161,25 +161,23 @@ pub(crate) fn first_model(fig: &Path, gen_dir: &Path, c: &mut Claims) -> Res<()>
     let model = Model::from_file(&root().join("examples/models/mass_spring_damper.toml"))?;
     let p = |n: &str| model.parameters.get(n).copied().ok_or(format!("no parameter {n}"));
     let (m, k, b) = (p("m")?, p("k")?, p("b")?);
-    let force = 1.0;
     let r = model.simulate()?;
     let (t, q) = (column(&r, "t")?, column(&r, "spring.q")?);
     let (h, dissipated, supplied) = (column(&r, "H")?, column(&r, "dissipated")?, column(&r, "supplied")?);
-    let top = (0..q.len()).fold(0, |best, i| if q[i] > q[best] { i } else { best });
-    let (w0, zeta) = ((k / m).sqrt(), b / (2.0 * (k * m).sqrt()));
-    let wd = w0 * (1.0 - zeta * zeta).sqrt();
-    let exact = (
-        force / k * (1.0 + (-zeta * std::f64::consts::PI / (1.0 - zeta * zeta).sqrt()).exp()),
-        std::f64::consts::PI / wd,
-    );
     let last = q.len() - 1;
+    // the step's height, as the run applied it
+    let force = column(&r, "force.e")?[last];
+    let top = (0..q.len()).fold(0, |best, i| if q[i] > q[best] { i } else { best });
+    // the underdamped step response from rest; its peak is at t = π/ω_d
+    let (w0, zeta) = ((k / m).sqrt(), b / (2.0 * (k * m).sqrt()));
+    let s = (1.0 - zeta * zeta).sqrt();
+    let wd = w0 * s;
+    let exact = |t: f64| force / k * (1.0 - (-zeta * w0 * t).exp() * ((wd * t).cos() + zeta / s * (wd * t).sin()));
+    let t_peak = std::f64::consts::PI / wd;
     let f = FirstModelClaims {
         peak: (q[top], t[top]),
-        peak_exact: exact,
-        final_q: (q[last], {
-            let (tl, s) = (t[last], (1.0 - zeta * zeta).sqrt());
-            force / k * (1.0 - (-zeta * w0 * tl).exp() * ((wd * tl).cos() + zeta / s * (wd * tl).sin()))
-        }),
+        peak_exact: (exact(t_peak), t_peak),
+        final_q: (q[last], exact(t[last])),
         supplied: supplied[last],
         stored: h[last],
         dissipated: dissipated[last],

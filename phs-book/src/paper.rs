@@ -2,6 +2,7 @@
 //! experiments, sweeps.
 
 use super::*;
+use phs_scenarios::experiments::fixed6;
 
 /// Chapter 10: scenario A (Figs. 3 and 4) and the damper-lost variant.
 pub(crate) fn scenario_a(fig: &Path, gen_dir: &Path, c: &mut Claims) -> Res<()> {
@@ -30,11 +31,7 @@ pub(crate) fn scenario_a(fig: &Path, gen_dir: &Path, c: &mut Claims) -> Res<()> 
         ("min k_c [N/m]", format!("{:.3}", s.min_k_c), format!("{:.3}", l.min_k_c)),
         ("max b [N·s/m]", format!("{:.3}", s.max_b), format!("{:.3}", l.max_b)),
         ("min H_tank [J]", format!("{:.6}", s.min_h_tank), format!("{:.6}", l.min_h_tank)),
-        (
-            "energy dissipated by the damper [J]",
-            unsigned(format!("{:.6}", s.dissipated)),
-            unsigned(format!("{:.6}", l.dissipated)),
-        ),
+        ("energy dissipated by the damper [J]", fixed6(s.dissipated), fixed6(l.dissipated)),
         ("x(3 s) − x_d(3 s) [m]", format!("{:.3e}", s.final_position_error), format!("{:.3e}", l.final_position_error)),
         (
             "max \\|H_total − H_total(0)\\| [J]",
@@ -259,12 +256,4 @@ pub(crate) fn sweep(gen_dir: &Path, c: &mut Claims) -> Res<()> {
     let table = whole.split_once('\n').map_or("", |(_, rest)| rest);
     c.sweep = (table.lines().count(), shards == table);
     Ok(())
-}
-
-/// `text` without the sign of a value that rounds to zero (`-0.000000` → `0.000000`).
-fn unsigned(text: String) -> String {
-    match text.strip_prefix('-') {
-        Some(rest) if rest.bytes().all(|b| b == b'0' || b == b'.') => rest.to_owned(),
-        _ => text,
-    }
 }

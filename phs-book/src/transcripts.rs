@@ -74,25 +74,16 @@ pub(crate) fn bond_graphs(fig: &Path) -> Res<()> {
 }
 
 /// The chapter "Causality, J, R and G by hand": the sequential causality assignment drawn step
-/// by step. Each step lists the elements whose bonds have their stroke by then; the strokes are
-/// the compiler's own (`phs_core::causality`), revealed in the order the procedure assigns them,
-/// so the last drawing is exactly what `phs graph` draws.
+/// by step. Each step lists the elements whose bonds get their stroke in it; the strokes are the
+/// compiler's own (`phs_core::causality`), revealed in the order the procedure assigns them, so
+/// the last drawing is exactly what `phs graph` draws.
 pub(crate) fn causality_steps(fig: &Path) -> Res<()> {
     let cases: [(&str, &str, &[&[&str]]); 2] = [
-        (
-            "scap_msd",
-            "examples/models/mass_spring_damper.toml",
-            &[&["force"], &["force", "mass"], &["force", "mass", "spring", "damper"]],
-        ),
+        ("scap_msd", "examples/models/mass_spring_damper.toml", &[&["force"], &["mass"], &["spring", "damper"]]),
         (
             "scap_dc_motor",
             "examples/models/dc_motor.toml",
-            &[
-                &["voltage"],
-                &["voltage", "armature_l"],
-                &["voltage", "armature_l", "armature_r", "motor"],
-                &["voltage", "armature_l", "armature_r", "motor", "rotor", "friction"],
-            ],
+            &[&["voltage"], &["armature_l"], &["armature_r", "motor"], &["rotor", "friction"]],
         ),
     ];
     for (stem, model, steps) in cases {
@@ -104,7 +95,9 @@ pub(crate) fn causality_steps(fig: &Path) -> Res<()> {
         }
         let opts = phs_draw::DrawOptions { numbers: true, ..Default::default() }.with_types_of(&m, &g);
         let title = m.name.as_deref().unwrap_or("model");
-        for (k, shown) in steps.iter().enumerate() {
+        let mut shown: Vec<&str> = Vec::new();
+        for (k, step) in steps.iter().enumerate() {
+            shown.extend_from_slice(step);
             let mut partial = full.clone();
             for (b, info) in partial.bonds.iter_mut().zip(g.bonds()) {
                 let ends = [g.name(info.from), g.name(info.to)];

@@ -25,7 +25,7 @@
 
 mod report;
 
-pub use report::{Comparison, ComparisonRow, compare};
+pub use report::{Comparison, ComparisonRow, compare, fixed6};
 
 use phs_core::{BondGraph, Phs, PhsError, TimeFunction};
 use phs_elements::{EffortSource, Friction, Head, Inertia, Mass, Profile, TankParams, UnilateralContact};

@@ -283,8 +283,9 @@ impl Comparison {
     }
 }
 
-/// `v` with six decimals, without the sign of a value that rounds to zero (`-1e-15` → `0.000000`).
-fn fixed6(v: f64) -> String {
+/// `v` with six decimals, without the sign of a value that rounds to zero (`-1e-15` → `0.000000`):
+/// how the comparison tables, and the book's tables of the same runs, print an energy.
+pub fn fixed6(v: f64) -> String {
     let s = format!("{v:.6}");
     match s.strip_prefix('-') {
         Some(rest) if rest.bytes().all(|b| b == b'0' || b == b'.') => rest.to_owned(),
