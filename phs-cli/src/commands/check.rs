@@ -27,7 +27,8 @@ pub(crate) fn check(path: &Path, a: &SimArgs, out: &mut dyn Write) -> Result<(),
     if sys.n_states() <= 12 {
         let names = sys.state_names();
         for (label, m) in [("J", &mats.interconnection), ("R", &mats.dissipation), ("G", &mats.input)] {
-            if m.to_rows().first().is_some_and(|r| r.is_empty()) {
+            // rows without columns: only G, of a model with states and no inputs
+            if m.nrows() > 0 && m.ncols() == 0 {
                 writeln!(out, "{label} at x0: none (the model has no inputs)").map_err(io)?;
                 continue;
             }
