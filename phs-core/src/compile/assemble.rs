@@ -497,15 +497,14 @@ struct Probes {
 fn power_probes(cx: Ctx<'_>, eq: &mut Equations<'_>, members: &mut Vec<(u32, Member)>) -> Result<Probes> {
     let m = cx.m;
     let mut rows = Vec::new();
-    let mut two_ports = Vec::new();
+    // `special.two_ports` holds exactly the transformers and gyrators, modulated or not
+    let mut two_ports = Vec::with_capacity(m.special.two_ports.len());
     for &idx in &m.special.two_ports {
-        if let FlatKind::Transformer(_) | FlatKind::Gyrator(_) = m.nodes[idx].kind {
-            for b in [m.nth_bond(idx, 0), m.nth_bond(idx, 1)] {
-                rows.push(eq.owned(Var::E(b))?);
-                rows.push(eq.expr(Var::F(b))?.scaled(Scale::constant(m.sigma(b, idx))));
-            }
-            two_ports.push(m.names[idx].to_string());
+        for b in [m.nth_bond(idx, 0), m.nth_bond(idx, 1)] {
+            rows.push(eq.owned(Var::E(b))?);
+            rows.push(eq.expr(Var::F(b))?.scaled(Scale::constant(m.sigma(b, idx))));
         }
+        two_ports.push(m.names[idx].to_string());
     }
     let mut boundary = Vec::new();
     for &idx in &m.special.port_junctions {
