@@ -30,65 +30,92 @@ impl DenseLu {
     /// Factors the matrix in place. Returns false (leaving it partly eliminated) if it is
     /// singular or not finite.
     pub fn factor(&mut self) -> bool {
-        let n = self.n;
-        let a = &mut self.a;
-        for col in 0..n {
-            let mut p = col;
-            for r in col + 1..n {
-                if a[r + col * n].abs() > a[p + col * n].abs() {
-                    p = r;
-                }
-            }
-            self.piv[col] = p;
-            let pv = a[p + col * n];
-            if pv == 0.0 || !pv.is_finite() {
-                return false;
-            }
-            if p != col {
-                for c in 0..n {
-                    a.swap(col + c * n, p + c * n);
-                }
-            }
-            for r in col + 1..n {
-                a[r + col * n] /= pv;
-            }
-            for c in col + 1..n {
-                let f = a[col + c * n];
-                if f != 0.0 {
-                    for r in col + 1..n {
-                        a[r + c * n] -= a[r + col * n] * f;
-                    }
-                }
-            }
+        // the sizes of a controller's or a small plant's Newton matrix get the loops unrolled
+        // at their size (the same operations in the same order, so the same bits): the general
+        // loops' set-up cost more than a 2 × 2 or 3 × 3 elimination itself
+        match self.n {
+            1 => factor_in_place(1, &mut self.a, &mut self.piv),
+            2 => factor_in_place(2, &mut self.a, &mut self.piv),
+            3 => factor_in_place(3, &mut self.a, &mut self.piv),
+            4 => factor_in_place(4, &mut self.a, &mut self.piv),
+            n => factor_in_place(n, &mut self.a, &mut self.piv),
         }
-        true
     }
 
     /// Solves `A x = b` in place with the last successful [`factor`](Self::factor).
     pub fn solve(&self, b: &mut [f64]) {
-        let n = self.n;
-        let a = &self.a;
-        // the factorization swaps whole rows (the multipliers already stored included), so
-        // the whole permutation goes first: interleaving the swaps with the elimination
-        // would use multipliers from rows that later swaps moved
-        for col in 0..n {
-            b.swap(col, self.piv[col]);
+        match self.n {
+            1 => solve_in_place(1, &self.a, &self.piv, b),
+            2 => solve_in_place(2, &self.a, &self.piv, b),
+            3 => solve_in_place(3, &self.a, &self.piv, b),
+            4 => solve_in_place(4, &self.a, &self.piv, b),
+            n => solve_in_place(n, &self.a, &self.piv, b),
         }
-        for col in 0..n {
-            let bc = b[col];
-            if bc != 0.0 {
+    }
+}
+
+/// [`DenseLu::factor`] of the `n × n` column-major `a`; inlined into each call so that a
+/// constant `n` unrolls it.
+#[inline(always)]
+fn factor_in_place(n: usize, a: &mut [f64], piv: &mut [usize]) -> bool {
+    let (a, piv) = (&mut a[..n * n], &mut piv[..n]);
+    for col in 0..n {
+        let mut p = col;
+        for r in col + 1..n {
+            if a[r + col * n].abs() > a[p + col * n].abs() {
+                p = r;
+            }
+        }
+        piv[col] = p;
+        let pv = a[p + col * n];
+        if pv == 0.0 || !pv.is_finite() {
+            return false;
+        }
+        if p != col {
+            for c in 0..n {
+                a.swap(col + c * n, p + c * n);
+            }
+        }
+        for r in col + 1..n {
+            a[r + col * n] /= pv;
+        }
+        for c in col + 1..n {
+            let f = a[col + c * n];
+            if f != 0.0 {
                 for r in col + 1..n {
-                    b[r] -= a[r + col * n] * bc;
+                    a[r + c * n] -= a[r + col * n] * f;
                 }
             }
         }
-        for col in (0..n).rev() {
-            b[col] /= a[col + col * n];
-            let bc = b[col];
-            if bc != 0.0 {
-                for r in 0..col {
-                    b[r] -= a[r + col * n] * bc;
-                }
+    }
+    true
+}
+
+/// [`DenseLu::solve`] with the factors `a` and pivots `piv`; inlined as
+/// [`factor_in_place`] is.
+#[inline(always)]
+fn solve_in_place(n: usize, a: &[f64], piv: &[usize], b: &mut [f64]) {
+    let (a, piv, b) = (&a[..n * n], &piv[..n], &mut b[..n]);
+    // the factorization swaps whole rows (the multipliers already stored included), so
+    // the whole permutation goes first: interleaving the swaps with the elimination
+    // would use multipliers from rows that later swaps moved
+    for col in 0..n {
+        b.swap(col, piv[col]);
+    }
+    for col in 0..n {
+        let bc = b[col];
+        if bc != 0.0 {
+            for r in col + 1..n {
+                b[r] -= a[r + col * n] * bc;
+            }
+        }
+    }
+    for col in (0..n).rev() {
+        b[col] /= a[col + col * n];
+        let bc = b[col];
+        if bc != 0.0 {
+            for r in 0..col {
+                b[r] -= a[r + col * n] * bc;
             }
         }
     }

@@ -151,16 +151,13 @@ impl Phs {
             time: 0.0,
             n_signals: self.signal_names.len(),
         };
-        if self.s.constant {
-            self.s.eval(&ws.atoms, &mut ws.s_vals);
-        }
+        // every entry once (an update recomputes only those that depend on an atom)
+        self.s.eval(&ws.atoms, &mut ws.s_vals);
         if let Some(c) = &self.linear_resistors {
             // constant slopes: set once here, not at every evaluation
             ws.slope.copy_from_slice(c);
         }
-        if self.r_direct.constant {
-            self.r_direct.eval(&ws.atoms, &mut ws.r_vals);
-        }
+        self.r_direct.eval(&ws.atoms, &mut ws.r_vals);
         ws
     }
 
@@ -247,10 +244,10 @@ impl Phs {
     fn finish_update(&self, x: &[f64], ws: &mut Workspace) -> Result<()> {
         self.fill_direct(x, ws, true)?;
         if !self.s.constant {
-            self.s.eval(&ws.atoms, &mut ws.s_vals);
+            self.s.eval_varying(&ws.atoms, &mut ws.s_vals);
         }
         if !self.r_direct.constant {
-            self.r_direct.eval(&ws.atoms, &mut ws.r_vals);
+            self.r_direct.eval_varying(&ws.atoms, &mut ws.r_vals);
         }
         Ok(())
     }

@@ -17,7 +17,29 @@ pub(crate) struct SparseProgram {
     factors: Vec<(u32, i32)>,
     /// No entry depends on an atom: values can be computed once.
     pub constant: bool,
+    /// The entries that depend on an atom, in order: an evaluation recomputes only these
+    /// ([`eval_varying`](Self::eval_varying)); a modulated structure is mostly junctions' ±1.
+    varying: Vec<u32>,
+    /// Each entry's shape when it is one monomial of at most one factor (see [`Shape`]); empty
+    /// for a large constant program, whose entries are evaluated once.
+    shapes: Vec<Shape>,
 }
+
+/// An entry of one monomial `c`, `c·a` or `c·a²` (nearly every entry: a junction's ±1, a
+/// ratio, a gain), evaluated without walking the monomial and factor tables; `General` for the
+/// rest. Each gives the bits of the general loop, `0 + c·(a or a·a)`.
+#[derive(Debug, Clone, Copy)]
+enum Shape {
+    Constant(f64),
+    Linear(f64, u32),
+    Square(f64, u32),
+    General,
+}
+
+/// A constant program larger than this keeps no [`Shape`] table (its entries are evaluated
+/// once, at a workspace's creation): 16 bytes an entry on a 10⁶-element flow would be a tenth
+/// of the compiled system.
+const SHAPES_OF_CONSTANT_UP_TO: usize = 4096;
 
 impl SparseProgram {
     /// One row per linear combination (`row(i)`'s terms in normal form, `i < nrows`); `col_of`
@@ -61,7 +83,35 @@ impl SparseProgram {
             }
             p.row_start.push(index32(p.col.len()));
         }
+        p.index_shapes();
         p
+    }
+
+    /// Fills [`varying`](Self::varying) and [`shapes`](Self::shapes) from the monomial tables.
+    fn index_shapes(&mut self) {
+        let nnz = self.col.len();
+        self.varying = (0..nnz)
+            .filter(|&e| (self.mono_start[e]..self.mono_start[e + 1]).any(|m| self.fac_start[m + 1] > self.fac_start[m]))
+            .map(index32)
+            .collect();
+        if self.constant && nnz > SHAPES_OF_CONSTANT_UP_TO {
+            return;
+        }
+        self.shapes = (0..nnz)
+            .map(|e| {
+                let (m0, m1) = (self.mono_start[e], self.mono_start[e + 1]);
+                if m1 != m0 + 1 {
+                    return Shape::General;
+                }
+                let c = self.coef[m0];
+                match self.factors[self.fac_start[m0]..self.fac_start[m0 + 1]] {
+                    [] => Shape::Constant(c),
+                    [(a, 1)] => Shape::Linear(c, a),
+                    [(a, 2)] => Shape::Square(c, a),
+                    _ => Shape::General,
+                }
+            })
+            .collect();
     }
 
     /// Number of stored entries.
@@ -76,6 +126,14 @@ impl SparseProgram {
         }
     }
 
+    /// Evaluates the entries that depend on an atom into `vals`, whose other entries hold their
+    /// constant values already (an [`eval`](Self::eval) wrote them).
+    pub fn eval_varying(&self, atoms: &[f64], vals: &mut [f64]) {
+        for &e in &self.varying {
+            vals[e as usize] = self.entry(e as usize, atoms);
+        }
+    }
+
     /// Value of entry `e`.
     ///
     /// The powers are nearly all 1 (a ratio, a gain) or 2: those are multiplied directly, which
@@ -83,6 +141,20 @@ impl SparseProgram {
     /// evaluation computes tens of entries, and the call was a fifth of a small model's step.
     #[inline]
     pub fn entry(&self, e: usize, atoms: &[f64]) -> f64 {
+        // `0.0 +` as the general loop's sum starts (a product of −0 gives +0 there too)
+        match self.shapes.get(e) {
+            Some(&Shape::Constant(c)) => 0.0 + c,
+            Some(&Shape::Linear(c, a)) => 0.0 + c * atoms[a as usize],
+            Some(&Shape::Square(c, a)) => {
+                let x = atoms[a as usize];
+                0.0 + c * (x * x)
+            }
+            Some(Shape::General) | None => self.general_entry(e, atoms),
+        }
+    }
+
+    /// [`entry`](Self::entry) by walking its monomials and their factors.
+    fn general_entry(&self, e: usize, atoms: &[f64]) -> f64 {
         let mut sum = 0.0;
         for m in self.mono_start[e]..self.mono_start[e + 1] {
             let mut v = self.coef[m];
