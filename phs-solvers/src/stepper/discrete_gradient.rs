@@ -179,10 +179,18 @@ impl Stepper {
     ///
     /// With `H = ½ Σ kᵢ xᵢ²` the solve's last pass also writes what the residual's first pass
     /// would, from `x` and `x1` exactly as it would: the midpoint `(x + x1)/2` into `xbar` and
-    /// its co-energy `k x̄` into the workspace; then it returns true.
-    pub(super) fn predict_linear(&mut self, at: StepAt<'_>, x1: &mut [f64], rhs: &mut [f64]) -> Result<bool, PhsError> {
+    /// its co-energy `k x̄` into the workspace; then it returns the co-energy the residual takes:
+    /// [`CoEnergy::Updated`] when the inputs set for the solve are all an update at `x̄` would
+    /// set, [`CoEnergy::InWorkspace`] otherwise. `None`: the residual starts from scratch.
+    pub(super) fn predict_linear(
+        &mut self,
+        at: StepAt<'_>,
+        x1: &mut [f64],
+        rhs: &mut [f64],
+    ) -> Result<Option<CoEnergy<'static>>, PhsError> {
         let StepAt { sys, t, h, x, bs } = at;
-        if !sys.update_inputs(t + 0.5 * h, &mut self.ws) {
+        let inputs_only = sys.update_inputs(t + 0.5 * h, &mut self.ws);
+        if !inputs_only {
             self.update(sys, t + 0.5 * h, x, bs)?;
         }
         // x̄ straight from x when there are no inputs
@@ -200,7 +208,7 @@ impl Stepper {
         let Some(k) = sys.quadratic_diagonal() else {
             // x' = 2x̄ − x written as the solve produces x̄
             newton.solve_mapped(src, x1, |i, y| 2.0 * y - x[i]);
-            return Ok(false);
+            return Ok(None);
         };
         let n = x.len();
         let (xbar, z) = (&mut self.one.xbar[..n], &mut self.ws.co_energy_mut()[..n]);
@@ -212,7 +220,7 @@ impl Stepper {
             z[i] = k[i] * mid;
             c
         });
-        Ok(true)
+        Ok(Some(if inputs_only { CoEnergy::Updated } else { CoEnergy::InWorkspace }))
     }
 
     /// A discrete-gradient (or midpoint) step of `γ·step` from `(t, x)` (`step` is `whole.h`),
@@ -283,11 +291,11 @@ impl Stepper {
                 }
                 return Ok(None);
             }
-            if !self.predict_linear(at, &mut x1, &mut xt)? {
+            let Some(z) = self.predict_linear(at, &mut x1, &mut xt)? else {
                 return Ok(None);
-            }
+            };
             let out = &mut stage.out.borrow_mut();
-            self.finish_residual(at, &x1, CoEnergy::InWorkspace, out).map(Some)
+            self.finish_residual(at, &x1, z, out).map(Some)
         };
         let result = first()
             .map_err(StepFailure::from)

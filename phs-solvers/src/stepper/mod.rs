@@ -152,6 +152,9 @@ enum CoEnergy<'z> {
     /// Already in the workspace ([`Workspace::co_energy_mut`]), and equal to `∇H(x)`: written by
     /// the pass that formed the evaluation point.
     InWorkspace,
+    /// In the workspace as for `InWorkspace`, and the inputs of this time with it, on a system
+    /// whose update sets nothing else ([`Phs::update_inputs`] succeeded): the update is skipped.
+    Updated,
 }
 
 /// The residual is relative to `max |x|`, but to no less than this (`MIN_POSITIVE/ε ≈ 1e-292`):
@@ -279,7 +282,9 @@ impl Stepper {
         out: &mut [f64],
     ) -> Result<(), PhsError> {
         self.stats.evaluations += 1;
-        if !matches!(z, CoEnergy::Gradient) && !self.measures_co_energy {
+        if matches!(z, CoEnergy::Updated) {
+            // the update would set the same inputs again, and nothing else
+        } else if !matches!(z, CoEnergy::Gradient) && !self.measures_co_energy {
             // the flow takes `z`, and no block reads `∇H(x)`: skip computing it
             let which = if self.held { BlockSelection::Continuous(&self.periods) } else { BlockSelection::All };
             sys.update_selected(t, x, bs, which, Gradient::IfMeasured, &mut self.ws)?;
@@ -289,7 +294,7 @@ impl Stepper {
         }
         let z = match z {
             CoEnergy::Given(z) => Some(z),
-            CoEnergy::Gradient | CoEnergy::InWorkspace => None,
+            CoEnergy::Gradient | CoEnergy::InWorkspace | CoEnergy::Updated => None,
         };
         sys.flow_inplace(z, &mut self.ws, out)
     }
