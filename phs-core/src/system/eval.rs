@@ -299,6 +299,7 @@ impl Phs {
     }
 
     /// The outputs `y` for the last [`flow_inplace`](Self::flow_inplace), into the workspace.
+    #[inline]
     pub fn outputs_inplace(&self, ws: &mut Workspace) {
         let off = self.n_states() + self.resistors.len();
         let ni = self.inputs.len();
@@ -329,6 +330,7 @@ impl Phs {
     /// [`flow_inplace`](Self::flow_inplace): `out[2k]`, `out[2k+1]` for element k of
     /// [`two_port_elements`](Self::two_port_elements). The two sum to zero (a two-port routes
     /// power, it never stores or makes it); `out[2k]` is the power it carries.
+    #[inline]
     pub fn two_port_powers_inplace(&self, ws: &Workspace, out: &mut [f64]) {
         for k in 0..self.two_ports.len() {
             let r = 4 * k;
@@ -341,6 +343,7 @@ impl Phs {
     /// Power into each embedded subsystem through each of its ports (in the order of
     /// [`subsystem_ports`](Self::subsystem_ports)) for the last
     /// [`flow_inplace`](Self::flow_inplace).
+    #[inline]
     pub fn boundary_powers_inplace(&self, ws: &Workspace, out: &mut [f64]) {
         let off = 4 * self.two_ports.len();
         for k in 0..self.boundary.len() {

@@ -17,11 +17,12 @@ pub(crate) struct SparseProgram {
     factors: Vec<(u32, i32)>,
     /// No entry depends on an atom: values can be computed once.
     pub constant: bool,
-    /// The entries that depend on an atom, in order: an evaluation recomputes only these
-    /// ([`eval_varying`](Self::eval_varying)); a modulated structure is mostly junctions' ±1.
-    varying: Vec<u32>,
-    /// Each entry's shape when it is one monomial of at most one factor (see [`Shape`]); empty
-    /// for a large constant program, whose entries are evaluated once.
+    /// The entries that depend on an atom, in order, with their shapes: an evaluation
+    /// recomputes only these ([`eval_varying`](Self::eval_varying)); a modulated structure is
+    /// mostly junctions' ±1.
+    varying: Vec<(u32, Shape)>,
+    /// Each entry's shape (see [`Shape`]), for the entries evaluated one by one
+    /// ([`entry`](Self::entry)); empty for a program of more than [`SHAPES_UP_TO`] entries.
     shapes: Vec<Shape>,
 }
 
@@ -36,10 +37,10 @@ enum Shape {
     General,
 }
 
-/// A constant program larger than this keeps no [`Shape`] table (its entries are evaluated
-/// once, at a workspace's creation): 16 bytes an entry on a 10⁶-element flow would be a tenth
-/// of the compiled system.
-const SHAPES_OF_CONSTANT_UP_TO: usize = 4096;
+/// A program larger than this keeps no [`Shape`] of every entry, only of those that vary: 16
+/// bytes an entry on a 10⁶-element flow would be a tenth of the compiled system, and such a
+/// program's constant entries are evaluated once, at a workspace's creation.
+const SHAPES_UP_TO: usize = 4096;
 
 impl SparseProgram {
     /// One row per linear combination (`row(i)`'s terms in normal form, `i < nrows`); `col_of`
@@ -90,28 +91,24 @@ impl SparseProgram {
     /// Fills [`varying`](Self::varying) and [`shapes`](Self::shapes) from the monomial tables.
     fn index_shapes(&mut self) {
         let nnz = self.col.len();
-        self.varying = (0..nnz)
-            .filter(|&e| (self.mono_start[e]..self.mono_start[e + 1]).any(|m| self.fac_start[m + 1] > self.fac_start[m]))
-            .map(index32)
-            .collect();
-        if self.constant && nnz > SHAPES_OF_CONSTANT_UP_TO {
-            return;
+        let shape = |e: usize| {
+            let (m0, m1) = (self.mono_start[e], self.mono_start[e + 1]);
+            if m1 != m0 + 1 {
+                return Shape::General;
+            }
+            let c = self.coef[m0];
+            match self.factors[self.fac_start[m0]..self.fac_start[m0 + 1]] {
+                [] => Shape::Constant(c),
+                [(a, 1)] => Shape::Linear(c, a),
+                [(a, 2)] => Shape::Square(c, a),
+                _ => Shape::General,
+            }
+        };
+        let varies = |e: usize| (self.mono_start[e]..self.mono_start[e + 1]).any(|m| self.fac_start[m + 1] > self.fac_start[m]);
+        self.varying = (0..nnz).filter(|&e| varies(e)).map(|e| (index32(e), shape(e))).collect();
+        if nnz <= SHAPES_UP_TO {
+            self.shapes = (0..nnz).map(shape).collect();
         }
-        self.shapes = (0..nnz)
-            .map(|e| {
-                let (m0, m1) = (self.mono_start[e], self.mono_start[e + 1]);
-                if m1 != m0 + 1 {
-                    return Shape::General;
-                }
-                let c = self.coef[m0];
-                match self.factors[self.fac_start[m0]..self.fac_start[m0 + 1]] {
-                    [] => Shape::Constant(c),
-                    [(a, 1)] => Shape::Linear(c, a),
-                    [(a, 2)] => Shape::Square(c, a),
-                    _ => Shape::General,
-                }
-            })
-            .collect();
     }
 
     /// Number of stored entries.
@@ -129,8 +126,8 @@ impl SparseProgram {
     /// Evaluates the entries that depend on an atom into `vals`, whose other entries hold their
     /// constant values already (an [`eval`](Self::eval) wrote them).
     pub fn eval_varying(&self, atoms: &[f64], vals: &mut [f64]) {
-        for &e in &self.varying {
-            vals[e as usize] = self.entry(e as usize, atoms);
+        for &(e, shape) in &self.varying {
+            vals[e as usize] = self.shaped_entry(shape, e as usize, atoms);
         }
     }
 
@@ -141,15 +138,21 @@ impl SparseProgram {
     /// evaluation computes tens of entries, and the call was a fifth of a small model's step.
     #[inline]
     pub fn entry(&self, e: usize, atoms: &[f64]) -> f64 {
-        // `0.0 +` as the general loop's sum starts (a product of −0 gives +0 there too)
-        match self.shapes.get(e) {
-            Some(&Shape::Constant(c)) => 0.0 + c,
-            Some(&Shape::Linear(c, a)) => 0.0 + c * atoms[a as usize],
-            Some(&Shape::Square(c, a)) => {
+        self.shaped_entry(self.shapes.get(e).copied().unwrap_or(Shape::General), e, atoms)
+    }
+
+    /// Entry `e` of the given shape: `0.0 +` as the general loop's sum starts (a product of −0
+    /// gives +0 there too).
+    #[inline(always)]
+    fn shaped_entry(&self, shape: Shape, e: usize, atoms: &[f64]) -> f64 {
+        match shape {
+            Shape::Constant(c) => 0.0 + c,
+            Shape::Linear(c, a) => 0.0 + c * atoms[a as usize],
+            Shape::Square(c, a) => {
                 let x = atoms[a as usize];
                 0.0 + c * (x * x)
             }
-            Some(Shape::General) | None => self.general_entry(e, atoms),
+            Shape::General => self.general_entry(e, atoms),
         }
     }
 
@@ -179,11 +182,13 @@ impl SparseProgram {
     }
 
     /// The entries of row `r` (positions into the values and [`col`](Self::col)).
+    #[inline]
     pub fn entries(&self, r: usize) -> std::ops::Range<usize> {
         self.row_start[r] as usize..self.row_start[r + 1] as usize
     }
 
     /// The column of entry `e`.
+    #[inline]
     pub fn col(&self, e: usize) -> usize {
         self.col[e] as usize
     }
@@ -205,6 +210,7 @@ impl SparseProgram {
     }
 
     /// Like [`row_dot`](Self::row_dot) but evaluating the entries on the fly from `atoms`.
+    #[inline]
     pub fn row_dot_atoms(&self, r: usize, atoms: &[f64], x: &[f64]) -> f64 {
         let mut s = 0.0;
         for e in self.entries(r) {
