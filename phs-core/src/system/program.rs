@@ -104,7 +104,8 @@ impl SparseProgram {
                 _ => Shape::General,
             }
         };
-        let varies = |e: usize| (self.mono_start[e]..self.mono_start[e + 1]).any(|m| self.fac_start[m + 1] > self.fac_start[m]);
+        let varies =
+            |e: usize| (self.mono_start[e]..self.mono_start[e + 1]).any(|m| self.fac_start[m + 1] > self.fac_start[m]);
         self.varying = (0..nnz).filter(|&e| varies(e)).map(|e| (index32(e), shape(e))).collect();
         if nnz <= SHAPES_UP_TO {
             self.shapes = (0..nnz).map(shape).collect();

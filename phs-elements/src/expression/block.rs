@@ -4,8 +4,10 @@ use std::collections::BTreeMap;
 
 use phs_core::{SignalBlock, SignalContext, SignalError};
 
+use super::eval::{apply, with_buffer};
+use super::node::Node;
 use super::parse::{KEYWORDS, Scope};
-use super::{ExprError, Expression};
+use super::{ExprError, Expression, MAX_OPERATIONS};
 
 /// Most values one block holds: inputs, `t`, locals and outputs together (they live in a
 /// buffer on the stack while the block evaluates).
@@ -59,6 +61,50 @@ pub struct ExprBlock {
     definitions: Vec<Expression>,
     locals: usize,
     local_names: Vec<String>,
+    /// The definitions as one program, when it fits one buffer (see [`Fused`]).
+    fused: Option<Fused>,
+}
+
+/// Every definition of a block in one node list over one buffer: the inputs in its first
+/// slots, `t` after them, then each definition's operations, a variable read from the slot it
+/// names (an input, `t`, or an earlier definition's result) instead of copied. The same operations on the
+/// same values as evaluating the definitions one by one, without a buffer and a call for each:
+/// a controller's law of eight definitions spent more in those than in its arithmetic.
+#[derive(Debug, Clone)]
+struct Fused {
+    /// The operations, none of them a variable; node `j` fills slot `inputs + 1 + j`.
+    nodes: Vec<Node>,
+    /// Each definition's slot, in order (an input's or `t`'s for a definition that is one).
+    results: Vec<usize>,
+}
+
+impl Fused {
+    /// `None` when the inputs, `t` and the operations together exceed one buffer.
+    fn of(inputs: usize, definitions: &[Expression]) -> Option<Fused> {
+        let first = inputs + 1;
+        let total: usize = definitions.iter().map(|d| d.nodes.len()).sum();
+        if first + total > MAX_OPERATIONS {
+            return None;
+        }
+        let (mut nodes, mut results) = (Vec::with_capacity(total), Vec::with_capacity(definitions.len()));
+        for d in definitions {
+            // each operation's slot; a variable is no operation of its own, its readers read
+            // the slot it names (the inputs, `t` and the definitions before this one)
+            let mut slots = Vec::with_capacity(d.nodes.len());
+            for &n in &d.nodes {
+                slots.push(match n {
+                    Node::Var(k) if k < first => k,
+                    Node::Var(k) => results[k - first],
+                    n => {
+                        nodes.push(n.remap(&slots));
+                        first + nodes.len() - 1
+                    }
+                });
+            }
+            results.push(*slots.last().expect("an expression has an operation"));
+        }
+        Some(Fused { nodes, results })
+    }
 }
 
 fn name_error(name: &str, message: String) -> ExprError {
@@ -139,6 +185,7 @@ impl ExprBlock {
         Ok(Self {
             inputs: inputs.iter().map(|s| (*s).to_owned()).collect(),
             outputs: outputs.iter().map(|(n, _)| (*n).to_owned()).collect(),
+            fused: Fused::of(inputs.len(), &definitions),
             definitions,
             locals: locals.len(),
             local_names: locals.iter().map(|(n, _)| (*n).to_owned()).collect(),
@@ -166,8 +213,22 @@ impl SignalBlock for ExprBlock {
                 ctx.inputs.len()
             )));
         }
+        if let Some(f) = &self.fused {
+            with_buffer(n + 1 + f.nodes.len(), |buf: &mut [f64]| {
+                buf[..n].copy_from_slice(ctx.inputs);
+                buf[n] = ctx.time;
+                for (j, node) in f.nodes.iter().enumerate() {
+                    let v = apply(*node, |k| buf[k], |k| buf[k]);
+                    buf[n + 1 + j] = v;
+                }
+                for (o, &r) in out.iter_mut().zip(&f.results[self.locals..]) {
+                    *o = buf[r];
+                }
+            });
+            return Ok(());
+        }
         // a buffer sized to the block (at most MAX_BLOCK_VALUES, checked when it was built)
-        super::eval::with_buffer(n + 1 + self.definitions.len(), |vals: &mut [f64]| {
+        with_buffer(n + 1 + self.definitions.len(), |vals: &mut [f64]| {
             vals[..n].copy_from_slice(ctx.inputs);
             vals[n] = ctx.time;
             let mut k = n + 1;
@@ -181,5 +242,56 @@ impl SignalBlock for ExprBlock {
             }
         });
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::collections::BTreeMap;
+
+    use phs_core::{SignalBlock, SignalContext};
+
+    use super::ExprBlock;
+
+    /// The fused program gives the bits of the definitions evaluated one by one, over inputs
+    /// that take every branch of the energy-tank law (both limits, the clamp, a zero velocity,
+    /// NaN and infinities), with a definition that is a variable alone (`alias`).
+    #[test]
+    fn the_fused_program_is_the_definitions_one_by_one() {
+        let params: BTreeMap<String, f64> =
+            [("m", 1.0), ("k_co", 100.0), ("b_o", 20.0), ("E_max", 6.0), ("P_cmax", 4.0)]
+                .into_iter()
+                .map(|(k, v)| (k.to_owned(), v))
+                .collect();
+        let block = ExprBlock::with_locals(
+            &["x", "v", "x_d"],
+            &[("x_e", "x_d - x"), ("alias", "v"), ("kin2", "m*alias*v"), ("e_room", "2*E_max - kin2")],
+            &[
+                ("k_c", "clamp(if(k_co*x_e*x_e > e_room, e_room/(x_e*x_e), k_co), 0, k_co)"),
+                ("b", "if((k_c*x_e - b_o*v)*v > P_cmax, (k_c*x_e*v - P_cmax)/(v*v), b_o)"),
+                ("F_c", "k_c*x_e - b*v"),
+                ("P_c", "F_c*v"),
+                ("E_tot", "0.5*k_c*x_e*x_e + 0.5*kin2 + sin(t)*0"),
+            ],
+            &params,
+        )
+        .expect("a valid block");
+        assert!(block.fused.is_some());
+        let mut alone = block.clone();
+        alone.fused = None;
+        let values = [0.0, -0.0, 0.3, -1.0, 1.0, 2.5, 1e-9, -4.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY];
+        for &x in &values {
+            for &v in &values {
+                for &x_d in &values {
+                    let ctx = SignalContext { time: x + v, inputs: &[x, v, x_d], state: &[] };
+                    let (mut a, mut b) = ([0.0; 5], [0.0; 5]);
+                    block.evaluate(&ctx, &mut a).expect("evaluates");
+                    alone.evaluate(&ctx, &mut b).expect("evaluates");
+                    for k in 0..5 {
+                        assert_eq!(a[k].to_bits(), b[k].to_bits(), "output {k} at x = {x}, v = {v}, x_d = {x_d}");
+                    }
+                }
+            }
+        }
     }
 }
