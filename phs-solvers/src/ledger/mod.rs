@@ -82,59 +82,47 @@ pub struct FlowEntry {
     pub constraint: bool,
 }
 
-/// The running values of many [`FlowEntry`]s during a run, one dense vector per field: a
-/// step adds to every dissipator, and on a model with 10⁵ dampers the entries' names would
-/// otherwise be half the memory each step walks through. Written into the entries when the run
-/// finishes.
+/// The running values of many [`FlowEntry`]s during a run, in one dense vector: a step adds
+/// to every dissipator, and on a model with 10⁵ dampers the entries' names would otherwise be
+/// half the memory each step walks through. Written into the entries when the run finishes.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct FlowTotals {
-    energy: Vec<f64>,
-    min_step: Vec<f64>,
-    max_cumulative: Vec<f64>,
-    moved: Vec<f64>,
+    /// Per entry: the energy, the least step, the largest cumulative value, the energy moved
+    /// (one entry's four values side by side: a step books them together).
+    totals: Vec<[f64; 4]>,
 }
 
 impl FlowTotals {
     /// Starts from the entries' values.
     pub fn new(entries: &[FlowEntry]) -> Self {
-        Self {
-            energy: entries.iter().map(|e| e.energy).collect(),
-            min_step: entries.iter().map(|e| e.min_step).collect(),
-            max_cumulative: entries.iter().map(|e| e.max_cumulative).collect(),
-            moved: entries.iter().map(|e| e.moved).collect(),
-        }
+        Self { totals: entries.iter().map(|e| [e.energy, e.min_step, e.max_cumulative, e.moved]).collect() }
     }
 
     /// Books one step's energies (one per entry); returns their sum (from −0.0, as
     /// `Iterator::sum` forms it; in lanes, see [`crate::sums`]): the step's total, formed
     /// alongside the booking instead of in a pass of its own.
     pub fn add(&mut self, step: &[f64]) -> f64 {
-        let n = self.energy.len();
-        let (energy, min_step, max_cumulative, moved, step) = (
-            &mut self.energy[..n],
-            &mut self.min_step[..n],
-            &mut self.max_cumulative[..n],
-            &mut self.moved[..n],
-            &step[..n],
-        );
+        let n = self.totals.len();
+        let (totals, step) = (&mut self.totals[..n], &step[..n]);
         crate::sums::sum(n, -0.0, |k| {
             let v = step[k];
-            let e = energy[k] + v;
-            energy[k] = e;
-            min_step[k] = min_step[k].min(v);
-            max_cumulative[k] = max_cumulative[k].max(e);
-            moved[k] += v.abs();
+            let [energy, min_step, max_cumulative, moved] = &mut totals[k];
+            let e = *energy + v;
+            *energy = e;
+            *min_step = min_step.min(v);
+            *max_cumulative = max_cumulative.max(e);
+            *moved += v.abs();
             v
         })
     }
 
     /// Writes the running values into `entries`.
     pub fn write_into(&self, entries: &mut [FlowEntry]) {
-        for (k, e) in entries.iter_mut().enumerate() {
-            e.energy = self.energy[k];
-            e.min_step = self.min_step[k];
-            e.max_cumulative = self.max_cumulative[k];
-            e.moved = self.moved[k];
+        for (e, &[energy, min_step, max_cumulative, moved]) in entries.iter_mut().zip(&self.totals) {
+            e.energy = energy;
+            e.min_step = min_step;
+            e.max_cumulative = max_cumulative;
+            e.moved = moved;
         }
     }
 }
