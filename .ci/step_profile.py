@@ -4,8 +4,9 @@ callgrind (valgrind) on `examples/step_profile.rs`.
 
 Each case runs twice, with STEPS and 6·STEPS steps; the difference, divided by the extra steps,
 is the cost of a step without the set-up (compile, allocation, the first factorization).
-Instructions are attributed to the function they run in (inlined code to the function it was
-inlined into), and functions to the parts below by their paths. Instruction counts do not
+The library's instructions are attributed to the part of the library whose source file they
+were written in (inlined code included), the standard library's and the C library's to the
+part whose function they ran in. Instruction counts do not
 depend on the machine's load, so the table is the same on every run of the same build; time
 is another matter (the `steps` and `ticks` benches measure it).
 
@@ -36,22 +37,30 @@ CASES = [
     ("tick", "the tank part's tick (runtime, 1 kHz)", 500),
 ]
 
-# (part, patterns on the function's path); the first part that matches takes the function
+# (part, patterns on the source file, patterns on the function's path): the library's own lines
+# go by the file they are written in (inlined code included: a block's evaluation inlined into
+# the system's update is the blocks' time), the standard library's and the C library's by the
+# function they ran in
 PARTS = [
-    ("signal blocks", [r"block_eval::", r"as phs_core::signal::SignalBlock>", r"phs_elements::controllers::",
-                       r"phs_elements::stateful::", r"phs_elements::profile::", r"phs_elements::signal",
-                       r"phs_elements::expression::block::", r"phs_elements::expression::eval::(apply|values)",
-                       r"BlockSelection"]),
-    ("Newton matrix, factor, solve", [r"phs_core::linalg::", r"phs_solvers::linear::", r"phs_solvers::banded::",
-                                      r"phs_solvers::newton::", r"system::jacobian::", r"::refresh"]),
-    ("evaluation: ∇H, structure, flow", [r"phs_core::system::", r"phs_core::laws::", r"as phs_core::laws::",
-                                         r"phs_solvers::gradient::"]),
-    ("integrator: residual, Newton loop", [r"phs_solvers::stepper::"]),
-    ("ledger", [r"phs_solvers::ledger::", r"phs_solvers::sums::"]),
-    ("sink", [r"phs_solvers::trace::", r"phs_solvers::output::"]),
-    ("loop: schedule, samples, commit; the runtime's tick", [r"phs_solvers::simulation", r"phs_solvers::clock::",
-                                                             r"phs_runtime::"]),
-    ("copies (memcpy, memset)", [r"__mem(cpy|set|move)"]),
+    ("signal blocks",
+     [r"phs-core/src/system/block_eval\.rs", r"phs-core/src/signal\.rs", r"phs-elements/src/(blocks|stateful|profile)",
+      r"phs-elements/src/controllers/", r"phs-elements/src/expression/(block|eval)\.rs", r"phs-elements/src/signal"],
+     [r"block_eval::", r"as phs_core::signal::SignalBlock>", r"phs_elements::controllers::",
+      r"phs_elements::stateful::", r"phs_elements::profile::", r"phs_elements::expression::block::"]),
+    ("Newton matrix, factor, solve",
+     [r"phs-core/src/linalg\.rs", r"phs-solvers/src/(linear|banded|newton)\.rs", r"phs-core/src/system/(jacobian|loops)\.rs"],
+     [r"phs_core::linalg::", r"phs_solvers::linear::", r"phs_solvers::banded::", r"phs_solvers::newton::",
+      r"system::jacobian::"]),
+    ("evaluation: ∇H, structure, flow",
+     [r"phs-core/src/", r"phs-elements/src/", r"phs-solvers/src/gradient\.rs"],
+     [r"phs_core::", r"phs_elements::", r"phs_solvers::gradient::"]),
+    ("integrator: residual, Newton loop", [r"phs-solvers/src/stepper/"], [r"phs_solvers::stepper::"]),
+    ("ledger", [r"phs-solvers/src/(ledger/|sums\.rs)"], [r"phs_solvers::ledger::", r"phs_solvers::sums::"]),
+    ("sink", [r"phs-solvers/src/(trace|output)\.rs"], [r"phs_solvers::trace::", r"phs_solvers::output::"]),
+    ("loop: schedule, samples, commit; the runtime's tick",
+     [r"phs-solvers/src/(simulation|clock)", r"phs-runtime/src/"],
+     [r"phs_solvers::simulation", r"phs_solvers::clock::", r"phs_runtime::"]),
+    ("copies (memcpy, memset)", [], [r"__mem(cpy|set|move)"]),
 ]
 OTHER = "other"
 LINE = re.compile(r"\s*([\d,]+) \(\s*[\d.]+%\)\s+(\S+?):(\S.*?)( \[.*)?$")
@@ -65,7 +74,7 @@ def build():
 
 
 def self_costs(binary, case, steps):
-    """Instructions by function (self cost), and the total, for one run."""
+    """Instructions by (source file, function), self cost, for one run."""
     out = target / f"callgrind.{case}.{steps}"
     env = dict(os.environ, RUST_BACKTRACE="0")
     subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", str(binary), case, str(steps)],
@@ -77,14 +86,19 @@ def self_costs(binary, case, steps):
         m = LINE.match(line)
         if not m or m.group(2) == "PROGRAM":
             continue
-        costs[m.group(3)] = costs.get(m.group(3), 0) + int(m.group(1).replace(",", ""))
+        key = (m.group(2), m.group(3))
+        costs[key] = costs.get(key, 0) + int(m.group(1).replace(",", ""))
     out.unlink()
     return costs
 
 
-def part_of(function):
-    for part, patterns in PARTS:
-        if any(re.search(p, function) for p in patterns):
+def part_of(key):
+    file, function = key
+    ours = re.match(r"(/work/[^/]+/|\./)?(phs-[a-z]+/src/.*)", file)
+    for part, files, functions in PARTS:
+        if ours and any(re.search(p, ours.group(2)) for p in files):
+            return part
+        if not ours and any(re.search(p, function) for p in functions):
             return part
     return OTHER
 
@@ -93,14 +107,14 @@ def profile(binary, case, steps):
     """Instructions a step by part, from the runs of `steps` and `6·steps` steps."""
     a, b = self_costs(binary, case, steps), self_costs(binary, case, 6 * steps)
     parts = {}
-    for f in set(a) | set(b):
-        d = b.get(f, 0) - a.get(f, 0)
-        parts[part_of(f)] = parts.get(part_of(f), 0) + d
+    for key in set(a) | set(b):
+        part = part_of(key)
+        parts[part] = parts.get(part, 0) + b.get(key, 0) - a.get(key, 0)
     return {p: v / (5 * steps) for p, v in parts.items()}
 
 
 def table(rows):
-    names = [p for p, _ in PARTS] + [OTHER]
+    names = [p for p, _, _ in PARTS] + [OTHER]
     head = "| part | " + " | ".join(label for _, label, _ in CASES) + " |"
     lines = [head, "|---|" + "---:|" * len(CASES)]
     totals = [sum(r.values()) for r in rows]

@@ -6,8 +6,9 @@
 //! Run: `cargo run --release --example step_profile -- CASE STEPS`, with CASE one of
 //! `linear1`, `linear10`, `hardening1`, `hardening10` (the `steps` bench's chains),
 //! `scenario_a` (its closed loop), `scenario_a_recorded` (the same, every row kept in memory)
-//! and `tick` (the 1-DOF tank part ticked at 1 kHz by the runtime on the measurements of the
-//! ticks bench: scenario A's closed loop, replayed every 3000 ticks from a reset). Prints
+//! and `tick` (the 1-DOF tank part ticked at 1 kHz by the runtime, its law sampled at each tick,
+//! on the measurements of the ticks bench: scenario A's closed loop, replayed every 3000 ticks
+//! from a reset). Prints
 //! the final state's bits, so that two builds can be checked to compute the same numbers.
 
 use std::path::Path;
@@ -54,7 +55,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "tick" => {
             // the ticks bench's controller and measurements: the part against scenario A's
             // plant in the sampled-data loop for 3 s, then its recorded inputs replayed
-            let part = Part::from_file(&root.join("examples/models/parts/energy_tank_controller.toml"))?;
+            let file = root.join("examples/models/parts/energy_tank_controller.toml");
+            let part = Part::from_file_with(&file, &[("law_rate", 1.0 / DT)])?;
             let plant =
                 phs::model::Model::from_file(&root.join("examples/models/runtime/mass_plant.toml"))?.compile()?;
             let connections = [

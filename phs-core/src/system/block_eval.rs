@@ -10,6 +10,7 @@ use crate::signal::SignalContext;
 impl Phs {
     /// Gathers block `bi`'s inputs into `ws.block_in` (from `x`, the signals and the
     /// measurements of the last update).
+    #[inline(always)]
     pub(super) fn gather_block_inputs(&self, bi: usize, x: &[f64], ws: &mut Workspace) {
         let b = &self.blocks[bi];
         for (k, src) in b.inputs.iter().enumerate() {
@@ -21,6 +22,10 @@ impl Phs {
         }
     }
 
+    /// Evaluates block `bi` at `(t, x)` (its inputs gathered, its outputs checked, the inputs
+    /// it drives set). Inlined into the evaluation's loop over the blocks: a controller's dozen
+    /// blocks a dozen times a step made the calls cost more than the copies they do.
+    #[inline(always)]
     pub(super) fn eval_block(
         &self,
         bi: usize,
@@ -43,10 +48,7 @@ impl Phs {
             let v = ws.block_in[0];
             ws.atoms[b.outputs.start] = v;
             if !v.is_finite() {
-                return Err(PhsError::NonFinite {
-                    element: b.name.to_string(),
-                    what: format!("output '{}'", self.signal_names[b.outputs.start]),
-                });
+                return Err(self.non_finite_output(bi, b.outputs.start));
             }
         } else {
             self.eval_signal_block(bi, t, block_state, ws)?;
@@ -70,12 +72,20 @@ impl Phs {
             .evaluate(&ctx, &mut ws.atoms[start..end])
             .map_err(|e| PhsError::SignalBlock { block: b.name.to_string(), message: e.message })?;
         if let Some(k) = ws.atoms[start..end].iter().position(|v| !v.is_finite()) {
-            return Err(PhsError::NonFinite {
-                element: b.name.to_string(),
-                what: format!("output '{}'", self.signal_names[start + k]),
-            });
+            return Err(self.non_finite_output(bi, start + k));
         }
         Ok(())
+    }
+
+    /// The error for block `bi`'s output `signal` that came out NaN or infinite (out of line:
+    /// the evaluation's loop keeps only the test).
+    #[cold]
+    #[inline(never)]
+    fn non_finite_output(&self, bi: usize, signal: usize) -> PhsError {
+        PhsError::NonFinite {
+            element: self.blocks[bi].name.to_string(),
+            what: format!("output '{}'", self.signal_names[signal]),
+        }
     }
 
     /// Commits the blocks' discrete state once per accepted step or sample: each selected

@@ -232,6 +232,7 @@ pub enum BlockSelection<'a> {
 
 impl BlockSelection<'_> {
     /// True when block `b` is selected.
+    #[inline]
     pub fn includes(self, b: usize) -> bool {
         let due = |p: usize, k: usize| p > 0 && k.is_multiple_of(p);
         match self {
