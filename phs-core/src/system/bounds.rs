@@ -54,7 +54,9 @@ fn unbounded(sys: &Phs, b: &EnergyBlock) -> Option<UnboundedEnergy> {
                     .then(|| "H = xᵀQx/2 with Q not positive semi-definite".to_owned())
                     .and_then(found);
             }
-            let x0 = &sys.initial_state()[b.start..b.start + b.len];
+            // the block's own slice (`initial_state` copies every state: once per block made a
+            // 10⁵-spring chain's set-up quadratic, 4 s, and 10⁶ springs minutes)
+            let x0 = &sys.initial[b.start..b.start + b.len];
             let zero = vec![0.0; b.len];
             let mut x = vec![0.0; b.len];
             let names: Vec<&str> = (0..b.len).map(|i| sys.states()[b.start + i].name.as_str()).collect();
@@ -112,7 +114,7 @@ fn unbounded(sys: &Phs, b: &EnergyBlock) -> Option<UnboundedEnergy> {
         }
         EnergyLaw::Scalar(l) => {
             let name = &sys.states()[b.start].name;
-            let x0 = sys.initial_state()[b.start];
+            let x0 = sys.initial[b.start];
             [0.0, x0]
                 .into_iter()
                 .find_map(|c| falls_without_bound(c, |s| l.energy(s)))
