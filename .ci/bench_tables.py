@@ -107,12 +107,14 @@ def ticks():
     rows = ["| controller | median | p99 | p99.9 | max | ticks |", "|---|---:|---:|---:|---:|---:|"]
     labels = {
         "nothing": "nothing (two clock reads: the clock's cost)",
-        "busy": "900 dependent multiply-adds (the machine's noise on a tick-long computation)",
+        # the bench names this row `busy N`, N its multiply-adds
+        "busy": "{} dependent multiply-adds (the machine's noise on a tick-long computation)",
         "energy_tank": "the energy-tank part (`parts/energy_tank_controller.toml`, scenario A at 1 kHz)",
         "velocity_pi": "a velocity PI of stateful blocks (`parts/velocity_pi_controller.toml`)",
     }
     for r in json.loads(f.read_text()):
-        name = labels.get(r["controller"], r["controller"])
+        key, _, arg = r["controller"].partition(" ")
+        name = labels.get(key, r["controller"]).format(arg)
         rows.append(
             f"| {name} | {fmt(r['median_ns'])} | {fmt(r['p99_ns'])} | {fmt(r['p999_ns'])} | {fmt(r['max_ns'])} "
             f"| {r['ticks']:,} |"

@@ -67,8 +67,9 @@ fn row(name: &str, t: &mut [f64]) -> String {
     )
 }
 
-/// Dependent multiply-adds in the floor's busy row: about the energy-tank tick's median here.
-const BUSY: usize = 900;
+/// Dependent multiply-adds in the floor's busy row: about the energy-tank tick's median here
+/// (the row is named `busy BUSY`, and the book's table says how many).
+const BUSY: usize = 550;
 
 /// `n` dependent multiply-adds (a chain the processor cannot overlap).
 fn busy(n: usize) -> f64 {
@@ -97,7 +98,7 @@ fn main() {
         // the machine's own floor, timed as a tick is: nothing between the two clock reads, and
         // a fixed computation about as long as a tick (interrupts and the hypervisor land in
         // a window in proportion to its length, whatever runs in it)
-        for (name, n) in [("nothing", 0), ("busy", BUSY)] {
+        for (name, n) in [("nothing".to_owned(), 0), (format!("busy {BUSY}"), BUSY)] {
             let mut t: Vec<f64> = (0..TICKS)
                 .map(|_| {
                     let start = Instant::now();
@@ -105,7 +106,7 @@ fn main() {
                     start.elapsed().as_nanos() as f64
                 })
                 .collect();
-            json.push(row(name, &mut t));
+            json.push(row(&name, &mut t));
         }
     }
     for (name, file, signal, params) in parts {
