@@ -421,8 +421,11 @@ impl<'a, S: Sink> Simulation<'a, S> {
             Some(r) => r,
             None => return Err(self.non_finite(t_next)),
         };
-        sys.commit_blocks(t_next, &self.x_new, &mut self.block_state, self.clock.continuous(), &mut self.stepper.ws)
-            .map_err(|source| SolverError::Model { time: t_next, step: self.k, source })?;
+        if sys.has_blocks() {
+            let (bs, ws) = (&mut self.block_state, &mut self.stepper.ws);
+            sys.commit_blocks(t_next, &self.x_new, bs, self.clock.continuous(), ws)
+                .map_err(|source| SolverError::Model { time: t_next, step: self.k, source })?;
+        }
         std::mem::swap(&mut self.x, &mut self.x_new);
         self.t = t_next;
         self.k += 1;

@@ -92,23 +92,7 @@ impl Phs {
     /// block, in dependency order, sees its inputs at `(t, x)` (with the outputs of the blocks
     /// before it computed from their state before the commit; unselected blocks keep their
     /// last outputs) and updates its state.
-    #[inline]
     pub fn commit_blocks(
-        &self,
-        t: f64,
-        x: &[f64],
-        block_state: &mut [f64],
-        which: BlockSelection<'_>,
-        ws: &mut Workspace,
-    ) -> Result<()> {
-        // a model without blocks (every step of a plant alone) returns here, without a call
-        if self.blocks.is_empty() {
-            return Ok(());
-        }
-        self.commit_selected(t, x, block_state, which, ws)
-    }
-
-    fn commit_selected(
         &self,
         t: f64,
         x: &[f64],

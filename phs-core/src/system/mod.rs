@@ -378,6 +378,12 @@ impl Phs {
     pub fn initial_state(&self) -> Vec<f64> {
         self.initial.clone()
     }
+    /// True when the system has signal blocks (a plant alone has none: its steps need not
+    /// commit any, [`commit_blocks`](Self::commit_blocks)).
+    #[inline]
+    pub fn has_blocks(&self) -> bool {
+        !self.blocks.is_empty()
+    }
     /// Length of the signal blocks' discrete state.
     pub fn block_state_len(&self) -> usize {
         self.block_state_len
