@@ -8,8 +8,9 @@
 //! `scenario_a` (its closed loop), `scenario_a_recorded` (the same, every row kept in memory)
 //! and `tick` (the 1-DOF tank part ticked at 1 kHz by the runtime, its law sampled at each tick,
 //! on the measurements of the ticks bench: scenario A's closed loop, replayed every 3000 ticks
-//! from a reset). Prints
-//! the final state's bits, so that two builds can be checked to compute the same numbers.
+//! from a reset). Prints the final state's bits, so that two builds can be checked to compute
+//! the same numbers, and (on stderr) a simulated case's evaluations, Newton iterations and
+//! factorizations a step.
 
 use std::path::Path;
 
@@ -35,7 +36,16 @@ fn simulate(sys: &Phs, steps: usize, record: bool) -> Result<Vec<f64>, Box<dyn s
     };
     let mut sim = Simulation::new(sys, &sys.initial_state(), opts)?;
     while sim.step()? {}
-    Ok(sim.state().to_vec())
+    let run = sim.finish();
+    let (st, k) = (run.stats, run.stats.steps.max(1) as f64);
+    eprintln!(
+        "{} steps: {:.2} evaluations, {:.2} Newton iterations, {:.2} factorizations a step",
+        st.steps,
+        st.evaluations as f64 / k,
+        st.newton_iterations as f64 / k,
+        st.factorizations as f64 / k
+    );
+    Ok(run.final_state)
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
