@@ -171,7 +171,7 @@ impl Phs {
     /// change besides `∇H` (no signal blocks, no direct PHS matrices, constant structure).
     /// Returns false, doing nothing, otherwise: then call [`update`](Self::update).
     pub fn update_inputs(&self, t: f64, ws: &mut Workspace) -> bool {
-        if !(self.blocks.is_empty() && self.directs.is_empty() && self.s.constant && self.r_direct.constant) {
+        if !(self.blocks.is_empty() && self.directs.is_empty() && self.s.is_constant() && self.r_direct.is_constant()) {
             return false;
         }
         ws.time = t;
@@ -243,10 +243,10 @@ impl Phs {
 
     fn finish_update(&self, x: &[f64], ws: &mut Workspace) -> Result<()> {
         self.fill_direct(x, ws, true)?;
-        if !self.s.constant {
+        if !self.s.is_constant() {
             self.s.eval_varying(&ws.atoms, &mut ws.s_vals);
         }
-        if !self.r_direct.constant {
+        if !self.r_direct.is_constant() {
             self.r_direct.eval_varying(&ws.atoms, &mut ws.r_vals);
         }
         Ok(())

@@ -431,7 +431,7 @@ impl Phs {
     /// True when nothing in the structure depends on signals or states (a linear
     /// time-invariant structure; resistive laws may still be nonlinear).
     pub fn has_constant_structure(&self) -> bool {
-        self.s.constant && self.r_direct.constant
+        self.s.is_constant() && self.r_direct.is_constant()
     }
     /// True when some resistive ports form an algebraic loop (one's input reads another's
     /// output), which each evaluation closes by Newton; the flow Jacobian

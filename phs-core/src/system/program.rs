@@ -15,8 +15,6 @@ pub(crate) struct SparseProgram {
     coef: Vec<f64>,
     fac_start: Vec<usize>,
     factors: Vec<(u32, i32)>,
-    /// No entry depends on an atom: values can be computed once.
-    pub constant: bool,
     /// The entries that depend on an atom, in order, with their shapes: an evaluation
     /// recomputes only these ([`eval_varying`](Self::eval_varying)); a modulated structure is
     /// mostly junctions' ±1.
@@ -47,7 +45,7 @@ impl SparseProgram {
     /// maps a known to its column (monotone in the order of [`Known`], so rows come out sorted
     /// by column).
     pub fn from_rows<'t>(nrows: usize, row: impl Fn(usize) -> &'t [Term], col_of: impl Fn(Known) -> usize) -> Self {
-        let mut p = SparseProgram { nrows, constant: true, ..Default::default() };
+        let mut p = SparseProgram { nrows, ..Default::default() };
         let rows = || (0..nrows).map(&row);
         // sized once (a term at most opens a column and a monomial), not grown by doubling:
         // at 10⁶ elements the copies of growing were as much memory as the program itself
@@ -75,9 +73,6 @@ impl SparseProgram {
                 p.coef.push(t.coef);
                 p.factors.extend_from_slice(&t.factors);
                 p.fac_start.push(p.factors.len());
-                if !t.factors.is_empty() {
-                    p.constant = false;
-                }
             }
             if last.is_some() {
                 p.mono_start.push(p.coef.len());
@@ -110,6 +105,11 @@ impl SparseProgram {
         if nnz <= SHAPES_UP_TO {
             self.shapes = (0..nnz).map(shape).collect();
         }
+    }
+
+    /// No entry depends on an atom: the values can be computed once.
+    pub fn is_constant(&self) -> bool {
+        self.varying.is_empty()
     }
 
     /// Number of stored entries.

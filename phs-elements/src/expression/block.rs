@@ -67,9 +67,10 @@ pub struct ExprBlock {
 
 /// Every definition of a block in one node list over one buffer: the inputs in its first
 /// slots, `t` after them, then each definition's operations, a variable read from the slot it
-/// names (an input, `t`, or an earlier definition's result) instead of copied. The same operations on the
-/// same values as evaluating the definitions one by one, without a buffer and a call for each:
-/// a controller's law of eight definitions spent more in those than in its arithmetic.
+/// names (an input, `t`, or an earlier definition's result) instead of copied. The same
+/// operations on the same values as evaluating the definitions one by one, without a buffer
+/// and a call for each: a controller's law of eight definitions spent more in those than in its
+/// arithmetic.
 #[derive(Debug, Clone)]
 struct Fused {
     /// The operations, none of them a variable; node `j` fills slot `inputs + 1 + j`.
