@@ -86,6 +86,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 }
                 ctrl.tick(&rec.inputs[k % rec.inputs.len()], &mut outputs);
             }
+            let (st, k) = (ctrl.statistics(), steps.max(1) as f64);
+            eprintln!(
+                "{steps} ticks: {:.2} evaluations, {:.2} Newton iterations, {:.2} factorizations a tick (since the last reset)",
+                st.evaluations as f64 / k,
+                st.newton_iterations as f64 / k,
+                st.factorizations as f64 / k
+            );
             outputs
         }
         _ => return Err(format!("unknown case '{case}'; {usage}").into()),

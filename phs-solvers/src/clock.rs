@@ -27,6 +27,8 @@ impl BlockClock {
     /// a whole number ≥ 1), [`BlockTiming::Default`] → the run's `mode` (0, or the run's
     /// `samples_every`, already checked by [`SimulationOptions::schedule`](crate::SimulationOptions::schedule)).
     /// A block with a switch is continuous (0); its own sampling rate is an error naming it.
+    /// A continuous block that passes a sampled block's output through
+    /// ([`Phs::pass_through_sources`]) takes that block's period.
     pub fn new(sys: &Phs, dt: f64, mode: SignalMode) -> Result<Self, SolverError> {
         let default =
             match mode {
@@ -52,6 +54,23 @@ impl BlockClock {
                 BlockTiming::Sampled { rate } => period_steps(rate, dt)
                     .map_err(|reason| SolverError::InvalidBlockRate { block: name.to_owned(), rate, reason })?,
             });
+        }
+        // a block that copies a sampled block's output (a part's signal port) holds its value
+        // between that block's samples as well: sampled with it, it is left out of every
+        // evaluation between them, with the same values everywhere (chains resolve in turn)
+        let sources = sys.pass_through_sources();
+        let mut changed = true;
+        while changed {
+            changed = false;
+            for (b, src) in sources.iter().enumerate() {
+                if let Some(src) = *src
+                    && periods[b] == 0
+                    && periods[src] > 0
+                {
+                    periods[b] = periods[src];
+                    changed = true;
+                }
+            }
         }
         let mut groups: Vec<usize> = periods.iter().copied().filter(|&p| p > 0).collect();
         groups.sort_unstable();

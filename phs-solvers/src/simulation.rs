@@ -422,9 +422,17 @@ impl<'a, S: Sink> Simulation<'a, S> {
             None => return Err(self.non_finite(t_next)),
         };
         if sys.has_blocks() {
+            // the step's last trial evaluated the blocks at (t + h, x_new) with the σ just
+            // written: at t_next itself (t + h rounds to it at most steps), those are the
+            // outputs a commit would compute (and the row records)
+            let evaluated = self.stepper.evaluated_end() && t + h == t_next;
             let (bs, ws) = (&mut self.block_state, &mut self.stepper.ws);
-            sys.commit_blocks(t_next, &self.x_new, bs, self.clock.continuous(), ws)
-                .map_err(|source| SolverError::Model { time: t_next, step: self.k, source })?;
+            if evaluated {
+                sys.commit_evaluated(t_next, &self.x_new, bs, self.clock.continuous(), ws);
+            } else {
+                sys.commit_blocks(t_next, &self.x_new, bs, self.clock.continuous(), ws)
+                    .map_err(|source| SolverError::Model { time: t_next, step: self.k, source })?;
+            }
         }
         std::mem::swap(&mut self.x, &mut self.x_new);
         self.t = t_next;

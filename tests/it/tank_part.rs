@@ -6,7 +6,7 @@
 use std::path::PathBuf;
 
 use phs::model::Model;
-use phs::solvers::{SignalMode, SimulationResult, assert_power_balance};
+use phs::solvers::{BlockClock, SignalMode, SimulationResult, assert_power_balance};
 use phs_scenarios::energy_tank::{RunOptions, Scenario, run};
 
 fn file(name: &str) -> PathBuf {
@@ -114,6 +114,21 @@ fn the_file_part_equals_the_built_in_part_sampled_at_100_hz_and_1_khz() {
     assert!((102..=110).all(|i| f[i] == f[101]) && f[111] != f[110], "held between the 100 Hz samples");
     let u = col(&sampled, "ctrl.u");
     assert!(u[102] != u[101], "the driver stays continuous");
+    // the part's signal ports that copy the law's outputs are sampled with it (left out of
+    // every evaluation between its samples, as the held values above show they may be); `u`
+    // copies the continuous driver and stays continuous
+    let sys = m.compile().unwrap_or_else(|d| panic!("{d}"));
+    let opts = m.simulation_options().unwrap_or_else(|d| panic!("{d}"));
+    let clock = BlockClock::new(&sys, opts.dt, opts.mode).unwrap();
+    let period = |name: &str| {
+        let b = sys.block_names().position(|n| n == name).unwrap_or_else(|| panic!("no block {name}"));
+        clock.periods()[b]
+    };
+    assert_eq!(period("ctrl.law"), 10);
+    for port in ["ctrl.k_c", "ctrl.b", "ctrl.F_c", "ctrl.P_c", "ctrl.E_tot"] {
+        assert_eq!(period(port), 10, "{port}");
+    }
+    assert_eq!((period("ctrl.driver"), period("ctrl.u")), (0, 0));
 }
 
 /// The small tank of [`Scenario::SmallTank`] (`H_tank(0) = 0.3 J`, `ε = 0.05 J`) with the

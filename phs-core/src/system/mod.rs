@@ -396,6 +396,26 @@ impl Phs {
     pub fn block_timings(&self) -> impl Iterator<Item = BlockTiming> + '_ {
         self.blocks.iter().map(|b| b.timing)
     }
+    /// For each block (in the order of [`block_names`](Self::block_names)), the block whose
+    /// output it copies when it passes its one input through (a part's signal port,
+    /// [`SignalBlock::passes_through`](crate::SignalBlock::passes_through)) and that input is
+    /// another block's output; `None` for every other block. Such a block's output changes
+    /// only when its source's does: the simulation's clock samples it with a sampled source.
+    pub fn pass_through_sources(&self) -> Vec<Option<usize>> {
+        let mut producer = vec![None; self.signal_names.len()];
+        for (bi, b) in self.blocks.iter().enumerate() {
+            for s in b.outputs.clone() {
+                producer[s] = Some(bi);
+            }
+        }
+        self.blocks
+            .iter()
+            .map(|b| match b.inputs[..] {
+                [BlockSource::Signal(s)] if b.pass_through => producer.get(s).copied().flatten(),
+                _ => None,
+            })
+            .collect()
+    }
     /// The blocks' initial discrete state.
     pub fn initial_block_state(&self) -> Vec<f64> {
         let mut s = vec![0.0; self.block_state_len];

@@ -313,6 +313,16 @@ impl Stepper {
         if self.switches.is_empty() { self.step_fixed(at, stored, out) } else { self.step_switched(at, stored, out) }
     }
 
+    /// True when a successful [`step`](Self::step) leaves in the workspace the evaluation at its
+    /// end `(t + h, out)` (`t + h` rounded) of every block its evaluations select, with the
+    /// switches' accepted σ:
+    /// a step with switches ends with the trial that took them, whose margins were read from
+    /// that evaluation (`switch.rs`). The blocks' commit then needs no evaluation of its own
+    /// ([`Phs::commit_evaluated`]).
+    pub fn evaluated_end(&self) -> bool {
+        !self.switches.is_empty()
+    }
+
     /// One step of the method with the block state of `at` (switches fixed).
     fn step_fixed(&mut self, at: StepAt<'_>, stored: Stored<'_>, out: &mut [f64]) -> Result<(usize, f64), StepFailure> {
         self.ledger.clear();
