@@ -69,7 +69,7 @@ fn row(name: &str, t: &mut [f64]) -> String {
 
 /// Dependent multiply-adds in the floor's busy row: about the energy-tank tick's median here
 /// (the row is named `busy BUSY`, and the book's table says how many).
-const BUSY: usize = 550;
+const BUSY: usize = 450;
 
 /// `n` dependent multiply-adds (a chain the processor cannot overlap).
 fn busy(n: usize) -> f64 {

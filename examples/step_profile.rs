@@ -9,8 +9,8 @@
 //! and `tick` (the 1-DOF tank part ticked at 1 kHz by the runtime, its law sampled at each tick,
 //! on the measurements of the ticks bench: scenario A's closed loop, replayed every 3000 ticks
 //! from a reset). Prints the final state's bits, so that two builds can be checked to compute
-//! the same numbers, and (on stderr) a simulated case's evaluations, Newton iterations and
-//! factorizations a step.
+//! the same numbers, and (on stderr) each case's evaluations, Newton iterations and
+//! factorizations a step (a tick's, for `tick`).
 
 use std::path::Path;
 
