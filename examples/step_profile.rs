@@ -80,15 +80,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             run.map_err(|f| f.error)?;
             let mut ctrl = part.controller(ControllerOptions::at(1.0 / DT))?;
             let mut outputs = vec![0.0; part.outputs().len()];
+            // the statistics restart with each reset: divided by the ticks since the last one
+            let mut since_reset = 0;
             for k in 0..steps {
                 if k % rec.inputs.len() == 0 {
                     ctrl.reset()?;
+                    since_reset = 0;
                 }
                 ctrl.tick(&rec.inputs[k % rec.inputs.len()], &mut outputs);
+                since_reset += 1;
             }
-            let (st, k) = (ctrl.statistics(), steps.max(1) as f64);
+            let (st, k) = (ctrl.statistics(), since_reset.max(1) as f64);
             eprintln!(
-                "{steps} ticks: {:.2} evaluations, {:.2} Newton iterations, {:.2} factorizations a tick (since the last reset)",
+                "{since_reset} ticks since the last reset: {:.2} evaluations, {:.2} Newton iterations, {:.2} factorizations a tick",
                 st.evaluations as f64 / k,
                 st.newton_iterations as f64 / k,
                 st.factorizations as f64 / k

@@ -31,15 +31,15 @@
 //! 2. **The step**: at every evaluation point of the scheme (the midpoint for the discrete
 //!    gradient and implicit midpoint, the stages of Gauss–Legendre and RK4, every Newton
 //!    iteration) the continuous blocks are evaluated in topological order, with their state
-//!    read-only; the sampled blocks are not evaluated (their outputs are held).
+//!    read-only; the sampled blocks are not evaluated (their outputs are held). A part's
+//!    signal port that copies a sampled block's output ([`SignalBlock::passes_through`]) is
+//!    sampled with that block: its value is the held one at every point anyway.
 //! 3. **Commits** after the step is accepted: every continuous block, in topological order, is
-//!    evaluated at `(t + h, x(t + h))` and committed. (A step with switches, below, has just
-//!    evaluated them there in its last trial: the commit uses those outputs, unless `t + h`
-//!    rounded differs from the schedule's time of step `k + 1`.)
+//!    evaluated at `(t_{k+1}, x(t_{k+1}))`, `t_{k+1} = t_start + (k+1)·dt` the schedule's time
+//!    of step `k + 1`, and committed. A step with switches (below) ends with a trial that
+//!    evaluated them at its end time `t + h` (rounded): when that is `t_{k+1}` to the bit, the
+//!    commit uses those outputs instead of evaluating again.
 //!
-//! A part's signal port that copies a sampled block's output ([`SignalBlock::passes_through`])
-//! is sampled with that block: its value is the held one at every point, and it is left out of
-//! the evaluations between the samples.
 //! Before the first step, every continuous block is also committed once at
 //! `(t_start, x(t_start))`, so that a block's state always knows the instant of its last commit
 //! (a sampled block's first commit is its sample at step 0). So the state of a block changes

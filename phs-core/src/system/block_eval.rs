@@ -123,10 +123,11 @@ impl Phs {
         Ok(())
     }
 
-    /// [`commit_blocks`](Self::commit_blocks) right after an update at `(t, x)` that evaluated
-    /// every selected block (a sample): the workspace holds their outputs already, so each
-    /// selected block with a state only gathers its inputs and commits; a block without state
-    /// has nothing to commit. The same states as `commit_blocks`, without evaluating again.
+    /// [`commit_blocks`](Self::commit_blocks) right after an update at `(t, x)`, this very `t`,
+    /// that evaluated every selected block (a sample; a switched step's last trial): the
+    /// workspace holds their outputs already, so each selected block with a state only gathers
+    /// its inputs and commits; a block without state has nothing to commit. The same states as
+    /// `commit_blocks`, without evaluating again.
     pub fn commit_evaluated(
         &self,
         t: f64,

@@ -315,10 +315,9 @@ impl Stepper {
 
     /// True when a successful [`step`](Self::step) leaves in the workspace the evaluation at its
     /// end `(t + h, out)` (`t + h` rounded) of every block its evaluations select, with the
-    /// switches' accepted σ:
-    /// a step with switches ends with the trial that took them, whose margins were read from
-    /// that evaluation (`switch.rs`). The blocks' commit then needs no evaluation of its own
-    /// ([`Phs::commit_evaluated`]).
+    /// switches' accepted σ: a step with switches ends with the trial that took them, whose
+    /// margins were read from that evaluation (`switch.rs`). A commit at that time then needs
+    /// no evaluation of its own ([`Phs::commit_evaluated`]).
     pub fn evaluated_end(&self) -> bool {
         !self.switches.is_empty()
     }
