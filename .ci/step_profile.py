@@ -79,7 +79,9 @@ def self_costs(binary, case, steps):
     env = dict(os.environ, RUST_BACKTRACE="0")
     subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", str(binary), case, str(steps)],
                    cwd=root, env=env, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    text = subprocess.run(["callgrind_annotate", "--inclusive=no", "--threshold=100", str(out)],
+    # --auto=no: without it the report also lists annotated source lines, and a line that
+    # reads like `file:function` (`BlockSource::State(i) => x[i]`) would be counted again
+    text = subprocess.run(["callgrind_annotate", "--inclusive=no", "--threshold=100", "--auto=no", str(out)],
                           capture_output=True, text=True, check=True).stdout
     costs = {}
     for line in text.splitlines():
