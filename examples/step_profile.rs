@@ -16,7 +16,7 @@ use std::path::Path;
 
 use phs::core::{Phs, compile};
 use phs::runtime::{ClosedLoop, Connection, ControllerOptions, Part};
-use phs::solvers::{Method, Simulation, SimulationOptions};
+use phs::solvers::{Method, Simulation, SimulationOptions, Statistics};
 use phs_testkit::reference::{chain, hardening_chain};
 
 const DT: f64 = 1e-3;
@@ -37,15 +37,19 @@ fn simulate(sys: &Phs, steps: usize, record: bool) -> Result<Vec<f64>, Box<dyn s
     let mut sim = Simulation::new(sys, &sys.initial_state(), opts)?;
     while sim.step()? {}
     let run = sim.finish();
-    let (st, k) = (run.stats, run.stats.steps.max(1) as f64);
-    eprintln!(
-        "{} steps: {:.2} evaluations, {:.2} Newton iterations, {:.2} factorizations a step",
-        st.steps,
-        st.evaluations as f64 / k,
-        st.newton_iterations as f64 / k,
-        st.factorizations as f64 / k
-    );
+    eprintln!("{} steps: {} a step", run.stats.steps, work(&run.stats, run.stats.steps));
     Ok(run.final_state)
+}
+
+/// The evaluations, Newton iterations and factorizations of `stats`, each divided by `n`.
+fn work(stats: &Statistics, n: usize) -> String {
+    let n = n.max(1) as f64;
+    format!(
+        "{:.2} evaluations, {:.2} Newton iterations, {:.2} factorizations",
+        stats.evaluations as f64 / n,
+        stats.newton_iterations as f64 / n,
+        stats.factorizations as f64 / n
+    )
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -90,13 +94,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 ctrl.tick(&rec.inputs[k % rec.inputs.len()], &mut outputs);
                 since_reset += 1;
             }
-            let (st, k) = (ctrl.statistics(), since_reset.max(1) as f64);
-            eprintln!(
-                "{since_reset} ticks since the last reset: {:.2} evaluations, {:.2} Newton iterations, {:.2} factorizations a tick",
-                st.evaluations as f64 / k,
-                st.newton_iterations as f64 / k,
-                st.factorizations as f64 / k
-            );
+            eprintln!("{since_reset} ticks since the last reset: {} a tick", work(ctrl.statistics(), since_reset));
             outputs
         }
         _ => return Err(format!("unknown case '{case}'; {usage}").into()),

@@ -422,10 +422,10 @@ impl<'a, S: Sink> Simulation<'a, S> {
             None => return Err(self.non_finite(t_next)),
         };
         if sys.has_blocks() {
-            // the step's last trial evaluated the blocks at (t + h, x_new) with the σ just
-            // written: at t_next itself (t + h rounds to it at most steps), those are the
-            // outputs a commit would compute (and the row records)
-            let evaluated = self.stepper.evaluated_end() && t + h == t_next;
+            // a switched step's last trial evaluated the blocks at (t + h, x_new) with the σ
+            // just written: when that time is t_next itself (t + h rounds to it at most steps),
+            // those are the outputs a commit would compute (and the row records)
+            let evaluated = self.stepper.evaluated_end() == Some(t_next);
             let (bs, ws) = (&mut self.block_state, &mut self.stepper.ws);
             if evaluated {
                 sys.commit_evaluated(t_next, &self.x_new, bs, self.clock.continuous(), ws);

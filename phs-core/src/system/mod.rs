@@ -402,16 +402,16 @@ impl Phs {
     /// another block's output; `None` for every other block. Such a block's output changes
     /// only when its source's does: the simulation's clock samples it with a sampled source.
     pub fn pass_through_sources(&self) -> Vec<Option<usize>> {
-        let mut producer = vec![None; self.signal_names.len()];
-        for (bi, b) in self.blocks.iter().enumerate() {
-            for s in b.outputs.clone() {
-                producer[s] = Some(bi);
-            }
-        }
+        // the signals are the blocks' outputs laid out in block order (the compiler's signal
+        // table): a signal's block is the first whose outputs end after it
+        let owner = |s: usize| {
+            let p = self.blocks.partition_point(|b| b.outputs.end <= s);
+            self.blocks.get(p).filter(|b| b.outputs.contains(&s)).map(|_| p)
+        };
         self.blocks
             .iter()
             .map(|b| match b.inputs[..] {
-                [BlockSource::Signal(s)] if b.pass_through => producer.get(s).copied().flatten(),
+                [BlockSource::Signal(s)] if b.pass_through => owner(s),
                 _ => None,
             })
             .collect()

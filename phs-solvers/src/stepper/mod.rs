@@ -313,13 +313,13 @@ impl Stepper {
         if self.switches.is_empty() { self.step_fixed(at, stored, out) } else { self.step_switched(at, stored, out) }
     }
 
-    /// True when a successful [`step`](Self::step) leaves in the workspace the evaluation at its
-    /// end `(t + h, out)` (`t + h` rounded) of every block its evaluations select, with the
+    /// `Some(time)` when the last successful [`step`](Self::step) left in the workspace the
+    /// evaluation at its end `(time, out)` of every block its evaluations select, with the
     /// switches' accepted σ: a step with switches ends with the trial that took them, whose
     /// margins were read from that evaluation (`switch.rs`). A commit at that time then needs
     /// no evaluation of its own ([`Phs::commit_evaluated`]).
-    pub fn evaluated_end(&self) -> bool {
-        !self.switches.is_empty()
+    pub fn evaluated_end(&self) -> Option<f64> {
+        self.switches.evaluated_at()
     }
 
     /// One step of the method with the block state of `at` (switches fixed).

@@ -56,13 +56,22 @@ pub(crate) struct SwitchScratch {
     margins: Vec<f64>,
     /// The σ of the last trial run, per switch (to know whether the accepted one must be rerun).
     last: Vec<f64>,
+    /// The time of the evaluation at the end of the last trial, which the workspace holds
+    /// (`None` while no trial of this step has evaluated it).
+    evaluated_at: Option<f64>,
 }
 
 impl SwitchScratch {
     pub fn new(sys: &Phs) -> Self {
         let slots = sys.switch_slots();
         let n = slots.len();
-        Self { slots, bs: vec![0.0; sys.block_state_len()], margins: vec![0.0; n], last: vec![f64::NAN; n] }
+        Self {
+            slots,
+            bs: vec![0.0; sys.block_state_len()],
+            margins: vec![0.0; n],
+            last: vec![f64::NAN; n],
+            evaluated_at: None,
+        }
     }
 
     pub fn is_empty(&self) -> bool {
@@ -72,6 +81,12 @@ impl SwitchScratch {
     /// The switches and the σ each took in the last step, to write into the block state.
     pub fn accepted(&self) -> impl Iterator<Item = (usize, f64)> + '_ {
         self.slots.iter().map(|s| (s.slot, self.bs[s.slot]))
+    }
+
+    /// The time at which the last trial evaluated every selected block at its end (with the σ
+    /// it ran), when it did: after a successful step that trial is the accepted one.
+    pub fn evaluated_at(&self) -> Option<f64> {
+        self.evaluated_at
     }
 }
 
@@ -122,6 +137,7 @@ impl Stepper {
     /// leaves the margins at −∞, inadmissible).
     fn trial(&mut self, a: Attempt<'_>, out: &mut [f64], sw: &mut SwitchScratch) -> StepResult {
         let Attempt { at, stored } = a;
+        sw.evaluated_at = None;
         for (k, s) in sw.slots.iter().enumerate() {
             sw.last[k] = sw.bs[s.slot];
         }
@@ -134,6 +150,7 @@ impl Stepper {
         let (t, which) =
             (at.t + at.h, if self.held { BlockSelection::Continuous(&self.periods) } else { BlockSelection::All });
         at.sys.update_selected(t, out, &sw.bs, which, Gradient::Compute, &mut self.ws)?;
+        sw.evaluated_at = Some(t);
         at.sys.switch_margins(t, out, &sw.bs, &mut self.ws, &mut sw.margins);
         r
     }
