@@ -111,6 +111,8 @@ def ticks():
         "busy": "{} dependent multiply-adds (the machine's noise on a tick-long computation)",
         "energy_tank": "the energy-tank part (`parts/energy_tank_controller.toml`, scenario A at 1 kHz)",
         "velocity_pi": "a velocity PI of stateful blocks (`parts/velocity_pi_controller.toml`)",
+        "cartesian_tank": "the Cartesian energy-tank part (`parts/cartesian_tank_controller.toml`, "
+                          "the 2-link arm at 1 kHz)",
     }
     for r in json.loads(f.read_text()):
         key, _, arg = r["controller"].partition(" ")

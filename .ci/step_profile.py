@@ -35,6 +35,7 @@ CASES = [
     ("scenario_a", "scenario A's closed loop", 500),
     ("scenario_a_recorded", "scenario A, every row in a trace", 500),
     ("tick", "the tank part's tick (runtime, 1 kHz)", 500),
+    ("cartesian_tick", "the Cartesian tank part's tick (the 2-link arm, 1 kHz)", 500),
 ]
 
 # (part, patterns on the source file, patterns on the function's path): the library's own lines

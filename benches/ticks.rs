@@ -1,8 +1,9 @@
 //! The runtime's ticks, each timed alone: median, p99, p99.9 and maximum over 10⁶ ticks of
 //! the 1-DOF energy-tank part (scenario A's measurements at 1 kHz, recorded from the
-//! sampled-data closed loop) and of a controller of stateful blocks (the velocity PI part:
-//! a low-pass, an integrator, a rate limiter). Each run of 3000 ticks starts from a reset
-//! controller (the reset is not timed). Run: `cargo bench --bench ticks`; it writes
+//! sampled-data closed loop), of a controller of stateful blocks (the velocity PI part:
+//! a low-pass, an integrator, a rate limiter) and of the Cartesian energy-tank part on the
+//! 2-link arm's tip (`arm2_cartesian_tank.toml`'s run, the arm apart, at 1 kHz). Each run of
+//! 3000 ticks starts from a reset controller (the reset is not timed). Run: `cargo bench --bench ticks`; it writes
 //! `target/ticks.json`, which `python3 .ci/bench_tables.py` turns into the book's table.
 #![allow(missing_docs)]
 
@@ -19,16 +20,12 @@ fn models() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/models")
 }
 
-/// The controller's inputs over 3 s of the closed loop with scenario A's plant.
-fn measurements(part: &Part, signal_input: &str) -> Vec<Vec<f64>> {
-    let plant = phs::model::Model::from_file(&models().join("runtime/mass_plant.toml")).unwrap().compile().unwrap();
-    let connections = [
-        Connection::Port { plant: "drive.e", controller: "plant.f" },
-        Connection::Signal { plant: "reference.value", controller: signal_input },
-    ];
+/// The controller's inputs over 3 s of the closed loop with the plant `plant` (a model file).
+fn measurements(part: &Part, plant: &str, connections: &[Connection<'_>]) -> Vec<Vec<f64>> {
+    let plant = phs::model::Model::from_file(&models().join(plant)).unwrap().compile().unwrap();
     let ctrl = part.controller(ControllerOptions::at(RATE)).unwrap();
     let cl =
-        ClosedLoop::new(&plant, &plant.initial_state(), Method::DiscreteGradient, 1, ctrl, &connections, 3000).unwrap();
+        ClosedLoop::new(&plant, &plant.initial_state(), Method::DiscreteGradient, 1, ctrl, connections, 3000).unwrap();
     let (rec, run) = cl.run();
     run.unwrap();
     assert!(rec.faults.iter().all(|f| f.is_empty()));
@@ -87,9 +84,27 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
 fn main() {
     // `cargo test --benches` runs benches once with `--bench` missing: a quick check only
     let quick = !std::env::args().any(|a| a == "--bench");
+    let mass = |signal| {
+        vec![
+            Connection::Port { plant: "drive.e", controller: "plant.f" },
+            Connection::Signal { plant: "reference.value", controller: signal },
+        ]
+    };
+    // the Cartesian part on the 2-link arm's tip (arm2_cartesian_tank.toml run apart)
+    let arm = vec![
+        Connection::Port { plant: "drive_x.e", controller: "tip_x.f" },
+        Connection::Port { plant: "drive_y.e", controller: "tip_y.f" },
+        Connection::Signal { plant: "arm.tip.x", controller: "x" },
+        Connection::Signal { plant: "arm.tip.y", controller: "y" },
+        Connection::Signal { plant: "arm.energy.kinetic", controller: "kinetic" },
+        Connection::Signal { plant: "path_x.value", controller: "x_d" },
+        Connection::Signal { plant: "path_y.value", controller: "y_d" },
+    ];
+    let law_rate = vec![("law_rate", RATE)];
     let parts = [
-        ("energy_tank", "parts/energy_tank_controller.toml", "x_d", vec![("law_rate", RATE)]),
-        ("velocity_pi", "parts/velocity_pi_controller.toml", "v_d", vec![]),
+        ("energy_tank", "parts/energy_tank_controller.toml", "runtime/mass_plant.toml", mass("x_d"), law_rate.clone()),
+        ("velocity_pi", "parts/velocity_pi_controller.toml", "runtime/mass_plant.toml", mass("v_d"), vec![]),
+        ("cartesian_tank", "parts/cartesian_tank_controller.toml", "runtime/arm2_plant.toml", arm, law_rate),
     ];
     let mut json = Vec::new();
     println!("| controller | median | p99 | p99.9 | max | ticks |");
@@ -109,9 +124,9 @@ fn main() {
             json.push(row(&name, &mut t));
         }
     }
-    for (name, file, signal, params) in parts {
+    for (name, file, plant, connections, params) in parts {
         let part = Part::from_file_with(&models().join(file), &params).unwrap();
-        let inputs = measurements(&part, signal);
+        let inputs = measurements(&part, plant, &connections);
         if quick {
             time_ticks_quick(&part, &inputs);
             continue;

@@ -5,12 +5,13 @@
 //!
 //! Run: `cargo run --release --example step_profile -- CASE STEPS`, with CASE one of
 //! `linear1`, `linear10`, `hardening1`, `hardening10` (the `steps` bench's chains),
-//! `scenario_a` (its closed loop), `scenario_a_recorded` (the same, every row kept in memory)
-//! and `tick` (the 1-DOF tank part ticked at 1 kHz by the runtime, its law sampled at each tick,
+//! `scenario_a` (its closed loop), `scenario_a_recorded` (the same, every row kept in memory),
+//! `tick` (the 1-DOF tank part ticked at 1 kHz by the runtime, its law sampled at each tick,
 //! on the measurements of the ticks bench: scenario A's closed loop, replayed every 3000 ticks
-//! from a reset). Prints the final state's bits, so that two builds can be checked to compute
+//! from a reset), `cartesian_tick` (the same for the Cartesian tank part on the 2-link arm's
+//! tip). Prints the final state's bits, so that two builds can be checked to compute
 //! the same numbers, and (on stderr) each case's evaluations, Newton iterations and
-//! factorizations a step (a tick's, for `tick`).
+//! factorizations a step (a tick's, for the ticks).
 
 use std::path::Path;
 
@@ -52,6 +53,40 @@ fn work(stats: &Statistics, n: usize) -> String {
     )
 }
 
+/// `steps` ticks of the part `part` (a file under `examples/models`, its law sampled at 1 kHz)
+/// on the measurements of the ticks bench: the part against the plant `plant` in the
+/// sampled-data loop for 3 s, then its recorded inputs replayed, from a reset every 3000 ticks.
+/// Returns the last tick's outputs.
+fn tick(
+    root: &Path,
+    part: &str,
+    plant: &str,
+    connections: &[Connection<'_>],
+    steps: usize,
+) -> Result<Vec<f64>, Box<dyn std::error::Error>> {
+    let models = root.join("examples/models");
+    let part = Part::from_file_with(&models.join(part), &[("law_rate", 1.0 / DT)])?;
+    let plant = phs::model::Model::from_file(&models.join(plant))?.compile()?;
+    let ctrl = part.controller(ControllerOptions::at(1.0 / DT))?;
+    let start = plant.initial_state();
+    let (rec, run) = ClosedLoop::new(&plant, &start, Method::DiscreteGradient, 1, ctrl, connections, 3000)?.run();
+    run.map_err(|f| f.error)?;
+    let mut ctrl = part.controller(ControllerOptions::at(1.0 / DT))?;
+    let mut outputs = vec![0.0; part.outputs().len()];
+    // the statistics restart with each reset: divided by the ticks since the last one
+    let mut since_reset = 0;
+    for k in 0..steps {
+        if k % rec.inputs.len() == 0 {
+            ctrl.reset()?;
+            since_reset = 0;
+        }
+        ctrl.tick(&rec.inputs[k % rec.inputs.len()], &mut outputs);
+        since_reset += 1;
+    }
+    eprintln!("{since_reset} ticks since the last reset: {} a tick", work(ctrl.statistics(), since_reset));
+    Ok(outputs)
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let usage = "usage: step_profile CASE STEPS";
@@ -67,35 +102,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "scenario_a" => simulate(&scenario_a()?, steps, false)?,
         "scenario_a_recorded" => simulate(&scenario_a()?, steps, true)?,
         "tick" => {
-            // the ticks bench's controller and measurements: the part against scenario A's
-            // plant in the sampled-data loop for 3 s, then its recorded inputs replayed
-            let file = root.join("examples/models/parts/energy_tank_controller.toml");
-            let part = Part::from_file_with(&file, &[("law_rate", 1.0 / DT)])?;
-            let plant =
-                phs::model::Model::from_file(&root.join("examples/models/runtime/mass_plant.toml"))?.compile()?;
             let connections = [
                 Connection::Port { plant: "drive.e", controller: "plant.f" },
                 Connection::Signal { plant: "reference.value", controller: "x_d" },
             ];
-            let ctrl = part.controller(ControllerOptions::at(1.0 / DT))?;
-            let start = plant.initial_state();
-            let (rec, run) =
-                ClosedLoop::new(&plant, &start, Method::DiscreteGradient, 1, ctrl, &connections, 3000)?.run();
-            run.map_err(|f| f.error)?;
-            let mut ctrl = part.controller(ControllerOptions::at(1.0 / DT))?;
-            let mut outputs = vec![0.0; part.outputs().len()];
-            // the statistics restart with each reset: divided by the ticks since the last one
-            let mut since_reset = 0;
-            for k in 0..steps {
-                if k % rec.inputs.len() == 0 {
-                    ctrl.reset()?;
-                    since_reset = 0;
-                }
-                ctrl.tick(&rec.inputs[k % rec.inputs.len()], &mut outputs);
-                since_reset += 1;
-            }
-            eprintln!("{since_reset} ticks since the last reset: {} a tick", work(ctrl.statistics(), since_reset));
-            outputs
+            tick(root, "parts/energy_tank_controller.toml", "runtime/mass_plant.toml", &connections, steps)?
+        }
+        "cartesian_tick" => {
+            let connections = [
+                Connection::Port { plant: "drive_x.e", controller: "tip_x.f" },
+                Connection::Port { plant: "drive_y.e", controller: "tip_y.f" },
+                Connection::Signal { plant: "arm.tip.x", controller: "x" },
+                Connection::Signal { plant: "arm.tip.y", controller: "y" },
+                Connection::Signal { plant: "arm.energy.kinetic", controller: "kinetic" },
+                Connection::Signal { plant: "path_x.value", controller: "x_d" },
+                Connection::Signal { plant: "path_y.value", controller: "y_d" },
+            ];
+            tick(root, "parts/cartesian_tank_controller.toml", "runtime/arm2_plant.toml", &connections, steps)?
         }
         _ => return Err(format!("unknown case '{case}'; {usage}").into()),
     };

@@ -1,7 +1,7 @@
 //! The C interface from C: `examples/c/tank_controller.c` built with the system C compiler
 //! against `libphs_capi` and `include/phs.h`, fed the measurements of a simulated run of
 //! scenario A (the sampled-data closed loop at 1 kHz and at 100 Hz), gives that run's commands
-//! bit for bit; and the header declares every function of the library with its parameters.
+//! bit for bit, and so does the Cartesian part on the 2-link arm; and the header declares every function of the library with its parameters.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -21,19 +21,58 @@ fn library_dir() -> PathBuf {
     if deps.join("libphs_capi.so").is_file() { deps } else { deps.parent().expect("the profile").to_path_buf() }
 }
 
-fn record(rate: f64, substeps: usize) -> Recording {
-    let models = root().join("examples/models");
-    let part = Part::from_file_with(&models.join("parts/energy_tank_controller.toml"), &[("law_rate", rate)]).unwrap();
-    let plant = phs_model::Model::from_file(&models.join("runtime/mass_plant.toml")).unwrap().compile().unwrap();
-    let connections = [
+/// A controller part, the plant it runs on and how the two are joined.
+struct Case {
+    part: &'static str,
+    plant: &'static str,
+    connections: &'static [Connection<'static>],
+    /// The first output's name.
+    first_output: &'static str,
+}
+
+/// The 1-DOF energy-tank part on scenario A's mass.
+const TANK: Case = Case {
+    part: "parts/energy_tank_controller.toml",
+    plant: "runtime/mass_plant.toml",
+    connections: &[
         Connection::Port { plant: "drive.e", controller: "plant.f" },
         Connection::Signal { plant: "reference.value", controller: "x_d" },
-    ];
+    ],
+    first_output: "plant.e",
+};
+
+/// The Cartesian energy-tank part on the 2-link arm's tip (`arm2_cartesian_tank.toml` run apart).
+const CARTESIAN: Case = Case {
+    part: "parts/cartesian_tank_controller.toml",
+    plant: "runtime/arm2_plant.toml",
+    connections: &[
+        Connection::Port { plant: "drive_x.e", controller: "tip_x.f" },
+        Connection::Port { plant: "drive_y.e", controller: "tip_y.f" },
+        Connection::Signal { plant: "arm.tip.x", controller: "x" },
+        Connection::Signal { plant: "arm.tip.y", controller: "y" },
+        Connection::Signal { plant: "arm.energy.kinetic", controller: "kinetic" },
+        Connection::Signal { plant: "path_x.value", controller: "x_d" },
+        Connection::Signal { plant: "path_y.value", controller: "y_d" },
+    ],
+    first_output: "tip_x.e",
+};
+
+fn record(case: &Case, rate: f64, substeps: usize) -> Recording {
+    let models = root().join("examples/models");
+    let part = Part::from_file_with(&models.join(case.part), &[("law_rate", rate)]).unwrap();
+    let plant = phs_model::Model::from_file(&models.join(case.plant)).unwrap().compile().unwrap();
     let ctrl = part.controller(ControllerOptions::at(rate)).unwrap();
     let ticks = (3.0 * rate) as usize;
-    let cl =
-        ClosedLoop::new(&plant, &plant.initial_state(), Method::DiscreteGradient, substeps, ctrl, &connections, ticks)
-            .unwrap();
+    let cl = ClosedLoop::new(
+        &plant,
+        &plant.initial_state(),
+        Method::DiscreteGradient,
+        substeps,
+        ctrl,
+        case.connections,
+        ticks,
+    )
+    .unwrap();
     let (rec, run) = cl.run();
     run.unwrap();
     rec
@@ -64,16 +103,18 @@ fn build_example(dir: &Path) -> PathBuf {
 fn the_c_example_gives_the_simulated_runs_commands_bit_for_bit() {
     let dir = tempfile::tempdir().unwrap();
     let exe = build_example(dir.path());
-    let part = root().join("examples/models/parts/energy_tank_controller.toml");
-    for (rate, substeps) in [(1000.0, 1), (100.0, 10)] {
-        let rec = record(rate, substeps);
+    for (case, rate, substeps) in
+        [(&TANK, 1000.0, 1), (&TANK, 100.0, 10), (&CARTESIAN, 1000.0, 1), (&CARTESIAN, 100.0, 10)]
+    {
+        let part = root().join("examples/models").join(case.part);
+        let rec = record(case, rate, substeps);
         // the measurements, each number in its shortest form that reads back to the same bits
         let inputs: String = rec
             .inputs
             .iter()
             .map(|row| row.iter().map(|v| format!("{v:?}")).collect::<Vec<_>>().join(",") + "\n")
             .collect();
-        let file = dir.path().join(format!("inputs_{rate}.csv"));
+        let file = dir.path().join(format!("inputs_{}_{rate}.csv", case.first_output));
         std::fs::write(&file, inputs).unwrap();
         let out = Command::new(&exe)
             .arg(&part)
@@ -86,20 +127,26 @@ fn the_c_example_gives_the_simulated_runs_commands_bit_for_bit() {
         let text = String::from_utf8(out.stdout).unwrap();
         let mut lines = text.lines();
         let header = lines.next().unwrap();
-        assert!(header.starts_with("plant.e,"), "{header}");
+        assert!(header.starts_with(&format!("{},", case.first_output)), "{header}");
         for (k, want) in rec.outputs.iter().enumerate() {
-            let line = lines.next().unwrap_or_else(|| panic!("{rate} Hz: the C example stopped at tick {k}"));
+            let line =
+                lines.next().unwrap_or_else(|| panic!("{}, {rate} Hz: the C example stopped at tick {k}", case.part));
             let got: Vec<f64> = line.split(',').map(|v| v.parse().unwrap()).collect();
-            assert_eq!(got.last(), Some(&0.0), "{rate} Hz, tick {k}: faults");
+            assert_eq!(got.last(), Some(&0.0), "{}, {rate} Hz, tick {k}: faults", case.part);
             for (i, (a, b)) in got.iter().zip(want).enumerate() {
-                assert_eq!(a.to_bits(), b.to_bits(), "{rate} Hz, tick {k}, output {i}: {a} from C, {b} simulated");
+                assert_eq!(
+                    a.to_bits(),
+                    b.to_bits(),
+                    "{}, {rate} Hz, tick {k}, output {i}: {a} from C, {b} simulated",
+                    case.part
+                );
             }
         }
         // the budget, and C's idea of its size
         let budget: Vec<&str> = lines.next().unwrap().split(',').collect();
         let b = rec.budgets.last().unwrap();
         assert_eq!(budget[0], "budget");
-        assert_eq!(budget[2].parse::<f64>().unwrap().to_bits(), b.stored.to_bits(), "{rate} Hz: stored");
+        assert_eq!(budget[2].parse::<f64>().unwrap().to_bits(), b.stored.to_bits(), "{}, {rate} Hz: stored", case.part);
         assert_eq!(budget[5].parse::<u64>().unwrap(), b.ticks);
         assert_eq!(budget[6].parse::<usize>().unwrap(), std::mem::size_of::<Budget>(), "sizeof(phs_budget)");
         let tank = lines.find(|l| l.starts_with("storage,tank,")).expect("the tank's level");

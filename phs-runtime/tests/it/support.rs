@@ -41,3 +41,42 @@ pub fn scenario_a(
     let (rec, run) = cl.run();
     (rec, run.unwrap_or_else(|f| panic!("{}", f.error)))
 }
+
+/// The Cartesian energy-tank controller part with its law sampled at `rate` (its other
+/// parameters' defaults are `arm2_cartesian_tank.toml`'s values).
+pub fn cartesian_part(rate: f64) -> Part {
+    Part::from_file_with(&models().join("parts/cartesian_tank_controller.toml"), &[("law_rate", rate)])
+        .unwrap_or_else(|e| panic!("{e}"))
+}
+
+pub fn arm_plant() -> phs_core::Phs {
+    Model::from_file(&models().join("runtime/arm2_plant.toml")).unwrap_or_else(|e| panic!("{e}")).compile().unwrap()
+}
+
+/// The 2-link arm's tip closed through the Cartesian controller at `rate` for `seconds`, the
+/// arm stepped `substeps` times a period: the tip's force ports, the tip's position, the arm's
+/// kinetic energy and the path.
+pub fn arm_loop(
+    part: &Part,
+    plant: &phs_core::Phs,
+    rate: f64,
+    seconds: f64,
+    substeps: usize,
+) -> (Recording, SimulationResult<Trace>) {
+    let ctrl = part.controller(ControllerOptions::at(rate)).unwrap();
+    let connections = [
+        Connection::Port { plant: "drive_x.e", controller: "tip_x.f" },
+        Connection::Port { plant: "drive_y.e", controller: "tip_y.f" },
+        Connection::Signal { plant: "arm.tip.x", controller: "x" },
+        Connection::Signal { plant: "arm.tip.y", controller: "y" },
+        Connection::Signal { plant: "arm.energy.kinetic", controller: "kinetic" },
+        Connection::Signal { plant: "path_x.value", controller: "x_d" },
+        Connection::Signal { plant: "path_y.value", controller: "y_d" },
+    ];
+    let ticks = (seconds * rate).round() as usize;
+    let cl =
+        ClosedLoop::new(plant, &plant.initial_state(), Method::DiscreteGradient, substeps, ctrl, &connections, ticks)
+            .unwrap_or_else(|e| panic!("{e}"));
+    let (rec, run) = cl.run();
+    (rec, run.unwrap_or_else(|f| panic!("{}", f.error)))
+}
