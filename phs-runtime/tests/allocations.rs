@@ -54,3 +54,39 @@ fn ticks_do_not_allocate() {
     let (fault, n) = allocations_in(|| failing.tick(&[0.0, 0.0, 0.1], &mut out));
     assert_eq!((fault, n), (phs_runtime::Faults::LATCHED, 0));
 }
+
+/// The Cartesian energy-tank controller (`parts/cartesian_tank_controller.toml`) ticked through
+/// the 2-link arm's measurements: no allocation either.
+#[test]
+fn cartesian_ticks_do_not_allocate() {
+    let models = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../examples/models");
+    let part =
+        Part::from_file_with(&models.join("parts/cartesian_tank_controller.toml"), &[("law_rate", 1000.0)]).unwrap();
+    let plant = phs_model::Model::from_file(&models.join("runtime/arm2_plant.toml")).unwrap().compile().unwrap();
+    let connections = [
+        Connection::Port { plant: "drive_x.e", controller: "tip_x.f" },
+        Connection::Port { plant: "drive_y.e", controller: "tip_y.f" },
+        Connection::Signal { plant: "arm.tip.x", controller: "x" },
+        Connection::Signal { plant: "arm.tip.y", controller: "y" },
+        Connection::Signal { plant: "arm.energy.kinetic", controller: "kinetic" },
+        Connection::Signal { plant: "path_x.value", controller: "x_d" },
+        Connection::Signal { plant: "path_y.value", controller: "y_d" },
+    ];
+    let ctrl = part.controller(ControllerOptions::at(1000.0)).unwrap();
+    let cl =
+        ClosedLoop::new(&plant, &plant.initial_state(), Method::DiscreteGradient, 1, ctrl, &connections, 1000).unwrap();
+    let (rec, run) = cl.run();
+    run.unwrap();
+    let mut ctrl = part.controller(ControllerOptions::at(1000.0)).unwrap();
+    let mut out = vec![0.0; part.outputs().len()];
+    let (faults, n) = allocations_in(|| {
+        let mut any = 0;
+        for inputs in &rec.inputs {
+            any |= ctrl.tick(inputs, &mut out).bits();
+            let _ = ctrl.budget();
+        }
+        any
+    });
+    assert_eq!(faults, 0);
+    assert_eq!(n, 0, "{n} allocations in {} ticks", rec.inputs.len());
+}
