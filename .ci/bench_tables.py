@@ -107,8 +107,8 @@ def ticks():
     rows = ["| controller | median | p99 | p99.9 | max | ticks |", "|---|---:|---:|---:|---:|---:|"]
     labels = {
         "nothing": "nothing (two clock reads: the clock's cost)",
-        # the bench names this row `busy N`, N its multiply-adds
-        "busy": "{} dependent multiply-adds (the machine's noise on a tick-long computation)",
+        # the bench names these rows `busy N`, N their multiply-adds
+        "busy": "{} dependent multiply-adds (the machine's noise on a computation that long)",
         "energy_tank": "the energy-tank part (`parts/energy_tank_controller.toml`, scenario A at 1 kHz)",
         "velocity_pi": "a velocity PI of stateful blocks (`parts/velocity_pi_controller.toml`)",
         "cartesian_tank": "the Cartesian energy-tank part (`parts/cartesian_tank_controller.toml`, "

@@ -3,8 +3,10 @@
 //! sampled-data closed loop), of a controller of stateful blocks (the velocity PI part:
 //! a low-pass, an integrator, a rate limiter) and of the Cartesian energy-tank part on the
 //! 2-link arm's tip (`arm2_cartesian_tank.toml`'s run, the arm apart, at 1 kHz). Each run of
-//! 3000 ticks starts from a reset controller (the reset is not timed). Run: `cargo bench --bench ticks`; it writes
-//! `target/ticks.json`, which `python3 .ci/bench_tables.py` turns into the book's table.
+//! 3000 ticks starts from a reset controller (the reset is not timed). Besides, the machine's
+//! floor: two clock reads, and fixed computations about as long as the tank's tick and twice
+//! as long. Run: `cargo bench --bench ticks`; it writes `target/ticks.json`, which
+//! `python3 .ci/bench_tables.py` turns into the book's table.
 #![allow(missing_docs)]
 
 use std::path::PathBuf;
@@ -111,9 +113,11 @@ fn main() {
     println!("|---|---:|---:|---:|---:|---:|");
     if !quick {
         // the machine's own floor, timed as a tick is: nothing between the two clock reads, and
-        // a fixed computation about as long as a tick (interrupts and the hypervisor land in
-        // a window in proportion to its length, whatever runs in it)
-        for (name, n) in [("nothing".to_owned(), 0), (format!("busy {BUSY}"), BUSY)] {
+        // a fixed computation about as long as a tick and one twice as long (interrupts and the
+        // hypervisor land in a window in proportion to its length, whatever runs in it)
+        let floors =
+            [("nothing".to_owned(), 0), (format!("busy {BUSY}"), BUSY), (format!("busy {}", 2 * BUSY), 2 * BUSY)];
+        for (name, n) in floors {
             let mut t: Vec<f64> = (0..TICKS)
                 .map(|_| {
                     let start = Instant::now();

@@ -1,7 +1,8 @@
 //! The C interface from C: `examples/c/tank_controller.c` built with the system C compiler
 //! against `libphs_capi` and `include/phs.h`, fed the measurements of a simulated run of
 //! scenario A (the sampled-data closed loop at 1 kHz and at 100 Hz), gives that run's commands
-//! bit for bit, and so does the Cartesian part on the 2-link arm; and the header declares every function of the library with its parameters.
+//! bit for bit, and so does the Cartesian part on the 2-link arm; and the header declares every
+//! function of the library with its parameters.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -132,6 +133,7 @@ fn the_c_example_gives_the_simulated_runs_commands_bit_for_bit() {
             let line =
                 lines.next().unwrap_or_else(|| panic!("{}, {rate} Hz: the C example stopped at tick {k}", case.part));
             let got: Vec<f64> = line.split(',').map(|v| v.parse().unwrap()).collect();
+            assert_eq!(got.len(), want.len() + 1, "{}, {rate} Hz, tick {k}: the outputs and the faults", case.part);
             assert_eq!(got.last(), Some(&0.0), "{}, {rate} Hz, tick {k}: faults", case.part);
             for (i, (a, b)) in got.iter().zip(want).enumerate() {
                 assert_eq!(

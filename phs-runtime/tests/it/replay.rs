@@ -6,7 +6,7 @@ use phs_model::Model;
 use phs_runtime::ControllerOptions;
 use phs_solvers::{Method, SignalMode, Simulation, SimulationOptions};
 
-use crate::support::{plant, scenario_a, tank_part};
+use crate::support::{models, plant, scenario_a, tank_part};
 
 #[test]
 fn a_replay_of_the_measurements_gives_the_commands_bit_for_bit() {
@@ -49,10 +49,8 @@ fn the_sampled_data_run_is_the_coupled_model_sampled_at_the_rate() {
         let part = tank_part(rate);
         let (rec, run) = scenario_a(&part, &plant, rate, 3.0, 1);
         // the coupled model: plant and controller in one step, the law sampled at the rate
-        let fixture =
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/tank_part_mass_sampled.toml");
-        let mut model = Model::from_file(&fixture).unwrap_or_else(|d| panic!("{d}"));
-        model.set("law_rate", rate).unwrap();
+        let mut model = Model::from_file(&models().join("tank_part_mass.toml")).unwrap_or_else(|d| panic!("{d}"));
+        model.set("ctrl.law_rate", rate).unwrap();
         let sys = model.compile().unwrap();
         let opts = SimulationOptions {
             mode: SignalMode::Sampled { rate },
@@ -67,7 +65,7 @@ fn the_sampled_data_run_is_the_coupled_model_sampled_at_the_rate() {
             worst.0 = worst.0.max((p_cosim[k] - p_coupled[k]).abs());
             worst.1 = worst.1.max((rec.budgets[k].stored - 0.5 * s[k] * s[k]).abs());
         }
-        // measured: 1.1e-16 kg·m/s and 8.0e-15 J at 1 kHz, 2.7e-20 and 1.8e-15 at 100 Hz
+        eprintln!("{rate} Hz: the momentum {:.1e} kg·m/s, the tank {:.1e} J apart", worst.0, worst.1);
         assert!(
             worst.0 < 1e-12 && worst.1 < 1e-12,
             "{rate} Hz: momentum {:e} kg·m/s, tank {:e} J apart",

@@ -42,10 +42,10 @@ pub fn scenario_a(
     (rec, run.unwrap_or_else(|f| panic!("{}", f.error)))
 }
 
-/// The Cartesian energy-tank controller part with its law sampled at `rate` (its other
-/// parameters' defaults are `arm2_cartesian_tank.toml`'s values).
-pub fn cartesian_part(rate: f64) -> Part {
-    Part::from_file_with(&models().join("parts/cartesian_tank_controller.toml"), &[("law_rate", rate)])
+/// The Cartesian energy-tank controller part with its law sampled at `rate` and a tank of `h0`
+/// joules (its other parameters' defaults are `arm2_cartesian_tank.toml`'s values).
+pub fn cartesian_part(rate: f64, h0: f64) -> Part {
+    Part::from_file_with(&models().join("parts/cartesian_tank_controller.toml"), &[("law_rate", rate), ("H0", h0)])
         .unwrap_or_else(|e| panic!("{e}"))
 }
 
