@@ -3,7 +3,8 @@
 //! from the measurements that run recorded, as the robot's loop would feed them. Prints the
 //! controller's channels, the budget at the end and whether the replay matched bit for bit.
 //!
-//! Run: `cargo run --release --example runtime_loop`
+//! Run: `cargo run --release --example runtime_loop` (`-- --log FILE` also writes the
+//! measurements as the log that `phs replay` reads).
 
 use std::path::PathBuf;
 
@@ -32,6 +33,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ClosedLoop::new(&plant, &plant.initial_state(), Method::DiscreteGradient, 1, ctrl, &connections, 3000)?.run();
     let run = run.map_err(|f| f.error)?;
     // ANCHOR_END: closed_loop
+    // `--log FILE`: the measurements as the log that `phs replay` reads
+    let args: Vec<String> = std::env::args().collect();
+    if let Some(i) = args.iter().position(|a| a == "--log") {
+        let path = args.get(i + 1).ok_or("--log needs a file")?;
+        rec.write_inputs(&part, std::io::BufWriter::new(std::fs::File::create(path)?))?;
+        println!("wrote the measurements of {} ticks to {path}", rec.inputs.len());
+    }
 
     // ANCHOR: robot_loop
     // the robot's loop: every millisecond, read the encoders, tick, apply minus the port's effort

@@ -142,6 +142,33 @@ pub enum Command {
         #[arg(long, value_name = "NAMES", num_args = 0..=1, value_delimiter = ',', default_missing_value = "")]
         expand: Option<Vec<String>>,
     },
+    /// Tick a controller part on recorded measurements, as the robot's loop runs it
+    /// (phs::runtime): one CSV row of its outputs, faults and energy budget (stored, supplied,
+    /// dissipated, the last period's power, the unbooked work, Newton's iterations) per row of
+    /// the log; exits with 1 when a tick faulted. Without --inputs, lists the controller's
+    /// inputs and outputs.
+    Replay {
+        /// The part file (TOML): a model whose power ports and signal inputs are left open.
+        part: PathBuf,
+        /// Ticks per second (Hz): one row of the log is one tick.
+        #[arg(long, allow_hyphen_values = true, value_parser = finite_number)]
+        rate: f64,
+        /// The log (CSV, `-` for standard input): `#` comments, a header naming the columns,
+        /// one row of numbers per tick; the controller's inputs are found by name, other
+        /// columns are left alone.
+        #[arg(long)]
+        inputs: Option<PathBuf>,
+        /// Write the rows here instead of stdout (through a temporary file renamed into place).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Set a part parameter: NAME=VALUE (an energy-tank part's `law_rate` to the tick rate).
+        /// Repeatable.
+        #[arg(long = "set", value_name = "NAME=VALUE", allow_hyphen_values = true)]
+        set: Vec<String>,
+        /// Newton's iteration cap per tick (default 50).
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+        max_iterations: Option<u32>,
+    },
     /// Safety limits from tables the user supplies.
     Safety {
         #[allow(missing_docs)]

@@ -188,6 +188,11 @@ fn resolved(path: &Path) -> PathBuf {
     }
 }
 
+/// Whether `a` and `b` name the same file (with their links followed; either may not exist yet).
+pub fn same_path(a: &Path, b: &Path) -> bool {
+    resolved(a) == resolved(b)
+}
+
 /// Fails with `"OPTION PATH: why"` when an output (`(option, path)`) names one of `inputs` or
 /// the same file as another output.
 pub fn check_outputs(outputs: &[(&str, &Path)], inputs: &[PathBuf]) -> Result<(), String> {

@@ -1,8 +1,9 @@
 //! # phs-cli: the `phs` command
 //!
-//! `phs check | simulate | audit | graph | sweep | types | safety`: check, simulate, audit, draw
-//! and sweep model files, and compute safety limits from a table. Kept in the library (the binary only calls [`main`]) so that tests drive
-//! it in-process with [`run`].
+//! `phs check | simulate | audit | graph | sweep | types | replay | safety`: check, simulate,
+//! audit, draw and sweep model files, tick a controller part on recorded measurements, and
+//! compute safety limits from a table. Kept in the library (the binary only calls [`main`]) so
+//! that tests drive it in-process with [`run`].
 //!
 //! * [`args`]: the command line (clap); [`run`] dispatches each subcommand to its file in
 //!   `commands/`, one per subcommand;
@@ -10,7 +11,8 @@
 //!   with progress and Ctrl-C);
 //! * [`files`]: output files written whole or not at all, never over an input;
 //! * [`sweep`]: parameter grids run on all cores, or one shard for a cluster's array job;
-//! * [`limits`]: body-region limits (energy and speed) from a table, for `phs safety limits`.
+//! * [`limits`]: body-region limits (energy and speed) from a table, for `phs safety limits`;
+//! * `measurements.rs`: a log of measurements read row by row, for `phs replay`.
 //!
 //! Nothing here may panic on what a user types: no `unwrap`, `expect` or unchecked indexing
 //! (the lints below enforce it).
@@ -22,6 +24,7 @@ mod commands;
 mod error;
 pub mod files;
 pub mod limits;
+mod measurements;
 mod run;
 pub mod sweep;
 
@@ -81,6 +84,10 @@ pub fn run(args: impl IntoIterator<Item = String>, out: &mut dyn Write) -> Resul
             };
             let opts = phs_draw::DrawOptions { numbers, names, annotate, expand, ..Default::default() };
             commands::graph::graph(&model, stdout_dash(path), format, opts, out)
+        }
+        Command::Replay { part, rate, inputs, out: path, set, max_iterations } => {
+            let a = commands::replay::ReplayArgs { rate, inputs, out: stdout_dash(path), set, max_iterations };
+            commands::replay::replay(&part, a, out)
         }
         Command::Safety { command: SafetyCommand::Limits { table, robot_mass, region, set } } => {
             commands::safety::limits(&table, robot_mass, region.as_deref(), &set, out)

@@ -19,7 +19,24 @@ pub(crate) fn load(path: &Path, a: &SimArgs) -> Result<(Model, Phs), CliError> {
 /// [`load`], recording the efforts and flows that `columns` (`--columns`) names as probes.
 pub(crate) fn load_with_columns(path: &Path, a: &SimArgs, columns: &[String]) -> Result<(Model, Phs), CliError> {
     let mut model = Model::from_file(path)?;
-    for s in &a.set {
+    apply_sets(&mut model, &a.set)?;
+    let sys = model.compile_with_columns(columns).map_err(|d| {
+        // a probe only the command line named has no place in the file: report it at the flag
+        if d.message.contains("(named by the run's columns)") {
+            let message = d.message.replace(" (named by the run's columns)", "");
+            let help = d.help.as_deref().map_or(String::new(), |h| format!(" ({h})"));
+            CliError::Usage(format!("--columns: {message}{help}"))
+        } else {
+            CliError::from(d)
+        }
+    })?;
+    Ok((model, sys))
+}
+
+/// Sets each `--set NAME=VALUE` of `sets` on `model` (the model's own parameter, or an
+/// instance's: `ctrl.E_max`).
+pub(crate) fn apply_sets(model: &mut Model, sets: &[String]) -> Result<(), CliError> {
+    for s in sets {
         let Some((name, value)) = s.split_once('=') else {
             return Err(CliError::Usage(format!(
                 "--set {s}: write NAME=VALUE (e.g. --set k=100, --set ctrl.E_max=0.05)"
@@ -34,17 +51,7 @@ pub(crate) fn load_with_columns(path: &Path, a: &SimArgs, columns: &[String]) ->
         })?;
         model.set(name.trim(), v).map_err(|e| CliError::Usage(format!("--set {s}: {e}")))?;
     }
-    let sys = model.compile_with_columns(columns).map_err(|d| {
-        // a probe only the command line named has no place in the file: report it at the flag
-        if d.message.contains("(named by the run's columns)") {
-            let message = d.message.replace(" (named by the run's columns)", "");
-            let help = d.help.as_deref().map_or(String::new(), |h| format!(" ({h})"));
-            CliError::Usage(format!("--columns: {message}{help}"))
-        } else {
-            CliError::from(d)
-        }
-    })?;
-    Ok((model, sys))
+    Ok(())
 }
 
 /// The files a model was read from (itself first, then every file it includes).

@@ -49,6 +49,31 @@ pub struct Recording {
     pub budgets: Vec<Budget>,
 }
 
+impl Recording {
+    /// Writes the inputs as a log of measurements, the text `phs replay` reads: a header `t`
+    /// and `part`'s input names, then one row per tick, each number in its shortest form that
+    /// reads back to the same bits, the sign of a zero included (so that a replay of the log
+    /// gives the recorded commands bit for bit).
+    pub fn write_inputs(&self, part: &crate::Part, mut w: impl std::io::Write) -> std::io::Result<()> {
+        use std::fmt::Write as _;
+        let mut line = String::from("t");
+        for name in part.input_names() {
+            line.push(',');
+            line.push_str(name);
+        }
+        writeln!(w, "{line}")?;
+        for (t, row) in self.times.iter().zip(&self.inputs) {
+            line.clear();
+            let _ = write!(line, "{t:?}");
+            for v in row {
+                let _ = write!(line, ",{v:?}");
+            }
+            writeln!(w, "{line}")?;
+        }
+        Ok(())
+    }
+}
+
 /// A plant (a compiled model with open power ports) and a controller, sampled at the
 /// controller's rate: the plant stepped with the command held over each period, the controller
 /// ticked on its measurements; what it records a replay reproduces bit for bit.

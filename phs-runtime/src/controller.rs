@@ -70,6 +70,41 @@ impl Faults {
     pub fn contains_only(self, other: Faults) -> bool {
         self.0 & !other.0 == 0
     }
+
+    /// Each fault with its name, in the order of its bit.
+    pub const ALL: [(Faults, &'static str); 6] = [
+        (Faults::NON_FINITE_INPUT, "NON_FINITE_INPUT"),
+        (Faults::STEP_FAILED, "STEP_FAILED"),
+        (Faults::LATCHED, "LATCHED"),
+        (Faults::BAD_LENGTH, "BAD_LENGTH"),
+        (Faults::NON_FINITE_OUTPUT, "NON_FINITE_OUTPUT"),
+        (Faults::OVERDRAWN, "OVERDRAWN"),
+    ];
+}
+
+/// The names of the bits set, joined by `|` (`STEP_FAILED | LATCHED`), or `none`.
+impl std::fmt::Display for Faults {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.is_empty() {
+            return f.write_str("none");
+        }
+        let mut first = true;
+        for (bit, name) in Faults::ALL {
+            if self.contains(bit) {
+                if !first {
+                    f.write_str(" | ")?;
+                }
+                f.write_str(name)?;
+                first = false;
+            }
+        }
+        // bits no fault names (none today)
+        let unnamed = self.0 & !Faults::ALL.iter().fold(0, |a, (b, _)| a | b.0);
+        if unnamed != 0 {
+            write!(f, "{}bits 0x{unnamed:x}", if first { "" } else { " | " })?;
+        }
+        Ok(())
+    }
 }
 
 impl std::ops::BitOr for Faults {

@@ -3,6 +3,7 @@
 pub(crate) mod audit;
 pub(crate) mod check;
 pub(crate) mod graph;
+pub(crate) mod replay;
 pub(crate) mod safety;
 pub(crate) mod simulate;
 pub(crate) mod sweep;

@@ -5,6 +5,7 @@ mod audit_verdicts;
 mod commands;
 mod hostile;
 mod part_parameters;
+mod replay;
 mod safety;
 mod sweep;
 mod types;

@@ -107,3 +107,14 @@ fn the_budgets_power_is_through_the_ports_only() {
     assert!((b.last_power - effort * 0.5).abs() <= 1e-12 * effort.abs(), "{b:?}, effort {effort}");
     assert!((b.last_supplied - effort * 0.5e-3).abs() <= 1e-12 * effort.abs(), "{b:?}");
 }
+
+#[test]
+fn faults_print_by_name() {
+    assert_eq!(Faults::NONE.to_string(), "none");
+    assert_eq!(Faults::OVERDRAWN.to_string(), "OVERDRAWN");
+    assert_eq!((Faults::STEP_FAILED | Faults::LATCHED).to_string(), "STEP_FAILED | LATCHED");
+    // every bit has its name, each once
+    let all = Faults::ALL.iter().fold(Faults::NONE, |a, &(b, _)| a | b);
+    assert_eq!(all.to_string().split(" | ").count(), Faults::ALL.len());
+    assert_eq!(all.bits(), 63);
+}

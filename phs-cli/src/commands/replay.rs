@@ -1,0 +1,190 @@
+//! `phs replay PART --rate HZ --inputs LOG`: a controller part ticked on recorded
+//! measurements, row by row, as the robot's loop runs it (`phs::runtime`): one CSV row of its
+//! outputs, faults and energy budget per row of the log; exit 1 when a tick faulted. Without
+//! `--inputs`, the controller's inputs and outputs are listed (the log's header names the
+//! inputs).
+
+use std::fmt::Write as _;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::Ordering;
+
+use phs_model::Model;
+use phs_runtime::{Controller, ControllerOptions, Faults, Part, RuntimeError};
+
+use crate::INTERRUPTED;
+use crate::error::{CliError, io, path_error};
+use crate::files::{OutputFile, check_outputs, same_path};
+use crate::measurements::MeasurementLog;
+use crate::run::{apply_sets, inputs_of, setup_error};
+
+/// The options of `phs replay` besides the part file.
+pub(crate) struct ReplayArgs {
+    /// Ticks per second (Hz).
+    pub rate: f64,
+    /// The log of measurements (`-`: standard input); none: list the channels.
+    pub inputs: Option<PathBuf>,
+    /// Where the rows go (none: `out`).
+    pub out: Option<PathBuf>,
+    /// `--set NAME=VALUE` on the part.
+    pub set: Vec<String>,
+    /// Newton's iteration cap per tick.
+    pub max_iterations: Option<u32>,
+}
+
+/// The budget's columns after the outputs and the faults.
+const BUDGET: [&str; 6] = [
+    "budget.stored",
+    "budget.supplied",
+    "budget.dissipated",
+    "budget.last_power",
+    "budget.unbooked",
+    "budget.iterations",
+];
+
+fn runtime_error(model: &Model, rate: f64, e: RuntimeError) -> CliError {
+    match e {
+        RuntimeError::Model(d) => CliError::Model(d),
+        // a block's rate that the tick's does not divide: located at the block's field
+        RuntimeError::Setup(e) => setup_error(model, true, 1.0 / rate, e),
+        RuntimeError::Rate(_) => CliError::Usage(format!("--rate: {e}")),
+        e => CliError::Usage(e.to_string()),
+    }
+}
+
+/// The first tick that faulted, and how many did.
+#[derive(Default)]
+struct FaultLog {
+    first: Option<String>,
+    count: usize,
+}
+
+impl FaultLog {
+    fn book(&mut self, faults: Faults, ctrl: &Controller<'_>, line: usize, tick: usize) {
+        if faults.is_empty() {
+            return;
+        }
+        self.count += 1;
+        if self.first.is_none() {
+            let why = ctrl.latched_error().map_or(String::new(), |e| format!(": {e}"));
+            self.first = Some(format!("tick {tick} (the log's line {line}): {faults}{why}"));
+        }
+    }
+}
+
+/// `n` and the word, with an `s` unless `n` is 1.
+fn plural(n: usize, word: &str) -> String {
+    if n == 1 { format!("1 {word}") } else { format!("{n} {word}s") }
+}
+
+fn ticks(n: usize) -> String {
+    plural(n, "tick")
+}
+
+pub(crate) fn replay(path: &Path, a: ReplayArgs, out: &mut dyn Write) -> Result<(), CliError> {
+    let mut model = Model::from_file(path)?;
+    apply_sets(&mut model, &a.set)?;
+    let part = Part::from_model(&model).map_err(|e| runtime_error(&model, a.rate, e))?;
+    let opts = ControllerOptions {
+        max_iterations: a.max_iterations.map_or(ControllerOptions::at(a.rate).max_iterations, |n| n as usize),
+        ..ControllerOptions::at(a.rate)
+    };
+    let mut ctrl = part.controller(opts).map_err(|e| runtime_error(&model, a.rate, e))?;
+    let Some(log_path) = a.inputs else {
+        writeln!(out, "inputs:  {}", part.input_names().join(", ")).map_err(io)?;
+        writeln!(out, "outputs: {}", part.output_names().join(", ")).map_err(io)?;
+        return Ok(());
+    };
+    // the energy-tank parts' convention: their law is sampled at `law_rate`, which should be
+    // the tick's (left at 0 the law is continuous, evaluated inside each tick's step)
+    let set_here = a.set.iter().any(|s| s.split('=').next().map(str::trim) == Some("law_rate"));
+    if let Some(&law_rate) = model.parameters.get("law_rate")
+        && law_rate != a.rate
+        && !set_here
+    {
+        eprintln!(
+            "note: the part's law_rate is {law_rate} Hz and the ticks' rate {} Hz: --set law_rate={} samples \
+             its law at each tick",
+            a.rate, a.rate
+        );
+    }
+    if let Some(p) = &a.out {
+        check_outputs(&[("--out", p)], &inputs_of(&model, path)).map_err(CliError::Usage)?;
+        if log_path.as_os_str() != "-" && same_path(p, &log_path) {
+            return Err(CliError::Usage(format!(
+                "--out {}: that is the log of measurements (--inputs); choose another output path",
+                p.display()
+            )));
+        }
+    }
+    let mut log = MeasurementLog::open(&log_path, &part.input_names()).map_err(CliError::Usage)?;
+    let file = a.out.as_ref().map(|p| OutputFile::create(p).map_err(|e| path_error("--out", p, &e))).transpose()?;
+    let mut writer: Box<dyn Write + '_> = match &file {
+        Some(f) => Box::new(f.writer().map_err(|e| path_error("--out", f.path(), &e))?),
+        None => Box::new(&mut *out),
+    };
+    let mut header: Vec<&str> = vec!["t"];
+    header.extend(part.output_names());
+    header.push("faults");
+    header.extend(BUDGET);
+    writeln!(writer, "{}", header.join(",")).map_err(io)?;
+    let (mut inputs, mut outputs) = (vec![0.0; part.inputs().len()], vec![0.0; part.outputs().len()]);
+    let mut faults = FaultLog::default();
+    let mut line = String::new();
+    let mut stopped = None;
+    let mut rows = 0usize;
+    loop {
+        if INTERRUPTED.load(Ordering::Relaxed) {
+            stopped =
+                Some(CliError::Failed(format!("interrupted after {} (the log's line {})", ticks(rows), log.line())));
+            break;
+        }
+        match log.next_row(&mut inputs) {
+            Ok(true) => {}
+            Ok(false) => break,
+            Err(m) => {
+                stopped = Some(CliError::Usage(m));
+                break;
+            }
+        }
+        let f = ctrl.tick(&inputs, &mut outputs);
+        rows += 1;
+        let b = ctrl.budget();
+        faults.book(f, &ctrl, log.line(), rows);
+        // every number in its shortest form that reads back to the same bits (`-0.0` too)
+        line.clear();
+        let _ = write!(line, "{:?}", b.time);
+        for v in &outputs {
+            let _ = write!(line, ",{v:?}");
+        }
+        let _ = write!(line, ",{}", f.bits());
+        for v in [b.stored, b.supplied, b.dissipated, b.last_power, b.unbooked] {
+            let _ = write!(line, ",{v:?}");
+        }
+        let _ = write!(line, ",{}", b.last_iterations);
+        writeln!(writer, "{line}").map_err(io)?;
+    }
+    writer.flush().map_err(io)?;
+    drop(writer);
+    let to = file.as_ref().map_or(String::new(), |f| format!(" to {}", f.path().display()));
+    let written =
+        format!("the {} before it {} written{to}", plural(rows, "row"), if rows == 1 { "was" } else { "were" });
+    if let Some(f) = file {
+        f.commit().map_err(|e| path_error("--out", a.out.as_deref().unwrap_or(path), &e))?;
+    }
+    if let Some(e) = stopped {
+        return Err(match e {
+            CliError::Usage(m) => CliError::Usage(format!("{m}\n{written}")),
+            CliError::Failed(m) => CliError::Failed(format!("{m}; {written}")),
+            e => e,
+        });
+    }
+    match faults.first {
+        None => Ok(()),
+        Some(first) => Err(CliError::Failed(format!(
+            "{} of {} faulted; the first, {first} (every row was written: its faults column has the bits)",
+            faults.count,
+            ticks(rows)
+        ))),
+    }
+}

@@ -1,0 +1,176 @@
+//! A log of measurements, read row by row: what `phs replay` feeds a controller, one row a
+//! tick.
+//!
+//! The log is CSV: `#` comment lines and blank lines anywhere, then a header that names the
+//! columns, then one row of numbers per tick. Each column the controller reads is found by its
+//! name (`plant.f`, `x_d`), in any order; other columns (a time column, the robot's own
+//! channels) are left alone. A number is anything Rust's `f64` parser takes, `NaN` and `inf`
+//! included (the controller answers those with a fault). Every error names the file, the line
+//! and, for a value, the column (1-based, in characters).
+//!
+//! The log is read as a stream: a regular file, a FIFO (a live robot writing into it) or `-`
+//! (standard input); a directory, a device or a socket is refused, and so is a line longer
+//! than [`MAX_LINE_BYTES`].
+
+use std::fs::File;
+use std::io::{BufRead, BufReader, Read};
+use std::path::Path;
+
+use phs_model::did_you_mean;
+
+/// The longest line read, in bytes (1 MiB: some forty thousand numbers).
+pub const MAX_LINE_BYTES: usize = 1024 * 1024;
+
+/// How many characters of a value an error message shows.
+const SHOWN_CHARS: usize = 40;
+
+/// A log being read.
+pub(crate) struct MeasurementLog {
+    /// The file's name, for messages.
+    shown: String,
+    reader: Box<dyn BufRead>,
+    /// For each column the caller asked for, its position among the log's columns.
+    picks: Vec<usize>,
+    /// The log's column count.
+    width: usize,
+    /// The line last read (1-based).
+    line: usize,
+    buf: Vec<u8>,
+    cells: Vec<f64>,
+}
+
+/// What the log is, checked before it is opened (a FIFO is opened, a device is not).
+fn open(path: &Path, shown: &str) -> Result<Box<dyn Read>, String> {
+    if path.as_os_str() == "-" {
+        return Ok(Box::new(std::io::stdin()));
+    }
+    let io = |e: std::io::Error| format!("cannot read the log '{shown}': {e}");
+    let meta = std::fs::metadata(path).map_err(io)?;
+    let t = meta.file_type();
+    #[cfg(unix)]
+    let fifo = {
+        use std::os::unix::fs::FileTypeExt;
+        t.is_fifo()
+    };
+    #[cfg(not(unix))]
+    let fifo = false;
+    if !(t.is_file() || fifo) {
+        let what = if t.is_dir() { "a directory" } else { "neither a regular file nor a FIFO" };
+        return Err(format!("'{shown}' is {what}: a log of measurements is a file, a FIFO or - (standard input)"));
+    }
+    Ok(Box::new(File::open(path).map_err(io)?))
+}
+
+impl MeasurementLog {
+    /// Opens the log at `path` and reads up to its header, which must name every one of
+    /// `wanted` (the controller's inputs).
+    pub(crate) fn open(path: &Path, wanted: &[&str]) -> Result<Self, String> {
+        let shown = path.display().to_string();
+        let reader = Box::new(BufReader::new(open(path, &shown)?));
+        let mut log = Self { shown, reader, picks: Vec::new(), width: 0, line: 0, buf: Vec::new(), cells: Vec::new() };
+        let Some(header) = log.next_line()? else {
+            return Err(format!("{}: no header: the log is empty (its first line names the columns)", log.shown));
+        };
+        let names: Vec<&str> = header.split(',').map(str::trim).collect();
+        let at = |k: usize| -> usize {
+            // the column, in characters, of the k-th name
+            header.split(',').take(k).map(|c| c.chars().count() + 1).sum::<usize>() + 1
+        };
+        for (k, name) in names.iter().enumerate() {
+            if name.is_empty() {
+                return Err(format!("{}:{}:{}: an empty column name in the header", log.shown, log.line, at(k)));
+            }
+            if let Some(first) = names.iter().take(k).position(|n| n == name) {
+                return Err(format!(
+                    "{}:{}:{}: the column '{name}' again (first at column {})",
+                    log.shown,
+                    log.line,
+                    at(k),
+                    at(first)
+                ));
+            }
+        }
+        let missing: Vec<&str> = wanted.iter().copied().filter(|w| !names.contains(w)).collect();
+        if let Some(first) = missing.first() {
+            let others = names.iter().copied().filter(|n| !wanted.contains(n));
+            return Err(format!(
+                "{}:{}: the header has no column '{first}'{}{} (the controller reads: {})",
+                log.shown,
+                log.line,
+                did_you_mean(first, others),
+                if missing.len() > 1 {
+                    format!(", nor {}", missing.iter().skip(1).copied().collect::<Vec<_>>().join(", "))
+                } else {
+                    String::new()
+                },
+                wanted.join(", ")
+            ));
+        }
+        log.picks = wanted.iter().filter_map(|w| names.iter().position(|n| n == w)).collect();
+        log.width = names.len();
+        log.cells = vec![0.0; log.width];
+        Ok(log)
+    }
+
+    /// The line of the last row read (1-based).
+    pub(crate) fn line(&self) -> usize {
+        self.line
+    }
+
+    /// The next row's values of the columns asked for, in their order, into `row`; `false` at
+    /// the end of the log.
+    pub(crate) fn next_row(&mut self, row: &mut [f64]) -> Result<bool, String> {
+        let Some(text) = self.next_line()? else { return Ok(false) };
+        let (shown, line) = (&self.shown, self.line);
+        let mut count = 0;
+        let mut col = 1;
+        for cell in text.split(',') {
+            if let Some(slot) = self.cells.get_mut(count) {
+                let v = cell.trim();
+                *slot = v.parse().map_err(|_| {
+                    let s: String = v.chars().take(SHOWN_CHARS).flat_map(char::escape_debug).collect();
+                    let more = if v.chars().count() > SHOWN_CHARS { "…" } else { "" };
+                    let lead = cell.chars().take_while(|c| c.is_whitespace()).count();
+                    format!("{shown}:{line}:{}: '{s}{more}' is not a number", col + lead)
+                })?;
+            }
+            count += 1;
+            col += cell.chars().count() + 1;
+        }
+        if count != self.width {
+            return Err(format!("{shown}:{line}: {count} values where the header names {} columns", self.width));
+        }
+        for (r, &p) in row.iter_mut().zip(&self.picks) {
+            *r = self.cells.get(p).copied().unwrap_or(f64::NAN);
+        }
+        Ok(true)
+    }
+
+    /// The next line that is neither blank nor a comment, without its line ending.
+    fn next_line(&mut self) -> Result<Option<String>, String> {
+        loop {
+            self.buf.clear();
+            let limit = (MAX_LINE_BYTES + 1) as u64;
+            let n = (&mut self.reader)
+                .take(limit)
+                .read_until(b'\n', &mut self.buf)
+                .map_err(|e| format!("{}: reading line {}: {e}", self.shown, self.line + 1))?;
+            if n == 0 {
+                return Ok(None);
+            }
+            self.line += 1;
+            if self.buf.len() > MAX_LINE_BYTES {
+                return Err(format!("{}:{}: a line longer than {MAX_LINE_BYTES} bytes", self.shown, self.line));
+            }
+            let text = std::str::from_utf8(&self.buf).map_err(|e| {
+                format!("{}:{}: not UTF-8 text (byte {} of the line)", self.shown, self.line, e.valid_up_to() + 1)
+            })?;
+            let text = text.trim_end_matches(['\n', '\r']);
+            let t = text.trim();
+            if t.is_empty() || t.starts_with('#') {
+                continue;
+            }
+            return Ok(Some(text.to_owned()));
+        }
+    }
+}

@@ -1,0 +1,159 @@
+//! `phs replay`: a controller part ticked on a log of measurements gives, row by row, the
+//! commands of the simulated run the log was recorded from, bit for bit (the 1-DOF tank part
+//! on scenario A's mass, the Cartesian one on the 2-link arm), from a file, from standard
+//! input and from a FIFO. Its bad inputs are in the hostile suite (`replay-*` cases).
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+
+use phs_runtime::{ClosedLoop, Connection, ControllerOptions, Part, Recording};
+use phs_solvers::Method;
+
+fn models() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../examples/models")
+}
+
+/// A part, its plant and how they are joined: the run `phs replay` must reproduce.
+struct Case {
+    part: &'static str,
+    plant: &'static str,
+    connections: &'static [Connection<'static>],
+}
+
+const TANK: Case = Case {
+    part: "parts/energy_tank_controller.toml",
+    plant: "runtime/mass_plant.toml",
+    connections: &[
+        Connection::Port { plant: "drive.e", controller: "plant.f" },
+        Connection::Signal { plant: "reference.value", controller: "x_d" },
+    ],
+};
+
+const CARTESIAN: Case = Case {
+    part: "parts/cartesian_tank_controller.toml",
+    plant: "runtime/arm2_plant.toml",
+    connections: &[
+        Connection::Port { plant: "drive_x.e", controller: "tip_x.f" },
+        Connection::Port { plant: "drive_y.e", controller: "tip_y.f" },
+        Connection::Signal { plant: "arm.tip.x", controller: "x" },
+        Connection::Signal { plant: "arm.tip.y", controller: "y" },
+        Connection::Signal { plant: "arm.energy.kinetic", controller: "kinetic" },
+        Connection::Signal { plant: "path_x.value", controller: "x_d" },
+        Connection::Signal { plant: "path_y.value", controller: "y_d" },
+    ],
+};
+
+/// The closed loop of `case` at `rate` for `seconds`, and its log as `phs replay` reads it.
+fn record(case: &Case, rate: f64, substeps: usize, seconds: f64) -> (Part, Recording, Vec<u8>) {
+    let part = Part::from_file_with(&models().join(case.part), &[("law_rate", rate)]).unwrap();
+    let plant = phs_model::Model::from_file(&models().join(case.plant)).unwrap().compile().unwrap();
+    let ctrl = part.controller(ControllerOptions::at(rate)).unwrap();
+    let ticks = (seconds * rate).round() as usize;
+    let cl = ClosedLoop::new(
+        &plant,
+        &plant.initial_state(),
+        Method::DiscreteGradient,
+        substeps,
+        ctrl,
+        case.connections,
+        ticks,
+    )
+    .unwrap();
+    let (rec, run) = cl.run();
+    run.unwrap();
+    let mut log = Vec::new();
+    rec.write_inputs(&part, &mut log).unwrap();
+    (part, rec, log)
+}
+
+/// Every row of `stdout` against the recording: each output bit for bit, no fault, the budget.
+fn assert_rows(stdout: &str, part: &Part, rec: &Recording, what: &str) {
+    let mut lines = stdout.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let names = part.output_names();
+    assert_eq!(&header[1..=names.len()], &names[..], "{what}: the header {header:?}");
+    let (faults, stored) = (names.len() + 1, names.len() + 2);
+    assert_eq!((header[faults], header[stored]), ("faults", "budget.stored"), "{what}");
+    let mut n = 0;
+    for (k, line) in lines.enumerate() {
+        let cells: Vec<&str> = line.split(',').collect();
+        assert_eq!(cells.len(), header.len(), "{what}, row {k}");
+        for (i, want) in rec.outputs[k].iter().enumerate() {
+            let got: f64 = cells[i + 1].parse().unwrap();
+            assert_eq!(got.to_bits(), want.to_bits(), "{what}, tick {k}, {}: {got} against {want}", names[i]);
+        }
+        assert_eq!(cells[faults], "0", "{what}, tick {k}");
+        let s: f64 = cells[stored].parse().unwrap();
+        assert_eq!(s.to_bits(), rec.budgets[k].stored.to_bits(), "{what}, tick {k}: the tank");
+        n += 1;
+    }
+    assert_eq!(n, rec.outputs.len(), "{what}: rows");
+}
+
+fn phs() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_phs"))
+}
+
+#[test]
+fn a_replayed_log_gives_the_simulated_commands_bit_for_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    for (case, rate, substeps, seconds) in
+        [(&TANK, 1000.0, 1, 3.0), (&CARTESIAN, 1000.0, 1, 1.0), (&CARTESIAN, 100.0, 10, 3.0)]
+    {
+        let (part, rec, log) = record(case, rate, substeps, seconds);
+        let path = dir.path().join("log.csv");
+        std::fs::write(&path, &log).unwrap();
+        let o = phs()
+            .arg("replay")
+            .arg(models().join(case.part))
+            .args(["--rate", &rate.to_string(), "--set", &format!("law_rate={rate}"), "--inputs"])
+            .arg(&path)
+            .output()
+            .unwrap();
+        let (stdout, stderr) = (String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+        assert_eq!(o.status.code(), Some(0), "{}: {stderr}", case.part);
+        assert!(stderr.is_empty(), "{stderr}");
+        assert_rows(&stdout, &part, &rec, &format!("{} at {rate} Hz", case.part));
+    }
+}
+
+#[test]
+fn a_log_streams_from_standard_input_and_from_a_fifo() {
+    let (part, rec, log) = record(&TANK, 1000.0, 1, 0.5);
+    let tank = models().join(TANK.part);
+    let args = ["--rate", "1000", "--set", "law_rate=1000", "--inputs"];
+    // standard input, written by this thread while phs reads it
+    let mut child = phs()
+        .arg("replay")
+        .arg(&tank)
+        .args(args)
+        .arg("-")
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    let writer = std::thread::spawn(move || stdin.write_all(&log).map(|()| log));
+    let o = child.wait_with_output().unwrap();
+    let log = writer.join().unwrap().unwrap();
+    assert_eq!(o.status.code(), Some(0));
+    assert_rows(&String::from_utf8_lossy(&o.stdout), &part, &rec, "from standard input");
+    // a FIFO (a live robot's stream), in a directory of this test's own
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("measurements");
+    let made = Command::new("mkfifo").arg(&fifo).status();
+    if !made.is_ok_and(|s| s.success()) {
+        eprintln!("no mkfifo here: the FIFO half skipped");
+        return;
+    }
+    let child = phs().arg("replay").arg(&tank).args(args).arg(&fifo).stdout(Stdio::piped()).spawn().unwrap();
+    // the writer's open waits for phs to open the FIFO: in a thread, so that a phs that exits
+    // without opening it fails the test below instead of leaving it waiting
+    let path = fifo.clone();
+    let writer = std::thread::spawn(move || std::fs::OpenOptions::new().write(true).open(path)?.write_all(&log));
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    writer.join().unwrap().unwrap();
+    assert_rows(&String::from_utf8_lossy(&o.stdout), &part, &rec, "from a FIFO");
+}
