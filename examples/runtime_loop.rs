@@ -12,6 +12,13 @@ use phs::runtime::{ClosedLoop, Connection, ControllerOptions, Part};
 use phs::solvers::Method;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
+    // `--log FILE`: the measurements also as the log that `phs replay` reads
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let log = match &args[..] {
+        [] => None,
+        [flag, path] if flag == "--log" => Some(path.clone()),
+        _ => return Err(format!("usage: runtime_loop [--log FILE], not {args:?}").into()),
+    };
     let models = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/models");
     // ANCHOR: part
     // the part audited in simulation, its law sampled at the tick rate
@@ -33,10 +40,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ClosedLoop::new(&plant, &plant.initial_state(), Method::DiscreteGradient, 1, ctrl, &connections, 3000)?.run();
     let run = run.map_err(|f| f.error)?;
     // ANCHOR_END: closed_loop
-    // `--log FILE`: the measurements as the log that `phs replay` reads
-    let args: Vec<String> = std::env::args().collect();
-    if let Some(i) = args.iter().position(|a| a == "--log") {
-        let path = args.get(i + 1).ok_or("--log needs a file")?;
+    if let Some(path) = &log {
         rec.write_inputs(&part, std::io::BufWriter::new(std::fs::File::create(path)?))?;
         println!("wrote the measurements of {} ticks to {path}", rec.inputs.len());
     }

@@ -153,16 +153,17 @@ pub enum Command {
         /// Ticks per second (Hz): one row of the log is one tick.
         #[arg(long, allow_hyphen_values = true, value_parser = finite_number)]
         rate: f64,
-        /// The log (CSV, `-` for standard input): `#` comments, a header naming the columns,
-        /// one row of numbers per tick; the controller's inputs are found by name, other
-        /// columns are left alone.
+        /// The log (CSV, `-` for standard input, or a FIFO): `#` comments, a header naming the
+        /// columns, one row per tick; the controller's inputs are found by name and must hold
+        /// numbers, other columns are not read. A log that stops at a bad row keeps the rows
+        /// before it in the output.
         #[arg(long)]
         inputs: Option<PathBuf>,
         /// Write the rows here instead of stdout (through a temporary file renamed into place).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Set a part parameter: NAME=VALUE (an energy-tank part's `law_rate` to the tick rate).
-        /// Repeatable.
+        /// Set a part parameter: NAME=VALUE. Repeatable. A part that declares `law_rate` (the
+        /// energy-tank parts: their law's sampling rate) has it at --rate unless set here.
         #[arg(long = "set", value_name = "NAME=VALUE", allow_hyphen_values = true)]
         set: Vec<String>,
         /// Newton's iteration cap per tick (default 50).

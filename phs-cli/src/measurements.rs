@@ -16,8 +16,6 @@ use std::fs::File;
 use std::io::{BufRead, BufReader, Read};
 use std::path::Path;
 
-use phs_model::did_you_mean;
-
 /// The longest line read, in bytes (1 MiB: some forty thousand numbers).
 pub const MAX_LINE_BYTES: usize = 1024 * 1024;
 
@@ -29,14 +27,23 @@ pub(crate) struct MeasurementLog {
     /// The file's name, for messages.
     shown: String,
     reader: Box<dyn BufRead>,
-    /// For each column the caller asked for, its position among the log's columns.
-    picks: Vec<usize>,
-    /// The log's column count.
-    width: usize,
+    /// For each of the log's columns, the position among the columns asked for of the one it
+    /// holds (`None`: a column nobody reads, whose cells are not parsed).
+    used: Vec<Option<usize>>,
+    /// The log's time column (`t` or `time`, when nobody reads it as an input), and its value
+    /// in the last row read.
+    clock: Option<usize>,
+    time: Option<f64>,
     /// The line last read (1-based).
     line: usize,
     buf: Vec<u8>,
-    cells: Vec<f64>,
+}
+
+/// A header's name or a cell without white space around it and without the double quotes
+/// that some programs put around every field.
+fn field(text: &str) -> &str {
+    let t = text.trim();
+    t.strip_prefix('"').and_then(|t| t.strip_suffix('"')).map_or(t, str::trim)
 }
 
 /// What the log is, checked before it is opened (a FIFO is opened, a device is not).
@@ -67,49 +74,63 @@ impl MeasurementLog {
     pub(crate) fn open(path: &Path, wanted: &[&str]) -> Result<Self, String> {
         let shown = path.display().to_string();
         let reader = Box::new(BufReader::new(open(path, &shown)?));
-        let mut log = Self { shown, reader, picks: Vec::new(), width: 0, line: 0, buf: Vec::new(), cells: Vec::new() };
+        let mut log = Self { shown, reader, used: Vec::new(), clock: None, time: None, line: 0, buf: Vec::new() };
         let Some(header) = log.next_line()? else {
             return Err(format!("{}: no header: the log is empty (its first line names the columns)", log.shown));
         };
-        let names: Vec<&str> = header.split(',').map(str::trim).collect();
+        let names: Vec<&str> = header.split(',').map(field).collect();
         let at = |k: usize| -> usize {
             // the column, in characters, of the k-th name
             header.split(',').take(k).map(|c| c.chars().count() + 1).sum::<usize>() + 1
         };
         for (k, name) in names.iter().enumerate() {
-            if name.is_empty() {
-                return Err(format!("{}:{}:{}: an empty column name in the header", log.shown, log.line, at(k)));
-            }
-            if let Some(first) = names.iter().take(k).position(|n| n == name) {
+            // a name the controller reads twice is ambiguous; other repeats are left alone
+            if wanted.contains(name)
+                && let Some(first) = names.iter().take(k).position(|n| n == name)
+            {
                 return Err(format!(
-                    "{}:{}:{}: the column '{name}' again (first at column {})",
+                    "{}:{}:{}: the column '{name}' again (field {}; first as field {}, at column {})",
                     log.shown,
                     log.line,
                     at(k),
+                    k + 1,
+                    first + 1,
                     at(first)
                 ));
             }
         }
         let missing: Vec<&str> = wanted.iter().copied().filter(|w| !names.contains(w)).collect();
         if let Some(first) = missing.first() {
-            let others = names.iter().copied().filter(|n| !wanted.contains(n));
+            let others = names.iter().copied().filter(|n| !wanted.contains(n) && !n.is_empty());
+            let single = names.len() == 1 && (header.contains('\t') || header.contains(';'));
+            // the header's column that looks like the input, if one does
+            let close = match phs_model::nearest(first, others) {
+                Some(n) if !single => format!(" (its '{n}' looks like it: misspelt?)"),
+                _ => String::new(),
+            };
+            let nor = if missing.len() > 1 {
+                format!(", nor {}", missing.iter().skip(1).copied().collect::<Vec<_>>().join(", "))
+            } else {
+                String::new()
+            };
+            let separator =
+                if single { "; the log's values are separated by commas, not tabs or semicolons" } else { "" };
             return Err(format!(
-                "{}:{}: the header has no column '{first}'{}{} (the controller reads: {})",
+                "{}:{}: the header has no column '{first}'{close}{nor} (the controller reads: {}){separator}",
                 log.shown,
                 log.line,
-                did_you_mean(first, others),
-                if missing.len() > 1 {
-                    format!(", nor {}", missing.iter().skip(1).copied().collect::<Vec<_>>().join(", "))
-                } else {
-                    String::new()
-                },
-                wanted.join(", ")
+                wanted.join(", "),
             ));
         }
-        log.picks = wanted.iter().filter_map(|w| names.iter().position(|n| n == w)).collect();
-        log.width = names.len();
-        log.cells = vec![0.0; log.width];
+        log.used = names.iter().map(|n| wanted.iter().position(|w| w == n)).collect();
+        log.clock = names.iter().position(|n| matches!(*n, "t" | "time") && !wanted.contains(n));
         Ok(log)
+    }
+
+    /// The time column's value in the last row read (`t` or `time`, when the log has one that
+    /// is not an input), if it reads as a number.
+    pub(crate) fn time(&self) -> Option<f64> {
+        self.time
     }
 
     /// The line of the last row read (1-based).
@@ -118,30 +139,36 @@ impl MeasurementLog {
     }
 
     /// The next row's values of the columns asked for, in their order, into `row`; `false` at
-    /// the end of the log.
+    /// the end of the log. Only those cells (and the time column's) are read as numbers.
     pub(crate) fn next_row(&mut self, row: &mut [f64]) -> Result<bool, String> {
         let Some(text) = self.next_line()? else { return Ok(false) };
         let (shown, line) = (&self.shown, self.line);
-        let mut count = 0;
-        let mut col = 1;
+        let (mut count, mut col) = (0, 1);
+        self.time = None;
         for cell in text.split(',') {
-            if let Some(slot) = self.cells.get_mut(count) {
-                let v = cell.trim();
-                *slot = v.parse().map_err(|_| {
+            let slot = self.used.get(count).copied().flatten();
+            if let Some(slot) = slot {
+                let v = field(cell);
+                let value = v.parse().map_err(|_| {
                     let s: String = v.chars().take(SHOWN_CHARS).flat_map(char::escape_debug).collect();
                     let more = if v.chars().count() > SHOWN_CHARS { "…" } else { "" };
-                    let lead = cell.chars().take_while(|c| c.is_whitespace()).count();
+                    let lead = cell.chars().take_while(|c| c.is_whitespace() || *c == '"').count();
                     format!("{shown}:{line}:{}: '{s}{more}' is not a number", col + lead)
                 })?;
+                if let Some(r) = row.get_mut(slot) {
+                    *r = value;
+                }
+            } else if Some(count) == self.clock {
+                self.time = field(cell).parse().ok();
             }
             count += 1;
             col += cell.chars().count() + 1;
         }
-        if count != self.width {
-            return Err(format!("{shown}:{line}: {count} values where the header names {} columns", self.width));
-        }
-        for (r, &p) in row.iter_mut().zip(&self.picks) {
-            *r = self.cells.get(p).copied().unwrap_or(f64::NAN);
+        let width = self.used.len();
+        if count != width {
+            let few = if count < width { "fewer" } else { "more" };
+            let values = if count == 1 { "1 value".to_owned() } else { format!("{count} values") };
+            return Err(format!("{shown}:{line}: {values}, {few} than the header's {width} columns"));
         }
         Ok(true)
     }

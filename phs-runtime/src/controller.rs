@@ -193,7 +193,8 @@ impl<'p> Controller<'p> {
     /// A controller of `part` at `opts.rate`, before its first tick (allocates everything a
     /// tick needs).
     pub fn new(part: &'p Part, opts: ControllerOptions) -> Result<Self, RuntimeError> {
-        if !(opts.rate.is_finite() && opts.rate > 0.0) {
+        // the run spans SPAN_TICKS periods: a rate so low that they overflow is refused too
+        if !(opts.rate.is_finite() && opts.rate > 0.0 && (SPAN_TICKS / opts.rate).is_finite()) {
             return Err(RuntimeError::Rate(opts.rate));
         }
         let period = 1.0 / opts.rate;

@@ -16,7 +16,8 @@ pub enum RuntimeError {
     Setup(SolverError),
     /// A closed loop's connection names something the plant or the part does not have.
     Connection(String),
-    /// The rate is not a finite positive number of hertz.
+    /// The rate is not a finite positive number of hertz (or so low that the 2⁴⁸ ticks a
+    /// controller counts would not have a finite span).
     Rate(f64),
     /// A parameter the part does not have, or a value outside its bounds.
     Parameter {
@@ -33,6 +34,9 @@ impl fmt::Display for RuntimeError {
             RuntimeError::Model(d) => write!(f, "{d}"),
             RuntimeError::Setup(e) => write!(f, "the controller's run could not be set up: {e}"),
             RuntimeError::Connection(m) => write!(f, "{m}"),
+            RuntimeError::Rate(r) if r.is_finite() && *r > 0.0 => {
+                write!(f, "rate = {r:?} Hz: too low (a controller counts up to 2⁴⁸ ticks, whose span must be finite)")
+            }
             RuntimeError::Rate(r) => write!(f, "rate = {r:?} Hz: must be finite and > 0"),
             RuntimeError::Parameter { name, message } => write!(f, "parameter '{name}': {message}"),
         }

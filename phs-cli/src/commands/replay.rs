@@ -60,14 +60,16 @@ struct FaultLog {
 }
 
 impl FaultLog {
-    fn book(&mut self, faults: Faults, ctrl: &Controller<'_>, line: usize, tick: usize) {
+    /// Books tick `k` (from 0, at `t = k/rate`), read from the log's line `line`.
+    fn book(&mut self, faults: Faults, ctrl: &Controller<'_>, line: usize, k: usize, rate: f64) {
         if faults.is_empty() {
             return;
         }
         self.count += 1;
         if self.first.is_none() {
             let why = ctrl.latched_error().map_or(String::new(), |e| format!(": {e}"));
-            self.first = Some(format!("tick {tick} (the log's line {line}): {faults}{why}"));
+            let t = k as f64 / rate;
+            self.first = Some(format!("tick {k} (t = {t:?} s, the log's line {line}): {faults}{why}"));
         }
     }
 }
@@ -81,8 +83,20 @@ fn ticks(n: usize) -> String {
     plural(n, "tick")
 }
 
+/// Whether `--set` gives `name` (the last one given wins, as in `phs simulate`).
+fn sets(sets: &[String], name: &str) -> bool {
+    sets.iter().any(|s| s.split('=').next().map(str::trim) == Some(name))
+}
+
 pub(crate) fn replay(path: &Path, a: ReplayArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let mut model = Model::from_file(path)?;
+    // the energy-tank parts' convention: their law is sampled at `law_rate`, which on the robot
+    // is the tick's (left at 0 the law would be continuous, evaluated inside each tick's step,
+    // and the force the step books would not be the force held)
+    let law_rate = model.parameters.contains_key("law_rate") && !sets(&a.set, "law_rate");
+    if law_rate && a.rate.is_finite() && a.rate > 0.0 {
+        model.set("law_rate", a.rate).map_err(|e| CliError::Usage(format!("--rate {:?}: law_rate: {e}", a.rate)))?;
+    }
     apply_sets(&mut model, &a.set)?;
     let part = Part::from_model(&model).map_err(|e| runtime_error(&model, a.rate, e))?;
     let opts = ControllerOptions {
@@ -95,17 +109,13 @@ pub(crate) fn replay(path: &Path, a: ReplayArgs, out: &mut dyn Write) -> Result<
         writeln!(out, "outputs: {}", part.output_names().join(", ")).map_err(io)?;
         return Ok(());
     };
-    // the energy-tank parts' convention: their law is sampled at `law_rate`, which should be
-    // the tick's (left at 0 the law is continuous, evaluated inside each tick's step)
-    let set_here = a.set.iter().any(|s| s.split('=').next().map(str::trim) == Some("law_rate"));
-    if let Some(&law_rate) = model.parameters.get("law_rate")
-        && law_rate != a.rate
-        && !set_here
+    if let Some(&r) = model.parameters.get("law_rate")
+        && r != a.rate
     {
         eprintln!(
-            "note: the part's law_rate is {law_rate} Hz and the ticks' rate {} Hz: --set law_rate={} samples \
-             its law at each tick",
-            a.rate, a.rate
+            "note: the part's law_rate is {r:?} Hz and the ticks' rate {:?} Hz: its law is {}",
+            a.rate,
+            if r == 0.0 { "continuous, not sampled at the ticks".to_owned() } else { format!("sampled at {r:?} Hz") }
         );
     }
     if let Some(p) = &a.out {
@@ -133,6 +143,7 @@ pub(crate) fn replay(path: &Path, a: ReplayArgs, out: &mut dyn Write) -> Result<
     let mut line = String::new();
     let mut stopped = None;
     let mut rows = 0usize;
+    let (mut last_time, mut clock_noted) = (None::<f64>, false);
     loop {
         if INTERRUPTED.load(Ordering::Relaxed) {
             stopped =
@@ -148,9 +159,26 @@ pub(crate) fn replay(path: &Path, a: ReplayArgs, out: &mut dyn Write) -> Result<
             }
         }
         let f = ctrl.tick(&inputs, &mut outputs);
+        faults.book(f, &ctrl, log.line(), rows, a.rate);
         rows += 1;
         let b = ctrl.budget();
-        faults.book(f, &ctrl, log.line(), rows);
+        // a time column that does not advance by the period: the rate is not the log's
+        if let Some(t) = log.time() {
+            if let Some(t0) = last_time
+                && !clock_noted
+                && ((t - t0) * a.rate - 1.0).abs() > 1e-3
+            {
+                eprintln!(
+                    "note: the log's time advances by {:?} s at its line {} where --rate {:?} ticks every {:?} s",
+                    t - t0,
+                    log.line(),
+                    a.rate,
+                    1.0 / a.rate
+                );
+                clock_noted = true;
+            }
+            last_time = Some(t);
+        }
         // every number in its shortest form that reads back to the same bits (`-0.0` too)
         line.clear();
         let _ = write!(line, "{:?}", b.time);
@@ -178,6 +206,9 @@ pub(crate) fn replay(path: &Path, a: ReplayArgs, out: &mut dyn Write) -> Result<
             CliError::Failed(m) => CliError::Failed(format!("{m}; {written}")),
             e => e,
         });
+    }
+    if rows == 0 {
+        eprintln!("note: the log has a header and no rows: no tick");
     }
     match faults.first {
         None => Ok(()),
