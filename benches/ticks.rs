@@ -14,6 +14,7 @@ use std::time::Instant;
 
 use phs::runtime::{ClosedLoop, Connection, ControllerOptions, Part};
 use phs::solvers::Method;
+use phs_testkit::joins::{CARTESIAN_ON_ARM2, PI_ON_MASS, TANK_ON_MASS};
 
 const TICKS: usize = 1_000_000;
 const RATE: f64 = 1000.0;
@@ -86,28 +87,7 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
 fn main() {
     // `cargo test --benches` runs benches once with `--bench` missing: a quick check only
     let quick = !std::env::args().any(|a| a == "--bench");
-    let mass = |signal| {
-        vec![
-            Connection::Port { plant: "drive.e", controller: "plant.f" },
-            Connection::Signal { plant: "reference.value", controller: signal },
-        ]
-    };
-    // the Cartesian part on the 2-link arm's tip (arm2_cartesian_tank.toml run apart)
-    let arm = vec![
-        Connection::Port { plant: "drive_x.e", controller: "tip_x.f" },
-        Connection::Port { plant: "drive_y.e", controller: "tip_y.f" },
-        Connection::Signal { plant: "arm.tip.x", controller: "x" },
-        Connection::Signal { plant: "arm.tip.y", controller: "y" },
-        Connection::Signal { plant: "arm.energy.kinetic", controller: "kinetic" },
-        Connection::Signal { plant: "path_x.value", controller: "x_d" },
-        Connection::Signal { plant: "path_y.value", controller: "y_d" },
-    ];
-    let law_rate = vec![("law_rate", RATE)];
-    let parts = [
-        ("energy_tank", "parts/energy_tank_controller.toml", "runtime/mass_plant.toml", mass("x_d"), law_rate.clone()),
-        ("velocity_pi", "parts/velocity_pi_controller.toml", "runtime/mass_plant.toml", mass("v_d"), vec![]),
-        ("cartesian_tank", "parts/cartesian_tank_controller.toml", "runtime/arm2_plant.toml", arm, law_rate),
-    ];
+    let parts = [("energy_tank", TANK_ON_MASS), ("velocity_pi", PI_ON_MASS), ("cartesian_tank", CARTESIAN_ON_ARM2)];
     let mut json = Vec::new();
     println!("| controller | median | p99 | p99.9 | max | ticks |");
     println!("|---|---:|---:|---:|---:|---:|");
@@ -128,9 +108,13 @@ fn main() {
             json.push(row(&name, &mut t));
         }
     }
-    for (name, file, plant, connections, params) in parts {
-        let part = Part::from_file_with(&models().join(file), &params).unwrap();
-        let inputs = measurements(&part, plant, &connections);
+    for (name, joins) in parts {
+        // a part that has a law samples it at each tick
+        let declared = phs::model::Model::from_file(&models().join(joins.part)).unwrap();
+        let params: &[(&str, f64)] =
+            if declared.parameters.contains_key("law_rate") { &[("law_rate", RATE)] } else { &[] };
+        let part = Part::from_file_with(&models().join(joins.part), params).unwrap();
+        let inputs = measurements(&part, joins.plant, &Connection::all(joins.ports, joins.signals));
         if quick {
             time_ticks_quick(&part, &inputs);
             continue;

@@ -18,6 +18,7 @@ use std::path::Path;
 use phs::core::{Phs, compile};
 use phs::runtime::{ClosedLoop, Connection, ControllerOptions, Part};
 use phs::solvers::{Method, Simulation, SimulationOptions, Statistics};
+use phs_testkit::joins::{CARTESIAN_ON_ARM2, Joins, TANK_ON_MASS};
 use phs_testkit::reference::{chain, hardening_chain};
 
 const DT: f64 = 1e-3;
@@ -53,23 +54,17 @@ fn work(stats: &Statistics, n: usize) -> String {
     )
 }
 
-/// `steps` ticks of the part `part` (a file under `examples/models`, its law sampled at 1 kHz)
-/// on the measurements of the ticks bench: the part against the plant `plant` in the
-/// sampled-data loop for 3 s, then its recorded inputs replayed, from a reset every 3000 ticks.
-/// Returns the last tick's outputs.
-fn tick(
-    root: &Path,
-    part: &str,
-    plant: &str,
-    connections: &[Connection<'_>],
-    steps: usize,
-) -> Result<Vec<f64>, Box<dyn std::error::Error>> {
+/// `steps` ticks of the part of `joins` (its law sampled at 1 kHz) on the measurements of the
+/// ticks bench: the part against its plant in the sampled-data loop for 3 s, then its recorded
+/// inputs replayed, from a reset every 3000 ticks. Returns the last tick's outputs.
+fn tick(root: &Path, joins: &Joins, steps: usize) -> Result<Vec<f64>, Box<dyn std::error::Error>> {
     let models = root.join("examples/models");
-    let part = Part::from_file_with(&models.join(part), &[("law_rate", 1.0 / DT)])?;
-    let plant = phs::model::Model::from_file(&models.join(plant))?.compile()?;
+    let part = Part::from_file_with(&models.join(joins.part), &[("law_rate", 1.0 / DT)])?;
+    let plant = phs::model::Model::from_file(&models.join(joins.plant))?.compile()?;
+    let connections = Connection::all(joins.ports, joins.signals);
     let ctrl = part.controller(ControllerOptions::at(1.0 / DT))?;
     let start = plant.initial_state();
-    let (rec, run) = ClosedLoop::new(&plant, &start, Method::DiscreteGradient, 1, ctrl, connections, 3000)?.run();
+    let (rec, run) = ClosedLoop::new(&plant, &start, Method::DiscreteGradient, 1, ctrl, &connections, 3000)?.run();
     run.map_err(|f| f.error)?;
     let mut ctrl = part.controller(ControllerOptions::at(1.0 / DT))?;
     let mut outputs = vec![0.0; part.outputs().len()];
@@ -101,25 +96,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "hardening10" => simulate(&chain_of(10, true)?, steps, false)?,
         "scenario_a" => simulate(&scenario_a()?, steps, false)?,
         "scenario_a_recorded" => simulate(&scenario_a()?, steps, true)?,
-        "tick" => {
-            let connections = [
-                Connection::Port { plant: "drive.e", controller: "plant.f" },
-                Connection::Signal { plant: "reference.value", controller: "x_d" },
-            ];
-            tick(root, "parts/energy_tank_controller.toml", "runtime/mass_plant.toml", &connections, steps)?
-        }
-        "cartesian_tick" => {
-            let connections = [
-                Connection::Port { plant: "drive_x.e", controller: "tip_x.f" },
-                Connection::Port { plant: "drive_y.e", controller: "tip_y.f" },
-                Connection::Signal { plant: "arm.tip.x", controller: "x" },
-                Connection::Signal { plant: "arm.tip.y", controller: "y" },
-                Connection::Signal { plant: "arm.energy.kinetic", controller: "kinetic" },
-                Connection::Signal { plant: "path_x.value", controller: "x_d" },
-                Connection::Signal { plant: "path_y.value", controller: "y_d" },
-            ];
-            tick(root, "parts/cartesian_tank_controller.toml", "runtime/arm2_plant.toml", &connections, steps)?
-        }
+        "tick" => tick(root, &TANK_ON_MASS, steps)?,
+        "cartesian_tick" => tick(root, &CARTESIAN_ON_ARM2, steps)?,
         _ => return Err(format!("unknown case '{case}'; {usage}").into()),
     };
     println!("{:?}", state.iter().map(|v| v.to_bits()).collect::<Vec<_>>());

@@ -9,6 +9,7 @@ use std::process::Command;
 
 use phs_runtime::{Budget, ClosedLoop, Connection, ControllerOptions, Part, Recording};
 use phs_solvers::Method;
+use phs_testkit::joins::{CARTESIAN_ON_ARM2, Joins, TANK_ON_MASS};
 
 fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
@@ -22,58 +23,25 @@ fn library_dir() -> PathBuf {
     if deps.join("libphs_capi.so").is_file() { deps } else { deps.parent().expect("the profile").to_path_buf() }
 }
 
-/// A controller part, the plant it runs on and how the two are joined.
+/// A controller part and its plant, with the first output's name (the header's first column).
 struct Case {
-    part: &'static str,
-    plant: &'static str,
-    connections: &'static [Connection<'static>],
-    /// The first output's name.
+    joins: Joins,
     first_output: &'static str,
 }
 
-/// The 1-DOF energy-tank part on scenario A's mass.
-const TANK: Case = Case {
-    part: "parts/energy_tank_controller.toml",
-    plant: "runtime/mass_plant.toml",
-    connections: &[
-        Connection::Port { plant: "drive.e", controller: "plant.f" },
-        Connection::Signal { plant: "reference.value", controller: "x_d" },
-    ],
-    first_output: "plant.e",
-};
-
-/// The Cartesian energy-tank part on the 2-link arm's tip (`arm2_cartesian_tank.toml` run apart).
-const CARTESIAN: Case = Case {
-    part: "parts/cartesian_tank_controller.toml",
-    plant: "runtime/arm2_plant.toml",
-    connections: &[
-        Connection::Port { plant: "drive_x.e", controller: "tip_x.f" },
-        Connection::Port { plant: "drive_y.e", controller: "tip_y.f" },
-        Connection::Signal { plant: "arm.tip.x", controller: "x" },
-        Connection::Signal { plant: "arm.tip.y", controller: "y" },
-        Connection::Signal { plant: "arm.energy.kinetic", controller: "kinetic" },
-        Connection::Signal { plant: "path_x.value", controller: "x_d" },
-        Connection::Signal { plant: "path_y.value", controller: "y_d" },
-    ],
-    first_output: "tip_x.e",
-};
+const TANK: Case = Case { joins: TANK_ON_MASS, first_output: "plant.e" };
+const CARTESIAN: Case = Case { joins: CARTESIAN_ON_ARM2, first_output: "tip_x.e" };
 
 fn record(case: &Case, rate: f64, substeps: usize) -> Recording {
     let models = root().join("examples/models");
-    let part = Part::from_file_with(&models.join(case.part), &[("law_rate", rate)]).unwrap();
-    let plant = phs_model::Model::from_file(&models.join(case.plant)).unwrap().compile().unwrap();
+    let part = Part::from_file_with(&models.join(case.joins.part), &[("law_rate", rate)]).unwrap();
+    let plant = phs_model::Model::from_file(&models.join(case.joins.plant)).unwrap().compile().unwrap();
+    let connections = Connection::all(case.joins.ports, case.joins.signals);
     let ctrl = part.controller(ControllerOptions::at(rate)).unwrap();
     let ticks = (3.0 * rate) as usize;
-    let cl = ClosedLoop::new(
-        &plant,
-        &plant.initial_state(),
-        Method::DiscreteGradient,
-        substeps,
-        ctrl,
-        case.connections,
-        ticks,
-    )
-    .unwrap();
+    let cl =
+        ClosedLoop::new(&plant, &plant.initial_state(), Method::DiscreteGradient, substeps, ctrl, &connections, ticks)
+            .unwrap();
     let (rec, run) = cl.run();
     run.unwrap();
     rec
@@ -107,7 +75,7 @@ fn the_c_example_gives_the_simulated_runs_commands_bit_for_bit() {
     for (case, rate, substeps) in
         [(&TANK, 1000.0, 1), (&TANK, 100.0, 10), (&CARTESIAN, 1000.0, 1), (&CARTESIAN, 100.0, 10)]
     {
-        let part = root().join("examples/models").join(case.part);
+        let part = root().join("examples/models").join(case.joins.part);
         let rec = record(case, rate, substeps);
         // the measurements, each number in its shortest form that reads back to the same bits
         let inputs: String = rec
@@ -130,17 +98,23 @@ fn the_c_example_gives_the_simulated_runs_commands_bit_for_bit() {
         let header = lines.next().unwrap();
         assert!(header.starts_with(&format!("{},", case.first_output)), "{header}");
         for (k, want) in rec.outputs.iter().enumerate() {
-            let line =
-                lines.next().unwrap_or_else(|| panic!("{}, {rate} Hz: the C example stopped at tick {k}", case.part));
+            let line = lines
+                .next()
+                .unwrap_or_else(|| panic!("{}, {rate} Hz: the C example stopped at tick {k}", case.joins.part));
             let got: Vec<f64> = line.split(',').map(|v| v.parse().unwrap()).collect();
-            assert_eq!(got.len(), want.len() + 1, "{}, {rate} Hz, tick {k}: the outputs and the faults", case.part);
-            assert_eq!(got.last(), Some(&0.0), "{}, {rate} Hz, tick {k}: faults", case.part);
+            assert_eq!(
+                got.len(),
+                want.len() + 1,
+                "{}, {rate} Hz, tick {k}: the outputs and the faults",
+                case.joins.part
+            );
+            assert_eq!(got.last(), Some(&0.0), "{}, {rate} Hz, tick {k}: faults", case.joins.part);
             for (i, (a, b)) in got.iter().zip(want).enumerate() {
                 assert_eq!(
                     a.to_bits(),
                     b.to_bits(),
                     "{}, {rate} Hz, tick {k}, output {i}: {a} from C, {b} simulated",
-                    case.part
+                    case.joins.part
                 );
             }
         }
@@ -148,7 +122,12 @@ fn the_c_example_gives_the_simulated_runs_commands_bit_for_bit() {
         let budget: Vec<&str> = lines.next().unwrap().split(',').collect();
         let b = rec.budgets.last().unwrap();
         assert_eq!(budget[0], "budget");
-        assert_eq!(budget[2].parse::<f64>().unwrap().to_bits(), b.stored.to_bits(), "{}, {rate} Hz: stored", case.part);
+        assert_eq!(
+            budget[2].parse::<f64>().unwrap().to_bits(),
+            b.stored.to_bits(),
+            "{}, {rate} Hz: stored",
+            case.joins.part
+        );
         assert_eq!(budget[5].parse::<u64>().unwrap(), b.ticks);
         assert_eq!(budget[6].parse::<usize>().unwrap(), std::mem::size_of::<Budget>(), "sizeof(phs_budget)");
         let tank = lines.find(|l| l.starts_with("storage,tank,")).expect("the tank's level");

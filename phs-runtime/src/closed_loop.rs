@@ -34,6 +34,17 @@ pub enum Connection<'n> {
     },
 }
 
+impl<'n> Connection<'n> {
+    /// The connections of `ports`, each (the plant's effort input, the controller's flow
+    /// input), then of `signals`, each (the plant's signal, the controller's signal input): a
+    /// loop's joins written as two lists of name pairs.
+    pub fn all(ports: &[(&'n str, &'n str)], signals: &[(&'n str, &'n str)]) -> Vec<Connection<'n>> {
+        let ports = ports.iter().map(|&(plant, controller)| Connection::Port { plant, controller });
+        let signals = signals.iter().map(|&(plant, controller)| Connection::Signal { plant, controller });
+        ports.chain(signals).collect()
+    }
+}
+
 /// What the controller saw and did at each tick.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Recording {

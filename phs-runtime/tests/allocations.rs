@@ -6,6 +6,7 @@ use std::path::PathBuf;
 
 use phs_runtime::{ClosedLoop, Connection, ControllerOptions, Part};
 use phs_solvers::Method;
+use phs_testkit::joins::{CARTESIAN_ON_ARM2, TANK_ON_MASS};
 use phs_testkit::measure::{ThreadCountingAllocator, allocations_in};
 
 #[global_allocator]
@@ -14,13 +15,9 @@ static GLOBAL: ThreadCountingAllocator = ThreadCountingAllocator;
 #[test]
 fn ticks_do_not_allocate() {
     let models = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../examples/models");
-    let part =
-        Part::from_file_with(&models.join("parts/energy_tank_controller.toml"), &[("law_rate", 1000.0)]).unwrap();
-    let plant = phs_model::Model::from_file(&models.join("runtime/mass_plant.toml")).unwrap().compile().unwrap();
-    let connections = [
-        Connection::Port { plant: "drive.e", controller: "plant.f" },
-        Connection::Signal { plant: "reference.value", controller: "x_d" },
-    ];
+    let part = Part::from_file_with(&models.join(TANK_ON_MASS.part), &[("law_rate", 1000.0)]).unwrap();
+    let plant = phs_model::Model::from_file(&models.join(TANK_ON_MASS.plant)).unwrap().compile().unwrap();
+    let connections = Connection::all(TANK_ON_MASS.ports, TANK_ON_MASS.signals);
     let ctrl = part.controller(ControllerOptions::at(1000.0)).unwrap();
     let cl =
         ClosedLoop::new(&plant, &plant.initial_state(), Method::DiscreteGradient, 1, ctrl, &connections, 1500).unwrap();
@@ -60,18 +57,9 @@ fn ticks_do_not_allocate() {
 #[test]
 fn cartesian_ticks_do_not_allocate() {
     let models = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../examples/models");
-    let part =
-        Part::from_file_with(&models.join("parts/cartesian_tank_controller.toml"), &[("law_rate", 1000.0)]).unwrap();
-    let plant = phs_model::Model::from_file(&models.join("runtime/arm2_plant.toml")).unwrap().compile().unwrap();
-    let connections = [
-        Connection::Port { plant: "drive_x.e", controller: "tip_x.f" },
-        Connection::Port { plant: "drive_y.e", controller: "tip_y.f" },
-        Connection::Signal { plant: "arm.tip.x", controller: "x" },
-        Connection::Signal { plant: "arm.tip.y", controller: "y" },
-        Connection::Signal { plant: "arm.energy.kinetic", controller: "kinetic" },
-        Connection::Signal { plant: "path_x.value", controller: "x_d" },
-        Connection::Signal { plant: "path_y.value", controller: "y_d" },
-    ];
+    let part = Part::from_file_with(&models.join(CARTESIAN_ON_ARM2.part), &[("law_rate", 1000.0)]).unwrap();
+    let plant = phs_model::Model::from_file(&models.join(CARTESIAN_ON_ARM2.plant)).unwrap().compile().unwrap();
+    let connections = Connection::all(CARTESIAN_ON_ARM2.ports, CARTESIAN_ON_ARM2.signals);
     let ctrl = part.controller(ControllerOptions::at(1000.0)).unwrap();
     let cl =
         ClosedLoop::new(&plant, &plant.initial_state(), Method::DiscreteGradient, 1, ctrl, &connections, 1000).unwrap();

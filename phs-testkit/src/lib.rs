@@ -9,11 +9,13 @@
 //! * [`fixtures`]: model-file fixtures as macros expanding to string literals
 //!   ([`mass_on_junction!`], [`tank_law_locals!`], [`tank_law_outputs!`]);
 //! * [`measure`]: a counting allocator and a switch that keeps freed memory in the process,
-//!   for the benchmarks and the examples that measure.
+//!   for the benchmarks and the examples that measure;
+//! * [`joins`]: how the runtime's example plants and controller parts are joined.
 #![warn(missing_docs)]
 
 pub mod arms;
 pub mod fixtures;
+pub mod joins;
 pub mod measure;
 pub mod random;
 pub mod reference;

@@ -9,57 +9,22 @@ use std::process::{Command, Stdio};
 
 use phs_runtime::{ClosedLoop, Connection, ControllerOptions, Part, Recording};
 use phs_solvers::Method;
+use phs_testkit::joins::{CARTESIAN_ON_ARM2, Joins, TANK_ON_MASS};
 
 fn models() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../examples/models")
 }
 
-/// A part, its plant and how they are joined: the run `phs replay` must reproduce.
-struct Case {
-    part: &'static str,
-    plant: &'static str,
-    connections: &'static [Connection<'static>],
-}
-
-const TANK: Case = Case {
-    part: "parts/energy_tank_controller.toml",
-    plant: "runtime/mass_plant.toml",
-    connections: &[
-        Connection::Port { plant: "drive.e", controller: "plant.f" },
-        Connection::Signal { plant: "reference.value", controller: "x_d" },
-    ],
-};
-
-const CARTESIAN: Case = Case {
-    part: "parts/cartesian_tank_controller.toml",
-    plant: "runtime/arm2_plant.toml",
-    connections: &[
-        Connection::Port { plant: "drive_x.e", controller: "tip_x.f" },
-        Connection::Port { plant: "drive_y.e", controller: "tip_y.f" },
-        Connection::Signal { plant: "arm.tip.x", controller: "x" },
-        Connection::Signal { plant: "arm.tip.y", controller: "y" },
-        Connection::Signal { plant: "arm.energy.kinetic", controller: "kinetic" },
-        Connection::Signal { plant: "path_x.value", controller: "x_d" },
-        Connection::Signal { plant: "path_y.value", controller: "y_d" },
-    ],
-};
-
-/// The closed loop of `case` at `rate` for `seconds`, and its log as `phs replay` reads it.
-fn record(case: &Case, rate: f64, substeps: usize, seconds: f64) -> (Part, Recording, Vec<u8>) {
-    let part = Part::from_file_with(&models().join(case.part), &[("law_rate", rate)]).unwrap();
-    let plant = phs_model::Model::from_file(&models().join(case.plant)).unwrap().compile().unwrap();
+/// The closed loop of `joins` at `rate` for `seconds`, and its log as `phs replay` reads it.
+fn record(joins: &Joins, rate: f64, substeps: usize, seconds: f64) -> (Part, Recording, Vec<u8>) {
+    let part = Part::from_file_with(&models().join(joins.part), &[("law_rate", rate)]).unwrap();
+    let plant = phs_model::Model::from_file(&models().join(joins.plant)).unwrap().compile().unwrap();
     let ctrl = part.controller(ControllerOptions::at(rate)).unwrap();
+    let connections = Connection::all(joins.ports, joins.signals);
     let ticks = (seconds * rate).round() as usize;
-    let cl = ClosedLoop::new(
-        &plant,
-        &plant.initial_state(),
-        Method::DiscreteGradient,
-        substeps,
-        ctrl,
-        case.connections,
-        ticks,
-    )
-    .unwrap();
+    let cl =
+        ClosedLoop::new(&plant, &plant.initial_state(), Method::DiscreteGradient, substeps, ctrl, &connections, ticks)
+            .unwrap();
     let (rec, run) = cl.run();
     run.unwrap();
     let mut log = Vec::new();
@@ -99,7 +64,7 @@ fn phs() -> Command {
 fn a_replayed_log_gives_the_simulated_commands_bit_for_bit() {
     let dir = tempfile::tempdir().unwrap();
     for (case, rate, substeps, seconds) in
-        [(&TANK, 1000.0, 1, 3.0), (&CARTESIAN, 1000.0, 1, 1.0), (&CARTESIAN, 100.0, 10, 3.0)]
+        [(&TANK_ON_MASS, 1000.0, 1, 3.0), (&CARTESIAN_ON_ARM2, 1000.0, 1, 1.0), (&CARTESIAN_ON_ARM2, 100.0, 10, 3.0)]
     {
         let (part, rec, log) = record(case, rate, substeps, seconds);
         let path = dir.path().join("log.csv");
@@ -120,8 +85,8 @@ fn a_replayed_log_gives_the_simulated_commands_bit_for_bit() {
 
 #[test]
 fn a_log_streams_from_standard_input_and_from_a_fifo() {
-    let (part, rec, log) = record(&TANK, 1000.0, 1, 0.5);
-    let tank = models().join(TANK.part);
+    let (part, rec, log) = record(&TANK_ON_MASS, 1000.0, 1, 0.5);
+    let tank = models().join(TANK_ON_MASS.part);
     let args = ["--rate", "1000", "--set", "law_rate=1000", "--inputs"];
     // standard input, written by this thread while phs reads it
     let mut child = phs()

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use phs_model::Model;
 use phs_runtime::{ClosedLoop, Connection, ControllerOptions, Part, Recording};
 use phs_solvers::{Method, SimulationResult, Trace};
+use phs_testkit::joins::{CARTESIAN_ON_ARM2, TANK_ON_MASS};
 
 pub fn models() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../examples/models")
@@ -12,12 +13,11 @@ pub fn models() -> PathBuf {
 
 /// The energy-tank controller part with its law sampled at `rate`.
 pub fn tank_part(rate: f64) -> Part {
-    Part::from_file_with(&models().join("parts/energy_tank_controller.toml"), &[("law_rate", rate)])
-        .unwrap_or_else(|e| panic!("{e}"))
+    Part::from_file_with(&models().join(TANK_ON_MASS.part), &[("law_rate", rate)]).unwrap_or_else(|e| panic!("{e}"))
 }
 
 pub fn plant() -> phs_core::Phs {
-    Model::from_file(&models().join("runtime/mass_plant.toml")).unwrap_or_else(|e| panic!("{e}")).compile().unwrap()
+    Model::from_file(&models().join(TANK_ON_MASS.plant)).unwrap_or_else(|e| panic!("{e}")).compile().unwrap()
 }
 
 /// Scenario A closed through the controller at `rate` for `seconds`, the plant stepped
@@ -30,10 +30,7 @@ pub fn scenario_a(
     substeps: usize,
 ) -> (Recording, SimulationResult<Trace>) {
     let ctrl = part.controller(ControllerOptions::at(rate)).unwrap();
-    let connections = [
-        Connection::Port { plant: "drive.e", controller: "plant.f" },
-        Connection::Signal { plant: "reference.value", controller: "x_d" },
-    ];
+    let connections = Connection::all(TANK_ON_MASS.ports, TANK_ON_MASS.signals);
     let ticks = (seconds * rate).round() as usize;
     let cl =
         ClosedLoop::new(plant, &plant.initial_state(), Method::DiscreteGradient, substeps, ctrl, &connections, ticks)
@@ -45,12 +42,12 @@ pub fn scenario_a(
 /// The Cartesian energy-tank controller part with its law sampled at `rate` and a tank of `h0`
 /// joules (its other parameters' defaults are `arm2_cartesian_tank.toml`'s values).
 pub fn cartesian_part(rate: f64, h0: f64) -> Part {
-    Part::from_file_with(&models().join("parts/cartesian_tank_controller.toml"), &[("law_rate", rate), ("H0", h0)])
+    Part::from_file_with(&models().join(CARTESIAN_ON_ARM2.part), &[("law_rate", rate), ("H0", h0)])
         .unwrap_or_else(|e| panic!("{e}"))
 }
 
 pub fn arm_plant() -> phs_core::Phs {
-    Model::from_file(&models().join("runtime/arm2_plant.toml")).unwrap_or_else(|e| panic!("{e}")).compile().unwrap()
+    Model::from_file(&models().join(CARTESIAN_ON_ARM2.plant)).unwrap_or_else(|e| panic!("{e}")).compile().unwrap()
 }
 
 /// The 2-link arm's tip closed through the Cartesian controller at `rate` for `seconds`, the
@@ -64,15 +61,7 @@ pub fn arm_loop(
     substeps: usize,
 ) -> (Recording, SimulationResult<Trace>) {
     let ctrl = part.controller(ControllerOptions::at(rate)).unwrap();
-    let connections = [
-        Connection::Port { plant: "drive_x.e", controller: "tip_x.f" },
-        Connection::Port { plant: "drive_y.e", controller: "tip_y.f" },
-        Connection::Signal { plant: "arm.tip.x", controller: "x" },
-        Connection::Signal { plant: "arm.tip.y", controller: "y" },
-        Connection::Signal { plant: "arm.energy.kinetic", controller: "kinetic" },
-        Connection::Signal { plant: "path_x.value", controller: "x_d" },
-        Connection::Signal { plant: "path_y.value", controller: "y_d" },
-    ];
+    let connections = Connection::all(CARTESIAN_ON_ARM2.ports, CARTESIAN_ON_ARM2.signals);
     let ticks = (seconds * rate).round() as usize;
     let cl =
         ClosedLoop::new(plant, &plant.initial_state(), Method::DiscreteGradient, substeps, ctrl, &connections, ticks)
