@@ -4,11 +4,9 @@
 //! act, a tank that runs dry stops paying at ε, and the run is the coupled model with the law
 //! sampled at the rate, to round-off.
 
-use phs_model::Model;
 use phs_runtime::{ControllerOptions, Faults, Part};
-use phs_solvers::{Method, SignalMode, Simulation, SimulationOptions};
 
-use crate::support::{arm_loop, arm_plant, cartesian_part, models};
+use crate::support::{arm_loop, arm_plant, cartesian_part, coupled};
 
 /// Every output and budget of a fresh controller fed `rec`'s inputs equals the recorded ones.
 fn assert_replays(part: &Part, rate: f64, rec: &phs_runtime::Recording) {
@@ -102,15 +100,7 @@ fn the_arms_sampled_data_run_is_the_coupled_model_sampled_at_the_rate() {
     for rate in [1000.0, 100.0] {
         // one arm step a period: the coupled model's step is the period too
         let (rec, run) = arm_loop(&cartesian_part(rate, 1.0), &plant, rate, 3.0, 1);
-        let mut model = Model::from_file(&models().join("arm2_cartesian_tank.toml")).unwrap_or_else(|d| panic!("{d}"));
-        model.set("ctrl.law_rate", rate).unwrap();
-        let sys = model.compile().unwrap();
-        let opts = SimulationOptions {
-            mode: SignalMode::Sampled { rate },
-            ..SimulationOptions::new(Method::DiscreteGradient, 1.0 / rate, 3.0)
-        };
-        let coupled =
-            Simulation::new(&sys, &sys.initial_state(), opts).unwrap().run().unwrap_or_else(|f| panic!("{}", f.error));
+        let coupled = coupled("arm2_cartesian_tank.toml", rate);
         let tank = coupled.trace.column("ctrl.H_tank").unwrap();
         let mut worst: (f64, f64) = (0.0, 0.0);
         for name in ["arm.tip.x", "arm.tip.y"] {

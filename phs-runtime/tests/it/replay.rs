@@ -2,11 +2,9 @@
 //! bit for bit; the run's energy balances across the interface; and it is the coupled model
 //! (tank_part_mass.toml with the law sampled at the rate) to round-off.
 
-use phs_model::Model;
 use phs_runtime::ControllerOptions;
-use phs_solvers::{Method, SignalMode, Simulation, SimulationOptions};
 
-use crate::support::{models, plant, scenario_a, tank_part};
+use crate::support::{coupled, plant, scenario_a, tank_part};
 
 #[test]
 fn a_replay_of_the_measurements_gives_the_commands_bit_for_bit() {
@@ -49,15 +47,7 @@ fn the_sampled_data_run_is_the_coupled_model_sampled_at_the_rate() {
         let part = tank_part(rate);
         let (rec, run) = scenario_a(&part, &plant, rate, 3.0, 1);
         // the coupled model: plant and controller in one step, the law sampled at the rate
-        let mut model = Model::from_file(&models().join("tank_part_mass.toml")).unwrap_or_else(|d| panic!("{d}"));
-        model.set("ctrl.law_rate", rate).unwrap();
-        let sys = model.compile().unwrap();
-        let opts = SimulationOptions {
-            mode: SignalMode::Sampled { rate },
-            ..SimulationOptions::new(Method::DiscreteGradient, 1.0 / rate, 3.0)
-        };
-        let coupled =
-            Simulation::new(&sys, &sys.initial_state(), opts).unwrap().run().unwrap_or_else(|f| panic!("{}", f.error));
+        let coupled = coupled("tank_part_mass.toml", rate);
         let (p_cosim, p_coupled) = (run.trace.column("mass.p").unwrap(), coupled.trace.column("mass.p").unwrap());
         let s = coupled.trace.column("ctrl.tank.s").unwrap();
         let mut worst: (f64, f64) = (0.0, 0.0);
