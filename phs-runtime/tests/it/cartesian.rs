@@ -5,8 +5,9 @@
 //! sampled at the rate, to round-off.
 
 use phs_runtime::{ControllerOptions, Faults, Part};
+use phs_testkit::joins::CARTESIAN_ON_ARM2;
 
-use crate::support::{arm_loop, arm_plant, cartesian_part, coupled};
+use crate::support::{arm_plant, cartesian_part, closed_loop, coupled};
 
 /// Every output and budget of a fresh controller fed `rec`'s inputs equals the recorded ones.
 fn assert_replays(part: &Part, rate: f64, rec: &phs_runtime::Recording) {
@@ -26,7 +27,7 @@ fn a_replay_of_the_arms_measurements_gives_the_commands_bit_for_bit() {
     let plant = arm_plant();
     for (rate, substeps) in [(1000.0, 1), (100.0, 10)] {
         let part = cartesian_part(rate, 1.0);
-        let (rec, run) = arm_loop(&part, &plant, rate, 3.0, substeps);
+        let (rec, run) = closed_loop(&CARTESIAN_ON_ARM2, &part, &plant, rate, 3.0, substeps);
         assert!(rec.faults.iter().all(|f| f.is_empty()), "{rate} Hz: {:?}", rec.faults.iter().find(|f| !f.is_empty()));
         assert_replays(&part, rate, &rec);
         // the tip reaches the path's end (0, 0.7) m
@@ -71,7 +72,7 @@ fn a_tank_that_runs_dry_stops_paying_at_epsilon() {
     let plant = arm_plant();
     let rate = 1000.0;
     let part = cartesian_part(rate, 0.05);
-    let (rec, run) = arm_loop(&part, &plant, rate, 3.0, 1);
+    let (rec, run) = closed_loop(&CARTESIAN_ON_ARM2, &part, &plant, rate, 3.0, 1);
     assert_replays(&part, rate, &rec);
     let least = rec.budgets.iter().map(|b| b.stored).fold(f64::INFINITY, f64::min);
     assert!(least > 0.01 - 1e-12 && least < 0.0101, "the tank's lowest level {least} J");
@@ -99,7 +100,7 @@ fn the_arms_sampled_data_run_is_the_coupled_model_sampled_at_the_rate() {
     let plant = arm_plant();
     for rate in [1000.0, 100.0] {
         // one arm step a period: the coupled model's step is the period too
-        let (rec, run) = arm_loop(&cartesian_part(rate, 1.0), &plant, rate, 3.0, 1);
+        let (rec, run) = closed_loop(&CARTESIAN_ON_ARM2, &cartesian_part(rate, 1.0), &plant, rate, 3.0, 1);
         let coupled = coupled("arm2_cartesian_tank.toml", rate);
         let tank = coupled.trace.column("ctrl.H_tank").unwrap();
         let mut worst: (f64, f64) = (0.0, 0.0);

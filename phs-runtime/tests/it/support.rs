@@ -75,14 +75,3 @@ pub fn cartesian_part(rate: f64, h0: f64) -> Part {
 pub fn arm_plant() -> phs_core::Phs {
     Model::from_file(&models().join(CARTESIAN_ON_ARM2.plant)).unwrap_or_else(|e| panic!("{e}")).compile().unwrap()
 }
-
-/// The 2-link arm's tip closed through the Cartesian controller (see [`closed_loop`]).
-pub fn arm_loop(
-    part: &Part,
-    plant: &phs_core::Phs,
-    rate: f64,
-    seconds: f64,
-    substeps: usize,
-) -> (Recording, SimulationResult<Trace>) {
-    closed_loop(&CARTESIAN_ON_ARM2, part, plant, rate, seconds, substeps)
-}
