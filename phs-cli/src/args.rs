@@ -9,15 +9,15 @@ use phs_solvers::{AUDIT_TOLERANCE, Method, SignalMode, SolverError};
 
 /// Port-Hamiltonian models: check, simulate, audit and draw them.
 ///
-/// Exit codes: 0 success; 1 the audit or the simulation failed; 2 bad usage or an invalid
-/// model (the message names the file, line and column).
+/// Exit codes: 0 success; 1 the audit, the simulation or a replayed tick failed; 2 bad usage or
+/// an invalid model (the message names the file, line and column).
 #[derive(Debug, Parser)]
 #[command(
     name = "phs",
     version,
     about,
-    after_help = "Exit codes: 0 success; 1 the audit or the simulation failed; 2 bad usage or an invalid model \
-                  (the message names the file, line and column).\nModel format: the book's chapter \"The model-file format\" (mdbook serve book), `phs types`, and examples/models/."
+    after_help = "Exit codes: 0 success; 1 the audit, the simulation or a replayed tick failed; 2 bad usage or \
+                  an invalid model (the message names the file, line and column).\nModel format: the book's chapter \"The model-file format\" (mdbook serve book), `phs types`, and examples/models/."
 )]
 pub struct Cli {
     /// What to do.
