@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
 
 use phs_model::Model;
-use phs_runtime::{Controller, ControllerOptions, Faults, Part, RuntimeError};
+use phs_runtime::{ChannelKind, Controller, ControllerOptions, Faults, Part, RuntimeError};
 
 use crate::INTERRUPTED;
 use crate::error::{CliError, io, path_error};
@@ -71,6 +71,25 @@ impl FaultLog {
             let t = k as f64 / rate;
             self.first = Some(format!("tick {k} (t = {t:?} s, the log's line {line}): {faults}{why}"));
         }
+    }
+}
+
+/// A part with one power port and an `x0` parameter (the 1-DOF tank part: its own position,
+/// which the law's spring reads, starts there) against the log's first integral of that port:
+/// the port's integral is used through its changes only, so a log that starts elsewhere has the
+/// law see positions off by the difference, and push the wrong way. A note says so.
+fn note_start_offset(model: &Model, part: &Part, first_row: &[f64], line: usize) {
+    let Some(&x0) = model.parameters.get("x0") else { return };
+    let mut integrals =
+        part.inputs().iter().zip(first_row).filter(|(c, _)| matches!(c.kind, ChannelKind::PortIntegral { .. }));
+    let (Some((channel, &q)), None) = (integrals.next(), integrals.next()) else { return };
+    if q.is_finite() && (q - x0).abs() > 1e-12 * x0.abs().max(1.0) {
+        eprintln!(
+            "note: the log's first {} is {q:?} (line {line}) and the part's x0 is {x0:?}: the port's integral counts \
+             through its changes, so the part's position would be off by {:?}; --set x0={q:?} starts it there",
+            channel.name,
+            q - x0
+        );
     }
 }
 
@@ -157,6 +176,9 @@ pub(crate) fn replay(path: &Path, a: ReplayArgs, out: &mut dyn Write) -> Result<
                 stopped = Some(CliError::Usage(m));
                 break;
             }
+        }
+        if rows == 0 {
+            note_start_offset(&model, &part, &inputs, log.line());
         }
         let f = ctrl.tick(&inputs, &mut outputs);
         faults.book(f, &ctrl, log.line(), rows, a.rate);
