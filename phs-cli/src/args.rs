@@ -9,15 +9,15 @@ use phs_solvers::{AUDIT_TOLERANCE, Method, SignalMode, SolverError};
 
 /// Port-Hamiltonian models: check, simulate, audit and draw them.
 ///
-/// Exit codes: 0 success; 1 the audit, the simulation or a replayed tick failed; 2 bad usage or
-/// an invalid model (the message names the file, line and column).
+/// Exit codes: 0 success; 1 the audit, the simulation or a replayed tick failed; 2 bad usage, an
+/// invalid model or an unreadable log (the message names the file, line and column).
 #[derive(Debug, Parser)]
 #[command(
     name = "phs",
     version,
     about,
-    after_help = "Exit codes: 0 success; 1 the audit, the simulation or a replayed tick failed; 2 bad usage or \
-                  an invalid model (the message names the file, line and column).\nModel format: the book's chapter \"The model-file format\" (mdbook serve book), `phs types`, and examples/models/."
+    after_help = "Exit codes: 0 success; 1 the audit, the simulation or a replayed tick failed; 2 bad usage, \
+                  an invalid model or an unreadable log (the message names the file, line and column).\nModel format: the book's chapter \"The model-file format\" (mdbook serve book), `phs types`, and examples/models/."
 )]
 pub struct Cli {
     /// What to do.
@@ -155,18 +155,19 @@ pub enum Command {
         rate: f64,
         /// The log (CSV, `-` for standard input, or a FIFO): `#` comments, a header naming the
         /// columns, one row per tick; the controller's inputs are found by name and must hold
-        /// numbers, other columns are not read. A log that stops at a bad row keeps the rows
-        /// before it in the output.
+        /// numbers, other columns are not parsed. A bad row stops the replay (exit 2) and keeps
+        /// the rows before it in the output.
         #[arg(long)]
         inputs: Option<PathBuf>,
-        /// Write the rows here instead of stdout (through a temporary file renamed into place).
-        #[arg(long)]
+        /// Write the rows here instead of stdout: a file through a temporary file renamed into
+        /// place when the log ends, a FIFO or a device as each row is made.
+        #[arg(long, requires = "inputs")]
         out: Option<PathBuf>,
         /// Set a part parameter: NAME=VALUE. Repeatable. A part that declares `law_rate` (the
         /// energy-tank parts: their law's sampling rate) has it at --rate unless set here.
         #[arg(long = "set", value_name = "NAME=VALUE", allow_hyphen_values = true)]
         set: Vec<String>,
-        /// Newton's iteration cap per tick (default 50).
+        /// Newton's iteration cap per solve of a tick's step (default 50).
         #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
         max_iterations: Option<u32>,
     },

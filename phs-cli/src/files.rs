@@ -118,6 +118,12 @@ impl OutputFile {
         }
     }
 
+    /// Whether it is written in place (a character device or a FIFO), as it goes, rather than
+    /// renamed into place when done.
+    pub fn is_stream(&self) -> bool {
+        matches!(self.kind, Kind::Stream(_))
+    }
+
     /// The target path.
     pub fn path(&self) -> &Path {
         &self.path

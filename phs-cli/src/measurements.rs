@@ -2,9 +2,10 @@
 //! tick.
 //!
 //! The log is CSV: `#` comment lines and blank lines anywhere, then a header that names the
-//! columns, then one row of numbers per tick. Each column the controller reads is found by its
-//! name (`plant.f`, `x_d`), in any order; other columns (a time column, the robot's own
-//! channels) are left alone. A number is anything Rust's `f64` parser takes, `NaN` and `inf`
+//! columns, then one row per tick. Each column the controller reads is found by its name
+//! (`plant.f`, `x_d`), in any order, and must hold numbers; other columns (a time column, the
+//! robot's own channels) are not parsed, and may hold any text without a comma (a field's
+//! surrounding double quotes are stripped; quoting is not parsed). A number is anything Rust's `f64` parser takes, `NaN` and `inf`
 //! included (the controller answers those with a fault). Every error names the file, the line
 //! and, for a value, the column (1-based, in characters).
 //!
@@ -16,7 +17,8 @@ use std::fs::File;
 use std::io::{BufRead, BufReader, Read};
 use std::path::Path;
 
-/// The longest line read, in bytes (1 MiB: some forty thousand numbers).
+/// The longest line read, in bytes, its line ending included (1 MiB: some forty thousand
+/// numbers).
 pub const MAX_LINE_BYTES: usize = 1024 * 1024;
 
 /// How many characters of a value an error message shows.
@@ -78,6 +80,8 @@ impl MeasurementLog {
         let Some(header) = log.next_line()? else {
             return Err(format!("{}: no header: the log is empty (its first line names the columns)", log.shown));
         };
+        // a byte-order mark some programs write before the first name
+        let header = header.trim_start_matches('\u{feff}').to_owned();
         let names: Vec<&str> = header.split(',').map(field).collect();
         let at = |k: usize| -> usize {
             // the column, in characters, of the k-th name

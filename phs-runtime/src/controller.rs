@@ -14,13 +14,14 @@ pub struct ControllerOptions {
     /// The method of a tick's step; `None`: the part's own (`[simulation] integrator`), or the
     /// discrete gradient.
     pub method: Option<Method>,
-    /// Newton's iteration cap per tick (a step that does not converge within it fails the
-    /// tick: bounded work).
+    /// Newton's iteration cap per solve of a tick's step (a solve that does not converge
+    /// within it fails the tick; the tank's gate tries a bounded number of solves: bounded
+    /// work).
     pub max_iterations: usize,
 }
 
 impl ControllerOptions {
-    /// At `rate` Hz, the part's method, at most 50 Newton iterations a tick.
+    /// At `rate` Hz, the part's method, at most 50 Newton iterations a solve.
     pub fn at(rate: f64) -> Self {
         Self { rate, method: None, max_iterations: 50 }
     }

@@ -74,7 +74,7 @@ impl FaultLog {
     }
 }
 
-/// A part with one power port and an `x0` parameter (the 1-DOF tank part: its own position,
+/// A part with one power port and an `x0` parameter (the 1-DOF tank part; its own position,
 /// which the law's spring reads, starts there) against the log's first integral of that port:
 /// the port's integral is used through its changes only, so a log that starts elsewhere has the
 /// law see positions off by the difference, and push the wrong way. A note says so.
@@ -152,6 +152,7 @@ pub(crate) fn replay(path: &Path, a: ReplayArgs, out: &mut dyn Write) -> Result<
         Some(f) => Box::new(f.writer().map_err(|e| path_error("--out", f.path(), &e))?),
         None => Box::new(&mut *out),
     };
+    let streaming = file.as_ref().is_none_or(OutputFile::is_stream);
     let mut header: Vec<&str> = vec!["t"];
     header.extend(part.output_names());
     header.push("faults");
@@ -181,7 +182,8 @@ pub(crate) fn replay(path: &Path, a: ReplayArgs, out: &mut dyn Write) -> Result<
             note_start_offset(&model, &part, &inputs, log.line());
         }
         let f = ctrl.tick(&inputs, &mut outputs);
-        faults.book(f, &ctrl, log.line(), rows, a.rate);
+        let k = rows;
+        faults.book(f, &ctrl, log.line(), k, a.rate);
         rows += 1;
         let b = ctrl.budget();
         // a time column that does not advance by the period: the rate is not the log's
@@ -200,10 +202,13 @@ pub(crate) fn replay(path: &Path, a: ReplayArgs, out: &mut dyn Write) -> Result<
                 clock_noted = true;
             }
             last_time = Some(t);
+        } else {
+            last_time = None;
         }
         // every number in its shortest form that reads back to the same bits (`-0.0` too)
         line.clear();
-        let _ = write!(line, "{:?}", b.time);
+        // the tick's time k/rate (k from 0), as the messages give it
+        let _ = write!(line, "{:?}", k as f64 / a.rate);
         for v in &outputs {
             let _ = write!(line, ",{v:?}");
         }
@@ -213,6 +218,10 @@ pub(crate) fn replay(path: &Path, a: ReplayArgs, out: &mut dyn Write) -> Result<
         }
         let _ = write!(line, ",{}", b.last_iterations);
         writeln!(writer, "{line}").map_err(io)?;
+        // a robot (or a pipe) reading the commands gets each tick's as it is made
+        if streaming {
+            writer.flush().map_err(io)?;
+        }
     }
     writer.flush().map_err(io)?;
     drop(writer);
@@ -222,10 +231,14 @@ pub(crate) fn replay(path: &Path, a: ReplayArgs, out: &mut dyn Write) -> Result<
     if let Some(f) = file {
         f.commit().map_err(|e| path_error("--out", a.out.as_deref().unwrap_or(path), &e))?;
     }
+    // the faults before a stop are said with it
+    let faulted = faults.first.as_ref().map_or(String::new(), |first| {
+        format!("; before it {} of {} faulted, the first {first}", faults.count, ticks(rows))
+    });
     if let Some(e) = stopped {
         return Err(match e {
-            CliError::Usage(m) => CliError::Usage(format!("{m}\n{written}")),
-            CliError::Failed(m) => CliError::Failed(format!("{m}; {written}")),
+            CliError::Usage(m) => CliError::Usage(format!("{m}\n{written}{faulted}")),
+            CliError::Failed(m) => CliError::Failed(format!("{m}; {written}{faulted}")),
             e => e,
         });
     }

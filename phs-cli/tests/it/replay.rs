@@ -72,7 +72,8 @@ fn a_replayed_log_gives_the_simulated_commands_bit_for_bit() {
         let o = phs()
             .arg("replay")
             .arg(models().join(case.part))
-            .args(["--rate", &rate.to_string(), "--set", &format!("law_rate={rate}"), "--inputs"])
+            // the part's law_rate is the tick rate without a --set
+            .args(["--rate", &rate.to_string(), "--inputs"])
             .arg(&path)
             .output()
             .unwrap();
@@ -87,7 +88,7 @@ fn a_replayed_log_gives_the_simulated_commands_bit_for_bit() {
 fn a_log_streams_from_standard_input_and_from_a_fifo() {
     let (part, rec, log) = record(&TANK_ON_MASS, 1000.0, 1, 0.5);
     let tank = models().join(TANK_ON_MASS.part);
-    let args = ["--rate", "1000", "--set", "law_rate=1000", "--inputs"];
+    let args = ["--rate", "1000", "--inputs"];
     // standard input, written by this thread while phs reads it
     let mut child = phs()
         .arg("replay")
@@ -96,13 +97,16 @@ fn a_log_streams_from_standard_input_and_from_a_fifo() {
         .arg("-")
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
         .spawn()
         .unwrap();
     let mut stdin = child.stdin.take().unwrap();
     let writer = std::thread::spawn(move || stdin.write_all(&log).map(|()| log));
     let o = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{stderr}");
+    assert!(stderr.is_empty(), "{stderr}");
     let log = writer.join().unwrap().unwrap();
-    assert_eq!(o.status.code(), Some(0));
     assert_rows(&String::from_utf8_lossy(&o.stdout), &part, &rec, "from standard input");
     // a FIFO (a live robot's stream), in a directory of this test's own
     let dir = tempfile::tempdir().unwrap();
@@ -112,13 +116,23 @@ fn a_log_streams_from_standard_input_and_from_a_fifo() {
         eprintln!("no mkfifo here: the FIFO half skipped");
         return;
     }
-    let child = phs().arg("replay").arg(&tank).args(args).arg(&fifo).stdout(Stdio::piped()).spawn().unwrap();
+    let child = phs()
+        .arg("replay")
+        .arg(&tank)
+        .args(args)
+        .arg(&fifo)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
     // the writer's open waits for phs to open the FIFO: in a thread, so that a phs that exits
     // without opening it fails the test below instead of leaving it waiting
     let path = fifo.clone();
     let writer = std::thread::spawn(move || std::fs::OpenOptions::new().write(true).open(path)?.write_all(&log));
     let o = child.wait_with_output().unwrap();
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{stderr}");
+    assert!(stderr.is_empty(), "{stderr}");
     writer.join().unwrap().unwrap();
     assert_rows(&String::from_utf8_lossy(&o.stdout), &part, &rec, "from a FIFO");
 }
