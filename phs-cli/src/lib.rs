@@ -12,7 +12,8 @@
 //! * [`files`]: output files written whole or not at all, never over an input;
 //! * [`sweep`]: parameter grids run on all cores, or one shard for a cluster's array job;
 //! * [`limits`]: body-region limits (energy and speed) from a table, for `phs safety limits`;
-//! * `measurements.rs`: a log of measurements read row by row, for `phs replay`.
+//! * `measurements.rs`: a log of measurements read row by row, for `phs replay`; `csv.rs`:
+//!   the fields of a CSV line with their columns, shared with [`limits`].
 //!
 //! Nothing here may panic on what a user types: no `unwrap`, `expect` or unchecked indexing
 //! (the lints below enforce it).
@@ -21,6 +22,7 @@
 
 pub mod args;
 mod commands;
+mod csv;
 mod error;
 pub mod files;
 pub mod limits;

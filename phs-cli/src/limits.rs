@@ -56,6 +56,8 @@ use std::path::Path;
 
 use phs_model::did_you_mean;
 
+use crate::csv::{fields, shown};
+
 /// The largest table file read, in bytes (1 MiB: some ten thousand regions).
 pub const MAX_TABLE_BYTES: u64 = 1024 * 1024;
 
@@ -66,9 +68,6 @@ pub const MAX_TABLE_BYTES: u64 = 1024 * 1024;
 pub const MIN_VALUE: f64 = 1e-100;
 /// The largest number a table (or the robot's mass) may hold, in SI units (see [`MIN_VALUE`]).
 pub const MAX_VALUE: f64 = 1e100;
-
-/// How many characters of a field an error message shows.
-const SHOWN_CHARS: usize = 40;
 
 /// A column of the table.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -148,29 +147,6 @@ impl fmt::Display for TableError {
 }
 
 impl std::error::Error for TableError {}
-
-/// A field's text for a message: escaped, and cut after [`SHOWN_CHARS`] characters.
-fn shown(text: &str) -> String {
-    let mut s: String = text.chars().take(SHOWN_CHARS).flat_map(char::escape_debug).collect();
-    if text.chars().nth(SHOWN_CHARS).is_some() {
-        s.push('…');
-    }
-    s
-}
-
-/// The fields of a line with the column (1-based, in characters) where each one's text starts,
-/// trimmed.
-fn fields(line: &str) -> Vec<(usize, &str)> {
-    let mut out = Vec::new();
-    let mut column = 1;
-    for piece in line.split(',') {
-        let lead = piece.chars().take_while(|c| c.is_whitespace()).count();
-        let text = piece.trim();
-        out.push((if text.is_empty() { column } else { column + lead }, text));
-        column += piece.chars().count() + 1;
-    }
-    out
-}
 
 /// A comment line's text (after the `#`, trimmed; possibly empty).
 fn comment(line: &str) -> Option<&str> {

@@ -5,9 +5,10 @@
 //! columns, then one row per tick. Each column the controller reads is found by its name
 //! (`plant.f`, `x_d`), in any order, and must hold numbers; other columns (a time column, the
 //! robot's own channels) are not parsed, and may hold any text without a comma (a field's
-//! surrounding double quotes are stripped; quoting is not parsed). A number is anything Rust's `f64` parser takes, `NaN` and `inf`
-//! included (the controller answers those with a fault). Every error names the file, the line
-//! and, for a value, the column (1-based, in characters).
+//! surrounding double quotes are stripped; quoting is not parsed). A number is anything Rust's
+//! `f64` parser takes, `NaN` and `inf` included (the controller answers those with a fault).
+//! Every error names the file, the line and, for a value, the column (1-based, in characters):
+//! the fields and their columns are [`crate::csv`]'s, as for the body-region tables.
 //!
 //! The log is read as a stream: a regular file, a FIFO (a live robot writing into it) or `-`
 //! (standard input); a directory, a device or a socket is refused, and so is a line longer
@@ -17,12 +18,11 @@ use std::fs::File;
 use std::io::{BufRead, BufReader, Read};
 use std::path::Path;
 
+use crate::csv::fields;
+
 /// The longest line read, in bytes, its line ending included (1 MiB: some forty thousand
 /// numbers).
 pub const MAX_LINE_BYTES: usize = 1024 * 1024;
-
-/// How many characters of a value an error message shows.
-const SHOWN_CHARS: usize = 40;
 
 /// A log being read.
 pub(crate) struct MeasurementLog {
@@ -41,11 +41,13 @@ pub(crate) struct MeasurementLog {
     buf: Vec<u8>,
 }
 
-/// A header's name or a cell without white space around it and without the double quotes
-/// that some programs put around every field.
-fn field(text: &str) -> &str {
-    let t = text.trim();
-    t.strip_prefix('"').and_then(|t| t.strip_suffix('"')).map_or(t, str::trim)
+/// A field (trimmed, starting at `column`) without the double quotes that some programs put
+/// around every field, and the column where its text then starts.
+fn unquoted((column, text): (usize, &str)) -> (usize, &str) {
+    match text.strip_prefix('"').and_then(|t| t.strip_suffix('"')) {
+        Some(inner) => (column + 1 + inner.chars().take_while(|c| c.is_whitespace()).count(), inner.trim()),
+        None => (column, text),
+    }
 }
 
 /// What the log is, checked before it is opened (a FIFO is opened, a device is not).
@@ -82,11 +84,9 @@ impl MeasurementLog {
         };
         // a byte-order mark some programs write before the first name
         let header = header.trim_start_matches('\u{feff}').to_owned();
-        let names: Vec<&str> = header.split(',').map(field).collect();
-        let at = |k: usize| -> usize {
-            // the column, in characters, of the k-th name
-            header.split(',').take(k).map(|c| c.chars().count() + 1).sum::<usize>() + 1
-        };
+        let columns: Vec<(usize, &str)> = fields(&header).into_iter().map(unquoted).collect();
+        let names: Vec<&str> = columns.iter().map(|&(_, n)| n).collect();
+        let at = |k: usize| columns.get(k).map_or(1, |&(c, _)| c);
         for (k, name) in names.iter().enumerate() {
             // a name the controller reads twice is ambiguous; other repeats are left alone
             if wanted.contains(name)
@@ -146,33 +146,27 @@ impl MeasurementLog {
     /// the end of the log. Only those cells (and the time column's) are read as numbers.
     pub(crate) fn next_row(&mut self, row: &mut [f64]) -> Result<bool, String> {
         let Some(text) = self.next_line()? else { return Ok(false) };
-        let (shown, line) = (&self.shown, self.line);
-        let (mut count, mut col) = (0, 1);
+        let (name, line) = (&self.shown, self.line);
+        let cells = fields(&text);
         self.time = None;
-        for cell in text.split(',') {
-            let slot = self.used.get(count).copied().flatten();
-            if let Some(slot) = slot {
-                let v = field(cell);
-                let value = v.parse().map_err(|_| {
-                    let s: String = v.chars().take(SHOWN_CHARS).flat_map(char::escape_debug).collect();
-                    let more = if v.chars().count() > SHOWN_CHARS { "…" } else { "" };
-                    let lead = cell.chars().take_while(|c| c.is_whitespace() || *c == '"').count();
-                    format!("{shown}:{line}:{}: '{s}{more}' is not a number", col + lead)
-                })?;
+        for (k, &cell) in cells.iter().enumerate() {
+            let (col, v) = unquoted(cell);
+            if let Some(slot) = self.used.get(k).copied().flatten() {
+                let value = v
+                    .parse()
+                    .map_err(|_| format!("{name}:{line}:{col}: '{}' is not a number", crate::csv::shown(v)))?;
                 if let Some(r) = row.get_mut(slot) {
                     *r = value;
                 }
-            } else if Some(count) == self.clock {
-                self.time = field(cell).parse().ok();
+            } else if Some(k) == self.clock {
+                self.time = v.parse().ok();
             }
-            count += 1;
-            col += cell.chars().count() + 1;
         }
-        let width = self.used.len();
+        let (count, width) = (cells.len(), self.used.len());
         if count != width {
             let few = if count < width { "fewer" } else { "more" };
             let values = if count == 1 { "1 value".to_owned() } else { format!("{count} values") };
-            return Err(format!("{shown}:{line}: {values}, {few} than the header's {width} columns"));
+            return Err(format!("{name}:{line}: {values}, {few} than the header's {width} columns"));
         }
         Ok(true)
     }

@@ -28,7 +28,7 @@ pub(crate) struct ReplayArgs {
     pub out: Option<PathBuf>,
     /// `--set NAME=VALUE` on the part.
     pub set: Vec<String>,
-    /// Newton's iteration cap per tick.
+    /// Newton's iteration cap per solve of a tick's step.
     pub max_iterations: Option<u32>,
 }
 
