@@ -110,10 +110,11 @@ fn main() {
     }
     for (name, joins) in parts {
         // a part that has a law samples it at each tick
-        let declared = phs::model::Model::from_file(&models().join(joins.part)).unwrap();
-        let params: &[(&str, f64)] =
-            if declared.parameters.contains_key("law_rate") { &[("law_rate", RATE)] } else { &[] };
-        let part = Part::from_file_with(&models().join(joins.part), params).unwrap();
+        let mut model = phs::model::Model::from_file(&models().join(joins.part)).unwrap();
+        if model.parameters.contains_key("law_rate") {
+            model.set("law_rate", RATE).unwrap();
+        }
+        let part = Part::from_model(&model).unwrap();
         let inputs = measurements(&part, joins.plant, &Connection::all(joins.ports, joins.signals));
         if quick {
             time_ticks_quick(&part, &inputs);

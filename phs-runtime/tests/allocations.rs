@@ -4,25 +4,32 @@
 
 use std::path::PathBuf;
 
-use phs_runtime::{ClosedLoop, Connection, ControllerOptions, Part};
+use phs_runtime::{ClosedLoop, Connection, ControllerOptions, Part, Recording};
 use phs_solvers::Method;
-use phs_testkit::joins::{CARTESIAN_ON_ARM2, TANK_ON_MASS};
+use phs_testkit::joins::{CARTESIAN_ON_ARM2, Joins, TANK_ON_MASS};
 use phs_testkit::measure::{ThreadCountingAllocator, allocations_in};
 
 #[global_allocator]
 static GLOBAL: ThreadCountingAllocator = ThreadCountingAllocator;
 
-#[test]
-fn ticks_do_not_allocate() {
+/// The part of `joins` (its law sampled at 1 kHz) and what its closed loop recorded over
+/// `ticks` ticks: the measurements the counted ticks are fed.
+fn recorded(joins: &Joins, ticks: usize) -> (Part, Recording) {
     let models = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../examples/models");
-    let part = Part::from_file_with(&models.join(TANK_ON_MASS.part), &[("law_rate", 1000.0)]).unwrap();
-    let plant = phs_model::Model::from_file(&models.join(TANK_ON_MASS.plant)).unwrap().compile().unwrap();
-    let connections = Connection::all(TANK_ON_MASS.ports, TANK_ON_MASS.signals);
+    let part = Part::from_file_with(&models.join(joins.part), &[("law_rate", 1000.0)]).unwrap();
+    let plant = phs_model::Model::from_file(&models.join(joins.plant)).unwrap().compile().unwrap();
+    let connections = Connection::all(joins.ports, joins.signals);
     let ctrl = part.controller(ControllerOptions::at(1000.0)).unwrap();
-    let cl =
-        ClosedLoop::new(&plant, &plant.initial_state(), Method::DiscreteGradient, 1, ctrl, &connections, 1500).unwrap();
+    let cl = ClosedLoop::new(&plant, &plant.initial_state(), Method::DiscreteGradient, 1, ctrl, &connections, ticks)
+        .unwrap();
     let (rec, run) = cl.run();
     run.unwrap();
+    (part, rec)
+}
+
+#[test]
+fn ticks_do_not_allocate() {
+    let (part, rec) = recorded(&TANK_ON_MASS, 1500);
     let mut ctrl = part.controller(ControllerOptions::at(1000.0)).unwrap();
     let mut out = vec![0.0; part.outputs().len()];
     // a second controller, commanding 10 N after a tick and a step, for the failure's path
@@ -56,15 +63,7 @@ fn ticks_do_not_allocate() {
 /// the 2-link arm's measurements: no allocation either.
 #[test]
 fn cartesian_ticks_do_not_allocate() {
-    let models = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../examples/models");
-    let part = Part::from_file_with(&models.join(CARTESIAN_ON_ARM2.part), &[("law_rate", 1000.0)]).unwrap();
-    let plant = phs_model::Model::from_file(&models.join(CARTESIAN_ON_ARM2.plant)).unwrap().compile().unwrap();
-    let connections = Connection::all(CARTESIAN_ON_ARM2.ports, CARTESIAN_ON_ARM2.signals);
-    let ctrl = part.controller(ControllerOptions::at(1000.0)).unwrap();
-    let cl =
-        ClosedLoop::new(&plant, &plant.initial_state(), Method::DiscreteGradient, 1, ctrl, &connections, 1000).unwrap();
-    let (rec, run) = cl.run();
-    run.unwrap();
+    let (part, rec) = recorded(&CARTESIAN_ON_ARM2, 1000);
     let mut ctrl = part.controller(ControllerOptions::at(1000.0)).unwrap();
     let mut out = vec![0.0; part.outputs().len()];
     let (faults, n) = allocations_in(|| {
