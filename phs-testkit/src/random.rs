@@ -27,6 +27,19 @@ impl Xorshift {
     }
 }
 
+/// The seed of the property tests (`proptest`): fixed, so that the README's test command runs
+/// the same cases every time, unless `PROPTEST_RNG_SEED` names another (a u64) to explore with.
+/// A failure prints the seed's cases' minimal input; the test file then gets it as a named test.
+pub fn property_seed() -> u64 {
+    std::env::var("PROPTEST_RNG_SEED").ok().and_then(|s| s.trim().parse().ok()).unwrap_or(0x0050_4853_2026)
+}
+
+/// The number of cases of a property test: `default`, unless `PROPTEST_CASES` asks for more
+/// (or fewer) to explore with.
+pub fn property_cases(default: u32) -> u32 {
+    std::env::var("PROPTEST_CASES").ok().and_then(|s| s.trim().parse().ok()).unwrap_or(default)
+}
+
 #[cfg(test)]
 mod tests {
     use super::Xorshift;

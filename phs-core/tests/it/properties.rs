@@ -4,7 +4,9 @@
 use phs_core::PhsError;
 use phs_core::{BondGraph, ElementId, Measure, Phs, compile};
 use phs_elements::*;
+use phs_testkit::random::{property_cases, property_seed};
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 
 /// xorshift64*: a small deterministic generator driven by proptest's seed.
 struct Rng(u64);
@@ -149,7 +151,12 @@ fn check(sys: &Phs, seed: u64, lossy: bool) -> Result<(), TestCaseError> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 300, max_global_rejects: 100_000, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig {
+        cases: property_cases(300),
+        rng_seed: RngSeed::Fixed(property_seed()),
+        max_global_rejects: 100_000,
+        ..ProptestConfig::default()
+    })]
 
     #[test]
     fn random_passive_networks(seed in any::<u64>()) {

@@ -140,6 +140,11 @@ const BLOCKS: [&str; 18] = [
 ];
 
 proptest::proptest! {
+    #![proptest_config(proptest::test_runner::Config {
+        cases: phs_testkit::random::property_cases(256),
+        rng_seed: proptest::test_runner::RngSeed::Fixed(phs_testkit::random::property_seed()),
+        ..proptest::test_runner::Config::default()
+    })]
     /// However blocks combine, reading in pieces gives what reading the whole gives: the
     /// same model, or the same error; and the pieces never read a file the whole rejects.
     #[test]

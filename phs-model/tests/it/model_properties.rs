@@ -9,7 +9,9 @@
 
 use phs_model::Model;
 use phs_solvers::{Method, SimulationOptions, simulate};
+use phs_testkit::random::{property_cases, property_seed};
 use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
 
 /// One element of a generated model: its type, a parameter, and the junction it hangs on
 /// (two-ports get a second junction).
@@ -92,31 +94,59 @@ fn check_no_panic(text: &str) -> Option<phs_core::Phs> {
     }
 }
 
+/// A structure compiles to a skew `J`, a symmetric `R ⪰ 0` and a balanced, passive run, or is
+/// rejected with a located error.
+fn passive_or_located(text: &str) -> Result<(), String> {
+    let Some(sys) = check_no_panic(text) else { return Ok(()) };
+    let m = sys.matrices_at_initial().map_err(|e| e.to_string())?;
+    let (j, r) = (m.interconnection.to_rows(), m.dissipation.to_rows());
+    let n = j.len();
+    for a in 0..n {
+        for b in 0..n {
+            if (j[a][b] + j[b][a]).abs() >= 1e-12 {
+                return Err("J not skew".into());
+            }
+            if (r[a][b] - r[b][a]).abs() >= 1e-12 {
+                return Err("R not symmetric".into());
+            }
+        }
+        if r[a][a] < -1e-12 {
+            return Err("R has a negative diagonal".into());
+        }
+    }
+    if n > 0
+        && let Ok(run) =
+            simulate(&sys, &sys.initial_state(), SimulationOptions::new(Method::DiscreteGradient, 1e-3, 0.02))
+    {
+        let a = run.ledger.audit(1e-11);
+        if !(a.balanced && a.passive) {
+            return Err(a.to_string());
+        }
+    }
+    Ok(())
+}
+
+/// Found by the property test (a random seed of CI's): a gyrator and a transformer in parallel
+/// between a mass's 1-junction and a 0-junction. Power circulates through the loop, the mass
+/// stands still, and the run's energy scale is the round-off of a storage that did not move:
+/// each two-port's round-off (8.7e-22 J of the 1.3e-4 J it carried) had been judged against
+/// that, and the audit said NOT passive.
+#[test]
+fn power_circulating_through_a_loop_of_two_ports_is_passive() {
+    let el = |kind, value| El { kind, value, at: 1, other: 0 };
+    let text = to_toml(&[false, true], &[el(0, 3.3160329177272714), el(8, 6.41849733419113), el(7, 0.1)]);
+    assert!(text.contains("type = \"gy\"") && text.contains("type = \"tf\""), "{text}");
+    passive_or_located(&text).unwrap_or_else(|why| panic!("{why}\n{text}"));
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: property_cases(96), rng_seed: RngSeed::Fixed(property_seed()), ..ProptestConfig::default() })]
 
     #[test]
     fn generated_structures_compile_to_a_passive_system_or_a_located_error((js, els) in structure()) {
         let text = to_toml(&js, &els);
-        if let Some(sys) = check_no_panic(&text) {
-            let m = sys.matrices_at_initial().unwrap();
-            let (j, r) = (m.interconnection.to_rows(), m.dissipation.to_rows());
-            let n = j.len();
-            for a in 0..n {
-                for b in 0..n {
-                    prop_assert!((j[a][b] + j[b][a]).abs() < 1e-12, "J not skew:\n{text}");
-                    prop_assert!((r[a][b] - r[b][a]).abs() < 1e-12, "R not symmetric:\n{text}");
-                }
-                prop_assert!(r[a][a] >= -1e-12, "R has a negative diagonal:\n{text}");
-            }
-            if n > 0 {
-                let run = simulate(&sys, &sys.initial_state(), SimulationOptions::new(Method::DiscreteGradient, 1e-3, 0.02));
-                if let Ok(run) = run {
-                    let a = run.ledger.audit(1e-11);
-                    prop_assert!(a.balanced, "{a}\n{text}");
-                    prop_assert!(a.passive, "{a}\n{text}");
-                }
-            }
+        if let Err(why) = passive_or_located(&text) {
+            prop_assert!(false, "{why}\n{text}");
         }
     }
 

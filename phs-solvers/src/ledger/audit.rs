@@ -28,8 +28,10 @@
 //! from its start, the energy dissipated and supplied) or the booking's round-off scale,
 //! whichever is larger; so an offset `H + c` or a large storage that takes no part changes no
 //! verdict. An element's own checks (a dissipator that gave energy back, a source inside the
-//! model that supplied some) are relative to the energy that element moved, so a large
-//! unrelated storage cannot hide them. A run whose energies were not finite is neither balanced
+//! model that supplied some, a two-port that kept energy) are relative to the energy that
+//! element moved, so a large unrelated storage cannot hide them, and energy circulating through
+//! a loop of two-ports (which moves no storage) is judged by what it carried. An embedded
+//! subsystem's check allows the larger of the two. A run whose energies were not finite is neither balanced
 //! nor passive. By default the ports are the inputs driven from outside (time profiles,
 //! external inputs); an input driven by the model's own state is an element, and the energy it
 //! supplies is created energy. One default,
@@ -420,12 +422,16 @@ pub(crate) fn audit(l: &Ledger, rel_tol: f64, ports: Ports) -> Audit {
         }
     }
     for m in &l.two_ports {
-        if m.max_step_net > tol {
+        // what a two-port keeps is the round-off of the powers it carries, however large or
+        // small the run's energy scale (energy circulating through a loop of two-ports moves
+        // no storage)
+        if m.max_step_net > own_tolerance(rel_tol, m.through, scale) {
             findings.push(Finding::TwoPortKept { element: m.element.clone(), energy: m.max_step_net });
         }
     }
     for s in &l.subsystems {
-        if s.max_created > tol {
+        // its balance adds its ports' powers, whose round-off is relative to what they carried
+        if s.max_created > tol.max(own_tolerance(rel_tol, s.moved, scale)) {
             findings.push(Finding::SubsystemCreated { instance: s.instance.clone(), energy: s.max_created });
         }
     }
@@ -480,7 +486,7 @@ impl Ledger {
 #[cfg(test)]
 mod tests {
     use super::{Finding, Ports, audit};
-    use crate::ledger::{Ledger, StepTotals};
+    use crate::ledger::{Ledger, RoutedEntry, StepTotals, SubsystemEntry};
     use crate::method::Method;
 
     fn ledger_with_residual(residual: f64) -> Ledger {
@@ -506,5 +512,68 @@ mod tests {
         assert!(!a.balanced && !a.passive, "{a}");
         // a finite residual within the tolerance is balanced
         assert!(audit(&ledger_with_residual(1e-17), 1e-10, Ports::All).ok());
+    }
+
+    fn two_port(kept: f64, through: f64) -> RoutedEntry {
+        RoutedEntry { element: "tf".into(), routed: 0.0, net: kept, max_step_net: kept, through }
+    }
+
+    fn kept_findings(l: &Ledger) -> usize {
+        audit(l, 1e-10, Ports::All).findings.iter().filter(|f| matches!(f, Finding::TwoPortKept { .. })).count()
+    }
+
+    #[test]
+    fn a_two_port_is_judged_by_the_energy_it_carried() {
+        // energy circulating through a loop of two-ports moves no storage: the run's scale is
+        // the booking's round-off of a storage that stood still, far below what they carried
+        let mut l = ledger_with_residual(0.0);
+        l.noise_scale = 3.7e-18;
+        l.two_ports.push(two_port(8.7e-22, 1.3e-4));
+        assert_eq!(kept_findings(&l), 0, "{}", audit(&l, 1e-10, Ports::All));
+        // a two-port that kept a millionth of what it carried is a finding at any scale
+        for scale in [1e-18, 1.0, 1e6] {
+            l.noise_scale = scale;
+            l.two_ports[0] = two_port(1e-6 * 1.3e-4, 1.3e-4);
+            assert_eq!(kept_findings(&l), 1, "scale {scale}");
+            assert!(!audit(&l, 1e-10, Ports::All).passive);
+        }
+        // one that barely carried anything is judged by a millionth of the run's scale
+        l.noise_scale = 1.0;
+        l.two_ports[0] = two_port(5e-17, 0.0);
+        assert_eq!(kept_findings(&l), 0);
+        l.two_ports[0] = two_port(5e-16, 0.0);
+        assert_eq!(kept_findings(&l), 1);
+    }
+
+    #[test]
+    fn a_subsystem_is_judged_by_its_ports_and_by_the_run() {
+        let sub = |created: f64, moved: f64| SubsystemEntry {
+            instance: "arm".into(),
+            supplied: 0.0,
+            stored_change: created,
+            dissipated: 0.0,
+            max_created: created,
+            through: Vec::new(),
+            moved,
+            blocks: Vec::new(),
+            dissipators: Vec::new(),
+            ports: Vec::new(),
+            h0: 0.0,
+        };
+        let created = |l: &Ledger| {
+            audit(l, 1e-10, Ports::All).findings.iter().any(|f| matches!(f, Finding::SubsystemCreated { .. }))
+        };
+        let mut l = ledger_with_residual(0.0);
+        // round-off of what its ports carried, far above the run's scale
+        l.subsystems.push(sub(1e-16, 10.0));
+        l.noise_scale = 1e-9;
+        assert!(!created(&l));
+        // round-off of the run's scale, though its ports carried little
+        l.subsystems[0] = sub(1e-11, 1e-3);
+        l.noise_scale = 1.0;
+        assert!(!created(&l));
+        // created beyond both
+        l.subsystems[0] = sub(1e-8, 1e-3);
+        assert!(created(&l));
     }
 }

@@ -159,6 +159,7 @@ impl Booking {
             for (e, &p) in sub.through.iter_mut().zip(&sub.ports) {
                 e.supplied += lg.boundary[p];
                 supplied += lg.boundary[p];
+                sub.moved += lg.boundary[p].abs();
             }
             sub.supplied += supplied;
             sub.dissipated += sub.dissipators.iter().map(|&i| lg.dissipated[i]).sum::<f64>();
@@ -266,6 +267,7 @@ fn initial_ledger(sys: &Phs, opts: &SimulationOptions, block_h: &[f64], h0: f64)
                 stored_change: 0.0,
                 dissipated: 0.0,
                 max_created: 0.0,
+                moved: 0.0,
                 through: s
                     .ports
                     .iter()

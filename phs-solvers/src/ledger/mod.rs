@@ -161,6 +161,10 @@ pub struct SubsystemEntry {
     /// The energy supplied through each of its bonded ports, cumulated (J), in port order:
     /// an arm's joints and tip axes each on their own.
     pub through: Vec<PortFlowEntry>,
+    /// The energy its ports carried either way, `Σ |supplied in a step|` over its ports (J):
+    /// the scale of its balance's round-off.
+    #[serde(skip)]
+    pub moved: f64,
     #[serde(skip)]
     pub(crate) blocks: Vec<usize>,
     #[serde(skip)]
