@@ -111,9 +111,7 @@ fn main() {
     for (name, joins) in parts {
         // a part that has a law samples it at each tick
         let mut model = phs::model::Model::from_file(&models().join(joins.part)).unwrap();
-        if model.parameters.contains_key("law_rate") {
-            model.set("law_rate", RATE).unwrap();
-        }
+        phs::runtime::sample_law_at(&mut model, RATE).unwrap();
         let part = Part::from_model(&model).unwrap();
         let inputs = measurements(&part, joins.plant, &Connection::all(joins.ports, joins.signals));
         if quick {

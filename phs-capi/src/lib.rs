@@ -44,24 +44,13 @@ pub const PHS_FAULT_OVERDRAWN: u32 = 32;
 /// The budget as C sees it: `phs_budget` in `phs.h`, field for field [`Budget`].
 pub type PhsBudget = Budget;
 
-/// A controller and the part it runs (the part is owned here and outlives the controller).
+/// A controller with its channels' names as C strings.
 pub struct PhsController {
-    controller: Option<Controller<'static>>,
-    /// The part, leaked for the controller's `'static` borrow and taken back on drop
-    part: *mut Part,
+    /// `None` once a panic (there is none to expect) left it unusable
+    controller: Option<Controller>,
     inputs: Vec<CString>,
     outputs: Vec<CString>,
     storages: Vec<CString>,
-}
-
-impl Drop for PhsController {
-    fn drop(&mut self) {
-        // the controller borrows the part: it goes first
-        self.controller = None;
-        // SAFETY: `part` came from `Box::into_raw` in `create`, nothing borrows it any more (the
-        // controller is gone, the names are owned copies), and it is taken back only here
-        drop(unsafe { Box::from_raw(self.part) });
-    }
 }
 
 /// Writes `message` into the caller's buffer `buf` of `len` bytes (NUL-terminated, cut to
@@ -103,18 +92,8 @@ fn names(v: Vec<&str>) -> Vec<CString> {
 fn create(path: &str, rate: f64, params: &[(&str, f64)]) -> Result<Box<PhsController>, String> {
     let part = Part::from_file_with(Path::new(path), params).map_err(|e| e.to_string())?;
     let (inputs, outputs, storages) = (names(part.input_names()), names(part.output_names()), names(part.storages()));
-    let part = Box::into_raw(Box::new(part));
-    // SAFETY: `part` is a valid, unique allocation that lives until `PhsController::drop`
-    // takes it back, after the controller that borrows it
-    let part_ref: &'static Part = unsafe { &*part };
-    match part_ref.controller(ControllerOptions::at(rate)) {
-        Ok(c) => Ok(Box::new(PhsController { controller: Some(c), part, inputs, outputs, storages })),
-        Err(e) => {
-            // SAFETY: as in `drop`: nothing borrows the part (the controller was not made)
-            drop(unsafe { Box::from_raw(part) });
-            Err(e.to_string())
-        }
-    }
+    let controller = part.controller(ControllerOptions::at(rate)).map_err(|e| e.to_string())?;
+    Ok(Box::new(PhsController { controller: Some(controller), inputs, outputs, storages }))
 }
 
 /// Creates a controller from the part file at `path`, ticking at `rate_hz`, with `n_params`

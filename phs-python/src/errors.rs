@@ -3,7 +3,9 @@
 //! failed energy assertion as `phs.AuditError`, an `AssertionError` with the Rust assertion's
 //! message, so that pytest reports it as a failed `assert`.
 
-use pyo3::exceptions::{PyAssertionError, PyException, PyKeyboardInterrupt};
+use phs_model::Model;
+use phs_solvers::SolverError;
+use pyo3::exceptions::{PyAssertionError, PyException, PyKeyboardInterrupt, PyValueError};
 use pyo3::prelude::*;
 
 pyo3::create_exception!(phs, PhsError, PyException, "The base of phs's own errors (a model's mistake, a failed run).");
@@ -77,5 +79,26 @@ pub(crate) fn with_attribute<T: pyo3::PyTypeInfo>(
     match err.value(py).setattr(name, value) {
         Ok(()) => err,
         Err(e) => e,
+    }
+}
+
+/// A run that could not start: a column the trace does not have is the caller's mistake (a
+/// `ValueError` with the nearest column), as is an option the run refuses; a model's mistake
+/// found at set-up (a block rate, an inconsistent start) is a `ModelError` at its place; the
+/// rest a `SimulationError` whose `run` is None.
+pub(crate) fn setup_error(py: Python<'_>, model: &Model, dt: f64, e: SolverError) -> PyErr {
+    match &e {
+        SolverError::UnknownColumn { name, columns } => {
+            let hint = phs_model::did_you_mean(name, columns.iter().map(String::as_str));
+            PyValueError::new_err(format!(
+                "columns: no column '{name}' in the trace{hint}; columns: {}",
+                columns.join(", ")
+            ))
+        }
+        SolverError::InvalidOption { .. } | SolverError::TraceTooLarge { .. } => PyValueError::new_err(e.to_string()),
+        _ => match model.locate_solver_error(&e, dt) {
+            Some(d) => model_error(py, &d),
+            None => with_attribute::<SimulationError>(py, e.to_string(), "run", py.None()),
+        },
     }
 }

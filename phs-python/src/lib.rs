@@ -12,6 +12,8 @@
 //! * `ledger.rs`: `phs.Ledger` and `phs.Audit`;
 //! * `system.rs`: `phs.System`, the compiled model with `J`, `R`, `G`, `Q` as arrays;
 //! * `sweep.rs`: `phs.sweep`, the runner of `phs sweep`;
+//! * `controller.rs`: `phs.Controller` (`Model.controller(rate)`), a part ticked as the
+//!   runtime's controller;
 //! * `errors.rs`: the exceptions, `ModelError` with file, line, column and help;
 //! * `options.rs`, `value.rs`: keyword arguments and field values read from Python;
 //! * `element_types` (here): the element registry, from which `python/phs/` generates one
@@ -22,6 +24,7 @@
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing, clippy::panic)]
 
 mod columns;
+mod controller;
 mod errors;
 mod ledger;
 mod model;
@@ -69,6 +72,7 @@ fn element_types(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add_class::<model::PyModel>()?;
+    m.add_class::<controller::PyController>()?;
     m.add_class::<system::System>()?;
     m.add_class::<run::Run>()?;
     m.add_class::<ledger::PyLedger>()?;

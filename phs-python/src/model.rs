@@ -11,7 +11,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::columns::ColumnSink;
-use crate::errors::{Interrupted, SimulationError, model_error, with_attribute};
+use crate::errors::{Interrupted, SimulationError, model_error, setup_error, with_attribute};
 use crate::options::{Keywords, run_options};
 use crate::run::Run;
 use crate::system::System;
@@ -176,6 +176,24 @@ impl PyModel {
         }
     }
 
+    /// The model as a part running as a controller at `rate` Hz (`phs.Controller`): its power
+    /// ports and signal inputs are the inputs `tick` takes, the ports' efforts and its signal
+    /// outputs the commands it returns. `law_rate`: the rate the energy-tank parts sample their
+    /// law at (their `law_rate` parameter), the tick's by default; `integrator`: the step's
+    /// method (the part's `[simulation]` one by default); `max_iterations`: Newton's cap per
+    /// solve.
+    #[pyo3(signature = (rate, *, law_rate = None, integrator = None, max_iterations = 50))]
+    fn controller(
+        &self,
+        py: Python<'_>,
+        rate: f64,
+        law_rate: Option<f64>,
+        integrator: Option<&str>,
+        max_iterations: i64,
+    ) -> PyResult<crate::controller::PyController> {
+        crate::controller::controller(py, &self.model, rate, law_rate, integrator, max_iterations)
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "phs.Model({}: {} elements, {} bonds, {} parameters)",
@@ -195,27 +213,6 @@ fn build<'py>(slf: Bound<'py, PyModel>, f: impl FnOnce(Model) -> Model) -> Bound
         this.model = f(std::mem::take(&mut this.model));
     }
     slf
-}
-
-/// A run that could not start: a column the trace does not have is the caller's mistake (a
-/// `ValueError` with the nearest column), as is an option the run refuses; a model's mistake
-/// found at set-up (a block rate, an inconsistent start) is a `ModelError` at its place; the
-/// rest a `SimulationError` whose `run` is None.
-fn setup_error(py: Python<'_>, model: &Model, dt: f64, e: SolverError) -> PyErr {
-    match &e {
-        SolverError::UnknownColumn { name, columns } => {
-            let hint = phs_model::did_you_mean(name, columns.iter().map(String::as_str));
-            PyValueError::new_err(format!(
-                "columns: no column '{name}' in the trace{hint}; columns: {}",
-                columns.join(", ")
-            ))
-        }
-        SolverError::InvalidOption { .. } | SolverError::TraceTooLarge { .. } => PyValueError::new_err(e.to_string()),
-        _ => match model.locate_solver_error(&e, dt) {
-            Some(d) => model_error(py, &d),
-            None => with_attribute::<SimulationError>(py, e.to_string(), "run", py.None()),
-        },
-    }
 }
 
 /// How often a run looks for Ctrl-C: Python's signal handlers run only while it holds the

@@ -105,3 +105,31 @@ def test_built_in_python():
     # ANCHOR_END: build
     assert run.ledger.initial_energy == 0.125
     assert lost == pytest.approx(0.125 - run.ledger.final_energy, abs=1e-12)
+
+
+def test_a_controller_ticked_from_python():
+    # ANCHOR: controller
+    import phs
+
+    part = phs.Model.from_file(MODELS / "parts" / "energy_tank_controller.toml")
+    ctrl = part.controller(1000.0)  # ticks at 1 kHz; its law sampled at each tick
+    print(ctrl.inputs)  # ['plant.f', 'plant.f.integral', 'x_d']
+    mass, period = 1.0, ctrl.period
+    p = x = force = 0.0
+    lowest = ctrl.storage_energy("tank")
+    for k in range(1000):  # one second of a 1 kg mass, held to x_d = 0.5 m
+        if k > 0:  # the plant's step over the last period, the force held
+            p_next = p + period * force
+            x += period * (p + p_next) / (2 * mass)
+            p = p_next
+        out = ctrl.tick({"plant.f": p / mass, "plant.f.integral": x, "x_d": 0.5})
+        if ctrl.faults:  # zero commands and a flag, never an exception
+            raise RuntimeError(f"tick {k}: {ctrl.faults}: {ctrl.latched_error}")
+        force = -out[0]  # plant.e is the effort into the controller
+        lowest = min(lowest, ctrl.storage_energy("tank"))
+    b = ctrl.budget
+    print(f"x = {x:.4f} m; the tank went down to {lowest:.4f} J and holds {b['stored']:.4f} J")
+    # ANCHOR_END: controller
+    assert abs(0.5 * p * p + b["supplied"]) < 1e-12
+    assert abs(b["stored"] - 6.0 - b["supplied"] + b["dissipated"]) < 1e-12
+    assert 0.4 < x < 0.6 and lowest < 5.9, (x, lowest)

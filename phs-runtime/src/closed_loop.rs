@@ -90,7 +90,7 @@ impl Recording {
 /// ticked on its measurements; what it records a replay reproduces bit for bit.
 pub struct ClosedLoop<'a> {
     plant: Simulation<'a, Trace>,
-    controller: Controller<'a>,
+    controller: Controller,
     /// (plant input, controller flow input slot, its integral's slot, controller effort slot)
     ports: Vec<(usize, usize, usize, usize)>,
     /// (plant signal, controller input slot)
@@ -109,7 +109,7 @@ impl<'a> ClosedLoop<'a> {
         x0: &[f64],
         method: Method,
         substeps: usize,
-        controller: Controller<'a>,
+        controller: Controller,
         connections: &[Connection<'_>],
         ticks: usize,
     ) -> Result<Self, RuntimeError> {

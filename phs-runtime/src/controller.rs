@@ -156,16 +156,18 @@ pub struct Budget {
 
 impl Part {
     /// A controller of this part at a fixed rate ([`Controller::new`]).
-    pub fn controller(&self, opts: ControllerOptions) -> Result<Controller<'_>, RuntimeError> {
+    pub fn controller(&self, opts: ControllerOptions) -> Result<Controller, RuntimeError> {
         Controller::new(self, opts)
     }
 }
 
-/// A part running as a controller at a fixed rate (see the [crate docs](crate)).
-pub struct Controller<'p> {
-    part: &'p Part,
+/// A part running as a controller at a fixed rate (see the [crate docs](crate)). It keeps a
+/// clone of its part (sharing the compiled system) and borrows nothing, so that it can live
+/// anywhere: in a robot's control thread, behind the C interface, in a Python object.
+pub struct Controller {
+    part: Part,
     opts: ControllerOptions,
-    sim: Simulation<'p, Discard>,
+    sim: Simulation<'static, Discard>,
     period: f64,
     ticks: u64,
     latched: Option<TickError>,
@@ -176,7 +178,7 @@ pub struct Controller<'p> {
     integrals: Vec<f64>,
 }
 
-impl std::fmt::Debug for Controller<'_> {
+impl std::fmt::Debug for Controller {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Controller").field("opts", &self.opts).field("budget", &self.budget).finish_non_exhaustive()
     }
@@ -190,10 +192,10 @@ const BALANCE_TOLERANCE: f64 = 1e-9;
 /// well inside the 2⁵³ steps a run counts exactly.
 const SPAN_TICKS: f64 = 281_474_976_710_656.0;
 
-impl<'p> Controller<'p> {
+impl Controller {
     /// A controller of `part` at `opts.rate`, before its first tick (allocates everything a
     /// tick needs).
-    pub fn new(part: &'p Part, opts: ControllerOptions) -> Result<Self, RuntimeError> {
+    pub fn new(part: &Part, opts: ControllerOptions) -> Result<Self, RuntimeError> {
         // the run spans SPAN_TICKS periods: a rate so low that they overflow is refused too
         if !(opts.rate.is_finite() && opts.rate > 0.0 && (SPAN_TICKS / opts.rate).is_finite()) {
             return Err(RuntimeError::Rate(opts.rate));
@@ -203,14 +205,15 @@ impl<'p> Controller<'p> {
         let n = part.system().inputs().len();
         let integrals = vec![f64::NAN; n];
         let issued = vec![0.0; n];
+        let part = part.clone();
         Ok(Self { part, opts, sim, period, ticks: 0, latched: None, budget: Budget::default(), issued, integrals })
     }
 
     fn simulation(
-        part: &'p Part,
+        part: &Part,
         opts: &ControllerOptions,
         period: f64,
-    ) -> Result<Simulation<'p, Discard>, RuntimeError> {
+    ) -> Result<Simulation<'static, Discard>, RuntimeError> {
         let method = opts.method.unwrap_or(part.method());
         let sim_opts = SimulationOptions {
             mode: SignalMode::Sampled { rate: opts.rate },
@@ -220,13 +223,13 @@ impl<'p> Controller<'p> {
             ..SimulationOptions::new(method, period, period * SPAN_TICKS)
         };
         let columns = phs_solvers::Columns::All;
-        Simulation::with_sink(part.system(), part.initial_state(), sim_opts, &columns, Discard::default())
+        Simulation::shared_with_sink(part.shared_system(), part.initial_state(), sim_opts, &columns, Discard::default())
             .map_err(|(e, _)| RuntimeError::Setup(e))
     }
 
     /// The part it runs.
-    pub fn part(&self) -> &'p Part {
-        self.part
+    pub fn part(&self) -> &Part {
+        &self.part
     }
 
     /// The period of a tick (s).
@@ -239,8 +242,7 @@ impl<'p> Controller<'p> {
     /// [`Part::outputs`] (each port's effort to hold over the coming period, each signal
     /// output). Returns the faults (empty when all went well); see the [crate docs](crate).
     pub fn tick(&mut self, inputs: &[f64], outputs: &mut [f64]) -> Faults {
-        let part = self.part;
-        if inputs.len() != part.inputs().len() || outputs.len() != part.outputs().len() {
+        if inputs.len() != self.part.inputs().len() || outputs.len() != self.part.outputs().len() {
             outputs.fill(0.0);
             return self.done(Faults::BAD_LENGTH);
         }
@@ -254,7 +256,7 @@ impl<'p> Controller<'p> {
         }
         // 1. the step over the last period, each port's flow held at its mean over it: the
         // change of its integral over the period
-        for (ch, &v) in part.inputs().iter().zip(inputs) {
+        for (ch, &v) in self.part.inputs().iter().zip(inputs) {
             if let ChannelKind::PortIntegral { input } = ch.kind {
                 let last = self.integrals[input];
                 let mean =
@@ -290,7 +292,7 @@ impl<'p> Controller<'p> {
         }
         self.budget.last_iterations = u32::try_from(self.sim_iterations() - iterations_before).unwrap_or(u32::MAX);
         // 2. the flows and signals now, and the blocks' sample at (t_k, x_k)
-        for (ch, &v) in part.inputs().iter().zip(inputs) {
+        for (ch, &v) in self.part.inputs().iter().zip(inputs) {
             match ch.kind {
                 ChannelKind::Port { input } => self.sim.set_input(input, if v.is_finite() { v } else { 0.0 }),
                 ChannelKind::Signal { input, .. } if v.is_finite() => self.sim.set_signal_input(input, v),
@@ -302,7 +304,7 @@ impl<'p> Controller<'p> {
         }
         // 3. the outputs at (t_k, x_k)
         let ws = self.sim.workspace();
-        for (ch, o) in part.outputs().iter().zip(outputs.iter_mut()) {
+        for (ch, o) in self.part.outputs().iter().zip(outputs.iter_mut()) {
             *o = match ch.kind {
                 ChannelKind::Port { input } | ChannelKind::PortIntegral { input } => ws.outputs()[input],
                 ChannelKind::Signal { signal, .. } => ws.signals()[signal],
@@ -407,7 +409,7 @@ impl<'p> Controller<'p> {
     /// Starts again from the part's initial state, the fault cleared (allocates: not for the
     /// loop itself).
     pub fn reset(&mut self) -> Result<(), RuntimeError> {
-        self.sim = Self::simulation(self.part, &self.opts, self.period)?;
+        self.sim = Self::simulation(&self.part, &self.opts, self.period)?;
         self.ticks = 0;
         self.latched = None;
         self.budget = Budget::default();

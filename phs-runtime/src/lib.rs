@@ -57,4 +57,4 @@ mod part;
 pub use closed_loop::{ClosedLoop, Connection, Recording};
 pub use controller::{Budget, Controller, ControllerOptions, Faults};
 pub use error::{RuntimeError, TickError};
-pub use part::{Channel, ChannelKind, Part};
+pub use part::{Channel, ChannelKind, LAW_RATE, Part, sample_law_at};

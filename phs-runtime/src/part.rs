@@ -1,6 +1,7 @@
 //! A part compiled alone, with the channels a controller reads and writes.
 
 use std::path::Path;
+use std::sync::Arc;
 
 use phs_core::{InputDrive, Phs};
 use phs_model::Model;
@@ -46,11 +47,28 @@ pub struct Channel {
     pub kind: ChannelKind,
 }
 
+/// The parameter at which the energy-tank parts sample their law. On a robot it is the tick's
+/// rate: left at 0 the law would be continuous, evaluated inside each tick's step, and the
+/// force the step books would not be the force held.
+pub const LAW_RATE: &str = "law_rate";
+
+/// Sets `model`'s [`LAW_RATE`] parameter, if it has one, to `rate` (the tick's): true when it
+/// did. `phs replay`, the Python `Model.controller` and the ticks bench follow this convention;
+/// a value given explicitly after it overrides it.
+pub fn sample_law_at(model: &mut Model, rate: f64) -> Result<bool, RuntimeError> {
+    if !model.parameters.contains_key(LAW_RATE) {
+        return Ok(false);
+    }
+    model.set(LAW_RATE, rate).map_err(|message| RuntimeError::Parameter { name: LAW_RATE.to_owned(), message })?;
+    Ok(true)
+}
+
 /// A part compiled alone: its power ports and signal inputs are the controller's inputs; the
-/// ports' conjugate variables and the part's signal outputs are its outputs.
-#[derive(Debug)]
+/// ports' conjugate variables and the part's signal outputs are its outputs. Cloning it shares
+/// the compiled system (each controller keeps a clone: it borrows nothing).
+#[derive(Debug, Clone)]
 pub struct Part {
-    sys: Phs,
+    sys: Arc<Phs>,
     x0: Vec<f64>,
     method: Method,
     inputs: Vec<Channel>,
@@ -106,12 +124,17 @@ impl Part {
                 outputs.push(Channel { name: name.to_string(), kind: ChannelKind::Signal { signal: s, input: 0 } });
             }
         }
-        Self { sys, x0, method, inputs, outputs }
+        Self { sys: Arc::new(sys), x0, method, inputs, outputs }
     }
 
     /// The compiled system.
     pub fn system(&self) -> &Phs {
         &self.sys
+    }
+
+    /// The compiled system, shared (a controller's run holds it so).
+    pub(crate) fn shared_system(&self) -> Arc<Phs> {
+        Arc::clone(&self.sys)
     }
 
     /// The initial state.

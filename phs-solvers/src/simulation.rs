@@ -58,9 +58,14 @@
 //! balance stays exact to round-off: the power-conserving elements it modulates route exactly the
 //! work done over the step.
 
+use std::sync::Arc;
+
 use phs_core::Phs;
 
 mod external;
+mod system_ref;
+
+use system_ref::SystemRef;
 
 use crate::clock::BlockClock;
 use crate::error::SolverError;
@@ -74,7 +79,7 @@ use crate::trace::{resolve, trace_columns};
 
 /// A running simulation, advanced step by step or to the end.
 pub struct Simulation<'a, S: Sink = Trace> {
-    sys: &'a Phs,
+    sys: SystemRef<'a>,
     opts: SimulationOptions,
     schedule: Schedule,
     clock: BlockClock,
@@ -184,6 +189,21 @@ impl<'a> Simulation<'a, Trace> {
     }
 }
 
+impl<S: Sink> Simulation<'static, S> {
+    /// [`with_sink`](Simulation::with_sink) for a run that shares the system instead of
+    /// borrowing it, so that it can be kept anywhere (a controller held by Python or C, a
+    /// thread of its own). Steps exactly as a borrowing run does.
+    pub fn shared_with_sink(
+        sys: Arc<Phs>,
+        x0: &[f64],
+        opts: SimulationOptions,
+        columns: &Columns,
+        sink: S,
+    ) -> Result<Self, (SolverError, S)> {
+        Self::set_up(SystemRef::Shared(sys), x0, opts, columns, sink)
+    }
+}
+
 impl<'a, S: Sink> Simulation<'a, S> {
     /// Sets a run up that hands the selected `columns` of every recorded row to `sink`. On
     /// failure the sink comes back with the error.
@@ -192,8 +212,20 @@ impl<'a, S: Sink> Simulation<'a, S> {
         x0: &[f64],
         opts: SimulationOptions,
         columns: &Columns,
+        sink: S,
+    ) -> Result<Self, (SolverError, S)> {
+        Self::set_up(SystemRef::Borrowed(sys), x0, opts, columns, sink)
+    }
+
+    fn set_up(
+        system: SystemRef<'a>,
+        x0: &[f64],
+        opts: SimulationOptions,
+        columns: &Columns,
         mut sink: S,
     ) -> Result<Self, (SolverError, S)> {
+        let held = system.clone();
+        let sys: &Phs = &held;
         let (schedule, clock) = match check_setup(sys, x0, &opts, columns) {
             Ok(s) => s,
             Err(e) => return Err((e, sink)),
@@ -231,7 +263,7 @@ impl<'a, S: Sink> Simulation<'a, S> {
         }
         let x0 = start;
         let mut sim = Self {
-            sys,
+            sys: system,
             opts,
             schedule,
             clock,
@@ -327,7 +359,7 @@ impl<'a, S: Sink> Simulation<'a, S> {
     }
 
     fn record(&mut self, u: &[f64], y: &[f64], residual: f64) -> Result<(), SolverError> {
-        let sys = self.sys;
+        let sys = &*self.sys;
         let ws = &self.stepper.ws;
         let row = &mut self.row;
         let mut c = 0;
@@ -401,13 +433,13 @@ impl<'a, S: Sink> Simulation<'a, S> {
             return Ok(false);
         }
         self.sampled_fresh = false;
-        let sys = self.sys;
         let t = self.t;
         let h = self.schedule.step_length(self.k);
         let t_next = self.schedule.time(self.k + 1);
         // the samples of the blocks due: evaluate at (t, x), commit, hold their outputs (unless
         // the caller sampled them ahead of the step)
         self.sample()?;
+        let sys = &*self.sys;
         let at = StepAt { sys, t, h, x: &self.x, bs: &self.block_state };
         let stored = Stored { blocks: &self.booking.block_h, total: self.booking.h_now };
         let res = self.stepper.step(at, stored, &mut self.x_new);
@@ -469,7 +501,7 @@ impl<'a, S: Sink> Simulation<'a, S> {
         if let Err(e) = self.sink.finish() {
             error.get_or_insert(SolverError::output(self.t, self.k, &e));
         }
-        self.booking.finish(self.sys, &self.x);
+        self.booking.finish(&self.sys, &self.x);
         let result = SimulationResult {
             trace: self.sink,
             ledger: self.booking.ledger,

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
 
 use phs_model::Model;
-use phs_runtime::{ChannelKind, Controller, ControllerOptions, Faults, Part, RuntimeError};
+use phs_runtime::{ChannelKind, Controller, ControllerOptions, Faults, LAW_RATE, Part, RuntimeError, sample_law_at};
 
 use crate::INTERRUPTED;
 use crate::error::{CliError, io, path_error};
@@ -61,7 +61,7 @@ struct FaultLog {
 
 impl FaultLog {
     /// Books tick `k` (from 0, at `t = k/rate`), read from the log's line `line`.
-    fn book(&mut self, faults: Faults, ctrl: &Controller<'_>, line: usize, k: usize, rate: f64) {
+    fn book(&mut self, faults: Faults, ctrl: &Controller, line: usize, k: usize, rate: f64) {
         if faults.is_empty() {
             return;
         }
@@ -109,12 +109,10 @@ fn sets(sets: &[String], name: &str) -> bool {
 
 pub(crate) fn replay(path: &Path, a: ReplayArgs, out: &mut dyn Write) -> Result<(), CliError> {
     let mut model = Model::from_file(path)?;
-    // the energy-tank parts' convention: their law is sampled at `law_rate`, which on the robot
-    // is the tick's (left at 0 the law would be continuous, evaluated inside each tick's step,
-    // and the force the step books would not be the force held)
-    let law_rate = model.parameters.contains_key("law_rate") && !sets(&a.set, "law_rate");
-    if law_rate && a.rate.is_finite() && a.rate > 0.0 {
-        model.set("law_rate", a.rate).map_err(|e| CliError::Usage(format!("--rate {:?}: law_rate: {e}", a.rate)))?;
+    // the energy-tank parts' convention: their law is sampled at the tick's rate, unless --set
+    // says otherwise
+    if !sets(&a.set, LAW_RATE) && a.rate.is_finite() && a.rate > 0.0 {
+        sample_law_at(&mut model, a.rate).map_err(|e| CliError::Usage(format!("--rate {:?}: {e}", a.rate)))?;
     }
     apply_sets(&mut model, &a.set)?;
     let part = Part::from_model(&model).map_err(|e| runtime_error(&model, a.rate, e))?;
@@ -128,7 +126,7 @@ pub(crate) fn replay(path: &Path, a: ReplayArgs, out: &mut dyn Write) -> Result<
         writeln!(out, "outputs: {}", part.output_names().join(", ")).map_err(io)?;
         return Ok(());
     };
-    if let Some(&r) = model.parameters.get("law_rate")
+    if let Some(&r) = model.parameters.get(LAW_RATE)
         && r != a.rate
     {
         eprintln!(

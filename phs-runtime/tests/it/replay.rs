@@ -64,3 +64,36 @@ fn the_sampled_data_run_is_the_coupled_model_sampled_at_the_rate() {
         );
     }
 }
+
+/// A controller borrows nothing: it outlives the part it was made from and runs on a thread of
+/// its own (a robot's control thread), with the same commands bit for bit.
+#[test]
+fn a_controller_outlives_its_part_and_runs_on_another_thread() {
+    let (rate, plant) = (100.0, plant());
+    let part = tank_part(rate);
+    let (rec, _) = scenario_a(&part, &plant, rate, 1.0, 1);
+    let names = part.output_names().iter().map(|s| (*s).to_owned()).collect::<Vec<_>>();
+    let mut ctrl = part.controller(ControllerOptions::at(rate)).unwrap();
+    drop(part);
+    let inputs = rec.inputs.clone();
+    let (outputs, budgets) = std::thread::spawn(move || {
+        let mut out = vec![0.0; ctrl.part().outputs().len()];
+        let mut outputs = Vec::new();
+        let mut budgets = Vec::new();
+        for i in &inputs {
+            assert!(ctrl.tick(i, &mut out).is_empty());
+            outputs.push(out.clone());
+            budgets.push(ctrl.budget());
+        }
+        (outputs, budgets)
+    })
+    .join()
+    .unwrap();
+    assert_eq!(outputs.len(), rec.outputs.len());
+    for (k, (got, want)) in outputs.iter().zip(&rec.outputs).enumerate() {
+        for (i, (a, b)) in got.iter().zip(want).enumerate() {
+            assert_eq!(a.to_bits(), b.to_bits(), "tick {k}, {}: {a} vs {b}", names[i]);
+        }
+        assert_eq!(budgets[k], rec.budgets[k], "tick {k}");
+    }
+}

@@ -46,7 +46,7 @@ impl<S: Sink> Simulation<'_, S> {
         if !self.clock.is_sample_step(k) || self.sampled_k == k {
             return Ok(());
         }
-        let (sys, t, ws) = (self.sys, self.t, &mut self.stepper.ws);
+        let (sys, t, ws) = (&*self.sys, self.t, &mut self.stepper.ws);
         sys.update_selected(t, &self.x, &self.block_state, self.clock.sampling(k), Gradient::Compute, ws)
             .map_err(|source| SolverError::Model { time: t, step: k, source })?;
         // the update evaluated every due block at (t, x): their commits need no evaluation
@@ -62,7 +62,7 @@ impl<S: Sink> Simulation<'_, S> {
     /// [`sample`](Self::sample) with the inputs unchanged, the workspace holds that evaluation
     /// already: only the outputs are formed.
     pub fn evaluate_now(&mut self) -> Result<(), SolverError> {
-        let (sys, t, ws) = (self.sys, self.t, &mut self.stepper.ws);
+        let (sys, t, ws) = (&*self.sys, self.t, &mut self.stepper.ws);
         if self.sampled_fresh {
             sys.outputs_inplace(ws);
             return Ok(());
