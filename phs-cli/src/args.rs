@@ -167,8 +167,9 @@ pub enum Command {
         /// energy-tank parts: their law's sampling rate) has it at --rate unless set here.
         #[arg(long = "set", value_name = "NAME=VALUE", allow_hyphen_values = true)]
         set: Vec<String>,
-        /// Newton's iteration cap per solve of a tick's step (default 50).
-        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+        /// Newton's iteration cap per solve of a tick's step (default 50; at most 1000: a
+        /// tick's work is bounded).
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1_000))]
         max_iterations: Option<u32>,
     },
     /// Safety limits from tables the user supplies.

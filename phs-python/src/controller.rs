@@ -24,6 +24,7 @@ pub(crate) struct PyController {
     outputs: Vec<String>,
     storages: Vec<String>,
     rate: f64,
+    law_rate: Option<f64>,
 }
 
 /// `model` as a controller at `rate`: its `law_rate` (the energy-tank parts') is `law_rate` when
@@ -41,14 +42,15 @@ pub(crate) fn controller(
     if !(rate.is_finite() && rate > 0.0) {
         return Err(value_error(format!("rate={rate:?}: must be finite and > 0 (ticks per second)")));
     }
-    match law_rate {
+    let law_rate = match law_rate {
         Some(r) => {
             model.set(phs_runtime::LAW_RATE, r).map_err(|e| value_error(format!("law_rate={r:?}: {e}")))?;
+            Some(r)
         }
         None => {
-            sample_law_at(&mut model, rate).map_err(|e| value_error(format!("rate={rate:?}: {e}")))?;
+            sample_law_at(&mut model, rate).map_err(|e| value_error(format!("rate={rate:?}: {e}")))?.then_some(rate)
         }
-    }
+    };
     let method = integrator
         .map(|name| {
             name.parse::<Method>().map_err(|e| {
@@ -74,6 +76,7 @@ pub(crate) fn controller(
         storages: owned(part.storages()),
         ctrl: std::sync::Mutex::new(ctrl),
         rate,
+        law_rate,
     })
 }
 
@@ -188,6 +191,13 @@ impl PyController {
         self.rate
     }
 
+    /// The rate the part's law is sampled at (its `law_rate` parameter, Hz), or None when the
+    /// part has no such parameter.
+    #[getter]
+    fn law_rate(&self) -> Option<f64> {
+        self.law_rate
+    }
+
     /// The period of a tick (s).
     #[getter]
     fn period(&self) -> f64 {
@@ -212,10 +222,10 @@ impl PyController {
         fault_names(self.lock().budget().faults)
     }
 
-    /// The energy budget after the last tick: `time` (s), `stored`, `supplied` (into the
-    /// controller through its ports since the start; negative: to the plant), `dissipated`,
-    /// `last_supplied`, `last_residual`, `unbooked` (J), `last_power` (W), `ticks`,
-    /// `last_iterations` and `faults`.
+    /// The energy budget after the last tick (before the first: the part's initial energy):
+    /// `time` (s), `stored`, `supplied` (into the controller through its ports since the start;
+    /// negative: to the plant), `dissipated`, `last_supplied`, `last_residual`, `unbooked` (J),
+    /// `last_power` (W), `ticks`, `last_iterations` and `faults`.
     #[getter]
     fn budget<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         budget_dict(py, &self.lock().budget())

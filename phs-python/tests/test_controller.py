@@ -139,6 +139,23 @@ def test_bad_input_raises_before_the_tick_and_names_it():
         model.controller(1000.0, integrator="midpiont")
     with pytest.raises(ValueError, match="max_iterations=0: must be at least 1"):
         model.controller(1000.0, max_iterations=0)
+    with pytest.raises(ValueError, match="max_iterations = 1001: must be 1 to 1000"):
+        model.controller(1000.0, max_iterations=1001)
+    with pytest.raises(ValueError, match="integrator 'euler' does not keep this part's energy balance"):
+        model.controller(1000.0, integrator="euler")
+    with pytest.raises(ValueError, match="no open power port"):
+        phs.Model.from_file(MODELS / "energy_tank_a.toml").controller(1000.0)
+
+
+def test_the_law_is_sampled_at_the_ticks_unless_told_otherwise():
+    assert tank(500.0).law_rate == 500.0
+    assert tank(1000.0, law_rate=500.0).law_rate == 500.0
+    pi = phs.Model.from_file(MODELS / "parts" / "velocity_pi_controller.toml")
+    assert pi.controller(1000.0).law_rate is None
+    with pytest.raises(ValueError, match="law_rate=100.0"):
+        pi.controller(1000.0, law_rate=100.0)
+    # before the first tick the budget is the part's initial energy
+    assert tank(1000.0).budget["stored"] == pytest.approx(6.0)
 
 
 def test_a_law_rate_the_tick_does_not_divide_is_located_in_the_part_file():

@@ -51,8 +51,10 @@ impl Faults {
     /// An output came out NaN or infinite: all outputs are zero this tick.
     pub const NON_FINITE_OUTPUT: Faults = Faults(16);
     /// The command held over the last period did more work on the plant than the step could
-    /// book (the tank's gate closed within the period, or the command was zeroed by a fault):
-    /// [`Budget::unbooked`] counts it. Not zeroing: the step has cut the next command already.
+    /// book (the tank's gate closed within the period, or the command was zeroed by a fault
+    /// while the plant pushed energy into the controller): [`Budget::unbooked`] counts it. Not
+    /// zeroing: the step has cut the next command already. (A zeroed command whose step still
+    /// paid for it did less work than booked: the safe side, `unbooked` rises, unflagged.)
     pub const OVERDRAWN: Faults = Faults(32);
 
     /// The bits.
@@ -130,8 +132,10 @@ pub struct Budget {
     pub time: f64,
     /// The energy stored in the controller now (J): the tank, stateful storages.
     pub stored: f64,
-    /// The energy that entered the controller through its ports since the start (J; negative:
-    /// it went to the plant).
+    /// The energy that entered the controller through its ports since the start, as its steps
+    /// booked it (J; negative: it went to the plant). A source inside the part (the velocity PI
+    /// drives its port through one) is not a port: what it supplied is what
+    /// `stored − H(x₀) + dissipated − supplied` leaves.
     pub supplied: f64,
     /// The energy its dampers dissipated since the start (J).
     pub dissipated: f64,
@@ -176,6 +180,8 @@ pub struct Controller {
     issued: Vec<f64>,
     /// Each input's integral at the last tick (the ports'; NaN before the first)
     integrals: Vec<f64>,
+    /// The energy through the ports since the start, as the steps booked it (J)
+    port_supplied: f64,
 }
 
 impl std::fmt::Debug for Controller {
@@ -187,6 +193,10 @@ impl std::fmt::Debug for Controller {
 /// A step's balance residual beyond this fraction of the energies it moved fails the tick:
 /// the discrete gradient's is round-off (10⁻¹⁶ of them), the ledger's audit allows 10⁻¹⁰.
 const BALANCE_TOLERANCE: f64 = 1e-9;
+
+/// The largest Newton cap per solve a controller takes ([`ControllerOptions::max_iterations`]):
+/// with the gate's bounded trials, a tick's work stays within a few milliseconds at the most.
+pub const MAX_ITERATIONS: usize = 1000;
 
 /// The run's span, in periods: far beyond any robot's uptime (2⁴⁸ ticks: 8900 years at 1 kHz),
 /// well inside the 2⁵³ steps a run counts exactly.
@@ -200,13 +210,37 @@ impl Controller {
         if !(opts.rate.is_finite() && opts.rate > 0.0 && (SPAN_TICKS / opts.rate).is_finite()) {
             return Err(RuntimeError::Rate(opts.rate));
         }
+        if !(1..=MAX_ITERATIONS).contains(&opts.max_iterations) {
+            return Err(RuntimeError::Iterations(opts.max_iterations));
+        }
+        if part.inputs().is_empty() {
+            return Err(RuntimeError::NotAPart);
+        }
+        let method = opts.method.unwrap_or(part.method());
+        if !method.keeps_balance(part.system().energy_blocks().iter().all(|b| b.is_quadratic())) {
+            return Err(RuntimeError::Method(method));
+        }
         let period = 1.0 / opts.rate;
         let sim = Self::simulation(part, &opts, period)?;
         let n = part.system().inputs().len();
         let integrals = vec![f64::NAN; n];
         let issued = vec![0.0; n];
         let part = part.clone();
-        Ok(Self { part, opts, sim, period, ticks: 0, latched: None, budget: Budget::default(), issued, integrals })
+        let mut c = Self {
+            part,
+            opts,
+            sim,
+            period,
+            ticks: 0,
+            latched: None,
+            budget: Budget::default(),
+            issued,
+            integrals,
+            port_supplied: 0.0,
+        };
+        // the budget before the first tick: the part's initial energy
+        c.done(Faults::NONE);
+        Ok(c)
     }
 
     fn simulation(
@@ -283,6 +317,7 @@ impl Controller {
             if !balanced {
                 return self.fail(TickError::Unbalanced { time: self.sim.time(), residual, scale }, outputs);
             }
+            self.port_supplied += booked;
             // what the held command did beyond what the step booked
             let unbooked = held - booked;
             self.budget.unbooked += unbooked;
@@ -365,7 +400,7 @@ impl Controller {
         self.budget = Budget {
             time: self.sim.time(),
             stored: self.sim.stored_energy(),
-            supplied: self.sim.supplied(),
+            supplied: self.port_supplied,
             dissipated: self.sim.dissipated(),
             last_supplied: power * self.period,
             last_power: power,
@@ -415,6 +450,8 @@ impl Controller {
         self.budget = Budget::default();
         self.integrals.fill(f64::NAN);
         self.issued.fill(0.0);
+        self.port_supplied = 0.0;
+        self.done(Faults::NONE);
         Ok(())
     }
 }

@@ -19,6 +19,16 @@ pub enum RuntimeError {
     /// The rate is not a finite positive number of hertz (or so low that the 2⁴⁸ ticks a
     /// controller counts would not have a finite span).
     Rate(f64),
+    /// Newton's cap per solve is 0 or above [`MAX_ITERATIONS`](crate::MAX_ITERATIONS) (a
+    /// tick's work is bounded).
+    Iterations(usize),
+    /// The tick's method does not keep the energy balance of this part's step (Euler, RK4;
+    /// midpoint and Gauss–Legendre for an energy that is not quadratic): a tick that does not
+    /// balance fails.
+    Method(phs_solvers::Method),
+    /// The model has no open power port and no signal input: nothing to measure, so it is not
+    /// a part (a closed model runs with `phs simulate`).
+    NotAPart,
     /// A parameter the part does not have, or a value outside its bounds.
     Parameter {
         /// The parameter.
@@ -38,6 +48,21 @@ impl fmt::Display for RuntimeError {
                 write!(f, "rate = {r:?} Hz: too low (a controller counts up to 2⁴⁸ ticks, whose span must be finite)")
             }
             RuntimeError::Rate(r) => write!(f, "rate = {r:?} Hz: must be finite and > 0"),
+            RuntimeError::Iterations(n) => write!(
+                f,
+                "max_iterations = {n}: must be 1 to {} (Newton's cap per solve: a tick's work is bounded)",
+                crate::MAX_ITERATIONS
+            ),
+            RuntimeError::Method(m) => write!(
+                f,
+                "integrator '{m}' does not keep this part's energy balance, which every tick checks: use \
+                 discrete-gradient (or midpoint or gauss2/gauss3 when every energy is quadratic)"
+            ),
+            RuntimeError::NotAPart => write!(
+                f,
+                "the model has no open power port (`type = \"port\"`) and no `signal_input`: a controller \
+                 has nothing to measure (a closed model runs with `phs simulate`)"
+            ),
             RuntimeError::Parameter { name, message } => write!(f, "parameter '{name}': {message}"),
         }
     }

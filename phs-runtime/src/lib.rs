@@ -55,6 +55,6 @@ mod error;
 mod part;
 
 pub use closed_loop::{ClosedLoop, Connection, Recording};
-pub use controller::{Budget, Controller, ControllerOptions, Faults};
+pub use controller::{Budget, Controller, ControllerOptions, Faults, MAX_ITERATIONS};
 pub use error::{RuntimeError, TickError};
 pub use part::{Channel, ChannelKind, LAW_RATE, Part, sample_law_at};

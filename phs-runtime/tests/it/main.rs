@@ -4,4 +4,5 @@
 mod cartesian;
 mod faults;
 mod replay;
+mod stateful;
 mod support;
