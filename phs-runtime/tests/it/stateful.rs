@@ -27,6 +27,7 @@ fn the_velocity_pi_tracks_its_reference_and_books_its_port() {
         // last tick's time (the plant's run goes one period further)
         let b = rec.budgets.last().unwrap();
         let plant_supplied = run.trace.column("supplied").unwrap()[(rec.budgets.len() - 1) * substeps];
+        eprintln!("{rate} Hz: v(3 s) = {v_end}, to the plant {plant_supplied} J, the ports {} J", b.supplied);
         assert!(plant_supplied > 0.4, "{rate} Hz: {plant_supplied} J");
         assert!((plant_supplied + b.supplied).abs() < 1e-9 * plant_supplied, "{rate} Hz: {b:?} vs {plant_supplied} J");
     }
