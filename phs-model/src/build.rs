@@ -49,13 +49,7 @@ pub(crate) fn block_clock(model: &Model, sys: &Phs, opts: &SimulationOptions) ->
 }
 
 pub(crate) fn block_rate_diag(model: &Model, block: &str, rate: f64, dt: f64, e: &SolverError) -> Diagnostic {
-    let d = match element_at(model, block) {
-        Some((m, el)) => {
-            let span = el.spans.fields.get("rate").cloned().unwrap_or(el.spans.name.clone());
-            m.diag(&span, e.to_string())
-        }
-        None => model.diag(&(0..0), e.to_string()),
-    };
+    let d = at_block_rate(model, block, e.to_string());
     let k = (1.0 / (rate * dt)).round().max(1.0);
     if k.is_finite() && dt > 0.0 {
         d.help(format!(
@@ -65,6 +59,49 @@ pub(crate) fn block_rate_diag(model: &Model, block: &str, rate: f64, dt: f64, e:
     } else {
         d
     }
+}
+
+/// A diagnostic at the `rate` field of `block` (at its name when the rate is not written).
+fn at_block_rate(model: &Model, block: &str, message: String) -> Diagnostic {
+    match element_at(model, block) {
+        Some((m, el)) => {
+            let span = el.spans.fields.get("rate").cloned().unwrap_or(el.spans.name.clone());
+            m.diag(&span, message)
+        }
+        None => model.diag(&(0..0), message),
+    }
+}
+
+/// [`block_rate_diag`] in a controller's words, when the ticks at `tick_rate` do not divide
+/// the block's period (its steps are its ticks); other reasons as the run gives them.
+pub(crate) fn block_rate_at_ticks(
+    model: &Model,
+    block: &str,
+    rate: f64,
+    tick_rate: f64,
+    e: &SolverError,
+) -> Diagnostic {
+    let per = tick_rate / rate;
+    let k = per.round();
+    let whole = k >= 1.0 && (per - k).abs() <= 1e-6 * k;
+    if whole || !(per.is_finite() && per <= 1e9) {
+        return block_rate_diag(model, block, rate, 1.0 / tick_rate, e);
+    }
+    let d = at_block_rate(
+        model,
+        block,
+        format!(
+            "block '{block}': rate = {rate:?} Hz: its sample period must be a whole number (≥ 1) of the \
+             controller's ticks at {tick_rate:?} Hz"
+        ),
+    );
+    let k = k.max(1.0);
+    let ticks = if k == 1.0 { "every tick".to_owned() } else { format!("every {k} ticks") };
+    d.help(format!(
+        "at {tick_rate:?} Hz the nearest rate with a whole period is {:?} Hz ({ticks}); or tick at a multiple of \
+         {rate:?} Hz",
+        tick_rate / k
+    ))
 }
 
 fn located(model: &Model, span: &std::ops::Range<usize>, e: PhsError) -> Diagnostic {

@@ -557,6 +557,17 @@ impl Model {
         }
     }
 
+    /// [`locate_solver_error`](Self::locate_solver_error) for a controller's run, whose steps
+    /// are its ticks at `tick_rate` Hz: a block rate the ticks do not divide is said in ticks.
+    pub fn locate_tick_error(&self, e: &phs_solvers::SolverError, tick_rate: f64) -> Option<Diagnostic> {
+        match e {
+            phs_solvers::SolverError::InvalidBlockRate { block, rate, .. } => {
+                Some(build::block_rate_at_ticks(self, block, *rate, tick_rate, e))
+            }
+            _ => self.locate_solver_error(e, 1.0 / tick_rate),
+        }
+    }
+
     /// A diagnostic at the value of `key` in `[simulation]` (`None` when the file has no such
     /// key, e.g. for a model built in Rust).
     pub fn simulation_diag(&self, key: &str, message: &str) -> Option<Diagnostic> {

@@ -5,7 +5,7 @@
 
 use numpy::PyArray1;
 use phs_model::Model;
-use phs_runtime::{Budget, Controller, ControllerOptions, Faults, Part, RuntimeError, sample_law_at};
+use phs_runtime::{Budget, Controller, ControllerOptions, Faults, RuntimeError, sample_law_at};
 use phs_solvers::Method;
 use pyo3::exceptions::{PyKeyError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -63,12 +63,13 @@ pub(crate) fn controller(
     let runtime_error = |e: RuntimeError| match e {
         RuntimeError::Model(d) => model_error(py, &d),
         // a block's rate that the tick's does not divide: located at the block's field
+        // (a block's rate that the ticks do not divide is already a located diagnostic)
         RuntimeError::Setup(e) => setup_error(py, &model, 1.0 / rate, e),
         RuntimeError::Rate(_) => value_error(format!("rate={rate:?}: {e}")),
         e => value_error(e.to_string()),
     };
-    let part = Part::from_model(&model).map_err(runtime_error)?;
-    let ctrl = part.controller(opts).map_err(runtime_error)?;
+    let ctrl = Controller::from_model(&model, opts).map_err(runtime_error)?;
+    let part = ctrl.part();
     let owned = |v: Vec<&str>| v.into_iter().map(str::to_owned).collect();
     Ok(PyController {
         inputs: owned(part.input_names()),

@@ -165,6 +165,8 @@ def test_a_law_rate_the_tick_does_not_divide_is_located_in_the_part_file():
         tank(300.0, law_rate=1000.0)
     assert e.value.file is not None and e.value.file.endswith("energy_tank_controller.toml"), str(e.value)
     assert e.value.line is not None and e.value.line >= 1, str(e.value)
+    assert "whole number (≥ 1) of the controller's ticks at 300.0 Hz" in str(e.value), str(e.value)
+    assert "or tick at a multiple of 1000.0 Hz" in str(e.value), str(e.value)
 
 
 def test_a_controller_ticks_on_another_thread():

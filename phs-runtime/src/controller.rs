@@ -243,6 +243,20 @@ impl Controller {
         Ok(c)
     }
 
+    /// `model` compiled as a part ([`Part::from_model`]) and run as a controller: a block rate
+    /// that the ticks do not divide is a diagnostic at the block's `rate` field, said in ticks
+    /// ([`RuntimeError::Model`]), not the run's set-up error.
+    pub fn from_model(model: &phs_model::Model, opts: ControllerOptions) -> Result<Self, RuntimeError> {
+        let part = Part::from_model(model)?;
+        Self::new(&part, opts).map_err(|e| match e {
+            RuntimeError::Setup(s) => match model.locate_tick_error(&s, opts.rate) {
+                Some(d) => RuntimeError::Model(Box::new(d)),
+                None => RuntimeError::Setup(s),
+            },
+            e => e,
+        })
+    }
+
     fn simulation(
         part: &Part,
         opts: &ControllerOptions,

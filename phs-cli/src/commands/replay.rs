@@ -45,7 +45,7 @@ const BUDGET: [&str; 6] = [
 fn runtime_error(model: &Model, rate: f64, e: RuntimeError) -> CliError {
     match e {
         RuntimeError::Model(d) => CliError::Model(d),
-        // a block's rate that the tick's does not divide: located at the block's field
+        // (a block's rate that the ticks do not divide is already a located diagnostic)
         RuntimeError::Setup(e) => setup_error(model, true, 1.0 / rate, e),
         RuntimeError::Rate(_) => CliError::Usage(format!("--rate: {e}")),
         e => CliError::Usage(e.to_string()),
@@ -115,12 +115,12 @@ pub(crate) fn replay(path: &Path, a: ReplayArgs, out: &mut dyn Write) -> Result<
         sample_law_at(&mut model, a.rate).map_err(|e| CliError::Usage(format!("--rate {:?}: {e}", a.rate)))?;
     }
     apply_sets(&mut model, &a.set)?;
-    let part = Part::from_model(&model).map_err(|e| runtime_error(&model, a.rate, e))?;
     let opts = ControllerOptions {
         max_iterations: a.max_iterations.map_or(ControllerOptions::at(a.rate).max_iterations, |n| n as usize),
         ..ControllerOptions::at(a.rate)
     };
-    let mut ctrl = part.controller(opts).map_err(|e| runtime_error(&model, a.rate, e))?;
+    let mut ctrl = Controller::from_model(&model, opts).map_err(|e| runtime_error(&model, a.rate, e))?;
+    let part = ctrl.part().clone();
     let Some(log_path) = a.inputs else {
         writeln!(out, "inputs:  {}", part.input_names().join(", ")).map_err(io)?;
         writeln!(out, "outputs: {}", part.output_names().join(", ")).map_err(io)?;
