@@ -5,14 +5,14 @@
 
 use numpy::PyArray1;
 use phs_model::Model;
-use phs_runtime::{Budget, Controller, ControllerOptions, Faults, RuntimeError, sample_law_at};
+use phs_runtime::{Budget, Controller, ControllerOptions, Faults, MAX_ITERATIONS, RuntimeError, sample_law_at};
 use phs_solvers::Method;
 use pyo3::exceptions::{PyKeyError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{PyBool, PyDict, PyInt, PyList, PyTuple};
 
 use crate::errors::{model_error, setup_error};
-use crate::options::{at_least_one, short_repr};
+use crate::options::short_repr;
 
 /// A part ticking at a fixed rate. The runtime's controller is not shared between threads (its
 /// workspace is its own): the lock only makes the Python object safe to hand between threads,
@@ -35,22 +35,22 @@ pub(crate) fn controller(
     rate: f64,
     law_rate: Option<f64>,
     integrator: Option<&str>,
-    max_iterations: i64,
+    max_iterations: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PyController> {
     let mut model = model.clone();
     let value_error = |what: String| PyValueError::new_err(what);
     if !(rate.is_finite() && rate > 0.0) {
         return Err(value_error(format!("rate={rate:?}: must be finite and > 0 (ticks per second)")));
     }
-    let law_rate = match law_rate {
+    match law_rate {
         Some(r) => {
             model.set(phs_runtime::LAW_RATE, r).map_err(|e| value_error(format!("law_rate={r:?}: {e}")))?;
-            Some(r)
         }
         None => {
-            sample_law_at(&mut model, rate).map_err(|e| value_error(format!("rate={rate:?}: {e}")))?.then_some(rate)
+            sample_law_at(&mut model, rate).map_err(|e| value_error(format!("rate={rate:?}: {e}")))?;
         }
-    };
+    }
+    let law_rate = model.parameters.get(phs_runtime::LAW_RATE).copied();
     let method = integrator
         .map(|name| {
             name.parse::<Method>().map_err(|e| {
@@ -59,7 +59,8 @@ pub(crate) fn controller(
             })
         })
         .transpose()?;
-    let opts = ControllerOptions { method, max_iterations: at_least_one("max_iterations", max_iterations)?, rate };
+    let max_iterations = max_iterations.map_or(Ok(ControllerOptions::at(rate).max_iterations), cap)?;
+    let opts = ControllerOptions { method, max_iterations, rate };
     let runtime_error = |e: RuntimeError| match e {
         RuntimeError::Model(d) => model_error(py, &d),
         // a block's rate that the tick's does not divide: located at the block's field
@@ -79,6 +80,30 @@ pub(crate) fn controller(
         rate,
         law_rate,
     })
+}
+
+/// Newton's cap from Python: a whole number 1 to [`MAX_ITERATIONS`] (not a bool), however large
+/// the number given.
+fn cap(n: &Bound<'_, PyAny>) -> PyResult<usize> {
+    let range = |shown: String| {
+        PyValueError::new_err(format!(
+            "max_iterations={shown}: must be 1 to {MAX_ITERATIONS} (Newton's cap per solve: a tick's work is bounded)"
+        ))
+    };
+    if n.is_instance_of::<PyBool>() || !n.is_instance_of::<PyInt>() {
+        return Err(PyTypeError::new_err(format!("max_iterations={}: must be a whole number", short_repr(n))));
+    }
+    match n.extract::<i64>() {
+        Ok(k) => {
+            usize::try_from(k).ok().filter(|k| (1..=MAX_ITERATIONS).contains(k)).ok_or_else(|| range(k.to_string()))
+        }
+        Err(_) => Err(range(short_repr(n))),
+    }
+}
+
+/// A measurement from Python: a number, not a bool.
+fn number(v: &Bound<'_, PyAny>) -> Option<f64> {
+    if v.is_instance_of::<PyBool>() { None } else { v.extract().ok() }
 }
 
 /// The names of the faults set in `bits`, in the order of their bits.
@@ -109,7 +134,7 @@ impl PyController {
                         names()
                     )));
                 };
-                let value = v.extract().map_err(|_| {
+                let value = number(&v).ok_or_else(|| {
                     PyTypeError::new_err(format!("tick: input '{key}' = {}: must be a number", short_repr(&v)))
                 })?;
                 if let Some(slot) = values.get_mut(i) {
@@ -128,13 +153,21 @@ impl PyController {
                 "tick: the inputs are numbers (a sequence or a dict by name), not a string",
             ));
         }
-        let values: Vec<f64> = given.extract().map_err(|_| {
+        let not_numbers = || {
             PyTypeError::new_err(format!(
                 "tick: inputs {} must be a sequence of numbers or a dict by name ({})",
                 short_repr(given),
                 names()
             ))
-        })?;
+        };
+        // a list or tuple item by item (a bool is not a measurement); anything else (a numpy
+        // array) as a sequence of floats
+        let values: Vec<f64> = if given.is_instance_of::<PyList>() || given.is_instance_of::<PyTuple>() {
+            let items: Vec<Bound<'_, PyAny>> = given.extract().map_err(|_| not_numbers())?;
+            items.iter().map(number).collect::<Option<_>>().ok_or_else(not_numbers)?
+        } else {
+            given.extract().map_err(|_| not_numbers())?
+        };
         if values.len() != self.inputs.len() {
             return Err(PyValueError::new_err(format!(
                 "tick: {} inputs given, the controller takes {}: {}",
@@ -192,8 +225,8 @@ impl PyController {
         self.rate
     }
 
-    /// The rate the part's law is sampled at (its `law_rate` parameter, Hz), or None when the
-    /// part has no such parameter.
+    /// The rate the part's law is sampled at (its `law_rate` parameter, Hz; 0: continuous), or
+    /// None when the part has no such parameter.
     #[getter]
     fn law_rate(&self) -> Option<f64> {
         self.law_rate

@@ -181,15 +181,15 @@ impl PyModel {
     /// outputs the commands it returns. `law_rate`: the rate the energy-tank parts sample their
     /// law at (their `law_rate` parameter), the tick's by default; `integrator`: the step's
     /// method (the part's `[simulation]` one by default); `max_iterations`: Newton's cap per
-    /// solve.
-    #[pyo3(signature = (rate, *, law_rate = None, integrator = None, max_iterations = 50))]
+    /// solve (50 by default, at most 1000).
+    #[pyo3(signature = (rate, *, law_rate = None, integrator = None, max_iterations = None))]
     fn controller(
         &self,
         py: Python<'_>,
         rate: f64,
         law_rate: Option<f64>,
         integrator: Option<&str>,
-        max_iterations: i64,
+        max_iterations: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<crate::controller::PyController> {
         crate::controller::controller(py, &self.model, rate, law_rate, integrator, max_iterations)
     }

@@ -137,10 +137,16 @@ def test_bad_input_raises_before_the_tick_and_names_it():
         model.controller(1e-300)
     with pytest.raises(ValueError, match=r"integrator=\"midpiont\".*did you mean 'midpoint'"):
         model.controller(1000.0, integrator="midpiont")
-    with pytest.raises(ValueError, match="max_iterations=0: must be at least 1"):
-        model.controller(1000.0, max_iterations=0)
-    with pytest.raises(ValueError, match="max_iterations = 1001: must be 1 to 1000"):
-        model.controller(1000.0, max_iterations=1001)
+    for n in [0, -1, 1001, 2**64]:
+        with pytest.raises(ValueError, match=f"max_iterations={n}: must be 1 to 1000"):
+            model.controller(1000.0, max_iterations=n)
+    for n in [True, 2.5, "50"]:
+        with pytest.raises(TypeError, match="max_iterations=.*: must be a whole number"):
+            model.controller(1000.0, max_iterations=n)
+    with pytest.raises(TypeError, match="must be a sequence of numbers"):
+        tank(1000.0).tick([True, 0.0, 0.1])
+    with pytest.raises(TypeError, match=r"input 'x_d' = True: must be a number"):
+        tank(1000.0).tick({"plant.f": 0.0, "plant.f.integral": 0.0, "x_d": True})
     with pytest.raises(ValueError, match="integrator 'euler' does not keep this part's energy balance"):
         model.controller(1000.0, integrator="euler")
     with pytest.raises(ValueError, match="no open power port"):
@@ -150,6 +156,11 @@ def test_bad_input_raises_before_the_tick_and_names_it():
 def test_the_law_is_sampled_at_the_ticks_unless_told_otherwise():
     assert tank(500.0).law_rate == 500.0
     assert tank(1000.0, law_rate=500.0).law_rate == 500.0
+    assert tank(1000.0, law_rate=0.0).law_rate == 0.0
+    # a rate set on the model is kept, never silently resampled
+    assert phs.Model.from_file(PART).set("law_rate", 500.0).controller(1000.0).law_rate == 500.0
+    with pytest.raises(phs.ModelError, match="ticks at 300.0 Hz"):
+        phs.Model.from_file(PART).set("law_rate", 1000.0).controller(300.0)
     pi = phs.Model.from_file(MODELS / "parts" / "velocity_pi_controller.toml")
     assert pi.controller(1000.0).law_rate is None
     with pytest.raises(ValueError, match="law_rate=100.0"):

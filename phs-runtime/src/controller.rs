@@ -150,7 +150,8 @@ pub struct Budget {
     /// since the start (J; negative: the plant got more than the controller paid, the
     /// [`Faults::OVERDRAWN`] ticks). Round-off while the gate is open.
     pub unbooked: f64,
-    /// Ticks taken.
+    /// Ticks that completed (a tick that failed or found the controller latched is not
+    /// counted; [`time`](Self::time) is where the steps got to).
     pub ticks: u64,
     /// Newton iterations of the last tick's step.
     pub last_iterations: u32,
@@ -218,7 +219,7 @@ impl Controller {
         }
         let method = opts.method.unwrap_or(part.method());
         if !method.keeps_balance(part.system().energy_blocks().iter().all(|b| b.is_quadratic())) {
-            return Err(RuntimeError::Method(method));
+            return Err(RuntimeError::Method { method, from_part: opts.method.is_none() });
         }
         let period = 1.0 / opts.rate;
         let sim = Self::simulation(part, &opts, period)?;

@@ -25,7 +25,12 @@ pub enum RuntimeError {
     /// The tick's method does not keep the energy balance of this part's step (Euler, RK4;
     /// midpoint and Gauss–Legendre for an energy that is not quadratic): a tick that does not
     /// balance fails.
-    Method(phs_solvers::Method),
+    Method {
+        /// The method.
+        method: phs_solvers::Method,
+        /// It is the part's own (`[simulation] integrator`), not the controller's options'.
+        from_part: bool,
+    },
     /// The model has no open power port and no signal input: nothing to measure, so it is not
     /// a part (a closed model runs with `phs simulate`).
     NotAPart,
@@ -53,10 +58,11 @@ impl fmt::Display for RuntimeError {
                 "max_iterations = {n}: must be 1 to {} (Newton's cap per solve: a tick's work is bounded)",
                 crate::MAX_ITERATIONS
             ),
-            RuntimeError::Method(m) => write!(
+            RuntimeError::Method { method, from_part } => write!(
                 f,
-                "integrator '{m}' does not keep this part's energy balance, which every tick checks: use \
-                 discrete-gradient (or midpoint or gauss2/gauss3 when every energy is quadratic)"
+                "integrator '{method}'{} does not keep this part's energy balance, which every tick checks: use \
+                 discrete-gradient (or midpoint or gauss2/gauss3 when every energy is quadratic)",
+                if *from_part { " (the part's [simulation] integrator)" } else { "" }
             ),
             RuntimeError::NotAPart => write!(
                 f,

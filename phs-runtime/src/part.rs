@@ -52,11 +52,13 @@ pub struct Channel {
 /// force the step books would not be the force held.
 pub const LAW_RATE: &str = "law_rate";
 
-/// Sets `model`'s [`LAW_RATE`] parameter, if it has one, to `rate` (the tick's): true when it
-/// did. `phs replay`, the Python `Model.controller` and the ticks bench follow this convention;
-/// a value given explicitly after it overrides it.
+/// Sets `model`'s [`LAW_RATE`] parameter to `rate` (the tick's) when it has one left at 0 (the
+/// parts' default: no rate chosen); true when it did. A rate already set (by the file, by
+/// `Model::set`) is kept: a controller ticked at a rate that does not divide it is refused,
+/// never silently resampled. `phs replay`, the Python `Model.controller` and the ticks bench
+/// follow this convention; a value given explicitly after it overrides it.
 pub fn sample_law_at(model: &mut Model, rate: f64) -> Result<bool, RuntimeError> {
-    if !model.parameters.contains_key(LAW_RATE) {
+    if model.parameters.get(LAW_RATE).is_none_or(|&r| r != 0.0) {
         return Ok(false);
     }
     model.set(LAW_RATE, rate).map_err(|message| RuntimeError::Parameter { name: LAW_RATE.to_owned(), message })?;

@@ -1,6 +1,7 @@
 //! The velocity PI part of stateful blocks on scenario A's mass: it tracks its `v_d` with the
-//! runtime's signs (the plant driven by minus the port's effort), and its budget counts the
-//! energy through its port, not what its own source supplies.
+//! runtime's signs (the plant driven by minus the port's effort), its budget counts the energy
+//! through its port, not what its own source supplies, and the loop is the model in one piece
+//! (`pi_part_mass.toml`) sampled at the rate.
 
 use phs_runtime::ControllerOptions;
 use phs_testkit::joins::PI_ON_MASS;
@@ -30,6 +31,18 @@ fn the_velocity_pi_tracks_its_reference_and_books_its_port() {
         eprintln!("{rate} Hz: v(3 s) = {v_end}, to the plant {plant_supplied} J, the ports {} J", b.supplied);
         assert!(plant_supplied > 0.4, "{rate} Hz: {plant_supplied} J");
         assert!((plant_supplied + b.supplied).abs() < 1e-9 * plant_supplied, "{rate} Hz: {b:?} vs {plant_supplied} J");
+        // and it is the part on the mass in one model (pi_part_mass.toml), sampled at the rate
+        let model = phs_model::Model::from_file(&models().join("pi_part_mass.toml")).unwrap();
+        let sys = model.compile().unwrap();
+        let opts = phs_solvers::SimulationOptions {
+            mode: phs_solvers::SignalMode::Sampled { rate },
+            ..phs_solvers::SimulationOptions::new(phs_solvers::Method::DiscreteGradient, 1.0 / rate, 3.0)
+        };
+        let one = phs_solvers::simulate(&sys, &sys.initial_state(), opts).unwrap_or_else(|f| panic!("{}", f.error));
+        let p_one = one.trace.column("mass.p").unwrap();
+        let worst = (0..rec.budgets.len()).map(|k| (v[k * substeps] - p_one[k]).abs()).fold(0.0, f64::max);
+        eprintln!("{rate} Hz: the momentum {worst:.1e} kg·m/s from the model in one piece");
+        assert!(worst < 1e-12, "{rate} Hz: {worst:e}");
     }
 }
 
