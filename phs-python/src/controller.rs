@@ -1,7 +1,7 @@
 //! `phs.Controller`: a part run as a controller at a fixed rate (`phs_runtime::Controller`),
 //! ticked from Python: a robot's loop, a plant simulated in Python, a log replayed. Made by
-//! `Model.controller(rate)`; each `tick` is the runtime's, so the commands are those the C
-//! interface and `phs replay` give for the same measurements, bit for bit.
+//! `Model.controller(rate)`; each `tick` is the runtime's own call, the one the C interface and
+//! `phs replay` make.
 
 use numpy::PyArray1;
 use phs_model::Model;
@@ -28,7 +28,7 @@ pub(crate) struct PyController {
 }
 
 /// `model` as a controller at `rate`: its `law_rate` (the energy-tank parts') is `law_rate` when
-/// given, the tick's rate otherwise.
+/// given, else the model's own, else (left at 0) the tick's rate.
 pub(crate) fn controller(
     py: Python<'_>,
     model: &Model,
@@ -63,7 +63,6 @@ pub(crate) fn controller(
     let opts = ControllerOptions { method, max_iterations, rate };
     let runtime_error = |e: RuntimeError| match e {
         RuntimeError::Model(d) => model_error(py, &d),
-        // a block's rate that the tick's does not divide: located at the block's field
         // (a block's rate that the ticks do not divide is already a located diagnostic)
         RuntimeError::Setup(e) => setup_error(py, &model, 1.0 / rate, e),
         RuntimeError::Rate(_) => value_error(format!("rate={rate:?}: {e}")),
