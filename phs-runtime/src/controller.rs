@@ -196,8 +196,8 @@ impl std::fmt::Debug for Controller {
 const BALANCE_TOLERANCE: f64 = 1e-9;
 
 /// The largest Newton cap per solve a controller takes ([`ControllerOptions::max_iterations`]):
-/// with the gate's bounded trials (at most 60 solves a step), a tick's iterations are bounded
-/// by 61 times the cap, and a cap far above what a solve needs only lengthens a failing tick.
+/// a tick's iterations are bounded by the cap times the gate's bounded number of solves, and a
+/// cap far above what a solve needs only lengthens a failing tick.
 pub const MAX_ITERATIONS: usize = 1000;
 
 /// The run's span, in periods: far beyond any robot's uptime (2⁴⁸ ticks: 8900 years at 1 kHz),
