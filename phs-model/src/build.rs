@@ -81,10 +81,7 @@ pub(crate) fn block_rate_at_ticks(
     tick_rate: f64,
     e: &SolverError,
 ) -> Diagnostic {
-    let per = tick_rate / rate;
-    let k = per.round();
-    let whole = k >= 1.0 && (per - k).abs() <= 1e-6 * k;
-    if whole || !(per.is_finite() && per <= 1e9) {
+    if !matches!(e, SolverError::InvalidBlockRate { fractional: true, .. }) {
         return block_rate_diag(model, block, rate, 1.0 / tick_rate, e);
     }
     let d = at_block_rate(
@@ -95,7 +92,7 @@ pub(crate) fn block_rate_at_ticks(
              controller's ticks at {tick_rate:?} Hz"
         ),
     );
-    let k = k.max(1.0);
+    let k = (tick_rate / rate).round().max(1.0);
     let ticks = if k == 1.0 { "every tick".to_owned() } else { format!("every {k} ticks") };
     d.help(format!(
         "at {tick_rate:?} Hz the nearest rate with a whole period is {:?} Hz ({ticks}); or tick at a multiple of \

@@ -30,13 +30,14 @@ impl BlockClock {
     /// A continuous block that passes a sampled block's output through
     /// ([`Phs::pass_through_sources`]) takes that block's period.
     pub fn new(sys: &Phs, dt: f64, mode: SignalMode) -> Result<Self, SolverError> {
-        let default =
-            match mode {
-                SignalMode::Continuous => 0,
-                SignalMode::Sampled { rate } => period_steps(rate, dt).map_err(|reason| {
-                    SolverError::InvalidOption { option: "rate".into(), value: format!("{rate:?}"), reason }
-                })?,
-            };
+        let default = match mode {
+            SignalMode::Continuous => 0,
+            SignalMode::Sampled { rate } => period_steps(rate, dt).map_err(|e| SolverError::InvalidOption {
+                option: "rate".into(),
+                value: format!("{rate:?}"),
+                reason: e.reason,
+            })?,
+        };
         let switched: Vec<usize> = sys.switch_slots().iter().map(|s| s.block).collect();
         let mut periods = Vec::new();
         for (b, (name, timing)) in sys.block_names().zip(sys.block_timings()).enumerate() {
@@ -45,14 +46,23 @@ impl BlockClock {
                 _ if switched.contains(&b) => match timing {
                     BlockTiming::Sampled { rate } => {
                         let reason = "a block with a switch is continuous (each step solves for its value)".into();
-                        return Err(SolverError::InvalidBlockRate { block: name.to_owned(), rate, reason });
+                        return Err(SolverError::InvalidBlockRate {
+                            block: name.to_owned(),
+                            rate,
+                            reason,
+                            fractional: false,
+                        });
                     }
                     _ => 0,
                 },
                 BlockTiming::Default => default,
                 BlockTiming::Continuous => 0,
-                BlockTiming::Sampled { rate } => period_steps(rate, dt)
-                    .map_err(|reason| SolverError::InvalidBlockRate { block: name.to_owned(), rate, reason })?,
+                BlockTiming::Sampled { rate } => period_steps(rate, dt).map_err(|e| SolverError::InvalidBlockRate {
+                    block: name.to_owned(),
+                    rate,
+                    reason: e.reason,
+                    fractional: e.fractional,
+                })?,
             });
         }
         // a block that copies a sampled block's output (a part's signal port) holds its value

@@ -123,6 +123,10 @@ pub enum SolverError {
         rate: f64,
         /// What it must satisfy.
         reason: String,
+        /// Its period is a number of steps, just not a whole one (≥ 1): a nearer rate (or
+        /// another step) would do; false for a sampled block with a switch, or a period too
+        /// long to count.
+        fractional: bool,
     },
     /// An option out of range.
     #[error("invalid option {option} = {value}: {reason}")]

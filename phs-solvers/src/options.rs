@@ -203,9 +203,7 @@ impl SimulationOptions {
         };
         let samples_every = match o.mode {
             SignalMode::Continuous => 0,
-            SignalMode::Sampled { rate } => {
-                period_steps(rate, o.dt).map_err(|reason| invalid("rate", rate, &reason))?
-            }
+            SignalMode::Sampled { rate } => period_steps(rate, o.dt).map_err(|e| invalid("rate", rate, &e.reason))?,
         };
         Ok(Schedule { steps, dt: o.dt, last_step, t_start: o.t_start, t_end: o.t_end, samples_every })
     }
@@ -253,21 +251,32 @@ pub(crate) fn invalid(option: &str, value: impl std::fmt::Debug, reason: &str) -
     SolverError::InvalidOption { option: option.into(), value: format!("{value:?}"), reason: reason.into() }
 }
 
+/// Why a rate has no whole number of steps per sample ([`period_steps`]).
+pub(crate) struct PeriodError {
+    /// What the rate must satisfy.
+    pub reason: String,
+    /// The period is a number of steps, just not a whole one (≥ 1): a nearer rate would do.
+    pub fractional: bool,
+}
+
 /// Steps per sample of `rate` Hz with step `dt`, or why there is no whole number of them.
-pub(crate) fn period_steps(rate: f64, dt: f64) -> Result<usize, String> {
+pub(crate) fn period_steps(rate: f64, dt: f64) -> Result<usize, PeriodError> {
+    let refused = |reason: String, fractional| Err(PeriodError { reason, fractional });
     if !(rate > 0.0 && rate.is_finite()) {
-        return Err("must be finite and > 0".into());
+        return refused("must be finite and > 0".into(), false);
     }
     let per = 1.0 / (rate * dt);
     if per.is_nan() || per > MAX_STEPS {
-        return Err(format!("its sample period 1/rate = {:?} s is more steps of dt than can be counted", 1.0 / rate));
+        let reason = format!("its sample period 1/rate = {:?} s is more steps of dt than can be counted", 1.0 / rate);
+        return refused(reason, false);
     }
     let k = per.round();
     if !(k >= 1.0 && (per - k).abs() <= 1e-6 * k) {
-        return Err(format!(
+        let reason = format!(
             "the sample period 1/rate = {:?} s must be a whole number (≥ 1) of steps dt = {dt:?} s",
             1.0 / rate
-        ));
+        );
+        return refused(reason, true);
     }
     Ok(k as usize)
 }
