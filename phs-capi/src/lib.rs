@@ -26,7 +26,6 @@ use std::ffi::{CStr, CString, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::Path;
 
-use phs_model::Model;
 use phs_runtime::{Budget, Controller, ControllerOptions};
 
 /// A fault bit: an input was NaN or infinite (outputs zero this tick).
@@ -91,11 +90,8 @@ fn names(v: Vec<&str>) -> Vec<CString> {
 }
 
 fn create(path: &str, rate: f64, params: &[(&str, f64)]) -> Result<Box<PhsController>, String> {
-    let mut model = Model::from_file(Path::new(path)).map_err(|d| d.to_string())?;
-    for (name, value) in params {
-        model.set(name, *value).map_err(|m| format!("parameter '{name}': {m}"))?;
-    }
-    let controller = Controller::from_model(&model, ControllerOptions::at(rate)).map_err(|e| e.to_string())?;
+    let controller =
+        Controller::from_file_with(Path::new(path), params, ControllerOptions::at(rate)).map_err(|e| e.to_string())?;
     let part = controller.part();
     let (inputs, outputs, storages) = (names(part.input_names()), names(part.output_names()), names(part.storages()));
     Ok(Box::new(PhsController { controller: Some(controller), inputs, outputs, storages }))

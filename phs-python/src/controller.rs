@@ -39,9 +39,6 @@ pub(crate) fn controller(
 ) -> PyResult<PyController> {
     let mut model = model.clone();
     let value_error = |what: String| PyValueError::new_err(what);
-    if !(rate.is_finite() && rate > 0.0) {
-        return Err(value_error(format!("rate={rate:?}: must be finite and > 0 (ticks per second)")));
-    }
     match law_rate {
         Some(r) => {
             model.set(phs_runtime::LAW_RATE, r).map_err(|e| value_error(format!("law_rate={r:?}: {e}")))?;

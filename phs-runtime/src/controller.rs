@@ -259,6 +259,16 @@ impl Controller {
         })
     }
 
+    /// The part file at `path`, with `parameters` set, as a controller
+    /// ([`Part::from_file_with`], [`from_model`](Self::from_model)).
+    pub fn from_file_with(
+        path: &std::path::Path,
+        parameters: &[(&str, f64)],
+        opts: ControllerOptions,
+    ) -> Result<Self, RuntimeError> {
+        Self::from_model(&crate::part::read_with(path, parameters)?, opts)
+    }
+
     fn simulation(
         part: &Part,
         opts: &ControllerOptions,

@@ -55,14 +55,26 @@ pub const LAW_RATE: &str = "law_rate";
 /// Sets `model`'s [`LAW_RATE`] parameter to `rate` (the tick's) when it has one left at 0 (the
 /// parts' default: no rate chosen); true when it did. A rate already set (by the file, by
 /// `Model::set`) is kept: a controller ticked at a rate that does not divide it is refused,
-/// never silently resampled. `phs replay`, the Python `Model.controller` and the ticks bench
-/// follow this convention; a value given explicitly after it overrides it.
+/// never silently resampled; so is a rate that is not a finite positive number, which is left
+/// for the controller to refuse ([`RuntimeError::Rate`]). `phs replay`, the Python
+/// `Model.controller` and the ticks bench follow this convention; a value given explicitly
+/// after it overrides it.
 pub fn sample_law_at(model: &mut Model, rate: f64) -> Result<bool, RuntimeError> {
-    if model.parameters.get(LAW_RATE).is_none_or(|&r| r != 0.0) {
+    let unset = model.parameters.get(LAW_RATE).is_some_and(|&r| r == 0.0);
+    if !(unset && rate.is_finite() && rate > 0.0) {
         return Ok(false);
     }
     model.set(LAW_RATE, rate).map_err(|message| RuntimeError::Parameter { name: LAW_RATE.to_owned(), message })?;
     Ok(true)
+}
+
+/// The part file at `path` as a model, with `parameters` set.
+pub(crate) fn read_with(path: &Path, parameters: &[(&str, f64)]) -> Result<Model, RuntimeError> {
+    let mut model = Model::from_file(path)?;
+    for (name, value) in parameters {
+        model.set(name, *value).map_err(|m| RuntimeError::Parameter { name: (*name).to_owned(), message: m })?;
+    }
+    Ok(model)
 }
 
 /// A part compiled alone: its power ports and signal inputs are the controller's inputs; the
@@ -87,11 +99,7 @@ impl Part {
     /// [`from_file`](Self::from_file) with parameters set first (the energy-tank part's
     /// `law_rate` to the controller's rate, so that its law is sampled at each tick).
     pub fn from_file_with(path: &Path, parameters: &[(&str, f64)]) -> Result<Self, RuntimeError> {
-        let mut model = Model::from_file(path)?;
-        for (name, value) in parameters {
-            model.set(name, *value).map_err(|m| RuntimeError::Parameter { name: (*name).to_owned(), message: m })?;
-        }
-        Self::from_model(&model)
+        Self::from_model(&read_with(path, parameters)?)
     }
 
     /// Compiles a model as a part; its `[simulation] integrator`, if it names one, is the

@@ -111,7 +111,7 @@ pub(crate) fn replay(path: &Path, a: ReplayArgs, out: &mut dyn Write) -> Result<
     let mut model = Model::from_file(path)?;
     // the energy-tank parts' convention: their law is sampled at the tick's rate, unless --set
     // says otherwise
-    if !sets(&a.set, LAW_RATE) && a.rate.is_finite() && a.rate > 0.0 {
+    if !sets(&a.set, LAW_RATE) {
         sample_law_at(&mut model, a.rate).map_err(|e| CliError::Usage(format!("--rate {:?}: {e}", a.rate)))?;
     }
     apply_sets(&mut model, &a.set)?;
