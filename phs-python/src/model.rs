@@ -179,9 +179,9 @@ impl PyModel {
     /// The model as a part running as a controller at `rate` Hz (`phs.Controller`): its power
     /// ports and signal inputs are the inputs `tick` takes, the ports' efforts and its signal
     /// outputs the commands it returns. `law_rate`: the rate the energy-tank parts sample their
-    /// law at (their `law_rate` parameter), the tick's by default; `integrator`: the step's
-    /// method (the part's `[simulation]` one by default); `max_iterations`: Newton's cap per
-    /// solve (50 by default, at most 1000).
+    /// law at (their `law_rate` parameter), the model's own when set, else the tick's;
+    /// `integrator`: the step's method (the part's `[simulation]` one by default);
+    /// `max_iterations`: Newton's cap per solve (50 by default, at most 1000).
     #[pyo3(signature = (rate, *, law_rate = None, integrator = None, max_iterations = None))]
     fn controller(
         &self,

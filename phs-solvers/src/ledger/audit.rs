@@ -31,8 +31,8 @@
 //! model that supplied some, a two-port that kept energy) are relative to the energy that
 //! element moved, so a large unrelated storage cannot hide them, and energy circulating through
 //! a loop of two-ports (which moves no storage) is judged by what it carried. An embedded
-//! subsystem's check allows the larger of the two. A run whose energies were not finite is neither balanced
-//! nor passive. By default the ports are the inputs driven from outside (time profiles,
+//! subsystem's check allows the larger of the two. A run whose energies were not finite is
+//! neither balanced nor passive. By default the ports are the inputs driven from outside (time profiles,
 //! external inputs); an input driven by the model's own state is an element, and the energy it
 //! supplies is created energy. One default,
 //! [`AUDIT_TOLERANCE`], serves `phs audit`, [`assert_passive`](crate::assert_passive), [`assert_passive_wrt`](crate::assert_passive_wrt),
