@@ -108,26 +108,10 @@ impl BandedLu {
         for (&p, &v) in self.pos.iter().zip(values) {
             self.ab[p] += v;
         }
-        // 0·v is 0 for a finite v and NaN otherwise: one check for the whole band
-        if self.ab.iter().fold(0.0, |p, v| p + v * 0.0).is_nan() {
+        if !all_finite(&self.ab) {
             return false;
         }
-        if self.kl == 1 && self.ku == 1 {
-            if !self.factor_tridiagonal() {
-                return false;
-            }
-            let inv = &self.inv_diag;
-            for j in 0..self.n {
-                let c = 4 * j;
-                self.tri_l[j] = [self.ab[c + 3], inv[j]];
-                self.tri_swap[j] = self.piv[j] != j;
-                let above = |k: usize, v: f64| if j >= k { v * inv[j - k] } else { 0.0 };
-                self.tri_u[j] = [above(1, self.ab[c + 1]), above(2, self.ab[c])];
-            }
-            true
-        } else {
-            self.factor_band()
-        }
+        if self.kl == 1 && self.ku == 1 { self.factor_tridiagonal() } else { self.factor_band() }
     }
 
     /// `dgbtf2` on the band as filled by [`factor`](Self::factor).
@@ -178,38 +162,63 @@ impl BandedLu {
 
     /// `kl = ku = 1`: the same elimination, unrolled (band rows: the fill `u₂` at 0, `u₁` at
     /// 1, the diagonal at 2, `l` at 3; a pivot is row `j` or `j + 1`, and its interchange
-    /// reaches column `j + 2` at most).
+    /// reaches column `j + 2` at most), packing the factors for the solve as it goes.
+    ///
+    /// The entries one column's elimination hands to the next (the next diagonal, and the
+    /// next row's entry in the column after) stay in registers: read back from the band, each
+    /// column waited for the store of the one before (sampled with `perf`, the factorization's
+    /// share of the hardening chain's step at ten masses fell from 16% to 11% with them in
+    /// registers and the finiteness check in lanes). The band is still written, as the general
+    /// elimination leaves it, and the factors are packed for the solve in the same pass.
     fn factor_tridiagonal(&mut self) -> bool {
         let n = self.n;
         let ab = &mut self.ab[..4 * n];
+        let (piv, inv_diag) = (&mut self.piv[..n], &mut self.inv_diag[..n]);
+        let (tri_l, tri_swap, tri_u) = (&mut self.tri_l[..n], &mut self.tri_swap[..n], &mut self.tri_u[..n]);
+        // column j's diagonal and row j's entry in column j + 1, as the columns before left them
+        let (mut diag, mut right) = (ab[2], if n > 1 { ab[5] } else { 0.0 });
+        // the pivots' reciprocals of columns j − 1 and j − 2
+        let (mut inv1, mut inv2) = (0.0, 0.0);
         for j in 0..n {
             let c = 4 * j;
-            let below = if j + 1 < n { ab[c + 3] } else { 0.0 };
-            let swap = below.abs() > ab[c + 2].abs();
-            self.piv[j] = j + usize::from(swap);
+            let (next, after) = (j + 1 < n, j + 2 < n);
+            let below = if next { ab[c + 3] } else { 0.0 };
+            let swap = below.abs() > diag.abs();
+            piv[j] = j + usize::from(swap);
+            // rows j and j + 1 of columns j, j + 1 and j + 2
+            let (mut pivot, mut lower) = (diag, below);
+            let (mut a1, mut b1) = (right, if next { ab[c + 6] } else { 0.0 });
+            let (mut a2, mut b2) = if after { (ab[c + 8], ab[c + 9]) } else { (0.0, 0.0) };
             if swap {
-                ab.swap(c + 2, c + 3);
-                if j + 1 < n {
-                    ab.swap(c + 5, c + 6);
-                }
-                if j + 2 < n {
-                    ab.swap(c + 8, c + 9);
-                }
+                std::mem::swap(&mut pivot, &mut lower);
+                std::mem::swap(&mut a1, &mut b1);
+                std::mem::swap(&mut a2, &mut b2);
             }
-            let pivot = ab[c + 2];
             if pivot == 0.0 {
                 return false;
             }
             let inv = 1.0 / pivot;
-            self.inv_diag[j] = inv;
-            if j + 1 < n {
-                let m = ab[c + 3] * inv;
-                ab[c + 3] = m;
-                ab[c + 6] -= m * ab[c + 5];
-                if j + 2 < n {
-                    ab[c + 9] -= m * ab[c + 8];
+            inv_diag[j] = inv;
+            ab[c + 2] = pivot;
+            let mut l = ab[c + 3];
+            if next {
+                l = lower * inv;
+                ab[c + 3] = l;
+                ab[c + 5] = a1;
+                diag = b1 - l * a1;
+                ab[c + 6] = diag;
+                if after {
+                    ab[c + 8] = a2;
+                    right = b2 - l * a2;
+                    ab[c + 9] = right;
                 }
             }
+            // column j is final: its multiplier and pivot, and its entries above the diagonal
+            // scaled by their rows' pivots
+            tri_l[j] = [l, inv];
+            tri_swap[j] = swap;
+            tri_u[j] = [if j >= 1 { ab[c + 1] * inv1 } else { 0.0 }, if j >= 2 { ab[c] * inv2 } else { 0.0 }];
+            (inv2, inv1) = (inv1, inv);
         }
         true
     }
@@ -328,6 +337,22 @@ fn tridiagonal_backward(u: &[[f64; 2]], b: &[f64], mut put: impl FnMut(usize, f6
             above = if j >= 2 { b[j - 2] - u2 * x } else { 0.0 };
         }
     }
+}
+
+/// Whether every value is finite: `0·v` is 0 for a finite `v` and NaN otherwise, summed in four
+/// lanes (one running sum would be a chain of additions, each waiting for the last).
+fn all_finite(values: &[f64]) -> bool {
+    let mut lanes = [0.0f64; 4];
+    let chunks = values.chunks_exact(4);
+    for &v in chunks.remainder() {
+        lanes[0] += v * 0.0;
+    }
+    for c in chunks {
+        for (lane, &v) in lanes.iter_mut().zip(c) {
+            *lane += v * 0.0;
+        }
+    }
+    !((lanes[0] + lanes[1]) + (lanes[2] + lanes[3])).is_nan()
 }
 
 /// The reverse Cuthill–McKee numbering of the symmetrized pattern: `perm[a]` is the original

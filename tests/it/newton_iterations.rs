@@ -4,8 +4,8 @@
 //! - A linear model: one factorization for the run, one solve and one evaluation per step (the
 //!   midpoint solved for in one go, then checked).
 //! - The energy-tank controller (scenario A, signals that read the states): the Newton matrix
-//!   includes how the signals depend on the state (finite-difference columns), so Newton needs
-//!   fewer than two iterations per step.
+//!   includes how the signals depend on the state (finite-difference columns), and each step
+//!   starts from the last one's rate, so Newton needs about one and a half iterations per step.
 //! - One junction with 10⁶ bonds: the residual's round-off floor grows with the longest sum, and
 //!   Newton still converges (release only).
 
@@ -81,9 +81,10 @@ fn a_resistive_loop_converges_in_a_few_iterations_at_one_millisecond() {
 
 #[test]
 fn the_tank_controller_converges_in_about_two_iterations() {
-    // measured: 1.78 (continuous) and 1.44 (sampled) iterations per step, against 3.73 and
-    // 1.77 with the signal coupling left out of the matrix
-    for (mode, max_per_step) in [(SignalMode::Continuous, 1.85), (SignalMode::Sampled { rate: 1000.0 }, 1.5)] {
+    // measured: 1.37 (continuous) and 1.05 (sampled) iterations per step, each step starting
+    // from the last one's rate; 1.78 and 1.44 from the state, and 3.73 and 1.77 with the signal
+    // coupling left out of the matrix
+    for (mode, max_per_step) in [(SignalMode::Continuous, 1.45), (SignalMode::Sampled { rate: 1000.0 }, 1.15)] {
         let mut opts = RunOptions::new(Scenario::A);
         opts.mode = mode;
         let r = run(&opts).unwrap();
@@ -95,8 +96,9 @@ fn the_tank_controller_converges_in_about_two_iterations() {
         // one refresh per step (quadratic convergence keeps the balance at round-off); each
         // refresh evaluates once per coupled state (four here) for its finite differences
         assert!(s.factorizations <= s.steps, "{mode:?}: {s:?}");
+        // measured: 5.37 and 4.05
         let evals = s.evaluations as f64 / s.steps as f64;
-        assert!(evals <= 6.0, "{mode:?}: {evals:.2} evaluations per step ({s:?})");
+        assert!(evals <= 5.5, "{mode:?}: {evals:.2} evaluations per step ({s:?})");
     }
 }
 

@@ -58,7 +58,7 @@ impl OneStageScratch {
             xt: v(),
             fd_x: vec![0.0; if coupled { n } else { 0 }],
             fd_f: vec![0.0; if coupled { n } else { 0 }],
-            rate: Vec::new(),
+            rate: Vec::with_capacity(n),
         }
     }
 }
@@ -279,10 +279,16 @@ impl Stepper {
         let mut first = || -> Result<Option<f64>, PhsError> {
             if !predicted {
                 if rate.len() == x.len() {
-                    // a field's Newton starts from the last sub-step's rate: x + h f is
-                    // O(h²) from the solution where x is O(h), which saves most of an
-                    // iteration at the slow (midpoint-Hessian) rate: 3.05 → 2.19 a step on
-                    // the double pendulum at 1 ms (tests/it/newton_iterations.rs pins it)
+                    // a coupled step's Newton (a field's, or one whose signals read the state)
+                    // starts from the last sub-step's rate: x + h f is O(h²) from the solution
+                    // where x is O(h), which saves most of an iteration at their slow rates:
+                    // 3.05 → 2.19 a step on the double pendulum at 1 ms, 1.82 → 1.04 on the
+                    // energy-tank part's tick at 1 kHz (tests/it/newton_iterations.rs pins
+                    // both). Not a plain nonlinear storage's: Newton is quadratic there, and
+                    // from x its last iteration lands far below the tolerance, which keeps a
+                    // conservative run's energy drift ten times smaller than one iteration
+                    // from the rate stopping just under it (the book's 400 s run: 5.8e-12
+                    // against 5.5e-11)
                     for ((x1, &x), &f) in x1.iter_mut().zip(x).zip(&rate) {
                         *x1 = x + h * f;
                     }
@@ -300,7 +306,7 @@ impl Stepper {
         let result = first()
             .map_err(StepFailure::from)
             .and_then(|residual| self.newton(&stage, &mut x1, &mut xt, &mut d, Start { residual, ..start }));
-        if result.is_ok() && self.vector_energy {
+        if result.is_ok() && coupled && !predicted {
             rate.resize(x.len(), 0.0);
             for ((f, &x1), &x) in rate.iter_mut().zip(stage.out.borrow().iter()).zip(x) {
                 *f = (x1 - x) / h;
