@@ -264,6 +264,32 @@ pub(crate) fn short_list<'a>(names: impl IntoIterator<Item = &'a str>, max: usiz
     s
 }
 
+/// An expression's error placed in the file `file` of text `src`: under the culprit's character
+/// inside the quoted `text` at `span` when it is on one line, else at the whole field.
+pub(crate) fn expression_at(
+    file: &str,
+    src: &str,
+    span: &std::ops::Range<usize>,
+    text: &str,
+    e: &phs_elements::ExprError,
+) -> Diagnostic {
+    // point inside the quoted expression when it is on one line of the file
+    // (inside its quotes: the key may read like the expression; with an escape in the string the
+    // text is not found and the field is shown as a whole)
+    let at = |span: std::ops::Range<usize>, message: String| Diagnostic::at(file, src, span, message);
+    let field = src.get(span.clone()).unwrap_or_default();
+    let inner = ['"', '\''].iter().find_map(|q| field.find(&format!("{q}{text}{q}")).map(|i| span.start + i + 1));
+    match inner {
+        Some(start) => {
+            // the column counts characters: the caret goes under the whole character
+            let col = text.char_indices().nth(e.column.saturating_sub(1)).map_or(text.len(), |(i, _)| i);
+            let len = text.get(col..).and_then(|s| s.chars().next()).map_or(1, char::len_utf8);
+            at(start + col..start + col + len, format!("in expression: {}", e.message))
+        }
+        None => at(span.clone(), format!("in expression `{text}`: {} (column {})", e.message, e.column)),
+    }
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used, clippy::indexing_slicing)]
 mod tests {

@@ -93,6 +93,7 @@ mod diag;
 mod fields;
 mod params;
 mod parse;
+mod requirements;
 mod source;
 mod split;
 pub mod types;
@@ -108,6 +109,7 @@ use phs_core::Name;
 pub use build::MAX_ELEMENTS;
 pub use diag::{Diagnostic, MAX_CANDIDATES, MAX_SUGGESTED_LEN, did_you_mean, nearest};
 pub use fields::FieldMap;
+pub use requirements::Requirement;
 pub use source::{FileKind, MAX_MODEL_BYTES, ReadError, read_as};
 pub use types::{FieldDecl, TypeDecl};
 
@@ -225,6 +227,9 @@ pub struct Model {
     /// them again from the current values, so a `--set m=3` leaves none stale, and a part's
     /// from its instance's.
     pub derived: Vec<(String, String)>,
+    /// Relations the parameters must satisfy (`[[require]]`, `H0 > epsilon`), checked with the
+    /// defaults when the file is read and with the values of each build.
+    pub requirements: Vec<Requirement>,
     /// Elements, in order.
     pub elements: Vec<ElementDef>,
     /// Power bonds.

@@ -286,7 +286,7 @@ fn in_pieces(loader: &mut Loader, src: &Arc<str>, file: &str, depth: usize, star
     Some(model)
 }
 
-const TOP: [&str; 7] = ["name", "parameters", "element", "bond", "link", "subsystem", "simulation"];
+const TOP: [&str; 8] = ["name", "parameters", "require", "element", "bond", "link", "subsystem", "simulation"];
 
 /// Reads the top-level table `t` into `m` (appending to its elements, bonds, links and
 /// subsystems).
@@ -371,6 +371,11 @@ fn body(ctx: &Ctx<'_>, loader: &mut Loader, t: &DeTable<'_>, depth: usize, m: &m
                     m.subsystems.push(def);
                 }
             }
+            "require" => {
+                for r in ctx.tables(v, "require")? {
+                    m.requirements.push(requirement(ctx, r)?);
+                }
+            }
             "simulation" => m.simulation = Some(simulation(ctx, v)?),
             _ => return Err(ctx.unknown_key(k, "the model", &TOP)),
         }
@@ -383,7 +388,32 @@ fn body(ctx: &Ctx<'_>, loader: &mut Loader, t: &DeTable<'_>, depth: usize, m: &m
             ctx.diag(span, msg).help("a parameter may be a number or an expression of the other parameters")
         })?;
     }
+    // the file's own defaults meet its requirements (as each default is within its bounds)
+    for r in &m.requirements {
+        if let Some(unmet) = r.unmet(&m.parameters) {
+            return Err(r.diagnostic(ctx.file, ctx.src, unmet, "for the defaults"));
+        }
+    }
     Ok(())
+}
+
+/// A `[[require]]` table: `condition` (an expression of the parameters) and an optional
+/// `message`.
+fn requirement(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>) -> Result<super::Requirement, Diagnostic> {
+    let t = ctx.table(v, "require")?;
+    let (mut condition, mut message) = (None, None);
+    for (k, x) in t.iter() {
+        match k.get_ref().as_ref() {
+            "condition" => condition = Some((ctx.string(x, "condition")?, ctx.at(x))),
+            "message" => message = Some(ctx.string(x, "message")?),
+            _ => return Err(ctx.unknown_key(k, "a requirement", &["condition", "message"])),
+        }
+    }
+    let (condition, span) = condition.ok_or_else(|| {
+        ctx.diag(ctx.head(v), "requirement without `condition`")
+            .help("write condition = \"H0 > epsilon\" (an expression of the parameters that must hold)")
+    })?;
+    Ok(super::Requirement { condition, message, span })
 }
 
 fn element(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>) -> Result<ElementDef, Diagnostic> {

@@ -128,12 +128,23 @@ fn write_body(m: &Model, prefix: &str, out: &mut String) {
                     if let Some(d) = &info.doc {
                         parts.push(format!("doc = {}", quote(d)));
                     }
+                    for (bound, b) in [("min", info.min), ("max", info.max)] {
+                        if let Some(b) = b {
+                            parts.push(format!("{bound} = {}", number(b)));
+                        }
+                    }
                     let _ = writeln!(out, "{} = {{ {} }}", key(k), parts.join(", "));
                 }
             }
         }
         for (k, text) in &m.derived {
             let _ = writeln!(out, "{} = {}", key(k), quote(text));
+        }
+    }
+    for r in &m.requirements {
+        let _ = writeln!(out, "\n[[{prefix}require]]\ncondition = {}", quote(&r.condition));
+        if let Some(message) = &r.message {
+            let _ = writeln!(out, "message = {}", quote(message));
         }
     }
     for e in &m.elements {

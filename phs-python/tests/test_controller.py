@@ -180,6 +180,18 @@ def test_a_law_rate_the_tick_does_not_divide_is_located_in_the_part_file():
     assert "or tick at a multiple of 1000.0 Hz" in str(e.value), str(e.value)
 
 
+def test_a_tank_that_starts_empty_is_refused_whichever_value_is_set_first():
+    # the part requires H0 > epsilon ([[require]]): checked when the controller is built, not at
+    # each set, so raising epsilon first and H0 after is fine
+    model = phs.Model.from_file(PART).set("H0", 0.005)
+    with pytest.raises(phs.ModelError) as e:
+        model.controller(1000.0)
+    assert "requirement `H0 > epsilon` does not hold with the values set (H0 = 0.005, epsilon = 0.01)" in str(e.value)
+    assert e.value.file is not None and e.value.file.endswith("energy_tank_controller.toml"), str(e.value)
+    model = phs.Model.from_file(PART).set("epsilon", 7.0).set("H0", 8.0)
+    assert model.controller(1000.0).budget["stored"] == pytest.approx(8.0)
+
+
 def test_a_controller_ticks_on_another_thread():
     here, there = tank(100.0), tank(100.0)
     inputs = [[0.02 * k, 0.001 * k * k, 0.5] for k in range(100)]

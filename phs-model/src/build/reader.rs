@@ -470,20 +470,7 @@ impl FieldReader for Reader<'_> {
 }
 
 fn expr_diag(model: &Model, span: &std::ops::Range<usize>, text: &str, e: &ExprError) -> Diagnostic {
-    // point inside the quoted expression when it is on one line of the file
-    // (inside its quotes: the key may read like the expression; with an escape in the string the
-    // text is not found and the field is shown as a whole)
-    let field = model.src.get(span.clone()).unwrap_or_default();
-    let inner = ['"', '\''].iter().find_map(|q| field.find(&format!("{q}{text}{q}")).map(|i| span.start + i + 1));
-    match inner {
-        Some(start) => {
-            // the column counts characters: the caret goes under the whole character
-            let col = text.char_indices().nth(e.column.saturating_sub(1)).map_or(text.len(), |(i, _)| i);
-            let len = text.get(col..).and_then(|s| s.chars().next()).map_or(1, char::len_utf8);
-            model.diag(&(start + col..start + col + len), format!("in expression: {}", e.message))
-        }
-        None => model.diag(span, format!("in expression `{text}`: {} (column {})", e.message, e.column)),
-    }
+    crate::diag::expression_at(&model.file, &model.src, span, text, e)
 }
 
 /// A bare name (a parameter's), as opposed to an expression.

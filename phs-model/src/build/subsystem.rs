@@ -9,6 +9,7 @@ use phs_core::{BondGraph, ElementId, PhsError};
 use super::reader::Fields;
 use super::{graph_in, located};
 use crate::diag::{Diagnostic, nearest, short, short_list};
+use crate::requirements::Unmet;
 use crate::{Model, Value};
 
 /// Adds the instance `f` describes to `g`; `definitions` are the parts in scope by name, `path`
@@ -85,6 +86,22 @@ pub(super) fn instance(
         });
     }
     let scope = super::derived_scope(def, scope)?;
+    // the part's requirements, placed at the instance that gave the values
+    for r in &def.requirements {
+        match r.unmet(&scope) {
+            None => {}
+            Some(Unmet::Values(values)) => {
+                let set = overrides.get(&inner).is_some_and(|o| !o.is_empty());
+                let message = format!("instance '{name}' of part '{of}': {}", r.describe("", &values));
+                let span = if set || f.get("params").is_none() { f.el.spans.name.clone() } else { f.span("params") };
+                let fix = if set { "set values that meet it" } else { "give the instance params that meet it" };
+                return Err(model
+                    .diag(&span, message)
+                    .help(format!("'{of}' requires it ([[require]] in {}): {fix}", def.file)));
+            }
+            Some(unmet) => return Err(r.diagnostic(&def.file, &def.src, unmet, "")),
+        }
+    }
     let part = graph_in(def, &scope, &format!("{inner}."), overrides)?;
     let at = |e: PhsError| located(model, &f.el.spans.name, e);
     g.add_subsystem(name, part).map_err(at)

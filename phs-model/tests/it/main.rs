@@ -5,4 +5,5 @@ mod model_hardening;
 mod model_properties;
 mod parameters;
 mod probes;
+mod requirements;
 mod signal_ports;

@@ -1,0 +1,99 @@
+//! A model's requirements on its parameters (`[[require]]`): relations that one parameter's
+//! bounds cannot say. The energy-tank part requires `H0 > epsilon`: a tank that starts at its
+//! empty threshold never lets the controller act, and nothing else would tell its user.
+//!
+//! A requirement is checked with the file's defaults when the file is read, and with the
+//! values a build uses when the model is built (a part instance's `params`, values set from
+//! outside with `--set` or [`Model::set`]). Not at each `set`: a relation between two
+//! parameters may only hold once both are set, whichever is set first.
+
+use std::collections::BTreeMap;
+
+use crate::Model;
+use crate::diag::Diagnostic;
+
+/// A relation the parameters must satisfy: its `condition` is an expression of them that is
+/// true (non-zero) for every value the model is built with.
+///
+/// ```toml
+/// [[require]]
+/// condition = "H0 > epsilon"
+/// message = "the tank must start above its empty threshold"
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct Requirement {
+    /// The condition, an expression of the parameters (`H0 > epsilon`, `k_min <= k_max`).
+    pub condition: String,
+    /// Why it is required, said with the error (optional).
+    pub message: Option<String>,
+    /// Where the condition is written in the file.
+    pub(crate) span: std::ops::Range<usize>,
+}
+
+/// A requirement that does not hold, or is not an expression of the parameters.
+pub(crate) enum Unmet {
+    /// The values of the parameters it names (`H0 = 0.005, epsilon = 0.01`).
+    Values(String),
+    /// The condition does not parse against the parameters.
+    Expression(phs_elements::ExprError),
+}
+
+impl Requirement {
+    /// `None` when the condition holds for the parameters `scope`.
+    pub(crate) fn unmet(&self, scope: &BTreeMap<String, f64>) -> Option<Unmet> {
+        match phs_elements::Expression::parse_multi(&self.condition, &[], scope) {
+            Err(e) => Some(Unmet::Expression(e)),
+            Ok(e) => {
+                let v = e.eval_values(&[]);
+                // an expression's truth: non-zero and not NaN (as `if` and `and` read it)
+                (v == 0.0 || v.is_nan()).then(|| Unmet::Values(self.values(scope)))
+            }
+        }
+    }
+
+    /// The parameters the condition names, with their values, in the order it names them.
+    fn values(&self, scope: &BTreeMap<String, f64>) -> String {
+        let mut seen: Vec<&str> = Vec::new();
+        for word in self.condition.split(|c: char| !(c.is_alphanumeric() || c == '_')) {
+            if scope.contains_key(word) && !seen.contains(&word) {
+                seen.push(word);
+            }
+        }
+        let shown: Vec<String> = seen.iter().map(|w| format!("{w} = {}", scope[*w])).collect();
+        if shown.is_empty() { "it names no parameter".to_owned() } else { shown.join(", ") }
+    }
+
+    /// `requirement `H0 > epsilon` does not hold for the defaults (H0 = 0.005, epsilon = 0.01):
+    /// why`, `what` saying for which values.
+    pub(crate) fn describe(&self, what: &str, values: &str) -> String {
+        let what = if what.is_empty() { String::new() } else { format!(" {what}") };
+        let mut s = format!("requirement `{}` does not hold{what} ({values})", self.condition);
+        if let Some(m) = &self.message {
+            s.push_str(": ");
+            s.push_str(m);
+        }
+        s
+    }
+
+    /// The error for `unmet` placed at the condition in `file` (`src`), `what` saying for which
+    /// values (`for the defaults`, `for the values it is built with`).
+    pub(crate) fn diagnostic(&self, file: &str, src: &str, unmet: Unmet, what: &str) -> Diagnostic {
+        match unmet {
+            Unmet::Values(values) => Diagnostic::at(file, src, self.span.clone(), self.describe(what, &values))
+                .help("a requirement is a condition every value the model is built with must meet"),
+            Unmet::Expression(e) => crate::diag::expression_at(file, src, &self.span, &self.condition, &e)
+                .help("a requirement's condition is an expression of the model's parameters, e.g. \"H0 > epsilon\""),
+        }
+    }
+}
+
+/// The first of `model`'s requirements that the parameters `scope` do not meet, as an error at
+/// its condition.
+pub(crate) fn check(model: &Model, scope: &BTreeMap<String, f64>, what: &str) -> Result<(), Diagnostic> {
+    for r in &model.requirements {
+        if let Some(unmet) = r.unmet(scope) {
+            return Err(r.diagnostic(&model.file, &model.src, unmet, what));
+        }
+    }
+    Ok(())
+}
