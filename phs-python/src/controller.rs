@@ -97,6 +97,12 @@ fn cap(n: &Bound<'_, PyAny>) -> PyResult<usize> {
     }
 }
 
+/// A rate from Python (`rate=`, `law_rate=`): a number of hertz, not a bool or a string (the
+/// controller then checks that it is finite and positive).
+pub(crate) fn hertz(what: &str, v: &Bound<'_, PyAny>) -> PyResult<f64> {
+    number(v).ok_or_else(|| PyTypeError::new_err(format!("{what}={}: must be a number (Hz)", short_repr(v))))
+}
+
 /// A measurement from Python: a number, not a bool.
 fn number(v: &Bound<'_, PyAny>) -> Option<f64> {
     if v.is_instance_of::<PyBool>() { None } else { v.extract().ok() }

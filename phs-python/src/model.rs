@@ -186,11 +186,13 @@ impl PyModel {
     fn controller(
         &self,
         py: Python<'_>,
-        rate: f64,
-        law_rate: Option<f64>,
+        rate: &Bound<'_, PyAny>,
+        law_rate: Option<&Bound<'_, PyAny>>,
         integrator: Option<&str>,
         max_iterations: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<crate::controller::PyController> {
+        let rate = crate::controller::hertz("rate", rate)?;
+        let law_rate = law_rate.map(|r| crate::controller::hertz("law_rate", r)).transpose()?;
         crate::controller::controller(py, &self.model, rate, law_rate, integrator, max_iterations)
     }
 

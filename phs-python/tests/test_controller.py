@@ -135,6 +135,10 @@ def test_bad_input_raises_before_the_tick_and_names_it():
             model.controller(rate)
     with pytest.raises(ValueError, match="too low"):
         model.controller(1e-300)
+    for what, bad in [("rate", True), ("rate", "1000"), ("law_rate", False), ("law_rate", "fast")]:
+        kw = {"rate": 1000.0, what: bad}
+        with pytest.raises(TypeError, match=f"{what}={bad!r}: must be a number \\(Hz\\)"):
+            model.controller(kw.pop("rate"), **kw)
     with pytest.raises(ValueError, match=r"integrator=\"midpiont\".*did you mean 'midpoint'"):
         model.controller(1000.0, integrator="midpiont")
     for n in [0, -1, 1001, 2**64]:
