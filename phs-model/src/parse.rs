@@ -209,7 +209,7 @@ fn whole(ctx: &Ctx<'_>, loader: &mut Loader, depth: usize) -> Result<Model, Diag
         }
     })?;
     let mut model = Model::default();
-    body(ctx, loader, doc.get_ref(), depth, &mut model)?;
+    body(ctx, loader, doc.get_ref(), depth, "", &mut model)?;
     Ok(model)
 }
 
@@ -281,7 +281,7 @@ fn in_pieces(loader: &mut Loader, src: &Arc<str>, file: &str, depth: usize, star
             }
         }
         let ctx = Ctx { file, src, base: start };
-        body(&ctx, loader, doc.get_ref(), depth, &mut model).ok()?;
+        body(&ctx, loader, doc.get_ref(), depth, "", &mut model).ok()?;
     }
     Some(model)
 }
@@ -289,8 +289,17 @@ fn in_pieces(loader: &mut Loader, src: &Arc<str>, file: &str, depth: usize, star
 const TOP: [&str; 8] = ["name", "parameters", "require", "element", "bond", "link", "subsystem", "simulation"];
 
 /// Reads the top-level table `t` into `m` (appending to its elements, bonds, links and
-/// subsystems).
-fn body(ctx: &Ctx<'_>, loader: &mut Loader, t: &DeTable<'_>, depth: usize, m: &mut Model) -> Result<(), Diagnostic> {
+/// subsystems); `prefix` is the table path it is written under (`""` in a file,
+/// `"subsystem."` in an inline part), for the messages.
+fn body(
+    ctx: &Ctx<'_>,
+    loader: &mut Loader,
+    t: &DeTable<'_>,
+    depth: usize,
+    prefix: &str,
+    m: &mut Model,
+) -> Result<(), Diagnostic> {
+    let under = |key: &str| format!("{prefix}{key}");
     for (k, v) in t.iter() {
         match k.get_ref().as_ref() {
             "name" => m.name = Some(ctx.string(v, "name")?),
@@ -345,23 +354,23 @@ fn body(ctx: &Ctx<'_>, loader: &mut Loader, t: &DeTable<'_>, depth: usize, m: &m
                 }
             }
             "element" => {
-                for e in ctx.tables(v, "element")? {
+                for e in ctx.tables(v, &under("element"))? {
                     m.elements.push(element(ctx, e)?);
                 }
             }
             "bond" => {
-                for b in ctx.tables(v, "bond")? {
+                for b in ctx.tables(v, &under("bond"))? {
                     m.bonds.push(connection(ctx, b, "bond")?);
                 }
             }
             "link" => {
-                for b in ctx.tables(v, "link")? {
+                for b in ctx.tables(v, &under("link"))? {
                     m.links.push(connection(ctx, b, "link")?);
                 }
             }
             "subsystem" => {
-                for s in ctx.tables(v, "subsystem")? {
-                    let def = subsystem(ctx, loader, s, depth)?;
+                for s in ctx.tables(v, &under("subsystem"))? {
+                    let def = subsystem(ctx, loader, s, depth, prefix)?;
                     // the first would silently win: an element's `of` could mean either
                     if m.subsystems.iter().any(|(n, _)| *n == def.0) {
                         return Err(ctx
@@ -372,12 +381,15 @@ fn body(ctx: &Ctx<'_>, loader: &mut Loader, t: &DeTable<'_>, depth: usize, m: &m
                 }
             }
             "require" => {
-                for r in ctx.tables(v, "require")? {
+                for r in ctx.tables(v, &under("require"))? {
                     m.requirements.push(requirement(ctx, r)?);
                 }
             }
             "simulation" => m.simulation = Some(simulation(ctx, v)?),
-            _ => return Err(ctx.unknown_key(k, "the model", &TOP)),
+            _ => {
+                let what = if prefix.is_empty() { "the model" } else { "the inline part" };
+                return Err(ctx.unknown_key(k, what, &TOP));
+            }
         }
     }
     // the derived parameters' values, as the file gives them (every build computes them again)
@@ -391,7 +403,8 @@ fn body(ctx: &Ctx<'_>, loader: &mut Loader, t: &DeTable<'_>, depth: usize, m: &m
     // the file's own defaults meet its requirements (as each default is within its bounds)
     for r in &m.requirements {
         if let Some(unmet) = r.unmet(&m.parameters) {
-            return Err(r.diagnostic(ctx.file, ctx.src, unmet, "for the defaults"));
+            let fix = "change the defaults under [parameters] (or the condition) so that it holds";
+            return Err(r.diagnostic(ctx.file, ctx.src, unmet, "for the defaults", fix));
         }
     }
     Ok(())
@@ -404,7 +417,14 @@ fn requirement(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>) -> Result<super::Require
     let (mut condition, mut message) = (None, None);
     for (k, x) in t.iter() {
         match k.get_ref().as_ref() {
-            "condition" => condition = Some((ctx.string(x, "condition")?, ctx.at(x))),
+            "condition" => {
+                let text = ctx.string(x, "condition").map_err(|d| {
+                    d.help(
+                        "write the condition in quotes, an expression of the parameters: condition = \"H0 > epsilon\"",
+                    )
+                })?;
+                condition = Some((text, ctx.at(x)));
+            }
             "message" => message = Some(ctx.string(x, "message")?),
             _ => return Err(ctx.unknown_key(k, "a requirement", &["condition", "message"])),
         }
@@ -491,6 +511,7 @@ fn subsystem(
     loader: &mut Loader,
     v: &Spanned<DeValue<'_>>,
     depth: usize,
+    prefix: &str,
 ) -> Result<(String, Arc<Model>), Diagnostic> {
     let t = ctx.table(v, "subsystem")?;
     let name = t
@@ -553,7 +574,7 @@ fn subsystem(
         }
     }
     let mut inner = Model::default();
-    body(ctx, loader, &inner_table, depth + 1, &mut inner)?;
+    body(ctx, loader, &inner_table, depth + 1, &format!("{prefix}subsystem."), &mut inner)?;
     inner.file = ctx.file.to_owned();
     inner.src = Arc::clone(ctx.src);
     Ok((name, Arc::new(inner)))

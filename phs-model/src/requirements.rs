@@ -10,7 +10,7 @@
 use std::collections::BTreeMap;
 
 use crate::Model;
-use crate::diag::Diagnostic;
+use crate::diag::{Diagnostic, short};
 
 /// A relation the parameters must satisfy: its `condition` is an expression of them that is
 /// true (non-zero) for every value the model is built with.
@@ -32,8 +32,9 @@ pub struct Requirement {
 
 /// A requirement that does not hold, or is not an expression of the parameters.
 pub(crate) enum Unmet {
-    /// The values of the parameters it names (`H0 = 0.005, epsilon = 0.01`).
-    Values(String),
+    /// The values of the parameters it names (`H0 = 0.005, epsilon = 0.01`), and whether the
+    /// condition came out NaN (rather than 0).
+    Values(String, bool),
     /// The condition does not parse against the parameters.
     Expression(phs_elements::ExprError),
 }
@@ -46,7 +47,7 @@ impl Requirement {
             Ok(e) => {
                 let v = e.eval_values(&[]);
                 // an expression's truth: non-zero and not NaN (as `if` and `and` read it)
-                (v == 0.0 || v.is_nan()).then(|| Unmet::Values(self.values(scope)))
+                (v == 0.0 || v.is_nan()).then(|| Unmet::Values(self.values(scope), v.is_nan()))
             }
         }
     }
@@ -64,35 +65,44 @@ impl Requirement {
     }
 
     /// `requirement `H0 > epsilon` does not hold for the defaults (H0 = 0.005, epsilon = 0.01):
-    /// why`, `what` saying for which values.
-    pub(crate) fn describe(&self, what: &str, values: &str) -> String {
+    /// why`, `what` saying for which values (may be empty); a long condition is shortened.
+    pub(crate) fn describe(&self, what: &str, values: &str, nan: bool) -> String {
         let what = if what.is_empty() { String::new() } else { format!(" {what}") };
-        let mut s = format!("requirement `{}` does not hold{what} ({values})", self.condition);
-        if let Some(m) = &self.message {
+        let nan = if nan { "; it is NaN" } else { "" };
+        let mut s = format!("requirement `{}` does not hold{what} ({values}{nan})", short(&self.condition));
+        if let Some(m) = self.message.as_deref().filter(|m| !m.trim().is_empty()) {
             s.push_str(": ");
             s.push_str(m);
         }
         s
     }
 
+    /// Where the condition is written, `file:line`, for a message given elsewhere.
+    pub(crate) fn written_at(&self, file: &str, src: &str) -> String {
+        let line = src.get(..self.span.start).map_or(0, |b| b.matches('\n').count()) + 1;
+        format!("{file}:{line}")
+    }
+
     /// The error for `unmet` placed at the condition in `file` (`src`), `what` saying for which
-    /// values (`for the defaults`, `for the values it is built with`).
-    pub(crate) fn diagnostic(&self, file: &str, src: &str, unmet: Unmet, what: &str) -> Diagnostic {
+    /// values (`for the defaults`, `with the values set`) and `fix` what to do.
+    pub(crate) fn diagnostic(&self, file: &str, src: &str, unmet: Unmet, what: &str, fix: &str) -> Diagnostic {
         match unmet {
-            Unmet::Values(values) => Diagnostic::at(file, src, self.span.clone(), self.describe(what, &values))
-                .help("a requirement is a condition every value the model is built with must meet"),
+            Unmet::Values(values, nan) => {
+                Diagnostic::at(file, src, self.span.clone(), self.describe(what, &values, nan)).help(fix.to_owned())
+            }
             Unmet::Expression(e) => crate::diag::expression_at(file, src, &self.span, &self.condition, &e)
-                .help("a requirement's condition is an expression of the model's parameters, e.g. \"H0 > epsilon\""),
+                .help("a requirement's condition is an expression of its file's (or part's) parameters, e.g. \"H0 > epsilon\""),
         }
     }
 }
 
-/// The first of `model`'s requirements that the parameters `scope` do not meet, as an error at
-/// its condition.
-pub(crate) fn check(model: &Model, scope: &BTreeMap<String, f64>, what: &str) -> Result<(), Diagnostic> {
+/// The first of `model`'s requirements that the parameters `scope` (the values set from outside)
+/// do not meet, as an error at its condition.
+pub(crate) fn check_set(model: &Model, scope: &BTreeMap<String, f64>) -> Result<(), Diagnostic> {
     for r in &model.requirements {
         if let Some(unmet) = r.unmet(scope) {
-            return Err(r.diagnostic(&model.file, &model.src, unmet, what));
+            let fix = "change the values set with --set (or Model.set) so that it holds";
+            return Err(r.diagnostic(&model.file, &model.src, unmet, "with the values set", fix));
         }
     }
     Ok(())

@@ -62,9 +62,13 @@ impl PyModel {
     }
 
     /// Sets a parameter (`k`), a part's (`ctrl.k_co`) or an element's numeric field
-    /// (`spring.stiffness`), as `phs … --set NAME=VALUE` does; returns the model.
+    /// (`spring.stiffness`), as `phs … --set NAME=VALUE` does; returns the model. A value
+    /// outside the parameter's `min`/`max` raises here; the file's requirements between
+    /// parameters (`[[require]]`) are checked when the model is built (`simulate`, `check`,
+    /// `controller`), so related values can be set in either order.
     fn set<'py>(slf: Bound<'py, Self>, name: &str, value: &Bound<'py, PyAny>) -> PyResult<Bound<'py, Self>> {
-        let v: f64 = value.extract().map_err(|_| {
+        let number = if value.is_instance_of::<pyo3::types::PyBool>() { None } else { value.extract::<f64>().ok() };
+        let v: f64 = number.ok_or_else(|| {
             PyTypeError::new_err(format!(
                 "set({name:?}, {}): the value must be a number",
                 crate::options::short_repr(value)

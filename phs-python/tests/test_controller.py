@@ -194,6 +194,10 @@ def test_a_tank_that_starts_empty_is_refused_whichever_value_is_set_first():
     assert e.value.file is not None and e.value.file.endswith("energy_tank_controller.toml"), str(e.value)
     model = phs.Model.from_file(PART).set("epsilon", 7.0).set("H0", 8.0)
     assert model.controller(1000.0).budget["stored"] == pytest.approx(8.0)
+    # a value is a number, not a bool
+    for bad in [True, "8"]:
+        with pytest.raises(TypeError, match=r"set\(\"H0\", .*\): the value must be a number"):
+            phs.Model.from_file(PART).set("H0", bad)
 
 
 def test_a_controller_ticks_on_another_thread():

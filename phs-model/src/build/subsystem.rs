@@ -86,20 +86,20 @@ pub(super) fn instance(
         });
     }
     let scope = super::derived_scope(def, scope)?;
-    // the part's requirements, placed at the instance that gave the values
+    // the part's requirements, placed at the instance that gave the values, named by its path
+    // (a part's instances of another part share their lines)
     for r in &def.requirements {
         match r.unmet(&scope) {
             None => {}
-            Some(Unmet::Values(values)) => {
+            Some(Unmet::Values(values, nan)) => {
                 let set = overrides.get(&inner).is_some_and(|o| !o.is_empty());
-                let message = format!("instance '{name}' of part '{of}': {}", r.describe("", &values));
+                let message = format!("instance '{inner}' of part '{of}': {}", r.describe("", &values, nan));
                 let span = if set || f.get("params").is_none() { f.el.spans.name.clone() } else { f.span("params") };
                 let fix = if set { "set values that meet it" } else { "give the instance params that meet it" };
-                return Err(model
-                    .diag(&span, message)
-                    .help(format!("'{of}' requires it ([[require]] in {}): {fix}", def.file)));
+                let at = r.written_at(&def.file, &def.src);
+                return Err(model.diag(&span, message).help(format!("'{of}' requires it (at {at}): {fix}")));
             }
-            Some(unmet) => return Err(r.diagnostic(&def.file, &def.src, unmet, "")),
+            Some(unmet) => return Err(r.diagnostic(&def.file, &def.src, unmet, "", "")),
         }
     }
     let part = graph_in(def, &scope, &format!("{inner}."), overrides)?;

@@ -70,3 +70,22 @@ fn a_condition_that_is_not_true_is_unmet_nan_included() {
         assert_eq!(read.is_ok(), holds, "{condition}: {:?}", read.err().map(|d| d.to_string()));
     }
 }
+
+#[test]
+fn a_nested_instance_is_named_by_its_path() {
+    let text = include_str!("../fixtures/requirements_nested.toml");
+    let mut m = Model::from_toml(text, "requirements_nested.toml").unwrap_or_else(|d| panic!("{d}"));
+    m.compile().unwrap_or_else(|d| panic!("{d}"));
+    for path in ["o", "o2"] {
+        let mut m = m.clone();
+        m.set(&format!("{path}.inner.lo"), 5.0).unwrap();
+        let e = m.compile().expect_err("lo = 5 > hi").to_string();
+        assert!(e.contains(&format!("instance '{path}.inner' of part 'range'")), "{e}");
+    }
+    // an inline part's table written as a single table is told its own header
+    let single = text.replace("[[subsystem.subsystem.require]]", "[subsystem.subsystem.require]");
+    let e = Model::from_toml(&single, "requirements_nested.toml").expect_err("a single table").to_string();
+    assert!(e.contains("write [[subsystem.subsystem.require]]"), "{e}");
+    m.set("o.inner.hi", 9.0).unwrap();
+    m.compile().unwrap_or_else(|d| panic!("{d}"));
+}
