@@ -52,6 +52,11 @@ fn is_name_char(c: char) -> bool {
     c.is_alphanumeric() || c == '_'
 }
 
+/// Every name an expression in `s` may read: its variables, then the parameters.
+fn known_names<'s>(s: &'s Scope<'s>) -> impl Iterator<Item = &'s str> + Clone {
+    s.variables.iter().copied().chain(s.params.keys().map(String::as_str))
+}
+
 /// The known name nearest to `word` by edit distance, if it is near enough to be a likely typo.
 fn did_you_mean<'n>(word: &str, names: impl IntoIterator<Item = &'n str>) -> Option<&'n str> {
     let n = word.chars().count();
@@ -412,11 +417,15 @@ impl<'a> Parser<'a> {
             return Err(self.error(&format!("'{name}' is a function: write {name}(…)"), start));
         }
         // (at most 20 names: a model may have thousands of parameters)
-        let names = s.variables.iter().copied().chain(s.params.keys().map(String::as_str));
+        let names = known_names(s);
         let known: Vec<&str> = names.clone().take(20).collect();
         let more = names.count().saturating_sub(known.len());
         let more = if more > 0 { format!(", … ({more} more)") } else { String::new() };
-        Err(self.error(&format!("unknown variable '{name}' (known: {}{more})", known.join(", ")), start))
+        // a likely typo first, among every known name (the list shows only 20); not for a name of
+        // one or two letters, to which every other short name is near
+        let near = if name.chars().count() >= 3 { did_you_mean(name, known_names(s)) } else { None };
+        let hint = near.map_or(String::new(), |n| format!("; did you mean '{n}'?"));
+        Err(self.error(&format!("unknown variable '{name}'{hint} (known: {}{more})", known.join(", ")), start))
     }
 
     fn arity(&self, name: &str, start: usize, want: usize, got: usize) -> Result<(), ExprError> {
