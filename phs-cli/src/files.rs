@@ -61,10 +61,19 @@ impl OutputFile {
     /// replace (which must exist and be writable), or the device or FIFO opened for writing.
     pub fn create(path: &Path) -> io::Result<Self> {
         let target = follow_links(path)?;
+        // a directory (or a path written as one) is not a file to write: say what to write
+        let example = |dir: &Path| dir.join("…").display().to_string();
         match std::fs::metadata(&target) {
-            Ok(m) if m.is_dir() => return Err(io::Error::new(io::ErrorKind::IsADirectory, "is a directory")),
+            Ok(m) if m.is_dir() => {
+                let message = format!("is a directory: give the path of the file to write ({})", example(path));
+                return Err(io::Error::new(io::ErrorKind::IsADirectory, message));
+            }
             Ok(m) if !m.is_file() => return Self::stream(path, &target, &m),
             _ => {}
+        }
+        if path.as_os_str().to_string_lossy().ends_with('/') {
+            let message = format!("names a directory (it ends with '/'): give the path of a file ({})", example(path));
+            return Err(io::Error::new(io::ErrorKind::InvalidInput, message));
         }
         let mut b = tempfile::Builder::new();
         b.prefix(".phs-").suffix(".part");
