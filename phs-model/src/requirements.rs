@@ -30,6 +30,13 @@ pub struct Requirement {
     pub(crate) span: std::ops::Range<usize>,
 }
 
+impl Requirement {
+    /// A requirement for a model built in code (written nowhere: its errors have no line).
+    pub fn new(condition: impl Into<String>, message: Option<String>) -> Self {
+        Self { condition: condition.into(), message, span: 0..0 }
+    }
+}
+
 /// A requirement that does not hold, or is not an expression of the parameters.
 pub(crate) enum Unmet {
     /// The values of the parameters it names (`H0 = 0.005, epsilon = 0.01`), and whether the

@@ -84,6 +84,22 @@ impl PyModel {
         slf
     }
 
+    /// Adds a requirement between parameters (as a file's `[[require]]`): `condition`, an
+    /// expression of the parameters that must be true (`"H0 > epsilon"`), checked when the
+    /// model is built; `message` says why. Returns the model.
+    #[pyo3(signature = (condition, message = None))]
+    fn require<'py>(slf: Bound<'py, Self>, condition: &str, message: Option<String>) -> Bound<'py, Self> {
+        slf.borrow_mut().model.requirements.push(phs_model::Requirement::new(condition, message));
+        slf
+    }
+
+    /// The requirements between parameters, as `(condition, message)` pairs (message None
+    /// when it has none).
+    #[getter]
+    fn requirements(&self) -> Vec<(String, Option<String>)> {
+        self.model.requirements.iter().map(|r| (r.condition.clone(), r.message.clone())).collect()
+    }
+
     /// Adds an element of type `type` (`phs.types()` lists them) with its fields as keywords
     /// (`mass=1.0`, `H="0.5*k*q^2"`, `value={"kind": "step", "time": 0.0, "after": 1.0}`);
     /// the fields are checked against the type's declaration when the model is compiled.

@@ -88,3 +88,20 @@ def test_parts_and_round_trip_through_toml():
     back = phs.Model.from_str(model.to_toml())
     assert back.to_toml() == model.to_toml()
     np.testing.assert_array_equal(back.simulate(t_end=0.1).trace["H"], model.simulate(t_end=0.1).trace["H"])
+
+
+def test_a_requirement_between_parameters_is_checked_when_the_model_is_built():
+    model = msd().parameter("k_max", 150.0).require("k < k_max", "the spring must stay below its rating")
+    assert model.requirements == [("k < k_max", "the spring must stay below its rating")]
+    model.simulate(t_end=0.01, dt=1e-3)
+    model.set("k", 200.0)
+    with pytest.raises(phs.ModelError, match=r"requirement `k < k_max` does not hold with the values set \(k = 200, k_max = 150\): the spring"):
+        model.simulate(t_end=0.01, dt=1e-3)
+    model.set("k_max", 300.0).simulate(t_end=0.01, dt=1e-3)
+    # written as a file's [[require]], and read back
+    text = model.to_toml()
+    assert '[[require]]\ncondition = "k < k_max"' in text
+    assert phs.Model.from_str(text).requirements == model.requirements
+    # a condition that is not an expression of the parameters is an error at build, naming it
+    with pytest.raises(phs.ModelError, match=r"unknown variable 'k_maxx'; did you mean 'k_max'\?"):
+        msd().parameter("k_max", 150.0).require("k < k_maxx").simulate(t_end=0.01, dt=1e-3)
