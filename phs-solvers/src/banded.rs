@@ -523,6 +523,49 @@ mod tests {
         assert!(MAX_BANDWIDTH < n / 2);
     }
 
+    /// The factors packed for the solve as the elimination goes are those the band it leaves
+    /// gives (as they were once packed, in a pass after it), for chains of 1 to 6 unknowns
+    /// with and without row interchanges; an infinite or NaN entry is refused.
+    #[test]
+    fn the_packed_factors_are_the_eliminated_bands() {
+        for n in 1usize..=6 {
+            for d in [1e-3, 10.0] {
+                let mut pattern = Vec::new();
+                let mut values = Vec::new();
+                for i in 0..n {
+                    for (j, v) in [(i.wrapping_sub(1), 2.0 + i as f64), (i, d * (1.0 + 0.1 * i as f64)), (i + 1, -3.0)]
+                    {
+                        if j < n {
+                            pattern.push((i, j));
+                            values.push(v);
+                        }
+                    }
+                }
+                let mut lu = BandedLu::try_new(n, &pattern).expect("a band pattern");
+                if !lu.is_tridiagonal() {
+                    continue;
+                }
+                assert!(lu.factor(&values), "n = {n}, d = {d}");
+                for j in 0..n {
+                    let (c, inv) = (4 * j, &lu.inv_diag);
+                    let above = |k: usize, v: f64| if j >= k { v * inv[j - k] } else { 0.0 };
+                    assert_eq!(lu.tri_l[j], [lu.ab[c + 3], inv[j]], "n = {n}, d = {d}, column {j}");
+                    assert_eq!(lu.tri_swap[j], lu.piv[j] != j, "n = {n}, d = {d}, column {j}");
+                    assert_eq!(
+                        lu.tri_u[j],
+                        [above(1, lu.ab[c + 1]), above(2, lu.ab[c])],
+                        "n = {n}, d = {d}, column {j}"
+                    );
+                }
+                for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+                    let mut v = values.clone();
+                    v[values.len() / 2] = bad;
+                    assert!(!lu.factor(&v), "n = {n}: {bad} is refused");
+                }
+            }
+        }
+    }
+
     #[test]
     fn singular_matrices_are_reported() {
         let pattern = [(0, 0), (0, 1), (1, 0), (1, 1)];
