@@ -108,7 +108,7 @@ fn located(model: &Model, span: &std::ops::Range<usize>, e: PhsError) -> Diagnos
 /// Builds the top-level graph.
 pub(crate) fn graph(model: &Model) -> Result<BondGraph, Diagnostic> {
     let scope = derived_scope(model, model.parameters.clone())?;
-    crate::requirements::check_set(model, &scope)?;
+    crate::requirements::check_built(model, &scope)?;
     graph_in(model, &scope, "", &model.overrides)
 }
 

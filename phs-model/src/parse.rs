@@ -256,10 +256,12 @@ fn duplicate_help(src: &str, at: usize) -> String {
 /// `None` when the pieces do not read as the whole file would: a piece that fails to parse
 /// or to read, or a top-level key that two pieces both hold when it is not an array of
 /// tables (`[[element]]`) in each (`[simulation]` here and `[simulation.x]` there, or a
-/// key written twice). The caller then reads the whole file, which gives the answer, and the
-/// error, that the file's text does. Pieces concatenate to the file and each begins at a
-/// line start, so the only way the pieces and the whole can differ is in how their
-/// top-level keys combine, which this checks.
+/// key written twice), or a requirement that names parameters a later piece declares (each
+/// piece's reading checks the requirements read so far). The caller then reads the whole file,
+/// which gives the answer, and the error, that the file's text does. Pieces concatenate to the
+/// file and each begins at a line start, so the only ways the pieces and the whole can differ are
+/// how their top-level keys combine and that order of requirements and parameters, which this
+/// checks.
 fn in_pieces(loader: &mut Loader, src: &Arc<str>, file: &str, depth: usize, starts: &[usize]) -> Option<Model> {
     let mut model = Model::default();
     // top-level keys read so far, and whether each was an array of tables
@@ -403,8 +405,8 @@ fn body(
     // the file's own defaults meet its requirements (as each default is within its bounds)
     for r in &m.requirements {
         if let Some(unmet) = r.unmet(&m.parameters) {
-            let fix = "change the defaults under [parameters] (or the condition) so that it holds";
-            return Err(r.diagnostic(ctx.file, ctx.src, unmet, "for the defaults", fix));
+            let fix = format!("change the defaults under [{prefix}parameters] (or the condition) so that it holds");
+            return Err(r.diagnostic(ctx.file, ctx.src, unmet, "for the defaults", &fix));
         }
     }
     Ok(())
@@ -433,7 +435,7 @@ fn requirement(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>) -> Result<super::Require
         ctx.diag(ctx.head(v), "requirement without `condition`")
             .help("write condition = \"H0 > epsilon\" (an expression of the parameters that must hold)")
     })?;
-    Ok(super::Requirement { condition, message, span })
+    Ok(super::Requirement { condition, message, span: Some(span) })
 }
 
 fn element(ctx: &Ctx<'_>, v: &Spanned<DeValue<'_>>) -> Result<ElementDef, Diagnostic> {

@@ -26,14 +26,14 @@ pub struct Requirement {
     pub condition: String,
     /// Why it is required, said with the error (optional).
     pub message: Option<String>,
-    /// Where the condition is written in the file.
-    pub(crate) span: std::ops::Range<usize>,
+    /// Where the condition is written in the file (`None`: added in code, written nowhere).
+    pub(crate) span: Option<std::ops::Range<usize>>,
 }
 
 impl Requirement {
     /// A requirement for a model built in code (written nowhere: its errors have no line).
     pub fn new(condition: impl Into<String>, message: Option<String>) -> Self {
-        Self { condition: condition.into(), message, span: 0..0 }
+        Self { condition: condition.into(), message, span: None }
     }
 }
 
@@ -59,16 +59,24 @@ impl Requirement {
         }
     }
 
-    /// The parameters the condition names, with their values, in the order it names them.
-    fn values(&self, scope: &BTreeMap<String, f64>) -> String {
+    /// The parameters of `scope` the condition names, in the order it names them.
+    pub(crate) fn names<'c>(&'c self, scope: &BTreeMap<String, f64>) -> Vec<&'c str> {
         let mut seen: Vec<&str> = Vec::new();
         for word in self.condition.split(|c: char| !(c.is_alphanumeric() || c == '_')) {
             if scope.contains_key(word) && !seen.contains(&word) {
                 seen.push(word);
             }
         }
-        let shown: Vec<String> = seen.iter().map(|w| format!("{w} = {}", scope[*w])).collect();
-        if shown.is_empty() { "it names no parameter".to_owned() } else { shown.join(", ") }
+        seen
+    }
+
+    /// The parameters the condition names, with their values (`H0 = 0.005`; a very small or
+    /// large value in exponent form, `1e-20`, not twenty zeros).
+    fn values(&self, scope: &BTreeMap<String, f64>) -> String {
+        let shown =
+            |v: f64| if v == 0.0 || (1e-4..1e15).contains(&v.abs()) { format!("{v}") } else { format!("{v:e}") };
+        let names: Vec<String> = self.names(scope).iter().map(|w| format!("{w} = {}", shown(scope[*w]))).collect();
+        if names.is_empty() { "it names no parameter".to_owned() } else { names.join(", ") }
     }
 
     /// `requirement `H0 > epsilon` does not hold for the defaults (H0 = 0.005, epsilon = 0.01):
@@ -86,30 +94,51 @@ impl Requirement {
 
     /// Where the condition is written, `file:line`, for a message given elsewhere.
     pub(crate) fn written_at(&self, file: &str, src: &str) -> String {
-        let line = src.get(..self.span.start).map_or(0, |b| b.matches('\n').count()) + 1;
-        format!("{file}:{line}")
+        match &self.span {
+            Some(span) => format!("{file}:{}", src.get(..span.start).map_or(0, |b| b.matches('\n').count()) + 1),
+            None => "added in code".to_owned(),
+        }
     }
 
     /// The error for `unmet` placed at the condition in `file` (`src`), `what` saying for which
-    /// values (`for the defaults`, `with the values set`) and `fix` what to do.
+    /// values (`for the defaults`, `for the values it is built with`) and `fix` what to do.
     pub(crate) fn diagnostic(&self, file: &str, src: &str, unmet: Unmet, what: &str, fix: &str) -> Diagnostic {
-        match unmet {
-            Unmet::Values(values, nan) => {
-                Diagnostic::at(file, src, self.span.clone(), self.describe(what, &values, nan)).help(fix.to_owned())
+        let expression =
+            "a requirement's condition is an expression of its file's (or part's) parameters, e.g. \"H0 > epsilon\"";
+        match (unmet, &self.span) {
+            (Unmet::Values(values, nan), Some(span)) => {
+                Diagnostic::at(file, src, span.clone(), self.describe(what, &values, nan)).help(fix.to_owned())
             }
-            Unmet::Expression(e) => crate::diag::expression_at(file, src, &self.span, &self.condition, &e)
-                .help("a requirement's condition is an expression of its file's (or part's) parameters, e.g. \"H0 > epsilon\""),
+            (Unmet::Expression(e), Some(span)) => {
+                crate::diag::expression_at(file, src, span, &self.condition, &e).help(expression)
+            }
+            // added in code: no line to point at
+            (Unmet::Values(values, nan), None) => Diagnostic::whole_file(
+                file,
+                format!("{} (a requirement added in code)", self.describe(what, &values, nan)),
+            )
+            .help(fix.to_owned()),
+            (Unmet::Expression(e), None) => Diagnostic::whole_file(
+                file,
+                format!(
+                    "requirement `{}` (added in code): {} at column {}",
+                    short(&self.condition),
+                    e.message,
+                    e.column
+                ),
+            )
+            .help(expression),
         }
     }
 }
 
-/// The first of `model`'s requirements that the parameters `scope` (the values set from outside)
-/// do not meet, as an error at its condition.
-pub(crate) fn check_set(model: &Model, scope: &BTreeMap<String, f64>) -> Result<(), Diagnostic> {
+/// The first of `model`'s requirements that the parameters `scope` it is built with (its
+/// defaults, or values set from outside) do not meet, as an error at its condition.
+pub(crate) fn check_built(model: &Model, scope: &BTreeMap<String, f64>) -> Result<(), Diagnostic> {
     for r in &model.requirements {
         if let Some(unmet) = r.unmet(scope) {
-            let fix = "change the values set with --set (or Model.set) so that it holds";
-            return Err(r.diagnostic(&model.file, &model.src, unmet, "with the values set", fix));
+            let fix = "change the values (set with --set or Model.set, or the defaults) so that it holds";
+            return Err(r.diagnostic(&model.file, &model.src, unmet, "for the values it is built with", fix));
         }
     }
     Ok(())

@@ -78,10 +78,16 @@ impl PyModel {
         Ok(slf)
     }
 
-    /// Adds a parameter with its value; returns the model.
-    fn parameter<'py>(slf: Bound<'py, Self>, name: &str, value: f64) -> Bound<'py, Self> {
+    /// Adds a parameter with its value (or gives one the model has a new value, within its
+    /// declared `min`/`max`); returns the model.
+    fn parameter<'py>(slf: Bound<'py, Self>, name: &str, value: f64) -> PyResult<Bound<'py, Self>> {
+        if let Some(why) = slf.borrow().model.parameter_info.get(name).and_then(|i| i.violation(value)) {
+            return Err(PyValueError::new_err(format!(
+                "parameter({name:?}, {value:?}): {why} (its declaration's bounds)"
+            )));
+        }
         slf.borrow_mut().model.parameters.insert(name.to_owned(), value);
-        slf
+        Ok(slf)
     }
 
     /// Adds a requirement between parameters (as a file's `[[require]]`): `condition`, an

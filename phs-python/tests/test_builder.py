@@ -95,7 +95,7 @@ def test_a_requirement_between_parameters_is_checked_when_the_model_is_built():
     assert model.requirements == [("k < k_max", "the spring must stay below its rating")]
     model.simulate(t_end=0.01, dt=1e-3)
     model.set("k", 200.0)
-    with pytest.raises(phs.ModelError, match=r"requirement `k < k_max` does not hold with the values set \(k = 200, k_max = 150\): the spring"):
+    with pytest.raises(phs.ModelError, match=r"requirement `k < k_max` does not hold for the values it is built with \(k = 200, k_max = 150\): the spring"):
         model.simulate(t_end=0.01, dt=1e-3)
     model.set("k_max", 300.0).simulate(t_end=0.01, dt=1e-3)
     # written as a file's [[require]], and read back
@@ -105,3 +105,11 @@ def test_a_requirement_between_parameters_is_checked_when_the_model_is_built():
     # a condition that is not an expression of the parameters is an error at build, naming it
     with pytest.raises(phs.ModelError, match=r"unknown variable 'k_maxx'; did you mean 'k_max'\?"):
         msd().parameter("k_max", 150.0).require("k < k_maxx").simulate(t_end=0.01, dt=1e-3)
+
+
+def test_a_parameter_given_again_stays_within_its_declared_bounds():
+    model = phs.Model.from_str('[parameters]\nk = { default = 2.0, min = 0.0 }\n')
+    with pytest.raises(ValueError, match=r'parameter\("k", -1.0\): must be ≥ 0'):
+        model.parameter("k", -1.0)
+    # and so the model written back reads again
+    assert phs.Model.from_str(model.parameter("k", 3.0).to_toml()).parameters == {"k": 3.0}

@@ -190,7 +190,7 @@ def test_a_tank_that_starts_empty_is_refused_whichever_value_is_set_first():
     model = phs.Model.from_file(PART).set("H0", 0.005)
     with pytest.raises(phs.ModelError) as e:
         model.controller(1000.0)
-    assert "requirement `H0 > epsilon` does not hold with the values set (H0 = 0.005, epsilon = 0.01)" in str(e.value)
+    assert "requirement `H0 > epsilon` does not hold for the values it is built with (H0 = 0.005, epsilon = 0.01)" in str(e.value)
     assert e.value.file is not None and e.value.file.endswith("energy_tank_controller.toml"), str(e.value)
     model = phs.Model.from_file(PART).set("epsilon", 7.0).set("H0", 8.0)
     assert model.controller(1000.0).budget["stored"] == pytest.approx(8.0)

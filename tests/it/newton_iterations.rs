@@ -80,7 +80,7 @@ fn a_resistive_loop_converges_in_a_few_iterations_at_one_millisecond() {
 }
 
 #[test]
-fn the_tank_controller_converges_in_about_two_iterations() {
+fn the_tank_controller_converges_in_one_and_a_half_iterations_at_most() {
     // measured: 1.37 (continuous) and 1.05 (sampled) iterations per step, each step starting
     // from the last one's rate; 1.78 and 1.44 from the state, and 3.73 and 1.77 with the signal
     // coupling left out of the matrix

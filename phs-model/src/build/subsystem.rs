@@ -92,7 +92,9 @@ pub(super) fn instance(
         match r.unmet(&scope) {
             None => {}
             Some(Unmet::Values(values, nan)) => {
-                let set = overrides.get(&inner).is_some_and(|o| !o.is_empty());
+                // set from outside: a parameter the condition names (the instance's `params`
+                // gave the rest)
+                let set = overrides.get(&inner).is_some_and(|o| r.names(&scope).iter().any(|n| o.contains_key(*n)));
                 let message = format!("instance '{inner}' of part '{of}': {}", r.describe("", &values, nan));
                 let span = if set || f.get("params").is_none() { f.el.spans.name.clone() } else { f.span("params") };
                 let fix = if set { "set values that meet it" } else { "give the instance params that meet it" };

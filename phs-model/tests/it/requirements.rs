@@ -38,7 +38,10 @@ fn a_value_set_from_outside_is_checked_when_the_model_is_built() {
     // not refused by `set`: k_max may be raised next
     m.set("k", 20.0).unwrap();
     let e = m.compile().expect_err("k = 20 is above k_max = 10").to_string();
-    assert!(e.contains("requirement `k < k_max` does not hold with the values set (k = 20, k_max = 10)"), "{e}");
+    assert!(
+        e.contains("requirement `k < k_max` does not hold for the values it is built with (k = 20, k_max = 10)"),
+        "{e}"
+    );
     assert!(e.contains("the spring must stay below its rating"), "{e}");
     assert!(e.contains(&at_line_of("condition = \"k < k_max\"")), "{e}");
     m.set("k_max", 30.0).unwrap();
@@ -88,4 +91,16 @@ fn a_nested_instance_is_named_by_its_path() {
     assert!(e.contains("write [[subsystem.subsystem.require]]"), "{e}");
     m.set("o.inner.hi", 9.0).unwrap();
     m.compile().unwrap_or_else(|d| panic!("{d}"));
+}
+
+#[test]
+fn a_requirement_added_in_code_is_refused_without_pointing_at_a_line() {
+    let mut m = model();
+    m.requirements.push(phs_model::Requirement::new("k > 5", Some("stiff enough".into())));
+    let d = m.compile().expect_err("k = 2 is not above 5");
+    assert!(d.message.contains("requirement `k > 5` does not hold for the values it is built with (k = 2)"), "{d}");
+    assert!(d.message.contains("(a requirement added in code)") && d.width == 0 && d.source_line.is_empty(), "{d}");
+    // values far from 1 are shown in exponent form
+    m.set("k", 1e-20).unwrap();
+    assert!(m.compile().expect_err("1e-20").message.contains("(k = 1e-20)"));
 }

@@ -36,7 +36,8 @@ pub(super) struct OneStageScratch {
     pub fd_x: Vec<f64>,
     pub fd_f: Vec<f64>,
     /// `(x' − x)/h` of the last converged sub-step (empty until one converged), from which a
-    /// field's Newton starts: see [`Stepper::dg_sub_step`]
+    /// coupled step's Newton starts (a field's, or one whose signals read the state): see
+    /// [`Stepper::dg_sub_step`]
     pub rate: Vec<f64>,
 }
 
@@ -282,9 +283,10 @@ impl Stepper {
                     // a coupled step's Newton (a field's, or one whose signals read the state)
                     // starts from the last sub-step's rate: x + h f is O(h²) from the solution
                     // where x is O(h), which saves most of an iteration at their slow rates:
-                    // 3.05 → 2.19 a step on the double pendulum at 1 ms, 1.82 → 1.04 on the
-                    // energy-tank part's tick at 1 kHz (tests/it/newton_iterations.rs pins
-                    // both). Not a plain nonlinear storage's: Newton is quadratic there, and
+                    // 3.05 → 2.19 a step on the double pendulum at 1 ms, 1.78 → 1.37 on
+                    // scenario A (tests/it/newton_iterations.rs pins both), 1.34 → 1.01 a tick
+                    // of the energy-tank part at 1 kHz (`examples/step_profile.rs`, 3,000
+                    // ticks). Not a plain nonlinear storage's: Newton is quadratic there, and
                     // from x its last iteration lands far below the tolerance, which keeps a
                     // conservative run's energy drift ten times smaller than one iteration
                     // from the rate stopping just under it (the book's 400 s run: 5.8e-12
