@@ -132,6 +132,16 @@ impl Requirement {
     }
 }
 
+impl Model {
+    /// Each of the model's own requirements with the values of the parameters it names, as the
+    /// model would be built now: `("H0 > epsilon", "H0 = 6, epsilon = 0.01")` (what `phs check`
+    /// prints; a model that compiles meets them all).
+    pub fn requirement_values(&self) -> Vec<(String, String)> {
+        let scope = self.with_derived(self.parameters.clone()).unwrap_or_else(|_| self.parameters.clone());
+        self.requirements.iter().map(|r| (r.condition.clone(), r.values(&scope))).collect()
+    }
+}
+
 /// The first of `model`'s requirements that the parameters `scope` it is built with (its
 /// defaults, or values set from outside) do not meet, as an error at its condition.
 pub(crate) fn check_built(model: &Model, scope: &BTreeMap<String, f64>) -> Result<(), Diagnostic> {

@@ -22,6 +22,13 @@ pub(crate) fn check(path: &Path, a: &SimArgs, out: &mut dyn Write) -> Result<(),
         .map_err(|e| crate::run::setup_error(&model, true, opts.dt, e))?;
     let h0 = sys.hamiltonian(&x0);
     writeln!(out, "H(x0) = {} J", short(h0)).map_err(io)?;
+    let required = model.requirement_values();
+    if !required.is_empty() {
+        writeln!(out, "requirements ({}), each met:", required.len()).map_err(io)?;
+        for (condition, values) in &required {
+            writeln!(out, "  {condition}  ({values})").map_err(io)?;
+        }
+    }
     constraints(&sys, &x0, out)?;
     let mats = sys.matrices_at_initial().map_err(|e| CliError::Failed(e.to_string()))?;
     if sys.n_states() <= 12 {
