@@ -108,7 +108,9 @@ impl BandedLu {
         for (&p, &v) in self.pos.iter().zip(values) {
             self.ab[p] += v;
         }
-        if !all_finite(&self.ab) {
+        // 0·v is 0 for a finite v and NaN otherwise: one check for the whole band, summed in
+        // lanes (one running sum would be a chain of additions, each waiting for the last)
+        if crate::sums::sum(self.ab.len(), 0.0, |i| self.ab[i] * 0.0).is_nan() {
             return false;
         }
         if self.kl == 1 && self.ku == 1 { self.factor_tridiagonal() } else { self.factor_band() }
@@ -339,22 +341,6 @@ fn tridiagonal_backward(u: &[[f64; 2]], b: &[f64], mut put: impl FnMut(usize, f6
     }
 }
 
-/// Whether every value is finite: `0·v` is 0 for a finite `v` and NaN otherwise, summed in four
-/// lanes (one running sum would be a chain of additions, each waiting for the last).
-fn all_finite(values: &[f64]) -> bool {
-    let mut lanes = [0.0f64; 4];
-    let chunks = values.chunks_exact(4);
-    for &v in chunks.remainder() {
-        lanes[0] += v * 0.0;
-    }
-    for c in chunks {
-        for (lane, &v) in lanes.iter_mut().zip(c) {
-            *lane += v * 0.0;
-        }
-    }
-    !((lanes[0] + lanes[1]) + (lanes[2] + lanes[3])).is_nan()
-}
-
 /// The reverse Cuthill–McKee numbering of the symmetrized pattern: `perm[a]` is the original
 /// index of the `a`-th state. Each connected component is numbered breadth-first from a
 /// pseudo-peripheral state (the far end of a breadth-first search from a state of least
@@ -524,11 +510,11 @@ mod tests {
     }
 
     /// The factors packed for the solve as the elimination goes are those the band it leaves
-    /// gives (as they were once packed, in a pass after it), for chains of 1 to 6 unknowns
+    /// gives (as they were once packed, in a pass after it), for chains of 2 to 6 unknowns
     /// with and without row interchanges; an infinite or NaN entry is refused.
     #[test]
     fn the_packed_factors_are_the_eliminated_bands() {
-        for n in 1usize..=6 {
+        for n in 2usize..=6 {
             for d in [1e-3, 10.0] {
                 let mut pattern = Vec::new();
                 let mut values = Vec::new();
@@ -542,9 +528,7 @@ mod tests {
                     }
                 }
                 let mut lu = BandedLu::try_new(n, &pattern).expect("a band pattern");
-                if !lu.is_tridiagonal() {
-                    continue;
-                }
+                assert!(lu.is_tridiagonal(), "n = {n}");
                 assert!(lu.factor(&values), "n = {n}, d = {d}");
                 for j in 0..n {
                     let (c, inv) = (4 * j, &lu.inv_diag);
