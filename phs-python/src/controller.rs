@@ -12,7 +12,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyInt, PyList, PyTuple};
 
 use crate::errors::{model_error, setup_error};
-use crate::options::short_repr;
+use crate::options::{number, short_repr};
 
 /// A part ticking at a fixed rate. The runtime's controller is not shared between threads (its
 /// workspace is its own): the lock only makes the Python object safe to hand between threads,
@@ -101,11 +101,6 @@ fn cap(n: &Bound<'_, PyAny>) -> PyResult<usize> {
 /// controller then checks that it is finite and positive).
 pub(crate) fn hertz(what: &str, v: &Bound<'_, PyAny>) -> PyResult<f64> {
     number(v).ok_or_else(|| PyTypeError::new_err(format!("{what}={}: must be a number (Hz)", short_repr(v))))
-}
-
-/// A measurement from Python: a number, not a bool.
-fn number(v: &Bound<'_, PyAny>) -> Option<f64> {
-    if v.is_instance_of::<PyBool>() { None } else { v.extract().ok() }
 }
 
 /// The names of the faults set in `bits`, in the order of their bits.

@@ -67,8 +67,7 @@ impl PyModel {
     /// parameters (`[[require]]`) are checked when the model is built (`simulate`, `check`,
     /// `controller`), so related values can be set in either order.
     fn set<'py>(slf: Bound<'py, Self>, name: &str, value: &Bound<'py, PyAny>) -> PyResult<Bound<'py, Self>> {
-        let number = if value.is_instance_of::<pyo3::types::PyBool>() { None } else { value.extract::<f64>().ok() };
-        let v: f64 = number.ok_or_else(|| {
+        let v: f64 = crate::options::number(value).ok_or_else(|| {
             PyTypeError::new_err(format!(
                 "set({name:?}, {}): the value must be a number",
                 crate::options::short_repr(value)

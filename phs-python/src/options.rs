@@ -67,6 +67,12 @@ pub(crate) fn at_least_one(key: &str, n: i64) -> PyResult<usize> {
         .ok_or_else(|| PyValueError::new_err(format!("{key}={n}: must be at least 1")))
 }
 
+/// A number from Python (a measurement, a rate, a parameter's value): a float or an int, not a
+/// bool (which Python counts as an int).
+pub(crate) fn number(v: &Bound<'_, PyAny>) -> Option<f64> {
+    if v.is_instance_of::<pyo3::types::PyBool>() { None } else { v.extract().ok() }
+}
+
 /// `repr(v)`, at most 60 characters.
 pub(crate) fn short_repr(v: &Bound<'_, PyAny>) -> String {
     let r = v.repr().map_or_else(|_| "?".to_owned(), |r| r.to_string());
