@@ -30,13 +30,6 @@ pub struct Requirement {
     pub(crate) span: Option<std::ops::Range<usize>>,
 }
 
-impl Requirement {
-    /// A requirement for a model built in code (written nowhere: its errors have no line).
-    pub fn new(condition: impl Into<String>, message: Option<String>) -> Self {
-        Self { condition: condition.into(), message, span: None }
-    }
-}
-
 /// A requirement that does not hold, or is not an expression of the parameters.
 pub(crate) enum Unmet {
     /// The values of the parameters it names (`H0 = 0.005, epsilon = 0.01`), and whether the
@@ -47,6 +40,11 @@ pub(crate) enum Unmet {
 }
 
 impl Requirement {
+    /// A requirement for a model built in code (written nowhere: its errors have no line).
+    pub fn new(condition: impl Into<String>, message: Option<String>) -> Self {
+        Self { condition: condition.into(), message, span: None }
+    }
+
     /// `None` when the condition holds for the parameters `scope`.
     pub(crate) fn unmet(&self, scope: &BTreeMap<String, f64>) -> Option<Unmet> {
         match phs_elements::Expression::parse_multi(&self.condition, &[], scope) {
