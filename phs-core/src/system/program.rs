@@ -202,11 +202,21 @@ impl SparseProgram {
         let (col, vals) = (&self.col[..], &vals[..self.col.len()]);
         for (o, w) in out.iter_mut().zip(starts.windows(2)) {
             let (a, b) = (w[0] as usize, w[1] as usize);
-            let mut sum = 0.0;
-            for (&c, &v) in col[a..b].iter().zip(&vals[a..b]) {
-                sum += v * x[c as usize];
-            }
-            *o = sum;
+            let term = |e: usize| vals[e] * x[col[e] as usize];
+            // rows of one to three entries (a junction structure's, nearly all of them) written
+            // out, summed from 0.0 in the loop's order (so `-0.0` terms give `0.0` as it does)
+            *o = match b.wrapping_sub(a) {
+                1 => 0.0 + term(a),
+                2 => (0.0 + term(a)) + term(a + 1),
+                3 => ((0.0 + term(a)) + term(a + 1)) + term(a + 2),
+                _ => {
+                    let mut sum = 0.0;
+                    for (&c, &v) in col[a..b].iter().zip(&vals[a..b]) {
+                        sum += v * x[c as usize];
+                    }
+                    sum
+                }
+            };
         }
     }
 
