@@ -4,9 +4,11 @@
  *
  *   tank_controller PART RATE_HZ INPUTS [NAME=VALUE ...]
  *
- * INPUTS has one line per tick: the inputs in the order the controller names them, separated
- * by commas. Prints the outputs' names, then one line of outputs (%.17g: every bit) and the
- * fault bits per tick, then the budget. tests/c_example.rs in phs-capi builds it with the
+ * INPUTS has one line per tick: the inputs in the order the controller names them
+ * (phs_controller_input_name), separated by commas; no header line, no time column, blank lines
+ * skipped. A line that is not that, a RATE_HZ or a VALUE that is not a number, is an error
+ * that names it (exit 2). Prints the outputs' names, then one line of outputs (%.17g: every bit)
+ * and the fault bits per tick, then the budget. tests/c_example.rs in phs-capi builds it with the
  * system C compiler and checks its outputs against the simulated run bit for bit.
  */
 #include <stdio.h>
@@ -17,6 +19,47 @@
 
 #define MAX_PARAMS 16
 #define MAX_CHANNELS 64
+
+/* The number that is all of `s` (leading and trailing blanks aside) into *v; 0 when there is
+ * none, or something else follows it. */
+static int number(const char *s, double *v) {
+    char *end;
+    *v = strtod(s, &end);
+    if (end == s) {
+        return 0;
+    }
+    while (*end == ' ' || *end == '\t' || *end == '\r' || *end == '\n') {
+        end++;
+    }
+    return *end == '\0';
+}
+
+/* Reads the ni numbers of one line of INPUTS into in[]; 0 (and a message naming the line and
+ * the field) when the line does not hold exactly that. */
+static int read_inputs(char *line, size_t ni, double *in, const char *file, long lineno) {
+    char *p = line;
+    for (size_t i = 0; i < ni; i++) {
+        char *comma = strchr(p, ',');
+        if (comma == NULL && i + 1 < ni) {
+            fprintf(stderr, "%s:%ld: %zu fields, the controller has %zu inputs\n", file, lineno, i + 1, ni);
+            return 0;
+        }
+        if (comma != NULL) {
+            *comma = '\0';
+        }
+        if (i + 1 == ni && comma != NULL) {
+            fprintf(stderr, "%s:%ld: more than %zu fields, the controller has %zu inputs\n", file, lineno, ni, ni);
+            return 0;
+        }
+        if (!number(p, &in[i])) {
+            fprintf(stderr, "%s:%ld:%ld: field %zu is not a number (%s); the file has no header line\n", file,
+                    lineno, (long)(p - line) + 1, i + 1, p);
+            return 0;
+        }
+        p = comma == NULL ? p : comma + 1;
+    }
+    return 1;
+}
 
 int main(int argc, char **argv) {
     if (argc < 4) {
@@ -34,11 +77,19 @@ int main(int argc, char **argv) {
         }
         *eq = '\0';
         names[n_params] = argv[a];
-        values[n_params] = strtod(eq + 1, NULL);
+        if (!number(eq + 1, &values[n_params])) {
+            fprintf(stderr, "%s=%s: not a number\n", argv[a], eq + 1);
+            return 2;
+        }
         n_params++;
     }
+    double rate;
+    if (!number(argv[2], &rate)) {
+        fprintf(stderr, "RATE_HZ %s: not a number\n", argv[2]);
+        return 2;
+    }
     char err[1024];
-    phs_controller *c = phs_controller_new(argv[1], strtod(argv[2], NULL), names, values, n_params, err, sizeof err);
+    phs_controller *c = phs_controller_new(argv[1], rate, names, values, n_params, err, sizeof err);
     if (c == NULL) {
         fprintf(stderr, "%s\n", err);
         return 2;
@@ -61,13 +112,16 @@ int main(int argc, char **argv) {
     }
     double in[MAX_CHANNELS], out[MAX_CHANNELS];
     char line[4096];
+    long lineno = 0;
     while (fgets(line, sizeof line, f) != NULL) {
-        char *p = line;
-        for (size_t i = 0; i < ni; i++) {
-            in[i] = strtod(p, &p);
-            if (*p == ',') {
-                p++;
-            }
+        lineno++;
+        if (strspn(line, " \t\r\n") == strlen(line)) {
+            continue;
+        }
+        if (!read_inputs(line, ni, in, argv[3], lineno)) {
+            fclose(f);
+            phs_controller_free(c);
+            return 2;
         }
         uint32_t faults = phs_controller_tick(c, in, ni, out, no);
         for (size_t i = 0; i < no; i++) {

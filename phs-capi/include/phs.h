@@ -4,7 +4,9 @@
  * Link with libphs_capi (cargo build --release -p phs-capi: target/release/libphs_capi.so).
  * A controller is ticked by one thread; nothing in a tick allocates, locks or blocks (but
  * the tick whose step fails, which keeps its error's message once). Every function takes a
- * null pointer or a wrong length as an error, never as undefined behaviour.
+ * null pointer, or a length other than the controller's, as an error, never as undefined
+ * behaviour; a length that is larger than the array it comes with is, as for any C function
+ * taking a pointer and a length, the caller's to avoid.
  *
  * One tick at t_k = k / rate: inputs, in the order of phs_controller_input_name, are each
  * power port's variable now and its integral since the start ("plant.f", the velocity, and
@@ -17,9 +19,9 @@
  * The integral is used through its changes only: the part's own position starts at its x0
  * parameter (0 by default), so pass x0 = the encoder's reading at the first tick. The first
  * tick takes no step (the controller's time stays 0); each later one steps over the period
- * before it. The energy-tank part's law must be sampled at the tick rate (law_rate = rate):
- * left out, it is continuous and the energy booked through the port is not the held force's
- * work.
+ * before it. A law_rate the part file leaves at 0 (the energy-tank parts') is set to the tick
+ * rate, as phs replay and Python do; a law_rate among the parameters has the last word (0: the
+ * continuous law, whose energy booked through the port is not the held force's work).
  *
  * The book's chapter "Running a controller on a robot" shows a ros2_control hardware
  * interface and an Orocos component calling it. tests/c_example.rs checks that every function
@@ -92,8 +94,11 @@ const char *phs_controller_storage_name(const phs_controller *c, size_t i);
 double phs_controller_storage_energy(const phs_controller *c, size_t i);
 
 /* One tick: n_inputs numbers in, n_outputs numbers out. Returns the fault bits. Work is
- * bounded: each Newton solve stops at 50 iterations, and the energy tank's gate tries at most
- * 60 solves of a step (a few in practice; last_iterations counts them all). */
+ * bounded: each Newton solve stops at 50 iterations (the runtime's default: C takes the part's
+ * integrator and this cap, which Rust's ControllerOptions and Python's Model.controller can
+ * change), and the energy tank's gate tries at most 60 solves of a step (a few in practice;
+ * last_iterations counts them all). A null inputs or outputs is BAD_LENGTH, as a wrong length
+ * is: the outputs given are zeroed and the budget's faults says so. */
 uint32_t phs_controller_tick(phs_controller *c, const double *inputs, size_t n_inputs, double *outputs,
                              size_t n_outputs);
 

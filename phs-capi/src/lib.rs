@@ -263,12 +263,21 @@ pub unsafe extern "C" fn phs_controller_tick(
 ) -> u32 {
     // SAFETY: the caller promises a live handle (or null), used by this thread alone
     let Some(c) = (unsafe { c.as_mut() }) else { return PHS_FAULT_BAD_LENGTH };
-    if inputs.is_null() || outputs.is_null() {
-        return PHS_FAULT_BAD_LENGTH;
-    }
-    // SAFETY: the caller promises `n_inputs` readable and `n_outputs` writable numbers
-    let (inputs, outputs) =
-        unsafe { (std::slice::from_raw_parts(inputs, n_inputs), std::slice::from_raw_parts_mut(outputs, n_outputs)) };
+    // a null array is an empty one, which no controller has (a part has inputs and outputs):
+    // the tick is BAD_LENGTH as for a wrong length, zeroes the outputs it was given and says so
+    // in the budget
+    let inputs: &[f64] = if inputs.is_null() {
+        &[]
+    } else {
+        // SAFETY: the caller promises `n_inputs` readable numbers
+        unsafe { std::slice::from_raw_parts(inputs, n_inputs) }
+    };
+    let outputs: &mut [f64] = if outputs.is_null() {
+        &mut []
+    } else {
+        // SAFETY: the caller promises `n_outputs` writable numbers
+        unsafe { std::slice::from_raw_parts_mut(outputs, n_outputs) }
+    };
     let Some(ctrl) = c.controller.as_mut() else { return PHS_FAULT_LATCHED };
     catch_unwind(AssertUnwindSafe(|| ctrl.tick(inputs, outputs).bits())).unwrap_or_else(|_| {
         // a panic (there is none to expect) leaves the controller unusable: latched

@@ -211,3 +211,84 @@ fn the_header_declares_every_function_with_its_parameters() {
     assert_eq!(phs_capi::PHS_FAULT_NON_FINITE_OUTPUT, phs_runtime::Faults::NON_FINITE_OUTPUT.bits());
     assert_eq!(phs_capi::PHS_FAULT_OVERDRAWN, phs_runtime::Faults::OVERDRAWN.bits());
 }
+
+/// A null `inputs` or `outputs` is `BAD_LENGTH` as a wrong length is: the outputs given are
+/// zeroed and the budget's `faults` says so.
+#[test]
+fn a_null_array_zeroes_the_outputs_and_is_in_the_budget() {
+    let path =
+        std::ffi::CString::new(root().join("examples/models/parts/energy_tank_controller.toml").to_str().unwrap())
+            .unwrap();
+    let mut err = [0 as std::ffi::c_char; 512];
+    // SAFETY: a NUL-terminated path, no parameters, a writable message buffer
+    let c = unsafe {
+        phs_capi::phs_controller_new(
+            path.as_ptr(),
+            1000.0,
+            std::ptr::null(),
+            std::ptr::null(),
+            0,
+            err.as_mut_ptr(),
+            err.len(),
+        )
+    };
+    assert!(!c.is_null());
+    // SAFETY: a live handle
+    let (ni, no) = unsafe { (phs_capi::phs_controller_n_inputs(c), phs_capi::phs_controller_n_outputs(c)) };
+    let inputs = vec![0.0; ni];
+    let mut out = vec![42.0; no];
+    let mut budget = Budget::default();
+    // SAFETY: a live handle, `ni` readable and `no` writable numbers, or null
+    unsafe {
+        assert_eq!(phs_capi::phs_controller_tick(c, inputs.as_ptr(), ni, out.as_mut_ptr(), no), 0);
+        out.fill(42.0);
+        assert_eq!(phs_capi::phs_controller_tick(c, std::ptr::null(), ni, out.as_mut_ptr(), no), 8);
+        assert!(out.iter().all(|&v| v == 0.0), "{out:?}");
+        assert_eq!(phs_capi::phs_controller_budget(c, &mut budget), 0);
+        assert_eq!(budget.faults, 8);
+        assert_eq!(phs_capi::phs_controller_tick(c, inputs.as_ptr(), ni, std::ptr::null_mut(), no), 8);
+        assert_eq!(phs_capi::phs_controller_budget(c, &mut budget), 0);
+        assert_eq!((budget.faults, budget.ticks), (8, 1));
+        phs_capi::phs_controller_free(c);
+    }
+}
+
+/// The C example reads its inputs strictly: a header line, a time column (a field too many), a
+/// rate or a parameter that is not a number are errors that name them; a blank line is skipped.
+/// Without `law_rate` the part's law is sampled at the tick's rate (as `phs replay` and Python
+/// do): the same bits as `law_rate=1000` given.
+#[test]
+fn the_c_example_refuses_inputs_it_cannot_read_and_samples_the_law_at_the_tick_rate() {
+    let dir = tempfile::tempdir().unwrap();
+    let exe = build_example(dir.path());
+    let part = root().join("examples/models").join(TANK.joins.part);
+    let run = |inputs: &str, args: &[&str]| {
+        let file = dir.path().join("inputs.csv");
+        std::fs::write(&file, inputs).unwrap();
+        let out = Command::new(&exe).arg(&part).arg(args[0]).arg(&file).args(&args[1..]).output().unwrap();
+        (
+            out.status.code(),
+            String::from_utf8_lossy(&out.stdout).into_owned(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    };
+    let good = "0,0,0.2\n\n0.01,0.00001,0.2\n";
+    let (code, sampled, _) = run(good, &["1000"]);
+    assert_eq!(code, Some(0));
+    // the header, two ticks, the budget, the two storages
+    assert_eq!(sampled.lines().count(), 1 + 2 + 1 + 2, "{sampled}");
+    assert_eq!(run(good, &["1000", "law_rate=1000"]).1, sampled);
+    assert_ne!(run(good, &["1000", "law_rate=0"]).1, sampled, "law_rate = 0: the continuous law");
+    for (inputs, args, want) in [
+        ("plant.f,plant.f.integral,x_d\n0,0,0.2\n", vec!["1000"], "inputs.csv:1:1: field 1 is not a number"),
+        ("0,0,0,0.2\n", vec!["1000"], "inputs.csv:1: more than 3 fields"),
+        ("0,0\n", vec!["1000"], "inputs.csv:1: 2 fields"),
+        ("0,0,0.2x\n", vec!["1000"], "inputs.csv:1:5: field 3 is not a number"),
+        (good, vec!["1000x"], "RATE_HZ 1000x: not a number"),
+        (good, vec!["1000", "law_rate=abc"], "law_rate=abc: not a number"),
+    ] {
+        let (code, _, err) = run(inputs, &args);
+        assert_eq!(code, Some(2), "{inputs:?} {args:?}: {err}");
+        assert!(err.contains(want), "{inputs:?} {args:?}: {err}");
+    }
+}

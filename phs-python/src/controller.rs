@@ -161,7 +161,21 @@ impl PyController {
         // array) as a sequence of floats
         let values: Vec<f64> = if given.is_instance_of::<PyList>() || given.is_instance_of::<PyTuple>() {
             let items: Vec<Bound<'_, PyAny>> = given.extract().map_err(|_| not_numbers())?;
-            items.iter().map(number).collect::<Option<_>>().ok_or_else(not_numbers)?
+            let mut values = Vec::with_capacity(items.len());
+            for (i, item) in items.iter().enumerate() {
+                let value = number(item).ok_or_else(|| {
+                    let name = self.inputs.get(i).map_or_else(String::new, |n| format!(" ('{n}')"));
+                    PyTypeError::new_err(format!("tick: inputs[{i}]{name} = {}: must be a number", short_repr(item)))
+                })?;
+                values.push(value);
+            }
+            values
+        } else if crate::options::is_numpy_bool(given) {
+            return Err(PyTypeError::new_err(format!(
+                "tick: inputs {} are booleans, not measurements ({})",
+                short_repr(given),
+                names()
+            )));
         } else {
             given.extract().map_err(|_| not_numbers())?
         };
@@ -263,7 +277,15 @@ impl PyController {
     }
 
     /// The energy stored now in the storage `name` (one of `storages`: the tank's level, J).
-    fn storage_energy(&self, name: &str) -> PyResult<f64> {
+    fn storage_energy(&self, name: &Bound<'_, PyAny>) -> PyResult<f64> {
+        let Ok(name) = name.extract::<String>() else {
+            return Err(PyTypeError::new_err(format!(
+                "storage_energy: a storage's name, not {} (the controller's storages: {})",
+                short_repr(name),
+                self.storages.join(", ")
+            )));
+        };
+        let name = name.as_str();
         let Some(b) = self.storages.iter().position(|s| s == name) else {
             let hint = phs_model::did_you_mean(name, self.storages.iter().map(String::as_str));
             return Err(PyKeyError::new_err(format!(

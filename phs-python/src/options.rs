@@ -68,9 +68,19 @@ pub(crate) fn at_least_one(key: &str, n: i64) -> PyResult<usize> {
 }
 
 /// A number from Python (a measurement, a rate, a parameter's value): a float or an int, not a
-/// bool (which Python counts as an int).
+/// bool (which Python counts as an int), nor numpy's (`numpy.bool_`, `numpy.bool`), which
+/// converts to a float as readily.
 pub(crate) fn number(v: &Bound<'_, PyAny>) -> Option<f64> {
-    if v.is_instance_of::<pyo3::types::PyBool>() { None } else { v.extract().ok() }
+    if v.is_instance_of::<pyo3::types::PyBool>() || is_numpy_bool(v) { None } else { v.extract().ok() }
+}
+
+/// A numpy boolean scalar, or an array of them (its `dtype.kind` is `'b'`).
+pub(crate) fn is_numpy_bool(v: &Bound<'_, PyAny>) -> bool {
+    let scalar = v.get_type().name().is_ok_and(|n| n.to_str().is_ok_and(|n| n == "bool_" || n == "bool"));
+    scalar
+        || v.getattr("dtype")
+            .and_then(|d| d.getattr("kind"))
+            .is_ok_and(|k| k.extract::<String>().is_ok_and(|k| k == "b"))
 }
 
 /// `repr(v)`, at most 60 characters.

@@ -147,8 +147,17 @@ def test_bad_input_raises_before_the_tick_and_names_it():
     for n in [True, 2.5, "50"]:
         with pytest.raises(TypeError, match="max_iterations=.*: must be a whole number"):
             model.controller(1000.0, max_iterations=n)
-    with pytest.raises(TypeError, match="must be a sequence of numbers"):
+    with pytest.raises(TypeError, match=r"inputs\[0\] \('plant\.f'\) = True: must be a number"):
         tank(1000.0).tick([True, 0.0, 0.1])
+    with pytest.raises(TypeError, match=r"inputs\[1\] \('plant\.f\.integral'\) = '0': must be a number"):
+        tank(1000.0).tick([0.0, "0", 0.1])
+    # numpy's booleans are not numbers either, alone or as an array
+    with pytest.raises(TypeError, match=r"inputs\[0\] \('plant\.f'\) = (np\.)?True_?: must be a number"):
+        tank(1000.0).tick([np.bool_(True), 0.0, 0.1])
+    with pytest.raises(TypeError, match="are booleans, not measurements"):
+        tank(1000.0).tick(np.array([1, 0, 1], dtype=bool))
+    with pytest.raises(TypeError, match=r"storage_energy: a storage's name, not 1 \(the controller's storages: "):
+        tank(1000.0).storage_energy(1)
     with pytest.raises(TypeError, match=r"input 'x_d' = True: must be a number"):
         tank(1000.0).tick({"plant.f": 0.0, "plant.f.integral": 0.0, "x_d": True})
     with pytest.raises(ValueError, match="integrator 'euler' does not keep this part's energy balance"):

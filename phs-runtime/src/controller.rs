@@ -37,16 +37,18 @@ impl Faults {
     pub const NONE: Faults = Faults(0);
     /// An input was NaN or infinite: this tick's outputs are zero; its step took a non-finite
     /// flow as zero (no energy booked through that port) and a non-finite signal kept its
-    /// last value.
+    /// last value. A non-finite integral leaves its period's work unmeasured (booked nowhere,
+    /// not in [`Budget::unbooked`]); the next finite one starts the integral again from itself.
     pub const NON_FINITE_INPUT: Faults = Faults(1);
     /// The step failed (Newton within the cap, a block's error, a non-finite state: the state
-    /// is that before the step) or does not balance (the state as the step left it): the
-    /// outputs are zero, and the fault is latched.
+    /// is that before the step) or does not balance (the state as the step left it), or the
+    /// blocks' sample failed (also on the first tick, which takes no step): the outputs are
+    /// zero, and the fault is latched.
     pub const STEP_FAILED: Faults = Faults(2);
     /// A fault latched by an earlier tick: outputs zero until [`Controller::reset`].
     pub const LATCHED: Faults = Faults(4);
-    /// The input or output slice does not have the controller's length: the outputs given are
-    /// zeroed, no step is taken.
+    /// The input or output slice does not have the controller's length (in C, also a null
+    /// array): the outputs given are zeroed, no step is taken.
     pub const BAD_LENGTH: Faults = Faults(8);
     /// An output came out NaN or infinite: all outputs are zero this tick.
     pub const NON_FINITE_OUTPUT: Faults = Faults(16);
@@ -218,6 +220,10 @@ impl Controller {
         if part.inputs().is_empty() {
             return Err(RuntimeError::NotAPart);
         }
+        if part.outputs().is_empty() {
+            let inputs = part.input_names().into_iter().map(str::to_owned).collect();
+            return Err(RuntimeError::NoOutputs { inputs });
+        }
         let method = opts.method.unwrap_or(part.method());
         if !method.keeps_balance(part.system().energy_blocks().iter().all(|b| b.is_quadratic())) {
             return Err(RuntimeError::Method { method, from_part: opts.method.is_none() });
@@ -260,13 +266,15 @@ impl Controller {
     }
 
     /// The part file at `path`, with `parameters` set, as a controller
-    /// ([`Part::from_file_with`], [`from_model`](Self::from_model)).
+    /// ([`from_model`](Self::from_model)). As `phs replay` and Python's `Model.controller` do,
+    /// a law left at 0 Hz (the energy-tank parts' `law_rate`) is sampled at the tick's rate
+    /// ([`crate::sample_law_at`]), unless `parameters` give `law_rate` (0: the continuous law).
     pub fn from_file_with(
         path: &std::path::Path,
         parameters: &[(&str, f64)],
         opts: ControllerOptions,
     ) -> Result<Self, RuntimeError> {
-        Self::from_model(&crate::part::read_with(path, parameters)?, opts)
+        Self::from_model(&crate::part::read_with(path, Some(opts.rate), parameters)?, opts)
     }
 
     fn simulation(
@@ -322,9 +330,12 @@ impl Controller {
                 let mean =
                     if self.ticks > 0 && v.is_finite() && last.is_finite() { (v - last) / self.period } else { 0.0 };
                 self.sim.set_input(input, mean);
-                if v.is_finite() {
-                    self.integrals[input] = v;
-                }
+                // kept even when not finite: the next finite reading starts the integral again
+                // from itself (a zero flow booked for its period too), since the change since
+                // the last finite one spans periods whose held commands differed (the fault
+                // zeroed them); booked over one period at the new command, it moved energy the
+                // plant never exchanged into the tank
+                self.integrals[input] = v;
             }
         }
         let iterations_before = self.sim_iterations();

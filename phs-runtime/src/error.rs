@@ -34,6 +34,13 @@ pub enum RuntimeError {
     /// The model has no open power port and no signal input: nothing to measure, so it is not
     /// a part (a closed model runs with `phs simulate`).
     NotAPart,
+    /// A model with inputs but no output (no open power port, no `signal_output`): a controller
+    /// that would command nothing, such as a closed model whose subsystem has unlinked signal
+    /// inputs.
+    NoOutputs {
+        /// The inputs it has.
+        inputs: Vec<String>,
+    },
     /// A parameter the part does not have, or a value outside its bounds.
     Parameter {
         /// The parameter.
@@ -68,6 +75,12 @@ impl fmt::Display for RuntimeError {
                 f,
                 "the model has no open power port (`type = \"port\"`) and no `signal_input`: a controller \
                  has nothing to measure (a closed model runs with `phs simulate`)"
+            ),
+            RuntimeError::NoOutputs { inputs } => write!(
+                f,
+                "the model has no open power port (`type = \"port\"`) and no `signal_output`: a controller \
+                 would command nothing (it reads {}; a closed model runs with `phs simulate`)",
+                inputs.join(", ")
             ),
             RuntimeError::Parameter { name, message } => write!(f, "parameter '{name}': {message}"),
         }

@@ -68,9 +68,18 @@ pub fn sample_law_at(model: &mut Model, rate: f64) -> Result<bool, RuntimeError>
     Ok(true)
 }
 
-/// The part file at `path` as a model, with `parameters` set.
-pub(crate) fn read_with(path: &Path, parameters: &[(&str, f64)]) -> Result<Model, RuntimeError> {
+/// The part file at `path` as a model, with `parameters` set; with `tick_rate`, its law left at
+/// 0 Hz sampled at that rate first ([`sample_law_at`]), so that a `law_rate` among
+/// `parameters` (0 for the continuous law) still has the last word.
+pub(crate) fn read_with(
+    path: &Path,
+    tick_rate: Option<f64>,
+    parameters: &[(&str, f64)],
+) -> Result<Model, RuntimeError> {
     let mut model = Model::from_file(path)?;
+    if let Some(rate) = tick_rate {
+        sample_law_at(&mut model, rate)?;
+    }
     for (name, value) in parameters {
         model.set(name, *value).map_err(|m| RuntimeError::Parameter { name: (*name).to_owned(), message: m })?;
     }
@@ -99,7 +108,7 @@ impl Part {
     /// [`from_file`](Self::from_file) with parameters set first (the energy-tank part's
     /// `law_rate` to the controller's rate, so that its law is sampled at each tick).
     pub fn from_file_with(path: &Path, parameters: &[(&str, f64)]) -> Result<Self, RuntimeError> {
-        Self::from_model(&read_with(path, parameters)?)
+        Self::from_model(&read_with(path, None, parameters)?)
     }
 
     /// Compiles a model as a part; its `[simulation] integrator`, if it names one, is the

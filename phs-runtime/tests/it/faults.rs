@@ -118,3 +118,40 @@ fn faults_print_by_name() {
     assert_eq!(all.to_string().split(" | ").count(), Faults::ALL.len());
     assert_eq!(all.bits(), 63);
 }
+
+/// A free 1 kg mass under the held command, stepped exactly over each period (constant force),
+/// its position's reading NaN at tick `glitch` (an encoder's glitch): the tank, the mass's
+/// kinetic energy and the budget's `unbooked` add up to the tank's initial 6 J before, and after
+/// it up to exactly the work of the force held over the glitch's period, which no reading
+/// measured. The reading after the glitch starts the integral again: the change since the last
+/// finite one (two periods, under two different commands) is not booked at the new command.
+#[test]
+fn a_glitch_of_the_position_books_nothing_it_did_not_measure() {
+    let part = tank_part(1000.0);
+    let (e, q) = (part.output_index("plant.e").unwrap(), 1);
+    assert_eq!(part.input_index("plant.f.integral"), Some(q));
+    let (period, glitch) = (1e-3, 150);
+    let mut ctrl = part.controller(ControllerOptions::at(1000.0)).unwrap();
+    let mut out = vec![0.0; part.outputs().len()];
+    let (mut x, mut v, mut missed) = (0.0f64, 0.0f64, 0.0f64);
+    for k in 0..400 {
+        let mut inputs = [v, x, 0.2];
+        if k == glitch {
+            inputs[q] = f64::NAN;
+        }
+        let faults = ctrl.tick(&inputs, &mut out);
+        let want = if k == glitch { Faults::NON_FINITE_INPUT } else { Faults::NONE };
+        assert_eq!(faults, want, "tick {k}: {:?}", ctrl.budget());
+        let b = ctrl.budget();
+        let balance = b.stored + 0.5 * v * v + b.unbooked - 6.0;
+        assert!((balance - missed).abs() < 1e-12, "tick {k}: off by {balance:e} J, {missed:e} J unmeasured");
+        // the period to the next tick under the force the robot now holds (minus the port's)
+        let x_next = x + v * period + 0.5 * -out[e] * period * period;
+        if k + 1 == glitch {
+            missed = -out[e] * (x_next - x);
+        }
+        x = x_next;
+        v += -out[e] * period;
+    }
+    assert!(missed.abs() > 1e-4, "the glitch's period did work: {missed:e} J");
+}
