@@ -37,8 +37,10 @@
 extern "C" {
 #endif
 
-/* The fault bits phs_controller_tick returns (0: none). Every fault but OVERDRAWN zeroes every
- * output. A step that does not balance (a measurement far out of scale) is STEP_FAILED. */
+/* The fault bits phs_controller_tick returns (0: none). Every fault but OVERDRAWN gives every
+ * output its safe value (phs_controller_safe_output: 0 unless the part file says otherwise),
+ * BAD_LENGTH zeroes the outputs given. A step that does not balance (a measurement far out of
+ * scale) is STEP_FAILED. */
 #define PHS_FAULT_NON_FINITE_INPUT 1u  /* an input was NaN or infinite: this tick only      */
 #define PHS_FAULT_STEP_FAILED 2u       /* the step failed: latched until phs_controller_reset */
 #define PHS_FAULT_LATCHED 4u           /* a fault latched earlier                             */
@@ -46,7 +48,7 @@ extern "C" {
 #define PHS_FAULT_NON_FINITE_OUTPUT 16u /* an output came out NaN or infinite: this tick only */
 #define PHS_FAULT_OVERDRAWN 32u        /* the held command did more work than the tank could pay
                                           (its gate closed within the period): budget.unbooked
-                                          counts it; the outputs are NOT zeroed               */
+                                          counts it; the outputs are kept                    */
 
 /* A controller (opaque). */
 typedef struct phs_controller phs_controller;
@@ -92,6 +94,10 @@ const char *phs_controller_output_name(const phs_controller *c, size_t i);
 size_t phs_controller_n_storages(const phs_controller *c);
 const char *phs_controller_storage_name(const phs_controller *c, size_t i);
 double phs_controller_storage_energy(const phs_controller *c, size_t i);
+
+/* The value output i takes when a fault withholds the commands: its port's or signal_output's
+ * `safe` field in the part file (a holding force), 0 by default; NaN past the last. */
+double phs_controller_safe_output(const phs_controller *c, size_t i);
 
 /* One tick: n_inputs numbers in, n_outputs numbers out. Returns the fault bits. Work is
  * bounded: each Newton solve stops at 50 iterations (the runtime's default: C takes the part's

@@ -245,6 +245,20 @@ pub unsafe extern "C" fn phs_controller_storage_energy(c: *const PhsController, 
     unsafe { handle(c) }.and_then(|c| c.controller.as_ref()).map_or(f64::NAN, |ctrl| ctrl.storage_energy(i))
 }
 
+/// The value output `i` takes when a fault withholds the commands (its port's or
+/// `signal_output`'s `safe` field, 0 by default); NaN past the last or for null.
+///
+/// # Safety
+///
+/// `c` is a live handle or null.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn phs_controller_safe_output(c: *const PhsController, i: usize) -> f64 {
+    unsafe { handle(c) }
+        .and_then(|c| c.controller.as_ref())
+        .and_then(|ctrl| ctrl.part().safe_outputs().get(i).copied())
+        .unwrap_or(f64::NAN)
+}
+
 /// One tick (see `phs_runtime::Controller::tick`): `inputs` has `n_inputs` numbers in the order
 /// of `phs_controller_input_name`, `outputs` room for `n_outputs`. Returns the fault bits
 /// (0: none; `PHS_FAULT_BAD_LENGTH` for a null pointer or a wrong length).

@@ -224,6 +224,18 @@ impl PyController {
         self.outputs.clone()
     }
 
+    /// What each output is when a fault withholds the commands, by name: its port's or
+    /// `signal_output`'s `safe` field (0 unless the part file says otherwise).
+    #[getter]
+    fn safe_outputs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        // a dict in the order of `outputs`
+        let d = PyDict::new(py);
+        for (name, v) in self.outputs.iter().zip(self.lock().part().safe_outputs()) {
+            d.set_item(name, *v)?;
+        }
+        Ok(d)
+    }
+
     /// The storages whose energy `storage_energy` reads (the tank).
     #[getter]
     fn storages(&self) -> Vec<String> {

@@ -92,6 +92,18 @@ def test_a_non_finite_measurement_gives_zero_commands_and_a_fault():
     assert ctrl.faults == [] and ctrl.latched_error is None
 
 
+def test_a_fault_gives_the_parts_safe_outputs():
+    model = phs.Model.from_file(PART)
+    model.set("plant.safe", -19.62)
+    ctrl = model.controller(1000.0)
+    assert ctrl.safe_outputs["plant.e"] == -19.62 and ctrl.safe_outputs["F_c"] == 0.0
+    assert list(ctrl.safe_outputs) == ctrl.outputs
+    ctrl.tick([0.0, 0.0, 0.1])
+    out = ctrl.tick([float("nan"), 0.0, 0.1])
+    assert ctrl.faults == ["NON_FINITE_INPUT"]
+    assert out[ctrl.outputs.index("plant.e")] == -19.62 and not out[1:].any()
+
+
 def test_a_step_that_fails_latches_until_reset():
     ctrl = tank(1000.0)
     first = ctrl.tick([0.0, 0.0, 0.1])

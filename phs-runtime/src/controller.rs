@@ -28,7 +28,8 @@ impl ControllerOptions {
 }
 
 /// What went wrong in a tick, as bits (0: nothing). Every fault but [`Faults::OVERDRAWN`] gives
-/// zero on every output.
+/// every output its safe value ([`Part::safe_outputs`]: its port's or `signal_output`'s `safe`
+/// field, 0 by default; "zero" below). [`Faults::BAD_LENGTH`] zeroes the slice it was given.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Faults(u32);
 
@@ -315,7 +316,7 @@ impl Controller {
             return self.done(Faults::BAD_LENGTH);
         }
         if self.latched.is_some() {
-            outputs.fill(0.0);
+            outputs.copy_from_slice(self.part.safe_outputs());
             return self.done(Faults::LATCHED);
         }
         let mut faults = Faults::NONE;
@@ -386,7 +387,7 @@ impl Controller {
             faults |= Faults::NON_FINITE_OUTPUT;
         }
         if !faults.contains_only(Faults::OVERDRAWN) {
-            outputs.fill(0.0);
+            outputs.copy_from_slice(self.part.safe_outputs());
         }
         self.record_issued(outputs);
         self.ticks += 1;
@@ -424,10 +425,10 @@ impl Controller {
         self.sim.statistics().newton_iterations
     }
 
-    /// Latches a failed tick's error, zeroes the outputs.
+    /// Latches a failed tick's error, gives the outputs their safe values.
     fn fail(&mut self, e: TickError, outputs: &mut [f64]) -> Faults {
         self.latched = Some(e);
-        outputs.fill(0.0);
+        outputs.copy_from_slice(self.part.safe_outputs());
         self.done(Faults::STEP_FAILED)
     }
 

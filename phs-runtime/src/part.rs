@@ -96,6 +96,9 @@ pub struct Part {
     method: Method,
     inputs: Vec<Channel>,
     outputs: Vec<Channel>,
+    /// Each output's value when a fault withholds the commands (the port's or the
+    /// `signal_output`'s `safe` field; 0 when it has none)
+    safe: Vec<f64>,
 }
 
 impl Part {
@@ -113,11 +116,24 @@ impl Part {
 
     /// Compiles a model as a part; its `[simulation] integrator`, if it names one, is the
     /// controller's method (the discrete gradient otherwise).
+    /// Each output's `safe` value is its element's field (the port's for its conjugate
+    /// variable, the `signal_output`'s), as the build reads it (`--set plant.safe=…` too).
     pub fn from_model(model: &Model) -> Result<Self, RuntimeError> {
         let sys = model.compile()?;
         let method = model.simulation_options()?.method;
         let x0 = sys.initial_state();
-        Ok(Self::from_phs(sys, x0, method))
+        let mut part = Self::from_phs(sys, x0, method);
+        for (o, ch) in part.outputs.iter().enumerate() {
+            let element = match ch.kind {
+                ChannelKind::Port { input } | ChannelKind::PortIntegral { input } => {
+                    part.sys.inputs()[input].element.to_string()
+                }
+                ChannelKind::Signal { .. } => ch.name.clone(),
+            };
+            // the build has read the field (a finite number, or an error placed in the file)
+            part.safe[o] = model.param(&format!("{element}.safe")).unwrap_or(0.0);
+        }
+        Ok(part)
     }
 
     /// A compiled system as a part, from the state `x0`, stepped by `method`.
@@ -143,7 +159,8 @@ impl Part {
                 outputs.push(Channel { name: name.to_string(), kind: ChannelKind::Signal { signal: s, input: 0 } });
             }
         }
-        Self { sys: Arc::new(sys), x0, method, inputs, outputs }
+        let safe = vec![0.0; outputs.len()];
+        Self { sys: Arc::new(sys), x0, method, inputs, outputs, safe }
     }
 
     /// The compiled system.
@@ -177,6 +194,13 @@ impl Part {
     /// ports' conjugate variables first, then the part's signal outputs.
     pub fn outputs(&self) -> &[Channel] {
         &self.outputs
+    }
+
+    /// Each output's value when a fault withholds the commands, in the order of
+    /// [`outputs`](Self::outputs): the `safe` field of its port or `signal_output` (0 when it
+    /// has none, and for a part made by [`from_phs`](Self::from_phs)).
+    pub fn safe_outputs(&self) -> &[f64] {
+        &self.safe
     }
 
     /// The inputs' names.

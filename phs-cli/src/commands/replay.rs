@@ -124,6 +124,17 @@ pub(crate) fn replay(path: &Path, a: ReplayArgs, out: &mut dyn Write) -> Result<
     let Some(log_path) = a.inputs else {
         writeln!(out, "inputs:  {}", part.input_names().join(", ")).map_err(io)?;
         writeln!(out, "outputs: {}", part.output_names().join(", ")).map_err(io)?;
+        // what a fault gives instead of the commands, when the part names it
+        let safe: Vec<String> = part
+            .output_names()
+            .iter()
+            .zip(part.safe_outputs())
+            .filter(|(_, v)| **v != 0.0)
+            .map(|(n, v)| format!("{n} = {v:?}"))
+            .collect();
+        if !safe.is_empty() {
+            writeln!(out, "safe:    {} (the others 0)", safe.join(", ")).map_err(io)?;
+        }
         return Ok(());
     };
     if let Some(&r) = model.parameters.get(LAW_RATE)

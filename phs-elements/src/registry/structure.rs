@@ -7,6 +7,20 @@ use phs_core::Variable;
 use super::decl::{Build, NONE, ONE, TypeDecl, VALUE, opt, req};
 use super::reader::{FieldError, FieldReader};
 
+/// What a port's and a signal output's `safe` field is.
+const SAFE: &str = "the value a controller (the part ticked by phs-runtime) outputs for it when a fault withholds the commands: a holding force against gravity (a number, a parameter or an expression of them)";
+
+/// Checks the `safe` field: read here for its errors only (a value that is no number, a NaN),
+/// since the runtime takes it from the model (`Model::param`).
+fn safe_value(r: &dyn FieldReader) -> Result<(), FieldError> {
+    let v = r.num_or("safe", 0.0)?;
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(FieldError::invalid("safe", format!("safe = {v}: must be a finite number")))
+    }
+}
+
 /// The junctions and a part's power port.
 pub(crate) const JUNCTIONS: &[TypeDecl] = &[
     TypeDecl::new("0", "0-junction: common effort, the flows sum to zero", |r, g| Ok(g.add_zero(r.name())?))
@@ -29,6 +43,7 @@ pub(crate) const JUNCTIONS: &[TypeDecl] = &[
                 "false",
                 "true: the part's user may leave it unbonded; it then imposes zero of its variable (a 3-D controller on a 2-D tip)",
             ),
+            opt("safe", "", "0", SAFE),
         ],
         ports: ONE,
         inputs: NONE,
@@ -36,6 +51,7 @@ pub(crate) const JUNCTIONS: &[TypeDecl] = &[
         states: NONE,
         example: "",
         build: Build::Element(|r, g| {
+            safe_value(r)?;
             let variable = port_variable(r)?;
             let free = r.has("free") && r.flag("free")?;
             Ok(if free { g.add_free_port(r.name(), variable)? } else { g.add_port(r.name(), variable)? })
@@ -59,13 +75,16 @@ pub(crate) const SIGNAL_PORTS: &[TypeDecl] = &[
     TypeDecl {
         name: "signal_output",
         summary: "a signal output of a part (link an inner signal to it by its name alone)",
-        fields: &[],
+        fields: &[opt("safe", "", "0", SAFE)],
         ports: NONE,
         inputs: VALUE,
         outputs: VALUE,
         states: NONE,
         example: "",
-        build: Build::Element(|r, g| Ok(g.add_signal_output(r.name())?)),
+        build: Build::Element(|r, g| {
+            safe_value(r)?;
+            Ok(g.add_signal_output(r.name())?)
+        }),
     },
 ];
 

@@ -84,7 +84,7 @@ class Model:
         """0: 0-junction: common effort, the flows sum to zero"""
     def add_one_junction(self, name: str) -> Model:
         """1: 1-junction: common flow, the efforts sum to zero"""
-    def add_port(self, name: str, *, variable: Field | None = None, free: Field | None = None) -> Model:
+    def add_port(self, name: str, *, variable: Field | None = None, free: Field | None = None, safe: Field | None = None) -> Model:
         """port: a power port of a part; compiled alone, an open input"""
     def add_mass(self, name: str, *, mass: Field, initial: Field | None = None) -> Model:
         """mass: point mass, H = p²/2m (I element)"""
@@ -158,7 +158,7 @@ class Model:
         """time_signal: signal block: a time profile"""
     def add_signal_input(self, name: str, *, default: Field | None = None) -> Model:
         """signal_input: a signal input of a part (links inside read it by its name alone)"""
-    def add_signal_output(self, name: str) -> Model:
+    def add_signal_output(self, name: str, *, safe: Field | None = None) -> Model:
         """signal_output: a signal output of a part (link an inner signal to it by its name alone)"""
     def add_expression_block(self, name: str, *, inputs: Field | None = None, outputs: Field, locals: Field | None = None, mode: Field | None = None, rate: Field | None = None) -> Model:
         """expression_block: signal block: outputs (and local definitions) as expressions of its inputs, t and the parameters"""
@@ -282,6 +282,8 @@ class Controller:
     def inputs(self) -> List[str]: ...
     @property
     def outputs(self) -> List[str]: ...
+    @property
+    def safe_outputs(self) -> Dict[str, float]: ...
     @property
     def storages(self) -> List[str]: ...
     @property

@@ -155,3 +155,43 @@ fn a_glitch_of_the_position_books_nothing_it_did_not_measure() {
     }
     assert!(missed.abs() > 1e-4, "the glitch's period did work: {missed:e} J");
 }
+
+/// A part names what it outputs when a fault withholds its commands: the port's `safe` field
+/// (a holding force against gravity, here an expression of the part's parameters) and a
+/// `signal_output`'s (set from outside as `F_c.safe`); the others stay 0. A wrong length still
+/// zeroes the slice it was given.
+#[test]
+fn a_fault_gives_the_parts_safe_outputs() {
+    let path = crate::support::models().join("parts/energy_tank_controller.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let text = text.replace(
+        "type = \"port\"\nvariable = \"flow\"\n",
+        "type = \"port\"\nvariable = \"flow\"\nsafe = \"-m*9.81\"\n",
+    );
+    let mut model = phs_model::Model::from_toml(&text, "energy_tank_controller.toml").unwrap();
+    model.set("m", 2.0).unwrap();
+    model.set("F_c.safe", 19.62).unwrap();
+    phs_runtime::sample_law_at(&mut model, 1000.0).unwrap();
+    let part = phs_runtime::Part::from_model(&model).unwrap();
+    let (e, f) = (part.output_index("plant.e").unwrap(), part.output_index("F_c").unwrap());
+    let mut want = vec![0.0; part.outputs().len()];
+    (want[e], want[f]) = (-19.62, 19.62);
+    assert_eq!(part.safe_outputs(), want.as_slice());
+    let mut ctrl = part.controller(ControllerOptions::at(1000.0)).unwrap();
+    let mut out = vec![0.0; part.outputs().len()];
+    assert!(ctrl.tick(&[0.0, 0.0, 0.1], &mut out).is_empty());
+    assert_ne!(out, want);
+    assert_eq!(ctrl.tick(&[f64::NAN, 0.0, 0.1], &mut out), Faults::NON_FINITE_INPUT);
+    assert_eq!(out, want);
+    assert_eq!(ctrl.tick(&[0.0, 1e300, 0.1], &mut out), Faults::STEP_FAILED);
+    assert_eq!(out, want);
+    assert_eq!(ctrl.tick(&[0.0, 0.0, 0.1], &mut out), Faults::LATCHED);
+    assert_eq!(out, want);
+    out.fill(7.0);
+    assert_eq!(ctrl.tick(&[0.0, 0.0], &mut out), Faults::BAD_LENGTH);
+    assert!(out.iter().all(|&v| v == 0.0), "{out:?}");
+    // a safe value that is not a finite number is refused where it is written
+    let bad = text.replace("safe = \"-m*9.81\"", "safe = nan");
+    let e = phs_model::Model::from_toml(&bad, "bad.toml").and_then(|m| m.compile().map(|_| ())).unwrap_err();
+    assert!(e.to_string().contains("bad.toml:51:") && e.to_string().contains("finite"), "{e}");
+}
