@@ -322,21 +322,25 @@ impl Sweep {
                 f.partial
             }
         };
+        let failed = failure.is_some();
         if let Some(status) = failure {
             row.status = status;
         }
         let audit = run.ledger.audit(AUDIT_TOLERANCE);
         row.figures = vec![
             run.final_time,
-            run.stats.steps as f64,
+            // the steps booked, as a single run counts them (a failed step is not one)
+            run.ledger.n_steps as f64,
             run.ledger.initial_energy,
             run.ledger.final_energy(),
             run.ledger.total_supplied(),
             run.ledger.total_dissipated(),
             audit.max_rel_residual,
         ];
-        row.balanced = audit.balanced;
-        row.passive = audit.passive;
+        // a run that failed or was stopped is certified neither way: its verdict would be of
+        // the part it computed, and a table's `passive` column is read as the whole run's
+        row.balanced = audit.balanced && !failed;
+        row.passive = audit.passive && !failed;
         row.metrics = run.trace.values();
         row
     }

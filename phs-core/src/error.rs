@@ -53,6 +53,12 @@ pub enum PhsError {
         /// The element at the other end of the existing bond.
         other: String,
     },
+    /// A junction with no bond at all.
+    #[error("junction '{element}' has no bond: a junction joins bonds (bond it, or remove it)")]
+    LonelyJunction {
+        /// The junction.
+        element: String,
+    },
     /// A power port that no bond attaches to.
     #[error("port {port} of '{element}' is not connected: every power port needs exactly one bond")]
     DanglingPort {

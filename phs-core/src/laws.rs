@@ -127,6 +127,14 @@ pub trait Hamiltonian: Send + Sync + Debug {
     fn dim(&self) -> usize;
     /// `H(x)`.
     fn energy(&self, x: &[f64]) -> f64;
+    /// `H(x)` and the magnitude its round-off scales with: the sum of the magnitudes of the
+    /// terms it adds (an arm's `|T| + |V|`, which stays large while `H = T + V` is near 0 and
+    /// energy moves between them). The audit's tolerance is relative to it; `|H(x)|` by
+    /// default.
+    fn energy_and_scale(&self, x: &[f64]) -> (f64, f64) {
+        let h = self.energy(x);
+        (h, h.abs())
+    }
     /// `∇H(x)` written into `out` (length `dim`).
     fn gradient(&self, x: &[f64], out: &mut [f64]);
     /// `∇²H(x)` written into `out`, column-major `dim × dim`.

@@ -211,6 +211,7 @@ pub(crate) fn locate(model: &Model, e: &PhsError) -> Diagnostic {
     let name = match e {
         PhsError::NonPhysicalParameter { element, .. }
         | PhsError::DanglingPort { element, .. }
+        | PhsError::LonelyJunction { element }
         | PhsError::UnconnectedModulation { element, .. }
         | PhsError::InputLinkedTwice { element, .. }
         | PhsError::DerivativeCausality { element, .. }

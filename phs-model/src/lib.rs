@@ -424,7 +424,10 @@ impl Model {
         phs_core::compile_with(&g, mode).map_err(|e| Box::new(build::locate(self, &e)))
     }
 
-    /// The model as TOML text (reads back to an equal model).
+    /// The model as TOML text (reads back to an equal model), with the values [`set`](Self::set)
+    /// gave written in: an element's field as the field, an instance's parameter in its
+    /// `params`. A value set deeper, inside a part's own instances or elements
+    /// (`ctrl.inner.k`), has no place in a model file: a comment at the top names it.
     ///
     /// Subsystem definitions are written inline, so a definition shared under several names
     /// (one file included as two subsystems) is written once per name, at every level.

@@ -72,6 +72,22 @@ pub(crate) fn to_toml(m: &Model) -> String {
     if let Some(n) = &m.name {
         let _ = writeln!(out, "name = {}", quote(n));
     }
+    // a value set inside a part instance's own instances or elements (`ctrl.inner.k`,
+    // `ctrl.spring.stiffness`) has no place in a model file: the part's definition is shared by
+    // its instances, and an instance's `params` set the part's parameters only
+    let deeper: Vec<String> = m
+        .overrides
+        .iter()
+        .filter(|(path, _)| path.contains('.'))
+        .flat_map(|(path, set)| set.iter().map(move |(k, v)| format!("{path}.{k} = {}", number(*v))))
+        .collect();
+    if !deeper.is_empty() {
+        let _ = writeln!(
+            out,
+            "# not written (a model file cannot set a value inside a part's instances or elements): {}",
+            deeper.join(", ")
+        );
+    }
     write_body(m, "", &mut out);
     if let Some(s) = &m.simulation {
         let _ = writeln!(out, "\n[simulation]");
@@ -149,7 +165,26 @@ fn write_body(m: &Model, prefix: &str, out: &mut String) {
     }
     for e in &m.elements {
         let _ = writeln!(out, "\n[[{prefix}element]]\nname = {}\ntype = {}", quote(&e.name), quote(&e.kind));
-        for (k, v) in &e.fields {
+        // the values `Model::set` gave this element's fields, or this instance's parameters (its
+        // `params`), written in; they live on the model read (`prefix` empty)
+        let set = if prefix.is_empty() { m.overrides.get(e.name.as_str()) } else { None };
+        let mut fields = std::borrow::Cow::Borrowed(&e.fields);
+        if let Some(set) = set {
+            let fields = fields.to_mut();
+            if e.kind == "subsystem" {
+                let mut params = match fields.get("params") {
+                    Some(Value::Table(t)) => t.clone(),
+                    _ => Default::default(),
+                };
+                params.extend(set.iter().map(|(k, v)| (k.clone(), Value::Number(*v))));
+                fields.insert("params".into(), Value::Table(params));
+            } else {
+                for (k, v) in set {
+                    fields.insert(k.as_str().into(), Value::Number(*v));
+                }
+            }
+        }
+        for (k, v) in fields.iter() {
             let _ = writeln!(out, "{} = {}", key(k), field(v, e.spans.tables.get(k.as_str())));
         }
     }

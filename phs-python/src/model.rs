@@ -79,7 +79,16 @@ impl PyModel {
 
     /// Adds a parameter with its value (or gives one the model has a new value, within its
     /// declared `min`/`max`); returns the model.
-    fn parameter<'py>(slf: Bound<'py, Self>, name: &str, value: f64) -> PyResult<Bound<'py, Self>> {
+    fn parameter<'py>(slf: Bound<'py, Self>, name: &str, value: &Bound<'py, PyAny>) -> PyResult<Bound<'py, Self>> {
+        let value = crate::options::number(value).ok_or_else(|| {
+            PyTypeError::new_err(format!(
+                "parameter({name:?}, {}): the value must be a number",
+                crate::options::short_repr(value)
+            ))
+        })?;
+        if !value.is_finite() {
+            return Err(PyValueError::new_err(format!("parameter({name:?}, {value:?}): not a finite number")));
+        }
         if let Some(why) = slf.borrow().model.parameter_info.get(name).and_then(|i| i.violation(value)) {
             return Err(PyValueError::new_err(format!(
                 "parameter({name:?}, {value:?}): {why} (its declaration's bounds)"
@@ -138,8 +147,15 @@ impl PyModel {
     }
 
     /// Adds a part definition, used by `element(name, "subsystem", of=name)`; returns the model.
-    fn subsystem<'py>(slf: Bound<'py, Self>, name: &str, part: &PyModel) -> Bound<'py, Self> {
-        build(slf, |m| m.subsystem(name, part.model.clone()))
+    fn subsystem<'py>(slf: Bound<'py, Self>, name: &str, part: &Bound<'py, PyModel>) -> PyResult<Bound<'py, Self>> {
+        if part.is(&slf) {
+            return Err(PyValueError::new_err(format!(
+                "subsystem({name:?}, …): a model cannot be a part of itself (give it a copy: a new Model, or \
+                 Model.from_str(model.to_toml()))"
+            )));
+        }
+        let part = part.borrow().model.clone();
+        Ok(build(slf, |m| m.subsystem(name, part)))
     }
 
     /// The model as model-file text (reads back to an equal model).
@@ -167,6 +183,15 @@ impl PyModel {
         let columns: Option<Vec<String>> = kw.get("columns", "a list of column names")?;
         let watch: Option<Vec<String>> = kw.get("watch_ports", "a list of input names")?;
         kw.finish("simulate")?;
+        if let Some(c) = &columns {
+            for (i, name) in c.iter().enumerate() {
+                if let Some(first) = c.iter().take(i).position(|n| n == name) {
+                    return Err(PyValueError::new_err(format!(
+                        "columns: {name:?} is given twice (at {first} and {i})"
+                    )));
+                }
+            }
+        }
         let columns = columns.or_else(|| self.model.simulation.as_ref().and_then(|s| s.columns.clone()));
         let sys =
             self.model.compile_with_columns(columns.as_deref().unwrap_or_default()).map_err(|d| model_error(py, &d))?;

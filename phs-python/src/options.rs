@@ -34,6 +34,15 @@ impl<'py> Keywords<'py> {
         match d.get_item(key)? {
             None => Ok(None),
             Some(v) if v.is_none() => Ok(None),
+            // no keyword is a bool, and a bool (Python's or numpy's) converts to 1 or 0 as
+            // readily as an int: `t_end=True` would run for a second
+            Some(v) if v.is_instance_of::<pyo3::types::PyBool>() || is_numpy_bool(&v) => {
+                Err(PyTypeError::new_err(format!("{key}={}: must be {what}, not a bool", short_repr(&v))))
+            }
+            // an int too large for its type is a value out of range, not a wrong type
+            Some(v) if v.is_instance_of::<pyo3::types::PyInt>() && v.extract::<T>().is_err() => {
+                Err(PyValueError::new_err(format!("{key}={}: out of range (must be {what})", short_repr(&v))))
+            }
             Some(v) => v
                 .extract::<T>()
                 .map(Some)
@@ -81,6 +90,30 @@ pub(crate) fn is_numpy_bool(v: &Bound<'_, PyAny>) -> bool {
         || v.getattr("dtype")
             .and_then(|d| d.getattr("kind"))
             .is_ok_and(|k| k.extract::<String>().is_ok_and(|k| k == "b"))
+}
+
+/// A list of names given as `key=…` (`ports=["force.e"]`); `None` for None. A string alone is
+/// refused: it is a sequence of letters, not of names.
+pub(crate) fn names_arg(key: &str, v: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Vec<String>>> {
+    let Some(v) = v.filter(|v| !v.is_none()) else { return Ok(None) };
+    if v.is_instance_of::<pyo3::types::PyString>() {
+        let r = short_repr(v);
+        return Err(PyTypeError::new_err(format!("{key}={r}: a list of names, not a string ({key}=[{r}])")));
+    }
+    v.extract().map(Some).map_err(|_| PyTypeError::new_err(format!("{key}={}: must be a list of names", short_repr(v))))
+}
+
+/// Numbers given as `key` (a state `x`): a list, a tuple or an array of numbers, none a bool.
+pub(crate) fn numbers_arg(key: &str, v: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+    let bad = || PyTypeError::new_err(format!("{key}={}: must be a list (or array) of numbers", short_repr(v)));
+    if v.is_instance_of::<pyo3::types::PyString>() || is_numpy_bool(v) {
+        return Err(bad());
+    }
+    if v.is_instance_of::<pyo3::types::PyList>() || v.is_instance_of::<pyo3::types::PyTuple>() {
+        let items: Vec<Bound<'_, PyAny>> = v.extract().map_err(|_| bad())?;
+        return items.iter().map(number).collect::<Option<_>>().ok_or_else(bad);
+    }
+    v.extract().map_err(|_| bad())
 }
 
 /// `repr(v)`, at most 60 characters.

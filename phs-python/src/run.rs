@@ -154,14 +154,16 @@ impl Run {
     /// outside (the default), the inputs `ports` only (watched with `simulate(watch_ports=…)`,
     /// unless they are all of them), or none (`closed=True`).
     #[pyo3(signature = (ports = None, closed = false, tolerance = AUDIT_TOLERANCE))]
-    fn audit(&self, ports: Option<Vec<String>>, closed: bool, tolerance: f64) -> PyResult<PyAudit> {
+    fn audit(&self, ports: Option<&Bound<'_, PyAny>>, closed: bool, tolerance: f64) -> PyResult<PyAudit> {
+        let ports = crate::options::names_arg("ports", ports)?;
         self.audit_of(ports.as_deref(), closed, tolerance).map(PyAudit::new)
     }
 
     /// Raises `AuditError` (an `AssertionError`) unless the run is passive: with respect to
     /// every input, or to `ports` alone; the message is `phs_solvers::assert_passive`'s.
     #[pyo3(signature = (ports = None))]
-    fn assert_passive(&self, py: Python<'_>, ports: Option<Vec<String>>) -> PyResult<()> {
+    fn assert_passive(&self, py: Python<'_>, ports: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+        let ports = crate::options::names_arg("ports", ports)?;
         let audit = self.audit_of(ports.as_deref(), false, AUDIT_TOLERANCE)?;
         if audit.passive {
             return Ok(());

@@ -99,12 +99,14 @@ impl System {
         PyArray1::from_vec(py, flat).reshape([n, n]).map(Some)
     }
     /// `H(x)` (J).
-    fn hamiltonian(&self, x: Vec<f64>) -> PyResult<f64> {
+    fn hamiltonian(&self, x: &Bound<'_, PyAny>) -> PyResult<f64> {
+        let x = crate::options::numbers_arg("x", x)?;
         self.check_len(&x)?;
         Ok(self.sys.hamiltonian(&x))
     }
     /// `∇H(x)`.
-    fn gradient<'py>(&self, py: Python<'py>, x: Vec<f64>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn gradient<'py>(&self, py: Python<'py>, x: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let x = crate::options::numbers_arg("x", x)?;
         self.check_len(&x)?;
         Ok(PyArray1::from_vec(py, self.sys.gradient(&x)))
     }

@@ -38,6 +38,19 @@ CASES = [
     ("a tolerance of 2", lambda m: m.simulate(t_end=0.01).audit(tolerance=2.0), ValueError, r"\[1e-16, 1\)"),
     ("a state of the wrong length", lambda m: m.check().hamiltonian([1.0]), ValueError, "the system has 2 states"),
     ("binary text", lambda m: phs.Model.from_str("\x00\x01[[["), phs.ModelError, "TOML syntax"),
+    ("a bool for t_end", lambda m: m.simulate(t_end=True), TypeError, "t_end=True: must be a number of seconds, not a bool"),
+    ("a bool parameter", lambda m: m.parameter("k", True), TypeError, r"parameter\(\"k\", True\): the value must be"),
+    ("a NaN parameter", lambda m: m.parameter("k", float("nan")), ValueError, "not a finite number"),
+    ("a grid of bools", lambda m: phs.sweep(m, {"k": [True, False]}), TypeError, "must be a list"),
+    ("ports as a string", lambda m: m.simulate(t_end=0.01).audit(ports="force.e"), TypeError,
+     r"ports='force.e': a list of names, not a string \(ports=\['force.e'\]\)"),
+    ("a state as a string", lambda m: m.check().hamiltonian("ab"), TypeError, "x='ab': must be a list"),
+    ("a column twice", lambda m: m.simulate(columns=["mass.p", "mass.p"]), ValueError, '"mass.p" is given twice'),
+    ("iterations past 2⁶³", lambda m: m.simulate(max_iterations=10**20), ValueError, "out of range"),
+    ("a list that holds itself", lambda m: phs.Model("x").element("f", "se", value=(lambda l: (l.append(l), l)[1])([])),
+     ValueError, "nested more than 32 deep"),
+    ("a model as its own part", lambda m: (lambda x: x.subsystem("p", x))(phs.Model("x")), ValueError,
+     "cannot be a part of itself"),
     ("a field that is an object", lambda m: phs.Model().element("a", "spring", stiffness={"x": object()}),
      TypeError, "field 'stiffness.x'"),
     ("an unbonded port", lambda m: phs.Model("é").add_spring("ß", stiffness=1.0).check(), phs.ModelError,
@@ -58,3 +71,23 @@ def test_a_directory_and_a_fifo_are_not_model_files(tmp_path):
     os.mkfifo(fifo)  # a reader that opened it would wait for a writer forever
     with pytest.raises(phs.ModelError, match="not a regular file|FIFO|fifo"):
         phs.Model.from_file(fifo)
+
+
+def test_values_set_are_written_back(msd):
+    m = phs.Model.from_str(msd.to_toml())
+    m.set("spring.stiffness", 70.0)
+    back = phs.Model.from_str(m.to_toml())
+    assert back.check().Q[1][1] == m.check().Q[1][1] == 70.0
+
+
+def test_a_failed_run_of_a_sweep_is_neither_balanced_nor_passive():
+    # Newton cannot converge in one iteration on the stiff spring: the second run fails at once
+    m = (phs.Model("hs").add_one_junction("v").add_mass("m", mass=1.0, initial=100.0)
+         .add_hardening_spring("s", stiffness=1.0, hardening=1e6).bond("v", "m").bond("v", "s"))
+    table = phs.sweep(m, {"s.hardening": [0.0, 1e6]}, t_end=1.0, dt=0.1, max_iterations=1)
+    assert table["status"][0] == "ok" and table["passive"][0] and table["balanced"][0]
+    assert table["status"][1].startswith("failed")
+    assert not table["passive"][1] and not table["balanced"][1]
+    with pytest.raises(phs.SimulationError) as e:
+        m.simulate(t_end=1.0, dt=0.1, max_iterations=1)
+    assert table["steps"][1] == e.value.run.steps == 0

@@ -213,3 +213,24 @@ fn a_bouncing_ball_is_balanced_and_its_unbounded_gravity_named() {
     assert_eq!(a.findings.len(), 1, "{a}");
     assert!(matches!(&a.findings[0], Finding::NotBoundedBelow { element, .. } if element == "gravity"), "{a}");
 }
+
+/// Energy that moves inside one storage counts for the audit's scale: an arm released at rest
+/// from where its potential is 0 (`T + V` stays near 0 while 2 J move between them), and a
+/// field whose well cancels its other terms. Both are balanced and passive (the scale was `|H|`,
+/// about 10⁻¹³ J for the arm: a round-off residual of 10⁻¹⁴ J failed).
+#[test]
+fn energy_moving_inside_one_storage_sets_the_scale() {
+    let arm = "[[element]]\nname = \"arm\"\ntype = \"arm\"\nlengths = [0.5, 0.5]\nmasses = [1.0, 1.0]\n";
+    let field = "[[element]]\nname = \"body\"\ntype = \"field\"\nstates = [\"x\", \"p\"]\nkinds = [\"c\", \"i\"]\n\
+                 H = \"x^2/2 + p^2/2 - 100*exp(-1000*(x-0.3)^2)\"\ninitial = [0.5, 0.0]\n\n\
+                 [[element]]\nname = \"j\"\ntype = \"1\"\n\n[[bond]]\nfrom = \"j\"\nto = \"body.x\"\n\n\
+                 [[bond]]\nfrom = \"j\"\nto = \"body.p\"\n";
+    for (what, text, moved) in [("the arm", arm, 1.0), ("the field", field, 10.0)] {
+        let sys = compile(text);
+        let run =
+            simulate(&sys, &sys.initial_state(), SimulationOptions::new(Method::DiscreteGradient, 1e-3, 2.0)).unwrap();
+        let audit = run.ledger.audit(AUDIT_TOLERANCE);
+        assert!(audit.balanced && audit.passive, "{what}:\n{audit}");
+        assert!(run.ledger.energy_scale() > moved, "{what}: scale {}", run.ledger.energy_scale());
+    }
+}

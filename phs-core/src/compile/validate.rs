@@ -95,10 +95,7 @@ fn connected(m: &FlatModel, n: usize) -> Result<()> {
                     });
                 }
             } else if m.bonds_of(n).is_empty() {
-                return Err(PhsError::DanglingPort {
-                    element: m.names[n].to_string(),
-                    port: "(a junction needs at least one bond)".into(),
-                });
+                return Err(PhsError::LonelyJunction { element: m.names[n].to_string() });
             }
         }
         FlatKind::Block(_) => {}

@@ -105,6 +105,19 @@ impl EnergyBlock {
             EnergyLaw::Vector(h) => h.energy(xs),
         }
     }
+    /// The block's energy at `x` and its round-off scale ([`Hamiltonian::energy_and_scale`];
+    /// `|H_b|` for a one-state storage).
+    pub fn energy_and_scale(&self, x: &[f64]) -> (f64, f64) {
+        match &self.law {
+            EnergyLaw::Vector(h) if self.quadratic.is_none() => {
+                h.energy_and_scale(&x[self.start..self.start + self.len])
+            }
+            _ => {
+                let h = self.energy(x);
+                (h, h.abs())
+            }
+        }
+    }
     /// True when the block's energy is quadratic.
     pub fn is_quadratic(&self) -> bool {
         match &self.law {
@@ -486,6 +499,22 @@ impl Phs {
         for &b in &self.layout.vector {
             out[b as usize] = self.energy[b as usize].energy(x);
         }
+    }
+    /// [`block_energies_inplace`](Self::block_energies_inplace) with each block's round-off
+    /// scale into `scale` ([`EnergyBlock::energy_and_scale`]).
+    pub fn block_energies_and_scales_inplace(&self, x: &[f64], out: &mut [f64], scale: &mut [f64]) {
+        self.block_energies_inplace(x, out);
+        for (s, h) in scale.iter_mut().zip(out.iter()) {
+            *s = h.abs();
+        }
+        for &b in &self.layout.vector {
+            (out[b as usize], scale[b as usize]) = self.energy[b as usize].energy_and_scale(x);
+        }
+    }
+    /// Whether some energy block is a vector one (an arm, a field): its round-off scale may
+    /// then differ from `|H_b|` ([`EnergyBlock::energy_and_scale`]).
+    pub fn has_vector_energy(&self) -> bool {
+        !self.layout.vector.is_empty()
     }
     /// `Some(k)` when `H = ½ Σ kᵢ xᵢ²` exactly (every storage element a linear one-port).
     pub fn quadratic_diagonal(&self) -> Option<&[f64]> {

@@ -169,6 +169,12 @@ impl Hamiltonian for ArmEnergy {
         self.kinetic_and_potential(x).map_or(f64::NAN, |(t, v)| t + v)
     }
 
+    fn energy_and_scale(&self, x: &[f64]) -> (f64, f64) {
+        // energy moves between T and V while T + V stays put (near 0 for an arm released at
+        // rest from where V = 0): the round-off of each step's balance scales with both
+        self.kinetic_and_potential(x).map_or((f64::NAN, f64::NAN), |(t, v)| (t + v, t.abs() + v.abs()))
+    }
+
     fn gradient(&self, x: &[f64], out: &mut [f64]) {
         let n = self.chain.dof();
         let mut s = self.scratch.lock().unwrap_or_else(PoisonError::into_inner);

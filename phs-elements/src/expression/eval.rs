@@ -69,6 +69,39 @@ pub(super) fn values(nodes: &[Node], values: &[f64]) -> f64 {
     })
 }
 
+/// The value of `nodes` at `values` (as [`values`]) and the sum of the magnitudes of the terms
+/// its top level adds and subtracts (`|a| + |b| + |c|` for `a - b + c`): the scale an energy's
+/// round-off goes with when its terms cancel.
+pub(super) fn values_and_terms(nodes: &[Node], values: &[f64]) -> (f64, f64) {
+    debug_assert!(!nodes.is_empty() && nodes.len() <= MAX_OPERATIONS);
+    with_buffer(nodes.len(), |buf: &mut [f64]| {
+        for (i, n) in nodes.iter().enumerate() {
+            let v = apply(*n, |k| buf[k], |k| values.get(k).copied().unwrap_or(f64::NAN));
+            buf[i] = v;
+        }
+        // the top level's terms, by a walk over its sums (an explicit stack: no recursion)
+        let (mut scale, mut stack, mut top) = (0.0, [0usize; 32], 1);
+        stack[0] = nodes.len() - 1;
+        while top > 0 {
+            top -= 1;
+            let i = stack[top];
+            match nodes[i] {
+                Node::Add(a, b) | Node::Sub(a, b) if top + 2 <= stack.len() => {
+                    stack[top] = a;
+                    stack[top + 1] = b;
+                    top += 2;
+                }
+                Node::Neg(a) => {
+                    stack[top] = a;
+                    top += 1;
+                }
+                _ => scale += buf[i].abs(),
+            }
+        }
+        (buf[nodes.len() - 1], scale)
+    })
+}
+
 /// A value with its first and second derivative with respect to the law's variable.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub(super) struct Dual2 {

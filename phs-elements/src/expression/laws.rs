@@ -146,6 +146,10 @@ impl phs_core::Hamiltonian for ExprHamiltonian {
     fn energy(&self, x: &[f64]) -> f64 {
         self.h.eval_values(x)
     }
+    fn energy_and_scale(&self, x: &[f64]) -> (f64, f64) {
+        // the terms of `T + V` (or `p^2/(2*m) - 100*exp(…)`) may cancel: their magnitudes
+        self.h.eval_values_and_terms(x)
+    }
     fn gradient(&self, x: &[f64], out: &mut [f64]) {
         match self.scratch.try_lock() {
             Ok(mut s) => {

@@ -255,6 +255,12 @@ impl Expression {
         eval::values(&self.nodes, values)
     }
 
+    /// The value at `values` ([`eval_values`](Self::eval_values)) and the sum of the
+    /// magnitudes of the terms its top level adds and subtracts (`|a| + |b|` for `a - b`).
+    pub fn eval_values_and_terms(&self, values: &[f64]) -> (f64, f64) {
+        eval::values_and_terms(&self.nodes, values)
+    }
+
     /// The value at `x` (one value per variable) and the gradient into `grad` (one entry per
     /// variable; a shorter `grad` gets the first entries), exact to round-off (reverse-mode
     /// automatic differentiation: one pass that records the values and local slopes, one

@@ -98,3 +98,78 @@ fn a_test_reads_a_part_instances_parameters() {
         assert_eq!(m.param(missing), None, "{missing}");
     }
 }
+
+/// `to_toml` writes the values `set` gave: an element's field as the field, an instance's
+/// parameter in its `params`; one set inside a part's own instance has no place in a file and
+/// is named in a comment.
+#[test]
+fn values_set_are_written_back() {
+    let text = r#"
+[parameters]
+k = 100.0
+
+[[subsystem]]
+name = "d"
+
+[subsystem.parameters]
+c = 1.0
+
+[[subsystem.element]]
+name = "a"
+type = "port"
+variable = "flow"
+
+[[subsystem.element]]
+name = "r"
+type = "damper"
+damping = "c"
+
+[[subsystem.bond]]
+from = "a"
+to = "r"
+
+[[element]]
+name = "w"
+type = "1"
+
+[[element]]
+name = "mass"
+type = "mass"
+mass = 1.0
+
+[[element]]
+name = "spring"
+type = "spring"
+stiffness = "k"
+
+[[element]]
+name = "p"
+type = "subsystem"
+of = "d"
+params = { c = 2.0 }
+
+[[bond]]
+from = "w"
+to = "mass"
+
+[[bond]]
+from = "w"
+to = "spring"
+
+[[bond]]
+from = "w"
+to = "p.a"
+"#;
+    let mut m = Model::from_toml(text, "set.toml").unwrap();
+    m.set("spring.stiffness", 70.0).unwrap();
+    m.set("p.c", 3.0).unwrap();
+    let back = Model::from_toml(&m.to_toml(), "back.toml").unwrap();
+    assert_eq!(back.param("spring.stiffness"), Some(70.0));
+    assert_eq!(back.param("p.c"), Some(3.0));
+    assert_eq!(back.param("k"), Some(100.0));
+    assert_eq!(coefficients(&back), coefficients(&m));
+    let mut nested = Model::from_toml(include_str!("../fixtures/requirements_nested.toml"), "n.toml").unwrap();
+    nested.set("o.inner.lo", 0.5).unwrap();
+    let written = nested.to_toml();
+    assert!(written.starts_with("# not written") && written.contains("o.inner.lo = 0.5"), "{written}");
+}

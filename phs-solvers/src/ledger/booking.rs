@@ -33,6 +33,11 @@ pub(crate) struct Booking {
     /// The same at the step's new state ([`Phs::block_energies_inplace`]), then summed (as the
     /// initial energy is: [`crate::sums`]) and swapped with `block_h`; empty with `block_h`.
     block_h_new: Vec<f64>,
+    /// Each block's round-off scale at the current state and at the new one
+    /// ([`Phs::block_energies_and_scales_inplace`]: an arm's `|T| + |V|`), when some block is
+    /// a vector one; empty otherwise (the scale is then `|H_b|`).
+    block_scale: Vec<f64>,
+    block_scale_new: Vec<f64>,
     /// The stored energy at the current state.
     pub(crate) h_now: f64,
     /// The residual of the last step booked (0 before the first).
@@ -50,8 +55,14 @@ pub(crate) struct Booking {
 impl Booking {
     /// The booking before the first step, at the initial state `x0`.
     pub(crate) fn new(sys: &Phs, opts: &SimulationOptions, x0: &[f64]) -> Self {
-        let mut block_h = vec![0.0; sys.energy_blocks().len()];
-        sys.block_energies_inplace(x0, &mut block_h);
+        let nb = sys.energy_blocks().len();
+        let mut block_h = vec![0.0; nb];
+        let mut block_scale = vec![0.0; if sys.has_vector_energy() { nb } else { 0 }];
+        if block_scale.is_empty() {
+            sys.block_energies_inplace(x0, &mut block_h);
+        } else {
+            sys.block_energies_and_scales_inplace(x0, &mut block_h, &mut block_scale);
+        }
         // summed as every step's energy is, so that a state that does not move rises by zero
         let h0 = sums::sum(block_h.len(), 0.0, |b| block_h[b]);
         let mut ledger = initial_ledger(sys, opts, &block_h, h0);
@@ -68,6 +79,8 @@ impl Booking {
             supplied,
             block_h_new: vec![0.0; block_h.len()],
             block_h,
+            block_scale_new: vec![0.0; block_scale.len()],
+            block_scale,
             h_now: h0,
             last_residual: 0.0,
             cum_dissipated: 0.0,
@@ -135,12 +148,23 @@ impl Booking {
             if x_new.iter().any(|v| !v.is_finite()) {
                 return None;
             }
-            sys.block_energies_inplace(x_new, &mut self.block_h_new);
-            let (new, old) = (&self.block_h_new[..], &self.block_h[..self.block_h_new.len()]);
-            [stored, h_new, moving] = sums::sum_n(new.len(), 0.0, |b| {
-                let (n, o) = (new[b], old[b]);
-                [n - o, n, if n == o { 0.0 } else { n.abs().max(o.abs()) }]
-            });
+            let (new, old) = (&mut self.block_h_new[..], &self.block_h[..]);
+            if self.block_scale.is_empty() {
+                sys.block_energies_inplace(x_new, new);
+                [stored, h_new, moving] = sums::sum_n(new.len(), 0.0, |b| {
+                    let (n, o) = (new[b], old[b]);
+                    [n - o, n, if n == o { 0.0 } else { n.abs().max(o.abs()) }]
+                });
+            } else {
+                // a vector block's scale is not its |H_b| (an arm's |T| + |V|)
+                let (scale, scale_old) = (&mut self.block_scale_new[..], &self.block_scale[..]);
+                sys.block_energies_and_scales_inplace(x_new, new, scale);
+                [stored, h_new, moving] = sums::sum_n(new.len(), 0.0, |b| {
+                    let (n, o) = (new[b], old[b]);
+                    [n - o, n, if n == o { 0.0 } else { scale[b].max(scale_old[b]) }]
+                });
+                std::mem::swap(&mut self.block_scale, &mut self.block_scale_new);
+            }
             std::mem::swap(&mut self.block_h, &mut self.block_h_new);
         }
         // the step's totals, summed as the running values are booked
