@@ -485,6 +485,13 @@ impl Model {
                     return Err(format!("'{inst}' is a {} element, not a part: it has no '{next}'", el.kind));
                 }
                 let fields = types::find(&el.kind).map(TypeDecl::field_names).unwrap_or_default();
+                if let Some(Value::Array(_) | Value::Table(_)) = el.fields.get(param) {
+                    return Err(format!(
+                        "element '{path}' ({}): '{param}' is a list or a table in the file, and a value set from \
+                         outside is one number: change it in the file",
+                        el.kind
+                    ));
+                }
                 if !fields.contains(&param) {
                     let hint = did_you_mean(param, fields.iter().copied());
                     return Err(format!(

@@ -6,7 +6,7 @@
 //!   cancellation noise; the fallback errs by `O(Δ³ H''')`, far below round-off);
 //! * several states: Gonzalez, `∇H(x̄) + [ΔH − ∇H(x̄)·Δ] Δ / |Δ|²`, with the same fallback.
 
-use phs_core::{EnergyLaw, Phs};
+use phs_core::{EnergyLaw, Hamiltonian, Phs};
 
 use crate::method::GradientKind;
 
@@ -124,5 +124,76 @@ pub(crate) fn gonzalez(x: &[f64], x1: &[f64], grad: &mut [f64], change: impl FnO
     let c = (change() - gd) / dd;
     for k in 0..grad.len() {
         grad[k] += c * (x1[k] - x[k]);
+    }
+}
+
+/// Scratch for [`gonzalez_slope`]: `Δ`, `∇H(x̄)`, `∇H(x')` and the slope of the correction's
+/// coefficient, each as long as the longest energy block.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct SlopeScratch {
+    delta: Vec<f64>,
+    g: Vec<f64>,
+    g1: Vec<f64>,
+    w: Vec<f64>,
+}
+
+impl SlopeScratch {
+    pub fn new(sys: &Phs) -> Self {
+        let m = sys.energy_blocks().iter().filter(|b| b.len > 1).map(|b| b.len).max().unwrap_or(0);
+        let v = || vec![0.0; m];
+        Self { delta: v(), g: v(), g1: v(), w: v() }
+    }
+}
+
+/// One energy block's part of a step: its states at the start, at the iterate and at the
+/// midpoint, and its energies `H(x)` and `H(x1)`.
+#[derive(Clone, Copy)]
+pub(crate) struct BlockStep<'a> {
+    pub x: &'a [f64],
+    pub x1: &'a [f64],
+    pub xbar: &'a [f64],
+    pub h_x: f64,
+    pub h_x1: f64,
+}
+
+/// Turns `hess`, the midpoint Hessian `∇²H(x̄)` of a block of several states (column-major),
+/// into twice the exact derivative of Gonzalez's discrete gradient with respect to `x1`,
+/// `z = ∇H(x̄) + c Δ` with `c = (H(x1) − H(x) − ∇H(x̄)·Δ)/|Δ|²`:
+///
+/// `2 ∂z/∂x1 = ∇²H(x̄) + 2c I + 2 Δ (∂c/∂x1)ᵀ`,
+/// `∂c/∂x1 = (∇H(x1) − ∇H(x̄) − ½ ∇²H(x̄) Δ − 2c Δ)/|Δ|²`
+///
+/// (doubled, as the stage coefficient is ½). With the midpoint Hessian alone Newton converges
+/// linearly, at a rate that grows with the step's `|Δ|`: an arm spinning at 50 rad/s took 22
+/// iterations of a 30 ms step and stopped at 10⁻¹¹, which left 3·10⁻⁸ J in the balance. Below
+/// the threshold where [`gonzalez`] keeps the midpoint gradient, so does this its Hessian.
+pub(crate) fn gonzalez_slope(h: &dyn Hamiltonian, step: BlockStep<'_>, hess: &mut [f64], scr: &mut SlopeScratch) {
+    let BlockStep { x, x1, xbar, h_x, h_x1 } = step;
+    let len = x.len();
+    let (delta, g, g1, w) = (&mut scr.delta[..len], &mut scr.g[..len], &mut scr.g1[..len], &mut scr.w[..len]);
+    // Δ and the threshold, as `gonzalez` forms them
+    let (mut dd, mut scale) = (0.0, 1.0f64);
+    for k in 0..len {
+        let d = x1[k] - x[k];
+        delta[k] = d;
+        dd += d * d;
+        scale = scale.max(x[k].abs()).max(x1[k].abs());
+    }
+    if dd.sqrt() <= QUOTIENT_THRESHOLD * scale {
+        return;
+    }
+    h.gradient(xbar, g);
+    h.gradient(x1, g1);
+    let gd: f64 = g.iter().zip(delta.iter()).map(|(a, b)| a * b).sum();
+    let c = (h_x1 - h_x - gd) / dd;
+    for k in 0..len {
+        let hd: f64 = (0..len).map(|l| hess[k + l * len] * delta[l]).sum();
+        w[k] = (g1[k] - g[k] - 0.5 * hd - 2.0 * c * delta[k]) / dd;
+    }
+    for l in 0..len {
+        for k in 0..len {
+            hess[k + l * len] += 2.0 * delta[k] * w[l];
+        }
+        hess[l + l * len] += 2.0 * c;
     }
 }

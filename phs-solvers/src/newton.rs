@@ -39,6 +39,8 @@ pub(crate) struct NewtonMatrix {
     /// offset of each energy block in `h_vals`
     hess_off: Vec<usize>,
     xbar: Vec<f64>,
+    /// Scratch of the exact slope of Gonzalez's discrete gradient ([`prepare_dg`](Self::prepare_dg))
+    slope: crate::gradient::SlopeScratch,
     /// The most terms summed in one row of the flow ([`FlowJacobian::max_row_len`]).
     pub longest_sum: usize,
     /// One-stage methods: the signal coupling whose `rows × states` block the caller fills
@@ -152,6 +154,7 @@ impl NewtonMatrix {
             pairs,
             hess_off,
             xbar: vec![0.0; n],
+            slope: crate::gradient::SlopeScratch::new(sys),
             longest_sum,
             coupling,
             coupling_off,
@@ -192,7 +195,8 @@ impl NewtonMatrix {
     /// `H''(x̄)` jumps between `0` and `k` while the quotient's slope varies continuously, so
     /// Newton converges where the midpoint Hessian makes it cycle across the kink. Quadratic
     /// storages are unchanged (both give `k`); below the quotient threshold the midpoint
-    /// Hessian is kept, as in the gradient itself.
+    /// Hessian is kept, as in the gradient itself. A block of several states contributes the
+    /// exact slope of Gonzalez's discrete gradient ([`crate::gradient::gonzalez_slope`]).
     /// `seg.h_x` and `h_x1` hold the blocks' `H(x)` and `H(x1)` (from the residual at `x1`).
     pub fn prepare_dg(&mut self, sys: &Phs, ws: &Workspace, seg: Segment<'_>, h_x1: &[f64], h: f64) {
         let Segment { x, x1, h_x } = seg;
@@ -200,6 +204,25 @@ impl NewtonMatrix {
             self.xbar[i] = 0.5 * (x[i] + x1[i]);
         }
         sys.hessian_blocks_inplace(&self.xbar, &mut self.h_vals);
+        // a block of several states: the exact slope of Gonzalez's discrete gradient
+        let blocks = sys.energy_blocks();
+        for &bi in &sys.energy_layout().vector {
+            let (bi, blk) = (bi as usize, &blocks[bi as usize]);
+            let phs_core::EnergyLaw::Vector(law) = &blk.law else { continue };
+            if law.quadratic().is_some() {
+                continue;
+            }
+            let (r, off) = (blk.start..blk.start + blk.len, self.hess_off[bi]);
+            let hess = &mut self.h_vals[off..off + blk.len * blk.len];
+            let step = crate::gradient::BlockStep {
+                x: &x[r.clone()],
+                x1: &x1[r.clone()],
+                xbar: &self.xbar[r],
+                h_x: h_x[bi],
+                h_x1: h_x1[bi],
+            };
+            crate::gradient::gonzalez_slope(law.as_ref(), step, hess, &mut self.slope);
+        }
         for blk in &sys.energy_layout().scalar {
             let (b, i) = (blk.block as usize, blk.state as usize);
             let (a, c) = (x[i], x1[i]);

@@ -293,7 +293,8 @@ fn long_free_motion_keeps_the_energy_and_converges_at_second_order() {
     let per_step = r.stats.newton_iterations as f64 / r.stats.steps as f64;
     println!("arm7: 10 s at 1 ms, energy drift {drift:.3e} J of {:.6} J, {per_step:.2} Newton iterations a step", h[0]);
     // each step's residual is round-off of the energy scale; over 10⁴ steps they add up to a
-    // few 1e-12 of it (measured 2.6e-12)
+    // few 1e-12 of it (measured 2.6e-12 with the midpoint Hessian in Newton's matrix, 4.3e-13
+    // with the exact slope of the discrete gradient)
     assert!(r.ledger.max_abs_residual() < 1e-12 * r.ledger.energy_scale());
     assert!(drift < 1e-11 * h[0].abs().max(1.0), "drift {drift:e}");
     // the 2-link arm for 100 s
@@ -301,7 +302,8 @@ fn long_free_motion_keeps_the_energy_and_converges_at_second_order() {
     let h = col(&r, "H");
     let drift = h.iter().map(|v| (v - h[0]).abs()).fold(0.0, f64::max);
     println!("arm2: 100 s at 1 ms, energy drift {drift:.3e} J of {:.6} J", h[0]);
-    // 10⁵ steps of round-off (measured 3.4e-11 of the energy: 3e-16 a step)
+    // 10⁵ steps of round-off (measured 3.4e-11 of the energy with the midpoint Hessian in
+    // Newton's matrix, 2.9e-12 with the exact slope of the discrete gradient: 3e-17 a step)
     assert!(r.ledger.max_abs_residual() < 1e-12 * r.ledger.energy_scale());
     assert!(drift < 1e-10 * h[0], "drift {drift:e}");
     // and its error at 2 s falls as dt²
@@ -315,4 +317,29 @@ fn long_free_motion_keeps_the_energy_and_converges_at_second_order() {
     }
     println!("arm2: error at 2 s {:.3e} rad (1 ms), {:.3e} rad (0.1 ms)", errors[0], errors[1]);
     assert!(errors[1] < errors[0] / 50.0, "{errors:?}");
+}
+
+/// With `joint_signals = true` an arm's joints are signals a controller in the model reads:
+/// `arm.joints.q1` is the state `q1`, `arm.joints.q1_velocity` its rate `M(q)⁻¹ p`; without it,
+/// a link that tries `arm.q1` is told how.
+#[test]
+fn an_arms_joints_are_signals_when_asked() {
+    let arm = "[[element]]\nname = \"arm\"\ntype = \"arm\"\nlengths = [0.5, 0.5]\nmasses = [1.0, 1.0]\n\
+               initial = [0.3, 0.5]\nenergy_columns = false\n";
+    let observer = "\n[[element]]\nname = \"obs\"\ntype = \"expression_block\"\ninputs = [\"q\", \"v\"]\n\
+                    outputs = { q_seen = \"q\", v_seen = \"v\" }\n\n[[link]]\nfrom = \"arm.joints.q2\"\nto = \"obs.q\"\n\n\
+                    [[link]]\nfrom = \"arm.joints.q2_velocity\"\nto = \"obs.v\"\n";
+    let text = format!("{arm}joint_signals = true\n{observer}");
+    let sys = phs::model::Model::from_toml(&text, "joints.toml").unwrap().compile().unwrap();
+    let r = simulate(&sys, &sys.initial_state(), SimulationOptions::new(Method::DiscreteGradient, 1e-4, 0.05)).unwrap();
+    let (q, seen, v) = (col(&r, "arm.body.q2"), col(&r, "obs.q_seen"), col(&r, "obs.v_seen"));
+    assert_eq!(q, seen);
+    // the velocity against the positions' central difference (second order in dt)
+    for k in 1..q.len() - 1 {
+        let fd = (q[k + 1] - q[k - 1]) / 2e-4;
+        assert!((v[k] - fd).abs() < 1e-5 * (1.0 + fd.abs()), "step {k}: {} against {fd}", v[k]);
+    }
+    let bad = format!("{arm}{}", observer.replace("arm.joints.q2\"", "arm.q2\""));
+    let e = phs::model::Model::from_toml(&bad, "bad.toml").unwrap().compile().unwrap_err().to_string();
+    assert!(e.contains("'q2' is not a quantity of 'arm'") && e.contains("joint_signals = true"), "{e}");
 }

@@ -127,17 +127,18 @@ fn a_state_decaying_into_subnormals_keeps_converging() {
     assert_eq!(run.stats.steps, 2000);
 }
 
-/// A field (one energy of four states, non-separable): Newton's matrix holds the Hessian at the
-/// midpoint, not the slope of Gonzalez's discrete gradient, so it converges at a linear rate,
-/// and each step starts from the last step's rate (`x + h f`, O(h²) from the solution): 2.19
-/// iterations a step on the double pendulum and 2.00 on the cart–pendulum at 1 ms (3.05 and 2.34
-/// when each step started from `x`), one factorization a step.
+/// A field (one energy of four states, non-separable): Newton's matrix holds the exact slope of
+/// Gonzalez's discrete gradient, each step starts from the last step's rate (`x + h f`, O(h²)
+/// from the solution) and solves to a hundredth of the tolerance: 2.00 iterations a step on both
+/// pendulums at 1 ms (2.19 on the double pendulum with the midpoint Hessian, 3.05 and 2.34 when
+/// each step also started from `x`), one factorization a step.
 #[test]
 fn a_field_converges_in_about_two_iterations_from_the_last_rate() {
     for (file, most) in [("double_pendulum.toml", 2.3), ("cart_pendulum.toml", 2.1)] {
         let r = crate::support::run(file, Method::DiscreteGradient, 1e-3, 0.5);
         let s = &r.stats;
         let per_step = s.newton_iterations as f64 / s.steps as f64;
+        eprintln!("{file}: {per_step:.3} Newton iterations a step");
         assert!((2.0..=most).contains(&per_step), "{file}: {per_step:.3} iterations per step ({s:?})");
         assert_eq!(s.factorizations, s.steps, "{file}: {s:?}");
     }

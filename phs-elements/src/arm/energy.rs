@@ -287,3 +287,46 @@ impl SignalBlock for ArmEnergies {
         Ok(())
     }
 }
+
+/// The arm's joint positions and velocities as signals (`arm.joints.q1`,
+/// `arm.joints.q1_velocity`): the velocity is `∂H/∂p = M(q)⁻¹ p`, the gradient's momentum part.
+#[derive(Debug)]
+pub struct ArmJoints {
+    energy: ArmEnergy,
+    inputs: Vec<String>,
+    outputs: Vec<String>,
+    /// The gradient `∇H` of the last evaluation (allocated once: a tick allocates nothing)
+    grad: Mutex<Vec<f64>>,
+}
+
+impl ArmJoints {
+    /// The joints of `chain`, reading the states named `inputs` (positions, then momenta).
+    pub fn new(chain: Arc<Chain>, inputs: Vec<String>) -> Self {
+        let names: Vec<String> = chain.joints.iter().map(|j| j.name.clone()).collect();
+        let outputs = names.iter().cloned().chain(names.iter().map(|n| format!("{n}_velocity"))).collect();
+        let grad = Mutex::new(vec![0.0; 2 * names.len()]);
+        Self { energy: ArmEnergy::new(chain), inputs, outputs, grad }
+    }
+}
+
+impl SignalBlock for ArmJoints {
+    fn inputs(&self) -> Vec<String> {
+        self.inputs.clone()
+    }
+
+    fn outputs(&self) -> Vec<String> {
+        self.outputs.clone()
+    }
+
+    fn evaluate(&self, ctx: &SignalContext<'_>, outputs: &mut [f64]) -> Result<(), SignalError> {
+        let n = self.outputs.len() / 2;
+        let mut grad = self.grad.lock().unwrap_or_else(PoisonError::into_inner);
+        self.energy.gradient(ctx.inputs, &mut grad);
+        if grad.iter().any(|v| !v.is_finite()) {
+            return Err(SignalError::new("the arm's mass matrix is not positive definite"));
+        }
+        outputs[..n].copy_from_slice(&ctx.inputs[..n]);
+        outputs[n..2 * n].copy_from_slice(&grad[n..2 * n]);
+        Ok(())
+    }
+}

@@ -12,6 +12,8 @@
 //!   that the ledger books each joint's dissipation on its own row;
 //! * the block `energy` (unless `energy_columns = false`), whose signals `energy.kinetic` and
 //!   `energy.potential` split `H` in the trace;
+//! * with `joint_signals = true`, the block `joints`, whose signals `joints.JOINT` and
+//!   `joints.JOINT_velocity` are each joint's position and velocity, for a controller to read;
 //! * with a tip, the block `tip` (the tip's position and Jacobian `J(q)` from the joint
 //!   positions, [`TipKinematics`]) and a configuration-modulated transformer per Jacobian entry
 //!   from each joint junction to a 0-junction per tip axis, whose ports `tip_x`, `tip_y`
@@ -68,6 +70,7 @@ pub struct Arm {
     q0: Vec<f64>,
     qdot0: Vec<f64>,
     energy_columns: bool,
+    joint_signals: bool,
     compensation: bool,
 }
 
@@ -89,6 +92,7 @@ impl Arm {
             q0: vec![0.0; n],
             qdot0: vec![0.0; n],
             energy_columns: true,
+            joint_signals: false,
             compensation: false,
         })
     }
@@ -123,6 +127,14 @@ impl Arm {
     /// evaluates signals (a fifth of a 7-DOF arm's step): leave it out where speed matters.
     pub fn with_energy_columns(mut self, on: bool) -> Self {
         self.energy_columns = on;
+        self
+    }
+
+    /// With the block `joints`, whose signals `joints.JOINT` and `joints.JOINT_velocity` are
+    /// each joint's position and velocity (`∂H/∂p = M(q)⁻¹ p`), for a controller written in
+    /// the model file to read (`arm.joints.q1`); without it (the default) the trace is as before.
+    pub fn with_joint_signals(mut self, on: bool) -> Self {
+        self.joint_signals = on;
         self
     }
 
@@ -245,6 +257,13 @@ impl Arm {
             let energies = g.add_block("energy", energy::ArmEnergies::new(Arc::clone(&self.chain), states.clone()))?;
             for (k, s) in states.iter().enumerate() {
                 g.link(Measure::state_k(body, k), energies, s)?;
+            }
+        }
+        if self.joint_signals {
+            let states: Vec<String> = self.body_states();
+            let joints = g.add_block("joints", energy::ArmJoints::new(Arc::clone(&self.chain), states.clone()))?;
+            for (k, s) in states.iter().enumerate() {
+                g.link(Measure::state_k(body, k), joints, s)?;
             }
         }
         if let Some(t) = &self.chain.tip {

@@ -79,6 +79,12 @@ pub(crate) const TYPES: &[TypeDecl] = &[TypeDecl {
             "true",
             "the trace columns energy.kinetic and energy.potential (false: a faster step without them)",
         ),
+        opt(
+            "joint_signals",
+            "",
+            "false",
+            "true: the signals joints.JOINT and joints.JOINT_velocity (each joint's position and velocity), for a controller in the model to read (arm.joints.q1)",
+        ),
     ],
     ports: &["*"],
     inputs: crate::registry::NONE,
@@ -401,7 +407,8 @@ fn build_arm(r: &dyn FieldReader, g: &mut BondGraph) -> Result<ElementId, FieldE
         .with_initial(&q0, &qdot0)
         .with_damping(&damping)
         .with_friction(&coulomb, smoothing)
-        .with_energy_columns(energy_columns);
+        .with_energy_columns(energy_columns)
+        .with_joint_signals(r.has("joint_signals") && r.flag("joint_signals")?);
     let compensated = r.has("gravity_compensation") && r.flag("gravity_compensation")?;
     let arm = arm.with_gravity_compensation(compensated).map_err(|e| FieldError::invalid("gravity_compensation", e))?;
     Ok(arm.add_to(g, r.name())?)

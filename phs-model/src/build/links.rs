@@ -8,6 +8,10 @@ use super::bonds::lookup;
 use crate::Model;
 use crate::diag::{Diagnostic, nearest};
 
+/// How to read an arm's joints, for a link that tried (`arm.q1`, `arm.body.q1`).
+const ARM_JOINTS: &str = "an arm's joint positions and velocities are signals with `joint_signals = true` on the \
+                          arm: `arm.joints.q1`, `arm.joints.q1_velocity` (named after its joints)";
+
 /// Adds every link of `model` to `g`, whose elements are `defs` in order.
 pub(super) fn link_all(model: &Model, g: &mut BondGraph, defs: &Defs<'_>) -> Result<(), Diagnostic> {
     // a part's signal port is named alone in links: `from = "x_d"`, `to = "E_tot"`
@@ -99,6 +103,13 @@ pub(super) fn measure(
     {
         let outputs = el.readable_outputs();
         let d = model.diag(span, format!("'{src}' has no signal '{q}'"));
+        // the body's states, or the joints' signals of an arm that has none
+        if sdef.kind == "arm"
+            && (q.starts_with("body.") || q.starts_with("joints."))
+            && !outputs.iter().any(|o| o.starts_with("joints."))
+        {
+            return Err(d.help(ARM_JOINTS));
+        }
         return Err(match nearest(q, outputs.iter().map(String::as_str)) {
             Some(n) => d.help(format!("did you mean '{src}.{n}'? (its signals: {})", outputs.join(", "))),
             None if outputs.is_empty() => d.help(format!(
@@ -122,6 +133,9 @@ pub(super) fn measure(
         ("flow", Some(k)) => Measure::flow_at(sid, k),
         (other, _) => {
             let d = model.diag(span, format!("'{other}' is not a quantity of '{}' ({})", src, sdef.kind));
+            if sdef.kind == "arm" {
+                return Err(d.help(ARM_JOINTS));
+            }
             return Err(match nearest(other, ["state", "effort", "flow"]) {
                 Some(n) => d.help(format!("did you mean '{n}'? (state, effort, flow)")),
                 None => d.help("quantities: state, effort, flow; blocks: their outputs"),

@@ -3,8 +3,9 @@
 //!
 //! A linear model, factored for the step, solves for the midpoint in one go
 //! ([`Stepper::predict_linear`]); otherwise Newton ([`super::driver`]) with, in its matrix, the
-//! exact slope of the quotient for one-state storages (vector blocks keep the midpoint Hessian)
-//! and the signal coupling by finite differences. The step's result is the increment of the
+//! exact slope of the quotient for one-state storages and of Gonzalez's discrete gradient for
+//! vector blocks ([`crate::gradient::gonzalez_slope`]), and the signal coupling by finite
+//! differences. The step's result is the increment of the
 //! converged discrete gradient, `x + h F`, formed in the last residual's pass (not the last
 //! iterate), so the balance holds to round-off.
 
@@ -256,11 +257,12 @@ impl Stepper {
         // the order of the last residual times the increment, so a coupled step goes on to a
         // hundredth of it (in practice: one more iteration, round-off balance)
         let coupled = self.newton.as_ref().is_some_and(|m| !m.coupling.states.is_empty());
-        // so does a non-quadratic energy of several states (a field): its Newton matrix holds
-        // the Hessian at the midpoint, not the slope of Gonzalez's discrete gradient, and the
-        // rate is about 1e-3; at the tolerance itself the double pendulum drifted 1.9e-10 of its
-        // energy over 10⁵ steps, at a hundredth of it 7.6e-13 (2.9 iterations a step from x, from
-        // 2.2; then 2.0e-13 from the last rate, below)
+        // so does a non-quadratic energy of several states (a field): when its Newton matrix
+        // held the Hessian at the midpoint (its rate about 1e-3; now the exact slope of
+        // Gonzalez's discrete gradient), at the tolerance itself the double pendulum drifted
+        // 1.9e-10 of its energy over 10⁵ steps, at a hundredth of it 7.6e-13; and a
+        // relative residual just under the tolerance is not round-off when a revolute angle
+        // has wound up to a hundred radians: it is measured against the largest state
         let coupled = coupled || self.vector_energy;
         // a nonlinear step refreshes the matrix at its first iteration, so that Newton
         // converges quadratically and its last residual is far below the tolerance (keeping
@@ -283,7 +285,8 @@ impl Stepper {
                     // a coupled step's Newton (a field's, or one whose signals read the state)
                     // starts from the last sub-step's rate: x + h f is O(h²) from the solution
                     // where x is O(h), which saves most of an iteration at their slow rates:
-                    // 3.05 → 2.19 a step on the double pendulum at 1 ms, 1.78 → 1.37 on
+                    // 3.05 → 2.19 a step on the double pendulum at 1 ms (then 2.00 with the exact
+                    // slope of Gonzalez's discrete gradient), 1.78 → 1.37 on
                     // scenario A (tests/it/newton_iterations.rs pins both), 1.34 → 1.01 a tick
                     // of the energy-tank part at 1 kHz (`examples/step_profile.rs`, 3,000
                     // ticks). Not a plain nonlinear storage's: Newton is quadratic there, and
