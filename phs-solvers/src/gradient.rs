@@ -24,13 +24,18 @@ pub(crate) struct GradientScratch {
     /// `H_b(x)` at the start of a sub-step of a composition, whose caller has no ledger entry
     /// for it ([`Phs::block_energies_inplace`])
     pub h_sub: Vec<f64>,
+    /// `∇H(x̄)` of each block of several states at the last candidate, before Gonzalez's
+    /// correction (the Newton matrix's slope reads it: [`gonzalez_slope`]); empty without such
+    /// a block
+    pub g_mid: Vec<f64>,
 }
 
 impl GradientScratch {
     pub fn new(sys: &Phs) -> Self {
         let m = sys.energy_blocks().iter().map(|b| b.len).max().unwrap_or(0);
         let nb = if sys.quadratic_diagonal().is_some() { 0 } else { sys.energy_blocks().len() };
-        Self { xbar: vec![0.0; m], h_cand: vec![0.0; nb], h_sub: vec![0.0; nb] }
+        let g_mid = vec![0.0; if sys.has_vector_energy() { sys.n_states() } else { 0 }];
+        Self { xbar: vec![0.0; m], h_cand: vec![0.0; nb], h_sub: vec![0.0; nb], g_mid }
     }
 }
 
@@ -95,6 +100,7 @@ pub(crate) fn discrete_gradient(
         if midpoint || h.quadratic().is_some() {
             continue;
         }
+        scr.g_mid[r.clone()].copy_from_slice(&out[r.clone()]);
         let _ = kind; // Auto and Gonzalez coincide on vector blocks
         let h_cand = &mut scr.h_cand[bi];
         gonzalez(&x[r.clone()], &x1[r.clone()], &mut out[r.clone()], || {
@@ -127,12 +133,11 @@ pub(crate) fn gonzalez(x: &[f64], x1: &[f64], grad: &mut [f64], change: impl FnO
     }
 }
 
-/// Scratch for [`gonzalez_slope`]: `Δ`, `∇H(x̄)`, `∇H(x')` and the slope of the correction's
+/// Scratch for [`gonzalez_slope`]: `Δ`, `∇H(x')` and the slope of the correction's
 /// coefficient, each as long as the longest energy block.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct SlopeScratch {
     delta: Vec<f64>,
-    g: Vec<f64>,
     g1: Vec<f64>,
     w: Vec<f64>,
 }
@@ -141,17 +146,18 @@ impl SlopeScratch {
     pub fn new(sys: &Phs) -> Self {
         let m = sys.energy_blocks().iter().filter(|b| b.len > 1).map(|b| b.len).max().unwrap_or(0);
         let v = || vec![0.0; m];
-        Self { delta: v(), g: v(), g1: v(), w: v() }
+        Self { delta: v(), g1: v(), w: v() }
     }
 }
 
-/// One energy block's part of a step: its states at the start, at the iterate and at the
-/// midpoint, and its energies `H(x)` and `H(x1)`.
+/// One energy block's part of a step: its states at the start and at the iterate, its gradient
+/// at the midpoint `∇H(x̄)` (the last candidate's, [`GradientScratch::g_mid`]), and its
+/// energies `H(x)` and `H(x1)`.
 #[derive(Clone, Copy)]
 pub(crate) struct BlockStep<'a> {
     pub x: &'a [f64],
     pub x1: &'a [f64],
-    pub xbar: &'a [f64],
+    pub g_mid: &'a [f64],
     pub h_x: f64,
     pub h_x1: f64,
 }
@@ -168,9 +174,9 @@ pub(crate) struct BlockStep<'a> {
 /// iterations of a 30 ms step and stopped at 10⁻¹¹, which left 3·10⁻⁸ J in the balance. Below
 /// the threshold where [`gonzalez`] keeps the midpoint gradient, so does this its Hessian.
 pub(crate) fn gonzalez_slope(h: &dyn Hamiltonian, step: BlockStep<'_>, hess: &mut [f64], scr: &mut SlopeScratch) {
-    let BlockStep { x, x1, xbar, h_x, h_x1 } = step;
+    let BlockStep { x, x1, g_mid: g, h_x, h_x1 } = step;
     let len = x.len();
-    let (delta, g, g1, w) = (&mut scr.delta[..len], &mut scr.g[..len], &mut scr.g1[..len], &mut scr.w[..len]);
+    let (delta, g1, w) = (&mut scr.delta[..len], &mut scr.g1[..len], &mut scr.w[..len]);
     // Δ and the threshold, as `gonzalez` forms them
     let (mut dd, mut scale) = (0.0, 1.0f64);
     for k in 0..len {
@@ -182,7 +188,6 @@ pub(crate) fn gonzalez_slope(h: &dyn Hamiltonian, step: BlockStep<'_>, hess: &mu
     if dd.sqrt() <= QUOTIENT_THRESHOLD * scale {
         return;
     }
-    h.gradient(xbar, g);
     h.gradient(x1, g1);
     let gd: f64 = g.iter().zip(delta.iter()).map(|(a, b)| a * b).sum();
     let c = (h_x1 - h_x - gd) / dd;

@@ -13,7 +13,7 @@
 
 use phs_core::{BlockSelection, FlowJacobian, Phs, SignalCoupling, Workspace};
 
-use crate::gradient::Segment;
+use crate::gradient::{GradientScratch, Segment};
 use crate::linear::LinearSolver;
 
 #[derive(Debug)]
@@ -197,8 +197,10 @@ impl NewtonMatrix {
     /// storages are unchanged (both give `k`); below the quotient threshold the midpoint
     /// Hessian is kept, as in the gradient itself. A block of several states contributes the
     /// exact slope of Gonzalez's discrete gradient ([`crate::gradient::gonzalez_slope`]).
-    /// `seg.h_x` and `h_x1` hold the blocks' `H(x)` and `H(x1)` (from the residual at `x1`).
-    pub fn prepare_dg(&mut self, sys: &Phs, ws: &Workspace, seg: Segment<'_>, h_x1: &[f64], h: f64) {
+    /// `seg.h_x` and `grad.h_cand` hold the blocks' `H(x)` and `H(x1)`, `grad.g_mid` the
+    /// vector blocks' `∇H(x̄)` (from the residual at `x1`).
+    pub fn prepare_dg(&mut self, sys: &Phs, ws: &Workspace, seg: Segment<'_>, grad: &GradientScratch, h: f64) {
+        let h_x1 = &grad.h_cand[..];
         let Segment { x, x1, h_x } = seg;
         for i in 0..self.n {
             self.xbar[i] = 0.5 * (x[i] + x1[i]);
@@ -217,7 +219,7 @@ impl NewtonMatrix {
             let step = crate::gradient::BlockStep {
                 x: &x[r.clone()],
                 x1: &x1[r.clone()],
-                xbar: &self.xbar[r],
+                g_mid: &grad.g_mid[r],
                 h_x: h_x[bi],
                 h_x1: h_x1[bi],
             };

@@ -338,7 +338,7 @@ impl Stepper {
         let StepAt { sys, t, h, x, bs } = at;
         let nm = self.newton.as_mut().expect("implicit method");
         if self.method != Method::Midpoint {
-            nm.prepare_dg(sys, &self.ws, Segment { x, x1, h_x }, &self.one.grad.h_cand, h);
+            nm.prepare_dg(sys, &self.ws, Segment { x, x1, h_x }, &self.one.grad, h);
         } else {
             nm.prepare(sys, &self.ws, &self.one.xbar, h);
         }
