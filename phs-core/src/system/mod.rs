@@ -503,9 +503,14 @@ impl Phs {
     /// [`block_energies_inplace`](Self::block_energies_inplace) with each block's round-off
     /// scale into `scale` ([`EnergyBlock::energy_and_scale`]).
     pub fn block_energies_and_scales_inplace(&self, x: &[f64], out: &mut [f64], scale: &mut [f64]) {
-        self.block_energies_inplace(x, out);
-        for (s, h) in scale.iter_mut().zip(out.iter()) {
-            *s = h.abs();
+        // as `block_energies_inplace`, each vector block's energy evaluated once, with its scale
+        for q in &self.layout.quadratic {
+            let h = crate::laws::quadratic_energy(q.k, x[q.state as usize]);
+            (out[q.block as usize], scale[q.block as usize]) = (h, h.abs());
+        }
+        for b in &self.layout.scalar {
+            let h = b.law.energy(x[b.state as usize]);
+            (out[b.block as usize], scale[b.block as usize]) = (h, h.abs());
         }
         for &b in &self.layout.vector {
             (out[b as usize], scale[b as usize]) = self.energy[b as usize].energy_and_scale(x);
