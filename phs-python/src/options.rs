@@ -116,6 +116,19 @@ pub(crate) fn numbers_arg(key: &str, v: &Bound<'_, PyAny>) -> PyResult<Vec<f64>>
     v.extract().map_err(|_| bad())
 }
 
+/// A number given as `key` (a tolerance): not a bool, not a string; `what` says what it must be.
+pub(crate) fn real_arg(key: &str, v: &Bound<'_, PyAny>, what: &str) -> PyResult<f64> {
+    number(v).ok_or_else(|| PyTypeError::new_err(format!("{key}={}: must be {what}", short_repr(v))))
+}
+
+/// A whole number given as `key` (`jobs`): an int, not a bool or a float.
+pub(crate) fn whole_arg(key: &str, v: &Bound<'_, PyAny>, what: &str) -> PyResult<i64> {
+    if v.is_instance_of::<pyo3::types::PyBool>() || !v.is_instance_of::<pyo3::types::PyInt>() {
+        return Err(PyTypeError::new_err(format!("{key}={}: must be {what}", short_repr(v))));
+    }
+    v.extract().map_err(|_| PyValueError::new_err(format!("{key}={}: out of range (must be {what})", short_repr(v))))
+}
+
 /// `repr(v)`, at most 60 characters.
 pub(crate) fn short_repr(v: &Bound<'_, PyAny>) -> String {
     let r = v.repr().map_or_else(|_| "?".to_owned(), |r| r.to_string());

@@ -153,8 +153,19 @@ impl Run {
     /// The energy audit: balance and passivity with respect to every input driven from
     /// outside (the default), the inputs `ports` only (watched with `simulate(watch_ports=…)`,
     /// unless they are all of them), or none (`closed=True`).
-    #[pyo3(signature = (ports = None, closed = false, tolerance = AUDIT_TOLERANCE))]
-    fn audit(&self, ports: Option<&Bound<'_, PyAny>>, closed: bool, tolerance: f64) -> PyResult<PyAudit> {
+    #[pyo3(signature = (ports = None, closed = false, tolerance = None))]
+    fn audit(
+        &self,
+        ports: Option<&Bound<'_, PyAny>>,
+        closed: bool,
+        tolerance: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<PyAudit> {
+        let tolerance = match tolerance {
+            Some(t) if !t.is_none() => {
+                crate::options::real_arg("tolerance", t, "a number in [1e-16, 1) (relative to the run's energy scale)")?
+            }
+            _ => AUDIT_TOLERANCE,
+        };
         let ports = crate::options::names_arg("ports", ports)?;
         self.audit_of(ports.as_deref(), closed, tolerance).map(PyAudit::new)
     }
@@ -177,7 +188,12 @@ impl Run {
 
     /// Raises `AuditError` unless every step's residual `|ΔH + D − S|` is at most `rel_tol`
     /// times the run's energy scale (`phs_solvers::assert_power_balance`).
-    fn assert_power_balance(&self, py: Python<'_>, rel_tol: f64) -> PyResult<()> {
+    fn assert_power_balance(&self, py: Python<'_>, rel_tol: &Bound<'_, PyAny>) -> PyResult<()> {
+        let rel_tol = crate::options::real_arg(
+            "rel_tol",
+            rel_tol,
+            "a number in [1e-16, 1) (relative to the run's energy scale)",
+        )?;
         let audit = self.audit_of(None, false, rel_tol)?;
         if audit.balanced {
             return Ok(());

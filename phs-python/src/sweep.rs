@@ -81,15 +81,21 @@ fn columns<'py>(py: Python<'py>, sweep: &Sweep, rows: &[RunRow]) -> PyResult<Bou
 /// column `max(ctrl.law.E_tot)`). The interpreter is released while it
 /// runs; Ctrl-C stops it and raises `Interrupted`, whose `rows` holds the rows done.
 #[pyfunction]
-#[pyo3(signature = (model, grid, metrics = None, jobs = 0, **options))]
+#[pyo3(signature = (model, grid, metrics = None, jobs = None, **options))]
 pub(crate) fn sweep<'py>(
     py: Python<'py>,
     model: &PyModel,
     grid: &Bound<'py, PyDict>,
     metrics: Option<&Bound<'py, PyAny>>,
-    jobs: i64,
+    jobs: Option<&Bound<'py, PyAny>>,
     options: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let jobs = match jobs {
+        Some(j) if !j.is_none() => {
+            crate::options::whole_arg("jobs", j, "a whole number of threads ≥ 0 (0: every core)")?
+        }
+        _ => 0,
+    };
     let jobs = usize::try_from(jobs)
         .map_err(|_| PyValueError::new_err(format!("jobs={jobs}: must be ≥ 0 (0: every core)")))?;
     let metrics: Option<Vec<String>> = match metrics {

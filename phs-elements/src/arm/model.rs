@@ -102,6 +102,10 @@ fn per_joint(r: &dyn FieldReader, key: &str, n: usize, default: f64) -> Result<V
     if v.len() != n {
         return Err(FieldError::invalid(key, format!("{key} has {} numbers for {n} joints", v.len())));
     }
+    // a NaN or an infinity is refused at its field, not later at the arm's inner body
+    if let Some((k, x)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+        return Err(FieldError::invalid(key, format!("{key}[{k}] = {x}: not a finite number")));
+    }
     Ok(v)
 }
 

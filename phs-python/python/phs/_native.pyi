@@ -110,7 +110,7 @@ class Model:
         """storage: storage with an energy written as an expression, differentiated automatically"""
     def add_field(self, name: str, *, states: Field, kinds: Field, H: Field | None = None, Q: Field | None = None, Q_inverse: Field | None = None, initial: Field | None = None, constraints: Field | None = None) -> Model:
         """field: multiport storage (C/I/IC field): n states, a port each, one energy H(x₁…xₙ)"""
-    def add_arm(self, name: str, *, urdf: Field | None = None, lengths: Field | None = None, masses: Field | None = None, coms: Field | None = None, inertias: Field | None = None, joints: Field | None = None, gravity: Field | None = None, gravity_vector: Field | None = None, tip: Field | None = None, tip_offset: Field | None = None, tip_axes: Field | None = None, initial: Field | None = None, velocity: Field | None = None, damping: Field | None = None, friction: Field | None = None, friction_smoothing: Field | None = None, gravity_compensation: Field | None = None, energy_columns: Field | None = None) -> Model:
+    def add_arm(self, name: str, *, urdf: Field | None = None, lengths: Field | None = None, masses: Field | None = None, coms: Field | None = None, inertias: Field | None = None, joints: Field | None = None, gravity: Field | None = None, gravity_vector: Field | None = None, tip: Field | None = None, tip_offset: Field | None = None, tip_axes: Field | None = None, initial: Field | None = None, velocity: Field | None = None, damping: Field | None = None, friction: Field | None = None, friction_smoothing: Field | None = None, gravity_compensation: Field | None = None, energy_columns: Field | None = None, joint_signals: Field | None = None) -> Model:
         """arm: robot arm: a chain of rigid links, H = ½ pᵀM(q)⁻¹p + V(q), a port per joint, a Cartesian tip port"""
     def add_damper(self, name: str, *, damping: Field) -> Model:
         """damper: linear damper, F = b v (R element)"""
@@ -233,7 +233,7 @@ class Run:
     @property
     def summary(self) -> Dict[str, Any]: ...
     def audit(
-        self, ports: Optional[Sequence[str]] = None, closed: bool = False, tolerance: float = ...
+        self, ports: Optional[Sequence[str]] = None, closed: bool = False, tolerance: Optional[float] = None
     ) -> Audit: ...
     def assert_passive(self, ports: Optional[Sequence[str]] = None) -> None: ...
     def assert_power_balance(self, rel_tol: float) -> None: ...
