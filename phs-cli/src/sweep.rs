@@ -227,12 +227,25 @@ impl Sweep {
                 ));
             }
         }
+        // the names are checked with the grids' first values; a first value the model refuses
+        // (out of its bounds, a model that does not build with it) is that run's `invalid:`
+        // row, as any later value's is, and the columns come from the model's own values
         let mut m = self.model.clone();
+        let mut first_ok = true;
         for g in &self.grids {
             let first = g.values.first().copied().unwrap_or(f64::NAN);
-            m.set(&g.name, first).map_err(|e| format!("--grid {}: {e}", g.name))?;
+            if let Err(e) = m.set(&g.name, first) {
+                let known = self.model.param(&g.name).is_some_and(|v| self.model.clone().set(&g.name, v).is_ok());
+                if !known {
+                    return Err(format!("--grid {}: {e}", g.name));
+                }
+                first_ok = false;
+            }
         }
-        let sys = m.compile().map_err(|d| d.to_string())?;
+        let sys = match m.compile() {
+            Ok(sys) if first_ok => sys,
+            _ => self.model.compile().map_err(|d| d.to_string())?,
+        };
         let columns = phs_solvers::trace_columns(&sys);
         for metric in &self.metrics {
             if !columns.contains(&metric.column) {

@@ -57,3 +57,11 @@ def test_a_typo_fails_before_any_run(models):
     assert "final(spring.q)" in one
     with pytest.raises(TypeError, match="unexpected keyword argument 'dtt'"):
         phs.sweep(model, {"k": [1.0]}, dtt=1e-3)
+
+
+def test_an_invalid_first_value_is_a_row_as_a_later_one_is(models):
+    m = phs.Model.from_file(models / "mass_spring_damper.toml")
+    for grid in ({"k": [-1.0, 100.0]}, {"k": [100.0, -1.0]}):
+        table = phs.sweep(m, grid, t_end=0.1)
+        statuses = [s.split(":")[0] for s in table["status"]]
+        assert sorted(statuses) == ["invalid", "ok"], (grid, list(table["status"]))
