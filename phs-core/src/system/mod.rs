@@ -109,10 +109,8 @@ impl EnergyBlock {
     /// `|H_b|` for a one-state storage).
     pub fn energy_and_scale(&self, x: &[f64]) -> (f64, f64) {
         match &self.law {
-            EnergyLaw::Vector(h) if self.quadratic.is_none() => {
-                h.energy_and_scale(&x[self.start..self.start + self.len])
-            }
-            _ => {
+            EnergyLaw::Vector(h) => h.energy_and_scale(&x[self.start..self.start + self.len]),
+            EnergyLaw::Scalar(_) => {
                 let h = self.energy(x);
                 (h, h.abs())
             }
@@ -490,30 +488,30 @@ impl Phs {
     /// values as [`EnergyBlock::energy`]), walking the compact [`energy_layout`](Self::energy_layout):
     /// what a step does with the energies of its new state.
     pub fn block_energies_inplace(&self, x: &[f64], out: &mut [f64]) {
-        for q in &self.layout.quadratic {
-            out[q.block as usize] = crate::laws::quadratic_energy(q.k, x[q.state as usize]);
-        }
-        for b in &self.layout.scalar {
-            out[b.block as usize] = b.law.energy(x[b.state as usize]);
-        }
-        for &b in &self.layout.vector {
-            out[b as usize] = self.energy[b as usize].energy(x);
-        }
+        self.each_block_energy(x, false, |b, h, _| out[b] = h);
     }
     /// [`block_energies_inplace`](Self::block_energies_inplace) with each block's round-off
     /// scale into `scale` ([`EnergyBlock::energy_and_scale`]).
     pub fn block_energies_and_scales_inplace(&self, x: &[f64], out: &mut [f64], scale: &mut [f64]) {
-        // as `block_energies_inplace`, each vector block's energy evaluated once, with its scale
+        self.each_block_energy(x, true, |b, h, s| (out[b], scale[b]) = (h, s));
+    }
+    /// Each block's `(index, H_b(x), scale)` handed to `put`, walking the compact layout; the
+    /// scale is `|H_b|` for a one-state block and, with `scales`, a vector block's
+    /// [`EnergyBlock::energy_and_scale`] (its energy evaluated once), else 0.
+    #[inline(always)]
+    fn each_block_energy(&self, x: &[f64], scales: bool, mut put: impl FnMut(usize, f64, f64)) {
         for q in &self.layout.quadratic {
             let h = crate::laws::quadratic_energy(q.k, x[q.state as usize]);
-            (out[q.block as usize], scale[q.block as usize]) = (h, h.abs());
+            put(q.block as usize, h, h.abs());
         }
         for b in &self.layout.scalar {
             let h = b.law.energy(x[b.state as usize]);
-            (out[b.block as usize], scale[b.block as usize]) = (h, h.abs());
+            put(b.block as usize, h, h.abs());
         }
         for &b in &self.layout.vector {
-            (out[b as usize], scale[b as usize]) = self.energy[b as usize].energy_and_scale(x);
+            let block = &self.energy[b as usize];
+            let (h, s) = if scales { block.energy_and_scale(x) } else { (block.energy(x), 0.0) };
+            put(b as usize, h, s);
         }
     }
     /// Whether some energy block is a vector one (an arm, a field): its round-off scale may
