@@ -124,13 +124,21 @@ pub(crate) fn gonzalez(x: &[f64], x1: &[f64], grad: &mut [f64], change: impl FnO
         gd += grad[k] * d;
         scale = scale.max(x[k].abs()).max(x1[k].abs());
     }
-    if dd.sqrt() <= QUOTIENT_THRESHOLD * scale {
+    if too_short(dd, scale) {
         return;
     }
     let c = (change() - gd) / dd;
     for k in 0..grad.len() {
         grad[k] += c * (x1[k] - x[k]);
     }
+}
+
+/// Whether a segment of squared length `dd` among states of magnitude `scale` (`max(1, |x|,
+/// |x1|)`) is too short for Gonzalez's correction (at most `∛ε · scale`): the midpoint gradient
+/// is kept. [`gonzalez`] and [`gonzalez_slope`] decide alike, so the Newton matrix is the slope
+/// of the gradient it solves.
+fn too_short(dd: f64, scale: f64) -> bool {
+    dd.sqrt() <= QUOTIENT_THRESHOLD * scale
 }
 
 /// Scratch for [`gonzalez_slope`]: `Δ`, `∇H(x')` and the slope of the correction's
@@ -185,7 +193,7 @@ pub(crate) fn gonzalez_slope(h: &dyn Hamiltonian, step: BlockStep<'_>, hess: &mu
         dd += d * d;
         scale = scale.max(x[k].abs()).max(x1[k].abs());
     }
-    if dd.sqrt() <= QUOTIENT_THRESHOLD * scale {
+    if too_short(dd, scale) {
         return;
     }
     h.gradient(x1, g1);
