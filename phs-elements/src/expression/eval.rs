@@ -61,12 +61,18 @@ pub(super) fn with_buffer<T: Copy + Default, R>(len: usize, f: impl FnOnce(&mut 
 pub(super) fn values(nodes: &[Node], values: &[f64]) -> f64 {
     debug_assert!(!nodes.is_empty() && nodes.len() <= MAX_OPERATIONS);
     with_buffer(nodes.len(), |buf: &mut [f64]| {
-        for (i, n) in nodes.iter().enumerate() {
-            let v = apply(*n, |k| buf[k], |k| values.get(k).copied().unwrap_or(f64::NAN));
-            buf[i] = v;
-        }
+        fill(nodes, values, buf);
         buf[nodes.len() - 1]
     })
+}
+
+/// Every node's value at `values` into `buf`, in order (a missing value reads as NaN).
+#[inline]
+fn fill(nodes: &[Node], values: &[f64], buf: &mut [f64]) {
+    for (i, n) in nodes.iter().enumerate() {
+        let v = apply(*n, |k| buf[k], |k| values.get(k).copied().unwrap_or(f64::NAN));
+        buf[i] = v;
+    }
 }
 
 /// The value of `nodes` at `values` (as [`values`]) and the sum of the magnitudes of the terms
@@ -75,10 +81,7 @@ pub(super) fn values(nodes: &[Node], values: &[f64]) -> f64 {
 pub(super) fn values_and_terms(nodes: &[Node], values: &[f64]) -> (f64, f64) {
     debug_assert!(!nodes.is_empty() && nodes.len() <= MAX_OPERATIONS);
     with_buffer(nodes.len(), |buf: &mut [f64]| {
-        for (i, n) in nodes.iter().enumerate() {
-            let v = apply(*n, |k| buf[k], |k| values.get(k).copied().unwrap_or(f64::NAN));
-            buf[i] = v;
-        }
+        fill(nodes, values, buf);
         // the top level's terms, by a walk over its sums (an explicit stack: no recursion)
         let (mut scale, mut stack, mut top) = (0.0, [0usize; 32], 1);
         stack[0] = nodes.len() - 1;
