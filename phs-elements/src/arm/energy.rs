@@ -103,6 +103,22 @@ impl ArmEnergy {
     /// `(kinetic, potential)` energy at `x`; `None` where `M(q)` is not positive definite.
     pub fn kinetic_and_potential(&self, x: &[f64]) -> Option<(f64, f64)> {
         let n = self.chain.dof();
+        self.with_velocities(x, |w, v| {
+            let t = 0.5 * x[n..2 * n].iter().zip(v).map(|(p, v)| p * v).sum::<f64>();
+            (t, dynamics::potential(&self.chain, w))
+        })
+    }
+
+    /// The joint velocities `q̇ = M(q)⁻¹ p` at `x` into `out`; false where `M(q)` is not
+    /// positive definite.
+    pub fn velocities(&self, x: &[f64], out: &mut [f64]) -> bool {
+        self.with_velocities(x, |_, v| out.copy_from_slice(v)).is_some()
+    }
+
+    /// `f` of the kinematics at `q` and the velocities `M(q)⁻¹ p` of `x = (q, p)`; `None` where
+    /// `M(q)` is not positive definite.
+    fn with_velocities<R>(&self, x: &[f64], f: impl FnOnce(&Work<f64>, &[f64]) -> R) -> Option<R> {
+        let n = self.chain.dof();
         let mut s = self.scratch.lock().unwrap_or_else(PoisonError::into_inner);
         let w = &mut s.f;
         dynamics::kinematics(&self.chain, &x[..n], w);
@@ -112,9 +128,9 @@ impl ArmEnergy {
         }
         let mut v = std::mem::take(&mut w.v);
         dynamics::solve(w, &x[n..2 * n], &mut v);
-        let t = 0.5 * x[n..2 * n].iter().zip(&v).map(|(p, v)| p * v).sum::<f64>();
+        let r = f(w, &v);
         w.v = v;
-        Some((t, dynamics::potential(&self.chain, w)))
+        Some(r)
     }
 
     /// `M(q)` by rows.
@@ -289,14 +305,12 @@ impl SignalBlock for ArmEnergies {
 }
 
 /// The arm's joint positions and velocities as signals (`arm.joints.q1`,
-/// `arm.joints.q1_velocity`): the velocity is `∂H/∂p = M(q)⁻¹ p`, the gradient's momentum part.
+/// `arm.joints.q1_velocity`): the velocity is `∂H/∂p = M(q)⁻¹ p`.
 #[derive(Debug)]
 pub struct ArmJoints {
     energy: ArmEnergy,
     inputs: Vec<String>,
     outputs: Vec<String>,
-    /// The gradient `∇H` of the last evaluation (allocated once: a tick allocates nothing)
-    grad: Mutex<Vec<f64>>,
 }
 
 impl ArmJoints {
@@ -304,8 +318,7 @@ impl ArmJoints {
     pub fn new(chain: Arc<Chain>, inputs: Vec<String>) -> Self {
         let names: Vec<String> = chain.joints.iter().map(|j| j.name.clone()).collect();
         let outputs = names.iter().cloned().chain(names.iter().map(|n| format!("{n}_velocity"))).collect();
-        let grad = Mutex::new(vec![0.0; 2 * names.len()]);
-        Self { energy: ArmEnergy::new(chain), inputs, outputs, grad }
+        Self { energy: ArmEnergy::new(chain), inputs, outputs }
     }
 }
 
@@ -320,13 +333,10 @@ impl SignalBlock for ArmJoints {
 
     fn evaluate(&self, ctx: &SignalContext<'_>, outputs: &mut [f64]) -> Result<(), SignalError> {
         let n = self.outputs.len() / 2;
-        let mut grad = self.grad.lock().unwrap_or_else(PoisonError::into_inner);
-        self.energy.gradient(ctx.inputs, &mut grad);
-        if grad.iter().any(|v| !v.is_finite()) {
+        outputs[..n].copy_from_slice(&ctx.inputs[..n]);
+        if !self.energy.velocities(ctx.inputs, &mut outputs[n..2 * n]) {
             return Err(SignalError::new("the arm's mass matrix is not positive definite"));
         }
-        outputs[..n].copy_from_slice(&ctx.inputs[..n]);
-        outputs[n..2 * n].copy_from_slice(&grad[n..2 * n]);
         Ok(())
     }
 }
