@@ -105,15 +105,21 @@ pub(crate) fn names_arg(key: &str, v: Option<&Bound<'_, PyAny>>) -> PyResult<Opt
 
 /// Numbers given as `key` (a state `x`): a list, a tuple or an array of numbers, none a bool.
 pub(crate) fn numbers_arg(key: &str, v: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
-    let bad = || PyTypeError::new_err(format!("{key}={}: must be a list (or array) of numbers", short_repr(v)));
+    numbers(v)
+        .ok_or_else(|| PyTypeError::new_err(format!("{key}={}: must be a list (or array) of numbers", short_repr(v))))
+}
+
+/// A list or tuple of numbers item by item ([`number`]: a bool is not one), or an array as
+/// floats unless it holds booleans; `None` for anything else (a string).
+pub(crate) fn numbers(v: &Bound<'_, PyAny>) -> Option<Vec<f64>> {
     if v.is_instance_of::<pyo3::types::PyString>() || is_numpy_bool(v) {
-        return Err(bad());
+        return None;
     }
     if v.is_instance_of::<pyo3::types::PyList>() || v.is_instance_of::<pyo3::types::PyTuple>() {
-        let items: Vec<Bound<'_, PyAny>> = v.extract().map_err(|_| bad())?;
-        return items.iter().map(number).collect::<Option<_>>().ok_or_else(bad);
+        let items: Vec<Bound<'_, PyAny>> = v.extract().ok()?;
+        return items.iter().map(number).collect();
     }
-    v.extract().map_err(|_| bad())
+    v.extract().ok()
 }
 
 /// A number given as `key` (a tolerance): not a bool, not a string; `what` says what it must be.

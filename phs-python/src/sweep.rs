@@ -7,7 +7,7 @@ use numpy::PyArray1;
 use phs_cli::sweep::{Grid, MAX_RUNS, Metric, RunRow, Sweep};
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList, PyTuple};
+use pyo3::types::PyDict;
 
 use crate::errors::{Interrupted, with_attribute};
 use crate::model::PyModel;
@@ -21,16 +21,7 @@ fn grids(grid: &Bound<'_, PyDict>) -> PyResult<Vec<Grid>> {
         let not_numbers = || {
             PyTypeError::new_err(format!("grid[{name:?}] = {}: must be a list (or array) of numbers", short_repr(&v)))
         };
-        // item by item for a list or tuple (a bool is not a number); an array as floats, unless
-        // it holds booleans
-        let values: Vec<f64> = if v.is_instance_of::<PyList>() || v.is_instance_of::<PyTuple>() {
-            let items: Vec<Bound<'_, PyAny>> = v.extract().map_err(|_| not_numbers())?;
-            items.iter().map(crate::options::number).collect::<Option<_>>().ok_or_else(not_numbers)?
-        } else if crate::options::is_numpy_bool(&v) {
-            return Err(not_numbers());
-        } else {
-            v.extract().map_err(|_| not_numbers())?
-        };
+        let values = crate::options::numbers(&v).ok_or_else(not_numbers)?;
         if values.is_empty() {
             return Err(PyValueError::new_err(format!("grid[{name:?}]: no values")));
         }
