@@ -48,6 +48,33 @@ fn energies_not_bounded_below_are_not_passive() {
     let bad = compile(&well).unbounded_storages();
     assert_eq!(bad.len(), 1, "{bad:?}");
     assert!(bad[0].reason.contains("-inf") && bad[0].reason.contains("s.q = 2"), "{bad:?}");
+    // a pole between two probes: `1/q` from −0.5 falls without bound towards q = 0⁻, which
+    // the probes at −0.5 ± 10ᵏ step over
+    let pole = with_storage("1/q") + "initial = -0.5\n";
+    let bad = compile(&pole).unbounded_storages();
+    assert_eq!(bad.len(), 1, "{bad:?}");
+    assert!(bad[0].reason.contains("s.q = -"), "{bad:?}");
+    // a smooth well off the probes is not a pole
+    let well = with_storage("0.5*(q - 0.3)^2 - 1/(1 + 1e4*(q - 0.3)^2)") + "initial = -0.5\n";
+    assert!(compile(&well).unbounded_storages().is_empty());
+}
+
+#[test]
+fn a_constrained_energy_is_judged_on_its_constraint_set() {
+    // two masses on rods: far probes projected back onto the rods land anywhere on them, and
+    // their energies' last digits once read as a fall without bound ("NOT passive")
+    let pendulum = compile(include_str!("../../../examples/models/double_pendulum_cartesian.toml"));
+    assert!(pendulum.unbounded_storages().is_empty(), "{:?}", pendulum.unbounded_storages());
+    let run =
+        simulate(&pendulum, &pendulum.initial_state(), SimulationOptions::new(Method::DiscreteGradient, 1e-3, 0.05))
+            .unwrap();
+    let audit = run.ledger.audit(AUDIT_TOLERANCE);
+    assert!(audit.balanced && audit.passive, "{audit}");
+    // a saddle held to the line where it falls is still not bounded below
+    let saddle = compile(include_str!("../fixtures/audit_verdicts_constrained_saddle.toml"));
+    let bad = saddle.unbounded_storages();
+    assert_eq!(bad.len(), 1, "{bad:?}");
+    assert_eq!(bad[0].element, "saddle");
 }
 
 #[test]

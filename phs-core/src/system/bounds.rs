@@ -13,7 +13,10 @@
 //!   the diagonals `c ± 10ᵏ (eᵢ ± eⱼ)` of each pair, where a coupling (`−x y`) falls. It is reported when `H` is `−∞` at a probe (a singular
 //!   well met: `log|q − 2|` from 1.9), or keeps falling over the last decades without the fall
 //!   slowing down (`H = −q²`, `H = q`, `H = −log q` are reported; `H = −q/(1 + |q|)`, bounded by
-//!   −1, is not; nor is `½ k (q − 10⁹)²`, whose minimum the decades up to 10¹⁶ pass). The probe
+//!   −1, is not; nor is `½ k (q − 10⁹)²`, whose minimum the decades up to 10¹⁶ pass). Between
+//!   two probes a pole may hide (`1/q` from −0.5): the lowest probe's neighbours are searched by
+//!   golden sections, and a best value that falls faster than a smooth minimum's would (or is
+//!   `−∞`) is reported. The probe
 //!   is a heuristic for laws given as code or expressions, with 2 × 23 points per ray and
 //!   start: it errs towards silence (a well it does not meet passes), and the report names the
 //!   witness point.
@@ -88,17 +91,22 @@ fn unbounded(sys: &Phs, b: &EnergyBlock) -> Option<UnboundedEnergy> {
             directions.retain(|&(i, other)| !periodic(i) && other.is_none_or(|(j, _)| !periodic(j)));
             for (i, other) in directions {
                 for centre in [&zero[..], x0] {
-                    if let Some(r) = falls_without_bound(0.0, |s| {
+                    // how far the probe got from the centre: a constraint's projection may
+                    // bring a far probe back (the rods of a pendulum), and then no decade
+                    // says anything about far away; nor is a pole sought between projections
+                    let probe = |s: f64| {
                         x.copy_from_slice(centre);
                         x[i] += s;
                         if let Some((j, sign)) = other {
                             x[j] += sign * s;
                         }
                         if !gs.is_empty() && !crate::constraint::project(&gs, &mut x) {
-                            return f64::NAN;
+                            return (f64::NAN, 0.0);
                         }
-                        h.energy(&x)
-                    }) {
+                        let reach = x.iter().zip(centre).fold(0.0f64, |m, (a, c)| m.max((a - c).abs()));
+                        (h.energy(&x), reach)
+                    };
+                    if let Some(r) = probe_rays(0.0, probe, gs.is_empty()) {
                         let at: Vec<String> = match other {
                             None => vec![format!("{} = {:e}", names[i], centre[i] + r.0)],
                             Some((j, sign)) => vec![
@@ -129,10 +137,17 @@ const FROM_DECADE: i32 = -6;
 /// Probes `h` along both rays from `centre`; returns the witness `(x, H(x))` of an unbounded
 /// fall, or of `H = −∞`.
 fn falls_without_bound(centre: f64, mut h: impl FnMut(f64) -> f64) -> Option<(f64, f64)> {
-    let h0 = h(centre);
+    probe_rays(centre, |x| (h(x), (x - centre).abs()), true)
+}
+
+/// [`falls_without_bound`] for a probe `h(x) = (H, reach)` that also says how far from the
+/// centre the point it evaluated is: the decades' test needs the last four to reach ever
+/// farther. `poles`: search between probes for a pole.
+fn probe_rays(centre: f64, mut h: impl FnMut(f64) -> (f64, f64), poles: bool) -> Option<(f64, f64)> {
+    let h0 = h(centre).0;
     for sign in [1.0, -1.0] {
         let points: Vec<f64> = (FROM_DECADE..=DECADES).map(|k| centre + sign * 10f64.powi(k)).collect();
-        let v: Vec<f64> = points.iter().map(|&x| h(x)).collect();
+        let (v, reach): (Vec<f64>, Vec<f64>) = points.iter().map(|&x| h(x)).unzip();
         if let Some(k) = v.iter().position(|e| *e == f64::NEG_INFINITY) {
             return Some((points[k], v[k]));
         }
@@ -143,12 +158,84 @@ fn falls_without_bound(centre: f64, mut h: impl FnMut(f64) -> f64) -> Option<(f6
             continue;
         }
         let (d1, d2, d3) = (a - b, b - c, c - d);
-        // falling over the last three decades, and not slowing down geometrically
-        if d1 > 0.0 && d2 > 0.0 && d3 > 0.0 && d3 >= 0.5 * d2 && (d < h0 || !h0.is_finite()) {
+        // falling over the last three decades, and not slowing down geometrically; by more
+        // than round-off of the values (a law projected onto a constraint from 10¹⁶ lands at
+        // its minimum, give or take its last digits)
+        let fall = FALL * (d.abs() + if h0.is_finite() { h0.abs() } else { 0.0 });
+        let farther = (n - 4..n - 1).all(|k| reach[k + 1] >= 2.0 * reach[k]);
+        if farther && d1 > fall && d2 > fall && d3 > fall && d3 >= 0.5 * d2 && (d < h0 || !h0.is_finite()) {
             return Some((points[n - 1], d));
+        }
+        // a pole between two probes (`1/q` from −0.5, `log|q|`): the lowest probe's
+        // neighbours bracket it; within POLE_REACH of the centre (farther out the decades'
+        // test holds, and a law evaluated there, or projected onto a constraint from there,
+        // reads round-off)
+        let lowest = (0..n).filter(|&k| v[k].is_finite()).min_by(|&i, &j| v[i].total_cmp(&v[j]));
+        let near = |k: usize| k + 1 < n && 10f64.powi(FROM_DECADE + k as i32 + 1) <= POLE_REACH;
+        if let Some(k) = lowest.filter(|&k| poles && (v[k] < h0 || h0.is_nan()) && near(k)) {
+            let inner = if k == 0 { centre } else { points[k - 1] };
+            if let Some(w) = falls_into_pole(inner, points[k + 1], &mut |x| h(x).0) {
+                return Some(w);
+            }
         }
     }
     None
+}
+
+/// A fall counts when it is more than this fraction of the values' magnitude.
+const FALL: f64 = 1e-9;
+
+/// How far from the centre a pole is searched for.
+const POLE_REACH: f64 = 1e4;
+
+/// Golden-section steps of the search for a pole.
+const POLE_STEPS: usize = 90;
+
+/// Searches `[a, b]` for the lowest `h` by golden sections; returns the witness `(x, H(x))`
+/// when `H` is `−∞` there, or when the falls of the best value as the bracket shrinks do not
+/// slow down: at a smooth minimum they shrink with the square of the bracket (by 0.38 a
+/// section), towards a pole they grow (`1/q`) or stay (`log|q|`). Undefined values count as
+/// high: they say nothing.
+fn falls_into_pole(a: f64, b: f64, h: &mut impl FnMut(f64) -> f64) -> Option<(f64, f64)> {
+    let (mut a, mut b) = (a.min(b), a.max(b));
+    let mut at = |x: f64| {
+        let e = h(x);
+        if e.is_nan() { f64::INFINITY } else { e }
+    };
+    const G: f64 = 0.381_966_011_250_105_1;
+    let (mut c, mut d) = (a + G * (b - a), b - G * (b - a));
+    let (mut fc, mut fd) = (at(c), at(d));
+    let mut best = Vec::with_capacity(POLE_STEPS);
+    for _ in 0..POLE_STEPS {
+        if fc < fd {
+            (b, d, fd) = (d, c, fc);
+            c = a + G * (b - a);
+            fc = at(c);
+        } else {
+            (a, c, fc) = (c, d, fd);
+            d = b - G * (b - a);
+            fd = at(d);
+        }
+        let (x, e) = if fc < fd { (c, fc) } else { (d, fd) };
+        if e == f64::NEG_INFINITY {
+            return Some((x, e));
+        }
+        best.push((x, e));
+        if c >= d || !(a < c && d < b) {
+            // the bracket is down to round-off
+            break;
+        }
+    }
+    // the best value every five sections (the bracket shrinks tenfold), over the last four:
+    // a section's best may be the last one's
+    let n = best.len();
+    if n < 16 {
+        return None;
+    }
+    let e: Vec<f64> = [15, 10, 5, 0].iter().map(|k| best[n - 1 - k].1).collect();
+    let (d1, d2, d3) = (e[0] - e[1], e[1] - e[2], e[2] - e[3]);
+    let fall = FALL * (e[0].abs() + e[3].abs());
+    (d1 > fall && d2 > fall && d3 > fall && d3 >= 0.5 * d2 && d2 >= 0.5 * d1).then_some(best[n - 1])
 }
 
 /// `Q ⪰ 0` (column-major `n × n`, symmetric): Cholesky of `Q + δI` succeeds.
@@ -176,6 +263,22 @@ mod tests {
         // a singular well met from the initial state
         let well = |q: f64| 0.5 * q * q + (q - 2.0).abs().ln();
         assert!(falls_without_bound(1.9, well).is_some());
+        // poles between two probes: from either side, from the centre, a logarithmic one
+        assert!(falls_without_bound(-0.5, |q| 1.0 / q).is_some());
+        assert!(falls_without_bound(0.5, |q| 1.0 / q).is_some());
+        assert!(from_0(|q| 1.0 / q).is_some());
+        assert!(falls_without_bound(3.0, |q| (q - 0.3).abs().ln()).is_some());
+        assert!(falls_without_bound(1.0, |q| -1.0 / (q - 7.0).powi(2)).is_some());
+        // a smooth well away from the centre, a kink, a narrow bounded well: no pole
+        assert!(falls_without_bound(-0.5, |q| 0.5 * (q - 0.3) * (q - 0.3)).is_none());
+        assert!(falls_without_bound(-0.5, |q| (q - 0.3).abs()).is_none());
+        assert!(falls_without_bound(-0.5, |q| -1.0 / (1.0 + 1e6 * (q - 0.3).powi(2)) + q * q).is_none());
+        assert!(from_0(|q| (q - 0.3).abs().sqrt() - 10.0).is_none());
+        // round-off far out is no fall: a bounded law that settles to its last digits there
+        let settles = |q: f64| 20.0 - 10.0 / (1.0 + q.abs()) + 1e-14 * (q.abs().log10() * 7.0).sin();
+        assert!(from_0(settles).is_none());
+        let noisy_floor = |q: f64| if q.abs() > 1e10 { 4.5e-3 - 1e-17 * q.abs().log10() } else { 1.0 + q * q };
+        assert!(from_0(noisy_floor).is_none());
     }
 
     #[test]
