@@ -209,9 +209,11 @@ pub fn check_link(l: &Link) -> Result<(), String> {
     let m = nalgebra::Matrix3::from_fn(|r, c| 0.5 * (i[r][c] + i[c][r]));
     let mut e: Vec<f64> = m.symmetric_eigenvalues().iter().copied().collect();
     e.sort_by(f64::total_cmp);
-    if e[0] <= 1e-12 * scale.max(f64::MIN_POSITIVE) {
+    // a point mass (all moments 0) or a thin rod (one 0) is a rigid body; whether the joints
+    // then move some inertia is the mass matrix's question (`Arm::new`)
+    if e[0] < -1e-12 * scale {
         return Err(format!(
-            "link '{name}': its inertia tensor is not positive definite (principal moments {:.6e}, {:.6e}, {:.6e} kg m²)",
+            "link '{name}': its inertia tensor is not positive semi-definite (principal moments {:.6e}, {:.6e}, {:.6e} kg m²)",
             e[0], e[1], e[2]
         ));
     }

@@ -143,6 +143,13 @@ fn planar_chain(r: &dyn FieldReader) -> Result<Chain, FieldError> {
         true => per_joint(r, "inertias", n, 0.0)?,
         false => lengths.iter().zip(&masses).map(|(l, m)| m * l * l / 12.0).collect(),
     };
+    // 0 is a point mass, as in a textbook double pendulum
+    if let Some((k, i)) = inertias.iter().enumerate().find(|(_, i)| **i < 0.0) {
+        return Err(FieldError::invalid(
+            "inertias",
+            format!("link{} has the moment of inertia {i} kg m²: a moment is not negative", k + 1),
+        ));
+    }
     let mut names = r.names("joints")?;
     if names.is_empty() {
         names = (1..=n).map(|k| format!("q{k}")).collect();

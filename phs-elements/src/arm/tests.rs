@@ -38,7 +38,7 @@ fn unphysical_links_are_refused_with_their_name() {
     c.joints[0].link.inertia = [[0.1, 0.0, 0.0], [0.0, 0.1, 0.0], [0.0, 0.0, 0.3]];
     assert!(c.validate().unwrap_err().contains("triangle inequality"), "triangle");
     c.joints[0].link.inertia = [[0.1, 0.2, 0.0], [0.2, 0.1, 0.0], [0.0, 0.0, 0.1]];
-    assert!(c.validate().unwrap_err().contains("not positive definite"), "definite");
+    assert!(c.validate().unwrap_err().contains("not positive semi-definite"), "definite");
     c.joints[0].link.inertia = IDENTITY;
     c.joints[0].axis = [0.0; 3];
     assert!(c.validate().unwrap_err().contains("axis"), "axis");

@@ -128,6 +128,8 @@ struct JointNode<'a, 'i> {
     node: Node<'a, 'i>,
     name: String,
     kind: Option<JointKind>,
+    /// `type="continuous"`: a revolute joint whose `<limit>` has no position bounds
+    continuous: bool,
     parent: String,
     child: String,
 }
@@ -209,7 +211,14 @@ pub fn read(text: &str) -> Result<Urdf, String> {
                 if joints.iter().any(|j| j.name == name) {
                     return Err(at(&doc, n, format!("two joints are named '{name}'")));
                 }
-                joints.push(JointNode { node: n, name, kind, parent, child: child_link });
+                joints.push(JointNode {
+                    node: n,
+                    name,
+                    kind,
+                    continuous: ty == "continuous",
+                    parent,
+                    child: child_link,
+                });
             }
             _ => {}
         }
@@ -288,7 +297,7 @@ pub fn read(text: &str) -> Result<Urdf, String> {
                         origin: [f.t.x, f.t.y, f.t.z],
                         axis,
                         link: Link { name: j.child.clone(), mass: 0.0, com: [0.0; 3], inertia: [[0.0; 3]; 3] },
-                        limits: limits(j.node),
+                        limits: limits(&doc, j.node, &j.name, j.continuous)?,
                     });
                     mass.push(None);
                     stack.push((j.child.clone(), Some(chain_joints.len() - 1), Frame::IDENTITY));
@@ -323,11 +332,29 @@ pub fn read(text: &str) -> Result<Urdf, String> {
     Ok(Urdf { chain, links })
 }
 
-/// The limits of a joint's `<limit lower upper>`, when it has both.
-fn limits(joint: Node<'_, '_>) -> Option<[f64; 2]> {
-    let l = child(joint, "limit")?;
-    let read = |k: &str| l.attribute(k).and_then(|v| v.trim().parse::<f64>().ok()).filter(|v| v.is_finite());
-    Some([read("lower")?, read("upper")?])
+/// The limits of a joint's `<limit lower upper>`, when it has both (a continuous joint's are
+/// ignored, as URDF says). A bound that is not a finite number, or a lower bound above the
+/// upper, is an error at the `<limit>`: `phs check` would list it as the joint's range.
+fn limits(doc: &Document<'_>, joint: Node<'_, '_>, name: &str, continuous: bool) -> Result<Option<[f64; 2]>, String> {
+    let Some(l) = child(joint, "limit").filter(|_| !continuous) else {
+        return Ok(None);
+    };
+    let read = |k: &str| -> Result<Option<f64>, String> {
+        let Some(v) = l.attribute(k) else {
+            return Ok(None);
+        };
+        match v.trim().parse::<f64>() {
+            Ok(x) if x.is_finite() => Ok(Some(x)),
+            _ => Err(at(doc, l, format!("joint '{name}' has {k}=\"{v}\": a limit is a finite number"))),
+        }
+    };
+    let (Some(lower), Some(upper)) = (read("lower")?, read("upper")?) else {
+        return Ok(None);
+    };
+    if lower > upper {
+        return Err(at(doc, l, format!("joint '{name}' has lower={lower} above upper={upper}")));
+    }
+    Ok(Some([lower, upper]))
 }
 
 /// A URDF file read: its chain (no tip yet), and where each of its links is.
