@@ -212,7 +212,11 @@ impl Controller {
     /// tick needs).
     pub fn new(part: &Part, opts: ControllerOptions) -> Result<Self, RuntimeError> {
         // the run spans SPAN_TICKS periods: a rate so low that they overflow is refused too
-        if !(opts.rate.is_finite() && opts.rate > 0.0 && (SPAN_TICKS / opts.rate).is_finite()) {
+        if !(opts.rate.is_finite()
+            && opts.rate > 0.0
+            && opts.rate <= crate::MAX_RATE
+            && (SPAN_TICKS / opts.rate).is_finite())
+        {
             return Err(RuntimeError::Rate(opts.rate));
         }
         if !(1..=MAX_ITERATIONS).contains(&opts.max_iterations) {

@@ -16,8 +16,9 @@ pub enum RuntimeError {
     Setup(SolverError),
     /// A closed loop's connection names something the plant or the part does not have.
     Connection(String),
-    /// The rate is not a finite positive number of hertz (or so low that the 2⁴⁸ ticks a
-    /// controller counts would not have a finite span).
+    /// The rate is not a finite positive number of hertz, is so low that the 2⁴⁸ ticks a
+    /// controller counts would not have a finite span, or is above
+    /// [`MAX_RATE`](crate::MAX_RATE).
     Rate(f64),
     /// Newton's cap per solve is 0 or above [`MAX_ITERATIONS`](crate::MAX_ITERATIONS) (a
     /// tick's work is bounded).
@@ -56,6 +57,12 @@ impl fmt::Display for RuntimeError {
             RuntimeError::Model(d) => write!(f, "{d}"),
             RuntimeError::Setup(e) => write!(f, "the controller's run could not be set up: {e}"),
             RuntimeError::Connection(m) => write!(f, "{m}"),
+            RuntimeError::Rate(r) if r.is_finite() && *r > crate::MAX_RATE => write!(
+                f,
+                "rate = {r:?} Hz: too high (at most 1 GHz: at a period of {:e} s a tick's increments fall below the \
+                 states' last digits, and the controller's states would stand still)",
+                1.0 / r
+            ),
             RuntimeError::Rate(r) if r.is_finite() && *r > 0.0 => {
                 write!(f, "rate = {r:?} Hz: too low (a controller counts up to 2⁴⁸ ticks, whose span must be finite)")
             }

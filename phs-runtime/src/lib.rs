@@ -57,4 +57,8 @@ mod part;
 pub use closed_loop::{ClosedLoop, Connection, Recording};
 pub use controller::{Budget, Controller, ControllerOptions, Faults, MAX_ITERATIONS};
 pub use error::{RuntimeError, TickError};
+
+/// The highest rate a controller ticks at (Hz): 1 GHz. Far faster, a tick's increment `h f`
+/// of a state falls below the state's last digit, and the states stand still.
+pub const MAX_RATE: f64 = 1e9;
 pub use part::{Channel, ChannelKind, LAW_RATE, Part, sample_law_at};
