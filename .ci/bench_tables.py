@@ -34,7 +34,10 @@ def fmt(ns):
 
 
 def steps():
-    rows = ["| chain | masses | library step | hand-written step | ratio |", "|---|---:|---:|---:|---:|"]
+    rows = [
+        "| chain | masses | library step | hand-written step | ratio | generated step (`phs generate`) | ratio |",
+        "|---|---:|---:|---:|---:|---:|---:|",
+    ]
     for group, base, label in (
         ("chain_steps", "tridiagonal_midpoint", "linear"),
         ("hardening_chain_steps", "newton_tridiagonal", "hardening"),
@@ -43,10 +46,12 @@ def steps():
             lib, ref = median_ns(group, "discrete_gradient", str(n)), median_ns(group, base, str(n))
             if lib is None or ref is None:
                 continue
-            rows.append(f"| {label} | {n} | {fmt(lib)} | {fmt(ref)} | {lib / ref:.2f}× |")
+            gen = median_ns(group, "generated", str(n))
+            g = f"{fmt(gen)} | {gen / ref:.2f}×" if gen is not None else "· | ·"
+            rows.append(f"| {label} | {n} | {fmt(lib)} | {fmt(ref)} | {lib / ref:.2f}× | {g} |")
     lib, ref = median_ns("scenario_a_steps", "discrete_gradient"), median_ns("scenario_a_steps", "hand_written")
     if lib is not None and ref is not None:
-        rows.append(f"| scenario A's closed loop | 1 | {fmt(lib)} | {fmt(ref)} | {lib / ref:.2f}× |")
+        rows.append(f"| scenario A's closed loop | 1 | {fmt(lib)} | {fmt(ref)} | {lib / ref:.2f}× | · | · |")
     return "\n".join(rows) + "\n"
 
 

@@ -8,7 +8,9 @@
 //!   closed form), by Newton with the exact tridiagonal Jacobian, one Thomas solve per
 //!   iteration.
 //!
-//! N = 1, 10, 10³, 10⁵ and 10⁶ masses (2N states). And scenario A's closed loop (the paper's 1 kg
+//! N = 1, 10, 10³, 10⁵ and 10⁶ masses (2N states); at N = 1 and 10 also the step `phs generate`
+//! writes for the same chain (`generated/`, checked against the generator and the library by
+//! `tests/it/generated.rs`), booking its ledger as it goes. And scenario A's closed loop (the paper's 1 kg
 //! mass, the tank, the law of eqs. (7)–(14) in continuous mode, 3000 steps of 1 ms) against the
 //! same loop written by hand (`support/scenario_a.rs`). Each baseline is checked against the
 //! library first. Run: `cargo bench --bench steps` (add `-- --quick` for a short run).
@@ -22,6 +24,22 @@ use phs::core::compile;
 use phs::solvers::{Method, Simulation, SimulationOptions};
 use phs_testkit::reference::{chain, hardening_chain};
 
+// generated: compared byte for byte with what the generator writes, so rustfmt leaves it
+#[rustfmt::skip]
+#[path = "generated/chain1.rs"]
+mod chain1;
+// generated: compared byte for byte with what the generator writes, so rustfmt leaves it
+#[rustfmt::skip]
+#[path = "generated/chain10.rs"]
+mod chain10;
+// generated: compared byte for byte with what the generator writes, so rustfmt leaves it
+#[rustfmt::skip]
+#[path = "generated/hardening1.rs"]
+mod hardening1;
+// generated: compared byte for byte with what the generator writes, so rustfmt leaves it
+#[rustfmt::skip]
+#[path = "generated/hardening10.rs"]
+mod hardening10;
 #[path = "support/scenario_a.rs"]
 mod scenario_a;
 #[path = "support/mod.rs"]
@@ -243,6 +261,27 @@ fn check_hardening_baseline(n: usize) {
 /// many times slower and would measure the hardware instead of the code.
 const RESTART: u64 = 10_000;
 
+/// Times `iters` generated steps from `x0`, restarting every [`RESTART`] (the ledger too).
+macro_rules! time_generated {
+    ($module:ident, $iters:expr) => {{
+        use $module as g;
+        let (mut total, mut left) = (Duration::ZERO, $iters);
+        while left > 0 {
+            let chunk = left.min(RESTART);
+            let mut x = g::INITIAL;
+            let mut ledger = g::Ledger::new();
+            let start = Instant::now();
+            for _ in 0..chunk {
+                g::step(std::hint::black_box(&mut x), &[0.0; g::INPUTS], &mut ledger).unwrap();
+            }
+            total += start.elapsed();
+            std::hint::black_box(&ledger);
+            left -= chunk;
+        }
+        total
+    }};
+}
+
 /// Times `iters` calls of `step` on a copy of `y0`, restarting from `y0` every [`RESTART`].
 fn time_baseline(y0: &[f64], iters: u64, mut step: impl FnMut(&mut Vec<f64>)) -> Duration {
     let mut y = y0.to_vec();
@@ -271,6 +310,13 @@ fn bench(c: &mut Criterion) {
         group.bench_with_input(BenchmarkId::new("discrete_gradient", n), &n, |b, _| {
             b.iter_custom(|iters| support::time_library(&sys, &x0, DT, RESTART, iters))
         });
+        match n {
+            1 => group
+                .bench_function(BenchmarkId::new("generated", n), |b| b.iter_custom(|i| time_generated!(chain1, i))),
+            10 => group
+                .bench_function(BenchmarkId::new("generated", n), |b| b.iter_custom(|i| time_generated!(chain10, i))),
+            _ => &mut group,
+        };
         group.bench_with_input(BenchmarkId::new("tridiagonal_midpoint", n), &n, |b, &n| {
             let mut tri = Tridiagonal::new(n);
             let y0: Vec<f64> = (0..n).flat_map(|i| [x0[2 * i + 1], x0[2 * i]]).collect();
@@ -287,6 +333,15 @@ fn bench(c: &mut Criterion) {
         group.bench_with_input(BenchmarkId::new("discrete_gradient", n), &n, |b, _| {
             b.iter_custom(|iters| support::time_library(&sys, &x0, DT, RESTART, iters))
         });
+        match n {
+            1 => group.bench_function(BenchmarkId::new("generated", n), |b| {
+                b.iter_custom(|i| time_generated!(hardening1, i))
+            }),
+            10 => group.bench_function(BenchmarkId::new("generated", n), |b| {
+                b.iter_custom(|i| time_generated!(hardening10, i))
+            }),
+            _ => &mut group,
+        };
         group.bench_with_input(BenchmarkId::new("newton_tridiagonal", n), &n, |b, &n| {
             let mut hw = HardeningNewton::new(n);
             let y0: Vec<f64> = (0..n).flat_map(|i| [x0[2 * i + 1], x0[2 * i]]).collect();

@@ -79,6 +79,21 @@ pub enum Command {
         #[arg(long)]
         closed: bool,
     },
+    /// Write the model's step as a Rust module with no dependency and no allocation: the
+    /// discrete gradient at the model's dt (or --dt) written out, with a ledger that books
+    /// each storage, dissipator and input every step. For small models with a constant
+    /// structure (see the book's chapter "Generated code"); others are refused, naming the
+    /// element that stops them.
+    Generate {
+        /// The model file (TOML).
+        model: PathBuf,
+        #[allow(missing_docs)]
+        #[command(flatten)]
+        sim: SimArgs,
+        /// Write the module here instead of stdout.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// List every element type of model files with its fields (unit, default or required),
     /// power ports, signal inputs and outputs, and states; or describe one type.
     Types {

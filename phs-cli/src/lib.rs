@@ -63,6 +63,9 @@ pub fn run(args: impl IntoIterator<Item = String>, out: &mut dyn Write) -> Resul
     let stdout_dash = |p: Option<std::path::PathBuf>| p.filter(|p| p.as_os_str() != "-");
     match cli.command {
         Command::Check { model, sim } => commands::check::check(&model, &sim, out),
+        Command::Generate { model, sim, out: path } => {
+            commands::generate::generate(&model, &sim, stdout_dash(path), out)
+        }
         Command::Simulate { model, sim, out: path, format, plot, columns } => commands::simulate::simulate_cmd(
             &model,
             &sim,

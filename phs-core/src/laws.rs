@@ -119,6 +119,37 @@ pub trait StorageLaw: Send + Sync + Debug {
     fn relocated(&self) -> Option<std::sync::Arc<dyn StorageLaw>> {
         None
     }
+    /// The law as Rust source, for generated code (`phs generate`), or `None` (the default:
+    /// a model with this storage is not generated).
+    fn source(&self) -> Option<LawSource> {
+        None
+    }
+}
+
+/// A one-state storage law as Rust expressions of the `f64` variable `x`, each evaluating
+/// to an `f64` with nothing but `f64` arithmetic and methods (`x.powi(3)`, `x.sin()`): what
+/// generated code computes `H`, `H'` and `H''` with.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct LawSource {
+    /// `H(x)`.
+    pub energy: String,
+    /// `H'(x)`.
+    pub gradient: String,
+    /// `H''(x)`.
+    pub hessian: String,
+}
+
+/// A number as a Rust literal that reads back to the same `f64` (in parentheses when
+/// negative, so that it can stand anywhere in an expression); for [`LawSource`]s.
+pub fn rust_literal(v: f64) -> String {
+    match v {
+        _ if v.is_nan() => "f64::NAN".into(),
+        f64::INFINITY => "f64::INFINITY".into(),
+        f64::NEG_INFINITY => "f64::NEG_INFINITY".into(),
+        // `{:?}` writes the shortest digits that read back to `v`, always with `.` or `e`
+        _ if v.is_sign_negative() => format!("({v:?})"),
+        _ => format!("{v:?}"),
+    }
 }
 
 /// A vector energy storage `H(x)`, `x ∈ ℝⁿ` (used by PHS written directly).
@@ -196,6 +227,13 @@ pub trait ResistiveLaw: Send + Sync + Debug {
     /// `Some(r)` when `e = r·f` with a constant `r` (linear resistance; no modulation).
     fn linear(&self) -> Option<f64> {
         None
+    }
+    /// True when `e = r·f` with a constant `r`, whether or not the law says which `r` through
+    /// [`linear`](Self::linear) (an expression `0.1*f` is linear by its form, and its
+    /// evaluation stays the expression's): what generated code (`phs generate`) may take as a
+    /// constant slope.
+    fn is_linear(&self) -> bool {
+        self.linear().is_some()
     }
     /// Number of modulation inputs `m` (e.g. 1 for a damper whose damping is a signal).
     fn modulation_inputs(&self) -> usize {

@@ -88,7 +88,8 @@ pub use error::{PhsError, Result};
 pub use graph::{BondGraph, BondId, BondInfo, ElementId, LinkInfo, Measure, PortRef, Quantity};
 pub use interconnect::{Interconnection, Part};
 pub use laws::{
-    Hamiltonian, ParameterViolation, ResistiveLaw, StorageLaw, TimeFunction, invert_monotone, quadratic_energy,
+    Hamiltonian, LawSource, ParameterViolation, ResistiveLaw, StorageLaw, TimeFunction, invert_monotone,
+    quadratic_energy, rust_literal,
 };
 pub use linalg::DenseLu;
 pub use name::Name;

@@ -23,7 +23,9 @@ use std::fmt;
 use std::sync::Arc;
 
 use phs_core::{BondGraph, ElementId};
-use phs_core::{Element, ElementKind, IntoElement, ParameterViolation, Storage, StorageKind, StorageLaw};
+use phs_core::{
+    Element, ElementKind, IntoElement, LawSource, ParameterViolation, Storage, StorageKind, StorageLaw, rust_literal,
+};
 
 use crate::registry::{Build, FieldError, FieldReader, INITIAL, NONE, ONE, TypeDecl, missing, opt, req};
 
@@ -270,6 +272,14 @@ impl StorageLaw for HardeningSpring {
     fn describe(&self) -> String {
         format!("{}·q²/2 + {}·q⁴/4", self.stiffness, self.hardening)
     }
+    fn source(&self) -> Option<LawSource> {
+        let (k, a) = (rust_literal(self.stiffness), rust_literal(self.hardening));
+        Some(LawSource {
+            energy: format!("0.5 * {k} * x * x + 0.25 * {a} * x.powi(4)"),
+            gradient: format!("{k} * x + {a} * x.powi(3)"),
+            hessian: format!("{k} + 3.0 * {a} * x * x"),
+        })
+    }
 }
 
 impl IntoElement for HardeningSpring {
@@ -328,6 +338,14 @@ impl StorageLaw for PendulumGravity {
     }
     fn hessian(&self, q: f64) -> f64 {
         self.weight_arm() * q.cos()
+    }
+    fn source(&self) -> Option<LawSource> {
+        let w = rust_literal(self.weight_arm());
+        Some(LawSource {
+            energy: format!("{{ let s = (0.5 * x).sin(); 2.0 * {w} * s * s }}"),
+            gradient: format!("{w} * x.sin()"),
+            hessian: format!("{w} * x.cos()"),
+        })
     }
     fn validate(&self) -> Result<(), ParameterViolation> {
         ParameterViolation::non_negative("mass m [kg]", self.mass).map_err(|v| v.with_field("mass"))?;

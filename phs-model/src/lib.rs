@@ -590,6 +590,14 @@ impl Model {
         Some(self.diag(span, message))
     }
 
+    /// A diagnostic at the element `element` (a compiled name such as `ctrl.spring` is placed
+    /// at its top instance, `ctrl`); at the file's start when the file has no such element.
+    pub fn element_diag(&self, element: &str, message: impl Into<String>) -> Diagnostic {
+        let top = element.split('.').next().unwrap_or(element);
+        let span = self.elements.iter().find(|el| el.name == top).map_or(0..0, |el| el.spans.name.clone());
+        self.diag(&span, message)
+    }
+
     pub(crate) fn diag(&self, span: &Span, message: impl Into<String>) -> Diagnostic {
         Diagnostic::at(&self.file, &self.src, span.clone(), message)
     }

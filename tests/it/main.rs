@@ -11,6 +11,7 @@ mod configuration;
 mod constraints;
 mod derivative_causality;
 mod fields;
+mod generated;
 mod house;
 mod identity;
 mod model_files;

@@ -2,6 +2,7 @@
 
 pub(crate) mod audit;
 pub(crate) mod check;
+pub(crate) mod generate;
 pub(crate) mod graph;
 pub(crate) mod replay;
 pub(crate) mod safety;

@@ -3,6 +3,7 @@
 
 mod audit_verdicts;
 mod commands;
+mod generate;
 mod hostile;
 mod part_parameters;
 mod replay;

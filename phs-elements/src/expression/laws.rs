@@ -61,6 +61,9 @@ impl StorageLaw for ExprStorage {
     fn describe(&self) -> String {
         self.h.source().to_owned()
     }
+    fn source(&self) -> Option<phs_core::LawSource> {
+        self.h.rust_source()
+    }
 }
 
 impl IntoElement for ExprStorage {
@@ -93,6 +96,9 @@ impl ResistiveLaw for ExprResistor {
     }
     fn describe(&self) -> String {
         format!("e = {}", self.e.source())
+    }
+    fn is_linear(&self) -> bool {
+        self.e.is_homogeneous_linear()
     }
 }
 

@@ -82,6 +82,7 @@ mod eval;
 mod laws;
 mod node;
 mod parse;
+mod rust;
 mod tape;
 // ── model-file declarations (see `crate::registry`) ──
 
@@ -383,6 +384,19 @@ impl Expression {
     pub fn eval(&self, x: f64) -> (f64, f64, f64) {
         let r = eval::dual(&self.nodes, x);
         (r.v, r.d, r.dd)
+    }
+
+    /// True when the expression is `c·x` by its form: sums, differences and negations of such
+    /// terms, each a product of the variable with constants or a quotient by one (`0.1*f`,
+    /// `f/r`, `2*f - f/4`); an offset, a power or a function of the variable is not.
+    pub fn is_homogeneous_linear(&self) -> bool {
+        self.variables.len() == 1 && rust::homogeneous_linear(&self.nodes)
+    }
+
+    /// The expression of one variable as Rust source of `x`, computing what
+    /// [`eval`](Self::eval) computes (for `phs generate`); `None` for several variables.
+    pub fn rust_source(&self) -> Option<phs_core::LawSource> {
+        (self.variables.len() <= 1).then(|| rust::law_source(&self.nodes)).flatten()
     }
 }
 
