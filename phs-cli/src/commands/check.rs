@@ -113,9 +113,13 @@ pub(crate) fn check(path: &Path, a: &SimArgs, out: &mut dyn Write) -> Result<(),
         let how = match &b.law {
             phs_core::EnergyLaw::Vector(h) if h.quadratic().is_some() => "Q ⪰ 0 by Cholesky",
             _ if b.len <= phs_core::DIAGONAL_PROBE_STATES => {
-                "no fall found along each state's ray and each pair's diagonals from 0 and from x0, 10⁻⁶ … 10¹⁶"
+                "no fall found by the probe, a heuristic and not a proof: along each state's ray, each pair's \
+                 diagonals and each direction where ∇²H < 0, from 0 and from x0, 10⁻⁶ … 10¹⁶"
             }
-            _ => "no fall found along each state's ray from 0 and from x0, 10⁻⁶ … 10¹⁶",
+            _ => {
+                "no fall found by the probe, a heuristic and not a proof: along each state's ray from 0 and from x0, \
+                  10⁻⁶ … 10¹⁶"
+            }
         };
         let periodic = match &b.law {
             phs_core::EnergyLaw::Vector(h) => (0..b.len).filter(|&k| h.period(k).is_some()).count(),

@@ -85,6 +85,12 @@ fn a_direct_phs_with_indefinite_q_is_not_passive() {
     let run =
         simulate(&sys, &sys.initial_state(), SimulationOptions::new(Method::DiscreteGradient, 1e-2, 0.2)).unwrap();
     assert!(!run.ledger.audit(AUDIT_TOLERANCE).passive);
+    // the same kind of energy written as an expression, positive along both axes and both
+    // diagonals, falling only along x ≈ −11y: the probe looks where ∇²H curves down
+    let expression = text.replace("Q = [[1.0, 2.0], [2.0, 1.0]]", "H = \"0.5*a^2 + 11*a*b + 50*b^2\"");
+    let bad = compile(&expression).unbounded_storages();
+    assert_eq!(bad.len(), 1, "{bad:?}");
+    assert!(bad[0].reason.contains("along a direction where ∇²H < 0"), "{bad:?}");
 }
 
 #[test]
@@ -260,4 +266,29 @@ fn energy_moving_inside_one_storage_sets_the_scale() {
         assert!(audit.balanced && audit.passive, "{what}:\n{audit}");
         assert!(run.ledger.energy_scale() > moved, "{what}: scale {}", run.ledger.energy_scale());
     }
+}
+
+#[test]
+fn a_storage_whose_energy_moves_below_its_last_digit_still_sets_the_scale() {
+    // a field near its equilibrium: its 0.012 J changes by less than an ulp a step while its
+    // damper dissipates 1e-32 J; the residual of that order is round-off of 0.012 J, which the
+    // scale once left out (the block's energy had not changed), failing the balance at 1e-40 J
+    let text = include_str!("../fixtures/audit_verdicts_field_at_rest.toml");
+    let sys = compile(text);
+    let run =
+        simulate(&sys, &sys.initial_state(), SimulationOptions::new(Method::DiscreteGradient, 1e-2, 2.0)).unwrap();
+    let audit = run.ledger.audit(AUDIT_TOLERANCE);
+    assert!(audit.balanced && audit.passive, "{audit}");
+    assert!(run.ledger.energy_scale() > 0.01, "scale {}", run.ledger.energy_scale());
+    // at its equilibrium to the last digit (the efforts cancel on the junction: no state moves
+    // at all), while the damper still books 1e-37 J a step; this energy is not bounded below,
+    // which the audit says, but its balance holds
+    let at_rest = text
+        .replace("10*(x+y)^2 + 0.3*(x-y)^2", "x^4 + y^4 - 3*x^2*y^2")
+        .replace("initial = [0.1, -0.09999999999999998]", "initial = [0.1, 0.2]");
+    let sys = compile(&at_rest);
+    let run =
+        simulate(&sys, &sys.initial_state(), SimulationOptions::new(Method::DiscreteGradient, 1e-2, 2.0)).unwrap();
+    let audit = run.ledger.audit(AUDIT_TOLERANCE);
+    assert!(audit.balanced, "{audit}");
 }

@@ -10,7 +10,9 @@
 //!   `Q + δI` with `δ` a round-off multiple of `‖Q‖`;
 //! * any other law is probed along each coordinate ray, from 0 and from the initial state:
 //!   `x = c ± 10ᵏ eᵢ` for `k = −6 … 16`, and an energy of several states (up to 16) also along
-//!   the diagonals `c ± 10ᵏ (eᵢ ± eⱼ)` of each pair, where a coupling (`−x y`) falls. It is reported when `H` is `−∞` at a probe (a singular
+//!   the diagonals `c ± 10ᵏ (eᵢ ± eⱼ)` of each pair, where a coupling (`−x y`) falls, and the
+//!   eigenvectors of `∇²H(c)` with a negative eigenvalue (`½x² + 11xy + 50y²` falls only along
+//!   x ≈ −11y). It is reported when `H` is `−∞` at a probe (a singular
 //!   well met: `log|q − 2|` from 1.9), or keeps falling over the last decades without the fall
 //!   slowing down (`H = −q²`, `H = q`, `H = −log q` are reported; `H = −q/(1 + |q|)`, bounded by
 //!   −1, is not; nor is `½ k (q − 10⁹)²`, whose minimum the decades up to 10¹⁶ pass). Between
@@ -115,6 +117,46 @@ fn unbounded(sys: &Phs, b: &EnergyBlock) -> Option<UnboundedEnergy> {
                             ],
                         };
                         return found(format!("H = {:e} J at {}", r.1, at.join(", ")));
+                    }
+                }
+            }
+            // the directions where ∇²H curves down at a centre: a coupling such as
+            // `½x² + 11xy + 50y²` falls only along x ≈ −11y, which no ray or diagonal meets
+            if b.len <= DIAGONAL_PROBE_STATES {
+                for centre in [&zero[..], x0] {
+                    let mut hess = vec![0.0; b.len * b.len];
+                    h.hessian(centre, &mut hess);
+                    if !hess.iter().all(|v| v.is_finite()) {
+                        continue;
+                    }
+                    let (values, vectors) = symmetric_eigen(hess, b.len);
+                    let largest = values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                    for (k, &lambda) in values.iter().enumerate() {
+                        let d = &vectors[k * b.len..(k + 1) * b.len];
+                        if lambda >= -1e-9 * largest || (0..b.len).any(|i| periodic(i) && d[i].abs() > 1e-12) {
+                            continue;
+                        }
+                        let probe = |s: f64| {
+                            for i in 0..b.len {
+                                x[i] = centre[i] + s * d[i];
+                            }
+                            if !gs.is_empty() && !crate::constraint::project(&gs, &mut x) {
+                                return (f64::NAN, 0.0);
+                            }
+                            let reach = x.iter().zip(centre).fold(0.0f64, |m, (a, c)| m.max((a - c).abs()));
+                            (h.energy(&x), reach)
+                        };
+                        if let Some(r) = probe_rays(0.0, probe, gs.is_empty()) {
+                            let at: Vec<String> = (0..b.len)
+                                .filter(|&i| d[i].abs() > 1e-9)
+                                .map(|i| format!("{} = {:e}", names[i], centre[i] + r.0 * d[i]))
+                                .collect();
+                            return found(format!(
+                                "H = {:e} J at {}, along a direction where ∇²H < 0",
+                                r.1,
+                                at.join(", ")
+                            ));
+                        }
                     }
                 }
             }
@@ -238,6 +280,51 @@ fn falls_into_pole(a: f64, b: f64, h: &mut impl FnMut(f64) -> f64) -> Option<(f6
     (d1 > fall && d2 > fall && d3 > fall && d3 >= 0.5 * d2 && d2 >= 0.5 * d1).then_some(best[n - 1])
 }
 
+/// The eigenvalues and unit eigenvectors (column after column) of the symmetric `n × n`
+/// matrix `a` (column-major), by cyclic Jacobi rotations: for the small Hessians the probe
+/// looks along (at most [`DIAGONAL_PROBE_STATES`] states), without starting faer's thread pool.
+fn symmetric_eigen(mut a: Vec<f64>, n: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut v = vec![0.0; n * n];
+    for i in 0..n {
+        v[i + n * i] = 1.0;
+    }
+    for _ in 0..64 {
+        let total: f64 = a.iter().map(|x| x * x).sum();
+        let off: f64 = (0..n).flat_map(|j| (0..j).map(move |i| (i, j))).map(|(i, j)| a[i + n * j].powi(2)).sum();
+        if off <= 1e-30 * total {
+            break;
+        }
+        for p in 0..n {
+            for q in p + 1..n {
+                let apq = a[p + n * q];
+                if apq == 0.0 {
+                    continue;
+                }
+                let theta = (a[q + n * q] - a[p + n * p]) / (2.0 * apq);
+                let t = if theta == 0.0 { 1.0 } else { theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt()) };
+                let c = 1.0 / (t * t + 1.0).sqrt();
+                let s = t * c;
+                for k in 0..n {
+                    let (kp, kq) = (a[k + n * p], a[k + n * q]);
+                    a[k + n * p] = c * kp - s * kq;
+                    a[k + n * q] = s * kp + c * kq;
+                }
+                for k in 0..n {
+                    let (pk, qk) = (a[p + n * k], a[q + n * k]);
+                    a[p + n * k] = c * pk - s * qk;
+                    a[q + n * k] = s * pk + c * qk;
+                }
+                for k in 0..n {
+                    let (kp, kq) = (v[k + n * p], v[k + n * q]);
+                    v[k + n * p] = c * kp - s * kq;
+                    v[k + n * q] = s * kp + c * kq;
+                }
+            }
+        }
+    }
+    ((0..n).map(|i| a[i + n * i]).collect(), v)
+}
+
 /// `Q ⪰ 0` (column-major `n × n`, symmetric): Cholesky of `Q + δI` succeeds.
 fn positive_semidefinite(q: &[f64], n: usize) -> bool {
     crate::linalg::semidefinite_in_place(&mut q.to_vec(), n)
@@ -279,6 +366,21 @@ mod tests {
         assert!(from_0(settles).is_none());
         let noisy_floor = |q: f64| if q.abs() > 1e10 { 4.5e-3 - 1e-17 * q.abs().log10() } else { 1.0 + q * q };
         assert!(from_0(noisy_floor).is_none());
+    }
+
+    #[test]
+    fn jacobi_finds_the_direction_a_coupling_falls_along() {
+        let (values, vectors) = symmetric_eigen(vec![1.0, 11.0, 11.0, 100.0], 2);
+        let a = [[1.0, 11.0], [11.0, 100.0]];
+        for k in 0..2 {
+            let d = &vectors[2 * k..2 * k + 2];
+            for i in 0..2 {
+                let ad = a[i][0] * d[0] + a[i][1] * d[1];
+                assert!((ad - values[k] * d[i]).abs() < 1e-12, "{values:?} {vectors:?}");
+            }
+        }
+        let negative = values.iter().copied().fold(f64::INFINITY, f64::min);
+        assert!((negative - (101.0 - (99.0f64 * 99.0 + 484.0).sqrt()) / 2.0).abs() < 1e-12, "{values:?}");
     }
 
     #[test]

@@ -149,11 +149,19 @@ impl Booking {
                 return None;
             }
             let (new, old) = (&mut self.block_h_new[..], &self.block_h[..]);
+            // a block adds round-off when its states moved, even if its energy did not change
+            // in its last digit (a field near its equilibrium dissipating 1e-32 J a step of its
+            // 0.012 J), and none when they did not
+            let blocks = sys.energy_blocks();
+            let moved = |b: usize| {
+                let r = blocks[b].start..blocks[b].start + blocks[b].len;
+                x_new[r.clone()] != x[r]
+            };
             if self.block_scale.is_empty() {
                 sys.block_energies_inplace(x_new, new);
                 [stored, h_new, moving] = sums::sum_n(new.len(), 0.0, |b| {
                     let (n, o) = (new[b], old[b]);
-                    [n - o, n, if n == o { 0.0 } else { n.abs().max(o.abs()) }]
+                    [n - o, n, if moved(b) { n.abs().max(o.abs()) } else { 0.0 }]
                 });
             } else {
                 // a vector block's scale is not its |H_b| (an arm's |T| + |V|)
@@ -161,7 +169,7 @@ impl Booking {
                 sys.block_energies_and_scales_inplace(x_new, new, scale);
                 [stored, h_new, moving] = sums::sum_n(new.len(), 0.0, |b| {
                     let (n, o) = (new[b], old[b]);
-                    [n - o, n, if n == o { 0.0 } else { scale[b].max(scale_old[b]) }]
+                    [n - o, n, if moved(b) { scale[b].max(scale_old[b]) } else { 0.0 }]
                 });
                 std::mem::swap(&mut self.block_scale, &mut self.block_scale_new);
             }
@@ -170,6 +178,18 @@ impl Booking {
         // the step's totals, summed as the running values are booked
         let (d, s) = (self.dissipated.add(&lg.dissipated), self.supplied.add(&lg.supplied));
         let residual = stored + d - s;
+        // no state moved in its last digit, yet energy was booked (a system a digit from its
+        // equilibrium, whose increments `h f` round away): what the step booked is round-off
+        // of the whole stored energy
+        let moving = if moving == 0.0 && (d != 0.0 || s != 0.0) {
+            if self.block_scale.is_empty() {
+                self.block_h.iter().map(|h| h.abs()).sum::<f64>().max(h_new.abs())
+            } else {
+                self.block_scale.iter().sum()
+            }
+        } else {
+            moving
+        };
         self.last_residual = residual;
         let l = &mut self.ledger;
         for (k, e) in l.two_ports.iter_mut().enumerate() {
