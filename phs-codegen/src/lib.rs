@@ -6,7 +6,7 @@
 //! 1-DOF plant that is most of the step. [`generate`] writes the same step as one Rust module
 //! with no dependency and no allocation: the discrete gradient of each storage written out,
 //! `ẋ = (J − R) z + G u` as sums of the nonzero entries, Newton's matrix factored by
-//! straight-line code on its pattern (worked out here, [`lu`]), and the energy booked storage by
+//! straight-line code on its pattern (its fill-in worked out here), and the energy booked storage by
 //! storage, dissipator by dissipator and input by input, with each step's balance residual. A
 //! linear model's step matrix is factored here, and the step solves with its numbers.
 //!

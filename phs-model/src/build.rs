@@ -206,6 +206,14 @@ fn graph_in(
     Ok(g)
 }
 
+/// The element a compiled name belongs to (`ctrl.spring`: the instance `ctrl`) and its name's
+/// span; an empty span at the file's start when the file has no such element.
+pub(crate) fn top_element<'m>(model: &'m Model, name: Option<&str>) -> (Option<&'m ElementDef>, crate::Span) {
+    let top = name.map(|n| n.split('.').next().unwrap_or(n));
+    let el = top.and_then(|t| model.elements.iter().find(|el| el.name == t));
+    (el, el.map_or(0..0, |el| el.spans.name.clone()))
+}
+
 /// Points a compiler error at the element it names.
 pub(crate) fn locate(model: &Model, e: &PhsError) -> Diagnostic {
     let name = match e {
@@ -243,9 +251,7 @@ pub(crate) fn locate(model: &Model, e: &PhsError) -> Diagnostic {
             .diag(&span, format!("probe '{column}'{origin} cannot be measured: {reason}"))
             .help("probe a storage's or a source's bond, or a junction whose flow (effort) a storage sets");
     }
-    let top = name.as_deref().map(|n| n.split('.').next().unwrap_or(n));
-    let el = top.and_then(|t| model.elements.iter().find(|el| el.name == t));
-    let mut span = el.map_or(0..0, |el| el.spans.name.clone());
+    let (el, mut span) = top_element(model, name.as_deref());
     if let (PhsError::NonPhysicalParameter { element, field, .. }, Some(el)) = (e, el)
         && *element == el.name
         && let Some(s) = parameter_span(el, field.as_deref())

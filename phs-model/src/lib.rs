@@ -583,19 +583,15 @@ impl Model {
         }
     }
 
-    /// A diagnostic at the value of `key` in `[simulation]` (`None` when the file has no such
-    /// key, e.g. for a model built in Rust).
+    /// A diagnostic at the value of `key` in `[simulation]` (`None` when the file has none).
     pub fn simulation_diag(&self, key: &str, message: &str) -> Option<Diagnostic> {
         let span = self.simulation.as_ref()?.spans.get(key)?;
         Some(self.diag(span, message))
     }
 
-    /// A diagnostic at the element `element` (a compiled name such as `ctrl.spring` is placed
-    /// at its top instance, `ctrl`); at the file's start when the file has no such element.
+    /// A diagnostic at the element `element` (`ctrl.spring`: at its instance `ctrl`).
     pub fn element_diag(&self, element: &str, message: impl Into<String>) -> Diagnostic {
-        let top = element.split('.').next().unwrap_or(element);
-        let span = self.elements.iter().find(|el| el.name == top).map_or(0..0, |el| el.spans.name.clone());
-        self.diag(&span, message)
+        self.diag(&build::top_element(self, Some(element)).1, message)
     }
 
     pub(crate) fn diag(&self, span: &Span, message: impl Into<String>) -> Diagnostic {

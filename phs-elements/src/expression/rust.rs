@@ -184,3 +184,21 @@ pub(super) fn homogeneous_linear(nodes: &[Node]) -> bool {
     }
     kinds.last() == Some(&Linear)
 }
+
+#[cfg(test)]
+mod tests {
+    use std::collections::BTreeMap;
+
+    use super::super::Expression;
+
+    #[test]
+    fn linear_by_its_form_is_c_times_the_variable() {
+        let p = BTreeMap::from([("r".to_owned(), 4.0)]);
+        for e in ["0.1*f", "f/10", "2*f - f/4", "-f", "r*f", "f*r/2 + 0*f", "(f + f)/r"] {
+            assert!(Expression::parse(e, "f", &p).unwrap().is_homogeneous_linear(), "{e}");
+        }
+        for e in ["0.1*f + 1", "f^2", "sin(f)", "0.1", "f*f", "1/f", "abs(f)", "if(f > 0, f, 2*f)"] {
+            assert!(!Expression::parse(e, "f", &p).unwrap().is_homogeneous_linear(), "{e}");
+        }
+    }
+}
