@@ -33,6 +33,7 @@ pub const TOLERANCE: f64 = 1e-12;
 /// Newton's cap per step.
 pub const MAX_ITERATIONS: usize = 50;
 const THRESHOLD: f64 = 6.055454452393343e-6;
+const ROUND_OFF_MARGIN: f64 = 1e3;
 const SMALLEST_SCALE: f64 = f64::MIN_POSITIVE / f64::EPSILON;
 
 /// The energy booked over the steps taken (J), element by element.
@@ -118,17 +119,30 @@ pub fn step(x: &mut [f64; N], u: &[f64; INPUTS], ledger: &mut Ledger) -> Result<
         return Err(StepError::NotFinite);
     }
     let e1 = energies(&xn);
+    let mut stored = [0.0f64; STORAGES];
     let mut balance = 0.0f64;
     for s in 0..STORAGES {
-        let d = e1[s] - e0[s];
-        ledger.stored[s] += d;
-        balance += d;
+        stored[s] = e1[s] - e0[s];
+        balance += stored[s];
     }
+    let mut dissipated = [0.0f64; DISSIPATORS];
     {
         let w = 1.0 * z[0];
-        let d = 0.0005 * w * w;
-        ledger.dissipated[0] += d;
-        balance += d;
+        dissipated[0] = 0.0005 * w * w;
+        balance += dissipated[0];
+    }
+    let mut supplied = [0.0f64; INPUTS];
+    if !balance.is_finite() {
+        return Err(StepError::NotFinite);
+    }
+    for s in 0..STORAGES {
+        ledger.stored[s] += stored[s];
+    }
+    for k in 0..DISSIPATORS {
+        ledger.dissipated[k] += dissipated[k];
+    }
+    for j in 0..INPUTS {
+        ledger.supplied[j] += supplied[j];
     }
     ledger.worst_residual = ledger.worst_residual.max(balance.abs());
     ledger.steps += 1;

@@ -33,6 +33,7 @@ pub const TOLERANCE: f64 = 1e-12;
 /// Newton's cap per step.
 pub const MAX_ITERATIONS: usize = 50;
 const THRESHOLD: f64 = 6.055454452393343e-6;
+const ROUND_OFF_MARGIN: f64 = 1e3;
 const SMALLEST_SCALE: f64 = f64::MIN_POSITIVE / f64::EPSILON;
 
 /// The energy booked over the steps taken (J), element by element.
@@ -120,6 +121,7 @@ pub fn step(x: &mut [f64; N], u: &[f64; INPUTS], ledger: &mut Ledger) -> Result<
     let mut r = [0.0f64; N];
     let mut m = [0.0f64; 76];
     let mut iterations = 0usize;
+    let mut last = f64::INFINITY;
     loop {
         // each storage's discrete gradient and its slope in x'
         z[0] = 1.0 * (0.5 * (x[0] + x1[0]));
@@ -295,6 +297,13 @@ pub fn step(x: &mut [f64; N], u: &[f64; INPUTS], ledger: &mut Ledger) -> Result<
         if residual <= TOLERANCE {
             break;
         }
+        // an exact Newton step that no longer halves the residual has reached the round-off
+        // floor of the solve: within ROUND_OFF_MARGIN of the tolerance it stops there, as the
+        // library's Newton does
+        if iterations > 0 && residual > 0.5 * last && residual <= ROUND_OFF_MARGIN * TOLERANCE {
+            break;
+        }
+        last = residual;
         if iterations == MAX_ITERATIONS {
             return Err(StepError::NotConverged { residual });
         }
@@ -570,71 +579,75 @@ pub fn step(x: &mut [f64; N], u: &[f64; INPUTS], ledger: &mut Ledger) -> Result<
         return Err(StepError::NotFinite);
     }
     let e1 = energies(&xn);
+    let mut stored = [0.0f64; STORAGES];
     let mut balance = 0.0f64;
     for s in 0..STORAGES {
-        let d = e1[s] - e0[s];
-        ledger.stored[s] += d;
-        balance += d;
+        stored[s] = e1[s] - e0[s];
+        balance += stored[s];
     }
+    let mut dissipated = [0.0f64; DISSIPATORS];
     {
         let w = 1.0 * z[0];
-        let d = 0.0005 * w * w;
-        ledger.dissipated[0] += d;
-        balance += d;
+        dissipated[0] = 0.0005 * w * w;
+        balance += dissipated[0];
     }
     {
         let w = 1.0 * z[2];
-        let d = 0.0005 * w * w;
-        ledger.dissipated[1] += d;
-        balance += d;
+        dissipated[1] = 0.0005 * w * w;
+        balance += dissipated[1];
     }
     {
         let w = 1.0 * z[4];
-        let d = 0.0005 * w * w;
-        ledger.dissipated[2] += d;
-        balance += d;
+        dissipated[2] = 0.0005 * w * w;
+        balance += dissipated[2];
     }
     {
         let w = 1.0 * z[6];
-        let d = 0.0005 * w * w;
-        ledger.dissipated[3] += d;
-        balance += d;
+        dissipated[3] = 0.0005 * w * w;
+        balance += dissipated[3];
     }
     {
         let w = 1.0 * z[8];
-        let d = 0.0005 * w * w;
-        ledger.dissipated[4] += d;
-        balance += d;
+        dissipated[4] = 0.0005 * w * w;
+        balance += dissipated[4];
     }
     {
         let w = 1.0 * z[10];
-        let d = 0.0005 * w * w;
-        ledger.dissipated[5] += d;
-        balance += d;
+        dissipated[5] = 0.0005 * w * w;
+        balance += dissipated[5];
     }
     {
         let w = 1.0 * z[12];
-        let d = 0.0005 * w * w;
-        ledger.dissipated[6] += d;
-        balance += d;
+        dissipated[6] = 0.0005 * w * w;
+        balance += dissipated[6];
     }
     {
         let w = 1.0 * z[14];
-        let d = 0.0005 * w * w;
-        ledger.dissipated[7] += d;
-        balance += d;
+        dissipated[7] = 0.0005 * w * w;
+        balance += dissipated[7];
     }
     {
         let w = 1.0 * z[16];
-        let d = 0.0005 * w * w;
-        ledger.dissipated[8] += d;
-        balance += d;
+        dissipated[8] = 0.0005 * w * w;
+        balance += dissipated[8];
     }
     {
         let w = 1.0 * z[18];
-        let d = 0.0005 * w * w;
-        ledger.dissipated[9] += d;
-        balance += d;
+        dissipated[9] = 0.0005 * w * w;
+        balance += dissipated[9];
+    }
+    let mut supplied = [0.0f64; INPUTS];
+    if !balance.is_finite() {
+        return Err(StepError::NotFinite);
+    }
+    for s in 0..STORAGES {
+        ledger.stored[s] += stored[s];
+    }
+    for k in 0..DISSIPATORS {
+        ledger.dissipated[k] += dissipated[k];
+    }
+    for j in 0..INPUTS {
+        ledger.supplied[j] += supplied[j];
     }
     ledger.worst_residual = ledger.worst_residual.max(balance.abs());
     ledger.steps += 1;

@@ -78,6 +78,7 @@ pub const TOLERANCE: f64 = {tol};
 /// Newton's cap per step.
 pub const MAX_ITERATIONS: usize = {cap};
 const THRESHOLD: f64 = {threshold};
+const ROUND_OFF_MARGIN: f64 = 1e3;
 const SMALLEST_SCALE: f64 = f64::MIN_POSITIVE / f64::EPSILON;
 
 /// The energy booked over the steps taken (J), element by element.
@@ -186,22 +187,25 @@ fn step(o: &mut String, p: &Plan) {
     // the result from the converged discrete gradient, then the booking
     o.push_str("    let mut xn = [0.0f64; N];\n    for i in 0..N {\n        xn[i] = x[i] + h * f[i];\n    }\n");
     o.push_str("    if !xn.iter().all(|v| v.is_finite()) {\n        return Err(StepError::NotFinite);\n    }\n");
-    o.push_str("    let e1 = energies(&xn);\n    let mut balance = 0.0f64;\n    for s in 0..STORAGES {\n        let d = e1[s] - e0[s];\n        ledger.stored[s] += d;\n        balance += d;\n    }\n");
+    // every booked energy formed before any is booked: a step whose energies overflow (a
+    // state of 1e200) is an error that leaves the ledger as it was
+    o.push_str("    let e1 = energies(&xn);\n    let mut stored = [0.0f64; STORAGES];\n    let mut balance = 0.0f64;\n    for s in 0..STORAGES {\n        stored[s] = e1[s] - e0[s];\n        balance += stored[s];\n    }\n");
+    o.push_str("    let mut dissipated = [0.0f64; DISSIPATORS];\n");
     for (k, d) in p.dissipators.iter().enumerate() {
         let _ = writeln!(
             o,
-            "    {{\n        let w = {};\n        let d = {} * w * w;\n        ledger.dissipated[{k}] += d;\n        balance += d;\n    }}",
+            "    {{\n        let w = {};\n        dissipated[{k}] = {} * w * w;\n        balance += dissipated[{k}];\n    }}",
             dot(&d.w, 1.0, "z"),
             lit(p.dt * d.c)
         );
     }
+    o.push_str("    let mut supplied = [0.0f64; INPUTS];\n");
     for (j, c) in p.c.iter().enumerate() {
-        let _ = writeln!(
-            o,
-            "    {{\n        let s = h * u[{j}] * ({});\n        ledger.supplied[{j}] += s;\n        balance -= s;\n    }}",
-            dot(c, 1.0, "z")
-        );
+        let _ = writeln!(o, "    supplied[{j}] = h * u[{j}] * ({});\n    balance -= supplied[{j}];", dot(c, 1.0, "z"));
     }
+    o.push_str(
+        "    if !balance.is_finite() {\n        return Err(StepError::NotFinite);\n    }\n    for s in 0..STORAGES {\n        ledger.stored[s] += stored[s];\n    }\n    for k in 0..DISSIPATORS {\n        ledger.dissipated[k] += dissipated[k];\n    }\n    for j in 0..INPUTS {\n        ledger.supplied[j] += supplied[j];\n    }\n",
+    );
     o.push_str("    ledger.worst_residual = ledger.worst_residual.max(balance.abs());\n    ledger.steps += 1;\n    *x = xn;\n    Ok(iterations)\n}\n");
 }
 
@@ -258,7 +262,7 @@ fn newton(o: &mut String, p: &Plan) {
     let lu = &p.lu;
     let _ = write!(
         o,
-        "    let mut x1 = *x;\n    let mut s = [0.0f64; N];\n    let mut r = [0.0f64; N];\n    let mut m = [0.0f64; {}];\n    let mut iterations = 0usize;\n    loop {{\n",
+        "    let mut x1 = *x;\n    let mut s = [0.0f64; N];\n    let mut r = [0.0f64; N];\n    let mut m = [0.0f64; {}];\n    let mut iterations = 0usize;\n    let mut last = f64::INFINITY;\n    loop {{\n",
         lu.len()
     );
     o.push_str("        // each storage's discrete gradient and its slope in x'\n");
@@ -283,7 +287,7 @@ fn newton(o: &mut String, p: &Plan) {
     }
     flow(o, p, "        ");
     o.push_str(
-        "        let (mut norm, mut scale) = (0.0f64, 0.0f64);\n        for i in 0..N {\n            r[i] = x1[i] - x[i] - h * f[i];\n            norm = norm.max(r[i].abs());\n            scale = scale.max(x[i].abs()).max(x1[i].abs());\n        }\n        if !norm.is_finite() {\n            return Err(StepError::NotFinite);\n        }\n        let residual = norm / scale.max(SMALLEST_SCALE);\n        if residual <= TOLERANCE {\n            break;\n        }\n        if iterations == MAX_ITERATIONS {\n            return Err(StepError::NotConverged { residual });\n        }\n",
+        "        let (mut norm, mut scale) = (0.0f64, 0.0f64);\n        for i in 0..N {\n            r[i] = x1[i] - x[i] - h * f[i];\n            norm = norm.max(r[i].abs());\n            scale = scale.max(x[i].abs()).max(x1[i].abs());\n        }\n        if !norm.is_finite() {\n            return Err(StepError::NotFinite);\n        }\n        let residual = norm / scale.max(SMALLEST_SCALE);\n        if residual <= TOLERANCE {\n            break;\n        }\n        // an exact Newton step that no longer halves the residual has reached the round-off\n        // floor of the solve: within ROUND_OFF_MARGIN of the tolerance it stops there, as the\n        // library's Newton does\n        if iterations > 0 && residual > 0.5 * last && residual <= ROUND_OFF_MARGIN * TOLERANCE {\n            break;\n        }\n        last = residual;\n        if iterations == MAX_ITERATIONS {\n            return Err(StepError::NotConverged { residual });\n        }\n",
     );
     o.push_str("        // Newton's matrix I − h A diag(s), factored on its pattern\n");
     let mut set = vec![String::from("0.0"); lu.len()];

@@ -74,25 +74,10 @@ impl Plan {
                 "{n} states: generated code takes at most {MAX_STATES} (a larger model is stepped by the library)"
             )));
         }
-        // a probe only records a trace column (an effort or a flow), which generated code has
-        // none of; whatever reads it (a modulated source, a law) is refused on its own
-        if let Some(b) = sys.block_names().find(|b| phs_core::probe_column(b).is_none()) {
-            return Err(CodegenError::at(
-                b,
-                "signal blocks are not generated yet (a controller's law, a gate, a sampler)",
-            ));
-        }
         if let Some(c) = sys.constraints().first() {
             return Err(CodegenError::at(
                 c.element.as_str(),
                 format!("the constraint '{}' makes the system a DAE, which generated code does not step yet", c.name),
-            ));
-        }
-        if !sys.has_constant_structure() {
-            let who = sys.two_port_elements().first().cloned().unwrap_or_default();
-            return Err(CodegenError::at(
-                &who,
-                "the structure depends on the state or a signal (a modulated two-port): generated code has a constant one",
             ));
         }
         let mut laws: Vec<LawSource> = Vec::new();
@@ -101,10 +86,19 @@ impl Plan {
             let name = b.element.to_string();
             let law = match (&b.law, b.quadratic) {
                 (_, Some(k)) => Law::Quadratic(k),
+                (EnergyLaw::Vector(_), None) if b.len == 1 => {
+                    return Err(CodegenError::at(
+                        &name,
+                        "a field of one state: written as a `storage` (H an expression of its state) it is generated",
+                    ));
+                }
                 (EnergyLaw::Vector(_), None) => {
                     return Err(CodegenError::at(
                         &name,
-                        format!("an energy of {} states: generated code takes one-state storages", b.len),
+                        format!(
+                            "an energy of {} states (a field, an arm): generated code takes one-state storages",
+                            b.len
+                        ),
                     ));
                 }
                 (EnergyLaw::Scalar(l), None) => {
@@ -125,6 +119,31 @@ impl Plan {
                 }
             };
             storages.push(Storage { name, state: b.start, law });
+        }
+        // a probe only records a trace column (an effort or a flow), which generated code has
+        // none of; whatever reads it (a modulated source, a law) is refused on its own
+        if let Some(b) = sys.block_names().find(|b| phs_core::probe_column(b).is_none()) {
+            // a block named `element:quantity` computes a quantity of that element (a
+            // modulated two-port's ratio)
+            return Err(match b.split_once(':') {
+                Some((element, quantity)) => CodegenError::at(
+                    element,
+                    format!(
+                        "its {quantity} is computed by a signal block (a modulated two-port): generated code has a \
+                         constant structure"
+                    ),
+                ),
+                None => {
+                    CodegenError::at(b, "signal blocks are not generated yet (a controller's law, a gate, a sampler)")
+                }
+            });
+        }
+        if !sys.has_constant_structure() {
+            let who = sys.two_port_elements().first().cloned().unwrap_or_default();
+            return Err(CodegenError::at(
+                &who,
+                "the structure depends on the state or a signal (a modulated two-port): generated code has a constant one",
+            ));
         }
         if sys.dissipator_names().len() != sys.resistive_ports().len() {
             let who = sys.dissipator_names()[sys.resistive_ports().len()].clone();

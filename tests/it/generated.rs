@@ -158,3 +158,21 @@ fn generated_steps_agree_with_the_library() {
     assert!((300..=900).contains(&it), "{it} Newton iterations over 300 steps");
     agrees_with_the_library!(hardening10, &sys[3].2);
 }
+
+#[test]
+fn a_step_whose_energies_overflow_is_an_error_that_books_nothing() {
+    // the state is finite, its energy ½ k x² is not: the linear step must not book inf and NaN
+    let mut x = [1e200, 1e200];
+    let mut ledger = chain1::Ledger::new();
+    assert_eq!(chain1::step(&mut x, &[], &mut ledger), Err(chain1::StepError::NotFinite));
+    assert_eq!(x, [1e200, 1e200]);
+    assert_eq!(ledger, chain1::Ledger::new());
+    // and Newton's path alike; the next step from a sane state goes on
+    let mut y = [1e200; hardening1::N];
+    let mut ledger = hardening1::Ledger::new();
+    assert!(hardening1::step(&mut y, &[], &mut ledger).is_err());
+    assert_eq!(ledger, hardening1::Ledger::new());
+    let mut y = hardening1::INITIAL;
+    assert!(hardening1::step(&mut y, &[], &mut ledger).is_ok());
+    assert_eq!(ledger.steps, 1);
+}

@@ -11,7 +11,8 @@ fn models() -> PathBuf {
 }
 
 /// Generates `model`, compiles it with a `main` that takes `steps` steps with the inputs `u`
-/// and prints the state and the ledger's worst step and balance, and returns those lines.
+/// (a Rust expression of the step's midpoint `t`) and prints the state and the ledger's worst
+/// step and balance, and returns those lines.
 fn run_generated(model: &Path, u: &str, steps: usize) -> Vec<String> {
     let dir = tempfile::tempdir().unwrap();
     let module = dir.path().join("model.rs");
@@ -20,7 +21,8 @@ fn run_generated(model: &Path, u: &str, steps: usize) -> Vec<String> {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let main = format!(
         "mod model;\nfn main() {{\n    let mut x = model::INITIAL;\n    let mut ledger = model::Ledger::new();\n    \
-         for _ in 0..{steps} {{\n        model::step(&mut x, &{u}, &mut ledger).unwrap();\n    }}\n    \
+         for k in 0..{steps} {{\n        let t = (k as f64 + 0.5) * model::DT;\n        let u: [f64; model::INPUTS] = {u};\n        \
+         model::step(&mut x, &u, &mut ledger).unwrap();\n    }}\n    \
          for v in x {{\n        println!(\"{{v:e}}\");\n    }}\n    println!(\"{{:e}}\", ledger.worst_residual);\n    \
          println!(\"{{:e}}\", ledger.balance());\n}}\n"
     );
@@ -56,14 +58,17 @@ fn a_generated_module_compiles_alone_and_steps_as_the_library() {
     // a linear model with a step force (1 N from t = 0: every step's midpoint sees 1), a
     // hardening spring written as an expression, with a drag `e = 0.1*f`, and
     let functions = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/generate_functions.toml");
+    let stall = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/generate_stall.toml");
     for (model, u) in [
         (models().join("mass_spring_damper.toml"), "[1.0]"),
         (models().join("hardening_spring.toml"), "[0.0; 0]"),
         // every function and operator of the expression language, through Newton's slopes
         (functions, "[0.0; 0]"),
+        // a residual at the round-off floor of Newton's solve, a few 1e-12, over 3000 steps
+        (stall, "[if t < 0.1 { 0.0 } else { 0.5 * (t - 0.1) }]"),
     ] {
         let name = model.file_name().unwrap().to_string_lossy().into_owned();
-        let steps = 500;
+        let steps = if name == "generate_stall.toml" { 3000 } else { 500 };
         let lines = run_generated(&model, u, steps);
         let (end, energy) = library_end(&model, steps);
         assert_eq!(lines.len(), end.len() + 2, "{lines:?}");

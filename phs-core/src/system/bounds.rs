@@ -65,16 +65,6 @@ fn unbounded(sys: &Phs, b: &EnergyBlock) -> Option<UnboundedEnergy> {
             let zero = vec![0.0; b.len];
             let mut x = vec![0.0; b.len];
             let names: Vec<&str> = (0..b.len).map(|i| sys.states()[b.start + i].name.as_str()).collect();
-            // each state's ray, then (for up to 16 states) the diagonals of each pair, e_i ± e_j:
-            // a coupling term such as −x·y is unbounded only along a diagonal
-            let pairs = if b.len <= DIAGONAL_PROBE_STATES { b.len } else { 0 };
-            let mut directions: Vec<(usize, Option<(usize, f64)>)> = (0..b.len).map(|i| (i, None)).collect();
-            for i in 0..pairs {
-                for j in i + 1..pairs {
-                    directions.push((i, Some((j, 1.0))));
-                    directions.push((i, Some((j, -1.0))));
-                }
-            }
             // a periodic coordinate (a revolute joint's angle) is bounded along its ray by
             // continuity over one period, and sampling it at 10¹⁶ reads noise: not probed
             let periodic = |k: usize| h.period(k).is_some();
@@ -90,73 +80,53 @@ fn unbounded(sys: &Phs, b: &EnergyBlock) -> Option<UnboundedEnergy> {
                     _ => None,
                 })
                 .collect();
-            directions.retain(|&(i, other)| !periodic(i) && other.is_none_or(|(j, _)| !periodic(j)));
-            for (i, other) in directions {
-                for centre in [&zero[..], x0] {
+            // each state's ray, then (for up to 16 states) the diagonals of each pair, e_i ± e_j
+            // (a coupling term such as −x·y is unbounded only along a diagonal), and the
+            // directions where ∇²H curves down at the centre (`½x² + 11xy + 50y²` falls only
+            // along x ≈ −11y, which no ray or diagonal meets)
+            let small = b.len <= DIAGONAL_PROBE_STATES;
+            let mut directions: Vec<Direction> = (0..b.len).map(Direction::Axis).collect();
+            if small {
+                for i in 0..b.len {
+                    for j in i + 1..b.len {
+                        directions.extend([Direction::Diagonal(i, j, 1.0), Direction::Diagonal(i, j, -1.0)]);
+                    }
+                }
+            }
+            for centre in [&zero[..], x0] {
+                let mut along = directions.clone();
+                if small {
+                    along.extend(curving_down(&**h, centre));
+                }
+                for d in along.iter().filter(|d| !d.components().iter().any(|&(k, _)| periodic(k))) {
                     // how far the probe got from the centre: a constraint's projection may
                     // bring a far probe back (the rods of a pendulum), and then no decade
                     // says anything about far away; nor is a pole sought between projections
-                    let probe = |s: f64| {
+                    let at = |s: f64, x: &mut [f64]| {
                         x.copy_from_slice(centre);
-                        x[i] += s;
-                        if let Some((j, sign)) = other {
-                            x[j] += sign * s;
+                        for (k, c) in d.components() {
+                            x[k] += s * c;
                         }
-                        if !gs.is_empty() && !crate::constraint::project(&gs, &mut x) {
+                        gs.is_empty() || crate::constraint::project(&gs, x)
+                    };
+                    let probe = |s: f64| {
+                        if !at(s, &mut x) {
                             return (f64::NAN, 0.0);
                         }
                         let reach = x.iter().zip(centre).fold(0.0f64, |m, (a, c)| m.max((a - c).abs()));
                         (h.energy(&x), reach)
                     };
                     if let Some(r) = probe_rays(0.0, probe, gs.is_empty()) {
-                        let at: Vec<String> = match other {
-                            None => vec![format!("{} = {:e}", names[i], centre[i] + r.0)],
-                            Some((j, sign)) => vec![
-                                format!("{} = {:e}", names[i], centre[i] + r.0),
-                                format!("{} = {:e}", names[j], centre[j] + sign * r.0),
-                            ],
-                        };
-                        return found(format!("H = {:e} J at {}", r.1, at.join(", ")));
-                    }
-                }
-            }
-            // the directions where ∇²H curves down at a centre: a coupling such as
-            // `½x² + 11xy + 50y²` falls only along x ≈ −11y, which no ray or diagonal meets
-            if b.len <= DIAGONAL_PROBE_STATES {
-                for centre in [&zero[..], x0] {
-                    let mut hess = vec![0.0; b.len * b.len];
-                    h.hessian(centre, &mut hess);
-                    if !hess.iter().all(|v| v.is_finite()) {
-                        continue;
-                    }
-                    let (values, vectors) = symmetric_eigen(hess, b.len);
-                    let largest = values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-                    for (k, &lambda) in values.iter().enumerate() {
-                        let d = &vectors[k * b.len..(k + 1) * b.len];
-                        if lambda >= -1e-9 * largest || (0..b.len).any(|i| periodic(i) && d[i].abs() > 1e-12) {
-                            continue;
-                        }
-                        let probe = |s: f64| {
-                            for i in 0..b.len {
-                                x[i] = centre[i] + s * d[i];
-                            }
-                            if !gs.is_empty() && !crate::constraint::project(&gs, &mut x) {
-                                return (f64::NAN, 0.0);
-                            }
-                            let reach = x.iter().zip(centre).fold(0.0f64, |m, (a, c)| m.max((a - c).abs()));
-                            (h.energy(&x), reach)
-                        };
-                        if let Some(r) = probe_rays(0.0, probe, gs.is_empty()) {
-                            let at: Vec<String> = (0..b.len)
-                                .filter(|&i| d[i].abs() > 1e-9)
-                                .map(|i| format!("{} = {:e}", names[i], centre[i] + r.0 * d[i]))
-                                .collect();
-                            return found(format!(
-                                "H = {:e} J at {}, along a direction where ∇²H < 0",
-                                r.1,
-                                at.join(", ")
-                            ));
-                        }
+                        // the witness where the probe evaluated it: moved onto the constraints
+                        let mut w = vec![0.0; b.len];
+                        at(r.0, &mut w);
+                        let shown: Vec<String> = (0..b.len)
+                            .filter(|&k| w[k] != centre[k])
+                            .map(|k| format!("{} = {:e}", names[k], w[k]))
+                            .collect();
+                        let why =
+                            if matches!(d, Direction::Dense(_)) { ", along a direction where ∇²H < 0" } else { "" };
+                        return found(format!("H = {:e} J at {}{why}", r.1, shown.join(", ")));
                     }
                 }
             }
@@ -171,6 +141,48 @@ fn unbounded(sys: &Phs, b: &EnergyBlock) -> Option<UnboundedEnergy> {
                 .and_then(|r| found(format!("H = {:e} J at {name} = {:e}", r.1, r.0)))
         }
     }
+}
+
+/// A direction the probe looks along, by its nonzero components.
+#[derive(Debug, Clone)]
+enum Direction {
+    /// `e_i`.
+    Axis(usize),
+    /// `e_i ± e_j`.
+    Diagonal(usize, usize, f64),
+    /// A unit vector of the block (an eigenvector of `∇²H`).
+    Dense(Vec<f64>),
+}
+
+impl Direction {
+    fn components(&self) -> Vec<(usize, f64)> {
+        match self {
+            Direction::Axis(i) => vec![(*i, 1.0)],
+            Direction::Diagonal(i, j, sign) => vec![(*i, 1.0), (*j, *sign)],
+            Direction::Dense(d) => d.iter().copied().enumerate().filter(|(_, c)| *c != 0.0).collect(),
+        }
+    }
+}
+
+/// The eigenvectors of `∇²H(centre)` whose eigenvalue is negative (beyond round-off of the
+/// largest): where `H` curves down.
+fn curving_down(h: &dyn crate::laws::Hamiltonian, centre: &[f64]) -> Vec<Direction> {
+    let n = centre.len();
+    let mut hess = vec![0.0; n * n];
+    h.hessian(centre, &mut hess);
+    if !hess.iter().all(|v| v.is_finite()) {
+        return Vec::new();
+    }
+    let (values, vectors) = symmetric_eigen(hess, n);
+    let largest = values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    (0..n)
+        .filter(|&k| values[k] < -1e-9 * largest)
+        .map(|k| {
+            Direction::Dense(
+                vectors[k * n..(k + 1) * n].iter().map(|&c| if c.abs() > 1e-12 { c } else { 0.0 }).collect(),
+            )
+        })
+        .collect()
 }
 
 /// The smallest and the largest decade of the probe (`10ᵏ` from the centre).
