@@ -14,9 +14,9 @@ mod msd;
 fn main() {
     let mut x = msd::INITIAL;
     let mut ledger = msd::Ledger::new();
-    // the model's force is a step of 1 N at t = 0: every step's midpoint sees 1 N
-    let force = [1.0];
-    for _ in 0..2000 {
+    for k in 0..2000 {
+        // the model's force (a step of 1 N at t = 0) at the step's midpoint
+        let force = msd::inputs((k as f64 + 0.5) * msd::DT);
         if let Err(e) = msd::step(&mut x, &force, &mut ledger) {
             eprintln!("step {}: {e}", ledger.steps);
             std::process::exit(1);

@@ -94,6 +94,12 @@ pub fn energies(x: &[f64; N]) -> [f64; STORAGES] {
     [0.5 * x[0] * x[0], 50.0 * x[1] * x[1]]
 }
 
+/// The model's sources at time `t` (s), in the order of [`INPUT_NAMES`]: what a step from
+/// `t₀` takes is `inputs(t₀ + DT / 2)`, the value at its midpoint.
+pub fn inputs(t: f64) -> [f64; INPUTS] {
+    []
+}
+
 /// One step of [`DT`] from `x` with the inputs `u`, booked into `ledger`; returns Newton's
 /// iterations (0 for a linear model). On an error `x` and `ledger` are left as they were.
 pub fn step(x: &mut [f64; N], u: &[f64; INPUTS], ledger: &mut Ledger) -> Result<usize, StepError> {

@@ -109,6 +109,12 @@ pub fn energies(x: &[f64; N]) -> [f64; STORAGES] {
     [0.5 * x[0] * x[0], energy_0(x[1]), 0.5 * x[2] * x[2], energy_0(x[3]), 0.5 * x[4] * x[4], energy_0(x[5]), 0.5 * x[6] * x[6], energy_0(x[7]), 0.5 * x[8] * x[8], energy_0(x[9]), 0.5 * x[10] * x[10], energy_0(x[11]), 0.5 * x[12] * x[12], energy_0(x[13]), 0.5 * x[14] * x[14], energy_0(x[15]), 0.5 * x[16] * x[16], energy_0(x[17]), 0.5 * x[18] * x[18], energy_0(x[19])]
 }
 
+/// The model's sources at time `t` (s), in the order of [`INPUT_NAMES`]: what a step from
+/// `t₀` takes is `inputs(t₀ + DT / 2)`, the value at its midpoint.
+pub fn inputs(t: f64) -> [f64; INPUTS] {
+    []
+}
+
 /// One step of [`DT`] from `x` with the inputs `u`, booked into `ledger`; returns Newton's
 /// iterations (0 for a linear model). On an error `x` and `ledger` are left as they were.
 pub fn step(x: &mut [f64; N], u: &[f64; INPUTS], ledger: &mut Ledger) -> Result<usize, StepError> {

@@ -34,6 +34,7 @@ pub(crate) fn module(p: &Plan, opts: &Options) -> String {
     header(&mut o, p, opts);
     laws(&mut o, p);
     energies(&mut o, p);
+    inputs(&mut o, p);
     step(&mut o, p);
     o
 }
@@ -172,6 +173,17 @@ fn energies(o: &mut String, p: &Plan) {
         o,
         "\n/// Each storage's energy at `x` (J), in the order of [`STORAGE_NAMES`].\npub fn energies(x: &[f64; N]) -> [f64; STORAGES] {{\n    [{}]\n}}\n",
         terms.join(", ")
+    );
+}
+
+/// `inputs(t)`: the model's sources at `t`, when every input is one with a Rust form.
+fn inputs(o: &mut String, p: &Plan) {
+    let Some(sources) = &p.input_sources else { return };
+    let values: Vec<String> = sources.iter().map(|s| format!("{{\n        {s}\n    }}")).collect();
+    let _ = write!(
+        o,
+        "\n/// The model's sources at time `t` (s), in the order of [`INPUT_NAMES`]: what a step from\n/// `t₀` takes is `inputs(t₀ + DT / 2)`, the value at its midpoint.\npub fn inputs(t: f64) -> [f64; INPUTS] {{\n    [{}]\n}}\n",
+        values.join(", ")
     );
 }
 

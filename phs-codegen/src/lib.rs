@@ -13,9 +13,11 @@
 //! What is generated (the rest is refused with the element that stops it, [`CodegenError`]):
 //! a constant structure (no modulated element), one-state storages whose law is quadratic or
 //! has a Rust form ([`phs_core::LawSource`]: the library's springs, masses, hardening springs,
-//! pendulum gravity), linear dissipators, inputs given by the caller (a source's time function
-//! is not generated: the caller passes its value at the step's midpoint), no signal block, no
-//! constraint, no resistor straight across an input, and at most [`MAX_STATES`] states.
+//! pendulum gravity), linear dissipators, inputs that are sources or the caller's (each step
+//! takes them at its midpoint; when every input is a source whose time function has a Rust
+//! form, [`phs_core::TimeFunction::source`], the module writes them out as `inputs(t)`), no
+//! signal block, no constraint, no resistor straight across an input, and at most
+//! [`MAX_STATES`] states.
 //!
 //! The generated step is the library's discrete gradient (`x' = x + h F(∇̄H)`, Newton to the
 //! same relative tolerance, the result formed from the converged discrete gradient) and

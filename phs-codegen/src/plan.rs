@@ -39,6 +39,9 @@ pub(crate) struct Plan {
     pub state_names: Vec<String>,
     pub initial: Vec<f64>,
     pub input_names: Vec<String>,
+    /// Each input's source as a Rust expression of `t`, when every input is a time function
+    /// with one (the model's sources: [`phs_core::TimeFunction::source`]).
+    pub input_sources: Option<Vec<String>>,
     /// The rows of `A` (`ẋ = A z + B u`) and of `B`.
     pub a: Vec<Vec<(usize, f64)>>,
     pub b: Vec<Vec<(usize, f64)>>,
@@ -191,6 +194,14 @@ impl Plan {
             state_names: sys.state_names(),
             initial: sys.initial_state(),
             input_names: sys.inputs().iter().map(|i| i.name.to_string()).collect(),
+            input_sources: sys
+                .inputs()
+                .iter()
+                .map(|i| match &i.drive {
+                    InputDrive::Time(f) => f.source(),
+                    _ => None,
+                })
+                .collect(),
             a,
             b,
             c,

@@ -303,12 +303,21 @@ pub trait TimeFunction: Send + Sync + Debug {
     fn validate(&self) -> Result<(), ParameterViolation> {
         Ok(())
     }
+    /// The function as a Rust expression of the `f64` variable `t`, computing what
+    /// [`value`](Self::value) computes, for generated code (`phs generate`); `None` (the
+    /// default) when it has none.
+    fn source(&self) -> Option<String> {
+        None
+    }
 }
 
 /// A constant is a time function.
 impl TimeFunction for f64 {
     fn value(&self, _t: f64) -> f64 {
         *self
+    }
+    fn source(&self) -> Option<String> {
+        Some(rust_literal(*self))
     }
     fn validate(&self) -> Result<(), ParameterViolation> {
         ParameterViolation::finite("value", *self)

@@ -176,6 +176,60 @@ impl TimeFunction for Profile {
         }
     }
 
+    fn source(&self) -> Option<String> {
+        use phs_core::rust_literal as l;
+        Some(match *self {
+            Profile::Constant { value } => l(value),
+            Profile::Step { time, before, after } => {
+                format!("if t < {} {{ {} }} else {{ {} }}", l(time), l(before), l(after))
+            }
+            Profile::Ramp { start, slope, initial } => {
+                format!("{} + {} * (t - {}).max(0.0)", l(initial), l(slope), l(start))
+            }
+            Profile::Sine { amplitude, frequency, phase, offset } => format!(
+                "{} + {} * (2.0 * core::f64::consts::PI * {} * t + {}).sin()",
+                l(offset),
+                l(amplitude),
+                l(frequency),
+                l(phase)
+            ),
+            Profile::MinimumJerk { start, duration, from, to } => format!(
+                "{{ let tau = ((t - {}) / {}).clamp(0.0, 1.0); {} + ({} - {}) * tau.powi(3) * (10.0 - 15.0 * tau + 6.0 * tau * tau) }}",
+                l(start),
+                l(duration),
+                l(from),
+                l(to),
+                l(from)
+            ),
+            Profile::HalfSine { start, duration, amplitude } => format!(
+                "{{ let tau = (t - {}) / {}; if (0.0..=1.0).contains(&tau) {{ {} * (core::f64::consts::PI * tau).sin() }} else {{ 0.0 }} }}",
+                l(start),
+                l(duration),
+                l(amplitude)
+            ),
+            Profile::PiecewiseLinear { ref points } => {
+                let Some(first) = points.first() else { return Some("0.0".into()) };
+                // the table's segments in order, as `value` walks them
+                let mut out = format!("if t <= {} {{ {} }}", l(first.0), l(first.1));
+                for w in points.windows(2) {
+                    let ((t0, u0), (t1, u1)) = (w[0], w[1]);
+                    out.push_str(&format!(
+                        " else if t < {} {{ {} + (t - {}) / ({} - {}) * ({} - {}) }}",
+                        l(t1),
+                        l(u0),
+                        l(t0),
+                        l(t1),
+                        l(t0),
+                        l(u1),
+                        l(u0)
+                    ));
+                }
+                out.push_str(&format!(" else {{ {} }}", l(points[points.len() - 1].1)));
+                out
+            }
+        })
+    }
+
     fn validate(&self) -> Result<(), ParameterViolation> {
         let f = ParameterViolation::finite;
         match *self {

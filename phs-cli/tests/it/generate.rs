@@ -55,15 +55,17 @@ fn library_end(model: &Path, steps: usize) -> (Vec<f64>, f64) {
 
 #[test]
 fn a_generated_module_compiles_alone_and_steps_as_the_library() {
-    // a linear model with a step force (1 N from t = 0: every step's midpoint sees 1), a
-    // hardening spring written as an expression, with a drag `e = 0.1*f`, and
+    // a linear model with a step force (1 N from t = 0), a hardening spring written as an
+    // expression, with a drag `e = 0.1*f`, and
     let functions = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/generate_functions.toml");
     let stall = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/generate_stall.toml");
+    // the inputs as the module's `inputs(t)` gives them (the model's sources written out),
+    // except for the stall model, whose ramp is also written by hand here
     for (model, u) in [
-        (models().join("mass_spring_damper.toml"), "[1.0]"),
-        (models().join("hardening_spring.toml"), "[0.0; 0]"),
+        (models().join("mass_spring_damper.toml"), "model::inputs(t)"),
+        (models().join("hardening_spring.toml"), "model::inputs(t)"),
         // every function and operator of the expression language, through Newton's slopes
-        (functions, "[0.0; 0]"),
+        (functions, "model::inputs(t)"),
         // a residual at the round-off floor of Newton's solve, a few 1e-12, over 3000 steps
         (stall, "[if t < 0.1 { 0.0 } else { 0.5 * (t - 0.1) }]"),
     ] {
@@ -84,5 +86,55 @@ fn a_generated_module_compiles_alone_and_steps_as_the_library() {
             worst <= 1e-13 * energy.max(1.0) && balance.abs() <= 1e-12 * energy.max(1.0),
             "{name}: {worst:e} {balance:e}"
         );
+    }
+}
+
+#[test]
+fn every_profile_kind_has_a_rust_form_that_computes_its_value() {
+    use phs_core::TimeFunction;
+    use phs_elements::Profile;
+    let profiles = [
+        Profile::Constant { value: -0.3 },
+        Profile::Step { time: 0.25, before: 1.5, after: -2.0 },
+        Profile::Ramp { start: 0.1, slope: 0.5, initial: 0.2 },
+        Profile::Sine { amplitude: 2.0, frequency: 1.5, phase: 0.3, offset: -0.1 },
+        Profile::MinimumJerk { start: 0.2, duration: 0.5, from: 1.0, to: -1.0 },
+        Profile::HalfSine { start: 0.3, duration: 0.2, amplitude: -4.0 },
+        Profile::PiecewiseLinear { points: vec![(0.0, 1.0), (0.3, -1.0), (0.5, 2.0), (0.9, 2.0)] },
+        Profile::PiecewiseLinear { points: vec![] },
+    ];
+    let times: Vec<f64> = (0..=120).map(|k| -0.1 + k as f64 * 0.01).chain([0.25, 0.3, 0.5, 0.9]).collect();
+    let mut program = String::from("fn main() {\n");
+    for (k, p) in profiles.iter().enumerate() {
+        let src = p.source().expect("every profile has a Rust form");
+        program.push_str(&format!("    let f{k} = |t: f64| -> f64 {{ {src} }};\n"));
+    }
+    for &t in &times {
+        for k in 0..profiles.len() {
+            program.push_str(&format!("    println!(\"{{:e}}\", f{k}({}));\n", phs_core::rust_literal(t)));
+        }
+    }
+    program.push_str("}\n");
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("main.rs"), program).unwrap();
+    let rustc = std::env::var_os("RUSTC").unwrap_or_else(|| "rustc".into());
+    let built = Command::new(rustc)
+        .current_dir(dir.path())
+        .args(["--edition", "2021", "main.rs", "-o", "main"])
+        .output()
+        .unwrap();
+    assert!(built.status.success(), "{}", String::from_utf8_lossy(&built.stderr));
+    let out = String::from_utf8(Command::new(dir.path().join("main")).output().unwrap().stdout).unwrap();
+    let mut lines = out.lines();
+    for &t in &times {
+        for p in &profiles {
+            let got: f64 = lines.next().unwrap().parse().unwrap();
+            assert_eq!(
+                got.to_bits(),
+                p.value(t).to_bits(),
+                "{p:?} at t = {t}: generated {got}, library {}",
+                p.value(t)
+            );
+        }
     }
 }
