@@ -72,9 +72,11 @@ pub enum PhsError {
     #[error(
         "port '{port}' of '{instance}': its bond inside the part and its bond outside both point {}, \
          so the part would see the outside's flow reversed. Hint: power passes through a port: make \
-         one bond point into it and the other out of it (inside `from = \"v\"`, `to = \"{port}\"`; \
-         outside `from = \"{instance}.{port}\"`)",
-        if *into { "into the port" } else { "away from the port" }
+         one bond point into it and the other out of it: the outside bond {} (or, in a part file of \
+         your own, the inside bond {})",
+        if *into { "into the port" } else { "away from the port" },
+        if *into { format!("`from = \"{instance}.{port}\"`") } else { format!("`to = \"{instance}.{port}\"`") },
+        if *into { format!("`from = \"{port}\"`") } else { format!("`to = \"{port}\"`") }
     )]
     PortReversed {
         /// The subsystem instance.

@@ -102,7 +102,15 @@ pub(crate) fn block_rate_at_ticks(
 }
 
 fn located(model: &Model, span: &std::ops::Range<usize>, e: PhsError) -> Diagnostic {
-    model.diag(span, e.to_string())
+    let d = model.diag(span, e.to_string());
+    // a name used twice: where the first one is
+    if let PhsError::DuplicateName { name } = &e
+        && let Some(first) = model.elements.iter().find(|el| el.name == *name && el.spans.name != *span)
+    {
+        let line = model.diag(&first.spans.name, "").line;
+        return d.help(format!("the first element named '{name}' is at line {line}: rename one of them"));
+    }
+    d
 }
 
 /// Builds the top-level graph.
