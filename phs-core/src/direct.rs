@@ -314,14 +314,15 @@ impl DirectPhsBuilder {
                 found: self.initial.len(),
             });
         }
-        if let Err(v) = h.validate() {
-            return Err(v.into_error(name));
-        }
+        // the start first: an energy checked at a NaN start would take the blame for it
         for (k, &x) in self.initial.iter().enumerate() {
             ParameterViolation::finite("initial", x).map_err(|v| {
                 let v = ParameterViolation { parameter: format!("initial {}", self.states[k]), ..v };
                 v.with_field("initial").into_error(name)
             })?;
+        }
+        if let Err(v) = h.validate() {
+            return Err(v.into_error(name));
         }
         let m = self.ports.len();
         let g = match self.g {

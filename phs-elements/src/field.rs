@@ -171,9 +171,6 @@ fn build_field(r: &dyn FieldReader, g: &mut BondGraph) -> std::result::Result<El
         initial = vec![0.0; n];
     } else if initial.len() != n {
         return Err(FieldError::invalid("initial", format!("initial has {} numbers for {n} states", initial.len())));
-    } else if let Some((k, x)) = initial.iter().enumerate().find(|(_, x)| !x.is_finite()) {
-        // the start's fault, not the energy's that it makes NaN
-        return Err(FieldError::invalid("initial", format!("initial[{k}] = {x}: not a finite number")));
     }
     let given: Vec<&str> = ["H", "Q", "Q_inverse"].into_iter().filter(|k| r.has(k)).collect();
     let names: Vec<&str> = states.iter().map(String::as_str).collect();

@@ -577,12 +577,7 @@ fn build_expression_storage(r: &dyn FieldReader, g: &mut BondGraph) -> Result<El
     let h = r.text("H")?.ok_or_else(|| missing("H"))?;
     let law = crate::expression::ExprStorage::new(kind, &state, &h, r.parameters())
         .map_err(|error| FieldError::expression("H", None, &h, error))?;
-    // a NaN start is the start's fault, not the energy's that it makes NaN
-    let x0 = r.num_or("initial", 0.0)?;
-    if !x0.is_finite() {
-        return Err(FieldError::invalid("initial", format!("initial = {x0}: not a finite number")));
-    }
-    Ok(g.add(r.name(), law.with_initial(x0))?)
+    Ok(g.add(r.name(), law.with_initial(r.num_or("initial", 0.0)?))?)
 }
 
 #[cfg(test)]

@@ -12,12 +12,13 @@ pub(crate) fn validate(m: &FlatModel) -> Result<()> {
         connected(m, n)?;
         match &node.kind {
             FlatKind::Storage(_, s) => {
-                s.law.validate().map_err(|v| v.into_error(&m.names[n]))?;
+                // the start first: a law checked at a NaN start would take the blame for it
                 // the parameter's full name is written only for the message (not once per storage)
                 ParameterViolation::finite("initial", s.initial).map_err(|v| {
                     let v = ParameterViolation { parameter: format!("initial {}", s.state), ..v };
                     v.with_field("initial").into_error(&m.names[n])
                 })?;
+                s.law.validate().map_err(|v| v.into_error(&m.names[n]))?;
             }
             FlatKind::Resistor(r) => {
                 r.law.validate().map_err(|v| v.into_error(&m.names[n]))?;

@@ -309,7 +309,17 @@ impl<'a> Reader<'a> {
                 }
                 e => located(model, &el.spans.name, e),
             },
-            FieldError::Graph(e) => located(model, &el.spans.name, *e),
+            // an element's own check of a parameter (a field's start): at that parameter's field
+            FieldError::Graph(e) => {
+                let span = match &*e {
+                    PhsError::NonPhysicalParameter { field: Some(f), .. } => parameter_span(el, Some(f)),
+                    _ => None,
+                };
+                match span {
+                    Some(s) => model.diag(&s, e.to_string()),
+                    None => located(model, &el.spans.name, *e),
+                }
+            }
             _ => unbuilt(),
         }
     }
