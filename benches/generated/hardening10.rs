@@ -33,8 +33,8 @@ pub const TOLERANCE: f64 = 1e-12;
 /// Newton's cap per step.
 pub const MAX_ITERATIONS: usize = 50;
 const THRESHOLD: f64 = 6.055454452393343e-6;
-const ROUND_OFF_MARGIN: f64 = 1e3;
-const SMALLEST_SCALE: f64 = f64::MIN_POSITIVE / f64::EPSILON;
+const ROUND_OFF_MARGIN: f64 = 1000.0;
+const SMALLEST_SCALE: f64 = 1.0020841800044864e-292;
 
 /// The energy booked over the steps taken (J), element by element.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -8,9 +8,6 @@ use crate::Options;
 use crate::lu::Op;
 use crate::plan::{Law, Plan};
 
-/// `∛ε`, the library's threshold below which a quotient falls back to the midpoint gradient.
-const THRESHOLD: f64 = 6.055454452393343e-6;
-
 /// `a₀ * v[j₀] + a₁ * v[j₁] + …` (`0.0` when empty), with `h` folded into the coefficients.
 fn dot(row: &[(usize, f64)], scale: f64, v: &str) -> String {
     if row.is_empty() {
@@ -79,8 +76,8 @@ pub const TOLERANCE: f64 = {tol};
 /// Newton's cap per step.
 pub const MAX_ITERATIONS: usize = {cap};
 const THRESHOLD: f64 = {threshold};
-const ROUND_OFF_MARGIN: f64 = 1e3;
-const SMALLEST_SCALE: f64 = f64::MIN_POSITIVE / f64::EPSILON;
+const ROUND_OFF_MARGIN: f64 = {margin};
+const SMALLEST_SCALE: f64 = {smallest};
 
 /// The energy booked over the steps taken (J), element by element.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -146,7 +143,10 @@ impl core::fmt::Display for StepError {{
         initial = numbers(&p.initial),
         tol = lit(opts.tolerance),
         cap = opts.max_iterations,
-        threshold = lit(THRESHOLD),
+        // the library's: its discrete gradient's fallback, its Newton's round-off rule and scale
+        threshold = lit(phs_solvers::QUOTIENT_THRESHOLD),
+        margin = lit(phs_solvers::ROUND_OFF_MARGIN),
+        smallest = lit(phs_solvers::SMALLEST_SCALE),
     );
 }
 

@@ -51,9 +51,15 @@ pub struct Options {
 }
 
 impl Options {
-    /// At `dt`, with the library's Newton settings.
+    /// At `dt`, with the library's Newton settings (those of [`phs_solvers::SimulationOptions`]).
     pub fn new(dt: f64, source: &str) -> Self {
-        Self { dt, tolerance: 1e-12, max_iterations: 50, source: source.to_owned() }
+        let library = phs_solvers::SimulationOptions::new(phs_solvers::Method::DiscreteGradient, dt, dt);
+        Self {
+            dt,
+            tolerance: library.newton_tolerance,
+            max_iterations: library.max_iterations,
+            source: source.to_owned(),
+        }
     }
 }
 

@@ -83,6 +83,6 @@ pub use output::{
 };
 pub use result::{SimulationFailure, SimulationResult, unsigned_zeros};
 pub use simulation::{Simulation, simulate, simulate_into};
-pub use stepper::Statistics;
+pub use stepper::{ROUND_OFF_MARGIN, SMALLEST_SCALE, Statistics};
 pub use trace::{ColumnId, ColumnView, MissingColumn, Thinned, Trace, columns};
 pub use trace::{trace_column_definitions, trace_columns};

@@ -15,9 +15,10 @@ use phs_core::PhsError;
 
 use super::{StepFailure, Stepper};
 
-/// How far above the tolerance a stagnating residual may stop (see [`Stepper::newton`]):
+/// How far above the tolerance a stagnating residual may stop (the Newton loop's round-off rule):
 /// round-off in an ill-conditioned solve (a long chain) can keep the residual at a few 1e-12.
-pub(super) const ROUND_OFF_MARGIN: f64 = 1e3;
+/// Generated code (`phs generate`) stops by the same rule.
+pub const ROUND_OFF_MARGIN: f64 = 1e3;
 
 /// One implicit method's step, as the Newton loop sees it.
 pub(super) trait Stages {

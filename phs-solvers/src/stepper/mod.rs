@@ -22,6 +22,7 @@ mod composition;
 mod constrained;
 mod discrete_gradient;
 mod driver;
+pub use driver::ROUND_OFF_MARGIN;
 mod explicit;
 mod gauss;
 pub(crate) mod switch;
@@ -160,8 +161,8 @@ enum CoEnergy<'z> {
 /// The residual is relative to `max |x|`, but to no less than this (`MIN_POSITIVE/ε ≈ 1e-292`):
 /// a state decaying towards the subnormal range (below 2.2e-308, a damped system after
 /// thousands of seconds) loses relative precision, and a residual relative to it would never
-/// converge.
-const SMALLEST_SCALE: f64 = f64::MIN_POSITIVE / f64::EPSILON;
+/// converge. Generated code (`phs generate`) takes it too.
+pub const SMALLEST_SCALE: f64 = f64::MIN_POSITIVE / f64::EPSILON;
 
 fn max_abs(v: &[f64]) -> f64 {
     max_abs_of(v.len(), |i| v[i])
