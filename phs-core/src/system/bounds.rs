@@ -98,13 +98,16 @@ fn unbounded(sys: &Phs, b: &EnergyBlock) -> Option<UnboundedEnergy> {
                 if small {
                     along.extend(curving_down(&**h, centre));
                 }
-                for d in along.iter().filter(|d| !d.components().iter().any(|&(k, _)| periodic(k))) {
+                for (d, comps) in along.iter().map(|d| (d, d.components())) {
+                    if comps.iter().any(|&(k, _)| periodic(k)) {
+                        continue;
+                    }
                     // how far the probe got from the centre: a constraint's projection may
                     // bring a far probe back (the rods of a pendulum), and then no decade
                     // says anything about far away; nor is a pole sought between projections
                     let at = |s: f64, x: &mut [f64]| {
                         x.copy_from_slice(centre);
-                        for (k, c) in d.components() {
+                        for &(k, c) in &comps {
                             x[k] += s * c;
                         }
                         gs.is_empty() || crate::constraint::project(&gs, x)
