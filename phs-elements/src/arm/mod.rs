@@ -84,16 +84,20 @@ impl Arm {
     pub fn new(mut chain: Chain) -> Result<Self, String> {
         chain.validate()?;
         let n = chain.dof();
-        // links may be point masses or thin rods; the joints must still move some inertia
-        let m = ArmEnergy::new(Arc::new(chain.clone())).mass_matrix(&vec![0.0; n]);
-        if nalgebra::DMatrix::from_column_slice(n, n, &m).cholesky().is_none() {
+        // links may be point masses or thin rods; the joints must still move some inertia: the
+        // run's own factor of M(q) at q = 0 must succeed
+        let chain = Arc::new(chain);
+        let energy = ArmEnergy::new(Arc::clone(&chain));
+        let (x, mut v) = (vec![0.0; 2 * n], vec![0.0; n]);
+        if !energy.velocities(&x, &mut v) {
+            let m = energy.mass_matrix(&x[..n]);
             return Err(format!(
                 "the mass matrix M(q) is singular at q = 0: a joint moves no inertia (a link that is a point mass on \
                  its joint's axis: give it a moment of inertia, or move its centre of mass off the axis); M = {m:?}"
             ));
         }
         Ok(Self {
-            chain: Arc::new(chain),
+            chain,
             damping: vec![0.0; n],
             coulomb: vec![0.0; n],
             smoothing: 1e-3,
